@@ -1,0 +1,26 @@
+# Per-target warning flags (never global: see STYLE.md, "CMake").
+function(rotkit_target_warnings target)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+    target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+  endif()
+endfunction()
+
+# rotkit_add_module(NAME SOURCES... DEPENDS...): one library per module folder,
+# exported as rotkit::NAME with its headers under include/rotkit/NAME/.
+function(rotkit_add_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(rotkit_${name} ${ARG_SOURCES})
+  add_library(rotkit::${name} ALIAS rotkit_${name})
+  set_target_properties(rotkit_${name} PROPERTIES EXPORT_NAME ${name})
+  target_include_directories(rotkit_${name} PUBLIC
+      $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+      $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_compile_features(rotkit_${name} PUBLIC cxx_std_17)
+  target_link_libraries(rotkit_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  rotkit_target_warnings(rotkit_${name})
+  install(TARGETS rotkit_${name} EXPORT rotkitTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+          RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+endfunction()

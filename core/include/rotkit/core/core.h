@@ -1,0 +1,14 @@
+// Everything in rotkit::core.
+#pragma once
+
+#include "rotkit/core/convert.h"
+#include "rotkit/core/distance.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/euler.h"
+#include "rotkit/core/interpolation.h"
+#include "rotkit/core/projection.h"
+#include "rotkit/core/quaternion.h"
+#include "rotkit/core/random.h"
+#include "rotkit/core/so3.h"
+#include "rotkit/core/spline.h"
+#include "rotkit/core/types.h"

@@ -1,0 +1,47 @@
+// rotkit's error types. Programmer errors (broken preconditions of hot
+// per-element functions) are debug-build asserts; bad data at a public
+// boundary throws one of these with a message that says what and where.
+#pragma once
+
+#include <cstddef>
+#include <stdexcept>
+#include <string>
+
+namespace rotkit {
+
+/// Base of every error rotkit throws.
+class Error : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The input is not what the function needs (empty set, NaN/Inf, a zero
+/// quaternion, a matrix that is not a rotation, a degenerate point set).
+class InvalidInput : public Error {
+ public:
+  using Error::Error;
+};
+
+/// The data is well formed but the answer is not unique or not defined
+/// (e.g. collinear points for a rotation fit).
+class DegenerateInput : public InvalidInput {
+ public:
+  using InvalidInput::InvalidInput;
+};
+
+/// A problem at a place in a file: formats its message as `FILE:LINE: what`.
+class ParseError : public InvalidInput {
+ public:
+  ParseError(std::string file, std::size_t line, const std::string& what);
+  const std::string& file() const noexcept { return file_; }
+  std::size_t line() const noexcept { return line_; }
+  /// The message without the `FILE:LINE: ` prefix.
+  const std::string& reason() const noexcept { return reason_; }
+
+ private:
+  std::string file_;
+  std::size_t line_;
+  std::string reason_;
+};
+
+}  // namespace rotkit

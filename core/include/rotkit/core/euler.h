@@ -1,0 +1,174 @@
+// Euler angles in all 12 sequences, intrinsic and extrinsic.
+//
+// Naming follows scipy: "XYZ" (upper case) is intrinsic, rotations about the
+// moving axes, R = R_X(a) R_Y(b) R_Z(c); "xyz" (lower case) is extrinsic,
+// rotations about the fixed axes applied in order, R = R_z(c) R_y(b) R_x(a).
+// Ranges of the result: first and third angle in (-pi, pi]; second in
+// [0, pi] for proper Euler sequences (XYX, ...), [-pi/2, pi/2] for
+// Tait-Bryan ones (XYZ, ...).
+//
+// Quaternion to angles by Bernardes and Viollet, "Quaternion to Euler angles
+// conversion: a direct, general and computationally efficient method",
+// PLoS ONE 2022 (the method scipy >= 1.11 uses): one formula for every
+// sequence, atan2 throughout, no acos/asin, so no precision loss near the
+// limits of the second angle.
+//
+// Gimbal lock (second angle at 0 or pi for proper sequences, +-pi/2 for
+// Tait-Bryan): the third angle is set to 0, the first carries the whole
+// rotation about the locked axis, and EulerAngles::gimbal_lock is true.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <string>
+#include <string_view>
+
+#include "rotkit/core/convert.h"
+#include "rotkit/core/types.h"
+
+namespace rotkit {
+
+/// An Euler sequence: three axes (0 = x, 1 = y, 2 = z), consecutive axes
+/// different, intrinsic or extrinsic.
+struct EulerSequence {
+  std::array<int, 3> axes{{2, 1, 0}};
+  bool intrinsic = true;
+
+  /// Parses scipy-style names: "ZYX" (intrinsic), "xyz" (extrinsic). Throws
+  /// InvalidInput naming the problem for anything else ("XXY", "xYz", "ab").
+  static EulerSequence parse(std::string_view name);
+  /// The scipy-style name, e.g. "ZYX" or "xyz".
+  std::string name() const;
+  /// Proper Euler (first axis == third axis) as opposed to Tait-Bryan.
+  bool proper() const { return axes[0] == axes[2]; }
+  /// All 24 sequences (12 axis orders, intrinsic and extrinsic).
+  static std::array<EulerSequence, 24> all();
+};
+
+enum class AngleUnit { radians, degrees };
+
+template <typename T>
+struct EulerAngles {
+  Vector3<T> angles = Vector3<T>::Zero();  ///< in the order of the sequence
+  bool gimbal_lock = false;                ///< second angle at a singular value
+};
+
+/// |second angle - singular value| below which the input is at gimbal lock.
+/// Tight enough that setting the third angle to 0 still reproduces the
+/// rotation to 2x this tolerance (the error is at most 2 * delta).
+template <typename T>
+RealScalarT<T> default_gimbal_tolerance() {
+  const RealScalarT<T> floor = 1e-10;
+  return std::max(floor, RealScalarT<T>(8) * epsilon<T>());
+}
+
+/// Quaternion of the elementary rotation by `angle` about axis 0, 1 or 2.
+template <typename T>
+Quaternion<T> axis_quat(int axis, const T& angle) {
+  using std::cos;
+  using std::sin;
+  Vector3<T> v = Vector3<T>::Zero();
+  v[axis] = sin(T(0.5) * angle);
+  return Quaternion<T>(cos(T(0.5) * angle), v.x(), v.y(), v.z());
+}
+
+template <typename T>
+Quaternion<T> quat_from_euler(const Vector3<T>& angles_in, const EulerSequence& seq,
+                              AngleUnit unit = AngleUnit::radians) {
+  const Vector3<T> a = unit == AngleUnit::degrees ? Vector3<T>(angles_in * T(pi<T>() / 180)) : angles_in;
+  const Quaternion<T> q0 = axis_quat(seq.axes[0], a[0]);
+  const Quaternion<T> q1 = axis_quat(seq.axes[1], a[1]);
+  const Quaternion<T> q2 = axis_quat(seq.axes[2], a[2]);
+  // Intrinsic: R = R0 R1 R2. Extrinsic: R = R2 R1 R0.
+  const Quaternion<T> q = seq.intrinsic ? Quaternion<T>(q0 * q1 * q2) : Quaternion<T>(q2 * q1 * q0);
+  return canonical(q);
+}
+
+template <typename T>
+Matrix3<T> matrix_from_euler(const Vector3<T>& angles, const EulerSequence& seq,
+                             AngleUnit unit = AngleUnit::radians) {
+  return quat_from_euler(angles, seq, unit).toRotationMatrix();
+}
+
+namespace detail {
+template <typename T>
+T wrap_angle(const T& a) {
+  // Into (-pi, pi].
+  const T p = T(pi<T>());
+  if (a > p) return a - T(2) * p;
+  if (a <= -p) return a + T(2) * p;
+  return a;
+}
+}  // namespace detail
+
+/// Euler angles of a unit quaternion (Bernardes and Viollet 2022, Algorithm 1).
+template <typename T>
+EulerAngles<T> euler_from_quat(const Quaternion<T>& q_in, const EulerSequence& seq,
+                               AngleUnit unit = AngleUnit::radians,
+                               RealScalarT<T> gimbal_tolerance = default_gimbal_tolerance<T>()) {
+  using std::atan2;
+  using std::sqrt;
+  const Quaternion<T> q = q_in;
+  // The algorithm is written for extrinsic sequences; an intrinsic sequence
+  // ABC with angles (a, b, c) is the extrinsic sequence cba with (c, b, a).
+  int i = seq.axes[0], j = seq.axes[1], k = seq.axes[2];
+  if (seq.intrinsic) std::swap(i, k);
+  const bool proper = i == k;
+  if (proper) k = 3 - i - j;
+  const int sign = (i - j) * (j - k) * (k - i) / 2;  // Levi-Civita symbol of (i, j, k)
+  const T qv[3] = {q.x(), q.y(), q.z()};
+  T a = q.w(), b = qv[i], c = qv[j], d = qv[k] * T(sign);
+  if (!proper) {
+    const T a0 = a, b0 = b, c0 = c, d0 = d;
+    a = a0 - c0;
+    b = b0 + d0;
+    c = c0 + a0;
+    d = d0 - b0;
+  }
+  const T hyp_ab = sqrt(a * a + b * b);
+  const T hyp_cd = sqrt(c * c + d * d);
+  T theta2 = T(2) * atan2(hyp_cd, hyp_ab);
+  const T half_sum = atan2(b, a);
+  const T half_diff = atan2(d, c);
+  const T tol = T(gimbal_tolerance);
+  const bool lock_zero = scalar_value(theta2) <= scalar_value(tol);
+  const bool lock_pi = scalar_value(theta2) >= scalar_value(T(pi<T>()) - tol);
+
+  // theta1 about the first applied axis, theta3 about the last (extrinsic).
+  T theta1, theta3;
+  // The user's third angle is theta3 for extrinsic input and theta1 for
+  // intrinsic input (the sequence was reversed above).
+  const bool third_is_theta3 = !seq.intrinsic;
+  if (lock_zero) {
+    if (third_is_theta3) { theta1 = T(2) * half_sum; theta3 = T(0); }
+    else { theta1 = T(0); theta3 = T(2) * half_sum; }
+  } else if (lock_pi) {
+    if (third_is_theta3) { theta1 = T(-2) * half_diff; theta3 = T(0); }
+    else { theta1 = T(0); theta3 = T(2) * half_diff; }
+  } else {
+    theta1 = half_sum - half_diff;
+    theta3 = half_sum + half_diff;
+  }
+  if (!proper) {
+    theta3 = theta3 * T(sign);
+    theta2 = theta2 - T(pi<T>() / 2);
+    if ((lock_zero || lock_pi) && third_is_theta3) theta3 = T(0);  // not -0
+  }
+  EulerAngles<T> out;
+  out.gimbal_lock = lock_zero || lock_pi;
+  Vector3<T> angles(detail::wrap_angle(theta1), theta2, detail::wrap_angle(theta3));
+  if (seq.intrinsic) std::swap(angles[0], angles[2]);
+  if (unit == AngleUnit::degrees) angles *= T(180 / pi<T>());
+  out.angles = angles;
+  return out;
+}
+
+template <typename T>
+EulerAngles<T> euler_from_matrix(const Matrix3<T>& r, const EulerSequence& seq,
+                                 AngleUnit unit = AngleUnit::radians,
+                                 RealScalarT<T> gimbal_tolerance = default_gimbal_tolerance<T>()) {
+  return euler_from_quat(so3::quat_from_matrix(r), seq, unit, gimbal_tolerance);
+}
+
+}  // namespace rotkit

@@ -1,0 +1,240 @@
+// The Lie group SO(3): hat/vee, exponential and logarithm, Jacobians, adjoint.
+//
+// Conventions (CONVENTIONS.md): rotation vector w = theta * n with theta in
+// [0, pi]; right perturbation R (+) d = R * exp(d). All functions are
+// templates on the scalar and work with double, float and ceres::Jet.
+//
+// Small-angle branches: each closed form with a removable singularity at
+// theta = 0 switches to its Taylor series in theta^2 below a per-type
+// threshold, so that values keep full precision and Jet derivatives at
+// exactly zero are right (no sqrt of 0 is differentiated). See Sola, Deray,
+// Atchuthan, "A micro Lie theory for state estimation in robotics" (2018),
+// Eqs. (143)-(146) for the Jacobians.
+#pragma once
+
+#include <cmath>
+
+#include "rotkit/core/types.h"
+
+namespace rotkit {
+namespace so3 {
+
+/// Below this theta^2 the exp/log coefficients use their Taylor series. The
+/// truncation error there is O(theta^4 * theta^2) and far below epsilon.
+template <typename T>
+constexpr RealScalarT<T> small_angle_sq() {
+  return std::sqrt(epsilon<T>());
+}
+
+/// hat(w) = [w]_x, the skew-symmetric matrix with hat(w) * v = w x v.
+template <typename T>
+Matrix3<T> hat(const Vector3<T>& w) {
+  Matrix3<T> m;
+  m << T(0), -w.z(), w.y(),
+       w.z(), T(0), -w.x(),
+       -w.y(), w.x(), T(0);
+  return m;
+}
+
+/// vee(hat(w)) = w. Reads the skew part as (M - M^T) / 2 so that a matrix
+/// that is skew only up to rounding still maps to the nearest vector.
+template <typename T>
+Vector3<T> vee(const Matrix3<T>& m) {
+  return Vector3<T>(m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1)) * T(0.5);
+}
+
+/// Exponential map to the unit quaternion: q = (cos(theta/2), sin(theta/2) n).
+/// The result has w >= 0 for theta <= pi.
+template <typename T>
+Quaternion<T> exp_quat(const Vector3<T>& w) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const T theta_sq = w.squaredNorm();
+  T real, k;  // q = (real, k * w)
+  if (theta_sq > T(small_angle_sq<T>())) {
+    const T theta = sqrt(theta_sq);
+    const T half = T(0.5) * theta;
+    real = cos(half);
+    k = sin(half) / theta;
+  } else {
+    // cos(t/2) = 1 - t^2/8 + t^4/384;  sin(t/2)/t = 1/2 - t^2/48 + t^4/3840.
+    real = T(1) - theta_sq / T(8) + theta_sq * theta_sq / T(384);
+    k = T(0.5) - theta_sq / T(48) + theta_sq * theta_sq / T(3840);
+  }
+  return Quaternion<T>(real, k * w.x(), k * w.y(), k * w.z());
+}
+
+/// Logarithm of a unit quaternion: the rotation vector with theta in [0, pi].
+/// theta = 2 atan2(|v|, |w|) (never acos: full precision near 0 and near pi);
+/// q and -q give the same result. Precondition: q has unit norm.
+template <typename T>
+Vector3<T> log_quat(const Quaternion<T>& q) {
+  using std::atan2;
+  using std::sqrt;
+  const Vector3<T> v = q.vec();
+  const T sin_sq = v.squaredNorm();
+  // Fold the sign so that w >= 0, which puts theta in [0, pi].
+  const T w = q.w() < T(0) ? T(-q.w()) : q.w();
+  const T sign = q.w() < T(0) ? T(-1) : T(1);
+  T k;  // rotation vector = k * v
+  if (sin_sq > T(small_angle_sq<T>())) {
+    const T sin_half = sqrt(sin_sq);
+    k = T(2) * atan2(sin_half, w) / sin_half;
+  } else {
+    // 2 atan(s/w)/s = (2/w) (1 - s^2/(3 w^2) + s^4/(5 w^4)); here w ~ 1.
+    const T r = sin_sq / (w * w);
+    k = (T(2) / w) * (T(1) - r / T(3) + r * r / T(5));
+  }
+  return (sign * k) * v;
+}
+
+/// Exponential map to the rotation matrix (Rodrigues' formula through the
+/// quaternion, which keeps full precision at every angle).
+template <typename T>
+Matrix3<T> exp(const Vector3<T>& w) {
+  return exp_quat(w).toRotationMatrix();
+}
+
+/// Matrix to quaternion by Shepperd's largest-diagonal method (Shepperd 1978):
+/// well conditioned at every angle, including pi. Output is canonical (w >= 0
+/// up to the w == 0 tie, see canonical() in quaternion.h). Precondition: R is a
+/// rotation.
+template <typename T>
+Quaternion<T> quat_from_matrix(const Matrix3<T>& r) {
+  using std::sqrt;
+  const T trace = r(0, 0) + r(1, 1) + r(2, 2);
+  T w, x, y, z;
+  if (trace >= r(0, 0) && trace >= r(1, 1) && trace >= r(2, 2)) {
+    const T s = sqrt(T(1) + trace) * T(2);  // s = 4 w
+    w = T(0.25) * s;
+    x = (r(2, 1) - r(1, 2)) / s;
+    y = (r(0, 2) - r(2, 0)) / s;
+    z = (r(1, 0) - r(0, 1)) / s;
+  } else if (r(0, 0) >= r(1, 1) && r(0, 0) >= r(2, 2)) {
+    const T s = sqrt(T(1) + r(0, 0) - r(1, 1) - r(2, 2)) * T(2);  // s = 4 x
+    w = (r(2, 1) - r(1, 2)) / s;
+    x = T(0.25) * s;
+    y = (r(0, 1) + r(1, 0)) / s;
+    z = (r(0, 2) + r(2, 0)) / s;
+  } else if (r(1, 1) >= r(2, 2)) {
+    const T s = sqrt(T(1) + r(1, 1) - r(0, 0) - r(2, 2)) * T(2);  // s = 4 y
+    w = (r(0, 2) - r(2, 0)) / s;
+    x = (r(0, 1) + r(1, 0)) / s;
+    y = T(0.25) * s;
+    z = (r(1, 2) + r(2, 1)) / s;
+  } else {
+    const T s = sqrt(T(1) + r(2, 2) - r(0, 0) - r(1, 1)) * T(2);  // s = 4 z
+    w = (r(1, 0) - r(0, 1)) / s;
+    x = (r(0, 2) + r(2, 0)) / s;
+    y = (r(1, 2) + r(2, 1)) / s;
+    z = T(0.25) * s;
+  }
+  Quaternion<T> q(w, x, y, z);
+  if (q.w() < T(0)) q.coeffs() = -q.coeffs();
+  // Remove the rounding in the norm so that log() sees a unit quaternion.
+  q.coeffs() /= q.coeffs().norm();
+  return q;
+}
+
+/// Logarithm of a rotation matrix, theta in [0, pi], via Shepperd's
+/// quaternion and log_quat (full precision near 0 and near pi).
+template <typename T>
+Vector3<T> log(const Matrix3<T>& r) {
+  return log_quat(quat_from_matrix(r));
+}
+
+namespace detail {
+// Coefficients of the Jacobians, each with its series near 0:
+//   a = (1 - cos t)/t^2          = 1/2 - t^2/24 + t^4/720 - t^6/40320
+//   b = (t - sin t)/t^3          = 1/6 - t^2/120 + t^4/5040 - t^6/362880 + t^8/39916800
+//   c = 1/t^2 - (1+cos t)/(2 t sin t) = 1/12 + t^2/720 + t^4/30240 + t^6/1209600 + t^8/47900160
+// The series is used for t < 0.1 where b and c lose digits to cancellation;
+// above it the cancellation error times |hat(w)|^2 stays below epsilon.
+template <typename T>
+void jacobian_coefficients(const T& theta_sq, T* a, T* b, T* c) {
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  if (theta_sq < T(1e-2)) {
+    const T t2 = theta_sq, t4 = t2 * t2, t6 = t4 * t2, t8 = t4 * t4;
+    *a = T(0.5) - t2 / T(24) + t4 / T(720) - t6 / T(40320) + t8 / T(3628800);
+    *b = T(1.0 / 6) - t2 / T(120) + t4 / T(5040) - t6 / T(362880) + t8 / T(39916800);
+    *c = T(1.0 / 12) + t2 / T(720) + t4 / T(30240) + t6 / T(1209600) + t8 / T(47900160);
+  } else {
+    const T t = sqrt(theta_sq);
+    const T s = sin(t);
+    const T half_s = sin(T(0.5) * t);
+    *a = T(2) * half_s * half_s / theta_sq;
+    *b = (t - s) / (theta_sq * t);
+    // (1 + cos t) / sin t = cot(t/2); singular only at t = 2 pi.
+    using std::tan;
+    *c = (T(1) - T(0.5) * t / tan(T(0.5) * t)) / theta_sq;
+  }
+}
+}  // namespace detail
+
+/// Right Jacobian J_r(w): exp(w + d) ~ exp(w) exp(J_r(w) d).
+/// J_r = I - a [w]_x + b [w]_x^2 (Sola et al. Eq. 143).
+template <typename T>
+Matrix3<T> right_jacobian(const Vector3<T>& w) {
+  T a, b, c;
+  detail::jacobian_coefficients(w.squaredNorm(), &a, &b, &c);
+  const Matrix3<T> k = hat(w);
+  return Matrix3<T>::Identity() - a * k + b * k * k;
+}
+
+/// Left Jacobian J_l(w) = J_r(-w) = J_r(w)^T: exp(w + d) ~ exp(J_l(w) d) exp(w).
+template <typename T>
+Matrix3<T> left_jacobian(const Vector3<T>& w) {
+  T a, b, c;
+  detail::jacobian_coefficients(w.squaredNorm(), &a, &b, &c);
+  const Matrix3<T> k = hat(w);
+  return Matrix3<T>::Identity() + a * k + b * k * k;
+}
+
+/// Inverse right Jacobian: J_r^-1 = I + [w]_x / 2 + c [w]_x^2 (Sola Eq. 144).
+/// Defined for theta < 2 pi, so for every rotation vector with theta <= pi.
+template <typename T>
+Matrix3<T> right_jacobian_inverse(const Vector3<T>& w) {
+  T a, b, c;
+  detail::jacobian_coefficients(w.squaredNorm(), &a, &b, &c);
+  const Matrix3<T> k = hat(w);
+  return Matrix3<T>::Identity() + T(0.5) * k + c * k * k;
+}
+
+/// Inverse left Jacobian: J_l^-1 = I - [w]_x / 2 + c [w]_x^2.
+template <typename T>
+Matrix3<T> left_jacobian_inverse(const Vector3<T>& w) {
+  T a, b, c;
+  detail::jacobian_coefficients(w.squaredNorm(), &a, &b, &c);
+  const Matrix3<T> k = hat(w);
+  return Matrix3<T>::Identity() - T(0.5) * k + c * k * k;
+}
+
+/// Adjoint of SO(3): Ad_R = R, so that R exp(d) = exp(Ad_R d) R.
+template <typename T>
+Matrix3<T> adjoint(const Matrix3<T>& r) {
+  return r;
+}
+
+/// Right plus and minus (CONVENTIONS.md): R (+) d = R exp(d), A (-) B = log(B^T A).
+template <typename T>
+Matrix3<T> plus(const Matrix3<T>& r, const Vector3<T>& d) {
+  return r * exp(d);
+}
+template <typename T>
+Vector3<T> minus(const Matrix3<T>& a, const Matrix3<T>& b) {
+  return log(Matrix3<T>(b.transpose() * a));
+}
+template <typename T>
+Quaternion<T> plus(const Quaternion<T>& q, const Vector3<T>& d) {
+  return q * exp_quat(d);
+}
+template <typename T>
+Vector3<T> minus(const Quaternion<T>& a, const Quaternion<T>& b) {
+  return log_quat(Quaternion<T>(b.conjugate() * a));
+}
+
+}  // namespace so3
+}  // namespace rotkit

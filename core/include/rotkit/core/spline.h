@@ -1,0 +1,201 @@
+// Cumulative cubic B-spline on SO(3) through keyframes (Kim, Kim, Shin,
+// SIGGRAPH 1995), with its body angular velocity (Sommer, Usenko, Schubert,
+// Demmel, Cremers, CVPR 2020, Eq. 8-9).
+//
+// On the unit segment s in [0, 1) after knot i the spline is
+//   R(s) = c_{i-1} Exp(B1(s) d_1) Exp(B2(s) d_2) Exp(B3(s) d_3),
+//   d_j = Log(c_{i+j-2}^-1 c_{i+j-1}),
+// with the cumulative uniform cubic basis
+//   B1 = (5 + 3s - 3s^2 + s^3)/6,  B2 = (1 + 3s + 3s^2 - 2s^3)/6,  B3 = s^3/6.
+// A B-spline passes near, not through, its control points; fit_through()
+// solves for control points so that the spline passes through every keyframe
+// (relaxed fixed-point iteration on the manifold, the tangent-space analogue
+// of solving the tridiagonal (1, 4, 1)/6 interpolation system), with the
+// natural end condition c_{-1} = c_0 Exp(-Log(c_0^-1 c_1)) (zero second
+// difference).
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "rotkit/core/convert.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/so3.h"
+
+namespace rotkit {
+
+template <typename T>
+class CubicBSplineSO3 {
+ public:
+  struct FitOptions {
+    int max_iterations = 500;
+    /// Stop when every keyframe is matched within this angle (radians).
+    double tolerance_rad = 1e-14;
+  };
+  struct FitReport {
+    int iterations = 0;
+    double max_error_rad = 0;  ///< largest keyframe mismatch at the end
+    bool converged = false;
+  };
+
+  /// A spline whose keyframe k sits at times[k]; times strictly increasing.
+  /// Between keyframes the knot parameter is linear in time, so for
+  /// non-uniform times the angular velocity jumps at the keyframes (it is
+  /// continuous for uniform times). Throws InvalidInput for fewer than one
+  /// keyframe, mismatched sizes or non-increasing times.
+  static CubicBSplineSO3 fit_through(const std::vector<T>& times,
+                                     const std::vector<Quaternion<T>>& keyframes,
+                                     const FitOptions& options, FitReport* report = nullptr) {
+    if (keyframes.empty()) throw InvalidInput("spline: no keyframes");
+    if (times.size() != keyframes.size()) throw InvalidInput("spline: times and keyframes differ in size");
+    for (std::size_t k = 1; k < times.size(); ++k) {
+      if (!(times[k] > times[k - 1])) {
+        throw InvalidInput("spline: keyframe times must increase strictly (keyframe " + std::to_string(k) + ")");
+      }
+    }
+    CubicBSplineSO3 spline;
+    spline.times_ = times;
+    const std::size_t n = keyframes.size();
+    spline.ctrl_.resize(n + 2);
+    for (std::size_t k = 0; k < n; ++k) spline.ctrl_[k + 1] = keyframes[k].normalized();
+    spline.update_ends();
+    FitReport rep;
+    const T relaxation = T(1.5);  // optimal Jacobi weight for eigenvalues in [1/3, 1]
+    for (rep.iterations = 0; rep.iterations < options.max_iterations; ++rep.iterations) {
+      std::vector<Vector3<T>> corrections(n);
+      double max_err = 0;
+      for (std::size_t k = 0; k < n; ++k) {
+        corrections[k] = so3::minus(keyframes[k].normalized(), spline.value_at_knot(k));
+        max_err = std::max(max_err, static_cast<double>(scalar_value(corrections[k].norm())));
+      }
+      rep.max_error_rad = max_err;
+      if (max_err <= options.tolerance_rad) {
+        rep.converged = true;
+        break;
+      }
+      for (std::size_t k = 0; k < n; ++k) {
+        spline.ctrl_[k + 1] = so3::plus(spline.ctrl_[k + 1], Vector3<T>(relaxation * corrections[k]));
+      }
+      spline.update_ends();
+    }
+    if (report) *report = rep;
+    return spline;
+  }
+
+  /// Rotation at time t (clamped to [first, last] keyframe time).
+  Quaternion<T> value(const T& t) const {
+    Segment seg = locate(t);
+    Vector3<T> d[3];
+    deltas(seg.index, d);
+    T b[3], db[3];
+    basis(seg.s, b, db);
+    Quaternion<T> r = ctrl_[seg.index];
+    for (int j = 0; j < 3; ++j) r = r * so3::exp_quat(Vector3<T>(b[j] * d[j]));
+    return canonical(Quaternion<T>(r.normalized()));
+  }
+
+  /// Body-frame angular velocity w with dR/dt = R hat(w), in radians per unit
+  /// of time: w = A3^T A2^T (B1' d1) + A3^T (B2' d2) + B3' d3, A_j = Exp(B_j d_j),
+  /// times ds/dt.
+  Vector3<T> angular_velocity(const T& t) const {
+    Segment seg = locate(t);
+    Vector3<T> d[3];
+    deltas(seg.index, d);
+    T b[3], db[3];
+    basis(seg.s, b, db);
+    Vector3<T> w = Vector3<T>::Zero();
+    for (int j = 0; j < 3; ++j) {
+      const Matrix3<T> a = so3::exp(Vector3<T>(b[j] * d[j]));
+      w = a.transpose() * w + db[j] * d[j];
+    }
+    return w * seg.ds_dt;
+  }
+
+  /// World-frame angular velocity R w_body.
+  Vector3<T> angular_velocity_world(const T& t) const { return value(t) * angular_velocity(t); }
+
+  const std::vector<Quaternion<T>>& control_points() const { return ctrl_; }
+  const std::vector<T>& times() const { return times_; }
+
+ private:
+  struct Segment {
+    std::size_t index;  // first control point of the segment
+    T s;                // position in the segment, [0, 1]
+    T ds_dt;
+  };
+
+  Segment locate(const T& t) const {
+    const std::size_t n = times_.size();
+    if (n == 1) return {0, T(0), T(0)};
+    std::size_t i = 0;
+    if (t >= times_[n - 1]) {
+      i = n - 2;
+    } else if (t > times_[0]) {
+      // Binary search for the segment [times_[i], times_[i+1]).
+      std::size_t lo = 0, hi = n - 1;
+      while (hi - lo > 1) {
+        const std::size_t mid = (lo + hi) / 2;
+        if (times_[mid] <= t) lo = mid; else hi = mid;
+      }
+      i = lo;
+    }
+    const T dt = times_[i + 1] - times_[i];
+    T s = (t - times_[i]) / dt;
+    if (s < T(0)) s = T(0);
+    if (s > T(1)) s = T(1);
+    return {i, s, T(1) / dt};
+  }
+
+  Quaternion<T> value_at_knot(std::size_t k) const {
+    const std::size_t n = times_.size();
+    if (n == 1) return ctrl_[1];
+    if (k + 1 < n) return value_in(k, T(0));
+    return value_in(n - 2, T(1));
+  }
+
+  Quaternion<T> value_in(std::size_t index, const T& s) const {
+    Vector3<T> d[3];
+    deltas(index, d);
+    T b[3], db[3];
+    basis(s, b, db);
+    Quaternion<T> r = ctrl_[index];
+    for (int j = 0; j < 3; ++j) r = r * so3::exp_quat(Vector3<T>(b[j] * d[j]));
+    return r.normalized();
+  }
+
+  void deltas(std::size_t index, Vector3<T> d[3]) const {
+    if (times_.size() == 1) {
+      d[0] = d[1] = d[2] = Vector3<T>::Zero();
+      return;
+    }
+    for (int j = 0; j < 3; ++j) d[j] = so3::minus(ctrl_[index + j + 1], ctrl_[index + j]);
+  }
+
+  static void basis(const T& s, T b[3], T db[3]) {
+    const T s2 = s * s, s3 = s2 * s;
+    b[0] = (T(5) + T(3) * s - T(3) * s2 + s3) / T(6);
+    b[1] = (T(1) + T(3) * s + T(3) * s2 - T(2) * s3) / T(6);
+    b[2] = s3 / T(6);
+    db[0] = (T(3) - T(6) * s + T(3) * s2) / T(6);
+    db[1] = (T(3) + T(6) * s - T(6) * s2) / T(6);
+    db[2] = (T(3) * s2) / T(6);
+  }
+
+  void update_ends() {
+    const std::size_t n = times_.size();
+    if (n == 1) {
+      ctrl_[0] = ctrl_[2] = ctrl_[1];
+      return;
+    }
+    ctrl_[0] = so3::plus(ctrl_[1], Vector3<T>(-so3::minus(ctrl_[2], ctrl_[1])));
+    ctrl_[n + 1] = so3::plus(ctrl_[n], so3::minus(ctrl_[n], ctrl_[n - 1]));
+  }
+
+  std::vector<T> times_;
+  std::vector<Quaternion<T>> ctrl_;  // c_{-1} .. c_N
+};
+
+}  // namespace rotkit
