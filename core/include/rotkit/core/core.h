@@ -9,6 +9,7 @@
 #include "rotkit/core/projection.h"
 #include "rotkit/core/quaternion.h"
 #include "rotkit/core/random.h"
+#include "rotkit/core/representation.h"
 #include "rotkit/core/so3.h"
 #include "rotkit/core/spline.h"
 #include "rotkit/core/types.h"

@@ -44,4 +44,7 @@ class ParseError : public InvalidInput {
   std::string reason_;
 };
 
+/// A number for an error message: %.6g ("2", "1e-06", "0.9999").
+std::string format_number(double value);
+
 }  // namespace rotkit

@@ -103,11 +103,11 @@ Matrix3<T> checked_rotation(const Matrix3<T>& m, double tolerance = kRotationTol
     }
   }
   const double det = static_cast<double>(scalar_value(m.determinant()));
-  if (det < 0) throw InvalidInput(what + " has det " + std::to_string(det) + " < 0 (a reflection)");
+  if (det < 0) throw InvalidInput(what + " has det " + format_number(det) + " < 0 (a reflection)");
   const double ortho = static_cast<double>(scalar_value((m.transpose() * m - Matrix3<T>::Identity()).norm()));
   if (ortho > tolerance || abs(det - 1.0) > tolerance) {
-    throw InvalidInput(what + " is not orthonormal: ||M^T M - I|| = " + std::to_string(ortho) +
-                       " (tolerance " + std::to_string(tolerance) + ")");
+    throw InvalidInput(what + " is not orthonormal: ||M^T M - I|| = " + format_number(ortho) +
+                       " (tolerance " + format_number(tolerance) + ")");
   }
   return closest_rotation(m);
 }

@@ -109,8 +109,8 @@ Quaternion<T> checked_unit_quaternion(const Quaternion<T>& q, double tolerance =
   const Quaternion<T> unit = normalize_quaternion(q, what);
   const double n = static_cast<double>(scalar_value(q.coeffs().norm()));
   if (std::abs(n - 1.0) > tolerance) {
-    throw InvalidInput(what + " has norm " + std::to_string(n) + ", not 1 (tolerance " +
-                       std::to_string(tolerance) + ")");
+    throw InvalidInput(what + " has norm " + format_number(n) + ", not 1 (tolerance " +
+                       format_number(tolerance) + ")");
   }
   return unit;
 }

@@ -1,0 +1,1 @@
+# rotkit::average — filled in by its issue.

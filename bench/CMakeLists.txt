@@ -1,0 +1,1 @@
+# Benchmark programs (Google Benchmark), peers timed in the same run.

@@ -1,0 +1,10 @@
+# The `rotkit` command-line tool: wires the modules together.
+add_executable(rotkit
+  main.cpp
+  cli_common.cpp
+  cmd_convert.cpp
+  cmd_interpolate.cpp
+)
+target_link_libraries(rotkit PRIVATE rotkit::core rotkit::data)
+rotkit_target_warnings(rotkit)
+install(TARGETS rotkit EXPORT rotkitTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

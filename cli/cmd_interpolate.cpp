@@ -1,0 +1,149 @@
+// rotkit interpolate: keyframe quaternions in, evenly spaced samples out.
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/interpolation.h"
+#include "rotkit/core/quaternion.h"
+#include "rotkit/core/spline.h"
+#include "rotkit/data/number_table.h"
+
+namespace rotkit {
+namespace cli {
+
+namespace {
+const std::vector<OptionSpec> kOptions = {
+    {"--method", "NAME", "slerp, nlerp, squad or spline (cumulative cubic B-spline through the keyframes)",
+     "slerp"},
+    {"--steps", "N", "number of evenly spaced samples from the first to the last keyframe time", ""},
+    {"--order", "ORDER", "quaternion component order, wxyz or xyzw (input and output)", "wxyz"},
+    {"--angular-velocity", "", "spline only: append the body angular velocity wx,wy,wz (rad per time unit)",
+     ""},
+    {"--tolerance", "TOL", "accepted | |q| - 1 |; inside it input is normalized", "1e-6"},
+    {"-o", "FILE", "write to FILE (atomically) instead of standard output", ""},
+};
+const char* kDescription =
+    "Reads keyframes, one per row: 4 numbers (a quaternion; keyframe k is at time k) or 5\n"
+    "numbers (time, then the quaternion; times strictly increasing). Writes N rows\n"
+    "'t,q...' at evenly spaced times from the first to the last keyframe, 17 significant\n"
+    "digits, quaternions canonical (w >= 0).\n"
+    "  slerp   constant angular rate between keyframes, shortest path\n"
+    "  nlerp   normalized linear blend (same path, non-constant rate)\n"
+    "  squad   Shoemake's spherical quadrangle, C1 through the keyframes\n"
+    "  spline  cumulative cubic B-spline (Kim et al. 1995) fitted to pass through the\n"
+    "          keyframes, C2 for uniform times";
+
+enum class Method { slerp, nlerp, squad, spline };
+
+Method parse_method(const std::string& s) {
+  if (s == "slerp") return Method::slerp;
+  if (s == "nlerp") return Method::nlerp;
+  if (s == "squad") return Method::squad;
+  if (s == "spline") return Method::spline;
+  throw UsageError("--method must be slerp, nlerp, squad or spline, not '" + s + "'");
+}
+}  // namespace
+
+int run_interpolate(int argc, char** argv) {
+  const Args args(argc, argv, kOptions);
+  if (args.help()) {
+    print_help(std::cout, "rotkit interpolate --method METHOD --steps N [options] [FILE|-]", kDescription,
+               kOptions);
+    return 0;
+  }
+  const Method method = parse_method(args.get("--method"));
+  if (!args.has("--steps")) throw UsageError("--steps is required");
+  const long long steps = args.get_int("--steps");
+  if (steps < 1) throw UsageError("--steps must be at least 1");
+  QuatOrder order;
+  try {
+    order = parse_quat_order(args.get("--order"));
+  } catch (const InvalidInput& e) {
+    throw UsageError(e.what());
+  }
+  const bool with_velocity = args.has("--angular-velocity");
+  if (with_velocity && method != Method::spline) throw UsageError("--angular-velocity needs --method spline");
+  const double tolerance = args.get_double("--tolerance");
+
+  auto reader = data::NumberTableReader::open(args.input());
+  std::vector<double> times;
+  std::vector<Eigen::Quaterniond> keys;
+  data::NumberRow row;
+  int columns = 0;
+  while (reader->next(row)) {
+    const int n = static_cast<int>(row.values.size());
+    if (n != 4 && n != 5) reader->fail(row.line, "a keyframe needs 4 numbers (quaternion) or 5 (t, quaternion), found " + std::to_string(n));
+    if (columns == 0) columns = n;
+    if (n != columns) reader->fail(row.line, "found " + std::to_string(n) + " numbers, earlier rows have " + std::to_string(columns));
+    const double t = n == 5 ? row.values[0] : static_cast<double>(keys.size());
+    if (!times.empty() && !(t > times.back())) reader->fail(row.line, "keyframe times must increase strictly");
+    Eigen::Quaterniond q;
+    try {
+      q = checked_unit_quaternion(quat_from_buffer(row.values.data() + (n - 4), order), tolerance);
+    } catch (const InvalidInput& e) {
+      reader->fail(row.line, e.what());
+    }
+    // Keep consecutive keyframes in one hemisphere: SQUAD and NLERP then take
+    // the short way between them.
+    if (!keys.empty() && keys.back().coeffs().dot(q.coeffs()) < 0) q.coeffs() = -q.coeffs();
+    times.push_back(t);
+    keys.push_back(q);
+  }
+  if (keys.empty()) reader->fail(reader->line(), "no keyframes");
+
+  std::vector<Eigen::Quaterniond> controls;
+  CubicBSplineSO3<double> spline;
+  if (method == Method::squad) {
+    controls.resize(keys.size());
+    for (std::size_t k = 0; k < keys.size(); ++k) {
+      controls[k] = (k == 0 || k + 1 == keys.size()) ? keys[k]
+                                                     : squad_control_point(keys[k - 1], keys[k], keys[k + 1]);
+    }
+  } else if (method == Method::spline) {
+    CubicBSplineSO3<double>::FitReport report;
+    spline = CubicBSplineSO3<double>::fit_through(times, keys, {}, &report);
+    if (!report.converged) {
+      std::cerr << "rotkit interpolate: warning: the spline misses a keyframe by " << report.max_error_rad
+                << " rad after " << report.iterations << " iterations\n";
+    }
+  }
+
+  AtomicOutput output(args.get("-o"));
+  std::ostream& out = output.stream();
+  const double t0 = times.front(), t1 = times.back();
+  std::size_t seg = 0;
+  double buf[4];
+  for (long long s = 0; s < steps; ++s) {
+    const double t = steps == 1 ? t0 : (s + 1 == steps ? t1 : t0 + (t1 - t0) * static_cast<double>(s) / static_cast<double>(steps - 1));
+    Eigen::Quaterniond q;
+    if (keys.size() == 1) {
+      q = keys[0];
+    } else if (method == Method::spline) {
+      q = spline.value(t);
+    } else {
+      while (seg + 2 < keys.size() && t >= times[seg + 1]) ++seg;
+      const double u = std::min(1.0, std::max(0.0, (t - times[seg]) / (times[seg + 1] - times[seg])));
+      switch (method) {
+        case Method::slerp: q = slerp(keys[seg], keys[seg + 1], u); break;
+        case Method::nlerp: q = nlerp(keys[seg], keys[seg + 1], u); break;
+        default: q = squad(keys[seg], keys[seg + 1], controls[seg], controls[seg + 1], u); break;
+      }
+    }
+    quat_to_buffer(canonical(q), buf, order);
+    out << format_double(t);
+    for (double v : buf) out << ',' << format_double(v);
+    if (with_velocity) {
+      const Eigen::Vector3d w = keys.size() == 1 ? Eigen::Vector3d::Zero() : spline.angular_velocity(t);
+      for (int k = 0; k < 3; ++k) out << ',' << format_double(w[k]);
+    }
+    out << '\n';
+  }
+  output.commit();
+  return 0;
+}
+
+}  // namespace cli
+}  // namespace rotkit

@@ -1,0 +1,12 @@
+// The subcommands of `rotkit`. Each takes the arguments after its name and
+// returns the exit code; errors are thrown and mapped to exit codes in main.
+#pragma once
+
+namespace rotkit {
+namespace cli {
+
+int run_convert(int argc, char** argv);
+int run_interpolate(int argc, char** argv);
+
+}  // namespace cli
+}  // namespace rotkit

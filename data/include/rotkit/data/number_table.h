@@ -1,0 +1,72 @@
+// Streaming reader of text tables of numbers: the common layer under every
+// text format rotkit reads.
+//
+// One record per line; values separated by commas and/or white space; blank
+// lines and lines whose first non-blank character is '#' are skipped. With
+// Options::allow_header, a first data line in which no field is a number is
+// taken as a header. Every problem throws rotkit::ParseError("FILE:LINE: what").
+#pragma once
+
+#include <cstddef>
+#include <fstream>
+#include <istream>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace rotkit {
+namespace data {
+
+/// One line of numbers and where it came from (1-based line number).
+struct NumberRow {
+  std::size_t line = 0;
+  std::vector<double> values;
+};
+
+class NumberTableReader {
+ public:
+  struct Options {
+    /// Take a first non-comment line with a non-number as column names.
+    bool allow_header = true;
+    /// Accept "nan"/"inf" tokens as numbers (they are rejected by default:
+    /// a rotation with a NaN is an error, reported with its line).
+    bool allow_non_finite = false;
+  };
+
+  /// Reads from a stream the caller keeps alive; `source` names it in errors.
+  NumberTableReader(std::istream& in, std::string source, Options options);
+  NumberTableReader(std::istream& in, std::string source) : NumberTableReader(in, std::move(source), Options{}) {}
+  /// Opens a file, or standard input for "-". Throws rotkit::InvalidInput
+  /// when the file cannot be opened.
+  static std::unique_ptr<NumberTableReader> open(const std::string& path, Options options);
+  static std::unique_ptr<NumberTableReader> open(const std::string& path) { return open(path, Options{}); }
+
+  /// Reads the next data row into `row`; false at the end of input.
+  bool next(NumberRow& row);
+
+  /// Column names when a header line was found (empty otherwise).
+  const std::vector<std::string>& header() const { return header_; }
+  const std::string& source() const { return source_; }
+  /// Line number of the last line read.
+  std::size_t line() const { return line_; }
+
+  /// Throws ParseError at `line` of this source.
+  [[noreturn]] void fail(std::size_t line, const std::string& what) const;
+
+ private:
+  std::unique_ptr<std::istream> owned_;
+  std::istream* in_;
+  std::string source_;
+  Options options_;
+  std::vector<std::string> header_;
+  std::size_t line_ = 0;
+  bool seen_data_ = false;
+  std::string buffer_;
+};
+
+/// Splits a line at commas and white space (empty fields between two commas
+/// are kept as empty tokens so that they can be reported).
+std::vector<std::string> split_fields(const std::string& line);
+
+}  // namespace data
+}  // namespace rotkit

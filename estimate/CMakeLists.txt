@@ -1,0 +1,1 @@
+# rotkit::estimate — filled in by its issue.

@@ -1,0 +1,1 @@
+# Examples are compiled in-tree and, by a test, against the installed package.

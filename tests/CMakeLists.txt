@@ -1,0 +1,24 @@
+# GoogleTest suites, one folder per module, run by ctest.
+include(GoogleTest)
+
+# rotkit_add_test(NAME SOURCES... LIBS...): one test binary, its tests
+# discovered by ctest. ROTKIT_SOURCE_DIR and ROTKIT_SHARED_DATA_DIR let tests
+# find committed vectors and ../shared/data (absent in some checkouts: the
+# tests that need it skip with a message).
+function(rotkit_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_compile_definitions(${name} PRIVATE
+      ROTKIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+      ROTKIT_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  rotkit_target_warnings(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+foreach(sub core data average estimate cli bench)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()

@@ -1,0 +1,77 @@
+// Runs the rotkit binary in a test: arguments, standard input, and what came
+// back (exit code, stdout, stderr). ROTKIT_CLI_PATH is set by CMake.
+#pragma once
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+namespace rotkit_test {
+
+struct CliResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+inline std::string read_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+inline void write_file(const std::string& path, const std::string& text) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  out << text;
+}
+
+/// A fresh scratch directory for one test.
+inline std::string scratch_dir(const std::string& name) {
+  std::string dir = std::string(::testing::TempDir()) + "rotkit_cli_" + name + "_" + std::to_string(::getpid());
+  std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "'").c_str());
+  return dir;
+}
+
+/// Runs `rotkit ARGS` (ARGS is passed to the shell as written) with `input`
+/// on standard input.
+inline CliResult run_cli(const std::string& args, const std::string& input = "") {
+  static int counter = 0;
+  const std::string base = std::string(::testing::TempDir()) + "rotkit_cli_run_" + std::to_string(::getpid()) +
+                           "_" + std::to_string(counter++);
+  write_file(base + ".in", input);
+  const std::string cmd = std::string("'") + ROTKIT_CLI_PATH + "' " + args + " < '" + base + ".in' > '" + base +
+                          ".out' 2> '" + base + ".err'";
+  const int status = std::system(cmd.c_str());
+  CliResult r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = read_file(base + ".out");
+  r.err = read_file(base + ".err");
+  std::remove((base + ".in").c_str());
+  std::remove((base + ".out").c_str());
+  std::remove((base + ".err").c_str());
+  return r;
+}
+
+/// Splits CSV output into rows of numbers.
+inline std::vector<std::vector<double>> parse_csv(const std::string& text) {
+  std::vector<std::vector<double>> rows;
+  std::stringstream ss(text);
+  std::string line;
+  while (std::getline(ss, line)) {
+    if (line.empty()) continue;
+    std::vector<double> row;
+    std::stringstream ls(line);
+    std::string cell;
+    while (std::getline(ls, cell, ',')) row.push_back(std::strtod(cell.c_str(), nullptr));
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+}  // namespace rotkit_test
