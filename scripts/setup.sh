@@ -1,0 +1,27 @@
+#!/usr/bin/env bash
+# Installs the Debian packages rotkit needs that are missing (run as root on
+# Debian 12), then configures and builds rotkit in Release with tests.
+# Usage: scripts/setup.sh [BUILD_DIR]   (default: build)
+set -euo pipefail
+here=$(cd "$(dirname "$0")/.." && pwd)
+build_dir=${1:-$here/build}
+
+missing=()
+while read -r pkg; do
+  [[ -z $pkg || $pkg == \#* ]] && continue
+  dpkg-query -W -f='${Status}' "$pkg" 2>/dev/null | grep -q "install ok installed" || missing+=("$pkg")
+done < "$here/scripts/debian-packages.txt"
+if (( ${#missing[@]} )); then
+  echo "setup: installing ${missing[*]}"
+  if [[ $(id -u) -ne 0 ]]; then
+    echo "setup: missing packages and not root; run: sudo apt-get install ${missing[*]}" >&2
+    exit 1
+  fi
+  export DEBIAN_FRONTEND=noninteractive
+  apt-get update -qq
+  apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+fi
+
+jobs=$(nproc 2>/dev/null || echo 2)
+cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DROTKIT_BUILD_TESTS=ON >/dev/null
+cmake --build "$build_dir" -j "$jobs"
