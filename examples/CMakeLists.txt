@@ -1,1 +1,18 @@
-# Examples are compiled in-tree and, by a test, against the installed package.
+# rotkit's examples. Built in-tree (and run by ctest), and also configured
+# stand-alone against an installed rotkit by the install test
+# (tests/install), which is why this file can be a project of its own.
+if(NOT TARGET rotkit::core)
+  cmake_minimum_required(VERSION 3.16)
+  project(rotkit_examples LANGUAGES CXX)
+  set(CMAKE_CXX_STANDARD 17)
+  set(CMAKE_CXX_STANDARD_REQUIRED ON)
+  find_package(rotkit 0.1 REQUIRED)
+  set(ROTKIT_EXAMPLES_STANDALONE ON)
+endif()
+
+add_executable(example_quickstart quickstart.cpp)
+target_link_libraries(example_quickstart PRIVATE rotkit::core)
+
+if(NOT ROTKIT_EXAMPLES_STANDALONE)
+  add_test(NAME example_quickstart COMMAND example_quickstart)
+endif()

@@ -1,0 +1,23 @@
+# Run by ctest: cmake --install, then a consumer project using find_package(rotkit).
+file(REMOVE_RECURSE ${WORK_DIR})
+set(prefix ${WORK_DIR}/prefix)
+
+function(run)
+  execute_process(COMMAND ${ARGN} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "failed (${rc}): ${ARGN}\n${out}\n${err}")
+  endif()
+endfunction()
+
+run(${CMAKE_COMMAND} --install ${ROTKIT_BUILD_DIR} --prefix ${prefix})
+foreach(f include/rotkit/core/so3.h lib/cmake/rotkit/rotkitConfig.cmake lib/cmake/rotkit/rotkitConfigVersion.cmake bin/rotkit)
+  if(NOT EXISTS ${prefix}/${f})
+    message(FATAL_ERROR "install is missing ${f}")
+  endif()
+endforeach()
+run(${CMAKE_COMMAND} -S ${ROTKIT_SOURCE_DIR}/examples -B ${WORK_DIR}/consumer
+    -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${prefix})
+run(${CMAKE_COMMAND} --build ${WORK_DIR}/consumer -j 2)
+run(${WORK_DIR}/consumer/example_quickstart)
+run(${prefix}/bin/rotkit --help)
+message(STATUS "installed rotkit found and used by a consumer project")
