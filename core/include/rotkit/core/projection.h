@@ -1,6 +1,7 @@
 // Closest rotation to a 3x3 matrix, and the rotation test.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -75,10 +76,18 @@ Matrix3<T> closest_rotation_gram_schmidt(const Matrix3<T>& m) {
 /// noise of text with 6+ significant digits passes).
 inline constexpr double kRotationTolerance = 1e-6;
 
+/// The default tolerance for scalar T: kRotationTolerance, widened to 128
+/// units of T's epsilon when that is larger (float: 1.5e-5), so that a
+/// rotation computed in T (rounding ~ 10 eps in ||M^T M - I||_F) passes.
+template <typename T>
+double default_rotation_tolerance() {
+  return std::max(kRotationTolerance, 128.0 * static_cast<double>(epsilon<T>()));
+}
+
 /// True when every entry is finite, ||M^T M - I||_F <= tolerance and
 /// |det(M) - 1| <= tolerance.
 template <typename T>
-bool is_rotation(const Matrix3<T>& m, double tolerance = kRotationTolerance) {
+bool is_rotation(const Matrix3<T>& m, double tolerance = default_rotation_tolerance<T>()) {
   using std::abs;
   using std::isfinite;
   for (int n = 0; n < 9; ++n) {
@@ -93,7 +102,7 @@ bool is_rotation(const Matrix3<T>& m, double tolerance = kRotationTolerance) {
 /// test failed (non-finite, det < 0, not orthonormal), else returns the
 /// nearest rotation (removing the rounding noise). `what` names the input.
 template <typename T>
-Matrix3<T> checked_rotation(const Matrix3<T>& m, double tolerance = kRotationTolerance,
+Matrix3<T> checked_rotation(const Matrix3<T>& m, double tolerance = default_rotation_tolerance<T>(),
                             const std::string& what = "matrix") {
   using std::abs;
   using std::isfinite;

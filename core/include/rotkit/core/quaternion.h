@@ -94,9 +94,20 @@ Quaternion<T> normalize_quaternion(const Quaternion<T>& q, const std::string& wh
       throw InvalidInput(what + " has a non-finite component");
     }
   }
-  const T n = q.coeffs().norm();
-  if (!(scalar_value(n) > 0)) throw InvalidInput(what + " has zero norm");
   Quaternion<T> out = q;
+  T n = out.coeffs().norm();
+  if (!(scalar_value(n) > 0) || !isfinite(scalar_value(n))) {
+    // The sum of squares under- or overflowed (components below ~1e-154 or
+    // above ~1e154 in double): rescale by the largest magnitude first.
+    using std::abs;
+    T largest = T(0);
+    for (int i = 0; i < 4; ++i) {
+      if (scalar_value(abs(out.coeffs()[i])) > scalar_value(largest)) largest = abs(out.coeffs()[i]);
+    }
+    if (!(scalar_value(largest) > 0)) throw InvalidInput(what + " has zero norm");
+    out.coeffs() /= largest;
+    n = out.coeffs().norm();
+  }
   out.coeffs() /= n;
   return out;
 }
