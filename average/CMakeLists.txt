@@ -1,1 +1,9 @@
-# rotkit::average — filled in by its issue.
+# rotkit::average — single rotation averaging: chordal, quaternion-eigen,
+# Karcher, L1 median, NLERP and robust means (IRLS, and Ceres with rotkit's
+# SO(3) manifold), streaming accumulators. Ceres stays a private dependency:
+# no public header includes it.
+rotkit_add_module(average
+  SOURCES src/mean_common.cpp src/closed_form_means.cpp src/geodesic_means.cpp
+          src/robust_mean.cpp src/robust_mean_ceres.cpp
+  PUBLIC_DEPS rotkit::core
+  PRIVATE_DEPS rotkit::core_ceres)

@@ -1,0 +1,188 @@
+// Closed-form means: chordal (SVD of sum w R), quaternion-eigen (Markley et
+// al. 2007), NLERP, and the streaming accumulators behind the first two.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <Eigen/SVD>
+
+#include "mean_internal.h"
+#include "rotkit/average/accumulator.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/convert.h"
+#include "rotkit/core/quaternion.h"
+
+namespace rotkit {
+namespace average {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+void check_accumulated(double weight_sum, bool finite, const char* who) {
+  if (!(weight_sum > 0)) throw InvalidInput(std::string(who) + ": no sample with positive weight was added");
+  if (!finite) throw InvalidInput(std::string(who) + ": the sums are not finite (a NaN/Inf sample or weight was added)");
+}
+
+// The result of a streaming mean from its sufficient statistics. `chordal`
+// is the scatter of the chordal tangent residuals 2 sin(theta_i/2) n_i (see
+// accumulator.h).
+MeanResult streaming_result(const Eigen::Quaterniond& rotation, const Eigen::Matrix3d& chordal_scatter,
+                            double weight_sum, double weight_sq_sum, std::size_t count, double gap) {
+  MeanResult out;
+  out.rotation = canonical(rotation);
+  out.count = count;
+  out.total_weight = weight_sum;
+  out.effective_count = weight_sum * weight_sum / weight_sq_sum;
+  out.scatter_covariance = chordal_scatter;
+  out.rms_residual_rad = std::sqrt(std::max(0.0, chordal_scatter.trace()));
+  out.median_residual_rad = kNaN;
+  out.max_residual_rad = kNaN;
+  out.mean_covariance = out.effective_count > 1 ? Eigen::Matrix3d(chordal_scatter / (out.effective_count - 1.0))
+                                                : Eigen::Matrix3d::Constant(kNaN);
+  out.uniqueness.eigengap = gap;
+  out.uniqueness.enclosing_radius_rad = kNaN;
+  out.uniqueness.within_uniqueness_ball = false;
+  if (!(gap > detail::kMinRelativeEigengap)) {
+    out.uniqueness.unique = false;
+    out.uniqueness.reason =
+        "the two largest eigenvalues of sum w q q^T are equal (relative gap " + format_number(gap) +
+        "): a whole circle of rotations is an equally good mean (e.g. two samples 180 degrees apart, or samples "
+        "spread evenly over a great circle)";
+  }
+  return out;
+}
+
+// Eigen's coefficient order (x, y, z, w) of the product p * q as a matrix on q.
+Eigen::Matrix4d left_product_matrix(const Eigen::Quaterniond& p) {
+  Eigen::Matrix4d l;
+  for (int j = 0; j < 4; ++j) {
+    Eigen::Quaterniond e;
+    e.coeffs() = Eigen::Vector4d::Unit(j);
+    l.col(j) = (p * e).coeffs();
+  }
+  return l;
+}
+
+// Rotation nearest to M (SVD with the determinant fix) and the relative
+// eigengap (s_2 + d s_3) / (2 sum w), which equals (lambda_1 - lambda_2) / sum w
+// of the quaternion matrix K when M = sum w R(q).
+Eigen::Matrix3d project_with_gap(const Eigen::Matrix3d& m, double weight_sum, double* gap) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix3d u = svd.matrixU(), v = svd.matrixV();
+  const double d = (u * v.transpose()).determinant() < 0 ? -1.0 : 1.0;
+  const Eigen::Vector3d s = svd.singularValues();
+  *gap = std::max(0.0, (s[1] + d * s[2]) / (2.0 * weight_sum));
+  return u * Eigen::Vector3d(1, 1, d).asDiagonal() * v.transpose();
+}
+
+// Chordal residual scatter from M: with S = sym(R^T M) / sum w - I,
+// sum w c c^T / sum w = 2 S - trace(S) I, because sym(R^T R_i) =
+// I + (1 - cos theta)(n n^T - I) (Rodrigues).
+Eigen::Matrix3d chordal_scatter_from_matrix_sum(const Eigen::Matrix3d& r, const Eigen::Matrix3d& m, double weight_sum) {
+  const Eigen::Matrix3d rtm = r.transpose() * m / weight_sum;
+  const Eigen::Matrix3d s = 0.5 * (rtm + rtm.transpose()) - Eigen::Matrix3d::Identity();
+  return 2.0 * s - s.trace() * Eigen::Matrix3d::Identity();
+}
+
+}  // namespace
+
+Eigen::Matrix4d QuaternionMoments::matrix() const {
+  Eigen::Matrix4d k;
+  k << k_[0], k_[1], k_[2], k_[3],
+       k_[1], k_[4], k_[5], k_[6],
+       k_[2], k_[5], k_[7], k_[8],
+       k_[3], k_[6], k_[8], k_[9];
+  return k;
+}
+
+Eigen::Matrix3d QuaternionMoments::matrix_sum() const {
+  const double xx = k_[0], xy = k_[1], xz = k_[2], xw = k_[3], yy = k_[4], yz = k_[5], yw = k_[6], zz = k_[7],
+               zw = k_[8], ww = k_[9];
+  Eigen::Matrix3d m;
+  m << ww + xx - yy - zz, 2 * (xy - zw), 2 * (xz + yw),
+       2 * (xy + zw), ww - xx + yy - zz, 2 * (yz - xw),
+       2 * (xz - yw), 2 * (yz + xw), ww - xx - yy + zz;
+  return m;
+}
+
+MeanResult QuaternionEigenAccumulator::result() const {
+  const Eigen::Matrix4d k = moments_.matrix();
+  check_accumulated(moments_.total_weight(), k.allFinite(), "QuaternionEigenAccumulator");
+  double gap = 0;
+  const Eigen::Quaterniond mean = detail::dominant_eigenvector(k, moments_.total_weight(), &gap);
+  // d_i = mean^-1 q_i = L q_i, so sum w d d^T = L K L^T; its vector block
+  // times 4 is the scatter of c_i = 2 vec(d_i) = 2 sin(theta_i/2) n_i.
+  const Eigen::Matrix4d l = left_product_matrix(mean.conjugate());
+  const Eigen::Matrix4d d = l * k * l.transpose() / moments_.total_weight();
+  return streaming_result(mean, 4.0 * d.topLeftCorner<3, 3>(), moments_.total_weight(),
+                          moments_.total_weight_squared(), moments_.count(), gap);
+}
+
+MeanResult ChordalAccumulator::result() const {
+  const Eigen::Matrix3d m = matrix_sum();
+  const double w = total_weight();
+  check_accumulated(w, m.allFinite(), "ChordalAccumulator");
+  double gap = 0;
+  const Eigen::Matrix3d r = project_with_gap(m, w, &gap);
+  const Eigen::Quaterniond q = quat_from_matrix(r);
+  return streaming_result(q, chordal_scatter_from_matrix_sum(r, m, w), w,
+                          moments_.total_weight_squared() + matrix_weight_sq_sum_, count(), gap);
+}
+
+MeanResult chordal_mean(const Samples& samples, const Weights& weights) {
+  const detail::Prepared in = detail::prepare(samples, weights, "chordal_mean");
+  ChordalAccumulator acc;
+  for (std::size_t i = 0; i < in.samples.size(); ++i) acc.add(in.samples[i], in.weights[i]);
+  const MeanResult streamed = acc.result();
+  MeanResult out;
+  detail::fill_statistics(in, streamed.rotation, &out);
+  out.uniqueness = streamed.uniqueness;
+  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}), &out.uniqueness, false);
+  return out;
+}
+
+MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights) {
+  const detail::Prepared in = detail::prepare(samples, weights, "quaternion_eigen_mean");
+  QuaternionEigenAccumulator acc;
+  for (std::size_t i = 0; i < in.samples.size(); ++i) acc.add(in.samples[i], in.weights[i]);
+  const MeanResult streamed = acc.result();
+  MeanResult out;
+  detail::fill_statistics(in, streamed.rotation, &out);
+  out.uniqueness = streamed.uniqueness;
+  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}), &out.uniqueness, false);
+  return out;
+}
+
+MeanResult nlerp_mean(const Samples& samples, const Weights& weights) {
+  const detail::Prepared in = detail::prepare(samples, weights, "nlerp_mean");
+  // Two passes: align to the first positive-weight sample, then to that sum.
+  std::size_t first = 0;
+  while (in.weights[first] == 0) ++first;
+  Eigen::Vector4d reference = in.samples[first].coeffs();
+  Eigen::Vector4d sum = Eigen::Vector4d::Zero();
+  for (int pass = 0; pass < 2; ++pass) {
+    sum.setZero();
+    for (std::size_t i = 0; i < in.samples.size(); ++i) {
+      const Eigen::Vector4d q = in.samples[i].coeffs();
+      sum += (q.dot(reference) < 0 ? -in.weights[i] : in.weights[i]) * q;
+    }
+    reference = sum;
+  }
+  MeanResult out;
+  const double norm = sum.norm();
+  Eigen::Quaterniond mean = Eigen::Quaterniond::Identity();
+  const bool degenerate = !(norm > 1e-12 * in.weight_sum);
+  if (!degenerate) mean.coeffs() = sum / norm;
+  detail::fill_statistics(in, mean, &out);
+  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}), &out.uniqueness, true);
+  if (degenerate) {
+    out.uniqueness.unique = false;
+    out.uniqueness.reason = "the hemisphere-aligned quaternions sum to zero: there is no NLERP mean (identity returned)";
+  }
+  return out;
+}
+
+}  // namespace average
+}  // namespace rotkit

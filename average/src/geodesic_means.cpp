@@ -1,0 +1,172 @@
+// Geodesic means: the L2 (Karcher) mean and the L1 median (Weiszfeld).
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+#include <vector>
+
+#include "mean_internal.h"
+#include "rotkit/average/accumulator.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/quaternion.h"
+
+namespace rotkit {
+namespace average {
+
+namespace {
+
+// The chordal mean of prepared samples: the starting point of the iterations.
+Eigen::Quaterniond chordal_start(const detail::Prepared& in) {
+  QuaternionEigenAccumulator acc;
+  for (std::size_t i = 0; i < in.samples.size(); ++i) acc.add(in.samples[i], in.weights[i]);
+  double gap = 0;
+  return detail::dominant_eigenvector(acc.moments().matrix(), in.weight_sum, &gap);
+}
+
+// Samples on one geodesic through the median whose weighted 1-D median is a
+// whole interval: then every point of that arc minimizes the L1 cost.
+bool l1_median_is_an_arc(const detail::Prepared& in, const Eigen::Quaterniond& median) {
+  const Eigen::Quaterniond m_conj = median.conjugate();
+  std::vector<Eigen::Vector3d> e;
+  std::vector<double> w;
+  Eigen::Vector3d longest = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < in.samples.size(); ++i) {
+    if (in.weights[i] == 0) continue;
+    e.push_back(detail::residual(m_conj, in.samples[i]));
+    w.push_back(in.weights[i]);
+    if (e.back().norm() > longest.norm()) longest = e.back();
+  }
+  const double scale = longest.norm();
+  if (scale == 0) return false;  // every sample at the median
+  const Eigen::Vector3d u = longest / scale;
+  // Collinear to 1e-9 of the spread: the tangent vectors of points of one
+  // geodesic through the median are exactly parallel.
+  std::vector<std::pair<double, double>> t;
+  for (std::size_t k = 0; k < e.size(); ++k) {
+    if (e[k].cross(u).norm() > 1e-9 * scale) return false;
+    t.emplace_back(e[k].dot(u), w[k]);
+  }
+  std::sort(t.begin(), t.end());
+  double cumulative = 0;
+  const double half = 0.5 * in.weight_sum;
+  for (std::size_t k = 0; k + 1 < t.size(); ++k) {
+    cumulative += t[k].second;
+    if (std::abs(cumulative - half) <= 1e-12 * in.weight_sum && t[k + 1].first - t[k].first > 1e-9 * scale) {
+      return true;
+    }
+  }
+  return false;
+}
+
+void check_options(const MeanOptions& options, const char* method) {
+  if (options.max_iterations < 0) throw InvalidInput(std::string(method) + ": max_iterations must be >= 0");
+  if (!(options.tolerance_rad >= 0) || !std::isfinite(options.tolerance_rad)) {
+    throw InvalidInput(std::string(method) + ": tolerance_rad must be finite and >= 0");
+  }
+}
+
+}  // namespace
+
+MeanResult karcher_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  check_options(options, "karcher_mean");
+  const detail::Prepared in = detail::prepare(samples, weights, "karcher_mean");
+  Eigen::Quaterniond mean = chordal_start(in);
+  int iterations = 0;
+  double last_step = 0, gradient = 0;
+  bool converged = false;
+  const std::size_t n = in.samples.size();
+  const double inv_weight = 1.0 / in.weight_sum;
+  for (;;) {
+    // Gauss-Newton step: the weighted mean of the residuals (the negative
+    // Riemannian gradient of sum w theta^2 / (2 sum w) under right perturbation).
+    const Eigen::Quaterniond m_conj = mean.conjugate();
+    Eigen::Vector3d step = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < n; ++i) step += in.weights[i] * detail::residual(m_conj, in.samples[i]);
+    step *= inv_weight;
+    gradient = step.norm();
+    if (gradient <= options.tolerance_rad) {
+      converged = true;
+      break;
+    }
+    if (iterations >= options.max_iterations) break;
+    mean = mean * so3::exp_quat(step);
+    mean.normalize();
+    last_step = gradient;
+    ++iterations;
+  }
+  MeanResult out;
+  detail::fill_statistics(in, mean, &out);
+  out.iterations = iterations;
+  out.final_step_rad = last_step;
+  out.final_gradient_norm = gradient;
+  out.converged = converged;
+  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}), &out.uniqueness, true);
+  return out;
+}
+
+MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  check_options(options, "l1_median");
+  const detail::Prepared in = detail::prepare(samples, weights, "l1_median");
+  Eigen::Quaterniond median = chordal_start(in);
+  int iterations = 0;
+  double last_step = 0, gradient = 0;
+  bool converged = false;
+  const std::size_t n = in.samples.size();
+  for (;;) {
+    const Eigen::Quaterniond m_conj = median.conjugate();
+    Eigen::Vector3d pull = Eigen::Vector3d::Zero();  // sum w e / theta over non-coincident samples
+    double inverse_distance_sum = 0;                 // sum w / theta over the same
+    double coincident_weight = 0;                    // eta: weight of samples at the estimate
+    for (std::size_t i = 0; i < n; ++i) {
+      const double w = in.weights[i];
+      if (w == 0) continue;
+      const Eigen::Vector3d e = detail::residual(m_conj, in.samples[i]);
+      const double r = e.norm();
+      if (r < detail::kCoincidentRad) {
+        coincident_weight += w;
+      } else {
+        pull += (w / r) * e;
+        inverse_distance_sum += w / r;
+      }
+    }
+    const double pull_norm = pull.norm();
+    // Norm of the smallest subgradient of sum w theta / sum w at the estimate.
+    gradient = std::max(0.0, pull_norm - coincident_weight) / in.weight_sum;
+    if (inverse_distance_sum == 0 || pull_norm <= coincident_weight) {
+      converged = true;  // the estimate is a sample and the others cannot pull it away
+      break;
+    }
+    Eigen::Vector3d step = pull / inverse_distance_sum;
+    if (coincident_weight > 0) step *= 1.0 - coincident_weight / pull_norm;  // Vardi and Zhang (2000)
+    const double step_norm = step.norm();
+    if (step_norm <= options.tolerance_rad) {
+      converged = true;
+      break;
+    }
+    if (iterations >= options.max_iterations) break;
+    median = median * so3::exp_quat(step);
+    median.normalize();
+    last_step = step_norm;
+    ++iterations;
+  }
+  MeanResult out;
+  detail::fill_statistics(in, median, &out);
+  out.mean_covariance = detail::sandwich_covariance(
+      in, out.rotation, [](double r) { return 1.0 / r; }, [](double r) { return -1.0 / (r * r * r); }, true);
+  out.iterations = iterations;
+  out.final_step_rad = last_step;
+  out.final_gradient_norm = gradient;
+  out.converged = converged;
+  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}), &out.uniqueness, true);
+  if (l1_median_is_an_arc(in, out.rotation)) {
+    out.uniqueness.unique = false;
+    if (!out.uniqueness.reason.empty()) out.uniqueness.reason += "; ";
+    out.uniqueness.reason +=
+        "the samples lie on one geodesic and half the weight is on each side of an arc: every point of that arc "
+        "is an L1 median (e.g. two samples)";
+  }
+  return out;
+}
+
+}  // namespace average
+}  // namespace rotkit

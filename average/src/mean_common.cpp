@@ -1,0 +1,221 @@
+// Input checks, residual statistics and the uniqueness ball shared by every mean.
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <string>
+#include <utility>
+
+#include <Eigen/Eigenvalues>
+
+#include "mean_internal.h"
+#include "rotkit/core/distance.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/quaternion.h"
+
+namespace rotkit {
+namespace average {
+
+RobustLoss parse_robust_loss(std::string_view name) {
+  if (name == "huber") return RobustLoss::huber;
+  if (name == "cauchy") return RobustLoss::cauchy;
+  if (name == "geman-mcclure") return RobustLoss::geman_mcclure;
+  if (name == "tls") return RobustLoss::truncated_least_squares;
+  throw InvalidInput("unknown robust loss '" + std::string(name) + "' (expected huber, cauchy, geman-mcclure or tls)");
+}
+
+const char* to_string(RobustLoss loss) {
+  switch (loss) {
+    case RobustLoss::huber: return "huber";
+    case RobustLoss::cauchy: return "cauchy";
+    case RobustLoss::geman_mcclure: return "geman-mcclure";
+    case RobustLoss::truncated_least_squares: return "tls";
+  }
+  return "?";
+}
+
+namespace detail {
+
+namespace {
+constexpr double kHalfPi = 1.5707963267948966;
+// Open-ball test with a margin for rounding: two samples exactly pi apart have
+// an enclosing radius of pi/2 up to rounding and must fail it.
+constexpr double kBallMarginRad = 1e-9;
+constexpr int kBadoiuClarksonSteps = 100;
+}  // namespace
+
+Prepared prepare(const Samples& samples, const Weights& weights, const char* method) {
+  const std::string m(method);
+  if (samples.empty()) throw InvalidInput(m + ": no samples");
+  if (!weights.empty() && weights.size() != samples.size()) {
+    throw InvalidInput(m + ": " + std::to_string(weights.size()) + " weights for " + std::to_string(samples.size()) +
+                       " samples");
+  }
+  Prepared out;
+  out.samples.resize(samples.size());
+  out.weights.assign(samples.size(), 1.0);
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const std::string name = m + ": samples[" + std::to_string(i) + "]";
+    out.samples[i] = normalize_quaternion(samples[i], name);
+    if (!weights.empty()) {
+      const double w = weights[i];
+      if (!std::isfinite(w) || w < 0) {
+        throw InvalidInput(m + ": weights[" + std::to_string(i) + "] is " + format_number(w) +
+                           ": weights must be finite and >= 0");
+      }
+      out.weights[i] = w;
+    }
+    out.weight_sum += out.weights[i];
+    out.weight_sq_sum += out.weights[i] * out.weights[i];
+  }
+  if (!(out.weight_sum > 0)) throw InvalidInput(m + ": all weights are zero");
+  if (!std::isfinite(out.weight_sum) || !std::isfinite(out.weight_sq_sum)) {
+    throw InvalidInput(m + ": the weights overflow (their sum of squares is not finite)");
+  }
+  return out;
+}
+
+double enclosing_radius(const Prepared& in, const Eigen::Quaterniond& start, const std::vector<bool>& include) {
+  auto farthest = [&](const Eigen::Quaterniond& c, std::size_t* index) {
+    double best = -1;
+    for (std::size_t i = 0; i < in.samples.size(); ++i) {
+      if (in.weights[i] == 0 || (!include.empty() && !include[i])) continue;
+      const double d = geodesic_distance(c, in.samples[i]);
+      if (d > best) {
+        best = d;
+        *index = i;
+      }
+    }
+    return best;
+  };
+  std::size_t far = 0;
+  double radius = farthest(start, &far);
+  if (radius < 0) return std::numeric_limits<double>::quiet_NaN();  // nothing included
+  Eigen::Quaterniond center = start;
+  // Badoiu-Clarkson: move 1/(k+1) of the way to the farthest point. In the
+  // plane it converges to the minimal enclosing ball; here it is a heuristic
+  // that only ever lowers the measured bound.
+  for (int k = 1; k <= kBadoiuClarksonSteps && radius >= kHalfPi - kBallMarginRad; ++k) {
+    const Eigen::Vector3d toward = so3::log_quat(Eigen::Quaterniond(center.conjugate() * in.samples[far]));
+    center = center * so3::exp_quat(Eigen::Vector3d(toward / (k + 1.0)));
+    radius = std::min(radius, farthest(center, &far));
+  }
+  return radius;
+}
+
+void apply_ball(double radius, UniquenessDiagnosis* u, bool ball_decides_uniqueness) {
+  u->enclosing_radius_rad = radius;
+  u->within_uniqueness_ball = radius < kHalfPi - kBallMarginRad;
+  if (!u->within_uniqueness_ball && ball_decides_uniqueness) {
+    u->unique = false;
+    if (!u->reason.empty()) u->reason += "; ";
+    u->reason += "the samples do not lie in a geodesic ball of radius less than 90 degrees (smallest found: " +
+                 format_number(radius * 180.0 / 3.141592653589793) +
+                 " degrees), so the mean is not guaranteed unique (Hartley et al., IJCV 2013)";
+  }
+}
+
+void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanResult* out) {
+  const std::size_t n = in.samples.size();
+  out->rotation = canonical(mean);
+  out->count = n;
+  out->total_weight = in.weight_sum;
+  out->effective_count = in.effective_count();
+  out->residuals_rad.resize(n);
+  const Eigen::Quaterniond m_conj = out->rotation.conjugate();
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  double sum_sq = 0, max_r = 0;
+  std::vector<std::pair<double, double>> positive;  // (theta, w) for the weighted median
+  positive.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d e = residual(m_conj, in.samples[i]);
+    const double r = e.norm();
+    out->residuals_rad[i] = r;
+    const double w = in.weights[i];
+    if (w == 0) continue;
+    scatter.noalias() += w * e * e.transpose();
+    sum_sq += w * r * r;
+    max_r = std::max(max_r, r);
+    positive.emplace_back(r, w);
+  }
+  out->scatter_covariance = scatter / in.weight_sum;
+  out->rms_residual_rad = std::sqrt(sum_sq / in.weight_sum);
+  out->max_residual_rad = max_r;
+  // Weighted median: the smallest theta whose cumulative weight reaches half;
+  // when it lands exactly on half, the midpoint with the next one.
+  std::sort(positive.begin(), positive.end());
+  const double half = 0.5 * in.weight_sum;
+  double cumulative = 0;
+  out->median_residual_rad = positive.back().first;
+  for (std::size_t k = 0; k < positive.size(); ++k) {
+    cumulative += positive[k].second;
+    if (cumulative >= half) {
+      out->median_residual_rad = positive[k].first;
+      if (cumulative == half && k + 1 < positive.size()) {
+        out->median_residual_rad = 0.5 * (positive[k].first + positive[k + 1].first);
+      }
+      break;
+    }
+  }
+  const double n_eff = in.effective_count();
+  out->mean_covariance = n_eff > 1 ? Eigen::Matrix3d(out->scatter_covariance / (n_eff - 1.0))
+                                   : Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
+}
+
+Eigen::Quaterniond dominant_eigenvector(const Eigen::Matrix4d& k, double weight_sum, double* relative_gap) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> solver(k);
+  const Eigen::Vector4d lambda = solver.eigenvalues();  // ascending
+  *relative_gap = std::max(0.0, (lambda[3] - lambda[2]) / weight_sum);
+  const Eigen::Vector4d v = solver.eigenvectors().col(3);
+  Eigen::Quaterniond q;
+  q.coeffs() = v / v.norm();
+  return canonical(q);
+}
+
+void check_robust_options(const RobustMeanOptions& options, const char* method) {
+  if (!(options.scale_rad > 0) || !std::isfinite(options.scale_rad)) {
+    throw InvalidInput(std::string(method) + ": scale_rad must be finite and > 0, not " +
+                       format_number(options.scale_rad));
+  }
+  if (!(options.outlier_threshold_rad >= 0) || !std::isfinite(options.outlier_threshold_rad)) {
+    throw InvalidInput(std::string(method) + ": outlier_threshold_rad must be finite and >= 0");
+  }
+}
+
+void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const RobustMeanOptions& options,
+                   MeanResult* out) {
+  fill_statistics(in, mean, out);
+  const LossWeight loss{options.loss, options.scale_rad};
+  out->mean_covariance = sandwich_covariance(
+      in, out->rotation, [&](double r) { return loss.omega(r); },
+      [&](double r) { return loss.omega_prime_over_r(r); }, false);
+  const double threshold = options.outlier_threshold_rad > 0 ? options.outlier_threshold_rad
+                           : options.loss == RobustLoss::truncated_least_squares ? options.scale_rad
+                                                                                  : 3.0 * options.scale_rad;
+  const std::size_t n = in.samples.size();
+  out->robust_weights.resize(n);
+  out->outliers.assign(n, false);
+  out->outlier_indices.clear();
+  std::vector<bool> inlier(n, true);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double r = out->residuals_rad[i];
+    out->robust_weights[i] = loss.omega(r);
+    if (r > threshold) {
+      out->outliers[i] = true;
+      out->outlier_indices.push_back(i);
+      inlier[i] = false;
+    }
+  }
+  if (out->outlier_indices.size() == n || std::none_of(inlier.begin(), inlier.end(), [&](bool b) { return b; })) {
+    out->uniqueness.unique = false;
+    out->uniqueness.reason = "every sample is flagged as an outlier: no inlier set supports the estimate";
+    out->uniqueness.enclosing_radius_rad = std::numeric_limits<double>::quiet_NaN();
+    out->uniqueness.within_uniqueness_ball = false;
+    return;
+  }
+  apply_ball(enclosing_radius(in, out->rotation, inlier), &out->uniqueness, true);
+}
+
+}  // namespace detail
+}  // namespace average
+}  // namespace rotkit

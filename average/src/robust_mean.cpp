@@ -1,0 +1,66 @@
+// Robust M-estimate of a rotation by IRLS on the manifold.
+#include <cmath>
+
+#include "mean_internal.h"
+#include "rotkit/core/error.h"
+
+namespace rotkit {
+namespace average {
+
+MeanResult robust_mean(const Samples& samples, const Weights& weights, const RobustMeanOptions& options) {
+  detail::check_robust_options(options, "robust_mean");
+  const detail::Prepared in = detail::prepare(samples, weights, "robust_mean");
+  // The L1 median is the robust start (breakdown point 50%): the non-convex
+  // losses then settle in the basin of the majority.
+  Eigen::Quaterniond mean = l1_median(in.samples, in.weights, options).rotation;
+  const detail::LossWeight loss{options.loss, options.scale_rad};
+  int iterations = 0;
+  double last_step = 0, gradient = 0;
+  bool converged = false;
+  bool no_support = false;
+  const std::size_t n = in.samples.size();
+  for (;;) {
+    // Weighted Karcher step with omega_i = rho'(theta_i) / theta_i frozen at
+    // the current estimate; sum w omega e is minus the gradient of sum w rho.
+    const Eigen::Quaterniond m_conj = mean.conjugate();
+    Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
+    double omega_sum = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (in.weights[i] == 0) continue;
+      const Eigen::Vector3d e = detail::residual(m_conj, in.samples[i]);
+      const double wo = in.weights[i] * loss.omega(e.norm());
+      weighted += wo * e;
+      omega_sum += wo;
+    }
+    gradient = weighted.norm() / in.weight_sum;
+    if (omega_sum == 0) {
+      no_support = true;  // tls: every sample beyond the scale
+      break;
+    }
+    const Eigen::Vector3d step = weighted / omega_sum;
+    const double step_norm = step.norm();
+    if (step_norm <= options.tolerance_rad) {
+      converged = true;
+      break;
+    }
+    if (iterations >= options.max_iterations) break;
+    mean = mean * so3::exp_quat(step);
+    mean.normalize();
+    last_step = step_norm;
+    ++iterations;
+  }
+  MeanResult out;
+  detail::finish_robust(in, mean, options, &out);
+  out.iterations = iterations;
+  out.final_step_rad = last_step;
+  out.final_gradient_norm = gradient;
+  out.converged = converged;
+  if (no_support) {
+    out.uniqueness.unique = false;
+    out.uniqueness.reason = "no sample lies within the tls scale of the estimate: the cost is flat there";
+  }
+  return out;
+}
+
+}  // namespace average
+}  // namespace rotkit

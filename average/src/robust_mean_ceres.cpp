@@ -1,0 +1,125 @@
+// The robust mean as a Ceres problem: one residual log(R^T R_i) per sample
+// under the robust loss, the rotation on rotkit::SO3Manifold.
+#include <cmath>
+#include <memory>
+#include <vector>
+
+#include <ceres/ceres.h>
+
+#include "mean_internal.h"
+#include "rotkit/core/ceres_manifold.h"
+#include "rotkit/core/error.h"
+
+namespace rotkit {
+namespace average {
+
+namespace {
+
+// e_i = log(R^-1 R_i) with R the parameter block (x, y, z, w).
+struct GeodesicResidual {
+  explicit GeodesicResidual(const Eigen::Quaterniond& sample) : sample_(sample) {}
+  template <typename T>
+  bool operator()(const T* rotation_xyzw, T* residual_out) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> mean(rotation_xyzw);
+    const Eigen::Quaternion<T> d = mean.conjugate() * sample_.template cast<T>();
+    Eigen::Map<Eigen::Matrix<T, 3, 1>> residual(residual_out);
+    residual = so3::log_quat(d);
+    return true;
+  }
+  Eigen::Quaterniond sample_;
+};
+
+// Ceres losses act on s = |e|^2 and Ceres minimizes (1/2) sum rho(s), so
+// rho_ceres(s) = 2 rho(sqrt(s)) with rho of mean.h:
+//   Geman-McClure: s c^2 / (c^2 + s);   tls: min(s, c^2).
+class GemanMcClureLoss final : public ceres::LossFunction {
+ public:
+  explicit GemanMcClureLoss(double c) : c2_(c * c) {}
+  void Evaluate(double s, double rho[3]) const override {
+    const double d = c2_ + s;
+    rho[0] = s * c2_ / d;
+    rho[1] = c2_ * c2_ / (d * d);
+    rho[2] = -2.0 * c2_ * c2_ / (d * d * d);
+  }
+
+ private:
+  double c2_;
+};
+
+class TruncatedLeastSquaresLoss final : public ceres::LossFunction {
+ public:
+  explicit TruncatedLeastSquaresLoss(double c) : c2_(c * c) {}
+  void Evaluate(double s, double rho[3]) const override {
+    rho[0] = s <= c2_ ? s : c2_;
+    rho[1] = s <= c2_ ? 1.0 : 0.0;
+    rho[2] = 0.0;
+  }
+
+ private:
+  double c2_;
+};
+
+std::unique_ptr<ceres::LossFunction> make_loss(RobustLoss loss, double c) {
+  switch (loss) {
+    case RobustLoss::huber: return std::make_unique<ceres::HuberLoss>(c);
+    case RobustLoss::cauchy: return std::make_unique<ceres::CauchyLoss>(c);
+    case RobustLoss::geman_mcclure: return std::make_unique<GemanMcClureLoss>(c);
+    case RobustLoss::truncated_least_squares: return std::make_unique<TruncatedLeastSquaresLoss>(c);
+  }
+  throw InvalidInput("robust_mean_ceres: unknown loss");
+}
+
+}  // namespace
+
+MeanResult robust_mean_ceres(const Samples& samples, const Weights& weights, const RobustMeanOptions& options) {
+  detail::check_robust_options(options, "robust_mean_ceres");
+  const detail::Prepared in = detail::prepare(samples, weights, "robust_mean_ceres");
+  const Eigen::Quaterniond start = l1_median(in.samples, in.weights, options).rotation;
+  double rotation[4] = {start.x(), start.y(), start.z(), start.w()};
+
+  const std::unique_ptr<ceres::LossFunction> loss = make_loss(options.loss, options.scale_rad);
+  ceres::Problem::Options problem_options;
+  problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  SO3Manifold manifold;
+  for (std::size_t i = 0; i < in.samples.size(); ++i) {
+    if (in.weights[i] == 0) continue;
+    auto* cost = new ceres::AutoDiffCostFunction<GeodesicResidual, 3, 4>(new GeodesicResidual(in.samples[i]));
+    // ScaledLoss: w_i rho, the weighted term of the cost (the problem owns it).
+    problem.AddResidualBlock(cost, new ceres::ScaledLoss(loss.get(), in.weights[i], ceres::DO_NOT_TAKE_OWNERSHIP),
+                             rotation);
+  }
+  problem.SetManifold(rotation, &manifold);
+
+  ceres::Solver::Options solver_options;
+  solver_options.linear_solver_type = ceres::DENSE_QR;
+  solver_options.max_num_iterations = options.max_iterations;
+  solver_options.function_tolerance = 1e-20;
+  solver_options.gradient_tolerance = 1e-20;
+  solver_options.parameter_tolerance = options.tolerance_rad;
+  solver_options.logging_type = ceres::SILENT;
+  solver_options.minimizer_progress_to_stdout = false;
+  solver_options.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options, &problem, &summary);
+
+  Eigen::Quaterniond mean(rotation[3], rotation[0], rotation[1], rotation[2]);
+  mean.normalize();
+  MeanResult out;
+  detail::finish_robust(in, mean, options, &out);
+  const detail::LossWeight weight{options.loss, options.scale_rad};
+  Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+  const Eigen::Quaterniond m_conj = out.rotation.conjugate();
+  for (std::size_t i = 0; i < in.samples.size(); ++i) {
+    const Eigen::Vector3d e = detail::residual(m_conj, in.samples[i]);
+    gradient += in.weights[i] * weight.omega(e.norm()) * e;
+  }
+  out.final_gradient_norm = gradient.norm() / in.weight_sum;
+  out.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
+  out.final_step_rad = summary.iterations.empty() ? 0.0 : summary.iterations.back().step_norm;
+  out.converged = summary.termination_type == ceres::CONVERGENCE;
+  return out;
+}
+
+}  // namespace average
+}  // namespace rotkit
