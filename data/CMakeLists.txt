@@ -1,5 +1,24 @@
-# rotkit::data — file formats (readers stream row by row) and synthetic data
-# with ground truth. Uses rotkit::core only.
+# rotkit::data — file formats (readers stream row by row), synthetic data
+# with ground truth, the BROAD sample. Uses rotkit::core; zlib (optional) for
+# reading .gz files directly.
 rotkit_add_module(data
-  SOURCES src/number_table.cpp src/rotation_reader.cpp
+  SOURCES
+    src/text_source.cpp
+    src/number_table.cpp
+    src/rotation_reader.cpp
+    src/rotation_writer.cpp
+    src/pose_graph.cpp
+    src/point_cloud.cpp
+    src/broad.cpp
+    src/synthetic.cpp
   PUBLIC_DEPS rotkit::core)
+
+find_package(ZLIB)
+if(ZLIB_FOUND)
+  target_link_libraries(rotkit_data PRIVATE ZLIB::ZLIB)
+  target_compile_definitions(rotkit_data PRIVATE ROTKIT_DATA_HAVE_ZLIB=1)
+  set(ROTKIT_HAVE_ZLIB ON CACHE INTERNAL "rotkit::data reads .gz files")
+else()
+  message(STATUS "rotkit::data: zlib not found, .gz files must be decompressed before reading")
+  set(ROTKIT_HAVE_ZLIB OFF CACHE INTERNAL "rotkit::data reads .gz files")
+endif()

@@ -1,75 +1,660 @@
 #include "rotkit/data/rotation_reader.h"
 
+#include <algorithm>
 #include <cmath>
 
+#include <Eigen/Cholesky>
+
+#include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
+#include "rotkit/core/euler.h"
+#include "rotkit/core/projection.h"
+#include "rotkit/data/broad.h"
 #include "rotkit/data/number_table.h"
+#include "rotkit/data/pose_graph.h"
+#include "rotkit/data/text_source.h"
 
 namespace rotkit {
 namespace data {
 
+namespace {
+struct FormatName {
+  RotationFormat format;
+  const char* name;
+};
+constexpr FormatName kFormats[] = {
+    {RotationFormat::csv, "csv"},       {RotationFormat::tum, "tum"}, {RotationFormat::euroc, "euroc"},
+    {RotationFormat::kitti, "kitti"},   {RotationFormat::colmap, "colmap"}, {RotationFormat::g2o, "g2o"},
+    {RotationFormat::toro, "toro"},     {RotationFormat::egs, "egs"}, {RotationFormat::broad, "broad"},
+};
+}  // namespace
+
 RotationFormat parse_rotation_format(std::string_view name) {
-  if (name == "csv") return RotationFormat::csv;
-  throw InvalidInput("unknown format '" + std::string(name) + "' (expected csv)");
+  for (const auto& f : kFormats) {
+    if (name == f.name) return f.format;
+  }
+  throw InvalidInput("unknown format '" + std::string(name) + "' (expected " + rotation_format_names() + ")");
 }
 
 const char* to_string(RotationFormat format) {
-  switch (format) {
-    case RotationFormat::csv: return "csv";
+  for (const auto& f : kFormats) {
+    if (f.format == format) return f.name;
   }
   return "?";
 }
 
+const char* rotation_format_names() { return "csv|tum|euroc|kitti|colmap|g2o|toro|egs|broad"; }
+
+std::vector<RotationFormat> all_rotation_formats() {
+  std::vector<RotationFormat> out;
+  for (const auto& f : kFormats) out.push_back(f.format);
+  return out;
+}
+
+bool has_rotation_writer(RotationFormat format) { return format != RotationFormat::broad; }
+
+GraphElements parse_graph_elements(std::string_view name) {
+  if (name == "auto") return GraphElements::automatic;
+  if (name == "vertices") return GraphElements::vertices;
+  if (name == "edges") return GraphElements::edges;
+  throw InvalidInput("unknown graph part '" + std::string(name) + "' (expected auto, vertices or edges)");
+}
+
 namespace {
 
-// rotkit's own CSV: one rotation per row in the chosen representation,
-// optionally followed by a weight column.
-class CsvRotationReader final : public RotationReader {
- public:
-  CsvRotationReader(const std::string& path, const RotationReaderOptions& options)
-      : table_(NumberTableReader::open(path)), options_(options) {}
+// Formats with a fixed text precision (4 to 9 significant digits in the real
+// files: TUM RGB-D has 4 decimals) are accepted up to this distance from a
+// unit quaternion / rotation matrix, or the caller's looser tolerance.
+constexpr double kFileRotationTolerance = 1e-3;
 
-  bool next(RotationSample& sample) override {
-    if (!table_->next(row_)) return false;
-    const int need = options_.representation.size() + (options_.weights ? 1 : 0);
-    if (static_cast<int>(row_.values.size()) != need) {
-      table_->fail(row_.line, options_.representation.name() + (options_.weights ? " and a weight" : "") +
-                                  " need " + std::to_string(need) + " numbers, found " +
-                                  std::to_string(row_.values.size()));
-    }
-    sample.line = row_.line;
+double file_tolerance(const RotationReaderOptions& o) { return std::max(o.values.tolerance, kFileRotationTolerance); }
+
+std::string count_message(const std::string& what, std::size_t need, std::size_t found, bool unterminated,
+                          bool at_least = false) {
+  std::string m = unterminated ? "truncated last line: " : "";
+  return m + what + " needs " + (at_least ? "at least " : "") + std::to_string(need) + " numbers, found " +
+         std::to_string(found);
+}
+
+// ---- number-table formats: csv, tum, euroc, kitti ----------------------------
+
+class TableRotationReader : public RotationReader {
+ public:
+  TableRotationReader(const std::string& path, const RotationReaderOptions& options)
+      : table_(open_table(path, options)), options_(options) {}
+  const std::string& source() const override { return table_->source(); }
+  std::size_t line() const override { return table_->line(); }
+  std::size_t skipped_rows() const override { return table_->skipped(); }
+  const std::vector<std::string>& skipped_messages() const override { return table_->skipped_messages(); }
+
+ protected:
+  static std::unique_ptr<NumberTableReader> open_table(const std::string& path, const RotationReaderOptions& o) {
+    NumberTableReader::Options t;
+    t.lenient = o.lenient;
+    return NumberTableReader::open(path, t);
+  }
+  // Runs `make` (which may throw InvalidInput) and turns its error into a
+  // FILE:LINE message, or a skipped row when lenient. False when skipped.
+  template <typename F>
+  bool checked(F&& make) {
     try {
-      sample.rotation = rotation_from_values(row_.values.data(), options_.representation, options_.values);
+      make();
+      return true;
     } catch (const ParseError&) {
       throw;
     } catch (const InvalidInput& e) {
-      table_->fail(row_.line, e.what());
+      table_->reject(row_.line, e.what());
+      return false;
     }
-    sample.weight = 1.0;
-    if (options_.weights) {
-      const double w = row_.values[need - 1];
-      if (!std::isfinite(w) || w < 0) table_->fail(row_.line, "weight must be finite and >= 0");
-      sample.weight = w;
-    }
-    return true;
   }
-  const std::string& source() const override { return table_->source(); }
-  std::size_t line() const override { return table_->line(); }
-
- private:
   std::unique_ptr<NumberTableReader> table_;
   RotationReaderOptions options_;
   NumberRow row_;
+};
+
+// rotkit's own CSV: [time,] rotation in the chosen representation [, weight].
+class CsvRotationReader final : public TableRotationReader {
+ public:
+  using TableRotationReader::TableRotationReader;
+  bool next(RotationSample& sample) override {
+    const int rot = options_.representation.size();
+    const int need = rot + (options_.weights ? 1 : 0) + (options_.times ? 1 : 0);
+    while (table_->next(row_)) {
+      if (static_cast<int>(row_.values.size()) != need) {
+        std::string what = options_.representation.name();
+        if (options_.times) what = "time and " + what;
+        if (options_.weights) what += " and a weight";
+        table_->reject(row_.line, (row_.unterminated ? "truncated last line: " : "") + what +
+                                      (options_.times || options_.weights ? " need " : " needs ") +
+                                      std::to_string(need) + " numbers, found " + std::to_string(row_.values.size()));
+        continue;
+      }
+      const double* v = row_.values.data() + (options_.times ? 1 : 0);
+      sample = RotationSample{};
+      sample.line = row_.line;
+      if (!checked([&] { sample.rotation = rotation_from_values(v, options_.representation, options_.values); }))
+        continue;
+      if (options_.times) sample.time = row_.values[0];
+      if (options_.weights) {
+        const double w = row_.values[need - 1];
+        if (!(w >= 0)) {
+          table_->reject(row_.line, "weight must be finite and >= 0, found " + format_number(w));
+          continue;
+        }
+        sample.weight = w;
+      }
+      return true;
+    }
+    return false;
+  }
+};
+
+// TUM RGB-D trajectories: `timestamp tx ty tz qx qy qz qw`, camera -> world.
+class TumRotationReader final : public TableRotationReader {
+ public:
+  using TableRotationReader::TableRotationReader;
+  bool next(RotationSample& sample) override {
+    while (table_->next(row_)) {
+      const auto& v = row_.values;
+      if (v.size() != 8) {
+        table_->reject(row_.line, count_message("a TUM pose (t tx ty tz qx qy qz qw)", 8, v.size(), row_.unterminated));
+        continue;
+      }
+      sample = RotationSample{};
+      sample.line = row_.line;
+      if (!checked([&] {
+            sample.rotation = canonical(checked_unit_quaternion(Eigen::Quaterniond(v[7], v[4], v[5], v[6]),
+                                                                file_tolerance(options_), "quaternion"));
+          }))
+        continue;
+      sample.time = v[0];
+      sample.has_translation = true;
+      sample.translation = Eigen::Vector3d(v[1], v[2], v[3]);
+      return true;
+    }
+    return false;
+  }
+};
+
+// EuRoC ground truth: `timestamp_ns, p_RS_R (3), q_RS (w x y z), ...` with
+// further columns (velocity, biases) ignored. q_RS maps sensor (body) S to
+// the reference (world) R.
+class EurocRotationReader final : public TableRotationReader {
+ public:
+  using TableRotationReader::TableRotationReader;
+  bool next(RotationSample& sample) override {
+    while (table_->next(row_)) {
+      const auto& v = row_.values;
+      if (v.size() < 8) {
+        table_->reject(row_.line, count_message("a EuRoC pose (timestamp_ns, p xyz, q wxyz)", 8, v.size(),
+                                                row_.unterminated, true));
+        continue;
+      }
+      sample = RotationSample{};
+      sample.line = row_.line;
+      if (!checked([&] {
+            sample.rotation = canonical(checked_unit_quaternion(Eigen::Quaterniond(v[4], v[5], v[6], v[7]),
+                                                                file_tolerance(options_), "quaternion"));
+          }))
+        continue;
+      // The exact integer nanoseconds from the text (a double keeps ~16 digits).
+      const std::string& text = table_->current_line_text();
+      const std::size_t b = text.find_first_not_of(" \t");
+      const std::size_t e = text.find_first_of(", \t", b);
+      long long ns = 0;
+      if (parse_integer(text.substr(b, e == std::string::npos ? std::string::npos : e - b), &ns)) {
+        sample.time_ns = ns;
+        sample.time = static_cast<double>(ns / 1000000000) + static_cast<double>(ns % 1000000000) * 1e-9;
+      } else {
+        sample.time = v[0] * 1e-9;
+      }
+      sample.has_translation = true;
+      sample.translation = Eigen::Vector3d(v[1], v[2], v[3]);
+      return true;
+    }
+    return false;
+  }
+};
+
+// KITTI odometry poses: 12 numbers, the 3x4 matrix [R | t] row-major, the
+// pose of camera i in the frame of camera 0 (camera -> world).
+class KittiRotationReader final : public TableRotationReader {
+ public:
+  using TableRotationReader::TableRotationReader;
+  bool next(RotationSample& sample) override {
+    while (table_->next(row_)) {
+      const auto& v = row_.values;
+      if (v.size() != 12) {
+        table_->reject(row_.line, count_message("a KITTI pose (3x4 row-major)", 12, v.size(), row_.unterminated));
+        continue;
+      }
+      sample = RotationSample{};
+      sample.line = row_.line;
+      Eigen::Matrix3d r;
+      r << v[0], v[1], v[2], v[4], v[5], v[6], v[8], v[9], v[10];
+      if (!checked([&] { sample.rotation = quat_from_matrix(checked_rotation(r, file_tolerance(options_), "rotation")); }))
+        continue;
+      sample.id = static_cast<long long>(count_++);
+      sample.has_translation = true;
+      sample.translation = Eigen::Vector3d(v[3], v[7], v[11]);
+      return true;
+    }
+    return false;
+  }
+
+ private:
+  std::size_t count_ = 0;
+};
+
+// ---- token formats: colmap, g2o, toro, egs ------------------------------------
+
+class TokenRotationReader : public RotationReader {
+ public:
+  TokenRotationReader(const std::string& path, const RotationReaderOptions& options)
+      : lines_(TextLineReader::open(path)), options_(options), bad_(options.lenient, lines_->source()) {}
+  const std::string& source() const override { return lines_->source(); }
+  std::size_t line() const override { return lines_->line(); }
+  std::size_t skipped_rows() const override { return bad_.skipped(); }
+  const std::vector<std::string>& skipped_messages() const override { return bad_.messages(); }
+
+ protected:
+  // Next line that is neither blank nor a '#' comment, split at white space.
+  bool next_record() {
+    while (lines_->next_line(text_)) {
+      const std::size_t first = text_.find_first_not_of(" \t");
+      if (first == std::string::npos || text_[first] == '#') continue;
+      tokens_ = split_whitespace(text_);
+      return true;
+    }
+    return false;
+  }
+  // tokens_[first, first + n) as finite numbers; false (row rejected) otherwise.
+  bool numbers(std::size_t first, std::size_t n, double* out) {
+    for (std::size_t k = 0; k < n; ++k) {
+      const std::string& t = tokens_[first + k];
+      if (!parse_number(t, &out[k])) {
+        bad_.reject(lines_->line(), "field " + std::to_string(first + k + 1) + " '" + t + "' is not a number");
+        return false;
+      }
+      if (!std::isfinite(out[k])) {
+        bad_.reject(lines_->line(), "field " + std::to_string(first + k + 1) + " is " + t + ", a finite number is required");
+        return false;
+      }
+    }
+    return true;
+  }
+  bool integer(std::size_t k, long long* out, const char* what) {
+    if (!parse_integer(tokens_[k], out) || *out < 0) {
+      bad_.reject(lines_->line(), std::string(what) + " '" + tokens_[k] + "' is not a non-negative integer");
+      return false;
+    }
+    return true;
+  }
+  bool field_count(std::size_t need, const std::string& what, bool at_least = false) {
+    if (tokens_.size() == need || (at_least && tokens_.size() > need)) return true;
+    std::string m = lines_->unterminated() ? "truncated last line: " : "";
+    bad_.reject(lines_->line(), m + what + " has " + (at_least ? "at least " : "") + std::to_string(need) +
+                                    " fields, found " + std::to_string(tokens_.size()));
+    return false;
+  }
+  template <typename F>
+  bool checked(F&& make) {
+    try {
+      make();
+      return true;
+    } catch (const ParseError&) {
+      throw;
+    } catch (const InvalidInput& e) {
+      bad_.reject(lines_->line(), e.what());
+      return false;
+    }
+  }
+
+  std::unique_ptr<TextLineReader> lines_;
+  RotationReaderOptions options_;
+  BadRowPolicy bad_;
+  std::string text_;
+  std::vector<std::string> tokens_;
+};
+
+// COLMAP images.txt: per image two lines,
+//   IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME
+//   POINTS2D[] as (X Y POINT3D_ID) triples, possibly an empty line
+// with (q, t) mapping world to camera, x_cam = R(q) x_world + t. rotkit's
+// sample is the camera's orientation camera -> world, q_wc = conj(q), and
+// its centre c = -R(q)^T t.
+class ColmapRotationReader final : public TokenRotationReader {
+ public:
+  using TokenRotationReader::TokenRotationReader;
+  bool next(RotationSample& sample) override {
+    while (true) {
+      // The image line: blank and comment lines before it are passed over.
+      if (!next_record()) return false;
+      const std::size_t image_line = lines_->line();
+      const bool image_ok = parse_image(sample);
+      // The POINTS2D line always follows, even when empty. A file that ends
+      // right after an image line has an empty last POINTS2D line.
+      std::string points;
+      if (lines_->next_line(points)) {
+        const auto t = split_whitespace(points);
+        bool ok = t.size() % 3 == 0;
+        double d;
+        for (std::size_t k = 0; ok && k < t.size(); ++k) ok = parse_number(t[k], &d);
+        if (!ok) {
+          bad_.reject(lines_->line(), "the POINTS2D line of image line " + std::to_string(image_line) +
+                                          " needs (X Y POINT3D_ID) triples of numbers, found " +
+                                          std::to_string(t.size()) + " fields");
+          continue;
+        }
+      }
+      if (image_ok) return true;
+    }
+  }
+
+ private:
+  bool parse_image(RotationSample& sample) {
+    if (!field_count(10, "a COLMAP image line (IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME)", true)) return false;
+    long long id = 0, camera = 0;
+    double v[7];
+    if (!integer(0, &id, "IMAGE_ID") || !numbers(1, 7, v) || !integer(8, &camera, "CAMERA_ID")) return false;
+    Eigen::Quaterniond q_cw;
+    if (!checked([&] {
+          q_cw = checked_unit_quaternion(Eigen::Quaterniond(v[0], v[1], v[2], v[3]), file_tolerance(options_),
+                                         "quaternion");
+        }))
+      return false;
+    sample = RotationSample{};
+    sample.line = lines_->line();
+    sample.rotation = canonical(q_cw.conjugate());
+    sample.has_translation = true;
+    sample.translation = -(q_cw.conjugate() * Eigen::Vector3d(v[4], v[5], v[6]));
+    sample.id = id;
+    sample.camera_id = camera;
+    // NAME is the rest of the line (it may contain spaces).
+    std::size_t pos = 0;
+    for (int k = 0; k < 9; ++k) {
+      pos = text_.find_first_not_of(" \t", pos);
+      pos = text_.find_first_of(" \t", pos);
+    }
+    pos = text_.find_first_not_of(" \t", pos);
+    std::size_t end = text_.find_last_not_of(" \t");
+    sample.name = text_.substr(pos, end + 1 - pos);
+    return true;
+  }
+};
+
+// Shared by the graph formats: which part to deliver, decided by the first
+// record in `automatic` mode.
+class GraphRotationReader : public TokenRotationReader {
+ public:
+  GraphRotationReader(const std::string& path, const RotationReaderOptions& options)
+      : TokenRotationReader(path, options), want_(options.graph) {}
+
+ protected:
+  // true when a record of this kind is delivered.
+  bool wanted(bool is_edge) {
+    if (want_ == GraphElements::automatic) want_ = is_edge ? GraphElements::edges : GraphElements::vertices;
+    return is_edge ? want_ == GraphElements::edges : want_ == GraphElements::vertices;
+  }
+  // Edge information given in the file's error convention (translation,
+  // rotation) with `rotation_scale` = d(file's rotation error)/d(e): stored
+  // in rotkit's convention, and the weight 3 / trace(Sigma_rot).
+  bool set_information(RotationSample& s, const double* upper21, double rotation_scale) {
+    Eigen::Matrix<double, 6, 6> info;
+    int k = 0;
+    for (int r = 0; r < 6; ++r)
+      for (int c = r; c < 6; ++c) info(r, c) = info(c, r) = upper21[k++];
+    for (int r = 0; r < 6; ++r)
+      for (int c = 0; c < 6; ++c) info(r, c) *= (r >= 3 ? rotation_scale : 1.0) * (c >= 3 ? rotation_scale : 1.0);
+    double weight = 0;
+    if (!rotation_weight_from_information(info, &weight)) {
+      bad_.reject(lines_->line(), "information matrix: its rotation part is not positive definite");
+      return false;
+    }
+    s.has_information = true;
+    s.information = info;
+    s.weight = weight;
+    return true;
+  }
+  GraphElements want_;
+};
+
+// g2o 3D: VERTEX_SE3:QUAT id x y z qx qy qz qw
+//         EDGE_SE3:QUAT i j x y z qx qy qz qw I(21, upper triangle row-major)
+// Vertex pose T_i maps body to world; the edge measures T_ij = T_i^-1 T_j,
+// so R_ij = R_i^T R_j = between(R_i, R_j). The information is for g2o's error
+// (t, q.vec) whose rotation part is half the rotation vector.
+class G2oRotationReader final : public GraphRotationReader {
+ public:
+  using GraphRotationReader::GraphRotationReader;
+  bool next(RotationSample& sample) override {
+    while (next_record()) {
+      const std::string& tag = tokens_[0];
+      if (tag == "VERTEX_SE3:QUAT") {
+        if (!field_count(9, "VERTEX_SE3:QUAT (id x y z qx qy qz qw)")) continue;
+        long long id;
+        double v[7];
+        if (!integer(1, &id, "vertex id") || !numbers(2, 7, v)) continue;
+        RotationSample s;
+        if (!pose(v, s)) continue;
+        s.id = id;
+        if (!wanted(false)) continue;
+        sample = s;
+        return true;
+      }
+      if (tag == "EDGE_SE3:QUAT") {
+        if (!field_count(31, "EDGE_SE3:QUAT (i j x y z qx qy qz qw and 21 information entries)")) continue;
+        long long i, j;
+        double v[28];
+        if (!integer(1, &i, "vertex id") || !integer(2, &j, "vertex id") || !numbers(3, 28, v)) continue;
+        RotationSample s;
+        if (!pose(v, s)) continue;
+        // d(q.vec)/d(e) = 1/2 for q = exp(e) near the identity.
+        if (!set_information(s, v + 7, 0.5)) continue;
+        s.from_id = i;
+        s.to_id = j;
+        if (!wanted(true)) continue;
+        sample = s;
+        return true;
+      }
+      if (tag == "FIX") continue;  // gauge fixing, no rotation
+      if (tag == "VERTEX_SE2" || tag == "EDGE_SE2") {
+        bad_.reject(lines_->line(), "2D record " + tag + ": rotkit reads 3D pose graphs (VERTEX_SE3:QUAT, EDGE_SE3:QUAT)");
+        continue;
+      }
+      bad_.reject(lines_->line(), "unknown record type '" + tag + "' (expected VERTEX_SE3:QUAT, EDGE_SE3:QUAT or FIX)");
+    }
+    return false;
+  }
+
+ private:
+  bool pose(const double* v, RotationSample& s) {
+    s.line = lines_->line();
+    if (!checked([&] {
+          s.rotation = canonical(
+              checked_unit_quaternion(Eigen::Quaterniond(v[6], v[3], v[4], v[5]), file_tolerance(options_), "quaternion"));
+        }))
+      return false;
+    s.has_translation = true;
+    s.translation = Eigen::Vector3d(v[0], v[1], v[2]);
+    return true;
+  }
+};
+
+// TORO 3D: VERTEX3 id x y z roll pitch yaw
+//          EDGE3 i j x y z roll pitch yaw I(21, upper triangle row-major)
+// R = Rz(yaw) Ry(pitch) Rx(roll) (rotkit's euler "xyz", extrinsic), the same
+// frames as g2o. The roll-pitch-yaw error of a small rotation is its rotation
+// vector to first order, so the information is taken as is.
+class ToroRotationReader final : public GraphRotationReader {
+ public:
+  using GraphRotationReader::GraphRotationReader;
+  bool next(RotationSample& sample) override {
+    while (next_record()) {
+      const std::string& tag = tokens_[0];
+      if (tag == "VERTEX3") {
+        if (!field_count(8, "VERTEX3 (id x y z roll pitch yaw)")) continue;
+        long long id;
+        double v[6];
+        if (!integer(1, &id, "vertex id") || !numbers(2, 6, v)) continue;
+        RotationSample s = pose(v);
+        s.id = id;
+        if (!wanted(false)) continue;
+        sample = s;
+        return true;
+      }
+      if (tag == "EDGE3") {
+        if (!field_count(30, "EDGE3 (i j x y z roll pitch yaw and 21 information entries)")) continue;
+        long long i, j;
+        double v[27];
+        if (!integer(1, &i, "vertex id") || !integer(2, &j, "vertex id") || !numbers(3, 27, v)) continue;
+        RotationSample s = pose(v);
+        if (!set_information(s, v + 6, 1.0)) continue;
+        s.from_id = i;
+        s.to_id = j;
+        if (!wanted(true)) continue;
+        sample = s;
+        return true;
+      }
+      if (tag == "VERTEX2" || tag == "EDGE2" || tag == "VERTEX" || tag == "EDGE") {
+        bad_.reject(lines_->line(), "2D record " + tag + ": rotkit reads 3D TORO graphs (VERTEX3, EDGE3)");
+        continue;
+      }
+      bad_.reject(lines_->line(), "unknown record type '" + tag + "' (expected VERTEX3 or EDGE3)");
+    }
+    return false;
+  }
+
+ private:
+  RotationSample pose(const double* v) {
+    RotationSample s;
+    s.line = lines_->line();
+    static const EulerSequence kRollPitchYaw = EulerSequence::parse("xyz");
+    s.rotation = canonical(quat_from_euler(Eigen::Vector3d(v[3], v[4], v[5]), kRollPitchYaw, AngleUnit::radians));
+    s.has_translation = true;
+    s.translation = Eigen::Vector3d(v[0], v[1], v[2]);
+    return s;
+  }
+};
+
+// 1DSfM EGs.txt: `i j R_ij(9, row-major) t_ij(3)` with R_ij = R_i R_j^T for
+// world -> camera rotations R_i (Wilson and Snavely, ECCV 2014, dataset
+// notes), i.e. R_ij = between(C_i, C_j) for the camera -> world orientations
+// C_i = R_i^T: rotkit's edge rotation as written. t_ij is the position of
+// camera j in camera i's frame. No information: weight 1.
+class EgsRotationReader final : public TokenRotationReader {
+ public:
+  using TokenRotationReader::TokenRotationReader;
+  bool next(RotationSample& sample) override {
+    while (next_record()) {
+      if (!field_count(14, "an EGs line (i j R(9) t(3))")) continue;
+      long long i, j;
+      double v[12];
+      if (!integer(0, &i, "camera index") || !integer(1, &j, "camera index") || !numbers(2, 12, v)) continue;
+      Eigen::Matrix3d r;
+      r << v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8];
+      RotationSample s;
+      s.line = lines_->line();
+      if (!checked([&] { s.rotation = quat_from_matrix(checked_rotation(r, file_tolerance(options_), "R_ij")); }))
+        continue;
+      s.has_translation = true;
+      s.translation = Eigen::Vector3d(v[9], v[10], v[11]);
+      s.from_id = i;
+      s.to_id = j;
+      sample = s;
+      return true;
+    }
+    return false;
+  }
+};
+
+// BROAD: the optical quaternion of every row that has one.
+class BroadRotationReader final : public RotationReader {
+ public:
+  BroadRotationReader(const std::string& path, const RotationReaderOptions& options) {
+    BroadReader::Options o;
+    o.lenient = options.lenient;
+    o.quaternion_tolerance = file_tolerance(options);
+    reader_ = BroadReader::open(path, o);
+  }
+  bool next(RotationSample& sample) override {
+    while (reader_->next(broad_)) {
+      if (!broad_.has_optical) {
+        ++missing_;
+        if (messages_.size() < BadRowPolicy::kKeptMessages) {
+          messages_.push_back(reader_->source() + ":" + std::to_string(broad_.line) +
+                              ": no optical orientation (NaN), row skipped");
+        }
+        continue;
+      }
+      sample = RotationSample{};
+      sample.line = broad_.line;
+      sample.rotation = broad_.optical;
+      sample.time = broad_.time_s;
+      sample.id = static_cast<long long>(broad_.index);
+      sample.has_translation = broad_.has_optical_position;
+      sample.translation = broad_.optical_position;
+      return true;
+    }
+    return false;
+  }
+  const std::string& source() const override { return reader_->source(); }
+  std::size_t line() const override { return reader_->line(); }
+  std::size_t skipped_rows() const override { return reader_->skipped() + missing_; }
+  const std::vector<std::string>& skipped_messages() const override {
+    all_messages_ = reader_->skipped_messages();
+    for (const auto& m : messages_) {
+      if (all_messages_.size() < BadRowPolicy::kKeptMessages) all_messages_.push_back(m);
+    }
+    return all_messages_;
+  }
+
+ private:
+  std::unique_ptr<BroadReader> reader_;
+  BroadSample broad_;
+  std::size_t missing_ = 0;
+  std::vector<std::string> messages_;
+  mutable std::vector<std::string> all_messages_;
 };
 
 }  // namespace
 
 std::unique_ptr<RotationReader> open_rotation_reader(const std::string& path, RotationFormat format,
                                                      const RotationReaderOptions& options) {
+  const bool graph = format == RotationFormat::g2o || format == RotationFormat::toro || format == RotationFormat::egs;
+  if (!graph && options.graph != GraphElements::automatic) {
+    throw InvalidInput(std::string("the graph part (vertices or edges) applies to g2o, toro and egs, not ") +
+                       to_string(format));
+  }
+  if (format != RotationFormat::csv && (options.weights || options.times)) {
+    throw InvalidInput(std::string("weight and time columns are options of the csv format; ") + to_string(format) +
+                       " has its own columns");
+  }
   switch (format) {
     case RotationFormat::csv: return std::make_unique<CsvRotationReader>(path, options);
+    case RotationFormat::tum: return std::make_unique<TumRotationReader>(path, options);
+    case RotationFormat::euroc: return std::make_unique<EurocRotationReader>(path, options);
+    case RotationFormat::kitti: return std::make_unique<KittiRotationReader>(path, options);
+    case RotationFormat::colmap: return std::make_unique<ColmapRotationReader>(path, options);
+    case RotationFormat::g2o: return std::make_unique<G2oRotationReader>(path, options);
+    case RotationFormat::toro: return std::make_unique<ToroRotationReader>(path, options);
+    case RotationFormat::egs:
+      if (options.graph == GraphElements::vertices) {
+        throw InvalidInput(path + ": egs files hold relative rotations (edges) only, no vertex orientations");
+      }
+      return std::make_unique<EgsRotationReader>(path, options);
+    case RotationFormat::broad: return std::make_unique<BroadRotationReader>(path, options);
   }
   throw InvalidInput("unknown format");
+}
+
+std::vector<RotationSample> read_rotations(const std::string& path, RotationFormat format,
+                                           const RotationReaderOptions& options) {
+  auto reader = open_rotation_reader(path, format, options);
+  std::vector<RotationSample> out;
+  RotationSample s;
+  while (reader->next(s)) out.push_back(s);
+  return out;
 }
 
 }  // namespace data

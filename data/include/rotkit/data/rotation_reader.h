@@ -1,18 +1,47 @@
-// Streaming readers of rotations from the file formats users have. Every
-// subcommand that reads rotations goes through open_rotation_reader(), so
-// that `--format` works the same everywhere.
+// Streaming readers (and writers, rotation_writer.h) of rotations from the
+// file formats users have. Every subcommand that reads rotations goes through
+// open_rotation_reader(), so that `--format` works the same everywhere.
 //
-// Each format documents its quaternion order and frame direction; the
-// rotation delivered is always a canonical unit quaternion in rotkit's
-// convention (active, p_world = R p_body).
+// The rotation delivered is always a canonical unit quaternion in rotkit's
+// convention (active, p_world = R p_body; CONVENTIONS.md), whatever the
+// file's own order and frame direction:
+//
+//   format  one sample per            file order / frame            rotation delivered
+//   csv     data row                  --order (wxyz default), any   as written
+//                                     representation
+//   tum     row `t tx ty tz qx qy qz qw`  xyzw, camera -> world     as written
+//   euroc   row `t_ns, p xyz, q wxyz, ...` (ground-truth CSV)       body (S) -> world (R), as written
+//   kitti   row of 12 numbers [R|t]   3x4 row-major, camera -> world  as written (time: NaN)
+//   colmap  image line of images.txt  QW QX QY QZ, world -> camera  CONJUGATED: camera -> world,
+//                                                                   translation = camera centre -R^T t
+//   g2o     VERTEX_SE3:QUAT / EDGE_SE3:QUAT  xyzw, vertex: body -> world;  vertex orientation, or the
+//                                     edge: T_ij = T_i^-1 T_j       edge's R_ij = R_i^T R_j
+//   toro    VERTEX3 / EDGE3           roll pitch yaw, R = Rz(yaw) Ry(pitch) Rx(roll)  (same as g2o)
+//   egs     1DSfM EGs.txt `i j R(9) t(3)`  R_ij = Ri Rj^T for world->camera Ri,Rj;  the edge rotation
+//                                     = between(Ci, Cj) for camera->world Ci = Ri^T    as written
+//   broad   BROAD IMU CSV row         opt_qw..opt_qz: wxyz, sensor -> world (ENU-like)  optical quaternion;
+//                                     rows without optical data (NaN, marker not visible) are skipped
+//                                     and counted in skipped_rows()
+//
+// Graph formats (g2o, toro, egs) hold vertices (absolute orientations) and
+// edges (relative rotations with an information matrix). Which of the two a
+// reader delivers is RotationReaderOptions::graph; the default `automatic`
+// takes vertices when the first record of the file is a vertex and edges
+// otherwise (egs has edges only). Edge samples carry from_id/to_id, the
+// information matrix in rotkit's tangent convention (see RotationSample) and
+// weight = 3 / trace(Sigma_rot), the inverse mean per-axis variance (rad^-2)
+// of the edge rotation; egs edges have none and weigh 1.
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
+#include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include "rotkit/core/representation.h"
@@ -20,27 +49,75 @@
 namespace rotkit {
 namespace data {
 
-/// One rotation read from a file, with where it came from.
+/// One rotation read from a file, with where it came from and what else the
+/// format gives (time, position, ids, information). Fields a format does not
+/// have keep their defaults (NaN time, has_translation false, ids -1).
 struct RotationSample {
   std::size_t line = 0;  ///< 1-based line in the source
   Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
   double weight = 1.0;
-  double time = std::numeric_limits<double>::quiet_NaN();  ///< NaN where the format has none
+  double time = std::numeric_limits<double>::quiet_NaN();  ///< seconds; NaN where the format has none
+  /// EuRoC's exact integer nanoseconds (a double of ~1.4e18 ns loses digits);
+  /// kNoTimeNs elsewhere. Writers of EuRoC prefer it over `time`.
+  std::int64_t time_ns = kNoTimeNs;
+  static constexpr std::int64_t kNoTimeNs = std::numeric_limits<std::int64_t>::min();
+
+  /// Poses: the position of the body in the world, p_world = R p_body + t.
+  /// COLMAP: the camera centre. Edges: t_ij of T_ij = T_i^-1 T_j.
+  bool has_translation = false;
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+
+  /// Vertex / image id (COLMAP IMAGE_ID, g2o vertex id); for edges the two ends.
+  long long id = -1;
+  long long from_id = -1;
+  long long to_id = -1;
+  bool is_edge() const { return to_id >= 0; }
+  /// COLMAP: CAMERA_ID and NAME.
+  long long camera_id = -1;
+  std::string name;
+
+  /// Edges: 6x6 information of the error (translation, rotation), the
+  /// rotation part in the right tangent space of R_ij in radians
+  /// (R_ij_measured = R_ij exp(e), e ~ N(0, Sigma), information = Sigma^-1).
+  /// g2o stores it for the error (t, q.vec) with q.vec ~ e/2, so its rotation
+  /// rows and columns are halved on reading (doubled on writing); TORO's
+  /// roll-pitch-yaw error equals e to first order and is taken as is.
+  bool has_information = false;
+  Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Identity();
 };
 
-enum class RotationFormat { csv };
+enum class RotationFormat { csv, tum, euroc, kitti, colmap, g2o, toro, egs, broad };
 
 /// Parses a --format name; throws InvalidInput listing the known names.
 RotationFormat parse_rotation_format(std::string_view name);
 const char* to_string(RotationFormat format);
+/// "csv|tum|euroc|kitti|colmap|g2o|toro|egs|broad", for help texts.
+const char* rotation_format_names();
+/// Every format.
+std::vector<RotationFormat> all_rotation_formats();
+/// Formats that can be written (all but broad, a sensor recording).
+bool has_rotation_writer(RotationFormat format);
+
+/// Which part of a pose graph a graph format's reader delivers.
+enum class GraphElements { automatic, vertices, edges };
+/// "auto", "vertices" or "edges"; throws InvalidInput otherwise.
+GraphElements parse_graph_elements(std::string_view name);
 
 struct RotationReaderOptions {
   /// csv: the representation of each row (default: a quaternion).
   Representation representation;
-  /// Quaternion order, angle unit and unit-norm tolerance for csv rows.
+  /// Quaternion order, angle unit and unit-norm tolerance for csv rows; the
+  /// tolerance applies to every format's quaternions and matrices.
   RepresentationOptions values;
   /// csv: one more column after the rotation is its weight (finite, >= 0).
   bool weights = false;
+  /// csv: one column before the rotation is its time (finite).
+  bool times = false;
+  /// g2o, toro, egs: vertices or edges (see the table above).
+  GraphElements graph = GraphElements::automatic;
+  /// Skip and count bad rows (skipped_rows(), skipped_messages()) instead of
+  /// stopping at the first with FILE:LINE: what.
+  bool lenient = false;
 };
 
 class RotationReader {
@@ -51,11 +128,25 @@ class RotationReader {
   virtual const std::string& source() const = 0;
   /// Line of the last line read (for "no data" errors at the end).
   virtual std::size_t line() const = 0;
+  /// Rows skipped: bad rows in lenient mode, and rows a format marks as
+  /// having no rotation (BROAD's NaN optical samples; the other part of a
+  /// graph file). skipped_messages() has the first few, FILE:LINE: why.
+  virtual std::size_t skipped_rows() const { return 0; }
+  virtual const std::vector<std::string>& skipped_messages() const {
+    static const std::vector<std::string> none;
+    return none;
+  }
 };
 
-/// Opens `path` ("-" for standard input) in the given format.
+/// Opens `path` ("-" for standard input, "*.gz" decompressed) in the given
+/// format. Throws InvalidInput when it cannot be opened or the options do
+/// not fit the format (e.g. vertices of an egs file).
 std::unique_ptr<RotationReader> open_rotation_reader(const std::string& path, RotationFormat format,
                                                      const RotationReaderOptions& options);
+
+/// Reads every sample (convenience for small files and tests).
+std::vector<RotationSample> read_rotations(const std::string& path, RotationFormat format,
+                                           const RotationReaderOptions& options = {});
 
 }  // namespace data
 }  // namespace rotkit

@@ -1,0 +1,35 @@
+// Pose graphs (g2o, TORO, 1DSfM EGs) as a whole: vertices (absolute
+// orientations, body -> world) and edges (relative rotations R_ij = R_i^T R_j
+// with their information), for multiple rotation averaging. The streaming
+// readers behind it are the graph formats of rotation_reader.h.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "rotkit/data/rotation_reader.h"
+
+namespace rotkit {
+namespace data {
+
+/// The weight of an edge rotation from its 6x6 information (translation,
+/// rotation; rotkit's right-tangent convention): 3 / trace(Sigma_rot), the
+/// inverse mean per-axis variance in rad^-2, with Sigma the inverse of the
+/// whole information (the rotation's marginal covariance), or of its rotation
+/// block alone when the whole is singular (rotation-only graphs). False when
+/// neither is positive definite.
+bool rotation_weight_from_information(const Eigen::Matrix<double, 6, 6>& information, double* weight);
+
+struct PoseGraph {
+  std::vector<RotationSample> vertices;  ///< id, rotation (body -> world), translation
+  std::vector<RotationSample> edges;     ///< from_id, to_id, R_ij, t_ij, information, weight
+};
+
+/// Reads both parts of a graph file (two passes: not for standard input).
+/// format: g2o, toro or egs (egs has no vertices).
+PoseGraph read_pose_graph(const std::string& path, RotationFormat format, bool lenient = false);
+
+}  // namespace data
+}  // namespace rotkit

@@ -1,0 +1,64 @@
+// Writers of the rotation-bearing formats (every format of rotation_reader.h
+// but broad, a sensor recording). Each writes what its reader reads back,
+// with 17 significant digits so that a round trip is exact to rounding.
+//
+// What a writer does with fields the input does not have (documented in
+// `rotkit convert --help`):
+// - no time (kitti, colmap, g2o, toro, egs input): tum and euroc write the
+//   sample's index as the time in seconds (0, 1, 2, ...);
+// - no translation (csv, broad without position): 0 0 0;
+// - no id: colmap IMAGE_ID = index + 1 (COLMAP ids start at 1), g2o and toro
+//   vertex ids = index; colmap CAMERA_ID 1 and NAME "image_<IMAGE_ID>";
+// - edges without information: weight * identity (rotkit's convention).
+// Edges (relative rotations) go to g2o, toro, egs and csv only; absolute
+// orientations go to every format but egs. Anything else throws InvalidInput.
+//
+// Frame conversions mirror the readers: colmap writes q_cw = conj(q) and
+// t = -R_cw c; g2o doubles the rotation rows/columns of the information
+// (its error is q.vec ~ e/2); toro writes roll pitch yaw of euler "xyz".
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <ostream>
+
+#include "rotkit/data/rotation_reader.h"
+
+namespace rotkit {
+namespace data {
+
+struct RotationWriterOptions {
+  /// csv: representation, quaternion order and angle unit of the columns.
+  Representation representation;
+  RepresentationOptions values;
+  /// csv: a time column first (NaN time: the index) / a weight column last.
+  bool times = false;
+  bool weights = false;
+  /// tum, euroc, colmap: the format's '#' comment lines naming the columns.
+  bool header = true;
+  /// csv: a '#' comment line naming the columns (off, so that the output
+  /// feeds other tools unchanged).
+  bool csv_header = false;
+};
+
+class RotationWriter {
+ public:
+  virtual ~RotationWriter() = default;
+  /// Writes one sample. Throws InvalidInput when the format cannot hold it.
+  virtual void write(const RotationSample& sample) = 0;
+  /// Samples written so far.
+  std::size_t count() const { return count_; }
+
+ protected:
+  std::size_t count_ = 0;
+};
+
+/// A writer onto `out` (kept alive by the caller). Throws InvalidInput for broad.
+std::unique_ptr<RotationWriter> make_rotation_writer(std::ostream& out, RotationFormat format,
+                                                     const RotationWriterOptions& options = {});
+
+/// %.17g (shortest exact text for every double, written by every writer).
+std::string format_exact(double v);
+
+}  // namespace data
+}  // namespace rotkit

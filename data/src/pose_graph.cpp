@@ -1,0 +1,47 @@
+#include "rotkit/data/pose_graph.h"
+
+#include <Eigen/Cholesky>
+
+#include "rotkit/core/error.h"
+
+namespace rotkit {
+namespace data {
+
+bool rotation_weight_from_information(const Eigen::Matrix<double, 6, 6>& information, double* weight) {
+  if (!information.allFinite()) return false;
+  Eigen::LLT<Eigen::Matrix<double, 6, 6>> full(information);
+  Eigen::Matrix3d sigma_rot;
+  if (full.info() == Eigen::Success) {
+    const Eigen::Matrix<double, 6, 6> sigma = full.solve(Eigen::Matrix<double, 6, 6>::Identity());
+    sigma_rot = sigma.bottomRightCorner<3, 3>();
+  } else {
+    const Eigen::Matrix3d rot = information.bottomRightCorner<3, 3>();
+    Eigen::LLT<Eigen::Matrix3d> block(rot);
+    if (block.info() != Eigen::Success) return false;
+    sigma_rot = block.solve(Eigen::Matrix3d::Identity());
+  }
+  const double trace = sigma_rot.trace();
+  if (!(trace > 0) || !std::isfinite(trace)) return false;
+  *weight = 3.0 / trace;
+  return true;
+}
+
+PoseGraph read_pose_graph(const std::string& path, RotationFormat format, bool lenient) {
+  if (format != RotationFormat::g2o && format != RotationFormat::toro && format != RotationFormat::egs) {
+    throw InvalidInput(std::string("read_pose_graph reads g2o, toro or egs, not ") + to_string(format));
+  }
+  if (path == "-") throw InvalidInput("read_pose_graph needs a file (it reads it twice), not standard input");
+  RotationReaderOptions options;
+  options.lenient = lenient;
+  PoseGraph graph;
+  if (format != RotationFormat::egs) {
+    options.graph = GraphElements::vertices;
+    graph.vertices = read_rotations(path, format, options);
+  }
+  options.graph = GraphElements::edges;
+  graph.edges = read_rotations(path, format, options);
+  return graph;
+}
+
+}  // namespace data
+}  // namespace rotkit
