@@ -33,7 +33,10 @@ class CubicBSplineSO3 {
   struct FitOptions {
     int max_iterations = 500;
     /// Stop when every keyframe is matched within this angle (radians).
-    double tolerance_rad = 1e-14;
+    /// Default 64 epsilon of T: 1.4e-14 for double, 7.6e-6 for float (the
+    /// fixed point stalls at the scalar's rounding, so a fixed 1e-14 would
+    /// never converge in float).
+    double tolerance_rad = 64.0 * static_cast<double>(epsilon<T>());
   };
   struct FitReport {
     int iterations = 0;
