@@ -1,0 +1,402 @@
+#include "rotkit/data/synthetic.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <set>
+
+#include "rotkit/core/convert.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/random.h"
+#include "rotkit/data/number_table.h"
+#include "rotkit/data/rotation_writer.h"
+#include "rotkit/data/text_source.h"
+
+namespace rotkit {
+namespace data {
+
+NoiseModel parse_noise_model(const std::string& name) {
+  if (name == "gaussian") return NoiseModel::gaussian;
+  if (name == "vmf") return NoiseModel::vmf;
+  if (name == "bounded") return NoiseModel::bounded;
+  throw InvalidInput("unknown noise model '" + name + "' (expected gaussian, vmf or bounded)");
+}
+const char* to_string(NoiseModel model) {
+  switch (model) {
+    case NoiseModel::gaussian: return "gaussian";
+    case NoiseModel::vmf: return "vmf";
+    case NoiseModel::bounded: return "bounded";
+  }
+  return "?";
+}
+PointLayout parse_point_layout(const std::string& name) {
+  if (name == "general") return PointLayout::general;
+  if (name == "collinear") return PointLayout::collinear;
+  if (name == "coplanar") return PointLayout::coplanar;
+  throw InvalidInput("unknown point layout '" + name + "' (expected general, collinear or coplanar)");
+}
+const char* to_string(PointLayout layout) {
+  switch (layout) {
+    case PointLayout::general: return "general";
+    case PointLayout::collinear: return "collinear";
+    case PointLayout::coplanar: return "coplanar";
+  }
+  return "?";
+}
+
+namespace {
+
+constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+
+void check_fraction(double f) {
+  if (!(f >= 0 && f <= 1)) throw InvalidInput("outlier fraction must be in [0, 1], found " + format_number(f));
+}
+void check_noise(double v, const char* what) {
+  if (!(v >= 0) || !std::isfinite(v)) throw InvalidInput(std::string(what) + " must be finite and >= 0");
+}
+
+// Which of n items are outliers: round(f n) distinct positions.
+std::vector<bool> choose_outliers(std::size_t n, double fraction, std::mt19937_64& rng) {
+  check_fraction(fraction);
+  const std::size_t k = static_cast<std::size_t>(std::llround(fraction * static_cast<double>(n)));
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  // Fisher-Yates on the first k positions (std::shuffle's algorithm is not
+  // specified across standard libraries; this is).
+  std::vector<bool> out(n, false);
+  for (std::size_t i = 0; i < k; ++i) {
+    const std::size_t j = i + static_cast<std::size_t>(rng() % (n - i));
+    std::swap(order[i], order[j]);
+    out[order[i]] = true;
+  }
+  return out;
+}
+
+// Wood (1994) for the von Mises-Fisher distribution on S^{p-1}, p = 4, mean
+// direction e_w = (1, 0, 0, 0): returns the w component; the rest is a
+// uniform direction scaled by sqrt(1 - w^2).
+Eigen::Quaterniond vmf_about_identity(double kappa, std::mt19937_64& rng) {
+  const double p1 = 3.0;  // p - 1
+  // b = (-2k + sqrt(4k^2 + (p-1)^2)) / (p-1), in the cancellation-free form.
+  const double b = p1 / (2.0 * kappa + std::sqrt(4.0 * kappa * kappa + p1 * p1));
+  const double x0 = (1.0 - b) / (1.0 + b);
+  const double c = kappa * x0 + p1 * std::log(1.0 - x0 * x0);
+  std::gamma_distribution<double> gamma(1.5, 1.0);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  double w = 1.0;
+  for (int attempt = 0; attempt < 100000; ++attempt) {
+    const double g1 = gamma(rng), g2 = gamma(rng);
+    const double z = g1 / (g1 + g2);  // Beta(3/2, 3/2)
+    w = (1.0 - (1.0 + b) * z) / (1.0 - (1.0 - b) * z);
+    const double u = uniform(rng);
+    if (kappa * w + p1 * std::log(1.0 - x0 * w) - c >= std::log(u)) break;
+  }
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Eigen::Vector3d v;
+  do {
+    v = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+  } while (v.squaredNorm() < 1e-24);
+  v = v.normalized() * std::sqrt(std::max(0.0, 1.0 - w * w));
+  return Eigen::Quaterniond(w, v.x(), v.y(), v.z()).normalized();
+}
+
+Eigen::Quaterniond perturb(const Eigen::Quaterniond& q, NoiseModel model, double sigma_rad, std::mt19937_64& rng) {
+  if (sigma_rad == 0) return canonical(q);
+  switch (model) {
+    case NoiseModel::gaussian: return perturb_gaussian(q, sigma_rad, rng);
+    case NoiseModel::bounded: return perturb_bounded(q, sigma_rad, rng);
+    case NoiseModel::vmf: return canonical(Eigen::Quaterniond(q * vmf_about_identity(4.0 / (sigma_rad * sigma_rad), rng)));
+  }
+  return q;
+}
+
+Eigen::Vector3d uniform_in_cube(double half, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-half, half);
+  const double x = u(rng), y = u(rng), z = u(rng);
+  return Eigen::Vector3d(x, y, z);
+}
+
+Eigen::Vector3d uniform_direction(std::mt19937_64& rng) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Eigen::Vector3d v;
+  do {
+    const double x = normal(rng), y = normal(rng), z = normal(rng);
+    v = Eigen::Vector3d(x, y, z);
+  } while (v.squaredNorm() < 1e-24);
+  return v.normalized();
+}
+
+std::string q_wxyz(const Eigen::Quaterniond& q, char sep) {
+  return format_exact(q.w()) + sep + format_exact(q.x()) + sep + format_exact(q.y()) + sep + format_exact(q.z());
+}
+
+void write_outlier_rows(std::ostream& truth, const std::vector<bool>& outlier) {
+  truth << "outlier_rows";
+  for (std::size_t i = 0; i < outlier.size(); ++i) {
+    if (outlier[i]) truth << ' ' << i;
+  }
+  truth << '\n';
+}
+
+}  // namespace
+
+OrientationSet generate_orientations(const OrientationSetOptions& o) {
+  if (o.count == 0) throw InvalidInput("count must be at least 1");
+  check_noise(o.noise_deg, "noise_deg");
+  std::mt19937_64 rng(o.seed);
+  OrientationSet set;
+  set.truth = uniform_rotation(rng);
+  set.outlier = choose_outliers(o.count, o.outlier_fraction, rng);
+  std::uniform_real_distribution<double> scale(0.5, 2.0);
+  set.samples.reserve(o.count);
+  set.weights.reserve(o.count);
+  for (std::size_t i = 0; i < o.count; ++i) {
+    const double s = o.weights ? scale(rng) : 1.0;
+    set.weights.push_back(1.0 / (s * s));
+    if (set.outlier[i]) {
+      set.samples.push_back(uniform_rotation(rng));
+    } else {
+      set.samples.push_back(perturb(set.truth, o.noise, o.noise_deg * s * kDegToRad, rng));
+    }
+  }
+  return set;
+}
+
+PointPairSet generate_point_pairs(const PointPairOptions& o) {
+  if (o.count == 0) throw InvalidInput("count must be at least 1");
+  check_noise(o.noise_sigma, "noise_sigma");
+  std::mt19937_64 rng(o.seed);
+  PointPairSet set;
+  set.rotation = uniform_rotation(rng);
+  set.translation = o.translation ? uniform_in_cube(1.0, rng) : Eigen::Vector3d::Zero();
+  set.outlier = choose_outliers(o.count, o.outlier_fraction, rng);
+  const Eigen::Vector3d origin = uniform_in_cube(0.2, rng);
+  const Eigen::Vector3d d1 = uniform_direction(rng);
+  const Eigen::Vector3d d2 = d1.cross(uniform_direction(rng)).normalized();
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::normal_distribution<double> noise(0.0, 1.0);
+  set.source.resize(3, static_cast<Eigen::Index>(o.count));
+  set.target.resize(3, static_cast<Eigen::Index>(o.count));
+  const Eigen::Matrix3d r = matrix_from_quat(set.rotation);
+  for (std::size_t i = 0; i < o.count; ++i) {
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    switch (o.layout) {
+      case PointLayout::general: p = uniform_in_cube(1.0, rng); break;
+      case PointLayout::collinear: p = origin + u(rng) * d1; break;
+      case PointLayout::coplanar: {
+        const double a = u(rng), b = u(rng);
+        p = origin + a * d1 + b * d2;
+        break;
+      }
+    }
+    const auto k = static_cast<Eigen::Index>(i);
+    set.source.col(k) = p;
+    if (set.outlier[i]) {
+      set.target.col(k) = uniform_in_cube(2.0, rng) + set.translation;
+    } else {
+      const double nx = noise(rng), ny = noise(rng), nz = noise(rng);
+      set.target.col(k) = r * p + set.translation + o.noise_sigma * Eigen::Vector3d(nx, ny, nz);
+    }
+  }
+  return set;
+}
+
+VectorObservationSet generate_vector_observations(const VectorObservationOptions& o) {
+  if (o.count == 0) throw InvalidInput("count must be at least 1");
+  if (o.sensor_sigmas_deg.empty()) throw InvalidInput("at least one sensor sigma is needed");
+  for (double s : o.sensor_sigmas_deg) check_noise(s, "sensor sigma");
+  std::mt19937_64 rng(o.seed);
+  VectorObservationSet set;
+  set.rotation = uniform_rotation(rng);
+  set.outlier = choose_outliers(o.count, o.outlier_fraction, rng);
+  const Eigen::Matrix3d r = matrix_from_quat(set.rotation);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  set.body.resize(3, static_cast<Eigen::Index>(o.count));
+  set.reference.resize(3, static_cast<Eigen::Index>(o.count));
+  for (std::size_t i = 0; i < o.count; ++i) {
+    const int sensor = static_cast<int>(i % o.sensor_sigmas_deg.size());
+    const double sigma = o.sensor_sigmas_deg[static_cast<std::size_t>(sensor)] * kDegToRad;
+    const Eigen::Vector3d ref = uniform_direction(rng);
+    Eigen::Vector3d b = r.transpose() * ref;
+    if (set.outlier[i]) {
+      b = uniform_direction(rng);
+    } else {
+      // Two axes orthogonal to b; noise in that plane (QUEST's model).
+      const Eigen::Vector3d e1 = b.unitOrthogonal();
+      const Eigen::Vector3d e2 = b.cross(e1);
+      const double n1 = normal(rng), n2 = normal(rng);
+      b = (b + sigma * (n1 * e1 + n2 * e2)).normalized();
+    }
+    const auto k = static_cast<Eigen::Index>(i);
+    set.body.col(k) = b;
+    set.reference.col(k) = ref;
+    set.sensor.push_back(sensor);
+    set.sigma_rad.push_back(sigma);
+  }
+  return set;
+}
+
+RotationGraph generate_rotation_graph(const RotationGraphOptions& o) {
+  const std::size_t n = o.nodes;
+  if (n < 2) throw InvalidInput("a rotation graph needs at least 2 nodes");
+  check_noise(o.noise_deg, "noise_deg");
+  const std::size_t max_edges = n * (n - 1) / 2;
+  const std::size_t m = o.edges == 0 ? std::min(2 * n, max_edges) : o.edges;
+  if (m < n - 1 || m > max_edges) {
+    throw InvalidInput("a graph of " + std::to_string(n) + " nodes has between " + std::to_string(n - 1) +
+                       " (a spanning tree) and " + std::to_string(max_edges) + " edges, not " + std::to_string(m));
+  }
+  std::mt19937_64 rng(o.seed);
+  RotationGraph g;
+  g.truth.push_back(Eigen::Quaterniond::Identity());
+  for (std::size_t k = 1; k < n; ++k) g.truth.push_back(uniform_rotation(rng));
+  std::set<std::pair<long long, long long>> used;
+  std::vector<std::pair<long long, long long>> pairs;
+  for (std::size_t k = 1; k < n; ++k) {
+    const long long parent = static_cast<long long>(rng() % k);
+    pairs.emplace_back(parent, static_cast<long long>(k));
+    used.emplace(parent, static_cast<long long>(k));
+  }
+  while (pairs.size() < m) {
+    long long a = static_cast<long long>(rng() % n), b = static_cast<long long>(rng() % n);
+    if (a == b) continue;
+    if (a > b) std::swap(a, b);
+    if (!used.emplace(a, b).second) continue;
+    pairs.emplace_back(a, b);
+  }
+  const std::vector<bool> outlier = choose_outliers(m, o.outlier_fraction, rng);
+  for (std::size_t e = 0; e < m; ++e) {
+    RotationGraph::Edge edge;
+    edge.i = pairs[e].first;
+    edge.j = pairs[e].second;
+    edge.outlier = outlier[e];
+    const Eigen::Quaterniond exact = between(g.truth[static_cast<std::size_t>(edge.i)], g.truth[static_cast<std::size_t>(edge.j)]);
+    edge.rotation = edge.outlier ? uniform_rotation(rng) : perturb(exact, o.noise, o.noise_deg * kDegToRad, rng);
+    g.edges.push_back(edge);
+  }
+  return g;
+}
+
+void write_orientations(std::ostream& data, std::ostream& truth, const OrientationSetOptions& o,
+                        const OrientationSet& set) {
+  data << "# rotkit generate orientations: w,x,y,z" << (o.weights ? ",weight" : "") << " (sensor -> world), seed "
+       << o.seed << "\n";
+  std::string line;
+  for (std::size_t i = 0; i < set.samples.size(); ++i) {
+    line = q_wxyz(set.samples[i], ',');
+    if (o.weights) line += ',' + format_exact(set.weights[i]);
+    line += '\n';
+    data << line;
+  }
+  truth << "# rotkit generate orientations: ground truth\n"
+        << "rotation_wxyz " << q_wxyz(set.truth, ' ') << "\n"
+        << "count " << o.count << "\nnoise " << to_string(o.noise) << "\nnoise_deg " << format_exact(o.noise_deg)
+        << "\noutlier_fraction " << format_exact(o.outlier_fraction) << "\nweights " << (o.weights ? 1 : 0)
+        << "\nseed " << o.seed << "\n";
+  write_outlier_rows(truth, set.outlier);
+}
+
+void write_point_pairs(std::ostream& data, std::ostream& truth, const PointPairOptions& o, const PointPairSet& set) {
+  data << "# rotkit generate points: x,y,z,x',y',z' with target = R * source + t, seed " << o.seed << "\n";
+  std::string line;
+  for (Eigen::Index k = 0; k < set.source.cols(); ++k) {
+    line.clear();
+    for (int r = 0; r < 3; ++r) line += format_exact(set.source(r, k)) + ',';
+    for (int r = 0; r < 3; ++r) line += format_exact(set.target(r, k)) + (r < 2 ? "," : "\n");
+    data << line;
+  }
+  truth << "# rotkit generate points: ground truth, target = R * source + t\n"
+        << "rotation_wxyz " << q_wxyz(set.rotation, ' ') << "\n"
+        << "translation " << format_exact(set.translation.x()) << ' ' << format_exact(set.translation.y()) << ' '
+        << format_exact(set.translation.z()) << "\n"
+        << "count " << o.count << "\nlayout " << to_string(o.layout) << "\nnoise_sigma " << format_exact(o.noise_sigma)
+        << "\noutlier_fraction " << format_exact(o.outlier_fraction) << "\nseed " << o.seed << "\n";
+  write_outlier_rows(truth, set.outlier);
+}
+
+void write_vector_observations(std::ostream& data, std::ostream& truth, const VectorObservationOptions& o,
+                               const VectorObservationSet& set) {
+  data << "# rotkit generate vectors: x,y,z (body),x',y',z' (reference) with reference = R * body, weight = "
+          "1/sigma^2 (rad^-2), seed "
+       << o.seed << "\n";
+  std::string line;
+  for (Eigen::Index k = 0; k < set.body.cols(); ++k) {
+    line.clear();
+    for (int r = 0; r < 3; ++r) line += format_exact(set.body(r, k)) + ',';
+    for (int r = 0; r < 3; ++r) line += format_exact(set.reference(r, k)) + ',';
+    const double s = set.sigma_rad[static_cast<std::size_t>(k)];
+    line += format_exact(s > 0 ? 1.0 / (s * s) : 1.0) + '\n';
+    data << line;
+  }
+  truth << "# rotkit generate vectors: ground truth, reference = R * body\n"
+        << "rotation_wxyz " << q_wxyz(set.rotation, ' ') << "\n"
+        << "count " << o.count << "\nsensor_sigma_deg";
+  for (double s : o.sensor_sigmas_deg) truth << ' ' << format_exact(s);
+  truth << "\noutlier_fraction " << format_exact(o.outlier_fraction) << "\nseed " << o.seed << "\n";
+  write_outlier_rows(truth, set.outlier);
+}
+
+void write_rotation_graph(std::ostream& data, std::ostream& truth, const RotationGraphOptions& o,
+                          const RotationGraph& g) {
+  data << "# rotkit generate graph: g2o EDGE_SE3:QUAT, R_ij = R_i^T R_j, zero translation, seed " << o.seed << "\n";
+  const double sigma = std::max(o.noise_deg * kDegToRad, 1e-6);
+  auto writer = make_rotation_writer(data, RotationFormat::g2o);
+  for (const auto& e : g.edges) {
+    RotationSample s;
+    s.from_id = e.i;
+    s.to_id = e.j;
+    s.rotation = e.rotation;
+    s.has_information = true;
+    s.information.setIdentity();
+    s.information.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity() / (sigma * sigma);
+    writer->write(s);
+  }
+  truth << "# rotkit generate graph: ground truth, vertex id w x y z (body -> world), node 0 the identity\n"
+        << "nodes " << g.truth.size() << "\nedges " << g.edges.size() << "\nnoise " << to_string(o.noise)
+        << "\nnoise_deg " << format_exact(o.noise_deg) << "\noutlier_fraction " << format_exact(o.outlier_fraction)
+        << "\nseed " << o.seed << "\n";
+  for (std::size_t k = 0; k < g.truth.size(); ++k) truth << "vertex " << k << ' ' << q_wxyz(g.truth[k], ' ') << '\n';
+  truth << "outlier_edges";
+  for (const auto& e : g.edges) {
+    if (e.outlier) truth << ' ' << e.i << ' ' << e.j;
+  }
+  truth << '\n';
+}
+
+const std::vector<double>& GroundTruth::get(const std::string& key) const {
+  for (const auto& e : entries) {
+    if (e.key == key) return e.values;
+  }
+  throw InvalidInput("the truth file has no '" + key + "' line");
+}
+
+std::vector<std::vector<double>> GroundTruth::all(const std::string& key) const {
+  std::vector<std::vector<double>> out;
+  for (const auto& e : entries) {
+    if (e.key == key) out.push_back(e.values);
+  }
+  return out;
+}
+
+GroundTruth read_ground_truth(const std::string& path) {
+  auto lines = TextLineReader::open(path);
+  GroundTruth truth;
+  std::string text;
+  while (lines->next_line(text)) {
+    auto t = split_whitespace(text);
+    if (t.empty() || t[0][0] == '#') continue;
+    GroundTruth::Entry e;
+    e.key = t[0];
+    e.words.assign(t.begin() + 1, t.end());
+    for (const auto& w : e.words) {
+      double v;
+      e.values.push_back(parse_number(w, &v) ? v : std::numeric_limits<double>::quiet_NaN());
+    }
+    truth.entries.push_back(std::move(e));
+  }
+  return truth;
+}
+
+}  // namespace data
+}  // namespace rotkit

@@ -1,0 +1,169 @@
+// Synthetic data with ground truth, seeded and reproducible: the same options
+// (seed included) give the same numbers on every run and machine that has
+// the same standard library (std::mt19937_64 is fully specified; the
+// distributions are libstdc++'s).
+//
+// Frames follow CONVENTIONS.md: rotations are body -> world (p_world = R
+// p_body); noise is a right perturbation R exp(e).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <ostream>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace rotkit {
+namespace data {
+
+/// Noise on a rotation, all as R exp(e):
+/// - gaussian: e ~ N(0, sigma^2 I), sigma = noise_deg per axis;
+/// - vmf: the quaternion drawn from the von Mises-Fisher distribution on
+///   the unit sphere S^3 about the true quaternion (Wood, "Simulation of the
+///   von Mises Fisher distribution", 1994) with kappa = 4 / sigma^2: for small
+///   sigma the same spread as gaussian (the S^3 angle is half the rotation
+///   angle), with heavier tails for large sigma;
+/// - bounded: a uniformly random axis and an angle uniform in [0, noise_deg].
+enum class NoiseModel { gaussian, vmf, bounded };
+NoiseModel parse_noise_model(const std::string& name);  ///< "gaussian", "vmf", "bounded"
+const char* to_string(NoiseModel model);
+
+/// Sensor orientation sets: N readings of one true orientation.
+struct OrientationSetOptions {
+  std::size_t count = 100;
+  NoiseModel noise = NoiseModel::gaussian;
+  double noise_deg = 1.0;
+  /// This fraction of the samples (rounded) are gross outliers: uniform
+  /// random rotations, at random positions.
+  double outlier_fraction = 0.0;
+  /// Per-sample weights w_i = 1/s_i^2 with s_i uniform in [0.5, 2]: sample i
+  /// gets noise of scale noise_deg * s_i, so weights are inverse variances.
+  bool weights = false;
+  std::uint64_t seed = 1;
+};
+struct OrientationSet {
+  Eigen::Quaterniond truth = Eigen::Quaterniond::Identity();  ///< uniform random, canonical
+  std::vector<Eigen::Quaterniond> samples;                      ///< canonical
+  std::vector<double> weights;                                  ///< 1 each unless weights
+  std::vector<bool> outlier;
+};
+OrientationSet generate_orientations(const OrientationSetOptions& options);
+
+/// Point-set pairs: target = R * source + t (+ noise), outliers replaced.
+enum class PointLayout { general, collinear, coplanar };
+PointLayout parse_point_layout(const std::string& name);  ///< "general", "collinear", "coplanar"
+const char* to_string(PointLayout layout);
+struct PointPairOptions {
+  std::size_t count = 100;
+  /// Isotropic Gaussian noise on each target coordinate (length units; the
+  /// source points lie in [-1, 1]^3).
+  double noise_sigma = 0.01;
+  /// Fraction of the targets replaced by uniform points in [-2, 2]^3 + t.
+  double outlier_fraction = 0.0;
+  PointLayout layout = PointLayout::general;
+  /// A random translation in [-1, 1]^3 (zero otherwise).
+  bool translation = true;
+  std::uint64_t seed = 1;
+};
+struct PointPairSet {
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  Eigen::Matrix3Xd source, target;
+  std::vector<bool> outlier;
+};
+PointPairSet generate_point_pairs(const PointPairOptions& options);
+
+/// Vector observations (Wahba): reference directions r_i (world, uniform on
+/// the sphere) and measured body directions b_i = R^T r_i perturbed in the
+/// plane orthogonal to it by N(0, sigma_s^2) per axis (the QUEST measurement
+/// model), sigma_s of the sensor s = i mod S. Then target r_i = R * b_i up to
+/// the noise. Outliers: b_i replaced by a uniform random direction.
+struct VectorObservationOptions {
+  std::size_t count = 10;
+  std::vector<double> sensor_sigmas_deg = {1.0};
+  double outlier_fraction = 0.0;
+  std::uint64_t seed = 1;
+};
+struct VectorObservationSet {
+  Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+  Eigen::Matrix3Xd body, reference;  ///< unit columns; reference = R body (+ noise)
+  std::vector<int> sensor;
+  std::vector<double> sigma_rad;     ///< of each observation
+  std::vector<bool> outlier;
+};
+VectorObservationSet generate_vector_observations(const VectorObservationOptions& options);
+
+/// Relative-rotation graphs: true absolute orientations (node 0 the
+/// identity, the others uniform), a random spanning tree (node k joined to a
+/// uniformly chosen earlier node) plus random extra edges (distinct pairs);
+/// each edge measures R_ij = R_i^T R_j exp(e) (between, as in g2o), outliers
+/// replaced by uniform random rotations.
+struct RotationGraphOptions {
+  std::size_t nodes = 20;
+  /// Total edges, at least nodes - 1 (the tree) and at most n(n-1)/2. 0: 2n.
+  std::size_t edges = 0;
+  NoiseModel noise = NoiseModel::gaussian;
+  double noise_deg = 1.0;
+  double outlier_fraction = 0.0;
+  std::uint64_t seed = 1;
+};
+struct RotationGraph {
+  std::vector<Eigen::Quaterniond> truth;
+  struct Edge {
+    long long i = 0, j = 0;
+    Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
+    bool outlier = false;
+  };
+  std::vector<Edge> edges;
+};
+RotationGraph generate_rotation_graph(const RotationGraphOptions& options);
+
+// ---- files: data and FILE.truth ---------------------------------------------
+//
+// Data files are what the consumers read: orientations `w,x,y,z[,weight]`
+// (rotkit average), points `x,y,z,x',y',z'` (rotkit fit, target = R source +
+// t), vectors `x,y,z,x',y',z',weight` (rotkit fit with a Wahba method,
+// target = R source, weight = 1/sigma^2 in rad^-2), graph: g2o EDGE_SE3:QUAT
+// lines (zero translation; information: rotation block I/sigma^2 in rotkit's
+// convention, i.e. 4/sigma^2 in the file; translation block identity, unused).
+// Each starts with a '#' comment line naming the generator and its options.
+//
+// Truth files are `key values...` lines ('#' comments):
+//   rotation_wxyz w x y z        (orientations, points, vectors)
+//   translation x y z            (points)
+//   outlier_rows r1 r2 ...       (0-based data rows; may be empty)
+//   sensor_sigma_deg s1 s2 ...   (vectors)
+//   vertex id w x y z            (graph, one line per node)
+//   outlier_edges i j i j ...    (graph)
+//   and the options: count, noise, noise_deg, outlier_fraction, seed, ...
+
+void write_orientations(std::ostream& data, std::ostream& truth, const OrientationSetOptions& options,
+                        const OrientationSet& set);
+void write_point_pairs(std::ostream& data, std::ostream& truth, const PointPairOptions& options,
+                       const PointPairSet& set);
+void write_vector_observations(std::ostream& data, std::ostream& truth, const VectorObservationOptions& options,
+                               const VectorObservationSet& set);
+void write_rotation_graph(std::ostream& data, std::ostream& truth, const RotationGraphOptions& options,
+                          const RotationGraph& graph);
+
+/// A truth file read back: its `key values...` lines in order.
+struct GroundTruth {
+  struct Entry {
+    std::string key;
+    std::vector<std::string> words;  ///< the values as written
+    std::vector<double> values;      ///< the same as numbers (NaN for a word)
+  };
+  std::vector<Entry> entries;
+  /// The values of the first line with this key; throws InvalidInput if none.
+  const std::vector<double>& get(const std::string& key) const;
+  /// All lines with this key.
+  std::vector<std::vector<double>> all(const std::string& key) const;
+};
+GroundTruth read_ground_truth(const std::string& path);
+
+}  // namespace data
+}  // namespace rotkit
