@@ -1,1 +1,10 @@
-# rotkit::estimate — filled in by its issue.
+# rotkit::estimate — rotation fitting: point sets (Kabsch, Horn, Umeyama),
+# Wahba's problem (q-method, QUEST, SVD, FLAE), bearing vectors and RANSAC
+# (through OpenGV, kept out of the public headers), Ceres refinement.
+rotkit_add_module(estimate
+  SOURCES
+    src/fit_detail.cpp
+    src/point_set.cpp
+    src/wahba.cpp
+  PUBLIC_DEPS rotkit::core rotkit::core_ceres
+  PRIVATE_DEPS rotkit_opengv_wrapper)

@@ -1,0 +1,103 @@
+// What every rotkit fit returns, and the options every fit shares.
+//
+// Frame convention of the whole module (OpenGV-style, stated once here and on
+// every function): correspondence i pairs source_i with target_i, and the fit
+// returns R mapping source to target,
+//     target_i = R * source_i + t            (kabsch, horn, ceres, ransac)
+//     target_i = c * R * source_i + t        (umeyama, scale c)
+//     target_i = R * source_i                (no translation; Wahba's problem)
+// R is always a proper rotation, det(R) = +1.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+namespace rotkit {
+namespace estimate {
+
+/// Per-correspondence weights. Empty means every weight is 1. Each weight must
+/// be finite and > 0 (drop a correspondence rather than give it weight 0): a
+/// zero, negative or non-finite weight throws InvalidInput naming its index.
+/// When `inverse_variances` is true the weights are w_i = sigma_i^-2 with
+/// sigma_i in the units of the data (radians for unit directions), and the
+/// covariance uses them as they are; otherwise they are relative and the
+/// noise scale is estimated from the residuals.
+struct Weights {
+  std::vector<double> values;
+  bool inverse_variances = false;
+};
+
+/// Options shared by the closed-form fits.
+struct FitOptions {
+  Weights weights;
+  /// Estimate t (point sets only; Wahba solvers never do). Without it the
+  /// points are taken about the origin: target_i = R * source_i.
+  bool estimate_translation = true;
+  /// The fit is refused (DegenerateInput) when the rotation is not unique to
+  /// this relative precision: (s2 + d s3) <= tolerance * s1, with s1 >= s2 >= s3
+  /// the singular values of the weighted cross-covariance and d = sign(det).
+  /// s2 + d s3 is half the gap between the two largest eigenvalues of the
+  /// Davenport/Horn matrix (Markley 1988): zero exactly when the rotation is
+  /// not unique (collinear points, parallel directions, an improper best fit
+  /// with s2 == s3).
+  double degeneracy_tolerance = 1e-7;
+};
+
+/// The outcome of a fit. Everything is reported with every fit; fields that a
+/// method does not estimate say so through their has_* flags.
+struct FitResult {
+  /// R as a canonical unit quaternion (w >= 0, CONVENTIONS.md).
+  Eigen::Quaterniond quaternion = Eigen::Quaterniond::Identity();
+  /// R as a matrix, det = +1: target = R * source (+ t).
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  bool has_translation = false;
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+  bool has_scale = false;
+  double scale = 1.0;
+
+  /// sqrt(sum_i w_i |target_i - (c R source_i + t)|^2 / sum_i w_i) over the
+  /// correspondences used (the inliers when `inliers` is filled).
+  double rmse = 0.0;
+  /// Indices of the inliers (RANSAC, robust refinement); empty for
+  /// least-squares fits, which use every correspondence.
+  std::vector<int> inliers;
+
+  /// Covariance of the rotation error, 3x3 in rad^2, in the RIGHT tangent
+  /// space (CONVENTIONS.md): R_true = R * exp(e), covariance = E[e e^T]
+  /// (e expressed in the source frame). First-order (Gauss-Newton) value
+  /// sigma^2 H^-1, H = sum_i w_i (|s_i|^2 I - s_i s_i^T) for the (centered)
+  /// source points s_i, with sigma^2 = 1 for inverse-variance weights and the
+  /// residual variance otherwise. For unit directions this is Shuster's
+  /// P = (sum_i sigma_i^-2 (I - b_i b_i^T))^-1.
+  bool has_covariance = false;
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+
+  /// Singular values s1 >= s2 >= s3 of the weighted cross-covariance
+  /// B = sum_i w_i (t_i - mean_t)(s_i - mean_s)^T (the attitude profile
+  /// matrix for directions) and d = sign(det B).
+  Eigen::Vector3d singular_values = Eigen::Vector3d::Zero();
+  double determinant_sign = 1.0;
+  /// (s2 + d s3) / s1 in [0, 1]: 0 when the rotation is not unique, 1 for a
+  /// perfectly conditioned fit. The smallest curvature of the loss about the
+  /// optimum is proportional to s2 + d s3 (Markley 1988).
+  double conditioning = 0.0;
+  /// s3 == 0 to rounding: the points (or directions) span a plane only; the
+  /// rotation is still unique, but a reflection would fit exactly as well.
+  bool coplanar = false;
+  /// d < 0 and s3 > 0: an improper orthogonal matrix (a reflection) would
+  /// fit better than any rotation; the rotation returned is the best proper
+  /// one (the Kabsch correction), and the data probably has a handedness error.
+  bool reflection_fits_better = false;
+
+  /// Iterative methods (QUEST's Newton, Ceres, RANSAC): iterations used and
+  /// whether they met their tolerance; closed forms report 0 and true.
+  int iterations = 0;
+  bool converged = true;
+  /// Name of the method that produced this result ("kabsch", "quest", ...).
+  const char* method = "";
+};
+
+}  // namespace estimate
+}  // namespace rotkit

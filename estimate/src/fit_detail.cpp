@@ -1,0 +1,235 @@
+#include "fit_detail.h"
+
+#include <cmath>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+
+#include "rotkit/core/convert.h"
+#include "rotkit/core/error.h"
+
+namespace rotkit {
+namespace estimate {
+namespace detail {
+
+namespace {
+
+std::string index_text(Eigen::Index i) { return std::to_string(static_cast<long long>(i)); }
+
+[[noreturn]] void throw_first_non_finite(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target) {
+  for (Eigen::Index i = 0; i < source.cols(); ++i) {
+    if (!source.col(i).allFinite()) throw InvalidInput("source point " + index_text(i) + " is not finite");
+    if (!target.col(i).allFinite()) throw InvalidInput("target point " + index_text(i) + " is not finite");
+  }
+  throw InvalidInput("the coordinates overflow: sums of squares are not finite (rescale the data)");
+}
+
+}  // namespace
+
+void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
+                  const char* method) {
+  if (source.cols() != target.cols()) {
+    throw InvalidInput(std::string(method) + ": source has " + index_text(source.cols()) + " points, target " +
+                       index_text(target.cols()));
+  }
+  if (source.cols() == 0) throw InvalidInput(std::string(method) + ": no correspondences");
+  if (!weights.values.empty()) {
+    if (static_cast<Eigen::Index>(weights.values.size()) != source.cols()) {
+      throw InvalidInput(std::string(method) + ": " + std::to_string(weights.values.size()) + " weights for " +
+                         index_text(source.cols()) + " correspondences");
+    }
+    for (std::size_t i = 0; i < weights.values.size(); ++i) {
+      const double w = weights.values[i];
+      if (!(std::isfinite(w) && w > 0.0)) {
+        throw InvalidInput(std::string(method) + ": weight " + std::to_string(i) + " is " + format_number(w) +
+                           "; weights must be finite and > 0");
+      }
+    }
+  }
+}
+
+Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
+                   bool center) {
+  const Eigen::Index n = source.cols();
+  // Shift by the first point (or by 0 about the origin): raw moments about a
+  // point inside the set keep their digits; the centering below is exact.
+  const Eigen::Vector3d s0 = center ? Eigen::Vector3d(source.col(0)) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d t0 = center ? Eigen::Vector3d(target.col(0)) : Eigen::Vector3d::Zero();
+  // Nine plus six plus seven scalar accumulators in one pass: the compiler
+  // keeps them in registers, so the pass runs at memory speed.
+  double w_sum = 0, sx = 0, sy = 0, sz = 0, tx = 0, ty = 0, tz = 0;
+  double bxx = 0, bxy = 0, bxz = 0, byx = 0, byy = 0, byz = 0, bzx = 0, bzy = 0, bzz = 0;
+  double cxx = 0, cxy = 0, cxz = 0, cyy = 0, cyz = 0, czz = 0, tt = 0;
+  const double* s = source.data();
+  const double* t = target.data();
+  const double* w = weights.values.empty() ? nullptr : weights.values.data();
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double px = s[3 * i] - s0.x(), py = s[3 * i + 1] - s0.y(), pz = s[3 * i + 2] - s0.z();
+    const double qx = t[3 * i] - t0.x(), qy = t[3 * i + 1] - t0.y(), qz = t[3 * i + 2] - t0.z();
+    const double wi = w ? w[i] : 1.0;
+    const double wpx = wi * px, wpy = wi * py, wpz = wi * pz;
+    w_sum += wi;
+    sx += wpx; sy += wpy; sz += wpz;
+    tx += wi * qx; ty += wi * qy; tz += wi * qz;
+    bxx += qx * wpx; bxy += qx * wpy; bxz += qx * wpz;
+    byx += qy * wpx; byy += qy * wpy; byz += qy * wpz;
+    bzx += qz * wpx; bzy += qz * wpy; bzz += qz * wpz;
+    cxx += px * wpx; cxy += py * wpx; cxz += pz * wpx;
+    cyy += py * wpy; cyz += pz * wpy; czz += pz * wpz;
+    tt += wi * (qx * qx + qy * qy + qz * qz);
+  }
+  Moments m;
+  m.count = static_cast<int>(n);
+  m.weight_sum = w_sum;
+  const Eigen::Vector3d sum_s(sx, sy, sz), sum_t(tx, ty, tz);
+  m.cross << bxx, bxy, bxz, byx, byy, byz, bzx, bzy, bzz;
+  m.source_scatter << cxx, cxy, cxz, cxy, cyy, cyz, cxz, cyz, czz;
+  m.target_spread = tt;
+  if (center) {
+    const Eigen::Vector3d ds = sum_s / w_sum, dt = sum_t / w_sum;
+    m.cross -= w_sum * dt * ds.transpose();
+    m.source_scatter -= w_sum * ds * ds.transpose();
+    m.target_spread -= w_sum * dt.squaredNorm();
+    m.mean_source = s0 + ds;
+    m.mean_target = t0 + dt;
+  }
+  if (!(std::isfinite(m.cross.sum()) && std::isfinite(m.source_scatter.sum()) && std::isfinite(m.target_spread) &&
+        m.mean_source.allFinite() && m.mean_target.allFinite())) {
+    throw_first_non_finite(source, target);
+  }
+  return m;
+}
+
+Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                              const Weights& weights) {
+  Moments m;
+  const Eigen::Index n = source.cols();
+  m.count = static_cast<int>(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double ns = source.col(i).norm(), nt = target.col(i).norm();
+    if (!(std::isfinite(ns) && std::isfinite(nt))) {
+      throw InvalidInput(std::string(!std::isfinite(ns) ? "source" : "target") + " direction " + index_text(i) +
+                         " is not finite");
+    }
+    if (!(ns > 0.0) || !(nt > 0.0)) {
+      throw InvalidInput(std::string(!(ns > 0.0) ? "source" : "target") + " direction " + index_text(i) +
+                         " is the zero vector");
+    }
+    const double wi = weights.values.empty() ? 1.0 : weights.values[static_cast<std::size_t>(i)];
+    const Eigen::Vector3d s = source.col(i) / ns, t = target.col(i) / nt;
+    m.weight_sum += wi;
+    m.cross.noalias() += (wi * t) * s.transpose();
+    m.source_scatter.noalias() += (wi * s) * s.transpose();
+  }
+  m.target_spread = m.weight_sum;
+  return m;
+}
+
+Eigen::Vector3d fast_singular_values(const Eigen::Matrix3d& b) {
+  // s1 from the largest eigenvalue of B^T B (accurate relative to itself);
+  // s2 and s3 from the invariants ||adj B||_F^2 = s1^2 s2^2 + s1^2 s3^2 + s2^2 s3^2
+  // and |det B| = s1 s2 s3, whose rounding is ~eps s1^2 in absolute terms, so
+  // that a rank-1 B gives s2 ~ eps s1 (the eigenvalues of B^T B alone would
+  // leave s2 ~ sqrt(eps) s1 and hide parallel directions).
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
+  eig.computeDirect(b.transpose() * b, Eigen::EigenvaluesOnly);
+  const double s1 = std::sqrt(std::max(eig.eigenvalues()(2), 0.0));
+  if (!(s1 > 0.0)) return Eigen::Vector3d::Zero();
+  Eigen::Matrix3d adj;
+  adj << b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1), b(1, 2) * b(2, 0) - b(1, 0) * b(2, 2),
+      b(1, 0) * b(2, 1) - b(1, 1) * b(2, 0), b(0, 2) * b(2, 1) - b(0, 1) * b(2, 2),
+      b(0, 0) * b(2, 2) - b(0, 2) * b(2, 0), b(0, 1) * b(2, 0) - b(0, 0) * b(2, 1),
+      b(0, 1) * b(1, 2) - b(0, 2) * b(1, 1), b(0, 2) * b(1, 0) - b(0, 0) * b(1, 2),
+      b(0, 0) * b(1, 1) - b(0, 1) * b(1, 0);
+  const double product = std::abs(b.determinant()) / s1;                             // s2 s3
+  const double sum_sq = std::max((adj.squaredNorm() - product * product) / (s1 * s1), 0.0);  // s2^2 + s3^2
+  const double plus = std::sqrt(sum_sq + 2.0 * product);                              // s2 + s3
+  const double minus = std::sqrt(std::max(sum_sq - 2.0 * product, 0.0));              // s2 - s3
+  return Eigen::Vector3d(s1, std::min(0.5 * (plus + minus), s1), std::max(0.5 * (plus - minus), 0.0));
+}
+
+void set_conditioning(const Eigen::Vector3d& sv, double det_b, const FitOptions& options, const char* reason,
+                      FitResult* result) {
+  result->singular_values = sv;
+  result->determinant_sign = det_b < 0.0 ? -1.0 : 1.0;
+  const double s1 = sv(0), s2 = sv(1), s3 = sv(2);
+  const double gap = s2 + result->determinant_sign * s3;
+  result->conditioning = s1 > 0.0 ? std::max(gap, 0.0) / s1 : 0.0;
+  result->coplanar = s3 <= options.degeneracy_tolerance * s1;
+  result->reflection_fits_better = det_b < 0.0 && !result->coplanar;
+  if (!(s1 > 0.0) || !(gap > options.degeneracy_tolerance * s1)) {
+    std::string why = reason;
+    if (s1 > 0.0 && det_b < 0.0 && s2 > options.degeneracy_tolerance * s1) {
+      why = "the best orthogonal fit is a reflection with two equal singular values (s2 = s3 = " +
+            format_number(s2) + "): the rotation is not unique";
+    }
+    throw DegenerateInput(why);
+  }
+}
+
+void set_rotation(const Eigen::Quaterniond& q, FitResult* result) {
+  result->quaternion = canonical(q.normalized());
+  result->rotation = result->quaternion.toRotationMatrix();
+}
+
+void set_rotation(const Eigen::Matrix3d& r, FitResult* result) {
+  result->quaternion = quat_from_matrix(r);
+  result->rotation = result->quaternion.toRotationMatrix();
+}
+
+void point_statistics(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
+                      const Moments& m, int parameters, FitResult* result) {
+  const double c = result->scale;
+  const double spread_s = m.source_scatter.trace();
+  const double total = m.target_spread + c * c * spread_s;
+  double ss = total - 2.0 * c * (result->rotation.transpose() * m.cross).trace();
+  // The identity loses ~eps * total to cancellation; below a safe multiple of
+  // that, recompute the residuals from the data.
+  if (ss < 1e4 * 2.2e-16 * total) {
+    ss = 0.0;
+    const Eigen::Matrix3d cr = c * result->rotation;
+    for (Eigen::Index i = 0; i < source.cols(); ++i) {
+      const double wi = weights.values.empty() ? 1.0 : weights.values[static_cast<std::size_t>(i)];
+      ss += wi * (target.col(i) - cr * source.col(i) - result->translation).squaredNorm();
+    }
+  }
+  ss = std::max(ss, 0.0);
+  result->rmse = std::sqrt(ss / m.weight_sum);
+  // H = c^2 sum w (|s|^2 I - s s^T): Gauss-Newton information of the right
+  // perturbation, the Jacobian of t - c R exp(e) s being c R [s]_x.
+  const Eigen::Matrix3d h = c * c * (spread_s * Eigen::Matrix3d::Identity() - m.source_scatter);
+  const int dof = 3 * m.count - parameters;
+  double sigma_sq = 1.0;
+  if (!weights.inverse_variances) sigma_sq = dof > 0 ? ss / dof : std::numeric_limits<double>::quiet_NaN();
+  result->covariance = sigma_sq * h.inverse();
+  result->has_covariance = result->covariance.allFinite();
+}
+
+void direction_statistics(const Moments& m, const FitOptions& options, FitResult* result) {
+  double ss = 2.0 * (m.weight_sum - (result->rotation.transpose() * m.cross).trace());
+  ss = std::max(ss, 0.0);
+  result->rmse = std::sqrt(ss / m.weight_sum);
+  const Eigen::Matrix3d h = m.weight_sum * Eigen::Matrix3d::Identity() - m.source_scatter;
+  const int dof = 2 * m.count - 3;
+  double sigma_sq = 1.0;
+  if (!options.weights.inverse_variances) {
+    sigma_sq = dof > 0 ? ss / dof : std::numeric_limits<double>::quiet_NaN();
+  }
+  result->covariance = sigma_sq * h.inverse();
+  result->has_covariance = result->covariance.allFinite();
+}
+
+Eigen::Matrix4d davenport_matrix(const Eigen::Matrix3d& b) {
+  const double trace = b.trace();
+  const Eigen::Vector3d z(b(2, 1) - b(1, 2), b(0, 2) - b(2, 0), b(1, 0) - b(0, 1));
+  Eigen::Matrix4d k;
+  k(0, 0) = trace;
+  k.block<1, 3>(0, 1) = z.transpose();
+  k.block<3, 1>(1, 0) = z;
+  k.block<3, 3>(1, 1) = b + b.transpose() - trace * Eigen::Matrix3d::Identity();
+  return k;
+}
+
+}  // namespace detail
+}  // namespace estimate
+}  // namespace rotkit

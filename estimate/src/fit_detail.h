@@ -1,0 +1,80 @@
+// Private helpers shared by the fits: input checks, the one-pass weighted
+// moments, the common statistics of a result.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "rotkit/estimate/fit_result.h"
+
+namespace rotkit {
+namespace estimate {
+namespace detail {
+
+/// Weighted first and second moments of a correspondence set, centered (at
+/// the weighted centroids) or about the origin.
+struct Moments {
+  double weight_sum = 0.0;
+  Eigen::Vector3d mean_source = Eigen::Vector3d::Zero();
+  Eigen::Vector3d mean_target = Eigen::Vector3d::Zero();
+  /// B = sum_i w_i (t_i - mean_t)(s_i - mean_s)^T.
+  Eigen::Matrix3d cross = Eigen::Matrix3d::Zero();
+  /// sum_i w_i (s_i - mean_s)(s_i - mean_s)^T.
+  Eigen::Matrix3d source_scatter = Eigen::Matrix3d::Zero();
+  /// sum_i w_i |t_i - mean_t|^2.
+  double target_spread = 0.0;
+  int count = 0;
+};
+
+/// Throws InvalidInput unless source and target are 3xN of equal N >= 1 and
+/// every weight is finite and > 0 (with the index of the first bad one).
+void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
+                  const char* method);
+
+/// One pass over the data. The sums are taken about the first point of each
+/// set (a shift that removes the cancellation of raw moments far from the
+/// origin) and centered at the end. Throws InvalidInput naming the first
+/// non-finite coordinate when a sum is not finite.
+Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
+                   bool center);
+
+/// As accumulate, for unit directions: each column normalized first (a zero
+/// or non-finite column throws InvalidInput), never centered.
+Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+                              const Weights& weights);
+
+/// Fills singular_values, determinant_sign, conditioning, coplanar and
+/// reflection_fits_better from the singular values of B, and throws
+/// DegenerateInput with `reason` when the rotation is not unique.
+void set_conditioning(const Eigen::Vector3d& singular_values, double det_b, const FitOptions& options,
+                      const char* reason, FitResult* result);
+
+/// Singular values of a 3x3 matrix from the eigenvalues of B^T B (closed
+/// form, no iteration); accurate to ~sqrt(eps) s1 in the smallest ones, which
+/// is enough for conditioning reports and the degeneracy test.
+Eigen::Vector3d fast_singular_values(const Eigen::Matrix3d& b);
+
+/// Sets rotation and quaternion (canonical) from a unit quaternion.
+void set_rotation(const Eigen::Quaterniond& q, FitResult* result);
+void set_rotation(const Eigen::Matrix3d& r, FitResult* result);
+
+/// rmse and covariance of a point fit from the moments (no extra pass unless
+/// the residual is too small against the spread for the identity
+/// sum w |t - cRs|^2 = spread_t + c^2 spread_s - 2 c tr(R^T B) to hold its
+/// digits, in which case it is recomputed exactly from the data).
+/// `parameters` counts the estimated parameters (3 rotation + 3 translation
+/// + 1 scale) for the residual variance.
+void point_statistics(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
+                      const Moments& m, int parameters, FitResult* result);
+
+/// rmse and covariance of a direction fit: sum w |t - R s|^2 = 2 (W - tr(R^T B)),
+/// residual variance over 2N - 3 degrees of freedom.
+void direction_statistics(const Moments& m, const FitOptions& options, FitResult* result);
+
+/// Davenport's / Horn's 4x4 matrix K of B (q = (w, x, y, z), Hamilton).
+Eigen::Matrix4d davenport_matrix(const Eigen::Matrix3d& b);
+
+}  // namespace detail
+}  // namespace estimate
+}  // namespace rotkit

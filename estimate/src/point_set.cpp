@@ -1,0 +1,92 @@
+// Kabsch, Horn and Umeyama on weighted point sets (target = c R source + t).
+#include "rotkit/estimate/point_set.h"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+
+#include "fit_detail.h"
+
+namespace rotkit {
+namespace estimate {
+
+namespace {
+
+const char* degenerate_reason(bool translation) {
+  return translation ? "fewer than 3 non-collinear points: the rotation is not unique"
+                     : "fewer than 2 non-parallel vectors: the rotation is not unique";
+}
+
+struct SvdFactors {
+  Eigen::Matrix3d u, v;
+  Eigen::Vector3d s;
+  double d;  // det(U V^T) = sign(det B)
+};
+
+SvdFactors cross_svd(const Eigen::Matrix3d& b) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  SvdFactors f{svd.matrixU(), svd.matrixV(), svd.singularValues(), 1.0};
+  f.d = (f.u * f.v.transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+  return f;
+}
+
+// The common shape of the three point fits: moments, rotation, translation,
+// statistics.
+template <typename Solve>
+FitResult point_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options,
+                    const char* method, bool with_scale, Solve solve) {
+  detail::check_inputs(source, target, options.weights, method);
+  const detail::Moments m = detail::accumulate(source, target, options.weights, options.estimate_translation);
+  FitResult result;
+  result.method = method;
+  solve(m, &result);
+  if (with_scale) result.has_scale = true;
+  if (options.estimate_translation) {
+    result.has_translation = true;
+    // Umeyama Eq. (41): t = mean_t - c R mean_s.
+    result.translation = m.mean_target - result.scale * result.rotation * m.mean_source;
+  }
+  const int parameters = 3 + (options.estimate_translation ? 3 : 0) + (with_scale ? 1 : 0);
+  detail::point_statistics(source, target, options.weights, m, parameters, &result);
+  return result;
+}
+
+}  // namespace
+
+FitResult kabsch(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
+  return point_fit(source, target, options, "kabsch", false, [&](const detail::Moments& m, FitResult* r) {
+    const SvdFactors f = cross_svd(m.cross);
+    detail::set_conditioning(f.s, f.d, options, degenerate_reason(options.estimate_translation), r);
+    // R = U diag(1, 1, d) V^T maximizes tr(R^T B) over rotations (Kabsch 1978).
+    const Eigen::Matrix3d r_mat = f.u * Eigen::Vector3d(1.0, 1.0, f.d).asDiagonal() * f.v.transpose();
+    detail::set_rotation(r_mat, r);
+  });
+}
+
+FitResult horn(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
+  return point_fit(source, target, options, "horn", false, [&](const detail::Moments& m, FitResult* r) {
+    detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), options,
+                             degenerate_reason(options.estimate_translation), r);
+    // Horn's N (Sec. 4.A) is Davenport's K of B = M^T (M = sum s t^T): the
+    // eigenvector of its largest eigenvalue is q = (w, x, y, z). Horn solves
+    // the quartic; a symmetric eigensolver is as exact and simpler.
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(detail::davenport_matrix(m.cross));
+    const Eigen::Vector4d q = eig.eigenvectors().col(3);
+    detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), r);
+    r->iterations = 0;
+  });
+}
+
+FitResult umeyama(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
+  return point_fit(source, target, options, "umeyama", true, [&](const detail::Moments& m, FitResult* r) {
+    // Sigma_xy = B / W (Eq. 38) = U D V^T; S = diag(1, 1, d) (Eqs. 39, 43).
+    const SvdFactors f = cross_svd(m.cross);
+    detail::set_conditioning(f.s, f.d, options, degenerate_reason(options.estimate_translation), r);
+    const Eigen::Vector3d s_diag(1.0, 1.0, f.d);
+    detail::set_rotation(Eigen::Matrix3d(f.u * s_diag.asDiagonal() * f.v.transpose()), r);  // Eq. (40)
+    // Eq. (42): c = tr(D S) / sigma_s^2; the 1/W of Sigma_xy and sigma_s^2 cancel.
+    r->scale = f.s.dot(s_diag) / m.source_scatter.trace();
+  });
+}
+
+}  // namespace estimate
+}  // namespace rotkit

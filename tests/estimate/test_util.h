@@ -1,0 +1,45 @@
+// Shared generators and matchers of the estimate tests.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "rotkit/core/core.h"
+#include "rotkit/estimate/fit_result.h"
+
+namespace rotkit_test {
+
+/// Geodesic angle between two rotation matrices, radians.
+inline double angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return rotkit::geodesic_distance(a, b);
+}
+
+inline Eigen::Matrix3Xd random_points(int n, double spread, std::mt19937_64& rng) {
+  std::normal_distribution<double> normal(0.0, spread);
+  Eigen::Matrix3Xd p(3, n);
+  for (int i = 0; i < n; ++i) p.col(i) = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+  return p;
+}
+
+inline Eigen::Matrix3Xd random_directions(int n, std::mt19937_64& rng) {
+  Eigen::Matrix3Xd p = random_points(n, 1.0, rng);
+  p.colwise().normalize();
+  return p;
+}
+
+inline Eigen::Matrix3Xd add_noise(const Eigen::Matrix3Xd& p, double sigma, std::mt19937_64& rng) {
+  return p + random_points(static_cast<int>(p.cols()), sigma, rng);
+}
+
+/// The properties every fit result must have: det = +1, quaternion canonical
+/// and equal to the matrix.
+inline void expect_proper(const rotkit::estimate::FitResult& r) {
+  EXPECT_NEAR(r.rotation.determinant(), 1.0, 1e-12);
+  EXPECT_LT((r.rotation.transpose() * r.rotation - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_GE(r.quaternion.w(), 0.0);
+  EXPECT_NEAR(r.quaternion.norm(), 1.0, 1e-14);
+  EXPECT_LT((r.quaternion.toRotationMatrix() - r.rotation).norm(), 1e-14);
+}
+
+}  // namespace rotkit_test
