@@ -12,6 +12,14 @@ EulerSequence EulerSequence::parse(std::string_view name) {
     throw InvalidInput("Euler sequence '" + shown +
                        "' must be three axis letters, e.g. ZYX (intrinsic) or xyz (extrinsic)");
   }
+  // Letters first (so that "X1Z" is reported as a bad letter, not as mixed case).
+  for (const char ch : name) {
+    const char lower = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
+    if (lower < 'x' || lower > 'z') {
+      throw InvalidInput("Euler sequence '" + shown + "' has '" + std::string(1, ch) +
+                         "', not one of x, y, z");
+    }
+  }
   const bool upper = std::isupper(static_cast<unsigned char>(name[0])) != 0;
   EulerSequence seq;
   seq.intrinsic = upper;
@@ -22,12 +30,7 @@ EulerSequence EulerSequence::parse(std::string_view name) {
       throw InvalidInput("Euler sequence '" + shown +
                          "' mixes upper case (intrinsic) and lower case (extrinsic) letters");
     }
-    const char lower = static_cast<char>(std::tolower(static_cast<unsigned char>(ch)));
-    if (lower < 'x' || lower > 'z') {
-      throw InvalidInput("Euler sequence '" + shown + "' has '" + std::string(1, ch) +
-                         "', not one of x, y, z");
-    }
-    seq.axes[n] = lower - 'x';
+    seq.axes[n] = std::tolower(static_cast<unsigned char>(ch)) - 'x';
   }
   if (seq.axes[0] == seq.axes[1] || seq.axes[1] == seq.axes[2]) {
     throw InvalidInput("Euler sequence '" + shown + "' repeats an axis in consecutive places");

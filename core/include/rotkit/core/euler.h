@@ -54,13 +54,20 @@ struct EulerAngles {
   bool gimbal_lock = false;                ///< second angle at a singular value
 };
 
-/// |second angle - singular value| below which the input is at gimbal lock.
-/// Tight enough that setting the third angle to 0 still reproduces the
-/// rotation to 2x this tolerance (the error is at most 2 * delta).
+/// |second angle - singular value| at or below which the input is at gimbal
+/// lock: 16 epsilon of T (3.6e-15 rad for double, 1.9e-6 for float).
+///
+/// Why so tight: setting the third angle to 0 at a distance delta from the
+/// singular value reproduces the rotation only to 2 delta, whereas the general
+/// formula keeps full precision arbitrarily close to the lock (its first and
+/// third angles become ill-conditioned, but their errors cancel in the
+/// rotation). 16 eps still catches every input that is at the lock up to
+/// rounding (e.g. a pitch of exactly 90 degrees); the round trip stays within
+/// 1e-14 rad everywhere. A caller who wants a wider band (scipy flags within
+/// 1e-7) passes it and accepts the 2 * tolerance reproduction error.
 template <typename T>
 RealScalarT<T> default_gimbal_tolerance() {
-  const RealScalarT<T> floor = 1e-10;
-  return std::max(floor, RealScalarT<T>(8) * epsilon<T>());
+  return RealScalarT<T>(16) * epsilon<T>();
 }
 
 /// Quaternion of the elementary rotation by `angle` about axis 0, 1 or 2.

@@ -1,0 +1,263 @@
+// Numerical precision of exp, log and every conversion round trip, measured
+// against references computed in __float128 (113-bit significand) with
+// formulas independent of rotkit's:
+//   - the quaternion of (theta, n) built directly, (cos(theta/2), sin(theta/2) n);
+//   - the rotation matrix by Rodrigues, I + sin(theta) K + (1 - cos(theta)) K^2;
+//   - the geodesic angle between two rotations from the quaternion product
+//     (2 atan2(|v|, |w|)) or, for matrices, from atan2(|vee(M - M^T)|/2,
+//     (tr M - 1)/2) of M = A^T B.
+// Errors are geodesic angles in radians. The worst error of each quantity is
+// printed (and recorded as a test property) and asserted against the bound:
+// 1e-14 rad in double for angles across [0, pi], including within 1e-12 of 0
+// and of pi.
+#include <gtest/gtest.h>
+#include <quadmath.h>
+
+#include <cstdio>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core_test_util.h"
+#include "rotkit/core/convert.h"
+#include "rotkit/core/euler.h"
+#include "rotkit/core/so3.h"
+
+namespace rotkit::test {
+namespace {
+
+using Q = __float128;
+
+struct QQuat {
+  Q w, x, y, z;
+};
+struct QMat {
+  Q m[3][3];
+};
+
+QQuat qmul(const QQuat& a, const QQuat& b) {
+  return {a.w * b.w - a.x * b.x - a.y * b.y - a.z * b.z, a.w * b.x + a.x * b.w + a.y * b.z - a.z * b.y,
+          a.w * b.y - a.x * b.z + a.y * b.w + a.z * b.x, a.w * b.z + a.x * b.y - a.y * b.x + a.z * b.w};
+}
+QQuat qconj(const QQuat& a) { return {a.w, -a.x, -a.y, -a.z}; }
+template <typename T>
+QQuat to_q(const Quaternion<T>& q) {
+  QQuat r{Q(q.w()), Q(q.x()), Q(q.y()), Q(q.z())};
+  const Q n = sqrtq(r.w * r.w + r.x * r.x + r.y * r.y + r.z * r.z);
+  return {r.w / n, r.x / n, r.y / n, r.z / n};
+}
+template <typename T>
+QMat to_q(const Matrix3<T>& a) {
+  QMat r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r.m[i][j] = Q(a(i, j));
+  return r;
+}
+template <typename T>
+Quaternion<T> to_t(const QQuat& q) {
+  return Quaternion<T>(static_cast<T>(q.w), static_cast<T>(q.x), static_cast<T>(q.y), static_cast<T>(q.z));
+}
+template <typename T>
+Matrix3<T> to_t(const QMat& a) {
+  Matrix3<T> r;
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) r(i, j) = static_cast<T>(a.m[i][j]);
+  return r;
+}
+
+/// Quaternion of the rotation vector w (exact input, 113-bit arithmetic).
+template <typename T>
+QQuat ref_quat(const Vector3<T>& w) {
+  const Q x = w.x(), y = w.y(), z = w.z();
+  const Q theta = sqrtq(x * x + y * y + z * z);
+  if (theta == 0) return {1, 0, 0, 0};
+  const Q s = sinq(theta / 2) / theta;
+  return {cosq(theta / 2), s * x, s * y, s * z};
+}
+
+/// Rodrigues' formula for the rotation vector w.
+template <typename T>
+QMat ref_matrix(const Vector3<T>& w) {
+  const Q x = w.x(), y = w.y(), z = w.z();
+  const Q theta = sqrtq(x * x + y * y + z * z);
+  QMat r{};
+  for (int i = 0; i < 3; ++i) r.m[i][i] = 1;
+  if (theta == 0) return r;
+  const Q n[3] = {x / theta, y / theta, z / theta};
+  const Q k[3][3] = {{0, -n[2], n[1]}, {n[2], 0, -n[0]}, {-n[1], n[0], 0}};
+  const Q s = sinq(theta), c = 1 - cosq(theta);
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      Q kk = 0;
+      for (int l = 0; l < 3; ++l) kk += k[i][l] * k[l][j];
+      r.m[i][j] += s * k[i][j] + c * kk;
+    }
+  return r;
+}
+
+/// Quaternion of Euler angles: the product of the three axis quaternions,
+/// in 113-bit arithmetic.
+QQuat ref_quat_from_euler(const Eigen::Vector3d& angles, const EulerSequence& seq) {
+  QQuat q[3];
+  for (int k = 0; k < 3; ++k) {
+    const Q half = Q(angles[k]) / 2;
+    Q v[3] = {0, 0, 0};
+    v[seq.axes[k]] = sinq(half);
+    q[k] = {cosq(half), v[0], v[1], v[2]};
+  }
+  return seq.intrinsic ? qmul(qmul(q[0], q[1]), q[2]) : qmul(qmul(q[2], q[1]), q[0]);
+}
+
+Q quat_angle(const QQuat& a, const QQuat& b) {
+  const QQuat d = qmul(qconj(a), b);
+  return 2 * atan2q(sqrtq(d.x * d.x + d.y * d.y + d.z * d.z), fabsq(d.w));
+}
+
+Q matrix_angle(const QMat& a, const QMat& b) {
+  Q m[3][3];
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j < 3; ++j) {
+      m[i][j] = 0;
+      for (int l = 0; l < 3; ++l) m[i][j] += a.m[l][i] * b.m[l][j];
+    }
+  const Q sx = m[2][1] - m[1][2], sy = m[0][2] - m[2][0], sz = m[1][0] - m[0][1];
+  const Q sin_t = sqrtq(sx * sx + sy * sy + sz * sz) / 2;
+  const Q cos_t = (m[0][0] + m[1][1] + m[2][2] - 1) / 2;
+  return atan2q(sin_t, cos_t);
+}
+
+/// Worst error per quantity, printed at the end of each test.
+class WorstErrors {
+ public:
+  void add(const std::string& what, Q error, const std::string& where) {
+    auto& e = worst_[what];
+    if (error >= e.first) e = {error, where};
+  }
+  void report_and_check(double bound, const char* type_name) {
+    std::printf("worst geodesic error (%s, bound %.1e rad):\n", type_name, bound);
+    for (const auto& [what, e] : worst_) {
+      const double err = static_cast<double>(e.first);
+      std::printf("  %-34s %.3e rad  at %s\n", what.c_str(), err, e.second.c_str());
+      ::testing::Test::RecordProperty(std::string(type_name) + " " + what, std::to_string(err));
+      EXPECT_LE(err, bound) << what << " at " << e.second;
+    }
+    std::fflush(stdout);
+  }
+
+ private:
+  std::map<std::string, std::pair<Q, std::string>> worst_;
+};
+
+/// Rotation vectors with angles across [0, pi]: exactly 0, tiny, the regimes
+/// within 1e-12 of 0 and of pi, a uniform grid, and the double nearest below
+/// pi; each along coordinate and random axes. Norms are kept <= pi.
+template <typename T>
+std::vector<std::pair<Vector3<T>, std::string>> precision_samples(std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0, 1);
+  const double p = pi<double>();
+  std::vector<double> angles = {0, 1e-300, 1e-20, 1e-15, 1e-13, 1e-12, 1e-10, 1e-8, 1e-6, 1e-5, 1e-4, 1.2e-4,
+                                1e-3, 1e-2, 0.0999, 0.1, 0.1001, 0.5, 1, 2, 3, 3.1};
+  for (int k = 0; k < 8; ++k) angles.push_back(1e-12 * unit(rng));       // within 1e-12 of 0
+  for (int k = 0; k < 8; ++k) angles.push_back(p - 1e-12 * unit(rng));   // within 1e-12 of pi
+  for (double d : {1e-2, 1e-4, 1e-6, 1e-8, 1e-10, 1e-12, 1e-13, 1e-14, 0.0}) angles.push_back(p - d);
+  for (int k = 1; k < 64; ++k) angles.push_back(p * k / 64);
+  std::vector<Vector3<T>> axes = {Vector3<T>::UnitX(), Vector3<T>::UnitY(), Vector3<T>::UnitZ(),
+                                  Vector3<T>(T(1), T(1), T(1)).normalized()};
+  for (int k = 0; k < 12; ++k) axes.push_back(random_unit_vector<T>(rng));
+  const T max_angle = largest_not_above_pi<T>();
+  std::vector<std::pair<Vector3<T>, std::string>> out;
+  for (std::size_t a = 0; a < axes.size(); ++a) {
+    for (double angle : angles) {
+      T t = static_cast<T>(angle);
+      if (t > max_angle) t = max_angle;
+      char where[96];
+      std::snprintf(where, sizeof where, "angle %.17g axis %zu", static_cast<double>(t), a);
+      out.push_back({clamp_angle(Vector3<T>(axes[a] * t), max_angle), where});
+    }
+  }
+  return out;
+}
+
+TEST(Precision, ExpLogAndRoundTripsInDoubleAgainstFloat128) {
+  WorstErrors worst;
+  for (const auto& [w, where] : precision_samples<double>(101)) {
+    const QQuat q_ref = ref_quat(w);
+    const QMat r_ref = ref_matrix(w);
+    // Inputs for the inverse maps: the references rounded to double.
+    const Eigen::Quaterniond q_d = to_t<double>(q_ref);
+    const Eigen::Matrix3d r_d = to_t<double>(r_ref);
+    const QQuat q_dq = to_q(q_d);
+    const QMat r_dq = to_q(r_d);
+
+    worst.add("exp_quat(w)", quat_angle(to_q(so3::exp_quat(w)), q_ref), where);
+    worst.add("exp(w) (matrix)", matrix_angle(to_q(so3::exp(w)), r_ref), where);
+    worst.add("log_quat(q)", quat_angle(ref_quat(so3::log_quat(q_d)), q_dq), where);
+    worst.add("log(R) (matrix)", matrix_angle(ref_matrix(so3::log(r_d)), r_dq), where);
+    worst.add("log_quat(exp_quat(w)) vs w", quat_angle(ref_quat(so3::log_quat(so3::exp_quat(w))), q_ref), where);
+    worst.add("log(exp(w)) vs w", quat_angle(ref_quat(so3::log(so3::exp(w))), q_ref), where);
+    // Conversions.
+    worst.add("quat -> matrix -> quat", quat_angle(to_q(quat_from_matrix(matrix_from_quat(q_d))), q_dq), where);
+    worst.add("matrix -> quat -> matrix", matrix_angle(to_q(matrix_from_quat(quat_from_matrix(r_d))), r_dq), where);
+    worst.add("quat -> rotvec -> quat", quat_angle(to_q(quat_from_rotvec(rotvec_from_quat(q_d))), q_dq), where);
+    worst.add("matrix -> rotvec -> matrix",
+              matrix_angle(to_q(matrix_from_rotvec(rotvec_from_matrix(r_d))), r_dq), where);
+    const AxisAngle<double> aa = axis_angle_from_quat(q_d);
+    worst.add("quat -> axis-angle -> quat", quat_angle(to_q(quat_from_axis_angle(aa.axis, aa.angle)), q_dq), where);
+    worst.add("quat -> mrp -> quat", quat_angle(to_q(quat_from_mrp(mrp_from_quat(q_d))), q_dq), where);
+    for (const EulerSequence& seq : EulerSequence::all()) {
+      const EulerAngles<double> e = euler_from_quat(q_d, seq);
+      worst.add("quat -> euler -> quat (24 seqs)", quat_angle(to_q(quat_from_euler(e.angles, seq)), q_dq),
+                where + " " + seq.name());
+      worst.add("quat_from_euler(a) vs reference",
+                quat_angle(to_q(quat_from_euler(e.angles, seq)), ref_quat_from_euler(e.angles, seq)),
+                where + " " + seq.name());
+      worst.add("matrix -> euler -> matrix (24 seqs)",
+                matrix_angle(to_q(matrix_from_euler(euler_from_matrix(r_d, seq).angles, seq)), r_dq),
+                where + " " + seq.name());
+    }
+  }
+  worst.report_and_check(1e-14, "double");
+}
+
+TEST(Precision, EulerRoundTripNearGimbalLock) {
+  // Second angle 10^-k away from its singular value: the first and third
+  // angles are ill-conditioned there, the rotation they reproduce is not.
+  WorstErrors worst;
+  std::mt19937_64 rng(102);
+  std::uniform_real_distribution<double> angle(-3, 3);
+  for (const EulerSequence& seq : EulerSequence::all()) {
+    const double lock = seq.proper() ? 0.0 : pi<double>() / 2;
+    for (double offset : {1e-4, 1e-8, 1e-10, 1e-11, 1e-12, 1e-14, 1e-15, 0.0}) {
+      for (int k = 0; k < 20; ++k) {
+        const Eigen::Vector3d a(angle(rng), lock + (k % 2 == 0 ? 1 : -1) * offset, angle(rng));
+        const QQuat ref = ref_quat_from_euler(a, seq);
+        const Eigen::Quaterniond q_d = to_t<double>(ref);
+        const EulerAngles<double> e = euler_from_quat(q_d, seq);
+        char where[64];
+        std::snprintf(where, sizeof where, "%s offset %.0e", seq.name().c_str(), offset);
+        worst.add("euler round trip near lock", quat_angle(to_q(quat_from_euler(e.angles, seq)), to_q(q_d)), where);
+      }
+    }
+  }
+  worst.report_and_check(1e-14, "double");
+}
+
+TEST(Precision, ExpLogInFloat) {
+  // float: the same measurements, bound 8 float epsilons (9.5e-7 rad; a
+  // round trip is two roundings of ~2 eps each, plus the input's).
+  WorstErrors worst;
+  for (const auto& [w, where] : precision_samples<float>(103)) {
+    const QQuat q_ref = ref_quat(w);
+    const Eigen::Quaternionf q_f = to_t<float>(q_ref);
+    worst.add("exp_quat(w)", quat_angle(to_q(so3::exp_quat(w)), q_ref), where);
+    worst.add("exp(w) (matrix)", matrix_angle(to_q(so3::exp(w)), ref_matrix(w)), where);
+    worst.add("log_quat(q)", quat_angle(ref_quat(so3::log_quat(q_f)), to_q(q_f)), where);
+    worst.add("log(exp(w)) vs w", quat_angle(ref_quat(so3::log(so3::exp(w))), q_ref), where);
+  }
+  worst.report_and_check(8 * static_cast<double>(epsilon<float>()), "float");
+}
+
+}  // namespace
+}  // namespace rotkit::test
