@@ -4,6 +4,7 @@ add_executable(rotkit
   cli_common.cpp
   cmd_convert.cpp
   cmd_interpolate.cpp
+  cmd_generate.cpp
 )
 target_link_libraries(rotkit PRIVATE rotkit::core rotkit::data)
 rotkit_target_warnings(rotkit)

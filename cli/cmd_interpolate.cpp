@@ -1,4 +1,5 @@
 // rotkit interpolate: keyframe quaternions in, evenly spaced samples out.
+#include <cmath>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -10,6 +11,7 @@
 #include "rotkit/core/quaternion.h"
 #include "rotkit/core/spline.h"
 #include "rotkit/data/number_table.h"
+#include "rotkit/data/rotation_reader.h"
 
 namespace rotkit {
 namespace cli {
@@ -23,6 +25,9 @@ const std::vector<OptionSpec> kOptions = {
     {"--angular-velocity", "", "spline only: append the body angular velocity wx,wy,wz (rad per time unit)",
      ""},
     {"--tolerance", "TOL", "accepted | |q| - 1 |; inside it input is normalized", "1e-6"},
+    {"--format", "FMT", "keyframe file format: csv|tum|euroc|kitti|colmap|g2o|toro|egs|broad (not csv: each "
+                        "record's rotation and time, or its index where the format has no time)",
+     "csv"},
     {"-o", "FILE", "write to FILE (atomically) instead of standard output", ""},
 };
 const char* kDescription =
@@ -68,31 +73,57 @@ int run_interpolate(int argc, char** argv) {
   if (with_velocity && method != Method::spline) throw UsageError("--angular-velocity needs --method spline");
   const double tolerance = args.get_double("--tolerance");
 
-  auto reader = data::NumberTableReader::open(args.input());
+  data::RotationFormat format;
+  try {
+    format = data::parse_rotation_format(args.get("--format"));
+  } catch (const InvalidInput& e) {
+    throw UsageError(std::string("--format: ") + e.what());
+  }
   std::vector<double> times;
   std::vector<Eigen::Quaterniond> keys;
-  data::NumberRow row;
-  int columns = 0;
-  while (reader->next(row)) {
-    const int n = static_cast<int>(row.values.size());
-    if (n != 4 && n != 5) reader->fail(row.line, "a keyframe needs 4 numbers (quaternion) or 5 (t, quaternion), found " + std::to_string(n));
-    if (columns == 0) columns = n;
-    if (n != columns) reader->fail(row.line, "found " + std::to_string(n) + " numbers, earlier rows have " + std::to_string(columns));
-    const double t = n == 5 ? row.values[0] : static_cast<double>(keys.size());
-    if (!times.empty() && !(t > times.back())) reader->fail(row.line, "keyframe times must increase strictly");
-    Eigen::Quaterniond q;
-    try {
-      q = checked_unit_quaternion(quat_from_buffer(row.values.data() + (n - 4), order), tolerance);
-    } catch (const InvalidInput& e) {
-      reader->fail(row.line, e.what());
+  if (format != data::RotationFormat::csv) {
+    // The file format fixes the quaternion order and frame: --order applies
+    // to the output only.
+    data::RotationReaderOptions read_options;
+    read_options.values.tolerance = tolerance;
+    auto rotations = data::open_rotation_reader(args.input(), format, read_options);
+    data::RotationSample sample;
+    while (rotations->next(sample)) {
+      const double t = std::isnan(sample.time) ? static_cast<double>(keys.size()) : sample.time;
+      if (!times.empty() && !(t > times.back())) {
+        throw ParseError(rotations->source(), sample.line, "keyframe times must increase strictly");
+      }
+      Eigen::Quaterniond q = sample.rotation;
+      if (!keys.empty() && keys.back().coeffs().dot(q.coeffs()) < 0) q.coeffs() = -q.coeffs();
+      times.push_back(t);
+      keys.push_back(q);
     }
-    // Keep consecutive keyframes in one hemisphere: SQUAD and NLERP then take
-    // the short way between them.
-    if (!keys.empty() && keys.back().coeffs().dot(q.coeffs()) < 0) q.coeffs() = -q.coeffs();
-    times.push_back(t);
-    keys.push_back(q);
+    if (keys.empty()) throw ParseError(rotations->source(), rotations->line(), "no keyframes");
+  } else {
+    auto reader = data::NumberTableReader::open(args.input());
+    data::NumberRow row;
+    int columns = 0;
+    while (reader->next(row)) {
+      const int n = static_cast<int>(row.values.size());
+      if (n != 4 && n != 5) reader->fail(row.line, "a keyframe needs 4 numbers (quaternion) or 5 (t, quaternion), found " + std::to_string(n));
+      if (columns == 0) columns = n;
+      if (n != columns) reader->fail(row.line, "found " + std::to_string(n) + " numbers, earlier rows have " + std::to_string(columns));
+      const double t = n == 5 ? row.values[0] : static_cast<double>(keys.size());
+      if (!times.empty() && !(t > times.back())) reader->fail(row.line, "keyframe times must increase strictly");
+      Eigen::Quaterniond q;
+      try {
+        q = checked_unit_quaternion(quat_from_buffer(row.values.data() + (n - 4), order), tolerance);
+      } catch (const InvalidInput& e) {
+        reader->fail(row.line, e.what());
+      }
+      // Keep consecutive keyframes in one hemisphere: SQUAD and NLERP then take
+      // the short way between them.
+      if (!keys.empty() && keys.back().coeffs().dot(q.coeffs()) < 0) q.coeffs() = -q.coeffs();
+      times.push_back(t);
+      keys.push_back(q);
+    }
+    if (keys.empty()) reader->fail(reader->line(), "no keyframes");
   }
-  if (keys.empty()) reader->fail(reader->line(), "no keyframes");
 
   std::vector<Eigen::Quaterniond> controls;
   CubicBSplineSO3<double> spline;

@@ -7,6 +7,7 @@ namespace cli {
 
 int run_convert(int argc, char** argv);
 int run_interpolate(int argc, char** argv);
+int run_generate(int argc, char** argv);
 
 }  // namespace cli
 }  // namespace rotkit

@@ -21,6 +21,7 @@ const Subcommand kSubcommands[] = {
     {"convert", "convert rotations between representations", rotkit::cli::run_convert},
     {"interpolate", "interpolate keyframe rotations (slerp, nlerp, squad, spline)",
      rotkit::cli::run_interpolate},
+    {"generate", "synthetic data with ground truth (orientations, points, vectors, graph)", rotkit::cli::run_generate},
 };
 
 void print_usage(std::ostream& out) {
