@@ -59,6 +59,27 @@ class TruncatedLeastSquaresLoss final : public ceres::LossFunction {
   double c2_;
 };
 
+// rho(s) - rho(s_start): the same minimizer, but a cost near 0 instead of
+// sum rho, so that Ceres' cost-change tests (function_tolerance, step
+// acceptance) resolve the last digits. Without the shift they stop about
+// 1e-8 rad short because the decrease of a step is below the rounding of the
+// total cost.
+class ShiftedLoss final : public ceres::LossFunction {
+ public:
+  ShiftedLoss(const ceres::LossFunction* inner, double weight, double offset)
+      : inner_(inner), weight_(weight), offset_(offset) {}
+  void Evaluate(double s, double rho[3]) const override {
+    inner_->Evaluate(s, rho);
+    rho[0] = weight_ * rho[0] - offset_;
+    rho[1] *= weight_;
+    rho[2] *= weight_;
+  }
+
+ private:
+  const ceres::LossFunction* inner_;
+  double weight_, offset_;
+};
+
 std::unique_ptr<ceres::LossFunction> make_loss(RobustLoss loss, double c) {
   switch (loss) {
     case RobustLoss::huber: return std::make_unique<ceres::HuberLoss>(c);
@@ -85,8 +106,10 @@ MeanResult robust_mean_ceres(const Samples& samples, const Weights& weights, con
   for (std::size_t i = 0; i < in.samples.size(); ++i) {
     if (in.weights[i] == 0) continue;
     auto* cost = new ceres::AutoDiffCostFunction<GeodesicResidual, 3, 4>(new GeodesicResidual(in.samples[i]));
-    // ScaledLoss: w_i rho, the weighted term of the cost (the problem owns it).
-    problem.AddResidualBlock(cost, new ceres::ScaledLoss(loss.get(), in.weights[i], ceres::DO_NOT_TAKE_OWNERSHIP),
+    // w_i rho(|e_i|^2), shifted by its value at the start (the problem owns it).
+    double rho_start[3];
+    loss->Evaluate(detail::residual(start.conjugate(), in.samples[i]).squaredNorm(), rho_start);
+    problem.AddResidualBlock(cost, new ShiftedLoss(loss.get(), in.weights[i], in.weights[i] * rho_start[0]),
                              rotation);
   }
   problem.SetManifold(rotation, &manifold);
