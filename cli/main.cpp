@@ -18,6 +18,8 @@ struct Subcommand {
 
 // One line per subcommand.
 const Subcommand kSubcommands[] = {
+    {"still-segments", "the main job: average every still segment of an IMU recording, compare the IMU attitude",
+     rotkit::cli::run_still_segments},
     {"convert", "convert rotations between representations", rotkit::cli::run_convert},
     {"interpolate", "interpolate keyframe rotations (slerp, nlerp, squad, spline)",
      rotkit::cli::run_interpolate},
