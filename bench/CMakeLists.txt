@@ -1,1 +1,24 @@
 # Benchmark programs (Google Benchmark), peers timed in the same run.
+
+# rotkit core vs Eigen (compose, rotate, quat<->matrix, exp, log, slerp), ratio table at the end.
+add_executable(rotkit_bench_core core_speed.cpp)
+target_link_libraries(rotkit_bench_core PRIVATE rotkit::core benchmark::benchmark)
+rotkit_target_warnings(rotkit_bench_core)
+
+# rotkit::estimate: Wahba accuracy against Shuster's covariance; Kabsch per point beside
+# Eigen's umeyama, OpenGV's threept_arun and scipy's align_vectors; Wahba solves of 10.
+add_executable(rotkit_bench_estimate estimate_fit_bench.cpp)
+target_link_libraries(rotkit_bench_estimate PRIVATE rotkit::estimate rotkit_opengv_wrapper)
+target_compile_definitions(rotkit_bench_estimate PRIVATE ROTKIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+rotkit_target_warnings(rotkit_bench_estimate)
+
+# rotkit::average: RMS error of every mean over the Cramer-Rao bound (N = 10, 100, 1000;
+# sigma = 0.5, 2, 10 deg), and speed per sample beside an Eigen-only loop and scipy's
+# Rotation.mean (bench/scripts/average_scipy_mean.py).
+add_executable(rotkit_bench_average_accuracy average_accuracy.cpp)
+target_link_libraries(rotkit_bench_average_accuracy PRIVATE rotkit::average)
+rotkit_target_warnings(rotkit_bench_average_accuracy)
+add_executable(rotkit_bench_average_speed average_speed.cpp)
+target_link_libraries(rotkit_bench_average_speed PRIVATE rotkit::average)
+target_compile_definitions(rotkit_bench_average_speed PRIVATE ROTKIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+rotkit_target_warnings(rotkit_bench_average_speed)

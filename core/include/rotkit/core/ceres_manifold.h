@@ -60,7 +60,9 @@ class SO3Manifold final : public ceres::Manifold {
       // Angle in (pi, 2 pi): keep the sign of d instead of folding it.
       out = d.vec() * (2.0 * std::atan2(s, d.w()) / s);
     } else {
-      out.setZero();  // p == -q: no direction; Plus(q, 0) == q == -p as a rotation
+      // p == -q: every delta of norm 2 pi reaches it (Exp(2 pi n) = -1);
+      // pick x so that Plus(q, Minus(p, q)) == p holds here too.
+      out = Eigen::Vector3d(2.0 * pi<double>(), 0.0, 0.0);
     }
     return true;
   }
