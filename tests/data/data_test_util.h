@@ -1,0 +1,48 @@
+// Helpers of the data tests: scratch files, quaternion matchers.
+#pragma once
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <Eigen/Geometry>
+
+namespace rotkit_data_test {
+
+inline std::string scratch(const std::string& name) {
+  return std::string(::testing::TempDir()) + "rotkit_data_" + std::to_string(::getpid()) + "_" + name;
+}
+
+inline std::string write_text(const std::string& name, const std::string& text) {
+  const std::string path = scratch(name);
+  std::ofstream(path, std::ios::binary) << text;
+  return path;
+}
+
+inline std::string read_text(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+/// Angle between two rotations, sign-invariant (q and -q are one rotation).
+inline double angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+  const Eigen::Quaterniond d = a.normalized().conjugate() * b.normalized();
+  return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
+}
+
+inline std::string shared_data(const std::string& rel) { return std::string(ROTKIT_SHARED_DATA_DIR) + "/" + rel; }
+
+inline bool exists(const std::string& path) { return std::ifstream(path).good(); }
+
+#define ROTKIT_REQUIRE_FILE(path)                                                                      \
+  do {                                                                                                 \
+    if (!rotkit_data_test::exists(path)) GTEST_SKIP() << (path) << " is absent: shared data not here"; \
+  } while (0)
+
+}  // namespace rotkit_data_test
