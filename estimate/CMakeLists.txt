@@ -6,5 +6,8 @@ rotkit_add_module(estimate
     src/fit_detail.cpp
     src/point_set.cpp
     src/wahba.cpp
+    src/bearing.cpp
+    src/ransac.cpp
+    src/refine.cpp
   PUBLIC_DEPS rotkit::core rotkit::core_ceres
   PRIVATE_DEPS rotkit_opengv_wrapper)

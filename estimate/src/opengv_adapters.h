@@ -1,0 +1,40 @@
+// Private: rotkit matrices to OpenGV's containers (OpenGV stays out of the
+// public headers).
+#pragma once
+
+#include <string>
+
+#include <Eigen/Core>
+#include <opengv/types.hpp>
+
+#include "rotkit/core/error.h"
+
+namespace rotkit {
+namespace estimate {
+namespace detail {
+
+/// Columns as OpenGV bearing vectors, normalized; throws InvalidInput for a
+/// zero or non-finite column, naming `what` and the index.
+inline opengv::bearingVectors_t to_bearings(const Eigen::Matrix3Xd& m, const char* what) {
+  opengv::bearingVectors_t out;
+  out.reserve(static_cast<std::size_t>(m.cols()));
+  for (Eigen::Index i = 0; i < m.cols(); ++i) {
+    const double n = m.col(i).norm();
+    if (!(std::isfinite(n) && n > 0.0)) {
+      throw InvalidInput(std::string(what) + " bearing " + std::to_string(i) + " is zero or not finite");
+    }
+    out.push_back(m.col(i) / n);
+  }
+  return out;
+}
+
+inline opengv::points_t to_points(const Eigen::Matrix3Xd& m) {
+  opengv::points_t out;
+  out.reserve(static_cast<std::size_t>(m.cols()));
+  for (Eigen::Index i = 0; i < m.cols(); ++i) out.push_back(m.col(i));
+  return out;
+}
+
+}  // namespace detail
+}  // namespace estimate
+}  // namespace rotkit

@@ -1,0 +1,222 @@
+// Ceres refinement on rotkit::SO3Manifold (or Ceres' EigenQuaternionManifold)
+// with robust losses, and the covariance from ceres::Covariance.
+#include "rotkit/estimate/refine.h"
+
+#include <cmath>
+#include <memory>
+#include <string>
+
+#include <ceres/ceres.h>
+#include <ceres/covariance.h>
+#include <ceres/manifold.h>
+
+#include "fit_detail.h"
+#include "rotkit/core/ceres_manifold.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/projection.h"
+#include "rotkit/estimate/point_set.h"
+#include "rotkit/estimate/residuals.h"
+#include "rotkit/estimate/wahba.h"
+
+namespace rotkit {
+namespace estimate {
+
+namespace {
+
+ceres::LossFunction* make_loss(const RobustLoss& loss) {
+  switch (loss.kind) {
+    case LossKind::none: return nullptr;
+    case LossKind::huber: return new ceres::HuberLoss(loss.scale);
+    case LossKind::cauchy: return new ceres::CauchyLoss(loss.scale);
+    case LossKind::tukey: return new ceres::TukeyLoss(loss.scale);
+    case LossKind::soft_l1: return new ceres::SoftLOneLoss(loss.scale);
+    case LossKind::arctan: return new ceres::ArctanLoss(loss.scale);
+  }
+  return nullptr;
+}
+
+Eigen::Matrix3Xd normalized_columns(const Eigen::Matrix3Xd& m, const char* what) {
+  Eigen::Matrix3Xd out = m;
+  for (Eigen::Index i = 0; i < m.cols(); ++i) {
+    const double n = m.col(i).norm();
+    if (!(std::isfinite(n) && n > 0.0)) {
+      throw InvalidInput(std::string(what) + " direction " + std::to_string(i) + " is zero or not finite");
+    }
+    out.col(i) /= n;
+  }
+  return out;
+}
+
+}  // namespace
+
+const char* to_string(LossKind kind) {
+  switch (kind) {
+    case LossKind::none: return "none";
+    case LossKind::huber: return "huber";
+    case LossKind::cauchy: return "cauchy";
+    case LossKind::tukey: return "tukey";
+    case LossKind::soft_l1: return "soft_l1";
+    case LossKind::arctan: return "arctan";
+  }
+  return "?";
+}
+
+RobustLoss parse_robust_loss(const std::string& text) {
+  RobustLoss loss;
+  if (text.empty() || text == "none") return loss;
+  const std::size_t colon = text.find(':');
+  const std::string name = text.substr(0, colon);
+  bool known = false;
+  for (LossKind k : {LossKind::huber, LossKind::cauchy, LossKind::tukey, LossKind::soft_l1, LossKind::arctan}) {
+    if (name == to_string(k)) {
+      loss.kind = k;
+      known = true;
+    }
+  }
+  if (!known) {
+    throw InvalidInput("unknown loss '" + name + "' (none, huber:S, cauchy:S, tukey:S, soft_l1:S, arctan:S)");
+  }
+  if (colon == std::string::npos) throw InvalidInput("loss '" + name + "' needs a scale: " + name + ":SCALE");
+  const std::string value = text.substr(colon + 1);
+  char* end = nullptr;
+  loss.scale = std::strtod(value.c_str(), &end);
+  if (value.empty() || *end != '\0' || !std::isfinite(loss.scale) || !(loss.scale > 0.0)) {
+    throw InvalidInput("loss scale '" + value + "' must be a finite number > 0");
+  }
+  return loss;
+}
+
+FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix3Xd& target_in,
+                          const FitResult& initial, const RefineOptions& options) {
+  detail::check_inputs(source_in, target_in, options.weights, "ceres");
+  const bool with_translation = options.estimate_translation && !options.directions;
+  Eigen::Matrix3Xd source = source_in, target = target_in;
+  if (options.directions) {
+    source = normalized_columns(source_in, "source");
+    target = normalized_columns(target_in, "target");
+  } else if (!source.allFinite() || !target.allFinite()) {
+    detail::accumulate(source, target, options.weights, true);  // throws naming the point
+  }
+  if (!is_rotation(initial.rotation, 1e-6)) throw InvalidInput("ceres: the initial rotation is not a rotation");
+  const int n = static_cast<int>(source.cols());
+
+  // Parameter blocks: q in Eigen's (x, y, z, w) order, t.
+  Eigen::Quaterniond q = initial.quaternion.normalized();
+  Eigen::Vector3d t = with_translation && initial.has_translation ? initial.translation : Eigen::Vector3d::Zero();
+  // One loss object shared by every residual block, owned here (Ceres would
+  // otherwise delete it once per block).
+  const std::unique_ptr<ceres::LossFunction> loss(make_loss(options.loss));
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem p(problem_options);
+  for (int i = 0; i < n; ++i) {
+    const double w = options.weights.values.empty() ? 1.0 : options.weights.values[static_cast<std::size_t>(i)];
+    auto* cost = new ceres::AutoDiffCostFunction<AlignmentResidual, 3, 4, 3>(
+        new AlignmentResidual(source.col(i), target.col(i), w));
+    p.AddResidualBlock(cost, loss.get(), q.coeffs().data(), t.data());
+  }
+  if (options.manifold == RotationManifold::so3_right) {
+    p.SetManifold(q.coeffs().data(), new SO3Manifold);
+  } else {
+    p.SetManifold(q.coeffs().data(), new ceres::EigenQuaternionManifold);
+  }
+  if (!with_translation) p.SetParameterBlockConstant(t.data());
+
+  ceres::Solver::Options solver;
+  solver.linear_solver_type = ceres::DENSE_QR;
+  solver.max_num_iterations = options.max_iterations;
+  solver.function_tolerance = options.function_tolerance;
+  solver.gradient_tolerance = options.gradient_tolerance;
+  solver.parameter_tolerance = options.parameter_tolerance;
+  solver.logging_type = ceres::SILENT;
+  solver.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, &p, &summary);
+  if (!summary.IsSolutionUsable()) throw Error("ceres: the solve failed: " + summary.message);
+
+  FitResult result;
+  result.method = "ceres";
+  detail::set_rotation(q, &result);
+  result.has_translation = with_translation;
+  if (with_translation) result.translation = t;
+  result.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  result.converged = summary.termination_type == ceres::CONVERGENCE;
+
+  // Inliers (robust losses) and the statistics over them.
+  double threshold = options.inlier_threshold;
+  if (!(threshold > 0.0)) threshold = options.loss.scale * (options.loss.kind == LossKind::tukey ? 1.0 : 3.0);
+  std::vector<int> used;
+  Weights used_weights;
+  used_weights.inverse_variances = options.weights.inverse_variances;
+  for (int i = 0; i < n; ++i) {
+    const double w = options.weights.values.empty() ? 1.0 : options.weights.values[static_cast<std::size_t>(i)];
+    const double r = std::sqrt(w) * (target.col(i) - result.rotation * source.col(i) - result.translation).norm();
+    if (options.loss.kind == LossKind::none || r <= threshold) {
+      used.push_back(i);
+      used_weights.values.push_back(w);
+    }
+  }
+  if (options.loss.kind != LossKind::none) result.inliers = used;
+  const int need = options.directions ? 2 : (with_translation ? 3 : 2);
+  if (static_cast<int>(used.size()) < need) {
+    throw DegenerateInput("ceres: fewer than " + std::to_string(need) + " inliers remain after the robust fit");
+  }
+  Eigen::Matrix3Xd s_in(3, used.size()), t_in(3, used.size());
+  for (std::size_t k = 0; k < used.size(); ++k) {
+    s_in.col(static_cast<Eigen::Index>(k)) = source.col(used[k]);
+    t_in.col(static_cast<Eigen::Index>(k)) = target.col(used[k]);
+  }
+  const detail::Moments m = detail::accumulate(s_in, t_in, used_weights, with_translation);
+  FitOptions conditioning_options;
+  conditioning_options.degeneracy_tolerance = options.degeneracy_tolerance;
+  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), conditioning_options,
+                           "ceres: the inliers do not fix a unique rotation", &result);
+  // Residual sum of squares over the inliers (exact pass), variance per dof.
+  double ss = 0.0;
+  for (std::size_t k = 0; k < used.size(); ++k) {
+    ss += used_weights.values[k] *
+          (t_in.col(static_cast<Eigen::Index>(k)) - result.rotation * s_in.col(static_cast<Eigen::Index>(k)) -
+           result.translation)
+              .squaredNorm();
+  }
+  result.rmse = std::sqrt(ss / m.weight_sum);
+  if (options.compute_covariance) {
+    ceres::Covariance::Options cov_options;
+    cov_options.algorithm_type = ceres::DENSE_SVD;
+    cov_options.num_threads = 1;
+    ceres::Covariance covariance(cov_options);
+    std::vector<std::pair<const double*, const double*>> blocks = {{q.coeffs().data(), q.coeffs().data()}};
+    if (covariance.Compute(blocks, &p)) {
+      Eigen::Matrix<double, 3, 3, Eigen::RowMajor> c;
+      covariance.GetCovarianceMatrixInTangentSpace({q.coeffs().data()}, c.data());
+      Eigen::Matrix3d right = c;
+      if (options.manifold == RotationManifold::ceres_eigen_quaternion) {
+        // Ceres' tangent d_c: q' = [cos|d_c|, sin|d_c| d_c/|d_c|] q, a left
+        // perturbation with half angle: d_right = 2 R^T d_c (ceres_manifold.h).
+        right = 4.0 * result.rotation.transpose() * right * result.rotation;
+      }
+      // Unit-direction residuals have 2 dof each, points 3.
+      const int dof = static_cast<int>(used.size()) * (options.directions ? 2 : 3) - (with_translation ? 6 : 3);
+      double sigma_sq = 1.0;
+      if (!options.weights.inverse_variances) {
+        sigma_sq = dof > 0 ? ss / dof : std::numeric_limits<double>::quiet_NaN();
+      }
+      result.covariance = sigma_sq * right;
+      result.has_covariance = result.covariance.allFinite();
+    }
+  }
+  return result;
+}
+
+FitResult ceres_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const RefineOptions& options) {
+  FitOptions closed;
+  closed.weights = options.weights;
+  closed.estimate_translation = options.estimate_translation && !options.directions;
+  closed.degeneracy_tolerance = options.degeneracy_tolerance;
+  const FitResult initial =
+      options.directions ? davenport_q_method(source, target, closed) : kabsch(source, target, closed);
+  return refine_rotation(source, target, initial, options);
+}
+
+}  // namespace estimate
+}  // namespace rotkit
