@@ -21,6 +21,7 @@ const Subcommand kSubcommands[] = {
     {"still-segments", "the main job: average every still segment of an IMU recording, compare the IMU attitude",
      rotkit::cli::run_still_segments},
     {"convert", "convert rotations between representations", rotkit::cli::run_convert},
+    {"average", "average many readings of one rotation (chordal, quat-eigen, karcher, l1, robust)", rotkit::cli::run_average},
     {"interpolate", "interpolate keyframe rotations (slerp, nlerp, squad, spline)",
      rotkit::cli::run_interpolate},
     {"generate", "synthetic data with ground truth (orientations, points, vectors, graph)", rotkit::cli::run_generate},

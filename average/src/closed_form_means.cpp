@@ -134,24 +134,24 @@ MeanResult ChordalAccumulator::result() const {
 MeanResult chordal_mean(const Samples& samples, const Weights& weights) {
   const detail::Prepared in = detail::prepare(samples, weights, "chordal_mean");
   ChordalAccumulator acc;
-  for (std::size_t i = 0; i < in.samples.size(); ++i) acc.add(in.samples[i], in.weights[i]);
+  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weights[i]);
   const MeanResult streamed = acc.result();
   MeanResult out;
   detail::fill_statistics(in, streamed.rotation, &out);
   out.uniqueness = streamed.uniqueness;
-  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}), &out.uniqueness, false);
+  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, false);
   return out;
 }
 
 MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights) {
   const detail::Prepared in = detail::prepare(samples, weights, "quaternion_eigen_mean");
   QuaternionEigenAccumulator acc;
-  for (std::size_t i = 0; i < in.samples.size(); ++i) acc.add(in.samples[i], in.weights[i]);
+  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weights[i]);
   const MeanResult streamed = acc.result();
   MeanResult out;
   detail::fill_statistics(in, streamed.rotation, &out);
   out.uniqueness = streamed.uniqueness;
-  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}), &out.uniqueness, false);
+  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, false);
   return out;
 }
 
@@ -160,12 +160,12 @@ MeanResult nlerp_mean(const Samples& samples, const Weights& weights) {
   // Two passes: align to the first positive-weight sample, then to that sum.
   std::size_t first = 0;
   while (in.weights[first] == 0) ++first;
-  Eigen::Vector4d reference = in.samples[first].coeffs();
+  Eigen::Vector4d reference = in.samples()[first].coeffs();
   Eigen::Vector4d sum = Eigen::Vector4d::Zero();
   for (int pass = 0; pass < 2; ++pass) {
     sum.setZero();
-    for (std::size_t i = 0; i < in.samples.size(); ++i) {
-      const Eigen::Vector4d q = in.samples[i].coeffs();
+    for (std::size_t i = 0; i < in.samples().size(); ++i) {
+      const Eigen::Vector4d q = in.samples()[i].coeffs();
       sum += (q.dot(reference) < 0 ? -in.weights[i] : in.weights[i]) * q;
     }
     reference = sum;
@@ -176,7 +176,7 @@ MeanResult nlerp_mean(const Samples& samples, const Weights& weights) {
   const bool degenerate = !(norm > 1e-12 * in.weight_sum);
   if (!degenerate) mean.coeffs() = sum / norm;
   detail::fill_statistics(in, mean, &out);
-  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}), &out.uniqueness, true);
+  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
   if (degenerate) {
     out.uniqueness.unique = false;
     out.uniqueness.reason = "the hemisphere-aligned quaternions sum to zero: there is no NLERP mean (identity returned)";

@@ -18,7 +18,7 @@ namespace {
 // The chordal mean of prepared samples: the starting point of the iterations.
 Eigen::Quaterniond chordal_start(const detail::Prepared& in) {
   QuaternionEigenAccumulator acc;
-  for (std::size_t i = 0; i < in.samples.size(); ++i) acc.add(in.samples[i], in.weights[i]);
+  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weights[i]);
   double gap = 0;
   return detail::dominant_eigenvector(acc.moments().matrix(), in.weight_sum, &gap);
 }
@@ -30,9 +30,9 @@ bool l1_median_is_an_arc(const detail::Prepared& in, const Eigen::Quaterniond& m
   std::vector<Eigen::Vector3d> e;
   std::vector<double> w;
   Eigen::Vector3d longest = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < in.samples.size(); ++i) {
+  for (std::size_t i = 0; i < in.samples().size(); ++i) {
     if (in.weights[i] == 0) continue;
-    e.push_back(detail::residual(m_conj, in.samples[i]));
+    e.push_back(detail::residual(m_conj, in.samples()[i]));
     w.push_back(in.weights[i]);
     if (e.back().norm() > longest.norm()) longest = e.back();
   }
@@ -74,15 +74,11 @@ MeanResult karcher_mean(const Samples& samples, const Weights& weights, const Me
   int iterations = 0;
   double last_step = 0, gradient = 0;
   bool converged = false;
-  const std::size_t n = in.samples.size();
   const double inv_weight = 1.0 / in.weight_sum;
   for (;;) {
     // Gauss-Newton step: the weighted mean of the residuals (the negative
     // Riemannian gradient of sum w theta^2 / (2 sum w) under right perturbation).
-    const Eigen::Quaterniond m_conj = mean.conjugate();
-    Eigen::Vector3d step = Eigen::Vector3d::Zero();
-    for (std::size_t i = 0; i < n; ++i) step += in.weights[i] * detail::residual(m_conj, in.samples[i]);
-    step *= inv_weight;
+    const Eigen::Vector3d step = detail::weighted_residual_sum(mean.conjugate(), in) * inv_weight;
     gradient = step.norm();
     if (gradient <= options.tolerance_rad) {
       converged = true;
@@ -100,7 +96,7 @@ MeanResult karcher_mean(const Samples& samples, const Weights& weights, const Me
   out.final_step_rad = last_step;
   out.final_gradient_norm = gradient;
   out.converged = converged;
-  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}), &out.uniqueness, true);
+  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
   return out;
 }
 
@@ -111,24 +107,11 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
   int iterations = 0;
   double last_step = 0, gradient = 0;
   bool converged = false;
-  const std::size_t n = in.samples.size();
   for (;;) {
-    const Eigen::Quaterniond m_conj = median.conjugate();
-    Eigen::Vector3d pull = Eigen::Vector3d::Zero();  // sum w e / theta over non-coincident samples
-    double inverse_distance_sum = 0;                 // sum w / theta over the same
-    double coincident_weight = 0;                    // eta: weight of samples at the estimate
-    for (std::size_t i = 0; i < n; ++i) {
-      const double w = in.weights[i];
-      if (w == 0) continue;
-      const Eigen::Vector3d e = detail::residual(m_conj, in.samples[i]);
-      const double r = e.norm();
-      if (r < detail::kCoincidentRad) {
-        coincident_weight += w;
-      } else {
-        pull += (w / r) * e;
-        inverse_distance_sum += w / r;
-      }
-    }
+    Eigen::Vector3d pull;              // sum w e / theta over non-coincident samples
+    double inverse_distance_sum = 0;   // sum w / theta over the same
+    double coincident_weight = 0;      // eta: weight of samples at the estimate
+    detail::weiszfeld_sums(median.conjugate(), in, &pull, &inverse_distance_sum, &coincident_weight);
     const double pull_norm = pull.norm();
     // Norm of the smallest subgradient of sum w theta / sum w at the estimate.
     gradient = std::max(0.0, pull_norm - coincident_weight) / in.weight_sum;
@@ -157,7 +140,7 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
   out.final_step_rad = last_step;
   out.final_gradient_norm = gradient;
   out.converged = converged;
-  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}), &out.uniqueness, true);
+  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
   if (l1_median_is_an_arc(in, out.rotation)) {
     out.uniqueness.unique = false;
     if (!out.uniqueness.reason.empty()) out.uniqueness.reason += "; ";

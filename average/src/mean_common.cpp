@@ -52,11 +52,20 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
                        " samples");
   }
   Prepared out;
-  out.samples.resize(samples.size());
+  out.input = &samples;
   out.weights.assign(samples.size(), 1.0);
   for (std::size_t i = 0; i < samples.size(); ++i) {
-    const std::string name = m + ": samples[" + std::to_string(i) + "]";
-    out.samples[i] = normalize_quaternion(samples[i], name);
+    const double norm_sq = samples[i].coeffs().squaredNorm();
+    // One test catches NaN/Inf (norm_sq not finite) and zero; the messages
+    // are built only on failure.
+    if (!(norm_sq > 0) || !std::isfinite(norm_sq)) {
+      normalize_quaternion(samples[i], m + ": samples[" + std::to_string(i) + "]");  // throws
+    }
+    if (!out.use_copy && std::abs(norm_sq - 1.0) > 4 * std::numeric_limits<double>::epsilon()) {
+      out.normalized_copy.assign(samples.begin(), samples.end());
+      out.use_copy = true;
+    }
+    if (out.use_copy) out.normalized_copy[i].coeffs() /= std::sqrt(norm_sq);
     if (!weights.empty()) {
       const double w = weights[i];
       if (!std::isfinite(w) || w < 0) {
@@ -75,12 +84,13 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
   return out;
 }
 
-double enclosing_radius(const Prepared& in, const Eigen::Quaterniond& start, const std::vector<bool>& include) {
+double enclosing_radius(const Prepared& in, const Eigen::Quaterniond& start, const std::vector<bool>& include,
+                        const std::vector<double>* distances_from_start) {
   auto farthest = [&](const Eigen::Quaterniond& c, std::size_t* index) {
     double best = -1;
-    for (std::size_t i = 0; i < in.samples.size(); ++i) {
+    for (std::size_t i = 0; i < in.samples().size(); ++i) {
       if (in.weights[i] == 0 || (!include.empty() && !include[i])) continue;
-      const double d = geodesic_distance(c, in.samples[i]);
+      const double d = geodesic_distance(c, in.samples()[i]);
       if (d > best) {
         best = d;
         *index = i;
@@ -89,14 +99,25 @@ double enclosing_radius(const Prepared& in, const Eigen::Quaterniond& start, con
     return best;
   };
   std::size_t far = 0;
-  double radius = farthest(start, &far);
+  double radius = -1;
+  if (distances_from_start) {
+    for (std::size_t i = 0; i < in.samples().size(); ++i) {
+      if (in.weights[i] == 0 || (!include.empty() && !include[i])) continue;
+      if ((*distances_from_start)[i] > radius) {
+        radius = (*distances_from_start)[i];
+        far = i;
+      }
+    }
+  } else {
+    radius = farthest(start, &far);
+  }
   if (radius < 0) return std::numeric_limits<double>::quiet_NaN();  // nothing included
   Eigen::Quaterniond center = start;
   // Badoiu-Clarkson: move 1/(k+1) of the way to the farthest point. In the
   // plane it converges to the minimal enclosing ball; here it is a heuristic
   // that only ever lowers the measured bound.
   for (int k = 1; k <= kBadoiuClarksonSteps && radius >= kHalfPi - kBallMarginRad; ++k) {
-    const Eigen::Vector3d toward = so3::log_quat(Eigen::Quaterniond(center.conjugate() * in.samples[far]));
+    const Eigen::Vector3d toward = so3::log_quat(Eigen::Quaterniond(center.conjugate() * in.samples()[far]));
     center = center * so3::exp_quat(Eigen::Vector3d(toward / (k + 1.0)));
     radius = std::min(radius, farthest(center, &far));
   }
@@ -115,46 +136,120 @@ void apply_ball(double radius, UniquenessDiagnosis* u, bool ball_decides_uniquen
   }
 }
 
+ROTKIT_AVERAGE_HOT
+Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Prepared& in) {
+  const Samples& samples = in.samples();
+  const double* w = in.weights.data();
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < samples.size(); ++i) sum += w[i] * residual(m_conj, samples[i]);
+  return sum;
+}
+
+ROTKIT_AVERAGE_HOT
+void weiszfeld_sums(const Eigen::Quaterniond& m_conj, const Prepared& in, Eigen::Vector3d* pull,
+                    double* inverse_distance_sum, double* coincident_weight) {
+  const Samples& samples = in.samples();
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  double inv = 0, eta = 0;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const double w = in.weights[i];
+    if (w == 0) continue;
+    const Eigen::Vector3d e = residual(m_conj, samples[i]);
+    const double r = e.norm();
+    if (r < kCoincidentRad) {
+      eta += w;
+    } else {
+      const double wr = w / r;
+      p += wr * e;
+      inv += wr;
+    }
+  }
+  *pull = p;
+  *inverse_distance_sum = inv;
+  *coincident_weight = eta;
+}
+
+namespace {
+// residuals_rad, sum w e e^T, sum w theta^2 and the max over positive weights.
+ROTKIT_AVERAGE_HOT
+void residual_moments(const Prepared& in, const Eigen::Quaterniond& m_conj, std::vector<double>* residuals,
+                      Eigen::Matrix3d* scatter_sum, double* sum_sq, double* max_r) {
+  const Samples& samples = in.samples();
+  residuals->resize(samples.size());
+  double* out = residuals->data();
+  Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
+  double sq = 0, mx = 0;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const Eigen::Vector3d e = residual(m_conj, samples[i]);
+    const double r2 = e.squaredNorm();
+    const double r = std::sqrt(r2);
+    out[i] = r;
+    const double w = in.weights[i];
+    if (w == 0) continue;
+    s.noalias() += (w * e) * e.transpose();
+    sq += w * r2;
+    mx = std::max(mx, r);
+  }
+  *scatter_sum = s;
+  *sum_sq = sq;
+  *max_r = mx;
+}
+}  // namespace
+
 void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanResult* out) {
-  const std::size_t n = in.samples.size();
+  const std::size_t n = in.samples().size();
   out->rotation = canonical(mean);
   out->count = n;
   out->total_weight = in.weight_sum;
   out->effective_count = in.effective_count();
-  out->residuals_rad.resize(n);
-  const Eigen::Quaterniond m_conj = out->rotation.conjugate();
-  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d scatter;
   double sum_sq = 0, max_r = 0;
-  std::vector<std::pair<double, double>> positive;  // (theta, w) for the weighted median
-  positive.reserve(n);
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d e = residual(m_conj, in.samples[i]);
-    const double r = e.norm();
-    out->residuals_rad[i] = r;
-    const double w = in.weights[i];
-    if (w == 0) continue;
-    scatter.noalias() += w * e * e.transpose();
-    sum_sq += w * r * r;
-    max_r = std::max(max_r, r);
-    positive.emplace_back(r, w);
-  }
+  residual_moments(in, out->rotation.conjugate(), &out->residuals_rad, &scatter, &sum_sq, &max_r);
   out->scatter_covariance = scatter / in.weight_sum;
   out->rms_residual_rad = std::sqrt(sum_sq / in.weight_sum);
   out->max_residual_rad = max_r;
   // Weighted median: the smallest theta whose cumulative weight reaches half;
-  // when it lands exactly on half, the midpoint with the next one.
-  std::sort(positive.begin(), positive.end());
-  const double half = 0.5 * in.weight_sum;
-  double cumulative = 0;
-  out->median_residual_rad = positive.back().first;
-  for (std::size_t k = 0; k < positive.size(); ++k) {
-    cumulative += positive[k].second;
-    if (cumulative >= half) {
-      out->median_residual_rad = positive[k].first;
-      if (cumulative == half && k + 1 < positive.size()) {
-        out->median_residual_rad = 0.5 * (positive[k].first + positive[k + 1].first);
+  // when it lands exactly on half, the midpoint with the next one. Equal
+  // positive weights (the common case) use selection, O(N), not a sort.
+  double first_weight = 0;
+  bool equal_weights = true;
+  for (double w : in.weights) {
+    if (w == 0) continue;
+    if (first_weight == 0) first_weight = w;
+    equal_weights = equal_weights && w == first_weight;
+  }
+  if (equal_weights) {
+    std::vector<double> theta;
+    theta.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (in.weights[i] != 0) theta.push_back(out->residuals_rad[i]);
+    }
+    const std::size_t k = (theta.size() - 1) / 2;  // the lower median
+    std::nth_element(theta.begin(), theta.begin() + static_cast<std::ptrdiff_t>(k), theta.end());
+    out->median_residual_rad = theta[k];
+    if (theta.size() % 2 == 0) {
+      const double upper = *std::min_element(theta.begin() + static_cast<std::ptrdiff_t>(k) + 1, theta.end());
+      out->median_residual_rad = 0.5 * (theta[k] + upper);
+    }
+  } else {
+    std::vector<std::pair<double, double>> positive;  // (theta, w)
+    positive.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (in.weights[i] != 0) positive.emplace_back(out->residuals_rad[i], in.weights[i]);
+    }
+    std::sort(positive.begin(), positive.end());
+    const double half = 0.5 * in.weight_sum;
+    double cumulative = 0;
+    out->median_residual_rad = positive.back().first;
+    for (std::size_t k = 0; k < positive.size(); ++k) {
+      cumulative += positive[k].second;
+      if (cumulative >= half) {
+        out->median_residual_rad = positive[k].first;
+        if (cumulative == half && k + 1 < positive.size()) {
+          out->median_residual_rad = 0.5 * (positive[k].first + positive[k + 1].first);
+        }
+        break;
       }
-      break;
     }
   }
   const double n_eff = in.effective_count();
@@ -192,7 +287,7 @@ void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Rob
   const double threshold = options.outlier_threshold_rad > 0 ? options.outlier_threshold_rad
                            : options.loss == RobustLoss::truncated_least_squares ? options.scale_rad
                                                                                   : 3.0 * options.scale_rad;
-  const std::size_t n = in.samples.size();
+  const std::size_t n = in.samples().size();
   out->robust_weights.resize(n);
   out->outliers.assign(n, false);
   out->outlier_indices.clear();
@@ -213,7 +308,7 @@ void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Rob
     out->uniqueness.within_uniqueness_ball = false;
     return;
   }
-  apply_ball(enclosing_radius(in, out->rotation, inlier), &out->uniqueness, true);
+  apply_ball(enclosing_radius(in, out->rotation, inlier, &out->residuals_rad), &out->uniqueness, true);
 }
 
 }  // namespace detail

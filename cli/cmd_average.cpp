@@ -1,0 +1,224 @@
+// rotkit average: many readings of one orientation in, one JSON object out.
+#include <cmath>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "cli_common.h"
+#include "commands.h"
+#include "rotkit/average/average.h"
+#include "rotkit/core/convert.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/quaternion.h"
+#include "rotkit/data/rotation_reader.h"
+
+namespace rotkit {
+namespace cli {
+
+namespace {
+
+constexpr double kDegPerRad = 180.0 / 3.141592653589793238462643383279502884;
+
+const std::vector<OptionSpec>& options() {
+  static const std::vector<OptionSpec> specs = {
+      {"--method", "NAME", "chordal, quat-eigen, karcher, l1, nlerp, huber, cauchy, geman-mcclure or tls", "karcher"},
+      {"--scale", "DEG", "robust methods: the loss scale c in degrees", "5"},
+      {"--weights", "", "use each sample's weight (csv: a fifth column after the quaternion)", ""},
+      {"--order", "ORDER", "csv quaternion component order, wxyz or xyzw", "wxyz"},
+      {"--format", "FMT", std::string("input format: ") + data::rotation_format_names(), "csv"},
+      {"--max-iterations", "N", "iterative methods: cap on the number of updates", "200"},
+      {"-o", "FILE", "write the JSON to FILE (atomically) instead of standard output", ""},
+  };
+  return specs;
+}
+
+const char* kDescription =
+    "Averages rotations read one per row (csv: a quaternion, 4 numbers, in --order; other\n"
+    "formats: their own rotation column) and prints one JSON object:\n"
+    "  method, count, total_weight, effective_count, quaternion [w,x,y,z] (canonical, w >= 0),\n"
+    "  matrix (3x3, nested rows), rotvec (rad), rms_deg, median_deg, max_deg, iterations,\n"
+    "  converged, final_step_rad, final_gradient_norm, covariance (standard error of the mean,\n"
+    "  3x3, rad^2, in the right tangent space of the mean: R_true = R_mean exp(e)),\n"
+    "  scatter_covariance (rad^2, same space), standard_error_deg (per axis), unique,\n"
+    "  eigengap, within_uniqueness_ball, enclosing_radius_deg, uniqueness_reason when not\n"
+    "  unique; robust methods add scale_deg, outliers (0-based data-row indices) and\n"
+    "  outlier_lines (line numbers).\n"
+    "Methods:\n"
+    "  chordal        rotation nearest sum w R (SVD); streamed, constant memory\n"
+    "  quat-eigen     dominant eigenvector of sum w q q^T (Markley 2007); streamed, constant memory\n"
+    "  karcher        geodesic L2 mean (Gauss-Newton from the chordal mean)\n"
+    "  l1             geodesic L1 median (Weiszfeld, Hartley et al. 2011), robust to 50% outliers\n"
+    "  nlerp          normalized sum of hemisphere-aligned quaternions\n"
+    "  huber, cauchy, geman-mcclure, tls   robust M-estimates by IRLS from the L1 median\n"
+    "The streamed methods hold no samples: their residual statistics use the chordal residual\n"
+    "2 sin(theta/2) (equal to theta to a relative theta^2/24), and median_deg, max_deg are null.\n"
+    "Bad rows (NaN, zero quaternion, norm off 1 by more than 1e-6, negative weight) stop the run\n"
+    "with FILE:LINE: what is wrong and exit 2.";
+
+enum class Method { chordal, quat_eigen, karcher, l1, nlerp, robust };
+
+struct MethodChoice {
+  Method method;
+  average::RobustLoss loss = average::RobustLoss::huber;
+};
+
+MethodChoice parse_method(const std::string& s) {
+  if (s == "chordal") return {Method::chordal};
+  if (s == "quat-eigen") return {Method::quat_eigen};
+  if (s == "karcher") return {Method::karcher};
+  if (s == "l1") return {Method::l1};
+  if (s == "nlerp") return {Method::nlerp};
+  try {
+    return {Method::robust, average::parse_robust_loss(s)};
+  } catch (const InvalidInput&) {
+    throw UsageError("--method must be chordal, quat-eigen, karcher, l1, nlerp, huber, cauchy, geman-mcclure or tls, not '" +
+                     s + "'");
+  }
+}
+
+Eigen::MatrixXd as_matrix(const Eigen::Matrix3d& m) { return Eigen::MatrixXd(m); }
+
+std::vector<double> as_vector(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
+
+double degrees_or_nan(double rad) { return rad * kDegPerRad; }
+
+}  // namespace
+
+int run_average(int argc, char** argv) {
+  const Args args(argc, argv, options());
+  if (args.help()) {
+    print_help(std::cout, "rotkit average --method NAME [--scale DEG] [--weights] [--order wxyz|xyzw] [--format FMT] [FILE|-]",
+               kDescription, options());
+    return 0;
+  }
+  const std::string method_name = args.get("--method");
+  const MethodChoice choice = parse_method(method_name);
+  if (args.has("--scale") && choice.method != Method::robust) {
+    throw UsageError("--scale applies to the robust methods (huber, cauchy, geman-mcclure, tls) only");
+  }
+  const double scale_deg = args.get_double("--scale");
+  if (!(scale_deg > 0)) throw UsageError("--scale must be > 0 degrees");
+  const long long max_iterations = args.get_int("--max-iterations");
+  if (max_iterations < 0 || max_iterations > 1000000000) throw UsageError("--max-iterations must be in [0, 1e9]");
+
+  data::RotationReaderOptions read_options;
+  try {
+    read_options.values.order = parse_quat_order(args.get("--order"));
+  } catch (const InvalidInput& e) {
+    throw UsageError(std::string("--order: ") + e.what());
+  }
+  data::RotationFormat format;
+  try {
+    format = data::parse_rotation_format(args.get("--format"));
+  } catch (const InvalidInput& e) {
+    throw UsageError(std::string("--format: ") + e.what());
+  }
+  const bool use_weights = args.has("--weights");
+  read_options.weights = use_weights && format == data::RotationFormat::csv;
+  auto reader = data::open_rotation_reader(args.input(), format, read_options);
+
+  // Data errors found after reading (no rows, all weights zero) point at the
+  // end of the input.
+  auto fail_at_end = [&](const std::string& what) -> void { throw ParseError(reader->source(), reader->line(), what); };
+
+  const bool streamed = choice.method == Method::chordal || choice.method == Method::quat_eigen;
+  average::MeanResult result;
+  std::vector<std::size_t> lines;  // line of each held sample
+  data::RotationSample sample;
+  if (streamed) {
+    // Constant memory: only the sufficient statistics are kept.
+    average::ChordalAccumulator chordal;
+    average::QuaternionEigenAccumulator eigen;
+    std::size_t count = 0;
+    double weight_sum = 0;
+    while (reader->next(sample)) {
+      const double w = use_weights ? sample.weight : 1.0;
+      if (choice.method == Method::chordal) {
+        chordal.add(sample.rotation, w);
+      } else {
+        eigen.add(sample.rotation, w);
+      }
+      ++count;
+      weight_sum += w;
+    }
+    if (count == 0) fail_at_end("no rotations to average");
+    if (!(weight_sum > 0)) fail_at_end("all weights are zero");
+    result = choice.method == Method::chordal ? chordal.result() : eigen.result();
+  } else {
+    average::Samples samples;
+    average::Weights weights;
+    while (reader->next(sample)) {
+      samples.push_back(sample.rotation);
+      weights.push_back(use_weights ? sample.weight : 1.0);
+      lines.push_back(sample.line);
+    }
+    if (samples.empty()) fail_at_end("no rotations to average");
+    average::RobustMeanOptions robust;
+    robust.max_iterations = static_cast<int>(max_iterations);
+    robust.loss = choice.loss;
+    robust.scale_rad = scale_deg / kDegPerRad;
+    try {
+      switch (choice.method) {
+        case Method::karcher: result = average::karcher_mean(samples, weights, robust); break;
+        case Method::l1: result = average::l1_median(samples, weights, robust); break;
+        case Method::nlerp: result = average::nlerp_mean(samples, weights); break;
+        default: result = average::robust_mean(samples, weights, robust); break;
+      }
+    } catch (const ParseError&) {
+      throw;
+    } catch (const InvalidInput& e) {
+      fail_at_end(e.what());
+    }
+  }
+
+  const Eigen::Quaterniond q = canonical(result.rotation);
+  JsonObject json;
+  json.add("method", method_name)
+      .add("format", data::to_string(format))
+      .add("count", result.count)
+      .add("total_weight", result.total_weight)
+      .add("effective_count", result.effective_count)
+      .add("quaternion", std::vector<double>{q.w(), q.x(), q.y(), q.z()})
+      .add("matrix", as_matrix(q.toRotationMatrix()))
+      .add("rotvec", as_vector(rotvec_from_quat(q)))
+      .add("rms_deg", degrees_or_nan(result.rms_residual_rad))
+      .add("median_deg", degrees_or_nan(result.median_residual_rad))
+      .add("max_deg", degrees_or_nan(result.max_residual_rad))
+      .add("iterations", result.iterations)
+      .add("converged", result.converged)
+      .add("final_step_rad", result.final_step_rad)
+      .add("final_gradient_norm", result.final_gradient_norm)
+      .add("covariance", as_matrix(result.mean_covariance))
+      .add("scatter_covariance", as_matrix(result.scatter_covariance))
+      .add("covariance_frame", "right tangent space of the mean, rad^2")
+      .add("standard_error_deg", as_vector(result.mean_covariance.diagonal().cwiseSqrt() * kDegPerRad))
+      .add("unique", result.uniqueness.unique)
+      .add("eigengap", result.uniqueness.eigengap)
+      .add("within_uniqueness_ball", result.uniqueness.within_uniqueness_ball)
+      .add("enclosing_radius_deg", degrees_or_nan(result.uniqueness.enclosing_radius_rad));
+  if (!result.uniqueness.unique) json.add("uniqueness_reason", result.uniqueness.reason);
+  if (choice.method == Method::robust) {
+    std::vector<long long> rows, outlier_lines;
+    for (std::size_t i : result.outlier_indices) {
+      rows.push_back(static_cast<long long>(i));
+      outlier_lines.push_back(static_cast<long long>(lines[i]));
+    }
+    json.add("scale_deg", scale_deg).add("outliers", rows).add("outlier_lines", outlier_lines);
+  }
+  if (reader->skipped_rows() > 0) json.add("skipped_rows", reader->skipped_rows());
+  if (!result.converged) {
+    std::cerr << "rotkit average: warning: " << method_name << " did not converge in " << result.iterations
+              << " iterations (last step " << result.final_step_rad << " rad)\n";
+  }
+  if (!result.uniqueness.unique) {
+    std::cerr << "rotkit average: warning: the mean is not unique: " << result.uniqueness.reason << "\n";
+  }
+
+  AtomicOutput output(args.get("-o"));
+  output.stream() << json.str() << "\n";
+  output.commit();
+  return 0;
+}
+
+}  // namespace cli
+}  // namespace rotkit
