@@ -6,8 +6,8 @@
 // Each benchmark applies one operation to kCount varied inputs (random
 // rotations, angles across [0, pi], random points) per iteration; times are
 // per operation. Unless the caller says otherwise the run uses 5 repetitions
-// with random interleaving (so that machine load hits both sides alike), and
-// the ratio uses each side's fastest repetition.
+// of at least 0.1 s with random interleaving (so that machine load hits both
+// sides alike), and the ratio uses each side's fastest repetition.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -247,16 +247,19 @@ class RatioReporter : public benchmark::ConsoleReporter {
 
 int main(int argc, char** argv) {
   std::vector<char*> args(argv, argv + argc);
-  bool has_repetitions = false, has_interleaving = false;
+  bool has_repetitions = false, has_interleaving = false, has_min_time = false;
   for (int k = 1; k < argc; ++k) {
     const std::string a = argv[k];
     has_repetitions |= a.rfind("--benchmark_repetitions", 0) == 0;
     has_interleaving |= a.rfind("--benchmark_enable_random_interleaving", 0) == 0;
+    has_min_time |= a.rfind("--benchmark_min_time", 0) == 0;
   }
   std::string repetitions = "--benchmark_repetitions=5";
   std::string interleaving = "--benchmark_enable_random_interleaving=true";
   if (!has_repetitions) args.push_back(repetitions.data());
+  std::string min_time = "--benchmark_min_time=0.1";
   if (!has_interleaving) args.push_back(interleaving.data());
+  if (!has_min_time) args.push_back(min_time.data());
   int n = static_cast<int>(args.size());
   benchmark::Initialize(&n, args.data());
   if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;

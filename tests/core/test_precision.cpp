@@ -22,6 +22,7 @@
 #include "core_test_util.h"
 #include "rotkit/core/convert.h"
 #include "rotkit/core/euler.h"
+#include "rotkit/core/interpolation.h"
 #include "rotkit/core/so3.h"
 
 namespace rotkit::test {
@@ -242,6 +243,38 @@ TEST(Precision, EulerRoundTripNearGimbalLock) {
     }
   }
   worst.report_and_check(1e-14, "double");
+}
+
+TEST(Precision, SlerpAgainstFloat128) {
+  // Reference: q0 exp(t log(q0^-1 q1)) in 113-bit arithmetic, with the half
+  // angle by atan2 and the shortest-path fold, from the same double inputs.
+  // Eigen's Quaternion::slerp is measured alongside for comparison (printed,
+  // not asserted).
+  WorstErrors worst, eigen;
+  const auto starts = random_quats<double>(16, 104);
+  std::size_t n = 0;
+  for (const auto& [w, where] : precision_samples<double>(105)) {
+    const Eigen::Quaterniond q0 = starts[n++ % starts.size()];
+    Eigen::Quaterniond q1 = q0 * to_t<double>(ref_quat(w));
+    if (n % 2 == 0) q1.coeffs() = -q1.coeffs();  // antipodal input: same rotation
+    const QQuat a = to_q(q0), b = to_q(q1);
+    QQuat d = qmul(qconj(a), b);
+    if (d.w < 0) d = {-d.w, -d.x, -d.y, -d.z};
+    const Q s = sqrtq(d.x * d.x + d.y * d.y + d.z * d.z);
+    const Q half = atan2q(s, d.w);
+    for (double t : {0.1, 0.5, 0.9}) {
+      QQuat step{1, 0, 0, 0};
+      if (s > 0) {
+        const Q k = sinq(Q(t) * half) / s;
+        step = {cosq(Q(t) * half), k * d.x, k * d.y, k * d.z};
+      }
+      const QQuat ref = qmul(a, step);
+      worst.add("slerp(q0, q1, t)", quat_angle(to_q(slerp(q0, q1, t)), ref), where);
+      eigen.add("Eigen Quaternion::slerp (not asserted)", quat_angle(to_q(q0.slerp(t, q1)), ref), where);
+    }
+  }
+  worst.report_and_check(1e-14, "double");
+  eigen.report_and_check(1.0, "double");
 }
 
 TEST(Precision, ExpLogInFloat) {

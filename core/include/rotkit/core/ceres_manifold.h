@@ -4,10 +4,11 @@
 // that Eigen::Map<Eigen::Quaterniond> reads it directly.
 // Tangent: the right perturbation of CONVENTIONS.md, full angle:
 //   Plus(q, d)  = q * Exp(d)
-//   Minus(p, q) = Log(q^-1 p)  with the angle in [0, 2 pi): the chart of the
+//   Minus(p, q) = Log(q^-1 p)  with the angle in [0, 2 pi]: the chart of the
 //                 double cover S^3, so that Plus(q, Minus(p, q)) == p holds
-//                 for every unit p (Ceres' invariant), not only up to sign.
-//                 For p in q's hemisphere it equals so3::minus (angle <= pi).
+//                 for every unit p (Ceres' invariant), not only up to sign
+//                 (p == -q gives (2 pi, 0, 0)). For p in q's hemisphere it
+//                 equals so3::minus (angle <= pi).
 // Relation to Ceres' own manifolds (Ceres 2.1, manifold.h): QuaternionManifold
 // (w, x, y, z) and EigenQuaternionManifold (x, y, z, w) both use
 //   Plus(q, d_c) = [cos|d_c|, sin|d_c| d_c/|d_c|] * q,

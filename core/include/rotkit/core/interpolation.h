@@ -11,13 +11,46 @@ namespace rotkit {
 
 /// Spherical linear interpolation (Shoemake 1985) along the shortest path:
 /// q(t) = q0 exp(t log(q0^-1 q1')), q1' = +-q1 in q0's hemisphere. Constant
-/// angular rate; exact at t = 0 and t = 1 (up to sign). Written with exp/log
-/// rather than sin(t a)/sin(a) weights so that it keeps full precision for
-/// nearly equal and nearly opposite rotations.
+/// angular rate; exact at t = 0 and t = 1 (up to sign). Written with the
+/// exp/log of the relative rotation rather than sin(t a)/sin(a) weights of
+/// q0 and q1, so that it keeps full precision for nearly equal and nearly
+/// opposite rotations. The exp and log are fused: with delta = (w, v) in the
+/// w >= 0 hemisphere, s = |v|, the half angle a is asin(s) for s < w and
+/// acos(w) otherwise (each where its derivative is <= sqrt(2), so as precise
+/// as atan2(s, w) for unit delta, and together 2x cheaper than atan2), and the
+/// step is (cos(t a), sin(t a) v / s): one sqrt, one asin or acos, one sin/cos
+/// pair, one division. Below the small-angle threshold the same expressions by
+/// their Taylor series in s^2, so that Jet derivatives at q0 == q1 are right.
+/// Precondition: unit inputs.
 template <typename T>
 Quaternion<T> slerp(const Quaternion<T>& q0, const Quaternion<T>& q1, const T& t) {
-  const Quaternion<T> delta = q0.conjugate() * q1;  // log_quat folds the sign: shortest path
-  return canonical(Quaternion<T>(q0 * so3::exp_quat(Vector3<T>(t * so3::log_quat(delta)))));
+  using std::acos;
+  using std::asin;
+  using std::cos;
+  using std::sin;
+  using std::sqrt;
+  const Quaternion<T> delta = q0.conjugate() * q1;
+  // Shortest path: delta in the w >= 0 hemisphere.
+  const T sign = delta.w() < T(0) ? T(-1) : T(1);
+  const T w = sign * delta.w();
+  const Vector3<T> v = sign * delta.vec();
+  const T s_sq = v.squaredNorm();
+  T real, k;  // the step exp(t log(delta)) = (real, k v)
+  if (s_sq > T(so3::small_angle_sq<T>())) {
+    const T s = sqrt(s_sq);
+    const T step_half = t * (s < w ? asin(s) : acos(w));
+    real = cos(step_half);
+    k = sin(step_half) / s;
+  } else {
+    // atan(s/w)/s = g = (1 - r/3 + r^2/5)/w with r = s^2/w^2; h = t s g;
+    // cos h = 1 - h^2/2 + h^4/24, sin(h)/s = t g (1 - h^2/6 + h^4/120).
+    const T r = s_sq / (w * w);
+    const T g = (T(1) - r * T(1.0 / 3) + r * r * T(1.0 / 5)) / w;
+    const T h_sq = t * t * s_sq * g * g;
+    real = T(1) - h_sq * T(0.5) + h_sq * h_sq * T(1.0 / 24);
+    k = t * g * (T(1) - h_sq * T(1.0 / 6) + h_sq * h_sq * T(1.0 / 120));
+  }
+  return canonical(Quaternion<T>(q0 * Quaternion<T>(real, k * v.x(), k * v.y(), k * v.z())));
 }
 
 /// Normalized linear interpolation: normalize((1 - t) q0 + t q1'), q1' in q0's

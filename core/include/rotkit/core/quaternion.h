@@ -64,19 +64,19 @@ Quaternion<T> from_xyzw(const Vector4<T>& v) {
 /// canonical.
 template <typename T>
 Quaternion<T> canonical(const Quaternion<T>& q) {
-  bool flip;
+  // Multiply by +-1 (exact) instead of branching on the flip: for random
+  // rotations the sign is a coin toss and a branch would mispredict.
+  T sign;
   if (q.w() != T(0)) {
-    flip = q.w() < T(0);
+    sign = q.w() < T(0) ? T(-1) : T(1);
   } else if (q.x() != T(0)) {
-    flip = q.x() < T(0);
+    sign = q.x() < T(0) ? T(-1) : T(1);
   } else if (q.y() != T(0)) {
-    flip = q.y() < T(0);
+    sign = q.y() < T(0) ? T(-1) : T(1);
   } else {
-    flip = q.z() < T(0);
+    sign = q.z() < T(0) ? T(-1) : T(1);
   }
-  Quaternion<T> out = q;
-  if (flip) out.coeffs() = -out.coeffs();
-  return out;
+  return Quaternion<T>(sign * q.w(), sign * q.x(), sign * q.y(), sign * q.z());
 }
 
 /// Default tolerance on | |q| - 1 | for quaternions read from users: rounding

@@ -59,8 +59,10 @@ Quaternion<T> exp_quat(const Vector3<T>& w) {
     k = sin(half) / theta;
   } else {
     // cos(t/2) = 1 - t^2/8 + t^4/384;  sin(t/2)/t = 1/2 - t^2/48 + t^4/3840.
-    real = T(1) - theta_sq / T(8) + theta_sq * theta_sq / T(384);
-    k = T(0.5) - theta_sq / T(48) + theta_sq * theta_sq / T(3840);
+    // (Products with rounded reciprocals: the terms are below 1e-8 relative,
+    // so the coefficients' rounding is invisible, and no division is paid.)
+    real = T(1) - theta_sq * T(1.0 / 8) + theta_sq * theta_sq * T(1.0 / 384);
+    k = T(0.5) - theta_sq * T(1.0 / 48) + theta_sq * theta_sq * T(1.0 / 3840);
   }
   return Quaternion<T>(real, k * w.x(), k * w.y(), k * w.z());
 }
@@ -84,7 +86,7 @@ Vector3<T> log_quat(const Quaternion<T>& q) {
   } else {
     // 2 atan(s/w)/s = (2/w) (1 - s^2/(3 w^2) + s^4/(5 w^4)); here w ~ 1.
     const T r = sin_sq / (w * w);
-    k = (T(2) / w) * (T(1) - r / T(3) + r * r / T(5));
+    k = (T(2) / w) * (T(1) - r * T(1.0 / 3) + r * r * T(1.0 / 5));
   }
   return (sign * k) * v;
 }
@@ -96,49 +98,58 @@ Matrix3<T> exp(const Vector3<T>& w) {
   return exp_quat(w).toRotationMatrix();
 }
 
-/// Matrix to quaternion by Shepperd's largest-diagonal method (Shepperd 1978):
-/// well conditioned at every angle, including pi. Output is canonical (w >= 0
-/// up to the w == 0 tie, see canonical() in quaternion.h). Precondition: R is a
-/// rotation.
+/// Matrix to quaternion by the largest-component method (Shepperd 1978, in
+/// the branch order of Eigen): the trace branch when trace > 0 (then
+/// 4 w^2 = 1 + trace > 1), otherwise the branch of the largest diagonal entry
+/// R_ii (then 4 q_i^2 = 1 + 2 R_ii - trace >= 1). The divisor is thus >= 1/2 in
+/// every branch: well conditioned at every angle, including pi. One sqrt and
+/// one division (the other three quotients are products with its reciprocal).
+/// The sign is folded so that w >= 0; the w == 0 tie is left to canonical()
+/// (quaternion.h). Not renormalized: for a rotation matrix the norm is 1 to
+/// a few eps, and log_quat does not need more (it is scale invariant).
+/// Precondition: R is a rotation.
 template <typename T>
 Quaternion<T> quat_from_matrix(const Matrix3<T>& r) {
   using std::sqrt;
   const T trace = r(0, 0) + r(1, 1) + r(2, 2);
   T w, x, y, z;
-  if (trace >= r(0, 0) && trace >= r(1, 1) && trace >= r(2, 2)) {
-    const T s = sqrt(T(1) + trace) * T(2);  // s = 4 w
-    w = T(0.25) * s;
-    x = (r(2, 1) - r(1, 2)) / s;
-    y = (r(0, 2) - r(2, 0)) / s;
-    z = (r(1, 0) - r(0, 1)) / s;
+  if (trace > T(0)) {
+    const T t = sqrt(trace + T(1));  // 2 w
+    const T inv = T(0.5) / t;        // 1 / (4 w)
+    w = T(0.5) * t;
+    x = (r(2, 1) - r(1, 2)) * inv;
+    y = (r(0, 2) - r(2, 0)) * inv;
+    z = (r(1, 0) - r(0, 1)) * inv;
   } else if (r(0, 0) >= r(1, 1) && r(0, 0) >= r(2, 2)) {
-    const T s = sqrt(T(1) + r(0, 0) - r(1, 1) - r(2, 2)) * T(2);  // s = 4 x
-    w = (r(2, 1) - r(1, 2)) / s;
-    x = T(0.25) * s;
-    y = (r(0, 1) + r(1, 0)) / s;
-    z = (r(0, 2) + r(2, 0)) / s;
+    const T t = sqrt(r(0, 0) - r(1, 1) - r(2, 2) + T(1));  // 2 x
+    const T inv = T(0.5) / t;
+    w = (r(2, 1) - r(1, 2)) * inv;
+    x = T(0.5) * t;
+    y = (r(0, 1) + r(1, 0)) * inv;
+    z = (r(0, 2) + r(2, 0)) * inv;
   } else if (r(1, 1) >= r(2, 2)) {
-    const T s = sqrt(T(1) + r(1, 1) - r(0, 0) - r(2, 2)) * T(2);  // s = 4 y
-    w = (r(0, 2) - r(2, 0)) / s;
-    x = (r(0, 1) + r(1, 0)) / s;
-    y = T(0.25) * s;
-    z = (r(1, 2) + r(2, 1)) / s;
+    const T t = sqrt(r(1, 1) - r(0, 0) - r(2, 2) + T(1));  // 2 y
+    const T inv = T(0.5) / t;
+    w = (r(0, 2) - r(2, 0)) * inv;
+    x = (r(0, 1) + r(1, 0)) * inv;
+    y = T(0.5) * t;
+    z = (r(1, 2) + r(2, 1)) * inv;
   } else {
-    const T s = sqrt(T(1) + r(2, 2) - r(0, 0) - r(1, 1)) * T(2);  // s = 4 z
-    w = (r(1, 0) - r(0, 1)) / s;
-    x = (r(0, 2) + r(2, 0)) / s;
-    y = (r(1, 2) + r(2, 1)) / s;
-    z = T(0.25) * s;
+    const T t = sqrt(r(2, 2) - r(0, 0) - r(1, 1) + T(1));  // 2 z
+    const T inv = T(0.5) / t;
+    w = (r(1, 0) - r(0, 1)) * inv;
+    x = (r(0, 2) + r(2, 0)) * inv;
+    y = (r(1, 2) + r(2, 1)) * inv;
+    z = T(0.5) * t;
   }
-  Quaternion<T> q(w, x, y, z);
-  if (q.w() < T(0)) q.coeffs() = -q.coeffs();
-  // Remove the rounding in the norm so that log() sees a unit quaternion.
-  q.coeffs() /= q.coeffs().norm();
-  return q;
+  // Branch-free sign fold (w is negative about half the time outside the
+  // trace branch, a branch would mispredict).
+  const T sign = w < T(0) ? T(-1) : T(1);
+  return Quaternion<T>(sign * w, sign * x, sign * y, sign * z);
 }
 
-/// Logarithm of a rotation matrix, theta in [0, pi], via Shepperd's
-/// quaternion and log_quat (full precision near 0 and near pi).
+/// Logarithm of a rotation matrix, theta in [0, pi], via quat_from_matrix
+/// and log_quat (full precision near 0 and near pi).
 template <typename T>
 Vector3<T> log(const Matrix3<T>& r) {
   return log_quat(quat_from_matrix(r));
