@@ -23,7 +23,10 @@ Matrix3<T> matrix_from_quat(const Quaternion<T>& q) {
   return q.toRotationMatrix();
 }
 
-/// Canonical unit quaternion of a rotation matrix (Shepperd's method).
+/// Canonical unit quaternion of a rotation matrix (Shepperd's method, see
+/// so3::quat_from_matrix). For a rotation matrix the norm is 1 to a few eps;
+/// the result is not renormalized, so project a matrix that is not a rotation
+/// first (closest_rotation / checked_rotation).
 template <typename T>
 Quaternion<T> quat_from_matrix(const Matrix3<T>& r) {
   return canonical(so3::quat_from_matrix(r));
