@@ -3,6 +3,7 @@ add_executable(rotkit
   main.cpp
   cli_common.cpp
   cmd_convert.cpp
+  cmd_fit.cpp
   cmd_average.cpp
   cmd_still_segments.cpp
   cmd_interpolate.cpp

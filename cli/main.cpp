@@ -18,6 +18,7 @@ struct Subcommand {
 
 // One line per subcommand.
 const Subcommand kSubcommands[] = {
+    {"fit", "fit the rotation (+ t, scale) mapping source points/directions to targets", rotkit::cli::run_fit},
     {"still-segments", "the main job: average every still segment of an IMU recording, compare the IMU attitude",
      rotkit::cli::run_still_segments},
     {"convert", "convert rotations between representations", rotkit::cli::run_convert},

@@ -154,7 +154,9 @@ void set_conditioning(const Eigen::Vector3d& sv, double det_b, const FitOptions&
   result->determinant_sign = det_b < 0.0 ? -1.0 : 1.0;
   const double s1 = sv(0), s2 = sv(1), s3 = sv(2);
   const double gap = s2 + result->determinant_sign * s3;
-  result->conditioning = s1 > 0.0 ? std::max(gap, 0.0) / s1 : 0.0;
+  // Markley 1988: the loss Hessian about the optimum has eigenvalues
+  // s2 + d s3 <= s1 + d s3 <= s1 + s2 (times 2); their ratio is in [0, 1].
+  result->conditioning = s1 > 0.0 ? std::max(gap, 0.0) / (s1 + s2) : 0.0;
   result->coplanar = s3 <= options.degeneracy_tolerance * s1;
   result->reflection_fits_better = det_b < 0.0 && !result->coplanar;
   if (!(s1 > 0.0) || !(gap > options.degeneracy_tolerance * s1)) {

@@ -84,6 +84,27 @@ TEST(Wahba, AntiParallelVectorsGiveAPiRotation) {
   }
 }
 
+TEST(Wahba, ConditioningIsOneForAnOrthonormalTriadAndFallsWithTheBaseline) {
+  const Eigen::Matrix3Xd triad = Eigen::Matrix3d::Identity();
+  for (const auto& s : kSolvers) {
+    const auto r = s.fit(triad, triad, {});
+    EXPECT_NEAR(r.conditioning, 1.0, 1e-12) << s.name;
+    EXPECT_LT((r.singular_values - Eigen::Vector3d::Ones()).norm(), 1e-12) << s.name;
+  }
+  // Two directions an angle a apart: B has s = (cos^2(a/2), sin^2(a/2), 0)
+  // times 2, so conditioning = sin^2(a/2).
+  for (double a : {1.0, 0.1, 1e-3}) {
+    Eigen::Matrix3Xd two(3, 2);
+    two << 1, std::cos(a), 0, std::sin(a), 0, 0;
+    for (const auto& s : kSolvers) {
+      const auto r = s.fit(two, two, {});
+      EXPECT_NEAR(r.conditioning, std::pow(std::sin(a / 2), 2), 1e-9) << s.name << " a=" << a;
+      EXPECT_GE(r.conditioning, 0.0);
+      EXPECT_LE(r.conditioning, 1.0);
+    }
+  }
+}
+
 TEST(Wahba, SolversAgreeOnNoisyDataAndWithKabsch) {
   std::mt19937_64 rng(22);
   for (int trial = 0; trial < 30; ++trial) {

@@ -79,9 +79,11 @@ struct FitResult {
   /// matrix for directions) and d = sign(det B).
   Eigen::Vector3d singular_values = Eigen::Vector3d::Zero();
   double determinant_sign = 1.0;
-  /// (s2 + d s3) / s1 in [0, 1]: 0 when the rotation is not unique, 1 for a
-  /// perfectly conditioned fit. The smallest curvature of the loss about the
-  /// optimum is proportional to s2 + d s3 (Markley 1988).
+  /// (s2 + d s3) / (s1 + s2) in [0, 1]: the ratio of the smallest to the
+  /// largest curvature of the loss about the optimum (its Hessian has
+  /// eigenvalues 2 (s2 + d s3), 2 (s1 + d s3), 2 (s1 + s2); Markley 1988).
+  /// 0 when the rotation is not unique, 1 for a perfectly conditioned fit
+  /// (isotropic points or directions).
   double conditioning = 0.0;
   /// s3 == 0 to rounding: the points (or directions) span a plane only; the
   /// rotation is still unique, but a reflection would fit exactly as well.
