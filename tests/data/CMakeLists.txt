@@ -2,3 +2,8 @@
 rotkit_add_test(rotkit_data_tests
   SOURCES test_formats.cpp test_malformed.cpp test_real_files.cpp test_synthetic.cpp test_point_cloud_broad.cpp
   LIBS rotkit::data)
+
+# Not a test: the reader whose peak memory measure_csv_rss.sh measures.
+add_executable(read_rotations_rss read_rotations_rss.cpp)
+target_link_libraries(read_rotations_rss PRIVATE rotkit::data)
+rotkit_target_warnings(read_rotations_rss)
