@@ -1,5 +1,5 @@
 # rotkit::average tests: closed forms, scipy vectors, invariances, streaming,
 # robust IRLS vs Ceres.
 rotkit_add_test(rotkit_average_tests
-  SOURCES test_means.cpp test_accumulator.cpp test_robust.cpp
+  SOURCES test_means.cpp test_accumulator.cpp test_robust.cpp test_residual.cpp
   LIBS rotkit::average rotkit::core_ceres)
