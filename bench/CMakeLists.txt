@@ -1,5 +1,10 @@
 # Benchmark programs (Google Benchmark), peers timed in the same run.
 
+# The machinery of `rotkit bench` (accuracy sweeps, scorecard, report); the CLI adds it first.
+if(NOT TARGET rotkit_bench_accuracy)
+  add_subdirectory(accuracy)
+endif()
+
 # rotkit core vs Eigen (compose, rotate, quat<->matrix, exp, log, slerp), ratio table at the end.
 add_executable(rotkit_bench_core core_speed.cpp)
 target_link_libraries(rotkit_bench_core PRIVATE rotkit::core benchmark::benchmark)

@@ -8,8 +8,13 @@ add_executable(rotkit
   cmd_still_segments.cpp
   cmd_interpolate.cpp
   cmd_generate.cpp
+  cmd_bench.cpp
 )
 target_link_libraries(rotkit PRIVATE rotkit::core rotkit::data)
 target_link_libraries(rotkit PRIVATE rotkit::average rotkit::estimate)
 rotkit_target_warnings(rotkit)
+if(NOT TARGET rotkit_bench_accuracy)  # `rotkit bench`: the machinery lives in bench/accuracy
+  add_subdirectory(${PROJECT_SOURCE_DIR}/bench/accuracy ${PROJECT_BINARY_DIR}/bench/accuracy)
+endif()
+target_link_libraries(rotkit PRIVATE rotkit_bench_accuracy)
 install(TARGETS rotkit EXPORT rotkitTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

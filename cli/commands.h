@@ -11,6 +11,7 @@ int run_average(int argc, char** argv);
 int run_still_segments(int argc, char** argv);
 int run_interpolate(int argc, char** argv);
 int run_generate(int argc, char** argv);
+int run_bench(int argc, char** argv);
 
 }  // namespace cli
 }  // namespace rotkit

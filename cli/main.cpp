@@ -26,6 +26,7 @@ const Subcommand kSubcommands[] = {
     {"interpolate", "interpolate keyframe rotations (slerp, nlerp, squad, spline)",
      rotkit::cli::run_interpolate},
     {"generate", "synthetic data with ground truth (orientations, points, vectors, graph)", rotkit::cli::run_generate},
+    {"bench", "accuracy and speed benchmarks, the measured scorecard (generated report)", rotkit::cli::run_bench},
 };
 
 void print_usage(std::ostream& out) {

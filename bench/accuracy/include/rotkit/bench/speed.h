@@ -1,0 +1,40 @@
+// `rotkit bench speed`: runs the Google Benchmark programs of the modules
+// (rotkit_bench_core, rotkit_bench_average*, rotkit_bench_estimate*; each
+// times the rotkit function and its peer in the same run and prints the
+// ratio) and turns their output into a section of the report.
+#pragma once
+
+#include <atomic>
+#include <string>
+#include <vector>
+
+namespace rotkit {
+namespace bench {
+
+/// Executables named rotkit_bench_* (not this library) in `dir`, sorted.
+std::vector<std::string> find_speed_programs(const std::string& dir);
+
+/// The default place of the programs: <build>/bench, the build tree of the
+/// running rotkit binary (<build>/cli/rotkit), from /proc/self/exe.
+std::string default_speed_dir();
+
+struct SpeedRun {
+  std::string program;       ///< file name
+  int exit_code = 0;
+  std::string console;       ///< its console table (stdout)
+  std::string json;          ///< --benchmark_out JSON (may be empty)
+};
+
+/// Runs each program with `extra_args` (e.g. --benchmark_min_time=0.05),
+/// writing its JSON output into `work_dir`. Stops between programs when
+/// `stop` is set (returns what ran so far).
+std::vector<SpeedRun> run_speed_programs(const std::vector<std::string>& programs, const std::string& extra_args,
+                                         const std::string& work_dir, const std::atomic<bool>* stop);
+
+/// The report section: one table per program (name, time per iteration, the
+/// counters it reports, e.g. its peer ratios).
+std::string speed_markdown(const std::vector<SpeedRun>& runs, const std::string& machine_line,
+                           const std::string& searched_dir);
+
+}  // namespace bench
+}  // namespace rotkit

@@ -1,0 +1,376 @@
+#include "rotkit/bench/report.h"
+
+#include <dirent.h>
+#include <sys/stat.h>
+#include <sys/utsname.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+
+namespace rotkit {
+namespace bench {
+
+namespace {
+
+std::string fmt(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
+// Significant-digit formatting for tables: 3 digits, no exponent for
+// ordinary magnitudes.
+std::string cell_number(double v) {
+  if (!std::isfinite(v)) return "-";
+  const double a = std::abs(v);
+  if (a != 0 && (a < 1e-3 || a >= 1e6)) return fmt("%.2e", v);
+  if (a >= 100) return fmt("%.0f", v);
+  if (a >= 10) return fmt("%.1f", v);
+  if (a >= 1) return fmt("%.2f", v);
+  return fmt("%.3g", v);
+}
+
+std::string axis_label(const std::string& sweep) {
+  if (sweep == "noise") return "sigma (deg)";
+  if (sweep == "n") return "N";
+  return "outlier fraction";
+}
+
+double axis_value(const Record& r, const std::string& sweep) {
+  if (sweep == "noise") return r.sigma_deg;
+  if (sweep == "n") return static_cast<double>(r.n);
+  return r.outlier_fraction;
+}
+
+std::string axis_text(double v, const std::string& sweep) {
+  if (sweep == "n") {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.0f", v);
+    return buf;
+  }
+  return fmt("%g", v);
+}
+
+void make_dirs(const std::string& path) {
+  std::string partial;
+  std::stringstream ss(path);
+  std::string part;
+  if (!path.empty() && path[0] == '/') partial = "/";
+  while (std::getline(ss, part, '/')) {
+    if (part.empty()) continue;
+    partial += part + "/";
+    ::mkdir(partial.c_str(), 0755);
+  }
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+    throw std::runtime_error("cannot create directory " + path);
+  }
+}
+
+std::string read_first(const std::string& cmd) {
+  std::string out;
+  if (FILE* p = ::popen(cmd.c_str(), "r")) {
+    char buf[256];
+    while (std::fgets(buf, sizeof buf, p)) out += buf;
+    ::pclose(p);
+  }
+  while (!out.empty() && (out.back() == '\n' || out.back() == ' ')) out.pop_back();
+  return out;
+}
+
+}  // namespace
+
+std::string json_number(double v) {
+  if (!std::isfinite(v)) return "null";
+  return fmt("%.10g", v);
+}
+std::string json_number(const std::optional<double>& v) { return v ? json_number(*v) : "null"; }
+
+std::string json_string(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      case '\r': out += "\\r"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
+
+std::string record_json(const Record& r) {
+  std::ostringstream o;
+  o << "{\"task\": " << json_string(to_string(r.task)) << ", \"sweep\": " << json_string(r.sweep)
+    << ", \"method\": " << json_string(r.method) << ", \"peer\": " << (r.peer ? "true" : "false")
+    << ", \"peer_of\": " << (r.peer ? json_string(r.peer_of) : "null") << ", \"noise\": " << json_string(to_string(r.noise))
+    << ", \"sigma_deg\": " << json_number(r.sigma_deg) << ", \"noise_sigma\": " << json_number(r.noise_sigma)
+    << ", \"n\": " << r.n << ", \"outlier_fraction\": " << json_number(r.outlier_fraction)
+    << ", \"trials\": " << r.trials << ", \"failures\": " << r.failures
+    << ", \"rms_error_deg\": " << json_number(r.rms_error_deg) << ", \"mean_error_deg\": " << json_number(r.mean_error_deg)
+    << ", \"median_error_deg\": " << json_number(r.median_error_deg)
+    << ", \"p95_error_deg\": " << json_number(r.p95_error_deg) << ", \"max_error_deg\": " << json_number(r.max_error_deg)
+    << ", \"limit_deg\": " << json_number(r.limit_deg) << ", \"ratio\": " << json_number(r.ratio)
+    << ", \"seconds_per_solve\": " << json_number(r.seconds_per_solve) << "}";
+  return o.str();
+}
+
+std::string records_json(const std::vector<Record>& records) {
+  std::string out = "[\n";
+  for (std::size_t i = 0; i < records.size(); ++i) {
+    out += "  " + record_json(records[i]) + (i + 1 < records.size() ? ",\n" : "\n");
+  }
+  return out + "]\n";
+}
+
+std::string records_csv(const std::vector<Record>& records) {
+  std::ostringstream o;
+  o << "task,sweep,method,peer,peer_of,noise,sigma_deg,noise_sigma,n,outlier_fraction,trials,failures,"
+       "rms_error_deg,mean_error_deg,median_error_deg,p95_error_deg,max_error_deg,limit_deg,ratio,seconds_per_solve\n";
+  auto num = [](double v) { return std::isfinite(v) ? fmt("%.10g", v) : std::string(); };
+  auto opt = [&](const std::optional<double>& v) { return v ? num(*v) : std::string(); };
+  for (const Record& r : records) {
+    o << to_string(r.task) << ',' << r.sweep << ',' << r.method << ',' << (r.peer ? 1 : 0) << ',' << r.peer_of << ','
+      << to_string(r.noise) << ',' << num(r.sigma_deg) << ',' << num(r.noise_sigma) << ',' << r.n << ','
+      << num(r.outlier_fraction) << ',' << r.trials << ',' << r.failures << ',' << num(r.rms_error_deg) << ','
+      << num(r.mean_error_deg) << ',' << num(r.median_error_deg) << ',' << num(r.p95_error_deg) << ','
+      << num(r.max_error_deg) << ',' << opt(r.limit_deg) << ',' << opt(r.ratio) << ',' << num(r.seconds_per_solve)
+      << '\n';
+  }
+  return o.str();
+}
+
+MachineInfo machine_info() {
+  MachineInfo m;
+  const std::time_t now = std::time(nullptr);
+  char buf[64];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", std::gmtime(&now));
+  m.date_utc = buf;
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  std::string line;
+  while (std::getline(cpuinfo, line)) {
+    if (line.rfind("model name", 0) == 0) {
+      const auto colon = line.find(':');
+      if (colon != std::string::npos) m.cpu_model = line.substr(colon + 2);
+      break;
+    }
+  }
+  if (m.cpu_model.empty()) m.cpu_model = "unknown";
+  const long n = ::sysconf(_SC_NPROCESSORS_ONLN);
+  m.cpus = n > 0 ? static_cast<int>(n) : static_cast<int>(std::thread::hardware_concurrency());
+  const std::string nproc = read_first("nproc 2>/dev/null");
+  if (!nproc.empty()) m.cpus = std::atoi(nproc.c_str());
+  struct utsname u {};
+  if (::uname(&u) == 0) m.kernel = std::string(u.sysname) + " " + u.release + " " + u.machine;
+#if defined(__clang__)
+  m.compiler = std::string("clang ") + __clang_version__;
+#elif defined(__GNUC__)
+  m.compiler = std::string("gcc ") + __VERSION__;
+#endif
+  return m;
+}
+
+std::string machine_markdown(const MachineInfo& m) {
+  return "Generated " + m.date_utc + " on " + m.cpu_model + " (" + std::to_string(m.cpus) + " logical CPUs, `nproc`), " +
+         m.kernel + ", " + m.compiler + ", Release build, single-threaded.\n";
+}
+
+std::string machine_json(const MachineInfo& m) {
+  return "{\"date_utc\": " + json_string(m.date_utc) + ", \"cpu_model\": " + json_string(m.cpu_model) +
+         ", \"cpus\": " + std::to_string(m.cpus) + ", \"kernel\": " + json_string(m.kernel) +
+         ", \"compiler\": " + json_string(m.compiler) + "}";
+}
+
+std::string sweep_table(const std::vector<Record>& records, Task task, const std::string& sweep, NoiseKind noise,
+                        const std::string& value) {
+  std::vector<const Record*> rows;
+  std::set<double> axis;
+  std::vector<std::string> methods;
+  for (const Record& r : records) {
+    if (r.task != task || r.sweep != sweep || r.noise != noise) continue;
+    rows.push_back(&r);
+    axis.insert(axis_value(r, sweep));
+    if (std::find(methods.begin(), methods.end(), r.method) == methods.end()) methods.push_back(r.method);
+  }
+  if (rows.empty()) return "";
+  std::map<std::pair<std::string, double>, const Record*> at;
+  std::map<double, std::optional<double>> limit;
+  for (const Record* r : rows) {
+    at[{r->method, axis_value(*r, sweep)}] = r;
+    if (r->limit_deg && !limit[axis_value(*r, sweep)]) limit[axis_value(*r, sweep)] = r->limit_deg;
+  }
+  std::ostringstream o;
+  o << "| method \\ " << axis_label(sweep) << " |";
+  for (double a : axis) o << ' ' << axis_text(a, sweep) << " |";
+  o << "\n|---|";
+  for (std::size_t i = 0; i < axis.size(); ++i) o << "---:|";
+  o << '\n';
+  auto value_of = [&](const Record& r) -> double {
+    if (value == "ratio") return r.ratio ? *r.ratio : std::nan("");
+    if (value == "median") return r.median_error_deg;
+    if (value == "p95") return r.p95_error_deg;
+    if (value == "seconds") return r.seconds_per_solve;
+    return r.rms_error_deg;
+  };
+  bool any_limit = false;
+  for (const auto& kv : limit) any_limit = any_limit || kv.second.has_value();
+  if (any_limit && value != "ratio" && value != "seconds") {
+    o << "| *limit* |";
+    for (double a : axis) o << ' ' << (limit[a] ? "*" + cell_number(*limit[a]) + "*" : "-") << " |";
+    o << '\n';
+  }
+  for (const std::string& m : methods) {
+    o << "| " << m << " |";
+    for (double a : axis) {
+      const auto it = at.find({m, a});
+      if (it == at.end()) {
+        o << " |";
+        continue;
+      }
+      const Record& r = *it->second;
+      std::string text = value == "seconds" ? fmt("%.3g", r.seconds_per_solve) : cell_number(value_of(r));
+      if (r.failures > 0) text += " (" + std::to_string(r.failures) + " failed)";
+      o << ' ' << text << " |";
+    }
+    o << '\n';
+  }
+  return o.str();
+}
+
+std::string breakdown_table(const std::vector<Breakdown>& breakdowns) {
+  if (breakdowns.empty()) return "";
+  std::ostringstream o;
+  o << "| task | method | breakdown point |\n|---|---|---:|\n";
+  for (const Breakdown& b : breakdowns) {
+    o << "| " << to_string(b.task) << " | " << b.method << " | "
+      << (b.fraction ? fmt("%g", *b.fraction) : "> " + fmt("%g", b.largest_swept)) << " |\n";
+  }
+  return o.str();
+}
+
+// ---- files -------------------------------------------------------------------
+
+std::string read_text_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+bool file_exists(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+void remove_tree(const std::string& path) {
+  if (DIR* d = ::opendir(path.c_str())) {
+    while (const dirent* e = ::readdir(d)) {
+      const std::string name = e->d_name;
+      if (name == "." || name == "..") continue;
+      const std::string child = path + "/" + name;
+      struct stat st {};
+      if (::lstat(child.c_str(), &st) == 0 && S_ISDIR(st.st_mode)) {
+        remove_tree(child);
+      } else {
+        std::remove(child.c_str());
+      }
+    }
+    ::closedir(d);
+  }
+  ::rmdir(path.c_str());
+}
+
+StagingDir::StagingDir(const std::string& out_dir) : out_dir_(out_dir) {
+  make_dirs(out_dir_);
+  path_ = out_dir_ + "/.staging-" + std::to_string(::getpid());
+  remove_tree(path_);
+  if (::mkdir(path_.c_str(), 0755) != 0) throw std::runtime_error("cannot create staging directory " + path_);
+}
+
+StagingDir::~StagingDir() {
+  if (!committed_) remove_tree(path_);
+}
+
+void StagingDir::write(const std::string& name, const std::string& text) const {
+  std::ofstream out(file(name), std::ios::binary | std::ios::trunc);
+  out << text;
+  out.flush();
+  if (!out) throw std::runtime_error("cannot write " + file(name));
+}
+
+void StagingDir::commit() {
+  std::vector<std::string> names;
+  if (DIR* d = ::opendir(path_.c_str())) {
+    while (const dirent* e = ::readdir(d)) {
+      const std::string name = e->d_name;
+      if (name != "." && name != "..") names.push_back(name);
+    }
+    ::closedir(d);
+  }
+  // The report last: whoever sees it sees everything it links to.
+  std::sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) {
+    const bool ra = a == "report.md", rb = b == "report.md";
+    return ra != rb ? rb : a < b;
+  });
+  for (const std::string& name : names) {
+    if (std::rename(file(name).c_str(), (out_dir_ + "/" + name).c_str()) != 0) {
+      throw std::runtime_error("cannot move " + file(name) + " into " + out_dir_);
+    }
+  }
+  remove_tree(path_);
+  committed_ = true;
+}
+
+std::string assemble_report(const std::string& out_dir, const std::string& scorecard_path) {
+  std::ostringstream o;
+  o << "# rotkit benchmarks\n\n"
+       "Generated by `rotkit bench accuracy`, `rotkit bench speed` and `rotkit bench scorecard` "
+       "(each section states when and where it ran); do not edit by hand.\n\n"
+       "Sections: [accuracy](#accuracy) · [real data](#real-data) · [speed](#speed) · "
+       "[representation scorecard](" + scorecard_path + ")\n\n";
+  bool any = false;
+  for (const char* section : {"accuracy.md", "real_data.md", "speed.md"}) {
+    const std::string path = out_dir + "/" + section;
+    if (!file_exists(path)) continue;
+    o << read_text_file(path) << "\n";
+    any = true;
+  }
+  if (!any) o << "No section has been generated yet.\n";
+  const std::string target = out_dir + "/report.md";
+  const std::string temp = target + ".tmp-" + std::to_string(::getpid());
+  {
+    std::ofstream out(temp, std::ios::binary | std::ios::trunc);
+    out << o.str();
+    out.flush();
+    if (!out) {
+      std::remove(temp.c_str());
+      throw std::runtime_error("cannot write " + temp);
+    }
+  }
+  if (std::rename(temp.c_str(), target.c_str()) != 0) {
+    std::remove(temp.c_str());
+    throw std::runtime_error("cannot write " + target);
+  }
+  return target;
+}
+
+}  // namespace bench
+}  // namespace rotkit

@@ -1,0 +1,689 @@
+#include "rotkit/bench/scorecard.h"
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <random>
+#include <sstream>
+#include <vector>
+
+#include <ceres/rotation.h>
+#include <Eigen/Dense>
+
+#include "rotkit/average/mean.h"
+#include "rotkit/bench/report.h"
+#include "rotkit/bench/statistics.h"
+#include "rotkit/bench/sweep.h"
+#include "rotkit/core/convert.h"
+#include "rotkit/core/euler.h"
+#include "rotkit/core/interpolation.h"
+#include "rotkit/core/projection.h"
+#include "rotkit/core/quaternion.h"
+#include "rotkit/core/random.h"
+#include "rotkit/core/so3.h"
+
+namespace rotkit {
+namespace bench {
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+constexpr int kInputs = 1024;
+
+// Keeps the compiler from discarding a result (the Google Benchmark idiom).
+template <typename T>
+inline void escape(const T& value) {
+  asm volatile("" : : "g"(&value) : "memory");
+}
+
+// Best-of-`repeats` time per call of f(i), i cycling over the inputs.
+template <typename F>
+double ns_per_call(F&& f, bool quick) {
+  const double min_seconds = quick ? 0.002 : 0.03;
+  const int repeats = quick ? 2 : 5;
+  double best = 1e30;
+  for (int r = 0; r < repeats; ++r) {
+    long calls = 0;
+    const auto t0 = std::chrono::steady_clock::now();
+    double elapsed = 0;
+    do {
+      for (int i = 0; i < kInputs; ++i) f(i);
+      calls += kInputs;
+      elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    } while (elapsed < min_seconds);
+    best = std::min(best, elapsed / static_cast<double>(calls));
+  }
+  return best * 1e9;
+}
+
+std::string f(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+std::string ns(double v) { return v < 10 ? f("%.1f", v) : f("%.0f", v); }
+std::string sci(double v) { return std::isfinite(v) ? f("%.1e", v) : "-"; }
+
+const EulerSequence kZyx = EulerSequence::parse("ZYX");
+
+Eigen::Vector3d euler_of(const Eigen::Quaterniond& q) { return euler_from_quat(q, kZyx).angles; }
+Eigen::Quaterniond quat_of_euler(const Eigen::Vector3d& a) { return quat_from_euler(a, kZyx); }
+
+struct AxisAngle4 {
+  Eigen::Vector3d axis;
+  double angle;
+};
+AxisAngle4 aa_of(const Eigen::Quaterniond& q) {
+  const auto a = axis_angle_from_quat(q);
+  return {a.axis, a.angle};
+}
+Eigen::Quaterniond quat_of_aa(const AxisAngle4& a) { return quat_from_axis_angle(a.axis, a.angle); }
+
+// Rodrigues: v cos + (k x v) sin + k (k . v)(1 - cos).
+Eigen::Vector3d rodrigues(const Eigen::Vector3d& k, double angle, const Eigen::Vector3d& v) {
+  const double c = std::cos(angle), s = std::sin(angle);
+  return v * c + k.cross(v) * s + k * (k.dot(v) * (1 - c));
+}
+
+// Long double reference powers of a step rotation.
+using QuatL = Eigen::Quaternion<long double>;
+double angle_to_reference(const Eigen::Quaterniond& q, const QuatL& ref) {
+  const QuatL d = ref.conjugate() * q.cast<long double>().normalized();
+  return static_cast<double>(2.0L * std::atan2(d.vec().norm(), std::abs(d.w())));
+}
+
+}  // namespace
+
+Scorecard measure_scorecard(bool quick) {
+  std::mt19937_64 rng(20261212);
+  std::vector<Eigen::Quaterniond> qa(kInputs), qb(kInputs);
+  std::vector<Eigen::Matrix3d> ma(kInputs), mb(kInputs), mperturbed(kInputs);
+  std::vector<Eigen::Vector3d> ea(kInputs), eb(kInputs), wa(kInputs), wb(kInputs), pts(kInputs);
+  std::vector<AxisAngle4> aa(kInputs), ab(kInputs);
+  std::normal_distribution<double> normal(0, 1);
+  for (int i = 0; i < kInputs; ++i) {
+    qa[i] = uniform_rotation(rng);
+    qb[i] = uniform_rotation(rng);
+    ma[i] = qa[i].toRotationMatrix();
+    mb[i] = qb[i].toRotationMatrix();
+    Eigen::Matrix3d noise;
+    for (int k = 0; k < 9; ++k) noise(k) = 1e-6 * normal(rng);
+    mperturbed[i] = ma[i] + noise;
+    ea[i] = euler_of(qa[i]);
+    eb[i] = euler_of(qb[i]);
+    wa[i] = rotvec_from_quat(qa[i]);
+    wb[i] = rotvec_from_quat(qb[i]);
+    aa[i] = aa_of(qa[i]);
+    ab[i] = aa_of(qb[i]);
+    pts[i] = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+  }
+  std::vector<Eigen::Quaterniond> qunnorm(kInputs);
+  for (int i = 0; i < kInputs; ++i) qunnorm[i].coeffs() = qa[i].coeffs() * (1 + 1e-6 * normal(rng));
+
+  // ---- ns per operation ------------------------------------------------------
+  struct Row {
+    std::string name;
+    std::string storage;
+    double ensure = NAN, compose = NAN, inverse = NAN, transform = NAN, interpolate = NAN, average = NAN;
+    std::string ensure_how, interpolate_how, average_how;
+  };
+  std::vector<Row> rows;
+  const double t = 0.3;
+  const int avg_n = 100;
+  {
+    Row r;
+    r.name = "3x3 matrix";
+    r.storage = "9 doubles (72 B)";
+    r.ensure = ns_per_call([&](int i) { escape(closest_rotation(mperturbed[i])); }, quick);
+    r.ensure_how = "SVD projection (Gram-Schmidt: " +
+                   ns(ns_per_call([&](int i) { escape(closest_rotation_gram_schmidt(mperturbed[i])); }, quick)) +
+                   " ns)";
+    r.compose = ns_per_call([&](int i) { escape(Eigen::Matrix3d(ma[i] * mb[i])); }, quick);
+    r.inverse = ns_per_call([&](int i) { escape(Eigen::Matrix3d(ma[i].transpose())); }, quick);
+    r.transform = ns_per_call([&](int i) { escape(Eigen::Vector3d(ma[i] * pts[i])); }, quick);
+    r.interpolate = ns_per_call(
+        [&](int i) {
+          const Eigen::Matrix3d d = ma[i].transpose() * mb[i];
+          escape(Eigen::Matrix3d(ma[i] * so3::exp(Eigen::Vector3d(t * so3::log(d)))));
+        },
+        quick);
+    r.interpolate_how = "R0 exp(t log(R0^T R1))";
+    r.average = ns_per_call(
+                    [&](int i) {
+                      Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
+                      for (int k = 0; k < avg_n; ++k) sum += ma[(i + k) % kInputs];
+                      escape(closest_rotation(sum));
+                    },
+                    quick) /
+                avg_n;
+    r.average_how = "chordal: sum, then SVD projection";
+    rows.push_back(r);
+  }
+  {
+    Row r;
+    r.name = "Euler angles (ZYX)";
+    r.storage = "3 doubles (24 B)";
+    r.ensure = 0;
+    r.ensure_how = "none: any 3 numbers are a rotation";
+    r.compose = ns_per_call([&](int i) { escape(euler_of(quat_of_euler(ea[i]) * quat_of_euler(eb[i]))); }, quick);
+    r.inverse = ns_per_call([&](int i) { escape(euler_of(quat_of_euler(ea[i]).conjugate())); }, quick);
+    r.transform = ns_per_call([&](int i) { escape(Eigen::Vector3d(matrix_from_euler(ea[i], kZyx) * pts[i])); }, quick);
+    r.interpolate = ns_per_call([&](int i) { escape(Eigen::Vector3d((1 - t) * ea[i] + t * eb[i])); }, quick);
+    r.interpolate_how = "linear in the angles (not a geodesic)";
+    r.average = ns_per_call(
+                    [&](int i) {
+                      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+                      for (int k = 0; k < avg_n; ++k) sum += ea[(i + k) % kInputs];
+                      escape(Eigen::Vector3d(sum / avg_n));
+                    },
+                    quick) /
+                avg_n;
+    r.average_how = "arithmetic mean of the angles";
+    rows.push_back(r);
+  }
+  {
+    Row r;
+    r.name = "axis-angle";
+    r.storage = "4 doubles (32 B)";
+    r.ensure = ns_per_call([&](int i) { escape(Eigen::Vector3d(aa[i].axis.normalized())); }, quick);
+    r.ensure_how = "normalize the axis";
+    r.compose = ns_per_call([&](int i) { escape(aa_of(quat_of_aa(aa[i]) * quat_of_aa(ab[i]))); }, quick);
+    r.inverse = ns_per_call([&](int i) { escape(AxisAngle4{aa[i].axis, -aa[i].angle}); }, quick);
+    r.transform = ns_per_call([&](int i) { escape(rodrigues(aa[i].axis, aa[i].angle, pts[i])); }, quick);
+    r.interpolate = ns_per_call([&](int i) { escape(aa_of(slerp(quat_of_aa(aa[i]), quat_of_aa(ab[i]), t))); }, quick);
+    r.interpolate_how = "via quaternion SLERP";
+    r.average = ns_per_call(
+                    [&](int i) {
+                      Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+                      double angle = 0;
+                      for (int k = 0; k < avg_n; ++k) {
+                        axis += aa[(i + k) % kInputs].axis;
+                        angle += aa[(i + k) % kInputs].angle;
+                      }
+                      escape(AxisAngle4{axis.normalized(), angle / avg_n});
+                    },
+                    quick) /
+                avg_n;
+    r.average_how = "mean axis (normalized) and mean angle";
+    rows.push_back(r);
+  }
+  {
+    Row r;
+    r.name = "unit quaternion";
+    r.storage = "4 doubles (32 B)";
+    r.ensure = ns_per_call([&](int i) { escape(qunnorm[i].normalized()); }, quick);
+    r.ensure_how = "normalize";
+    r.compose = ns_per_call([&](int i) { escape(Eigen::Quaterniond(qa[i] * qb[i])); }, quick);
+    r.inverse = ns_per_call([&](int i) { escape(qa[i].conjugate()); }, quick);
+    r.transform = ns_per_call([&](int i) { escape(rotate(qa[i], pts[i])); }, quick);
+    r.interpolate = ns_per_call([&](int i) { escape(slerp(qa[i], qb[i], t)); }, quick);
+    r.interpolate_how =
+        "SLERP (NLERP: " + ns(ns_per_call([&](int i) { escape(nlerp(qa[i], qb[i], t)); }, quick)) + " ns)";
+    std::vector<Eigen::Quaterniond> set(qa.begin(), qa.begin() + avg_n);
+    r.average = ns_per_call([&](int) { escape(average::quaternion_eigen_mean(set).rotation); }, quick) / avg_n;
+    r.average_how = "quaternion-eigen mean (NLERP mean: " +
+                    ns(ns_per_call([&](int) { escape(average::nlerp_mean(set).rotation); }, quick) / avg_n) +
+                    " ns per sample); includes residual statistics";
+    rows.push_back(r);
+  }
+  {
+    Row r;
+    r.name = "exponential coordinates (rotation vector)";
+    r.storage = "3 doubles (24 B)";
+    r.ensure = 0;
+    r.ensure_how = "none: any 3 numbers are a rotation";
+    r.compose = ns_per_call(
+        [&](int i) { escape(so3::log_quat(Eigen::Quaterniond(so3::exp_quat(wa[i]) * so3::exp_quat(wb[i])))); }, quick);
+    r.inverse = ns_per_call([&](int i) { escape(Eigen::Vector3d(-wa[i])); }, quick);
+    r.transform = ns_per_call([&](int i) { escape(Eigen::Vector3d(matrix_from_rotvec(wa[i]) * pts[i])); }, quick);
+    r.interpolate = ns_per_call([&](int i) { escape(Eigen::Vector3d((1 - t) * wa[i] + t * wb[i])); }, quick);
+    r.interpolate_how = "linear in w (a geodesic only when one end is the identity)";
+    r.average = ns_per_call(
+                    [&](int i) {
+                      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+                      for (int k = 0; k < avg_n; ++k) sum += wa[(i + k) % kInputs];
+                      escape(Eigen::Vector3d(sum / avg_n));
+                    },
+                    quick) /
+                avg_n;
+    r.average_how = "arithmetic mean of w";
+    rows.push_back(r);
+  }
+
+  // ---- Ceres rotation.h beside rotkit ----------------------------------------
+  struct PeerRow {
+    std::string op;
+    double rotkit_ns, ceres_ns;
+  };
+  std::vector<PeerRow> peers;
+  {
+    std::vector<std::array<double, 4>> cq(kInputs);
+    for (int i = 0; i < kInputs; ++i) cq[i] = {qa[i].w(), qa[i].x(), qa[i].y(), qa[i].z()};
+    peers.push_back({"rotation vector -> quaternion", ns_per_call([&](int i) { escape(quat_from_rotvec(wa[i])); }, quick),
+                     ns_per_call(
+                         [&](int i) {
+                           double q[4];
+                           ceres::AngleAxisToQuaternion(wa[i].data(), q);
+                           escape(q);
+                         },
+                         quick)});
+    peers.push_back({"quaternion -> rotation vector", ns_per_call([&](int i) { escape(rotvec_from_quat(qa[i])); }, quick),
+                     ns_per_call(
+                         [&](int i) {
+                           double w[3];
+                           ceres::QuaternionToAngleAxis(cq[i].data(), w);
+                           escape(w);
+                         },
+                         quick)});
+    peers.push_back({"rotation vector -> matrix", ns_per_call([&](int i) { escape(matrix_from_rotvec(wa[i])); }, quick),
+                     ns_per_call(
+                         [&](int i) {
+                           double m[9];
+                           ceres::AngleAxisToRotationMatrix(wa[i].data(), m);
+                           escape(m);
+                         },
+                         quick)});
+    peers.push_back({"matrix -> rotation vector", ns_per_call([&](int i) { escape(rotvec_from_matrix(ma[i])); }, quick),
+                     ns_per_call(
+                         [&](int i) {
+                           double w[3];
+                           ceres::RotationMatrixToAngleAxis(ma[i].data(), w);  // column-major, as Eigen
+                           escape(w);
+                         },
+                         quick)});
+    peers.push_back({"rotate a point by a quaternion", ns_per_call([&](int i) { escape(rotate(qa[i], pts[i])); }, quick),
+                     ns_per_call(
+                         [&](int i) {
+                           double out[3];
+                           ceres::UnitQuaternionRotatePoint(cq[i].data(), pts[i].data(), out);
+                           escape(out);
+                         },
+                         quick)});
+    peers.push_back({"rotate a point by a rotation vector",
+                     ns_per_call([&](int i) { escape(Eigen::Vector3d(matrix_from_rotvec(wa[i]) * pts[i])); }, quick),
+                     ns_per_call(
+                         [&](int i) {
+                           double out[3];
+                           ceres::AngleAxisRotatePoint(wa[i].data(), pts[i].data(), out);
+                           escape(out);
+                         },
+                         quick)});
+    peers.push_back({"quaternion product", ns_per_call([&](int i) { escape(Eigen::Quaterniond(qa[i] * qb[i])); }, quick),
+                     ns_per_call(
+                         [&](int i) {
+                           const int j = (i + 1) % kInputs;
+                           double out[4];
+                           ceres::QuaternionProduct(cq[i].data(), cq[j].data(), out);
+                           escape(out);
+                         },
+                         quick)});
+  }
+
+  // Precision near pi: rotation vector -> matrix -> rotation vector.
+  struct NearPi {
+    double delta;
+    double rotkit_err, ceres_err;
+  };
+  std::vector<NearPi> near_pi;
+  for (double delta : {1e-2, 1e-4, 1e-6, 1e-8, 0.0}) {
+    double worst_r = 0, worst_c = 0;
+    for (int i = 0; i < 64; ++i) {
+      const Eigen::Vector3d axis = pts[i].normalized();
+      const Eigen::Vector3d w = axis * (kPi - delta);
+      const Eigen::Quaterniond q_true = quat_from_rotvec(w);
+      const Eigen::Matrix3d m = q_true.toRotationMatrix();
+      const Eigen::Vector3d wr = rotvec_from_matrix(m);
+      Eigen::Vector3d wc;
+      ceres::RotationMatrixToAngleAxis(m.data(), wc.data());
+      worst_r = std::max(worst_r, angle_between(q_true, quat_from_rotvec(wr)));
+      worst_c = std::max(worst_c, angle_between(q_true, quat_from_rotvec(wc)));
+    }
+    near_pi.push_back({delta, worst_r, worst_c});
+  }
+
+  // ---- 10^6 compositions without renormalization --------------------------------
+  const long steps = quick ? 100000 : 1000000;
+  struct Drift {
+    std::string name;
+    double off_manifold, angle_error_rad;
+    std::string off_what;
+  };
+  std::vector<Drift> drifts;
+  {
+    const Eigen::Quaterniond step = quat_from_rotvec(Eigen::Vector3d(0.011, -0.007, 0.013));  // ~1 degree
+    const Eigen::Quaternionf step_f = step.cast<float>();
+    QuatL ref = QuatL::Identity(), ref_f = QuatL::Identity();
+    const QuatL step_l = step.cast<long double>(), step_fl = step_f.cast<long double>();
+    Eigen::Matrix3d m = Eigen::Matrix3d::Identity();
+    const Eigen::Matrix3d sm = step.toRotationMatrix();
+    Eigen::Matrix3f mf = Eigen::Matrix3f::Identity();
+    const Eigen::Matrix3f smf = step_f.toRotationMatrix();
+    Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+    Eigen::Quaternionf qf = Eigen::Quaternionf::Identity();
+    Eigen::Vector3d e = Eigen::Vector3d::Zero(), w = Eigen::Vector3d::Zero();
+    for (long k = 0; k < steps; ++k) {
+      ref = ref * step_l;
+      ref_f = ref_f * step_fl;
+      m = m * sm;
+      mf = mf * smf;
+      q = q * step;
+      qf = qf * step_f;
+    }
+    // Euler and rotation-vector compositions convert every step (always a rotation).
+    const long slow_steps = steps;
+    QuatL ref_slow = QuatL::Identity();
+    for (long k = 0; k < slow_steps; ++k) {
+      e = euler_of(quat_of_euler(e) * step);
+      w = so3::log_quat(Eigen::Quaterniond(so3::exp_quat(w) * step));
+      ref_slow = ref_slow * step_l;
+    }
+    auto orth = [](const auto& r) {
+      using M = std::decay_t<decltype(r)>;
+      return static_cast<double>((r.transpose() * r - M::Identity()).norm());
+    };
+    drifts.push_back({"3x3 matrix (double)", orth(m),
+                      angle_to_reference(Eigen::Quaterniond(so3::quat_from_matrix(closest_rotation(m))), ref),
+                      "||R^T R - I||_F"});
+    const Eigen::Matrix3d mfd = mf.cast<double>();
+    drifts.push_back({"3x3 matrix (float)", orth(mf),
+                      angle_to_reference(Eigen::Quaterniond(so3::quat_from_matrix(closest_rotation(mfd))), ref_f),
+                      "||R^T R - I||_F"});
+    drifts.push_back({"unit quaternion (double)", std::abs(q.norm() - 1), angle_to_reference(q, ref), "| |q| - 1 |"});
+    drifts.push_back({"unit quaternion (float)", std::abs(static_cast<double>(qf.norm()) - 1),
+                      angle_to_reference(qf.cast<double>(), ref_f), "| |q| - 1 |"});
+    drifts.push_back({"Euler angles ZYX (double, via quaternions)", 0, angle_to_reference(quat_of_euler(e), ref_slow),
+                      "none (always a rotation)"});
+    drifts.push_back({"rotation vector (double, via exp/log)", 0, angle_to_reference(so3::exp_quat(w), ref_slow),
+                      "none (always a rotation)"});
+  }
+
+  // ---- interpolation: angular-rate uniformity and path length -----------------
+  struct Interp {
+    std::string name;
+    double angle_deg;
+    double rate_ratio;   // max / min angular speed along t (1 = uniform)
+    double path_ratio;   // path length / geodesic angle (1 = geodesic)
+  };
+  std::vector<Interp> interps;
+  const int pairs = quick ? 20 : 200, samples = 200;
+  using Interpolator = std::function<Eigen::Quaterniond(const Eigen::Quaterniond&, const Eigen::Quaterniond&, double)>;
+  const std::vector<std::pair<std::string, Interpolator>> interpolators = {
+      {"quaternion SLERP", [](const auto& a, const auto& b, double s) { return slerp(a, b, s); }},
+      {"quaternion NLERP", [](const auto& a, const auto& b, double s) { return nlerp(a, b, s); }},
+      {"matrix lerp + SVD projection",
+       [](const auto& a, const auto& b, double s) {
+         const Eigen::Matrix3d m = (1 - s) * a.toRotationMatrix() + s * b.toRotationMatrix();
+         return Eigen::Quaterniond(so3::quat_from_matrix(closest_rotation(m)));
+       }},
+      {"Euler ZYX lerp",
+       [](const auto& a, const auto& b, double s) {
+         return quat_of_euler(Eigen::Vector3d((1 - s) * euler_of(a) + s * euler_of(b)));
+       }},
+      {"rotation vector lerp",
+       [](const auto& a, const auto& b, double s) {
+         return so3::exp_quat(Eigen::Vector3d((1 - s) * rotvec_from_quat(a) + s * rotvec_from_quat(b)));
+       }},
+  };
+  for (double angle_deg : {90.0, 170.0}) {
+    std::mt19937_64 prng(7 + static_cast<std::uint64_t>(angle_deg));
+    std::vector<std::pair<Eigen::Quaterniond, Eigen::Quaterniond>> ends;
+    for (int k = 0; k < pairs; ++k) {
+      const Eigen::Quaterniond a = uniform_rotation(prng);
+      const Eigen::Vector3d axis = gaussian_tangent(1.0, prng).normalized();
+      ends.emplace_back(a, canonical(Eigen::Quaterniond(a * quat_from_rotvec(Eigen::Vector3d(axis * angle_deg * kDeg)))));
+    }
+    for (const auto& [name, interp] : interpolators) {
+      double rate_sum = 0, path_sum = 0;
+      for (const auto& [a, b] : ends) {
+        double vmin = 1e300, vmax = 0, length = 0;
+        Eigen::Quaterniond prev = interp(a, b, 0);
+        for (int k = 1; k <= samples; ++k) {
+          const Eigen::Quaterniond cur = interp(a, b, static_cast<double>(k) / samples);
+          const double step = angle_between(prev, cur);
+          vmin = std::min(vmin, step);
+          vmax = std::max(vmax, step);
+          length += step;
+          prev = cur;
+        }
+        rate_sum += vmin > 0 ? vmax / vmin : std::nan("");
+        path_sum += length / angle_between(a, b);
+      }
+      interps.push_back({name, angle_deg, rate_sum / pairs, path_sum / pairs});
+    }
+  }
+
+  // Linear blend midpoint of two rotations 90 degrees apart: off the manifold?
+  double matrix_mid_off = 0, quat_mid_norm = 0;
+  {
+    std::mt19937_64 prng(99);
+    for (int k = 0; k < pairs; ++k) {
+      const Eigen::Quaterniond a = uniform_rotation(prng);
+      const Eigen::Vector3d axis = gaussian_tangent(1.0, prng).normalized();
+      const Eigen::Quaterniond b = a * quat_from_rotvec(Eigen::Vector3d(axis * 90 * kDeg));
+      const Eigen::Matrix3d m = 0.5 * (a.toRotationMatrix() + b.toRotationMatrix());
+      matrix_mid_off += (m.transpose() * m - Eigen::Matrix3d::Identity()).norm() / pairs;
+      quat_mid_norm += (0.5 * (a.coeffs() + (a.coeffs().dot(b.coeffs()) < 0 ? -1.0 : 1.0) * b.coeffs())).norm() / pairs;
+    }
+  }
+
+  // ---- averaging error ------------------------------------------------------------
+  struct AvgRow {
+    std::string name;
+    double rms_deg;
+  };
+  std::vector<AvgRow> avg_rows;
+  const double avg_sigma = 5 * kDeg;
+  const int avg_trials = quick ? 20 : 200;
+  {
+    std::vector<std::vector<double>> errors(6);
+    for (int trial = 0; trial < avg_trials; ++trial) {
+      std::mt19937_64 trng(1000 + static_cast<std::uint64_t>(trial));
+      const Eigen::Quaterniond truth = uniform_rotation(trng);
+      std::vector<Eigen::Quaterniond> s(avg_n);
+      for (auto& q : s) q = perturb_gaussian(truth, avg_sigma, trng);
+      Eigen::Matrix3d msum = Eigen::Matrix3d::Zero();
+      Eigen::Vector3d esum = Eigen::Vector3d::Zero(), wsum = Eigen::Vector3d::Zero(), axsum = Eigen::Vector3d::Zero();
+      double angsum = 0;
+      for (const auto& q : s) {
+        msum += q.toRotationMatrix();
+        esum += euler_of(q);
+        wsum += rotvec_from_quat(q);
+        const AxisAngle4 x = aa_of(q);
+        axsum += x.axis;
+        angsum += x.angle;
+      }
+      errors[0].push_back(angle_between(truth, Eigen::Quaterniond(so3::quat_from_matrix(closest_rotation(msum)))));
+      errors[1].push_back(angle_between(truth, quat_of_euler(Eigen::Vector3d(esum / avg_n))));
+      errors[2].push_back(angle_between(truth, quat_of_aa({axsum.normalized(), angsum / avg_n})));
+      errors[3].push_back(angle_between(truth, average::quaternion_eigen_mean(s).rotation));
+      errors[4].push_back(angle_between(truth, average::nlerp_mean(s).rotation));
+      errors[5].push_back(angle_between(truth, so3::exp_quat(Eigen::Vector3d(wsum / avg_n))));
+    }
+    const char* names[6] = {"3x3 matrix: chordal mean (sum, SVD projection)", "Euler ZYX: arithmetic mean of the angles",
+                            "axis-angle: mean axis, mean angle", "quaternion: eigen mean (Markley)",
+                            "quaternion: NLERP mean (sign-aligned sum)", "rotation vector: arithmetic mean"};
+    for (int k = 0; k < 6; ++k) avg_rows.push_back({names[k], summarize_errors(errors[k]).rms / kDeg});
+  }
+  const double avg_limit_deg = averaging_gaussian_limit_rad(avg_sigma, avg_n) / kDeg;
+
+  // ---- singularities -----------------------------------------------------------------
+  // Euler ZYX near gimbal lock: how much the angles move for a tiny rotation.
+  struct Lock {
+    double distance_deg;
+    double amplification;  // |delta angles| / |delta rotation|
+  };
+  std::vector<Lock> locks;
+  for (double distance_deg : {10.0, 1.0, 1e-2, 1e-4}) {
+    const double eps = 1e-9;
+    double worst = 0;
+    std::mt19937_64 lrng(5);
+    for (int k = 0; k < 50; ++k) {
+      const Eigen::Vector3d angles(0.3, (90 - distance_deg) * kDeg, -0.2);
+      const Eigen::Quaterniond q = quat_of_euler(angles);
+      const Eigen::Vector3d axis = gaussian_tangent(1.0, lrng).normalized();
+      const Eigen::Vector3d moved = euler_of(Eigen::Quaterniond(q * quat_from_rotvec(Eigen::Vector3d(axis * eps))));
+      Eigen::Vector3d d = moved - euler_of(q);
+      for (int c = 0; c < 3; ++c) d[c] = std::remainder(d[c], 2 * kPi);
+      worst = std::max(worst, d.norm() / eps);
+    }
+    locks.push_back({distance_deg, worst});
+  }
+  // At the lock exactly: the round trip still reproduces the rotation.
+  double lock_roundtrip = 0;
+  {
+    for (double yaw : {0.3, -1.2, 2.9}) {
+      const Eigen::Quaterniond q = quat_of_euler(Eigen::Vector3d(yaw, kPi / 2, 0.7));
+      const EulerAngles<double> back = euler_from_quat(q, kZyx);
+      lock_roundtrip = std::max(lock_roundtrip, angle_between(q, quat_of_euler(back.angles)));
+    }
+  }
+  // Rotation vector across angle pi: two rotations 2d apart, vectors ~2 pi apart.
+  const double d_pi = 1e-6;
+  const Eigen::Vector3d axis_pi = Eigen::Vector3d(1, 2, 3).normalized();
+  const Eigen::Quaterniond before_pi = quat_from_rotvec(Eigen::Vector3d(axis_pi * (kPi - d_pi)));
+  const Eigen::Quaterniond after_pi = quat_from_rotvec(Eigen::Vector3d(axis_pi * (kPi + d_pi)));
+  const double rotvec_jump = (rotvec_from_quat(before_pi) - rotvec_from_quat(after_pi)).norm();
+  const double quat_jump = (canonical(before_pi).coeffs() - canonical(after_pi).coeffs()).norm();
+  const double rotation_change = angle_between(before_pi, after_pi);
+  const double euler_jump = (euler_of(before_pi) - euler_of(after_pi)).norm();
+
+  // ---- Markdown ---------------------------------------------------------------------------
+  const MachineInfo machine = machine_info();
+  std::ostringstream md;
+  md << "# Rotation representations: the scorecard, measured\n\n"
+     << "Generated by `rotkit bench scorecard`; do not edit by hand. " << machine_markdown(machine) << "\n"
+     << "The seed lecture notes rate 3x3 matrices, Euler angles, axis-angle, quaternions and exponential coordinates "
+        "with adjectives (compact, ensure a rotation, compose, inverse, transform, interpolate, blend/average, linear "
+        "operations, singularities). Here are the measured facts behind each rating: time per operation is the best of "
+        "several runs over 1024 random inputs (double, rotkit's functions, one core), so it includes the conversions "
+        "a representation needs for the operation.\n\n";
+  md << "## Storage and cost per operation (ns)\n\n"
+        "| representation | storage | ensure a rotation | compose | inverse | transform a point | interpolate (one "
+        "point) | average (per sample, N = 100) |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const Row& r : rows) {
+    md << "| " << r.name << " | " << r.storage << " | " << ns(r.ensure) << " | " << ns(r.compose) << " | "
+       << ns(r.inverse) << " | " << ns(r.transform) << " | " << ns(r.interpolate) << " | " << ns(r.average) << " |\n";
+  }
+  md << "\nHow each was done:\n\n";
+  for (const Row& r : rows) {
+    md << "- **" << r.name << "**: ensure = " << r.ensure_how << "; interpolate = " << r.interpolate_how
+       << "; average = " << r.average_how << ".\n";
+  }
+  md << "- Euler compose/inverse go through quaternions (composing angles directly has no closed form); "
+        "axis-angle and rotation-vector composition likewise.\n";
+
+  md << "\n## Error after " << steps << " compositions without renormalization\n\n"
+     << "R <- R * S with S a fixed rotation of about 1 degree, against the same power of S computed in long double. "
+        "Angle error after projecting back to the nearest rotation.\n\n"
+        "| representation | distance from a rotation | measure | angle error (rad) |\n|---|---:|---|---:|\n";
+  for (const Drift& d : drifts) {
+    md << "| " << d.name << " | " << sci(d.off_manifold) << " | " << d.off_what << " | " << sci(d.angle_error_rad)
+       << " |\n";
+  }
+
+  md << "\n## Interpolation: angular-rate uniformity\n\n"
+     << "Mean over " << pairs << " random pairs of rotations the given angle apart, " << samples
+     << " steps in t. Rate ratio = max/min angular speed along the path (1 = constant speed); path ratio = path "
+        "length / geodesic angle (1 = the shortest path).\n\n"
+        "| method | 90 deg: rate ratio | 90 deg: path ratio | 170 deg: rate ratio | 170 deg: path ratio |\n"
+        "|---|---:|---:|---:|---:|\n";
+  for (const auto& [name, interp] : interpolators) {
+    (void)interp;
+    md << "| " << name << " |";
+    for (double angle_deg : {90.0, 170.0}) {
+      for (const Interp& i : interps) {
+        if (i.name == name && i.angle_deg == angle_deg) md << ' ' << f("%.4f", i.rate_ratio) << " | " << f("%.4f", i.path_ratio) << " |";
+      }
+    }
+    md << '\n';
+  }
+  md << "\nOther linear operations: the midpoint of a linear blend of two rotations 90 degrees apart is off the "
+        "manifold: for matrices ||M^T M - I||_F = "
+     << f("%.3f", matrix_mid_off) << " (mean), for quaternions |q| = " << f("%.4f", quat_mid_norm)
+     << " (cos 22.5 deg = " << f("%.4f", std::cos(22.5 * kDeg))
+     << "); both need a projection (SVD / normalization) to become a rotation again. Euler angles and rotation vectors "
+        "stay rotations under any linear operation but follow the wrong path (table above).\n";
+
+  md << "\n## Averaging error\n\n"
+     << "N = " << avg_n << " readings R exp(e), e ~ N(0, sigma^2 I), sigma = 5 deg per axis, uniformly random truth, "
+     << avg_trials << " seeded trials. The statistical limit sqrt(3) sigma / sqrt(N) = " << f("%.4f", avg_limit_deg)
+     << " deg (computed).\n\n| representation: method | RMS error (deg) | error / limit |\n|---|---:|---:|\n";
+  for (const AvgRow& a : avg_rows) {
+    md << "| " << a.name << " | " << f("%.4f", a.rms_deg) << " | " << f("%.3f", a.rms_deg / avg_limit_deg) << " |\n";
+  }
+
+  md << "\n## Singularities\n\n"
+     << "**Gimbal lock (Euler ZYX, pitch near 90 deg).** Largest change of the three angles per radian of rotation "
+        "(perturbations of 1e-9 rad about random axes; matrices and quaternions change by O(1) per radian "
+        "everywhere):\n\n| distance from the lock (deg) | angle change / rotation change |\n|---:|---:|\n";
+  for (const Lock& l : locks) md << "| " << f("%g", l.distance_deg) << " | " << f("%.3g", l.amplification) << " |\n";
+  md << "\nAt the lock exactly, rotkit sets the third angle to 0 and the rotation is still reproduced to "
+     << sci(lock_roundtrip) << " rad; the angles themselves are not unique (only yaw - roll is determined).\n\n"
+     << "**Angle pi.** Two rotations " << sci(rotation_change) << " rad apart on either side of angle pi: their "
+     << "rotation vectors differ by " << f("%.4f", rotvec_jump) << " (2 pi - 2 d), their canonical (w >= 0) quaternions "
+     << "by " << f("%.4f", quat_jump) << " (the antipode; without canonicalization a quaternion path can stay "
+     << "continuous), their Euler angles by " << f("%.3g", euler_jump) << " rad; matrices change by O(d).\n\n"
+     << "Precision of matrix -> rotation vector near pi (worst of 64 axes, angle pi - d, round trip through the matrix, "
+        "rad):\n\n| d | rotkit rotvec_from_matrix | Ceres RotationMatrixToAngleAxis |\n|---:|---:|---:|\n";
+  for (const NearPi& p : near_pi) md << "| " << f("%g", p.delta) << " | " << sci(p.rotkit_err) << " | " << sci(p.ceres_err) << " |\n";
+
+  md << "\n## Peer: Ceres rotation.h beside rotkit (ns per call)\n\n| operation | rotkit | Ceres | Ceres / rotkit |\n"
+        "|---|---:|---:|---:|\n";
+  for (const PeerRow& p : peers) {
+    md << "| " << p.op << " | " << ns(p.rotkit_ns) << " | " << ns(p.ceres_ns) << " | " << f("%.2f", p.ceres_ns / p.rotkit_ns) << " |\n";
+  }
+  md << "\nThe lecture notes' verdict holds with numbers: quaternions are compact, cheap to renormalize, compose and "
+        "interpolate (SLERP at constant speed; NLERP nearly so for small angles), and average well; matrices transform "
+        "points fastest but drift off SO(3) and need an SVD to come back; Euler angles and rotation vectors are always "
+        "valid but everything except storage costs conversions, they interpolate and average along the wrong path, and "
+        "they are singular at gimbal lock and at angle pi respectively.\n";
+
+  // ---- JSON ---------------------------------------------------------------------------------
+  std::ostringstream js;
+  js << "{\"machine\": " << machine_json(machine) << ", \"operations_ns\": [";
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const Row& r = rows[i];
+    js << (i ? ", " : "") << "{\"representation\": " << json_string(r.name) << ", \"storage\": " << json_string(r.storage)
+       << ", \"ensure\": " << json_number(r.ensure) << ", \"compose\": " << json_number(r.compose)
+       << ", \"inverse\": " << json_number(r.inverse) << ", \"transform\": " << json_number(r.transform)
+       << ", \"interpolate\": " << json_number(r.interpolate) << ", \"average_per_sample\": " << json_number(r.average)
+       << "}";
+  }
+  js << "], \"compositions\": " << steps << ", \"drift\": [";
+  for (std::size_t i = 0; i < drifts.size(); ++i) {
+    js << (i ? ", " : "") << "{\"representation\": " << json_string(drifts[i].name)
+       << ", \"off_manifold\": " << json_number(drifts[i].off_manifold)
+       << ", \"angle_error_rad\": " << json_number(drifts[i].angle_error_rad) << "}";
+  }
+  js << "], \"interpolation\": [";
+  for (std::size_t i = 0; i < interps.size(); ++i) {
+    js << (i ? ", " : "") << "{\"method\": " << json_string(interps[i].name) << ", \"angle_deg\": " << interps[i].angle_deg
+       << ", \"rate_ratio\": " << json_number(interps[i].rate_ratio)
+       << ", \"path_ratio\": " << json_number(interps[i].path_ratio) << "}";
+  }
+  js << "], \"averaging\": {\"limit_deg\": " << json_number(avg_limit_deg) << ", \"methods\": [";
+  for (std::size_t i = 0; i < avg_rows.size(); ++i) {
+    js << (i ? ", " : "") << "{\"method\": " << json_string(avg_rows[i].name)
+       << ", \"rms_deg\": " << json_number(avg_rows[i].rms_deg) << "}";
+  }
+  js << "]}, \"gimbal_lock\": [";
+  for (std::size_t i = 0; i < locks.size(); ++i) {
+    js << (i ? ", " : "") << "{\"distance_deg\": " << json_number(locks[i].distance_deg)
+       << ", \"amplification\": " << json_number(locks[i].amplification) << "}";
+  }
+  js << "], \"angle_pi\": {\"rotation_change_rad\": " << json_number(rotation_change)
+     << ", \"rotvec_jump\": " << json_number(rotvec_jump) << ", \"quaternion_jump\": " << json_number(quat_jump)
+     << "}, \"ceres\": [";
+  for (std::size_t i = 0; i < peers.size(); ++i) {
+    js << (i ? ", " : "") << "{\"operation\": " << json_string(peers[i].op) << ", \"rotkit_ns\": " << json_number(peers[i].rotkit_ns)
+       << ", \"ceres_ns\": " << json_number(peers[i].ceres_ns) << "}";
+  }
+  js << "]}\n";
+  return {md.str(), js.str()};
+}
+
+}  // namespace bench
+}  // namespace rotkit

@@ -1,0 +1,146 @@
+// `rotkit bench` end to end on tiny configurations: the JSON records carry
+// the required fields, a complete run writes the report, an interrupted run
+// leaves none, bad usage exits 2.
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <dirent.h>
+#include <fcntl.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <fstream>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "cli/cli_runner.h"
+
+#ifdef ROTKIT_CLI_PATH
+namespace {
+
+using rotkit_test::run_cli;
+using rotkit_test::scratch_dir;
+
+bool exists(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+std::vector<std::string> entries(const std::string& dir) {
+  std::vector<std::string> out;
+  if (DIR* d = ::opendir(dir.c_str())) {
+    while (const dirent* e = ::readdir(d)) {
+      const std::string name = e->d_name;
+      if (name != "." && name != "..") out.push_back(name);
+    }
+    ::closedir(d);
+  }
+  return out;
+}
+
+const char* kTiny = "--quick --trials 2 --max-n 100 --no-scipy --no-real-data --no-plots --no-progress";
+
+TEST(BenchCli, QuickJsonRecordsHaveTheRequiredFields) {
+  const auto r = run_cli(std::string("bench accuracy --json ") + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  ASSERT_FALSE(r.out.empty());
+  EXPECT_EQ(r.out.front(), '[');
+  std::istringstream lines(r.out);
+  std::string line;
+  int records = 0, bounded = 0;
+  std::set<std::string> tasks;
+  const std::vector<std::string> keys = {"task", "method", "noise", "sigma_deg", "n", "outlier_fraction", "trials",
+                                         "rms_error_deg", "limit_deg", "ratio", "seconds_per_solve"};
+  while (std::getline(lines, line)) {
+    if (line.find('{') == std::string::npos) continue;
+    ++records;
+    for (const auto& k : keys) EXPECT_NE(line.find("\"" + k + "\": "), std::string::npos) << k << " in " << line;
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(line, m, std::regex("\"task\": \"(\\w+)\"")));
+    tasks.insert(m[1]);
+    ASSERT_TRUE(std::regex_search(line, m, std::regex("\"rms_error_deg\": ([-+0-9.eE]+)"))) << line;
+    EXPECT_GE(std::stod(m[1]), 0.0);
+    if (line.find("\"noise\": \"bounded\"") != std::string::npos) {
+      ++bounded;
+      EXPECT_NE(line.find("\"limit_deg\": null"), std::string::npos) << line;
+      EXPECT_NE(line.find("\"ratio\": null"), std::string::npos) << line;
+    }
+    if (line.find("\"task\": \"average\"") != std::string::npos &&
+        line.find("\"noise\": \"gaussian\"") != std::string::npos) {
+      EXPECT_EQ(line.find("\"limit_deg\": null"), std::string::npos) << line;
+    }
+  }
+  EXPECT_GT(records, 50);
+  EXPECT_GT(bounded, 0);
+  EXPECT_EQ(tasks, (std::set<std::string>{"average", "fit", "wahba"}));
+}
+
+TEST(BenchCli, CompleteRunWritesTheReportAndNoStagingDirectory) {
+  const std::string dir = scratch_dir("bench_complete");
+  const auto r = run_cli(std::string("bench accuracy --tasks wahba --out '") + dir + "' " + kTiny);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"report.md", "accuracy.md", "real_data.md", "results.json", "results.csv"}) {
+    EXPECT_TRUE(exists(dir + "/" + f)) << f;
+  }
+  for (const auto& e : entries(dir)) EXPECT_EQ(e.find(".staging"), std::string::npos) << e;
+  const std::string report = rotkit_test::read_file(dir + "/report.md");
+  EXPECT_NE(report.find("## Accuracy"), std::string::npos);
+  EXPECT_NE(report.find("logical CPUs"), std::string::npos);  // the machine it ran on
+  EXPECT_NE(report.find("q-method"), std::string::npos);
+  const std::string csv = rotkit_test::read_file(dir + "/results.csv");
+  EXPECT_EQ(csv.rfind("task,sweep,method,", 0), 0u);
+}
+
+TEST(BenchCli, InterruptedRunLeavesNoReport) {
+  const std::string dir = scratch_dir("bench_interrupt");
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    ::dup2(devnull, 1);
+    ::dup2(devnull, 2);
+    // The full grid: minutes of work, interrupted after a moment.
+    ::execl(ROTKIT_CLI_PATH, ROTKIT_CLI_PATH, "bench", "accuracy", "--out", dir.c_str(), "--no-scipy", "--no-plots",
+            "--no-progress", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+  ASSERT_EQ(::kill(pid, SIGINT), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : entries(dir)[0]);
+}
+
+TEST(BenchCli, BadUsageExitsTwo) {
+  EXPECT_EQ(run_cli("bench").exit_code, 2);
+  EXPECT_EQ(run_cli("bench nonsense").exit_code, 2);
+  EXPECT_EQ(run_cli("bench accuracy --tasks average,bogus --json").exit_code, 2);
+  EXPECT_EQ(run_cli("bench accuracy --max-n 0 --json").exit_code, 2);
+  EXPECT_EQ(run_cli("bench accuracy --help").exit_code, 0);
+}
+
+TEST(BenchCli, ScorecardQuickHasEveryRepresentation) {
+  const std::string dir = scratch_dir("bench_scorecard");
+  const auto r = run_cli("bench scorecard --quick --out '" + dir + "/scorecard.md' --report-dir '" + dir + "/bench'");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::string md = rotkit_test::read_file(dir + "/scorecard.md");
+  for (const char* rep : {"3x3 matrix", "Euler angles", "axis-angle", "unit quaternion", "rotation vector", "Gimbal lock",
+                          "SLERP", "NLERP", "Ceres"}) {
+    EXPECT_NE(md.find(rep), std::string::npos) << rep;
+  }
+  EXPECT_TRUE(exists(dir + "/bench/scorecard.json"));
+  EXPECT_TRUE(exists(dir + "/bench/report.md"));
+}
+
+}  // namespace
+#endif
