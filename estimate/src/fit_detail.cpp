@@ -48,6 +48,87 @@ void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target
   }
 }
 
+namespace {
+
+// Four doubles (x, y, z, spare) in one SIMD register: GCC/Clang vector
+// extensions, lowered to AVX2/FMA in the haswell clone and to SSE2 pairs in
+// the default one (target_clones dispatches at load time). No Eigen type
+// crosses the boundary, so the clones cannot disagree on Eigen's alignment.
+typedef double v4d __attribute__((vector_size(32)));
+
+// Raw sums about (s0, t0) in one pass: out[0..8] = sum w t' s'^T (row-major),
+// out[9..17] = sum w s' s'^T, out[18..20] = sum w s', out[21..23] = sum w t',
+// out[24] = sum w |t'|^2, out[25] = sum w. One accumulator per row: nine
+// independent FMA chains per point keep the loop at memory/latency speed.
+__attribute__((target_clones("arch=haswell", "default"))) void moment_sums(const double* s, const double* t,
+                                                                         const double* w, long n,
+                                                                         const double* s0, const double* t0,
+                                                                         double* out) {
+  const v4d s0v = {s0[0], s0[1], s0[2], 0.0}, t0v = {t0[0], t0[1], t0[2], 0.0};
+  v4d b0 = {0, 0, 0, 0}, b1 = b0, b2 = b0, c0 = b0, c1 = b0, c2 = b0, ss = b0, st = b0, tt = b0;
+  // A point's x, y, z and the next point's x are loaded as one vector (the
+  // spare lane is ignored); the last point is read on its own so that
+  // nothing past the end of the data is touched.
+  // (A macro rather than a lambda: a lambda is a separate function without
+  // the clone's target, and its accumulators would live in memory.)
+#define ROTKIT_ADD_POINT(S_IN, T_IN, WEIGHT, WEIGHTED) \
+  do {                                                 \
+    const v4d sv = (S_IN) - s0v;                       \
+    const v4d tv = (T_IN) - t0v;                       \
+    const v4d sw = (WEIGHTED) ? sv * (WEIGHT) : sv;    \
+    const v4d tw = (WEIGHTED) ? tv * (WEIGHT) : tv;    \
+    b0 += tv[0] * sw;                                  \
+    b1 += tv[1] * sw;                                  \
+    b2 += tv[2] * sw;                                  \
+    c0 += sv[0] * sw;                                  \
+    c1 += sv[1] * sw;                                  \
+    c2 += sv[2] * sw;                                  \
+    ss += sw;                                          \
+    st += tw;                                          \
+    tt += tv * tw;                                     \
+  } while (0)
+  v4d sv_raw, tv_raw;
+  if (w) {
+    for (long i = 0; i + 1 < n; ++i) {
+      __builtin_memcpy(&sv_raw, s + 3 * i, sizeof sv_raw);
+      __builtin_memcpy(&tv_raw, t + 3 * i, sizeof tv_raw);
+      ROTKIT_ADD_POINT(sv_raw, tv_raw, w[i], true);
+    }
+  } else {
+    for (long i = 0; i + 1 < n; ++i) {
+      __builtin_memcpy(&sv_raw, s + 3 * i, sizeof sv_raw);
+      __builtin_memcpy(&tv_raw, t + 3 * i, sizeof tv_raw);
+      ROTKIT_ADD_POINT(sv_raw, tv_raw, 1.0, false);
+    }
+  }
+  if (n > 0) {
+    const double* sl = s + 3 * (n - 1);
+    const double* tl = t + 3 * (n - 1);
+    const v4d s_last = {sl[0], sl[1], sl[2], 0.0}, t_last = {tl[0], tl[1], tl[2], 0.0};
+    ROTKIT_ADD_POINT(s_last, t_last, w ? w[n - 1] : 1.0, w != nullptr);
+  }
+#undef ROTKIT_ADD_POINT
+  double w_sum = static_cast<double>(n);
+  if (w) {
+    w_sum = 0.0;
+    for (long i = 0; i < n; ++i) w_sum += w[i];
+  }
+  for (int k = 0; k < 3; ++k) {
+    out[k] = b0[k];
+    out[3 + k] = b1[k];
+    out[6 + k] = b2[k];
+    out[9 + k] = c0[k];
+    out[12 + k] = c1[k];
+    out[15 + k] = c2[k];
+    out[18 + k] = ss[k];
+    out[21 + k] = st[k];
+  }
+  out[24] = tt[0] + tt[1] + tt[2];
+  out[25] = w_sum;
+}
+
+}  // namespace
+
 Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
                    bool center) {
   const Eigen::Index n = source.cols();
@@ -55,36 +136,17 @@ Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targe
   // point inside the set keep their digits; the centering below is exact.
   const Eigen::Vector3d s0 = center ? Eigen::Vector3d(source.col(0)) : Eigen::Vector3d::Zero();
   const Eigen::Vector3d t0 = center ? Eigen::Vector3d(target.col(0)) : Eigen::Vector3d::Zero();
-  // Nine plus six plus seven scalar accumulators in one pass: the compiler
-  // keeps them in registers, so the pass runs at memory speed.
-  double w_sum = 0, sx = 0, sy = 0, sz = 0, tx = 0, ty = 0, tz = 0;
-  double bxx = 0, bxy = 0, bxz = 0, byx = 0, byy = 0, byz = 0, bzx = 0, bzy = 0, bzz = 0;
-  double cxx = 0, cxy = 0, cxz = 0, cyy = 0, cyz = 0, czz = 0, tt = 0;
-  const double* s = source.data();
-  const double* t = target.data();
-  const double* w = weights.values.empty() ? nullptr : weights.values.data();
-  for (Eigen::Index i = 0; i < n; ++i) {
-    const double px = s[3 * i] - s0.x(), py = s[3 * i + 1] - s0.y(), pz = s[3 * i + 2] - s0.z();
-    const double qx = t[3 * i] - t0.x(), qy = t[3 * i + 1] - t0.y(), qz = t[3 * i + 2] - t0.z();
-    const double wi = w ? w[i] : 1.0;
-    const double wpx = wi * px, wpy = wi * py, wpz = wi * pz;
-    w_sum += wi;
-    sx += wpx; sy += wpy; sz += wpz;
-    tx += wi * qx; ty += wi * qy; tz += wi * qz;
-    bxx += qx * wpx; bxy += qx * wpy; bxz += qx * wpz;
-    byx += qy * wpx; byy += qy * wpy; byz += qy * wpz;
-    bzx += qz * wpx; bzy += qz * wpy; bzz += qz * wpz;
-    cxx += px * wpx; cxy += py * wpx; cxz += pz * wpx;
-    cyy += py * wpy; cyz += pz * wpy; czz += pz * wpz;
-    tt += wi * (qx * qx + qy * qy + qz * qz);
-  }
+  double sums[26];
+  moment_sums(source.data(), target.data(), weights.values.empty() ? nullptr : weights.values.data(),
+              static_cast<long>(n), s0.data(), t0.data(), sums);
   Moments m;
   m.count = static_cast<int>(n);
-  m.weight_sum = w_sum;
-  const Eigen::Vector3d sum_s(sx, sy, sz), sum_t(tx, ty, tz);
-  m.cross << bxx, bxy, bxz, byx, byy, byz, bzx, bzy, bzz;
-  m.source_scatter << cxx, cxy, cxz, cxy, cyy, cyz, cxz, cyz, czz;
-  m.target_spread = tt;
+  m.weight_sum = sums[25];
+  const double w_sum = sums[25];
+  const Eigen::Vector3d sum_s(sums[18], sums[19], sums[20]), sum_t(sums[21], sums[22], sums[23]);
+  m.cross = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(sums);
+  m.source_scatter = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(sums + 9);
+  m.target_spread = sums[24];
   if (center) {
     const Eigen::Vector3d ds = sum_s / w_sum, dt = sum_t / w_sum;
     m.cross -= w_sum * dt * ds.transpose();
