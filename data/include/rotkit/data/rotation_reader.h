@@ -23,6 +23,11 @@
 //                                     rows without optical data (NaN, marker not visible) are skipped
 //                                     and counted in skipped_rows()
 //
+// Quaternions and matrices of the file formats (all but csv) are accepted up
+// to max(values.tolerance, 1e-3) from unit norm / orthonormality and then
+// normalized or projected: the real files have 4 to 9 significant digits
+// (TUM RGB-D ground truth has 4 decimals); anything farther is an error.
+//
 // Graph formats (g2o, toro, egs) hold vertices (absolute orientations) and
 // edges (relative rotations with an information matrix). Which of the two a
 // reader delivers is RotationReaderOptions::graph; the default `automatic`
@@ -129,8 +134,9 @@ class RotationReader {
   /// Line of the last line read (for "no data" errors at the end).
   virtual std::size_t line() const = 0;
   /// Rows skipped: bad rows in lenient mode, and rows a format marks as
-  /// having no rotation (BROAD's NaN optical samples; the other part of a
-  /// graph file). skipped_messages() has the first few, FILE:LINE: why.
+  /// having no rotation (BROAD's NaN optical samples). skipped_messages()
+  /// has the first few, FILE:LINE: why. (Records of the graph part not asked
+  /// for, and g2o FIX lines, are validated and passed over, not counted.)
   virtual std::size_t skipped_rows() const { return 0; }
   virtual const std::vector<std::string>& skipped_messages() const {
     static const std::vector<std::string> none;
