@@ -7,7 +7,8 @@
 // rotations, angles across [0, pi], random points) per iteration; times are
 // per operation. Unless the caller says otherwise the run uses 5 repetitions
 // of at least 0.1 s with random interleaving (so that machine load hits both
-// sides alike), and the ratio uses each side's fastest repetition.
+// sides alike); the ratio table gives each side's fastest and median
+// repetition.
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -209,8 +210,9 @@ void register_all() {
   }
 }
 
-// Console output as usual, and the fastest repetition of each benchmark kept
-// for the ratio table.
+// Console output as usual; every repetition's CPU time is kept for the ratio
+// table, which shows the fastest repetition (the run least disturbed by other
+// load) and the median, each as rotkit/Eigen.
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
@@ -219,28 +221,36 @@ class RatioReporter : public benchmark::ConsoleReporter {
       if (run.run_type != Run::RT_Iteration || run.error_occurred) continue;
       std::string name = run.benchmark_name();
       name = name.substr(0, name.find("/repeats:"));
-      const double ns = run.GetAdjustedCPUTime();  // per iteration, in the run's time unit (ns)
-      auto it = best_.find(name);
-      if (it == best_.end() || ns < it->second) best_[name] = ns;
+      times_[name].push_back(run.GetAdjustedCPUTime());  // per iteration, ns
     }
   }
 
   void print_ratios() const {
-    std::printf("\n%-16s %14s %14s %10s\n", "operation", "rotkit", "Eigen", "rotkit/Eigen");
+    std::printf("\n%-15s %12s %12s %9s %12s %12s %9s\n", "operation", "rotkit min", "Eigen min", "ratio",
+                "rotkit med", "Eigen med", "ratio");
     for (const char* op : kOps) {
-      const auto r = best_.find(std::string("rotkit/") + op);
-      const auto e = best_.find(std::string("eigen/") + op);
-      if (r == best_.end() || e == best_.end()) continue;
+      const auto r = times_.find(std::string("rotkit/") + op);
+      const auto e = times_.find(std::string("eigen/") + op);
+      if (r == times_.end() || e == times_.end()) continue;
       // over_inputs runs kCount operations per iteration; batch_rotate one batch.
       const double per = std::string(op) == "batch_rotate" ? 1.0 : kCount;
-      std::printf("%-16s %11.2f ns %11.2f ns %10.3f\n", op, r->second / per, e->second / per, r->second / e->second);
+      const double r_min = min(r->second) / per, e_min = min(e->second) / per;
+      const double r_med = median(r->second) / per, e_med = median(e->second) / per;
+      std::printf("%-15s %9.2f ns %9.2f ns %9.3f %9.2f ns %9.2f ns %9.3f\n", op, r_min, e_min, r_min / e_min, r_med,
+                  e_med, r_med / e_med);
     }
-    std::printf("(batch_rotate: per batch of %d points; others per operation; fastest repetition)\n",
+    std::printf("(CPU time; batch_rotate per batch of %d points, the others per operation; ratio = rotkit/Eigen)\n",
                 kBatchPoints);
   }
 
  private:
-  std::map<std::string, double> best_;
+  static double min(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+  static double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    return n % 2 == 1 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+  }
+  std::map<std::string, std::vector<double>> times_;
 };
 
 }  // namespace

@@ -80,7 +80,7 @@ Quaternion<T> squad_control_point(const Quaternion<T>& q_prev, const Quaternion<
 /// points s0, s1: slerp(slerp(q0, q1, t), slerp(s0, s1, t), 2 t (1 - t)).
 /// C1 across keyframes when the control points come from squad_control_point.
 /// The inner slerps do not take the shortest path (Shoemake's definition):
-/// callers align the keyframe signs first (SquadInterpolator does).
+/// callers align the keyframe signs first (`rotkit interpolate` does).
 template <typename T>
 Quaternion<T> squad(const Quaternion<T>& q0, const Quaternion<T>& q1, const Quaternion<T>& s0,
                     const Quaternion<T>& s1, const T& t) {
