@@ -124,6 +124,28 @@ TEST(EulerScipy, AllSequencesAgreeWithScipy) {
             << " rad 1e-6 from lock), worst lock reproduction " << worst_lock_rotation << " rad\n";
 }
 
+TEST(EulerScipy, AWiderGimbalBandTradesPrecisionAsDocumented) {
+  // With the band widened to 1e-5 (like scipy's 1e-7, wider), the rows 1e-6
+  // from the lock are flagged, get third angle 0, and reproduce the rotation
+  // only to 2 delta = 2e-6 (the default band keeps them exact, see above).
+  int flagged = 0;
+  double worst = 0;
+  for (const ScipyRow& r : read_scipy_rows()) {
+    if (r.kind != "near_gimbal") continue;
+    const EulerSequence seq = EulerSequence::parse(r.seq);
+    const EulerAngles<double> e = euler_from_quat(r.q, seq, AngleUnit::radians, 1e-5);
+    EXPECT_TRUE(e.gimbal_lock) << "euler_scipy.csv:" << r.line;
+    EXPECT_EQ(e.angles[2], 0.0);
+    flagged += e.gimbal_lock;
+    const double err = angle_between(quat_from_euler(e.angles, seq), r.q);
+    worst = std::max(worst, err);
+    EXPECT_LE(err, 2e-6 + 1e-15) << "euler_scipy.csv:" << r.line;
+  }
+  EXPECT_EQ(flagged, 24 * 4);
+  EXPECT_GT(worst, 1e-9);  // the band really costs precision
+  std::cout << "gimbal band 1e-5: worst reproduction 1e-6 from the lock " << worst << " rad\n";
+}
+
 template <typename T>
 class EulerTyped : public ::testing::Test {};
 TYPED_TEST_SUITE(EulerTyped, ScalarTypes);
