@@ -135,11 +135,11 @@ class WorstErrors {
     auto& e = worst_[what];
     if (error >= e.first) e = {error, where};
   }
-  void report_and_check(double bound, const char* type_name) {
-    std::printf("worst geodesic error (%s, bound %.1e rad):\n", type_name, bound);
+  void report_and_check(double bound, const char* type_name, const char* kind = "geodesic error, rad") {
+    std::printf("worst %s (%s, bound %.1e):\n", kind, type_name, bound);
     for (const auto& [what, e] : worst_) {
       const double err = static_cast<double>(e.first);
-      std::printf("  %-34s %.3e rad  at %s\n", what.c_str(), err, e.second.c_str());
+      std::printf("  %-38s %.3e  at %s\n", what.c_str(), err, e.second.c_str());
       ::testing::Test::RecordProperty(std::string(type_name) + " " + what, std::to_string(err));
       EXPECT_LE(err, bound) << what << " at " << e.second;
     }
@@ -275,6 +275,62 @@ TEST(Precision, SlerpAgainstFloat128) {
   }
   worst.report_and_check(1e-14, "double");
   eigen.report_and_check(1.0, "double");
+}
+
+/// Right Jacobian J_r(w) = I - a K + b K^2 (K = hat(w)) in 113-bit
+/// arithmetic, a = (1 - cos t)/t^2 and b = (t - sin t)/t^3 summed as their
+/// power series below t = 0.5 (where the closed forms would cancel even in
+/// 113 bits) and from the closed forms above.
+QMat ref_right_jacobian(const Eigen::Vector3d& w) {
+  const Q x = w.x(), y = w.y(), z = w.z();
+  const Q t2 = x * x + y * y + z * z;
+  Q a = 0, b = 0;
+  if (t2 < Q(0.25)) {
+    // a = sum (-1)^k t^2k / (2k+2)!,  b = sum (-1)^k t^2k / (2k+3)!
+    Q term_a = Q(1) / 2, term_b = Q(1) / 6;
+    for (int k = 0; k < 30; ++k) {
+      a += term_a;
+      b += term_b;
+      term_a *= -t2 / Q((2 * k + 3) * (2 * k + 4));
+      term_b *= -t2 / Q((2 * k + 4) * (2 * k + 5));
+    }
+  } else {
+    const Q t = sqrtq(t2);
+    a = (1 - cosq(t)) / t2;
+    b = (t - sinq(t)) / (t2 * t);
+  }
+  const Q k[3][3] = {{0, -z, y}, {z, 0, -x}, {-y, x, 0}};
+  QMat j{};
+  for (int i = 0; i < 3; ++i)
+    for (int c = 0; c < 3; ++c) {
+      Q kk = 0;
+      for (int l = 0; l < 3; ++l) kk += k[i][l] * k[l][c];
+      j.m[i][c] = (i == c ? 1 : 0) - a * k[i][c] + b * kk;
+    }
+  return j;
+}
+
+TEST(Precision, JacobiansAgainstFloat128) {
+  // Frobenius errors of J_r and of J_r^-1 (as |J_r^-1 J_r,ref - I|) for angles
+  // across [0, pi], including both sides of the series threshold t = 0.1.
+  WorstErrors worst;
+  for (const auto& [w, where] : precision_samples<double>(106)) {
+    const QMat ref = ref_right_jacobian(w);
+    const QMat jr = to_q(Eigen::Matrix3d(so3::right_jacobian(w)));
+    const QMat jr_inv = to_q(Eigen::Matrix3d(so3::right_jacobian_inverse(w)));
+    Q diff = 0, inv_diff = 0;
+    for (int i = 0; i < 3; ++i)
+      for (int c = 0; c < 3; ++c) {
+        diff += (jr.m[i][c] - ref.m[i][c]) * (jr.m[i][c] - ref.m[i][c]);
+        Q prod = 0;
+        for (int l = 0; l < 3; ++l) prod += jr_inv.m[i][l] * ref.m[l][c];
+        prod -= (i == c ? 1 : 0);
+        inv_diff += prod * prod;
+      }
+    worst.add("right_jacobian (Frobenius)", sqrtq(diff), where);
+    worst.add("right_jacobian_inverse (Frobenius)", sqrtq(inv_diff), where);
+  }
+  worst.report_and_check(2e-15, "double", "Frobenius error");
 }
 
 TEST(Precision, ExpLogInFloat) {
