@@ -60,9 +60,9 @@ class ProgressBar {
     const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0;
     const int width = 30, filled = static_cast<int>(fraction * width + 0.5);
     char line[256];
-    std::snprintf(line, sizeof line, "[%s%s] %3.0f%% %zu/%zu  %4.0fs left  %-40.40s",
+    std::snprintf(line, sizeof line, "[%s%s] %3.0f%%  %5.0fs left  %-40.40s",
                   std::string(static_cast<std::size_t>(filled), '#').c_str(),
-                  std::string(static_cast<std::size_t>(width - filled), '.').c_str(), 100 * fraction, done, total, eta,
+                  std::string(static_cast<std::size_t>(width - filled), '.').c_str(), 100 * fraction, eta,
                   what.c_str());
     if (tty_) {
       std::fprintf(stderr, "\r%s", line);
@@ -296,9 +296,7 @@ int run_accuracy(int argc, char** argv) {
   }
   const std::vector<bench::Method> methods = bench::default_methods();
   std::size_t total = 0;
-  for (const auto& c : grid) {
-    for (const auto& m : methods) total += m.task == c.task && c.n <= m.max_n ? 1 : 0;
-  }
+  for (const auto& c : grid) total += bench::work_units(c, methods);
 
   InterruptGuard guard;
   const auto t0 = std::chrono::steady_clock::now();

@@ -120,6 +120,19 @@ Scorecard measure_scorecard(bool quick) {
     ab[i] = aa_of(qb[i]);
     pts[i] = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
   }
+  // Averaging inputs: clustered readings (5 degrees per axis about one
+  // rotation), as averaging is used; spread-out sets cost more to diagnose.
+  std::vector<Eigen::Quaterniond> cluster(kInputs);
+  std::vector<Eigen::Matrix3d> cluster_m(kInputs);
+  std::vector<Eigen::Vector3d> cluster_e(kInputs), cluster_w(kInputs);
+  std::vector<AxisAngle4> cluster_aa(kInputs);
+  for (int i = 0; i < kInputs; ++i) {
+    cluster[i] = perturb_gaussian(qa[0], 5 * kDeg, rng);
+    cluster_m[i] = cluster[i].toRotationMatrix();
+    cluster_e[i] = euler_of(cluster[i]);
+    cluster_w[i] = rotvec_from_quat(cluster[i]);
+    cluster_aa[i] = aa_of(cluster[i]);
+  }
   std::vector<Eigen::Quaterniond> qunnorm(kInputs);
   for (int i = 0; i < kInputs; ++i) qunnorm[i].coeffs() = qa[i].coeffs() * (1 + 1e-6 * normal(rng));
 
@@ -154,7 +167,7 @@ Scorecard measure_scorecard(bool quick) {
     r.average = ns_per_call(
                     [&](int i) {
                       Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
-                      for (int k = 0; k < avg_n; ++k) sum += ma[(i + k) % kInputs];
+                      for (int k = 0; k < avg_n; ++k) sum += cluster_m[(i + k) % kInputs];
                       escape(closest_rotation(sum));
                     },
                     quick) /
@@ -176,7 +189,7 @@ Scorecard measure_scorecard(bool quick) {
     r.average = ns_per_call(
                     [&](int i) {
                       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-                      for (int k = 0; k < avg_n; ++k) sum += ea[(i + k) % kInputs];
+                      for (int k = 0; k < avg_n; ++k) sum += cluster_e[(i + k) % kInputs];
                       escape(Eigen::Vector3d(sum / avg_n));
                     },
                     quick) /
@@ -200,8 +213,8 @@ Scorecard measure_scorecard(bool quick) {
                       Eigen::Vector3d axis = Eigen::Vector3d::Zero();
                       double angle = 0;
                       for (int k = 0; k < avg_n; ++k) {
-                        axis += aa[(i + k) % kInputs].axis;
-                        angle += aa[(i + k) % kInputs].angle;
+                        axis += cluster_aa[(i + k) % kInputs].axis;
+                        angle += cluster_aa[(i + k) % kInputs].angle;
                       }
                       escape(AxisAngle4{axis.normalized(), angle / avg_n});
                     },
@@ -222,7 +235,7 @@ Scorecard measure_scorecard(bool quick) {
     r.interpolate = ns_per_call([&](int i) { escape(slerp(qa[i], qb[i], t)); }, quick);
     r.interpolate_how =
         "SLERP (NLERP: " + ns(ns_per_call([&](int i) { escape(nlerp(qa[i], qb[i], t)); }, quick)) + " ns)";
-    std::vector<Eigen::Quaterniond> set(qa.begin(), qa.begin() + avg_n);
+    std::vector<Eigen::Quaterniond> set(cluster.begin(), cluster.begin() + avg_n);
     r.average = ns_per_call([&](int) { escape(average::quaternion_eigen_mean(set).rotation); }, quick) / avg_n;
     r.average_how = "quaternion-eigen mean (NLERP mean: " +
                     ns(ns_per_call([&](int) { escape(average::nlerp_mean(set).rotation); }, quick) / avg_n) +
@@ -244,7 +257,7 @@ Scorecard measure_scorecard(bool quick) {
     r.average = ns_per_call(
                     [&](int i) {
                       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-                      for (int k = 0; k < avg_n; ++k) sum += wa[(i + k) % kInputs];
+                      for (int k = 0; k < avg_n; ++k) sum += cluster_w[(i + k) % kInputs];
                       escape(Eigen::Vector3d(sum / avg_n));
                     },
                     quick) /
@@ -386,14 +399,14 @@ Scorecard measure_scorecard(bool quick) {
     };
     drifts.push_back({"3x3 matrix (double)", orth(m),
                       angle_to_reference(Eigen::Quaterniond(so3::quat_from_matrix(closest_rotation(m))), ref),
-                      "||R^T R - I||_F"});
+                      "frobenius(R^T R - I)"});
     const Eigen::Matrix3d mfd = mf.cast<double>();
     drifts.push_back({"3x3 matrix (float)", orth(mf),
                       angle_to_reference(Eigen::Quaterniond(so3::quat_from_matrix(closest_rotation(mfd))), ref_f),
-                      "||R^T R - I||_F"});
-    drifts.push_back({"unit quaternion (double)", std::abs(q.norm() - 1), angle_to_reference(q, ref), "| |q| - 1 |"});
+                      "frobenius(R^T R - I)"});
+    drifts.push_back({"unit quaternion (double)", std::abs(q.norm() - 1), angle_to_reference(q, ref), "abs(norm(q) - 1)"});
     drifts.push_back({"unit quaternion (float)", std::abs(static_cast<double>(qf.norm()) - 1),
-                      angle_to_reference(qf.cast<double>(), ref_f), "| |q| - 1 |"});
+                      angle_to_reference(qf.cast<double>(), ref_f), "abs(norm(q) - 1)"});
     drifts.push_back({"Euler angles ZYX (double, via quaternions)", 0, angle_to_reference(quat_of_euler(e), ref_slow),
                       "none (always a rotation)"});
     drifts.push_back({"rotation vector (double, via exp/log)", 0, angle_to_reference(so3::exp_quat(w), ref_slow),
@@ -561,6 +574,7 @@ Scorecard measure_scorecard(bool quick) {
         "several runs over 1024 random inputs (double, rotkit's functions, one core), so it includes the conversions "
         "a representation needs for the operation.\n\n";
   md << "## Storage and cost per operation (ns)\n\n"
+        "Averaging is timed on clustered readings (5 degrees per axis about one rotation).\n\n"
         "| representation | storage | ensure a rotation | compose | inverse | transform a point | interpolate (one "
         "point) | average (per sample, N = 100) |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
   for (const Row& r : rows) {

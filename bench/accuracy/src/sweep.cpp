@@ -20,6 +20,8 @@
 #include "rotkit/core/so3.h"
 #include "rotkit/data/synthetic.h"
 #include "rotkit/estimate/point_set.h"
+#include "rotkit/estimate/ransac.h"
+#include "rotkit/estimate/refine.h"
 #include "rotkit/estimate/wahba.h"
 
 namespace rotkit {
@@ -279,6 +281,12 @@ Record make_record(const Cell& cell, const Method& method, const std::vector<dou
   return r;
 }
 
+std::size_t work_units(const Cell& cell, const std::vector<Method>& methods) {
+  std::size_t active = 0;
+  for (const Method& m : methods) active += m.task == cell.task && cell.n <= m.max_n && m.solve ? 1 : 0;
+  return static_cast<std::size_t>(cell.trials) * cell.n * active;
+}
+
 std::vector<Record> run_cell(const Cell& cell, const std::vector<Method>& methods, const RunOptions& options,
                              std::size_t* done, std::size_t total) {
   std::vector<const Method*> active;
@@ -311,15 +319,15 @@ std::vector<Record> run_cell(const Cell& cell, const std::vector<Method>& method
         ++failures[k];
       }
     }
+    if (done) *done += cell.n * active.size();
+    if (options.progress) {
+      options.progress(done ? *done : 0, total, std::string(to_string(cell.task)) + " " + cell.sweep + " N=" +
+                                                    std::to_string(cell.n) + " " + to_string(cell.noise));
+    }
   }
   std::vector<Record> records;
   for (std::size_t k = 0; k < active.size(); ++k) {
     records.push_back(make_record(cell, *active[k], errors[k], limits, seconds[k], failures[k]));
-    if (done) ++*done;
-    if (options.progress) {
-      options.progress(done ? *done : 0, total,
-                       std::string(to_string(cell.task)) + " " + cell.sweep + " " + active[k]->name);
-    }
   }
   return records;
 }
@@ -375,6 +383,33 @@ std::vector<Method> default_methods() {
     m.push_back(o);
   }
 
+  // Outlier-robust fits. Scales from the noise the benchmark knows: an
+  // inlier's residual norm has RMS sqrt(3) s for points (3 coordinates) and
+  // sqrt(2) sigma for directions (2 tangential axes); RANSAC's inlier
+  // threshold is 3x that, the Cauchy scale 2x.
+  {
+    Method r;
+    r.name = "ransac";
+    r.task = Task::fit;
+    r.max_n = 10000;
+    r.solve = [](const Problem& p) {
+      estimate::RansacOptions o;
+      o.threshold = std::max(3.0 * std::sqrt(3.0) * p.noise_sigma, 1e-9);
+      return estimate::ransac_point_cloud(p.source, p.target, o).quaternion;
+    };
+    m.push_back(r);
+    Method c;
+    c.name = "ceres-cauchy";
+    c.task = Task::fit;
+    c.max_n = 10000;
+    c.solve = [](const Problem& p) {
+      estimate::RefineOptions o;
+      o.loss = {estimate::LossKind::cauchy, std::max(2.0 * std::sqrt(3.0) * p.noise_sigma, 1e-9)};
+      o.compute_covariance = false;
+      return estimate::ceres_fit(p.source, p.target, o).quaternion;
+    };
+    m.push_back(c);
+  }
   m.push_back(fit_method(Task::wahba, "q-method", [](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) {
     return estimate::davenport_q_method(s, t);
   }));
@@ -401,6 +436,31 @@ std::vector<Method> default_methods() {
     };
     m.push_back(o);
   }
+  {
+    Method r;
+    r.name = "ransac";
+    r.task = Task::wahba;
+    r.max_n = 10000;
+    r.solve = [](const Problem& p) {
+      estimate::RansacOptions o;
+      o.threshold = std::max(3.0 * std::sqrt(2.0) * p.sigma_rad, 1e-9);
+      return estimate::ransac_rotation_only(p.source, p.target, o).quaternion;
+    };
+    m.push_back(r);
+    Method c;
+    c.name = "ceres-cauchy";
+    c.task = Task::wahba;
+    c.max_n = 10000;
+    c.solve = [](const Problem& p) {
+      estimate::RefineOptions o;
+      o.directions = true;
+      o.estimate_translation = false;
+      o.loss = {estimate::LossKind::cauchy, std::max(2.0 * std::sqrt(2.0) * p.sigma_rad, 1e-9)};
+      o.compute_covariance = false;
+      return estimate::ceres_fit(p.source, p.target, o).quaternion;
+    };
+    m.push_back(c);
+  }
   return m;
 }
 
@@ -409,8 +469,8 @@ std::vector<Cell> default_grid(bool quick) {
   std::uint64_t seed = 1;
   // Trials per cell: about `budget` samples in all, within [min, max].
   auto trials_for = [quick](std::size_t n) {
-    const double budget = quick ? 2e4 : 2e5;
-    const int lo = quick ? 8 : 20, hi = quick ? 40 : 200;
+    const double budget = quick ? 2e4 : 3e5;
+    const int lo = quick ? 8 : 20, hi = quick ? 40 : 300;
     return std::clamp(static_cast<int>(budget / static_cast<double>(n)), lo, hi);
   };
   auto add = [&](Task task, const std::string& sweep, NoiseKind noise, double sigma, std::size_t n, double f) {

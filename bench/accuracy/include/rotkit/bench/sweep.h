@@ -124,15 +124,21 @@ struct Interrupted {};
 struct RunOptions {
   /// Checked between trials; set from a signal handler.
   const std::atomic<bool>* stop = nullptr;
-  /// Called after every (cell, method) with done and total counts.
+  /// Called after every trial with the work done and the total, in units of
+  /// samples x methods (a proxy of the cost), and what is running.
   std::function<void(std::size_t done, std::size_t total, const std::string& what)> progress;
   /// Called with every problem drawn (e.g. to hand it to the scipy peer).
   std::function<void(const Cell&, int trial, const Problem&)> on_problem;
 };
 
 /// Runs every applicable method on the cell's trials. Throws Interrupted.
+/// `done` (if given) grows by n x methods per trial; `total` is passed to the
+/// progress callback (see work_units).
 std::vector<Record> run_cell(const Cell& cell, const std::vector<Method>& methods, const RunOptions& options = {},
                              std::size_t* done = nullptr, std::size_t total = 0);
+
+/// The work of a cell in the units of RunOptions::progress.
+std::size_t work_units(const Cell& cell, const std::vector<Method>& methods);
 
 /// Summarizes errors and timings into a record (used by run_cell and by the
 /// out-of-process peers). `limits_rad` may be empty (no limit); `seconds`
