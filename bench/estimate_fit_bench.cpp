@@ -6,11 +6,12 @@
 //      threept_arun and scipy's align_vectors (timed through
 //      bench/estimate_scipy_align.py with /usr/bin/python3), ratios printed;
 //      Wahba solves with 10 observations.
-// Plain program (std::chrono, best of 7 repeats of >= 0.2 s loops), so that
-// the ratio table is computed from the same run.
+// Plain program (thread CPU time, best of 7 repeats of >= 0.2 s loops; scipy
+// by process time), so that the ratio table is computed from the same run.
 //   rotkit_bench_estimate [--quick]
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -32,9 +33,21 @@ namespace {
 
 volatile double g_sink = 0.0;
 
-// Best time per call, in ns, of `fn` over `repeats` loops of >= min_seconds.
+// This thread's CPU time: on a shared machine wall time counts the other
+// processes' time slices too; CPU time does not (SMT siblings still slow it).
+struct ThreadCpuClock {
+  using duration = std::chrono::nanoseconds;
+  using time_point = std::chrono::time_point<ThreadCpuClock>;
+  static time_point now() {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return time_point(duration(static_cast<long long>(ts.tv_sec) * 1000000000LL + ts.tv_nsec));
+  }
+};
+
+// Best CPU time per call, in ns, of `fn` over `repeats` loops of >= min_seconds.
 double ns_per_call(const std::function<double()>& fn, double min_seconds, int repeats = 7) {
-  using clock = std::chrono::steady_clock;
+  using clock = ThreadCpuClock;
   long long calls = 1;
   for (;;) {  // calibrate the loop length
     const auto t0 = clock::now();
@@ -109,7 +122,7 @@ void accuracy_table(int trials) {
 // ---- 2. speed --------------------------------------------------------------
 
 double scipy_ns_per_point(int n) {
-  const std::string cmd = std::string("/usr/bin/python3 '") + ROTKIT_SOURCE_DIR +
+  const std::string cmd = std::string("OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 /usr/bin/python3 '") + ROTKIT_SOURCE_DIR +
                           "/bench/estimate_scipy_align.py' " + std::to_string(n) + " 2>/dev/null";
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return NAN;

@@ -3,10 +3,11 @@
 
     /usr/bin/python3 bench/estimate_scipy_align.py N [N ...]
 
-Prints one line per N: "scipy_align_vectors N ns_per_point ns_per_call" (best of
-5 repeats of a timeit loop; seeded data, a = R b + noise).
+Prints one line per N: "scipy_align_vectors N ns_per_point ns_per_call" (process CPU
+time, best of 5 repeats of a timeit loop; seeded data, a = R b + noise).
 """
 import sys
+import time
 import timeit
 
 import numpy as np
@@ -19,7 +20,8 @@ def main():
         b = rng.normal(size=(n, 3))
         a = Rotation.random(random_state=7).apply(b) + 1e-3 * rng.normal(size=(n, 3))
         loops = max(1, int(2e5 // n))
-        best = min(timeit.repeat(lambda: Rotation.align_vectors(a, b), number=loops, repeat=5)) / loops
+        best = min(timeit.repeat(lambda: Rotation.align_vectors(a, b), number=loops, repeat=5,
+                                 timer=time.process_time)) / loops
         print("scipy_align_vectors %d %.3f %.1f" % (n, best * 1e9 / n, best * 1e9))
 
 

@@ -167,23 +167,42 @@ Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matri
   Moments m;
   const Eigen::Index n = source.cols();
   m.count = static_cast<int>(n);
+  double b[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0}, c[6] = {0, 0, 0, 0, 0, 0}, w_sum = 0.0;
+  const double* sp = source.data();
+  const double* tp = target.data();
   for (Eigen::Index i = 0; i < n; ++i) {
-    const double ns = source.col(i).norm(), nt = target.col(i).norm();
-    if (!(std::isfinite(ns) && std::isfinite(nt))) {
-      throw InvalidInput(std::string(!std::isfinite(ns) ? "source" : "target") + " direction " + index_text(i) +
-                         " is not finite");
-    }
-    if (!(ns > 0.0) || !(nt > 0.0)) {
-      throw InvalidInput(std::string(!(ns > 0.0) ? "source" : "target") + " direction " + index_text(i) +
-                         " is the zero vector");
+    const double* si = sp + 3 * i;
+    const double* ti = tp + 3 * i;
+    const double ns2 = si[0] * si[0] + si[1] * si[1] + si[2] * si[2];
+    const double nt2 = ti[0] * ti[0] + ti[1] * ti[1] + ti[2] * ti[2];
+    if (!(ns2 > 0.0 && nt2 > 0.0 && std::isfinite(ns2) && std::isfinite(nt2))) {
+      const bool source_bad = !(ns2 > 0.0 && std::isfinite(ns2));
+      const bool finite = source_bad ? std::isfinite(ns2) : std::isfinite(nt2);
+      throw InvalidInput(std::string(source_bad ? "source" : "target") + " direction " + index_text(i) +
+                         (finite ? " is the zero vector" : " is not finite"));
     }
     const double wi = weights.values.empty() ? 1.0 : weights.values[static_cast<std::size_t>(i)];
-    const Eigen::Vector3d s = source.col(i) / ns, t = target.col(i) / nt;
-    m.weight_sum += wi;
-    m.cross.noalias() += (wi * t) * s.transpose();
-    m.source_scatter.noalias() += (wi * s) * s.transpose();
+    // w s_hat t_hat^T = (w / (|s| |t|)) s t^T. Unit input (to rounding) skips
+    // the normalization; otherwise one division and one square root a pair.
+    double scale_st = wi, scale_ss = wi;
+    if (std::abs(ns2 - 1.0) > 8.0 * 2.2e-16 || std::abs(nt2 - 1.0) > 8.0 * 2.2e-16) {
+      const double inv = 1.0 / (ns2 * nt2);
+      scale_st = wi * std::sqrt(inv);
+      scale_ss = wi * inv * nt2;
+    }
+    const double tx = ti[0] * scale_st, ty = ti[1] * scale_st, tz = ti[2] * scale_st;
+    b[0] += tx * si[0]; b[1] += tx * si[1]; b[2] += tx * si[2];
+    b[3] += ty * si[0]; b[4] += ty * si[1]; b[5] += ty * si[2];
+    b[6] += tz * si[0]; b[7] += tz * si[1]; b[8] += tz * si[2];
+    const double sx = si[0] * scale_ss, sy = si[1] * scale_ss, sz = si[2] * scale_ss;
+    c[0] += sx * si[0]; c[1] += sx * si[1]; c[2] += sx * si[2];
+    c[3] += sy * si[1]; c[4] += sy * si[2]; c[5] += sz * si[2];
+    w_sum += wi;
   }
-  m.target_spread = m.weight_sum;
+  m.weight_sum = w_sum;
+  m.cross = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(b);
+  m.source_scatter << c[0], c[1], c[2], c[1], c[3], c[4], c[2], c[4], c[5];
+  m.target_spread = w_sum;
   return m;
 }
 
@@ -193,9 +212,21 @@ Eigen::Vector3d fast_singular_values(const Eigen::Matrix3d& b) {
   // and |det B| = s1 s2 s3, whose rounding is ~eps s1^2 in absolute terms, so
   // that a rank-1 B gives s2 ~ eps s1 (the eigenvalues of B^T B alone would
   // leave s2 ~ sqrt(eps) s1 and hide parallel directions).
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig;
-  eig.computeDirect(b.transpose() * b, Eigen::EigenvaluesOnly);
-  const double s1 = std::sqrt(std::max(eig.eigenvalues()(2), 0.0));
+  // Largest eigenvalue of C = B^T B in the trigonometric form of the
+  // symmetric 3x3 eigenproblem (Smith 1961): C = q I + p M, det M / 2 = cos 3 phi.
+  const Eigen::Matrix3d c = b.transpose() * b;
+  const double q = c.trace() / 3.0;
+  const double off = c(0, 1) * c(0, 1) + c(0, 2) * c(0, 2) + c(1, 2) * c(1, 2);
+  const double p2 = ((c(0, 0) - q) * (c(0, 0) - q) + (c(1, 1) - q) * (c(1, 1) - q) + (c(2, 2) - q) * (c(2, 2) - q) +
+                     2.0 * off) / 6.0;
+  double largest = q;
+  if (p2 > 0.0) {
+    const double p = std::sqrt(p2);
+    const double r = ((c - q * Eigen::Matrix3d::Identity()) / p).determinant() / 2.0;
+    const double phi = std::acos(std::max(-1.0, std::min(1.0, r))) / 3.0;
+    largest = q + 2.0 * p * std::cos(phi);
+  }
+  const double s1 = std::sqrt(std::max(largest, 0.0));
   if (!(s1 > 0.0)) return Eigen::Vector3d::Zero();
   Eigen::Matrix3d adj;
   adj << b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1), b(1, 2) * b(2, 0) - b(1, 0) * b(2, 2),
