@@ -54,6 +54,7 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
   Prepared out;
   out.input = &samples;
   out.weights.assign(samples.size(), 1.0);
+  out.unit_weights = weights.empty();
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const double norm_sq = samples[i].coeffs().squaredNorm();
     // One test catches NaN/Inf (norm_sq not finite) and zero; the messages
@@ -141,7 +142,11 @@ Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Pr
   const Samples& samples = in.samples();
   const double* w = in.weights.data();
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < samples.size(); ++i) sum += w[i] * residual(m_conj, samples[i]);
+  if (in.unit_weights) {
+    for (std::size_t i = 0; i < samples.size(); ++i) sum += residual(m_conj, samples[i]);
+  } else {
+    for (std::size_t i = 0; i < samples.size(); ++i) sum += w[i] * residual(m_conj, samples[i]);
+  }
   return sum;
 }
 

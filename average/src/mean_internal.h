@@ -42,6 +42,7 @@ struct Prepared {
   Samples normalized_copy;
   bool use_copy = false;
   Weights weights;
+  bool unit_weights = false;  ///< no weights given: every weight is 1
   double weight_sum = 0;
   double weight_sq_sum = 0;
   double effective_count() const { return weight_sum * weight_sum / weight_sq_sum; }
