@@ -98,54 +98,54 @@ Matrix3<T> exp(const Vector3<T>& w) {
   return exp_quat(w).toRotationMatrix();
 }
 
-/// Matrix to quaternion by the largest-component method (Shepperd 1978, in
-/// the branch order of Eigen): the trace branch when trace > 0 (then
-/// 4 w^2 = 1 + trace > 1), otherwise the branch of the largest diagonal entry
-/// R_ii (then 4 q_i^2 = 1 + 2 R_ii - trace >= 1). The divisor is thus >= 1/2 in
-/// every branch: well conditioned at every angle, including pi. One sqrt and
-/// one division (the other three quotients are products with its reciprocal).
-/// The sign is folded so that w >= 0; the w == 0 tie is left to canonical()
-/// (quaternion.h). Not renormalized: for a rotation matrix the norm is 1 to
-/// a few eps, and log_quat does not need more (it is scale invariant).
-/// Precondition: R is a rotation.
+/// Matrix to quaternion by Shepperd's largest-component method (Shepperd
+/// 1978): the branch of the largest of (trace, R00, R11, R22), i.e. of the
+/// largest |q_i|, so 4 q_i^2 >= 1 and the divisor is >= 1/2 in every branch:
+/// well conditioned at every angle, including pi. (Eigen takes the trace
+/// branch whenever trace > 0, which is as fast and slightly less precise.)
+/// Each branch forms the four components of 4 q_i q (e.g. for the trace
+/// branch (1 + trace, R21 - R12, R02 - R20, R10 - R01)) and scales all four by
+/// one reciprocal 1 / (4 q_i) = 0.5 / sqrt(...): one sqrt, one division, and
+/// the rounding of the scale is common to the four components, so it changes
+/// the norm (by an ulp) but not the rotation. The sign is folded so that
+/// w >= 0; the w == 0 tie is left to canonical() (quaternion.h). Not
+/// renormalized: for a rotation matrix the norm is 1 to a few eps, and
+/// log_quat is scale invariant. Precondition: R is a rotation.
 template <typename T>
 Quaternion<T> quat_from_matrix(const Matrix3<T>& r) {
   using std::sqrt;
   const T trace = r(0, 0) + r(1, 1) + r(2, 2);
-  T w, x, y, z;
-  if (trace > T(0)) {
-    const T t = sqrt(trace + T(1));  // 2 w
-    const T inv = T(0.5) / t;        // 1 / (4 w)
-    w = T(0.5) * t;
-    x = (r(2, 1) - r(1, 2)) * inv;
-    y = (r(0, 2) - r(2, 0)) * inv;
-    z = (r(1, 0) - r(0, 1)) * inv;
+  T w, x, y, z;  // 4 q_i q, scaled below
+  T d;           // 4 q_i^2
+  if (trace >= r(0, 0) && trace >= r(1, 1) && trace >= r(2, 2)) {
+    d = trace + T(1);
+    w = d;
+    x = r(2, 1) - r(1, 2);
+    y = r(0, 2) - r(2, 0);
+    z = r(1, 0) - r(0, 1);
   } else if (r(0, 0) >= r(1, 1) && r(0, 0) >= r(2, 2)) {
-    const T t = sqrt(r(0, 0) - r(1, 1) - r(2, 2) + T(1));  // 2 x
-    const T inv = T(0.5) / t;
-    w = (r(2, 1) - r(1, 2)) * inv;
-    x = T(0.5) * t;
-    y = (r(0, 1) + r(1, 0)) * inv;
-    z = (r(0, 2) + r(2, 0)) * inv;
+    d = r(0, 0) - r(1, 1) - r(2, 2) + T(1);
+    w = r(2, 1) - r(1, 2);
+    x = d;
+    y = r(0, 1) + r(1, 0);
+    z = r(0, 2) + r(2, 0);
   } else if (r(1, 1) >= r(2, 2)) {
-    const T t = sqrt(r(1, 1) - r(0, 0) - r(2, 2) + T(1));  // 2 y
-    const T inv = T(0.5) / t;
-    w = (r(0, 2) - r(2, 0)) * inv;
-    x = (r(0, 1) + r(1, 0)) * inv;
-    y = T(0.5) * t;
-    z = (r(1, 2) + r(2, 1)) * inv;
+    d = r(1, 1) - r(0, 0) - r(2, 2) + T(1);
+    w = r(0, 2) - r(2, 0);
+    x = r(0, 1) + r(1, 0);
+    y = d;
+    z = r(1, 2) + r(2, 1);
   } else {
-    const T t = sqrt(r(2, 2) - r(0, 0) - r(1, 1) + T(1));  // 2 z
-    const T inv = T(0.5) / t;
-    w = (r(1, 0) - r(0, 1)) * inv;
-    x = (r(0, 2) + r(2, 0)) * inv;
-    y = (r(1, 2) + r(2, 1)) * inv;
-    z = T(0.5) * t;
+    d = r(2, 2) - r(0, 0) - r(1, 1) + T(1);
+    w = r(1, 0) - r(0, 1);
+    x = r(0, 2) + r(2, 0);
+    y = r(1, 2) + r(2, 1);
+    z = d;
   }
-  // Branch-free sign fold (w is negative about half the time outside the
-  // trace branch, a branch would mispredict).
-  const T sign = w < T(0) ? T(-1) : T(1);
-  return Quaternion<T>(sign * w, sign * x, sign * y, sign * z);
+  // 1 / (4 q_i), with the sign that makes w >= 0 (a select rather than a
+  // branch: outside the trace branch the sign of w is a coin toss).
+  const T scale = (w < T(0) ? T(-0.5) : T(0.5)) / sqrt(d);
+  return Quaternion<T>(scale * w, scale * x, scale * y, scale * z);
 }
 
 /// Logarithm of a rotation matrix, theta in [0, pi], via quat_from_matrix
