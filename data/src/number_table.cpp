@@ -1,6 +1,7 @@
 #include "rotkit/data/number_table.h"
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
@@ -19,47 +20,67 @@ bool is_blank(char ch) { return ch == ' ' || ch == '\t' || ch == '\r'; }
 // is kept so that it can be reported). No allocation once `spans` has grown.
 void field_spans(const std::string& line, std::vector<std::pair<std::size_t, std::size_t>>& spans) {
   spans.clear();
-  bool in_token = false;
   bool after_comma = false;
-  std::size_t start = 0;
+  const char* const data = line.data();
   const std::size_t n = line.size();
-  for (std::size_t i = 0; i < n; ++i) {
-    const char ch = line[i];
+  std::size_t i = 0;
+  while (i < n) {
+    const char ch = data[i];
     if (ch == ',') {
-      if (in_token) {
-        spans.emplace_back(start, i);
-      } else if (after_comma || spans.empty()) {
-        spans.emplace_back(i, i);
-      }
-      in_token = false;
+      if (after_comma || spans.empty()) spans.emplace_back(i, i);  // ",," or a leading ','
       after_comma = true;
+      ++i;
     } else if (is_blank(ch)) {
-      if (in_token) {
-        spans.emplace_back(start, i);
-        in_token = false;
-        after_comma = false;
+      ++i;
+    } else {
+      // A token: scan to the next separator in one tight loop.
+      const std::size_t start = i;
+      while (i < n && data[i] != ',' && !is_blank(data[i])) ++i;
+      spans.emplace_back(start, i);
+      after_comma = false;
+      // Blanks then a comma end this token; a comma right after the token
+      // must not count as an empty field.
+      std::size_t j = i;
+      while (j < n && is_blank(data[j])) ++j;
+      if (j < n && data[j] == ',') {
+        i = j + 1;
+        after_comma = true;
+        // "1," at the end of the line: a trailing empty field.
+        std::size_t k = i;
+        while (k < n && is_blank(data[k])) ++k;
+        if (k == n) spans.emplace_back(n, n);
+      } else {
+        i = j;
       }
-    } else if (!in_token) {
-      start = i;
-      in_token = true;
     }
   }
-  if (in_token) {
-    spans.emplace_back(start, n);
-  } else if (after_comma) {
-    spans.emplace_back(n, n);
+  if (after_comma && (spans.empty() || spans.back().first != n)) {
+    // The line ends in a comma not yet closed by an empty field (",,"-style
+    // endings and a lone ",").
+    if (n == 0 || data[n - 1] == ',' || is_blank(data[n - 1])) spans.emplace_back(n, n);
   }
 }
 
-// strtod on a span of the line (the character after it is a separator or the
-// terminating NUL, so strtod stops there by itself).
+// A span of the line as a double: std::from_chars (exact, like strtod, and
+// several times faster, which matters at 10^7 rows), with strtod as the
+// fallback for what from_chars does not take (a leading '+', underflow to a
+// denormal or zero).
 bool parse_span(const std::string& line, std::size_t b, std::size_t e, double* out) {
   if (b == e) return false;
-  const char* begin = line.c_str() + b;
-  char* end = nullptr;
+  const char* begin = line.data() + b;
+  const char* end = line.data() + e;
+  const char* first = (*begin == '+' && e - b > 1 && begin[1] != '-' && begin[1] != '+') ? begin + 1 : begin;
+  double v = 0;
+  const auto result = std::from_chars(first, end, v);
+  if (result.ec == std::errc() && result.ptr == end) {
+    *out = v;
+    return true;
+  }
+  if (result.ec != std::errc::result_out_of_range) return false;
+  char* stop = nullptr;
   errno = 0;
-  const double v = std::strtod(begin, &end);
-  if (end != line.c_str() + e) return false;
+  v = std::strtod(begin, &stop);
+  if (stop != end) return false;
   if (errno == ERANGE && std::abs(v) > 1.0) return false;  // overflow to inf
   *out = v;
   return true;

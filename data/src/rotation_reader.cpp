@@ -69,6 +69,24 @@ constexpr double kFileRotationTolerance = 1e-3;
 
 double file_tolerance(const RotationReaderOptions& o) { return std::max(o.values.tolerance, kFileRotationTolerance); }
 
+// Back to the defaults without rebuilding the 6x6 information on every row
+// (a hot path at 10^7 rows).
+void reset(RotationSample& s) {
+  s.line = 0;
+  s.rotation = Eigen::Quaterniond::Identity();
+  s.weight = 1.0;
+  s.time = std::numeric_limits<double>::quiet_NaN();
+  s.time_ns = RotationSample::kNoTimeNs;
+  s.has_translation = false;
+  s.translation.setZero();
+  s.id = s.from_id = s.to_id = s.camera_id = -1;
+  s.name.clear();
+  if (s.has_information) {
+    s.has_information = false;
+    s.information.setIdentity();
+  }
+}
+
 std::string count_message(const std::string& what, std::size_t need, std::size_t found, bool unterminated,
                           bool at_least = false) {
   std::string m = unterminated ? "truncated last line: " : "";
@@ -130,7 +148,7 @@ class CsvRotationReader final : public TableRotationReader {
         continue;
       }
       const double* v = row_.values.data() + (options_.times ? 1 : 0);
-      sample = RotationSample{};
+      reset(sample);
       sample.line = row_.line;
       if (!checked([&] { sample.rotation = rotation_from_values(v, options_.representation, options_.values); }))
         continue;
@@ -160,7 +178,7 @@ class TumRotationReader final : public TableRotationReader {
         table_->reject(row_.line, count_message("a TUM pose (t tx ty tz qx qy qz qw)", 8, v.size(), row_.unterminated));
         continue;
       }
-      sample = RotationSample{};
+      reset(sample);
       sample.line = row_.line;
       if (!checked([&] {
             sample.rotation = canonical(checked_unit_quaternion(Eigen::Quaterniond(v[7], v[4], v[5], v[6]),
@@ -190,7 +208,7 @@ class EurocRotationReader final : public TableRotationReader {
                                                 row_.unterminated, true));
         continue;
       }
-      sample = RotationSample{};
+      reset(sample);
       sample.line = row_.line;
       if (!checked([&] {
             sample.rotation = canonical(checked_unit_quaternion(Eigen::Quaterniond(v[4], v[5], v[6], v[7]),
@@ -228,7 +246,7 @@ class KittiRotationReader final : public TableRotationReader {
         table_->reject(row_.line, count_message("a KITTI pose (3x4 row-major)", 12, v.size(), row_.unterminated));
         continue;
       }
-      sample = RotationSample{};
+      reset(sample);
       sample.line = row_.line;
       Eigen::Matrix3d r;
       r << v[0], v[1], v[2], v[4], v[5], v[6], v[8], v[9], v[10];
@@ -363,7 +381,7 @@ class ColmapRotationReader final : public TokenRotationReader {
                                          "quaternion");
         }))
       return false;
-    sample = RotationSample{};
+    reset(sample);
     sample.line = lines_->line();
     sample.rotation = canonical(q_cw.conjugate());
     sample.has_translation = true;
@@ -587,7 +605,7 @@ class BroadRotationReader final : public RotationReader {
         }
         continue;
       }
-      sample = RotationSample{};
+      reset(sample);
       sample.line = broad_.line;
       sample.rotation = broad_.optical;
       sample.time = broad_.time_s;

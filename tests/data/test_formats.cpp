@@ -381,3 +381,46 @@ TEST(DataFormats, NumberTableSeparatorsAndHeader) {
     EXPECT_EQ(std::string(e.what()), "mem:5: column 3 is empty");
   }
 }
+
+namespace {
+// The field rules, one character at a time (the reference the fast splitter
+// in number_table.cpp must agree with): a comma ends a field, blanks end a
+// token, an empty field between two commas (or before a leading / after a
+// trailing comma) is kept so that it can be reported.
+std::vector<std::string> reference_split(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cur;
+  bool in_token = false, after_comma = false;
+  for (char ch : line) {
+    if (ch == ',') {
+      if (in_token || after_comma || out.empty()) out.push_back(cur);
+      cur.clear();
+      in_token = false;
+      after_comma = true;
+    } else if (ch == ' ' || ch == '\t' || ch == '\r') {
+      if (in_token) {
+        out.push_back(cur);
+        cur.clear();
+        in_token = false;
+        after_comma = false;
+      }
+    } else {
+      cur.push_back(ch);
+      in_token = true;
+    }
+  }
+  if (in_token || after_comma) out.push_back(cur);
+  return out;
+}
+}  // namespace
+
+TEST(DataFormats, FieldSplitterAgreesWithTheCharacterRules) {
+  std::mt19937_64 rng(77);
+  const char alphabet[] = {'1', '2', ',', ' ', '\t', 'x', ','};
+  for (int trial = 0; trial < 20000; ++trial) {
+    std::string line;
+    const int len = static_cast<int>(rng() % 12);
+    for (int k = 0; k < len; ++k) line.push_back(alphabet[rng() % sizeof alphabet]);
+    ASSERT_EQ(split_fields(line), reference_split(line)) << "line '" << line << "'";
+  }
+}
