@@ -51,19 +51,22 @@ void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target
 namespace {
 
 // Four doubles (x, y, z, spare) in one SIMD register: GCC/Clang vector
-// extensions, lowered to AVX2/FMA in the haswell clone and to SSE2 pairs in
-// the default one (target_clones dispatches at load time). No Eigen type
-// crosses the boundary, so the clones cannot disagree on Eigen's alignment.
+// extensions, lowered to AVX2/FMA in moment_sums_avx2 and to SSE2 pairs in
+// moment_sums_default; moment_sums picks one at run time (the CPU's cpuid).
+// Only raw pointers cross the boundary, so the two cannot disagree on
+// Eigen's alignment, and no global -march flag is needed.
 typedef double v4d __attribute__((vector_size(32)));
 
 // Raw sums about (s0, t0) in one pass: out[0..8] = sum w t' s'^T (row-major),
 // out[9..17] = sum w s' s'^T, out[18..20] = sum w s', out[21..23] = sum w t',
 // out[24] = sum w |t'|^2, out[25] = sum w. One accumulator per row: nine
 // independent FMA chains per point keep the loop at memory/latency speed.
-__attribute__((target_clones("arch=haswell", "default"))) void moment_sums(const double* s, const double* t,
-                                                                         const double* w, long n,
-                                                                         const double* s0, const double* t0,
-                                                                         double* out) {
+// always_inline: the body is compiled with the target of each caller.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+__attribute__((always_inline)) inline void moment_sums_body(const double* s, const double* t, const double* w,
+                                                             long n, const double* s0, const double* t0,
+                                                             double* out) {
   const v4d s0v = {s0[0], s0[1], s0[2], 0.0}, t0v = {t0[0], t0[1], t0[2], 0.0};
   v4d b0 = {0, 0, 0, 0}, b1 = b0, b2 = b0, c0 = b0, c1 = b0, c2 = b0, ss = b0, st = b0, tt = b0;
   // A point's x, y, z and the next point's x are loaded as one vector (the
@@ -125,6 +128,27 @@ __attribute__((target_clones("arch=haswell", "default"))) void moment_sums(const
   }
   out[24] = tt[0] + tt[1] + tt[2];
   out[25] = w_sum;
+}
+#pragma GCC diagnostic pop
+
+__attribute__((target("avx2,fma"))) void moment_sums_avx2(const double* s, const double* t, const double* w, long n,
+                                                          const double* s0, const double* t0, double* out) {
+  moment_sums_body(s, t, w, n, s0, t0, out);
+}
+
+void moment_sums_default(const double* s, const double* t, const double* w, long n, const double* s0,
+                         const double* t0, double* out) {
+  moment_sums_body(s, t, w, n, s0, t0, out);
+}
+
+void moment_sums(const double* s, const double* t, const double* w, long n, const double* s0, const double* t0,
+                 double* out) {
+  static const bool avx2_fma = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  if (avx2_fma) {
+    moment_sums_avx2(s, t, w, n, s0, t0, out);
+  } else {
+    moment_sums_default(s, t, w, n, s0, t0, out);
+  }
 }
 
 }  // namespace
