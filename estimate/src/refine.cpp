@@ -2,6 +2,7 @@
 // with robust losses, and the covariance from ceres::Covariance.
 #include "rotkit/estimate/refine.h"
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <string>
@@ -132,7 +133,18 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
   solver.num_threads = 1;
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &p, &summary);
-  if (!summary.IsSolutionUsable()) throw Error("ceres: the solve failed: " + summary.message);
+  // Started at the optimum to rounding (a closed form is the least-squares
+  // optimum), every trust-region step predicts no decrease and Ceres stops
+  // with FAILURE after max_num_consecutive_invalid_steps; the parameters are
+  // then the start, which is the answer.
+  const bool stalled_at_optimum = summary.termination_type == ceres::FAILURE && q.coeffs().allFinite() &&
+                                  t.allFinite() && summary.final_cost <= summary.initial_cost &&
+                                  !summary.iterations.empty() &&
+                                  summary.iterations.back().gradient_max_norm <=
+                                      1e-8 * std::max(1.0, std::sqrt(summary.initial_cost));
+  if (!summary.IsSolutionUsable() && !stalled_at_optimum) {
+    throw Error("ceres: the solve failed: " + summary.message);
+  }
 
   FitResult result;
   result.method = "ceres";
@@ -140,7 +152,7 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
   result.has_translation = with_translation;
   if (with_translation) result.translation = t;
   result.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  result.converged = summary.termination_type == ceres::CONVERGENCE;
+  result.converged = summary.termination_type == ceres::CONVERGENCE || stalled_at_optimum;
 
   // Inliers (robust losses) and the statistics over them.
   double threshold = options.inlier_threshold;
