@@ -191,9 +191,30 @@ Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matri
   Moments m;
   const Eigen::Index n = source.cols();
   m.count = static_cast<int>(n);
-  double b[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0}, c[6] = {0, 0, 0, 0, 0, 0}, w_sum = 0.0;
   const double* sp = source.data();
   const double* tp = target.data();
+  // Unit directions (the usual input): the SIMD moment kernel about the
+  // origin gives B and the scatter directly.
+  bool all_unit = true;
+  for (Eigen::Index i = 0; i < n && all_unit; ++i) {
+    const double* si = sp + 3 * i;
+    const double* ti = tp + 3 * i;
+    const double ns2 = si[0] * si[0] + si[1] * si[1] + si[2] * si[2];
+    const double nt2 = ti[0] * ti[0] + ti[1] * ti[1] + ti[2] * ti[2];
+    all_unit = std::abs(ns2 - 1.0) <= 8.0 * 2.2e-16 && std::abs(nt2 - 1.0) <= 8.0 * 2.2e-16;
+  }
+  if (all_unit) {
+    const double zero[3] = {0.0, 0.0, 0.0};
+    double sums[26];
+    moment_sums(sp, tp, weights.values.empty() ? nullptr : weights.values.data(), static_cast<long>(n), zero, zero,
+                sums);
+    m.weight_sum = sums[25];
+    m.cross = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(sums);
+    m.source_scatter = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(sums + 9);
+    m.target_spread = m.weight_sum;
+    return m;
+  }
+  double b[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0}, c[6] = {0, 0, 0, 0, 0, 0}, w_sum = 0.0;
   for (Eigen::Index i = 0; i < n; ++i) {
     const double* si = sp + 3 * i;
     const double* ti = tp + 3 * i;
@@ -246,7 +267,7 @@ Eigen::Vector3d fast_singular_values(const Eigen::Matrix3d& b) {
   double largest = q;
   if (p2 > 0.0) {
     const double p = std::sqrt(p2);
-    const double r = ((c - q * Eigen::Matrix3d::Identity()) / p).determinant() / 2.0;
+    const double r = (c - q * Eigen::Matrix3d::Identity()).determinant() / (2.0 * p2 * p);
     const double phi = std::acos(std::max(-1.0, std::min(1.0, r))) / 3.0;
     largest = q + 2.0 * p * std::cos(phi);
   }
@@ -301,7 +322,7 @@ void point_statistics(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& ta
   const double c = result->scale;
   const double spread_s = m.source_scatter.trace();
   const double total = m.target_spread + c * c * spread_s;
-  double ss = total - 2.0 * c * (result->rotation.transpose() * m.cross).trace();
+  double ss = total - 2.0 * c * result->rotation.cwiseProduct(m.cross).sum();
   // The identity loses ~eps * total to cancellation; below a safe multiple of
   // that, recompute the residuals from the data.
   if (ss < 1e4 * 2.2e-16 * total) {
@@ -325,7 +346,8 @@ void point_statistics(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& ta
 }
 
 void direction_statistics(const Moments& m, const FitOptions& options, FitResult* result) {
-  double ss = 2.0 * (m.weight_sum - (result->rotation.transpose() * m.cross).trace());
+  // tr(R^T B) as the sum of the elementwise product: 9 products, not 27.
+  double ss = 2.0 * (m.weight_sum - result->rotation.cwiseProduct(m.cross).sum());
   ss = std::max(ss, 0.0);
   result->rmse = std::sqrt(ss / m.weight_sum);
   const Eigen::Matrix3d h = m.weight_sum * Eigen::Matrix3d::Identity() - m.source_scatter;
