@@ -115,7 +115,7 @@ int run_generate(int argc, char** argv) {
     o.outlier_fraction = outliers;
     o.weights = args.has("--weights");
     o.seed = static_cast<std::uint64_t>(seed);
-    data::write_orientations(data_out.stream(), truth_out.stream(), o, data::generate_orientations(o));
+    data::write_orientations(data_out.stream(), truth_out.stream(), o);  // streamed: O(1 bit) per row
   } else if (kind == "points") {
     reject(args, {"--noise-deg", "--noise-model", "--weights", "--sigmas-deg", "--edges"}, kind);
     data::PointPairOptions o;

@@ -5,6 +5,7 @@
 #include <numeric>
 #include <random>
 #include <set>
+#include <unordered_map>
 
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
@@ -56,19 +57,25 @@ void check_noise(double v, const char* what) {
   if (!(v >= 0) || !std::isfinite(v)) throw InvalidInput(std::string(what) + " must be finite and >= 0");
 }
 
-// Which of n items are outliers: round(f n) distinct positions.
+// Which of n items are outliers: round(f n) distinct positions, by the first
+// k steps of a Fisher-Yates shuffle (written out: std::shuffle's algorithm
+// is not specified across standard libraries). The permutation is kept
+// sparse (only the displaced entries), so memory is O(k), not O(n).
 std::vector<bool> choose_outliers(std::size_t n, double fraction, std::mt19937_64& rng) {
   check_fraction(fraction);
   const std::size_t k = static_cast<std::size_t>(std::llround(fraction * static_cast<double>(n)));
-  std::vector<std::size_t> order(n);
-  std::iota(order.begin(), order.end(), std::size_t{0});
-  // Fisher-Yates on the first k positions (std::shuffle's algorithm is not
-  // specified across standard libraries; this is).
+  std::unordered_map<std::size_t, std::size_t> displaced;
+  auto at = [&](std::size_t i) {
+    const auto it = displaced.find(i);
+    return it == displaced.end() ? i : it->second;
+  };
   std::vector<bool> out(n, false);
   for (std::size_t i = 0; i < k; ++i) {
     const std::size_t j = i + static_cast<std::size_t>(rng() % (n - i));
-    std::swap(order[i], order[j]);
-    out[order[i]] = true;
+    const std::size_t vi = at(i), vj = at(j);
+    displaced[i] = vj;
+    displaced[j] = vi;
+    out[vj] = true;
   }
   return out;
 }
@@ -141,25 +148,34 @@ void write_outlier_rows(std::ostream& truth, const std::vector<bool>& outlier) {
 
 }  // namespace
 
-OrientationSet generate_orientations(const OrientationSetOptions& o) {
+Eigen::Quaterniond generate_orientations(
+    const OrientationSetOptions& o,
+    const std::function<void(std::size_t, const Eigen::Quaterniond&, double, bool)>& sample) {
   if (o.count == 0) throw InvalidInput("count must be at least 1");
   check_noise(o.noise_deg, "noise_deg");
   std::mt19937_64 rng(o.seed);
-  OrientationSet set;
-  set.truth = uniform_rotation(rng);
-  set.outlier = choose_outliers(o.count, o.outlier_fraction, rng);
+  const Eigen::Quaterniond truth = uniform_rotation(rng);
+  const std::vector<bool> outlier = choose_outliers(o.count, o.outlier_fraction, rng);
   std::uniform_real_distribution<double> scale(0.5, 2.0);
-  set.samples.reserve(o.count);
-  set.weights.reserve(o.count);
   for (std::size_t i = 0; i < o.count; ++i) {
     const double s = o.weights ? scale(rng) : 1.0;
-    set.weights.push_back(1.0 / (s * s));
-    if (set.outlier[i]) {
-      set.samples.push_back(uniform_rotation(rng));
-    } else {
-      set.samples.push_back(perturb(set.truth, o.noise, o.noise_deg * s * kDegToRad, rng));
-    }
+    const Eigen::Quaterniond q =
+        outlier[i] ? uniform_rotation(rng) : perturb(truth, o.noise, o.noise_deg * s * kDegToRad, rng);
+    sample(i, q, 1.0 / (s * s), outlier[i]);
   }
+  return truth;
+}
+
+OrientationSet generate_orientations(const OrientationSetOptions& o) {
+  OrientationSet set;
+  set.samples.reserve(o.count);
+  set.weights.reserve(o.count);
+  set.outlier.reserve(o.count);
+  set.truth = generate_orientations(o, [&](std::size_t, const Eigen::Quaterniond& q, double w, bool out) {
+    set.samples.push_back(q);
+    set.weights.push_back(w);
+    set.outlier.push_back(out);
+  });
   return set;
 }
 
@@ -278,23 +294,47 @@ RotationGraph generate_rotation_graph(const RotationGraphOptions& o) {
   return g;
 }
 
-void write_orientations(std::ostream& data, std::ostream& truth, const OrientationSetOptions& o,
-                        const OrientationSet& set) {
-  data << "# rotkit generate orientations: w,x,y,z" << (o.weights ? ",weight" : "") << " (sensor -> world), seed "
-       << o.seed << "\n";
-  std::string line;
-  for (std::size_t i = 0; i < set.samples.size(); ++i) {
-    line = q_wxyz(set.samples[i], ',');
-    if (o.weights) line += ',' + format_exact(set.weights[i]);
-    line += '\n';
-    data << line;
-  }
+namespace {
+void write_orientation_truth(std::ostream& truth, const OrientationSetOptions& o, const Eigen::Quaterniond& q,
+                             const std::vector<bool>& outlier) {
   truth << "# rotkit generate orientations: ground truth\n"
-        << "rotation_wxyz " << q_wxyz(set.truth, ' ') << "\n"
+        << "rotation_wxyz " << q_wxyz(q, ' ') << "\n"
         << "count " << o.count << "\nnoise " << to_string(o.noise) << "\nnoise_deg " << format_exact(o.noise_deg)
         << "\noutlier_fraction " << format_exact(o.outlier_fraction) << "\nweights " << (o.weights ? 1 : 0)
         << "\nseed " << o.seed << "\n";
-  write_outlier_rows(truth, set.outlier);
+  write_outlier_rows(truth, outlier);
+}
+void write_orientation_header(std::ostream& data, const OrientationSetOptions& o) {
+  data << "# rotkit generate orientations: w,x,y,z" << (o.weights ? ",weight" : "") << " (sensor -> world), seed "
+       << o.seed << "\n";
+}
+void write_orientation_row(std::ostream& data, const OrientationSetOptions& o, const Eigen::Quaterniond& q,
+                           double weight, std::string& line) {
+  line = q_wxyz(q, ',');
+  if (o.weights) line += ',' + format_exact(weight);
+  line += '\n';
+  data << line;
+}
+}  // namespace
+
+void write_orientations(std::ostream& data, std::ostream& truth, const OrientationSetOptions& o,
+                        const OrientationSet& set) {
+  write_orientation_header(data, o);
+  std::string line;
+  for (std::size_t i = 0; i < set.samples.size(); ++i) write_orientation_row(data, o, set.samples[i], set.weights[i], line);
+  write_orientation_truth(truth, o, set.truth, set.outlier);
+}
+
+void write_orientations(std::ostream& data, std::ostream& truth, const OrientationSetOptions& o) {
+  write_orientation_header(data, o);
+  std::string line;
+  std::vector<bool> outlier;
+  outlier.reserve(o.count);
+  const Eigen::Quaterniond q = generate_orientations(o, [&](std::size_t, const Eigen::Quaterniond& s, double w, bool out) {
+    write_orientation_row(data, o, s, w, line);
+    outlier.push_back(out);
+  });
+  write_orientation_truth(truth, o, q, outlier);
 }
 
 void write_point_pairs(std::ostream& data, std::ostream& truth, const PointPairOptions& o, const PointPairSet& set) {

@@ -220,3 +220,17 @@ TEST(DataSynthetic, GraphIsConnectedAndEdgesMeasureBetween) {
   ASSERT_EQ(vertices.size(), o.nodes);
   EXPECT_EQ(truth.get("outlier_edges").size(), 2u * 15u);
 }
+
+TEST(DataSynthetic, StreamedOrientationFilesEqualTheInMemoryOnes) {
+  OrientationSetOptions o;
+  o.count = 300;
+  o.noise = NoiseModel::vmf;
+  o.outlier_fraction = 0.15;
+  o.weights = true;
+  o.seed = 31;
+  std::ostringstream d1, t1, d2, t2;
+  write_orientations(d1, t1, o, generate_orientations(o));
+  write_orientations(d2, t2, o);
+  EXPECT_EQ(d1.str(), d2.str());
+  EXPECT_EQ(t1.str(), t2.str());
+}

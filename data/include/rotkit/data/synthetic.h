@@ -9,6 +9,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <ostream>
 #include <string>
 #include <utility>
@@ -52,6 +53,12 @@ struct OrientationSet {
   std::vector<bool> outlier;
 };
 OrientationSet generate_orientations(const OrientationSetOptions& options);
+/// The same samples (the same random draws, in order), streamed: calls
+/// `sample(index, q, weight, outlier)` for each and returns the truth, so
+/// that 10^7 samples need no memory beyond one bit each.
+Eigen::Quaterniond generate_orientations(
+    const OrientationSetOptions& options,
+    const std::function<void(std::size_t, const Eigen::Quaterniond&, double, bool)>& sample);
 
 /// Point-set pairs: target = R * source + t (+ noise), outliers replaced.
 enum class PointLayout { general, collinear, coplanar };
@@ -143,6 +150,9 @@ RotationGraph generate_rotation_graph(const RotationGraphOptions& options);
 
 void write_orientations(std::ostream& data, std::ostream& truth, const OrientationSetOptions& options,
                         const OrientationSet& set);
+/// Generates and writes in one pass (rotkit generate orientations): the same
+/// files as write_orientations(generate_orientations(options)).
+void write_orientations(std::ostream& data, std::ostream& truth, const OrientationSetOptions& options);
 void write_point_pairs(std::ostream& data, std::ostream& truth, const PointPairOptions& options,
                        const PointPairSet& set);
 void write_vector_observations(std::ostream& data, std::ostream& truth, const VectorObservationOptions& options,
