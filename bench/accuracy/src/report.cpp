@@ -3,9 +3,12 @@
 #include <dirent.h>
 #include <sys/stat.h>
 #include <sys/utsname.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -15,6 +18,8 @@
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+
+#include <csignal>
 
 namespace rotkit {
 namespace bench {
@@ -267,6 +272,27 @@ std::string breakdown_table(const std::vector<Breakdown>& breakdowns) {
 }
 
 // ---- files -------------------------------------------------------------------
+
+int run_shell(const std::string& command, const std::atomic<bool>* stop) {
+  const pid_t pid = ::fork();
+  if (pid < 0) return -1;
+  if (pid == 0) {
+    ::execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  int status = 0;
+  for (;;) {
+    const pid_t r = ::waitpid(pid, &status, WNOHANG);
+    if (r == pid) return status;
+    if (r < 0 && errno != EINTR) return -1;
+    if (stop && stop->load()) {
+      ::kill(pid, SIGTERM);
+      ::waitpid(pid, &status, 0);
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+}
 
 std::string read_text_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);

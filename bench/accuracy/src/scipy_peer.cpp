@@ -2,6 +2,8 @@
 
 #include <sys/wait.h>
 
+#include <csignal>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -39,6 +41,11 @@ bool same_cell(const Cell& a, const Cell& b) {
          a.outlier_fraction == b.outlier_fraction && a.seed == b.seed;
 }
 }  // namespace
+
+bool child_interrupted(int status) {
+  if (status == -1) return false;
+  return (WIFSIGNALED(status) && WTERMSIG(status) == SIGINT) || (WIFEXITED(status) && WEXITSTATUS(status) == 130);
+}
 
 std::string default_scripts_dir() { return std::string(ROTKIT_SOURCE_DIR) + "/scripts"; }
 std::string default_python() { return "/usr/bin/python3"; }
@@ -128,8 +135,8 @@ bool ScipyPeer::run(const std::string& python, const std::string& script, std::v
   const std::string out_path = work_dir_ + "/scipy_answers.f64";
   const std::string cmd = shell_quote(python) + " " + shell_quote(script) + " " + shell_quote(work_dir_) + " 2> " +
                           shell_quote(work_dir_ + "/scipy_stderr.txt");
-  const int status = std::system(cmd.c_str());
-  if (stop && stop->load()) throw Interrupted{};
+  const int status = run_shell(cmd, stop);
+  if ((stop && stop->load()) || child_interrupted(status)) throw Interrupted{};
   if (status != 0) {
     *message = "scipy peer failed (exit status " + std::to_string(WIFEXITED(status) ? WEXITSTATUS(status) : -1) +
                "): " + read_text_file(work_dir_ + "/scipy_stderr.txt");

@@ -6,11 +6,15 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
+#include <set>
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
 
 #include "rotkit/bench/report.h"
+#include "rotkit/bench/scipy_peer.h"
+#include "rotkit/bench/sweep.h"
 
 namespace rotkit {
 namespace bench {
@@ -21,7 +25,28 @@ std::string shell_quote(const std::string& s) {
   for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return out + "'";
 }
+// Removes terminal colour sequences (ESC [ ... letter).
+std::string strip_ansi(const std::string& text) {
+  std::string out;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '\x1b' && i + 1 < text.size() && text[i + 1] == '[') {
+      std::size_t j = i + 2;
+      while (j < text.size() && !std::isalpha(static_cast<unsigned char>(text[j]))) ++j;
+      i = j;
+      continue;
+    }
+    out += text[i];
+  }
+  return out;
+}
+
 }  // namespace
+
+bool is_google_benchmark(const std::string& program) {
+  // Google Benchmark's flag names are compiled into every program linking it.
+  const std::string bytes = read_text_file(program);
+  return bytes.find("benchmark_min_time") != std::string::npos;
+}
 
 std::vector<std::string> find_speed_programs(const std::string& dir) {
   std::vector<std::string> out;
@@ -56,16 +81,25 @@ std::vector<SpeedRun> run_speed_programs(const std::vector<std::string>& program
                                          const std::string& work_dir, const std::atomic<bool>* stop) {
   std::vector<SpeedRun> runs;
   for (const std::string& program : programs) {
-    if (stop && stop->load()) break;
+    if (stop && stop->load()) throw Interrupted{};
     SpeedRun run;
     run.program = program.substr(program.find_last_of('/') + 1);
     const std::string json_path = work_dir + "/speed_" + run.program + ".json";
     const std::string console_path = work_dir + "/speed_" + run.program + ".txt";
-    const std::string cmd = shell_quote(program) + " --benchmark_out=" + shell_quote(json_path) +
-                            " --benchmark_out_format=json " + extra_args + " > " + shell_quote(console_path) +
-                            " 2>&1";
+    // Google Benchmark programs get its flags (JSON copy, no colours, the
+    // caller's extra arguments); plain programs run as they are.
+    const bool google = is_google_benchmark(program);
+    const std::string cmd = shell_quote(program) +
+                            (google ? " --benchmark_color=false --benchmark_out=" + shell_quote(json_path) +
+                                          " --benchmark_out_format=json " + extra_args
+                                    : std::string()) +
+                            " > " + shell_quote(console_path) + " 2>&1";
     std::fprintf(stderr, "rotkit bench speed: running %s\n", run.program.c_str());
-    const int status = std::system(cmd.c_str());
+    const int status = run_shell(cmd, stop);
+    if ((stop && stop->load()) || child_interrupted(status)) {
+      std::remove(console_path.c_str());
+      throw Interrupted{};
+    }
     run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     run.console = read_text_file(console_path);
     run.json = read_text_file(json_path);
@@ -90,16 +124,36 @@ std::string speed_markdown(const std::vector<SpeedRun>& runs, const std::string&
   for (const SpeedRun& r : runs) {
     md << "### " << r.program << "\n\n";
     if (r.exit_code != 0) md << "(exited with status " << r.exit_code << ")\n\n";
-    // Keep the table, drop Google Benchmark's preamble (date, CPU caches, load).
-    std::istringstream in(r.console);
+    // Keep the table, drop Google Benchmark's preamble (date, CPU caches,
+    // load), its colour codes and, where a benchmark was repeated, the
+    // repetitions and aggregates other than the median.
+    const std::string console = strip_ansi(r.console);
+    std::set<std::string> repeated;
+    {
+      std::istringstream scan(console);
+      std::string l;
+      while (std::getline(scan, l)) {
+        const std::string name = l.substr(0, l.find(' '));
+        const auto pos = name.rfind("_median");
+        if (pos != std::string::npos && pos + 7 == name.size()) repeated.insert(name.substr(0, pos));
+      }
+    }
+    std::istringstream in(console);
     std::string line;
     std::ostringstream table;
     bool started = false;
     while (std::getline(in, line)) {
       if (!started && line.rfind("---", 0) == 0) started = true;
-      if (started) table << line << '\n';
+      if (!started) continue;
+      const std::string name = line.substr(0, line.find(' '));
+      bool drop = false;
+      for (const std::string suffix : {"", "_mean", "_stddev", "_cv"}) {
+        if (name.size() < suffix.size() || name.compare(name.size() - suffix.size(), suffix.size(), suffix) != 0) continue;
+        drop = drop || repeated.count(name.substr(0, name.size() - suffix.size())) > 0;
+      }
+      if (!drop) table << line << '\n';
     }
-    const std::string text = started ? table.str() : r.console;
+    const std::string text = started ? table.str() : console;
     md << "```\n" << text << (text.empty() || text.back() == '\n' ? "" : "\n") << "```\n\n";
   }
   return md.str();

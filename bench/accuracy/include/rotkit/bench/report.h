@@ -3,6 +3,7 @@
 // interrupted run from leaving a half-written report.
 #pragma once
 
+#include <atomic>
 #include <optional>
 #include <string>
 #include <vector>
@@ -77,6 +78,12 @@ class StagingDir {
 /// (accuracy.md, real_data.md, speed.md, scorecard link), atomically
 /// (temp file + rename). Returns the path written.
 std::string assemble_report(const std::string& out_dir, const std::string& scorecard_path);
+
+/// Runs `/bin/sh -c command` and returns its std::system-style status. Unlike
+/// std::system it does not ignore SIGINT in the caller: while it waits it
+/// polls `stop` (set by the caller's SIGINT handler) and, when it is set,
+/// terminates the child and returns -1.
+int run_shell(const std::string& command, const std::atomic<bool>* stop);
 
 std::string read_text_file(const std::string& path);
 bool file_exists(const std::string& path);

@@ -72,6 +72,9 @@ class ScipyPeer {
 };
 
 std::string default_scripts_dir();
+/// Whether a std::system() status means the child died of SIGINT (which
+/// std::system keeps from reaching the caller) or exited with status 130.
+bool child_interrupted(int status);
 std::string default_python();
 
 }  // namespace bench

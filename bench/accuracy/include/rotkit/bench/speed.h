@@ -14,6 +14,9 @@ namespace bench {
 /// Executables named rotkit_bench_* (not this library) in `dir`, sorted.
 std::vector<std::string> find_speed_programs(const std::string& dir);
 
+/// Whether a program links Google Benchmark (and takes its --benchmark_* flags).
+bool is_google_benchmark(const std::string& program);
+
 /// The default place of the programs: <build>/bench, the build tree of the
 /// running rotkit binary (<build>/cli/rotkit), from /proc/self/exe.
 std::string default_speed_dir();
@@ -25,9 +28,10 @@ struct SpeedRun {
   std::string json;          ///< --benchmark_out JSON (may be empty)
 };
 
-/// Runs each program with `extra_args` (e.g. --benchmark_min_time=0.05),
-/// writing its JSON output into `work_dir`. Stops between programs when
-/// `stop` is set (returns what ran so far).
+/// Runs each program: Google Benchmark ones with `extra_args` (e.g.
+/// --benchmark_min_time=0.05) and a JSON copy, plain programs as they are,
+/// writing its JSON output into `work_dir`. Throws Interrupted when `stop`
+/// is set or a program dies of SIGINT.
 std::vector<SpeedRun> run_speed_programs(const std::vector<std::string>& programs, const std::string& extra_args,
                                          const std::string& work_dir, const std::atomic<bool>* stop);
 
