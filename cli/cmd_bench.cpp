@@ -406,8 +406,8 @@ int run_accuracy(int argc, char** argv) {
       const std::string cmd = shell_quote(python) + " " + shell_quote(scripts + "/bench_plots.py") + " " +
                               shell_quote(staging->file("results.json")) + " " + shell_quote(staging->path()) +
                               " > " + shell_quote(work_dir + "/plots.txt") + " 2>&1";
-      const int status = std::system(cmd.c_str());
-      if (g_stop.load()) {
+      const int status = bench::run_shell(cmd, &g_stop);
+      if (g_stop.load() || bench::child_interrupted(status)) {
         std::cerr << "rotkit bench accuracy: interrupted; no report written\n";
         return kInterruptedExit;
       }
@@ -488,8 +488,10 @@ int run_speed(int argc, char** argv) {
   const std::vector<std::string> programs = bench::find_speed_programs(dir);
   if (programs.empty()) std::fprintf(stderr, "rotkit bench speed: no rotkit_bench_* program in %s\n", dir.c_str());
   bench::StagingDir staging(out_dir);
-  const auto runs = bench::run_speed_programs(programs, args.get("--benchmark-args"), staging.path(), &g_stop);
-  if (g_stop.load()) {
+  std::vector<bench::SpeedRun> runs;
+  try {
+    runs = bench::run_speed_programs(programs, args.get("--benchmark-args"), staging.path(), &g_stop);
+  } catch (const bench::Interrupted&) {
     std::cerr << "rotkit bench speed: interrupted; no report written\n";
     return kInterruptedExit;
   }
