@@ -33,7 +33,7 @@ const Subcommand kSubcommands[] = {
 void print_usage(std::ostream& out) {
   out << "usage: rotkit SUBCOMMAND [OPTIONS] [FILE|-]\n\nsubcommands:\n";
   for (const auto& s : kSubcommands) {
-    out << "  " << s.name << std::string(std::max<std::size_t>(2, 17 - std::strlen(s.name)), ' ') << s.summary << "\n";
+    out << "  " << s.name << std::string(static_cast<std::size_t>(std::max(2, 17 - static_cast<int>(std::strlen(s.name)))), ' ') << s.summary << "\n";
   }
   out << "\n`rotkit SUBCOMMAND --help` describes each. Exit codes: 0 success, 2 bad input or usage,"
          " 1 internal failure.\n";
