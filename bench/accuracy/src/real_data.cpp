@@ -395,6 +395,9 @@ RealDataSection trajectory_section(const std::string& dir) {
     md << "| " << r.name << " | " << r.matched << " / " << r.estimate_poses << " | " << f("%.4f", r.ate_rmse_m) << " | "
        << f("%.4f", r.scale) << " | " << stats(r.aligned) << " | " << f("%.3f", r.offset_angle_deg) << " | "
        << stats(r.offset_removed) << " |\n";
+    if (k > 0 && r.aligned.rms == results[k - 1].aligned.rms && r.ate_rmse_m == results[k - 1].ate_rmse_m) {
+      md << "| (the row above again: the same estimate under a rigid motion, which the alignment removes) | | | | | | |\n";
+    }
     js << (k ? ", " : "") << "{\"name\": " << json_string(r.name) << ", \"matched\": " << r.matched
        << ", \"ate_rmse_m\": " << json_number(r.ate_rmse_m) << ", \"scale\": " << json_number(r.scale)
        << ", \"orientation_rms_deg\": " << json_number(r.aligned.rms / kDeg)
