@@ -3,8 +3,8 @@ add_executable(rotkit
   main.cpp
   cli_common.cpp
   cmd_convert.cpp
-  cmd_fit.cpp
   cmd_average.cpp
+  cmd_fit.cpp
   cmd_still_segments.cpp
   cmd_interpolate.cpp
   cmd_generate.cpp

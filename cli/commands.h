@@ -6,8 +6,8 @@ namespace rotkit {
 namespace cli {
 
 int run_convert(int argc, char** argv);
-int run_fit(int argc, char** argv);
 int run_average(int argc, char** argv);
+int run_fit(int argc, char** argv);
 int run_still_segments(int argc, char** argv);
 int run_interpolate(int argc, char** argv);
 int run_generate(int argc, char** argv);

@@ -19,13 +19,13 @@ struct Subcommand {
 
 // One line per subcommand.
 const Subcommand kSubcommands[] = {
-    {"fit", "fit the rotation (+ t, scale) mapping source points/directions to targets", rotkit::cli::run_fit},
     {"still-segments", "the main job: average every still segment of an IMU recording, compare the IMU attitude",
      rotkit::cli::run_still_segments},
-    {"convert", "convert rotations between representations", rotkit::cli::run_convert},
-    {"average", "average many readings of one rotation (chordal, quat-eigen, karcher, l1, robust)", rotkit::cli::run_average},
-    {"interpolate", "interpolate keyframe rotations (slerp, nlerp, squad, spline)",
-     rotkit::cli::run_interpolate},
+    {"average", "average many readings of one rotation (chordal, quat-eigen, karcher, l1, robust)",
+     rotkit::cli::run_average},
+    {"fit", "fit the rotation (+ t, scale) mapping source points/directions to targets", rotkit::cli::run_fit},
+    {"convert", "convert rotations between representations and file formats", rotkit::cli::run_convert},
+    {"interpolate", "interpolate keyframe rotations (slerp, nlerp, squad, spline)", rotkit::cli::run_interpolate},
     {"generate", "synthetic data with ground truth (orientations, points, vectors, graph)", rotkit::cli::run_generate},
     {"bench", "accuracy and speed benchmarks, the measured scorecard (generated report)", rotkit::cli::run_bench},
 };
