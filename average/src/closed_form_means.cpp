@@ -131,9 +131,14 @@ MeanResult ChordalAccumulator::result() const {
                           moments_.total_weight_squared() + matrix_weight_sq_sum_, count(), gap);
 }
 
-MeanResult chordal_mean(const Samples& samples, const Weights& weights) {
-  const detail::Prepared in = detail::prepare(samples, weights, "chordal_mean");
-  ChordalAccumulator acc;
+namespace {
+// The batch closed-form means: stream the samples into the accumulator for
+// the rotation and the eigengap, then compute the exact per-sample
+// statistics and the uniqueness ball that a stream cannot keep.
+template <typename Accumulator>
+MeanResult batch_mean(const Samples& samples, const Weights& weights, const char* name) {
+  const detail::Prepared in = detail::prepare(samples, weights, name);
+  Accumulator acc;
   for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weights[i]);
   const MeanResult streamed = acc.result();
   MeanResult out;
@@ -142,17 +147,14 @@ MeanResult chordal_mean(const Samples& samples, const Weights& weights) {
   detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, false);
   return out;
 }
+}  // namespace
+
+MeanResult chordal_mean(const Samples& samples, const Weights& weights) {
+  return batch_mean<ChordalAccumulator>(samples, weights, "chordal_mean");
+}
 
 MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights) {
-  const detail::Prepared in = detail::prepare(samples, weights, "quaternion_eigen_mean");
-  QuaternionEigenAccumulator acc;
-  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weights[i]);
-  const MeanResult streamed = acc.result();
-  MeanResult out;
-  detail::fill_statistics(in, streamed.rotation, &out);
-  out.uniqueness = streamed.uniqueness;
-  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, false);
-  return out;
+  return batch_mean<QuaternionEigenAccumulator>(samples, weights, "quaternion_eigen_mean");
 }
 
 MeanResult nlerp_mean(const Samples& samples, const Weights& weights) {
