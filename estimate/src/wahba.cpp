@@ -85,23 +85,6 @@ double newton_largest_root(const QuestPolynomial& p, double upper, int max_itera
   return l;
 }
 
-// The QUEST quaternion for a given lambda in the adjugate form (Shuster and
-// Oh Eqs. 66-69): q ~ (gamma, x), gamma = det(rho I - S), x = adj(rho I - S) z,
-// rho = lambda + sigma. Returns the unnormalized (gamma, x).
-Eigen::Vector4d quest_vector(const QuestPolynomial& p, double lambda) {
-  const double rho = lambda + p.sigma;
-  const Eigen::Matrix3d m = rho * Eigen::Matrix3d::Identity() - p.s;
-  Eigen::Matrix3d adj;
-  adj << m(1, 1) * m(2, 2) - m(1, 2) * m(2, 1), m(0, 2) * m(2, 1) - m(0, 1) * m(2, 2),
-      m(0, 1) * m(1, 2) - m(0, 2) * m(1, 1), m(1, 2) * m(2, 0) - m(1, 0) * m(2, 2),
-      m(0, 0) * m(2, 2) - m(0, 2) * m(2, 0), m(0, 2) * m(1, 0) - m(0, 0) * m(1, 2),
-      m(1, 0) * m(2, 1) - m(1, 1) * m(2, 0), m(0, 1) * m(2, 0) - m(0, 0) * m(2, 1),
-      m(0, 0) * m(1, 1) - m(0, 1) * m(1, 0);
-  const double gamma = m.row(0).dot(adj.col(0));  // det(m)
-  const Eigen::Vector3d x = adj * p.z;
-  return Eigen::Vector4d(gamma, x(0), x(1), x(2));
-}
-
 // Largest real root of the depressed cubic y^3 + P y + Q = 0 (Cardano, or
 // the trigonometric form when all three roots are real).
 double largest_cubic_root(double pc, double qc) {
@@ -135,15 +118,47 @@ double largest_quartic_root(double p, double q, double r) {
   return std::max(x_plus, x_minus);
 }
 
-// Cofactor C_ij of a 4x4 matrix: (-1)^(i+j) det(minor without row i, column j).
-double cofactor(const Eigen::Matrix4d& a, int i, int j) {
-  int rows[3], cols[3];
-  for (int k = 0, n = 0; k < 4; ++k) if (k != i) rows[n++] = k;
-  for (int k = 0, n = 0; k < 4; ++k) if (k != j) cols[n++] = k;
-  Eigen::Matrix3d minor;
-  for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) minor(r, c) = a(rows[r], cols[c]);
-  return ((i + j) % 2 ? -1.0 : 1.0) * minor.determinant();
+// The adjugate of a 4x4 matrix from its twelve 2x2 minors (Laplace
+// expansion by complementary minors, rows {0,1} against rows {2,3}): every
+// cofactor is a 3x3 determinant expanded along one row, ~70 products in all,
+// no division, so that a singular matrix (the point here) is no special case.
+Eigen::Matrix4d adjugate4(const Eigen::Matrix4d& a) {
+  const double s0 = a(0, 0) * a(1, 1) - a(1, 0) * a(0, 1), s1 = a(0, 0) * a(1, 2) - a(1, 0) * a(0, 2);
+  const double s2 = a(0, 0) * a(1, 3) - a(1, 0) * a(0, 3), s3 = a(0, 1) * a(1, 2) - a(1, 1) * a(0, 2);
+  const double s4 = a(0, 1) * a(1, 3) - a(1, 1) * a(0, 3), s5 = a(0, 2) * a(1, 3) - a(1, 2) * a(0, 3);
+  const double c5 = a(2, 2) * a(3, 3) - a(3, 2) * a(2, 3), c4 = a(2, 1) * a(3, 3) - a(3, 1) * a(2, 3);
+  const double c3 = a(2, 1) * a(3, 2) - a(3, 1) * a(2, 2), c2 = a(2, 0) * a(3, 3) - a(3, 0) * a(2, 3);
+  const double c1 = a(2, 0) * a(3, 2) - a(3, 0) * a(2, 2), c0 = a(2, 0) * a(3, 1) - a(3, 0) * a(2, 1);
+  Eigen::Matrix4d b;
+  b(0, 0) = a(1, 1) * c5 - a(1, 2) * c4 + a(1, 3) * c3;
+  b(0, 1) = -a(0, 1) * c5 + a(0, 2) * c4 - a(0, 3) * c3;
+  b(0, 2) = a(3, 1) * s5 - a(3, 2) * s4 + a(3, 3) * s3;
+  b(0, 3) = -a(2, 1) * s5 + a(2, 2) * s4 - a(2, 3) * s3;
+  b(1, 0) = -a(1, 0) * c5 + a(1, 2) * c2 - a(1, 3) * c1;
+  b(1, 1) = a(0, 0) * c5 - a(0, 2) * c2 + a(0, 3) * c1;
+  b(1, 2) = -a(3, 0) * s5 + a(3, 2) * s2 - a(3, 3) * s1;
+  b(1, 3) = a(2, 0) * s5 - a(2, 2) * s2 + a(2, 3) * s1;
+  b(2, 0) = a(1, 0) * c4 - a(1, 1) * c2 + a(1, 3) * c0;
+  b(2, 1) = -a(0, 0) * c4 + a(0, 1) * c2 - a(0, 3) * c0;
+  b(2, 2) = a(3, 0) * s4 - a(3, 1) * s2 + a(3, 3) * s0;
+  b(2, 3) = -a(2, 0) * s4 + a(2, 1) * s2 - a(2, 3) * s0;
+  b(3, 0) = -a(1, 0) * c3 + a(1, 1) * c1 - a(1, 2) * c0;
+  b(3, 1) = a(0, 0) * c3 - a(0, 1) * c1 + a(0, 2) * c0;
+  b(3, 2) = -a(3, 0) * s3 + a(3, 1) * s1 - a(3, 2) * s0;
+  b(3, 3) = a(2, 0) * s3 - a(2, 1) * s1 + a(2, 2) * s0;
+  return b;
+}
+
+// q from the adjugate of K - lambda I at a simple eigenvalue lambda: the
+// adjugate is c q q^T, so each column j is c q_j q. The column with the
+// largest diagonal entry (largest |q_j|) keeps the most digits.
+Eigen::Vector4d null_vector_from_adjugate(const Eigen::Matrix4d& k, double lambda) {
+  const Eigen::Matrix4d adj = adjugate4(k - lambda * Eigen::Matrix4d::Identity());
+  int best = 0;
+  for (int j = 1; j < 4; ++j) {
+    if (std::abs(adj(j, j)) > std::abs(adj(best, best))) best = j;
+  }
+  return adj.col(best);
 }
 
 }  // namespace
@@ -171,42 +186,17 @@ FitResult quest(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, 
   // lambda_max <= sum of weights (unit vectors): the Newton start.
   const double lambda =
       newton_largest_root(poly, m.weight_sum, options.max_newton_iterations, &result.iterations, &result.converged);
-  // Sequential rotations (Shuster and Oh Sec. V; Cheng and Shuster): gamma
-  // vanishes with the scalar part of q (rotation angle pi), where (gamma, x)
-  // is lost to rounding. Turning the sources by pi about axis k makes q_k the
-  // scalar part; gamma_k = det(rho_k I - S_k) is c q_k^2 with one c for all
-  // four frames (it is a diagonal cofactor of lambda I - K), so the frame with
-  // the largest |gamma_k| is the best conditioned. B_k = B R_k, R_k = R_k^T.
-  int best_frame = -1;
-  double best_gamma = -1.0;
-  for (int k = -1; k < 3; ++k) {
-    Eigen::Vector3d flip = Eigen::Vector3d::Ones();
-    if (k >= 0) {
-      flip = -flip;
-      flip(k) = 1.0;
-    }
-    const Eigen::Matrix3d b_k = m.cross * flip.asDiagonal();
-    const Eigen::Matrix3d s_k = b_k + b_k.transpose();
-    const double gamma = std::abs(((lambda + b_k.trace()) * Eigen::Matrix3d::Identity() - s_k).determinant());
-    if (gamma > best_gamma) {
-      best_gamma = gamma;
-      best_frame = k;
-    }
-  }
-  Eigen::Vector4d q;
-  if (best_frame < 0) {
-    q = quest_vector(poly, lambda);
-  } else {
-    Eigen::Vector3d flip = -Eigen::Vector3d::Ones();
-    flip(best_frame) = 1.0;
-    const Eigen::Vector4d q_rotated = quest_vector(QuestPolynomial(m.cross * flip.asDiagonal()), lambda);
-    // target = R' (R_k s), so R = R' R_k and q = q' * (0, e_k).
-    Eigen::Quaterniond e_k(0.0, 0.0, 0.0, 0.0);
-    e_k.coeffs()(best_frame) = 1.0;  // Eigen stores x, y, z, w
-    const Eigen::Quaterniond composed =
-        Eigen::Quaterniond(q_rotated(0), q_rotated(1), q_rotated(2), q_rotated(3)).normalized() * e_k;
-    q = Eigen::Vector4d(composed.w(), composed.x(), composed.y(), composed.z());
-  }
+  // Sequential rotations (Shuster and Oh Sec. V; Cheng and Shuster): the
+  // adjugate form q ~ (gamma, x), gamma = det(rho I - S), x = adj(rho I - S) z,
+  // rho = lambda + tr B, loses q to rounding as gamma -> 0 (the scalar part of
+  // q vanishes at rotation angle pi). Shuster's remedy solves again with the
+  // sources turned by pi about axis k, which makes q_k the scalar part. Those
+  // four (gamma_k, x_k) are, up to sign and order, the four columns of
+  // adj(lambda I - K) = c q q^T (the cofactors of lambda I - K, Eqs. 66-69),
+  // and gamma_k = c q_k^2 is its diagonal: taking the frame with the largest
+  // |gamma_k| is taking the column of the largest diagonal cofactor, and that
+  // column is q itself, with no rotation back.
+  const Eigen::Vector4d q = null_vector_from_adjugate(detail::davenport_matrix(m.cross), lambda);
   detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
   return finish(m, options, result);
 }
@@ -247,18 +237,7 @@ FitResult flae(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, c
   // Null vector of K - lambda I: every column of its adjugate is q q_j times
   // a constant; take the column j of the largest diagonal cofactor (largest
   // |q_j|). Wu et al. reach the same vector by Gauss-Jordan elimination.
-  const Eigen::Matrix4d n = k - lambda * Eigen::Matrix4d::Identity();
-  int best = 0;
-  double best_value = -1.0;
-  for (int j = 0; j < 4; ++j) {
-    const double c = std::abs(cofactor(n, j, j));
-    if (c > best_value) {
-      best_value = c;
-      best = j;
-    }
-  }
-  Eigen::Vector4d q;
-  for (int i = 0; i < 4; ++i) q(i) = cofactor(n, i, best);
+  const Eigen::Vector4d q = null_vector_from_adjugate(k, lambda);
   detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
   return finish(m, options, result);
 }

@@ -3,6 +3,8 @@
 // Shuster's covariance against Monte Carlo.
 #include <gtest/gtest.h>
 
+#include <Eigen/SVD>
+
 #include <fstream>
 #include <functional>
 #include <random>
@@ -126,6 +128,63 @@ TEST(Wahba, SolversAgreeOnNoisyDataAndWithKabsch) {
     est::FitOptions about_origin = o;
     about_origin.estimate_translation = false;
     EXPECT_LT(angle_between(est::kabsch(source, target, about_origin).rotation, reference.rotation), 1e-10);
+  }
+}
+
+// The quaternion's scalar part vanishes at angle pi, where QUEST's classic
+// (gamma, x) form loses q: QUEST and FLAE must pick the well-conditioned
+// column of adj(lambda I - K) for every axis, not only the coordinate axes.
+TEST(Wahba, SolversAgreeNearPiAboutArbitraryAxesOnNoisyData) {
+  std::mt19937_64 rng(23);
+  for (int trial = 0; trial < 40; ++trial) {
+    const Eigen::Vector3d axis = rotkit_test::random_directions(1, rng).col(0);
+    const double angle = rotkit::pi<double>() - (trial % 4 == 0 ? 0.0 : std::pow(10.0, -(trial % 10)));
+    const Eigen::Matrix3d truth = rotkit::so3::exp(Eigen::Vector3d(angle * axis));
+    const int n = 3 + trial % 8;
+    const Eigen::Matrix3Xd source = rotkit_test::random_directions(n, rng);
+    Eigen::Matrix3Xd target = rotkit_test::add_noise(truth * source, 0.01, rng);
+    target.colwise().normalize();
+    const auto reference = est::davenport_q_method(source, target, {});
+    for (const auto& s : kSolvers) {
+      const auto r = s.fit(source, target, {});
+      expect_proper(r);
+      EXPECT_LT(angle_between(r.rotation, reference.rotation), 1e-10) << s.name << " trial=" << trial;
+      EXPECT_LT(angle_between(r.rotation, truth), 0.1) << s.name;
+    }
+  }
+}
+
+// The closed-form singular values (trigonometric eigenvalue of B^T B, then
+// the invariants) against Eigen's Jacobi SVD, for well-spread, planar and
+// nearly parallel direction sets.
+TEST(Wahba, ReportedSingularValuesAgreeWithJacobiSvd) {
+  std::mt19937_64 rng(24);
+  for (int trial = 0; trial < 60; ++trial) {
+    const int n = 2 + trial % 12;
+    Eigen::Matrix3Xd source = rotkit_test::random_directions(n, rng);
+    if (trial % 3 == 1) source.row(2) *= 1e-3;          // nearly planar
+    if (trial % 3 == 2) source.row(1) *= 1e-2, source.row(2) *= 1e-2;  // nearly parallel
+    source.colwise().normalize();
+    const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
+    Eigen::Matrix3Xd target = rotkit_test::add_noise(truth * source, 0.02, rng);
+    target.colwise().normalize();
+    const Eigen::Matrix3d b = target * source.transpose();
+    const Eigen::Vector3d expected = Eigen::JacobiSVD<Eigen::Matrix3d>(b).singularValues();
+    for (const auto& s : kSolvers) {
+      est::FitResult r;
+      try {
+        r = s.fit(source, target, {});
+      } catch (const rotkit::DegenerateInput&) {
+        continue;  // nearly parallel pairs may be refused; the refusal is tested elsewhere
+      }
+      EXPECT_LT((r.singular_values - expected).cwiseAbs().maxCoeff(), 1e-9 * expected(0))
+          << s.name << " trial=" << trial << " expected " << expected.transpose() << " got "
+          << r.singular_values.transpose();
+      // The sign of det B is only defined where det B is above its rounding.
+      if (std::abs(b.determinant()) > 1e-10 * std::pow(expected(0), 3)) {
+        EXPECT_EQ(r.determinant_sign, b.determinant() < 0 ? -1.0 : 1.0) << s.name;
+      }
+    }
   }
 }
 
