@@ -34,12 +34,10 @@ FitResult finish(const detail::Moments& m, const FitOptions& options, FitResult 
 // S = B + B^T, sigma = tr B, kappa = tr adj S, Delta = det S.
 struct QuestPolynomial {
   double sigma, a, b, c, d;
-  Eigen::Matrix3d s;
-  Eigen::Vector3d z;
   explicit QuestPolynomial(const Eigen::Matrix3d& bm) {
-    s = bm + bm.transpose();
+    const Eigen::Matrix3d s = bm + bm.transpose();
     sigma = bm.trace();
-    z = Eigen::Vector3d(bm(2, 1) - bm(1, 2), bm(0, 2) - bm(2, 0), bm(1, 0) - bm(0, 1));
+    const Eigen::Vector3d z(bm(2, 1) - bm(1, 2), bm(0, 2) - bm(2, 0), bm(1, 0) - bm(0, 1));
     const double kappa = s(1, 1) * s(2, 2) - s(1, 2) * s(2, 1) + s(0, 0) * s(2, 2) - s(0, 2) * s(2, 0) +
                          s(0, 0) * s(1, 1) - s(0, 1) * s(1, 0);
     const Eigen::Vector3d sz = s * z;

@@ -50,9 +50,11 @@ struct QuestOptions : FitOptions {
 /// x = adj(rho I - S) z, rho = lambda + tr B (the adjugate form, no division).
 /// Cheng and Shuster ("Robustness and accuracy of the QUEST algorithm",
 /// AAS 2007) show the classic Gibbs-vector form loses precision as gamma -> 0
-/// (rotation angle -> pi): the method of sequential rotations is used, solving
-/// in the one of four frames (identity, pi about x, y, z) with the largest
-/// |gamma|, then rotating back.
+/// (rotation angle -> pi). Shuster's method of sequential rotations solves in
+/// the one of four frames (identity, pi about x, y, z) with the largest
+/// |gamma|; those four (gamma, x) are the columns of adj(lambda I - K), so
+/// rotkit takes the column with the largest diagonal entry directly (the
+/// same vector, no second solve and no rotation back).
 FitResult quest(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const QuestOptions& options = {});
 
 /// Markley, "Attitude determination using vector observations and the
