@@ -87,11 +87,35 @@ void reset(RotationSample& s) {
   }
 }
 
-std::string count_message(const std::string& what, std::size_t need, std::size_t found, bool unterminated,
-                          bool at_least = false) {
+// "[truncated last line: ]WHAT_NEEDS [at least ]N numbers, found M"; the
+// caller's phrase carries its own verb ("quat needs", "time and quat need").
+std::string count_message(const std::string& what_needs, std::size_t need, std::size_t found, bool unterminated,
+                          bool at_least) {
   std::string m = unterminated ? "truncated last line: " : "";
-  return m + what + " needs " + (at_least ? "at least " : "") + std::to_string(need) + " numbers, found " +
+  return m + what_needs + " " + (at_least ? "at least " : "") + std::to_string(need) + " numbers, found " +
          std::to_string(found);
+}
+
+// Runs `make` (which may throw InvalidInput) and hands its message to
+// `reject` (a FILE:LINE error, or a skipped row when lenient). False when
+// rejected. Parse errors of the text itself pass through.
+template <typename Make, typename Reject>
+bool run_checked(Make&& make, Reject&& reject) {
+  try {
+    make();
+    return true;
+  } catch (const ParseError&) {
+    throw;
+  } catch (const InvalidInput& e) {
+    reject(e.what());
+    return false;
+  }
+}
+
+// A quaternion (w, x, y, z) as printed in a file: unit to the file's
+// precision (file_tolerance), returned canonical; InvalidInput otherwise.
+Eigen::Quaterniond file_quaternion(double w, double x, double y, double z, const RotationReaderOptions& o) {
+  return canonical(checked_unit_quaternion(Eigen::Quaterniond(w, x, y, z), file_tolerance(o), "quaternion"));
 }
 
 // ---- number-table formats: csv, tum, euroc, kitti ----------------------------
@@ -111,19 +135,24 @@ class TableRotationReader : public RotationReader {
     t.lenient = o.lenient;
     return NumberTableReader::open(path, t);
   }
-  // Runs `make` (which may throw InvalidInput) and turns its error into a
-  // FILE:LINE message, or a skipped row when lenient. False when skipped.
   template <typename F>
   bool checked(F&& make) {
-    try {
-      make();
-      return true;
-    } catch (const ParseError&) {
-      throw;
-    } catch (const InvalidInput& e) {
-      table_->reject(row_.line, e.what());
-      return false;
+    return run_checked(make, [&](const char* what) { table_->reject(row_.line, what); });
+  }
+  // The next row of `need` numbers (`at_least` need: more are ignored); rows
+  // of another count are rejected with count_message(what_needs, ...). The
+  // sample is reset to its defaults and stamped with the row's line.
+  bool next_row(RotationSample& sample, std::size_t need, const std::string& what_needs, bool at_least = false) {
+    while (table_->next(row_)) {
+      const std::size_t found = row_.values.size();
+      if (found == need || (at_least && found > need)) {
+        reset(sample);
+        sample.line = row_.line;
+        return true;
+      }
+      table_->reject(row_.line, count_message(what_needs, need, found, row_.unterminated, at_least));
     }
+    return false;
   }
   std::unique_ptr<NumberTableReader> table_;
   RotationReaderOptions options_;
@@ -134,22 +163,18 @@ class TableRotationReader : public RotationReader {
 class CsvRotationReader final : public TableRotationReader {
  public:
   using TableRotationReader::TableRotationReader;
+  CsvRotationReader(const std::string& path, const RotationReaderOptions& options)
+      : TableRotationReader(path, options) {
+    what_needs_ = options_.representation.name();
+    if (options_.times) what_needs_ = "time and " + what_needs_;
+    if (options_.weights) what_needs_ += " and a weight";
+    what_needs_ += options_.times || options_.weights ? " need" : " needs";
+  }
   bool next(RotationSample& sample) override {
-    const int rot = options_.representation.size();
-    const int need = rot + (options_.weights ? 1 : 0) + (options_.times ? 1 : 0);
-    while (table_->next(row_)) {
-      if (static_cast<int>(row_.values.size()) != need) {
-        std::string what = options_.representation.name();
-        if (options_.times) what = "time and " + what;
-        if (options_.weights) what += " and a weight";
-        table_->reject(row_.line, (row_.unterminated ? "truncated last line: " : "") + what +
-                                      (options_.times || options_.weights ? " need " : " needs ") +
-                                      std::to_string(need) + " numbers, found " + std::to_string(row_.values.size()));
-        continue;
-      }
+    const std::size_t need = static_cast<std::size_t>(options_.representation.size()) + (options_.weights ? 1 : 0) +
+                             (options_.times ? 1 : 0);
+    while (next_row(sample, need, what_needs_)) {
       const double* v = row_.values.data() + (options_.times ? 1 : 0);
-      reset(sample);
-      sample.line = row_.line;
       if (!checked([&] { sample.rotation = rotation_from_values(v, options_.representation, options_.values); }))
         continue;
       if (options_.times) sample.time = row_.values[0];
@@ -165,6 +190,9 @@ class CsvRotationReader final : public TableRotationReader {
     }
     return false;
   }
+
+ private:
+  std::string what_needs_;
 };
 
 // TUM RGB-D trajectories: `timestamp tx ty tz qx qy qz qw`, camera -> world.
@@ -172,19 +200,9 @@ class TumRotationReader final : public TableRotationReader {
  public:
   using TableRotationReader::TableRotationReader;
   bool next(RotationSample& sample) override {
-    while (table_->next(row_)) {
+    while (next_row(sample, 8, "a TUM pose (t tx ty tz qx qy qz qw) needs")) {
       const auto& v = row_.values;
-      if (v.size() != 8) {
-        table_->reject(row_.line, count_message("a TUM pose (t tx ty tz qx qy qz qw)", 8, v.size(), row_.unterminated));
-        continue;
-      }
-      reset(sample);
-      sample.line = row_.line;
-      if (!checked([&] {
-            sample.rotation = canonical(checked_unit_quaternion(Eigen::Quaterniond(v[7], v[4], v[5], v[6]),
-                                                                file_tolerance(options_), "quaternion"));
-          }))
-        continue;
+      if (!checked([&] { sample.rotation = file_quaternion(v[7], v[4], v[5], v[6], options_); })) continue;
       sample.time = v[0];
       sample.has_translation = true;
       sample.translation = Eigen::Vector3d(v[1], v[2], v[3]);
@@ -201,20 +219,9 @@ class EurocRotationReader final : public TableRotationReader {
  public:
   using TableRotationReader::TableRotationReader;
   bool next(RotationSample& sample) override {
-    while (table_->next(row_)) {
+    while (next_row(sample, 8, "a EuRoC pose (timestamp_ns, p xyz, q wxyz) needs", true)) {
       const auto& v = row_.values;
-      if (v.size() < 8) {
-        table_->reject(row_.line, count_message("a EuRoC pose (timestamp_ns, p xyz, q wxyz)", 8, v.size(),
-                                                row_.unterminated, true));
-        continue;
-      }
-      reset(sample);
-      sample.line = row_.line;
-      if (!checked([&] {
-            sample.rotation = canonical(checked_unit_quaternion(Eigen::Quaterniond(v[4], v[5], v[6], v[7]),
-                                                                file_tolerance(options_), "quaternion"));
-          }))
-        continue;
+      if (!checked([&] { sample.rotation = file_quaternion(v[4], v[5], v[6], v[7], options_); })) continue;
       // The exact integer nanoseconds from the text (a double keeps ~16 digits).
       const std::string& text = table_->current_line_text();
       const std::size_t b = text.find_first_not_of(" \t");
@@ -240,14 +247,8 @@ class KittiRotationReader final : public TableRotationReader {
  public:
   using TableRotationReader::TableRotationReader;
   bool next(RotationSample& sample) override {
-    while (table_->next(row_)) {
+    while (next_row(sample, 12, "a KITTI pose (3x4 row-major) needs")) {
       const auto& v = row_.values;
-      if (v.size() != 12) {
-        table_->reject(row_.line, count_message("a KITTI pose (3x4 row-major)", 12, v.size(), row_.unterminated));
-        continue;
-      }
-      reset(sample);
-      sample.line = row_.line;
       Eigen::Matrix3d r;
       r << v[0], v[1], v[2], v[4], v[5], v[6], v[8], v[9], v[10];
       if (!checked([&] { sample.rotation = quat_from_matrix(checked_rotation(r, file_tolerance(options_), "rotation")); }))
@@ -317,15 +318,7 @@ class TokenRotationReader : public RotationReader {
   }
   template <typename F>
   bool checked(F&& make) {
-    try {
-      make();
-      return true;
-    } catch (const ParseError&) {
-      throw;
-    } catch (const InvalidInput& e) {
-      bad_.reject(lines_->line(), e.what());
-      return false;
-    }
+    return run_checked(make, [&](const char* what) { bad_.reject(lines_->line(), what); });
   }
 
   std::unique_ptr<TextLineReader> lines_;
@@ -376,11 +369,7 @@ class ColmapRotationReader final : public TokenRotationReader {
     double v[7];
     if (!integer(0, &id, "IMAGE_ID") || !numbers(1, 7, v) || !integer(8, &camera, "CAMERA_ID")) return false;
     Eigen::Quaterniond q_cw;
-    if (!checked([&] {
-          q_cw = checked_unit_quaternion(Eigen::Quaterniond(v[0], v[1], v[2], v[3]), file_tolerance(options_),
-                                         "quaternion");
-        }))
-      return false;
+    if (!checked([&] { q_cw = file_quaternion(v[0], v[1], v[2], v[3], options_); })) return false;
     reset(sample);
     sample.line = lines_->line();
     sample.rotation = canonical(q_cw.conjugate());
@@ -488,11 +477,7 @@ class G2oRotationReader final : public GraphRotationReader {
  private:
   bool pose(const double* v, RotationSample& s) {
     s.line = lines_->line();
-    if (!checked([&] {
-          s.rotation = canonical(
-              checked_unit_quaternion(Eigen::Quaterniond(v[6], v[3], v[4], v[5]), file_tolerance(options_), "quaternion"));
-        }))
-      return false;
+    if (!checked([&] { s.rotation = file_quaternion(v[6], v[3], v[4], v[5], options_); })) return false;
     s.has_translation = true;
     s.translation = Eigen::Vector3d(v[0], v[1], v[2]);
     return true;
