@@ -7,6 +7,8 @@
 #include <iostream>
 #include <unistd.h>
 
+#include "rotkit/bench/report.h"
+
 namespace rotkit {
 namespace cli {
 
@@ -144,26 +146,8 @@ std::string format_double(double v) {
   return buf;
 }
 
-std::string json_escape(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
+// One JSON string escaper for the tool and its benchmark reports.
+std::string json_escape(const std::string& s) { return bench::json_string(s); }
 
 std::string json_number(double v) { return std::isfinite(v) ? format_double(v) : "null"; }
 
