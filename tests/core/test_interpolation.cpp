@@ -212,6 +212,29 @@ TEST(Spline, UniformTimesGiveContinuousAngularVelocityAtKnots) {
   }
 }
 
+// Beyond the fit's reach (steps near pi between keyframes) the report says
+// so, and its max_error_rad is the mismatch of the spline actually returned.
+TEST(Spline, LargeStepsAreReportedWithTheMismatchOfTheReturnedSpline) {
+  std::mt19937_64 rng(87);
+  int failures = 0;
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<double> times;
+    std::vector<Eigen::Quaterniond> keys = {random_quats<double>(1, 88 + trial)[0]};
+    for (int k = 0; k < 8; ++k) times.push_back(0.5 * k);
+    for (int k = 1; k < 8; ++k)
+      keys.push_back(keys.back() * so3::exp_quat(Eigen::Vector3d(2.6 * random_unit_vector<double>(rng))));
+    CubicBSplineSO3<double>::FitReport report;
+    const auto spline = CubicBSplineSO3<double>::fit_through(times, keys, {}, &report);
+    double worst = 0;
+    for (int k = 0; k < 8; ++k) worst = std::max(worst, angle_between(spline.value(times[k]), keys[k]));
+    EXPECT_NEAR(worst, report.max_error_rad, 1e-12 + 1e-9 * worst) << "trial " << trial;
+    EXPECT_EQ(report.converged, report.max_error_rad <= CubicBSplineSO3<double>::FitOptions().tolerance_rad);
+    EXPECT_LE(report.iterations, CubicBSplineSO3<double>::FitOptions().max_iterations);
+    failures += report.converged ? 0 : 1;
+  }
+  EXPECT_GT(failures, 0) << "2.6 rad steps were expected to exceed the fit's reach";
+}
+
 TYPED_TEST(SplineTyped, SingleKeyframeIsConstant) {
   using T = TypeParam;
   const Quaternion<T> q = random_quats<T>(1, 87)[0];

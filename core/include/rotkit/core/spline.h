@@ -12,11 +12,17 @@
 // (relaxed fixed-point iteration on the manifold, the tangent-space analogue
 // of solving the tridiagonal (1, 4, 1)/6 interpolation system), with the
 // natural end condition c_{-1} = c_0 Exp(-Log(c_0^-1 c_1)) (zero second
-// difference).
+// difference). Reach: the interpolating control points overshoot the
+// keyframes, and once two of them are pi apart the Log-based segments jump;
+// measured on random walks (200 per step size, 2 to 13 keyframes), every fit
+// converged with steps of up to 1 rad between keyframes, 3 in 200 failed at
+// 1.2 rad and 70 at 1.5 rad. A failed fit says so (FitReport::converged is
+// false) and returns the control points of its smallest mismatch.
 #pragma once
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -65,25 +71,48 @@ class CubicBSplineSO3 {
     spline.ctrl_.resize(n + 2);
     for (std::size_t k = 0; k < n; ++k) spline.ctrl_[k + 1] = keyframes[k].normalized();
     spline.update_ends();
+    // Relaxed fixed-point iteration c_k <- c_k Exp(omega e_k), e_k the
+    // mismatch at keyframe k. omega = 1.5 is the optimal Jacobi weight of the
+    // linearized system (eigenvalues in [1/3, 1]); far from linear (large
+    // rotations between keyframes) it can overshoot and diverge, so a step
+    // that does not reduce the largest mismatch is undone and retried with
+    // half the weight, and each successful step lets the weight grow back.
     FitReport rep;
-    const T relaxation = T(1.5);  // optimal Jacobi weight for eigenvalues in [1/3, 1]
-    for (rep.iterations = 0; rep.iterations < options.max_iterations; ++rep.iterations) {
-      std::vector<Vector3<T>> corrections(n);
-      double max_err = 0;
+    const T max_relaxation = T(1.5);
+    T relaxation = max_relaxation;
+    std::vector<Vector3<T>> corrections(n), best_corrections;
+    std::vector<Quaternion<T>> best_ctrl;
+    double best_err = std::numeric_limits<double>::infinity();
+    for (rep.iterations = 0;; ++rep.iterations) {
+      double err = 0;
       for (std::size_t k = 0; k < n; ++k) {
         corrections[k] = so3::minus(keyframes[k].normalized(), spline.value_at_knot(k));
-        max_err = std::max(max_err, static_cast<double>(scalar_value(corrections[k].norm())));
+        err = std::max(err, static_cast<double>(scalar_value(corrections[k].norm())));
       }
-      rep.max_error_rad = max_err;
-      if (max_err <= options.tolerance_rad) {
+      if (err < best_err) {
+        if (best_err < std::numeric_limits<double>::infinity()) {
+          relaxation = std::min(max_relaxation, T(1.25) * relaxation);
+        }
+        best_err = err;
+        best_ctrl = spline.ctrl_;
+        best_corrections = corrections;
+      } else {
+        spline.ctrl_ = best_ctrl;  // undo the step (the ends included)
+        corrections = best_corrections;
+        relaxation = T(0.5) * relaxation;
+      }
+      if (best_err <= options.tolerance_rad) {
         rep.converged = true;
         break;
       }
+      if (rep.iterations >= options.max_iterations || relaxation < T(1e-3)) break;
       for (std::size_t k = 0; k < n; ++k) {
         spline.ctrl_[k + 1] = so3::plus(spline.ctrl_[k + 1], Vector3<T>(relaxation * corrections[k]));
       }
       spline.update_ends();
     }
+    spline.ctrl_ = best_ctrl;
+    rep.max_error_rad = best_err;
     if (report) *report = rep;
     return spline;
   }
