@@ -11,6 +11,7 @@
 #include "fit_detail.h"
 #include "opengv_adapters.h"
 #include "rotkit/core/projection.h"
+#include "rotkit/core/so3.h"
 #include "rotkit/core/error.h"
 
 namespace rotkit {
@@ -57,12 +58,30 @@ FitResult bearing_eigensolver(const Eigen::Matrix3Xd& source_bearings, const Eig
   const opengv::bearingVectors_t f2 = detail::to_bearings(source_bearings, "source");
   std::vector<double> weights = options.weights.values;
   if (weights.empty()) weights.assign(f1.size(), 1.0);
+  if (options.restarts < 0 || options.restarts > 6) throw InvalidInput("eigensolver: restarts must be 0 to 6");
+  if (!(std::isfinite(options.restart_radius_rad) && options.restart_radius_rad > 0.0)) {
+    throw InvalidInput("eigensolver: restart_radius_rad must be finite and > 0");
+  }
   const opengv::relative_pose::CentralRelativeWeightingAdapter adapter(f1, f2, weights, options.initial_rotation);
-  opengv::eigensolverOutput_t output;
   // The overload with an output starts from output.rotation (not the
   // adapter's R12, which only the output-less overloads read).
-  output.rotation = options.initial_rotation;
-  const opengv::rotation_t r = opengv::relative_pose::eigensolver(adapter, output, true);
+  const auto solve_from = [&](const Eigen::Matrix3d& start, opengv::eigensolverOutput_t* out) {
+    out->rotation = start;
+    return opengv::relative_pose::eigensolver(adapter, *out, true);
+  };
+  opengv::eigensolverOutput_t output;
+  opengv::rotation_t r = solve_from(options.initial_rotation, &output);
+  for (int k = 0; k < options.restarts; ++k) {
+    Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+    offset(k / 2) = (k % 2 ? -1.0 : 1.0) * options.restart_radius_rad;
+    opengv::eigensolverOutput_t other;
+    const opengv::rotation_t r_other = solve_from(options.initial_rotation * so3::exp(offset), &other);
+    if (r_other.allFinite() && other.eigenvalues.allFinite() &&
+        (!output.eigenvalues.allFinite() || other.eigenvalues.minCoeff() < output.eigenvalues.minCoeff())) {
+      output = other;
+      r = r_other;
+    }
+  }
   FitResult result;
   result.method = "eigensolver";
   if (!r.allFinite() || !output.eigenvalues.allFinite()) {
@@ -80,7 +99,7 @@ FitResult bearing_eigensolver(const Eigen::Matrix3Xd& source_bearings, const Eig
   double w_sum = 0.0;
   for (double w : weights) w_sum += w;
   result.rmse = std::sqrt(std::max(sorted(2), 0.0) / w_sum);
-  result.iterations = 0;
+  result.iterations = 1 + options.restarts;
   result.converged = true;
   return result;
 }

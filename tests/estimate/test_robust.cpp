@@ -82,6 +82,29 @@ TEST(Bearing, EigensolverRecoversRotationWithTranslation) {
   }
 }
 
+// Starts a few degrees off can stop OpenGV's iteration in a local minimum of
+// the smallest eigenvalue; the restarts find the global one (0, noise-free).
+TEST(Bearing, EigensolverRestartsEscapeLocalMinimaNearTheStart) {
+  std::mt19937_64 rng(34);
+  int single_start_misses = 0;
+  for (int trial = 0; trial < 100; ++trial) {
+    const Eigen::Matrix3d truth = rotkit::so3::exp(Eigen::Vector3d(rotkit_test::random_points(1, 0.2, rng).col(0)));
+    Eigen::Matrix3Xd points = rotkit_test::random_directions(50, rng);
+    std::uniform_real_distribution<double> depth(4.0, 8.0);
+    for (int i = 0; i < 50; ++i) points.col(i) *= depth(rng);
+    const Eigen::Matrix3Xd in_target = (truth * points).colwise() + Eigen::Vector3d(0.5, -0.2, 0.1);
+    est::EigensolverOptions o;
+    o.initial_rotation = truth * rotkit::so3::exp(Eigen::Vector3d(0.06 * rotkit_test::random_directions(1, rng).col(0)));
+    const auto r = est::bearing_eigensolver(points, in_target, o);
+    EXPECT_LT(angle_between(r.rotation, truth), 1e-6) << "trial " << trial;
+    EXPECT_EQ(r.iterations, 7);
+    o.restarts = 0;
+    if (angle_between(est::bearing_eigensolver(points, in_target, o).rotation, truth) > 1e-6) ++single_start_misses;
+  }
+  // The restarts matter: one start alone misses some of these.
+  EXPECT_GT(single_start_misses, 0);
+}
+
 TEST(Ransac, PointCloudWithThirtyPercentOutliers) {
   std::mt19937_64 rng(33);
   for (bool translation : {true, false}) {

@@ -6,5 +6,7 @@ add_test(NAME install_and_find_package
     -DROTKIT_BUILD_DIR=${PROJECT_BINARY_DIR}
     -DROTKIT_SOURCE_DIR=${PROJECT_SOURCE_DIR}
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work
+    "-DPYTHON=$<$<TARGET_EXISTS:rotkit_python>:${Python_EXECUTABLE}>"
+    -DPYTHON_DIR=${ROTKIT_PYTHON_INSTALL_DIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)

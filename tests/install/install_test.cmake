@@ -22,4 +22,8 @@ foreach(example quickstart average_readings fit_points)
   run(${WORK_DIR}/consumer/example_${example})
 endforeach()
 run(${prefix}/bin/rotkit --help)
+if(PYTHON)  # the Python package, imported from the prefix alone
+  run(${CMAKE_COMMAND} -E env PYTHONPATH=${prefix}/${PYTHON_DIR} PYTHONDONTWRITEBYTECODE=1 ${PYTHON} -c
+      "import rotkit, numpy as np; m = rotkit.chordal_mean(rotkit.random_rotations(10)); assert m.count == 10; print(rotkit.__file__)")
+endif()
 message(STATUS "installed rotkit found and used by a consumer project")

@@ -29,6 +29,13 @@ struct EigensolverOptions {
   Weights weights;
   /// Starting rotation (source to target) of the local iteration.
   Eigen::Matrix3d initial_rotation = Eigen::Matrix3d::Identity();
+  /// The smallest eigenvalue of M(R) has local minima a few degrees from the
+  /// answer: from starts 3.4 degrees off, OpenGV's iteration stopped in one
+  /// in 9 of 300 noise-free omnidirectional cases. The solve is repeated from
+  /// initial_rotation * Exp(+-restart_radius_rad e_k) (k = x, y, z; 6 more
+  /// starts) and the lowest minimum kept; that found all 9. 0 = one start.
+  int restarts = 6;
+  double restart_radius_rad = 0.1;
 };
 
 /// Rotation between two viewpoints that also translate: OpenGV's
@@ -38,7 +45,7 @@ struct EigensolverOptions {
 /// translation. Local: start within ~30 degrees. The translation direction
 /// (unit, in the target frame, scale unknown) is returned; the singular
 /// values field holds M's eigenvalues (descending; the smallest is the
-/// residual). Needs >= 5 correspondences.
+/// residual). Needs >= 5 correspondences. iterations = starts run.
 FitResult bearing_eigensolver(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
                               const EigensolverOptions& options = {});
 

@@ -1,0 +1,46 @@
+# Python bindings (pybind11): the `rotkit` package, wiring core, average and
+# estimate together as the command line does. Built into
+# ${CMAKE_BINARY_DIR}/python/rotkit; tests in python/tests run under ctest.
+
+# Debian's numpy and scipy belong to /usr/bin/python3: prefer it to a python3
+# that happens to be first on PATH (pyenv, a venv without numpy).
+if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter for the bindings")
+endif()
+set(PYBIND11_FINDPYTHON ON)
+find_package(pybind11 2.6 CONFIG REQUIRED)
+
+set(ROTKIT_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/rotkit)
+pybind11_add_module(rotkit_python NO_EXTRAS  # no LTO: keeps the build quick and its output clean
+  src/module.cpp
+  src/arrays.cpp
+  src/bind_core.cpp
+  src/bind_average.cpp
+  src/bind_estimate.cpp
+)
+set_target_properties(rotkit_python PROPERTIES
+  OUTPUT_NAME _rotkit
+  LIBRARY_OUTPUT_DIRECTORY ${ROTKIT_PYTHON_DIR})
+target_link_libraries(rotkit_python PRIVATE rotkit::core rotkit::average rotkit::estimate)
+rotkit_target_warnings(rotkit_python)
+configure_file(rotkit/__init__.py ${ROTKIT_PYTHON_DIR}/__init__.py @ONLY)
+
+# Installed beside Debian's own modules for the chosen prefix
+# (/usr/local/lib/python3/dist-packages by default).
+set(ROTKIT_PYTHON_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages CACHE PATH
+    "Where `cmake --install` puts the rotkit Python package (relative to the prefix)")
+install(TARGETS rotkit_python LIBRARY DESTINATION ${ROTKIT_PYTHON_INSTALL_DIR}/rotkit)
+install(FILES ${ROTKIT_PYTHON_DIR}/__init__.py DESTINATION ${ROTKIT_PYTHON_INSTALL_DIR}/rotkit)
+
+if(ROTKIT_BUILD_TESTS)
+  file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py)
+  foreach(test_file ${python_tests})
+    get_filename_component(test_name ${test_file} NAME_WE)
+    add_test(NAME python.${test_name}
+             COMMAND ${Python_EXECUTABLE} -m unittest -v ${test_name}
+             WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+    set_tests_properties(python.${test_name} PROPERTIES
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1"
+      SKIP_RETURN_CODE 77)
+  endforeach()
+endif()

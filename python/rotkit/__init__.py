@@ -1,0 +1,29 @@
+"""rotkit: estimating and averaging 3D rotations.
+
+Python bindings over rotkit's C++ libraries (core, average, estimate).
+
+Conventions (rotkit's CONVENTIONS.md):
+
+* Quaternions are Hamilton, scalar first: ``[w, x, y, z]`` by default. Every
+  function that takes or returns quaternions has ``order="wxyz"``; pass
+  ``order="xyzw"`` for scipy's order. Outputs are canonical (w >= 0).
+* Active rotations ``p_world = R @ p_body``; ``compose(a, b) = a * b``;
+  ``between(A, B) = A^-1 B``.
+* Batches: a single item has its own shape ((4,), (3, 3), (3,)); N items add
+  a leading axis ((N, 4), (N, 3, 3), (N, 3)). Point sets and directions are
+  (N, 3), one row per correspondence; fits map source to target,
+  ``target_i = R @ source_i (+ t)``.
+* Covariances are 3x3 in rad^2, in the right tangent space: R_true = R exp(e).
+* Bad input raises ``rotkit.InvalidInput`` (a ValueError) saying what and
+  which row; a well-formed input whose answer is not unique raises
+  ``rotkit.DegenerateInput`` (an InvalidInput).
+
+Differences from scipy.spatial.transform.Rotation: scalar-first quaternions
+by default, canonical signs, Euler angles at gimbal lock reported rather
+than warned about.
+"""
+
+from ._rotkit import *  # noqa: F401,F403
+from ._rotkit import InvalidInput, DegenerateInput  # noqa: F401
+
+__version__ = "@PROJECT_VERSION@"

@@ -1,0 +1,181 @@
+// rotkit.average in Python: the single-rotation means with their spread,
+// uncertainty and uniqueness diagnosis, and the streaming accumulators.
+#include <pybind11/eigen.h>
+#include <pybind11/stl.h>
+
+#include "arrays.h"
+#include "bindings.h"
+#include "rotkit/average/average.h"
+#include "rotkit/core/convert.h"
+#include "rotkit/core/error.h"
+
+namespace rotkit {
+namespace python {
+
+namespace {
+
+namespace avg = rotkit::average;
+
+avg::Samples samples_of(const py::handle& q_in, QuatOrder order) {
+  const Batch q = as_batch(q_in, {4}, "quaternions");
+  if (q.single) throw InvalidInput("quaternions must have shape (N, 4): one row per reading");
+  avg::Samples s;
+  s.reserve(static_cast<std::size_t>(q.count));
+  for (py::ssize_t i = 0; i < q.count; ++i) s.push_back(quaternion_at(q, i, order, "quaternions"));
+  return s;
+}
+
+// The mean result with its rotation in the caller's quaternion order.
+struct PyMean {
+  avg::MeanResult r;
+  QuatOrder order;
+};
+
+using Mean = avg::MeanResult (*)(const avg::Samples&, const avg::Weights&);
+
+void def_closed_form(py::module_& m, const char* name, Mean f, const char* doc) {
+  m.def(name, [f](const py::handle& q, const py::object& weights, const std::string& order) {
+    const QuatOrder o = parse_order(order);
+    const avg::Samples s = samples_of(q, o);
+    return PyMean{f(s, weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights")), o};
+  }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("order") = "wxyz", doc);
+}
+
+avg::RobustMeanOptions robust_options(const std::string& loss, double scale_rad, double outlier_threshold_rad,
+                                      int max_iterations, double tolerance_rad) {
+  avg::RobustMeanOptions o;
+  o.loss = avg::parse_robust_loss(loss);
+  if (!(std::isfinite(scale_rad) && scale_rad > 0)) throw InvalidInput("scale_rad must be finite and > 0");
+  if (!(std::isfinite(outlier_threshold_rad) && outlier_threshold_rad >= 0)) {
+    throw InvalidInput("outlier_threshold_rad must be finite and >= 0");
+  }
+  if (max_iterations < 1) throw InvalidInput("max_iterations must be >= 1");
+  if (!(tolerance_rad > 0)) throw InvalidInput("tolerance_rad must be > 0");
+  o.scale_rad = scale_rad;
+  o.outlier_threshold_rad = outlier_threshold_rad;
+  o.max_iterations = max_iterations;
+  o.tolerance_rad = tolerance_rad;
+  return o;
+}
+
+template <typename Accumulator>
+void def_accumulator(py::module_& m, const char* name, const char* doc) {
+  py::class_<Accumulator>(m, name, doc)
+      .def(py::init<>())
+      .def("add", [](Accumulator& a, const py::handle& q_in, const py::object& weights, const std::string& order) {
+        const QuatOrder o = parse_order(order);
+        const Batch q = as_batch(q_in, {4}, "quaternions");
+        const std::vector<double> w = weights_of(weights, q.count, "weights");
+        // Check everything before adding anything: a bad row leaves the
+        // accumulator as it was.
+        std::vector<Eigen::Quaterniond> rows(static_cast<std::size_t>(q.count));
+        for (py::ssize_t i = 0; i < q.count; ++i) {
+          rows[static_cast<std::size_t>(i)] = quaternion_at(q, i, o, "quaternions");
+          if (!w.empty() && !(std::isfinite(w[static_cast<std::size_t>(i)]) && w[static_cast<std::size_t>(i)] >= 0)) {
+            throw InvalidInput("weights[" + std::to_string(i) + "] must be finite and >= 0");
+          }
+        }
+        for (std::size_t i = 0; i < rows.size(); ++i) a.add(rows[i], w.empty() ? 1.0 : w[i]);
+      }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("order") = "wxyz",
+         "Adds one (4,) or many (N, 4) readings.")
+      .def("merge", [](Accumulator& a, const Accumulator& other) { a.merge(other); }, py::arg("other"),
+           "Adds another accumulator's readings (for parallel or chunked streams).")
+      .def("result", [](const Accumulator& a, const std::string& order) { return PyMean{a.result(), parse_order(order)}; },
+           py::arg("order") = "wxyz")
+      .def_property_readonly("count", &Accumulator::count)
+      .def_property_readonly("total_weight", &Accumulator::total_weight);
+}
+
+}  // namespace
+
+void bind_average(py::module_& m) {
+  py::class_<PyMean>(m, "MeanResult", "A mean with its spread, uncertainty and uniqueness (rotkit::average::MeanResult).")
+      .def_property_readonly("rotation", [](const PyMean& p) {
+        Array out = new_batch(1, true, {4});
+        put_quaternion(out, 0, p.r.rotation, p.order);
+        return out;
+      }, "The mean as a canonical quaternion, in the order the function was called with.")
+      .def_property_readonly("matrix", [](const PyMean& p) { return Eigen::Matrix3d(matrix_from_quat(p.r.rotation)); })
+      .def_property_readonly("count", [](const PyMean& p) { return p.r.count; })
+      .def_property_readonly("total_weight", [](const PyMean& p) { return p.r.total_weight; })
+      .def_property_readonly("effective_count", [](const PyMean& p) { return p.r.effective_count; },
+                             "Kish's (sum w)^2 / sum w^2.")
+      .def_property_readonly("residuals_rad", [](const PyMean& p) {
+        return Array(std::vector<py::ssize_t>{static_cast<py::ssize_t>(p.r.residuals_rad.size())}, p.r.residuals_rad.data());
+      }, "Geodesic angle from the mean to each reading, input order.")
+      .def_property_readonly("rms_residual_rad", [](const PyMean& p) { return p.r.rms_residual_rad; })
+      .def_property_readonly("median_residual_rad", [](const PyMean& p) { return p.r.median_residual_rad; })
+      .def_property_readonly("max_residual_rad", [](const PyMean& p) { return p.r.max_residual_rad; })
+      .def_property_readonly("scatter_covariance", [](const PyMean& p) { return p.r.scatter_covariance; },
+                             "Weighted scatter of the residuals, 3x3 rad^2, right tangent space of the mean.")
+      .def_property_readonly("mean_covariance", [](const PyMean& p) { return p.r.mean_covariance; },
+                             "Standard error (covariance) of the mean, 3x3 rad^2, right tangent space.")
+      .def_property_readonly("iterations", [](const PyMean& p) { return p.r.iterations; })
+      .def_property_readonly("final_step_rad", [](const PyMean& p) { return p.r.final_step_rad; })
+      .def_property_readonly("final_gradient_norm", [](const PyMean& p) { return p.r.final_gradient_norm; })
+      .def_property_readonly("converged", [](const PyMean& p) { return p.r.converged; })
+      .def_property_readonly("unique", [](const PyMean& p) { return p.r.uniqueness.unique; })
+      .def_property_readonly("eigengap", [](const PyMean& p) { return p.r.uniqueness.eigengap; })
+      .def_property_readonly("enclosing_radius_rad", [](const PyMean& p) { return p.r.uniqueness.enclosing_radius_rad; })
+      .def_property_readonly("within_uniqueness_ball", [](const PyMean& p) { return p.r.uniqueness.within_uniqueness_ball; })
+      .def_property_readonly("reason", [](const PyMean& p) { return p.r.uniqueness.reason; },
+                             "Why the mean is not (or may not be) unique; empty when it is.")
+      .def_property_readonly("robust_weights", [](const PyMean& p) { return p.r.robust_weights; })
+      .def_property_readonly("outliers", [](const PyMean& p) { return p.r.outlier_indices; },
+                             "Indices of the readings flagged as outliers (robust means).")
+      .def("__repr__", [](const PyMean& p) {
+        const Eigen::Quaterniond& q = p.r.rotation;
+        return "MeanResult(rotation=[" + std::to_string(q.w()) + ", " + std::to_string(q.x()) + ", " +
+               std::to_string(q.y()) + ", " + std::to_string(q.z()) + "] wxyz, count=" + std::to_string(p.r.count) +
+               ", rms_residual_rad=" + std::to_string(p.r.rms_residual_rad) + ")";
+      });
+
+  def_closed_form(m, "chordal_mean", &avg::chordal_mean,
+                  "Chordal L2 mean (SVD of sum w R_i with the determinant fix; Hartley et al. 2013).");
+  def_closed_form(m, "quaternion_eigen_mean", &avg::quaternion_eigen_mean,
+                  "Markley et al. 2007: eigenvector of sum w q q^T (scipy's Rotation.mean).");
+  def_closed_form(m, "nlerp_mean", &avg::nlerp_mean, "Normalized sum of hemisphere-aligned quaternions.");
+  const auto iterative = [&m](const char* name, avg::MeanResult (*f)(const avg::Samples&, const avg::Weights&,
+                                                                     const avg::MeanOptions&),
+                              const char* doc) {
+    m.def(name, [f](const py::handle& q, const py::object& weights, int max_iterations, double tolerance_rad,
+                    const std::string& order) {
+      if (max_iterations < 1) throw InvalidInput("max_iterations must be >= 1");
+      if (!(tolerance_rad > 0)) throw InvalidInput("tolerance_rad must be > 0");
+      const QuatOrder o = parse_order(order);
+      const avg::Samples s = samples_of(q, o);
+      avg::MeanOptions options;
+      options.max_iterations = max_iterations;
+      options.tolerance_rad = tolerance_rad;
+      return PyMean{f(s, weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights"), options), o};
+    }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("max_iterations") = 200,
+       py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz", doc);
+  };
+  iterative("karcher_mean", &avg::karcher_mean, "Geodesic L2 (Karcher) mean by Riemannian Gauss-Newton.");
+  iterative("l1_median", &avg::l1_median, "Geodesic L1 median by Weiszfeld's algorithm (Hartley et al. 2011).");
+  const auto robust = [&m](const char* name, avg::MeanResult (*f)(const avg::Samples&, const avg::Weights&,
+                                                                  const avg::RobustMeanOptions&),
+                           const char* doc) {
+    m.def(name, [f](const py::handle& q, const py::object& weights, const std::string& loss, double scale_rad,
+                    double outlier_threshold_rad, int max_iterations, double tolerance_rad, const std::string& order) {
+      const QuatOrder o = parse_order(order);
+      const avg::RobustMeanOptions options =
+          robust_options(loss, scale_rad, outlier_threshold_rad, max_iterations, tolerance_rad);
+      const avg::Samples s = samples_of(q, o);
+      return PyMean{f(s, weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights"), options), o};
+    }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("loss") = "huber",
+       py::arg("scale_rad") = avg::RobustMeanOptions().scale_rad, py::arg("outlier_threshold_rad") = 0.0,
+       py::arg("max_iterations") = 200, py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz", doc);
+  };
+  robust("robust_mean", &avg::robust_mean,
+         "Robust M-estimate (loss huber|cauchy|geman-mcclure|tls, scale in radians) by IRLS from the L1 median.");
+  robust("robust_mean_ceres", &avg::robust_mean_ceres, "The robust mean solved by Ceres on rotkit's SO(3) manifold.");
+
+  def_accumulator<avg::ChordalAccumulator>(m, "ChordalAccumulator",
+                                           "Streaming chordal L2 mean: O(1) memory, merge for chunks.");
+  def_accumulator<avg::QuaternionEigenAccumulator>(m, "QuaternionEigenAccumulator",
+                                                   "Streaming quaternion-eigen (Markley) mean: O(1) memory.");
+}
+
+}  // namespace python
+}  // namespace rotkit

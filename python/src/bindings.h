@@ -1,0 +1,14 @@
+// The three parts of the rotkit Python module, one per library.
+#pragma once
+
+#include <pybind11/pybind11.h>
+
+namespace rotkit {
+namespace python {
+
+void bind_core(pybind11::module_& m);
+void bind_average(pybind11::module_& m);
+void bind_estimate(pybind11::module_& m);
+
+}  // namespace python
+}  // namespace rotkit

@@ -1,0 +1,143 @@
+"""rotkit's means in Python: agreement with scipy's Rotation.mean, the
+defining properties of the Karcher mean and the L1 median, robustness to
+outliers, streaming accumulators against the batch means, and bad input."""
+
+import math
+import unittest
+
+import numpy as np
+
+from support import Rotation, needs_scipy, rotkit, same_rotation_quat, wxyz_from_xyzw
+
+
+def noisy_readings(n, sigma, seed, center=None):
+    center = rotkit.random_rotations(1, seed=seed)[0] if center is None else center
+    q = rotkit.perturb_gaussian(np.tile(center, (n, 1)), sigma, seed=seed + 1)
+    # Random signs: the means must not care about q versus -q.
+    signs = np.where(np.random.default_rng(seed).random(n) < 0.5, -1.0, 1.0)
+    return q * signs[:, None], center
+
+
+class Means(unittest.TestCase):
+    @needs_scipy
+    def test_chordal_and_eigen_means_match_scipy(self):
+        q, _ = noisy_readings(300, 0.3, seed=1)
+        w = np.random.default_rng(2).uniform(0.1, 3.0, size=len(q))
+        for weights in (None, w):
+            expected = wxyz_from_xyzw(Rotation.from_quat(q[:, [1, 2, 3, 0]]).mean(weights=weights).as_quat())
+            for mean in (rotkit.chordal_mean, rotkit.quaternion_eigen_mean):
+                with self.subTest(mean=mean.__name__, weighted=weights is not None):
+                    self.assertLess(same_rotation_quat(mean(q, weights).rotation, expected), 1e-12)
+
+    def test_karcher_mean_zeroes_the_sum_of_residual_logs(self):
+        q, _ = noisy_readings(200, 0.4, seed=3)
+        m = rotkit.karcher_mean(q)
+        self.assertTrue(m.converged)
+        e = rotkit.log_quat(rotkit.between(np.tile(m.rotation, (len(q), 1)), q))
+        self.assertLess(np.linalg.norm(e.mean(axis=0)), 1e-10)
+        self.assertAlmostEqual(m.rms_residual_rad, math.sqrt(np.mean(np.sum(e * e, axis=1))), delta=1e-12)
+        self.assertLess(np.abs(m.residuals_rad - np.linalg.norm(e, axis=1)).max(), 1e-12)
+
+    def test_l1_median_zeroes_the_sum_of_unit_residuals(self):
+        q, _ = noisy_readings(150, 0.2, seed=4)
+        m = rotkit.l1_median(q)
+        e = rotkit.log_quat(rotkit.between(np.tile(m.rotation, (len(q), 1)), q))
+        unit = e / np.linalg.norm(e, axis=1, keepdims=True)
+        self.assertLess(np.linalg.norm(unit.sum(axis=0)) / len(q), 1e-8)
+
+    def test_robust_means_ignore_outliers(self):
+        inliers, center = noisy_readings(70, math.radians(1.0), seed=5)
+        outliers = rotkit.random_rotations(30, seed=6)
+        q = np.vstack([inliers, outliers])
+        plain = rotkit.chordal_mean(q)
+        self.assertGreater(rotkit.geodesic_distance(plain.rotation, center), math.radians(2))
+        for loss in ("huber", "cauchy", "geman-mcclure", "tls"):
+            for mean in (rotkit.robust_mean, rotkit.robust_mean_ceres):
+                with self.subTest(loss=loss, mean=mean.__name__):
+                    # Flag beyond 6 sigma: an inlier's angle (chi with 3 dof) is never that far.
+                    m = mean(q, loss=loss, scale_rad=math.radians(3), outlier_threshold_rad=math.radians(6))
+                    self.assertLess(rotkit.geodesic_distance(m.rotation, center), math.radians(0.5))
+                    flagged = set(m.outliers)
+                    self.assertTrue(set(range(70, 100)) <= flagged, loss)
+                    self.assertFalse(flagged & set(range(70)), loss)
+
+    def test_uncertainty_matches_the_spread(self):
+        sigma, n = 0.02, 400
+        errors = []
+        for seed in range(40):
+            q, center = noisy_readings(n, sigma, seed=100 + seed)
+            m = rotkit.karcher_mean(q)
+            errors.append(rotkit.log_quat(rotkit.between(m.rotation, center)))
+            # Per-axis standard error sigma / sqrt(n).
+            self.assertLess(np.abs(np.diag(m.mean_covariance) / (sigma ** 2 / n) - 1).max(), 0.3)
+        rms = math.sqrt(np.mean(np.sum(np.array(errors) ** 2, axis=1)))
+        self.assertAlmostEqual(rms / (math.sqrt(3) * sigma / math.sqrt(n)), 1.0, delta=0.25)
+
+    def test_xyzw_order_and_result_fields(self):
+        q, _ = noisy_readings(50, 0.1, seed=7)
+        a = rotkit.quaternion_eigen_mean(q)
+        b = rotkit.quaternion_eigen_mean(q[:, [1, 2, 3, 0]], order="xyzw")
+        self.assertLess(np.abs(b.rotation[[3, 0, 1, 2]] - a.rotation).max(), 1e-15)
+        self.assertEqual(a.count, 50)
+        self.assertTrue(a.unique)
+        self.assertGreater(a.eigengap, 0.5)
+        self.assertLess(np.abs(a.matrix - rotkit.matrix_from_quat(a.rotation)).max(), 1e-15)
+        self.assertEqual(a.scatter_covariance.shape, (3, 3))
+
+    def test_a_circle_of_optima_is_not_unique(self):
+        # Rotations by 0 and pi about z: every rotation about z is optimal... for the
+        # chordal cost the two quaternions (1,0,0,0) and (0,0,0,1) span a circle.
+        q = np.array([[1.0, 0, 0, 0], [0, 0, 0, 1.0]])
+        m = rotkit.chordal_mean(q)
+        self.assertFalse(m.unique)
+        self.assertNotEqual(m.reason, "")
+
+
+class Accumulators(unittest.TestCase):
+    def test_streaming_equals_batch_in_any_chunking(self):
+        q, _ = noisy_readings(1000, 0.3, seed=8)
+        w = np.random.default_rng(9).uniform(0.0, 2.0, size=len(q))
+        for cls, batch in ((rotkit.ChordalAccumulator, rotkit.chordal_mean),
+                           (rotkit.QuaternionEigenAccumulator, rotkit.quaternion_eigen_mean)):
+            whole = batch(q, w)
+            a, b = cls(), cls()
+            a.add(q[:333], w[:333])
+            for i in range(333, 700):
+                a.add(q[i], [w[i]])  # one (4,) reading at a time
+            b.add(q[700:], w[700:])
+            a.merge(b)
+            self.assertEqual(a.count, 1000)
+            self.assertAlmostEqual(a.total_weight, w.sum(), delta=1e-9)
+            self.assertLess(same_rotation_quat(a.result().rotation, whole.rotation), 1e-12)
+
+    def test_a_bad_row_leaves_the_accumulator_unchanged(self):
+        acc = rotkit.ChordalAccumulator()
+        acc.add(rotkit.random_rotations(3, seed=1))
+        with self.assertRaisesRegex(rotkit.InvalidInput, r"quaternions\[1\] has zero norm"):
+            acc.add(np.array([[1.0, 0, 0, 0], [0, 0, 0, 0]]))
+        with self.assertRaisesRegex(rotkit.InvalidInput, r"weights\[0\] must be finite and >= 0"):
+            acc.add(np.array([[1.0, 0, 0, 0]]), [-1.0])
+        self.assertEqual(acc.count, 3)
+
+
+class BadInput(unittest.TestCase):
+    def test_errors(self):
+        q = rotkit.random_rotations(5, seed=2)
+        cases = [
+            (lambda: rotkit.chordal_mean(np.zeros((0, 4))), ""),
+            (lambda: rotkit.chordal_mean(q[0]), r"shape \(N, 4\)"),
+            (lambda: rotkit.karcher_mean(q, weights=[1.0, 2.0]), "one entry per row"),
+            (lambda: rotkit.karcher_mean(q, weights=[1, 1, np.nan, 1, 1]), "weight"),
+            (lambda: rotkit.quaternion_eigen_mean(q, weights=np.zeros(5)), "weight"),
+            (lambda: rotkit.robust_mean(q, loss="bogus"), "bogus"),
+            (lambda: rotkit.robust_mean(q, scale_rad=0.0), "scale_rad must be finite and > 0"),
+            (lambda: rotkit.l1_median(np.vstack([q, [np.inf, 0, 0, 0]])), r"quaternions\[5\]"),
+        ]
+        for call, pattern in cases:
+            with self.subTest(pattern=pattern):
+                with self.assertRaisesRegex(rotkit.InvalidInput, pattern):
+                    call()
+
+
+if __name__ == "__main__":
+    unittest.main()
