@@ -1,5 +1,5 @@
-# Python bindings (pybind11): the `rotkit` package, wiring core, average and
-# estimate together as the command line does. Built into
+# Python bindings (pybind11): the `rotkit` package, wiring core, data, average
+# and estimate together as the command line does. Built into
 # ${CMAKE_BINARY_DIR}/python/rotkit; tests in python/tests run under ctest.
 
 # Debian's numpy and scipy belong to /usr/bin/python3: prefer it to a python3
@@ -17,11 +17,12 @@ pybind11_add_module(rotkit_python NO_EXTRAS  # no LTO: keeps the build quick and
   src/bind_core.cpp
   src/bind_average.cpp
   src/bind_estimate.cpp
+  src/bind_data.cpp
 )
 set_target_properties(rotkit_python PROPERTIES
   OUTPUT_NAME _rotkit
   LIBRARY_OUTPUT_DIRECTORY ${ROTKIT_PYTHON_DIR})
-target_link_libraries(rotkit_python PRIVATE rotkit::core rotkit::average rotkit::estimate)
+target_link_libraries(rotkit_python PRIVATE rotkit::core rotkit::data rotkit::average rotkit::estimate)
 rotkit_target_warnings(rotkit_python)
 configure_file(rotkit/__init__.py ${ROTKIT_PYTHON_DIR}/__init__.py @ONLY)
 
@@ -40,7 +41,7 @@ if(ROTKIT_BUILD_TESTS)
              COMMAND ${Python_EXECUTABLE} -m unittest -v ${test_name}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/tests)
     set_tests_properties(python.${test_name} PROPERTIES
-      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1"
+      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;ROTKIT_SHARED_DATA_DIR=${PROJECT_SOURCE_DIR}/../shared/data"
       SKIP_RETURN_CODE 77)
   endforeach()
 endif()

@@ -1,6 +1,6 @@
 """rotkit: estimating and averaging 3D rotations.
 
-Python bindings over rotkit's C++ libraries (core, average, estimate).
+Python bindings over rotkit's C++ libraries (core, data, average, estimate).
 
 Conventions (rotkit's CONVENTIONS.md):
 
@@ -16,7 +16,8 @@ Conventions (rotkit's CONVENTIONS.md):
 * Covariances are 3x3 in rad^2, in the right tangent space: R_true = R exp(e).
 * Bad input raises ``rotkit.InvalidInput`` (a ValueError) saying what and
   which row; a well-formed input whose answer is not unique raises
-  ``rotkit.DegenerateInput`` (an InvalidInput).
+  ``rotkit.DegenerateInput`` (an InvalidInput); a bad row of a file raises
+  ``rotkit.ParseError`` (an InvalidInput) with ``FILE:LINE: what``.
 
 Differences from scipy.spatial.transform.Rotation: scalar-first quaternions
 by default, canonical signs, Euler angles at gimbal lock reported rather
@@ -24,6 +25,6 @@ than warned about.
 """
 
 from ._rotkit import *  # noqa: F401,F403
-from ._rotkit import InvalidInput, DegenerateInput  # noqa: F401
+from ._rotkit import DegenerateInput, InvalidInput, ParseError  # noqa: F401
 
 __version__ = "@PROJECT_VERSION@"

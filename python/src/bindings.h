@@ -1,4 +1,4 @@
-// The three parts of the rotkit Python module, one per library.
+// The parts of the rotkit Python module, one per library.
 #pragma once
 
 #include <pybind11/pybind11.h>
@@ -9,6 +9,7 @@ namespace python {
 void bind_core(pybind11::module_& m);
 void bind_average(pybind11::module_& m);
 void bind_estimate(pybind11::module_& m);
+void bind_data(pybind11::module_& m);
 
 }  // namespace python
 }  // namespace rotkit

@@ -5,14 +5,17 @@
 PYBIND11_MODULE(_rotkit, m) {
   m.doc() = "rotkit: estimating and averaging 3D rotations (C++ core, Python bindings)";
   // InvalidInput is a ValueError; DegenerateInput (the answer is not unique)
-  // an InvalidInput. Registered base first: pybind11 tries the latest first.
+  // and ParseError (FILE:LINE: what) are InvalidInputs. Registered base first: pybind11 tries the latest first.
   static pybind11::exception<rotkit::InvalidInput> invalid(m, "InvalidInput", PyExc_ValueError);
   static pybind11::exception<rotkit::DegenerateInput> degenerate(m, "DegenerateInput", invalid.ptr());
+  static pybind11::exception<rotkit::ParseError> parse_error(m, "ParseError", invalid.ptr());
   pybind11::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
     } catch (const rotkit::DegenerateInput& e) {
       degenerate(e.what());
+    } catch (const rotkit::ParseError& e) {
+      parse_error(e.what());
     } catch (const rotkit::InvalidInput& e) {
       invalid(e.what());
     }
@@ -20,4 +23,5 @@ PYBIND11_MODULE(_rotkit, m) {
   rotkit::python::bind_core(m);
   rotkit::python::bind_average(m);
   rotkit::python::bind_estimate(m);
+  rotkit::python::bind_data(m);
 }
