@@ -21,6 +21,12 @@ def best(fn, repeats=7):
     return min(timeit.repeat(fn, number=number, repeat=repeats)) / number
 
 
+def accumulate(q):
+    acc = rotkit.QuaternionEigenAccumulator()
+    acc.add(q)
+    return acc.result()
+
+
 def main():
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 100_000
     rng = np.random.default_rng(1)
@@ -45,7 +51,12 @@ def main():
          lambda: Rotation.from_quat(q_xyzw).as_euler("ZYX")),
         ("slerp, N times", lambda: rotkit.slerp(q0, q1, t), lambda: slerp(t)),
         ("compose N pairs", lambda: rotkit.compose(q, q), lambda: ref * ref),
-        ("quaternion-eigen mean", lambda: rotkit.quaternion_eigen_mean(noisy_q),
+        # The batch mean also computes every sample's residual angle, their
+        # median, the covariance and the uniqueness ball; the accumulator is
+        # the mean alone, which is what scipy's mean computes.
+        ("quaternion-eigen mean + stats", lambda: rotkit.quaternion_eigen_mean(noisy_q),
+         lambda: Rotation.from_quat(noisy.as_quat()).mean()),
+        ("quaternion-eigen accumulator", lambda: accumulate(noisy_q),
          lambda: Rotation.from_quat(noisy.as_quat()).mean()),
         ("Kabsch / align_vectors", lambda: rotkit.kabsch(src, tgt, translation=False),
          lambda: Rotation.align_vectors(tgt, src)),
