@@ -16,8 +16,11 @@
 // keyframes, and once two of them are pi apart the Log-based segments jump;
 // measured on random walks (200 per step size, 2 to 13 keyframes), every fit
 // converged with steps of up to 1 rad between keyframes, 3 in 200 failed at
-// 1.2 rad and 70 at 1.5 rad. A failed fit says so (FitReport::converged is
-// false) and returns the control points of its smallest mismatch.
+// 1.2 rad and 70 at 1.5 rad. A Levenberg-Marquardt solve of the same
+// equations (numerical Jacobian, 40 walks per step) failed on exactly the
+// same walks, so the limit is the Log-based formulation, not this iteration.
+// A failed fit says so (FitReport::converged is false) and returns the
+// control points of its smallest mismatch.
 #pragma once
 
 #include <algorithm>
