@@ -51,7 +51,8 @@ const char* kDescription =
     "  nlerp          normalized sum of hemisphere-aligned quaternions\n"
     "  huber, cauchy, geman-mcclure, tls   robust M-estimates by IRLS from the L1 median\n"
     "The streamed methods hold no samples: their residual statistics use the chordal residual\n"
-    "2 sin(theta/2) (equal to theta to a relative theta^2/24), and median_deg, max_deg are null.\n"
+    "2 sin(theta/2) (equal to theta to a relative theta^2/24), and median_deg, max_deg,\n"
+    "within_uniqueness_ball and enclosing_radius_deg are null (the stream cannot know them).\n"
     "Bad rows (NaN, zero quaternion, norm off 1 by more than 1e-6, negative weight) stop the run\n"
     "with FILE:LINE: what is wrong and exit 2.";
 
@@ -194,8 +195,13 @@ int run_average(int argc, char** argv) {
       .add("standard_error_deg", as_vector(result.mean_covariance.diagonal().cwiseSqrt() * kDegPerRad))
       .add("unique", result.uniqueness.unique)
       .add("eigengap", result.uniqueness.eigengap)
-      .add("within_uniqueness_ball", result.uniqueness.within_uniqueness_ball)
       .add("enclosing_radius_deg", degrees_or_nan(result.uniqueness.enclosing_radius_rad));
+  // A stream keeps no samples, so the ball is unknown (NaN radius): null, not false.
+  if (std::isnan(result.uniqueness.enclosing_radius_rad)) {
+    json.add_null("within_uniqueness_ball");
+  } else {
+    json.add("within_uniqueness_ball", result.uniqueness.within_uniqueness_ball);
+  }
   if (!result.uniqueness.unique) json.add("uniqueness_reason", result.uniqueness.reason);
   if (choice.method == Method::robust) {
     std::vector<long long> rows, outlier_lines;

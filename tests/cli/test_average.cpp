@@ -112,6 +112,11 @@ TEST(CliAverage, EveryMethodFindsTheSymmetricCenter) {
       EXPECT_NEAR(cov[0], std::pow(2 * kDeg, 2) / 3 / 5, 2e-8) << m;
     }
     EXPECT_EQ(json_has(r.out, "\"outliers\""), robust) << m;
+    // A stream keeps no samples: the uniqueness ball is unknown (null), not
+    // false; the other methods measure it (six samples 2 degrees out).
+    const bool streamed = name == "chordal" || name == "quat-eigen";
+    EXPECT_EQ(json_has(r.out, "\"within_uniqueness_ball\": null"), streamed) << r.out;
+    EXPECT_EQ(json_has(r.out, "\"within_uniqueness_ball\": true"), !streamed) << r.out;
   }
 }
 
