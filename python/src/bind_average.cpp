@@ -117,7 +117,11 @@ void bind_average(py::module_& m) {
       .def_property_readonly("unique", [](const PyMean& p) { return p.r.uniqueness.unique; })
       .def_property_readonly("eigengap", [](const PyMean& p) { return p.r.uniqueness.eigengap; })
       .def_property_readonly("enclosing_radius_rad", [](const PyMean& p) { return p.r.uniqueness.enclosing_radius_rad; })
-      .def_property_readonly("within_uniqueness_ball", [](const PyMean& p) { return p.r.uniqueness.within_uniqueness_ball; })
+      .def_property_readonly("within_uniqueness_ball", [](const PyMean& p) -> py::object {
+        // Accumulators keep no samples: the ball is unknown (NaN radius), None rather than False.
+        if (std::isnan(p.r.uniqueness.enclosing_radius_rad)) return py::none();
+        return py::bool_(p.r.uniqueness.within_uniqueness_ball);
+      })
       .def_property_readonly("reason", [](const PyMean& p) { return p.r.uniqueness.reason; },
                              "Why the mean is not (or may not be) unique; empty when it is.")
       .def_property_readonly("robust_weights", [](const PyMean& p) { return p.r.robust_weights; })

@@ -109,6 +109,8 @@ class Accumulators(unittest.TestCase):
             self.assertEqual(a.count, 1000)
             self.assertAlmostEqual(a.total_weight, w.sum(), delta=1e-9)
             self.assertLess(same_rotation_quat(a.result().rotation, whole.rotation), 1e-12)
+            self.assertIsNone(a.result().within_uniqueness_ball)  # a stream cannot know it
+            self.assertTrue(whole.within_uniqueness_ball)
 
     def test_a_bad_row_leaves_the_accumulator_unchanged(self):
         acc = rotkit.ChordalAccumulator()
