@@ -174,14 +174,14 @@ void bind_core(py::module_& m) {
     const Batch q = as_batch(q_in, {4}, "q");
     return map_batch(q, {3, 3}, [&](py::ssize_t i) { return matrix_from_quat(quaternion_at(q, i, o, "q")); },
                      [](Array& out, py::ssize_t i, const Mat& v) { put_matrix(out, i, v); });
-  }, py::arg("q"), order);
+  }, py::arg("q"), order, "Rotation matrices (3, 3) or (N, 3, 3) of quaternions (normalized first).");
   m.def("quat_from_rotvec", [](const py::handle& w_in, const std::string& order, bool degrees) {
     const QuatOrder o = parse_order(order);
     const Batch w = as_batch(w_in, {3}, "rotvec");
     return map_batch(w, {4}, [&](py::ssize_t i) {
       return quat_from_rotvec(Vec(vector_at(w, i, "rotvec") * (degrees ? kDegree : 1.0)));
     }, [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
-  }, py::arg("rotvec"), order, py::arg("degrees") = false);
+  }, py::arg("rotvec"), order, py::arg("degrees") = false, "Quaternions of rotation vectors theta * n (SO(3) exp).");
   m.def("rotvec_from_quat", [](const py::handle& q_in, const std::string& order, bool degrees) {
     const QuatOrder o = parse_order(order);
     const Batch q = as_batch(q_in, {4}, "q");
@@ -193,18 +193,18 @@ void bind_core(py::module_& m) {
     const Batch w = as_batch(w_in, {3}, "rotvec");
     return map_batch(w, {3, 3}, [&](py::ssize_t i) { return matrix_from_rotvec(vector_at(w, i, "rotvec")); },
                      [](Array& out, py::ssize_t i, const Mat& v) { put_matrix(out, i, v); });
-  }, py::arg("rotvec"));
+  }, py::arg("rotvec"), "Rotation matrices of rotation vectors (Rodrigues through the quaternion).");
   m.def("rotvec_from_matrix", [](const py::handle& r_in) {
     const Batch r = as_batch(r_in, {3, 3}, "matrix");
     return map_batch(r, {3}, [&](py::ssize_t i) { return rotvec_from_matrix(rotation_at(r, i, "matrix")); },
                      [](Array& out, py::ssize_t i, const Vec& v) { put_vector(out, i, v); });
-  }, py::arg("matrix"));
+  }, py::arg("matrix"), "Rotation vectors of rotation matrices, |w| in [0, pi].");
   m.def("quat_from_mrp", [](const py::handle& p_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const Batch p = as_batch(p_in, {3}, "mrp");
     return map_batch(p, {4}, [&](py::ssize_t i) { return quat_from_mrp(vector_at(p, i, "mrp")); },
                      [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
-  }, py::arg("mrp"), order);
+  }, py::arg("mrp"), order, "Quaternions of modified Rodrigues parameters p = n tan(theta / 4).");
   m.def("mrp_from_quat", [](const py::handle& q_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const Batch q = as_batch(q_in, {4}, "q");
@@ -219,7 +219,8 @@ void bind_core(py::module_& m) {
     const Batch a = as_batch(a_in, {3}, "angles");
     return map_batch(a, {4}, [&](py::ssize_t i) { return quat_from_euler(vector_at(a, i, "angles"), s, unit_of(degrees)); },
                      [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
-  }, py::arg("angles"), py::arg("seq"), py::arg("degrees") = false, order);
+  }, py::arg("angles"), py::arg("seq"), py::arg("degrees") = false, order,
+     "Quaternions of Euler angles; seq as scipy: 'ZYX' intrinsic, 'xyz' extrinsic, all 12 axis orders.");
   m.def("euler_from_quat", [](const py::handle& q_in, const std::string& seq, bool degrees, const std::string& order,
                               bool return_gimbal_lock) -> py::object {
     const QuatOrder o = parse_order(order);
@@ -245,14 +246,14 @@ void bind_core(py::module_& m) {
     const Batch a = as_batch(a_in, {3}, "angles");
     return map_batch(a, {3, 3}, [&](py::ssize_t i) { return matrix_from_euler(vector_at(a, i, "angles"), s, unit_of(degrees)); },
                      [](Array& out, py::ssize_t i, const Mat& v) { put_matrix(out, i, v); });
-  }, py::arg("angles"), py::arg("seq"), py::arg("degrees") = false);
+  }, py::arg("angles"), py::arg("seq"), py::arg("degrees") = false, "Rotation matrices of Euler angles.");
   m.def("euler_from_matrix", [](const py::handle& r_in, const std::string& seq, bool degrees) {
     const EulerSequence s = EulerSequence::parse(seq);
     const Batch r = as_batch(r_in, {3, 3}, "matrix");
     return map_batch(r, {3}, [&](py::ssize_t i) {
       return Vec(euler_from_matrix(rotation_at(r, i, "matrix"), s, unit_of(degrees)).angles);
     }, [](Array& out, py::ssize_t i, const Vec& v) { put_vector(out, i, v); });
-  }, py::arg("matrix"), py::arg("seq"), py::arg("degrees") = false);
+  }, py::arg("matrix"), py::arg("seq"), py::arg("degrees") = false, "Euler angles of rotation matrices (third angle 0 at gimbal lock).");
 
   // ---- the Lie group ----
   m.def("exp", [](const py::handle& w) { return vector_to_matrix(w, [](const Vec& v) { return so3::exp(v); }); },
@@ -267,15 +268,15 @@ void bind_core(py::module_& m) {
     const Batch w = as_batch(w_in, {3}, "w");
     return map_batch(w, {4}, [&](py::ssize_t i) { return so3::exp_quat(vector_at(w, i, "w")); },
                      [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
-  }, py::arg("w"), order);
+  }, py::arg("w"), order, "SO(3) exponential as quaternions.");
   m.def("log_quat", [](const py::handle& q_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const Batch q = as_batch(q_in, {4}, "q");
     return map_batch(q, {3}, [&](py::ssize_t i) { return so3::log_quat(quaternion_at(q, i, o, "q")); },
                      [](Array& out, py::ssize_t i, const Vec& v) { put_vector(out, i, v); });
-  }, py::arg("q"), order);
+  }, py::arg("q"), order, "SO(3) logarithm of quaternions: rotation vectors, |w| in [0, pi], q and -q alike.");
   m.def("hat", [](const py::handle& w) { return vector_to_matrix(w, [](const Vec& v) { return so3::hat(v); }); },
-        py::arg("w"));
+        py::arg("w"), "The skew-symmetric matrix [w]x, hat(w) @ p = cross(w, p).");
   m.def("vee", [](const py::handle& m_in) {
     const Batch b = as_batch(m_in, {3, 3}, "matrix");
     return map_batch(b, {3}, [&](py::ssize_t i) {
@@ -284,10 +285,14 @@ void bind_core(py::module_& m) {
       return so3::vee(x);
     }, [](Array& out, py::ssize_t i, const Vec& v) { put_vector(out, i, v); });
   }, py::arg("matrix"), "The vector of the skew-symmetric part: vee(hat(w)) = w.");
-  m.def("right_jacobian", [](const py::handle& w) { return vector_to_matrix(w, [](const Vec& v) { return so3::right_jacobian(v); }); }, py::arg("w"));
-  m.def("left_jacobian", [](const py::handle& w) { return vector_to_matrix(w, [](const Vec& v) { return so3::left_jacobian(v); }); }, py::arg("w"));
-  m.def("right_jacobian_inverse", [](const py::handle& w) { return vector_to_matrix(w, [](const Vec& v) { return so3::right_jacobian_inverse(v); }); }, py::arg("w"));
-  m.def("left_jacobian_inverse", [](const py::handle& w) { return vector_to_matrix(w, [](const Vec& v) { return so3::left_jacobian_inverse(v); }); }, py::arg("w"));
+  m.def("right_jacobian", [](const py::handle& w) { return vector_to_matrix(w, [](const Vec& v) { return so3::right_jacobian(v); }); }, py::arg("w"),
+        "J_r(w): exp(w + d) ~ exp(w) exp(J_r(w) d).");
+  m.def("left_jacobian", [](const py::handle& w) { return vector_to_matrix(w, [](const Vec& v) { return so3::left_jacobian(v); }); }, py::arg("w"),
+        "J_l(w): exp(w + d) ~ exp(J_l(w) d) exp(w); J_l(w) = J_r(w)^T.");
+  m.def("right_jacobian_inverse", [](const py::handle& w) { return vector_to_matrix(w, [](const Vec& v) { return so3::right_jacobian_inverse(v); }); }, py::arg("w"),
+        "J_r(w)^-1 (closed form).");
+  m.def("left_jacobian_inverse", [](const py::handle& w) { return vector_to_matrix(w, [](const Vec& v) { return so3::left_jacobian_inverse(v); }); }, py::arg("w"),
+        "J_l(w)^-1 (closed form).");
 
   // ---- composition ----
   m.def("compose", [](const py::handle& a, const py::handle& b, const std::string& order) {
@@ -301,7 +306,7 @@ void bind_core(py::module_& m) {
     const Batch q = as_batch(q_in, {4}, "q");
     return map_batch(q, {4}, [&](py::ssize_t i) { return inverse(quaternion_at(q, i, o, "q")); },
                      [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
-  }, py::arg("q"), order);
+  }, py::arg("q"), order, "Inverse rotations (the conjugate quaternions).");
   m.def("rotate", [](const py::handle& q_in, const py::handle& p_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const Batch q = as_batch(q_in, {4}, "q"), p = as_batch(p_in, {3}, "points");
@@ -324,7 +329,8 @@ void bind_core(py::module_& m) {
   }, py::arg("q0"), py::arg("q1"), py::arg("t"), order, "Shortest-arc SLERP at t (scalar or one per pair).");
   m.def("nlerp", [](const py::handle& q0, const py::handle& q1, const py::handle& t, const std::string& order) {
     return interpolate(q0, q1, t, order, [](const Quat& a, const Quat& b, double s) { return nlerp(a, b, s); });
-  }, py::arg("q0"), py::arg("q1"), py::arg("t"), order);
+  }, py::arg("q0"), py::arg("q1"), py::arg("t"), order,
+     "Normalized linear interpolation on the short arc (cheaper than slerp, not constant speed).");
 
   // ---- distances ----
   m.def("geodesic_distance", [](const py::handle& a, const py::handle& b, const std::string& order) {
@@ -354,7 +360,8 @@ void bind_core(py::module_& m) {
     }
     if (b.single) return py::bool_(out.data()[0]);
     return std::move(out);
-  }, py::arg("matrix"), py::arg("tolerance") = default_rotation_tolerance<double>());
+  }, py::arg("matrix"), py::arg("tolerance") = default_rotation_tolerance<double>(),
+     "Whether ||M^T M - I|| and |det M - 1| are within tolerance.");
 
   // ---- random rotations (std::mt19937_64; seeds reproduce with libstdc++) ----
   m.def("random_rotations", [](py::ssize_t n, std::uint64_t seed, const std::string& order) {

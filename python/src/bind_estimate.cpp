@@ -214,7 +214,8 @@ void bind_estimate(py::module_& m) {
   }, py::arg("source"), py::arg("target"), py::arg("initial"), py::arg("weights") = py::none(),
      py::arg("translation") = true, py::arg("directions") = false, py::arg("loss") = "none",
      py::arg("manifold") = "so3", py::arg("max_iterations") = 100, py::arg("inlier_threshold") = 0.0,
-     py::arg("compute_covariance") = true, py::arg("inverse_variances") = false);
+     py::arg("compute_covariance") = true, py::arg("inverse_variances") = false,
+     "Levenberg-Marquardt from `initial` (any FitResult) with a robust loss; covariance from ceres::Covariance.");
 }
 
 }  // namespace python
