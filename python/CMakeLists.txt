@@ -7,8 +7,18 @@
 if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
   set(Python_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter for the bindings")
 endif()
-set(PYBIND11_FINDPYTHON ON)
-find_package(pybind11 2.6 CONFIG REQUIRED)
+# Missing prerequisites skip the bindings with a warning rather than failing
+# the C++ build (scripts/setup.sh installs them; CI therefore builds them).
+find_package(Python 3 COMPONENTS Interpreter Development.Module QUIET)
+if(Python_FOUND)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 2.6 CONFIG QUIET)
+endif()
+if(NOT Python_FOUND OR NOT pybind11_FOUND)
+  message(WARNING "Python bindings skipped: pybind11 or the Python headers are missing "
+                  "(Debian: apt-get install pybind11-dev python3-dev), or pass -DROTKIT_BUILD_PYTHON=OFF")
+  return()
+endif()
 
 set(ROTKIT_PYTHON_DIR ${CMAKE_BINARY_DIR}/python/rotkit)
 pybind11_add_module(rotkit_python NO_EXTRAS  # no LTO: keeps the build quick and its output clean
