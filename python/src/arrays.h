@@ -61,6 +61,14 @@ Eigen::Matrix3Xd points_3xn(const py::handle& object, const char* name);
 /// Optional weights: None or a length-N sequence.
 std::vector<double> weights_of(const py::object& weights, py::ssize_t n, const char* name);
 
+/// Runs f() with the GIL released: for the solves, once every Python object
+/// has been converted (other Python threads run meanwhile).
+template <typename F>
+auto without_gil(F&& f) {
+  py::gil_scoped_release released;
+  return f();
+}
+
 /// An "item i" suffix for messages about batches.
 std::string row_name(const char* name, const Batch& b, py::ssize_t i);
 

@@ -37,7 +37,8 @@ void def_closed_form(py::module_& m, const char* name, Mean f, const char* doc) 
   m.def(name, [f](const py::handle& q, const py::object& weights, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const avg::Samples s = samples_of(q, o);
-    return PyMean{f(s, weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights")), o};
+    const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights");
+    return PyMean{without_gil([&] { return f(s, w); }), o};
   }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("order") = "wxyz", doc);
 }
 
@@ -151,7 +152,8 @@ void bind_average(py::module_& m) {
       avg::MeanOptions options;
       options.max_iterations = max_iterations;
       options.tolerance_rad = tolerance_rad;
-      return PyMean{f(s, weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights"), options), o};
+      const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights");
+      return PyMean{without_gil([&] { return f(s, w, options); }), o};
     }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("max_iterations") = 200,
        py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz", doc);
   };
@@ -166,7 +168,8 @@ void bind_average(py::module_& m) {
       const avg::RobustMeanOptions options =
           robust_options(loss, scale_rad, outlier_threshold_rad, max_iterations, tolerance_rad);
       const avg::Samples s = samples_of(q, o);
-      return PyMean{f(s, weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights"), options), o};
+      const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights");
+      return PyMean{without_gil([&] { return f(s, w, options); }), o};
     }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("loss") = "huber",
        py::arg("scale_rad") = avg::RobustMeanOptions().scale_rad, py::arg("outlier_threshold_rad") = 0.0,
        py::arg("max_iterations") = 200, py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz", doc);

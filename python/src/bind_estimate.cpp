@@ -46,8 +46,8 @@ void def_point_fit(py::module_& m, const char* name, ClosedForm f, const char* d
   m.def(name, [f](const py::handle& source, const py::handle& target, const py::object& weights, bool translation,
                   bool inverse_variances, double degeneracy_tolerance) {
     const Pair p = pair_of(source, target);
-    return f(p.source, p.target,
-             fit_options(weights, p.source.cols(), translation, inverse_variances, degeneracy_tolerance));
+    const est::FitOptions o = fit_options(weights, p.source.cols(), translation, inverse_variances, degeneracy_tolerance);
+    return without_gil([&] { return f(p.source, p.target, o); });
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("translation") = true,
      py::arg("inverse_variances") = false, py::arg("degeneracy_tolerance") = 1e-7, doc);
 }
@@ -56,7 +56,8 @@ void def_wahba(py::module_& m, const char* name, ClosedForm f, const char* doc) 
   m.def(name, [f](const py::handle& source, const py::handle& target, const py::object& weights,
                   bool inverse_variances, double degeneracy_tolerance) {
     const Pair p = pair_of(source, target);
-    return f(p.source, p.target, fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance));
+    const est::FitOptions o = fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance);
+    return without_gil([&] { return f(p.source, p.target, o); });
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("inverse_variances") = false,
      py::arg("degeneracy_tolerance") = 1e-7, doc);
 }
@@ -147,7 +148,7 @@ void bind_estimate(py::module_& m) {
     static_cast<est::FitOptions&>(o) = fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance);
     if (max_newton_iterations < 1) throw InvalidInput("max_newton_iterations must be >= 1");
     o.max_newton_iterations = max_newton_iterations;
-    return est::quest(p.source, p.target, o);
+    return without_gil([&] { return est::quest(p.source, p.target, o); });
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("inverse_variances") = false,
      py::arg("degeneracy_tolerance") = 1e-7, py::arg("max_newton_iterations") = 20,
      "QUEST (Shuster and Oh 1981) with sequential rotations near pi.");
@@ -168,7 +169,7 @@ void bind_estimate(py::module_& m) {
     o.initial_rotation = initial_rotation;
     o.restarts = restarts;
     o.restart_radius_rad = restart_radius_rad;
-    return est::bearing_eigensolver(p.source, p.target, o);
+    return without_gil([&] { return est::bearing_eigensolver(p.source, p.target, o); });
   }, py::arg("source_bearings"), py::arg("target_bearings"), py::arg("weights") = py::none(),
      py::arg("initial_rotation") = Eigen::Matrix3d::Identity(), py::arg("restarts") = est::EigensolverOptions().restarts,
      py::arg("restart_radius_rad") = est::EigensolverOptions().restart_radius_rad,
@@ -177,16 +178,16 @@ void bind_estimate(py::module_& m) {
   m.def("ransac_point_cloud", [](const py::handle& source, const py::handle& target, double threshold,
                                  int max_iterations, double probability, unsigned seed, bool translation, bool refine) {
     const Pair p = pair_of(source, target);
-    return est::ransac_point_cloud(p.source, p.target,
-                                   ransac_options(threshold, max_iterations, probability, seed, translation, refine));
+    const est::RansacOptions o = ransac_options(threshold, max_iterations, probability, seed, translation, refine);
+    return without_gil([&] { return est::ransac_point_cloud(p.source, p.target, o); });
   }, py::arg("source"), py::arg("target"), py::arg("threshold") = 0.01, py::arg("max_iterations") = 1000,
      py::arg("probability") = 0.99, py::arg("seed") = 12345u, py::arg("translation") = true, py::arg("refine") = true,
      "RANSAC through OpenGV's sample consensus, refined by Kabsch on the inliers.");
   m.def("ransac_rotation_only", [](const py::handle& source, const py::handle& target, double threshold,
                                    int max_iterations, double probability, unsigned seed, bool refine) {
     const Pair p = pair_of(source, target);
-    return est::ransac_rotation_only(p.source, p.target,
-                                     ransac_options(threshold, max_iterations, probability, seed, false, refine));
+    const est::RansacOptions o = ransac_options(threshold, max_iterations, probability, seed, false, refine);
+    return without_gil([&] { return est::ransac_rotation_only(p.source, p.target, o); });
   }, py::arg("source_bearings"), py::arg("target_bearings"), py::arg("threshold") = 0.01,
      py::arg("max_iterations") = 1000, py::arg("probability") = 0.99, py::arg("seed") = 12345u,
      py::arg("refine") = true, "RANSAC on bearing vectors (threshold in radians).");
@@ -195,9 +196,9 @@ void bind_estimate(py::module_& m) {
                         bool translation, bool directions, const std::string& loss, const std::string& manifold,
                         int max_iterations, double inlier_threshold, bool compute_covariance, bool inverse_variances) {
     const Pair p = pair_of(source, target);
-    return est::ceres_fit(p.source, p.target,
-                          refine_options(weights, p.source.cols(), translation, directions, loss, manifold,
-                                         max_iterations, inlier_threshold, compute_covariance, inverse_variances));
+    const est::RefineOptions o = refine_options(weights, p.source.cols(), translation, directions, loss, manifold,
+                                                max_iterations, inlier_threshold, compute_covariance, inverse_variances);
+    return without_gil([&] { return est::ceres_fit(p.source, p.target, o); });
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("translation") = true,
      py::arg("directions") = false, py::arg("loss") = "none", py::arg("manifold") = "so3",
      py::arg("max_iterations") = 100, py::arg("inlier_threshold") = 0.0, py::arg("compute_covariance") = true,
@@ -208,9 +209,9 @@ void bind_estimate(py::module_& m) {
                               const std::string& manifold, int max_iterations, double inlier_threshold,
                               bool compute_covariance, bool inverse_variances) {
     const Pair p = pair_of(source, target);
-    return est::refine_rotation(p.source, p.target, initial,
-                                refine_options(weights, p.source.cols(), translation, directions, loss, manifold,
-                                               max_iterations, inlier_threshold, compute_covariance, inverse_variances));
+    const est::RefineOptions o = refine_options(weights, p.source.cols(), translation, directions, loss, manifold,
+                                                max_iterations, inlier_threshold, compute_covariance, inverse_variances);
+    return without_gil([&] { return est::refine_rotation(p.source, p.target, initial, o); });
   }, py::arg("source"), py::arg("target"), py::arg("initial"), py::arg("weights") = py::none(),
      py::arg("translation") = true, py::arg("directions") = false, py::arg("loss") = "none",
      py::arg("manifold") = "so3", py::arg("max_iterations") = 100, py::arg("inlier_threshold") = 0.0,

@@ -93,6 +93,35 @@ class Means(unittest.TestCase):
         self.assertNotEqual(m.reason, "")
 
 
+class Threads(unittest.TestCase):
+    def test_means_and_fits_run_concurrently_with_the_same_answers(self):
+        # The solves release the GIL: threads overlap and must not interfere.
+        import threading
+        q, _ = noisy_readings(20000, 0.2, seed=30)
+        src = np.random.default_rng(31).normal(size=(5000, 3))
+        tgt = src @ rotkit.matrix_from_quat(q[0]).T
+        expected_mean = rotkit.karcher_mean(q).rotation
+        expected_fit = rotkit.ceres_fit(src, tgt, loss="cauchy:0.1").rotation
+        results, errors = [], []
+
+        def work():
+            try:
+                results.append((rotkit.karcher_mean(q).rotation, rotkit.ceres_fit(src, tgt, loss="cauchy:0.1").rotation))
+            except Exception as e:  # pragma: no cover - reported below
+                errors.append(e)
+
+        threads = [threading.Thread(target=work) for _ in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        self.assertEqual(errors, [])
+        self.assertEqual(len(results), 4)
+        for mean, fit in results:
+            self.assertLess(np.abs(mean - expected_mean).max(), 1e-15)
+            self.assertLess(np.abs(fit - expected_fit).max(), 1e-15)
+
+
 class Accumulators(unittest.TestCase):
     def test_streaming_equals_batch_in_any_chunking(self):
         q, _ = noisy_readings(1000, 0.3, seed=8)
