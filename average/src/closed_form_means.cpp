@@ -139,7 +139,7 @@ template <typename Accumulator>
 MeanResult batch_mean(const Samples& samples, const Weights& weights, const char* name) {
   const detail::Prepared in = detail::prepare(samples, weights, name);
   Accumulator acc;
-  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weights[i]);
+  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weight(i));
   const MeanResult streamed = acc.result();
   MeanResult out;
   detail::fill_statistics(in, streamed.rotation, &out);
@@ -161,14 +161,14 @@ MeanResult nlerp_mean(const Samples& samples, const Weights& weights) {
   const detail::Prepared in = detail::prepare(samples, weights, "nlerp_mean");
   // Two passes: align to the first positive-weight sample, then to that sum.
   std::size_t first = 0;
-  while (in.weights[first] == 0) ++first;
+  while (in.weight(first) == 0) ++first;
   Eigen::Vector4d reference = in.samples()[first].coeffs();
   Eigen::Vector4d sum = Eigen::Vector4d::Zero();
   for (int pass = 0; pass < 2; ++pass) {
     sum.setZero();
     for (std::size_t i = 0; i < in.samples().size(); ++i) {
       const Eigen::Vector4d q = in.samples()[i].coeffs();
-      sum += (q.dot(reference) < 0 ? -in.weights[i] : in.weights[i]) * q;
+      sum += (q.dot(reference) < 0 ? -in.weight(i) : in.weight(i)) * q;
     }
     reference = sum;
   }

@@ -18,7 +18,7 @@ namespace {
 // The chordal mean of prepared samples: the starting point of the iterations.
 Eigen::Quaterniond chordal_start(const detail::Prepared& in) {
   QuaternionEigenAccumulator acc;
-  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weights[i]);
+  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weight(i));
   double gap = 0;
   return detail::dominant_eigenvector(acc.moments().matrix(), in.weight_sum, &gap);
 }
@@ -31,9 +31,9 @@ bool l1_median_is_an_arc(const detail::Prepared& in, const Eigen::Quaterniond& m
   std::vector<double> w;
   Eigen::Vector3d longest = Eigen::Vector3d::Zero();
   for (std::size_t i = 0; i < in.samples().size(); ++i) {
-    if (in.weights[i] == 0) continue;
+    if (in.weight(i) == 0) continue;
     e.push_back(detail::residual(m_conj, in.samples()[i]));
-    w.push_back(in.weights[i]);
+    w.push_back(in.weight(i));
     if (e.back().norm() > longest.norm()) longest = e.back();
   }
   const double scale = longest.norm();

@@ -53,7 +53,7 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
   }
   Prepared out;
   out.input = &samples;
-  out.weights.assign(samples.size(), 1.0);
+  out.given_weights = &weights;
   out.unit_weights = weights.empty();
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const double norm_sq = samples[i].coeffs().squaredNorm();
@@ -67,16 +67,13 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
       out.use_copy = true;
     }
     if (out.use_copy) out.normalized_copy[i].coeffs() /= std::sqrt(norm_sq);
-    if (!weights.empty()) {
-      const double w = weights[i];
-      if (!std::isfinite(w) || w < 0) {
-        throw InvalidInput(m + ": weights[" + std::to_string(i) + "] is " + format_number(w) +
-                           ": weights must be finite and >= 0");
-      }
-      out.weights[i] = w;
+    const double w = out.weight(i);
+    if (!std::isfinite(w) || w < 0) {
+      throw InvalidInput(m + ": weights[" + std::to_string(i) + "] is " + format_number(w) +
+                         ": weights must be finite and >= 0");
     }
-    out.weight_sum += out.weights[i];
-    out.weight_sq_sum += out.weights[i] * out.weights[i];
+    out.weight_sum += w;
+    out.weight_sq_sum += w * w;
   }
   if (!(out.weight_sum > 0)) throw InvalidInput(m + ": all weights are zero");
   if (!std::isfinite(out.weight_sum) || !std::isfinite(out.weight_sq_sum)) {
@@ -90,7 +87,7 @@ double enclosing_radius(const Prepared& in, const Eigen::Quaterniond& start, con
   auto farthest = [&](const Eigen::Quaterniond& c, std::size_t* index) {
     double best = -1;
     for (std::size_t i = 0; i < in.samples().size(); ++i) {
-      if (in.weights[i] == 0 || (!include.empty() && !include[i])) continue;
+      if (in.weight(i) == 0 || (!include.empty() && !include[i])) continue;
       const double d = geodesic_distance(c, in.samples()[i]);
       if (d > best) {
         best = d;
@@ -103,7 +100,7 @@ double enclosing_radius(const Prepared& in, const Eigen::Quaterniond& start, con
   double radius = -1;
   if (distances_from_start) {
     for (std::size_t i = 0; i < in.samples().size(); ++i) {
-      if (in.weights[i] == 0 || (!include.empty() && !include[i])) continue;
+      if (in.weight(i) == 0 || (!include.empty() && !include[i])) continue;
       if ((*distances_from_start)[i] > radius) {
         radius = (*distances_from_start)[i];
         far = i;
@@ -140,7 +137,7 @@ void apply_ball(double radius, UniquenessDiagnosis* u, bool ball_decides_uniquen
 ROTKIT_AVERAGE_HOT
 Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Prepared& in) {
   const Samples& samples = in.samples();
-  const double* w = in.weights.data();
+  const double* w = in.weights().data();
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   if (in.unit_weights) {
     for (std::size_t i = 0; i < samples.size(); ++i) sum += residual(m_conj, samples[i]);
@@ -157,7 +154,7 @@ void weiszfeld_sums(const Eigen::Quaterniond& m_conj, const Prepared& in, Eigen:
   Eigen::Vector3d p = Eigen::Vector3d::Zero();
   double inv = 0, eta = 0;
   for (std::size_t i = 0; i < samples.size(); ++i) {
-    const double w = in.weights[i];
+    const double w = in.weight(i);
     if (w == 0) continue;
     const Eigen::Vector3d e = residual(m_conj, samples[i]);
     const double r = e.norm();
@@ -189,7 +186,7 @@ void residual_moments(const Prepared& in, const Eigen::Quaterniond& m_conj, std:
     const double r2 = e.squaredNorm();
     const double r = std::sqrt(r2);
     out[i] = r;
-    const double w = in.weights[i];
+    const double w = in.weight(i);
     if (w == 0) continue;
     s.noalias() += (w * e) * e.transpose();
     sq += w * r2;
@@ -198,6 +195,56 @@ void residual_moments(const Prepared& in, const Eigen::Quaterniond& m_conj, std:
   *scatter_sum = s;
   *sum_sq = sq;
   *max_r = mx;
+}
+}  // namespace
+
+namespace {
+// Median (the mean of the two middle values for an even count) of values[i]
+// over the samples of positive weight, without a copy of all N (at 10^6
+// samples a fresh 8 MB buffer costs more in page faults than the selection):
+// a histogram of 4096 equal bins over [min, max] finds the bins of the two
+// middle ranks, and only their values are copied and selected. Exact: the bin
+// index floor((v - min) * scale) is monotone in v, so bins hold consecutive
+// ranks. (Values clustered in one bin degrade to the full copy, never to a
+// wrong answer.)
+double unweighted_median(const std::vector<double>& values, const Prepared& in) {
+  const std::size_t n = values.size();
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  std::size_t count = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in.weight(i) == 0) continue;
+    lo = std::min(lo, values[i]);
+    hi = std::max(hi, values[i]);
+    ++count;
+  }
+  if (!(hi > lo)) return lo;  // one value (or all equal)
+  constexpr std::size_t kBins = 4096;
+  const double scale = static_cast<double>(kBins) / (hi - lo);
+  const auto bin = [&](double v) { return std::min(kBins - 1, static_cast<std::size_t>((v - lo) * scale)); };
+  std::vector<std::size_t> histogram(kBins, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in.weight(i) != 0) ++histogram[bin(values[i])];
+  }
+  const std::size_t lower_rank = (count - 1) / 2, upper_rank = count / 2;  // equal for odd counts
+  // The bins holding the two ranks, and how many values precede the first.
+  std::size_t lower_bin = 0, before = 0;
+  while (before + histogram[lower_bin] <= lower_rank) before += histogram[lower_bin++];
+  std::size_t upper_bin = lower_bin, upper_before = before;
+  while (upper_before + histogram[upper_bin] <= upper_rank) upper_before += histogram[upper_bin++];
+  std::vector<double> selected;
+  selected.reserve(histogram[lower_bin] + (upper_bin != lower_bin ? histogram[upper_bin] : 0));
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in.weight(i) == 0) continue;
+    const std::size_t b = bin(values[i]);
+    if (b == lower_bin || b == upper_bin) selected.push_back(values[i]);
+  }
+  // Ranks within `selected`: it starts at global rank `before`, and the
+  // upper bin (if different) follows the lower one directly in rank.
+  const auto lower_at = selected.begin() + static_cast<std::ptrdiff_t>(lower_rank - before);
+  std::nth_element(selected.begin(), lower_at, selected.end());
+  const double lower = *lower_at;
+  const double upper = upper_rank == lower_rank ? lower : *std::min_element(lower_at + 1, selected.end());
+  return 0.5 * (lower + upper);
 }
 }  // namespace
 
@@ -218,29 +265,19 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   // positive weights (the common case) use selection, O(N), not a sort.
   double first_weight = 0;
   bool equal_weights = true;
-  for (double w : in.weights) {
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = in.weight(i);
     if (w == 0) continue;
     if (first_weight == 0) first_weight = w;
     equal_weights = equal_weights && w == first_weight;
   }
   if (equal_weights) {
-    std::vector<double> theta;
-    theta.reserve(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (in.weights[i] != 0) theta.push_back(out->residuals_rad[i]);
-    }
-    const std::size_t k = (theta.size() - 1) / 2;  // the lower median
-    std::nth_element(theta.begin(), theta.begin() + static_cast<std::ptrdiff_t>(k), theta.end());
-    out->median_residual_rad = theta[k];
-    if (theta.size() % 2 == 0) {
-      const double upper = *std::min_element(theta.begin() + static_cast<std::ptrdiff_t>(k) + 1, theta.end());
-      out->median_residual_rad = 0.5 * (theta[k] + upper);
-    }
+    out->median_residual_rad = unweighted_median(out->residuals_rad, in);
   } else {
     std::vector<std::pair<double, double>> positive;  // (theta, w)
     positive.reserve(n);
     for (std::size_t i = 0; i < n; ++i) {
-      if (in.weights[i] != 0) positive.emplace_back(out->residuals_rad[i], in.weights[i]);
+      if (in.weight(i) != 0) positive.emplace_back(out->residuals_rad[i], in.weight(i));
     }
     std::sort(positive.begin(), positive.end());
     const double half = 0.5 * in.weight_sum;

@@ -41,7 +41,13 @@ struct Prepared {
   const Samples* input = nullptr;
   Samples normalized_copy;
   bool use_copy = false;
-  Weights weights;
+  /// Weight of sample i: the caller's (checked by prepare) or 1 when none
+  /// were given. No per-call copy: at 10^6 samples a fresh 8 MB vector costs
+  /// more in page faults than the closed-form mean itself.
+  double weight(std::size_t i) const { return unit_weights ? 1.0 : (*given_weights)[i]; }
+  /// The caller's weights; empty when none were given.
+  const Weights& weights() const { return *given_weights; }
+  const Weights* given_weights = nullptr;
   bool unit_weights = false;  ///< no weights given: every weight is 1
   double weight_sum = 0;
   double weight_sq_sum = 0;
@@ -160,7 +166,7 @@ Eigen::Matrix3d sandwich_covariance(const Prepared& in, const Eigen::Quaterniond
   const Eigen::Quaterniond m_conj = mean.conjugate();
   Eigen::Matrix3d a = Eigen::Matrix3d::Zero(), b = Eigen::Matrix3d::Zero();
   for (std::size_t i = 0; i < in.samples().size(); ++i) {
-    const double w = in.weights[i];
+    const double w = in.weight(i);
     if (w == 0) continue;
     const Eigen::Vector3d e = residual(m_conj, in.samples()[i]);
     const double r = e.norm();

@@ -12,7 +12,7 @@ MeanResult robust_mean(const Samples& samples, const Weights& weights, const Rob
   const detail::Prepared in = detail::prepare(samples, weights, "robust_mean");
   // The L1 median is the robust start (breakdown point 50%): the non-convex
   // losses then settle in the basin of the majority.
-  Eigen::Quaterniond mean = l1_median(in.samples(), in.weights, options).rotation;
+  Eigen::Quaterniond mean = l1_median(in.samples(), in.weights(), options).rotation;
   const detail::LossWeight loss{options.loss, options.scale_rad};
   int iterations = 0;
   double last_step = 0, gradient = 0;
@@ -26,9 +26,9 @@ MeanResult robust_mean(const Samples& samples, const Weights& weights, const Rob
     Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
     double omega_sum = 0;
     for (std::size_t i = 0; i < n; ++i) {
-      if (in.weights[i] == 0) continue;
+      if (in.weight(i) == 0) continue;
       const Eigen::Vector3d e = detail::residual(m_conj, in.samples()[i]);
-      const double wo = in.weights[i] * loss.omega(e.norm());
+      const double wo = in.weight(i) * loss.omega(e.norm());
       weighted += wo * e;
       omega_sum += wo;
     }

@@ -95,7 +95,7 @@ std::unique_ptr<ceres::LossFunction> make_loss(RobustLoss loss, double c) {
 MeanResult robust_mean_ceres(const Samples& samples, const Weights& weights, const RobustMeanOptions& options) {
   detail::check_robust_options(options, "robust_mean_ceres");
   const detail::Prepared in = detail::prepare(samples, weights, "robust_mean_ceres");
-  const Eigen::Quaterniond start = l1_median(in.samples(), in.weights, options).rotation;
+  const Eigen::Quaterniond start = l1_median(in.samples(), in.weights(), options).rotation;
   double rotation[4] = {start.x(), start.y(), start.z(), start.w()};
 
   const std::unique_ptr<ceres::LossFunction> loss = make_loss(options.loss, options.scale_rad);
@@ -104,12 +104,12 @@ MeanResult robust_mean_ceres(const Samples& samples, const Weights& weights, con
   ceres::Problem problem(problem_options);
   SO3Manifold manifold;
   for (std::size_t i = 0; i < in.samples().size(); ++i) {
-    if (in.weights[i] == 0) continue;
+    if (in.weight(i) == 0) continue;
     auto* cost = new ceres::AutoDiffCostFunction<GeodesicResidual, 3, 4>(new GeodesicResidual(in.samples()[i]));
     // w_i rho(|e_i|^2), shifted by its value at the start (the problem owns it).
     double rho_start[3];
     loss->Evaluate(detail::residual(start.conjugate(), in.samples()[i]).squaredNorm(), rho_start);
-    problem.AddResidualBlock(cost, new ShiftedLoss(loss.get(), in.weights[i], in.weights[i] * rho_start[0]),
+    problem.AddResidualBlock(cost, new ShiftedLoss(loss.get(), in.weight(i), in.weight(i) * rho_start[0]),
                              rotation);
   }
   problem.SetManifold(rotation, &manifold);
@@ -135,7 +135,7 @@ MeanResult robust_mean_ceres(const Samples& samples, const Weights& weights, con
   const Eigen::Quaterniond m_conj = out.rotation.conjugate();
   for (std::size_t i = 0; i < in.samples().size(); ++i) {
     const Eigen::Vector3d e = detail::residual(m_conj, in.samples()[i]);
-    gradient += in.weights[i] * weight.omega(e.norm()) * e;
+    gradient += in.weight(i) * weight.omega(e.norm()) * e;
   }
   out.final_gradient_norm = gradient.norm() / in.weight_sum;
   out.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;

@@ -368,6 +368,49 @@ TEST(Means, ZeroWeightSamplesAreIgnored) {
   }
 }
 
+// median_residual_rad against a full sort of the residuals: odd and even
+// counts, ties (duplicated samples), zero-weight samples, one far outlier
+// that squeezes the rest into one histogram bin, and large N.
+double sorted_median(const MeanResult& r, const Weights& w) {
+  std::vector<double> v;
+  for (std::size_t i = 0; i < r.residuals_rad.size(); ++i) {
+    if (w.empty() || w[i] != 0) v.push_back(r.residuals_rad[i]);
+  }
+  std::sort(v.begin(), v.end());
+  return 0.5 * (v[(v.size() - 1) / 2] + v[v.size() / 2]);
+}
+
+TEST(Means, MedianResidualIsTheMedianOfTheResiduals) {
+  std::mt19937_64 rng(13);
+  const Eigen::Quaterniond center = rotkit::uniform_rotation(rng);
+  for (std::size_t n : {1u, 2u, 3u, 4u, 5u, 10u, 11u, 1000u, 1001u, 200000u}) {
+    Samples s = noisy_samples(center, static_cast<int>(n), 5 * kDeg, rng);
+    Weights zero_weights;
+    if (n >= 4) {
+      s[1] = s[0];  // ties
+      s[3] = s[2];
+      zero_weights.assign(n, 1.0);
+      zero_weights[n / 2] = 0.0;
+      s[n - 1] = center * rotkit::quat_from_rotvec(Eigen::Vector3d(3.0, 0.0, 0.0));  // one far outlier
+    }
+    for (const auto& m : all_methods()) {
+      for (const Weights& w : {Weights{}, zero_weights}) {
+        if (n > 1001 && m.name != std::string("quat-eigen")) continue;  // one method is enough at 2e5
+        const MeanResult r = m.run(s, w);
+        EXPECT_DOUBLE_EQ(r.median_residual_rad, sorted_median(r, w))
+            << m.name << " n=" << n << (w.empty() ? "" : " with a zero weight");
+      }
+    }
+  }
+  // A spread of 1e-7 rad and one sample 3 rad away: every other residual in
+  // the first histogram bin.
+  Samples tight = noisy_samples(center, 1000, 1e-7, rng);
+  tight.push_back(center * rotkit::quat_from_rotvec(Eigen::Vector3d(0.0, 3.0, 0.0)));
+  const MeanResult r = avg::quaternion_eigen_mean(tight);
+  EXPECT_DOUBLE_EQ(r.median_residual_rad, sorted_median(r, {}));
+  EXPECT_LT(r.median_residual_rad, 1e-3);  // the L2 mean moves ~1e-4 rad toward the outlier
+}
+
 // The reported standard error matches the actual scatter of the estimator
 // over repeated experiments (first-order theory, small noise).
 TEST(Means, MeanCovarianceIsCalibrated) {
