@@ -10,31 +10,33 @@ namespace python {
 
 namespace {
 
-std::string shape_text(const std::vector<py::ssize_t>& shape) {
-  std::string s = "(";
+// "3, 3" for {3, 3}.
+std::string dims_text(const std::vector<py::ssize_t>& shape) {
+  std::string s;
   for (std::size_t k = 0; k < shape.size(); ++k) {
     if (k) s += ", ";
     s += std::to_string(static_cast<long long>(shape[k]));
   }
-  return s + (shape.size() == 1 ? ",)" : ")");
+  return s;
+}
+
+// Python's tuple notation: "(4,)", "(3, 3)", "()".
+std::string shape_text(const std::vector<py::ssize_t>& shape) {
+  return "(" + dims_text(shape) + (shape.size() == 1 ? ",)" : ")");
 }
 
 }  // namespace
 
+Array numeric_array(const py::handle& object, const std::string& name) {
+  Array a = Array::ensure(object);  // null, with the Python error cleared, when numpy cannot convert it
+  if (!a) throw InvalidInput(name + " must be an array of numbers");
+  return a;
+}
+
 Batch as_batch(const py::handle& object, const std::vector<py::ssize_t>& item_shape, const char* name) {
   Batch b;
-  try {
-    b.array = Array::ensure(object);
-  } catch (const py::error_already_set&) {
-    b.array = Array();
-  }
-  if (!b.array) {
-    PyErr_Clear();
-    throw InvalidInput(std::string(name) + " must be an array of numbers");
-  }
+  b.array = numeric_array(object, name);
   std::vector<py::ssize_t> shape(b.array.shape(), b.array.shape() + b.array.ndim());
-  std::vector<py::ssize_t> batched = {-1};
-  batched.insert(batched.end(), item_shape.begin(), item_shape.end());
   const auto matches = [&](std::size_t offset) {
     if (shape.size() != item_shape.size() + offset) return false;
     for (std::size_t k = 0; k < item_shape.size(); ++k) {
@@ -51,11 +53,21 @@ Batch as_batch(const py::handle& object, const std::vector<py::ssize_t>& item_sh
     b.single = false;
     b.count = shape[0];
   } else {
-    std::string want = shape_text(item_shape) + " or (N, " + shape_text(item_shape).substr(1);
-    if (item_shape.size() == 1) want = shape_text(item_shape) + " or (N, " + std::to_string(item_shape[0]) + ")";
-    throw InvalidInput(std::string(name) + " must have shape " + want + ", got " + shape_text(shape));
+    throw InvalidInput(std::string(name) + " must have shape " + shape_text(item_shape) + " or (N, " +
+                       dims_text(item_shape) + "), got " + shape_text(shape));
   }
   return b;
+}
+
+std::vector<double> finite_values(const py::handle& object, const char* name, bool* scalar) {
+  const Array a = numeric_array(object, name);
+  if (a.ndim() > 1) throw InvalidInput(std::string(name) + " must be a number or a 1-D array of numbers");
+  *scalar = a.ndim() == 0;
+  std::vector<double> v(a.data(), a.data() + a.size());
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    if (!std::isfinite(v[k])) throw InvalidInput(std::string(name) + "[" + std::to_string(k) + "] is not finite");
+  }
+  return v;
 }
 
 Array new_batch(py::ssize_t count, bool single, const std::vector<py::ssize_t>& item_shape) {
@@ -130,15 +142,7 @@ Eigen::Matrix3Xd points_3xn(const py::handle& object, const char* name) {
 
 std::vector<double> weights_of(const py::object& weights, py::ssize_t n, const char* name) {
   if (weights.is_none()) return {};
-  Array w;
-  try {
-    w = Array::ensure(weights);
-  } catch (const py::error_already_set&) {
-  }
-  if (!w) {
-    PyErr_Clear();
-    throw InvalidInput(std::string(name) + " must be None or an array of numbers");
-  }
+  const Array w = numeric_array(weights, name);
   if (w.ndim() != 1 || w.shape(0) != n) {
     throw InvalidInput(std::string(name) + " must have one entry per row (" + std::to_string(static_cast<long long>(n)) +
                        "), got " + std::to_string(static_cast<long long>(w.size())) +

@@ -31,6 +31,14 @@ struct Batch {
   const double* item(py::ssize_t i) const { return array.data() + i * item_size; }
 };
 
+/// The object as a C-contiguous float64 array; InvalidInput "NAME must be an
+/// array of numbers" when numpy cannot convert it.
+Array numeric_array(const py::handle& object, const std::string& name);
+
+/// A number or a 1-D array of numbers (`scalar` says which), each finite:
+/// InvalidInput "NAME[k] is not finite" otherwise.
+std::vector<double> finite_values(const py::handle& object, const char* name, bool* scalar);
+
 /// Throws InvalidInput "NAME must have shape (4,) or (N, 4), got (3, 2)".
 Batch as_batch(const py::handle& object, const std::vector<py::ssize_t>& item_shape, const char* name);
 

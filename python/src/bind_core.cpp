@@ -30,11 +30,18 @@ Array map_batch(const Batch& in, const std::vector<py::ssize_t>& out_shape, Read
   return out;
 }
 
-std::vector<double> times_of(const py::handle& t, bool* single) {
-  const Array a = Array::ensure(t);
-  if (!a || a.ndim() > 1) throw InvalidInput("t must be a number or a 1-D array of numbers");
-  *single = a.ndim() == 0;
-  return std::vector<double>(a.data(), a.data() + a.size());
+// map_batch into quaternions (canonical, in order o), 3-vectors or 3x3 matrices.
+template <typename Read>
+Array to_quaternions(const Batch& in, QuatOrder o, Read&& read) {
+  return map_batch(in, {4}, read, [o](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
+}
+template <typename Read>
+Array to_vectors(const Batch& in, Read&& read) {
+  return map_batch(in, {3}, read, [](Array& out, py::ssize_t i, const Vec& v) { put_vector(out, i, v); });
+}
+template <typename Read>
+Array to_matrices(const Batch& in, Read&& read) {
+  return map_batch(in, {3, 3}, read, [](Array& out, py::ssize_t i, const Mat& v) { put_matrix(out, i, v); });
 }
 
 // Interpolation q0 -> q1 at parameters t (scalar or 1-D), q0 and q1 single or batches of one count.
@@ -44,10 +51,7 @@ Array interpolate(const py::handle& q0_in, const py::handle& q1_in, const py::ha
   const QuatOrder o = parse_order(order);
   const Batch q0 = as_batch(q0_in, {4}, "q0"), q1 = as_batch(q1_in, {4}, "q1");
   bool t_single = true;
-  const std::vector<double> t = times_of(t_in, &t_single);
-  for (std::size_t k = 0; k < t.size(); ++k) {
-    if (!std::isfinite(t[k])) throw InvalidInput("t[" + std::to_string(k) + "] is not finite");
-  }
+  const std::vector<double> t = finite_values(t_in, "t", &t_single);
   py::ssize_t n = broadcast_count(q0, q1, "q0", "q1");
   const bool pairs_single = q0.single && q1.single;
   if (!pairs_single && !t_single && static_cast<py::ssize_t>(t.size()) != n) {
@@ -93,8 +97,7 @@ Array quat_binary(const py::handle& a_in, const py::handle& b_in, const std::str
 template <typename F>
 Array vector_to_matrix(const py::handle& w_in, F&& f) {
   const Batch w = as_batch(w_in, {3}, "w");
-  return map_batch(w, {3, 3}, [&](py::ssize_t i) { return f(vector_at(w, i, "w")); },
-                   [](Array& out, py::ssize_t i, const Mat& m) { put_matrix(out, i, m); });
+  return to_matrices(w, [&](py::ssize_t i) { return f(vector_at(w, i, "w")); });
 }
 
 class PySpline {
@@ -103,7 +106,7 @@ class PySpline {
            double tolerance_rad)
       : order_(parse_order(order)) {
     bool single = false;
-    const std::vector<double> times = times_of(times_in, &single);
+    const std::vector<double> times = finite_values(times_in, "times", &single);
     const Batch k = as_batch(keyframes_in, {4}, "keyframes");
     if (k.single || single) throw InvalidInput("CubicBSpline needs a 1-D array of times and (N, 4) keyframes");
     std::vector<Quat> keys;
@@ -115,14 +118,14 @@ class PySpline {
   }
   Array value(const py::handle& t_in) const {
     bool single = true;
-    const std::vector<double> t = checked_times(t_in, &single);
+    const std::vector<double> t = finite_values(t_in, "t", &single);
     Array out = new_batch(static_cast<py::ssize_t>(t.size()), single, {4});
     for (std::size_t i = 0; i < t.size(); ++i) put_quaternion(out, static_cast<py::ssize_t>(i), spline_.value(t[i]), order_);
     return out;
   }
   Array angular_velocity(const py::handle& t_in, bool world) const {
     bool single = true;
-    const std::vector<double> t = checked_times(t_in, &single);
+    const std::vector<double> t = finite_values(t_in, "t", &single);
     Array out = new_batch(static_cast<py::ssize_t>(t.size()), single, {3});
     for (std::size_t i = 0; i < t.size(); ++i) {
       put_vector(out, static_cast<py::ssize_t>(i),
@@ -139,13 +142,6 @@ class PySpline {
   const CubicBSplineSO3<double>::FitReport& report() const { return report_; }
 
  private:
-  std::vector<double> checked_times(const py::handle& t_in, bool* single) const {
-    const std::vector<double> t = times_of(t_in, single);
-    for (std::size_t k = 0; k < t.size(); ++k) {
-      if (!std::isfinite(t[k])) throw InvalidInput("t[" + std::to_string(k) + "] is not finite");
-    }
-    return t;
-  }
   QuatOrder order_;
   CubicBSplineSO3<double> spline_;
   CubicBSplineSO3<double>::FitReport report_;
@@ -160,56 +156,49 @@ void bind_core(py::module_& m) {
   m.def("canonical", [](const py::handle& q_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const Batch q = as_batch(q_in, {4}, "q");
-    return map_batch(q, {4}, [&](py::ssize_t i) { return quaternion_at(q, i, o, "q"); },
-                     [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
+    return to_quaternions(q, o, [&](py::ssize_t i) { return quaternion_at(q, i, o, "q"); });
   }, py::arg("q"), order, "Unit, canonical (w >= 0) quaternions: q normalized, sign fixed.");
   m.def("quat_from_matrix", [](const py::handle& r_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const Batch r = as_batch(r_in, {3, 3}, "matrix");
-    return map_batch(r, {4}, [&](py::ssize_t i) { return quat_from_matrix(rotation_at(r, i, "matrix")); },
-                     [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
+    return to_quaternions(r, o, [&](py::ssize_t i) { return quat_from_matrix(rotation_at(r, i, "matrix")); });
   }, py::arg("matrix"), order, "Quaternions of rotation matrices (3, 3) or (N, 3, 3); each checked to be a rotation.");
   m.def("matrix_from_quat", [](const py::handle& q_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const Batch q = as_batch(q_in, {4}, "q");
-    return map_batch(q, {3, 3}, [&](py::ssize_t i) { return matrix_from_quat(quaternion_at(q, i, o, "q")); },
-                     [](Array& out, py::ssize_t i, const Mat& v) { put_matrix(out, i, v); });
+    return to_matrices(q, [&](py::ssize_t i) { return matrix_from_quat(quaternion_at(q, i, o, "q")); });
   }, py::arg("q"), order, "Rotation matrices (3, 3) or (N, 3, 3) of quaternions (normalized first).");
   m.def("quat_from_rotvec", [](const py::handle& w_in, const std::string& order, bool degrees) {
     const QuatOrder o = parse_order(order);
     const Batch w = as_batch(w_in, {3}, "rotvec");
-    return map_batch(w, {4}, [&](py::ssize_t i) {
+    return to_quaternions(w, o, [&](py::ssize_t i) {
       return quat_from_rotvec(Vec(vector_at(w, i, "rotvec") * (degrees ? kDegree : 1.0)));
-    }, [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
+    });
   }, py::arg("rotvec"), order, py::arg("degrees") = false, "Quaternions of rotation vectors theta * n (SO(3) exp).");
   m.def("rotvec_from_quat", [](const py::handle& q_in, const std::string& order, bool degrees) {
     const QuatOrder o = parse_order(order);
     const Batch q = as_batch(q_in, {4}, "q");
-    return map_batch(q, {3}, [&](py::ssize_t i) {
+    return to_vectors(q, [&](py::ssize_t i) {
       return Vec(rotvec_from_quat(quaternion_at(q, i, o, "q")) / (degrees ? kDegree : 1.0));
-    }, [](Array& out, py::ssize_t i, const Vec& v) { put_vector(out, i, v); });
+    });
   }, py::arg("q"), order, py::arg("degrees") = false, "Rotation vectors theta * n, theta in [0, pi].");
   m.def("matrix_from_rotvec", [](const py::handle& w_in) {
     const Batch w = as_batch(w_in, {3}, "rotvec");
-    return map_batch(w, {3, 3}, [&](py::ssize_t i) { return matrix_from_rotvec(vector_at(w, i, "rotvec")); },
-                     [](Array& out, py::ssize_t i, const Mat& v) { put_matrix(out, i, v); });
+    return to_matrices(w, [&](py::ssize_t i) { return matrix_from_rotvec(vector_at(w, i, "rotvec")); });
   }, py::arg("rotvec"), "Rotation matrices of rotation vectors (Rodrigues through the quaternion).");
   m.def("rotvec_from_matrix", [](const py::handle& r_in) {
     const Batch r = as_batch(r_in, {3, 3}, "matrix");
-    return map_batch(r, {3}, [&](py::ssize_t i) { return rotvec_from_matrix(rotation_at(r, i, "matrix")); },
-                     [](Array& out, py::ssize_t i, const Vec& v) { put_vector(out, i, v); });
+    return to_vectors(r, [&](py::ssize_t i) { return rotvec_from_matrix(rotation_at(r, i, "matrix")); });
   }, py::arg("matrix"), "Rotation vectors of rotation matrices, |w| in [0, pi].");
   m.def("quat_from_mrp", [](const py::handle& p_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const Batch p = as_batch(p_in, {3}, "mrp");
-    return map_batch(p, {4}, [&](py::ssize_t i) { return quat_from_mrp(vector_at(p, i, "mrp")); },
-                     [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
+    return to_quaternions(p, o, [&](py::ssize_t i) { return quat_from_mrp(vector_at(p, i, "mrp")); });
   }, py::arg("mrp"), order, "Quaternions of modified Rodrigues parameters p = n tan(theta / 4).");
   m.def("mrp_from_quat", [](const py::handle& q_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const Batch q = as_batch(q_in, {4}, "q");
-    return map_batch(q, {3}, [&](py::ssize_t i) { return mrp_from_quat(quaternion_at(q, i, o, "q")); },
-                     [](Array& out, py::ssize_t i, const Vec& v) { put_vector(out, i, v); });
+    return to_vectors(q, [&](py::ssize_t i) { return mrp_from_quat(quaternion_at(q, i, o, "q")); });
   }, py::arg("q"), order, "Modified Rodrigues parameters of the canonical quaternion (|p| <= 1).");
 
   // ---- Euler angles: all 12 sequences, intrinsic (upper case) or extrinsic (lower case) ----
@@ -217,8 +206,7 @@ void bind_core(py::module_& m) {
     const QuatOrder o = parse_order(order);
     const EulerSequence s = EulerSequence::parse(seq);
     const Batch a = as_batch(a_in, {3}, "angles");
-    return map_batch(a, {4}, [&](py::ssize_t i) { return quat_from_euler(vector_at(a, i, "angles"), s, unit_of(degrees)); },
-                     [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
+    return to_quaternions(a, o, [&](py::ssize_t i) { return quat_from_euler(vector_at(a, i, "angles"), s, unit_of(degrees)); });
   }, py::arg("angles"), py::arg("seq"), py::arg("degrees") = false, order,
      "Quaternions of Euler angles; seq as scipy: 'ZYX' intrinsic, 'xyz' extrinsic, all 12 axis orders.");
   m.def("euler_from_quat", [](const py::handle& q_in, const std::string& seq, bool degrees, const std::string& order,
@@ -244,15 +232,14 @@ void bind_core(py::module_& m) {
   m.def("matrix_from_euler", [](const py::handle& a_in, const std::string& seq, bool degrees) {
     const EulerSequence s = EulerSequence::parse(seq);
     const Batch a = as_batch(a_in, {3}, "angles");
-    return map_batch(a, {3, 3}, [&](py::ssize_t i) { return matrix_from_euler(vector_at(a, i, "angles"), s, unit_of(degrees)); },
-                     [](Array& out, py::ssize_t i, const Mat& v) { put_matrix(out, i, v); });
+    return to_matrices(a, [&](py::ssize_t i) { return matrix_from_euler(vector_at(a, i, "angles"), s, unit_of(degrees)); });
   }, py::arg("angles"), py::arg("seq"), py::arg("degrees") = false, "Rotation matrices of Euler angles.");
   m.def("euler_from_matrix", [](const py::handle& r_in, const std::string& seq, bool degrees) {
     const EulerSequence s = EulerSequence::parse(seq);
     const Batch r = as_batch(r_in, {3, 3}, "matrix");
-    return map_batch(r, {3}, [&](py::ssize_t i) {
+    return to_vectors(r, [&](py::ssize_t i) {
       return Vec(euler_from_matrix(rotation_at(r, i, "matrix"), s, unit_of(degrees)).angles);
-    }, [](Array& out, py::ssize_t i, const Vec& v) { put_vector(out, i, v); });
+    });
   }, py::arg("matrix"), py::arg("seq"), py::arg("degrees") = false, "Euler angles of rotation matrices (third angle 0 at gimbal lock).");
 
   // ---- the Lie group ----
@@ -260,30 +247,27 @@ void bind_core(py::module_& m) {
         py::arg("w"), "SO(3) exponential: rotation matrices of tangent vectors (radians).");
   m.def("log", [](const py::handle& r_in) {
     const Batch r = as_batch(r_in, {3, 3}, "matrix");
-    return map_batch(r, {3}, [&](py::ssize_t i) { return so3::log(rotation_at(r, i, "matrix")); },
-                     [](Array& out, py::ssize_t i, const Vec& v) { put_vector(out, i, v); });
+    return to_vectors(r, [&](py::ssize_t i) { return so3::log(rotation_at(r, i, "matrix")); });
   }, py::arg("matrix"), "SO(3) logarithm: |log R| in [0, pi].");
   m.def("exp_quat", [](const py::handle& w_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const Batch w = as_batch(w_in, {3}, "w");
-    return map_batch(w, {4}, [&](py::ssize_t i) { return so3::exp_quat(vector_at(w, i, "w")); },
-                     [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
+    return to_quaternions(w, o, [&](py::ssize_t i) { return so3::exp_quat(vector_at(w, i, "w")); });
   }, py::arg("w"), order, "SO(3) exponential as quaternions.");
   m.def("log_quat", [](const py::handle& q_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const Batch q = as_batch(q_in, {4}, "q");
-    return map_batch(q, {3}, [&](py::ssize_t i) { return so3::log_quat(quaternion_at(q, i, o, "q")); },
-                     [](Array& out, py::ssize_t i, const Vec& v) { put_vector(out, i, v); });
+    return to_vectors(q, [&](py::ssize_t i) { return so3::log_quat(quaternion_at(q, i, o, "q")); });
   }, py::arg("q"), order, "SO(3) logarithm of quaternions: rotation vectors, |w| in [0, pi], q and -q alike.");
   m.def("hat", [](const py::handle& w) { return vector_to_matrix(w, [](const Vec& v) { return so3::hat(v); }); },
         py::arg("w"), "The skew-symmetric matrix [w]x, hat(w) @ p = cross(w, p).");
   m.def("vee", [](const py::handle& m_in) {
     const Batch b = as_batch(m_in, {3, 3}, "matrix");
-    return map_batch(b, {3}, [&](py::ssize_t i) {
+    return to_vectors(b, [&](py::ssize_t i) {
       const Mat x = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(b.item(i));
       if (!x.allFinite()) throw InvalidInput(row_name("matrix", b, i) + " has a non-finite entry");
       return so3::vee(x);
-    }, [](Array& out, py::ssize_t i, const Vec& v) { put_vector(out, i, v); });
+    });
   }, py::arg("matrix"), "The vector of the skew-symmetric part: vee(hat(w)) = w.");
   m.def("right_jacobian", [](const py::handle& w) { return vector_to_matrix(w, [](const Vec& v) { return so3::right_jacobian(v); }); }, py::arg("w"),
         "J_r(w): exp(w + d) ~ exp(w) exp(J_r(w) d).");
@@ -304,8 +288,7 @@ void bind_core(py::module_& m) {
   m.def("inverse", [](const py::handle& q_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
     const Batch q = as_batch(q_in, {4}, "q");
-    return map_batch(q, {4}, [&](py::ssize_t i) { return inverse(quaternion_at(q, i, o, "q")); },
-                     [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
+    return to_quaternions(q, o, [&](py::ssize_t i) { return inverse(quaternion_at(q, i, o, "q")); });
   }, py::arg("q"), order, "Inverse rotations (the conjugate quaternions).");
   m.def("rotate", [](const py::handle& q_in, const py::handle& p_in, const std::string& order) {
     const QuatOrder o = parse_order(order);
@@ -346,11 +329,11 @@ void bind_core(py::module_& m) {
   // ---- projection ----
   m.def("closest_rotation", [](const py::handle& m_in) {
     const Batch b = as_batch(m_in, {3, 3}, "matrix");
-    return map_batch(b, {3, 3}, [&](py::ssize_t i) {
+    return to_matrices(b, [&](py::ssize_t i) {
       const Mat x = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(b.item(i));
       if (!x.allFinite()) throw InvalidInput(row_name("matrix", b, i) + " has a non-finite entry");
       return closest_rotation(x);
-    }, [](Array& out, py::ssize_t i, const Mat& v) { put_matrix(out, i, v); });
+    });
   }, py::arg("matrix"), "The rotation nearest in Frobenius norm (SVD with the determinant fix).");
   m.def("is_rotation", [](const py::handle& m_in, double tolerance) -> py::object {
     const Batch b = as_batch(m_in, {3, 3}, "matrix");
@@ -377,8 +360,7 @@ void bind_core(py::module_& m) {
     const QuatOrder o = parse_order(order);
     const Batch q = as_batch(q_in, {4}, "q");
     std::mt19937_64 rng(seed);
-    return map_batch(q, {4}, [&](py::ssize_t i) { return perturb_gaussian(quaternion_at(q, i, o, "q"), sigma_rad, rng); },
-                     [&](Array& out, py::ssize_t i, const Quat& v) { put_quaternion(out, i, v, o); });
+    return to_quaternions(q, o, [&](py::ssize_t i) { return perturb_gaussian(quaternion_at(q, i, o, "q"), sigma_rad, rng); });
   }, py::arg("q"), py::arg("sigma_rad"), py::arg("seed") = 0, order,
      "q exp(e) with e ~ N(0, sigma^2 I) in the right tangent space.");
 
