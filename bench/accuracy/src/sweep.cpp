@@ -332,6 +332,45 @@ std::vector<Record> run_cell(const Cell& cell, const std::vector<Method>& method
   return records;
 }
 
+namespace {
+
+// RANSAC and Ceres with a Cauchy loss for point fits or Wahba's problem.
+// Scales from the noise the benchmark knows: an inlier's residual norm has
+// RMS sqrt(3) s for points (3 coordinates) and sqrt(2) sigma for directions
+// (2 tangential axes); RANSAC's inlier threshold is 3x that, the Cauchy
+// scale 2x.
+void add_robust_methods(Task task, std::vector<Method>* methods) {
+  const bool points = task == Task::fit;
+  const double axes = std::sqrt(points ? 3.0 : 2.0);
+  const auto noise = [points](const Problem& p) { return points ? p.noise_sigma : p.sigma_rad; };
+  Method r;
+  r.name = "ransac";
+  r.task = task;
+  r.max_n = 10000;
+  r.solve = [points, axes, noise](const Problem& p) {
+    estimate::RansacOptions o;
+    o.threshold = std::max(3.0 * axes * noise(p), 1e-9);
+    return (points ? estimate::ransac_point_cloud(p.source, p.target, o)
+                   : estimate::ransac_rotation_only(p.source, p.target, o))
+        .quaternion;
+  };
+  methods->push_back(r);
+  Method c;
+  c.name = "ceres-cauchy";
+  c.task = task;
+  c.max_n = 10000;
+  c.solve = [points, axes, noise](const Problem& p) {
+    estimate::RefineOptions o;
+    o.directions = !points;
+    o.estimate_translation = points;
+    o.loss = {estimate::LossKind::cauchy, std::max(2.0 * axes * noise(p), 1e-9)};
+    o.compute_covariance = false;
+    return estimate::ceres_fit(p.source, p.target, o).quaternion;
+  };
+  methods->push_back(c);
+}
+}  // namespace
+
 std::vector<Method> default_methods() {
   using average::RobustLoss;
   std::vector<Method> m;
@@ -383,33 +422,7 @@ std::vector<Method> default_methods() {
     m.push_back(o);
   }
 
-  // Outlier-robust fits. Scales from the noise the benchmark knows: an
-  // inlier's residual norm has RMS sqrt(3) s for points (3 coordinates) and
-  // sqrt(2) sigma for directions (2 tangential axes); RANSAC's inlier
-  // threshold is 3x that, the Cauchy scale 2x.
-  {
-    Method r;
-    r.name = "ransac";
-    r.task = Task::fit;
-    r.max_n = 10000;
-    r.solve = [](const Problem& p) {
-      estimate::RansacOptions o;
-      o.threshold = std::max(3.0 * std::sqrt(3.0) * p.noise_sigma, 1e-9);
-      return estimate::ransac_point_cloud(p.source, p.target, o).quaternion;
-    };
-    m.push_back(r);
-    Method c;
-    c.name = "ceres-cauchy";
-    c.task = Task::fit;
-    c.max_n = 10000;
-    c.solve = [](const Problem& p) {
-      estimate::RefineOptions o;
-      o.loss = {estimate::LossKind::cauchy, std::max(2.0 * std::sqrt(3.0) * p.noise_sigma, 1e-9)};
-      o.compute_covariance = false;
-      return estimate::ceres_fit(p.source, p.target, o).quaternion;
-    };
-    m.push_back(c);
-  }
+  add_robust_methods(Task::fit, &m);
   m.push_back(fit_method(Task::wahba, "q-method", [](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) {
     return estimate::davenport_q_method(s, t);
   }));
@@ -436,31 +449,7 @@ std::vector<Method> default_methods() {
     };
     m.push_back(o);
   }
-  {
-    Method r;
-    r.name = "ransac";
-    r.task = Task::wahba;
-    r.max_n = 10000;
-    r.solve = [](const Problem& p) {
-      estimate::RansacOptions o;
-      o.threshold = std::max(3.0 * std::sqrt(2.0) * p.sigma_rad, 1e-9);
-      return estimate::ransac_rotation_only(p.source, p.target, o).quaternion;
-    };
-    m.push_back(r);
-    Method c;
-    c.name = "ceres-cauchy";
-    c.task = Task::wahba;
-    c.max_n = 10000;
-    c.solve = [](const Problem& p) {
-      estimate::RefineOptions o;
-      o.directions = true;
-      o.estimate_translation = false;
-      o.loss = {estimate::LossKind::cauchy, std::max(2.0 * std::sqrt(2.0) * p.sigma_rad, 1e-9)};
-      o.compute_covariance = false;
-      return estimate::ceres_fit(p.source, p.target, o).quaternion;
-    };
-    m.push_back(c);
-  }
+  add_robust_methods(Task::wahba, &m);
   return m;
 }
 
