@@ -245,19 +245,11 @@ TEST(PointSetFit, CovarianceMatchesMonteCarlo) {
   Eigen::Matrix3Xd source = rotkit_test::random_points(15, 1.0, rng);
   source.row(0) *= 3.0;  // anisotropic, so the covariance is not a multiple of I
   const double sigma = 0.01;
-  Eigen::Matrix3d sample = Eigen::Matrix3d::Zero(), reported = Eigen::Matrix3d::Zero();
-  const int trials = 4000;
-  for (int k = 0; k < trials; ++k) {
-    const Eigen::Matrix3Xd target = rotkit_test::add_noise(truth * source, sigma, rng);
-    const auto r = est::kabsch(source, target);
-    const Eigen::Vector3d e = rotkit::so3::minus(r.rotation, truth);
-    sample += e * e.transpose();
-    reported += r.covariance;
-  }
-  sample /= trials;
-  reported /= trials;
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(reported(i, i) / sample(i, i), 1.0, 0.10) << i;
-  EXPECT_LT((reported - sample).norm() / sample.norm(), 0.10);
+  const auto check = rotkit_test::monte_carlo_covariance(
+      [](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) { return est::kabsch(s, t); }, source, truth, sigma,
+      4000, rng);
+  rotkit_test::expect_covariance_matches(check, 0.10);
+  const Eigen::Matrix3d& sample = check.sample;
   // With the true inverse-variance weights the covariance is exact, not estimated.
   est::FitOptions iv;
   iv.weights.values.assign(15, 1.0 / (sigma * sigma));

@@ -219,21 +219,13 @@ TEST(CeresRefine, CovarianceMatchesMonteCarlo) {
   Eigen::Matrix3Xd source = rotkit_test::random_points(12, 1.0, rng);
   source.row(1) *= 0.3;
   const double sigma = 0.02;
-  Eigen::Matrix3d sample = Eigen::Matrix3d::Zero(), reported = Eigen::Matrix3d::Zero();
-  const int trials = 1500;
   est::RefineOptions o;
   o.loss = est::parse_robust_loss("huber:1.0");  // inactive at this noise: the covariance is the LS one
-  for (int k = 0; k < trials; ++k) {
-    const Eigen::Matrix3Xd target = rotkit_test::add_noise(truth * source, sigma, rng);
-    const auto r = est::ceres_fit(source, target, o);
-    const Eigen::Vector3d e = rotkit::so3::minus(r.rotation, truth);
-    sample += e * e.transpose();
-    reported += r.covariance;
-  }
-  sample /= trials;
-  reported /= trials;
-  for (int i = 0; i < 3; ++i) EXPECT_NEAR(reported(i, i) / sample(i, i), 1.0, 0.10) << i;
-  EXPECT_LT((reported - sample).norm() / sample.norm(), 0.10);
+  rotkit_test::expect_covariance_matches(
+      rotkit_test::monte_carlo_covariance(
+          [&](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) { return est::ceres_fit(s, t, o); }, source,
+          truth, sigma, 1500, rng),
+      0.10);
 }
 
 TEST(CeresRefine, LossParsingAndBadInput) {

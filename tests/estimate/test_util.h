@@ -42,4 +42,34 @@ inline void expect_proper(const rotkit::estimate::FitResult& r) {
   EXPECT_LT((r.quaternion.toRotationMatrix() - r.rotation).norm(), 1e-14);
 }
 
+/// Monte Carlo of a point fit's reported covariance: `trials` fits of
+/// target = truth * source + N(0, sigma^2 I) noise per coordinate; the mean of
+/// e e^T (R_hat = R_true exp(e), e = R_hat (-) R_true) and of the covariance
+/// each fit reports.
+struct CovarianceSample {
+  Eigen::Matrix3d sample = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d reported = Eigen::Matrix3d::Zero();
+};
+template <typename Fit>
+CovarianceSample monte_carlo_covariance(Fit&& fit, const Eigen::Matrix3Xd& source, const Eigen::Matrix3d& truth,
+                                        double sigma, int trials, std::mt19937_64& rng) {
+  CovarianceSample c;
+  for (int k = 0; k < trials; ++k) {
+    const rotkit::estimate::FitResult r = fit(source, add_noise(truth * source, sigma, rng));
+    const Eigen::Vector3d e = rotkit::so3::minus(r.rotation, truth);
+    c.sample += e * e.transpose();
+    c.reported += r.covariance;
+  }
+  c.sample /= trials;
+  c.reported /= trials;
+  return c;
+}
+
+/// The reported covariance matches the sample one: each variance, and the
+/// whole matrix in Frobenius norm, within `tolerance` relative.
+inline void expect_covariance_matches(const CovarianceSample& c, double tolerance) {
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(c.reported(i, i) / c.sample(i, i), 1.0, tolerance) << i;
+  EXPECT_LT((c.reported - c.sample).norm() / c.sample.norm(), tolerance);
+}
+
 }  // namespace rotkit_test
