@@ -59,7 +59,7 @@ class Conversions(unittest.TestCase):
     def test_outputs_are_canonical_and_antipodes_agree(self):
         q = rotkit.random_rotations(200, seed=3)
         self.assertTrue(np.all(q[:, 0] >= 0))
-        self.assertLess(np.abs(rotkit.canonical(-q) - q).max(), 0.0 + 1e-300)
+        np.testing.assert_array_equal(rotkit.canonical(-q), q)
         self.assertLess(np.abs(rotkit.matrix_from_quat(-q) - rotkit.matrix_from_quat(q)).max(), 1e-15)
         # w == 0: the first non-zero of x, y, z is positive.
         self.assertEqual(list(rotkit.canonical([0.0, 0.0, -1.0, 0.0])), [0.0, 0.0, 1.0, 0.0])
@@ -191,7 +191,7 @@ class Interpolation(unittest.TestCase):
 class LieGroup(unittest.TestCase):
     def test_hat_vee_and_jacobians(self):
         w = np.array([0.3, -1.2, 0.8])
-        self.assertLess(np.abs(rotkit.vee(rotkit.hat(w)) - w).max(), 0.0 + 1e-300)
+        np.testing.assert_array_equal(rotkit.vee(rotkit.hat(w)), w)
         self.assertLess(np.abs(rotkit.hat(w) @ [1.0, 2.0, 3.0] - np.cross(w, [1.0, 2.0, 3.0])).max(), 1e-15)
         # exp(w + d) ~ exp(w) exp(J_r(w) d): the right Jacobian by differences.
         h = 1e-6
@@ -237,7 +237,7 @@ class Projection(unittest.TestCase):
 class RandomRotations(unittest.TestCase):
     def test_uniform_and_reproducible(self):
         q = rotkit.random_rotations(40000, seed=4)
-        self.assertLess(np.abs(q - rotkit.random_rotations(40000, seed=4)).max(), 1e-300 + 0.0)
+        np.testing.assert_array_equal(q, rotkit.random_rotations(40000, seed=4))
         # Haar measure: E[R] = 0 and the angle has density (1 - cos t) / pi, mean pi/2 + 2/pi.
         r = rotkit.matrix_from_quat(q)
         self.assertLess(np.abs(r.mean(axis=0)).max(), 0.02)  # s.e. ~ 1/sqrt(3 N) = 0.003

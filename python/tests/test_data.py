@@ -54,8 +54,8 @@ class ReadRotations(unittest.TestCase):
                                     format="tum")
         raw = np.loadtxt(os.path.join(self.dir.name, "t.txt"))
         self.assertLess(same_rotation_quat(got["quaternions"], raw[:, [7, 4, 5, 6]]), 1e-15)
-        self.assertLess(np.abs(got["translations"] - raw[:, 1:4]).max(), 0.0 + 1e-300)
-        self.assertLess(np.abs(got["times"] - raw[:, 0]).max(), 1e-300)
+        np.testing.assert_array_equal(got["translations"], raw[:, 1:4])
+        np.testing.assert_array_equal(got["times"], raw[:, 0])
 
     def test_g2o_edges(self):
         info = " ".join(["1 0 0 0 0 0", "1 0 0 0 0", "1 0 0 0", "4 0 0", "4 0", "4"])
