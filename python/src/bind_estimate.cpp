@@ -8,6 +8,7 @@
 #include "arrays.h"
 #include "bindings.h"
 #include "rotkit/core/error.h"
+#include "rotkit/core/quaternion.h"
 #include "rotkit/estimate/estimate.h"
 
 namespace rotkit {
@@ -109,9 +110,8 @@ py::object optional_vector(bool has, const Eigen::Vector3d& v) { return has ? py
 
 void bind_estimate(py::module_& m) {
   py::class_<est::FitResult>(m, "FitResult", "What every rotkit fit returns (rotkit::estimate::FitResult).")
-      .def_property_readonly("quaternion", [](const est::FitResult& r) {
-        return Eigen::Vector4d(r.quaternion.w(), r.quaternion.x(), r.quaternion.y(), r.quaternion.z());
-      }, "R as a canonical quaternion [w, x, y, z].")
+      .def_property_readonly("quaternion", [](const est::FitResult& r) { return to_wxyz(r.quaternion); },
+                             "R as a canonical quaternion [w, x, y, z].")
       .def_property_readonly("rotation", [](const est::FitResult& r) { return r.rotation; },
                              "R, 3x3, det +1: target = R source (+ t).")
       .def_property_readonly("translation", [](const est::FitResult& r) { return optional_vector(r.has_translation, r.translation); })
