@@ -64,30 +64,30 @@ FitResult bearing_eigensolver(const Eigen::Matrix3Xd& source_bearings, const Eig
   }
   const opengv::relative_pose::CentralRelativeWeightingAdapter adapter(f1, f2, weights, options.initial_rotation);
   // The overload with an output starts from output.rotation (not the
-  // adapter's R12, which only the output-less overloads read).
-  const auto solve_from = [&](const Eigen::Matrix3d& start, opengv::eigensolverOutput_t* out) {
-    out->rotation = start;
-    return opengv::relative_pose::eigensolver(adapter, *out, true);
+  // adapter's R12, which only the output-less overloads read), and leaves
+  // its answer there (it also returns it).
+  const auto solve_from = [&](const Eigen::Matrix3d& start) {
+    opengv::eigensolverOutput_t out;
+    out.rotation = start;
+    opengv::relative_pose::eigensolver(adapter, out, true);
+    return out;
   };
-  opengv::eigensolverOutput_t output;
-  opengv::rotation_t r = solve_from(options.initial_rotation, &output);
+  const auto finite = [](const opengv::eigensolverOutput_t& o) {
+    return o.rotation.allFinite() && o.eigenvalues.allFinite();
+  };
+  opengv::eigensolverOutput_t output = solve_from(options.initial_rotation);
   for (int k = 0; k < options.restarts; ++k) {
     Eigen::Vector3d offset = Eigen::Vector3d::Zero();
     offset(k / 2) = (k % 2 ? -1.0 : 1.0) * options.restart_radius_rad;
-    opengv::eigensolverOutput_t other;
-    const opengv::rotation_t r_other = solve_from(options.initial_rotation * so3::exp(offset), &other);
-    if (r_other.allFinite() && other.eigenvalues.allFinite() &&
-        (!output.eigenvalues.allFinite() || other.eigenvalues.minCoeff() < output.eigenvalues.minCoeff())) {
+    const opengv::eigensolverOutput_t other = solve_from(options.initial_rotation * so3::exp(offset));
+    if (finite(other) && (!finite(output) || other.eigenvalues.minCoeff() < output.eigenvalues.minCoeff())) {
       output = other;
-      r = r_other;
     }
   }
   FitResult result;
   result.method = "eigensolver";
-  if (!r.allFinite() || !output.eigenvalues.allFinite()) {
-    throw DegenerateInput("eigensolver: OpenGV returned a non-finite rotation");
-  }
-  detail::set_rotation(Eigen::Matrix3d(closest_rotation(Eigen::Matrix3d(r))), &result);
+  if (!finite(output)) throw DegenerateInput("eigensolver: OpenGV returned a non-finite rotation");
+  detail::set_rotation(Eigen::Matrix3d(closest_rotation(Eigen::Matrix3d(output.rotation))), &result);
   const Eigen::Vector3d ev = output.eigenvalues;
   Eigen::Vector3d sorted = ev;
   std::sort(sorted.data(), sorted.data() + 3, [](double a, double b) { return a > b; });
