@@ -1,16 +1,100 @@
 #include "cli_common.h"
 
+#include <fcntl.h>
+#include <pthread.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <iomanip>
 #include <iostream>
-#include <unistd.h>
 
 #include "rotkit/bench/report.h"
+#include "rotkit/core/error.h"
 
 namespace rotkit {
 namespace cli {
+
+// ---- messages -----------------------------------------------------------------
+
+namespace {
+
+// Length of the well-formed UTF-8 sequence at s[i] (RFC 3629: no overlong
+// forms, no surrogates, nothing above U+10FFFF), 0 when it is not one. C1
+// control characters (U+0080..U+009F) count as not well formed: some
+// terminals obey them.
+std::size_t utf8_sequence_length(const std::string& s, std::size_t i) {
+  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
+  const unsigned char c = byte(i);
+  std::size_t len = 0;
+  unsigned char lo = 0x80, hi = 0xBF;  // the range of the second byte
+  if (c >= 0xC2 && c <= 0xDF) {
+    len = 2;
+    if (c == 0xC2) lo = 0xA0;
+  } else if (c >= 0xE0 && c <= 0xEF) {
+    len = 3;
+    if (c == 0xE0) lo = 0xA0;
+    if (c == 0xED) hi = 0x9F;
+  } else if (c >= 0xF0 && c <= 0xF4) {
+    len = 4;
+    if (c == 0xF0) lo = 0x90;
+    if (c == 0xF4) hi = 0x8F;
+  } else {
+    return 0;
+  }
+  if (i + len > s.size()) return 0;
+  if (byte(i + 1) < lo || byte(i + 1) > hi) return 0;
+  for (std::size_t k = 2; k < len; ++k) {
+    if (byte(i + k) < 0x80 || byte(i + k) > 0xBF) return 0;
+  }
+  return len;
+}
+
+std::string escape_for_message(const std::string& s, bool quoted) {
+  constexpr std::size_t kMaxBytes = 200;
+  std::string out;
+  std::size_t i = 0;
+  while (i < s.size()) {
+    if (out.size() >= kMaxBytes) {
+      out += "...";
+      break;
+    }
+    const unsigned char c = static_cast<unsigned char>(s[i]);
+    if (c == '\\' || (quoted && c == '\'')) {
+      out += '\\';
+      out += static_cast<char>(c);
+    } else if (c == '\n') {
+      out += "\\n";
+    } else if (c == '\t') {
+      out += "\\t";
+    } else if (c == '\r') {
+      out += "\\r";
+    } else if (c >= 0x20 && c < 0x7F) {
+      out += static_cast<char>(c);
+    } else if (const std::size_t len = c >= 0x80 ? utf8_sequence_length(s, i) : 0) {
+      out.append(s, i, len);
+      i += len;
+      continue;
+    } else {
+      char hex[8];
+      std::snprintf(hex, sizeof hex, "\\x%02X", static_cast<unsigned>(c));
+      out += hex;
+    }
+    ++i;
+  }
+  return quoted ? "'" + out + "'" : out;
+}
+
+}  // namespace
+
+std::string cli_quote(const std::string& value) { return escape_for_message(value, true); }
+std::string cli_printable(const std::string& value) { return escape_for_message(value, false); }
+
+// ---- options ------------------------------------------------------------------
 
 Args::Args(int argc, char** argv, const std::vector<OptionSpec>& specs, int max_positionals) {
   std::map<std::string, const OptionSpec*> by_name;
@@ -18,8 +102,17 @@ Args::Args(int argc, char** argv, const std::vector<OptionSpec>& specs, int max_
     by_name[s.name] = &s;
     if (!s.default_value.empty()) defaults_[s.name] = s.default_value;
   }
+  bool options_ended = false;
   for (int i = 0; i < argc; ++i) {
     std::string a = argv[i];
+    if (options_ended) {
+      positionals_.push_back(a);
+      continue;
+    }
+    if (a == "--") {  // POSIX utility syntax guideline 10: the end of the options
+      options_ended = true;
+      continue;
+    }
     if (a == "-h" || a == "--help") {
       help_ = true;
       continue;
@@ -34,7 +127,7 @@ Args::Args(int argc, char** argv, const std::vector<OptionSpec>& specs, int max_
         inline_value = true;
       }
       const auto it = by_name.find(a);
-      if (it == by_name.end()) throw UsageError("unknown option " + a);
+      if (it == by_name.end()) throw UsageError("unknown option " + cli_quote(a));
       if (it->second->value_name.empty()) {
         if (inline_value) throw UsageError(a + " takes no value");
         values_[a] = "1";
@@ -47,10 +140,12 @@ Args::Args(int argc, char** argv, const std::vector<OptionSpec>& specs, int max_
       }
       continue;
     }
-    if (a.size() > 1 && a[0] == '-' && a != "-") {
+    if (a.size() > 1 && a[0] == '-') {
       // Short options are the declared ones with a one-letter alias, e.g. -o.
       const auto it = by_name.find(a);
-      if (it == by_name.end()) throw UsageError("unknown option " + a);
+      if (it == by_name.end()) {
+        throw UsageError("unknown option " + cli_quote(a) + " (a file of that name: put -- before it)");
+      }
       if (it->second->value_name.empty()) {
         values_[a] = "1";
       } else {
@@ -62,7 +157,7 @@ Args::Args(int argc, char** argv, const std::vector<OptionSpec>& specs, int max_
     positionals_.push_back(a);
   }
   if (static_cast<int>(positionals_.size()) > max_positionals) {
-    throw UsageError("too many arguments: '" + positionals_.back() + "'");
+    throw UsageError("too many arguments: " + cli_quote(positionals_.back()));
   }
 }
 
@@ -73,24 +168,41 @@ std::string Args::get(const std::string& name) const {
   return d != defaults_.end() ? d->second : std::string();
 }
 
-double Args::get_double(const std::string& name) const {
-  const std::string s = get(name);
+namespace {
+bool parse_finite(const std::string& s, double* v) {
   char* end = nullptr;
   errno = 0;
-  const double v = std::strtod(s.c_str(), &end);
-  if (s.empty() || end != s.c_str() + s.size() || !std::isfinite(v)) {
-    throw UsageError(name + " needs a finite number, not '" + s + "'");
+  *v = std::strtod(s.c_str(), &end);
+  return !s.empty() && end == s.c_str() + s.size() && std::isfinite(*v);
+}
+}  // namespace
+
+double Args::get_double(const std::string& name) const {
+  const std::string s = get(name);
+  double v = 0;
+  if (!parse_finite(s, &v)) throw UsageError(name + " needs a finite number, not " + cli_quote(s));
+  return v;
+}
+
+double Args::get_double_in(const std::string& name, double lo, double hi, bool lo_open, bool hi_open) const {
+  const std::string s = get(name);
+  double v = 0;
+  const bool ok = parse_finite(s, &v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  if (!ok) {
+    throw UsageError(name + " must be a number in " + (lo_open ? "(" : "[") + format_number(lo) + ", " +
+                     format_number(hi) + (hi_open ? ")" : "]") + ", not " + cli_quote(s));
   }
   return v;
 }
 
-long long Args::get_int(const std::string& name) const {
+long long Args::get_int_in(const std::string& name, long long lo, long long hi) const {
   const std::string s = get(name);
   char* end = nullptr;
   errno = 0;
   const long long v = std::strtoll(s.c_str(), &end, 10);
-  if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE) {
-    throw UsageError(name + " needs a whole number, not '" + s + "'");
+  if (s.empty() || end != s.c_str() + s.size() || errno == ERANGE || v < lo || v > hi) {
+    throw UsageError(name + " must be a whole number in [" + std::to_string(lo) + ", " + std::to_string(hi) +
+                     "], not " + cli_quote(s));
   }
   return v;
 }
@@ -105,39 +217,323 @@ void print_help(std::ostream& out, const std::string& usage, const std::string& 
     out << "\n";
   }
   out << std::left << std::setw(30) << "  -h, --help" << " this help\n";
+  out << std::left << std::setw(30) << "  --" << " end of the options: what follows is FILE, even if it starts with -\n";
+}
+
+// ---- input --------------------------------------------------------------------
+
+std::string readable_input(const std::string& path) {
+  if (path == "-") return path;
+  const auto fail = [&](int error) {
+    throw InvalidInput(cli_printable(path) + ": cannot read: " + std::strerror(error));
+  };
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) fail(errno);
+  if (S_ISDIR(st.st_mode)) fail(EISDIR);
+  // Opening a FIFO would wait for its writer (and a reader must not consume
+  // it): only regular files are opened here.
+  if (S_ISREG(st.st_mode)) {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) fail(errno);
+    ::close(fd);
+  }
+  return path;
+}
+
+// ---- signal cleanup of temporary files ------------------------------------------
+
+namespace {
+
+constexpr int kTempSlots = 64;
+// Heap copies of the paths, made before they are published here: the signal
+// handler only reads the pointers and calls unlink(2), both async-signal-safe.
+std::atomic<char*> g_temp_paths[kTempSlots];
+static_assert(std::atomic<char*>::is_always_lock_free, "the signal handler needs lock-free pointers");
+
+const int kCleanupSignals[] = {SIGINT, SIGTERM, SIGHUP, SIGPIPE};
+
+extern "C" void unlink_temps_and_reraise(int sig) {
+  const int saved_errno = errno;
+  for (auto& slot : g_temp_paths) {
+    if (const char* p = slot.load()) ::unlink(p);
+  }
+  errno = saved_errno;
+  // SA_RESETHAND has restored the default action and the signal is blocked
+  // while this runs: it is delivered, and ends the process, on return.
+  ::raise(sig);
+}
+
+void install_cleanup_handlers() {
+  for (const int sig : kCleanupSignals) {
+    struct sigaction old {};
+    if (::sigaction(sig, nullptr, &old) != 0) continue;
+    // An ignored signal cannot end the process; a handler of someone else's
+    // (`rotkit bench` sets a stop flag and unwinds) cleans up by unwinding.
+    if ((old.sa_flags & SA_SIGINFO) != 0 || old.sa_handler != SIG_DFL) continue;
+    struct sigaction sa {};
+    sa.sa_handler = unlink_temps_and_reraise;
+    sigemptyset(&sa.sa_mask);
+    for (const int other : kCleanupSignals) sigaddset(&sa.sa_mask, other);
+    sa.sa_flags = SA_RESETHAND;
+    ::sigaction(sig, &sa, nullptr);
+  }
+}
+
+}  // namespace
+
+int remember_temp_path(const std::string& path) {
+  install_cleanup_handlers();
+  char* copy = ::strdup(path.c_str());
+  if (!copy) throw std::bad_alloc();
+  for (int k = 0; k < kTempSlots; ++k) {
+    char* expected = nullptr;
+    if (g_temp_paths[k].compare_exchange_strong(expected, copy)) return k;
+  }
+  std::free(copy);
+  throw std::runtime_error("more than 64 temporary files at once");
+}
+
+void forget_temp_path(int slot) {
+  if (slot < 0 || slot >= kTempSlots) return;
+  std::free(g_temp_paths[slot].exchange(nullptr));
+}
+
+SignalHold::SignalHold() {
+  sigset_t set;
+  sigemptyset(&set);
+  for (const int sig : kCleanupSignals) sigaddset(&set, sig);
+  ::pthread_sigmask(SIG_BLOCK, &set, &old_);
+}
+
+SignalHold::~SignalHold() { ::pthread_sigmask(SIG_SETMASK, &old_, nullptr); }
+
+// ---- output -------------------------------------------------------------------
+
+FdStreambuf::FdStreambuf(int fd) : fd_(fd) { setp(buffer_, buffer_ + sizeof buffer_); }
+
+bool FdStreambuf::write_all(const char* p, std::size_t n) {
+  while (n > 0) {
+    const ssize_t written = ::write(fd_, p, n);
+    if (written < 0) {
+      if (errno == EINTR) continue;
+      error_ = errno;
+      return false;
+    }
+    p += written;
+    n -= static_cast<std::size_t>(written);
+  }
+  return true;
+}
+
+bool FdStreambuf::drain() {
+  const std::size_t n = static_cast<std::size_t>(pptr() - pbase());
+  setp(buffer_, buffer_ + sizeof buffer_);
+  if (error_ != 0) return false;  // after a failed write the rest is dropped
+  return n == 0 || write_all(buffer_, n);
+}
+
+FdStreambuf::int_type FdStreambuf::overflow(int_type ch) {
+  if (!drain()) return traits_type::eof();
+  if (!traits_type::eq_int_type(ch, traits_type::eof())) {
+    *pptr() = traits_type::to_char_type(ch);
+    pbump(1);
+  }
+  return traits_type::not_eof(ch);
+}
+
+FdStreambuf& stdout_buffer() {
+  // Never destroyed: std::cout is flushed at exit, after static destructors.
+  static FdStreambuf* const buffer = new FdStreambuf(STDOUT_FILENO);
+  return *buffer;
+}
+
+void check_stdout() {
+  std::cout.flush();
+  int error = 0;
+  if (std::cout.rdbuf() == &stdout_buffer()) {
+    if (!stdout_buffer().drain()) error = stdout_buffer().error();
+  } else if (!std::cout) {
+    error = EIO;
+  }
+  if (error == 0 && !std::cout) error = EIO;
+  if (error != 0) throw OutputError(std::string("error writing to standard output: ") + std::strerror(error));
+}
+
+namespace {
+
+std::string parent_dir(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  if (slash == std::string::npos) return ".";
+  return slash == 0 ? "/" : path.substr(0, slash);
+}
+
+std::string base_name(const std::string& path) {
+  const auto slash = path.find_last_of('/');
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+mode_t current_umask() {
+  const mode_t mask = ::umask(0);
+  ::umask(mask);
+  return mask;
+}
+
+}  // namespace
+
+void AtomicOutput::fail(int error) const {
+  throw OutputError(cli_printable(path_) + ": cannot write: " + std::strerror(error));
 }
 
 AtomicOutput::AtomicOutput(const std::string& path) : path_(path) {
-  if (path_.empty() || path_ == "-") return;
-  temp_path_ = path_ + ".tmp." + std::to_string(::getpid());
-  file_ = std::make_unique<std::ofstream>(temp_path_, std::ios::binary | std::ios::trunc);
-  if (!*file_) throw std::runtime_error(path_ + ": cannot open for writing");
+  if (path_.empty() || path_ == "-") {
+    stream_ = &std::cout;
+    return;
+  }
+  if (path_.back() == '/') fail(EISDIR);
+  // Follow symbolic links to the file they name (as the shell's `>` does), so
+  // that the link stays a link and its target gets the new contents.
+  target_ = path_;
+  for (int hops = 0;; ++hops) {
+    struct stat link {};
+    if (::lstat(target_.c_str(), &link) != 0) {
+      if (errno == ENOENT) break;  // a new file (or a dangling link's target)
+      fail(errno);
+    }
+    if (!S_ISLNK(link.st_mode)) break;
+    if (hops >= 40) fail(ELOOP);  // as the kernel's MAXSYMLINKS
+    std::string text(static_cast<std::size_t>(link.st_size > 0 ? link.st_size : 255) + 1, '\0');
+    const ssize_t n = ::readlink(target_.c_str(), &text[0], text.size());
+    if (n < 0) fail(errno);
+    text.resize(static_cast<std::size_t>(n));
+    target_ = !text.empty() && text[0] == '/' ? text : parent_dir(target_) + "/" + text;
+  }
+  struct stat st {};
+  const bool exists = ::stat(target_.c_str(), &st) == 0;
+  if (!exists && errno != ENOENT) fail(errno);
+  if (exists && S_ISDIR(st.st_mode)) fail(EISDIR);
+  if (exists && !S_ISREG(st.st_mode)) {
+    // A FIFO, a device (/dev/null, /dev/stdout's tty) or a socket: write into
+    // it; renaming a file over it would replace the node itself.
+    fd_ = ::open(target_.c_str(), O_WRONLY | O_NOCTTY | O_CLOEXEC);
+    if (fd_ < 0) fail(errno);
+  } else {
+    // As the shell's `>`: a file one may not write is not replaced either.
+    if (exists && ::access(target_.c_str(), W_OK) != 0) fail(errno);
+    target_existed_ = exists;
+    // The temporary file lives in the target's folder: rename(2) is atomic
+    // only within one file system. Its name stays under NAME_MAX.
+    std::string name = base_name(target_);
+    if (name.size() > 200) name.resize(200);
+    std::string templ = parent_dir(target_) + "/." + name + ".tmp-XXXXXX";
+    {
+      const SignalHold hold;  // no window between creating and registering it
+      fd_ = ::mkostemp(&templ[0], O_CLOEXEC);
+      if (fd_ < 0) fail(errno);
+      temp_path_ = templ;
+      temp_slot_ = remember_temp_path(temp_path_);
+    }
+    // mkstemp makes 0600: give the file the mode (and owner) the target has,
+    // or that a new file would get from the umask.
+    const mode_t mode = exists ? (st.st_mode & 07777) : (0666 & ~current_umask());
+    if (::fchmod(fd_, mode) != 0) {
+      const int error = errno;  // the destructor does not run for a throwing constructor
+      ::close(fd_);
+      ::unlink(temp_path_.c_str());
+      forget_temp_path(temp_slot_);
+      fail(error);
+    }
+    if (exists && (st.st_uid != ::geteuid() || st.st_gid != ::getegid())) {
+      // Only root may give a file away; others keep at least the group when
+      // they belong to it (chown(2)). Failing that the file becomes ours, as
+      // with any editor that saves by rename.
+      if (::fchown(fd_, st.st_uid, st.st_gid) != 0) (void)!::fchown(fd_, static_cast<uid_t>(-1), st.st_gid);
+    }
+  }
+  buffer_ = std::make_unique<FdStreambuf>(fd_);
+  file_stream_ = std::make_unique<std::ostream>(buffer_.get());
+  stream_ = file_stream_.get();
 }
 
 AtomicOutput::~AtomicOutput() {
-  if (file_ && !committed_) {
-    file_->close();
-    std::remove(temp_path_.c_str());
-  }
+  if (fd_ >= 0) ::close(fd_);
+  if (!temp_path_.empty() && !committed_) ::unlink(temp_path_.c_str());
+  forget_temp_path(temp_slot_);
 }
 
-std::ostream& AtomicOutput::stream() { return file_ ? static_cast<std::ostream&>(*file_) : std::cout; }
-
-void AtomicOutput::commit() {
-  if (!file_) {
-    std::cout.flush();
-    if (!std::cout) throw std::runtime_error("error writing to standard output");
-    committed_ = true;
+void AtomicOutput::finish() {
+  if (finished_) return;
+  finished_ = true;
+  if (!buffer_) {
+    check_stdout();
     return;
   }
-  file_->flush();
-  const bool ok = static_cast<bool>(*file_);
-  file_->close();
-  if (!ok || std::rename(temp_path_.c_str(), path_.c_str()) != 0) {
-    std::remove(temp_path_.c_str());
-    throw std::runtime_error(path_ + ": write failed");
-  }
+  file_stream_->flush();
+  if (!buffer_->drain()) fail(buffer_->error());
+  // The data must be on disk before the name points at it (else a crash
+  // after the rename can leave an empty file under the target's name).
+  if (!temp_path_.empty() && ::fsync(fd_) != 0) fail(errno);
+  const int fd = fd_;
+  fd_ = -1;
+  if (::close(fd) != 0 && errno != EINTR) fail(errno);
+}
+
+void AtomicOutput::publish() {
+  finish();
+  if (committed_) return;
+  if (!temp_path_.empty() && ::rename(temp_path_.c_str(), target_.c_str()) != 0) fail(errno);
   committed_ = true;
+  forget_temp_path(temp_slot_);
+  temp_slot_ = -1;
+}
+
+void AtomicOutput::commit() {
+  finish();
+  publish();
+}
+
+AtomicOutput& OutputSet::add(const std::string& path) {
+  outputs_.push_back(std::make_unique<AtomicOutput>(path));
+  return *outputs_.back();
+}
+
+void OutputSet::commit() {
+  // Every write error shows here, before any target is touched.
+  for (auto& output : outputs_) output->finish();
+  const SignalHold hold;  // all renames or, on a signal, all of them first
+  struct Published {
+    AtomicOutput* output;
+    std::string backup;  // a hard link to the file it replaced, "" when none
+  };
+  std::vector<Published> published;
+  try {
+    for (auto& output : outputs_) {
+      std::string backup;
+      if (output->replaces_file() && output->target_existed()) {
+        backup = output->temp_path() + ".old";
+        if (::link(output->target().c_str(), backup.c_str()) != 0) backup.clear();
+      }
+      try {
+        output->publish();
+      } catch (...) {
+        if (!backup.empty()) ::unlink(backup.c_str());
+        throw;
+      }
+      published.push_back({output.get(), backup});
+    }
+  } catch (...) {
+    // Put back what the renames so far replaced, newest first.
+    for (auto it = published.rbegin(); it != published.rend(); ++it) {
+      if (!it->backup.empty()) {
+        ::rename(it->backup.c_str(), it->output->target().c_str());
+      } else if (it->output->replaces_file() && !it->output->target_existed()) {
+        ::unlink(it->output->target().c_str());
+      }
+    }
+    throw;
+  }
+  for (const auto& p : published) {
+    if (!p.backup.empty()) ::unlink(p.backup.c_str());
+  }
 }
 
 std::string format_double(double v) {

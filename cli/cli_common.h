@@ -2,9 +2,14 @@
 // atomic output files, number formatting, a small JSON writer.
 //
 // Exit codes (CONVENTIONS.md): 0 success, 2 bad input or usage, 1 internal
-// failure. No output file is ever left half written: AtomicOutput writes to a
-// temporary file beside the target and renames it only on commit().
+// failure. No output file is ever left half written: AtomicOutput writes a
+// regular file through a temporary file in the target's folder and renames it
+// only on commit(); the temporary file is removed on every failure and on
+// SIGINT, SIGTERM, SIGHUP and SIGPIPE.
 #pragma once
+
+#include <signal.h>
+#include <sys/types.h>
 
 #include <cstdio>
 #include <fstream>
@@ -14,6 +19,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <streambuf>
 #include <string>
 #include <vector>
 
@@ -28,6 +34,22 @@ class UsageError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// An output that cannot be written (missing or unwritable folder, full disk,
+/// closed standard output): exit 2 with the system's reason.
+class OutputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A user-supplied value for a message: in single quotes, with control
+/// characters, quotes, backslashes and invalid UTF-8 escaped (\n, \', \xHH),
+/// long values cut to 200 bytes with "...". A terminal never sees raw escape
+/// sequences from argv, and the message stays one line.
+std::string cli_quote(const std::string& value);
+/// The same escaping without the quotes, for a path that starts a message
+/// ("PATH: cannot write: ...").
+std::string cli_printable(const std::string& value);
+
 /// Declared options of one subcommand, for parsing and for --help.
 struct OptionSpec {
   std::string name;         ///< "--method"
@@ -39,17 +61,24 @@ struct OptionSpec {
 class Args {
  public:
   /// Parses argv after the subcommand name. "--opt value" and "--opt=value";
-  /// a lone "-" is a positional (standard input). Throws UsageError for an
-  /// undeclared option or a missing value. Sets help() for -h/--help.
+  /// a lone "-" is a positional (standard input); "--" ends the options, so
+  /// every later argument is a positional (a file named "-x" or "--help").
+  /// Throws UsageError for an undeclared option or a missing value. Sets
+  /// help() for -h/--help. A repeated option keeps its last value.
   Args(int argc, char** argv, const std::vector<OptionSpec>& specs, int max_positionals = 1);
 
   bool help() const { return help_; }
   bool has(const std::string& name) const { return values_.count(name) > 0; }
   /// The value, the declared default, or "" when neither.
   std::string get(const std::string& name) const;
-  /// Parses the value as a number; UsageError naming the option otherwise.
+  /// Parses the value as a finite number; UsageError naming the option otherwise.
   double get_double(const std::string& name) const;
-  long long get_int(const std::string& name) const;
+  /// As get_double, and the value must lie in the interval from lo to hi
+  /// (each end open or closed); the UsageError states the interval.
+  double get_double_in(const std::string& name, double lo, double hi, bool lo_open = false,
+                       bool hi_open = false) const;
+  /// A whole number in [lo, hi] (no wrap-around: out-of-range text is an error).
+  long long get_int_in(const std::string& name, long long lo, long long hi) const;
   const std::vector<std::string>& positionals() const { return positionals_; }
   /// The one input path ("-" when none was given).
   std::string input() const { return positionals_.empty() ? "-" : positionals_[0]; }
@@ -65,24 +94,125 @@ class Args {
 void print_help(std::ostream& out, const std::string& usage, const std::string& description,
                 const std::vector<OptionSpec>& specs);
 
-/// Output to a file (atomically: temp file + rename on commit) or to stdout
-/// for "" or "-". If destroyed without commit(), the temp file is removed and
-/// the target is untouched.
+/// Returns `path` when it can be opened for reading ("-", standard input,
+/// always can); otherwise throws InvalidInput "PATH: cannot read: <reason>"
+/// with the system's reason (no such file, permission denied, is a directory).
+/// Checked before a reader opens the file so that the message says why.
+std::string readable_input(const std::string& path);
+
+/// A std::streambuf over a file descriptor that remembers the first write
+/// error (errno), so that the message can say why a write failed (a
+/// std::ofstream only knows that it failed).
+class FdStreambuf : public std::streambuf {
+ public:
+  explicit FdStreambuf(int fd);
+  /// Writes what is buffered; false when this or an earlier write failed.
+  bool drain();
+  /// errno of the first failed write, 0 when none failed.
+  int error() const { return error_; }
+
+ protected:
+  int_type overflow(int_type ch) override;
+  int sync() override { return drain() ? 0 : -1; }
+
+ private:
+  bool write_all(const char* p, std::size_t n);
+  int fd_;
+  int error_ = 0;
+  char buffer_[1 << 16];
+};
+
+/// Standard output: main() routes std::cout through this, flushes it at the
+/// end of every subcommand and reports a failed write (full disk, closed
+/// pipe) as "error writing to standard output: <reason>".
+FdStreambuf& stdout_buffer();
+/// Throws OutputError when a write to standard output failed.
+void check_stdout();
+
+/// Output to a file or to standard output ("" or "-").
+/// - A regular file (new or existing) is written atomically: a temporary file
+///   in the target's folder, renamed onto the target by commit(). An existing
+///   file keeps its mode and owner.
+/// - A symbolic link is followed to its final target, which is written as
+///   above; the link itself stays.
+/// - Anything else (FIFO, character or block device such as /dev/null or
+///   /dev/stdout) is written through directly and never replaced.
+/// If destroyed without commit(), the temporary file is removed and the
+/// target is untouched. Errors are OutputError "PATH: cannot write: <reason>".
 class AtomicOutput {
  public:
   explicit AtomicOutput(const std::string& path);
   ~AtomicOutput();
   AtomicOutput(const AtomicOutput&) = delete;
   AtomicOutput& operator=(const AtomicOutput&) = delete;
-  std::ostream& stream();
-  /// Flushes, checks for write errors, renames into place. Throws on failure.
+  std::ostream& stream() { return *stream_; }
+  /// finish() then publish(). Throws on failure.
+  void commit();
+
+  // The two halves of commit(), for OutputSet.
+  /// Flushes and closes (fsync for a temporary file); throws on a write error.
+  void finish();
+  /// Renames the temporary file onto the target (nothing for direct writes).
+  void publish();
+  /// Whether publish() replaces a file (so that OutputSet can roll it back).
+  bool replaces_file() const { return !temp_path_.empty(); }
+  /// The file publish() writes (symbolic links followed).
+  const std::string& target() const { return target_; }
+  /// Whether the target existed as a regular file when this was opened.
+  bool target_existed() const { return target_existed_; }
+  /// The temporary file ("" for standard output and direct writes).
+  const std::string& temp_path() const { return temp_path_; }
+
+ private:
+  [[noreturn]] void fail(int error) const;
+  std::string path_;      ///< as given, for messages
+  std::string target_;    ///< the final file (symbolic links resolved)
+  std::string temp_path_; ///< "" for standard output and direct writes
+  int temp_slot_ = -1;    ///< in the signal-cleanup registry
+  int fd_ = -1;
+  bool target_existed_ = false;
+  bool finished_ = false;
+  bool committed_ = false;
+  std::unique_ptr<FdStreambuf> buffer_;
+  std::unique_ptr<std::ostream> file_stream_;
+  std::ostream* stream_ = nullptr;
+};
+
+/// Several outputs that appear together or not at all (a data file and its
+/// ground truth; a report and its sections): commit() first finishes every
+/// temporary file (any write error: nothing is renamed), then renames them
+/// all with SIGINT/SIGTERM/SIGHUP held back, and if a rename fails puts back
+/// what the earlier ones replaced (from a hard link to each replaced file,
+/// where the file system allows one).
+class OutputSet {
+ public:
+  /// The output's stream stays valid for the life of the set.
+  AtomicOutput& add(const std::string& path);
   void commit();
 
  private:
-  std::string path_;
-  std::string temp_path_;
-  std::unique_ptr<std::ofstream> file_;
-  bool committed_ = false;
+  std::vector<std::unique_ptr<AtomicOutput>> outputs_;
+};
+
+/// Remembers a temporary path to be unlinked if the process is killed by
+/// SIGINT, SIGTERM, SIGHUP or SIGPIPE (the handler unlinks every registered
+/// path, async-signal-safely, then re-raises the signal with its default
+/// action). Returns the slot for forget_temp_path(). 64 slots: a run holds a
+/// handful of temporary files at a time.
+int remember_temp_path(const std::string& path);
+void forget_temp_path(int slot);
+
+/// Holds SIGINT, SIGTERM, SIGHUP and SIGPIPE back for its lifetime (they are
+/// delivered when it ends), for steps that must not be cut in half.
+class SignalHold {
+ public:
+  SignalHold();
+  ~SignalHold();
+  SignalHold(const SignalHold&) = delete;
+  SignalHold& operator=(const SignalHold&) = delete;
+
+ private:
+  sigset_t old_;
 };
 
 /// %.17g: enough digits to read every double back exactly.

@@ -22,11 +22,11 @@ constexpr double kDegPerRad = 180.0 / 3.141592653589793238462643383279502884;
 const std::vector<OptionSpec>& options() {
   static const std::vector<OptionSpec> specs = {
       {"--method", "NAME", "chordal, quat-eigen, karcher, l1, nlerp, huber, cauchy, geman-mcclure or tls", "karcher"},
-      {"--scale", "DEG", "robust methods: the loss scale c in degrees", "5"},
+      {"--scale", "DEG", "robust methods: the loss scale c in degrees, in (0, 180]", "5"},
       {"--weights", "", "use each sample's weight (csv: a fifth column after the quaternion)", ""},
       {"--order", "ORDER", "csv quaternion component order, wxyz or xyzw", "wxyz"},
       {"--format", "FMT", std::string("input format: ") + data::rotation_format_names(), "csv"},
-      {"--max-iterations", "N", "iterative methods: cap on the number of updates", "200"},
+      {"--max-iterations", "N", "iterative methods: cap on the number of updates, in [0, 1e9]", "200"},
       {"-o", "FILE", "write the JSON to FILE (atomically) instead of standard output", ""},
   };
   return specs;
@@ -72,8 +72,8 @@ MethodChoice parse_method(const std::string& s) {
   try {
     return {Method::robust, average::parse_robust_loss(s)};
   } catch (const InvalidInput&) {
-    throw UsageError("--method must be chordal, quat-eigen, karcher, l1, nlerp, huber, cauchy, geman-mcclure or tls, not '" +
-                     s + "'");
+    throw UsageError("--method must be chordal, quat-eigen, karcher, l1, nlerp, huber, cauchy, geman-mcclure or tls, not " +
+                     cli_quote(s));
   }
 }
 
@@ -97,10 +97,10 @@ int run_average(int argc, char** argv) {
   if (args.has("--scale") && choice.method != Method::robust) {
     throw UsageError("--scale applies to the robust methods (huber, cauchy, geman-mcclure, tls) only");
   }
-  const double scale_deg = args.get_double("--scale");
-  if (!(scale_deg > 0)) throw UsageError("--scale must be > 0 degrees");
-  const long long max_iterations = args.get_int("--max-iterations");
-  if (max_iterations < 0 || max_iterations > 1000000000) throw UsageError("--max-iterations must be in [0, 1e9]");
+  // Residuals are geodesic angles in [0, 180] degrees: a larger scale is the
+  // same estimate as 180.
+  const double scale_deg = args.get_double_in("--scale", 0, 180, /*lo_open=*/true);
+  const long long max_iterations = args.get_int_in("--max-iterations", 0, 1000000000);
 
   data::RotationReaderOptions read_options;
   try {
@@ -116,7 +116,10 @@ int run_average(int argc, char** argv) {
   }
   const bool use_weights = args.has("--weights");
   read_options.weights = use_weights && format == data::RotationFormat::csv;
-  auto reader = data::open_rotation_reader(args.input(), format, read_options);
+  // Opened before the input is read: a missing folder fails at once, not
+  // after a long read.
+  AtomicOutput output(args.get("-o"));
+  auto reader = data::open_rotation_reader(readable_input(args.input()), format, read_options);
 
   // Data errors found after reading (no rows, all weights zero) point at the
   // end of the input.
@@ -220,7 +223,6 @@ int run_average(int argc, char** argv) {
     std::cerr << "rotkit average: warning: the mean is not unique: " << result.uniqueness.reason << "\n";
   }
 
-  AtomicOutput output(args.get("-o"));
   output.stream() << json.str() << "\n";
   output.commit();
   return 0;

@@ -1,4 +1,5 @@
 // rotkit bench accuracy|scorecard|speed: the generated benchmark report.
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -7,10 +8,13 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <iostream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <vector>
 
 #include "cli_common.h"
@@ -21,6 +25,7 @@
 #include "rotkit/bench/scorecard.h"
 #include "rotkit/bench/speed.h"
 #include "rotkit/bench/sweep.h"
+#include "rotkit/core/error.h"
 
 namespace rotkit {
 namespace cli {
@@ -90,6 +95,23 @@ std::string shell_quote(const std::string& s) {
   std::string out = "'";
   for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
   return out + "'";
+}
+
+// --benchmark-args split at white space, each word quoted for /bin/sh: the
+// programs get the words, the shell never sees ; | $( ) or redirections.
+std::string shell_words(const std::string& text) {
+  std::istringstream in(text);
+  std::string word, out;
+  while (in >> word) out += " " + shell_quote(word);
+  return out;
+}
+
+void readable_directory(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    throw InvalidInput(cli_printable(path) + ": cannot read: " + std::strerror(errno));
+  }
+  if (!S_ISDIR(st.st_mode)) throw InvalidInput(cli_printable(path) + ": cannot read: " + std::strerror(ENOTDIR));
 }
 
 std::string fmt(const char* format, double v) {
@@ -275,20 +297,20 @@ int run_accuracy(int argc, char** argv) {
   const std::string scripts = args.has("--scripts-dir") ? args.get("--scripts-dir") : bench::default_scripts_dir();
   std::set<std::string> tasks;
   for (const std::string& t : split(args.get("--tasks"))) {
-    if (t != "average" && t != "fit" && t != "wahba") throw UsageError("--tasks: unknown task '" + t + "'");
+    if (t != "average" && t != "fit" && t != "wahba") throw UsageError("--tasks: unknown task " + cli_quote(t));
     tasks.insert(t);
   }
   if (tasks.empty()) throw UsageError("--tasks needs at least one of average,fit,wahba");
   long long max_n = -1;
-  if (args.has("--max-n")) {
-    max_n = args.get_int("--max-n");
-    if (max_n < 1) throw UsageError("--max-n must be at least 1");
-  }
+  if (args.has("--max-n")) max_n = args.get_int_in("--max-n", 1, std::numeric_limits<long long>::max());
   long long trials = -1;
-  if (args.has("--trials")) {
-    trials = args.get_int("--trials");
-    if (trials < 1) throw UsageError("--trials must be at least 1");
-  }
+  // Cell.trials is an int: no wrap-around.
+  if (args.has("--trials")) trials = args.get_int_in("--trials", 1, 1000000);
+  // Files the user named must be there; the defaults are skipped with a
+  // message when absent.
+  if (args.has("--broad")) readable_input(args.get("--broad"));
+  if (args.has("--trajectories")) readable_directory(args.get("--trajectories"));
+  if (args.has("--scripts-dir")) readable_directory(args.get("--scripts-dir"));
 
   std::vector<bench::Cell> grid;
   for (bench::Cell c : bench::default_grid(quick)) {
@@ -324,9 +346,7 @@ int run_accuracy(int argc, char** argv) {
       if (!dir.empty()) bench::remove_tree(dir);
     }
   } temp_cleanup{temp_work};
-  if (std::system(("mkdir -p " + shell_quote(work_dir)).c_str()) != 0) {
-    throw std::runtime_error("cannot create " + work_dir);
-  }
+  bench::make_dirs(work_dir);  // inside the staging (or temporary) directory: removed with it
 
   const bool use_scipy = !args.has("--no-scipy");
   bench::ScipyPeer scipy(work_dir, quick ? 5 : 20, 10000);
@@ -452,26 +472,32 @@ int run_scorecard(int argc, char** argv) {
                kScorecardOptions);
     return 0;
   }
-  const bench::Scorecard card = bench::measure_scorecard(args.has("--quick"));
   const std::string out = args.get("--out");
-  if (!args.has("--json") || args.has("--out")) {
-    AtomicOutput file(out);
-    file.stream() << card.markdown;
-    file.commit();
-    if (out != "-") {
-      const std::string report_dir = args.get("--report-dir");
-      if (!report_dir.empty() && report_dir != "-") {
-        if (std::system(("mkdir -p " + shell_quote(report_dir)).c_str()) != 0) {
-          throw std::runtime_error("cannot create " + report_dir);
-        }
-        AtomicOutput js(report_dir + "/scorecard.json");
-        js.stream() << card.json;
-        js.commit();
-        bench::assemble_report(report_dir, "../scorecard.md");
-      }
-      std::fprintf(stderr, "rotkit bench scorecard: wrote %s\n", out.c_str());
+  const bool write_files = !args.has("--json") || args.has("--out");
+  const std::string report_dir = write_files && out != "-" ? args.get("--report-dir") : std::string();
+  const bool write_report = !report_dir.empty() && report_dir != "-";
+  // Every output is opened before the minute of measuring: a folder that
+  // cannot be written fails at once. The scorecard and its JSON appear
+  // together (OutputSet); the report is rebuilt after them.
+  std::vector<std::string> created_dirs;
+  struct RemoveUnlessCommitted {
+    std::vector<std::string>* dirs;
+    bool committed = false;
+    ~RemoveUnlessCommitted() {
+      if (!committed) bench::remove_created_dirs(*dirs);
     }
-  }
+  } created_guard{&created_dirs};
+  if (write_report) created_dirs = bench::make_dirs(report_dir);
+  OutputSet outputs;
+  AtomicOutput* markdown = write_files ? &outputs.add(out) : nullptr;
+  AtomicOutput* json = write_report ? &outputs.add(report_dir + "/scorecard.json") : nullptr;
+  const bench::Scorecard card = bench::measure_scorecard(args.has("--quick"));
+  if (markdown) markdown->stream() << card.markdown;
+  if (json) json->stream() << card.json;
+  outputs.commit();
+  created_guard.committed = true;
+  if (write_report) bench::assemble_report(report_dir, "../scorecard.md");
+  if (write_files && out != "-") std::fprintf(stderr, "rotkit bench scorecard: wrote %s\n", out.c_str());
   if (args.has("--json")) std::cout << card.json;
   return 0;
 }
@@ -487,13 +513,18 @@ int run_speed(int argc, char** argv) {
   }
   const std::string dir = args.has("--bench-dir") ? args.get("--bench-dir") : bench::default_speed_dir();
   const std::string out_dir = args.get("--out");
-  InterruptGuard guard;
+  // Checked before anything is written: a report of no programs is no report.
+  readable_directory(dir);
   const std::vector<std::string> programs = bench::find_speed_programs(dir);
-  if (programs.empty()) std::fprintf(stderr, "rotkit bench speed: no rotkit_bench_* program in %s\n", dir.c_str());
+  if (programs.empty()) {
+    throw InvalidInput(cli_printable(dir) + ": no rotkit_bench_* program here (see --bench-dir)");
+  }
+  const std::string benchmark_args = shell_words(args.get("--benchmark-args"));
+  InterruptGuard guard;
   bench::StagingDir staging(out_dir);
   std::vector<bench::SpeedRun> runs;
   try {
-    runs = bench::run_speed_programs(programs, args.get("--benchmark-args"), staging.path(), &g_stop);
+    runs = bench::run_speed_programs(programs, benchmark_args, staging.path(), &g_stop);
   } catch (const bench::Interrupted&) {
     std::cerr << "rotkit bench speed: interrupted; no report written\n";
     return kInterruptedExit;
@@ -508,9 +539,7 @@ int run_speed(int argc, char** argv) {
   return 0;
 }
 
-}  // namespace
-
-int run_bench(int argc, char** argv) {
+int run_bench_kind(int argc, char** argv) {
   const std::string usage =
       "usage: rotkit bench accuracy|scorecard|speed [options]\n\n"
       "  accuracy   estimators against ground truth, statistical limits and peers (report, plots, JSON/CSV)\n"
@@ -526,7 +555,18 @@ int run_bench(int argc, char** argv) {
   if (kind == "accuracy") return run_accuracy(argc - 1, argv + 1);
   if (kind == "scorecard") return run_scorecard(argc - 1, argv + 1);
   if (kind == "speed") return run_speed(argc - 1, argv + 1);
-  throw UsageError("unknown benchmark '" + kind + "' (expected accuracy, scorecard or speed)");
+  throw UsageError("unknown benchmark " + cli_quote(kind) + " (expected accuracy, scorecard or speed)");
+}
+
+}  // namespace
+
+int run_bench(int argc, char** argv) {
+  try {
+    return run_bench_kind(argc, argv);
+  } catch (const std::system_error& e) {
+    // The report writers' "PATH: cannot write: <reason>".
+    throw OutputError(e.what());
+  }
 }
 
 }  // namespace cli

@@ -26,8 +26,8 @@ const std::vector<OptionSpec> kOptions = {
     {"--order", "ORDER", "csv quaternion component order, wxyz or xyzw (input and output)", "wxyz"},
     {"--degrees", "", "angles of euler, rotvec and axis-angle in degrees (input and output)", ""},
     {"--tolerance", "TOL",
-     "accepted | |q| - 1 | and ||R^T R - I||_F (the file formats accept at least 1e-3); inside it input is "
-     "projected",
+     "accepted | |q| - 1 | and ||R^T R - I||_F, in [0, 0.1] (the file formats accept at least 1e-3); inside "
+     "it input is projected",
      "1e-6"},
     {"--lenient", "", "skip bad rows (counted on standard error) instead of stopping at the first", ""},
     {"-o", "FILE", "write to FILE (atomically) instead of standard output", ""},
@@ -75,7 +75,8 @@ RepresentationOptions representation_options(const Args& args) {
     throw UsageError(e.what());
   }
   options.unit = args.has("--degrees") ? AngleUnit::degrees : AngleUnit::radians;
-  options.tolerance = args.get_double("--tolerance");
+  // Beyond 0.1 "projecting" would turn a matrix that is no rotation into one.
+  options.tolerance = args.get_double_in("--tolerance", 0.0, 0.1);
   return options;
 }
 
@@ -143,7 +144,7 @@ int run_convert(int argc, char** argv) {
     write_options.weights = args.has("--weights");
   }
 
-  auto reader = data::open_rotation_reader(args.input(), in_format, read_options);
+  auto reader = data::open_rotation_reader(readable_input(args.input()), in_format, read_options);
   AtomicOutput output(args.get("-o"));
   auto writer = data::make_rotation_writer(output.stream(), out_format, write_options);
   data::RotationSample sample;

@@ -54,8 +54,8 @@ Method parse_method(const std::string& s) {
   for (const char* d : {"q-method", "quest", "svd", "flae"}) if (s == d) return {s, Kind::directions};
   if (s == "ceres") return {s, Kind::ceres};
   if (s == "ransac") return {s, Kind::ransac};
-  throw UsageError("--method must be kabsch, horn, umeyama, q-method, quest, svd, flae, ceres or ransac, not '" +
-                   s + "'");
+  throw UsageError("--method must be kabsch, horn, umeyama, q-method, quest, svd, flae, ceres or ransac, not " +
+                   cli_quote(s));
 }
 
 std::vector<double> vec(const Eigen::Vector3d& v) { return {v(0), v(1), v(2)}; }
@@ -82,8 +82,7 @@ int run_fit(int argc, char** argv) {
   }
   double threshold = 0.0;
   if (args.has("--threshold")) {
-    threshold = args.get_double("--threshold");
-    if (!(std::isfinite(threshold) && threshold > 0.0)) throw UsageError("--threshold must be a number > 0");
+    threshold = args.get_double_in("--threshold", 0.0, HUGE_VAL, /*lo_open=*/true, /*hi_open=*/true);
     if (method.kind != Kind::ransac && !(method.kind == Kind::ceres && loss.kind != estimate::LossKind::none)) {
       throw UsageError("--threshold applies to ransac and to ceres with a --loss");
     }
@@ -92,7 +91,8 @@ int run_fit(int argc, char** argv) {
   }
 
   // ---- read the correspondences ----
-  auto reader = data::NumberTableReader::open(args.input());
+  AtomicOutput output(args.get("-o"));  // before the input: a missing folder fails at once
+  auto reader = data::NumberTableReader::open(readable_input(args.input()));
   const std::size_t columns = weighted ? 7 : 6;
   std::vector<Eigen::Vector3d> source, target;
   estimate::Weights weights;
@@ -201,7 +201,6 @@ int run_fit(int argc, char** argv) {
   json.add("reflection_fits_better", r.reflection_fits_better);
   json.add("iterations", r.iterations);
   json.add("converged", r.converged);
-  AtomicOutput output(args.get("-o"));
   output.stream() << json.str() << "\n";
   output.commit();
   return 0;

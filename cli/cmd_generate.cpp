@@ -1,5 +1,8 @@
 // rotkit generate: synthetic data with ground truth, seeded and reproducible.
+#include <algorithm>
+#include <cmath>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -14,22 +17,26 @@ namespace cli {
 
 namespace {
 const std::vector<OptionSpec> kOptions = {
-    {"--n", "N", "orientations / point pairs / vectors: rows; graph: nodes", "100"},
-    {"--noise-deg", "S", "angular noise in degrees (orientations, graph: see --noise-model; vectors: sensor sigma)",
+    {"--n", "N", "orientations: rows, in [1, 1e9]; point pairs / vectors: rows, in [1, 1e7]; graph: nodes, in "
+                 "[2, 1e6]", "100"},
+    {"--noise-deg", "S", "angular noise in degrees, in [0, 180] (orientations, graph: see --noise-model; vectors: "
+                         "sensor sigma)",
      "1"},
     {"--noise-model", "NAME", "orientations, graph: gaussian (per-axis sigma S), vmf (von Mises-Fisher on S^3, "
                               "kappa = 4/S^2), bounded (angle uniform in [0, S])",
      "gaussian"},
     {"--outliers", "F", "fraction of gross outliers in [0, 1] (uniform rotations / points / directions)", "0"},
-    {"--seed", "K", "seed of the generator (std::mt19937_64)", "1"},
+    {"--seed", "K", "seed of the generator (std::mt19937_64), in [0, 2^63 - 1]", "1"},
     {"--weights", "", "orientations: per-sample weights 1/s^2, noise scaled by s uniform in [0.5, 2]", ""},
-    {"--point-noise", "SIGMA", "points: Gaussian noise on each target coordinate (sources lie in [-1,1]^3)", "0.01"},
+    {"--point-noise", "SIGMA", "points: Gaussian noise on each target coordinate, in [0, 1e6] (sources lie in "
+                               "[-1,1]^3)", "0.01"},
     {"--layout", "NAME", "points: general, collinear or coplanar (degenerate layouts)", "general"},
     {"--no-translation", "", "points: t = 0 (else uniform in [-1,1]^3)", ""},
-    {"--sigmas-deg", "S1,S2,..", "vectors: per-sensor sigmas in degrees, observation i from sensor i mod count "
-                                 "(default: one sensor with --noise-deg)",
+    {"--sigmas-deg", "S1,S2,..", "vectors: per-sensor sigmas in degrees, each in [0, 180], observation i from "
+                                 "sensor i mod count (default: one sensor with --noise-deg)",
      ""},
-    {"--edges", "M", "graph: total edges, spanning tree included (default 2N)", ""},
+    {"--edges", "M", "graph: total edges, spanning tree included, at most N(N-1)/2 and 1e7 (default 2N, or all "
+                     "pairs when fewer)", ""},
     {"-o", "FILE", "write the data to FILE and the ground truth to FILE.truth (both atomically; required)", ""},
 };
 
@@ -56,14 +63,18 @@ const char* kDescription =
     "  outlier_edges i j i j ..    graph\n"
     "  and the options used: count/nodes/edges, noise, noise_deg, outlier_fraction, seed, ...";
 
-std::vector<double> parse_list(const std::string& text, const char* option) {
+// Comma-separated numbers, each finite and in [lo, hi].
+std::vector<double> parse_list(const std::string& text, const char* option, double lo, double hi) {
   std::vector<double> out;
   std::stringstream ss(text);
   std::string item;
   while (std::getline(ss, item, ',')) {
     char* end = nullptr;
     const double v = std::strtod(item.c_str(), &end);
-    if (item.empty() || *end != '\0') throw UsageError(std::string(option) + ": '" + item + "' is not a number");
+    if (item.empty() || *end != '\0' || !std::isfinite(v) || v < lo || v > hi) {
+      throw UsageError(std::string(option) + ": " + cli_quote(item) + " is not a number in [" + format_number(lo) +
+                       ", " + format_number(hi) + "]");
+    }
     out.push_back(v);
   }
   if (out.empty()) throw UsageError(std::string(option) + " needs at least one number");
@@ -86,15 +97,19 @@ int run_generate(int argc, char** argv) {
   }
   if (args.positionals().empty()) throw UsageError("say what to generate: orientations, points, vectors or graph");
   const std::string kind = args.positionals()[0];
-  if (!args.has("-o") || args.get("-o") == "-") throw UsageError("-o FILE is required (FILE.truth is written beside it)");
-  const long long n = args.get_int("--n");
-  if (n < 1) throw UsageError("--n must be at least 1");
-  const long long seed = args.get_int("--seed");
-  if (seed < 0) throw UsageError("--seed must be >= 0");
-  const double noise_deg = args.get_double("--noise-deg");
-  const double outliers = args.get_double("--outliers");
-  if (!(noise_deg >= 0)) throw UsageError("--noise-deg must be >= 0");
-  if (!(outliers >= 0 && outliers <= 1)) throw UsageError("--outliers must be in [0, 1]");
+  if (kind != "orientations" && kind != "points" && kind != "vectors" && kind != "graph") {
+    throw UsageError("unknown kind " + cli_quote(kind) + " (expected orientations, points, vectors or graph)");
+  }
+  if (!args.has("-o") || args.get("-o").empty() || args.get("-o") == "-") throw UsageError("-o FILE is required (FILE.truth is written beside it)");
+  // Orientations are streamed (constant memory); the other kinds are held in
+  // memory (48 bytes and more a row), a graph's edge set too.
+  const long long max_n = kind == "orientations" ? 1000000000LL : kind == "graph" ? 1000000LL : 10000000LL;
+  const long long n = args.get_int_in("--n", kind == "graph" ? 2 : 1, max_n);
+  const long long seed = args.get_int_in("--seed", 0, std::numeric_limits<long long>::max());
+  // An angle: bounded noise draws it in [0, S], Gaussian and vMF noise of a
+  // larger sigma are no longer noise about the truth.
+  const double noise_deg = args.get_double_in("--noise-deg", 0, 180);
+  const double outliers = args.get_double_in("--outliers", 0, 1);
   auto noise_model = [&] {
     try {
       return data::parse_noise_model(args.get("--noise-model"));
@@ -104,8 +119,10 @@ int run_generate(int argc, char** argv) {
   };
 
   const std::string path = args.get("-o");
-  AtomicOutput data_out(path);
-  AtomicOutput truth_out(path + ".truth");
+  // Both files appear together or neither does (OutputSet::commit).
+  OutputSet outputs;
+  AtomicOutput& data_out = outputs.add(path);
+  AtomicOutput& truth_out = outputs.add(path + ".truth");
   if (kind == "orientations") {
     reject(args, {"--point-noise", "--layout", "--no-translation", "--sigmas-deg", "--edges"}, kind);
     data::OrientationSetOptions o;
@@ -120,8 +137,7 @@ int run_generate(int argc, char** argv) {
     reject(args, {"--noise-deg", "--noise-model", "--weights", "--sigmas-deg", "--edges"}, kind);
     data::PointPairOptions o;
     o.count = static_cast<std::size_t>(n);
-    o.noise_sigma = args.get_double("--point-noise");
-    if (!(o.noise_sigma >= 0)) throw UsageError("--point-noise must be >= 0");
+    o.noise_sigma = args.get_double_in("--point-noise", 0, 1e6);
     o.outlier_fraction = outliers;
     try {
       o.layout = data::parse_point_layout(args.get("--layout"));
@@ -135,26 +151,22 @@ int run_generate(int argc, char** argv) {
     reject(args, {"--noise-model", "--weights", "--point-noise", "--layout", "--no-translation", "--edges"}, kind);
     data::VectorObservationOptions o;
     o.count = static_cast<std::size_t>(n);
-    o.sensor_sigmas_deg = args.has("--sigmas-deg") ? parse_list(args.get("--sigmas-deg"), "--sigmas-deg")
+    o.sensor_sigmas_deg = args.has("--sigmas-deg") ? parse_list(args.get("--sigmas-deg"), "--sigmas-deg", 0, 180)
                                                    : std::vector<double>{noise_deg};
-    for (double s : o.sensor_sigmas_deg) {
-      if (!(s >= 0)) throw UsageError("--sigmas-deg: sigmas must be >= 0");
-    }
     o.outlier_fraction = outliers;
     o.seed = static_cast<std::uint64_t>(seed);
     data::write_vector_observations(data_out.stream(), truth_out.stream(), o, data::generate_vector_observations(o));
   } else if (kind == "graph") {
     reject(args, {"--weights", "--point-noise", "--layout", "--no-translation", "--sigmas-deg"}, kind);
     data::RotationGraphOptions o;
-    if (n < 2) throw UsageError("a graph needs --n 2 or more nodes");
     o.nodes = static_cast<std::size_t>(n);
+    // n <= 1e6: n (n - 1) / 2 < 5e11 fits in a long long.
+    const long long all_pairs = n * (n - 1) / 2;
+    const long long max_edges = std::min(all_pairs, 10000000LL);
     if (args.has("--edges")) {
-      const long long m = args.get_int("--edges");
-      if (m < n - 1 || m > n * (n - 1) / 2) {
-        throw UsageError("--edges must be between " + std::to_string(n - 1) + " (a spanning tree) and " +
-                         std::to_string(n * (n - 1) / 2));
-      }
-      o.edges = static_cast<std::size_t>(m);
+      o.edges = static_cast<std::size_t>(args.get_int_in("--edges", n - 1, max_edges));
+    } else {
+      o.edges = static_cast<std::size_t>(std::min(2 * n, max_edges));
     }
     o.noise = noise_model();
     o.noise_deg = noise_deg;
@@ -162,10 +174,9 @@ int run_generate(int argc, char** argv) {
     o.seed = static_cast<std::uint64_t>(seed);
     data::write_rotation_graph(data_out.stream(), truth_out.stream(), o, data::generate_rotation_graph(o));
   } else {
-    throw UsageError("unknown kind '" + kind + "' (expected orientations, points, vectors or graph)");
+    throw UsageError("unknown kind " + cli_quote(kind) + " (expected orientations, points, vectors or graph)");
   }
-  truth_out.commit();
-  data_out.commit();
+  outputs.commit();
   return 0;
 }
 

@@ -20,11 +20,11 @@ namespace {
 const std::vector<OptionSpec> kOptions = {
     {"--method", "NAME", "slerp, nlerp, squad or spline (cumulative cubic B-spline through the keyframes)",
      "slerp"},
-    {"--steps", "N", "number of evenly spaced samples from the first to the last keyframe time", ""},
+    {"--steps", "N", "number of evenly spaced samples from the first to the last keyframe time, in [1, 1e9]", ""},
     {"--order", "ORDER", "quaternion component order, wxyz or xyzw (input and output)", "wxyz"},
     {"--angular-velocity", "", "spline only: append the body angular velocity wx,wy,wz (rad per time unit)",
      ""},
-    {"--tolerance", "TOL", "accepted | |q| - 1 |; inside it input is normalized", "1e-6"},
+    {"--tolerance", "TOL", "accepted | |q| - 1 |, in [0, 0.1]; inside it input is normalized", "1e-6"},
     {"--format", "FMT", "keyframe file format: csv|tum|euroc|kitti|colmap|g2o|toro|egs|broad (not csv: each "
                         "record's rotation and time, or its index where the format has no time)",
      "csv"},
@@ -48,7 +48,7 @@ Method parse_method(const std::string& s) {
   if (s == "nlerp") return Method::nlerp;
   if (s == "squad") return Method::squad;
   if (s == "spline") return Method::spline;
-  throw UsageError("--method must be slerp, nlerp, squad or spline, not '" + s + "'");
+  throw UsageError("--method must be slerp, nlerp, squad or spline, not " + cli_quote(s));
 }
 }  // namespace
 
@@ -61,8 +61,7 @@ int run_interpolate(int argc, char** argv) {
   }
   const Method method = parse_method(args.get("--method"));
   if (!args.has("--steps")) throw UsageError("--steps is required");
-  const long long steps = args.get_int("--steps");
-  if (steps < 1) throw UsageError("--steps must be at least 1");
+  const long long steps = args.get_int_in("--steps", 1, 1000000000);
   QuatOrder order;
   try {
     order = parse_quat_order(args.get("--order"));
@@ -71,7 +70,7 @@ int run_interpolate(int argc, char** argv) {
   }
   const bool with_velocity = args.has("--angular-velocity");
   if (with_velocity && method != Method::spline) throw UsageError("--angular-velocity needs --method spline");
-  const double tolerance = args.get_double("--tolerance");
+  const double tolerance = args.get_double_in("--tolerance", 0.0, 0.1);
 
   data::RotationFormat format;
   try {
@@ -79,6 +78,8 @@ int run_interpolate(int argc, char** argv) {
   } catch (const InvalidInput& e) {
     throw UsageError(std::string("--format: ") + e.what());
   }
+  AtomicOutput output(args.get("-o"));  // before the input: a missing folder fails at once
+  const std::string input = readable_input(args.input());
   std::vector<double> times;
   std::vector<Eigen::Quaterniond> keys;
   if (format != data::RotationFormat::csv) {
@@ -86,10 +87,11 @@ int run_interpolate(int argc, char** argv) {
     // to the output only.
     data::RotationReaderOptions read_options;
     read_options.values.tolerance = tolerance;
-    auto rotations = data::open_rotation_reader(args.input(), format, read_options);
+    auto rotations = data::open_rotation_reader(input, format, read_options);
     data::RotationSample sample;
     while (rotations->next(sample)) {
       const double t = std::isnan(sample.time) ? static_cast<double>(keys.size()) : sample.time;
+      if (!std::isfinite(t)) throw ParseError(rotations->source(), sample.line, "keyframe time is not finite");
       if (!times.empty() && !(t > times.back())) {
         throw ParseError(rotations->source(), sample.line, "keyframe times must increase strictly");
       }
@@ -100,7 +102,7 @@ int run_interpolate(int argc, char** argv) {
     }
     if (keys.empty()) throw ParseError(rotations->source(), rotations->line(), "no keyframes");
   } else {
-    auto reader = data::NumberTableReader::open(args.input());
+    auto reader = data::NumberTableReader::open(input);
     data::NumberRow row;
     int columns = 0;
     while (reader->next(row)) {
@@ -109,6 +111,7 @@ int run_interpolate(int argc, char** argv) {
       if (columns == 0) columns = n;
       if (n != columns) reader->fail(row.line, "found " + std::to_string(n) + " numbers, earlier rows have " + std::to_string(columns));
       const double t = n == 5 ? row.values[0] : static_cast<double>(keys.size());
+      if (!std::isfinite(t)) reader->fail(row.line, "keyframe time " + format_number(t) + " is not finite");
       if (!times.empty() && !(t > times.back())) reader->fail(row.line, "keyframe times must increase strictly");
       Eigen::Quaterniond q;
       try {
@@ -142,13 +145,15 @@ int run_interpolate(int argc, char** argv) {
     }
   }
 
-  AtomicOutput output(args.get("-o"));
   std::ostream& out = output.stream();
   const double t0 = times.front(), t1 = times.back();
   std::size_t seg = 0;
   double buf[4];
   for (long long s = 0; s < steps; ++s) {
-    const double t = steps == 1 ? t0 : (s + 1 == steps ? t1 : t0 + (t1 - t0) * static_cast<double>(s) / static_cast<double>(steps - 1));
+    // The convex combination t0 (1 - f) + t1 f cannot overflow, where
+    // t0 + (t1 - t0) f does for times of opposite sign near DBL_MAX.
+    const double f = steps == 1 ? 0.0 : static_cast<double>(s) / static_cast<double>(steps - 1);
+    const double t = s == 0 ? t0 : (s + 1 == steps ? t1 : t0 * (1 - f) + t1 * f);
     Eigen::Quaterniond q;
     if (keys.size() == 1) {
       q = keys[0];
@@ -156,7 +161,8 @@ int run_interpolate(int argc, char** argv) {
       q = spline.value(t);
     } else {
       while (seg + 2 < keys.size() && t >= times[seg + 1]) ++seg;
-      const double u = std::min(1.0, std::max(0.0, (t - times[seg]) / (times[seg + 1] - times[seg])));
+      // Halved differences cannot overflow (times are finite) and keep the ratio.
+      const double u = std::min(1.0, std::max(0.0, (t / 2 - times[seg] / 2) / (times[seg + 1] / 2 - times[seg] / 2)));
       switch (method) {
         case Method::slerp: q = slerp(keys[seg], keys[seg + 1], u); break;
         case Method::nlerp: q = nlerp(keys[seg], keys[seg + 1], u); break;

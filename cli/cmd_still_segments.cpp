@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdio>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -35,7 +36,7 @@ const std::vector<OptionSpec> kOptions = {
     {"--gyro-threshold", "RAD_S", "a sample is still when |gyr| is below this (rad/s)", "0.05"},
     {"--min-duration", "S", "shortest still segment (s)", "2"},
     {"--calibration-segment", "K", "segment (0-based) whose optical mean calibrates the magnetic field", "0"},
-    {"--robust-scale", "DEG", "loss scale of the robust means (degrees)", "1"},
+    {"--robust-scale", "DEG", "loss scale of the robust means (degrees), in (0, 180]", "1"},
     {"--json", "", "print one JSON object instead of the tables", ""},
 };
 
@@ -108,23 +109,21 @@ int run_still_segments(int argc, char** argv) {
     return 0;
   }
   if (args.get("--format") != "broad") {
-    throw UsageError("--format must be broad (the only format with IMU and optical readings), not '" +
-                     args.get("--format") + "'");
+    throw UsageError("--format must be broad (the only format with IMU and optical readings), not " +
+                     cli_quote(args.get("--format")));
   }
   if (args.positionals().empty()) throw UsageError("needs the input FILE");
   data::StillSegmentOptions seg_options;
-  seg_options.gyro_threshold_rad_s = args.get_double("--gyro-threshold");
-  seg_options.min_duration_s = args.get_double("--min-duration");
-  if (!(seg_options.gyro_threshold_rad_s > 0) || !(seg_options.min_duration_s >= 0)) {
-    throw UsageError("--gyro-threshold must be > 0 and --min-duration >= 0");
-  }
-  const long long calibration = args.get_int("--calibration-segment");
-  const double robust_scale_rad = args.get_double("--robust-scale") / kDeg;
-  if (!(robust_scale_rad > 0)) throw UsageError("--robust-scale must be > 0");
+  seg_options.gyro_threshold_rad_s =
+      args.get_double_in("--gyro-threshold", 0, HUGE_VAL, /*lo_open=*/true, /*hi_open=*/true);
+  seg_options.min_duration_s = args.get_double_in("--min-duration", 0, HUGE_VAL, false, /*hi_open=*/true);
+  const long long calibration = args.get_int_in("--calibration-segment", 0, std::numeric_limits<long long>::max());
+  // Residuals are angles in [0, 180] degrees: a larger scale changes nothing.
+  const double robust_scale_rad = args.get_double_in("--robust-scale", 0, 180, /*lo_open=*/true) / kDeg;
   const bool json = args.has("--json");
 
   const std::string path = args.input();
-  const std::vector<data::BroadSample> samples = data::read_broad(path);
+  const std::vector<data::BroadSample> samples = data::read_broad(readable_input(path));
   if (samples.empty()) throw InvalidInput(path + ": no data rows");
   const std::vector<data::StillSegment> segments = data::detect_still_segments(samples, seg_options);
   if (segments.empty()) throw InvalidInput(path + ": no still segment (|gyr| < threshold for longer than the minimum duration)");

@@ -1,7 +1,12 @@
 // rotkit: the command-line tool. `rotkit SUBCOMMAND --help` for each.
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <cstring>
 #include <exception>
+#include <new>
 #include <iostream>
 #include <string>
 
@@ -39,34 +44,80 @@ void print_usage(std::ostream& out) {
          " 1 internal failure.\n";
 }
 
+// A closed standard stream (`rotkit ... >&-`) would make the next open(2),
+// an output's temporary file, fd 1: everything meant for standard output
+// would land in that file. Hold the slot with /dev/null opened the wrong way
+// round, so that writing to the closed stdout (or reading the closed stdin)
+// still fails with EBADF, as it would have.
+void hold_closed_standard_streams() {
+  for (int fd = 0; fd <= 2; ++fd) {
+    if (::fcntl(fd, F_GETFD) != -1 || errno != EBADF) continue;
+    const int held = ::open("/dev/null", fd == 0 ? O_WRONLY : O_RDONLY);
+    if (held >= 0 && held != fd) {
+      ::dup2(held, fd);
+      ::close(held);
+    }
+  }
+}
+
+int run_subcommand(const Subcommand& s, int argc, char** argv) {
+  const std::string name = s.name;
+  try {
+    const int code = s.run(argc, argv);
+    // Every subcommand's standard output is checked here, once: a full disk
+    // or a closed pipe is an error, never a silent exit 0.
+    rotkit::cli::check_stdout();
+    return code;
+  } catch (const rotkit::cli::UsageError& e) {
+    std::cerr << "rotkit " << name << ": " << e.what() << " (see rotkit " << name << " --help)\n";
+    return 2;
+  } catch (const rotkit::cli::OutputError& e) {
+    std::cerr << "rotkit " << name << ": " << e.what() << "\n";
+    return 2;
+  } catch (const rotkit::InvalidInput& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "rotkit " << name << ": out of memory\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << "rotkit " << name << ": internal error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
+  hold_closed_standard_streams();
+  // std::cout through a buffer that remembers why a write failed.
+  std::streambuf* const original_stdout = std::cout.rdbuf(&rotkit::cli::stdout_buffer());
+  const int code = [&] {
+
+    if (argc < 2) {
+      print_usage(std::cerr);
+      return 2;
+    }
+    const std::string name = argv[1];
+    if (name == "-h" || name == "--help" || name == "help") {
+      print_usage(std::cout);
+      try {
+        rotkit::cli::check_stdout();
+      } catch (const rotkit::cli::OutputError& e) {
+        std::cerr << "rotkit: " << e.what() << "\n";
+        return 2;
+      }
+      return 0;
+    }
+    for (const auto& s : kSubcommands) {
+      if (name == s.name) return run_subcommand(s, argc - 2, argv + 2);
+    }
+    std::cerr << "rotkit: unknown subcommand " << rotkit::cli::cli_quote(name) << "\n";
     print_usage(std::cerr);
     return 2;
-  }
-  const std::string name = argv[1];
-  if (name == "-h" || name == "--help" || name == "help") {
-    print_usage(std::cout);
-    return 0;
-  }
-  for (const auto& s : kSubcommands) {
-    if (name != s.name) continue;
-    try {
-      return s.run(argc - 2, argv + 2);
-    } catch (const rotkit::cli::UsageError& e) {
-      std::cerr << "rotkit " << name << ": " << e.what() << " (see rotkit " << name << " --help)\n";
-      return 2;
-    } catch (const rotkit::InvalidInput& e) {
-      std::cerr << e.what() << "\n";
-      return 2;
-    } catch (const std::exception& e) {
-      std::cerr << "rotkit " << name << ": internal error: " << e.what() << "\n";
-      return 1;
-    }
-  }
-  std::cerr << "rotkit: unknown subcommand '" << name << "'\n";
-  print_usage(std::cerr);
-  return 2;
+  }();
+  // What is left was already reported (or is lost with a failed stdout).
+  std::cout.flush();
+  std::cout.rdbuf(original_stdout);
+  return code;
 }

@@ -1,5 +1,6 @@
 // Robust M-estimate of a rotation by IRLS on the manifold.
 #include <cmath>
+#include <string>
 
 #include "mean_internal.h"
 #include "rotkit/core/error.h"
@@ -57,7 +58,11 @@ MeanResult robust_mean(const Samples& samples, const Weights& weights, const Rob
   out.converged = converged;
   if (no_support) {
     out.uniqueness.unique = false;
-    out.uniqueness.reason = "no sample lies within the tls scale of the estimate: the cost is flat there";
+    // Every weight rho'(theta)/theta is 0: beyond the scale for tls, or so many
+    // scales away that it underflows for the other losses.
+    out.uniqueness.reason = std::string("no sample has weight under the ") + to_string(options.loss) +
+                            " loss of scale " + format_number(options.scale_rad) +
+                            " rad (every residual is too far beyond it): the cost is flat at the estimate";
   }
   return out;
 }

@@ -17,6 +17,7 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+#include <system_error>
 #include <thread>
 
 #include <csignal>
@@ -65,20 +66,8 @@ std::string axis_text(double v, const std::string& sweep) {
   return fmt("%g", v);
 }
 
-void make_dirs(const std::string& path) {
-  std::string partial;
-  std::stringstream ss(path);
-  std::string part;
-  if (!path.empty() && path[0] == '/') partial = "/";
-  while (std::getline(ss, part, '/')) {
-    if (part.empty()) continue;
-    partial += part + "/";
-    ::mkdir(partial.c_str(), 0755);
-  }
-  struct stat st {};
-  if (::stat(path.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
-    throw std::runtime_error("cannot create directory " + path);
-  }
+[[noreturn]] void throw_cannot_write(const std::string& path, int error) {
+  throw std::system_error(error, std::generic_category(), path + ": cannot write");
 }
 
 std::string read_first(const std::string& cmd) {
@@ -273,6 +262,37 @@ std::string breakdown_table(const std::vector<Breakdown>& breakdowns) {
 
 // ---- files -------------------------------------------------------------------
 
+std::vector<std::string> make_dirs(const std::string& path) {
+  std::vector<std::string> created;
+  std::string partial;
+  std::stringstream ss(path);
+  std::string part;
+  if (!path.empty() && path[0] == '/') partial = "/";
+  int error = 0;
+  while (std::getline(ss, part, '/')) {
+    if (part.empty()) continue;
+    partial += part + "/";
+    if (::mkdir(partial.c_str(), 0777) == 0) {  // the umask decides, as for mkdir(1)
+      created.push_back(partial);
+    } else if (errno != EEXIST) {
+      error = errno;
+      break;
+    }
+  }
+  struct stat st {};
+  if (error == 0 && ::stat(path.c_str(), &st) != 0) error = errno;
+  if (error == 0 && !S_ISDIR(st.st_mode)) error = ENOTDIR;
+  if (error != 0) {
+    remove_created_dirs(created);
+    throw_cannot_write(path, error);
+  }
+  return created;
+}
+
+void remove_created_dirs(const std::vector<std::string>& created) {
+  for (auto it = created.rbegin(); it != created.rend(); ++it) ::rmdir(it->c_str());
+}
+
 int run_shell(const std::string& command, const std::atomic<bool>* stop) {
   const pid_t pid = ::fork();
   if (pid < 0) return -1;
@@ -325,21 +345,30 @@ void remove_tree(const std::string& path) {
 }
 
 StagingDir::StagingDir(const std::string& out_dir) : out_dir_(out_dir) {
-  make_dirs(out_dir_);
+  created_dirs_ = make_dirs(out_dir_);
   path_ = out_dir_ + "/.staging-" + std::to_string(::getpid());
   remove_tree(path_);
-  if (::mkdir(path_.c_str(), 0755) != 0) throw std::runtime_error("cannot create staging directory " + path_);
+  if (::mkdir(path_.c_str(), 0755) != 0) {
+    const int error = errno;
+    remove_created_dirs(created_dirs_);
+    throw_cannot_write(out_dir_, error);
+  }
 }
 
 StagingDir::~StagingDir() {
-  if (!committed_) remove_tree(path_);
+  if (committed_) return;
+  remove_tree(path_);
+  // A run that made the report folder and then failed or was interrupted
+  // leaves no empty folder behind (rmdir removes only empty ones).
+  remove_created_dirs(created_dirs_);
 }
 
 void StagingDir::write(const std::string& name, const std::string& text) const {
-  std::ofstream out(file(name), std::ios::binary | std::ios::trunc);
-  out << text;
-  out.flush();
-  if (!out) throw std::runtime_error("cannot write " + file(name));
+  std::FILE* f = std::fopen(file(name).c_str(), "wb");
+  if (!f) throw_cannot_write(file(name), errno);
+  const bool written = std::fwrite(text.data(), 1, text.size(), f) == text.size();
+  const int write_error = errno;
+  if (std::fclose(f) != 0 || !written) throw_cannot_write(file(name), written ? errno : write_error);
 }
 
 void StagingDir::commit() {
@@ -357,9 +386,7 @@ void StagingDir::commit() {
     return ra != rb ? rb : a < b;
   });
   for (const std::string& name : names) {
-    if (std::rename(file(name).c_str(), (out_dir_ + "/" + name).c_str()) != 0) {
-      throw std::runtime_error("cannot move " + file(name) + " into " + out_dir_);
-    }
+    if (std::rename(file(name).c_str(), (out_dir_ + "/" + name).c_str()) != 0) throw_cannot_write(out_dir_ + "/" + name, errno);
   }
   remove_tree(path_);
   committed_ = true;
@@ -387,13 +414,15 @@ std::string assemble_report(const std::string& out_dir, const std::string& score
     out << o.str();
     out.flush();
     if (!out) {
+      const int error = errno != 0 ? errno : EIO;
       std::remove(temp.c_str());
-      throw std::runtime_error("cannot write " + temp);
+      throw_cannot_write(target, error);
     }
   }
   if (std::rename(temp.c_str(), target.c_str()) != 0) {
+    const int error = errno;
     std::remove(temp.c_str());
-    throw std::runtime_error("cannot write " + target);
+    throw_cannot_write(target, error);
   }
   return target;
 }

@@ -50,10 +50,20 @@ std::string sweep_table(const std::vector<Record>& records, Task task, const std
 
 std::string breakdown_table(const std::vector<Breakdown>& breakdowns);
 
+/// Creates `path` and its missing parents (as mkdir -p) and returns the
+/// folders it created, outermost first. Throws std::system_error
+/// "PATH: cannot write: <reason>" when a folder cannot be made (and removes
+/// the ones it made).
+std::vector<std::string> make_dirs(const std::string& path);
+/// Removes folders that make_dirs created, innermost first, where empty.
+void remove_created_dirs(const std::vector<std::string>& created);
+
 /// Files are written into a fresh staging directory beside `out_dir`
 /// (OUT/.staging-PID) and moved into `out_dir` only by commit(); a staging
 /// directory that is destroyed without commit() is removed with everything
-/// in it, and `out_dir` is untouched.
+/// in it, `out_dir` is untouched, and the folders the constructor created for
+/// it are removed again. Errors are std::system_error "PATH: cannot write:
+/// <reason>".
 class StagingDir {
  public:
   explicit StagingDir(const std::string& out_dir);
@@ -71,6 +81,7 @@ class StagingDir {
  private:
   std::string out_dir_;
   std::string path_;
+  std::vector<std::string> created_dirs_;
   bool committed_ = false;
 };
 
