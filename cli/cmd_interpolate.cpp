@@ -1,6 +1,7 @@
 // rotkit interpolate: keyframe quaternions in, evenly spaced samples out.
 #include <cmath>
 #include <iostream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -169,11 +170,18 @@ int run_interpolate(int argc, char** argv) {
         default: q = squad(keys[seg], keys[seg + 1], controls[seg], controls[seg + 1], u); break;
       }
     }
+    // Never a silent NaN row: finite keyframes must give a finite rotation.
+    if (!q.coeffs().allFinite()) {
+      throw std::runtime_error("interpolation gave a non-finite rotation at t = " + format_double(t));
+    }
     quat_to_buffer(canonical(q), buf, order);
     out << format_double(t);
     for (double v : buf) out << ',' << format_double(v);
     if (with_velocity) {
       const Eigen::Vector3d w = keys.size() == 1 ? Eigen::Vector3d::Zero() : spline.angular_velocity(t);
+      if (!w.allFinite()) {
+        throw std::runtime_error("the spline's angular velocity is not finite at t = " + format_double(t));
+      }
       for (int k = 0; k < 3; ++k) out << ',' << format_double(w[k]);
     }
     out << '\n';

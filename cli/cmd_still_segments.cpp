@@ -82,15 +82,24 @@ struct DirectionStats {
   std::size_t count = 0;
 };
 
+// Zero readings have no direction and are left out; when none is left (or
+// they cancel out) the mean stays the zero vector: no direction.
 DirectionStats direction_stats(const std::vector<Eigen::Vector3d>& vectors) {
   DirectionStats s;
+  std::vector<Eigen::Vector3d> units;
+  for (const auto& v : vectors) {
+    const double norm = v.stableNorm();  // scaled: no overflow for |v| ~ 1e300, no underflow for 1e-300
+    if (norm > 0 && std::isfinite(norm)) units.push_back(v / norm);
+  }
+  s.count = units.size();
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (const auto& v : vectors) sum += v.normalized();
-  s.count = vectors.size();
-  s.mean = sum.normalized();
+  for (const auto& u : units) sum += u;
+  const double sum_norm = sum.norm();
+  if (!(sum_norm > 1e-12 * static_cast<double>(units.size()))) return s;
+  s.mean = sum / sum_norm;
   double sq = 0;
-  for (const auto& v : vectors) sq += (v.normalized() - s.mean).squaredNorm();
-  s.sigma_rad = std::sqrt(sq / (2.0 * static_cast<double>(std::max<std::size_t>(1, vectors.size() - 1))));
+  for (const auto& u : units) sq += (u - s.mean).squaredNorm();
+  s.sigma_rad = std::sqrt(sq / (2.0 * static_cast<double>(std::max<std::size_t>(2, units.size()) - 1)));
   return s;
 }
 
@@ -139,6 +148,7 @@ int run_still_segments(int argc, char** argv) {
     double method_spread_rad = 0;  // largest angle between two methods' means
     DirectionStats acc, mag;
     bool has_imu = false;
+    std::string imu_unavailable;  // why, when !has_imu
     estimate::FitResult imu;
     double imu_error_rad = NAN;
     double imu_predicted_rad = NAN;  // sqrt(trace P): predicted RMS angle
@@ -174,7 +184,7 @@ int run_still_segments(int argc, char** argv) {
   }
   const Eigen::Quaterniond r_cal = cal.runs[1].result.rotation;  // quat-eigen mean
   const Eigen::Vector3d up_world(0, 0, 1);
-  const Eigen::Vector3d mag_world = (r_cal * cal.mag.mean).normalized();
+  const Eigen::Vector3d mag_world = r_cal * cal.mag.mean;  // unit, or zero when the segment has no field direction
   double sum_sq_err = 0, sum_sq_pred = 0;
   int evaluated = 0;
   for (std::size_t k = 0; k < reports.size(); ++k) {
@@ -191,11 +201,19 @@ int run_still_segments(int argc, char** argv) {
     estimate::FitOptions options;
     options.weights.values = {1 / (sa * sa), 1 / (sm * sm)};
     options.weights.inverse_variances = true;
-    try {
-      rep.imu = estimate::davenport_q_method(source, target, options);
-      rep.has_imu = true;
-    } catch (const DegenerateInput&) {
-      rep.has_imu = false;
+    if (rep.acc.mean.isZero(0)) {
+      rep.imu_unavailable = "the accelerometer readings are zero or cancel out: no gravity direction";
+    } else if (rep.mag.mean.isZero(0)) {
+      rep.imu_unavailable = "the magnetometer readings are zero or cancel out: no field direction";
+    } else if (mag_world.isZero(0)) {
+      rep.imu_unavailable = "the calibration segment has no magnetic field direction";
+    } else {
+      try {
+        rep.imu = estimate::davenport_q_method(source, target, options);
+        rep.has_imu = true;
+      } catch (const DegenerateInput&) {
+        rep.imu_unavailable = "gravity and magnetic field are parallel here, the attitude is not unique";
+      }
     }
     if (rep.has_imu && !rep.runs.empty()) {
       rep.imu_error_rad = geodesic_distance(rep.imu.quaternion, rep.runs[1].result.rotation);
@@ -236,6 +254,8 @@ int run_still_segments(int argc, char** argv) {
         seg.add("imu_quaternion", std::vector<double>{q.w(), q.x(), q.y(), q.z()});
         seg.add("imu_error_deg", rep.imu_error_rad * kDeg);
         seg.add("imu_predicted_deg", rep.imu_predicted_rad * kDeg);
+      } else {
+        seg.add("imu_unavailable", rep.imu_unavailable);
       }
       arr += (k ? ", " : "") + seg.str();
     }
@@ -281,7 +301,7 @@ int run_still_segments(int argc, char** argv) {
                                                              : "")
                 << "\n";
     } else {
-      std::cout << "  IMU attitude: gravity and magnetic field are parallel here, the attitude is not unique\n";
+      std::cout << "  IMU attitude: not available: " << rep.imu_unavailable << "\n";
     }
     std::cout << "\n";
   }

@@ -9,7 +9,9 @@
 #include <dirent.h>
 #include <fcntl.h>
 
+#include <cerrno>
 #include <chrono>
+#include <cstring>
 #include <cstdlib>
 #include <fstream>
 #include <regex>
@@ -119,6 +121,75 @@ TEST(BenchCli, InterruptedRunLeavesNoReport) {
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);
   EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : entries(dir)[0]);
+}
+
+TEST(BenchCli, InterruptedRunInANewFolderLeavesNoFolder) {
+  const std::string dir = scratch_dir("bench_interrupt_new");
+  const std::string out = dir + "/reports/bench";  // neither folder exists yet
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    ::dup2(devnull, 1);
+    ::dup2(devnull, 2);
+    ::execl(ROTKIT_CLI_PATH, ROTKIT_CLI_PATH, "bench", "accuracy", "--out", out.c_str(), "--no-scipy", "--no-plots",
+            "--no-progress", static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // Wait for the staging directory, then interrupt.
+  for (int k = 0; k < 500 && !exists(out); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_TRUE(exists(out)) << "the run never made its folder";
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : entries(dir)[0]);
+}
+
+TEST(BenchCli, SpeedWithoutProgramsIsAnErrorBeforeWritingAnything) {
+  const std::string dir = scratch_dir("bench_speed_missing");
+  const std::string out = dir + "/out";
+  const auto missing = run_cli("bench speed --bench-dir '" + dir + "/nonexistent' --out '" + out + "'");
+  EXPECT_EQ(missing.exit_code, 2) << missing.err;
+  EXPECT_NE(missing.err.find(dir + "/nonexistent: cannot read: " + std::strerror(ENOENT)), std::string::npos)
+      << missing.err;
+  ::mkdir((dir + "/empty").c_str(), 0755);
+  const auto empty = run_cli("bench speed --bench-dir '" + dir + "/empty' --out '" + out + "'");
+  EXPECT_EQ(empty.exit_code, 2) << empty.err;
+  EXPECT_NE(empty.err.find("no rotkit_bench_* program"), std::string::npos) << empty.err;
+  EXPECT_FALSE(exists(out));
+  EXPECT_EQ(entries(dir), std::vector<std::string>{"empty"});
+}
+
+TEST(BenchCli, BenchmarkArgsReachTheProgramAsWordsNotShellCode) {
+  const std::string dir = scratch_dir("bench_speed_args");
+  ::mkdir((dir + "/bin").c_str(), 0755);
+  // A stand-in benchmark: Google Benchmark's flag name marks it as one; it
+  // prints each argument it gets in brackets.
+  const std::string program = dir + "/bin/rotkit_bench_fake";
+  rotkit_test::write_file(program, "#!/bin/sh\n# benchmark_min_time\nfor a in \"$@\"; do echo \"[$a]\"; done\n");
+  ASSERT_EQ(::chmod(program.c_str(), 0755), 0);
+  const auto r = run_cli("bench speed --bench-dir '" + dir + "/bin' --out '" + dir +
+                         "/out' --benchmark-args '--x=1 ;touch " + dir + "/PWNED $(touch " + dir + "/PWNED2)'");
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_FALSE(exists(dir + "/PWNED"));
+  EXPECT_FALSE(exists(dir + "/PWNED2"));
+  const std::string md = rotkit_test::read_file(dir + "/out/speed.md");
+  EXPECT_NE(md.find("[--x=1]"), std::string::npos) << md;
+  EXPECT_NE(md.find("[;touch]"), std::string::npos) << md;
+}
+
+TEST(BenchCli, UnwritableOutputIsExitTwoWithTheReason) {
+  const std::string dir = scratch_dir("bench_unwritable");
+  rotkit_test::write_file(dir + "/file", "x");
+  const auto card = run_cli("bench scorecard --quick --out '" + dir + "/file/scorecard.md'");
+  EXPECT_EQ(card.exit_code, 2) << card.err;
+  EXPECT_NE(card.err.find(std::string("cannot write: ") + std::strerror(ENOTDIR)), std::string::npos) << card.err;
+  const auto acc = run_cli(std::string("bench accuracy --tasks wahba --out '") + dir + "/file/sub' " + kTiny);
+  EXPECT_EQ(acc.exit_code, 2) << acc.err;
+  EXPECT_NE(acc.err.find(std::string("cannot write: ") + std::strerror(ENOTDIR)), std::string::npos) << acc.err;
+  EXPECT_EQ(entries(dir), std::vector<std::string>{"file"});
 }
 
 TEST(BenchCli, BadUsageExitsTwo) {
