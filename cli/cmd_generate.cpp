@@ -1,6 +1,7 @@
 // rotkit generate: synthetic data with ground truth, seeded and reproducible.
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <iostream>
 #include <limits>
 #include <sstream>
@@ -118,11 +119,9 @@ int run_generate(int argc, char** argv) {
     }
   };
 
-  const std::string path = args.get("-o");
-  // Both files appear together or neither does (OutputSet::commit).
-  OutputSet outputs;
-  AtomicOutput& data_out = outputs.add(path);
-  AtomicOutput& truth_out = outputs.add(path + ".truth");
+  // Every option is checked before a file is opened; `write` then makes
+  // the data and streams it into both files.
+  std::function<void(std::ostream&, std::ostream&)> write;
   if (kind == "orientations") {
     reject(args, {"--point-noise", "--layout", "--no-translation", "--sigmas-deg", "--edges"}, kind);
     data::OrientationSetOptions o;
@@ -132,7 +131,9 @@ int run_generate(int argc, char** argv) {
     o.outlier_fraction = outliers;
     o.weights = args.has("--weights");
     o.seed = static_cast<std::uint64_t>(seed);
-    data::write_orientations(data_out.stream(), truth_out.stream(), o);  // streamed: O(1 bit) per row
+    write = [o](std::ostream& data, std::ostream& truth) {
+      data::write_orientations(data, truth, o);  // streamed: O(1 bit) per row
+    };
   } else if (kind == "points") {
     reject(args, {"--noise-deg", "--noise-model", "--weights", "--sigmas-deg", "--edges"}, kind);
     data::PointPairOptions o;
@@ -146,7 +147,9 @@ int run_generate(int argc, char** argv) {
     }
     o.translation = !args.has("--no-translation");
     o.seed = static_cast<std::uint64_t>(seed);
-    data::write_point_pairs(data_out.stream(), truth_out.stream(), o, data::generate_point_pairs(o));
+    write = [o](std::ostream& data, std::ostream& truth) {
+      data::write_point_pairs(data, truth, o, data::generate_point_pairs(o));
+    };
   } else if (kind == "vectors") {
     reject(args, {"--noise-model", "--weights", "--point-noise", "--layout", "--no-translation", "--edges"}, kind);
     data::VectorObservationOptions o;
@@ -155,8 +158,10 @@ int run_generate(int argc, char** argv) {
                                                    : std::vector<double>{noise_deg};
     o.outlier_fraction = outliers;
     o.seed = static_cast<std::uint64_t>(seed);
-    data::write_vector_observations(data_out.stream(), truth_out.stream(), o, data::generate_vector_observations(o));
-  } else if (kind == "graph") {
+    write = [o](std::ostream& data, std::ostream& truth) {
+      data::write_vector_observations(data, truth, o, data::generate_vector_observations(o));
+    };
+  } else {  // graph
     reject(args, {"--weights", "--point-noise", "--layout", "--no-translation", "--sigmas-deg"}, kind);
     data::RotationGraphOptions o;
     o.nodes = static_cast<std::size_t>(n);
@@ -172,10 +177,17 @@ int run_generate(int argc, char** argv) {
     o.noise_deg = noise_deg;
     o.outlier_fraction = outliers;
     o.seed = static_cast<std::uint64_t>(seed);
-    data::write_rotation_graph(data_out.stream(), truth_out.stream(), o, data::generate_rotation_graph(o));
-  } else {
-    throw UsageError("unknown kind " + cli_quote(kind) + " (expected orientations, points, vectors or graph)");
+    write = [o](std::ostream& data, std::ostream& truth) {
+      data::write_rotation_graph(data, truth, o, data::generate_rotation_graph(o));
+    };
   }
+
+  const std::string path = args.get("-o");
+  // Both files appear together or neither does (OutputSet::commit).
+  OutputSet outputs;
+  AtomicOutput& data_out = outputs.add(path);
+  AtomicOutput& truth_out = outputs.add(path + ".truth");
+  write(data_out.stream(), truth_out.stream());
   outputs.commit();
   return 0;
 }

@@ -101,7 +101,9 @@ struct BadValue {
 
 TEST(CliOptions, NumericOptionsRejectNanInfAndOutOfRange) {
   const std::string dir = scratch_dir("opt_numeric");
-  const std::string out = " -o " + quoted(dir + "/g");
+  // A folder that does not exist: the range check comes first, and a build
+  // without it fails at once on the folder instead of generating 1e8 rows.
+  const std::string out = " -o " + quoted(dir + "/missing/g");
   const std::vector<BadValue> cases = {
       {"generate orientations --noise-deg 1e300" + out, "--noise-deg", "[0, 180]", ""},
       {"generate orientations --noise-deg nan" + out, "--noise-deg", "[0, 180]", ""},
@@ -145,7 +147,10 @@ TEST(CliOptions, NumericOptionsRejectNanInfAndOutOfRange) {
       {"still-segments --min-duration -1 x", "--min-duration", "[0, inf)", ""},
       {"still-segments --min-duration inf x", "--min-duration", "[0, inf)", ""},
       {"still-segments --calibration-segment -1 x", "--calibration-segment", "[0, 9223372036854775807]", ""},
-      {"bench accuracy --json --trials 4294967297", "--trials", "[1, 1000000]", ""},
+      // (small otherwise: a build that wraps 2^32 + 1 to 1 trial finishes soon)
+      {"bench accuracy --json --trials 4294967297 --quick --max-n 10 --tasks wahba --no-scipy --no-real-data "
+       "--no-plots --no-progress",
+       "--trials", "[1, 1000000]", ""},
       {"bench accuracy --json --max-n 0", "--max-n", "[1, 9223372036854775807]", ""},
   };
   for (const auto& c : cases) {
@@ -154,7 +159,7 @@ TEST(CliOptions, NumericOptionsRejectNanInfAndOutOfRange) {
     EXPECT_NE(r.err.find(c.option), std::string::npos) << c.command << ": " << r.err;
     EXPECT_NE(r.err.find(c.range), std::string::npos) << c.command << " should state " << c.range << ": " << r.err;
   }
-  EXPECT_EQ(read_file(dir + "/g"), "") << "nothing is written on a usage error";
+  EXPECT_EQ(read_file(dir + "/missing/g"), "") << "nothing is written on a usage error";
 }
 
 TEST(CliOptions, BoundaryValuesAreAccepted) {

@@ -62,9 +62,15 @@ TEST(CliOutputSafety, FifoIsWrittenThroughAndStaysAFifo) {
   const std::string dir = scratch_dir("out_fifo");
   const std::string fifo = dir + "/pipe";
   ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  // A second name for the FIFO, elsewhere: if rotkit replaced the FIFO, the
+  // reader still waiting on it is released through this one.
+  const std::string spare = scratch_dir("out_fifo_spare") + "/pipe";
+  ASSERT_EQ(::link(fifo.c_str(), spare.c_str()), 0);
   std::string received;
-  std::thread reader([&] { received = read_file(fifo); });  // blocks until rotkit opens it
+  std::thread reader([&] { received = read_file(spare); });  // blocks until a writer opens it
   const auto r = run_cli("convert --from quat --to matrix -o " + quoted(fifo), kQuatCsv);
+  const int release = ::open(spare.c_str(), O_WRONLY | O_NONBLOCK);  // ENXIO when the reader is done
+  if (release >= 0) ::close(release);
   reader.join();
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(S_ISFIFO(lstat_of(fifo).st_mode)) << "the FIFO was replaced";
@@ -247,7 +253,7 @@ int interrupt_while_reading(const std::vector<std::string>& args, const std::str
   ::close(in[0]);
   EXPECT_EQ(::write(in[1], input.data(), input.size()), static_cast<ssize_t>(input.size()));
   bool temp_seen = false;
-  for (int k = 0; k < 1000 && !temp_seen; ++k) {  // up to 10 s
+  for (int k = 0; k < 500 && !temp_seen; ++k) {  // up to 5 s
     temp_seen = entries(dir) != before;
     if (!temp_seen) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
