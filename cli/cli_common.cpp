@@ -372,6 +372,25 @@ std::string base_name(const std::string& path) {
   return slash == std::string::npos ? path : path.substr(slash + 1);
 }
 
+// The descriptor N that /dev/stdout (1), /dev/stderr (2), /dev/fd/N,
+// /proc/self/fd/N or /proc/PID/fd/N of this process names, -1 otherwise.
+int named_descriptor(const std::string& path) {
+  if (path == "/dev/stdout") return STDOUT_FILENO;
+  if (path == "/dev/stderr") return STDERR_FILENO;
+  const std::string own = "/proc/" + std::to_string(::getpid()) + "/fd/";
+  for (const std::string& prefix : {std::string("/dev/fd/"), std::string("/proc/self/fd/"), own}) {
+    const std::size_t n = prefix.size();
+    if (path.compare(0, n, prefix) != 0 || path.size() == n || path.size() > n + 9) continue;
+    int fd = 0;
+    for (std::size_t i = n; i < path.size(); ++i) {
+      if (path[i] < '0' || path[i] > '9') return -1;
+      fd = fd * 10 + (path[i] - '0');
+    }
+    return fd;
+  }
+  return -1;
+}
+
 mode_t current_umask() {
   const mode_t mask = ::umask(0);
   ::umask(mask);
@@ -394,6 +413,18 @@ AtomicOutput::AtomicOutput(const std::string& path) : path_(path) {
   // that the link stays a link and its target gets the new contents.
   target_ = path_;
   for (int hops = 0;; ++hops) {
+    // /dev/stdout, /dev/fd/N, /proc/self/fd/N (or a link to one) name an open
+    // file of this process: write into that very file description (its
+    // offset, its O_APPEND), as the shell's >&N does. Following the link
+    // would reach "pipe:[...]", or replace the file the shell opened.
+    const int open_fd = named_descriptor(target_);
+    if (open_fd >= 0) {
+      fd_ = ::fcntl(open_fd, F_DUPFD_CLOEXEC, 3);
+      if (fd_ < 0) fail(errno == EINVAL ? EBADF : errno);
+      const int flags = ::fcntl(fd_, F_GETFL);
+      if (flags < 0 || (flags & O_ACCMODE) == O_RDONLY) fail(EBADF);
+      break;
+    }
     struct stat link {};
     if (::lstat(target_.c_str(), &link) != 0) {
       if (errno == ENOENT) break;  // a new file (or a dangling link's target)
@@ -401,6 +432,19 @@ AtomicOutput::AtomicOutput(const std::string& path) : path_(path) {
     }
     if (!S_ISLNK(link.st_mode)) break;
     if (hops >= 40) fail(ELOOP);  // as the kernel's MAXSYMLINKS
+    // /proc's links are "magic": their text ("pipe:[123]", "/x (deleted)") is
+    // no path; only open(2) of the name itself reaches the file.
+    if (target_.compare(0, 6, "/proc/") == 0) {
+      struct stat st {};
+      if (::stat(path_.c_str(), &st) != 0) fail(errno);
+      if (S_ISDIR(st.st_mode)) fail(EISDIR);
+      fd_ = ::open(path_.c_str(), O_WRONLY | O_NOCTTY | O_CLOEXEC | (S_ISREG(st.st_mode) ? O_TRUNC : 0));
+      if (fd_ < 0) fail(errno);
+      buffer_ = std::make_unique<FdStreambuf>(fd_);
+      file_stream_ = std::make_unique<std::ostream>(buffer_.get());
+      stream_ = file_stream_.get();
+      return;
+    }
     std::string text(static_cast<std::size_t>(link.st_size > 0 ? link.st_size : 255) + 1, '\0');
     const ssize_t n = ::readlink(target_.c_str(), &text[0], text.size());
     if (n < 0) fail(errno);
@@ -408,10 +452,13 @@ AtomicOutput::AtomicOutput(const std::string& path) : path_(path) {
     target_ = !text.empty() && text[0] == '/' ? text : parent_dir(target_) + "/" + text;
   }
   struct stat st {};
-  const bool exists = ::stat(target_.c_str(), &st) == 0;
+  const bool exists = fd_ >= 0 || ::stat(target_.c_str(), &st) == 0;
   if (!exists && errno != ENOENT) fail(errno);
-  if (exists && S_ISDIR(st.st_mode)) fail(EISDIR);
-  if (exists && !S_ISREG(st.st_mode)) {
+  if (fd_ >= 0) {
+    // an open descriptor of ours (above)
+  } else if (exists && S_ISDIR(st.st_mode)) {
+    fail(EISDIR);
+  } else if (exists && !S_ISREG(st.st_mode)) {
     // A FIFO, a device (/dev/null, /dev/stdout's tty) or a socket: write into
     // it; renaming a file over it would replace the node itself.
     fd_ = ::open(target_.c_str(), O_WRONLY | O_NOCTTY | O_CLOEXEC);

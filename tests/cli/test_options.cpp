@@ -77,7 +77,7 @@ TEST(CliOptions, EchoedValuesAreQuotedAndEscaped) {
   EXPECT_EQ(quote.exit_code, 2);
   EXPECT_NE(quote.err.find("'it\\'s-\xc3\xa9'"), std::string::npos) << quote.err;
   // Invalid UTF-8 (a lone continuation byte, an overlong '/') is escaped.
-  const auto bad_utf8 = run_cli("generate \"$(printf 'x\\200y\\300\\257')\" -o /dev/null");
+  const auto bad_utf8 = run_cli("generate \"$(printf 'x\\200y\\300\\257')\" -o " + quoted(scratch_dir("opt_utf8") + "/g"));
   EXPECT_EQ(bad_utf8.exit_code, 2);
   EXPECT_NE(bad_utf8.err.find("'x\\x80y\\xC0\\xAF'"), std::string::npos) << bad_utf8.err;
   // A huge value is cut.

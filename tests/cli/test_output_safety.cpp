@@ -8,6 +8,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -58,6 +59,21 @@ int run_with_stdout(const std::string& args, const std::string& redirect) {
 
 std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
+// A private character device in `dir`: the same driver as /dev/null (1, 3)
+// or /dev/full (1, 7). A build that replaces devices then replaces this one,
+// never the system's. Without root mknod fails, but then /dev cannot be
+// written either and the system's node is safe to use.
+std::string device_node(const std::string& dir, const char* name, unsigned minor) {
+  const std::string path = dir + "/" + name;
+  if (::mknod(path.c_str(), S_IFCHR | 0666, makedev(1, minor)) == 0) return path;
+  return std::string("/dev/") + name;
+}
+
+bool is_char_device(const std::string& path) {
+  struct stat st {};
+  return ::lstat(path.c_str(), &st) == 0 && S_ISCHR(st.st_mode);
+}
+
 TEST(CliOutputSafety, FifoIsWrittenThroughAndStaysAFifo) {
   const std::string dir = scratch_dir("out_fifo");
   const std::string fifo = dir + "/pipe";
@@ -80,18 +96,71 @@ TEST(CliOutputSafety, FifoIsWrittenThroughAndStaysAFifo) {
 }
 
 TEST(CliOutputSafety, DevNullStaysACharacterDevice) {
+  const std::string dir = scratch_dir("out_devnull");
+  const std::string null_node = device_node(dir, "null", 3);
+  const char* points = "1 0 0 1 0 0\n0 1 0 0 1 0\n0 0 1 0 0 1\n";
+  bool all_kept = true;
   for (const char* sub : {"convert --from quat --to quat", "average", "fit", "interpolate --steps 3"}) {
-    const auto r = run_cli(std::string(sub) + " -o /dev/null", std::string(sub) == "fit" ? "1 0 0 1 0 0\n0 1 0 0 1 0\n0 0 1 0 0 1\n" : kQuatCsv);
+    const auto r = run_cli(std::string(sub) + " -o " + quoted(null_node), std::string(sub) == "fit" ? points : kQuatCsv);
     EXPECT_EQ(r.exit_code, 0) << sub << ": " << r.err;
-    EXPECT_TRUE(S_ISCHR(lstat_of("/dev/null").st_mode)) << sub << " replaced /dev/null";
+    const bool kept = is_char_device(null_node);
+    EXPECT_TRUE(kept) << sub << " replaced the device node " << null_node;
+    all_kept = all_kept && kept;
   }
+  // The system's /dev/null only once the private node was kept.
+  ASSERT_TRUE(all_kept) << "not trying /dev/null with a build that replaces device nodes";
+  const auto r = run_cli("convert --from quat --to quat -o /dev/null", kQuatCsv);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  if (!is_char_device("/dev/null") && ::geteuid() == 0) {  // put the system's node back
+    ::unlink("/dev/null");
+    ::mknod("/dev/null", S_IFCHR | 0666, makedev(1, 3));
+    ::chmod("/dev/null", 0666);
+    ADD_FAILURE() << "-o /dev/null replaced /dev/null (restored)";
+  }
+  EXPECT_TRUE(is_char_device("/dev/null"));
+}
+
+TEST(CliOutputSafety, DevStdoutIsTheOpenStandardOutput) {
+  const std::string dir = scratch_dir("out_devstdout");
+  const std::string in = dir + "/q.csv";
+  write_file(in, kQuatCsv);
+  const std::string rotkit = std::string("'") + ROTKIT_CLI_PATH + "' convert --from quat --to quat " + quoted(in);
+  // Into a pipe: /proc/self/fd/1 links to "pipe:[...]", which is no path.
+  const std::string piped = dir + "/piped.txt";
+  EXPECT_EQ(std::system((rotkit + " -o /dev/fd/1 | cat > " + quoted(piped)).c_str()), 0);
+  EXPECT_EQ(read_file(piped), "1,0,0,0\n0,1,0,0\n");
+  // Into a file opened for appending: appended, the file is not replaced.
+  const std::string log = dir + "/log.txt";
+  write_file(log, "earlier\n");
+  const ino_t inode = lstat_of(log).st_ino;
+  // (Links of our own to /proc/self/fd/N stand for /dev/stdout and /dev/stderr:
+  // a build that replaces links must not replace the system's.)
+  const std::string my_stdout = dir + "/stdout", my_stderr = dir + "/stderr";
+  ASSERT_EQ(::symlink("/proc/self/fd/1", my_stdout.c_str()), 0);
+  ASSERT_EQ(::symlink("/proc/self/fd/2", my_stderr.c_str()), 0);
+  for (const std::string& name : {my_stdout, std::string("/dev/fd/1"), std::string("/proc/self/fd/1")}) {
+    EXPECT_EQ(std::system((rotkit + " -o " + quoted(name) + " >> " + quoted(log)).c_str()), 0) << name;
+  }
+  EXPECT_EQ(read_file(log), "earlier\n"
+                            "1,0,0,0\n0,1,0,0\n1,0,0,0\n0,1,0,0\n1,0,0,0\n0,1,0,0\n");
+  EXPECT_EQ(lstat_of(log).st_ino, inode);
+  // Standard error, and a descriptor that is not open.
+  const std::string err = dir + "/err.txt";
+  EXPECT_EQ(std::system((rotkit + " -o " + quoted(my_stderr) + " 2> " + quoted(err)).c_str()), 0);
+  EXPECT_TRUE(S_ISLNK(lstat_of(my_stderr).st_mode));
+  EXPECT_EQ(read_file(err), "1,0,0,0\n0,1,0,0\n");
+  const auto closed = run_cli("convert --from quat --to quat -o /dev/fd/9", kQuatCsv);
+  EXPECT_EQ(closed.exit_code, 2);
+  EXPECT_NE(closed.err.find(std::string("/dev/fd/9: cannot write: ") + std::strerror(EBADF)), std::string::npos)
+      << closed.err;
 }
 
 TEST(CliOutputSafety, FullDeviceIsAnErrorWithTheReason) {
-  const auto r = run_cli("convert --from quat --to quat -o /dev/full", kQuatCsv);
+  const std::string full = device_node(scratch_dir("out_devfull"), "full", 7);
+  const auto r = run_cli("convert --from quat --to quat -o " + quoted(full), kQuatCsv);
   EXPECT_EQ(r.exit_code, 2) << r.err;
-  EXPECT_NE(r.err.find("/dev/full: cannot write: " + std::string(std::strerror(ENOSPC))), std::string::npos) << r.err;
-  EXPECT_TRUE(S_ISCHR(lstat_of("/dev/full").st_mode));
+  EXPECT_NE(r.err.find(full + ": cannot write: " + std::string(std::strerror(ENOSPC))), std::string::npos) << r.err;
+  EXPECT_TRUE(is_char_device(full));
 }
 
 TEST(CliOutputSafety, SymbolicLinkIsFollowedAndKept) {
@@ -120,10 +189,11 @@ TEST(CliOutputSafety, SymbolicLinkIsFollowedAndKept) {
   EXPECT_TRUE(S_ISLNK(lstat_of(dir + "/dangling").st_mode));
   EXPECT_EQ(read_file(dir + "/new.csv"), "1,0,0,0\n0,1,0,0\n");
 
-  // A link to /dev/null: written through, /dev/null stays a device.
-  ASSERT_EQ(::symlink("/dev/null", (dir + "/to_null").c_str()), 0);
+  // A link to a null device: written through, the device stays.
+  const std::string null_node = device_node(scratch_dir("out_symlink_dev"), "null", 3);
+  ASSERT_EQ(::symlink(null_node.c_str(), (dir + "/to_null").c_str()), 0);
   EXPECT_EQ(run_cli("convert --from quat --to quat -o " + quoted(dir + "/to_null"), kQuatCsv).exit_code, 0);
-  EXPECT_TRUE(S_ISCHR(lstat_of("/dev/null").st_mode));
+  EXPECT_TRUE(is_char_device(null_node));
   EXPECT_TRUE(S_ISLNK(lstat_of(dir + "/to_null").st_mode));
 
   // A loop is an error, not a hang.
@@ -302,7 +372,8 @@ TEST(CliOutputSafety, GenerateWritesBothFilesOrNeither) {
   // FILE.truth fails only when flushed (a link to the full device): the old
   // FILE stays as it was, and no temporary file is left.
   write_file(data, "old data\n");
-  ASSERT_EQ(::symlink("/dev/full", (data + ".truth").c_str()), 0);
+  const std::string full_node = device_node(scratch_dir("out_set_dev"), "full", 7);
+  ASSERT_EQ(::symlink(full_node.c_str(), (data + ".truth").c_str()), 0);
   const auto full = run_cli("generate points --n 5 -o " + quoted(data));
   EXPECT_EQ(full.exit_code, 2) << full.err;
   EXPECT_NE(full.err.find(std::strerror(ENOSPC)), std::string::npos) << full.err;
