@@ -261,6 +261,57 @@ TEST(CliOutputSafety, MissingOrUnwritableFolderIsExitTwoWithTheReason) {
   EXPECT_EQ(entries(dir), (std::set<std::string>{"plain"}));
 }
 
+// Runs `rotkit ARGS...` as the unprivileged user nobody (needs root) and
+// returns its exit code; its standard error goes to `err_path`.
+int run_as_nobody(const std::vector<std::string>& args, const std::string& err_path) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int in = ::open("/dev/null", O_RDONLY);
+    const int out = ::open("/dev/null", O_WRONLY);
+    const int err = ::open(err_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(in, 0);
+    ::dup2(out, 1);
+    ::dup2(err, 2);
+    if (::setgid(65534) != 0 || ::setuid(65534) != 0) ::_exit(126);
+    std::vector<char*> argv;
+    argv.push_back(const_cast<char*>(ROTKIT_CLI_PATH));
+    for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    ::execv(ROTKIT_CLI_PATH, argv.data());
+    ::_exit(127);
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+TEST(CliOutputSafety, UnwritableFolderOrFileIsExitTwoWithTheReason) {
+  if (::geteuid() != 0) GTEST_SKIP() << "needs root to run as another user (root itself writes anywhere)";
+  const std::string dir = scratch_dir("out_unwritable");  // root's, 0755: nobody may not write here
+  ASSERT_EQ(::chmod(dir.c_str(), 0755), 0);
+  const std::string in = dir + "/q.csv", err = scratch_dir("out_unwritable_err") + "/err.txt";
+  write_file(in, kQuatCsv);
+  ::chmod(in.c_str(), 0644);
+  const std::string denied = std::string(": cannot write: ") + std::strerror(EACCES);
+  EXPECT_EQ(run_as_nobody({"average", "-o", dir + "/new.json", in}, err), 2);
+  EXPECT_NE(read_file(err).find(dir + "/new.json" + denied), std::string::npos) << read_file(err);
+  // A file nobody may write, in a folder nobody may write: not replaced.
+  const std::string locked = dir + "/locked.json";
+  write_file(locked, "previous\n");
+  ::chmod(locked.c_str(), 0644);
+  EXPECT_EQ(run_as_nobody({"convert", "--from", "quat", "--to", "quat", "-o", locked, in}, err), 2);
+  EXPECT_NE(read_file(err).find(locked + denied), std::string::npos) << read_file(err);
+  EXPECT_EQ(read_file(locked), "previous\n");
+  // An input nobody may read.
+  const std::string secret = dir + "/secret.csv";
+  write_file(secret, kQuatCsv);
+  ::chmod(secret.c_str(), 0600);
+  EXPECT_EQ(run_as_nobody({"average", secret}, err), 2);
+  EXPECT_NE(read_file(err).find(secret + ": cannot read: " + std::strerror(EACCES)), std::string::npos)
+      << read_file(err);
+  EXPECT_EQ(entries(dir), (std::set<std::string>{"q.csv", "locked.json", "secret.csv"}));
+}
+
 TEST(CliOutputSafety, MissingOrUnreadableInputNamesTheReason) {
   const std::string dir = scratch_dir("in_missing");
   const std::string missing = dir + "/absent.csv";
