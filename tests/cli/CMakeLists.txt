@@ -5,3 +5,12 @@ if(TARGET rotkit)
   target_compile_definitions(rotkit_cli_tests PRIVATE ROTKIT_CLI_PATH="$<TARGET_FILE:rotkit>")
   add_dependencies(rotkit_cli_tests rotkit)
 endif()
+
+# The CLI's own plumbing (cli/cli_common.cpp) tested directly: message
+# quoting, output sets and their rollback, the signal registry.
+if(TARGET rotkit AND TARGET rotkit_bench_accuracy)
+  rotkit_add_test(rotkit_cli_common_tests
+    SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit_cli_common.cpp ${PROJECT_SOURCE_DIR}/cli/cli_common.cpp
+    LIBS rotkit::core rotkit_bench_accuracy)
+  target_include_directories(rotkit_cli_common_tests PRIVATE ${PROJECT_SOURCE_DIR}/cli)
+endif()

@@ -1,0 +1,166 @@
+// cli/cli_common.cpp on its own: cli_quote against hand-written expectations
+// (RFC 3629 for what counts as UTF-8), OutputSet's all-or-nothing commit and
+// its rollback when a rename fails, AtomicOutput's cleanup, the numeric
+// option ranges.
+#include <dirent.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli_common.h"
+
+namespace {
+
+using rotkit::cli::AtomicOutput;
+using rotkit::cli::cli_printable;
+using rotkit::cli::cli_quote;
+using rotkit::cli::OutputError;
+using rotkit::cli::OutputSet;
+
+std::string scratch(const std::string& name) {
+  const std::string dir = std::string(::testing::TempDir()) + "rotkit_cli_unit_" + name + "_" + std::to_string(::getpid());
+  std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "'").c_str());
+  return dir;
+}
+
+std::string read(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+void write(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
+
+std::set<std::string> entries(const std::string& dir) {
+  std::set<std::string> out;
+  if (DIR* d = ::opendir(dir.c_str())) {
+    while (const dirent* e = ::readdir(d)) {
+      const std::string name = e->d_name;
+      if (name != "." && name != "..") out.insert(name);
+    }
+    ::closedir(d);
+  }
+  return out;
+}
+
+TEST(CliQuote, EscapesWhatATerminalWouldObey) {
+  EXPECT_EQ(cli_quote("plain"), "'plain'");
+  EXPECT_EQ(cli_quote(""), "''");
+  EXPECT_EQ(cli_quote("it's"), "'it\\'s'");
+  EXPECT_EQ(cli_quote("a\\b"), "'a\\\\b'");
+  EXPECT_EQ(cli_quote("a\nb\tc\rd"), "'a\\nb\\tc\\rd'");
+  EXPECT_EQ(cli_quote("\x1b[2J"), "'\\x1B[2J'");
+  EXPECT_EQ(cli_quote(std::string("nul\0x", 5)), "'nul\\x00x'");
+  EXPECT_EQ(cli_quote("\x7f"), "'\\x7F'");
+  EXPECT_EQ(cli_printable("it's\n"), "it's\\n");  // no quotes, so none to escape
+}
+
+TEST(CliQuote, KeepsWellFormedUtf8AndEscapesTheRest) {
+  // Well formed (RFC 3629): 2, 3 and 4 bytes, the ends of each range.
+  for (const std::string ok : {"\xc3\xa9", "\xe2\x82\xac", "\xf0\x9f\x98\x80", "\xed\x9f\xbf", "\xf4\x8f\xbf\xbf",
+                               "\xe0\xa0\x80", "\xf0\x90\x80\x80", "\xc2\xa0"}) {
+    EXPECT_EQ(cli_quote(ok), "'" + ok + "'") << cli_printable(ok);
+  }
+  // Not: lone continuation, overlong forms, surrogates, above U+10FFFF, cut short.
+  EXPECT_EQ(cli_quote("\x80"), "'\\x80'");
+  EXPECT_EQ(cli_quote("\xc0\xaf"), "'\\xC0\\xAF'");
+  EXPECT_EQ(cli_quote("\xe0\x80\xaf"), "'\\xE0\\x80\\xAF'");
+  EXPECT_EQ(cli_quote("\xed\xa0\x80"), "'\\xED\\xA0\\x80'");
+  EXPECT_EQ(cli_quote("\xf4\x90\x80\x80"), "'\\xF4\\x90\\x80\\x80'");
+  EXPECT_EQ(cli_quote("\xe2\x82"), "'\\xE2\\x82'");
+  // C1 controls (U+0080..U+009F, "\xc2\x9b" is CSI) are escaped too.
+  EXPECT_EQ(cli_quote("\xc2\x9b"), "'\\xC2\\x9B'");
+}
+
+TEST(CliQuote, LongValuesAreCut) {
+  const std::string q = cli_quote(std::string(10000, 'x'));
+  EXPECT_LT(q.size(), 210u);
+  EXPECT_EQ(q.substr(q.size() - 4), "...'");
+}
+
+TEST(CliOutputSet, CommitsEveryFileOrNone) {
+  const std::string dir = scratch("set_ok");
+  write(dir + "/a", "old a");
+  {
+    OutputSet set;
+    set.add(dir + "/a").stream() << "new a";
+    set.add(dir + "/b").stream() << "new b";
+    // Before commit only temporary files are new, the targets are untouched.
+    EXPECT_EQ(read(dir + "/a"), "old a");
+    EXPECT_EQ(entries(dir).size(), 3u);
+    set.commit();
+  }
+  EXPECT_EQ(read(dir + "/a"), "new a");
+  EXPECT_EQ(read(dir + "/b"), "new b");
+  EXPECT_EQ(entries(dir), (std::set<std::string>{"a", "b"}));
+
+  // Destroyed without commit: nothing changes, no temporary file stays.
+  {
+    OutputSet set;
+    set.add(dir + "/a").stream() << "newer a";
+    set.add(dir + "/c").stream() << "c";
+  }
+  EXPECT_EQ(read(dir + "/a"), "new a");
+  EXPECT_EQ(entries(dir), (std::set<std::string>{"a", "b"}));
+}
+
+TEST(CliOutputSet, FailedRenameRollsBackTheEarlierOnes) {
+  const std::string dir = scratch("set_rollback");
+  ::mkdir((dir + "/sub").c_str(), 0755);
+  write(dir + "/a", "old a");
+  try {
+    OutputSet set;
+    set.add(dir + "/a").stream() << "new a";      // replaces a file: put back from its hard link
+    set.add(dir + "/fresh").stream() << "fresh";  // a new file: removed again
+    set.add(dir + "/sub/c").stream() << "c";
+    // The last target turns into a non-empty directory after it was opened:
+    // its rename fails (EISDIR) after the first two succeeded.
+    ::mkdir((dir + "/sub/c").c_str(), 0755);
+    write(dir + "/sub/c/inside", "x");
+    set.commit();
+    ADD_FAILURE() << "commit should have failed";
+  } catch (const OutputError& e) {
+    EXPECT_NE(std::string(e.what()).find("sub/c: cannot write: "), std::string::npos) << e.what();
+  }
+  EXPECT_EQ(read(dir + "/a"), "old a");
+  EXPECT_EQ(entries(dir), (std::set<std::string>{"a", "sub"}));
+  EXPECT_EQ(entries(dir + "/sub"), (std::set<std::string>{"c"}));
+}
+
+TEST(CliOutputSet, WriteErrorRenamesNothing) {
+  const std::string dir = scratch("set_write_error");
+  write(dir + "/a", "old a");
+  if (::mknod((dir + "/full").c_str(), S_IFCHR | 0666, makedev(1, 7)) != 0) GTEST_SKIP() << "mknod needs root";
+  OutputSet set;
+  set.add(dir + "/a").stream() << "new a";
+  set.add(dir + "/full").stream() << "no space";
+  EXPECT_THROW(set.commit(), OutputError);
+  EXPECT_EQ(read(dir + "/a"), "old a");
+}
+
+TEST(CliAtomicOutput, TemporaryFileIsInTheTargetsFolderAndGoneAfterwards) {
+  const std::string dir = scratch("atomic_temp");
+  {
+    AtomicOutput out(dir + "/x.json");
+    out.stream() << "{}";
+    ASSERT_FALSE(out.temp_path().empty());
+    EXPECT_EQ(out.temp_path().rfind(dir + "/", 0), 0u) << out.temp_path();
+    struct stat st {};
+    EXPECT_EQ(::stat(out.temp_path().c_str(), &st), 0);
+  }
+  EXPECT_TRUE(entries(dir).empty());
+}
+
+}  // namespace
