@@ -419,10 +419,10 @@ AtomicOutput::AtomicOutput(const std::string& path) : path_(path) {
     // would reach "pipe:[...]", or replace the file the shell opened.
     const int open_fd = named_descriptor(target_);
     if (open_fd >= 0) {
+      const int flags = ::fcntl(open_fd, F_GETFL);
+      if (flags < 0 || (flags & O_ACCMODE) == O_RDONLY) fail(EBADF);  // not open, or not for writing
       fd_ = ::fcntl(open_fd, F_DUPFD_CLOEXEC, 3);
-      if (fd_ < 0) fail(errno == EINVAL ? EBADF : errno);
-      const int flags = ::fcntl(fd_, F_GETFL);
-      if (flags < 0 || (flags & O_ACCMODE) == O_RDONLY) fail(EBADF);
+      if (fd_ < 0) fail(errno);
       break;
     }
     struct stat link {};
@@ -472,23 +472,31 @@ AtomicOutput::AtomicOutput(const std::string& path) : path_(path) {
     std::string name = base_name(target_);
     if (name.size() > 200) name.resize(200);
     std::string templ = parent_dir(target_) + "/." + name + ".tmp-XXXXXX";
+    // The destructor does not run for a throwing constructor: remove the
+    // temporary file here before any later throw.
+    const auto abandon = [&](int error) {
+      ::close(fd_);
+      fd_ = -1;
+      ::unlink(temp_path_.c_str());
+      forget_temp_path(temp_slot_);
+      temp_slot_ = -1;
+      fail(error);
+    };
     {
       const SignalHold hold;  // no window between creating and registering it
       fd_ = ::mkostemp(&templ[0], O_CLOEXEC);
       if (fd_ < 0) fail(errno);
       temp_path_ = templ;
-      temp_slot_ = remember_temp_path(temp_path_);
+      try {
+        temp_slot_ = remember_temp_path(temp_path_);
+      } catch (const std::exception&) {
+        abandon(EMFILE);
+      }
     }
     // mkstemp makes 0600: give the file the mode (and owner) the target has,
     // or that a new file would get from the umask.
     const mode_t mode = exists ? (st.st_mode & 07777) : (0666 & ~current_umask());
-    if (::fchmod(fd_, mode) != 0) {
-      const int error = errno;  // the destructor does not run for a throwing constructor
-      ::close(fd_);
-      ::unlink(temp_path_.c_str());
-      forget_temp_path(temp_slot_);
-      fail(error);
-    }
+    if (::fchmod(fd_, mode) != 0) abandon(errno);
     if (exists && (st.st_uid != ::geteuid() || st.st_gid != ::getegid())) {
       // Only root may give a file away; others keep at least the group when
       // they belong to it (chown(2)). Failing that the file becomes ours, as
