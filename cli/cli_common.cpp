@@ -547,7 +547,24 @@ void AtomicOutput::commit() {
 }
 
 AtomicOutput& OutputSet::add(const std::string& path) {
-  outputs_.push_back(std::make_unique<AtomicOutput>(path));
+  auto output = std::make_unique<AtomicOutput>(path);
+  // Two outputs onto one file (FILE a link to FILE.truth): the second rename
+  // would silently drop the first. The same folder (device, inode) and name.
+  if (output->replaces_file()) {
+    struct stat folder {};
+    if (::stat(parent_dir(output->target()).c_str(), &folder) == 0) {
+      for (const auto& other : outputs_) {
+        struct stat other_folder {};
+        if (other->replaces_file() && base_name(other->target()) == base_name(output->target()) &&
+            ::stat(parent_dir(other->target()).c_str(), &other_folder) == 0 && other_folder.st_dev == folder.st_dev &&
+            other_folder.st_ino == folder.st_ino) {
+          throw OutputError(cli_printable(path) + ": cannot write: it is the same file as another output (" +
+                            cli_printable(other->target()) + ")");
+        }
+      }
+    }
+  }
+  outputs_.push_back(std::move(output));
   return *outputs_.back();
 }
 

@@ -432,6 +432,17 @@ TEST(CliOutputSafety, GenerateWritesBothFilesOrNeither) {
   EXPECT_EQ(entries(dir), (std::set<std::string>{"data.csv", "data.csv.truth"}));
   ::unlink((data + ".truth").c_str());
 
+  // FILE a link to FILE.truth: one file for two outputs is an error, not a lost one.
+  const std::string same = dir + "/same.csv";
+  write_file(same + ".truth", "old truth\n");
+  ASSERT_EQ(::symlink("same.csv.truth", same.c_str()), 0);
+  const auto one_file = run_cli("generate orientations --n 3 -o " + quoted(same));
+  EXPECT_EQ(one_file.exit_code, 2) << one_file.err;
+  EXPECT_NE(one_file.err.find("same file"), std::string::npos) << one_file.err;
+  EXPECT_EQ(read_file(same + ".truth"), "old truth\n");
+  ::unlink(same.c_str());
+  ::unlink((same + ".truth").c_str());
+
   // And both are written when both can be.
   const auto ok = run_cli("generate vectors --n 5 -o " + quoted(data));
   ASSERT_EQ(ok.exit_code, 0) << ok.err;
