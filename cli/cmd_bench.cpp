@@ -106,6 +106,33 @@ std::string shell_words(const std::string& text) {
   return out;
 }
 
+// Throws OutputError "PATH: cannot write: <reason>" unless `path` is a
+// writable folder or could be made as one (mkdir -p): its nearest existing
+// ancestor is a folder we may write into. Nothing is created.
+void check_can_make_dir(const std::string& path) {
+  std::string p = path;
+  while (!p.empty() && p.size() > 1 && p.back() == '/') p.pop_back();
+  for (;;) {
+    struct stat st {};
+    if (::stat(p.c_str(), &st) == 0) {
+      if (!S_ISDIR(st.st_mode)) {
+        throw OutputError(cli_printable(path) + ": cannot write: " + std::strerror(ENOTDIR));
+      }
+      if (::access(p.c_str(), W_OK | X_OK) != 0) {
+        throw OutputError(cli_printable(path) + ": cannot write: " + std::strerror(errno));
+      }
+      return;
+    }
+    if (errno != ENOENT) throw OutputError(cli_printable(path) + ": cannot write: " + std::strerror(errno));
+    const auto slash = p.find_last_of('/');
+    if (slash == std::string::npos) {
+      p = ".";
+    } else {
+      p = slash == 0 ? "/" : p.substr(0, slash);
+    }
+  }
+}
+
 void readable_directory(const std::string& path) {
   struct stat st {};
   if (::stat(path.c_str(), &st) != 0) {
@@ -476,9 +503,15 @@ int run_scorecard(int argc, char** argv) {
   const bool write_files = !args.has("--json") || args.has("--out");
   const std::string report_dir = write_files && out != "-" ? args.get("--report-dir") : std::string();
   const bool write_report = !report_dir.empty() && report_dir != "-";
-  // Every output is opened before the minute of measuring: a folder that
-  // cannot be written fails at once. The scorecard and its JSON appear
-  // together (OutputSet); the report is rebuilt after them.
+  // The scorecard file is opened before the minute of measuring and the
+  // report folder checked, so that an output that cannot be written fails at
+  // once; the folder itself is made only after measuring, so that an
+  // interrupted run leaves none. The scorecard and its JSON appear together
+  // (OutputSet); the report is rebuilt after them.
+  if (write_report) check_can_make_dir(report_dir);
+  OutputSet outputs;
+  AtomicOutput* markdown = write_files ? &outputs.add(out) : nullptr;
+  const bench::Scorecard card = bench::measure_scorecard(args.has("--quick"));
   std::vector<std::string> created_dirs;
   struct RemoveUnlessCommitted {
     std::vector<std::string>* dirs;
@@ -488,10 +521,7 @@ int run_scorecard(int argc, char** argv) {
     }
   } created_guard{&created_dirs};
   if (write_report) created_dirs = bench::make_dirs(report_dir);
-  OutputSet outputs;
-  AtomicOutput* markdown = write_files ? &outputs.add(out) : nullptr;
   AtomicOutput* json = write_report ? &outputs.add(report_dir + "/scorecard.json") : nullptr;
-  const bench::Scorecard card = bench::measure_scorecard(args.has("--quick"));
   if (markdown) markdown->stream() << card.markdown;
   if (json) json->stream() << card.json;
   outputs.commit();

@@ -147,6 +147,30 @@ TEST(BenchCli, InterruptedRunInANewFolderLeavesNoFolder) {
   EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : entries(dir)[0]);
 }
 
+TEST(BenchCli, InterruptedScorecardLeavesNoFileAndNoFolder) {
+  const std::string dir = scratch_dir("bench_scorecard_interrupt");
+  const std::string out = dir + "/scorecard.md", report = dir + "/reports/bench";
+  const pid_t pid = ::fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    ::dup2(devnull, 1);
+    ::dup2(devnull, 2);
+    // The full scorecard: about a minute of measuring, interrupted.
+    ::execl(ROTKIT_CLI_PATH, ROTKIT_CLI_PATH, "bench", "scorecard", "--out", out.c_str(), "--report-dir",
+            report.c_str(), static_cast<char*>(nullptr));
+    ::_exit(127);
+  }
+  // Wait for the scorecard's temporary file, then terminate.
+  for (int k = 0; k < 500 && entries(dir).empty(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  EXPECT_FALSE(entries(dir).empty()) << "the run never opened its output";
+  ASSERT_EQ(::kill(pid, SIGTERM), 0);
+  int status = 0;
+  ASSERT_EQ(::waitpid(pid, &status, 0), pid);
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << status;
+  EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : entries(dir)[0]);
+}
+
 TEST(BenchCli, SpeedWithoutProgramsIsAnErrorBeforeWritingAnything) {
   const std::string dir = scratch_dir("bench_speed_missing");
   const std::string out = dir + "/out";
