@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <cmath>
@@ -23,46 +24,17 @@ namespace cli {
 
 namespace {
 
-// Length of the well-formed UTF-8 sequence at s[i] (RFC 3629: no overlong
-// forms, no surrogates, nothing above U+10FFFF), 0 when it is not one. C1
-// control characters (U+0080..U+009F) count as not well formed: some
-// terminals obey them.
-std::size_t utf8_sequence_length(const std::string& s, std::size_t i) {
-  const auto byte = [&](std::size_t k) { return static_cast<unsigned char>(s[k]); };
-  const unsigned char c = byte(i);
-  std::size_t len = 0;
-  unsigned char lo = 0x80, hi = 0xBF;  // the range of the second byte
-  if (c >= 0xC2 && c <= 0xDF) {
-    len = 2;
-    if (c == 0xC2) lo = 0xA0;
-  } else if (c >= 0xE0 && c <= 0xEF) {
-    len = 3;
-    if (c == 0xE0) lo = 0xA0;
-    if (c == 0xED) hi = 0x9F;
-  } else if (c >= 0xF0 && c <= 0xF4) {
-    len = 4;
-    if (c == 0xF0) lo = 0x90;
-    if (c == 0xF4) hi = 0x8F;
-  } else {
-    return 0;
-  }
-  if (i + len > s.size()) return 0;
-  if (byte(i + 1) < lo || byte(i + 1) > hi) return 0;
-  for (std::size_t k = 2; k < len; ++k) {
-    if (byte(i + k) < 0x80 || byte(i + k) > 0xBF) return 0;
-  }
-  return len;
-}
-
+// The escaping of core's quote_for_message (on the data branch; the lead
+// unifies the two): printable ASCII as is, backslash (and the quote) escaped,
+// tab / CR / LF as \t \r \n, every other byte as \xNN. Non-ASCII bytes are
+// escaped too, even in valid UTF-8: bidirectional overrides (U+202E) and C1
+// controls would otherwise reorder or drive the terminal. Longer input shows
+// its first kMaxBytes bytes, then "... (N bytes)".
 std::string escape_for_message(const std::string& s, bool quoted) {
   constexpr std::size_t kMaxBytes = 200;
-  std::string out;
-  std::size_t i = 0;
-  while (i < s.size()) {
-    if (out.size() >= kMaxBytes) {
-      out += "...";
-      break;
-    }
+  const std::size_t shown = std::min(s.size(), kMaxBytes);
+  std::string out = quoted ? "'" : "";
+  for (std::size_t i = 0; i < shown; ++i) {
     const unsigned char c = static_cast<unsigned char>(s[i]);
     if (c == '\\' || (quoted && c == '\'')) {
       out += '\\';
@@ -75,18 +47,15 @@ std::string escape_for_message(const std::string& s, bool quoted) {
       out += "\\r";
     } else if (c >= 0x20 && c < 0x7F) {
       out += static_cast<char>(c);
-    } else if (const std::size_t len = c >= 0x80 ? utf8_sequence_length(s, i) : 0) {
-      out.append(s, i, len);
-      i += len;
-      continue;
     } else {
       char hex[8];
       std::snprintf(hex, sizeof hex, "\\x%02X", static_cast<unsigned>(c));
       out += hex;
     }
-    ++i;
   }
-  return quoted ? "'" + out + "'" : out;
+  if (quoted) out += '\'';
+  if (shown < s.size()) out += "... (" + std::to_string(s.size()) + " bytes)";
+  return out;
 }
 
 }  // namespace

@@ -72,10 +72,10 @@ TEST(CliOptions, EchoedValuesAreQuotedAndEscaped) {
   EXPECT_EQ(option.err.find('\033'), std::string::npos);
   EXPECT_NE(option.err.find("unknown option '--\\x1B]0;title\\x07'"), std::string::npos) << option.err;
 
-  // A quote inside the value is escaped; valid UTF-8 stays readable.
+  // A quote inside the value is escaped, and so is every non-ASCII byte.
   const auto quote = run_cli("interpolate --steps 3 --method \"$(printf \"it's-\\303\\251\")\"", kQuats);
   EXPECT_EQ(quote.exit_code, 2);
-  EXPECT_NE(quote.err.find("'it\\'s-\xc3\xa9'"), std::string::npos) << quote.err;
+  EXPECT_NE(quote.err.find("'it\\'s-\\xC3\\xA9'"), std::string::npos) << quote.err;
   // Invalid UTF-8 (a lone continuation byte, an overlong '/') is escaped.
   const auto bad_utf8 = run_cli("generate \"$(printf 'x\\200y\\300\\257')\" -o " + quoted(scratch_dir("opt_utf8") + "/g"));
   EXPECT_EQ(bad_utf8.exit_code, 2);
@@ -84,7 +84,7 @@ TEST(CliOptions, EchoedValuesAreQuotedAndEscaped) {
   const auto huge = run_cli("average --method " + std::string(5000, 'a'), kQuats);
   EXPECT_EQ(huge.exit_code, 2);
   EXPECT_LT(huge.err.size(), 600u);
-  EXPECT_NE(huge.err.find("...'"), std::string::npos);
+  EXPECT_NE(huge.err.find("'... (5000 bytes)"), std::string::npos) << huge.err;
   // Unknown subcommands too.
   const auto sub = run_cli("\"$(printf 'nope\\033[31m')\"");
   EXPECT_EQ(sub.exit_code, 2);

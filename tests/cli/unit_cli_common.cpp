@@ -1,5 +1,5 @@
-// cli/cli_common.cpp on its own: cli_quote against hand-written expectations
-// (RFC 3629 for what counts as UTF-8), OutputSet's all-or-nothing commit and
+// cli/cli_common.cpp on its own: cli_quote against hand-written expectations,
+// OutputSet's all-or-nothing commit and
 // its rollback when a rename fails, AtomicOutput's cleanup, the numeric
 // option ranges.
 #include <dirent.h>
@@ -67,27 +67,20 @@ TEST(CliQuote, EscapesWhatATerminalWouldObey) {
   EXPECT_EQ(cli_printable("it's\n"), "it's\\n");  // no quotes, so none to escape
 }
 
-TEST(CliQuote, KeepsWellFormedUtf8AndEscapesTheRest) {
-  // Well formed (RFC 3629): 2, 3 and 4 bytes, the ends of each range.
-  for (const std::string ok : {"\xc3\xa9", "\xe2\x82\xac", "\xf0\x9f\x98\x80", "\xed\x9f\xbf", "\xf4\x8f\xbf\xbf",
-                               "\xe0\xa0\x80", "\xf0\x90\x80\x80", "\xc2\xa0"}) {
-    EXPECT_EQ(cli_quote(ok), "'" + ok + "'") << cli_printable(ok);
-  }
-  // Not: lone continuation, overlong forms, surrogates, above U+10FFFF, cut short.
-  EXPECT_EQ(cli_quote("\x80"), "'\\x80'");
-  EXPECT_EQ(cli_quote("\xc0\xaf"), "'\\xC0\\xAF'");
-  EXPECT_EQ(cli_quote("\xe0\x80\xaf"), "'\\xE0\\x80\\xAF'");
-  EXPECT_EQ(cli_quote("\xed\xa0\x80"), "'\\xED\\xA0\\x80'");
-  EXPECT_EQ(cli_quote("\xf4\x90\x80\x80"), "'\\xF4\\x90\\x80\\x80'");
-  EXPECT_EQ(cli_quote("\xe2\x82"), "'\\xE2\\x82'");
-  // C1 controls (U+0080..U+009F, "\xc2\x9b" is CSI) are escaped too.
+TEST(CliQuote, EscapesEveryNonAsciiByte) {
+  // Even valid UTF-8: U+202E (right-to-left override) would reorder the line,
+  // "\xc2\x9b" is the C1 control CSI.
+  EXPECT_EQ(cli_quote("\xc3\xa9"), "'\\xC3\\xA9'");
+  EXPECT_EQ(cli_quote("a\xe2\x80\xae" "b"), "'a\\xE2\\x80\\xAEb'");
   EXPECT_EQ(cli_quote("\xc2\x9b"), "'\\xC2\\x9B'");
+  EXPECT_EQ(cli_quote("\x80\xff"), "'\\x80\\xFF'");
+  // A byte-order mark shows as such.
+  EXPECT_EQ(cli_quote("\xef\xbb\xbf" "x"), "'\\xEF\\xBB\\xBFx'");
 }
 
 TEST(CliQuote, LongValuesAreCut) {
-  const std::string q = cli_quote(std::string(10000, 'x'));
-  EXPECT_LT(q.size(), 210u);
-  EXPECT_EQ(q.substr(q.size() - 4), "...'");
+  EXPECT_EQ(cli_quote(std::string(10000, 'x')), "'" + std::string(200, 'x') + "'... (10000 bytes)");
+  EXPECT_EQ(cli_quote(std::string(200, 'y')), "'" + std::string(200, 'y') + "'");
 }
 
 TEST(CliOutputSet, CommitsEveryFileOrNone) {
