@@ -27,10 +27,109 @@ std::string shape_text(const std::vector<py::ssize_t>& shape) {
 
 }  // namespace
 
+std::string type_name(const py::handle& object) {
+  const py::handle type = py::type::handle_of(object);
+  const std::string module = py::str(type.attr("__module__"));
+  const std::string name = py::str(type.attr("__qualname__"));
+  return module == "builtins" ? name : module + "." + name;
+}
+
 Array numeric_array(const py::handle& object, const std::string& name) {
-  Array a = Array::ensure(object);  // null, with the Python error cleared, when numpy cannot convert it
+  // np.asarray without a dtype first, so that the dtype numpy infers can be
+  // judged: forcecast to float64 straight away would parse "1" strings, count
+  // datetime ticks and drop imaginary parts without a word.
+  py::array array;
+  try {
+    array = py::module_::import("numpy").attr("asarray")(object);
+  } catch (py::error_already_set& e) {  // ragged nested lists, objects whose __array__ fails
+    throw InvalidInput(name + " must be an array of numbers, got " + type_name(object) + " (numpy: " +
+                       std::string(py::str(e.value())) + ")");
+  }
+  const char kind = array.dtype().kind();
+  if (kind != 'i' && kind != 'u' && kind != 'f') {
+    const std::string dtype = py::str(array.dtype());
+    std::string got;
+    if (py::isinstance<py::array>(object)) {
+      got = "an array of dtype " + dtype;
+    } else if (kind == 'O') {
+      got = type_name(object);  // None, a dict, a list of mixed types
+    } else {
+      got = type_name(object) + " (numpy reads it as dtype " + dtype + ")";
+    }
+    std::string why;
+    if (kind == 'c') why = ": the imaginary part would be dropped";
+    if (kind == 'b') why = ": pass .astype(float) if 0 and 1 are meant";
+    throw InvalidInput(name + " must be real numbers (integer or floating dtype), got " + got + why);
+  }
+  // Integer, float16/32/128: one checked cast to C-contiguous float64 (a copy
+  // for any other layout: strided, negative strides, Fortran order).
+  Array a = Array::ensure(array);
   if (!a) throw InvalidInput(name + " must be an array of numbers");
   return a;
+}
+
+double real_number(const py::handle& object, const char* name) {
+  const Array a = numeric_array(object, name);
+  if (a.ndim() != 0) {
+    throw InvalidInput(std::string(name) + " must be a single number, got shape " +
+                       shape_text(std::vector<py::ssize_t>(a.shape(), a.shape() + a.ndim())));
+  }
+  return a.data()[0];
+}
+
+namespace {
+
+// An int-like Python object (int, numpy integer; not bool, not float) as a Python int.
+py::int_ python_integer(const py::handle& object, const char* name) {
+  const py::handle numpy_bool = py::module_::import("numpy").attr("bool_");
+  if (PyBool_Check(object.ptr()) || py::isinstance(object, numpy_bool) || !PyIndex_Check(object.ptr())) {
+    throw InvalidInput(std::string(name) + " must be an integer, got " + type_name(object));
+  }
+  return py::reinterpret_steal<py::int_>(PyNumber_Index(object.ptr()));  // cannot fail: PyIndex_Check
+}
+
+}  // namespace
+
+long long integer_in(const py::handle& object, const char* name, long long low, long long high) {
+  const py::int_ value = python_integer(object, name);
+  int overflow = 0;
+  const long long v = PyLong_AsLongLongAndOverflow(value.ptr(), &overflow);
+  if (overflow != 0 || v < low || v > high) {
+    throw InvalidInput(std::string(name) + " must be an integer in [" + std::to_string(low) + ", " +
+                       std::to_string(high) + "], got " + std::string(py::str(py::handle(value))));
+  }
+  return v;
+}
+
+std::uint64_t unsigned_integer(const py::handle& object, const char* name, std::uint64_t high) {
+  const py::int_ value = python_integer(object, name);
+  if (value < py::int_(0) || value > py::int_(high)) {
+    throw InvalidInput(std::string(name) + " must be an integer in [0, " + std::to_string(high) + "], got " +
+                       std::string(py::str(py::handle(value))));
+  }
+  return static_cast<std::uint64_t>(PyLong_AsUnsignedLongLong(value.ptr()));  // in range: cannot fail
+}
+
+bool flag(const py::handle& object, const char* name) {
+  if (PyBool_Check(object.ptr())) return object.ptr() == Py_True;
+  if (py::isinstance(object, py::module_::import("numpy").attr("bool_"))) return PyObject_IsTrue(object.ptr()) == 1;
+  throw InvalidInput(std::string(name) + " must be True or False, got " + type_name(object));
+}
+
+std::string text(const py::handle& object, const char* name) {
+  if (!PyUnicode_Check(object.ptr())) {
+    throw InvalidInput(std::string(name) + " must be a str, got " + type_name(object));
+  }
+  return object.cast<std::string>();
+}
+
+std::string path_text(const py::handle& object, const char* name) {
+  if (PyUnicode_Check(object.ptr())) return object.cast<std::string>();
+  if (!py::hasattr(object, "__fspath__")) {
+    throw InvalidInput(std::string(name) + " must be a str or os.PathLike, got " + type_name(object));
+  }
+  const py::object path = py::module_::import("os").attr("fspath")(object);
+  return text(path, name);
 }
 
 Batch as_batch(const py::handle& object, const std::vector<py::ssize_t>& item_shape, const char* name) {
@@ -77,7 +176,8 @@ Array new_batch(py::ssize_t count, bool single, const std::vector<py::ssize_t>& 
   return Array(shape);
 }
 
-QuatOrder parse_order(const std::string& order) {
+QuatOrder parse_order(const py::handle& order_in) {
+  const std::string order = text(order_in, "order");
   if (order == "wxyz") return QuatOrder::wxyz;
   if (order == "xyzw") return QuatOrder::xyzw;
   throw InvalidInput("order must be 'wxyz' or 'xyzw', got '" + order + "'");
@@ -94,6 +194,17 @@ Eigen::Quaterniond quaternion_at(const Batch& b, py::ssize_t i, QuatOrder order,
   const double n2 = raw.coeffs().squaredNorm();
   if (std::isfinite(n2) && std::abs(n2 - 1.0) < 1e-15) return raw;
   return normalize_quaternion(raw, row_name(name, b, i));
+}
+
+Eigen::Quaterniond unit_quaternion_at(const Batch& b, py::ssize_t i, QuatOrder order, double tolerance,
+                                      const char* name) {
+  return checked_unit_quaternion(quat_from_buffer(b.item(i), order), tolerance, row_name(name, b, i));
+}
+
+double norm_tolerance(const py::handle& object, const char* name) {
+  const double tolerance = real_number(object, name);
+  if (!(tolerance >= 0)) throw InvalidInput(std::string(name) + " must be >= 0 (inf accepts any norm), got " + format_number(tolerance));
+  return tolerance;
 }
 
 Eigen::Matrix3d rotation_at(const Batch& b, py::ssize_t i, const char* name) {

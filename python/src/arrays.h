@@ -5,6 +5,7 @@
 // ValueError) naming the row, never a silent wrong answer.
 #pragma once
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,7 @@
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
+#include "rotkit/core/error.h"
 #include "rotkit/core/quaternion.h"
 
 namespace rotkit {
@@ -31,9 +33,49 @@ struct Batch {
   const double* item(py::ssize_t i) const { return array.data() + i * item_size; }
 };
 
-/// The object as a C-contiguous float64 array; InvalidInput "NAME must be an
-/// array of numbers" when numpy cannot convert it.
+/// The object as a C-contiguous float64 array (a copy when it is strided,
+/// negative-strided, Fortran-ordered or of another real dtype). Only real
+/// numbers are taken: numpy dtypes of kind integer ('i', 'u') or floating
+/// ('f'). Everything else raises InvalidInput "NAME must be real numbers
+/// (integer or floating), got ..." naming the dtype: strings and bytes
+/// (numpy would parse them), datetime and timedelta (their tick counts),
+/// complex (the imaginary part would be dropped), object (None, dict, mixed
+/// lists), and bool (a mask is not a value: pass mask.astype(float) if meant).
 Array numeric_array(const py::handle& object, const std::string& name);
+
+// ---- scalar arguments ----
+// pybind11's own casters raise a bare TypeError ("incompatible function
+// arguments") for a wrong type, and its bool caster takes any object with
+// __bool__ (degrees="no" would be True). Every public function therefore takes
+// py::object arguments and converts them here, so that a wrong type raises
+// rotkit.InvalidInput naming the argument and the type it got.
+
+/// A single real number (Python int or float, numpy integer or floating
+/// scalar, 0-d array), as numeric_array decides; not checked to be finite.
+double real_number(const py::handle& object, const char* name);
+/// An integer (Python int or numpy integer, not bool, not float) in [low, high].
+long long integer_in(const py::handle& object, const char* name, long long low, long long high);
+/// An integer in [0, 2^64 - 1] (random seeds).
+std::uint64_t unsigned_integer(const py::handle& object, const char* name, std::uint64_t high);
+/// True or False (Python bool or numpy.bool_); no truthiness of other objects.
+bool flag(const py::handle& object, const char* name);
+/// A Python str.
+std::string text(const py::handle& object, const char* name);
+/// A str or os.PathLike, as a file name.
+std::string path_text(const py::handle& object, const char* name);
+/// The Python type's name, for messages: "NoneType", "dict", "numpy.ndarray".
+std::string type_name(const py::handle& object);
+
+/// The object as an instance of the bound C++ class T, or InvalidInput "NAME
+/// must be a rotkit.CLASS, got TYPE".
+template <typename T>
+const T& instance_of(const py::handle& object, const char* name, const char* class_name) {
+  if (!py::isinstance<T>(object)) {
+    throw InvalidInput(std::string(name) + " must be a rotkit." + class_name + ", got " +
+                       type_name(object));
+  }
+  return object.cast<const T&>();
+}
 
 /// A number or a 1-D array of numbers (`scalar` says which), each finite:
 /// InvalidInput "NAME[k] is not finite" otherwise.
@@ -46,10 +88,18 @@ Batch as_batch(const py::handle& object, const std::vector<py::ssize_t>& item_sh
 Array new_batch(py::ssize_t count, bool single, const std::vector<py::ssize_t>& item_shape);
 
 /// Quaternion order of the Python interface: "wxyz" (rotkit's default) or "xyzw" (scipy's).
-QuatOrder parse_order(const std::string& order);
+/// (A str: InvalidInput otherwise, as for every argument.)
+QuatOrder parse_order(const py::handle& order);
 
 /// Row i of a quaternion batch, normalized (any sign; zero or non-finite raises).
 Eigen::Quaterniond quaternion_at(const Batch& b, py::ssize_t i, QuatOrder order, const char* name);
+/// Row i of a batch of readings that claim to be unit quaternions: as the
+/// command line, core's checked_unit_quaternion refuses | |q| - 1 | > tolerance
+/// (kUnitNormTolerance unless the caller gives one), then normalizes.
+Eigen::Quaterniond unit_quaternion_at(const Batch& b, py::ssize_t i, QuatOrder order, double tolerance,
+                                      const char* name);
+/// A tolerance argument on | |q| - 1 |: a number >= 0 (inf accepts any norm).
+double norm_tolerance(const py::handle& object, const char* name);
 /// Row i of a matrix batch, checked to be a rotation (tolerance 1e-6, then projected).
 Eigen::Matrix3d rotation_at(const Batch& b, py::ssize_t i, const char* name);
 /// Row i of a 3-vector batch, finite.

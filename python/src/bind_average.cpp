@@ -1,5 +1,9 @@
 // rotkit.average in Python: the single-rotation means with their spread,
 // uncertainty and uniqueness diagnosis, and the streaming accumulators.
+#include <cmath>
+#include <limits>
+#include <string>
+
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
@@ -8,6 +12,7 @@
 #include "rotkit/average/average.h"
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
+#include "rotkit/core/quaternion.h"
 
 namespace rotkit {
 namespace python {
@@ -16,12 +21,15 @@ namespace {
 
 namespace avg = rotkit::average;
 
-avg::Samples samples_of(const py::handle& q_in, QuatOrder order) {
+// The readings of a mean: unit quaternions as the command line takes them
+// (rotkit average: a norm off 1 by more than the tolerance is refused, not
+// silently normalized: a reading of norm 2 or 1e-300 is a broken reading).
+avg::Samples samples_of(const py::handle& q_in, QuatOrder order, double tolerance) {
   const Batch q = as_batch(q_in, {4}, "quaternions");
   if (q.single) throw InvalidInput("quaternions must have shape (N, 4): one row per reading");
   avg::Samples s;
   s.reserve(static_cast<std::size_t>(q.count));
-  for (py::ssize_t i = 0; i < q.count; ++i) s.push_back(quaternion_at(q, i, order, "quaternions"));
+  for (py::ssize_t i = 0; i < q.count; ++i) s.push_back(unit_quaternion_at(q, i, order, tolerance, "quaternions"));
   return s;
 }
 
@@ -31,31 +39,66 @@ struct PyMean {
   QuatOrder order;
 };
 
+// README: "a well-formed input whose answer is not unique raises
+// rotkit.DegenerateInput". A non-unique mean (uniqueness.unique false: a zero
+// eigengap for the chordal and eigen means, samples outside every ball of
+// radius pi/2 for the geodesic ones, no inliers for the robust ones; mean.h)
+// is one of several equally good answers, so it is refused with the reason,
+// unless the caller asks for it anyway (allow_degenerate=True) to read the
+// diagnosis.
+PyMean checked_mean(avg::MeanResult r, QuatOrder order, const py::object& allow_degenerate, const char* method) {
+  if (!r.uniqueness.unique && !flag(allow_degenerate, "allow_degenerate")) {
+    throw DegenerateInput(std::string(method) + ": the mean is not unique: " + r.uniqueness.reason +
+                          " (allow_degenerate=True returns it with this diagnosis)");
+  }
+  return PyMean{std::move(r), order};
+}
+
+constexpr const char* kMeanArgs =
+    "\n\nquaternions: (N, 4) unit quaternions in `order` (any sign); a row whose norm is off 1 by more than "
+    "`tolerance` (default 1e-6, as `rotkit average`) raises InvalidInput naming the row; inf normalizes any "
+    "non-zero row. weights: None or (N,) finite >= 0. A mean that is not unique raises DegenerateInput with "
+    "the reason unless allow_degenerate=True (then .unique and .reason say so).";
+
 using Mean = avg::MeanResult (*)(const avg::Samples&, const avg::Weights&);
 
 void def_closed_form(py::module_& m, const char* name, Mean f, const char* doc) {
-  m.def(name, [f](const py::handle& q, const py::object& weights, const std::string& order) {
+  m.def(name, [f, name](const py::handle& q, const py::object& weights, const py::object& order,
+                        const py::object& tolerance, const py::object& allow_degenerate) {
     const QuatOrder o = parse_order(order);
-    const avg::Samples s = samples_of(q, o);
+    const avg::Samples s = samples_of(q, o, norm_tolerance(tolerance, "tolerance"));
     const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights");
-    return PyMean{without_gil([&] { return f(s, w); }), o};
-  }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("order") = "wxyz", doc);
+    return checked_mean(without_gil([&] { return f(s, w); }), o, allow_degenerate, name);
+  }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("order") = "wxyz",
+     py::arg("tolerance") = kUnitNormTolerance, py::arg("allow_degenerate") = false,
+     (std::string(doc) + kMeanArgs).c_str());
 }
 
-avg::RobustMeanOptions robust_options(const std::string& loss, double scale_rad, double outlier_threshold_rad,
-                                      int max_iterations, double tolerance_rad) {
+constexpr long long kMaxIterations = std::numeric_limits<int>::max();
+
+avg::MeanOptions mean_options(const py::object& max_iterations, const py::object& tolerance_rad_in) {
+  avg::MeanOptions o;
+  o.max_iterations = static_cast<int>(integer_in(max_iterations, "max_iterations", 1, kMaxIterations));
+  const double tolerance_rad = real_number(tolerance_rad_in, "tolerance_rad");
+  if (!(tolerance_rad > 0)) throw InvalidInput("tolerance_rad must be > 0");
+  o.tolerance_rad = tolerance_rad;
+  return o;
+}
+
+avg::RobustMeanOptions robust_options(const py::object& loss, const py::object& scale_rad_in,
+                                      const py::object& outlier_threshold_rad_in, const py::object& max_iterations,
+                                      const py::object& tolerance_rad) {
   avg::RobustMeanOptions o;
-  o.loss = avg::parse_robust_loss(loss);
+  static_cast<avg::MeanOptions&>(o) = mean_options(max_iterations, tolerance_rad);
+  o.loss = avg::parse_robust_loss(text(loss, "loss"));
+  const double scale_rad = real_number(scale_rad_in, "scale_rad");
+  const double outlier_threshold_rad = real_number(outlier_threshold_rad_in, "outlier_threshold_rad");
   if (!(std::isfinite(scale_rad) && scale_rad > 0)) throw InvalidInput("scale_rad must be finite and > 0");
   if (!(std::isfinite(outlier_threshold_rad) && outlier_threshold_rad >= 0)) {
     throw InvalidInput("outlier_threshold_rad must be finite and >= 0");
   }
-  if (max_iterations < 1) throw InvalidInput("max_iterations must be >= 1");
-  if (!(tolerance_rad > 0)) throw InvalidInput("tolerance_rad must be > 0");
   o.scale_rad = scale_rad;
   o.outlier_threshold_rad = outlier_threshold_rad;
-  o.max_iterations = max_iterations;
-  o.tolerance_rad = tolerance_rad;
   return o;
 }
 
@@ -63,26 +106,33 @@ template <typename Accumulator>
 void def_accumulator(py::module_& m, const char* name, const char* doc) {
   py::class_<Accumulator>(m, name, doc)
       .def(py::init<>())
-      .def("add", [](Accumulator& a, const py::handle& q_in, const py::object& weights, const std::string& order) {
+      .def("add", [](Accumulator& a, const py::handle& q_in, const py::object& weights, const py::object& order,
+                     const py::object& tolerance_in) {
         const QuatOrder o = parse_order(order);
+        const double tolerance = norm_tolerance(tolerance_in, "tolerance");
         const Batch q = as_batch(q_in, {4}, "quaternions");
         const std::vector<double> w = weights_of(weights, q.count, "weights");
         // Check everything before adding anything: a bad row leaves the
         // accumulator as it was.
         std::vector<Eigen::Quaterniond> rows(static_cast<std::size_t>(q.count));
         for (py::ssize_t i = 0; i < q.count; ++i) {
-          rows[static_cast<std::size_t>(i)] = quaternion_at(q, i, o, "quaternions");
+          rows[static_cast<std::size_t>(i)] = unit_quaternion_at(q, i, o, tolerance, "quaternions");
           if (!w.empty() && !(std::isfinite(w[static_cast<std::size_t>(i)]) && w[static_cast<std::size_t>(i)] >= 0)) {
             throw InvalidInput("weights[" + std::to_string(i) + "] must be finite and >= 0");
           }
         }
         for (std::size_t i = 0; i < rows.size(); ++i) a.add(rows[i], w.empty() ? 1.0 : w[i]);
       }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("order") = "wxyz",
-         "Adds one (4,) or many (N, 4) readings.")
-      .def("merge", [](Accumulator& a, const Accumulator& other) { a.merge(other); }, py::arg("other"),
-           "Adds another accumulator's readings (for parallel or chunked streams).")
-      .def("result", [](const Accumulator& a, const std::string& order) { return PyMean{a.result(), parse_order(order)}; },
-           py::arg("order") = "wxyz")
+         py::arg("tolerance") = kUnitNormTolerance,
+         "Adds one (4,) or many (N, 4) readings: unit quaternions, a norm off 1 by more than `tolerance` (default "
+         "1e-6, as `rotkit average`) raises InvalidInput naming the row; a bad row adds nothing.")
+      .def("merge", [name](Accumulator& a, const py::object& other) { a.merge(instance_of<Accumulator>(other, "other", name)); },
+           py::arg("other"), "Adds another accumulator's readings (for parallel or chunked streams).")
+      .def("result", [name](const Accumulator& a, const py::object& order, const py::object& allow_degenerate) {
+        const QuatOrder o = parse_order(order);
+        return checked_mean(a.result(), o, allow_degenerate, name);
+      }, py::arg("order") = "wxyz", py::arg("allow_degenerate") = false,
+         "The mean so far; a mean that is not unique (zero eigengap) raises DegenerateInput unless allow_degenerate=True.")
       .def_property_readonly("count", &Accumulator::count)
       .def_property_readonly("total_weight", &Accumulator::total_weight);
 }
@@ -143,36 +193,38 @@ void bind_average(py::module_& m) {
   const auto iterative = [&m](const char* name, avg::MeanResult (*f)(const avg::Samples&, const avg::Weights&,
                                                                      const avg::MeanOptions&),
                               const char* doc) {
-    m.def(name, [f](const py::handle& q, const py::object& weights, int max_iterations, double tolerance_rad,
-                    const std::string& order) {
-      if (max_iterations < 1) throw InvalidInput("max_iterations must be >= 1");
-      if (!(tolerance_rad > 0)) throw InvalidInput("tolerance_rad must be > 0");
+    m.def(name, [f, name](const py::handle& q, const py::object& weights, const py::object& max_iterations,
+                          const py::object& tolerance_rad, const py::object& order, const py::object& tolerance,
+                          const py::object& allow_degenerate) {
+      const avg::MeanOptions options = mean_options(max_iterations, tolerance_rad);
       const QuatOrder o = parse_order(order);
-      const avg::Samples s = samples_of(q, o);
-      avg::MeanOptions options;
-      options.max_iterations = max_iterations;
-      options.tolerance_rad = tolerance_rad;
+      const avg::Samples s = samples_of(q, o, norm_tolerance(tolerance, "tolerance"));
       const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights");
-      return PyMean{without_gil([&] { return f(s, w, options); }), o};
+      return checked_mean(without_gil([&] { return f(s, w, options); }), o, allow_degenerate, name);
     }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("max_iterations") = 200,
-       py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz", doc);
+       py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz", py::arg("tolerance") = kUnitNormTolerance,
+       py::arg("allow_degenerate") = false, (std::string(doc) + kMeanArgs).c_str());
   };
   iterative("karcher_mean", &avg::karcher_mean, "Geodesic L2 (Karcher) mean by Riemannian Gauss-Newton.");
   iterative("l1_median", &avg::l1_median, "Geodesic L1 median by Weiszfeld's algorithm (Hartley et al. 2011).");
   const auto robust = [&m](const char* name, avg::MeanResult (*f)(const avg::Samples&, const avg::Weights&,
                                                                   const avg::RobustMeanOptions&),
                            const char* doc) {
-    m.def(name, [f](const py::handle& q, const py::object& weights, const std::string& loss, double scale_rad,
-                    double outlier_threshold_rad, int max_iterations, double tolerance_rad, const std::string& order) {
+    m.def(name, [f, name](const py::handle& q, const py::object& weights, const py::object& loss,
+                          const py::object& scale_rad, const py::object& outlier_threshold_rad,
+                          const py::object& max_iterations, const py::object& tolerance_rad, const py::object& order,
+                          const py::object& tolerance, const py::object& allow_degenerate) {
       const QuatOrder o = parse_order(order);
       const avg::RobustMeanOptions options =
           robust_options(loss, scale_rad, outlier_threshold_rad, max_iterations, tolerance_rad);
-      const avg::Samples s = samples_of(q, o);
+      const avg::Samples s = samples_of(q, o, norm_tolerance(tolerance, "tolerance"));
       const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights");
-      return PyMean{without_gil([&] { return f(s, w, options); }), o};
+      return checked_mean(without_gil([&] { return f(s, w, options); }), o, allow_degenerate, name);
     }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("loss") = "huber",
        py::arg("scale_rad") = avg::RobustMeanOptions().scale_rad, py::arg("outlier_threshold_rad") = 0.0,
-       py::arg("max_iterations") = 200, py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz", doc);
+       py::arg("max_iterations") = 200, py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz",
+       py::arg("tolerance") = kUnitNormTolerance, py::arg("allow_degenerate") = false,
+       (std::string(doc) + kMeanArgs).c_str());
   };
   robust("robust_mean", &avg::robust_mean,
          "Robust M-estimate (loss huber|cauchy|geman-mcclure|tls, scale in radians) by IRLS from the L1 median.");

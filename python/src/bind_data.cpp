@@ -11,18 +11,19 @@ namespace rotkit {
 namespace python {
 
 void bind_data(py::module_& m) {
-  m.def("read_rotations", [](const std::string& path, const std::string& format, const std::string& representation,
-                             const std::string& order, bool degrees, bool weights, bool times, const std::string& graph,
-                             bool lenient) {
+  m.def("read_rotations", [](const py::object& path, const py::object& format, const py::object& representation,
+                             const py::object& order, const py::object& degrees, const py::object& weights,
+                             const py::object& times, const py::object& graph, const py::object& lenient) {
     data::RotationReaderOptions o;
-    o.representation = Representation::parse(representation);
+    o.representation = Representation::parse(text(representation, "representation"));
     o.values.order = parse_order(order);
-    o.values.unit = degrees ? AngleUnit::degrees : AngleUnit::radians;
-    o.weights = weights;
-    o.times = times;
-    o.graph = data::parse_graph_elements(graph);
-    o.lenient = lenient;
-    const auto reader = data::open_rotation_reader(path, data::parse_rotation_format(format), o);
+    o.values.unit = flag(degrees, "degrees") ? AngleUnit::degrees : AngleUnit::radians;
+    o.weights = flag(weights, "weights");
+    o.times = flag(times, "times");
+    o.graph = data::parse_graph_elements(text(graph, "graph"));
+    o.lenient = flag(lenient, "lenient");
+    const data::RotationFormat file_format = data::parse_rotation_format(text(format, "format"));
+    const auto reader = data::open_rotation_reader(path_text(path, "path"), file_format, o);
     std::vector<data::RotationSample> rows;
     data::RotationSample s;
     {

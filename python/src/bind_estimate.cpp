@@ -2,6 +2,9 @@
 // fits, RANSAC and Ceres refinement. Points and directions are (N, 3) arrays,
 // one row per correspondence; the fit maps source to target,
 // target_i = R source_i (+ t).
+#include <cmath>
+#include <limits>
+
 #include <pybind11/eigen.h>
 #include <pybind11/stl.h>
 
@@ -31,12 +34,18 @@ Pair pair_of(const py::handle& source, const py::handle& target) {
   return p;
 }
 
-est::FitOptions fit_options(const py::object& weights, py::ssize_t n, bool translation, bool inverse_variances,
-                            double degeneracy_tolerance) {
+constexpr long long kMaxIterations = std::numeric_limits<int>::max();
+
+est::FitOptions fit_options(const py::object& weights, py::ssize_t n, bool translation,
+                            const py::object& inverse_variances, const py::object& degeneracy_tolerance_in) {
   est::FitOptions o;
   o.weights.values = weights_of(weights, n, "weights");
-  o.weights.inverse_variances = inverse_variances;
+  o.weights.inverse_variances = flag(inverse_variances, "inverse_variances");
   o.estimate_translation = translation;
+  const double degeneracy_tolerance = real_number(degeneracy_tolerance_in, "degeneracy_tolerance");
+  if (!(std::isfinite(degeneracy_tolerance) && degeneracy_tolerance >= 0)) {
+    throw InvalidInput("degeneracy_tolerance must be finite and >= 0");
+  }
   o.degeneracy_tolerance = degeneracy_tolerance;
   return o;
 }
@@ -44,10 +53,12 @@ est::FitOptions fit_options(const py::object& weights, py::ssize_t n, bool trans
 using ClosedForm = est::FitResult (*)(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&, const est::FitOptions&);
 
 void def_point_fit(py::module_& m, const char* name, ClosedForm f, const char* doc) {
-  m.def(name, [f](const py::handle& source, const py::handle& target, const py::object& weights, bool translation,
-                  bool inverse_variances, double degeneracy_tolerance) {
+  m.def(name, [f](const py::handle& source, const py::handle& target, const py::object& weights,
+                  const py::object& translation, const py::object& inverse_variances,
+                  const py::object& degeneracy_tolerance) {
     const Pair p = pair_of(source, target);
-    const est::FitOptions o = fit_options(weights, p.source.cols(), translation, inverse_variances, degeneracy_tolerance);
+    const est::FitOptions o = fit_options(weights, p.source.cols(), flag(translation, "translation"), inverse_variances,
+                                          degeneracy_tolerance);
     return without_gil([&] { return f(p.source, p.target, o); });
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("translation") = true,
      py::arg("inverse_variances") = false, py::arg("degeneracy_tolerance") = 1e-7, doc);
@@ -55,7 +66,7 @@ void def_point_fit(py::module_& m, const char* name, ClosedForm f, const char* d
 
 void def_wahba(py::module_& m, const char* name, ClosedForm f, const char* doc) {
   m.def(name, [f](const py::handle& source, const py::handle& target, const py::object& weights,
-                  bool inverse_variances, double degeneracy_tolerance) {
+                  const py::object& inverse_variances, const py::object& degeneracy_tolerance) {
     const Pair p = pair_of(source, target);
     const est::FitOptions o = fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance);
     return without_gil([&] { return f(p.source, p.target, o); });
@@ -63,30 +74,38 @@ void def_wahba(py::module_& m, const char* name, ClosedForm f, const char* doc) 
      py::arg("degeneracy_tolerance") = 1e-7, doc);
 }
 
-est::RansacOptions ransac_options(double threshold, int max_iterations, double probability, unsigned seed,
-                                  bool translation, bool refine) {
+est::RansacOptions ransac_options(const py::object& threshold_in, const py::object& max_iterations,
+                                  const py::object& probability_in, const py::object& seed, bool translation,
+                                  const py::object& refine) {
+  const double threshold = real_number(threshold_in, "threshold");
+  const double probability = real_number(probability_in, "probability");
   if (!(std::isfinite(threshold) && threshold > 0)) throw InvalidInput("threshold must be finite and > 0");
-  if (max_iterations < 1) throw InvalidInput("max_iterations must be >= 1");
   if (!(probability > 0 && probability < 1)) throw InvalidInput("probability must be in (0, 1)");
   est::RansacOptions o;
   o.threshold = threshold;
-  o.max_iterations = max_iterations;
+  o.max_iterations = static_cast<int>(integer_in(max_iterations, "max_iterations", 1, kMaxIterations));
   o.probability = probability;
-  o.seed = seed;
+  o.seed = static_cast<unsigned>(unsigned_integer(seed, "seed", std::numeric_limits<unsigned>::max()));
   o.estimate_translation = translation;
-  o.refine = refine;
+  o.refine = flag(refine, "refine");
   return o;
 }
 
-est::RefineOptions refine_options(const py::object& weights, py::ssize_t n, bool translation, bool directions,
-                                  const std::string& loss, const std::string& manifold, int max_iterations,
-                                  double inlier_threshold, bool compute_covariance, bool inverse_variances) {
+est::RefineOptions refine_options(const py::object& weights, py::ssize_t n, const py::object& translation_in,
+                                  const py::object& directions_in, const py::object& loss,
+                                  const py::object& manifold_in, const py::object& max_iterations,
+                                  const py::object& inlier_threshold_in, const py::object& compute_covariance,
+                                  const py::object& inverse_variances) {
+  const bool translation = flag(translation_in, "translation");
+  const bool directions = flag(directions_in, "directions");
+  const std::string manifold = text(manifold_in, "manifold");
+  const double inlier_threshold = real_number(inlier_threshold_in, "inlier_threshold");
   est::RefineOptions o;
   o.weights.values = weights_of(weights, n, "weights");
-  o.weights.inverse_variances = inverse_variances;
+  o.weights.inverse_variances = flag(inverse_variances, "inverse_variances");
   o.estimate_translation = translation && !directions;
   o.directions = directions;
-  o.loss = est::parse_robust_loss(loss);
+  o.loss = est::parse_robust_loss(text(loss, "loss"));
   if (manifold == "so3") {
     o.manifold = est::RotationManifold::so3_right;
   } else if (manifold == "eigen-quaternion") {
@@ -94,13 +113,12 @@ est::RefineOptions refine_options(const py::object& weights, py::ssize_t n, bool
   } else {
     throw InvalidInput("manifold must be 'so3' or 'eigen-quaternion', got '" + manifold + "'");
   }
-  if (max_iterations < 1) throw InvalidInput("max_iterations must be >= 1");
   if (!(std::isfinite(inlier_threshold) && inlier_threshold >= 0)) {
     throw InvalidInput("inlier_threshold must be finite and >= 0");
   }
-  o.max_iterations = max_iterations;
+  o.max_iterations = static_cast<int>(integer_in(max_iterations, "max_iterations", 1, kMaxIterations));
   o.inlier_threshold = inlier_threshold;
-  o.compute_covariance = compute_covariance;
+  o.compute_covariance = flag(compute_covariance, "compute_covariance");
   return o;
 }
 
@@ -142,18 +160,23 @@ void bind_estimate(py::module_& m) {
   def_wahba(m, "wahba_svd", &est::wahba_svd, "Markley 1988: Wahba's problem by SVD.");
   def_wahba(m, "flae", &est::flae, "FLAE (Wu et al. 2018): analytic quartic root.");
   m.def("quest", [](const py::handle& source, const py::handle& target, const py::object& weights,
-                    bool inverse_variances, double degeneracy_tolerance, int max_newton_iterations) {
+                    const py::object& inverse_variances, const py::object& degeneracy_tolerance,
+                    const py::object& max_newton_iterations) {
     const Pair p = pair_of(source, target);
     est::QuestOptions o;
     static_cast<est::FitOptions&>(o) = fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance);
-    if (max_newton_iterations < 1) throw InvalidInput("max_newton_iterations must be >= 1");
-    o.max_newton_iterations = max_newton_iterations;
+    o.max_newton_iterations =
+        static_cast<int>(integer_in(max_newton_iterations, "max_newton_iterations", 1, kMaxIterations));
     return without_gil([&] { return est::quest(p.source, p.target, o); });
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("inverse_variances") = false,
      py::arg("degeneracy_tolerance") = 1e-7, py::arg("max_newton_iterations") = 20,
      "QUEST (Shuster and Oh 1981) with sequential rotations near pi.");
-  m.def("attitude_covariance", [](const py::handle& source, const std::vector<double>& sigmas_rad) {
-    return est::attitude_covariance(points_3xn(source, "source_directions"), sigmas_rad);
+  m.def("attitude_covariance", [](const py::handle& source, const py::handle& sigmas_in) {
+    const Eigen::Matrix3Xd directions = points_3xn(source, "source_directions");
+    bool scalar = false;
+    const std::vector<double> sigmas_rad = finite_values(sigmas_in, "sigmas_rad", &scalar);
+    if (scalar) throw InvalidInput("sigmas_rad must be a 1-D array: one sigma per direction");
+    return est::attitude_covariance(directions, sigmas_rad);
   }, py::arg("source_directions"), py::arg("sigmas_rad"),
      "Shuster's P = (sum sigma_i^-2 (I - s_i s_i^T))^-1, 3x3 rad^2, right tangent space.");
 
@@ -162,29 +185,35 @@ void bind_estimate(py::module_& m) {
     return est::bearing_rotation_only(p.source, p.target);
   }, py::arg("source_bearings"), py::arg("target_bearings"), "OpenGV relative_pose::rotationOnly.");
   m.def("bearing_eigensolver", [](const py::handle& source, const py::handle& target, const py::object& weights,
-                                  const Eigen::Matrix3d& initial_rotation, int restarts, double restart_radius_rad) {
+                                  const py::object& initial_rotation_in, const py::object& restarts,
+                                  const py::object& restart_radius_rad) {
     const Pair p = pair_of(source, target);
     est::EigensolverOptions o;
     o.weights.values = weights_of(weights, p.source.cols(), "weights");
-    o.initial_rotation = initial_rotation;
-    o.restarts = restarts;
-    o.restart_radius_rad = restart_radius_rad;
+    const Batch initial = as_batch(initial_rotation_in, {3, 3}, "initial_rotation");
+    if (!initial.single) throw InvalidInput("initial_rotation must be one (3, 3) rotation matrix");
+    o.initial_rotation = rotation_at(initial, 0, "initial_rotation");
+    o.restarts = static_cast<int>(integer_in(restarts, "restarts", std::numeric_limits<int>::min(), kMaxIterations));
+    o.restart_radius_rad = real_number(restart_radius_rad, "restart_radius_rad");
     return without_gil([&] { return est::bearing_eigensolver(p.source, p.target, o); });
   }, py::arg("source_bearings"), py::arg("target_bearings"), py::arg("weights") = py::none(),
      py::arg("initial_rotation") = Eigen::Matrix3d::Identity(), py::arg("restarts") = est::EigensolverOptions().restarts,
      py::arg("restart_radius_rad") = est::EigensolverOptions().restart_radius_rad,
      "OpenGV relative_pose::eigensolver (Kneip and Lynen 2013); local, start within ~30 degrees.");
 
-  m.def("ransac_point_cloud", [](const py::handle& source, const py::handle& target, double threshold,
-                                 int max_iterations, double probability, unsigned seed, bool translation, bool refine) {
+  m.def("ransac_point_cloud", [](const py::handle& source, const py::handle& target, const py::object& threshold,
+                                 const py::object& max_iterations, const py::object& probability,
+                                 const py::object& seed, const py::object& translation, const py::object& refine) {
     const Pair p = pair_of(source, target);
-    const est::RansacOptions o = ransac_options(threshold, max_iterations, probability, seed, translation, refine);
+    const est::RansacOptions o = ransac_options(threshold, max_iterations, probability, seed,
+                                                flag(translation, "translation"), refine);
     return without_gil([&] { return est::ransac_point_cloud(p.source, p.target, o); });
   }, py::arg("source"), py::arg("target"), py::arg("threshold") = 0.01, py::arg("max_iterations") = 1000,
      py::arg("probability") = 0.99, py::arg("seed") = 12345u, py::arg("translation") = true, py::arg("refine") = true,
      "RANSAC through OpenGV's sample consensus, refined by Kabsch on the inliers.");
-  m.def("ransac_rotation_only", [](const py::handle& source, const py::handle& target, double threshold,
-                                   int max_iterations, double probability, unsigned seed, bool refine) {
+  m.def("ransac_rotation_only", [](const py::handle& source, const py::handle& target, const py::object& threshold,
+                                   const py::object& max_iterations, const py::object& probability,
+                                   const py::object& seed, const py::object& refine) {
     const Pair p = pair_of(source, target);
     const est::RansacOptions o = ransac_options(threshold, max_iterations, probability, seed, false, refine);
     return without_gil([&] { return est::ransac_rotation_only(p.source, p.target, o); });
@@ -193,8 +222,10 @@ void bind_estimate(py::module_& m) {
      py::arg("refine") = true, "RANSAC on bearing vectors (threshold in radians).");
 
   m.def("ceres_fit", [](const py::handle& source, const py::handle& target, const py::object& weights,
-                        bool translation, bool directions, const std::string& loss, const std::string& manifold,
-                        int max_iterations, double inlier_threshold, bool compute_covariance, bool inverse_variances) {
+                        const py::object& translation, const py::object& directions, const py::object& loss,
+                        const py::object& manifold, const py::object& max_iterations,
+                        const py::object& inlier_threshold, const py::object& compute_covariance,
+                        const py::object& inverse_variances) {
     const Pair p = pair_of(source, target);
     const est::RefineOptions o = refine_options(weights, p.source.cols(), translation, directions, loss, manifold,
                                                 max_iterations, inlier_threshold, compute_covariance, inverse_variances);
@@ -204,11 +235,13 @@ void bind_estimate(py::module_& m) {
      py::arg("max_iterations") = 100, py::arg("inlier_threshold") = 0.0, py::arg("compute_covariance") = true,
      py::arg("inverse_variances") = false,
      "Closed form, then Levenberg-Marquardt with a robust loss ('huber:S', 'cauchy:S', 'tukey:S', ...).");
-  m.def("refine_rotation", [](const py::handle& source, const py::handle& target, const est::FitResult& initial,
-                              const py::object& weights, bool translation, bool directions, const std::string& loss,
-                              const std::string& manifold, int max_iterations, double inlier_threshold,
-                              bool compute_covariance, bool inverse_variances) {
+  m.def("refine_rotation", [](const py::handle& source, const py::handle& target, const py::object& initial_in,
+                              const py::object& weights, const py::object& translation, const py::object& directions,
+                              const py::object& loss, const py::object& manifold, const py::object& max_iterations,
+                              const py::object& inlier_threshold, const py::object& compute_covariance,
+                              const py::object& inverse_variances) {
     const Pair p = pair_of(source, target);
+    const est::FitResult& initial = instance_of<est::FitResult>(initial_in, "initial", "FitResult");
     const est::RefineOptions o = refine_options(weights, p.source.cols(), translation, directions, loss, manifold,
                                                 max_iterations, inlier_threshold, compute_covariance, inverse_variances);
     return without_gil([&] { return est::refine_rotation(p.source, p.target, initial, o); });

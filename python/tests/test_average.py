@@ -88,7 +88,9 @@ class Means(unittest.TestCase):
         # Rotations by 0 and pi about z: every rotation about z is optimal... for the
         # chordal cost the two quaternions (1,0,0,0) and (0,0,0,1) span a circle.
         q = np.array([[1.0, 0, 0, 0], [0, 0, 0, 1.0]])
-        m = rotkit.chordal_mean(q)
+        with self.assertRaisesRegex(rotkit.DegenerateInput, "not unique: the two largest eigenvalues"):
+            rotkit.chordal_mean(q)
+        m = rotkit.chordal_mean(q, allow_degenerate=True)
         self.assertFalse(m.unique)
         self.assertNotEqual(m.reason, "")
 

@@ -264,7 +264,7 @@ class BadInput(unittest.TestCase):
             (lambda: rotkit.quat_from_euler([0.1, 0.2, 0.3], "XXY"), "XXY"),
             (lambda: rotkit.canonical([1, 0, 0, 0], order="wxzy"), "order must be 'wxyz' or 'xyzw'"),
             (lambda: rotkit.slerp([1, 0, 0, 0], [0, 1, 0, 0], np.nan), r"t\[0\] is not finite"),
-            (lambda: rotkit.matrix_from_quat("abc"), "q must be an array of numbers"),
+            (lambda: rotkit.matrix_from_quat("abc"), r"q must be real numbers \(integer or floating dtype\), got str"),
             (lambda: rotkit.random_rotations(-1), "n must be >= 0"),
         ]
         for call, pattern in cases:
