@@ -50,8 +50,14 @@ if(ROTKIT_BUILD_TESTS)
     add_test(NAME python.${test_name}
              COMMAND ${Python_EXECUTABLE} -m unittest -v ${test_name}
              WORKING_DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+    set(python_test_environment
+        "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;ROTKIT_SHARED_DATA_DIR=${PROJECT_SOURCE_DIR}/../shared/data")
+    # The command line, where built: the Python means must refuse what `rotkit average` refuses.
+    if(TARGET rotkit)
+      list(APPEND python_test_environment "ROTKIT_CLI=$<TARGET_FILE:rotkit>")
+    endif()
     set_tests_properties(python.${test_name} PROPERTIES
-      ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;PYTHONDONTWRITEBYTECODE=1;ROTKIT_SHARED_DATA_DIR=${PROJECT_SOURCE_DIR}/../shared/data"
+      ENVIRONMENT "${python_test_environment}"
       SKIP_RETURN_CODE 77)
   endforeach()
 endif()

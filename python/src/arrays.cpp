@@ -85,7 +85,12 @@ py::int_ python_integer(const py::handle& object, const char* name) {
   if (PyBool_Check(object.ptr()) || py::isinstance(object, numpy_bool) || !PyIndex_Check(object.ptr())) {
     throw InvalidInput(std::string(name) + " must be an integer, got " + type_name(object));
   }
-  return py::reinterpret_steal<py::int_>(PyNumber_Index(object.ptr()));  // cannot fail: PyIndex_Check
+  PyObject* index = PyNumber_Index(object.ptr());
+  if (index == nullptr) {  // e.g. a 0-d float array: it has __index__, which refuses
+    PyErr_Clear();
+    throw InvalidInput(std::string(name) + " must be an integer, got " + type_name(object));
+  }
+  return py::reinterpret_steal<py::int_>(index);
 }
 
 }  // namespace
@@ -135,6 +140,7 @@ std::string path_text(const py::handle& object, const char* name) {
 Batch as_batch(const py::handle& object, const std::vector<py::ssize_t>& item_shape, const char* name) {
   Batch b;
   b.array = numeric_array(object, name);
+  b.name = name;
   std::vector<py::ssize_t> shape(b.array.shape(), b.array.shape() + b.array.ndim());
   const auto matches = [&](std::size_t offset) {
     if (shape.size() != item_shape.size() + offset) return false;

@@ -27,6 +27,7 @@ using Array = py::array_t<double, py::array::c_style | py::array::forcecast>;
 /// item_shape (one item, `single`) or (N, *item_shape).
 struct Batch {
   Array array;
+  const char* name = "";  ///< the argument's name, for messages
   py::ssize_t count = 0;
   bool single = true;
   py::ssize_t item_size = 0;
@@ -129,6 +130,28 @@ auto without_gil(F&& f) {
 
 /// An "item i" suffix for messages about batches.
 std::string row_name(const char* name, const Batch& b, py::ssize_t i);
+
+/// The boundary's promise: finite input never gives NaN or Inf output. A
+/// result computed from row i of `in` that is not finite (a core formula
+/// overflowed, e.g. |w|^2 for |w| > 1e154) raises InvalidInput naming the row
+/// rather than reaching the caller.
+template <typename Value>
+const Value& finite_result(const Value& value, const Batch& in, py::ssize_t i) {
+  if (!value.coeffs().allFinite()) {
+    throw InvalidInput(row_name(in.name, in, i) +
+                       ": the result is not finite in double precision (input too large or too small)");
+  }
+  return value;
+}
+template <typename Scalar, int Rows, int Cols>
+const Eigen::Matrix<Scalar, Rows, Cols>& finite_result(const Eigen::Matrix<Scalar, Rows, Cols>& value, const Batch& in,
+                                                       py::ssize_t i) {
+  if (!value.allFinite()) {
+    throw InvalidInput(row_name(in.name, in, i) +
+                       ": the result is not finite in double precision (input too large or too small)");
+  }
+  return value;
+}
 
 }  // namespace python
 }  // namespace rotkit

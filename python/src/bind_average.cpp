@@ -47,7 +47,8 @@ struct PyMean {
 // unless the caller asks for it anyway (allow_degenerate=True) to read the
 // diagnosis.
 PyMean checked_mean(avg::MeanResult r, QuatOrder order, const py::object& allow_degenerate, const char* method) {
-  if (!r.uniqueness.unique && !flag(allow_degenerate, "allow_degenerate")) {
+  const bool allow = flag(allow_degenerate, "allow_degenerate");  // checked whatever the outcome
+  if (!r.uniqueness.unique && !allow) {
     throw DegenerateInput(std::string(method) + ": the mean is not unique: " + r.uniqueness.reason +
                           " (allow_degenerate=True returns it with this diagnosis)");
   }

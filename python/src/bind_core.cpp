@@ -26,11 +26,11 @@ AngleUnit unit_of(const py::handle& degrees) { return flag(degrees, "degrees") ?
 constexpr double kDegree = 3.14159265358979323846 / 180.0;
 constexpr long long kMaxIterations = std::numeric_limits<int>::max();
 
-// One rotation-valued map over a batch: read item i, write item i.
+// One rotation-valued map over a batch: read item i, write item i (finite).
 template <typename Read, typename Write>
 Array map_batch(const Batch& in, const std::vector<py::ssize_t>& out_shape, Read&& read, Write&& write) {
   Array out = new_batch(in.count, in.single, out_shape);
-  for (py::ssize_t i = 0; i < in.count; ++i) write(out, i, read(i));
+  for (py::ssize_t i = 0; i < in.count; ++i) write(out, i, finite_result(read(i), in, i));
   return out;
 }
 
@@ -306,10 +306,11 @@ void bind_core(py::module_& m) {
     Array out = new_batch(n, q.single && p.single, {3});
     if (q.single) {
       const Mat r = matrix_from_quat(quaternion_at(q, 0, o, "q"));
-      for (py::ssize_t i = 0; i < n; ++i) put_vector(out, i, r * vector_at(p, i, "points"));
+      for (py::ssize_t i = 0; i < n; ++i) put_vector(out, i, finite_result(Vec(r * vector_at(p, i, "points")), p, i));
     } else {
       for (py::ssize_t i = 0; i < n; ++i) {
-        put_vector(out, i, rotate(quaternion_at(q, i, o, "q"), vector_at(p, pick(p, i), "points")));
+        const Vec rotated = rotate(quaternion_at(q, i, o, "q"), vector_at(p, pick(p, i), "points"));
+        put_vector(out, i, finite_result(rotated, p, pick(p, i)));
       }
     }
     return out;

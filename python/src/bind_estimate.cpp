@@ -25,14 +25,19 @@ struct Pair {
   Eigen::Matrix3Xd source, target;
 };
 
-Pair pair_of(const py::handle& source, const py::handle& target) {
-  Pair p{points_3xn(source, "source"), points_3xn(target, "target")};
+// The two (N, 3) arguments, named as the function's parameters are.
+Pair pair_of(const py::handle& source, const py::handle& target, const char* source_name = "source",
+             const char* target_name = "target") {
+  Pair p{points_3xn(source, source_name), points_3xn(target, target_name)};
   if (p.source.cols() != p.target.cols()) {
-    throw InvalidInput("source has " + std::to_string(p.source.cols()) + " rows and target " +
-                       std::to_string(p.target.cols()) + ": one row per correspondence in both");
+    throw InvalidInput(std::string(source_name) + " has " + std::to_string(p.source.cols()) + " rows and " +
+                       target_name + " " + std::to_string(p.target.cols()) + ": one row per correspondence in both");
   }
   return p;
 }
+
+constexpr const char* kSourceBearings = "source_bearings";
+constexpr const char* kTargetBearings = "target_bearings";
 
 constexpr long long kMaxIterations = std::numeric_limits<int>::max();
 
@@ -50,6 +55,19 @@ est::FitOptions fit_options(const py::object& weights, py::ssize_t n, bool trans
   return o;
 }
 
+// The boundary's promise (arrays.h, finite_result): finite input never gives a
+// NaN or Inf rotation, translation or scale; a fit whose numbers overflowed is
+// refused rather than returned.
+est::FitResult finite_fit(est::FitResult r) {
+  const bool finite = r.rotation.allFinite() && r.quaternion.coeffs().allFinite() &&
+                      (!r.has_translation || r.translation.allFinite()) && (!r.has_scale || std::isfinite(r.scale));
+  if (!finite) {
+    throw InvalidInput(std::string(r.method) +
+                       ": the fit is not finite in double precision (coordinates too large or too small)");
+  }
+  return r;
+}
+
 using ClosedForm = est::FitResult (*)(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&, const est::FitOptions&);
 
 void def_point_fit(py::module_& m, const char* name, ClosedForm f, const char* doc) {
@@ -59,7 +77,7 @@ void def_point_fit(py::module_& m, const char* name, ClosedForm f, const char* d
     const Pair p = pair_of(source, target);
     const est::FitOptions o = fit_options(weights, p.source.cols(), flag(translation, "translation"), inverse_variances,
                                           degeneracy_tolerance);
-    return without_gil([&] { return f(p.source, p.target, o); });
+    return finite_fit(without_gil([&] { return f(p.source, p.target, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("translation") = true,
      py::arg("inverse_variances") = false, py::arg("degeneracy_tolerance") = 1e-7, doc);
 }
@@ -69,7 +87,7 @@ void def_wahba(py::module_& m, const char* name, ClosedForm f, const char* doc) 
                   const py::object& inverse_variances, const py::object& degeneracy_tolerance) {
     const Pair p = pair_of(source, target);
     const est::FitOptions o = fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance);
-    return without_gil([&] { return f(p.source, p.target, o); });
+    return finite_fit(without_gil([&] { return f(p.source, p.target, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("inverse_variances") = false,
      py::arg("degeneracy_tolerance") = 1e-7, doc);
 }
@@ -167,7 +185,7 @@ void bind_estimate(py::module_& m) {
     static_cast<est::FitOptions&>(o) = fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance);
     o.max_newton_iterations =
         static_cast<int>(integer_in(max_newton_iterations, "max_newton_iterations", 1, kMaxIterations));
-    return without_gil([&] { return est::quest(p.source, p.target, o); });
+    return finite_fit(without_gil([&] { return est::quest(p.source, p.target, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("inverse_variances") = false,
      py::arg("degeneracy_tolerance") = 1e-7, py::arg("max_newton_iterations") = 20,
      "QUEST (Shuster and Oh 1981) with sequential rotations near pi.");
@@ -176,18 +194,22 @@ void bind_estimate(py::module_& m) {
     bool scalar = false;
     const std::vector<double> sigmas_rad = finite_values(sigmas_in, "sigmas_rad", &scalar);
     if (scalar) throw InvalidInput("sigmas_rad must be a 1-D array: one sigma per direction");
-    return est::attitude_covariance(directions, sigmas_rad);
+    const Eigen::Matrix3d covariance = est::attitude_covariance(directions, sigmas_rad);
+    if (!covariance.allFinite()) {
+      throw InvalidInput("attitude_covariance: the covariance is not finite in double precision (sigmas too large or too small)");
+    }
+    return covariance;
   }, py::arg("source_directions"), py::arg("sigmas_rad"),
      "Shuster's P = (sum sigma_i^-2 (I - s_i s_i^T))^-1, 3x3 rad^2, right tangent space.");
 
   m.def("bearing_rotation_only", [](const py::handle& source, const py::handle& target) {
-    const Pair p = pair_of(source, target);
-    return est::bearing_rotation_only(p.source, p.target);
+    const Pair p = pair_of(source, target, kSourceBearings, kTargetBearings);
+    return finite_fit(est::bearing_rotation_only(p.source, p.target));
   }, py::arg("source_bearings"), py::arg("target_bearings"), "OpenGV relative_pose::rotationOnly.");
   m.def("bearing_eigensolver", [](const py::handle& source, const py::handle& target, const py::object& weights,
                                   const py::object& initial_rotation_in, const py::object& restarts,
                                   const py::object& restart_radius_rad) {
-    const Pair p = pair_of(source, target);
+    const Pair p = pair_of(source, target, kSourceBearings, kTargetBearings);
     est::EigensolverOptions o;
     o.weights.values = weights_of(weights, p.source.cols(), "weights");
     const Batch initial = as_batch(initial_rotation_in, {3, 3}, "initial_rotation");
@@ -195,7 +217,7 @@ void bind_estimate(py::module_& m) {
     o.initial_rotation = rotation_at(initial, 0, "initial_rotation");
     o.restarts = static_cast<int>(integer_in(restarts, "restarts", std::numeric_limits<int>::min(), kMaxIterations));
     o.restart_radius_rad = real_number(restart_radius_rad, "restart_radius_rad");
-    return without_gil([&] { return est::bearing_eigensolver(p.source, p.target, o); });
+    return finite_fit(without_gil([&] { return est::bearing_eigensolver(p.source, p.target, o); }));
   }, py::arg("source_bearings"), py::arg("target_bearings"), py::arg("weights") = py::none(),
      py::arg("initial_rotation") = Eigen::Matrix3d::Identity(), py::arg("restarts") = est::EigensolverOptions().restarts,
      py::arg("restart_radius_rad") = est::EigensolverOptions().restart_radius_rad,
@@ -207,16 +229,16 @@ void bind_estimate(py::module_& m) {
     const Pair p = pair_of(source, target);
     const est::RansacOptions o = ransac_options(threshold, max_iterations, probability, seed,
                                                 flag(translation, "translation"), refine);
-    return without_gil([&] { return est::ransac_point_cloud(p.source, p.target, o); });
+    return finite_fit(without_gil([&] { return est::ransac_point_cloud(p.source, p.target, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("threshold") = 0.01, py::arg("max_iterations") = 1000,
      py::arg("probability") = 0.99, py::arg("seed") = 12345u, py::arg("translation") = true, py::arg("refine") = true,
      "RANSAC through OpenGV's sample consensus, refined by Kabsch on the inliers.");
   m.def("ransac_rotation_only", [](const py::handle& source, const py::handle& target, const py::object& threshold,
                                    const py::object& max_iterations, const py::object& probability,
                                    const py::object& seed, const py::object& refine) {
-    const Pair p = pair_of(source, target);
+    const Pair p = pair_of(source, target, kSourceBearings, kTargetBearings);
     const est::RansacOptions o = ransac_options(threshold, max_iterations, probability, seed, false, refine);
-    return without_gil([&] { return est::ransac_rotation_only(p.source, p.target, o); });
+    return finite_fit(without_gil([&] { return est::ransac_rotation_only(p.source, p.target, o); }));
   }, py::arg("source_bearings"), py::arg("target_bearings"), py::arg("threshold") = 0.01,
      py::arg("max_iterations") = 1000, py::arg("probability") = 0.99, py::arg("seed") = 12345u,
      py::arg("refine") = true, "RANSAC on bearing vectors (threshold in radians).");
@@ -229,7 +251,7 @@ void bind_estimate(py::module_& m) {
     const Pair p = pair_of(source, target);
     const est::RefineOptions o = refine_options(weights, p.source.cols(), translation, directions, loss, manifold,
                                                 max_iterations, inlier_threshold, compute_covariance, inverse_variances);
-    return without_gil([&] { return est::ceres_fit(p.source, p.target, o); });
+    return finite_fit(without_gil([&] { return est::ceres_fit(p.source, p.target, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("translation") = true,
      py::arg("directions") = false, py::arg("loss") = "none", py::arg("manifold") = "so3",
      py::arg("max_iterations") = 100, py::arg("inlier_threshold") = 0.0, py::arg("compute_covariance") = true,
@@ -244,7 +266,7 @@ void bind_estimate(py::module_& m) {
     const est::FitResult& initial = instance_of<est::FitResult>(initial_in, "initial", "FitResult");
     const est::RefineOptions o = refine_options(weights, p.source.cols(), translation, directions, loss, manifold,
                                                 max_iterations, inlier_threshold, compute_covariance, inverse_variances);
-    return without_gil([&] { return est::refine_rotation(p.source, p.target, initial, o); });
+    return finite_fit(without_gil([&] { return est::refine_rotation(p.source, p.target, initial, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("initial"), py::arg("weights") = py::none(),
      py::arg("translation") = true, py::arg("directions") = false, py::arg("loss") = "none",
      py::arg("manifold") = "so3", py::arg("max_iterations") = 100, py::arg("inlier_threshold") = 0.0,
