@@ -18,6 +18,20 @@ Conventions (rotkit's CONVENTIONS.md):
   which row; a well-formed input whose answer is not unique raises
   ``rotkit.DegenerateInput`` (an InvalidInput); a bad row of a file raises
   ``rotkit.ParseError`` (an InvalidInput) with ``FILE:LINE: what``.
+* Arguments of a wrong type raise ``rotkit.InvalidInput`` naming the argument
+  (not a TypeError). Arrays must hold real numbers: integer or floating
+  dtypes (any width, any memory layout) are read as float64; strings, bytes,
+  datetimes, timedeltas, complex numbers, objects and booleans are refused
+  (pass ``mask.astype(float)`` if 0/1 weights are meant). Flags take True or
+  False only; integer options take ints, not floats.
+* The means and accumulators take readings as ``rotkit average`` does: a row
+  whose norm is off 1 by more than ``tolerance`` (default 1e-6) is refused;
+  ``tolerance=np.inf`` normalizes any non-zero row. A mean that is not unique
+  (e.g. two readings pi apart) raises DegenerateInput with the reason unless
+  ``allow_degenerate=True`` (then ``.unique`` and ``.reason`` say so). The
+  other functions normalize quaternions.
+* Finite input never gives NaN or Inf output: a result that overflows double
+  precision raises InvalidInput naming the row.
 
 Differences from scipy.spatial.transform.Rotation: scalar-first quaternions
 by default, canonical signs, Euler angles at gimbal lock reported rather

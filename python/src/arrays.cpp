@@ -25,6 +25,18 @@ std::string shape_text(const std::vector<py::ssize_t>& shape) {
   return "(" + dims_text(shape) + (shape.size() == 1 ? ",)" : ")");
 }
 
+// numpy.asarray and numpy.bool_, looked up once. The references are kept for
+// the life of the process, not released at exit: freeing Python objects from
+// a static destructor, after the interpreter has finalized, would crash.
+py::handle numpy_asarray() {
+  static const py::handle asarray = py::object(py::module_::import("numpy").attr("asarray")).release();
+  return asarray;
+}
+py::handle numpy_bool_type() {
+  static const py::handle bool_type = py::object(py::module_::import("numpy").attr("bool_")).release();
+  return bool_type;
+}
+
 }  // namespace
 
 std::string type_name(const py::handle& object) {
@@ -40,7 +52,8 @@ Array numeric_array(const py::handle& object, const std::string& name) {
   // datetime ticks and drop imaginary parts without a word.
   py::array array;
   try {
-    array = py::module_::import("numpy").attr("asarray")(object);
+    array = py::isinstance<py::array>(object) ? py::reinterpret_borrow<py::array>(object)
+                                              : py::array(numpy_asarray()(object));
   } catch (py::error_already_set& e) {  // ragged nested lists, objects whose __array__ fails
     throw InvalidInput(name + " must be an array of numbers, got " + type_name(object) + " (numpy: " +
                        std::string(py::str(e.value())) + ")");
@@ -81,7 +94,7 @@ namespace {
 
 // An int-like Python object (int, numpy integer; not bool, not float) as a Python int.
 py::int_ python_integer(const py::handle& object, const char* name) {
-  const py::handle numpy_bool = py::module_::import("numpy").attr("bool_");
+  const py::handle numpy_bool = numpy_bool_type();
   if (PyBool_Check(object.ptr()) || py::isinstance(object, numpy_bool) || !PyIndex_Check(object.ptr())) {
     throw InvalidInput(std::string(name) + " must be an integer, got " + type_name(object));
   }
@@ -117,7 +130,7 @@ std::uint64_t unsigned_integer(const py::handle& object, const char* name, std::
 
 bool flag(const py::handle& object, const char* name) {
   if (PyBool_Check(object.ptr())) return object.ptr() == Py_True;
-  if (py::isinstance(object, py::module_::import("numpy").attr("bool_"))) return PyObject_IsTrue(object.ptr()) == 1;
+  if (py::isinstance(object, numpy_bool_type())) return PyObject_IsTrue(object.ptr()) == 1;
   throw InvalidInput(std::string(name) + " must be True or False, got " + type_name(object));
 }
 
