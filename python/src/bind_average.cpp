@@ -39,6 +39,10 @@ struct PyMean {
   QuatOrder order;
 };
 
+// A diagnosis a method does not compute is NaN in MeanResult (mean.h): None in
+// Python, as within_uniqueness_ball is, so that no NaN reaches the caller.
+py::object known(double value) { return std::isnan(value) ? py::object(py::none()) : py::object(py::float_(value)); }
+
 // README: "a well-formed input whose answer is not unique raises
 // rotkit.DegenerateInput". A non-unique mean (uniqueness.unique false: a zero
 // eigengap for the chordal and eigen means, samples outside every ball of
@@ -156,19 +160,29 @@ void bind_average(py::module_& m) {
         return Array(std::vector<py::ssize_t>{static_cast<py::ssize_t>(p.r.residuals_rad.size())}, p.r.residuals_rad.data());
       }, "Geodesic angle from the mean to each reading, input order.")
       .def_property_readonly("rms_residual_rad", [](const PyMean& p) { return p.r.rms_residual_rad; })
-      .def_property_readonly("median_residual_rad", [](const PyMean& p) { return p.r.median_residual_rad; })
-      .def_property_readonly("max_residual_rad", [](const PyMean& p) { return p.r.max_residual_rad; })
+      .def_property_readonly("median_residual_rad", [](const PyMean& p) { return known(p.r.median_residual_rad); },
+                             "Weighted median residual angle; None for accumulators (no samples kept).")
+      .def_property_readonly("max_residual_rad", [](const PyMean& p) { return known(p.r.max_residual_rad); },
+                             "Largest residual angle; None for accumulators (no samples kept).")
       .def_property_readonly("scatter_covariance", [](const PyMean& p) { return p.r.scatter_covariance; },
                              "Weighted scatter of the residuals, 3x3 rad^2, right tangent space of the mean.")
-      .def_property_readonly("mean_covariance", [](const PyMean& p) { return p.r.mean_covariance; },
-                             "Standard error (covariance) of the mean, 3x3 rad^2, right tangent space.")
+      .def_property_readonly("mean_covariance", [](const PyMean& p) -> py::object {
+        // Undefined for n_eff <= 1 (mean.h: NaN entries): None, as FitResult.covariance.
+        if (!p.r.mean_covariance.allFinite()) return py::none();
+        return py::cast(Eigen::Matrix3d(p.r.mean_covariance));
+      }, "Standard error (covariance) of the mean, 3x3 rad^2, right tangent space; None when the effective "
+         "count is <= 1.")
       .def_property_readonly("iterations", [](const PyMean& p) { return p.r.iterations; })
       .def_property_readonly("final_step_rad", [](const PyMean& p) { return p.r.final_step_rad; })
       .def_property_readonly("final_gradient_norm", [](const PyMean& p) { return p.r.final_gradient_norm; })
       .def_property_readonly("converged", [](const PyMean& p) { return p.r.converged; })
       .def_property_readonly("unique", [](const PyMean& p) { return p.r.uniqueness.unique; })
-      .def_property_readonly("eigengap", [](const PyMean& p) { return p.r.uniqueness.eigengap; })
-      .def_property_readonly("enclosing_radius_rad", [](const PyMean& p) { return p.r.uniqueness.enclosing_radius_rad; })
+      .def_property_readonly("eigengap", [](const PyMean& p) { return known(p.r.uniqueness.eigengap); },
+                             "(lambda_1 - lambda_2) / sum w of sum w q q^T, in [0, 1]: chordal and eigen means; "
+                             "None for the others.")
+      .def_property_readonly("enclosing_radius_rad", [](const PyMean& p) {
+        return known(p.r.uniqueness.enclosing_radius_rad);
+      }, "Radius of a geodesic ball holding the samples (inliers), radians; None for accumulators (no samples kept).")
       .def_property_readonly("within_uniqueness_ball", [](const PyMean& p) -> py::object {
         // Accumulators keep no samples: the ball is unknown (NaN radius), None rather than False.
         if (std::isnan(p.r.uniqueness.enclosing_radius_rad)) return py::none();

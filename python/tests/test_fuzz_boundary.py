@@ -192,7 +192,10 @@ def expect_mean(test, r, count, context):
     test.assertAlmostEqual(float(np.linalg.norm(r.rotation)), 1.0, delta=1e-12, msg=context)
     if r.residuals_rad.size:
         expect_array(test, r.residuals_rad, (count,), context)
-    test.assertTrue(math.isfinite(r.rms_residual_rad), context)
+    for field in ("rms_residual_rad", "median_residual_rad", "max_residual_rad", "mean_covariance",
+                  "scatter_covariance", "eigengap", "enclosing_radius_rad", "final_step_rad", "total_weight"):
+        value = getattr(r, field)  # None where the method cannot know it, never NaN
+        test.assertTrue(value is None or np.isfinite(value).all(), f"{field} = {value!r} for {context}")
 
 
 def map_expectation(item_in, item_out):

@@ -185,6 +185,33 @@ class NonUniqueMeans(unittest.TestCase):
             rotkit.karcher_mean(near_identity(3, seed=8), allow_degenerate="yes")
 
 
+class NoNaNInResults(unittest.TestCase):
+    """What a mean does not know is None (as within_uniqueness_ball and FitResult.covariance), not NaN."""
+
+    def test_every_number_a_mean_reports_is_finite_or_none(self):
+        for q in (near_identity(1, seed=10), near_identity(2, seed=11), near_identity(40, seed=12)):
+            for name, mean in EVERY_MEAN.items():
+                r = mean(q, allow_degenerate=True)  # two readings: the L1 median is a whole arc
+                for field in (f for f in dir(r) if not f.startswith("_")):
+                    value = getattr(r, field)
+                    if value is None or isinstance(value, (bool, str, list)):
+                        continue
+                    with self.subTest(mean=name, n=len(q), field=field):
+                        self.assertTrue(np.isfinite(np.asarray(value, dtype=float)).all(), value)
+
+    def test_what_is_unknown_is_none(self):
+        one = near_identity(1, seed=13)
+        self.assertIsNone(rotkit.karcher_mean(one).mean_covariance)  # n_eff = 1: no standard error
+        self.assertIsNone(rotkit.karcher_mean(near_identity(5, seed=14)).eigengap)  # not an eigen method
+        self.assertIsNotNone(rotkit.chordal_mean(near_identity(5, seed=14)).eigengap)
+        acc = rotkit.ChordalAccumulator()
+        acc.add(near_identity(5, seed=15))
+        r = acc.result()
+        for field in ("median_residual_rad", "max_residual_rad", "enclosing_radius_rad", "within_uniqueness_ball"):
+            with self.subTest(field=field):
+                self.assertIsNone(getattr(r, field))  # a stream keeps no samples
+
+
 CLI = os.environ.get("ROTKIT_CLI", "")
 
 
