@@ -68,10 +68,15 @@ def values(rng, item, n):
 
 
 def relayout(rng, a):
-    """The same values in another memory layout, or the same array."""
-    kind = rng.integers(5)
+    """The same values in another memory layout (or byte order), or the same array;
+    a zero-stride broadcast repeats the first row."""
+    kind = rng.integers(7)
     if a.ndim == 0 or kind == 0:
         return a
+    if kind == 5 and a.shape[0] > 0:  # one row repeated by a zero stride
+        return np.broadcast_to(a[0], a.shape)
+    if kind == 6:  # big-endian bytes
+        return a.astype(a.dtype.newbyteorder(">"))
     if kind == 1:
         return np.asfortranarray(a)
     if kind == 2:  # strided: every other element of a bigger buffer
