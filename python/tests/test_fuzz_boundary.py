@@ -515,5 +515,51 @@ class FuzzedBoundary(unittest.TestCase):
             self.assertGreater(outcomes["refused"], self.CASES // 5, outcomes)
 
 
+class HugeAndTinyValues(unittest.TestCase):
+    """Scale at the boundary, against closed forms (numpy only)."""
+
+    def check_normalized(self, scales):
+        for scale in scales:
+            with self.subTest(scale=scale):
+                np.testing.assert_allclose(rotkit.canonical(np.array([1.0, 1.0, 1.0, 1.0]) * scale),
+                                           [0.5, 0.5, 0.5, 0.5], rtol=1e-15)
+                q = np.array([0.0, 0.6, 0.0, 0.8])
+                np.testing.assert_allclose(rotkit.matrix_from_quat(q * scale), rotkit.matrix_from_quat(q),
+                                           rtol=0, atol=1e-15)
+
+    def test_quaternions_of_any_scale_are_normalized_without_squaring(self):
+        # |q|^2 underflows to 0 or overflows to inf here: normalize_quaternion rescales first.
+        self.check_normalized([1e-300, 1e-200, 1e200, 1e300, 1.7e308])
+
+    @unittest.expectedFailure
+    def test_quaternions_whose_squared_norm_is_subnormal(self):
+        # Known problem of core's normalize_quaternion (core/include/rotkit/core/quaternion.h), not of
+        # the bindings: components of 1e-160 give |q|^2 ~ 4e-320, subnormal but not 0, so it does not
+        # rescale, and sqrt of the subnormal keeps ~6 digits (canonical gives 0.500003, not 0.5).
+        # When core rescales whenever |q|^2 < DBL_MIN, this passes: remove the decorator.
+        self.check_normalized([1e-160, 1e-155])
+
+    def test_tiny_rotation_vectors_keep_full_precision(self):
+        # exp(w) = (cos(|w|/2), sin(|w|/2) w/|w|) = (1, w/2) to double precision for |w| = 1e-300.
+        w = np.array([1e-300, -3e-300, 2e-300])
+        np.testing.assert_array_equal(rotkit.quat_from_rotvec(w), np.concatenate([[1.0], w / 2]))
+        np.testing.assert_allclose(rotkit.rotvec_from_quat(np.concatenate([[1.0], w / 2])), w, rtol=1e-15)
+
+    def test_huge_rotation_vectors_give_the_rotation_or_a_clear_refusal(self):
+        # theta = 1e300 about x: the rotation is well defined (libm reduces 1e300 mod 2 pi exactly);
+        # rotkit must give it, or refuse naming the argument: never NaN.
+        theta = 1e300
+        k = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+        expected = np.eye(3) + np.sin(theta) * k + (1 - np.cos(theta)) * (k @ k)
+        for f in (rotkit.exp, rotkit.matrix_from_rotvec):
+            with self.subTest(function=f.__name__):
+                try:
+                    got = f([theta, 0.0, 0.0])
+                except rotkit.InvalidInput as e:
+                    self.assertRegex(str(e), r"^(w|rotvec): the result is not finite")
+                    continue
+                np.testing.assert_allclose(got, expected, atol=1e-12)
+
+
 if __name__ == "__main__":
     unittest.main()
