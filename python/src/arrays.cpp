@@ -222,7 +222,9 @@ Eigen::Quaterniond unit_quaternion_at(const Batch& b, py::ssize_t i, QuatOrder o
 
 double norm_tolerance(const py::handle& object, const char* name) {
   const double tolerance = real_number(object, name);
-  if (!(tolerance >= 0)) throw InvalidInput(std::string(name) + " must be >= 0 (inf accepts any norm), got " + format_number(tolerance));
+  if (!(tolerance >= 0)) {
+    throw InvalidInput(std::string(name) + " must be >= 0 (inf accepts any norm), got " + format_number(tolerance));
+  }
   return tolerance;
 }
 

@@ -38,7 +38,7 @@ struct Batch {
 /// negative-strided, Fortran-ordered or of another real dtype). Only real
 /// numbers are taken: numpy dtypes of kind integer ('i', 'u') or floating
 /// ('f'). Everything else raises InvalidInput "NAME must be real numbers
-/// (integer or floating), got ..." naming the dtype: strings and bytes
+/// (integer or floating dtype), got ..." naming the dtype: strings and bytes
 /// (numpy would parse them), datetime and timedelta (their tick counts),
 /// complex (the imaginary part would be dropped), object (None, dict, mixed
 /// lists), and bool (a mask is not a value: pass mask.astype(float) if meant).
@@ -131,22 +131,19 @@ auto without_gil(F&& f) {
 /// An "item i" suffix for messages about batches.
 std::string row_name(const char* name, const Batch& b, py::ssize_t i);
 
+inline bool all_finite(const Eigen::Quaterniond& q) { return q.coeffs().allFinite(); }
+template <typename Derived>
+bool all_finite(const Eigen::MatrixBase<Derived>& m) {
+  return m.allFinite();
+}
+
 /// The boundary's promise: finite input never gives NaN or Inf output. A
 /// result computed from row i of `in` that is not finite (a core formula
 /// overflowed, e.g. |w|^2 for |w| > 1e154) raises InvalidInput naming the row
 /// rather than reaching the caller.
 template <typename Value>
-const Value& finite_result(const Value& value, const Batch& in, py::ssize_t i) {
-  if (!value.coeffs().allFinite()) {
-    throw InvalidInput(row_name(in.name, in, i) +
-                       ": the result is not finite in double precision (input too large or too small)");
-  }
-  return value;
-}
-template <typename Scalar, int Rows, int Cols>
-const Eigen::Matrix<Scalar, Rows, Cols>& finite_result(const Eigen::Matrix<Scalar, Rows, Cols>& value, const Batch& in,
-                                                       py::ssize_t i) {
-  if (!value.allFinite()) {
+Value finite_result(Value value, const Batch& in, py::ssize_t i) {
+  if (!all_finite(value)) {
     throw InvalidInput(row_name(in.name, in, i) +
                        ": the result is not finite in double precision (input too large or too small)");
   }

@@ -22,7 +22,9 @@ using Vec = Eigen::Vector3d;
 using Mat = Eigen::Matrix3d;
 using Quat = Eigen::Quaterniond;
 
-AngleUnit unit_of(const py::handle& degrees) { return flag(degrees, "degrees") ? AngleUnit::degrees : AngleUnit::radians; }
+AngleUnit unit_of(const py::handle& degrees) {
+  return flag(degrees, "degrees") ? AngleUnit::degrees : AngleUnit::radians;
+}
 constexpr double kDegree = 3.14159265358979323846 / 180.0;
 constexpr long long kMaxIterations = std::numeric_limits<int>::max();
 
@@ -110,7 +112,9 @@ class PySpline {
            const py::object& max_iterations, const py::object& tolerance_rad_in)
       : order_(parse_order(order)) {
     const double tolerance_rad = real_number(tolerance_rad_in, "tolerance_rad");
-    if (!(std::isfinite(tolerance_rad) && tolerance_rad > 0)) throw InvalidInput("tolerance_rad must be finite and > 0");
+    if (!(std::isfinite(tolerance_rad) && tolerance_rad > 0)) {
+      throw InvalidInput("tolerance_rad must be finite and > 0");
+    }
     bool single = false;
     const std::vector<double> times = finite_values(times_in, "times", &single);
     const Batch k = as_batch(keyframes_in, {4}, "keyframes");
@@ -214,19 +218,21 @@ void bind_core(py::module_& m) {
   m.def("quat_from_euler", [](const py::handle& a_in, const py::object& seq, const py::object& degrees, const py::object& order) {
     const QuatOrder o = parse_order(order);
     const EulerSequence s = EulerSequence::parse(text(seq, "seq"));
+    const AngleUnit unit = unit_of(degrees);
     const Batch a = as_batch(a_in, {3}, "angles");
-    return to_quaternions(a, o, [&](py::ssize_t i) { return quat_from_euler(vector_at(a, i, "angles"), s, unit_of(degrees)); });
+    return to_quaternions(a, o, [&](py::ssize_t i) { return quat_from_euler(vector_at(a, i, "angles"), s, unit); });
   }, py::arg("angles"), py::arg("seq"), py::arg("degrees") = false, order,
      "Quaternions of Euler angles; seq as scipy: 'ZYX' intrinsic, 'xyz' extrinsic, all 12 axis orders.");
   m.def("euler_from_quat", [](const py::handle& q_in, const py::object& seq, const py::object& degrees, const py::object& order,
                               const py::object& return_gimbal_lock) -> py::object {
     const QuatOrder o = parse_order(order);
     const EulerSequence s = EulerSequence::parse(text(seq, "seq"));
+    const AngleUnit unit = unit_of(degrees);
     const Batch q = as_batch(q_in, {4}, "q");
     Array angles = new_batch(q.count, q.single, {3});
     std::vector<bool> lock(static_cast<std::size_t>(q.count));
     for (py::ssize_t i = 0; i < q.count; ++i) {
-      const EulerAngles<double> e = euler_from_quat(quaternion_at(q, i, o, "q"), s, unit_of(degrees));
+      const EulerAngles<double> e = euler_from_quat(quaternion_at(q, i, o, "q"), s, unit);
       put_vector(angles, i, e.angles);
       lock[static_cast<std::size_t>(i)] = e.gimbal_lock;
     }
@@ -240,14 +246,16 @@ void bind_core(py::module_& m) {
      "return_gimbal_lock=True also returns the flags.");
   m.def("matrix_from_euler", [](const py::handle& a_in, const py::object& seq, const py::object& degrees) {
     const EulerSequence s = EulerSequence::parse(text(seq, "seq"));
+    const AngleUnit unit = unit_of(degrees);
     const Batch a = as_batch(a_in, {3}, "angles");
-    return to_matrices(a, [&](py::ssize_t i) { return matrix_from_euler(vector_at(a, i, "angles"), s, unit_of(degrees)); });
+    return to_matrices(a, [&](py::ssize_t i) { return matrix_from_euler(vector_at(a, i, "angles"), s, unit); });
   }, py::arg("angles"), py::arg("seq"), py::arg("degrees") = false, "Rotation matrices of Euler angles.");
   m.def("euler_from_matrix", [](const py::handle& r_in, const py::object& seq, const py::object& degrees) {
     const EulerSequence s = EulerSequence::parse(text(seq, "seq"));
+    const AngleUnit unit = unit_of(degrees);
     const Batch r = as_batch(r_in, {3, 3}, "matrix");
     return to_vectors(r, [&](py::ssize_t i) {
-      return Vec(euler_from_matrix(rotation_at(r, i, "matrix"), s, unit_of(degrees)).angles);
+      return Vec(euler_from_matrix(rotation_at(r, i, "matrix"), s, unit).angles);
     });
   }, py::arg("matrix"), py::arg("seq"), py::arg("degrees") = false, "Euler angles of rotation matrices (third angle 0 at gimbal lock).");
 

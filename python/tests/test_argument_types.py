@@ -227,6 +227,24 @@ class EveryArgumentOfEveryFunction(unittest.TestCase):
         self.assertNotIsInstance(raised.exception, TypeError)
         self.assertEqual(str(raised.exception), "order must be a str, got NoneType")
 
+    def test_options_are_checked_even_when_the_batch_is_empty(self):
+        empty_q, empty_v = np.zeros((0, 4)), np.zeros((0, 3))
+        cases = [
+            (lambda: rotkit.quat_from_euler(empty_v, "XYZ", degrees="yes"), "degrees"),
+            (lambda: rotkit.matrix_from_euler(empty_v, "XYZ", degrees=None), "degrees"),
+            (lambda: rotkit.euler_from_quat(empty_q, "XYZ", return_gimbal_lock="no"), "return_gimbal_lock"),
+            (lambda: rotkit.euler_from_matrix(np.zeros((0, 3, 3)), 7), "seq"),
+            (lambda: rotkit.rotvec_from_quat(empty_q, degrees=1), "degrees"),
+            (lambda: rotkit.canonical(empty_q, order=b"wxyz"), "order"),
+            (lambda: rotkit.perturb_gaussian(empty_q, "0.1"), "sigma_rad"),
+            (lambda: rotkit.ChordalAccumulator().add(empty_q, tolerance="1e-6"), "tolerance"),
+            (lambda: rotkit.QuaternionEigenAccumulator().add(empty_q, order=None), "order"),
+        ]
+        for call, parameter in cases:
+            with self.subTest(parameter=parameter):
+                with self.assertRaisesRegex(rotkit.InvalidInput, rf"^{parameter} must be"):
+                    call()
+
     def test_flags_take_true_and_false_only(self):
         q = np.array([0.0, 1.0, 0.0, 0.0])  # pi about x
         self.assertAlmostEqual(rotkit.rotvec_from_quat(q, degrees=np.bool_(True))[0], 180.0, delta=1e-12)
