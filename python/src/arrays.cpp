@@ -25,12 +25,16 @@ std::string shape_text(const std::vector<py::ssize_t>& shape) {
   return "(" + dims_text(shape) + (shape.size() == 1 ? ",)" : ")");
 }
 
-// numpy.asarray and numpy.bool_, looked up once. The references are kept for
+// numpy.asarray, numpy.ma.is_masked and numpy.bool_, looked up once. The references are kept for
 // the life of the process, not released at exit: freeing Python objects from
 // a static destructor, after the interpreter has finalized, would crash.
 py::handle numpy_asarray() {
   static const py::handle asarray = py::object(py::module_::import("numpy").attr("asarray")).release();
   return asarray;
+}
+py::handle numpy_is_masked() {
+  static const py::handle is_masked = py::object(py::module_::import("numpy.ma").attr("is_masked")).release();
+  return is_masked;
 }
 py::handle numpy_bool_type() {
   static const py::handle bool_type = py::object(py::module_::import("numpy").attr("bool_")).release();
@@ -57,6 +61,11 @@ Array numeric_array(const py::handle& object, const std::string& name) {
   } catch (py::error_already_set& e) {  // ragged nested lists, objects whose __array__ fails
     throw InvalidInput(name + " must be an array of numbers, got " + type_name(object) + " (numpy: " +
                        std::string(py::str(e.value())) + ")");
+  }
+  // A masked array hands over its data, masked entries included: they would
+  // be used as values, so a mask that hides anything is refused.
+  if (py::hasattr(object, "mask") && numpy_is_masked()(object).cast<bool>()) {
+    throw InvalidInput(name + " is a masked array with masked entries: fill or compress it first");
   }
   const char kind = array.dtype().kind();
   if (kind != 'i' && kind != 'u' && kind != 'f') {

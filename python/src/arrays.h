@@ -42,6 +42,8 @@ struct Batch {
 /// (numpy would parse them), datetime and timedelta (their tick counts),
 /// complex (the imaginary part would be dropped), object (None, dict, mixed
 /// lists), and bool (a mask is not a value: pass mask.astype(float) if meant).
+/// A numpy masked array with masked entries is refused too (its data would be
+/// read, masked values included).
 Array numeric_array(const py::handle& object, const std::string& name);
 
 // ---- scalar arguments ----

@@ -97,6 +97,15 @@ class NonRealDtypesAreRefused(unittest.TestCase):
         with self.assertRaisesRegex(rotkit.InvalidInput, r"got list \(numpy reads it as dtype <U"):
             rotkit.canonical(["1", "0", "0", "0"])
 
+    def test_masked_entries_are_not_values(self):
+        masked = np.ma.array(Q, mask=np.zeros_like(Q, dtype=bool))
+        np.testing.assert_array_equal(rotkit.chordal_mean(masked).rotation, rotkit.chordal_mean(Q).rotation)
+        masked[1, 2] = np.ma.masked
+        with self.assertRaisesRegex(rotkit.InvalidInput, "^quaternions is a masked array with masked entries"):
+            rotkit.chordal_mean(masked)
+        with self.assertRaisesRegex(rotkit.InvalidInput, "^weights is a masked array with masked entries"):
+            rotkit.chordal_mean(Q, weights=np.ma.array([1.0, 2.0, 3.0], mask=[0, 1, 0]))
+
     def test_numeric_options_refuse_strings_and_booleans(self):
         cases = [
             (lambda: rotkit.robust_mean(Q, scale_rad="0.1"), "scale_rad"),
