@@ -25,12 +25,17 @@ std::string shape_text(const std::vector<py::ssize_t>& shape) {
   return "(" + dims_text(shape) + (shape.size() == 1 ? ",)" : ")");
 }
 
-// numpy.asarray, numpy.ma.is_masked and numpy.bool_, looked up once. The references are kept for
+// numpy.ndarray, numpy.asarray, numpy.ma.is_masked and numpy.bool_, looked up once. The references are kept for
 // the life of the process, not released at exit: freeing Python objects from
 // a static destructor, after the interpreter has finalized, would crash.
 py::handle numpy_asarray() {
   static const py::handle asarray = py::object(py::module_::import("numpy").attr("asarray")).release();
   return asarray;
+}
+// numpy.ndarray itself, not a subclass (np.ma.MaskedArray, np.matrix).
+bool is_plain_ndarray(const py::handle& object) {
+  static const py::handle ndarray = py::object(py::module_::import("numpy").attr("ndarray")).release();
+  return py::type::handle_of(object).is(ndarray);
 }
 py::handle numpy_is_masked() {
   static const py::handle is_masked = py::object(py::module_::import("numpy.ma").attr("is_masked")).release();
@@ -64,7 +69,8 @@ Array numeric_array(const py::handle& object, const std::string& name) {
   }
   // A masked array hands over its data, masked entries included: they would
   // be used as values, so a mask that hides anything is refused.
-  if (py::hasattr(object, "mask") && numpy_is_masked()(object).cast<bool>()) {
+  const bool array_subclass = py::isinstance<py::array>(object) && !is_plain_ndarray(object);
+  if (array_subclass && py::hasattr(object, "mask") && numpy_is_masked()(object).cast<bool>()) {
     throw InvalidInput(name + " is a masked array with masked entries: fill or compress it first");
   }
   const char kind = array.dtype().kind();
