@@ -25,9 +25,10 @@ std::string shape_text(const std::vector<py::ssize_t>& shape) {
   return "(" + dims_text(shape) + (shape.size() == 1 ? ",)" : ")");
 }
 
-// numpy.ndarray, numpy.asarray, numpy.ma.is_masked and numpy.bool_, looked up once. The references are kept for
-// the life of the process, not released at exit: freeing Python objects from
-// a static destructor, after the interpreter has finalized, would crash.
+// numpy.ndarray, numpy.asarray, numpy.ma.is_masked and numpy.bool_, looked up
+// once. The references are kept for the life of the process, not released at
+// exit: freeing Python objects from a static destructor, after the interpreter
+// has finalized, would crash.
 py::handle numpy_asarray() {
   static const py::handle asarray = py::object(py::module_::import("numpy").attr("asarray")).release();
   return asarray;

@@ -93,9 +93,11 @@ def relayout(rng, a):
 
 def as_dtype(rng, a):
     """A's values under a random dtype (or a Python container of them)."""
-    kind = rng.integers(24)
+    kind = rng.integers(25)
     if kind <= 13:
         return a
+    if kind == 24:  # a masked array, some entries masked
+        return np.ma.array(a, mask=rng.random(a.shape) < 0.3)
     if kind == 6:
         return a.astype(np.float32)
     if kind == 7:
@@ -479,7 +481,7 @@ class FuzzedBoundary(unittest.TestCase):
             with open(os.path.join(directory, "rows.csv"), "w") as f:
                 f.write("1,0,0,0\n0.5,0.5,0.5,0.5\n")
             families = (core_cases, core_cases, core_cases, mean_cases, mean_cases, fit_cases,
-                        lambda r: spline_cases(r), lambda r: read_cases(r, directory))
+                        spline_cases, lambda r: read_cases(r, directory))
             outcomes = {"returned": 0, "refused": 0}
             failures = []
             for case in range(self.CASES):
@@ -504,6 +506,8 @@ class FuzzedBoundary(unittest.TestCase):
                 accepted = [a for a in args if isinstance(a, (np.ndarray, list))]
                 accepted += [kwargs[k] for k in ("weights", "initial_rotation") if isinstance(kwargs.get(k), (np.ndarray, list))]
                 for a in accepted:
+                    if np.ma.is_masked(a):
+                        failures.append(f"masked entries read as values for {context}")
                     kind = real_kind(a)
                     if kind not in ("i", "u", "f"):
                         failures.append(f"dtype kind {kind!r} accepted as numbers for {context}")
