@@ -81,7 +81,10 @@ Array numeric_array(const py::handle& object, const std::string& name) {
     if (py::isinstance<py::array>(object)) {
       got = "an array of dtype " + dtype;
     } else if (kind == 'O') {
-      got = type_name(object);  // None, a dict, a list of mixed types
+      got = type_name(object);  // None, a dict, ...
+      if (py::isinstance<py::list>(object) || py::isinstance<py::tuple>(object)) {
+        got += " whose entries numpy cannot read as one numeric dtype (it gives dtype object)";  // None, 10**400
+      }
     } else {
       got = type_name(object) + " (numpy reads it as dtype " + dtype + ")";
     }
