@@ -38,7 +38,7 @@ FitResult bearing_rotation_only(const Eigen::Matrix3Xd& source_bearings, const E
   const detail::Moments centered = detail::accumulate(s, t, options.weights, true);
   FitResult result;
   result.method = "rotation-only";
-  detail::set_conditioning(detail::fast_singular_values(centered.cross), centered.cross.determinant(), options,
+  detail::set_conditioning(detail::fast_singular_values(centered.cross), centered.cross.determinant(), centered, options,
                            "rotation-only: the centered bearing vectors do not fix a unique rotation", &result);
   const opengv::relative_pose::CentralRelativeAdapter adapter(f1, f2);
   detail::set_rotation(Eigen::Matrix3d(opengv::relative_pose::rotationOnly(adapter)), &result);

@@ -1,6 +1,8 @@
 #include "fit_detail.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <Eigen/Eigenvalues>
@@ -64,10 +66,14 @@ typedef double v4d __attribute__((vector_size(32)));
 // always_inline: the body is compiled with the target of each caller.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
+// The differences are multiplied by inv_scale[0] (source), inv_scale[1]
+// (target) and the weights by inv_scale[2] (powers of two: exact), which
+// keeps the products in double's normal range for data of any scale.
 __attribute__((always_inline)) inline void moment_sums_body(const double* s, const double* t, const double* w,
                                                              long n, const double* s0, const double* t0,
-                                                             double* out) {
+                                                             const double* inv_scale, double* out) {
   const v4d s0v = {s0[0], s0[1], s0[2], 0.0}, t0v = {t0[0], t0[1], t0[2], 0.0};
+  const double inv_s = inv_scale[0], inv_t = inv_scale[1], inv_w = inv_scale[2];
   v4d b0 = {0, 0, 0, 0}, b1 = b0, b2 = b0, c0 = b0, c1 = b0, c2 = b0, ss = b0, st = b0, tt = b0;
   // A point's x, y, z and the next point's x are loaded as one vector (the
   // spare lane is ignored); the last point is read on its own so that
@@ -76,8 +82,8 @@ __attribute__((always_inline)) inline void moment_sums_body(const double* s, con
   // the clone's target, and its accumulators would live in memory.)
 #define ROTKIT_ADD_POINT(S_IN, T_IN, WEIGHT, WEIGHTED) \
   do {                                                 \
-    const v4d sv = (S_IN) - s0v;                       \
-    const v4d tv = (T_IN) - t0v;                       \
+    const v4d sv = ((S_IN) - s0v) * inv_s;             \
+    const v4d tv = ((T_IN) - t0v) * inv_t;             \
     const v4d sw = (WEIGHTED) ? sv * (WEIGHT) : sv;    \
     const v4d tw = (WEIGHTED) ? tv * (WEIGHT) : tv;    \
     b0 += tv[0] * sw;                                  \
@@ -95,7 +101,7 @@ __attribute__((always_inline)) inline void moment_sums_body(const double* s, con
     for (long i = 0; i + 1 < n; ++i) {
       __builtin_memcpy(&sv_raw, s + 3 * i, sizeof sv_raw);
       __builtin_memcpy(&tv_raw, t + 3 * i, sizeof tv_raw);
-      ROTKIT_ADD_POINT(sv_raw, tv_raw, w[i], true);
+      ROTKIT_ADD_POINT(sv_raw, tv_raw, w[i] * inv_w, true);
     }
   } else {
     for (long i = 0; i + 1 < n; ++i) {
@@ -108,13 +114,13 @@ __attribute__((always_inline)) inline void moment_sums_body(const double* s, con
     const double* sl = s + 3 * (n - 1);
     const double* tl = t + 3 * (n - 1);
     const v4d s_last = {sl[0], sl[1], sl[2], 0.0}, t_last = {tl[0], tl[1], tl[2], 0.0};
-    ROTKIT_ADD_POINT(s_last, t_last, w ? w[n - 1] : 1.0, w != nullptr);
+    ROTKIT_ADD_POINT(s_last, t_last, w ? w[n - 1] * inv_w : 1.0, w != nullptr);
   }
 #undef ROTKIT_ADD_POINT
   double w_sum = static_cast<double>(n);
   if (w) {
     w_sum = 0.0;
-    for (long i = 0; i < n; ++i) w_sum += w[i];
+    for (long i = 0; i < n; ++i) w_sum += w[i] * inv_w;
   }
   for (int k = 0; k < 3; ++k) {
     out[k] = b0[k];
@@ -132,57 +138,146 @@ __attribute__((always_inline)) inline void moment_sums_body(const double* s, con
 #pragma GCC diagnostic pop
 
 __attribute__((target("avx2,fma"))) void moment_sums_avx2(const double* s, const double* t, const double* w, long n,
-                                                          const double* s0, const double* t0, double* out) {
-  moment_sums_body(s, t, w, n, s0, t0, out);
+                                                          const double* s0, const double* t0,
+                                                          const double* inv_scale, double* out) {
+  moment_sums_body(s, t, w, n, s0, t0, inv_scale, out);
 }
 
 void moment_sums_default(const double* s, const double* t, const double* w, long n, const double* s0,
-                         const double* t0, double* out) {
-  moment_sums_body(s, t, w, n, s0, t0, out);
+                         const double* t0, const double* inv_scale, double* out) {
+  moment_sums_body(s, t, w, n, s0, t0, inv_scale, out);
 }
 
 void moment_sums(const double* s, const double* t, const double* w, long n, const double* s0, const double* t0,
-                 double* out) {
+                 const double* inv_scale, double* out) {
   static const bool avx2_fma = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
   if (avx2_fma) {
-    moment_sums_avx2(s, t, w, n, s0, t0, out);
+    moment_sums_avx2(s, t, w, n, s0, t0, inv_scale, out);
   } else {
-    moment_sums_default(s, t, w, n, s0, t0, out);
+    moment_sums_default(s, t, w, n, s0, t0, inv_scale, out);
   }
+}
+
+// 2^e with e clamped so that both 2^e and 2^-e are finite normal numbers.
+double power_of_two(int e) { return std::ldexp(1.0, std::max(-1020, std::min(1020, e))); }
+
+// The exponent of the power of two nearest (within a factor 2) to sqrt(x),
+// x >= 0 finite; 0 for x == 0.
+int half_exponent(double x) { return x > 0.0 ? std::ilogb(x) / 2 : 0; }
+
+// Largest |coordinate - origin| of a 3xN set, +inf (or NaN) when a
+// coordinate or a difference is not finite.
+double max_deviation(const Eigen::Matrix3Xd& m, const Eigen::Vector3d& origin) {
+  double largest = 0.0;
+  for (Eigen::Index i = 0; i < m.cols(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      const double d = std::abs(m(k, i) - origin(k));
+      if (!(d <= largest)) largest = d;  // NaN propagates
+    }
+  }
+  return largest;
 }
 
 }  // namespace
 
+LargestWeight largest_weight(const Weights& weights) {
+  LargestWeight largest;
+  if (weights.values.empty()) return largest;
+  largest.value = weights.values[0];
+  for (std::size_t i = 1; i < weights.values.size(); ++i) {
+    if (weights.values[i] > largest.value) {
+      largest.value = weights.values[i];
+      largest.index = static_cast<Eigen::Index>(i);
+    }
+  }
+  return largest;
+}
+
+double scale_free_norm(const double* v) {
+  const double m = std::max(std::abs(v[0]), std::max(std::abs(v[1]), std::abs(v[2])));
+  if (!(m > 0.0) || !std::isfinite(m)) return std::isnan(v[0] + v[1] + v[2]) ? v[0] + v[1] + v[2] : m;
+  const double x = v[0] / m, y = v[1] / m, z = v[2] / m;
+  return m * std::sqrt(x * x + y * y + z * z);
+}
+
 Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
                    bool center) {
   const Eigen::Index n = source.cols();
-  // Shift by the first point (or by 0 about the origin): raw moments about a
-  // point inside the set keep their digits; the centering below is exact.
-  const Eigen::Vector3d s0 = center ? Eigen::Vector3d(source.col(0)) : Eigen::Vector3d::Zero();
-  const Eigen::Vector3d t0 = center ? Eigen::Vector3d(target.col(0)) : Eigen::Vector3d::Zero();
+  const LargestWeight heaviest = largest_weight(weights);
+  // Shift by the point of largest weight w_h (or by 0 about the origin): raw
+  // moments about a point inside the set keep their digits, and the
+  // centering below loses at most log10(N + 1) of them: with d_i = s_i - s_h
+  // and the centroid offset ds, raw = centered + W |ds|^2 while centered >=
+  // w_h |ds|^2 (the heavy point's own term), so raw / centered <= 1 + W / w_h
+  // <= N + 1. (About the first point instead, a light first point and a heavy
+  // rest lose log10 of the weight ratio.)
+  const Eigen::Vector3d s0 = center ? Eigen::Vector3d(source.col(heaviest.index)) : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d t0 = center ? Eigen::Vector3d(target.col(heaviest.index)) : Eigen::Vector3d::Zero();
+  // Weights over a power of two near the largest (exact), so that sums of
+  // w |s|^2 stay finite for any finite weights.
+  const int weight_exponent = weights.values.empty() ? 0 : std::ilogb(heaviest.value);
+  double inv_scale[3] = {1.0, 1.0, 1.0 / power_of_two(weight_exponent)};
+  double scale_s = 1.0, scale_t = 1.0;
   double sums[26];
-  moment_sums(source.data(), target.data(), weights.values.empty() ? nullptr : weights.values.data(),
-              static_cast<long>(n), s0.data(), t0.data(), sums);
+  const double* w = weights.values.empty() ? nullptr : weights.values.data();
+  moment_sums(source.data(), target.data(), w, static_cast<long>(n), s0.data(), t0.data(), inv_scale, sums);
+  // Ordinary data: one pass. When the sums of squares about s0 / t0 are out
+  // of [2^-900, 2^900] (or not finite) the squares have underflowed to
+  // subnormals, or may overflow, or the data is not finite: a second pass
+  // over the differences divided by a power of two near their largest
+  // magnitude. Inside the window each product's absolute rounding (at most
+  // ~5e-324 at the bottom of the range) is ~1e-50 of the sums, i.e. nothing.
+  const double lowest = std::ldexp(1.0, -900), highest = std::ldexp(1.0, 900);
+  const auto in_window = [&](double x) { return x >= lowest && x <= highest; };
+  const double raw_s = sums[9] + sums[13] + sums[17], raw_t = sums[24];
+  if (!(in_window(raw_s) && in_window(raw_t))) {
+    const double dev_s = max_deviation(source, s0), dev_t = max_deviation(target, t0);
+    if (!(std::isfinite(dev_s) && std::isfinite(dev_t))) {
+      if (!source.allFinite() || !target.allFinite()) throw_first_non_finite(source, target);
+      throw InvalidInput("the point coordinates differ by more than the largest double (differences overflow)");
+    }
+    if (dev_s > 0.0) scale_s = power_of_two(std::ilogb(dev_s));
+    if (dev_t > 0.0) scale_t = power_of_two(std::ilogb(dev_t));
+    inv_scale[0] = 1.0 / scale_s;
+    inv_scale[1] = 1.0 / scale_t;
+    moment_sums(source.data(), target.data(), w, static_cast<long>(n), s0.data(), t0.data(), inv_scale, sums);
+  }
   Moments m;
   m.count = static_cast<int>(n);
   m.weight_sum = sums[25];
+  m.weight_scale = power_of_two(weight_exponent);
   const double w_sum = sums[25];
   const Eigen::Vector3d sum_s(sums[18], sums[19], sums[20]), sum_t(sums[21], sums[22], sums[23]);
   m.cross = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(sums);
   m.source_scatter = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(sums + 9);
   m.target_spread = sums[24];
+  m.mean_source = s0;
+  m.mean_target = t0;
   if (center) {
     const Eigen::Vector3d ds = sum_s / w_sum, dt = sum_t / w_sum;
     m.cross -= w_sum * dt * ds.transpose();
     m.source_scatter -= w_sum * ds * ds.transpose();
     m.target_spread -= w_sum * dt.squaredNorm();
-    m.mean_source = s0 + ds;
-    m.mean_target = t0 + dt;
+    m.mean_source = s0 + ds * scale_s;
+    m.mean_target = t0 + dt * scale_t;
   }
   if (!(std::isfinite(m.cross.sum()) && std::isfinite(m.source_scatter.sum()) && std::isfinite(m.target_spread) &&
         m.mean_source.allFinite() && m.mean_target.allFinite())) {
     throw_first_non_finite(source, target);
   }
+  // Normalize to RMS spread ~1 by powers of two (exact): B^T B, det B and the
+  // quartics of the solvers are then safe whatever the data's scale.
+  const int es = half_exponent(std::max(m.source_scatter.trace(), 0.0) / w_sum);
+  const int et = half_exponent(std::max(m.target_spread, 0.0) / w_sum);
+  const double fs = power_of_two(-es), ft = power_of_two(-et);
+  m.cross *= fs;
+  m.cross *= ft;
+  m.source_scatter *= fs;
+  m.source_scatter *= fs;
+  m.target_spread *= ft;
+  m.target_spread *= ft;
+  m.source_scale = scale_s / fs;
+  m.target_scale = scale_t / ft;
   return m;
 }
 
@@ -193,6 +288,10 @@ Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matri
   m.count = static_cast<int>(n);
   const double* sp = source.data();
   const double* tp = target.data();
+  // Weights over a power of two near the largest (exact): B <= N entrywise.
+  const int weight_exponent = weights.values.empty() ? 0 : std::ilogb(largest_weight(weights).value);
+  m.weight_scale = power_of_two(weight_exponent);
+  const double inv_w = 1.0 / m.weight_scale;
   // Unit directions (the usual input): the SIMD moment kernel about the
   // origin gives B and the scatter directly.
   bool all_unit = true;
@@ -205,43 +304,43 @@ Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matri
   }
   if (all_unit) {
     const double zero[3] = {0.0, 0.0, 0.0};
+    const double inv_scale[3] = {1.0, 1.0, inv_w};
     double sums[26];
     moment_sums(sp, tp, weights.values.empty() ? nullptr : weights.values.data(), static_cast<long>(n), zero, zero,
-                sums);
+                inv_scale, sums);
     m.weight_sum = sums[25];
     m.cross = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(sums);
     m.source_scatter = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(sums + 9);
     m.target_spread = m.weight_sum;
     return m;
   }
+  // Directions of any length: each normalized by its scale-free norm (the
+  // squares of a 1e-200 vector underflow to 0, of a 1e200 one overflow).
   double b[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0}, c[6] = {0, 0, 0, 0, 0, 0}, w_sum = 0.0;
   for (Eigen::Index i = 0; i < n; ++i) {
     const double* si = sp + 3 * i;
     const double* ti = tp + 3 * i;
-    const double ns2 = si[0] * si[0] + si[1] * si[1] + si[2] * si[2];
-    const double nt2 = ti[0] * ti[0] + ti[1] * ti[1] + ti[2] * ti[2];
-    if (!(ns2 > 0.0 && nt2 > 0.0 && std::isfinite(ns2) && std::isfinite(nt2))) {
-      const bool source_bad = !(ns2 > 0.0 && std::isfinite(ns2));
-      const bool finite = source_bad ? std::isfinite(ns2) : std::isfinite(nt2);
+    const double ns = scale_free_norm(si), nt = scale_free_norm(ti);
+    if (!(ns > 0.0 && nt > 0.0 && std::isfinite(ns) && std::isfinite(nt))) {
+      const bool source_bad = !(ns > 0.0 && std::isfinite(ns));
+      const bool finite = source_bad ? std::isfinite(ns) : std::isfinite(nt);
       throw InvalidInput(std::string(source_bad ? "source" : "target") + " direction " + index_text(i) +
                          (finite ? " is the zero vector" : " is not finite"));
     }
-    const double wi = weights.values.empty() ? 1.0 : weights.values[static_cast<std::size_t>(i)];
-    // w s_hat t_hat^T = (w / (|s| |t|)) s t^T. Unit input (to rounding) skips
-    // the normalization; otherwise one division and one square root a pair.
-    double scale_st = wi, scale_ss = wi;
-    if (std::abs(ns2 - 1.0) > 8.0 * 2.2e-16 || std::abs(nt2 - 1.0) > 8.0 * 2.2e-16) {
-      const double inv = 1.0 / (ns2 * nt2);
-      scale_st = wi * std::sqrt(inv);
-      scale_ss = wi * inv * nt2;
-    }
-    const double tx = ti[0] * scale_st, ty = ti[1] * scale_st, tz = ti[2] * scale_st;
-    b[0] += tx * si[0]; b[1] += tx * si[1]; b[2] += tx * si[2];
-    b[3] += ty * si[0]; b[4] += ty * si[1]; b[5] += ty * si[2];
-    b[6] += tz * si[0]; b[7] += tz * si[1]; b[8] += tz * si[2];
-    const double sx = si[0] * scale_ss, sy = si[1] * scale_ss, sz = si[2] * scale_ss;
-    c[0] += sx * si[0]; c[1] += sx * si[1]; c[2] += sx * si[2];
-    c[3] += sy * si[1]; c[4] += sy * si[2]; c[5] += sz * si[2];
+    const double wi = weights.values.empty() ? 1.0 : weights.values[static_cast<std::size_t>(i)] * inv_w;
+    // Divide by the norm's largest component first: s / |s| without forming
+    // a reciprocal that could overflow for |s| ~ 1e-310.
+    const double ms = std::max(std::abs(si[0]), std::max(std::abs(si[1]), std::abs(si[2])));
+    const double mt = std::max(std::abs(ti[0]), std::max(std::abs(ti[1]), std::abs(ti[2])));
+    const double rs = ns / ms, rt = nt / mt;
+    const double sx = si[0] / ms / rs, sy = si[1] / ms / rs, sz = si[2] / ms / rs;
+    const double tx = wi * (ti[0] / mt / rt), ty = wi * (ti[1] / mt / rt), tz = wi * (ti[2] / mt / rt);
+    b[0] += tx * sx; b[1] += tx * sy; b[2] += tx * sz;
+    b[3] += ty * sx; b[4] += ty * sy; b[5] += ty * sz;
+    b[6] += tz * sx; b[7] += tz * sy; b[8] += tz * sz;
+    const double wx = wi * sx, wy = wi * sy, wz = wi * sz;
+    c[0] += wx * sx; c[1] += wx * sy; c[2] += wx * sz;
+    c[3] += wy * sy; c[4] += wy * sz; c[5] += wz * sz;
     w_sum += wi;
   }
   m.weight_sum = w_sum;
@@ -286,9 +385,13 @@ Eigen::Vector3d fast_singular_values(const Eigen::Matrix3d& b) {
   return Eigen::Vector3d(s1, std::min(0.5 * (plus + minus), s1), std::max(0.5 * (plus - minus), 0.0));
 }
 
-void set_conditioning(const Eigen::Vector3d& sv, double det_b, const FitOptions& options, const char* reason,
-                      FitResult* result) {
-  result->singular_values = sv;
+void set_conditioning(const Eigen::Vector3d& sv, double det_b, const Moments& m, const FitOptions& options,
+                      const char* reason, FitResult* result) {
+  // Reported in data units: B = source_scale target_scale weight_scale cross
+  // (0 or inf where the true value is outside double's range).
+  result->singular_values = sv * m.source_scale;
+  result->singular_values *= m.target_scale;
+  result->singular_values *= m.weight_scale;
   result->determinant_sign = det_b < 0.0 ? -1.0 : 1.0;
   const double s1 = sv(0), s2 = sv(1), s3 = sv(2);
   const double gap = s2 + result->determinant_sign * s3;
@@ -301,7 +404,7 @@ void set_conditioning(const Eigen::Vector3d& sv, double det_b, const FitOptions&
     std::string why = reason;
     if (s1 > 0.0 && det_b < 0.0 && s2 > options.degeneracy_tolerance * s1) {
       why = "the best orthogonal fit is a reflection with two equal singular values (s2 = s3 = " +
-            format_number(s2) + "): the rotation is not unique";
+            format_number(result->singular_values(1)) + "): the rotation is not unique";
     }
     throw DegenerateInput(why);
   }
@@ -319,29 +422,45 @@ void set_rotation(const Eigen::Matrix3d& r, FitResult* result) {
 
 void point_statistics(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
                       const Moments& m, int parameters, FitResult* result) {
+  // Everything in the normalized units of m (data / scale, weights /
+  // weight_scale): c_n = c source_scale / target_scale is the scale between
+  // normalized source and target, ss_n the normalized residual sum.
   const double c = result->scale;
+  const double c_n = c * (m.source_scale / m.target_scale);
   const double spread_s = m.source_scatter.trace();
-  const double total = m.target_spread + c * c * spread_s;
-  double ss = total - 2.0 * c * result->rotation.cwiseProduct(m.cross).sum();
+  const double total = m.target_spread + c_n * c_n * spread_s;
+  double ss = total - 2.0 * c_n * result->rotation.cwiseProduct(m.cross).sum();
   // The identity loses ~eps * total to cancellation; below a safe multiple of
-  // that, recompute the residuals from the data.
+  // that, recompute the residuals from the data (divided by target_scale
+  // before squaring: the squares of 1e-160 residuals are subnormal).
   if (ss < 1e4 * 2.2e-16 * total) {
     ss = 0.0;
     const Eigen::Matrix3d cr = c * result->rotation;
+    const double inv_t = 1.0 / m.target_scale, inv_w = 1.0 / m.weight_scale;
     for (Eigen::Index i = 0; i < source.cols(); ++i) {
-      const double wi = weights.values.empty() ? 1.0 : weights.values[static_cast<std::size_t>(i)];
-      ss += wi * (target.col(i) - cr * source.col(i) - result->translation).squaredNorm();
+      const double wi = weights.values.empty() ? 1.0 : weights.values[static_cast<std::size_t>(i)] * inv_w;
+      const Eigen::Vector3d r = target.col(i) - cr * source.col(i) - result->translation;
+      ss += wi * (r * inv_t).squaredNorm();
     }
   }
   ss = std::max(ss, 0.0);
-  result->rmse = std::sqrt(ss / m.weight_sum);
+  result->rmse = std::sqrt(ss / m.weight_sum) * m.target_scale;
   // H = c^2 sum w (|s|^2 I - s s^T): Gauss-Newton information of the right
-  // perturbation, the Jacobian of t - c R exp(e) s being c R [s]_x.
-  const Eigen::Matrix3d h = c * c * (spread_s * Eigen::Matrix3d::Identity() - m.source_scatter);
+  // perturbation, the Jacobian of t - c R exp(e) s being c R [s]_x. In
+  // normalized units H = target_scale^2 weight_scale H_n with
+  // H_n = c_n^2 (spread_n I - scatter_n); the residual variance carries the
+  // same factor, which cancels for relative weights.
+  const Eigen::Matrix3d h_n = c_n * c_n * (spread_s * Eigen::Matrix3d::Identity() - m.source_scatter);
   const int dof = 3 * m.count - parameters;
-  double sigma_sq = 1.0;
-  if (!weights.inverse_variances) sigma_sq = dof > 0 ? ss / dof : std::numeric_limits<double>::quiet_NaN();
-  result->covariance = sigma_sq * h.inverse();
+  Eigen::Matrix3d covariance = h_n.inverse();
+  if (weights.inverse_variances) {
+    covariance /= m.target_scale;
+    covariance /= m.target_scale;
+    covariance /= m.weight_scale;
+  } else {
+    covariance *= dof > 0 ? ss / dof : std::numeric_limits<double>::quiet_NaN();
+  }
+  result->covariance = covariance;
   result->has_covariance = result->covariance.allFinite();
 }
 
@@ -352,7 +471,7 @@ void direction_statistics(const Moments& m, const FitOptions& options, FitResult
   result->rmse = std::sqrt(ss / m.weight_sum);
   const Eigen::Matrix3d h = m.weight_sum * Eigen::Matrix3d::Identity() - m.source_scatter;
   const int dof = 2 * m.count - 3;
-  double sigma_sq = 1.0;
+  double sigma_sq = 1.0 / m.weight_scale;  // inverse variances: H = weight_scale H_n
   if (!options.weights.inverse_variances) {
     sigma_sq = dof > 0 ? ss / dof : std::numeric_limits<double>::quiet_NaN();
   }

@@ -14,8 +14,20 @@ namespace detail {
 
 /// Weighted first and second moments of a correspondence set, centered (at
 /// the weighted centroids) or about the origin.
+///
+/// Scale-free: the second moments are those of the NORMALIZED data
+/// s_i / source_scale, t_i / target_scale with weights w_i / weight_scale
+/// (powers of two near the RMS spreads and the largest weight), so that B,
+/// the scatter and what the solvers build from them (B^T B, det B ~ B^3,
+/// QUEST's quartic ~ B^4) neither overflow nor underflow for data anywhere
+/// in double's range. The rotation maximizing tr(R^T B) does not change
+/// under these positive factors; the degeneracy tests are ratios. The means
+/// are in data units. In data units B = source_scale * target_scale *
+/// weight_scale * cross, and likewise for the other sums.
 struct Moments {
+  /// sum_i w_i / weight_scale (<= N).
   double weight_sum = 0.0;
+  double source_scale = 1.0, target_scale = 1.0, weight_scale = 1.0;
   Eigen::Vector3d mean_source = Eigen::Vector3d::Zero();
   Eigen::Vector3d mean_target = Eigen::Vector3d::Zero();
   /// B = sum_i w_i (t_i - mean_t)(s_i - mean_s)^T.
@@ -32,10 +44,12 @@ struct Moments {
 void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
                   const char* method);
 
-/// One pass over the data. The sums are taken about the first point of each
-/// set (a shift that removes the cancellation of raw moments far from the
-/// origin) and centered at the end. Throws InvalidInput naming the first
-/// non-finite coordinate when a sum is not finite.
+/// One pass over the data (two when its spread is outside [2^-450, 2^450]).
+/// The sums are taken about the point of largest weight (a shift that
+/// removes the cancellation of raw moments far from the origin: the raw sum
+/// of squares about it is at most N + 1 times the centered one, whatever
+/// the weights) and centered at the end. Throws InvalidInput naming the
+/// first non-finite coordinate when a sum is not finite.
 Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
                    bool center);
 
@@ -45,10 +59,25 @@ Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matri
                               const Weights& weights);
 
 /// Fills singular_values, determinant_sign, conditioning, coplanar and
-/// reflection_fits_better from the singular values of B, and throws
-/// DegenerateInput with `reason` when the rotation is not unique.
-void set_conditioning(const Eigen::Vector3d& singular_values, double det_b, const FitOptions& options,
-                      const char* reason, FitResult* result);
+/// reflection_fits_better from the singular values of the normalized B
+/// (Moments::cross), and throws DegenerateInput with `reason` when the
+/// rotation is not unique. Every test is a ratio of singular values, so it
+/// does not depend on the scale of the data or of the weights; the reported
+/// singular values are converted back to data units (m's scales).
+void set_conditioning(const Eigen::Vector3d& singular_values, double det_b, const Moments& m,
+                      const FitOptions& options, const char* reason, FitResult* result);
+
+/// max(|x|, |y|, |z|) * sqrt((x/m)^2 + (y/m)^2 + (z/m)^2): the Euclidean norm
+/// without the under/overflow of squaring (0 for the zero vector, not finite
+/// for a non-finite one).
+double scale_free_norm(const double* v);
+
+/// The largest weight (1 when the weights are empty) and its index (0).
+struct LargestWeight {
+  double value = 1.0;
+  Eigen::Index index = 0;
+};
+LargestWeight largest_weight(const Weights& weights);
 
 /// Singular values of a 3x3 matrix from the eigenvalues of B^T B (closed
 /// form, no iteration); accurate to ~sqrt(eps) s1 in the smallest ones, which
@@ -68,7 +97,9 @@ void set_rotation(const Eigen::Matrix3d& r, FitResult* result);
 void point_statistics(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
                       const Moments& m, int parameters, FitResult* result);
 
-/// rmse and covariance of a direction fit: sum w |t - R s|^2 = 2 (W - tr(R^T B)),
+/// rmse and covariance of a direction fit: sum w |t - R s|^2 = 2 (W - tr(R^T B))
+/// (normalized weights: rmse is a ratio; inverse-variance covariances are
+/// divided by weight_scale),
 /// residual variance over 2N - 3 degrees of freedom.
 void direction_statistics(const Moments& m, const FitOptions& options, FitResult* result);
 

@@ -55,7 +55,7 @@ FitResult point_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targ
 FitResult kabsch(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
   return point_fit(source, target, options, "kabsch", false, [&](const detail::Moments& m, FitResult* r) {
     const SvdFactors f = cross_svd(m.cross);
-    detail::set_conditioning(f.s, f.d, options, degenerate_reason(options.estimate_translation), r);
+    detail::set_conditioning(f.s, f.d, m, options, degenerate_reason(options.estimate_translation), r);
     // R = U diag(1, 1, d) V^T maximizes tr(R^T B) over rotations (Kabsch 1978).
     const Eigen::Matrix3d r_mat = f.u * Eigen::Vector3d(1.0, 1.0, f.d).asDiagonal() * f.v.transpose();
     detail::set_rotation(r_mat, r);
@@ -64,7 +64,7 @@ FitResult kabsch(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
 
 FitResult horn(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
   return point_fit(source, target, options, "horn", false, [&](const detail::Moments& m, FitResult* r) {
-    detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), options,
+    detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, options,
                              degenerate_reason(options.estimate_translation), r);
     // Horn's N (Sec. 4.A) is Davenport's K of B = M^T (M = sum s t^T): the
     // eigenvector of its largest eigenvalue is q = (w, x, y, z). Horn solves
@@ -80,11 +80,13 @@ FitResult umeyama(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target
   return point_fit(source, target, options, "umeyama", true, [&](const detail::Moments& m, FitResult* r) {
     // Sigma_xy = B / W (Eq. 38) = U D V^T; S = diag(1, 1, d) (Eqs. 39, 43).
     const SvdFactors f = cross_svd(m.cross);
-    detail::set_conditioning(f.s, f.d, options, degenerate_reason(options.estimate_translation), r);
+    detail::set_conditioning(f.s, f.d, m, options, degenerate_reason(options.estimate_translation), r);
     const Eigen::Vector3d s_diag(1.0, 1.0, f.d);
     detail::set_rotation(Eigen::Matrix3d(f.u * s_diag.asDiagonal() * f.v.transpose()), r);  // Eq. (40)
     // Eq. (42): c = tr(D S) / sigma_s^2; the 1/W of Sigma_xy and sigma_s^2 cancel.
-    r->scale = f.s.dot(s_diag) / m.source_scatter.trace();
+    // In m's normalized units that is the scale between the normalized sets;
+    // the data's c is target_scale / source_scale times it.
+    r->scale = f.s.dot(s_diag) / m.source_scatter.trace() * (m.target_scale / m.source_scale);
   });
 }
 

@@ -181,7 +181,7 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
   const detail::Moments m = detail::accumulate(s_in, t_in, used_weights, with_translation);
   FitOptions conditioning_options;
   conditioning_options.degeneracy_tolerance = options.degeneracy_tolerance;
-  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), conditioning_options,
+  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, conditioning_options,
                            "ceres: the inliers do not fix a unique rotation", &result);
   // Residual sum of squares over the inliers (exact pass), variance per dof.
   double ss = 0.0;

@@ -166,7 +166,7 @@ FitResult davenport_q_method(const Eigen::Matrix3Xd& source, const Eigen::Matrix
   const detail::Moments m = wahba_moments(source, target, options, "q-method");
   FitResult result;
   result.method = "q-method";
-  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), options, kParallel,
+  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, options, kParallel,
                            &result);
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(detail::davenport_matrix(m.cross));
   const Eigen::Vector4d q = eig.eigenvectors().col(3);
@@ -178,7 +178,7 @@ FitResult quest(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, 
   const detail::Moments m = wahba_moments(source, target, options, "quest");
   FitResult result;
   result.method = "quest";
-  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), options, kParallel,
+  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, options, kParallel,
                            &result);
   const QuestPolynomial poly(m.cross);
   // lambda_max <= sum of weights (unit vectors): the Newton start.
@@ -206,7 +206,7 @@ FitResult wahba_svd(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targ
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m.cross, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::Matrix3d u = svd.matrixU(), v = svd.matrixV();
   const double d = u.determinant() * v.determinant() < 0.0 ? -1.0 : 1.0;
-  detail::set_conditioning(svd.singularValues(), d, options, kParallel, &result);
+  detail::set_conditioning(svd.singularValues(), d, m, options, kParallel, &result);
   // Markley 1988, Eq. (13): A = U diag(1, 1, det U det V) V^T.
   detail::set_rotation(Eigen::Matrix3d(u * Eigen::Vector3d(1.0, 1.0, d).asDiagonal() * v.transpose()), &result);
   return finish(m, options, result);
@@ -217,7 +217,7 @@ FitResult flae(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, c
   FitResult result;
   result.method = "flae";
   const double det_b = m.cross.determinant();
-  detail::set_conditioning(detail::fast_singular_values(m.cross), det_b, options, kParallel, &result);
+  detail::set_conditioning(detail::fast_singular_values(m.cross), det_b, m, options, kParallel, &result);
   const Eigen::Matrix4d k = detail::davenport_matrix(m.cross);
   // Wu et al. Eqs. (22)-(24): tau1 = -2 ||B||_F^2, tau2 = -8 det B, tau3 = det K
   // (rotkit's B is the transpose of their H-matrix sum; the invariants agree).
