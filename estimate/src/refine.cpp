@@ -39,11 +39,13 @@ ceres::LossFunction* make_loss(const RobustLoss& loss) {
 Eigen::Matrix3Xd normalized_columns(const Eigen::Matrix3Xd& m, const char* what) {
   Eigen::Matrix3Xd out = m;
   for (Eigen::Index i = 0; i < m.cols(); ++i) {
-    const double n = m.col(i).norm();
+    // Scale-free norm: |v|^2 of a 1e-200 vector underflows to 0.
+    const double n = detail::scale_free_norm(m.col(i).data());
     if (!(std::isfinite(n) && n > 0.0)) {
       throw InvalidInput(std::string(what) + " direction " + std::to_string(i) + " is zero or not finite");
     }
-    out.col(i) /= n;
+    const double largest = m.col(i).cwiseAbs().maxCoeff();
+    out.col(i) = (m.col(i) / largest) / (n / largest);
   }
   return out;
 }
@@ -91,29 +93,60 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
                           const FitResult& initial, const RefineOptions& options) {
   detail::check_inputs(source_in, target_in, options.weights, "ceres");
   const bool with_translation = options.estimate_translation && !options.directions;
-  Eigen::Matrix3Xd source = source_in, target = target_in;
+  if (!is_rotation(initial.rotation, 1e-6)) throw InvalidInput("ceres: the initial rotation is not a rotation");
+  const int n = static_cast<int>(source_in.cols());
+
+  // Ceres squares the residuals: at 1e-200 they underflow, at 1e200 they
+  // overflow. The solve runs on normalized data, s' = (s - c_s) / k and
+  // t' = (t - c_t) / k (c the weighted centroids with translation, 0
+  // without; k a power of two near the larger RMS spread; directions unit)
+  // with weights w' = w / omega (omega a power of two near the largest):
+  //   sqrt(w) |t - R s - tau| = k sqrt(omega) sqrt(w') |t' - R s' - tau'|,
+  //   tau' = (tau - c_t + R c_s) / k,
+  // the same rotation at every scale. Loss scales and the inlier threshold,
+  // in units of sqrt(w) |r|, are divided by k sqrt(omega).
+  Eigen::Matrix3Xd source, target;
+  Eigen::Vector3d center_s = Eigen::Vector3d::Zero(), center_t = Eigen::Vector3d::Zero();
+  double k = 1.0, omega = 1.0;
   if (options.directions) {
     source = normalized_columns(source_in, "source");
     target = normalized_columns(target_in, "target");
-  } else if (!source.allFinite() || !target.allFinite()) {
-    detail::accumulate(source, target, options.weights, true);  // throws naming the point
+    omega = detail::accumulate_directions(source, target, options.weights).weight_scale;
+  } else {
+    // Also the input check: throws naming a non-finite point.
+    const detail::Moments m = detail::accumulate(source_in, target_in, options.weights, with_translation);
+    if (with_translation) {
+      center_s = m.mean_source;
+      center_t = m.mean_target;
+    }
+    k = std::max(m.source_scale, m.target_scale);
+    omega = m.weight_scale;
+    source = (source_in.colwise() - center_s) / k;
+    target = (target_in.colwise() - center_t) / k;
   }
-  if (!is_rotation(initial.rotation, 1e-6)) throw InvalidInput("ceres: the initial rotation is not a rotation");
-  const int n = static_cast<int>(source.cols());
+  const double unit = k * std::sqrt(omega);  // residual units: data = unit * normalized
+  std::vector<double> weights(static_cast<std::size_t>(n), 1.0);
+  for (int i = 0; i < n && !options.weights.values.empty(); ++i) {
+    weights[static_cast<std::size_t>(i)] = options.weights.values[static_cast<std::size_t>(i)] / omega;
+  }
 
-  // Parameter blocks: q in Eigen's (x, y, z, w) order, t.
+  // Parameter blocks: q in Eigen's (x, y, z, w) order, t (normalized).
   Eigen::Quaterniond q = initial.quaternion.normalized();
-  Eigen::Vector3d t = with_translation && initial.has_translation ? initial.translation : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d t_initial =
+      with_translation && initial.has_translation ? initial.translation : Eigen::Vector3d::Zero();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  if (with_translation) t = ((t_initial - center_t) + initial.rotation * center_s) / k;
   // One loss object shared by every residual block, owned here (Ceres would
   // otherwise delete it once per block).
-  const std::unique_ptr<ceres::LossFunction> loss(make_loss(options.loss));
+  RobustLoss normalized_loss = options.loss;
+  normalized_loss.scale = options.loss.scale / k / std::sqrt(omega);
+  const std::unique_ptr<ceres::LossFunction> loss(make_loss(normalized_loss));
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem p(problem_options);
   for (int i = 0; i < n; ++i) {
-    const double w = options.weights.values.empty() ? 1.0 : options.weights.values[static_cast<std::size_t>(i)];
     auto* cost = new ceres::AutoDiffCostFunction<AlignmentResidual, 3, 4, 3>(
-        new AlignmentResidual(source.col(i), target.col(i), w));
+        new AlignmentResidual(source.col(i), target.col(i), weights[static_cast<std::size_t>(i)]));
     p.AddResidualBlock(cost, loss.get(), q.coeffs().data(), t.data());
   }
   if (options.manifold == RotationManifold::so3_right) {
@@ -136,7 +169,8 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
   // Started at the optimum to rounding (a closed form is the least-squares
   // optimum), every trust-region step predicts no decrease and Ceres stops
   // with FAILURE after max_num_consecutive_invalid_steps; the parameters are
-  // then the start, which is the answer.
+  // then the start, which is the answer. (The data is normalized, so the
+  // gradient test is relative to the problem's own scale.)
   const bool stalled_at_optimum = summary.termination_type == ceres::FAILURE && q.coeffs().allFinite() &&
                                   t.allFinite() && summary.final_cost <= summary.initial_cost &&
                                   !summary.iterations.empty() &&
@@ -150,22 +184,26 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
   result.method = "ceres";
   detail::set_rotation(q, &result);
   result.has_translation = with_translation;
-  if (with_translation) result.translation = t;
+  if (with_translation) result.translation = k * t + center_t - result.rotation * center_s;
   result.iterations = static_cast<int>(summary.iterations.size()) - 1;
   result.converged = summary.termination_type == ceres::CONVERGENCE || stalled_at_optimum;
 
-  // Inliers (robust losses) and the statistics over them.
+  // Inliers (robust losses) and the statistics over them, in normalized units.
   double threshold = options.inlier_threshold;
   if (!(threshold > 0.0)) threshold = options.loss.scale * (options.loss.kind == LossKind::tukey ? 1.0 : 3.0);
+  const double normalized_threshold = threshold / k / std::sqrt(omega);
   std::vector<int> used;
   Weights used_weights;
   used_weights.inverse_variances = options.weights.inverse_variances;
+  std::vector<double> residual_norms;
   for (int i = 0; i < n; ++i) {
-    const double w = options.weights.values.empty() ? 1.0 : options.weights.values[static_cast<std::size_t>(i)];
-    const double r = std::sqrt(w) * (target.col(i) - result.rotation * source.col(i) - result.translation).norm();
-    if (options.loss.kind == LossKind::none || r <= threshold) {
+    const double w = weights[static_cast<std::size_t>(i)];
+    const double r = std::sqrt(w) * (target.col(i) - result.rotation * source.col(i) - t).norm();
+    if (options.loss.kind == LossKind::none || r <= normalized_threshold) {
       used.push_back(i);
-      used_weights.values.push_back(w);
+      used_weights.values.push_back(options.weights.values.empty() ? 1.0
+                                                                   : options.weights.values[static_cast<std::size_t>(i)]);
+      residual_norms.push_back(r);
     }
   }
   if (options.loss.kind != LossKind::none) result.inliers = used;
@@ -173,25 +211,25 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
   if (static_cast<int>(used.size()) < need) {
     throw DegenerateInput("ceres: fewer than " + std::to_string(need) + " inliers remain after the robust fit");
   }
+  // Conditioning on the inliers in data units (the moments are scale-free).
   Eigen::Matrix3Xd s_in(3, used.size()), t_in(3, used.size());
-  for (std::size_t k = 0; k < used.size(); ++k) {
-    s_in.col(static_cast<Eigen::Index>(k)) = source.col(used[k]);
-    t_in.col(static_cast<Eigen::Index>(k)) = target.col(used[k]);
+  for (std::size_t j = 0; j < used.size(); ++j) {
+    s_in.col(static_cast<Eigen::Index>(j)) = (options.directions ? source : source_in).col(used[j]);
+    t_in.col(static_cast<Eigen::Index>(j)) = (options.directions ? target : target_in).col(used[j]);
   }
+  if (options.weights.values.empty()) used_weights.values.clear();
   const detail::Moments m = detail::accumulate(s_in, t_in, used_weights, with_translation);
   FitOptions conditioning_options;
   conditioning_options.degeneracy_tolerance = options.degeneracy_tolerance;
   detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, conditioning_options,
                            "ceres: the inliers do not fix a unique rotation", &result);
-  // Residual sum of squares over the inliers (exact pass), variance per dof.
-  double ss = 0.0;
-  for (std::size_t k = 0; k < used.size(); ++k) {
-    ss += used_weights.values[k] *
-          (t_in.col(static_cast<Eigen::Index>(k)) - result.rotation * s_in.col(static_cast<Eigen::Index>(k)) -
-           result.translation)
-              .squaredNorm();
+  // Residual sum of squares over the inliers (normalized), variance per dof.
+  double ss = 0.0, w_sum = 0.0;
+  for (std::size_t j = 0; j < used.size(); ++j) {
+    ss += residual_norms[j] * residual_norms[j];
+    w_sum += weights[static_cast<std::size_t>(used[j])];
   }
-  result.rmse = std::sqrt(ss / m.weight_sum);
+  result.rmse = std::sqrt(ss / w_sum) * k;
   if (options.compute_covariance) {
     ceres::Covariance::Options cov_options;
     cov_options.algorithm_type = ceres::DENSE_SVD;
@@ -209,11 +247,15 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
       }
       // Unit-direction residuals have 2 dof each, points 3.
       const int dof = static_cast<int>(used.size()) * (options.directions ? 2 : 3) - (with_translation ? 6 : 3);
-      double sigma_sq = 1.0;
-      if (!options.weights.inverse_variances) {
-        sigma_sq = dof > 0 ? ss / dof : std::numeric_limits<double>::quiet_NaN();
+      // (J^T J)^-1 of the normalized problem is unit^2 that of the data's;
+      // the residual variance carries 1 / unit^2: relative weights cancel it.
+      if (options.weights.inverse_variances) {
+        right /= unit;
+        right /= unit;
+      } else {
+        right *= dof > 0 ? ss / dof : std::numeric_limits<double>::quiet_NaN();
       }
-      result.covariance = sigma_sq * right;
+      result.covariance = right;
       result.has_covariance = result.covariance.allFinite();
     }
   }

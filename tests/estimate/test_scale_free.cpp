@@ -1,0 +1,363 @@
+// Scale-free fits: point sets and vector observations anywhere in double's
+// range (1e-300 .. 1e300) give the rotation of scale 1; weights w and c w give
+// the same answer; extreme weight ratios agree with the q-method and scipy;
+// degenerate sets are refused at every scale.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "rotkit/core/core.h"
+#include "rotkit/estimate/bearing.h"
+#include "rotkit/estimate/point_set.h"
+#include "rotkit/estimate/ransac.h"
+#include "rotkit/estimate/refine.h"
+#include "rotkit/estimate/wahba.h"
+#include "test_util.h"
+
+namespace est = rotkit::estimate;
+using rotkit_test::angle_between;
+using rotkit_test::expect_proper;
+
+namespace {
+
+// Powers of ten over double's range; 1e-160 is the scale where the squares
+// of the coordinates become subnormal (the reported 0.0042 degree error).
+const double kScales[] = {1e-300, 1e-250, 1e-200, 1e-160, 1e-155, 1e-100, 1e-20, 1.0,
+                          1e20,   1e100,  1e150,  1e155,  1e200,  1e250,  1e300};
+
+using PointFit = std::function<est::FitResult(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&, const est::FitOptions&)>;
+struct NamedPointFit {
+  const char* name;
+  PointFit fit;
+};
+const NamedPointFit kPointFits[] = {
+    {"kabsch", [](const auto& s, const auto& t, const auto& o) { return est::kabsch(s, t, o); }},
+    {"horn", [](const auto& s, const auto& t, const auto& o) { return est::horn(s, t, o); }},
+    {"umeyama", [](const auto& s, const auto& t, const auto& o) { return est::umeyama(s, t, o); }},
+    {"ceres",
+     [](const auto& s, const auto& t, const auto& o) {
+       est::RefineOptions r;
+       r.weights = o.weights;
+       r.estimate_translation = o.estimate_translation;
+       r.degeneracy_tolerance = o.degeneracy_tolerance;
+       return est::ceres_fit(s, t, r);
+     }},
+};
+
+using WahbaFit = std::function<est::FitResult(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&, const est::FitOptions&)>;
+struct NamedWahbaFit {
+  const char* name;
+  WahbaFit fit;
+};
+const NamedWahbaFit kWahbaFits[] = {
+    {"q-method", [](const auto& s, const auto& t, const auto& o) { return est::davenport_q_method(s, t, o); }},
+    {"quest",
+     [](const auto& s, const auto& t, const auto& o) {
+       est::QuestOptions q;
+       static_cast<est::FitOptions&>(q) = o;
+       return est::quest(s, t, q);
+     }},
+    {"svd", [](const auto& s, const auto& t, const auto& o) { return est::wahba_svd(s, t, o); }},
+    {"flae", [](const auto& s, const auto& t, const auto& o) { return est::flae(s, t, o); }},
+    {"ceres",
+     [](const auto& s, const auto& t, const auto& o) {
+       est::RefineOptions r;
+       r.weights = o.weights;
+       r.directions = true;
+       r.degeneracy_tolerance = o.degeneracy_tolerance;
+       return est::ceres_fit(s, t, r);
+     }},
+    {"kabsch-about-origin",
+     [](const auto& s, const auto& t, const auto& o) {
+       // Unit vectors about the origin: Wahba's objective (normalized first).
+       Eigen::Matrix3Xd su = s, tu = t;
+       for (Eigen::Index i = 0; i < s.cols(); ++i) {
+         su.col(i) = s.col(i) / s.col(i).stableNorm();
+         tu.col(i) = t.col(i) / t.col(i).stableNorm();
+       }
+       est::FitOptions a = o;
+       a.estimate_translation = false;
+       return est::kabsch(su, tu, a);
+     }},
+};
+
+std::string scale_text(double s) {
+  char buffer[32];
+  std::snprintf(buffer, sizeof buffer, "%g", s);
+  return buffer;
+}
+
+// Well-spread points (N(0, 1) about an offset of 3 spreads).
+Eigen::Matrix3Xd spread_points(int n, std::mt19937_64& rng) {
+  Eigen::Matrix3Xd p = rotkit_test::random_points(n, 1.0, rng);
+  p.colwise() += Eigen::Vector3d(3.0, -2.0, 1.0);
+  return p;
+}
+
+TEST(ScaleFree, NoiseFreePointSetsAreRecoveredAtEveryScale) {
+  std::mt19937_64 rng(101);
+  for (int trial = 0; trial < 6; ++trial) {
+    const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
+    const int n = 3 + 4 * trial;
+    const Eigen::Matrix3Xd unit_source = spread_points(n, rng);
+    const Eigen::Vector3d shift(0.5, 1.5, -2.0);
+    for (double scale : kScales) {
+      for (bool translation : {true, false}) {
+        const Eigen::Matrix3Xd source = scale * unit_source;
+        Eigen::Matrix3Xd target = truth * source;
+        if (translation) target.colwise() += scale * shift;
+        est::FitOptions o;
+        o.estimate_translation = translation;
+        for (const auto& f : kPointFits) {
+          SCOPED_TRACE(std::string(f.name) + " scale=" + scale_text(scale) + " n=" + std::to_string(n) +
+                       (translation ? " with t" : " about 0"));
+          est::FitResult r;
+          ASSERT_NO_THROW(r = f.fit(source, target, o));
+          expect_proper(r);
+          EXPECT_LT(angle_between(r.rotation, truth), 1e-12);
+          if (translation) {
+            EXPECT_LT((r.translation / scale - shift).norm(), 1e-11);
+          }
+          EXPECT_TRUE(std::isfinite(r.rmse));
+          EXPECT_LT(r.rmse / scale, 1e-11);
+          if (r.has_scale) {
+            EXPECT_NEAR(r.scale, 1.0, 1e-12);
+          }
+          EXPECT_GT(r.conditioning, 1e-3);
+        }
+      }
+    }
+  }
+}
+
+// Noisy data: the answer at scale k is the answer at scale 1 (the fit is
+// equivariant): the same rotation and conditioning, rmse and translation
+// times k, and the same covariance (radians: relative noise does not change).
+TEST(ScaleFree, NoisyPointFitsAreEquivariantUnderScaling) {
+  std::mt19937_64 rng(102);
+  for (int trial = 0; trial < 4; ++trial) {
+    const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
+    const int n = 5 + 7 * trial;
+    const Eigen::Matrix3Xd source = spread_points(n, rng);
+    Eigen::Matrix3Xd target = rotkit_test::add_noise(truth * source, 0.05, rng);
+    target.colwise() += Eigen::Vector3d(1, 2, 3);
+    est::FitOptions o;
+    std::uniform_real_distribution<double> u(0.5, 2.0);
+    for (int i = 0; i < n; ++i) o.weights.values.push_back(u(rng));
+    for (const auto& f : kPointFits) {
+      const est::FitResult reference = f.fit(source, target, o);
+      for (double scale : kScales) {
+        SCOPED_TRACE(std::string(f.name) + " scale=" + scale_text(scale));
+        est::FitResult r;
+        ASSERT_NO_THROW(r = f.fit(scale * source, scale * target, o));
+        EXPECT_LT(angle_between(r.rotation, reference.rotation), 1e-12);
+        EXPECT_NEAR(r.rmse / scale, reference.rmse, 1e-12 * reference.rmse);
+        EXPECT_LT((r.translation / scale - reference.translation).norm(), 1e-11);
+        EXPECT_NEAR(r.conditioning, reference.conditioning, 1e-12);
+        if (reference.has_covariance) {
+          EXPECT_TRUE(r.has_covariance);
+          EXPECT_LT((r.covariance - reference.covariance).norm(), 1e-9 * reference.covariance.norm());
+        }
+      }
+    }
+  }
+}
+
+// Source and target at unrelated scales: the rotation (the maximizer of
+// tr(R^T B)) does not depend on either; Umeyama's scale is their ratio.
+TEST(ScaleFree, SourceAndTargetAtUnrelatedScales) {
+  std::mt19937_64 rng(103);
+  const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
+  const Eigen::Matrix3Xd source = spread_points(8, rng);
+  const Eigen::Matrix3Xd target = truth * source;
+  for (double a : {1e-300, 1e-150, 1.0, 1e150, 1e300}) {
+    for (double b : {1e-300, 1e-150, 1.0, 1e150, 1e300}) {
+      SCOPED_TRACE("source x " + scale_text(a) + ", target x " + scale_text(b));
+      for (const char* name : {"kabsch", "horn", "umeyama"}) {
+        est::FitResult r;
+        const Eigen::Matrix3Xd s = a * source, t = b * target;
+        if (std::string(name) == "kabsch") r = est::kabsch(s, t);
+        if (std::string(name) == "horn") r = est::horn(s, t);
+        if (std::string(name) == "umeyama") r = est::umeyama(s, t);
+        EXPECT_LT(angle_between(r.rotation, truth), 1e-12) << name;
+        if (r.has_scale && std::isfinite(b / a) && b / a > 0.0) {
+          EXPECT_NEAR(r.scale / (b / a), 1.0, 1e-12);
+        }
+      }
+    }
+  }
+}
+
+// Directions of any length (1e-300 .. 1e300, a different one per vector).
+TEST(ScaleFree, VectorObservationsOfAnyLength) {
+  std::mt19937_64 rng(104);
+  std::uniform_int_distribution<int> pick(0, static_cast<int>(std::size(kScales)) - 1);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
+    const int n = 2 + trial % 7;
+    const Eigen::Matrix3Xd unit = rotkit_test::random_directions(n, rng);
+    Eigen::Matrix3Xd noisy = rotkit_test::add_noise(truth * unit, 0.02, rng);
+    noisy.colwise().normalize();
+    est::FitOptions o;
+    std::uniform_real_distribution<double> u(0.5, 2.0);
+    for (int i = 0; i < n; ++i) o.weights.values.push_back(u(rng));
+    const est::FitResult reference = est::davenport_q_method(unit, noisy, o);
+    for (double common : kScales) {
+      Eigen::Matrix3Xd source = unit, target_exact = truth * unit, target_noisy = noisy;
+      for (int i = 0; i < n; ++i) {
+        // One common scale, or each vector its own (trial parity).
+        const double ks = trial % 2 ? kScales[pick(rng)] : common, kt = trial % 2 ? kScales[pick(rng)] : common;
+        source.col(i) *= ks;
+        target_exact.col(i) *= kt;
+        target_noisy.col(i) *= kt;
+      }
+      for (const auto& f : kWahbaFits) {
+        SCOPED_TRACE(std::string(f.name) + " trial=" + std::to_string(trial) + " scale=" + scale_text(common));
+        est::FitResult exact, noisy_fit;
+        ASSERT_NO_THROW(exact = f.fit(source, target_exact, o));
+        expect_proper(exact);
+        EXPECT_LT(angle_between(exact.rotation, truth), 1e-12);
+        EXPECT_LT(exact.rmse, 1e-7);
+        ASSERT_NO_THROW(noisy_fit = f.fit(source, target_noisy, o));
+        EXPECT_LT(angle_between(noisy_fit.rotation, reference.rotation), 1e-11);
+        EXPECT_NEAR(noisy_fit.rmse, reference.rmse, 1e-9);
+      }
+    }
+  }
+}
+
+// Weights w and c w: the same answer for every c in double's range, for
+// every solver; the relative-weight covariance is the same too.
+TEST(ScaleFree, WeightsAreScaleFree) {
+  std::mt19937_64 rng(105);
+  const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
+  const int n = 9;
+  const Eigen::Matrix3Xd points = spread_points(n, rng);
+  const Eigen::Matrix3Xd points_target = rotkit_test::add_noise(truth * points, 0.05, rng);
+  const Eigen::Matrix3Xd dirs = rotkit_test::random_directions(n, rng);
+  Eigen::Matrix3Xd dirs_target = rotkit_test::add_noise(truth * dirs, 0.02, rng);
+  dirs_target.colwise().normalize();
+  std::vector<double> w;
+  std::uniform_real_distribution<double> u(0.5, 2.0);
+  for (int i = 0; i < n; ++i) w.push_back(u(rng));
+  est::FitOptions base;
+  base.weights.values = w;
+  for (double c : {1e-300, 1e-200, 1e-100, 1e-10, 1.0, 1e10, 1e100, 1e200, 1e300}) {
+    est::FitOptions scaled = base;
+    for (double& v : scaled.weights.values) v *= c;
+    SCOPED_TRACE("weights x " + scale_text(c));
+    for (const auto& f : kPointFits) {
+      const auto a = f.fit(points, points_target, base);
+      est::FitResult b;
+      ASSERT_NO_THROW(b = f.fit(points, points_target, scaled)) << f.name;
+      EXPECT_LT(angle_between(a.rotation, b.rotation), 1e-13) << f.name;
+      EXPECT_NEAR(a.rmse, b.rmse, 1e-12 * a.rmse) << f.name;
+      EXPECT_LT((a.covariance - b.covariance).norm(), 1e-9 * a.covariance.norm()) << f.name;
+    }
+    for (const auto& f : kWahbaFits) {
+      const auto a = f.fit(dirs, dirs_target, base);
+      est::FitResult b;
+      ASSERT_NO_THROW(b = f.fit(dirs, dirs_target, scaled)) << f.name;
+      EXPECT_LT(angle_between(a.rotation, b.rotation), 1e-13) << f.name;
+      EXPECT_NEAR(a.rmse, b.rmse, 1e-12) << f.name;
+      EXPECT_LT((a.covariance - b.covariance).norm(), 1e-9 * a.covariance.norm()) << f.name;
+    }
+  }
+}
+
+// Weights 1e10 : 1 and beyond on a well-posed set: a few heavy points whose
+// weighted centroid is far from the first (light) point. Raw moments about
+// the first point cancelled log10(ratio) digits; about the heaviest point at
+// most log10(N + 1).
+TEST(ScaleFree, ExtremeWeightRatiosOnPointSetsAreNotRefused) {
+  std::mt19937_64 rng(106);
+  for (double ratio : {1e4, 1e8, 1e10, 1e12, 1e14}) {
+    for (int trial = 0; trial < 5; ++trial) {
+      const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
+      const int n = 6 + trial;
+      const Eigen::Matrix3Xd source = spread_points(n, rng);
+      const Eigen::Matrix3Xd target = truth * source;
+      est::FitOptions o;
+      o.weights.values.assign(n, 1.0);
+      // Heavy: all but the first two (still three or more non-collinear).
+      for (int i = 2; i < n; ++i) o.weights.values[i] = ratio;
+      if (trial % 2) std::swap(o.weights.values[0], o.weights.values[n - 1]);
+      for (const auto& f : kPointFits) {
+        SCOPED_TRACE(std::string(f.name) + " ratio=" + scale_text(ratio) + " trial=" + std::to_string(trial));
+        est::FitResult r;
+        ASSERT_NO_THROW(r = f.fit(source, target, o));
+        EXPECT_LT(angle_between(r.rotation, truth), 1e-12);
+      }
+    }
+  }
+}
+
+// Truly degenerate sets stay refused at every scale: collinear and
+// coincident points, one vector pair, parallel directions.
+TEST(ScaleFree, DegenerateSetsAreRefusedAtEveryScale) {
+  std::mt19937_64 rng(107);
+  const Eigen::Matrix3d r = rotkit::uniform_rotation(rng).toRotationMatrix();
+  Eigen::Matrix3Xd collinear(3, 5);
+  for (int i = 0; i < 5; ++i) collinear.col(i) = Eigen::Vector3d(1, -2, 0.5) * (0.3 * i - 0.7) + Eigen::Vector3d(1, 1, 1);
+  Eigen::Matrix3Xd coincident = Eigen::Vector3d(0.3, -1, 2).replicate(1, 4);
+  Eigen::Matrix3Xd parallel(3, 3);
+  parallel << 1, -2, 3, 1, -2, 3, 0.5, -1, 1.5;  // all along (1, 1, 0.5)
+  const Eigen::Matrix3Xd single = Eigen::Vector3d(0.2, 0.9, -0.4);
+  for (double scale : kScales) {
+    SCOPED_TRACE("scale=" + scale_text(scale));
+    for (const auto& f : kPointFits) {
+      EXPECT_THROW(f.fit(scale * collinear, scale * (r * collinear), {}), rotkit::DegenerateInput) << f.name;
+      EXPECT_THROW(f.fit(scale * coincident, scale * (r * coincident), {}), rotkit::DegenerateInput) << f.name;
+      est::FitOptions about_origin;
+      about_origin.estimate_translation = false;
+      EXPECT_THROW(f.fit(scale * parallel, scale * (r * parallel), about_origin), rotkit::DegenerateInput)
+          << f.name;
+    }
+    for (const auto& f : kWahbaFits) {
+      EXPECT_THROW(f.fit(scale * parallel, scale * (r * parallel), {}), rotkit::DegenerateInput) << f.name;
+      EXPECT_THROW(f.fit(scale * single, scale * (r * single), {}), rotkit::DegenerateInput) << f.name;
+    }
+    // Collinear points with weights of any scale: still collinear.
+    est::FitOptions weighted;
+    weighted.weights.values = {scale, 1.0, scale, 1.0, 1.0};
+    EXPECT_THROW(est::kabsch(collinear, r * collinear, weighted), rotkit::DegenerateInput);
+  }
+}
+
+TEST(ScaleFree, BadInputIsStillRefusedClearly) {
+  Eigen::Matrix3Xd s(3, 3), t(3, 3);
+  s << 1, 0, 0, 0, 1, 0, 0, 0, 1;
+  t = s;
+  est::FitOptions zero_weights;
+  zero_weights.weights.values = {0.0, 0.0, 0.0};
+  for (const auto& f : kPointFits) EXPECT_THROW(f.fit(s, t, zero_weights), rotkit::InvalidInput) << f.name;
+  for (const auto& f : kWahbaFits) EXPECT_THROW(f.fit(s, t, zero_weights), rotkit::InvalidInput) << f.name;
+  for (double bad : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    for (double scale : {1e-300, 1.0, 1e300}) {
+      Eigen::Matrix3Xd b = scale * s;
+      b(1, 2) = bad;
+      for (const auto& f : kPointFits) {
+        EXPECT_THROW(f.fit(b, scale * t, {}), rotkit::InvalidInput) << f.name;
+        EXPECT_THROW(f.fit(scale * s, b, {}), rotkit::InvalidInput) << f.name;
+      }
+      for (const auto& f : kWahbaFits) EXPECT_THROW(f.fit(b, scale * t, {}), rotkit::InvalidInput) << f.name;
+    }
+  }
+  // Finite coordinates whose differences overflow: a clear error, not NaN.
+  Eigen::Matrix3Xd huge = 1.5e308 * s;
+  huge.col(1) = -huge.col(0);
+  try {
+    est::kabsch(huge, huge);
+    ADD_FAILURE() << "overflowing differences accepted";
+  } catch (const rotkit::InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("overflow"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
