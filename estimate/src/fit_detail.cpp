@@ -6,6 +6,7 @@
 #include <string>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
 
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
@@ -385,8 +386,41 @@ Eigen::Vector3d fast_singular_values(const Eigen::Matrix3d& b) {
   return Eigen::Vector3d(s1, std::min(0.5 * (plus + minus), s1), std::max(0.5 * (plus - minus), 0.0));
 }
 
-void set_conditioning(const Eigen::Vector3d& sv, double det_b, const Moments& m, const FitOptions& options,
-                      const char* reason, FitResult* result) {
+namespace {
+
+enum class WeightedGap { unique, not_unique, below_rounding };
+
+// The weighted gap test failed: is that the weights' doing alone? The same
+// correspondences with equal weights must pass the tolerance (not collinear,
+// not parallel), and the weighted gap must stay above B's rounding.
+WeightedGap unique_by_geometry(double s1, double gap, const FitOptions& options, const Geometry* geometry) {
+  if (!geometry || !geometry->weights || geometry->weights->values.empty() || !(s1 > 0.0)) {
+    return WeightedGap::not_unique;
+  }
+  const Weights equal;
+  const Moments g = geometry->directions ? accumulate_directions(*geometry->source, *geometry->target, equal)
+                                         : accumulate(*geometry->source, *geometry->target, equal, geometry->center);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(g.cross, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Vector3d gs = svd.singularValues();
+  const double d = svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0 ? -1.0 : 1.0;
+  if (!(gs(0) > 0.0 && gs(1) + d * gs(2) > options.degeneracy_tolerance * gs(0))) return WeightedGap::not_unique;
+  return gap > kRoundingFloor * s1 ? WeightedGap::unique : WeightedGap::below_rounding;
+}
+
+}  // namespace
+
+void set_conditioning(const Eigen::Vector3d& sv_in, double det_in, const Moments& m, const FitOptions& options,
+                      const char* reason, FitResult* result, const Geometry* geometry) {
+  Eigen::Vector3d sv = sv_in;
+  double det_b = det_in;
+  // A small gap: the closed-form singular values (fast_singular_values) carry
+  // det B's rounding ~eps s1^3 into s2 s3 and lose them; Jacobi's SVD keeps
+  // each to ~eps s1 (the rare path only).
+  if (sv(0) > 0.0 && !(sv(1) + (det_b < 0.0 ? -sv(2) : sv(2)) > 1e-2 * sv(0))) {
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m.cross, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    sv = svd.singularValues();
+    det_b = svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0 ? -1.0 : 1.0;
+  }
   // Reported in data units: B = source_scale target_scale weight_scale cross
   // (0 or inf where the true value is outside double's range).
   result->singular_values = sv * m.source_scale;
@@ -400,14 +434,19 @@ void set_conditioning(const Eigen::Vector3d& sv, double det_b, const Moments& m,
   result->conditioning = s1 > 0.0 ? std::max(gap, 0.0) / (s1 + s2) : 0.0;
   result->coplanar = s3 <= options.degeneracy_tolerance * s1;
   result->reflection_fits_better = det_b < 0.0 && !result->coplanar;
-  if (!(s1 > 0.0) || !(gap > options.degeneracy_tolerance * s1)) {
-    std::string why = reason;
-    if (s1 > 0.0 && det_b < 0.0 && s2 > options.degeneracy_tolerance * s1) {
-      why = "the best orthogonal fit is a reflection with two equal singular values (s2 = s3 = " +
-            format_number(result->singular_values(1)) + "): the rotation is not unique";
-    }
-    throw DegenerateInput(why);
+  if (s1 > 0.0 && gap > options.degeneracy_tolerance * s1) return;
+  const WeightedGap verdict = unique_by_geometry(s1, gap, options, geometry);
+  if (verdict == WeightedGap::unique) return;
+  std::string why = reason;
+  if (verdict == WeightedGap::below_rounding) {
+    why = "the weights leave the rotation undetermined in double precision: the weighted cross-covariance's "
+          "conditioning " + format_number(result->conditioning) + " is below its rounding (" +
+          format_number(kRoundingFloor) + "); the data with equal weights is not degenerate: narrow the weight ratio";
+  } else if (s1 > 0.0 && det_b < 0.0 && s2 > options.degeneracy_tolerance * s1) {
+    why = "the best orthogonal fit is a reflection with two equal singular values (s2 = s3 = " +
+          format_number(result->singular_values(1)) + "): the rotation is not unique";
   }
+  throw DegenerateInput(why);
 }
 
 void set_rotation(const Eigen::Quaterniond& q, FitResult* result) {

@@ -64,8 +64,26 @@ Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matri
 /// rotation is not unique. Every test is a ratio of singular values, so it
 /// does not depend on the scale of the data or of the weights; the reported
 /// singular values are converted back to data units (m's scales).
+///
+/// When the weighted gap is below the tolerance only because of the weights
+/// (the same correspondences with equal weights pass, i.e. the points are
+/// not collinear, the directions not parallel) the rotation is still unique
+/// and is accepted down to the rounding floor gap > kRoundingFloor s1, with
+/// `conditioning` telling how well the rounded B determines it (the error of
+/// any solver forming B in double is ~eps / conditioning rad). `geometry`
+/// (may be null: then the weighted test alone decides) is the data.
+struct Geometry {
+  const Eigen::Matrix3Xd* source = nullptr;
+  const Eigen::Matrix3Xd* target = nullptr;
+  bool directions = false;  ///< unit directions (else points)
+  bool center = true;       ///< points: centered
+  const Weights* weights = nullptr;
+};
+/// 512 eps: below it B's own rounding (~N eps s1) decides the rotation.
+constexpr double kRoundingFloor = 512 * 2.220446049250313e-16;
 void set_conditioning(const Eigen::Vector3d& singular_values, double det_b, const Moments& m,
-                      const FitOptions& options, const char* reason, FitResult* result);
+                      const FitOptions& options, const char* reason, FitResult* result,
+                      const Geometry* geometry = nullptr);
 
 /// max(|x|, |y|, |z|) * sqrt((x/m)^2 + (y/m)^2 + (z/m)^2): the Euclidean norm
 /// without the under/overflow of squaring (0 for the zero vector, not finite

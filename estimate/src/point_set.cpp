@@ -38,7 +38,8 @@ FitResult point_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targ
   const detail::Moments m = detail::accumulate(source, target, options.weights, options.estimate_translation);
   FitResult result;
   result.method = method;
-  solve(m, &result);
+  const detail::Geometry geometry{&source, &target, false, options.estimate_translation, &options.weights};
+  solve(m, geometry, &result);
   if (with_scale) result.has_scale = true;
   if (options.estimate_translation) {
     result.has_translation = true;
@@ -53,9 +54,9 @@ FitResult point_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targ
 }  // namespace
 
 FitResult kabsch(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
-  return point_fit(source, target, options, "kabsch", false, [&](const detail::Moments& m, FitResult* r) {
+  return point_fit(source, target, options, "kabsch", false, [&](const detail::Moments& m, const detail::Geometry& g, FitResult* r) {
     const SvdFactors f = cross_svd(m.cross);
-    detail::set_conditioning(f.s, f.d, m, options, degenerate_reason(options.estimate_translation), r);
+    detail::set_conditioning(f.s, f.d, m, options, degenerate_reason(options.estimate_translation), r, &g);
     // R = U diag(1, 1, d) V^T maximizes tr(R^T B) over rotations (Kabsch 1978).
     const Eigen::Matrix3d r_mat = f.u * Eigen::Vector3d(1.0, 1.0, f.d).asDiagonal() * f.v.transpose();
     detail::set_rotation(r_mat, r);
@@ -63,9 +64,9 @@ FitResult kabsch(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
 }
 
 FitResult horn(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
-  return point_fit(source, target, options, "horn", false, [&](const detail::Moments& m, FitResult* r) {
+  return point_fit(source, target, options, "horn", false, [&](const detail::Moments& m, const detail::Geometry& g, FitResult* r) {
     detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, options,
-                             degenerate_reason(options.estimate_translation), r);
+                             degenerate_reason(options.estimate_translation), r, &g);
     // Horn's N (Sec. 4.A) is Davenport's K of B = M^T (M = sum s t^T): the
     // eigenvector of its largest eigenvalue is q = (w, x, y, z). Horn solves
     // the quartic; a symmetric eigensolver is as exact and simpler.
@@ -77,10 +78,10 @@ FitResult horn(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, c
 }
 
 FitResult umeyama(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
-  return point_fit(source, target, options, "umeyama", true, [&](const detail::Moments& m, FitResult* r) {
+  return point_fit(source, target, options, "umeyama", true, [&](const detail::Moments& m, const detail::Geometry& g, FitResult* r) {
     // Sigma_xy = B / W (Eq. 38) = U D V^T; S = diag(1, 1, d) (Eqs. 39, 43).
     const SvdFactors f = cross_svd(m.cross);
-    detail::set_conditioning(f.s, f.d, m, options, degenerate_reason(options.estimate_translation), r);
+    detail::set_conditioning(f.s, f.d, m, options, degenerate_reason(options.estimate_translation), r, &g);
     const Eigen::Vector3d s_diag(1.0, 1.0, f.d);
     detail::set_rotation(Eigen::Matrix3d(f.u * s_diag.asDiagonal() * f.v.transpose()), r);  // Eq. (40)
     // Eq. (42): c = tr(D S) / sigma_s^2; the 1/W of Sigma_xy and sigma_s^2 cancel.

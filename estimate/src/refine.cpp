@@ -221,8 +221,9 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
   const detail::Moments m = detail::accumulate(s_in, t_in, used_weights, with_translation);
   FitOptions conditioning_options;
   conditioning_options.degeneracy_tolerance = options.degeneracy_tolerance;
+  const detail::Geometry geometry{&s_in, &t_in, options.directions, with_translation, &used_weights};
   detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, conditioning_options,
-                           "ceres: the inliers do not fix a unique rotation", &result);
+                           "ceres: the inliers do not fix a unique rotation", &result, &geometry);
   // Residual sum of squares over the inliers (normalized), variance per dof.
   double ss = 0.0, w_sum = 0.0;
   for (std::size_t j = 0; j < used.size(); ++j) {

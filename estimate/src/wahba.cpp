@@ -17,6 +17,21 @@ namespace {
 
 constexpr const char* kParallel = "fewer than 2 non-parallel directions: the rotation is not unique";
 
+// Below this conditioning QUEST and FLAE take the q-method's eigenvector.
+// Their lambda_max is a root of the characteristic quartic, whose evaluation
+// in the power basis carries rounding ~eps lambda^4 against a slope
+// f'(lambda_max) = prod_j (lambda_max - lambda_j) ~ gap (2 lambda)^2: the root
+// is off by ~eps lambda^2 / gap and the eigenvector by that over the gap,
+// eps / conditioning^2 rad (measured: 2e-5 rad at conditioning 5e-7, two
+// pairs weighted 1e6 : 1), where a backward-stable eigensolver is off by
+// eps / conditioning. Above 1e-2 the quartic's error is below ~1e-11 rad.
+constexpr double kEigenFallbackConditioning = 1e-2;
+
+Eigen::Vector4d davenport_eigenvector(const Eigen::Matrix3d& b) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(detail::davenport_matrix(b));
+  return eig.eigenvectors().col(3);
+}
+
 detail::Moments wahba_moments(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
                               const FitOptions& options, const char* method) {
   detail::check_inputs(source, target, options.weights, method);
@@ -166,10 +181,10 @@ FitResult davenport_q_method(const Eigen::Matrix3Xd& source, const Eigen::Matrix
   const detail::Moments m = wahba_moments(source, target, options, "q-method");
   FitResult result;
   result.method = "q-method";
+  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
   detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, options, kParallel,
-                           &result);
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(detail::davenport_matrix(m.cross));
-  const Eigen::Vector4d q = eig.eigenvectors().col(3);
+                           &result, &geometry);
+  const Eigen::Vector4d q = davenport_eigenvector(m.cross);
   detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
   return finish(m, options, result);
 }
@@ -178,8 +193,16 @@ FitResult quest(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, 
   const detail::Moments m = wahba_moments(source, target, options, "quest");
   FitResult result;
   result.method = "quest";
+  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
   detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, options, kParallel,
-                           &result);
+                           &result, &geometry);
+  if (result.conditioning < kEigenFallbackConditioning) {
+    // Ill-conditioned (small eigen-gap against lambda_max): the q-method.
+    const Eigen::Vector4d q = davenport_eigenvector(m.cross);
+    detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
+    result.iterations = 0;
+    return finish(m, options, result);
+  }
   const QuestPolynomial poly(m.cross);
   // lambda_max <= sum of weights (unit vectors): the Newton start.
   const double lambda =
@@ -206,7 +229,8 @@ FitResult wahba_svd(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targ
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m.cross, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::Matrix3d u = svd.matrixU(), v = svd.matrixV();
   const double d = u.determinant() * v.determinant() < 0.0 ? -1.0 : 1.0;
-  detail::set_conditioning(svd.singularValues(), d, m, options, kParallel, &result);
+  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
+  detail::set_conditioning(svd.singularValues(), d, m, options, kParallel, &result, &geometry);
   // Markley 1988, Eq. (13): A = U diag(1, 1, det U det V) V^T.
   detail::set_rotation(Eigen::Matrix3d(u * Eigen::Vector3d(1.0, 1.0, d).asDiagonal() * v.transpose()), &result);
   return finish(m, options, result);
@@ -217,7 +241,14 @@ FitResult flae(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, c
   FitResult result;
   result.method = "flae";
   const double det_b = m.cross.determinant();
-  detail::set_conditioning(detail::fast_singular_values(m.cross), det_b, m, options, kParallel, &result);
+  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
+  detail::set_conditioning(detail::fast_singular_values(m.cross), det_b, m, options, kParallel, &result, &geometry);
+  if (result.conditioning < kEigenFallbackConditioning) {
+    // As QUEST: the analytic quartic root squares the conditioning.
+    const Eigen::Vector4d q = davenport_eigenvector(m.cross);
+    detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
+    return finish(m, options, result);
+  }
   const Eigen::Matrix4d k = detail::davenport_matrix(m.cross);
   // Wu et al. Eqs. (22)-(24): tau1 = -2 ||B||_F^2, tau2 = -8 det B, tau3 = det K
   // (rotkit's B is the transpose of their H-matrix sum; the invariants agree).

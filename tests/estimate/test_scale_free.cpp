@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <limits>
@@ -357,6 +358,162 @@ TEST(ScaleFree, BadInputIsStillRefusedClearly) {
     ADD_FAILURE() << "overflowing differences accepted";
   } catch (const rotkit::InvalidInput& e) {
     EXPECT_NE(std::string(e.what()).find("overflow"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+
+namespace {
+
+struct RatioCase {
+  std::string name;
+  Eigen::Matrix3Xd source, target;
+  std::vector<double> weights;
+  Eigen::Quaterniond exact, scipy;
+};
+
+std::vector<RatioCase> read_ratio_cases() {
+  std::ifstream in(std::string(ROTKIT_SOURCE_DIR) + "/tests/estimate/data/weight_ratio_table.txt");
+  std::vector<RatioCase> cases;
+  std::string word;
+  while (in >> word) {
+    if (word == "#") {
+      std::getline(in, word);
+      continue;
+    }
+    if (word != "case") break;
+    RatioCase c;
+    int n = 0;
+    in >> c.name >> n;
+    c.source.resize(3, n);
+    c.target.resize(3, n);
+    c.weights.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      in >> c.source(0, i) >> c.source(1, i) >> c.source(2, i) >> c.target(0, i) >> c.target(1, i) >>
+          c.target(2, i) >> c.weights[static_cast<std::size_t>(i)];
+    }
+    double w, x, y, z;
+    in >> word >> w >> x >> y >> z;
+    c.exact = Eigen::Quaterniond(w, x, y, z);
+    in >> word >> w >> x >> y >> z;
+    c.scipy = Eigen::Quaterniond(w, x, y, z);
+    cases.push_back(c);
+  }
+  return cases;
+}
+
+constexpr double kEps = std::numeric_limits<double>::epsilon();
+
+// The error of any solver that forms B = sum w t s^T in double: B's rounding
+// (~eps s1) over the eigen-gap, eps / conditioning rad (times a small
+// constant), plus a few eps.
+double backward_error_bound(double conditioning) { return 1e-12 + 8.0 * kEps / conditioning; }
+
+// The committed table (tests/estimate/data/gen_weight_ratio_table.py): two
+// arbitrary (inconsistent) pairs and ten noisy pairs, weights 1 : 1 ..
+// 1 : 1e12, against the 60-digit optimum of the same doubles and scipy.
+TEST(WeightRatio, SolversAgreeWithTheExactOptimumScipyAndTheQMethod) {
+  const auto cases = read_ratio_cases();
+  ASSERT_EQ(cases.size(), 30u) << "tests/estimate/data/weight_ratio_table.txt";
+  int refused = 0;
+  for (const auto& c : cases) {
+    SCOPED_TRACE(c.name);
+    est::FitOptions o;
+    o.weights.values = c.weights;
+    est::FitResult reference;
+    try {
+      reference = est::davenport_q_method(c.source, c.target, o);
+    } catch (const rotkit::DegenerateInput& e) {
+      // Refused only where B's rounding decides the rotation, and saying so.
+      est::FitOptions loose = o;
+      loose.degeneracy_tolerance = 0.0;
+      EXPECT_LT(est::wahba_svd(c.source, c.target, loose).conditioning, 2e-13);
+      EXPECT_NE(std::string(e.what()).find("double precision"), std::string::npos) << e.what();
+      for (const auto& f : kWahbaFits) EXPECT_THROW(f.fit(c.source, c.target, o), rotkit::DegenerateInput) << f.name;
+      ++refused;
+      continue;
+    }
+    const double bound = backward_error_bound(reference.conditioning);
+    EXPECT_LT(rotkit::geodesic_distance(c.scipy, c.exact), bound) << "the table's scipy column";
+    for (const auto& f : kWahbaFits) {
+      const auto r = f.fit(c.source, c.target, o);
+      EXPECT_LT(rotkit::geodesic_distance(r.quaternion, c.exact), bound) << f.name;
+      EXPECT_LT(rotkit::geodesic_distance(r.quaternion, c.scipy), 2.0 * bound) << f.name;
+      EXPECT_NEAR(r.conditioning, reference.conditioning, 1e-9 * reference.conditioning + 1e-15) << f.name;
+      const std::string name = f.name;
+      // QUEST and FLAE: the q-method's answer to 1e-10 at every ratio.
+      if (name == "quest" || name == "flae") {
+        EXPECT_LT(angle_between(r.rotation, reference.rotation), 1e-10) << f.name;
+      }
+    }
+    // Well-conditioned cases (the heavy observations fix the rotation) stay
+    // at full precision whatever the ratio.
+    if (reference.conditioning > 0.1) {
+      EXPECT_LT(rotkit::geodesic_distance(reference.quaternion, c.exact), 1e-14);
+    }
+  }
+  EXPECT_LE(refused, 2);
+}
+
+// The reported cases: QUEST / FLAE were 4e-4 and 1.4e-3 rad off on two pairs
+// weighted 1e6 : 1 and 1e-7 off on ten noisy pairs with one weighted 1e6.
+// A sweep of such problems, 1 : 1 .. 1 : 1e12, either order.
+TEST(WeightRatio, QuestAndFlaeMatchTheQMethodAtEveryRatio) {
+  std::mt19937_64 rng(108);
+  for (double ratio = 1.0; ratio <= 1e12; ratio *= 10.0) {
+    for (int trial = 0; trial < 12; ++trial) {
+      const int n = trial % 3 == 0 ? 2 : 3 + trial;
+      const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
+      const Eigen::Matrix3Xd source = rotkit_test::random_directions(n, rng);
+      Eigen::Matrix3Xd target = n == 2 ? rotkit_test::random_directions(n, rng)
+                                       : rotkit_test::add_noise(truth * source, 0.05, rng);
+      target.colwise().normalize();
+      est::FitOptions o;
+      o.weights.values.assign(static_cast<std::size_t>(n), 1.0);
+      o.weights.values[static_cast<std::size_t>(trial % n)] = trial % 2 ? ratio : 1.0 / ratio;
+      SCOPED_TRACE("ratio=" + scale_text(ratio) + " trial=" + std::to_string(trial));
+      est::FitResult reference;
+      try {
+        reference = est::davenport_q_method(source, target, o);
+      } catch (const rotkit::DegenerateInput&) {
+        for (const auto& f : kWahbaFits) EXPECT_THROW(f.fit(source, target, o), rotkit::DegenerateInput) << f.name;
+        continue;
+      }
+      for (const auto& f : kWahbaFits) {
+        const auto r = f.fit(source, target, o);
+        const std::string name = f.name;
+        const double tol = name == "quest" || name == "flae" ? 1e-10 : 2.0 * backward_error_bound(r.conditioning);
+        EXPECT_LT(angle_between(r.rotation, reference.rotation), tol) << f.name << " cond " << r.conditioning;
+      }
+      // Noise-free data with the same weights: every solver recovers the
+      // truth to the backward-error bound.
+      const Eigen::Matrix3Xd exact = truth * source;
+      for (const auto& f : kWahbaFits) {
+        try {
+          const auto r = f.fit(source, exact, o);
+          EXPECT_LT(angle_between(r.rotation, truth), backward_error_bound(r.conditioning)) << f.name;
+        } catch (const rotkit::DegenerateInput& e) {
+          EXPECT_NE(std::string(e.what()).find("double precision"), std::string::npos) << e.what();
+        }
+      }
+    }
+  }
+}
+
+// The fallback is for ill-conditioned problems only: ordinary data keeps
+// QUEST's Newton iteration (no eigen-solve on the common path).
+TEST(WeightRatio, QuestUsesNewtonOnOrdinaryData) {
+  std::mt19937_64 rng(109);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
+    const Eigen::Matrix3Xd source = rotkit_test::random_directions(10, rng);
+    Eigen::Matrix3Xd target = rotkit_test::add_noise(truth * source, 0.01, rng);
+    target.colwise().normalize();
+    const auto r = est::quest(source, target);
+    EXPECT_GT(r.conditioning, 1e-2);
+    EXPECT_GE(r.iterations, 1);
+    EXPECT_TRUE(r.converged);
+    EXPECT_LT(angle_between(r.rotation, est::davenport_q_method(source, target).rotation), 1e-12);
   }
 }
 
