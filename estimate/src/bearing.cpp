@@ -56,8 +56,12 @@ FitResult bearing_eigensolver(const Eigen::Matrix3Xd& source_bearings, const Eig
   if (!is_rotation(options.initial_rotation)) throw InvalidInput("eigensolver: initial_rotation is not a rotation");
   const opengv::bearingVectors_t f1 = detail::to_bearings(target_bearings, "target");
   const opengv::bearingVectors_t f2 = detail::to_bearings(source_bearings, "source");
+  // Weights over their largest (the answer does not change; M's entries
+  // sum w |f1 x R f2|^2 would overflow for weights ~1e300).
   std::vector<double> weights = options.weights.values;
   if (weights.empty()) weights.assign(f1.size(), 1.0);
+  const double largest = *std::max_element(weights.begin(), weights.end());
+  for (double& w : weights) w /= largest;
   if (options.restarts < 0 || options.restarts > 6) throw InvalidInput("eigensolver: restarts must be 0 to 6");
   if (!(std::isfinite(options.restart_radius_rad) && options.restart_radius_rad > 0.0)) {
     throw InvalidInput("eigensolver: restart_radius_rad must be finite and > 0");

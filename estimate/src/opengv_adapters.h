@@ -19,11 +19,13 @@ inline opengv::bearingVectors_t to_bearings(const Eigen::Matrix3Xd& m, const cha
   opengv::bearingVectors_t out;
   out.reserve(static_cast<std::size_t>(m.cols()));
   for (Eigen::Index i = 0; i < m.cols(); ++i) {
-    const double n = m.col(i).norm();
-    if (!(std::isfinite(n) && n > 0.0)) {
+    // Over the largest component first: |v|^2 of a 1e-200 vector underflows.
+    const double largest = m.col(i).cwiseAbs().maxCoeff();
+    if (!(std::isfinite(largest) && largest > 0.0) || !m.col(i).allFinite()) {
       throw InvalidInput(std::string(what) + " bearing " + std::to_string(i) + " is zero or not finite");
     }
-    out.push_back(m.col(i) / n);
+    const Eigen::Vector3d v = m.col(i) / largest;
+    out.push_back(v / v.norm());
   }
   return out;
 }

@@ -2,6 +2,7 @@
 // on the inliers.
 #include "rotkit/estimate/ransac.h"
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <memory>
@@ -112,24 +113,36 @@ FitResult ransac_point_cloud(const Eigen::Matrix3Xd& source, const Eigen::Matrix
   if (source.cols() < sample) {
     throw DegenerateInput(std::string("ransac: needs at least ") + std::to_string(sample) + " correspondences");
   }
-  if (!source.allFinite() || !target.allFinite()) detail::accumulate(source, target, Weights{}, true);  // names it
+  // Also the input check: throws naming a non-finite point.
+  const detail::Moments moments = detail::accumulate(source, target, Weights{}, options.estimate_translation);
+
+  // OpenGV's arun and the inlier scores square coordinates: at 1e-200 they
+  // underflow, at 1e200 they overflow. The consensus runs on centered data
+  // over a power of two k near the larger RMS spread (exact), with the
+  // threshold over k; the final fits are Kabsch on the original data (which
+  // is scale-free). The same rotation at every scale.
+  const Eigen::Vector3d center_s = options.estimate_translation ? moments.mean_source : Eigen::Vector3d::Zero();
+  const Eigen::Vector3d center_t = options.estimate_translation ? moments.mean_target : Eigen::Vector3d::Zero();
+  const double k = std::max(moments.source_scale, moments.target_scale);
+  const Eigen::Matrix3Xd source_n = (source.colwise() - center_s) / k;
+  const Eigen::Matrix3Xd target_n = (target.colwise() - center_t) / k;
+  const double threshold_n = options.threshold / k;
 
   std::vector<int> inliers;
   int iterations = 0;
   bool converged = false;
-  const opengv::points_t p1 = detail::to_points(target), p2 = detail::to_points(source);
+  const opengv::points_t p1 = detail::to_points(target_n), p2 = detail::to_points(source_n);
   opengv::point_cloud::PointCloudAdapter adapter(p1, p2);
   if (options.estimate_translation) {
     using Problem = opengv::sac_problems::point_cloud::PointCloudSacProblem;
-    opengv::sac::Ransac<Problem> ransac(options.max_iterations, options.threshold, options.probability);
+    opengv::sac::Ransac<Problem> ransac(options.max_iterations, threshold_n, options.probability);
     ransac.sac_model_ = std::make_shared<Seeded<Problem>>(options.seed, adapter);
     if (ransac.computeModel()) inliers = ransac.inliers_;
     iterations = ransac.iterations_;
     converged = iterations <= options.max_iterations;
   } else {
-    opengv::sac::Ransac<OriginRotationProblem> ransac(options.max_iterations, options.threshold,
-                                                      options.probability);
-    ransac.sac_model_ = std::make_shared<OriginRotationProblem>(source, target, options.seed);
+    opengv::sac::Ransac<OriginRotationProblem> ransac(options.max_iterations, threshold_n, options.probability);
+    ransac.sac_model_ = std::make_shared<OriginRotationProblem>(source_n, target_n, options.seed);
     if (ransac.computeModel()) inliers = ransac.inliers_;
     iterations = ransac.iterations_;
     converged = iterations <= options.max_iterations;
@@ -143,8 +156,10 @@ FitResult ransac_point_cloud(const Eigen::Matrix3Xd& source, const Eigen::Matrix
   fit_options.degeneracy_tolerance = options.degeneracy_tolerance;
   FitResult result = kabsch(select(source, inliers), select(target, inliers), fit_options);
   for (int round = 0; options.refine && round < 10; ++round) {
-    std::vector<int> next = inliers_of(source.cols(), options.threshold, [&](Eigen::Index i) {
-      return (target.col(i) - result.rotation * source.col(i) - result.translation).norm();
+    // The model in normalized units: t_n = (t - c_t + R c_s) / k.
+    const Eigen::Vector3d t_n = ((result.translation - center_t) + result.rotation * center_s) / k;
+    std::vector<int> next = inliers_of(source.cols(), threshold_n, [&](Eigen::Index i) {
+      return (target_n.col(i) - result.rotation * source_n.col(i) - t_n).norm();
     });
     if (next == inliers || static_cast<int>(next.size()) < sample) break;
     inliers = next;

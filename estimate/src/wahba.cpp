@@ -1,7 +1,9 @@
 // Wahba's problem: q-method, QUEST, SVD, FLAE (target = R source).
 #include "rotkit/estimate/wahba.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <Eigen/Eigenvalues>
@@ -276,22 +278,31 @@ Eigen::Matrix3d attitude_covariance(const Eigen::Matrix3Xd& source_directions, c
     throw InvalidInput("attitude_covariance: " + std::to_string(sigmas_rad.size()) + " sigmas for " +
                        std::to_string(source_directions.cols()) + " directions");
   }
-  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-  for (Eigen::Index i = 0; i < source_directions.cols(); ++i) {
-    const double sigma = sigmas_rad[static_cast<std::size_t>(i)];
-    const double n = source_directions.col(i).norm();
+  // P = (sum sigma_i^-2 (I - s s^T))^-1 = sigma_min^2 (sum (sigma_min / sigma_i)^2 (I - s s^T))^-1:
+  // the ratios <= 1 keep the sum finite for sigmas anywhere in double's range.
+  double sigma_min = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < sigmas_rad.size(); ++i) {
+    const double sigma = sigmas_rad[i];
     if (!(std::isfinite(sigma) && sigma > 0.0)) {
       throw InvalidInput("attitude_covariance: sigma " + std::to_string(i) + " must be finite and > 0");
     }
+    sigma_min = std::min(sigma_min, sigma);
+  }
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  for (Eigen::Index i = 0; i < source_directions.cols(); ++i) {
+    const double ratio = sigma_min / sigmas_rad[static_cast<std::size_t>(i)];
+    const double n = detail::scale_free_norm(source_directions.col(i).data());
     if (!(std::isfinite(n) && n > 0.0)) {
       throw InvalidInput("attitude_covariance: direction " + std::to_string(i) + " is zero or not finite");
     }
-    const Eigen::Vector3d s = source_directions.col(i) / n;
-    h += (Eigen::Matrix3d::Identity() - s * s.transpose()) / (sigma * sigma);
+    const double largest = source_directions.col(i).cwiseAbs().maxCoeff();
+    const Eigen::Vector3d s = (source_directions.col(i) / largest) / (n / largest);
+    h += ratio * ratio * (Eigen::Matrix3d::Identity() - s * s.transpose());
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(h, Eigen::EigenvaluesOnly);
   if (!(eig.eigenvalues()(0) > 1e-12 * eig.eigenvalues()(2))) throw DegenerateInput(kParallel);
-  return h.inverse();
+  Eigen::Matrix3d p = h.inverse() * sigma_min;
+  return p * sigma_min;
 }
 
 }  // namespace estimate

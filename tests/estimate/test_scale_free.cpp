@@ -517,4 +517,98 @@ TEST(WeightRatio, QuestUsesNewtonOnOrdinaryData) {
   }
 }
 
+// RANSAC on points anywhere in double's range (OpenGV's arun and its scores
+// square the coordinates): the same inliers and the truth at every scale.
+TEST(ScaleFree, RansacPointCloudAtEveryScale) {
+  std::mt19937_64 rng(110);
+  const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
+  const int n = 30;
+  const Eigen::Matrix3Xd unit_source = spread_points(n, rng);
+  Eigen::Matrix3Xd unit_target = truth * unit_source;
+  unit_target.colwise() += Eigen::Vector3d(1, -1, 2);
+  std::vector<int> expected_inliers;
+  for (int i = 0; i < n; ++i) {
+    if (i % 5 == 2) {
+      unit_target.col(i) += Eigen::Vector3d(2.0, -1.5, 1.0);  // outliers
+    } else {
+      expected_inliers.push_back(i);
+    }
+  }
+  for (double scale : kScales) {
+    for (bool translation : {true, false}) {
+      SCOPED_TRACE("scale=" + scale_text(scale) + (translation ? " with t" : " about 0"));
+      Eigen::Matrix3Xd target = scale * unit_target;
+      if (!translation) target = scale * (truth * unit_source);
+      if (!translation) {
+        for (int i = 2; i < n; i += 5) target.col(i) += scale * Eigen::Vector3d(2.0, -1.5, 1.0);
+      }
+      est::RansacOptions o;
+      o.threshold = 0.01 * scale;
+      o.estimate_translation = translation;
+      est::FitResult r;
+      ASSERT_NO_THROW(r = est::ransac_point_cloud(scale * unit_source, target, o));
+      EXPECT_LT(angle_between(r.rotation, truth), 1e-12);
+      EXPECT_EQ(r.inliers, expected_inliers);
+    }
+  }
+}
+
+// Bearing vectors of any length: OpenGV's rotationOnly, its RANSAC and the
+// eigensolver see unit vectors; the eigensolver's weights are scale-free.
+TEST(ScaleFree, BearingFitsAtEveryScaleAndWeightScale) {
+  std::mt19937_64 rng(111);
+  const Eigen::Matrix3d truth = rotkit::so3::exp(Eigen::Vector3d(0.1, -0.2, 0.15));
+  const int n = 12;
+  const Eigen::Matrix3Xd source = rotkit_test::random_directions(n, rng);
+  const Eigen::Matrix3Xd target = truth * source;
+  for (double scale : kScales) {
+    SCOPED_TRACE("scale=" + scale_text(scale));
+    est::FitResult r;
+    ASSERT_NO_THROW(r = est::bearing_rotation_only(scale * source, target / scale));
+    EXPECT_LT(angle_between(r.rotation, truth), 1e-12);
+    est::RansacOptions o;
+    o.threshold = 1e-3;
+    ASSERT_NO_THROW(r = est::ransac_rotation_only(scale * source, target / scale, o));
+    EXPECT_LT(angle_between(r.rotation, truth), 1e-12);
+    EXPECT_EQ(static_cast<int>(r.inliers.size()), n);
+  }
+  // Two viewpoints that also translate: f1 ~ R f2 + t.
+  Eigen::Matrix3Xd points = rotkit_test::random_points(n, 1.0, rng);
+  points.row(2).array() += 4.0;
+  const Eigen::Vector3d t(0.3, -0.1, 0.2);
+  Eigen::Matrix3Xd f2 = points, f1(3, n);
+  for (int i = 0; i < n; ++i) f1.col(i) = truth * points.col(i) + t;
+  f1.colwise().normalize();
+  f1 = rotkit_test::add_noise(f1, 1e-3, rng);  // noisy: the residual is data, not rounding
+  est::EigensolverOptions base;
+  std::uniform_real_distribution<double> u(0.5, 2.0);
+  for (int i = 0; i < n; ++i) base.weights.values.push_back(u(rng));
+  const auto reference = est::bearing_eigensolver(f2, f1, base);
+  EXPECT_LT(angle_between(reference.rotation, truth), 1e-2);
+  for (double c : {1e-300, 1e-100, 1e100, 1e300}) {
+    SCOPED_TRACE("weights x " + scale_text(c));
+    est::EigensolverOptions o = base;
+    for (double& w : o.weights.values) w *= c;
+    est::FitResult r;
+    ASSERT_NO_THROW(r = est::bearing_eigensolver(c * f2, f1 / c, o));
+    EXPECT_LT(angle_between(r.rotation, reference.rotation), 1e-12);
+    EXPECT_NEAR(r.rmse, reference.rmse, 1e-9 * reference.rmse);
+  }
+}
+
+// Shuster's covariance: P(c sigma) = c^2 P(sigma), directions of any length.
+TEST(ScaleFree, AttitudeCovarianceIsScaleFree) {
+  std::mt19937_64 rng(112);
+  const Eigen::Matrix3Xd source = rotkit_test::random_directions(5, rng);
+  const std::vector<double> sigmas = {0.001, 0.002, 0.004, 0.003, 0.01};
+  const Eigen::Matrix3d p = est::attitude_covariance(source, sigmas);
+  for (double c : {1e-150, 1e-100, 1e-10, 1e10, 1e100, 1e150}) {
+    std::vector<double> scaled = sigmas;
+    for (double& s : scaled) s *= c;
+    Eigen::Matrix3d pc = Eigen::Matrix3d::Zero();
+    ASSERT_NO_THROW(pc = est::attitude_covariance(source * (1.0 / c), scaled)) << c;
+    EXPECT_LT((pc / (c * c) - p).norm(), 1e-12 * p.norm()) << c;
+  }
+}
+
 }  // namespace
