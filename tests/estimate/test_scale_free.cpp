@@ -611,4 +611,54 @@ TEST(ScaleFree, AttitudeCovarianceIsScaleFree) {
   }
 }
 
+// Weights 1e10 : 1 that make the weighted gap small by themselves: two
+// heavy points (a line) and light ones that fix the rotation about it, or
+// one heavy direction and light ones. The rotation is unique (with equal
+// weights the set is far from degenerate) and was refused by the relative
+// tolerance on the weighted singular values. Accepted now, to the accuracy
+// B's rounding allows (eps / conditioning), for any scale of the weights.
+TEST(WeightRatio, WeightOnlyIllConditioningIsNotRefused) {
+  std::mt19937_64 rng(113);
+  for (double ratio : {1e6, 1e8, 1e10, 1e12}) {
+    for (int trial = 0; trial < 6; ++trial) {
+      SCOPED_TRACE("ratio=" + scale_text(ratio) + " trial=" + std::to_string(trial));
+      const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
+      const int n = 5 + trial;
+      const Eigen::Matrix3Xd source = spread_points(n, rng);
+      const Eigen::Matrix3Xd target = truth * source;
+      est::FitOptions o;
+      o.weights.values.assign(static_cast<std::size_t>(n), 1.0);
+      o.weights.values[static_cast<std::size_t>(trial % n)] = ratio;
+      o.weights.values[static_cast<std::size_t>((trial + 2) % n)] = ratio;
+      est::FitOptions scaled = o;
+      // (c = 1e-200 is no power of two: the two differ by the rounding of B.)
+      for (double& w : scaled.weights.values) w *= 1e-200;
+      for (const auto& f : kPointFits) {
+        est::FitResult r, rs;
+        ASSERT_NO_THROW(r = f.fit(source, target, o)) << f.name;
+        EXPECT_LT(r.conditioning, 1e-3) << f.name;  // the case in point: the weights alone make it small
+        EXPECT_LT(angle_between(r.rotation, truth), backward_error_bound(r.conditioning)) << f.name;
+        ASSERT_NO_THROW(rs = f.fit(source, target, scaled)) << f.name;
+        EXPECT_LT(angle_between(rs.rotation, r.rotation), 2.0 * backward_error_bound(r.conditioning))
+            << f.name;
+      }
+      // Directions: one heavy, the rest light.
+      const Eigen::Matrix3Xd dirs = rotkit_test::random_directions(n, rng);
+      for (const auto& f : kWahbaFits) {
+        est::FitResult r;
+        ASSERT_NO_THROW(r = f.fit(dirs, truth * dirs, o)) << f.name;
+        EXPECT_LT(angle_between(r.rotation, truth), backward_error_bound(r.conditioning)) << f.name;
+      }
+    }
+  }
+  // Still refused where the data itself is degenerate, whatever the weights.
+  Eigen::Matrix3Xd collinear(3, 4);
+  for (int i = 0; i < 4; ++i) collinear.col(i) = Eigen::Vector3d(1, 2, 3) * (i + 1.0);
+  est::FitOptions o;
+  o.weights.values = {1e10, 1.0, 1e10, 1.0};
+  const Eigen::Matrix3d r = rotkit::so3::exp(Eigen::Vector3d(0.3, 0.2, 0.1));
+  for (const auto& f : kPointFits) EXPECT_THROW(f.fit(collinear, r * collinear, o), rotkit::DegenerateInput) << f.name;
+  for (const auto& f : kWahbaFits) EXPECT_THROW(f.fit(collinear, r * collinear, o), rotkit::DegenerateInput) << f.name;
+}
+
 }  // namespace
