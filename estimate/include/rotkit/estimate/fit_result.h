@@ -42,6 +42,16 @@ struct FitOptions {
   /// Davenport/Horn matrix (Markley 1988): zero exactly when the rotation is
   /// not unique (collinear points, parallel directions, an improper best fit
   /// with s2 == s3).
+  ///
+  /// Every test is a ratio, so it does not depend on the scale of the data
+  /// (1e-300 or 1e300 alike) or of the weights (w and c w). When the weighted
+  /// gap is small only because of the weights (the same correspondences with
+  /// equal weights pass this tolerance: e.g. two points weighted 1e10 and
+  /// light ones that fix the rotation about their line) the rotation is
+  /// unique and is returned, down to a weighted gap of 512 eps s1, below
+  /// which B's own rounding decides it (DegenerateInput saying so). Its
+  /// accuracy is then ~eps / conditioning rad for every solver that forms B
+  /// in double (scipy's align_vectors included): read `conditioning`.
   double degeneracy_tolerance = 1e-7;
 };
 
@@ -77,6 +87,9 @@ struct FitResult {
   /// Singular values s1 >= s2 >= s3 of the weighted cross-covariance
   /// B = sum_i w_i (t_i - mean_t)(s_i - mean_s)^T (the attitude profile
   /// matrix for directions) and d = sign(det B).
+  /// In data units (0 or inf where the true value is outside double's
+  /// range, e.g. points at 1e-200: the fit itself is computed on rescaled
+  /// data and is not affected).
   Eigen::Vector3d singular_values = Eigen::Vector3d::Zero();
   double determinant_sign = 1.0;
   /// (s2 + d s3) / (s1 + s2) in [0, 1]: the ratio of the smallest to the

@@ -8,7 +8,14 @@
 // points are vectors about the origin. All weighted (FitOptions::weights), all
 // det(R) = +1.
 //
-// Errors: InvalidInput for mismatched sizes, NaN/Inf coordinates, bad weights;
+// Scale-free: the moments are taken about the heaviest point and divided by
+// powers of two near the RMS spreads and the largest weight (fit_detail.h),
+// so point sets anywhere in double's range (1e-300 .. 1e300, as long as the
+// differences of coordinates are finite) give the rotation of scale 1, and
+// weights w and c w the same fit.
+//
+// Errors: InvalidInput for mismatched sizes, NaN/Inf coordinates, bad weights,
+// coordinates whose differences overflow;
 // DegenerateInput when the rotation is not unique: fewer than 3 non-collinear
 // points with translation (2 non-parallel vectors without), or an improper
 // best fit whose rotation is ambiguous. A planar point set is accepted and

@@ -36,6 +36,8 @@ struct RansacOptions {
 /// Kabsch fit on it, iterations is RANSAC's count and converged says whether
 /// the probability target was met before max_iterations. Throws
 /// DegenerateInput when no consensus of a unique rotation exists.
+/// Scale-free: the consensus runs on centered data over a power of two near
+/// its RMS spread (threshold converted), the final fits on the data.
 FitResult ransac_point_cloud(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
                              const RansacOptions& options = {});
 

@@ -66,6 +66,9 @@ struct RefineOptions {
 /// tangent space, scaled by the residual variance over the inliers unless the
 /// weights are inverse variances; singular values/conditioning are those of
 /// the inliers' cross-covariance. Throws as the closed forms for bad input.
+/// Scale-free: Ceres solves on centered data over a power of two near its
+/// RMS spread, with weights over the largest (loss scales and the inlier
+/// threshold are converted), so the squared residuals never under/overflow.
 FitResult refine_rotation(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitResult& initial,
                           const RefineOptions& options = {});
 

@@ -18,6 +18,10 @@
 // (see attitude_covariance), scaled by the residual variance unless the
 // weights are inverse variances.
 //
+// Scale-free: vectors of any length (1e-300 .. 1e300) are normalized
+// without squaring them, and the weights are divided by (a power of two
+// near) the largest, so that w and c w give the same rotation.
+//
 // Errors: DegenerateInput for fewer than 2 non-parallel directions (the
 // rotation is not unique); InvalidInput for NaN/Inf, zero vectors and bad
 // weights. FitOptions::estimate_translation is ignored (never estimated).
@@ -55,6 +59,15 @@ struct QuestOptions : FitOptions {
 /// |gamma|; those four (gamma, x) are the columns of adj(lambda I - K), so
 /// rotkit takes the column with the largest diagonal entry directly (the
 /// same vector, no second solve and no rotation back).
+///
+/// Ill-conditioning fallback: the characteristic polynomial evaluated in
+/// the power basis puts the root off by ~eps lambda^2 / gap and q by
+/// ~eps / conditioning^2 rad (2e-5 rad on two pairs weighted 1e6 : 1), where
+/// an eigensolver is off by eps / conditioning. Below conditioning 1e-2
+/// (FitResult::conditioning: a small eigen-gap against lambda_max, e.g.
+/// extreme weight ratios or nearly parallel pairs) QUEST returns the
+/// q-method's eigenvector (SelfAdjointEigenSolver) with iterations = 0;
+/// ordinary data keeps the Newton iteration and its speed.
 FitResult quest(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const QuestOptions& options = {});
 
 /// Markley, "Attitude determination using vector observations and the
@@ -70,6 +83,7 @@ FitResult wahba_svd(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targ
 ///     tau1 = -2 ||B||_F^2, tau2 = -8 det B, tau3 = det K,
 /// (Ferrari's resolvent cubic, solved in trigonometric form because all four
 /// roots are real), one Newton polish, then q as the null vector of K - lambda I.
+/// Below conditioning 1e-2 the q-method's eigenvector, as QUEST (same reason).
 FitResult flae(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options = {});
 
 /// Shuster's attitude covariance for unit source directions s_i with
