@@ -67,14 +67,17 @@ typedef double v4d __attribute__((vector_size(32)));
 // always_inline: the body is compiled with the target of each caller.
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
-// The differences are multiplied by inv_scale[0] (source), inv_scale[1]
-// (target) and the weights by inv_scale[2] (powers of two: exact), which
-// keeps the products in double's normal range for data of any scale.
+// kScaled (the rare rescaling pass only): the differences are multiplied by
+// inv_scale[0] (source), inv_scale[1] (target) and the weights by
+// inv_scale[2] (powers of two: exact), which keeps the products in double's
+// normal range for data of any scale. Ordinary data runs the unscaled body.
+template <bool kScaled>
 __attribute__((always_inline)) inline void moment_sums_body(const double* s, const double* t, const double* w,
                                                              long n, const double* s0, const double* t0,
                                                              const double* inv_scale, double* out) {
   const v4d s0v = {s0[0], s0[1], s0[2], 0.0}, t0v = {t0[0], t0[1], t0[2], 0.0};
-  const double inv_s = inv_scale[0], inv_t = inv_scale[1], inv_w = inv_scale[2];
+  const double inv_s = kScaled ? inv_scale[0] : 1.0, inv_t = kScaled ? inv_scale[1] : 1.0;
+  const double inv_w = kScaled ? inv_scale[2] : 1.0;
   v4d b0 = {0, 0, 0, 0}, b1 = b0, b2 = b0, c0 = b0, c1 = b0, c2 = b0, ss = b0, st = b0, tt = b0;
   // A point's x, y, z and the next point's x are loaded as one vector (the
   // spare lane is ignored); the last point is read on its own so that
@@ -83,8 +86,8 @@ __attribute__((always_inline)) inline void moment_sums_body(const double* s, con
   // the clone's target, and its accumulators would live in memory.)
 #define ROTKIT_ADD_POINT(S_IN, T_IN, WEIGHT, WEIGHTED) \
   do {                                                 \
-    const v4d sv = ((S_IN) - s0v) * inv_s;             \
-    const v4d tv = ((T_IN) - t0v) * inv_t;             \
+    const v4d sv = kScaled ? ((S_IN) - s0v) * inv_s : (S_IN) - s0v; \
+    const v4d tv = kScaled ? ((T_IN) - t0v) * inv_t : (T_IN) - t0v; \
     const v4d sw = (WEIGHTED) ? sv * (WEIGHT) : sv;    \
     const v4d tw = (WEIGHTED) ? tv * (WEIGHT) : tv;    \
     b0 += tv[0] * sw;                                  \
@@ -102,7 +105,7 @@ __attribute__((always_inline)) inline void moment_sums_body(const double* s, con
     for (long i = 0; i + 1 < n; ++i) {
       __builtin_memcpy(&sv_raw, s + 3 * i, sizeof sv_raw);
       __builtin_memcpy(&tv_raw, t + 3 * i, sizeof tv_raw);
-      ROTKIT_ADD_POINT(sv_raw, tv_raw, w[i] * inv_w, true);
+      ROTKIT_ADD_POINT(sv_raw, tv_raw, kScaled ? w[i] * inv_w : w[i], true);
     }
   } else {
     for (long i = 0; i + 1 < n; ++i) {
@@ -115,13 +118,13 @@ __attribute__((always_inline)) inline void moment_sums_body(const double* s, con
     const double* sl = s + 3 * (n - 1);
     const double* tl = t + 3 * (n - 1);
     const v4d s_last = {sl[0], sl[1], sl[2], 0.0}, t_last = {tl[0], tl[1], tl[2], 0.0};
-    ROTKIT_ADD_POINT(s_last, t_last, w ? w[n - 1] * inv_w : 1.0, w != nullptr);
+    ROTKIT_ADD_POINT(s_last, t_last, w ? (kScaled ? w[n - 1] * inv_w : w[n - 1]) : 1.0, w != nullptr);
   }
 #undef ROTKIT_ADD_POINT
   double w_sum = static_cast<double>(n);
   if (w) {
     w_sum = 0.0;
-    for (long i = 0; i < n; ++i) w_sum += w[i] * inv_w;
+    for (long i = 0; i < n; ++i) w_sum += kScaled ? w[i] * inv_w : w[i];
   }
   for (int k = 0; k < 3; ++k) {
     out[k] = b0[k];
@@ -141,14 +144,23 @@ __attribute__((always_inline)) inline void moment_sums_body(const double* s, con
 __attribute__((target("avx2,fma"))) void moment_sums_avx2(const double* s, const double* t, const double* w, long n,
                                                           const double* s0, const double* t0,
                                                           const double* inv_scale, double* out) {
-  moment_sums_body(s, t, w, n, s0, t0, inv_scale, out);
+  if (inv_scale) {
+    moment_sums_body<true>(s, t, w, n, s0, t0, inv_scale, out);
+  } else {
+    moment_sums_body<false>(s, t, w, n, s0, t0, inv_scale, out);
+  }
 }
 
 void moment_sums_default(const double* s, const double* t, const double* w, long n, const double* s0,
                          const double* t0, const double* inv_scale, double* out) {
-  moment_sums_body(s, t, w, n, s0, t0, inv_scale, out);
+  if (inv_scale) {
+    moment_sums_body<true>(s, t, w, n, s0, t0, inv_scale, out);
+  } else {
+    moment_sums_body<false>(s, t, w, n, s0, t0, inv_scale, out);
+  }
 }
 
+// inv_scale == nullptr: the unscaled sums.
 void moment_sums(const double* s, const double* t, const double* w, long n, const double* s0, const double* t0,
                  const double* inv_scale, double* out) {
   static const bool avx2_fma = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
@@ -214,24 +226,20 @@ Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targe
   // rest lose log10 of the weight ratio.)
   const Eigen::Vector3d s0 = center ? Eigen::Vector3d(source.col(heaviest.index)) : Eigen::Vector3d::Zero();
   const Eigen::Vector3d t0 = center ? Eigen::Vector3d(target.col(heaviest.index)) : Eigen::Vector3d::Zero();
-  // Weights over a power of two near the largest (exact), so that sums of
-  // w |s|^2 stay finite for any finite weights.
-  const int weight_exponent = weights.values.empty() ? 0 : std::ilogb(heaviest.value);
-  double inv_scale[3] = {1.0, 1.0, 1.0 / power_of_two(weight_exponent)};
-  double scale_s = 1.0, scale_t = 1.0;
+  double scale_s = 1.0, scale_t = 1.0, scale_w = 1.0;
   double sums[26];
   const double* w = weights.values.empty() ? nullptr : weights.values.data();
-  moment_sums(source.data(), target.data(), w, static_cast<long>(n), s0.data(), t0.data(), inv_scale, sums);
-  // Ordinary data: one pass. When the sums of squares about s0 / t0 are out
-  // of [2^-900, 2^900] (or not finite) the squares have underflowed to
-  // subnormals, or may overflow, or the data is not finite: a second pass
-  // over the differences divided by a power of two near their largest
-  // magnitude. Inside the window each product's absolute rounding (at most
-  // ~5e-324 at the bottom of the range) is ~1e-50 of the sums, i.e. nothing.
+  moment_sums(source.data(), target.data(), w, static_cast<long>(n), s0.data(), t0.data(), nullptr, sums);
+  // Ordinary data: one pass, unscaled. When the sums of squares about s0 / t0
+  // (weighted) or the weight sum are out of [2^-900, 2^900] (or not finite)
+  // the squares have underflowed to subnormals, or may overflow, or the data
+  // is not finite: a second pass over the differences and weights divided
+  // by powers of two near their largest magnitudes. Inside the window each
+  // product's absolute rounding (at most ~5e-324 at the bottom of the range)
+  // is ~1e-50 of the sums, i.e. nothing.
   const double lowest = std::ldexp(1.0, -900), highest = std::ldexp(1.0, 900);
   const auto in_window = [&](double x) { return x >= lowest && x <= highest; };
-  const double raw_s = sums[9] + sums[13] + sums[17], raw_t = sums[24];
-  if (!(in_window(raw_s) && in_window(raw_t))) {
+  if (!(in_window(sums[9] + sums[13] + sums[17]) && in_window(sums[24]) && in_window(sums[25]))) {
     const double dev_s = max_deviation(source, s0), dev_t = max_deviation(target, t0);
     if (!(std::isfinite(dev_s) && std::isfinite(dev_t))) {
       if (!source.allFinite() || !target.allFinite()) throw_first_non_finite(source, target);
@@ -239,14 +247,19 @@ Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targe
     }
     if (dev_s > 0.0) scale_s = power_of_two(std::ilogb(dev_s));
     if (dev_t > 0.0) scale_t = power_of_two(std::ilogb(dev_t));
-    inv_scale[0] = 1.0 / scale_s;
-    inv_scale[1] = 1.0 / scale_t;
+    if (w) scale_w = power_of_two(std::ilogb(heaviest.value));
+    const double inv_scale[3] = {1.0 / scale_s, 1.0 / scale_t, 1.0 / scale_w};
     moment_sums(source.data(), target.data(), w, static_cast<long>(n), s0.data(), t0.data(), inv_scale, sums);
+  } else {
+    // Weights over a power of two near their sum (exact): W in [1, 2).
+    scale_w = power_of_two(std::ilogb(sums[25]));
+    const double inv_w = 1.0 / scale_w;  // exact: a power of two
+    for (double& x : sums) x *= inv_w;
   }
   Moments m;
   m.count = static_cast<int>(n);
   m.weight_sum = sums[25];
-  m.weight_scale = power_of_two(weight_exponent);
+  m.weight_scale = scale_w;
   const double w_sum = sums[25];
   const Eigen::Vector3d sum_s(sums[18], sums[19], sums[20]), sum_t(sums[21], sums[22], sums[23]);
   m.cross = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(sums);
@@ -289,10 +302,6 @@ Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matri
   m.count = static_cast<int>(n);
   const double* sp = source.data();
   const double* tp = target.data();
-  // Weights over a power of two near the largest (exact): B <= N entrywise.
-  const int weight_exponent = weights.values.empty() ? 0 : std::ilogb(largest_weight(weights).value);
-  m.weight_scale = power_of_two(weight_exponent);
-  const double inv_w = 1.0 / m.weight_scale;
   // Unit directions (the usual input): the SIMD moment kernel about the
   // origin gives B and the scatter directly.
   bool all_unit = true;
@@ -303,18 +312,32 @@ Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matri
     const double nt2 = ti[0] * ti[0] + ti[1] * ti[1] + ti[2] * ti[2];
     all_unit = std::abs(ns2 - 1.0) <= 8.0 * 2.2e-16 && std::abs(nt2 - 1.0) <= 8.0 * 2.2e-16;
   }
+  const double* w = weights.values.empty() ? nullptr : weights.values.data();
   if (all_unit) {
     const double zero[3] = {0.0, 0.0, 0.0};
-    const double inv_scale[3] = {1.0, 1.0, inv_w};
     double sums[26];
-    moment_sums(sp, tp, weights.values.empty() ? nullptr : weights.values.data(), static_cast<long>(n), zero, zero,
-                inv_scale, sums);
+    moment_sums(sp, tp, w, static_cast<long>(n), zero, zero, nullptr, sums);
+    if (!w) {
+      // Unit weights: B <= N entrywise already.
+    } else if (std::ldexp(sums[25], -900) <= 1.0 && std::ldexp(sums[25], 900) >= 1.0) {
+      // Weights over a power of two near their sum (exact): W in [1, 2).
+      m.weight_scale = power_of_two(std::ilogb(sums[25]));
+      const double inv_w = 1.0 / m.weight_scale;  // exact: a power of two
+      for (double& x : sums) x *= inv_w;
+    } else {
+      // Weights whose products under/overflow: again, over the largest.
+      m.weight_scale = power_of_two(std::ilogb(largest_weight(weights).value));
+      const double inv_scale[3] = {1.0, 1.0, 1.0 / m.weight_scale};
+      moment_sums(sp, tp, w, static_cast<long>(n), zero, zero, inv_scale, sums);
+    }
     m.weight_sum = sums[25];
     m.cross = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(sums);
     m.source_scatter = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(sums + 9);
     m.target_spread = m.weight_sum;
     return m;
   }
+  m.weight_scale = power_of_two(weights.values.empty() ? 0 : std::ilogb(largest_weight(weights).value));
+  const double inv_w = 1.0 / m.weight_scale;
   // Directions of any length: each normalized by its scale-free norm (the
   // squares of a 1e-200 vector underflow to 0, of a 1e200 one overflow).
   double b[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0}, c[6] = {0, 0, 0, 0, 0, 0}, w_sum = 0.0;

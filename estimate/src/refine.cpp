@@ -111,7 +111,7 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
   if (options.directions) {
     source = normalized_columns(source_in, "source");
     target = normalized_columns(target_in, "target");
-    omega = detail::accumulate_directions(source, target, options.weights).weight_scale;
+
   } else {
     // Also the input check: throws naming a non-finite point.
     const detail::Moments m = detail::accumulate(source_in, target_in, options.weights, with_translation);
@@ -120,9 +120,14 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
       center_t = m.mean_target;
     }
     k = std::max(m.source_scale, m.target_scale);
-    omega = m.weight_scale;
+
     source = (source_in.colwise() - center_s) / k;
     target = (target_in.colwise() - center_t) / k;
+  }
+  // Weights over (a power of two near) the largest: unit weights stay 1, so
+  // Ceres' absolute tolerances act as on the data's own scale.
+  if (!options.weights.values.empty()) {
+    omega = std::ldexp(1.0, std::ilogb(detail::largest_weight(options.weights).value));
   }
   const double unit = k * std::sqrt(omega);  // residual units: data = unit * normalized
   std::vector<double> weights(static_cast<std::size_t>(n), 1.0);
