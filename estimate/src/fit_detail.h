@@ -44,7 +44,9 @@ struct Moments {
 void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
                   const char* method);
 
-/// One pass over the data (two when its spread is outside [2^-450, 2^450]).
+/// One pass over the data (two when its weighted sums of squares or the
+/// weight sum are outside [2^-900, 2^900]: the second over the differences
+/// and weights divided by powers of two near their largest).
 /// The sums are taken about the point of largest weight (a shift that
 /// removes the cancellation of raw moments far from the origin: the raw sum
 /// of squares about it is at most N + 1 times the centered one, whatever
