@@ -1,10 +1,15 @@
 // Kabsch, Horn and Umeyama on weighted point sets (target = c R source + t).
 #include "rotkit/estimate/point_set.h"
 
+#include <cmath>
+#include <string>
+
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
 #include "fit_detail.h"
+#include "rotkit/core/convert.h"
+#include "rotkit/core/error.h"
 
 namespace rotkit {
 namespace estimate {
@@ -88,6 +93,12 @@ FitResult umeyama(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target
     // In m's normalized units that is the scale between the normalized sets;
     // the data's c is target_scale / source_scale times it.
     r->scale = f.s.dot(s_diag) / m.source_scatter.trace() * (m.target_scale / m.source_scale);
+    if (!(std::isfinite(r->scale) && r->scale > 0.0)) {
+      // Kabsch's rotation exists, but c (e.g. 1e600 for sets at 1e-300 and
+      // 1e300) is not a double: say so rather than return inf / 0 and a NaN t.
+      throw InvalidInput("umeyama: the scale between the point sets is outside double's range (target spread " +
+                         format_number(m.target_scale) + " vs source " + format_number(m.source_scale) + ")");
+    }
   });
 }
 

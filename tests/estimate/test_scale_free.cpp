@@ -183,12 +183,18 @@ TEST(ScaleFree, SourceAndTargetAtUnrelatedScales) {
       for (const char* name : {"kabsch", "horn", "umeyama"}) {
         est::FitResult r;
         const Eigen::Matrix3Xd s = a * source, t = b * target;
+        if (std::string(name) == "umeyama" && !(std::isfinite(b / a) && b / a >= std::numeric_limits<double>::min())) {
+          // c = b / a is not a double: refused clearly, not inf and NaN.
+          EXPECT_THROW(est::umeyama(s, t), rotkit::InvalidInput);
+          continue;
+        }
         if (std::string(name) == "kabsch") r = est::kabsch(s, t);
         if (std::string(name) == "horn") r = est::horn(s, t);
         if (std::string(name) == "umeyama") r = est::umeyama(s, t);
         EXPECT_LT(angle_between(r.rotation, truth), 1e-12) << name;
-        if (r.has_scale && std::isfinite(b / a) && b / a > 0.0) {
+        if (r.has_scale) {
           EXPECT_NEAR(r.scale / (b / a), 1.0, 1e-12);
+          EXPECT_TRUE(r.translation.allFinite());
         }
       }
     }
