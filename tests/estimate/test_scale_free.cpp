@@ -506,6 +506,30 @@ TEST(WeightRatio, QuestAndFlaeMatchTheQMethodAtEveryRatio) {
   }
 }
 
+// Just above the fallback threshold (conditioning 1e-2 .. 0.1) the quartic
+// root is used: its error ~eps / conditioning^2 must stay below 1e-10 there.
+TEST(WeightRatio, QuestAndFlaeNearTheFallbackThreshold) {
+  std::mt19937_64 rng(114);
+  for (int trial = 0; trial < 200; ++trial) {
+    // Two directions an angle a apart: conditioning ~ sin^2(a / 2).
+    const double a = 0.05 + 0.6 * trial / 200.0;
+    Eigen::Matrix3Xd source(3, 2);
+    source << 1, std::cos(a), 0, std::sin(a), 0, 0;
+    const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
+    Eigen::Matrix3Xd target = rotkit_test::add_noise(truth * source, 0.02, rng);
+    target.colwise().normalize();
+    est::FitOptions o;
+    o.weights.values.push_back(1.0);
+    o.weights.values.push_back(std::exp(std::uniform_real_distribution<double>(-3.0, 3.0)(rng)));
+    const auto reference = est::davenport_q_method(source, target, o);
+    for (const auto& f : kWahbaFits) {
+      const auto r = f.fit(source, target, o);
+      EXPECT_LT(angle_between(r.rotation, reference.rotation), 1e-10)
+          << f.name << " a=" << a << " cond " << r.conditioning;
+    }
+  }
+}
+
 // The fallback is for ill-conditioned problems only: ordinary data keeps
 // QUEST's Newton iteration (no eigen-solve on the common path).
 TEST(WeightRatio, QuestUsesNewtonOnOrdinaryData) {
