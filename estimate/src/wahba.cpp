@@ -1,7 +1,9 @@
 // Wahba's problem: q-method, QUEST, SVD, FLAE (target = R source).
 #include "rotkit/estimate/wahba.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 #include <Eigen/Eigenvalues>
@@ -16,6 +18,21 @@ namespace estimate {
 namespace {
 
 constexpr const char* kParallel = "fewer than 2 non-parallel directions: the rotation is not unique";
+
+// Below this conditioning QUEST and FLAE take the q-method's eigenvector.
+// Their lambda_max is a root of the characteristic quartic, whose evaluation
+// in the power basis carries rounding ~eps lambda^4 against a slope
+// f'(lambda_max) = prod_j (lambda_max - lambda_j) ~ gap (2 lambda)^2: the root
+// is off by ~eps lambda^2 / gap and the eigenvector by that over the gap,
+// eps / conditioning^2 rad (measured: 2e-5 rad at conditioning 5e-7, two
+// pairs weighted 1e6 : 1), where a backward-stable eigensolver is off by
+// eps / conditioning. Above 1e-2 the quartic's error is below ~1e-11 rad.
+constexpr double kEigenFallbackConditioning = 1e-2;
+
+Eigen::Vector4d davenport_eigenvector(const Eigen::Matrix3d& b) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(detail::davenport_matrix(b));
+  return eig.eigenvectors().col(3);
+}
 
 detail::Moments wahba_moments(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
                               const FitOptions& options, const char* method) {
@@ -166,10 +183,10 @@ FitResult davenport_q_method(const Eigen::Matrix3Xd& source, const Eigen::Matrix
   const detail::Moments m = wahba_moments(source, target, options, "q-method");
   FitResult result;
   result.method = "q-method";
-  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), options, kParallel,
-                           &result);
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> eig(detail::davenport_matrix(m.cross));
-  const Eigen::Vector4d q = eig.eigenvectors().col(3);
+  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
+  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, options, kParallel,
+                           &result, &geometry);
+  const Eigen::Vector4d q = davenport_eigenvector(m.cross);
   detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
   return finish(m, options, result);
 }
@@ -178,8 +195,16 @@ FitResult quest(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, 
   const detail::Moments m = wahba_moments(source, target, options, "quest");
   FitResult result;
   result.method = "quest";
-  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), options, kParallel,
-                           &result);
+  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
+  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, options, kParallel,
+                           &result, &geometry);
+  if (result.conditioning < kEigenFallbackConditioning) {
+    // Ill-conditioned (small eigen-gap against lambda_max): the q-method.
+    const Eigen::Vector4d q = davenport_eigenvector(m.cross);
+    detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
+    result.iterations = 0;
+    return finish(m, options, result);
+  }
   const QuestPolynomial poly(m.cross);
   // lambda_max <= sum of weights (unit vectors): the Newton start.
   const double lambda =
@@ -206,7 +231,8 @@ FitResult wahba_svd(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targ
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m.cross, Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::Matrix3d u = svd.matrixU(), v = svd.matrixV();
   const double d = u.determinant() * v.determinant() < 0.0 ? -1.0 : 1.0;
-  detail::set_conditioning(svd.singularValues(), d, options, kParallel, &result);
+  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
+  detail::set_conditioning(svd.singularValues(), d, m, options, kParallel, &result, &geometry);
   // Markley 1988, Eq. (13): A = U diag(1, 1, det U det V) V^T.
   detail::set_rotation(Eigen::Matrix3d(u * Eigen::Vector3d(1.0, 1.0, d).asDiagonal() * v.transpose()), &result);
   return finish(m, options, result);
@@ -217,7 +243,14 @@ FitResult flae(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, c
   FitResult result;
   result.method = "flae";
   const double det_b = m.cross.determinant();
-  detail::set_conditioning(detail::fast_singular_values(m.cross), det_b, options, kParallel, &result);
+  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
+  detail::set_conditioning(detail::fast_singular_values(m.cross), det_b, m, options, kParallel, &result, &geometry);
+  if (result.conditioning < kEigenFallbackConditioning) {
+    // As QUEST: the analytic quartic root squares the conditioning.
+    const Eigen::Vector4d q = davenport_eigenvector(m.cross);
+    detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
+    return finish(m, options, result);
+  }
   const Eigen::Matrix4d k = detail::davenport_matrix(m.cross);
   // Wu et al. Eqs. (22)-(24): tau1 = -2 ||B||_F^2, tau2 = -8 det B, tau3 = det K
   // (rotkit's B is the transpose of their H-matrix sum; the invariants agree).
@@ -245,22 +278,31 @@ Eigen::Matrix3d attitude_covariance(const Eigen::Matrix3Xd& source_directions, c
     throw InvalidInput("attitude_covariance: " + std::to_string(sigmas_rad.size()) + " sigmas for " +
                        std::to_string(source_directions.cols()) + " directions");
   }
-  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-  for (Eigen::Index i = 0; i < source_directions.cols(); ++i) {
-    const double sigma = sigmas_rad[static_cast<std::size_t>(i)];
-    const double n = source_directions.col(i).norm();
+  // P = (sum sigma_i^-2 (I - s s^T))^-1 = sigma_min^2 (sum (sigma_min / sigma_i)^2 (I - s s^T))^-1:
+  // the ratios <= 1 keep the sum finite for sigmas anywhere in double's range.
+  double sigma_min = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < sigmas_rad.size(); ++i) {
+    const double sigma = sigmas_rad[i];
     if (!(std::isfinite(sigma) && sigma > 0.0)) {
       throw InvalidInput("attitude_covariance: sigma " + std::to_string(i) + " must be finite and > 0");
     }
+    sigma_min = std::min(sigma_min, sigma);
+  }
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  for (Eigen::Index i = 0; i < source_directions.cols(); ++i) {
+    const double ratio = sigma_min / sigmas_rad[static_cast<std::size_t>(i)];
+    const double n = detail::scale_free_norm(source_directions.col(i).data());
     if (!(std::isfinite(n) && n > 0.0)) {
       throw InvalidInput("attitude_covariance: direction " + std::to_string(i) + " is zero or not finite");
     }
-    const Eigen::Vector3d s = source_directions.col(i) / n;
-    h += (Eigen::Matrix3d::Identity() - s * s.transpose()) / (sigma * sigma);
+    const double largest = source_directions.col(i).cwiseAbs().maxCoeff();
+    const Eigen::Vector3d s = (source_directions.col(i) / largest) / (n / largest);
+    h += ratio * ratio * (Eigen::Matrix3d::Identity() - s * s.transpose());
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(h, Eigen::EigenvaluesOnly);
   if (!(eig.eigenvalues()(0) > 1e-12 * eig.eigenvalues()(2))) throw DegenerateInput(kParallel);
-  return h.inverse();
+  Eigen::Matrix3d p = h.inverse() * sigma_min;
+  return p * sigma_min;
 }
 
 }  // namespace estimate
