@@ -11,6 +11,7 @@
 #include "rotkit/average/accumulator.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/convert.h"
+#include "rotkit/core/projection.h"
 #include "rotkit/core/quaternion.h"
 
 namespace rotkit {
@@ -20,21 +21,18 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-void check_accumulated(double weight_sum, bool finite, const char* who) {
-  if (!(weight_sum > 0)) throw InvalidInput(std::string(who) + ": no sample with positive weight was added");
-  if (!finite) throw InvalidInput(std::string(who) + ": the sums are not finite (a NaN/Inf sample or weight was added)");
-}
-
 // The result of a streaming mean from its sufficient statistics. `chordal`
 // is the scatter of the chordal tangent residuals 2 sin(theta_i/2) n_i (see
-// accumulator.h).
+// accumulator.h); the weight sums are in one power-of-two unit near the
+// largest weight, so n_eff neither under- nor overflows.
 MeanResult streaming_result(const Eigen::Quaterniond& rotation, const Eigen::Matrix3d& chordal_scatter,
-                            double weight_sum, double weight_sq_sum, std::size_t count, double gap) {
+                            double total_weight, double scaled_weight_sum, double scaled_weight_sq_sum,
+                            std::size_t count, double gap) {
   MeanResult out;
   out.rotation = canonical(rotation);
   out.count = count;
-  out.total_weight = weight_sum;
-  out.effective_count = weight_sum * weight_sum / weight_sq_sum;
+  out.total_weight = total_weight;
+  out.effective_count = scaled_weight_sum * scaled_weight_sum / scaled_weight_sq_sum;
   out.scatter_covariance = chordal_scatter;
   out.rms_residual_rad = std::sqrt(std::max(0.0, chordal_scatter.trace()));
   out.median_residual_rad = kNaN;
@@ -88,7 +86,45 @@ Eigen::Matrix3d chordal_scatter_from_matrix_sum(const Eigen::Matrix3d& r, const 
 
 }  // namespace
 
-Eigen::Matrix4d QuaternionMoments::matrix() const {
+namespace detail {
+
+UnitNormBounds::UnitNormBounds(double tol) : tolerance(tol) {
+  if (!(tol >= 0) || !std::isfinite(tol)) {
+    throw InvalidInput("accumulator: unit_norm_tolerance must be finite and >= 0, not " + format_number(tol));
+  }
+  // The zero quaternion always fails the lower bound.
+  const double t = tol + kNormRoundingSlack;
+  low_sq = t < 1 ? (1 - t) * (1 - t) : std::numeric_limits<double>::min();
+  high_sq = (1 + t) * (1 + t);
+}
+
+void throw_bad_weight(const char* who, std::size_t index, double weight) {
+  throw InvalidInput(std::string(who) + ": sample " + std::to_string(index) + " has weight " + format_number(weight) +
+                     ": weights must be finite and >= 0");
+}
+
+Eigen::Quaterniond checked_sample(const char* who, std::size_t index, const Eigen::Quaterniond& q, double tolerance) {
+  return checked_unit_sample(q, tolerance, std::string(who) + ": sample " + std::to_string(index));
+}
+
+Eigen::Matrix3d checked_sample(const char* who, std::size_t index, const Eigen::Matrix3d& r, double tolerance) {
+  return checked_rotation(r, tolerance, std::string(who) + ": sample " + std::to_string(index));
+}
+
+}  // namespace detail
+
+void QuaternionMoments::merge(const QuaternionMoments& other) {
+  count_ += other.count_;
+  if (other.unit_.unit() == 0) return;  // nothing of positive weight
+  rescale(unit_.admit(other.unit_.unit()));
+  // Both units are powers of two and ours is now the larger: exact.
+  const double f = other.unit_.unit() / unit_.unit();
+  for (int i = 0; i < 10; ++i) k_[i] += f * other.k_[i];
+  weight_sum_ += f * other.weight_sum_;
+  weight_sq_sum_ += f * f * other.weight_sq_sum_;
+}
+
+Eigen::Matrix4d QuaternionMoments::scaled_matrix() const {
   Eigen::Matrix4d k;
   k << k_[0], k_[1], k_[2], k_[3],
        k_[1], k_[4], k_[5], k_[6],
@@ -97,7 +133,7 @@ Eigen::Matrix4d QuaternionMoments::matrix() const {
   return k;
 }
 
-Eigen::Matrix3d QuaternionMoments::matrix_sum() const {
+Eigen::Matrix3d QuaternionMoments::scaled_matrix_sum() const {
   const double xx = k_[0], xy = k_[1], xz = k_[2], xw = k_[3], yy = k_[4], yz = k_[5], yw = k_[6], zz = k_[7],
                zw = k_[8], ww = k_[9];
   Eigen::Matrix3d m;
@@ -107,28 +143,60 @@ Eigen::Matrix3d QuaternionMoments::matrix_sum() const {
   return m;
 }
 
+void ChordalAccumulator::merge(const ChordalAccumulator& other) {
+  moments_.merge(other.moments_);
+  matrix_count_ += other.matrix_count_;
+  if (other.matrix_unit_.unit() == 0) return;
+  const double factor = matrix_unit_.admit(other.matrix_unit_.unit());
+  if (factor != 1.0) {
+    matrix_sum_ *= factor;
+    matrix_weight_sum_ *= factor;
+    matrix_weight_sq_sum_ *= factor * factor;
+  }
+  const double f = other.matrix_unit_.unit() / matrix_unit_.unit();
+  matrix_sum_ += f * other.matrix_sum_;
+  matrix_weight_sum_ += f * other.matrix_weight_sum_;
+  matrix_weight_sq_sum_ += f * f * other.matrix_weight_sq_sum_;
+}
+
+Eigen::Matrix3d ChordalAccumulator::scaled_matrix_sum(double* unit) const {
+  const double uq = moments_.weight_unit(), um = matrix_unit_.unit();
+  const double u = std::max(uq, um);
+  Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+  if (uq > 0) m += (uq / u) * moments_.scaled_matrix_sum();
+  if (um > 0) m += (um / u) * matrix_sum_;
+  if (unit) *unit = u;
+  return m;
+}
+
 MeanResult QuaternionEigenAccumulator::result() const {
-  const Eigen::Matrix4d k = moments_.matrix();
-  check_accumulated(moments_.total_weight(), k.allFinite(), "QuaternionEigenAccumulator");
+  if (!(moments_.weight_unit() > 0)) {
+    throw InvalidInput("QuaternionEigenAccumulator: no sample with positive weight was added");
+  }
+  const Eigen::Matrix4d k = moments_.scaled_matrix();
+  const double w = moments_.scaled_total_weight();
   double gap = 0;
-  const Eigen::Quaterniond mean = detail::dominant_eigenvector(k, moments_.total_weight(), &gap);
+  const Eigen::Quaterniond mean = detail::dominant_eigenvector(k, w, &gap);
   // d_i = mean^-1 q_i = L q_i, so sum w d d^T = L K L^T; its vector block
   // times 4 is the scatter of c_i = 2 vec(d_i) = 2 sin(theta_i/2) n_i.
   const Eigen::Matrix4d l = left_product_matrix(mean.conjugate());
-  const Eigen::Matrix4d d = l * k * l.transpose() / moments_.total_weight();
-  return streaming_result(mean, 4.0 * d.topLeftCorner<3, 3>(), moments_.total_weight(),
-                          moments_.total_weight_squared(), moments_.count(), gap);
+  const Eigen::Matrix4d d = l * k * l.transpose() / w;
+  return streaming_result(mean, 4.0 * d.topLeftCorner<3, 3>(), moments_.total_weight(), w,
+                          moments_.scaled_total_weight_squared(), moments_.count(), gap);
 }
 
 MeanResult ChordalAccumulator::result() const {
-  const Eigen::Matrix3d m = matrix_sum();
-  const double w = total_weight();
-  check_accumulated(w, m.allFinite(), "ChordalAccumulator");
+  double unit = 0;
+  const Eigen::Matrix3d m = scaled_matrix_sum(&unit);
+  if (!(unit > 0)) throw InvalidInput("ChordalAccumulator: no sample with positive weight was added");
+  const double uq = moments_.weight_unit(), um = matrix_unit_.unit();
+  const double fq = uq / unit, fm = um / unit;  // powers of two, one of them 1
+  const double w = fq * moments_.scaled_total_weight() + fm * matrix_weight_sum_;
+  const double w2 = fq * fq * moments_.scaled_total_weight_squared() + fm * fm * matrix_weight_sq_sum_;
   double gap = 0;
   const Eigen::Matrix3d r = project_with_gap(m, w, &gap);
   const Eigen::Quaterniond q = quat_from_matrix(r);
-  return streaming_result(q, chordal_scatter_from_matrix_sum(r, m, w), w,
-                          moments_.total_weight_squared() + matrix_weight_sq_sum_, count(), gap);
+  return streaming_result(q, chordal_scatter_from_matrix_sum(r, m, w), total_weight(), w, w2, count(), gap);
 }
 
 namespace {
@@ -136,8 +204,8 @@ namespace {
 // the rotation and the eigengap, then compute the exact per-sample
 // statistics and the uniqueness ball that a stream cannot keep.
 template <typename Accumulator>
-MeanResult batch_mean(const Samples& samples, const Weights& weights, const char* name) {
-  const detail::Prepared in = detail::prepare(samples, weights, name);
+MeanResult batch_mean(const Samples& samples, const Weights& weights, const MeanOptions& options, const char* name) {
+  const detail::Prepared in = detail::prepare(samples, weights, name, options);
   Accumulator acc;
   for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weight(i));
   const MeanResult streamed = acc.result();
@@ -149,16 +217,24 @@ MeanResult batch_mean(const Samples& samples, const Weights& weights, const char
 }
 }  // namespace
 
+MeanResult chordal_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  return batch_mean<ChordalAccumulator>(samples, weights, options, "chordal_mean");
+}
 MeanResult chordal_mean(const Samples& samples, const Weights& weights) {
-  return batch_mean<ChordalAccumulator>(samples, weights, "chordal_mean");
+  return chordal_mean(samples, weights, MeanOptions{});
 }
 
+MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  return batch_mean<QuaternionEigenAccumulator>(samples, weights, options, "quaternion_eigen_mean");
+}
 MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights) {
-  return batch_mean<QuaternionEigenAccumulator>(samples, weights, "quaternion_eigen_mean");
+  return quaternion_eigen_mean(samples, weights, MeanOptions{});
 }
 
-MeanResult nlerp_mean(const Samples& samples, const Weights& weights) {
-  const detail::Prepared in = detail::prepare(samples, weights, "nlerp_mean");
+MeanResult nlerp_mean(const Samples& samples, const Weights& weights) { return nlerp_mean(samples, weights, MeanOptions{}); }
+
+MeanResult nlerp_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  const detail::Prepared in = detail::prepare(samples, weights, "nlerp_mean", options);
   // Two passes: align to the first positive-weight sample, then to that sum.
   std::size_t first = 0;
   while (in.weight(first) == 0) ++first;

@@ -20,7 +20,7 @@ Eigen::Quaterniond chordal_start(const detail::Prepared& in) {
   QuaternionEigenAccumulator acc;
   for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weight(i));
   double gap = 0;
-  return detail::dominant_eigenvector(acc.moments().matrix(), in.weight_sum, &gap);
+  return detail::dominant_eigenvector(acc.moments().scaled_matrix(), acc.moments().scaled_total_weight(), &gap);
 }
 
 // Samples on one geodesic through the median whose weighted 1-D median is a
@@ -58,18 +58,27 @@ bool l1_median_is_an_arc(const detail::Prepared& in, const Eigen::Quaterniond& m
   return false;
 }
 
-void check_options(const MeanOptions& options, const char* method) {
-  if (options.max_iterations < 0) throw InvalidInput(std::string(method) + ": max_iterations must be >= 0");
-  if (!(options.tolerance_rad >= 0) || !std::isfinite(options.tolerance_rad)) {
-    throw InvalidInput(std::string(method) + ": tolerance_rad must be finite and >= 0");
+// The weight at the sample of positive weight nearest to the estimate (that
+// sample and every copy of its rotation, to kCoincidentRad).
+double majority_sample_weight(const detail::Prepared& in, const std::vector<double>& residuals) {
+  std::size_t nearest = in.samples().size();
+  for (std::size_t i = 0; i < in.samples().size(); ++i) {
+    if (in.weight(i) > 0 && (nearest == in.samples().size() || residuals[i] < residuals[nearest])) nearest = i;
   }
+  const Eigen::Quaterniond k_conj = in.samples()[nearest].conjugate();
+  double weight = 0;
+  for (std::size_t i = 0; i < in.samples().size(); ++i) {
+    if (in.weight(i) > 0 && detail::residual(k_conj, in.samples()[i]).norm() < detail::kCoincidentRad) {
+      weight += in.weight(i);
+    }
+  }
+  return weight;
 }
 
 }  // namespace
 
 MeanResult karcher_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
-  check_options(options, "karcher_mean");
-  const detail::Prepared in = detail::prepare(samples, weights, "karcher_mean");
+  const detail::Prepared in = detail::prepare(samples, weights, "karcher_mean", options);
   Eigen::Quaterniond mean = chordal_start(in);
   int iterations = 0;
   double last_step = 0, gradient = 0;
@@ -101,8 +110,7 @@ MeanResult karcher_mean(const Samples& samples, const Weights& weights, const Me
 }
 
 MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanOptions& options) {
-  check_options(options, "l1_median");
-  const detail::Prepared in = detail::prepare(samples, weights, "l1_median");
+  const detail::Prepared in = detail::prepare(samples, weights, "l1_median", options);
   Eigen::Quaterniond median = chordal_start(in);
   int iterations = 0;
   double last_step = 0, gradient = 0;
@@ -136,6 +144,11 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
   detail::fill_statistics(in, median, &out);
   out.mean_covariance = detail::sandwich_covariance(
       in, out.rotation, [](double r) { return 1.0 / r; }, [](double r) { return -1.0 / (r * r * r); }, true);
+  // Every sample at the median (identical readings): no spread, so no
+  // uncertainty, although the sandwich (which skips coincident samples) is empty.
+  if (out.max_residual_rad < detail::kCoincidentRad && in.effective_count() > 1) {
+    out.mean_covariance.setZero();
+  }
   out.iterations = iterations;
   out.final_step_rad = last_step;
   out.final_gradient_norm = gradient;
@@ -147,6 +160,16 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
     out.uniqueness.reason +=
         "the samples lie on one geodesic and half the weight is on each side of an arc: every point of that arc "
         "is an L1 median (e.g. two samples)";
+  }
+  // A sample R_k holding more than half of the weight, at the median, is the
+  // unique L1 median wherever the others are: by the triangle inequality
+  // theta(R, R_i) >= theta(R_k, R_i) - theta(R, R_k), so
+  // cost(R) >= cost(R_k) + (2 w_k - sum w) theta(R, R_k) > cost(R_k) for R != R_k.
+  if (!out.uniqueness.unique && majority_sample_weight(in, out.residuals_rad) > 0.5 * in.weight_sum) {
+    out.uniqueness.unique = true;
+    out.uniqueness.reason =
+        "unique although " + out.uniqueness.reason +
+        ": the median is a sample holding more than half of the weight (triangle inequality)";
   }
   return out;
 }

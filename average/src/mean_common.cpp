@@ -38,14 +38,40 @@ namespace detail {
 
 namespace {
 constexpr double kHalfPi = 1.5707963267948966;
+constexpr double kPiRad = 3.141592653589793;
 // Open-ball test with a margin for rounding: two samples exactly pi apart have
 // an enclosing radius of pi/2 up to rounding and must fail it.
 constexpr double kBallMarginRad = 1e-9;
 constexpr int kBadoiuClarksonSteps = 100;
+// Rule (4) of the robust means: delta <= this * shift counts as a tie.
+constexpr double kCutLocusTieFactor = 1.05;
 }  // namespace
 
-Prepared prepare(const Samples& samples, const Weights& weights, const char* method) {
+Eigen::Quaterniond checked_unit_sample(const Eigen::Quaterniond& q, double tolerance, const std::string& what) {
+  const Eigen::Quaterniond unit = normalize_quaternion(q, what);  // throws for NaN/Inf and zero
+  // stableNorm: the norm of (1e-300, 0, 0, 0) is 1e-300, not an underflowed 0.
+  const double norm = q.coeffs().stableNorm();
+  if (!(std::abs(norm - 1.0) <= tolerance + kNormRoundingSlack)) {
+    throw InvalidInput(what + " has norm " + format_number(norm) + ", not 1 (tolerance " + format_number(tolerance) +
+                       "): not a unit quaternion");
+  }
+  return unit;
+}
+
+void check_options(const MeanOptions& options, const char* method) {
+  if (options.max_iterations < 0) throw InvalidInput(std::string(method) + ": max_iterations must be >= 0");
+  if (!(options.tolerance_rad >= 0) || !std::isfinite(options.tolerance_rad)) {
+    throw InvalidInput(std::string(method) + ": tolerance_rad must be finite and >= 0");
+  }
+  if (!(options.unit_norm_tolerance >= 0) || !std::isfinite(options.unit_norm_tolerance)) {
+    throw InvalidInput(std::string(method) + ": unit_norm_tolerance must be finite and >= 0, not " +
+                       format_number(options.unit_norm_tolerance));
+  }
+}
+
+Prepared prepare(const Samples& samples, const Weights& weights, const char* method, const MeanOptions& options) {
   const std::string m(method);
+  check_options(options, method);
   if (samples.empty()) throw InvalidInput(m + ": no samples");
   if (!weights.empty() && weights.size() != samples.size()) {
     throw InvalidInput(m + ": " + std::to_string(weights.size()) + " weights for " + std::to_string(samples.size()) +
@@ -53,32 +79,63 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
   }
   Prepared out;
   out.input = &samples;
-  out.given_weights = &weights;
-  out.unit_weights = weights.empty();
+  // | |q| - 1 | <= tol  <=>  (1 - tol)^2 <= |q|^2 <= (1 + tol)^2; the zero
+  // quaternion always fails the lower bound.
+  const double tol = options.unit_norm_tolerance + kNormRoundingSlack;
+  const double low_sq = tol < 1 ? (1 - tol) * (1 - tol) : std::numeric_limits<double>::min();
+  const double high_sq = (1 + tol) * (1 + tol);
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const double norm_sq = samples[i].coeffs().squaredNorm();
-    // One test catches NaN/Inf (norm_sq not finite) and zero; the messages
-    // are built only on failure.
-    if (!(norm_sq > 0) || !std::isfinite(norm_sq)) {
-      normalize_quaternion(samples[i], m + ": samples[" + std::to_string(i) + "]");  // throws
+    Eigen::Quaterniond unit;
+    bool exact_unit = false;
+    if (!(norm_sq >= low_sq && norm_sq <= high_sq)) {  // NaN fails too
+      unit = checked_unit_sample(samples[i], options.unit_norm_tolerance, m + ": samples[" + std::to_string(i) + "]");
+    } else if (std::abs(norm_sq - 1.0) > 4 * std::numeric_limits<double>::epsilon()) {
+      unit.coeffs() = samples[i].coeffs() / std::sqrt(norm_sq);
+    } else {
+      exact_unit = true;
     }
-    if (!out.use_copy && std::abs(norm_sq - 1.0) > 4 * std::numeric_limits<double>::epsilon()) {
+    if (exact_unit) continue;
+    if (!out.use_copy) {
       out.normalized_copy.assign(samples.begin(), samples.end());
       out.use_copy = true;
     }
-    if (out.use_copy) out.normalized_copy[i].coeffs() /= std::sqrt(norm_sq);
-    const double w = out.weight(i);
+    out.normalized_copy[i] = unit;
+  }
+  // Weights: checked, then divided by the largest (see Prepared).
+  double largest = 0;
+  bool all_equal = true;
+  for (std::size_t i = 0; i < weights.size(); ++i) {
+    const double w = weights[i];
     if (!std::isfinite(w) || w < 0) {
       throw InvalidInput(m + ": weights[" + std::to_string(i) + "] is " + format_number(w) +
                          ": weights must be finite and >= 0");
     }
-    out.weight_sum += w;
-    out.weight_sq_sum += w * w;
+    all_equal = all_equal && w == weights[0];
+    largest = std::max(largest, w);
   }
-  if (!(out.weight_sum > 0)) throw InvalidInput(m + ": all weights are zero");
-  if (!std::isfinite(out.weight_sum) || !std::isfinite(out.weight_sq_sum)) {
-    throw InvalidInput(m + ": the weights overflow (their sum of squares is not finite)");
+  const double n = static_cast<double>(samples.size());
+  if (weights.empty() || (all_equal && largest > 0)) {
+    out.unit_weights = true;
+    out.weight_scale = weights.empty() ? 1.0 : largest;
+    out.weight_sum = n;
+    out.weight_sq_sum = n;
+    return out;
   }
+  if (!(largest > 0)) throw InvalidInput(m + ": all weights are zero");
+  out.weight_scale = largest;
+  out.scaled_weights.resize(weights.size());
+  double sum = 0, sq_sum = 0;
+  for (std::size_t i = 0; i < weights.size(); ++i) {
+    // Division, not multiplication by 1 / largest: that reciprocal overflows
+    // for a subnormal largest weight.
+    const double w = weights[i] / largest;
+    out.scaled_weights[i] = w;
+    sum += w;
+    sq_sum += w * w;
+  }
+  out.weight_sum = sum;
+  out.weight_sq_sum = sq_sum;
   return out;
 }
 
@@ -125,12 +182,12 @@ double enclosing_radius(const Prepared& in, const Eigen::Quaterniond& start, con
 void apply_ball(double radius, UniquenessDiagnosis* u, bool ball_decides_uniqueness) {
   u->enclosing_radius_rad = radius;
   u->within_uniqueness_ball = radius < kHalfPi - kBallMarginRad;
-  if (!u->within_uniqueness_ball && ball_decides_uniqueness) {
-    u->unique = false;
+  if (!u->within_uniqueness_ball) {
+    if (ball_decides_uniqueness) u->unique = false;
     if (!u->reason.empty()) u->reason += "; ";
     u->reason += "the samples do not lie in a geodesic ball of radius less than 90 degrees (smallest found: " +
                  format_number(radius * 180.0 / 3.141592653589793) +
-                 " degrees), so the mean is not guaranteed unique (Hartley et al., IJCV 2013)";
+                 " degrees), the condition for a unique geodesic mean (Hartley et al., IJCV 2013)";
   }
 }
 
@@ -184,7 +241,8 @@ void residual_moments(const Prepared& in, const Eigen::Quaterniond& m_conj, std:
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const Eigen::Vector3d e = residual(m_conj, samples[i]);
     const double r2 = e.squaredNorm();
-    const double r = std::sqrt(r2);
+    // theta in [0, pi]: the rounding of log near pi may land one ulp above.
+    const double r = std::min(std::sqrt(r2), kPiRad);
     out[i] = r;
     const double w = in.weight(i);
     if (w == 0) continue;
@@ -252,7 +310,7 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   const std::size_t n = in.samples().size();
   out->rotation = canonical(mean);
   out->count = n;
-  out->total_weight = in.weight_sum;
+  out->total_weight = in.total_weight();
   out->effective_count = in.effective_count();
   Eigen::Matrix3d scatter;
   double sum_sq = 0, max_r = 0;
@@ -319,6 +377,159 @@ void check_robust_options(const RobustMeanOptions& options, const char* method) 
   }
 }
 
+namespace {
+// (theta/2) cot(theta/2): the curvature factor of the distance function on
+// SO(3) (constant curvature 1/4 in the angle metric): Hess(theta^2/2) =
+// u u^T + (theta/2) cot(theta/2) (I - u u^T). Taylor 1 - theta^2/12 near 0.
+double half_angle_cot_factor(double theta) {
+  if (theta < 1e-4) return 1.0 - theta * theta / 12.0;
+  return 0.5 * theta * std::cos(0.5 * theta) / std::sin(0.5 * theta);
+}
+}  // namespace
+
+Eigen::Matrix3d robust_hessian(const Prepared& in, const LossWeight& loss, const Eigen::Quaterniond& mean,
+                               Eigen::Vector3d* descent) {
+  // H = sum w [rho'' u u^T + rho'(theta)/theta (theta/2) cot(theta/2) (I - u u^T)],
+  // with rho' = omega r and rho'' = omega + r^2 (omega' / r); the minus
+  // gradient is sum w omega e.
+  const Eigen::Quaterniond m_conj = mean.conjugate();
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d g = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < in.samples().size(); ++i) {
+    const double w = in.weight(i);
+    if (w == 0) continue;
+    const Eigen::Vector3d e = residual(m_conj, in.samples()[i]);
+    const double r = e.norm();
+    const double omega = loss.omega(r);
+    g += (w * omega) * e;
+    if (r < kCoincidentRad) {
+      h += (w * omega) * Eigen::Matrix3d::Identity();
+      continue;
+    }
+    const Eigen::Vector3d unit = e / r;
+    const double rho2 = omega + r * r * loss.omega_prime_over_r(r);
+    const double across = omega * half_angle_cot_factor(r);
+    h += w * (across * Eigen::Matrix3d::Identity() + (rho2 - across) * unit * unit.transpose());
+  }
+  if (descent) *descent = g;
+  return h;
+}
+
+Eigen::Quaterniond newton_refine(const Prepared& in, const LossWeight& loss, const Eigen::Quaterniond& mean,
+                                 double* gradient_norm) {
+  // R exp(d) is the Riemannian exponential of the bi-invariant metric, so
+  // the Hessian of d -> cost(R exp(d)) at 0 is H: d = H^-1 (-gradient) is the
+  // Newton step, quadratically convergent near a strict minimum. Taken only
+  // where H is positive definite, the step tiny and the gradient shrinks.
+  Eigen::Quaterniond current = mean;
+  Eigen::Vector3d descent;
+  Eigen::Matrix3d h = robust_hessian(in, loss, current, &descent);
+  double g = descent.norm() / in.weight_sum;
+  for (int k = 0; k < 2 && g > 0; ++k) {
+    const Eigen::LLT<Eigen::Matrix3d> llt(h);
+    if (llt.info() != Eigen::Success) break;
+    const Eigen::Vector3d step = llt.solve(descent);
+    if (!step.allFinite() || !(step.norm() < 1e-6)) break;
+    Eigen::Quaterniond candidate = current * so3::exp_quat(step);
+    candidate.normalize();
+    Eigen::Vector3d candidate_descent;
+    const Eigen::Matrix3d candidate_h = robust_hessian(in, loss, candidate, &candidate_descent);
+    const double candidate_g = candidate_descent.norm() / in.weight_sum;
+    if (!(candidate_g < g)) break;
+    current = candidate;
+    h = candidate_h;
+    descent = candidate_descent;
+    g = candidate_g;
+  }
+  if (gradient_norm) *gradient_norm = g;
+  return current;
+}
+
+namespace {
+
+void not_unique(UniquenessDiagnosis* u, const std::string& why) {
+  u->unique = false;
+  if (!u->reason.empty()) u->reason += "; ";
+  u->reason += why;
+}
+
+std::string percent(double fraction) { return format_number(std::round(1000.0 * fraction) / 10.0) + "%"; }
+
+// The robust means' uniqueness rule (mean.h): inlier majority, inlier ball,
+// positive definite Riemannian Hessian, nothing pulling from the cut locus.
+// `within_uniqueness_ball` (all samples) is already set; this sets `unique`.
+void robust_uniqueness(const Prepared& in, const LossWeight& loss, double threshold, const std::vector<bool>& inlier,
+                       MeanResult* out) {
+  UniquenessDiagnosis* u = &out->uniqueness;
+  u->unique = true;
+  // The ball test's reason stays only as information: the rule below decides.
+  const bool ball_failed = !u->within_uniqueness_ball;
+  const std::string ball_reason = u->reason;
+  u->reason.clear();
+  const std::size_t n = in.samples().size();
+  const Eigen::Quaterniond m_conj = out->rotation.conjugate();
+
+  // (1) A majority of the weight within the outlier threshold: otherwise
+  // another set of samples of at least equal weight may support an equally
+  // good estimate (two opposite readings, symmetric or uniform sets).
+  double inlier_weight = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (inlier[i]) inlier_weight += in.weight(i);
+  }
+  if (!(inlier_weight > 0.5 * in.weight_sum)) {
+    not_unique(u, "the inliers (residual <= " + format_number(threshold * 180.0 / 3.141592653589793) +
+                      " degrees) carry " + percent(inlier_weight / in.weight_sum) +
+                      " of the weight, not a majority: other samples may support an equally good estimate");
+  }
+  // (2) The inliers in an open ball of radius pi/2 (Hartley et al., IJCV 2013).
+  if (inlier_weight > 0) {
+    const double r = enclosing_radius(in, out->rotation, inlier, &out->residuals_rad);
+    if (!(r < kHalfPi - kBallMarginRad)) {
+      not_unique(u, "the inliers do not lie in a geodesic ball of radius less than 90 degrees (smallest found: " +
+                        format_number(r * 180.0 / 3.141592653589793) + " degrees)");
+    }
+  }
+  // (3) The Riemannian Hessian of the robust cost at the estimate.
+  const Eigen::Matrix3d h = robust_hessian(in, loss, out->rotation);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> hessian(h, Eigen::EigenvaluesOnly);
+  const double lambda_min = hessian.eigenvalues()[0];
+  if (!(lambda_min > 1e-9 * in.weight_sum)) {
+    not_unique(u, "the robust cost is flat (or curves down) in some direction at the estimate (smallest Hessian "
+                  "eigenvalue " + format_number(lambda_min / in.weight_sum) +
+                  " of the weight): a continuum of rotations may be equally good");
+  }
+  // (4) A sample at theta = pi - delta that still pulls (rho'(theta) > 0)
+  // moved the estimate by about shift = w rho'(theta) / (u^T H u) away from its
+  // cut locus (where theta(., R_i) = pi). Its pull could as well have pointed
+  // the other way: the mirror estimate on the far side of that cut locus is
+  // as good when delta ~ shift (a sample at exactly pi from the centre of the
+  // others gives two mirror minima).
+  if (lambda_min > 0) {
+    for (std::size_t i = 0; i < n; ++i) {
+      const double w = in.weight(i);
+      const double r = out->residuals_rad[i];
+      if (w == 0 || r <= kHalfPi) continue;
+      const double pull = w * loss.omega(r) * r;
+      if (!(pull > 0)) continue;
+      const Eigen::Vector3d direction = residual(m_conj, in.samples()[i]).normalized();
+      const double shift = pull / direction.dot(h * direction);
+      const double delta = 3.141592653589793 - r;
+      if (delta <= kCutLocusTieFactor * shift + 1e-9) {
+        not_unique(u, "samples[" + std::to_string(i) + "] lies " + format_number(r * 180.0 / 3.141592653589793) +
+                          " degrees from the estimate, on the cut locus of the others' centre: its pull could point "
+                          "either way, and the mirror estimate is as good");
+        break;
+      }
+    }
+  }
+  if (ball_failed) {
+    if (!u->reason.empty()) u->reason += "; ";
+    u->reason += (u->unique ? "unique by the robust rule although " : "") + ball_reason;
+  }
+}
+
+}  // namespace
+
 void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const RobustMeanOptions& options,
                    MeanResult* out) {
   fill_statistics(in, mean, out);
@@ -333,24 +544,21 @@ void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Rob
   out->robust_weights.resize(n);
   out->outliers.assign(n, false);
   out->outlier_indices.clear();
-  std::vector<bool> inlier(n, true);
+  std::vector<bool> inlier(n, false);
   for (std::size_t i = 0; i < n; ++i) {
     const double r = out->residuals_rad[i];
     out->robust_weights[i] = loss.omega(r);
     if (r > threshold) {
       out->outliers[i] = true;
       out->outlier_indices.push_back(i);
-      inlier[i] = false;
+    } else {
+      inlier[i] = in.weight(i) > 0;
     }
   }
-  if (out->outlier_indices.size() == n || std::none_of(inlier.begin(), inlier.end(), [&](bool b) { return b; })) {
-    out->uniqueness.unique = false;
-    out->uniqueness.reason = "every sample is flagged as an outlier: no inlier set supports the estimate";
-    out->uniqueness.enclosing_radius_rad = std::numeric_limits<double>::quiet_NaN();
-    out->uniqueness.within_uniqueness_ball = false;
-    return;
-  }
-  apply_ball(enclosing_radius(in, out->rotation, inlier, &out->residuals_rad), &out->uniqueness, true);
+  // The ball of every sample of positive weight, as for every other mean ...
+  apply_ball(enclosing_radius(in, out->rotation, {}, &out->residuals_rad), &out->uniqueness, false);
+  // ... and the robust rule for `unique`.
+  robust_uniqueness(in, loss, threshold, inlier, out);
 }
 
 }  // namespace detail

@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <Eigen/Cholesky>
 #include <Eigen/LU>
 
 #include "rotkit/average/mean.h"
@@ -29,35 +30,57 @@ namespace detail {
 /// Below this residual angle a sample coincides with the estimate: Weiszfeld
 /// leaves it out of the step (its 1/theta weight would be infinite).
 inline constexpr double kCoincidentRad = 1e-14;
+/// Added to every unit-norm tolerance: the rounding of |q| (or |q|^2) itself,
+/// so that a tolerance of 0 still accepts unit quaternions to rounding.
+inline constexpr double kNormRoundingSlack = 8 * std::numeric_limits<double>::epsilon();
 /// Relative eigengap below which the chordal / quaternion-eigen mean is taken
 /// as not unique (a gap at rounding level means a circle of equal optima).
 inline constexpr double kMinRelativeEigengap = 1e-9;
 
 /// Validated input: unit samples (the caller's own when they are already of
 /// unit norm to rounding, which saves a copy of N quaternions; a normalized
-/// copy otherwise), explicit weights and their sums.
+/// copy otherwise) and weights divided by the largest one, with their sums.
+///
+/// Scale-free weights: every statistic is computed from w_i / max_j w_j, in
+/// [0, 1] with the largest exactly 1, so sum w >= 1 and sum w^2 >= 1 never
+/// underflow (weights of 1e-320), never overflow (1e300 each) and n_eff =
+/// (sum w)^2 / sum w^2 stays right at any ratio (1 : 1e300 gives n_eff = 1).
+/// Scaling every weight by c gives the same scaled weights up to one rounding
+/// (exactly the same for equal weights or a power-of-two c).
 struct Prepared {
   const Samples& samples() const { return use_copy ? normalized_copy : *input; }
   const Samples* input = nullptr;
   Samples normalized_copy;
   bool use_copy = false;
-  /// Weight of sample i: the caller's (checked by prepare) or 1 when none
-  /// were given. No per-call copy: at 10^6 samples a fresh 8 MB vector costs
-  /// more in page faults than the closed-form mean itself.
-  double weight(std::size_t i) const { return unit_weights ? 1.0 : (*given_weights)[i]; }
-  /// The caller's weights; empty when none were given.
-  const Weights& weights() const { return *given_weights; }
-  const Weights* given_weights = nullptr;
-  bool unit_weights = false;  ///< no weights given: every weight is 1
-  double weight_sum = 0;
-  double weight_sq_sum = 0;
+  /// Scaled weight of sample i. Equal weights (or none given) keep no copy:
+  /// at 10^6 samples a fresh 8 MB vector costs more in page faults than the
+  /// closed-form mean itself.
+  double weight(std::size_t i) const { return unit_weights ? 1.0 : scaled_weights[i]; }
+  /// The scaled weights; empty when they are all 1.
+  const Weights& weights() const { return scaled_weights; }
+  Weights scaled_weights;
+  bool unit_weights = false;  ///< every scaled weight is 1 (equal or no weights given)
+  double weight_scale = 1;    ///< the largest given weight (1 when none were given)
+  double weight_sum = 0;      ///< sum of the scaled weights, >= 1
+  double weight_sq_sum = 0;   ///< sum of their squares, >= 1
   double effective_count() const { return weight_sum * weight_sum / weight_sq_sum; }
+  /// sum w_i in the caller's units (+inf only if that exceeds the largest double).
+  double total_weight() const { return weight_sum * weight_scale; }
 };
 
 /// Checks and normalizes; throws InvalidInput("METHOD: what") for no samples,
-/// a non-finite or zero quaternion, a weight count mismatch, a negative or
+/// a non-finite or zero quaternion or one whose norm is farther from 1 than
+/// options.unit_norm_tolerance, a weight count mismatch, a negative or
 /// non-finite weight, or all weights zero.
-Prepared prepare(const Samples& samples, const Weights& weights, const char* method);
+Prepared prepare(const Samples& samples, const Weights& weights, const char* method, const MeanOptions& options);
+
+/// q / |q| for a sample claimed to be a unit quaternion; throws InvalidInput
+/// ("WHAT has a non-finite component / has zero norm / has norm N, not 1")
+/// when it is not one to within `tolerance`.
+Eigen::Quaterniond checked_unit_sample(const Eigen::Quaterniond& q, double tolerance, const std::string& what);
+
+/// Checks MeanOptions (iterations >= 0, tolerances finite and >= 0).
+void check_options(const MeanOptions& options, const char* method);
 
 /// Residual e = log(m^-1 q) in m's right tangent space (sign of q irrelevant),
 /// the inner operation of every iterative mean; m_conj = m^-1.
@@ -185,10 +208,38 @@ Eigen::Matrix3d sandwich_covariance(const Prepared& in, const Eigen::Quaterniond
   return a_inv * b * a_inv.transpose() * (n_eff / (n_eff - 1.0));
 }
 
+/// Riemannian Hessian (3x3, right tangent of `mean`) of sum w rho(theta_i),
+/// and through `descent` minus its gradient, sum w omega_i e_i.
+Eigen::Matrix3d robust_hessian(const Prepared& in, const LossWeight& loss, const Eigen::Quaterniond& mean,
+                               Eigen::Vector3d* descent = nullptr);
+
+/// Up to two Riemannian Newton steps from a converged robust estimate (each
+/// kept only if H is positive definite, the step below 1e-6 rad and the
+/// gradient shrinks): resolves the minimizer to rounding, whatever the
+/// stopping point of the iteration before. `gradient_norm`: |gradient| / sum w.
+Eigen::Quaterniond newton_refine(const Prepared& in, const LossWeight& loss, const Eigen::Quaterniond& mean,
+                                 double* gradient_norm);
+
 /// robust_mean / robust_mean_ceres: statistics, sandwich covariance, outlier
 /// flags and the ball of the inliers at the final rotation.
 void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const RobustMeanOptions& options,
                    MeanResult* out);
+
+/// The IRLS iteration of robust_mean from `start`: its fixed points are the
+/// stationary points of sum w rho(theta_i). Stops when the step is at most
+/// options.tolerance_rad (converged), after max_iterations updates, or when no
+/// sample has a positive IRLS weight (no_support: tls with every sample
+/// beyond the scale).
+struct IrlsOutcome {
+  Eigen::Quaterniond mean = Eigen::Quaterniond::Identity();
+  int iterations = 0;
+  double last_step = 0;
+  double gradient = 0;  ///< |sum w omega e| / sum w at `mean`
+  bool converged = false;
+  bool no_support = false;
+};
+IrlsOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start, const RobustMeanOptions& options,
+                        int max_iterations);
 
 /// Checks the robust options (scale finite and > 0).
 void check_robust_options(const RobustMeanOptions& options, const char* method);

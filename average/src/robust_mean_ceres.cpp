@@ -94,7 +94,7 @@ std::unique_ptr<ceres::LossFunction> make_loss(RobustLoss loss, double c) {
 
 MeanResult robust_mean_ceres(const Samples& samples, const Weights& weights, const RobustMeanOptions& options) {
   detail::check_robust_options(options, "robust_mean_ceres");
-  const detail::Prepared in = detail::prepare(samples, weights, "robust_mean_ceres");
+  const detail::Prepared in = detail::prepare(samples, weights, "robust_mean_ceres", options);
   const Eigen::Quaterniond start = l1_median(in.samples(), in.weights(), options).rotation;
   double rotation[4] = {start.x(), start.y(), start.z(), start.w()};
 
@@ -127,20 +127,28 @@ MeanResult robust_mean_ceres(const Samples& samples, const Weights& weights, con
   ceres::Solve(solver_options, &problem, &summary);
 
   Eigen::Quaterniond mean(rotation[3], rotation[0], rotation[1], rotation[2]);
+  if (!mean.coeffs().allFinite() || !(mean.coeffs().norm() > 0)) mean = start;  // never hand on a broken solve
   mean.normalize();
+  // Polish: Levenberg-Marquardt accepts steps on cost decrease, and the cost
+  // is flat to rounding within ~sqrt(eps) (1e-8 rad) of the minimizer, so
+  // Ceres stops up to ~1e-9 rad short and the stopping point depends on the
+  // rounding of the weights (w and c w). The IRLS fixed-point iteration of
+  // robust_mean is driven by the gradient, which resolves the minimizer to
+  // tolerance_rad: from Ceres' answer it needs a few steps.
+  const detail::IrlsOutcome polish = detail::robust_irls(in, mean, options, options.max_iterations);
   MeanResult out;
-  detail::finish_robust(in, mean, options, &out);
-  const detail::LossWeight weight{options.loss, options.scale_rad};
-  Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
-  const Eigen::Quaterniond m_conj = out.rotation.conjugate();
-  for (std::size_t i = 0; i < in.samples().size(); ++i) {
-    const Eigen::Vector3d e = detail::residual(m_conj, in.samples()[i]);
-    gradient += in.weight(i) * weight.omega(e.norm()) * e;
+  detail::finish_robust(in, polish.mean, options, &out);
+  out.final_gradient_norm = polish.gradient;
+  out.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps + polish.iterations;
+  out.final_step_rad = polish.iterations > 0 ? polish.last_step
+                       : summary.iterations.empty() ? 0.0
+                                                    : summary.iterations.back().step_norm;
+  out.converged = polish.converged;
+  if (polish.no_support) {
+    out.uniqueness.unique = false;
+    out.uniqueness.reason = "no sample lies within the tls scale of the estimate: the cost is flat there; " +
+                            out.uniqueness.reason;
   }
-  out.final_gradient_norm = gradient.norm() / in.weight_sum;
-  out.iterations = summary.num_successful_steps + summary.num_unsuccessful_steps;
-  out.final_step_rad = summary.iterations.empty() ? 0.0 : summary.iterations.back().step_norm;
-  out.converged = summary.termination_type == ceres::CONVERGENCE;
   return out;
 }
 

@@ -56,6 +56,51 @@ inline std::vector<Method> all_methods() {
   };
 }
 
+/// all_methods() plus the Ceres robust means and both streaming accumulators
+/// (fed one sample at a time): every way rotkit::average has to average.
+/// `batch` is false for the accumulators (no residuals, no ball).
+struct AnyMethod {
+  std::string name;
+  std::function<MeanResult(const Samples&, const Weights&)> run;
+  bool batch;
+  bool robust;
+};
+
+inline std::vector<AnyMethod> every_method() {
+  using namespace rotkit::average;
+  std::vector<AnyMethod> out;
+  for (const Method& m : all_methods()) {
+    const bool robust = m.name == "huber" || m.name == "cauchy" || m.name == "geman-mcclure" || m.name == "tls";
+    out.push_back({m.name, m.run, true, robust});
+  }
+  for (RobustLoss loss : {RobustLoss::huber, RobustLoss::cauchy, RobustLoss::geman_mcclure,
+                          RobustLoss::truncated_least_squares}) {
+    out.push_back({std::string("ceres-") + to_string(loss),
+                   [loss](const Samples& s, const Weights& w) {
+                     RobustMeanOptions o;
+                     o.loss = loss;
+                     o.scale_rad = 20 * kDeg;
+                     return robust_mean_ceres(s, w, o);
+                   },
+                   true, true});
+  }
+  out.push_back({"stream-quat-eigen",
+                 [](const Samples& s, const Weights& w) {
+                   QuaternionEigenAccumulator a;
+                   for (std::size_t i = 0; i < s.size(); ++i) a.add(s[i], w.empty() ? 1.0 : w[i]);
+                   return a.result();
+                 },
+                 false, false});
+  out.push_back({"stream-chordal",
+                 [](const Samples& s, const Weights& w) {
+                   ChordalAccumulator a;
+                   for (std::size_t i = 0; i < s.size(); ++i) a.add(s[i], w.empty() ? 1.0 : w[i]);
+                   return a.result();
+                 },
+                 false, false});
+  return out;
+}
+
 /// n samples R exp(e), e isotropic Gaussian with per-axis sigma (radians).
 inline Samples noisy_samples(const Eigen::Quaterniond& center, int n, double sigma_rad, std::mt19937_64& rng) {
   Samples out;

@@ -81,7 +81,10 @@ TEST(Accumulator, MatrixAndQuaternionSamplesAreInterchangeable) {
       mixed.add(Eigen::Matrix3d(s[i].toRotationMatrix()), w);
     }
   }
-  EXPECT_LT((quats.matrix_sum() - mats.matrix_sum()).norm(), 1e-12);
+  double quat_unit = 0, matrix_unit = 0;
+  const Eigen::Matrix3d quat_sum = quats.scaled_matrix_sum(&quat_unit), matrix_sum = mats.scaled_matrix_sum(&matrix_unit);
+  EXPECT_EQ(quat_unit, matrix_unit);
+  EXPECT_LT((quat_sum - matrix_sum).norm(), 1e-12);
   const MeanResult a = quats.result(), b = mats.result(), c = mixed.result();
   EXPECT_LT(angle(a.rotation, b.rotation), 1e-13);
   EXPECT_LT(angle(a.rotation, c.rotation), 1e-13);

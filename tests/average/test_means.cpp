@@ -349,8 +349,8 @@ TEST(Means, BadInputIsRejectedWithAClearMessage) {
   EXPECT_THROW(avg::robust_mean({q}, {}, bad), rotkit::InvalidInput);
   EXPECT_THROW(avg::robust_mean_ceres({q}, {}, bad), rotkit::InvalidInput);
   EXPECT_THROW(avg::parse_robust_loss("tukey"), rotkit::InvalidInput);
-  // Non-unit input is normalized, not rejected.
-  EXPECT_LT(angle(avg::karcher_mean({Eigen::Quaterniond(2, 0, 0, 0)}).rotation, q), 1e-16);
+  // Far-from-unit input is refused (test_input_rules.cpp has the full rule).
+  EXPECT_THROW(avg::karcher_mean({Eigen::Quaterniond(2, 0, 0, 0)}), rotkit::InvalidInput);
 }
 
 TEST(Means, ZeroWeightSamplesAreIgnored) {

@@ -6,6 +6,24 @@
 // of quaternion samples is a linear function of K and is never formed per
 // sample (R = (w^2 - |v|^2) I + 2 v v^T + 2 w [v]_x).
 //
+// Scale-free weights: the sums are kept in units of a power of two 2^e with
+// 2^e <= (largest weight so far) < 2^(e+1), so that weights of 1e-320 or
+// 1e300 neither underflow nor overflow them. A new largest weight rescales the
+// sums by a power of two (exact), and so does a merge. Multiplying every
+// weight by c > 0 therefore changes no result but total_weight (by c).
+//
+// Input rules (the same as the batch means in mean.h): every add() checks its
+// sample and throws InvalidInput naming it ("sample 12", counted from 0 in the
+// order of add() calls on this accumulator) and leaves the accumulator
+// unchanged when
+//   - the weight is NaN, infinite or negative;
+//   - the quaternion has a NaN/Inf component, zero norm, or a norm farther
+//     from 1 than unit_norm_tolerance (core's kUnitNormTolerance by default);
+//     quaternions within the tolerance count as q / |q|;
+//   - the matrix (ChordalAccumulator) is not a rotation to within
+//     unit_norm_tolerance (||M^T M - I||_F and |det M - 1|); it is projected.
+// result() throws InvalidInput when no positive weight was added.
+//
 // What a streaming result can and cannot report (the samples are gone):
 //   - rotation, eigengap, count, weights, n_eff: exactly as the batch means;
 //   - residual statistics: the residual of sample i is taken as the chordal
@@ -15,69 +33,136 @@
 //     equals the batch (log) scatter up to a relative theta^2 / 12;
 //     rms_residual_rad = sqrt(trace(scatter_covariance)). median and max
 //     residuals are NaN and residuals_rad is empty;
-//   - uniqueness: decided by the eigengap; the uniqueness ball is not tested
+//   - uniqueness: decided by the eigengap, as for the batch chordal and
+//     quaternion-eigen means; the uniqueness ball cannot be tested
 //     (enclosing_radius_rad NaN, within_uniqueness_ball false).
-//
-// add() is the hot path: its preconditions (finite unit quaternion, finite
-// weight >= 0) are checked in debug builds only. result() throws InvalidInput
-// when no positive weight was added.
 #pragma once
 
-#include <cassert>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 #include "rotkit/average/mean.h"
+#include "rotkit/core/quaternion.h"
 
 namespace rotkit {
 namespace average {
 
+namespace detail {
+
+/// The unit 2^e in which a running weighted sum is kept: the largest power of
+/// two not above the largest weight admitted so far (0 before the first).
+class WeightUnit {
+ public:
+  /// For weight > 0: makes the unit cover `weight` and returns the factor
+  /// (a power of two, <= 1; 1 when the unit did not change) by which the sums
+  /// kept so far must be multiplied.
+  double admit(double weight) {
+    if (weight < limit_) return 1.0;
+    const double unit = std::ldexp(1.0, std::ilogb(weight));  // exact, subnormals included
+    // Ratio of two powers of two: exact (it underflows to 0 only when the old
+    // sums are below 2^-1074 of the new largest weight, i.e. negligible).
+    const double factor = unit_ > 0 ? unit_ / unit : 0.0;
+    unit_ = unit;
+    limit_ = 2.0 * unit;  // +inf above the largest power of two: never exceeded
+    return factor;
+  }
+  double unit() const { return unit_; }
+
+ private:
+  double unit_ = 0;
+  double limit_ = 0;
+};
+
+/// Squared-norm bounds of a unit quaternion: (1 - tol)^2 <= |q|^2 <= (1 + tol)^2.
+struct UnitNormBounds {
+  explicit UnitNormBounds(double tolerance);
+  double tolerance, low_sq, high_sq;
+};
+
+/// The slow paths of add(): throw InvalidInput naming sample `index` of `who`
+/// (or, for a quaternion at the very edge of the tolerance, return it normalized).
+[[noreturn]] void throw_bad_weight(const char* who, std::size_t index, double weight);
+Eigen::Quaterniond checked_sample(const char* who, std::size_t index, const Eigen::Quaterniond& q,
+                                  double tolerance);
+Eigen::Matrix3d checked_sample(const char* who, std::size_t index, const Eigen::Matrix3d& r, double tolerance);
+
+}  // namespace detail
+
 /// The sufficient statistics shared by both accumulators: the upper triangle of
 /// K = sum w q q^T over the quaternion components in Eigen's storage order
-/// (x, y, z, w), the weight sums and the count.
+/// (x, y, z, w), the weight sums and the count, all in units of weight_unit().
 class QuaternionMoments {
  public:
-  void add(const Eigen::Quaterniond& q, double weight = 1.0) {
-    assert(std::isfinite(weight) && weight >= 0 && "weights must be finite and >= 0");
-    assert(std::abs(q.squaredNorm() - 1.0) < 1e-6 && "samples must be unit quaternions");
+  explicit QuaternionMoments(double unit_norm_tolerance = kUnitNormTolerance, const char* who = "accumulator")
+      : bounds_(unit_norm_tolerance), who_(who) {}
+
+  void add(const Eigen::Quaterniond& sample, double weight = 1.0) {
+    if (!(weight >= 0 && weight <= std::numeric_limits<double>::max())) {
+      detail::throw_bad_weight(who_, count_, weight);
+    }
+    Eigen::Quaterniond q = sample;
+    double norm_sq = q.coeffs().squaredNorm();
+    if (!(norm_sq >= bounds_.low_sq && norm_sq <= bounds_.high_sq)) {  // NaN fails too
+      q = detail::checked_sample(who_, count_, sample, bounds_.tolerance);
+      norm_sq = 1.0;
+    }
+    ++count_;
+    if (weight == 0) return;
+    rescale(unit_.admit(weight));
+    const double scaled = weight / unit_.unit();  // exact: division by a power of two
+    // w q q^T / |q|^2 = w (q/|q|)(q/|q|)^T: the sample counts as normalized.
+    const double wn = scaled / norm_sq;
     const double x = q.x(), y = q.y(), z = q.z(), w = q.w();
-    const double wx = weight * x, wy = weight * y, wz = weight * z, ww = weight * w;
+    const double wx = wn * x, wy = wn * y, wz = wn * z, ww = wn * w;
     k_[0] += wx * x; k_[1] += wx * y; k_[2] += wx * z; k_[3] += wx * w;
     k_[4] += wy * y; k_[5] += wy * z; k_[6] += wy * w;
     k_[7] += wz * z; k_[8] += wz * w;
     k_[9] += ww * w;
-    weight_sum_ += weight;
-    weight_sq_sum_ += weight * weight;
-    ++count_;
+    weight_sum_ += scaled;
+    weight_sq_sum_ += scaled * scaled;
   }
-  void merge(const QuaternionMoments& other) {
-    for (int i = 0; i < 10; ++i) k_[i] += other.k_[i];
-    weight_sum_ += other.weight_sum_;
-    weight_sq_sum_ += other.weight_sq_sum_;
-    count_ += other.count_;
-  }
-  /// K in Eigen's coefficient order (x, y, z, w).
-  Eigen::Matrix4d matrix() const;
-  /// sum w_i R(q_i), a linear function of K.
-  Eigen::Matrix3d matrix_sum() const;
+  void merge(const QuaternionMoments& other);
+
+  /// K / weight_unit(), in Eigen's coefficient order (x, y, z, w).
+  Eigen::Matrix4d scaled_matrix() const;
+  /// sum w_i R(q_i) / weight_unit(), a linear function of K.
+  Eigen::Matrix3d scaled_matrix_sum() const;
+  /// The power of two in which the sums are kept (0 before a positive weight).
+  double weight_unit() const { return unit_.unit(); }
   std::size_t count() const { return count_; }
-  double total_weight() const { return weight_sum_; }
-  double total_weight_squared() const { return weight_sq_sum_; }
+  /// sum w_i (overflows to +inf only when the true sum exceeds the largest double).
+  double total_weight() const { return weight_sum_ * unit_.unit(); }
+  double scaled_total_weight() const { return weight_sum_; }
+  double scaled_total_weight_squared() const { return weight_sq_sum_; }
+  double unit_norm_tolerance() const { return bounds_.tolerance; }
 
  private:
+  void rescale(double factor) {
+    if (factor == 1.0) return;
+    for (double& k : k_) k *= factor;
+    weight_sum_ *= factor;
+    weight_sq_sum_ *= factor * factor;
+  }
+
   double k_[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
   double weight_sum_ = 0;
   double weight_sq_sum_ = 0;
   std::size_t count_ = 0;
+  detail::WeightUnit unit_;
+  detail::UnitNormBounds bounds_;
+  const char* who_;
 };
 
 /// Streaming quaternion-eigen mean (Markley et al. 2007): result() is the
 /// dominant eigenvector of K, by SelfAdjointEigenSolver.
 class QuaternionEigenAccumulator {
  public:
+  explicit QuaternionEigenAccumulator(double unit_norm_tolerance = kUnitNormTolerance)
+      : moments_(unit_norm_tolerance, "QuaternionEigenAccumulator") {}
   void add(const Eigen::Quaterniond& q, double weight = 1.0) { moments_.add(q, weight); }
   void merge(const QuaternionEigenAccumulator& other) { moments_.merge(other.moments_); }
   std::size_t count() const { return moments_.count(); }
@@ -94,26 +179,40 @@ class QuaternionEigenAccumulator {
 /// matrix samples straight into M; both kinds may be mixed.
 class ChordalAccumulator {
  public:
+  explicit ChordalAccumulator(double unit_norm_tolerance = kUnitNormTolerance)
+      : moments_(unit_norm_tolerance, "ChordalAccumulator") {}
   void add(const Eigen::Quaterniond& q, double weight = 1.0) { moments_.add(q, weight); }
-  /// Precondition (debug-checked): r is a rotation matrix.
   void add(const Eigen::Matrix3d& r, double weight = 1.0) {
-    assert(std::isfinite(weight) && weight >= 0 && "weights must be finite and >= 0");
-    matrix_sum_.noalias() += weight * r;
-    matrix_weight_sum_ += weight;
-    matrix_weight_sq_sum_ += weight * weight;
+    if (!(weight >= 0 && weight <= std::numeric_limits<double>::max())) {
+      detail::throw_bad_weight("ChordalAccumulator", count(), weight);
+    }
+    // Orthonormal to rounding (the usual input) is added as it is; anything
+    // else is checked against the tolerance (and projected) or refused.
+    const double drift_sq = (r.transpose() * r - Eigen::Matrix3d::Identity()).squaredNorm();
+    const bool clean = drift_sq <= 1e-24 && r.determinant() > 0;  // NaN fails too
+    const Eigen::Matrix3d rotation =
+        clean ? r : detail::checked_sample("ChordalAccumulator", count(), r, moments_.unit_norm_tolerance());
     ++matrix_count_;
+    if (weight == 0) return;
+    const double factor = matrix_unit_.admit(weight);
+    if (factor != 1.0) {
+      matrix_sum_ *= factor;
+      matrix_weight_sum_ *= factor;
+      matrix_weight_sq_sum_ *= factor * factor;
+    }
+    const double scaled = weight / matrix_unit_.unit();
+    matrix_sum_.noalias() += scaled * rotation;
+    matrix_weight_sum_ += scaled;
+    matrix_weight_sq_sum_ += scaled * scaled;
   }
-  void merge(const ChordalAccumulator& other) {
-    moments_.merge(other.moments_);
-    matrix_sum_ += other.matrix_sum_;
-    matrix_weight_sum_ += other.matrix_weight_sum_;
-    matrix_weight_sq_sum_ += other.matrix_weight_sq_sum_;
-    matrix_count_ += other.matrix_count_;
-  }
+  void merge(const ChordalAccumulator& other);
   std::size_t count() const { return moments_.count() + matrix_count_; }
-  double total_weight() const { return moments_.total_weight() + matrix_weight_sum_; }
-  /// sum w_i R_i over every sample added.
-  Eigen::Matrix3d matrix_sum() const { return matrix_sum_ + moments_.matrix_sum(); }
+  double total_weight() const {
+    return moments_.total_weight() + matrix_weight_sum_ * matrix_unit_.unit();
+  }
+  /// sum w_i R_i over every sample added, divided by *unit (a power of two
+  /// near the largest weight, returned through `unit` when not null).
+  Eigen::Matrix3d scaled_matrix_sum(double* unit = nullptr) const;
   MeanResult result() const;
 
  private:
@@ -122,6 +221,7 @@ class ChordalAccumulator {
   double matrix_weight_sum_ = 0;
   double matrix_weight_sq_sum_ = 0;
   std::size_t matrix_count_ = 0;
+  detail::WeightUnit matrix_unit_;
 };
 
 }  // namespace average

@@ -1,10 +1,18 @@
 // Single rotation averaging: many noisy readings of one orientation in, one
 // rotation with its spread, its uncertainty and a uniqueness diagnosis out.
 //
-// Every function takes unit quaternions (any sign: q and -q are the same
-// rotation; each sample is normalized, a zero or non-finite one is an error)
-// and optional weights (finite, >= 0, not all zero; empty means all 1), and
-// returns a MeanResult. The means and what they minimize over R in SO(3), with
+// Input rules, the same for every mean here and for the accumulators of
+// accumulator.h (a violation throws rotkit::InvalidInput naming the method and
+// the row, e.g. "karcher_mean: samples[3] has norm 2, not 1 (tolerance 1e-06)"):
+//   - samples are unit quaternions of either sign (q and -q are the same
+//     rotation). A NaN/Inf component, zero norm, or a norm farther from 1 than
+//     MeanOptions::unit_norm_tolerance (core's kUnitNormTolerance, 1e-6, by
+//     default: the command line's rule) is refused; a sample within the
+//     tolerance is used as q / |q|. Callers holding arbitrary 4-vectors that
+//     they mean as rotations normalize them first (rotkit::normalize_quaternion).
+//   - weights (optional; empty means all 1) are finite and >= 0, one per
+//     sample, not all zero.
+// The means and what they minimize over R in SO(3), with
 // theta_i = |log(R^T R_i)| the geodesic angle from the mean to sample i:
 //   chordal_mean            sum w_i ||R - R_i||_F^2        (closed form, SVD)
 //   quaternion_eigen_mean   max q^T (sum w_i q_i q_i^T) q  (Markley et al. 2007)
@@ -22,11 +30,47 @@
 // (body) tangent space of the mean: e_i = log(R^T R_i), R_i = R exp(e_i)
 // (CONVENTIONS.md), in radians.
 //
-// Weights are reliability weights: scaling them all by one factor changes
-// nothing; the standard error of the mean uses Kish's effective sample size
-// n_eff = (sum w)^2 / sum w^2. Integer weights give the same rotation,
-// residual statistics and scatter as duplicated samples; the standard error
-// then differs because n_eff counts the distinct samples.
+// Weights are reliability weights and scale-free: weights w and c w (any
+// c > 0 with c w finite) give the same rotation and statistics; only
+// total_weight scales by c. Internally every weight is divided by the largest
+// one once, at the boundary, so that no sum of weights or of their squares
+// under- or overflows (weights of 1e-320, or a ratio of 1e300, are fine). The
+// standard error of the mean uses Kish's effective sample size
+// n_eff = (sum w)^2 / sum w^2 (1 for one dominant weight, N for equal ones).
+// Integer weights give the same rotation, residual statistics and scatter as
+// duplicated samples; the standard error then differs because n_eff counts the
+// distinct samples.
+//
+// Uniqueness (MeanResult::uniqueness), one rule per kind of cost:
+//   - within_uniqueness_ball, for every batch mean alike: all samples of
+//     positive weight lie in an open geodesic ball of radius pi/2 (Hartley,
+//     Trumpf, Dai, Li, "Rotation Averaging", IJCV 2013, on the uniqueness of
+//     the L2 mean: there the geodesic L2 mean is unique and the L1 cost
+//     convex; Afsari, Proc. AMS 2011).
+//   - chordal / quaternion-eigen: unique iff the relative eigengap
+//     (lambda_1 - lambda_2) / sum w of sum w q q^T exceeds 1e-9, which is
+//     necessary and sufficient for a unique minimizer of their cost (the
+//     projection of sum w R_i onto SO(3) is unique iff s_2 + det s_3 > 0).
+//     These may be unique outside the ball.
+//   - karcher, nlerp: unique iff within_uniqueness_ball (nlerp: and the
+//     aligned sum is not zero). A sufficient condition: false means "not
+//     guaranteed unique", and the reason says why.
+//   - l1_median: unique iff within_uniqueness_ball and the samples do not lie
+//     on one geodesic with the median on a flat arc; or when the median is a
+//     sample holding more than half of the weight (then, by the triangle
+//     inequality, cost(R) >= cost(R_k) + (2 w_k - sum w) theta(R, R_k)).
+//   - robust means: unique iff (1) the inliers (residual <= the outlier
+//     threshold) carry more than half of the weight, (2) they lie in an open
+//     ball of radius pi/2, (3) the Riemannian Hessian of the robust cost at the
+//     estimate is positive definite (no flat direction, as for Huber between
+//     two far samples) and (4) no sample that still pulls on the estimate sits
+//     on its cut locus, where the pull could point either way (a sample at
+//     exactly pi from the centre of the others gives two mirror minima). For
+//     the non-convex losses this certifies a strict minimum supported by a
+//     majority, not a global optimum in every conceivable configuration.
+//   Every degenerate set (two opposite readings of equal weight, the identity
+//   with the three rotations by pi about x, y, z, readings spread evenly over
+//   a circle or the group) is reported not unique by every method.
 #pragma once
 
 #include <cstddef>
@@ -38,12 +82,18 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "rotkit/core/quaternion.h"
+
 namespace rotkit {
 namespace average {
 
-/// Options of the iterative means (karcher_mean, l1_median, the robust means).
-/// Closed-form means ignore them.
+/// Options of every mean. The iteration controls apply to the iterative means
+/// (karcher_mean, l1_median, the robust means); the closed forms ignore them.
 struct MeanOptions {
+  /// Largest accepted | |q_i| - 1 | of an input quaternion (see the input
+  /// rules above), on top of 8 eps for the rounding of the norm itself (so 0
+  /// accepts exactly the quaternions of unit norm to rounding); finite, >= 0.
+  double unit_norm_tolerance = kUnitNormTolerance;
   /// Cap on the number of updates of the estimate.
   int max_iterations = 200;
   /// Stop when the norm of the update (a right tangent vector) is below this.
@@ -80,14 +130,15 @@ struct UniquenessDiagnosis {
   /// 0 means a whole circle of rotations is optimal. NaN for other methods.
   double eigengap = std::numeric_limits<double>::quiet_NaN();
   /// An upper bound on the radius of the smallest geodesic ball holding every
-  /// sample of positive weight (inliers only for robust means), in radians.
+  /// sample of positive weight (all of them, robust means included), in radians.
   double enclosing_radius_rad = std::numeric_limits<double>::quiet_NaN();
   /// enclosing_radius_rad < pi/2: the samples lie in an open ball of radius
   /// pi/2, where the geodesic L2 (Karcher) mean is unique and the L1 cost is
   /// convex (Hartley et al., IJCV 2013, section on the uniqueness of the L2 mean;
   /// Afsari, Proc. AMS 2011: convexity radius of SO(3) with the angle metric).
   bool within_uniqueness_ball = true;
-  /// Empty when unique; otherwise why the answer is not (or may not be) unique.
+  /// Empty when unique and within the ball; otherwise why the answer is not
+  /// (or may not be) unique, or why the ball test failed.
   std::string reason;
 };
 
@@ -96,7 +147,9 @@ struct MeanResult {
   /// The mean, canonical (w >= 0).
   Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
   std::size_t count = 0;         ///< samples given, zero-weight ones included
-  double total_weight = 0;       ///< sum w_i
+  /// sum w_i as given (+inf only when the true sum exceeds the largest double;
+  /// every other statistic is computed from weights divided by the largest).
+  double total_weight = 0;
   double effective_count = 0;    ///< Kish's n_eff = (sum w)^2 / sum w^2
   /// theta_i = |log(R^T R_i)| in [0, pi], one per sample, in input order.
   std::vector<double> residuals_rad;
@@ -136,12 +189,14 @@ using Weights = std::vector<double>;
 /// the determinant fix (Hartley et al. IJCV 2013, chordal L2 mean). Bi-invariant:
 /// mean(A R_i B) = A mean(R_i) B. Unique iff the eigengap is positive.
 MeanResult chordal_mean(const Samples& samples, const Weights& weights = {});
+MeanResult chordal_mean(const Samples& samples, const Weights& weights, const MeanOptions& options);
 
 /// Markley, Cheng, Crassidis, Oshman, "Averaging Quaternions" (J. Guidance
 /// 2007): the eigenvector of the largest eigenvalue of
 /// sum w_i q_i q_i^T. Sign-invariant by construction; the same rotation as
 /// chordal_mean and as scipy's Rotation.mean.
 MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights = {});
+MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights, const MeanOptions& options);
 
 /// Geodesic L2 (Karcher / Frechet) mean by Riemannian Gauss-Newton from the
 /// chordal mean: R <- R exp(sum w_i log(R^T R_i) / sum w_i) (Hartley et al.
@@ -165,6 +220,7 @@ MeanResult l1_median(const Samples& samples, const Weights& weights = {}, const 
 /// samples are ~90 degrees from the mean). The cheap approximation of the
 /// quaternion L2 mean; close to the others for small spread.
 MeanResult nlerp_mean(const Samples& samples, const Weights& weights = {});
+MeanResult nlerp_mean(const Samples& samples, const Weights& weights, const MeanOptions& options);
 
 /// Robust M-estimate min sum w_i rho(theta_i) by iteratively reweighted least
 /// squares on the manifold, started from l1_median:
@@ -177,8 +233,12 @@ MeanResult robust_mean(const Samples& samples, const Weights& weights = {}, cons
 
 /// The same problem as robust_mean solved by Ceres (Levenberg-Marquardt,
 /// residual e_i = log(R^T R_i) with the robust loss, rotkit::SO3Manifold with
-/// right perturbation), from the same L1 start. Agrees with robust_mean to
-/// about 1e-9 rad. Reports Ceres' iteration count.
+/// right perturbation), from the same L1 start, then polished by the IRLS
+/// iteration of robust_mean: Levenberg-Marquardt accepts steps on cost
+/// decrease and stops up to ~1e-9 rad short (the cost is flat to rounding
+/// there); the gradient-driven polish resolves the minimizer to tolerance_rad.
+/// Reports Ceres' iterations plus the polishing ones; converged is the
+/// polish's. Agrees with robust_mean when both reach the same minimum.
 MeanResult robust_mean_ceres(const Samples& samples, const Weights& weights = {},
                              const RobustMeanOptions& options = {});
 

@@ -1,0 +1,203 @@
+// Root cause 2: one honest uniqueness rule (mean.h) for every mean. The
+// expected flags come from the geometry of each set, worked out here, not
+// from the code:
+//   - degenerate sets have no unique mean of any kind: two opposite readings
+//     of equal weight, the identity with the rotations by pi about x, y, z,
+//     readings spread evenly over a circle, the orbits of the tetrahedral and
+//     octahedral groups (sum q q^T = N/4 I: every eigenvalue equal);
+//   - a heavy reading with a lighter one at exactly pi (weights 3:1 and 2:1):
+//     the chordal mean is the heavy one (sum w q q^T = diag(3, 1): a gap); the
+//     L1 median too (a sample with a weight majority, triangle inequality);
+//     tls too (the far one is beyond the scale, it has no pull). The Karcher
+//     mean is not unique: the cost 3 t^2 + (pi - t)^2 along +x and along -x
+//     has two minima at t = pi/4. Huber, Cauchy and Geman-McClure: the far
+//     reading pulls with rho'(pi) > 0 in whichever of +-x the estimate
+//     leans: two mirror minima. nlerp: q . q_far = 0, so the hemisphere of the
+//     far reading is a coin toss: two answers.
+//   - well-posed sets (a tight cluster; one with gross outliers for the
+//     closed forms and robust means; q / -q copies) have a unique mean.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <map>
+#include <random>
+#include <string>
+
+#include "average_test_util.h"
+
+using namespace rotkit_test;
+namespace avg = rotkit::average;
+
+namespace {
+
+constexpr double kPi = 3.141592653589793;
+
+Eigen::Quaterniond about(const Eigen::Vector3d& axis, double angle_rad) {
+  return rotkit::quat_from_rotvec(Eigen::Vector3d(angle_rad * axis.normalized()));
+}
+
+Samples moved(const Eigen::Quaterniond& c, const Samples& s) {
+  Samples out;
+  for (const auto& q : s) out.push_back(c * q);
+  return out;
+}
+
+// The rotation groups of the tetrahedron (12) and the octahedron (24), from
+// their unit quaternions: (+-1, 0, 0, 0) permuted, (+-1/2, +-1/2, +-1/2, +-1/2)
+// and (octahedral) (+-1, +-1, 0, 0) / sqrt(2) permuted; q and -q kept once.
+Samples group_orbit(bool octahedral) {
+  std::vector<Eigen::Vector4d> v;
+  for (int i = 0; i < 4; ++i) v.push_back(Eigen::Vector4d::Unit(i));
+  for (int signs = 0; signs < 8; ++signs) {
+    v.push_back(0.5 * Eigen::Vector4d(1, signs & 1 ? -1 : 1, signs & 2 ? -1 : 1, signs & 4 ? -1 : 1));
+  }
+  if (octahedral) {
+    for (int i = 0; i < 4; ++i) {
+      for (int j = i + 1; j < 4; ++j) {
+        Eigen::Vector4d a = Eigen::Vector4d::Zero(), b = Eigen::Vector4d::Zero();
+        a[i] = a[j] = b[i] = M_SQRT1_2;
+        b[j] = -M_SQRT1_2;
+        v.push_back(a);
+        v.push_back(b);
+      }
+    }
+  }
+  Samples out;
+  for (const auto& c : v) out.emplace_back(c[0], c[1], c[2], c[3]);
+  return out;
+}
+
+struct Case {
+  std::string name;
+  Samples samples;
+  Weights weights;
+  /// Expected `unique` per method name ("ceres-X" and "stream-X" look up X);
+  /// a method missing from the map is expected `default_unique`.
+  bool default_unique;
+  std::map<std::string, bool> unique;
+  /// Expected within_uniqueness_ball of the batch methods (-1: not checked).
+  int within_ball;
+};
+
+bool expected_unique(const Case& c, std::string method) {
+  if (method.rfind("ceres-", 0) == 0) method = method.substr(6);
+  if (method.rfind("stream-", 0) == 0) method = method.substr(7);
+  if (method == "quat-eigen") method = "chordal";
+  const auto it = c.unique.find(method);
+  return it == c.unique.end() ? c.default_unique : it->second;
+}
+
+void check(const Case& c, const std::vector<AnyMethod>& methods, const std::vector<std::string>& only = {}) {
+  for (const AnyMethod& m : methods) {
+    if (!only.empty() && std::find(only.begin(), only.end(), m.name) == only.end()) continue;
+    MeanResult r;
+    ASSERT_NO_THROW(r = m.run(c.samples, c.weights)) << m.name << " on " << c.name;
+    const bool expect = expected_unique(c, m.name);
+    EXPECT_EQ(r.uniqueness.unique, expect) << m.name << " on " << c.name << ": " << r.uniqueness.reason;
+    if (!r.uniqueness.unique) {
+      EXPECT_FALSE(r.uniqueness.reason.empty()) << m.name << " on " << c.name;
+    }
+    EXPECT_TRUE(r.rotation.coeffs().allFinite()) << m.name << " on " << c.name;
+    EXPECT_TRUE(std::isfinite(r.rms_residual_rad)) << m.name << " on " << c.name;
+    EXPECT_TRUE(r.scatter_covariance.allFinite()) << m.name << " on " << c.name;
+    if (m.batch) {
+      for (double x : r.residuals_rad) EXPECT_TRUE(std::isfinite(x) && x >= 0 && x <= kPi) << m.name;
+      if (c.within_ball >= 0) {
+        EXPECT_EQ(r.uniqueness.within_uniqueness_ball, c.within_ball == 1)
+            << m.name << " on " << c.name << ", radius " << r.uniqueness.enclosing_radius_rad;
+      }
+    } else {
+      EXPECT_FALSE(r.uniqueness.within_uniqueness_ball) << m.name << ": a stream cannot test the ball";
+      EXPECT_TRUE(std::isnan(r.uniqueness.enclosing_radius_rad)) << m.name;
+    }
+  }
+}
+
+TEST(Uniqueness, DegenerateSetsAreNotUniqueForAnyMethod) {
+  const auto methods = every_method();
+  std::mt19937_64 rng(201);
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitX(), y = Eigen::Vector3d::UnitY(), z = Eigen::Vector3d::UnitZ();
+  const Eigen::Quaterniond id = Eigen::Quaterniond::Identity();
+  std::vector<Case> cases;
+  // Exact constructions, then the same moved by a random rotation (bi-invariance;
+  // the symmetry then holds only to rounding).
+  const std::vector<std::pair<std::string, Samples>> sets = {
+      {"identity and pi about x", {id, about(x, kPi)}},
+      {"pi about z and pi about x", {about(z, kPi), about(x, kPi)}},
+      {"identity and pi about x, y, z", {id, about(x, kPi), about(y, kPi), about(z, kPi)}},
+      {"circle of 3", {id, about(z, 2 * kPi / 3), about(z, 4 * kPi / 3)}},
+      {"circle of 5", {id, about(y, 2 * kPi / 5), about(y, 4 * kPi / 5), about(y, 6 * kPi / 5), about(y, 8 * kPi / 5)}},
+      {"circle of 8", {id, about(x, kPi / 4), about(x, kPi / 2), about(x, 3 * kPi / 4), about(x, kPi),
+                       about(x, 5 * kPi / 4), about(x, 3 * kPi / 2), about(x, 7 * kPi / 4)}},
+      {"tetrahedral group", group_orbit(false)},
+      {"octahedral group", group_orbit(true)},
+  };
+  for (const auto& [name, s] : sets) {
+    cases.push_back({name, s, {}, false, {}, 0});
+    const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
+    cases.push_back({name + " (moved)", moved(c, s), {}, false, {}, 0});
+    // Equal weights of any scale are no weights at all.
+    cases.push_back({name + " (weights 1e300)", moved(c, s), Weights(s.size(), 1e300), false, {}, 0});
+  }
+  // Two opposite readings about a random axis from a random rotation.
+  for (int trial = 0; trial < 3; ++trial) {
+    const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
+    const Eigen::Vector3d axis = rotkit::gaussian_tangent(1.0, rng).normalized();
+    cases.push_back({"random opposite pair " + std::to_string(trial), {c, c * about(axis, kPi)}, {}, false, {}, 0});
+  }
+  for (const Case& c : cases) check(c, methods);
+}
+
+TEST(Uniqueness, HeavyReadingWithALighterOneAtExactlyPi) {
+  const auto methods = every_method();
+  std::mt19937_64 rng(202);
+  const Eigen::Quaterniond id = Eigen::Quaterniond::Identity();
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitX();
+  const std::map<std::string, bool> truth = {
+      {"chordal", true}, {"karcher", false}, {"l1", true},          {"nlerp", false},
+      {"huber", false},  {"cauchy", false},  {"geman-mcclure", false}, {"tls", true}};
+  std::vector<Case> cases = {
+      {"three identities and pi about x", {id, id, id, about(x, kPi)}, {}, false, truth, 0},
+      {"identity (weight 2) and pi about x", {id, about(x, kPi)}, {2.0, 1.0}, false, truth, 0},
+  };
+  const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
+  const Eigen::Vector3d axis = rotkit::gaussian_tangent(1.0, rng).normalized();
+  cases.push_back({"weights 3:1 moved", {c, c * about(axis, kPi)}, {3e-300, 1e-300}, false, truth, 0});
+  for (const Case& k : cases) check(k, methods);
+}
+
+TEST(Uniqueness, WellPosedSetsAreUnique) {
+  const auto methods = every_method();
+  std::mt19937_64 rng(203);
+  for (int trial = 0; trial < 4; ++trial) {
+    const Eigen::Quaterniond truth = rotkit::uniform_rotation(rng);
+    // A tight cluster, with random signs (q and -q are one rotation).
+    Samples cluster = noisy_samples(truth, 20, 5 * kDeg, rng);
+    for (std::size_t i = 0; i < cluster.size(); i += 2) cluster[i].coeffs() *= -1;
+    check({"cluster " + std::to_string(trial), cluster, {}, true, {}, 1}, methods);
+    // Copies of q and -q: one rotation.
+    const Samples copies = {truth, Eigen::Quaterniond(-truth.coeffs()), truth, Eigen::Quaterniond(-truth.coeffs())};
+    check({"q and -q", copies, {}, true, {}, 1}, methods);
+    // The cluster with 20% gross outliers (uniform rotations): the chordal
+    // mean stays unique (its eigengap is set by the cluster) and so do the
+    // robust means (majority inlier set, no pull from a cut locus). The ball of
+    // all samples is not asked for: it depends on where the outliers fall.
+    Samples dirty = cluster;
+    for (int k = 0; k < 5; ++k) dirty.push_back(rotkit::uniform_rotation(rng));
+    check({"cluster with outliers " + std::to_string(trial), dirty, {}, true, {}, -1}, methods,
+          {"chordal", "quat-eigen", "huber", "cauchy", "geman-mcclure", "tls", "ceres-huber", "ceres-cauchy",
+           "ceres-geman-mcclure", "ceres-tls", "stream-chordal", "stream-quat-eigen"});
+  }
+  // A single reading and two readings 170 degrees apart (in a ball of 85
+  // degrees): the geodesic L2 mean is unique; the L1 median is any point of
+  // the arc between them; robust means with a 20 degree scale see two
+  // far-apart readings of equal weight: no majority, not unique.
+  const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
+  check({"single reading", {c}, {}, true, {}, 1}, methods);
+  const Eigen::Vector3d axis = rotkit::gaussian_tangent(1.0, rng).normalized();
+  check({"170 degrees apart", {c, c * about(axis, 170 * kDeg)}, {}, true,
+         {{"l1", false}, {"huber", false}, {"cauchy", false}, {"geman-mcclure", false}, {"tls", false}}, 1},
+        methods);
+}
+
+}  // namespace
