@@ -199,6 +199,16 @@ MeanResult ChordalAccumulator::result() const {
   return streaming_result(q, chordal_scatter_from_matrix_sum(r, m, w), total_weight(), w, w2, count(), gap);
 }
 
+namespace detail {
+double relative_eigengap(const Prepared& in) {
+  QuaternionEigenAccumulator acc;
+  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weight(i));
+  double gap = 0;
+  dominant_eigenvector(acc.moments().scaled_matrix(), acc.moments().scaled_total_weight(), &gap);
+  return gap;
+}
+}  // namespace detail
+
 namespace {
 // The batch closed-form means: stream the samples into the accumulator for
 // the rotation and the eigengap, then compute the exact per-sample
@@ -254,6 +264,7 @@ MeanResult nlerp_mean(const Samples& samples, const Weights& weights, const Mean
   const bool degenerate = !(norm > 1e-12 * in.weight_sum);
   if (!degenerate) mean.coeffs() = sum / norm;
   detail::fill_statistics(in, mean, &out);
+  out.uniqueness.eigengap = detail::relative_eigengap(in);
   detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
   if (degenerate) {
     out.uniqueness.unique = false;

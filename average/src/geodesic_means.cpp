@@ -16,11 +16,11 @@ namespace average {
 namespace {
 
 // The chordal mean of prepared samples: the starting point of the iterations.
-Eigen::Quaterniond chordal_start(const detail::Prepared& in) {
+// `gap`: the relative eigengap of sum w q q^T (reported by every mean).
+Eigen::Quaterniond chordal_start(const detail::Prepared& in, double* gap) {
   QuaternionEigenAccumulator acc;
   for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weight(i));
-  double gap = 0;
-  return detail::dominant_eigenvector(acc.moments().scaled_matrix(), acc.moments().scaled_total_weight(), &gap);
+  return detail::dominant_eigenvector(acc.moments().scaled_matrix(), acc.moments().scaled_total_weight(), gap);
 }
 
 // Samples on one geodesic through the median whose weighted 1-D median is a
@@ -79,7 +79,8 @@ double majority_sample_weight(const detail::Prepared& in, const std::vector<doub
 
 MeanResult karcher_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
   const detail::Prepared in = detail::prepare(samples, weights, "karcher_mean", options);
-  Eigen::Quaterniond mean = chordal_start(in);
+  double eigengap = 0;
+  Eigen::Quaterniond mean = chordal_start(in, &eigengap);
   int iterations = 0;
   double last_step = 0, gradient = 0;
   bool converged = false;
@@ -105,13 +106,15 @@ MeanResult karcher_mean(const Samples& samples, const Weights& weights, const Me
   out.final_step_rad = last_step;
   out.final_gradient_norm = gradient;
   out.converged = converged;
+  out.uniqueness.eigengap = eigengap;
   detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
   return out;
 }
 
 MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanOptions& options) {
   const detail::Prepared in = detail::prepare(samples, weights, "l1_median", options);
-  Eigen::Quaterniond median = chordal_start(in);
+  double eigengap = 0;
+  Eigen::Quaterniond median = chordal_start(in, &eigengap);
   int iterations = 0;
   double last_step = 0, gradient = 0;
   bool converged = false;
@@ -153,6 +156,7 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
   out.final_step_rad = last_step;
   out.final_gradient_norm = gradient;
   out.converged = converged;
+  out.uniqueness.eigengap = eigengap;
   detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
   if (l1_median_is_an_arc(in, out.rotation)) {
     out.uniqueness.unique = false;

@@ -555,7 +555,8 @@ void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Rob
       inlier[i] = in.weight(i) > 0;
     }
   }
-  // The ball of every sample of positive weight, as for every other mean ...
+  // The eigengap and the ball of every sample of positive weight, as for every other mean ...
+  out->uniqueness.eigengap = relative_eigengap(in);
   apply_ball(enclosing_radius(in, out->rotation, {}, &out->residuals_rad), &out->uniqueness, false);
   // ... and the robust rule for `unique`.
   robust_uniqueness(in, loss, threshold, inlier, out);

@@ -139,6 +139,9 @@ double enclosing_radius(const Prepared& in, const Eigen::Quaterniond& start, con
 /// ball also clears `unique` and writes the reason.
 void apply_ball(double radius, UniquenessDiagnosis* u, bool ball_decides_uniqueness);
 
+/// The relative eigengap (lambda_1 - lambda_2) / sum w of sum w q q^T.
+double relative_eigengap(const Prepared& in);
+
 /// Dominant eigenvector of K (Eigen order x, y, z, w) as a canonical quaternion
 /// and the relative eigengap (lambda_1 - lambda_2) / weight_sum.
 Eigen::Quaterniond dominant_eigenvector(const Eigen::Matrix4d& k, double weight_sum, double* relative_gap);

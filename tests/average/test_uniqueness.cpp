@@ -77,6 +77,9 @@ struct Case {
   std::map<std::string, bool> unique;
   /// Expected within_uniqueness_ball of the batch methods (-1: not checked).
   int within_ball;
+  /// Expected eigengap (lambda_1 - lambda_2) / sum w of sum w q q^T, the same
+  /// for every method (NaN: not checked).
+  double eigengap = std::nan("");
 };
 
 bool expected_unique(const Case& c, std::string method) {
@@ -100,6 +103,11 @@ void check(const Case& c, const std::vector<AnyMethod>& methods, const std::vect
     EXPECT_TRUE(r.rotation.coeffs().allFinite()) << m.name << " on " << c.name;
     EXPECT_TRUE(std::isfinite(r.rms_residual_rad)) << m.name << " on " << c.name;
     EXPECT_TRUE(r.scatter_covariance.allFinite()) << m.name << " on " << c.name;
+    // The eigengap is a property of the data: every method reports it.
+    EXPECT_TRUE(r.uniqueness.eigengap >= 0 && r.uniqueness.eigengap <= 1 + 1e-15) << m.name << " on " << c.name;
+    if (!std::isnan(c.eigengap)) {
+      EXPECT_NEAR(r.uniqueness.eigengap, c.eigengap, 1e-12) << m.name << " on " << c.name;
+    }
     if (m.batch) {
       for (double x : r.residuals_rad) EXPECT_TRUE(std::isfinite(x) && x >= 0 && x <= kPi) << m.name;
       if (c.within_ball >= 0) {
@@ -133,17 +141,18 @@ TEST(Uniqueness, DegenerateSetsAreNotUniqueForAnyMethod) {
       {"octahedral group", group_orbit(true)},
   };
   for (const auto& [name, s] : sets) {
-    cases.push_back({name, s, {}, false, {}, 0});
+    // sum q q^T has a repeated top eigenvalue for every one of these sets.
+    cases.push_back({name, s, {}, false, {}, 0, 0.0});
     const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
-    cases.push_back({name + " (moved)", moved(c, s), {}, false, {}, 0});
+    cases.push_back({name + " (moved)", moved(c, s), {}, false, {}, 0, 0.0});
     // Equal weights of any scale are no weights at all.
-    cases.push_back({name + " (weights 1e300)", moved(c, s), Weights(s.size(), 1e300), false, {}, 0});
+    cases.push_back({name + " (weights 1e300)", moved(c, s), Weights(s.size(), 1e300), false, {}, 0, 0.0});
   }
   // Two opposite readings about a random axis from a random rotation.
   for (int trial = 0; trial < 3; ++trial) {
     const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
     const Eigen::Vector3d axis = rotkit::gaussian_tangent(1.0, rng).normalized();
-    cases.push_back({"random opposite pair " + std::to_string(trial), {c, c * about(axis, kPi)}, {}, false, {}, 0});
+    cases.push_back({"random opposite pair " + std::to_string(trial), {c, c * about(axis, kPi)}, {}, false, {}, 0, 0.0});
   }
   for (const Case& c : cases) check(c, methods);
 }
@@ -157,13 +166,30 @@ TEST(Uniqueness, HeavyReadingWithALighterOneAtExactlyPi) {
       {"chordal", true}, {"karcher", false}, {"l1", true},          {"nlerp", false},
       {"huber", false},  {"cauchy", false},  {"geman-mcclure", false}, {"tls", true}};
   std::vector<Case> cases = {
-      {"three identities and pi about x", {id, id, id, about(x, kPi)}, {}, false, truth, 0},
-      {"identity (weight 2) and pi about x", {id, about(x, kPi)}, {2.0, 1.0}, false, truth, 0},
+      // sum w q q^T = diag(3, 1, 0, 0) and diag(2, 1, 0, 0): gaps 2/4 and 1/3.
+      {"three identities and pi about x", {id, id, id, about(x, kPi)}, {}, false, truth, 0, 0.5},
+      {"identity (weight 2) and pi about x", {id, about(x, kPi)}, {2.0, 1.0}, false, truth, 0, 1.0 / 3.0},
   };
   const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
   const Eigen::Vector3d axis = rotkit::gaussian_tangent(1.0, rng).normalized();
-  cases.push_back({"weights 3:1 moved", {c, c * about(axis, kPi)}, {3e-300, 1e-300}, false, truth, 0});
+  cases.push_back({"weights 3:1 moved", {c, c * about(axis, kPi)}, {3e-300, 1e-300}, false, truth, 0, 0.5});
+  // Not on one axis: the identity and rotations by +-12 degrees about y and z,
+  // plus pi about x. Conjugation by pi about y maps the set onto itself and
+  // Rx(t) to Rx(-t): whatever pulls the estimate toward +x has a mirror
+  // pulling it toward -x. Same flags as above but for the L1 median: no
+  // sample holds a majority and the set is not in a ball, so its uniqueness
+  // (true here: the cost along x is pi + 4 sqrt(t^2 + a^2) to first order)
+  // is beyond the documented sufficient conditions; not asserted.
   for (const Case& k : cases) check(k, methods);
+  const Eigen::Vector3d yy = Eigen::Vector3d::UnitY(), zz = Eigen::Vector3d::UnitZ();
+  const double a = 12 * kDeg;
+  std::vector<std::string> all_but_l1;
+  for (const AnyMethod& m : methods) {
+    if (m.name != "l1") all_but_l1.push_back(m.name);
+  }
+  check({"a symmetric cluster and pi about x",
+         {id, about(yy, a), about(yy, -a), about(zz, a), about(zz, -a), about(x, kPi)}, {}, false, truth, 0},
+        methods, all_but_l1);
 }
 
 TEST(Uniqueness, WellPosedSetsAreUnique) {
@@ -177,7 +203,7 @@ TEST(Uniqueness, WellPosedSetsAreUnique) {
     check({"cluster " + std::to_string(trial), cluster, {}, true, {}, 1}, methods);
     // Copies of q and -q: one rotation.
     const Samples copies = {truth, Eigen::Quaterniond(-truth.coeffs()), truth, Eigen::Quaterniond(-truth.coeffs())};
-    check({"q and -q", copies, {}, true, {}, 1}, methods);
+    check({"q and -q", copies, {}, true, {}, 1, 1.0}, methods);
     // The cluster with 20% gross outliers (uniform rotations): the chordal
     // mean stays unique (its eigengap is set by the cluster) and so do the
     // robust means (majority inlier set, no pull from a cut locus). The ball of
@@ -193,10 +219,13 @@ TEST(Uniqueness, WellPosedSetsAreUnique) {
   // the arc between them; robust means with a 20 degree scale see two
   // far-apart readings of equal weight: no majority, not unique.
   const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
-  check({"single reading", {c}, {}, true, {}, 1}, methods);
+  check({"single reading", {c}, {}, true, {}, 1, 1.0}, methods);
   const Eigen::Vector3d axis = rotkit::gaussian_tangent(1.0, rng).normalized();
+  // sum q q^T of two unit quaternions at q1 . q2 = cos(85 deg) has eigenvalues
+  // 1 +- cos(85 deg): the relative gap is cos(85 deg).
   check({"170 degrees apart", {c, c * about(axis, 170 * kDeg)}, {}, true,
-         {{"l1", false}, {"huber", false}, {"cauchy", false}, {"geman-mcclure", false}, {"tls", false}}, 1},
+         {{"l1", false}, {"huber", false}, {"cauchy", false}, {"geman-mcclure", false}, {"tls", false}}, 1,
+         std::cos(85 * kDeg)},
         methods);
 }
 

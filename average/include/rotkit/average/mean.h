@@ -125,14 +125,17 @@ struct RobustMeanOptions : MeanOptions {
 /// Is the mean unique, and why (not).
 struct UniquenessDiagnosis {
   bool unique = true;
-  /// chordal and quaternion-eigen means: (lambda_1 - lambda_2) / sum w, the
-  /// gap between the two largest eigenvalues of sum w_i q_i q_i^T, in [0, 1].
-  /// 0 means a whole circle of rotations is optimal. NaN for other methods.
+  /// (lambda_1 - lambda_2) / sum w, the gap between the two largest
+  /// eigenvalues of sum w_i q_i q_i^T, in [0, 1]: a property of the data,
+  /// reported by every mean and accumulator alike. 0 means a whole circle of
+  /// rotations is an optimal chordal mean; it decides `unique` for the
+  /// chordal and quaternion-eigen means only.
   double eigengap = std::numeric_limits<double>::quiet_NaN();
   /// An upper bound on the radius of the smallest geodesic ball holding every
   /// sample of positive weight (all of them, robust means included), in radians.
   double enclosing_radius_rad = std::numeric_limits<double>::quiet_NaN();
-  /// enclosing_radius_rad < pi/2: the samples lie in an open ball of radius
+  /// enclosing_radius_rad < pi/2 (every batch mean alike; false for the
+  /// accumulators, which cannot test it): the samples lie in an open ball of radius
   /// pi/2, where the geodesic L2 (Karcher) mean is unique and the L1 cost is
   /// convex (Hartley et al., IJCV 2013, section on the uniqueness of the L2 mean;
   /// Afsari, Proc. AMS 2011: convexity radius of SO(3) with the angle metric).
