@@ -95,7 +95,8 @@ UnitNormBounds::UnitNormBounds(double tol) : tolerance(tol) {
   // The zero quaternion always fails the lower bound.
   const double t = tol + kNormRoundingSlack;
   low_sq = t < 1 ? (1 - t) * (1 - t) : std::numeric_limits<double>::min();
-  high_sq = (1 + t) * (1 + t);
+  // Capped so that an overflowed |q|^2 (components beyond 1e154) is never "in range".
+  high_sq = std::min((1 + t) * (1 + t), std::numeric_limits<double>::max());
 }
 
 void throw_bad_weight(const char* who, std::size_t index, double weight) {

@@ -83,7 +83,8 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
   // quaternion always fails the lower bound.
   const double tol = options.unit_norm_tolerance + kNormRoundingSlack;
   const double low_sq = tol < 1 ? (1 - tol) * (1 - tol) : std::numeric_limits<double>::min();
-  const double high_sq = (1 + tol) * (1 + tol);
+  // Capped so that an overflowed |q|^2 (components beyond 1e154) is never "in range".
+  const double high_sq = std::min((1 + tol) * (1 + tol), std::numeric_limits<double>::max());
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const double norm_sq = samples[i].coeffs().squaredNorm();
     Eigen::Quaterniond unit;

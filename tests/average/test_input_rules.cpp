@@ -111,6 +111,17 @@ TEST(InputRules, NearUnitQuaternionsCountAsNormalized) {
   nonsense.unit_norm_tolerance = -1;
   expect_invalid([&] { avg::karcher_mean(unit, {}, nonsense); }, {"unit_norm_tolerance"}, "negative tolerance");
   EXPECT_THROW(avg::ChordalAccumulator(-1.0), rotkit::InvalidInput);
+  // An absurdly loose tolerance still never takes an overflowed or a zero
+  // quaternion for a rotation: huge components are rescaled, zero is refused.
+  avg::MeanOptions anything;
+  anything.unit_norm_tolerance = 1e300;
+  const Eigen::Quaterniond huge(1e200, 1e200, 0, 0), quarter_turn_x(1, 1, 0, 0);
+  EXPECT_LT(angle(avg::chordal_mean({huge}, {}, anything).rotation, quarter_turn_x.normalized()), 1e-15);
+  EXPECT_LT(angle(avg::karcher_mean({huge, huge}, {}, anything).rotation, quarter_turn_x.normalized()), 1e-15);
+  avg::QuaternionEigenAccumulator anything_acc(1e300);
+  anything_acc.add(huge);
+  EXPECT_LT(angle(anything_acc.result().rotation, quarter_turn_x.normalized()), 1e-15);
+  expect_invalid([&] { avg::chordal_mean({Eigen::Quaterniond(0, 0, 0, 0)}, {}, anything); }, {"zero norm"}, "zero");
 }
 
 TEST(InputRules, WeightsHaveOneRuleEverywhere) {
