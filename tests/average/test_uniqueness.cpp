@@ -157,6 +157,18 @@ TEST(Uniqueness, DegenerateSetsAreNotUniqueForAnyMethod) {
   for (const Case& c : cases) check(c, methods);
 }
 
+TEST(Uniqueness, RandomReadingsOverTheWholeGroup) {
+  // 200 Haar-random readings: sum q q^T = 50 I + O(sqrt(200)) fluctuations,
+  // whose top eigenvalue is simple almost surely: the chordal mean is unique
+  // (if meaningless). No ball of radius pi/2 holds them (the enclosing radius
+  // is ~pi), no sample is a majority, and within 60 degrees of any rotation
+  // lies ~6% of them ((t - sin t) / pi at t = pi/3): every other method says no.
+  std::mt19937_64 rng(204);
+  Samples s;
+  for (int i = 0; i < 200; ++i) s.push_back(rotkit::uniform_rotation(rng));
+  check({"200 random readings", s, {}, false, {{"chordal", true}}, 0}, every_method());
+}
+
 TEST(Uniqueness, HeavyReadingWithALighterOneAtExactlyPi) {
   const auto methods = every_method();
   std::mt19937_64 rng(202);

@@ -50,7 +50,8 @@
 //   - chordal / quaternion-eigen: unique iff the relative eigengap
 //     (lambda_1 - lambda_2) / sum w of sum w q q^T exceeds 1e-9, which is
 //     necessary and sufficient for a unique minimizer of their cost (the
-//     projection of sum w R_i onto SO(3) is unique iff s_2 + det s_3 > 0).
+//     projection of sum w R_i = U S V^T onto SO(3) is unique iff
+//     s_2 + d s_3 > 0, d = sign det(U V^T)).
 //     These may be unique outside the ball.
 //   - karcher, nlerp: unique iff within_uniqueness_ball (nlerp: and the
 //     aligned sum is not zero). A sufficient condition: false means "not
@@ -65,12 +66,17 @@
 //     estimate is positive definite (no flat direction, as for Huber between
 //     two far samples) and (4) no sample that still pulls on the estimate sits
 //     on its cut locus, where the pull could point either way (a sample at
-//     exactly pi from the centre of the others gives two mirror minima). For
+//     exactly pi from the centre of the others gives two mirror minima):
+//     tested as pi - theta_i > 1.05 w_i rho'(theta_i) / (u_i^T H u_i), the
+//     shift that sample's pull causes (u_i its direction). For
 //     the non-convex losses this certifies a strict minimum supported by a
 //     majority, not a global optimum in every conceivable configuration.
 //   Every degenerate set (two opposite readings of equal weight, the identity
 //   with the three rotations by pi about x, y, z, readings spread evenly over
-//   a circle or the group) is reported not unique by every method.
+//   a circle or the group) is reported not unique by every method. Readings
+//   drawn at random over the whole group are another matter: their chordal
+//   mean is unique almost surely (small but positive eigengap), while the
+//   geodesic and robust means fail their conditions.
 #pragma once
 
 #include <cstddef>
@@ -96,7 +102,10 @@ struct MeanOptions {
   double unit_norm_tolerance = kUnitNormTolerance;
   /// Cap on the number of updates of the estimate.
   int max_iterations = 200;
-  /// Stop when the norm of the update (a right tangent vector) is below this.
+  /// Stop when the norm of the update (a right tangent vector) is below this
+  /// (robust means: also the distance still to go estimated from the
+  /// contraction of successive updates, |step| q / (1 - q), before a final
+  /// Newton polish).
   double tolerance_rad = 1e-12;
 };
 
