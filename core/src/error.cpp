@@ -1,6 +1,7 @@
 #include "rotkit/core/error.h"
 
 #include <cstdio>
+#include <utility>
 
 namespace rotkit {
 
@@ -14,6 +15,35 @@ std::string format_number(double value) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.6g", value);
   return buf;
+}
+
+std::string quote_for_message(std::string_view field, std::size_t max_bytes) {
+  const std::size_t shown = field.size() > max_bytes ? max_bytes : field.size();
+  std::string out;
+  out.reserve(shown + 2);
+  out += '\'';
+  for (std::size_t k = 0; k < shown; ++k) {
+    const unsigned char c = static_cast<unsigned char>(field[k]);
+    switch (c) {
+      case '\\': out += "\\\\"; break;
+      case '\'': out += "\\'"; break;
+      case '\t': out += "\\t"; break;
+      case '\r': out += "\\r"; break;
+      case '\n': out += "\\n"; break;
+      default:
+        if (c >= 0x20 && c < 0x7f) {
+          out += static_cast<char>(c);
+        } else {
+          static const char kHex[] = "0123456789ABCDEF";
+          out += "\\x";
+          out += kHex[c >> 4];
+          out += kHex[c & 0xf];
+        }
+    }
+  }
+  out += '\'';
+  if (shown < field.size()) out += "... (" + std::to_string(field.size()) + " bytes)";
+  return out;
 }
 
 }  // namespace rotkit

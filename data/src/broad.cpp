@@ -58,6 +58,13 @@ bool BroadReader::next(BroadSample& s) {
       }
     }
     if (!ok) continue;
+    // The dataset labels 0 (still) or 1 (moving); anything else is not a
+    // label (and a huge value would not even convert to int).
+    if (v[17] != 0.0 && v[17] != 1.0) {
+      table_->reject(line, "column 18 (movement) is " + quote_for_message(table_->field_text(17)) +
+                               ", expected 0 (still) or 1 (moving)");
+      continue;
+    }
     int nan_q = 0;
     for (int k = 10; k < 14; ++k) nan_q += std::isnan(v[k]) ? 1 : 0;
     if (nan_q != 0 && nan_q != 4) {

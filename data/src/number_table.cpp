@@ -1,10 +1,6 @@
 #include "rotkit/data/number_table.h"
 
-#include <cerrno>
-#include <charconv>
 #include <cmath>
-#include <cstdlib>
-#include <iostream>
 
 #include "rotkit/core/error.h"
 
@@ -13,7 +9,6 @@ namespace data {
 
 namespace {
 
-bool is_blank(char ch) { return ch == ' ' || ch == '\t' || ch == '\r'; }
 
 // The fields of one line as [begin, end) offsets, with the same rules as
 // split_fields (commas and/or white space; an empty field between two commas
@@ -30,24 +25,24 @@ void field_spans(const std::string& line, std::vector<std::pair<std::size_t, std
       if (after_comma || spans.empty()) spans.emplace_back(i, i);  // ",," or a leading ','
       after_comma = true;
       ++i;
-    } else if (is_blank(ch)) {
+    } else if (is_ascii_space(ch)) {
       ++i;
     } else {
       // A token: scan to the next separator in one tight loop.
       const std::size_t start = i;
-      while (i < n && data[i] != ',' && !is_blank(data[i])) ++i;
+      while (i < n && data[i] != ',' && !is_ascii_space(data[i])) ++i;
       spans.emplace_back(start, i);
       after_comma = false;
       // Blanks then a comma end this token; a comma right after the token
       // must not count as an empty field.
       std::size_t j = i;
-      while (j < n && is_blank(data[j])) ++j;
+      while (j < n && is_ascii_space(data[j])) ++j;
       if (j < n && data[j] == ',') {
         i = j + 1;
         after_comma = true;
         // "1," at the end of the line: a trailing empty field.
         std::size_t k = i;
-        while (k < n && is_blank(data[k])) ++k;
+        while (k < n && is_ascii_space(data[k])) ++k;
         if (k == n) spans.emplace_back(n, n);
       } else {
         i = j;
@@ -57,33 +52,13 @@ void field_spans(const std::string& line, std::vector<std::pair<std::size_t, std
   if (after_comma && (spans.empty() || spans.back().first != n)) {
     // The line ends in a comma not yet closed by an empty field (",,"-style
     // endings and a lone ",").
-    if (n == 0 || data[n - 1] == ',' || is_blank(data[n - 1])) spans.emplace_back(n, n);
+    if (n == 0 || data[n - 1] == ',' || is_ascii_space(data[n - 1])) spans.emplace_back(n, n);
   }
 }
 
-// A span of the line as a double: std::from_chars (exact, like strtod, and
-// several times faster, which matters at 10^7 rows), with strtod as the
-// fallback for what from_chars does not take (a leading '+', underflow to a
-// denormal or zero).
+// A span of the line as a double, by the one number parser (text_source.h).
 bool parse_span(const std::string& line, std::size_t b, std::size_t e, double* out) {
-  if (b == e) return false;
-  const char* begin = line.data() + b;
-  const char* end = line.data() + e;
-  const char* first = (*begin == '+' && e - b > 1 && begin[1] != '-' && begin[1] != '+') ? begin + 1 : begin;
-  double v = 0;
-  const auto result = std::from_chars(first, end, v);
-  if (result.ec == std::errc() && result.ptr == end) {
-    *out = v;
-    return true;
-  }
-  if (result.ec != std::errc::result_out_of_range) return false;
-  char* stop = nullptr;
-  errno = 0;
-  v = std::strtod(begin, &stop);
-  if (stop != end) return false;
-  if (errno == ERANGE && std::abs(v) > 1.0) return false;  // overflow to inf
-  *out = v;
-  return true;
+  return parse_number(std::string_view(line).substr(b, e - b), out);
 }
 
 }  // namespace
@@ -109,12 +84,17 @@ std::unique_ptr<NumberTableReader> NumberTableReader::open(const std::string& pa
 
 void NumberTableReader::fail(std::size_t line, const std::string& what) const { lines_->fail(line, what); }
 
+std::string_view NumberTableReader::field_text(std::size_t k) const {
+  if (k >= spans_.size()) return {};
+  return std::string_view(buffer_).substr(spans_[k].first, spans_[k].second - spans_[k].first);
+}
+
 bool NumberTableReader::next(NumberRow& row) {
-  static thread_local std::vector<std::pair<std::size_t, std::size_t>> spans;
+  auto& spans = spans_;
   while (lines_->next_line(buffer_)) {
     const std::size_t line = lines_->line();
-    const std::size_t first = buffer_.find_first_not_of(" \t\r");
-    if (first == std::string::npos || buffer_[first] == '#') continue;
+    const std::string_view text = trim_ascii_space(buffer_);
+    if (text.empty() || text[0] == '#') continue;
     field_spans(buffer_, spans);
     row.line = line;
     row.unterminated = lines_->unterminated();
@@ -136,11 +116,11 @@ bool NumberTableReader::next(NumberRow& row) {
         header_line_ = line;
         continue;
       }
-      const std::string field = buffer_.substr(spans[bad].first, spans[bad].second - spans[bad].first);
+      const std::string_view field = field_text(bad);
       if (field.empty()) {
         bad_rows_.reject(line, "column " + std::to_string(bad + 1) + " is empty");
       } else {
-        bad_rows_.reject(line, "column " + std::to_string(bad + 1) + " '" + field + "' is not a number");
+        bad_rows_.reject(line, "column " + std::to_string(bad + 1) + " " + quote_for_message(field) + " is not a number");
       }
       continue;  // lenient: skipped
     }
@@ -149,8 +129,9 @@ bool NumberTableReader::next(NumberRow& row) {
       for (std::size_t k = 0; k < row.values.size() && finite; ++k) {
         if (!std::isfinite(row.values[k])) {
           finite = false;
-          const std::string field = buffer_.substr(spans[k].first, spans[k].second - spans[k].first);
-          bad_rows_.reject(line, "column " + std::to_string(k + 1) + " is " + field + ", not a finite number");
+          // The text as written ("nan", "-inf"; "nan(chars)" can be long).
+          bad_rows_.reject(line, "column " + std::to_string(k + 1) + " is " + quote_for_message(field_text(k)) +
+                                     ", not a finite number");
         }
       }
       if (!finite) continue;

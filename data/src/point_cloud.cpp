@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 
 #include "rotkit/core/error.h"
 #include "rotkit/data/number_table.h"
@@ -14,7 +15,7 @@ PointCloudFormat parse_point_cloud_format(const std::string& name) {
   if (name == "xyz") return PointCloudFormat::xyz;
   if (name == "pcd") return PointCloudFormat::pcd;
   if (name == "ply") return PointCloudFormat::ply;
-  throw InvalidInput("unknown point cloud format '" + name + "' (expected xyz, pcd or ply)");
+  throw InvalidInput("unknown point cloud format " + quote_for_message(name) + " (expected xyz, pcd or ply)");
 }
 
 PointCloudFormat point_cloud_format_of(const std::string& path) {
@@ -47,6 +48,11 @@ int index_of(const std::vector<std::string>& v, const std::string& name) {
   const auto it = std::find(v.begin(), v.end(), name);
   return it == v.end() ? -1 : static_cast<int>(it - v.begin());
 }
+
+// Values per point row: far more than any real cloud (PCL's largest
+// descriptors, FPFH 33 / SHOT 352 values, fit easily), small enough that the
+// column sums cannot overflow and a hostile COUNT is refused, not allocated.
+constexpr long long kMaxValuesPerRow = 1 << 20;
 }  // namespace
 
 void PointCloudReader::read_pcd_header() {
@@ -61,7 +67,10 @@ void PointCloudReader::read_pcd_header() {
     } else if (key == "COUNT") {
       for (std::size_t k = 1; k < t.size(); ++k) {
         long long c = 0;
-        if (!parse_integer(t[k], &c) || c < 1) lines_->fail(lines_->line(), "COUNT '" + t[k] + "' is not a positive integer");
+        if (!parse_integer(t[k], &c) || c < 1 || c > kMaxValuesPerRow) {
+          lines_->fail(lines_->line(), "COUNT " + quote_for_message(t[k]) + " is not a positive integer up to " +
+                                           std::to_string(kMaxValuesPerRow));
+        }
         counts.push_back(c);
       }
     } else if (key == "POINTS") {
@@ -71,7 +80,7 @@ void PointCloudReader::read_pcd_header() {
       have_points = true;
     } else if (key == "DATA") {
       if (t.size() != 2 || t[1] != "ascii") {
-        lines_->fail(lines_->line(), "DATA " + (t.size() > 1 ? t[1] : std::string()) +
+        lines_->fail(lines_->line(), "DATA " + (t.size() > 1 ? quote_for_message(t[1]) : std::string("(none)")) +
                                          " is not supported: rotkit reads ASCII PCD (pcl_convert_pcd_ascii_binary "
                                          "converts binary files)");
       }
@@ -88,25 +97,31 @@ void PointCloudReader::read_pcd_header() {
       for (std::size_t k = 0; k < fields_.size(); ++k) {
         column[k] = columns_;
         columns_ += static_cast<std::size_t>(counts[k]);
+        if (columns_ > static_cast<std::size_t>(kMaxValuesPerRow)) {
+          lines_->fail(lines_->line(), "COUNT adds up to more than " + std::to_string(kMaxValuesPerRow) +
+                                           " values per point");
+        }
       }
       const int x = index_of(fields_, "x"), y = index_of(fields_, "y"), z = index_of(fields_, "z");
       if (x < 0 || y < 0 || z < 0) lines_->fail(lines_->line(), "FIELDS has no x, y and z");
-      ix_ = static_cast<int>(column[x]);
-      iy_ = static_cast<int>(column[y]);
-      iz_ = static_cast<int>(column[z]);
+      ix_ = column[static_cast<std::size_t>(x)];
+      iy_ = column[static_cast<std::size_t>(y)];
+      iz_ = column[static_cast<std::size_t>(z)];
       return;
     } else if (key == "VERSION" || key == "SIZE" || key == "TYPE" || key == "WIDTH" || key == "HEIGHT" ||
                key == "VIEWPOINT") {
       // Not needed for reading ASCII coordinates.
     } else {
-      lines_->fail(lines_->line(), "unknown PCD header entry '" + key + "'");
+      lines_->fail(lines_->line(), "unknown PCD header entry " + quote_for_message(key));
     }
   }
   lines_->fail(lines_->line(), "the PCD header ends without a DATA line");
 }
 
 void PointCloudReader::read_ply_header() {
-  if (!lines_->next_line(text_) || text_ != "ply") lines_->fail(lines_->line(), "a PLY file starts with 'ply'");
+  if (!lines_->next_line(text_) || trim_ascii_space(text_) != "ply") {
+    lines_->fail(lines_->line(), "a PLY file starts with 'ply'");
+  }
   bool in_vertex = false, vertex_seen = false, format_seen = false;
   while (lines_->next_line(text_)) {
     const auto t = split_whitespace(text_);
@@ -115,7 +130,7 @@ void PointCloudReader::read_ply_header() {
     if (key == "comment" || key == "obj_info") continue;
     if (key == "format") {
       if (t.size() < 2 || t[1] != "ascii") {
-        lines_->fail(lines_->line(), "PLY format " + (t.size() > 1 ? t[1] : std::string()) +
+        lines_->fail(lines_->line(), "PLY format " + (t.size() > 1 ? quote_for_message(t[1]) : std::string("(none)")) +
                                          " is not supported: rotkit reads ASCII PLY");
       }
       format_seen = true;
@@ -127,12 +142,20 @@ void PointCloudReader::read_ply_header() {
         vertex_seen = true;
         declared_ = static_cast<std::size_t>(n);
       } else if (!vertex_seen) {
-        ply_vertex_first_ += static_cast<std::size_t>(n);  // rows to pass over before the vertices
+        // Rows to pass over before the vertices; the sum of several hostile
+        // counts must not wrap.
+        if (static_cast<std::size_t>(n) > SIZE_MAX - ply_vertex_first_) {
+          lines_->fail(lines_->line(), "the elements before the vertices have more rows than can be counted");
+        }
+        ply_vertex_first_ += static_cast<std::size_t>(n);
       }
     } else if (key == "property") {
       if (in_vertex) {
         if (t.size() >= 2 && t[1] == "list") lines_->fail(lines_->line(), "list properties of vertices are not supported");
         if (t.size() != 3) lines_->fail(lines_->line(), "property needs a type and a name");
+        if (fields_.size() >= static_cast<std::size_t>(kMaxValuesPerRow)) {
+          lines_->fail(lines_->line(), "more than " + std::to_string(kMaxValuesPerRow) + " vertex properties");
+        }
         fields_.push_back(t[2]);
       }
     } else if (key == "end_header") {
@@ -140,13 +163,13 @@ void PointCloudReader::read_ply_header() {
       if (!vertex_seen) lines_->fail(lines_->line(), "no vertex element in the PLY header");
       const int x = index_of(fields_, "x"), y = index_of(fields_, "y"), z = index_of(fields_, "z");
       if (x < 0 || y < 0 || z < 0) lines_->fail(lines_->line(), "the vertex element has no x, y and z properties");
-      ix_ = x;
-      iy_ = y;
-      iz_ = z;
+      ix_ = static_cast<std::size_t>(x);
+      iy_ = static_cast<std::size_t>(y);
+      iz_ = static_cast<std::size_t>(z);
       columns_ = fields_.size();
       return;
     } else {
-      lines_->fail(lines_->line(), "unknown PLY header line '" + key + "'");
+      lines_->fail(lines_->line(), "unknown PLY header line " + quote_for_message(key));
     }
   }
   lines_->fail(lines_->line(), "the PLY header ends without end_header");
@@ -168,9 +191,9 @@ bool PointCloudReader::next(Eigen::Vector3d& p) {
       }
       return false;
     }
+    if (format_ == PointCloudFormat::xyz && trim_ascii_space(text_).substr(0, 1) == "#") continue;
     const auto t = split_fields(text_);
     if (t.empty()) continue;
-    if (format_ == PointCloudFormat::xyz && t[0][0] == '#') continue;
     if (format_ == PointCloudFormat::ply && ply_vertex_first_ > 0) {
       --ply_vertex_first_;
       continue;
@@ -192,7 +215,7 @@ bool PointCloudReader::next(Eigen::Vector3d& p) {
     bool ok = true;
     for (std::size_t k = 0; k < t.size() && ok; ++k) {
       if (!parse_number(t[k], &values[k])) {
-        bad_.reject(lines_->line(), "column " + std::to_string(k + 1) + " '" + t[k] + "' is not a number");
+        bad_.reject(lines_->line(), "column " + std::to_string(k + 1) + " " + quote_for_message(t[k]) + " is not a number");
         ok = false;
       }
     }

@@ -33,7 +33,7 @@ RotationFormat parse_rotation_format(std::string_view name) {
   for (const auto& f : kFormats) {
     if (name == f.name) return f.format;
   }
-  throw InvalidInput("unknown format '" + std::string(name) + "' (expected " + rotation_format_names() + ")");
+  throw InvalidInput("unknown format " + quote_for_message(name) + " (expected " + rotation_format_names() + ")");
 }
 
 const char* to_string(RotationFormat format) {
@@ -57,7 +57,7 @@ GraphElements parse_graph_elements(std::string_view name) {
   if (name == "auto") return GraphElements::automatic;
   if (name == "vertices") return GraphElements::vertices;
   if (name == "edges") return GraphElements::edges;
-  throw InvalidInput("unknown graph part '" + std::string(name) + "' (expected auto, vertices or edges)");
+  throw InvalidInput("unknown graph part " + quote_for_message(name) + " (expected auto, vertices or edges)");
 }
 
 namespace {
@@ -222,14 +222,20 @@ class EurocRotationReader final : public TableRotationReader {
     while (next_row(sample, 8, "a EuRoC pose (timestamp_ns, p xyz, q wxyz) needs", true)) {
       const auto& v = row_.values;
       if (!checked([&] { sample.rotation = file_quaternion(v[4], v[5], v[6], v[7], options_); })) continue;
-      // The exact integer nanoseconds from the text (a double keeps ~16 digits).
-      const std::string& text = table_->current_line_text();
-      const std::size_t b = text.find_first_not_of(" \t");
-      const std::size_t e = text.find_first_of(", \t", b);
+      // The exact integer nanoseconds from the text (a double keeps ~16
+      // digits). They are kept as int64 (to 9.2e18 ns, year 2262): a
+      // timestamp beyond is refused, never wrapped, and so is a non-integer
+      // time (e.g. 1.4e18) whose nanoseconds do not fit.
+      const std::string_view text = table_->field_text(0);
       long long ns = 0;
-      if (parse_integer(text.substr(b, e == std::string::npos ? std::string::npos : e - b), &ns)) {
+      if (parse_integer(text, &ns)) {
         sample.time_ns = ns;
         sample.time = static_cast<double>(ns / 1000000000) + static_cast<double>(ns % 1000000000) * 1e-9;
+      } else if (!(std::abs(v[0]) < 9.2e18)) {
+        table_->reject(row_.line, "timestamp " + quote_for_message(text) +
+                                      " is out of range: EuRoC nanoseconds must fit a signed 64-bit integer "
+                                      "(|t| <= 9223372036854775807)");
+        continue;
       } else {
         sample.time = v[0] * 1e-9;
       }
@@ -278,33 +284,45 @@ class TokenRotationReader : public RotationReader {
 
  protected:
   // Next line that is neither blank nor a '#' comment, split at white space.
+  // Blank means white space only in the one sense of is_ascii_space, the
+  // same as the splitter's, so a record always has a first token.
   bool next_record() {
     while (lines_->next_line(text_)) {
-      const std::size_t first = text_.find_first_not_of(" \t");
-      if (first == std::string::npos || text_[first] == '#') continue;
-      tokens_ = split_whitespace(text_);
+      const std::string_view record = trim_ascii_space(text_);
+      if (record.empty() || record[0] == '#') continue;
+      tokens_ = split_whitespace(record);
+      if (tokens_.empty()) continue;  // not reached: a non-blank line has a token
       return true;
     }
     return false;
   }
+  // Token k, or "" past the end (callers check field_count() first; this
+  // keeps a missing field a rejected row, never an out-of-bounds read).
+  std::string_view token(std::size_t k) const { return k < tokens_.size() ? std::string_view(tokens_[k]) : std::string_view(); }
   // tokens_[first, first + n) as finite numbers; false (row rejected) otherwise.
   bool numbers(std::size_t first, std::size_t n, double* out) {
     for (std::size_t k = 0; k < n; ++k) {
-      const std::string& t = tokens_[first + k];
+      const std::string_view t = token(first + k);
       if (!parse_number(t, &out[k])) {
-        bad_.reject(lines_->line(), "field " + std::to_string(first + k + 1) + " '" + t + "' is not a number");
+        bad_.reject(lines_->line(), "field " + std::to_string(first + k + 1) + " " + quote_for_message(t) + " is not a number");
         return false;
       }
       if (!std::isfinite(out[k])) {
-        bad_.reject(lines_->line(), "field " + std::to_string(first + k + 1) + " is " + t + ", a finite number is required");
+        bad_.reject(lines_->line(), "field " + std::to_string(first + k + 1) + " is " + quote_for_message(t) +
+                                        ", a finite number is required");
         return false;
       }
     }
     return true;
   }
+  // A non-negative int64 id; digits beyond int64 are refused (never wrapped).
   bool integer(std::size_t k, long long* out, const char* what) {
-    if (!parse_integer(tokens_[k], out) || *out < 0) {
-      bad_.reject(lines_->line(), std::string(what) + " '" + tokens_[k] + "' is not a non-negative integer");
+    const std::string_view t = token(k);
+    if (!parse_integer(t, out) || *out < 0) {
+      const bool digits = !t.empty() && t.find_first_not_of("+0123456789") == std::string_view::npos;
+      bad_.reject(lines_->line(), std::string(what) + " " + quote_for_message(t) +
+                                      (digits ? " is out of range (ids are at most 9223372036854775807)"
+                                              : " is not a non-negative integer"));
       return false;
     }
     return true;
@@ -377,15 +395,16 @@ class ColmapRotationReader final : public TokenRotationReader {
     sample.translation = -(q_cw.conjugate() * Eigen::Vector3d(v[4], v[5], v[6]));
     sample.id = id;
     sample.camera_id = camera;
-    // NAME is the rest of the line (it may contain spaces).
+    // NAME is the rest of the line (it may contain spaces): past 9 tokens
+    // and the white space after them (field_count() made sure there is a 10th).
+    const std::string_view record = trim_ascii_space(text_);
     std::size_t pos = 0;
     for (int k = 0; k < 9; ++k) {
-      pos = text_.find_first_not_of(" \t", pos);
-      pos = text_.find_first_of(" \t", pos);
+      while (pos < record.size() && is_ascii_space(record[pos])) ++pos;
+      while (pos < record.size() && !is_ascii_space(record[pos])) ++pos;
     }
-    pos = text_.find_first_not_of(" \t", pos);
-    std::size_t end = text_.find_last_not_of(" \t");
-    sample.name = text_.substr(pos, end + 1 - pos);
+    while (pos < record.size() && is_ascii_space(record[pos])) ++pos;
+    sample.name = std::string(record.substr(pos));
     return true;
   }
 };
@@ -469,7 +488,8 @@ class G2oRotationReader final : public GraphRotationReader {
         bad_.reject(lines_->line(), "2D record " + tag + ": rotkit reads 3D pose graphs (VERTEX_SE3:QUAT, EDGE_SE3:QUAT)");
         continue;
       }
-      bad_.reject(lines_->line(), "unknown record type '" + tag + "' (expected VERTEX_SE3:QUAT, EDGE_SE3:QUAT or FIX)");
+      bad_.reject(lines_->line(),
+                  "unknown record type " + quote_for_message(tag) + " (expected VERTEX_SE3:QUAT, EDGE_SE3:QUAT or FIX)");
     }
     return false;
   }
@@ -523,7 +543,7 @@ class ToroRotationReader final : public GraphRotationReader {
         bad_.reject(lines_->line(), "2D record " + tag + ": rotkit reads 3D TORO graphs (VERTEX3, EDGE3)");
         continue;
       }
-      bad_.reject(lines_->line(), "unknown record type '" + tag + "' (expected VERTEX3 or EDGE3)");
+      bad_.reject(lines_->line(), "unknown record type " + quote_for_message(tag) + " (expected VERTEX3 or EDGE3)");
     }
     return false;
   }

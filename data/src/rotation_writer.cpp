@@ -104,6 +104,13 @@ class EurocWriter final : public LineWriter {
       ns = s.time_ns;
     } else {
       const double t = time_of(s);
+      // EuRoC's integer nanoseconds are int64 (|t| < 9.2e9 s, to the year
+      // 2262): a time beyond cannot be written, and is refused rather than
+      // wrapped to another number.
+      if (!(std::abs(t) < 9.2e9)) {
+        throw InvalidInput("line " + std::to_string(s.line) + ": time " + format_number(t) +
+                           " s does not fit EuRoC's signed 64-bit nanoseconds (|t| < 9.2e9 s)");
+      }
       // Whole seconds and the fraction apart, so that ~1e9 s keeps its ns.
       const double whole = std::floor(t);
       ns = static_cast<long long>(whole) * 1000000000LL + std::llround((t - whole) * 1e9);

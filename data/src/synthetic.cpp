@@ -10,6 +10,7 @@
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/random.h"
+#include "rotkit/core/so3.h"
 #include "rotkit/data/number_table.h"
 #include "rotkit/data/rotation_writer.h"
 #include "rotkit/data/text_source.h"
@@ -49,12 +50,47 @@ const char* to_string(PointLayout layout) {
 namespace {
 
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
+constexpr double kMaxPointNoiseSigma = 1e300;
 
 void check_fraction(double f) {
   if (!(f >= 0 && f <= 1)) throw InvalidInput("outlier fraction must be in [0, 1], found " + format_number(f));
 }
 void check_noise(double v, const char* what) {
-  if (!(v >= 0) || !std::isfinite(v)) throw InvalidInput(std::string(what) + " must be finite and >= 0");
+  if (!(v >= 0) || !std::isfinite(v)) {
+    throw InvalidInput(std::string(what) + " must be finite and >= 0, found " + format_number(v));
+  }
+}
+void check_count(std::size_t n, const char* what) {
+  if (n == 0) throw InvalidInput(std::string(what) + " must be at least 1");
+  if (n > kMaxGeneratedCount) {
+    throw InvalidInput(std::string(what) + " " + std::to_string(n) + " is beyond the generators' limit of " +
+                       std::to_string(kMaxGeneratedCount));
+  }
+}
+
+// The noise scale in radians of noise_deg * scale degrees. The product in
+// the order of earlier versions (same seeded output), unless noise_deg *
+// scale overflows (noise_deg near DBL_MAX, scale up to 2): then the degrees
+// are converted first, which cannot overflow.
+double noise_rad(double noise_deg, double scale) {
+  const double deg = noise_deg * scale;
+  return std::isfinite(deg) ? deg * kDegToRad : noise_deg * kDegToRad * scale;
+}
+
+// exp(e) for a tangent vector e of any finite size. Below 1e150 per
+// component it is so3::exp_quat (bit for bit, so seeded outputs do not
+// change). Beyond, exp_quat's |e|^2 overflows to inf and gives NaN: there
+// q = (cos(theta/2), sin(theta/2) e/theta) with theta from the overflow-free
+// stableNorm; the rotation is 2 pi-periodic in theta and std::sin/std::cos
+// reduce any finite argument exactly (glibc's Payne-Hanek reduction), so a
+// huge noise angle is taken mod 2 pi, as the model R exp(e) defines it.
+Eigen::Quaterniond exp_of_any_tangent(const Eigen::Vector3d& e) {
+  if (e.cwiseAbs().maxCoeff() < 1e150) return so3::exp_quat(e);
+  const double theta = e.stableNorm();
+  const double half = 0.5 * theta;
+  const Eigen::Vector3d axis = e / theta;
+  const double s = std::sin(half);
+  return Eigen::Quaterniond(std::cos(half), s * axis.x(), s * axis.y(), s * axis.z()).normalized();
 }
 
 // Which of n items are outliers: round(f n) distinct positions, by the first
@@ -108,12 +144,33 @@ Eigen::Quaterniond vmf_about_identity(double kappa, std::mt19937_64& rng) {
   return Eigen::Quaterniond(w, v.x(), v.y(), v.z()).normalized();
 }
 
+// Above this concentration the von Mises-Fisher distribution on S^3 is the
+// Gaussian model: near the mean, exp(kappa cos(phi)) ~ exp(-kappa phi^2 / 2)
+// and the volume factor (sin(phi)/phi)^2 = 1 - O(phi^2), so the tangent
+// vector v = phi u is N(0, I/kappa) up to O(1/kappa) = 1e-8 relative, and the
+// rotation vector e = 2 v is N(0, sigma^2 I) for kappa = 4 / sigma^2 (sigma
+// below 2e-4 rad = 0.011 deg). Wood's w = 1 - O(1/kappa) loses those digits in
+// 1 - w, and kappa = 4 / sigma^2 overflows to inf (NaN) for sigma < 1e-154.
+constexpr double kVmfGaussianKappa = 1e8;
+
+// The noise models of synthetic.h. Gaussian and bounded are core's
+// perturb_gaussian / perturb_bounded (random.h), with the exponential taken
+// by exp_of_any_tangent so that any finite sigma gives a unit quaternion.
 Eigen::Quaterniond perturb(const Eigen::Quaterniond& q, NoiseModel model, double sigma_rad, std::mt19937_64& rng) {
   if (sigma_rad == 0) return canonical(q);
   switch (model) {
-    case NoiseModel::gaussian: return perturb_gaussian(q, sigma_rad, rng);
-    case NoiseModel::bounded: return perturb_bounded(q, sigma_rad, rng);
-    case NoiseModel::vmf: return canonical(Eigen::Quaterniond(q * vmf_about_identity(4.0 / (sigma_rad * sigma_rad), rng)));
+    case NoiseModel::gaussian:
+      return canonical(Eigen::Quaterniond(q * exp_of_any_tangent(gaussian_tangent(sigma_rad, rng))));
+    case NoiseModel::bounded:
+      return canonical(Eigen::Quaterniond(q * exp_of_any_tangent(bounded_tangent(sigma_rad, rng))));
+    case NoiseModel::vmf: {
+      // kappa = 4 / sigma^2: 0 (uniform on S^3, Wood's method handles it) once sigma^2 overflows.
+      const double kappa = 4.0 / (sigma_rad * sigma_rad);
+      if (kappa > kVmfGaussianKappa) {
+        return canonical(Eigen::Quaterniond(q * exp_of_any_tangent(gaussian_tangent(sigma_rad, rng))));
+      }
+      return canonical(Eigen::Quaterniond(q * vmf_about_identity(kappa, rng)));
+    }
   }
   return q;
 }
@@ -151,7 +208,7 @@ void write_outlier_rows(std::ostream& truth, const std::vector<bool>& outlier) {
 Eigen::Quaterniond generate_orientations(
     const OrientationSetOptions& o,
     const std::function<void(std::size_t, const Eigen::Quaterniond&, double, bool)>& sample) {
-  if (o.count == 0) throw InvalidInput("count must be at least 1");
+  check_count(o.count, "count");
   check_noise(o.noise_deg, "noise_deg");
   std::mt19937_64 rng(o.seed);
   const Eigen::Quaterniond truth = uniform_rotation(rng);
@@ -160,7 +217,7 @@ Eigen::Quaterniond generate_orientations(
   for (std::size_t i = 0; i < o.count; ++i) {
     const double s = o.weights ? scale(rng) : 1.0;
     const Eigen::Quaterniond q =
-        outlier[i] ? uniform_rotation(rng) : perturb(truth, o.noise, o.noise_deg * s * kDegToRad, rng);
+        outlier[i] ? uniform_rotation(rng) : perturb(truth, o.noise, noise_rad(o.noise_deg, s), rng);
     sample(i, q, 1.0 / (s * s), outlier[i]);
   }
   return truth;
@@ -180,8 +237,14 @@ OrientationSet generate_orientations(const OrientationSetOptions& o) {
 }
 
 PointPairSet generate_point_pairs(const PointPairOptions& o) {
-  if (o.count == 0) throw InvalidInput("count must be at least 1");
+  check_count(o.count, "count");
   check_noise(o.noise_sigma, "noise_sigma");
+  // |N(0,1)| draws stay below 13 (Marsaglia's polar method: sqrt(-2 ln s)
+  // for s >= 2^-106), so a coordinate of |r p + t| <= 3 plus 13 sigma is finite.
+  if (o.noise_sigma > kMaxPointNoiseSigma) {
+    throw InvalidInput("noise_sigma " + format_number(o.noise_sigma) + " is beyond " +
+                       format_number(kMaxPointNoiseSigma) + ": the noisy targets would overflow to inf");
+  }
   std::mt19937_64 rng(o.seed);
   PointPairSet set;
   set.rotation = uniform_rotation(rng);
@@ -219,9 +282,16 @@ PointPairSet generate_point_pairs(const PointPairOptions& o) {
 }
 
 VectorObservationSet generate_vector_observations(const VectorObservationOptions& o) {
-  if (o.count == 0) throw InvalidInput("count must be at least 1");
+  check_count(o.count, "count");
   if (o.sensor_sigmas_deg.empty()) throw InvalidInput("at least one sensor sigma is needed");
-  for (double s : o.sensor_sigmas_deg) check_noise(s, "sensor sigma");
+  for (double s : o.sensor_sigmas_deg) {
+    check_noise(s, "sensor sigma");
+    // The data file's weight is 1 / sigma^2 (rad^-2): it must be finite.
+    if (s > 0 && !std::isfinite(1.0 / (noise_rad(s, 1.0) * noise_rad(s, 1.0)))) {
+      throw InvalidInput("sensor sigma " + format_number(s) +
+                         " deg is so small that its weight 1/sigma^2 overflows (use 0 for noise-free)");
+    }
+  }
   std::mt19937_64 rng(o.seed);
   VectorObservationSet set;
   set.rotation = uniform_rotation(rng);
@@ -242,7 +312,9 @@ VectorObservationSet generate_vector_observations(const VectorObservationOptions
       const Eigen::Vector3d e1 = b.unitOrthogonal();
       const Eigen::Vector3d e2 = b.cross(e1);
       const double n1 = normal(rng), n2 = normal(rng);
-      b = (b + sigma * (n1 * e1 + n2 * e2)).normalized();
+      const Eigen::Vector3d noisy = b + sigma * (n1 * e1 + n2 * e2);
+      // A huge sigma makes |noisy|^2 overflow: normalize by the scaled norm then.
+      b = std::isfinite(noisy.squaredNorm()) ? noisy.normalized() : noisy.stableNormalized();
     }
     const auto k = static_cast<Eigen::Index>(i);
     set.body.col(k) = b;
@@ -256,8 +328,10 @@ VectorObservationSet generate_vector_observations(const VectorObservationOptions
 RotationGraph generate_rotation_graph(const RotationGraphOptions& o) {
   const std::size_t n = o.nodes;
   if (n < 2) throw InvalidInput("a rotation graph needs at least 2 nodes");
+  check_count(n, "nodes");
+  check_count(o.edges == 0 ? 1 : o.edges, "edges");
   check_noise(o.noise_deg, "noise_deg");
-  const std::size_t max_edges = n * (n - 1) / 2;
+  const std::size_t max_edges = n * (n - 1) / 2;  // n <= 1e9: no overflow
   const std::size_t m = o.edges == 0 ? std::min(2 * n, max_edges) : o.edges;
   if (m < n - 1 || m > max_edges) {
     throw InvalidInput("a graph of " + std::to_string(n) + " nodes has between " + std::to_string(n - 1) +
@@ -288,7 +362,7 @@ RotationGraph generate_rotation_graph(const RotationGraphOptions& o) {
     edge.j = pairs[e].second;
     edge.outlier = outlier[e];
     const Eigen::Quaterniond exact = between(g.truth[static_cast<std::size_t>(edge.i)], g.truth[static_cast<std::size_t>(edge.j)]);
-    edge.rotation = edge.outlier ? uniform_rotation(rng) : perturb(exact, o.noise, o.noise_deg * kDegToRad, rng);
+    edge.rotation = edge.outlier ? uniform_rotation(rng) : perturb(exact, o.noise, noise_rad(o.noise_deg, 1.0), rng);
     g.edges.push_back(edge);
   }
   return g;
@@ -380,7 +454,10 @@ void write_vector_observations(std::ostream& data, std::ostream& truth, const Ve
 void write_rotation_graph(std::ostream& data, std::ostream& truth, const RotationGraphOptions& o,
                           const RotationGraph& g) {
   data << "# rotkit generate graph: g2o EDGE_SE3:QUAT, R_ij = R_i^T R_j, zero translation, seed " << o.seed << "\n";
-  const double sigma = std::max(o.noise_deg * kDegToRad, 1e-6);
+  // The information 1/sigma^2 with sigma clamped to [1e-6, 1e6] rad, so that
+  // it stays finite and positive definite (readable by the g2o reader) for
+  // any noise: beyond 1e6 rad the edges carry no information anyway.
+  const double sigma = std::min(std::max(noise_rad(o.noise_deg, 1.0), 1e-6), 1e6);
   auto writer = make_rotation_writer(data, RotationFormat::g2o);
   for (const auto& e : g.edges) {
     RotationSample s;

@@ -6,6 +6,7 @@
 #include <cstddef>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace rotkit {
 
@@ -46,5 +47,13 @@ class ParseError : public InvalidInput {
 
 /// A number for an error message: %.6g ("2", "1e-06", "0.9999").
 std::string format_number(double value);
+
+/// A piece of input (a field, a record tag, a name) for an error message, in
+/// single quotes: printable ASCII as is, '\\' and '\'' escaped with a
+/// backslash, tab / CR / LF as \t \r \n and every other byte as \xNN (so a
+/// UTF-8 byte-order mark shows as \xEF\xBB\xBF and a NUL cannot cut the
+/// message short). Input longer than `max_bytes` shows its first `max_bytes`
+/// bytes and then "... (N bytes)", so a 10 MB field gives a short message.
+std::string quote_for_message(std::string_view field, std::size_t max_bytes = 40);
 
 }  // namespace rotkit

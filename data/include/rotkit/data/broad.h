@@ -5,7 +5,7 @@
 // Columns (header line required to match): t_s, gyr_x, gyr_y, gyr_z (rad/s),
 // acc_x, acc_y, acc_z (m/s^2), mag_x, mag_y, mag_z (uT), opt_qw, opt_qx,
 // opt_qy, opt_qz, opt_px, opt_py, opt_pz (m), movement (0 still / 1 moving,
-// as labelled by the dataset). All vectors are in the IMU (sensor) frame
+// as labelled by the dataset; any other value is an error). All vectors are in the IMU (sensor) frame
 // except the optical pose: opt_q is wxyz and rotates sensor-frame vectors
 // into the optical (ENU-like) world frame, v_world = R(opt_q) v_sensor, which
 // is rotkit's convention as written.

@@ -14,6 +14,8 @@
 #include <istream>
 #include <memory>
 #include <string>
+#include <string_view>
+#include <utility>
 #include <vector>
 
 #include "rotkit/data/text_source.h"
@@ -60,6 +62,9 @@ class NumberTableReader {
   /// The text of the last line read (for formats that need a field's exact
   /// digits, such as EuRoC's integer nanoseconds).
   const std::string& current_line_text() const { return buffer_; }
+  /// Field k (0-based) of the last row returned, as written; empty when the
+  /// row has fewer fields.
+  std::string_view field_text(std::size_t k) const;
   const std::string& source() const { return lines_->source(); }
   /// Line number of the last line read.
   std::size_t line() const { return lines_->line(); }
@@ -81,6 +86,7 @@ class NumberTableReader {
   std::size_t header_line_ = 0;
   bool seen_data_ = false;
   std::string buffer_;
+  std::vector<std::pair<std::size_t, std::size_t>> spans_;  // the fields of buffer_, [begin, end)
 };
 
 /// Splits a line at commas and white space (empty fields between two commas

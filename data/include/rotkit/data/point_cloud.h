@@ -58,7 +58,7 @@ class PointCloudReader {
   BadRowPolicy bad_;
   std::vector<std::string> fields_;
   std::size_t columns_ = 0;  // values per row (PCD: sum of COUNT)
-  int ix_ = 0, iy_ = 1, iz_ = 2;
+  std::size_t ix_ = 0, iy_ = 1, iz_ = 2;
   std::size_t declared_ = 0;
   std::size_t rows_ = 0;  // data rows read (valid or not)
   std::size_t skipped_nan_ = 0;

@@ -27,9 +27,19 @@ namespace data {
 ///   the unit sphere S^3 about the true quaternion (Wood, "Simulation of the
 ///   von Mises Fisher distribution", 1994) with kappa = 4 / sigma^2: for small
 ///   sigma the same spread as gaussian (the S^3 angle is half the rotation
-///   angle), with heavier tails for large sigma;
+///   angle), with heavier tails for large sigma; for kappa > 1e8 (sigma below
+///   0.011 deg) it is drawn as gaussian, which it equals there to 1e-8;
 /// - bounded: a uniformly random axis and an angle uniform in [0, noise_deg].
+/// Every finite noise_deg >= 0 gives unit quaternions: exp(e) of a huge
+/// angle is the rotation by that angle mod 2 pi (gaussian, bounded: the angle
+/// of the rotation becomes uniform in [0, pi], which is not the uniform
+/// (Haar) distribution); vmf tends to uniform on S^3 (Haar) as kappa -> 0.
+/// NaN, infinite or negative noise is refused with InvalidInput.
+///
+/// Counts (samples, pairs, observations, nodes, edges) are at least 1 and at
+/// most kMaxGeneratedCount, else InvalidInput.
 enum class NoiseModel { gaussian, vmf, bounded };
+constexpr std::size_t kMaxGeneratedCount = 1000000000;
 NoiseModel parse_noise_model(const std::string& name);  ///< "gaussian", "vmf", "bounded"
 const char* to_string(NoiseModel model);
 
@@ -67,7 +77,8 @@ const char* to_string(PointLayout layout);
 struct PointPairOptions {
   std::size_t count = 100;
   /// Isotropic Gaussian noise on each target coordinate (length units; the
-  /// source points lie in [-1, 1]^3).
+  /// source points lie in [-1, 1]^3). At most 1e300, so that every target
+  /// coordinate is finite.
   double noise_sigma = 0.01;
   /// Fraction of the targets replaced by uniform points in [-2, 2]^3 + t.
   double outlier_fraction = 0.0;
@@ -88,7 +99,8 @@ PointPairSet generate_point_pairs(const PointPairOptions& options);
 /// the sphere) and measured body directions b_i = R^T r_i perturbed in the
 /// plane orthogonal to it by N(0, sigma_s^2) per axis (the QUEST measurement
 /// model), sigma_s of the sensor s = i mod S. Then target r_i = R * b_i up to
-/// the noise. Outliers: b_i replaced by a uniform random direction.
+/// the noise. Outliers: b_i replaced by a uniform random direction. A sigma
+/// is 0 or large enough that the weight 1/sigma^2 is finite (> 1e-152 deg).
 struct VectorObservationOptions {
   std::size_t count = 10;
   std::vector<double> sensor_sigmas_deg = {1.0};

@@ -9,6 +9,7 @@
 #include <istream>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace rotkit {
@@ -17,15 +18,34 @@ namespace data {
 /// True when this build can read ".gz" files (zlib was found by CMake).
 bool gzip_supported();
 
+/// The white space of every text format: ' ', \t, \n, \v, \f, \r (C's
+/// isspace in the "C" locale, without its locale dependence). Every reader
+/// splits and trims with this one definition, so a line of only tabs and
+/// carriage returns is blank in every format.
+constexpr bool is_ascii_space(char c) { return c == ' ' || (c >= '\t' && c <= '\r'); }
+/// `text` without leading and trailing white space.
+std::string_view trim_ascii_space(std::string_view text);
+/// True when the line has nothing but white space (or nothing at all).
+bool is_blank_line(std::string_view text);
+
 /// Reads raw lines and counts them. Holds one line at a time.
+///
+/// Bytes come straight from read(2) (files, standard input) or zlib, so that a
+/// read error is told apart from the end of input: it throws ParseError
+/// ("SOURCE:LINE: read error: <strerror text>") instead of looking like a
+/// short file (std::cin's stdio buffer reports both as end of file). A UTF-8
+/// byte-order mark at the very start of the input (Excel's CSV) is skipped.
 class TextLineReader {
  public:
   /// Reads from a stream the caller keeps alive; `source` names it in errors.
   TextLineReader(std::istream& in, std::string source);
   /// Opens a file, standard input for "-", or a gzip file for "*.gz".
-  /// Throws rotkit::InvalidInput when the file cannot be opened.
+  /// Throws rotkit::InvalidInput when the file cannot be opened or is a
+  /// directory (with the system's reason).
   static std::unique_ptr<TextLineReader> open(const std::string& path);
   ~TextLineReader();
+  TextLineReader(const TextLineReader&) = delete;
+  TextLineReader& operator=(const TextLineReader&) = delete;
 
   /// The next line without its '\n' (a trailing '\r' is removed too); false at
   /// the end of input. Throws ParseError on a read error.
@@ -39,11 +59,17 @@ class TextLineReader {
   /// Throws ParseError("SOURCE:LINE: what").
   [[noreturn]] void fail(std::size_t line, const std::string& what) const;
 
+  /// Where the bytes come from (a file descriptor, zlib, a std::istream).
+  class ByteSource;
+
  private:
-  std::unique_ptr<std::streambuf> owned_buffer_;
-  std::unique_ptr<std::istream> owned_;
-  std::istream* in_;
+  TextLineReader(std::unique_ptr<ByteSource> bytes, std::string source);
+  bool fill();
+  std::unique_ptr<ByteSource> bytes_;
   std::string source_;
+  std::vector<char> buffer_;
+  std::size_t pos_ = 0, end_ = 0;
+  bool at_end_ = false;
   std::size_t line_ = 0;
   bool unterminated_ = false;
 };
@@ -71,13 +97,20 @@ class BadRowPolicy {
   std::vector<std::string> messages_;
 };
 
-/// Parses a whole token as a double (strtod, "nan"/"inf" accepted); false for
-/// an empty token, trailing characters or overflow.
-bool parse_number(const std::string& token, double* out);
-/// Parses a whole token as a signed 64-bit integer.
-bool parse_integer(const std::string& token, long long* out);
-/// Splits at white space only (for formats whose tokens may contain commas).
-std::vector<std::string> split_whitespace(const std::string& line);
+/// Parses a whole token as a double, the one number syntax of every reader:
+/// std::from_chars' decimal and exponent forms (correctly rounded, like
+/// strtod), an optional leading '+', "nan"/"inf"/"infinity"; false for an
+/// empty token, white space, any other character (hexadecimal floats
+/// included) or overflow (|value| beyond DBL_MAX). Underflow gives the
+/// nearest denormal or zero.
+bool parse_number(std::string_view token, double* out);
+/// Parses a whole token as a signed 64-bit integer (optional sign, decimal
+/// digits only); false when it is not one or is out of int64 range: a
+/// number is never wrapped.
+bool parse_integer(std::string_view token, long long* out);
+/// Splits at white space (is_ascii_space) only, for formats whose tokens may
+/// contain commas.
+std::vector<std::string> split_whitespace(std::string_view line);
 
 }  // namespace data
 }  // namespace rotkit
