@@ -223,15 +223,16 @@ class EurocRotationReader final : public TableRotationReader {
       const auto& v = row_.values;
       if (!checked([&] { sample.rotation = file_quaternion(v[4], v[5], v[6], v[7], options_); })) continue;
       // The exact integer nanoseconds from the text (a double keeps ~16
-      // digits). They are kept as int64 (to 9.2e18 ns, year 2262): a
-      // timestamp beyond is refused, never wrapped, and so is a non-integer
-      // time (e.g. 1.4e18) whose nanoseconds do not fit.
+      // digits). They are kept as int64 (|t| <= 2^63 - 1 ns, to the year
+      // 2262; -2^63 is the "no time" mark): a timestamp beyond is refused,
+      // never wrapped, and so is a non-integer time (e.g. 1.4e18) whose
+      // nanoseconds do not fit.
       const std::string_view text = table_->field_text(0);
       long long ns = 0;
-      if (parse_integer(text, &ns)) {
+      if (parse_integer(text, &ns) && ns != RotationSample::kNoTimeNs) {
         sample.time_ns = ns;
         sample.time = static_cast<double>(ns / 1000000000) + static_cast<double>(ns % 1000000000) * 1e-9;
-      } else if (!(std::abs(v[0]) < 9.2e18)) {
+      } else if (!(std::abs(v[0]) < 9.2e18) || parse_integer(text, &ns)) {  // beyond int64, or its minimum
         table_->reject(row_.line, "timestamp " + quote_for_message(text) +
                                       " is out of range: EuRoC nanoseconds must fit a signed 64-bit integer "
                                       "(|t| <= 9223372036854775807)");
@@ -388,11 +389,17 @@ class ColmapRotationReader final : public TokenRotationReader {
     if (!integer(0, &id, "IMAGE_ID") || !numbers(1, 7, v) || !integer(8, &camera, "CAMERA_ID")) return false;
     Eigen::Quaterniond q_cw;
     if (!checked([&] { q_cw = file_quaternion(v[0], v[1], v[2], v[3], options_); })) return false;
+    const Eigen::Vector3d centre = -(q_cw.conjugate() * Eigen::Vector3d(v[4], v[5], v[6]));
+    if (!centre.allFinite()) {
+      // |T| near DBL_MAX: rotating it can overflow.
+      bad_.reject(lines_->line(), "the camera centre -R^T T overflows (|T| too large)");
+      return false;
+    }
     reset(sample);
     sample.line = lines_->line();
     sample.rotation = canonical(q_cw.conjugate());
     sample.has_translation = true;
-    sample.translation = -(q_cw.conjugate() * Eigen::Vector3d(v[4], v[5], v[6]));
+    sample.translation = centre;
     sample.id = id;
     sample.camera_id = camera;
     // NAME is the rest of the line (it may contain spaces): past 9 tokens

@@ -19,6 +19,15 @@ std::string format_exact(double v) {
 
 namespace {
 
+// Every number a writer puts in a file: the readers refuse inf and NaN, so
+// a value that is not finite (a translation that overflowed when moved to
+// another frame, an information entry doubled past DBL_MAX) is refused
+// here rather than written into a file that cannot be read back.
+std::string finite_text(double v) {
+  if (!std::isfinite(v)) throw InvalidInput("a value to write is " + format_number(v) + ", not a finite number");
+  return format_exact(v);
+}
+
 class LineWriter : public RotationWriter {
  public:
   LineWriter(std::ostream& out, const RotationWriterOptions& options) : out_(out), options_(options) {}
@@ -37,7 +46,7 @@ class LineWriter : public RotationWriter {
   }
   void put(std::string& line, double v, char sep) {
     if (!line.empty()) line += sep;
-    line += format_exact(v);
+    line += finite_text(v);
   }
   void emit(std::string& line) {
     line += '\n';
@@ -174,7 +183,7 @@ void put_upper_triangle(std::string& line, const Eigen::Matrix<double, 6, 6>& in
     for (int c = r; c < 6; ++c) {
       const double scale = (r >= 3 ? rotation_scale : 1.0) * (c >= 3 ? rotation_scale : 1.0);
       line += ' ';
-      line += format_exact(info(r, c) * scale);
+      line += finite_text(info(r, c) * scale);
     }
   }
 }

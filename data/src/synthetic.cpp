@@ -224,6 +224,7 @@ Eigen::Quaterniond generate_orientations(
 }
 
 OrientationSet generate_orientations(const OrientationSetOptions& o) {
+  check_count(o.count, "count");  // before reserving
   OrientationSet set;
   set.samples.reserve(o.count);
   set.weights.reserve(o.count);

@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -68,18 +69,38 @@ class FdSource final : public TextLineReader::ByteSource {
   bool owned_;
 };
 
-// A stream the caller owns (tests, in-memory text): its badbit is the error.
+// A stream the caller owns (tests, in-memory text). Read through its
+// streambuf directly: the bytes already buffered first, then one underflow,
+// so that a device that fails (its underflow throws, as std::istream would
+// turn into badbit after dropping the bytes sgetn had copied) loses nothing
+// before the error, which is reported with the streambuf's reason.
 class StreamSource final : public TextLineReader::ByteSource {
  public:
   explicit StreamSource(std::istream& in) : in_(in) {}
   long read(char* buffer, std::size_t size, std::string* error) override {
-    if (in_.eof()) return 0;
-    in_.read(buffer, static_cast<std::streamsize>(size));
-    if (in_.bad()) {
+    std::streambuf* sb = in_.rdbuf();
+    if (!sb) return 0;
+    using traits = std::char_traits<char>;
+    try {
+      std::streamsize avail = sb->in_avail();
+      if (avail < 0) return 0;
+      if (avail == 0) {
+        if (traits::eq_int_type(sb->sgetc(), traits::eof())) return 0;
+        avail = sb->in_avail();
+        if (avail <= 0) {  // an unbuffered streambuf: one character
+          buffer[0] = traits::to_char_type(sb->sbumpc());
+          return 1;
+        }
+      }
+      const std::streamsize want = std::min<std::streamsize>(avail, static_cast<std::streamsize>(size));
+      return static_cast<long>(sb->sgetn(buffer, want));
+    } catch (const std::exception& e) {
+      *error = e.what();
+    } catch (...) {
       *error = "the input stream failed";
-      return -1;
     }
-    return static_cast<long>(in_.gcount());
+    in_.setstate(std::ios::badbit);
+    return -1;
   }
 
  private:

@@ -1,0 +1,411 @@
+#include "fuzz_targets.h"
+
+#include <unistd.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <sstream>
+#include <string_view>
+
+#include <Eigen/Geometry>
+
+#include "rotkit/core/error.h"
+#include "rotkit/data/broad.h"
+#include "rotkit/data/number_table.h"
+#include "rotkit/data/point_cloud.h"
+#include "rotkit/data/rotation_reader.h"
+#include "rotkit/data/rotation_writer.h"
+#include "rotkit/data/text_source.h"
+
+namespace rotkit_fuzz {
+
+using namespace rotkit;
+using namespace rotkit::data;
+
+void fail(const std::string& what) {
+  std::fprintf(stderr, "rotkit fuzz property broken: %s\n", what.c_str());
+  std::fflush(stderr);
+  std::abort();
+}
+
+namespace {
+
+// ---- scratch files ----------------------------------------------------------
+
+class ScratchDir {
+ public:
+  ScratchDir() {
+    const char* tmp = std::getenv("TMPDIR");
+    std::string pattern = std::string(tmp && *tmp ? tmp : "/tmp") + "/rotkit_fuzz_XXXXXX";
+    std::vector<char> buf(pattern.begin(), pattern.end());
+    buf.push_back('\0');
+    if (!::mkdtemp(buf.data())) fail(std::string("mkdtemp: ") + std::strerror(errno));
+    dir_ = buf.data();
+  }
+  ~ScratchDir() {
+    for (const auto& f : files_) std::remove(f.c_str());
+    ::rmdir(dir_.c_str());
+  }
+  // Writes `size` bytes to DIR/name and returns the path.
+  std::string write(const std::string& name, const void* data, std::size_t size) {
+    const std::string path = dir_ + "/" + name;
+    {
+      std::ofstream out(path, std::ios::binary | std::ios::trunc);
+      out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
+      if (!out) fail("cannot write scratch file " + path);
+    }
+    files_.push_back(path);
+    return path;
+  }
+  std::string write(const std::string& name, const std::string& text) { return write(name, text.data(), text.size()); }
+
+ private:
+  std::string dir_;
+  std::vector<std::string> files_;
+};
+
+ScratchDir& scratch() {
+  static ScratchDir dir;  // destroyed at exit: the files go with it
+  return dir;
+}
+
+// ---- properties ---------------------------------------------------------------
+
+double angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+  const Eigen::Quaterniond d = a.conjugate() * b;
+  return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
+}
+
+std::string where(const RotationSample& s) { return "line " + std::to_string(s.line); }
+
+// What every reader promises of a sample (rotation_reader.h): a canonical
+// unit quaternion, finite numbers, NaN only as "no time".
+void check_sample(const RotationSample& s, const char* format) {
+  const Eigen::Quaterniond& q = s.rotation;
+  const std::string at = std::string(format) + " " + where(s);
+  if (!q.coeffs().allFinite()) fail(at + ": non-finite rotation");
+  if (!(std::abs(q.norm() - 1.0) <= 1e-12)) fail(at + ": rotation is not unit");
+  if (!(q.w() >= 0)) fail(at + ": rotation is not canonical (w < 0)");
+  if (!std::isfinite(s.weight) || !(s.weight >= 0)) fail(at + ": weight is not finite and >= 0");
+  if (std::isinf(s.time)) fail(at + ": infinite time");
+  if (s.has_translation && !s.translation.allFinite()) fail(at + ": non-finite translation");
+  if (s.has_information && !s.information.allFinite()) fail(at + ": non-finite information");
+  if (s.is_edge() && s.from_id < 0) fail(at + ": edge without a from id");
+}
+
+bool is_graph(RotationFormat f) { return f == RotationFormat::g2o || f == RotationFormat::toro || f == RotationFormat::egs; }
+
+// Reads everything; false when the reader refused the input (a rotkit error).
+bool read_all(const std::string& path, RotationFormat format, const RotationReaderOptions& options,
+              std::vector<RotationSample>* out) {
+  out->clear();
+  try {
+    auto reader = open_rotation_reader(path, format, options);
+    RotationSample s;
+    while (reader->next(s)) {
+      check_sample(s, to_string(format));
+      out->push_back(s);
+    }
+    // Lenient reading counts what it skipped; the messages are bounded.
+    for (const auto& m : reader->skipped_messages()) {
+      if (m.size() > 4096) fail("a skipped-row message of " + std::to_string(m.size()) + " bytes");
+    }
+    return true;
+  } catch (const ParseError& e) {
+    if (std::strlen(e.what()) > 4096 + e.file().size()) fail("an error message of " + std::to_string(std::strlen(e.what())) + " bytes");
+    return false;
+  } catch (const Error&) {
+    return false;
+  }
+}
+
+// Tolerance of a written-and-read-back rotation. 17 significant digits
+// reproduce quaternions and matrices to rounding (~1e-16); TORO's roll pitch
+// yaw near gimbal lock (pitch -> +-pi/2) lose up to sqrt(eps) in the angles,
+// so its bound is looser.
+double round_trip_tolerance(RotationFormat f) { return f == RotationFormat::toro ? 1e-7 : 1e-10; }
+
+// Writes `samples` in every writable format that can hold them, reads each
+// file back and compares: the same count, rotations, ids and edge ends.
+void round_trip(const std::vector<RotationSample>& samples, const char* from) {
+  if (samples.empty()) return;
+  const bool edges = samples.front().is_edge();
+  for (RotationFormat w : all_rotation_formats()) {
+    if (!has_rotation_writer(w)) continue;
+    std::ostringstream text;
+    try {
+      auto writer = make_rotation_writer(text, w);
+      for (const auto& s : samples) writer->write(s);
+    } catch (const InvalidInput&) {
+      continue;  // the format cannot hold these samples (edges as TUM, a time beyond int64 ns, ...)
+    }
+    const std::string path = scratch().write(std::string("round_trip.") + to_string(w), text.str());
+    RotationReaderOptions options;
+    if (is_graph(w)) options.graph = edges ? GraphElements::edges : GraphElements::vertices;
+    std::vector<RotationSample> back;
+    const std::string what = std::string(from) + " -> " + to_string(w);
+    try {
+      auto reader = open_rotation_reader(path, w, options);
+      RotationSample s;
+      while (reader->next(s)) back.push_back(s);
+    } catch (const Error& e) {
+      fail(what + ": the reader refuses what the writer wrote: " + e.what());
+    }
+    if (back.size() != samples.size()) {
+      fail(what + ": " + std::to_string(samples.size()) + " samples written, " + std::to_string(back.size()) + " read back");
+    }
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+      const RotationSample& a = samples[k];
+      const RotationSample& b = back[k];
+      check_sample(b, to_string(w));
+      const double angle = angle_between(a.rotation, b.rotation);
+      if (!(angle <= round_trip_tolerance(w))) {
+        fail(what + ": sample " + std::to_string(k) + " (" + where(a) + ") comes back " + format_number(angle) + " rad off");
+      }
+      if (edges && is_graph(w) && (a.from_id != b.from_id || a.to_id != b.to_id)) fail(what + ": edge ends changed");
+      const bool keeps_ids = w == RotationFormat::g2o || w == RotationFormat::toro || w == RotationFormat::colmap;
+      if (!edges && keeps_ids && a.id >= 0 && a.id != b.id) fail(what + ": vertex id changed");
+      if (w == RotationFormat::euroc && a.time_ns != RotationSample::kNoTimeNs && a.time_ns != b.time_ns) {
+        fail(what + ": EuRoC nanoseconds changed from " + std::to_string(a.time_ns) + " to " + std::to_string(b.time_ns));
+      }
+    }
+  }
+}
+
+void rotation_target(RotationFormat format, const std::uint8_t* data, std::size_t size) {
+  const std::string path = scratch().write(std::string("input.") + to_string(format), data, size);
+  std::vector<RotationSample> samples;
+  std::vector<RotationReaderOptions> variants;
+  if (format == RotationFormat::csv) {
+    // The representations and columns of the csv reader.
+    RotationReaderOptions o;
+    variants.push_back(o);
+    o.values.order = QuatOrder::xyzw;
+    o.weights = true;
+    variants.push_back(o);
+    for (const char* rep : {"matrix", "rotvec", "axis-angle", "mrp", "euler:ZYX", "euler:xzx"}) {
+      RotationReaderOptions r;
+      r.representation = Representation::parse(rep);
+      r.times = rep[0] == 'r' || rep[0] == 'e';
+      r.values.unit = rep[0] == 'e' ? AngleUnit::degrees : AngleUnit::radians;
+      variants.push_back(r);
+    }
+  } else if (is_graph(format)) {
+    for (GraphElements g : {GraphElements::automatic, GraphElements::vertices, GraphElements::edges}) {
+      RotationReaderOptions o;
+      o.graph = g;
+      variants.push_back(o);
+    }
+  } else {
+    variants.emplace_back();
+  }
+  for (const auto& base : variants) {
+    for (bool lenient : {false, true}) {
+      RotationReaderOptions o = base;
+      o.lenient = lenient;
+      if (format == RotationFormat::egs && o.graph == GraphElements::vertices) {
+        // egs has no vertices: refused when opened, never a silent empty read.
+        bool refused = false;
+        try {
+          open_rotation_reader(path, format, o);
+        } catch (const InvalidInput&) {
+          refused = true;
+        }
+        if (!refused) fail("egs vertices were not refused");
+        continue;
+      }
+      if (read_all(path, format, o, &samples) && !lenient) round_trip(samples, to_string(format));
+    }
+  }
+}
+
+template <RotationFormat F>
+void rotation_format_target(const std::uint8_t* data, std::size_t size) {
+  rotation_target(F, data, size);
+}
+
+// ---- point clouds -------------------------------------------------------------
+
+void cloud_target(PointCloudFormat format, const char* ext, const std::uint8_t* data, std::size_t size) {
+  const std::string path = scratch().write(std::string("input.") + ext, data, size);
+  for (bool lenient : {false, true}) {
+    std::vector<Eigen::Vector3d> points;
+    try {
+      auto reader = PointCloudReader::open(path, format, lenient);
+      Eigen::Vector3d p;
+      while (reader->next(p)) {
+        if (!p.allFinite()) fail(std::string(ext) + ": a non-finite point");
+        points.push_back(p);
+      }
+    } catch (const Error&) {
+      continue;
+    }
+    if (lenient) continue;
+    // Written in each format and read back: the same points, exactly (17 digits).
+    Eigen::Matrix3Xd m(3, static_cast<Eigen::Index>(points.size()));
+    for (std::size_t k = 0; k < points.size(); ++k) m.col(static_cast<Eigen::Index>(k)) = points[k];
+    for (PointCloudFormat w : {PointCloudFormat::xyz, PointCloudFormat::pcd, PointCloudFormat::ply}) {
+      std::ostringstream text;
+      write_point_cloud(text, m, w);
+      const char* wext = w == PointCloudFormat::xyz ? "xyz" : w == PointCloudFormat::pcd ? "pcd" : "ply";
+      const std::string back_path = scratch().write(std::string("round_trip.") + wext, text.str());
+      Eigen::Matrix3Xd back;
+      try {
+        back = read_point_cloud(back_path, w);
+      } catch (const Error& e) {
+        fail(std::string(ext) + " -> " + wext + ": the reader refuses what the writer wrote: " + e.what());
+      }
+      if (back.cols() != m.cols() || back != m) fail(std::string(ext) + " -> " + wext + ": points changed");
+    }
+  }
+}
+
+void cloud_xyz(const std::uint8_t* d, std::size_t n) { cloud_target(PointCloudFormat::xyz, "xyz", d, n); }
+void cloud_pcd(const std::uint8_t* d, std::size_t n) { cloud_target(PointCloudFormat::pcd, "pcd", d, n); }
+void cloud_ply(const std::uint8_t* d, std::size_t n) { cloud_target(PointCloudFormat::ply, "ply", d, n); }
+
+// ---- number table, number parser ----------------------------------------------
+
+void number_table(const std::uint8_t* data, std::size_t size) {
+  const std::string text(reinterpret_cast<const char*>(data), size);
+  for (int variant = 0; variant < 4; ++variant) {
+    NumberTableReader::Options o;
+    o.allow_non_finite = (variant & 1) != 0;
+    o.lenient = (variant & 2) != 0;
+    std::istringstream in(text);
+    NumberTableReader reader(in, "fuzz", o);
+    NumberRow row;
+    try {
+      while (reader.next(row)) {
+        for (std::size_t k = 0; k < row.values.size(); ++k) {
+          if (!o.allow_non_finite && !std::isfinite(row.values[k])) fail("number_table: a non-finite value passed");
+          double again = 0;
+          if (!parse_number(reader.field_text(k), &again)) fail("number_table: a value whose field does not parse");
+          const bool same = again == row.values[k] || (std::isnan(again) && std::isnan(row.values[k]));
+          if (!same) fail("number_table: a value differs from its field");
+        }
+      }
+    } catch (const Error&) {
+    }
+  }
+}
+
+// An independent integer reference: the digits accumulated by hand, with
+// the int64 bounds checked on the magnitude.
+bool reference_integer(std::string_view t, long long* out) {
+  std::size_t k = 0;
+  bool negative = false;
+  if (k < t.size() && (t[k] == '+' || t[k] == '-')) negative = t[k++] == '-';
+  if (k == t.size()) return false;
+  const unsigned long long limit = negative ? 9223372036854775808ULL : 9223372036854775807ULL;
+  unsigned long long v = 0;
+  for (; k < t.size(); ++k) {
+    if (t[k] < '0' || t[k] > '9') return false;
+    const unsigned long long d = static_cast<unsigned long long>(t[k] - '0');
+    if (v > (limit - d) / 10) return false;
+    v = v * 10 + d;
+  }
+  *out = negative ? (v == 9223372036854775808ULL ? INT64_MIN : -static_cast<long long>(v)) : static_cast<long long>(v);
+  return true;
+}
+
+void number_parser(const std::uint8_t* data, std::size_t size) {
+  const std::string_view token(reinterpret_cast<const char*>(data), size);
+  double v = 0;
+  if (parse_number(token, &v)) {
+    // Accepted: strtod reads the whole token to the same double.
+    for (char c : token) {
+      if (is_ascii_space(c) || c == '\0') fail("parse_number accepted white space or NUL");
+    }
+    const std::string copy(token);
+    char* end = nullptr;
+    const double ref = std::strtod(copy.c_str(), &end);
+    if (end != copy.c_str() + copy.size()) fail("parse_number accepted what strtod does not read whole: " + quote_for_message(token));
+    const bool same = ref == v || (std::isnan(ref) && std::isnan(v));
+    if (!same) fail("parse_number and strtod differ on " + quote_for_message(token));
+    if (std::isinf(v) && copy.find_first_of("iI") == std::string::npos) fail("parse_number overflowed to inf");
+  }
+  long long i = 0, ref = 0;
+  const bool ok = parse_integer(token, &i);
+  const bool ref_ok = reference_integer(token, &ref);
+  if (ok != ref_ok || (ok && i != ref)) fail("parse_integer and the 128-bit reference differ on " + quote_for_message(token));
+  // Messages: printable ASCII, bounded.
+  const std::string q = quote_for_message(token);
+  if (q.size() > 4 * 40 + 2 + 32) fail("quote_for_message is not bounded");
+  for (char c : q) {
+    if (c < 0x20 || c > 0x7e) fail("quote_for_message let a non-printable byte through");
+  }
+  // The splitters: no token holds white space, none is empty.
+  for (const auto& t : split_whitespace(token)) {
+    if (t.empty()) fail("split_whitespace gave an empty token");
+    for (char c : t) {
+      if (is_ascii_space(c)) fail("split_whitespace kept white space in a token");
+    }
+  }
+}
+
+// ---- BROAD ---------------------------------------------------------------------
+
+void broad(const std::uint8_t* data, std::size_t size) {
+  const std::string path = scratch().write("input.broad.csv", data, size);
+  for (bool lenient : {false, true}) {
+    BroadReader::Options o;
+    o.lenient = lenient;
+    try {
+      auto reader = BroadReader::open(path, o);
+      StillSegmentDetector detector;
+      BroadSample s;
+      while (reader->next(s)) {
+        if (!std::isfinite(s.time_s) || !s.gyr.allFinite() || !s.acc.allFinite() || !s.mag.allFinite()) {
+          fail("broad: a non-finite sensor value");
+        }
+        if (s.has_optical && (!s.optical.coeffs().allFinite() || std::abs(s.optical.norm() - 1) > 1e-12)) {
+          fail("broad: optical quaternion not unit");
+        }
+        if (s.movement != 0 && s.movement != 1) fail("broad: movement not 0 or 1");
+        detector.add(s.index, s.time_s, s.gyr);
+      }
+      for (const auto& seg : detector.finish()) {
+        if (seg.end <= seg.begin) fail("broad: an empty still segment");
+      }
+    } catch (const Error&) {
+    }
+  }
+  rotation_target(RotationFormat::broad, data, size);
+}
+
+}  // namespace
+
+const std::vector<Target>& targets() {
+  static const std::vector<Target> all = {
+      {"rotation_csv", rotation_format_target<RotationFormat::csv>},
+      {"rotation_tum", rotation_format_target<RotationFormat::tum>},
+      {"rotation_euroc", rotation_format_target<RotationFormat::euroc>},
+      {"rotation_kitti", rotation_format_target<RotationFormat::kitti>},
+      {"rotation_colmap", rotation_format_target<RotationFormat::colmap>},
+      {"rotation_g2o", rotation_format_target<RotationFormat::g2o>},
+      {"rotation_toro", rotation_format_target<RotationFormat::toro>},
+      {"rotation_egs", rotation_format_target<RotationFormat::egs>},
+      {"broad", broad},
+      {"cloud_xyz", cloud_xyz},
+      {"cloud_pcd", cloud_pcd},
+      {"cloud_ply", cloud_ply},
+      {"number_table", number_table},
+      {"number_parser", number_parser},
+  };
+  return all;
+}
+
+const Target* find_target(const std::string& name) {
+  for (const auto& t : targets()) {
+    if (name == t.name) return &t;
+  }
+  return nullptr;
+}
+
+}  // namespace rotkit_fuzz
