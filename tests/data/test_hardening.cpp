@@ -705,3 +705,28 @@ TEST(DataHardeningSynthetic, PointsAndVectorsAtExtremeScales) {
   tiny.sensor_sigmas_deg = {1e-200};  // weight 1/sigma^2 would be inf
   EXPECT_THROW(generate_vector_observations(tiny), InvalidInput);
 }
+
+TEST(DataHardeningMessages, CsvValuesTooLargeToConvertAreRefusedNotNaN) {
+  // core's conversions square |v| (overflow past ~1e154): the csv reader must
+  // deliver a unit rotation or stop with FILE:LINE, never NaN.
+  struct Case {
+    const char* rep;
+    const char* row;
+  };
+  const Case cases[] = {{"rotvec", "1e200,0,0"}, {"axis-angle", "1e300,0,0,1e300"}, {"axis-angle", "0,1e300,1e300,1"},
+                        {"mrp", "1e200,1e200,1e200"}, {"euler:ZYX", "1e300,1e300,1e300"}, {"quat", "1e308,1e308,1e308,1e308"}};
+  for (const auto& c : cases) {
+    SCOPED_TRACE(std::string(c.rep) + " " + c.row);
+    RotationReaderOptions o;
+    o.representation = Representation::parse(c.rep);
+    o.values.unit = AngleUnit::degrees;
+    try {
+      const auto samples = read_text_as("huge.csv", std::string(c.row) + "\n", RotationFormat::csv, o);
+      ASSERT_EQ(samples.size(), 1u);
+      EXPECT_TRUE(samples[0].rotation.coeffs().allFinite());
+      EXPECT_NEAR(samples[0].rotation.norm(), 1.0, 1e-12);
+    } catch (const ParseError& e) {
+      EXPECT_EQ(e.line(), 1u) << e.what();
+    }
+  }
+}

@@ -9,6 +9,7 @@
 #include <cstring>
 #include <fstream>
 #include <memory>
+#include <set>
 #include <sstream>
 #include <string_view>
 
@@ -59,14 +60,15 @@ class ScratchDir {
       out.write(static_cast<const char*>(data), static_cast<std::streamsize>(size));
       if (!out) fail("cannot write scratch file " + path);
     }
-    files_.push_back(path);
+    files_.insert(path);  // a set: the same names every run, so no growth (libFuzzer
+                          // runs LeakSanitizer after any run that allocates more than it frees)
     return path;
   }
   std::string write(const std::string& name, const std::string& text) { return write(name, text.data(), text.size()); }
 
  private:
   std::string dir_;
-  std::vector<std::string> files_;
+  std::set<std::string> files_;
 };
 
 ScratchDir& scratch() {
