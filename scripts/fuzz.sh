@@ -35,9 +35,10 @@ launcher=()
 if command -v ccache >/dev/null 2>&1; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCHER=ccache -DCMAKE_C_COMPILER_LAUNCHER=ccache); fi
 
 echo "== configure and build ($BUILD_DIR)"
+mkdir -p "$BUILD_DIR"
 cmake -S "$ROOT/tests/fuzz" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_COMPILER="$CXX_COMPILER" -DCMAKE_C_COMPILER="$C_COMPILER" "${launcher[@]}" >"$BUILD_DIR.configure.log" 2>&1 ||
-  { cat "$BUILD_DIR.configure.log" >&2; exit 1; }
+  -DCMAKE_CXX_COMPILER="$CXX_COMPILER" -DCMAKE_C_COMPILER="$C_COMPILER" "${launcher[@]}" >"$BUILD_DIR/configure.log" 2>&1 ||
+  { cat "$BUILD_DIR/configure.log" >&2; exit 1; }
 cmake --build "$BUILD_DIR" -j"$JOBS" --target rotkit_fuzzers
 
 TARGETS=(rotation_csv rotation_tum rotation_euroc rotation_kitti rotation_colmap rotation_g2o rotation_toro
@@ -220,7 +221,7 @@ run_target() {
   mkdir -p "$BUILD_DIR/tmp/$t"
   local rc=0
   TMPDIR="$BUILD_DIR/tmp/$t" "$BUILD_DIR/fuzz_$t" -max_total_time="$SECONDS_PER_TARGET" -rss_limit_mb=2048 -timeout=10 \
-    -print_final_stats=1 -artifact_prefix="$BUILD_DIR/artifacts/$t/" \
+    -print_final_stats=1 -artifact_prefix="$BUILD_DIR/artifacts/$t/" -dict="$ROOT/tests/fuzz/rotkit.dict" \
     "$BUILD_DIR/corpus/$t" "$SEEDS/$t" >"$LOGS/$t.log" 2>&1 || rc=$?
   echo "$rc" >"$LOGS/$t.rc"
 }

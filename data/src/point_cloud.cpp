@@ -236,7 +236,9 @@ bool PointCloudReader::next(Eigen::Vector3d& p) {
 Eigen::Matrix3Xd read_point_cloud(const std::string& path, PointCloudFormat format) {
   auto reader = PointCloudReader::open(path, format);
   std::vector<Eigen::Vector3d> points;
-  if (reader->declared_points() > 0) points.reserve(reader->declared_points());
+  // The header's count is only a hint (a hostile POINTS 9e18 must not be
+  // allocated up front): reserve at most 2^20 points, the vector grows past.
+  points.reserve(std::min<std::size_t>(reader->declared_points(), std::size_t(1) << 20));
   Eigen::Vector3d p;
   while (reader->next(p)) points.push_back(p);
   Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(points.size()));

@@ -99,7 +99,10 @@ class StreamSource final : public TextLineReader::ByteSource {
     } catch (...) {
       *error = "the input stream failed";
     }
-    in_.setstate(std::ios::badbit);
+    try {
+      in_.setstate(std::ios::badbit);  // throws if the caller asked the stream for exceptions
+    } catch (...) {
+    }
     return -1;
   }
 
@@ -198,6 +201,8 @@ void TextLineReader::fail(std::size_t line, const std::string& what) const {
 
 // More bytes into the buffer; false at the end of input. A read error stops
 // the reading for good (a retry would return the next bytes, losing some).
+// GzipSource's reasons are whole messages ("gzip data is corrupt or cut
+// short (...)"); the others are the system's text after "read error: ".
 bool TextLineReader::fill() {
   if (at_end_) return false;
   std::string error;

@@ -730,3 +730,16 @@ TEST(DataHardeningMessages, CsvValuesTooLargeToConvertAreRefusedNotNaN) {
     }
   }
 }
+
+TEST(DataHardeningIntegers, AHugeDeclaredPointCountIsNotAllocatedUpFront) {
+  // POINTS 9e18 with one point: a truncation error, not std::length_error
+  // from reserving 9e18 points.
+  const std::string pcd = "FIELDS x y z\nPOINTS 9223372036854775807\nDATA ascii\n1 2 3\n";
+  const std::string err = error_of([&] { read_point_cloud(write_text("huge_points.pcd", pcd), PointCloudFormat::pcd); });
+  EXPECT_NE(err.find("truncated: the header declares 9223372036854775807 points, the file has 1"), std::string::npos)
+      << err;
+  const std::string ply = "ply\nformat ascii 1.0\nelement vertex 9223372036854775807\nproperty float x\n"
+                          "property float y\nproperty float z\nend_header\n1 2 3\n";
+  EXPECT_NE(error_of([&] { read_point_cloud(write_text("huge_points.ply", ply), PointCloudFormat::ply); }).find("truncated"),
+            std::string::npos);
+}

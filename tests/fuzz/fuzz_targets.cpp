@@ -235,6 +235,12 @@ void rotation_format_target(const std::uint8_t* data, std::size_t size) {
 
 void cloud_target(PointCloudFormat format, const char* ext, const std::uint8_t* data, std::size_t size) {
   const std::string path = scratch().write(std::string("input.") + ext, data, size);
+  // The whole-file reader (it reserves from the header's count).
+  try {
+    const Eigen::Matrix3Xd all = read_point_cloud(path, format);
+    if (!all.allFinite()) fail(std::string(ext) + ": read_point_cloud gave a non-finite point");
+  } catch (const Error&) {
+  }
   for (bool lenient : {false, true}) {
     std::vector<Eigen::Vector3d> points;
     try {
