@@ -22,7 +22,7 @@ NoiseModel parse_noise_model(const std::string& name) {
   if (name == "gaussian") return NoiseModel::gaussian;
   if (name == "vmf") return NoiseModel::vmf;
   if (name == "bounded") return NoiseModel::bounded;
-  throw InvalidInput("unknown noise model '" + name + "' (expected gaussian, vmf or bounded)");
+  throw InvalidInput("unknown noise model " + quote_for_message(name) + " (expected gaussian, vmf or bounded)");
 }
 const char* to_string(NoiseModel model) {
   switch (model) {
@@ -36,7 +36,7 @@ PointLayout parse_point_layout(const std::string& name) {
   if (name == "general") return PointLayout::general;
   if (name == "collinear") return PointLayout::collinear;
   if (name == "coplanar") return PointLayout::coplanar;
-  throw InvalidInput("unknown point layout '" + name + "' (expected general, collinear or coplanar)");
+  throw InvalidInput("unknown point layout " + quote_for_message(name) + " (expected general, collinear or coplanar)");
 }
 const char* to_string(PointLayout layout) {
   switch (layout) {
