@@ -19,6 +19,15 @@ std::string format_exact(double v) {
 
 namespace {
 
+// Every number a writer puts in a file: the readers refuse inf and NaN, so
+// a value that is not finite (a translation that overflowed when moved to
+// another frame, an information entry doubled past DBL_MAX) is refused
+// here rather than written into a file that cannot be read back.
+std::string finite_text(double v) {
+  if (!std::isfinite(v)) throw InvalidInput("a value to write is " + format_number(v) + ", not a finite number");
+  return format_exact(v);
+}
+
 class LineWriter : public RotationWriter {
  public:
   LineWriter(std::ostream& out, const RotationWriterOptions& options) : out_(out), options_(options) {}
@@ -37,7 +46,7 @@ class LineWriter : public RotationWriter {
   }
   void put(std::string& line, double v, char sep) {
     if (!line.empty()) line += sep;
-    line += format_exact(v);
+    line += finite_text(v);
   }
   void emit(std::string& line) {
     line += '\n';
@@ -104,6 +113,13 @@ class EurocWriter final : public LineWriter {
       ns = s.time_ns;
     } else {
       const double t = time_of(s);
+      // EuRoC's integer nanoseconds are int64 (|t| < 9.2e9 s, to the year
+      // 2262): a time beyond cannot be written, and is refused rather than
+      // wrapped to another number.
+      if (!(std::abs(t) < 9.2e9)) {
+        throw InvalidInput("line " + std::to_string(s.line) + ": time " + format_number(t) +
+                           " s does not fit EuRoC's signed 64-bit nanoseconds (|t| < 9.2e9 s)");
+      }
       // Whole seconds and the fraction apart, so that ~1e9 s keeps its ns.
       const double whole = std::floor(t);
       ns = static_cast<long long>(whole) * 1000000000LL + std::llround((t - whole) * 1e9);
@@ -167,7 +183,7 @@ void put_upper_triangle(std::string& line, const Eigen::Matrix<double, 6, 6>& in
     for (int c = r; c < 6; ++c) {
       const double scale = (r >= 3 ? rotation_scale : 1.0) * (c >= 3 ? rotation_scale : 1.0);
       line += ' ';
-      line += format_exact(info(r, c) * scale);
+      line += finite_text(info(r, c) * scale);
     }
   }
 }
