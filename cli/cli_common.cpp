@@ -22,46 +22,12 @@ namespace cli {
 
 // ---- messages -----------------------------------------------------------------
 
-namespace {
+// Option values may be long (a path, a list): they are shown up to 200 bytes,
+// longer than a file field in a reader's message.
+constexpr std::size_t kMessageBytes = 200;
 
-// The escaping of core's quote_for_message (on the data branch; the lead
-// unifies the two): printable ASCII as is, backslash (and the quote) escaped,
-// tab / CR / LF as \t \r \n, every other byte as \xNN. Non-ASCII bytes are
-// escaped too, even in valid UTF-8: bidirectional overrides (U+202E) and C1
-// controls would otherwise reorder or drive the terminal. Longer input shows
-// its first kMaxBytes bytes, then "... (N bytes)".
-std::string escape_for_message(const std::string& s, bool quoted) {
-  constexpr std::size_t kMaxBytes = 200;
-  const std::size_t shown = std::min(s.size(), kMaxBytes);
-  std::string out = quoted ? "'" : "";
-  for (std::size_t i = 0; i < shown; ++i) {
-    const unsigned char c = static_cast<unsigned char>(s[i]);
-    if (c == '\\' || (quoted && c == '\'')) {
-      out += '\\';
-      out += static_cast<char>(c);
-    } else if (c == '\n') {
-      out += "\\n";
-    } else if (c == '\t') {
-      out += "\\t";
-    } else if (c == '\r') {
-      out += "\\r";
-    } else if (c >= 0x20 && c < 0x7F) {
-      out += static_cast<char>(c);
-    } else {
-      char hex[8];
-      std::snprintf(hex, sizeof hex, "\\x%02X", static_cast<unsigned>(c));
-      out += hex;
-    }
-  }
-  if (quoted) out += '\'';
-  if (shown < s.size()) out += "... (" + std::to_string(s.size()) + " bytes)";
-  return out;
-}
-
-}  // namespace
-
-std::string cli_quote(const std::string& value) { return escape_for_message(value, true); }
-std::string cli_printable(const std::string& value) { return escape_for_message(value, false); }
+std::string cli_quote(const std::string& value) { return quote_for_message(value, kMessageBytes); }
+std::string cli_printable(const std::string& value) { return printable_for_message(value, kMessageBytes); }
 
 // ---- options ------------------------------------------------------------------
 

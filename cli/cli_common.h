@@ -41,11 +41,10 @@ class OutputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// A user-supplied value for a message: in single quotes, printable ASCII as
-/// is, quotes and backslashes escaped, tab / CR / LF as \t \r \n and every
-/// other byte as \xNN (the format of core's quote_for_message); values longer
-/// than 200 bytes are cut, followed by "... (N bytes)". A terminal never sees
-/// raw control or escape sequences from argv, and the message stays one line.
+/// A user-supplied value for a message: core's quote_for_message (every byte
+/// outside printable ASCII as \xNN, so a terminal never sees raw control,
+/// escape or bidirectional-override sequences from argv, and the message stays
+/// one line), shown up to 200 bytes, then "... (N bytes)".
 std::string cli_quote(const std::string& value);
 /// The same escaping without the quotes, for a path that starts a message
 /// ("PATH: cannot write: ...").

@@ -1,9 +1,43 @@
 #!/usr/bin/env bash
 # Set up (missing Debian packages, Release build with tests), then run the
-# whole test suite. This is what CI runs (.ci/run).
+# whole test suite; then the same suite built with AddressSanitizer +
+# UndefinedBehaviorSanitizer, and every fuzz harness for a fixed budget.
+# This is what CI runs (.ci/run).
+#   ROTKIT_TEST_PLAIN_ONLY=1   only the Release suite (a few minutes)
+#   ROTKIT_FUZZ_SECONDS=N      seconds per fuzz harness (default 20)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build_dir=${BUILD_DIR:-$here/build}
+jobs=$(nproc 2>/dev/null || echo 2)
+logs=$(mktemp -d)
+trap 'rm -rf "$logs"' EXIT
+
+stage() { printf '\n==== %s (%s)\n' "$1" "$(date -u +%H:%M:%S)"; }
+# ctest's closing line, kept for the summary at the end.
+run_ctest() {
+  local dir=$1 name=$2
+  (cd "$dir" && ctest --output-on-failure -j "$jobs") | tee "$logs/$name"
+  return "${PIPESTATUS[0]}"
+}
+
+stage "Release build and test suite"
 "$here/scripts/setup.sh" "$build_dir"
-cd "$build_dir"
-ctest --output-on-failure -j "$(nproc 2>/dev/null || echo 2)"
+run_ctest "$build_dir" release
+
+if [[ ${ROTKIT_TEST_PLAIN_ONLY:-0} != 1 ]]; then
+  stage "AddressSanitizer + UndefinedBehaviorSanitizer build and test suite"
+  "$here/scripts/sanitize.sh" "${ASAN_BUILD_DIR:-$here/build-asan}" | tee "$logs/asan"
+  stage "fuzzing (${ROTKIT_FUZZ_SECONDS:-20} s per harness)"
+  "$here/scripts/fuzz.sh" "${ROTKIT_FUZZ_SECONDS:-20}" "${FUZZ_BUILD_DIR:-$here/build-fuzz}"
+fi
+
+# One closing line over every ctest run above (each has printed its own).
+passed=0 failed=0
+for f in "$logs"/*; do
+  line=$(grep -E '^[0-9]+% tests passed, [0-9]+ tests failed out of [0-9]+' "$f" | tail -n 1) || continue
+  total=$(sed -E 's/.* out of ([0-9]+).*/\1/' <<<"$line")
+  bad=$(sed -E 's/.* ([0-9]+) tests failed.*/\1/' <<<"$line")
+  passed=$((passed + total - bad)) failed=$((failed + bad))
+done
+stage "done"
+echo "suites: $passed passed, $failed failed"

@@ -17,21 +17,27 @@ std::string format_number(double value) {
   return buf;
 }
 
-std::string quote_for_message(std::string_view field, std::size_t max_bytes) {
+namespace {
+
+// Shared by quote_for_message and printable_for_message: printable ASCII as
+// is, '\\' (and in quotes '\'') escaped, tab / CR / LF as \t \r \n, every
+// other byte as \xNN; at most max_bytes of the input shown.
+std::string escape_for_message(std::string_view field, std::size_t max_bytes, bool quoted) {
   const std::size_t shown = field.size() > max_bytes ? max_bytes : field.size();
   std::string out;
   out.reserve(shown + 2);
-  out += '\'';
+  if (quoted) out += '\'';
   for (std::size_t k = 0; k < shown; ++k) {
     const unsigned char c = static_cast<unsigned char>(field[k]);
     switch (c) {
       case '\\': out += "\\\\"; break;
-      case '\'': out += "\\'"; break;
       case '\t': out += "\\t"; break;
       case '\r': out += "\\r"; break;
       case '\n': out += "\\n"; break;
       default:
-        if (c >= 0x20 && c < 0x7f) {
+        if (c == '\'' && quoted) {
+          out += "\\'";
+        } else if (c >= 0x20 && c < 0x7f) {
           out += static_cast<char>(c);
         } else {
           static const char kHex[] = "0123456789ABCDEF";
@@ -41,9 +47,19 @@ std::string quote_for_message(std::string_view field, std::size_t max_bytes) {
         }
     }
   }
-  out += '\'';
+  if (quoted) out += '\'';
   if (shown < field.size()) out += "... (" + std::to_string(field.size()) + " bytes)";
   return out;
+}
+
+}  // namespace
+
+std::string quote_for_message(std::string_view field, std::size_t max_bytes) {
+  return escape_for_message(field, max_bytes, true);
+}
+
+std::string printable_for_message(std::string_view field, std::size_t max_bytes) {
+  return escape_for_message(field, max_bytes, false);
 }
 
 }  // namespace rotkit

@@ -56,4 +56,8 @@ std::string format_number(double value);
 /// bytes and then "... (N bytes)", so a 10 MB field gives a short message.
 std::string quote_for_message(std::string_view field, std::size_t max_bytes = 40);
 
+/// As quote_for_message, without the quotes (and '\'' left as is): for a
+/// name that starts a message, such as a path in `PATH: cannot write: ...`.
+std::string printable_for_message(std::string_view field, std::size_t max_bytes = 40);
+
 }  // namespace rotkit
