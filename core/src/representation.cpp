@@ -55,9 +55,6 @@ int Representation::size() const {
 }
 
 namespace {
-double to_radians(double a, AngleUnit unit) {
-  return unit == AngleUnit::degrees ? a * (pi<double>() / 180.0) : a;
-}
 double from_radians(double a, AngleUnit unit) {
   return unit == AngleUnit::degrees ? a * (180.0 / pi<double>()) : a;
 }
@@ -81,17 +78,24 @@ Eigen::Quaterniond rotation_from_values(const double* v, const Representation& r
       return quat_from_matrix(checked_rotation(m, options.tolerance, "matrix"));
     }
     case Representation::Kind::rotvec: {
-      const Eigen::Vector3d w(to_radians(v[0], options.unit), to_radians(v[1], options.unit),
-                              to_radians(v[2], options.unit));
-      return quat_from_rotvec(w);
+      const Eigen::Vector3d w(v[0], v[1], v[2]);
+      if (options.unit == AngleUnit::radians) return quat_from_rotvec(w);
+      // Degrees: the angle is |w|, reduced modulo 360 exactly before the
+      // conversion (w * pi / 180 component by component would make the
+      // angle of a huge vector rounding noise).
+      const AxisAngle<double> aa = axis_angle_from_rotvec(w);
+      return quat_from_axis_angle(aa.axis, angle_to_radians(aa.angle, AngleUnit::degrees));
     }
     case Representation::Kind::axis_angle: {
+      check_unit_tolerance(options.tolerance, "axis-angle unit-axis check");
       const Eigen::Vector3d axis(v[0], v[1], v[2]);
-      if (!(axis.norm() > 0)) throw InvalidInput("axis-angle has a zero axis");
-      if (std::abs(axis.norm() - 1.0) > options.tolerance) {
-        throw InvalidInput("axis-angle axis has norm " + format_number(axis.norm()) + ", not 1");
+      const double axis_norm = norm_scale_free(axis);
+      if (!(axis_norm > 0)) throw InvalidInput("axis-angle has a zero axis");
+      if (!(std::abs(axis_norm - 1.0) <= options.tolerance)) {
+        throw InvalidInput("axis-angle axis has norm " + format_number(axis_norm) + ", not 1 (tolerance " +
+                           format_number(options.tolerance) + ")");
       }
-      return quat_from_axis_angle(axis, to_radians(v[3], options.unit));
+      return quat_from_axis_angle(axis, angle_to_radians(v[3], options.unit));
     }
     case Representation::Kind::mrp:
       return quat_from_mrp(Eigen::Vector3d(v[0], v[1], v[2]));

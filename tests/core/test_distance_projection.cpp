@@ -137,11 +137,18 @@ TYPED_TEST(ProjectionTyped, ClosestRotationIsTheFrobeniusMinimizerAlsoForNegativ
       EXPECT_THROW(closest_rotation_polar(m), InvalidInput);
     }
   }
-  // A reflection's nearest rotation: diag(1, 1, -1) -> a rotation at Frobenius distance 2.
-  const Matrix3<T> reflection = Vector3<T>(T(1), T(1), T(-1)).asDiagonal();
+  // A reflection with distinct singular values has one nearest rotation:
+  // diag(1, 2, -3) -> diag(-1, 1, -1) (flip the direction of the smallest
+  // singular value), at Frobenius distance 3 (of the four diagonal
+  // rotations the others are at sqrt(17), sqrt(29), sqrt(13)).
+  const Matrix3<T> reflection = Vector3<T>(T(1), T(2), T(-3)).asDiagonal();
   const Matrix3<T> r = closest_rotation(reflection);
-  EXPECT_NEAR(r.determinant(), T(1), eps_tol<T>(16));
-  EXPECT_NEAR((reflection - r).norm(), T(2), eps_tol<T>(16));
+  EXPECT_LE((r - Matrix3<T>(Vector3<T>(T(-1), T(1), T(-1)).asDiagonal())).norm(), eps_tol<T>(16));
+  EXPECT_NEAR((reflection - r).norm(), T(3), eps_tol<T>(16));
+  // diag(1, 1, -1) ties its two smallest singular values: every half turn
+  // about an axis in the xy-plane is at distance 2, so there is no answer
+  // (tests/core/test_hardening_projection.cpp has the full set).
+  EXPECT_THROW(closest_rotation(Matrix3<T>(Vector3<T>(T(1), T(1), T(-1)).asDiagonal())), DegenerateInput);
 }
 
 TYPED_TEST(ProjectionTyped, GramSchmidtRejectsRankDeficientInput) {

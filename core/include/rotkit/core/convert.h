@@ -34,11 +34,14 @@ Quaternion<T> quat_from_matrix(const Matrix3<T>& r) {
 
 // ---- rotation vector -------------------------------------------------------
 
+/// Canonical quaternion of a rotation vector of any finite norm (its angle
+/// modulo 2 pi; see so3::exp_quat).
 template <typename T>
 Quaternion<T> quat_from_rotvec(const Vector3<T>& w) {
   return canonical(so3::exp_quat(w));
 }
-/// Rotation vector with theta in [0, pi].
+/// Rotation vector with theta in [0, pi]; scale invariant (the log of q/|q|
+/// for any non-zero finite q), throws InvalidInput for the zero quaternion.
 template <typename T>
 Vector3<T> rotvec_from_quat(const Quaternion<T>& q) {
   return so3::log_quat(q);
@@ -62,53 +65,96 @@ struct AxisAngle {
   T angle = T(0);
 };
 
+/// Axis and angle |w| of a rotation vector (the angle is not reduced: it is
+/// the norm of the given vector). The norm is scale free, so subnormal and
+/// huge vectors keep their axis; the zero vector gives angle 0, axis (1, 0, 0).
 template <typename T>
 AxisAngle<T> axis_angle_from_rotvec(const Vector3<T>& w) {
-  using std::sqrt;
   AxisAngle<T> out;
-  const T theta_sq = w.squaredNorm();
-  if (theta_sq > T(0)) {
-    out.angle = sqrt(theta_sq);
-    out.axis = w / out.angle;
+  const T theta = norm_scale_free(w);
+  if (theta > T(0)) {
+    out.angle = theta;
+    out.axis = w / theta;
+    if (!in_square_safe_range(scalar_value(theta))) out.axis.normalize();  // w / theta may round off unit
   } else {
     out.angle = T(0);
     out.axis = Vector3<T>::UnitX();
   }
   return out;
 }
-/// Rotation vector angle * axis / |axis|. Throws InvalidInput for a zero or
-/// non-finite axis.
+
+namespace detail {
+/// The unit axis of a user's axis: throws InvalidInput for a zero or
+/// non-finite one (and for a non-finite angle).
 template <typename T>
-Vector3<T> rotvec_from_axis_angle(const Vector3<T>& axis, const T& angle) {
+Vector3<T> checked_unit_axis(const Vector3<T>& axis, const T& angle) {
   using std::isfinite;
-  const T n = axis.norm();
-  if (!(scalar_value(n) > 0) || !isfinite(scalar_value(n)) || !isfinite(scalar_value(angle))) {
+  const auto largest = max_abs_value(axis);
+  if (!(largest > 0) || !isfinite(largest) || !isfinite(scalar_value(angle))) {
     throw InvalidInput("axis-angle needs a finite non-zero axis and a finite angle");
   }
-  return axis * (angle / n);
+  // Scale first so that the norm neither over- nor underflows (1e-300 and
+  // 1e300 axes are directions like any other).
+  const Vector3<T> scaled = scaled_by_power_of_two(axis, -binary_exponent(largest));
+  return scaled / scaled.norm();
+}
+}  // namespace detail
+
+/// Rotation vector of the rotation by `angle` about `axis` (any non-zero
+/// length). The angle is first reduced to [-pi, pi] modulo the true 2 pi
+/// (reduce_angle_rad, exact to an ulp even for |angle| = 1e300), so the
+/// result always has norm <= pi and keeps the rotation: angle * axis itself
+/// would have a norm whose rounding (|angle| * 1e-16) is more than a turn
+/// for |angle| > 1e17. Throws InvalidInput for a zero or non-finite axis or a
+/// non-finite angle.
+template <typename T>
+Vector3<T> rotvec_from_axis_angle(const Vector3<T>& axis, const T& angle) {
+  const Vector3<T> unit = detail::checked_unit_axis(axis, angle);
+  return unit * reduce_angle_rad(angle);
 }
 template <typename T>
 AxisAngle<T> axis_angle_from_quat(const Quaternion<T>& q) {
   return axis_angle_from_rotvec(rotvec_from_quat(q));
 }
+/// (cos(angle/2), sin(angle/2) n) directly: exact for any finite angle (sin
+/// and cos reduce against the true pi), canonical.
 template <typename T>
 Quaternion<T> quat_from_axis_angle(const Vector3<T>& axis, const T& angle) {
-  return quat_from_rotvec(rotvec_from_axis_angle(axis, angle));
+  using std::cos;
+  using std::sin;
+  const Vector3<T> unit = detail::checked_unit_axis(axis, angle);
+  const T half = T(0.5) * angle;
+  const T s = sin(half);
+  return canonical(Quaternion<T>(cos(half), s * unit.x(), s * unit.y(), s * unit.z()));
 }
 
 // ---- modified Rodrigues parameters -----------------------------------------
 
 /// MRP p = n tan(theta/4) = v / (1 + w) for the canonical q (w >= 0), so |p| <= 1
-/// (the shadow set is not used).
+/// (the shadow set is not used). Precondition: q has unit norm.
 template <typename T>
 Vector3<T> mrp_from_quat(const Quaternion<T>& q) {
   const Quaternion<T> c = canonical(q);
   return c.vec() / (T(1) + c.w());
 }
-/// q = ((1 - |p|^2), 2 p) / (1 + |p|^2); any p in R^3 (|p| > 1 is the shadow).
+/// q = ((1 - |p|^2), 2 p) / (1 + |p|^2); any finite p in R^3 (|p| > 1 is the
+/// shadow set; |p| -> infinity is the rotation by 2 pi, the identity).
+/// For |p|^2 > 1 / eps^2, where 1 +- |p|^2 rounds to +-|p|^2 anyway, the
+/// same quotient is formed with u = 1 / |p| (numerator and denominator
+/// divided by |p|^2): q = ((u^2 - 1), 2 u p/|p|) / (u^2 + 1), so that |p|^2
+/// never overflows (|p| = 1e200 gives (-1, ~2e-200 n), not NaN).
 template <typename T>
 Quaternion<T> quat_from_mrp(const Vector3<T>& p) {
   const T n2 = p.squaredNorm();
+  const RealScalarT<T> inv_eps = RealScalarT<T>(1) / epsilon<T>();
+  if (!(scalar_value(n2) <= inv_eps * inv_eps) && std::isfinite(max_abs_value(p))) {
+    const T norm = norm_scale_free(p);
+    const T u = T(1) / norm;
+    const T u2 = u * u;
+    const T d = u2 + T(1);
+    const Vector3<T> v = ((T(2) * u) / d) * Vector3<T>(p / norm);
+    return canonical(Quaternion<T>((u2 - T(1)) / d, v.x(), v.y(), v.z()));
+  }
   const T d = T(1) + n2;
   const Vector3<T> v = (T(2) / d) * p;
   return canonical(Quaternion<T>((T(1) - n2) / d, v.x(), v.y(), v.z()));

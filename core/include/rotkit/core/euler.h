@@ -80,10 +80,23 @@ Quaternion<T> axis_quat(int axis, const T& angle) {
   return Quaternion<T>(cos(T(0.5) * angle), v.x(), v.y(), v.z());
 }
 
+/// An angle in the given unit to radians. Degrees are first reduced modulo
+/// 360 exactly (std::remainder by the representable 360), so 1e300 degrees
+/// is the rotation it names rather than the rounding of 1e300 * pi / 180.
+template <typename T>
+T angle_to_radians(const T& angle, AngleUnit unit) {
+  if (unit == AngleUnit::radians) return angle;
+  return remainder_exact(angle, RealScalarT<T>(360)) * T(pi<T>() / 180);
+}
+
+/// Quaternion of Euler angles, any finite angles (huge ones are exact: the
+/// half-angle sines and cosines reduce against the true pi, degrees modulo
+/// 360 first).
 template <typename T>
 Quaternion<T> quat_from_euler(const Vector3<T>& angles_in, const EulerSequence& seq,
                               AngleUnit unit = AngleUnit::radians) {
-  const Vector3<T> a = unit == AngleUnit::degrees ? Vector3<T>(angles_in * T(pi<T>() / 180)) : angles_in;
+  const Vector3<T> a(angle_to_radians(angles_in[0], unit), angle_to_radians(angles_in[1], unit),
+                     angle_to_radians(angles_in[2], unit));
   const Quaternion<T> q0 = axis_quat(seq.axes[0], a[0]);
   const Quaternion<T> q1 = axis_quat(seq.axes[1], a[1]);
   const Quaternion<T> q2 = axis_quat(seq.axes[2], a[2]);
@@ -116,7 +129,15 @@ EulerAngles<T> euler_from_quat(const Quaternion<T>& q_in, const EulerSequence& s
                                RealScalarT<T> gimbal_tolerance = default_gimbal_tolerance<T>()) {
   using std::atan2;
   using std::sqrt;
-  const Quaternion<T> q = q_in;
+  // The algorithm is invariant to the norm of q; components outside the
+  // square-safe range are scaled by a power of two so that a*a + b*b below
+  // cannot over- or underflow (precondition: unit q; any non-zero finite q
+  // gives the angles of q / |q|).
+  const auto largest = max_abs_value(q_in.coeffs());
+  if (largest == 0) throw InvalidInput("euler_from_quat: the zero quaternion is not a rotation");
+  const Quaternion<T> q = in_square_safe_range(largest) || !(largest > 0) || !std::isfinite(largest)
+                              ? q_in
+                              : Quaternion<T>(scaled_by_power_of_two(q_in.coeffs(), -binary_exponent(largest)));
   // The algorithm is written for extrinsic sequences; an intrinsic sequence
   // ABC with angles (a, b, c) is the extrinsic sequence cba with (c, b, a).
   int i = seq.axes[0], j = seq.axes[1], k = seq.axes[2];

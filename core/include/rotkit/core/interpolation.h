@@ -3,8 +3,13 @@
 #pragma once
 
 #include <cmath>
+#include <cstddef>
+#include <string>
+#include <vector>
 
 #include "rotkit/core/convert.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/quaternion.h"
 #include "rotkit/core/so3.h"
 
 namespace rotkit {
@@ -38,7 +43,13 @@ Quaternion<T> slerp(const Quaternion<T>& q0, const Quaternion<T>& q1, const T& t
   T real, k;  // the step exp(t log(delta)) = (real, k v)
   if (s_sq > T(so3::small_angle_sq<T>())) {
     const T s = sqrt(s_sq);
-    const T step_half = t * (s < w ? asin(s) : acos(w));
+    const T half_angle = s < w ? asin(s) : acos(w);
+    T step_half = t * half_angle;
+    if (!std::isfinite(scalar_value(step_half))) {
+      // |t| near the largest double: t a overflowed. Only t a modulo 2 pi
+      // matters, and 2 (t a / 2 mod 2 pi) is t a modulo 4 pi.
+      step_half = T(2) * reduce_angle_rad(T(T(0.5) * t) * half_angle);
+    }
     real = cos(step_half);
     k = sin(step_half) / s;
   } else {
@@ -47,8 +58,17 @@ Quaternion<T> slerp(const Quaternion<T>& q0, const Quaternion<T>& q1, const T& t
     const T r = s_sq / (w * w);
     const T g = (T(1) - r * T(1.0 / 3) + r * r * T(1.0 / 5)) / w;
     const T h_sq = t * t * s_sq * g * g;
-    real = T(1) - h_sq * T(0.5) + h_sq * h_sq * T(1.0 / 24);
-    k = t * g * (T(1) - h_sq * T(1.0 / 6) + h_sq * h_sq * T(1.0 / 120));
+    if (scalar_value(h_sq) <= so3::small_angle_sq<T>()) {
+      real = T(1) - h_sq * T(0.5) + h_sq * h_sq * T(1.0 / 24);
+      k = t * g * (T(1) - h_sq * T(1.0 / 6) + h_sq * h_sq * T(1.0 / 120));
+    } else {
+      // A small relative rotation but a large |t| (extrapolation): the step
+      // angle h = t s g is not small, so its series would be wrong (and
+      // t^2 could overflow): cos h and sin(h)/s = t g sin(h)/h directly.
+      const T h = t * (sqrt(s_sq) * g);
+      real = cos(h);
+      k = scalar_value(h) == 0 ? T(t * g) : T(t * g * (sin(h) / h));
+    }
   }
   return canonical(Quaternion<T>(q0 * Quaternion<T>(real, k * v.x(), k * v.y(), k * v.z())));
 }
@@ -56,13 +76,20 @@ Quaternion<T> slerp(const Quaternion<T>& q0, const Quaternion<T>& q1, const T& t
 /// Normalized linear interpolation: normalize((1 - t) q0 + t q1'), q1' in q0's
 /// hemisphere. Same path as SLERP, non-constant rate (fastest in the middle);
 /// cheaper, and commutative for blending.
+/// For |t| > 1 (extrapolation) the weights are divided by t, which changes
+/// only the overall sign and scale ((1/t - 1) q0 + q1'), so that a huge t
+/// cannot overflow; the normalization is scale free.
 template <typename T>
 Quaternion<T> nlerp(const Quaternion<T>& q0, const Quaternion<T>& q1, const T& t) {
+  using std::abs;
   const T s = q0.coeffs().dot(q1.coeffs()) < T(0) ? T(-1) : T(1);
   Quaternion<T> out;
-  out.coeffs() = (T(1) - t) * q0.coeffs() + (s * t) * q1.coeffs();
-  out.coeffs() /= out.coeffs().norm();
-  return canonical(out);
+  if (scalar_value(abs(t)) <= 1) {
+    out.coeffs() = (T(1) - t) * q0.coeffs() + (s * t) * q1.coeffs();
+  } else {
+    out.coeffs() = (T(1) / t - T(1)) * q0.coeffs() + s * q1.coeffs();
+  }
+  return canonical(normalize_quaternion(out, "nlerp"));
 }
 
 /// SQUAD inner control point of keyframe q (Shoemake 1985):
@@ -81,9 +108,13 @@ Quaternion<T> squad_control_point(const Quaternion<T>& q_prev, const Quaternion<
 /// C1 across keyframes when the control points come from squad_control_point.
 /// The inner slerps do not take the shortest path (Shoemake's definition):
 /// callers align the keyframe signs first (`rotkit interpolate` does).
+/// SQUAD is a curve on [0, 1] only: t is clamped to [0, 1] (no
+/// extrapolation); a NaN t throws InvalidInput.
 template <typename T>
 Quaternion<T> squad(const Quaternion<T>& q0, const Quaternion<T>& q1, const Quaternion<T>& s0,
-                    const Quaternion<T>& s1, const T& t) {
+                    const Quaternion<T>& s1, const T& t_in) {
+  if (std::isnan(scalar_value(t_in))) throw InvalidInput("squad: the parameter t is NaN");
+  const T t = scalar_value(t_in) < 0 ? T(0) : (scalar_value(t_in) > 1 ? T(1) : t_in);
   auto slerp_direct = [](const Quaternion<T>& a, const Quaternion<T>& b, const T& u) {
     // log of the relative rotation without hemisphere folding.
     const Quaternion<T> d = a.conjugate() * b;
@@ -97,6 +128,103 @@ Quaternion<T> squad(const Quaternion<T>& q0, const Quaternion<T>& q1, const Quat
   const Quaternion<T> a = slerp_direct(q0, q1, t);
   const Quaternion<T> b = slerp_direct(s0, s1, t);
   return canonical(slerp_direct(a, b, T(2) * t * (T(1) - t)));
+}
+
+// ---- keyframe times ----------------------------------------------------------
+//
+// Keyframe times may be any finite numbers, up to +-1.8e308: the difference
+// of two of them can overflow (1e308 - (-1e308) = inf), which turned the time
+// fraction into inf / inf = NaN. Each function below takes the difference of
+// the halves when the plain difference overflows (halving is exact for every
+// double whose difference can overflow; the lost half-ulp of a subnormal
+// partner is far below the other's ulp).
+
+/// Throws InvalidInput unless every time is finite and the times increase
+/// strictly; `what` names the caller ("keyframe 3 of spline: ...").
+template <typename T>
+void check_keyframe_times(const std::vector<T>& times, const std::string& what) {
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    if (!std::isfinite(scalar_value(times[k]))) {
+      throw InvalidInput(what + ": keyframe time " + std::to_string(k) + " is not finite");
+    }
+    if (k > 0 && !(times[k] > times[k - 1])) {
+      throw InvalidInput(what + ": keyframe times must increase strictly (keyframe " + std::to_string(k) + ")");
+    }
+  }
+}
+
+/// t1 - t0 as the pair (difference, scale) with difference * scale the true
+/// value: scale 1 when t1 - t0 is finite, else the difference of the halves
+/// and scale 2.
+template <typename T>
+struct TimeDifference {
+  T halved_or_plain;
+  bool halved;
+};
+template <typename T>
+TimeDifference<T> time_difference(const T& t0, const T& t1) {
+  const T d = t1 - t0;
+  if (std::isfinite(scalar_value(d))) return {d, false};
+  return {T(0.5) * t1 - T(0.5) * t0, true};
+}
+
+/// The fraction (t - t0) / (t1 - t0) of t in the segment [t0, t1], clamped
+/// to [0, 1] (interpolation does not extrapolate: a time before t0 gives 0,
+/// after t1 gives 1), without overflow for any finite t, t0 < t1.
+/// Precondition: t0 < t1 finite (check_keyframe_times); a NaN t throws
+/// InvalidInput.
+template <typename T>
+T time_fraction(const T& t, const T& t0, const T& t1) {
+  if (std::isnan(scalar_value(t))) throw InvalidInput("interpolation: the query time is NaN");
+  if (!(t > t0)) return T(0);
+  if (!(t < t1)) return T(1);
+  // Here t0 < t < t1, so |t - t0| <= |t1 - t0|: if the latter is finite so is
+  // the former, and halving both keeps the quotient.
+  const TimeDifference<T> span = time_difference(t0, t1);
+  const T offset = span.halved ? T(T(0.5) * t - T(0.5) * t0) : T(t - t0);
+  const T u = offset / span.halved_or_plain;
+  return scalar_value(u) > 1 ? T(1) : u;  // rounding of the halves
+}
+
+/// The k-th of n evenly spaced times from t0 to t1 (k = 0 gives t0, k = n-1
+/// exactly t1): t0 + (t1 - t0) k / (n - 1), as the convex combination
+/// (1 - f) t0 + f t1 when t1 - t0 overflows. n = 1 gives t0.
+template <typename T>
+T evenly_spaced_time(const T& t0, const T& t1, long long k, long long n) {
+  if (n <= 1 || k <= 0) return t0;
+  if (k >= n - 1) return t1;
+  const T f = T(static_cast<double>(k)) / T(static_cast<double>(n - 1));
+  const TimeDifference<T> span = time_difference(t0, t1);
+  if (!span.halved) return t0 + span.halved_or_plain * f;
+  return (T(1) - f) * t0 + f * t1;
+}
+
+/// The segment of sorted keyframe times holding t and the fraction in it:
+/// index i with times[i] <= t < times[i+1] (the first segment for t before
+/// the first time, the last for t at or after the last time), fraction by
+/// time_fraction (clamped, overflow free). Precondition: at least two times,
+/// checked by check_keyframe_times.
+template <typename T>
+struct KeyframeSegment {
+  std::size_t index = 0;
+  T fraction = T(0);
+};
+template <typename T>
+KeyframeSegment<T> locate_keyframe_segment(const std::vector<T>& times, const T& t) {
+  if (times.size() < 2) throw InvalidInput("interpolation: at least two keyframe times are needed");
+  const std::size_t n = times.size();
+  std::size_t i = 0;
+  if (!(t < times[n - 1])) {
+    i = n - 2;
+  } else if (t > times[0]) {
+    std::size_t lo = 0, hi = n - 1;  // times[lo] <= t < times[hi]
+    while (hi - lo > 1) {
+      const std::size_t mid = lo + (hi - lo) / 2;
+      if (times[mid] <= t) lo = mid; else hi = mid;
+    }
+    i = lo;
+  }
+  return {i, time_fraction(t, times[i], times[i + 1])};
 }
 
 }  // namespace rotkit

@@ -84,8 +84,31 @@ Quaternion<T> canonical(const Quaternion<T>& q) {
 /// anything farther from unit norm is not taken as a rotation.
 inline constexpr double kUnitNormTolerance = 1e-6;
 
+/// Largest accepted tolerance of every "is this a unit quaternion / rotation
+/// matrix" test (checked_unit_quaternion, is_rotation, checked_rotation, the
+/// unit-axis check of axis-angle input): tolerances must lie in [0, 1).
+/// Why 1: | |q| - 1 | <= tol < 1 implies |q| > 0, and for matrices
+/// |det M - 1| <= tol < 1 implies det M > 0 and ||M^T M - I||_F <= tol < 1
+/// implies every singular value is in (0, sqrt 2): full rank, no reflection.
+/// At 1 or above the test would accept the zero quaternion, the zero matrix
+/// or a reflection, so such a tolerance is refused rather than clamped: a
+/// caller asking for "anything goes" gets told, not a silently different test.
+inline constexpr double kMaxUnitTolerance = 1.0;
+
+/// Throws InvalidInput unless 0 <= tolerance < kMaxUnitTolerance (NaN is
+/// refused too). `what` names the test in the message.
+inline void check_unit_tolerance(double tolerance, const std::string& what) {
+  if (!(tolerance >= 0.0 && tolerance < kMaxUnitTolerance)) {
+    throw InvalidInput(what + ": tolerance " + format_number(tolerance) +
+                       " is outside [0, 1): at 1 or above the test would accept zero, singular or "
+                       "reflected input as a rotation");
+  }
+}
+
 /// Returns q / |q|. Throws InvalidInput if q has a NaN/Inf component or zero
-/// norm. `what` names the input in the message.
+/// norm. `what` names the input in the message. Scale free: components of
+/// any finite magnitude (1e-300, subnormal, 1e300) are first scaled by a
+/// power of two (exact), so (1e-300, 0, 0, 0) normalizes to the identity.
 template <typename T>
 Quaternion<T> normalize_quaternion(const Quaternion<T>& q, const std::string& what = "quaternion") {
   using std::isfinite;
@@ -94,32 +117,26 @@ Quaternion<T> normalize_quaternion(const Quaternion<T>& q, const std::string& wh
       throw InvalidInput(what + " has a non-finite component");
     }
   }
+  const auto largest = max_abs_value(q.coeffs());
+  if (!(largest > 0)) throw InvalidInput(what + " has zero norm");
   Quaternion<T> out = q;
-  T n = out.coeffs().norm();
-  if (!(scalar_value(n) > 0) || !isfinite(scalar_value(n))) {
-    // The sum of squares under- or overflowed (components below ~1e-154 or
-    // above ~1e154 in double): rescale by the largest magnitude first.
-    using std::abs;
-    T largest = T(0);
-    for (int i = 0; i < 4; ++i) {
-      if (scalar_value(abs(out.coeffs()[i])) > scalar_value(largest)) largest = abs(out.coeffs()[i]);
-    }
-    if (!(scalar_value(largest) > 0)) throw InvalidInput(what + " has zero norm");
-    out.coeffs() /= largest;
-    n = out.coeffs().norm();
-  }
-  out.coeffs() /= n;
+  if (!in_square_safe_range(largest)) out.coeffs() = scaled_by_power_of_two(q.coeffs(), -binary_exponent(largest));
+  out.coeffs() /= out.coeffs().norm();
   return out;
 }
 
 /// As normalize_quaternion, and also throws when | |q| - 1 | > tolerance:
-/// for input that claims to be a unit quaternion.
+/// for input that claims to be a unit quaternion. The norm is measured scale
+/// free (1e-300 is reported as 1e-300, not 0). The tolerance must be in
+/// [0, 1) (check_unit_tolerance): with it, a quaternion of norm 0 or 1e-300
+/// is never accepted.
 template <typename T>
 Quaternion<T> checked_unit_quaternion(const Quaternion<T>& q, double tolerance = kUnitNormTolerance,
                                       const std::string& what = "quaternion") {
+  check_unit_tolerance(tolerance, what + " unit-norm check");
   const Quaternion<T> unit = normalize_quaternion(q, what);
-  const double n = static_cast<double>(scalar_value(q.coeffs().norm()));
-  if (std::abs(n - 1.0) > tolerance) {
+  const double n = static_cast<double>(scalar_value(norm_scale_free(q.coeffs())));
+  if (!(std::abs(n - 1.0) <= tolerance)) {
     throw InvalidInput(what + " has norm " + format_number(n) + ", not 1 (tolerance " +
                        format_number(tolerance) + ")");
   }

@@ -7,8 +7,10 @@
 
 #include <cmath>
 #include <random>
+#include <string>
 
 #include "rotkit/core/convert.h"
+#include "rotkit/core/error.h"
 #include "rotkit/core/so3.h"
 
 namespace rotkit {
@@ -27,33 +29,67 @@ Quaternion<T> uniform_rotation(Rng& rng) {
   return canonical(Quaternion<T>(q.normalized().template cast<T>()));
 }
 
+namespace detail {
+inline void check_noise_scale(double value, const char* what) {
+  if (!(value >= 0) || !std::isfinite(value)) {
+    throw InvalidInput(std::string(what) + " must be finite and >= 0, not " + format_number(value));
+  }
+}
+}  // namespace detail
+
 /// A tangent vector with i.i.d. N(0, sigma^2) components (sigma in radians per
-/// axis): the isotropic Gaussian noise model, E|e|^2 = 3 sigma^2.
+/// axis): the isotropic Gaussian noise model, E|e|^2 = 3 sigma^2. Drawn as
+/// sigma * N(0, 1) (the same numbers as std::normal_distribution(0, sigma)),
+/// so sigma = 0 gives exactly 0. Throws InvalidInput for a negative or
+/// non-finite sigma, or when sigma is so large (near the largest double)
+/// that a sample overflows.
 template <typename T = double, typename Rng>
 Vector3<T> gaussian_tangent(double sigma_rad, Rng& rng) {
-  std::normal_distribution<double> normal(0.0, sigma_rad);
-  const double x = normal(rng), y = normal(rng), z = normal(rng);
+  detail::check_noise_scale(sigma_rad, "gaussian_tangent: sigma_rad");
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const double x = sigma_rad * normal(rng), y = sigma_rad * normal(rng), z = sigma_rad * normal(rng);
+  if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z)) {
+    throw InvalidInput("gaussian_tangent: sigma_rad " + format_number(sigma_rad) + " makes a sample overflow");
+  }
   return Vector3<T>(T(x), T(y), T(z));
 }
 
-/// R exp(e), e isotropic Gaussian with per-axis sigma (radians).
+/// Above this per-axis sigma the wrapped isotropic Gaussian on SO(3) is the
+/// Haar (uniform) distribution to far below double resolution: its
+/// coefficients in the SO(3) Fourier (character) expansion are
+/// exp(-l (l + 1) sigma^2 / 2) <= exp(-sigma^2) = exp(-1e8) for l >= 1.
+inline constexpr double kGaussianIsUniformAboveSigmaRad = 1e4;
+
+/// R exp(e), e isotropic Gaussian with per-axis sigma (radians). Any finite
+/// sigma >= 0 gives a unit quaternion: above kGaussianIsUniformAboveSigmaRad
+/// the draw is uniform_rotation (the same distribution there, and no
+/// tangent sample to overflow); below, exp of any finite tangent is a unit
+/// rotation. Throws InvalidInput for a negative or non-finite sigma.
 template <typename T, typename Rng>
 Quaternion<T> perturb_gaussian(const Quaternion<T>& q, double sigma_rad, Rng& rng) {
+  detail::check_noise_scale(sigma_rad, "perturb_gaussian: sigma_rad");
+  if (sigma_rad > kGaussianIsUniformAboveSigmaRad) {
+    return canonical(Quaternion<T>(q * uniform_rotation<T>(rng)));
+  }
   return canonical(Quaternion<T>(q * so3::exp_quat(gaussian_tangent<T>(sigma_rad, rng))));
 }
 
 /// A tangent vector with a uniformly random axis and an angle uniform in
 /// [0, max_angle_rad]: the bounded-angle noise model (no error ever exceeds
-/// max_angle_rad; E[angle] = max/2).
+/// max_angle_rad; E[angle] = max/2). Any finite max_angle_rad >= 0 (its
+/// exp is then a unit rotation, see so3::exp_quat); InvalidInput otherwise.
 template <typename T = double, typename Rng>
 Vector3<T> bounded_tangent(double max_angle_rad, Rng& rng) {
+  detail::check_noise_scale(max_angle_rad, "bounded_tangent: max_angle_rad");
   std::normal_distribution<double> normal(0.0, 1.0);
   Eigen::Vector3d axis;
   do {
     axis = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
   } while (axis.squaredNorm() < 1e-12);
-  std::uniform_real_distribution<double> uniform(0.0, max_angle_rad);
-  return (axis.normalized() * uniform(rng)).template cast<T>();
+  // u * max rather than uniform_real_distribution(0, max): the same numbers,
+  // and also defined for max = 0.
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  return (axis.normalized() * (uniform(rng) * max_angle_rad)).template cast<T>();
 }
 
 template <typename T, typename Rng>

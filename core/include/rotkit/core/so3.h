@@ -13,7 +13,9 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 
+#include "rotkit/core/error.h"
 #include "rotkit/core/types.h"
 
 namespace rotkit {
@@ -43,14 +45,41 @@ Vector3<T> vee(const Matrix3<T>& m) {
   return Vector3<T>(m(2, 1) - m(1, 2), m(0, 2) - m(2, 0), m(1, 0) - m(0, 1)) * T(0.5);
 }
 
+namespace detail {
+/// exp_quat for |w| whose square overflows (> 1.3e154 in double): the norm of
+/// w * 2^-e (exact) gives the axis, theta = 2^e |w 2^-e|. sin and cos of the
+/// half angle are taken directly: glibc reduces huge arguments against the
+/// true pi, so an exactly representable angle such as 1e300 gives the exact
+/// rotation (its angle modulo 2 pi), not rounding noise.
+template <typename T>
+Quaternion<T> exp_quat_huge(const Vector3<T>& w) {
+  using std::cos;
+  using std::sin;
+  const int e = binary_exponent(max_abs_value(w));
+  const Vector3<T> scaled = scaled_by_power_of_two(w, -e);
+  const T scaled_norm = scaled.norm();
+  const Vector3<T> axis = scaled / scaled_norm;
+  const T half = times_power_of_two(scaled_norm, e - 1);
+  const T s = sin(half);
+  return Quaternion<T>(cos(half), s * axis.x(), s * axis.y(), s * axis.z());
+}
+}  // namespace detail
+
 /// Exponential map to the unit quaternion: q = (cos(theta/2), sin(theta/2) n).
-/// The result has w >= 0 for theta <= pi.
+/// The result has w >= 0 for theta <= pi. Defined for every finite w: a
+/// rotation vector of any norm is a rotation (its angle modulo 2 pi); tiny
+/// and subnormal w take the Taylor branch (theta^2 underflowing to 0 there is
+/// harmless, the series is exact to first order), huge w the scaled branch.
 template <typename T>
 Quaternion<T> exp_quat(const Vector3<T>& w) {
   using std::cos;
   using std::sin;
   using std::sqrt;
   const T theta_sq = w.squaredNorm();
+  if (!(scalar_value(theta_sq) <= std::numeric_limits<RealScalarT<T>>::max()) &&
+      std::isfinite(max_abs_value(w))) {
+    return detail::exp_quat_huge(w);  // theta^2 overflowed
+  }
   T real, k;  // q = (real, k * w)
   if (theta_sq > T(small_angle_sq<T>())) {
     const T theta = sqrt(theta_sq);
@@ -69,22 +98,35 @@ Quaternion<T> exp_quat(const Vector3<T>& w) {
 
 /// Logarithm of a unit quaternion: the rotation vector with theta in [0, pi].
 /// theta = 2 atan2(|v|, |w|) (never acos: full precision near 0 and near pi);
-/// q and -q give the same result. Precondition: q has unit norm.
+/// q and -q give the same result. Scale invariant: a non-zero q of any norm
+/// gives the log of q / |q| (components outside the square-safe range are
+/// rescaled by a power of two first, so 1e-300 or 1e300 work as well as 1).
+/// Throws InvalidInput for the zero quaternion, which is no rotation.
 template <typename T>
 Vector3<T> log_quat(const Quaternion<T>& q) {
   using std::atan2;
   using std::sqrt;
+  const auto largest = max_abs_value(q.coeffs());
+  if (!in_square_safe_range(largest)) {
+    if (largest == 0) throw InvalidInput("log_quat: the zero quaternion is not a rotation");
+    if (std::isfinite(largest)) {
+      return log_quat(Quaternion<T>(scaled_by_power_of_two(q.coeffs(), -binary_exponent(largest))));
+    }
+  }
   const Vector3<T> v = q.vec();
   const T sin_sq = v.squaredNorm();
   // Fold the sign so that w >= 0, which puts theta in [0, pi].
   const T w = q.w() < T(0) ? T(-q.w()) : q.w();
   const T sign = q.w() < T(0) ? T(-1) : T(1);
   T k;  // rotation vector = k * v
-  if (sin_sq > T(small_angle_sq<T>())) {
+  // The branch compares (|v| / w)^2 with the threshold, so that it does not
+  // depend on the norm of q (for unit q, |v|^2 and (|v|/w)^2 differ by a
+  // factor 1 + 1.5e-8 at the threshold).
+  if (sin_sq > T(small_angle_sq<T>()) * (w * w)) {
     const T sin_half = sqrt(sin_sq);
     k = T(2) * atan2(sin_half, w) / sin_half;
   } else {
-    // 2 atan(s/w)/s = (2/w) (1 - s^2/(3 w^2) + s^4/(5 w^4)); here w ~ 1.
+    // 2 atan(s/w)/s = (2/w) (1 - s^2/(3 w^2) + s^4/(5 w^4)); here s/w is small.
     const T r = sin_sq / (w * w);
     k = (T(2) / w) * (T(1) - r * T(1.0 / 3) + r * r * T(1.0 / 5));
   }
@@ -142,6 +184,13 @@ Quaternion<T> quat_from_matrix(const Matrix3<T>& r) {
     y = r(1, 2) + r(2, 1);
     z = d;
   }
+  // Entries above ~4e307 (no rotation, but finite) overflow the sums: take
+  // the quaternion of R * 2^-e instead (finite, like every answer for finite
+  // input; still not a rotation's, see the precondition).
+  if (!std::isfinite(scalar_value(d))) {
+    const auto largest = max_abs_value(r);
+    if (std::isfinite(largest)) return quat_from_matrix(Matrix3<T>(scaled_by_power_of_two(r, -binary_exponent(largest))));
+  }
   // 1 / (4 q_i), with the sign that makes w >= 0 (a select rather than a
   // branch: outside the trace branch the sign of w is a coin toss).
   const T scale = (w < T(0) ? T(-0.5) : T(0.5)) / sqrt(d);
@@ -185,12 +234,54 @@ void jacobian_coefficients(const T& theta_sq, T* a, T* b, T* c) {
 }
 }  // namespace detail
 
+namespace detail {
+/// True when the Jacobian coefficients must be taken in the unit-axis form
+/// below: theta^2 above 2^504 (double) / 2^56 (float), or overflowed, where
+/// b = (t - sin t) / t^3 would underflow against [w]_x^2 overflowing.
+template <typename T>
+bool jacobian_needs_axis_form(const T& theta_sq) {
+  using Real = RealScalarT<T>;
+  static const Real kLarge = std::ldexp(Real(1), std::numeric_limits<Real>::max_exponent / 2 - 8);
+  return !(scalar_value(theta_sq) <= kLarge);
+}
+
+/// The Jacobians in terms of the unit axis n = w / t and [n]_x (no power of
+/// t is formed, so every finite w works):
+///   J_r = I - A [n]_x + B [n]_x^2,  A = a t = (1 - cos t)/t,  B = b t^2 = 1 - sin(t)/t,
+///   J_r^-1 = I + (t/2) [n]_x + C [n]_x^2,  C = c t^2 = 1 - (t/2) cot(t/2);
+/// J_l and J_l^-1 flip the sign of the odd term. `inverse` picks C over A, B.
+/// C has poles at t = 2 pi k (J_r singular there); a non-finite C throws.
+template <typename T>
+Matrix3<T> jacobian_axis_form(const Vector3<T>& w, bool inverse, bool left) {
+  using std::cos;
+  using std::sin;
+  using std::tan;
+  const T t = norm_scale_free(w);
+  const Matrix3<T> k = hat(Vector3<T>(w / t));
+  const T odd_sign = T(left ? 1 : -1) * T(inverse ? -1 : 1);
+  if (!inverse) {
+    const T half_s = sin(T(0.5) * t);
+    const T a_t = T(2) * half_s * (half_s / t);
+    const T b_t2 = T(1) - sin(t) / t;
+    return Matrix3<T>::Identity() + odd_sign * a_t * k + b_t2 * (k * k);
+  }
+  const T c_t2 = T(1) - (T(0.5) * t) / tan(T(0.5) * t);
+  if (!std::isfinite(scalar_value(c_t2))) {
+    throw InvalidInput("inverse SO(3) Jacobian: |w| is at a multiple of 2 pi, where J_r is singular");
+  }
+  return Matrix3<T>::Identity() + odd_sign * (T(0.5) * t) * k + c_t2 * (k * k);
+}
+}  // namespace detail
+
 /// Right Jacobian J_r(w): exp(w + d) ~ exp(w) exp(J_r(w) d).
-/// J_r = I - a [w]_x + b [w]_x^2 (Sola et al. Eq. 143).
+/// J_r = I - a [w]_x + b [w]_x^2 (Sola et al. Eq. 143). Every finite w (huge
+/// |w| through the unit-axis form of detail::jacobian_axis_form).
 template <typename T>
 Matrix3<T> right_jacobian(const Vector3<T>& w) {
+  const T theta_sq = w.squaredNorm();
+  if (detail::jacobian_needs_axis_form(theta_sq)) return detail::jacobian_axis_form(w, false, false);
   T a, b, c;
-  detail::jacobian_coefficients(w.squaredNorm(), &a, &b, &c);
+  detail::jacobian_coefficients(theta_sq, &a, &b, &c);
   const Matrix3<T> k = hat(w);
   return Matrix3<T>::Identity() - a * k + b * k * k;
 }
@@ -198,18 +289,24 @@ Matrix3<T> right_jacobian(const Vector3<T>& w) {
 /// Left Jacobian J_l(w) = J_r(-w) = J_r(w)^T: exp(w + d) ~ exp(J_l(w) d) exp(w).
 template <typename T>
 Matrix3<T> left_jacobian(const Vector3<T>& w) {
+  const T theta_sq = w.squaredNorm();
+  if (detail::jacobian_needs_axis_form(theta_sq)) return detail::jacobian_axis_form(w, false, true);
   T a, b, c;
-  detail::jacobian_coefficients(w.squaredNorm(), &a, &b, &c);
+  detail::jacobian_coefficients(theta_sq, &a, &b, &c);
   const Matrix3<T> k = hat(w);
   return Matrix3<T>::Identity() + a * k + b * k * k;
 }
 
 /// Inverse right Jacobian: J_r^-1 = I + [w]_x / 2 + c [w]_x^2 (Sola Eq. 144).
-/// Defined for theta < 2 pi, so for every rotation vector with theta <= pi.
+/// Defined for theta < 2 pi, so for every rotation vector with theta <= pi;
+/// beyond, except at the poles theta = 2 pi k (InvalidInput where the
+/// coefficient is not finite).
 template <typename T>
 Matrix3<T> right_jacobian_inverse(const Vector3<T>& w) {
+  const T theta_sq = w.squaredNorm();
+  if (detail::jacobian_needs_axis_form(theta_sq)) return detail::jacobian_axis_form(w, true, false);
   T a, b, c;
-  detail::jacobian_coefficients(w.squaredNorm(), &a, &b, &c);
+  detail::jacobian_coefficients(theta_sq, &a, &b, &c);
   const Matrix3<T> k = hat(w);
   return Matrix3<T>::Identity() + T(0.5) * k + c * k * k;
 }
@@ -217,8 +314,10 @@ Matrix3<T> right_jacobian_inverse(const Vector3<T>& w) {
 /// Inverse left Jacobian: J_l^-1 = I - [w]_x / 2 + c [w]_x^2.
 template <typename T>
 Matrix3<T> left_jacobian_inverse(const Vector3<T>& w) {
+  const T theta_sq = w.squaredNorm();
+  if (detail::jacobian_needs_axis_form(theta_sq)) return detail::jacobian_axis_form(w, true, true);
   T a, b, c;
-  detail::jacobian_coefficients(w.squaredNorm(), &a, &b, &c);
+  detail::jacobian_coefficients(theta_sq, &a, &b, &c);
   const Matrix3<T> k = hat(w);
   return Matrix3<T>::Identity() - T(0.5) * k + c * k * k;
 }

@@ -32,6 +32,8 @@
 
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
+#include "rotkit/core/interpolation.h"
+#include "rotkit/core/quaternion.h"
 #include "rotkit/core/so3.h"
 
 namespace rotkit {
@@ -63,16 +65,16 @@ class CubicBSplineSO3 {
                                      const FitOptions& options, FitReport* report = nullptr) {
     if (keyframes.empty()) throw InvalidInput("spline: no keyframes");
     if (times.size() != keyframes.size()) throw InvalidInput("spline: times and keyframes differ in size");
-    for (std::size_t k = 1; k < times.size(); ++k) {
-      if (!(times[k] > times[k - 1])) {
-        throw InvalidInput("spline: keyframe times must increase strictly (keyframe " + std::to_string(k) + ")");
-      }
+    check_keyframe_times(times, "spline");
+    std::vector<Quaternion<T>> unit_keyframes(keyframes.size());
+    for (std::size_t k = 0; k < keyframes.size(); ++k) {
+      unit_keyframes[k] = normalize_quaternion(keyframes[k], "spline: keyframe " + std::to_string(k));
     }
     CubicBSplineSO3 spline;
     spline.times_ = times;
     const std::size_t n = keyframes.size();
     spline.ctrl_.resize(n + 2);
-    for (std::size_t k = 0; k < n; ++k) spline.ctrl_[k + 1] = keyframes[k].normalized();
+    for (std::size_t k = 0; k < n; ++k) spline.ctrl_[k + 1] = unit_keyframes[k];
     spline.update_ends();
     // Relaxed fixed-point iteration c_k <- c_k Exp(omega e_k), e_k the
     // mismatch at keyframe k. omega = 1.5 is the optimal Jacobi weight of the
@@ -89,7 +91,7 @@ class CubicBSplineSO3 {
     for (rep.iterations = 0;; ++rep.iterations) {
       double err = 0;
       for (std::size_t k = 0; k < n; ++k) {
-        corrections[k] = so3::minus(keyframes[k].normalized(), spline.value_at_knot(k));
+        corrections[k] = so3::minus(unit_keyframes[k], spline.value_at_knot(k));
         err = std::max(err, static_cast<double>(scalar_value(corrections[k].norm())));
       }
       if (err < best_err) {
@@ -120,7 +122,10 @@ class CubicBSplineSO3 {
     return spline;
   }
 
-  /// Rotation at time t (clamped to [first, last] keyframe time).
+  /// Rotation at time t (clamped to [first, last] keyframe time: no
+  /// extrapolation). Any finite keyframe times work, up to +-1.8e308 (the
+  /// segment fraction is overflow free, see time_fraction); a NaN t throws
+  /// InvalidInput.
   Quaternion<T> value(const T& t) const {
     Segment seg = locate(t);
     Vector3<T> d[3];
@@ -146,7 +151,10 @@ class CubicBSplineSO3 {
       const Matrix3<T> a = so3::exp(Vector3<T>(b[j] * d[j]));
       w = a.transpose() * w + db[j] * d[j];
     }
-    return w * seg.ds_dt;
+    // dt = time_unit * (halved ? 2 : 1); divide rather than multiply by
+    // 1 / dt, so that a tiny dt gives inf only where the velocity overflows
+    // (never 0 * inf).
+    return seg.halved ? Vector3<T>((T(0.5) * w) / seg.time_unit) : Vector3<T>(w / seg.time_unit);
   }
 
   /// World-frame angular velocity R w_body.
@@ -159,29 +167,17 @@ class CubicBSplineSO3 {
   struct Segment {
     std::size_t index;  // first control point of the segment
     T s;                // position in the segment, [0, 1]
-    T ds_dt;
+    T time_unit;        // the segment's duration, or half of it when halved
+    bool halved;        // (the duration itself overflows)
   };
 
   Segment locate(const T& t) const {
     const std::size_t n = times_.size();
-    if (n == 1) return {0, T(0), T(0)};
-    std::size_t i = 0;
-    if (t >= times_[n - 1]) {
-      i = n - 2;
-    } else if (t > times_[0]) {
-      // Binary search for the segment [times_[i], times_[i+1]).
-      std::size_t lo = 0, hi = n - 1;
-      while (hi - lo > 1) {
-        const std::size_t mid = (lo + hi) / 2;
-        if (times_[mid] <= t) lo = mid; else hi = mid;
-      }
-      i = lo;
-    }
-    const T dt = times_[i + 1] - times_[i];
-    T s = (t - times_[i]) / dt;
-    if (s < T(0)) s = T(0);
-    if (s > T(1)) s = T(1);
-    return {i, s, T(1) / dt};
+    if (std::isnan(scalar_value(t))) throw InvalidInput("spline: the query time is NaN");
+    if (n == 1) return {0, T(0), T(1), false};
+    const KeyframeSegment<T> seg = locate_keyframe_segment(times_, t);
+    const TimeDifference<T> dt = time_difference(times_[seg.index], times_[seg.index + 1]);
+    return {seg.index, seg.fraction, dt.halved_or_plain, dt.halved};
   }
 
   Quaternion<T> value_at_knot(std::size_t k) const {
