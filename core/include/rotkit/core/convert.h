@@ -148,11 +148,15 @@ Quaternion<T> quat_from_mrp(const Vector3<T>& p) {
   const T n2 = p.squaredNorm();
   const RealScalarT<T> inv_eps = RealScalarT<T>(1) / epsilon<T>();
   if (!(scalar_value(n2) <= inv_eps * inv_eps) && std::isfinite(max_abs_value(p))) {
-    const T norm = norm_scale_free(p);
-    const T u = T(1) / norm;
+    // p = 2^e p_s exactly, so u = 2^-e / |p_s| and p / |p| = p_s / |p_s|
+    // (|p| itself may exceed the largest double).
+    const int e = binary_exponent(max_abs_value(p));
+    const Vector3<T> p_scaled = scaled_by_power_of_two(p, -e);
+    const T scaled_norm = p_scaled.norm();
+    const T u = times_power_of_two(T(T(1) / scaled_norm), -e);
     const T u2 = u * u;
     const T d = u2 + T(1);
-    const Vector3<T> v = ((T(2) * u) / d) * Vector3<T>(p / norm);
+    const Vector3<T> v = ((T(2) * u) / d) * Vector3<T>(p_scaled / scaled_norm);
     return canonical(Quaternion<T>((u2 - T(1)) / d, v.x(), v.y(), v.z()));
   }
   const T d = T(1) + n2;

@@ -236,12 +236,13 @@ void jacobian_coefficients(const T& theta_sq, T* a, T* b, T* c) {
 
 namespace detail {
 /// True when the Jacobian coefficients must be taken in the unit-axis form
-/// below: theta^2 above 2^504 (double) / 2^56 (float), or overflowed, where
-/// b = (t - sin t) / t^3 would underflow against [w]_x^2 overflowing.
+/// below: theta^2 above 2^674 (double; 2^77 float), or overflowed. There
+/// theta^3 (the divisor of b = (t - sin t) / t^3) would overflow, b would
+/// come out 0 and the b [w]_x^2 term, of order 1, would be lost.
 template <typename T>
 bool jacobian_needs_axis_form(const T& theta_sq) {
   using Real = RealScalarT<T>;
-  static const Real kLarge = std::ldexp(Real(1), std::numeric_limits<Real>::max_exponent / 2 - 8);
+  static const Real kLarge = std::ldexp(Real(1), 2 * std::numeric_limits<Real>::max_exponent / 3 - 8);
   return !(scalar_value(theta_sq) <= kLarge);
 }
 
