@@ -64,10 +64,17 @@ Quaternion<T> slerp(const Quaternion<T>& q0, const Quaternion<T>& q1, const T& t
     } else {
       // A small relative rotation but a large |t| (extrapolation): the step
       // angle h = t s g is not small, so its series would be wrong (and
-      // t^2 could overflow): cos h and sin(h)/s = t g sin(h)/h directly.
-      const T h = t * (sqrt(s_sq) * g);
-      real = cos(h);
-      k = scalar_value(h) == 0 ? T(t * g) : T(t * g * (sin(h) / h));
+      // t^2 could overflow): cos h and sin(h) / s directly. (s == 0 gets
+      // here only when t^2 overflowed; then v = 0 and the step is 1.)
+      const T s = sqrt(s_sq);
+      if (scalar_value(s) == 0) {
+        real = T(1);
+        k = std::isfinite(scalar_value(T(t * g))) ? T(t * g) : T(0);
+      } else {
+        const T h = t * (s * g);
+        real = cos(h);
+        k = sin(h) / s;
+      }
     }
   }
   return canonical(Quaternion<T>(q0 * Quaternion<T>(real, k * v.x(), k * v.y(), k * v.z())));
