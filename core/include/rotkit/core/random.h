@@ -54,24 +54,45 @@ Vector3<T> gaussian_tangent(double sigma_rad, Rng& rng) {
   return Vector3<T>(T(x), T(y), T(z));
 }
 
-/// Above this per-axis sigma the wrapped isotropic Gaussian on SO(3) is the
-/// Haar (uniform) distribution to far below double resolution: its
-/// coefficients in the SO(3) Fourier (character) expansion are
-/// exp(-l (l + 1) sigma^2 / 2) <= exp(-sigma^2) = exp(-1e8) for l >= 1.
-inline constexpr double kGaussianIsUniformAboveSigmaRad = 1e4;
-
 /// R exp(e), e isotropic Gaussian with per-axis sigma (radians). Any finite
-/// sigma >= 0 gives a unit quaternion: above kGaussianIsUniformAboveSigmaRad
-/// the draw is uniform_rotation (the same distribution there, and no
-/// tangent sample to overflow); below, exp of any finite tangent is a unit
-/// rotation. Throws InvalidInput for a negative or non-finite sigma.
+/// sigma >= 0 gives a unit quaternion (exp of a tangent of any finite norm is
+/// a rotation, see so3::exp_quat). The draws are those of gaussian_tangent
+/// (same generator stream), so that results are reproducible across the
+/// two; where sigma * z overflows (sigma near the largest double) the
+/// rotation is still exp(sigma z): the half angle sigma |z| / 2 is formed as
+/// 2^m u with u finite and its sine and cosine taken by m angle doublings
+/// (the angle modulo 2 pi of such a sample is rounding noise either way; its
+/// distribution, the push-forward of the Gaussian, is the same as for every
+/// other large sigma: axis uniform, angle uniform in [0, pi]). Throws
+/// InvalidInput for a negative or non-finite sigma.
 template <typename T, typename Rng>
 Quaternion<T> perturb_gaussian(const Quaternion<T>& q, double sigma_rad, Rng& rng) {
   detail::check_noise_scale(sigma_rad, "perturb_gaussian: sigma_rad");
-  if (sigma_rad > kGaussianIsUniformAboveSigmaRad) {
-    return canonical(Quaternion<T>(q * uniform_rotation<T>(rng)));
+  std::normal_distribution<double> normal(0.0, 1.0);
+  // Sequenced declarations (not constructor arguments, whose evaluation
+  // order is unspecified): the same draws, in the same order, as gaussian_tangent.
+  const double z_x = normal(rng), z_y = normal(rng), z_z = normal(rng);
+  const Eigen::Vector3d z(z_x, z_y, z_z);
+  const Eigen::Vector3d e = sigma_rad * z;
+  if (e.allFinite()) return canonical(Quaternion<T>(q * so3::exp_quat(Eigen::Vector3d(e)).template cast<T>()));
+  const double z_norm = z.norm();  // > 1 here, as sigma_rad * |z_i| overflowed
+  double u = 0.5 * sigma_rad;
+  int doublings = 0;
+  while (!std::isfinite(u * z_norm)) {
+    u *= 0.5;
+    ++doublings;
   }
-  return canonical(Quaternion<T>(q * so3::exp_quat(gaussian_tangent<T>(sigma_rad, rng))));
+  u *= z_norm;
+  double c = std::cos(u), s = std::sin(u);
+  for (int k = 0; k < doublings; ++k) {
+    const double c2 = c * c - s * s, s2 = 2 * s * c;
+    const double n = std::hypot(c2, s2);
+    c = c2 / n;
+    s = s2 / n;
+  }
+  const Eigen::Vector3d axis = z / z_norm;
+  const Quaternion<double> step(c, s * axis.x(), s * axis.y(), s * axis.z());
+  return canonical(Quaternion<T>(q * step.template cast<T>()));
 }
 
 /// A tangent vector with a uniformly random axis and an angle uniform in
