@@ -66,19 +66,35 @@ struct AxisAngle {
 };
 
 /// Axis and angle |w| of a rotation vector (the angle is not reduced: it is
-/// the norm of the given vector). The norm is scale free, so subnormal and
-/// huge vectors keep their axis; the zero vector gives angle 0, axis (1, 0, 0).
+/// the norm of the given vector, except where that norm exceeds the largest
+/// double (components near DBL_MAX): then the angle is |w| reduced modulo
+/// 2 pi into [0, 2 pi), the same rotation). The norm is scale free, so
+/// subnormal and huge vectors keep their axis; the zero vector gives angle 0,
+/// axis (1, 0, 0).
 template <typename T>
 AxisAngle<T> axis_angle_from_rotvec(const Vector3<T>& w) {
   AxisAngle<T> out;
-  const T theta = norm_scale_free(w);
-  if (theta > T(0)) {
-    out.angle = theta;
-    out.axis = w / theta;
-    if (!in_square_safe_range(scalar_value(theta))) out.axis.normalize();  // w / theta may round off unit
-  } else {
+  const auto largest = max_abs_value(w);
+  if (in_square_safe_range(largest)) {
+    out.angle = w.norm();
+    out.axis = w / out.angle;
+    return out;
+  }
+  if (!(largest > 0) || !std::isfinite(largest)) {
     out.angle = T(0);
     out.axis = Vector3<T>::UnitX();
+    return out;
+  }
+  const int e = binary_exponent(largest);
+  const Vector3<T> scaled = scaled_by_power_of_two(w, -e);
+  const T scaled_norm = scaled.norm();
+  out.axis = scaled / scaled_norm;
+  out.angle = times_power_of_two(scaled_norm, e);
+  if (!std::isfinite(scalar_value(out.angle))) {
+    // |w| / 2 is finite: 2 (|w| / 2 mod 2 pi) is |w| modulo 4 pi.
+    T reduced = T(2) * reduce_angle_rad(times_power_of_two(scaled_norm, e - 1));
+    if (scalar_value(reduced) < 0) reduced = reduced + T(2 * pi<T>());
+    out.angle = reduced;
   }
   return out;
 }

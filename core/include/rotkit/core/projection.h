@@ -113,20 +113,23 @@ Matrix3<T> closest_rotation_polar(const Matrix3<T>& m, int max_iterations = 100)
 /// < 2 (first column zero, or the second parallel to it within 8 eps
 /// relative), InvalidInput for NaN/Inf. Scale free (norms without overflow).
 template <typename T>
-Matrix3<T> closest_rotation_gram_schmidt(const Matrix3<T>& m) {
-  detail::checked_max_abs(m, "closest_rotation_gram_schmidt");
-  Vector3<T> c1 = m.col(0);
-  const T n1 = norm_scale_free(c1);
-  if (!(n1 > T(0))) throw DegenerateInput("closest_rotation_gram_schmidt: first column is zero");
-  c1 /= n1;
-  const Vector3<T> m2 = m.col(1);
-  const T n_m2 = norm_scale_free(m2);
+Matrix3<T> closest_rotation_gram_schmidt(const Matrix3<T>& m_in) {
+  const auto largest = detail::checked_max_abs(m_in, "closest_rotation_gram_schmidt");
+  // The result is invariant to scaling M: work on M / 2^e so that the dot
+  // product below cannot overflow.
+  const Matrix3<T> m = largest > 0 ? scaled_by_power_of_two(m_in, -binary_exponent(largest)) : m_in;
+  const Vector3<T> m1 = m.col(0), m2 = m.col(1);
+  if (!(max_abs_value(m1) > 0)) throw DegenerateInput("closest_rotation_gram_schmidt: first column is zero");
+  const Vector3<T> c1 = normalized_scale_free(m1);
   Vector3<T> c2 = m2 - c1 * c1.dot(m2);
-  const T n2 = norm_scale_free(c2);
-  if (!(scalar_value(n2) > 8 * epsilon<T>() * scalar_value(n_m2))) {
+  if (!(scalar_value(norm_scale_free(c2)) > 8 * epsilon<T>() * scalar_value(norm_scale_free(m2)))) {
     throw DegenerateInput("closest_rotation_gram_schmidt: the first two columns are parallel");
   }
-  c2 /= n2;
+  c2 = normalized_scale_free(c2);
+  // Second pass ("twice is enough", Parlett 1980 / Giraud et al. 2005): when
+  // m2 is nearly parallel to c1 the first subtraction cancels, leaving c2
+  // off orthogonal by eps |m2| / n2; one more projection restores it to eps.
+  c2 = normalized_scale_free(Vector3<T>(c2 - c1 * c1.dot(c2)));
   Matrix3<T> r;
   r.col(0) = c1;
   r.col(1) = c2;

@@ -184,10 +184,12 @@ Quaternion<T> quat_from_matrix(const Matrix3<T>& r) {
     y = r(1, 2) + r(2, 1);
     z = d;
   }
-  // Entries above ~4e307 (no rotation, but finite) overflow the sums: take
+  // Entries above ~4e307 (no rotation, but finite) overflow the sums (one
+  // test of their sum catches any of them; a spurious overflow of the sum
+  // only costs the rescaled recomputation): take
   // the quaternion of R * 2^-e instead (finite, like every answer for finite
   // input; still not a rotation's, see the precondition).
-  if (!std::isfinite(scalar_value(d))) {
+  if (!std::isfinite(scalar_value(d) + scalar_value(w) + scalar_value(x) + scalar_value(y) + scalar_value(z))) {
     const auto largest = max_abs_value(r);
     if (std::isfinite(largest)) return quat_from_matrix(Matrix3<T>(scaled_by_power_of_two(r, -binary_exponent(largest))));
   }
@@ -246,31 +248,40 @@ bool jacobian_needs_axis_form(const T& theta_sq) {
   return !(scalar_value(theta_sq) <= kLarge);
 }
 
-/// The Jacobians in terms of the unit axis n = w / t and [n]_x (no power of
-/// t is formed, so every finite w works):
-///   J_r = I - A [n]_x + B [n]_x^2,  A = a t = (1 - cos t)/t,  B = b t^2 = 1 - sin(t)/t,
-///   J_r^-1 = I + (t/2) [n]_x + C [n]_x^2,  C = c t^2 = 1 - (t/2) cot(t/2);
+/// The Jacobians in terms of the unit axis n = w / t, [n]_x and the half
+/// angle h = t / 2 (no power of t is formed, and h stays finite even where
+/// |w| itself exceeds the largest double, so every finite w works):
+///   J_r = I - A [n]_x + B [n]_x^2,  A = a t = (1 - cos t)/t = sin(h)^2 / h,
+///                                    B = b t^2 = 1 - sin(t)/t = 1 - sin(h) cos(h) / h,
+///   J_r^-1 = I + h [n]_x + C [n]_x^2,  C = c t^2 = 1 - h cot(h);
 /// J_l and J_l^-1 flip the sign of the odd term. `inverse` picks C over A, B.
-/// C has poles at t = 2 pi k (J_r singular there); a non-finite C throws.
+/// C has poles at t = 2 pi k (J_r singular there); an inverse that is not
+/// finite (at a pole, or beyond the double range) throws InvalidInput.
 template <typename T>
 Matrix3<T> jacobian_axis_form(const Vector3<T>& w, bool inverse, bool left) {
   using std::cos;
   using std::sin;
-  using std::tan;
-  const T t = norm_scale_free(w);
-  const Matrix3<T> k = hat(Vector3<T>(w / t));
+  const int e = binary_exponent(max_abs_value(w));
+  const Vector3<T> scaled = scaled_by_power_of_two(w, -e);
+  const T scaled_norm = scaled.norm();
+  const T h = times_power_of_two(scaled_norm, e - 1);
+  const Matrix3<T> k = hat(Vector3<T>(scaled / scaled_norm));
   const T odd_sign = T(left ? 1 : -1) * T(inverse ? -1 : 1);
+  const T sin_h = sin(h), cos_h = cos(h);
   if (!inverse) {
-    const T half_s = sin(T(0.5) * t);
-    const T a_t = T(2) * half_s * (half_s / t);
-    const T b_t2 = T(1) - sin(t) / t;
+    const T a_t = sin_h * (sin_h / h);
+    const T b_t2 = T(1) - sin_h * (cos_h / h);
     return Matrix3<T>::Identity() + odd_sign * a_t * k + b_t2 * (k * k);
   }
-  const T c_t2 = T(1) - (T(0.5) * t) / tan(T(0.5) * t);
-  if (!std::isfinite(scalar_value(c_t2))) {
-    throw InvalidInput("inverse SO(3) Jacobian: |w| is at a multiple of 2 pi, where J_r is singular");
+  const T c_t2 = T(1) - h * (cos_h / sin_h);
+  const Matrix3<T> out = Matrix3<T>::Identity() + odd_sign * h * k + c_t2 * (k * k);
+  for (int i = 0; i < 9; ++i) {
+    if (!std::isfinite(scalar_value(out.data()[i]))) {
+      throw InvalidInput("inverse SO(3) Jacobian: not finite for |w| / 2 = " + format_number(static_cast<double>(scalar_value(h))) +
+                         " (at a multiple of pi J_r is singular, or the inverse exceeds the double range)");
+    }
   }
-  return Matrix3<T>::Identity() + odd_sign * (T(0.5) * t) * k + c_t2 * (k * k);
+  return out;
 }
 }  // namespace detail
 

@@ -130,6 +130,19 @@ typename Derived::Scalar norm_scale_free(const Eigen::MatrixBase<Derived>& x) {
   return times_power_of_two(scaled_norm, e);
 }
 
+/// x / |x| for any finite non-zero x, subnormal to the largest double: the
+/// quotient is taken of x * 2^-e (exact) by its norm, so it is unit to
+/// rounding even where |x| itself would be subnormal (and lose bits) or
+/// overflow. Returns x unchanged when x is zero or not finite.
+template <typename Derived>
+typename Derived::PlainObject normalized_scale_free(const Eigen::MatrixBase<Derived>& x) {
+  const auto m = max_abs_value(x);
+  if (!(m > 0) || !std::isfinite(m)) return x;
+  if (in_square_safe_range(m)) return x / x.norm();
+  const typename Derived::PlainObject scaled = scaled_by_power_of_two(x, -binary_exponent(m));
+  return scaled / scaled.norm();
+}
+
 /// a reduced to (-period/2, period/2] modulo period, exactly (std::remainder is
 /// exact: the result is a - n * period with n the nearest integer, computed
 /// without rounding). For a Jet the value is reduced and the derivatives are
