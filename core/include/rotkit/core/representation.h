@@ -29,8 +29,11 @@ struct Representation {
 struct RepresentationOptions {
   QuatOrder order = QuatOrder::wxyz;       ///< for quat
   AngleUnit unit = AngleUnit::radians;     ///< for euler, rotvec, axis-angle
-  /// Accepted distance from a unit quaternion / rotation matrix; inside it the
-  /// input is projected (normalized or SVD-projected), outside it is an error.
+  /// Accepted distance from a unit quaternion / rotation matrix / unit axis;
+  /// inside it the input is projected (normalized or SVD-projected), outside
+  /// it is an error. Must be in [0, 1) (check_unit_tolerance, quaternion.h):
+  /// a larger one is refused with InvalidInput, as it would accept the zero
+  /// matrix, a reflection or a quaternion of norm 1e-300.
   double tolerance = kUnitNormTolerance;
 };
 
