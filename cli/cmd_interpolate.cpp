@@ -148,22 +148,19 @@ int run_interpolate(int argc, char** argv) {
 
   std::ostream& out = output.stream();
   const double t0 = times.front(), t1 = times.back();
-  std::size_t seg = 0;
   double buf[4];
   for (long long s = 0; s < steps; ++s) {
-    // The convex combination t0 (1 - f) + t1 f cannot overflow, where
-    // t0 + (t1 - t0) f does for times of opposite sign near DBL_MAX.
-    const double f = steps == 1 ? 0.0 : static_cast<double>(s) / static_cast<double>(steps - 1);
-    const double t = s == 0 ? t0 : (s + 1 == steps ? t1 : t0 * (1 - f) + t1 * f);
+    // core's time helpers are overflow-free for any finite keyframe times.
+    const double t = evenly_spaced_time(t0, t1, s, steps);
     Eigen::Quaterniond q;
     if (keys.size() == 1) {
       q = keys[0];
     } else if (method == Method::spline) {
       q = spline.value(t);
     } else {
-      while (seg + 2 < keys.size() && t >= times[seg + 1]) ++seg;
-      // Halved differences cannot overflow (times are finite) and keep the ratio.
-      const double u = std::min(1.0, std::max(0.0, (t / 2 - times[seg] / 2) / (times[seg + 1] / 2 - times[seg] / 2)));
+      const KeyframeSegment<double> at = locate_keyframe_segment(times, t);
+      const std::size_t seg = at.index;
+      const double u = at.fraction;
       switch (method) {
         case Method::slerp: q = slerp(keys[seg], keys[seg + 1], u); break;
         case Method::nlerp: q = nlerp(keys[seg], keys[seg + 1], u); break;

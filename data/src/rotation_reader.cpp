@@ -176,15 +176,8 @@ class CsvRotationReader final : public TableRotationReader {
     while (next_row(sample, need, what_needs_)) {
       const double* v = row_.values.data() + (options_.times ? 1 : 0);
       if (!checked([&] {
-            sample.rotation = rotation_from_values(v, options_.representation, options_.values);
-            // core's conversions square their input (|v|^2 overflows beyond
-            // ~1e154 for rotvec, axis-angle, mrp): a row they cannot convert
-            // is refused here rather than delivered as NaN.
-            if (!sample.rotation.coeffs().allFinite() || !(std::abs(sample.rotation.norm() - 1.0) < 1e-9)) {
-              throw InvalidInput(options_.representation.name() +
-                                 " values too large to convert to a rotation (the result is not a unit quaternion)");
-            }
-            sample.rotation = canonical(sample.rotation);
+            // core's conversions are scale-free: any finite row is a rotation.
+            sample.rotation = canonical(rotation_from_values(v, options_.representation, options_.values));
           }))
         continue;
       if (options_.times) sample.time = row_.values[0];

@@ -77,22 +77,6 @@ double noise_rad(double noise_deg, double scale) {
   return std::isfinite(deg) ? deg * kDegToRad : noise_deg * kDegToRad * scale;
 }
 
-// exp(e) for a tangent vector e of any finite size. Below 1e150 per
-// component it is so3::exp_quat (bit for bit, so seeded outputs do not
-// change). Beyond, exp_quat's |e|^2 overflows to inf and gives NaN: there
-// q = (cos(theta/2), sin(theta/2) e/theta) with theta from the overflow-free
-// stableNorm; the rotation is 2 pi-periodic in theta and std::sin/std::cos
-// reduce any finite argument exactly (glibc's Payne-Hanek reduction), so a
-// huge noise angle is taken mod 2 pi, as the model R exp(e) defines it.
-Eigen::Quaterniond exp_of_any_tangent(const Eigen::Vector3d& e) {
-  if (e.cwiseAbs().maxCoeff() < 1e150) return so3::exp_quat(e);
-  const double theta = e.stableNorm();
-  const double half = 0.5 * theta;
-  const Eigen::Vector3d axis = e / theta;
-  const double s = std::sin(half);
-  return Eigen::Quaterniond(std::cos(half), s * axis.x(), s * axis.y(), s * axis.z()).normalized();
-}
-
 // Which of n items are outliers: round(f n) distinct positions, by the first
 // k steps of a Fisher-Yates shuffle (written out: std::shuffle's algorithm
 // is not specified across standard libraries). The permutation is kept
@@ -154,21 +138,19 @@ Eigen::Quaterniond vmf_about_identity(double kappa, std::mt19937_64& rng) {
 constexpr double kVmfGaussianKappa = 1e8;
 
 // The noise models of synthetic.h. Gaussian and bounded are core's
-// perturb_gaussian / perturb_bounded (random.h), with the exponential taken
-// by exp_of_any_tangent so that any finite sigma gives a unit quaternion.
+// perturb_gaussian / perturb_bounded (random.h): a unit quaternion for any
+// finite sigma.
 Eigen::Quaterniond perturb(const Eigen::Quaterniond& q, NoiseModel model, double sigma_rad, std::mt19937_64& rng) {
   if (sigma_rad == 0) return canonical(q);
   switch (model) {
     case NoiseModel::gaussian:
-      return canonical(Eigen::Quaterniond(q * exp_of_any_tangent(gaussian_tangent(sigma_rad, rng))));
+      return perturb_gaussian(q, sigma_rad, rng);
     case NoiseModel::bounded:
-      return canonical(Eigen::Quaterniond(q * exp_of_any_tangent(bounded_tangent(sigma_rad, rng))));
+      return perturb_bounded(q, sigma_rad, rng);
     case NoiseModel::vmf: {
       // kappa = 4 / sigma^2: 0 (uniform on S^3, Wood's method handles it) once sigma^2 overflows.
       const double kappa = 4.0 / (sigma_rad * sigma_rad);
-      if (kappa > kVmfGaussianKappa) {
-        return canonical(Eigen::Quaterniond(q * exp_of_any_tangent(gaussian_tangent(sigma_rad, rng))));
-      }
+      if (kappa > kVmfGaussianKappa) return perturb_gaussian(q, sigma_rad, rng);
       return canonical(Eigen::Quaterniond(q * vmf_about_identity(kappa, rng)));
     }
   }

@@ -25,8 +25,8 @@ Conventions (rotkit's CONVENTIONS.md):
   (pass ``mask.astype(float)`` if 0/1 weights are meant). Flags take True or
   False only; integer options take ints, not floats.
 * The means and accumulators take readings as ``rotkit average`` does: a row
-  whose norm is off 1 by more than ``tolerance`` (default 1e-6) is refused;
-  ``tolerance=np.inf`` normalizes any non-zero row. A mean that is not unique
+  whose norm is off 1 by more than ``tolerance`` (default 1e-6; any value in
+  [0, 1), the rule of every rotkit tolerance) is refused. A mean that is not unique
   (e.g. two readings pi apart) raises DegenerateInput with the reason unless
   ``allow_degenerate=True`` (then ``.unique`` and ``.reason`` say so). The
   other functions normalize quaternions.

@@ -61,8 +61,8 @@ PyMean checked_mean(avg::MeanResult r, QuatOrder order, const py::object& allow_
 
 constexpr const char* kMeanArgs =
     "\n\nquaternions: (N, 4) unit quaternions in `order` (any sign); a row whose norm is off 1 by more than "
-    "`tolerance` (default 1e-6, as `rotkit average`) raises InvalidInput naming the row; inf normalizes any "
-    "non-zero row. weights: None or (N,) finite >= 0. A mean that is not unique raises DegenerateInput with "
+    "`tolerance` (default 1e-6, as `rotkit average`; in [0, 1) as everywhere in rotkit) raises InvalidInput "
+    "naming the row (normalize rows of other norms yourself). weights: None or (N,) finite >= 0. A mean that is not unique raises DegenerateInput with "
     "the reason unless allow_degenerate=True (then .unique and .reason say so).";
 
 using Mean = avg::MeanResult (*)(const avg::Samples&, const avg::Weights&);

@@ -151,7 +151,7 @@ class RealDtypesAreNumbers(unittest.TestCase):
             np.testing.assert_array_equal(rotkit.robust_mean(q, scale_rad=0.1, max_iterations=iterations).rotation,
                                           reference)
         self.assertEqual(rotkit.random_rotations(np.int16(3)).shape, (3, 4))
-        self.assertTrue(rotkit.is_rotation(np.eye(3), tolerance=1))  # an int tolerance is a number
+        self.assertTrue(rotkit.is_rotation(np.eye(3), tolerance=0))  # an int tolerance is a number
 
     def test_values_beyond_double_range_are_not_finite(self):
         # longdouble 1e4000 has no double: the cast gives inf, which is refused as non-finite.

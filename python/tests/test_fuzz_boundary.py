@@ -535,7 +535,6 @@ class HugeAndTinyValues(unittest.TestCase):
         # |q|^2 underflows to 0 or overflows to inf here: normalize_quaternion rescales first.
         self.check_normalized([1e-300, 1e-200, 1e200, 1e300, 1.7e308])
 
-    @unittest.expectedFailure
     def test_quaternions_whose_squared_norm_is_subnormal(self):
         # Known problem of core's normalize_quaternion (core/include/rotkit/core/quaternion.h), not of
         # the bindings: components of 1e-160 give |q|^2 ~ 4e-320, subnormal but not 0, so it does not

@@ -88,11 +88,12 @@ class UnitNormReadings(unittest.TestCase):
         q = near_identity(4, seed=4)
         for name, mean in EVERY_MEAN.items():
             with self.subTest(mean=name):
-                doubled = mean(2.0 * q, tolerance=1.5).rotation
-                self.assertLess(same_rotation_quat(doubled, mean(q).rotation), agreement(name))
-                # inf: any non-zero norm is normalized, 1e-300 included (rescaled, not squared to 0).
-                tiny = mean(1e-300 * q, tolerance=np.inf).rotation
-                self.assertLess(same_rotation_quat(tiny, mean(q).rotation), agreement(name))
+                widened = mean(1.5 * q, tolerance=0.75).rotation
+                self.assertLess(same_rotation_quat(widened, mean(q).rotation), agreement(name))
+                # Tolerances are in [0, 1) everywhere in rotkit: at 1 a zero row would pass.
+                for too_wide in (1.0, 1.5, np.inf):
+                    with self.assertRaisesRegex(rotkit.InvalidInput, r"outside \[0, 1\)"):
+                        mean(1e-300 * q, tolerance=too_wide)
                 with self.assertRaisesRegex(rotkit.InvalidInput, r"quaternions\[0\] has norm"):
                     mean(q * (1 + 1e-9), tolerance=1e-12)
                 for bad in (-1e-6, np.nan):
@@ -143,7 +144,6 @@ class NonUniqueMeans(unittest.TestCase):
     def test_opposite_readings_raise_degenerate_input_with_the_reason(self):
         self.check_opposite_readings_raise([n for n in EVERY_MEAN if n not in ROBUST])
 
-    @unittest.expectedFailure
     def test_opposite_readings_raise_for_the_robust_means_too(self):
         # Known problem of rotkit::average (not of the bindings): from the non-unique L1 start the
         # robust means keep the first reading, flag the other as an outlier and report unique=True,
@@ -202,8 +202,9 @@ class NoNaNInResults(unittest.TestCase):
     def test_what_is_unknown_is_none(self):
         one = near_identity(1, seed=13)
         self.assertIsNone(rotkit.karcher_mean(one).mean_covariance)  # n_eff = 1: no standard error
-        self.assertIsNone(rotkit.karcher_mean(near_identity(5, seed=14)).eigengap)  # not an eigen method
-        self.assertIsNotNone(rotkit.chordal_mean(near_identity(5, seed=14)).eigengap)
+        # The eigengap is a property of the data, reported by every batch mean.
+        for mean in (rotkit.karcher_mean, rotkit.chordal_mean, rotkit.l1_median):
+            self.assertGreater(mean(near_identity(5, seed=14)).eigengap, 0.5)
         acc = rotkit.ChordalAccumulator()
         acc.add(near_identity(5, seed=15))
         r = acc.result()

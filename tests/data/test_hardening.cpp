@@ -706,28 +706,49 @@ TEST(DataHardeningSynthetic, PointsAndVectorsAtExtremeScales) {
   EXPECT_THROW(generate_vector_observations(tiny), InvalidInput);
 }
 
-TEST(DataHardeningMessages, CsvValuesTooLargeToConvertAreRefusedNotNaN) {
-  // core's conversions square |v| (overflow past ~1e154): the csv reader must
-  // deliver a unit rotation or stop with FILE:LINE, never NaN.
+TEST(DataHardeningMessages, CsvValuesOfAnyFiniteSizeAreRotations) {
+  // A rotation vector or angle of any finite size is a rotation (its angle mod
+  // 360 degrees): the csv reader delivers it, never NaN and never a refusal.
+  // Reference: the closed form q = (cos(a/2), sin(a/2) n) for an angle a
+  // reduced exactly mod 360 (std::remainder by 360 is exact).
   struct Case {
     const char* rep;
     const char* row;
+    double angle_deg;  // about the axis below; NaN: only check it is a unit rotation
+    Eigen::Vector3d axis;
   };
-  const Case cases[] = {{"rotvec", "1e200,0,0"}, {"axis-angle", "1e300,0,0,1e300"}, {"axis-angle", "0,1e300,1e300,1"},
-                        {"mrp", "1e200,1e200,1e200"}, {"euler:ZYX", "1e300,1e300,1e300"}, {"quat", "1e308,1e308,1e308,1e308"}};
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const Case cases[] = {
+      {"rotvec", "1e200,0,0", 1e200, Eigen::Vector3d::UnitX()},
+      {"rotvec", "0,-1e300,0", -1e300, Eigen::Vector3d::UnitY()},
+      {"axis-angle", "1,0,0,1e300", 1e300, Eigen::Vector3d::UnitX()},
+      {"axis-angle", "0,0,1,-7e307", -7e307, Eigen::Vector3d::UnitZ()},
+      {"mrp", "1e200,1e200,1e200", nan, Eigen::Vector3d::Zero()},
+      {"euler:ZYX", "1e300,1e300,1e300", nan, Eigen::Vector3d::Zero()}};
   for (const auto& c : cases) {
     SCOPED_TRACE(std::string(c.rep) + " " + c.row);
     RotationReaderOptions o;
     o.representation = Representation::parse(c.rep);
     o.values.unit = AngleUnit::degrees;
-    try {
-      const auto samples = read_text_as("huge.csv", std::string(c.row) + "\n", RotationFormat::csv, o);
-      ASSERT_EQ(samples.size(), 1u);
-      EXPECT_TRUE(samples[0].rotation.coeffs().allFinite());
-      EXPECT_NEAR(samples[0].rotation.norm(), 1.0, 1e-12);
-    } catch (const ParseError& e) {
-      EXPECT_EQ(e.line(), 1u) << e.what();
-    }
+    const auto samples = read_text_as("huge.csv", std::string(c.row) + "\n", RotationFormat::csv, o);
+    ASSERT_EQ(samples.size(), 1u);
+    const Eigen::Quaterniond& q = samples[0].rotation;
+    ASSERT_TRUE(q.coeffs().allFinite());
+    EXPECT_NEAR(q.norm(), 1.0, 1e-12);
+    if (std::isnan(c.angle_deg)) continue;
+    const double half = std::remainder(c.angle_deg, 360.0) * M_PI / 360.0;
+    Eigen::Quaterniond expected(std::cos(half), std::sin(half) * c.axis.x(), std::sin(half) * c.axis.y(),
+                                std::sin(half) * c.axis.z());
+    EXPECT_LT(std::min((q.coeffs() - expected.coeffs()).norm(), (q.coeffs() + expected.coeffs()).norm()), 1e-12);
+  }
+  // A quaternion, unlike a rotation vector, must have unit norm: a huge one
+  // is refused at its line, not normalized and not NaN.
+  RotationReaderOptions quat;
+  try {
+    read_text_as("huge.csv", "1,0,0,0\n1e308,1e308,1e308,1e308\n", RotationFormat::csv, quat);
+    ADD_FAILURE() << "a quaternion of norm 2e308 was accepted";
+  } catch (const ParseError& e) {
+    EXPECT_EQ(e.line(), 2u) << e.what();
   }
 }
 
