@@ -43,6 +43,11 @@ set(ROTKIT_PYTHON_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages CACH
 install(TARGETS rotkit_python LIBRARY DESTINATION ${ROTKIT_PYTHON_INSTALL_DIR}/rotkit)
 install(FILES ${ROTKIT_PYTHON_DIR}/__init__.py DESTINATION ${ROTKIT_PYTHON_INSTALL_DIR}/rotkit)
 
+# A sanitizer build (scripts/sanitize.sh) names its runtime here: the
+# instrumented extension then runs inside the uninstrumented interpreter with
+# that runtime preloaded, without the leak check (the interpreter keeps its own
+# allocations at exit).
+set(ROTKIT_PYTHON_TEST_PRELOAD "" CACHE FILEPATH "Library preloaded into the Python tests (a sanitizer runtime)")
 if(ROTKIT_BUILD_TESTS)
   file(GLOB python_tests CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py)
   foreach(test_file ${python_tests})
@@ -55,6 +60,10 @@ if(ROTKIT_BUILD_TESTS)
     # The command line, where built: the Python means must refuse what `rotkit average` refuses.
     if(TARGET rotkit)
       list(APPEND python_test_environment "ROTKIT_CLI=$<TARGET_FILE:rotkit>")
+    endif()
+    if(ROTKIT_PYTHON_TEST_PRELOAD)
+      list(APPEND python_test_environment "LD_PRELOAD=${ROTKIT_PYTHON_TEST_PRELOAD}"
+           "ASAN_OPTIONS=detect_leaks=0:abort_on_error=1")
     endif()
     set_tests_properties(python.${test_name} PROPERTIES
       ENVIRONMENT "${python_test_environment}"
