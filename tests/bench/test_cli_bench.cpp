@@ -36,17 +36,7 @@ bool exists(const std::string& path) {
   return ::stat(path.c_str(), &st) == 0;
 }
 
-std::vector<std::string> entries(const std::string& dir) {
-  std::vector<std::string> out;
-  if (DIR* d = ::opendir(dir.c_str())) {
-    while (const dirent* e = ::readdir(d)) {
-      const std::string name = e->d_name;
-      if (name != "." && name != "..") out.push_back(name);
-    }
-    ::closedir(d);
-  }
-  return out;
-}
+std::set<std::string> entries(const std::string& dir) { return rotkit_test::directory_entries(dir); }
 
 const char* kTiny = "--quick --trials 2 --max-n 100 --no-scipy --no-real-data --no-plots --no-progress";
 
@@ -120,7 +110,7 @@ TEST(BenchCli, InterruptedRunLeavesNoReport) {
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);
-  EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : entries(dir)[0]);
+  EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : *entries(dir).begin());
 }
 
 TEST(BenchCli, InterruptedRunInANewFolderLeavesNoFolder) {
@@ -144,7 +134,7 @@ TEST(BenchCli, InterruptedRunInANewFolderLeavesNoFolder) {
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);
-  EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : entries(dir)[0]);
+  EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : *entries(dir).begin());
 }
 
 TEST(BenchCli, InterruptedScorecardLeavesNoFileAndNoFolder) {
@@ -168,7 +158,7 @@ TEST(BenchCli, InterruptedScorecardLeavesNoFileAndNoFolder) {
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << status;
-  EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : entries(dir)[0]);
+  EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : *entries(dir).begin());
 }
 
 TEST(BenchCli, SpeedWithoutProgramsIsAnErrorBeforeWritingAnything) {
@@ -183,7 +173,7 @@ TEST(BenchCli, SpeedWithoutProgramsIsAnErrorBeforeWritingAnything) {
   EXPECT_EQ(empty.exit_code, 2) << empty.err;
   EXPECT_NE(empty.err.find("no rotkit_bench_* program"), std::string::npos) << empty.err;
   EXPECT_FALSE(exists(out));
-  EXPECT_EQ(entries(dir), std::vector<std::string>{"empty"});
+  EXPECT_EQ(entries(dir), std::set<std::string>{"empty"});
 }
 
 TEST(BenchCli, BenchmarkArgsReachTheProgramAsWordsNotShellCode) {
@@ -213,7 +203,7 @@ TEST(BenchCli, UnwritableOutputIsExitTwoWithTheReason) {
   const auto acc = run_cli(std::string("bench accuracy --tasks wahba --out '") + dir + "/file/sub' " + kTiny);
   EXPECT_EQ(acc.exit_code, 2) << acc.err;
   EXPECT_NE(acc.err.find(std::string("cannot write: ") + std::strerror(ENOTDIR)), std::string::npos) << acc.err;
-  EXPECT_EQ(entries(dir), std::vector<std::string>{"file"});
+  EXPECT_EQ(entries(dir), std::set<std::string>{"file"});
 }
 
 TEST(BenchCli, BadUsageExitsTwo) {

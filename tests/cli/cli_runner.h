@@ -2,12 +2,14 @@
 // back (exit code, stdout, stderr). ROTKIT_CLI_PATH is set by CMake.
 #pragma once
 
+#include <dirent.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -29,6 +31,19 @@ inline std::string read_file(const std::string& path) {
 inline void write_file(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   out << text;
+}
+
+/// The names in a folder, without "." and ".." (none if it cannot be read).
+inline std::set<std::string> directory_entries(const std::string& dir) {
+  std::set<std::string> out;
+  if (DIR* d = ::opendir(dir.c_str())) {
+    while (const dirent* e = ::readdir(d)) {
+      const std::string name = e->d_name;
+      if (name != "." && name != "..") out.insert(name);
+    }
+    ::closedir(d);
+  }
+  return out;
 }
 
 /// A fresh scratch directory for one test.

@@ -32,17 +32,7 @@ namespace {
 
 const char* kQuatCsv = "1,0,0,0\n0,1,0,0\n";
 
-std::set<std::string> entries(const std::string& dir) {
-  std::set<std::string> out;
-  if (DIR* d = ::opendir(dir.c_str())) {
-    while (const dirent* e = ::readdir(d)) {
-      const std::string name = e->d_name;
-      if (name != "." && name != "..") out.insert(name);
-    }
-    ::closedir(d);
-  }
-  return out;
-}
+std::set<std::string> entries(const std::string& dir) { return rotkit_test::directory_entries(dir); }
 
 struct stat lstat_of(const std::string& path) {
   struct stat st {};

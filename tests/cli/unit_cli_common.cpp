@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "cli/cli_runner.h"
 #include "cli_common.h"
 
 namespace {
@@ -28,11 +29,7 @@ using rotkit::cli::cli_quote;
 using rotkit::cli::OutputError;
 using rotkit::cli::OutputSet;
 
-std::string scratch(const std::string& name) {
-  const std::string dir = std::string(::testing::TempDir()) + "rotkit_cli_unit_" + name + "_" + std::to_string(::getpid());
-  std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "'").c_str());
-  return dir;
-}
+std::string scratch(const std::string& name) { return rotkit_test::scratch_dir("unit_" + name); }
 
 std::string read(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
@@ -43,17 +40,7 @@ std::string read(const std::string& path) {
 
 void write(const std::string& path, const std::string& text) { std::ofstream(path, std::ios::binary) << text; }
 
-std::set<std::string> entries(const std::string& dir) {
-  std::set<std::string> out;
-  if (DIR* d = ::opendir(dir.c_str())) {
-    while (const dirent* e = ::readdir(d)) {
-      const std::string name = e->d_name;
-      if (name != "." && name != "..") out.insert(name);
-    }
-    ::closedir(d);
-  }
-  return out;
-}
+std::set<std::string> entries(const std::string& dir) { return rotkit_test::directory_entries(dir); }
 
 TEST(CliQuote, EscapesWhatATerminalWouldObey) {
   EXPECT_EQ(cli_quote("plain"), "'plain'");

@@ -51,21 +51,11 @@ const NamedPointFit kPointFits[] = {
      }},
 };
 
-using WahbaFit = std::function<est::FitResult(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&, const est::FitOptions&)>;
-struct NamedWahbaFit {
-  const char* name;
-  WahbaFit fit;
-};
-const NamedWahbaFit kWahbaFits[] = {
-    {"q-method", [](const auto& s, const auto& t, const auto& o) { return est::davenport_q_method(s, t, o); }},
-    {"quest",
-     [](const auto& s, const auto& t, const auto& o) {
-       est::QuestOptions q;
-       static_cast<est::FitOptions&>(q) = o;
-       return est::quest(s, t, q);
-     }},
-    {"svd", [](const auto& s, const auto& t, const auto& o) { return est::wahba_svd(s, t, o); }},
-    {"flae", [](const auto& s, const auto& t, const auto& o) { return est::flae(s, t, o); }},
+// The Wahba solvers, and two more that solve Wahba's problem: the Ceres
+// refinement on directions and kabsch on unit vectors about the origin.
+std::vector<rotkit_test::NamedWahbaFit> all_wahba_fits() {
+  std::vector<rotkit_test::NamedWahbaFit> fits = rotkit_test::wahba_solvers();
+  const rotkit_test::NamedWahbaFit more[] = {
     {"ceres",
      [](const auto& s, const auto& t, const auto& o) {
        est::RefineOptions r;
@@ -86,7 +76,11 @@ const NamedWahbaFit kWahbaFits[] = {
        a.estimate_translation = false;
        return est::kabsch(su, tu, a);
      }},
-};
+  };
+  fits.insert(fits.end(), std::begin(more), std::end(more));
+  return fits;
+}
+const std::vector<rotkit_test::NamedWahbaFit> kWahbaFits = all_wahba_fits();
 
 std::string scale_text(double s) {
   char buffer[32];

@@ -3,10 +3,13 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
 #include <random>
+#include <vector>
 
 #include "rotkit/core/core.h"
 #include "rotkit/estimate/fit_result.h"
+#include "rotkit/estimate/wahba.h"
 
 namespace rotkit_test {
 
@@ -70,6 +73,30 @@ CovarianceSample monte_carlo_covariance(Fit&& fit, const Eigen::Matrix3Xd& sourc
 inline void expect_covariance_matches(const CovarianceSample& c, double tolerance) {
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(c.reported(i, i) / c.sample(i, i), 1.0, tolerance) << i;
   EXPECT_LT((c.reported - c.sample).norm() / c.sample.norm(), tolerance);
+}
+
+/// A Wahba solver under test, called with the common FitOptions.
+using WahbaFit = std::function<rotkit::estimate::FitResult(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&,
+                                                           const rotkit::estimate::FitOptions&)>;
+struct NamedWahbaFit {
+  const char* name;
+  WahbaFit fit;
+};
+
+/// The four Wahba solvers of wahba.h: q-method, QUEST, SVD, FLAE.
+inline std::vector<NamedWahbaFit> wahba_solvers() {
+  namespace est = rotkit::estimate;
+  return {
+      {"q-method", [](const auto& s, const auto& t, const auto& o) { return est::davenport_q_method(s, t, o); }},
+      {"quest",
+       [](const auto& s, const auto& t, const auto& o) {
+         est::QuestOptions q;
+         static_cast<est::FitOptions&>(q) = o;
+         return est::quest(s, t, q);
+       }},
+      {"svd", [](const auto& s, const auto& t, const auto& o) { return est::wahba_svd(s, t, o); }},
+      {"flae", [](const auto& s, const auto& t, const auto& o) { return est::flae(s, t, o); }},
+  };
 }
 
 }  // namespace rotkit_test

@@ -22,22 +22,7 @@ using rotkit_test::expect_proper;
 
 namespace {
 
-using WahbaFit = std::function<est::FitResult(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&, const est::FitOptions&)>;
-struct NamedFit {
-  const char* name;
-  WahbaFit fit;
-};
-const NamedFit kSolvers[] = {
-    {"q-method", [](const auto& s, const auto& t, const auto& o) { return est::davenport_q_method(s, t, o); }},
-    {"quest",
-     [](const auto& s, const auto& t, const auto& o) {
-       est::QuestOptions q;
-       static_cast<est::FitOptions&>(q) = o;
-       return est::quest(s, t, q);
-     }},
-    {"svd", [](const auto& s, const auto& t, const auto& o) { return est::wahba_svd(s, t, o); }},
-    {"flae", [](const auto& s, const auto& t, const auto& o) { return est::flae(s, t, o); }},
-};
+const std::vector<rotkit_test::NamedWahbaFit> kSolvers = rotkit_test::wahba_solvers();
 
 TEST(Wahba, NoiseFreeExactRecoveryAtEveryAngle) {
   std::mt19937_64 rng(21);
