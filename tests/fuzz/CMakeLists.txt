@@ -79,9 +79,8 @@ endforeach()
 add_executable(fuzz_cli_args fuzz_cli_args.cpp ${ROTKIT_FUZZ_ROOT}/cli/cli_common.cpp)
 target_include_directories(fuzz_cli_args PRIVATE
     ${ROTKIT_FUZZ_ROOT}/cli
-    ${ROTKIT_FUZZ_ROOT}/bench/accuracy/include
-    ${ROTKIT_FUZZ_ROOT}/core/include)
-target_link_libraries(fuzz_cli_args PRIVATE Eigen3::Eigen)
+    ${ROTKIT_FUZZ_ROOT}/bench/accuracy/include)
+target_link_libraries(fuzz_cli_args PRIVATE rotkit_fuzz_libs)
 target_compile_options(fuzz_cli_args PRIVATE -fsanitize=fuzzer ${ROTKIT_FUZZ_SANITIZERS})
 target_link_options(fuzz_cli_args PRIVATE -fsanitize=fuzzer ${ROTKIT_FUZZ_SANITIZERS})
 add_dependencies(rotkit_fuzzers fuzz_cli_args)

@@ -2,9 +2,13 @@
 // (cli/cli_common.cpp, compiled into this executable). The input is split at
 // NUL bytes into argv. Properties: Args either throws UsageError or parses;
 // then every declared option answers get() (value or default), get_double()
-// (a finite number or UsageError) and get_int() (a whole number or
-// UsageError), flags read "1", and there are at most max_positionals
-// positionals.
+// (a finite number or UsageError), get_double_in() and get_int_in() (a number
+// in the range or UsageError), flags read "1", and there are at most max_positionals
+// positionals. Every word is also given to the option value parsers the
+// subcommands use (--format, --order, --from/--to representations, Euler
+// sequences, ranged numbers): each returns a valid value or throws
+// InvalidInput / UsageError, and a ranged number is finite and inside its
+// range.
 //
 // cli_common.cpp's json_escape calls rotkit::bench::json_string from
 // bench/accuracy (report.cpp), which would drag the whole benchmark machinery
@@ -19,6 +23,11 @@
 #include <vector>
 
 #include "cli_common.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/euler.h"
+#include "rotkit/core/quaternion.h"
+#include "rotkit/core/representation.h"
+#include "rotkit/data/rotation_reader.h"
 
 namespace rotkit {
 namespace bench {
@@ -46,6 +55,27 @@ const std::vector<rotkit::cli::OptionSpec>& specs() {
   return s;
 }
 
+// The value parsers of the subcommands' options, on one word.
+void parse_values(const std::string& word) {
+  try {
+    (void)rotkit::data::parse_rotation_format(word);
+  } catch (const rotkit::InvalidInput&) {
+  }
+  try {
+    (void)rotkit::parse_quat_order(word);
+  } catch (const rotkit::InvalidInput&) {
+  }
+  try {
+    const rotkit::Representation r = rotkit::Representation::parse(word);
+    if (r.size() < 1 || r.size() > 9) fail("a representation with an impossible size");
+  } catch (const rotkit::InvalidInput&) {
+  }
+  try {
+    (void)rotkit::EulerSequence::parse(word);
+  } catch (const rotkit::InvalidInput&) {
+  }
+}
+
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -63,6 +93,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   std::vector<char*> argv;
   for (auto& w : words) argv.push_back(&w[0]);
   argv.push_back(nullptr);
+  for (const auto& w : words) parse_values(w);
   const int max_positionals = size % 2 == 0 ? 1 : 2;
   try {
     const rotkit::cli::Args args(static_cast<int>(words.size()), argv.data(), specs(), max_positionals);
@@ -78,7 +109,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       } catch (const rotkit::cli::UsageError&) {
       }
       try {
-        (void)args.get_int(spec.name);
+        const double d = args.get_double_in(spec.name, -1.0, 180.0);
+        if (!(d >= -1.0 && d <= 180.0)) fail("get_double_in returned a value outside its range");
+      } catch (const rotkit::cli::UsageError&) {
+      }
+      try {
+        const long long n = args.get_int_in(spec.name, 1, 1000000000);
+        if (n < 1 || n > 1000000000) fail("get_int_in returned a value outside its range");
       } catch (const rotkit::cli::UsageError&) {
       }
     }
