@@ -12,8 +12,10 @@ jobs=$(nproc 2>/dev/null || echo 2)
 sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 # The Python suite runs the instrumented extension inside the uninstrumented
 # /usr/bin/python3, which needs the ASan runtime preloaded (and no leak check:
-# the interpreter itself keeps its allocations at exit).
-asan_runtime=$(g++ -print-file-name=libasan.so)
+# the interpreter itself keeps its allocations at exit), with libstdc++ beside
+# it: the interpreter does not link libstdc++, and ASan's __cxa_throw
+# interceptor must find the real one when it starts.
+asan_runtime="$(g++ -print-file-name=libasan.so):$(g++ -print-file-name=libstdc++.so)"
 cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$sanitize" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \

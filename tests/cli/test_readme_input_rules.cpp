@@ -107,7 +107,13 @@ TEST(ReadmeInputRules, EveryDocumentedRuleHolds) {
       ++python_skipped;
       continue;
     }
-    rotkit_test::write_file(dir + "/cmd.sh", r.command + "\n");
+    // In a sanitizer build the instrumented Python extension needs the
+    // sanitizer runtime preloaded into the interpreter (scripts/sanitize.sh).
+    const std::string preload = ROTKIT_PYTHON_TEST_PRELOAD;
+    const bool python_line = r.command.rfind("python3 ", 0) == 0;
+    const std::string prefix =
+        python_line && !preload.empty() ? "export LD_PRELOAD='" + preload + "' ASAN_OPTIONS=detect_leaks=0\n" : "";
+    rotkit_test::write_file(dir + "/cmd.sh", prefix + r.command + "\n");
     const std::string run = "cd '" + dir + "' && PATH='" + cli_dir + "':/usr/bin:/bin PYTHONPATH='" + python_dir +
                             "' PYTHONDONTWRITEBYTECODE=1 bash cmd.sh < /dev/null > out.txt 2> err.txt";
     const int status = std::system(run.c_str());
