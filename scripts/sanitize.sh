@@ -9,7 +9,9 @@ here=$(cd "$(dirname "$0")/.." && pwd)
 build_dir=${1:-$here/build-asan}
 jobs=$(nproc 2>/dev/null || echo 2)
 
-sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+# GCC 12 warns -Wmaybe-uninitialized inside <regex>'s std::function under the
+# sanitizers' instrumentation (false positives; the Release build has none).
+sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -Wno-maybe-uninitialized"
 # The Python suite runs the instrumented extension inside the uninstrumented
 # /usr/bin/python3, which needs the ASan runtime preloaded (and no leak check:
 # the interpreter itself keeps its allocations at exit), with libstdc++ beside
@@ -17,7 +19,7 @@ sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit
 # interceptor must find the real one when it starts.
 asan_runtime="$(g++ -print-file-name=libasan.so):$(g++ -print-file-name=libstdc++.so)"
 cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" -DCMAKE_CXX_FLAGS="$sanitize" \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_CXX_FLAGS="$sanitize" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
   -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
   -DROTKIT_BUILD_TESTS=ON -DROTKIT_BUILD_BENCHMARKS=OFF \
