@@ -38,6 +38,29 @@ bool exists(const std::string& path) {
 
 std::set<std::string> entries(const std::string& dir) { return rotkit_test::directory_entries(dir); }
 
+// Starts `rotkit ARGS...` in a child with its output sent to /dev/null (the
+// tests below interrupt it); returns the child's pid.
+pid_t start_quiet(std::vector<std::string> args) {
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    ::dup2(devnull, 1);
+    ::dup2(devnull, 2);
+    std::vector<char*> argv{const_cast<char*>(ROTKIT_CLI_PATH)};
+    for (auto& a : args) argv.push_back(&a[0]);
+    argv.push_back(nullptr);
+    ::execv(ROTKIT_CLI_PATH, argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+// "" when the folder is empty, else what was left in it (for a failure message).
+std::string left_behind(const std::string& dir) {
+  const auto names = entries(dir);
+  return names.empty() ? "" : "left behind: " + *names.begin();
+}
+
 const char* kTiny = "--quick --trials 2 --max-n 100 --no-scipy --no-real-data --no-plots --no-progress";
 
 TEST(BenchCli, QuickJsonRecordsHaveTheRequiredFields) {
@@ -93,39 +116,23 @@ TEST(BenchCli, CompleteRunWritesTheReportAndNoStagingDirectory) {
 
 TEST(BenchCli, InterruptedRunLeavesNoReport) {
   const std::string dir = scratch_dir("bench_interrupt");
-  const pid_t pid = ::fork();
+  // The full grid: minutes of work, interrupted after a moment.
+  const pid_t pid = start_quiet({"bench", "accuracy", "--out", dir, "--no-scipy", "--no-plots", "--no-progress"});
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int devnull = ::open("/dev/null", O_WRONLY);
-    ::dup2(devnull, 1);
-    ::dup2(devnull, 2);
-    // The full grid: minutes of work, interrupted after a moment.
-    ::execl(ROTKIT_CLI_PATH, ROTKIT_CLI_PATH, "bench", "accuracy", "--out", dir.c_str(), "--no-scipy", "--no-plots",
-            "--no-progress", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
   std::this_thread::sleep_for(std::chrono::milliseconds(1500));
   ASSERT_EQ(::kill(pid, SIGINT), 0);
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);
-  EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : *entries(dir).begin());
+  EXPECT_EQ(left_behind(dir), "");
 }
 
 TEST(BenchCli, InterruptedRunInANewFolderLeavesNoFolder) {
   const std::string dir = scratch_dir("bench_interrupt_new");
   const std::string out = dir + "/reports/bench";  // neither folder exists yet
-  const pid_t pid = ::fork();
+  const pid_t pid = start_quiet({"bench", "accuracy", "--out", out, "--no-scipy", "--no-plots", "--no-progress"});
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int devnull = ::open("/dev/null", O_WRONLY);
-    ::dup2(devnull, 1);
-    ::dup2(devnull, 2);
-    ::execl(ROTKIT_CLI_PATH, ROTKIT_CLI_PATH, "bench", "accuracy", "--out", out.c_str(), "--no-scipy", "--no-plots",
-            "--no-progress", static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
   // Wait for the staging directory, then interrupt.
   for (int k = 0; k < 500 && !exists(out); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_TRUE(exists(out)) << "the run never made its folder";
@@ -134,23 +141,15 @@ TEST(BenchCli, InterruptedRunInANewFolderLeavesNoFolder) {
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   ASSERT_TRUE(WIFEXITED(status));
   EXPECT_EQ(WEXITSTATUS(status), 130);
-  EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : *entries(dir).begin());
+  EXPECT_EQ(left_behind(dir), "");
 }
 
 TEST(BenchCli, InterruptedScorecardLeavesNoFileAndNoFolder) {
   const std::string dir = scratch_dir("bench_scorecard_interrupt");
   const std::string out = dir + "/scorecard.md", report = dir + "/reports/bench";
-  const pid_t pid = ::fork();
+  // The full scorecard: about a minute of measuring, interrupted.
+  const pid_t pid = start_quiet({"bench", "scorecard", "--out", out, "--report-dir", report});
   ASSERT_GE(pid, 0);
-  if (pid == 0) {
-    const int devnull = ::open("/dev/null", O_WRONLY);
-    ::dup2(devnull, 1);
-    ::dup2(devnull, 2);
-    // The full scorecard: about a minute of measuring, interrupted.
-    ::execl(ROTKIT_CLI_PATH, ROTKIT_CLI_PATH, "bench", "scorecard", "--out", out.c_str(), "--report-dir",
-            report.c_str(), static_cast<char*>(nullptr));
-    ::_exit(127);
-  }
   // Wait for the scorecard's temporary file, then terminate.
   for (int k = 0; k < 500 && entries(dir).empty(); ++k) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   EXPECT_FALSE(entries(dir).empty()) << "the run never opened its output";
@@ -158,7 +157,7 @@ TEST(BenchCli, InterruptedScorecardLeavesNoFileAndNoFolder) {
   int status = 0;
   ASSERT_EQ(::waitpid(pid, &status, 0), pid);
   EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGTERM) << status;
-  EXPECT_TRUE(entries(dir).empty()) << "left behind: " << (entries(dir).empty() ? "" : *entries(dir).begin());
+  EXPECT_EQ(left_behind(dir), "");
 }
 
 TEST(BenchCli, SpeedWithoutProgramsIsAnErrorBeforeWritingAnything) {
