@@ -1,7 +1,7 @@
 # rotkit::core — representations, conversions, exp/log, Jacobians, distances,
 # projection, interpolation, random rotations. Depends on Eigen only.
 rotkit_add_module(core
-  SOURCES src/error.cpp src/euler.cpp src/quaternion.cpp src/representation.cpp
+  SOURCES src/error.cpp src/euler.cpp src/quaternion.cpp src/representation.cpp src/robust_loss.cpp
   PUBLIC_DEPS Eigen3::Eigen)
 
 # rotkit::core_ceres — header-only Ceres support: the SO(3) manifold with

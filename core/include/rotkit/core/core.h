@@ -10,6 +10,7 @@
 #include "rotkit/core/quaternion.h"
 #include "rotkit/core/random.h"
 #include "rotkit/core/representation.h"
+#include "rotkit/core/robust_loss.h"
 #include "rotkit/core/so3.h"
 #include "rotkit/core/spline.h"
 #include "rotkit/core/types.h"
