@@ -46,6 +46,12 @@ constexpr RealScalarT<T> pi() {
   return static_cast<RealScalarT<T>>(3.141592653589793238462643383279502884L);
 }
 
+/// Unit conversions, named for what they multiply: angle_rad = angle_deg *
+/// kRadiansPerDegree, angle_deg = angle_rad * kDegreesPerRadian. (One name
+/// per direction: a bare `kDeg` has meant either in different files.)
+inline constexpr double kRadiansPerDegree = 3.141592653589793238462643383279502884 / 180.0;
+inline constexpr double kDegreesPerRadian = 180.0 / 3.141592653589793238462643383279502884;
+
 /// The scalar part of T as a plain real (the value of a Jet, the number itself
 /// otherwise); used to take branches and to report, never inside derivatives.
 template <typename T>
