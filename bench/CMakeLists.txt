@@ -1,7 +1,8 @@
 # Benchmark programs (Google Benchmark), peers timed in the same run.
 
-# The machinery of `rotkit bench` (accuracy sweeps, scorecard, report); the CLI adds it first.
-if(NOT TARGET rotkit_bench_accuracy)
+# The machinery of `rotkit bench` (accuracy sweeps, scorecard, report) and its
+# program rotkit-bench; the CLI adds it first.
+if(NOT TARGET rotkit-bench)
   add_subdirectory(accuracy)
 endif()
 

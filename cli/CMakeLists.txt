@@ -13,8 +13,9 @@ add_executable(rotkit
 target_link_libraries(rotkit PRIVATE rotkit::core rotkit::data)
 target_link_libraries(rotkit PRIVATE rotkit::average rotkit::estimate)
 rotkit_target_warnings(rotkit)
-if(NOT TARGET rotkit_bench_accuracy)  # `rotkit bench`: the machinery lives in bench/accuracy
+# `rotkit bench` runs the harness program rotkit-bench (bench/accuracy), built
+# beside this tool but neither linked into it nor installed with it.
+if(NOT TARGET rotkit-bench)
   add_subdirectory(${PROJECT_SOURCE_DIR}/bench/accuracy ${PROJECT_BINARY_DIR}/bench/accuracy)
 endif()
-target_link_libraries(rotkit PRIVATE rotkit_bench_accuracy)
 install(TARGETS rotkit EXPORT rotkitTargets RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

@@ -14,7 +14,6 @@
 #include <iomanip>
 #include <iostream>
 
-#include "rotkit/bench/report.h"
 #include "rotkit/core/error.h"
 
 namespace rotkit {
@@ -549,8 +548,28 @@ std::string format_double(double v) {
   return buf;
 }
 
-// One JSON string escaper for the tool and its benchmark reports.
-std::string json_escape(const std::string& s) { return bench::json_string(s); }
+// JSON string: quotes, backslashes and control characters escaped (RFC 8259).
+std::string json_escape(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) {
+    switch (c) {
+      case '"': out += "\\\""; break;
+      case '\\': out += "\\\\"; break;
+      case '\n': out += "\\n"; break;
+      case '\t': out += "\\t"; break;
+      case '\r': out += "\\r"; break;
+      default:
+        if (static_cast<unsigned char>(c) < 0x20) {
+          char buf[8];
+          std::snprintf(buf, sizeof buf, "\\u%04x", c);
+          out += buf;
+        } else {
+          out += c;
+        }
+    }
+  }
+  return out + "\"";
+}
 
 std::string json_number(double v) { return std::isfinite(v) ? format_double(v) : "null"; }
 

@@ -1,8 +1,9 @@
-# rotkit_bench_accuracy — the machinery of `rotkit bench`: seeded accuracy
+# rotkit_bench_accuracy — the machinery of the benchmarks: seeded accuracy
 # sweeps against ground truth and statistical limits, peers (Eigen, OpenGV,
 # Ceres, scipy through scripts/bench_scipy_peer.py), real-data checks, the
 # measured representation scorecard, the speed-report runner and the report
-# writers. Internal: not installed.
+# writers. Internal: not installed. No source-tree path is compiled in: the
+# paths it needs are found at run time (include/rotkit/bench/paths.h).
 add_library(rotkit_bench_accuracy STATIC
   src/statistics.cpp
   src/sweep.cpp
@@ -10,12 +11,22 @@ add_library(rotkit_bench_accuracy STATIC
   src/scipy_peer.cpp
   src/real_data.cpp
   src/scorecard.cpp
+  src/accuracy.cpp
+  src/paths.cpp
   src/speed.cpp)
 target_include_directories(rotkit_bench_accuracy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rotkit_bench_accuracy
   PUBLIC rotkit::core rotkit::average rotkit::estimate rotkit::data
   PRIVATE rotkit_opengv_wrapper Ceres::ceres)
-target_compile_definitions(rotkit_bench_accuracy PRIVATE
-  ROTKIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  ROTKIT_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
 rotkit_target_warnings(rotkit_bench_accuracy)
+
+# rotkit-bench — the harness as a program of its own (`rotkit bench ARGS` runs
+# it, so the rotkit tool links none of the above). It shares the CLI's option
+# parsing and atomic outputs (cli/cli_common.cpp, compiled in). Built beside
+# the rotkit_bench_* speed programs, <build>/bench, where `rotkit bench` looks
+# for it (<build>/cli/../bench); not installed.
+add_executable(rotkit-bench tool/main.cpp ${PROJECT_SOURCE_DIR}/cli/cli_common.cpp)
+target_include_directories(rotkit-bench PRIVATE ${PROJECT_SOURCE_DIR}/cli)
+target_link_libraries(rotkit-bench PRIVATE rotkit_bench_accuracy rotkit::core)
+set_target_properties(rotkit-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
+rotkit_target_warnings(rotkit-bench)

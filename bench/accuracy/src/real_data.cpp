@@ -78,14 +78,6 @@ std::vector<std::pair<std::string, WahbaSolver>> wahba_solvers() {
 
 }  // namespace
 
-std::string default_broad_path() {
-  const std::string shared = std::string(ROTKIT_SHARED_DATA_DIR) + "/broad/05_undisturbed_slow_rotation_with_breaks_B.csv.gz";
-  if (file_exists(shared)) return shared;
-  return std::string(ROTKIT_SOURCE_DIR) + "/data/samples/broad_trial05_excerpt.csv";
-}
-
-std::string default_trajectory_dir() { return std::string(ROTKIT_SHARED_DATA_DIR) + "/trajectories"; }
-
 RealDataSection broad_section(const std::string& path) {
   RealDataSection out;
   std::ostringstream md;

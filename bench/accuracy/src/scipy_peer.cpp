@@ -47,7 +47,6 @@ bool child_interrupted(int status) {
   return (WIFSIGNALED(status) && WTERMSIG(status) == SIGINT) || (WIFEXITED(status) && WEXITSTATUS(status) == 130);
 }
 
-std::string default_scripts_dir() { return std::string(ROTKIT_SOURCE_DIR) + "/scripts"; }
 std::string default_python() { return "/usr/bin/python3"; }
 
 ScipyPeer::ScipyPeer(std::string work_dir, int max_trials, std::size_t max_n)

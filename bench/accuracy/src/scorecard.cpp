@@ -97,7 +97,9 @@ double angle_to_reference(const Eigen::Quaterniond& q, const QuatL& ref) {
 
 }  // namespace
 
-Scorecard measure_scorecard(bool quick) {
+ScorecardData measure_scorecard(bool quick) {
+  ScorecardData card;
+  card.inputs = kInputs;
   std::mt19937_64 rng(20261212);
   std::vector<Eigen::Quaterniond> qa(kInputs), qb(kInputs);
   std::vector<Eigen::Matrix3d> ma(kInputs), mb(kInputs), mperturbed(kInputs);
@@ -137,34 +139,28 @@ Scorecard measure_scorecard(bool quick) {
   for (int i = 0; i < kInputs; ++i) qunnorm[i].coeffs() = qa[i].coeffs() * (1 + 1e-6 * normal(rng));
 
   // ---- ns per operation ------------------------------------------------------
-  struct Row {
-    std::string name;
-    std::string storage;
-    double ensure = NAN, compose = NAN, inverse = NAN, transform = NAN, interpolate = NAN, average = NAN;
-    std::string ensure_how, interpolate_how, average_how;
-  };
-  std::vector<Row> rows;
+  std::vector<OperationCosts>& rows = card.operations;
   const double t = 0.3;
   const int avg_n = 100;
+  card.average_timing_n = avg_n;
   {
-    Row r;
-    r.name = "3x3 matrix";
+    OperationCosts r;
+    r.representation = "3x3 matrix";
     r.storage = "9 doubles (72 B)";
-    r.ensure = ns_per_call([&](int i) { escape(closest_rotation(mperturbed[i])); }, quick);
-    r.ensure_how = "SVD projection (Gram-Schmidt: " +
-                   ns(ns_per_call([&](int i) { escape(closest_rotation_gram_schmidt(mperturbed[i])); }, quick)) +
-                   " ns)";
-    r.compose = ns_per_call([&](int i) { escape(Eigen::Matrix3d(ma[i] * mb[i])); }, quick);
-    r.inverse = ns_per_call([&](int i) { escape(Eigen::Matrix3d(ma[i].transpose())); }, quick);
-    r.transform = ns_per_call([&](int i) { escape(Eigen::Vector3d(ma[i] * pts[i])); }, quick);
-    r.interpolate = ns_per_call(
+    r.ensure_ns = ns_per_call([&](int i) { escape(closest_rotation(mperturbed[i])); }, quick);
+    r.ensure = {"SVD projection", "Gram-Schmidt",
+                ns_per_call([&](int i) { escape(closest_rotation_gram_schmidt(mperturbed[i])); }, quick), ""};
+    r.compose_ns = ns_per_call([&](int i) { escape(Eigen::Matrix3d(ma[i] * mb[i])); }, quick);
+    r.inverse_ns = ns_per_call([&](int i) { escape(Eigen::Matrix3d(ma[i].transpose())); }, quick);
+    r.transform_ns = ns_per_call([&](int i) { escape(Eigen::Vector3d(ma[i] * pts[i])); }, quick);
+    r.interpolate_ns = ns_per_call(
         [&](int i) {
           const Eigen::Matrix3d d = ma[i].transpose() * mb[i];
           escape(Eigen::Matrix3d(ma[i] * so3::exp(Eigen::Vector3d(t * so3::log(d)))));
         },
         quick);
-    r.interpolate_how = "R0 exp(t log(R0^T R1))";
-    r.average = ns_per_call(
+    r.interpolate.method = "R0 exp(t log(R0^T R1))";
+    r.average_ns_per_sample = ns_per_call(
                     [&](int i) {
                       Eigen::Matrix3d sum = Eigen::Matrix3d::Zero();
                       for (int k = 0; k < avg_n; ++k) sum += cluster_m[(i + k) % kInputs];
@@ -172,21 +168,21 @@ Scorecard measure_scorecard(bool quick) {
                     },
                     quick) /
                 avg_n;
-    r.average_how = "chordal: sum, then SVD projection";
+    r.average.method = "chordal: sum, then SVD projection";
     rows.push_back(r);
   }
   {
-    Row r;
-    r.name = "Euler angles (ZYX)";
+    OperationCosts r;
+    r.representation = "Euler angles (ZYX)";
     r.storage = "3 doubles (24 B)";
-    r.ensure = 0;
-    r.ensure_how = "none: any 3 numbers are a rotation";
-    r.compose = ns_per_call([&](int i) { escape(euler_of(quat_of_euler(ea[i]) * quat_of_euler(eb[i]))); }, quick);
-    r.inverse = ns_per_call([&](int i) { escape(euler_of(quat_of_euler(ea[i]).conjugate())); }, quick);
-    r.transform = ns_per_call([&](int i) { escape(Eigen::Vector3d(matrix_from_euler(ea[i], kZyx) * pts[i])); }, quick);
-    r.interpolate = ns_per_call([&](int i) { escape(Eigen::Vector3d((1 - t) * ea[i] + t * eb[i])); }, quick);
-    r.interpolate_how = "linear in the angles (not a geodesic)";
-    r.average = ns_per_call(
+    r.ensure_ns = 0;
+    r.ensure.method = "none: any 3 numbers are a rotation";
+    r.compose_ns = ns_per_call([&](int i) { escape(euler_of(quat_of_euler(ea[i]) * quat_of_euler(eb[i]))); }, quick);
+    r.inverse_ns = ns_per_call([&](int i) { escape(euler_of(quat_of_euler(ea[i]).conjugate())); }, quick);
+    r.transform_ns = ns_per_call([&](int i) { escape(Eigen::Vector3d(matrix_from_euler(ea[i], kZyx) * pts[i])); }, quick);
+    r.interpolate_ns = ns_per_call([&](int i) { escape(Eigen::Vector3d((1 - t) * ea[i] + t * eb[i])); }, quick);
+    r.interpolate.method = "linear in the angles (not a geodesic)";
+    r.average_ns_per_sample = ns_per_call(
                     [&](int i) {
                       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
                       for (int k = 0; k < avg_n; ++k) sum += cluster_e[(i + k) % kInputs];
@@ -194,21 +190,21 @@ Scorecard measure_scorecard(bool quick) {
                     },
                     quick) /
                 avg_n;
-    r.average_how = "arithmetic mean of the angles";
+    r.average.method = "arithmetic mean of the angles";
     rows.push_back(r);
   }
   {
-    Row r;
-    r.name = "axis-angle";
+    OperationCosts r;
+    r.representation = "axis-angle";
     r.storage = "4 doubles (32 B)";
-    r.ensure = ns_per_call([&](int i) { escape(Eigen::Vector3d(aa[i].axis.normalized())); }, quick);
-    r.ensure_how = "normalize the axis";
-    r.compose = ns_per_call([&](int i) { escape(aa_of(quat_of_aa(aa[i]) * quat_of_aa(ab[i]))); }, quick);
-    r.inverse = ns_per_call([&](int i) { escape(AxisAngle4{aa[i].axis, -aa[i].angle}); }, quick);
-    r.transform = ns_per_call([&](int i) { escape(rodrigues(aa[i].axis, aa[i].angle, pts[i])); }, quick);
-    r.interpolate = ns_per_call([&](int i) { escape(aa_of(slerp(quat_of_aa(aa[i]), quat_of_aa(ab[i]), t))); }, quick);
-    r.interpolate_how = "via quaternion SLERP";
-    r.average = ns_per_call(
+    r.ensure_ns = ns_per_call([&](int i) { escape(Eigen::Vector3d(aa[i].axis.normalized())); }, quick);
+    r.ensure.method = "normalize the axis";
+    r.compose_ns = ns_per_call([&](int i) { escape(aa_of(quat_of_aa(aa[i]) * quat_of_aa(ab[i]))); }, quick);
+    r.inverse_ns = ns_per_call([&](int i) { escape(AxisAngle4{aa[i].axis, -aa[i].angle}); }, quick);
+    r.transform_ns = ns_per_call([&](int i) { escape(rodrigues(aa[i].axis, aa[i].angle, pts[i])); }, quick);
+    r.interpolate_ns = ns_per_call([&](int i) { escape(aa_of(slerp(quat_of_aa(aa[i]), quat_of_aa(ab[i]), t))); }, quick);
+    r.interpolate.method = "via quaternion SLERP";
+    r.average_ns_per_sample = ns_per_call(
                     [&](int i) {
                       Eigen::Vector3d axis = Eigen::Vector3d::Zero();
                       double angle = 0;
@@ -220,41 +216,40 @@ Scorecard measure_scorecard(bool quick) {
                     },
                     quick) /
                 avg_n;
-    r.average_how = "mean axis (normalized) and mean angle";
+    r.average.method = "mean axis (normalized) and mean angle";
     rows.push_back(r);
   }
   {
-    Row r;
-    r.name = "unit quaternion";
+    OperationCosts r;
+    r.representation = "unit quaternion";
     r.storage = "4 doubles (32 B)";
-    r.ensure = ns_per_call([&](int i) { escape(qunnorm[i].normalized()); }, quick);
-    r.ensure_how = "normalize";
-    r.compose = ns_per_call([&](int i) { escape(Eigen::Quaterniond(qa[i] * qb[i])); }, quick);
-    r.inverse = ns_per_call([&](int i) { escape(qa[i].conjugate()); }, quick);
-    r.transform = ns_per_call([&](int i) { escape(rotate(qa[i], pts[i])); }, quick);
-    r.interpolate = ns_per_call([&](int i) { escape(slerp(qa[i], qb[i], t)); }, quick);
-    r.interpolate_how =
-        "SLERP (NLERP: " + ns(ns_per_call([&](int i) { escape(nlerp(qa[i], qb[i], t)); }, quick)) + " ns)";
+    r.ensure_ns = ns_per_call([&](int i) { escape(qunnorm[i].normalized()); }, quick);
+    r.ensure.method = "normalize";
+    r.compose_ns = ns_per_call([&](int i) { escape(Eigen::Quaterniond(qa[i] * qb[i])); }, quick);
+    r.inverse_ns = ns_per_call([&](int i) { escape(qa[i].conjugate()); }, quick);
+    r.transform_ns = ns_per_call([&](int i) { escape(rotate(qa[i], pts[i])); }, quick);
+    r.interpolate_ns = ns_per_call([&](int i) { escape(slerp(qa[i], qb[i], t)); }, quick);
+    r.interpolate = {"SLERP", "NLERP", ns_per_call([&](int i) { escape(nlerp(qa[i], qb[i], t)); }, quick), ""};
     std::vector<Eigen::Quaterniond> set(cluster.begin(), cluster.begin() + avg_n);
-    r.average = ns_per_call([&](int) { escape(average::quaternion_eigen_mean(set).rotation); }, quick) / avg_n;
-    r.average_how = "quaternion-eigen mean (NLERP mean: " +
-                    ns(ns_per_call([&](int) { escape(average::nlerp_mean(set).rotation); }, quick) / avg_n) +
-                    " ns per sample); includes residual statistics";
+    r.average_ns_per_sample = ns_per_call([&](int) { escape(average::quaternion_eigen_mean(set).rotation); }, quick) / avg_n;
+    r.average = {"quaternion-eigen mean", "NLERP mean",
+                 ns_per_call([&](int) { escape(average::nlerp_mean(set).rotation); }, quick) / avg_n,
+                 "includes residual statistics"};
     rows.push_back(r);
   }
   {
-    Row r;
-    r.name = "exponential coordinates (rotation vector)";
+    OperationCosts r;
+    r.representation = "exponential coordinates (rotation vector)";
     r.storage = "3 doubles (24 B)";
-    r.ensure = 0;
-    r.ensure_how = "none: any 3 numbers are a rotation";
-    r.compose = ns_per_call(
+    r.ensure_ns = 0;
+    r.ensure.method = "none: any 3 numbers are a rotation";
+    r.compose_ns = ns_per_call(
         [&](int i) { escape(so3::log_quat(Eigen::Quaterniond(so3::exp_quat(wa[i]) * so3::exp_quat(wb[i])))); }, quick);
-    r.inverse = ns_per_call([&](int i) { escape(Eigen::Vector3d(-wa[i])); }, quick);
-    r.transform = ns_per_call([&](int i) { escape(Eigen::Vector3d(matrix_from_rotvec(wa[i]) * pts[i])); }, quick);
-    r.interpolate = ns_per_call([&](int i) { escape(Eigen::Vector3d((1 - t) * wa[i] + t * wb[i])); }, quick);
-    r.interpolate_how = "linear in w (a geodesic only when one end is the identity)";
-    r.average = ns_per_call(
+    r.inverse_ns = ns_per_call([&](int i) { escape(Eigen::Vector3d(-wa[i])); }, quick);
+    r.transform_ns = ns_per_call([&](int i) { escape(Eigen::Vector3d(matrix_from_rotvec(wa[i]) * pts[i])); }, quick);
+    r.interpolate_ns = ns_per_call([&](int i) { escape(Eigen::Vector3d((1 - t) * wa[i] + t * wb[i])); }, quick);
+    r.interpolate.method = "linear in w (a geodesic only when one end is the identity)";
+    r.average_ns_per_sample = ns_per_call(
                     [&](int i) {
                       Eigen::Vector3d sum = Eigen::Vector3d::Zero();
                       for (int k = 0; k < avg_n; ++k) sum += cluster_w[(i + k) % kInputs];
@@ -262,16 +257,12 @@ Scorecard measure_scorecard(bool quick) {
                     },
                     quick) /
                 avg_n;
-    r.average_how = "arithmetic mean of w";
+    r.average.method = "arithmetic mean of w";
     rows.push_back(r);
   }
 
   // ---- Ceres rotation.h beside rotkit ----------------------------------------
-  struct PeerRow {
-    std::string op;
-    double rotkit_ns, ceres_ns;
-  };
-  std::vector<PeerRow> peers;
+  std::vector<CeresComparison>& peers = card.ceres;
   {
     std::vector<std::array<double, 4>> cq(kInputs);
     for (int i = 0; i < kInputs; ++i) cq[i] = {qa[i].w(), qa[i].x(), qa[i].y(), qa[i].z()};
@@ -336,14 +327,11 @@ Scorecard measure_scorecard(bool quick) {
   }
 
   // Precision near pi: rotation vector -> matrix -> rotation vector.
-  struct NearPi {
-    double delta;
-    double rotkit_err, ceres_err;
-  };
-  std::vector<NearPi> near_pi;
+  std::vector<NearPiPrecision>& near_pi = card.near_pi;
+  card.near_pi_axes = 64;
   for (double delta : {1e-2, 1e-4, 1e-6, 1e-8, 0.0}) {
     double worst_r = 0, worst_c = 0;
-    for (int i = 0; i < 64; ++i) {
+    for (int i = 0; i < card.near_pi_axes; ++i) {
       const Eigen::Vector3d axis = pts[i].normalized();
       const Eigen::Vector3d w = axis * (kPi - delta);
       const Eigen::Quaterniond q_true = quat_from_rotvec(w);
@@ -359,12 +347,8 @@ Scorecard measure_scorecard(bool quick) {
 
   // ---- 10^6 compositions without renormalization --------------------------------
   const long steps = quick ? 100000 : 1000000;
-  struct Drift {
-    std::string name;
-    double off_manifold, angle_error_rad;
-    std::string off_what;
-  };
-  std::vector<Drift> drifts;
+  card.compositions = steps;
+  std::vector<CompositionDrift>& drifts = card.drift;
   {
     const Eigen::Quaterniond step = quat_from_rotvec(Eigen::Vector3d(0.011, -0.007, 0.013));  // ~1 degree
     const Eigen::Quaternionf step_f = step.cast<float>();
@@ -414,14 +398,11 @@ Scorecard measure_scorecard(bool quick) {
   }
 
   // ---- interpolation: angular-rate uniformity and path length -----------------
-  struct Interp {
-    std::string name;
-    double angle_deg;
-    double rate_ratio;   // max / min angular speed along t (1 = uniform)
-    double path_ratio;   // path length / geodesic angle (1 = geodesic)
-  };
-  std::vector<Interp> interps;
+  std::vector<InterpolationUniformity>& interps = card.interpolation;
   const int pairs = quick ? 20 : 200, samples = 200;
+  card.interpolation_pairs = pairs;
+  card.interpolation_steps = samples;
+  card.interpolation_angles_deg = {90.0, 170.0};
   using Interpolator = std::function<Eigen::Quaterniond(const Eigen::Quaterniond&, const Eigen::Quaterniond&, double)>;
   const std::vector<std::pair<std::string, Interpolator>> interpolators = {
       {"quaternion SLERP", [](const auto& a, const auto& b, double s) { return slerp(a, b, s); }},
@@ -440,7 +421,8 @@ Scorecard measure_scorecard(bool quick) {
          return so3::exp_quat(Eigen::Vector3d((1 - s) * rotvec_from_quat(a) + s * rotvec_from_quat(b)));
        }},
   };
-  for (double angle_deg : {90.0, 170.0}) {
+  for (const auto& named : interpolators) card.interpolation_methods.push_back(named.first);
+  for (double angle_deg : card.interpolation_angles_deg) {
     std::mt19937_64 prng(7 + static_cast<std::uint64_t>(angle_deg));
     std::vector<std::pair<Eigen::Quaterniond, Eigen::Quaterniond>> ends;
     for (int k = 0; k < pairs; ++k) {
@@ -469,7 +451,8 @@ Scorecard measure_scorecard(bool quick) {
   }
 
   // Linear blend midpoint of two rotations 90 degrees apart: off the manifold?
-  double matrix_mid_off = 0, quat_mid_norm = 0;
+  double& matrix_mid_off = card.matrix_blend_off_manifold;
+  double& quat_mid_norm = card.quaternion_blend_norm;
   {
     std::mt19937_64 prng(99);
     for (int k = 0; k < pairs; ++k) {
@@ -483,13 +466,12 @@ Scorecard measure_scorecard(bool quick) {
   }
 
   // ---- averaging error ------------------------------------------------------------
-  struct AvgRow {
-    std::string name;
-    double rms_deg;
-  };
-  std::vector<AvgRow> avg_rows;
-  const double avg_sigma = 5 * kDeg;
+  std::vector<AveragingError>& avg_rows = card.averaging;
+  card.averaging_sigma_deg = 5;
+  const double avg_sigma = card.averaging_sigma_deg * kDeg;
   const int avg_trials = quick ? 20 : 200;
+  card.averaging_n = avg_n;
+  card.averaging_trials = avg_trials;
   {
     std::vector<std::vector<double>> errors(6);
     for (int trial = 0; trial < avg_trials; ++trial) {
@@ -520,15 +502,11 @@ Scorecard measure_scorecard(bool quick) {
                             "quaternion: NLERP mean (sign-aligned sum)", "rotation vector: arithmetic mean"};
     for (int k = 0; k < 6; ++k) avg_rows.push_back({names[k], summarize_errors(errors[k]).rms / kDeg});
   }
-  const double avg_limit_deg = averaging_gaussian_limit_rad(avg_sigma, avg_n) / kDeg;
+  card.averaging_limit_deg = averaging_gaussian_limit_rad(avg_sigma, avg_n) / kDeg;
 
   // ---- singularities -----------------------------------------------------------------
   // Euler ZYX near gimbal lock: how much the angles move for a tiny rotation.
-  struct Lock {
-    double distance_deg;
-    double amplification;  // |delta angles| / |delta rotation|
-  };
-  std::vector<Lock> locks;
+  std::vector<GimbalLockAmplification>& locks = card.gimbal_lock;
   for (double distance_deg : {10.0, 1.0, 1e-2, 1e-4}) {
     const double eps = 1e-9;
     double worst = 0;
@@ -545,7 +523,7 @@ Scorecard measure_scorecard(bool quick) {
     locks.push_back({distance_deg, worst});
   }
   // At the lock exactly: the round trip still reproduces the rotation.
-  double lock_roundtrip = 0;
+  double& lock_roundtrip = card.gimbal_lock_roundtrip_rad;
   {
     for (double yaw : {0.3, -1.2, 2.9}) {
       const Eigen::Quaterniond q = quat_of_euler(Eigen::Vector3d(yaw, kPi / 2, 0.7));
@@ -558,145 +536,192 @@ Scorecard measure_scorecard(bool quick) {
   const Eigen::Vector3d axis_pi = Eigen::Vector3d(1, 2, 3).normalized();
   const Eigen::Quaterniond before_pi = quat_from_rotvec(Eigen::Vector3d(axis_pi * (kPi - d_pi)));
   const Eigen::Quaterniond after_pi = quat_from_rotvec(Eigen::Vector3d(axis_pi * (kPi + d_pi)));
-  const double rotvec_jump = (rotvec_from_quat(before_pi) - rotvec_from_quat(after_pi)).norm();
-  const double quat_jump = (canonical(before_pi).coeffs() - canonical(after_pi).coeffs()).norm();
-  const double rotation_change = angle_between(before_pi, after_pi);
-  const double euler_jump = (euler_of(before_pi) - euler_of(after_pi)).norm();
+  card.angle_pi_rotvec_jump = (rotvec_from_quat(before_pi) - rotvec_from_quat(after_pi)).norm();
+  card.angle_pi_quaternion_jump = (canonical(before_pi).coeffs() - canonical(after_pi).coeffs()).norm();
+  card.angle_pi_rotation_change_rad = angle_between(before_pi, after_pi);
+  card.angle_pi_euler_jump = (euler_of(before_pi) - euler_of(after_pi)).norm();
 
-  // ---- Markdown ---------------------------------------------------------------------------
-  const MachineInfo machine = machine_info();
+  card.machine = machine_info();
+  return card;
+}
+
+
+// ---- rendering -----------------------------------------------------------------------
+
+namespace {
+
+// "SVD projection (Gram-Schmidt: 12 ns)", "quaternion-eigen mean (NLERP mean:
+// 3.1 ns per sample); includes residual statistics".
+std::string technique_text(const Technique& t, const char* unit) {
+  std::string text = t.method;
+  if (!t.alternative.empty()) text += " (" + t.alternative + ": " + ns(t.alternative_ns) + unit + ")";
+  if (!t.note.empty()) text += "; " + t.note;
+  return text;
+}
+
+}  // namespace
+
+std::string scorecard_markdown(const ScorecardData& card) {
   std::ostringstream md;
   md << "# Rotation representations: the scorecard, measured\n\n"
-     << "Generated by `rotkit bench scorecard`; do not edit by hand. " << machine_markdown(machine) << "\n"
+     << "Generated by `rotkit bench scorecard`; do not edit by hand. " << machine_markdown(card.machine) << "\n"
      << "The seed lecture notes rate 3x3 matrices, Euler angles, axis-angle, quaternions and exponential coordinates "
         "with adjectives (compact, ensure a rotation, compose, inverse, transform, interpolate, blend/average, linear "
         "operations, singularities). Here are the measured facts behind each rating: time per operation is the best of "
-        "several runs over 1024 random inputs (double, rotkit's functions, one core), so it includes the conversions "
+        "several runs over "
+     << card.inputs
+     << " random inputs (double, rotkit's functions, one core), so it includes the conversions "
         "a representation needs for the operation.\n\n";
   md << "## Storage and cost per operation (ns)\n\n"
         "Averaging is timed on clustered readings (5 degrees per axis about one rotation).\n\n"
         "| representation | storage | ensure a rotation | compose | inverse | transform a point | interpolate (one "
-        "point) | average (per sample, N = 100) |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
-  for (const Row& r : rows) {
-    md << "| " << r.name << " | " << r.storage << " | " << ns(r.ensure) << " | " << ns(r.compose) << " | "
-       << ns(r.inverse) << " | " << ns(r.transform) << " | " << ns(r.interpolate) << " | " << ns(r.average) << " |\n";
+        "point) | average (per sample, N = "
+     << card.average_timing_n << ") |\n|---|---|---:|---:|---:|---:|---:|---:|\n";
+  for (const OperationCosts& r : card.operations) {
+    md << "| " << r.representation << " | " << r.storage << " | " << ns(r.ensure_ns) << " | " << ns(r.compose_ns)
+       << " | " << ns(r.inverse_ns) << " | " << ns(r.transform_ns) << " | " << ns(r.interpolate_ns) << " | "
+       << ns(r.average_ns_per_sample) << " |\n";
   }
   md << "\nHow each was done:\n\n";
-  for (const Row& r : rows) {
-    md << "- **" << r.name << "**: ensure = " << r.ensure_how << "; interpolate = " << r.interpolate_how
-       << "; average = " << r.average_how << ".\n";
+  for (const OperationCosts& r : card.operations) {
+    md << "- **" << r.representation << "**: ensure = " << technique_text(r.ensure, " ns")
+       << "; interpolate = " << technique_text(r.interpolate, " ns")
+       << "; average = " << technique_text(r.average, " ns per sample") << ".\n";
   }
   md << "- Euler compose/inverse go through quaternions (composing angles directly has no closed form); "
         "axis-angle and rotation-vector composition likewise.\n";
 
-  md << "\n## Error after " << steps << " compositions without renormalization\n\n"
+  md << "\n## Error after " << card.compositions << " compositions without renormalization\n\n"
      << "R <- R * S with S a fixed rotation of about 1 degree, against the same power of S computed in long double. "
         "Angle error after projecting back to the nearest rotation.\n\n"
         "| representation | distance from a rotation | measure | angle error (rad) |\n|---|---:|---|---:|\n";
-  for (const Drift& d : drifts) {
-    md << "| " << d.name << " | " << sci(d.off_manifold) << " | " << d.off_what << " | " << sci(d.angle_error_rad)
-       << " |\n";
+  for (const CompositionDrift& d : card.drift) {
+    md << "| " << d.representation << " | " << sci(d.off_manifold) << " | " << d.off_manifold_measure << " | "
+       << sci(d.angle_error_rad) << " |\n";
   }
 
   md << "\n## Interpolation: angular-rate uniformity\n\n"
-     << "Mean over " << pairs << " random pairs of rotations the given angle apart, " << samples
+     << "Mean over " << card.interpolation_pairs << " random pairs of rotations the given angle apart, "
+     << card.interpolation_steps
      << " steps in t. Rate ratio = max/min angular speed along the path (1 = constant speed); path ratio = path "
         "length / geodesic angle (1 = the shortest path).\n\n"
-        "| method | 90 deg: rate ratio | 90 deg: path ratio | 170 deg: rate ratio | 170 deg: path ratio |\n"
-        "|---|---:|---:|---:|---:|\n";
-  for (const auto& [name, interp] : interpolators) {
-    (void)interp;
+        "| method |";
+  for (double angle_deg : card.interpolation_angles_deg) {
+    md << ' ' << f("%g", angle_deg) << " deg: rate ratio | " << f("%g", angle_deg) << " deg: path ratio |";
+  }
+  md << "\n|---|";
+  for (std::size_t i = 0; i < card.interpolation_angles_deg.size(); ++i) md << "---:|---:|";
+  md << "\n";
+  for (const std::string& name : card.interpolation_methods) {
     md << "| " << name << " |";
-    for (double angle_deg : {90.0, 170.0}) {
-      for (const Interp& i : interps) {
-        if (i.name == name && i.angle_deg == angle_deg) md << ' ' << f("%.4f", i.rate_ratio) << " | " << f("%.4f", i.path_ratio) << " |";
+    for (double angle_deg : card.interpolation_angles_deg) {
+      for (const InterpolationUniformity& i : card.interpolation) {
+        if (i.method == name && i.angle_deg == angle_deg) {
+          md << ' ' << f("%.4f", i.rate_ratio) << " | " << f("%.4f", i.path_ratio) << " |";
+        }
       }
     }
     md << '\n';
   }
   md << "\nOther linear operations: the midpoint of a linear blend of two rotations 90 degrees apart is off the "
         "manifold: for matrices ||M^T M - I||_F = "
-     << f("%.3f", matrix_mid_off) << " (mean), for quaternions |q| = " << f("%.4f", quat_mid_norm)
-     << " (cos 22.5 deg = " << f("%.4f", std::cos(22.5 * kDeg))
+     << f("%.3f", card.matrix_blend_off_manifold) << " (mean), for quaternions |q| = "
+     << f("%.4f", card.quaternion_blend_norm) << " (cos 22.5 deg = " << f("%.4f", std::cos(22.5 * kDeg))
      << "); both need a projection (SVD / normalization) to become a rotation again. Euler angles and rotation vectors "
         "stay rotations under any linear operation but follow the wrong path (table above).\n";
 
   md << "\n## Averaging error\n\n"
-     << "N = " << avg_n << " readings R exp(e), e ~ N(0, sigma^2 I), sigma = 5 deg per axis, uniformly random truth, "
-     << avg_trials << " seeded trials. The statistical limit sqrt(3) sigma / sqrt(N) = " << f("%.4f", avg_limit_deg)
+     << "N = " << card.averaging_n << " readings R exp(e), e ~ N(0, sigma^2 I), sigma = "
+     << f("%g", card.averaging_sigma_deg) << " deg per axis, uniformly random truth, " << card.averaging_trials
+     << " seeded trials. The statistical limit sqrt(3) sigma / sqrt(N) = " << f("%.4f", card.averaging_limit_deg)
      << " deg (computed).\n\n| representation: method | RMS error (deg) | error / limit |\n|---|---:|---:|\n";
-  for (const AvgRow& a : avg_rows) {
-    md << "| " << a.name << " | " << f("%.4f", a.rms_deg) << " | " << f("%.3f", a.rms_deg / avg_limit_deg) << " |\n";
+  for (const AveragingError& a : card.averaging) {
+    md << "| " << a.method << " | " << f("%.4f", a.rms_deg) << " | " << f("%.3f", a.rms_deg / card.averaging_limit_deg)
+       << " |\n";
   }
 
   md << "\n## Singularities\n\n"
      << "**Gimbal lock (Euler ZYX, pitch near 90 deg).** Largest change of the three angles per radian of rotation "
         "(perturbations of 1e-9 rad about random axes; matrices and quaternions change by O(1) per radian "
         "everywhere):\n\n| distance from the lock (deg) | angle change / rotation change |\n|---:|---:|\n";
-  for (const Lock& l : locks) md << "| " << f("%g", l.distance_deg) << " | " << f("%.3g", l.amplification) << " |\n";
+  for (const GimbalLockAmplification& l : card.gimbal_lock) {
+    md << "| " << f("%g", l.distance_deg) << " | " << f("%.3g", l.amplification) << " |\n";
+  }
   md << "\nAt the lock exactly, rotkit sets the third angle to 0 and the rotation is still reproduced to "
-     << sci(lock_roundtrip) << " rad; the angles themselves are not unique (only yaw - roll is determined).\n\n"
-     << "**Angle pi.** Two rotations " << sci(rotation_change) << " rad apart on either side of angle pi: their "
-     << "rotation vectors differ by " << f("%.4f", rotvec_jump) << " (2 pi - 2 d), their canonical (w >= 0) quaternions "
-     << "by " << f("%.4f", quat_jump) << " (the antipode; without canonicalization a quaternion path can stay "
-     << "continuous), their Euler angles by " << f("%.3g", euler_jump) << " rad; matrices change by O(d).\n\n"
-     << "Precision of matrix -> rotation vector near pi (worst of 64 axes, angle pi - d, round trip through the matrix, "
+     << sci(card.gimbal_lock_roundtrip_rad)
+     << " rad; the angles themselves are not unique (only yaw - roll is determined).\n\n"
+     << "**Angle pi.** Two rotations " << sci(card.angle_pi_rotation_change_rad)
+     << " rad apart on either side of angle pi: their "
+     << "rotation vectors differ by " << f("%.4f", card.angle_pi_rotvec_jump)
+     << " (2 pi - 2 d), their canonical (w >= 0) quaternions "
+     << "by " << f("%.4f", card.angle_pi_quaternion_jump)
+     << " (the antipode; without canonicalization a quaternion path can stay "
+     << "continuous), their Euler angles by " << f("%.3g", card.angle_pi_euler_jump)
+     << " rad; matrices change by O(d).\n\n"
+     << "Precision of matrix -> rotation vector near pi (worst of " << card.near_pi_axes
+     << " axes, angle pi - d, round trip through the matrix, "
         "rad):\n\n| d | rotkit rotvec_from_matrix | Ceres RotationMatrixToAngleAxis |\n|---:|---:|---:|\n";
-  for (const NearPi& p : near_pi) md << "| " << f("%g", p.delta) << " | " << sci(p.rotkit_err) << " | " << sci(p.ceres_err) << " |\n";
+  for (const NearPiPrecision& p : card.near_pi) {
+    md << "| " << f("%g", p.delta) << " | " << sci(p.rotkit_error_rad) << " | " << sci(p.ceres_error_rad) << " |\n";
+  }
 
   md << "\n## Peer: Ceres rotation.h beside rotkit (ns per call)\n\n| operation | rotkit | Ceres | Ceres / rotkit |\n"
         "|---|---:|---:|---:|\n";
-  for (const PeerRow& p : peers) {
-    md << "| " << p.op << " | " << ns(p.rotkit_ns) << " | " << ns(p.ceres_ns) << " | " << f("%.2f", p.ceres_ns / p.rotkit_ns) << " |\n";
+  for (const CeresComparison& p : card.ceres) {
+    md << "| " << p.operation << " | " << ns(p.rotkit_ns) << " | " << ns(p.ceres_ns) << " | "
+       << f("%.2f", p.ceres_ns / p.rotkit_ns) << " |\n";
   }
   md << "\nThe lecture notes' verdict holds with numbers: quaternions are compact, cheap to renormalize, compose and "
         "interpolate (SLERP at constant speed; NLERP nearly so for small angles), and average well; matrices transform "
         "points fastest but drift off SO(3) and need an SVD to come back; Euler angles and rotation vectors are always "
         "valid but everything except storage costs conversions, they interpolate and average along the wrong path, and "
         "they are singular at gimbal lock and at angle pi respectively.\n";
+  return md.str();
+}
 
-  // ---- JSON ---------------------------------------------------------------------------------
+std::string scorecard_json(const ScorecardData& card) {
   std::ostringstream js;
-  js << "{\"machine\": " << machine_json(machine) << ", \"operations_ns\": [";
-  for (std::size_t i = 0; i < rows.size(); ++i) {
-    const Row& r = rows[i];
-    js << (i ? ", " : "") << "{\"representation\": " << json_string(r.name) << ", \"storage\": " << json_string(r.storage)
-       << ", \"ensure\": " << json_number(r.ensure) << ", \"compose\": " << json_number(r.compose)
-       << ", \"inverse\": " << json_number(r.inverse) << ", \"transform\": " << json_number(r.transform)
-       << ", \"interpolate\": " << json_number(r.interpolate) << ", \"average_per_sample\": " << json_number(r.average)
-       << "}";
+  js << "{\"machine\": " << machine_json(card.machine) << ", \"operations_ns\": [";
+  for (std::size_t i = 0; i < card.operations.size(); ++i) {
+    const OperationCosts& r = card.operations[i];
+    js << (i ? ", " : "") << "{\"representation\": " << json_string(r.representation)
+       << ", \"storage\": " << json_string(r.storage) << ", \"ensure\": " << json_number(r.ensure_ns)
+       << ", \"compose\": " << json_number(r.compose_ns) << ", \"inverse\": " << json_number(r.inverse_ns)
+       << ", \"transform\": " << json_number(r.transform_ns) << ", \"interpolate\": " << json_number(r.interpolate_ns)
+       << ", \"average_per_sample\": " << json_number(r.average_ns_per_sample) << "}";
   }
-  js << "], \"compositions\": " << steps << ", \"drift\": [";
-  for (std::size_t i = 0; i < drifts.size(); ++i) {
-    js << (i ? ", " : "") << "{\"representation\": " << json_string(drifts[i].name)
-       << ", \"off_manifold\": " << json_number(drifts[i].off_manifold)
-       << ", \"angle_error_rad\": " << json_number(drifts[i].angle_error_rad) << "}";
+  js << "], \"compositions\": " << card.compositions << ", \"drift\": [";
+  for (std::size_t i = 0; i < card.drift.size(); ++i) {
+    js << (i ? ", " : "") << "{\"representation\": " << json_string(card.drift[i].representation)
+       << ", \"off_manifold\": " << json_number(card.drift[i].off_manifold)
+       << ", \"angle_error_rad\": " << json_number(card.drift[i].angle_error_rad) << "}";
   }
   js << "], \"interpolation\": [";
-  for (std::size_t i = 0; i < interps.size(); ++i) {
-    js << (i ? ", " : "") << "{\"method\": " << json_string(interps[i].name) << ", \"angle_deg\": " << interps[i].angle_deg
-       << ", \"rate_ratio\": " << json_number(interps[i].rate_ratio)
-       << ", \"path_ratio\": " << json_number(interps[i].path_ratio) << "}";
+  for (std::size_t i = 0; i < card.interpolation.size(); ++i) {
+    const InterpolationUniformity& u = card.interpolation[i];
+    js << (i ? ", " : "") << "{\"method\": " << json_string(u.method) << ", \"angle_deg\": " << u.angle_deg
+       << ", \"rate_ratio\": " << json_number(u.rate_ratio) << ", \"path_ratio\": " << json_number(u.path_ratio) << "}";
   }
-  js << "], \"averaging\": {\"limit_deg\": " << json_number(avg_limit_deg) << ", \"methods\": [";
-  for (std::size_t i = 0; i < avg_rows.size(); ++i) {
-    js << (i ? ", " : "") << "{\"method\": " << json_string(avg_rows[i].name)
-       << ", \"rms_deg\": " << json_number(avg_rows[i].rms_deg) << "}";
+  js << "], \"averaging\": {\"limit_deg\": " << json_number(card.averaging_limit_deg) << ", \"methods\": [";
+  for (std::size_t i = 0; i < card.averaging.size(); ++i) {
+    js << (i ? ", " : "") << "{\"method\": " << json_string(card.averaging[i].method)
+       << ", \"rms_deg\": " << json_number(card.averaging[i].rms_deg) << "}";
   }
   js << "]}, \"gimbal_lock\": [";
-  for (std::size_t i = 0; i < locks.size(); ++i) {
-    js << (i ? ", " : "") << "{\"distance_deg\": " << json_number(locks[i].distance_deg)
-       << ", \"amplification\": " << json_number(locks[i].amplification) << "}";
+  for (std::size_t i = 0; i < card.gimbal_lock.size(); ++i) {
+    js << (i ? ", " : "") << "{\"distance_deg\": " << json_number(card.gimbal_lock[i].distance_deg)
+       << ", \"amplification\": " << json_number(card.gimbal_lock[i].amplification) << "}";
   }
-  js << "], \"angle_pi\": {\"rotation_change_rad\": " << json_number(rotation_change)
-     << ", \"rotvec_jump\": " << json_number(rotvec_jump) << ", \"quaternion_jump\": " << json_number(quat_jump)
-     << "}, \"ceres\": [";
-  for (std::size_t i = 0; i < peers.size(); ++i) {
-    js << (i ? ", " : "") << "{\"operation\": " << json_string(peers[i].op) << ", \"rotkit_ns\": " << json_number(peers[i].rotkit_ns)
-       << ", \"ceres_ns\": " << json_number(peers[i].ceres_ns) << "}";
+  js << "], \"angle_pi\": {\"rotation_change_rad\": " << json_number(card.angle_pi_rotation_change_rad)
+     << ", \"rotvec_jump\": " << json_number(card.angle_pi_rotvec_jump)
+     << ", \"quaternion_jump\": " << json_number(card.angle_pi_quaternion_jump) << "}, \"ceres\": [";
+  for (std::size_t i = 0; i < card.ceres.size(); ++i) {
+    js << (i ? ", " : "") << "{\"operation\": " << json_string(card.ceres[i].operation)
+       << ", \"rotkit_ns\": " << json_number(card.ceres[i].rotkit_ns)
+       << ", \"ceres_ns\": " << json_number(card.ceres[i].ceres_ns) << "}";
   }
   js << "]}\n";
-  return {md.str(), js.str()};
+  return js.str();
 }
 
 }  // namespace bench

@@ -67,16 +67,6 @@ std::vector<std::string> find_speed_programs(const std::string& dir) {
   return out;
 }
 
-std::string default_speed_dir() {
-  char buf[4096];
-  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return "bench";
-  std::string exe(buf, static_cast<std::size_t>(n));
-  std::string dir = exe.substr(0, exe.find_last_of('/'));  // <build>/cli
-  const std::string build = dir.substr(0, dir.find_last_of('/'));
-  return build + "/bench";
-}
-
 std::vector<SpeedRun> run_speed_programs(const std::vector<std::string>& programs, const std::string& extra_args,
                                          const std::string& work_dir, const std::atomic<bool>* stop) {
   std::vector<SpeedRun> runs;

@@ -38,10 +38,7 @@ RealDataSection broad_section(const std::string& path);
 /// freiburg1_xyz-rgbdslam.txt, V102_groundtruth.csv with V102.txt).
 RealDataSection trajectory_section(const std::string& dir);
 
-/// Where the data is by default: ../shared/data/broad/05_..._B.csv.gz if
-/// present, else the bundled data/samples/broad_trial05_excerpt.csv.
-std::string default_broad_path();
-std::string default_trajectory_dir();
+// The default places of the data: HarnessPaths (rotkit/bench/paths.h).
 
 }  // namespace bench
 }  // namespace rotkit

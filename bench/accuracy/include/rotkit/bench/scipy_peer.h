@@ -71,7 +71,6 @@ class ScipyPeer {
   std::vector<Entry> problems_;
 };
 
-std::string default_scripts_dir();
 /// Whether a std::system() status means the child died of SIGINT (which
 /// std::system keeps from reaching the caller) or exited with status 130.
 bool child_interrupted(int status);

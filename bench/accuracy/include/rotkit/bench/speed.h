@@ -17,10 +17,6 @@ std::vector<std::string> find_speed_programs(const std::string& dir);
 /// Whether a program links Google Benchmark (and takes its --benchmark_* flags).
 bool is_google_benchmark(const std::string& program);
 
-/// The default place of the programs: <build>/bench, the build tree of the
-/// running rotkit binary (<build>/cli/rotkit), from /proc/self/exe.
-std::string default_speed_dir();
-
 struct SpeedRun {
   std::string program;       ///< file name
   int exit_code = 0;

@@ -1,0 +1,473 @@
+// rotkit-bench: the benchmark harness (accuracy sweeps, the measured
+// scorecard, the speed-report runner), a program of its own so that the
+// `rotkit` tool links none of it. `rotkit bench ARGS` runs this program with
+// the same arguments (cli/cmd_bench.cpp); it can also be run directly.
+//
+// No path is compiled in: the checkout (Python scripts, bundled samples), the
+// shared data and the speed programs are found at run time (HarnessPaths,
+// rotkit/bench/paths.h) or given as options; the report folders default to
+// docs/benchmarks and docs/scorecard.md under the current directory.
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cerrno>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <new>
+#include <set>
+#include <sstream>
+#include <string>
+#include <system_error>
+#include <vector>
+
+#include "cli_common.h"
+#include "rotkit/bench/accuracy.h"
+#include "rotkit/bench/paths.h"
+#include "rotkit/bench/report.h"
+#include "rotkit/bench/scorecard.h"
+#include "rotkit/bench/speed.h"
+#include "rotkit/core/error.h"
+
+namespace rotkit {
+namespace cli {
+
+namespace {
+
+// The name in messages and usage lines: "rotkit bench" when started by
+// `rotkit bench` (which passes it as argv[0]), else "rotkit-bench".
+std::string g_name = "rotkit-bench";
+bench::HarnessPaths g_paths;
+
+std::atomic<bool> g_stop{false};
+extern "C" void on_sigint(int) { g_stop.store(true); }
+
+// SIGINT sets a flag that the sweep checks between trials; the run then
+// unwinds, the staging directory is removed and nothing is written.
+struct InterruptGuard {
+  struct sigaction old_int {}, old_term {};
+  InterruptGuard() {
+    g_stop.store(false);
+    struct sigaction sa {};
+    sa.sa_handler = on_sigint;
+    sigemptyset(&sa.sa_mask);
+    sigaction(SIGINT, &sa, &old_int);
+    sigaction(SIGTERM, &sa, &old_term);
+  }
+  ~InterruptGuard() {
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+  }
+};
+
+constexpr int kInterruptedExit = 130;
+
+class ProgressBar {
+ public:
+  explicit ProgressBar(bool enabled) : enabled_(enabled), tty_(::isatty(2) != 0), start_(now()) {}
+  void update(std::size_t done, std::size_t total, const std::string& what) {
+    if (!enabled_ || total == 0) return;
+    const double fraction = static_cast<double>(done) / static_cast<double>(total);
+    const double elapsed = now() - start_;
+    const double eta = fraction > 0 ? elapsed * (1 - fraction) / fraction : 0;
+    const int width = 30, filled = static_cast<int>(fraction * width + 0.5);
+    char line[256];
+    std::snprintf(line, sizeof line, "[%s%s] %3.0f%%  %5.0fs left  %-40.40s",
+                  std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                  std::string(static_cast<std::size_t>(width - filled), '.').c_str(), 100 * fraction, eta,
+                  what.c_str());
+    if (tty_) {
+      std::fprintf(stderr, "\r%s", line);
+      if (done == total) std::fprintf(stderr, "\n");
+    } else if (static_cast<int>(fraction * 20) != last_step_ || done == total) {
+      last_step_ = static_cast<int>(fraction * 20);
+      std::fprintf(stderr, "%s\n", line);
+    }
+    std::fflush(stderr);
+  }
+  void clear() {
+    if (enabled_ && tty_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  static double now() {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  }
+  bool enabled_, tty_;
+  double start_;
+  int last_step_ = -1;
+};
+
+std::string shell_quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+// --benchmark-args split at white space, each word quoted for /bin/sh: the
+// programs get the words, the shell never sees ; | $( ) or redirections.
+std::string shell_words(const std::string& text) {
+  std::istringstream in(text);
+  std::string word, out;
+  while (in >> word) out += " " + shell_quote(word);
+  return out;
+}
+
+// Throws OutputError "PATH: cannot write: <reason>" unless `path` is a
+// writable folder or could be made as one (mkdir -p): its nearest existing
+// ancestor is a folder we may write into. Nothing is created.
+void check_can_make_dir(const std::string& path) {
+  std::string p = path;
+  while (!p.empty() && p.size() > 1 && p.back() == '/') p.pop_back();
+  for (;;) {
+    struct stat st {};
+    if (::stat(p.c_str(), &st) == 0) {
+      if (!S_ISDIR(st.st_mode)) {
+        throw OutputError(cli_printable(path) + ": cannot write: " + std::strerror(ENOTDIR));
+      }
+      if (::access(p.c_str(), W_OK | X_OK) != 0) {
+        throw OutputError(cli_printable(path) + ": cannot write: " + std::strerror(errno));
+      }
+      return;
+    }
+    if (errno != ENOENT) throw OutputError(cli_printable(path) + ": cannot write: " + std::strerror(errno));
+    const auto slash = p.find_last_of('/');
+    if (slash == std::string::npos) {
+      p = ".";
+    } else {
+      p = slash == 0 ? "/" : p.substr(0, slash);
+    }
+  }
+}
+
+void readable_directory(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) {
+    throw InvalidInput(cli_printable(path) + ": cannot read: " + std::strerror(errno));
+  }
+  if (!S_ISDIR(st.st_mode)) throw InvalidInput(cli_printable(path) + ": cannot read: " + std::strerror(ENOTDIR));
+}
+
+const std::vector<OptionSpec> kAccuracyOptions = {
+    {"--quick", "", "a small grid: finishes in under a minute", ""},
+    {"--json", "", "print the records as a JSON array on stdout (files only with an explicit --out)", ""},
+    {"--out", "DIR", "write report.md, accuracy.md, real_data.md, results.json/csv and the plots here",
+     "docs/benchmarks"},
+    {"--tasks", "LIST", "comma-separated subset of average,fit,wahba", "average,fit,wahba"},
+    {"--max-n", "N", "leave out cells with more samples than N", ""},
+    {"--trials", "T", "override the number of trials of every cell", ""},
+    {"--no-scipy", "", "do not run the scipy peer", ""},
+    {"--no-real-data", "", "leave out BROAD and the trajectories", ""},
+    {"--no-plots", "", "do not run scripts/bench_plots.py", ""},
+    {"--no-progress", "", "no progress bar on stderr", ""},
+    {"--python", "PATH", "the Python with scipy and matplotlib", "/usr/bin/python3"},
+    {"--scripts-dir", "DIR", "where bench_scipy_peer.py and bench_plots.py are", "CHECKOUT/scripts"},
+    {"--broad", "FILE", "BROAD CSV (default SHARED/broad trial 05, else CHECKOUT/data/samples/ excerpt)", ""},
+    {"--trajectories", "DIR", "TUM/EuRoC trajectories", "SHARED/trajectories"},
+};
+
+const std::vector<OptionSpec> kScorecardOptions = {
+    {"--quick", "", "fewer repetitions and 10^5 compositions (seconds instead of a minute)", ""},
+    {"--json", "", "print the measured numbers as JSON on stdout", ""},
+    {"--out", "FILE", "the generated scorecard (written atomically; '-' for stdout)", "docs/scorecard.md"},
+    {"--report-dir", "DIR", "rebuild DIR/report.md (it links the scorecard) and write DIR/scorecard.json",
+     "docs/benchmarks"},
+};
+
+const std::vector<OptionSpec> kSpeedOptions = {
+    {"--bench-dir", "DIR", "where the rotkit_bench_* programs are", "the folder of this rotkit-bench program"},
+    {"--out", "DIR", "write speed.md and speed_<program>.json here and rebuild report.md", "docs/benchmarks"},
+    {"--benchmark-args", "ARGS", "extra arguments for every program (e.g. --benchmark_min_time=0.05)", ""},
+};
+
+const char* kAccuracyDescription =
+    "Sweeps noise (0.1..30 deg), N (3..1e5), outlier fraction (0..0.5) and noise model (gaussian tangent,\n"
+    "bounded angle, heavy-tailed Student t) for every single-averaging method, and noise, N and outliers for\n"
+    "the point-set fits and the Wahba solvers, over seeded trials. Per cell: RMS, median, 95th-percentile\n"
+    "angular error against the ground truth, the statistical limit where known (sqrt(3) sigma / sqrt(N) for\n"
+    "averaging; the Cramer-Rao bound for point sets; the QUEST covariance for Wahba), error / limit, the\n"
+    "breakdown point under outliers and the time per solve. Peers in the same run: Eigen umeyama, OpenGV\n"
+    "threept_arun and rotationOnly, scipy Rotation.mean and align_vectors (scripts/bench_scipy_peer.py).\n"
+    "Real data: BROAD still segments, TUM/EuRoC trajectories (skipped with a message when absent).\n"
+    "SIGINT stops the run without writing anything (exit 130).";
+
+// Where the defaults come from (nothing is compiled in), with what was found.
+std::string paths_description() {
+  return "\n\nPaths (found at run time; relative ones are relative to the current directory):\n"
+         "  CHECKOUT  the rotkit source checkout: $ROTKIT_SOURCE_DIR, else the current directory if it has\n"
+         "            scripts/bench_scipy_peer.py, else the nearest folder above this program that has it\n"
+         "            (now: " + (g_paths.checkout.empty() ? std::string("not found") : g_paths.checkout) + ")\n"
+         "  SHARED    the shared data: $ROTKIT_SHARED_DATA_DIR, else CHECKOUT/../shared/data\n"
+         "            (now: " + g_paths.shared_data + ")";
+}
+
+std::vector<std::string> split(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+int run_accuracy(int argc, char** argv) {
+  const Args args(argc, argv, kAccuracyOptions, 0);
+  if (args.help()) {
+    print_help(std::cout, g_name + " accuracy [--quick] [--json] [--out DIR] [options]",
+               kAccuracyDescription + paths_description(), kAccuracyOptions);
+    return 0;
+  }
+  bench::AccuracyOptions options;
+  options.quick = args.has("--quick");
+  const bool json = args.has("--json");
+  const bool write_files = !json || args.has("--out");
+  const std::string out_dir = args.get("--out");
+  options.python = args.get("--python");
+  options.scripts_dir = args.has("--scripts-dir") ? args.get("--scripts-dir") : g_paths.scripts_dir();
+  options.tasks.clear();
+  for (const std::string& t : split(args.get("--tasks"))) {
+    if (t != "average" && t != "fit" && t != "wahba") throw UsageError("--tasks: unknown task " + cli_quote(t));
+    options.tasks.insert(t);
+  }
+  if (options.tasks.empty()) throw UsageError("--tasks needs at least one of average,fit,wahba");
+  if (args.has("--max-n")) {
+    options.max_n = static_cast<std::size_t>(args.get_int_in("--max-n", 1, std::numeric_limits<long long>::max()));
+  }
+  // Cell.trials is an int: no wrap-around.
+  if (args.has("--trials")) options.trials = static_cast<int>(args.get_int_in("--trials", 1, 1000000));
+  // Files the user named must be there; the defaults are skipped with a
+  // message when absent.
+  if (args.has("--broad")) readable_input(args.get("--broad"));
+  if (args.has("--trajectories")) readable_directory(args.get("--trajectories"));
+  if (args.has("--scripts-dir")) readable_directory(args.get("--scripts-dir"));
+  options.broad_file = args.has("--broad") ? args.get("--broad") : g_paths.broad_file();
+  options.trajectory_dir = args.has("--trajectories") ? args.get("--trajectories") : g_paths.trajectory_dir();
+  options.scipy = !args.has("--no-scipy");
+  options.real_data = !args.has("--no-real-data");
+
+  InterruptGuard guard;
+  // Everything is written into the staging directory first; only a complete
+  // run moves it into place.
+  std::unique_ptr<bench::StagingDir> staging;
+  std::string temp_work;
+  if (write_files) {
+    staging = std::make_unique<bench::StagingDir>(out_dir);
+    options.work_dir = staging->path() + "/.work";
+  } else {
+    char tmpl[] = "/tmp/rotkit-bench-XXXXXX";
+    if (!::mkdtemp(tmpl)) throw std::runtime_error("cannot create a temporary directory");
+    temp_work = tmpl;
+    options.work_dir = temp_work + "/.work";
+  }
+  struct TempCleanup {
+    std::string dir;
+    ~TempCleanup() {
+      if (!dir.empty()) bench::remove_tree(dir);
+    }
+  } temp_cleanup{temp_work};
+  bench::make_dirs(options.work_dir);  // inside the staging (or temporary) directory: removed with it
+
+  ProgressBar progress(!args.has("--no-progress"));
+  options.run.stop = &g_stop;
+  options.run.progress = [&](std::size_t done, std::size_t all, const std::string& what) {
+    progress.update(done, all, what);
+  };
+  const std::string prefix = g_name + " accuracy: ";
+  options.message = [&](const std::string& text) { std::cerr << prefix << text << "\n"; };
+
+  bench::AccuracyResults results;
+  try {
+    results = bench::measure_accuracy(options);
+    if (write_files) {
+      staging->write("results.json", bench::accuracy_results_json(results));
+      staging->write("results.csv", bench::records_csv(results.records));
+      std::set<std::string> plots;
+      if (!args.has("--no-plots")) {
+        plots = bench::render_accuracy_plots(options.python, options.scripts_dir, staging->file("results.json"),
+                                             staging->path(), options.work_dir + "/plots.txt", &g_stop,
+                                             options.message);
+      }
+      staging->write("accuracy.md", bench::accuracy_markdown(results, plots));
+      staging->write("real_data.md", bench::real_data_markdown(results));
+    }
+  } catch (const bench::Interrupted&) {
+    progress.clear();
+    std::cerr << prefix << "interrupted; no report written\n";
+    return kInterruptedExit;
+  }
+  if (write_files) {
+    bench::remove_tree(options.work_dir);
+    staging->commit();
+    const std::string report = bench::assemble_report(out_dir, "../scorecard.md");
+    std::fprintf(stderr, "%s%s (%zu records, %.0f s)\n", (prefix + "wrote ").c_str(), report.c_str(),
+                 results.records.size(), results.seconds);
+  }
+  if (json) std::cout << bench::records_json(results.records);
+  return 0;
+}
+
+int run_scorecard(int argc, char** argv) {
+  const Args args(argc, argv, kScorecardOptions, 0);
+  if (args.help()) {
+    print_help(std::cout, g_name + " scorecard [--quick] [--json] [--out FILE]",
+               "Measures the representation scorecard of the seed lecture notes (storage, ns per operation, drift\n"
+               "after 10^6 compositions, interpolation uniformity, averaging error, singularities) and writes it as\n"
+               "Markdown.",
+               kScorecardOptions);
+    return 0;
+  }
+  const std::string out = args.get("--out");
+  const bool write_files = !args.has("--json") || args.has("--out");
+  const std::string report_dir = write_files && out != "-" ? args.get("--report-dir") : std::string();
+  const bool write_report = !report_dir.empty() && report_dir != "-";
+  // The scorecard file is opened before the minute of measuring and the
+  // report folder checked, so that an output that cannot be written fails at
+  // once; the folder itself is made only after measuring, so that an
+  // interrupted run leaves none. The scorecard and its JSON appear together
+  // (OutputSet); the report is rebuilt after them.
+  if (write_report) check_can_make_dir(report_dir);
+  OutputSet outputs;
+  AtomicOutput* markdown = write_files ? &outputs.add(out) : nullptr;
+  const bench::ScorecardData card = bench::measure_scorecard(args.has("--quick"));
+  std::vector<std::string> created_dirs;
+  struct RemoveUnlessCommitted {
+    std::vector<std::string>* dirs;
+    bool committed = false;
+    ~RemoveUnlessCommitted() {
+      if (!committed) bench::remove_created_dirs(*dirs);
+    }
+  } created_guard{&created_dirs};
+  if (write_report) created_dirs = bench::make_dirs(report_dir);
+  AtomicOutput* json = write_report ? &outputs.add(report_dir + "/scorecard.json") : nullptr;
+  if (markdown) markdown->stream() << bench::scorecard_markdown(card);
+  if (json) json->stream() << bench::scorecard_json(card);
+  outputs.commit();
+  created_guard.committed = true;
+  if (write_report) bench::assemble_report(report_dir, "../scorecard.md");
+  if (write_files && out != "-") std::fprintf(stderr, "%s scorecard: wrote %s\n", g_name.c_str(), out.c_str());
+  if (args.has("--json")) std::cout << bench::scorecard_json(card);
+  return 0;
+}
+
+int run_speed(int argc, char** argv) {
+  const Args args(argc, argv, kSpeedOptions, 0);
+  if (args.help()) {
+    print_help(std::cout, g_name + " speed [--bench-dir DIR] [--out DIR]",
+               "Runs the Google Benchmark programs (rotkit_bench_*: core, averaging, fitting; each with its peer in\n"
+               "the same run and the ratio) and writes their tables into the report.",
+               kSpeedOptions);
+    return 0;
+  }
+  const std::string dir = args.has("--bench-dir") ? args.get("--bench-dir") : g_paths.executable_dir;
+  const std::string out_dir = args.get("--out");
+  // Checked before anything is written: a report of no programs is no report.
+  readable_directory(dir);
+  const std::vector<std::string> programs = bench::find_speed_programs(dir);
+  if (programs.empty()) {
+    throw InvalidInput(cli_printable(dir) + ": no rotkit_bench_* program here (see --bench-dir)");
+  }
+  const std::string benchmark_args = shell_words(args.get("--benchmark-args"));
+  InterruptGuard guard;
+  bench::StagingDir staging(out_dir);
+  std::vector<bench::SpeedRun> runs;
+  try {
+    runs = bench::run_speed_programs(programs, benchmark_args, staging.path(), &g_stop);
+  } catch (const bench::Interrupted&) {
+    std::cerr << g_name << " speed: interrupted; no report written\n";
+    return kInterruptedExit;
+  }
+  staging.write("speed.md", bench::speed_markdown(runs, bench::machine_markdown(bench::machine_info()), dir));
+  staging.commit();
+  bench::assemble_report(out_dir, "../scorecard.md");
+  std::fprintf(stderr, "%s speed: wrote %s/speed.md (%zu programs)\n", g_name.c_str(), out_dir.c_str(), runs.size());
+  for (const auto& r : runs) {
+    if (r.exit_code != 0) return 1;
+  }
+  return 0;
+}
+
+int run_bench_kind(int argc, char** argv) {
+  const std::string usage =
+      "usage: " + g_name + " accuracy|scorecard|speed [options]\n\n"
+      "  accuracy   estimators against ground truth, statistical limits and peers (report, plots, JSON/CSV)\n"
+      "  scorecard  the representation scorecard, measured (docs/scorecard.md)\n"
+      "  speed      run the Google Benchmark programs and put their tables in the report\n\n"
+      "`" + g_name + " KIND --help` describes each." + paths_description() + "\n";
+  if (argc < 1) throw UsageError("say which benchmark: accuracy, scorecard or speed");
+  const std::string kind = argv[0];
+  if (kind == "-h" || kind == "--help") {
+    std::cout << usage;
+    return 0;
+  }
+  if (kind == "accuracy") return run_accuracy(argc - 1, argv + 1);
+  if (kind == "scorecard") return run_scorecard(argc - 1, argv + 1);
+  if (kind == "speed") return run_speed(argc - 1, argv + 1);
+  throw UsageError("unknown benchmark " + cli_quote(kind) + " (expected accuracy, scorecard or speed)");
+}
+
+// As rotkit's main (cli/main.cpp) does for a directly started rotkit-bench:
+// a closed standard stream would otherwise become the first file opened.
+void hold_closed_standard_streams() {
+  for (int fd = 0; fd <= 2; ++fd) {
+    if (::fcntl(fd, F_GETFD) != -1 || errno != EBADF) continue;
+    const int held = ::open("/dev/null", fd == 0 ? O_WRONLY : O_RDONLY);
+    if (held >= 0 && held != fd) {
+      ::dup2(held, fd);
+      ::close(held);
+    }
+  }
+}
+
+// Exit codes as rotkit's: 0 success, 2 bad input or usage, 1 internal
+// failure, 130 interrupted.
+int run(int argc, char** argv) {
+  try {
+    int code = 0;
+    try {
+      code = run_bench_kind(argc, argv);
+    } catch (const std::system_error& e) {
+      throw OutputError(e.what());  // the report writers' "PATH: cannot write: <reason>"
+    }
+    check_stdout();
+    return code;
+  } catch (const UsageError& e) {
+    std::cerr << g_name << ": " << e.what() << " (see " << g_name << " --help)\n";
+    return 2;
+  } catch (const OutputError& e) {
+    std::cerr << g_name << ": " << e.what() << "\n";
+    return 2;
+  } catch (const InvalidInput& e) {
+    std::cerr << e.what() << "\n";
+    return 2;
+  } catch (const std::bad_alloc&) {
+    std::cerr << g_name << ": out of memory\n";
+    return 1;
+  } catch (const std::exception& e) {
+    std::cerr << g_name << ": internal error: " << e.what() << "\n";
+    return 1;
+  }
+}
+
+}  // namespace
+}  // namespace cli
+}  // namespace rotkit
+
+int main(int argc, char** argv) {
+  rotkit::cli::hold_closed_standard_streams();
+  if (argc > 0 && std::string(argv[0]) == "rotkit bench") rotkit::cli::g_name = "rotkit bench";
+  rotkit::cli::g_paths = rotkit::bench::harness_paths();
+  std::streambuf* const original_stdout = std::cout.rdbuf(&rotkit::cli::stdout_buffer());
+  const int code = rotkit::cli::run(argc - 1, argv + 1);
+  std::cout.flush();
+  std::cout.rdbuf(original_stdout);
+  return code;
+}
