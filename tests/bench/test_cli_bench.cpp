@@ -226,5 +226,83 @@ TEST(BenchCli, ScorecardQuickHasEveryRepresentation) {
   EXPECT_TRUE(exists(dir + "/bench/report.md"));
 }
 
+// Runs `command` with /bin/sh; returns its exit status, stdout and stderr.
+rotkit_test::CliResult run_shell(const std::string& dir, const std::string& command) {
+  rotkit_test::CliResult r;
+  const int status = std::system(("cd '" + dir + "' && " + command + " > out.txt 2> err.txt").c_str());
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  r.out = rotkit_test::read_file(dir + "/out.txt");
+  r.err = rotkit_test::read_file(dir + "/err.txt");
+  return r;
+}
+
+TEST(BenchCli, RotkitWithoutTheHarnessSaysHowToGetIt) {
+  const std::string dir = scratch_dir("bench_no_harness");
+  ::mkdir((dir + "/bin").c_str(), 0755);
+  ASSERT_EQ(std::system(("cp '" + std::string(ROTKIT_CLI_PATH) + "' '" + dir + "/bin/rotkit'").c_str()), 0);
+  for (const char* args : {"bench accuracy --quick", "bench --help", "bench"}) {
+    const auto r = run_shell(dir, std::string("env -u ROTKIT_BENCH bin/rotkit ") + args);
+    EXPECT_EQ(r.exit_code, 2) << args << ": " << r.err;
+    EXPECT_NE(r.err.find("rotkit bench: the benchmark harness rotkit-bench is not here"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(dir + "/bin/rotkit-bench"), std::string::npos) << r.err;  // where it looked
+    EXPECT_NE(r.err.find("--target rotkit-bench"), std::string::npos) << r.err;     // how to get it
+  }
+  const auto named = run_shell(dir, "ROTKIT_BENCH='" + dir + "/missing' bin/rotkit bench accuracy");
+  EXPECT_EQ(named.exit_code, 2) << named.err;
+  EXPECT_NE(named.err.find(dir + "/missing"), std::string::npos) << named.err;
+}
+
+TEST(BenchCli, RotkitBenchRunsTheHarnessWithTheSameArgumentsAndExitCode) {
+  const std::string dir = scratch_dir("bench_stand_in");
+  rotkit_test::write_file(dir + "/stand-in", "#!/bin/sh\nfor a in \"$@\"; do echo \"[$a]\"; done\nexit 7\n");
+  ASSERT_EQ(::chmod((dir + "/stand-in").c_str(), 0755), 0);
+  const auto r = run_shell(dir, "ROTKIT_BENCH='" + dir + "/stand-in' '" + ROTKIT_CLI_PATH +
+                                    "' bench accuracy --out 'a b' ';x'");
+  EXPECT_EQ(r.exit_code, 7) << r.err;
+  EXPECT_EQ(r.out, "[accuracy]\n[--out]\n[a b]\n[;x]\n");
+  // The real harness names itself after the command that started it.
+  const auto help = run_cli("bench accuracy --help");
+  EXPECT_EQ(help.exit_code, 0) << help.err;
+  EXPECT_EQ(help.out.rfind("usage: rotkit bench accuracy ", 0), 0u) << help.out;
+  EXPECT_NE(help.out.find("ROTKIT_SOURCE_DIR"), std::string::npos) << help.out;  // where its paths come from
+}
+
+#ifdef ROTKIT_BENCH_PATH
+TEST(BenchCli, HarnessRunsDirectly) {
+  const std::string dir = scratch_dir("bench_direct");
+  const auto help = run_shell(dir, std::string("'") + ROTKIT_BENCH_PATH + "' --help");
+  EXPECT_EQ(help.exit_code, 0) << help.err;
+  EXPECT_EQ(help.out.rfind("usage: rotkit-bench accuracy|scorecard|speed", 0), 0u) << help.out;
+  const auto bad = run_shell(dir, std::string("'") + ROTKIT_BENCH_PATH + "' nonsense");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("rotkit-bench: unknown benchmark"), std::string::npos) << bad.err;
+  // The scorecard needs no checkout: run from an empty folder with none named.
+  const auto card = run_shell(dir, "env -u ROTKIT_SOURCE_DIR -u ROTKIT_SHARED_DATA_DIR '" +
+                                       std::string(ROTKIT_BENCH_PATH) + "' scorecard --quick --out card.md "
+                                       "--report-dir bench");
+  EXPECT_EQ(card.exit_code, 0) << card.err;
+  EXPECT_NE(rotkit_test::read_file(dir + "/card.md").find("Gimbal lock"), std::string::npos);
+  EXPECT_TRUE(exists(dir + "/bench/report.md"));
+}
+
+TEST(BenchCli, BinariesCarryNoSourcePathsAndRotkitNoHarness) {
+  const std::string rotkit = rotkit_test::read_file(ROTKIT_CLI_PATH);
+  const std::string harness = rotkit_test::read_file(ROTKIT_BENCH_PATH);
+  ASSERT_FALSE(rotkit.empty());
+  ASSERT_FALSE(harness.empty());
+  const std::string src = ROTKIT_SOURCE_DIR;
+  // The paths the harness once had compiled in (no source file lives under
+  // them, so not even debug information names them).
+  for (const std::string& path : {src + "/scripts", src + "/../shared/data", src + "/data/samples"}) {
+    EXPECT_EQ(rotkit.find(path), std::string::npos) << path;
+    EXPECT_EQ(harness.find(path), std::string::npos) << path;
+  }
+  // A text of the harness's reports: in rotkit-bench, not in rotkit.
+  const std::string probe = "Rotation representations: the scorecard, measured";
+  EXPECT_NE(harness.find(probe), std::string::npos);
+  EXPECT_EQ(rotkit.find(probe), std::string::npos);
+}
+#endif
+
 }  // namespace
 #endif

@@ -15,6 +15,9 @@ std::string fmt(const char* format, double v) {
   return buf;
 }
 
+constexpr const char* kNoScripts =
+    "no rotkit checkout found for scripts/ (run from the checkout, or set ROTKIT_SOURCE_DIR or --scripts-dir)";
+
 std::string shell_quote(const std::string& s) {
   std::string out = "'";
   for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
@@ -77,7 +80,10 @@ AccuracyResults measure_accuracy(const AccuracyOptions& options) {
   for (const auto& cell : results.grid) {
     for (auto& r : run_cell(cell, methods, run, &done, total)) results.records.push_back(std::move(r));
   }
-  if (options.scipy) {
+  if (options.scipy && options.scripts_dir.empty()) {
+    results.scipy_message = "scipy peer not run: " + std::string(kNoScripts);
+    say(results.scipy_message);
+  } else if (options.scipy) {
     say("running the scipy peer on " + std::to_string(scipy.problems()) + " problems");
     if (!scipy.run(options.python, options.scripts_dir + "/bench_scipy_peer.py", &results.records, &results.scipy,
                    &results.scipy_message, stop)) {
@@ -241,6 +247,10 @@ std::set<std::string> render_accuracy_plots(const std::string& python, const std
                                             const std::string& results_json, const std::string& out_dir,
                                             const std::string& log_file, const std::atomic<bool>* stop,
                                             const std::function<void(const std::string&)>& message) {
+  if (scripts_dir.empty()) {
+    if (message) message("plots skipped: " + std::string(kNoScripts));
+    return {};
+  }
   const std::string cmd = shell_quote(python) + " " + shell_quote(scripts_dir + "/bench_plots.py") + " " +
                           shell_quote(results_json) + " " + shell_quote(out_dir) + " > " + shell_quote(log_file) +
                           " 2>&1";
