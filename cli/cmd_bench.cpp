@@ -1,8 +1,9 @@
 // rotkit bench accuracy|scorecard|speed: runs the benchmark harness, the
 // separate program rotkit-bench (bench/accuracy/tool/main.cpp), with the same
 // arguments. rotkit links none of the harness and carries no source-tree
-// path: the harness is found next to this executable (an install that has
-// it), in <build>/bench (this is <build>/cli/rotkit), or at $ROTKIT_BENCH.
+// path: the harness is found at $ROTKIT_BENCH, else next to this executable
+// (an install with the "bench" component), else in <build>/bench (this being
+// <build>/cli/rotkit).
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -60,8 +61,9 @@ int run_bench(int argc, char** argv) {
     throw InvalidInput(
         "rotkit bench: the benchmark harness rotkit-bench is not here (looked for " +
         (looked.empty() ? std::string("it next to this program") : looked) +
-        "). It is built in a rotkit build tree, not installed: `cmake --build build --target rotkit-bench`, then run "
-        "build/cli/rotkit bench (or build/bench/rotkit-bench), or set ROTKIT_BENCH to the program's path.");
+        "). It is built in a rotkit build tree (`cmake --build build --target rotkit-bench`, then run "
+        "build/cli/rotkit bench) and installed beside rotkit only on request (`cmake --install build --component "
+        "bench`); or set ROTKIT_BENCH to the program's path.");
   }
   std::cout.flush();
   // argv[0] "rotkit bench": the harness names itself so in its messages.

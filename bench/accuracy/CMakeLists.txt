@@ -30,3 +30,8 @@ target_include_directories(rotkit-bench PRIVATE ${PROJECT_SOURCE_DIR}/cli)
 target_link_libraries(rotkit-bench PRIVATE rotkit_bench_accuracy rotkit::core)
 set_target_properties(rotkit-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 rotkit_target_warnings(rotkit-bench)
+# Not in the default install. `cmake --install BUILD --component bench` puts it
+# beside the installed rotkit (bin/), where `rotkit bench` finds it; it then
+# needs ROTKIT_SOURCE_DIR (or a checkout as the current directory) only for
+# the Python peers, the plots and the bundled samples.
+install(TARGETS rotkit-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT bench EXCLUDE_FROM_ALL)
