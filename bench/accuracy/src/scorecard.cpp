@@ -95,53 +95,71 @@ double angle_to_reference(const Eigen::Quaterniond& q, const QuatL& ref) {
   return static_cast<double>(2.0L * std::atan2(d.vec().norm(), std::abs(d.w())));
 }
 
-}  // namespace
+// The random inputs every timing cycles over (seeded: the same every run).
+struct Inputs {
+  std::vector<Eigen::Quaterniond> qa, qb;
+  std::vector<Eigen::Matrix3d> ma, mb;
+  std::vector<Eigen::Matrix3d> mperturbed;  ///< ma + 1e-6 noise: to be projected back
+  std::vector<Eigen::Vector3d> ea, eb, wa, wb;  ///< Euler angles, rotation vectors of qa, qb
+  std::vector<AxisAngle4> aa, ab;
+  std::vector<Eigen::Vector3d> pts;
+  /// Clustered readings (5 degrees per axis about one rotation), as averaging
+  /// is used; spread-out sets cost more to diagnose.
+  std::vector<Eigen::Quaterniond> cluster;
+  std::vector<Eigen::Matrix3d> cluster_m;
+  std::vector<Eigen::Vector3d> cluster_e, cluster_w;
+  std::vector<AxisAngle4> cluster_aa;
+  std::vector<Eigen::Quaterniond> qunnorm;  ///< qa off unit norm by ~1e-6
+};
 
-ScorecardData measure_scorecard(bool quick) {
-  ScorecardData card;
-  card.inputs = kInputs;
+Inputs make_inputs() {
+  Inputs in;
+  for (auto* v : {&in.qa, &in.qb, &in.cluster, &in.qunnorm}) v->resize(kInputs);
+  for (auto* v : {&in.ma, &in.mb, &in.mperturbed, &in.cluster_m}) v->resize(kInputs);
+  for (auto* v : {&in.ea, &in.eb, &in.wa, &in.wb, &in.pts, &in.cluster_e, &in.cluster_w}) v->resize(kInputs);
+  for (auto* v : {&in.aa, &in.ab, &in.cluster_aa}) v->resize(kInputs);
   std::mt19937_64 rng(20261212);
-  std::vector<Eigen::Quaterniond> qa(kInputs), qb(kInputs);
-  std::vector<Eigen::Matrix3d> ma(kInputs), mb(kInputs), mperturbed(kInputs);
-  std::vector<Eigen::Vector3d> ea(kInputs), eb(kInputs), wa(kInputs), wb(kInputs), pts(kInputs);
-  std::vector<AxisAngle4> aa(kInputs), ab(kInputs);
   std::normal_distribution<double> normal(0, 1);
   for (int i = 0; i < kInputs; ++i) {
-    qa[i] = uniform_rotation(rng);
-    qb[i] = uniform_rotation(rng);
-    ma[i] = qa[i].toRotationMatrix();
-    mb[i] = qb[i].toRotationMatrix();
+    in.qa[i] = uniform_rotation(rng);
+    in.qb[i] = uniform_rotation(rng);
+    in.ma[i] = in.qa[i].toRotationMatrix();
+    in.mb[i] = in.qb[i].toRotationMatrix();
     Eigen::Matrix3d noise;
     for (int k = 0; k < 9; ++k) noise(k) = 1e-6 * normal(rng);
-    mperturbed[i] = ma[i] + noise;
-    ea[i] = euler_of(qa[i]);
-    eb[i] = euler_of(qb[i]);
-    wa[i] = rotvec_from_quat(qa[i]);
-    wb[i] = rotvec_from_quat(qb[i]);
-    aa[i] = aa_of(qa[i]);
-    ab[i] = aa_of(qb[i]);
-    pts[i] = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    in.mperturbed[i] = in.ma[i] + noise;
+    in.ea[i] = euler_of(in.qa[i]);
+    in.eb[i] = euler_of(in.qb[i]);
+    in.wa[i] = rotvec_from_quat(in.qa[i]);
+    in.wb[i] = rotvec_from_quat(in.qb[i]);
+    in.aa[i] = aa_of(in.qa[i]);
+    in.ab[i] = aa_of(in.qb[i]);
+    in.pts[i] = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
   }
-  // Averaging inputs: clustered readings (5 degrees per axis about one
-  // rotation), as averaging is used; spread-out sets cost more to diagnose.
-  std::vector<Eigen::Quaterniond> cluster(kInputs);
-  std::vector<Eigen::Matrix3d> cluster_m(kInputs);
-  std::vector<Eigen::Vector3d> cluster_e(kInputs), cluster_w(kInputs);
-  std::vector<AxisAngle4> cluster_aa(kInputs);
   for (int i = 0; i < kInputs; ++i) {
-    cluster[i] = perturb_gaussian(qa[0], 5 * kDeg, rng);
-    cluster_m[i] = cluster[i].toRotationMatrix();
-    cluster_e[i] = euler_of(cluster[i]);
-    cluster_w[i] = rotvec_from_quat(cluster[i]);
-    cluster_aa[i] = aa_of(cluster[i]);
+    in.cluster[i] = perturb_gaussian(in.qa[0], 5 * kDeg, rng);
+    in.cluster_m[i] = in.cluster[i].toRotationMatrix();
+    in.cluster_e[i] = euler_of(in.cluster[i]);
+    in.cluster_w[i] = rotvec_from_quat(in.cluster[i]);
+    in.cluster_aa[i] = aa_of(in.cluster[i]);
   }
-  std::vector<Eigen::Quaterniond> qunnorm(kInputs);
-  for (int i = 0; i < kInputs; ++i) qunnorm[i].coeffs() = qa[i].coeffs() * (1 + 1e-6 * normal(rng));
+  for (int i = 0; i < kInputs; ++i) in.qunnorm[i].coeffs() = in.qa[i].coeffs() * (1 + 1e-6 * normal(rng));
+  return in;
+}
 
-  // ---- ns per operation ------------------------------------------------------
+// Averaging is timed and its error measured on sets of this size.
+constexpr int kAverageN = 100;
+
+// Storage and ns per operation of each representation.
+void measure_operations(const Inputs& in, bool quick, ScorecardData& card) {
+  const auto &qa = in.qa, &qb = in.qb, &cluster = in.cluster, &qunnorm = in.qunnorm;
+  const auto &ma = in.ma, &mb = in.mb, &mperturbed = in.mperturbed, &cluster_m = in.cluster_m;
+  const auto &ea = in.ea, &eb = in.eb, &wa = in.wa, &wb = in.wb, &pts = in.pts;
+  const auto &cluster_e = in.cluster_e, &cluster_w = in.cluster_w;
+  const auto &aa = in.aa, &ab = in.ab, &cluster_aa = in.cluster_aa;
   std::vector<OperationCosts>& rows = card.operations;
   const double t = 0.3;
-  const int avg_n = 100;
+  const int avg_n = kAverageN;
   card.average_timing_n = avg_n;
   {
     OperationCosts r;
@@ -260,8 +278,13 @@ ScorecardData measure_scorecard(bool quick) {
     r.average.method = "arithmetic mean of w";
     rows.push_back(r);
   }
+}
 
-  // ---- Ceres rotation.h beside rotkit ----------------------------------------
+// Ceres' rotation.h beside rotkit, the same conversions on the same inputs.
+void measure_ceres(const Inputs& in, bool quick, ScorecardData& card) {
+  const auto &qa = in.qa, &qb = in.qb;
+  const auto &wa = in.wa, &pts = in.pts;
+  const auto& ma = in.ma;
   std::vector<CeresComparison>& peers = card.ceres;
   {
     std::vector<std::array<double, 4>> cq(kInputs);
@@ -325,8 +348,11 @@ ScorecardData measure_scorecard(bool quick) {
                          },
                          quick)});
   }
+}
 
-  // Precision near pi: rotation vector -> matrix -> rotation vector.
+// Precision near pi: rotation vector -> matrix -> rotation vector.
+void measure_near_pi(const Inputs& in, ScorecardData& card) {
+  const auto& pts = in.pts;
   std::vector<NearPiPrecision>& near_pi = card.near_pi;
   card.near_pi_axes = 64;
   for (double delta : {1e-2, 1e-4, 1e-6, 1e-8, 0.0}) {
@@ -344,8 +370,10 @@ ScorecardData measure_scorecard(bool quick) {
     }
     near_pi.push_back({delta, worst_r, worst_c});
   }
+}
 
-  // ---- 10^6 compositions without renormalization --------------------------------
+// 10^6 (quick: 10^5) compositions without renormalization.
+void measure_drift(bool quick, ScorecardData& card) {
   const long steps = quick ? 100000 : 1000000;
   card.compositions = steps;
   std::vector<CompositionDrift>& drifts = card.drift;
@@ -396,8 +424,10 @@ ScorecardData measure_scorecard(bool quick) {
     drifts.push_back({"rotation vector (double, via exp/log)", 0, angle_to_reference(so3::exp_quat(w), ref_slow),
                       "none (always a rotation)"});
   }
+}
 
-  // ---- interpolation: angular-rate uniformity and path length -----------------
+// Interpolation: angular-rate uniformity and path length; the linear blend midpoint.
+void measure_interpolation(bool quick, ScorecardData& card) {
   std::vector<InterpolationUniformity>& interps = card.interpolation;
   const int pairs = quick ? 20 : 200, samples = 200;
   card.interpolation_pairs = pairs;
@@ -464,12 +494,15 @@ ScorecardData measure_scorecard(bool quick) {
       quat_mid_norm += (0.5 * (a.coeffs() + (a.coeffs().dot(b.coeffs()) < 0 ? -1.0 : 1.0) * b.coeffs())).norm() / pairs;
     }
   }
+}
 
-  // ---- averaging error ------------------------------------------------------------
+// Averaging error of each representation's natural mean against the limit.
+void measure_averaging(bool quick, ScorecardData& card) {
   std::vector<AveragingError>& avg_rows = card.averaging;
   card.averaging_sigma_deg = 5;
   const double avg_sigma = card.averaging_sigma_deg * kDeg;
   const int avg_trials = quick ? 20 : 200;
+  const int avg_n = kAverageN;
   card.averaging_n = avg_n;
   card.averaging_trials = avg_trials;
   {
@@ -503,8 +536,10 @@ ScorecardData measure_scorecard(bool quick) {
     for (int k = 0; k < 6; ++k) avg_rows.push_back({names[k], summarize_errors(errors[k]).rms / kDeg});
   }
   card.averaging_limit_deg = averaging_gaussian_limit_rad(avg_sigma, avg_n) / kDeg;
+}
 
-  // ---- singularities -----------------------------------------------------------------
+// Gimbal lock (Euler ZYX) and angle pi (rotation vectors, quaternions).
+void measure_singularities(ScorecardData& card) {
   // Euler ZYX near gimbal lock: how much the angles move for a tiny rotation.
   std::vector<GimbalLockAmplification>& locks = card.gimbal_lock;
   for (double distance_deg : {10.0, 1.0, 1e-2, 1e-4}) {
@@ -540,11 +575,24 @@ ScorecardData measure_scorecard(bool quick) {
   card.angle_pi_quaternion_jump = (canonical(before_pi).coeffs() - canonical(after_pi).coeffs()).norm();
   card.angle_pi_rotation_change_rad = angle_between(before_pi, after_pi);
   card.angle_pi_euler_jump = (euler_of(before_pi) - euler_of(after_pi)).norm();
+}
 
+}  // namespace
+
+ScorecardData measure_scorecard(bool quick) {
+  ScorecardData card;
+  card.inputs = kInputs;
+  const Inputs inputs = make_inputs();
+  measure_operations(inputs, quick, card);
+  measure_ceres(inputs, quick, card);
+  measure_near_pi(inputs, card);
+  measure_drift(quick, card);
+  measure_interpolation(quick, card);
+  measure_averaging(quick, card);
+  measure_singularities(card);
   card.machine = machine_info();
   return card;
 }
-
 
 // ---- rendering -----------------------------------------------------------------------
 
