@@ -71,11 +71,11 @@ int run_fit(int argc, char** argv) {
   const Method method = parse_method(args.get("--method"));
   const bool weighted = args.has("--weights");
   const bool translation = !args.has("--no-translation") && method.kind != Kind::directions;
-  estimate::RobustLoss loss;
+  rotkit::RobustLoss loss;
   if (args.has("--loss")) {
     if (method.kind != Kind::ceres) throw UsageError("--loss applies to --method ceres only");
     try {
-      loss = estimate::parse_robust_loss(args.get("--loss"));
+      loss = rotkit::parse_robust_loss(args.get("--loss"));
     } catch (const InvalidInput& e) {
       throw UsageError(std::string("--loss: ") + e.what());
     }
@@ -83,7 +83,7 @@ int run_fit(int argc, char** argv) {
   double threshold = 0.0;
   if (args.has("--threshold")) {
     threshold = args.get_double_in("--threshold", 0.0, HUGE_VAL, /*lo_open=*/true, /*hi_open=*/true);
-    if (method.kind != Kind::ransac && !(method.kind == Kind::ceres && loss.kind != estimate::LossKind::none)) {
+    if (method.kind != Kind::ransac && !(method.kind == Kind::ceres && loss.kind != rotkit::LossKind::none)) {
       throw UsageError("--threshold applies to ransac and to ceres with a --loss");
     }
   } else if (method.kind == Kind::ransac) {
@@ -186,7 +186,7 @@ int run_fit(int argc, char** argv) {
   if (r.has_translation) json.add("translation", vec(r.translation));
   if (r.has_scale) json.add("scale", r.scale);
   json.add("rmse", r.rmse);
-  if (method.kind == Kind::ransac || loss.kind != estimate::LossKind::none) {
+  if (method.kind == Kind::ransac || loss.kind != rotkit::LossKind::none) {
     json.add("inliers", std::vector<long long>(r.inliers.begin(), r.inliers.end()));
     json.add("inlier_count", r.inliers.size());
   }

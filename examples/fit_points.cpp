@@ -17,7 +17,7 @@ int main() {
   options.seed = 3;
   const data::PointPairSet clean = data::generate_point_pairs(options);
   const estimate::FitResult fit = estimate::kabsch(clean.source, clean.target);
-  const double deg = 180.0 / 3.14159265358979323846;
+  const double deg = kDegreesPerRadian;
   const double clean_error = geodesic_distance(fit.quaternion, clean.rotation) * deg;
   std::printf("kabsch: error %.4f deg, rmse %.4f, 1-sigma from covariance %.4f deg\n", clean_error, fit.rmse,
               std::sqrt(fit.covariance.trace()) * deg);
@@ -26,7 +26,7 @@ int main() {
   const data::PointPairSet dirty = data::generate_point_pairs(options);
   const estimate::FitResult naive = estimate::kabsch(dirty.source, dirty.target);
   estimate::RefineOptions refine;
-  refine.loss = estimate::parse_robust_loss("cauchy:0.05");
+  refine.loss = rotkit::parse_robust_loss("cauchy:0.05");
   const estimate::FitResult robust = estimate::refine_rotation(dirty.source, dirty.target, naive, refine);
   const double naive_error = geodesic_distance(naive.quaternion, dirty.rotation) * deg;
   const double robust_error = geodesic_distance(robust.quaternion, dirty.rotation) * deg;

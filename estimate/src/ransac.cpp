@@ -87,10 +87,15 @@ Eigen::Matrix3Xd select(const Eigen::Matrix3Xd& m, const std::vector<int>& indic
   return out;
 }
 
-void check_ransac_options(const RansacOptions& o) {
-  if (!(std::isfinite(o.threshold) && o.threshold > 0.0)) throw InvalidInput("ransac: threshold must be > 0");
-  if (o.max_iterations < 1) throw InvalidInput("ransac: max_iterations must be >= 1");
-  if (!(o.probability > 0.0 && o.probability < 1.0)) throw InvalidInput("ransac: probability must be in (0, 1)");
+void check_ransac_options(const RansacOptions& o, const char* method) {
+  const std::string m = std::string(method) + ": ";
+  if (!(std::isfinite(o.threshold) && o.threshold > 0.0)) throw InvalidInput(m + "threshold must be finite and > 0");
+  if (o.max_iterations < 1) throw InvalidInput(m + "max_iterations must be >= 1");
+  if (!(o.probability > 0.0 && o.probability < 1.0)) throw InvalidInput(m + "probability must be in (0, 1)");
+  if (!(std::isfinite(o.degeneracy_tolerance) && o.degeneracy_tolerance >= 0.0)) {
+    throw InvalidInput(m + "degeneracy_tolerance must be finite and >= 0");
+  }
+  if (!o.weights.values.empty()) throw InvalidInput(m + "weights are not accepted (RANSAC is unweighted)");
 }
 
 // Inliers of a model under a residual function.
@@ -108,7 +113,7 @@ std::vector<int> inliers_of(Eigen::Index n, double threshold, Residual residual)
 FitResult ransac_point_cloud(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
                              const RansacOptions& options) {
   detail::check_inputs(source, target, Weights{}, "ransac");
-  check_ransac_options(options);
+  check_ransac_options(options, "ransac");
   const int sample = options.estimate_translation ? 3 : 2;
   if (source.cols() < sample) {
     throw DegenerateInput(std::string("ransac: needs at least ") + std::to_string(sample) + " correspondences");
@@ -151,9 +156,7 @@ FitResult ransac_point_cloud(const Eigen::Matrix3Xd& source, const Eigen::Matrix
     throw DegenerateInput("ransac: no consensus: fewer than " + std::to_string(sample) +
                           " correspondences within the threshold of any sampled model");
   }
-  FitOptions fit_options;
-  fit_options.estimate_translation = options.estimate_translation;
-  fit_options.degeneracy_tolerance = options.degeneracy_tolerance;
+  const FitOptions fit_options = options;  // unweighted (checked)
   FitResult result = kabsch(select(source, inliers), select(target, inliers), fit_options);
   for (int round = 0; options.refine && round < 10; ++round) {
     // The model in normalized units: t_n = (t - c_t + R c_s) / k.
@@ -175,7 +178,7 @@ FitResult ransac_point_cloud(const Eigen::Matrix3Xd& source, const Eigen::Matrix
 FitResult ransac_rotation_only(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
                                const RansacOptions& options) {
   detail::check_inputs(source_bearings, target_bearings, Weights{}, "ransac");
-  check_ransac_options(options);
+  check_ransac_options(options, "ransac");
   if (source_bearings.cols() < 2) throw DegenerateInput("ransac: needs at least 2 bearing vectors");
   const opengv::bearingVectors_t f1 = detail::to_bearings(target_bearings, "target");
   const opengv::bearingVectors_t f2 = detail::to_bearings(source_bearings, "source");

@@ -12,6 +12,7 @@
 #include <ceres/manifold.h>
 
 #include "fit_detail.h"
+#include "rotkit/core/ceres_loss.h"
 #include "rotkit/core/ceres_manifold.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/projection.h"
@@ -23,18 +24,6 @@ namespace rotkit {
 namespace estimate {
 
 namespace {
-
-ceres::LossFunction* make_loss(const RobustLoss& loss) {
-  switch (loss.kind) {
-    case LossKind::none: return nullptr;
-    case LossKind::huber: return new ceres::HuberLoss(loss.scale);
-    case LossKind::cauchy: return new ceres::CauchyLoss(loss.scale);
-    case LossKind::tukey: return new ceres::TukeyLoss(loss.scale);
-    case LossKind::soft_l1: return new ceres::SoftLOneLoss(loss.scale);
-    case LossKind::arctan: return new ceres::ArctanLoss(loss.scale);
-  }
-  return nullptr;
-}
 
 Eigen::Matrix3Xd normalized_columns(const Eigen::Matrix3Xd& m, const char* what) {
   Eigen::Matrix3Xd out = m;
@@ -51,43 +40,6 @@ Eigen::Matrix3Xd normalized_columns(const Eigen::Matrix3Xd& m, const char* what)
 }
 
 }  // namespace
-
-const char* to_string(LossKind kind) {
-  switch (kind) {
-    case LossKind::none: return "none";
-    case LossKind::huber: return "huber";
-    case LossKind::cauchy: return "cauchy";
-    case LossKind::tukey: return "tukey";
-    case LossKind::soft_l1: return "soft_l1";
-    case LossKind::arctan: return "arctan";
-  }
-  return "?";
-}
-
-RobustLoss parse_robust_loss(const std::string& text) {
-  RobustLoss loss;
-  if (text.empty() || text == "none") return loss;
-  const std::size_t colon = text.find(':');
-  const std::string name = text.substr(0, colon);
-  bool known = false;
-  for (LossKind k : {LossKind::huber, LossKind::cauchy, LossKind::tukey, LossKind::soft_l1, LossKind::arctan}) {
-    if (name == to_string(k)) {
-      loss.kind = k;
-      known = true;
-    }
-  }
-  if (!known) {
-    throw InvalidInput("unknown loss '" + name + "' (none, huber:S, cauchy:S, tukey:S, soft_l1:S, arctan:S)");
-  }
-  if (colon == std::string::npos) throw InvalidInput("loss '" + name + "' needs a scale: " + name + ":SCALE");
-  const std::string value = text.substr(colon + 1);
-  char* end = nullptr;
-  loss.scale = std::strtod(value.c_str(), &end);
-  if (value.empty() || *end != '\0' || !std::isfinite(loss.scale) || !(loss.scale > 0.0)) {
-    throw InvalidInput("loss scale '" + value + "' must be a finite number > 0");
-  }
-  return loss;
-}
 
 FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix3Xd& target_in,
                           const FitResult& initial, const RefineOptions& options) {
@@ -145,7 +97,7 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
   // otherwise delete it once per block).
   RobustLoss normalized_loss = options.loss;
   normalized_loss.scale = options.loss.scale / k / std::sqrt(omega);
-  const std::unique_ptr<ceres::LossFunction> loss(make_loss(normalized_loss));
+  const std::unique_ptr<ceres::LossFunction> loss = make_ceres_loss(normalized_loss);
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem p(problem_options);
@@ -195,7 +147,7 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
 
   // Inliers (robust losses) and the statistics over them, in normalized units.
   double threshold = options.inlier_threshold;
-  if (!(threshold > 0.0)) threshold = options.loss.scale * (options.loss.kind == LossKind::tukey ? 1.0 : 3.0);
+  if (!(threshold > 0.0)) threshold = options.loss.scale * ((options.loss.kind == LossKind::tukey || options.loss.kind == LossKind::truncated_least_squares) ? 1.0 : 3.0);
   const double normalized_threshold = threshold / k / std::sqrt(omega);
   std::vector<int> used;
   Weights used_weights;
@@ -269,10 +221,8 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
 }
 
 FitResult ceres_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const RefineOptions& options) {
-  FitOptions closed;
-  closed.weights = options.weights;
+  FitOptions closed = options;
   closed.estimate_translation = options.estimate_translation && !options.directions;
-  closed.degeneracy_tolerance = options.degeneracy_tolerance;
   const FitResult initial =
       options.directions ? davenport_q_method(source, target, closed) : kabsch(source, target, closed);
   return refine_rotation(source, target, initial, options);

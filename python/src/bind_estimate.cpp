@@ -123,7 +123,7 @@ est::RefineOptions refine_options(const py::object& weights, py::ssize_t n, cons
   o.weights.inverse_variances = flag(inverse_variances, "inverse_variances");
   o.estimate_translation = translation && !directions;
   o.directions = directions;
-  o.loss = est::parse_robust_loss(text(loss, "loss"));
+  o.loss = rotkit::parse_robust_loss(text(loss, "loss"));
   if (manifold == "so3") {
     o.manifold = est::RotationManifold::so3_right;
   } else if (manifold == "eigen-quaternion") {

@@ -203,7 +203,7 @@ TEST(CeresRefine, CauchyLossRecoversTheRotationWithThirtyPercentGrossOutliers) {
     Eigen::Matrix3Xd target = rotkit_test::add_noise((truth * source).colwise() + Eigen::Vector3d(1, 1, 1), 1e-3, rng);
     const std::vector<int> clean = corrupt(&target, 0.3, 3.0, rng);
     est::RefineOptions o;
-    o.loss = est::parse_robust_loss("cauchy:0.01");
+    o.loss = rotkit::parse_robust_loss("cauchy:0.01");
     const auto plain = est::kabsch(source, target);
     const auto r = est::ceres_fit(source, target, o);  // from the outlier-spoiled Kabsch
     EXPECT_GT(angle_between(plain.rotation, truth), 1e-2) << "outliers should spoil least squares";
@@ -220,7 +220,7 @@ TEST(CeresRefine, CovarianceMatchesMonteCarlo) {
   source.row(1) *= 0.3;
   const double sigma = 0.02;
   est::RefineOptions o;
-  o.loss = est::parse_robust_loss("huber:1.0");  // inactive at this noise: the covariance is the LS one
+  o.loss = rotkit::parse_robust_loss("huber:1.0");  // inactive at this noise: the covariance is the LS one
   rotkit_test::expect_covariance_matches(
       rotkit_test::monte_carlo_covariance(
           [&](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) { return est::ceres_fit(s, t, o); }, source,
@@ -229,11 +229,11 @@ TEST(CeresRefine, CovarianceMatchesMonteCarlo) {
 }
 
 TEST(CeresRefine, LossParsingAndBadInput) {
-  EXPECT_EQ(est::parse_robust_loss("huber:0.5").kind, est::LossKind::huber);
-  EXPECT_DOUBLE_EQ(est::parse_robust_loss("tukey:2").scale, 2.0);
-  EXPECT_EQ(est::parse_robust_loss("none").kind, est::LossKind::none);
+  EXPECT_EQ(rotkit::parse_robust_loss("huber:0.5").kind, rotkit::LossKind::huber);
+  EXPECT_DOUBLE_EQ(rotkit::parse_robust_loss("tukey:2").scale, 2.0);
+  EXPECT_EQ(rotkit::parse_robust_loss("none").kind, rotkit::LossKind::none);
   for (const char* bad : {"huber", "huber:", "huber:-1", "huber:x", "bogus:1", "cauchy:nan"}) {
-    EXPECT_THROW(est::parse_robust_loss(bad), rotkit::InvalidInput) << bad;
+    EXPECT_THROW(rotkit::parse_robust_loss(bad), rotkit::InvalidInput) << bad;
   }
   Eigen::Matrix3Xd p = Eigen::Matrix3d::Identity();
   p(0, 0) = std::numeric_limits<double>::quiet_NaN();
@@ -286,7 +286,7 @@ TEST(RealData, StanfordBunnyRotatedWithNoiseAndOutliersIsFitBack) {
   EXPECT_LT(angle_between(ransac.rotation, truth), 5e-3);
   EXPECT_GE(ransac.inliers.size(), clean.size() - 2);
   est::RefineOptions co;
-  co.loss = est::parse_robust_loss("cauchy:1e-3");
+  co.loss = rotkit::parse_robust_loss("cauchy:1e-3");
   const auto robust = est::refine_rotation(bunny, target, ransac, co);
   EXPECT_LT(angle_between(robust.rotation, truth), 5e-3);
   EXPECT_LT((robust.translation - t).norm(), 1e-3);

@@ -363,7 +363,7 @@ void add_robust_methods(Task task, std::vector<Method>* methods) {
     estimate::RefineOptions o;
     o.directions = !points;
     o.estimate_translation = points;
-    o.loss = {estimate::LossKind::cauchy, std::max(2.0 * axes * noise(p), 1e-9)};
+    o.loss = {rotkit::LossKind::cauchy, std::max(2.0 * axes * noise(p), 1e-9)};
     o.compute_covariance = false;
     return estimate::ceres_fit(p.source, p.target, o).quaternion;
   };

@@ -25,8 +25,13 @@ namespace estimate {
 FitResult bearing_rotation_only(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
                                 const FitOptions& options = {});
 
-struct EigensolverOptions {
-  Weights weights;
+/// FitOptions' fields by inheritance, as every Options struct of
+/// rotkit::estimate: weights (relative; inverse_variances is not used, the
+/// eigensolver reports no covariance); estimate_translation and
+/// degeneracy_tolerance do not apply (the translation direction is always
+/// estimated; the local iteration has no degeneracy test). Validated by
+/// bearing_eigensolver (InvalidInput naming the field).
+struct EigensolverOptions : FitOptions {
   /// Starting rotation (source to target) of the local iteration.
   Eigen::Matrix3d initial_rotation = Eigen::Matrix3d::Identity();
   /// The smallest eigenvalue of M(R) has local minima a few degrees from the

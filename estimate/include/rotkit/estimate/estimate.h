@@ -7,4 +7,5 @@
 #include "rotkit/estimate/ransac.h"
 #include "rotkit/estimate/refine.h"
 #include "rotkit/estimate/residuals.h"
+#include "rotkit/estimate/solvers.h"
 #include "rotkit/estimate/wahba.h"

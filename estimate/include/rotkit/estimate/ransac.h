@@ -11,7 +11,14 @@
 namespace rotkit {
 namespace estimate {
 
-struct RansacOptions {
+/// FitOptions' fields by inheritance, as every Options struct of
+/// rotkit::estimate: estimate_translation (point clouds only: with
+/// translation, OpenGV's PointCloudSacProblem, 3-point samples, threept_arun;
+/// without, rotkit's 2-vector problem about the origin on the same machinery)
+/// and degeneracy_tolerance (of the final fits). RANSAC is unweighted:
+/// weights must be empty. Validated by the functions below (InvalidInput
+/// naming the field).
+struct RansacOptions : FitOptions {
   /// Inlier test. Point clouds: |target_i - (R source_i + t)| <= threshold,
   /// in the units of the data. Rotation-only bearings: the angle between
   /// target_i and R source_i <= threshold, in radians.
@@ -21,14 +28,9 @@ struct RansacOptions {
   double probability = 0.99;
   /// Seed of OpenGV's sample generator (std::mt19937): runs are repeatable.
   unsigned seed = 12345;
-  /// Point clouds only: with translation, OpenGV's PointCloudSacProblem
-  /// (3-point samples, threept_arun); without, rotkit's 2-vector problem
-  /// about the origin on the same machinery.
-  bool estimate_translation = true;
   /// After consensus: Kabsch on the inliers, re-select the inliers with the
   /// refined model, repeated until the set no longer changes (at most 10).
   bool refine = true;
-  double degeneracy_tolerance = 1e-7;
 };
 
 /// RANSAC on corresponding 3-D points. The result's inliers are the final

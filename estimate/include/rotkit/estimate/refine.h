@@ -5,35 +5,17 @@
 // The cost is sum_i rho(w_i |target_i - (R source_i + t)|^2) (residuals.h).
 #pragma once
 
-#include <string>
-
 #include <Eigen/Core>
 
+#include "rotkit/core/robust_loss.h"
 #include "rotkit/estimate/fit_result.h"
 
 namespace rotkit {
 namespace estimate {
 
-enum class LossKind { none, huber, cauchy, tukey, soft_l1, arctan };
-
-/// A robust loss rho with its scale (in the units of the residual norm:
-/// data units for points, ~radians for unit directions). Ceres' losses:
-/// HuberLoss(scale), CauchyLoss(scale), TukeyLoss(scale), SoftLOneLoss(scale),
-/// ArctanLoss(scale).
-struct RobustLoss {
-  LossKind kind = LossKind::none;
-  double scale = 1.0;
-};
-
-/// Parses "none", "huber:SCALE", "cauchy:SCALE", "tukey:SCALE",
-/// "soft_l1:SCALE", "arctan:SCALE"; throws InvalidInput otherwise (the scale
-/// must be finite and > 0).
-RobustLoss parse_robust_loss(const std::string& text);
-const char* to_string(LossKind kind);
-
 /// The rotation's parameterization during the solve.
 enum class RotationManifold {
-  /// rotkit::SO3Manifold: q * Exp(d), right perturbation (CONVENTIONS.md).
+  /// rotkit::SO3Manifold: q * Exp(d), right perturbation (docs/conventions.md).
   so3_right,
   /// ceres::EigenQuaternionManifold: [cos|d|, sin|d| d/|d|] * q, left
   /// perturbation with a half-angle tangent; for comparison. Its covariance
@@ -41,11 +23,22 @@ enum class RotationManifold {
   ceres_eigen_quaternion,
 };
 
-struct RefineOptions {
-  Weights weights;
-  bool estimate_translation = true;
+/// FitOptions' fields (weights, estimate_translation, degeneracy_tolerance)
+/// by inheritance, as every Options struct of rotkit::estimate; validated by
+/// refine_rotation (InvalidInput naming the field).
+struct RefineOptions : FitOptions {
   /// Treat the columns as directions (normalized; no translation): Wahba's cost.
   bool directions = false;
+  /// The robust loss (rotkit::RobustLoss, core/robust_loss.h: every core
+  /// loss; parse "NAME:SCALE" with rotkit::parse_robust_loss), its scale in
+  /// the units of the residual norm sqrt(w)|r| (data units for points,
+  /// ~radians for unit directions). Applied through rotkit::make_ceres_loss
+  /// (core/ceres_loss.h): huber, cauchy, tukey and soft_l1 are Ceres'
+  /// HuberLoss(c), CauchyLoss(c), TukeyLoss(c), SoftLOneLoss(c); note that
+  /// arctan:c is ceres::ArctanLoss(c^2), since the scale is a residual norm
+  /// like every other loss (before rotkit 14, estimate's arctan:c was
+  /// ArctanLoss(c)); geman-mcclure and tls have no Ceres counterpart and use
+  /// rotkit's rho.
   RobustLoss loss;
   RotationManifold manifold = RotationManifold::so3_right;
   int max_iterations = 100;
@@ -53,11 +46,10 @@ struct RefineOptions {
   double gradient_tolerance = 1e-15;
   double parameter_tolerance = 1e-14;
   /// A correspondence is an inlier when its residual norm sqrt(w)|r| is at
-  /// most this; 0 means 3 x loss scale (the loss scale itself for Tukey,
-  /// which gives zero weight beyond it). Reported for robust losses only.
+  /// most this; 0 means 3 x loss scale (the loss scale itself for Tukey and
+  /// tls, which give zero weight beyond it). Reported for robust losses only.
   double inlier_threshold = 0.0;
   bool compute_covariance = true;
-  double degeneracy_tolerance = 1e-7;
 };
 
 /// Refines `initial` (rotation, and translation when estimated) by
