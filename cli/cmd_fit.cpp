@@ -95,7 +95,7 @@ int run_fit(int argc, char** argv) {
   auto reader = data::NumberTableReader::open(readable_input(args.input()));
   const std::size_t columns = weighted ? 7 : 6;
   std::vector<Eigen::Vector3d> source, target;
-  estimate::Weights weights;
+  estimate::FitWeights weights;
   data::NumberRow row;
   while (reader->next(row)) {
     if (row.values.size() != columns) {

@@ -20,6 +20,7 @@ namespace estimate {
 FitResult bearing_rotation_only(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
                                 const FitOptions& options) {
   detail::check_inputs(source_bearings, target_bearings, options.weights, "rotation-only");
+  detail::check_fit_options(options, "rotation-only");
   if (!options.weights.values.empty()) {
     throw InvalidInput("rotation-only: OpenGV's rotationOnly is unweighted; use davenport_q_method for weights");
   }
@@ -95,7 +96,7 @@ FitResult bearing_eigensolver(const Eigen::Matrix3Xd& source_bearings, const Eig
   const Eigen::Vector3d ev = output.eigenvalues;
   Eigen::Vector3d sorted = ev;
   std::sort(sorted.data(), sorted.data() + 3, [](double a, double b) { return a > b; });
-  result.singular_values = sorted;
+  result.epipolar_eigenvalues = sorted;
   result.conditioning = sorted(0) > 0.0 ? sorted(1) / sorted(0) : 0.0;
   result.has_translation = true;
   result.translation = output.translation.normalized();
@@ -103,7 +104,8 @@ FitResult bearing_eigensolver(const Eigen::Matrix3Xd& source_bearings, const Eig
   double w_sum = 0.0;
   for (double w : weights) w_sum += w;
   result.rmse = std::sqrt(std::max(sorted(2), 0.0) / w_sum);
-  result.iterations = 1 + options.restarts;
+  result.starts = 1 + options.restarts;
+  result.iterations = 0;  // OpenGV does not report its iteration count
   result.converged = true;
   return result;
 }

@@ -29,7 +29,7 @@ std::string index_text(Eigen::Index i) { return std::to_string(static_cast<long 
 
 }  // namespace
 
-void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
+void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitWeights& weights,
                   const char* method) {
   if (source.cols() != target.cols()) {
     throw InvalidInput(std::string(method) + ": source has " + index_text(source.cols()) + " points, target " +
@@ -193,7 +193,7 @@ double max_deviation(const Eigen::Matrix3Xd& m, const Eigen::Vector3d& origin) {
 
 }  // namespace
 
-LargestWeight largest_weight(const Weights& weights) {
+LargestWeight largest_weight(const FitWeights& weights) {
   LargestWeight largest;
   if (weights.values.empty()) return largest;
   largest.value = weights.values[0];
@@ -213,7 +213,7 @@ double scale_free_norm(const double* v) {
   return m * std::sqrt(x * x + y * y + z * z);
 }
 
-Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
+Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitWeights& weights,
                    bool center) {
   const Eigen::Index n = source.cols();
   const LargestWeight heaviest = largest_weight(weights);
@@ -296,7 +296,7 @@ Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targe
 }
 
 Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                              const Weights& weights) {
+                              const FitWeights& weights) {
   Moments m;
   const Eigen::Index n = source.cols();
   m.count = static_cast<int>(n);
@@ -420,7 +420,7 @@ WeightedGap unique_by_geometry(double s1, double gap, const FitOptions& options,
   if (!geometry || !geometry->weights || geometry->weights->values.empty() || !(s1 > 0.0)) {
     return WeightedGap::not_unique;
   }
-  const Weights equal;
+  const FitWeights equal;
   const Moments g = geometry->directions ? accumulate_directions(*geometry->source, *geometry->target, equal)
                                          : accumulate(*geometry->source, *geometry->target, equal, geometry->center);
   const Eigen::JacobiSVD<Eigen::Matrix3d> svd(g.cross, Eigen::ComputeFullU | Eigen::ComputeFullV);
@@ -482,7 +482,7 @@ void set_rotation(const Eigen::Matrix3d& r, FitResult* result) {
   result->rotation = result->quaternion.toRotationMatrix();
 }
 
-void point_statistics(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
+void point_statistics(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitWeights& weights,
                       const Moments& m, int parameters, FitResult* result) {
   // Everything in the normalized units of m (data / scale, weights /
   // weight_scale): c_n = c source_scale / target_scale is the scale between

@@ -2,10 +2,12 @@
 // moments, the common statistics of a result.
 #pragma once
 
+#include <cmath>
 #include <string>
 
 #include <Eigen/Core>
 
+#include "rotkit/core/error.h"
 #include "rotkit/estimate/fit_result.h"
 
 namespace rotkit {
@@ -41,8 +43,16 @@ struct Moments {
 
 /// Throws InvalidInput unless source and target are 3xN of equal N >= 1 and
 /// every weight is finite and > 0 (with the index of the first bad one).
-void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
+void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitWeights& weights,
                   const char* method);
+
+/// Throws InvalidInput ("<method>: degeneracy_tolerance must be ...") unless
+/// FitOptions' own fields are in range (the weights are check_inputs').
+inline void check_fit_options(const FitOptions& options, const char* method) {
+  if (!(std::isfinite(options.degeneracy_tolerance) && options.degeneracy_tolerance >= 0.0)) {
+    throw InvalidInput(std::string(method) + ": degeneracy_tolerance must be finite and >= 0");
+  }
+}
 
 /// One pass over the data (two when its weighted sums of squares or the
 /// weight sum are outside [2^-900, 2^900]: the second over the differences
@@ -52,13 +62,13 @@ void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target
 /// of squares about it is at most N + 1 times the centered one, whatever
 /// the weights) and centered at the end. Throws InvalidInput naming the
 /// first non-finite coordinate when a sum is not finite.
-Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
+Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitWeights& weights,
                    bool center);
 
 /// As accumulate, for unit directions: each column normalized first (a zero
 /// or non-finite column throws InvalidInput), never centered.
 Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                              const Weights& weights);
+                              const FitWeights& weights);
 
 /// Fills singular_values, determinant_sign, conditioning, coplanar and
 /// reflection_fits_better from the singular values of the normalized B
@@ -79,7 +89,7 @@ struct Geometry {
   const Eigen::Matrix3Xd* target = nullptr;
   bool directions = false;  ///< unit directions (else points)
   bool center = true;       ///< points: centered
-  const Weights* weights = nullptr;
+  const FitWeights* weights = nullptr;
 };
 /// 512 eps: below it B's own rounding (~N eps s1) decides the rotation.
 constexpr double kRoundingFloor = 512 * 2.220446049250313e-16;
@@ -97,7 +107,7 @@ struct LargestWeight {
   double value = 1.0;
   Eigen::Index index = 0;
 };
-LargestWeight largest_weight(const Weights& weights);
+LargestWeight largest_weight(const FitWeights& weights);
 
 /// Singular values of a 3x3 matrix from the eigenvalues of B^T B (closed
 /// form, no iteration); accurate to ~sqrt(eps) s1 in the smallest ones, which
@@ -114,7 +124,7 @@ void set_rotation(const Eigen::Matrix3d& r, FitResult* result);
 /// digits, in which case it is recomputed exactly from the data).
 /// `parameters` counts the estimated parameters (3 rotation + 3 translation
 /// + 1 scale) for the residual variance.
-void point_statistics(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const Weights& weights,
+void point_statistics(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitWeights& weights,
                       const Moments& m, int parameters, FitResult* result);
 
 /// rmse and covariance of a direction fit: sum w |t - R s|^2 = 2 (W - tr(R^T B))

@@ -40,6 +40,7 @@ template <typename Solve>
 FitResult point_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options,
                     const char* method, bool with_scale, Solve solve) {
   detail::check_inputs(source, target, options.weights, method);
+  detail::check_fit_options(options, method);
   const detail::Moments m = detail::accumulate(source, target, options.weights, options.estimate_translation);
   FitResult result;
   result.method = method;

@@ -112,14 +112,14 @@ std::vector<int> inliers_of(Eigen::Index n, double threshold, Residual residual)
 
 FitResult ransac_point_cloud(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
                              const RansacOptions& options) {
-  detail::check_inputs(source, target, Weights{}, "ransac");
+  detail::check_inputs(source, target, FitWeights{}, "ransac");
   check_ransac_options(options, "ransac");
   const int sample = options.estimate_translation ? 3 : 2;
   if (source.cols() < sample) {
     throw DegenerateInput(std::string("ransac: needs at least ") + std::to_string(sample) + " correspondences");
   }
   // Also the input check: throws naming a non-finite point.
-  const detail::Moments moments = detail::accumulate(source, target, Weights{}, options.estimate_translation);
+  const detail::Moments moments = detail::accumulate(source, target, FitWeights{}, options.estimate_translation);
 
   // OpenGV's arun and the inlier scores square coordinates: at 1e-200 they
   // underflow, at 1e200 they overflow. The consensus runs on centered data
@@ -177,7 +177,7 @@ FitResult ransac_point_cloud(const Eigen::Matrix3Xd& source, const Eigen::Matrix
 
 FitResult ransac_rotation_only(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
                                const RansacOptions& options) {
-  detail::check_inputs(source_bearings, target_bearings, Weights{}, "ransac");
+  detail::check_inputs(source_bearings, target_bearings, FitWeights{}, "ransac");
   check_ransac_options(options, "ransac");
   if (source_bearings.cols() < 2) throw DegenerateInput("ransac: needs at least 2 bearing vectors");
   const opengv::bearingVectors_t f1 = detail::to_bearings(target_bearings, "target");

@@ -34,15 +34,39 @@ Eigen::Vector4d davenport_eigenvector(const Eigen::Matrix3d& b) {
   return eig.eigenvectors().col(3);
 }
 
-detail::Moments wahba_moments(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
-                              const FitOptions& options, const char* method) {
-  detail::check_inputs(source, target, options.weights, method);
-  return detail::accumulate_directions(source, target, options.weights);
-}
+// The singular values of B and sign(det B), for the degeneracy test.
+struct Spectrum {
+  Eigen::Vector3d singular_values;
+  double determinant;
+};
 
-FitResult finish(const detail::Moments& m, const FitOptions& options, FitResult result) {
+Spectrum fast_spectrum(const Eigen::Matrix3d& b) { return {detail::fast_singular_values(b), b.determinant()}; }
+
+// The one step sequence of the four Wahba solvers (as point_fit is for the
+// point fits): check the inputs and weights, form B of the normalized
+// directions, test B's spectrum for degeneracy (DegenerateInput) and record
+// the conditioning, let the solver set the rotation (and iterations), then
+// the statistics (rmse, Shuster's covariance). Only `spectrum` (B's singular
+// values: closed form, or the solver's own SVD) and `solve` differ.
+template <typename SpectrumStep, typename SolveStep>
+FitResult wahba_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options,
+                    const char* method, SpectrumStep spectrum, SolveStep solve) {
+  detail::check_inputs(source, target, options.weights, method);
+  detail::check_fit_options(options, method);
+  const detail::Moments m = detail::accumulate_directions(source, target, options.weights);
+  FitResult result;
+  result.method = method;
+  const Spectrum b_spectrum = spectrum(m.cross);
+  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
+  detail::set_conditioning(b_spectrum.singular_values, b_spectrum.determinant, m, options, kParallel, &result,
+                           &geometry);
+  solve(m, &result);
   detail::direction_statistics(m, options, &result);
   return result;
+}
+
+void set_quaternion_wxyz(const Eigen::Vector4d& q, FitResult* result) {
+  detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), result);
 }
 
 // The characteristic polynomial of Davenport's K (Shuster and Oh 1981,
@@ -180,97 +204,80 @@ Eigen::Vector4d null_vector_from_adjugate(const Eigen::Matrix4d& k, double lambd
 
 FitResult davenport_q_method(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
                              const FitOptions& options) {
-  const detail::Moments m = wahba_moments(source, target, options, "q-method");
-  FitResult result;
-  result.method = "q-method";
-  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
-  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, options, kParallel,
-                           &result, &geometry);
-  const Eigen::Vector4d q = davenport_eigenvector(m.cross);
-  detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
-  return finish(m, options, result);
+  return wahba_fit(source, target, options, "q-method", fast_spectrum, [](const detail::Moments& m, FitResult* r) {
+    set_quaternion_wxyz(davenport_eigenvector(m.cross), r);
+  });
 }
 
 FitResult quest(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const QuestOptions& options) {
-  const detail::Moments m = wahba_moments(source, target, options, "quest");
-  FitResult result;
-  result.method = "quest";
-  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
-  detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, options, kParallel,
-                           &result, &geometry);
-  if (result.conditioning < kEigenFallbackConditioning) {
-    // Ill-conditioned (small eigen-gap against lambda_max): the q-method.
-    const Eigen::Vector4d q = davenport_eigenvector(m.cross);
-    detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
-    result.iterations = 0;
-    return finish(m, options, result);
-  }
-  const QuestPolynomial poly(m.cross);
-  // lambda_max <= sum of weights (unit vectors): the Newton start.
-  const double lambda =
-      newton_largest_root(poly, m.weight_sum, options.max_newton_iterations, &result.iterations, &result.converged);
-  // Sequential rotations (Shuster and Oh Sec. V; Cheng and Shuster): the
-  // adjugate form q ~ (gamma, x), gamma = det(rho I - S), x = adj(rho I - S) z,
-  // rho = lambda + tr B, loses q to rounding as gamma -> 0 (the scalar part of
-  // q vanishes at rotation angle pi). Shuster's remedy solves again with the
-  // sources turned by pi about axis k, which makes q_k the scalar part. Those
-  // four (gamma_k, x_k) are, up to sign and order, the four columns of
-  // adj(lambda I - K) = c q q^T (the cofactors of lambda I - K, Eqs. 66-69),
-  // and gamma_k = c q_k^2 is its diagonal: taking the frame with the largest
-  // |gamma_k| is taking the column of the largest diagonal cofactor, and that
-  // column is q itself, with no rotation back.
-  const Eigen::Vector4d q = null_vector_from_adjugate(detail::davenport_matrix(m.cross), lambda);
-  detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
-  return finish(m, options, result);
+  if (options.max_newton_iterations < 1) throw InvalidInput("quest: max_newton_iterations must be >= 1");
+  return wahba_fit(source, target, options, "quest", fast_spectrum, [&](const detail::Moments& m, FitResult* r) {
+    if (r->conditioning < kEigenFallbackConditioning) {
+      // Ill-conditioned (small eigen-gap against lambda_max): the q-method.
+      set_quaternion_wxyz(davenport_eigenvector(m.cross), r);
+      r->iterations = 0;
+      return;
+    }
+    const QuestPolynomial poly(m.cross);
+    // lambda_max <= sum of weights (unit vectors): the Newton start.
+    const double lambda =
+        newton_largest_root(poly, m.weight_sum, options.max_newton_iterations, &r->iterations, &r->converged);
+    // Sequential rotations (Shuster and Oh Sec. V; Cheng and Shuster): the
+    // adjugate form q ~ (gamma, x), gamma = det(rho I - S), x = adj(rho I - S) z,
+    // rho = lambda + tr B, loses q to rounding as gamma -> 0 (the scalar part of
+    // q vanishes at rotation angle pi). Shuster's remedy solves again with the
+    // sources turned by pi about axis k, which makes q_k the scalar part. Those
+    // four (gamma_k, x_k) are, up to sign and order, the four columns of
+    // adj(lambda I - K) = c q q^T (the cofactors of lambda I - K, Eqs. 66-69),
+    // and gamma_k = c q_k^2 is its diagonal: taking the frame with the largest
+    // |gamma_k| is taking the column of the largest diagonal cofactor, and that
+    // column is q itself, with no rotation back.
+    set_quaternion_wxyz(null_vector_from_adjugate(detail::davenport_matrix(m.cross), lambda), r);
+  });
 }
 
 FitResult wahba_svd(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
-  const detail::Moments m = wahba_moments(source, target, options, "svd");
-  FitResult result;
-  result.method = "svd";
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m.cross, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Matrix3d u = svd.matrixU(), v = svd.matrixV();
-  const double d = u.determinant() * v.determinant() < 0.0 ? -1.0 : 1.0;
-  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
-  detail::set_conditioning(svd.singularValues(), d, m, options, kParallel, &result, &geometry);
-  // Markley 1988, Eq. (13): A = U diag(1, 1, det U det V) V^T.
-  detail::set_rotation(Eigen::Matrix3d(u * Eigen::Vector3d(1.0, 1.0, d).asDiagonal() * v.transpose()), &result);
-  return finish(m, options, result);
+  // The SVD gives both the spectrum and the rotation: computed once.
+  Eigen::JacobiSVD<Eigen::Matrix3d> svd;
+  double d = 1.0;
+  const auto spectrum = [&](const Eigen::Matrix3d& b) {
+    svd.compute(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    d = svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0 ? -1.0 : 1.0;
+    return Spectrum{svd.singularValues(), d};
+  };
+  return wahba_fit(source, target, options, "svd", spectrum, [&](const detail::Moments&, FitResult* r) {
+    // Markley 1988, Eq. (13): A = U diag(1, 1, det U det V) V^T.
+    detail::set_rotation(
+        Eigen::Matrix3d(svd.matrixU() * Eigen::Vector3d(1.0, 1.0, d).asDiagonal() * svd.matrixV().transpose()), r);
+  });
 }
 
 FitResult flae(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
-  const detail::Moments m = wahba_moments(source, target, options, "flae");
-  FitResult result;
-  result.method = "flae";
-  const double det_b = m.cross.determinant();
-  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
-  detail::set_conditioning(detail::fast_singular_values(m.cross), det_b, m, options, kParallel, &result, &geometry);
-  if (result.conditioning < kEigenFallbackConditioning) {
-    // As QUEST: the analytic quartic root squares the conditioning.
-    const Eigen::Vector4d q = davenport_eigenvector(m.cross);
-    detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
-    return finish(m, options, result);
-  }
-  const Eigen::Matrix4d k = detail::davenport_matrix(m.cross);
-  // Wu et al. Eqs. (22)-(24): tau1 = -2 ||B||_F^2, tau2 = -8 det B, tau3 = det K
-  // (rotkit's B is the transpose of their H-matrix sum; the invariants agree).
-  const double tau1 = -2.0 * m.cross.squaredNorm(), tau2 = -8.0 * det_b, tau3 = k.determinant();
-  double lambda = largest_quartic_root(tau1, tau2, tau3);
-  // One Newton polish: the analytic root carries the cancellation of the
-  // resolvent; a step on the quartic restores full precision for a simple root.
-  for (int it = 0; it < 2; ++it) {
-    const double l2 = lambda * lambda;
-    const double f = (l2 + tau1) * l2 + tau2 * lambda + tau3;
-    const double df = 4.0 * l2 * lambda + 2.0 * tau1 * lambda + tau2;
-    if (df > 0.0) lambda -= f / df;
-  }
-  result.iterations = 2;
-  // Null vector of K - lambda I: every column of its adjugate is q q_j times
-  // a constant; take the column j of the largest diagonal cofactor (largest
-  // |q_j|). Wu et al. reach the same vector by Gauss-Jordan elimination.
-  const Eigen::Vector4d q = null_vector_from_adjugate(k, lambda);
-  detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), &result);
-  return finish(m, options, result);
+  return wahba_fit(source, target, options, "flae", fast_spectrum, [](const detail::Moments& m, FitResult* r) {
+    if (r->conditioning < kEigenFallbackConditioning) {
+      // As QUEST: the analytic quartic root squares the conditioning.
+      set_quaternion_wxyz(davenport_eigenvector(m.cross), r);
+      return;
+    }
+    const Eigen::Matrix4d k = detail::davenport_matrix(m.cross);
+    // Wu et al. Eqs. (22)-(24): tau1 = -2 ||B||_F^2, tau2 = -8 det B, tau3 = det K
+    // (rotkit's B is the transpose of their H-matrix sum; the invariants agree).
+    const double tau1 = -2.0 * m.cross.squaredNorm(), tau2 = -8.0 * m.cross.determinant(), tau3 = k.determinant();
+    double lambda = largest_quartic_root(tau1, tau2, tau3);
+    // One Newton polish: the analytic root carries the cancellation of the
+    // resolvent; a step on the quartic restores full precision for a simple root.
+    for (int it = 0; it < 2; ++it) {
+      const double l2 = lambda * lambda;
+      const double f = (l2 + tau1) * l2 + tau2 * lambda + tau3;
+      const double df = 4.0 * l2 * lambda + 2.0 * tau1 * lambda + tau2;
+      if (df > 0.0) lambda -= f / df;
+    }
+    r->iterations = 2;
+    // Null vector of K - lambda I: every column of its adjugate is q q_j times
+    // a constant; take the column j of the largest diagonal cofactor (largest
+    // |q_j|). Wu et al. reach the same vector by Gauss-Jordan elimination.
+    set_quaternion_wxyz(null_vector_from_adjugate(k, lambda), r);
+  });
 }
 
 Eigen::Matrix3d attitude_covariance(const Eigen::Matrix3Xd& source_directions, const std::vector<double>& sigmas_rad) {

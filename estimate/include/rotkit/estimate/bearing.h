@@ -48,9 +48,11 @@ struct EigensolverOptions : FitOptions {
 /// frame-to-frame rotation", ICCV 2013) minimizes the smallest eigenvalue of
 /// M(R) = sum_i w_i (f1_i x R f2_i)(f1_i x R f2_i)^T, independent of the
 /// translation. Local: start within ~30 degrees. The translation direction
-/// (unit, in the target frame, scale unknown) is returned; the singular
-/// values field holds M's eigenvalues (descending; the smallest is the
-/// residual). Needs >= 5 correspondences. iterations = starts run.
+/// (unit, in the target frame, scale unknown) is returned;
+/// FitResult::epipolar_eigenvalues holds M's eigenvalues (descending; the
+/// smallest is the residual), conditioning their ratio lambda2 / lambda1,
+/// FitResult::starts the local starts run (iterations is 0: OpenGV does not
+/// report it). Needs >= 5 correspondences.
 FitResult bearing_eigensolver(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
                               const EigensolverOptions& options = {});
 

@@ -17,21 +17,26 @@
 namespace rotkit {
 namespace estimate {
 
-/// Per-correspondence weights. Empty means every weight is 1. Each weight must
+/// Per-correspondence weights of a fit (named apart from average::Weights,
+/// the weights of a mean, which are plain values). Empty means every weight is 1. Each weight must
 /// be finite and > 0 (drop a correspondence rather than give it weight 0): a
 /// zero, negative or non-finite weight throws InvalidInput naming its index.
 /// When `inverse_variances` is true the weights are w_i = sigma_i^-2 with
 /// sigma_i in the units of the data (radians for unit directions), and the
 /// covariance uses them as they are; otherwise they are relative and the
 /// noise scale is estimated from the residuals.
-struct Weights {
+struct FitWeights {
   std::vector<double> values;
   bool inverse_variances = false;
 };
 
-/// Options shared by the closed-form fits.
+/// Options shared by every fit. The Options structs of the other solvers
+/// (QuestOptions, RefineOptions, RansacOptions, EigensolverOptions and the
+/// registry's SolverOptions) derive from it, so that these fields are
+/// declared once and mean the same everywhere; each solver's documentation
+/// says which of them it honors.
 struct FitOptions {
-  Weights weights;
+  FitWeights weights;
   /// Estimate t (point sets only; Wahba solvers never do). Without it the
   /// points are taken about the origin: target_i = R * source_i.
   bool estimate_translation = true;
@@ -58,7 +63,7 @@ struct FitOptions {
 /// The outcome of a fit. Everything is reported with every fit; fields that a
 /// method does not estimate say so through their has_* flags.
 struct FitResult {
-  /// R as a canonical unit quaternion (w >= 0, CONVENTIONS.md).
+  /// R as a canonical unit quaternion (w >= 0, docs/conventions.md).
   Eigen::Quaterniond quaternion = Eigen::Quaterniond::Identity();
   /// R as a matrix, det = +1: target = R * source (+ t).
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
@@ -75,7 +80,7 @@ struct FitResult {
   std::vector<int> inliers;
 
   /// Covariance of the rotation error, 3x3 in rad^2, in the RIGHT tangent
-  /// space (CONVENTIONS.md): R_true = R * exp(e), covariance = E[e e^T]
+  /// space (docs/conventions.md): R_true = R * exp(e), covariance = E[e e^T]
   /// (e expressed in the source frame). First-order (Gauss-Newton) value
   /// sigma^2 H^-1, H = sum_i w_i (|s_i|^2 I - s_i s_i^T) for the (centered)
   /// source points s_i, with sigma^2 = 1 for inverse-variance weights and the
@@ -110,6 +115,14 @@ struct FitResult {
   /// whether they met their tolerance; closed forms report 0 and true.
   int iterations = 0;
   bool converged = true;
+  /// bearing_eigensolver only (zero for every other method): the
+  /// eigenvalues of M(R) = sum_i w_i (f1_i x R f2_i)(f1_i x R f2_i)^T at the
+  /// answer (weights over their largest), descending; the smallest is the
+  /// epipolar residual, minimized over R. (singular_values, of B, stay zero:
+  /// the eigensolver forms no cross-covariance.)
+  Eigen::Vector3d epipolar_eigenvalues = Eigen::Vector3d::Zero();
+  /// bearing_eigensolver only: local starts run (1 + restarts); 0 otherwise.
+  int starts = 0;
   /// Name of the method that produced this result ("kabsch", "quest", ...).
   const char* method = "";
 };
