@@ -1,5 +1,7 @@
 // rotkit fit: the rotation (and translation, scale) mapping source rows onto
-// target rows: target = R * source (+ t).
+// target rows: target = R * source (+ t). The methods, their help and what
+// each accepts come from estimate's solver registry (solvers.h); the rows
+// from data's correspondence reader (correspondences.h).
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -8,53 +10,98 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "rotkit/core/error.h"
-#include "rotkit/data/number_table.h"
+#include "rotkit/core/registry.h"
+#include "rotkit/core/robust_loss.h"
+#include "rotkit/data/correspondences.h"
 #include "rotkit/estimate/estimate.h"
 
 namespace rotkit {
 namespace cli {
 
 namespace {
-const std::vector<OptionSpec> kOptions = {
-    {"--method", "NAME",
-     "kabsch, horn, umeyama (point sets); q-method, quest, svd, flae (directions, Wahba); ceres "
-     "(Kabsch then Ceres refinement, optional --loss); ransac (OpenGV RANSAC, needs --threshold)",
-     "kabsch"},
-    {"--no-translation", "", "point methods: fit target = R * source about the origin (no t)", ""},
-    {"--loss", "LOSS", "ceres only: none, huber:SCALE, cauchy:SCALE, tukey:SCALE, soft_l1:SCALE, arctan:SCALE",
-     "none"},
-    {"--threshold", "T",
-     "ransac: inlier distance |target - (R source + t)| in data units; ceres with a loss: the inlier "
-     "residual (default 3 x loss scale)",
-     ""},
-    {"--weights", "", "rows carry a 7th column, the weight (finite, > 0)", ""},
-    {"-o", "FILE", "write to FILE (atomically) instead of standard output", ""},
-};
-const char* kDescription =
-    "Reads one correspondence per row, 'x y z x' y' z' [weight]' (commas or white space; '#'\n"
-    "comment lines; a header line is allowed), meaning target = R * source (+ t), and writes\n"
-    "one JSON object: method, quaternion [w, x, y, z] (canonical, w >= 0), matrix (row-major),\n"
-    "translation and scale where estimated, rmse, inliers (0-based data-row indices; ransac and\n"
-    "robust losses), covariance (3x3, rad^2, right tangent space: R_true = R exp(e)),\n"
-    "singular_values of the cross-covariance, conditioning ((s2 + d s3) / (s1 + s2), 0 to 1), coplanar,\n"
-    "reflection_fits_better, iterations, converged.\n"
-    "Wahba methods (q-method, quest, svd, flae) treat the columns as directions (normalized)\n"
-    "and fit no translation. Bad rows exit 2 with FILE:LINE: what; degenerate input (collinear\n"
-    "points, parallel directions) exits 2 with the reason.";
 
-enum class Kind { points, directions, ceres, ransac };
+using estimate::FitSolver;
+using estimate::SolverKind;
 
-struct Method {
-  std::string name;
-  Kind kind;
-};
+// "a, b or c" of the solvers with a trait.
+template <typename Keep>
+std::string solver_names(Keep keep, const char* last_separator = " or ") {
+  std::vector<std::string> names;
+  for (const FitSolver& s : estimate::fit_solvers()) {
+    if (keep(s)) names.push_back(s.name);
+  }
+  std::string out;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (i) out += i + 1 == names.size() ? last_separator : ", ";
+    out += names[i];
+  }
+  return out;
+}
 
-Method parse_method(const std::string& s) {
-  for (const char* p : {"kabsch", "horn", "umeyama"}) if (s == p) return {s, Kind::points};
-  for (const char* d : {"q-method", "quest", "svd", "flae"}) if (s == d) return {s, Kind::directions};
-  if (s == "ceres") return {s, Kind::ceres};
-  if (s == "ransac") return {s, Kind::ransac};
-  throw UsageError("--method must be kabsch, horn, umeyama, q-method, quest, svd, flae, ceres or ransac, not " +
+const char* kind_help(SolverKind kind) {
+  switch (kind) {
+    case SolverKind::points: return "point sets";
+    case SolverKind::directions: return "directions, Wahba";
+    case SolverKind::bearings: return "bearing vectors, OpenGV";
+  }
+  return "";
+}
+
+// "kabsch, horn, ... (point sets); q-method, ... (directions, Wahba); ..."
+std::string method_help() {
+  std::string out;
+  for (SolverKind kind : {SolverKind::points, SolverKind::directions, SolverKind::bearings}) {
+    const std::string names = solver_names([kind](const FitSolver& s) { return s.kind == kind; }, ", ");
+    if (names.empty()) continue;
+    if (!out.empty()) out += "; ";
+    out += names + " (" + kind_help(kind) + ")";
+  }
+  out += "; " + solver_names([](const FitSolver& s) { return s.accepts_loss; }) + " take an optional --loss; " +
+         solver_names([](const FitSolver& s) { return s.needs_threshold; }, " and ") + " need --threshold";
+  return out;
+}
+
+std::vector<OptionSpec> options() {
+  return {
+      {"--method", "NAME", method_help(), "kabsch"},
+      {"--no-translation", "", "point methods: fit target = R * source about the origin (no t)", ""},
+      {"--loss", "LOSS",
+       solver_names([](const FitSolver& s) { return s.accepts_loss; }) + " only: " + robust_loss_syntax() +
+           " (SCALE in the units of the residual norm)",
+       "none"},
+      {"--threshold", "T",
+       "ransac: inlier distance |target - (R source + t)| in data units (ransac-rotation-only: the angle, "
+       "radians); ceres with a loss: the inlier residual (default 3 x loss scale)",
+       ""},
+      {"--weights", "", "rows carry a 7th column, the weight (finite, > 0)", ""},
+      {"-o", "FILE", "write to FILE (atomically) instead of standard output", ""},
+  };
+}
+
+std::string description() {
+  std::string text =
+      "Reads one correspondence per row, 'x y z x' y' z' [weight]' (commas or white space; '#'\n"
+      "comment lines; a header line is allowed), meaning target = R * source (+ t), and writes\n"
+      "one JSON object: method, quaternion [w, x, y, z] (canonical, w >= 0), matrix (row-major),\n"
+      "translation and scale where estimated, rmse, inliers (0-based data-row indices; ransac and\n"
+      "robust losses), covariance (3x3, rad^2, right tangent space: R_true = R exp(e)),\n"
+      "singular_values of the cross-covariance, conditioning ((s2 + d s3) / (s1 + s2), 0 to 1), coplanar,\n"
+      "reflection_fits_better, iterations, converged.\n"
+      "Wahba methods (" +
+      solver_names([](const FitSolver& s) { return s.kind == SolverKind::directions; }, ", ") +
+      ") treat the columns as directions (normalized)\n"
+      "and fit no translation. Bad rows exit 2 with FILE:LINE: what; degenerate input (collinear\n"
+      "points, parallel directions) exits 2 with the reason.\n\nMethods:\n";
+  for (const FitSolver& s : estimate::fit_solvers()) {
+    const std::string name = s.name;
+    text += "  " + name + std::string(name.size() < 21 ? 21 - name.size() : 1, ' ') + s.summary + "\n";
+  }
+  return text;
+}
+
+const FitSolver& parse_method(const std::string& s) {
+  if (const FitSolver* solver = find_in_registry(estimate::fit_solvers(), s)) return *solver;
+  throw UsageError("--method must be " + solver_names([](const FitSolver&) { return true; }) + ", not " +
                    cli_quote(s));
 }
 
@@ -63,19 +110,24 @@ std::vector<double> vec(const Eigen::Vector3d& v) { return {v(0), v(1), v(2)}; }
 }  // namespace
 
 int run_fit(int argc, char** argv) {
-  const Args args(argc, argv, kOptions);
+  const std::vector<OptionSpec> specs = options();
+  const Args args(argc, argv, specs);
   if (args.help()) {
-    print_help(std::cout, "rotkit fit [--method NAME] [options] [FILE|-]", kDescription, kOptions);
+    print_help(std::cout, "rotkit fit [--method NAME] [options] [FILE|-]", description(), specs);
     return 0;
   }
-  const Method method = parse_method(args.get("--method"));
+  const FitSolver& method = parse_method(args.get("--method"));
   const bool weighted = args.has("--weights");
-  const bool translation = !args.has("--no-translation") && method.kind != Kind::directions;
-  rotkit::RobustLoss loss;
+  const bool points = method.kind == SolverKind::points;
+  const bool translation = !args.has("--no-translation") && points;
+  RobustLoss loss;
   if (args.has("--loss")) {
-    if (method.kind != Kind::ceres) throw UsageError("--loss applies to --method ceres only");
+    if (!method.accepts_loss) {
+      throw UsageError("--loss applies to --method " + solver_names([](const FitSolver& s) { return s.accepts_loss; }) +
+                       " only");
+    }
     try {
-      loss = rotkit::parse_robust_loss(args.get("--loss"));
+      loss = parse_robust_loss(args.get("--loss"));
     } catch (const InvalidInput& e) {
       throw UsageError(std::string("--loss: ") + e.what());
     }
@@ -83,110 +135,50 @@ int run_fit(int argc, char** argv) {
   double threshold = 0.0;
   if (args.has("--threshold")) {
     threshold = args.get_double_in("--threshold", 0.0, HUGE_VAL, /*lo_open=*/true, /*hi_open=*/true);
-    if (method.kind != Kind::ransac && !(method.kind == Kind::ceres && loss.kind != rotkit::LossKind::none)) {
-      throw UsageError("--threshold applies to ransac and to ceres with a --loss");
+    if (!method.needs_threshold && !(method.accepts_loss && loss.robust())) {
+      throw UsageError("--threshold applies to " +
+                       solver_names([](const FitSolver& s) { return s.needs_threshold; }, " and ") + " and to " +
+                       solver_names([](const FitSolver& s) { return s.accepts_loss; }) + " with a --loss");
     }
-  } else if (method.kind == Kind::ransac) {
-    throw UsageError("--method ransac needs --threshold T (inlier distance in data units)");
+  } else if (method.needs_threshold) {
+    throw UsageError(std::string("--method ") + method.name + " needs --threshold T (" +
+                     (points ? "inlier distance in data units" : "inlier angle in radians") + ")");
   }
+  if (weighted && !method.weighted) throw UsageError(std::string("--method ") + method.name + " does not take --weights");
 
   // ---- read the correspondences ----
   AtomicOutput output(args.get("-o"));  // before the input: a missing folder fails at once
-  auto reader = data::NumberTableReader::open(readable_input(args.input()));
-  const std::size_t columns = weighted ? 7 : 6;
-  std::vector<Eigen::Vector3d> source, target;
-  estimate::FitWeights weights;
-  data::NumberRow row;
-  while (reader->next(row)) {
-    if (row.values.size() != columns) {
-      reader->fail(row.line, "expected " + std::to_string(columns) + " numbers (x y z x' y' z'" +
-                                 (weighted ? " weight" : "") + "), found " + std::to_string(row.values.size()) +
-                                 (!weighted && row.values.size() == 7 ? " (use --weights for a 7th column)" : ""));
-    }
-    const Eigen::Vector3d s(row.values[0], row.values[1], row.values[2]);
-    const Eigen::Vector3d t(row.values[3], row.values[4], row.values[5]);
-    if (method.kind == Kind::directions) {
-      if (!(s.norm() > 0.0)) reader->fail(row.line, "source direction is the zero vector");
-      if (!(t.norm() > 0.0)) reader->fail(row.line, "target direction is the zero vector");
-    }
-    if (weighted) {
-      const double w = row.values[6];
-      if (!(std::isfinite(w) && w > 0.0)) {
-        reader->fail(row.line, "weight " + format_number(w) + " must be finite and > 0");
-      }
-      weights.values.push_back(w);
-    }
-    source.push_back(s);
-    target.push_back(t);
-  }
-  if (source.empty()) throw InvalidInput(reader->source() + ": no correspondences");
-  Eigen::Matrix3Xd src(3, source.size()), tgt(3, target.size());
-  for (std::size_t i = 0; i < source.size(); ++i) {
-    src.col(static_cast<Eigen::Index>(i)) = source[i];
-    tgt.col(static_cast<Eigen::Index>(i)) = target[i];
-  }
+  data::CorrespondenceOptions read_options;
+  read_options.weighted = weighted;
+  read_options.directions = !points;
+  read_options.weights_switch = "--weights";
+  const data::Correspondences rows = data::read_correspondences(readable_input(args.input()), read_options);
 
   // ---- fit ----
   estimate::FitResult r;
   try {
-    estimate::FitOptions fo;
-    fo.weights = weights;
-    fo.estimate_translation = translation;
-    switch (method.kind) {
-      case Kind::points:
-        r = method.name == "kabsch" ? estimate::kabsch(src, tgt, fo)
-            : method.name == "horn" ? estimate::horn(src, tgt, fo)
-                                    : estimate::umeyama(src, tgt, fo);
-        break;
-      case Kind::directions:
-        if (method.name == "q-method") {
-          r = estimate::davenport_q_method(src, tgt, fo);
-        } else if (method.name == "quest") {
-          estimate::QuestOptions qo;
-          static_cast<estimate::FitOptions&>(qo) = fo;
-          r = estimate::quest(src, tgt, qo);
-        } else if (method.name == "svd") {
-          r = estimate::wahba_svd(src, tgt, fo);
-        } else {
-          r = estimate::flae(src, tgt, fo);
-        }
-        break;
-      case Kind::ceres: {
-        estimate::RefineOptions ro;
-        ro.weights = weights;
-        ro.estimate_translation = translation;
-        ro.loss = loss;
-        ro.inlier_threshold = threshold;
-        r = estimate::ceres_fit(src, tgt, ro);
-        break;
-      }
-      case Kind::ransac: {
-        if (weighted) throw UsageError("--method ransac does not take --weights");
-        estimate::RansacOptions ro;
-        ro.threshold = threshold;
-        ro.estimate_translation = translation;
-        r = estimate::ransac_point_cloud(src, tgt, ro);
-        break;
-      }
-    }
+    estimate::SolverOptions so;
+    so.weights.values = rows.weights;
+    so.estimate_translation = translation;
+    so.loss = loss;
+    so.threshold = threshold;
+    r = method.fit(rows.source, rows.target, so);
   } catch (const DegenerateInput& e) {
-    throw DegenerateInput(reader->source() + ": degenerate input: " + e.what());
-  } catch (const UsageError&) {
-    throw;
+    throw DegenerateInput(rows.source_name + ": degenerate input: " + e.what());
   } catch (const InvalidInput& e) {
-    throw InvalidInput(reader->source() + ": " + e.what());
+    throw InvalidInput(rows.source_name + ": " + e.what());
   }
 
   // ---- report ----
   JsonObject json;
   json.add("method", method.name);
-  json.add("count", source.size());
+  json.add("count", static_cast<std::size_t>(rows.source.cols()));
   json.add("quaternion", std::vector<double>{r.quaternion.w(), r.quaternion.x(), r.quaternion.y(), r.quaternion.z()});
   json.add("matrix", Eigen::MatrixXd(r.rotation));
   if (r.has_translation) json.add("translation", vec(r.translation));
   if (r.has_scale) json.add("scale", r.scale);
   json.add("rmse", r.rmse);
-  if (method.kind == Kind::ransac || loss.kind != rotkit::LossKind::none) {
+  if (method.needs_threshold || loss.robust()) {
     json.add("inliers", std::vector<long long>(r.inliers.begin(), r.inliers.end()));
     json.add("inlier_count", r.inliers.size());
   }

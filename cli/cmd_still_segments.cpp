@@ -23,8 +23,9 @@
 #include "rotkit/core/convert.h"
 #include "rotkit/core/distance.h"
 #include "rotkit/core/error.h"
+#include "rotkit/core/types.h"
 #include "rotkit/data/broad.h"
-#include "rotkit/estimate/wahba.h"
+#include "rotkit/estimate/vector_attitude.h"
 
 namespace rotkit {
 namespace cli {
@@ -49,8 +50,6 @@ const char* kDescription =
     "Gravity points up (+z) in the optical world frame; the world magnetic field is calibrated\n"
     "on one segment (--calibration-segment) and the IMU attitude is evaluated on the others.";
 
-constexpr double kDeg = 180.0 / 3.14159265358979323846;
-
 struct MethodRun {
   std::string name;
   average::MeanResult result;
@@ -74,33 +73,15 @@ std::vector<MethodRun> average_every_way(const average::Samples& samples, double
   return runs;
 }
 
-// Mean of unit directions and their angular scatter: sigma^2 = E|u - mean|^2 / 2
-// per axis of the tangent plane (small-angle), the noise of one reading.
-struct DirectionStats {
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  double sigma_rad = 0;  ///< per-axis angular noise of one reading
-  std::size_t count = 0;
-};
+// The optical mean the IMU attitude is compared with (and the magnetic field
+// calibrated from): the quaternion eigen mean.
+constexpr const char* kReferenceMean = "quat-eigen";
 
-// Zero readings have no direction and are left out; when none is left (or
-// they cancel out) the mean stays the zero vector: no direction.
-DirectionStats direction_stats(const std::vector<Eigen::Vector3d>& vectors) {
-  DirectionStats s;
-  std::vector<Eigen::Vector3d> units;
-  for (const auto& v : vectors) {
-    const double norm = v.stableNorm();  // scaled: no overflow for |v| ~ 1e300, no underflow for 1e-300
-    if (norm > 0 && std::isfinite(norm)) units.push_back(v / norm);
+const average::MeanResult& reference_mean(const std::vector<MethodRun>& runs) {
+  for (const auto& run : runs) {
+    if (run.name == kReferenceMean) return run.result;
   }
-  s.count = units.size();
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  for (const auto& u : units) sum += u;
-  const double sum_norm = sum.norm();
-  if (!(sum_norm > 1e-12 * static_cast<double>(units.size()))) return s;
-  s.mean = sum / sum_norm;
-  double sq = 0;
-  for (const auto& u : units) sq += (u - s.mean).squaredNorm();
-  s.sigma_rad = std::sqrt(sq / (2.0 * static_cast<double>(std::max<std::size_t>(2, units.size()) - 1)));
-  return s;
+  throw Error(std::string("still-segments: no ") + kReferenceMean + " mean among the averaging methods");
 }
 
 std::string fmt(double v, const char* f = "%.4f") {
@@ -128,7 +109,7 @@ int run_still_segments(int argc, char** argv) {
   seg_options.min_duration_s = args.get_double_in("--min-duration", 0, HUGE_VAL, false, /*hi_open=*/true);
   const long long calibration = args.get_int_in("--calibration-segment", 0, std::numeric_limits<long long>::max());
   // Residuals are angles in [0, 180] degrees: a larger scale changes nothing.
-  const double robust_scale_rad = args.get_double_in("--robust-scale", 0, 180, /*lo_open=*/true) / kDeg;
+  const double robust_scale_rad = args.get_double_in("--robust-scale", 0, 180, /*lo_open=*/true) / kDegreesPerRadian;
   const bool json = args.has("--json");
 
   const std::string path = args.input();
@@ -146,12 +127,10 @@ int run_still_segments(int argc, char** argv) {
     std::size_t optical_count = 0;
     std::vector<MethodRun> runs;
     double method_spread_rad = 0;  // largest angle between two methods' means
-    DirectionStats acc, mag;
-    bool has_imu = false;
-    std::string imu_unavailable;  // why, when !has_imu
-    estimate::FitResult imu;
-    double imu_error_rad = NAN;
-    double imu_predicted_rad = NAN;  // sqrt(trace P): predicted RMS angle
+    estimate::DirectionStatistics acc, mag;
+    estimate::ImuAttitude imu;
+    bool has_error = false;
+    estimate::AttitudeError imu_error;  // against the optical reference mean
   };
   std::vector<SegmentReport> reports;
   for (const auto& seg : segments) {
@@ -172,8 +151,8 @@ int run_still_segments(int argc, char** argv) {
         for (const auto& b : rep.runs)
           rep.method_spread_rad = std::max(rep.method_spread_rad, geodesic_distance(a.result.rotation, b.result.rotation));
     }
-    rep.acc = direction_stats(acc);
-    rep.mag = direction_stats(mag);
+    rep.acc = estimate::direction_statistics(acc);
+    rep.mag = estimate::direction_statistics(mag);
     reports.push_back(rep);
   }
 
@@ -182,47 +161,18 @@ int run_still_segments(int argc, char** argv) {
   if (cal.runs.empty()) {
     throw InvalidInput(path + ": calibration segment " + std::to_string(calibration) + " has no optical readings");
   }
-  const Eigen::Quaterniond r_cal = cal.runs[1].result.rotation;  // quat-eigen mean
+  const Eigen::Quaterniond r_cal = reference_mean(cal.runs).rotation;
   const Eigen::Vector3d up_world(0, 0, 1);
-  const Eigen::Vector3d mag_world = r_cal * cal.mag.mean;  // unit, or zero when the segment has no field direction
-  double sum_sq_err = 0, sum_sq_pred = 0;
-  int evaluated = 0;
+  // Unit, or zero when the segment has no field direction.
+  const Eigen::Vector3d mag_world = estimate::world_direction(r_cal, cal.mag);
+  estimate::AttitudeErrorRms evaluation;  // over the segments other than the calibration one
   for (std::size_t k = 0; k < reports.size(); ++k) {
     auto& rep = reports[k];
-    // source = body measurements, target = world directions: world = R body.
-    Eigen::Matrix3Xd source(3, 2), target(3, 2);
-    source.col(0) = rep.acc.mean;
-    source.col(1) = rep.mag.mean;
-    target.col(0) = up_world;
-    target.col(1) = mag_world;
-    // Inverse-variance weights from the noise of each averaged direction.
-    const double sa = std::max(rep.acc.sigma_rad / std::sqrt(double(rep.acc.count)), 1e-9);
-    const double sm = std::max(rep.mag.sigma_rad / std::sqrt(double(rep.mag.count)), 1e-9);
-    estimate::FitOptions options;
-    options.weights.values = {1 / (sa * sa), 1 / (sm * sm)};
-    options.weights.inverse_variances = true;
-    if (rep.acc.mean.isZero(0)) {
-      rep.imu_unavailable = "the accelerometer readings are zero or cancel out: no gravity direction";
-    } else if (rep.mag.mean.isZero(0)) {
-      rep.imu_unavailable = "the magnetometer readings are zero or cancel out: no field direction";
-    } else if (mag_world.isZero(0)) {
-      rep.imu_unavailable = "the calibration segment has no magnetic field direction";
-    } else {
-      try {
-        rep.imu = estimate::davenport_q_method(source, target, options);
-        rep.has_imu = true;
-      } catch (const DegenerateInput&) {
-        rep.imu_unavailable = "gravity and magnetic field are parallel here, the attitude is not unique";
-      }
-    }
-    if (rep.has_imu && !rep.runs.empty()) {
-      rep.imu_error_rad = geodesic_distance(rep.imu.quaternion, rep.runs[1].result.rotation);
-      rep.imu_predicted_rad = std::sqrt(rep.imu.covariance.trace());
-      if (static_cast<long long>(k) != calibration) {
-        sum_sq_err += rep.imu_error_rad * rep.imu_error_rad;
-        sum_sq_pred += rep.imu_predicted_rad * rep.imu_predicted_rad;
-        ++evaluated;
-      }
+    rep.imu = estimate::imu_attitude(rep.acc, rep.mag, up_world, mag_world);
+    if (rep.imu.available && !rep.runs.empty()) {
+      rep.imu_error = estimate::attitude_error(rep.imu.fit, reference_mean(rep.runs).rotation);
+      rep.has_error = true;
+      if (static_cast<long long>(k) != calibration) evaluation.add(rep.imu_error);
     }
   }
 
@@ -240,22 +190,22 @@ int run_still_segments(int argc, char** argv) {
         JsonObject o;
         o.add("method", rep.runs[m].name);
         o.add("quaternion", std::vector<double>{r.rotation.w(), r.rotation.x(), r.rotation.y(), r.rotation.z()});
-        o.add("rms_deg", r.rms_residual_rad * kDeg);
-        o.add("std_error_deg", std::sqrt(r.mean_covariance.trace()) * kDeg);
+        o.add("rms_deg", r.rms_residual_rad * kDegreesPerRadian);
+        o.add("std_error_deg", std::sqrt(r.mean_covariance.trace()) * kDegreesPerRadian);
         o.add("iterations", r.iterations).add("converged", r.converged).add("unique", r.uniqueness.unique);
         o.add("outliers", static_cast<long long>(r.outlier_indices.size()));
         means += (m ? ", " : "") + o.str();
       }
       seg.add_raw("means", means + "]");
-      seg.add("method_spread_deg", rep.method_spread_rad * kDeg);
+      seg.add("method_spread_deg", rep.method_spread_rad * kDegreesPerRadian);
       seg.add("calibration", static_cast<long long>(k) == calibration);
-      if (rep.has_imu) {
-        const auto& q = rep.imu.quaternion;
+      if (rep.imu.available) {
+        const auto& q = rep.imu.fit.quaternion;
         seg.add("imu_quaternion", std::vector<double>{q.w(), q.x(), q.y(), q.z()});
-        seg.add("imu_error_deg", rep.imu_error_rad * kDeg);
-        seg.add("imu_predicted_deg", rep.imu_predicted_rad * kDeg);
+        seg.add("imu_error_deg", (rep.has_error ? rep.imu_error.error_rad : NAN) * kDegreesPerRadian);
+        seg.add("imu_predicted_deg", (rep.has_error ? rep.imu_error.predicted_rad : NAN) * kDegreesPerRadian);
       } else {
-        seg.add("imu_unavailable", rep.imu_unavailable);
+        seg.add("imu_unavailable", rep.imu.unavailable_reason);
       }
       arr += (k ? ", " : "") + seg.str();
     }
@@ -264,7 +214,7 @@ int run_still_segments(int argc, char** argv) {
     out.add("calibration_segment", calibration);
     out.add("magnetic_field_world", std::vector<double>{mag_world.x(), mag_world.y(), mag_world.z()});
     out.add_raw("still_segments", arr + "]");
-    if (evaluated) out.add("imu_rms_error_deg", std::sqrt(sum_sq_err / evaluated) * kDeg);
+    if (evaluation.count) out.add("imu_rms_error_deg", evaluation.rms_error_rad() * kDegreesPerRadian);
     std::cout << out.str() << "\n";
     return 0;
   }
@@ -287,31 +237,32 @@ int run_still_segments(int argc, char** argv) {
       char line[256];
       std::snprintf(line, sizeof line, "  %-14s %9.6f %9.6f %9.6f %9.6f   %8.4f deg %8.5f deg %5d   %s%s\n",
                     run.name.c_str(), r.rotation.w(), r.rotation.x(), r.rotation.y(), r.rotation.z(),
-                    r.rms_residual_rad * kDeg, std::sqrt(r.mean_covariance.trace()) * kDeg, r.iterations,
+                    r.rms_residual_rad * kDegreesPerRadian, std::sqrt(r.mean_covariance.trace()) * kDegreesPerRadian, r.iterations,
                     r.uniqueness.unique ? "yes" : "NO", r.converged ? "" : " (not converged)");
       std::cout << line;
     }
-    std::cout << "  largest angle between two methods' means: " << fmt(rep.method_spread_rad * kDeg, "%.2e")
+    std::cout << "  largest angle between two methods' means: " << fmt(rep.method_spread_rad * kDegreesPerRadian, "%.2e")
               << " deg\n";
-    if (rep.has_imu) {
+    if (rep.imu.available) {
       std::cout << "  IMU (accelerometer + magnetometer, q-method) vs optical quat-eigen mean: "
-                << fmt(rep.imu_error_rad * kDeg, "%.3f") << " deg (predicted 1-sigma "
-                << fmt(rep.imu_predicted_rad * kDeg, "%.3f") << " deg from the sensor noise)"
+                << fmt(rep.imu_error.error_rad * kDegreesPerRadian, "%.3f") << " deg (predicted 1-sigma "
+                << fmt(rep.imu_error.predicted_rad * kDegreesPerRadian, "%.3f") << " deg from the sensor noise)"
                 << (static_cast<long long>(k) == calibration ? "  [calibration segment: the magnetic field was fitted here]"
                                                              : "")
                 << "\n";
     } else {
-      std::cout << "  IMU attitude: not available: " << rep.imu_unavailable << "\n";
+      std::cout << "  IMU attitude: not available: " << rep.imu.unavailable_reason << "\n";
     }
     std::cout << "\n";
   }
   std::cout << "The world magnetic field direction (" << fmt(mag_world.x()) << ", " << fmt(mag_world.y()) << ", "
             << fmt(mag_world.z()) << ") is not given by the dataset: it was calibrated on segment " << calibration
             << " from its optical mean; gravity is +z (up) in the optical world frame.\n";
-  if (evaluated) {
-    std::cout << "IMU attitude error on the " << evaluated << " other segments: RMS "
-              << fmt(std::sqrt(sum_sq_err / evaluated) * kDeg, "%.3f") << " deg (predicted from sensor noise alone: "
-              << fmt(std::sqrt(sum_sq_pred / evaluated) * kDeg, "%.3f")
+  if (evaluation.count) {
+    std::cout << "IMU attitude error on the " << evaluation.count << " other segments: RMS "
+              << fmt(evaluation.rms_error_rad() * kDegreesPerRadian, "%.3f")
+              << " deg (predicted from sensor noise alone: "
+              << fmt(evaluation.rms_predicted_rad() * kDegreesPerRadian, "%.3f")
               << " deg; the difference is sensor misalignment, calibration and field disturbance).\n";
   }
   return 0;

@@ -9,6 +9,7 @@ rotkit_add_module(data
     src/rotation_writer.cpp
     src/pose_graph.cpp
     src/point_cloud.cpp
+    src/correspondences.cpp
     src/broad.cpp
     src/synthetic.cpp
   PUBLIC_DEPS rotkit::core)

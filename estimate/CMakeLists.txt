@@ -10,5 +10,8 @@ rotkit_add_module(estimate
     src/ransac.cpp
     src/refine.cpp
     src/solvers.cpp
-  PUBLIC_DEPS rotkit::core rotkit::core_ceres
-  PRIVATE_DEPS rotkit_opengv_wrapper)
+    src/vector_attitude.cpp
+  PUBLIC_DEPS rotkit::core
+  # Ceres and OpenGV are used only inside src/: no installed estimate header
+  # includes them, so consumers need neither.
+  PRIVATE_DEPS rotkit::core_ceres rotkit_opengv_wrapper)

@@ -82,6 +82,41 @@ FitResult eigensolver_entry(const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t
   return bearing_eigensolver(s, t, e);
 }
 
+// The traits of a table entry, or-ed together (readable beside the names).
+enum Trait : unsigned {
+  kRobust = 1u << 0,
+  kWeighted = 1u << 1,
+  kTranslation = 1u << 2,
+  kScale = 1u << 3,
+  kIterative = 1u << 4,
+  kOwnOptions = 1u << 5,
+  kAcceptsLoss = 1u << 6,
+  kNeedsThreshold = 1u << 7,
+  kUsesCeres = 1u << 8,
+  kUsesOpenGV = 1u << 9,
+};
+
+FitSolver solver(const char* name, const char* identifier, const char* summary, SolverEntry fit, SolverKind kind,
+                 unsigned traits) {
+  FitSolver s{};
+  s.name = name;
+  s.identifier = identifier;
+  s.summary = summary;
+  s.fit = fit;
+  s.kind = kind;
+  s.robust = traits & kRobust;
+  s.weighted = traits & kWeighted;
+  s.translation = traits & kTranslation;
+  s.scale = traits & kScale;
+  s.iterative = traits & kIterative;
+  s.own_options = traits & kOwnOptions;
+  s.accepts_loss = traits & kAcceptsLoss;
+  s.needs_threshold = traits & kNeedsThreshold;
+  s.uses_ceres = traits & kUsesCeres;
+  s.uses_opengv = traits & kUsesOpenGV;
+  return s;
+}
+
 }  // namespace
 
 const char* to_string(SolverKind kind) {
@@ -95,34 +130,34 @@ const char* to_string(SolverKind kind) {
 
 const std::vector<FitSolver>& fit_solvers() {
   using K = SolverKind;
-  // name, identifier, summary, entry, kind,
-  //   robust, weighted, translation, scale, iterative, accepts_loss, needs_threshold, uses_ceres, uses_opengv
   static const std::vector<FitSolver> table = {
-      {"kabsch", "kabsch", "Kabsch: R (and t) by the SVD of the cross-covariance, reflection-safe",
-       &closed_form<kabsch, kKabsch>, K::points, false, true, true, false, false, false, false, false, false},
-      {"horn", "horn", "Horn 1987: the quaternion eigenvector of the 4x4 matrix N", &closed_form<horn, kHorn>, K::points,
-       false, true, true, false, false, false, false, false, false},
-      {"umeyama", "umeyama", "Umeyama 1991: rotation, translation and scale", &closed_form<umeyama, kUmeyama>, K::points,
-       false, true, true, true, false, false, false, false, false},
-      {"ceres", "ceres_fit", "Kabsch (q-method for directions), then Ceres refinement with an optional robust loss",
-       &ceres_entry, K::points, true, true, true, false, true, true, false, true, false},
-      {"ransac", "ransac_point_cloud", "OpenGV RANSAC (3-point samples), Kabsch on the inliers", &ransac_entry,
-       K::points, true, false, true, false, true, false, true, false, true},
-      {"q-method", "q_method", "Davenport's q-method: the eigenvector of K's largest eigenvalue",
-       &closed_form<davenport_q_method, kQMethod>, K::directions, false, true, false, false, false, false, false, false, false},
-      {"quest", "quest", "QUEST (Shuster and Oh 1981): Newton on K's characteristic equation", &quest_entry,
-       K::directions, false, true, false, false, true, false, false, false, false},
-      {"svd", "wahba_svd", "Markley 1988: Wahba's problem by SVD", &closed_form<wahba_svd, kSvd>, K::directions, false,
-       true, false, false, false, false, false, false, false},
-      {"flae", "flae", "FLAE (Wu et al. 2018): analytic root of the characteristic quartic", &closed_form<flae, kFlae>,
-       K::directions, false, true, false, false, false, false, false, false, false},
-      {"rotation-only", "bearing_rotation_only", "OpenGV relative_pose::rotationOnly (Arun on centered bearings)",
-       &rotation_only_entry, K::bearings, false, false, false, false, false, false, false, false, true},
-      {"eigensolver", "bearing_eigensolver",
-       "OpenGV relative_pose::eigensolver (Kneip and Lynen 2013): R and the translation direction; local",
-       &eigensolver_entry, K::bearings, false, true, true, false, true, false, false, false, true},
-      {"ransac-rotation-only", "ransac_rotation_only", "OpenGV RANSAC on bearings (threshold in radians), q-method on the inliers",
-       &ransac_rotation_only_entry, K::bearings, true, false, false, false, true, false, true, false, true},
+      solver("kabsch", "kabsch", "Kabsch: R (and t) by the SVD of the cross-covariance, reflection-safe",
+             &closed_form<kabsch, kKabsch>, K::points, kWeighted | kTranslation),
+      solver("horn", "horn", "Horn 1987: the quaternion eigenvector of the 4x4 matrix N", &closed_form<horn, kHorn>,
+             K::points, kWeighted | kTranslation),
+      solver("umeyama", "umeyama", "Umeyama 1991: rotation, translation and scale", &closed_form<umeyama, kUmeyama>,
+             K::points, kWeighted | kTranslation | kScale),
+      solver("ceres", "ceres_fit", "Kabsch, then Ceres refinement (Levenberg-Marquardt) with an optional robust loss",
+             &ceres_entry, K::points,
+             kRobust | kWeighted | kTranslation | kIterative | kOwnOptions | kAcceptsLoss | kUsesCeres),
+      solver("ransac", "ransac_point_cloud", "OpenGV RANSAC (3-point samples), Kabsch on the inliers", &ransac_entry,
+             K::points, kRobust | kTranslation | kIterative | kOwnOptions | kNeedsThreshold | kUsesOpenGV),
+      solver("q-method", "q_method", "Davenport's q-method: the eigenvector of K's largest eigenvalue",
+             &closed_form<davenport_q_method, kQMethod>, K::directions, kWeighted),
+      solver("quest", "quest", "QUEST (Shuster and Oh 1981): Newton on K's characteristic equation", &quest_entry,
+             K::directions, kWeighted | kIterative | kOwnOptions),
+      solver("svd", "wahba_svd", "Markley 1988: Wahba's problem by SVD", &closed_form<wahba_svd, kSvd>, K::directions,
+             kWeighted),
+      solver("flae", "flae", "FLAE (Wu et al. 2018): analytic root of the characteristic quartic, Newton polish",
+             &closed_form<flae, kFlae>, K::directions, kWeighted | kIterative),
+      solver("rotation-only", "bearing_rotation_only", "OpenGV relative_pose::rotationOnly (Arun on centered bearings)",
+             &rotation_only_entry, K::bearings, kUsesOpenGV),
+      solver("eigensolver", "bearing_eigensolver",
+             "OpenGV relative_pose::eigensolver (Kneip and Lynen 2013): R and the translation direction; local",
+             &eigensolver_entry, K::bearings, kWeighted | kTranslation | kIterative | kOwnOptions | kUsesOpenGV),
+      solver("ransac-rotation-only", "ransac_rotation_only",
+             "OpenGV RANSAC on bearings (threshold in radians), q-method on the inliers", &ransac_rotation_only_entry,
+             K::bearings, kRobust | kIterative | kOwnOptions | kNeedsThreshold | kUsesOpenGV),
   };
   return table;
 }

@@ -97,7 +97,8 @@ TEST(Bearing, EigensolverRestartsEscapeLocalMinimaNearTheStart) {
     o.initial_rotation = truth * rotkit::so3::exp(Eigen::Vector3d(0.06 * rotkit_test::random_directions(1, rng).col(0)));
     const auto r = est::bearing_eigensolver(points, in_target, o);
     EXPECT_LT(angle_between(r.rotation, truth), 1e-6) << "trial " << trial;
-    EXPECT_EQ(r.iterations, 7);
+    EXPECT_EQ(r.starts, 7);
+    EXPECT_EQ(r.iterations, 0);  // OpenGV reports no iteration count
     o.restarts = 0;
     if (angle_between(est::bearing_eigensolver(points, in_target, o).rotation, truth) > 1e-6) ++single_start_misses;
   }

@@ -9,6 +9,7 @@
 
 #include "rotkit/core/core.h"
 #include "rotkit/estimate/fit_result.h"
+#include "rotkit/estimate/solvers.h"
 #include "rotkit/estimate/wahba.h"
 
 namespace rotkit_test {
@@ -83,20 +84,22 @@ struct NamedWahbaFit {
   WahbaFit fit;
 };
 
-/// The four Wahba solvers of wahba.h: q-method, QUEST, SVD, FLAE.
+/// The Wahba solvers: every entry of the solver registry of kind
+/// directions (q-method, QUEST, SVD, FLAE, and whatever is added there),
+/// through the registry's own entry point.
 inline std::vector<NamedWahbaFit> wahba_solvers() {
   namespace est = rotkit::estimate;
-  return {
-      {"q-method", [](const auto& s, const auto& t, const auto& o) { return est::davenport_q_method(s, t, o); }},
-      {"quest",
-       [](const auto& s, const auto& t, const auto& o) {
-         est::QuestOptions q;
-         static_cast<est::FitOptions&>(q) = o;
-         return est::quest(s, t, q);
-       }},
-      {"svd", [](const auto& s, const auto& t, const auto& o) { return est::wahba_svd(s, t, o); }},
-      {"flae", [](const auto& s, const auto& t, const auto& o) { return est::flae(s, t, o); }},
-  };
+  std::vector<NamedWahbaFit> out;
+  for (const est::FitSolver& solver : est::fit_solvers()) {
+    if (solver.kind != est::SolverKind::directions) continue;
+    const est::SolverEntry entry = solver.fit;
+    out.push_back({solver.name, [entry](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t, const est::FitOptions& o) {
+                     est::SolverOptions options;
+                     static_cast<est::FitOptions&>(options) = o;
+                     return entry(s, t, options);
+                   }});
+  }
+  return out;
 }
 
 }  // namespace rotkit_test

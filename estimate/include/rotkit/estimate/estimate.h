@@ -8,4 +8,5 @@
 #include "rotkit/estimate/refine.h"
 #include "rotkit/estimate/residuals.h"
 #include "rotkit/estimate/solvers.h"
+#include "rotkit/estimate/vector_attitude.h"
 #include "rotkit/estimate/wahba.h"

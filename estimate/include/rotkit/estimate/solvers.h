@@ -77,8 +77,15 @@ struct FitSolver {
   bool translation;
   /// Estimates a scale c: target = c R source + t.
   bool scale;
-  /// Iterates (reports iterations and converged); else a closed form.
+  /// Iterates (reports iterations and converged: QUEST's Newton, FLAE's
+  /// polish, Ceres, RANSAC, OpenGV's eigensolver); else a closed form
+  /// (iterations 0).
   bool iterative;
+  /// Has an Options struct of its own beyond SolverOptions (QuestOptions,
+  /// RefineOptions, RansacOptions, EigensolverOptions): a front end that
+  /// offers every option binds its own function for it; the others take
+  /// FitOptions alone.
+  bool own_options;
   /// Takes SolverOptions::loss.
   bool accepts_loss;
   /// Needs SolverOptions::threshold > 0.
