@@ -79,17 +79,24 @@ void accuracy_table(int trials) {
               trials);
   std::printf("  e = log(R_true^T R_hat) (right tangent), P = (sum sigma_i^-2 (I - s_i s_i^T))^-1,\n");
   std::printf("  sigma_i in [0.5, 2] mrad per sensor, target_i = R s_i + perpendicular noise, normalized\n");
-  std::printf("  %-6s %10s %10s %10s %10s %10s\n", "N", "q-method", "quest", "svd", "flae", "verdict");
+  // The least-squares Wahba solvers of the registry, through its entry point.
+  std::vector<const est::FitSolver*> solvers;
+  for (const est::FitSolver& solver : est::fit_solvers()) {
+    if (solver.kind == est::SolverKind::directions && !solver.robust) solvers.push_back(&solver);
+  }
+  std::printf("  %-6s", "N");
+  for (const est::FitSolver* solver : solvers) std::printf(" %10s", solver->name);
+  std::printf(" %10s\n", "verdict");
   std::mt19937_64 rng(2024);
   for (int n : {3, 10, 1000}) {
-    double nees[4] = {0, 0, 0, 0};
+    std::vector<double> nees(solvers.size(), 0.0);
     for (int k = 0; k < trials; ++k) {
       const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
       Eigen::Matrix3Xd source = gaussian_points(n, rng);
       source.colwise().normalize();
       std::uniform_real_distribution<double> u(0.5e-3, 2e-3);
       std::vector<double> sigmas(n);
-      est::QuestOptions o;
+      est::SolverOptions o;
       Eigen::Matrix3Xd target = truth * source;
       for (int i = 0; i < n; ++i) {
         sigmas[i] = u(rng);
@@ -101,10 +108,8 @@ void accuracy_table(int trials) {
       }
       o.weights.inverse_variances = true;
       const Eigen::Matrix3d info = est::attitude_covariance(source, sigmas).inverse();
-      const est::FitResult fits[4] = {est::davenport_q_method(source, target, o), est::quest(source, target, o),
-                                      est::wahba_svd(source, target, o), est::flae(source, target, o)};
-      for (int s = 0; s < 4; ++s) {
-        const Eigen::Vector3d e = rotkit::so3::minus(fits[s].rotation, truth);
+      for (std::size_t s = 0; s < solvers.size(); ++s) {
+        const Eigen::Vector3d e = rotkit::so3::minus(solvers[s]->fit(source, target, o).rotation, truth);
         nees[s] += e.dot(info * e);
       }
     }
@@ -113,8 +118,9 @@ void accuracy_table(int trials) {
       v /= trials;
       pass = pass && std::abs(v / 3.0 - 1.0) <= 0.05;
     }
-    std::printf("  %-6d %10.4f %10.4f %10.4f %10.4f %10s\n", n, nees[0], nees[1], nees[2], nees[3],
-                pass ? "pass" : "FAIL");
+    std::printf("  %-6d", n);
+    for (double v : nees) std::printf(" %10.4f", v);
+    std::printf(" %10s\n", pass ? "pass" : "FAIL");
   }
   std::printf("\n");
 }
@@ -178,14 +184,18 @@ void speed_tables(double min_seconds, bool with_scipy) {
   s.colwise().normalize();
   Eigen::Matrix3Xd t = truth * s + 1e-3 * gaussian_points(m, rng);
   t.colwise().normalize();
-  est::QuestOptions qo;
-  std::vector<Row> wahba = {
-      {"quest", ns_per_call([&] { return est::quest(s, t, qo).rmse; }, min_seconds)},
-      {"flae", ns_per_call([&] { return est::flae(s, t).rmse; }, min_seconds)},
-      {"q-method (4x4 eigensolver)", ns_per_call([&] { return est::davenport_q_method(s, t).rmse; }, min_seconds)},
-      {"svd (Markley 1988)", ns_per_call([&] { return est::wahba_svd(s, t).rmse; }, min_seconds)},
-      {"kabsch about the origin", ns_per_call([&] { return est::kabsch(s, t, about_origin).rmse; }, min_seconds)},
-  };
+  // Every least-squares Wahba solver of the registry (through its entry
+  // point), quest first: the ratios are to it.
+  std::vector<Row> wahba;
+  const est::SolverOptions defaults;
+  const est::FitSolver& quest = est::find_solver("quest");
+  wahba.push_back({quest.name, ns_per_call([&] { return quest.fit(s, t, defaults).rmse; }, min_seconds)});
+  for (const est::FitSolver& solver : est::fit_solvers()) {
+    if (solver.kind != est::SolverKind::directions || solver.robust || &solver == &quest) continue;
+    wahba.push_back({solver.name, ns_per_call([&] { return solver.fit(s, t, defaults).rmse; }, min_seconds)});
+  }
+  wahba.push_back(
+      {"kabsch about the origin", ns_per_call([&] { return est::kabsch(s, t, about_origin).rmse; }, min_seconds)});
   opengv::points_t q1, q2;
   for (int i = 0; i < m; ++i) {
     q1.push_back(t.col(i));

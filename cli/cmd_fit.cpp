@@ -56,8 +56,19 @@ std::string method_help() {
     if (!out.empty()) out += "; ";
     out += names + " (" + kind_help(kind) + ")";
   }
-  out += "; " + solver_names([](const FitSolver& s) { return s.accepts_loss; }) + " take an optional --loss; " +
-         solver_names([](const FitSolver& s) { return s.needs_threshold; }, " and ") + " need --threshold";
+  out += ". Optional --loss: " + solver_names([](const FitSolver& s) { return s.accepts_loss; }, " and ") +
+         "; --threshold required: " + solver_names([](const FitSolver& s) { return s.needs_threshold; }, " and ");
+  return out;
+}
+
+// "huber, soft_l1, ..." : every robust loss of core.
+std::string loss_names() {
+  std::string out;
+  for (LossKind kind : kAllLossKinds) {
+    if (kind == LossKind::none) continue;
+    if (!out.empty()) out += ", ";
+    out += to_string(kind);
+  }
   return out;
 }
 
@@ -66,8 +77,8 @@ std::vector<OptionSpec> options() {
       {"--method", "NAME", method_help(), "kabsch"},
       {"--no-translation", "", "point methods: fit target = R * source about the origin (no t)", ""},
       {"--loss", "LOSS",
-       solver_names([](const FitSolver& s) { return s.accepts_loss; }) + " only: " + robust_loss_syntax() +
-           " (SCALE in the units of the residual norm)",
+       solver_names([](const FitSolver& s) { return s.accepts_loss; }) + " only: none or NAME:SCALE, NAME one of " +
+           loss_names() + "; SCALE in the units of the residual norm (arctan:c is Ceres' ArctanLoss(c^2))",
        "none"},
       {"--threshold", "T",
        "ransac: inlier distance |target - (R source + t)| in data units (ransac-rotation-only: the angle, "

@@ -41,17 +41,18 @@ constexpr const char* kTargetBearings = "target_bearings";
 
 constexpr long long kMaxIterations = std::numeric_limits<int>::max();
 
+// Python's arguments converted to the library's options; the library
+// validates every field (InvalidInput naming it), so the bindings only
+// convert types here.
+constexpr long long kMinInt = std::numeric_limits<int>::min();
+
 est::FitOptions fit_options(const py::object& weights, py::ssize_t n, bool translation,
-                            const py::object& inverse_variances, const py::object& degeneracy_tolerance_in) {
+                            const py::object& inverse_variances, const py::object& degeneracy_tolerance) {
   est::FitOptions o;
   o.weights.values = weights_of(weights, n, "weights");
   o.weights.inverse_variances = flag(inverse_variances, "inverse_variances");
   o.estimate_translation = translation;
-  const double degeneracy_tolerance = real_number(degeneracy_tolerance_in, "degeneracy_tolerance");
-  if (!(std::isfinite(degeneracy_tolerance) && degeneracy_tolerance >= 0)) {
-    throw InvalidInput("degeneracy_tolerance must be finite and >= 0");
-  }
-  o.degeneracy_tolerance = degeneracy_tolerance;
+  o.degeneracy_tolerance = real_number(degeneracy_tolerance, "degeneracy_tolerance");
   return o;
 }
 
@@ -68,41 +69,67 @@ est::FitResult finite_fit(est::FitResult r) {
   return r;
 }
 
-using ClosedForm = est::FitResult (*)(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&, const est::FitOptions&);
+// The registry's entries that take FitOptions alone (no own_options), bound
+// under their identifier with the signature of their kind: points with the
+// translation switch, directions without, bearings with the two arrays only.
+// Adding such a solver to estimate's registry adds its Python function.
+est::SolverOptions solver_options(const est::FitOptions& o) {
+  est::SolverOptions so;
+  static_cast<est::FitOptions&>(so) = o;
+  return so;
+}
 
-void def_point_fit(py::module_& m, const char* name, ClosedForm f, const char* doc) {
-  m.def(name, [f](const py::handle& source, const py::handle& target, const py::object& weights,
-                  const py::object& translation, const py::object& inverse_variances,
-                  const py::object& degeneracy_tolerance) {
+void def_point_fit(py::module_& m, const est::FitSolver& solver) {
+  const est::SolverEntry f = solver.fit;
+  m.def(solver.identifier, [f](const py::handle& source, const py::handle& target, const py::object& weights,
+                               const py::object& translation, const py::object& inverse_variances,
+                               const py::object& degeneracy_tolerance) {
     const Pair p = pair_of(source, target);
-    const est::FitOptions o = fit_options(weights, p.source.cols(), flag(translation, "translation"), inverse_variances,
-                                          degeneracy_tolerance);
+    const est::SolverOptions o = solver_options(fit_options(weights, p.source.cols(), flag(translation, "translation"),
+                                                            inverse_variances, degeneracy_tolerance));
     return finite_fit(without_gil([&] { return f(p.source, p.target, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("translation") = true,
-     py::arg("inverse_variances") = false, py::arg("degeneracy_tolerance") = 1e-7, doc);
+     py::arg("inverse_variances") = false, py::arg("degeneracy_tolerance") = 1e-7, solver.summary);
 }
 
-void def_wahba(py::module_& m, const char* name, ClosedForm f, const char* doc) {
-  m.def(name, [f](const py::handle& source, const py::handle& target, const py::object& weights,
-                  const py::object& inverse_variances, const py::object& degeneracy_tolerance) {
+void def_wahba(py::module_& m, const est::FitSolver& solver) {
+  const est::SolverEntry f = solver.fit;
+  m.def(solver.identifier, [f](const py::handle& source, const py::handle& target, const py::object& weights,
+                               const py::object& inverse_variances, const py::object& degeneracy_tolerance) {
     const Pair p = pair_of(source, target);
-    const est::FitOptions o = fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance);
+    const est::SolverOptions o =
+        solver_options(fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance));
     return finite_fit(without_gil([&] { return f(p.source, p.target, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("inverse_variances") = false,
-     py::arg("degeneracy_tolerance") = 1e-7, doc);
+     py::arg("degeneracy_tolerance") = 1e-7, solver.summary);
 }
 
-est::RansacOptions ransac_options(const py::object& threshold_in, const py::object& max_iterations,
-                                  const py::object& probability_in, const py::object& seed, bool translation,
+void def_bearing_fit(py::module_& m, const est::FitSolver& solver) {
+  const est::SolverEntry f = solver.fit;
+  m.def(solver.identifier, [f](const py::handle& source, const py::handle& target) {
+    const Pair p = pair_of(source, target, kSourceBearings, kTargetBearings);
+    return finite_fit(f(p.source, p.target, est::SolverOptions{}));
+  }, py::arg("source_bearings"), py::arg("target_bearings"), solver.summary);
+}
+
+void def_registry_solvers(py::module_& m) {
+  for (const est::FitSolver& solver : est::fit_solvers()) {
+    if (solver.own_options) continue;  // bound below with all their options
+    switch (solver.kind) {
+      case est::SolverKind::points: def_point_fit(m, solver); break;
+      case est::SolverKind::directions: def_wahba(m, solver); break;
+      case est::SolverKind::bearings: def_bearing_fit(m, solver); break;
+    }
+  }
+}
+
+est::RansacOptions ransac_options(const py::object& threshold, const py::object& max_iterations,
+                                  const py::object& probability, const py::object& seed, bool translation,
                                   const py::object& refine) {
-  const double threshold = real_number(threshold_in, "threshold");
-  const double probability = real_number(probability_in, "probability");
-  if (!(std::isfinite(threshold) && threshold > 0)) throw InvalidInput("threshold must be finite and > 0");
-  if (!(probability > 0 && probability < 1)) throw InvalidInput("probability must be in (0, 1)");
-  est::RansacOptions o;
-  o.threshold = threshold;
-  o.max_iterations = static_cast<int>(integer_in(max_iterations, "max_iterations", 1, kMaxIterations));
-  o.probability = probability;
+  est::RansacOptions o;  // validated by ransac_point_cloud / ransac_rotation_only
+  o.threshold = real_number(threshold, "threshold");
+  o.max_iterations = static_cast<int>(integer_in(max_iterations, "max_iterations", kMinInt, kMaxIterations));
+  o.probability = real_number(probability, "probability");
   o.seed = static_cast<unsigned>(unsigned_integer(seed, "seed", std::numeric_limits<unsigned>::max()));
   o.estimate_translation = translation;
   o.refine = flag(refine, "refine");
@@ -117,13 +144,12 @@ est::RefineOptions refine_options(const py::object& weights, py::ssize_t n, cons
   const bool translation = flag(translation_in, "translation");
   const bool directions = flag(directions_in, "directions");
   const std::string manifold = text(manifold_in, "manifold");
-  const double inlier_threshold = real_number(inlier_threshold_in, "inlier_threshold");
-  est::RefineOptions o;
+  est::RefineOptions o;  // validated by refine_rotation
   o.weights.values = weights_of(weights, n, "weights");
   o.weights.inverse_variances = flag(inverse_variances, "inverse_variances");
   o.estimate_translation = translation && !directions;
   o.directions = directions;
-  o.loss = rotkit::parse_robust_loss(text(loss, "loss"));
+  o.loss = parse_robust_loss(text(loss, "loss"));
   if (manifold == "so3") {
     o.manifold = est::RotationManifold::so3_right;
   } else if (manifold == "eigen-quaternion") {
@@ -131,11 +157,8 @@ est::RefineOptions refine_options(const py::object& weights, py::ssize_t n, cons
   } else {
     throw InvalidInput("manifold must be 'so3' or 'eigen-quaternion', got '" + manifold + "'");
   }
-  if (!(std::isfinite(inlier_threshold) && inlier_threshold >= 0)) {
-    throw InvalidInput("inlier_threshold must be finite and >= 0");
-  }
-  o.max_iterations = static_cast<int>(integer_in(max_iterations, "max_iterations", 1, kMaxIterations));
-  o.inlier_threshold = inlier_threshold;
+  o.max_iterations = static_cast<int>(integer_in(max_iterations, "max_iterations", kMinInt, kMaxIterations));
+  o.inlier_threshold = real_number(inlier_threshold_in, "inlier_threshold");
   o.compute_covariance = flag(compute_covariance, "compute_covariance");
   return o;
 }
@@ -164,6 +187,9 @@ void bind_estimate(py::module_& m) {
       .def_readonly("reflection_fits_better", &est::FitResult::reflection_fits_better)
       .def_readonly("iterations", &est::FitResult::iterations)
       .def_readonly("converged", &est::FitResult::converged)
+      .def_readonly("epipolar_eigenvalues", &est::FitResult::epipolar_eigenvalues,
+                    "bearing_eigensolver: the eigenvalues of M(R), descending (the smallest is the residual).")
+      .def_readonly("starts", &est::FitResult::starts, "bearing_eigensolver: local starts run (1 + restarts).")
       .def_property_readonly("method", [](const est::FitResult& r) { return std::string(r.method); })
       .def("__repr__", [](const est::FitResult& r) {
         return std::string("FitResult(method=") + r.method + ", quaternion=[" + std::to_string(r.quaternion.w()) +
@@ -171,12 +197,7 @@ void bind_estimate(py::module_& m) {
                std::to_string(r.quaternion.z()) + "], rmse=" + std::to_string(r.rmse) + ")";
       });
 
-  def_point_fit(m, "kabsch", &est::kabsch, "Kabsch: R (and t) by SVD, reflection-safe.");
-  def_point_fit(m, "horn", &est::horn, "Horn 1987: the quaternion eigenvector of the 4x4 matrix N.");
-  def_point_fit(m, "umeyama", &est::umeyama, "Umeyama 1991: rotation, translation and scale.");
-  def_wahba(m, "q_method", &est::davenport_q_method, "Davenport's q-method (Wahba's problem, unit directions).");
-  def_wahba(m, "wahba_svd", &est::wahba_svd, "Markley 1988: Wahba's problem by SVD.");
-  def_wahba(m, "flae", &est::flae, "FLAE (Wu et al. 2018): analytic quartic root.");
+  def_registry_solvers(m);
   m.def("quest", [](const py::handle& source, const py::handle& target, const py::object& weights,
                     const py::object& inverse_variances, const py::object& degeneracy_tolerance,
                     const py::object& max_newton_iterations) {
@@ -184,7 +205,7 @@ void bind_estimate(py::module_& m) {
     est::QuestOptions o;
     static_cast<est::FitOptions&>(o) = fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance);
     o.max_newton_iterations =
-        static_cast<int>(integer_in(max_newton_iterations, "max_newton_iterations", 1, kMaxIterations));
+        static_cast<int>(integer_in(max_newton_iterations, "max_newton_iterations", kMinInt, kMaxIterations));
     return finite_fit(without_gil([&] { return est::quest(p.source, p.target, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("inverse_variances") = false,
      py::arg("degeneracy_tolerance") = 1e-7, py::arg("max_newton_iterations") = 20,
@@ -202,15 +223,11 @@ void bind_estimate(py::module_& m) {
   }, py::arg("source_directions"), py::arg("sigmas_rad"),
      "Shuster's P = (sum sigma_i^-2 (I - s_i s_i^T))^-1, 3x3 rad^2, right tangent space.");
 
-  m.def("bearing_rotation_only", [](const py::handle& source, const py::handle& target) {
-    const Pair p = pair_of(source, target, kSourceBearings, kTargetBearings);
-    return finite_fit(est::bearing_rotation_only(p.source, p.target));
-  }, py::arg("source_bearings"), py::arg("target_bearings"), "OpenGV relative_pose::rotationOnly.");
   m.def("bearing_eigensolver", [](const py::handle& source, const py::handle& target, const py::object& weights,
                                   const py::object& initial_rotation_in, const py::object& restarts,
                                   const py::object& restart_radius_rad) {
     const Pair p = pair_of(source, target, kSourceBearings, kTargetBearings);
-    est::EigensolverOptions o;
+    est::EigensolverOptions o;  // validated by bearing_eigensolver
     o.weights.values = weights_of(weights, p.source.cols(), "weights");
     const Batch initial = as_batch(initial_rotation_in, {3, 3}, "initial_rotation");
     if (!initial.single) throw InvalidInput("initial_rotation must be one (3, 3) rotation matrix");

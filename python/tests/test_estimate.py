@@ -154,6 +154,18 @@ class Outliers(unittest.TestCase):
         refined = rotkit.refine_rotation(self.src, self.tgt, plain, loss="huber:0.01")
         self.assertLess(angle_between(refined.rotation, self.r), 5e-3)
 
+    def test_ceres_takes_every_core_loss(self):
+        # Started from RANSAC's answer (the redescending losses are local),
+        # each loss keeps the outliers out: far better than least squares.
+        plain = rotkit.kabsch(self.src, self.tgt)
+        start = rotkit.ransac_point_cloud(self.src, self.tgt, threshold=0.01)
+        for loss in ("huber", "soft_l1", "cauchy", "arctan", "geman-mcclure", "tukey", "tls"):
+            with self.subTest(loss=loss):
+                f = rotkit.refine_rotation(self.src, self.tgt, start, loss=loss + ":0.01")
+                self.assertLess(angle_between(f.rotation, self.r),
+                                0.1 * angle_between(plain.rotation, self.r))
+                self.assertFalse(set(f.inliers) & set(self.bad.tolist()))
+
 
 class Bearings(unittest.TestCase):
     def test_rotation_only_and_eigensolver_recover_the_rotation(self):
@@ -174,6 +186,13 @@ class Bearings(unittest.TestCase):
                                        initial_rotation=r @ rotkit.exp(np.array([0.05, -0.03, 0.02])))
         self.assertLess(angle_between(f.rotation, r), 1e-6)
         self.assertGreater(abs(f.translation @ t) / np.linalg.norm(t), 1 - 1e-6)
+        # The eigensolver's own fields: M's eigenvalues (descending, the
+        # smallest ~0 on noise-free data) and the starts run.
+        ev = f.epipolar_eigenvalues
+        self.assertTrue(ev[0] >= ev[1] >= ev[2])
+        self.assertLess(abs(ev[2]), 1e-9 * ev[0])
+        self.assertEqual(f.starts, 7)
+        self.assertEqual(f.iterations, 0)
         f = rotkit.ransac_rotation_only(src, tgt, threshold=1e-4)
         self.assertLess(angle_between(f.rotation, r), 1e-10)
 
@@ -192,6 +211,13 @@ class BadInput(unittest.TestCase):
             (lambda: rotkit.ceres_fit(p, p, loss="cauchy"), "cauchy"),
             (lambda: rotkit.ceres_fit(p, p, manifold="lie"), "manifold must be"),
             (lambda: rotkit.ransac_point_cloud(p, p, threshold=-1), "threshold must be finite and > 0"),
+            # Validated by the library (InvalidInput naming the field).
+            (lambda: rotkit.ransac_point_cloud(p, p, probability=1.0), "probability must be in"),
+            (lambda: rotkit.ransac_rotation_only(p, p, max_iterations=0), "max_iterations must be >= 1"),
+            (lambda: rotkit.ceres_fit(p, p, inlier_threshold=-1.0), "inlier_threshold must be finite and >= 0"),
+            (lambda: rotkit.ceres_fit(p, p, max_iterations=0), "max_iterations must be >= 1"),
+            (lambda: rotkit.kabsch(p, p, degeneracy_tolerance=float("nan")), "degeneracy_tolerance must be"),
+            (lambda: rotkit.quest(p, p, max_newton_iterations=0), "max_newton_iterations must be >= 1"),
             (lambda: rotkit.kabsch(np.zeros((0, 3)), np.zeros((0, 3))), "no correspondences"),
         ]
         for call, pattern in cases:

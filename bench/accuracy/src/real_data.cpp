@@ -18,6 +18,7 @@
 #include "rotkit/data/broad.h"
 #include "rotkit/data/rotation_reader.h"
 #include "rotkit/estimate/point_set.h"
+#include "rotkit/estimate/solvers.h"
 #include "rotkit/estimate/wahba.h"
 
 namespace rotkit {
@@ -67,13 +68,17 @@ std::vector<NamedMean> all_means() {
 }
 
 using WahbaSolver = std::function<estimate::FitResult(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&)>;
+// The least-squares Wahba solvers of estimate's registry, with their defaults.
 std::vector<std::pair<std::string, WahbaSolver>> wahba_solvers() {
-  return {
-      {"q-method", [](const auto& s, const auto& t) { return estimate::davenport_q_method(s, t); }},
-      {"quest", [](const auto& s, const auto& t) { return estimate::quest(s, t); }},
-      {"svd", [](const auto& s, const auto& t) { return estimate::wahba_svd(s, t); }},
-      {"flae", [](const auto& s, const auto& t) { return estimate::flae(s, t); }},
-  };
+  std::vector<std::pair<std::string, WahbaSolver>> out;
+  for (const estimate::FitSolver& solver : estimate::fit_solvers()) {
+    if (solver.kind != estimate::SolverKind::directions || solver.robust) continue;
+    const estimate::SolverEntry entry = solver.fit;
+    out.push_back({solver.name, [entry](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) {
+                     return entry(s, t, estimate::SolverOptions{});
+                   }});
+  }
+  return out;
 }
 
 }  // namespace

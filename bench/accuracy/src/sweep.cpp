@@ -22,6 +22,7 @@
 #include "rotkit/estimate/point_set.h"
 #include "rotkit/estimate/ransac.h"
 #include "rotkit/estimate/refine.h"
+#include "rotkit/estimate/solvers.h"
 #include "rotkit/estimate/wahba.h"
 
 namespace rotkit {
@@ -385,12 +386,19 @@ std::vector<Method> default_methods() {
   m.push_back(robust_average("tls", RobustLoss::truncated_least_squares, false));
   m.push_back(robust_average("huber-ceres", RobustLoss::huber, true, 10000));
 
-  auto kabsch = [](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) { return estimate::kabsch(s, t); };
-  m.push_back(fit_method(Task::fit, "kabsch", kabsch));
-  m.push_back(fit_method(Task::fit, "horn",
-                         [](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) { return estimate::horn(s, t); }));
-  m.push_back(fit_method(Task::fit, "umeyama",
-                         [](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) { return estimate::umeyama(s, t); }));
+  // Every least-squares solver of estimate's registry, with its defaults, on
+  // its task (points: fit; directions: wahba); the robust ones below with
+  // the benchmark's own thresholds and scales.
+  const auto add_registry_fits = [&m](estimate::SolverKind kind, Task task) {
+    for (const estimate::FitSolver& solver : estimate::fit_solvers()) {
+      if (solver.kind != kind || solver.robust) continue;
+      const estimate::SolverEntry entry = solver.fit;
+      m.push_back(fit_method(task, solver.name, [entry](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) {
+        return entry(s, t, estimate::SolverOptions{});
+      }));
+    }
+  };
+  add_registry_fits(estimate::SolverKind::points, Task::fit);
   {
     Method e;
     e.name = "eigen-umeyama";
@@ -423,16 +431,7 @@ std::vector<Method> default_methods() {
   }
 
   add_robust_methods(Task::fit, &m);
-  m.push_back(fit_method(Task::wahba, "q-method", [](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) {
-    return estimate::davenport_q_method(s, t);
-  }));
-  m.push_back(fit_method(Task::wahba, "quest",
-                         [](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) { return estimate::quest(s, t); }));
-  m.push_back(fit_method(Task::wahba, "svd", [](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) {
-    return estimate::wahba_svd(s, t);
-  }));
-  m.push_back(fit_method(Task::wahba, "flae",
-                         [](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) { return estimate::flae(s, t); }));
+  add_registry_fits(estimate::SolverKind::directions, Task::wahba);
   {
     Method o;
     o.name = "opengv-rotationOnly";
