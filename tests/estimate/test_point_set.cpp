@@ -21,18 +21,8 @@ using rotkit_test::expect_proper;
 
 namespace {
 
-using PointFit = std::function<est::FitResult(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&, const est::FitOptions&)>;
-
-struct NamedFit {
-  const char* name;
-  PointFit fit;
-};
-
-const NamedFit kFits[] = {
-    {"kabsch", [](const auto& s, const auto& t, const auto& o) { return est::kabsch(s, t, o); }},
-    {"horn", [](const auto& s, const auto& t, const auto& o) { return est::horn(s, t, o); }},
-    {"umeyama", [](const auto& s, const auto& t, const auto& o) { return est::umeyama(s, t, o); }},
-};
+// The closed-form point fits of the registry.
+const std::vector<rotkit_test::NamedFit> kFits = rotkit_test::point_solvers();
 
 // Rotations over the regimes: identity, tiny, generic, near pi, exactly pi.
 std::vector<Eigen::Matrix3d> test_rotations(std::mt19937_64& rng) {

@@ -32,24 +32,9 @@ namespace {
 const double kScales[] = {1e-300, 1e-250, 1e-200, 1e-160, 1e-155, 1e-100, 1e-20, 1.0,
                           1e20,   1e100,  1e150,  1e155,  1e200,  1e250,  1e300};
 
-using PointFit = std::function<est::FitResult(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&, const est::FitOptions&)>;
-struct NamedPointFit {
-  const char* name;
-  PointFit fit;
-};
-const NamedPointFit kPointFits[] = {
-    {"kabsch", [](const auto& s, const auto& t, const auto& o) { return est::kabsch(s, t, o); }},
-    {"horn", [](const auto& s, const auto& t, const auto& o) { return est::horn(s, t, o); }},
-    {"umeyama", [](const auto& s, const auto& t, const auto& o) { return est::umeyama(s, t, o); }},
-    {"ceres",
-     [](const auto& s, const auto& t, const auto& o) {
-       est::RefineOptions r;
-       r.weights = o.weights;
-       r.estimate_translation = o.estimate_translation;
-       r.degeneracy_tolerance = o.degeneracy_tolerance;
-       return est::ceres_fit(s, t, r);
-     }},
-};
+// The weighted point fits of the registry: the closed forms and ceres.
+const std::vector<rotkit_test::NamedFit> kPointFits =
+    rotkit_test::registry_fits(est::SolverKind::points, /*with_robust=*/true);
 
 // The Wahba solvers, and two more that solve Wahba's problem: the Ceres
 // refinement on directions and kabsch on unit vectors about the origin.

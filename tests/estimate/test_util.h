@@ -76,22 +76,23 @@ inline void expect_covariance_matches(const CovarianceSample& c, double toleranc
   EXPECT_LT((c.reported - c.sample).norm() / c.sample.norm(), tolerance);
 }
 
-/// A Wahba solver under test, called with the common FitOptions.
+/// A solver under test, called with the common FitOptions.
 using WahbaFit = std::function<rotkit::estimate::FitResult(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&,
                                                            const rotkit::estimate::FitOptions&)>;
 struct NamedWahbaFit {
   const char* name;
   WahbaFit fit;
 };
+using NamedFit = NamedWahbaFit;
 
-/// The Wahba solvers: every entry of the solver registry of kind
-/// directions (q-method, QUEST, SVD, FLAE, and whatever is added there),
-/// through the registry's own entry point.
-inline std::vector<NamedWahbaFit> wahba_solvers() {
+/// The weighted solvers of the registry of one kind, through the
+/// registry's own entry point (the robust ones, e.g. ceres, only when asked):
+/// every solver added there is under test here too.
+inline std::vector<NamedFit> registry_fits(rotkit::estimate::SolverKind kind, bool with_robust) {
   namespace est = rotkit::estimate;
-  std::vector<NamedWahbaFit> out;
+  std::vector<NamedFit> out;
   for (const est::FitSolver& solver : est::fit_solvers()) {
-    if (solver.kind != est::SolverKind::directions) continue;
+    if (solver.kind != kind || !solver.weighted || (solver.robust && !with_robust)) continue;
     const est::SolverEntry entry = solver.fit;
     out.push_back({solver.name, [entry](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t, const est::FitOptions& o) {
                      est::SolverOptions options;
@@ -101,5 +102,14 @@ inline std::vector<NamedWahbaFit> wahba_solvers() {
   }
   return out;
 }
+
+/// The Wahba solvers: every least-squares entry of the solver registry of
+/// kind directions (q-method, QUEST, SVD, FLAE, and whatever is added there).
+inline std::vector<NamedWahbaFit> wahba_solvers() {
+  return registry_fits(rotkit::estimate::SolverKind::directions, false);
+}
+
+/// The closed-form point fits of the registry (kabsch, horn, umeyama, ...).
+inline std::vector<NamedFit> point_solvers() { return registry_fits(rotkit::estimate::SolverKind::points, false); }
 
 }  // namespace rotkit_test
