@@ -155,7 +155,9 @@ int run_fit(int argc, char** argv) {
     throw UsageError(std::string("--method ") + method.name + " needs --threshold T (" +
                      (points ? "inlier distance in data units" : "inlier angle in radians") + ")");
   }
-  if (weighted && !method.weighted) throw UsageError(std::string("--method ") + method.name + " does not take --weights");
+  if (weighted && !method.weighted) {
+    throw UsageError(std::string("--method ") + method.name + " does not take --weights");
+  }
 
   // ---- read the correspondences ----
   AtomicOutput output(args.get("-o"));  // before the input: a missing folder fails at once

@@ -207,7 +207,9 @@ InlierSet select_inliers(const NormalizedData& d, const Eigen::Matrix3d& rotatio
     const double r = std::sqrt(w) * (d.target.col(i) - rotation * d.source.col(i) - t).norm();
     if (options.loss.kind == LossKind::none || r <= normalized_threshold) {
       set.indices.push_back(static_cast<int>(i));
-      if (!options.weights.values.empty()) set.weights.values.push_back(options.weights.values[static_cast<std::size_t>(i)]);
+      if (!options.weights.values.empty()) {
+        set.weights.values.push_back(options.weights.values[static_cast<std::size_t>(i)]);
+      }
       set.residual_norms.push_back(r);
     }
   }

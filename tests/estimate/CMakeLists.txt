@@ -2,5 +2,5 @@
 # scipy / OpenGV / Eigen, degenerate input, robust fits, covariance.
 rotkit_add_test(rotkit_estimate_tests
   SOURCES test_point_set.cpp test_wahba.cpp test_robust.cpp test_scale_free.cpp
-    test_solvers.cpp test_vector_attitude.cpp
+    test_solvers.cpp test_vector_attitude.cpp test_public_headers.cpp
   LIBS rotkit::estimate rotkit_opengv_wrapper)
