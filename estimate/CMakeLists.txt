@@ -9,5 +9,9 @@ rotkit_add_module(estimate
     src/bearing.cpp
     src/ransac.cpp
     src/refine.cpp
-  PUBLIC_DEPS rotkit::core rotkit::core_ceres
-  PRIVATE_DEPS rotkit_opengv_wrapper)
+    src/solvers.cpp
+    src/vector_attitude.cpp
+  PUBLIC_DEPS rotkit::core
+  # Ceres and OpenGV are used only inside src/: no installed estimate header
+  # includes them, so consumers need neither.
+  PRIVATE_DEPS rotkit::core_ceres rotkit_opengv_wrapper)

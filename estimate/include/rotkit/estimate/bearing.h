@@ -25,8 +25,13 @@ namespace estimate {
 FitResult bearing_rotation_only(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
                                 const FitOptions& options = {});
 
-struct EigensolverOptions {
-  Weights weights;
+/// FitOptions' fields by inheritance, as every Options struct of
+/// rotkit::estimate: weights (relative; inverse_variances is not used, the
+/// eigensolver reports no covariance); estimate_translation and
+/// degeneracy_tolerance do not apply (the translation direction is always
+/// estimated; the local iteration has no degeneracy test). Validated by
+/// bearing_eigensolver (InvalidInput naming the field).
+struct EigensolverOptions : FitOptions {
   /// Starting rotation (source to target) of the local iteration.
   Eigen::Matrix3d initial_rotation = Eigen::Matrix3d::Identity();
   /// The smallest eigenvalue of M(R) has local minima a few degrees from the
@@ -43,9 +48,11 @@ struct EigensolverOptions {
 /// frame-to-frame rotation", ICCV 2013) minimizes the smallest eigenvalue of
 /// M(R) = sum_i w_i (f1_i x R f2_i)(f1_i x R f2_i)^T, independent of the
 /// translation. Local: start within ~30 degrees. The translation direction
-/// (unit, in the target frame, scale unknown) is returned; the singular
-/// values field holds M's eigenvalues (descending; the smallest is the
-/// residual). Needs >= 5 correspondences. iterations = starts run.
+/// (unit, in the target frame, scale unknown) is returned;
+/// FitResult::epipolar_eigenvalues holds M's eigenvalues (descending; the
+/// smallest is the residual), conditioning their ratio lambda2 / lambda1,
+/// FitResult::starts the local starts run (iterations is 0: OpenGV does not
+/// report it). Needs >= 5 correspondences.
 FitResult bearing_eigensolver(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
                               const EigensolverOptions& options = {});
 

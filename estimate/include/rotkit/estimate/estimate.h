@@ -7,4 +7,6 @@
 #include "rotkit/estimate/ransac.h"
 #include "rotkit/estimate/refine.h"
 #include "rotkit/estimate/residuals.h"
+#include "rotkit/estimate/solvers.h"
+#include "rotkit/estimate/vector_attitude.h"
 #include "rotkit/estimate/wahba.h"
