@@ -1,4 +1,5 @@
-# rotkit::data — file formats (readers stream row by row), synthetic data
+# rotkit::data — file formats (one definition file each in src/formats/,
+# listed in the registry src/formats/registry.cpp; readers stream row by row), synthetic data
 # with ground truth, the BROAD sample. Uses rotkit::core; zlib (optional) for
 # reading .gz files directly.
 rotkit_add_module(data
@@ -7,6 +8,20 @@ rotkit_add_module(data
     src/number_table.cpp
     src/rotation_reader.cpp
     src/rotation_writer.cpp
+    src/formats/registry.cpp
+    src/formats/format_support.cpp
+    src/formats/csv.cpp
+    src/formats/tum.cpp
+    src/formats/euroc.cpp
+    src/formats/kitti.cpp
+    src/formats/colmap.cpp
+    src/formats/g2o.cpp
+    src/formats/toro.cpp
+    src/formats/egs.cpp
+    src/formats/broad.cpp
+    src/formats/xyz.cpp
+    src/formats/pcd.cpp
+    src/formats/ply.cpp
     src/pose_graph.cpp
     src/point_cloud.cpp
     src/broad.cpp

@@ -26,21 +26,31 @@ bool rotation_weight_from_information(const Eigen::Matrix<double, 6, 6>& informa
   return true;
 }
 
-PoseGraph read_pose_graph(const std::string& path, RotationFormat format, bool lenient) {
-  if (format != RotationFormat::g2o && format != RotationFormat::toro && format != RotationFormat::egs) {
-    throw InvalidInput(std::string("read_pose_graph reads g2o, toro or egs, not ") + to_string(format));
+PoseGraph read_pose_graph(const std::string& path, const FileFormat& format, bool lenient) {
+  if (!format.traits.relative_rotations || format.rotation_reader == nullptr) {
+    std::string graphs;
+    for (const FileFormat& f : file_formats(FormatUse::read_rotations)) {
+      if (!f.traits.relative_rotations) continue;
+      graphs += graphs.empty() ? "" : ", ";
+      graphs += f.name;
+    }
+    throw InvalidInput("read_pose_graph reads " + graphs + ", not " + format.name);
   }
   if (path == "-") throw InvalidInput("read_pose_graph needs a file (it reads it twice), not standard input");
   RotationReaderOptions options;
   options.lenient = lenient;
   PoseGraph graph;
-  if (format != RotationFormat::egs) {
+  if (format.traits.orientations) {
     options.graph = GraphElements::vertices;
     graph.vertices = read_rotations(path, format, options);
   }
   options.graph = GraphElements::edges;
   graph.edges = read_rotations(path, format, options);
   return graph;
+}
+
+PoseGraph read_pose_graph(const std::string& path, std::string_view format, bool lenient) {
+  return read_pose_graph(path, file_format(format), lenient);
 }
 
 }  // namespace data

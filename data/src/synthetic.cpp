@@ -11,6 +11,7 @@
 #include "rotkit/core/error.h"
 #include "rotkit/core/random.h"
 #include "rotkit/core/so3.h"
+#include "rotkit/core/types.h"
 #include "rotkit/data/number_table.h"
 #include "rotkit/data/rotation_writer.h"
 #include "rotkit/data/text_source.h"
@@ -49,7 +50,6 @@ const char* to_string(PointLayout layout) {
 
 namespace {
 
-constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 constexpr double kMaxPointNoiseSigma = 1e300;
 
 void check_fraction(double f) {
@@ -74,7 +74,7 @@ void check_count(std::size_t n, const char* what) {
 // are converted first, which cannot overflow.
 double noise_rad(double noise_deg, double scale) {
   const double deg = noise_deg * scale;
-  return std::isfinite(deg) ? deg * kDegToRad : noise_deg * kDegToRad * scale;
+  return std::isfinite(deg) ? deg * kRadiansPerDegree : noise_deg * kRadiansPerDegree * scale;
 }
 
 // Which of n items are outliers: round(f n) distinct positions, by the first
@@ -285,7 +285,7 @@ VectorObservationSet generate_vector_observations(const VectorObservationOptions
   set.reference.resize(3, static_cast<Eigen::Index>(o.count));
   for (std::size_t i = 0; i < o.count; ++i) {
     const int sensor = static_cast<int>(i % o.sensor_sigmas_deg.size());
-    const double sigma = o.sensor_sigmas_deg[static_cast<std::size_t>(sensor)] * kDegToRad;
+    const double sigma = o.sensor_sigmas_deg[static_cast<std::size_t>(sensor)] * kRadiansPerDegree;
     const Eigen::Vector3d ref = uniform_direction(rng);
     Eigen::Vector3d b = r.transpose() * ref;
     if (set.outlier[i]) {
@@ -441,7 +441,7 @@ void write_rotation_graph(std::ostream& data, std::ostream& truth, const Rotatio
   // it stays finite and positive definite (readable by the g2o reader) for
   // any noise: beyond 1e6 rad the edges carry no information anyway.
   const double sigma = std::min(std::max(noise_rad(o.noise_deg, 1.0), 1e-6), 1e6);
-  auto writer = make_rotation_writer(data, RotationFormat::g2o);
+  auto writer = make_rotation_writer(data, "g2o");
   for (const auto& e : g.edges) {
     RotationSample s;
     s.from_id = e.i;

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <Eigen/Core>
@@ -28,8 +29,10 @@ struct PoseGraph {
 };
 
 /// Reads both parts of a graph file (two passes: not for standard input).
-/// format: g2o, toro or egs (egs has no vertices).
-PoseGraph read_pose_graph(const std::string& path, RotationFormat format, bool lenient = false);
+/// format: one whose traits hold relative_rotations (g2o, toro or egs; egs
+/// has no vertices).
+PoseGraph read_pose_graph(const std::string& path, const FileFormat& format, bool lenient = false);
+PoseGraph read_pose_graph(const std::string& path, std::string_view format, bool lenient = false);
 
 }  // namespace data
 }  // namespace rotkit

@@ -3,33 +3,23 @@
 // open_rotation_reader(), so that `--format` works the same everywhere.
 //
 // The rotation delivered is always a canonical unit quaternion in rotkit's
-// convention (active, p_world = R p_body; CONVENTIONS.md), whatever the
-// file's own order and frame direction:
-//
-//   format  one sample per            file order / frame            rotation delivered
-//   csv     data row                  --order (wxyz default), any   as written
-//                                     representation
-//   tum     row `t tx ty tz qx qy qz qw`  xyzw, camera -> world     as written
-//   euroc   row `t_ns, p xyz, q wxyz, ...` (ground-truth CSV)       body (S) -> world (R), as written
-//   kitti   row of 12 numbers [R|t]   3x4 row-major, camera -> world  as written (time: NaN)
-//   colmap  image line of images.txt  QW QX QY QZ, world -> camera  CONJUGATED: camera -> world,
-//                                                                   translation = camera centre -R^T t
-//   g2o     VERTEX_SE3:QUAT / EDGE_SE3:QUAT  xyzw, vertex: body -> world;  vertex orientation, or the
-//                                     edge: T_ij = T_i^-1 T_j       edge's R_ij = R_i^T R_j
-//   toro    VERTEX3 / EDGE3           roll pitch yaw, R = Rz(yaw) Ry(pitch) Rx(roll)  (same as g2o)
-//   egs     1DSfM EGs.txt `i j R(9) t(3)`  R_ij = Ri Rj^T for world->camera Ri,Rj;  the edge rotation
-//                                     = between(Ci, Cj) for camera->world Ci = Ri^T    as written
-//   broad   BROAD IMU CSV row         opt_qw..opt_qz: wxyz, sensor -> world (ENU-like)  optical quaternion;
-//                                     rows without optical data (NaN, marker not visible) are skipped
-//                                     and counted in skipped_rows()
+// convention (active, p_world = R p_body; docs/conventions.md), whatever the
+// file's own order and frame direction. The formats are the entries of the
+// registry (formats.h, file_formats()), each with its summary of the record
+// and its frames (data/README.md has them as a table; one definition file
+// each under data/src/formats/). Two convert frames on reading: colmap's
+// (Q, T) map world -> camera, so its rotation is conj(Q) and its translation
+// the camera centre -R^T T; broad rows without optical data (NaN, marker
+// not visible) are skipped and counted in skipped_rows().
 //
 // Quaternions and matrices of the file formats (all but csv) are accepted up
 // to max(values.tolerance, 1e-3) from unit norm / orthonormality and then
 // normalized or projected: the real files have 4 to 9 significant digits
 // (TUM RGB-D ground truth has 4 decimals); anything farther is an error.
 //
-// Graph formats (g2o, toro, egs) hold vertices (absolute orientations) and
-// edges (relative rotations with an information matrix). Which of the two a
+// Graph formats (traits.relative_rotations: g2o, toro, egs) hold vertices
+// (absolute orientations) and edges (relative rotations with an information
+// matrix). Which of the two a
 // reader delivers is RotationReaderOptions::graph; the default `automatic`
 // takes vertices when the first record of the file is a vertex and edges
 // otherwise (egs has edges only). Edge samples carry from_id/to_id, the
@@ -50,6 +40,7 @@
 #include <Eigen/Geometry>
 
 #include "rotkit/core/representation.h"
+#include "rotkit/data/formats.h"
 
 namespace rotkit {
 namespace data {
@@ -91,18 +82,6 @@ struct RotationSample {
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Identity();
 };
 
-enum class RotationFormat { csv, tum, euroc, kitti, colmap, g2o, toro, egs, broad };
-
-/// Parses a --format name; throws InvalidInput listing the known names.
-RotationFormat parse_rotation_format(std::string_view name);
-const char* to_string(RotationFormat format);
-/// "csv|tum|euroc|kitti|colmap|g2o|toro|egs|broad", for help texts.
-const char* rotation_format_names();
-/// Every format.
-std::vector<RotationFormat> all_rotation_formats();
-/// Formats that can be written (all but broad, a sensor recording).
-bool has_rotation_writer(RotationFormat format);
-
 /// Which part of a pose graph a graph format's reader delivers.
 enum class GraphElements { automatic, vertices, edges };
 /// "auto", "vertices" or "edges"; throws InvalidInput otherwise.
@@ -118,7 +97,7 @@ struct RotationReaderOptions {
   bool weights = false;
   /// csv: one column before the rotation is its time (finite).
   bool times = false;
-  /// g2o, toro, egs: vertices or edges (see the table above).
+  /// Graph formats (g2o, toro, egs): vertices or edges (see above).
   GraphElements graph = GraphElements::automatic;
   /// Skip and count bad rows (skipped_rows(), skipped_messages()) instead of
   /// stopping at the first with FILE:LINE: what.
@@ -145,13 +124,18 @@ class RotationReader {
 };
 
 /// Opens `path` ("-" for standard input, "*.gz" decompressed) in the given
-/// format. Throws InvalidInput when it cannot be opened or the options do
+/// format (an entry of file_formats(), or its name). Throws InvalidInput when
+/// it cannot be opened, the format has no rotation reader, or the options do
 /// not fit the format (e.g. vertices of an egs file).
-std::unique_ptr<RotationReader> open_rotation_reader(const std::string& path, RotationFormat format,
+std::unique_ptr<RotationReader> open_rotation_reader(const std::string& path, const FileFormat& format,
+                                                     const RotationReaderOptions& options);
+std::unique_ptr<RotationReader> open_rotation_reader(const std::string& path, std::string_view format,
                                                      const RotationReaderOptions& options);
 
 /// Reads every sample (convenience for small files and tests).
-std::vector<RotationSample> read_rotations(const std::string& path, RotationFormat format,
+std::vector<RotationSample> read_rotations(const std::string& path, const FileFormat& format,
+                                           const RotationReaderOptions& options = {});
+std::vector<RotationSample> read_rotations(const std::string& path, std::string_view format,
                                            const RotationReaderOptions& options = {});
 
 }  // namespace data

@@ -1,5 +1,5 @@
-// Writers of the rotation-bearing formats (every format of rotation_reader.h
-// but broad, a sensor recording). Each writes what its reader reads back,
+// Writers of the rotation-bearing formats (the entries of formats.h with a
+// rotation_writer: every rotation format but broad, a sensor recording). Each writes what its reader reads back,
 // with 17 significant digits so that a round trip is exact to rounding.
 //
 // What a writer does with fields the input does not have (documented in
@@ -21,6 +21,8 @@
 #include <cstddef>
 #include <memory>
 #include <ostream>
+#include <string>
+#include <string_view>
 
 #include "rotkit/data/rotation_reader.h"
 
@@ -53,8 +55,11 @@ class RotationWriter {
   std::size_t count_ = 0;
 };
 
-/// A writer onto `out` (kept alive by the caller). Throws InvalidInput for broad.
-std::unique_ptr<RotationWriter> make_rotation_writer(std::ostream& out, RotationFormat format,
+/// A writer onto `out` (kept alive by the caller). Throws InvalidInput for a
+/// format without a rotation writer (broad), naming those with one.
+std::unique_ptr<RotationWriter> make_rotation_writer(std::ostream& out, const FileFormat& format,
+                                                     const RotationWriterOptions& options = {});
+std::unique_ptr<RotationWriter> make_rotation_writer(std::ostream& out, std::string_view format,
                                                      const RotationWriterOptions& options = {});
 
 /// %.17g (shortest exact text for every double, written by every writer).

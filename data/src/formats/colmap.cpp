@@ -1,0 +1,125 @@
+// colmap: COLMAP's images.txt, two lines per image,
+//   IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME
+//   POINTS2D[] as (X Y POINT3D_ID) triples, possibly an empty line
+// with (q, t) mapping world to camera, x_cam = R(q) x_world + t. rotkit's
+// sample is the camera's orientation camera -> world, q_wc = conj(q), and
+// its centre c = -R(q)^T t; the writer turns them back.
+#include "format_support.h"
+
+#include "rotkit/core/convert.h"
+
+namespace rotkit {
+namespace data {
+namespace formats {
+
+namespace {
+
+class ColmapRotationReader final : public TokenRotationReader {
+ public:
+  using TokenRotationReader::TokenRotationReader;
+  bool next(RotationSample& sample) override {
+    while (true) {
+      // The image line: blank and comment lines before it are passed over.
+      if (!next_record()) return false;
+      const std::size_t image_line = lines_->line();
+      const bool image_ok = parse_image(sample);
+      // The POINTS2D line always follows, even when empty. A file that ends
+      // right after an image line has an empty last POINTS2D line.
+      std::string points;
+      if (lines_->next_line(points)) {
+        const auto t = split_whitespace(points);
+        bool ok = t.size() % 3 == 0;
+        double d;
+        for (std::size_t k = 0; ok && k < t.size(); ++k) ok = parse_number(t[k], &d);
+        if (!ok) {
+          bad_.reject(lines_->line(), "the POINTS2D line of image line " + std::to_string(image_line) +
+                                          " needs (X Y POINT3D_ID) triples of numbers, found " +
+                                          std::to_string(t.size()) + " fields");
+          continue;
+        }
+      }
+      if (image_ok) return true;
+    }
+  }
+
+ private:
+  bool parse_image(RotationSample& sample) {
+    if (!field_count(10, "a COLMAP image line (IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME)", true)) return false;
+    long long id = 0, camera = 0;
+    double v[7];
+    if (!integer(0, &id, "IMAGE_ID") || !numbers(1, 7, v) || !integer(8, &camera, "CAMERA_ID")) return false;
+    Eigen::Quaterniond q_cw;
+    if (!checked([&] { q_cw = file_quaternion(v[0], v[1], v[2], v[3], options_); })) return false;
+    const Eigen::Vector3d centre = -(q_cw.conjugate() * Eigen::Vector3d(v[4], v[5], v[6]));
+    if (!centre.allFinite()) {
+      // |T| near DBL_MAX: rotating it can overflow.
+      bad_.reject(lines_->line(), "the camera centre -R^T T overflows (|T| too large)");
+      return false;
+    }
+    reset(sample);
+    sample.line = lines_->line();
+    sample.rotation = canonical(q_cw.conjugate());
+    sample.has_translation = true;
+    sample.translation = centre;
+    sample.id = id;
+    sample.camera_id = camera;
+    // NAME is the rest of the line (it may contain spaces): past 9 tokens
+    // and the white space after them (field_count() made sure there is a 10th).
+    const std::string_view record = trim_ascii_space(text_);
+    std::size_t pos = 0;
+    for (int k = 0; k < 9; ++k) {
+      while (pos < record.size() && is_ascii_space(record[pos])) ++pos;
+      while (pos < record.size() && !is_ascii_space(record[pos])) ++pos;
+    }
+    while (pos < record.size() && is_ascii_space(record[pos])) ++pos;
+    sample.name = std::string(record.substr(pos));
+    return true;
+  }
+};
+
+// World -> camera: q_cw = conj(q_wc), t = -R_cw c.
+class ColmapWriter final : public LineWriter {
+ public:
+  using LineWriter::LineWriter;
+  void write(const RotationSample& s) override {
+    require_pose(s, "COLMAP");
+    if (!header_done_ && options_.header) {
+      out_ << "# Image list with two lines of data per image:\n"
+              "#   IMAGE_ID, QW, QX, QY, QZ, TX, TY, TZ, CAMERA_ID, NAME\n"
+              "#   POINTS2D[] as (X, Y, POINT3D_ID)\n"
+              "# Written by rotkit: (Q, T) map world to camera, x_cam = R(Q) x_world + T.\n";
+    }
+    header_done_ = true;
+    const Eigen::Quaterniond q_cw = canonical(Eigen::Quaterniond(s.rotation.conjugate()));
+    const Eigen::Vector3d t = -(q_cw * translation_of(s));
+    const long long id = s.id >= 0 ? s.id : static_cast<long long>(count_) + 1;
+    line_ = std::to_string(id);
+    for (double c : {q_cw.w(), q_cw.x(), q_cw.y(), q_cw.z()}) put(line_, c, ' ');
+    for (int k = 0; k < 3; ++k) put(line_, t[k], ' ');
+    line_ += ' ' + std::to_string(s.camera_id >= 0 ? s.camera_id : 1);
+    line_ += ' ' + (s.name.empty() ? "image_" + std::to_string(id) : s.name);
+    line_ += '\n';  // the POINTS2D line: none
+    emit(line_);
+  }
+};
+
+}  // namespace
+
+FileFormat colmap_format() {
+  FileFormat f;
+  f.name = "colmap";
+  f.extensions = ".txt";
+  f.summary = "images.txt `IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME` + POINTS2D line; world -> camera: "
+              "rotkit takes conj(Q), the centre -R(Q)^T T";
+  f.traits.orientations = true;
+  f.traits.positions = true;
+  f.traits.ids = true;
+  f.traits.rotation = RotationLayout::quaternion_wxyz;
+  f.rotation_reader = open_reader<ColmapRotationReader>;
+  f.rotation_writer = make_writer<ColmapWriter>;
+  return f;
+}
+
+}  // namespace formats
+}  // namespace data
+}  // namespace rotkit
