@@ -14,7 +14,7 @@ int main(int argc, char** argv) {
     return 2;
   }
   try {
-    const auto format = rotkit::data::parse_rotation_format(argc > 2 ? argv[2] : "csv");
+    const auto& format = rotkit::data::file_format(argc > 2 ? argv[2] : "csv", rotkit::data::FormatUse::read_rotations);
     auto reader = rotkit::data::open_rotation_reader(argv[1], format, {});
     rotkit::data::RotationSample s;
     std::size_t n = 0;

@@ -59,13 +59,13 @@ std::vector<RotationSample> random_edges(int n, std::uint64_t seed) {
   return out;
 }
 
-std::vector<RotationSample> round_trip(const std::vector<RotationSample>& in, RotationFormat format,
+std::vector<RotationSample> round_trip(const std::vector<RotationSample>& in, const std::string& format,
                                        const RotationWriterOptions& wo = {}, RotationReaderOptions ro = {},
                                        const std::string& name = "rt") {
   std::ostringstream text;
   auto writer = make_rotation_writer(text, format, wo);
   for (const auto& s : in) writer->write(s);
-  const std::string path = write_text(name + "." + to_string(format), text.str());
+  const std::string path = write_text(name + "." + format, text.str());
   return read_rotations(path, format, ro);
 }
 
@@ -74,10 +74,12 @@ constexpr double kExact = 1e-15;  // 17 significant digits and one conversion
 }  // namespace
 
 TEST(DataFormats, NamesParseAndList) {
-  for (RotationFormat f : all_rotation_formats()) EXPECT_EQ(parse_rotation_format(to_string(f)), f);
-  EXPECT_EQ(all_rotation_formats().size(), 9u);
-  EXPECT_THROW(parse_rotation_format("bag"), InvalidInput);
-  EXPECT_THROW(make_rotation_writer(std::cout, RotationFormat::broad), InvalidInput);
+  for (const FileFormat& f : file_formats(FormatUse::read_rotations)) {
+    EXPECT_EQ(file_format(f.name, FormatUse::read_rotations), f);
+  }
+  EXPECT_EQ(file_formats(FormatUse::read_rotations).size(), 9u);
+  EXPECT_THROW(file_format("bag", FormatUse::read_rotations), InvalidInput);
+  EXPECT_THROW(make_rotation_writer(std::cout, "broad"), InvalidInput);
 }
 
 TEST(DataFormats, CsvRoundTripEveryRepresentationWithTimeAndWeight) {
@@ -95,7 +97,7 @@ TEST(DataFormats, CsvRoundTripEveryRepresentationWithTimeAndWeight) {
       ro.times = ro.weights = true;
       auto with_weights = poses;
       for (std::size_t k = 0; k < with_weights.size(); ++k) with_weights[k].weight = 0.25 * static_cast<double>(k);
-      const auto back = round_trip(with_weights, RotationFormat::csv, wo, ro, "csv_" + rep);
+      const auto back = round_trip(with_weights, "csv", wo, ro, "csv_" + rep);
       ASSERT_EQ(back.size(), poses.size()) << rep;
       for (std::size_t k = 0; k < poses.size(); ++k) {
         EXPECT_LT(angle_between(back[k].rotation, poses[k].rotation), 1e-12) << rep << " row " << k;
@@ -109,7 +111,7 @@ TEST(DataFormats, CsvRoundTripEveryRepresentationWithTimeAndWeight) {
 
 TEST(DataFormats, TumRoundTripAndOrderXyzw) {
   const auto poses = random_poses(30, 4);
-  const auto back = round_trip(poses, RotationFormat::tum);
+  const auto back = round_trip(poses, "tum");
   ASSERT_EQ(back.size(), poses.size());
   for (std::size_t k = 0; k < poses.size(); ++k) {
     EXPECT_LT(angle_between(back[k].rotation, poses[k].rotation), kExact);
@@ -121,7 +123,7 @@ TEST(DataFormats, TumRoundTripAndOrderXyzw) {
   std::ostringstream line;
   line.precision(17);
   line << "7.5 1 2 3 0 0 " << c << " " << c << "\n";
-  const auto s = read_rotations(write_text("tum90.txt", line.str()), RotationFormat::tum);
+  const auto s = read_rotations(write_text("tum90.txt", line.str()), "tum");
   ASSERT_EQ(s.size(), 1u);
   EXPECT_LT((s[0].rotation * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 1e-15);
   EXPECT_EQ(s[0].translation, Eigen::Vector3d(1, 2, 3));
@@ -131,7 +133,7 @@ TEST(DataFormats, TumRoundTripAndOrderXyzw) {
 TEST(DataFormats, EurocRoundTripKeepsNanosecondsAndOrderWxyz) {
   auto poses = random_poses(20, 5);
   for (std::size_t k = 0; k < poses.size(); ++k) poses[k].time_ns = 1403715524907143168LL + 5000193LL * static_cast<long long>(k);
-  const auto back = round_trip(poses, RotationFormat::euroc);
+  const auto back = round_trip(poses, "euroc");
   ASSERT_EQ(back.size(), poses.size());
   for (std::size_t k = 0; k < poses.size(); ++k) {
     EXPECT_LT(angle_between(back[k].rotation, poses[k].rotation), kExact);
@@ -142,7 +144,7 @@ TEST(DataFormats, EurocRoundTripKeepsNanosecondsAndOrderWxyz) {
   std::ostringstream line;
   line.precision(17);
   line << "#timestamp, p, q\n1403715524907143168,1,2,3," << c << ",0,0," << c << ",9,9,9\n";
-  const auto s = read_rotations(write_text("euroc90.csv", line.str()), RotationFormat::euroc);
+  const auto s = read_rotations(write_text("euroc90.csv", line.str()), "euroc");
   ASSERT_EQ(s.size(), 1u);
   EXPECT_LT((s[0].rotation * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 1e-15);
   EXPECT_EQ(s[0].time_ns, 1403715524907143168LL);
@@ -150,7 +152,7 @@ TEST(DataFormats, EurocRoundTripKeepsNanosecondsAndOrderWxyz) {
 
 TEST(DataFormats, KittiRoundTripAndRowMajorLayout) {
   const auto poses = random_poses(25, 6);
-  const auto back = round_trip(poses, RotationFormat::kitti);
+  const auto back = round_trip(poses, "kitti");
   ASSERT_EQ(back.size(), poses.size());
   for (std::size_t k = 0; k < poses.size(); ++k) {
     EXPECT_LT(angle_between(back[k].rotation, poses[k].rotation), 1e-15);
@@ -158,7 +160,7 @@ TEST(DataFormats, KittiRoundTripAndRowMajorLayout) {
     EXPECT_EQ(back[k].id, static_cast<long long>(k));
   }
   // [R | t] row-major with R = Rz(90 deg).
-  const auto s = read_rotations(write_text("kitti90.txt", "0 -1 0 4 1 0 0 5 0 0 1 6\n"), RotationFormat::kitti);
+  const auto s = read_rotations(write_text("kitti90.txt", "0 -1 0 4 1 0 0 5 0 0 1 6\n"), "kitti");
   ASSERT_EQ(s.size(), 1u);
   EXPECT_LT((s[0].rotation * Eigen::Vector3d::UnitX() - Eigen::Vector3d::UnitY()).norm(), 1e-15);
   EXPECT_EQ(s[0].translation, Eigen::Vector3d(4, 5, 6));
@@ -168,7 +170,7 @@ TEST(DataFormats, ColmapRoundTripIdsAndNames) {
   auto poses = random_poses(15, 7);
   poses[3].name = "dir/with space/img 03.jpg";
   poses[3].camera_id = 4;
-  const auto back = round_trip(poses, RotationFormat::colmap);
+  const auto back = round_trip(poses, "colmap");
   ASSERT_EQ(back.size(), poses.size());
   for (std::size_t k = 0; k < poses.size(); ++k) {
     EXPECT_LT(angle_between(back[k].rotation, poses[k].rotation), kExact);
@@ -186,10 +188,10 @@ TEST(DataFormats, ColmapRoundTripIdsAndNames) {
 // x_cam = R(Q) x_world + T with x_cam = R_wc^T (x_world - c).
 TEST(DataFormats, ColmapIsWorldToCameraForTheSameTumPose) {
   const std::string tum = "1.0 0.5 -1.25 2 0.1825741858350554 0.3651483716701107 0.5477225575051661 0.7302967433402214\n";
-  const auto pose = read_rotations(write_text("pose.tum", tum), RotationFormat::tum);
+  const auto pose = read_rotations(write_text("pose.tum", tum), "tum");
   ASSERT_EQ(pose.size(), 1u);
   std::ostringstream text;
-  make_rotation_writer(text, RotationFormat::colmap)->write(pose[0]);
+  make_rotation_writer(text, "colmap")->write(pose[0]);
   // Parse the image line by hand (independent of the reader).
   std::istringstream lines(text.str());
   std::string line;
@@ -211,7 +213,7 @@ TEST(DataFormats, ColmapIsWorldToCameraForTheSameTumPose) {
     EXPECT_LT((colmap - expected).norm(), 1e-14);
   }
   // And back: COLMAP read gives the TUM pose again.
-  const auto back = read_rotations(write_text("pose.colmap", text.str()), RotationFormat::colmap);
+  const auto back = read_rotations(write_text("pose.colmap", text.str()), "colmap");
   ASSERT_EQ(back.size(), 1u);
   EXPECT_LT(angle_between(back[0].rotation, pose[0].rotation), 1e-15);
   EXPECT_LT((back[0].translation - c).norm(), 1e-14);
@@ -221,7 +223,7 @@ TEST(DataFormats, ColmapEmptyPointsLinesAndCommentsBetweenImages) {
   const std::string text =
       "# Image list\n#\n1 1 0 0 0 1 2 3 1 a.png\n\n2 0 1 0 0 0 0 0 1 b.png\n10 20 -1 30 40 7\n3 1 0 0 0 0 0 0 2 c.png\n";
   RotationReaderOptions ro;
-  auto reader = open_rotation_reader(write_text("points.colmap", text), RotationFormat::colmap, ro);
+  auto reader = open_rotation_reader(write_text("points.colmap", text), "colmap", ro);
   RotationSample s;
   std::vector<long long> ids;
   while (reader->next(s)) ids.push_back(s.id);
@@ -233,17 +235,17 @@ TEST(DataFormats, G2oVerticesAndEdgesRoundTripWithInformation) {
   const auto edges = random_edges(12, 9);
   std::vector<RotationSample> all = poses;
   all.insert(all.end(), edges.begin(), edges.end());
-  for (RotationFormat f : {RotationFormat::g2o, RotationFormat::toro}) {
+  for (std::string f : {"g2o", "toro"}) {
     std::ostringstream text;
     auto writer = make_rotation_writer(text, f);
     for (const auto& s : all) writer->write(s);
-    const std::string path = write_text(std::string("graph.") + to_string(f), text.str());
+    const std::string path = write_text("graph." + f, text.str());
     const PoseGraph g = read_pose_graph(path, f);
     ASSERT_EQ(g.vertices.size(), poses.size());
     ASSERT_EQ(g.edges.size(), edges.size());
-    const double tol = f == RotationFormat::g2o ? kExact : 1e-14;  // toro: through Euler angles
+    const double tol = f == "g2o" ? kExact : 1e-14;  // toro: through Euler angles
     for (std::size_t k = 0; k < poses.size(); ++k) {
-      EXPECT_LT(angle_between(g.vertices[k].rotation, poses[k].rotation), tol) << to_string(f) << " " << k;
+      EXPECT_LT(angle_between(g.vertices[k].rotation, poses[k].rotation), tol) << f << " " << k;
       EXPECT_EQ(g.vertices[k].id, poses[k].id);
     }
     for (std::size_t k = 0; k < edges.size(); ++k) {
@@ -264,7 +266,7 @@ TEST(DataFormats, G2oInformationIsForTheHalfAngleQuaternionVector) {
   std::string line = "EDGE_SE3:QUAT 0 1 0 0 0 0 0 0 1";
   const double file_info[21] = {1, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 400, 0, 0, 400, 0, 400};
   for (double v : file_info) line += " " + std::to_string(v);
-  const auto e = read_rotations(write_text("info.g2o", line + "\n"), RotationFormat::g2o);
+  const auto e = read_rotations(write_text("info.g2o", line + "\n"), "g2o");
   ASSERT_EQ(e.size(), 1u);
   EXPECT_TRUE(e[0].is_edge());
   EXPECT_NEAR(e[0].information(3, 3), 100.0, 1e-12);
@@ -274,7 +276,7 @@ TEST(DataFormats, G2oInformationIsForTheHalfAngleQuaternionVector) {
 TEST(DataFormats, ToroRollPitchYawIsRzRyRx) {
   const std::string line =
       "VERTEX3 4 1 2 3 0.3 -0.2 1.1\n";
-  const auto s = read_rotations(write_text("rpy.toro", line), RotationFormat::toro);
+  const auto s = read_rotations(write_text("rpy.toro", line), "toro");
   ASSERT_EQ(s.size(), 1u);
   const Eigen::Matrix3d expected = (Eigen::AngleAxisd(1.1, Eigen::Vector3d::UnitZ()) *
                                     Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitY()) *
@@ -296,40 +298,40 @@ TEST(DataFormats, EgsRelativeRotationIsBetweenCameraToWorldOrientations) {
   for (int a = 0; a < 3; ++a)
     for (int b = 0; b < 3; ++b) line << ' ' << r_ij(a, b);
   line << " 0.1 0.2 0.3\n";
-  const auto e = read_rotations(write_text("pair.egs", line.str()), RotationFormat::egs);
+  const auto e = read_rotations(write_text("pair.egs", line.str()), "egs");
   ASSERT_EQ(e.size(), 1u);
   const Eigen::Quaterniond c_i(Eigen::Matrix3d(r_i.transpose())), c_j(Eigen::Matrix3d(r_j.transpose()));
   EXPECT_LT(angle_between(e[0].rotation, between(c_i, c_j)), 1e-15);
   EXPECT_EQ(e[0].from_id, 3);
   EXPECT_EQ(e[0].to_id, 8);
   // Round trip, and edges only.
-  const auto back = round_trip(e, RotationFormat::egs);
+  const auto back = round_trip(e, "egs");
   ASSERT_EQ(back.size(), 1u);
   EXPECT_LT(angle_between(back[0].rotation, e[0].rotation), 1e-15);
   RotationReaderOptions vertices;
   vertices.graph = GraphElements::vertices;
-  EXPECT_THROW(open_rotation_reader(write_text("pair2.egs", line.str()), RotationFormat::egs, vertices), InvalidInput);
+  EXPECT_THROW(open_rotation_reader(write_text("pair2.egs", line.str()), "egs", vertices), InvalidInput);
 }
 
 TEST(DataFormats, WritersRefuseWhatTheFormatCannotHold) {
   const auto edges = random_edges(3, 10);
   const auto poses = random_poses(3, 11);
-  for (RotationFormat f : {RotationFormat::tum, RotationFormat::euroc, RotationFormat::kitti, RotationFormat::colmap}) {
+  for (std::string f : {"tum", "euroc", "kitti", "colmap"}) {
     std::ostringstream out;
-    EXPECT_THROW(make_rotation_writer(out, f)->write(edges[0]), InvalidInput) << to_string(f);
+    EXPECT_THROW(make_rotation_writer(out, f)->write(edges[0]), InvalidInput) << f;
   }
   std::ostringstream out;
-  EXPECT_THROW(make_rotation_writer(out, RotationFormat::egs)->write(poses[0]), InvalidInput);
+  EXPECT_THROW(make_rotation_writer(out, "egs")->write(poses[0]), InvalidInput);
 }
 
 TEST(DataFormats, MissingFieldsAreFilledAsDocumented) {
   RotationSample s;
   s.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitY()));
   std::ostringstream tum;
-  auto w = make_rotation_writer(tum, RotationFormat::tum);
+  auto w = make_rotation_writer(tum, "tum");
   w->write(s);
   w->write(s);
-  const auto back = read_rotations(write_text("filled.tum", tum.str()), RotationFormat::tum);
+  const auto back = read_rotations(write_text("filled.tum", tum.str()), "tum");
   ASSERT_EQ(back.size(), 2u);
   EXPECT_EQ(back[0].time, 0.0);
   EXPECT_EQ(back[1].time, 1.0);
@@ -340,8 +342,8 @@ TEST(DataFormats, GzipReadsLikeThePlainFile) {
   if (!gzip_supported()) GTEST_SKIP() << "built without zlib";
   const std::string plain = write_text("gz.csv", "# c\n1,0,0,0\n0,1,0,0\n0.5,0.5,0.5,0.5\n");
   ASSERT_EQ(std::system(("gzip -kf '" + plain + "'").c_str()), 0);
-  const auto a = read_rotations(plain, RotationFormat::csv);
-  const auto b = read_rotations(plain + ".gz", RotationFormat::csv);
+  const auto a = read_rotations(plain, "csv");
+  const auto b = read_rotations(plain + ".gz", "csv");
   ASSERT_EQ(a.size(), 3u);
   ASSERT_EQ(b.size(), 3u);
   for (int k = 0; k < 3; ++k) {
@@ -353,9 +355,9 @@ TEST(DataFormats, GzipReadsLikeThePlainFile) {
 TEST(DataFormats, LenientSkipsAndCountsBadRows) {
   const std::string path = write_text("lenient.csv", "1,0,0,0\n1,0,0\n0,0,0,0\nx,0,0,0\n0,1,0,0\nnan,0,0,1\n");
   RotationReaderOptions ro;
-  EXPECT_THROW(read_rotations(path, RotationFormat::csv, ro), ParseError);
+  EXPECT_THROW(read_rotations(path, "csv", ro), ParseError);
   ro.lenient = true;
-  auto reader = open_rotation_reader(path, RotationFormat::csv, ro);
+  auto reader = open_rotation_reader(path, "csv", ro);
   RotationSample s;
   std::vector<std::size_t> lines;
   while (reader->next(s)) lines.push_back(s.line);

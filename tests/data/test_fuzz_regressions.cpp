@@ -59,3 +59,45 @@ TEST(DataFuzzRegressions, TheTargetsHoldOnTheirSeedsOfEveryFormat) {
     }
   }
 }
+
+namespace {
+// The words of the first `( ... )` (bash array) or `set(NAME ...)` (CMake)
+// after `start` in the file `path`.
+std::vector<std::string> listed_after(const fs::path& path, const std::string& start, char close) {
+  std::ifstream in(path);
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t begin = text.find(start);
+  if (begin == std::string::npos) return {};
+  const std::size_t end = text.find(close, begin + start.size());
+  std::vector<std::string> words;
+  std::string word;
+  for (std::size_t k = begin + start.size(); k < end && k < text.size(); ++k) {
+    const char c = text[k];
+    if (c == ' ' || c == '\n' || c == '\t') {
+      if (!word.empty()) words.push_back(word);
+      word.clear();
+    } else {
+      word += c;
+    }
+  }
+  if (!word.empty()) words.push_back(word);
+  return words;
+}
+}  // namespace
+
+TEST(DataFuzzRegressions, TheBuildScriptsNameEveryTargetOfTheRegistry) {
+  // targets() follows the format registry; the fuzz build (CMake) and
+  // scripts/fuzz.sh keep lists of executables, which must name the same
+  // targets (plus cli_args), so that a new format is fuzzed too.
+  std::vector<std::string> expected;
+  for (const auto& t : rotkit_fuzz::targets()) expected.push_back(t.name);
+  std::sort(expected.begin(), expected.end());
+  const fs::path root(ROTKIT_SOURCE_DIR);
+  auto cmake = listed_after(root / "tests" / "fuzz" / "CMakeLists.txt", "set(ROTKIT_FUZZ_TARGETS", ')');
+  std::sort(cmake.begin(), cmake.end());
+  EXPECT_EQ(cmake, expected) << "tests/fuzz/CMakeLists.txt ROTKIT_FUZZ_TARGETS";
+  auto script = listed_after(root / "scripts" / "fuzz.sh", "TARGETS=(", ')');
+  script.erase(std::remove(script.begin(), script.end(), "cli_args"), script.end());
+  std::sort(script.begin(), script.end());
+  EXPECT_EQ(script, expected) << "scripts/fuzz.sh TARGETS";
+}

@@ -50,7 +50,7 @@ constexpr double kPi = 3.14159265358979323846;
 // and `{blank}` marks where a white-space-only line may go (COLMAP: not
 // between an image line and its POINTS2D line, which may itself be blank).
 struct FormatText {
-  RotationFormat format;
+  std::string format;
   std::vector<std::string> records;  // each one or more lines, joined by '\n'
 };
 
@@ -59,17 +59,17 @@ std::vector<FormatText> well_formed_files() {
       "t_s,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z,mag_x,mag_y,mag_z,opt_qw,opt_qx,opt_qy,opt_qz,opt_px,opt_py,opt_pz,"
       "movement";
   return {
-      {RotationFormat::csv, {"1,0,0,0", "0.5,0.5,0.5,0.5", "0,0,0,1"}},
-      {RotationFormat::tum, {"1.5 1 2 3 0 0 0 1", "2.5 1 2 3 0.5 0.5 0.5 0.5"}},
-      {RotationFormat::euroc, {"1403715273262142976,0.8,2.1,0.9,1,0,0,0", "1403715273267142912,0.8,2.1,0.9,0.5,0.5,0.5,0.5"}},
-      {RotationFormat::kitti, {"1 0 0 1 0 1 0 2 0 0 1 3", "0 -1 0 0 1 0 0 0 0 0 1 0"}},
-      {RotationFormat::colmap,
+      {"csv", {"1,0,0,0", "0.5,0.5,0.5,0.5", "0,0,0,1"}},
+      {"tum", {"1.5 1 2 3 0 0 0 1", "2.5 1 2 3 0.5 0.5 0.5 0.5"}},
+      {"euroc", {"1403715273262142976,0.8,2.1,0.9,1,0,0,0", "1403715273267142912,0.8,2.1,0.9,0.5,0.5,0.5,0.5"}},
+      {"kitti", {"1 0 0 1 0 1 0 2 0 0 1 3", "0 -1 0 0 1 0 0 0 0 0 1 0"}},
+      {"colmap",
        {"1 1 0 0 0 0.5 0.5 0.5 1 a.jpg\n1 2 -1 3 4 5", "2 0.5 0.5 0.5 0.5 0 0 1 1 name with spaces.jpg\n \t\r\r"}},
-      {RotationFormat::g2o,
+      {"g2o",
        {"VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1", "VERTEX_SE3:QUAT 1 1 0 0 0.5 0.5 0.5 0.5", "FIX 0"}},
-      {RotationFormat::toro, {"VERTEX3 0 0 0 0 0 0 0", "VERTEX3 1 1 0 0 0.1 -0.2 1.5"}},
-      {RotationFormat::egs, {"0 1 1 0 0 0 1 0 0 0 1 0 0 1", "1 2 0 -1 0 1 0 0 0 0 1 0.5 0.5 0"}},
-      {RotationFormat::broad,
+      {"toro", {"VERTEX3 0 0 0 0 0 0 0", "VERTEX3 1 1 0 0 0.1 -0.2 1.5"}},
+      {"egs", {"0 1 1 0 0 0 1 0 0 0 1 0 0 1", "1 2 0 -1 0 1 0 0 0 0 1 0.5 0.5 0"}},
+      {"broad",
        {broad_header, "0,0.1,0.2,0.3,0,0,9.8,20,0,40,1,0,0,0,0,0,0,0",
         "0.0035,0.1,0.2,0.3,0,0,9.8,20,0,40,0.5,0.5,0.5,0.5,0,0,0,1"}},
   };
@@ -83,7 +83,7 @@ std::string join(const std::vector<std::string>& records, const std::string& bet
   return out;
 }
 
-std::vector<RotationSample> read_text_as(const std::string& name, const std::string& text, RotationFormat f,
+std::vector<RotationSample> read_text_as(const std::string& name, const std::string& text, std::string f,
                                          RotationReaderOptions o = {}) {
   return read_rotations(write_text(name, text), f, o);
 }
@@ -128,7 +128,7 @@ TEST(DataHardeningWhiteSpace, IsAsciiSpaceIsCIsspaceInTheCLocale) {
 
 TEST(DataHardeningWhiteSpace, BlankLinesOfAnyWhiteSpaceChangeNoFormat) {
   for (const auto& f : well_formed_files()) {
-    SCOPED_TRACE(to_string(f.format));
+    SCOPED_TRACE(f.format);
     const auto clean = read_text_as("ws_clean", join(f.records, ""), f.format);
     ASSERT_FALSE(clean.empty());
     for (const auto& blank : kBlankLines) {
@@ -136,7 +136,7 @@ TEST(DataHardeningWhiteSpace, BlankLinesOfAnyWhiteSpaceChangeNoFormat) {
       // Before, between and after the records (BROAD: after its header).
       const std::string between = blank + "\n";
       std::string text = join(f.records, between) + between;
-      if (f.format != RotationFormat::broad) text = between + text;
+      if (f.format != "broad") text = between + text;
       expect_same_rotations(read_text_as("ws_blank", text, f.format), clean);
     }
   }
@@ -144,27 +144,27 @@ TEST(DataHardeningWhiteSpace, BlankLinesOfAnyWhiteSpaceChangeNoFormat) {
 
 TEST(DataHardeningWhiteSpace, TheReportedLineOfSpaceTabAndCarriageReturns) {
   // ' \t\r\r': used to crash the g2o and TORO readers (tokens_[0] of none).
-  for (RotationFormat f : {RotationFormat::g2o, RotationFormat::toro, RotationFormat::colmap, RotationFormat::egs}) {
+  for (std::string f : {"g2o", "toro", "colmap", "egs"}) {
     for (GraphElements g : {GraphElements::automatic, GraphElements::edges}) {
-      if (f == RotationFormat::colmap && g != GraphElements::automatic) continue;
+      if (f == "colmap" && g != GraphElements::automatic) continue;
       RotationReaderOptions o;
       o.graph = g;
-      EXPECT_TRUE(read_text_as("ws_reported", " \t\r\r\n", f, o).empty()) << to_string(f);
-      EXPECT_TRUE(read_text_as("ws_reported2", " \t\r\r", f, o).empty()) << to_string(f);  // no final '\n'
+      EXPECT_TRUE(read_text_as("ws_reported", " \t\r\r\n", f, o).empty()) << f;
+      EXPECT_TRUE(read_text_as("ws_reported2", " \t\r\r", f, o).empty()) << f;  // no final '\n'
     }
   }
 }
 
 TEST(DataHardeningWhiteSpace, FilesOfOnlyWhiteSpace) {
   const std::string text = " \t\r\r\n\r\n\v\f\n\t";
-  for (RotationFormat f : all_rotation_formats()) {
-    EXPECT_TRUE(read_text_as("ws_only", text, f).empty()) << to_string(f);
+  for (const FileFormat& f : file_formats(FormatUse::read_rotations)) {
+    EXPECT_TRUE(read_text_as("ws_only", text, f.name).empty()) << f.name;
   }
-  EXPECT_EQ(read_point_cloud(write_text("ws_only.xyz", text), PointCloudFormat::xyz).cols(), 0);
-  EXPECT_NE(error_of([&] { read_point_cloud(write_text("ws_only.pcd", text), PointCloudFormat::pcd); })
+  EXPECT_EQ(read_point_cloud(write_text("ws_only.xyz", text), "xyz").cols(), 0);
+  EXPECT_NE(error_of([&] { read_point_cloud(write_text("ws_only.pcd", text), "pcd"); })
                 .find("the PCD header ends without a DATA line"),
             std::string::npos);
-  EXPECT_NE(error_of([&] { read_point_cloud(write_text("ws_only.ply", text), PointCloudFormat::ply); })
+  EXPECT_NE(error_of([&] { read_point_cloud(write_text("ws_only.ply", text), "ply"); })
                 .find("a PLY file starts with 'ply'"),
             std::string::npos);
   std::istringstream in(text);
@@ -183,17 +183,17 @@ TEST(DataHardeningWhiteSpace, EveryWhiteSpaceByteSeparatesTokens) {
       return line;
     };
     const std::string g2o = "VERTEX_SE3:QUAT 1 1 0 0 0.5 0.5 0.5 0.5\n";
-    expect_same_rotations(read_text_as("sep.g2o", with(g2o), RotationFormat::g2o),
-                          read_text_as("ref.g2o", g2o, RotationFormat::g2o));
+    expect_same_rotations(read_text_as("sep.g2o", with(g2o), "g2o"),
+                          read_text_as("ref.g2o", g2o, "g2o"));
     const std::string tum = "1.5 1 2 3 0.5 0.5 0.5 0.5\n";
-    expect_same_rotations(read_text_as("sep.tum", with(tum), RotationFormat::tum),
-                          read_text_as("ref.tum", tum, RotationFormat::tum));
-    const auto cloud = read_point_cloud(write_text("sep.xyz", with("1 2 3\n4 5 6\n")), PointCloudFormat::xyz);
+    expect_same_rotations(read_text_as("sep.tum", with(tum), "tum"),
+                          read_text_as("ref.tum", tum, "tum"));
+    const auto cloud = read_point_cloud(write_text("sep.xyz", with("1 2 3\n4 5 6\n")), "xyz");
     ASSERT_EQ(cloud.cols(), 2);
     EXPECT_EQ(cloud(2, 1), 6.0);
   }
   // The COLMAP NAME is the rest of the line, inner white space kept, outer trimmed.
-  const auto c = read_text_as("name.txt", "7 1 0 0 0 0 0 0 1\f\tmy image.jpg \v\r\n\n", RotationFormat::colmap);
+  const auto c = read_text_as("name.txt", "7 1 0 0 0 0 0 0 1\f\tmy image.jpg \v\r\n\n", "colmap");
   ASSERT_EQ(c.size(), 1u);
   EXPECT_EQ(c[0].name, "my image.jpg");
 }
@@ -201,11 +201,11 @@ TEST(DataHardeningWhiteSpace, EveryWhiteSpaceByteSeparatesTokens) {
 TEST(DataHardeningWhiteSpace, PlyHeaderAndCrLfPointClouds) {
   const std::string ply = "ply \r\nformat ascii 1.0\r\nelement vertex 1\r\nproperty float x\r\nproperty float y\r\n"
                           "property float z\r\nend_header\r\n1 2 3\r\n";
-  const auto p = read_point_cloud(write_text("crlf.ply", ply), PointCloudFormat::ply);
+  const auto p = read_point_cloud(write_text("crlf.ply", ply), "ply");
   ASSERT_EQ(p.cols(), 1);
   EXPECT_EQ(p(1, 0), 2.0);
   const std::string pcd = "VERSION 0.7\r\nFIELDS x y z\r\n \t\r\r\nPOINTS 1\r\nDATA ascii\r\n\v\n1 2 3\r\n";
-  EXPECT_EQ(read_point_cloud(write_text("crlf.pcd", pcd), PointCloudFormat::pcd).cols(), 1);
+  EXPECT_EQ(read_point_cloud(write_text("crlf.pcd", pcd), "pcd").cols(), 1);
 }
 
 // ---- 2. integers ---------------------------------------------------------------
@@ -231,7 +231,7 @@ TEST(DataHardeningIntegers, EurocTimestampBeyondInt64IsRefusedWithFileLine) {
     const std::string path =
         write_text("euroc_big.csv", "1403715273262142976,0,0,0,1,0,0,0\n" + std::string(ns) + ",0,0,0,1,0,0,0\n");
     try {
-      read_rotations(path, RotationFormat::euroc);
+      read_rotations(path, "euroc");
       ADD_FAILURE() << "read without an error";
     } catch (const ParseError& e) {
       EXPECT_EQ(e.line(), 2u);
@@ -239,7 +239,7 @@ TEST(DataHardeningIntegers, EurocTimestampBeyondInt64IsRefusedWithFileLine) {
     }
     RotationReaderOptions lenient;
     lenient.lenient = true;
-    auto reader = open_rotation_reader(path, RotationFormat::euroc, lenient);
+    auto reader = open_rotation_reader(path, "euroc", lenient);
     RotationSample s;
     std::size_t n = 0;
     while (reader->next(s)) ++n;
@@ -250,13 +250,13 @@ TEST(DataHardeningIntegers, EurocTimestampBeyondInt64IsRefusedWithFileLine) {
 
 TEST(DataHardeningIntegers, EurocNanosecondsAtTheInt64LimitAreWrittenBackExactly) {
   const std::string text = "9223372036854775807,0,0,0,1,0,0,0\n-9223372036854775807,0,0,0,1,0,0,0\n";
-  const auto samples = read_text_as("euroc_max.csv", text, RotationFormat::euroc);
+  const auto samples = read_text_as("euroc_max.csv", text, "euroc");
   ASSERT_EQ(samples.size(), 2u);
   EXPECT_EQ(samples[0].time_ns, std::numeric_limits<std::int64_t>::max());
   std::ostringstream out;
   RotationWriterOptions wo;
   wo.header = false;
-  auto writer = make_rotation_writer(out, RotationFormat::euroc, wo);
+  auto writer = make_rotation_writer(out, "euroc", wo);
   for (const auto& s : samples) writer->write(s);
   const std::string written = out.str();
   EXPECT_EQ(written.rfind("9223372036854775807,", 0), 0u) << written;
@@ -268,7 +268,7 @@ TEST(DataHardeningIntegers, EurocWriterRefusesTimesBeyondInt64Nanoseconds) {
     RotationSample s;
     s.time = t;
     std::ostringstream out;
-    auto writer = make_rotation_writer(out, RotationFormat::euroc);
+    auto writer = make_rotation_writer(out, "euroc");
     EXPECT_THROW(writer->write(s), InvalidInput) << t;
   }
   // 9.1e9 s is 9100000000000000000 ns, in range.
@@ -277,24 +277,24 @@ TEST(DataHardeningIntegers, EurocWriterRefusesTimesBeyondInt64Nanoseconds) {
   std::ostringstream out;
   RotationWriterOptions wo;
   wo.header = false;
-  make_rotation_writer(out, RotationFormat::euroc, wo)->write(s);
+  make_rotation_writer(out, "euroc", wo)->write(s);
   EXPECT_EQ(out.str().rfind("9100000000000000000,", 0), 0u) << out.str();
 }
 
 TEST(DataHardeningIntegers, IdsBeyondInt64AreRefusedAndTheLimitIsKept) {
   const std::string max = "9223372036854775807", past = "9223372036854775808";
   struct Case {
-    RotationFormat format;
+    std::string format;
     std::string line;  // with ID for the id under test
   };
   const Case cases[] = {
-      {RotationFormat::g2o, "VERTEX_SE3:QUAT ID 0 0 0 0 0 0 1"},
-      {RotationFormat::g2o,
+      {"g2o", "VERTEX_SE3:QUAT ID 0 0 0 0 0 0 1"},
+      {"g2o",
        "EDGE_SE3:QUAT 0 ID 0 0 0 0 0 0 1 1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1 0 0 1 0 1"},
-      {RotationFormat::toro, "VERTEX3 ID 0 0 0 0 0 0"},
-      {RotationFormat::colmap, "ID 1 0 0 0 0 0 0 1 a.jpg\n"},
-      {RotationFormat::colmap, "1 1 0 0 0 0 0 0 ID a.jpg\n"},
-      {RotationFormat::egs, "ID 1 1 0 0 0 1 0 0 0 1 0 0 0"},
+      {"toro", "VERTEX3 ID 0 0 0 0 0 0"},
+      {"colmap", "ID 1 0 0 0 0 0 0 1 a.jpg\n"},
+      {"colmap", "1 1 0 0 0 0 0 0 ID a.jpg\n"},
+      {"egs", "ID 1 1 0 0 0 1 0 0 0 1 0 0 0"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.line);
@@ -319,16 +319,16 @@ TEST(DataHardeningIntegers, IdsBeyondInt64AreRefusedAndTheLimitIsKept) {
 
 TEST(DataHardeningIntegers, PointCloudCountsCannotWrap) {
   const std::string pcd = "FIELDS x y z\nCOUNT 9223372036854775807 9223372036854775807 3\nPOINTS 1\nDATA ascii\n1 2 3\n";
-  const std::string err = error_of([&] { read_point_cloud(write_text("count.pcd", pcd), PointCloudFormat::pcd); });
+  const std::string err = error_of([&] { read_point_cloud(write_text("count.pcd", pcd), "pcd"); });
   EXPECT_NE(err.find("COUNT"), std::string::npos) << err;
   EXPECT_NE(err.find(":2: "), std::string::npos) << err;
   const std::string sum = "FIELDS x y z w\nCOUNT 1 1 1 1048576\nPOINTS 1\nDATA ascii\n1 2 3\n";
-  EXPECT_NE(error_of([&] { read_point_cloud(write_text("sum.pcd", sum), PointCloudFormat::pcd); }).find("COUNT adds up"),
+  EXPECT_NE(error_of([&] { read_point_cloud(write_text("sum.pcd", sum), "pcd"); }).find("COUNT adds up"),
             std::string::npos);
   const std::string ply = "ply\nformat ascii 1.0\nelement a 9223372036854775807\nelement b 9223372036854775807\n"
                           "element c 9223372036854775807\nelement vertex 1\nproperty float x\nproperty float y\n"
                           "property float z\nend_header\n";
-  EXPECT_NE(error_of([&] { read_point_cloud(write_text("rows.ply", ply), PointCloudFormat::ply); }).find(":5: "),
+  EXPECT_NE(error_of([&] { read_point_cloud(write_text("rows.ply", ply), "ply"); }).find(":5: "),
             std::string::npos);
 }
 
@@ -347,7 +347,7 @@ TEST(DataHardeningIntegers, OverflowingTranslationsAreRefusedNotWrittenAsInf) {
   // COLMAP's centre -R^T T of a 45 degree turn about z adds two components of 1.7e308.
   const double c8 = std::cos(kPi / 8), s8 = std::sin(kPi / 8);
   const std::string line = "1 " + format_exact(c8) + " 0 0 " + format_exact(s8) + " 1.7e308 1.7e308 0 1 a.jpg\n\n";
-  const std::string err = error_of([&] { read_text_as("centre.txt", line, RotationFormat::colmap); });
+  const std::string err = error_of([&] { read_text_as("centre.txt", line, "colmap"); });
   EXPECT_NE(err.find("overflows"), std::string::npos) << err;
   // The writer moving a finite centre into COLMAP's frame: refused, not inf.
   RotationSample s;
@@ -355,7 +355,7 @@ TEST(DataHardeningIntegers, OverflowingTranslationsAreRefusedNotWrittenAsInf) {
   s.has_translation = true;
   s.translation = Eigen::Vector3d(1.7e308, -1.7e308, 0);
   std::ostringstream out;
-  EXPECT_THROW(make_rotation_writer(out, RotationFormat::colmap)->write(s), InvalidInput);
+  EXPECT_THROW(make_rotation_writer(out, "colmap")->write(s), InvalidInput);
   EXPECT_EQ(out.str().find("inf"), std::string::npos);
 }
 
@@ -367,9 +367,9 @@ TEST(DataHardeningReadErrors, ADirectoryIsAnErrorWithTheSystemsReason) {
   const std::string reason = std::strerror(EISDIR);
   const std::string errors[] = {
       error_of([&] { TextLineReader::open(dir); }),
-      error_of([&] { read_rotations(dir, RotationFormat::csv); }),
-      error_of([&] { read_rotations(dir, RotationFormat::g2o); }),
-      error_of([&] { read_point_cloud(dir, PointCloudFormat::pcd); }),
+      error_of([&] { read_rotations(dir, "csv"); }),
+      error_of([&] { read_rotations(dir, "g2o"); }),
+      error_of([&] { read_point_cloud(dir, "pcd"); }),
       error_of([&] { NumberTableReader::open(dir); }),
       error_of([&] { read_broad(dir); }),
   };
@@ -380,7 +380,7 @@ TEST(DataHardeningReadErrors, ADirectoryIsAnErrorWithTheSystemsReason) {
   if (gzip_supported()) {
     const std::string gz = scratch("a_directory.csv.gz");
     ::mkdir(gz.c_str(), 0700);
-    EXPECT_NE(error_of([&] { read_rotations(gz, RotationFormat::csv); }).find(reason), std::string::npos);
+    EXPECT_NE(error_of([&] { read_rotations(gz, "csv"); }).find(reason), std::string::npos);
     ::rmdir(gz.c_str());
   }
   ::rmdir(dir.c_str());
@@ -399,7 +399,7 @@ TEST(DataHardeningReadErrors, StandardInputThatFailsIsNotTheEndOfInput) {
   ::close(fd);
   std::string what = "(no error)";
   try {
-    read_rotations("-", RotationFormat::csv);
+    read_rotations("-", "csv");
   } catch (const ParseError& e) {
     what = e.what();
   } catch (const std::exception& e) {
@@ -444,12 +444,12 @@ TEST(DataHardeningReadErrors, AStreamFailingMidwayStopsWithTheLineAfterTheGoodOn
 
 TEST(DataHardeningReadErrors, MissingAndUnreadableFilesSayWhy) {
   const std::string missing = scratch("no_such_file.csv");
-  EXPECT_NE(error_of([&] { read_rotations(missing, RotationFormat::csv); }).find(std::strerror(ENOENT)),
+  EXPECT_NE(error_of([&] { read_rotations(missing, "csv"); }).find(std::strerror(ENOENT)),
             std::string::npos);
   if (::geteuid() == 0) GTEST_SKIP() << "root reads files of mode 000";
   const std::string locked = write_text("locked.csv", "1,0,0,0\n");
   ::chmod(locked.c_str(), 0);
-  EXPECT_NE(error_of([&] { read_rotations(locked, RotationFormat::csv); }).find(std::strerror(EACCES)),
+  EXPECT_NE(error_of([&] { read_rotations(locked, "csv"); }).find(std::strerror(EACCES)),
             std::string::npos);
 }
 
@@ -470,21 +470,21 @@ TEST(DataHardeningMessages, QuoteForMessage) {
 
 TEST(DataHardeningMessages, BadFieldsAreEscapedAndBounded) {
   struct Case {
-    RotationFormat format;
+    std::string format;
     std::string text;
     std::string expect;  // in the message
   };
   const std::string big(10 * 1024 * 1024, '7');
   const Case cases[] = {
-      {RotationFormat::csv, std::string("1,0,0,\0x\n", 9), "column 4 '\\x00x' is not a number"},
-      {RotationFormat::csv, "1,0,0,\x1b[2J\n", "column 4 '\\x1B[2J' is not a number"},
-      {RotationFormat::csv, "1,0,0,0\n\xEF\xBB\xBF" "1,0,0,0\n", ":2: column 1 '\\xEF\\xBB\\xBF1' is not a number"},
-      {RotationFormat::csv, "1,0,0,x" + big + "\n", "'x" + std::string(39, '7') + "'... (10485761 bytes) is not a number"},
-      {RotationFormat::g2o, std::string("VERTEX\0EVIL 1\n", 14), "unknown record type 'VERTEX\\x00EVIL'"},
-      {RotationFormat::g2o, big + "\n", "unknown record type '" + std::string(40, '7') + "'... (10485760 bytes)"},
-      {RotationFormat::g2o, "VERTEX_SE3:QUAT 0 0 0 \x01 0 0 0 1\n", "field 5 '\\x01' is not a number"},
-      {RotationFormat::toro, "VERTEX3 0 0 0 0 0 0 nan(" + big + ")\n", "... (10485765 bytes), a finite number is required"},
-      {RotationFormat::colmap, "\x80\xff 1 0 0 0 0 0 0 1 a.jpg\n\n", "IMAGE_ID '\\x80\\xFF' is not a non-negative integer"},
+      {"csv", std::string("1,0,0,\0x\n", 9), "column 4 '\\x00x' is not a number"},
+      {"csv", "1,0,0,\x1b[2J\n", "column 4 '\\x1B[2J' is not a number"},
+      {"csv", "1,0,0,0\n\xEF\xBB\xBF" "1,0,0,0\n", ":2: column 1 '\\xEF\\xBB\\xBF1' is not a number"},
+      {"csv", "1,0,0,x" + big + "\n", "'x" + std::string(39, '7') + "'... (10485761 bytes) is not a number"},
+      {"g2o", std::string("VERTEX\0EVIL 1\n", 14), "unknown record type 'VERTEX\\x00EVIL'"},
+      {"g2o", big + "\n", "unknown record type '" + std::string(40, '7') + "'... (10485760 bytes)"},
+      {"g2o", "VERTEX_SE3:QUAT 0 0 0 \x01 0 0 0 1\n", "field 5 '\\x01' is not a number"},
+      {"toro", "VERTEX3 0 0 0 0 0 0 nan(" + big + ")\n", "... (10485765 bytes), a finite number is required"},
+      {"colmap", "\x80\xff 1 0 0 0 0 0 0 1 a.jpg\n\n", "IMAGE_ID '\\x80\\xFF' is not a non-negative integer"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(quote_for_message(c.text));
@@ -495,22 +495,22 @@ TEST(DataHardeningMessages, BadFieldsAreEscapedAndBounded) {
   }
   // Point clouds and headers.
   const std::string pcd = "FIELDS x y z\n\x07WHAT 1\n";
-  const std::string err = error_of([&] { read_point_cloud(write_text("m.pcd", pcd), PointCloudFormat::pcd); });
+  const std::string err = error_of([&] { read_point_cloud(write_text("m.pcd", pcd), "pcd"); });
   EXPECT_NE(err.find("unknown PCD header entry '\\x07WHAT'"), std::string::npos) << err;
   const std::string xyz = "1 2 3\n1 2 " + big + "z\n";
-  const std::string err2 = error_of([&] { read_point_cloud(write_text("m.xyz", xyz), PointCloudFormat::xyz); });
+  const std::string err2 = error_of([&] { read_point_cloud(write_text("m.xyz", xyz), "xyz"); });
   EXPECT_LT(err2.size(), 400u);
   EXPECT_NE(err2.find("(10485761 bytes) is not a number"), std::string::npos) << err2.substr(0, 400);
 }
 
 TEST(DataHardeningMessages, AByteOrderMarkAtTheStartOfAFileIsSkipped) {
   const std::string bom = "\xEF\xBB\xBF";
-  const std::vector<std::pair<RotationFormat, std::string>> files = {
-      {RotationFormat::csv, "w,x,y,z\r\n1,0,0,0\r\n0,0,0,1\r\n"},
-      {RotationFormat::csv, "0.5,0.5,0.5,0.5\n"},
-      {RotationFormat::tum, "1 0 0 0 0 0 0 1\n"},
-      {RotationFormat::g2o, "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n"},
-      {RotationFormat::euroc, "#timestamp\n1403715273262142976,0,0,0,1,0,0,0\n"},
+  const std::vector<std::pair<std::string, std::string>> files = {
+      {"csv", "w,x,y,z\r\n1,0,0,0\r\n0,0,0,1\r\n"},
+      {"csv", "0.5,0.5,0.5,0.5\n"},
+      {"tum", "1 0 0 0 0 0 0 1\n"},
+      {"g2o", "VERTEX_SE3:QUAT 0 0 0 0 0 0 0 1\n"},
+      {"euroc", "#timestamp\n1403715273262142976,0,0,0,1,0,0,0\n"},
   };
   for (const auto& f : files) {
     SCOPED_TRACE(f.second);
@@ -519,9 +519,9 @@ TEST(DataHardeningMessages, AByteOrderMarkAtTheStartOfAFileIsSkipped) {
   }
   const std::string ply = "ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\nproperty float y\n"
                           "property float z\nend_header\n1 2 3\n";
-  EXPECT_EQ(read_point_cloud(write_text("bom.ply", bom + ply), PointCloudFormat::ply).cols(), 1);
+  EXPECT_EQ(read_point_cloud(write_text("bom.ply", bom + ply), "ply").cols(), 1);
   // Only at the very start: a BOM on line 1 of a second, concatenated file is data.
-  const std::string err = error_of([&] { read_text_as("bom_twice", bom + "1,0,0,0\n" + bom + "1,0,0,0\n", RotationFormat::csv); });
+  const std::string err = error_of([&] { read_text_as("bom_twice", bom + "1,0,0,0\n" + bom + "1,0,0,0\n", "csv"); });
   EXPECT_NE(err.find(":2: column 1 '\\xEF\\xBB\\xBF1'"), std::string::npos) << err;
 }
 
@@ -561,7 +561,7 @@ TEST(DataHardeningSynthetic, OrientationsAreUnitQuaternionsForEveryFiniteNoise) 
         write_orientations(data, truth, o);
         RotationReaderOptions ro;
         ro.weights = weights;
-        EXPECT_EQ(read_text_as("gen.csv", data.str(), RotationFormat::csv, ro).size(), 200u) << what;
+        EXPECT_EQ(read_text_as("gen.csv", data.str(), "csv", ro).size(), 200u) << what;
       }
     }
   }
@@ -668,7 +668,7 @@ TEST(DataHardeningSynthetic, GraphsAtExtremeNoiseAreReadableG2o) {
       write_rotation_graph(data, truth, o, g);
       RotationReaderOptions ro;
       ro.graph = GraphElements::edges;
-      const auto edges = read_text_as("graph.g2o", data.str(), RotationFormat::g2o, ro);
+      const auto edges = read_text_as("graph.g2o", data.str(), "g2o", ro);
       ASSERT_EQ(edges.size(), g.edges.size()) << to_string(m) << " " << noise;
       for (const auto& e : edges) EXPECT_TRUE(std::isfinite(e.weight) && e.weight > 0);
     }
@@ -730,7 +730,7 @@ TEST(DataHardeningMessages, CsvValuesOfAnyFiniteSizeAreRotations) {
     RotationReaderOptions o;
     o.representation = Representation::parse(c.rep);
     o.values.unit = AngleUnit::degrees;
-    const auto samples = read_text_as("huge.csv", std::string(c.row) + "\n", RotationFormat::csv, o);
+    const auto samples = read_text_as("huge.csv", std::string(c.row) + "\n", "csv", o);
     ASSERT_EQ(samples.size(), 1u);
     const Eigen::Quaterniond& q = samples[0].rotation;
     ASSERT_TRUE(q.coeffs().allFinite());
@@ -745,7 +745,7 @@ TEST(DataHardeningMessages, CsvValuesOfAnyFiniteSizeAreRotations) {
   // is refused at its line, not normalized and not NaN.
   RotationReaderOptions quat;
   try {
-    read_text_as("huge.csv", "1,0,0,0\n1e308,1e308,1e308,1e308\n", RotationFormat::csv, quat);
+    read_text_as("huge.csv", "1,0,0,0\n1e308,1e308,1e308,1e308\n", "csv", quat);
     ADD_FAILURE() << "a quaternion of norm 2e308 was accepted";
   } catch (const ParseError& e) {
     EXPECT_EQ(e.line(), 2u) << e.what();
@@ -756,11 +756,11 @@ TEST(DataHardeningIntegers, AHugeDeclaredPointCountIsNotAllocatedUpFront) {
   // POINTS 9e18 with one point: a truncation error, not std::length_error
   // from reserving 9e18 points.
   const std::string pcd = "FIELDS x y z\nPOINTS 9223372036854775807\nDATA ascii\n1 2 3\n";
-  const std::string err = error_of([&] { read_point_cloud(write_text("huge_points.pcd", pcd), PointCloudFormat::pcd); });
+  const std::string err = error_of([&] { read_point_cloud(write_text("huge_points.pcd", pcd), "pcd"); });
   EXPECT_NE(err.find("truncated: the header declares 9223372036854775807 points, the file has 1"), std::string::npos)
       << err;
   const std::string ply = "ply\nformat ascii 1.0\nelement vertex 9223372036854775807\nproperty float x\n"
                           "property float y\nproperty float z\nend_header\n1 2 3\n";
-  EXPECT_NE(error_of([&] { read_point_cloud(write_text("huge_points.ply", ply), PointCloudFormat::ply); }).find("truncated"),
+  EXPECT_NE(error_of([&] { read_point_cloud(write_text("huge_points.ply", ply), "ply"); }).find("truncated"),
             std::string::npos);
 }

@@ -7,7 +7,9 @@
 
 #include "data_test_util.h"
 #include "rotkit/core/error.h"
+#include "rotkit/core/registry.h"
 #include "rotkit/data/broad.h"
+#include "rotkit/data/formats.h"
 #include "rotkit/data/point_cloud.h"
 #include "rotkit/data/rotation_reader.h"
 #include "rotkit/data/text_source.h"
@@ -21,7 +23,7 @@ const std::string kDir = std::string(ROTKIT_SOURCE_DIR) + "/tests/data/malformed
 
 struct Case {
   const char* file;
-  const char* format;  // a RotationFormat name, or pcd / ply / xyz
+  const char* format;  // a format of the registry (formats.h)
   std::size_t line;
   const char* message;
   bool weights = false;
@@ -64,13 +66,13 @@ const Case kCases[] = {
     {"xyz_not_finite.xyz", "xyz", 2, "the point has a non-finite coordinate"},
 };
 
-bool is_cloud(const std::string& f) { return f == "pcd" || f == "ply" || f == "xyz"; }
+bool is_cloud(const std::string& f) { return file_format(f).traits.point_clouds; }
 
 // Reads the whole file; returns the number of records delivered.
 std::size_t read_all(const Case& c, bool lenient, std::size_t* skipped) {
   const std::string path = kDir + c.file;
   if (is_cloud(c.format)) {
-    auto reader = PointCloudReader::open(path, parse_point_cloud_format(c.format), lenient);
+    auto reader = PointCloudReader::open(path, c.format, lenient);
     Eigen::Vector3d p;
     std::size_t n = 0;
     while (reader->next(p)) ++n;
@@ -80,7 +82,7 @@ std::size_t read_all(const Case& c, bool lenient, std::size_t* skipped) {
   RotationReaderOptions options;
   options.weights = c.weights;
   options.lenient = lenient;
-  auto reader = open_rotation_reader(path, parse_rotation_format(c.format), options);
+  auto reader = open_rotation_reader(path, c.format, options);
   RotationSample s;
   std::size_t n = 0;
   while (reader->next(s)) ++n;
@@ -126,4 +128,24 @@ TEST(DataMalformed, CorpusHasOneFilePerCase) {
   std::size_t files = 0;
   for (const Case& c : kCases) files += rotkit_data_test::exists(kDir + c.file) ? 1 : 0;
   EXPECT_EQ(files, sizeof(kCases) / sizeof(kCases[0]));
+}
+
+TEST(DataMalformed, EveryFormatOfTheRegistryHasACaseAndEveryCaseAFormat) {
+  // A format added to the registry (formats.h) needs its malformed files
+  // here, and every case names a format that reads.
+  for (const FileFormat& f : file_formats()) {
+    if (!serves(f, FormatUse::read_rotations) && !serves(f, FormatUse::read_point_clouds)) continue;
+    std::size_t cases = 0;
+    for (const Case& c : kCases) cases += c.format == std::string(f.name) ? 1 : 0;
+    EXPECT_GE(cases, 1u) << "no malformed file for the format " << f.name;
+  }
+  for (const Case& c : kCases) {
+    SCOPED_TRACE(c.file);
+    const FileFormat* f = find_in_registry(file_formats(), c.format);
+    ASSERT_NE(f, nullptr) << c.format << " is not a format of the registry";
+    EXPECT_TRUE(serves(*f, is_cloud(c.format) ? FormatUse::read_point_clouds : FormatUse::read_rotations));
+    // The file name starts with the format's name (scripts/fuzz.sh seeds
+    // each fuzz target with the files of its prefix).
+    EXPECT_EQ(std::string(c.file).rfind(std::string(f->name) + "_", 0), 0u);
+  }
 }

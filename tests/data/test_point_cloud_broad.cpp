@@ -20,11 +20,15 @@ TEST(DataPointClouds, RoundTripEveryFormat) {
   std::uniform_real_distribution<double> u(-3, 3);
   Eigen::Matrix3Xd points(3, 57);
   for (Eigen::Index k = 0; k < points.cols(); ++k) points.col(k) = Eigen::Vector3d(u(rng), u(rng), u(rng));
-  for (PointCloudFormat f : {PointCloudFormat::xyz, PointCloudFormat::pcd, PointCloudFormat::ply}) {
+  // Every format of the registry that writes point clouds, read back by the
+  // format its file name's extension names.
+  const auto writers = file_formats(FormatUse::write_point_clouds);
+  EXPECT_EQ(writers.size(), 3u);
+  for (const FileFormat& f : writers) {
     std::ostringstream text;
     write_point_cloud(text, points, f);
-    const char* ext = f == PointCloudFormat::xyz ? "xyz" : f == PointCloudFormat::pcd ? "pcd" : "ply";
-    const std::string path = rotkit_data_test::write_text(std::string("cloud.") + ext, text.str());
+    const std::string ext = split_whitespace(f.extensions).at(0);
+    const std::string path = rotkit_data_test::write_text("cloud" + ext, text.str());
     EXPECT_EQ(point_cloud_format_of(path), f);
     const Eigen::Matrix3Xd back = read_point_cloud(path);
     ASSERT_EQ(back.cols(), points.cols()) << ext;
@@ -46,7 +50,7 @@ TEST(DataPointClouds, PcdNanPointsAreSkippedAndCounted) {
   const std::string pcd =
       "VERSION 0.7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 1 1\nWIDTH 3\nHEIGHT 1\n"
       "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n1 2 3 0\nnan nan nan 0\n4 5 6 0\n";
-  auto reader = PointCloudReader::open(rotkit_data_test::write_text("nan.pcd", pcd), PointCloudFormat::pcd);
+  auto reader = PointCloudReader::open(rotkit_data_test::write_text("nan.pcd", pcd), "pcd");
   Eigen::Vector3d p;
   int n = 0;
   while (reader->next(p)) ++n;
@@ -92,7 +96,7 @@ TEST(DataBroad, FullTrial05RowsNanOpticalAndStillSegments) {
     EXPECT_EQ(segments[k].end, expected[k].second);
   }
   // The rotation reader delivers exactly the rows with optical data.
-  auto rotations = open_rotation_reader(kTrial05, RotationFormat::broad, {});
+  auto rotations = open_rotation_reader(kTrial05, "broad", {});
   RotationSample r;
   std::size_t n = 0;
   while (rotations->next(r)) ++n;

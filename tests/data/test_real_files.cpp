@@ -19,7 +19,7 @@ using rotkit_data_test::shared_data;
 namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-std::size_t count(const std::string& path, RotationFormat f, GraphElements part = GraphElements::automatic) {
+std::size_t count(const std::string& path, std::string f, GraphElements part = GraphElements::automatic) {
   RotationReaderOptions o;
   o.graph = part;
   auto reader = open_rotation_reader(path, f, o);
@@ -34,18 +34,18 @@ std::size_t count(const std::string& path, RotationFormat f, GraphElements part 
 TEST(DataRealFiles, TrajectoriesReadWithTheirRowCounts) {
   const std::string tum = shared_data("trajectories/freiburg1_xyz-groundtruth.txt");
   ROTKIT_REQUIRE_FILE(tum);
-  EXPECT_EQ(count(tum, RotationFormat::tum), 3000u);
-  EXPECT_EQ(count(shared_data("trajectories/freiburg1_xyz-rgbdslam.txt"), RotationFormat::tum), 788u);
-  EXPECT_EQ(count(shared_data("trajectories/V102.txt"), RotationFormat::tum), 807u);
-  EXPECT_EQ(count(shared_data("trajectories/V102_groundtruth.csv"), RotationFormat::euroc), 16702u);
-  EXPECT_EQ(count(shared_data("trajectories/KITTI_00_gt.txt"), RotationFormat::kitti), 4541u);
-  EXPECT_EQ(count(shared_data("trajectories/KITTI_00_ORB.txt"), RotationFormat::kitti), 4541u);
+  EXPECT_EQ(count(tum, "tum"), 3000u);
+  EXPECT_EQ(count(shared_data("trajectories/freiburg1_xyz-rgbdslam.txt"), "tum"), 788u);
+  EXPECT_EQ(count(shared_data("trajectories/V102.txt"), "tum"), 807u);
+  EXPECT_EQ(count(shared_data("trajectories/V102_groundtruth.csv"), "euroc"), 16702u);
+  EXPECT_EQ(count(shared_data("trajectories/KITTI_00_gt.txt"), "kitti"), 4541u);
+  EXPECT_EQ(count(shared_data("trajectories/KITTI_00_ORB.txt"), "kitti"), 4541u);
 }
 
 TEST(DataRealFiles, EurocFirstRowIsAsWritten) {
   const std::string path = shared_data("trajectories/V102_groundtruth.csv");
   ROTKIT_REQUIRE_FILE(path);
-  auto reader = open_rotation_reader(path, RotationFormat::euroc, {});
+  auto reader = open_rotation_reader(path, "euroc", {});
   RotationSample s;
   ASSERT_TRUE(reader->next(s));
   EXPECT_EQ(s.time_ns, 1403715524907143168LL);
@@ -59,20 +59,20 @@ TEST(DataRealFiles, EurocFirstRowIsAsWritten) {
 TEST(DataRealFiles, TumTrajectoryThroughColmapAndKittiIsUnchanged) {
   const std::string path = shared_data("trajectories/freiburg1_xyz-groundtruth.txt");
   ROTKIT_REQUIRE_FILE(path);
-  const auto poses = read_rotations(path, RotationFormat::tum);
-  for (RotationFormat f : {RotationFormat::colmap, RotationFormat::kitti, RotationFormat::euroc, RotationFormat::g2o}) {
+  const auto poses = read_rotations(path, "tum");
+  for (std::string f : {"colmap", "kitti", "euroc", "g2o"}) {
     std::ostringstream text;
     auto writer = make_rotation_writer(text, f);
     for (const auto& s : poses) writer->write(s);
-    const auto back = read_rotations(rotkit_data_test::write_text(std::string("fr1.") + to_string(f), text.str()), f);
-    ASSERT_EQ(back.size(), poses.size()) << to_string(f);
+    const auto back = read_rotations(rotkit_data_test::write_text("fr1." + f, text.str()), f);
+    ASSERT_EQ(back.size(), poses.size()) << f;
     double worst = 0, worst_t = 0;
     for (std::size_t k = 0; k < poses.size(); ++k) {
       worst = std::max(worst, angle_between(back[k].rotation, poses[k].rotation));
       worst_t = std::max(worst_t, (back[k].translation - poses[k].translation).norm());
     }
-    EXPECT_LT(worst, 1e-14) << to_string(f);
-    EXPECT_LT(worst_t, 1e-13) << to_string(f);
+    EXPECT_LT(worst, 1e-14) << f;
+    EXPECT_LT(worst_t, 1e-13) << f;
   }
 }
 
@@ -86,14 +86,14 @@ TEST(DataRealFiles, PoseGraphsReadWithTheirCounts) {
                 {"smallGrid3D.g2o", 125, 297},      {"tinyGrid3D.g2o", 9, 11},       {"Klaus3.g2o", 3, 3},
                 {"toyExample.g2o", 5, 6},           {"pose3example.txt", 5, 6},      {"pose3example-grid.txt", 27, 44}};
   for (const auto& g : graphs) {
-    const PoseGraph graph = read_pose_graph(dir + g.file, RotationFormat::g2o);
+    const PoseGraph graph = read_pose_graph(dir + g.file, "g2o");
     EXPECT_EQ(graph.vertices.size(), g.vertices) << g.file;
     EXPECT_EQ(graph.edges.size(), g.edges) << g.file;
   }
-  EXPECT_EQ(count(dir + "sphere2500_toro.txt", RotationFormat::toro), 4949u);
-  EXPECT_EQ(count(dir + "sphere2500_toro_groundtruth.txt", RotationFormat::toro), 4949u);
+  EXPECT_EQ(count(dir + "sphere2500_toro.txt", "toro"), 4949u);
+  EXPECT_EQ(count(dir + "sphere2500_toro_groundtruth.txt", "toro"), 4949u);
   // 2D graphs are refused with a message, not misread.
-  EXPECT_THROW(count(dir + "intel.g2o", RotationFormat::g2o), ParseError);
+  EXPECT_THROW(count(dir + "intel.g2o", "g2o"), ParseError);
 }
 
 // Klaus3 (three real COLMAP poses): each edge equals R_i^T R_j of its
@@ -102,7 +102,7 @@ TEST(DataRealFiles, PoseGraphsReadWithTheirCounts) {
 TEST(DataRealFiles, G2oEdgesAreBetweenTheirVertices) {
   const std::string path = shared_data("pose-graphs/Klaus3.g2o");
   ROTKIT_REQUIRE_FILE(path);
-  const PoseGraph g = read_pose_graph(path, RotationFormat::g2o);
+  const PoseGraph g = read_pose_graph(path, "g2o");
   std::map<long long, Eigen::Quaterniond> v;
   for (const auto& s : g.vertices) v[s.id] = s.rotation;
   for (const auto& e : g.edges) {
@@ -119,10 +119,10 @@ TEST(DataRealFiles, ToroAndG2oSphereAgreeEdgeByEdge) {
   const std::string toro = shared_data("pose-graphs/sphere2500_toro.txt");
   const std::string g2o = shared_data("pose-graphs/sphere2500.g2o");
   ROTKIT_REQUIRE_FILE(toro);
-  const auto a = read_rotations(toro, RotationFormat::toro);
+  const auto a = read_rotations(toro, "toro");
   RotationReaderOptions edges;
   edges.graph = GraphElements::edges;
-  const auto b = read_rotations(g2o, RotationFormat::g2o, edges);
+  const auto b = read_rotations(g2o, "g2o", edges);
   std::map<std::pair<long long, long long>, Eigen::Quaterniond> by_pair;
   for (const auto& s : b) by_pair[{s.from_id, s.to_id}] = s.rotation;
   ASSERT_EQ(a.size(), by_pair.size());

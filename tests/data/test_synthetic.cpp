@@ -107,7 +107,7 @@ TEST(DataSynthetic, OrientationFileAndTruthReadBackConsistently) {
   }
   RotationReaderOptions ro;
   ro.weights = true;
-  const auto rows = read_rotations(path, RotationFormat::csv, ro);
+  const auto rows = read_rotations(path, "csv", ro);
   ASSERT_EQ(rows.size(), 30u);
   for (std::size_t k = 0; k < rows.size(); ++k) {
     EXPECT_LT(angle_between(rows[k].rotation, set.samples[k]), 1e-15);
@@ -210,7 +210,7 @@ TEST(DataSynthetic, GraphIsConnectedAndEdgesMeasureBetween) {
     std::ofstream data(path), truth(path + ".truth");
     write_rotation_graph(data, truth, o, g);
   }
-  const PoseGraph read = read_pose_graph(path, RotationFormat::g2o);
+  const PoseGraph read = read_pose_graph(path, "g2o");
   ASSERT_EQ(read.edges.size(), g.edges.size());
   for (std::size_t k = 0; k < g.edges.size(); ++k) {
     EXPECT_LT(angle_between(read.edges[k].rotation, g.edges[k].rotation), 1e-15);

@@ -45,7 +45,8 @@ set(ROTKIT_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=un
 
 file(GLOB ROTKIT_FUZZ_LIB_SOURCES
      ${ROTKIT_FUZZ_ROOT}/core/src/*.cpp
-     ${ROTKIT_FUZZ_ROOT}/data/src/*.cpp)
+     ${ROTKIT_FUZZ_ROOT}/data/src/*.cpp
+     ${ROTKIT_FUZZ_ROOT}/data/src/formats/*.cpp)
 add_library(rotkit_fuzz_libs STATIC ${ROTKIT_FUZZ_LIB_SOURCES} fuzz_targets.cpp)
 target_include_directories(rotkit_fuzz_libs PUBLIC
     ${ROTKIT_FUZZ_ROOT}/core/include
@@ -59,6 +60,9 @@ if(ZLIB_FOUND)
   target_compile_definitions(rotkit_fuzz_libs PRIVATE ROTKIT_DATA_HAVE_ZLIB=1)
 endif()
 
+# The names of fuzz_targets.cpp's targets() (one per reading format of the
+# registry, data/include/rotkit/data/formats.h); DataFuzzRegressions checks
+# that this list and scripts/fuzz.sh's agree with it.
 set(ROTKIT_FUZZ_TARGETS
     rotation_csv rotation_tum rotation_euroc rotation_kitti rotation_colmap
     rotation_g2o rotation_toro rotation_egs broad

@@ -58,7 +58,7 @@ const std::vector<rotkit::cli::OptionSpec>& specs() {
 // The value parsers of the subcommands' options, on one word.
 void parse_values(const std::string& word) {
   try {
-    (void)rotkit::data::parse_rotation_format(word);
+    (void)rotkit::data::file_format(word, rotkit::data::FormatUse::read_rotations);
   } catch (const rotkit::InvalidInput&) {
   }
   try {

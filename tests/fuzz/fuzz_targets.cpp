@@ -17,6 +17,7 @@
 
 #include "rotkit/core/error.h"
 #include "rotkit/data/broad.h"
+#include "rotkit/data/formats.h"
 #include "rotkit/data/number_table.h"
 #include "rotkit/data/point_cloud.h"
 #include "rotkit/data/rotation_reader.h"
@@ -100,17 +101,18 @@ void check_sample(const RotationSample& s, const char* format) {
   if (s.is_edge() && s.from_id < 0) fail(at + ": edge without a from id");
 }
 
-bool is_graph(RotationFormat f) { return f == RotationFormat::g2o || f == RotationFormat::toro || f == RotationFormat::egs; }
+// Graph formats: vertices or edges (RotationReaderOptions::graph).
+bool is_graph(const FileFormat& f) { return f.traits.relative_rotations; }
 
 // Reads everything; false when the reader refused the input (a rotkit error).
-bool read_all(const std::string& path, RotationFormat format, const RotationReaderOptions& options,
+bool read_all(const std::string& path, const FileFormat& format, const RotationReaderOptions& options,
               std::vector<RotationSample>* out) {
   out->clear();
   try {
     auto reader = open_rotation_reader(path, format, options);
     RotationSample s;
     while (reader->next(s)) {
-      check_sample(s, to_string(format));
+      check_sample(s, format.name);
       out->push_back(s);
     }
     // Lenient reading counts what it skipped; the messages are bounded.
@@ -130,15 +132,14 @@ bool read_all(const std::string& path, RotationFormat format, const RotationRead
 // reproduce quaternions and matrices to rounding (~1e-16); TORO's roll pitch
 // yaw near gimbal lock (pitch -> +-pi/2) lose up to sqrt(eps) in the angles,
 // so its bound is looser.
-double round_trip_tolerance(RotationFormat f) { return f == RotationFormat::toro ? 1e-7 : 1e-10; }
+double round_trip_tolerance(const FileFormat& f) { return f.traits.rotation == RotationLayout::roll_pitch_yaw ? 1e-7 : 1e-10; }
 
 // Writes `samples` in every writable format that can hold them, reads each
 // file back and compares: the same count, rotations, ids and edge ends.
 void round_trip(const std::vector<RotationSample>& samples, const char* from) {
   if (samples.empty()) return;
   const bool edges = samples.front().is_edge();
-  for (RotationFormat w : all_rotation_formats()) {
-    if (!has_rotation_writer(w)) continue;
+  for (const FileFormat& w : file_formats(FormatUse::write_rotations)) {
     std::ostringstream text;
     try {
       auto writer = make_rotation_writer(text, w);
@@ -146,11 +147,11 @@ void round_trip(const std::vector<RotationSample>& samples, const char* from) {
     } catch (const InvalidInput&) {
       continue;  // the format cannot hold these samples (edges as TUM, a time beyond int64 ns, ...)
     }
-    const std::string path = scratch().write(std::string("round_trip.") + to_string(w), text.str());
+    const std::string path = scratch().write(std::string("round_trip.") + w.name, text.str());
     RotationReaderOptions options;
     if (is_graph(w)) options.graph = edges ? GraphElements::edges : GraphElements::vertices;
     std::vector<RotationSample> back;
-    const std::string what = std::string(from) + " -> " + to_string(w);
+    const std::string what = std::string(from) + " -> " + w.name;
     try {
       auto reader = open_rotation_reader(path, w, options);
       RotationSample s;
@@ -164,26 +165,25 @@ void round_trip(const std::vector<RotationSample>& samples, const char* from) {
     for (std::size_t k = 0; k < samples.size(); ++k) {
       const RotationSample& a = samples[k];
       const RotationSample& b = back[k];
-      check_sample(b, to_string(w));
+      check_sample(b, w.name);
       const double angle = angle_between(a.rotation, b.rotation);
       if (!(angle <= round_trip_tolerance(w))) {
         fail(what + ": sample " + std::to_string(k) + " (" + where(a) + ") comes back " + format_number(angle) + " rad off");
       }
       if (edges && is_graph(w) && (a.from_id != b.from_id || a.to_id != b.to_id)) fail(what + ": edge ends changed");
-      const bool keeps_ids = w == RotationFormat::g2o || w == RotationFormat::toro || w == RotationFormat::colmap;
-      if (!edges && keeps_ids && a.id >= 0 && a.id != b.id) fail(what + ": vertex id changed");
-      if (w == RotationFormat::euroc && a.time_ns != RotationSample::kNoTimeNs && a.time_ns != b.time_ns) {
+      if (!edges && w.traits.ids && a.id >= 0 && a.id != b.id) fail(what + ": vertex id changed");
+      if (std::string_view(w.name) == "euroc" && a.time_ns != RotationSample::kNoTimeNs && a.time_ns != b.time_ns) {
         fail(what + ": EuRoC nanoseconds changed from " + std::to_string(a.time_ns) + " to " + std::to_string(b.time_ns));
       }
     }
   }
 }
 
-void rotation_target(RotationFormat format, const std::uint8_t* data, std::size_t size) {
-  const std::string path = scratch().write(std::string("input.") + to_string(format), data, size);
+void rotation_target(const FileFormat& format, const std::uint8_t* data, std::size_t size) {
+  const std::string path = scratch().write(std::string("input.") + format.name, data, size);
   std::vector<RotationSample> samples;
   std::vector<RotationReaderOptions> variants;
-  if (format == RotationFormat::csv) {
+  if (format.traits.caller_columns) {
     // The representations and columns of the csv reader.
     RotationReaderOptions o;
     variants.push_back(o);
@@ -210,7 +210,7 @@ void rotation_target(RotationFormat format, const std::uint8_t* data, std::size_
     for (bool lenient : {false, true}) {
       RotationReaderOptions o = base;
       o.lenient = lenient;
-      if (format == RotationFormat::egs && o.graph == GraphElements::vertices) {
+      if (!format.traits.orientations && o.graph == GraphElements::vertices) {
         // egs has no vertices: refused when opened, never a silent empty read.
         bool refused = false;
         try {
@@ -218,22 +218,19 @@ void rotation_target(RotationFormat format, const std::uint8_t* data, std::size_
         } catch (const InvalidInput&) {
           refused = true;
         }
-        if (!refused) fail("egs vertices were not refused");
+        if (!refused) fail(std::string(format.name) + " vertices were not refused");
         continue;
       }
-      if (read_all(path, format, o, &samples) && !lenient) round_trip(samples, to_string(format));
+      if (read_all(path, format, o, &samples) && !lenient) round_trip(samples, format.name);
     }
   }
 }
 
-template <RotationFormat F>
-void rotation_format_target(const std::uint8_t* data, std::size_t size) {
-  rotation_target(F, data, size);
-}
 
 // ---- point clouds -------------------------------------------------------------
 
-void cloud_target(PointCloudFormat format, const char* ext, const std::uint8_t* data, std::size_t size) {
+void cloud_target(const FileFormat& format, const std::uint8_t* data, std::size_t size) {
+  const char* ext = format.name;
   const std::string path = scratch().write(std::string("input.") + ext, data, size);
   // The whole-file reader (it reserves from the header's count).
   try {
@@ -257,10 +254,10 @@ void cloud_target(PointCloudFormat format, const char* ext, const std::uint8_t* 
     // Written in each format and read back: the same points, exactly (17 digits).
     Eigen::Matrix3Xd m(3, static_cast<Eigen::Index>(points.size()));
     for (std::size_t k = 0; k < points.size(); ++k) m.col(static_cast<Eigen::Index>(k)) = points[k];
-    for (PointCloudFormat w : {PointCloudFormat::xyz, PointCloudFormat::pcd, PointCloudFormat::ply}) {
+    for (const FileFormat& w : file_formats(FormatUse::write_point_clouds)) {
       std::ostringstream text;
       write_point_cloud(text, m, w);
-      const char* wext = w == PointCloudFormat::xyz ? "xyz" : w == PointCloudFormat::pcd ? "pcd" : "ply";
+      const char* wext = w.name;
       const std::string back_path = scratch().write(std::string("round_trip.") + wext, text.str());
       Eigen::Matrix3Xd back;
       try {
@@ -273,9 +270,6 @@ void cloud_target(PointCloudFormat format, const char* ext, const std::uint8_t* 
   }
 }
 
-void cloud_xyz(const std::uint8_t* d, std::size_t n) { cloud_target(PointCloudFormat::xyz, "xyz", d, n); }
-void cloud_pcd(const std::uint8_t* d, std::size_t n) { cloud_target(PointCloudFormat::pcd, "pcd", d, n); }
-void cloud_ply(const std::uint8_t* d, std::size_t n) { cloud_target(PointCloudFormat::ply, "ply", d, n); }
 
 // ---- number table, number parser ----------------------------------------------
 
@@ -384,28 +378,37 @@ void broad(const std::uint8_t* data, std::size_t size) {
     } catch (const Error&) {
     }
   }
-  rotation_target(RotationFormat::broad, data, size);
+  rotation_target(file_format("broad", FormatUse::read_rotations), data, size);
 }
 
 }  // namespace
 
 const std::vector<Target>& targets() {
-  static const std::vector<Target> all = {
-      {"rotation_csv", rotation_format_target<RotationFormat::csv>},
-      {"rotation_tum", rotation_format_target<RotationFormat::tum>},
-      {"rotation_euroc", rotation_format_target<RotationFormat::euroc>},
-      {"rotation_kitti", rotation_format_target<RotationFormat::kitti>},
-      {"rotation_colmap", rotation_format_target<RotationFormat::colmap>},
-      {"rotation_g2o", rotation_format_target<RotationFormat::g2o>},
-      {"rotation_toro", rotation_format_target<RotationFormat::toro>},
-      {"rotation_egs", rotation_format_target<RotationFormat::egs>},
-      {"broad", broad},
-      {"cloud_xyz", cloud_xyz},
-      {"cloud_pcd", cloud_pcd},
-      {"cloud_ply", cloud_ply},
-      {"number_table", number_table},
-      {"number_parser", number_parser},
-  };
+  // One target per format of the registry (formats.h): rotation_NAME for
+  // the rotation readers, cloud_NAME for the point-cloud readers; a sensor
+  // recording (traits.imu: broad) is its own target NAME, which also reads
+  // its rotations.
+  static const std::vector<Target> all = [] {
+    std::vector<Target> t;
+    // Pointers into file_formats() (the table lives as long as the program;
+    // file_formats(use) would be a copy).
+    for (const FileFormat& f : file_formats()) {
+      if (!serves(f, FormatUse::read_rotations) || f.traits.imu) continue;
+      const FileFormat* format = &f;
+      t.push_back({std::string("rotation_") + f.name,
+                   [format](const std::uint8_t* d, std::size_t n) { rotation_target(*format, d, n); }});
+    }
+    t.push_back({"broad", broad});
+    for (const FileFormat& f : file_formats()) {
+      if (!serves(f, FormatUse::read_point_clouds)) continue;
+      const FileFormat* format = &f;
+      t.push_back({std::string("cloud_") + f.name,
+                   [format](const std::uint8_t* d, std::size_t n) { cloud_target(*format, d, n); }});
+    }
+    t.push_back({"number_table", number_table});
+    t.push_back({"number_parser", number_parser});
+    return t;
+  }();
   return all;
 }
 

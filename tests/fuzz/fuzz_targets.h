@@ -15,6 +15,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,12 +24,14 @@ namespace rotkit_fuzz {
 /// A target: its name (the folder under tests/fuzz/regressions/ and the
 /// executable fuzz_<name>) and its body.
 struct Target {
-  const char* name;
-  void (*run)(const std::uint8_t* data, std::size_t size);
+  std::string name;
+  std::function<void(const std::uint8_t* data, std::size_t size)> run;
 };
 
 /// Every target but cli_args (which needs the command line's sources, see
-/// fuzz_cli_args.cpp).
+/// fuzz_cli_args.cpp): one per reading format of the registry (formats.h),
+/// then number_table and number_parser. tests/fuzz/CMakeLists.txt and
+/// scripts/fuzz.sh name them too (a data test checks they agree).
 const std::vector<Target>& targets();
 /// The target of that name; nullptr if none.
 const Target* find_target(const std::string& name);

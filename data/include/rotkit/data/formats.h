@@ -97,7 +97,8 @@ bool serves(const FileFormat& format, FormatUse use);
 
 /// The registry: every format, in the order of help texts.
 const std::vector<FileFormat>& file_formats();
-/// The formats that serve `use`, in the registry's order.
+/// The formats that serve `use`, in the registry's order (a copy: keep
+/// pointers and references into file_formats() only).
 std::vector<FileFormat> file_formats(FormatUse use);
 
 /// The format called `name` that serves `use`. Throws InvalidInput
