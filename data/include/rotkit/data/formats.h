@@ -51,7 +51,7 @@ const char* to_string(RotationLayout layout);
 /// orientations with positions, and relative rotations with information).
 struct FormatTraits {
   bool orientations = false;        ///< absolute rotations (csv rows, poses, graph vertices)
-  bool positions = false;           ///< a position with each orientation (poses, vertices)
+  bool positions = false;           ///< a translation with each rotation (poses, vertices; edges: t_ij)
   bool times = false;               ///< every record has a time, in a column the format fixes
   bool relative_rotations = false;  ///< edges i -> j of a pose graph (RotationReaderOptions::graph applies)
   bool information = false;         ///< edges carry a 6x6 information matrix
