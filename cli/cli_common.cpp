@@ -155,6 +155,57 @@ void print_help(std::ostream& out, const std::string& usage, const std::string& 
   out << std::left << std::setw(30) << "  --" << " end of the options: what follows is FILE, even if it starts with -\n";
 }
 
+// ---- file formats -------------------------------------------------------------
+
+const data::FileFormat& format_option(const Args& args, const char* option, data::FormatUse use) {
+  try {
+    return data::file_format(args.get(option), use);
+  } catch (const InvalidInput& e) {
+    throw UsageError(std::string(option) + ": " + e.what());
+  }
+}
+
+std::string format_names(data::FormatUse use) { return data::file_format_names(use, "|"); }
+
+std::string format_summaries(data::FormatUse use, bool fixed_layout_only) {
+  constexpr std::size_t kIndent = 10, kWidth = 90;
+  std::string out;
+  for (const data::FileFormat& f : data::file_formats(use)) {
+    if (fixed_layout_only && f.traits.caller_columns) continue;
+    std::string line = "  " + std::string(f.name);
+    line.resize(std::max(line.size() + 1, kIndent), ' ');
+    // Words of the summary, wrapped at kWidth onto indented lines.
+    std::istringstream words(f.summary);
+    std::string word;
+    bool first = true;
+    while (words >> word) {
+      if (!first && line.size() + 1 + word.size() > kWidth) {
+        out += line + "\n";
+        line = std::string(kIndent, ' ');
+        first = true;
+      }
+      line += (first ? "" : " ") + word;
+      first = false;
+    }
+    out += line + "\n";
+  }
+  if (!out.empty()) out.pop_back();
+  return out;
+}
+
+std::string format_list(data::FormatUse use, bool (*has)(const data::FormatTraits&), const char* last_separator) {
+  std::vector<std::string> names;
+  for (const data::FileFormat& f : data::file_formats(use)) {
+    if (has(f.traits)) names.push_back(f.name);
+  }
+  std::string out;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    if (k > 0) out += k + 1 == names.size() ? last_separator : ", ";
+    out += names[k];
+  }
+  return out;
+}
+
 // ---- input --------------------------------------------------------------------
 
 std::string readable_input(const std::string& path) {

@@ -25,6 +25,8 @@
 
 #include <Eigen/Core>
 
+#include "rotkit/data/formats.h"
+
 namespace rotkit {
 namespace cli {
 
@@ -93,6 +95,20 @@ class Args {
 /// Prints "usage" and the option table.
 void print_help(std::ostream& out, const std::string& usage, const std::string& description,
                 const std::vector<OptionSpec>& specs);
+
+// ---- file formats: the registry of rotkit::data (formats.h) ---------------------
+
+/// The format named by `option` (its value or default) that serves `use`;
+/// UsageError "OPTION: unknown format 'X' (expected a, b, c)" otherwise.
+const data::FileFormat& format_option(const Args& args, const char* option, data::FormatUse use);
+/// "csv|tum|...": the formats that serve `use`, for an option's help.
+std::string format_names(data::FormatUse use);
+/// "  NAME    summary" lines (wrapped, indented) of the formats that serve
+/// `use`, for a description; formats whose columns the caller chooses (csv)
+/// are left out when `fixed_layout_only`.
+std::string format_summaries(data::FormatUse use, bool fixed_layout_only);
+/// "a, b and c" (or "a, b or c"): the formats that serve `use` and `has`.
+std::string format_list(data::FormatUse use, bool (*has)(const data::FormatTraits&), const char* last_separator);
 
 /// Returns `path` when it can be opened for reading ("-", standard input,
 /// always can); otherwise throws InvalidInput "PATH: cannot read: <reason>"

@@ -25,7 +25,7 @@ const std::vector<OptionSpec>& options() {
       {"--scale", "DEG", "robust methods: the loss scale c in degrees, in (0, 180]", "5"},
       {"--weights", "", "use each sample's weight (csv: a fifth column after the quaternion)", ""},
       {"--order", "ORDER", "csv quaternion component order, wxyz or xyzw", "wxyz"},
-      {"--format", "FMT", std::string("input format: ") + data::rotation_format_names(), "csv"},
+      {"--format", "FMT", "input format: " + format_names(data::FormatUse::read_rotations), "csv"},
       {"--max-iterations", "N", "iterative methods: cap on the number of updates, in [0, 1e9]", "200"},
       {"-o", "FILE", "write the JSON to FILE (atomically) instead of standard output", ""},
   };
@@ -108,14 +108,9 @@ int run_average(int argc, char** argv) {
   } catch (const InvalidInput& e) {
     throw UsageError(std::string("--order: ") + e.what());
   }
-  data::RotationFormat format;
-  try {
-    format = data::parse_rotation_format(args.get("--format"));
-  } catch (const InvalidInput& e) {
-    throw UsageError(std::string("--format: ") + e.what());
-  }
+  const data::FileFormat& format = format_option(args, "--format", data::FormatUse::read_rotations);
   const bool use_weights = args.has("--weights");
-  read_options.weights = use_weights && format == data::RotationFormat::csv;
+  read_options.weights = use_weights && format.traits.caller_columns;  // csv: a weight column
   // Opened before the input is read: a missing folder fails at once, not
   // after a long read.
   AtomicOutput output(args.get("-o"));
@@ -178,7 +173,7 @@ int run_average(int argc, char** argv) {
   const Eigen::Quaterniond q = canonical(result.rotation);
   JsonObject json;
   json.add("method", method_name)
-      .add("format", data::to_string(format))
+      .add("format", format.name)
       .add("count", result.count)
       .add("total_weight", result.total_weight)
       .add("effective_count", result.effective_count)

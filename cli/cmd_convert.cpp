@@ -15,57 +15,66 @@ namespace rotkit {
 namespace cli {
 
 namespace {
-const std::vector<OptionSpec> kOptions = {
-    {"--from", "REP", "csv input representation: quat, matrix, rotvec, axis-angle, mrp, euler:SEQ", ""},
-    {"--to", "REP", "csv output representation (same names)", ""},
-    {"--format", "FMT", "input format: csv|tum|euroc|kitti|colmap|g2o|toro|egs|broad", "csv"},
-    {"--to-format", "FMT", "output format: csv|tum|euroc|kitti|colmap|g2o|toro|egs", "csv"},
-    {"--graph", "PART", "g2o, toro, egs input: auto, vertices or edges", "auto"},
-    {"--times", "", "csv: a time column before the rotation (input and output)", ""},
-    {"--weights", "", "csv: a weight column after the rotation (input and output)", ""},
-    {"--order", "ORDER", "csv quaternion component order, wxyz or xyzw (input and output)", "wxyz"},
-    {"--degrees", "", "angles of euler, rotvec and axis-angle in degrees (input and output)", ""},
-    {"--tolerance", "TOL",
-     "accepted | |q| - 1 | and ||R^T R - I||_F, in [0, 0.1] (the file formats accept at least 1e-3); inside "
-     "it input is projected",
-     "1e-6"},
-    {"--lenient", "", "skip bad rows (counted on standard error) instead of stopping at the first", ""},
-    {"-o", "FILE", "write to FILE (atomically) instead of standard output", ""},
-};
-const char* kDescription =
-    "Reads one rotation per record and writes one per record, 17 significant digits.\n"
-    "\n"
-    "csv (the default on both sides): numbers separated by commas or white space, '#' starts\n"
-    "a comment line, a header line is allowed; [time,] rotation [,weight] with --times and\n"
-    "--weights. matrix is 9 numbers, row-major; axis-angle is x y z angle; euler:SEQ uses\n"
-    "scipy's names (upper case intrinsic, lower case extrinsic: euler:ZYX, euler:xyz).\n"
-    "Quaternions are written canonical (w >= 0).\n"
-    "\n"
-    "File formats (--format, --to-format), and what their rotation is in rotkit's convention\n"
-    "(p_world = R p_body):\n"
-    "  tum     t tx ty tz qx qy qz qw; camera -> world (as written)\n"
-    "  euroc   timestamp_ns,px,py,pz,qw,qx,qy,qz[,...]; body -> world (as written)\n"
-    "  kitti   3x4 [R|t] row-major; camera -> world (as written)\n"
-    "  colmap  images.txt IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME + POINTS2D line; the\n"
-    "          file's (Q, T) map world -> camera: rotkit takes conj(Q) (camera -> world) and\n"
-    "          the centre -R(Q)^T T, and writes them back the same way\n"
-    "  g2o     VERTEX_SE3:QUAT id x y z qx qy qz qw (body -> world) and EDGE_SE3:QUAT i j ...\n"
-    "          + 21 information entries (R_ij = R_i^T R_j)\n"
-    "  toro    VERTEX3 id x y z roll pitch yaw, EDGE3 i j ... + 21 information entries;\n"
-    "          R = Rz(yaw) Ry(pitch) Rx(roll)\n"
-    "  egs     1DSfM EGs.txt i j R_ij(9, row-major) t_ij(3), R_ij = between(C_i, C_j)\n"
-    "  broad   BROAD IMU CSV: the optical quaternion (sensor -> world); rows without optical\n"
-    "          data (NaN) are skipped and counted on standard error (input only)\n"
-    "Graph files give their vertices or their edges (--graph; auto: what the first record\n"
-    "is). Edges go to g2o, toro, egs and csv only; poses go to every format but egs.\n"
-    "Fields the input lacks are filled, and said here: no time -> the record's index (tum,\n"
-    "euroc); no position -> 0 0 0; no id -> the index (colmap: index + 1, CAMERA_ID 1, NAME\n"
-    "image_<id>); edges without information -> weight * identity. A pose written as TUM and\n"
-    "read back, or as COLMAP and read back, is the same pose.\n"
-    "\n"
-    "A record that is not a rotation (quaternion of norm 0, NaN, norm off 1 by more than the\n"
-    "tolerance; matrix not orthonormal or det < 0) or a malformed line stops the run with\n"
-    "FILE:LINE: what is wrong, exit 2, and no output file (or is skipped with --lenient).";
+using data::FormatTraits;
+using data::FormatUse;
+
+bool caller_columns(const FormatTraits& t) { return t.caller_columns; }
+bool graph(const FormatTraits& t) { return t.relative_rotations; }
+bool takes_edges(const FormatTraits& t) { return t.relative_rotations || t.caller_columns; }
+bool takes_poses(const FormatTraits& t) { return t.orientations; }
+bool only_read(const data::FileFormat& f) { return !serves(f, FormatUse::write_rotations); }
+
+const std::vector<OptionSpec>& options() {
+  static const std::vector<OptionSpec> specs = {
+      {"--from", "REP", "csv input representation: quat, matrix, rotvec, axis-angle, mrp, euler:SEQ", ""},
+      {"--to", "REP", "csv output representation (same names)", ""},
+      {"--format", "FMT", "input format: " + format_names(FormatUse::read_rotations), "csv"},
+      {"--to-format", "FMT", "output format: " + format_names(FormatUse::write_rotations), "csv"},
+      {"--graph", "PART", format_list(FormatUse::read_rotations, graph, ", ") + " input: auto, vertices or edges",
+       "auto"},
+      {"--times", "", "csv: a time column before the rotation (input and output)", ""},
+      {"--weights", "", "csv: a weight column after the rotation (input and output)", ""},
+      {"--order", "ORDER", "csv quaternion component order, wxyz or xyzw (input and output)", "wxyz"},
+      {"--degrees", "", "angles of euler, rotvec and axis-angle in degrees (input and output)", ""},
+      {"--tolerance", "TOL",
+       "accepted | |q| - 1 | and ||R^T R - I||_F, in [0, 0.1] (the file formats accept at least 1e-3); inside "
+       "it input is projected",
+       "1e-6"},
+      {"--lenient", "", "skip bad rows (counted on standard error) instead of stopping at the first", ""},
+      {"-o", "FILE", "write to FILE (atomically) instead of standard output", ""},
+  };
+  return specs;
+}
+
+std::string description() {
+  std::string read_only;
+  for (const data::FileFormat& f : data::file_formats(FormatUse::read_rotations)) {
+    if (only_read(f)) read_only += (read_only.empty() ? "" : ", ") + std::string(f.name);
+  }
+  return "Reads one rotation per record and writes one per record, 17 significant digits.\n"
+         "\n"
+         "csv (the default on both sides): numbers separated by commas or white space, '#' starts\n"
+         "a comment line, a header line is allowed; [time,] rotation [,weight] with --times and\n"
+         "--weights. matrix is 9 numbers, row-major; axis-angle is x y z angle; euler:SEQ uses\n"
+         "scipy's names (upper case intrinsic, lower case extrinsic: euler:ZYX, euler:xyz).\n"
+         "Quaternions are written canonical (w >= 0).\n"
+         "\n"
+         "File formats (--format, --to-format), and what their rotation is in rotkit's convention\n"
+         "(p_world = R p_body):\n" +
+         format_summaries(FormatUse::read_rotations, true) + "\n" +
+         (read_only.empty() ? std::string() : "Read only, no writer: " + read_only + ".\n") +
+         "Graph files give their vertices or their edges (--graph; auto: what the first record\n"
+         "is). Edges go to " + format_list(FormatUse::write_rotations, takes_edges, " and ") +
+         " only;\nposes go to " + format_list(FormatUse::write_rotations, takes_poses, " and ") + ".\n"
+         "Fields the input lacks are filled, and said here: no time -> the record's index (tum,\n"
+         "euroc); no position -> 0 0 0; no id -> the index (colmap: index + 1, CAMERA_ID 1, NAME\n"
+         "image_<id>); edges without information -> weight * identity. A pose written as TUM and\n"
+         "read back, or as COLMAP and read back, is the same pose.\n"
+         "\n"
+         "A record that is not a rotation (quaternion of norm 0, NaN, norm off 1 by more than the\n"
+         "tolerance; matrix not orthonormal or det < 0) or a malformed line stops the run with\n"
+         "FILE:LINE: what is wrong, exit 2, and no output file (or is skipped with --lenient).";
+}
 
 RepresentationOptions representation_options(const Args& args) {
   RepresentationOptions options;
@@ -88,33 +97,27 @@ Representation representation(const Args& args, const char* option) {
   }
 }
 
-data::RotationFormat format(const Args& args, const char* option) {
-  try {
-    return data::parse_rotation_format(args.get(option));
-  } catch (const InvalidInput& e) {
-    throw UsageError(std::string(option) + ": " + e.what());
-  }
-}
 }  // namespace
 
 int run_convert(int argc, char** argv) {
-  const Args args(argc, argv, kOptions);
+  const Args args(argc, argv, options());
   if (args.help()) {
     print_help(std::cout,
                "rotkit convert --from REP --to REP [options] [FILE|-]\n"
                "       rotkit convert --format FMT --to-format FMT [options] [FILE|-]",
-               kDescription, kOptions);
+               description(), options());
     return 0;
   }
-  const data::RotationFormat in_format = format(args, "--format");
-  const data::RotationFormat out_format = format(args, "--to-format");
-  if (!data::has_rotation_writer(out_format)) throw UsageError("--to-format broad: BROAD is read, not written");
-  const bool csv_in = in_format == data::RotationFormat::csv;
-  const bool csv_out = out_format == data::RotationFormat::csv;
-  if (csv_in && !args.has("--from")) throw UsageError("--from is required for csv input");
-  if (csv_out && !args.has("--to")) throw UsageError("--to is required for csv output");
-  if (!csv_in && args.has("--from")) throw UsageError(std::string("--from is for csv input; ") + data::to_string(in_format) + " fixes its own layout");
-  if (!csv_out && args.has("--to")) throw UsageError(std::string("--to is for csv output; ") + data::to_string(out_format) + " fixes its own layout");
+  const data::FileFormat& in_format = format_option(args, "--format", FormatUse::read_rotations);
+  const data::FileFormat& out_format = format_option(args, "--to-format", FormatUse::write_rotations);
+  // csv: the caller chooses the columns; every other format fixes its own.
+  const bool csv_in = in_format.traits.caller_columns;
+  const bool csv_out = out_format.traits.caller_columns;
+  if (csv_in && !args.has("--from")) throw UsageError(std::string("--from is required for ") + in_format.name + " input");
+  if (csv_out && !args.has("--to")) throw UsageError(std::string("--to is required for ") + out_format.name + " output");
+  const std::string csv = format_list(FormatUse::read_rotations, caller_columns, " and ");
+  if (!csv_in && args.has("--from")) throw UsageError("--from is for " + csv + " input; " + in_format.name + " fixes its own layout");
+  if (!csv_out && args.has("--to")) throw UsageError("--to is for " + csv + " output; " + out_format.name + " fixes its own layout");
   if (!csv_in && !csv_out && (args.has("--times") || args.has("--weights"))) {
     throw UsageError("--times and --weights are csv columns; neither side is csv");
   }
@@ -131,9 +134,9 @@ int run_convert(int argc, char** argv) {
   } catch (const InvalidInput& e) {
     throw UsageError(e.what());
   }
-  const bool graph_in = in_format == data::RotationFormat::g2o || in_format == data::RotationFormat::toro ||
-                        in_format == data::RotationFormat::egs;
-  if (!graph_in && args.has("--graph")) throw UsageError("--graph applies to g2o, toro and egs input");
+  if (!in_format.traits.relative_rotations && args.has("--graph")) {
+    throw UsageError("--graph applies to " + format_list(FormatUse::read_rotations, graph, " and ") + " input");
+  }
   read_options.lenient = args.has("--lenient");
 
   data::RotationWriterOptions write_options;

@@ -18,19 +18,22 @@ namespace rotkit {
 namespace cli {
 
 namespace {
-const std::vector<OptionSpec> kOptions = {
-    {"--method", "NAME", "slerp, nlerp, squad or spline (cumulative cubic B-spline through the keyframes)",
-     "slerp"},
-    {"--steps", "N", "number of evenly spaced samples from the first to the last keyframe time, in [1, 1e9]", ""},
-    {"--order", "ORDER", "quaternion component order, wxyz or xyzw (input and output)", "wxyz"},
-    {"--angular-velocity", "", "spline only: append the body angular velocity wx,wy,wz (rad per time unit)",
-     ""},
-    {"--tolerance", "TOL", "accepted | |q| - 1 |, in [0, 0.1]; inside it input is normalized", "1e-6"},
-    {"--format", "FMT", "keyframe file format: csv|tum|euroc|kitti|colmap|g2o|toro|egs|broad (not csv: each "
-                        "record's rotation and time, or its index where the format has no time)",
-     "csv"},
-    {"-o", "FILE", "write to FILE (atomically) instead of standard output", ""},
-};
+const std::vector<OptionSpec>& options() {
+  static const std::vector<OptionSpec> specs = {
+      {"--method", "NAME", "slerp, nlerp, squad or spline (cumulative cubic B-spline through the keyframes)",
+       "slerp"},
+      {"--steps", "N", "number of evenly spaced samples from the first to the last keyframe time, in [1, 1e9]", ""},
+      {"--order", "ORDER", "quaternion component order, wxyz or xyzw (input and output)", "wxyz"},
+      {"--angular-velocity", "", "spline only: append the body angular velocity wx,wy,wz (rad per time unit)",
+       ""},
+      {"--tolerance", "TOL", "accepted | |q| - 1 |, in [0, 0.1]; inside it input is normalized", "1e-6"},
+      {"--format", "FMT", "keyframe file format: " + format_names(data::FormatUse::read_rotations) +
+                          " (not csv: each record's rotation and time, or its index where the format has no time)",
+       "csv"},
+      {"-o", "FILE", "write to FILE (atomically) instead of standard output", ""},
+  };
+  return specs;
+}
 const char* kDescription =
     "Reads keyframes, one per row: 4 numbers (a quaternion; keyframe k is at time k) or 5\n"
     "numbers (time, then the quaternion; times strictly increasing). Writes N rows\n"
@@ -54,10 +57,10 @@ Method parse_method(const std::string& s) {
 }  // namespace
 
 int run_interpolate(int argc, char** argv) {
-  const Args args(argc, argv, kOptions);
+  const Args args(argc, argv, options());
   if (args.help()) {
     print_help(std::cout, "rotkit interpolate --method METHOD --steps N [options] [FILE|-]", kDescription,
-               kOptions);
+               options());
     return 0;
   }
   const Method method = parse_method(args.get("--method"));
@@ -73,17 +76,12 @@ int run_interpolate(int argc, char** argv) {
   if (with_velocity && method != Method::spline) throw UsageError("--angular-velocity needs --method spline");
   const double tolerance = args.get_double_in("--tolerance", 0.0, 0.1);
 
-  data::RotationFormat format;
-  try {
-    format = data::parse_rotation_format(args.get("--format"));
-  } catch (const InvalidInput& e) {
-    throw UsageError(std::string("--format: ") + e.what());
-  }
+  const data::FileFormat& format = format_option(args, "--format", data::FormatUse::read_rotations);
   AtomicOutput output(args.get("-o"));  // before the input: a missing folder fails at once
   const std::string input = readable_input(args.input());
   std::vector<double> times;
   std::vector<Eigen::Quaterniond> keys;
-  if (format != data::RotationFormat::csv) {
+  if (!format.traits.caller_columns) {
     // The file format fixes the quaternion order and frame: --order applies
     // to the output only.
     data::RotationReaderOptions read_options;

@@ -1,16 +1,24 @@
 // rotkit.data in Python: every rotation file format rotkit reads, into numpy
-// arrays (the same readers as the command line's --format).
+// arrays (the same readers as the command line's --format), and the format
+// registry they come from (formats.h).
 #include <pybind11/stl.h>
 
 #include "arrays.h"
 #include "bindings.h"
 #include "rotkit/core/error.h"
+#include "rotkit/data/formats.h"
 #include "rotkit/data/rotation_reader.h"
+#include "rotkit/data/text_source.h"
 
 namespace rotkit {
 namespace python {
 
 void bind_data(py::module_& m) {
+  static const std::string read_doc =
+      "Reads a rotation file (format " + data::file_format_names(data::FormatUse::read_rotations) +
+      "; '-' is stdin) into a dict of arrays: quaternions (N, 4) in `order`, times and weights (N,), translations "
+      "(N, 3) or None, lines, ids, from_ids, to_ids (edges), skipped and skipped_messages (lenient). A bad row "
+      "raises rotkit.ParseError 'FILE:LINE: what' unless lenient.";
   m.def("read_rotations", [](const py::object& path, const py::object& format, const py::object& representation,
                              const py::object& order, const py::object& degrees, const py::object& weights,
                              const py::object& times, const py::object& graph, const py::object& lenient) {
@@ -22,7 +30,7 @@ void bind_data(py::module_& m) {
     o.times = flag(times, "times");
     o.graph = data::parse_graph_elements(text(graph, "graph"));
     o.lenient = flag(lenient, "lenient");
-    const data::RotationFormat file_format = data::parse_rotation_format(text(format, "format"));
+    const data::FileFormat& file_format = data::file_format(text(format, "format"), data::FormatUse::read_rotations);
     const auto reader = data::open_rotation_reader(path_text(path, "path"), file_format, o);
     std::vector<data::RotationSample> rows;
     data::RotationSample s;
@@ -63,10 +71,42 @@ void bind_data(py::module_& m) {
   }, py::arg("path"), py::arg("format") = "csv", py::arg("representation") = "quat", py::arg("order") = "wxyz",
      py::arg("degrees") = false, py::arg("weights") = false, py::arg("times") = false, py::arg("graph") = "auto",
      py::arg("lenient") = false,
-     "Reads a rotation file (format csv|tum|euroc|kitti|colmap|g2o|toro|egs|broad; '-' is stdin) into a dict of "
-     "arrays: quaternions (N, 4) in `order`, times and weights (N,), translations (N, 3) or None, lines, ids, "
-     "from_ids, to_ids (edges), skipped and skipped_messages (lenient). A bad row raises rotkit.ParseError "
-     "'FILE:LINE: what' unless lenient.");
+     read_doc.c_str());
+
+  // The registry itself, so that Python code can list and check formats
+  // without a list of its own.
+  m.def("file_formats", [] {
+    py::list out;
+    for (const data::FileFormat& f : data::file_formats()) {
+      py::dict d;
+      d["name"] = f.name;
+      d["extensions"] = data::split_whitespace(f.extensions);
+      d["summary"] = f.summary;
+      d["rotation_layout"] = data::to_string(f.traits.rotation);
+      py::list holds;
+      const data::FormatTraits& t = f.traits;
+      for (const auto& [has, what] : {std::pair<bool, const char*>{t.orientations, "orientations"},
+                                      {t.positions, "positions"},
+                                      {t.times, "times"},
+                                      {t.relative_rotations, "relative_rotations"},
+                                      {t.information, "information"},
+                                      {t.ids, "ids"},
+                                      {t.point_clouds, "points"},
+                                      {t.imu, "imu"}}) {
+        if (has) holds.append(what);
+      }
+      d["holds"] = holds;
+      d["caller_columns"] = t.caller_columns;
+      d["reads_rotations"] = data::serves(f, data::FormatUse::read_rotations);
+      d["writes_rotations"] = data::serves(f, data::FormatUse::write_rotations);
+      d["reads_points"] = data::serves(f, data::FormatUse::read_point_clouds);
+      d["writes_points"] = data::serves(f, data::FormatUse::write_point_clouds);
+      out.append(d);
+    }
+    return out;
+  }, "The file formats of rotkit.data (the registry): a list of dicts with name, extensions, summary, "
+     "rotation_layout, holds, caller_columns and reads_/writes_ rotations and points; read_rotations takes "
+     "the names whose reads_rotations is true.");
 }
 
 }  // namespace python

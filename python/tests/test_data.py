@@ -84,6 +84,33 @@ class ReadRotations(unittest.TestCase):
         with self.assertRaisesRegex(rotkit.InvalidInput, "missing.csv"):
             rotkit.read_rotations(os.path.join(self.dir.name, "missing.csv"))
 
+    def test_file_formats_is_the_registry_read_rotations_takes(self):
+        formats = rotkit.file_formats()
+        names = [f["name"] for f in formats]
+        self.assertEqual(len(names), len(set(names)))
+        readers = [f["name"] for f in formats if f["reads_rotations"]]
+        self.assertIn("tum", readers)
+        self.assertIn("pcd", names)
+        # Every rotation reader of the table is accepted, and only those: an
+        # empty file reads as no rows, a point-cloud format is refused by name.
+        path = self.write("empty.txt", "")
+        for f in formats:
+            if f["reads_rotations"]:
+                got = rotkit.read_rotations(path, format=f["name"])
+                self.assertEqual(got["quaternions"].shape, (0, 4), f["name"])
+            else:
+                with self.assertRaisesRegex(rotkit.InvalidInput, f"format '{f['name']}' has no rotation reader"):
+                    rotkit.read_rotations(path, format=f["name"])
+        # The unknown-format message names every reader, in the table's order.
+        with self.assertRaises(rotkit.InvalidInput) as caught:
+            rotkit.read_rotations(path, format="xml")
+        self.assertIn("(expected " + ", ".join(readers) + ")", str(caught.exception))
+        for f in formats:
+            self.assertTrue(f["summary"])
+            self.assertTrue(all(e.startswith(".") for e in f["extensions"]), f)
+            self.assertEqual(f["reads_points"], "points" in f["holds"], f["name"])
+        self.assertIn("csv", [f["name"] for f in formats if f["caller_columns"]])
+
     def test_real_tum_trajectory(self):
         path = os.path.join(SHARED, "trajectories", "freiburg1_xyz-groundtruth.txt")
         if not os.path.exists(path):

@@ -268,7 +268,7 @@ struct Pose {
   Eigen::Vector3d p;
 };
 
-std::vector<Pose> read_poses(const std::string& path, data::RotationFormat format) {
+std::vector<Pose> read_poses(const std::string& path, const char* format) {
   std::vector<Pose> poses;
   for (const data::RotationSample& s : data::read_rotations(path, format)) {
     Pose p;
@@ -346,16 +346,16 @@ RealDataSection trajectory_section(const std::string& dir) {
   md << "### Trajectories: estimate against ground truth\n\n";
   struct Job {
     std::string name, gt, est;
-    data::RotationFormat gt_format;
+    const char* gt_format;  // a format of data::file_formats()
     bool scale;
   };
   const std::vector<Job> jobs = {
       {"TUM freiburg1_xyz, rgbdslam", dir + "/freiburg1_xyz-groundtruth.txt", dir + "/freiburg1_xyz-rgbdslam.txt",
-       data::RotationFormat::tum, false},
+       "tum", false},
       {"TUM freiburg1_xyz, rgbdslam_drift", dir + "/freiburg1_xyz-groundtruth.txt",
-       dir + "/freiburg1_xyz-rgbdslam_drift.txt", data::RotationFormat::tum, false},
+       dir + "/freiburg1_xyz-rgbdslam_drift.txt", "tum", false},
       {"EuRoC V1_02, estimate V102.txt (Sim(3) alignment)", dir + "/V102_groundtruth.csv", dir + "/V102.txt",
-       data::RotationFormat::euroc, true},
+       "euroc", true},
   };
   std::vector<TrajectoryResult> results;
   for (const Job& job : jobs) {
@@ -367,7 +367,7 @@ RealDataSection trajectory_section(const std::string& dir) {
     }
     try {
       results.push_back(evaluate(job.name, read_poses(job.gt, job.gt_format),
-                                 read_poses(job.est, data::RotationFormat::tum), job.scale, 0.02));
+                                 read_poses(job.est, "tum"), job.scale, 0.02));
     } catch (const std::exception& e) {
       out.messages.push_back(job.name + ": " + e.what());
       md << job.name << ": " << e.what() << "\n\n";
