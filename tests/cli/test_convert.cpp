@@ -1,8 +1,11 @@
 // rotkit convert and rotkit interpolate on good and bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "cli_runner.h"
 #include "rotkit/core/core.h"
@@ -162,3 +165,65 @@ TEST(CliInterpolate, BadKeyframes) {
 }
 
 }  // namespace
+
+namespace {
+
+// The names after `prefix` up to the next space ("a|b|c" -> {a, b, c}) in `text`.
+std::vector<std::string> names_after(const std::string& text, const std::string& prefix) {
+  const std::size_t at = text.find(prefix);
+  if (at == std::string::npos) return {};
+  const std::size_t begin = at + prefix.size();
+  const std::string list = text.substr(begin, text.find_first_of(" \n", begin) - begin);
+  std::vector<std::string> out;
+  std::size_t start = 0;
+  while (start <= list.size()) {
+    const std::size_t bar = std::min(list.find('|', start), list.size());
+    out.push_back(list.substr(start, bar - start));
+    start = bar + 1;
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(CliConvert, FormatHelpAndFormatErrorsNameTheSameFormats) {
+  // --format and --to-format come from the format registry: the help's lists,
+  // the formats the help describes and the names an unknown format's error
+  // offers are one set, and every listed name is accepted.
+  const auto help = run_cli("convert --help");
+  ASSERT_EQ(help.exit_code, 0);
+  const auto readers = names_after(help.out, "input format: ");
+  const auto writers = names_after(help.out, "output format: ");
+  ASSERT_GE(readers.size(), 2u) << help.out;
+  ASSERT_FALSE(writers.empty());
+  auto joined = [](const std::vector<std::string>& names) {
+    std::string out;
+    for (const auto& n : names) out += (out.empty() ? "" : ", ") + n;
+    return out;
+  };
+  const auto bad_in = run_cli("convert --format bag --to-format csv --to quat -", "");
+  EXPECT_EQ(bad_in.exit_code, 2);
+  EXPECT_NE(bad_in.err.find("--format: unknown format 'bag' (expected " + joined(readers) + ")"), std::string::npos)
+      << bad_in.err;
+  const auto bad_out = run_cli("convert --format csv --from quat --to-format bag -", "");
+  EXPECT_EQ(bad_out.exit_code, 2);
+  EXPECT_NE(bad_out.err.find("(expected " + joined(writers) + ")"), std::string::npos) << bad_out.err;
+  for (const auto& name : readers) {
+    SCOPED_TRACE(name);
+    // Described in the help (csv in its own paragraph), and accepted.
+    EXPECT_TRUE(name == "csv" || help.out.find("\n  " + name + " ") != std::string::npos) << help.out;
+    const auto r = run_cli("convert --format " + name + (name == "csv" ? " --from quat" : "") +
+                               " --to-format csv --to quat -",
+                           "");
+    EXPECT_EQ(r.err.find("unknown format"), std::string::npos) << r.err;
+    const bool writes = std::find(writers.begin(), writers.end(), name) != writers.end();
+    const auto w = run_cli("convert --format csv --from quat --to-format " + name + (name == "csv" ? " --to quat" : "") +
+                               " -",
+                           "");
+    EXPECT_EQ(w.exit_code, writes ? 0 : 2) << w.err;
+    if (!writes) EXPECT_NE(w.err.find("'" + name + "' has no rotation writer"), std::string::npos) << w.err;
+  }
+  // interpolate and average offer the same readers.
+  EXPECT_EQ(names_after(run_cli("interpolate --help").out, "keyframe file format: "), readers);
+  EXPECT_EQ(names_after(run_cli("average --help").out, "input format: "), readers);
+}

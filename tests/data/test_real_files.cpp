@@ -17,7 +17,6 @@ using rotkit_data_test::angle_between;
 using rotkit_data_test::shared_data;
 
 namespace {
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 std::size_t count(const std::string& path, std::string f, GraphElements part = GraphElements::automatic) {
   RotationReaderOptions o;
@@ -107,10 +106,10 @@ TEST(DataRealFiles, G2oEdgesAreBetweenTheirVertices) {
   for (const auto& s : g.vertices) v[s.id] = s.rotation;
   for (const auto& e : g.edges) {
     const double ours = angle_between(e.rotation, between(v[e.from_id], v[e.to_id]));
-    EXPECT_LT(ours, 1.5 * kDeg) << e.from_id << "-" << e.to_id;
+    EXPECT_LT(ours, 1.5 * kRadiansPerDegree) << e.from_id << "-" << e.to_id;
   }
   const auto& e = g.edges[1];  // 0 -> 2: the other convention is 28 degrees off
-  EXPECT_GT(angle_between(e.rotation, v[e.from_id] * v[e.to_id].conjugate()), 20 * kDeg);
+  EXPECT_GT(angle_between(e.rotation, v[e.from_id] * v[e.to_id].conjugate()), 20 * kRadiansPerDegree);
 }
 
 // The same graph as TORO (roll, pitch, yaw) and as g2o (quaternions): edge by

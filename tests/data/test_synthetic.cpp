@@ -18,7 +18,6 @@ using namespace rotkit::data;
 using rotkit_data_test::angle_between;
 
 namespace {
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 double rms_angle(const std::vector<Eigen::Quaterniond>& qs, const Eigen::Quaterniond& truth) {
   double s = 0;
@@ -49,7 +48,7 @@ TEST(DataSynthetic, NoiseModelsHaveTheirStatedSpread) {
     o.noise = m;
     const auto set = generate_orientations(o);
     const double rms = rms_angle(set.samples, set.truth);
-    EXPECT_NEAR(rms / (std::sqrt(3.0) * 2.0 * kDeg), 1.0, 0.03) << to_string(m);
+    EXPECT_NEAR(rms / (std::sqrt(3.0) * 2.0 * kRadiansPerDegree), 1.0, 0.03) << to_string(m);
   }
   o.noise = NoiseModel::bounded;
   const auto set = generate_orientations(o);
@@ -60,8 +59,8 @@ TEST(DataSynthetic, NoiseModelsHaveTheirStatedSpread) {
     worst = std::max(worst, a);
   }
   mean /= static_cast<double>(set.samples.size());
-  EXPECT_LE(worst, 2.0 * kDeg * (1 + 1e-12));
-  EXPECT_NEAR(mean / (1.0 * kDeg), 1.0, 0.02);
+  EXPECT_LE(worst, 2.0 * kRadiansPerDegree * (1 + 1e-12));
+  EXPECT_NEAR(mean / (1.0 * kRadiansPerDegree), 1.0, 0.02);
 }
 
 TEST(DataSynthetic, OutliersAndWeightsAreWhereTheTruthSays) {
@@ -78,9 +77,9 @@ TEST(DataSynthetic, OutliersAndWeightsAreWhereTheTruthSays) {
   for (std::size_t k = 0; k < set.samples.size(); ++k) {
     const double a = angle_between(set.samples[k], set.truth);
     if (set.outlier[k]) {
-      near_outliers += a < 10 * kDeg ? 1 : 0;
+      near_outliers += a < 10 * kRadiansPerDegree ? 1 : 0;
     } else {
-      far_inliers += a > 10 * kDeg ? 1 : 0;
+      far_inliers += a > 10 * kRadiansPerDegree ? 1 : 0;
       // weight = 1/s^2 and noise sigma * s: w * angle^2 has mean 3 sigma^2.
       weighted += set.weights[k] * a * a;
       n += 1;
@@ -90,7 +89,7 @@ TEST(DataSynthetic, OutliersAndWeightsAreWhereTheTruthSays) {
   }
   EXPECT_EQ(far_inliers, 0);
   EXPECT_LE(near_outliers, 2);  // uniform rotations within 10 degrees: P ~ 1e-4
-  EXPECT_NEAR(std::sqrt(weighted / n) / (std::sqrt(3.0) * 0.5 * kDeg), 1.0, 0.1);
+  EXPECT_NEAR(std::sqrt(weighted / n) / (std::sqrt(3.0) * 0.5 * kRadiansPerDegree), 1.0, 0.1);
 }
 
 TEST(DataSynthetic, OrientationFileAndTruthReadBackConsistently) {
@@ -172,8 +171,8 @@ TEST(DataSynthetic, VectorObservationsHavePerSensorSigmas) {
     ++n[set.sensor[static_cast<std::size_t>(k)]];
   }
   // Noise in the 2D tangent plane: E angle^2 = 2 sigma^2.
-  EXPECT_NEAR(std::sqrt(s2[0] / n[0] / 2) / (0.5 * kDeg), 1.0, 0.03);
-  EXPECT_NEAR(std::sqrt(s2[1] / n[1] / 2) / (3.0 * kDeg), 1.0, 0.03);
+  EXPECT_NEAR(std::sqrt(s2[0] / n[0] / 2) / (0.5 * kRadiansPerDegree), 1.0, 0.03);
+  EXPECT_NEAR(std::sqrt(s2[1] / n[1] / 2) / (3.0 * kRadiansPerDegree), 1.0, 0.03);
 }
 
 TEST(DataSynthetic, GraphIsConnectedAndEdgesMeasureBetween) {
