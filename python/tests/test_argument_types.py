@@ -151,6 +151,7 @@ SIGNATURES = {
                                                                target_bearings=(BEARING_TARGET, ARRAY))),
     "ceres_fit": (rotkit.ceres_fit, REFINE),
     "refine_rotation": (rotkit.refine_rotation, dict(REFINE, initial=(FIT, OBJECT))),
+    "file_formats": (rotkit.file_formats, {}),
     "read_rotations": (rotkit.read_rotations, {
         "path": (CSV, TEXT), "format": ("csv", TEXT), "representation": ("quat", TEXT), "order": ORDER,
         "degrees": (False, FLAG), "weights": (False, FLAG), "times": (False, FLAG), "graph": ("auto", TEXT),

@@ -13,7 +13,7 @@ endif()
 if(TARGET rotkit AND TARGET rotkit_bench_accuracy)
   rotkit_add_test(rotkit_cli_common_tests
     SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/unit_cli_common.cpp ${PROJECT_SOURCE_DIR}/cli/cli_common.cpp
-    LIBS rotkit::core rotkit_bench_accuracy)
+    LIBS rotkit::core rotkit::data rotkit_bench_accuracy)
   target_include_directories(rotkit_cli_common_tests PRIVATE ${PROJECT_SOURCE_DIR}/cli)
   target_compile_definitions(rotkit_cli_common_tests PRIVATE ROTKIT_CLI_PATH="$<TARGET_FILE:rotkit>")
 endif()

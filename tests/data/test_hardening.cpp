@@ -142,6 +142,14 @@ TEST(DataHardeningWhiteSpace, BlankLinesOfAnyWhiteSpaceChangeNoFormat) {
   }
 }
 
+TEST(DataHardeningWhiteSpace, TheWellFormedFilesCoverEveryRotationReaderOfTheRegistry) {
+  std::vector<std::string> covered;
+  for (const auto& f : well_formed_files()) covered.push_back(f.format);
+  std::vector<std::string> readers;
+  for (const FileFormat& f : file_formats(FormatUse::read_rotations)) readers.push_back(f.name);
+  EXPECT_EQ(covered, readers) << "well_formed_files() needs one file per rotation format, in the registry's order";
+}
+
 TEST(DataHardeningWhiteSpace, TheReportedLineOfSpaceTabAndCarriageReturns) {
   // ' \t\r\r': used to crash the g2o and TORO readers (tokens_[0] of none).
   for (std::string f : {"g2o", "toro", "colmap", "egs"}) {
