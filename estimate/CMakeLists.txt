@@ -9,5 +9,6 @@ rotkit_add_module(estimate
     src/bearing.cpp
     src/ransac.cpp
     src/refine.cpp
+    src/trajectory_evaluation.cpp
   PUBLIC_DEPS rotkit::core rotkit::core_ceres
   PRIVATE_DEPS rotkit_opengv_wrapper)

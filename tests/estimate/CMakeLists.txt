@@ -1,5 +1,5 @@
 # rotkit::estimate tests: exact recovery, agreement among solvers and with
 # scipy / OpenGV / Eigen, degenerate input, robust fits, covariance.
 rotkit_add_test(rotkit_estimate_tests
-  SOURCES test_point_set.cpp test_wahba.cpp test_robust.cpp test_scale_free.cpp
+  SOURCES test_point_set.cpp test_wahba.cpp test_robust.cpp test_scale_free.cpp test_trajectory_evaluation.cpp
   LIBS rotkit::estimate rotkit_opengv_wrapper)
