@@ -27,3 +27,8 @@ add_executable(rotkit_bench_average_speed average_speed.cpp)
 target_link_libraries(rotkit_bench_average_speed PRIVATE rotkit::average)
 target_compile_definitions(rotkit_bench_average_speed PRIVATE ROTKIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rotkit_target_warnings(rotkit_bench_average_speed)
+
+# rotkit::estimate's trajectory evaluation (association, SE(3) alignment, APE, RPE) on 1e6 poses.
+add_executable(rotkit_bench_trajectory_evaluation trajectory_evaluation_bench.cpp)
+target_link_libraries(rotkit_bench_trajectory_evaluation PRIVATE rotkit::estimate)
+rotkit_target_warnings(rotkit_bench_trajectory_evaluation)

@@ -40,6 +40,10 @@ inline double full_error(double angle_rad, double translation_m) {
   const double s = std::sin(0.5 * angle_rad);
   return std::sqrt(8.0 * s * s + translation_m * translation_m);
 }
+// The same from the unit quaternion of R: sin(theta/2) = |q.vec|, no trigonometry.
+inline double full_error(const Eigen::Quaterniond& q, double translation_m) {
+  return std::sqrt(8.0 * q.vec().squaredNorm() + translation_m * translation_m);
+}
 
 // (s2 + d s3) / (s1 + s2) of a 3x3 matrix (fit_result.h's conditioning), 0 for a zero matrix.
 double chordal_conditioning(const Eigen::Matrix3d& m) {
@@ -297,21 +301,43 @@ Association associate(const Trajectory& reference, const Trajectory& estimate, c
       ++taken;
     }
   }
-  // Greedy by |dt| (ties: earlier reference, then earlier estimate, for a deterministic answer).
-  std::sort(candidates.begin(), candidates.end(), [](const Candidate& x, const Candidate& y) {
+  // Greedy by |dt| (ties: earlier reference, then earlier estimate, for a deterministic answer), in two
+  // passes that give the same pairs as one sort of every candidate: a pair whose two ends are each
+  // other's nearest (in that order) comes before every candidate that shares an end, so greedy takes it;
+  // only the candidates between poses left over need the sort.
+  auto before = [](const Candidate& x, const Candidate& y) {
     if (x.dt != y.dt) return x.dt < y.dt;
     if (x.r != y.r) return x.r < y.r;
     return x.e < y.e;
-  });
-  std::vector<std::uint32_t> match_of_ref(tr.size(), std::numeric_limits<std::uint32_t>::max());
+  };
+  constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+  std::vector<std::uint32_t> best_for_ref(tr.size(), kNone);  // index into candidates
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    std::uint32_t& b = best_for_ref[candidates[c].r];
+    if (b == kNone || before(candidates[c], candidates[b])) b = static_cast<std::uint32_t>(c);
+  }
+  std::vector<std::uint32_t> match_of_ref(tr.size(), kNone);
   std::vector<char> est_used(te.size(), 0);
   std::size_t matched = 0;
-  for (const Candidate& c : candidates) {
-    if (match_of_ref[c.r] != std::numeric_limits<std::uint32_t>::max() || est_used[c.e]) continue;
+  auto take = [&](const Candidate& c) {
     match_of_ref[c.r] = c.e;
     est_used[c.e] = 1;
     a.max_time_difference_s = std::max(a.max_time_difference_s, c.dt);
     ++matched;
+  };
+  // Each estimate's candidates are contiguous, nearest first (the expansion above breaks ties
+  // towards the earlier reference, as `before` does).
+  for (std::size_t c = 0; c < candidates.size(); ++c) {
+    const bool first_of_estimate = c == 0 || candidates[c - 1].e != candidates[c].e;
+    if (first_of_estimate && best_for_ref[candidates[c].r] == c) take(candidates[c]);
+  }
+  std::vector<Candidate> rest;
+  for (const Candidate& c : candidates) {
+    if (match_of_ref[c.r] == kNone && !est_used[c.e]) rest.push_back(c);
+  }
+  std::sort(rest.begin(), rest.end(), before);
+  for (const Candidate& c : rest) {
+    if (match_of_ref[c.r] == kNone && !est_used[c.e]) take(c);
   }
   if (matched == 0) {
     throw InvalidInput("no pose matched by timestamp: the reference spans " + range_text(tr, 0.0) +
@@ -322,7 +348,7 @@ Association associate(const Trajectory& reference, const Trajectory& estimate, c
   a.reference_index.reserve(matched);
   a.estimate_index.reserve(matched);
   for (std::size_t kr = 0; kr < match_of_ref.size(); ++kr) {
-    if (match_of_ref[kr] == std::numeric_limits<std::uint32_t>::max()) continue;
+    if (match_of_ref[kr] == kNone) continue;
     a.reference_index.push_back(ro[kr]);
     a.estimate_index.push_back(eo[match_of_ref[kr]]);
   }
@@ -458,11 +484,11 @@ PoseErrors absolute_pose_errors(const Trajectory& reference, const Trajectory& e
   for (std::size_t i = 0; i < n; ++i) {
     e.times_s[i] = reference.has_times() ? reference.times_s[i] : static_cast<double>(i);
     // E = P_ref^-1 P_est: rot(E) = R_ref^T R_est, trans(E) = R_ref^T (p_est - p_ref), |trans| = |p_est - p_ref|.
-    const double angle = quaternion_angle(reference.rotations[i].conjugate() * estimate.rotations[i]);
-    e.rotation_rad[i] = angle;
+    const Eigen::Quaterniond q = reference.rotations[i].conjugate() * estimate.rotations[i];
+    e.rotation_rad[i] = quaternion_angle(q);
     const double t = positions ? (estimate.positions[i] - reference.positions[i]).norm() : 0.0;
     if (positions) e.translation_m[i] = t;
-    e.full[i] = full_error(angle, t);
+    e.full[i] = full_error(q, t);
   }
   e.reference_second = e.reference_first;
   e.estimate_first = e.reference_first;

@@ -1,0 +1,113 @@
+// Speed of rotkit::estimate's trajectory evaluation on a 1e6-pose pair:
+// association by timestamp, SE(3) alignment (Kabsch), APE, and RPE (delta 1
+// frame, every pair), timed step by step and as the whole evaluation.
+// Usage: rotkit_bench_trajectory_evaluation [POSES]   (default 1000000; target < 1 s)
+#include <chrono>
+#include <ctime>
+#include <cstdio>
+#include <cstdlib>
+#include <random>
+
+#include <Eigen/Geometry>
+
+#include "rotkit/estimate/trajectory_evaluation.h"
+
+namespace {
+
+// Wall time and this process's CPU time: on a shared, loaded machine the CPU
+// time is the figure to compare with the target (the wall time waits for others).
+struct Stamp {
+  std::chrono::steady_clock::time_point wall = std::chrono::steady_clock::now();
+  std::clock_t cpu = std::clock();
+};
+struct Span {
+  double wall, cpu;
+};
+Span since(const Stamp& t0) {
+  return {std::chrono::duration<double>(std::chrono::steady_clock::now() - t0.wall).count(),
+          static_cast<double>(std::clock() - t0.cpu) / CLOCKS_PER_SEC};
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace rotkit::estimate;
+  const std::size_t n = argc > 1 ? static_cast<std::size_t>(std::strtoull(argv[1], nullptr, 10)) : 1000000;
+  std::mt19937_64 rng(42);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> jitter(-0.002, 0.002);
+  // Reference at 100 Hz along a wandering path; the estimate: a rigid motion of it, noise, 2 ms clock jitter.
+  Trajectory ref, est;
+  ref.times_s.reserve(n);
+  ref.rotations.reserve(n);
+  ref.positions.reserve(n);
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  Eigen::Vector3d p = Eigen::Vector3d::Zero();
+  const Eigen::Quaterniond s_rot(Eigen::AngleAxisd(0.8, Eigen::Vector3d(1, 2, 3).normalized()));
+  const Eigen::Vector3d s_t(3, -2, 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = 1.0e9 + 0.01 * static_cast<double>(i);
+    ref.times_s.push_back(t);
+    ref.rotations.push_back(q);
+    ref.positions.push_back(p);
+    const Eigen::Vector3d w = 0.01 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    est.times_s.push_back(t + jitter(rng));
+    est.rotations.push_back((s_rot * q * Eigen::Quaterniond(Eigen::AngleAxisd(w.norm(), w.normalized()))).normalized());
+    est.positions.push_back(s_rot * (p + 0.01 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng))) + s_t);
+    q = (q * Eigen::Quaterniond(Eigen::AngleAxisd(0.005, Eigen::Vector3d(std::sin(1e-4 * i), 0.3, 1).normalized())))
+            .normalized();
+    p += q * Eigen::Vector3d(0.01, 0, 0);
+  }
+  std::printf("trajectory evaluation, %zu poses per trajectory\n", n);
+  Stamp t0;
+  const Association a = associate(ref, est);
+  const Span t_assoc = since(t0);
+  Trajectory mr, me;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    mr.times_s.push_back(ref.times_s[a.reference_index[k]]);
+    mr.rotations.push_back(ref.rotations[a.reference_index[k]]);
+    mr.positions.push_back(ref.positions[a.reference_index[k]]);
+    me.rotations.push_back(est.rotations[a.estimate_index[k]]);
+    me.positions.push_back(est.positions[a.estimate_index[k]]);
+  }
+  me.times_s = mr.times_s;
+  AlignmentOptions ao;
+  ao.kind = AlignmentKind::se3;
+  t0 = Stamp();
+  const Alignment al = align(mr, me, ao);
+  const Trajectory aligned = apply_alignment(al, me);
+  const Span t_align = since(t0);
+  t0 = Stamp();
+  const PoseErrors ape = absolute_pose_errors(mr, aligned);
+  const ErrorStatistics ape_stats = error_statistics(ape.translation_m);
+  const Span t_ape = since(t0);
+  t0 = Stamp();
+  const PoseErrors rpe = relative_pose_errors(mr, aligned, RpeOptions{});
+  const ErrorStatistics rpe_stats = error_statistics(rpe.translation_m);
+  const Span t_rpe = since(t0);
+  std::printf("  step               cpu (s)  wall (s)\n");
+  std::printf("  association        %7.3f  %7.3f  (%zu matched)\n", t_assoc.cpu, t_assoc.wall, a.size());
+  std::printf("  SE(3) alignment    %7.3f  %7.3f  (Kabsch, rmse %.4f m)\n", t_align.cpu, t_align.wall, al.rmse_m);
+  std::printf("  APE + statistics   %7.3f  %7.3f  (translation rmse %.4f m)\n", t_ape.cpu, t_ape.wall, ape_stats.rmse);
+  std::printf("  RPE + statistics   %7.3f  %7.3f  (delta 1 frame, %zu pairs, rmse %.4f m)\n", t_rpe.cpu, t_rpe.wall,
+              rpe.size(), rpe_stats.rmse);
+  std::printf("  steps total        %7.3f  %7.3f\n", t_assoc.cpu + t_align.cpu + t_ape.cpu + t_rpe.cpu,
+              t_assoc.wall + t_align.wall + t_ape.wall + t_rpe.wall);
+
+  // The whole library call, as `rotkit evaluate` makes it (APE and RPE each a call).
+  EvaluationOptions o;
+  o.alignment.kind = AlignmentKind::se3;
+  t0 = Stamp();
+  const EvaluationResult r_ape = evaluate_trajectory(ref, est, o);
+  const Span t_eval_ape = since(t0);
+  o.metric = Metric::rpe;
+  t0 = Stamp();
+  const EvaluationResult r_rpe = evaluate_trajectory(ref, est, o);
+  const Span t_eval_rpe = since(t0);
+  std::printf("  evaluate_trajectory (association + SE(3) + metric, all checks): APE cpu %.3f s (wall %.3f), "
+              "RPE cpu %.3f s (wall %.3f)\n",
+              t_eval_ape.cpu, t_eval_ape.wall, t_eval_rpe.cpu, t_eval_rpe.wall);
+  std::printf("  one evaluation of the pair with APE and RPE (association and alignment once): cpu %.3f s "
+              "(target < 1 s)\n", t_assoc.cpu + t_align.cpu + t_ape.cpu + t_rpe.cpu);
+  return r_ape.errors.size() == a.size() && r_rpe.errors.size() + 1 == a.size() ? 0 : 1;
+}
