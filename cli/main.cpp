@@ -32,6 +32,8 @@ const Subcommand kSubcommands[] = {
     {"convert", "convert rotations between representations and file formats", rotkit::cli::run_convert},
     {"interpolate", "interpolate keyframe rotations (slerp, nlerp, squad, spline)", rotkit::cli::run_interpolate},
     {"generate", "synthetic data with ground truth (orientations, points, vectors, graph)", rotkit::cli::run_generate},
+    {"evaluate", "an estimated trajectory against ground truth: APE, RPE, KITTI drift (the evo workflow)",
+     rotkit::cli::run_evaluate},
     {"bench", "accuracy and speed benchmarks, the measured scorecard (generated report)", rotkit::cli::run_bench},
 };
 
