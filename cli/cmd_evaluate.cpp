@@ -136,7 +136,7 @@ LoadedTrajectory load(const std::string& path, data::RotationFormat format, cons
     if (s.is_edge()) {
       throw ParseError(reader->source(), s.line, "an edge (relative rotation), not a pose: evaluate needs poses");
     }
-    double time = s.time_ns != data::RotationSample::kNoTimeNs ? static_cast<double>(s.time_ns) * 1e-9 : s.time;
+    double time = s.time;  // EuRoC: from the exact nanoseconds
     if (format == data::RotationFormat::colmap && !std::isfinite(time)) time = time_from_image_name(s.name);
     if (std::isfinite(time)) {
       ++with_time;

@@ -28,6 +28,7 @@ pybind11_add_module(rotkit_python NO_EXTRAS  # no LTO: keeps the build quick and
   src/bind_average.cpp
   src/bind_estimate.cpp
   src/bind_data.cpp
+  src/bind_evaluate.cpp
 )
 set_target_properties(rotkit_python PROPERTIES
   OUTPUT_NAME _rotkit
@@ -35,13 +36,17 @@ set_target_properties(rotkit_python PROPERTIES
 target_link_libraries(rotkit_python PRIVATE rotkit::core rotkit::data rotkit::average rotkit::estimate)
 rotkit_target_warnings(rotkit_python)
 configure_file(rotkit/__init__.py ${ROTKIT_PYTHON_DIR}/__init__.py @ONLY)
+foreach(py_module evaluate.py plot.py)  # rotkit.evaluate and its matplotlib plots (rotkit evaluate --plot)
+  configure_file(rotkit/${py_module} ${ROTKIT_PYTHON_DIR}/${py_module} COPYONLY)
+endforeach()
 
 # Installed beside Debian's own modules for the chosen prefix
 # (/usr/local/lib/python3/dist-packages by default).
 set(ROTKIT_PYTHON_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages CACHE PATH
     "Where `cmake --install` puts the rotkit Python package (relative to the prefix)")
 install(TARGETS rotkit_python LIBRARY DESTINATION ${ROTKIT_PYTHON_INSTALL_DIR}/rotkit)
-install(FILES ${ROTKIT_PYTHON_DIR}/__init__.py DESTINATION ${ROTKIT_PYTHON_INSTALL_DIR}/rotkit)
+install(FILES ${ROTKIT_PYTHON_DIR}/__init__.py ${ROTKIT_PYTHON_DIR}/evaluate.py ${ROTKIT_PYTHON_DIR}/plot.py
+        DESTINATION ${ROTKIT_PYTHON_INSTALL_DIR}/rotkit)
 
 # A sanitizer build (scripts/sanitize.sh) names its runtime here: the
 # instrumented extension then runs inside the uninstrumented interpreter with

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <limits>
 #include <numeric>
 #include <string>
@@ -63,9 +64,15 @@ Eigen::Matrix3d chordal_projection(const Eigen::Matrix3d& sum, const char* what)
   }
 }
 
+// Times to 15 significant digits: Unix times (1.3e9 s) keep their milliseconds.
+std::string time_text(double t) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.15g", t);
+  return buf;
+}
 std::string range_text(const std::vector<double>& t, double offset) {
   const auto [lo, hi] = std::minmax_element(t.begin(), t.end());
-  return "[" + format_number(*lo + offset) + ", " + format_number(*hi + offset) + "] s";
+  return "[" + time_text(*lo + offset) + ", " + time_text(*hi + offset) + "] s";
 }
 
 struct AlignmentName {

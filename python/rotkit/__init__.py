@@ -40,5 +40,6 @@ than warned about.
 
 from ._rotkit import *  # noqa: F401,F403
 from ._rotkit import DegenerateInput, InvalidInput, ParseError  # noqa: F401
+from .evaluate import EvaluationResult, evaluate, read_trajectory  # noqa: F401,E402
 
 __version__ = "@PROJECT_VERSION@"
