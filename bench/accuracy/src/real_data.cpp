@@ -18,6 +18,7 @@
 #include "rotkit/data/broad.h"
 #include "rotkit/data/rotation_reader.h"
 #include "rotkit/estimate/point_set.h"
+#include "rotkit/estimate/trajectory_evaluation.h"
 #include "rotkit/estimate/wahba.h"
 
 namespace rotkit {
@@ -262,23 +263,16 @@ RealDataSection broad_section(const std::string& path) {
 
 namespace {
 
-struct Pose {
-  double t = 0;
-  Eigen::Quaterniond q;
-  Eigen::Vector3d p;
-};
-
-std::vector<Pose> read_poses(const std::string& path, data::RotationFormat format) {
-  std::vector<Pose> poses;
+// The files are read by rotkit::data; association, alignment, the body-to-sensor
+// offset and the errors are rotkit::estimate::evaluate_trajectory (as `rotkit evaluate`).
+estimate::Trajectory read_trajectory(const std::string& path, data::RotationFormat format) {
+  estimate::Trajectory t;
   for (const data::RotationSample& s : data::read_rotations(path, format)) {
-    Pose p;
-    p.t = s.time_ns != data::RotationSample::kNoTimeNs ? static_cast<double>(s.time_ns) * 1e-9 : s.time;
-    p.q = s.rotation;
-    p.p = s.translation;
-    poses.push_back(p);
+    t.times_s.push_back(s.time);
+    t.rotations.push_back(s.rotation);
+    t.positions.push_back(s.translation);
   }
-  std::sort(poses.begin(), poses.end(), [](const Pose& a, const Pose& b) { return a.t < b.t; });
-  return poses;
+  return t;
 }
 
 struct TrajectoryResult {
@@ -291,50 +285,27 @@ struct TrajectoryResult {
   double seconds = 0;
 };
 
-TrajectoryResult evaluate(const std::string& name, const std::vector<Pose>& gt, const std::vector<Pose>& est,
+TrajectoryResult evaluate(const std::string& name, const estimate::Trajectory& gt, const estimate::Trajectory& est,
                           bool with_scale, double max_dt) {
   TrajectoryResult r;
   r.name = name;
   r.estimate_poses = est.size();
   r.gt_poses = gt.size();
-  std::vector<std::pair<const Pose*, const Pose*>> pairs;
-  for (const Pose& e : est) {
-    auto it = std::lower_bound(gt.begin(), gt.end(), e.t, [](const Pose& g, double t) { return g.t < t; });
-    const Pose* best = nullptr;
-    for (auto c : {it, it == gt.begin() ? it : it - 1}) {
-      if (c == gt.end()) continue;
-      if (!best || std::abs(c->t - e.t) < std::abs(best->t - e.t)) best = &*c;
-    }
-    if (best && std::abs(best->t - e.t) <= max_dt) pairs.emplace_back(&e, best);
-  }
-  r.matched = pairs.size();
-  if (pairs.size() < 3) throw DegenerateInput(name + ": fewer than 3 poses matched by timestamp");
+  estimate::EvaluationOptions options;
+  options.association.max_difference_s = max_dt;
+  options.alignment.kind = with_scale ? estimate::AlignmentKind::sim3 : estimate::AlignmentKind::se3;
   const auto t0 = std::chrono::steady_clock::now();
-  Eigen::Matrix3Xd source(3, static_cast<Eigen::Index>(pairs.size())), target(3, source.cols());
-  for (std::size_t i = 0; i < pairs.size(); ++i) {
-    source.col(static_cast<Eigen::Index>(i)) = pairs[i].first->p;
-    target.col(static_cast<Eigen::Index>(i)) = pairs[i].second->p;
-  }
-  const estimate::FitResult fit = with_scale ? estimate::umeyama(source, target) : estimate::kabsch(source, target);
-  r.ate_rmse_m = fit.rmse;
-  r.scale = fit.has_scale ? fit.scale : 1.0;
-  std::vector<double> errors;
-  std::vector<Eigen::Quaterniond> offsets;
-  for (const auto& pr : pairs) {
-    const Eigen::Quaterniond aligned = fit.quaternion * pr.first->q;
-    errors.push_back(angle_between(aligned, pr.second->q));
-    offsets.push_back(aligned.conjugate() * pr.second->q);
-  }
-  r.aligned = summarize_errors(errors);
+  const estimate::EvaluationResult aligned = estimate::evaluate_trajectory(gt, est, options);
   // Constant body-to-sensor offset B: R_gt ~ R_align R_est B.
-  const Eigen::Quaterniond offset = average::chordal_mean(offsets).rotation;
-  r.offset_angle_deg = angle_between(Eigen::Quaterniond::Identity(), offset) / kDeg;
-  std::vector<double> errors_b;
-  for (const auto& pr : pairs) {
-    errors_b.push_back(angle_between(fit.quaternion * pr.first->q * offset, pr.second->q));
-  }
-  r.offset_removed = summarize_errors(errors_b);
+  options.remove_rotation_offset = true;
+  const estimate::EvaluationResult offset = estimate::evaluate_trajectory(gt, est, options);
   r.seconds = seconds_since(t0);
+  r.matched = aligned.association.size();
+  r.ate_rmse_m = aligned.translation.rmse;
+  r.scale = aligned.alignment.scale;
+  r.aligned = summarize_errors(aligned.errors.rotation_rad);
+  r.offset_angle_deg = offset.offset.angle_rad / kDeg;
+  r.offset_removed = summarize_errors(offset.errors.rotation_rad);
   return r;
 }
 
@@ -366,8 +337,8 @@ RealDataSection trajectory_section(const std::string& dir) {
       continue;
     }
     try {
-      results.push_back(evaluate(job.name, read_poses(job.gt, job.gt_format),
-                                 read_poses(job.est, data::RotationFormat::tum), job.scale, 0.02));
+      results.push_back(evaluate(job.name, read_trajectory(job.gt, job.gt_format),
+                                 read_trajectory(job.est, data::RotationFormat::tum), job.scale, 0.02));
     } catch (const std::exception& e) {
       out.messages.push_back(job.name + ": " + e.what());
       md << job.name << ": " << e.what() << "\n\n";
@@ -378,7 +349,8 @@ RealDataSection trajectory_section(const std::string& dir) {
     out.json = "null";
     return out;
   }
-  md << "Poses matched by nearest timestamp (|dt| <= 0.02 s); the estimate's positions aligned to the ground truth by "
+  md << "Poses matched by nearest timestamp, one to one (|dt| <= 0.02 s; rotkit::estimate::evaluate_trajectory, as "
+        "`rotkit evaluate`); the estimate's positions aligned to the ground truth by "
         "Kabsch (SE(3); Umeyama with scale where noted), target = ground truth. Orientation error theta_i = "
         "|log((R_align R_est_i)^T R_gt_i)|; 'offset removed' also removes the constant body-to-sensor rotation B = "
         "chordal mean of (R_align R_est_i)^T R_gt_i.\n\n"
