@@ -357,7 +357,7 @@ int run_evaluate(int argc, char** argv) {
   const std::string pairs = args.get("--pairs");
   if (pairs != "all" && pairs != "disjoint") throw UsageError("--pairs must be all or disjoint, not " + cli_quote(pairs));
   options.rpe.all_pairs = pairs == "all";
-  if (options.metric == estimate::Metric::ape) {
+  if (options.metric != estimate::Metric::rpe) {
     for (const char* o : {"--delta", "--delta-unit", "--pairs"}) {
       if (args.has(o)) throw UsageError(std::string(o) + " applies to --metric rpe");
     }

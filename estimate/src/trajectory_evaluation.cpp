@@ -287,7 +287,7 @@ Association associate(const Trajectory& reference, const Trajectory& estimate, c
     std::uint32_t r, e;  // positions in the sorted orders
   };
   std::vector<Candidate> candidates;
-  candidates.reserve(std::min(te.size(), tr.size()) + 16);
+  candidates.reserve(2 * te.size() + 16);  // typically the neighbours on either side
   std::size_t lower = 0;
   for (std::uint32_t ke = 0; ke < eo.size(); ++ke) {
     const double t = te[eo[ke]] + offset;
@@ -530,6 +530,11 @@ PoseErrors relative_pose_errors(const Trajectory& reference, const Trajectory& e
                                                                : 0;
   PoseErrors e;
   const bool positions = reference.has_positions();
+  // At most one pair per pose: reserve once (1e6 pairs would otherwise regrow seven vectors).
+  const std::size_t most = options.all_pairs ? n : n / 2 + 1;
+  for (auto* v : {&e.times_s, &e.rotation_rad, &e.full}) v->reserve(most);
+  for (auto* v : {&e.reference_first, &e.reference_second}) v->reserve(most);
+  if (positions) e.translation_m.reserve(most);
   std::size_t j = 0;
   for (std::size_t i = 0; i < n;) {
     if (options.unit == DeltaUnit::frames) {
