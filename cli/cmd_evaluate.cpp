@@ -233,7 +233,7 @@ std::string python_interpreter() {
   return "python3";
 }
 
-// Runs `python -m rotkit.plot DATA OUT TITLE YLABEL`; throws InvalidInput saying what to install.
+// Runs `python rotkit/plot.py DATA OUT TITLE YLABEL`; throws InvalidInput saying what to install.
 void run_plot(const std::string& data_path, const std::string& out_path, const std::string& title,
               const std::string& error_label) {
   const std::string dir = python_package_dir();
@@ -242,13 +242,17 @@ void run_plot(const std::string& data_path, const std::string& out_path, const s
   const pid_t pid = ::fork();
   if (pid < 0) throw InvalidInput(std::string("--plot: cannot start ") + python + ": " + std::strerror(errno));
   if (pid == 0) {
+    // The script itself when found (it needs numpy and matplotlib only, not the compiled module, so a
+    // sanitizer build's extension is never loaded into an uninstrumented interpreter); else the
+    // installed package through Python's own path.
+    std::vector<std::string> args = {python};
     if (!dir.empty()) {
-      const char* old = std::getenv("PYTHONPATH");
-      const std::string path = old && *old ? dir + ":" + old : dir;
-      ::setenv("PYTHONPATH", path.c_str(), 1);
+      args.push_back(dir + "/rotkit/plot.py");
+    } else {
+      args.insert(args.end(), {"-m", "rotkit.plot"});
     }
+    args.insert(args.end(), {data_path, out_path, title, error_label});
     ::dup2(2, 1);  // the plot's own chatter goes to standard error, never into a JSON on stdout
-    std::vector<std::string> args = {python, "-m", "rotkit.plot", data_path, out_path, title, error_label};
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(&a[0]);
     argv.push_back(nullptr);
@@ -262,11 +266,11 @@ void run_plot(const std::string& data_path, const std::string& out_path, const s
   const int code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
   if (code == 0) return;
   if (code == 3) {
-    throw InvalidInput("--plot needs matplotlib for " + python +
-                       " (Debian: apt-get install python3-matplotlib; or set ROTKIT_PYTHON to a python3 that has it)");
+    throw InvalidInput("--plot needs numpy and matplotlib for " + python +
+                       " (Debian: apt-get install python3-matplotlib; or set ROTKIT_PYTHON to a python3 that has them)");
   }
   if (code == 127) throw InvalidInput("--plot: cannot run " + python + " (set ROTKIT_PYTHON to a python3)");
-  throw InvalidInput("--plot: " + python + " -m rotkit.plot failed (exit " + std::to_string(code) + ")" +
+  throw InvalidInput("--plot: " + python + " rotkit/plot.py failed (exit " + std::to_string(code) + ")" +
                      (dir.empty() ? "; the rotkit Python package was not found in the build tree or the install "
                                     "prefix (build the rotkit_python target, install it, or set ROTKIT_PYTHONPATH)"
                                   : "; package from " + dir));

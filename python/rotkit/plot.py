@@ -2,8 +2,8 @@
 top (x-y) and side (x-z) views, the estimate coloured by its error, and the
 error over time.
 
-Used by ``rotkit evaluate --plot FILE.png`` (``python3 -m rotkit.plot DATA OUT
-TITLE LABEL``; exit code 3 when matplotlib is missing) and by
+Used by ``rotkit evaluate --plot FILE.png`` (``python3 .../rotkit/plot.py DATA OUT
+TITLE LABEL``, numpy and matplotlib only; exit code 3 when matplotlib is missing) and by
 ``EvaluationResult.plot(path)``.
 """
 
@@ -11,7 +11,10 @@ import os
 import sys
 import tempfile
 
-import numpy as np
+try:
+    import numpy as np
+except ImportError:  # reported by main() as a missing dependency
+    np = None
 
 MISSING_MATPLOTLIB = 3
 
@@ -112,12 +115,14 @@ def plot_evaluation(result, path, title=None):
 
 def main(argv):
     if len(argv) != 4:
-        print("usage: python3 -m rotkit.plot DATA.csv OUT.png TITLE LABEL", file=sys.stderr)
+        print("usage: python3 plot.py DATA.csv OUT.png TITLE LABEL", file=sys.stderr)
         return 2
     try:
+        if np is None:
+            raise ImportError("numpy")
         _pyplot()
     except ImportError:
-        print("rotkit.plot: matplotlib is not installed for " + sys.executable, file=sys.stderr)
+        print("rotkit.plot: numpy and matplotlib are needed for " + sys.executable, file=sys.stderr)
         return MISSING_MATPLOTLIB
     data_path, out_path, title, label = argv
     table = np.genfromtxt(data_path, delimiter=",", names=True)
