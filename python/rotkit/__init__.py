@@ -40,6 +40,6 @@ than warned about.
 
 from ._rotkit import *  # noqa: F401,F403
 from ._rotkit import DegenerateInput, InvalidInput, ParseError  # noqa: F401
-from .evaluate import EvaluationResult, evaluate, read_trajectory  # noqa: F401,E402
+from .evaluate import evaluate, read_trajectory  # noqa: F401,E402  (trajectory evaluation, the evo workflow)
 
 __version__ = "@PROJECT_VERSION@"

@@ -16,16 +16,45 @@ from . import _rotkit
 __all__ = ["evaluate", "EvaluationResult", "read_trajectory"]
 
 
-def read_trajectory(path, format="tum", times=None, order="wxyz"):
+# Argument checks in rotkit's rule (python/rotkit/__init__.py): a wrong type raises
+# rotkit.InvalidInput naming the argument, never a TypeError.
+def _type_name(value):
+    return type(value).__name__
+
+
+def _check_text(value, name):
+    if not isinstance(value, str):
+        raise _rotkit.InvalidInput(f"{name} must be a str, got {_type_name(value)}")
+    return value
+
+
+def _check_path(value, name):
+    if not isinstance(value, (str, os.PathLike)):
+        raise _rotkit.InvalidInput(f"{name} must be a path (str or os.PathLike), got {_type_name(value)}")
+    path = os.fspath(value)
+    if not isinstance(path, str):
+        raise _rotkit.InvalidInput(f"{name} must be a text path, got {_type_name(path)}")
+    return path
+
+
+def _renamed(error, name):
+    """The same error type with the argument's name in front (e.g. 'reference: FILE:LINE: what')."""
+    return type(error)(f"{name}: {error}")
+
+
+def read_trajectory(path, format="tum", times="", order="wxyz"):
     """Reads a trajectory file into a dict of arrays: ``times`` (N,) or None,
     ``positions`` (N, 3) or None, ``quaternions`` (N, 4) in ``order``.
 
     ``format``: tum, euroc, kitti, colmap, csv (a time column and a quaternion),
-    g2o, toro. ``times``: a file of one time per line (KITTI's times.txt) or an
-    array, for a format without times. A bad row raises rotkit.ParseError
+    g2o, toro. ``times``: a file of one time per line (KITTI's times.txt), for
+    a format without times ("": none). A bad row raises rotkit.ParseError
     ``FILE:LINE: what``.
     """
-    path = os.fspath(path)
+    path = _check_path(path, "path")
+    _check_text(format, "format")
+    times = _check_path(times, "times")
+    _check_text(order, "order")
     data = _rotkit.read_rotations(path, format=format, times=(format == "csv"), order=order)
     quaternions = data["quaternions"]
     t = np.asarray(data["times"], dtype=float)
@@ -35,18 +64,26 @@ def read_trajectory(path, format="tum", times=None, order="wxyz"):
             bad = int(data["lines"][np.flatnonzero(~np.isfinite(t))[0]])
             raise _rotkit.ParseError(f"{path}:{bad}: a pose without a time among poses with times")
         t = None
-    if t is None and times is not None:
-        if isinstance(times, (str, os.PathLike)):
-            times_path = os.fspath(times)
-            t = np.atleast_1d(np.loadtxt(times_path, dtype=float, comments="#", ndmin=1))
-            if t.ndim != 1:
-                raise _rotkit.InvalidInput(f"{times_path}: a times file has one number per line")
-        else:
-            times_path = "times"
-            t = np.asarray(times, dtype=float)
+    if t is None and times:
+        # One number per line ('#' comments), FILE:LINE for anything else.
+        values = []
+        try:
+            f = open(times)
+        except OSError as error:
+            raise _rotkit.InvalidInput(f"{times}: cannot read: {error.strerror}") from None
+        with f:
+            for number, line in enumerate(f, 1):
+                text = line.strip()
+                if not text or text.startswith("#"):
+                    continue
+                try:
+                    values.append(float(text))
+                except ValueError:
+                    raise _rotkit.ParseError(f"{times}:{number}: a times file has one number (seconds) per line, "
+                                             f"found {text[:40]!r}") from None
+        t = np.array(values, dtype=float)
         if t.shape != (len(quaternions),):
-            raise _rotkit.InvalidInput(
-                f"{times_path}: {t.size} times for the {len(quaternions)} poses of {path}")
+            raise _rotkit.InvalidInput(f"{times}: {t.size} times for the {len(quaternions)} poses of {path}")
     return {"times": t, "positions": positions, "quaternions": quaternions}
 
 
@@ -67,17 +104,22 @@ class EvaluationResult(SimpleNamespace):
     of the matched poses after alignment; ``warnings``.
     """
 
-    def plot(self, path, title=None):
+    def plot(self, path, title=""):
         """Writes the trajectory overlay and the error over time to ``path``
-        (PNG; needs matplotlib)."""
+        (PNG, atomically; needs matplotlib). ``title``: "" for the default."""
+        path = _check_path(path, "path")
+        _check_text(title, "title")
         from . import plot as _plot
 
-        _plot.plot_evaluation(self, path, title=title)
+        _plot.plot_evaluation(self, path, title=title or None)
 
 
 def _as_trajectory(value, name, format, times, order):
     if isinstance(value, (str, os.PathLike)):
-        return read_trajectory(value, format=format, times=times, order=order)
+        try:
+            return read_trajectory(value, format=format, times=times, order=order)
+        except _rotkit.InvalidInput as error:
+            raise _renamed(error, name) from None
     if isinstance(value, dict):
         keys = set(value)
         unknown = keys - {"times", "positions", "quaternions"}
@@ -94,7 +136,7 @@ def _as_trajectory(value, name, format, times, order):
         f"got {type(value).__name__}")
 
 
-def evaluate(reference, estimate, *, format="tum", estimate_format=None, times=None, order="wxyz",
+def evaluate(reference, estimate, *, format="tum", estimate_format="", times="", order="wxyz",
              max_diff=0.01, offset=0.0, align="none", align_first=0, remove_offset=False, metric="ape",
              delta=1, delta_unit="frames", pairs="all"):
     """Evaluates ``estimate`` against ``reference`` as ``rotkit evaluate`` does.
@@ -103,8 +145,8 @@ def evaluate(reference, estimate, *, format="tum", estimate_format=None, times=N
     (N, 4) in ``order`` and optional ``times`` (N,) and ``positions`` (N, 3),
     or a tuple ``(times, positions, quaternions)`` (None for a part that is
     missing). Files are read in ``format`` (``estimate_format`` for the
-    estimate, default the same); ``times`` gives the times of files that have
-    none (KITTI).
+    estimate, "" for the same); ``times`` is a file with the times of files
+    that have none (KITTI's times.txt; "" for none).
 
     Association: nearest timestamps one to one within ``max_diff`` seconds
     after adding ``offset`` to the estimate's times (by index when neither
@@ -117,8 +159,12 @@ def evaluate(reference, estimate, *, format="tum", estimate_format=None, times=N
     rotkit.ParseError with FILE:LINE); a degenerate alignment raises
     rotkit.DegenerateInput.
     """
-    if pairs not in ("all", "disjoint"):
-        raise _rotkit.InvalidInput(f"pairs must be 'all' or 'disjoint', got {pairs!r}")
+    _check_text(format, "format")
+    _check_text(estimate_format, "estimate_format")
+    times = _check_path(times, "times")
+    _check_text(order, "order")
+    if not isinstance(pairs, str) or pairs not in ("all", "disjoint"):
+        raise _rotkit.InvalidInput(f"pairs must be 'all' or 'disjoint', got {pairs!r}"[:120])
     ref = _as_trajectory(reference, "reference", format, times, order)
     est = _as_trajectory(estimate, "estimate", estimate_format or format, times, order)
     raw = _rotkit._evaluate_trajectory(

@@ -6,6 +6,7 @@ rotkit.InvalidInput naming the argument, never pybind11's bare TypeError
 Each function's parameters are read from its signature, so a parameter added
 later without an entry here fails the coverage check."""
 
+import inspect
 import os
 import re
 import tempfile
@@ -24,6 +25,10 @@ FIT = rotkit.kabsch(POINTS, TARGET)
 CSV = os.path.join(tempfile.mkdtemp(prefix="rotkit_args_"), "rows.csv")
 with open(CSV, "w") as _f:
     _f.write("1,0,0,0\n0,1,0,0\n")
+TUM = os.path.join(os.path.dirname(CSV), "poses.tum")
+with open(TUM, "w") as _f:
+    _f.write("".join(f"{t} {t} {t * t} {np.sin(t)} 0 0 0 1\n" for t in range(6)))
+TRAJECTORY = {"times": np.arange(6.0), "positions": POINTS[:6], "quaternions": Q}
 
 # How each argument is typed: what a wrong value of another type is.
 ARRAY, NUMBER, INTEGER, FLAG, TEXT, OBJECT = "array", "number", "integer", "flag", "text", "object"
@@ -155,6 +160,13 @@ SIGNATURES = {
         "path": (CSV, TEXT), "format": ("csv", TEXT), "representation": ("quat", TEXT), "order": ORDER,
         "degrees": (False, FLAG), "weights": (False, FLAG), "times": (False, FLAG), "graph": ("auto", TEXT),
         "lenient": (False, FLAG)}),
+    "read_trajectory": (rotkit.read_trajectory, {"path": (TUM, TEXT), "format": ("tum", TEXT), "times": ("", TEXT),
+                                                 "order": ORDER}),
+    "evaluate": (rotkit.evaluate, {
+        "reference": (TRAJECTORY, OBJECT), "estimate": (TUM, OBJECT), "format": ("tum", TEXT),
+        "estimate_format": ("", TEXT), "times": ("", TEXT), "order": ORDER, "max_diff": (0.01, NUMBER),
+        "offset": (0.0, NUMBER), "align": ("se3", TEXT), "align_first": (0, INTEGER), "remove_offset": (False, FLAG),
+        "metric": ("rpe", TEXT), "delta": (1.0, NUMBER), "delta_unit": ("frames", TEXT), "pairs": ("all", TEXT)}),
 }
 
 
@@ -167,6 +179,8 @@ def signature_parameters(function):
     """Parameter names from pybind11's signature: 'name(a: T, b: T = d) -> R' (defaults may span lines)."""
     doc = function.__doc__ or ""
     if ") -> " not in doc:
+        if inspect.isfunction(function):  # written in Python (rotkit/evaluate.py): its own signature
+            return list(inspect.signature(function).parameters)
         return []
     inside = doc[doc.index("(") + 1:doc.index(") -> ")]
     return [n for n in re.findall(r"(?:^|, )(\w+): ", inside) if n != "self"]
