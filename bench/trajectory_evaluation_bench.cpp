@@ -110,20 +110,26 @@ int main(int argc, char** argv) {
   std::printf("  steps total        %7.3f  %7.3f\n", t_assoc.cpu + t_align.cpu + t_ape.cpu + t_rpe.cpu,
               t_assoc.wall + t_align.wall + t_ape.wall + t_rpe.wall);
 
-  // The whole library call, as `rotkit evaluate` makes it (APE and RPE each a call).
+  // The whole library call, as `rotkit evaluate` makes it (APE and RPE each a call: each
+  // associates, copies the matched poses and aligns again, and checks every input pose).
   EvaluationOptions o;
   o.alignment.kind = AlignmentKind::se3;
-  Stamp t0;
-  const EvaluationResult r_ape = evaluate_trajectory(ref, est, o);
-  const Span t_eval_ape = since(t0);
-  o.metric = Metric::rpe;
-  t0 = Stamp();
-  const EvaluationResult r_rpe = evaluate_trajectory(ref, est, o);
-  const Span t_eval_rpe = since(t0);
-  std::printf("  evaluate_trajectory (association + SE(3) + metric, all checks): APE cpu %.3f s (wall %.3f), "
-              "RPE cpu %.3f s (wall %.3f)\n",
+  Span t_eval_ape{1e30, 1e30}, t_eval_rpe{1e30, 1e30};
+  std::size_t ape_poses = 0, rpe_poses = 0;
+  for (int run = 0; run < repeats; ++run) {
+    o.metric = Metric::ape;
+    Stamp t0;
+    ape_poses = evaluate_trajectory(ref, est, o).errors.size();
+    best(t_eval_ape, since(t0));
+    o.metric = Metric::rpe;
+    t0 = Stamp();
+    rpe_poses = evaluate_trajectory(ref, est, o).errors.size();
+    best(t_eval_rpe, since(t0));
+  }
+  std::printf("  evaluate_trajectory, whole call: APE cpu %.3f s (wall %.3f), RPE cpu %.3f s (wall %.3f)\n",
               t_eval_ape.cpu, t_eval_ape.wall, t_eval_rpe.cpu, t_eval_rpe.wall);
-  std::printf("  one evaluation of the pair with APE and RPE (association and alignment once): cpu %.3f s "
-              "(target < 1 s)\n", t_assoc.cpu + t_align.cpu + t_ape.cpu + t_rpe.cpu);
-  return r_ape.errors.size() == a.size() && r_rpe.errors.size() == rpe_pairs ? 0 : 1;
+  std::printf("  one evaluation of the pair with APE and RPE (association and alignment once): cpu %.3f s, "
+              "wall %.3f s (target < 1 s)\n",
+              t_assoc.cpu + t_align.cpu + t_ape.cpu + t_rpe.cpu, t_assoc.wall + t_align.wall + t_ape.wall + t_rpe.wall);
+  return ape_poses == a.size() && rpe_poses == rpe_pairs ? 0 : 1;
 }

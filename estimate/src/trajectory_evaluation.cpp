@@ -222,18 +222,22 @@ ErrorStatistics error_statistics(const std::vector<double>& values) {
   for (double v : values) var += (v - s.mean) * (v - s.mean);
   s.std = std::sqrt(var / n);
   // numpy's percentile (linear): position h = (n - 1) q between the sorted values floor(h) and floor(h) + 1.
+  // Selection, not a sort: each nth_element only searches the part above the previous one.
   std::vector<double> sorted = values;
+  std::size_t searched_from = 0;
   auto percentile = [&](double q) {
     const double h = (n - 1.0) * q;
     const std::size_t lo = static_cast<std::size_t>(std::floor(h));
-    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(lo), sorted.end());
+    const auto begin = sorted.begin() + static_cast<std::ptrdiff_t>(searched_from);
+    std::nth_element(begin, sorted.begin() + static_cast<std::ptrdiff_t>(lo), sorted.end());
+    searched_from = lo;
     const double a = sorted[lo];
     if (lo + 1 >= sorted.size()) return a;
     const double b = *std::min_element(sorted.begin() + static_cast<std::ptrdiff_t>(lo) + 1, sorted.end());
     return a + (h - static_cast<double>(lo)) * (b - a);
   };
   s.median = percentile(0.5);
-  s.p95 = percentile(0.95);
+  s.p95 = percentile(0.95);  // after the median: only the upper half is searched
   return s;
 }
 

@@ -125,6 +125,16 @@ TEST(TrajectoryEvaluation, StatisticsFollowTheDefinitions) {
   const auto even = rotkit::estimate::error_statistics({1, 2, 3, 10});
   EXPECT_DOUBLE_EQ(even.median, 2.5);
   EXPECT_TRUE(std::isnan(rotkit::estimate::error_statistics({}).rmse));
+  // Median and p95 against a full sort, for every size from 1 to 60 (ties included).
+  std::mt19937_64 rng(0);
+  std::uniform_int_distribution<int> value(0, 20);
+  for (std::size_t size = 1; size <= 60; ++size) {
+    std::vector<double> w(size);
+    for (double& x : w) x = value(rng);
+    const auto ws = rotkit::estimate::error_statistics(w);
+    EXPECT_DOUBLE_EQ(ws.median, numpy_like_percentile(w, 0.5)) << size;
+    EXPECT_DOUBLE_EQ(ws.p95, numpy_like_percentile(w, 0.95)) << size;
+  }
 }
 
 TEST(TrajectoryEvaluation, AssociationFindsTheKnownPairsAfterAnOffset) {
