@@ -47,7 +47,8 @@ def read_trajectory(path, format="tum", times="", order="wxyz"):
     ``positions`` (N, 3) or None, ``quaternions`` (N, 4) in ``order``.
 
     ``format``: tum, euroc, kitti, colmap, csv (a time column and a quaternion),
-    g2o, toro. ``times``: a file of one time per line (KITTI's times.txt), for
+    g2o, toro. (``rotkit evaluate`` also takes the time of a COLMAP image from a
+    numeric image name; here COLMAP images have no times and pair by index.) ``times``: a file of one time per line (KITTI's times.txt), for
     a format without times ("": none). A bad row raises rotkit.ParseError
     ``FILE:LINE: what``.
     """
