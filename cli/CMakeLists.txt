@@ -9,10 +9,18 @@ add_executable(rotkit
   cmd_interpolate.cpp
   cmd_generate.cpp
   cmd_bench.cpp
+  cmd_evaluate.cpp
 )
 target_link_libraries(rotkit PRIVATE rotkit::core rotkit::data)
 target_link_libraries(rotkit PRIVATE rotkit::average rotkit::estimate)
 rotkit_target_warnings(rotkit)
+# evaluate --plot finds the Python package beside the executable; the install
+# folder is passed relative to the prefix (no absolute path in the binary).
+if(DEFINED ROTKIT_PYTHON_INSTALL_DIR AND NOT IS_ABSOLUTE "${ROTKIT_PYTHON_INSTALL_DIR}")
+  target_compile_definitions(rotkit PRIVATE ROTKIT_PYTHON_INSTALL_RELDIR="${ROTKIT_PYTHON_INSTALL_DIR}")
+else()
+  target_compile_definitions(rotkit PRIVATE ROTKIT_PYTHON_INSTALL_RELDIR="${CMAKE_INSTALL_LIBDIR}/python3/dist-packages")
+endif()
 # `rotkit bench` runs the harness program rotkit-bench (bench/accuracy), built
 # beside this tool but neither linked into it nor installed with it.
 if(NOT TARGET rotkit-bench)

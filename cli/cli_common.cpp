@@ -678,5 +678,13 @@ std::string JsonObject::str() const {
   return s + "}";
 }
 
+std::string executable_directory() {
+  char buf[4096];
+  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return "";
+  const std::string exe(buf, static_cast<std::size_t>(n));
+  return exe.substr(0, exe.find_last_of('/'));
+}
+
 }  // namespace cli
 }  // namespace rotkit

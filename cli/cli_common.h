@@ -52,6 +52,11 @@ std::string cli_quote(const std::string& value);
 /// ("PATH: cannot write: ...").
 std::string cli_printable(const std::string& value);
 
+/// The folder of the running executable (/proc/self/exe), "" when unknown:
+/// what the tool finds beside itself (the bench harness, the Python package)
+/// is found from here at run time, never from paths compiled in.
+std::string executable_directory();
+
 /// Declared options of one subcommand, for parsing and for --help.
 struct OptionSpec {
   std::string name;         ///< "--method"

@@ -28,18 +28,10 @@ bool is_executable_file(const std::string& path) {
   return ::stat(path.c_str(), &st) == 0 && S_ISREG(st.st_mode) && ::access(path.c_str(), X_OK) == 0;
 }
 
-std::string own_directory() {
-  char buf[4096];
-  const ssize_t n = ::readlink("/proc/self/exe", buf, sizeof buf - 1);
-  if (n <= 0) return "";
-  const std::string exe(buf, static_cast<std::size_t>(n));
-  return exe.substr(0, exe.find_last_of('/'));
-}
-
 // The places searched, in order.
 std::vector<std::string> harness_candidates() {
   if (const char* env = std::getenv("ROTKIT_BENCH"); env && *env) return {env};
-  const std::string dir = own_directory();
+  const std::string dir = executable_directory();
   if (dir.empty()) return {};
   return {dir + "/rotkit-bench", dir + "/../bench/rotkit-bench"};
 }

@@ -11,6 +11,7 @@ rotkit_add_module(estimate
     src/refine.cpp
     src/solvers.cpp
     src/vector_attitude.cpp
+    src/trajectory_evaluation.cpp
   PUBLIC_DEPS rotkit::core
   # Ceres and OpenGV are used only inside src/: no installed estimate header
   # includes them, so consumers need neither.
