@@ -4,6 +4,6 @@
 # no public header includes it.
 rotkit_add_module(average
   SOURCES src/mean_common.cpp src/closed_form_means.cpp src/geodesic_means.cpp
-          src/robust_mean.cpp src/robust_mean_ceres.cpp
+          src/robust_mean.cpp src/robust_mean_ceres.cpp src/methods.cpp
   PUBLIC_DEPS rotkit::core
   PRIVATE_DEPS rotkit::core_ceres)

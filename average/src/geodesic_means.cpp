@@ -80,69 +80,56 @@ double majority_sample_weight(const detail::Prepared& in, const std::vector<doub
 MeanResult karcher_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
   const detail::Prepared in = detail::prepare(samples, weights, "karcher_mean", options);
   double eigengap = 0;
-  Eigen::Quaterniond mean = chordal_start(in, &eigengap);
-  int iterations = 0;
-  double last_step = 0, gradient = 0;
-  bool converged = false;
+  const Eigen::Quaterniond start = chordal_start(in, &eigengap);
   const double inv_weight = 1.0 / in.weight_sum;
-  for (;;) {
-    // Gauss-Newton step: the weighted mean of the residuals (the negative
-    // Riemannian gradient of sum w theta^2 / (2 sum w) under right perturbation).
-    const Eigen::Vector3d step = detail::weighted_residual_sum(mean.conjugate(), in) * inv_weight;
-    gradient = step.norm();
-    if (gradient <= options.tolerance_rad) {
-      converged = true;
-      break;
-    }
-    if (iterations >= options.max_iterations) break;
-    mean = mean * so3::exp_quat(step);
-    mean.normalize();
-    last_step = gradient;
-    ++iterations;
-  }
+  const detail::IterationOutcome it =
+      detail::iterate(start, detail::stop_rule(options), [&](const Eigen::Quaterniond& mean) {
+        // Gauss-Newton step: the weighted mean of the residuals (the negative
+        // Riemannian gradient of sum w theta^2 / (2 sum w) under right perturbation).
+        detail::StepAt s;
+        s.step = detail::weighted_residual_sum(mean.conjugate(), in) * inv_weight;
+        s.gradient = s.step.norm();
+        return s;
+      });
   MeanResult out;
-  detail::fill_statistics(in, mean, &out);
-  out.iterations = iterations;
-  out.final_step_rad = last_step;
-  out.final_gradient_norm = gradient;
-  out.converged = converged;
+  detail::fill_statistics(in, it.mean, &out);
+  detail::report_iterations(it, &out);
   out.uniqueness.eigengap = eigengap;
   detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
   return out;
 }
 
-MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanOptions& options) {
-  const detail::Prepared in = detail::prepare(samples, weights, "l1_median", options);
-  double eigengap = 0;
-  Eigen::Quaterniond median = chordal_start(in, &eigengap);
-  int iterations = 0;
-  double last_step = 0, gradient = 0;
-  bool converged = false;
-  for (;;) {
+namespace detail {
+
+IterationOutcome l1_median_iteration(const Prepared& in, const MeanOptions& options, double* eigengap) {
+  double gap = 0;
+  const Eigen::Quaterniond start = chordal_start(in, &gap);
+  if (eigengap) *eigengap = gap;
+  return iterate(start, stop_rule(options), [&](const Eigen::Quaterniond& median) {
     Eigen::Vector3d pull;              // sum w e / theta over non-coincident samples
     double inverse_distance_sum = 0;   // sum w / theta over the same
     double coincident_weight = 0;      // eta: weight of samples at the estimate
-    detail::weiszfeld_sums(median.conjugate(), in, &pull, &inverse_distance_sum, &coincident_weight);
+    weiszfeld_sums(median.conjugate(), in, &pull, &inverse_distance_sum, &coincident_weight);
     const double pull_norm = pull.norm();
+    StepAt s;
     // Norm of the smallest subgradient of sum w theta / sum w at the estimate.
-    gradient = std::max(0.0, pull_norm - coincident_weight) / in.weight_sum;
-    if (inverse_distance_sum == 0 || pull_norm <= coincident_weight) {
-      converged = true;  // the estimate is a sample and the others cannot pull it away
-      break;
-    }
-    Eigen::Vector3d step = pull / inverse_distance_sum;
-    if (coincident_weight > 0) step *= 1.0 - coincident_weight / pull_norm;  // Vardi and Zhang (2000)
-    const double step_norm = step.norm();
-    if (step_norm <= options.tolerance_rad) {
-      converged = true;
-      break;
-    }
-    if (iterations >= options.max_iterations) break;
-    median = median * so3::exp_quat(step);
-    median.normalize();
-    last_step = step_norm;
-    ++iterations;
-  }
+    s.gradient = std::max(0.0, pull_norm - coincident_weight) / in.weight_sum;
+    // The estimate is a sample and the others cannot pull it away.
+    s.fixed_point = inverse_distance_sum == 0 || pull_norm <= coincident_weight;
+    if (s.fixed_point) return s;
+    s.step = pull / inverse_distance_sum;
+    if (coincident_weight > 0) s.step *= 1.0 - coincident_weight / pull_norm;  // Vardi and Zhang (2000)
+    return s;
+  });
+}
+
+}  // namespace detail
+
+MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  const detail::Prepared in = detail::prepare(samples, weights, "l1_median", options);
+  double eigengap = 0;
+  const detail::IterationOutcome it = detail::l1_median_iteration(in, options, &eigengap);
+  const Eigen::Quaterniond& median = it.mean;
   MeanResult out;
   detail::fill_statistics(in, median, &out);
   out.mean_covariance = detail::sandwich_covariance(
@@ -152,10 +139,7 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
   if (out.max_residual_rad < detail::kCoincidentRad && in.effective_count() > 1) {
     out.mean_covariance.setZero();
   }
-  out.iterations = iterations;
-  out.final_step_rad = last_step;
-  out.final_gradient_norm = gradient;
-  out.converged = converged;
+  detail::report_iterations(it, &out);
   out.uniqueness.eigengap = eigengap;
   detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
   if (l1_median_is_an_arc(in, out.rotation)) {

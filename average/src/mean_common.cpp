@@ -16,22 +16,35 @@
 namespace rotkit {
 namespace average {
 
-RobustLoss parse_robust_loss(std::string_view name) {
-  if (name == "huber") return RobustLoss::huber;
-  if (name == "cauchy") return RobustLoss::cauchy;
-  if (name == "geman-mcclure") return RobustLoss::geman_mcclure;
-  if (name == "tls") return RobustLoss::truncated_least_squares;
-  throw InvalidInput("unknown robust loss '" + std::string(name) + "' (expected huber, cauchy, geman-mcclure or tls)");
+namespace {
+[[noreturn]] void invalid_option(const char* where, const char* field, const char* rule, double value) {
+  throw InvalidInput(std::string(where) + ": " + field + " must be " + rule + ", not " + format_number(value));
+}
+}  // namespace
+
+void validate(const MeanOptions& options, const char* where) {
+  if (!(options.unit_norm_tolerance >= 0) || !std::isfinite(options.unit_norm_tolerance)) {
+    invalid_option(where, "unit_norm_tolerance", "finite and >= 0", options.unit_norm_tolerance);
+  }
+  if (options.max_iterations < 0) invalid_option(where, "max_iterations", ">= 0", options.max_iterations);
+  if (!(options.tolerance_rad >= 0) || !std::isfinite(options.tolerance_rad)) {
+    invalid_option(where, "tolerance_rad", "finite and >= 0", options.tolerance_rad);
+  }
 }
 
-const char* to_string(RobustLoss loss) {
-  switch (loss) {
-    case RobustLoss::huber: return "huber";
-    case RobustLoss::cauchy: return "cauchy";
-    case RobustLoss::geman_mcclure: return "geman-mcclure";
-    case RobustLoss::truncated_least_squares: return "tls";
+void validate(const RobustMeanOptions& options, const char* where) {
+  validate(static_cast<const MeanOptions&>(options), where);
+  if (!options.loss.robust()) {
+    throw InvalidInput(std::string(where) +
+                       ": loss must be a robust loss, not none (the mean without a loss is karcher_mean)");
   }
-  return "?";
+  if (!(options.loss.scale > 0) || !std::isfinite(options.loss.scale)) {
+    throw InvalidInput(std::string(where) + ": loss.scale (the scale of the " + to_string(options.loss.kind) +
+                       " loss) must be finite and > 0, not " + format_number(options.loss.scale));
+  }
+  if (!(options.outlier_threshold_rad >= 0) || !std::isfinite(options.outlier_threshold_rad)) {
+    invalid_option(where, "outlier_threshold_rad", "finite and >= 0", options.outlier_threshold_rad);
+  }
 }
 
 namespace detail {
@@ -58,20 +71,9 @@ Eigen::Quaterniond checked_unit_sample(const Eigen::Quaterniond& q, double toler
   return unit;
 }
 
-void check_options(const MeanOptions& options, const char* method) {
-  if (options.max_iterations < 0) throw InvalidInput(std::string(method) + ": max_iterations must be >= 0");
-  if (!(options.tolerance_rad >= 0) || !std::isfinite(options.tolerance_rad)) {
-    throw InvalidInput(std::string(method) + ": tolerance_rad must be finite and >= 0");
-  }
-  if (!(options.unit_norm_tolerance >= 0) || !std::isfinite(options.unit_norm_tolerance)) {
-    throw InvalidInput(std::string(method) + ": unit_norm_tolerance must be finite and >= 0, not " +
-                       format_number(options.unit_norm_tolerance));
-  }
-}
-
 Prepared prepare(const Samples& samples, const Weights& weights, const char* method, const MeanOptions& options) {
   const std::string m(method);
-  check_options(options, method);
+  validate(options, method);
   if (samples.empty()) throw InvalidInput(m + ": no samples");
   if (!weights.empty() && weights.size() != samples.size()) {
     throw InvalidInput(m + ": " + std::to_string(weights.size()) + " weights for " + std::to_string(samples.size()) +
@@ -187,7 +189,7 @@ void apply_ball(double radius, UniquenessDiagnosis* u, bool ball_decides_uniquen
     if (ball_decides_uniqueness) u->unique = false;
     if (!u->reason.empty()) u->reason += "; ";
     u->reason += "the samples do not lie in a geodesic ball of radius less than 90 degrees (smallest found: " +
-                 format_number(radius * 180.0 / 3.141592653589793) +
+                 format_number(radius * kDegreesPerRadian) +
                  " degrees), the condition for a unique geodesic mean (Hartley et al., IJCV 2013)";
   }
 }
@@ -372,20 +374,10 @@ void mark_flat_robust_cost(const RobustMeanOptions& options, MeanResult* out) {
   // Every weight rho'(theta)/theta is 0: beyond the scale for tls, or so many
   // scales away that it underflows for the other losses.
   out->uniqueness.unique = false;
-  const std::string why = std::string("no sample has weight under the ") + to_string(options.loss) +
-                          " loss of scale " + format_number(options.scale_rad) +
+  const std::string why = std::string("no sample has weight under the ") + to_string(options.loss.kind) +
+                          " loss of scale " + format_number(options.loss.scale) +
                           " rad (every residual is too far beyond it): the cost is flat at the estimate";
   out->uniqueness.reason = out->uniqueness.reason.empty() ? why : why + "; " + out->uniqueness.reason;
-}
-
-void check_robust_options(const RobustMeanOptions& options, const char* method) {
-  if (!(options.scale_rad > 0) || !std::isfinite(options.scale_rad)) {
-    throw InvalidInput(std::string(method) + ": scale_rad must be finite and > 0, not " +
-                       format_number(options.scale_rad));
-  }
-  if (!(options.outlier_threshold_rad >= 0) || !std::isfinite(options.outlier_threshold_rad)) {
-    throw InvalidInput(std::string(method) + ": outlier_threshold_rad must be finite and >= 0");
-  }
 }
 
 namespace {
@@ -398,7 +390,7 @@ double half_angle_cot_factor(double theta) {
 }
 }  // namespace
 
-Eigen::Matrix3d robust_hessian(const Prepared& in, const LossWeight& loss, const Eigen::Quaterniond& mean,
+Eigen::Matrix3d robust_hessian(const Prepared& in, const RobustLoss& loss, const Eigen::Quaterniond& mean,
                                Eigen::Vector3d* descent) {
   // H = sum w [rho'' u u^T + rho'(theta)/theta (theta/2) cot(theta/2) (I - u u^T)],
   // with rho' = omega r and rho'' = omega + r^2 (omega' / r); the minus
@@ -411,14 +403,15 @@ Eigen::Matrix3d robust_hessian(const Prepared& in, const LossWeight& loss, const
     if (w == 0) continue;
     const Eigen::Vector3d e = residual(m_conj, in.samples()[i]);
     const double r = e.norm();
-    const double omega = loss.omega(r);
+    const LossDerivatives d = loss_derivatives(loss, e.squaredNorm());
+    const double omega = d.omega;
     g += (w * omega) * e;
     if (r < kCoincidentRad) {
       h += (w * omega) * Eigen::Matrix3d::Identity();
       continue;
     }
     const Eigen::Vector3d unit = e / r;
-    const double rho2 = omega + r * r * loss.omega_prime_over_r(r);
+    const double rho2 = omega + r * r * d.omega_prime_over_r;
     const double across = omega * half_angle_cot_factor(r);
     h += w * (across * Eigen::Matrix3d::Identity() + (rho2 - across) * unit * unit.transpose());
   }
@@ -426,7 +419,7 @@ Eigen::Matrix3d robust_hessian(const Prepared& in, const LossWeight& loss, const
   return h;
 }
 
-Eigen::Quaterniond newton_refine(const Prepared& in, const LossWeight& loss, const Eigen::Quaterniond& mean,
+Eigen::Quaterniond newton_refine(const Prepared& in, const RobustLoss& loss, const Eigen::Quaterniond& mean,
                                  double* gradient_norm) {
   // R exp(d) is the Riemannian exponential of the bi-invariant metric, so
   // the Hessian of d -> cost(R exp(d)) at 0 is H: d = H^-1 (-gradient) is the
@@ -469,7 +462,7 @@ std::string percent(double fraction) { return format_number(std::round(1000.0 * 
 // The robust means' uniqueness rule (mean.h): inlier majority, inlier ball,
 // positive definite Riemannian Hessian, nothing pulling from the cut locus.
 // `within_uniqueness_ball` (all samples) is already set; this sets `unique`.
-void robust_uniqueness(const Prepared& in, const LossWeight& loss, double threshold, const std::vector<bool>& inlier,
+void robust_uniqueness(const Prepared& in, const RobustLoss& loss, double threshold, const std::vector<bool>& inlier,
                        MeanResult* out) {
   UniquenessDiagnosis* u = &out->uniqueness;
   u->unique = true;
@@ -488,7 +481,7 @@ void robust_uniqueness(const Prepared& in, const LossWeight& loss, double thresh
     if (inlier[i]) inlier_weight += in.weight(i);
   }
   if (!(inlier_weight > 0.5 * in.weight_sum)) {
-    not_unique(u, "the inliers (residual <= " + format_number(threshold * 180.0 / 3.141592653589793) +
+    not_unique(u, "the inliers (residual <= " + format_number(threshold * kDegreesPerRadian) +
                       " degrees) carry " + percent(inlier_weight / in.weight_sum) +
                       " of the weight, not a majority: other samples may support an equally good estimate");
   }
@@ -497,7 +490,7 @@ void robust_uniqueness(const Prepared& in, const LossWeight& loss, double thresh
     const double r = enclosing_radius(in, out->rotation, inlier, &out->residuals_rad);
     if (!(r < kHalfPi - kBallMarginRad)) {
       not_unique(u, "the inliers do not lie in a geodesic ball of radius less than 90 degrees (smallest found: " +
-                        format_number(r * 180.0 / 3.141592653589793) + " degrees)");
+                        format_number(r * kDegreesPerRadian) + " degrees)");
     }
   }
   // (3) The Riemannian Hessian of the robust cost at the estimate.
@@ -520,13 +513,13 @@ void robust_uniqueness(const Prepared& in, const LossWeight& loss, double thresh
       const double w = in.weight(i);
       const double r = out->residuals_rad[i];
       if (w == 0 || r <= kHalfPi) continue;
-      const double pull = w * loss.omega(r) * r;
+      const double pull = w * loss.weight(r * r) * r;
       if (!(pull > 0)) continue;
       const Eigen::Vector3d direction = residual(m_conj, in.samples()[i]).normalized();
       const double shift = pull / direction.dot(h * direction);
       const double delta = 3.141592653589793 - r;
       if (delta <= kCutLocusTieFactor * shift + 1e-9) {
-        not_unique(u, "samples[" + std::to_string(i) + "] lies " + format_number(r * 180.0 / 3.141592653589793) +
+        not_unique(u, "samples[" + std::to_string(i) + "] lies " + format_number(r * kDegreesPerRadian) +
                           " degrees from the estimate, on the cut locus of the others' centre: its pull could point "
                           "either way, and the mirror estimate is as good");
         break;
@@ -544,23 +537,27 @@ void robust_uniqueness(const Prepared& in, const LossWeight& loss, double thresh
 void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const RobustMeanOptions& options,
                    MeanResult* out) {
   fill_statistics(in, mean, out);
-  const LossWeight loss{options.loss, options.scale_rad};
+  const RobustLoss& loss = options.loss;
   out->mean_covariance = sandwich_covariance(
-      in, out->rotation, [&](double r) { return loss.omega(r); },
-      [&](double r) { return loss.omega_prime_over_r(r); }, false);
+      in, out->rotation, [&](double r) { return loss_derivatives(loss, r * r).omega; },
+      [&](double r) { return loss_derivatives(loss, r * r).omega_prime_over_r; }, false);
+  // Under tls and Tukey's biweight a sample beyond the scale has no influence:
+  // the scale itself separates inliers from outliers.
+  const bool redescends_to_zero =
+      loss.kind == LossKind::truncated_least_squares || loss.kind == LossKind::tukey;
   const double threshold = options.outlier_threshold_rad > 0 ? options.outlier_threshold_rad
-                           : options.loss == RobustLoss::truncated_least_squares ? options.scale_rad
-                                                                                  : 3.0 * options.scale_rad;
+                           : redescends_to_zero              ? loss.scale
+                                                             : 3.0 * loss.scale;
   const std::size_t n = in.samples().size();
   out->robust_weights.resize(n);
-  out->outliers.assign(n, false);
+  out->outlier_flags.assign(n, false);
   out->outlier_indices.clear();
   std::vector<bool> inlier(n, false);
   for (std::size_t i = 0; i < n; ++i) {
     const double r = out->residuals_rad[i];
-    out->robust_weights[i] = loss.omega(r);
+    out->robust_weights[i] = loss.weight(r * r);
     if (r > threshold) {
-      out->outliers[i] = true;
+      out->outlier_flags[i] = true;
       out->outlier_indices.push_back(i);
     } else {
       inlier[i] = in.weight(i) > 0;

@@ -14,6 +14,8 @@
 #include "rotkit/average/mean.h"
 #include "rotkit/core/so3.h"
 
+#include "iterate.h"
+
 namespace rotkit {
 namespace average {
 namespace detail {
@@ -68,7 +70,8 @@ struct Prepared {
   double total_weight() const { return weight_sum * weight_scale; }
 };
 
-/// Checks and normalizes; throws InvalidInput("METHOD: what") for no samples,
+/// Validates `options` (validate(options, method)), then checks and
+/// normalizes; throws InvalidInput("METHOD: what") for no samples,
 /// a non-finite or zero quaternion or one whose norm is farther from 1 than
 /// options.unit_norm_tolerance, a weight count mismatch, a negative or
 /// non-finite weight, or all weights zero.
@@ -79,8 +82,6 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
 /// when it is not one to within `tolerance`.
 Eigen::Quaterniond checked_unit_sample(const Eigen::Quaterniond& q, double tolerance, const std::string& what);
 
-/// Checks MeanOptions (iterations >= 0, tolerances finite and >= 0).
-void check_options(const MeanOptions& options, const char* method);
 
 /// Residual e = log(m^-1 q) in m's right tangent space (sign of q irrelevant),
 /// the inner operation of every iterative mean; m_conj = m^-1.
@@ -146,40 +147,19 @@ double relative_eigengap(const Prepared& in);
 /// and the relative eigengap (lambda_1 - lambda_2) / weight_sum.
 Eigen::Quaterniond dominant_eigenvector(const Eigen::Matrix4d& k, double weight_sum, double* relative_gap);
 
-/// Robust loss weights: omega(r) = rho'(r) / r and omega'(r) / r.
-struct LossWeight {
-  RobustLoss loss;
-  double c;
-  double omega(double r) const {
-    const double c2 = c * c, r2 = r * r;
-    switch (loss) {
-      case RobustLoss::huber: return r <= c ? 1.0 : c / r;
-      case RobustLoss::cauchy: return 1.0 / (1.0 + r2 / c2);
-      case RobustLoss::geman_mcclure: {
-        const double d = c2 + r2;
-        return c2 * c2 / (d * d);
-      }
-      case RobustLoss::truncated_least_squares: return r <= c ? 1.0 : 0.0;
-    }
-    return 1.0;
-  }
-  double omega_prime_over_r(double r) const {
-    const double c2 = c * c, r2 = r * r;
-    switch (loss) {
-      case RobustLoss::huber: return r <= c ? 0.0 : -c / (r2 * r);
-      case RobustLoss::cauchy: {
-        const double w = omega(r);
-        return -2.0 / c2 * w * w;
-      }
-      case RobustLoss::geman_mcclure: {
-        const double d = c2 + r2;
-        return -4.0 * c2 * c2 / (d * d * d);
-      }
-      case RobustLoss::truncated_least_squares: return 0.0;
-    }
-    return 0.0;
-  }
+/// The IRLS weight omega(r) = rho'(r^2) of a residual angle r under `loss`
+/// (core's convention: the cost of r is (1/2) rho(r^2), whose derivative in r
+/// is rho'(r^2) r), and omega'(r) / r = 2 rho''(r^2), the two numbers the
+/// Hessian and the sandwich covariance need.
+struct LossDerivatives {
+  double omega;
+  double omega_prime_over_r;
 };
+inline LossDerivatives loss_derivatives(const RobustLoss& loss, double r_squared) {
+  double rho[3];
+  loss.evaluate(r_squared, rho);
+  return {rho[1], 2.0 * rho[2]};
+}
 
 /// Sandwich covariance of an M-estimator with influence psi_i = omega_i e_i:
 /// A^-1 B A^-T * n_eff / (n_eff - 1), A = sum w_i d psi_i / d e_i,
@@ -213,14 +193,14 @@ Eigen::Matrix3d sandwich_covariance(const Prepared& in, const Eigen::Quaterniond
 
 /// Riemannian Hessian (3x3, right tangent of `mean`) of sum w rho(theta_i),
 /// and through `descent` minus its gradient, sum w omega_i e_i.
-Eigen::Matrix3d robust_hessian(const Prepared& in, const LossWeight& loss, const Eigen::Quaterniond& mean,
+Eigen::Matrix3d robust_hessian(const Prepared& in, const RobustLoss& loss, const Eigen::Quaterniond& mean,
                                Eigen::Vector3d* descent = nullptr);
 
 /// Up to two Riemannian Newton steps from a converged robust estimate (each
 /// kept only if H is positive definite, the step below 1e-6 rad and the
 /// gradient shrinks): resolves the minimizer to rounding, whatever the
 /// stopping point of the iteration before. `gradient_norm`: |gradient| / sum w.
-Eigen::Quaterniond newton_refine(const Prepared& in, const LossWeight& loss, const Eigen::Quaterniond& mean,
+Eigen::Quaterniond newton_refine(const Prepared& in, const RobustLoss& loss, const Eigen::Quaterniond& mean,
                                  double* gradient_norm);
 
 /// robust_mean / robust_mean_ceres: statistics, sandwich covariance, outlier
@@ -228,24 +208,18 @@ Eigen::Quaterniond newton_refine(const Prepared& in, const LossWeight& loss, con
 void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const RobustMeanOptions& options,
                    MeanResult* out);
 
-/// The IRLS iteration of robust_mean from `start`: its fixed points are the
-/// stationary points of sum w rho(theta_i). Stops when the step is at most
-/// options.tolerance_rad (converged), after max_iterations updates, or when no
-/// sample has a positive IRLS weight (no_support: tls with every sample
-/// beyond the scale).
-struct IrlsOutcome {
-  Eigen::Quaterniond mean = Eigen::Quaterniond::Identity();
-  int iterations = 0;
-  double last_step = 0;
-  double gradient = 0;  ///< |sum w omega e| / sum w at `mean`
-  bool converged = false;
-  bool no_support = false;
-};
-IrlsOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start, const RobustMeanOptions& options,
-                        int max_iterations);
+/// The Weiszfeld iteration of l1_median from the chordal mean, rotation only:
+/// the robust means' start, without the statistics of the public l1_median.
+/// `eigengap` (optional): the relative eigengap of sum w q q^T.
+IterationOutcome l1_median_iteration(const Prepared& in, const MeanOptions& options, double* eigengap = nullptr);
 
-/// Checks the robust options (scale finite and > 0).
-void check_robust_options(const RobustMeanOptions& options, const char* method);
+/// The IRLS iteration of robust_mean from `start`: its fixed points are the
+/// stationary points of sum w rho(theta_i^2). Stops when the step and the
+/// distance still to go are at most options.tolerance_rad (converged, then
+/// polished by newton_refine), after options.max_iterations updates, or when
+/// no sample has a positive IRLS weight (no_support: tls with every sample
+/// beyond the scale).
+IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start, const RobustMeanOptions& options);
 
 /// Marks `out` not unique because no sample has a positive IRLS weight at the
 /// estimate (IrlsOutcome::no_support), naming the loss and scale used.

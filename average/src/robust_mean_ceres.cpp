@@ -7,8 +7,10 @@
 #include <ceres/ceres.h>
 
 #include "mean_internal.h"
+#include "rotkit/core/ceres_loss.h"
 #include "rotkit/core/ceres_manifold.h"
 #include "rotkit/core/error.h"
+#include "rotkit/core/quaternion.h"
 
 namespace rotkit {
 namespace average {
@@ -27,36 +29,6 @@ struct GeodesicResidual {
     return true;
   }
   Eigen::Quaterniond sample_;
-};
-
-// Ceres losses act on s = |e|^2 and Ceres minimizes (1/2) sum rho(s), so
-// rho_ceres(s) = 2 rho(sqrt(s)) with rho of mean.h:
-//   Geman-McClure: s c^2 / (c^2 + s);   tls: min(s, c^2).
-class GemanMcClureLoss final : public ceres::LossFunction {
- public:
-  explicit GemanMcClureLoss(double c) : c2_(c * c) {}
-  void Evaluate(double s, double rho[3]) const override {
-    const double d = c2_ + s;
-    rho[0] = s * c2_ / d;
-    rho[1] = c2_ * c2_ / (d * d);
-    rho[2] = -2.0 * c2_ * c2_ / (d * d * d);
-  }
-
- private:
-  double c2_;
-};
-
-class TruncatedLeastSquaresLoss final : public ceres::LossFunction {
- public:
-  explicit TruncatedLeastSquaresLoss(double c) : c2_(c * c) {}
-  void Evaluate(double s, double rho[3]) const override {
-    rho[0] = s <= c2_ ? s : c2_;
-    rho[1] = s <= c2_ ? 1.0 : 0.0;
-    rho[2] = 0.0;
-  }
-
- private:
-  double c2_;
 };
 
 // rho(s) - rho(s_start): the same minimizer, but a cost near 0 instead of
@@ -80,25 +52,16 @@ class ShiftedLoss final : public ceres::LossFunction {
   double weight_, offset_;
 };
 
-std::unique_ptr<ceres::LossFunction> make_loss(RobustLoss loss, double c) {
-  switch (loss) {
-    case RobustLoss::huber: return std::make_unique<ceres::HuberLoss>(c);
-    case RobustLoss::cauchy: return std::make_unique<ceres::CauchyLoss>(c);
-    case RobustLoss::geman_mcclure: return std::make_unique<GemanMcClureLoss>(c);
-    case RobustLoss::truncated_least_squares: return std::make_unique<TruncatedLeastSquaresLoss>(c);
-  }
-  throw InvalidInput("robust_mean_ceres: unknown loss");
-}
-
 }  // namespace
 
 MeanResult robust_mean_ceres(const Samples& samples, const Weights& weights, const RobustMeanOptions& options) {
-  detail::check_robust_options(options, "robust_mean_ceres");
+  validate(options, "robust_mean_ceres");
   const detail::Prepared in = detail::prepare(samples, weights, "robust_mean_ceres", options);
-  const Eigen::Quaterniond start = l1_median(in.samples(), in.weights(), options).rotation;
+  const Eigen::Quaterniond start = canonical(detail::l1_median_iteration(in, options).mean);
   double rotation[4] = {start.x(), start.y(), start.z(), start.w()};
 
-  const std::unique_ptr<ceres::LossFunction> loss = make_loss(options.loss, options.scale_rad);
+  // Core's loss (Ceres' rho(s), s = |e|^2): the same rho as the IRLS of robust_mean.
+  const std::unique_ptr<ceres::LossFunction> loss = make_ceres_loss(options.loss);
   ceres::Problem::Options problem_options;
   problem_options.manifold_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   ceres::Problem problem(problem_options);
@@ -135,7 +98,7 @@ MeanResult robust_mean_ceres(const Samples& samples, const Weights& weights, con
   // rounding of the weights (w and c w). The IRLS fixed-point iteration of
   // robust_mean is driven by the gradient, which resolves the minimizer to
   // tolerance_rad: from Ceres' answer it needs a few steps.
-  const detail::IrlsOutcome polish = detail::robust_irls(in, mean, options, options.max_iterations);
+  const detail::IterationOutcome polish = detail::robust_irls(in, mean, options);
   MeanResult out;
   detail::finish_robust(in, polish.mean, options, &out);
   out.final_gradient_norm = polish.gradient;

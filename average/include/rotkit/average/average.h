@@ -3,3 +3,4 @@
 
 #include "rotkit/average/accumulator.h"
 #include "rotkit/average/mean.h"
+#include "rotkit/average/methods.h"

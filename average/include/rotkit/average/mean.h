@@ -19,7 +19,7 @@
 //   karcher_mean            sum w_i theta_i^2              (geodesic L2, iterative)
 //   l1_median               sum w_i theta_i                (geodesic L1, Weiszfeld)
 //   nlerp_mean              normalized sum of hemisphere-aligned quaternions
-//   robust_mean(_ceres)     sum w_i rho(theta_i)           (Huber, Cauchy, Geman-McClure, TLS)
+//   robust_mean(_ceres)     sum w_i rho(theta_i^2) / 2     (core's robust losses: Huber, Cauchy, ...)
 // ||R - R_i||_F^2 = 8 sin^2(theta_i/2) = 8 (1 - (q . q_i)^2), so the chordal
 // mean and the quaternion-eigen mean are the same rotation (Markley et al. 2007
 // show the same); both are kept because one is computed
@@ -28,7 +28,7 @@
 // Frames: samples R_i and the mean map the same body frame to the same world
 // frame (p_world = R p_body). Residuals and covariances live in the RIGHT
 // (body) tangent space of the mean: e_i = log(R^T R_i), R_i = R exp(e_i)
-// (CONVENTIONS.md), in radians.
+// (docs/conventions.md), in radians.
 //
 // Weights are reliability weights and scale-free: weights w and c w (any
 // c > 0 with c w finite) give the same rotation and statistics; only
@@ -89,6 +89,8 @@
 #include <Eigen/Geometry>
 
 #include "rotkit/core/quaternion.h"
+#include "rotkit/core/robust_loss.h"
+#include "rotkit/core/types.h"
 
 namespace rotkit {
 namespace average {
@@ -109,27 +111,38 @@ struct MeanOptions {
   double tolerance_rad = 1e-12;
 };
 
-enum class RobustLoss { huber, cauchy, geman_mcclure, truncated_least_squares };
-
-/// "huber", "cauchy", "geman-mcclure", "tls"; throws InvalidInput otherwise.
-RobustLoss parse_robust_loss(std::string_view name);
-const char* to_string(RobustLoss loss);
-
-/// Options of robust_mean and robust_mean_ceres. With r = theta_i and
-/// c = scale_rad the per-sample cost rho(r) is (Yang et al., RA-L 2020, Table I;
-/// all equal to r^2/2 for r << c):
+/// Options of robust_mean and robust_mean_ceres (MeanOptions' iteration
+/// controls plus the loss; composed by inheritance, so that a
+/// RobustMeanOptions is a MeanOptions wherever one is expected). The loss is
+/// core's rotkit::RobustLoss (robust_loss.h): with r = theta_i and c =
+/// loss.scale (radians) the per-sample cost is (1/2) rho(r^2) in Ceres'
+/// convention, i.e. (Yang et al., RA-L 2020, Table I; all equal to r^2/2 for
+/// r << c):
 ///   huber          r^2/2 for r <= c,  c r - c^2/2 beyond (convex)
+///   soft_l1        c^2 (sqrt(1 + r^2/c^2) - 1)            (convex)
 ///   cauchy         c^2/2 log(1 + r^2/c^2)
+///   arctan         c^2/2 atan(r^2/c^2)
 ///   geman_mcclure  (r^2/2) c^2 / (c^2 + r^2)
+///   tukey          c^2/6 (1 - (1 - r^2/c^2)^3) for r <= c, c^2/6 beyond
 ///   tls            min(r^2, c^2)/2  (samples beyond c have no influence)
+/// and the IRLS weight of sample i is loss.weight(theta_i^2) = rho'(theta_i^2).
+/// LossKind::none is refused (that is karcher_mean).
 struct RobustMeanOptions : MeanOptions {
-  RobustLoss loss = RobustLoss::huber;
-  /// The loss scale c, in radians (default 5 degrees).
-  double scale_rad = 0.08726646259971647;
+  /// Default: Huber with c = 5 degrees.
+  RobustLoss loss{LossKind::huber, 5.0 * kRadiansPerDegree};
   /// A sample is flagged as an outlier when its residual angle exceeds this.
-  /// 0 (default) means scale_rad for tls and 3 * scale_rad for the others.
+  /// 0 (default) means loss.scale for the losses under which a sample beyond
+  /// the scale has no influence (tls, tukey) and 3 * loss.scale for the others.
   double outlier_threshold_rad = 0;
 };
+
+/// Throw InvalidInput ("WHERE: FIELD must be ..., not VALUE") unless every
+/// field is valid: MeanOptions: unit_norm_tolerance finite and >= 0,
+/// max_iterations >= 0, tolerance_rad finite and >= 0; RobustMeanOptions also:
+/// loss robust (not none) with a finite scale > 0, outlier_threshold_rad
+/// finite and >= 0. Every mean calls these first; front ends need not check.
+void validate(const MeanOptions& options, const char* where);
+void validate(const RobustMeanOptions& options, const char* where);
 
 /// Is the mean unique, and why (not).
 struct UniquenessDiagnosis {
@@ -186,11 +199,13 @@ struct MeanResult {
   double final_gradient_norm = 0;
   bool converged = true;
   UniquenessDiagnosis uniqueness;
-  /// Robust means only (empty otherwise): the final IRLS weight factor
-  /// rho'(theta_i) / theta_i of each sample (1 for a perfect inlier), the
-  /// outlier flag of each sample and the indices of the flagged ones.
+  /// Robust means only (empty otherwise): the final IRLS weight
+  /// loss.weight(theta_i^2) = rho'(theta_i^2) of each sample (1 for a perfect
+  /// inlier), the outlier flag of each sample and the indices of the flagged
+  /// ones (Python: outlier_flags, outlier_indices; the command line's JSON and
+  /// Python's older `outliers` are the indices).
   std::vector<double> robust_weights;
-  std::vector<bool> outliers;
+  std::vector<bool> outlier_flags;
   std::vector<std::size_t> outlier_indices;
 };
 
@@ -234,9 +249,10 @@ MeanResult l1_median(const Samples& samples, const Weights& weights = {}, const 
 MeanResult nlerp_mean(const Samples& samples, const Weights& weights = {});
 MeanResult nlerp_mean(const Samples& samples, const Weights& weights, const MeanOptions& options);
 
-/// Robust M-estimate min sum w_i rho(theta_i) by iteratively reweighted least
-/// squares on the manifold, started from l1_median:
-///   R <- R exp(sum w_i omega_i e_i / sum w_i omega_i), omega_i = rho'(theta_i)/theta_i.
+/// Robust M-estimate min sum w_i rho(theta_i^2) / 2 by iteratively reweighted
+/// least squares on the manifold, started from the L1 median (the Weiszfeld
+/// iteration of l1_median, without its statistics):
+///   R <- R exp(sum w_i omega_i e_i / sum w_i omega_i), omega_i = rho'(theta_i^2).
 /// Its fixed points are exactly the stationary points of the robust cost (the
 /// gradient of theta_i^2/2 under right perturbation is -e_i). Huber is convex in
 /// the uniqueness ball; the others are not, so the answer is the stationary
