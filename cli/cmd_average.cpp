@@ -1,5 +1,7 @@
 // rotkit average: many readings of one orientation in, one JSON object out.
+#include <algorithm>
 #include <cmath>
+#include <memory>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -10,6 +12,8 @@
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/quaternion.h"
+#include "rotkit/core/registry.h"
+#include "rotkit/core/types.h"
 #include "rotkit/data/rotation_reader.h"
 
 namespace rotkit {
@@ -17,11 +21,28 @@ namespace cli {
 
 namespace {
 
-constexpr double kDegPerRad = 180.0 / 3.141592653589793238462643383279502884;
+// "chordal, quat-eigen, ... or tls-ceres": every name of the registry.
+std::string method_names() {
+  std::string names = registry_names(average::mean_methods());
+  const std::size_t last = names.rfind(", ");
+  if (last != std::string::npos) names.replace(last, 2, " or ");
+  return names;
+}
+
+// "huber, cauchy, ...": the robust entries' names.
+std::string robust_method_names() {
+  std::string out;
+  for (const average::MeanMethod& m : average::mean_methods()) {
+    if (!m.robust()) continue;
+    if (!out.empty()) out += ", ";
+    out += m.name;
+  }
+  return out;
+}
 
 const std::vector<OptionSpec>& options() {
   static const std::vector<OptionSpec> specs = {
-      {"--method", "NAME", "chordal, quat-eigen, karcher, l1, nlerp, huber, cauchy, geman-mcclure or tls", "karcher"},
+      {"--method", "NAME", method_names(), "karcher"},
       {"--scale", "DEG", "robust methods: the loss scale c in degrees, in (0, 180]", "5"},
       {"--weights", "", "use each sample's weight (csv: a fifth column after the quaternion)", ""},
       {"--order", "ORDER", "csv quaternion component order, wxyz or xyzw", "wxyz"},
@@ -32,56 +53,43 @@ const std::vector<OptionSpec>& options() {
   return specs;
 }
 
-const char* kDescription =
-    "Averages rotations read one per row (csv: a quaternion, 4 numbers, in --order; other\n"
-    "formats: their own rotation column) and prints one JSON object:\n"
-    "  method, count, total_weight, effective_count, quaternion [w,x,y,z] (canonical, w >= 0),\n"
-    "  matrix (3x3, nested rows), rotvec (rad), rms_deg, median_deg, max_deg, iterations,\n"
-    "  converged, final_step_rad, final_gradient_norm, covariance (standard error of the mean,\n"
-    "  3x3, rad^2, in the right tangent space of the mean: R_true = R_mean exp(e)),\n"
-    "  scatter_covariance (rad^2, same space), standard_error_deg (per axis), unique,\n"
-    "  eigengap, within_uniqueness_ball, enclosing_radius_deg, uniqueness_reason when not\n"
-    "  unique; robust methods add scale_deg, outliers (0-based data-row indices) and\n"
-    "  outlier_lines (line numbers).\n"
-    "Methods:\n"
-    "  chordal        rotation nearest sum w R (SVD); streamed, constant memory\n"
-    "  quat-eigen     dominant eigenvector of sum w q q^T (Markley 2007); streamed, constant memory\n"
-    "  karcher        geodesic L2 mean (Gauss-Newton from the chordal mean)\n"
-    "  l1             geodesic L1 median (Weiszfeld, Hartley et al. 2011), robust to 50% outliers\n"
-    "  nlerp          normalized sum of hemisphere-aligned quaternions\n"
-    "  huber, cauchy, geman-mcclure, tls   robust M-estimates by IRLS from the L1 median\n"
-    "The streamed methods hold no samples: their residual statistics use the chordal residual\n"
-    "2 sin(theta/2) (equal to theta to a relative theta^2/24), and median_deg, max_deg,\n"
-    "within_uniqueness_ball and enclosing_radius_deg are null (the stream cannot know them).\n"
-    "Bad rows (NaN, zero quaternion, norm off 1 by more than 1e-6, negative weight) stop the run\n"
-    "with FILE:LINE: what is wrong and exit 2.";
-
-enum class Method { chordal, quat_eigen, karcher, l1, nlerp, robust };
-
-struct MethodChoice {
-  Method method;
-  average::RobustLoss loss = average::RobustLoss::huber;
-};
-
-MethodChoice parse_method(const std::string& s) {
-  if (s == "chordal") return {Method::chordal};
-  if (s == "quat-eigen") return {Method::quat_eigen};
-  if (s == "karcher") return {Method::karcher};
-  if (s == "l1") return {Method::l1};
-  if (s == "nlerp") return {Method::nlerp};
-  try {
-    return {Method::robust, average::parse_robust_loss(s)};
-  } catch (const InvalidInput&) {
-    throw UsageError("--method must be chordal, quat-eigen, karcher, l1, nlerp, huber, cauchy, geman-mcclure or tls, not " +
-                     cli_quote(s));
+// The method list of the help text: one line per registry entry.
+std::string description() {
+  std::string methods;
+  for (const average::MeanMethod& m : average::mean_methods()) {
+    std::string name = m.name;
+    name.resize(std::max<std::size_t>(name.size() + 1, 21), ' ');
+    methods += "  " + name + m.summary + "\n";
   }
+  return "Averages rotations read one per row (csv: a quaternion, 4 numbers, in --order; other\n"
+         "formats: their own rotation column) and prints one JSON object:\n"
+         "  method, count, total_weight, effective_count, quaternion [w,x,y,z] (canonical, w >= 0),\n"
+         "  matrix (3x3, nested rows), rotvec (rad), rms_deg, median_deg, max_deg, iterations,\n"
+         "  converged, final_step_rad, final_gradient_norm, covariance (standard error of the mean,\n"
+         "  3x3, rad^2, in the right tangent space of the mean: R_true = R_mean exp(e)),\n"
+         "  scatter_covariance (rad^2, same space), standard_error_deg (per axis), unique,\n"
+         "  eigengap, within_uniqueness_ball, enclosing_radius_deg, uniqueness_reason when not\n"
+         "  unique; robust methods add scale_deg, outliers (0-based data-row indices) and\n"
+         "  outlier_lines (line numbers).\n"
+         "Methods:\n" +
+         methods +
+         "The streamed methods hold no samples: their residual statistics use the chordal residual\n"
+         "2 sin(theta/2) (equal to theta to a relative theta^2/24), and median_deg, max_deg,\n"
+         "within_uniqueness_ball and enclosing_radius_deg are null (the stream cannot know them).\n"
+         "Bad rows (NaN, zero quaternion, norm off 1 by more than 1e-6, negative weight) stop the run\n"
+         "with FILE:LINE: what is wrong and exit 2.";
+}
+
+const average::MeanMethod& parse_method(const std::string& s) {
+  if (const average::MeanMethod* m = average::find_mean_method(s)) return *m;
+  throw UsageError("--method must be " + method_names() + ", not " + cli_quote(s));
 }
 
 Eigen::MatrixXd as_matrix(const Eigen::Matrix3d& m) { return Eigen::MatrixXd(m); }
 
 std::vector<double> as_vector(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
-double degrees_or_nan(double rad) { return rad * kDegPerRad; }
+double degrees_or_nan(double rad) { return rad * kDegreesPerRadian; }
 
 }  // namespace
 
@@ -89,13 +97,13 @@ int run_average(int argc, char** argv) {
   const Args args(argc, argv, options());
   if (args.help()) {
     print_help(std::cout, "rotkit average --method NAME [--scale DEG] [--weights] [--order wxyz|xyzw] [--format FMT] [FILE|-]",
-               kDescription, options());
+               description(), options());
     return 0;
   }
   const std::string method_name = args.get("--method");
-  const MethodChoice choice = parse_method(method_name);
-  if (args.has("--scale") && choice.method != Method::robust) {
-    throw UsageError("--scale applies to the robust methods (huber, cauchy, geman-mcclure, tls) only");
+  const average::MeanMethod& method = parse_method(method_name);
+  if (args.has("--scale") && !method.robust()) {
+    throw UsageError("--scale applies to the robust methods (" + robust_method_names() + ") only");
   }
   // Residuals are geodesic angles in [0, 180] degrees: a larger scale is the
   // same estimate as 180.
@@ -125,29 +133,27 @@ int run_average(int argc, char** argv) {
   // end of the input.
   auto fail_at_end = [&](const std::string& what) -> void { throw ParseError(reader->source(), reader->line(), what); };
 
-  const bool streamed = choice.method == Method::chordal || choice.method == Method::quat_eigen;
+  average::MeanMethodOptions method_options;
+  method_options.max_iterations = static_cast<int>(max_iterations);
+  method_options.loss.scale = scale_deg / kDegreesPerRadian;
+
   average::MeanResult result;
   std::vector<std::size_t> lines;  // line of each held sample
   data::RotationSample sample;
-  if (streamed) {
+  if (method.streamable()) {
     // Constant memory: only the sufficient statistics are kept.
-    average::ChordalAccumulator chordal;
-    average::QuaternionEigenAccumulator eigen;
+    const std::unique_ptr<average::MeanStream> stream = method.make_stream(method_options);
     std::size_t count = 0;
     double weight_sum = 0;
     while (reader->next(sample)) {
       const double w = use_weights ? sample.weight : 1.0;
-      if (choice.method == Method::chordal) {
-        chordal.add(sample.rotation, w);
-      } else {
-        eigen.add(sample.rotation, w);
-      }
+      stream->add(sample.rotation, w);
       ++count;
       weight_sum += w;
     }
     if (count == 0) fail_at_end("no rotations to average");
     if (!(weight_sum > 0)) fail_at_end("all weights are zero");
-    result = choice.method == Method::chordal ? chordal.result() : eigen.result();
+    result = stream->result();
   } else {
     average::Samples samples;
     average::Weights weights;
@@ -157,17 +163,8 @@ int run_average(int argc, char** argv) {
       lines.push_back(sample.line);
     }
     if (samples.empty()) fail_at_end("no rotations to average");
-    average::RobustMeanOptions robust;
-    robust.max_iterations = static_cast<int>(max_iterations);
-    robust.loss = choice.loss;
-    robust.scale_rad = scale_deg / kDegPerRad;
     try {
-      switch (choice.method) {
-        case Method::karcher: result = average::karcher_mean(samples, weights, robust); break;
-        case Method::l1: result = average::l1_median(samples, weights, robust); break;
-        case Method::nlerp: result = average::nlerp_mean(samples, weights); break;
-        default: result = average::robust_mean(samples, weights, robust); break;
-      }
+      result = method.run(samples, weights, method_options);
     } catch (const ParseError&) {
       throw;
     } catch (const InvalidInput& e) {
@@ -195,7 +192,7 @@ int run_average(int argc, char** argv) {
       .add("covariance", as_matrix(result.mean_covariance))
       .add("scatter_covariance", as_matrix(result.scatter_covariance))
       .add("covariance_frame", "right tangent space of the mean, rad^2")
-      .add("standard_error_deg", as_vector(result.mean_covariance.diagonal().cwiseSqrt() * kDegPerRad))
+      .add("standard_error_deg", as_vector(result.mean_covariance.diagonal().cwiseSqrt() * kDegreesPerRadian))
       .add("unique", result.uniqueness.unique)
       .add("eigengap", result.uniqueness.eigengap)
       .add("enclosing_radius_deg", degrees_or_nan(result.uniqueness.enclosing_radius_rad));
@@ -206,7 +203,7 @@ int run_average(int argc, char** argv) {
     json.add("within_uniqueness_ball", result.uniqueness.within_uniqueness_ball);
   }
   if (!result.uniqueness.unique) json.add("uniqueness_reason", result.uniqueness.reason);
-  if (choice.method == Method::robust) {
+  if (method.robust()) {
     std::vector<long long> rows, outlier_lines;
     for (std::size_t i : result.outlier_indices) {
       rows.push_back(static_cast<long long>(i));

@@ -20,6 +20,7 @@
 #include "cli_common.h"
 #include "commands.h"
 #include "rotkit/average/mean.h"
+#include "rotkit/average/methods.h"
 #include "rotkit/core/convert.h"
 #include "rotkit/core/distance.h"
 #include "rotkit/core/error.h"
@@ -57,19 +58,15 @@ struct MethodRun {
 };
 
 std::vector<MethodRun> average_every_way(const average::Samples& samples, double robust_scale_rad) {
+  // Every mean of the registry but the Ceres cross-checks (the same minima as
+  // their IRLS entries, at many times the cost), in the registry's order:
+  // chordal first, quat-eigen second (the calibration below reads runs[1]).
+  average::MeanMethodOptions options;
+  options.loss.scale = robust_scale_rad;
   std::vector<MethodRun> runs;
-  runs.push_back({"chordal", average::chordal_mean(samples)});
-  runs.push_back({"quat-eigen", average::quaternion_eigen_mean(samples)});
-  runs.push_back({"karcher", average::karcher_mean(samples)});
-  runs.push_back({"l1", average::l1_median(samples)});
-  runs.push_back({"nlerp", average::nlerp_mean(samples)});
-  for (const auto loss : {average::RobustLoss::huber, average::RobustLoss::cauchy,
-                          average::RobustLoss::geman_mcclure, average::RobustLoss::truncated_least_squares}) {
-    average::RobustMeanOptions options;
-    options.loss = loss;
-    options.scale_rad = robust_scale_rad;
-    runs.push_back({loss == average::RobustLoss::truncated_least_squares ? "tls" : average::to_string(loss),
-                    average::robust_mean(samples, {}, options)});
+  for (const average::MeanMethod& method : average::mean_methods()) {
+    if (method.uses_ceres) continue;
+    runs.push_back({method.name, method.run(samples, {}, options)});
   }
   return runs;
 }

@@ -13,6 +13,8 @@
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/quaternion.h"
+#include "rotkit/core/registry.h"
+#include "rotkit/core/robust_loss.h"
 
 namespace rotkit {
 namespace python {
@@ -81,29 +83,26 @@ void def_closed_form(py::module_& m, const char* name, Mean f, const char* doc) 
 
 constexpr long long kMaxIterations = std::numeric_limits<int>::max();
 
-avg::MeanOptions mean_options(const py::object& max_iterations, const py::object& tolerance_rad_in) {
+// The arguments as the library's options; the library validates them
+// (rotkit::average::validate: InvalidInput naming the method and the field),
+// so only their Python types are checked here.
+avg::MeanOptions mean_options(const py::object& max_iterations, const py::object& tolerance_rad) {
   avg::MeanOptions o;
   o.max_iterations = static_cast<int>(integer_in(max_iterations, "max_iterations", 1, kMaxIterations));
-  const double tolerance_rad = real_number(tolerance_rad_in, "tolerance_rad");
-  if (!(tolerance_rad > 0)) throw InvalidInput("tolerance_rad must be > 0");
-  o.tolerance_rad = tolerance_rad;
+  o.tolerance_rad = real_number(tolerance_rad, "tolerance_rad");
   return o;
 }
 
-avg::RobustMeanOptions robust_options(const py::object& loss, const py::object& scale_rad_in,
-                                      const py::object& outlier_threshold_rad_in, const py::object& max_iterations,
+// loss: a name of core's robust losses (huber, cauchy, geman-mcclure, tls, ...;
+// rotkit::parse_loss_kind), its scale scale_rad.
+avg::RobustMeanOptions robust_options(const py::object& loss, const py::object& scale_rad,
+                                      const py::object& outlier_threshold_rad, const py::object& max_iterations,
                                       const py::object& tolerance_rad) {
   avg::RobustMeanOptions o;
   static_cast<avg::MeanOptions&>(o) = mean_options(max_iterations, tolerance_rad);
-  o.loss = avg::parse_robust_loss(text(loss, "loss"));
-  const double scale_rad = real_number(scale_rad_in, "scale_rad");
-  const double outlier_threshold_rad = real_number(outlier_threshold_rad_in, "outlier_threshold_rad");
-  if (!(std::isfinite(scale_rad) && scale_rad > 0)) throw InvalidInput("scale_rad must be finite and > 0");
-  if (!(std::isfinite(outlier_threshold_rad) && outlier_threshold_rad >= 0)) {
-    throw InvalidInput("outlier_threshold_rad must be finite and >= 0");
-  }
-  o.scale_rad = scale_rad;
-  o.outlier_threshold_rad = outlier_threshold_rad;
+  o.loss.kind = parse_loss_kind(text(loss, "loss"));
+  o.loss.scale = real_number(scale_rad, "scale_rad");
+  o.outlier_threshold_rad = real_number(outlier_threshold_rad, "outlier_threshold_rad");
   return o;
 }
 
@@ -117,16 +116,14 @@ void def_accumulator(py::module_& m, const char* name, const char* doc) {
         const double tolerance = norm_tolerance(tolerance_in, "tolerance");
         const Batch q = as_batch(q_in, {4}, "quaternions");
         const std::vector<double> w = weights_of(weights, q.count, "weights");
-        // Check everything before adding anything: a bad row leaves the
-        // accumulator as it was.
-        std::vector<Eigen::Quaterniond> rows(static_cast<std::size_t>(q.count));
+        // Added to a copy, kept only when every row was accepted (the
+        // accumulator checks the weights): a bad row leaves it as it was.
+        Accumulator updated = a;
         for (py::ssize_t i = 0; i < q.count; ++i) {
-          rows[static_cast<std::size_t>(i)] = unit_quaternion_at(q, i, o, tolerance, "quaternions");
-          if (!w.empty() && !(std::isfinite(w[static_cast<std::size_t>(i)]) && w[static_cast<std::size_t>(i)] >= 0)) {
-            throw InvalidInput("weights[" + std::to_string(i) + "] must be finite and >= 0");
-          }
+          const std::size_t k = static_cast<std::size_t>(i);
+          updated.add(unit_quaternion_at(q, i, o, tolerance, "quaternions"), w.empty() ? 1.0 : w[k]);
         }
-        for (std::size_t i = 0; i < rows.size(); ++i) a.add(rows[i], w.empty() ? 1.0 : w[i]);
+        a = updated;
       }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("order") = "wxyz",
          py::arg("tolerance") = kUnitNormTolerance,
          "Adds one (4,) or many (N, 4) readings: unit quaternions, a norm off 1 by more than `tolerance` (default "
@@ -190,9 +187,14 @@ void bind_average(py::module_& m) {
       })
       .def_property_readonly("reason", [](const PyMean& p) { return p.r.uniqueness.reason; },
                              "Why the mean is not (or may not be) unique; empty when it is.")
-      .def_property_readonly("robust_weights", [](const PyMean& p) { return p.r.robust_weights; })
+      .def_property_readonly("robust_weights", [](const PyMean& p) { return p.r.robust_weights; },
+                             "The final IRLS weight rho'(theta_i^2) of each reading (robust means; empty otherwise).")
+      .def_property_readonly("outlier_indices", [](const PyMean& p) { return p.r.outlier_indices; },
+                             "Indices of the readings flagged as outliers (robust means; empty otherwise).")
+      .def_property_readonly("outlier_flags", [](const PyMean& p) { return p.r.outlier_flags; },
+                             "One flag per reading: is it an outlier (robust means; empty otherwise).")
       .def_property_readonly("outliers", [](const PyMean& p) { return p.r.outlier_indices; },
-                             "Indices of the readings flagged as outliers (robust means).")
+                             "The same as outlier_indices (the name of rotkit average's JSON).")
       .def("__repr__", [](const PyMean& p) {
         const Eigen::Quaterniond& q = p.r.rotation;
         return "MeanResult(rotation=[" + std::to_string(q.w()) + ", " + std::to_string(q.x()) + ", " +
@@ -236,14 +238,55 @@ void bind_average(py::module_& m) {
       const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights");
       return checked_mean(without_gil([&] { return f(s, w, options); }), o, allow_degenerate, name);
     }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("loss") = "huber",
-       py::arg("scale_rad") = avg::RobustMeanOptions().scale_rad, py::arg("outlier_threshold_rad") = 0.0,
+       py::arg("scale_rad") = avg::RobustMeanOptions().loss.scale, py::arg("outlier_threshold_rad") = 0.0,
        py::arg("max_iterations") = 200, py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz",
        py::arg("tolerance") = kUnitNormTolerance, py::arg("allow_degenerate") = false,
        (std::string(doc) + kMeanArgs).c_str());
   };
   robust("robust_mean", &avg::robust_mean,
-         "Robust M-estimate (loss huber|cauchy|geman-mcclure|tls, scale in radians) by IRLS from the L1 median.");
+         "Robust M-estimate (loss: huber, soft_l1, cauchy, arctan, geman-mcclure, tukey or tls; scale_rad its scale in "
+         "radians) by IRLS from the L1 median.");
   robust("robust_mean_ceres", &avg::robust_mean_ceres, "The robust mean solved by Ceres on rotkit's SO(3) manifold.");
+
+  // The registry (rotkit::average::mean_methods): every mean by the name the
+  // command line takes, with one signature.
+  m.def("mean_methods", [] {
+    py::list out;
+    for (const avg::MeanMethod& method : avg::mean_methods()) {
+      py::dict entry;
+      entry["name"] = method.name;
+      entry["summary"] = method.summary;
+      entry["streamable"] = method.streamable();
+      entry["robust"] = method.robust();
+      entry["loss"] = method.robust() ? py::object(py::str(to_string(method.loss))) : py::object(py::none());
+      entry["iterative"] = method.iterative;
+      entry["uses_ceres"] = method.uses_ceres;
+      entry["geodesic"] = method.geodesic;
+      out.append(entry);
+    }
+    return out;
+  }, "Every mean of mean(): a list of dicts with name, summary and the traits streamable, robust (with its "
+     "loss), iterative, uses_ceres, geodesic.");
+  m.def("mean", [](const py::handle& q, const py::object& method_name, const py::object& weights,
+                   const py::object& scale_rad, const py::object& outlier_threshold_rad,
+                   const py::object& max_iterations, const py::object& tolerance_rad, const py::object& order,
+                   const py::object& tolerance, const py::object& allow_degenerate) {
+    const avg::MeanMethod& method = avg::lookup_mean_method(text(method_name, "method"));
+    const QuatOrder o = parse_order(order);
+    // The robust entries fix the loss kind; the options' kind is not read.
+    const avg::MeanMethodOptions options =
+        robust_options(py::str("huber"), scale_rad, outlier_threshold_rad, max_iterations, tolerance_rad);
+    const avg::Samples s = samples_of(q, o, norm_tolerance(tolerance, "tolerance"));
+    const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights");
+    return checked_mean(without_gil([&] { return method.run(s, w, options); }), o, allow_degenerate, method.name);
+  }, py::arg("quaternions"), py::arg("method") = "karcher", py::arg("weights") = py::none(),
+     py::arg("scale_rad") = avg::RobustMeanOptions().loss.scale, py::arg("outlier_threshold_rad") = 0.0,
+     py::arg("max_iterations") = 200, py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz",
+     py::arg("tolerance") = kUnitNormTolerance, py::arg("allow_degenerate") = false,
+     (std::string("The mean by `method`, a name of mean_methods() (as rotkit average --method): ") +
+      registry_names(avg::mean_methods()) +
+      ". scale_rad and outlier_threshold_rad apply to the robust methods, max_iterations and tolerance_rad to the "
+      "iterative ones." + kMeanArgs).c_str());
 
   def_accumulator<avg::ChordalAccumulator>(m, "ChordalAccumulator",
                                            "Streaming chordal L2 mean: O(1) memory, merge for chunks.");

@@ -19,11 +19,19 @@ using rotkit::average::MeanResult;
 using rotkit::average::Samples;
 using rotkit::average::Weights;
 
-inline constexpr double kDeg = 3.141592653589793 / 180.0;
+inline constexpr double kDeg = rotkit::kRadiansPerDegree;
 
 /// Geodesic angle between two rotations in radians (q and -q equal).
 inline double angle(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return rotkit::geodesic_distance(a, b);
+}
+
+/// The options the typed tests run every registry entry with: the defaults,
+/// and a robust scale of 20 degrees.
+inline rotkit::average::MeanMethodOptions test_method_options() {
+  rotkit::average::MeanMethodOptions o;
+  o.loss.scale = 20 * kDeg;
+  return o;
 }
 
 struct Method {
@@ -32,33 +40,23 @@ struct Method {
   bool geodesic;  ///< a geodesic mean (Karcher, L1, robust): slerp closed forms apply
 };
 
-/// Every mean of rotkit::average with default options.
+/// Every batch mean of the registry (rotkit::average::mean_methods()) solved
+/// without Ceres, with test_method_options().
 inline std::vector<Method> all_methods() {
-  using namespace rotkit::average;
-  auto robust = [](RobustLoss loss) {
-    return [loss](const Samples& s, const Weights& w) {
-      RobustMeanOptions o;
-      o.loss = loss;
-      o.scale_rad = 20 * kDeg;
-      return robust_mean(s, w, o);
-    };
-  };
-  return {
-      {"chordal", [](const Samples& s, const Weights& w) { return chordal_mean(s, w); }, false},
-      {"quat-eigen", [](const Samples& s, const Weights& w) { return quaternion_eigen_mean(s, w); }, false},
-      {"karcher", [](const Samples& s, const Weights& w) { return karcher_mean(s, w); }, true},
-      {"l1", [](const Samples& s, const Weights& w) { return l1_median(s, w); }, true},
-      {"nlerp", [](const Samples& s, const Weights& w) { return nlerp_mean(s, w); }, false},
-      {"huber", robust(RobustLoss::huber), true},
-      {"cauchy", robust(RobustLoss::cauchy), true},
-      {"geman-mcclure", robust(RobustLoss::geman_mcclure), true},
-      {"tls", robust(RobustLoss::truncated_least_squares), true},
-  };
+  std::vector<Method> out;
+  for (const rotkit::average::MeanMethod& m : rotkit::average::mean_methods()) {
+    if (m.uses_ceres) continue;
+    const auto run = m.run;
+    out.push_back({m.name, [run](const Samples& s, const Weights& w) { return run(s, w, test_method_options()); },
+                   m.geodesic});
+  }
+  return out;
 }
 
-/// all_methods() plus the Ceres robust means and both streaming accumulators
-/// (fed one sample at a time): every way rotkit::average has to average.
-/// `batch` is false for the accumulators (no residuals, no ball).
+/// Every entry of the registry (the Ceres ones too), plus a stream of every
+/// streamable entry fed one sample at a time ("stream-NAME"): every way
+/// rotkit::average has to average. `batch` is false for the streams (no
+/// residuals, no ball).
 struct AnyMethod {
   std::string name;
   std::function<MeanResult(const Samples&, const Weights&)> run;
@@ -67,37 +65,23 @@ struct AnyMethod {
 };
 
 inline std::vector<AnyMethod> every_method() {
-  using namespace rotkit::average;
   std::vector<AnyMethod> out;
-  for (const Method& m : all_methods()) {
-    const bool robust = m.name == "huber" || m.name == "cauchy" || m.name == "geman-mcclure" || m.name == "tls";
-    out.push_back({m.name, m.run, true, robust});
+  for (const rotkit::average::MeanMethod& m : rotkit::average::mean_methods()) {
+    const auto run = m.run;
+    out.push_back({m.name, [run](const Samples& s, const Weights& w) { return run(s, w, test_method_options()); },
+                   true, m.robust()});
   }
-  for (RobustLoss loss : {RobustLoss::huber, RobustLoss::cauchy, RobustLoss::geman_mcclure,
-                          RobustLoss::truncated_least_squares}) {
-    out.push_back({std::string("ceres-") + to_string(loss),
-                   [loss](const Samples& s, const Weights& w) {
-                     RobustMeanOptions o;
-                     o.loss = loss;
-                     o.scale_rad = 20 * kDeg;
-                     return robust_mean_ceres(s, w, o);
+  for (const rotkit::average::MeanMethod& m : rotkit::average::mean_methods()) {
+    if (!m.streamable()) continue;
+    const auto make_stream = m.make_stream;
+    out.push_back({std::string("stream-") + m.name,
+                   [make_stream](const Samples& s, const Weights& w) {
+                     const auto stream = make_stream(test_method_options());
+                     for (std::size_t i = 0; i < s.size(); ++i) stream->add(s[i], w.empty() ? 1.0 : w[i]);
+                     return stream->result();
                    },
-                   true, true});
+                   false, false});
   }
-  out.push_back({"stream-quat-eigen",
-                 [](const Samples& s, const Weights& w) {
-                   QuaternionEigenAccumulator a;
-                   for (std::size_t i = 0; i < s.size(); ++i) a.add(s[i], w.empty() ? 1.0 : w[i]);
-                   return a.result();
-                 },
-                 false, false});
-  out.push_back({"stream-chordal",
-                 [](const Samples& s, const Weights& w) {
-                   ChordalAccumulator a;
-                   for (std::size_t i = 0; i < s.size(); ++i) a.add(s[i], w.empty() ? 1.0 : w[i]);
-                   return a.result();
-                 },
-                 false, false});
   return out;
 }
 

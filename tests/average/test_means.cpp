@@ -345,10 +345,9 @@ TEST(Means, BadInputIsRejectedWithAClearMessage) {
     }
   }
   avg::RobustMeanOptions bad;
-  bad.scale_rad = 0;
+  bad.loss.scale = 0;
   EXPECT_THROW(avg::robust_mean({q}, {}, bad), rotkit::InvalidInput);
   EXPECT_THROW(avg::robust_mean_ceres({q}, {}, bad), rotkit::InvalidInput);
-  EXPECT_THROW(avg::parse_robust_loss("tukey"), rotkit::InvalidInput);
   // Far-from-unit input is refused (test_input_rules.cpp has the full rule).
   EXPECT_THROW(avg::karcher_mean({Eigen::Quaterniond(2, 0, 0, 0)}), rotkit::InvalidInput);
 }

@@ -43,33 +43,35 @@ Contaminated contaminated(int inliers, int outliers, double sigma, std::mt19937_
 
 TEST(Robust, IrlsAndCeresAgree) {
   std::mt19937_64 rng(31);
-  for (auto loss : {avg::RobustLoss::huber, avg::RobustLoss::cauchy, avg::RobustLoss::geman_mcclure,
-                    avg::RobustLoss::truncated_least_squares}) {
+  for (rotkit::LossKind loss : rotkit::kAllLossKinds) {
+    if (loss == rotkit::LossKind::none) continue;
     for (int trial = 0; trial < 4; ++trial) {
       const Contaminated c = contaminated(40, 10 + 5 * trial, 3 * kDeg, rng);
       Weights w;
       for (std::size_t i = 0; i < c.samples.size(); ++i) w.push_back(std::uniform_real_distribution<double>(0.5, 2)(rng));
       avg::RobustMeanOptions o;
-      o.loss = loss;
-      o.scale_rad = 15 * kDeg;  // 5 sigma: no inlier beyond the tls threshold
+      o.loss = {loss, 15 * kDeg};  // 5 sigma: no inlier beyond the tls threshold
       const MeanResult irls = avg::robust_mean(c.samples, w, o);
       const MeanResult ceres = avg::robust_mean_ceres(c.samples, w, o);
-      EXPECT_TRUE(irls.converged) << avg::to_string(loss);
-      EXPECT_LT(angle(irls.rotation, ceres.rotation), 1e-9) << avg::to_string(loss) << " trial " << trial;
-      EXPECT_LT(irls.final_gradient_norm, 1e-11) << avg::to_string(loss);
-      EXPECT_LT(ceres.final_gradient_norm, 1e-9) << avg::to_string(loss);
-      EXPECT_EQ(irls.outlier_indices, ceres.outlier_indices) << avg::to_string(loss);
+      EXPECT_TRUE(irls.converged) << rotkit::to_string(loss);
+      EXPECT_LT(angle(irls.rotation, ceres.rotation), 1e-9) << rotkit::to_string(loss) << " trial " << trial;
+      EXPECT_LT(irls.final_gradient_norm, 1e-11) << rotkit::to_string(loss);
+      EXPECT_LT(ceres.final_gradient_norm, 1e-9) << rotkit::to_string(loss);
+      EXPECT_EQ(irls.outlier_indices, ceres.outlier_indices) << rotkit::to_string(loss);
       // Every gross outlier is flagged and no inlier is (3 sigma noise << 30 deg).
       for (std::size_t i = 0; i < c.samples.size(); ++i) {
         if (c.is_outlier[i] && angle(c.samples[i], c.truth) > 45 * kDeg) {
-          EXPECT_TRUE(irls.outliers[i]) << avg::to_string(loss) << " sample " << i;
+          EXPECT_TRUE(irls.outlier_flags[i]) << rotkit::to_string(loss) << " sample " << i;
         }
         if (!c.is_outlier[i]) {
-          EXPECT_FALSE(irls.outliers[i]) << avg::to_string(loss) << " sample " << i;
+          EXPECT_FALSE(irls.outlier_flags[i]) << rotkit::to_string(loss) << " sample " << i;
         }
       }
-      // Close to the truth: the outliers barely move it.
-      EXPECT_LT(angle(irls.rotation, c.truth), 3 * kDeg) << avg::to_string(loss);
+      // Close to the truth: the outliers barely move it. (soft_l1 weighs even
+      // the inliers down, by 1/sqrt(1 + r^2/c^2), so each outlier's pull of
+      // about c meets a softer restoring force than under Huber: a larger bias.)
+      const double bound = loss == rotkit::LossKind::soft_l1 ? 4 * kDeg : 3 * kDeg;
+      EXPECT_LT(angle(irls.rotation, c.truth), bound) << rotkit::to_string(loss);
       EXPECT_TRUE(irls.uniqueness.unique) << irls.uniqueness.reason;
     }
   }
@@ -81,10 +83,9 @@ TEST(Robust, WithoutOutliersSmallNoiseMatchesKarcher) {
   const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 50, 0.5 * kDeg, rng);
   const MeanResult k = avg::karcher_mean(s);
   avg::RobustMeanOptions o;
-  o.loss = avg::RobustLoss::truncated_least_squares;
-  o.scale_rad = 30 * kDeg;
+  o.loss = {rotkit::LossKind::truncated_least_squares, 30 * kDeg};
   EXPECT_LT(angle(avg::robust_mean(s, {}, o).rotation, k.rotation), 1e-11);
-  o.loss = avg::RobustLoss::huber;
+  o.loss.kind = rotkit::LossKind::huber;
   EXPECT_LT(angle(avg::robust_mean(s, {}, o).rotation, k.rotation), 1e-11);
   EXPECT_TRUE(avg::robust_mean(s, {}, o).outlier_indices.empty());
 }
@@ -113,8 +114,7 @@ TEST(Robust, L1MedianStaysNearTheTruthWithClusteredOutliers) {
     s.insert(s.end(), bad.begin(), bad.end());
     EXPECT_LT(angle(avg::l1_median(s).rotation, truth), 2 * sigma) << trial;
     avg::RobustMeanOptions o;
-    o.loss = avg::RobustLoss::truncated_least_squares;
-    o.scale_rad = 5 * sigma;
+    o.loss = {rotkit::LossKind::truncated_least_squares, 5 * sigma};
     const MeanResult tls = avg::robust_mean(s, {}, o);
     EXPECT_LT(angle(tls.rotation, truth), sigma) << trial;
     EXPECT_EQ(tls.outlier_indices.size(), 40u) << trial;

@@ -71,7 +71,7 @@ struct Case {
   std::string name;
   Samples samples;
   Weights weights;
-  /// Expected `unique` per method name ("ceres-X" and "stream-X" look up X);
+  /// Expected `unique` per method name ("X-ceres" and "stream-X" look up X);
   /// a method missing from the map is expected `default_unique`.
   bool default_unique;
   std::map<std::string, bool> unique;
@@ -83,7 +83,10 @@ struct Case {
 };
 
 bool expected_unique(const Case& c, std::string method) {
-  if (method.rfind("ceres-", 0) == 0) method = method.substr(6);
+  const std::string ceres = "-ceres";
+  if (method.size() > ceres.size() && method.compare(method.size() - ceres.size(), ceres.size(), ceres) == 0) {
+    method.resize(method.size() - ceres.size());
+  }
   if (method.rfind("stream-", 0) == 0) method = method.substr(7);
   if (method == "quat-eigen") method = "chordal";
   const auto it = c.unique.find(method);
@@ -176,7 +179,10 @@ TEST(Uniqueness, HeavyReadingWithALighterOneAtExactlyPi) {
   const Eigen::Vector3d x = Eigen::Vector3d::UnitX();
   const std::map<std::string, bool> truth = {
       {"chordal", true}, {"karcher", false}, {"l1", true},          {"nlerp", false},
-      {"huber", false},  {"cauchy", false},  {"geman-mcclure", false}, {"tls", true}};
+      {"huber", false},  {"cauchy", false},  {"geman-mcclure", false}, {"tls", true},
+      // Like tls, Tukey's biweight gives the sample at pi no pull at all;
+      // soft_l1 and arctan, like huber and cauchy, still do.
+      {"soft_l1", false}, {"arctan", false}, {"tukey", true}};
   std::vector<Case> cases = {
       // sum w q q^T = diag(3, 1, 0, 0) and diag(2, 1, 0, 0): gaps 2/4 and 1/3.
       {"three identities and pi about x", {id, id, id, about(x, kPi)}, {}, false, truth, 0, 0.5},
@@ -206,6 +212,12 @@ TEST(Uniqueness, HeavyReadingWithALighterOneAtExactlyPi) {
 
 TEST(Uniqueness, WellPosedSetsAreUnique) {
   const auto methods = every_method();
+  // The chordal means (streams too) and every robust mean (IRLS and Ceres).
+  std::vector<std::string> chordal_and_robust;
+  for (const AnyMethod& m : methods) {
+    const bool chordal = m.name.find("chordal") != std::string::npos || m.name.find("quat-eigen") != std::string::npos;
+    if (chordal || m.robust) chordal_and_robust.push_back(m.name);
+  }
   std::mt19937_64 rng(203);
   for (int trial = 0; trial < 4; ++trial) {
     const Eigen::Quaterniond truth = rotkit::uniform_rotation(rng);
@@ -223,8 +235,7 @@ TEST(Uniqueness, WellPosedSetsAreUnique) {
     Samples dirty = cluster;
     for (int k = 0; k < 5; ++k) dirty.push_back(rotkit::uniform_rotation(rng));
     check({"cluster with outliers " + std::to_string(trial), dirty, {}, true, {}, -1}, methods,
-          {"chordal", "quat-eigen", "huber", "cauchy", "geman-mcclure", "tls", "ceres-huber", "ceres-cauchy",
-           "ceres-geman-mcclure", "ceres-tls", "stream-chordal", "stream-quat-eigen"});
+          chordal_and_robust);
   }
   // A single reading and two readings 170 degrees apart (in a ball of 85
   // degrees): the geodesic L2 mean is unique; the L1 median is any point of
@@ -236,7 +247,8 @@ TEST(Uniqueness, WellPosedSetsAreUnique) {
   // sum q q^T of two unit quaternions at q1 . q2 = cos(85 deg) has eigenvalues
   // 1 +- cos(85 deg): the relative gap is cos(85 deg).
   check({"170 degrees apart", {c, c * about(axis, 170 * kDeg)}, {}, true,
-         {{"l1", false}, {"huber", false}, {"cauchy", false}, {"geman-mcclure", false}, {"tls", false}}, 1,
+         {{"l1", false}, {"huber", false}, {"cauchy", false}, {"geman-mcclure", false}, {"tls", false},
+          {"soft_l1", false}, {"arctan", false}, {"tukey", false}}, 1,
          std::cos(85 * kDeg)},
         methods);
 }
