@@ -44,7 +44,7 @@ int main(int argc, char** argv) {
       {"l1", [](const avg::Samples& s) { return avg::l1_median(s); }, 1.10},
       {"huber(5deg)", [](const avg::Samples& s) { return avg::robust_mean(s); }, 1.05},
   };
-  const double deg = M_PI / 180;
+  const double deg = rotkit::kRadiansPerDegree;
   std::printf("RMS angular error / Cramer-Rao bound sqrt(3) sigma / sqrt(N), %d trials per cell "
               "(Monte Carlo s.e. of each ratio ~ %.3f)\n\n",
               trials, 1.0 / std::sqrt(6.0 * trials));

@@ -68,7 +68,7 @@ int main(int argc, char** argv) {
   std::mt19937_64 rng(2024);
   const Eigen::Quaterniond center = rotkit::uniform_rotation(rng);
   avg::Samples samples(n);
-  for (auto& q : samples) q = rotkit::perturb_gaussian(center, 10 * M_PI / 180, rng);
+  for (auto& q : samples) q = rotkit::perturb_gaussian(center, 10 * rotkit::kRadiansPerDegree, rng);
   avg::Weights weights(n);
   for (auto& w : weights) w = std::uniform_real_distribution<double>(0.5, 2.0)(rng);
   const double per = 1e9 / static_cast<double>(n);

@@ -21,8 +21,7 @@ int main() {
   const average::MeanResult l2 = average::karcher_mean(set.samples);
   const average::MeanResult l1 = average::l1_median(set.samples);
   average::RobustMeanOptions robust;
-  robust.loss = average::RobustLoss::cauchy;
-  robust.scale_rad = 5.0 / deg;
+  robust.loss = {LossKind::cauchy, 5.0 / deg};
   const average::MeanResult cauchy = average::robust_mean(set.samples, {}, robust);
 
   average::QuaternionEigenAccumulator stream;  // O(1) memory

@@ -148,9 +148,81 @@ class Accumulators(unittest.TestCase):
         acc.add(rotkit.random_rotations(3, seed=1))
         with self.assertRaisesRegex(rotkit.InvalidInput, r"quaternions\[1\] has zero norm"):
             acc.add(np.array([[1.0, 0, 0, 0], [0, 0, 0, 0]]))
-        with self.assertRaisesRegex(rotkit.InvalidInput, r"weights\[0\] must be finite and >= 0"):
-            acc.add(np.array([[1.0, 0, 0, 0]]), [-1.0])
+        # The accumulator's own check (the 4th sample added): the first row is good, the second is not.
+        with self.assertRaisesRegex(rotkit.InvalidInput, r"sample 4 has weight -1: weights must be finite and >= 0"):
+            acc.add(np.array([[1.0, 0, 0, 0], [1.0, 0, 0, 0]]), [1.0, -1.0])
         self.assertEqual(acc.count, 3)
+        self.assertEqual(acc.total_weight, 3.0)
+
+
+class Registry(unittest.TestCase):
+    """rotkit.mean and rotkit.mean_methods: the C++ registry (rotkit::average::mean_methods)."""
+
+    def test_every_method_is_listed_once_with_its_traits(self):
+        methods = rotkit.mean_methods()
+        names = [m["name"] for m in methods]
+        self.assertEqual(len(names), len(set(names)))
+        for old in ("chordal", "quat-eigen", "karcher", "l1", "nlerp", "huber", "cauchy", "geman-mcclure", "tls",
+                    "huber-ceres"):
+            self.assertIn(old, names)
+        for m in methods:
+            self.assertTrue(m["summary"])
+            self.assertEqual(m["robust"], m["loss"] is not None, m["name"])
+            if m["robust"]:
+                self.assertTrue(m["iterative"] and m["geodesic"], m["name"])
+                self.assertEqual(m["name"], m["loss"] + ("-ceres" if m["uses_ceres"] else ""))
+
+    def test_mean_by_name_equals_the_named_functions(self):
+        inliers, center = noisy_readings(40, math.radians(2.0), seed=41)
+        q = np.vstack([inliers, rotkit.random_rotations(5, seed=42)])
+        w = np.random.default_rng(43).uniform(0.5, 2.0, size=len(q))
+        scale = math.radians(12)  # 6 sigma: no inlier is flagged by tls or tukey, whose threshold is the scale
+        # The outliers put the readings outside every ball of 90 degrees: the
+        # geodesic L2 means are not certified unique, and say so.
+        a = {"allow_degenerate": True}
+        direct = {"chordal": lambda: rotkit.chordal_mean(q, w, **a),
+                  "quat-eigen": lambda: rotkit.quaternion_eigen_mean(q, w, **a),
+                  "karcher": lambda: rotkit.karcher_mean(q, w, **a), "l1": lambda: rotkit.l1_median(q, w, **a),
+                  "nlerp": lambda: rotkit.nlerp_mean(q, w, **a)}
+        for m in rotkit.mean_methods():
+            name = m["name"]
+            with self.subTest(method=name):
+                got = rotkit.mean(q, method=name, weights=w, scale_rad=scale, **a)
+                if m["robust"]:
+                    function = rotkit.robust_mean_ceres if m["uses_ceres"] else rotkit.robust_mean
+                    expected = function(q, w, loss=m["loss"], scale_rad=scale, **a)
+                else:
+                    expected = direct[name]()
+                np.testing.assert_array_equal(got.rotation, expected.rotation)
+                self.assertEqual(got.outlier_indices, expected.outlier_indices)
+                if m["robust"]:
+                    self.assertLess(rotkit.geodesic_distance(got.rotation, center), math.radians(2))
+                    self.assertEqual(got.outlier_indices, list(range(40, 45)))
+                    self.assertEqual(got.outliers, got.outlier_indices)  # the older name
+                    self.assertEqual([i for i, f in enumerate(got.outlier_flags) if f], got.outlier_indices)
+                else:
+                    self.assertEqual(got.outlier_indices, [])
+                    self.assertEqual(got.outlier_flags, [])
+                if not m["iterative"]:
+                    self.assertEqual(got.iterations, 0)
+
+    def test_streamable_methods_match_their_accumulator(self):
+        q, _ = noisy_readings(60, 0.2, seed=44)
+        accumulators = {"chordal": rotkit.ChordalAccumulator, "quat-eigen": rotkit.QuaternionEigenAccumulator}
+        streamable = [m["name"] for m in rotkit.mean_methods() if m["streamable"]]
+        self.assertEqual(sorted(streamable), sorted(accumulators))
+        for name in streamable:
+            acc = accumulators[name]()
+            acc.add(q)
+            self.assertLess(same_rotation_quat(acc.result().rotation, rotkit.mean(q, method=name).rotation), 1e-13)
+
+    def test_every_robust_loss_of_core_is_accepted(self):
+        inliers, center = noisy_readings(50, math.radians(1.0), seed=45)
+        q = np.vstack([inliers, rotkit.random_rotations(10, seed=46)])
+        for loss in ("huber", "soft_l1", "cauchy", "arctan", "geman-mcclure", "geman_mcclure", "tukey", "tls"):
+            with self.subTest(loss=loss):
+                m = rotkit.robust_mean(q, loss=loss, scale_rad=math.radians(5))
+                self.assertLess(rotkit.geodesic_distance(m.rotation, center), math.radians(1.0))
 
 
 class BadInput(unittest.TestCase):
@@ -163,7 +235,15 @@ class BadInput(unittest.TestCase):
             (lambda: rotkit.karcher_mean(q, weights=[1, 1, np.nan, 1, 1]), "weight"),
             (lambda: rotkit.quaternion_eigen_mean(q, weights=np.zeros(5)), "weight"),
             (lambda: rotkit.robust_mean(q, loss="bogus"), "bogus"),
-            (lambda: rotkit.robust_mean(q, scale_rad=0.0), "scale_rad must be finite and > 0"),
+            # The library's own checks (rotkit::average::validate), naming the method and the field.
+            (lambda: rotkit.robust_mean(q, scale_rad=0.0), r"^robust_mean: loss.scale .*must be finite and > 0"),
+            (lambda: rotkit.robust_mean_ceres(q, scale_rad=math.inf), r"^robust_mean_ceres: loss.scale"),
+            (lambda: rotkit.robust_mean(q, outlier_threshold_rad=-1.0), r"^robust_mean: outlier_threshold_rad"),
+            (lambda: rotkit.robust_mean(q, loss="none"), r"^robust_mean: loss must be a robust loss"),
+            (lambda: rotkit.karcher_mean(q, tolerance_rad=-1.0), r"^karcher_mean: tolerance_rad must be finite"),
+            (lambda: rotkit.l1_median(q, tolerance_rad=math.nan), r"^l1_median: tolerance_rad must be finite"),
+            (lambda: rotkit.mean(q, method="bogus"), r"unknown averaging method 'bogus' \(expected chordal, "),
+            (lambda: rotkit.mean(q, method="tls", scale_rad=-1.0), r"^robust_mean: loss.scale"),
             (lambda: rotkit.l1_median(np.vstack([q, [np.inf, 0, 0, 0]])), r"quaternions\[5\]"),
         ]
         for call, pattern in cases:

@@ -1,6 +1,7 @@
 // rotkit average on good and bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -14,7 +15,7 @@ using rotkit_test::run_cli;
 
 namespace {
 
-constexpr double kDeg = M_PI / 180;
+constexpr double kDeg = rotkit::kRadiansPerDegree;
 
 std::string rows(const std::vector<Eigen::Quaterniond>& qs, bool xyzw = false, const std::vector<double>& w = {}) {
   std::string s;
@@ -73,7 +74,24 @@ std::vector<Eigen::Quaterniond> noisy(const Eigen::Quaterniond& c, int n, double
   return out;
 }
 
+// The spellings of --method before the registry: they must keep working.
 const char* kMethods[] = {"chordal", "quat-eigen", "karcher", "l1", "nlerp", "huber", "cauchy", "geman-mcclure", "tls"};
+
+// The methods `rotkit average --help` lists (one per line under "Methods:",
+// from rotkit::average::mean_methods()), by name.
+std::vector<std::string> listed_methods() {
+  const std::string help = run_cli("average --help").out;
+  std::vector<std::string> names;
+  std::size_t at = help.find("\nMethods:\n");
+  if (at == std::string::npos) return names;
+  at += 10;
+  while (at < help.size() && help.compare(at, 2, "  ") == 0) {
+    const std::size_t end = help.find(' ', at + 2);
+    names.push_back(help.substr(at + 2, end - at - 2));
+    at = help.find('\n', at) + 1;
+  }
+  return names;
+}
 
 TEST(CliAverage, EveryMethodFindsTheSymmetricCenter) {
   std::mt19937_64 rng(41);
@@ -222,6 +240,33 @@ TEST(CliAverage, BadInputNamesFileAndLine) {
   EXPECT_EQ(f.exit_code, 2);
   EXPECT_NE(f.err.find(dir + "/bad.csv:3: quaternion has zero norm"), std::string::npos) << f.err;
   EXPECT_EQ(run_cli("average --method karcher '" + dir + "/missing.csv'").exit_code, 2);
+}
+
+TEST(CliAverage, EveryListedMethodRunsAndTheOldSpellingsAreListed) {
+  const std::vector<std::string> names = listed_methods();
+  for (const char* m : kMethods) {
+    EXPECT_NE(std::find(names.begin(), names.end(), m), names.end()) << m << " is not in --help";
+  }
+  std::mt19937_64 rng(47);
+  const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
+  auto qs = noisy(c, 12, 1 * kDeg, rng);
+  qs[3] = c * rotkit::quat_from_rotvec(Eigen::Vector3d(1.5, 0.5, 0));
+  const auto refused = run_cli("average --method bogus", rows(qs));
+  EXPECT_EQ(refused.exit_code, 2);
+  for (const std::string& m : names) {
+    EXPECT_NE(refused.err.find(m), std::string::npos) << "the usage error does not name " << m << ": " << refused.err;
+    const auto r = run_cli("average --method " + m, rows(qs));
+    ASSERT_EQ(r.exit_code, 0) << m << ": " << r.err;
+    EXPECT_TRUE(json_has(r.out, "\"method\": \"" + m + "\"")) << r.out;
+    EXPECT_LT(rotkit::geodesic_distance(json_quaternion(r.out), c), 10 * kDeg) << m;
+    // The robust ones (and only they) take --scale and report outliers.
+    const bool robust = json_has(r.out, "\"outliers\": ");
+    EXPECT_EQ(run_cli("average --scale 3 --method " + m, rows(qs)).exit_code, robust ? 0 : 2) << m;
+    if (robust) {
+      EXPECT_TRUE(json_has(r.out, "\"outliers\": [3]")) << m << ": " << r.out;
+    }
+  }
+  EXPECT_GE(names.size(), sizeof kMethods / sizeof kMethods[0]);
 }
 
 TEST(CliAverage, UsageErrorsAndHelp) {

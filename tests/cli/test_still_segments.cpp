@@ -39,16 +39,20 @@ TEST(CliStillSegments, BundledExcerptFindsTheFiveSegments) {
     EXPECT_NEAR(begins[k], expected_begin[k], 2) << "segment " << k;
     EXPECT_GT(ends[k] - begins[k], 850) << "segment " << k;
   }
-  // Nine means per segment. The L2 means, the median and the robust means differ
-  // on skewed real data, but by much less than the spread of the readings.
+  // Every mean of the registry but the Ceres cross-checks per segment (at
+  // least the nine of before: chordal ... tls). The L2 means, the median and
+  // the robust means differ on skewed real data, but by much less than the
+  // spread of the readings.
   const auto rms = json_numbers(r.out, "rms_deg");
   const auto spread = json_numbers(r.out, "method_spread_deg");
-  ASSERT_EQ(rms.size(), 45u);
+  ASSERT_EQ(rms.size() % 5, 0u);
+  const std::size_t means = rms.size() / 5;
+  ASSERT_GE(means, 9u);
   ASSERT_EQ(spread.size(), 5u);
-  for (int k = 0; k < 5; ++k) {
-    EXPECT_GT(rms[9 * k], 0.005) << "real readings are never identical";
-    EXPECT_LT(rms[9 * k], 0.5);
-    EXPECT_LT(spread[k], 0.5 * rms[9 * k]) << "segment " << k;
+  for (std::size_t k = 0; k < 5; ++k) {
+    EXPECT_GT(rms[means * k], 0.005) << "real readings are never identical";
+    EXPECT_LT(rms[means * k], 0.5);
+    EXPECT_LT(spread[k], 0.5 * rms[means * k]) << "segment " << k;
   }
   // The accelerometer + magnetometer attitude: within a degree of the optical
   // mean (the IMU and the marker frame are aligned to a fraction of a degree).

@@ -10,6 +10,7 @@
 #include <Eigen/Geometry>
 
 #include "rotkit/average/mean.h"
+#include "rotkit/average/methods.h"
 #include "rotkit/bench/report.h"
 #include "rotkit/bench/statistics.h"
 #include "rotkit/bench/sweep.h"
@@ -42,28 +43,20 @@ struct NamedMean {
   std::function<average::MeanResult(const std::vector<Eigen::Quaterniond>&, double scale_rad)> run;
 };
 
+// Every mean of the registry; of the Ceres cross-checks those of the convex
+// losses (one minimum, so IRLS and Ceres must agree).
 std::vector<NamedMean> all_means() {
-  using average::RobustLoss;
-  auto robust = [](RobustLoss loss, bool ceres) {
-    return [loss, ceres](const std::vector<Eigen::Quaterniond>& s, double scale) {
-      average::RobustMeanOptions o;
-      o.loss = loss;
-      o.scale_rad = scale;
-      return ceres ? average::robust_mean_ceres(s, {}, o) : average::robust_mean(s, {}, o);
-    };
-  };
-  return {
-      {"chordal", [](const auto& s, double) { return average::chordal_mean(s); }},
-      {"quat-eigen", [](const auto& s, double) { return average::quaternion_eigen_mean(s); }},
-      {"karcher", [](const auto& s, double) { return average::karcher_mean(s); }},
-      {"l1", [](const auto& s, double) { return average::l1_median(s); }},
-      {"nlerp", [](const auto& s, double) { return average::nlerp_mean(s); }},
-      {"huber", robust(RobustLoss::huber, false)},
-      {"cauchy", robust(RobustLoss::cauchy, false)},
-      {"geman-mcclure", robust(RobustLoss::geman_mcclure, false)},
-      {"tls", robust(RobustLoss::truncated_least_squares, false)},
-      {"huber-ceres", robust(RobustLoss::huber, true)},
-  };
+  std::vector<NamedMean> out;
+  for (const average::MeanMethod& mean : average::mean_methods()) {
+    if (mean.uses_ceres && !RobustLoss{mean.loss, 1.0}.convex()) continue;
+    const auto run = mean.run;
+    out.push_back({mean.name, [run](const std::vector<Eigen::Quaterniond>& s, double scale) {
+                     average::MeanMethodOptions o;
+                     o.loss.scale = scale;
+                     return run(s, {}, o);
+                   }});
+  }
+  return out;
 }
 
 using WahbaSolver = std::function<estimate::FitResult(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&)>;

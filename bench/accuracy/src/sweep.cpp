@@ -14,6 +14,7 @@
 #include <opengv/relative_pose/methods.hpp>
 
 #include "rotkit/average/mean.h"
+#include "rotkit/average/methods.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/quaternion.h"
 #include "rotkit/core/random.h"
@@ -100,17 +101,18 @@ Method average_method(const std::string& name, std::function<average::MeanResult
   return m;
 }
 
-Method robust_average(const std::string& name, average::RobustLoss loss, bool ceres,
-                      std::size_t max_n = static_cast<std::size_t>(-1)) {
+// A mean of the registry, with the benchmark's robust scale for the robust
+// ones; the Ceres entries only up to N = 10^4 (their cost per sample is ~50x IRLS).
+Method registry_average(const average::MeanMethod& mean) {
+  const auto run = mean.run;
   return average_method(
-      name,
-      [loss, ceres](const Problem& p) {
-        average::RobustMeanOptions o;
-        o.loss = loss;
-        o.scale_rad = robust_scale_rad(p);
-        return ceres ? average::robust_mean_ceres(p.samples, {}, o) : average::robust_mean(p.samples, {}, o);
+      mean.name,
+      [run](const Problem& p) {
+        average::MeanMethodOptions o;
+        o.loss.scale = robust_scale_rad(p);
+        return run(p.samples, {}, o);
       },
-      max_n);
+      mean.uses_ceres ? 10000 : static_cast<std::size_t>(-1));
 }
 
 Method fit_method(Task task, const std::string& name,
@@ -372,18 +374,14 @@ void add_robust_methods(Task task, std::vector<Method>* methods) {
 }  // namespace
 
 std::vector<Method> default_methods() {
-  using average::RobustLoss;
   std::vector<Method> m;
-  m.push_back(average_method("chordal", [](const Problem& p) { return average::chordal_mean(p.samples); }));
-  m.push_back(average_method("quat-eigen", [](const Problem& p) { return average::quaternion_eigen_mean(p.samples); }));
-  m.push_back(average_method("karcher", [](const Problem& p) { return average::karcher_mean(p.samples); }));
-  m.push_back(average_method("l1", [](const Problem& p) { return average::l1_median(p.samples); }));
-  m.push_back(average_method("nlerp", [](const Problem& p) { return average::nlerp_mean(p.samples); }));
-  m.push_back(robust_average("huber", RobustLoss::huber, false));
-  m.push_back(robust_average("cauchy", RobustLoss::cauchy, false));
-  m.push_back(robust_average("geman-mcclure", RobustLoss::geman_mcclure, false));
-  m.push_back(robust_average("tls", RobustLoss::truncated_least_squares, false));
-  m.push_back(robust_average("huber-ceres", RobustLoss::huber, true, 10000));
+  // Every mean of the registry; of the Ceres cross-checks those of the convex
+  // losses (one minimum, so IRLS and Ceres must agree), not the redescending
+  // ones (several stationary points: a comparison of starting basins).
+  for (const average::MeanMethod& mean : average::mean_methods()) {
+    if (mean.uses_ceres && !RobustLoss{mean.loss, 1.0}.convex()) continue;
+    m.push_back(registry_average(mean));
+  }
 
   auto kabsch = [](const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t) { return estimate::kabsch(s, t); };
   m.push_back(fit_method(Task::fit, "kabsch", kabsch));
