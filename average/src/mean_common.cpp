@@ -371,7 +371,7 @@ Eigen::Quaterniond dominant_eigenvector(const Eigen::Matrix4d& k, double weight_
 }
 
 void mark_flat_robust_cost(const RobustMeanOptions& options, MeanResult* out) {
-  // Every weight rho'(theta)/theta is 0: beyond the scale for tls, or so many
+  // Every weight rho'(theta^2) is 0: beyond the scale for tls or tukey, or so many
   // scales away that it underflows for the other losses.
   out->uniqueness.unique = false;
   const std::string why = std::string("no sample has weight under the ") + to_string(options.loss.kind) +
@@ -392,9 +392,10 @@ double half_angle_cot_factor(double theta) {
 
 Eigen::Matrix3d robust_hessian(const Prepared& in, const RobustLoss& loss, const Eigen::Quaterniond& mean,
                                Eigen::Vector3d* descent) {
-  // H = sum w [rho'' u u^T + rho'(theta)/theta (theta/2) cot(theta/2) (I - u u^T)],
-  // with rho' = omega r and rho'' = omega + r^2 (omega' / r); the minus
-  // gradient is sum w omega e.
+  // With f(r) = rho(r^2) / 2 the cost of one sample at angle r and
+  // omega = rho'(r^2) (so f' = omega r, f'' = omega + r^2 (omega' / r)):
+  // H = sum w [f'' u u^T + f'(theta)/theta (theta/2) cot(theta/2) (I - u u^T)];
+  // the minus gradient is sum w omega e.
   const Eigen::Quaterniond m_conj = mean.conjugate();
   Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
   Eigen::Vector3d g = Eigen::Vector3d::Zero();
@@ -502,9 +503,10 @@ void robust_uniqueness(const Prepared& in, const RobustLoss& loss, double thresh
                   "eigenvalue " + format_number(lambda_min / in.weight_sum) +
                   " of the weight): a continuum of rotations may be equally good");
   }
-  // (4) A sample at theta = pi - delta that still pulls (rho'(theta) > 0)
-  // moved the estimate by about shift = w rho'(theta) / (u^T H u) away from its
-  // cut locus (where theta(., R_i) = pi). Its pull could as well have pointed
+  // (4) A sample at theta = pi - delta that still pulls (f'(theta) =
+  // rho'(theta^2) theta > 0) moved the estimate by about
+  // shift = w f'(theta) / (u^T H u) away from its cut locus (where
+  // theta(., R_i) = pi). Its pull could as well have pointed
   // the other way: the mirror estimate on the far side of that cut locus is
   // as good when delta ~ shift (a sample at exactly pi from the centre of the
   // others gives two mirror minima).

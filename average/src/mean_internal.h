@@ -82,7 +82,6 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
 /// when it is not one to within `tolerance`.
 Eigen::Quaterniond checked_unit_sample(const Eigen::Quaterniond& q, double tolerance, const std::string& what);
 
-
 /// Residual e = log(m^-1 q) in m's right tangent space (sign of q irrelevant),
 /// the inner operation of every iterative mean; m_conj = m^-1.
 ///
@@ -191,7 +190,7 @@ Eigen::Matrix3d sandwich_covariance(const Prepared& in, const Eigen::Quaterniond
   return a_inv * b * a_inv.transpose() * (n_eff / (n_eff - 1.0));
 }
 
-/// Riemannian Hessian (3x3, right tangent of `mean`) of sum w rho(theta_i),
+/// Riemannian Hessian (3x3, right tangent of `mean`) of sum w rho(theta_i^2) / 2,
 /// and through `descent` minus its gradient, sum w omega_i e_i.
 Eigen::Matrix3d robust_hessian(const Prepared& in, const RobustLoss& loss, const Eigen::Quaterniond& mean,
                                Eigen::Vector3d* descent = nullptr);
@@ -222,7 +221,7 @@ IterationOutcome l1_median_iteration(const Prepared& in, const MeanOptions& opti
 IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start, const RobustMeanOptions& options);
 
 /// Marks `out` not unique because no sample has a positive IRLS weight at the
-/// estimate (IrlsOutcome::no_support), naming the loss and scale used.
+/// estimate (IterationOutcome::no_support), naming the loss and scale used.
 void mark_flat_robust_cost(const RobustMeanOptions& options, MeanResult* out);
 
 }  // namespace detail

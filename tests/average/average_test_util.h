@@ -19,7 +19,7 @@ using rotkit::average::MeanResult;
 using rotkit::average::Samples;
 using rotkit::average::Weights;
 
-inline constexpr double kDeg = rotkit::kRadiansPerDegree;
+using rotkit::kRadiansPerDegree;
 
 /// Geodesic angle between two rotations in radians (q and -q equal).
 inline double angle(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
@@ -30,7 +30,7 @@ inline double angle(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
 /// and a robust scale of 20 degrees.
 inline rotkit::average::MeanMethodOptions test_method_options() {
   rotkit::average::MeanMethodOptions o;
-  o.loss.scale = 20 * kDeg;
+  o.loss.scale = 20 * kRadiansPerDegree;
   return o;
 }
 

@@ -15,7 +15,7 @@ namespace {
 TEST(Accumulator, MergeEqualsOnePassEqualsBatch) {
   std::mt19937_64 rng(21);
   for (int trial = 0; trial < 10; ++trial) {
-    const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 100, (3 + 8 * trial) * kDeg, rng);
+    const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 100, (3 + 8 * trial) * kRadiansPerDegree, rng);
     Weights w;
     for (std::size_t i = 0; i < s.size(); ++i) w.push_back(std::uniform_real_distribution<double>(0, 3)(rng));
     avg::QuaternionEigenAccumulator all_e, part_e[3];
@@ -69,7 +69,7 @@ TEST(Accumulator, MergeEqualsOnePassEqualsBatch) {
 
 TEST(Accumulator, MatrixAndQuaternionSamplesAreInterchangeable) {
   std::mt19937_64 rng(22);
-  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 50, 30 * kDeg, rng);
+  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 50, 30 * kRadiansPerDegree, rng);
   avg::ChordalAccumulator quats, mats, mixed;
   for (std::size_t i = 0; i < s.size(); ++i) {
     const double w = 0.5 + (i % 4);
@@ -95,7 +95,7 @@ TEST(Accumulator, MatrixAndQuaternionSamplesAreInterchangeable) {
 
 TEST(Accumulator, SignsOfSamplesDoNotMatter) {
   std::mt19937_64 rng(23);
-  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 30, 20 * kDeg, rng);
+  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 30, 20 * kRadiansPerDegree, rng);
   avg::QuaternionEigenAccumulator a, b;
   avg::ChordalAccumulator c;
   for (std::size_t i = 0; i < s.size(); ++i) {

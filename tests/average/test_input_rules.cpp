@@ -41,7 +41,7 @@ void expect_invalid(F&& f, const std::vector<std::string>& parts, const std::str
 
 TEST(InputRules, FarFromUnitQuaternionsAreRefusedNamingTheRow) {
   std::mt19937_64 rng(301);
-  const Samples good = noisy_samples(rotkit::uniform_rotation(rng), 5, 5 * kDeg, rng);
+  const Samples good = noisy_samples(rotkit::uniform_rotation(rng), 5, 5 * kRadiansPerDegree, rng);
   const Eigen::Quaterniond q = good[2];
   struct Bad {
     Eigen::Quaterniond q;
@@ -75,7 +75,7 @@ TEST(InputRules, NearUnitQuaternionsCountAsNormalized) {
   // Within the tolerance (text files with 6+ digits): the same result as the
   // normalized sample, for every method.
   std::mt19937_64 rng(302);
-  const Samples unit = noisy_samples(rotkit::uniform_rotation(rng), 8, 10 * kDeg, rng);
+  const Samples unit = noisy_samples(rotkit::uniform_rotation(rng), 8, 10 * kRadiansPerDegree, rng);
   Samples sloppy = unit;
   for (std::size_t i = 0; i < sloppy.size(); ++i) sloppy[i] = scaled(unit[i], i % 2 ? 1 + 9e-7 : 1 - 9e-7);
   for (const AnyMethod& m : every_method()) {
@@ -151,7 +151,7 @@ TEST(InputRules, WeightsHaveOneRuleEverywhere) {
 
 TEST(InputRules, AccumulatorsRefuseBadSamplesAndStayUnchanged) {
   std::mt19937_64 rng(303);
-  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 10, 10 * kDeg, rng);
+  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 10, 10 * kRadiansPerDegree, rng);
   avg::QuaternionEigenAccumulator e, e_ref;
   avg::ChordalAccumulator c, c_ref;
   for (const auto& q : s) {
@@ -205,12 +205,12 @@ TEST(InputRules, EdgeCasesGiveFiniteResultsAndHonestFlags) {
     EXPECT_EQ(same.effective_count, 5.0) << m.name;
     // Two readings 60 degrees apart (equal weights): the midpoint for every
     // method but L1, whose median is any point of the arc between them.
-    const Eigen::Quaterniond b = q * rotkit::quat_from_rotvec(Eigen::Vector3d(0, 60 * kDeg, 0));
+    const Eigen::Quaterniond b = q * rotkit::quat_from_rotvec(Eigen::Vector3d(0, 60 * kRadiansPerDegree, 0));
     const MeanResult two = m.run({q, b}, {});
     if (m.name != "l1") {
       EXPECT_LT(angle(two.rotation, rotkit::slerp(q, b, 0.5)), 1e-10) << m.name;
     } else {
-      EXPECT_NEAR(angle(two.rotation, q) + angle(two.rotation, b), 60 * kDeg, 1e-9);
+      EXPECT_NEAR(angle(two.rotation, q) + angle(two.rotation, b), 60 * kRadiansPerDegree, 1e-9);
       EXPECT_FALSE(two.uniqueness.unique);
     }
     // The robust costs are flat or curve down between two readings 60 degrees

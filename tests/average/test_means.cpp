@@ -42,7 +42,7 @@ TEST(Means, TwoRotationsClosedForms) {
   for (int trial = 0; trial < 10; ++trial) {
     const Eigen::Quaterniond a = rotkit::uniform_rotation(rng);
     const Eigen::Vector3d axis = rotkit::gaussian_tangent(1.0, rng).normalized();
-    const double theta = (20 + 15 * trial) * kDeg;  // up to 155 degrees apart
+    const double theta = (20 + 15 * trial) * kRadiansPerDegree;  // up to 155 degrees apart
     const Eigen::Quaterniond b = a * rotkit::quat_from_rotvec(Eigen::Vector3d(theta * axis));
     const Eigen::Quaterniond mid = rotkit::slerp(a, b, 0.5);
     for (const auto& m : all_methods()) {
@@ -76,7 +76,7 @@ TEST(Means, SymmetricSetsAverageToTheirCenter) {
   std::mt19937_64 rng(3);
   for (int trial = 0; trial < 5; ++trial) {
     const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
-    const double a = (5 + 10 * trial) * kDeg;
+    const double a = (5 + 10 * trial) * kRadiansPerDegree;
     Samples s;
     for (int k = 0; k < 3; ++k) {
       s.push_back(c * rotkit::quat_from_rotvec(Eigen::Vector3d(a * Eigen::Vector3d::Unit(k))));
@@ -95,7 +95,7 @@ TEST(Means, SymmetricSetsAverageToTheirCenter) {
 TEST(Means, ChordalAndQuaternionEigenAreTheSameRotation) {
   std::mt19937_64 rng(4);
   for (int trial = 0; trial < 20; ++trial) {
-    const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 5 + trial, (5 + 5 * trial) * kDeg, rng);
+    const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 5 + trial, (5 + 5 * trial) * kRadiansPerDegree, rng);
     Weights w;
     for (std::size_t i = 0; i < s.size(); ++i) w.push_back(std::uniform_real_distribution<double>(0.1, 2)(rng));
     const MeanResult c = avg::chordal_mean(s, w), e = avg::quaternion_eigen_mean(s, w);
@@ -160,7 +160,7 @@ TEST(Means, QuaternionEigenMatchesScipy) {
 TEST(Means, KarcherMeanIsAStationaryPointAndReportsConvergence) {
   std::mt19937_64 rng(5);
   for (int trial = 0; trial < 10; ++trial) {
-    const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 30, 20 * kDeg, rng);
+    const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 30, 20 * kRadiansPerDegree, rng);
     const MeanResult r = avg::karcher_mean(s);
     ASSERT_TRUE(r.converged);
     EXPECT_GT(r.iterations, 0);
@@ -174,7 +174,7 @@ TEST(Means, KarcherMeanIsAStationaryPointAndReportsConvergence) {
     }
   }
   // An iteration cap that is too small is reported, never hidden.
-  const Samples s = noisy_samples(Eigen::Quaterniond::Identity(), 30, 40 * kDeg, rng);
+  const Samples s = noisy_samples(Eigen::Quaterniond::Identity(), 30, 40 * kRadiansPerDegree, rng);
   avg::MeanOptions capped;
   capped.max_iterations = 1;
   const MeanResult r = avg::karcher_mean(s, {}, capped);
@@ -186,7 +186,7 @@ TEST(Means, KarcherMeanIsAStationaryPointAndReportsConvergence) {
 TEST(Means, L1MedianMinimizesTheSumOfAngles) {
   std::mt19937_64 rng(6);
   for (int trial = 0; trial < 10; ++trial) {
-    const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 25, 15 * kDeg, rng);
+    const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 25, 15 * kRadiansPerDegree, rng);
     const MeanResult r = avg::l1_median(s);
     EXPECT_TRUE(r.converged);
     EXPECT_TRUE(r.uniqueness.unique) << r.uniqueness.reason;
@@ -205,7 +205,7 @@ TEST(Means, L1MedianMinimizesTheSumOfAngles) {
 
 TEST(Means, PermutationAndSignFlipsChangeNothing) {
   std::mt19937_64 rng(7);
-  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 40, 15 * kDeg, rng);
+  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 40, 15 * kRadiansPerDegree, rng);
   Weights w;
   for (std::size_t i = 0; i < s.size(); ++i) w.push_back(std::uniform_real_distribution<double>(0.5, 2)(rng));
   std::vector<std::size_t> order(s.size());
@@ -229,7 +229,7 @@ TEST(Means, PermutationAndSignFlipsChangeNothing) {
 
 TEST(Means, IntegerWeightsEqualDuplicatedSamples) {
   std::mt19937_64 rng(8);
-  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 12, 20 * kDeg, rng);
+  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 12, 20 * kRadiansPerDegree, rng);
   Weights w;
   Samples duplicated;
   for (std::size_t i = 0; i < s.size(); ++i) w.push_back(std::uniform_int_distribution<int>(0, 4)(rng));
@@ -258,7 +258,7 @@ TEST(Means, IntegerWeightsEqualDuplicatedSamples) {
 TEST(Means, BiInvarianceAndInversion) {
   std::mt19937_64 rng(9);
   for (int trial = 0; trial < 5; ++trial) {
-    const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 20, 25 * kDeg, rng);
+    const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 20, 25 * kRadiansPerDegree, rng);
     const Eigen::Quaterniond left = rotkit::uniform_rotation(rng), right = rotkit::uniform_rotation(rng);
     Samples moved, inverted;
     for (const auto& q : s) {
@@ -306,13 +306,13 @@ TEST(Means, NonUniqueMeansAreFlagged) {
     EXPECT_LT(r.max_residual_rad, 1e-15) << m.name;
   }
   // Two samples 170 degrees apart: still in a ball of radius < 90 degrees.
-  const MeanResult near = avg::karcher_mean({c, about_axis(170 * kDeg)});
+  const MeanResult near = avg::karcher_mean({c, about_axis(170 * kRadiansPerDegree)});
   EXPECT_TRUE(near.uniqueness.unique) << near.uniqueness.reason;
-  EXPECT_NEAR(near.uniqueness.enclosing_radius_rad, 85 * kDeg, 1e-9);
+  EXPECT_NEAR(near.uniqueness.enclosing_radius_rad, 85 * kRadiansPerDegree, 1e-9);
   // Samples in a ball of radius 85 degrees around c whose (weighted) mean is
   // 168 degrees from one of them are still recognised as unique.
-  const MeanResult w = avg::karcher_mean({about_axis(85 * kDeg), about_axis(-85 * kDeg)}, {100.0, 1.0});
-  EXPECT_GT(w.max_residual_rad, 160 * kDeg);
+  const MeanResult w = avg::karcher_mean({about_axis(85 * kRadiansPerDegree), about_axis(-85 * kRadiansPerDegree)}, {100.0, 1.0});
+  EXPECT_GT(w.max_residual_rad, 160 * kRadiansPerDegree);
   EXPECT_TRUE(w.uniqueness.within_uniqueness_ball) << w.uniqueness.enclosing_radius_rad;
   EXPECT_TRUE(w.uniqueness.unique) << w.uniqueness.reason;
 }
@@ -354,7 +354,7 @@ TEST(Means, BadInputIsRejectedWithAClearMessage) {
 
 TEST(Means, ZeroWeightSamplesAreIgnored) {
   std::mt19937_64 rng(11);
-  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 10, 10 * kDeg, rng);
+  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 10, 10 * kRadiansPerDegree, rng);
   Samples with_junk = s;
   Weights w(s.size(), 1.0);
   with_junk.push_back(rotkit::uniform_rotation(rng));
@@ -383,7 +383,7 @@ TEST(Means, MedianResidualIsTheMedianOfTheResiduals) {
   std::mt19937_64 rng(13);
   const Eigen::Quaterniond center = rotkit::uniform_rotation(rng);
   for (std::size_t n : {1u, 2u, 3u, 4u, 5u, 10u, 11u, 1000u, 1001u, 200000u}) {
-    Samples s = noisy_samples(center, static_cast<int>(n), 5 * kDeg, rng);
+    Samples s = noisy_samples(center, static_cast<int>(n), 5 * kRadiansPerDegree, rng);
     Weights zero_weights;
     if (n >= 4) {
       s[1] = s[0];  // ties
@@ -414,7 +414,7 @@ TEST(Means, MedianResidualIsTheMedianOfTheResiduals) {
 // over repeated experiments (first-order theory, small noise).
 TEST(Means, MeanCovarianceIsCalibrated) {
   std::mt19937_64 rng(12);
-  const double sigma = 2 * kDeg;
+  const double sigma = 2 * kRadiansPerDegree;
   const int n = 40, trials = 400;
   for (const std::string name : {"karcher", "l1", "chordal"}) {
     double predicted = 0, actual = 0;

@@ -32,7 +32,7 @@ Data contaminated(std::uint64_t seed) {
   std::mt19937_64 rng(seed);
   Data d;
   d.truth = rotkit::uniform_rotation(rng);
-  d.samples = noisy_samples(d.truth, 30, 3 * kDeg, rng);
+  d.samples = noisy_samples(d.truth, 30, 3 * kRadiansPerDegree, rng);
   for (int i = 0; i < 6; ++i) d.samples.push_back(d.truth * rotkit::quat_from_rotvec(Eigen::Vector3d(2.0, -1.0, 0.5 * i)));
   for (std::size_t i = 0; i < d.samples.size(); ++i) d.weights.push_back(0.5 + 0.1 * static_cast<double>(i % 7));
   return d;
@@ -117,10 +117,10 @@ TEST(Methods, EveryEntryAveragesAndItsTraitsHold) {
     if (m.robust() || std::string(m.name) == "l1") {
       EXPECT_LT(angle(r.rotation, d.truth), angle(l2.rotation, d.truth));
       if (!rotkit::RobustLoss{m.loss, 1.0}.convex()) {
-        EXPECT_LT(angle(r.rotation, d.truth), 2 * kDeg);
+        EXPECT_LT(angle(r.rotation, d.truth), 2 * kRadiansPerDegree);
       }
     } else {
-      EXPECT_LT(angle(r.rotation, d.truth), 60 * kDeg);
+      EXPECT_LT(angle(r.rotation, d.truth), 60 * kRadiansPerDegree);
     }
     // robust: a loss, robust weights and outlier flags (the 6 outliers, 3 sigma noise << 60 deg).
     if (m.robust()) {
@@ -174,7 +174,7 @@ TEST(Methods, RobustEntriesUseTheirOwnLossAndTheCallersScale) {
     EXPECT_EQ(via_registry.rotation.coeffs(), expected.rotation.coeffs());
     EXPECT_EQ(via_registry.robust_weights, expected.robust_weights);
     // The scale is the caller's: 179 degrees flags none of the outliers (< 171 degrees away) ...
-    options.loss.scale = 179 * kDeg;
+    options.loss.scale = 179 * kRadiansPerDegree;
     EXPECT_TRUE(m.run(d.samples, d.weights, options).outlier_indices.empty());
     // ... and a bad scale is refused, naming it.
     options.loss.scale = 0;

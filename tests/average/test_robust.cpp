@@ -46,11 +46,11 @@ TEST(Robust, IrlsAndCeresAgree) {
   for (rotkit::LossKind loss : rotkit::kAllLossKinds) {
     if (loss == rotkit::LossKind::none) continue;
     for (int trial = 0; trial < 4; ++trial) {
-      const Contaminated c = contaminated(40, 10 + 5 * trial, 3 * kDeg, rng);
+      const Contaminated c = contaminated(40, 10 + 5 * trial, 3 * kRadiansPerDegree, rng);
       Weights w;
       for (std::size_t i = 0; i < c.samples.size(); ++i) w.push_back(std::uniform_real_distribution<double>(0.5, 2)(rng));
       avg::RobustMeanOptions o;
-      o.loss = {loss, 15 * kDeg};  // 5 sigma: no inlier beyond the tls threshold
+      o.loss = {loss, 15 * kRadiansPerDegree};  // 5 sigma: no inlier beyond the tls threshold
       const MeanResult irls = avg::robust_mean(c.samples, w, o);
       const MeanResult ceres = avg::robust_mean_ceres(c.samples, w, o);
       EXPECT_TRUE(irls.converged) << rotkit::to_string(loss);
@@ -60,7 +60,7 @@ TEST(Robust, IrlsAndCeresAgree) {
       EXPECT_EQ(irls.outlier_indices, ceres.outlier_indices) << rotkit::to_string(loss);
       // Every gross outlier is flagged and no inlier is (3 sigma noise << 30 deg).
       for (std::size_t i = 0; i < c.samples.size(); ++i) {
-        if (c.is_outlier[i] && angle(c.samples[i], c.truth) > 45 * kDeg) {
+        if (c.is_outlier[i] && angle(c.samples[i], c.truth) > 45 * kRadiansPerDegree) {
           EXPECT_TRUE(irls.outlier_flags[i]) << rotkit::to_string(loss) << " sample " << i;
         }
         if (!c.is_outlier[i]) {
@@ -70,7 +70,7 @@ TEST(Robust, IrlsAndCeresAgree) {
       // Close to the truth: the outliers barely move it. (soft_l1 weighs even
       // the inliers down, by 1/sqrt(1 + r^2/c^2), so each outlier's pull of
       // about c meets a softer restoring force than under Huber: a larger bias.)
-      const double bound = loss == rotkit::LossKind::soft_l1 ? 4 * kDeg : 3 * kDeg;
+      const double bound = loss == rotkit::LossKind::soft_l1 ? 4 * kRadiansPerDegree : 3 * kRadiansPerDegree;
       EXPECT_LT(angle(irls.rotation, c.truth), bound) << rotkit::to_string(loss);
       EXPECT_TRUE(irls.uniqueness.unique) << irls.uniqueness.reason;
     }
@@ -80,10 +80,10 @@ TEST(Robust, IrlsAndCeresAgree) {
 TEST(Robust, WithoutOutliersSmallNoiseMatchesKarcher) {
   // All residuals far below the scale: every loss is r^2/2 there (tls exactly).
   std::mt19937_64 rng(32);
-  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 50, 0.5 * kDeg, rng);
+  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 50, 0.5 * kRadiansPerDegree, rng);
   const MeanResult k = avg::karcher_mean(s);
   avg::RobustMeanOptions o;
-  o.loss = {rotkit::LossKind::truncated_least_squares, 30 * kDeg};
+  o.loss = {rotkit::LossKind::truncated_least_squares, 30 * kRadiansPerDegree};
   EXPECT_LT(angle(avg::robust_mean(s, {}, o).rotation, k.rotation), 1e-11);
   o.loss.kind = rotkit::LossKind::huber;
   EXPECT_LT(angle(avg::robust_mean(s, {}, o).rotation, k.rotation), 1e-11);
@@ -92,7 +92,7 @@ TEST(Robust, WithoutOutliersSmallNoiseMatchesKarcher) {
 
 TEST(Robust, L1MedianBreakdownWithFortyPercentGrossOutliers) {
   std::mt19937_64 rng(33);
-  const double sigma = 2 * kDeg;
+  const double sigma = 2 * kRadiansPerDegree;
   for (int trial = 0; trial < 20; ++trial) {
     const Contaminated c = contaminated(60, 40, sigma, rng);
     const MeanResult l1 = avg::l1_median(c.samples);
@@ -105,12 +105,12 @@ TEST(Robust, L1MedianBreakdownWithFortyPercentGrossOutliers) {
 // Outliers clustered on one side (the hard case for the L1 median's bias).
 TEST(Robust, L1MedianStaysNearTheTruthWithClusteredOutliers) {
   std::mt19937_64 rng(34);
-  const double sigma = 1 * kDeg;
+  const double sigma = 1 * kRadiansPerDegree;
   for (int trial = 0; trial < 10; ++trial) {
     const Eigen::Quaterniond truth = rotkit::uniform_rotation(rng);
     Samples s = noisy_samples(truth, 60, sigma, rng);
     const Eigen::Quaterniond wrong = truth * rotkit::quat_from_rotvec(Eigen::Vector3d(2.0, 0.5, 0.0));
-    const Samples bad = noisy_samples(wrong, 40, 5 * kDeg, rng);
+    const Samples bad = noisy_samples(wrong, 40, 5 * kRadiansPerDegree, rng);
     s.insert(s.end(), bad.begin(), bad.end());
     EXPECT_LT(angle(avg::l1_median(s).rotation, truth), 2 * sigma) << trial;
     avg::RobustMeanOptions o;

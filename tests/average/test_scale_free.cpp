@@ -88,7 +88,7 @@ TEST(ScaleFree, EveryMethodIgnoresTheScaleOfTheWeights) {
   std::mt19937_64 rng(101);
   for (int trial = 0; trial < 6; ++trial) {
     // A cluster with two gross outliers: exercises the robust weights too.
-    Samples s = noisy_samples(rotkit::uniform_rotation(rng), 24, 6 * kDeg, rng);
+    Samples s = noisy_samples(rotkit::uniform_rotation(rng), 24, 6 * kRadiansPerDegree, rng);
     s.push_back(rotkit::uniform_rotation(rng));
     s.push_back(rotkit::uniform_rotation(rng));
     const Weights w = small_integer_weights(s.size(), rng);
@@ -114,7 +114,7 @@ TEST(ScaleFree, UniformExtremeWeightsEqualNoWeights) {
   // All weights 1e-320 (subnormal), 1e-300, 1e300 and the largest double:
   // the same answer as no weights at all, for every method.
   std::mt19937_64 rng(102);
-  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 15, 10 * kDeg, rng);
+  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 15, 10 * kRadiansPerDegree, rng);
   for (const AnyMethod& m : every_method()) {
     const MeanResult reference = m.run(s, {});
     for (double value : {1e-320, 4.9406564584124654e-324, 1e-300, 1e300, DBL_MAX}) {
@@ -178,9 +178,9 @@ TEST(ScaleFree, WeightedMedianAtExtremeRatios) {
   // Residuals 0, 1, 2, 3 degrees about the x axis from the identity, with one
   // weight 1e300 times the others: the weighted median is that sample's residual.
   const Samples s = {Eigen::Quaterniond::Identity(),
-                     rotkit::quat_from_rotvec(Eigen::Vector3d(1 * kDeg, 0, 0)),
-                     rotkit::quat_from_rotvec(Eigen::Vector3d(2 * kDeg, 0, 0)),
-                     rotkit::quat_from_rotvec(Eigen::Vector3d(3 * kDeg, 0, 0))};
+                     rotkit::quat_from_rotvec(Eigen::Vector3d(1 * kRadiansPerDegree, 0, 0)),
+                     rotkit::quat_from_rotvec(Eigen::Vector3d(2 * kRadiansPerDegree, 0, 0)),
+                     rotkit::quat_from_rotvec(Eigen::Vector3d(3 * kRadiansPerDegree, 0, 0))};
   // The chordal mean is pulled to ~the heavy sample; residuals measured from it.
   const MeanResult r = avg::chordal_mean(s, {1.0, 1.0, 1e300, 1.0});
   EXPECT_LT(angle(r.rotation, s[2]), 1e-12);
@@ -196,7 +196,7 @@ TEST(ScaleFree, AccumulatorMergeAcrossScales) {
   // different factors, then merged: the same as the batch mean of the
   // (exactly representable) scaled weights, and as one pass.
   std::mt19937_64 rng(103);
-  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 60, 15 * kDeg, rng);
+  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 60, 15 * kRadiansPerDegree, rng);
   const Weights base = small_integer_weights(s.size(), rng);
   for (const double c : {std::ldexp(1.0, -1064), 1e-300, 1.0, 1e300 / 1000}) {
     Weights w(base.size());

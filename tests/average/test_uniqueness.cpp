@@ -200,7 +200,7 @@ TEST(Uniqueness, HeavyReadingWithALighterOneAtExactlyPi) {
   // is beyond the documented sufficient conditions; not asserted.
   for (const Case& k : cases) check(k, methods);
   const Eigen::Vector3d yy = Eigen::Vector3d::UnitY(), zz = Eigen::Vector3d::UnitZ();
-  const double a = 12 * kDeg;
+  const double a = 12 * kRadiansPerDegree;
   std::vector<std::string> all_but_l1;
   for (const AnyMethod& m : methods) {
     if (m.name != "l1") all_but_l1.push_back(m.name);
@@ -222,7 +222,7 @@ TEST(Uniqueness, WellPosedSetsAreUnique) {
   for (int trial = 0; trial < 4; ++trial) {
     const Eigen::Quaterniond truth = rotkit::uniform_rotation(rng);
     // A tight cluster, with random signs (q and -q are one rotation).
-    Samples cluster = noisy_samples(truth, 20, 5 * kDeg, rng);
+    Samples cluster = noisy_samples(truth, 20, 5 * kRadiansPerDegree, rng);
     for (std::size_t i = 0; i < cluster.size(); i += 2) cluster[i].coeffs() *= -1;
     check({"cluster " + std::to_string(trial), cluster, {}, true, {}, 1}, methods);
     // Copies of q and -q: one rotation.
@@ -246,10 +246,10 @@ TEST(Uniqueness, WellPosedSetsAreUnique) {
   const Eigen::Vector3d axis = rotkit::gaussian_tangent(1.0, rng).normalized();
   // sum q q^T of two unit quaternions at q1 . q2 = cos(85 deg) has eigenvalues
   // 1 +- cos(85 deg): the relative gap is cos(85 deg).
-  check({"170 degrees apart", {c, c * about(axis, 170 * kDeg)}, {}, true,
+  check({"170 degrees apart", {c, c * about(axis, 170 * kRadiansPerDegree)}, {}, true,
          {{"l1", false}, {"huber", false}, {"cauchy", false}, {"geman-mcclure", false}, {"tls", false},
           {"soft_l1", false}, {"arctan", false}, {"tukey", false}}, 1,
-         std::cos(85 * kDeg)},
+         std::cos(85 * kRadiansPerDegree)},
         methods);
 }
 

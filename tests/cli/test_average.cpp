@@ -15,7 +15,7 @@ using rotkit_test::run_cli;
 
 namespace {
 
-constexpr double kDeg = rotkit::kRadiansPerDegree;
+using rotkit::kRadiansPerDegree;
 
 std::string rows(const std::vector<Eigen::Quaterniond>& qs, bool xyzw = false, const std::vector<double>& w = {}) {
   std::string s;
@@ -98,7 +98,7 @@ TEST(CliAverage, EveryMethodFindsTheSymmetricCenter) {
   const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
   std::vector<Eigen::Quaterniond> qs;
   for (int k = 0; k < 3; ++k) {
-    for (double s : {-1.0, 1.0}) qs.push_back(c * rotkit::quat_from_rotvec(Eigen::Vector3d(s * 2 * kDeg * Eigen::Vector3d::Unit(k))));
+    for (double s : {-1.0, 1.0}) qs.push_back(c * rotkit::quat_from_rotvec(Eigen::Vector3d(s * 2 * kRadiansPerDegree * Eigen::Vector3d::Unit(k))));
   }
   // Random signs: q and -q are one rotation.
   for (std::size_t i = 0; i < qs.size(); i += 2) qs[i].coeffs() = -qs[i].coeffs();
@@ -127,7 +127,7 @@ TEST(CliAverage, EveryMethodFindsTheSymmetricCenter) {
     const bool robust = name == "huber" || name == "cauchy" || name == "geman-mcclure" || name == "tls";
     // (relative 1e-4: the streamed methods' chordal residuals, theta^2 / 12)
     if (!robust && name != "l1") {
-      EXPECT_NEAR(cov[0], std::pow(2 * kDeg, 2) / 3 / 5, 2e-8) << m;
+      EXPECT_NEAR(cov[0], std::pow(2 * kRadiansPerDegree, 2) / 3 / 5, 2e-8) << m;
     }
     EXPECT_EQ(json_has(r.out, "\"outliers\""), robust) << m;
     // A stream keeps no samples: the uniqueness ball is unknown (null), not
@@ -140,7 +140,7 @@ TEST(CliAverage, EveryMethodFindsTheSymmetricCenter) {
 
 TEST(CliAverage, OrderWeightsAndFileInput) {
   std::mt19937_64 rng(42);
-  const auto qs = noisy(rotkit::uniform_rotation(rng), 20, 10 * kDeg, rng);
+  const auto qs = noisy(rotkit::uniform_rotation(rng), 20, 10 * kRadiansPerDegree, rng);
   const auto a = run_cli("average --method karcher", rows(qs));
   const auto b = run_cli("average --method karcher --order xyzw", rows(qs, true));
   ASSERT_EQ(a.exit_code, 0) << a.err;
@@ -171,7 +171,7 @@ TEST(CliAverage, OrderWeightsAndFileInput) {
 TEST(CliAverage, RobustMethodsListOutlierRows) {
   std::mt19937_64 rng(43);
   const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
-  auto qs = noisy(c, 30, 1 * kDeg, rng);
+  auto qs = noisy(c, 30, 1 * kRadiansPerDegree, rng);
   qs[4] = c * rotkit::quat_from_rotvec(Eigen::Vector3d(1.0, 0.5, 0));
   qs[17] = c * rotkit::quat_from_rotvec(Eigen::Vector3d(0, -2.0, 0.3));
   for (const char* m : {"huber", "cauchy", "geman-mcclure", "tls"}) {
@@ -180,11 +180,11 @@ TEST(CliAverage, RobustMethodsListOutlierRows) {
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_TRUE(json_has(r.out, "\"outliers\": [4, 17]")) << m << ": " << r.out;
     EXPECT_TRUE(json_has(r.out, "\"outlier_lines\": [6, 19]")) << m << ": " << r.out;
-    EXPECT_LT(rotkit::geodesic_distance(json_quaternion(r.out), c), 1 * kDeg) << m;
+    EXPECT_LT(rotkit::geodesic_distance(json_quaternion(r.out), c), 1 * kRadiansPerDegree) << m;
   }
   // The L2 mean is dragged away by the same two rows.
   const auto k = run_cli("average --method karcher", rows(qs));
-  EXPECT_GT(rotkit::geodesic_distance(json_quaternion(k.out), c), 2 * kDeg);
+  EXPECT_GT(rotkit::geodesic_distance(json_quaternion(k.out), c), 2 * kRadiansPerDegree);
 }
 
 TEST(CliAverage, NonUniqueMeanIsFlagged) {
@@ -249,7 +249,7 @@ TEST(CliAverage, EveryListedMethodRunsAndTheOldSpellingsAreListed) {
   }
   std::mt19937_64 rng(47);
   const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
-  auto qs = noisy(c, 12, 1 * kDeg, rng);
+  auto qs = noisy(c, 12, 1 * kRadiansPerDegree, rng);
   qs[3] = c * rotkit::quat_from_rotvec(Eigen::Vector3d(1.5, 0.5, 0));
   const auto refused = run_cli("average --method bogus", rows(qs));
   EXPECT_EQ(refused.exit_code, 2);
@@ -258,7 +258,7 @@ TEST(CliAverage, EveryListedMethodRunsAndTheOldSpellingsAreListed) {
     const auto r = run_cli("average --method " + m, rows(qs));
     ASSERT_EQ(r.exit_code, 0) << m << ": " << r.err;
     EXPECT_TRUE(json_has(r.out, "\"method\": \"" + m + "\"")) << r.out;
-    EXPECT_LT(rotkit::geodesic_distance(json_quaternion(r.out), c), 10 * kDeg) << m;
+    EXPECT_LT(rotkit::geodesic_distance(json_quaternion(r.out), c), 10 * kRadiansPerDegree) << m;
     // The robust ones (and only they) take --scale and report outliers.
     const bool robust = json_has(r.out, "\"outliers\": ");
     EXPECT_EQ(run_cli("average --scale 3 --method " + m, rows(qs)).exit_code, robust ? 0 : 2) << m;

@@ -67,8 +67,8 @@
 //     two far samples) and (4) no sample that still pulls on the estimate sits
 //     on its cut locus, where the pull could point either way (a sample at
 //     exactly pi from the centre of the others gives two mirror minima):
-//     tested as pi - theta_i > 1.05 w_i rho'(theta_i) / (u_i^T H u_i), the
-//     shift that sample's pull causes (u_i its direction). For
+//     tested as pi - theta_i > 1.05 w_i rho'(theta_i^2) theta_i / (u_i^T H u_i),
+//     the shift that sample's pull causes (u_i its direction). For
 //     the non-convex losses this certifies a strict minimum supported by a
 //     majority, not a global optimum in every conceivable configuration.
 //   Every degenerate set (two opposite readings of equal weight, the identity
