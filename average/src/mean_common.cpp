@@ -515,7 +515,7 @@ void robust_uniqueness(const Prepared& in, const RobustLoss& loss, double thresh
       const double w = in.weight(i);
       const double r = out->residuals_rad[i];
       if (w == 0 || r <= kHalfPi) continue;
-      const double pull = w * loss.weight(r * r) * r;
+      const double pull = w * irls_weight(loss, r * r) * r;
       if (!(pull > 0)) continue;
       const Eigen::Vector3d direction = residual(m_conj, in.samples()[i]).normalized();
       const double shift = pull / direction.dot(h * direction);
@@ -557,7 +557,7 @@ void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Rob
   std::vector<bool> inlier(n, false);
   for (std::size_t i = 0; i < n; ++i) {
     const double r = out->residuals_rad[i];
-    out->robust_weights[i] = loss.weight(r * r);
+    out->robust_weights[i] = irls_weight(loss, r * r);
     if (r > threshold) {
       out->outlier_flags[i] = true;
       out->outlier_indices.push_back(i);

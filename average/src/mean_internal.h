@@ -150,14 +150,26 @@ Eigen::Quaterniond dominant_eigenvector(const Eigen::Matrix4d& k, double weight_
 /// (core's convention: the cost of r is (1/2) rho(r^2), whose derivative in r
 /// is rho'(r^2) r), and omega'(r) / r = 2 rho''(r^2), the two numbers the
 /// Hessian and the sandwich covariance need.
+///
+/// Core clamps rho' of huber, soft_l1 and cauchy at the smallest normal
+/// double, as Ceres does, so that a Gauss-Newton step stays defined. Here a
+/// weight that small is no weight: times a residual below pi its pull
+/// underflows anyway, and a sample so far beyond the scale must count as
+/// giving no support (the flat-cost diagnosis, robust_weights of 0).
 struct LossDerivatives {
   double omega;
   double omega_prime_over_r;
 };
+inline double irls_weight(double rho_prime) {
+  return rho_prime > std::numeric_limits<double>::min() ? rho_prime : 0.0;
+}
+inline double irls_weight(const RobustLoss& loss, double r_squared) {
+  return irls_weight(loss.weight(r_squared));
+}
 inline LossDerivatives loss_derivatives(const RobustLoss& loss, double r_squared) {
   double rho[3];
   loss.evaluate(r_squared, rho);
-  return {rho[1], 2.0 * rho[2]};
+  return {irls_weight(rho[1]), 2.0 * rho[2]};
 }
 
 /// Sandwich covariance of an M-estimator with influence psi_i = omega_i e_i:

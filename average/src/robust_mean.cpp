@@ -29,7 +29,7 @@ IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start
     for (std::size_t i = 0; i < n; ++i) {
       if (in.weight(i) == 0) continue;
       const Eigen::Vector3d e = residual(m_conj, in.samples()[i]);
-      const double wo = in.weight(i) * loss.weight(e.squaredNorm());
+      const double wo = in.weight(i) * irls_weight(loss, e.squaredNorm());
       weighted += wo * e;
       omega_sum += wo;
     }

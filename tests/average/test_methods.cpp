@@ -182,6 +182,38 @@ TEST(Methods, RobustEntriesUseTheirOwnLossAndTheCallersScale) {
   }
 }
 
+// A scale so small that every robust weight is zero (c^2 underflows): the
+// cost is flat at the estimate, which every robust entry reports naming its
+// loss, with robust weights of 0 (not the tiny floor Ceres puts on rho').
+// Huber is the exception: its weight c / theta stays positive at any scale
+// (an L1 cost beyond c), so its cost is never flat.
+TEST(Methods, RobustEntriesReportAFlatCostNamingTheirLoss) {
+  const Samples s = {Eigen::Quaterniond::Identity(), rotkit::quat_from_rotvec(Eigen::Vector3d(M_PI / 2, 0, 0))};
+  for (const avg::MeanMethod& m : avg::mean_methods()) {
+    if (!m.robust()) continue;
+    if (m.loss == LossKind::huber) {
+      avg::MeanMethodOptions options;
+      options.loss.scale = 1e-300;
+      const avg::MeanResult r = m.run(s, {}, options);
+      EXPECT_GT(r.robust_weights.at(0), 0.0) << m.name;
+      EXPECT_EQ(r.uniqueness.reason.find("no sample has weight"), std::string::npos) << m.name;
+      continue;
+    }
+    SCOPED_TRACE(m.name);
+    avg::MeanMethodOptions options;
+    options.loss.scale = 1e-300;
+    const avg::MeanResult r = m.run(s, {}, options);
+    EXPECT_TRUE(r.rotation.coeffs().allFinite());
+    EXPECT_FALSE(r.uniqueness.unique);
+    EXPECT_NE(r.uniqueness.reason.find(std::string("no sample has weight under the ") + rotkit::to_string(m.loss) +
+                                       " loss"),
+              std::string::npos)
+        << r.uniqueness.reason;
+    EXPECT_EQ(r.robust_weights, std::vector<double>(2, 0.0));
+    EXPECT_FALSE(r.converged);
+  }
+}
+
 TEST(Methods, NonRobustEntriesIgnoreTheLossAndClosedFormsTheIterationControls) {
   const Data d = contaminated(73);
   for (const avg::MeanMethod& m : avg::mean_methods()) {
