@@ -119,6 +119,17 @@ double RobustLoss::rho(double s) const {
 }
 
 double RobustLoss::weight(double s) const {
+  // rho' alone for the kinds whose rho costs a log1p or an atan: IRLS loops
+  // call this once per residual per iteration (the same expressions as evaluate()).
+  const double c2 = scale * scale;
+  switch (kind) {
+    case LossKind::cauchy: return std::max(kMinWeight, 1.0 / (1.0 + s / c2));
+    case LossKind::arctan: {
+      const double x = s / c2;
+      return x == kInf ? 0.0 : 1.0 / (1.0 + x * x);
+    }
+    default: break;
+  }
   double out[3];
   evaluate(s, out);
   return out[1];
