@@ -221,7 +221,9 @@ TEST(CliConvert, FormatHelpAndFormatErrorsNameTheSameFormats) {
                                " -",
                            "");
     EXPECT_EQ(w.exit_code, writes ? 0 : 2) << w.err;
-    if (!writes) EXPECT_NE(w.err.find("'" + name + "' has no rotation writer"), std::string::npos) << w.err;
+    if (!writes) {
+      EXPECT_NE(w.err.find("'" + name + "' has no rotation writer"), std::string::npos) << w.err;
+    }
   }
   // interpolate and average offer the same readers.
   EXPECT_EQ(names_after(run_cli("interpolate --help").out, "keyframe file format: "), readers);

@@ -113,13 +113,15 @@ TEST(DataFormatRegistry, ExtensionsFindAFormatThatDeclaresThem) {
           const auto endings = split_whitespace(g.extensions);
           declaring += std::count(endings.begin(), endings.end(), ext) > 0 ? 1 : 0;
         }
-        for (const std::string path : {"dir/file" + ext, "file" + ext + ".gz"}) {
+        for (const std::string& path : {"dir/file" + ext, "file" + ext + ".gz"}) {
           const FileFormat* found = file_format_of_path(path, use);
           ASSERT_NE(found, nullptr) << path;
           const auto endings = split_whitespace(found->extensions);
           EXPECT_NE(std::find(endings.begin(), endings.end(), ext), endings.end()) << path << ": " << found->name;
           // An ending only this format has finds this format.
-          if (declaring == 1) EXPECT_EQ(*found, f) << path;
+          if (declaring == 1) {
+            EXPECT_EQ(*found, f) << path;
+          }
         }
       }
     }
@@ -181,9 +183,15 @@ TEST(DataFormatRegistry, EveryRotationWriterRoundTripsThroughItsReader) {
       for (std::size_t k = 0; k < in.size(); ++k) {
         EXPECT_LT(angle_between(back[k].rotation, in[k].rotation), tol) << k;
         EXPECT_GE(back[k].rotation.w(), 0.0);
-        if (f.traits.positions) EXPECT_LT((back[k].translation - in[k].translation).norm(), 1e-13) << k;
-        if (f.traits.times && !edges) EXPECT_NEAR(back[k].time, in[k].time, 1e-9) << k;
-        if (f.traits.ids && !edges) EXPECT_EQ(back[k].id, in[k].id) << k;
+        if (f.traits.positions) {
+          EXPECT_LT((back[k].translation - in[k].translation).norm(), 1e-13) << k;
+        }
+        if (f.traits.times && !edges) {
+          EXPECT_NEAR(back[k].time, in[k].time, 1e-9) << k;
+        }
+        if (f.traits.ids && !edges) {
+          EXPECT_EQ(back[k].id, in[k].id) << k;
+        }
         if (f.traits.relative_rotations && edges) {
           EXPECT_EQ(back[k].from_id, in[k].from_id);
           EXPECT_EQ(back[k].to_id, in[k].to_id);
