@@ -22,6 +22,7 @@
 #include "rotkit/core/error.h"
 #include "rotkit/data/number_table.h"
 #include "rotkit/data/rotation_reader.h"
+#include "rotkit/core/types.h"
 #include "rotkit/estimate/trajectory_evaluation.h"
 
 namespace rotkit {
@@ -29,10 +30,14 @@ namespace cli {
 
 namespace {
 
-constexpr double kDegreesPerRadianHere = 57.295779513082320876798154814105;
+// A trajectory: absolute orientations, not relative rotations only (egs) nor a sensor recording (broad).
+bool is_trajectory_format(const data::FormatTraits& t) { return t.orientations && !t.imu; }
 
 const std::vector<OptionSpec> kOptions = {
-    {"--format", "FMT", "reference format: tum, euroc, kitti, colmap, csv (time column + quaternion), g2o, toro", "tum"},
+    {"--format", "FMT",
+     "reference format: " + format_list(data::FormatUse::read_rotations, is_trajectory_format, " or ") +
+         " (csv: time column + quaternion)",
+     "tum"},
     {"--estimate-format", "FMT", "estimate format (default: the reference's --format)", ""},
     {"--times", "FILE",
      "times (s), one number per line, for every file whose format has none (KITTI poses: its times.txt)", ""},
@@ -335,7 +340,7 @@ int run_evaluate(int argc, char** argv) {
     try {
       const data::FileFormat& f = data::file_format(name, data::FormatUse::read_rotations);
       // A trajectory is absolute orientations; relative rotations only (egs) or a sensor recording (broad) is not.
-      if (!f.traits.orientations || f.traits.imu) {
+      if (!is_trajectory_format(f.traits)) {
         throw UsageError(option + " " + cli_quote(name) + ": not a trajectory format");
       }
       return &f;
@@ -413,7 +418,7 @@ int run_evaluate(int argc, char** argv) {
   const bool relative = options.metric != estimate::Metric::ape;
   // Units of the report: metres and degrees; KITTI: % and deg per 100 m.
   const double t_factor = kitti ? 100.0 : 1.0;
-  const double r_factor = kitti ? kDegreesPerRadianHere * 100.0 : kDegreesPerRadianHere;
+  const double r_factor = kitti ? kDegreesPerRadian * 100.0 : kDegreesPerRadian;
   const char* t_unit = kitti ? "%" : "m";
   const char* r_unit = kitti ? "deg/100m" : "deg";
   std::string metric_name = estimate::to_string(options.metric);
@@ -435,7 +440,7 @@ int run_evaluate(int argc, char** argv) {
       if (relative) o << ',' << e.reference_second[k] << ',' << e.estimate_second[k];
       if (kitti) o << ',' << format_double(e.length_m[k]);
       o << ',' << (e.translation_m.empty() ? std::string("nan") : format_double(e.translation_m[k])) << ','
-        << format_double(e.rotation_rad[k] * kDegreesPerRadianHere) << ',' << format_double(e.full[k]) << '\n';
+        << format_double(e.rotation_rad[k] * kDegreesPerRadian) << ',' << format_double(e.full[k]) << '\n';
     }
   }
 
@@ -456,7 +461,7 @@ int run_evaluate(int argc, char** argv) {
       for (std::size_t k = 0; k < e.size(); ++k) {
         const std::size_t m = position[e.reference_first[k]];
         if (!std::isnan(r_err[m])) continue;
-        r_err[m] = e.rotation_rad[k] * kDegreesPerRadianHere;
+        r_err[m] = e.rotation_rad[k] * kDegreesPerRadian;
         if (!e.translation_m.empty()) t_err[m] = e.translation_m[k];
       }
     }
@@ -514,7 +519,7 @@ int run_evaluate(int argc, char** argv) {
     if (r.offset.removed) {
       JsonObject b;
       b.add_raw("quaternion", quaternion_json(r.offset.rotation));
-      b.add("angle_deg", r.offset.angle_rad * kDegreesPerRadianHere);
+      b.add("angle_deg", r.offset.angle_rad * kDegreesPerRadian);
       b.add("conditioning", r.offset.conditioning);
       j.add_raw("rotation_offset", b.str());
     } else {
@@ -537,13 +542,13 @@ int run_evaluate(int argc, char** argv) {
         lj.add("length_m", l.length_m);
         lj.add("segments", l.segments);
         lj.add("translation_percent", l.translation_drift * 100.0);
-        lj.add("rotation_deg_per_100m", l.rotation_drift_rad_per_m * kDegreesPerRadianHere * 100.0);
+        lj.add("rotation_deg_per_100m", l.rotation_drift_rad_per_m * kDegreesPerRadian * 100.0);
         lengths += (k ? ", " : "") + lj.str();
       }
       j.add_raw("kitti_lengths", lengths + "]");
       j.add("kitti_segments", r.kitti.segments);
       j.add("kitti_translation_percent", r.kitti.translation_drift * 100.0);
-      j.add("kitti_rotation_deg_per_100m", r.kitti.rotation_drift_rad_per_m * kDegreesPerRadianHere * 100.0);
+      j.add("kitti_rotation_deg_per_100m", r.kitti.rotation_drift_rad_per_m * kDegreesPerRadian * 100.0);
     }
     std::string warnings = "[";
     for (std::size_t k = 0; k < r.warnings.size(); ++k) warnings += (k ? ", \"" : "\"") + json_escape(r.warnings[k]) + "\"";
@@ -569,7 +574,7 @@ int run_evaluate(int argc, char** argv) {
       << r.association.unmatched_estimate << "\n";
     if (al.kind != estimate::AlignmentKind::none) {
       o << "  alignment  " << estimate::to_string(al.kind) << " on " << al.poses_used << " poses: rotation "
-        << format_number(Eigen::AngleAxisd(al.rotation).angle() * kDegreesPerRadianHere) << " deg, translation "
+        << format_number(Eigen::AngleAxisd(al.rotation).angle() * kDegreesPerRadian) << " deg, translation "
         << format_number(al.translation.norm()) << " m, scale " << format_number(al.scale);
       if (al.kind == estimate::AlignmentKind::se3 || al.kind == estimate::AlignmentKind::sim3) {
         o << ", position rmse " << format_number(al.rmse_m) << " m";
@@ -578,7 +583,7 @@ int run_evaluate(int argc, char** argv) {
       o << "\n";
     }
     if (r.offset.removed) {
-      o << "  offset     body-to-sensor rotation " << format_number(r.offset.angle_rad * kDegreesPerRadianHere)
+      o << "  offset     body-to-sensor rotation " << format_number(r.offset.angle_rad * kDegreesPerRadian)
         << " deg (conditioning " << format_number(r.offset.conditioning) << ")\n";
     }
     o << "  " << r.errors.size() << (relative ? (kitti ? " segments" : " pairs") : " poses") << "\n";
@@ -591,12 +596,12 @@ int run_evaluate(int argc, char** argv) {
     o << stats_row(kitti ? "full per m" : "full", r.full, 1.0);
     if (kitti) {
       o << "  KITTI drift: translation " << format_number(r.kitti.translation_drift * 100.0) << " %, rotation "
-        << format_number(r.kitti.rotation_drift_rad_per_m * kDegreesPerRadianHere * 100.0) << " deg/100m over "
+        << format_number(r.kitti.rotation_drift_rad_per_m * kDegreesPerRadian * 100.0) << " deg/100m over "
         << r.kitti.segments << " segments\n";
       for (const auto& l : r.kitti.lengths) {
         o << "    " << format_number(l.length_m) << " m: " << l.segments << " segments, translation "
           << format_number(l.translation_drift * 100.0) << " %, rotation "
-          << format_number(l.rotation_drift_rad_per_m * kDegreesPerRadianHere * 100.0) << " deg/100m\n";
+          << format_number(l.rotation_drift_rad_per_m * kDegreesPerRadian * 100.0) << " deg/100m\n";
       }
     }
     for (const std::string& w : r.warnings) o << "  warning: " << w << "\n";
