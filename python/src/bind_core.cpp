@@ -11,6 +11,7 @@
 
 #include "arrays.h"
 #include "bindings.h"
+#include "rotkit/core/types.h"
 #include "rotkit/core/core.h"
 
 namespace rotkit {
@@ -25,7 +26,6 @@ using Quat = Eigen::Quaterniond;
 AngleUnit unit_of(const py::handle& degrees) {
   return flag(degrees, "degrees") ? AngleUnit::degrees : AngleUnit::radians;
 }
-constexpr double kDegree = 3.14159265358979323846 / 180.0;
 constexpr long long kMaxIterations = std::numeric_limits<int>::max();
 
 // One rotation-valued map over a batch: read item i, write item i (finite).
@@ -181,7 +181,7 @@ void bind_core(py::module_& m) {
   }, py::arg("q"), order, "Rotation matrices (3, 3) or (N, 3, 3) of quaternions (normalized first).");
   m.def("quat_from_rotvec", [](const py::handle& w_in, const py::object& order, const py::object& degrees) {
     const QuatOrder o = parse_order(order);
-    const double scale = flag(degrees, "degrees") ? kDegree : 1.0;
+    const double scale = flag(degrees, "degrees") ? kRadiansPerDegree : 1.0;
     const Batch w = as_batch(w_in, {3}, "rotvec");
     return to_quaternions(w, o, [&](py::ssize_t i) {
       return quat_from_rotvec(Vec(vector_at(w, i, "rotvec") * scale));
@@ -189,7 +189,7 @@ void bind_core(py::module_& m) {
   }, py::arg("rotvec"), order, py::arg("degrees") = false, "Quaternions of rotation vectors theta * n (SO(3) exp).");
   m.def("rotvec_from_quat", [](const py::handle& q_in, const py::object& order, const py::object& degrees) {
     const QuatOrder o = parse_order(order);
-    const double scale = flag(degrees, "degrees") ? kDegree : 1.0;
+    const double scale = flag(degrees, "degrees") ? kRadiansPerDegree : 1.0;
     const Batch q = as_batch(q_in, {4}, "q");
     return to_vectors(q, [&](py::ssize_t i) {
       return Vec(rotvec_from_quat(quaternion_at(q, i, o, "q")) / scale);

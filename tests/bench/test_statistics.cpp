@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "rotkit/core/types.h"
 #include "rotkit/bench/statistics.h"
 #include "rotkit/core/error.h"
 #include "rotkit/estimate/wahba.h"
@@ -12,7 +13,6 @@ namespace rotkit {
 namespace bench {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 
 TEST(BenchStatistics, QuantileMatchesNumpyLinearInterpolation) {
   // numpy.quantile([1, 2, 3, 4], q) with the default "linear" method.
@@ -38,7 +38,7 @@ TEST(BenchStatistics, SummaryOfKnownErrors) {
 
 TEST(BenchLimits, AveragingGaussianClosedForm) {
   // sqrt(3) sigma / sqrt(N): 1 degree, N = 100 -> sqrt(3) / 10 degree.
-  EXPECT_NEAR(averaging_gaussian_limit_rad(1 * kDeg, 100) / kDeg, std::sqrt(3.0) / 10, 1e-15);
+  EXPECT_NEAR(averaging_gaussian_limit_rad(1 * kRadiansPerDegree, 100) / kRadiansPerDegree, std::sqrt(3.0) / 10, 1e-15);
   EXPECT_NEAR(averaging_gaussian_limit_rad(0.02, 3), 0.02, 1e-17);
   EXPECT_THROW(averaging_gaussian_limit_rad(0.01, 0), InvalidInput);
 }

@@ -9,6 +9,7 @@
 
 #include <gtest/gtest.h>
 
+#include "rotkit/core/types.h"
 #include "rotkit/average/mean.h"
 #include "rotkit/bench/sweep.h"
 #include "rotkit/core/so3.h"
@@ -17,7 +18,6 @@ namespace rotkit {
 namespace bench {
 namespace {
 
-constexpr double kDeg = M_PI / 180.0;
 
 Cell cell(Task task, double sigma_deg, std::size_t n, int trials, NoiseKind noise = NoiseKind::gaussian,
           double outliers = 0, std::uint64_t seed = 11) {
@@ -77,7 +77,7 @@ TEST(BenchSweep, BiasedEstimatorIsReportedAboveTheLimit) {
   // ratio ~ sqrt(1 + 9) = 3.16; the unbiased mean stays near 1.
   const double sigma_deg = 2.0;
   const std::size_t n = 25;
-  const double limit_rad = std::sqrt(3.0) * sigma_deg * kDeg / std::sqrt(static_cast<double>(n));
+  const double limit_rad = std::sqrt(3.0) * sigma_deg * kRadiansPerDegree / std::sqrt(static_cast<double>(n));
   Method biased;
   biased.name = "biased";
   biased.task = Task::average;

@@ -1,3 +1,4 @@
+#include "rotkit/core/types.h"
 #include "rotkit/bench/sweep.h"
 
 #include <algorithm>
@@ -31,7 +32,6 @@ namespace bench {
 
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 // SplitMix64 (Steele, Lea, Flood 2014): decorrelates the per-trial seeds.
 std::uint64_t mix_seed(std::uint64_t x) {
@@ -169,7 +169,7 @@ Problem make_problem(const Cell& cell, int trial) {
   p.task = cell.task;
   p.outlier_fraction = cell.outlier_fraction;
   const std::uint64_t seed = trial_seed(cell, trial);
-  const double sigma_rad = cell.sigma_deg * kDeg;
+  const double sigma_rad = cell.sigma_deg * kRadiansPerDegree;
   p.sigma_rad = sigma_rad;
   if (cell.task == Task::average) {
     data::OrientationSet set;
@@ -256,18 +256,18 @@ Record make_record(const Cell& cell, const Method& method, const std::vector<dou
   r.peer_of = method.peer_of;
   r.noise = cell.noise;
   r.sigma_deg = cell.sigma_deg;
-  r.noise_sigma = cell.task == Task::fit ? cell.sigma_deg * kDeg : std::nan("");
+  r.noise_sigma = cell.task == Task::fit ? cell.sigma_deg * kRadiansPerDegree : std::nan("");
   r.n = cell.n;
   r.outlier_fraction = cell.outlier_fraction;
   r.trials = static_cast<int>(errors_rad.size());
   r.failures = failures;
   if (!errors_rad.empty()) {
     const ErrorStats s = summarize_errors(errors_rad);
-    r.rms_error_deg = s.rms / kDeg;
-    r.mean_error_deg = s.mean / kDeg;
-    r.median_error_deg = s.median / kDeg;
-    r.p95_error_deg = s.p95 / kDeg;
-    r.max_error_deg = s.max / kDeg;
+    r.rms_error_deg = s.rms / kRadiansPerDegree;
+    r.mean_error_deg = s.mean / kRadiansPerDegree;
+    r.median_error_deg = s.median / kRadiansPerDegree;
+    r.p95_error_deg = s.p95 / kRadiansPerDegree;
+    r.max_error_deg = s.max / kRadiansPerDegree;
     r.seconds_per_solve = seconds.empty() ? std::nan("") : quantile(seconds, 0.5);
   } else {
     r.rms_error_deg = r.mean_error_deg = r.median_error_deg = r.p95_error_deg = r.max_error_deg = std::nan("");
@@ -278,7 +278,7 @@ Record make_record(const Cell& cell, const Method& method, const std::vector<dou
     if (std::isfinite(l)) finite_limits.push_back(l);
   }
   if (!finite_limits.empty() && finite_limits.size() == limits_rad.size()) {
-    r.limit_deg = combine_limits_rad(finite_limits) / kDeg;
+    r.limit_deg = combine_limits_rad(finite_limits) / kRadiansPerDegree;
     if (!errors_rad.empty() && *r.limit_deg > 0) r.ratio = r.rms_error_deg / *r.limit_deg;
   }
   return r;
