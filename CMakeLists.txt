@@ -51,11 +51,86 @@ if(ROTKIT_BUILD_BENCHMARKS)
   add_subdirectory(bench)
 endif()
 
-# ---- exported package: find_package(rotkit) -> rotkit::core, rotkit::average, ...
-install(EXPORT rotkitTargets
-        NAMESPACE rotkit::
-        FILE rotkitTargets.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rotkit)
+# ---- exported package: find_package(rotkit [COMPONENTS ...]) -----------------
+# One component per library (rotkit::core, rotkit::core_ceres, rotkit::data,
+# rotkit::average, rotkit::estimate) and `cli` (the command-line tool,
+# rotkit::rotkit), each in its own export set rotkit-<component>-targets.cmake.
+# The config loads the requested components (all installed ones when none is
+# named) after the components they use, and finds only the packages their
+# link lines name: rotkit::core needs Eigen alone. What each component needs is
+# read from its target's link line here, so it cannot drift from the build.
+
+# How a consumer finds each external target a component's link line names
+# (package name, then find_package arguments, separated by |).
+set(ROTKIT_PACKAGE_FOR_Eigen3__Eigen "Eigen3|3.4|NO_MODULE")
+set(ROTKIT_PACKAGE_FOR_Ceres__ceres "Ceres|2.1")
+set(ROTKIT_PACKAGE_FOR_rotkit_opengv_wrapper "opengv")  # the config then defines the wrapper (RotkitOpenGV.cmake)
+set(ROTKIT_PACKAGE_FOR_opengv "opengv")
+set(ROTKIT_PACKAGE_FOR_ZLIB__ZLIB "ZLIB")
+
+# rotkit_component_needs(COMPONENT USES_VAR PACKAGES_VAR): the components and
+# packages a consumer of rotkit::COMPONENT links. A static library's private
+# dependencies reach the consumer's link line too ($<LINK_ONLY:...>), so they
+# count; a shared library's do not.
+function(rotkit_component_needs component uses_var packages_var)
+  get_property(components GLOBAL PROPERTY ROTKIT_PACKAGE_COMPONENTS)
+  set(target rotkit_${component})
+  get_target_property(type ${target} TYPE)
+  get_target_property(libraries ${target} INTERFACE_LINK_LIBRARIES)
+  if(NOT libraries)
+    set(libraries)
+  endif()
+  if(type STREQUAL "STATIC_LIBRARY")
+    get_target_property(linked ${target} LINK_LIBRARIES)
+    if(linked)
+      list(APPEND libraries ${linked})
+    endif()
+  endif()
+  set(uses)
+  set(packages)
+  foreach(library IN LISTS libraries)
+    string(REGEX REPLACE "^\\$<LINK_ONLY:(.*)>$" "\\1" library "${library}")
+    if(library MATCHES "\\$<")
+      message(FATAL_ERROR "rotkit package: cannot tell what a consumer of rotkit::${component} needs for ${library}")
+    endif()
+    string(MAKE_C_IDENTIFIER "${library}" key)
+    string(REGEX REPLACE "^rotkit(::|_)" "" module "${library}")
+    if(DEFINED ROTKIT_PACKAGE_FOR_${key})
+      list(APPEND packages "${ROTKIT_PACKAGE_FOR_${key}}")
+    elseif(NOT module STREQUAL library AND module IN_LIST components)
+      list(APPEND uses ${module})
+    else()
+      message(FATAL_ERROR "rotkit package: rotkit::${component} links ${library}, which the package does not know "
+                          "how to find for a consumer: add it to the ROTKIT_PACKAGE_FOR_ table in CMakeLists.txt")
+    endif()
+  endforeach()
+  list(REMOVE_DUPLICATES uses)
+  list(REMOVE_DUPLICATES packages)
+  set(${uses_var} "${uses}" PARENT_SCOPE)
+  set(${packages_var} "${packages}" PARENT_SCOPE)
+endfunction()
+
+get_property(ROTKIT_LIBRARY_COMPONENTS GLOBAL PROPERTY ROTKIT_PACKAGE_COMPONENTS)
+set(ROTKIT_PACKAGE_COMPONENTS ${ROTKIT_LIBRARY_COMPONENTS})
+set(ROTKIT_PACKAGE_TABLE "")
+foreach(component IN LISTS ROTKIT_LIBRARY_COMPONENTS)
+  rotkit_component_needs(${component} uses packages)
+  string(APPEND ROTKIT_PACKAGE_TABLE "set(_rotkit_uses_${component} ${uses})\n"
+                                     "set(_rotkit_packages_${component} \"${packages}\")\n")
+  install(EXPORT rotkit-${component}-targets
+          NAMESPACE rotkit::
+          FILE rotkit-${component}-targets.cmake
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rotkit)
+endforeach()
+if(TARGET rotkit)  # cli/CMakeLists.txt installs the tool into the export set rotkitTargets
+  list(APPEND ROTKIT_PACKAGE_COMPONENTS cli)
+  string(APPEND ROTKIT_PACKAGE_TABLE "set(_rotkit_uses_cli)\nset(_rotkit_packages_cli)\n")
+  install(EXPORT rotkitTargets
+          NAMESPACE rotkit::
+          FILE rotkit-cli-targets.cmake
+          DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rotkit)
+endif()
+string(PREPEND ROTKIT_PACKAGE_TABLE "set(_rotkit_known_components ${ROTKIT_PACKAGE_COMPONENTS})\n")
 configure_package_config_file(cmake/rotkitConfig.cmake.in
         ${CMAKE_CURRENT_BINARY_DIR}/rotkitConfig.cmake
         INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rotkit)

@@ -5,8 +5,18 @@ function(rotkit_target_warnings target)
   endif()
 endfunction()
 
-# rotkit_add_module(NAME SOURCES... DEPENDS...): one library per module folder,
-# exported as rotkit::NAME with its headers under include/rotkit/NAME/.
+# rotkit_add_package_component(NAME): NAME is a component of the installed
+# package (find_package(rotkit COMPONENTS NAME)), exported as rotkit::NAME
+# through its own export set rotkit-NAME-targets. Components are listed in the
+# order they are added, which is their dependency order (a module uses only
+# modules added before it); the top-level CMakeLists writes what each needs.
+function(rotkit_add_package_component name)
+  set_property(GLOBAL APPEND PROPERTY ROTKIT_PACKAGE_COMPONENTS ${name})
+endfunction()
+
+# rotkit_add_module(NAME SOURCES... PUBLIC_DEPS... PRIVATE_DEPS...): one library
+# per module folder, exported as rotkit::NAME (package component NAME) with
+# its headers under include/rotkit/NAME/.
 function(rotkit_add_module name)
   cmake_parse_arguments(ARG "" "" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(rotkit_${name} ${ARG_SOURCES})
@@ -18,7 +28,8 @@ function(rotkit_add_module name)
   target_compile_features(rotkit_${name} PUBLIC cxx_std_17)
   target_link_libraries(rotkit_${name} PUBLIC ${ARG_PUBLIC_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   rotkit_target_warnings(rotkit_${name})
-  install(TARGETS rotkit_${name} EXPORT rotkitTargets
+  rotkit_add_package_component(${name})
+  install(TARGETS rotkit_${name} EXPORT rotkit-${name}-targets
           ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
           LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
           RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

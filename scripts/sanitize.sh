@@ -1,28 +1,47 @@
 #!/usr/bin/env bash
-# The whole test suite again, built with AddressSanitizer + UndefinedBehaviorSanitizer
-# (g++), in a build folder of its own. Any sanitizer report fails the run: UBSan is
-# built not to recover, ASan aborts on its first error, LeakSanitizer is on.
+# The whole test suite again, built with clang++ and AddressSanitizer +
+# UndefinedBehaviorSanitizer, in a build folder of its own: this is also the
+# build that proves rotkit compiles (-Wall -Wextra -Wpedantic) and passes its
+# tests with clang as well as with the Release build's g++. Any sanitizer
+# report fails the run: UBSan is built not to recover, ASan aborts on its
+# first error, LeakSanitizer is on.
 # Run after scripts/setup.sh (which installs the packages).
 # Usage: scripts/sanitize.sh [BUILD_DIR]   (default: build-asan)
+#   SANITIZE_CXX=g++   the same with GCC's sanitizers (clang++ by default)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build_dir=${1:-$here/build-asan}
 jobs=$(nproc 2>/dev/null || echo 2)
+cxx=${SANITIZE_CXX:-$(command -v clang++ || command -v clang++-14 || true)}
+if [[ -z $cxx ]]; then
+  echo "sanitize.sh: clang++ is needed (apt-get install clang libclang-rt-14-dev), or set SANITIZE_CXX=g++" >&2
+  exit 2
+fi
 
-# GCC 12 warns -Wmaybe-uninitialized inside <regex>'s std::function under the
-# sanitizers' instrumentation (false positives; the Release build has none).
-sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -Wno-maybe-uninitialized"
+sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 # The Python suite runs the instrumented extension inside the uninstrumented
 # /usr/bin/python3, which needs the ASan runtime preloaded (and no leak check:
 # the interpreter itself keeps its allocations at exit), with libstdc++ beside
 # it: the interpreter does not link libstdc++, and ASan's __cxa_throw
-# interceptor must find the real one when it starts.
-asan_runtime="$(g++ -print-file-name=libasan.so):$(g++ -print-file-name=libstdc++.so)"
-cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+# interceptor must find the real one when it starts. clang's shared runtime
+# (libclang_rt.asan) carries the UBSan handlers too.
+if "$cxx" --version | grep -q clang; then
+  asan_runtime="$("$cxx" -print-file-name=libclang_rt.asan-x86_64.so):$("$cxx" -print-file-name=libstdc++.so)"
+else
+  # GCC 12 warns -Wmaybe-uninitialized inside <regex>'s std::function under the
+  # sanitizers' instrumentation (false positives; the Release build has none).
+  sanitize="$sanitize -Wno-maybe-uninitialized"
+  asan_runtime="$("$cxx" -print-file-name=libasan.so):$("$cxx" -print-file-name=libstdc++.so)"
+fi
+for lib in ${asan_runtime//:/ }; do
+  [[ -f $lib ]] || { echo "sanitize.sh: sanitizer runtime $lib not found (clang: apt-get install libclang-rt-14-dev)" >&2; exit 2; }
+done
+# Benchmarks on: every target of the project is compiled with this compiler.
+cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$cxx" \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_CXX_FLAGS="$sanitize" \
   -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
   -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
-  -DROTKIT_BUILD_TESTS=ON -DROTKIT_BUILD_BENCHMARKS=OFF \
+  -DROTKIT_BUILD_TESTS=ON -DROTKIT_BUILD_BENCHMARKS=ON \
   -DROTKIT_PYTHON_TEST_PRELOAD="$asan_runtime" >/dev/null
 cmake --build "$build_dir" -j "$jobs"
 

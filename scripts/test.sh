@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
-# Set up (missing Debian packages, Release build with tests), then run the
-# whole test suite; then the same suite built with AddressSanitizer +
-# UndefinedBehaviorSanitizer, and every fuzz harness for a fixed budget.
+# Set up (missing Debian packages, Release build with tests, g++), then run
+# the whole test suite; compile the libraries for aarch64 (object files, the
+# cross toolchain); then the same suite built with clang++ and
+# AddressSanitizer + UndefinedBehaviorSanitizer, and every fuzz harness for a
+# fixed budget.
 # This is what CI runs (.ci/run).
 #   ROTKIT_TEST_PLAIN_ONLY=1   only the Release suite (a few minutes)
 #   ROTKIT_FUZZ_SECONDS=N      seconds per fuzz harness (default 20)
@@ -25,7 +27,9 @@ stage "Release build and test suite"
 run_ctest "$build_dir" release
 
 if [[ ${ROTKIT_TEST_PLAIN_ONLY:-0} != 1 ]]; then
-  stage "AddressSanitizer + UndefinedBehaviorSanitizer build and test suite"
+  stage "aarch64 cross-compile of core, data, average, estimate (object files)"
+  "$here/scripts/cross_aarch64.sh" "${CROSS_BUILD_DIR:-$here/build-aarch64}"
+  stage "clang++ AddressSanitizer + UndefinedBehaviorSanitizer build and test suite"
   "$here/scripts/sanitize.sh" "${ASAN_BUILD_DIR:-$here/build-asan}" | tee "$logs/asan"
   stage "fuzzing (${ROTKIT_FUZZ_SECONDS:-20} s per harness)"
   "$here/scripts/fuzz.sh" "${ROTKIT_FUZZ_SECONDS:-20}" "${FUZZ_BUILD_DIR:-$here/build-fuzz}"

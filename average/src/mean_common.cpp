@@ -192,68 +192,71 @@ void apply_ball(double radius, UniquenessDiagnosis* u, bool ball_decides_uniquen
   }
 }
 
-ROTKIT_AVERAGE_HOT
 Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Prepared& in) {
-  const Samples& samples = in.samples();
-  const double* w = in.weights().data();
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-  if (in.unit_weights) {
-    for (std::size_t i = 0; i < samples.size(); ++i) sum += residual(m_conj, samples[i]);
-  } else {
-    for (std::size_t i = 0; i < samples.size(); ++i) sum += w[i] * residual(m_conj, samples[i]);
-  }
-  return sum;
+  return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
+    const Samples& samples = in.samples();
+    const double* w = in.weights().data();
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    if (in.unit_weights) {
+      for (std::size_t i = 0; i < samples.size(); ++i) sum += residual(m_conj, samples[i]);
+    } else {
+      for (std::size_t i = 0; i < samples.size(); ++i) sum += w[i] * residual(m_conj, samples[i]);
+    }
+    return sum;
+  });
 }
 
-ROTKIT_AVERAGE_HOT
 void weiszfeld_sums(const Eigen::Quaterniond& m_conj, const Prepared& in, Eigen::Vector3d* pull,
                     double* inverse_distance_sum, double* coincident_weight) {
-  const Samples& samples = in.samples();
-  Eigen::Vector3d p = Eigen::Vector3d::Zero();
-  double inv = 0, eta = 0;
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    const double w = in.weight(i);
-    if (w == 0) continue;
-    const Eigen::Vector3d e = residual(m_conj, samples[i]);
-    const double r = e.norm();
-    if (r < kCoincidentRad) {
-      eta += w;
-    } else {
-      const double wr = w / r;
-      p += wr * e;
-      inv += wr;
+  return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
+    const Samples& samples = in.samples();
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    double inv = 0, eta = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const double w = in.weight(i);
+      if (w == 0) continue;
+      const Eigen::Vector3d e = residual(m_conj, samples[i]);
+      const double r = e.norm();
+      if (r < kCoincidentRad) {
+        eta += w;
+      } else {
+        const double wr = w / r;
+        p += wr * e;
+        inv += wr;
+      }
     }
-  }
-  *pull = p;
-  *inverse_distance_sum = inv;
-  *coincident_weight = eta;
+    *pull = p;
+    *inverse_distance_sum = inv;
+    *coincident_weight = eta;
+  });
 }
 
 namespace {
 // residuals_rad, sum w e e^T, sum w theta^2 and the max over positive weights.
-ROTKIT_AVERAGE_HOT
 void residual_moments(const Prepared& in, const Eigen::Quaterniond& m_conj, std::vector<double>* residuals,
                       Eigen::Matrix3d* scatter_sum, double* sum_sq, double* max_r) {
-  const Samples& samples = in.samples();
-  residuals->resize(samples.size());
-  double* out = residuals->data();
-  Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
-  double sq = 0, mx = 0;
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    const Eigen::Vector3d e = residual(m_conj, samples[i]);
-    const double r2 = e.squaredNorm();
-    // theta in [0, pi]: the rounding of log near pi may land one ulp above.
-    const double r = std::min(std::sqrt(r2), kPiRad);
-    out[i] = r;
-    const double w = in.weight(i);
-    if (w == 0) continue;
-    s.noalias() += (w * e) * e.transpose();
-    sq += w * r2;
-    mx = std::max(mx, r);
-  }
-  *scatter_sum = s;
-  *sum_sq = sq;
-  *max_r = mx;
+  return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
+    const Samples& samples = in.samples();
+    residuals->resize(samples.size());
+    double* out = residuals->data();
+    Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
+    double sq = 0, mx = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const Eigen::Vector3d e = residual(m_conj, samples[i]);
+      const double r2 = e.squaredNorm();
+      // theta in [0, pi]: the rounding of log near pi may land one ulp above.
+      const double r = std::min(std::sqrt(r2), kPiRad);
+      out[i] = r;
+      const double w = in.weight(i);
+      if (w == 0) continue;
+      s.noalias() += (w * e) * e.transpose();
+      sq += w * r2;
+      mx = std::max(mx, r);
+    }
+    *scatter_sum = s;
+    *sum_sq = sq;
+    *max_r = mx;
+  });
 }
 }  // namespace
 

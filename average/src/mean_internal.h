@@ -12,20 +12,17 @@
 #include <Eigen/LU>
 
 #include "rotkit/average/mean.h"
+#include "rotkit/core/detail/simd_dispatch.h"
 #include "rotkit/core/so3.h"
 
 namespace rotkit {
 namespace average {
 namespace detail {
 
-/// Run-time dispatch of the hot loops to an x86-64-v3 (AVX2 + FMA) clone;
-/// about 1.4x faster residuals. Results differ between clones only by
-/// rounding (FMA contraction).
-#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
-#define ROTKIT_AVERAGE_HOT __attribute__((target_clones("arch=x86-64-v3", "default")))
-#else
-#define ROTKIT_AVERAGE_HOT
-#endif
+/// The hot loops run through core's SIMD dispatch (an AVX2 + FMA build of
+/// the loop where the CPU has it: about 1.4x faster residuals; the baseline
+/// build otherwise). Results differ between the paths only by rounding (FMA
+/// contraction).
 
 /// Below this residual angle a sample coincides with the estimate: Weiszfeld
 /// leaves it out of the step (its 1/theta weight would be infinite).
@@ -111,8 +108,8 @@ inline Eigen::Vector3d residual(const Eigen::Quaterniond& m_conj, const Eigen::Q
   return so3::log_quat(d);
 }
 
-/// Hot loops, compiled also for x86-64-v3 (FMA, AVX2) with run-time dispatch
-/// where the compiler supports it (GCC target_clones on x86-64 Linux).
+/// Hot loops, compiled also for AVX2 + FMA with run-time dispatch where the
+/// compiler and target support it (core's simd_dispatch.h).
 /// sum_i w_i e_i over all samples (e_i = residual(m_conj, q_i)).
 Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Prepared& in);
 /// Weiszfeld sums over samples of positive weight: pull = sum w e / theta and

@@ -9,6 +9,7 @@
 #include <Eigen/SVD>
 
 #include "rotkit/core/convert.h"
+#include "rotkit/core/detail/simd_dispatch.h"
 #include "rotkit/core/error.h"
 
 namespace rotkit {
@@ -54,8 +55,9 @@ void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target
 namespace {
 
 // Four doubles (x, y, z, spare) in one SIMD register: GCC/Clang vector
-// extensions, lowered to AVX2/FMA in moment_sums_avx2 and to SSE2 pairs in
-// moment_sums_default; moment_sums picks one at run time (the CPU's cpuid).
+// extensions, lowered to AVX2/FMA in moment_sums_avx2 (x86-64 only) and to
+// the target's baseline (SSE2 pairs, NEON pairs) in moment_sums_default;
+// moment_sums picks one at run time (core's simd_dispatch.h).
 // Only raw pointers cross the boundary, so the two cannot disagree on
 // Eigen's alignment, and no global -march flag is needed.
 typedef double v4d __attribute__((vector_size(32)));
@@ -72,9 +74,9 @@ typedef double v4d __attribute__((vector_size(32)));
 // inv_scale[2] (powers of two: exact), which keeps the products in double's
 // normal range for data of any scale. Ordinary data runs the unscaled body.
 template <bool kScaled>
-__attribute__((always_inline)) inline void moment_sums_body(const double* s, const double* t, const double* w,
-                                                             long n, const double* s0, const double* t0,
-                                                             const double* inv_scale, double* out) {
+ROTKIT_SIMD_INLINE void moment_sums_body(const double* s, const double* t, const double* w, long n,
+                                         const double* s0, const double* t0, const double* inv_scale,
+                                         double* out) {
   const v4d s0v = {s0[0], s0[1], s0[2], 0.0}, t0v = {t0[0], t0[1], t0[2], 0.0};
   const double inv_s = kScaled ? inv_scale[0] : 1.0, inv_t = kScaled ? inv_scale[1] : 1.0;
   const double inv_w = kScaled ? inv_scale[2] : 1.0;
@@ -141,15 +143,17 @@ __attribute__((always_inline)) inline void moment_sums_body(const double* s, con
 }
 #pragma GCC diagnostic pop
 
-__attribute__((target("avx2,fma"))) void moment_sums_avx2(const double* s, const double* t, const double* w, long n,
-                                                          const double* s0, const double* t0,
-                                                          const double* inv_scale, double* out) {
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+ROTKIT_SIMD_TARGET_AVX2_FMA void moment_sums_avx2(const double* s, const double* t, const double* w, long n,
+                                                  const double* s0, const double* t0, const double* inv_scale,
+                                                  double* out) {
   if (inv_scale) {
     moment_sums_body<true>(s, t, w, n, s0, t0, inv_scale, out);
   } else {
     moment_sums_body<false>(s, t, w, n, s0, t0, inv_scale, out);
   }
 }
+#endif
 
 void moment_sums_default(const double* s, const double* t, const double* w, long n, const double* s0,
                          const double* t0, const double* inv_scale, double* out) {
@@ -163,12 +167,10 @@ void moment_sums_default(const double* s, const double* t, const double* w, long
 // inv_scale == nullptr: the unscaled sums.
 void moment_sums(const double* s, const double* t, const double* w, long n, const double* s0, const double* t0,
                  const double* inv_scale, double* out) {
-  static const bool avx2_fma = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  if (avx2_fma) {
-    moment_sums_avx2(s, t, w, n, s0, t0, inv_scale, out);
-  } else {
-    moment_sums_default(s, t, w, n, s0, t0, inv_scale, out);
-  }
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+  if (simd::use_avx2_fma()) return moment_sums_avx2(s, t, w, n, s0, t0, inv_scale, out);
+#endif
+  moment_sums_default(s, t, w, n, s0, t0, inv_scale, out);
 }
 
 // 2^e with e clamped so that both 2^e and 2^-e are finite normal numbers.

@@ -9,3 +9,20 @@
 file(GLOB ROTKIT_CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 rotkit_add_test(rotkit_core_tests SOURCES ${ROTKIT_CORE_TEST_SOURCES}
                 LIBS rotkit::core rotkit::core_ceres quadmath)
+
+# The kernels behind core's SIMD dispatch (average's residual loops,
+# estimate's moment sums) agree on the scalar and the AVX2 + FMA path. A
+# binary of its own: it links those modules, which core's suite must not.
+rotkit_add_test(rotkit_simd_tests SOURCES simd/test_kernels_agree.cpp
+                LIBS rotkit::average rotkit::estimate)
+
+# docs/architecture.md kept true: the modules link and include only what the
+# page allows (architecture_layering), and every path it names exists
+# (architecture_doc_paths: needs the registries of issue 14, average's
+# methods.h and estimate's solvers.h, which land from other branches).
+foreach(mode layering doc_paths)
+  add_test(NAME architecture_${mode}
+           COMMAND ${CMAKE_COMMAND} -DMODE=${mode} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+                   -P ${CMAKE_CURRENT_SOURCE_DIR}/architecture_check.cmake)
+endforeach()
+set_tests_properties(architecture_doc_paths PROPERTIES LABELS "needs-registries-issue14")

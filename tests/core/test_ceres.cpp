@@ -3,6 +3,7 @@
 // SO3Manifold against Ceres' manifold invariants and Ceres' own
 // EigenQuaternionManifold.
 #include <ceres/autodiff_cost_function.h>
+#include <ceres/jet.h>
 #include <ceres/manifold.h>
 #include <ceres/manifold_test_utils.h>
 #include <ceres/problem.h>
@@ -17,6 +18,7 @@
 #include "core_test_util.h"
 #include "rotkit/core/ceres_manifold.h"
 #include "rotkit/core/convert.h"
+#include "rotkit/core/distance.h"
 #include "rotkit/core/euler.h"
 #include "rotkit/core/so3.h"
 
@@ -149,6 +151,30 @@ TEST(Jets, LogQuatDerivativeIsExactAtIdentityAndMatchesFiniteDifferences) {
     const Eigen::Matrix<double, 3, 4> jet = autodiff_jacobian<4, 3, LogQuatFunctor>(x);
     EXPECT_TRUE(jet.allFinite());
     EXPECT_LE((jet - numeric_jacobian<4, 3, LogQuatFunctor>(x)).norm(), 1e-7) << w.transpose();
+  }
+}
+
+// theta(a, a exp(t)) = |t|: a cone at t = 0. The derivative there is the
+// documented 0 (not the NaN of d|v|/dv at v = 0), and on either side of it the
+// gradient is the cone's, t / |t| (an independent closed form), down to
+// |t| = 1e-9 where |vec| is tiny.
+TEST(Jets, GeodesicDistanceDerivativeIsZeroAtCoincidentRotationsAndTheConesSlopeBesideThem) {
+  using J = ceres::Jet<double, 3>;
+  const Eigen::Quaterniond a = Eigen::Quaterniond(0.4, -0.2, 0.7, 0.5).normalized();
+  auto distance_at = [&](const Eigen::Vector3d& t) {
+    Vector3<J> tj;
+    for (int k = 0; k < 3; ++k) tj[k] = J(t[k], k);
+    const Quaternion<J> aj = a.cast<J>();
+    return geodesic_distance(aj, Quaternion<J>(aj * so3::exp_quat(tj)));
+  };
+  const J at_zero = distance_at(Eigen::Vector3d::Zero());
+  EXPECT_EQ(at_zero.a, 0.0);
+  for (int k = 0; k < 3; ++k) EXPECT_EQ(at_zero.v[k], 0.0) << "derivative " << k;
+  const Eigen::Vector3d u = Eigen::Vector3d(0.3, -1.1, 0.6).normalized();
+  for (double s : {1e-9, 1e-6, 1e-3, 0.3, -1e-9, -1e-3, -0.3}) {
+    const J d = distance_at(s * u);
+    EXPECT_NEAR(d.a, std::abs(s), 1e-15 + 1e-12 * std::abs(s)) << "s = " << s;
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(d.v[k], (s > 0 ? 1.0 : -1.0) * u[k], 1e-8) << "s = " << s << ", k = " << k;
   }
 }
 

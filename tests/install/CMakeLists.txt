@@ -1,6 +1,7 @@
 # Packaging cannot silently break: install rotkit into a scratch prefix, then
-# configure and build examples/ against it with find_package(rotkit), and run
-# an example from that build.
+# build a consumer of each package component alone (with the packages it
+# must not need made unfindable) and examples/ against find_package(rotkit),
+# and run them (install_test.cmake).
 add_test(NAME install_and_find_package
   COMMAND ${CMAKE_COMMAND}
     -DROTKIT_BUILD_DIR=${PROJECT_BINARY_DIR}
@@ -8,8 +9,27 @@ add_test(NAME install_and_find_package
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work
     "-DPYTHON=$<$<TARGET_EXISTS:rotkit_python>:${Python_EXECUTABLE}>"
     -DPYTHON_DIR=${ROTKIT_PYTHON_INSTALL_DIR}
+    -DCONSUMER_CXX_COMPILER=${CMAKE_CXX_COMPILER}
     "-DCONSUMER_CXX_FLAGS=${CMAKE_CXX_FLAGS}"
     "-DCONSUMER_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
     "-DPYTHON_PRELOAD=${ROTKIT_PYTHON_TEST_PRELOAD}"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
-set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE)
+set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
+                     FIXTURES_SETUP rotkit_installed)
+
+# The installed binary carries no source-tree path. Labelled: it depends on
+# the bench part of issue 14 (harness and its source paths out of `rotkit`).
+set(rotkit_sanitized OFF)
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+  set(rotkit_sanitized ON)
+endif()
+add_test(NAME install_binary_has_no_source_paths
+  COMMAND ${CMAKE_COMMAND}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DOBJCOPY=${CMAKE_OBJCOPY}
+    -DSANITIZED=${rotkit_sanitized}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/no_source_paths.cmake)
+set_tests_properties(install_binary_has_no_source_paths PROPERTIES
+                     FIXTURES_REQUIRED rotkit_installed LABELS "needs-bench-issue14"
+                     SKIP_REGULAR_EXPRESSION "sanitizer build: skipped")

@@ -1,4 +1,10 @@
-# Run by ctest: cmake --install, then a consumer project using find_package(rotkit).
+# Run by ctest: cmake --install into a scratch prefix, then
+#  - a consumer of each package component alone (tests/install/consumer),
+#    configured with the packages that component must not need made
+#    unfindable (rotkit::core with neither Ceres nor OpenGV nor zlib), built
+#    and run; and the clear failure when a component's dependency is missing;
+#  - examples/ against find_package(rotkit) without components (all of them);
+#  - the installed tool and, when built, the Python package from the prefix.
 file(REMOVE_RECURSE ${WORK_DIR})
 set(prefix ${WORK_DIR}/prefix)
 
@@ -10,16 +16,68 @@ function(run)
 endfunction()
 
 run(${CMAKE_COMMAND} --install ${ROTKIT_BUILD_DIR} --prefix ${prefix})
-foreach(f include/rotkit/core/so3.h lib/cmake/rotkit/rotkitConfig.cmake lib/cmake/rotkit/rotkitConfigVersion.cmake bin/rotkit)
+set(package_dir ${prefix}/lib/cmake/rotkit)
+foreach(f include/rotkit/core/so3.h include/rotkit/core/detail/simd_dispatch.h bin/rotkit
+          lib/cmake/rotkit/rotkitConfig.cmake lib/cmake/rotkit/rotkitConfigVersion.cmake)
   if(NOT EXISTS ${prefix}/${f})
     message(FATAL_ERROR "install is missing ${f}")
   endif()
 endforeach()
-# The consumer is built with the flags of this build (a sanitizer build's
-# libraries need the sanitizer runtime linked into the consumer too).
-run(${CMAKE_COMMAND} -S ${ROTKIT_SOURCE_DIR}/examples -B ${WORK_DIR}/consumer
-    -DCMAKE_BUILD_TYPE=Release -DCMAKE_PREFIX_PATH=${prefix}
+foreach(component core core_ceres data average estimate cli)
+  if(NOT EXISTS ${package_dir}/rotkit-${component}-targets.cmake)
+    message(FATAL_ERROR "install is missing the export of component ${component}")
+  endif()
+endforeach()
+# Installed headers point at the conventions the repository has.
+file(GLOB_RECURSE installed_headers ${prefix}/include/rotkit/*.h)
+foreach(header IN LISTS installed_headers)
+  file(STRINGS ${header} stale REGEX "CONVENTIONS\\.md")
+  if(stale)
+    message(FATAL_ERROR "${header} points at CONVENTIONS.md, which is not in the repository (docs/conventions.md):\n${stale}")
+  endif()
+endforeach()
+
+# The consumers are built with the compiler and flags of this build (a
+# sanitizer build's libraries need the sanitizer runtime linked into the
+# consumer too). No build type: -O0, the quickest compile.
+set(consumer_flags -DCMAKE_PREFIX_PATH=${prefix} -DCMAKE_CXX_COMPILER=${CONSUMER_CXX_COMPILER}
     "-DCMAKE_CXX_FLAGS=${CONSUMER_CXX_FLAGS}" "-DCMAKE_EXE_LINKER_FLAGS=${CONSUMER_LINKER_FLAGS}")
+
+# consumer(COMPONENT NOT_LOADED <components> DISABLED <packages>)
+function(consumer component)
+  cmake_parse_arguments(ARG "" "" "NOT_LOADED;DISABLED" ${ARGN})
+  set(disabled)
+  foreach(package IN LISTS ARG_DISABLED)
+    list(APPEND disabled -DCMAKE_DISABLE_FIND_PACKAGE_${package}=ON)
+  endforeach()
+  string(REPLACE ";" "\\;" not_loaded "${ARG_NOT_LOADED}")
+  set(dir ${WORK_DIR}/consumer_${component})
+  run(${CMAKE_COMMAND} -S ${ROTKIT_SOURCE_DIR}/tests/install/consumer -B ${dir} ${consumer_flags}
+      -DROTKIT_COMPONENT=${component} "-DROTKIT_NOT_LOADED=${not_loaded}" ${disabled})
+  run(${CMAKE_COMMAND} --build ${dir})
+  run(${dir}/consumer_${component})
+  message(STATUS "component ${component} alone: configured without ${ARG_DISABLED}, built and run")
+endfunction()
+
+consumer(core NOT_LOADED core_ceres data average estimate DISABLED Ceres opengv ZLIB)
+consumer(core_ceres NOT_LOADED data average estimate DISABLED opengv ZLIB)
+consumer(data NOT_LOADED core_ceres average estimate DISABLED Ceres opengv)
+consumer(average NOT_LOADED data estimate DISABLED opengv ZLIB)
+consumer(estimate NOT_LOADED data average DISABLED ZLIB)
+
+# A component whose dependency is missing fails at configure time, naming it.
+execute_process(COMMAND ${CMAKE_COMMAND} -S ${ROTKIT_SOURCE_DIR}/tests/install/consumer
+                  -B ${WORK_DIR}/consumer_estimate_without_opengv ${consumer_flags}
+                  -DROTKIT_COMPONENT=estimate -DCMAKE_DISABLE_FIND_PACKAGE_opengv=ON
+                RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
+if(rc EQUAL 0 OR NOT "${out}${err}" MATCHES "estimate: it needs the package opengv")
+  message(FATAL_ERROR "find_package(rotkit COMPONENTS estimate) without OpenGV should fail naming opengv "
+                      "(exit ${rc}):\n${out}\n${err}")
+endif()
+
+# examples/: find_package(rotkit) with no components loads every one.
+run(${CMAKE_COMMAND} -S ${ROTKIT_SOURCE_DIR}/examples -B ${WORK_DIR}/consumer ${consumer_flags}
+    -DCMAKE_BUILD_TYPE=Release)
 run(${CMAKE_COMMAND} --build ${WORK_DIR}/consumer -j 2)
 foreach(example quickstart average_readings fit_points)
   run(${WORK_DIR}/consumer/example_${example})
@@ -33,4 +91,4 @@ if(PYTHON)  # the Python package, imported from the prefix alone
   run(${CMAKE_COMMAND} -E env PYTHONPATH=${prefix}/${PYTHON_DIR} PYTHONDONTWRITEBYTECODE=1 ${preload} ${PYTHON} -c
       "import rotkit, numpy as np; m = rotkit.chordal_mean(rotkit.random_rotations(10)); assert m.count == 10; print(rotkit.__file__)")
 endif()
-message(STATUS "installed rotkit found and used by a consumer project")
+message(STATUS "installed rotkit found and used by a consumer of each component and of all")

@@ -2,7 +2,7 @@
 //
 // Parameter block: a unit quaternion in Eigen's memory order (x, y, z, w), so
 // that Eigen::Map<Eigen::Quaterniond> reads it directly.
-// Tangent: the right perturbation of CONVENTIONS.md, full angle:
+// Tangent: the right perturbation of docs/conventions.md, full angle:
 //   Plus(q, d)  = q * Exp(d)
 //   Minus(p, q) = Log(q^-1 p)  with the angle in [0, 2 pi]: the chart of the
 //                 double cover S^3, so that Plus(q, Minus(p, q)) == p holds

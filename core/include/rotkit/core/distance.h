@@ -1,4 +1,4 @@
-// Distances between rotations (CONVENTIONS.md):
+// Distances between rotations (docs/conventions.md):
 //   geodesic  theta(A, B) = |log(A^T B)| in [0, pi]
 //   chordal   ||A - B||_F = 2 sqrt(2) sin(theta / 2)
 //   quaternion min(|q1 - q2|, |q1 + q2|) = sqrt(2 - 2 |q1 . q2|) = 2 sin(theta / 4)
@@ -31,6 +31,12 @@ Quaternion<T> scale_safe_quaternion(const Quaternion<T>& q, const char* what) {
 /// the angle between the rotations of q1 / |q1| and q2 / |q2|, for every
 /// finite magnitude (rescaled by powers of two first when tiny or huge).
 /// Throws InvalidInput for a zero quaternion.
+///
+/// Derivatives (ceres::Jet): at coincident rotations the angle is a cone,
+/// theta(a, a exp(t u)) = |t| |u|, with no gradient; the derivative returned
+/// there is 0 (its minimum-norm subgradient, so a minimizer at the cone's tip
+/// is a stationary point), never the NaN of d|v|/dv at v = 0. Elsewhere the
+/// derivative is the exact one (|v| without underflow: norm_scale_free).
 template <typename T>
 T geodesic_distance(const Quaternion<T>& a_in, const Quaternion<T>& b_in) {
   using std::abs;
@@ -38,7 +44,9 @@ T geodesic_distance(const Quaternion<T>& a_in, const Quaternion<T>& b_in) {
   const Quaternion<T> a = detail::scale_safe_quaternion(a_in, "geodesic_distance");
   const Quaternion<T> b = detail::scale_safe_quaternion(b_in, "geodesic_distance");
   const Quaternion<T> d = a.conjugate() * b;
-  return T(2) * atan2(d.vec().norm(), abs(d.w()));
+  const Vector3<T> v = d.vec();
+  if (max_abs_value(v) == 0 && std::isfinite(scalar_value(d.w()))) return T(0);
+  return T(2) * atan2(norm_scale_free(v), abs(d.w()));
 }
 
 /// Geodesic angle between two rotation matrices, in [0, pi].

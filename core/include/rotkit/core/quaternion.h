@@ -60,7 +60,7 @@ Quaternion<T> from_xyzw(const Vector4<T>& v) {
 }
 
 /// The canonical representative of {q, -q}: w > 0, or for w == 0 the first
-/// non-zero of x, y, z positive (CONVENTIONS.md). Every rotkit output is
+/// non-zero of x, y, z positive (docs/conventions.md). Every rotkit output is
 /// canonical.
 template <typename T>
 Quaternion<T> canonical(const Quaternion<T>& q) {

@@ -1,7 +1,7 @@
 // Random rotations and noise models, from a caller-seeded generator so that
 // every experiment is reproducible (e.g. std::mt19937_64 rng(seed)).
 //
-// Noise is a right perturbation (CONVENTIONS.md): R_noisy = R exp(e), e in the
+// Noise is a right perturbation (docs/conventions.md): R_noisy = R exp(e), e in the
 // body tangent space.
 #pragma once
 

@@ -1,6 +1,6 @@
 // The Lie group SO(3): hat/vee, exponential and logarithm, Jacobians, adjoint.
 //
-// Conventions (CONVENTIONS.md): rotation vector w = theta * n with theta in
+// Conventions (docs/conventions.md): rotation vector w = theta * n with theta in
 // [0, pi]; right perturbation R (+) d = R * exp(d). All functions are
 // templates on the scalar and work with double, float and ceres::Jet.
 //
@@ -340,7 +340,7 @@ Matrix3<T> adjoint(const Matrix3<T>& r) {
   return r;
 }
 
-/// Right plus and minus (CONVENTIONS.md): R (+) d = R exp(d), A (-) B = log(B^T A).
+/// Right plus and minus (docs/conventions.md): R (+) d = R exp(d), A (-) B = log(B^T A).
 template <typename T>
 Matrix3<T> plus(const Matrix3<T>& r, const Vector3<T>& d) {
   return r * exp(d);
