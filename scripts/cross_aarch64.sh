@@ -9,6 +9,8 @@
 # Usage: scripts/cross_aarch64.sh [OUT_DIR]   (default: build-aarch64)
 #   CROSS_CXX=...   the cross compiler (default aarch64-linux-gnu-g++)
 #   CROSS_CLANG=0   skip the clang --target=aarch64 syntax check
+#   CROSS_OPT=-O2   optimization of the objects (default -O0: this checks that
+#                   the code compiles for the target, and -O0 is the quickest)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 out=${1:-$here/build-aarch64}
@@ -24,7 +26,7 @@ if [[ ${CROSS_CLANG:-1} != 0 ]]; then clang=$(command -v clang++ || command -v c
 
 launcher=()
 if command -v ccache >/dev/null 2>&1; then launcher=(ccache); fi
-flags=(-std=c++17 -O1 -Wall -Wextra -Wpedantic -Werror=return-type -isystem /usr/include/eigen3 -idirafter /usr/include
+flags=(-std=c++17 "${CROSS_OPT:--O0}" -Wall -Wextra -Wpedantic -Werror=return-type -isystem /usr/include/eigen3 -idirafter /usr/include
        -DNDEBUG -DROTKIT_DATA_HAVE_ZLIB=1)
 for module in core data average estimate; do
   flags+=(-I"$here/$module/include" -I"$here/$module/src")

@@ -157,7 +157,7 @@ TEST(Jets, LogQuatDerivativeIsExactAtIdentityAndMatchesFiniteDifferences) {
 // theta(a, a exp(t)) = |t|: a cone at t = 0. The derivative there is the
 // documented 0 (not the NaN of d|v|/dv at v = 0), and on either side of it the
 // gradient is the cone's, t / |t| (an independent closed form), down to
-// |t| = 1e-9 where |vec| is tiny.
+// |t| = 1e-9.
 TEST(Jets, GeodesicDistanceDerivativeIsZeroAtCoincidentRotationsAndTheConesSlopeBesideThem) {
   using J = ceres::Jet<double, 3>;
   const Eigen::Quaterniond a = Eigen::Quaterniond(0.4, -0.2, 0.7, 0.5).normalized();
@@ -174,7 +174,10 @@ TEST(Jets, GeodesicDistanceDerivativeIsZeroAtCoincidentRotationsAndTheConesSlope
   for (double s : {1e-9, 1e-6, 1e-3, 0.3, -1e-9, -1e-3, -0.3}) {
     const J d = distance_at(s * u);
     EXPECT_NEAR(d.a, std::abs(s), 1e-15 + 1e-12 * std::abs(s)) << "s = " << s;
-    for (int k = 0; k < 3; ++k) EXPECT_NEAR(d.v[k], (s > 0 ? 1.0 : -1.0) * u[k], 1e-8) << "s = " << s << ", k = " << k;
+    // The direction of vec(a^-1 (a exp(s u))) carries the rounding of the
+    // products, ~1e-16 / |s|.
+    const double tol = 1e-9 + 1e-15 / std::abs(s);
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(d.v[k], (s > 0 ? 1.0 : -1.0) * u[k], tol) << "s = " << s << ", k = " << k;
   }
 }
 

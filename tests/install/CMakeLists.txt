@@ -9,6 +9,7 @@ add_test(NAME install_and_find_package
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work
     "-DPYTHON=$<$<TARGET_EXISTS:rotkit_python>:${Python_EXECUTABLE}>"
     -DPYTHON_DIR=${ROTKIT_PYTHON_INSTALL_DIR}
+    "-DWITH_CLI=$<TARGET_EXISTS:rotkit>"
     -DCONSUMER_CXX_COMPILER=${CMAKE_CXX_COMPILER}
     "-DCONSUMER_CXX_FLAGS=${CMAKE_CXX_FLAGS}"
     "-DCONSUMER_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
@@ -29,7 +30,8 @@ add_test(NAME install_binary_has_no_source_paths
     -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
     -DOBJCOPY=${CMAKE_OBJCOPY}
     -DSANITIZED=${rotkit_sanitized}
+    "-DWITH_CLI=$<TARGET_EXISTS:rotkit>"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/no_source_paths.cmake)
 set_tests_properties(install_binary_has_no_source_paths PROPERTIES
                      FIXTURES_REQUIRED rotkit_installed LABELS "needs-bench-issue14"
-                     SKIP_REGULAR_EXPRESSION "sanitizer build: skipped")
+                     SKIP_REGULAR_EXPRESSION ": skipped")

@@ -9,7 +9,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <algorithm>
 #include <functional>
+#include <limits>
 #include <random>
 #include <utility>
 #include <vector>
@@ -55,10 +57,20 @@ double angle_between(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   return 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
 }
 
-// Relative difference of two matrices, measured against the larger norm.
+// Largest entry difference over the largest entry (scale free: no norm of
+// 1e200-sized data overflows). Entries that are not finite must match.
 double relative_difference(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  const double scale = std::max(a.norm(), b.norm());
-  return scale > 0 ? (a - b).norm() / scale : 0.0;
+  double largest = 0, difference = 0;
+  for (Eigen::Index i = 0; i < a.size(); ++i) {
+    const double x = a.data()[i], y = b.data()[i];
+    if (!std::isfinite(x) || !std::isfinite(y)) {
+      if (!(x == y || (std::isnan(x) && std::isnan(y)))) return std::numeric_limits<double>::infinity();
+      continue;
+    }
+    largest = std::max({largest, std::abs(x), std::abs(y)});
+    difference = std::max(difference, std::abs(x - y));
+  }
+  return largest > 0 ? difference / largest : 0.0;
 }
 
 struct PointData {
@@ -92,19 +104,21 @@ PointData noisy_points(int n, double extent, bool directions, unsigned seed) {
   return d;
 }
 
-void expect_same_fit(const estimate::FitResult& a, const estimate::FitResult& b, double tol) {
+// `extent`: the size of the data (the rmse may be a cancellation at rounding
+// level, so it is compared in the data's units).
+void expect_same_fit(const estimate::FitResult& a, const estimate::FitResult& b, double tol, double extent) {
   EXPECT_LE(angle_between(a.quaternion, b.quaternion), tol);
   EXPECT_LE(relative_difference(a.translation, b.translation), tol);
   EXPECT_NEAR(a.scale, b.scale, tol * std::abs(a.scale));
-  EXPECT_LE(std::abs(a.rmse - b.rmse), tol * std::abs(a.rmse));
+  EXPECT_LE(std::abs(a.rmse - b.rmse), tol * extent);
   EXPECT_LE(relative_difference(a.covariance, b.covariance), 1e3 * tol);
 }
 
 TEST(SimdKernels, PointSetMomentsAgreeOnBothPaths) {
   ROTKIT_REQUIRE_BOTH_PATHS();
-  // Odd and even counts (the last point is read on its own), one point, and
-  // a set past the SIMD unrolling; weighted and not.
-  for (int n : {1, 2, 3, 7, 64, 1001}) {
+  // Odd and even counts (the last point is read on its own), the fewest
+  // points each fit takes, and a set past any unrolling; weighted and not.
+  for (int n : {2, 3, 4, 7, 64, 1001}) {
     const PointData d = noisy_points(n, 10.0, false, 100u + static_cast<unsigned>(n));
     for (bool weighted : {false, true}) {
       SCOPED_TRACE(testing::Message() << "n = " << n << (weighted ? ", weighted" : ", unweighted"));
@@ -112,13 +126,13 @@ TEST(SimdKernels, PointSetMomentsAgreeOnBothPaths) {
       if (weighted) options.weights.values = d.weights;
       if (n >= 3) {
         const auto kabsch = on_both_paths<estimate::FitResult>([&] { return estimate::kabsch(d.source, d.target, options); });
-        expect_same_fit(kabsch.first, kabsch.second, 1e-12);
+        expect_same_fit(kabsch.first, kabsch.second, 1e-12, 10.0);
         const auto umeyama = on_both_paths<estimate::FitResult>([&] { return estimate::umeyama(d.source, d.target, options); });
-        expect_same_fit(umeyama.first, umeyama.second, 1e-12);
+        expect_same_fit(umeyama.first, umeyama.second, 1e-12, 10.0);
       }
       options.estimate_translation = false;
       const auto origin = on_both_paths<estimate::FitResult>([&] { return estimate::kabsch(d.source, d.target, options); });
-      expect_same_fit(origin.first, origin.second, 1e-12);
+      expect_same_fit(origin.first, origin.second, 1e-12, 10.0);
     }
   }
 }
@@ -134,7 +148,7 @@ TEST(SimdKernels, RescaledMomentsAgreeOnBothPaths) {
     options.weights.values = d.weights;
     const auto fit = on_both_paths<estimate::FitResult>([&] { return estimate::umeyama(d.source, d.target, options); });
     EXPECT_TRUE(fit.first.quaternion.coeffs().allFinite());
-    expect_same_fit(fit.first, fit.second, 1e-12);
+    expect_same_fit(fit.first, fit.second, 1e-12, extent);
   }
 }
 
@@ -147,7 +161,7 @@ TEST(SimdKernels, DirectionMomentsAgreeOnBothPaths) {
     options.weights.values = d.weights;
     const auto fit = on_both_paths<estimate::FitResult>(
         [&] { return estimate::davenport_q_method(d.source, d.target, options); });
-    expect_same_fit(fit.first, fit.second, 1e-12);
+    expect_same_fit(fit.first, fit.second, 1e-12, 1.0);
   }
 }
 
