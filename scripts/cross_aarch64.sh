@@ -26,7 +26,7 @@ if [[ ${CROSS_CLANG:-1} != 0 ]]; then clang=$(command -v clang++ || command -v c
 
 launcher=()
 if command -v ccache >/dev/null 2>&1; then launcher=(ccache); fi
-flags=(-std=c++17 "${CROSS_OPT:--O0}" -Wall -Wextra -Wpedantic -Werror=return-type -isystem /usr/include/eigen3 -idirafter /usr/include
+flags=(-std=c++17 "${CROSS_OPT:--O0}" -Wall -Wextra -Wpedantic -Wno-psabi -Werror=return-type -isystem /usr/include/eigen3 -idirafter /usr/include
        -DNDEBUG -DROTKIT_DATA_HAVE_ZLIB=1)
 for module in core data average estimate; do
   flags+=(-I"$here/$module/include" -I"$here/$module/src")
