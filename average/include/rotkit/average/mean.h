@@ -28,7 +28,7 @@
 // Frames: samples R_i and the mean map the same body frame to the same world
 // frame (p_world = R p_body). Residuals and covariances live in the RIGHT
 // (body) tangent space of the mean: e_i = log(R^T R_i), R_i = R exp(e_i)
-// (CONVENTIONS.md), in radians.
+// (docs/conventions.md), in radians.
 //
 // Weights are reliability weights and scale-free: weights w and c w (any
 // c > 0 with c w finite) give the same rotation and statistics; only

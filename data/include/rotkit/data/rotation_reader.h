@@ -3,7 +3,7 @@
 // open_rotation_reader(), so that `--format` works the same everywhere.
 //
 // The rotation delivered is always a canonical unit quaternion in rotkit's
-// convention (active, p_world = R p_body; CONVENTIONS.md), whatever the
+// convention (active, p_world = R p_body; docs/conventions.md), whatever the
 // file's own order and frame direction:
 //
 //   format  one sample per            file order / frame            rotation delivered

@@ -3,7 +3,7 @@
 // the same standard library (std::mt19937_64 is fully specified; the
 // distributions are libstdc++'s).
 //
-// Frames follow CONVENTIONS.md: rotations are body -> world (p_world = R
+// Frames follow docs/conventions.md: rotations are body -> world (p_world = R
 // p_body); noise is a right perturbation R exp(e).
 #pragma once
 

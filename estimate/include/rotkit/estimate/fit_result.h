@@ -58,7 +58,7 @@ struct FitOptions {
 /// The outcome of a fit. Everything is reported with every fit; fields that a
 /// method does not estimate say so through their has_* flags.
 struct FitResult {
-  /// R as a canonical unit quaternion (w >= 0, CONVENTIONS.md).
+  /// R as a canonical unit quaternion (w >= 0, docs/conventions.md).
   Eigen::Quaterniond quaternion = Eigen::Quaterniond::Identity();
   /// R as a matrix, det = +1: target = R * source (+ t).
   Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
@@ -75,7 +75,7 @@ struct FitResult {
   std::vector<int> inliers;
 
   /// Covariance of the rotation error, 3x3 in rad^2, in the RIGHT tangent
-  /// space (CONVENTIONS.md): R_true = R * exp(e), covariance = E[e e^T]
+  /// space (docs/conventions.md): R_true = R * exp(e), covariance = E[e e^T]
   /// (e expressed in the source frame). First-order (Gauss-Newton) value
   /// sigma^2 H^-1, H = sum_i w_i (|s_i|^2 I - s_i s_i^T) for the (centered)
   /// source points s_i, with sigma^2 = 1 for inverse-variance weights and the

@@ -33,7 +33,7 @@ const char* to_string(LossKind kind);
 
 /// The rotation's parameterization during the solve.
 enum class RotationManifold {
-  /// rotkit::SO3Manifold: q * Exp(d), right perturbation (CONVENTIONS.md).
+  /// rotkit::SO3Manifold: q * Exp(d), right perturbation (docs/conventions.md).
   so3_right,
   /// ceres::EigenQuaternionManifold: [cos|d|, sin|d| d/|d|] * q, left
   /// perturbation with a half-angle tangent; for comparison. Its covariance
