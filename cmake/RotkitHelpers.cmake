@@ -3,6 +3,13 @@ function(rotkit_target_warnings target)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
   endif()
+  get_target_property(type ${target} TYPE)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang" AND type STREQUAL "EXECUTABLE")
+    # GoogleTest's documented TYPED_TEST_SUITE(Name, Types) leaves the macro's
+    # variadic parameter empty: valid C++20, which clang's -Wpedantic flags
+    # in C++17 (GCC does not).
+    target_compile_options(${target} PRIVATE -Wno-gnu-zero-variadic-macro-arguments)
+  endif()
 endfunction()
 
 # rotkit_add_package_component(NAME): NAME is a component of the installed

@@ -9,6 +9,21 @@
 file(GLOB ROTKIT_CORE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
 rotkit_add_test(rotkit_core_tests SOURCES ${ROTKIT_CORE_TEST_SOURCES}
                 LIBS rotkit::core rotkit::core_ceres quadmath)
+# __float128's header (libquadmath) is among GCC's private headers, which
+# clang does not search (it links the library alone): give it that one header.
+if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  find_program(ROTKIT_GCC NAMES gcc gcc-12)
+  if(ROTKIT_GCC)
+    execute_process(COMMAND ${ROTKIT_GCC} -print-file-name=include OUTPUT_VARIABLE gcc_include
+                    OUTPUT_STRIP_TRAILING_WHITESPACE)
+  endif()
+  if(ROTKIT_GCC AND EXISTS "${gcc_include}/quadmath.h")
+    configure_file("${gcc_include}/quadmath.h" ${CMAKE_CURRENT_BINARY_DIR}/quadmath/quadmath.h COPYONLY)
+    target_include_directories(rotkit_core_tests SYSTEM PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/quadmath)
+  else()
+    message(WARNING "quadmath.h (GCC's libquadmath) not found for clang: rotkit_core_tests will not compile")
+  endif()
+endif()
 
 # The kernels behind core's SIMD dispatch (average's residual loops,
 # estimate's moment sums) agree on the scalar and the AVX2 + FMA path. A

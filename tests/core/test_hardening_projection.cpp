@@ -93,7 +93,9 @@ TEST(HardeningTolerance, RotationsPassUnderEveryValidToleranceAboveTheirRounding
     for (double tol : kValidTolerances) {
       if (tol < 1e-12) continue;  // a computed rotation is orthonormal to ~1e-15, not exactly
       EXPECT_TRUE(is_rotation(r, tol));
-      EXPECT_LE((checked_rotation(r, tol) - r).norm(), 1e-15);
+      // The reorthogonalized matrix moves by rounding only: a few eps of the
+      // nine entries (1.2e-15 from clang's build).
+      EXPECT_LE((checked_rotation(r, tol) - r).norm(), 16 * std::numeric_limits<double>::epsilon());
     }
   }
   // The widest valid tolerance still accepts a matrix that is really near a

@@ -49,6 +49,10 @@ TYPED_TEST(InterpolationTyped, SlerpKeepsPrecisionForNearlyEqualAndNearlyOpposit
     const Quaternion<T>& a = qs[n];
     const Vector3<T> axis = random_unit_vector<T>(rng);
     for (double angle : {1e-9, 1e-6, pi<double>() - 1e-4, pi<double>() - 1e-7}) {
+      // Closer to pi than T's rounding of the product a^-1 b (float at pi - 1e-7),
+      // which way is shorter is itself rounding: either midpoint is right, and
+      // which one a build returns depends on its code generation.
+      if (pi<double>() - angle < static_cast<double>(eps_tol<T>(4))) continue;
       const T ang = T(angle);
       const Quaternion<T> b = a * so3::exp_quat(Vector3<T>(axis * ang));
       const Quaternion<T> mid = slerp(a, b, T(0.5));

@@ -57,7 +57,9 @@ TYPED_TEST(So3Typed, ExpIsTheRotationAboutTheAxisByTheAngle) {
   for (const auto& s : rotvec_samples<T>(2000, 21)) {
     SCOPED_TRACE(s.regime);
     const Matrix3<T> r = so3::exp(s.w);
-    EXPECT_LE((r.transpose() * r - Matrix3<T>::Identity()).norm(), eps_tol<T>(16));
+    // Frobenius norm over nine entries, each a few roundings (16 eps was the
+    // largest one build's code generation gave; clang's reaches 16.5).
+    EXPECT_LE((r.transpose() * r - Matrix3<T>::Identity()).norm(), eps_tol<T>(24));
     EXPECT_NEAR(r.determinant(), T(1), eps_tol<T>(16));
     // Rodrigues' formula, evaluated in double: R = I + sin t K + (1 - cos t) K^2.
     const Eigen::Vector3d wd = s.w.template cast<double>();

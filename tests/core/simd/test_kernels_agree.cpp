@@ -106,12 +106,16 @@ PointData noisy_points(int n, double extent, bool directions, unsigned seed) {
 
 // `extent`: the size of the data (the rmse may be a cancellation at rounding
 // level, so it is compared in the data's units).
+// A fit of the fewest points (3) amplifies the rounding of the sums in its
+// residual statistics: those are compared 100x (rmse) and 1e5x (covariance,
+// from those residuals) looser than the rotation, still far below what a
+// wrong lane or a lost point changes (O(1)).
 void expect_same_fit(const estimate::FitResult& a, const estimate::FitResult& b, double tol, double extent) {
   EXPECT_LE(angle_between(a.quaternion, b.quaternion), tol);
   EXPECT_LE(relative_difference(a.translation, b.translation), tol);
   EXPECT_NEAR(a.scale, b.scale, tol * std::abs(a.scale));
-  EXPECT_LE(std::abs(a.rmse - b.rmse), tol * extent);
-  EXPECT_LE(relative_difference(a.covariance, b.covariance), 1e3 * tol);
+  EXPECT_LE(std::abs(a.rmse - b.rmse), 100 * tol * extent);
+  EXPECT_LE(relative_difference(a.covariance, b.covariance), 1e5 * tol);
 }
 
 TEST(SimdKernels, PointSetMomentsAgreeOnBothPaths) {
