@@ -34,7 +34,8 @@ rotkit_add_test(rotkit_simd_tests SOURCES simd/test_kernels_agree.cpp
 # docs/architecture.md kept true: the modules link and include only what the
 # page allows (architecture_layering), and every path it names exists
 # (architecture_doc_paths: needs the registries of issue 14, average's
-# methods.h and estimate's solvers.h, which land from other branches).
+# methods.h, estimate's solvers.h, data's formats.h and data/src/formats/,
+# which land from other branches).
 foreach(mode layering doc_paths)
   add_test(NAME architecture_${mode}
            COMMAND ${CMAKE_COMMAND} -DMODE=${mode} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
