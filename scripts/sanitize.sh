@@ -25,8 +25,13 @@ sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit
 # it: the interpreter does not link libstdc++, and ASan's __cxa_throw
 # interceptor must find the real one when it starts. clang's shared runtime
 # (libclang_rt.asan) carries the UBSan handlers too.
+link_flags="-fsanitize=address,undefined"
 if "$cxx" --version | grep -q clang; then
   asan_runtime="$("$cxx" -print-file-name=libclang_rt.asan-x86_64.so):$("$cxx" -print-file-name=libstdc++.so)"
+  # Executables on the shared runtime too (GCC's default), so that one
+  # started from a Python test, which inherits the preload, does not carry a
+  # second, static ASan runtime (ASan refuses to start then).
+  link_flags="$link_flags -shared-libsan -Wl,-rpath,$(dirname "${asan_runtime%%:*}")"
 else
   # GCC 12 warns -Wmaybe-uninitialized inside <regex>'s std::function under the
   # sanitizers' instrumentation (false positives; the Release build has none).
@@ -39,8 +44,7 @@ done
 # Benchmarks on: every target of the project is compiled with this compiler.
 cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$cxx" \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_CXX_FLAGS="$sanitize" \
-  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
-  -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
+  -DCMAKE_EXE_LINKER_FLAGS="$link_flags" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
   -DROTKIT_BUILD_TESTS=ON -DROTKIT_BUILD_BENCHMARKS=ON \
   -DROTKIT_PYTHON_TEST_PRELOAD="$asan_runtime" >/dev/null
 cmake --build "$build_dir" -j "$jobs"
