@@ -41,4 +41,4 @@ foreach(mode layering doc_paths)
            COMMAND ${CMAKE_COMMAND} -DMODE=${mode} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/architecture_check.cmake)
 endforeach()
-set_tests_properties(architecture_doc_paths PROPERTIES LABELS "needs-registries-issue14")
+set_tests_properties(architecture_doc_paths PROPERTIES LABELS "architecture")

@@ -33,5 +33,5 @@ add_test(NAME install_binary_has_no_source_paths
     "-DWITH_CLI=$<TARGET_EXISTS:rotkit>"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/no_source_paths.cmake)
 set_tests_properties(install_binary_has_no_source_paths PROPERTIES
-                     FIXTURES_REQUIRED rotkit_installed LABELS "needs-bench-issue14"
+                     FIXTURES_REQUIRED rotkit_installed LABELS "install"
                      SKIP_REGULAR_EXPRESSION ": skipped")
