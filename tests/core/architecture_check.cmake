@@ -58,8 +58,8 @@ elseif(MODE STREQUAL "doc_paths")
   set(checked 0)
   foreach(token IN LISTS quoted)
     string(REGEX REPLACE "^`(.*)`$" "\\1" path "${token}")
-    if(path MATCHES "^rotkit/")  # an include path, not a repository one
-      set(path "core/include/${path}")
+    if(path MATCHES "^rotkit/([a-z_]+)/")  # an include path: rotkit/<module>/... is <module>/include/rotkit/<module>/...
+      set(path "${CMAKE_MATCH_1}/include/${path}")
     endif()
     math(EXPR checked "${checked} + 1")
     if(NOT EXISTS ${SOURCE_DIR}/${path})
