@@ -193,16 +193,7 @@ std::string format_summaries(data::FormatUse use, bool fixed_layout_only) {
 }
 
 std::string format_list(data::FormatUse use, bool (*has)(const data::FormatTraits&), const char* last_separator) {
-  std::vector<std::string> names;
-  for (const data::FileFormat& f : data::file_formats(use)) {
-    if (has(f.traits)) names.push_back(f.name);
-  }
-  std::string out;
-  for (std::size_t k = 0; k < names.size(); ++k) {
-    if (k > 0) out += k + 1 == names.size() ? last_separator : ", ";
-    out += names[k];
-  }
-  return out;
+  return data::file_format_list(use, has, last_separator);
 }
 
 // ---- input --------------------------------------------------------------------
@@ -599,28 +590,7 @@ std::string format_double(double v) {
   return buf;
 }
 
-// JSON string: quotes, backslashes and control characters escaped (RFC 8259).
-std::string json_escape(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
+std::string json_escape(const std::string& s) { return json_string_literal(s); }
 
 std::string json_number(double v) { return std::isfinite(v) ? format_double(v) : "null"; }
 

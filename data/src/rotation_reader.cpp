@@ -14,23 +14,6 @@ GraphElements parse_graph_elements(std::string_view name) {
   throw InvalidInput("unknown graph part " + quote_for_message(name) + " (expected auto, vertices or edges)");
 }
 
-namespace {
-// "a, b and c": the rotation formats whose traits satisfy `has`.
-template <typename Has>
-std::string names_where(Has&& has, const char* last_separator) {
-  std::vector<std::string> names;
-  for (const FileFormat& f : file_formats(FormatUse::read_rotations)) {
-    if (has(f.traits)) names.push_back(f.name);
-  }
-  std::string out;
-  for (std::size_t k = 0; k < names.size(); ++k) {
-    if (k > 0) out += k + 1 == names.size() ? last_separator : ", ";
-    out += names[k];
-  }
-  return out;
-}
-}  // namespace
-
 std::unique_ptr<RotationReader> open_rotation_reader(const std::string& path, const FileFormat& format,
                                                      const RotationReaderOptions& options) {
   if (format.rotation_reader == nullptr) {
@@ -39,12 +22,12 @@ std::unique_ptr<RotationReader> open_rotation_reader(const std::string& path, co
   const FormatTraits& traits = format.traits;
   if (!traits.relative_rotations && options.graph != GraphElements::automatic) {
     throw InvalidInput("the graph part (vertices or edges) applies to " +
-                       names_where([](const FormatTraits& t) { return t.relative_rotations; }, " and ") + ", not " +
+                       file_format_list(FormatUse::read_rotations, [](const FormatTraits& t) { return t.relative_rotations; }) + ", not " +
                        format.name);
   }
   if (!traits.caller_columns && (options.weights || options.times)) {
     throw InvalidInput("weight and time columns are options of the " +
-                       names_where([](const FormatTraits& t) { return t.caller_columns; }, " and ") + " format; " +
+                       file_format_list(FormatUse::read_rotations, [](const FormatTraits& t) { return t.caller_columns; }) + " format; " +
                        format.name + " has its own columns");
   }
   if (!traits.orientations && options.graph == GraphElements::vertices) {

@@ -1,4 +1,5 @@
 #include "rotkit/bench/report.h"
+#include "rotkit/core/error.h"
 
 #include <dirent.h>
 #include <sys/stat.h>
@@ -89,27 +90,7 @@ std::string json_number(double v) {
 }
 std::string json_number(const std::optional<double>& v) { return v ? json_number(*v) : "null"; }
 
-std::string json_string(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) {
-    switch (c) {
-      case '"': out += "\\\""; break;
-      case '\\': out += "\\\\"; break;
-      case '\n': out += "\\n"; break;
-      case '\t': out += "\\t"; break;
-      case '\r': out += "\\r"; break;
-      default:
-        if (static_cast<unsigned char>(c) < 0x20) {
-          char buf[8];
-          std::snprintf(buf, sizeof buf, "\\u%04x", c);
-          out += buf;
-        } else {
-          out += c;
-        }
-    }
-  }
-  return out + "\"";
-}
+std::string json_string(const std::string& s) { return rotkit::json_string_literal(s); }
 
 std::string record_json(const Record& r) {
   std::ostringstream o;

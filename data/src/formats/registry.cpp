@@ -81,6 +81,19 @@ std::string file_format_names(FormatUse use, const char* separator) {
   return registry_names(file_formats(use), separator);
 }
 
+std::string file_format_list(FormatUse use, bool (*has)(const FormatTraits&), const char* last_separator) {
+  std::vector<const char*> names;
+  for (const FileFormat& f : file_formats()) {
+    if (serves(f, use) && has(f.traits)) names.push_back(f.name);
+  }
+  std::string out;
+  for (std::size_t k = 0; k < names.size(); ++k) {
+    if (k > 0) out += k + 1 == names.size() ? last_separator : ", ";
+    out += names[k];
+  }
+  return out;
+}
+
 const FileFormat* file_format_of_path(const std::string& path, FormatUse use) {
   std::string p = path;
   if (p.size() > 3 && p.compare(p.size() - 3, 3, ".gz") == 0) p.resize(p.size() - 3);

@@ -56,6 +56,12 @@ std::string format_number(double value);
 /// bytes and then "... (N bytes)", so a 10 MB field gives a short message.
 std::string quote_for_message(std::string_view field, std::size_t max_bytes = 40);
 
+/// `text` as a JSON string literal (RFC 8259): in double quotes, with '"',
+/// '\\' and the control characters escaped (\n \t \r, others \u00XX); other
+/// bytes as they are. One escaper for every JSON rotkit writes (the command
+/// line's summaries, the benchmark reports).
+std::string json_string_literal(std::string_view text);
+
 /// As quote_for_message, without the quotes (and '\'' left as is): for a
 /// name that starts a message, such as a path in `PATH: cannot write: ...`.
 std::string printable_for_message(std::string_view field, std::size_t max_bytes = 40);

@@ -110,6 +110,11 @@ const FileFormat& file_format(std::string_view name, FormatUse use = FormatUse::
 /// "a|b|c": the names of the formats that serve `use`, for help texts.
 std::string file_format_names(FormatUse use = FormatUse::any, const char* separator = "|");
 
+/// "a, b and c" (`last_separator` before the last name): the formats that
+/// serve `use` and whose traits satisfy `has`, in the registry's order; for
+/// help texts and error messages.
+std::string file_format_list(FormatUse use, bool (*has)(const FormatTraits&), const char* last_separator = " and ");
+
 /// The format serving `use` whose extensions end `path` (a trailing ".gz"
 /// ignored); nullptr when none does.
 const FileFormat* file_format_of_path(const std::string& path, FormatUse use);
