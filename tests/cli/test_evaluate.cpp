@@ -25,6 +25,17 @@ using rotkit_test::write_file;
 
 namespace {
 
+// Three draws in a fixed order: the order in which function arguments are
+// evaluated is unspecified (g++ and clang++ differ), so Vector3d(d(rng), d(rng),
+// d(rng)) would give each compiler other test data.
+template <class Distribution, class Rng>
+Eigen::Vector3d gaussian3(Distribution& d, Rng& rng) {
+  const double x = d(rng);
+  const double y = d(rng);
+  const double z = d(rng);
+  return {x, y, z};
+}
+
 constexpr double kPi = 3.14159265358979323846;
 
 // The number after "KEY": in `json`, searching from the end of each earlier key in `path`.
@@ -132,7 +143,7 @@ std::vector<std::pair<std::size_t, std::size_t>> associate(const std::vector<Pos
 }
 
 struct Ape {
-  double translation_rmse = 0, rotation_rmse_deg = 0, scale = 1;
+  double translation_rmse = 0, rotation_rmse_deg = 0, rotation_median_deg = 0, scale = 1;
   std::size_t matched = 0;
 };
 // Alignment by Eigen::umeyama (target = reference), then evo's APE.
@@ -148,6 +159,7 @@ Ape reference_ape(const std::vector<Pose>& ref, const std::vector<Pose>& est, do
   const double scale = s.topLeftCorner<3, 3>().col(0).norm();
   const Eigen::Matrix3d r = s.topLeftCorner<3, 3>() / scale;
   double t2 = 0, r2 = 0;
+  std::vector<double> angles;
   for (const auto& [i, j] : pairs) {
     Eigen::Matrix4d pe = Eigen::Matrix4d::Identity(), pr = Eigen::Matrix4d::Identity();
     pe.topLeftCorner<3, 3>() = r * est[j].q.toRotationMatrix();
@@ -158,8 +170,13 @@ Ape reference_ape(const std::vector<Pose>& ref, const std::vector<Pose>& est, do
     t2 += e.topRightCorner<3, 1>().squaredNorm();
     const double a = Eigen::AngleAxisd(Eigen::Matrix3d(e.topLeftCorner<3, 3>())).angle() * 180 / kPi;
     r2 += a * a;
+    angles.push_back(a);
   }
+  // The median as numpy's: the middle value, or the mean of the two middle ones.
+  std::sort(angles.begin(), angles.end());
+  const std::size_t h = angles.size() / 2;
   Ape out;
+  if (!angles.empty()) out.rotation_median_deg = angles.size() % 2 ? angles[h] : 0.5 * (angles[h - 1] + angles[h]);
   out.matched = pairs.size();
   out.translation_rmse = std::sqrt(t2 / static_cast<double>(pairs.size()));
   out.rotation_rmse_deg = std::sqrt(r2 / static_cast<double>(pairs.size()));
@@ -186,10 +203,10 @@ std::vector<Pose> synthetic_reference(std::size_t n, std::mt19937_64& rng) {
   Eigen::Vector3d v(1, 0, 0), w(0.2, 0.3, -0.4);
   for (std::size_t i = 0; i < n; ++i) {
     out.push_back(p);
-    w += 0.05 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    w += 0.05 * gaussian3(normal, rng);
     w = w.cwiseMax(-1).cwiseMin(1);
     p.q = (p.q * Eigen::Quaterniond(Eigen::AngleAxisd(0.05 * w.norm(), w.normalized()))).normalized();
-    v += 0.05 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    v += 0.05 * gaussian3(normal, rng);
     p.p += p.q * v * 0.05;
     p.t += 0.05;
   }
@@ -214,7 +231,7 @@ TEST_F(EvaluateTest, SyntheticRigidMotionNoiseAndClockOffset) {
     Pose p = ref[i];
     p.t -= 0.7;
     p.q = (s_rot * p.q * Eigen::Quaterniond(Eigen::AngleAxisd(0.01, Eigen::Vector3d::UnitX()))).normalized();
-    p.p = s_rot * (p.p + Eigen::Vector3d(noise(rng), noise(rng), noise(rng))) + s_t;
+    p.p = s_rot * (p.p + gaussian3(noise, rng)) + s_t;
     est.push_back(p);
   }
   write_file(dir_ + "/ref.txt", tum_text(ref));
@@ -228,8 +245,11 @@ TEST_F(EvaluateTest, SyntheticRigidMotionNoiseAndClockOffset) {
   const Ape expected = reference_ape(ref, est, 0.01, 0.7, false);
   EXPECT_NEAR(json_value(r.out, {"translation_m", "rmse"}), expected.translation_rmse, 1e-7);
   EXPECT_NEAR(json_value(r.out, {"rotation_deg", "rmse"}), expected.rotation_rmse_deg, 1e-5);
-  // The rotation error is the known 0.01 rad body perturbation; the translation error about the noise.
-  EXPECT_NEAR(json_value(r.out, {"rotation_deg", "median"}), 0.01 * 180 / kPi, 0.01);
+  EXPECT_NEAR(json_value(r.out, {"rotation_deg", "median"}), expected.rotation_median_deg, 1e-5);
+  // The rotation error is the known 0.01 rad body perturbation, composed with the SE(3)
+  // alignment's own rotation error (from the 1 cm position noise, a few 1e-4 rad); the
+  // translation error about the noise.
+  EXPECT_NEAR(json_value(r.out, {"rotation_deg", "median"}), 0.01 * 180 / kPi, 0.06);
   EXPECT_NEAR(json_value(r.out, {"translation_m", "rmse"}), std::sqrt(3.0) * 0.01, 0.005);
   // The alignment undoes the known motion: its quaternion is s_rot^-1 (w >= 0).
   Eigen::Quaterniond inv = s_rot.conjugate();

@@ -15,6 +15,16 @@
 
 namespace {
 
+// Three draws in a fixed order (function arguments are evaluated in an
+// unspecified order: g++ and clang++ would draw different test data).
+template <class Distribution, class Rng>
+Eigen::Vector3d gaussian3(Distribution& d, Rng& rng) {
+  const double x = d(rng);
+  const double y = d(rng);
+  const double z = d(rng);
+  return {x, y, z};
+}
+
 using rotkit::estimate::AlignmentKind;
 using rotkit::estimate::DeltaUnit;
 using rotkit::estimate::EvaluationOptions;
@@ -47,13 +57,13 @@ Trajectory random_trajectory(std::size_t n, double dt, double speed, std::mt1993
   std::normal_distribution<double> normal(0.0, 1.0);
   Trajectory t;
   Eigen::Quaterniond q = Eigen::Quaterniond::UnitRandom();
-  Eigen::Vector3d p(normal(rng), normal(rng), normal(rng));
+  Eigen::Vector3d p = gaussian3(normal, rng);
   Eigen::Vector3d omega(0.3, -0.2, 0.5), velocity(speed, 0, 0);
   for (std::size_t i = 0; i < n; ++i) {
     t.times_s.push_back(100.0 + dt * static_cast<double>(i));
     t.rotations.push_back(q);
     t.positions.push_back(p);
-    omega += 0.05 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    omega += 0.05 * gaussian3(normal, rng);
     omega = omega.cwiseMin(1.0).cwiseMax(-1.0);
     q = (q * Eigen::Quaterniond(Eigen::AngleAxisd(omega.norm() * dt, omega.normalized()))).normalized();
     velocity += 0.02 * Eigen::Vector3d(normal(rng), normal(rng), 0.3 * normal(rng));
@@ -64,7 +74,7 @@ Trajectory random_trajectory(std::size_t n, double dt, double speed, std::mt1993
 
 Eigen::Quaterniond small_rotation(double sigma_rad, std::mt19937_64& rng) {
   std::normal_distribution<double> normal(0.0, sigma_rad);
-  const Eigen::Vector3d w(normal(rng), normal(rng), normal(rng));
+  const Eigen::Vector3d w = gaussian3(normal, rng);
   return w.norm() > 0 ? Eigen::Quaterniond(Eigen::AngleAxisd(w.norm(), w.normalized())) : Eigen::Quaterniond::Identity();
 }
 
@@ -75,7 +85,7 @@ Trajectory transformed(const Trajectory& ref, double scale, const Eigen::Quatern
   Trajectory est = ref;
   for (std::size_t i = 0; i < ref.size(); ++i) {
     est.rotations[i] = (rotation * ref.rotations[i] * small_rotation(sigma_rad, rng)).normalized();
-    const Eigen::Vector3d noisy = ref.positions[i] + Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    const Eigen::Vector3d noisy = ref.positions[i] + gaussian3(normal, rng);
     est.positions[i] = scale * (rotation * noisy) + translation;
   }
   return est;
