@@ -92,4 +92,20 @@ inline Samples noisy_samples(const Eigen::Quaterniond& center, int n, double sig
   return out;
 }
 
+// Runs f and expects InvalidInput whose message contains every one of `parts`
+// (`what` names the case in failure messages).
+template <typename F>
+void expect_invalid(F&& f, const std::vector<std::string>& parts, const std::string& what) {
+  try {
+    f();
+    ADD_FAILURE() << what << ": no error";
+  } catch (const rotkit::InvalidInput& e) {
+    for (const auto& p : parts) {
+      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << what << ": '" << e.what() << "' lacks '" << p << "'";
+    }
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << what << ": wrong exception type: " << e.what();
+  }
+}
+
 }  // namespace rotkit_test

@@ -24,20 +24,6 @@ const double kInf = std::numeric_limits<double>::infinity();
 
 Eigen::Quaterniond scaled(const Eigen::Quaterniond& q, double norm) { return Eigen::Quaterniond(q.coeffs() * norm); }
 
-// Runs f, expects InvalidInput whose message contains every `parts`.
-template <typename F>
-void expect_invalid(F&& f, const std::vector<std::string>& parts, const std::string& what) {
-  try {
-    f();
-    ADD_FAILURE() << what << ": no error";
-  } catch (const rotkit::InvalidInput& e) {
-    for (const auto& p : parts) {
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << what << ": '" << e.what() << "' lacks '" << p << "'";
-    }
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << what << ": wrong exception type: " << e.what();
-  }
-}
 
 TEST(InputRules, FarFromUnitQuaternionsAreRefusedNamingTheRow) {
   std::mt19937_64 rng(301);

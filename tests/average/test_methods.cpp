@@ -38,18 +38,6 @@ Data contaminated(std::uint64_t seed) {
   return d;
 }
 
-// InvalidInput whose message contains every part.
-template <typename F>
-void expect_invalid(F&& f, const std::vector<std::string>& parts, const std::string& what) {
-  try {
-    f();
-    ADD_FAILURE() << what << ": no error";
-  } catch (const rotkit::InvalidInput& e) {
-    for (const auto& p : parts) {
-      EXPECT_NE(std::string(e.what()).find(p), std::string::npos) << what << ": '" << e.what() << "' lacks '" << p << "'";
-    }
-  }
-}
 
 TEST(Methods, NamesAreUniqueAndEveryEntryIsComplete) {
   std::set<std::string> names;
