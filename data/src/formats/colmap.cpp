@@ -7,12 +7,21 @@
 #include "format_support.h"
 
 #include "rotkit/core/convert.h"
+#include "rotkit/core/types.h"
 
 namespace rotkit {
 namespace data {
 namespace formats {
 
 namespace {
+
+// q v for any finite v: Eigen's q * v forms 2 w (u x v) and 2 u x (u x v),
+// which overflow for |v| near DBL_MAX although the rotated vector (of the
+// same norm) does not. v is rotated at 2^-e of its size (the scalings are exact).
+Eigen::Vector3d rotate_scale_free(const Eigen::Quaterniond& q, const Eigen::Vector3d& v) {
+  const int e = binary_exponent(v.cwiseAbs().maxCoeff());
+  return scaled_by_power_of_two(Eigen::Vector3d(q * scaled_by_power_of_two(v, -e)), e);
+}
 
 class ColmapRotationReader final : public TokenRotationReader {
  public:
@@ -50,7 +59,7 @@ class ColmapRotationReader final : public TokenRotationReader {
     if (!integer(0, &id, "IMAGE_ID") || !numbers(1, 7, v) || !integer(8, &camera, "CAMERA_ID")) return false;
     Eigen::Quaterniond q_cw;
     if (!checked([&] { q_cw = file_quaternion(v[0], v[1], v[2], v[3], options_); })) return false;
-    const Eigen::Vector3d centre = -(q_cw.conjugate() * Eigen::Vector3d(v[4], v[5], v[6]));
+    const Eigen::Vector3d centre = -rotate_scale_free(q_cw.conjugate(), Eigen::Vector3d(v[4], v[5], v[6]));
     if (!centre.allFinite()) {
       // |T| near DBL_MAX: rotating it can overflow.
       bad_.reject(lines_->line(), "the camera centre -R^T T overflows (|T| too large)");
@@ -91,7 +100,13 @@ class ColmapWriter final : public LineWriter {
     }
     header_done_ = true;
     const Eigen::Quaterniond q_cw = canonical(Eigen::Quaterniond(s.rotation.conjugate()));
-    const Eigen::Vector3d t = -(q_cw * translation_of(s));
+    const Eigen::Vector3d t = -rotate_scale_free(q_cw, translation_of(s));
+    // Within an ulp of DBL_MAX the centre -R^T T that a reader recovers can
+    // round past the largest double: refuse what could not be read back.
+    if (!t.allFinite() || !rotate_scale_free(q_cw.conjugate(), t).allFinite()) {
+      throw InvalidInput("colmap: pose " + std::to_string(count_) +
+                         ": the position is too large for COLMAP's T = -R C (the camera centre would overflow)");
+    }
     const long long id = s.id >= 0 ? s.id : static_cast<long long>(count_) + 1;
     line_ = std::to_string(id);
     for (double c : {q_cw.w(), q_cw.x(), q_cw.y(), q_cw.z()}) put(line_, c, ' ');
