@@ -53,5 +53,28 @@ PoseGraph read_pose_graph(const std::string& path, std::string_view format, bool
   return read_pose_graph(path, file_format(format), lenient);
 }
 
+ViewGraph view_graph_of(const PoseGraph& graph, const std::string& source) {
+  ViewGraph out;
+  out.source = source;
+  out.views.reserve(graph.vertices.size());
+  for (const RotationSample& v : graph.vertices) out.views.push_back(v.id);
+  out.edges.reserve(graph.edges.size());
+  for (const RotationSample& e : graph.edges) {
+    RelativeRotation r;
+    r.from = e.from_id;
+    r.to = e.to_id;
+    r.rotation = e.rotation;
+    r.information = e.has_information ? Eigen::Matrix3d(e.information.bottomRightCorner<3, 3>())
+                                      : Eigen::Matrix3d(e.weight * Eigen::Matrix3d::Identity());
+    r.line = e.line;
+    out.edges.push_back(r);
+  }
+  return out;
+}
+
+ViewGraph read_view_graph(const std::string& path, std::string_view format, bool lenient) {
+  return view_graph_of(read_pose_graph(path, format, lenient), path);
+}
+
 }  // namespace data
 }  // namespace rotkit

@@ -102,8 +102,12 @@ class ColmapWriter final : public LineWriter {
     const Eigen::Quaterniond q_cw = canonical(Eigen::Quaterniond(s.rotation.conjugate()));
     const Eigen::Vector3d t = -rotate_scale_free(q_cw, translation_of(s));
     // Within an ulp of DBL_MAX the centre -R^T T that a reader recovers can
-    // round past the largest double: refuse what could not be read back.
-    if (!t.allFinite() || !rotate_scale_free(q_cw.conjugate(), t).allFinite()) {
+    // round past the largest double: refuse what could not be read back. The
+    // check uses the quaternion as the reader rebuilds it from the printed
+    // (round-trip exact) digits, renormalized: it can differ from q_cw by an
+    // ulp, and that ulp decides overflow at DBL_MAX.
+    const Eigen::Quaterniond q_read = file_quaternion(q_cw.w(), q_cw.x(), q_cw.y(), q_cw.z(), RotationReaderOptions{});
+    if (!t.allFinite() || !rotate_scale_free(q_read.conjugate(), t).allFinite()) {
       throw InvalidInput("colmap: pose " + std::to_string(count_) +
                          ": the position is too large for COLMAP's T = -R C (the camera centre would overflow)");
     }

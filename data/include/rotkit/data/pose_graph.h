@@ -10,6 +10,7 @@
 
 #include <Eigen/Core>
 
+#include "rotkit/core/view_graph.h"
 #include "rotkit/data/rotation_reader.h"
 
 namespace rotkit {
@@ -33,6 +34,15 @@ struct PoseGraph {
 /// has no vertices).
 PoseGraph read_pose_graph(const std::string& path, const FileFormat& format, bool lenient = false);
 PoseGraph read_pose_graph(const std::string& path, std::string_view format, bool lenient = false);
+
+/// The view graph of a graph file (rotkit/core/view_graph.h): its edges as
+/// RelativeRotations (information: the rotation block of the file's, in
+/// rotkit's right-tangent convention; formats without one: weight * I), and
+/// the ids of its vertices as `views` (edge-only formats: none).
+ViewGraph read_view_graph(const std::string& path, std::string_view format, bool lenient = false);
+
+/// A pose graph's edges as a view graph (the same conversion).
+ViewGraph view_graph_of(const PoseGraph& graph, const std::string& source);
 
 }  // namespace data
 }  // namespace rotkit

@@ -1,0 +1,6 @@
+# rotkit::graph tests: the driver (ids, components, gauge, unsolved views),
+# every method's recovery and certificate, the robust methods, evaluation and
+# the Cramer-Rao bound, the shared real graphs.
+rotkit_add_test(rotkit_graph_tests
+  SOURCES test_driver.cpp
+  LIBS rotkit::graph)
