@@ -1,0 +1,289 @@
+// The robust methods l1-irls and gnc-tls (graph/src/robust.cpp): noise-free
+// recovery, accuracy under 40% outlier edges against the outlier-free
+// answer, stationarity of the answer checked by finite differences of the
+// cost each method states it minimizes, the outlier rules, edge reversal,
+// the loss options, and the Madrid Metropolis graph.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <string>
+
+#include "graph/robust_test_util.h"
+#include "rotkit/core/error.h"
+#include "rotkit/data/pose_graph.h"
+#include "rotkit/graph/methods.h"
+
+namespace rotkit {
+namespace graph {
+namespace {
+
+using testing_util::erdos_renyi;
+using testing_util::errors_against_truth;
+using testing_util::GraphSpec;
+using testing_util::max_of;
+using testing_util::median;
+
+constexpr double kDeg = 3.141592653589793238462643383279502884 / 180.0;
+
+const char* const kRobustMethods[] = {"l1-irls", "gnc-tls"};
+
+TEST(GraphRobust, NoiseFreeGraphsAreRecoveredTo1e9Rad) {
+  for (const char* method : kRobustMethods) {
+    for (std::uint64_t seed : {1u, 2u}) {
+      GraphSpec spec;
+      spec.views = 60;
+      spec.edge_probability = 0.15;
+      spec.seed = seed;
+      const auto s = erdos_renyi(spec);
+      const GraphResult r = average_graph(s.graph, method);
+      ASSERT_EQ(r.rotations.size(), 60u);
+      EXPECT_LT(max_of(errors_against_truth(r, s.truth, 0)), 1e-9) << method;
+      EXPECT_TRUE(r.converged) << method;
+      EXPECT_EQ(r.outlier_edges, 0u) << method;
+      for (double w : r.edge_weight) EXPECT_NEAR(w, 1.0, 1e-12) << method;
+    }
+  }
+}
+
+// The issue's target: with 40% of the edges outliers (uniform random
+// rotations), the median error against truth at most 1.2 times the
+// outlier-free one. "Outlier-free" is the same graph with the outlier edges
+// removed (the same inlier measurements), so that the ratio measures what the
+// outliers cost and not the information lost with 40% fewer edges (an oracle
+// that knew the outliers would reach 1.0; against a graph with as many edges,
+// all inliers, even the oracle would be near sqrt(1 / 0.6) = 1.29).
+void check_forty_percent_outliers(int views, double p, std::uint64_t seed) {
+  GraphSpec spec;
+  spec.views = views;
+  spec.edge_probability = p;
+  spec.noise_rad = 2 * kDeg;
+  spec.outlier_fraction = 0.4;
+  spec.seed = seed;
+  const auto dirty = erdos_renyi(spec);
+  ViewGraph clean = dirty.graph;
+  clean.edges.clear();
+  for (std::size_t k = 0; k < dirty.outlier.size(); ++k) {
+    if (!dirty.outlier[k]) clean.edges.push_back(dirty.graph.edges[k]);
+  }
+  for (const char* method : kRobustMethods) {
+    const auto start = std::chrono::steady_clock::now();
+    const GraphResult rb = average_graph(dirty.graph, method);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const GraphResult ra = average_graph(clean, method);
+    const double clean_median = median(errors_against_truth(ra, dirty.truth, 0));
+    const double dirty_median = median(errors_against_truth(rb, dirty.truth, 0));
+    std::size_t found = 0, planted = 0, false_alarms = 0, inliers = 0;
+    for (std::size_t k = 0; k < dirty.outlier.size(); ++k) {
+      if (dirty.outlier[k]) {
+        ++planted;
+        found += rb.edge_outlier[k];
+      } else {
+        ++inliers;
+        false_alarms += rb.edge_outlier[k];
+      }
+    }
+    std::printf("%s n=%d p=%.2f: median error %.4f deg outlier-free, %.4f deg with 40%% (ratio %.3f); "
+                "%zu of %zu outliers flagged, %zu of %zu inliers flagged; %d iterations, converged %d, %.2f s\n",
+                method, views, p, clean_median / kDeg, dirty_median / kDeg, dirty_median / clean_median, found, planted,
+                false_alarms, inliers, rb.iterations, rb.converged ? 1 : 0, seconds);
+    EXPECT_LE(dirty_median, 1.2 * clean_median) << method;
+    EXPECT_LT(clean_median, 2 * kDeg) << method;  // sanity: about 2 sqrt(2 / degree) sqrt(3) deg
+    // Flags against the planted outliers: nearly all found, few inliers lost
+    // (2 deg per axis puts about 10% of the inliers' residuals beyond 5 deg).
+    EXPECT_GT(found, 0.99 * planted) << method;
+    EXPECT_LT(false_alarms, 0.15 * inliers) << method;
+  }
+}
+
+TEST(GraphRobust, FortyPercentOutliersBarelyMoveTheMedianError) {
+  // The target graph (n = 1000, p = 0.05) scaled down for the CI budget;
+  // DISABLED_FortyPercentOutliersOnTheIssuesGraph runs the full size.
+  check_forty_percent_outliers(300, 0.12, 11);
+}
+
+TEST(GraphRobust, DISABLED_FortyPercentOutliersOnTheIssuesGraph) { check_forty_percent_outliers(1000, 0.05, 12); }
+
+// The robust cost sum_e omega_e rho(|r_e|^2) / 2 of l1-irls at rotations by
+// id (omega = 3 / tr(information^-1)), computed from the input graph.
+double robust_cost(const ViewGraph& g, const std::vector<Eigen::Quaterniond>& R, const RobustLoss& loss,
+                   const std::vector<double>& weight = {}) {
+  double c = 0;
+  for (std::size_t k = 0; k < g.edges.size(); ++k) {
+    const RelativeRotation& e = g.edges[k];
+    const double omega = 3.0 / e.information.inverse().trace();
+    const double a = geodesic_distance(Eigen::Quaterniond(R[e.from] * e.rotation), R[e.to]);
+    c += (weight.empty() ? 1.0 : weight[k]) * omega * loss.rho(a * a);
+  }
+  return 0.5 * c;
+}
+
+// Largest central-difference derivative of `cost` along each view's right
+// tangent (the anchor, view 0, stays fixed).
+template <typename Cost>
+double largest_derivative(const GraphResult& r, const Cost& cost) {
+  std::vector<Eigen::Quaterniond> R(r.rotations.size());
+  for (const ViewRotation& v : r.rotations) R[v.id] = v.rotation;
+  const double h = 1e-6;
+  double largest = 0;
+  for (std::size_t v = 1; v < R.size(); ++v) {
+    for (int axis = 0; axis < 3; ++axis) {
+      std::vector<Eigen::Quaterniond> plus = R, minus = R;
+      plus[v] = R[v] * so3::exp_quat(Eigen::Vector3d(h * Eigen::Vector3d::Unit(axis)));
+      minus[v] = R[v] * so3::exp_quat(Eigen::Vector3d(-h * Eigen::Vector3d::Unit(axis)));
+      largest = std::max(largest, std::abs(cost(plus) - cost(minus)) / (2 * h));
+    }
+  }
+  return largest;
+}
+
+TEST(GraphRobust, L1IrlsAnswerIsAStationaryPointOfItsRobustCost) {
+  GraphSpec spec;
+  spec.views = 25;
+  spec.edge_probability = 0.3;
+  spec.noise_rad = 3 * kDeg;
+  spec.outlier_fraction = 0.2;
+  spec.anisotropic = true;
+  spec.seed = 5;
+  const auto s = erdos_renyi(spec);
+  for (const RobustLoss& loss : {RobustLoss{LossKind::geman_mcclure, 5 * kDeg}, RobustLoss{LossKind::cauchy, 3 * kDeg},
+                                 RobustLoss{LossKind::huber, 2 * kDeg}}) {
+    GraphOptions o;
+    o.loss = loss;
+    o.max_iterations = 1000;
+    const GraphResult r = average_graph(s.graph, "l1-irls", o);
+    ASSERT_TRUE(r.converged) << to_string(loss);
+    auto cost = [&](const std::vector<Eigen::Quaterniond>& R) { return robust_cost(s.graph, R, loss); };
+    // Scale of a derivative: a single edge with a 1 deg residual contributes ~ omega * 0.017.
+    const double omega = 1.0 / (3 * kDeg * 3 * kDeg);
+    EXPECT_LT(largest_derivative(r, cost), 1e-6 * omega) << to_string(loss);
+    // The outlier rule documented in robust.cpp: final weight below 0.1.
+    for (std::size_t k = 0; k < r.edge_weight.size(); ++k) {
+      const double a = r.edge_residual_rad[k];
+      EXPECT_NEAR(r.edge_weight[k], loss.weight(a * a), 1e-9);
+      EXPECT_EQ(r.edge_outlier[k], r.edge_weight[k] < 0.1 ? 1 : 0);
+    }
+  }
+}
+
+TEST(GraphRobust, GncTlsKeepsBinaryWeightsAndSolvesTheInliersLeastSquares) {
+  GraphSpec spec;
+  spec.views = 25;
+  spec.edge_probability = 0.3;
+  spec.noise_rad = 1.5 * kDeg;
+  spec.outlier_fraction = 0.3;
+  spec.anisotropic = true;
+  spec.seed = 6;
+  const auto s = erdos_renyi(spec);
+  GraphOptions o;
+  o.loss = RobustLoss{LossKind::truncated_least_squares, 6 * kDeg};
+  const GraphResult r = average_graph(s.graph, "gnc-tls", o);
+  ASSERT_TRUE(r.converged);
+  for (std::size_t k = 0; k < r.edge_weight.size(); ++k) {
+    ASSERT_TRUE(r.edge_weight[k] == 0.0 || r.edge_weight[k] == 1.0);
+    EXPECT_EQ(r.edge_outlier[k], r.edge_weight[k] == 0.0 ? 1 : 0);
+    // Weight 1 exactly for residuals within the threshold (the final TLS rule,
+    // to the rounding of the last refit).
+    if (std::abs(r.edge_residual_rad[k] - 6 * kDeg) > 1e-3) {
+      EXPECT_EQ(r.edge_weight[k], r.edge_residual_rad[k] <= 6 * kDeg ? 1.0 : 0.0) << k;
+    }
+  }
+  // The answer minimizes the information-weighted L2 cost of its inliers.
+  const RobustLoss l2{};
+  auto cost = [&](const std::vector<Eigen::Quaterniond>& R) { return robust_cost(s.graph, R, l2, r.edge_weight); };
+  const double omega = 1.0 / (1.5 * kDeg * 1.5 * kDeg);
+  EXPECT_LT(largest_derivative(r, cost), 1e-6 * omega);
+  // The planted outliers are rejected, but for those the graph cannot
+  // reveal (an outlier on a view's only edges has residual 0).
+  std::size_t planted = 0, rejected = 0;
+  for (std::size_t k = 0; k < s.outlier.size(); ++k) {
+    planted += s.outlier[k];
+    rejected += s.outlier[k] && r.edge_outlier[k];
+  }
+  EXPECT_GE(rejected, 0.95 * planted);
+}
+
+TEST(GraphRobust, ReversingEdgesChangesNothing) {
+  GraphSpec spec;
+  spec.views = 40;
+  spec.edge_probability = 0.2;
+  spec.noise_rad = 2 * kDeg;
+  spec.outlier_fraction = 0.25;
+  spec.anisotropic = true;
+  spec.seed = 8;
+  const auto s = erdos_renyi(spec);
+  ViewGraph reversed = s.graph;
+  for (std::size_t k = 0; k < reversed.edges.size(); k += 2) {
+    RelativeRotation& e = reversed.edges[k];
+    std::swap(e.from, e.to);
+    // R_ji = R_ij^T; the noise R_ij exp(n) = exp(-R_ij n) R_ij^T... reversed is
+    // R_ji exp(-R_ij n): information R_ij Omega R_ij^T.
+    const Eigen::Matrix3d R = e.rotation.toRotationMatrix();
+    e.rotation = e.rotation.conjugate();
+    e.information = R * e.information * R.transpose();
+    e.information = 0.5 * (e.information + e.information.transpose());
+  }
+  for (const char* method : kRobustMethods) {
+    const GraphResult a = average_graph(s.graph, method);
+    const GraphResult b = average_graph(reversed, method);
+    ASSERT_EQ(a.rotations.size(), b.rotations.size());
+    for (std::size_t v = 0; v < a.rotations.size(); ++v) {
+      EXPECT_LT(geodesic_distance(a.rotations[v].rotation, b.rotations[v].rotation), 1e-8) << method << " " << v;
+    }
+    EXPECT_EQ(a.edge_outlier, b.edge_outlier) << method;
+  }
+}
+
+TEST(GraphRobust, LossOptionsAreReadOrRefused) {
+  GraphSpec spec;
+  spec.views = 20;
+  spec.edge_probability = 0.3;
+  spec.noise_rad = 1 * kDeg;
+  spec.seed = 9;
+  const auto s = erdos_renyi(spec);
+  GraphOptions o;
+  o.loss = RobustLoss{LossKind::cauchy, 2 * kDeg};
+  EXPECT_THROW(average_graph(s.graph, "gnc-tls", o), InvalidInput);
+  o.loss = RobustLoss{LossKind::truncated_least_squares, -1};
+  EXPECT_THROW(average_graph(s.graph, "gnc-tls", o), InvalidInput);
+  // l1-irls with loss none: plain geodesic L2 after L1, flags by the threshold.
+  o.loss = RobustLoss{};
+  o.outlier_threshold_rad = 2 * kDeg;
+  const GraphResult r = average_graph(s.graph, "l1-irls", o);
+  for (std::size_t k = 0; k < r.edge_outlier.size(); ++k) {
+    EXPECT_EQ(r.edge_outlier[k], r.edge_residual_rad[k] > 2 * kDeg ? 1 : 0);
+    EXPECT_EQ(r.edge_weight[k], 1.0);
+  }
+}
+
+TEST(GraphRobust, MadridMetropolis) {
+  const std::string path = std::string(ROTKIT_SHARED_DATA_DIR) + "/rotation-graphs/1dsfm-madrid-metropolis/EGs.txt";
+  if (!std::ifstream(path)) GTEST_SKIP() << "no " << path << " (the shared data is absent in this checkout)";
+  const ViewGraph g = data::read_view_graph(path, "egs");
+  const GraphResult tree = average_graph(g, "spanning-tree");
+  auto share_under = [](const GraphResult& r, double limit) {
+    std::size_t k = 0;
+    for (double a : r.edge_residual_rad) k += a < limit;
+    return static_cast<double>(k) / static_cast<double>(r.edge_residual_rad.size());
+  };
+  for (const char* method : kRobustMethods) {
+    const auto start = std::chrono::steady_clock::now();
+    const std::clock_t cpu_start = std::clock();
+    const GraphResult r = average_graph(g, method);
+    const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::printf("madrid %s: %.3f s wall, %.3f s cpu, %d iterations, converged %d, %zu of %zu edges flagged, %.1f%% under 5 deg "
+                "(spanning tree %.1f%%)\n",
+                method, seconds, cpu, r.iterations, r.converged ? 1 : 0, r.outlier_edges, r.edge_outlier.size(),
+                100 * share_under(r, 5 * kDeg), 100 * share_under(tree, 5 * kDeg));
+    EXPECT_TRUE(r.converged) << method;
+    EXPECT_GT(share_under(r, 5 * kDeg), share_under(tree, 5 * kDeg)) << method;
+  }
+}
+
+}  // namespace
+}  // namespace graph
+}  // namespace rotkit
