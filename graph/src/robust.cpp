@@ -24,7 +24,9 @@ constexpr double kDegree = 3.141592653589793238462643383279502884 / 180.0;
 /// Defaults (GraphOptions::loss, max_iterations, tolerance unset).
 constexpr double kDefaultGemanMcClureScaleRad = 5.0 * kDegree;   // Chatterjee and Govindu, sec. 5
 constexpr double kDefaultTlsThresholdRad = 5.0 * kDegree;        // the driver's outlier threshold
-constexpr int kDefaultIrlsIterations = 100;
+// Enough for IRLS's linear convergence on real SfM graphs (Madrid
+// Metropolis needs about 300 from its L1 solution).
+constexpr int kDefaultIrlsIterations = 500;
 constexpr int kDefaultGncOuterIterations = 200;
 constexpr double kDefaultUpdateToleranceRad = 1e-10;
 

@@ -129,18 +129,14 @@ class TangentLaplacianSolver {
       if (column_[e.j] >= 0) rhs_.row(column_[e.j]) -= a.transpose();
       if (column_[e.i] >= 0) rhs_.row(column_[e.i]) += a.transpose();
     }
-    fill(weight);
-    if (dense_) {
-      dense_matrix_ = Eigen::MatrixXd(laplacian_);  // the lower triangle, all that LLT reads
-      dense_llt_.compute(dense_matrix_);
-      if (dense_llt_.info() != Eigen::Success) return false;
-      solution_ = dense_llt_.solve(rhs_);
-    } else {
-      sparse_.factorize(laplacian_);
-      if (sparse_.info() != Eigen::Success) return false;
-      solution_ = sparse_.solve(rhs_);
-      if (sparse_.info() != Eigen::Success) return false;
+    // Same weights as the last factorization (gnc-tls's inner iterations at
+    // a fixed mu): the factor is reused, only the right-hand side changed.
+    if (weight != factorized_weight_) {
+      fill(weight);
+      if (!factorize()) return false;
+      factorized_weight_ = weight;
     }
+    solution_ = dense_ ? Eigen::MatrixXd(dense_llt_.solve(rhs_)) : Eigen::MatrixXd(sparse_.solve(rhs_));
     if (!solution_.allFinite()) return false;
     for (int v = 0; v < n; ++v) {
       if (column_[v] >= 0) (*u)[v] = solution_.row(column_[v]).transpose();
@@ -149,6 +145,17 @@ class TangentLaplacianSolver {
   }
 
  private:
+  bool factorize() {
+    factorized_weight_.clear();
+    if (dense_) {
+      dense_matrix_ = Eigen::MatrixXd(laplacian_);  // the lower triangle, all that LLT reads
+      dense_llt_.compute(dense_matrix_);
+      return dense_llt_.info() == Eigen::Success;
+    }
+    sparse_.factorize(laplacian_);
+    return sparse_.info() == Eigen::Success;
+  }
+
   // The weighted Laplacian with the anchor's row and column removed, plus a
   // ridge of 1e-12 times the largest diagonal so that a view whose edges all
   // have weight 0 (rejected by the robust loss) gets the update 0 instead of
@@ -178,6 +185,7 @@ class TangentLaplacianSolver {
   bool dense_ = false;
   Eigen::SparseMatrix<double> laplacian_;  // lower triangle
   std::vector<int> value_of_edge_, value_of_diagonal_;
+  std::vector<double> factorized_weight_;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> sparse_;
   Eigen::MatrixXd dense_matrix_, rhs_, solution_;
   Eigen::LLT<Eigen::MatrixXd> dense_llt_;
