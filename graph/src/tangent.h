@@ -29,6 +29,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 #include <Eigen/OrderingMethods>
+#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 
@@ -59,9 +60,15 @@ inline double isotropic_information(const ComponentEdge& e) { return 0.5 * e.kap
 
 /// Solves the world-frame Laplacian system above for given edge weights.
 /// Sparse LDL^T (AMD ordering, pattern analyzed once) unless the factor
-/// fills in to a dense matrix (dense SfM graphs such as Madrid Metropolis:
-/// 394 views, 120 edges per view), where a dense Cholesky of the same matrix
-/// is several times faster.
+/// fills in to a dense matrix (dense SfM graphs such as Madrid Metropolis, 394
+/// views and 120 edges per view; random graphs, whose Laplacians are
+/// expanders). Then, up to 1500 views, a dense Cholesky of the same matrix
+/// (n^3 / 3 flops per step, below 1e9 there; measured twice as fast as
+/// conjugate gradients on Madrid Metropolis, whose robust weights spread over
+/// six orders of magnitude and slow CG down); beyond, conjugate gradients with
+/// the diagonal preconditioner (O(edges) per product, a few tens of products
+/// on expanders, no n^2 memory), tolerance 1e-12 relative to the right-hand
+/// side, at most 1000 iterations, else the step fails (reported).
 class TangentLaplacianSolver {
  public:
   explicit TangentLaplacianSolver(const ComponentProblem& problem) : problem_(problem) {
@@ -106,7 +113,11 @@ class TangentLaplacianSolver {
     fill(std::vector<double>(problem.edges.size(), 1.0));
     sparse_.factorize(laplacian_);
     const double factor_entries = static_cast<double>(sparse_.matrixL().nestedExpression().nonZeros());
-    dense_ = unknowns_ <= 4000 && factor_entries > 0.25 * 0.5 * double(unknowns_) * double(unknowns_);
+    const bool fills_in = factor_entries > 0.25 * 0.5 * double(unknowns_) * double(unknowns_);
+    dense_ = fills_in && unknowns_ <= kMaxDenseUnknowns;
+    iterative_ = fills_in && !dense_;
+    cg_.setTolerance(1e-12);
+    cg_.setMaxIterations(1000);
   }
 
   bool dense() const { return dense_; }
@@ -133,10 +144,21 @@ class TangentLaplacianSolver {
     // a fixed mu): the factor is reused, only the right-hand side changed.
     if (weight != factorized_weight_) {
       fill(weight);
-      if (!factorize()) return false;
+      if (iterative_) {
+        cg_.compute(laplacian_);
+      } else if (!factorize()) {
+        return false;
+      }
       factorized_weight_ = weight;
     }
-    solution_ = dense_ ? Eigen::MatrixXd(dense_llt_.solve(rhs_)) : Eigen::MatrixXd(sparse_.solve(rhs_));
+    if (iterative_) {
+      solution_ = cg_.solve(rhs_);
+      if (cg_.info() != Eigen::Success) return false;
+    } else if (dense_) {
+      solution_ = dense_llt_.solve(rhs_);
+    } else {
+      solution_ = sparse_.solve(rhs_);
+    }
     if (!solution_.allFinite()) return false;
     for (int v = 0; v < n; ++v) {
       if (column_[v] >= 0) (*u)[v] = solution_.row(column_[v]).transpose();
@@ -146,7 +168,6 @@ class TangentLaplacianSolver {
 
  private:
   bool factorize() {
-    factorized_weight_.clear();
     if (dense_) {
       dense_matrix_ = Eigen::MatrixXd(laplacian_);  // the lower triangle, all that LLT reads
       dense_llt_.compute(dense_matrix_);
@@ -179,16 +200,19 @@ class TangentLaplacianSolver {
     for (int c = 0; c < unknowns_; ++c) values[value_of_diagonal_[c]] += ridge;
   }
 
+  static constexpr int kMaxDenseUnknowns = 1500;
   const ComponentProblem& problem_;
   std::vector<int> column_;
   int unknowns_ = 0;
   bool dense_ = false;
+  bool iterative_ = false;
   Eigen::SparseMatrix<double> laplacian_;  // lower triangle
   std::vector<int> value_of_edge_, value_of_diagonal_;
   std::vector<double> factorized_weight_;
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> sparse_;
   Eigen::MatrixXd dense_matrix_, rhs_, solution_;
   Eigen::LLT<Eigen::MatrixXd> dense_llt_;
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::DiagonalPreconditioner<double>> cg_;
 };
 
 /// q_v <- exp(t u_v) q_v for every view (= q_v exp(t R_v^T u_v), the right
