@@ -142,12 +142,25 @@ std::vector<Eigen::Matrix3d> per_view_covariance(const ComponentProblem& problem
   std::vector<Eigen::Matrix3d> out(n, Eigen::Matrix3d::Zero());
   if (n <= 1) return out;
 
-  // Views other than the anchor: block index 0..n-2.
+  // Views other than the anchor with at least one edge of positive weight:
+  // block index 0..blocks-1. A view whose edges all have weight 0 (rejected
+  // by a robust method) is not constrained at all: covariance Inf.
+  const double kInf = std::numeric_limits<double>::infinity();
+  std::vector<char> weighted(n, 0);
+  for (std::size_t k = 0; k < problem.edges.size(); ++k) {
+    if (edge_weight.empty() || edge_weight[k] > 0) weighted[problem.edges[k].i] = weighted[problem.edges[k].j] = 1;
+  }
   std::vector<int> block(n, -1);
   int blocks = 0;
   for (int v = 0; v < n; ++v) {
-    if (v != problem.anchor) block[v] = blocks++;
+    if (v == problem.anchor) continue;
+    if (weighted[v]) {
+      block[v] = blocks++;
+    } else {
+      out[v] = Eigen::Matrix3d::Constant(kInf);
+    }
   }
+  if (blocks == 0) return out;
 
   // Fill-reducing ordering of the view adjacency (AMD), so that each view's
   // three coordinates stay together.
@@ -251,9 +264,9 @@ std::vector<Eigen::Matrix3d> per_view_covariance(const ComponentProblem& problem
   bool singular = ldlt.info() != Eigen::Success;
   for (int c = 0; c < N && !singular; ++c) singular = !(D[c] > 0) || !std::isfinite(D[c]);
   if (singular) {
-    // The weighted graph does not pin down every view (an edge weight of 0 cut
-    // it, or the information is degenerate): the covariance is unbounded.
-    const double kInf = std::numeric_limits<double>::infinity();
+    // The weighted graph does not pin down every view (edge weights of 0 cut
+    // a group of views off the anchor, or the information is degenerate):
+    // the covariance is unbounded.
     std::vector<Eigen::Matrix3d> unbounded(n, Eigen::Matrix3d::Constant(kInf));
     unbounded[problem.anchor].setZero();
     return unbounded;

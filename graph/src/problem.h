@@ -96,7 +96,10 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
 ComponentSolution solve_ceres(const ComponentProblem& problem, const GraphOptions& options);
 /// The per-view covariance at `rotations` (GraphResult::covariance's
 /// definition), anchor fixed; `edge_weight` (empty: 1) scales each edge's
-/// information (robust weights).
+/// information (robust weights). Sparse LDL^T and selected inversion (cost
+/// of the factorization); a factor over 2e7 entries or 1e10 flops gives NaN
+/// blocks (not computed); a view whose edges all have weight 0 gets Inf, and
+/// so does every view when the weighted graph cuts a group off the anchor.
 std::vector<Eigen::Matrix3d> per_view_covariance(const ComponentProblem& problem,
                                                  const std::vector<Eigen::Matrix3d>& rotations,
                                                  const std::vector<double>& edge_weight = {});

@@ -303,6 +303,28 @@ TEST(GraphCeres, CovarianceIsUnboundedOrAbsentNotWrong) {
   const auto c = detail::per_view_covariance(p, R, std::vector<double>(p.edges.size(), 0.0));
   EXPECT_EQ(c[0], Eigen::Matrix3d::Zero());
   for (int v = 1; v < spec.views; ++v) EXPECT_TRUE(std::isinf(c[v](0, 0))) << v;
+  // Only view 4's edges rejected: it alone is unbounded, the others are the
+  // covariance of the graph without it.
+  std::vector<double> w(p.edges.size(), 1.0);
+  ViewGraph without = s.graph;
+  without.edges.clear();
+  for (std::size_t k = 0; k < p.edges.size(); ++k) {
+    if (p.edges[k].i == 4 || p.edges[k].j == 4) {
+      w[k] = 0;
+    } else {
+      without.edges.push_back(s.graph.edges[k]);
+    }
+  }
+  const auto one = detail::per_view_covariance(p, R, w);
+  auto q = component_of(without, spec.views, 0);
+  const auto reference = dense_reference_covariance(q, R);  // view 4 has no edges: its block stays 0 there
+  for (int v = 1; v < spec.views; ++v) {
+    if (v == 4) {
+      EXPECT_TRUE(std::isinf(one[v](0, 0)));
+    } else {
+      EXPECT_LT((one[v] - reference[v]).norm(), 1e-6 * reference[v].norm()) << v;
+    }
+  }
 }
 
 // Measurements for the report (run with --gtest_also_run_disabled_tests):

@@ -259,6 +259,36 @@ TEST(GraphRobust, LossOptionsAreReadOrRefused) {
   }
 }
 
+TEST(GraphRobust, GncTlsCovarianceIsThatOfItsInliersAlone) {
+  // Isotropic information: gnc-tls's final inlier least squares is then the
+  // whitened L2 cost that ceres minimizes on the inlier edges alone, so the
+  // answers and the covariances (the driver's, from the robust weights) agree.
+  GraphSpec spec;
+  spec.views = 30;
+  spec.edge_probability = 0.3;
+  spec.noise_rad = 1 * kDeg;
+  spec.outlier_fraction = 0.2;
+  spec.seed = 13;
+  const auto s = erdos_renyi(spec);
+  GraphOptions o;
+  o.covariance = true;
+  const GraphResult robust = average_graph(s.graph, "gnc-tls", o);
+  ViewGraph inliers = s.graph;
+  inliers.edges.clear();
+  for (std::size_t k = 0; k < s.graph.edges.size(); ++k) {
+    if (!robust.edge_outlier[k]) inliers.edges.push_back(s.graph.edges[k]);
+  }
+  ASSERT_LT(inliers.edges.size(), s.graph.edges.size());
+  const GraphResult plain = average_graph(inliers, "ceres", o);
+  ASSERT_EQ(plain.rotations.size(), robust.rotations.size());
+  ASSERT_EQ(robust.covariance.size(), robust.rotations.size());
+  for (std::size_t v = 0; v < plain.rotations.size(); ++v) {
+    EXPECT_LT(geodesic_distance(plain.rotations[v].rotation, robust.rotations[v].rotation), 1e-8) << v;
+    EXPECT_LT((plain.covariance[v] - robust.covariance[v]).norm(), 1e-6 * plain.covariance[v].norm() + 1e-300) << v;
+  }
+  EXPECT_EQ(robust.covariance[0], Eigen::Matrix3d::Zero());
+}
+
 TEST(GraphRobust, MadridMetropolis) {
   const std::string path = std::string(ROTKIT_SHARED_DATA_DIR) + "/rotation-graphs/1dsfm-madrid-metropolis/EGs.txt";
   if (!std::ifstream(path)) GTEST_SKIP() << "no " << path << " (the shared data is absent in this checkout)";

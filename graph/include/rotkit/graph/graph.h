@@ -45,7 +45,7 @@ struct GraphOptions {
   std::optional<ViewId> anchor;
   /// The robust loss of the robust methods (l1-irls, gnc-tls, ceres); nullopt:
   /// the method's default (l1-irls: geman_mcclure:5 deg; gnc-tls:
-  /// truncated_least_squares with its threshold; ceres: none, plain L2).
+  /// truncated_least_squares:5 deg; ceres: none, plain L2).
   /// Scales are residual angles in radians.
   std::optional<RobustLoss> loss;
   /// Iteration limit of the iterative methods (0: the method's default).

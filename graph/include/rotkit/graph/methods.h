@@ -17,12 +17,21 @@
 //                  Dellaert et al. ECCV 2020), then the certificate.
 //   l1-irls        Chatterjee and Govindu, TPAMI 2018: L1 rotation averaging
 //                  from the spanning tree, then IRLS with a robust loss
-//                  (default Geman-McClure, sigma 5 deg).
+//                  (default Geman-McClure, sigma 5 deg) on the residual
+//                  angles, each edge weighted by 3 / tr(information^-1).
+//                  Outlier: final IRLS weight rho'(|r|^2) below 0.1 (for the
+//                  default, residual above 7.4 deg); with loss none, residual
+//                  above outlier_threshold_rad.
 //   gnc-tls        graduated non-convexity with truncated least squares
-//                  (Yang, Antonante, Tzoumas, Carlone, RA-L 2020).
+//                  (Yang, Antonante, Tzoumas, Carlone, RA-L 2020); threshold
+//                  from a tls loss (default 5 deg; another kind is
+//                  InvalidInput). Weights end 0 or 1; outlier: weight 0
+//                  (residual above the threshold).
 //   ceres          Ceres on rotkit's SO(3) manifold: residual
 //                  log(R_ij^T R_i^T R_j) whitened by the edge information,
-//                  optional robust loss, sparse solver; from chordal.
+//                  optional robust loss (scale a residual angle), sparse
+//                  solver; from chordal. With a robust loss, outliers as
+//                  l1-irls (weight below 0.1); without, by the threshold.
 #pragma once
 
 #include <string_view>
