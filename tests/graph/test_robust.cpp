@@ -289,6 +289,57 @@ TEST(GraphRobust, GncTlsCovarianceIsThatOfItsInliersAlone) {
   EXPECT_EQ(robust.covariance[0], Eigen::Matrix3d::Zero());
 }
 
+TEST(GraphRobust, HardCasesTwoViewsParallelEdgesAndAnglesNearPi) {
+  // Two views pi - 1e-6 apart, measured three times (one reversed, one a
+  // 90 deg outlier); and a triangle whose relative rotations are all near pi.
+  const Eigen::Quaterniond a = Eigen::Quaterniond::Identity();
+  const Eigen::Quaterniond b(Eigen::AngleAxisd(3.141592653589793 - 1e-6, Eigen::Vector3d(1, 2, 3).normalized()));
+  ViewGraph g;
+  RelativeRotation e;
+  e.from = 7;
+  e.to = 9;
+  e.rotation = a.conjugate() * b;
+  g.edges.push_back(e);
+  e.from = 9;
+  e.to = 7;
+  e.rotation = b.conjugate() * a;
+  g.edges.push_back(e);
+  e.from = 7;
+  e.to = 9;
+  e.rotation = a.conjugate() * b * Eigen::Quaterniond(Eigen::AngleAxisd(1.5, Eigen::Vector3d::UnitZ()));
+  g.edges.push_back(e);
+  const Eigen::Quaterniond c(Eigen::AngleAxisd(3.141592653589793 - 1e-3, Eigen::Vector3d::UnitY()));
+  const Eigen::Quaterniond d = c * Eigen::Quaterniond(Eigen::AngleAxisd(3.141592653589793 - 2e-3, Eigen::Vector3d::UnitX()));
+  const std::vector<Eigen::Quaterniond> tri = {b, c, d};
+  for (int i = 0; i < 3; ++i) {
+    e.from = 10 + i;
+    e.to = 10 + (i + 1) % 3;
+    e.rotation = tri[i].conjugate() * tri[(i + 1) % 3];
+    g.edges.push_back(e);
+  }
+  for (const char* method : {"l1-irls", "gnc-tls", "ceres"}) {
+    GraphOptions o;
+    if (std::string(method) == "ceres") o.loss = RobustLoss{LossKind::cauchy, 5 * kDeg};
+    const GraphResult r = average_graph(g, method, o);
+    ASSERT_EQ(r.rotations.size(), 5u) << method;
+    ASSERT_EQ(r.components.size(), 2u) << method;
+    // View 9 (anchor 7 = identity): TLS rejects the outlier exactly; a smooth
+    // loss keeps its influence, weight rho'(1.5^2) times 1.5 rad shared by
+    // the two inlier edges (first order), which bounds the error.
+    const RobustLoss used = o.loss ? *o.loss : RobustLoss{LossKind::geman_mcclure, 5 * kDeg};
+    const double influence = std::string(method) == "gnc-tls" ? 1e-9 : 1.1 * used.weight(1.5 * 1.5) * 1.5 / 2;
+    EXPECT_LT(geodesic_distance(r.rotations[1].rotation, b), influence) << method;
+    if (std::string(method) != "gnc-tls") EXPECT_GT(geodesic_distance(r.rotations[1].rotation, b), 0.5 * influence) << method;
+    EXPECT_EQ(r.edge_outlier[2], 1) << method;
+    EXPECT_EQ(r.edge_outlier[0] + r.edge_outlier[1], 0) << method;
+    for (int i = 0; i < 3; ++i) {
+      // Triangle anchored at view 10: R_i = tri[0]^T tri[i].
+      const Eigen::Quaterniond expected = tri[0].conjugate() * tri[i];
+      EXPECT_LT(geodesic_distance(r.rotations[2 + i].rotation, expected), 1e-9) << method << " " << i;
+    }
+  }
+}
+
 TEST(GraphRobust, MadridMetropolis) {
   const std::string path = std::string(ROTKIT_SHARED_DATA_DIR) + "/rotation-graphs/1dsfm-madrid-metropolis/EGs.txt";
   if (!std::ifstream(path)) GTEST_SKIP() << "no " << path << " (the shared data is absent in this checkout)";
