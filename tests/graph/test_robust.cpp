@@ -329,7 +329,9 @@ TEST(GraphRobust, HardCasesTwoViewsParallelEdgesAndAnglesNearPi) {
     const RobustLoss used = o.loss ? *o.loss : RobustLoss{LossKind::geman_mcclure, 5 * kDeg};
     const double influence = std::string(method) == "gnc-tls" ? 1e-9 : 1.1 * used.weight(1.5 * 1.5) * 1.5 / 2;
     EXPECT_LT(geodesic_distance(r.rotations[1].rotation, b), influence) << method;
-    if (std::string(method) != "gnc-tls") EXPECT_GT(geodesic_distance(r.rotations[1].rotation, b), 0.5 * influence) << method;
+    if (std::string(method) != "gnc-tls") {
+      EXPECT_GT(geodesic_distance(r.rotations[1].rotation, b), 0.5 * influence) << method;
+    }
     EXPECT_EQ(r.edge_outlier[2], 1) << method;
     EXPECT_EQ(r.edge_outlier[0] + r.edge_outlier[1], 0) << method;
     for (int i = 0; i < 3; ++i) {
