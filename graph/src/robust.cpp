@@ -22,7 +22,7 @@ namespace {
 constexpr double kDegree = 3.141592653589793238462643383279502884 / 180.0;
 
 /// Defaults (GraphOptions::loss, max_iterations, tolerance unset).
-constexpr double kDefaultGemanMcClureScaleRad = 5.0 * kDegree;   // Chatterjee and Govindu, sec. 5
+constexpr double kDefaultGemanMcClureScaleRad = 5.0 * kDegree;   // Chatterjee and Govindu's sigma
 constexpr double kDefaultTlsThresholdRad = 5.0 * kDegree;        // the driver's outlier threshold
 // Enough for IRLS's linear convergence on real SfM graphs (Madrid
 // Metropolis needs about 300 from its L1 solution).
@@ -52,7 +52,10 @@ constexpr double kOutlierWeight = 0.1;
 /// Inner Gauss-Newton iterations of gnc-tls for one value of mu (warm
 /// started, so a few suffice until the last one, which runs to tolerance).
 constexpr int kGncInnerIterations = 5;
-/// Yang et al. 2020, sec. V: mu <- 1.4 mu for TLS.
+/// Yang et al. 2020: mu <- 1.4 mu for TLS. (Their GNC-GM schedule starts
+/// from 2 r_max^2 / c^2 and divides by 1.4; TLS's mu is the reciprocal
+/// parametrization, the surrogate convex at mu -> 0 and TLS at mu -> inf, so
+/// the same graduation multiplies.)
 constexpr double kGncMuFactor = 1.4;
 
 struct Residuals {
@@ -175,7 +178,7 @@ ComponentSolution solve_l1_irls(const ComponentProblem& problem, const GraphOpti
   const std::vector<Eigen::Quaterniond> q_ij = edge_quaternions(problem);
   TangentLaplacianSolver solver(problem);
 
-  // L1RA (Chatterjee and Govindu, sec. 4.1): min sum omega |r_ij|, the
+  // L1RA (Chatterjee and Govindu): min sum omega |r_ij|, the
   // geodesic L1 cost, by Weiszfeld-type IRLS (weights omega / |r|).
   auto l1_cost = [&](const std::vector<double>& a) {
     double c = 0;
@@ -188,7 +191,7 @@ ComponentSolution solve_l1_irls(const ComponentProblem& problem, const GraphOpti
   };
   const LoopResult l1 = irls(problem, q_ij, &solver, kL1Iterations, kL1UpdateToleranceRad, l1_cost, l1_weights, &R);
 
-  // IRLS (sec. 4.2): min sum omega rho(|r|^2) / 2, weights omega rho'(|r|^2).
+  // IRLS: min sum omega rho(|r|^2) / 2, weights omega rho'(|r|^2).
   auto robust_cost = [&](const std::vector<double>& a) {
     double c = 0;
     for (std::size_t k = 0; k < a.size(); ++k) c += omega[k] * loss.rho(a[k] * a[k]);
@@ -244,7 +247,7 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
   const std::vector<Eigen::Quaterniond> q_ij = edge_quaternions(problem);
   TangentLaplacianSolver solver(problem);
 
-  // The weighted non-minimal solver (Yang et al., Algorithm 1, line 4):
+  // The weighted non-minimal solver of GNC (Yang et al., Algorithm 1):
   // min sum_e w_e omega_e |r_e|^2 / 2 by Gauss-Newton on the geodesic cost,
   // warm started from the previous estimate.
   std::vector<double> gnc_weight(m, 1.0);
@@ -265,18 +268,17 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
   compute_residuals(problem, q_ij, R, &res);
   double r2_max = 0;
   for (double a : res.angle) r2_max = std::max(r2_max, a * a);
-  // mu_0 = c^2 / (2 r_max^2 - c^2) (Yang et al., Remark 5): the surrogate is
-  // convex over every residual; if every residual is already below c the
+  // mu_0 = c^2 / (2 r_max^2 - c^2) (Yang et al.): the surrogate is convex
+  // over every residual; if every residual is already below c the
   // problem is plain least squares (all weights 1).
   bool converged = inner.converged;
-  bool binary = true;
   if (2 * r2_max > c2 && !inner.solver_failed) {
     double mu = c2 / (2 * r2_max - c2);
     converged = false;
     for (int outer = 0; outer < max_outer; ++outer) {
-      // Weight update (Yang et al., eq. 14), the closed-form minimizer of the
+      // Weight update (Yang et al.), the closed-form minimizer of the
       // GNC-TLS surrogate with parameter mu for each residual.
-      binary = true;
+      bool binary = true;
       for (std::size_t k = 0; k < m; ++k) {
         const double r2 = res.angle[k] * res.angle[k];
         const double lower = mu / (mu + 1) * c2, upper = (mu + 1) / mu * c2;
@@ -293,7 +295,7 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
       iterations += inner.iterations;
       if (inner.solver_failed) break;
       compute_residuals(problem, q_ij, R, &res);
-      // Converged (Yang et al., sec. V): every weight is 0 or 1, i.e. the
+      // Converged (Yang et al.): every weight is 0 or 1, i.e. the
       // surrogate equals TLS at every residual.
       if (binary) {
         converged = true;

@@ -7,8 +7,8 @@
 //   R_ij^T exp(-d_i) R_i^T R_j exp(d_j) = E exp(d_j - R_j^T R_i d_i) + O(d^2),
 // so r_ij(d) = r_ij + J_r^-1(r_ij) (d_j - R_j^T R_i d_i) + O(d^2). Written in
 // world-frame increments u_i = R_i d_i (so R_i exp(d_i) = exp(u_i) R_i) and
-// with J_r^-1(r) replaced by I (Chatterjee and Govindu, TPAMI 2018, eq. 10:
-// the first-order update of the relative rotation error), the weighted least
+// with J_r^-1(r) replaced by I (the first-order model of the relative
+// rotation error of Chatterjee and Govindu, TPAMI 2018), the weighted least
 // squares of the linearized residuals
 //   min_u  sum_ij w_ij |R_j r_ij + u_j - u_i|^2
 // separates into the three coordinates: one scalar weighted graph Laplacian
