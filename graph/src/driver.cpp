@@ -165,6 +165,10 @@ GraphResult solve_components(const ViewGraph& graph, const char* method, Compone
     s.rotations[p.anchor].setIdentity();
     if (options.covariance && s.covariance.empty()) {
       s.covariance = per_view_covariance(p, s.rotations, s.edge_weight);
+      if (!s.covariance.empty() && std::isnan(s.covariance.back()(0, 0)) && std::isnan(s.covariance.front()(0, 0))) {
+        s.warnings.push_back("per-view covariance not computed for the component anchored at view " +
+                             std::to_string(p.ids[p.anchor]) + ": its sparse factor exceeds the size limit (NaN)");
+      }
     }
     GraphComponent component;
     component.anchor = p.ids[p.anchor];

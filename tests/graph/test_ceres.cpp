@@ -327,6 +327,30 @@ TEST(GraphCeres, CovarianceIsUnboundedOrAbsentNotWrong) {
   }
 }
 
+TEST(GraphCeres, CovarianceDeclinesAFactorBeyondItsLimitQuickly) {
+  // 10,000 views, a random graph of mean degree 10: an expander, whose
+  // Cholesky factor fills in to a dense 30,000 x 30,000 (3.6 GB); the
+  // symbolic count stops it before anything is allocated.
+  const int n = 10000;
+  detail::ComponentProblem big;
+  for (int v = 0; v < n; ++v) big.ids.push_back(v);
+  std::mt19937_64 rng(5);
+  auto add = [&](int a, int b) {
+    detail::ComponentEdge e;
+    e.i = a;
+    e.j = b;
+    big.edges.push_back(e);
+  };
+  for (int v = 0; v + 1 < n; ++v) add(v, v + 1);
+  for (int k = 0; k < 4 * n; ++k) {
+    const int a = static_cast<int>(rng() % n), b = static_cast<int>(rng() % n);
+    if (a != b) add(a, b);
+  }
+  const auto c = detail::per_view_covariance(big, std::vector<Eigen::Matrix3d>(n, Eigen::Matrix3d::Identity()));
+  ASSERT_EQ(c.size(), static_cast<std::size_t>(n));
+  for (const auto& m : c) EXPECT_TRUE(std::isnan(m(0, 0)));
+}
+
 // Measurements for the report (run with --gtest_also_run_disabled_tests):
 // analytic against automatic Jacobians on one solve, and the covariance's
 // cost on 10,000 views.
