@@ -305,7 +305,10 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
     }
   }
   // The final answer: the inliers' weighted least squares to tolerance, the
-  // weights 0 or 1 by the TLS rule |r| <= c at the final estimate.
+  // weights 0 or 1 by the TLS rule |r| <= c at the last GNC estimate (the
+  // refit moves residuals by about the noise over the degree, so an edge
+  // within that of c may end on the other side of it; its weight is the one
+  // the refit used).
   if (!inner.solver_failed) {
     for (std::size_t k = 0; k < m; ++k) gnc_weight[k] = res.angle[k] * res.angle[k] <= c2 ? 1.0 : 0.0;
     inner = irls(problem, q_ij, &solver, kDefaultIrlsIterations, tolerance, weighted_cost, fixed_weights, &R);

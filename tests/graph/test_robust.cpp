@@ -237,6 +237,33 @@ TEST(GraphRobust, ReversingEdgesChangesNothing) {
   }
 }
 
+TEST(GraphRobust, AnotherAnchorGivesTheSameAnswerInItsGauge) {
+  // With anchor b, R_i^(b) = (R_b^(a))^T R_i^(a): the same stationary point
+  // of the same cost, only the gauge moves.
+  GraphSpec spec;
+  spec.views = 40;
+  spec.edge_probability = 0.2;
+  spec.noise_rad = 2 * kDeg;
+  spec.outlier_fraction = 0.25;
+  spec.anisotropic = true;
+  spec.seed = 14;
+  const auto s = erdos_renyi(spec);
+  for (const char* method : {"l1-irls", "gnc-tls", "ceres"}) {
+    GraphOptions oa, ob;
+    if (std::string(method) == "ceres") oa.loss = ob.loss = RobustLoss{LossKind::cauchy, 5 * kDeg};
+    ob.anchor = 17;
+    const GraphResult a = average_graph(s.graph, method, oa);
+    const GraphResult b = average_graph(s.graph, method, ob);
+    ASSERT_EQ(b.components[0].anchor, 17);
+    const Eigen::Quaterniond gauge = a.rotations[17].rotation.conjugate();
+    for (std::size_t v = 0; v < a.rotations.size(); ++v) {
+      EXPECT_LT(geodesic_distance(Eigen::Quaterniond(gauge * a.rotations[v].rotation), b.rotations[v].rotation), 1e-8)
+          << method << " " << v;
+    }
+    EXPECT_EQ(a.edge_outlier, b.edge_outlier) << method;
+  }
+}
+
 TEST(GraphRobust, LossOptionsAreReadOrRefused) {
   GraphSpec spec;
   spec.views = 20;
