@@ -4,6 +4,7 @@ add_executable(rotkit
   cli_common.cpp
   cmd_convert.cpp
   cmd_average.cpp
+  cmd_average_graph.cpp
   cmd_fit.cpp
   cmd_still_segments.cpp
   cmd_interpolate.cpp
@@ -12,7 +13,7 @@ add_executable(rotkit
   cmd_evaluate.cpp
 )
 target_link_libraries(rotkit PRIVATE rotkit::core rotkit::data)
-target_link_libraries(rotkit PRIVATE rotkit::average rotkit::estimate)
+target_link_libraries(rotkit PRIVATE rotkit::average rotkit::estimate rotkit::graph)
 rotkit_target_warnings(rotkit)
 # evaluate --plot finds the Python package beside the executable; the install
 # folder is passed relative to the prefix (no absolute path in the binary).

@@ -7,6 +7,7 @@ namespace cli {
 
 int run_convert(int argc, char** argv);
 int run_average(int argc, char** argv);
+int run_average_graph(int argc, char** argv);
 int run_fit(int argc, char** argv);
 int run_still_segments(int argc, char** argv);
 int run_interpolate(int argc, char** argv);

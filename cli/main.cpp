@@ -28,6 +28,8 @@ const Subcommand kSubcommands[] = {
      rotkit::cli::run_still_segments},
     {"average", "average many readings of one rotation (chordal, quat-eigen, karcher, l1, robust)",
      rotkit::cli::run_average},
+    {"average-graph", "multiple rotation averaging: every view's rotation from a graph of relative rotations",
+     rotkit::cli::run_average_graph},
     {"fit", "fit the rotation (+ t, scale) mapping source points/directions to targets", rotkit::cli::run_fit},
     {"convert", "convert rotations between representations and file formats", rotkit::cli::run_convert},
     {"interpolate", "interpolate keyframe rotations (slerp, nlerp, squad, spline)", rotkit::cli::run_interpolate},
