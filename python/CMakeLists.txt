@@ -29,11 +29,12 @@ pybind11_add_module(rotkit_python NO_EXTRAS  # no LTO: keeps the build quick and
   src/bind_estimate.cpp
   src/bind_data.cpp
   src/bind_evaluate.cpp
+  src/bind_graph.cpp
 )
 set_target_properties(rotkit_python PROPERTIES
   OUTPUT_NAME _rotkit
   LIBRARY_OUTPUT_DIRECTORY ${ROTKIT_PYTHON_DIR})
-target_link_libraries(rotkit_python PRIVATE rotkit::core rotkit::data rotkit::average rotkit::estimate)
+target_link_libraries(rotkit_python PRIVATE rotkit::core rotkit::data rotkit::average rotkit::estimate rotkit::graph)
 rotkit_target_warnings(rotkit_python)
 configure_file(rotkit/__init__.py ${ROTKIT_PYTHON_DIR}/__init__.py @ONLY)
 foreach(py_module evaluate.py plot.py)  # rotkit.evaluate and its matplotlib plots (rotkit evaluate --plot)

@@ -11,6 +11,7 @@ void bind_average(pybind11::module_& m);
 void bind_estimate(pybind11::module_& m);
 void bind_data(pybind11::module_& m);
 void bind_evaluate(pybind11::module_& m);
+void bind_graph(pybind11::module_& m);
 
 }  // namespace python
 }  // namespace rotkit
