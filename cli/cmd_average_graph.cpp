@@ -227,7 +227,7 @@ Truth read_generated_truth(const std::string& path) {
 Truth read_truth(const std::string& path, const FileFormat& format, QuatOrder order) {
   Truth truth;
   if (format.traits.relative_rotations) {
-    const data::PoseGraph file = data::read_pose_graph(readable_input(path), format);
+    const data::PoseGraph file = data::read_pose_graph(readable_input(path), format.name, false);
     if (!file.vertices.empty()) {
       truth.kind = "vertices";
       for (const data::RotationSample& v : file.vertices) truth.rotations.push_back(ViewRotation{v.id, v.rotation});
@@ -237,7 +237,7 @@ Truth read_truth(const std::string& path, const FileFormat& format, QuatOrder or
     // edges): chaining the edges along a spanning tree gives the rotations.
     // Any other method would give the same for consistent edges; the residual
     // of every edge says whether they are.
-    const ViewGraph edges = data::view_graph_of(file, path);
+    const ViewGraph edges = data::read_view_graph(path, format.name);
     const graph::GraphResult chained = graph::average_graph(edges, "spanning-tree");
     truth.kind = "chained edges";
     truth.rotations = chained.rotations;
