@@ -1,6 +1,6 @@
 """rotkit: estimating and averaging 3D rotations.
 
-Python bindings over rotkit's C++ libraries (core, data, average, estimate).
+Python bindings over rotkit's C++ libraries (core, data, average, estimate, graph).
 
 Conventions (rotkit's CONVENTIONS.md):
 
@@ -33,6 +33,15 @@ Conventions (rotkit's CONVENTIONS.md):
 * Finite input never gives NaN or Inf output: a result that overflows double
   precision raises InvalidInput naming the row.
 
+* Multiple rotation averaging: ``average_graph(from_ids, to_ids,
+  quaternions, information=None, weights=None, method="certified", ...)``
+  takes one relative rotation R_ij = R_i^T R_j per edge (ids: any int64
+  array, never floats) and returns a ``GraphResult`` (ids, quaternions,
+  component, edge_residuals_rad, edge_outliers, cost, certified, lambda_min,
+  covariance, ...); ``read_view_graph(path)`` gives those arrays from a g2o,
+  TORO or EGs.txt file; ``graph_methods()`` lists the methods (the registry
+  of ``rotkit average-graph --method``).
+
 Differences from scipy.spatial.transform.Rotation: scalar-first quaternions
 by default, canonical signs, Euler angles at gimbal lock reported rather
 than warned about.
@@ -40,6 +49,7 @@ than warned about.
 
 from ._rotkit import *  # noqa: F401,F403
 from ._rotkit import DegenerateInput, InvalidInput, ParseError  # noqa: F401
+from ._rotkit import GraphResult, average_graph, graph_methods, read_view_graph  # noqa: F401  (rotkit::graph)
 from .evaluate import evaluate, read_trajectory  # noqa: F401,E402  (trajectory evaluation, the evo workflow)
 
 __version__ = "@PROJECT_VERSION@"

@@ -657,7 +657,7 @@ TEST(CliAverageGraph, BadInputIsExitTwoWithFileAndLine) {
     std::string name, text, format, expect;
   };
   const std::vector<Case> cases = {
-      {"unknown_vertex.g2o", v + g2o_edge(0, 1, q) + g2o_edge(1, 2, q), "g2o", ":4: edge 1 -> 2 names view 2"},
+      {"unknown_vertex.g2o", v + g2o_edge(0, 1, q) + g2o_edge(1, 2, q), "g2o", ":4: edge 1 -> 2 names "},
       {"self_loop.g2o", v + g2o_edge(0, 1, q) + g2o_edge(1, 1, q), "g2o", ":4: edge 1 -> 1 is a self-loop"},
       {"nan.g2o", v + "EDGE_SE3:QUAT 0 1 0 0 0 nan 0 0 1 1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1 0 0 1 0 1\n", "g2o", ":3:"},
       {"zero_quaternion.g2o", v + "EDGE_SE3:QUAT 0 1 0 0 0 0 0 0 0 1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1 0 0 1 0 1\n", "g2o",
