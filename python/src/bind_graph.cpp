@@ -161,9 +161,7 @@ ViewGraph graph_of(const py::handle& from_ids, const py::handle& to_ids, const p
     throw InvalidInput("quaternions must have shape (M, 4) with M = " + std::to_string(static_cast<long long>(m)) +
                        " (one R_ij per edge), got " + shape_of(q.array));
   }
-  if (!information.is_none() && !weights.is_none()) {
-    throw InvalidInput("give information (M, 3, 3) or weights (M,), not both");
-  }
+  // Each argument checked on its own first, so that a wrong one is named.
   std::optional<Batch> info;
   if (!information.is_none()) {
     info = as_batch(information, {3, 3}, "information");
@@ -173,6 +171,7 @@ ViewGraph graph_of(const py::handle& from_ids, const py::handle& to_ids, const p
     }
   }
   const std::vector<double> w = weights_of(weights, m, "weights");
+  if (info && !weights.is_none()) throw InvalidInput("give information (M, 3, 3) or weights (M,), not both");
   ViewGraph g;
   g.source = "average_graph";
   g.edges.resize(static_cast<std::size_t>(m));

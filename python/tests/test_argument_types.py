@@ -29,6 +29,10 @@ TUM = os.path.join(os.path.dirname(CSV), "poses.tum")
 with open(TUM, "w") as _f:
     _f.write("".join(f"{t} {t} {t * t} {np.sin(t)} 0 0 0 1\n" for t in range(6)))
 TRAJECTORY = {"times": np.arange(6.0), "positions": POINTS[:6], "quaternions": Q}
+G2O = os.path.join(os.path.dirname(CSV), "graph.g2o")
+with open(G2O, "w") as _f:
+    _f.write("".join(f"EDGE_SE3:QUAT {i} {(i + 1) % 3} 0 0 0 0 0 0 1 1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 4 0 0 4 0 4\n"
+                     for i in range(3)))
 
 # How each argument is typed: what a wrong value of another type is.
 ARRAY, NUMBER, INTEGER, FLAG, TEXT, OBJECT = "array", "number", "integer", "flag", "text", "object"
@@ -171,7 +175,16 @@ SIGNATURES = {
         "estimate_format": ("", TEXT), "times": ("", TEXT), "order": ORDER, "max_diff": (0.01, NUMBER),
         "offset": (0.0, NUMBER), "align": ("se3", TEXT), "align_first": (0, INTEGER), "remove_offset": (False, FLAG),
         "metric": ("rpe", TEXT), "delta": (1.0, NUMBER), "delta_unit": ("frames", TEXT), "pairs": ("all", TEXT)}),
+    "average_graph": (rotkit.average_graph, {
+        "from_ids": (np.array([0, 1, 2]), ARRAY), "to_ids": (np.array([1, 2, 0]), ARRAY), "quaternions": (Q[:3], ARRAY),
+        "information": (None, ARRAY), "weights": (np.ones(3), ARRAY), "method": ("spanning-tree", TEXT),
+        "order": ORDER, "loss": (None, TEXT), "anchor": (0, INTEGER), "covariance": (False, FLAG),
+        "views": (np.array([0, 1, 2]), ARRAY)}),
+    "read_view_graph": (rotkit.read_view_graph, {"path": (G2O, TEXT), "format": ("g2o", TEXT), "order": ORDER}),
+    "graph_methods": (rotkit.graph_methods, {}),
 }
+# Parameters whose None means "not given" (besides every function's weights).
+NONE_MEANS_ABSENT = {"average_graph": {"information", "loss", "anchor", "views"}, "read_view_graph": {"format"}}
 
 
 def _filled(accumulator):
@@ -230,8 +243,8 @@ class EveryArgumentOfEveryFunction(unittest.TestCase):
             valid = {k: v for k, (v, _) in params.items()}
             for parameter, (_, kind) in params.items():
                 for wrong in WRONG[kind]:
-                    if parameter == "weights" and wrong is None:
-                        continue  # None: no weights
+                    if wrong is None and (parameter == "weights" or parameter in NONE_MEANS_ABSENT.get(name, ())):
+                        continue  # None: no weights (no information, no loss, ...)
                     with self.subTest(function=name, parameter=parameter, wrong=repr(wrong)[:40]):
                         with self.assertRaises(rotkit.InvalidInput) as raised:
                             call(**dict(valid, **{parameter: wrong}))
