@@ -184,7 +184,27 @@ def _method_tests(name):
         self.assertLess(angles(qmatrix(by_weight.quaternions), qmatrix(by_info.quaternions)).max(), 1e-12)
         self.assertAlmostEqual(by_weight.chordal_cost, by_info.chordal_cost, delta=1e-12 * by_info.chordal_cost)
 
+    def test_planted_outliers_are_flagged(self):
+        """20% of the edges replaced by random rotations, 1 degree noise on the
+        others: the global robust methods flag exactly the planted ones."""
+        if not METHOD[name]["robust"] or METHOD[name]["uses_ceres"]:
+            self.skipTest(name + " is not a global robust method (a local refinement or no robust loss)")
+        rng = np.random.default_rng(10)
+        n = 60
+        truth = random_quaternions(n, rng)
+        i, j = random_graph(n, 240, rng)
+        q_ij = noisy(edge_rotations(truth, i, j), math.radians(1), rng)
+        planted = np.zeros(len(i), dtype=bool)
+        planted[rng.choice(len(i), size=len(i) // 5, replace=False)] = True
+        q_ij[planted] = random_quaternions(int(planted.sum()), rng)
+        r = rotkit.average_graph(i, j, q_ij, method=name)
+        np.testing.assert_array_equal(r.edge_outliers, planted)
+        self.assertEqual(r.outlier_edges, int(planted.sum()))
+        # The answer is the inliers' (within a few noise sigmas of the truth, anchor gauge).
+        self.assertLess(angles(qmatrix(r.quaternions), aligned_to_anchor(truth, 0)).max(), math.radians(3))
+
     return {"test_noise_free_recovery_" + safe: test_noise_free_recovery,
+            "test_planted_outliers_are_flagged_" + safe: test_planted_outliers_are_flagged,
             "test_chordal_cost_matches_numpy_" + safe: test_chordal_cost_matches_numpy,
             "test_scalar_weights_are_isotropic_information_" + safe: test_scalar_weights_are_isotropic_information}
 

@@ -304,6 +304,47 @@ TEST_P(EveryGraphMethod, RecoversANoiseFreeGraphAndReportsItsFields) {
 
 INSTANTIATE_TEST_SUITE_P(Registry, EveryGraphMethod, ::testing::ValuesIn(method_names()), test_name);
 
+// The robust methods that are global (not a local refinement from the chordal
+// start, which 20% outliers wreck: uses_ceres), by the registry's traits.
+std::vector<std::string> global_robust_method_names() {
+  std::vector<std::string> out;
+  for (const auto& m : rotkit::graph::graph_methods()) {
+    if (m.robust && !m.uses_ceres) out.push_back(m.name);
+  }
+  return out;
+}
+
+class EveryGlobalRobustMethod : public ::testing::TestWithParam<std::string> {};
+
+// 20% uniform outlier edges, 1 degree noise: every outlier is flagged and no
+// inlier, with the default loss and with --loss tls:10 (degrees); --loss
+// tls:0.5 (half a degree, below the noise) flags inliers too, which a scale
+// read as radians (0.5 rad = 29 deg) would not.
+TEST_P(EveryGlobalRobustMethod, FlagsThePlantedOutliersWithTheLossInDegrees) {
+  const std::string dir = scratch_dir("graph_robust_" + test_name({GetParam(), 0}));
+  const std::string graph = generate_graph(dir, 60, 300, 1.0, 5, 0.2);
+  std::size_t planted = 0;
+  for (const auto& e : rotkit::data::read_ground_truth(graph + ".truth").entries) {
+    if (e.key == "outlier_edges") planted = e.words.size() / 2;
+  }
+  ASSERT_GT(planted, 30u);
+  for (const std::string loss : {"", "--loss tls:10"}) {
+    const auto r = run_cli("average-graph --method " + GetParam() + " " + loss + " --truth " +
+                           quoted(graph + ".truth") + " " + quoted(graph));
+    ASSERT_EQ(r.exit_code, 0) << loss << ": " << r.err;
+    const Json j = parse_json(r.out);
+    EXPECT_EQ(j["outlier_edges"].n, static_cast<double>(planted)) << loss;
+    EXPECT_TRUE(j["converged"].b) << loss;
+    EXPECT_LT(j["truth"]["max_deg"].n, 3.0) << loss << ": the outliers did not pull the answer";
+  }
+  const auto tight = run_cli("average-graph --method " + GetParam() + " --loss tls:0.5 " + quoted(graph));
+  ASSERT_EQ(tight.exit_code, 0) << tight.err;
+  EXPECT_GT(parse_json(tight.out)["outlier_edges"].n, 2.0 * planted);
+}
+
+INSTANTIATE_TEST_SUITE_P(Registry, EveryGlobalRobustMethod, ::testing::ValuesIn(global_robust_method_names()),
+                         test_name);
+
 // ---- help, usage, exit codes ----
 
 TEST(CliAverageGraph, HelpListsTheRegistryAndTheGraphFormats) {
