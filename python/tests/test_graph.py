@@ -197,7 +197,8 @@ def _method_tests(name):
         planted = np.zeros(len(i), dtype=bool)
         planted[rng.choice(len(i), size=len(i) // 5, replace=False)] = True
         q_ij[planted] = random_quaternions(int(planted.sum()), rng)
-        r = rotkit.average_graph(i, j, q_ij, method=name)
+        # The edges' information is the inliers' noise, 1 / (1 deg)^2, as a file from the generator says.
+        r = rotkit.average_graph(i, j, q_ij, weights=np.full(len(i), math.radians(1) ** -2), method=name)
         np.testing.assert_array_equal(r.edge_outliers, planted)
         self.assertEqual(r.outlier_edges, int(planted.sum()))
         # The answer is the inliers' (within a few noise sigmas of the truth, anchor gauge).
