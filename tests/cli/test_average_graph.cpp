@@ -584,6 +584,29 @@ TEST(CliAverageGraph, IdsAFormatCannotHoldAreRefusedNotRenumbered) {
   EXPECT_EQ(back.count(huge), 1u);
 }
 
+// Needs the graph readers' int64 ids (negative ones included), which the
+// first version of rotkit::data refuses.
+TEST(CliAverageGraph, NegativeIdsAreKeptWhereTheFormatCanHoldThemAndRefusedElsewhere) {
+  const std::string dir = scratch_dir("graph_negative_ids");
+  const Eigen::Quaterniond q = rotkit::quat_from_rotvec(Eigen::Vector3d(0.1, 0.2, -0.3));
+  write_file(dir + "/g.g2o", g2o_edge(-7, 4, q) + g2o_edge(4, -2, q));
+  const auto csv = run_cli("average-graph --method spanning-tree -o " + quoted(dir + "/r.csv") + " " +
+                           quoted(dir + "/g.g2o"));
+  ASSERT_EQ(csv.exit_code, 0) << csv.err;
+  EXPECT_EQ(parse_json(csv.out)["per_component"][0]["anchor"].n, -7);
+  const auto back = read_output(dir + "/r.csv", rotkit::data::file_format("csv"));
+  ASSERT_EQ(back.size(), 3u);
+  EXPECT_LT(angle(back.at(-7), Eigen::Quaterniond::Identity()), 1e-15);
+  EXPECT_LT(angle(back.at(4), q), 1e-15);
+  EXPECT_LT(angle(back.at(-2), q * q), 1e-15);
+  // rotkit::data's id-field writers take ids >= 0: refused, never renumbered.
+  const auto g2o = run_cli("average-graph --method spanning-tree --to-format g2o -o " + quoted(dir + "/r.g2o") + " " +
+                           quoted(dir + "/g.g2o"));
+  EXPECT_EQ(g2o.exit_code, 2) << g2o.err;
+  EXPECT_NE(g2o.err.find("negative view id -7"), std::string::npos) << g2o.err;
+  EXPECT_FALSE(rotkit_test::directory_entries(dir).count("r.g2o"));
+}
+
 // ---- truth ----
 
 // The alignment minimizes the summed error over the global rotation, so the
