@@ -418,8 +418,12 @@ int run_average_graph(int argc, char** argv) {
                                  : (ends_with(truth_path, ".truth") ? std::string(kGeneratedTruth) : format.name);
   const FileFormat* truth_format = nullptr;
   if (args.has("--truth") && truth_format_name != kGeneratedTruth) {
-    truth_format = &chosen_format("--truth-format", truth_format_name, FormatUse::read_rotations, is_truth_format,
-                                  "holds no view ids");
+    try {
+      truth_format = &chosen_format("--truth-format", truth_format_name, FormatUse::read_rotations, is_truth_format,
+                                    "holds no view ids");
+    } catch (const UsageError& e) {
+      throw UsageError(std::string(e.what()) + "; or " + kGeneratedTruth + ", rotkit generate graph's FILE.truth");
+    }
   }
   if (args.has("--truth") && truth_path == "-" && args.input() == "-") {
     throw UsageError("the graph and the truth cannot both be standard input");
