@@ -187,8 +187,6 @@ def _method_tests(name):
     def test_planted_outliers_are_flagged(self):
         """20% of the edges replaced by random rotations, 1 degree noise on the
         others: the global robust methods flag exactly the planted ones."""
-        if not METHOD[name]["robust"] or METHOD[name]["uses_ceres"]:
-            self.skipTest(name + " is not a global robust method (a local refinement or no robust loss)")
         rng = np.random.default_rng(10)
         n = 60
         truth = random_quaternions(n, rng)
@@ -204,10 +202,13 @@ def _method_tests(name):
         # The answer is the inliers' (within a few noise sigmas of the truth, anchor gauge).
         self.assertLess(angles(qmatrix(r.quaternions), aligned_to_anchor(truth, 0)).max(), math.radians(3))
 
-    return {"test_noise_free_recovery_" + safe: test_noise_free_recovery,
-            "test_planted_outliers_are_flagged_" + safe: test_planted_outliers_are_flagged,
-            "test_chordal_cost_matches_numpy_" + safe: test_chordal_cost_matches_numpy,
-            "test_scalar_weights_are_isotropic_information_" + safe: test_scalar_weights_are_isotropic_information}
+    tests = {"test_noise_free_recovery_" + safe: test_noise_free_recovery,
+             "test_chordal_cost_matches_numpy_" + safe: test_chordal_cost_matches_numpy,
+             "test_scalar_weights_are_isotropic_information_" + safe: test_scalar_weights_are_isotropic_information}
+    # The global robust methods (not a local refinement from the chordal start, which 20% outliers wreck).
+    if METHOD[name]["robust"] and not METHOD[name]["uses_ceres"]:
+        tests["test_planted_outliers_are_flagged_" + safe] = test_planted_outliers_are_flagged
+    return tests
 
 
 EveryMethod = type("EveryMethod", (unittest.TestCase,),
