@@ -49,9 +49,17 @@ constexpr double kL1MinResidualRad = 1e-6;
 /// (residual above outlier_threshold_rad).
 constexpr double kOutlierWeight = 0.1;
 
-/// Inner Gauss-Newton iterations of gnc-tls for one value of mu (warm
-/// started, so a few suffice until the last one, which runs to tolerance).
-constexpr int kGncInnerIterations = 5;
+/// gnc-tls, one value of mu: Gauss-Newton steps on the surrogate rho_mu with
+/// its weights recomputed at every step (majorize-minimize, see
+/// solve_gnc_tls) until every view moves by less than kGncStageToleranceC
+/// times the threshold c, or kGncStageIterations steps. The weights depend
+/// on |r| / c, so a view that moves by less than c / 100 changes them by
+/// about 1%: the stage has settled enough for the next mu (only the last
+/// stage, the inliers' refit, runs to `tolerance`). The cap bounds the cost
+/// of a stage whose IRLS converges slowly (linearly); in the planted-outlier
+/// tests below a stage takes 5 to 50 steps.
+constexpr int kGncStageIterations = 50;
+constexpr double kGncStageToleranceC = 0.01;
 /// Yang et al. 2020: mu <- 1.4 mu for TLS. (Their GNC-GM schedule starts
 /// from 2 r_max^2 / c^2 and divides by 1.4; TLS's mu is the reciprocal
 /// parametrization, the surrogate convex at mu -> 0 and TLS at mu -> inf, so
@@ -240,16 +248,16 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
   for (std::size_t k = 0; k < m; ++k) omega[k] = isotropic_information(problem.edges[k]);
 
   ComponentSolution s;
-  // The initial estimate with every weight 1. INITIALIZER: switch to
-  // chordal_rotations(problem) once chordal.cpp is merged (a global, not a
-  // local, solution of the L2 problem is what GNC starts from).
+  // GNC (Yang et al., Algorithm 1) starts from the non-minimal solver with
+  // every weight 1, i.e. the plain least squares, and takes mu_0 from its
+  // largest residual. INITIALIZER: the least squares is solved here by
+  // Gauss-Newton on the geodesic cost from the spanning tree, a local
+  // solution; chordal_rotations(problem) (a global solution of the chordal L2
+  // problem) is the better start once chordal.cpp is merged.
   std::vector<Eigen::Quaterniond> R = to_quaternions(spanning_tree_rotations(problem));
   const std::vector<Eigen::Quaterniond> q_ij = edge_quaternions(problem);
   TangentLaplacianSolver solver(problem);
 
-  // The weighted non-minimal solver of GNC (Yang et al., Algorithm 1):
-  // min sum_e w_e omega_e |r_e|^2 / 2 by Gauss-Newton on the geodesic cost,
-  // warm started from the previous estimate.
   std::vector<double> gnc_weight(m, 1.0);
   auto weighted_cost = [&](const std::vector<double>& a) {
     double cost = 0;
@@ -261,44 +269,81 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
     for (std::size_t k = 0; k < m; ++k) (*w)[k] = gnc_weight[k] * omega[k];
   };
   int iterations = 0;
-  LoopResult inner = irls(problem, q_ij, &solver, max_outer, tolerance, weighted_cost, fixed_weights, &R);
+  LoopResult inner = irls(problem, q_ij, &solver, kDefaultIrlsIterations, tolerance, weighted_cost, fixed_weights, &R);
   iterations += inner.iterations;
+
+  // The GNC-TLS surrogate of Yang et al. (Black-Rangarajan duality) in
+  // s = |r|^2, with the bounds l = mu / (mu + 1) c^2 and u = (mu + 1) / mu c^2:
+  //   rho_mu(s) = s                                        s <= l
+  //             = 2 c sqrt(s) sqrt(mu (mu + 1)) - mu (c^2 + s)   l < s < u
+  //             = c^2                                      s >= u,
+  // the scaled L1 cost 2 c sqrt(mu) |r| (convex) as mu -> 0 and TLS as
+  // mu -> inf. Its derivative rho_mu'(s) is Yang et al.'s closed-form weight
+  // update (1, c sqrt(mu (mu + 1)) / |r| - mu, 0); rho_mu is concave in s, so
+  // the weighted least squares with these weights majorizes it and each
+  // accepted step of irls() lowers sum omega rho_mu / 2.
+  //
+  // Root cause of the bug this replaces: one weight update per mu, followed
+  // by 5 Gauss-Newton steps with those weights frozen, while mu grew 1.4x per
+  // update. The convex (L1-like) early stages never converged from the
+  // least-squares start that 20-40% outliers wreck, so by the time mu made
+  // the surrogate TLS-like (mu ~ 1, weights 0 beyond sqrt(2) c) the views
+  // were still tens of degrees off and the truncation froze a wrong inlier
+  // set; the loop then reported converged because the weights had become
+  // binary. Each stage now minimizes its surrogate (weights updated every
+  // step) before mu grows, as GNC requires.
+  double mu = 0;
+  auto surrogate_rho = [&](double r2) {
+    const double lower = mu / (mu + 1) * c2, upper = (mu + 1) / mu * c2;
+    if (r2 <= lower) return r2;
+    if (r2 >= upper) return c2;
+    return 2 * c * std::sqrt(r2) * std::sqrt(mu * (mu + 1)) - mu * (c2 + r2);
+  };
+  auto surrogate_weight = [&](double r2) {
+    const double lower = mu / (mu + 1) * c2, upper = (mu + 1) / mu * c2;
+    if (r2 <= lower) return 1.0;
+    if (r2 >= upper) return 0.0;
+    return c / std::sqrt(r2) * std::sqrt(mu * (mu + 1)) - mu;
+  };
+  auto surrogate_cost = [&](const std::vector<double>& a) {
+    double cost = 0;
+    for (std::size_t k = 0; k < m; ++k) cost += omega[k] * surrogate_rho(a[k] * a[k]);
+    return 0.5 * cost;
+  };
+  auto surrogate_weights = [&](const std::vector<double>& a, std::vector<double>* w) {
+    w->resize(m);
+    for (std::size_t k = 0; k < m; ++k) (*w)[k] = omega[k] * surrogate_weight(a[k] * a[k]);
+  };
 
   Residuals res;
   compute_residuals(problem, q_ij, R, &res);
   double r2_max = 0;
   for (double a : res.angle) r2_max = std::max(r2_max, a * a);
-  // mu_0 = c^2 / (2 r_max^2 - c^2) (Yang et al.): the surrogate is convex
-  // over every residual; if every residual is already below c the
-  // problem is plain least squares (all weights 1).
-  bool converged = inner.converged;
+  // mu_0 = c^2 / (2 r_max^2 - c^2) (Yang et al.): every residual of the
+  // start in the surrogate's middle (L1-like) branch, none truncated. If
+  // every residual is already below c / sqrt(2), TLS is the plain least
+  // squares near this start (all weights 1) and GNC has nothing to do.
+  bool schedule_finished = !inner.solver_failed;
+  int stages = 0;
   if (2 * r2_max > c2 && !inner.solver_failed) {
-    double mu = c2 / (2 * r2_max - c2);
-    converged = false;
-    for (int outer = 0; outer < max_outer; ++outer) {
-      // Weight update (Yang et al.), the closed-form minimizer of the
-      // GNC-TLS surrogate with parameter mu for each residual.
-      bool binary = true;
-      for (std::size_t k = 0; k < m; ++k) {
-        const double r2 = res.angle[k] * res.angle[k];
-        const double lower = mu / (mu + 1) * c2, upper = (mu + 1) / mu * c2;
-        if (r2 <= lower) {
-          gnc_weight[k] = 1;
-        } else if (r2 >= upper) {
-          gnc_weight[k] = 0;
-        } else {
-          gnc_weight[k] = c / res.angle[k] * std::sqrt(mu * (mu + 1)) - mu;
-          binary = false;
-        }
-      }
-      inner = irls(problem, q_ij, &solver, kGncInnerIterations, tolerance, weighted_cost, fixed_weights, &R);
+    mu = c2 / (2 * r2_max - c2);
+    schedule_finished = false;
+    for (; stages < max_outer; ++stages) {
+      inner = irls(problem, q_ij, &solver, kGncStageIterations, kGncStageToleranceC * c, surrogate_cost,
+                   surrogate_weights, &R);
       iterations += inner.iterations;
       if (inner.solver_failed) break;
       compute_residuals(problem, q_ij, R, &res);
-      // Converged (Yang et al.): every weight is 0 or 1, i.e. the
-      // surrogate equals TLS at every residual.
+      // Yang et al.'s stopping rule: every weight 0 or 1 at the current
+      // estimate, i.e. the surrogate equals TLS at every residual.
+      bool binary = true;
+      for (std::size_t k = 0; k < m && binary; ++k) {
+        const double w = surrogate_weight(res.angle[k] * res.angle[k]);
+        binary = w == 0.0 || w == 1.0;
+      }
       if (binary) {
-        converged = true;
+        schedule_finished = true;
+        ++stages;
         break;
       }
       mu *= kGncMuFactor;
@@ -309,13 +354,20 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
   // refit moves residuals by about the noise over the degree, so an edge
   // within that of c may end on the other side of it; its weight is the one
   // the refit used).
+  bool refit_converged = false;
   if (!inner.solver_failed) {
     for (std::size_t k = 0; k < m; ++k) gnc_weight[k] = res.angle[k] * res.angle[k] <= c2 ? 1.0 : 0.0;
     inner = irls(problem, q_ij, &solver, kDefaultIrlsIterations, tolerance, weighted_cost, fixed_weights, &R);
     iterations += inner.iterations;
-    converged = converged && inner.converged;
+    refit_converged = inner.converged && !inner.solver_failed;
     compute_residuals(problem, q_ij, R, &res);
   }
+  // Converged only if neither limit stopped the answer: the mu schedule
+  // reached binary weights within max_iterations stages, and the refit
+  // reached the update tolerance within its iterations. (A converged GNC is
+  // a local TLS solution; TLS is not convex, so no certificate of global
+  // optimality comes with it.)
+  const bool converged = schedule_finished && refit_converged;
 
   // The TLS cost sum omega min(|r|^2, c^2) / 2 at the answer.
   double cost = 0;
@@ -323,14 +375,22 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
   s.rotations = to_matrices(R);
   s.cost = 0.5 * cost;
   s.iterations = iterations;
-  s.converged = converged && !inner.solver_failed;
+  s.converged = converged;
   s.edge_weight = gnc_weight;
   s.edge_outlier.resize(m);
   for (std::size_t k = 0; k < m; ++k) s.edge_outlier[k] = static_cast<std::uint8_t>(gnc_weight[k] == 0);
   if (inner.solver_failed) {
     s.warnings.push_back("gnc-tls: the sparse Cholesky factorization failed; the answer is the last accepted iterate");
-  } else if (!s.converged) {
-    s.warnings.push_back("gnc-tls: stopped at the iteration limit before every weight was 0 or 1");
+  } else {
+    if (!schedule_finished) {
+      s.warnings.push_back("gnc-tls: stopped at the limit of " + std::to_string(max_outer) +
+                           " mu stages before every weight was 0 or 1");
+    }
+    if (!refit_converged) {
+      s.warnings.push_back("gnc-tls: the inliers' refit stopped at the iteration limit (" +
+                           std::to_string(kDefaultIrlsIterations) + ") before the update fell below " +
+                           format_number(tolerance) + " rad");
+    }
   }
   return s;
 }

@@ -6,10 +6,15 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <fstream>
+#include <random>
+#include <utility>
+#include <vector>
 #include <string>
 
 #include "graph/robust_test_util.h"
@@ -366,6 +371,81 @@ TEST(GraphRobust, HardCasesTwoViewsParallelEdgesAndAnglesNearPi) {
       const Eigen::Quaterniond expected = tri[0].conjugate() * tri[i];
       EXPECT_LT(geodesic_distance(r.rotations[2 + i].rotation, expected), 1e-9) << method << " " << i;
     }
+  }
+}
+
+// The graph of python/tests/test_graph.py's planted-outlier test, generated
+// here with a C++ generator (numpy's streams are not reproducible in C++):
+// a random spanning tree (view k joined to a uniformly chosen earlier view),
+// `extra` further distinct pairs, 1 deg isotropic noise, information
+// 1 / (1 deg)^2 on every edge (as a file from the generator says), and exactly
+// floor(fraction * edges) edges, chosen uniformly, replaced by uniform (Haar)
+// random rotations.
+testing_util::SyntheticGraph planted_outlier_graph(int views, int extra, double fraction, double noise_rad,
+                                                   std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  testing_util::SyntheticGraph s;
+  for (int v = 0; v < views; ++v) s.truth.push_back(uniform_rotation<double>(rng));
+  std::vector<std::pair<int, int>> pairs;
+  std::vector<std::vector<char>> used(views, std::vector<char>(views, 0));
+  for (int k = 1; k < views; ++k) {
+    const int parent = std::uniform_int_distribution<int>(0, k - 1)(rng);
+    pairs.emplace_back(parent, k);
+    used[parent][k] = used[k][parent] = 1;
+  }
+  std::uniform_int_distribution<int> any_view(0, views - 1);
+  while (static_cast<int>(pairs.size()) < views - 1 + extra) {
+    const int a = any_view(rng), b = any_view(rng);
+    if (a == b || used[a][b]) continue;
+    used[a][b] = used[b][a] = 1;
+    pairs.emplace_back(a, b);
+  }
+  std::normal_distribution<double> normal(0.0, noise_rad);
+  for (const auto& [a, b] : pairs) {
+    RelativeRotation e;
+    e.from = a;
+    e.to = b;
+    const Eigen::Vector3d noise(normal(rng), normal(rng), normal(rng));
+    e.rotation = (s.truth[a].conjugate() * s.truth[b] * so3::exp_quat(noise)).normalized();
+    e.information = Eigen::Matrix3d::Identity() / (noise_rad * noise_rad);
+    s.graph.edges.push_back(e);
+  }
+  const std::size_t m = s.graph.edges.size();
+  std::vector<std::size_t> order(m);
+  for (std::size_t k = 0; k < m; ++k) order[k] = k;
+  std::shuffle(order.begin(), order.end(), rng);
+  s.outlier.assign(m, 0);
+  for (std::size_t k = 0; k < static_cast<std::size_t>(fraction * m); ++k) {
+    s.outlier[order[k]] = 1;
+    s.graph.edges[order[k]].rotation = uniform_rotation<double>(rng);
+  }
+  s.graph.source = "planted-outliers";
+  return s;
+}
+
+TEST(GraphRobust, DebugScan) {
+  for (const char* method : {"gnc-tls"}) {
+    int bad = 0, total = 0;
+    for (int views : {60, 120, 200}) {
+      for (double frac : {0.2, 0.3, 0.4}) {
+        for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+          const auto s = planted_outlier_graph(views, 4 * views, frac, 1 * kDeg, seed);
+          const GraphResult r = average_graph(s.graph, method);
+          std::size_t wrong = 0;
+          for (std::size_t k = 0; k < s.outlier.size(); ++k) wrong += r.edge_outlier[k] != s.outlier[k];
+          const double mx = max_of(errors_against_truth(r, s.truth, 0)) / kDeg;
+          const double truth_cost = robust_cost(s.graph, s.truth, RobustLoss{LossKind::truncated_least_squares, 5 * kDeg});
+          const double ratio = r.cost / truth_cost;
+          ++total;
+          if (ratio > 1.0 || std::getenv("VERBOSE")) {
+            ++bad;
+            std::printf("%s n %d frac %.1f seed %d flagged %zu wrong %zu max %.2f deg ratio %.4f conv %d it %d\n", method, views, frac, int(seed), r.outlier_edges,
+                  wrong, mx, ratio, int(r.converged), r.iterations);
+          }
+        }
+      }
+    }
+    std::printf("%s bad %d / %d\n", method, bad, total);
   }
 }
 
