@@ -423,30 +423,91 @@ testing_util::SyntheticGraph planted_outlier_graph(int views, int extra, double 
   return s;
 }
 
-TEST(GraphRobust, DebugScan) {
-  for (const char* method : {"gnc-tls"}) {
-    int bad = 0, total = 0;
-    for (int views : {60, 120, 200}) {
-      for (double frac : {0.2, 0.3, 0.4}) {
-        for (std::uint64_t seed = 1; seed <= 10; ++seed) {
-          const auto s = planted_outlier_graph(views, 4 * views, frac, 1 * kDeg, seed);
-          const GraphResult r = average_graph(s.graph, method);
-          std::size_t wrong = 0;
-          for (std::size_t k = 0; k < s.outlier.size(); ++k) wrong += r.edge_outlier[k] != s.outlier[k];
-          const double mx = max_of(errors_against_truth(r, s.truth, 0)) / kDeg;
-          const double truth_cost = robust_cost(s.graph, s.truth, RobustLoss{LossKind::truncated_least_squares, 5 * kDeg});
-          const double ratio = r.cost / truth_cost;
-          ++total;
-          if (ratio > 1.0 || std::getenv("VERBOSE")) {
-            ++bad;
-            std::printf("%s n %d frac %.1f seed %d flagged %zu wrong %zu max %.2f deg ratio %.4f conv %d it %d\n", method, views, frac, int(seed), r.outlier_edges,
-                  wrong, mx, ratio, int(r.converged), r.iterations);
-          }
-        }
-      }
-    }
-    std::printf("%s bad %d / %d\n", method, bad, total);
+// What a gnc-tls answer on a planted-outlier graph must satisfy, checked
+// against the planted truth (not against any solver's output):
+//  - converged, and its TLS cost sum omega min(|r|^2, c^2) / 2 (c = 5 deg)
+//    at most the cost at the true rotations: the answer is at least as good a
+//    TLS solution as the planted one, so every flag that differs from the
+//    planted set is one the TLS problem itself prefers;
+//  - exact flags on every edge between two "determined" views, those whose
+//    inlier edges outnumber their outlier edges by two or more, and an error
+//    below 4 noise levels (4 deg) at each determined view. The planted set is
+//    not recoverable elsewhere: a view whose outliers are as many as its
+//    inliers (a tree leaf whose only edge is an outlier, or 2 against 2) has a
+//    TLS optimum with the outliers kept at no higher cost, and random outliers
+//    there leave it anywhere. With 1 deg noise an inlier residual exceeds
+//    5 deg with probability ~1e-5 and a Haar outlier falls within 5 deg with
+//    probability (c - sin c) / pi ~ 4e-5, so no such edge is expected in
+//    these graphs (about 2000 edges at most).
+void expect_planted_outliers_found(const testing_util::SyntheticGraph& s, const std::string& what) {
+  const GraphResult r = average_graph(s.graph, "gnc-tls");
+  EXPECT_TRUE(r.converged) << what;
+  const double truth_cost = robust_cost(s.graph, s.truth, RobustLoss{LossKind::truncated_least_squares, 5 * kDeg});
+  EXPECT_LE(r.cost, truth_cost * (1 + 1e-9)) << what;
+  const std::size_t views = s.truth.size();
+  std::vector<int> inliers(views, 0), outliers(views, 0);
+  for (std::size_t k = 0; k < s.outlier.size(); ++k) {
+    std::vector<int>& degree = s.outlier[k] ? outliers : inliers;
+    ++degree[s.graph.edges[k].from];
+    ++degree[s.graph.edges[k].to];
   }
+  auto determined = [&](ViewId v) { return inliers[v] >= outliers[v] + 2; };
+  const std::vector<double> error = errors_against_truth(r, s.truth, 0);
+  std::size_t determined_views = 0;
+  for (std::size_t v = 0; v < views; ++v) {
+    if (!determined(static_cast<ViewId>(v))) continue;
+    ++determined_views;
+    EXPECT_LT(error[v], 4 * kDeg) << what << " view " << v;
+  }
+  // Most views are determined (else the test would check little): 55 to 70%
+  // at 40% outliers and 10 edges per view, over 95% at 20%.
+  EXPECT_GE(determined_views, 0.5 * views) << what;
+  for (std::size_t k = 0; k < s.outlier.size(); ++k) {
+    const RelativeRotation& e = s.graph.edges[k];
+    if (determined(e.from) && determined(e.to)) {
+      EXPECT_EQ(r.edge_outlier[k], s.outlier[k]) << what << " edge " << k;
+    }
+  }
+}
+
+// python/tests/test_graph.py's case (60 views, 299 edges, 20% Haar outliers,
+// 1 deg noise), where gnc-tls flagged 133 edges instead of 59 (the Python
+// test, numpy's generator, now gets the exact planted set); here the same
+// construction from C++'s generator, three seeds.
+TEST(GraphRobust, GncTlsFlagsThePlantedOutliersOfThePythonCase) {
+  for (std::uint64_t seed : {10u, 11u, 12u}) {
+    expect_planted_outliers_found(planted_outlier_graph(60, 240, 0.2, 1 * kDeg, seed),
+                                  "n 60, 20%, seed " + std::to_string(seed));
+  }
+}
+
+// The regression: 20, 30 and 40% outliers, 60 to 195 views, about 10 edges
+// per view. Before each mu stage minimized its surrogate, gnc-tls failed
+// this on most graphs (up to 333 wrong flags of 2000, errors near 180 deg,
+// while reporting converged).
+TEST(GraphRobust, GncTlsFlagsPlantedOutliersUpToFortyPercent) {
+  for (int k = 0; k < 10; ++k) {
+    const int views = 60 + 15 * k;
+    const double fraction = 0.2 + 0.1 * (k % 3);
+    const std::uint64_t seed = 100 + k;
+    expect_planted_outliers_found(planted_outlier_graph(views, 4 * views, fraction, 1 * kDeg, seed),
+                                  "n " + std::to_string(views) + ", " + std::to_string(fraction) + " outliers, seed " +
+                                      std::to_string(seed));
+  }
+}
+
+// converged means no limit stopped the answer: two mu stages cannot reach
+// binary weights from mu_0 ~ c^2 / (2 pi^2) (it takes about 25 at the factor
+// 1.4), so the answer is not converged and says why.
+TEST(GraphRobust, GncTlsStoppedByTheStageLimitIsNotConverged) {
+  const auto s = planted_outlier_graph(60, 240, 0.3, 1 * kDeg, 3);
+  GraphOptions o;
+  o.max_iterations = 2;
+  const GraphResult r = average_graph(s.graph, "gnc-tls", o);
+  EXPECT_FALSE(r.converged);
+  bool said = false;
+  for (const std::string& w : r.warnings) said = said || w.find("limit of 2 mu stages") != std::string::npos;
+  EXPECT_TRUE(said);
 }
 
 TEST(GraphRobust, MadridMetropolis) {
