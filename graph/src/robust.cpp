@@ -354,13 +354,26 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
   // refit moves residuals by about the noise over the degree, so an edge
   // within that of c may end on the other side of it; its weight is the one
   // the refit used).
+  // The refit is repeated with the TLS rule at its own answer while that
+  // changes a weight (each round lowers the TLS cost: alternating
+  // minimization over the weights and the rotations), at most
+  // kGncRefitRounds times; an edge that stays within the refit's motion of
+  // c may still flip, then the answer is not converged.
+  constexpr int kGncRefitRounds = 10;
   bool refit_converged = false;
-  if (!inner.solver_failed) {
-    for (std::size_t k = 0; k < m; ++k) gnc_weight[k] = res.angle[k] * res.angle[k] <= c2 ? 1.0 : 0.0;
+  for (int round = 0; round < kGncRefitRounds && !inner.solver_failed; ++round) {
+    bool changed = false;
+    for (std::size_t k = 0; k < m; ++k) {
+      const double w = res.angle[k] * res.angle[k] <= c2 ? 1.0 : 0.0;
+      changed = changed || w != gnc_weight[k];
+      gnc_weight[k] = w;
+    }
+    if (round > 0 && !changed) break;
     inner = irls(problem, q_ij, &solver, kDefaultIrlsIterations, tolerance, weighted_cost, fixed_weights, &R);
     iterations += inner.iterations;
     refit_converged = inner.converged && !inner.solver_failed;
     compute_residuals(problem, q_ij, R, &res);
+    if (round + 1 == kGncRefitRounds) refit_converged = false;
   }
   // Converged only if neither limit stopped the answer: the mu schedule
   // reached binary weights within max_iterations stages, and the refit

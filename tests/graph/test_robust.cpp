@@ -435,10 +435,13 @@ testing_util::SyntheticGraph planted_outlier_graph(int views, int extra, double 
 //    not recoverable elsewhere: a view whose outliers are as many as its
 //    inliers (a tree leaf whose only edge is an outlier, or 2 against 2) has a
 //    TLS optimum with the outliers kept at no higher cost, and random outliers
-//    there leave it anywhere. With 1 deg noise an inlier residual exceeds
-//    5 deg with probability ~1e-5 and a Haar outlier falls within 5 deg with
-//    probability (c - sin c) / pi ~ 4e-5, so no such edge is expected in
-//    these graphs (about 2000 edges at most).
+//    there leave it anywhere. Also exempt: inliers whose residual at the
+//    truth is above c - 2 deg and outliers below c + 2 deg (two noise levels). The answer's residual differs
+//    from the truth's by the two views' errors (about 1 deg), so such an
+//    inlier may end above c (an inlier's residual at the truth, 1 deg per
+//    axis, exceeds 3 deg with probability ~3e-3: a few edges in 2000), and a
+//    Haar outlier below 7 deg (probability (t - sin t) / pi ~ 1e-4) is as
+//    good as an inlier to TLS.
 void expect_planted_outliers_found(const testing_util::SyntheticGraph& s, const std::string& what) {
   const GraphResult r = average_graph(s.graph, "gnc-tls");
   EXPECT_TRUE(r.converged) << what;
@@ -464,8 +467,10 @@ void expect_planted_outliers_found(const testing_util::SyntheticGraph& s, const 
   EXPECT_GE(determined_views, 0.5 * views) << what;
   for (std::size_t k = 0; k < s.outlier.size(); ++k) {
     const RelativeRotation& e = s.graph.edges[k];
-    if (determined(e.from) && determined(e.to)) {
-      EXPECT_EQ(r.edge_outlier[k], s.outlier[k]) << what << " edge " << k;
+    const double at_truth = geodesic_distance(Eigen::Quaterniond(s.truth[e.from] * e.rotation), s.truth[e.to]);
+    const bool near_threshold = s.outlier[k] ? at_truth < 7 * kDeg : at_truth > 3 * kDeg;
+    if (determined(e.from) && determined(e.to) && !near_threshold) {
+      EXPECT_EQ(r.edge_outlier[k], s.outlier[k]) << what << " edge " << k << " residual at truth " << at_truth / kDeg << " deg, at the answer " << r.edge_residual_rad[k] / kDeg << " deg";
     }
   }
 }
