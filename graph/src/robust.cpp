@@ -32,8 +32,10 @@ constexpr double kDefaultUpdateToleranceRad = 1e-10;
 
 /// L1RA stage: the L1 cost is only the initializer of the IRLS stage
 /// (Chatterjee and Govindu run a few L1 iterations), so it stops at a loose
-/// update tolerance or after this many steps.
-constexpr int kL1Iterations = 30;
+/// update tolerance or after this many steps (100: on the planted-outlier
+/// graphs of the tests, 60 to 200 views with 20-40% outliers, 30 left a
+/// few graphs short of the inliers' basin).
+constexpr int kL1Iterations = 100;
 constexpr double kL1UpdateToleranceRad = 1e-4;
 /// The L1 cost's IRLS weight 1 / |r| is capped at 1 / kL1MinResidualRad
 /// (Weiszfeld's iteration is undefined at r = 0).
@@ -53,13 +55,15 @@ constexpr double kOutlierWeight = 0.1;
 /// its weights recomputed at every step (majorize-minimize, see
 /// solve_gnc_tls) until every view moves by less than kGncStageToleranceC
 /// times the threshold c, or kGncStageIterations steps. The weights depend
-/// on |r| / c, so a view that moves by less than c / 100 changes them by
-/// about 1%: the stage has settled enough for the next mu (only the last
-/// stage, the inliers' refit, runs to `tolerance`). The cap bounds the cost
-/// of a stage whose IRLS converges slowly (linearly); in the planted-outlier
-/// tests below a stage takes 5 to 50 steps.
+/// on |r| / c, so a view that moves by less than 3% of c changes them by
+/// about that much: the stage has settled enough for the next mu (only the
+/// last stage, the inliers' refit, runs to `tolerance`). The cap bounds the
+/// cost of a stage whose IRLS converges slowly (linearly). On the
+/// planted-outlier graphs of tests/graph/test_robust.cpp (90 graphs, 60 to
+/// 200 views, 20-40% outliers) c / 100 and c / 33 give the same flags;
+/// c / 33 takes 541 instead of 919 steps on Madrid Metropolis.
 constexpr int kGncStageIterations = 50;
-constexpr double kGncStageToleranceC = 0.01;
+constexpr double kGncStageToleranceC = 0.03;
 /// Yang et al. 2020: mu <- 1.4 mu for TLS. (Their GNC-GM schedule starts
 /// from 2 r_max^2 / c^2 and divides by 1.4; TLS's mu is the reciprocal
 /// parametrization, the surrogate convex at mu -> 0 and TLS at mu -> inf, so
@@ -197,7 +201,27 @@ ComponentSolution solve_l1_irls(const ComponentProblem& problem, const GraphOpti
     w->resize(a.size());
     for (std::size_t k = 0; k < a.size(); ++k) (*w)[k] = omega[k] / std::max(a[k], kL1MinResidualRad);
   };
-  const LoopResult l1 = irls(problem, q_ij, &solver, kL1Iterations, kL1UpdateToleranceRad, l1_cost, l1_weights, &R);
+  // The L1 stage starts from the geodesic least squares (every weight omega),
+  // not from the spanning tree itself: at the tree its n - 1 edges have
+  // residual exactly 0 and the L1 weights omega / max(|r|, 1e-6) hold them
+  // a million times stronger than any other edge, so an outlier edge in the
+  // tree stays satisfied and drags its subtree along (the spanning tree of a
+  // graph with 20-40% outliers contains that share of outlier edges). The
+  // least squares leaves no edge at 0 and is the L1 stage's start.
+  auto l2_cost = [&](const std::vector<double>& a) {
+    double c = 0;
+    for (std::size_t k = 0; k < a.size(); ++k) c += omega[k] * a[k] * a[k];
+    return 0.5 * c;
+  };
+  auto l2_weights = [&](const std::vector<double>&, std::vector<double>* w) { *w = omega; };
+  const LoopResult l2 =
+      irls(problem, q_ij, &solver, kDefaultIrlsIterations, kL1UpdateToleranceRad, l2_cost, l2_weights, &R);
+  int iterations = l2.iterations;
+  LoopResult l1 = l2;  // a failed stage is passed on (solver_failed) and the later ones skipped
+  if (!l2.solver_failed) {
+    l1 = irls(problem, q_ij, &solver, kL1Iterations, kL1UpdateToleranceRad, l1_cost, l1_weights, &R);
+    iterations += l1.iterations;
+  }
 
   // IRLS: min sum omega rho(|r|^2) / 2, weights omega rho'(|r|^2).
   auto robust_cost = [&](const std::vector<double>& a) {
@@ -209,14 +233,17 @@ ComponentSolution solve_l1_irls(const ComponentProblem& problem, const GraphOpti
     w->resize(a.size());
     for (std::size_t k = 0; k < a.size(); ++k) (*w)[k] = omega[k] * loss.weight(a[k] * a[k]);
   };
-  const LoopResult irls_stage =
-      l1.solver_failed ? l1 : irls(problem, q_ij, &solver, max_iterations, tolerance, robust_cost, robust_weights, &R);
+  LoopResult irls_stage = l1;
+  if (!l1.solver_failed) {
+    irls_stage = irls(problem, q_ij, &solver, max_iterations, tolerance, robust_cost, robust_weights, &R);
+    iterations += irls_stage.iterations;
+  }
 
   Residuals res;
   compute_residuals(problem, q_ij, R, &res);
   s.rotations = to_matrices(R);
   s.cost = robust_cost(res.angle);
-  s.iterations = l1.iterations + irls_stage.iterations;
+  s.iterations = iterations;
   s.converged = irls_stage.converged && !irls_stage.solver_failed;
   s.edge_weight.resize(problem.edges.size());
   s.edge_outlier.resize(problem.edges.size());
@@ -225,7 +252,7 @@ ComponentSolution solve_l1_irls(const ComponentProblem& problem, const GraphOpti
     s.edge_outlier[k] = loss.robust() ? static_cast<std::uint8_t>(s.edge_weight[k] < kOutlierWeight)
                                       : static_cast<std::uint8_t>(res.angle[k] > options.outlier_threshold_rad);
   }
-  if (l1.solver_failed || irls_stage.solver_failed) {
+  if (irls_stage.solver_failed) {
     s.warnings.push_back("l1-irls: the sparse Cholesky factorization failed; the answer is the last accepted iterate");
   } else if (!s.converged) {
     s.warnings.push_back("l1-irls: stopped at the iteration limit (" + std::to_string(max_iterations) +
