@@ -1,8 +1,14 @@
 #include "rotkit/data/pose_graph.h"
 
+#include <cmath>
+#include <unordered_map>
+#include <unordered_set>
+
 #include <Eigen/Cholesky>
 
 #include "rotkit/core/error.h"
+#include "rotkit/data/rotation_writer.h"
+#include "rotkit/data/text_source.h"
 
 namespace rotkit {
 namespace data {
@@ -26,54 +32,180 @@ bool rotation_weight_from_information(const Eigen::Matrix<double, 6, 6>& informa
   return true;
 }
 
-PoseGraph read_pose_graph(const std::string& path, const FileFormat& format, bool lenient) {
+namespace {
+
+const FileFormat& graph_format(const FileFormat& format) {
   if (!format.traits.relative_rotations || format.rotation_reader == nullptr) {
-    std::string graphs;
-    for (const FileFormat& f : file_formats(FormatUse::read_rotations)) {
-      if (!f.traits.relative_rotations) continue;
-      graphs += graphs.empty() ? "" : ", ";
-      graphs += f.name;
+    throw InvalidInput(std::string("a view graph is read from ") +
+                       file_format_list(FormatUse::read_rotations,
+                                        [](const FormatTraits& t) { return t.relative_rotations; }, " or ") +
+                       ", not " + format.name);
+  }
+  return format;
+}
+
+// The edge of a graph record: the rotation renormalized once more (the
+// readers' normalize in double leaves |q| within a few ulps of 1; this makes
+// it the correctly rounded unit quaternion of what was read, so that a file
+// quaternion scaled by 1 + 1e-4 gives the same edge as the exact one), and
+// the rotation block of the information. The block, not the rotation's
+// marginal covariance: SE-Sync reads the rotation information Omega_rr of a
+// g2o edge (Rosen et al., IJRR 2019, its g2o reader), and kappa = 3 / (2
+// tr(Omega_rr^-1)) is defined on it (docs: CONVENTIONS, core chordal_weight).
+RelativeRotation edge_of(const RotationSample& s) {
+  RelativeRotation e;
+  e.from = s.from_id;
+  e.to = s.to_id;
+  e.rotation = s.rotation.normalized();
+  e.information = s.has_information ? Eigen::Matrix3d(s.information.bottomRightCorner<3, 3>())
+                                    : Eigen::Matrix3d(s.weight * Eigen::Matrix3d::Identity());
+  e.line = s.line;
+  return e;
+}
+
+std::string edge_name(const RelativeRotation& e) {
+  return "edge " + std::to_string(e.from) + " -> " + std::to_string(e.to);
+}
+
+}  // namespace
+
+PoseGraph read_pose_graph(const std::string& path, const FileFormat& format, const GraphReadOptions& options) {
+  RotationReaderOptions reader_options;
+  reader_options.lenient = options.lenient;
+  reader_options.values.tolerance = options.tolerance;
+  reader_options.graph = format.traits.orientations ? GraphElements::both : GraphElements::edges;
+  auto reader = open_rotation_reader(path, graph_format(format), reader_options);
+
+  PoseGraph out;
+  out.graph.source = reader->source();
+  BadRowPolicy bad(options.lenient, reader->source());
+  std::unordered_set<ViewId> declared;
+  RotationSample s;
+  while (reader->next(s)) {
+    if (s.is_edge()) {
+      RelativeRotation e = edge_of(s);
+      if (e.from == e.to) {
+        bad.reject(s.line, edge_name(e) + " is a self-loop (a relative rotation needs two views)");
+        continue;
+      }
+      out.graph.edges.push_back(e);
+    } else {
+      if (!declared.insert(s.id).second) {
+        bad.reject(s.line, "vertex " + std::to_string(s.id) + " is declared twice");
+        continue;
+      }
+      s.rotation = s.rotation.normalized();
+      out.graph.views.push_back(s.id);
+      out.vertices.push_back(s);
     }
-    throw InvalidInput("read_pose_graph reads " + graphs + ", not " + format.name);
   }
-  if (path == "-") throw InvalidInput("read_pose_graph needs a file (it reads it twice), not standard input");
-  RotationReaderOptions options;
-  options.lenient = lenient;
-  PoseGraph graph;
-  if (format.traits.orientations) {
-    options.graph = GraphElements::vertices;
-    graph.vertices = read_rotations(path, format, options);
+  // Vertices may follow the edges that name them: the ends are checked once
+  // every declaration is in, in one pass over the edges.
+  if (!declared.empty()) {
+    std::size_t kept = 0;
+    for (std::size_t k = 0; k < out.graph.edges.size(); ++k) {
+      const RelativeRotation& e = out.graph.edges[k];
+      const bool from_known = declared.count(e.from) > 0, to_known = declared.count(e.to) > 0;
+      if (!from_known || !to_known) {
+        const ViewId missing = from_known ? e.to : e.from;
+        bad.reject(e.line, edge_name(e) + " names vertex " + std::to_string(missing) +
+                               ", which the file does not declare (it declares " + std::to_string(declared.size()) +
+                               " vertices)");
+        continue;
+      }
+      out.graph.edges[kept++] = e;
+    }
+    out.graph.edges.resize(kept);
   }
-  options.graph = GraphElements::edges;
-  graph.edges = read_rotations(path, format, options);
-  return graph;
-}
-
-PoseGraph read_pose_graph(const std::string& path, std::string_view format, bool lenient) {
-  return read_pose_graph(path, file_format(format), lenient);
-}
-
-ViewGraph view_graph_of(const PoseGraph& graph, const std::string& source) {
-  ViewGraph out;
-  out.source = source;
-  out.views.reserve(graph.vertices.size());
-  for (const RotationSample& v : graph.vertices) out.views.push_back(v.id);
-  out.edges.reserve(graph.edges.size());
-  for (const RotationSample& e : graph.edges) {
-    RelativeRotation r;
-    r.from = e.from_id;
-    r.to = e.to_id;
-    r.rotation = e.rotation;
-    r.information = e.has_information ? Eigen::Matrix3d(e.information.bottomRightCorner<3, 3>())
-                                      : Eigen::Matrix3d(e.weight * Eigen::Matrix3d::Identity());
-    r.line = e.line;
-    out.edges.push_back(r);
+  out.skipped_rows = reader->skipped_rows() + bad.skipped();
+  out.skipped_messages = reader->skipped_messages();
+  for (const std::string& m : bad.messages()) {
+    if (out.skipped_messages.size() < BadRowPolicy::kKeptMessages) out.skipped_messages.push_back(m);
   }
   return out;
 }
 
+PoseGraph read_pose_graph(const std::string& path, std::string_view format, const GraphReadOptions& options) {
+  return read_pose_graph(path, file_format(format, FormatUse::read_rotations), options);
+}
+
+PoseGraph read_pose_graph(const std::string& path, std::string_view format, bool lenient) {
+  GraphReadOptions options;
+  options.lenient = lenient;
+  return read_pose_graph(path, format, options);
+}
+
+ViewGraph read_view_graph(const std::string& path, const FileFormat& format, const GraphReadOptions& options) {
+  PoseGraph read = read_pose_graph(path, format, options);
+  if (read.graph.edges.empty()) {
+    std::string what = read.graph.source + ": no edges (a view graph needs relative rotations";
+    if (!read.vertices.empty()) what += "; the file has " + std::to_string(read.vertices.size()) + " vertices only";
+    if (read.skipped_rows > 0) what += "; " + std::to_string(read.skipped_rows) + " bad records were skipped";
+    throw InvalidInput(what + ")");
+  }
+  // What the readers cannot see record by record (and a guard on all the
+  // rest): core's check, whose messages say SOURCE:LINE from `line`.
+  check_view_graph(read.graph);
+  return std::move(read.graph);
+}
+
+ViewGraph read_view_graph(const std::string& path, std::string_view format, const GraphReadOptions& options) {
+  return read_view_graph(path, file_format(format, FormatUse::read_rotations), options);
+}
+
 ViewGraph read_view_graph(const std::string& path, std::string_view format, bool lenient) {
-  return view_graph_of(read_pose_graph(path, format, lenient), path);
+  GraphReadOptions options;
+  options.lenient = lenient;
+  return read_view_graph(path, format, options);
+}
+
+void write_view_graph(std::ostream& out, const ViewGraph& graph, const FileFormat& format,
+                      const std::vector<ViewRotation>& vertex_estimates) {
+  if (!format.traits.relative_rotations || format.rotation_writer == nullptr) {
+    throw InvalidInput(std::string("a view graph is written as ") +
+                       file_format_list(FormatUse::write_rotations,
+                                        [](const FormatTraits& t) { return t.relative_rotations; }, " or ") +
+                       ", not " + format.name);
+  }
+  auto writer = make_rotation_writer(out, format);
+  if (format.traits.orientations) {
+    std::unordered_map<ViewId, Eigen::Quaterniond> estimate;
+    for (const ViewRotation& v : vertex_estimates) estimate[v.id] = v.rotation;
+    RotationSample s;
+    for (ViewId id : graph.views) {
+      s.id = id;
+      s.has_id = true;
+      const auto it = estimate.find(id);
+      s.rotation = it == estimate.end() ? Eigen::Quaterniond::Identity() : it->second.normalized();
+      s.has_translation = true;
+      s.translation.setZero();
+      writer->write(s);
+    }
+  }
+  RotationSample s;
+  s.edge = true;
+  s.has_translation = true;
+  s.has_information = true;
+  for (const RelativeRotation& e : graph.edges) {
+    if (!e.rotation.coeffs().allFinite() || !e.information.allFinite()) {
+      throw InvalidInput(graph.source + ": " + edge_name(e) + ": its rotation or information is not finite");
+    }
+    s.from_id = e.from;
+    s.to_id = e.to;
+    s.rotation = e.rotation.normalized();
+    s.translation.setZero();
+    // Block diagonal: the rotation block is both the conditional and the
+    // marginal information, so read_view_graph gets e.information back.
+    s.information.setIdentity();
+    s.information.bottomRightCorner<3, 3>() = e.information;
+    writer->write(s);
+  }
+  out.flush();
+}
+
+void write_view_graph(std::ostream& out, const ViewGraph& graph, std::string_view format,
+                      const std::vector<ViewRotation>& vertex_estimates) {
+  write_view_graph(out, graph, file_format(format, FormatUse::write_rotations), vertex_estimates);
 }
 
 }  // namespace data

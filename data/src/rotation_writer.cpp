@@ -2,6 +2,8 @@
 // the registry).
 #include "rotkit/data/rotation_writer.h"
 
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 
 #include "rotkit/core/error.h"
@@ -11,6 +13,13 @@ namespace data {
 
 std::string format_exact(double v) {
   char buf[32];
+  if (std::isfinite(v)) {
+    // The same text as %.17g (the standard defines to_chars with a precision
+    // as printf's in the "C" locale), without printf's multi-precision
+    // arithmetic: 250k-edge graphs were 3 s of snprintf.
+    const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 17);
+    return std::string(buf, r.ptr);
+  }
   std::snprintf(buf, sizeof buf, "%.17g", v);
   return buf;
 }

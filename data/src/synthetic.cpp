@@ -6,6 +6,7 @@
 #include <random>
 #include <set>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
@@ -13,6 +14,7 @@
 #include "rotkit/core/so3.h"
 #include "rotkit/core/types.h"
 #include "rotkit/data/number_table.h"
+#include "rotkit/data/pose_graph.h"
 #include "rotkit/data/rotation_writer.h"
 #include "rotkit/data/text_source.h"
 
@@ -308,46 +310,294 @@ VectorObservationSet generate_vector_observations(const VectorObservationOptions
   return set;
 }
 
+GraphTopology parse_graph_topology(const std::string& name) {
+  if (name == "random") return GraphTopology::random;
+  if (name == "erdos-renyi") return GraphTopology::erdos_renyi;
+  if (name == "cycle") return GraphTopology::cycle;
+  throw InvalidInput("unknown graph topology " + quote_for_message(name) + " (expected random, erdos-renyi or cycle)");
+}
+const char* to_string(GraphTopology topology) {
+  switch (topology) {
+    case GraphTopology::random: return "random";
+    case GraphTopology::erdos_renyi: return "erdos-renyi";
+    case GraphTopology::cycle: return "cycle";
+  }
+  return "?";
+}
+OutlierModel parse_outlier_model(const std::string& name) {
+  if (name == "uniform") return OutlierModel::uniform;
+  if (name == "adversarial") return OutlierModel::adversarial;
+  throw InvalidInput("unknown outlier model " + quote_for_message(name) + " (expected uniform or adversarial)");
+}
+const char* to_string(OutlierModel model) {
+  switch (model) {
+    case OutlierModel::uniform: return "uniform";
+    case OutlierModel::adversarial: return "adversarial";
+  }
+  return "?";
+}
+
+namespace {
+
+using IndexPair = std::pair<std::size_t, std::size_t>;  // view indices, first < second
+
+// A set of unordered pairs of n <= 1e9 views, keyed by i * n + j (< 1e18).
+class PairSet {
+ public:
+  explicit PairSet(std::size_t n) : n_(n) {}
+  bool insert(std::size_t i, std::size_t j) {
+    if (i > j) std::swap(i, j);
+    return keys_.insert(static_cast<std::uint64_t>(i) * n_ + j).second;
+  }
+  bool contains(std::size_t i, std::size_t j) const {
+    if (i > j) std::swap(i, j);
+    return keys_.count(static_cast<std::uint64_t>(i) * n_ + j) > 0;
+  }
+  void reserve(std::size_t m) { keys_.reserve(m); }
+  std::size_t size() const { return keys_.size(); }
+
+ private:
+  std::uint64_t n_;
+  std::unordered_set<std::uint64_t> keys_;
+};
+
+// Adds `count` distinct uniformly random pairs not in `used` (which gets
+// them) to `pairs`. Rejection while the pairs taken stay under half of all
+// (at most 2 draws per pair expected); beyond, selection sampling over the
+// free pairs in order (Knuth, TAOCP vol. 2, Algorithm S), which visits all
+// n(n-1)/2 pairs, i.e. O(m) since m is then at least a quarter of them.
+void add_random_pairs(std::size_t n, std::size_t count, PairSet& used, std::vector<IndexPair>& pairs,
+                      std::mt19937_64& rng) {
+  const std::size_t all = n * (n - 1) / 2;
+  if (used.size() + count <= all / 2) {
+    used.reserve(used.size() + count);
+    std::size_t added = 0;
+    while (added < count) {
+      std::size_t a = static_cast<std::size_t>(rng() % n), b = static_cast<std::size_t>(rng() % n);
+      if (a == b) continue;
+      if (a > b) std::swap(a, b);
+      if (!used.insert(a, b)) continue;
+      pairs.emplace_back(a, b);
+      ++added;
+    }
+    return;
+  }
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::size_t free_left = all - used.size(), need = count;
+  std::vector<IndexPair> chosen;
+  chosen.reserve(count);
+  for (std::size_t i = 0; i < n && need > 0; ++i) {
+    for (std::size_t j = i + 1; j < n && need > 0; ++j) {
+      if (used.contains(i, j)) continue;
+      // Take this free pair with probability need / free_left.
+      if (static_cast<double>(free_left) * u(rng) < static_cast<double>(need)) {
+        chosen.emplace_back(i, j);
+        --need;
+      }
+      --free_left;
+    }
+  }
+  for (const IndexPair& p : chosen) {
+    used.insert(p.first, p.second);
+    pairs.push_back(p);
+  }
+}
+
+// G(n, p) by geometric skips over the pairs (j, i), i > j, in order:
+// Batagelj and Brandes, "Efficient generation of large random networks",
+// Phys. Rev. E 71 (2005), algorithm G(n, p). O(n + m).
+void erdos_renyi_pairs(std::size_t n, double p, std::vector<IndexPair>& pairs, std::mt19937_64& rng) {
+  if (!(p > 0)) return;
+  if (p >= 1) {
+    for (std::size_t i = 0; i < n; ++i)
+      for (std::size_t j = i + 1; j < n; ++j) pairs.emplace_back(i, j);
+    return;
+  }
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double log_q = std::log1p(-p);
+  const double all = static_cast<double>(n) * static_cast<double>(n - 1) / 2;
+  // i: the row (the later view), j: the column (j < i), as in the paper (v, w).
+  std::size_t i = 1;
+  long double j = -1;
+  while (i < n) {
+    const double skip = std::floor(std::log1p(-u(rng)) / log_q);
+    if (!(skip < all)) break;  // beyond every remaining pair (or inf)
+    j += 1 + static_cast<long double>(skip);
+    while (j >= static_cast<long double>(i) && i < n) {
+      j -= static_cast<long double>(i);
+      ++i;
+    }
+    if (i < n) pairs.emplace_back(static_cast<std::size_t>(j), i);
+  }
+}
+
+// Number of connected components by union-find (path halving, union by size).
+std::size_t count_components(std::size_t n, const std::vector<IndexPair>& pairs) {
+  std::vector<std::size_t> parent(n), size(n, 1);
+  std::iota(parent.begin(), parent.end(), std::size_t{0});
+  auto find = [&](std::size_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  std::size_t components = n;
+  for (const IndexPair& e : pairs) {
+    std::size_t a = find(e.first), b = find(e.second);
+    if (a == b) continue;
+    if (size[a] < size[b]) std::swap(a, b);
+    parent[b] = a;
+    size[a] += size[b];
+    --components;
+  }
+  return components;
+}
+
+std::vector<ViewId> view_ids(const RotationGraphOptions& o) {
+  if (o.id_stride == 0) throw InvalidInput("the id stride must not be 0 (views need distinct ids)");
+  std::vector<ViewId> ids(o.nodes);
+  // The last id decides overflow: the ids are monotone in k.
+  std::int64_t last = 0;
+  if (__builtin_mul_overflow(o.id_stride, static_cast<std::int64_t>(o.nodes - 1), &last) ||
+      __builtin_add_overflow(o.id_offset, last, &last)) {
+    throw InvalidInput("ids " + std::to_string(o.id_offset) + " + " + std::to_string(o.id_stride) + " k for k < " +
+                       std::to_string(o.nodes) + " do not fit in a 64-bit integer");
+  }
+  for (std::size_t k = 0; k < o.nodes; ++k) ids[k] = o.id_offset + o.id_stride * static_cast<std::int64_t>(k);
+  return ids;
+}
+
+// The per-axis standard deviation of the noise e (rad), for the information.
+double noise_axis_sigma(const RotationGraphOptions& o) {
+  const double s = noise_rad(o.noise_deg, 1.0);
+  return o.noise == NoiseModel::bounded ? s / 3.0 : s;
+}
+
+}  // namespace
+
 RotationGraph generate_rotation_graph(const RotationGraphOptions& o) {
   const std::size_t n = o.nodes;
   if (n < 2) throw InvalidInput("a rotation graph needs at least 2 nodes");
   check_count(n, "nodes");
-  check_count(o.edges == 0 ? 1 : o.edges, "edges");
   check_noise(o.noise_deg, "noise_deg");
-  const std::size_t max_edges = n * (n - 1) / 2;  // n <= 1e9: no overflow
-  const std::size_t m = o.edges == 0 ? std::min(2 * n, max_edges) : o.edges;
-  if (m < n - 1 || m > max_edges) {
-    throw InvalidInput("a graph of " + std::to_string(n) + " nodes has between " + std::to_string(n - 1) +
-                       " (a spanning tree) and " + std::to_string(max_edges) + " edges, not " + std::to_string(m));
+  check_fraction(o.outlier_fraction);
+  const std::vector<ViewId> ids = view_ids(o);
+  const std::size_t all_pairs = n * (n - 1) / 2;  // n <= 1e9: no overflow
+  const std::size_t default_edges = std::min(2 * n, all_pairs);
+  std::size_t m_wanted = 0;  // exact edge count where the topology fixes it
+  switch (o.topology) {
+    case GraphTopology::random:
+      m_wanted = o.edges == 0 ? default_edges : o.edges;
+      if (m_wanted < n - 1 || m_wanted > all_pairs) {
+        throw InvalidInput("a random graph of " + std::to_string(n) + " nodes has between " + std::to_string(n - 1) +
+                           " (a spanning tree) and " + std::to_string(all_pairs) + " edges, not " +
+                           std::to_string(m_wanted));
+      }
+      break;
+    case GraphTopology::erdos_renyi:
+      if (std::isnan(o.edge_probability)) {
+        m_wanted = o.edges == 0 ? default_edges : o.edges;
+        if (m_wanted > all_pairs) {
+          throw InvalidInput("G(n, M) with n = " + std::to_string(n) + " has at most " + std::to_string(all_pairs) +
+                             " edges, not " + std::to_string(m_wanted));
+        }
+      } else {
+        if (!(o.edge_probability >= 0 && o.edge_probability <= 1)) {
+          throw InvalidInput("the edge probability must be in [0, 1], found " + format_number(o.edge_probability));
+        }
+        if (o.edges != 0) throw InvalidInput("G(n, p) takes an edge probability or an edge count, not both");
+        if (o.edge_probability * static_cast<double>(all_pairs) > static_cast<double>(kMaxGeneratedCount)) {
+          throw InvalidInput("G(n, p) with n = " + std::to_string(n) + " and p = " + format_number(o.edge_probability) +
+                             " has about " + format_number(o.edge_probability * static_cast<double>(all_pairs)) +
+                             " edges, beyond the generators' limit of " + std::to_string(kMaxGeneratedCount));
+        }
+      }
+      break;
+    case GraphTopology::cycle:
+      if (n < 3) throw InvalidInput("a cycle needs at least 3 nodes");
+      if (o.chords > all_pairs - n) {
+        throw InvalidInput("a cycle of " + std::to_string(n) + " nodes has room for " + std::to_string(all_pairs - n) +
+                           " chords, not " + std::to_string(o.chords));
+      }
+      m_wanted = n + o.chords;
+      break;
   }
+  if (m_wanted > kMaxGeneratedCount) check_count(m_wanted, "edges");
+
   std::mt19937_64 rng(o.seed);
   RotationGraph g;
-  g.truth.push_back(Eigen::Quaterniond::Identity());
-  for (std::size_t k = 1; k < n; ++k) g.truth.push_back(uniform_rotation(rng));
-  std::set<std::pair<long long, long long>> used;
-  std::vector<std::pair<long long, long long>> pairs;
-  for (std::size_t k = 1; k < n; ++k) {
-    const long long parent = static_cast<long long>(rng() % k);
-    pairs.emplace_back(parent, static_cast<long long>(k));
-    used.emplace(parent, static_cast<long long>(k));
+  g.graph.source = std::string("rotkit generate graph (") + to_string(o.topology) + ", seed " + std::to_string(o.seed) + ")";
+  g.graph.views = ids;
+  const std::size_t lowest = o.id_stride > 0 ? 0 : n - 1;
+  std::vector<Eigen::Quaterniond> truth(n);
+  for (std::size_t k = 0; k < n; ++k) truth[k] = k == lowest ? Eigen::Quaterniond::Identity() : uniform_rotation(rng);
+
+  std::vector<IndexPair> pairs;
+  // G(n, p): the mean plus 6 standard deviations, so that it rarely grows.
+  const double mean_edges = std::isnan(o.edge_probability) ? 0.0 : o.edge_probability * static_cast<double>(all_pairs);
+  pairs.reserve(o.topology == GraphTopology::erdos_renyi && m_wanted == 0
+                    ? static_cast<std::size_t>(mean_edges + 6 * std::sqrt(mean_edges) + 16)
+                    : m_wanted);
+  switch (o.topology) {
+    case GraphTopology::random: {
+      PairSet used(n);
+      used.reserve(m_wanted);
+      for (std::size_t k = 1; k < n; ++k) {
+        const std::size_t parent = static_cast<std::size_t>(rng() % k);
+        pairs.emplace_back(parent, k);
+        used.insert(parent, k);
+      }
+      add_random_pairs(n, m_wanted - (n - 1), used, pairs, rng);
+      break;
+    }
+    case GraphTopology::erdos_renyi:
+      if (std::isnan(o.edge_probability)) {
+        PairSet used(n);
+        add_random_pairs(n, m_wanted, used, pairs, rng);
+      } else {
+        erdos_renyi_pairs(n, o.edge_probability, pairs, rng);
+      }
+      break;
+    case GraphTopology::cycle: {
+      PairSet used(n);
+      used.reserve(m_wanted);
+      for (std::size_t k = 0; k + 1 < n; ++k) {
+        pairs.emplace_back(k, k + 1);
+        used.insert(k, k + 1);
+      }
+      pairs.emplace_back(n - 1, 0);  // the closing edge, n-1 -> 0
+      used.insert(n - 1, 0);
+      add_random_pairs(n, o.chords, used, pairs, rng);
+      break;
+    }
   }
-  while (pairs.size() < m) {
-    long long a = static_cast<long long>(rng() % n), b = static_cast<long long>(rng() % n);
-    if (a == b) continue;
-    if (a > b) std::swap(a, b);
-    if (!used.emplace(a, b).second) continue;
-    pairs.emplace_back(a, b);
+  const std::size_t m = pairs.size();
+  if (m == 0) throw InvalidInput("the graph has no edges (G(n, p) drew none: raise p or n)");
+  g.components = count_components(n, pairs);
+  g.outlier = choose_outliers(m, o.outlier_fraction, rng);
+  std::vector<Eigen::Quaterniond> wrong;  // the adversarial assignment W
+  if (o.outliers == OutlierModel::adversarial && o.outlier_fraction > 0) {
+    wrong.resize(n);
+    for (auto& w : wrong) w = uniform_rotation(rng);
   }
-  const std::vector<bool> outlier = choose_outliers(m, o.outlier_fraction, rng);
+  const double sigma = noise_rad(o.noise_deg, 1.0);
+  const double s = std::min(std::max(noise_axis_sigma(o), 1e-6), 1e6);
+  const Eigen::Matrix3d information = Eigen::Matrix3d::Identity() / (s * s);
+  g.graph.edges.resize(m);
   for (std::size_t e = 0; e < m; ++e) {
-    RotationGraph::Edge edge;
-    edge.i = pairs[e].first;
-    edge.j = pairs[e].second;
-    edge.outlier = outlier[e];
-    const Eigen::Quaterniond exact = between(g.truth[static_cast<std::size_t>(edge.i)], g.truth[static_cast<std::size_t>(edge.j)]);
-    edge.rotation = edge.outlier ? uniform_rotation(rng) : perturb(exact, o.noise, noise_rad(o.noise_deg, 1.0), rng);
-    g.edges.push_back(edge);
+    const auto [i, j] = pairs[e];
+    RelativeRotation& edge = g.graph.edges[e];
+    edge.from = ids[i];
+    edge.to = ids[j];
+    edge.information = information;
+    if (!g.outlier[e]) {
+      edge.rotation = perturb(between(truth[i], truth[j]), o.noise, sigma, rng);
+    } else if (o.outliers == OutlierModel::uniform) {
+      edge.rotation = uniform_rotation(rng);
+    } else {
+      edge.rotation = perturb(between(wrong[i], wrong[j]), o.noise, sigma, rng);
+    }
   }
+  g.truth.resize(n);
+  for (std::size_t k = 0; k < n; ++k) g.truth[k] = ViewRotation{ids[k], truth[k]};
   return g;
 }
 
@@ -436,30 +686,27 @@ void write_vector_observations(std::ostream& data, std::ostream& truth, const Ve
 
 void write_rotation_graph(std::ostream& data, std::ostream& truth, const RotationGraphOptions& o,
                           const RotationGraph& g) {
-  data << "# rotkit generate graph: g2o EDGE_SE3:QUAT, R_ij = R_i^T R_j, zero translation, seed " << o.seed << "\n";
-  // The information 1/sigma^2 with sigma clamped to [1e-6, 1e6] rad, so that
-  // it stays finite and positive definite (readable by the g2o reader) for
-  // any noise: beyond 1e6 rad the edges carry no information anyway.
-  const double sigma = std::min(std::max(noise_rad(o.noise_deg, 1.0), 1e-6), 1e6);
-  auto writer = make_rotation_writer(data, "g2o");
-  for (const auto& e : g.edges) {
-    RotationSample s;
-    s.from_id = e.i;
-    s.to_id = e.j;
-    s.rotation = e.rotation;
-    s.has_information = true;
-    s.information.setIdentity();
-    s.information.bottomRightCorner<3, 3>() = Eigen::Matrix3d::Identity() / (sigma * sigma);
-    writer->write(s);
+  data << "# rotkit generate graph: g2o, " << to_string(o.topology) << ", R_ij = R_i^T R_j, vertex estimates "
+       << "identity, zero translation, seed " << o.seed << "\n";
+  write_view_graph(data, g.graph, "g2o");
+  truth << "# rotkit generate graph: ground truth, vertex id w x y z (body -> world), the lowest id the identity\n"
+        << "topology " << to_string(o.topology) << "\nnodes " << g.graph.views.size() << "\nedges "
+        << g.graph.edges.size() << "\ncomponents " << g.components << "\n";
+  if (o.topology == GraphTopology::erdos_renyi && !std::isnan(o.edge_probability)) {
+    truth << "edge_probability " << format_exact(o.edge_probability) << "\n";
   }
-  truth << "# rotkit generate graph: ground truth, vertex id w x y z (body -> world), node 0 the identity\n"
-        << "nodes " << g.truth.size() << "\nedges " << g.edges.size() << "\nnoise " << to_string(o.noise)
-        << "\nnoise_deg " << format_exact(o.noise_deg) << "\noutlier_fraction " << format_exact(o.outlier_fraction)
-        << "\nseed " << o.seed << "\n";
-  for (std::size_t k = 0; k < g.truth.size(); ++k) truth << "vertex " << k << ' ' << q_wxyz(g.truth[k], ' ') << '\n';
+  if (o.topology == GraphTopology::cycle) truth << "chords " << o.chords << "\n";
+  truth << "noise " << to_string(o.noise) << "\nnoise_deg " << format_exact(o.noise_deg) << "\noutlier_fraction "
+        << format_exact(o.outlier_fraction) << "\noutliers " << to_string(o.outliers) << "\nid_offset " << o.id_offset
+        << "\nid_stride " << o.id_stride << "\nseed " << o.seed << "\n";
+  std::string line;
+  for (const ViewRotation& v : g.truth) {
+    line = "vertex " + std::to_string(v.id) + ' ' + q_wxyz(canonical(v.rotation), ' ') + '\n';
+    truth << line;
+  }
   truth << "outlier_edges";
-  for (const auto& e : g.edges) {
-    if (e.outlier) truth << ' ' << e.i << ' ' << e.j;
+  for (std::size_t e = 0; e < g.graph.edges.size(); ++e) {
+    if (g.outlier[e]) truth << ' ' << g.graph.edges[e].from << ' ' << g.graph.edges[e].to;
   }
   truth << '\n';
 }

@@ -232,7 +232,11 @@ TEST(DataFormats, ColmapEmptyPointsLinesAndCommentsBetweenImages) {
 
 TEST(DataFormats, G2oVerticesAndEdgesRoundTripWithInformation) {
   const auto poses = random_poses(12, 8);
-  const auto edges = random_edges(12, 9);
+  auto edges = random_edges(12, 9);
+  for (auto& e : edges) {  // between the declared vertices 10..21 (read_pose_graph checks the ends)
+    e.from_id += 10;
+    e.to_id = 10 + e.to_id % 12;
+  }
   std::vector<RotationSample> all = poses;
   all.insert(all.end(), edges.begin(), edges.end());
   for (std::string f : {"g2o", "toro"}) {
@@ -242,18 +246,20 @@ TEST(DataFormats, G2oVerticesAndEdgesRoundTripWithInformation) {
     const std::string path = write_text("graph." + f, text.str());
     const PoseGraph g = read_pose_graph(path, f);
     ASSERT_EQ(g.vertices.size(), poses.size());
-    ASSERT_EQ(g.edges.size(), edges.size());
+    ASSERT_EQ(g.graph.edges.size(), edges.size());
     const double tol = f == "g2o" ? kExact : 1e-14;  // toro: through Euler angles
     for (std::size_t k = 0; k < poses.size(); ++k) {
       EXPECT_LT(angle_between(g.vertices[k].rotation, poses[k].rotation), tol) << f << " " << k;
       EXPECT_EQ(g.vertices[k].id, poses[k].id);
     }
     for (std::size_t k = 0; k < edges.size(); ++k) {
-      EXPECT_LT(angle_between(g.edges[k].rotation, edges[k].rotation), tol);
-      EXPECT_EQ(g.edges[k].from_id, edges[k].from_id);
-      EXPECT_EQ(g.edges[k].to_id, edges[k].to_id);
-      EXPECT_LT((g.edges[k].information - edges[k].information).norm(), 1e-12 * edges[k].information.norm());
-      EXPECT_NEAR(g.edges[k].weight, edges[k].weight, 1e-12 * edges[k].weight);
+      const RelativeRotation& e = g.graph.edges[k];
+      EXPECT_LT(angle_between(e.rotation, edges[k].rotation), tol);
+      EXPECT_EQ(e.from, edges[k].from_id);
+      EXPECT_EQ(e.to, edges[k].to_id);
+      const Eigen::Matrix3d block = edges[k].information.bottomRightCorner<3, 3>();
+      EXPECT_LT((e.information - block).norm(), 1e-12 * block.norm());
+      EXPECT_EQ(e.line, poses.size() + k + 1);  // vertices first, one record a line
     }
     // automatic: vertices come first in this file.
     EXPECT_EQ(read_rotations(path, f).size(), poses.size());

@@ -671,13 +671,13 @@ TEST(DataHardeningSynthetic, GraphsAtExtremeNoiseAreReadableG2o) {
       o.noise_deg = noise;
       o.outlier_fraction = 0.2;
       const RotationGraph g = generate_rotation_graph(o);
-      for (const auto& e : g.edges) expect_unit_canonical(e.rotation, to_string(m));
+      for (const auto& e : g.graph.edges) expect_unit_canonical(canonical(e.rotation), to_string(m));
       std::ostringstream data, truth;
       write_rotation_graph(data, truth, o, g);
       RotationReaderOptions ro;
       ro.graph = GraphElements::edges;
       const auto edges = read_text_as("graph.g2o", data.str(), "g2o", ro);
-      ASSERT_EQ(edges.size(), g.edges.size()) << to_string(m) << " " << noise;
+      ASSERT_EQ(edges.size(), g.graph.edges.size()) << to_string(m) << " " << noise;
       for (const auto& e : edges) EXPECT_TRUE(std::isfinite(e.weight) && e.weight > 0);
     }
   }

@@ -87,12 +87,10 @@ TEST(DataRealFiles, PoseGraphsReadWithTheirCounts) {
   for (const auto& g : graphs) {
     const PoseGraph graph = read_pose_graph(dir + g.file, "g2o");
     EXPECT_EQ(graph.vertices.size(), g.vertices) << g.file;
-    EXPECT_EQ(graph.edges.size(), g.edges) << g.file;
+    EXPECT_EQ(graph.graph.edges.size(), g.edges) << g.file;
   }
   EXPECT_EQ(count(dir + "sphere2500_toro.txt", "toro"), 4949u);
   EXPECT_EQ(count(dir + "sphere2500_toro_groundtruth.txt", "toro"), 4949u);
-  // 2D graphs are refused with a message, not misread.
-  EXPECT_THROW(count(dir + "intel.g2o", "g2o"), ParseError);
 }
 
 // Klaus3 (three real COLMAP poses): each edge equals R_i^T R_j of its
@@ -104,12 +102,12 @@ TEST(DataRealFiles, G2oEdgesAreBetweenTheirVertices) {
   const PoseGraph g = read_pose_graph(path, "g2o");
   std::map<long long, Eigen::Quaterniond> v;
   for (const auto& s : g.vertices) v[s.id] = s.rotation;
-  for (const auto& e : g.edges) {
-    const double ours = angle_between(e.rotation, between(v[e.from_id], v[e.to_id]));
-    EXPECT_LT(ours, 1.5 * kRadiansPerDegree) << e.from_id << "-" << e.to_id;
+  for (const auto& e : g.graph.edges) {
+    const double ours = angle_between(e.rotation, between(v[e.from], v[e.to]));
+    EXPECT_LT(ours, 1.5 * kRadiansPerDegree) << e.from << "-" << e.to;
   }
-  const auto& e = g.edges[1];  // 0 -> 2: the other convention is 28 degrees off
-  EXPECT_GT(angle_between(e.rotation, v[e.from_id] * v[e.to_id].conjugate()), 20 * kRadiansPerDegree);
+  const auto& e = g.graph.edges[1];  // 0 -> 2: the other convention is 28 degrees off
+  EXPECT_GT(angle_between(e.rotation, v[e.from] * v[e.to].conjugate()), 20 * kRadiansPerDegree);
 }
 
 // The same graph as TORO (roll, pitch, yaw) and as g2o (quaternions): edge by

@@ -183,8 +183,9 @@ TEST(DataSynthetic, GraphIsConnectedAndEdgesMeasureBetween) {
   o.outlier_fraction = 0.1;
   o.seed = 12;
   const auto g = generate_rotation_graph(o);
-  ASSERT_EQ(g.edges.size(), 150u);
-  // Connected: union-find over the edges.
+  ASSERT_EQ(g.graph.edges.size(), 150u);
+  ASSERT_EQ(g.outlier.size(), 150u);
+  // Connected: union-find over the edges (ids 0..59 here).
   std::vector<std::size_t> parent(o.nodes);
   std::iota(parent.begin(), parent.end(), std::size_t{0});
   auto find = [&](std::size_t x) {
@@ -192,17 +193,19 @@ TEST(DataSynthetic, GraphIsConnectedAndEdgesMeasureBetween) {
     return x;
   };
   std::set<std::pair<long long, long long>> pairs;
-  for (const auto& e : g.edges) {
-    parent[find(static_cast<std::size_t>(e.i))] = find(static_cast<std::size_t>(e.j));
-    EXPECT_TRUE(pairs.emplace(std::min(e.i, e.j), std::max(e.i, e.j)).second) << "duplicate edge";
-    const double err = angle_between(e.rotation, between(g.truth[e.i], g.truth[e.j]));
-    if (e.outlier) {
+  for (std::size_t k = 0; k < g.graph.edges.size(); ++k) {
+    const auto& e = g.graph.edges[k];
+    parent[find(static_cast<std::size_t>(e.from))] = find(static_cast<std::size_t>(e.to));
+    EXPECT_TRUE(pairs.emplace(std::min(e.from, e.to), std::max(e.from, e.to)).second) << "duplicate edge";
+    const double err = angle_between(e.rotation, between(g.truth[e.from].rotation, g.truth[e.to].rotation));
+    if (g.outlier[k]) {
       EXPECT_GT(err, 1e-6);
     } else {
       EXPECT_LT(err, 1e-14);
     }
   }
   for (std::size_t k = 1; k < o.nodes; ++k) EXPECT_EQ(find(k), find(0));
+  EXPECT_EQ(g.components, 1u);
   // Written as g2o and read back: the same edges, information 1/sigma^2.
   const std::string path = rotkit_data_test::scratch("graph.g2o");
   {
@@ -210,10 +213,11 @@ TEST(DataSynthetic, GraphIsConnectedAndEdgesMeasureBetween) {
     write_rotation_graph(data, truth, o, g);
   }
   const PoseGraph read = read_pose_graph(path, "g2o");
-  ASSERT_EQ(read.edges.size(), g.edges.size());
-  for (std::size_t k = 0; k < g.edges.size(); ++k) {
-    EXPECT_LT(angle_between(read.edges[k].rotation, g.edges[k].rotation), 1e-15);
+  ASSERT_EQ(read.graph.edges.size(), g.graph.edges.size());
+  for (std::size_t k = 0; k < g.graph.edges.size(); ++k) {
+    EXPECT_LT(angle_between(read.graph.edges[k].rotation, g.graph.edges[k].rotation), 1e-15);
   }
+  EXPECT_EQ(read.graph.views, g.graph.views);
   const GroundTruth truth = read_ground_truth(path + ".truth");
   const auto vertices = truth.all("vertex");
   ASSERT_EQ(vertices.size(), o.nodes);

@@ -1,8 +1,13 @@
-// egs: 1DSfM EGs.txt, `i j R_ij(9, row-major) t_ij(3)` with R_ij = R_i R_j^T
-// for world -> camera rotations R_i (Wilson and Snavely, ECCV 2014, dataset
-// notes), i.e. R_ij = between(C_i, C_j) for the camera -> world orientations
-// C_i = R_i^T: rotkit's edge rotation as written. t_ij is the position of
-// camera j in camera i's frame. Edges only, no information: weight 1.
+// egs: 1DSfM EGs.txt, `i j R_ij(9, row-major) t_ij(3)`. 1DSfM defines
+// R_ij = R_i R_j^T for Bundler's world -> camera rotations R_i (Wilson and
+// Snavely, ECCV 2014; their SfM_Init scripts/coords_demo.py compares EGs.txt
+// with gt_bundle.out by exactly this formula), and t_ij is the direction to
+// camera j in camera i's frame. For the camera -> world orientations
+// C_i = R_i^T that rotkit's views carry, R_i R_j^T = C_i^T C_j = between(C_i,
+// C_j): rotkit's edge rotation, as written, no transpose. The real Madrid
+// Metropolis file confirms it: its triangles close as R_ij R_jk = R_ik
+// (tests/data/test_view_graph.cpp, EgsTrianglesCloseInRotkitsOrder), not in
+// the transposed order. Edges only, no information: weight 1 (information I).
 #include "format_support.h"
 
 #include "rotkit/core/convert.h"
@@ -22,7 +27,7 @@ class EgsRotationReader final : public TokenRotationReader {
       if (!field_count(14, "an EGs line (i j R(9) t(3))")) continue;
       long long i, j;
       double v[12];
-      if (!integer(0, &i, "camera index") || !integer(1, &j, "camera index") || !numbers(2, 12, v)) continue;
+      if (!signed_integer(0, &i, "camera index") || !signed_integer(1, &j, "camera index") || !numbers(2, 12, v)) continue;
       Eigen::Matrix3d r;
       r << v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8];
       RotationSample s;
@@ -33,6 +38,7 @@ class EgsRotationReader final : public TokenRotationReader {
       s.translation = Eigen::Vector3d(v[9], v[10], v[11]);
       s.from_id = i;
       s.to_id = j;
+      s.edge = true;
       sample = s;
       return true;
     }
@@ -64,7 +70,8 @@ FileFormat egs_format() {
   FileFormat f;
   f.name = "egs";
   f.extensions = ".txt";
-  f.summary = "1DSfM EGs.txt `i j R_ij(9, row-major) t_ij(3)`, R_ij = between(C_i, C_j) for camera -> world C";
+  f.summary = "1DSfM EGs.txt `i j R_ij(9, row-major) t_ij(3)`, R_ij = R_i R_j^T of world -> camera R_i, i.e. "
+              "between(C_i, C_j) of camera -> world C_i = R_i^T: taken as is";
   f.traits.positions = true;
   f.traits.relative_rotations = true;
   f.traits.rotation = RotationLayout::matrix_row_major;

@@ -24,6 +24,7 @@ void reset(RotationSample& s) {
   s.has_translation = false;
   s.translation.setZero();
   s.id = s.from_id = s.to_id = s.camera_id = -1;
+  s.edge = s.has_id = false;
   s.name.clear();
   if (s.has_information) {
     s.has_information = false;
@@ -113,6 +114,19 @@ bool TokenRotationReader::integer(std::size_t k, long long* out, const char* wha
   return true;
 }
 
+bool TokenRotationReader::signed_integer(std::size_t k, long long* out, const char* what) {
+  const std::string_view t = token(k);
+  if (!parse_integer(t, out)) {
+    const bool digits = !t.empty() && t.find_first_not_of("+-0123456789") == std::string_view::npos;
+    bad_.reject(lines_->line(), std::string(what) + " " + quote_for_message(t) +
+                                    (digits ? " is out of range (ids are 64-bit: -9223372036854775808 to "
+                                              "9223372036854775807)"
+                                            : " is not an integer"));
+    return false;
+  }
+  return true;
+}
+
 bool TokenRotationReader::field_count(std::size_t need, const std::string& what, bool at_least) {
   if (tokens_.size() == need || (at_least && tokens_.size() > need)) return true;
   std::string m = lines_->unterminated() ? "truncated last line: " : "";
@@ -127,6 +141,7 @@ GraphRotationReader::GraphRotationReader(const std::string& path, const Rotation
     : TokenRotationReader(path, options), want_(options.graph) {}
 
 bool GraphRotationReader::wanted(bool is_edge) {
+  if (want_ == GraphElements::both) return true;
   if (want_ == GraphElements::automatic) want_ = is_edge ? GraphElements::edges : GraphElements::vertices;
   return is_edge ? want_ == GraphElements::edges : want_ == GraphElements::vertices;
 }
@@ -146,6 +161,45 @@ bool GraphRotationReader::set_information(RotationSample& s, const double* upper
   s.has_information = true;
   s.information = info;
   s.weight = weight;
+  return true;
+}
+
+bool GraphRotationReader::set_planar_information(RotationSample& s, const Eigen::Matrix3d& info) {
+  Eigen::Matrix<double, 6, 6> full = Eigen::Matrix<double, 6, 6>::Zero();
+  const int at[3] = {0, 1, 5};  // x -> t_x, y -> t_y, theta -> e_z
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) full(at[r], at[c]) = info(r, c);
+  full(2, 2) = full(3, 3) = full(4, 4) = info(2, 2);
+  double upper[21];
+  int k = 0;
+  for (int r = 0; r < 6; ++r)
+    for (int c = r; c < 6; ++c) upper[k++] = full(r, c);
+  return set_information(s, upper, 1.0);
+}
+
+RotationSample GraphRotationReader::planar_pose(const double* v) const {
+  RotationSample s;
+  s.line = lines_->line();
+  s.rotation = canonical(Eigen::Quaterniond(std::cos(v[2] / 2), 0, 0, std::sin(v[2] / 2)));
+  s.has_translation = true;
+  s.translation = Eigen::Vector3d(v[0], v[1], 0);
+  return s;
+}
+
+bool GraphRotationReader::deliver_vertex(RotationSample& s, long long id, RotationSample& out) {
+  s.id = id;
+  s.has_id = true;
+  if (!wanted(false)) return false;
+  out = s;
+  return true;
+}
+
+bool GraphRotationReader::deliver_edge(RotationSample& s, long long from, long long to, RotationSample& out) {
+  s.from_id = from;
+  s.to_id = to;
+  s.edge = true;
+  if (!wanted(true)) return false;
+  out = s;
   return true;
 }
 

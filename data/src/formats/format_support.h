@@ -112,6 +112,8 @@ class TokenRotationReader : public RotationReader {
   bool numbers(std::size_t first, std::size_t n, double* out);
   // A non-negative int64 id; digits beyond int64 are refused (never wrapped).
   bool integer(std::size_t k, long long* out, const char* what);
+  // Any int64 (graph vertex ids: arbitrary, negative ones included).
+  bool signed_integer(std::size_t k, long long* out, const char* what);
   bool field_count(std::size_t need, const std::string& what, bool at_least = false);
   template <typename F>
   bool checked(F&& make) {
@@ -138,6 +140,21 @@ class GraphRotationReader : public TokenRotationReader {
   // rotation) with `rotation_scale` = d(file's rotation error)/d(e): stored
   // in rotkit's convention, and the weight 3 / trace(Sigma_rot).
   bool set_information(RotationSample& s, const double* upper21, double rotation_scale);
+  // A planar edge (g2o EDGE_SE2, TORO EDGE2): the 3x3 information of its
+  // error (x, y, theta), theta being the angle of a rotation about z, i.e. e_z
+  // exactly. It goes on (t_x, t_y, e_z) of the 6x6 information; the axes a
+  // planar measurement does not constrain (t_z and the tilts e_x, e_y) get
+  // the theta entry on the diagonal, uncoupled. Any positive value there
+  // leaves planar solutions unchanged (the tilt residuals of rotations about
+  // z are zero); the same value makes the rotation information isotropic
+  // for an uncoupled edge, so chordal weights equal theta's own.
+  bool set_planar_information(RotationSample& s, const Eigen::Matrix3d& info_xy_theta);
+  // A planar pose x y theta: Rz(theta) = (cos(theta/2), 0, 0, sin(theta/2))
+  // (unit for any finite theta), the position (x, y, 0).
+  RotationSample planar_pose(const double* x_y_theta) const;
+  // The record's ids and kind set, then delivered into `out` when wanted.
+  bool deliver_vertex(RotationSample& s, long long id, RotationSample& out);
+  bool deliver_edge(RotationSample& s, long long from, long long to, RotationSample& out);
   GraphElements want_;
 };
 

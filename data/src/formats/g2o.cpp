@@ -1,11 +1,20 @@
-// g2o 3D pose graphs:
+// g2o pose graphs, 3D and planar:
 //   VERTEX_SE3:QUAT id x y z qx qy qz qw
 //   EDGE_SE3:QUAT i j x y z qx qy qz qw I(21, upper triangle row-major)
+//   VERTEX_SE2 id x y theta
+//   EDGE_SE2 i j dx dy dtheta I(6: the upper triangle of (x, y, theta))
 // Vertex pose T_i maps body to world; the edge measures T_ij = T_i^-1 T_j,
-// so R_ij = R_i^T R_j = between(R_i, R_j). The information is for g2o's error
-// (t, q.vec) whose rotation part is half the rotation vector: its rotation
-// rows and columns are halved on reading, doubled on writing.
+// so R_ij = R_i^T R_j = between(R_i, R_j). The 3D information is for g2o's
+// error (t, q.vec) whose rotation part is half the rotation vector: its
+// rotation rows and columns are halved on reading, doubled on writing. A
+// planar pose is the rotation Rz(theta) with the position (x, y, 0); g2o's
+// SE2 angle error is e_z itself (information taken as is; the tilts, which a
+// planar edge does not measure, get theta's entry: see
+// set_planar_information). Ids are any int64 (negative ones kept). Writing
+// is always 3D (EDGE_SE3:QUAT).
 #include "format_support.h"
+
+#include <cmath>
 
 #include "rotkit/core/convert.h"
 
@@ -25,36 +34,48 @@ class G2oRotationReader final : public GraphRotationReader {
         if (!field_count(9, "VERTEX_SE3:QUAT (id x y z qx qy qz qw)")) continue;
         long long id;
         double v[7];
-        if (!integer(1, &id, "vertex id") || !numbers(2, 7, v)) continue;
+        if (!signed_integer(1, &id, "vertex id") || !numbers(2, 7, v)) continue;
         RotationSample s;
         if (!pose(v, s)) continue;
-        s.id = id;
-        if (!wanted(false)) continue;
-        sample = s;
+        if (!deliver_vertex(s, id, sample)) continue;
         return true;
       }
       if (tag == "EDGE_SE3:QUAT") {
         if (!field_count(31, "EDGE_SE3:QUAT (i j x y z qx qy qz qw and 21 information entries)")) continue;
         long long i, j;
         double v[28];
-        if (!integer(1, &i, "vertex id") || !integer(2, &j, "vertex id") || !numbers(3, 28, v)) continue;
+        if (!signed_integer(1, &i, "vertex id") || !signed_integer(2, &j, "vertex id") || !numbers(3, 28, v)) continue;
         RotationSample s;
         if (!pose(v, s)) continue;
         // d(q.vec)/d(e) = 1/2 for q = exp(e) near the identity.
         if (!set_information(s, v + 7, 0.5)) continue;
-        s.from_id = i;
-        s.to_id = j;
-        if (!wanted(true)) continue;
-        sample = s;
+        if (!deliver_edge(s, i, j, sample)) continue;
+        return true;
+      }
+      if (tag == "VERTEX_SE2") {
+        if (!field_count(5, "VERTEX_SE2 (id x y theta)")) continue;
+        long long id;
+        double v[3];
+        if (!signed_integer(1, &id, "vertex id") || !numbers(2, 3, v)) continue;
+        RotationSample s = planar_pose(v);
+        if (!deliver_vertex(s, id, sample)) continue;
+        return true;
+      }
+      if (tag == "EDGE_SE2") {
+        if (!field_count(12, "EDGE_SE2 (i j dx dy dtheta and 6 information entries)")) continue;
+        long long i, j;
+        double v[9];
+        if (!signed_integer(1, &i, "vertex id") || !signed_integer(2, &j, "vertex id") || !numbers(3, 9, v)) continue;
+        RotationSample s = planar_pose(v);
+        Eigen::Matrix3d info;  // g2o: I11 I12 I13 I22 I23 I33 over (x, y, theta)
+        info << v[3], v[4], v[5], v[4], v[6], v[7], v[5], v[7], v[8];
+        if (!set_planar_information(s, info)) continue;
+        if (!deliver_edge(s, i, j, sample)) continue;
         return true;
       }
       if (tag == "FIX") continue;  // gauge fixing, no rotation
-      if (tag == "VERTEX_SE2" || tag == "EDGE_SE2") {
-        bad_.reject(lines_->line(), "2D record " + tag + ": rotkit reads 3D pose graphs (VERTEX_SE3:QUAT, EDGE_SE3:QUAT)");
-        continue;
-      }
-      bad_.reject(lines_->line(),
-                  "unknown record type " + quote_for_message(tag) + " (expected VERTEX_SE3:QUAT, EDGE_SE3:QUAT or FIX)");
+      bad_.reject(lines_->line(), "unknown record type " + quote_for_message(tag) +
+                                      " (expected VERTEX_SE3:QUAT, EDGE_SE3:QUAT, VERTEX_SE2, EDGE_SE2 or FIX)");
     }
     return false;
   }
@@ -78,7 +99,7 @@ class G2oWriter final : public LineWriter {
     if (s.is_edge()) {
       line_ = "EDGE_SE3:QUAT " + std::to_string(s.from_id) + ' ' + std::to_string(s.to_id);
     } else {
-      line_ = "VERTEX_SE3:QUAT " + std::to_string(s.id >= 0 ? s.id : static_cast<long long>(count_));
+      line_ = "VERTEX_SE3:QUAT " + std::to_string(s.has_vertex_id() ? s.id : static_cast<long long>(count_));
     }
     for (int k = 0; k < 3; ++k) put(line_, t[k], ' ');
     for (double c : {q.x(), q.y(), q.z(), q.w()}) put(line_, c, ' ');
@@ -95,7 +116,8 @@ FileFormat g2o_format() {
   f.name = "g2o";
   f.extensions = ".g2o";
   f.summary = "`VERTEX_SE3:QUAT id x y z qx qy qz qw` (body -> world), `EDGE_SE3:QUAT i j ...` + 21 information "
-              "entries (R_ij = R_i^T R_j)";
+              "entries (R_ij = R_i^T R_j); planar `VERTEX_SE2 id x y theta`, `EDGE_SE2 i j dx dy dtheta` + 6 "
+              "(rotations about z); written as 3D";
   f.traits.orientations = true;
   f.traits.positions = true;
   f.traits.relative_rotations = true;

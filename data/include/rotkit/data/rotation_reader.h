@@ -64,10 +64,16 @@ struct RotationSample {
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
 
   /// Vertex / image id (COLMAP IMAGE_ID, g2o vertex id); for edges the two ends.
+  /// -1 means none unless the flags below say otherwise: graph ids are
+  /// arbitrary int64 (negative ones included), so the graph readers set
+  /// `edge` / `has_id` and samples built by hand with ids >= 0 need not.
   long long id = -1;
   long long from_id = -1;
   long long to_id = -1;
-  bool is_edge() const { return to_id >= 0; }
+  bool edge = false;    ///< an edge from_id -> to_id whatever the ids' signs
+  bool has_id = false;  ///< `id` is a vertex id even when negative
+  bool is_edge() const { return edge || to_id >= 0; }
+  bool has_vertex_id() const { return has_id || id >= 0; }
   /// COLMAP: CAMERA_ID and NAME.
   long long camera_id = -1;
   std::string name;
@@ -82,9 +88,12 @@ struct RotationSample {
   Eigen::Matrix<double, 6, 6> information = Eigen::Matrix<double, 6, 6>::Identity();
 };
 
-/// Which part of a pose graph a graph format's reader delivers.
-enum class GraphElements { automatic, vertices, edges };
-/// "auto", "vertices" or "edges"; throws InvalidInput otherwise.
+/// Which part of a pose graph a graph format's reader delivers. `both`:
+/// vertices and edges in file order (read_pose_graph's one pass, so that
+/// standard input and .gz files work; is_edge() tells them apart).
+enum class GraphElements { automatic, vertices, edges, both };
+/// "auto", "vertices" or "edges" (`both` is the library's, not a command-line
+/// choice); throws InvalidInput otherwise.
 GraphElements parse_graph_elements(std::string_view name);
 
 struct RotationReaderOptions {

@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <ostream>
 #include <string>
 #include <utility>
@@ -17,6 +18,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+
+#include "rotkit/core/view_graph.h"
 
 namespace rotkit {
 namespace data {
@@ -116,28 +119,82 @@ struct VectorObservationSet {
 };
 VectorObservationSet generate_vector_observations(const VectorObservationOptions& options);
 
-/// Relative-rotation graphs: true absolute orientations (node 0 the
-/// identity, the others uniform), a random spanning tree (node k joined to a
-/// uniformly chosen earlier node) plus random extra edges (distinct pairs);
-/// each edge measures R_ij = R_i^T R_j exp(e) (between, as in g2o), outliers
-/// replaced by uniform random rotations.
+/// Relative-rotation graphs (multiple rotation averaging) with their truth.
+///
+/// Views k = 0..n-1 have ids id_offset + id_stride * k (arbitrary,
+/// non-contiguous, negative ids for testing that they are kept end to end)
+/// and true absolute orientations (body -> world) drawn uniformly (Haar),
+/// except the view with the lowest id, which is the identity (the default
+/// anchor of the solvers keeps its rotation).
+///
+/// Topologies (edges are pairs of distinct views, no parallel edges; an edge
+/// goes from the lower index to the higher one, the cycle's closing edge from
+/// n-1 to 0; every construction is O(n + m), never over all n^2 pairs):
+/// - random: a random recursive tree (view k joined to a uniformly chosen
+///   earlier view, so the graph is connected) plus uniformly random extra
+///   pairs up to `edges` in all;
+/// - erdos_renyi: G(n, p) (each pair independently with probability
+///   edge_probability; sampled by geometric skips over the pairs, Batagelj
+///   and Brandes, Phys. Rev. E 71, 2005) or, when edge_probability is NaN,
+///   G(n, M): `edges` distinct uniformly random pairs. Not forced connected:
+///   at small p it has several components and isolated views (they are
+///   declared views without edges; write_rotation_graph's truth file says how
+///   many components);
+/// - cycle: 0-1-...-(n-1)-0 (n >= 3) plus `chords` distinct random pairs not
+///   on the cycle (the Shonan averaging paper's cycle-with-chords graphs).
+///
+/// Each inlier edge measures R_ij = R_i^T R_j exp(e) with the noise model;
+/// its information is isotropic I / s^2 (rad^-2), s the per-axis standard
+/// deviation of e: noise_deg for gaussian and vmf, noise_deg / 3 for bounded
+/// (E[theta^2] / 3 for theta uniform in [0, S]), clamped to [1e-6, 1e6] rad
+/// so that it stays finite and positive definite.
+///
+/// Outlier edges (round(outlier_fraction * m) of them, at random positions):
+/// - uniform: the measurement replaced by a Haar-random rotation (outliers
+///   agree with nothing);
+/// - adversarial: every outlier edge measures W_i^T W_j exp(e) of ONE other
+///   assignment W (independent Haar rotations of all views), with the same
+///   noise as the inliers: the outliers agree with each other (every cycle of
+///   outlier edges closes) and support a competing solution, the hard case
+///   for robust methods (above half the edges, W is the majority answer).
+enum class GraphTopology { random, erdos_renyi, cycle };
+GraphTopology parse_graph_topology(const std::string& name);  ///< "random", "erdos-renyi", "cycle"
+const char* to_string(GraphTopology topology);
+enum class OutlierModel { uniform, adversarial };
+OutlierModel parse_outlier_model(const std::string& name);  ///< "uniform", "adversarial"
+const char* to_string(OutlierModel model);
+
 struct RotationGraphOptions {
   std::size_t nodes = 20;
-  /// Total edges, at least nodes - 1 (the tree) and at most n(n-1)/2. 0: 2n.
+  GraphTopology topology = GraphTopology::random;
+  /// random: total edges, at least nodes - 1 (the tree) and at most
+  /// n(n-1)/2; 0: min(2n, n(n-1)/2). erdos_renyi with edge_probability NaN:
+  /// exactly this many edges (0: the same default). cycle: unused.
   std::size_t edges = 0;
+  /// erdos_renyi: G(n, p) with this p in [0, 1]; NaN: G(n, M) with `edges`.
+  /// The expected edge count p n(n-1)/2 is at most kMaxGeneratedCount.
+  double edge_probability = std::numeric_limits<double>::quiet_NaN();
+  /// cycle: random chords, at most n(n-1)/2 - n.
+  std::size_t chords = 0;
   NoiseModel noise = NoiseModel::gaussian;
   double noise_deg = 1.0;
   double outlier_fraction = 0.0;
+  OutlierModel outliers = OutlierModel::uniform;
+  /// View k has id id_offset + id_stride * k (stride not 0; every id must fit in int64).
+  std::int64_t id_offset = 0;
+  std::int64_t id_stride = 1;
   std::uint64_t seed = 1;
 };
 struct RotationGraph {
-  std::vector<Eigen::Quaterniond> truth;
-  struct Edge {
-    long long i = 0, j = 0;
-    Eigen::Quaterniond rotation = Eigen::Quaterniond::Identity();
-    bool outlier = false;
-  };
-  std::vector<Edge> edges;
+  /// views: every view's id in index order; edges with `line` 0 and
+  /// source "rotkit generate graph (TOPOLOGY, seed K)".
+  ViewGraph graph;
+  /// The true absolute rotation of each view, in the order of graph.views.
+  std::vector<ViewRotation> truth;
+  /// Per edge of graph.edges: an outlier.
+  std::vector<bool> outlier;
+  /// Connected components of the graph (views without edges count as one each).
+  std::size_t components = 0;
 };
 RotationGraph generate_rotation_graph(const RotationGraphOptions& options);
 
@@ -147,8 +204,10 @@ RotationGraph generate_rotation_graph(const RotationGraphOptions& options);
 // (rotkit average), points `x,y,z,x',y',z'` (rotkit fit, target = R source +
 // t), vectors `x,y,z,x',y',z',weight` (rotkit fit with a Wahba method,
 // target = R source, weight = 1/sigma^2 in rad^-2), graph: g2o EDGE_SE3:QUAT
-// lines (zero translation; information: rotation block I/sigma^2 in rotkit's
-// convention, i.e. 4/sigma^2 in the file; translation block identity, unused).
+// VERTEX_SE3:QUAT lines for the views (identity estimates: the truth is in
+// the truth file only) then EDGE_SE3:QUAT lines (zero translation;
+// information: rotation block I/s^2 in rotkit's convention, i.e. 4/s^2 in the
+// file; translation block identity, unused): write_view_graph (pose_graph.h).
 // Each starts with a '#' comment line naming the generator and its options.
 //
 // Truth files are `key values...` lines ('#' comments):
@@ -156,8 +215,9 @@ RotationGraph generate_rotation_graph(const RotationGraphOptions& options);
 //   translation x y z            (points)
 //   outlier_rows r1 r2 ...       (0-based data rows; may be empty)
 //   sensor_sigma_deg s1 s2 ...   (vectors)
-//   vertex id w x y z            (graph, one line per node)
-//   outlier_edges i j i j ...    (graph)
+//   vertex id w x y z            (graph, one line per view, the lowest id the identity)
+//   outlier_edges i j i j ...    (graph: the ends of each outlier edge, by id)
+//   components C                 (graph)
 //   and the options: count, noise, noise_deg, outlier_fraction, seed, ...
 
 void write_orientations(std::ostream& data, std::ostream& truth, const OrientationSetOptions& options,
