@@ -129,8 +129,8 @@ TEST(CliGenerate, VectorsAndGraph) {
   auto truth = truth_of(dir + "/g.g2o.truth");
   EXPECT_EQ(truth["nodes"], std::vector<double>{30});
   EXPECT_EQ(truth["outlier_edges"].size(), 12u);
-  // The graph is a g2o file that converts to 1DSfM EGs.
-  const auto egs = run_cli("convert --format g2o --to-format egs " + dir + "/g.g2o");
+  // The graph is a g2o file (vertices first, as g2o itself needs) whose edges convert to 1DSfM EGs.
+  const auto egs = run_cli("convert --format g2o --graph edges --to-format egs " + dir + "/g.g2o");
   ASSERT_EQ(egs.exit_code, 0) << egs.err;
   std::istringstream lines(egs.out);
   std::string line;
@@ -155,6 +155,120 @@ TEST(CliGenerate, BadUsageExitsTwoAndWritesNothing) {
   EXPECT_EQ(help.exit_code, 0);
   EXPECT_NE(help.out.find("FILE.truth layout"), std::string::npos);
   EXPECT_NE(help.out.find("x,y,z,x',y',z': target = R * source + t"), std::string::npos);
+}
+
+namespace {
+
+struct G2oText {
+  std::vector<long long> vertices;
+  std::vector<std::pair<long long, long long>> edges;
+};
+
+// The g2o records as text, read here without rotkit.
+G2oText g2o_text(const std::string& path) {
+  G2oText g;
+  std::istringstream in(read_file(path));
+  std::string line;
+  while (std::getline(in, line)) {
+    std::istringstream f(line);
+    std::string tag;
+    long long i, j;
+    if (!(f >> tag)) continue;
+    if (tag == "VERTEX_SE3:QUAT" && f >> i) g.vertices.push_back(i);
+    if (tag == "EDGE_SE3:QUAT" && f >> i >> j) g.edges.emplace_back(i, j);
+  }
+  return g;
+}
+
+}  // namespace
+
+TEST(CliGenerateGraph, TopologiesIdsAndOutlierModels) {
+  const std::string dir = scratch_dir("gen_graph");
+  // Erdos-Renyi G(n, p): binomial edge count, every view declared.
+  const auto er = run_cli("generate graph --topology erdos-renyi --n 400 --p 0.05 --seed 3 -o " + dir + "/er.g2o");
+  ASSERT_EQ(er.exit_code, 0) << er.err;
+  const G2oText e = g2o_text(dir + "/er.g2o");
+  EXPECT_EQ(e.vertices.size(), 400u);
+  const double mean = 0.05 * 400 * 399 / 2, sd = std::sqrt(mean * 0.95);
+  EXPECT_LT(std::abs(static_cast<double>(e.edges.size()) - mean), 5 * sd);
+  auto t = truth_of(dir + "/er.g2o.truth");
+  EXPECT_EQ(t["edges"], std::vector<double>{static_cast<double>(e.edges.size())});
+  EXPECT_EQ(t["edge_probability"], std::vector<double>{0.05});
+  EXPECT_EQ(t["components"], std::vector<double>{1});
+  // G(n, M) with --edges.
+  ASSERT_EQ(run_cli("generate graph --topology erdos-renyi --n 100 --edges 321 -o " + dir + "/gm.g2o").exit_code, 0);
+  EXPECT_EQ(g2o_text(dir + "/gm.g2o").edges.size(), 321u);
+
+  // A cycle with chords, ids -50 - 7k, adversarial outliers by --outlier-fraction.
+  const auto cy = run_cli(
+      "generate graph --topology cycle --n 30 --chords 12 --id-offset -50 --id-stride -7 --outlier-fraction 0.25 "
+      "--outliers adversarial --noise-model vmf --noise-deg 3 --seed 5 -o " + dir + "/cy.g2o");
+  ASSERT_EQ(cy.exit_code, 0) << cy.err;
+  const G2oText c = g2o_text(dir + "/cy.g2o");
+  ASSERT_EQ(c.vertices.size(), 30u);
+  ASSERT_EQ(c.edges.size(), 42u);
+  for (std::size_t k = 0; k < 30; ++k) {
+    EXPECT_EQ(c.vertices[k], -50 - 7 * static_cast<long long>(k));
+    EXPECT_EQ(c.edges[k], std::make_pair(c.vertices[k], c.vertices[(k + 1) % 30])) << "the cycle first";
+  }
+  t = truth_of(dir + "/cy.g2o.truth");
+  EXPECT_EQ(t["outlier_edges"].size(), 2u * 11u);  // round(0.25 * 42) = 10.5 -> 11
+  EXPECT_EQ(t["chords"], std::vector<double>{12});
+  EXPECT_EQ(t["id_stride"], std::vector<double>{-7});
+  const std::string truth_text = read_file(dir + "/cy.g2o.truth");
+  EXPECT_NE(truth_text.find("\noutliers adversarial\n"), std::string::npos);
+  EXPECT_NE(truth_text.find("\ntopology cycle\n"), std::string::npos);
+  // The lowest id (-253, view 29) has the identity.
+  EXPECT_NE(truth_text.find("\nvertex -253 1 0 0 0\n"), std::string::npos);
+
+  // Reproducible: the same options give the same bytes; another seed does not.
+  ASSERT_EQ(run_cli("generate graph --topology cycle --n 30 --chords 12 --id-offset -50 --id-stride -7 "
+                    "--outlier-fraction 0.25 --outliers adversarial --noise-model vmf --noise-deg 3 --seed 5 -o " +
+                    dir + "/cy2.g2o")
+                .exit_code,
+            0);
+  EXPECT_EQ(read_file(dir + "/cy.g2o"), read_file(dir + "/cy2.g2o"));
+  EXPECT_EQ(read_file(dir + "/cy.g2o.truth"), read_file(dir + "/cy2.g2o.truth"));
+  ASSERT_EQ(run_cli("generate graph --topology cycle --n 30 --chords 12 --seed 6 -o " + dir + "/cy3.g2o").exit_code, 0);
+  EXPECT_NE(read_file(dir + "/cy.g2o"), read_file(dir + "/cy3.g2o"));
+
+  // The legacy spelling of the fraction: --outliers F.
+  ASSERT_EQ(run_cli("generate graph --n 50 --outliers 0.2 -o " + dir + "/legacy.g2o").exit_code, 0);
+  EXPECT_EQ(truth_of(dir + "/legacy.g2o.truth")["outlier_edges"].size(), 2u * 20u);  // 0.2 * 2n
+}
+
+TEST(CliGenerateGraph, BadGraphOptionsExitTwoAndWriteNothing) {
+  const std::string dir = scratch_dir("gen_graph_bad");
+  const std::string f = dir + "/g.g2o";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"generate graph --topology tree -o " + f, "unknown graph topology 'tree'"},
+      {"generate graph --p 0.1 -o " + f, "--p does not apply to the random topology"},
+      {"generate graph --chords 3 -o " + f, "--chords does not apply"},
+      {"generate graph --topology cycle --edges 9 -o " + f, "--edges does not apply to the cycle topology"},
+      {"generate graph --topology cycle --n 2 -o " + f, "a cycle needs at least 3 views"},
+      {"generate graph --topology cycle --n 5 --chords 6 -o " + f, "--chords"},
+      {"generate graph --topology erdos-renyi --p 1.5 -o " + f, "--p"},
+      {"generate graph --topology erdos-renyi --p 0.1 --edges 5 -o " + f, "give one"},
+      {"generate graph --topology erdos-renyi --n 1000000 --p 0.5 -o " + f, "beyond 1e7"},
+      {"generate graph --id-stride 0 -o " + f, "--id-stride must not be 0"},
+      {"generate graph --id-offset 9223372036854775800 -o " + f, "do not fit in a 64-bit integer"},
+      {"generate graph --outliers sometimes -o " + f, "neither uniform, adversarial nor a fraction"},
+      {"generate graph --outliers 0.1 --outlier-fraction 0.2 -o " + f, "give the outlier fraction once"},
+      {"generate graph --outlier-fraction 1.5 -o " + f, "--outlier-fraction"},
+      {"generate orientations --outliers adversarial -o " + f, "applies to graph"},
+      {"generate orientations --topology cycle -o " + f, "--topology does not apply to orientations"},
+  };
+  for (const auto& [args, message] : cases) {
+    const auto r = run_cli(args);
+    EXPECT_EQ(r.exit_code, 2) << args << "\n" << r.err;
+    EXPECT_NE(r.err.find(message), std::string::npos) << args << "\n" << r.err;
+    EXPECT_FALSE(file_exists(f)) << args;
+    EXPECT_FALSE(file_exists(f + ".truth")) << args;
+  }
+  const auto help = run_cli("generate --help");
+  for (const char* word : {"--topology", "erdos-renyi", "--chords", "--outlier-fraction", "adversarial", "--id-offset"}) {
+    EXPECT_NE(help.out.find(word), std::string::npos) << word;
+  }
 }
 
 TEST(CliConvertFormats, TumToColmapAndBackIsTheSamePose) {
