@@ -15,8 +15,8 @@ std::string format_exact(double v) {
   char buf[32];
   if (std::isfinite(v)) {
     // The same text as %.17g (the standard defines to_chars with a precision
-    // as printf's in the "C" locale), without printf's multi-precision
-    // arithmetic: 250k-edge graphs were 3 s of snprintf.
+    // as printf's in the "C" locale), without printf's multi-precision digit
+    // generation, which dominated writing 250k-edge graphs.
     const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 17);
     return std::string(buf, r.ptr);
   }

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -24,6 +25,7 @@
 #include "data_test_util.h"
 #include "rotkit/core/core.h"
 #include "rotkit/data/pose_graph.h"
+#include "rotkit/data/rotation_writer.h"
 #include "rotkit/data/text_source.h"
 
 using namespace rotkit;
@@ -235,6 +237,28 @@ TEST(DataViewGraph, WriteThenReadGivesTheSameGraph) {
   std::ostringstream bad;
   EXPECT_THROW(write_view_graph(bad, g, "g2o"), InvalidInput);
   EXPECT_THROW(write_view_graph(bad, g, "csv"), InvalidInput);  // not a graph format
+}
+
+// format_exact (every writer's numbers) is %.17g to the byte, by to_chars.
+TEST(DataViewGraph, FormatExactIsPrintfsSeventeenDigits) {
+  std::mt19937_64 rng(99);
+  std::vector<double> values = {0.0, -0.0, 1.0, -1.0, 0.1, 1e-300, 5e-324, 2.2250738585072014e-308,
+                                std::numeric_limits<double>::max(), 123456789012345678.0, 1e16, 1e17, 0.5,
+                                std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
+                                std::numeric_limits<double>::quiet_NaN()};
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int k = 0; k < 20000; ++k) {
+    std::uint64_t bits = rng();
+    double v;
+    std::memcpy(&v, &bits, sizeof v);
+    values.push_back(v);
+    values.push_back(u(rng));
+  }
+  for (double v : values) {
+    char buf[40];
+    std::snprintf(buf, sizeof buf, "%.17g", v);
+    ASSERT_EQ(format_exact(v), std::string(buf)) << buf;
+  }
 }
 
 // ---- bad graphs: FILE:LINE ----------------------------------------------------

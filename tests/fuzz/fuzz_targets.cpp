@@ -98,7 +98,9 @@ void check_sample(const RotationSample& s, const char* format) {
   if (std::isinf(s.time)) fail(at + ": infinite time");
   if (s.has_translation && !s.translation.allFinite()) fail(at + ": non-finite translation");
   if (s.has_information && !s.information.allFinite()) fail(at + ": non-finite information");
-  if (s.is_edge() && s.from_id < 0) fail(at + ": edge without a from id");
+  // Graph readers mark their edges (ids may be negative there); an edge
+  // recognized by its ids alone must have both.
+  if (s.is_edge() && !s.edge && s.from_id < 0) fail(at + ": edge without a from id");
 }
 
 // Graph formats: vertices or edges (RotationReaderOptions::graph).
