@@ -117,6 +117,7 @@ PoseGraph read_pose_graph(const std::string& path, const FileFormat& format, con
     }
     out.graph.edges.resize(kept);
   }
+  out.lines = reader->line();
   out.skipped_rows = reader->skipped_rows() + bad.skipped();
   out.skipped_messages = reader->skipped_messages();
   for (const std::string& m : bad.messages()) {
@@ -138,10 +139,11 @@ PoseGraph read_pose_graph(const std::string& path, std::string_view format, bool
 ViewGraph read_view_graph(const std::string& path, const FileFormat& format, const GraphReadOptions& options) {
   PoseGraph read = read_pose_graph(path, format, options);
   if (read.graph.edges.empty()) {
-    std::string what = read.graph.source + ": no edges (a view graph needs relative rotations";
+    if (read.lines == 0) throw InvalidInput(read.graph.source + ": the file is empty: no edges (a view graph needs relative rotations)");
+    std::string what = "no edges in " + std::to_string(read.lines) + " lines (a view graph needs relative rotations";
     if (!read.vertices.empty()) what += "; the file has " + std::to_string(read.vertices.size()) + " vertices only";
     if (read.skipped_rows > 0) what += "; " + std::to_string(read.skipped_rows) + " bad records were skipped";
-    throw InvalidInput(what + ")");
+    throw ParseError(read.graph.source, read.lines, what + ")");
   }
   // What the readers cannot see record by record (and a guard on all the
   // rest): core's check, whose messages say SOURCE:LINE from `line`.

@@ -279,8 +279,9 @@ TEST(DataViewGraph, BadGraphsSayFileAndLine) {
        ":3: field 7 is 'nan', a finite number is required"},
       {"zero.g2o", "g2o", g2o_edge(1, 2, Eigen::Quaterniond(0, 0, 0, 0)), ":1: quaternion has zero norm"},
       {"info.g2o", "g2o", g2o_edge(1, 2, q, -1.0), ":1: information matrix: its rotation part is not positive"},
-      {"empty.g2o", "g2o", "# nothing\n" + g2o_vertex(1), ": no edges (a view graph needs relative rotations; the "
-                                                           "file has 1 vertices only)"},
+      {"empty.g2o", "g2o", "# nothing\n" + g2o_vertex(1), ":2: no edges in 2 lines (a view graph needs relative "
+                                                           "rotations; the file has 1 vertices only)"},
+      {"nothing.txt", "egs", "", ": the file is empty: no edges"},
       {"reflection.txt", "egs", "0 1 1 0 0 0 1 0 0 0 1 0 0 1\n1 2 1 0 0 0 1 0 0 0 -1 0 0 1\n",
        ":2: R_ij has det -1 < 0 (a reflection)"},
       {"egs_self.txt", "egs", "4 4 1 0 0 0 1 0 0 0 1 0 0 1\n", ":1: edge 4 -> 4 is a self-loop"},
@@ -341,6 +342,7 @@ TEST(DataViewGraph, PlanarRecordsAreRotationsAboutZ) {
     const RelativeRotation& e = p->graph.edges[0];
     EXPECT_LT(angle_between(e.rotation, Eigen::Quaterniond(Eigen::AngleAxisd(2.5, Eigen::Vector3d::UnitZ()))), 1e-16);
     EXPECT_EQ(e.information, Eigen::Matrix3d(40 * Eigen::Matrix3d::Identity()));
+    EXPECT_NEAR(chordal_weight(e), 80.0, 1e-12);  // 2 I_theta
   }
 }
 

@@ -20,6 +20,7 @@
 #include "rotkit/data/formats.h"
 #include "rotkit/data/number_table.h"
 #include "rotkit/data/point_cloud.h"
+#include "rotkit/data/pose_graph.h"
 #include "rotkit/data/rotation_reader.h"
 #include "rotkit/data/rotation_writer.h"
 #include "rotkit/data/text_source.h"
@@ -181,6 +182,41 @@ void round_trip(const std::vector<RotationSample>& samples, const char* from) {
   }
 }
 
+// Graph formats as a whole (pose_graph.h): what read_pose_graph promises of
+// the graph it returns, strict and lenient, and read_view_graph either
+// refuses the input or returns a graph core's check accepts.
+void view_graph_check(const std::string& path, const FileFormat& format) {
+  for (bool lenient : {false, true}) {
+    GraphReadOptions o;
+    o.lenient = lenient;
+    PoseGraph p;
+    try {
+      p = read_pose_graph(path, format, o);
+    } catch (const Error&) {
+      continue;  // refused with a message
+    }
+    const std::string at = std::string(format.name) + " read_pose_graph";
+    std::set<ViewId> views(p.graph.views.begin(), p.graph.views.end());
+    if (views.size() != p.graph.views.size()) fail(at + ": a view declared twice was kept");
+    if (p.vertices.size() != p.graph.views.size()) fail(at + ": vertices and views differ in number");
+    for (const RelativeRotation& e : p.graph.edges) {
+      const std::string edge = at + " line " + std::to_string(e.line);
+      if (e.from == e.to) fail(edge + ": a self-loop was kept");
+      if (!views.empty() && (!views.count(e.from) || !views.count(e.to))) fail(edge + ": an undeclared end was kept");
+      if (!(std::abs(e.rotation.norm() - 1.0) <= 1e-15)) fail(edge + ": the rotation is not renormalized");
+      if (!e.information.allFinite() || e.information != e.information.transpose()) {
+        fail(edge + ": the information is not finite and symmetric");
+      }
+    }
+    try {
+      const ViewGraph g = read_view_graph(path, format, o);
+      if (g.edges.size() != p.graph.edges.size()) fail(at + ": read_view_graph and read_pose_graph differ");
+    } catch (const Error&) {
+      // refused with a message (an empty graph, core's check): fine
+    }
+  }
+}
+
 void rotation_target(const FileFormat& format, const std::uint8_t* data, std::size_t size) {
   const std::string path = scratch().write(std::string("input.") + format.name, data, size);
   std::vector<RotationSample> samples;
@@ -226,6 +262,7 @@ void rotation_target(const FileFormat& format, const std::uint8_t* data, std::si
       if (read_all(path, format, o, &samples) && !lenient) round_trip(samples, format.name);
     }
   }
+  if (is_graph(format)) view_graph_check(path, format);
 }
 
 

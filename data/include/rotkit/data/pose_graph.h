@@ -52,6 +52,8 @@ struct GraphReadOptions {
 struct PoseGraph {
   std::vector<RotationSample> vertices;  ///< id, rotation (body -> world), translation, line
   ViewGraph graph;
+  /// Lines of the file read (for "FILE:LINE: no edges").
+  std::size_t lines = 0;
   /// Lenient reading: records skipped and the first messages (FILE:LINE: why).
   std::size_t skipped_rows = 0;
   std::vector<std::string> skipped_messages;
@@ -75,7 +77,8 @@ PoseGraph read_pose_graph(const std::string& path, std::string_view format, bool
 
 /// The view graph of a graph file (read_pose_graph's `graph`), checked as a
 /// whole by core's check_view_graph; an empty graph (no edges) is
-/// InvalidInput "FILE: no edges ...". Every edge quaternion is unit to
+/// ParseError "FILE:LAST_LINE: no edges ..." ("FILE: the file is empty ..."
+/// for a file without a line). Every edge quaternion is unit to
 /// rounding; ids are kept as the file has them (any int64).
 ViewGraph read_view_graph(const std::string& path, const FileFormat& format, const GraphReadOptions& options);
 ViewGraph read_view_graph(const std::string& path, std::string_view format, const GraphReadOptions& options);
