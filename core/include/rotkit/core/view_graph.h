@@ -7,10 +7,13 @@
 // the pose of view j seen from view i, as g2o's EDGE_SE3:QUAT and TORO's
 // EDGE3 store it. Its noise is in the right tangent space of R_ij:
 //   R_ij_measured = R_ij exp(e),  e ~ N(0, Sigma),  information = Sigma^-1
-// (radians; rad^-2). Formats with another convention (1DSfM's EGs.txt holds
-// R_j R_i^T of world -> camera rotations, which is R_i^T R_j of camera ->
-// world ones after the transposes; g2o's information is for q.vec ~ e / 2)
-// are converted by their readers, never by the solvers.
+// (radians; rad^-2). Formats with another convention are converted by their
+// readers, never by the solvers: g2o's information is for q.vec ~ e / 2;
+// 1DSfM's EGs.txt holds W_i W_j^T of Bundler's world -> camera rotations W
+// (Wilson and Snavely's SfM_Init, scripts/coords_demo.py: "Rij = Ri * Rj.T,
+// by definition"), which is R_i^T R_j of the camera -> world R = W^T, so
+// rotkit's R_ij as written (tests/data: EgsTrianglesCloseInRotkitsOrder
+// checks it by triangle closure on Madrid Metropolis).
 //
 // View ids are arbitrary 64-bit integers (negative and non-contiguous ids
 // are kept end to end); the solvers map them to indices internally.
