@@ -5,7 +5,7 @@
 # truth and the Cramer-Rao bound. Uses core and average; Ceres, SuiteSparse
 # and Spectra stay private (no public header includes them).
 rotkit_add_module(graph
-  SOURCES src/driver.cpp src/methods.cpp src/spanning_tree.cpp src/chordal.cpp src/spectral.cpp
+  SOURCES src/driver.cpp src/methods.cpp src/spanning_tree.cpp src/laplacian.cpp src/chordal.cpp src/spectral.cpp
           src/certified.cpp src/robust.cpp src/ceres_refine.cpp src/evaluate.cpp src/cramer_rao.cpp
   PUBLIC_DEPS rotkit::core
   PRIVATE_DEPS rotkit::average rotkit::core_ceres)

@@ -3,4 +3,5 @@
 # the Cramer-Rao bound, the shared real graphs.
 rotkit_add_test(rotkit_graph_tests
   SOURCES test_driver.cpp
-  LIBS rotkit::graph)
+          test_chordal.cpp test_certified.cpp
+  LIBS rotkit::graph rotkit::data)

@@ -1,0 +1,175 @@
+// The connection Laplacian and the fill test (laplacian.h).
+#include "laplacian.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <Eigen/OrderingMethods>
+#include <Eigen/SVD>
+
+#include "rotkit/core/error.h"
+#include "rotkit/core/projection.h"
+
+namespace rotkit {
+namespace graph {
+namespace detail {
+
+namespace {
+
+// One end of an edge seen from a view: the other view, the edge, and whether
+// the view is the edge's `from` (then Q_{other,view} = -w R_ij; else -w R_ij^T).
+struct Incidence {
+  int other;
+  int edge;
+  bool view_is_from;
+};
+
+// Incidences of every view, sorted by the other view (counting sort by view,
+// then a sort within each view's list): offsets[v] .. offsets[v + 1].
+void incidences(const ComponentProblem& problem, std::vector<int>& offsets, std::vector<Incidence>& list) {
+  const int n = static_cast<int>(problem.size());
+  offsets.assign(n + 1, 0);
+  for (const ComponentEdge& e : problem.edges) {
+    ++offsets[e.i + 1];
+    ++offsets[e.j + 1];
+  }
+  std::partial_sum(offsets.begin(), offsets.end(), offsets.begin());
+  list.resize(offsets[n]);
+  std::vector<int> next(offsets.begin(), offsets.end() - 1);
+  for (std::size_t k = 0; k < problem.edges.size(); ++k) {
+    const ComponentEdge& e = problem.edges[k];
+    list[next[e.i]++] = Incidence{e.j, static_cast<int>(k), true};
+    list[next[e.j]++] = Incidence{e.i, static_cast<int>(k), false};
+  }
+  for (int v = 0; v < n; ++v) {
+    std::sort(list.begin() + offsets[v], list.begin() + offsets[v + 1],
+              [](const Incidence& a, const Incidence& b) { return a.other < b.other; });
+  }
+}
+
+}  // namespace
+
+SparseMatrix connection_laplacian(const ComponentProblem& problem, const std::vector<double>& weights) {
+  const int n = static_cast<int>(problem.size());
+  auto weight = [&](int k) { return weights.empty() ? problem.edges[k].kappa : weights[k]; };
+  std::vector<int> offsets;
+  std::vector<Incidence> list;
+  incidences(problem, offsets, list);
+
+  // Column block v holds the row blocks of v's distinct neighbours and v
+  // itself, ascending; each of its 3 columns has 3 entries per row block.
+  std::vector<int> outer(3 * n + 1, 0);
+  std::vector<int> blocks_of(n, 1);
+  for (int v = 0; v < n; ++v) {
+    for (int k = offsets[v]; k < offsets[v + 1]; ++k) {
+      if (k == offsets[v] || list[k].other != list[k - 1].other) ++blocks_of[v];
+    }
+  }
+  for (int v = 0; v < n; ++v) {
+    for (int a = 0; a < 3; ++a) outer[3 * v + a + 1] = outer[3 * v + a] + 3 * blocks_of[v];
+  }
+  const int nnz = outer[3 * n];
+  std::vector<int> inner(nnz);
+  std::vector<double> values(nnz, 0.0);
+  for (int v = 0; v < n; ++v) {
+    // Write the row blocks of column block v in order; `slot` counts blocks.
+    int slot = 0;
+    bool diagonal_written = false;
+    double degree = 0;
+    int diagonal_slot = -1;
+    auto open_block = [&](int row_view) {
+      for (int a = 0; a < 3; ++a) {
+        const int base = outer[3 * v + a] + 3 * slot;
+        for (int b = 0; b < 3; ++b) inner[base + b] = 3 * row_view + b;
+      }
+      return slot++;
+    };
+    int current_other = -1;
+    int current_slot = -1;
+    for (int k = offsets[v]; k < offsets[v + 1]; ++k) {
+      const Incidence& inc = list[k];
+      if (!diagonal_written && inc.other > v) {
+        diagonal_slot = open_block(v);
+        diagonal_written = true;
+      }
+      if (inc.other != current_other) {
+        current_other = inc.other;
+        current_slot = open_block(inc.other);
+      }
+      const ComponentEdge& e = problem.edges[inc.edge];
+      const double w = weight(inc.edge);
+      degree += w;
+      // Block (other, v): -w R_ij if v = j (other = i), -w R_ij^T if v = i.
+      for (int a = 0; a < 3; ++a) {
+        const int base = outer[3 * v + a] + 3 * current_slot;
+        for (int b = 0; b < 3; ++b) values[base + b] -= w * (inc.view_is_from ? e.R_ij(a, b) : e.R_ij(b, a));
+      }
+    }
+    if (!diagonal_written) diagonal_slot = open_block(v);
+    for (int a = 0; a < 3; ++a) values[outer[3 * v + a] + 3 * diagonal_slot + a] = degree;
+  }
+  return Eigen::Map<const SparseMatrix>(3 * n, 3 * n, nnz, outer.data(), inner.data(), values.data());
+}
+
+bool sparse_factor_affordable(const ComponentProblem& problem) {
+  const int n = static_cast<int>(problem.size());
+  if (n <= 100) return true;  // at most a 300 x 300 factor
+  std::vector<int> offsets;
+  std::vector<Incidence> list;
+  incidences(problem, offsets, list);
+  // The n x n pattern of the view graph (with its diagonal), AMD-ordered.
+  std::vector<Eigen::Triplet<double>> entries;
+  entries.reserve(list.size() + n);
+  for (int v = 0; v < n; ++v) {
+    entries.emplace_back(v, v, 1.0);
+    for (int k = offsets[v]; k < offsets[v + 1]; ++k) entries.emplace_back(list[k].other, v, 1.0);
+  }
+  SparseMatrix pattern(n, n);
+  pattern.setFromTriplets(entries.begin(), entries.end());
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> permutation;
+  Eigen::AMDOrdering<int>()(pattern, permutation);
+  SparseMatrix ordered(n, n);
+  ordered = pattern.twistedBy(permutation.inverse());
+  // Column counts of the Cholesky factor by the elimination tree (row
+  // subtrees: L(k, :) is every node reachable from A(0:k-1, k)); the sum of
+  // squared counts grows by 2c + 1 with each entry, so the loop stops as soon
+  // as the flop budget is exceeded and costs at most that budget.
+  constexpr double kFlopBudget = 4e8;
+  const double budget = kFlopBudget / 27.0;
+  std::vector<int> parent(n, -1), tag(n, -1), count(n, 0);
+  double squares = 0;
+  for (int k = 0; k < n; ++k) {
+    tag[k] = k;
+    for (SparseMatrix::InnerIterator it(ordered, k); it; ++it) {
+      for (int i = static_cast<int>(it.index()); i < k && tag[i] != k; i = parent[i]) {
+        if (parent[i] == -1) parent[i] = k;
+        squares += 2.0 * count[i] + 1.0;
+        ++count[i];
+        tag[i] = k;
+        if (squares > budget) return false;
+      }
+    }
+  }
+  return true;
+}
+
+Eigen::Matrix3d project_to_rotation(const Eigen::Matrix3d& m) {
+  try {
+    return closest_rotation(m);
+  } catch (const InvalidInput&) {
+    if (!m.allFinite() || m.cwiseAbs().maxCoeff() == 0) return Eigen::Matrix3d::Identity();
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d r = svd.matrixU() * svd.matrixV().transpose();
+    if (r.determinant() < 0) {
+      Eigen::Matrix3d u = svd.matrixU();
+      u.col(2) = -u.col(2);
+      r = u * svd.matrixV().transpose();
+    }
+    return r;
+  }
+}
+
+}  // namespace detail
+}  // namespace graph
+}  // namespace rotkit
