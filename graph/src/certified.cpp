@@ -143,21 +143,17 @@ std::vector<Eigen::Matrix3d> blocks_of(const Eigen::MatrixXd& y3) {
 }
 
 RotationSynchronization::RotationSynchronization(const ComponentProblem& problem)
-    : n_(static_cast<int>(problem.size())), q_(connection_laplacian(problem)) {
+    : n_(static_cast<int>(problem.size())),
+      anchor_(problem.anchor),
+      q_(connection_laplacian(problem)),
+      grounded_(ground_laplacian(problem, q_)) {
   degree_.resize(n_);
   for (int i = 0; i < n_; ++i) degree_[i] = q_.coeff(3 * i, 3 * i);
   max_degree_ = n_ > 0 ? degree_.maxCoeff() : 0.0;
-  sparse_factor_ = sparse_factor_affordable(problem);
-  if (sparse_factor_) {
-    // SE-Sync's regularized Cholesky preconditioner: Q + sigma I with its
-    // condition number at most about 1e6 (||Q||_2 <= 2 d_max by Gershgorin:
-    // each off-diagonal block is w times a rotation).
-    SparseMatrix shifted = q_;
-    const double sigma = 2.0 * max_degree_ * 1e-6;
-    for (int k = 0; k < 3 * n_; ++k) shifted.coeffRef(k, k) += sigma;
-    preconditioner_.analyze(shifted);
-    sparse_factor_ = preconditioner_.factor(shifted);
-  }
+}
+
+std::vector<Eigen::Matrix3d> RotationSynchronization::chordal_start(const ComponentProblem& problem) const {
+  return chordal_from_grounded(problem, grounded_, {});
 }
 
 double RotationSynchronization::cost(const Eigen::MatrixXd& y) const {
@@ -168,12 +164,19 @@ Eigen::MatrixXd RotationSynchronization::precondition(const Eigen::MatrixXd& y, 
   // An approximate inverse of the Hessian 2 P_Y((.) (Q - Lambda)): (1/2) (Q +
   // sigma I)^-1 applied to the rows, then projected onto the tangent space
   // (symmetric positive definite there, as the trust region needs).
-  Eigen::MatrixXd z;
-  if (sparse_factor_) {
-    z = 0.5 * preconditioner_.solve(r.transpose()).transpose();
+  Eigen::MatrixXd z(r.rows(), r.cols());
+  if (grounded_.factor) {
+    // Q_ff^-1 on the free views' columns; the anchor's by its degree.
+    const int a = anchor_;
+    Eigen::MatrixXd free_t(3 * (n_ - 1), r.rows());
+    free_t.topRows(3 * a) = r.leftCols(3 * a).transpose();
+    free_t.bottomRows(3 * (n_ - 1 - a)) = r.rightCols(3 * (n_ - 1 - a)).transpose();
+    const Eigen::MatrixXd solved = grounded_.factor->solve(free_t);
+    z.leftCols(3 * a) = 0.5 * solved.topRows(3 * a).transpose();
+    z.rightCols(3 * (n_ - 1 - a)) = 0.5 * solved.bottomRows(3 * (n_ - 1 - a)).transpose();
+    z.middleCols(3 * a, 3) = r.middleCols(3 * a, 3) / (2.0 * std::max(degree_[a], 1e-300));
   } else {
-    z = r;
-    for (int i = 0; i < n_; ++i) z.middleCols(3 * i, 3) /= 2.0 * std::max(degree_[i], 1e-300);
+    for (int i = 0; i < n_; ++i) z.middleCols(3 * i, 3) = r.middleCols(3 * i, 3) / (2.0 * std::max(degree_[i], 1e-300));
   }
   project_tangent(y, z);
   return z;
@@ -309,9 +312,9 @@ Certificate RotationSynchronization::certify(const Eigen::MatrixXd& y) const {
     if (!top.converged) c.s_norm = 2.0 * max_degree_ + lambda.cwiseAbs().maxCoeff() * 3.0;  // Gershgorin
     c.eta = kCertificateRelativeTolerance * (1.0 + c.s_norm);
     bool found = false;
-    if (sparse_factor_) {
+    if (grounded_.ordering.affordable) {
       PatternFactor factor;
-      factor.analyze(s);
+      factor.analyze(s, scalar_order(grounded_.ordering.order));
       SparseMatrix shifted = s;
       // gamma = eta, then 4^k eta until S + gamma I is positive definite
       // (at most ||S|| + eta: then it is, by definition of the norm).
@@ -321,7 +324,7 @@ Certificate RotationSynchronization::certify(const Eigen::MatrixXd& y) const {
       for (int attempt = 0; attempt < 60 && gamma <= 4.0 * gamma_limit; ++attempt, gamma *= 4.0) {
         for (Eigen::Index k = 0; k < size; ++k) shifted.coeffRef(k, k) += gamma - applied;
         applied = gamma;
-        if (factor.factor(shifted) && factor.positive_definite()) {
+        if (factor.factor(shifted)) {
           // Shift and invert: the largest eigenvalue of (S + gamma I)^-1 is
           // 1 / (lambda_min + gamma).
           auto apply_inverse = [&](const Eigen::Map<const Eigen::VectorXd>& x, Eigen::Map<Eigen::VectorXd>& out) {
@@ -406,7 +409,7 @@ ComponentSolution solve_certified(const ComponentProblem& problem, const GraphOp
   if (options.tolerance > 0) local.gradient_tolerance = options.tolerance;
 
   // Rank 3 from the chordal relaxation (Martinec-Pajdla), as SE-Sync.
-  const std::vector<Eigen::Matrix3d> start = chordal_rotations(problem);
+  const std::vector<Eigen::Matrix3d> start = sync.chordal_start(problem);
   Eigen::MatrixXd y(3, 3 * n);
   for (int i = 0; i < n; ++i) y.middleCols(3 * i, 3) = start[i];
 

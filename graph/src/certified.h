@@ -61,10 +61,12 @@ struct Certificate {
 };
 
 /// One component's problem in matrix form, with the factorizations reused
-/// across ranks: Q, a preconditioner (a sparse LDL^T of Q + sigma I, sigma =
-/// ||Q|| / 1e6 as SE-Sync's regularized Cholesky, where the factor is
-/// affordable; else the block Jacobi inverse), and the symbolic factorization
-/// of Q's pattern for the certificate.
+/// across ranks: Q, and as the preconditioner the Cholesky factor of Q_ff
+/// (Q with the anchor's rows and columns removed) that the chordal
+/// initialization computed anyway (SE-Sync preconditions with a Cholesky
+/// factor of Q + sigma I; grounding the anchor instead also removes Q's null
+/// space, the gauge, and saves a factorization), or where that factor is not
+/// affordable, the block Jacobi inverse.
 class RotationSynchronization {
  public:
   explicit RotationSynchronization(const ComponentProblem& problem);
@@ -93,6 +95,10 @@ class RotationSynchronization {
   /// onto SO(3). Returns 3 x 3n.
   static Eigen::MatrixXd round(const Eigen::MatrixXd& y);
 
+  /// The chordal relaxation's rotations (the staircase's start), from the
+  /// factor computed in the constructor.
+  std::vector<Eigen::Matrix3d> chordal_start(const ComponentProblem& problem) const;
+
   /// The staircase's escape from a saddle at rank p (SE-Sync sec. 4.2):
   /// Y+ = [Y; 0] moved along [0; v^T] by the largest step alpha (halved from
   /// sqrt(n)) whose retraction lowers the cost; false if none does.
@@ -102,10 +108,10 @@ class RotationSynchronization {
   Eigen::MatrixXd precondition(const Eigen::MatrixXd& y, const Eigen::MatrixXd& r) const;
 
   int n_ = 0;
+  int anchor_ = 0;
   SparseMatrix q_;
+  GroundedLaplacian grounded_;
   double max_degree_ = 0;
-  bool sparse_factor_ = false;
-  PatternFactor preconditioner_;
   Eigen::VectorXd degree_;  // Q_ii / I_3, for the Jacobi preconditioner
 };
 

@@ -112,9 +112,9 @@ SparseMatrix connection_laplacian(const ComponentProblem& problem, const std::ve
   return Eigen::Map<const SparseMatrix>(3 * n, 3 * n, nnz, outer.data(), inner.data(), values.data());
 }
 
-bool sparse_factor_affordable(const ComponentProblem& problem) {
+ViewOrdering view_ordering(const ComponentProblem& problem) {
   const int n = static_cast<int>(problem.size());
-  if (n <= 100) return true;  // at most a 300 x 300 factor
+  ViewOrdering result;
   std::vector<int> offsets;
   std::vector<Incidence> list;
   incidences(problem, offsets, list);
@@ -127,10 +127,12 @@ bool sparse_factor_affordable(const ComponentProblem& problem) {
   }
   SparseMatrix pattern(n, n);
   pattern.setFromTriplets(entries.begin(), entries.end());
-  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> permutation;
-  Eigen::AMDOrdering<int>()(pattern, permutation);
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> inverse;  // AMD's: indices()[new] = old
+  Eigen::AMDOrdering<int>()(pattern, inverse);
+  result.order.assign(inverse.indices().data(), inverse.indices().data() + n);
+  const Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> forward = inverse.inverse();
   SparseMatrix ordered(n, n);
-  ordered = pattern.twistedBy(permutation.inverse());
+  ordered = pattern.twistedBy(forward);
   // Column counts of the Cholesky factor by the elimination tree (row
   // subtrees: L(k, :) is every node reachable from A(0:k-1, k)); the sum of
   // squared counts grows by 2c + 1 with each entry, so the loop stops as soon
@@ -139,19 +141,62 @@ bool sparse_factor_affordable(const ComponentProblem& problem) {
   const double budget = kFlopBudget / 27.0;
   std::vector<int> parent(n, -1), tag(n, -1), count(n, 0);
   double squares = 0;
-  for (int k = 0; k < n; ++k) {
+  result.affordable = true;
+  for (int k = 0; k < n && result.affordable; ++k) {
     tag[k] = k;
-    for (SparseMatrix::InnerIterator it(ordered, k); it; ++it) {
+    for (SparseMatrix::InnerIterator it(ordered, k); it && result.affordable; ++it) {
       for (int i = static_cast<int>(it.index()); i < k && tag[i] != k; i = parent[i]) {
         if (parent[i] == -1) parent[i] = k;
         squares += 2.0 * count[i] + 1.0;
         ++count[i];
         tag[i] = k;
-        if (squares > budget) return false;
+        if (squares > budget) {
+          result.affordable = false;
+          break;
+        }
       }
     }
   }
-  return true;
+  return result;
+}
+
+std::vector<int> scalar_order(const std::vector<int>& view_order, int skip) {
+  std::vector<int> order;
+  order.reserve(3 * view_order.size());
+  for (int v : view_order) {
+    if (v == skip) continue;
+    const int base = 3 * (skip >= 0 && v > skip ? v - 1 : v);
+    for (int a = 0; a < 3; ++a) order.push_back(base + a);
+  }
+  return order;
+}
+
+void PatternFactor::analyze(const SparseMatrix& a, const std::vector<int>& order) {
+  permutation_.resize(static_cast<int>(a.rows()));
+  if (order.empty()) {
+    permutation_.setIdentity();
+  } else {
+    for (std::size_t k = 0; k < order.size(); ++k) permutation_.indices()[order[k]] = static_cast<int>(k);
+  }
+  llt_.analyzePattern(permuted(a));
+  ok_ = false;
+}
+
+SparseMatrix PatternFactor::permuted(const SparseMatrix& a) const {
+  SparseMatrix p(a.rows(), a.cols());
+  p = a.selfadjointView<Eigen::Lower>().twistedBy(permutation_);
+  return p;
+}
+
+bool PatternFactor::factor(const SparseMatrix& a) {
+  llt_.factorize(permuted(a));
+  ok_ = llt_.info() == Eigen::Success;
+  return ok_;
+}
+
+Eigen::MatrixXd PatternFactor::solve(const Eigen::MatrixXd& b) const {
+  const Eigen::MatrixXd y = llt_.solve(permutation_ * b);
+  return permutation_.inverse() * y;
 }
 
 Eigen::Matrix3d project_to_rotation(const Eigen::Matrix3d& m) {

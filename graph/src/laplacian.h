@@ -10,6 +10,7 @@
 //   Q_ii = (sum of w over the edges at i) I_3,  Q_ij = -w R_ij,  Q_ji = -w R_ij^T.
 #pragma once
 
+#include <memory>
 #include <vector>
 
 #include <Eigen/Core>
@@ -30,36 +31,69 @@ using SparseMatrix = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
 /// pattern and one symbolic factorization.
 SparseMatrix connection_laplacian(const ComponentProblem& problem, const std::vector<double>& weights = {});
 
-/// Whether a sparse Cholesky factor of a 3n x 3n matrix with the pattern of
-/// the component's connection Laplacian is affordable: the factor's fill is
-/// counted on the n x n view graph after an approximate minimum degree
-/// ordering (elimination-tree column counts, stopped once over budget, so the
-/// test itself costs at most the budget), and the factorization's flop count
-/// (27 sum_k c_k^2 for 3x3 blocks) must stay under about 4e8 (a few tenths of
-/// a second). Dense, well-connected graphs (SfM graphs with hundreds of edges
-/// per view) fail it: their factor is nearly full, and conjugate gradients
-/// converge fast on them instead (the Laplacian of an expander is well
-/// conditioned).
-bool sparse_factor_affordable(const ComponentProblem& problem);
+/// The elimination order of the views for sparse Cholesky factors of
+/// matrices with the pattern of the component's connection Laplacian:
+/// approximate minimum degree (Eigen's AMD) on the n x n view graph, each
+/// view's 3 rows kept together (ordering the 3n x 3n matrix itself gives the
+/// same fill at several times the cost). `affordable`: the factor's fill,
+/// counted on the view graph in that order (elimination-tree column counts,
+/// stopped once over budget, so the test itself costs at most the budget),
+/// keeps the factorization's flop count (27 sum_k c_k^2 for 3x3 blocks) under
+/// about 4e8, a few tenths of a second. Dense, well-connected graphs (SfM
+/// graphs with hundreds of edges per view) fail it: their factor is nearly
+/// full, and conjugate gradients converge fast on them instead (the
+/// Laplacian of an expander is well conditioned).
+struct ViewOrdering {
+  std::vector<int> order;  ///< order[k]: the view eliminated k-th
+  bool affordable = false;
+};
+ViewOrdering view_ordering(const ComponentProblem& problem);
 
-/// The LDL^T factor (Eigen's simplicial, AMD ordering) of matrices with one
-/// fixed pattern: analyze once, factor many times.
+/// The scalar elimination order of a 3n x 3n matrix from a view order,
+/// leaving out view `skip` (>= 0: the anchor's rows, removed from the matrix;
+/// the indices after it shift down by 3).
+std::vector<int> scalar_order(const std::vector<int>& view_order, int skip = -1);
+
+/// The Cholesky factor (Eigen's simplicial LL^T, in a given elimination
+/// order) of matrices with one fixed pattern: analyze once, factor many
+/// times. Eigen's LL^T was measured as fast as or faster than its LDL^T on
+/// the shared graphs (sphere2500: 0.043 s against 0.083 s per factorization),
+/// and as fast as CHOLMOD's simplicial and supernodal factorizations with
+/// the ATLAS BLAS of this machine; it stops at the first non-positive pivot,
+/// which is the certificate's test of positive definiteness.
 class PatternFactor {
  public:
-  void analyze(const SparseMatrix& pattern) { ldlt_.analyzePattern(pattern); }
-  /// False if the factorization broke down (a zero pivot).
-  bool factor(const SparseMatrix& a) {
-    ldlt_.factorize(a);
-    return ldlt_.info() == Eigen::Success;
-  }
-  /// All pivots positive: the factored matrix is positive definite (up to the
-  /// backward error of the factorization).
-  bool positive_definite() const { return ldlt_.info() == Eigen::Success && ldlt_.vectorD().minCoeff() > 0; }
-  Eigen::MatrixXd solve(const Eigen::MatrixXd& b) const { return ldlt_.solve(b); }
+  /// `order[k]`: the row/column eliminated k-th (empty: natural order).
+  void analyze(const SparseMatrix& a, const std::vector<int>& order);
+  /// False if `a` is not positive definite to working precision (a pivot <= 0).
+  bool factor(const SparseMatrix& a);
+  /// The last factor() succeeded.
+  bool ok() const { return ok_; }
+  /// a^-1 b for the last factored a.
+  Eigen::MatrixXd solve(const Eigen::MatrixXd& b) const;
 
  private:
-  Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
+  SparseMatrix permuted(const SparseMatrix& a) const;
+  Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int> permutation_;  // indices()[old] = new
+  Eigen::SimplicialLLT<SparseMatrix, Eigen::Lower, Eigen::NaturalOrdering<int>> llt_;
+  bool ok_ = false;
 };
+
+/// The chordal relaxation's linear system with the anchor's rows and columns
+/// removed (chordal.cpp): Q_ff (3(n-1) square) and its factor, which the
+/// certified solver reuses as its preconditioner. `factor` is null where the
+/// factor is not affordable (the system is then solved by conjugate gradients).
+struct GroundedLaplacian {
+  SparseMatrix q_ff;
+  Eigen::MatrixXd minus_q_fa;  ///< -Q_fa, 3(n-1) x 3: the right-hand sides for X_anchor = I
+  std::shared_ptr<PatternFactor> factor;
+  ViewOrdering ordering;
+};
+GroundedLaplacian ground_laplacian(const ComponentProblem& problem, const SparseMatrix& q);
+
+/// The chordal relaxation's rotations from a grounded system (chordal.cpp).
+std::vector<Eigen::Matrix3d> chordal_from_grounded(const ComponentProblem& problem, const GroundedLaplacian& grounded,
+                                                   const std::vector<double>& weights);
 
 /// A rotation closest to `m` in the Frobenius norm (core closest_rotation);
 /// for a block the relaxation left degenerate (rank < 2, or a tie), the SVD's
