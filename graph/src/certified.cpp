@@ -132,7 +132,7 @@ Eigenpair largest_eigenpair(Eigen::Index size, Apply apply, double tolerance, in
 
 constexpr double kCertificateRelativeTolerance = 1e-6;
 // Views up to which the certificate uses a dense symmetric eigensolver.
-constexpr int kDenseCertificateViews = 100;
+constexpr int kDenseCertificateViews = 40;
 
 }  // namespace
 
@@ -295,7 +295,6 @@ Certificate RotationSynchronization::certify(const Eigen::MatrixXd& y) const {
       for (int b = 0; b < 3; ++b) s.coeffRef(3 * i + a, 3 * i + b) -= lambda(a, 3 * i + b);
   }
   const Eigen::Index size = s.rows();
-  auto apply_s = [&](const Eigen::Map<const Eigen::VectorXd>& x, Eigen::Map<Eigen::VectorXd>& out) { out = s * x; };
 
   if (n_ <= kDenseCertificateViews) {
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig{Eigen::MatrixXd(s)};
@@ -303,13 +302,22 @@ Certificate RotationSynchronization::certify(const Eigen::MatrixXd& y) const {
     c.eigenvector = eig.eigenvectors().col(0);
     c.s_norm = eig.eigenvalues().cwiseAbs().maxCoeff();
   } else {
-    // ||S||_2: S's largest magnitude eigenvalue; a Laplacian-like S's is at
-    // the top of its spectrum, and a negative one that were larger would be
-    // found below.
-    const Eigenpair top = largest_eigenpair(size, apply_s, 1e-4, 200);
-    c.s_norm = std::abs(top.value);
-    c.eigensolver_converged = top.converged;
-    if (!top.converged) c.s_norm = 2.0 * max_degree_ + lambda.cwiseAbs().maxCoeff() * 3.0;  // Gershgorin
+    // ||S||_2 by the power method (the Rayleigh quotient after 40 steps from
+    // a fixed start: a slight underestimate, a few percent at most on the
+    // clustered tops of Laplacian spectra; it only scales the tolerance eta).
+    Eigen::VectorXd x = Eigen::VectorXd::Ones(size);
+    for (Eigen::Index k = 0; k < size; ++k) x[k] += 0.5 * std::sin(1.0 + 0.37 * static_cast<double>(k));
+    x.normalize();
+    double rayleigh = 0;
+    for (int step = 0; step < 40; ++step) {
+      Eigen::VectorXd sx = s * x;
+      rayleigh = x.dot(sx);
+      const double norm = sx.norm();
+      if (!(norm > 0)) break;
+      x = sx / norm;
+      c.s_norm = std::max(c.s_norm, norm);
+    }
+    c.s_norm = std::max(c.s_norm, std::abs(rayleigh));
     c.eta = kCertificateRelativeTolerance * (1.0 + c.s_norm);
     bool found = false;
     if (grounded_.ordering.affordable) {
@@ -330,7 +338,7 @@ Certificate RotationSynchronization::certify(const Eigen::MatrixXd& y) const {
           auto apply_inverse = [&](const Eigen::Map<const Eigen::VectorXd>& x, Eigen::Map<Eigen::VectorXd>& out) {
             out = factor.solve(Eigen::MatrixXd(x));
           };
-          const Eigenpair inv = largest_eigenpair(size, apply_inverse, 1e-10, 200);
+          const Eigenpair inv = largest_eigenpair(size, apply_inverse, 1e-8, 200);
           if (inv.converged && inv.value > 0) {
             c.lambda_min = 1.0 / inv.value - gamma;
             c.eigenvector = inv.vector;

@@ -1,1 +1,201 @@
-// placeholder
+// The chordal relaxation (Martinec and Pajdla 2007): noise-free recovery on
+// every topology and on both linear-algebra paths (sparse Cholesky; conjugate
+// gradients on dense graphs), agreement with the least squares solved densely
+// from an independent assembly, the weights argument of the robust methods'
+// IRLS, and invariance under edge reversal.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "../../graph/src/laplacian.h"
+#include "rotkit/core/distance.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/random.h"
+#include "rotkit/graph/methods.h"
+
+namespace rotkit {
+namespace graph {
+namespace {
+
+struct Truth {
+  std::vector<Eigen::Quaterniond> q;
+};
+
+RelativeRotation measured(int a, int b, const Truth& t, double information = 1.0) {
+  RelativeRotation e;
+  e.from = a;
+  e.to = b;
+  e.rotation = (t.q[a].conjugate() * t.q[b]).normalized();
+  e.information = information * Eigen::Matrix3d::Identity();
+  return e;
+}
+
+Truth random_truth(int n, std::mt19937_64& rng) {
+  Truth t;
+  for (int i = 0; i < n; ++i) t.q.push_back(uniform_rotation<double>(rng));
+  return t;
+}
+
+// The driver's ComponentProblem for a graph on views 0..n-1 (anchor 0).
+detail::ComponentProblem problem_of(const ViewGraph& g, int n) {
+  detail::ComponentProblem p;
+  for (int i = 0; i < n; ++i) p.ids.push_back(i);
+  for (std::size_t k = 0; k < g.edges.size(); ++k) {
+    detail::ComponentEdge e;
+    e.i = static_cast<int>(g.edges[k].from);
+    e.j = static_cast<int>(g.edges[k].to);
+    e.R_ij = g.edges[k].rotation.toRotationMatrix();
+    e.kappa = chordal_weight(g.edges[k]);
+    e.input = k;
+    p.edges.push_back(e);
+  }
+  return p;
+}
+
+void expect_recovered(const GraphResult& r, const Truth& t, double tolerance, const char* what) {
+  ASSERT_EQ(r.rotations.size(), t.q.size()) << what;
+  for (const ViewRotation& v : r.rotations) {
+    EXPECT_LT(geodesic_distance(v.rotation, Eigen::Quaterniond(t.q[0].conjugate() * t.q[v.id])), tolerance)
+        << what << " view " << v.id;
+  }
+}
+
+TEST(GraphChordal, NoiseFreeRecoveryOnEveryTopology) {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> u(0, 1);
+  // Tree (a path), cycle, grid with diagonals, Erdos-Renyi, and a dense graph
+  // (n = 400, p = 0.5: its factor would be nearly full, so conjugate
+  // gradients solve it).
+  struct Case {
+    const char* name;
+    int n;
+  };
+  for (const Case c : {Case{"path", 30}, Case{"cycle", 50}, Case{"grid", 100}, Case{"erdos-renyi", 300},
+                       Case{"dense", 400}}) {
+    const Truth t = random_truth(c.n, rng);
+    ViewGraph g;
+    const std::string name = c.name;
+    for (int i = 0; i + 1 < c.n; ++i) {
+      if (name != "grid") g.edges.push_back(measured(i, i + 1, t, 0.5 + u(rng)));
+    }
+    if (name == "cycle") g.edges.push_back(measured(c.n - 1, 0, t));
+    if (name == "grid") {
+      for (int i = 0; i < c.n; ++i) {
+        if (i % 10 != 9) g.edges.push_back(measured(i, i + 1, t));
+        if (i + 10 < c.n) g.edges.push_back(measured(i, i + 10, t));
+        if (i % 10 != 9 && i + 11 < c.n) g.edges.push_back(measured(i + 11, i, t));
+      }
+    }
+    const double p = name == "erdos-renyi" ? 0.02 : name == "dense" ? 0.5 : 0.0;
+    for (int i = 0; i < c.n && p > 0; ++i) {
+      for (int j = i + 2; j < c.n; ++j) {
+        if (u(rng) < p) g.edges.push_back(measured(i, j, t, 0.5 + u(rng)));
+      }
+    }
+    if (name == "dense") EXPECT_FALSE(detail::view_ordering(problem_of(g, c.n)).affordable);
+    if (name == "erdos-renyi") EXPECT_TRUE(detail::view_ordering(problem_of(g, c.n)).affordable);
+    const GraphResult r = average_graph(g, "chordal");
+    expect_recovered(r, t, 1e-9, c.name);
+    EXPECT_LT(r.chordal_cost, 1e-16) << c.name;
+  }
+}
+
+TEST(GraphChordal, AgreesWithDenseLeastSquares) {
+  std::mt19937_64 rng(6);
+  const int n = 25;
+  const Truth t = random_truth(n, rng);
+  std::uniform_real_distribution<double> u(0, 1);
+  ViewGraph g;
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      if (j != i + 1 && u(rng) >= 0.3) continue;
+      RelativeRotation e = measured(i, j, t, 0.5 + 3 * u(rng));
+      e.rotation = perturb_gaussian(e.rotation, 0.2, rng);
+      g.edges.push_back(e);
+    }
+  }
+  const GraphResult c = average_graph(g, "chordal");
+  // Unknowns: x_i^T (the rows of X_i, as columns), i = 1..n-1; the residual
+  // (X_j - X_i R_ij)^T = X_j^T - R_ij^T X_i^T, one 3x3 block per edge,
+  // assembled here edge by edge into dense normal equations.
+  const int free = 3 * (n - 1);
+  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(free, free);
+  Eigen::MatrixXd b = Eigen::MatrixXd::Zero(free, 3);
+  for (const RelativeRotation& e : g.edges) {
+    const double w = chordal_weight(e);
+    const Eigen::Matrix3d rij = e.rotation.toRotationMatrix();
+    const int i = static_cast<int>(e.from), j = static_cast<int>(e.to);
+    Eigen::MatrixXd d = Eigen::MatrixXd::Zero(3, 3 * n);
+    d.middleCols(3 * j, 3) += Eigen::Matrix3d::Identity();
+    d.middleCols(3 * i, 3) -= rij.transpose();
+    const Eigen::MatrixXd df = d.rightCols(free);
+    a += w * df.transpose() * df;
+    b -= w * df.transpose() * d.leftCols(3);  // X_0 = I
+  }
+  const Eigen::MatrixXd x = a.ldlt().solve(b);
+  for (const ViewRotation& v : c.rotations) {
+    if (v.id == 0) continue;
+    const Eigen::Matrix3d xi = x.middleRows(3 * (v.id - 1), 3).transpose();
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(xi, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::Matrix3d ref = svd.matrixU() * svd.matrixV().transpose();
+    ASSERT_GT(ref.determinant(), 0);
+    EXPECT_LT((v.rotation.toRotationMatrix() - ref).norm(), 1e-10) << v.id;
+  }
+}
+
+TEST(GraphChordal, WeightsOfTheRobustMethodsIgnoreAZeroWeightedOutlier) {
+  std::mt19937_64 rng(4);
+  const int n = 20;
+  const Truth t = random_truth(n, rng);
+  ViewGraph g;
+  for (int i = 0; i < n; ++i) g.edges.push_back(measured(i, (i + 1) % n, t));
+  for (int i = 0; i < n; i += 3) g.edges.push_back(measured(i, (i + 7) % n, t));
+  g.edges[5].rotation = uniform_rotation<double>(rng);  // an outlier
+  detail::ComponentProblem p = problem_of(g, n);
+  std::vector<double> w(p.edges.size(), 1.0);
+  const std::vector<Eigen::Matrix3d> polluted = detail::chordal_rotations(p, w);
+  w[5] = 0.0;
+  const std::vector<Eigen::Matrix3d> clean = detail::chordal_rotations(p, w);
+  double worst_polluted = 0;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Matrix3d truth = (t.q[0].conjugate() * t.q[i]).toRotationMatrix();
+    EXPECT_LT((clean[i] - truth).norm(), 1e-9) << i;
+    worst_polluted = std::max(worst_polluted, (polluted[i] - truth).norm());
+  }
+  EXPECT_GT(worst_polluted, 1e-3);  // the outlier matters when weighted
+  EXPECT_THROW(detail::chordal_rotations(p, std::vector<double>(3, 1.0)), Error);
+  w[2] = -1.0;
+  EXPECT_THROW(detail::chordal_rotations(p, w), Error);
+}
+
+TEST(GraphChordal, InvariantUnderEdgeReversal) {
+  std::mt19937_64 rng(12);
+  const int n = 60;
+  const Truth t = random_truth(n, rng);
+  std::uniform_real_distribution<double> u(0, 1);
+  ViewGraph g;
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      if (j != i + 1 && u(rng) >= 0.08) continue;
+      RelativeRotation e = measured(i, j, t, 0.5 + u(rng));
+      e.rotation = perturb_gaussian(e.rotation, 0.1, rng);
+      g.edges.push_back(e);
+    }
+  }
+  ViewGraph reversed = g;
+  for (std::size_t k = 1; k < reversed.edges.size(); k += 2) {
+    RelativeRotation& e = reversed.edges[k];
+    std::swap(e.from, e.to);
+    e.rotation = e.rotation.conjugate();
+  }
+  const GraphResult a = average_graph(g, "chordal");
+  const GraphResult b = average_graph(reversed, "chordal");
+  EXPECT_NEAR(a.cost, b.cost, 1e-10 * a.cost);
+  for (std::size_t k = 0; k < a.rotations.size(); ++k) {
+    EXPECT_LT(geodesic_distance(a.rotations[k].rotation, b.rotations[k].rotation), 1e-10);
+  }
+}
+
+}  // namespace
+}  // namespace graph
+}  // namespace rotkit
