@@ -92,8 +92,10 @@ TEST(GraphChordal, NoiseFreeRecoveryOnEveryTopology) {
         if (u(rng) < p) g.edges.push_back(measured(i, j, t, 0.5 + u(rng)));
       }
     }
-    if (name == "dense") EXPECT_FALSE(detail::view_ordering(problem_of(g, c.n)).affordable);
-    if (name == "erdos-renyi") EXPECT_TRUE(detail::view_ordering(problem_of(g, c.n)).affordable);
+    if (name == "dense" || name == "erdos-renyi") {
+      // The path taken: CG on the dense graph, the sparse factor elsewhere.
+      EXPECT_EQ(detail::view_ordering(problem_of(g, c.n)).affordable, name != "dense");
+    }
     const GraphResult r = average_graph(g, "chordal");
     expect_recovered(r, t, 1e-9, c.name);
     EXPECT_LT(r.chordal_cost, 1e-16) << c.name;
