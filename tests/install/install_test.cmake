@@ -17,7 +17,7 @@ endfunction()
 
 run(${CMAKE_COMMAND} --install ${ROTKIT_BUILD_DIR} --prefix ${prefix})
 set(package_dir ${prefix}/lib/cmake/rotkit)
-set(components core core_ceres data average estimate)
+set(components core core_ceres data average estimate graph)
 set(installed include/rotkit/core/so3.h include/rotkit/core/detail/simd_dispatch.h
     lib/cmake/rotkit/rotkitConfig.cmake lib/cmake/rotkit/rotkitConfigVersion.cmake)
 if(WITH_CLI)
@@ -65,11 +65,12 @@ function(consumer component)
   message(STATUS "component ${component} alone: configured without ${ARG_DISABLED}, built and run")
 endfunction()
 
-consumer(core NOT_LOADED core_ceres data average estimate DISABLED Ceres opengv ZLIB)
-consumer(core_ceres NOT_LOADED data average estimate DISABLED opengv ZLIB)
-consumer(data NOT_LOADED core_ceres average estimate DISABLED Ceres opengv)
-consumer(average NOT_LOADED data estimate DISABLED opengv ZLIB)
-consumer(estimate NOT_LOADED data average DISABLED ZLIB)
+consumer(core NOT_LOADED core_ceres data average estimate graph DISABLED Ceres opengv ZLIB)
+consumer(core_ceres NOT_LOADED data average estimate graph DISABLED opengv ZLIB)
+consumer(data NOT_LOADED core_ceres average estimate graph DISABLED Ceres opengv)
+consumer(average NOT_LOADED data estimate graph DISABLED opengv ZLIB)
+consumer(estimate NOT_LOADED data average graph DISABLED ZLIB)
+consumer(graph NOT_LOADED data estimate DISABLED opengv ZLIB)
 
 # A component whose dependency is missing fails at configure time, naming it.
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${ROTKIT_SOURCE_DIR}/tests/install/consumer
