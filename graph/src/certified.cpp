@@ -354,7 +354,7 @@ Certificate RotationSynchronization::certify(const Eigen::MatrixXd& y) const {
       auto apply_shifted = [&](const Eigen::Map<const Eigen::VectorXd>& x, Eigen::Map<Eigen::VectorXd>& out) {
         out = shift * x - s * x;
       };
-      const Eigenpair bottom = largest_eigenpair(size, apply_shifted, 1e-10, 3000);
+      const Eigenpair bottom = largest_eigenpair(size, apply_shifted, 1e-10, 500);
       c.eigensolver_converged = c.eigensolver_converged && bottom.converged;
       c.lambda_min = bottom.converged ? shift - bottom.value : -std::numeric_limits<double>::infinity();
       c.eigenvector = bottom.converged ? bottom.vector : Eigen::VectorXd::Zero(size);
@@ -432,9 +432,22 @@ ComponentSolution solve_certified(const ComponentProblem& problem, const GraphOp
     converged = converged && solved.converged;
     y = std::move(solved.y);
     certificate = sync.certify(y);
-    if (certificate.certified || rank >= kMaxRank) break;
+    if (options.progress && problem.edges.size() > 100000) {
+      options.progress("certified: rank " + std::to_string(rank) + ", cost " + format_number(solved.cost) +
+                       ", lambda_min " + format_number(certificate.lambda_min) +
+                       (certificate.certified ? ", certified" : ", not certified"));
+    }
+    if (certificate.certified) break;
+    if (rank >= kMaxRank) {
+      s.warnings.push_back("certified: the staircase stopped at its maximum rank " + std::to_string(kMaxRank));
+      break;
+    }
     Eigen::MatrixXd escaped;
-    if (!sync.escape(y, certificate.eigenvector, escaped)) break;
+    if (!sync.escape(y, certificate.eigenvector, escaped)) {
+      s.warnings.push_back("certified: no descent along the certificate's eigenvector at rank " + std::to_string(rank) +
+                           " (lambda_min " + format_number(certificate.lambda_min) + "); the staircase stopped");
+      break;
+    }
     y = std::move(escaped);
     ++rank;
   }
@@ -469,8 +482,8 @@ ComponentSolution solve_certified(const ComponentProblem& problem, const GraphOp
   s.certified = answer_certified;
   s.suboptimality_bound = std::max(0.0, s.cost - reported.lower_bound);
   if (!s.certified) {
-    s.warnings.push_back("certified: not certified (lambda_min " + std::to_string(s.lambda_min) + ", tolerance -" +
-                         std::to_string(reported.eta) + ")");
+    s.warnings.push_back("certified: not certified (lambda_min " + format_number(s.lambda_min) + ", tolerance -" +
+                         format_number(reported.eta) + ")");
   }
   return s;
 }

@@ -246,6 +246,52 @@ TEST(GraphCertified, DISABLED_TimingOnSharedGraphs) {
   }
 }
 
+// Not a test: the chordal relaxation on 250k-edge synthetic graphs, the
+// cost bound of issue 10 (an SfM-like dense graph, 5000 views; a 2D grid with
+// diagonals, 62,500 views). Run as the timing test above, filter '*Chordal250k*'.
+TEST(GraphCertified, DISABLED_Chordal250kEdgesTiming) {
+  std::mt19937_64 rng(1);
+  std::uniform_int_distribution<int> pick(0, 4999);
+  for (int kind = 0; kind < 2; ++kind) {
+    const int n = kind == 0 ? 5000 : 62500;
+    std::vector<Eigen::Quaterniond> truth;
+    for (int i = 0; i < n; ++i) truth.push_back(uniform_rotation<double>(rng));
+    ViewGraph g;
+    auto add = [&](int a, int b) {
+      RelativeRotation e = measured(a, b, truth[a], truth[b]);
+      e.rotation = perturb_gaussian(e.rotation, 0.02, rng);
+      g.edges.push_back(e);
+    };
+    if (kind == 0) {
+      for (int i = 0; i + 1 < n; ++i) add(i, i + 1);
+      while (g.edges.size() < 250000) {
+        const int a = pick(rng), b = pick(rng);
+        if (a != b) add(a, b);
+      }
+    } else {
+      const int side = 250;
+      for (int r = 0; r < side; ++r)
+        for (int c = 0; c < side; ++c) {
+          const int v = r * side + c;
+          if (c + 1 < side) add(v, v + 1);
+          if (r + 1 < side) add(v, v + side);
+          if (c + 1 < side && r + 1 < side) add(v, v + side + 1);
+          if (c > 0 && r + 1 < side) add(v, v + side - 1);
+        }
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const std::clock_t c0 = std::clock();
+    const GraphResult r = average_graph(g, "chordal");
+    const double cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+    const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    double worst = 0;
+    for (const ViewRotation& v : r.rotations)
+      worst = std::max(worst, geodesic_distance(v.rotation, Eigen::Quaterniond(truth[0].conjugate() * truth[v.id])));
+    std::printf("%s: %d views, %zu edges: chordal %.3f s (cpu %.3f s), worst error %.3g rad\n",
+                kind == 0 ? "random" : "grid", n, g.edges.size(), wall, cpu, worst);
+  }
+}
+
 }  // namespace
 }  // namespace graph
 }  // namespace rotkit

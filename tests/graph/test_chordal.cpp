@@ -102,6 +102,40 @@ TEST(GraphChordal, NoiseFreeRecoveryOnEveryTopology) {
   }
 }
 
+TEST(GraphChordal, ConnectionLaplacianMatchesTheCostWithParallelAndReversedEdges) {
+  // tr(Y Q Y^T) = sum_e w_e ||Y_j - Y_i R_ij||_F^2 for any Y (here p = 4, not
+  // on the manifold), with two parallel edges, one reversed, summed.
+  std::mt19937_64 rng(8);
+  const int n = 7;
+  const Truth t = random_truth(n, rng);
+  ViewGraph g;
+  for (int i = 0; i + 1 < n; ++i) g.edges.push_back(measured(i, i + 1, t, 1.0 + i));
+  g.edges.push_back(measured(2, 5, t, 2.0));
+  g.edges.push_back(measured(5, 2, t, 3.0));
+  g.edges.push_back(measured(2, 5, t, 0.5));
+  for (RelativeRotation& e : g.edges) e.rotation = perturb_gaussian(e.rotation, 0.3, rng);
+  const detail::ComponentProblem p = problem_of(g, n);
+  const std::vector<double> weights = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+  ASSERT_EQ(weights.size(), p.edges.size());
+  const Eigen::MatrixXd y = Eigen::MatrixXd::Random(4, 3 * n);
+  double expected = 0;
+  for (std::size_t k = 0; k < p.edges.size(); ++k) {
+    const detail::ComponentEdge& e = p.edges[k];
+    expected += weights[k] * (y.middleCols(3 * e.j, 3) - y.middleCols(3 * e.i, 3) * e.R_ij).squaredNorm();
+  }
+  const detail::SparseMatrix q = detail::connection_laplacian(p, weights);
+  EXPECT_NEAR((y * q * y.transpose()).trace(), expected, 1e-12 * expected);
+  EXPECT_LT((Eigen::MatrixXd(q) - Eigen::MatrixXd(q).transpose()).norm(), 1e-15);
+  // Every diagonal block is stored in full (the certificate's S shares Q's pattern).
+  for (int i = 0; i < n; ++i)
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b) {
+        bool stored = false;
+        for (detail::SparseMatrix::InnerIterator it(q, 3 * i + b); it; ++it) stored = stored || it.index() == 3 * i + a;
+        EXPECT_TRUE(stored) << i << " " << a << " " << b;
+      }
+}
+
 TEST(GraphChordal, AgreesWithDenseLeastSquares) {
   std::mt19937_64 rng(6);
   const int n = 25;
