@@ -166,15 +166,8 @@ Eigen::MatrixXd RotationSynchronization::precondition(const Eigen::MatrixXd& y, 
   // (symmetric positive definite there, as the trust region needs).
   Eigen::MatrixXd z(r.rows(), r.cols());
   if (grounded_.factor) {
-    // Q_ff^-1 on the free views' columns; the anchor's by its degree.
-    const int a = anchor_;
-    Eigen::MatrixXd free_t(3 * (n_ - 1), r.rows());
-    free_t.topRows(3 * a) = r.leftCols(3 * a).transpose();
-    free_t.bottomRows(3 * (n_ - 1 - a)) = r.rightCols(3 * (n_ - 1 - a)).transpose();
-    const Eigen::MatrixXd solved = grounded_.factor->solve(free_t);
-    z.leftCols(3 * a) = 0.5 * solved.topRows(3 * a).transpose();
-    z.rightCols(3 * (n_ - 1 - a)) = 0.5 * solved.bottomRows(3 * (n_ - 1 - a)).transpose();
-    z.middleCols(3 * a, 3) = r.middleCols(3 * a, 3) / (2.0 * std::max(degree_[a], 1e-300));
+    // G^-1 (Q grounded at the anchor, laplacian.h) on the rows.
+    z = 0.5 * grounded_.factor->solve(r.transpose()).transpose();
   } else {
     for (int i = 0; i < n_; ++i) z.middleCols(3 * i, 3) = r.middleCols(3 * i, 3) / (2.0 * std::max(degree_[i], 1e-300));
   }

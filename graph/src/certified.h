@@ -61,11 +61,11 @@ struct Certificate {
 };
 
 /// One component's problem in matrix form, with the factorizations reused
-/// across ranks: Q, and as the preconditioner the Cholesky factor of Q_ff
-/// (Q with the anchor's rows and columns removed) that the chordal
-/// initialization computed anyway (SE-Sync preconditions with a Cholesky
-/// factor of Q + sigma I; grounding the anchor instead also removes Q's null
-/// space, the gauge, and saves a factorization), or where that factor is not
+/// across ranks: Q, and as the preconditioner the Cholesky factor of G, Q
+/// grounded at the anchor (laplacian.h), that the chordal initialization
+/// computed anyway (SE-Sync preconditions with a Cholesky factor of Q +
+/// sigma I; grounding the anchor instead also removes Q's null space, the
+/// gauge, and saves a factorization), or where that factor is not
 /// affordable, the block Jacobi inverse.
 class RotationSynchronization {
  public:

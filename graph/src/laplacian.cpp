@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <cstdlib>
+#include <cstdio>
 
 #include <Eigen/OrderingMethods>
 #include <Eigen/SVD>
@@ -70,8 +72,12 @@ SparseMatrix connection_laplacian(const ComponentProblem& problem, const std::ve
     for (int a = 0; a < 3; ++a) outer[3 * v + a + 1] = outer[3 * v + a] + 3 * blocks_of[v];
   }
   const int nnz = outer[3 * n];
-  std::vector<int> inner(nnz);
-  std::vector<double> values(nnz, 0.0);
+  SparseMatrix q(3 * n, 3 * n);
+  q.resizeNonZeros(nnz);
+  std::copy(outer.begin(), outer.end(), q.outerIndexPtr());
+  int* inner = q.innerIndexPtr();
+  double* values = q.valuePtr();
+  std::fill(values, values + nnz, 0.0);
   for (int v = 0; v < n; ++v) {
     // Write the row blocks of column block v in order; `slot` counts blocks.
     int slot = 0;
@@ -109,7 +115,7 @@ SparseMatrix connection_laplacian(const ComponentProblem& problem, const std::ve
     if (!diagonal_written) diagonal_slot = open_block(v);
     for (int a = 0; a < 3; ++a) values[outer[3 * v + a] + 3 * diagonal_slot + a] = degree;
   }
-  return Eigen::Map<const SparseMatrix>(3 * n, 3 * n, nnz, outer.data(), inner.data(), values.data());
+  return q;
 }
 
 ViewOrdering view_ordering(const ComponentProblem& problem) {
@@ -137,7 +143,7 @@ ViewOrdering view_ordering(const ComponentProblem& problem) {
   // subtrees: L(k, :) is every node reachable from A(0:k-1, k)); the sum of
   // squared counts grows by 2c + 1 with each entry, so the loop stops as soon
   // as the flop budget is exceeded and costs at most that budget.
-  constexpr double kFlopBudget = 4e8;
+  const double kFlopBudget = getenv("BUDGET") ? atof(getenv("BUDGET")) : 4e8;
   const double budget = kFlopBudget / 27.0;
   std::vector<int> parent(n, -1), tag(n, -1), count(n, 0);
   double squares = 0;
@@ -157,6 +163,7 @@ ViewOrdering view_ordering(const ComponentProblem& problem) {
       }
     }
   }
+  if (getenv("BUDGET")) fprintf(stderr, "n %d squares %g affordable %d\n", n, squares, (int)result.affordable);
   return result;
 }
 

@@ -79,17 +79,22 @@ class PatternFactor {
   bool ok_ = false;
 };
 
-/// The chordal relaxation's linear system with the anchor's rows and columns
-/// removed (chordal.cpp): Q_ff (3(n-1) square) and its factor, which the
-/// certified solver reuses as its preconditioner. `factor` is null where the
-/// factor is not affordable (the system is then solved by conjugate gradients).
+/// The chordal relaxation's linear system, grounded at the anchor
+/// (chordal.cpp): G is Q with the anchor's off-diagonal blocks set to zero
+/// (kept in the pattern) and its diagonal block d_a I, so that G is positive
+/// definite on a connected component, has Q's pattern, and G X^T = B with
+/// B = [-Q_fa; d_a I] gives X_anchor = I and the free views' normal
+/// equations Q_ff X_f^T = -Q_fa, without copying Q_ff out. The certified
+/// solver reuses G's factor as its preconditioner. `factor` is null where the
+/// factor is not affordable (the system is then solved by conjugate
+/// gradients).
 struct GroundedLaplacian {
-  SparseMatrix q_ff;
-  Eigen::MatrixXd minus_q_fa;  ///< -Q_fa, 3(n-1) x 3: the right-hand sides for X_anchor = I
+  SparseMatrix g;
+  Eigen::MatrixXd rhs;  ///< B, 3n x 3
   std::shared_ptr<PatternFactor> factor;
   ViewOrdering ordering;
 };
-GroundedLaplacian ground_laplacian(const ComponentProblem& problem, const SparseMatrix& q);
+GroundedLaplacian ground_laplacian(const ComponentProblem& problem, SparseMatrix q);
 
 /// The chordal relaxation's rotations from a grounded system (chordal.cpp).
 std::vector<Eigen::Matrix3d> chordal_from_grounded(const ComponentProblem& problem, const GroundedLaplacian& grounded,

@@ -253,6 +253,7 @@ TEST(GraphCertified, DISABLED_Chordal250kEdgesTiming) {
   std::mt19937_64 rng(1);
   std::uniform_int_distribution<int> pick(0, 4999);
   for (int kind = 0; kind < 2; ++kind) {
+    if (std::getenv("ROTKIT_TIMING_ONLY") && std::atoi(std::getenv("ROTKIT_TIMING_ONLY")) != kind) continue;
     const int n = kind == 0 ? 5000 : 62500;
     std::vector<Eigen::Quaterniond> truth;
     for (int i = 0; i < n; ++i) truth.push_back(uniform_rotation<double>(rng));
