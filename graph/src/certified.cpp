@@ -146,7 +146,7 @@ RotationSynchronization::RotationSynchronization(const ComponentProblem& problem
     : n_(static_cast<int>(problem.size())),
       anchor_(problem.anchor),
       q_(connection_laplacian(problem)),
-      grounded_(ground_laplacian(problem, q_)) {
+      grounded_(ground_laplacian(problem, SparseMatrix(q_))) {
   degree_.resize(n_);
   for (int i = 0; i < n_; ++i) degree_[i] = q_.coeff(3 * i, 3 * i);
   max_degree_ = n_ > 0 ? degree_.maxCoeff() : 0.0;

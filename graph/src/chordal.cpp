@@ -30,7 +30,7 @@ namespace rotkit {
 namespace graph {
 namespace detail {
 
-GroundedLaplacian ground_laplacian(const ComponentProblem& problem, SparseMatrix q) {
+GroundedLaplacian ground_laplacian(const ComponentProblem& problem, SparseMatrix&& q) {
   const int n = static_cast<int>(problem.size());
   const int a = problem.anchor;
   GroundedLaplacian grounded;
@@ -50,7 +50,7 @@ GroundedLaplacian ground_laplacian(const ComponentProblem& problem, SparseMatrix
     }
   }
   grounded.rhs.middleRows(3 * a, 3) = anchor_degree * Eigen::Matrix3d::Identity();
-  grounded.g = std::move(q);
+  grounded.g.swap(q);  // no copy of the matrix (tens of MB on large graphs)
   grounded.ordering = view_ordering(problem);
   if (grounded.ordering.affordable) {
     auto factor = std::make_shared<PatternFactor>();
@@ -78,11 +78,12 @@ Eigen::MatrixXd conjugate_gradients(const SparseMatrix& g, const Eigen::MatrixXd
     rz[c] = r.col(c).dot(z.col(c));
     target[c] = 1e-24 * std::max(b.col(c).squaredNorm(), 1e-300);
   }
+  Eigen::MatrixXd gp(b.rows(), 3);
   for (int k = 0; k < max_iterations; ++k) {
     bool done = true;
     for (int c = 0; c < 3; ++c) done = done && r.col(c).squaredNorm() <= target[c];
     if (done) break;
-    const Eigen::MatrixXd gp = g * p;
+    gp.noalias() = g * p;
     for (int c = 0; c < 3; ++c) {
       const double pgp = p.col(c).dot(gp.col(c));
       if (!(pgp > 0)) continue;
@@ -90,7 +91,7 @@ Eigen::MatrixXd conjugate_gradients(const SparseMatrix& g, const Eigen::MatrixXd
       x.col(c) += alpha * p.col(c);
       r.col(c) -= alpha * gp.col(c);
     }
-    z = inverse_diagonal.asDiagonal() * r;
+    z.noalias() = inverse_diagonal.asDiagonal() * r;
     for (int c = 0; c < 3; ++c) {
       const double rz_new = r.col(c).dot(z.col(c));
       const double beta = rz[c] > 0 ? rz_new / rz[c] : 0.0;
@@ -140,7 +141,8 @@ std::vector<Eigen::Matrix3d> chordal_rotations(const ComponentProblem& problem, 
     if (!(w >= 0) || !std::isfinite(w)) throw Error("chordal_rotations: an edge weight is negative or not finite");
   }
   if (problem.size() <= 1) return std::vector<Eigen::Matrix3d>(problem.size(), Eigen::Matrix3d::Identity());
-  return chordal_from_grounded(problem, ground_laplacian(problem, connection_laplacian(problem, weights)), weights);
+  SparseMatrix q = connection_laplacian(problem, weights);
+  return chordal_from_grounded(problem, ground_laplacian(problem, std::move(q)), weights);
 }
 
 ComponentSolution solve_chordal(const ComponentProblem& problem, const GraphOptions&) {

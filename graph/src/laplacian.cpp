@@ -4,8 +4,6 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
-#include <cstdlib>
-#include <cstdio>
 
 #include <Eigen/OrderingMethods>
 #include <Eigen/SVD>
@@ -143,7 +141,7 @@ ViewOrdering view_ordering(const ComponentProblem& problem) {
   // subtrees: L(k, :) is every node reachable from A(0:k-1, k)); the sum of
   // squared counts grows by 2c + 1 with each entry, so the loop stops as soon
   // as the flop budget is exceeded and costs at most that budget.
-  const double kFlopBudget = getenv("BUDGET") ? atof(getenv("BUDGET")) : 4e8;
+  constexpr double kFlopBudget = 4e8;
   const double budget = kFlopBudget / 27.0;
   std::vector<int> parent(n, -1), tag(n, -1), count(n, 0);
   double squares = 0;
@@ -163,7 +161,6 @@ ViewOrdering view_ordering(const ComponentProblem& problem) {
       }
     }
   }
-  if (getenv("BUDGET")) fprintf(stderr, "n %d squares %g affordable %d\n", n, squares, (int)result.affordable);
   return result;
 }
 

@@ -94,7 +94,7 @@ struct GroundedLaplacian {
   std::shared_ptr<PatternFactor> factor;
   ViewOrdering ordering;
 };
-GroundedLaplacian ground_laplacian(const ComponentProblem& problem, SparseMatrix q);
+GroundedLaplacian ground_laplacian(const ComponentProblem& problem, SparseMatrix&& q);
 
 /// The chordal relaxation's rotations from a grounded system (chordal.cpp).
 std::vector<Eigen::Matrix3d> chordal_from_grounded(const ComponentProblem& problem, const GroundedLaplacian& grounded,

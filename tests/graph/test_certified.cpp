@@ -288,8 +288,25 @@ TEST(GraphCertified, DISABLED_Chordal250kEdgesTiming) {
     double worst = 0;
     for (const ViewRotation& v : r.rotations)
       worst = std::max(worst, geodesic_distance(v.rotation, Eigen::Quaterniond(truth[0].conjugate() * truth[v.id])));
-    std::printf("%s: %d views, %zu edges: chordal %.3f s (cpu %.3f s), worst error %.3g rad\n",
-                kind == 0 ? "random" : "grid", n, g.edges.size(), wall, cpu, worst);
+    // The solver alone, on the driver's ComponentProblem (ids 0..n-1).
+    detail::ComponentProblem problem;
+    for (int i = 0; i < n; ++i) problem.ids.push_back(i);
+    for (std::size_t k = 0; k < g.edges.size(); ++k) {
+      detail::ComponentEdge e;
+      e.i = static_cast<int>(g.edges[k].from);
+      e.j = static_cast<int>(g.edges[k].to);
+      e.R_ij = g.edges[k].rotation.toRotationMatrix();
+      e.kappa = chordal_weight(g.edges[k]);
+      problem.edges.push_back(e);
+    }
+    const auto s0 = std::chrono::steady_clock::now();
+    const std::clock_t sc0 = std::clock();
+    const std::vector<Eigen::Matrix3d> solved = detail::chordal_rotations(problem);
+    const double solver_cpu = static_cast<double>(std::clock() - sc0) / CLOCKS_PER_SEC;
+    const double solver_wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - s0).count();
+    std::printf("%s: %d views, %zu edges: average_graph chordal %.3f s (cpu %.3f s), the solver alone %.3f s (cpu %.3f s), "
+                "worst error %.3g rad (%zu rotations)\n",
+                kind == 0 ? "random" : "grid", n, g.edges.size(), wall, cpu, solver_wall, solver_cpu, worst, solved.size());
   }
 }
 
