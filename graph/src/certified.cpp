@@ -431,6 +431,13 @@ ComponentSolution solve_certified(const ComponentProblem& problem, const GraphOp
                        (certificate.certified ? ", certified" : ", not certified"));
     }
     if (certificate.certified) break;
+    if (!solved.converged) {
+      // Not a critical point: S Y^T != 0, and the eigenvector is no escape
+      // direction. Report what was reached, with its (valid) bound.
+      s.warnings.push_back("certified: the rank-" + std::to_string(rank) +
+                           " trust-region solve stopped at its iteration limit before the gradient tolerance");
+      break;
+    }
     if (rank >= kMaxRank) {
       s.warnings.push_back("certified: the staircase stopped at its maximum rank " + std::to_string(kMaxRank));
       break;

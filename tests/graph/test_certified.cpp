@@ -182,6 +182,51 @@ TEST(GraphCertified, InvariantUnderAnchorAndEdgeReversal) {
   for (int i = 0; i < 50; ++i) EXPECT_LT(geodesic_distance(rotation_of(base, i), rotation_of(back, i)), 1e-7) << i;
 }
 
+TEST(GraphCertified, EachComponentIsCertifiedAndTheTotalsCombineThem) {
+  std::vector<Eigen::Quaterniond> first, second;
+  ViewGraph g = random_graph(40, 0.1, 0.2, 31, first);
+  const ViewGraph other = random_graph(25, 0.2, 0.2, 32, second);
+  for (RelativeRotation e : other.edges) {
+    e.from += 1000;
+    e.to += 1000;
+    g.edges.push_back(e);
+  }
+  const GraphResult r = average_graph(g, "certified");
+  ASSERT_EQ(r.components.size(), 2u);
+  EXPECT_TRUE(r.certified);
+  double bound = 0, cost = 0;
+  for (const GraphComponent& c : r.components) {
+    EXPECT_TRUE(c.certified);
+    EXPECT_GE(r.lambda_min, -1e-9);
+    EXPECT_LE(r.lambda_min, c.lambda_min);
+    bound += c.suboptimality_bound;
+    cost += c.cost;
+  }
+  EXPECT_DOUBLE_EQ(r.suboptimality_bound, bound);
+  EXPECT_NEAR(r.cost, cost, 1e-12 * cost);
+  // One component solved alone gives the same cost.
+  EXPECT_NEAR(average_graph(other, "certified").cost, r.components[1].cost, 1e-9 * r.components[1].cost);
+}
+
+TEST(GraphCertified, AnIterationLimitIsReportedAsNotConverged) {
+  std::vector<Eigen::Quaterniond> truth;
+  const ViewGraph g = random_graph(200, 0.03, 0.3, 41, truth);
+  GraphOptions o;
+  o.max_iterations = 1;
+  o.tolerance = 1e-300;  // unreachable: the limit stops it
+  const GraphResult r = average_graph(g, "certified", o);
+  EXPECT_FALSE(r.converged);
+  EXPECT_EQ(r.iterations, 1);
+  // The certificate still speaks: the bound covers the gap to the optimum.
+  const GraphResult full = average_graph(g, "certified");
+  ASSERT_TRUE(full.certified);
+  EXPECT_GE(r.cost, full.cost * (1 - 1e-12));
+  EXPECT_GE(r.cost - full.cost, -1e-9);
+  if (!r.certified) {
+    EXPECT_GE(r.suboptimality_bound, r.cost - full.cost - 1e-9 * full.cost);
+  }
+}
+
 struct Published {
   const char* file;
   double optimal_cost;  // SE-Sync's, rotation part of the pose graph
