@@ -8,7 +8,9 @@
 
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
+#include <limits>
 #include <ctime>
 #include <cstdlib>
 #include <cstring>
@@ -284,8 +286,28 @@ TEST(GraphCertified, DISABLED_TimingOnSharedGraphs) {
         best_cpu = std::min(best_cpu, static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC);
         best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       }
-      std::printf("%-40s %-9s %7.4f s (cpu %7.4f s)  cost %.12g  certified %d  lambda_min %.3g  bound %.3g  rank %d  iter %d  conv %d\n",
-                  file, method, best, best_cpu, r.cost, r.certified, r.lambda_min, r.suboptimality_bound,
+      double eta = std::numeric_limits<double>::quiet_NaN(), s_norm = eta;
+      if (std::string(method) == "certified" && r.components.size() == 1) {
+        // The tolerance of the certificate at the answer (views numbered 0..n-1 in these files).
+        detail::ComponentProblem problem;
+        for (const ViewRotation& v : r.rotations) problem.ids.push_back(v.id);
+        for (std::size_t k = 0; k < g.edges.size(); ++k) {
+          detail::ComponentEdge e;
+          e.i = static_cast<int>(std::lower_bound(problem.ids.begin(), problem.ids.end(), g.edges[k].from) - problem.ids.begin());
+          e.j = static_cast<int>(std::lower_bound(problem.ids.begin(), problem.ids.end(), g.edges[k].to) - problem.ids.begin());
+          e.R_ij = g.edges[k].rotation.normalized().toRotationMatrix();
+          e.kappa = chordal_weight(g.edges[k]);
+          problem.edges.push_back(e);
+        }
+        const detail::RotationSynchronization sync(problem);
+        Eigen::MatrixXd y(3, 3 * r.rotations.size());
+        for (std::size_t i = 0; i < r.rotations.size(); ++i) y.middleCols(3 * i, 3) = r.rotations[i].rotation.toRotationMatrix();
+        const detail::Certificate c = sync.certify(y);
+        eta = c.eta;
+        s_norm = c.s_norm;
+      }
+      std::printf("%-40s %-9s %7.4f s (cpu %7.4f s)  eta %.3g ||S|| %.4g  cost %.12g  certified %d  lambda_min %.3g  bound %.3g  rank %d  iter %d  conv %d\n",
+                  file, method, best, best_cpu, eta, s_norm, r.cost, r.certified, r.lambda_min, r.suboptimality_bound,
                   r.components[0].staircase_rank, r.iterations, r.converged);
     }
   }
