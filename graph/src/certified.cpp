@@ -26,6 +26,17 @@
 //   staircase_rank   the largest rank p the staircase reached;
 //   iterations       trust-region iterations summed over the ranks;
 //   converged        every local solve reached its gradient tolerance.
+// GraphOptions: max_iterations limits the trust-region iterations of each
+// local solve (default 300); tolerance is the absolute Riemannian gradient
+// norm at which a local solve has converged (default 1e-9 d_max sqrt(n),
+// d_max the largest weighted degree: about the rounding floor of Y Q; the
+// costs then agree with SE-Sync's published optima to better than 1e-10
+// relative on the shared graphs).
+//
+// Start rank: 3, from the chordal relaxation. Starting at p = 5 (SE-Sync's
+// default) from the same point would follow the same path (the gradient's
+// extra rows are zero while Y's are) at 5/3 the cost per iteration; on every
+// shared graph the staircase certifies at rank 3.
 #include "certified.h"
 
 #include <algorithm>
