@@ -68,7 +68,7 @@ namespace {
 // by G's diagonal (block Jacobi here: the diagonal blocks are multiples of
 // I_3), to a relative residual of 1e-12 or a bounded number of iterations.
 Eigen::MatrixXd conjugate_gradients(const SparseMatrix& g, const Eigen::MatrixXd& b, Eigen::MatrixXd x,
-                                    int max_iterations) {
+                                    int max_iterations, int& iterations, bool& converged) {
   const Eigen::VectorXd inverse_diagonal = g.diagonal().cwiseMax(1e-300).cwiseInverse();
   Eigen::MatrixXd r = b - g * x;
   Eigen::MatrixXd z = inverse_diagonal.asDiagonal() * r;
@@ -79,10 +79,15 @@ Eigen::MatrixXd conjugate_gradients(const SparseMatrix& g, const Eigen::MatrixXd
     target[c] = 1e-24 * std::max(b.col(c).squaredNorm(), 1e-300);
   }
   Eigen::MatrixXd gp(b.rows(), 3);
-  for (int k = 0; k < max_iterations; ++k) {
+  converged = false;
+  for (iterations = 0; iterations <= max_iterations; ++iterations) {
     bool done = true;
     for (int c = 0; c < 3; ++c) done = done && r.col(c).squaredNorm() <= target[c];
-    if (done) break;
+    if (done) {
+      converged = true;
+      break;
+    }
+    if (iterations == max_iterations) break;
     gp.noalias() = g * p;
     for (int c = 0; c < 3; ++c) {
       const double pgp = p.col(c).dot(gp.col(c));
@@ -105,7 +110,7 @@ Eigen::MatrixXd conjugate_gradients(const SparseMatrix& g, const Eigen::MatrixXd
 }  // namespace
 
 std::vector<Eigen::Matrix3d> chordal_from_grounded(const ComponentProblem& problem, const GroundedLaplacian& grounded,
-                                                   const std::vector<double>& weights) {
+                                                   const std::vector<double>& weights, ChordalSolveInfo* info) {
   const int n = static_cast<int>(problem.size());
   const int a = problem.anchor;
   std::vector<Eigen::Matrix3d> rotations(n, Eigen::Matrix3d::Identity());
@@ -122,7 +127,14 @@ std::vector<Eigen::Matrix3d> chordal_from_grounded(const ComponentProblem& probl
     const std::vector<Eigen::Matrix3d> tree = spanning_tree_rotations(problem, weights);
     Eigen::MatrixXd guess(3 * n, 3);
     for (int v = 0; v < n; ++v) guess.middleRows(3 * v, 3) = tree[v].transpose();
-    x_t = conjugate_gradients(grounded.g, grounded.rhs, std::move(guess), std::max(200, std::min(5000, 3 * n)));
+    int iterations = 0;
+    bool converged = false;
+    x_t = conjugate_gradients(grounded.g, grounded.rhs, std::move(guess), std::max(200, std::min(5000, 3 * n)),
+                              iterations, converged);
+    if (info) {
+      info->iterations = iterations;
+      info->converged = converged;
+    }
     if (!x_t.allFinite()) throw Error("chordal: the relaxation's linear system has no finite solution");
   }
   for (int v = 0; v < n; ++v) {
@@ -145,9 +157,22 @@ std::vector<Eigen::Matrix3d> chordal_rotations(const ComponentProblem& problem, 
   return chordal_from_grounded(problem, ground_laplacian(problem, std::move(q)), weights);
 }
 
+std::vector<Eigen::Matrix3d> chordal_rotations(const ComponentProblem& problem, ChordalSolveInfo& info) {
+  if (problem.size() <= 1) return std::vector<Eigen::Matrix3d>(problem.size(), Eigen::Matrix3d::Identity());
+  SparseMatrix q = connection_laplacian(problem);
+  return chordal_from_grounded(problem, ground_laplacian(problem, std::move(q)), {}, &info);
+}
+
 ComponentSolution solve_chordal(const ComponentProblem& problem, const GraphOptions&) {
   ComponentSolution s;
-  s.rotations = chordal_rotations(problem);
+  ChordalSolveInfo info;
+  s.rotations = chordal_rotations(problem, info);
+  s.iterations = info.iterations;
+  s.converged = info.converged;
+  if (!info.converged) {
+    s.warnings.push_back("chordal: conjugate gradients stopped at " + std::to_string(info.iterations) +
+                         " iterations before the relative residual 1e-12; the relaxation's solution is approximate");
+  }
   s.cost = component_chordal_cost(problem, s.rotations);
   return s;
 }

@@ -141,8 +141,14 @@ ViewOrdering view_ordering(const ComponentProblem& problem) {
   // subtrees: L(k, :) is every node reachable from A(0:k-1, k)); the sum of
   // squared counts grows by 2c + 1 with each entry, so the loop stops as soon
   // as the flop budget is exceeded and costs at most that budget.
-  constexpr double kFlopBudget = 4e8;
-  const double budget = kFlopBudget / 27.0;
+  // Sparse graphs (mean degree <= 16: meshes, trajectories with loop
+  // closures) get a larger budget, 1e10 flops (seconds): conjugate gradients
+  // converge slowly on them (condition number ~ diameter^2; on a 250 x 250
+  // grid 5000 Jacobi-CG iterations were not enough), so the factor is the
+  // only accurate answer. Dense graphs (expanders) are left to CG beyond 4e8.
+  const double mean_degree = 2.0 * static_cast<double>(problem.edges.size()) / std::max(n, 1);
+  const double flop_budget = mean_degree <= 16 ? 1e10 : 4e8;
+  const double budget = flop_budget / 27.0;
   std::vector<int> parent(n, -1), tag(n, -1), count(n, 0);
   double squares = 0;
   result.affordable = true;

@@ -39,7 +39,8 @@ SparseMatrix connection_laplacian(const ComponentProblem& problem, const std::ve
 /// counted on the view graph in that order (elimination-tree column counts,
 /// stopped once over budget, so the test itself costs at most the budget),
 /// keeps the factorization's flop count (27 sum_k c_k^2 for 3x3 blocks) under
-/// about 4e8, a few tenths of a second. Dense, well-connected graphs (SfM
+/// about 4e8, a few tenths of a second (1e10 for graphs of mean degree at
+/// most 16, on which CG converges too slowly to be an alternative). Dense, well-connected graphs (SfM
 /// graphs with hundreds of edges per view) fail it: their factor is nearly
 /// full, and conjugate gradients converge fast on them instead (the
 /// Laplacian of an expander is well conditioned).
@@ -96,9 +97,19 @@ struct GroundedLaplacian {
 };
 GroundedLaplacian ground_laplacian(const ComponentProblem& problem, SparseMatrix&& q);
 
+/// How the chordal relaxation's system was solved: the factor (0
+/// iterations, converged), or conjugate gradients (their iterations, and
+/// whether they reached the relative residual 1e-12).
+struct ChordalSolveInfo {
+  int iterations = 0;
+  bool converged = true;
+};
+
 /// The chordal relaxation's rotations from a grounded system (chordal.cpp).
 std::vector<Eigen::Matrix3d> chordal_from_grounded(const ComponentProblem& problem, const GroundedLaplacian& grounded,
-                                                   const std::vector<double>& weights);
+                                                   const std::vector<double>& weights, ChordalSolveInfo* info = nullptr);
+/// chordal_rotations with kappa, saying how the system was solved.
+std::vector<Eigen::Matrix3d> chordal_rotations(const ComponentProblem& problem, ChordalSolveInfo& info);
 
 /// A rotation closest to `m` in the Frobenius norm (core closest_rotation);
 /// for a block the relaxation left degenerate (rank < 2, or a tie), the SVD's
