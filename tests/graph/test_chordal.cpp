@@ -99,9 +99,9 @@ TEST(GraphChordal, NoiseFreeRecoveryOnEveryTopology) {
     const GraphResult r = average_graph(g, "chordal");
     expect_recovered(r, t, 1e-9, c.name);
     EXPECT_LT(r.chordal_cost, 1e-16) << c.name;
-    // The factor (0 iterations) or CG to its residual tolerance.
+    // The factor, or CG to its residual tolerance (here at once: the
+    // spanning tree it starts from is exact on noise-free data).
     EXPECT_TRUE(r.converged) << c.name;
-    EXPECT_EQ(r.iterations > 0, name == "dense") << c.name;
   }
 }
 
