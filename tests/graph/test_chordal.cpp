@@ -182,6 +182,36 @@ TEST(GraphChordal, AgreesWithDenseLeastSquares) {
   }
 }
 
+TEST(GraphChordal, ConjugateGradientsOnADenseNoisyGraphMatchADenseFactor) {
+  std::mt19937_64 rng(17);
+  const int n = 400;
+  const Truth t = random_truth(n, rng);
+  std::uniform_real_distribution<double> u(0, 1);
+  ViewGraph g;
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      if (j != i + 1 && u(rng) >= 0.5) continue;
+      RelativeRotation e = measured(i, j, t, 0.5 + u(rng));
+      e.rotation = perturb_gaussian(e.rotation, 0.1, rng);
+      g.edges.push_back(e);
+    }
+  }
+  const detail::ComponentProblem p = problem_of(g, n);
+  ASSERT_FALSE(detail::view_ordering(p).affordable);  // the CG path
+  detail::ChordalSolveInfo info;
+  const std::vector<Eigen::Matrix3d> cg = detail::chordal_rotations(p, info);
+  EXPECT_TRUE(info.converged);
+  EXPECT_GT(info.iterations, 0);
+  // The same grounded system by a dense Cholesky factorization.
+  const detail::GroundedLaplacian grounded = detail::ground_laplacian(p, detail::connection_laplacian(p));
+  const Eigen::MatrixXd x = Eigen::MatrixXd(grounded.g).llt().solve(grounded.rhs);
+  for (int v = 1; v < n; ++v) {
+    const Eigen::Matrix3d xi = x.middleRows(3 * v, 3).transpose();
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(xi, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    EXPECT_LT((cg[v] - svd.matrixU() * svd.matrixV().transpose()).norm(), 1e-9) << v;
+  }
+}
+
 TEST(GraphChordal, WeightsOfTheRobustMethodsIgnoreAZeroWeightedOutlier) {
   std::mt19937_64 rng(4);
   const int n = 20;
