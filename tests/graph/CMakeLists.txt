@@ -3,7 +3,8 @@
 # the Cramer-Rao bound, the shared real graphs.
 rotkit_add_test(rotkit_graph_tests
   SOURCES test_driver.cpp
-  LIBS rotkit::graph)
+          test_chordal.cpp test_certified.cpp
+  LIBS rotkit::graph rotkit::data)
 
 # The robust methods and Ceres refinement with per-view covariance
 # (graph/src/robust.cpp, ceres_refine.cpp); reads the private headers of
