@@ -49,8 +49,10 @@ ComponentSolution solve_ceres(const ComponentProblem& problem, const GraphOption
   const RobustLoss loss = options.loss ? *options.loss : RobustLoss{};
   check_robust_loss(loss, "ceres: loss");
 
-  // INITIALIZER: switch to chordal_rotations(problem) once chordal.cpp is merged.
-  const std::vector<Eigen::Matrix3d> initial = spanning_tree_rotations(problem);
+  // From the chordal relaxation (Martinec-Pajdla), the global minimizer of the
+  // relaxed L2 problem: near the geodesic optimum at moderate noise, where a
+  // spanning tree accumulates error along its longest paths.
+  const std::vector<Eigen::Matrix3d> initial = chordal_rotations(problem);
 
   std::vector<Eigen::Quaterniond> q(n);
   for (std::size_t v = 0; v < n; ++v) q[v] = Eigen::Quaterniond(initial[v]).normalized();

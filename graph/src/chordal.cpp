@@ -1,8 +1,10 @@
 // The chordal relaxation (Martinec and Pajdla, "Robust rotation and
 // translation estimation in multiview reconstruction", CVPR 2007): drop the
 // constraint X_i in SO(3), solve the linear least squares
-//     min sum_e w_e ||X_j - X_i R_ij||_F^2,   X_anchor = I,
-// then project every block onto SO(3) (core closest_rotation).
+//     min sum_e w_e ||X_j - X_i R_ij||_F^2,   X_a = I,
+// then project every block onto SO(3) (core closest_rotation). The view a
+// held at I is grounding_view() (laplacian.h), chosen from the graph, not the
+// caller's anchor: the answer is then the same in every gauge.
 //
 // With X = [X_1 ... X_n] (3 x 3n) the cost is tr(X Q X^T), Q the connection
 // Laplacian (laplacian.h), and each of X's three rows is its own problem with
@@ -30,9 +32,18 @@ namespace rotkit {
 namespace graph {
 namespace detail {
 
+int grounding_view(const ComponentProblem& problem) {
+  std::vector<double> degree(problem.size(), 0.0);
+  for (const ComponentEdge& e : problem.edges) {
+    degree[e.i] += e.kappa;
+    degree[e.j] += e.kappa;
+  }
+  return static_cast<int>(std::max_element(degree.begin(), degree.end()) - degree.begin());
+}
+
 GroundedLaplacian ground_laplacian(const ComponentProblem& problem, SparseMatrix&& q) {
   const int n = static_cast<int>(problem.size());
-  const int a = problem.anchor;
+  const int a = grounding_view(problem);
   GroundedLaplacian grounded;
   grounded.rhs = Eigen::MatrixXd::Zero(3 * n, 3);
   const double anchor_degree = q.coeff(3 * a, 3 * a);
@@ -112,7 +123,7 @@ Eigen::MatrixXd conjugate_gradients(const SparseMatrix& g, const Eigen::MatrixXd
 std::vector<Eigen::Matrix3d> chordal_from_grounded(const ComponentProblem& problem, const GroundedLaplacian& grounded,
                                                    const std::vector<double>& weights, ChordalSolveInfo* info) {
   const int n = static_cast<int>(problem.size());
-  const int a = problem.anchor;
+  const int a = grounding_view(problem);
   std::vector<Eigen::Matrix3d> rotations(n, Eigen::Matrix3d::Identity());
   if (n <= 1) return rotations;
   Eigen::MatrixXd x_t;  // X^T: block i is X_i^T

@@ -97,6 +97,16 @@ struct GroundedLaplacian {
 };
 GroundedLaplacian ground_laplacian(const ComponentProblem& problem, SparseMatrix&& q);
 
+/// The view the chordal system is grounded at: the one of largest summed
+/// kappa (ties: lowest index), not the caller's anchor. The relaxed blocks
+/// X_i are not rotations, so grounding at another view is not a change of
+/// gauge (X_b^-1 X_i is not the solution grounded at b): grounding at a view
+/// chosen from the graph alone keeps the projected answer, and everything
+/// started from it, equivariant under the choice of anchor (the driver then
+/// moves the anchor to the identity). The best-connected view also gives the
+/// best-conditioned grounded system.
+int grounding_view(const ComponentProblem& problem);
+
 /// How the chordal relaxation's system was solved: the factor (0
 /// iterations, converged), or conjugate gradients (their iterations, and
 /// whether they reached the relative residual 1e-12).
