@@ -5,6 +5,8 @@
 // IRLS, and invariance under edge reversal.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <random>
 
 #include "../../graph/src/laplacian.h"
@@ -154,9 +156,20 @@ TEST(GraphChordal, AgreesWithDenseLeastSquares) {
     }
   }
   const GraphResult c = average_graph(g, "chordal");
-  // Unknowns: x_i^T (the rows of X_i, as columns), i = 1..n-1; the residual
+  // The relaxation is grounded (X_g = I) at the view of largest summed
+  // weight (laplacian.h's documented rule), then the driver moves the anchor,
+  // view 0, to the identity: expected R_i = P_0^T P_i with P the projected
+  // blocks of the dense solution grounded at g.
+  std::vector<double> degree(n, 0.0);
+  for (const RelativeRotation& e : g.edges) {
+    degree[e.from] += chordal_weight(e);
+    degree[e.to] += chordal_weight(e);
+  }
+  const int grounded = static_cast<int>(std::max_element(degree.begin(), degree.end()) - degree.begin());
+  // Unknowns: x_i^T (the rows of X_i, as columns), i != g; the residual
   // (X_j - X_i R_ij)^T = X_j^T - R_ij^T X_i^T, one 3x3 block per edge,
   // assembled here edge by edge into dense normal equations.
+  auto column = [&](int v) { return 3 * (v < grounded ? v : v - 1); };
   const int free = 3 * (n - 1);
   Eigen::MatrixXd a = Eigen::MatrixXd::Zero(free, free);
   Eigen::MatrixXd b = Eigen::MatrixXd::Zero(free, 3);
@@ -167,17 +180,24 @@ TEST(GraphChordal, AgreesWithDenseLeastSquares) {
     Eigen::MatrixXd d = Eigen::MatrixXd::Zero(3, 3 * n);
     d.middleCols(3 * j, 3) += Eigen::Matrix3d::Identity();
     d.middleCols(3 * i, 3) -= rij.transpose();
-    const Eigen::MatrixXd df = d.rightCols(free);
+    Eigen::MatrixXd df = Eigen::MatrixXd::Zero(3, free);
+    for (int v = 0; v < n; ++v) {
+      if (v != grounded) df.middleCols(column(v), 3) = d.middleCols(3 * v, 3);
+    }
     a += w * df.transpose() * df;
-    b -= w * df.transpose() * d.leftCols(3);  // X_0 = I
+    b -= w * df.transpose() * d.middleCols(3 * grounded, 3);  // X_g = I
   }
   const Eigen::MatrixXd x = a.ldlt().solve(b);
-  for (const ViewRotation& v : c.rotations) {
-    if (v.id == 0) continue;
-    const Eigen::Matrix3d xi = x.middleRows(3 * (v.id - 1), 3).transpose();
+  std::vector<Eigen::Matrix3d> projected(n, Eigen::Matrix3d::Identity());
+  for (int v = 0; v < n; ++v) {
+    if (v == grounded) continue;
+    const Eigen::Matrix3d xi = x.middleRows(column(v), 3).transpose();
     const Eigen::JacobiSVD<Eigen::Matrix3d> svd(xi, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    const Eigen::Matrix3d ref = svd.matrixU() * svd.matrixV().transpose();
-    ASSERT_GT(ref.determinant(), 0);
+    projected[v] = svd.matrixU() * svd.matrixV().transpose();
+    ASSERT_GT(projected[v].determinant(), 0);
+  }
+  for (const ViewRotation& v : c.rotations) {
+    const Eigen::Matrix3d ref = projected[0].transpose() * projected[v.id];
     EXPECT_LT((v.rotation.toRotationMatrix() - ref).norm(), 1e-10) << v.id;
   }
 }

@@ -256,8 +256,13 @@ TEST(GraphRobust, AnotherAnchorGivesTheSameAnswerInItsGauge) {
     const GraphResult b = average_graph(s.graph, method, ob);
     ASSERT_EQ(b.components[0].anchor, 17);
     const Eigen::Quaterniond gauge = a.rotations[17].rotation.conjugate();
+    // Ceres holds the anchor constant, so the two runs take different paths
+    // to the same minimum from the same (gauge-equivariant, chordal) start:
+    // they agree to its stopping tolerance, not to rounding.
+    const double tolerance = std::string(method) == "ceres" ? 1e-6 : 1e-8;
     for (std::size_t v = 0; v < a.rotations.size(); ++v) {
-      EXPECT_LT(geodesic_distance(Eigen::Quaterniond(gauge * a.rotations[v].rotation), b.rotations[v].rotation), 1e-8)
+      EXPECT_LT(geodesic_distance(Eigen::Quaterniond(gauge * a.rotations[v].rotation), b.rotations[v].rotation),
+                tolerance)
           << method << " " << v;
     }
     EXPECT_EQ(a.edge_outlier, b.edge_outlier) << method;
