@@ -278,9 +278,15 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
   // GNC (Yang et al., Algorithm 1) starts from the non-minimal solver with
   // every weight 1, i.e. the plain least squares, and takes mu_0 from its
   // largest residual. INITIALIZER: the least squares is solved here by
-  // Gauss-Newton on the geodesic cost from the spanning tree, a local
-  // solution; chordal_rotations(problem) (a global solution of the chordal L2
-  // problem) is the better start once chordal.cpp is merged.
+  // Gauss-Newton on the geodesic cost from the spanning tree (a local
+  // solution). Starting it from chordal_rotations(problem) (the global
+  // solution of the chordal L2 problem) was measured on the 90
+  // planted-outlier graphs described in tests/graph/test_robust.cpp (60 to
+  // 200 views, 20-40% outliers): 1 graph with a misplaced view instead of 0,
+  // 12861 instead of 17508 Gauss-Newton steps in all, the same CPU time, and
+  // on Madrid Metropolis the same flags; so the tree stays. The first GNC
+  // stage (mu_0, the L1-like surrogate) is what removes the outliers'
+  // pull, not the start.
   std::vector<Eigen::Quaterniond> R = to_quaternions(spanning_tree_rotations(problem));
   const std::vector<Eigen::Quaterniond> q_ij = edge_quaternions(problem);
   TangentLaplacianSolver solver(problem);

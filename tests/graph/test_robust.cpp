@@ -511,6 +511,23 @@ TEST(GraphRobust, GncTlsFlagsPlantedOutliersUpToFortyPercent) {
   }
 }
 
+// The 90 graphs the comments in robust.cpp refer to (60, 120 and 200
+// views; 20, 30 and 40% outliers; seeds 1 to 10): about 6 s, so disabled
+// in CI. gnc-tls passes all 90; l1-irls (METHOD=l1-irls) fails 4 at 40%.
+TEST(GraphRobust, DISABLED_PlantedOutliersOnNinetyGraphs) {
+  const char* method = std::getenv("METHOD") ? std::getenv("METHOD") : "gnc-tls";
+  for (int views : {60, 120, 200}) {
+    for (double fraction : {0.2, 0.3, 0.4}) {
+      for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+        expect_planted_outliers_found(planted_outlier_graph(views, 4 * views, fraction, 1 * kDeg, seed),
+                                      "n " + std::to_string(views) + ", " + std::to_string(fraction) +
+                                          " outliers, seed " + std::to_string(seed),
+                                      method);
+      }
+    }
+  }
+}
+
 // l1-irls on the same 10 graphs. It failed most of them before its L1 stage
 // started from the least squares instead of the spanning tree (wrong flags
 // on hundreds of edges, errors near 180 deg, reported converged). It is
