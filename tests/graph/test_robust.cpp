@@ -480,7 +480,8 @@ void expect_planted_outliers_found(const testing_util::SyntheticGraph& s, const 
     const double at_truth = geodesic_distance(Eigen::Quaterniond(s.truth[e.from] * e.rotation), s.truth[e.to]);
     const bool near_threshold = s.outlier[k] ? at_truth < 10 * kDeg : at_truth > 3 * kDeg;
     if (determined(e.from) && determined(e.to) && !near_threshold) {
-      EXPECT_EQ(r.edge_outlier[k], s.outlier[k]) << what << " edge " << k << " residual at truth " << at_truth / kDeg << " deg, at the answer " << r.edge_residual_rad[k] / kDeg << " deg";
+      EXPECT_EQ(r.edge_outlier[k], s.outlier[k]) << what << " edge " << k << " residual at truth " << at_truth / kDeg
+                                                  << " deg, at the answer " << r.edge_residual_rad[k] / kDeg << " deg";
     }
   }
 }
