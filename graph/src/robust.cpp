@@ -357,11 +357,10 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
   // every residual is already below c / sqrt(2), TLS is the plain least
   // squares near this start (all weights 1) and GNC has nothing to do.
   bool schedule_finished = !inner.solver_failed;
-  int stages = 0;
   if (2 * r2_max > c2 && !inner.solver_failed) {
     mu = c2 / (2 * r2_max - c2);
     schedule_finished = false;
-    for (; stages < max_outer; ++stages) {
+    for (int stage = 0; stage < max_outer; ++stage) {
       inner = irls(problem, q_ij, &solver, kGncStageIterations, kGncStageToleranceC * c, surrogate_cost,
                    surrogate_weights, &R);
       iterations += inner.iterations;
@@ -376,22 +375,19 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
       }
       if (binary) {
         schedule_finished = true;
-        ++stages;
         break;
       }
       mu *= kGncMuFactor;
     }
   }
   // The final answer: the inliers' weighted least squares to tolerance, the
-  // weights 0 or 1 by the TLS rule |r| <= c at the last GNC estimate (the
-  // refit moves residuals by about the noise over the degree, so an edge
-  // within that of c may end on the other side of it; its weight is the one
-  // the refit used).
-  // The refit is repeated with the TLS rule at its own answer while that
-  // changes a weight (each round lowers the TLS cost: alternating
-  // minimization over the weights and the rotations), at most
-  // kGncRefitRounds times; an edge that stays within the refit's motion of
-  // c may still flip, then the answer is not converged.
+  // weights 0 or 1 by the TLS rule |r| <= c at the last GNC estimate. The
+  // refit moves residuals (by about the noise over the degree), so it is
+  // repeated with the TLS rule at its own answer while that changes a
+  // weight: each round lowers the TLS cost sum w |r|^2 + (1 - w) c^2
+  // (alternating minimization over the weights and the rotations). At most
+  // kGncRefitRounds rounds; if a weight still changes then (an edge that
+  // the refit moves back and forth across c), the answer is not converged.
   constexpr int kGncRefitRounds = 10;
   bool refit_converged = false;
   for (int round = 0; round < kGncRefitRounds && !inner.solver_failed; ++round) {
