@@ -389,20 +389,34 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
   // kGncRefitRounds rounds; if a weight still changes then (an edge that
   // the refit moves back and forth across c), the answer is not converged.
   constexpr int kGncRefitRounds = 10;
-  bool refit_converged = false;
-  for (int round = 0; round < kGncRefitRounds && !inner.solver_failed; ++round) {
+  bool refit_converged = false, weights_stable = false;
+  // The TLS rule's weights at the current residuals; true if one changed.
+  auto apply_tls_rule = [&]() {
     bool changed = false;
     for (std::size_t k = 0; k < m; ++k) {
       const double w = res.angle[k] * res.angle[k] <= c2 ? 1.0 : 0.0;
       changed = changed || w != gnc_weight[k];
       gnc_weight[k] = w;
     }
-    if (round > 0 && !changed) break;
-    inner = irls(problem, q_ij, &solver, kDefaultIrlsIterations, tolerance, weighted_cost, fixed_weights, &R);
-    iterations += inner.iterations;
-    refit_converged = inner.converged && !inner.solver_failed;
-    compute_residuals(problem, q_ij, R, &res);
-    if (round + 1 == kGncRefitRounds) refit_converged = false;
+    return changed;
+  };
+  if (!inner.solver_failed) {
+    apply_tls_rule();
+    for (int round = 0; round < kGncRefitRounds; ++round) {
+      inner = irls(problem, q_ij, &solver, kDefaultIrlsIterations, tolerance, weighted_cost, fixed_weights, &R);
+      iterations += inner.iterations;
+      if (inner.solver_failed) break;
+      compute_residuals(problem, q_ij, R, &res);
+      // Compared, not applied, after the last round: the weights reported
+      // are the ones the answer was fitted with.
+      const std::vector<double> fitted = gnc_weight;
+      if (!apply_tls_rule()) {
+        weights_stable = true;
+        break;
+      }
+      if (round + 1 == kGncRefitRounds) gnc_weight = fitted;
+    }
+    refit_converged = weights_stable && inner.converged && !inner.solver_failed;
   }
   // Converged only if neither limit stopped the answer: the mu schedule
   // reached binary weights within max_iterations stages, and the refit
@@ -428,7 +442,11 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
       s.warnings.push_back("gnc-tls: stopped at the limit of " + std::to_string(max_outer) +
                            " mu stages before every weight was 0 or 1");
     }
-    if (!refit_converged) {
+    if (!weights_stable) {
+      s.warnings.push_back("gnc-tls: after " + std::to_string(kGncRefitRounds) +
+                           " refits of the inliers the TLS rule |r| <= c still changes a weight (an edge the refit "
+                           "moves across the threshold)");
+    } else if (!refit_converged) {
       s.warnings.push_back("gnc-tls: the inliers' refit stopped at the iteration limit (" +
                            std::to_string(kDefaultIrlsIterations) + ") before the update fell below " +
                            format_number(tolerance) + " rad");
