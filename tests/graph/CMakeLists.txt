@@ -4,3 +4,7 @@
 rotkit_add_test(rotkit_graph_tests
   SOURCES test_driver.cpp
   LIBS rotkit::graph)
+# The spectral relaxation, evaluation against truth, the Cramer-Rao bound, and
+# every registry entry over the topologies and invariances (graph-linear).
+target_sources(rotkit_graph_tests PRIVATE test_spectral.cpp)
+target_sources(rotkit_graph_tests PRIVATE tmp_perf.cpp)
