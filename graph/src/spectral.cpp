@@ -47,13 +47,13 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/QR>
-#include <Eigen/SparseCholesky>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
 
+#include "measured_ldlt.h"
 #include "problem.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/projection.h"
@@ -76,15 +76,6 @@ constexpr int kDavidsonBeforeShiftInvert = 50;
 constexpr double kMaxFactorNonzeros = 4e7;
 constexpr double kMaxFactorFlops = 4e10;
 constexpr double kShift = 1e-10;
-
-// Eigen's SimplicialLDLT, with the column counts of its symbolic analysis
-// (Eigen 3.4 keeps them in the protected m_nonZerosPerCol) so that the
-// factor's size and cost are known before factorizing.
-class MeasuredLDLT : public Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> {
- public:
-  double factor_nonzeros() const { return static_cast<double>(m_nonZerosPerCol.template cast<double>().sum()); }
-  double factor_flops() const { return m_nonZerosPerCol.template cast<double>().squaredNorm(); }
-};
 
 // The residual norms ||M v_k - theta_k v_k|| of the unit columns of V.
 Eigen::VectorXd ritz_residuals(const Eigen::SparseMatrix<double>& M, const Eigen::MatrixXd& V) {

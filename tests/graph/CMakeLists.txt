@@ -6,6 +6,6 @@ rotkit_add_test(rotkit_graph_tests
   LIBS rotkit::graph)
 # The spectral relaxation, evaluation against truth, the Cramer-Rao bound, and
 # every registry entry over the topologies and invariances (graph-linear).
-target_sources(rotkit_graph_tests PRIVATE test_spectral.cpp test_evaluate.cpp test_registry.cpp)
+target_sources(rotkit_graph_tests PRIVATE test_spectral.cpp test_evaluate.cpp test_cramer_rao.cpp test_registry.cpp)
 target_link_libraries(rotkit_graph_tests PRIVATE rotkit::average)  # the chordal-mean reference
 target_sources(rotkit_graph_tests PRIVATE tmp_perf.cpp)

@@ -3,8 +3,57 @@
 // Information and Inference 2014): the smallest expected squared error any
 // unbiased estimator can reach on a given graph with given edge noise, the
 // yardstick the benchmarks put beside every method.
+//
+// The model: R_ij_measured = R_i^T R_j exp(e_ij), e_ij ~ N(0, Sigma_ij) in the
+// right tangent of R_ij (rotkit/core/view_graph.h), small noise. With each
+// view perturbed in the world frame, R_i = exp(eps_i) R_i_true, the residual
+// of an edge is R_j^T (eps_j - eps_i) to first order, so the Fisher
+// information is the information-weighted connection Laplacian
+//   F = sum over edges of A_ij^T Sigma_ij^-1 A_ij,  A_ij = R_j^T [-I at i, I at j],
+// 3n x 3n, whose blocks are each edge's information transported to the world
+// frame, B_ij = R_j Sigma_ij^-1 R_j^T (F_ii += B, F_jj += B, F_ij -= B). For
+// isotropic noise (Sigma_ij = sigma_ij^2 I) B = I / sigma_ij^2 and
+// F = (graph Laplacian weighted by 1/sigma^2) kron I3, whatever the rotations.
+// |log(R_i_hat^T R_i)| = |eps_i| to first order, so per view:
+//
+//   anchored   the anchor known exactly (the gauge of rotkit's answers):
+//              E|log(R_i_hat^T R_i)|^2 >= tr [ (F without the anchor's rows
+//              and columns)^-1 ]_ii, 0 at the anchor. On a tree this is the
+//              sum of tr(Sigma) along the path to the anchor (3 sigma^2 per
+//              edge), the error of chaining, which is then the ML estimate.
+//   intrinsic  gauge-free (Boumal et al. 2014, sec. 5: the bound for the
+//              error after the best global alignment, here at first order,
+//              without their curvature terms): tr [ F^+ ]_ii, F^+ the
+//              pseudo-inverse (F's null space is the global rotation,
+//              eps_i = c for all i).
+//
+// THE BENCHMARKS SHOULD USE THE INTRINSIC FORM: compare_to_truth()
+// (evaluate.h) removes the gauge by a global alignment, and those errors are
+// what intrinsic_rad2 bounds (its mean is intrinsic_mean_squared_error_rad2).
+// The anchored form bounds errors measured in the anchored gauge, with no
+// alignment.
+//
+// Each connected component has its own gauge and its own bound. The
+// rotations the transport needs are the truth when given (their R_i), else
+// the maximum-weight spanning tree's rotations chained from the measurements
+// (exact on noise-free data, O(sigma) off otherwise; isotropic noise needs
+// none).
+//
+// Cost: per component, a sparse LDL^T of F without the anchor (AMD ordering)
+// and the selected inversion of Takahashi, Fagan and Chen (1973) for the
+// diagonal blocks of its inverse, plus three solves for the intrinsic form;
+// isotropic noise works on the n x n scalar Laplacian. Exact, no sampling.
+// When the factor would exceed about 4e7 nonzeros or 2e10 flops (graphs
+// whose Laplacian factor fills in: dense random graphs of many thousand
+// views), a component of at most 4000 scalar rows is done densely instead;
+// beyond that the component's bounds are NaN, `computed` is false and
+// `reason` says why (a stochastic trace estimate without an error bound is no
+// bound).
 #pragma once
 
+#include <cstddef>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "rotkit/graph/graph.h"
@@ -12,18 +61,44 @@
 namespace rotkit {
 namespace graph {
 
-struct CramerRaoBound {
-  /// Per view of the graph's largest component... (see cramer_rao.cpp):
-  /// the bound on E[d(R_i_hat, R_i)^2] (rad^2) in the anchored gauge.
-  std::vector<ViewRotation> views_unused;  // placeholder removed by the owner
-  /// Bound on the mean over views of E[d^2] (rad^2), and its root (rad).
-  double mean_squared_error_rad2 = 0;
-  double rms_error_rad = 0;
+struct ViewBound {
+  ViewId id = 0;
+  /// Index into CramerRaoBound::anchors (the view's component).
+  std::size_t component = 0;
+  /// Bounds on E|log(R_i_hat^T R_i)|^2 (rad^2): anchored gauge and intrinsic.
+  double anchored_rad2 = 0;
+  double intrinsic_rad2 = 0;
 };
 
-/// For isotropic Gaussian edge noise of per-axis standard deviation sigma_rad
-/// on every edge, or the edges' own information when sigma_rad <= 0.
-CramerRaoBound cramer_rao_bound(const ViewGraph& graph, double sigma_rad);
+struct CramerRaoBound {
+  /// Every view in an edge, sorted by id.
+  std::vector<ViewBound> views;
+  /// Per component (in the order of GraphResult::components: by lowest id):
+  /// its anchor view.
+  std::vector<ViewId> anchors;
+  /// Means over every view of the per-view bounds (rad^2), and their roots
+  /// (rad): the bound on the mean squared error and on the RMS error.
+  double mean_squared_error_rad2 = 0;  ///< anchored (the anchors count as 0)
+  double rms_error_rad = 0;
+  double intrinsic_mean_squared_error_rad2 = 0;
+  double intrinsic_rms_error_rad = 0;
+  /// False when some component was too large to bound exactly (its views'
+  /// bounds and the means are then NaN); `reason` says which and why.
+  bool computed = true;
+  std::string reason;
+};
+
+/// The bound for isotropic Gaussian edge noise of per-axis standard
+/// deviation sigma_rad on every edge, or, when sigma_rad <= 0, the edges' own
+/// information (RelativeRotation::information = Sigma_ij^-1). `truth`
+/// (optional; then it must hold every view in an edge) gives the rotations
+/// the anisotropic transport uses. `anchor` as GraphOptions::anchor (default:
+/// each component's lowest id). Throws InvalidInput for a bad graph
+/// (check_view_graph), a non-finite sigma_rad, a truth that misses a view or
+/// is not made of finite unit quaternions, or an anchor in no edge.
+CramerRaoBound cramer_rao_bound(const ViewGraph& graph, double sigma_rad,
+                                const std::vector<ViewRotation>& truth = {},
+                                std::optional<ViewId> anchor = std::nullopt);
 
 }  // namespace graph
 }  // namespace rotkit
