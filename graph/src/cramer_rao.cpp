@@ -15,10 +15,12 @@
 #include "rotkit/graph/cramer_rao.h"
 
 #include <Eigen/Cholesky>
+#include <Eigen/IterativeLinearSolvers>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <random>
 #include <string>
 #include <unordered_map>
 
@@ -32,12 +34,12 @@ namespace graph {
 
 namespace {
 
-// Budgets of one component (about 0.3 GB and a few seconds on this 2-core
-// machine): the sparse factor's nonzeros, the rows of the dense path, the
+// Budgets of one component (about 0.3 GB and a few seconds on this shared
+// 2-core machine): the sparse factor's nonzeros, the rows of the dense path, the
 // flops of either.
 constexpr double kMaxFactorNonzeros = 4e7;
 constexpr Eigen::Index kMaxDenseRows = 6000;
-constexpr double kMaxFlops = 4e10;
+constexpr double kMaxFlops = 1e10;
 
 // The diagonal of K^-1 and K^-1 * rhs for a symmetric positive definite K.
 struct Inverted {
@@ -111,13 +113,29 @@ Eigen::VectorXd selected_inverse_diagonal(const detail::MeasuredLDLT& ldlt) {
 // or dense (LL^T; diag K^-1 = squared column norms of L^-1), whichever costs
 // fewer flops (the sparse ones counted five times: simplicial and scattered,
 // as measured on this machine); false (and why) when both exceed the budget.
-bool invert(const Eigen::SparseMatrix<double>& K, const Eigen::MatrixXd& rhs, Inverted& out, std::string& why) {
-  detail::MeasuredLDLT ldlt;
-  ldlt.analyzePattern(K);
+// `views` (3x3 blocks only): the pattern of K at the view level, whose
+// cheaper symbolic analysis (a factor with 9 times fewer entries) rules out
+// hopeless cases first: a block factor has about 9 times its nonzeros and 27
+// times its flops.
+bool invert(const Eigen::SparseMatrix<double>& K, const Eigen::SparseMatrix<double>* views, const Eigen::MatrixXd& rhs,
+            Inverted& out, std::string& why) {
   const double rows = static_cast<double>(K.rows());
-  const double sparse_cost = 5.0 * ldlt.factor_flops();
   const double dense_cost = rows <= static_cast<double>(kMaxDenseRows) ? 2.0 / 3.0 * rows * rows * rows
                                                                         : std::numeric_limits<double>::infinity();
+  if (views && dense_cost > kMaxFlops) {
+    detail::MeasuredLDLT coarse;
+    coarse.analyzePattern(*views);
+    // A factor of two of slack for the different orderings of the two patterns.
+    if (27.0 * 5.0 * coarse.factor_flops() > 2.0 * kMaxFlops || 9.0 * coarse.factor_nonzeros() > 2.0 * kMaxFactorNonzeros) {
+      why = "its sparse factor would take about " + format_number(27.0 * coarse.factor_flops()) + " flops (" +
+            format_number(9.0 * coarse.factor_nonzeros()) + " nonzeros) and it has " + std::to_string(K.rows()) +
+            " rows, beyond the budget of " + format_number(kMaxFlops) + " flops either way";
+      return false;
+    }
+  }
+  detail::MeasuredLDLT ldlt;
+  ldlt.analyzePattern(K);
+  const double sparse_cost = 5.0 * ldlt.factor_flops();
   if (sparse_cost <= dense_cost && ldlt.factor_nonzeros() <= kMaxFactorNonzeros && sparse_cost <= kMaxFlops) {
     ldlt.factorize(K);
     if (ldlt.info() != Eigen::Success) throw Error("cramer_rao_bound: the sparse LDL^T of the Fisher information failed");
@@ -138,6 +156,83 @@ bool invert(const Eigen::SparseMatrix<double>& K, const Eigen::MatrixXd& rhs, In
         format_number(ldlt.factor_nonzeros()) + " nonzeros) and it has " + std::to_string(K.rows()) +
         " rows, beyond the budget of " + format_number(kMaxFlops) + " flops either way";
   return false;
+}
+
+// Components too large to invert: the traces of the bounds (their sums over
+// the component's views) by Hutchinson's estimator with Rademacher probes z,
+// tr(F^+) = E[z^T F^+ z], each F^+ z by conjugate gradients on F itself
+// (singular but consistent: z projected off F's null space, the constant
+// blocks; on the range F is as well conditioned as its graph, which is what
+// makes these components expensive to factor: dense random graphs, whose
+// Laplacian spectrum clusters around the mean degree). The anchored trace
+// follows exactly: summing F^+_ii = G_ii - (c_i + c_i^T) / n + S / n^2 over
+// the views gives tr G = tr F^+ + tr S / n, tr S = (1 kron I)^T G (1 kron I)
+// from b solves with the anchored matrix. Probes are added until the
+// standard error of the mean is below 0.2% of it (at least 16, at most 256;
+// the variance of one Rademacher probe is 2 (||F^+||_F^2 - sum (F^+_kk)^2),
+// small beside tr(F^+)^2 when F^+ is diagonally dominant, as on these graphs).
+struct TraceEstimate {
+  double intrinsic = 0, anchored = 0;
+  /// Variance of both estimates (they differ by an exact term).
+  double variance = 0;
+  int probes = 0;
+};
+
+bool estimate_traces(const Eigen::SparseMatrix<double>& F, const Eigen::SparseMatrix<double>& K,
+                     const Eigen::MatrixXd& ones, Eigen::Index n, Eigen::Index b, TraceEstimate& out,
+                     std::string& failure) {
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg_anchored;
+  cg_anchored.setTolerance(1e-12);
+  cg_anchored.setMaxIterations(20000);
+  cg_anchored.compute(K);
+  const Eigen::MatrixXd y = cg_anchored.solve(ones);
+  if (cg_anchored.info() != Eigen::Success) {
+    failure = "conjugate gradients on the anchored information did not converge (" +
+              std::to_string(cg_anchored.iterations()) + " iterations, error " + format_number(cg_anchored.error()) + ")";
+    return false;
+  }
+  double trace_s = 0;
+  for (Eigen::Index a = 0; a < b; ++a) trace_s += ones.col(a).dot(y.col(a));
+
+  Eigen::ConjugateGradient<Eigen::SparseMatrix<double>, Eigen::Lower | Eigen::Upper> cg;
+  cg.setTolerance(1e-10);
+  cg.setMaxIterations(5000);
+  cg.compute(F);
+  std::mt19937_64 rng(0xc4a3e5);
+  std::bernoulli_distribution coin(0.5);
+  double sum = 0, squares = 0;
+  int probes = 0;
+  const Eigen::Index rows = F.rows();
+  Eigen::VectorXd z(rows);
+  for (; probes < 256; ++probes) {
+    if (probes >= 16) {
+      const double mean = sum / probes;
+      const double variance = (squares / probes - mean * mean) / (probes - 1);
+      if (std::sqrt(std::max(variance, 0.0)) <= 2e-3 * mean) break;
+    }
+    for (Eigen::Index r = 0; r < rows; ++r) z[r] = coin(rng) ? 1.0 : -1.0;
+    for (Eigen::Index a = 0; a < b; ++a) {  // off the null space: per-axis mean removed
+      double mean = 0;
+      for (Eigen::Index v = 0; v < n; ++v) mean += z[b * v + a];
+      mean /= static_cast<double>(n);
+      for (Eigen::Index v = 0; v < n; ++v) z[b * v + a] -= mean;
+    }
+    const Eigen::VectorXd x = cg.solve(z);
+    if (cg.info() != Eigen::Success) {
+      failure = "conjugate gradients on the Fisher information did not converge (" + std::to_string(cg.iterations()) +
+                " iterations, error " + format_number(cg.error()) + ")";
+      return false;
+    }
+    const double sample = z.dot(x);
+    sum += sample;
+    squares += sample * sample;
+  }
+  const double mean = sum / probes;
+  out.probes = probes;
+  out.intrinsic = mean;
+  out.anchored = mean + trace_s / static_cast<double>(n);
+  out.variance = std::max(0.0, (squares / probes - mean * mean) / (probes - 1));
+  return true;
 }
 
 bool isotropic(const Eigen::Matrix3d& information) {
@@ -217,14 +312,17 @@ CramerRaoBound cramer_rao_bound(const ViewGraph& graph, double sigma_rad, const 
   const Eigen::Index b = all_isotropic ? 1 : 3;                 // rows per view
   const double per_view_factor = all_isotropic ? 3.0 : 1.0;     // kron I3: 3 equal diagonal entries
   const double nan = std::numeric_limits<double>::quiet_NaN();
+  // Sums over views of the bounds, and the variance of the estimated part.
+  double anchored_total = 0, intrinsic_total = 0, variance_total = 0;
   for (std::size_t c = 0; c < components; ++c) {
     const Eigen::Index n = static_cast<Eigen::Index>(members[c].size());
     const Eigen::Index anchor_local = local[position.at(out.anchors[c])];
     // Reduced position of a local view (the anchor's rows removed); -1 for the anchor.
     auto reduced = [&](Eigen::Index v) { return v == anchor_local ? Eigen::Index{-1} : (v < anchor_local ? v : v - 1); };
     const Eigen::Index rows = b * (n - 1);
-    std::vector<Eigen::Triplet<double>> triplets;
+    std::vector<Eigen::Triplet<double>> triplets, full_triplets;
     triplets.reserve(static_cast<std::size_t>(4 * b * b) * edges_of[c].size());
+    full_triplets.reserve(static_cast<std::size_t>(4 * b * b) * edges_of[c].size());
     for (std::size_t e : edges_of[c]) {
       const RelativeRotation& edge = graph.edges[e];
       const std::size_t gi = position.at(edge.from), gj = position.at(edge.to);
@@ -237,9 +335,14 @@ CramerRaoBound cramer_rao_bound(const ViewGraph& graph, double sigma_rad, const 
                           : Eigen::Matrix3d(rotation[gj] * omega * rotation[gj].transpose());
       }
       const Eigen::Index ri = reduced(local[gi]), rj = reduced(local[gj]);
+      const Eigen::Index li = local[gi], lj = local[gj];
       for (Eigen::Index r = 0; r < b; ++r) {
         for (Eigen::Index s = 0; s < b; ++s) {
           const double v = B(r, s);
+          full_triplets.emplace_back(b * li + r, b * li + s, v);
+          full_triplets.emplace_back(b * lj + r, b * lj + s, v);
+          full_triplets.emplace_back(b * li + r, b * lj + s, -v);
+          full_triplets.emplace_back(b * lj + r, b * li + s, -v);
           if (ri >= 0) triplets.emplace_back(b * ri + r, b * ri + s, v);
           if (rj >= 0) triplets.emplace_back(b * rj + r, b * rj + s, v);
           if (ri >= 0 && rj >= 0) {
@@ -258,11 +361,42 @@ CramerRaoBound cramer_rao_bound(const ViewGraph& graph, double sigma_rad, const 
 
     Inverted inv;
     std::string why;
-    if (!invert(K, ones, inv, why)) {
-      out.computed = false;
-      out.reason += (out.reason.empty() ? "" : "; ") + std::string("component anchored at ") +
-                    std::to_string(out.anchors[c]) + " (" + std::to_string(n) + " views) not bounded: " + why;
+    Eigen::SparseMatrix<double> view_pattern;
+    if (b == 3) {
+      std::vector<Eigen::Triplet<double>> coarse;
+      coarse.reserve(2 * edges_of[c].size() + static_cast<std::size_t>(n));
+      for (Eigen::Index v = 0; v + 1 < n; ++v) coarse.emplace_back(v, v, 1.0);
+      for (std::size_t e : edges_of[c]) {
+        const Eigen::Index ri = reduced(local[position.at(graph.edges[e].from)]);
+        const Eigen::Index rj = reduced(local[position.at(graph.edges[e].to)]);
+        if (ri >= 0 && rj >= 0) {
+          coarse.emplace_back(ri, rj, 1.0);
+          coarse.emplace_back(rj, ri, 1.0);
+        }
+      }
+      view_pattern.resize(n - 1, n - 1);
+      view_pattern.setFromTriplets(coarse.begin(), coarse.end());
+    }
+    if (!invert(K, b == 3 ? &view_pattern : nullptr, ones, inv, why)) {
       for (std::size_t k : members[c]) out.views[k].anchored_rad2 = out.views[k].intrinsic_rad2 = nan;
+      const std::string which = "component anchored at " + std::to_string(out.anchors[c]) + " (" +
+                                std::to_string(n) + " views)";
+      Eigen::SparseMatrix<double> F(b * n, b * n);
+      F.setFromTriplets(full_triplets.begin(), full_triplets.end());
+      TraceEstimate estimate;
+      std::string failure;
+      if (estimate_traces(F, K, ones, n, b, estimate, failure)) {
+        out.exact = false;
+        anchored_total += per_view_factor * estimate.anchored;
+        intrinsic_total += per_view_factor * estimate.intrinsic;
+        variance_total += per_view_factor * per_view_factor * estimate.variance;
+        out.reason += (out.reason.empty() ? "" : "; ") + which + ": no per-view bounds, the means estimated from " +
+                      std::to_string(estimate.probes) + " probes (" + why + ")";
+      } else {
+        out.computed = false;
+        anchored_total = intrinsic_total = nan;
+        out.reason += (out.reason.empty() ? "" : "; ") + which + " not bounded: " + why + "; " + failure;
+      }
       continue;
     }
     // tr G_ii and tr c_i per local view (0 for the anchor), tr S.
@@ -283,19 +417,17 @@ CramerRaoBound cramer_rao_bound(const ViewGraph& graph, double sigma_rad, const 
       const std::size_t u = static_cast<std::size_t>(v);
       bound.anchored_rad2 = per_view_factor * trace_g[u];
       bound.intrinsic_rad2 = per_view_factor * (trace_g[u] - 2.0 * trace_c[u] / nn + trace_s / (nn * nn));
+      anchored_total += bound.anchored_rad2;
+      intrinsic_total += bound.intrinsic_rad2;
     }
   }
 
-  double anchored = 0, intrinsic = 0;
-  for (const ViewBound& v : out.views) {
-    anchored += v.anchored_rad2;
-    intrinsic += v.intrinsic_rad2;
-  }
   const double count = static_cast<double>(views);
-  out.mean_squared_error_rad2 = anchored / count;
+  out.mean_squared_error_rad2 = anchored_total / count;
   out.rms_error_rad = std::sqrt(out.mean_squared_error_rad2);
-  out.intrinsic_mean_squared_error_rad2 = intrinsic / count;
+  out.intrinsic_mean_squared_error_rad2 = intrinsic_total / count;
   out.intrinsic_rms_error_rad = std::sqrt(out.intrinsic_mean_squared_error_rad2);
+  out.mean_standard_error_rad2 = std::sqrt(variance_total) / count;
   return out;
 }
 

@@ -262,3 +262,44 @@ TEST(GraphCramerRao, SpanningTreeOnATreeMatchesTheBoundByMonteCarlo) {
 }  // namespace
 }  // namespace graph
 }  // namespace rotkit
+
+namespace rotkit {
+namespace graph {
+namespace {
+
+TEST(GraphCramerRao, EstimatedMeansOfALargeCirculantMatchItsSpectrum) {
+  // A circulant graph (view k joined to k + s mod n for s in {1, 37, 251,
+  // 613, 1129, 1409}) is an expander whose Laplacian factor fills in, so
+  // the means are estimated (Hutchinson); its spectrum is known in closed form,
+  // lambda_k = sum_s 2 (1 - cos(2 pi k s / n)) / sigma^2, and it is vertex
+  // transitive: intrinsic mean = 3 tr(L^+) / n, anchored mean = 2 * 3 tr(L^+) / n
+  // (the mean effective resistance to the anchor, sum_i R_ia = 2 tr L^+).
+  const int n = 8000;
+  const double sigma = 0.01;
+  const int jumps[] = {1, 37, 251, 613, 1129, 1409};
+  std::mt19937_64 rng(68);
+  rotkit_test::Pairs pairs;
+  for (int k = 0; k < n; ++k)
+    for (int s : jumps) pairs.emplace_back(k, (k + s) % n);
+  const rotkit_test::PlantedGraph g = rotkit_test::planted_graph(pairs, rotkit_test::contiguous_ids(n), 0.0, rng);
+  double trace = 0;
+  for (int k = 1; k < n; ++k) {
+    double lambda = 0;
+    for (int s : jumps) lambda += 2 * (1 - std::cos(2 * 3.141592653589793 * k * s / n));
+    trace += sigma * sigma / lambda;
+  }
+  const CramerRaoBound b = cramer_rao_bound(g.graph, sigma);
+  ASSERT_TRUE(b.computed);
+  ASSERT_FALSE(b.exact) << "expected the estimated path: " << b.reason;
+  EXPECT_TRUE(std::isnan(b.views[5].intrinsic_rad2));
+  EXPECT_GT(b.mean_standard_error_rad2, 0.0);
+  EXPECT_LT(b.mean_standard_error_rad2, 3e-3 * b.intrinsic_mean_squared_error_rad2);
+  // Within four standard errors (and 1%).
+  const double tolerance = std::min(4 * b.mean_standard_error_rad2, 0.01 * 3 * trace / n);
+  EXPECT_NEAR(b.intrinsic_mean_squared_error_rad2, 3 * trace / n, tolerance);
+  EXPECT_NEAR(b.mean_squared_error_rad2, 6 * trace / n, tolerance);
+}
+
+}  // namespace
+}  // namespace graph
+}  // namespace rotkit

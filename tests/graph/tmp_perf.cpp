@@ -16,7 +16,7 @@ TEST(TmpPerf, Crb) {
       auto t0 = std::chrono::steady_clock::now();
       CramerRaoBound b = cramer_rao_bound(g.graph, aniso ? 0.0 : 0.01, aniso ? g.truth : std::vector<rotkit::ViewRotation>{});
       double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      printf("%d n=%d edges=%zu aniso=%d %.3fs computed=%d mse=%g intr=%g %s\n", which, n, g.graph.edges.size(), aniso, s, b.computed, b.mean_squared_error_rad2, b.intrinsic_mean_squared_error_rad2, b.reason.c_str());
+      printf("%d n=%d edges=%zu aniso=%d %.3fs exact=%d se=%g computed=%d mse=%g intr=%g %s\n", which, n, g.graph.edges.size(), aniso, s, b.exact, b.mean_standard_error_rad2, b.computed, b.mean_squared_error_rad2, b.intrinsic_mean_squared_error_rad2, b.reason.c_str());
     }
   }
 }

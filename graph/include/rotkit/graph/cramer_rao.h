@@ -43,12 +43,15 @@
 // and the selected inversion of Takahashi, Fagan and Chen (1973) for the
 // diagonal blocks of its inverse, plus three solves for the intrinsic form;
 // isotropic noise works on the n x n scalar Laplacian. Exact, no sampling.
-// When the factor would exceed about 4e7 nonzeros or 2e10 flops (graphs
-// whose Laplacian factor fills in: dense random graphs of many thousand
-// views), a component of at most 4000 scalar rows is done densely instead;
-// beyond that the component's bounds are NaN, `computed` is false and
-// `reason` says why (a stochastic trace estimate without an error bound is no
-// bound).
+// The dense Cholesky instead when it is cheaper. A component for which both
+// would exceed about 1e10 flops (dense random graphs of many thousand views,
+// whose Laplacian factor fills in) gets no per-view bounds (NaN); its share
+// of the means is then estimated, with its standard error reported
+// (mean_standard_error_rad2, `exact` false, `reason` says which component):
+// Hutchinson's trace estimator with Rademacher probes, each solve by
+// conjugate gradients on F (well conditioned on exactly those graphs), added
+// until the standard error is below 0.2% of the estimate (at most 256 probes); the anchored trace
+// follows from the intrinsic one exactly (cramer_rao.cpp).
 #pragma once
 
 #include <cstddef>
@@ -82,8 +85,14 @@ struct CramerRaoBound {
   double rms_error_rad = 0;
   double intrinsic_mean_squared_error_rad2 = 0;
   double intrinsic_rms_error_rad = 0;
-  /// False when some component was too large to bound exactly (its views'
-  /// bounds and the means are then NaN); `reason` says which and why.
+  /// False when some component's means were estimated (see above): its
+  /// views' bounds are NaN, the means hold its estimated share, and
+  /// mean_standard_error_rad2 is their standard error (the same for the
+  /// anchored and the intrinsic mean: they differ by an exact term). 0 when exact.
+  bool exact = true;
+  double mean_standard_error_rad2 = 0;
+  /// False when some component could not be bounded at all (conjugate
+  /// gradients failed): the means are NaN. `reason` says which and why.
   bool computed = true;
   std::string reason;
 };
