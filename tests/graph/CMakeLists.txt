@@ -8,4 +8,3 @@ rotkit_add_test(rotkit_graph_tests
 # every registry entry over the topologies and invariances (graph-linear).
 target_sources(rotkit_graph_tests PRIVATE test_spectral.cpp test_evaluate.cpp test_cramer_rao.cpp test_registry.cpp)
 target_link_libraries(rotkit_graph_tests PRIVATE rotkit::average)  # the chordal-mean reference
-target_sources(rotkit_graph_tests PRIVATE tmp_perf.cpp)

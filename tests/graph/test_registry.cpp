@@ -32,8 +32,8 @@ bool run(const GraphMethod& method, const ViewGraph& graph, GraphResult& out, co
   }
 }
 
-#define ROTKIT_RUN_OR_NOTE(method, graph, out, ...)                                             \
-  if (!run(method, graph, out, ##__VA_ARGS__)) {                                                \
+#define ROTKIT_RUN_OR_NOTE(method, graph, out, options)                                         \
+  if (!run(method, graph, out, options)) {                                                      \
     std::printf("[ note     ] %s: not implemented yet on this branch, skipped\n", method.name); \
     continue;                                                                                   \
   }
@@ -96,7 +96,7 @@ TEST(GraphRegistry, EveryMethodRecoversNoiseFreeGraphs) {
   for (const GraphMethod& method : graph_methods()) {
     for (const Topology& t : topologies) {
       GraphResult r;
-      ROTKIT_RUN_OR_NOTE(method, t.graph.graph, r);
+      ROTKIT_RUN_OR_NOTE(method, t.graph.graph, r, GraphOptions{});
       EXPECT_EQ(r.method, method.name);
       EXPECT_EQ(r.rotations.size(), t.graph.truth.size()) << method.name << " on " << t.name;
       EXPECT_LT(max_error_in_anchor_gauge(r, t.graph.truth), 1e-9) << method.name << " on " << t.name;
@@ -151,7 +151,7 @@ TEST(GraphRegistry, GaugeInvariance) {
     }
     for (ViewRotation& v : b.truth) v.rotation = G * v.rotation;
     GraphResult ra, rb;
-    ROTKIT_RUN_OR_NOTE(method, a.graph, ra);
+    ROTKIT_RUN_OR_NOTE(method, a.graph, ra, GraphOptions{});
     ASSERT_TRUE(run(method, b.graph, rb));
     EXPECT_LT(max_difference(ra, rb), 1e-6) << method.name;
     const GraphErrors ea = compare_to_truth(ra, a.truth), eb = compare_to_truth(rb, b.truth);
@@ -177,7 +177,7 @@ TEST(GraphRegistry, EdgeReversalInvariance) {
       e.information = 0.5 * (e.information + e.information.transpose()).eval();
     }
     GraphResult a, b;
-    ROTKIT_RUN_OR_NOTE(method, g.graph, a);
+    ROTKIT_RUN_OR_NOTE(method, g.graph, a, GraphOptions{});
     ASSERT_TRUE(run(method, reversed, b));
     EXPECT_LT(max_difference(a, b), 1e-6) << method.name;
     for (std::size_t k = 0; k < a.edge_residual_rad.size(); ++k) {

@@ -92,6 +92,25 @@ TEST(GraphSpectral, NoisyAnswerMatchesADenseGeneralizedEigensolver) {
   }
 }
 
+// A long noisy cycle: a relative eigengap ~1/n^2, so Davidson stops after
+// 50 iterations and the shift-invert stage finishes; the same answer as the
+// dense reference.
+TEST(GraphSpectral, LongCycleThroughShiftInvertMatchesTheDenseReference) {
+  std::mt19937_64 rng(7);
+  const int n = 200;
+  const PlantedGraph g = planted_graph(cycle_pairs(n), contiguous_ids(n), 0.05, rng);
+  const GraphResult r = average_graph(g.graph, "spectral");
+  ASSERT_TRUE(r.converged);
+  EXPECT_GT(r.iterations, 50);  // the Davidson stage did not suffice: shift-invert ran
+  const std::vector<Eigen::Matrix3d> ref = dense_spectral_reference(g.graph, contiguous_ids(n));
+  const Eigen::Matrix3d anchor_inverse = ref[0].transpose();
+  double worst = 0;
+  for (int i = 0; i < n; ++i) {
+    worst = std::max(worst, geodesic_distance(r.rotations[i].rotation, Eigen::Quaterniond(Eigen::Matrix3d(anchor_inverse * ref[i]))));
+  }
+  EXPECT_LT(worst, 1e-6);
+}
+
 TEST(GraphSpectral, AveragesBetterThanTheSpanningTree) {
   std::mt19937_64 rng(5);
   const int n = 200;
