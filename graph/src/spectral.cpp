@@ -74,7 +74,7 @@ constexpr int kDavidsonBeforeShiftInvert = 50;
 // Bounds on the LDL^T factor of the shift-invert stage (about 0.5 GB and a
 // few seconds at worst); beyond them Davidson continues alone.
 constexpr double kMaxFactorNonzeros = 4e7;
-constexpr double kMaxFactorFlops = 4e10;
+constexpr double kMaxFactorFlops = 1e10;
 constexpr double kShift = 1e-10;
 
 // The residual norms ||M v_k - theta_k v_k|| of the unit columns of V.
