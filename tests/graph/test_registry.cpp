@@ -103,7 +103,8 @@ TEST(GraphRegistry, EveryMethodRecoversNoiseFreeGraphs) {
       for (double res : r.edge_residual_rad) EXPECT_LT(res, 1e-9) << method.name << " on " << t.name;
       EXPECT_EQ(r.outlier_edges, 0u) << method.name << " on " << t.name;
       EXPECT_TRUE(r.converged) << method.name << " on " << t.name;
-      EXPECT_LT(r.chordal_cost, 1e-15) << method.name << " on " << t.name;
+      // Errors of 1e-9 rad on every edge would cost about 2e-18 kappa per edge.
+      EXPECT_LT(r.chordal_cost, 1e-12) << method.name << " on " << t.name;
       if (t.name == "two components") EXPECT_EQ(r.components.size(), 2u) << method.name;
       else EXPECT_EQ(r.components.size(), 1u) << method.name << " on " << t.name;
     }
@@ -121,6 +122,13 @@ PlantedGraph noisy_graph(int n, std::mt19937_64& rng) {
   }
   return g;
 }
+
+// How close two answers of the same problem must agree: to rounding for the
+// closed forms, to a convergence tolerance for the iterative methods (two
+// runs that visit the views in another order stop at slightly different
+// points near the same optimum); a convention error costs the noise level
+// (3 degrees, 0.05 rad), thousands of times more.
+double invariance_tolerance(const GraphMethod& method) { return method.iterative ? 1e-5 : 1e-7; }
 
 double max_difference(const GraphResult& a, const GraphResult& b) {
   double worst = 0;
@@ -153,10 +161,11 @@ TEST(GraphRegistry, GaugeInvariance) {
     GraphResult ra, rb;
     ROTKIT_RUN_OR_NOTE(method, a.graph, ra, GraphOptions{});
     ASSERT_TRUE(run(method, b.graph, rb));
-    EXPECT_LT(max_difference(ra, rb), 1e-6) << method.name;
+    const double tolerance = invariance_tolerance(method);
+    EXPECT_LT(max_difference(ra, rb), tolerance) << method.name;
     const GraphErrors ea = compare_to_truth(ra, a.truth), eb = compare_to_truth(rb, b.truth);
-    EXPECT_NEAR(ea.mean_rad, eb.mean_rad, 1e-6) << method.name;
-    EXPECT_NEAR(ea.max_rad, eb.max_rad, 1e-6) << method.name;
+    EXPECT_NEAR(ea.mean_rad, eb.mean_rad, tolerance) << method.name;
+    EXPECT_NEAR(ea.max_rad, eb.max_rad, tolerance) << method.name;
     EXPECT_LT(ea.max_rad, 0.5) << method.name;  // 3 degree noise: an answer, not garbage
   }
 }
@@ -179,9 +188,10 @@ TEST(GraphRegistry, EdgeReversalInvariance) {
     GraphResult a, b;
     ROTKIT_RUN_OR_NOTE(method, g.graph, a, GraphOptions{});
     ASSERT_TRUE(run(method, reversed, b));
-    EXPECT_LT(max_difference(a, b), 1e-6) << method.name;
+    EXPECT_LT(max_difference(a, b), invariance_tolerance(method)) << method.name;
     for (std::size_t k = 0; k < a.edge_residual_rad.size(); ++k) {
-      EXPECT_NEAR(a.edge_residual_rad[k], b.edge_residual_rad[k], 1e-6) << method.name << " edge " << k;
+      EXPECT_NEAR(a.edge_residual_rad[k], b.edge_residual_rad[k], 2 * invariance_tolerance(method))
+          << method.name << " edge " << k;
     }
   }
 }
@@ -211,7 +221,7 @@ TEST(GraphRegistry, IdRelabelingInvariance) {
       ASSERT_NE(it, b.rotations.end());
       worst = std::max(worst, geodesic_distance(v.rotation, it->rotation));
     }
-    EXPECT_LT(worst, 1e-6) << method.name;
+    EXPECT_LT(worst, invariance_tolerance(method)) << method.name;
     EXPECT_NEAR(a.chordal_cost, b.chordal_cost, 1e-6 * (1 + a.chordal_cost)) << method.name;
   }
 }
