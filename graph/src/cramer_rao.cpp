@@ -320,9 +320,8 @@ CramerRaoBound cramer_rao_bound(const ViewGraph& graph, double sigma_rad, const 
     // Reduced position of a local view (the anchor's rows removed); -1 for the anchor.
     auto reduced = [&](Eigen::Index v) { return v == anchor_local ? Eigen::Index{-1} : (v < anchor_local ? v : v - 1); };
     const Eigen::Index rows = b * (n - 1);
-    std::vector<Eigen::Triplet<double>> triplets, full_triplets;
+    std::vector<Eigen::Triplet<double>> triplets;
     triplets.reserve(static_cast<std::size_t>(4 * b * b) * edges_of[c].size());
-    full_triplets.reserve(static_cast<std::size_t>(4 * b * b) * edges_of[c].size());
     for (std::size_t e : edges_of[c]) {
       const RelativeRotation& edge = graph.edges[e];
       const std::size_t gi = position.at(edge.from), gj = position.at(edge.to);
@@ -334,26 +333,39 @@ CramerRaoBound cramer_rao_bound(const ViewGraph& graph, double sigma_rad, const 
         B = all_isotropic ? Eigen::Matrix3d(omega.trace() / 3.0 * Eigen::Matrix3d::Identity())
                           : Eigen::Matrix3d(rotation[gj] * omega * rotation[gj].transpose());
       }
-      const Eigen::Index ri = reduced(local[gi]), rj = reduced(local[gj]);
       const Eigen::Index li = local[gi], lj = local[gj];
       for (Eigen::Index r = 0; r < b; ++r) {
         for (Eigen::Index s = 0; s < b; ++s) {
           const double v = B(r, s);
-          full_triplets.emplace_back(b * li + r, b * li + s, v);
-          full_triplets.emplace_back(b * lj + r, b * lj + s, v);
-          full_triplets.emplace_back(b * li + r, b * lj + s, -v);
-          full_triplets.emplace_back(b * lj + r, b * li + s, -v);
-          if (ri >= 0) triplets.emplace_back(b * ri + r, b * ri + s, v);
-          if (rj >= 0) triplets.emplace_back(b * rj + r, b * rj + s, v);
-          if (ri >= 0 && rj >= 0) {
-            triplets.emplace_back(b * ri + r, b * rj + s, -v);
-            triplets.emplace_back(b * rj + r, b * ri + s, -v);
-          }
+          triplets.emplace_back(b * li + r, b * li + s, v);
+          triplets.emplace_back(b * lj + r, b * lj + s, v);
+          triplets.emplace_back(b * li + r, b * lj + s, -v);
+          triplets.emplace_back(b * lj + r, b * li + s, -v);
         }
       }
     }
+    // F (all views) and K = F without the anchor's rows and columns.
+    Eigen::SparseMatrix<double> F(b * n, b * n);
+    F.setFromTriplets(triplets.begin(), triplets.end());
+    triplets = {};
     Eigen::SparseMatrix<double> K(rows, rows);
-    K.setFromTriplets(triplets.begin(), triplets.end());
+    {
+      Eigen::VectorXi per_column(rows);
+      for (Eigen::Index col = 0; col < F.outerSize(); ++col) {
+        if (col / b == anchor_local) continue;
+        per_column[reduced(col / b) * b + col % b] = static_cast<int>(F.innerVector(col).nonZeros());
+      }
+      K.reserve(per_column);
+      for (Eigen::Index col = 0; col < F.outerSize(); ++col) {
+        if (col / b == anchor_local) continue;
+        const Eigen::Index kc = reduced(col / b) * b + col % b;
+        for (Eigen::SparseMatrix<double>::InnerIterator it(F, col); it; ++it) {
+          if (it.row() / b == anchor_local) continue;
+          K.insert(reduced(it.row() / b) * b + it.row() % b, kc) = it.value();
+        }
+      }
+      K.makeCompressed();
+    }
     // The right-hand sides 1 kron I_b (over the non-anchor views).
     Eigen::MatrixXd ones = Eigen::MatrixXd::Zero(rows, b);
     for (Eigen::Index v = 0; v < n - 1; ++v)
@@ -381,8 +393,6 @@ CramerRaoBound cramer_rao_bound(const ViewGraph& graph, double sigma_rad, const 
       for (std::size_t k : members[c]) out.views[k].anchored_rad2 = out.views[k].intrinsic_rad2 = nan;
       const std::string which = "component anchored at " + std::to_string(out.anchors[c]) + " (" +
                                 std::to_string(n) + " views)";
-      Eigen::SparseMatrix<double> F(b * n, b * n);
-      F.setFromTriplets(full_triplets.begin(), full_triplets.end());
       TraceEstimate estimate;
       std::string failure;
       if (estimate_traces(F, K, ones, n, b, estimate, failure)) {
