@@ -15,6 +15,7 @@
 #include "rotkit/core/error.h"
 #include "rotkit/core/so3.h"
 #include "rotkit/graph/cramer_rao.h"
+#include "rotkit/graph/evaluate.h"
 #include "rotkit/graph/methods.h"
 
 namespace rotkit {
@@ -245,11 +246,13 @@ TEST(GraphCramerRao, SpanningTreeOnATreeMatchesTheBoundByMonteCarlo) {
   const double sigma = 0.02;
   const PlantedGraph clean = planted_graph(tree_pairs(n, rng), contiguous_ids(n), 0.0, rng);
   const CramerRaoBound b = cramer_rao_bound(clean.graph, sigma);
-  double mse = 0;
+  double mse = 0, aligned_mse = 0;
   for (int t = 0; t < trials; ++t) {
     ViewGraph g = clean.graph;
     for (RelativeRotation& e : g.edges) e.rotation = perturb_gaussian(e.rotation, sigma, rng);
     const GraphResult r = average_graph(g, "spanning-tree");
+    const double rms = compare_to_truth(r, clean.truth).rms_rad;
+    aligned_mse += rms * rms / trials;
     for (const ViewRotation& v : r.rotations) {
       const Eigen::Quaterniond expected = clean.truth[0].rotation.conjugate() * clean.truth[v.id].rotation;
       const double d = geodesic_distance(v.rotation, expected);
@@ -257,6 +260,12 @@ TEST(GraphCramerRao, SpanningTreeOnATreeMatchesTheBoundByMonteCarlo) {
     }
   }
   EXPECT_NEAR(mse / b.mean_squared_error_rad2, 1.0, 0.1) << mse << " vs " << b.mean_squared_error_rad2;
+  // After the gauge alignment of the evaluation: the intrinsic bound (the
+  // L1 alignment is slightly less efficient than the least-squares one the
+  // bound assumes, well within the 10%).
+  EXPECT_NEAR(aligned_mse / b.intrinsic_mean_squared_error_rad2, 1.0, 0.1)
+      << aligned_mse << " vs " << b.intrinsic_mean_squared_error_rad2;
+  EXPECT_LT(b.intrinsic_mean_squared_error_rad2, 0.8 * b.mean_squared_error_rad2);
 }
 
 }  // namespace
