@@ -2,9 +2,9 @@
 # every method's recovery and certificate, the robust methods, evaluation and
 # the Cramer-Rao bound, the shared real graphs.
 rotkit_add_test(rotkit_graph_tests
-  SOURCES test_driver.cpp
-          test_chordal.cpp test_certified.cpp
-  LIBS rotkit::graph rotkit::data)
+  SOURCES test_driver.cpp test_chordal.cpp test_certified.cpp
+          test_spectral.cpp test_evaluate.cpp test_cramer_rao.cpp test_registry.cpp
+  LIBS rotkit::graph rotkit::data rotkit::average)  # average: the chordal-mean reference of test_evaluate
 
 # The robust methods and Ceres refinement with per-view covariance
 # (graph/src/robust.cpp, ceres_refine.cpp); reads the private headers of
