@@ -23,7 +23,7 @@ const std::vector<GraphMethod>& graph_methods() {
       {"chordal", "chordal relaxation (Martinec-Pajdla 2007): relaxed 3x3 blocks by sparse Cholesky, projected",
        ROTKIT_GRAPH_ENTRY("chordal", detail::solve_chordal), false, false, false, false},
       {"spectral", "spectral relaxation: top eigenvectors of the connection Laplacian, projected",
-       ROTKIT_GRAPH_ENTRY("spectral", detail::solve_spectral), false, false, false, false},
+       ROTKIT_GRAPH_ENTRY("spectral", detail::solve_spectral), false, false, true, false},
       {"certified", "chordal L2 by a Riemannian staircase (SE-Sync/Shonan) with a certificate of global optimality",
        ROTKIT_GRAPH_ENTRY("certified", detail::solve_certified), false, true, true, false},
       {"l1-irls", "robust: L1 averaging then IRLS (Chatterjee-Govindu 2018; Geman-McClure 5 deg by default)",

@@ -726,8 +726,8 @@ TEST(CliAverageGraph, BadInputIsExitTwoWithFileAndLine) {
       {"nan.g2o", v + "EDGE_SE3:QUAT 0 1 0 0 0 nan 0 0 1 1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1 0 0 1 0 1\n", "g2o", ":3:"},
       {"zero_quaternion.g2o", v + "EDGE_SE3:QUAT 0 1 0 0 0 0 0 0 0 1 0 0 0 0 0 1 0 0 0 0 1 0 0 0 1 0 0 1 0 1\n", "g2o",
        ":3:"},
-      {"no_edges.g2o", v, "g2o", ": no edges"},
-      {"empty.g2o", "", "g2o", ": no edges"},
+      {"no_edges.g2o", v, "g2o", ":2: no edges"},
+      {"empty.g2o", "", "g2o", ": the file is empty: no edges"},
       {"garbage.g2o", v + "EDGE_SE3:QUAT 0 1 zero\n", "g2o", ":3:"},
       // 1DSfM EGs.txt rows: i j R (9, row-major) t (3); a reflection is no rotation.
       {"reflection.txt", "0 1 1 0 0 0 1 0 0 0 -1 0 0 1\n", "egs", ":1:"},
