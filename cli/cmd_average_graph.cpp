@@ -124,10 +124,11 @@ std::string description() {
          "\n"
          "Standard output: one JSON object: method, format, views (solved), edges, components, cost\n"
          "(the method's objective), chordal_cost (sum kappa_ij ||R_j - R_i R_ij||_F^2, every method on\n"
-         "one scale), certified, lambda_min and suboptimality_bound (certifying methods; else false\n"
+         "one scale), certified, lambda_min, certificate_tolerance (certified iff lambda_min >=\n"
+         "-certificate_tolerance) and suboptimality_bound (certifying methods; else false\n"
          "and null), iterations, converged, seconds (the solve), read_seconds, outlier_edges,\n"
          "edge_residual_deg {median, rms, max}, unsolved_views (ids), warnings, per_component\n"
-         "(anchor, views, edges, cost, iterations, converged, certified, lambda_min,\n"
+         "(anchor, views, edges, cost, iterations, converged, certified, lambda_min, certificate_tolerance,\n"
          "suboptimality_bound, staircase_rank); with --truth, truth {views, missing_in_truth,\n"
          "unsolved, mean_deg, median_deg, rms_deg, max_deg} after aligning the global rotation;\n"
          "with --covariance, covariance: [{id, matrix: 9 numbers, row-major}] per solved view.\n"
@@ -342,6 +343,7 @@ std::string components_json(const std::vector<graph::GraphComponent>& components
         .add("converged", c.converged)
         .add("certified", c.certified)
         .add("lambda_min", c.lambda_min)
+        .add("certificate_tolerance", c.certificate_tolerance)
         .add("suboptimality_bound", c.suboptimality_bound)
         .add("staircase_rank", c.staircase_rank);
     s += (k ? ", " : "") + j.str();
@@ -487,6 +489,7 @@ int run_average_graph(int argc, char** argv) {
       .add("chordal_cost", result.chordal_cost)
       .add("certified", result.certified)
       .add("lambda_min", result.lambda_min)
+      .add("certificate_tolerance", result.certificate_tolerance)
       .add("suboptimality_bound", result.suboptimality_bound)
       .add("iterations", result.iterations)
       .add("converged", result.converged)

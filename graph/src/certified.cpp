@@ -490,6 +490,7 @@ ComponentSolution solve_certified(const ComponentProblem& problem, const GraphOp
   s.iterations = iterations;
   s.converged = converged;
   s.lambda_min = reported.lambda_min;
+  s.certificate_tolerance = reported.eta;
   s.certified = answer_certified;
   s.suboptimality_bound = std::max(0.0, s.cost - reported.lower_bound);
   if (!s.certified) {

@@ -150,6 +150,8 @@ GraphResult solve_components(const ViewGraph& graph, const char* method, Compone
   bool any_certificate = false;
   double lambda_min = std::numeric_limits<double>::infinity();
   double bound = 0;
+  double margin = std::numeric_limits<double>::infinity();  // min over components of lambda_min + eta
+  double tolerance = std::numeric_limits<double>::quiet_NaN();
   double cost = 0;
 
   for (std::size_t c = 0; c < problems.size(); ++c) {
@@ -179,6 +181,7 @@ GraphResult solve_components(const ViewGraph& graph, const char* method, Compone
     component.converged = s.converged;
     component.certified = s.certified;
     component.lambda_min = s.lambda_min;
+    component.certificate_tolerance = s.certificate_tolerance;
     component.suboptimality_bound = s.suboptimality_bound;
     component.staircase_rank = s.staircase_rank;
     result.components.push_back(component);
@@ -204,6 +207,10 @@ GraphResult solve_components(const ViewGraph& graph, const char* method, Compone
     if (s.certificate_computed) {
       any_certificate = true;
       all_certified = all_certified && s.certified;
+      if (!(s.lambda_min + s.certificate_tolerance >= margin)) {
+        margin = s.lambda_min + s.certificate_tolerance;
+        tolerance = s.certificate_tolerance;
+      }
       lambda_min = std::min(lambda_min, s.lambda_min);
       bound += s.suboptimality_bound;
     } else {
@@ -234,6 +241,7 @@ GraphResult solve_components(const ViewGraph& graph, const char* method, Compone
   result.certified = any_certificate && all_certified;
   if (any_certificate) {
     result.lambda_min = lambda_min;
+    result.certificate_tolerance = tolerance;
     result.suboptimality_bound = bound;
   }
   result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -55,6 +55,7 @@ struct ComponentSolution {
   bool certificate_computed = false;
   bool certified = false;
   double lambda_min = std::numeric_limits<double>::quiet_NaN();
+  double certificate_tolerance = std::numeric_limits<double>::quiet_NaN();  ///< eta
   double suboptimality_bound = std::numeric_limits<double>::quiet_NaN();
   int staircase_rank = 0;
   /// Per-view covariance in the answer's gauge, if the solver computed it

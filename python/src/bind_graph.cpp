@@ -122,6 +122,7 @@ PyGraphResult wrap(graph::GraphResult r, QuatOrder order) {
     d["converged"] = c.converged;
     d["certified"] = c.certified;
     d["lambda_min"] = known(c.lambda_min);
+    d["certificate_tolerance"] = known(c.certificate_tolerance);
     d["suboptimality_bound"] = known(c.suboptimality_bound);
     d["staircase_rank"] = c.staircase_rank;
     components.append(d);
@@ -223,13 +224,15 @@ void bind_graph(py::module_& m) {
                              "Every component certified globally optimal (method certified).")
       .def_property_readonly("lambda_min", [](const PyGraphResult& p) { return known(p.r.lambda_min); },
                              "Smallest eigenvalue of the certificate matrix; None where not computed.")
+      .def_property_readonly("certificate_tolerance", [](const PyGraphResult& p) { return known(p.r.certificate_tolerance); },
+                             "eta: certified iff lambda_min >= -eta, eta = 1e-6 (1 + ||S||_2); None where not computed.")
       .def_property_readonly("suboptimality_bound", [](const PyGraphResult& p) { return known(p.r.suboptimality_bound); },
                              "Bound on cost - optimal cost; None where not computed.")
       .def_property_readonly("iterations", [](const PyGraphResult& p) { return p.r.iterations; })
       .def_property_readonly("converged", [](const PyGraphResult& p) { return p.r.converged; })
       .def_property_readonly("components", [](const PyGraphResult& p) { return p.components; },
                              "One dict per connected component: anchor, views, edges, cost, iterations, converged, "
-                             "certified, lambda_min, suboptimality_bound, staircase_rank.")
+                             "certified, lambda_min, certificate_tolerance, suboptimality_bound, staircase_rank.")
       .def_property_readonly("covariance", [](const PyGraphResult& p) { return p.covariance; },
                              "(N, 3, 3) rad^2 in each view's right tangent (R = R_hat exp(e)), the anchor fixed (zero), "
                              "when covariance=True; else None.")

@@ -85,6 +85,10 @@ TEST(GraphCertified, NoiseFreeGraphsAreRecoveredAndCertifiedWithPsdCertificate) 
     // eigenvalue, so lambda_min is zero up to rounding.
     EXPECT_LT(std::abs(r.lambda_min), 1e-9) << n;
     EXPECT_LT(r.suboptimality_bound, 1e-8) << n;  // 3n max(0, -lambda_min), the optimum being 0
+    // The reported tolerance is the documented eta = 1e-6 (1 + ||S||), ||S|| >= 0.
+    EXPECT_GE(r.certificate_tolerance, 1e-6) << n;
+    EXPECT_EQ(r.certificate_tolerance, r.components.at(0).certificate_tolerance);
+    EXPECT_GE(r.lambda_min, -r.certificate_tolerance);
     EXPECT_EQ(r.components.at(0).staircase_rank, 3);
     for (int i = 0; i < n; ++i) {
       // Anchor 0: R_i = R_0^T R_i_true.

@@ -81,6 +81,9 @@ struct GraphComponent {
   /// Minimum eigenvalue of the certificate matrix S = L(G~) - SymBlockDiag(L(G~) R^T R)
   /// (SE-Sync, Rosen et al. 2019, Thm. 7); NaN where not computed.
   double lambda_min = std::numeric_limits<double>::quiet_NaN();
+  /// eta: certified iff lambda_min >= -eta, eta = 1e-6 (1 + ||S||_2) (NaN
+  /// where not computed).
+  double certificate_tolerance = std::numeric_limits<double>::quiet_NaN();
   /// Upper bound on cost - optimal cost from the certificate (0 when certified;
   /// NaN where not computed).
   double suboptimality_bound = std::numeric_limits<double>::quiet_NaN();
@@ -119,6 +122,9 @@ struct GraphResult {
   bool certificate_computed = false;
   bool certified = false;
   double lambda_min = std::numeric_limits<double>::quiet_NaN();
+  /// The tolerance of the component with the smallest lambda_min + eta margin
+  /// (the binding one): certified iff every component's lambda_min >= -eta.
+  double certificate_tolerance = std::numeric_limits<double>::quiet_NaN();
   double suboptimality_bound = std::numeric_limits<double>::quiet_NaN();
 
   /// When GraphOptions::covariance: parallel to `rotations`, the 3x3
