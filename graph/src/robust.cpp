@@ -25,17 +25,30 @@ constexpr double kDegree = 3.141592653589793238462643383279502884 / 180.0;
 constexpr double kDefaultGemanMcClureScaleRad = 5.0 * kDegree;   // Chatterjee and Govindu's sigma
 constexpr double kDefaultTlsThresholdRad = 5.0 * kDegree;        // the driver's outlier threshold
 // Enough for IRLS's linear convergence on real SfM graphs (Madrid
-// Metropolis needs about 300 from its L1 solution).
+// Metropolis needs about 180 from its L1 solution to 1e-6 rad).
 constexpr int kDefaultIrlsIterations = 500;
 constexpr int kDefaultGncOuterIterations = 200;
-constexpr double kDefaultUpdateToleranceRad = 1e-10;
+/// l1-irls stops when the largest view update is below 1e-6 rad: the
+/// robust IRLS converges linearly (about 30 steps per decade on Madrid
+/// Metropolis), and the answer's accuracy is set by the noise (~1e-3 rad),
+/// so the last four decades to 1e-10 took 125 of 400 steps there and did
+/// not change the cost in its 6th digit nor a flag.
+constexpr double kDefaultL1IrlsToleranceRad = 1e-6;
+/// gnc-tls's inliers' refit: fixed 0/1 weights, a few Gauss-Newton steps to
+/// 1e-10 rad (5 on Madrid Metropolis), so the tight tolerance is cheap.
+constexpr double kDefaultGncToleranceRad = 1e-10;
+/// gnc-tls's start, the plain least squares: only mu_0 (from its largest
+/// residual) and the first stage's start come from it, so it stops at the
+/// same loose tolerance as l1-irls's L2 and L1 stages.
+constexpr double kGncStartToleranceRad = 1e-4;
 
 /// L1RA stage: the L1 cost is only the initializer of the IRLS stage
 /// (Chatterjee and Govindu run a few L1 iterations), so it stops at a loose
-/// update tolerance or after this many steps (100: on the planted-outlier
-/// graphs of the tests, 60 to 200 views with 20-40% outliers, 30 left a
-/// few graphs short of the inliers' basin).
-constexpr int kL1Iterations = 100;
+/// update tolerance or after this many steps (50: on the 90 planted-outlier
+/// graphs of tests/graph/test_robust.cpp, 60 to 200 views with 20-40%
+/// outliers, 30 left 6 graphs short of the inliers' basin, 50 and 100 three
+/// each (with the IRLS tolerance 1e-6); Madrid Metropolis takes 82 at 100).
+constexpr int kL1Iterations = 50;
 constexpr double kL1UpdateToleranceRad = 1e-4;
 /// The L1 cost's IRLS weight 1 / |r| is capped at 1 / kL1MinResidualRad
 /// (Weiszfeld's iteration is undefined at r = 0).
@@ -53,17 +66,23 @@ constexpr double kOutlierWeight = 0.1;
 
 /// gnc-tls, one value of mu: Gauss-Newton steps on the surrogate rho_mu with
 /// its weights recomputed at every step (majorize-minimize, see
-/// solve_gnc_tls) until every view moves by less than kGncStageToleranceC
-/// times the threshold c, or kGncStageIterations steps. The weights depend
-/// on |r| / c, so a view that moves by less than 3% of c changes them by
-/// about that much: the stage has settled enough for the next mu (only the
-/// last stage, the inliers' refit, runs to `tolerance`). The cap bounds the
-/// cost of a stage whose IRLS converges slowly (linearly). On the
-/// planted-outlier graphs of tests/graph/test_robust.cpp (90 graphs, 60 to
-/// 200 views, 20-40% outliers) c / 100 and c / 33 give the same flags;
-/// c / 33 takes 541 instead of 919 steps on Madrid Metropolis.
+/// solve_gnc_tls) until no edge's relative rotation changes by more than
+/// kGncStageToleranceC times the threshold c in a step (max_edge_change: the
+/// same for every anchor, so that the answer does not depend on it), or
+/// kGncStageIterations steps. The weights depend on |r| / c, so a residual
+/// that moves by less than 15% of c changes them by about that much: the stage has settled enough for the next mu, which
+/// changes them by more (the factor 1.4; only the last stage, the inliers'
+/// refit, runs to `tolerance`). The cap bounds the cost of a stage whose
+/// IRLS converges slowly (linearly). Measured on the planted-outlier graphs
+/// of tests/graph/test_robust.cpp (90 graphs, 60 to 200 views, 20-40%
+/// outliers): c / 100, c / 33, c / 10, c / 6.7 and c / 5 all flag every
+/// graph right with the cap 50, while the caps 10 to 30 fail 1 to 3 graphs
+/// (a first stage cut short). On Madrid Metropolis c / 33 (on the views'
+/// updates) took 541 steps (TLS cost 61.192), c / 6.7 on the edges' changes
+/// takes 214 (TLS cost 61.227, 31 more edges flagged of 23784, the share
+/// of residuals under 5 deg 40.7% instead of 40.8%).
 constexpr int kGncStageIterations = 50;
-constexpr double kGncStageToleranceC = 0.03;
+constexpr double kGncStageToleranceC = 0.15;
 /// Yang et al. 2020: mu <- 1.4 mu for TLS. (Their GNC-GM schedule starts
 /// from 2 r_max^2 / c^2 and divides by 1.4; TLS's mu is the reciprocal
 /// parametrization, the surrogate convex at mu -> 0 and TLS at mu -> inf, so
@@ -111,6 +130,19 @@ double max_norm(const std::vector<Eigen::Vector3d>& u) {
   return m;
 }
 
+/// The largest change of an edge's relative rotation, max_e |u_j - u_i|:
+/// what moves the residuals (and so the robust weights) to first order, and,
+/// unlike the views' updates, the same whichever view is the anchor (the
+/// solves for two anchors differ by a constant world increment).
+double max_edge_change(const ComponentProblem& p, const std::vector<Eigen::Vector3d>& u) {
+  double m = 0;
+  for (const ComponentEdge& e : p.edges) m = std::max(m, (u[e.j] - u[e.i]).squaredNorm());
+  return std::sqrt(m);
+}
+
+/// What irls() compares with its tolerance.
+enum class StepMeasure { largest_view_update, largest_edge_change };
+
 struct LoopResult {
   int iterations = 0;
   bool converged = false;
@@ -121,12 +153,13 @@ struct LoopResult {
 /// each step the weighted Laplacian solve of tangent.h with the weights
 /// weight_of(angles) (the majorizer's: f'(|r|) / |r|), accepted after
 /// halving until the cost does not increase (a step of the linearized model
-/// may overshoot where residuals are large). Stops when the largest update is
-/// below `tolerance` radians (converged) or after `max_iterations`.
+/// may overshoot where residuals are large). Stops when the step (by
+/// `measure`: the largest view update, or the largest edge change) is below
+/// `tolerance` radians (converged) or after `max_iterations`.
 template <typename Cost, typename Weights>
 LoopResult irls(const ComponentProblem& p, const std::vector<Eigen::Quaterniond>& q_ij, TangentLaplacianSolver* solver,
                 int max_iterations, double tolerance, const Cost& cost_of, const Weights& weights_of,
-                std::vector<Eigen::Quaterniond>* R) {
+                std::vector<Eigen::Quaterniond>* R, StepMeasure measure = StepMeasure::largest_view_update) {
   LoopResult out;
   Residuals res, trial_res;
   compute_residuals(p, q_ij, *R, &res);
@@ -141,7 +174,7 @@ LoopResult irls(const ComponentProblem& p, const std::vector<Eigen::Quaterniond>
       return out;
     }
     ++out.iterations;
-    const double step = max_norm(u);
+    const double step = measure == StepMeasure::largest_view_update ? max_norm(u) : max_edge_change(p, u);
     if (step < tolerance) {
       out.converged = true;
       return out;
@@ -180,7 +213,7 @@ RobustLoss l1_irls_loss(const GraphOptions& o) {
 
 ComponentSolution solve_l1_irls(const ComponentProblem& problem, const GraphOptions& options) {
   const RobustLoss loss = l1_irls_loss(options);
-  const double tolerance = options.tolerance > 0 ? options.tolerance : kDefaultUpdateToleranceRad;
+  const double tolerance = options.tolerance > 0 ? options.tolerance : kDefaultL1IrlsToleranceRad;
   const int max_iterations = options.max_iterations > 0 ? options.max_iterations : kDefaultIrlsIterations;
   std::vector<double> omega(problem.edges.size());
   for (std::size_t k = 0; k < problem.edges.size(); ++k) omega[k] = isotropic_information(problem.edges[k]);
@@ -268,7 +301,7 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
   }
   const double c = options.loss ? options.loss->scale : kDefaultTlsThresholdRad;
   const double c2 = c * c;
-  const double tolerance = options.tolerance > 0 ? options.tolerance : kDefaultUpdateToleranceRad;
+  const double tolerance = options.tolerance > 0 ? options.tolerance : kDefaultGncToleranceRad;
   const int max_outer = options.max_iterations > 0 ? options.max_iterations : kDefaultGncOuterIterations;
   const std::size_t m = problem.edges.size();
   std::vector<double> omega(m);
@@ -302,7 +335,7 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
     for (std::size_t k = 0; k < m; ++k) (*w)[k] = gnc_weight[k] * omega[k];
   };
   int iterations = 0;
-  LoopResult inner = irls(problem, q_ij, &solver, kDefaultIrlsIterations, tolerance, weighted_cost, fixed_weights, &R);
+  LoopResult inner = irls(problem, q_ij, &solver, kDefaultIrlsIterations, kGncStartToleranceRad, weighted_cost, fixed_weights, &R);
   iterations += inner.iterations;
 
   // The GNC-TLS surrogate of Yang et al. (Black-Rangarajan duality) in
@@ -362,7 +395,7 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
     schedule_finished = false;
     for (int stage = 0; stage < max_outer; ++stage) {
       inner = irls(problem, q_ij, &solver, kGncStageIterations, kGncStageToleranceC * c, surrogate_cost,
-                   surrogate_weights, &R);
+                   surrogate_weights, &R, StepMeasure::largest_edge_change);
       iterations += inner.iterations;
       if (inner.solver_failed) break;
       compute_residuals(problem, q_ij, R, &res);

@@ -159,6 +159,10 @@ TEST(GraphRobust, L1IrlsAnswerIsAStationaryPointOfItsRobustCost) {
     GraphOptions o;
     o.loss = loss;
     o.max_iterations = 1000;
+    // The default update tolerance (1e-6 rad) stops l1-irls's linear
+    // convergence at about the accuracy the noise allows; a gradient test
+    // at 1e-6 omega needs the iteration run to its rounding floor.
+    o.tolerance = 1e-10;
     const GraphResult r = average_graph(s.graph, "l1-irls", o);
     ASSERT_TRUE(r.converged) << to_string(loss);
     auto cost = [&](const std::vector<Eigen::Quaterniond>& R) { return robust_cost(s.graph, R, loss); };
@@ -256,6 +260,10 @@ TEST(GraphRobust, AnotherAnchorGivesTheSameAnswerInItsGauge) {
   for (const char* method : {"l1-irls", "gnc-tls", "ceres"}) {
     GraphOptions oa, ob;
     if (std::string(method) == "ceres") oa.loss = ob.loss = RobustLoss{LossKind::cauchy, 5 * kDeg};
+    // l1-irls's default tolerance (1e-6 rad) would leave the two runs apart
+    // by about that (the stopping test sees the update in each run's gauge);
+    // run to 1e-10 so that 1e-8 checks the stationary point, not the stop.
+    if (std::string(method) == "l1-irls") oa.tolerance = ob.tolerance = 1e-10;
     ob.anchor = 17;
     const GraphResult a = average_graph(s.graph, method, oa);
     const GraphResult b = average_graph(s.graph, method, ob);
@@ -577,9 +585,9 @@ TEST(GraphRobust, MadridMetropolis) {
     const GraphResult r = average_graph(g, method);
     const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::printf("madrid %s: %.3f s wall, %.3f s cpu, %d iterations, converged %d, %zu of %zu edges flagged, %.1f%% under 5 deg "
+    std::printf("madrid %s: %.3f s wall, %.3f s cpu, %d iterations, cost %.6g, converged %d, %zu of %zu edges flagged, %.1f%% under 5 deg "
                 "(spanning tree %.1f%%)\n",
-                method, seconds, cpu, r.iterations, r.converged ? 1 : 0, r.outlier_edges, r.edge_outlier.size(),
+                method, seconds, cpu, r.iterations, r.cost, r.converged ? 1 : 0, r.outlier_edges, r.edge_outlier.size(),
                 100 * share_under(r, 5 * kDeg), 100 * share_under(tree, 5 * kDeg));
     EXPECT_TRUE(r.converged) << method;
     EXPECT_GT(share_under(r, 5 * kDeg), share_under(tree, 5 * kDeg)) << method;
