@@ -70,14 +70,18 @@ constexpr double kOutlierWeight = 0.1;
 /// kGncStageToleranceC times the threshold c in a step (max_edge_change: the
 /// same for every anchor, so that the answer does not depend on it), or
 /// kGncStageIterations steps. The weights depend on |r| / c, so a residual
-/// that moves by less than 15% of c changes them by about that much: the stage has settled enough for the next mu, which
-/// changes them by more (the factor 1.4; only the last stage, the inliers'
-/// refit, runs to `tolerance`). The cap bounds the cost of a stage whose
-/// IRLS converges slowly (linearly). Measured on the planted-outlier graphs
-/// of tests/graph/test_robust.cpp (90 graphs, 60 to 200 views, 20-40%
-/// outliers): c / 100, c / 33, c / 10, c / 6.7 and c / 5 all flag every
-/// graph right with the cap 50, while the caps 10 to 30 fail 1 to 3 graphs
-/// (a first stage cut short). On Madrid Metropolis c / 33 (on the views'
+/// that moves by less than 15% of c changes them by about that much: the
+/// stage has settled enough for the next mu, which changes them by more
+/// (the factor 1.4; only the last stage, the inliers' refit, runs to
+/// `tolerance`). The cap bounds the cost of a stage whose IRLS converges
+/// slowly (linearly). Measured on the planted-outlier graphs of
+/// tests/graph/test_robust.cpp (90 graphs, 60 to 200 views, 20-40%
+/// outliers): with the stop on the views' updates, c / 100, c / 33, c / 10,
+/// c / 6.7 and c / 5 all flagged every graph right with the cap 50, while
+/// the caps 10 to 30 failed 1 to 3 graphs (a first stage cut short); c / 6.7
+/// on the edges' changes flags all 90 right. (On the views' updates c / 6.7
+/// made the answer depend on the anchor, see the test
+/// AnotherAnchorGivesTheSameAnswerInItsGauge.) On Madrid Metropolis c / 33 (on the views'
 /// updates) took 541 steps (TLS cost 61.192), c / 6.7 on the edges' changes
 /// takes 214 (TLS cost 61.227, 31 more edges flagged of 23784, the share
 /// of residuals under 5 deg 40.7% instead of 40.8%).
@@ -335,7 +339,8 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
     for (std::size_t k = 0; k < m; ++k) (*w)[k] = gnc_weight[k] * omega[k];
   };
   int iterations = 0;
-  LoopResult inner = irls(problem, q_ij, &solver, kDefaultIrlsIterations, kGncStartToleranceRad, weighted_cost, fixed_weights, &R);
+  LoopResult inner =
+      irls(problem, q_ij, &solver, kDefaultIrlsIterations, kGncStartToleranceRad, weighted_cost, fixed_weights, &R);
   iterations += inner.iterations;
 
   // The GNC-TLS surrogate of Yang et al. (Black-Rangarajan duality) in

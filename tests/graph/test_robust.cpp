@@ -521,8 +521,9 @@ TEST(GraphRobust, GncTlsFlagsPlantedOutliersUpToFortyPercent) {
 }
 
 // The 90 graphs the comments in robust.cpp refer to (60, 120 and 200
-// views; 20, 30 and 40% outliers; seeds 1 to 10): about 6 s, so disabled
-// in CI. gnc-tls passes all 90; l1-irls (METHOD=l1-irls) fails 4 at 40%.
+// views; 20, 30 and 40% outliers; seeds 1 to 10): about 2 s per method,
+// so disabled in CI. gnc-tls passes all 90; l1-irls (METHOD=l1-irls) fails
+// 3, all at 40% (n 60 seed 7, n 200 seeds 3 and 10).
 TEST(GraphRobust, DISABLED_PlantedOutliersOnNinetyGraphs) {
   const char* method = std::getenv("METHOD") ? std::getenv("METHOD") : "gnc-tls";
   for (int views : {60, 120, 200}) {
@@ -540,7 +541,7 @@ TEST(GraphRobust, DISABLED_PlantedOutliersOnNinetyGraphs) {
 // l1-irls on the same 10 graphs. It failed most of them before its L1 stage
 // started from the least squares instead of the spanning tree (wrong flags
 // on hundreds of edges, errors near 180 deg, reported converged). It is
-// not as strong as gnc-tls: over 90 such graphs (60 to 200 views), 4 at 40%
+// not as strong as gnc-tls: over 90 such graphs (60 to 200 views), 3 at 40%
 // outliers still leave a determined view tens of degrees off or hit the
 // iteration limit; these 10 are not among them.
 TEST(GraphRobust, L1IrlsFlagsPlantedOutliersUpToFortyPercent) {
@@ -585,7 +586,8 @@ TEST(GraphRobust, MadridMetropolis) {
     const GraphResult r = average_graph(g, method);
     const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::printf("madrid %s: %.3f s wall, %.3f s cpu, %d iterations, cost %.6g, converged %d, %zu of %zu edges flagged, %.1f%% under 5 deg "
+    std::printf("madrid %s: %.3f s wall, %.3f s cpu, %d iterations, cost %.6g, converged %d, %zu of %zu edges flagged, "
+                "%.1f%% under 5 deg "
                 "(spanning tree %.1f%%)\n",
                 method, seconds, cpu, r.iterations, r.cost, r.converged ? 1 : 0, r.outlier_edges, r.edge_outlier.size(),
                 100 * share_under(r, 5 * kDeg), 100 * share_under(tree, 5 * kDeg));
