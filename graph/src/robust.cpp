@@ -31,8 +31,8 @@ constexpr int kDefaultGncOuterIterations = 200;
 /// l1-irls stops when the largest view update is below 1e-6 rad: the
 /// robust IRLS converges linearly (about 30 steps per decade on Madrid
 /// Metropolis), and the answer's accuracy is set by the noise (~1e-3 rad),
-/// so the last four decades to 1e-10 took 125 of 400 steps there and did
-/// not change the cost in its 6th digit nor a flag.
+/// so the last four decades to 1e-10 took 125 of 400 steps there and
+/// changed neither the cost's 6th digit nor a flag.
 constexpr double kDefaultL1IrlsToleranceRad = 1e-6;
 /// gnc-tls's inliers' refit: fixed 0/1 weights, a few Gauss-Newton steps to
 /// 1e-10 rad (5 on Madrid Metropolis), so the tight tolerance is cheap.
@@ -83,7 +83,7 @@ constexpr double kOutlierWeight = 0.1;
 /// made the answer depend on the anchor, see the test
 /// AnotherAnchorGivesTheSameAnswerInItsGauge.) On Madrid Metropolis c / 33 (on the views'
 /// updates) took 541 steps (TLS cost 61.192), c / 6.7 on the edges' changes
-/// takes 214 (TLS cost 61.227, 31 more edges flagged of 23784, the share
+/// takes 184 (TLS cost 61.220, 23 more edges flagged of 23784, the share
 /// of residuals under 5 deg 40.7% instead of 40.8%).
 constexpr int kGncStageIterations = 50;
 constexpr double kGncStageToleranceC = 0.15;
@@ -179,13 +179,14 @@ LoopResult irls(const ComponentProblem& p, const std::vector<Eigen::Quaterniond>
     }
     ++out.iterations;
     const double step = measure == StepMeasure::largest_view_update ? max_norm(u) : max_edge_change(p, u);
-    if (step < tolerance) {
-      out.converged = true;
-      return out;
-    }
+    // A step below the tolerance ends the loop, but is still taken if it
+    // does not raise the cost (one try, no halving): near the solution the
+    // step is a Gauss-Newton one, so the answer is a step closer than the
+    // tolerance says (on noise-free data, quadratically: 1e-6 rad -> 1e-12).
+    const bool last = step < tolerance;
     double t = 1;
     bool accepted = false;
-    for (int halving = 0; halving < 30; ++halving, t *= 0.5) {
+    for (int halving = 0; halving < (last ? 1 : 30); ++halving, t *= 0.5) {
       trial = *R;
       apply_world_update(u, t, &trial);
       compute_residuals(p, q_ij, trial, &trial_res);
@@ -199,7 +200,7 @@ LoopResult irls(const ComponentProblem& p, const std::vector<Eigen::Quaterniond>
         break;
       }
     }
-    if (!accepted || t * step < tolerance) {
+    if (last || !accepted || t * step < tolerance) {
       // No step of length >= tolerance decreases the cost: a stationary point
       // to the resolution of the cost.
       out.converged = true;
