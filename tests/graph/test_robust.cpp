@@ -587,7 +587,7 @@ TEST(GraphRobust, MadridMetropolis) {
     const double cpu = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("madrid %s: %.3f s wall, %.3f s cpu, %d iterations, cost %.6g, converged %d, %zu of %zu edges flagged, "
-                "%.1f%% under 5 deg "
+                "%.2f%% under 5 deg "
                 "(spanning tree %.1f%%)\n",
                 method, seconds, cpu, r.iterations, r.cost, r.converged ? 1 : 0, r.outlier_edges, r.edge_outlier.size(),
                 100 * share_under(r, 5 * kDeg), 100 * share_under(tree, 5 * kDeg));
