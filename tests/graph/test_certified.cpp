@@ -19,6 +19,7 @@
 #include <string>
 
 #include "../../graph/src/certified.h"
+#include "component_problem_util.h"
 #include "rotkit/core/distance.h"
 #include "rotkit/core/random.h"
 #include "rotkit/core/so3.h"
@@ -108,16 +109,7 @@ TEST(GraphCertified, PlantedLocalMinimumIsNotCertifiedAndTheStaircaseEscapesIt) 
   for (int i = 0; i < n; ++i) g.edges.push_back(measured(i, (i + 1) % n, Eigen::Quaterniond::Identity(),
                                                          Eigen::Quaterniond::Identity()));
   // The ComponentProblem the driver would build (ids 0..n-1, anchor 0).
-  detail::ComponentProblem problem;
-  for (int i = 0; i < n; ++i) problem.ids.push_back(i);
-  for (std::size_t k = 0; k < g.edges.size(); ++k) {
-    detail::ComponentEdge e;
-    e.i = static_cast<int>(g.edges[k].from);
-    e.j = static_cast<int>(g.edges[k].to);
-    e.kappa = chordal_weight(g.edges[k]);
-    e.input = k;
-    problem.edges.push_back(e);
-  }
+  const detail::ComponentProblem problem = testing_util::problem_of(g, n);
   const detail::RotationSynchronization sync(problem);
   std::mt19937_64 rng(3);
   Eigen::MatrixXd y(3, 3 * n);
@@ -360,16 +352,7 @@ TEST(GraphCertified, DISABLED_Chordal250kEdgesTiming) {
     for (const ViewRotation& v : r.rotations)
       worst = std::max(worst, geodesic_distance(v.rotation, Eigen::Quaterniond(truth[0].conjugate() * truth[v.id])));
     // The solver alone, on the driver's ComponentProblem (ids 0..n-1).
-    detail::ComponentProblem problem;
-    for (int i = 0; i < n; ++i) problem.ids.push_back(i);
-    for (std::size_t k = 0; k < g.edges.size(); ++k) {
-      detail::ComponentEdge e;
-      e.i = static_cast<int>(g.edges[k].from);
-      e.j = static_cast<int>(g.edges[k].to);
-      e.R_ij = g.edges[k].rotation.toRotationMatrix();
-      e.kappa = chordal_weight(g.edges[k]);
-      problem.edges.push_back(e);
-    }
+    const detail::ComponentProblem problem = testing_util::problem_of(g, n);
     const auto s0 = std::chrono::steady_clock::now();
     const std::clock_t sc0 = std::clock();
     const std::vector<Eigen::Matrix3d> solved = detail::chordal_rotations(problem);

@@ -10,6 +10,7 @@
 #include <random>
 
 #include "../../graph/src/laplacian.h"
+#include "component_problem_util.h"
 #include "rotkit/core/distance.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/random.h"
@@ -38,21 +39,7 @@ Truth random_truth(int n, std::mt19937_64& rng) {
   return t;
 }
 
-// The driver's ComponentProblem for a graph on views 0..n-1 (anchor 0).
-detail::ComponentProblem problem_of(const ViewGraph& g, int n) {
-  detail::ComponentProblem p;
-  for (int i = 0; i < n; ++i) p.ids.push_back(i);
-  for (std::size_t k = 0; k < g.edges.size(); ++k) {
-    detail::ComponentEdge e;
-    e.i = static_cast<int>(g.edges[k].from);
-    e.j = static_cast<int>(g.edges[k].to);
-    e.R_ij = g.edges[k].rotation.toRotationMatrix();
-    e.kappa = chordal_weight(g.edges[k]);
-    e.input = k;
-    p.edges.push_back(e);
-  }
-  return p;
-}
+using testing_util::problem_of;
 
 void expect_recovered(const GraphResult& r, const Truth& t, double tolerance, const char* what) {
   ASSERT_EQ(r.rotations.size(), t.q.size()) << what;
