@@ -35,3 +35,7 @@ rotkit_target_warnings(rotkit-bench)
 # needs ROTKIT_SOURCE_DIR (or a checkout as the current directory) only for
 # the Python peers, the plots and the bundled samples.
 install(TARGETS rotkit-bench RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT bench EXCLUDE_FROM_ALL)
+
+# `rotkit bench graph`: the multiple-rotation-averaging suite (bench/graph).
+add_subdirectory(${CMAKE_CURRENT_SOURCE_DIR}/../graph ${CMAKE_CURRENT_BINARY_DIR}/../graph)
+target_link_libraries(rotkit-bench PRIVATE rotkit_bench_graph)

@@ -17,3 +17,13 @@ endif()
 if(TARGET rotkit_cli_tests AND TARGET rotkit-bench)
   add_dependencies(rotkit_cli_tests rotkit-bench)
 endif()
+# `rotkit bench graph` (bench/graph) at small size: its synthetic graphs, the
+# runner's failure reporting, the Ceres peer, every registry method in every
+# cell, the command's outputs. Seconds.
+if(TARGET rotkit_bench_graph)
+  rotkit_add_test(rotkit_bench_graph_tests SOURCES test_graph_bench.cpp LIBS rotkit_bench_graph rotkit::graph)
+  if(TARGET rotkit-bench)
+    target_compile_definitions(rotkit_bench_graph_tests PRIVATE ROTKIT_BENCH_PATH="$<TARGET_FILE:rotkit-bench>")
+    add_dependencies(rotkit_bench_graph_tests rotkit-bench)
+  endif()
+endif()

@@ -31,6 +31,7 @@
 
 #include "cli_common.h"
 #include "rotkit/bench/accuracy.h"
+#include "rotkit/bench/graph_bench.h"
 #include "rotkit/bench/paths.h"
 #include "rotkit/bench/report.h"
 #include "rotkit/bench/scorecard.h"
@@ -146,6 +147,11 @@ void check_can_make_dir(const std::string& path) {
       p = slash == 0 ? "/" : p.substr(0, slash);
     }
   }
+}
+
+bool file_exists_here(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0;
 }
 
 void readable_directory(const std::string& path) {
@@ -395,14 +401,116 @@ int run_speed(int argc, char** argv) {
   return 0;
 }
 
+
+// ---- rotkit bench graph (bench/graph) -------------------------------------------
+
+const std::vector<OptionSpec> kGraphOptions = {
+    {"--out", "DIR", "write graph.md, graph_results.json and the graph_*.png plots here (required)", ""},
+    {"--quick", "", "n = 100, one trial, the small real graphs: seconds (CI)", ""},
+    {"--json", "", "also print graph_results.json on stdout", ""},
+    {"--methods", "LIST", "comma-separated registry methods (default: every method of graph_methods())", ""},
+    {"--max-views", "N", "leave out synthetic cells with more views than N", ""},
+    {"--trials", "T", "override the number of trials of every synthetic cell", ""},
+    {"--no-synthetic", "", "leave out the synthetic graphs", ""},
+    {"--no-real-data", "", "leave out the real graphs", ""},
+    {"--no-peer", "", "do not run the Ceres peer", ""},
+    {"--shared-data", "DIR", "the shared data (pose-graphs/, rotation-graphs/)", "SHARED"},
+    {"--no-plots", "", "do not run scripts/bench_graph_plots.py", ""},
+    {"--no-progress", "", "no progress bar on stderr", ""},
+    {"--python", "PATH", "the Python with matplotlib", "/usr/bin/python3"},
+    {"--scripts-dir", "DIR", "where bench_graph_plots.py is", "CHECKOUT/scripts"},
+};
+
+const char* kGraphDescription =
+    "Multiple rotation averaging: every method of rotkit::graph's registry on synthetic graphs (random graphs\n"
+    "and cycles with chords; noise 1..20 deg, 0..60% uniform or adversarial outlier edges, 100..10,000 views)\n"
+    "against the truth after gauge alignment and beside the Cramer-Rao bound of the same graph; on the real\n"
+    "graphs of the shared data (sphere2500 against its TORO ground truth, parking-garage, torus3D, the grids,\n"
+    "the cycles, Madrid Metropolis): cost, certificate, lambda_min, time, residuals, and SE-Sync's optimal\n"
+    "costs and times on this machine; beside a plain Ceres solve of the same problem in the same run. A\n"
+    "method that fails is reported as \"failed: why\". Absent datasets are skipped with a message. Writes\n"
+    "only into --out (through a staging folder: an interrupted run writes nothing) and prints a summary.";
+
+int run_graph(int argc, char** argv) {
+  const Args args(argc, argv, kGraphOptions, 0);
+  if (args.help()) {
+    print_help(std::cout, g_name + " graph --out DIR [--quick] [options]", kGraphDescription + paths_description(),
+               kGraphOptions);
+    return 0;
+  }
+  if (!args.has("--out") || args.get("--out").empty()) {
+    throw UsageError("graph: say where the report goes (--out DIR; docs/benchmarks for the project's report)");
+  }
+  const std::string out_dir = args.get("--out");
+  bench::GraphBenchOptions options;
+  options.quick = args.has("--quick");
+  options.synthetic = !args.has("--no-synthetic");
+  options.real_data = !args.has("--no-real-data");
+  options.peer = !args.has("--no-peer");
+  options.methods = split(args.get("--methods"));
+  if (args.has("--methods") && options.methods.empty()) throw UsageError("--methods needs at least one method");
+  if (args.has("--max-views")) {
+    options.max_views =
+        static_cast<std::size_t>(args.get_int_in("--max-views", 3, std::numeric_limits<long long>::max()));
+  }
+  if (args.has("--trials")) options.trials = static_cast<int>(args.get_int_in("--trials", 1, 1000000));
+  if (args.has("--shared-data")) readable_directory(args.get("--shared-data"));
+  if (args.has("--scripts-dir")) readable_directory(args.get("--scripts-dir"));
+  options.shared_data = args.has("--shared-data") ? args.get("--shared-data") : g_paths.shared_data;
+  const std::string python = args.get("--python");
+  const std::string scripts_dir = args.has("--scripts-dir") ? args.get("--scripts-dir") : g_paths.scripts_dir();
+  std::string command = "rotkit bench graph";
+  for (int i = 0; i < argc; ++i) command += " " + std::string(argv[i]);
+
+  InterruptGuard guard;
+  bench::StagingDir staging(out_dir);
+  const std::string work_dir = staging.path() + "/.work";
+  bench::make_dirs(work_dir);
+  ProgressBar progress(!args.has("--no-progress"));
+  options.stop = &g_stop;
+  options.progress = [&](std::size_t done, std::size_t all, const std::string& what) {
+    progress.update(done, all, what);
+  };
+  const std::string prefix = g_name + " graph: ";
+  options.message = [&](const std::string& text) { std::cerr << prefix << text << "\n"; };
+  if (options.real_data && !file_exists_here(options.shared_data)) {
+    options.message("the shared data folder " + options.shared_data +
+                    " is absent: every real graph is skipped (set ROTKIT_SHARED_DATA_DIR or --shared-data)");
+  }
+  bench::GraphBenchResults results;
+  std::string json;
+  try {
+    results = bench::measure_graph_bench(options);
+    json = bench::graph_results_json(results);
+    staging.write("graph_results.json", json);
+    std::set<std::string> plots;
+    if (!args.has("--no-plots")) {
+      plots = bench::render_graph_plots(python, scripts_dir, staging.file("graph_results.json"), staging.path(),
+                                        work_dir + "/plots.txt", &g_stop, options.message);
+    }
+    staging.write("graph.md", bench::graph_markdown(results, plots, command));
+  } catch (const bench::Interrupted&) {
+    progress.clear();
+    std::cerr << prefix << "interrupted; no report written\n";
+    return kInterruptedExit;
+  }
+  bench::remove_tree(work_dir);
+  staging.commit();
+  std::cout << bench::graph_summary(results);
+  if (args.has("--json")) std::cout << json;
+  std::fprintf(stderr, "%swrote %s/graph.md (%.0f s)\n", prefix.c_str(), out_dir.c_str(), results.seconds);
+  return 0;
+}
+
 int run_bench_kind(int argc, char** argv) {
   const std::string usage =
-      "usage: " + g_name + " accuracy|scorecard|speed [options]\n\n"
+      "usage: " + g_name + " accuracy|scorecard|speed|graph [options]\n\n"
       "  accuracy   estimators against ground truth, statistical limits and peers (report, plots, JSON/CSV)\n"
       "  scorecard  the representation scorecard, measured (docs/scorecard.md)\n"
-      "  speed      run the Google Benchmark programs and put their tables in the report\n\n"
+      "  speed      run the Google Benchmark programs and put their tables in the report\n"
+      "  graph      multiple rotation averaging: every graph method, the Cramer-Rao bound, real graphs, Ceres peer\n\n"
       "`" + g_name + " KIND --help` describes each." + paths_description() + "\n";
-  if (argc < 1) throw UsageError("say which benchmark: accuracy, scorecard or speed");
+  if (argc < 1) throw UsageError("say which benchmark: accuracy, scorecard, speed or graph");
   const std::string kind = argv[0];
   if (kind == "-h" || kind == "--help") {
     std::cout << usage;
@@ -411,7 +519,8 @@ int run_bench_kind(int argc, char** argv) {
   if (kind == "accuracy") return run_accuracy(argc - 1, argv + 1);
   if (kind == "scorecard") return run_scorecard(argc - 1, argv + 1);
   if (kind == "speed") return run_speed(argc - 1, argv + 1);
-  throw UsageError("unknown benchmark " + cli_quote(kind) + " (expected accuracy, scorecard or speed)");
+  if (kind == "graph") return run_graph(argc - 1, argv + 1);
+  throw UsageError("unknown benchmark " + cli_quote(kind) + " (expected accuracy, scorecard, speed or graph)");
 }
 
 // As rotkit's main (cli/main.cpp) does for a directly started rotkit-bench:

@@ -1,0 +1,28 @@
+# rotkit_bench_graph — `rotkit bench graph`: every method of rotkit::graph's
+# registry on synthetic graphs (against the truth and the Cramer-Rao bound)
+# and on the real graphs of the shared data folder, beside a plain Ceres
+# solve of the same problem (the peer) in the same run; graph.md, its JSON and
+# plots (scripts/bench_graph_plots.py). Internal: not installed. Linked into
+# rotkit-bench by bench/accuracy/CMakeLists.txt.
+add_library(rotkit_bench_graph STATIC
+  src/graph_synthetic.cpp
+  src/graph_ceres_peer.cpp
+  src/graph_bench.cpp
+  src/graph_report.cpp)
+target_include_directories(rotkit_bench_graph PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(rotkit_bench_graph
+  PUBLIC rotkit::core rotkit::graph rotkit_bench_accuracy
+  PRIVATE rotkit::data Ceres::ceres)
+rotkit_target_warnings(rotkit_bench_graph)
+
+# Until the owners of graph/src/evaluate.cpp and graph/src/cramer_rao.cpp
+# replace their stubs (which define nothing yet), the suite links stand-ins
+# that throw "not implemented yet", so that it reports "failed: ..." instead
+# of failing to link. Chosen by the stub marker: once a file is replaced, its
+# stand-in is no longer compiled.
+foreach(part evaluate cramer_rao)
+  file(READ ${PROJECT_SOURCE_DIR}/graph/src/${part}.cpp _rotkit_graph_part)
+  if(_rotkit_graph_part MATCHES "^// STUB \\(to be replaced by its owner\\)")
+    target_sources(rotkit_bench_graph PRIVATE src/stand_in_${part}.cpp)
+  endif()
+endforeach()
