@@ -174,6 +174,17 @@ std::vector<SweepCell> synthetic_cells(const GraphBenchOptions& o) {
       }
     }
   }
+  // Noise-free graphs: every method that averages must recover the truth
+  // (to 1e-9 rad, issue 10's target); no bound (it is 0).
+  for (GraphTopology t : topologies) {
+    SyntheticGraphSpec s;
+    s.topology = t;
+    s.views = n;
+    s.noise_deg = 0;
+    s.seed = seed;
+    seed += 1000;
+    cells.push_back({"noise-free", s, 1});
+  }
   for (GraphTopology t : topologies) {
     for (std::size_t views : sizes) {
       SyntheticGraphSpec s;
@@ -234,13 +245,18 @@ void run_synthetic(const GraphBenchOptions& o, const std::vector<std::string>& m
       const std::string what = std::string(to_string(spec.topology)) + " n=" + std::to_string(spec.views) + " " +
                                cell.sweep;
       if (o.progress) o.progress(*done, total, what);
-      try {
-        const graph::CramerRaoBound bound = graph::cramer_rao_bound(inlier_subgraph(g), spec.noise_deg * kRadiansPerDegree);
-        const double rms_deg = bound.rms_error_rad * kDegreesPerRadian;
-        sum_crb2 += rms_deg * rms_deg;
-        ++crb_count;
-      } catch (const std::exception& e) {
-        if (crb_failure.empty()) crb_failure = e.what();
+      if (spec.noise_deg == 0) {
+        crb_failure = "noise-free: the bound is 0";
+      } else {
+        try {
+          const graph::CramerRaoBound bound =
+              graph::cramer_rao_bound(inlier_subgraph(g), spec.noise_deg * kRadiansPerDegree);
+          const double rms_deg = bound.rms_error_rad * kDegreesPerRadian;
+          sum_crb2 += rms_deg * rms_deg;
+          ++crb_count;
+        } catch (const std::exception& e) {
+          if (crb_failure.empty()) crb_failure = e.what();
+        }
       }
       GraphResult tree;
       bool have_tree = false;

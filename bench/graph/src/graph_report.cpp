@@ -12,6 +12,7 @@
 #include "rotkit/bench/report.h"
 #include "rotkit/bench/scipy_peer.h"
 #include "rotkit/bench/sweep.h"
+#include "rotkit/core/types.h"
 #include "rotkit/graph/methods.h"
 
 namespace rotkit {
@@ -300,6 +301,114 @@ std::string speed_table(const GraphBenchResults& results) {
   return o.str();
 }
 
+// Why a synthetic record has no value: the method failed, the alignment
+// failed, or the bound could not be computed.
+std::string missing_value(const SyntheticRecord& r, bool bound) {
+  if (!r.failure.empty()) return failed(r.failure);
+  if (!r.truth_failure.empty()) return "alignment " + failed(r.truth_failure);
+  if (bound && !r.crb_failure.empty()) return "bound " + failed(r.crb_failure);
+  return "n/a";
+}
+
+// Issue 10's targets (deliverable 7), each checked on what this run
+// measured; the methods concerned are chosen by their registry traits.
+std::string targets_markdown(const GraphBenchResults& results) {
+  std::ostringstream o;
+  o << "\n| target | method | case | measured | met |\n|---|---|---|---|---|\n";
+  auto traits = [](const std::string& m) { return graph::find_graph_method(m); };
+  auto yes = [](bool met) { return met ? "yes" : "**no**"; };
+  int rows = 0;
+  const std::set<std::string> certified_sets = {"sphere2500", "torus3D", "parking-garage", "smallGrid3D",
+                                                "cycle20", "cycle50", "cycle100", "cycle200"};
+  for (const DatasetResult& d : results.datasets) {
+    if (!d.skipped.empty() || !certified_sets.count(d.name)) continue;
+    for (const MethodRun& r : d.runs) {
+      const graph::GraphMethod* m = traits(r.method);
+      if (!m || !m->certifies) continue;
+      ++rows;
+      if (!r.ok) {
+        o << "| certified" << (d.sesync ? " at SE-Sync's optimal cost (1e-8)" : "") << " | " << r.method << " | " << d.name << " | " << failed(r.failure) << " | **no** |\n";
+        continue;
+      }
+      const bool cost_ok = !d.sesync || matches_sesync_cost(r.chordal_cost, d.sesync->optimal_cost);
+      o << "| certified" << (d.sesync ? " at SE-Sync's optimal cost (1e-8)" : "") << " | " << r.method << " | "
+        << d.name << " | " << (r.certified ? "certified" : "not certified") << ", lambda_min " << general(r.lambda_min, 3)
+        << (d.sesync ? ", cost rel. " + general((r.chordal_cost - d.sesync->optimal_cost) / d.sesync->optimal_cost, 2)
+                     : std::string())
+        << " | " << yes(r.certified && cost_ok) << " |\n";
+      if (d.sesync && d.name != "smallGrid3D") {
+        const double limit = 0.5 * d.sesync->seconds;
+        o << "| certified in at most half of SE-Sync's time | " << r.method << " | " << d.name << " | "
+          << seconds_text(r.seconds) << " (limit " << seconds_text(limit) << ") | " << yes(r.seconds <= limit)
+          << " |\n";
+      }
+    }
+  }
+  for (const DatasetResult& d : results.datasets) {
+    if (!d.skipped.empty() || d.name != "madrid-metropolis") continue;
+    for (const MethodRun& r : d.runs) {
+      const graph::GraphMethod* m = traits(r.method);
+      if (!m || !m->robust) continue;
+      ++rows;
+      o << "| robust solve on Madrid Metropolis in at most 1 s | " << r.method << " | " << d.name << " | "
+        << (r.ok ? seconds_text(r.seconds) : failed(r.failure)) << " | " << yes(r.ok && r.seconds <= 1) << " |\n";
+    }
+  }
+  auto find = [&](const std::string& sweep, const std::string& method, GraphTopology t, double fraction,
+                  double noise) -> const SyntheticRecord* {
+    for (const SyntheticRecord& r : results.synthetic) {
+      if (r.sweep == sweep && r.method == method && r.spec.topology == t && r.spec.outliers == OutlierKind::uniform &&
+          r.spec.outlier_fraction == fraction && r.spec.noise_deg == noise) {
+        return &r;
+      }
+    }
+    return nullptr;
+  };
+  for (const std::string& method : results.methods) {
+    const graph::GraphMethod* m = traits(method);
+    if (!m) continue;
+    if (m->robust) {
+      const SyntheticRecord* with = find("outliers", method, GraphTopology::random, 0.4, 2);
+      const SyntheticRecord* without = find("outliers", method, GraphTopology::random, 0, 2);
+      if (with && without) {
+        ++rows;
+        const bool have = with->median_error_deg && without->median_error_deg;
+        const double ratio = have ? *with->median_error_deg / *without->median_error_deg : std::nan("");
+        o << "| 40% random outliers: median error at most 1.2 x outlier-free | " << method << " | random, n = "
+          << with->spec.views << ", 2 deg | "
+          << (have ? general(*with->median_error_deg, 3) + " / " + general(*without->median_error_deg, 3) + " deg = " +
+                         general(ratio, 3)
+                   : missing_value(*with, false))
+          << " | " << yes(have && ratio <= 1.2) << " |\n";
+      }
+    }
+    if (m->certifies) {
+      for (GraphTopology t : {GraphTopology::random, GraphTopology::cycle_chords}) {
+        const SyntheticRecord* r = find("noise", method, t, 0, 1);
+        if (!r) continue;
+        ++rows;
+        o << "| error within 10% of the Cramer-Rao bound at small noise | " << method << " | " << to_string(t)
+          << ", n = " << r->spec.views << ", 1 deg | "
+          << (r->ratio_to_crb ? "RMS / bound = " + general(*r->ratio_to_crb, 3)
+                              : missing_value(*r, true))
+          << " | " << yes(r->ratio_to_crb && *r->ratio_to_crb <= 1.1) << " |\n";
+      }
+    }
+    for (GraphTopology t : {GraphTopology::random, GraphTopology::cycle_chords}) {
+      const SyntheticRecord* r = find("noise-free", method, t, 0, 0);
+      if (!r) continue;
+      ++rows;
+      const double limit_deg = 1e-9 * kDegreesPerRadian;
+      o << "| noise-free graph recovered to 1e-9 rad | " << method << " | " << to_string(t) << ", n = "
+        << r->spec.views << " | "
+        << (r->max_error_deg ? "max error " + general(*r->max_error_deg / kDegreesPerRadian, 2) + " rad"
+                             : missing_value(*r, false))
+        << " | " << yes(r->max_error_deg && *r->max_error_deg <= limit_deg) << " |\n";
+    }
+  }
+  return rows > 0 ? o.str() : std::string();
+}
+
 }  // namespace
 
 std::string graph_results_json(const GraphBenchResults& results) {
@@ -374,8 +483,16 @@ std::string graph_markdown(const GraphBenchResults& results, const std::set<std:
              std::string("median error vs outlier fraction, ") + t + ", " + k);
       }
     }
+    o << "\n### Noise-free graphs\n" << sweep_tables(results.synthetic, "noise-free", false, false);
     o << "\n### Error and time against the size\n" << sweep_tables(results.synthetic, "size", false, true);
     plot("graph_size.png", "time per solve vs views");
+  }
+
+  const std::string targets = targets_markdown(results);
+  if (!targets.empty()) {
+    o << "\n## Issue 10's targets, as measured in this run\n\nThe methods are those whose registry traits the "
+         "target concerns (certifies, robust); every method for the noise-free recovery.\n"
+      << targets;
   }
 
   if (!results.datasets.empty()) {
@@ -429,7 +546,11 @@ std::string graph_summary(const GraphBenchResults& results) {
       if (!r.ok) continue;
       o << " " << r.method << " " << seconds_text(r.seconds);
       if (r.certificate_computed) o << (r.certified ? " certified" : " not certified");
-      if (d.sesync) o << (matches_sesync_cost(r.chordal_cost, d.sesync->optimal_cost) ? " =SE-Sync" : " !=SE-Sync");
+      if (d.sesync && r.certificate_computed) {
+        o << ", cost " << general(r.chordal_cost, 12) << " vs SE-Sync's " << general(d.sesync->optimal_cost, 12)
+          << (matches_sesync_cost(r.chordal_cost, d.sesync->optimal_cost) ? " (matches to 1e-8)"
+                                                                          : " (does NOT match to 1e-8)");
+      }
       o << ";";
     }
     if (d.peer && d.peer->ok) o << " ceres-peer " << seconds_text(d.peer->seconds);
