@@ -124,7 +124,7 @@ def main():
     peer = results["peer"]
     synthetic = results["synthetic"]
     written = []
-    for topology in ("random", "cycle-chords"):
+    for topology in ("erdos-renyi", "cycle-chords"):
         recs = [r for r in synthetic if r["sweep"] == "noise" and r["topology"] == topology]
         name = "graph_noise_%s.png" % topology
         if recs and line_plot(recs, "noise_deg", "rms_error_deg", "edge noise sigma (deg)", "RMS error (deg)",
@@ -143,7 +143,7 @@ def main():
                 written.append(name)
     recs = [dict(r, method="%s (%s)" % (r["method"], r["topology"])) for r in synthetic if r["sweep"] == "size"]
     if recs and line_plot(recs, "views", "seconds", "views", "seconds per solve", "Time vs size (2 deg noise)",
-                          os.path.join(out, "graph_size.png"), peer + " (random)", logx=True):
+                          os.path.join(out, "graph_size.png"), peer + " (erdos-renyi)", logx=True):
         written.append("graph_size.png")
     if speed_plot(results, os.path.join(out, "graph_speed.png")):
         written.append("graph_speed.png")

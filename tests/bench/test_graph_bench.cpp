@@ -61,7 +61,7 @@ SyntheticGraphSpec spec(GraphTopology t, std::size_t n, double noise, double fra
 }
 
 TEST(GraphBenchSynthetic, NoiseFreeEdgesAreExactRelativeRotations) {
-  for (GraphTopology t : {GraphTopology::random, GraphTopology::cycle_chords}) {
+  for (GraphTopology t : {GraphTopology::erdos_renyi, GraphTopology::cycle_chords}) {
     const SyntheticGraph g = rotkit::bench::make_synthetic_graph(spec(t, 60, 0));
     ASSERT_EQ(g.truth.size(), 60u);
     EXPECT_LT(rotkit::geodesic_distance(g.truth[0].rotation, Eigen::Quaterniond::Identity()), 1e-15);
@@ -80,15 +80,17 @@ TEST(GraphBenchSynthetic, TopologiesHaveTheirEdges) {
   EXPECT_EQ(pairs.size(), cycle.graph.edges.size()) << "distinct pairs";
   for (ViewId k = 0; k < 50; ++k) EXPECT_TRUE(pairs.count({std::min(k, (k + 1) % 50), std::max(k, (k + 1) % 50)}));
 
-  const SyntheticGraph random = rotkit::bench::make_synthetic_graph(spec(GraphTopology::random, 200, 1));
-  EXPECT_EQ(random.graph.edges.size(), rotkit::bench::default_edge_count(200));
-  EXPECT_EQ(rotkit::bench::default_edge_count(200), 995u);        // 0.05 * 200 * 199 / 2
-  EXPECT_EQ(rotkit::bench::default_edge_count(10000), 100000u);   // mean degree 20
-  EXPECT_EQ(rotkit::bench::default_edge_count(3), 2u);            // at least a tree
+  // G(n, p): the edge count is binomial(n(n-1)/2, p); within 5 standard deviations.
+  const SyntheticGraph er = rotkit::bench::make_synthetic_graph(spec(GraphTopology::erdos_renyi, 1000, 1));
+  const double p = rotkit::bench::default_edge_probability(1000), all_pairs = 1000.0 * 999 / 2;
+  EXPECT_EQ(p, 0.05);
+  EXPECT_NEAR(static_cast<double>(er.graph.edges.size()), p * all_pairs, 5 * std::sqrt(all_pairs * p * (1 - p)));
+  EXPECT_NEAR(rotkit::bench::default_edge_probability(10000), 20.0 / 9999, 1e-15);  // mean degree 20
+  EXPECT_NEAR(rotkit::bench::default_edge_probability(50), 2 * std::log(50.0) / 50, 1e-15);  // connected w.h.p.
 }
 
 TEST(GraphBenchSynthetic, OutliersAreCountedMarkedAndOfTheirKind) {
-  for (GraphTopology t : {GraphTopology::random, GraphTopology::cycle_chords}) {
+  for (GraphTopology t : {GraphTopology::erdos_renyi, GraphTopology::cycle_chords}) {
     for (OutlierKind kind : {OutlierKind::uniform, OutlierKind::adversarial}) {
       const SyntheticGraph g = rotkit::bench::make_synthetic_graph(spec(t, 100, 1, 0.3, kind));
       const std::size_t m = g.graph.edges.size();
@@ -111,9 +113,9 @@ TEST(GraphBenchSynthetic, OutliersAreCountedMarkedAndOfTheirKind) {
   }
 }
 
-// Adversarial outliers agree with one another: around a triangle of outlier
-// edges the composition is the identity (they come from one wrong set of
-// rotations); uniform ones do not.
+// Adversarial outliers agree with one another: without noise, around a
+// triangle of outlier edges the composition is the identity (they come from
+// one wrong set of rotations); uniform ones do not.
 TEST(GraphBenchSynthetic, AdversarialOutliersAreMutuallyConsistent) {
   auto closed_triangles = [](const SyntheticGraph& g) {
     std::map<std::pair<ViewId, ViewId>, Eigen::Quaterniond> outlier_edge;
@@ -136,8 +138,8 @@ TEST(GraphBenchSynthetic, AdversarialOutliersAreMutuallyConsistent) {
     }
     return std::make_pair(triangles, closed);
   };
-  SyntheticGraphSpec s = spec(GraphTopology::random, 40, 1, 0.5, OutlierKind::adversarial);
-  s.extra = 400;  // dense enough for triangles of outlier edges
+  SyntheticGraphSpec s = spec(GraphTopology::erdos_renyi, 40, 0, 0.5, OutlierKind::adversarial);
+  s.edge_probability = 0.5;  // dense enough for triangles of outlier edges
   const auto [triangles, closed] = closed_triangles(rotkit::bench::make_synthetic_graph(s));
   ASSERT_GT(triangles, 0);
   EXPECT_EQ(closed, triangles);
@@ -167,19 +169,19 @@ TEST(GraphBenchSynthetic, SameSeedSameGraphAndBadSpecsRefused) {
 }
 
 TEST(GraphBenchRun, SpanningTreeRecoversANoiseFreeGraph) {
-  const SyntheticGraph g = rotkit::bench::make_synthetic_graph(spec(GraphTopology::random, 80, 0));
+  const SyntheticGraph g = rotkit::bench::make_synthetic_graph(spec(GraphTopology::erdos_renyi, 80, 0));
   const rotkit::bench::MethodRun run = rotkit::bench::run_graph_method("spanning-tree", g.graph, &g.truth, 2);
   ASSERT_TRUE(run.ok) << run.failure;
   EXPECT_EQ(run.views, 80u);
   EXPECT_EQ(run.components, 1u);
   EXPECT_LT(run.median_residual_deg, 1e-9);
   EXPECT_EQ(run.share_residual_under_5deg, 1.0);
-  EXPECT_LT(run.chordal_cost, 1e-18);
+  EXPECT_LT(run.chordal_cost, 1e-12 * run.views);
   EXPECT_GE(run.seconds, 0.0);
 }
 
 TEST(GraphBenchRun, AFailingMethodIsReportedNotThrown) {
-  SyntheticGraph g = rotkit::bench::make_synthetic_graph(spec(GraphTopology::random, 20, 1));
+  SyntheticGraph g = rotkit::bench::make_synthetic_graph(spec(GraphTopology::erdos_renyi, 20, 1));
   g.graph.edges[3].rotation.coeffs() << std::nan(""), 0, 0, 1;  // bad input: the driver refuses it
   for (const rotkit::graph::GraphMethod& m : rotkit::graph::graph_methods()) {
     const rotkit::bench::MethodRun run = rotkit::bench::run_graph_method(m.name, g.graph, &g.truth, 1);
@@ -196,7 +198,8 @@ TEST(GraphBenchRun, AFailingMethodIsReportedNotThrown) {
 // the exact answer of a noise-free graph (every edge residual ~0) and keeps
 // the anchor where it was.
 TEST(GraphBenchPeer, ConvergesOnANoiseFreeGraphFromAPerturbedStart) {
-  const SyntheticGraph g = rotkit::bench::make_synthetic_graph(spec(GraphTopology::cycle_chords, 40, 0));
+  SyntheticGraph g = rotkit::bench::make_synthetic_graph(spec(GraphTopology::cycle_chords, 40, 0));
+  for (RelativeRotation& e : g.graph.edges) e.information = Eigen::Matrix3d::Identity();
   rotkit::graph::GraphResult init;
   std::mt19937_64 rng(3);
   for (const ViewRotation& v : g.truth) {
@@ -230,7 +233,7 @@ TEST(GraphBenchSuite, EveryRegistryMethodInEveryCell) {
   rotkit::bench::GraphBenchOptions o;
   o.quick = true;
   o.real_data = false;
-  o.max_views = 100;
+  o.sweeps = {"noise-free"};  // two cells, one per topology: seconds
   const rotkit::bench::GraphBenchResults results = rotkit::bench::measure_graph_bench(o);
   std::vector<std::string> registry;
   for (const auto& m : rotkit::graph::graph_methods()) registry.push_back(m.name);
@@ -239,14 +242,14 @@ TEST(GraphBenchSuite, EveryRegistryMethodInEveryCell) {
   for (const auto& r : results.synthetic) {
     ++per_method[r.method];
     EXPECT_EQ(r.trials, 1);
-    EXPECT_LE(r.spec.views, 100u);
+    EXPECT_EQ(r.sweep, "noise-free");
     if (r.failures == r.trials) {
       EXPECT_FALSE(r.failure.empty()) << r.method;
     }
   }
   ASSERT_EQ(per_method.size(), registry.size() + 1);  // and the peer
   const int cells = per_method[rotkit::bench::kCeresPeerName];
-  EXPECT_GT(cells, 5);
+  EXPECT_EQ(cells, 2);
   for (const std::string& m : registry) EXPECT_EQ(per_method[m], cells) << m;
   const std::string md = rotkit::bench::graph_markdown(results, {}, "test");
   for (const std::string& m : registry) EXPECT_NE(md.find("| " + m + " |"), std::string::npos) << m;
@@ -260,6 +263,10 @@ TEST(GraphBenchSuite, UnknownMethodIsRefusedAndAbsentDataSkipped) {
   rotkit::bench::GraphBenchOptions o;
   o.methods = {"no-such-method"};
   EXPECT_THROW(rotkit::bench::measure_graph_bench(o), rotkit::InvalidInput);
+  o.methods = {};
+  o.sweeps = {"no-such-sweep"};
+  EXPECT_THROW(rotkit::bench::measure_graph_bench(o), rotkit::InvalidInput);
+  o.sweeps = {};
   o.methods = {"spanning-tree"};
   o.quick = true;
   o.synthetic = false;

@@ -98,6 +98,22 @@ MethodRun run_graph_method(const char* method, const ViewGraph& graph, const std
   return run;
 }
 
+const std::vector<std::string>& graph_sweeps() {
+  static const std::vector<std::string> sweeps = {"noise", "outliers", "noise-free", "size"};
+  return sweeps;
+}
+
+const char* to_string(GraphTopology topology) {
+  return topology == GraphTopology::erdos_renyi ? "erdos-renyi" : "cycle-chords";
+}
+const char* to_string(OutlierKind kind) { return kind == OutlierKind::uniform ? "uniform" : "adversarial"; }
+
+double default_edge_probability(std::size_t views) {
+  const double n = static_cast<double>(views);
+  const double wanted = views <= 1000 ? 0.05 : 20.0 / (n - 1);
+  return std::min(1.0, std::max(wanted, 2.0 * std::log(n) / n));
+}
+
 bool matches_sesync_cost(double cost, double optimal_cost) {
   return std::isfinite(cost) && std::abs(cost - optimal_cost) <= 1e-8 * std::abs(optimal_cost);
 }
@@ -138,7 +154,7 @@ struct SweepCell {
 
 std::vector<SweepCell> synthetic_cells(const GraphBenchOptions& o) {
   std::vector<SweepCell> cells;
-  const std::vector<GraphTopology> topologies = {GraphTopology::random, GraphTopology::cycle_chords};
+  const std::vector<GraphTopology> topologies = {GraphTopology::erdos_renyi, GraphTopology::cycle_chords};
   const std::size_t n = o.quick ? 100 : 1000;
   const int trials = o.trials > 0 ? o.trials : (o.quick ? 1 : 3);
   const std::vector<double> noises = o.quick ? std::vector<double>{1, 5, 20} : std::vector<double>{1, 2, 5, 10, 20};
@@ -195,6 +211,13 @@ std::vector<SweepCell> synthetic_cells(const GraphBenchOptions& o) {
       seed += 1000;
       cells.push_back({"size", s, views >= 10000 && o.trials <= 0 ? 1 : trials});
     }
+  }
+  if (!o.sweeps.empty()) {
+    cells.erase(std::remove_if(cells.begin(), cells.end(),
+                               [&](const SweepCell& c) {
+                                 return std::find(o.sweeps.begin(), o.sweeps.end(), c.sweep) == o.sweeps.end();
+                               }),
+                cells.end());
   }
   if (o.max_views > 0) {
     cells.erase(std::remove_if(cells.begin(), cells.end(), [&](const SweepCell& c) { return c.spec.views > o.max_views; }),
@@ -423,6 +446,11 @@ GraphBenchResults measure_graph_bench(const GraphBenchOptions& o) {
   out.quick = o.quick;
   out.shared_data = o.shared_data;
   for (const std::string& name : o.methods) graph::lookup_graph_method(name);  // InvalidInput naming the registry
+  for (const std::string& sweep : o.sweeps) {
+    if (std::find(graph_sweeps().begin(), graph_sweeps().end(), sweep) == graph_sweeps().end()) {
+      throw InvalidInput("unknown sweep '" + sweep + "' (expected noise, outliers, noise-free or size)");
+    }
+  }
   for (const graph::GraphMethod& m : graph::graph_methods()) {
     if (o.methods.empty() || std::find(o.methods.begin(), o.methods.end(), m.name) != o.methods.end()) {
       out.methods.push_back(m.name);

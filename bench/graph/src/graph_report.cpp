@@ -368,13 +368,13 @@ std::string targets_markdown(const GraphBenchResults& results) {
     const graph::GraphMethod* m = traits(method);
     if (!m) continue;
     if (m->robust) {
-      const SyntheticRecord* with = find("outliers", method, GraphTopology::random, 0.4, 2);
-      const SyntheticRecord* without = find("outliers", method, GraphTopology::random, 0, 2);
+      const SyntheticRecord* with = find("outliers", method, GraphTopology::erdos_renyi, 0.4, 2);
+      const SyntheticRecord* without = find("outliers", method, GraphTopology::erdos_renyi, 0, 2);
       if (with && without) {
         ++rows;
         const bool have = with->median_error_deg && without->median_error_deg;
         const double ratio = have ? *with->median_error_deg / *without->median_error_deg : std::nan("");
-        o << "| 40% random outliers: median error at most 1.2 x outlier-free | " << method << " | random, n = "
+        o << "| 40% random outliers: median error at most 1.2 x outlier-free | " << method << " | erdos-renyi, n = "
           << with->spec.views << ", 2 deg | "
           << (have ? general(*with->median_error_deg, 3) + " / " + general(*without->median_error_deg, 3) + " deg = " +
                          general(ratio, 3)
@@ -383,7 +383,7 @@ std::string targets_markdown(const GraphBenchResults& results) {
       }
     }
     if (m->certifies) {
-      for (GraphTopology t : {GraphTopology::random, GraphTopology::cycle_chords}) {
+      for (GraphTopology t : {GraphTopology::erdos_renyi, GraphTopology::cycle_chords}) {
         const SyntheticRecord* r = find("noise", method, t, 0, 1);
         if (!r) continue;
         ++rows;
@@ -394,7 +394,7 @@ std::string targets_markdown(const GraphBenchResults& results) {
           << " | " << yes(r->ratio_to_crb && *r->ratio_to_crb <= 1.1) << " |\n";
       }
     }
-    for (GraphTopology t : {GraphTopology::random, GraphTopology::cycle_chords}) {
+    for (GraphTopology t : {GraphTopology::erdos_renyi, GraphTopology::cycle_chords}) {
       const SyntheticRecord* r = find("noise-free", method, t, 0, 0);
       if (!r) continue;
       ++rows;
@@ -462,22 +462,20 @@ std::string graph_markdown(const GraphBenchResults& results, const std::set<std:
 
   if (!results.synthetic.empty()) {
     o << "\n## Synthetic graphs against the truth and the Cramer-Rao bound\n\n"
-      << "Graphs with known rotations (view 0 the identity, the others uniform random): *random* graphs (a random "
-         "spanning tree plus uniformly random distinct edges, density 0.05 up to 1000 views, mean degree 20 "
-         "beyond) and *cycle-chords* (a cycle plus as many random chords as views). Inlier edges measure "
+      << "Graphs with known rotations from the data module's `data::generate_rotation_graph` (view 0 the identity, "
+         "the others uniform random): *erdos-renyi* G(n, p) (p = 0.05 up to 1000 views, mean degree 20 beyond, at "
+         "least 2 ln(n) / n) and *cycle-chords* (a cycle plus as many random chords as views). Inlier edges measure "
          "R_i^T R_j exp(e), e ~ N(0, sigma^2 I), information I / sigma^2; *uniform* outliers measure Haar-random "
-         "rotations, *adversarial* ones all agree with one wrong set of rotations. Errors are the angles "
+         "rotations, *adversarial* ones all agree with one wrong set of rotations (with the same noise). Errors are the angles "
          "d(R_i_true, G R_i) after the gauge G is aligned (`graph::compare_to_truth`). The bound is the "
          "Cramer-Rao bound for synchronization of rotations (Boumal, Singer, Absil, Blondel 2014; "
          "`graph::cramer_rao_bound`) of the same graph's inlier edges: what an unbiased estimator that knew the "
-         "outliers could reach. Random graphs with uniform outliers come from the data module's "
-         "`data::generate_rotation_graph`; cycles with chords and adversarial outliers from the bench's "
-         "`make_synthetic_graph` (bench/graph) with the same conventions.\n";
+         "outliers could reach.\n";
     o << "\n### Error against noise\n" << sweep_tables(results.synthetic, "noise", false, false);
-    plot("graph_noise_random.png", "RMS error vs noise, random graphs");
+    plot("graph_noise_erdos-renyi.png", "RMS error vs noise, Erdos-Renyi graphs");
     plot("graph_noise_cycle-chords.png", "RMS error vs noise, cycles with chords");
     o << "\n### Error against the outlier fraction\n" << sweep_tables(results.synthetic, "outliers", true, false);
-    for (const char* t : {"random", "cycle-chords"}) {
+    for (const char* t : {"erdos-renyi", "cycle-chords"}) {
       for (const char* k : {"uniform", "adversarial"}) {
         plot(std::string("graph_outliers_") + t + "_" + k + ".png",
              std::string("median error vs outlier fraction, ") + t + ", " + k);

@@ -1,136 +1,29 @@
-// Synthetic view graphs with ground truth for `rotkit bench graph`.
-//
-// Random graphs with uniform outliers come from the data module's generator
-// (data::generate_rotation_graph: a random spanning tree plus distinct random
-// edges, node 0 the identity, Gaussian right-tangent noise R_ij exp(e),
-// outliers uniform random rotations); its output is turned into a ViewGraph
-// by view_graph_of_generated() alone, the one place to adapt when the data
-// module returns core's ViewGraph itself. Cycles with chords and adversarial
-// outliers are not in the data module yet (issue 10 adds them there): until
-// they are, the small generator below draws them with the same conventions
-// (core's uniform_rotation and perturb_gaussian, R_ij = R_i^T R_j exp(e)).
-#include <algorithm>
+// Synthetic view graphs with ground truth for `rotkit bench graph`, drawn by
+// the data module's generator (data::generate_rotation_graph: Erdos-Renyi
+// G(n, p) and cycles with chords, Gaussian right-tangent noise
+// R_ij = R_i^T R_j exp(e) with information I / sigma^2, uniform or
+// adversarial outlier edges, view 0 the identity). The bench only chooses the
+// sizes; view_graph_of_generated() is the one place that knows the
+// generator's output type.
 #include <cmath>
-#include <random>
-#include <set>
 #include <string>
 #include <utility>
 
 #include "rotkit/bench/graph_bench.h"
 #include "rotkit/core/error.h"
-#include "rotkit/core/random.h"
-#include "rotkit/core/types.h"
 #include "rotkit/data/synthetic.h"
 
 namespace rotkit {
 namespace bench {
 
-const char* to_string(GraphTopology topology) {
-  return topology == GraphTopology::random ? "random" : "cycle-chords";
-}
-const char* to_string(OutlierKind kind) { return kind == OutlierKind::uniform ? "uniform" : "adversarial"; }
-
-std::size_t default_edge_count(std::size_t views) {
-  const double pairs = 0.5 * static_cast<double>(views) * static_cast<double>(views - 1);
-  const double wanted = views <= 1000 ? 0.05 * pairs : 10.0 * static_cast<double>(views);
-  return std::max(views - 1, static_cast<std::size_t>(std::llround(wanted)));
-}
-
 namespace {
 
-// Information of an edge of per-axis noise sigma: Sigma^-1 = I / sigma^2
-// (rad^-2); noise-free graphs get I (only relative weights matter there).
-Eigen::Matrix3d edge_information(double noise_deg) {
-  const double sigma = noise_deg * kRadiansPerDegree;
-  return Eigen::Matrix3d(Eigen::Matrix3d::Identity() / (sigma > 0 ? sigma * sigma : 1.0));
-}
-
-// The one conversion from the data module's generator to core's ViewGraph.
-SyntheticGraph view_graph_of_generated(const data::RotationGraph& generated, double noise_deg,
-                                       const std::string& source) {
+SyntheticGraph view_graph_of_generated(data::RotationGraph generated) {
   SyntheticGraph out;
   out.generator = "data::generate_rotation_graph";
-  out.graph.source = source;
-  const Eigen::Matrix3d information = edge_information(noise_deg);
-  for (std::size_t k = 0; k < generated.truth.size(); ++k) {
-    out.graph.views.push_back(static_cast<ViewId>(k));
-    out.truth.push_back({static_cast<ViewId>(k), generated.truth[k]});
-  }
-  for (const data::RotationGraph::Edge& e : generated.edges) {
-    RelativeRotation edge;
-    edge.from = e.i;
-    edge.to = e.j;
-    edge.rotation = e.rotation.normalized();
-    edge.information = information;
-    out.graph.edges.push_back(edge);
-    out.outlier.push_back(e.outlier);
-  }
-  return out;
-}
-
-// The bench's stand-in generator for the cases the data module lacks.
-SyntheticGraph generate_locally(const SyntheticGraphSpec& spec, const std::string& source) {
-  std::mt19937_64 rng(spec.seed);
-  const std::size_t n = spec.views;
-  SyntheticGraph out;
-  out.generator = "bench (cycles with chords, adversarial outliers: not in the data module yet)";
-  out.graph.source = source;
-  for (std::size_t k = 0; k < n; ++k) {
-    out.graph.views.push_back(static_cast<ViewId>(k));
-    out.truth.push_back({static_cast<ViewId>(k), k == 0 ? Eigen::Quaterniond::Identity() : uniform_rotation(rng)});
-  }
-  std::set<std::pair<std::size_t, std::size_t>> used;
-  std::vector<std::pair<std::size_t, std::size_t>> pairs;
-  auto add = [&](std::size_t a, std::size_t b) {
-    if (a == b) return false;
-    if (!used.emplace(std::min(a, b), std::max(a, b)).second) return false;
-    pairs.emplace_back(a, b);
-    return true;
-  };
-  std::size_t target = 0;
-  if (spec.topology == GraphTopology::cycle_chords) {
-    for (std::size_t k = 0; k < n; ++k) add(k, (k + 1) % n);
-    const std::size_t chords = spec.extra == 0 ? n : spec.extra;
-    target = std::min(pairs.size() + chords, n * (n - 1) / 2);
-  } else {
-    for (std::size_t k = 1; k < n; ++k) add(static_cast<std::size_t>(rng() % k), k);
-    target = std::min(spec.extra == 0 ? default_edge_count(n) : spec.extra, n * (n - 1) / 2);
-  }
-  while (pairs.size() < target) add(static_cast<std::size_t>(rng() % n), static_cast<std::size_t>(rng() % n));
-
-  // Outliers: round(fraction * m) edges at random positions (Fisher-Yates
-  // written out: std::shuffle's algorithm differs between standard libraries).
-  const std::size_t m = pairs.size();
-  std::vector<std::size_t> order(m);
-  for (std::size_t e = 0; e < m; ++e) order[e] = e;
-  for (std::size_t e = m; e > 1; --e) std::swap(order[e - 1], order[static_cast<std::size_t>(rng() % e)]);
-  out.outlier.assign(m, false);
-  const auto outliers = static_cast<std::size_t>(std::llround(spec.outlier_fraction * static_cast<double>(m)));
-  for (std::size_t k = 0; k < outliers; ++k) out.outlier[order[k]] = true;
-  std::vector<Eigen::Quaterniond> decoy;
-  if (spec.outliers == OutlierKind::adversarial) {
-    for (std::size_t k = 0; k < n; ++k) decoy.push_back(uniform_rotation(rng));
-  }
-
-  const Eigen::Matrix3d information = edge_information(spec.noise_deg);
-  const double sigma = spec.noise_deg * kRadiansPerDegree;
-  for (std::size_t e = 0; e < m; ++e) {
-    const auto [i, j] = pairs[e];
-    RelativeRotation edge;
-    edge.from = static_cast<ViewId>(i);
-    edge.to = static_cast<ViewId>(j);
-    edge.information = information;
-    if (!out.outlier[e]) {
-      const Eigen::Quaterniond exact = out.truth[i].rotation.conjugate() * out.truth[j].rotation;
-      edge.rotation = sigma > 0 ? perturb_gaussian(exact, sigma, rng) : exact;
-    } else if (spec.outliers == OutlierKind::adversarial) {
-      edge.rotation = decoy[i].conjugate() * decoy[j];
-    } else {
-      edge.rotation = uniform_rotation(rng);
-    }
-    edge.rotation.normalize();
-    out.graph.edges.push_back(edge);
-  }
+  out.graph = std::move(generated.graph);
+  out.truth = std::move(generated.truth);
+  out.outlier = std::move(generated.outlier);
   return out;
 }
 
@@ -142,19 +35,21 @@ SyntheticGraph make_synthetic_graph(const SyntheticGraphSpec& spec) {
     throw InvalidInput("outlier fraction must lie in [0, 1)");
   }
   if (!(std::isfinite(spec.noise_deg) && spec.noise_deg >= 0)) throw InvalidInput("noise must be finite and >= 0");
-  const std::string source = std::string("synthetic ") + to_string(spec.topology) + " n=" +
-                             std::to_string(spec.views) + " seed=" + std::to_string(spec.seed);
-  if (spec.topology == GraphTopology::random && spec.outliers == OutlierKind::uniform) {
-    data::RotationGraphOptions o;
-    o.nodes = spec.views;
-    o.edges = spec.extra == 0 ? default_edge_count(spec.views) : spec.extra;
-    o.noise = data::NoiseModel::gaussian;
-    o.noise_deg = spec.noise_deg;
-    o.outlier_fraction = spec.outlier_fraction;
-    o.seed = spec.seed;
-    return view_graph_of_generated(data::generate_rotation_graph(o), spec.noise_deg, source);
+  data::RotationGraphOptions o;
+  o.nodes = spec.views;
+  if (spec.topology == GraphTopology::erdos_renyi) {
+    o.topology = data::GraphTopology::erdos_renyi;
+    o.edge_probability = spec.edge_probability > 0 ? spec.edge_probability : default_edge_probability(spec.views);
+  } else {
+    o.topology = data::GraphTopology::cycle;
+    o.chords = spec.chords == 0 ? spec.views : spec.chords;
   }
-  return generate_locally(spec, source);
+  o.noise = data::NoiseModel::gaussian;
+  o.noise_deg = spec.noise_deg;
+  o.outlier_fraction = spec.outlier_fraction;
+  o.outliers = spec.outliers == OutlierKind::uniform ? data::OutlierModel::uniform : data::OutlierModel::adversarial;
+  o.seed = spec.seed;
+  return view_graph_of_generated(data::generate_rotation_graph(o));
 }
 
 ViewGraph inlier_subgraph(const SyntheticGraph& graph) {

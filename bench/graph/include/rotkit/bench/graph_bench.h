@@ -1,7 +1,7 @@
 // `rotkit bench graph`: benchmarks of multiple rotation averaging (issue 10,
 // deliverable 6). Every method of graph::graph_methods() -- the registry,
 // never a hand-written list -- is run on
-//   - synthetic graphs with ground truth (random graphs and cycles with
+//   - synthetic graphs with ground truth (Erdos-Renyi graphs and cycles with
 //     chords; noise, outlier fraction and kind, size swept), beside the
 //     Cramer-Rao bound for synchronization of rotations of the same graph
 //     (Boumal, Singer, Absil, Blondel 2014; graph::cramer_rao_bound) and the
@@ -39,9 +39,9 @@ using graph::GraphResult;
 // ---- synthetic graphs ---------------------------------------------------------
 
 enum class GraphTopology {
-  /// A random graph: a uniform random spanning tree (so that it is
-  /// connected) plus distinct uniformly random extra edges, edge density p.
-  random,
+  /// Erdos-Renyi G(n, p): every pair of views an edge with probability p
+  /// (not forced connected; p is chosen so that it is with high probability).
+  erdos_renyi,
   /// A cycle 0-1-...-(n-1)-0 plus random chords (the Shonan paper's set-up).
   cycle_chords,
 };
@@ -49,20 +49,22 @@ enum class OutlierKind {
   /// An outlier edge measures a uniform (Haar) random rotation.
   uniform,
   /// The outlier edges all agree with one wrong set of absolute rotations
-  /// (R'_i uniform random: an outlier edge measures R'_i^T R'_j), so that
-  /// they support a consistent alternative answer instead of cancelling out.
+  /// (W_i Haar random: an outlier edge measures W_i^T W_j with the inliers'
+  /// noise), so that they support a consistent competing answer instead of
+  /// cancelling out.
   adversarial,
 };
 const char* to_string(GraphTopology topology);
 const char* to_string(OutlierKind kind);
 
 struct SyntheticGraphSpec {
-  GraphTopology topology = GraphTopology::random;
+  GraphTopology topology = GraphTopology::erdos_renyi;
   std::size_t views = 100;
-  /// Random graphs: the number of edges (0: see default_edge_count).
+  /// Erdos-Renyi: the edge probability (0: default_edge_probability).
+  double edge_probability = 0;
   /// Cycles: the number of chords (0: as many as views).
-  std::size_t extra = 0;
-  /// Per-axis standard deviation of the Gaussian tangent noise of each inlier
+  std::size_t chords = 0;
+  /// Per-axis standard deviation of the Gaussian tangent noise of each
   /// edge, R_ij exp(e), e ~ N(0, sigma^2 I) (degrees).
   double noise_deg = 1;
   double outlier_fraction = 0;
@@ -70,19 +72,21 @@ struct SyntheticGraphSpec {
   std::uint64_t seed = 1;
 };
 
-/// Edges of a random graph of `views` views: density p = 0.05 up to 1000
-/// views (the issue's n = 1000, p = 0.05 case), then mean degree 20 (p = 0.05
-/// at n = 10,000 would be 2.5 million edges); at least a spanning tree.
-std::size_t default_edge_count(std::size_t views);
+/// The edge probability of the Erdos-Renyi graphs: p = 0.05 up to 1000 views
+/// (the issue's n = 1000, p = 0.05 case), then mean degree 20 (p = 0.05 at
+/// n = 10,000 would be 2.5 million edges); at least 2 ln(n) / n, above the
+/// connectivity threshold ln(n) / n, so that the graph is connected with
+/// high probability.
+double default_edge_probability(std::size_t views);
 
 struct SyntheticGraph {
-  /// Edges with information I / sigma^2 (rad^-2; I when noise is 0), views 0..n-1.
+  /// Edges with information I / sigma^2 (rad^-2), views 0..n-1.
   ViewGraph graph;
   /// The true rotations, view 0 the identity.
   std::vector<ViewRotation> truth;
   /// Per edge of graph.edges.
   std::vector<bool> outlier;
-  /// Where the graph came from (the data module's generator or the bench's own).
+  /// Where the graph came from.
   std::string generator;
 };
 
@@ -157,6 +161,8 @@ struct GraphBenchOptions {
   /// Run only these registry methods (empty: all of graph_methods()); names
   /// are checked against the registry.
   std::vector<std::string> methods;
+  /// The synthetic sweeps to run, of kGraphSweeps (empty: all).
+  std::vector<std::string> sweeps;
   /// Leave out synthetic cells with more views than this (0: none).
   std::size_t max_views = 0;
   /// Override the number of trials per synthetic cell (0: the mode's).
@@ -166,9 +172,13 @@ struct GraphBenchOptions {
   std::function<void(const std::string&)> message;
 };
 
+/// The synthetic sweeps: noise (1..20 deg), outliers (0..60%, uniform and
+/// adversarial), noise-free (recovery), size (100..10,000 views).
+const std::vector<std::string>& graph_sweeps();
+
 /// One method in one synthetic cell, over the cell's trials.
 struct SyntheticRecord {
-  /// "noise", "outliers" or "size": the swept parameter.
+  /// One of graph_sweeps(): the swept parameter.
   std::string sweep;
   SyntheticGraphSpec spec;  ///< the first trial's (seed)
   std::size_t edges = 0;    ///< of the first trial
