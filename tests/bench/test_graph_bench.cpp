@@ -74,7 +74,7 @@ TEST(GraphBenchSynthetic, NoiseFreeEdgesAreExactRelativeRotations) {
 
 TEST(GraphBenchSynthetic, TopologiesHaveTheirEdges) {
   const SyntheticGraph cycle = rotkit::bench::make_synthetic_graph(spec(GraphTopology::cycle_chords, 50, 1));
-  EXPECT_EQ(cycle.graph.edges.size(), 100u);  // the cycle plus as many chords as views
+  EXPECT_EQ(cycle.graph.edges.size(), 50u + 12u);  // the cycle plus n / 4 chords
   std::set<std::pair<ViewId, ViewId>> pairs;
   for (const RelativeRotation& e : cycle.graph.edges) pairs.emplace(std::min(e.from, e.to), std::max(e.from, e.to));
   EXPECT_EQ(pairs.size(), cycle.graph.edges.size()) << "distinct pairs";

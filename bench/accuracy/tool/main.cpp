@@ -409,6 +409,7 @@ const std::vector<OptionSpec> kGraphOptions = {
     {"--quick", "", "n = 100, one trial, the small real graphs: seconds (CI)", ""},
     {"--json", "", "also print graph_results.json on stdout", ""},
     {"--methods", "LIST", "comma-separated registry methods (default: every method of graph_methods())", ""},
+    {"--datasets", "LIST", "comma-separated real graphs by name (default: all; --quick: the small ones)", ""},
     {"--sweeps", "LIST", "comma-separated synthetic sweeps of noise,outliers,noise-free,size", "all"},
     {"--max-views", "N", "leave out synthetic cells with more views than N", ""},
     {"--trials", "T", "override the number of trials of every synthetic cell", ""},
@@ -450,6 +451,10 @@ int run_graph(int argc, char** argv) {
   options.peer = !args.has("--no-peer");
   options.methods = split(args.get("--methods"));
   if (args.has("--methods") && options.methods.empty()) throw UsageError("--methods needs at least one method");
+  if (args.has("--datasets")) {
+    options.datasets = split(args.get("--datasets"));
+    if (options.datasets.empty()) throw UsageError("--datasets needs at least one dataset");
+  }
   if (args.has("--sweeps")) {
     options.sweeps = split(args.get("--sweeps"));
     if (options.sweeps.empty()) throw UsageError("--sweeps needs at least one sweep");

@@ -114,6 +114,8 @@ double default_edge_probability(std::size_t views) {
   return std::min(1.0, std::max(wanted, 2.0 * std::log(n) / n));
 }
 
+std::size_t default_chord_count(std::size_t views) { return std::max<std::size_t>(1, views / 4); }
+
 bool matches_sesync_cost(double cost, double optimal_cost) {
   return std::isfinite(cost) && std::abs(cost - optimal_cost) <= 1e-8 * std::abs(optimal_cost);
 }
@@ -155,13 +157,22 @@ struct SweepCell {
 std::vector<SweepCell> synthetic_cells(const GraphBenchOptions& o) {
   std::vector<SweepCell> cells;
   const std::vector<GraphTopology> topologies = {GraphTopology::erdos_renyi, GraphTopology::cycle_chords};
+  // Full mode: n = 1000 for the noise and outlier sweeps, one trial per cell
+  // at n >= 1000 (each trial's errors are over 1000 views already), three
+  // below. Sizes: Erdos-Renyi up to 1000 views (beyond, the sparse Cholesky
+  // of a random graph fills in densely: 30,000^2 doubles at 10,000 views),
+  // cycles with chords up to 10,000.
   const std::size_t n = o.quick ? 100 : 1000;
-  const int trials = o.trials > 0 ? o.trials : (o.quick ? 1 : 3);
+  auto trials_for = [&](std::size_t views) { return o.trials > 0 ? o.trials : (o.quick || views >= 1000 ? 1 : 3); };
+  const int trials = trials_for(n);
   const std::vector<double> noises = o.quick ? std::vector<double>{1, 5, 20} : std::vector<double>{1, 2, 5, 10, 20};
   const std::vector<double> fractions =
       o.quick ? std::vector<double>{0, 0.2, 0.4} : std::vector<double>{0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6};
-  const std::vector<std::size_t> sizes =
-      o.quick ? std::vector<std::size_t>{100, 200} : std::vector<std::size_t>{100, 1000, 10000};
+  auto sizes = [&](GraphTopology t) {
+    if (o.quick) return std::vector<std::size_t>{100, 200};
+    return t == GraphTopology::erdos_renyi ? std::vector<std::size_t>{100, 300, 1000}
+                                           : std::vector<std::size_t>{100, 1000, 10000};
+  };
   std::uint64_t seed = 1;
   for (GraphTopology t : topologies) {
     for (double noise : noises) {
@@ -202,14 +213,14 @@ std::vector<SweepCell> synthetic_cells(const GraphBenchOptions& o) {
     cells.push_back({"noise-free", s, 1});
   }
   for (GraphTopology t : topologies) {
-    for (std::size_t views : sizes) {
+    for (std::size_t views : sizes(t)) {
       SyntheticGraphSpec s;
       s.topology = t;
       s.views = views;
       s.noise_deg = 2;
       s.seed = seed;
       seed += 1000;
-      cells.push_back({"size", s, views >= 10000 && o.trials <= 0 ? 1 : trials});
+      cells.push_back({"size", s, trials_for(views)});
     }
   }
   if (!o.sweeps.empty()) {
@@ -333,19 +344,26 @@ void run_synthetic(const GraphBenchOptions& o, const std::vector<std::string>& m
 
 // ---- the real graphs ----------------------------------------------------------
 
+bool dataset_selected(const GraphBenchOptions& o, const DatasetSpec& d) {
+  if (!o.datasets.empty()) return std::find(o.datasets.begin(), o.datasets.end(), d.name) != o.datasets.end();
+  return !o.quick || d.in_quick;
+}
+
 // The true rotations of a graph with noise-free edges: its spanning tree
-// chains them exactly. Checked: every edge's residual under 1e-6 rad.
+// chains them. Checked: every edge's residual under 1e-4 rad (0.006 deg;
+// TORO files print 6 significant digits of roll, pitch and yaw, so the
+// chained truth closes the cycles only to a few 1e-6 rad).
 std::vector<ViewRotation> truth_from_noise_free(const ViewGraph& exact, std::string* note) {
   GraphResult tree = graph::average_graph(exact, "spanning-tree");
   double worst = 0;
   for (double r : tree.edge_residual_rad) worst = std::max(worst, r);
-  if (worst > 1e-6) {
+  if (worst > 1e-4) {
     *note = "the noise-free graph is not consistent (largest residual " + std::to_string(worst) +
             " rad after chaining its spanning tree): no truth";
     return {};
   }
   char text[96];
-  std::snprintf(text, sizeof text, "spanning tree of the noise-free edges (largest edge residual %.1e rad)", worst);
+  std::snprintf(text, sizeof text, "the spanning tree of its noise-free edges (which then close to %.1e rad)", worst);
   *note = text;
   return tree.rotations;
 }
@@ -353,7 +371,7 @@ std::vector<ViewRotation> truth_from_noise_free(const ViewGraph& exact, std::str
 void run_datasets(const GraphBenchOptions& o, const std::vector<std::string>& methods, GraphBenchResults* out,
                   std::size_t* done, std::size_t total) {
   for (const DatasetSpec& d : graph_datasets()) {
-    if (o.quick && !d.in_quick) continue;
+    if (!dataset_selected(o, d)) continue;
     check_stop(o.stop);
     if (o.progress) o.progress(*done, total, d.name);
     DatasetResult r;
@@ -446,6 +464,14 @@ GraphBenchResults measure_graph_bench(const GraphBenchOptions& o) {
   out.quick = o.quick;
   out.shared_data = o.shared_data;
   for (const std::string& name : o.methods) graph::lookup_graph_method(name);  // InvalidInput naming the registry
+  for (const std::string& name : o.datasets) {
+    const auto& all = graph_datasets();
+    if (std::none_of(all.begin(), all.end(), [&](const DatasetSpec& d) { return d.name == name; })) {
+      std::string names;
+      for (const DatasetSpec& d : all) names += (names.empty() ? "" : ", ") + d.name;
+      throw InvalidInput("unknown dataset '" + name + "' (expected " + names + ")");
+    }
+  }
   for (const std::string& sweep : o.sweeps) {
     if (std::find(graph_sweeps().begin(), graph_sweeps().end(), sweep) == graph_sweeps().end()) {
       throw InvalidInput("unknown sweep '" + sweep + "' (expected noise, outliers, noise-free or size)");
@@ -461,7 +487,7 @@ GraphBenchResults measure_graph_bench(const GraphBenchOptions& o) {
     for (const SweepCell& c : synthetic_cells(o)) total += static_cast<std::size_t>(c.trials);
   }
   if (o.real_data) {
-    for (const DatasetSpec& d : graph_datasets()) total += !o.quick || d.in_quick ? 1 : 0;
+    for (const DatasetSpec& d : graph_datasets()) total += dataset_selected(o, d) ? 1 : 0;
   }
   if (o.synthetic) run_synthetic(o, out.methods, &out, &done, total);
   if (o.real_data) run_datasets(o, out.methods, &out, &done, total);

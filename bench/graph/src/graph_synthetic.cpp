@@ -42,7 +42,7 @@ SyntheticGraph make_synthetic_graph(const SyntheticGraphSpec& spec) {
     o.edge_probability = spec.edge_probability > 0 ? spec.edge_probability : default_edge_probability(spec.views);
   } else {
     o.topology = data::GraphTopology::cycle;
-    o.chords = spec.chords == 0 ? spec.views : spec.chords;
+    o.chords = spec.chords == 0 ? default_chord_count(spec.views) : spec.chords;
   }
   o.noise = data::NoiseModel::gaussian;
   o.noise_deg = spec.noise_deg;

@@ -84,7 +84,7 @@ SyntheticGraph generate_locally(const SyntheticGraphSpec& spec, const std::strin
   std::size_t target = 0;
   if (spec.topology == GraphTopology::cycle_chords) {
     for (std::size_t k = 0; k < n; ++k) add(k, (k + 1) % n);
-    const std::size_t chords = spec.chords == 0 ? n : spec.chords;
+    const std::size_t chords = spec.chords == 0 ? default_chord_count(n) : spec.chords;
     target = std::min(pairs.size() + chords, n * (n - 1) / 2);
   } else {
     for (std::size_t k = 1; k < n; ++k) add(static_cast<std::size_t>(rng() % k), k);

@@ -62,7 +62,7 @@ struct SyntheticGraphSpec {
   std::size_t views = 100;
   /// Erdos-Renyi: the edge probability (0: default_edge_probability).
   double edge_probability = 0;
-  /// Cycles: the number of chords (0: as many as views).
+  /// Cycles: the number of chords (0: default_chord_count).
   std::size_t chords = 0;
   /// Per-axis standard deviation of the Gaussian tangent noise of each
   /// edge, R_ij exp(e), e ~ N(0, sigma^2 I) (degrees).
@@ -78,6 +78,12 @@ struct SyntheticGraphSpec {
 /// connectivity threshold ln(n) / n, so that the graph is connected with
 /// high probability.
 double default_edge_probability(std::size_t views);
+
+/// The chords of a cycle of `views` views: views / 4 (mean degree 2.5), at
+/// least 1. Random graphs have no small separators, so sparse Cholesky fills
+/// in almost densely on them; a sparse chord set keeps the 10,000-view cycle
+/// within memory for the Cholesky-based methods and the peer.
+std::size_t default_chord_count(std::size_t views);
 
 struct SyntheticGraph {
   /// Edges with information I / sigma^2 (rad^-2), views 0..n-1.
@@ -161,7 +167,10 @@ struct GraphBenchOptions {
   /// Run only these registry methods (empty: all of graph_methods()); names
   /// are checked against the registry.
   std::vector<std::string> methods;
-  /// The synthetic sweeps to run, of kGraphSweeps (empty: all).
+  /// The real graphs to run, by DatasetSpec::name (empty: all, or quick
+  /// mode's subset); names are checked against graph_datasets().
+  std::vector<std::string> datasets;
+  /// The synthetic sweeps to run, of graph_sweeps() (empty: all).
   std::vector<std::string> sweeps;
   /// Leave out synthetic cells with more views than this (0: none).
   std::size_t max_views = 0;
