@@ -34,7 +34,8 @@ const Subcommand kSubcommands[] = {
     {"generate", "synthetic data with ground truth (orientations, points, vectors, graph)", rotkit::cli::run_generate},
     {"evaluate", "an estimated trajectory against ground truth: APE, RPE, KITTI drift (the evo workflow)",
      rotkit::cli::run_evaluate},
-    {"bench", "accuracy and speed benchmarks, the measured scorecard, graph averaging (generated report)", rotkit::cli::run_bench},
+    {"bench", "accuracy and speed benchmarks, the measured scorecard, graph averaging (generated report)",
+     rotkit::cli::run_bench},
 };
 
 void print_usage(std::ostream& out) {

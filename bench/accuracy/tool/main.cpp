@@ -407,7 +407,7 @@ int run_speed(int argc, char** argv) {
 const std::vector<OptionSpec> kGraphOptions = {
     {"--out", "DIR", "write graph.md, graph_results.json and the graph_*.png plots here (required)", ""},
     {"--quick", "", "n = 100, one trial, the small real graphs: seconds (CI)", ""},
-    {"--json", "", "also print graph_results.json on stdout", ""},
+    {"--json", "", "print graph_results.json on stdout (the summary then goes to stderr)", ""},
     {"--methods", "LIST", "comma-separated registry methods (default: every method of graph_methods())", ""},
     {"--datasets", "LIST", "comma-separated real graphs by name (default: all; --quick: the small ones)", ""},
     {"--sweeps", "LIST", "comma-separated synthetic sweeps of noise,outliers,noise-free,size", "all"},
@@ -506,7 +506,8 @@ int run_graph(int argc, char** argv) {
   }
   bench::remove_tree(work_dir);
   staging.commit();
-  std::cout << bench::graph_summary(results);
+  // The summary on stdout; with --json stdout carries the JSON alone.
+  (args.has("--json") ? std::cerr : std::cout) << bench::graph_summary(results);
   if (args.has("--json")) std::cout << json;
   std::fprintf(stderr, "%swrote %s/graph.md (%.0f s)\n", prefix.c_str(), out_dir.c_str(), results.seconds);
   return 0;

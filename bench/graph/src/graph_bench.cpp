@@ -148,6 +148,11 @@ namespace {
 
 // ---- the synthetic sweeps -----------------------------------------------------
 
+// The bound needs the pseudo-inverse of the 3n x 3n Fisher information
+// (Boumal et al. 2014, Thm. 4.1); where an implementation forms it densely,
+// 10,000 views would take 7 GB, so larger cells go without it.
+constexpr std::size_t kMaxBoundViews = 5000;
+
 struct SweepCell {
   std::string sweep;
   SyntheticGraphSpec spec;
@@ -281,6 +286,8 @@ void run_synthetic(const GraphBenchOptions& o, const std::vector<std::string>& m
       if (o.progress) o.progress(*done, total, what);
       if (spec.noise_deg == 0) {
         crb_failure = "noise-free: the bound is 0";
+      } else if (spec.views > kMaxBoundViews) {
+        crb_failure = "not computed above " + std::to_string(kMaxBoundViews) + " views";
       } else {
         try {
           const graph::CramerRaoBound bound =
