@@ -424,9 +424,9 @@ const std::vector<OptionSpec> kGraphOptions = {
 };
 
 const char* kGraphDescription =
-    "Multiple rotation averaging: every method of rotkit::graph's registry on synthetic graphs (random graphs\n"
-    "and cycles with chords; noise 1..20 deg, 0..60% uniform or adversarial outlier edges, 100..10,000 views)\n"
-    "against the truth after gauge alignment and beside the Cramer-Rao bound of the same graph; on the real\n"
+    "Multiple rotation averaging: every method of rotkit::graph's registry on synthetic graphs (Erdos-Renyi\n"
+    "graphs and cycles with chords; noise 1..20 deg, 0..60% uniform or adversarial outlier edges, 100..10,000\n"
+    "views) against the truth after gauge alignment, beside the Cramer-Rao bound of the same graph; on the real\n"
     "graphs of the shared data (sphere2500 against its TORO ground truth, parking-garage, torus3D, the grids,\n"
     "the cycles, Madrid Metropolis): cost, certificate, lambda_min, time, residuals, and SE-Sync's optimal\n"
     "costs and times on this machine; beside a plain Ceres solve of the same problem in the same run. A\n"
