@@ -5,6 +5,7 @@
 # plots (scripts/bench_graph_plots.py). Internal: not installed. Linked into
 # rotkit-bench by bench/accuracy/CMakeLists.txt.
 add_library(rotkit_bench_graph STATIC
+  src/graph_synthetic.cpp
   src/graph_ceres_peer.cpp
   src/graph_bench.cpp
   src/graph_report.cpp)
@@ -13,19 +14,6 @@ target_link_libraries(rotkit_bench_graph
   PUBLIC rotkit::core rotkit::graph rotkit_bench_accuracy
   PRIVATE rotkit::data Ceres::ceres)
 rotkit_target_warnings(rotkit_bench_graph)
-
-# The synthetic graphs come from data::generate_rotation_graph
-# (graph_synthetic.cpp); until the data module has Erdos-Renyi graphs, cycles
-# with chords and adversarial outliers (issue 10), graph_synthetic_before_data.cpp
-# stands in, with the same interface.
-set(_rotkit_synthetic_header ${PROJECT_SOURCE_DIR}/data/include/rotkit/data/synthetic.h)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${_rotkit_synthetic_header})
-file(READ ${_rotkit_synthetic_header} _rotkit_synthetic_text)
-if(_rotkit_synthetic_text MATCHES "enum class OutlierModel")
-  target_sources(rotkit_bench_graph PRIVATE src/graph_synthetic.cpp)
-else()
-  target_sources(rotkit_bench_graph PRIVATE src/graph_synthetic_before_data.cpp)
-endif()
 
 # Until graph/src/evaluate.cpp and graph/src/cramer_rao.cpp define
 # compare_to_truth and cramer_rao_bound (their skeleton stubs define nothing),
