@@ -32,8 +32,10 @@ constexpr double kDefaultUpdateToleranceRad = 1e-10;
 
 /// L1RA stage: the L1 cost is only the initializer of the IRLS stage
 /// (Chatterjee and Govindu run a few L1 iterations), so it stops at a loose
-/// update tolerance or after this many steps.
-constexpr int kL1Iterations = 30;
+/// update tolerance or after this many steps (100: on the planted-outlier
+/// graphs of the tests, 60 to 200 views with 20-40% outliers, 30 left a
+/// few graphs short of the inliers' basin).
+constexpr int kL1Iterations = 100;
 constexpr double kL1UpdateToleranceRad = 1e-4;
 /// The L1 cost's IRLS weight 1 / |r| is capped at 1 / kL1MinResidualRad
 /// (Weiszfeld's iteration is undefined at r = 0).
@@ -49,9 +51,19 @@ constexpr double kL1MinResidualRad = 1e-6;
 /// (residual above outlier_threshold_rad).
 constexpr double kOutlierWeight = 0.1;
 
-/// Inner Gauss-Newton iterations of gnc-tls for one value of mu (warm
-/// started, so a few suffice until the last one, which runs to tolerance).
-constexpr int kGncInnerIterations = 5;
+/// gnc-tls, one value of mu: Gauss-Newton steps on the surrogate rho_mu with
+/// its weights recomputed at every step (majorize-minimize, see
+/// solve_gnc_tls) until every view moves by less than kGncStageToleranceC
+/// times the threshold c, or kGncStageIterations steps. The weights depend
+/// on |r| / c, so a view that moves by less than 3% of c changes them by
+/// about that much: the stage has settled enough for the next mu (only the
+/// last stage, the inliers' refit, runs to `tolerance`). The cap bounds the
+/// cost of a stage whose IRLS converges slowly (linearly). On the
+/// planted-outlier graphs of tests/graph/test_robust.cpp (90 graphs, 60 to
+/// 200 views, 20-40% outliers) c / 100 and c / 33 give the same flags;
+/// c / 33 takes 541 instead of 919 steps on Madrid Metropolis.
+constexpr int kGncStageIterations = 50;
+constexpr double kGncStageToleranceC = 0.03;
 /// Yang et al. 2020: mu <- 1.4 mu for TLS. (Their GNC-GM schedule starts
 /// from 2 r_max^2 / c^2 and divides by 1.4; TLS's mu is the reciprocal
 /// parametrization, the surrogate convex at mu -> 0 and TLS at mu -> inf, so
@@ -189,7 +201,27 @@ ComponentSolution solve_l1_irls(const ComponentProblem& problem, const GraphOpti
     w->resize(a.size());
     for (std::size_t k = 0; k < a.size(); ++k) (*w)[k] = omega[k] / std::max(a[k], kL1MinResidualRad);
   };
-  const LoopResult l1 = irls(problem, q_ij, &solver, kL1Iterations, kL1UpdateToleranceRad, l1_cost, l1_weights, &R);
+  // The L1 stage starts from the geodesic least squares (every weight omega),
+  // not from the spanning tree itself: at the tree its n - 1 edges have
+  // residual exactly 0 and the L1 weights omega / max(|r|, 1e-6) hold them
+  // a million times stronger than any other edge, so an outlier edge in the
+  // tree stays satisfied and drags its subtree along (the spanning tree of a
+  // graph with 20-40% outliers contains that share of outlier edges). The
+  // least squares leaves no edge at 0 and is the L1 stage's start.
+  auto l2_cost = [&](const std::vector<double>& a) {
+    double c = 0;
+    for (std::size_t k = 0; k < a.size(); ++k) c += omega[k] * a[k] * a[k];
+    return 0.5 * c;
+  };
+  auto l2_weights = [&](const std::vector<double>&, std::vector<double>* w) { *w = omega; };
+  const LoopResult l2 =
+      irls(problem, q_ij, &solver, kDefaultIrlsIterations, kL1UpdateToleranceRad, l2_cost, l2_weights, &R);
+  int iterations = l2.iterations;
+  LoopResult l1 = l2;  // a failed stage is passed on (solver_failed) and the later ones skipped
+  if (!l2.solver_failed) {
+    l1 = irls(problem, q_ij, &solver, kL1Iterations, kL1UpdateToleranceRad, l1_cost, l1_weights, &R);
+    iterations += l1.iterations;
+  }
 
   // IRLS: min sum omega rho(|r|^2) / 2, weights omega rho'(|r|^2).
   auto robust_cost = [&](const std::vector<double>& a) {
@@ -201,14 +233,17 @@ ComponentSolution solve_l1_irls(const ComponentProblem& problem, const GraphOpti
     w->resize(a.size());
     for (std::size_t k = 0; k < a.size(); ++k) (*w)[k] = omega[k] * loss.weight(a[k] * a[k]);
   };
-  const LoopResult irls_stage =
-      l1.solver_failed ? l1 : irls(problem, q_ij, &solver, max_iterations, tolerance, robust_cost, robust_weights, &R);
+  LoopResult irls_stage = l1;
+  if (!l1.solver_failed) {
+    irls_stage = irls(problem, q_ij, &solver, max_iterations, tolerance, robust_cost, robust_weights, &R);
+    iterations += irls_stage.iterations;
+  }
 
   Residuals res;
   compute_residuals(problem, q_ij, R, &res);
   s.rotations = to_matrices(R);
   s.cost = robust_cost(res.angle);
-  s.iterations = l1.iterations + irls_stage.iterations;
+  s.iterations = iterations;
   s.converged = irls_stage.converged && !irls_stage.solver_failed;
   s.edge_weight.resize(problem.edges.size());
   s.edge_outlier.resize(problem.edges.size());
@@ -217,7 +252,7 @@ ComponentSolution solve_l1_irls(const ComponentProblem& problem, const GraphOpti
     s.edge_outlier[k] = loss.robust() ? static_cast<std::uint8_t>(s.edge_weight[k] < kOutlierWeight)
                                       : static_cast<std::uint8_t>(res.angle[k] > options.outlier_threshold_rad);
   }
-  if (l1.solver_failed || irls_stage.solver_failed) {
+  if (irls_stage.solver_failed) {
     s.warnings.push_back("l1-irls: the sparse Cholesky factorization failed; the answer is the last accepted iterate");
   } else if (!s.converged) {
     s.warnings.push_back("l1-irls: stopped at the iteration limit (" + std::to_string(max_iterations) +
@@ -240,16 +275,22 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
   for (std::size_t k = 0; k < m; ++k) omega[k] = isotropic_information(problem.edges[k]);
 
   ComponentSolution s;
-  // The initial estimate with every weight 1. INITIALIZER: switch to
-  // chordal_rotations(problem) once chordal.cpp is merged (a global, not a
-  // local, solution of the L2 problem is what GNC starts from).
+  // GNC (Yang et al., Algorithm 1) starts from the non-minimal solver with
+  // every weight 1, i.e. the plain least squares, and takes mu_0 from its
+  // largest residual. INITIALIZER: the least squares is solved here by
+  // Gauss-Newton on the geodesic cost from the spanning tree (a local
+  // solution). Starting it from chordal_rotations(problem) (the global
+  // solution of the chordal L2 problem) was measured on the 90
+  // planted-outlier graphs described in tests/graph/test_robust.cpp (60 to
+  // 200 views, 20-40% outliers): 1 graph with a misplaced view instead of 0,
+  // 12861 instead of 17508 Gauss-Newton steps in all, the same CPU time, and
+  // on Madrid Metropolis the same flags; so the tree stays. The first GNC
+  // stage (mu_0, the L1-like surrogate) is what removes the outliers'
+  // pull, not the start.
   std::vector<Eigen::Quaterniond> R = to_quaternions(spanning_tree_rotations(problem));
   const std::vector<Eigen::Quaterniond> q_ij = edge_quaternions(problem);
   TangentLaplacianSolver solver(problem);
 
-  // The weighted non-minimal solver of GNC (Yang et al., Algorithm 1):
-  // min sum_e w_e omega_e |r_e|^2 / 2 by Gauss-Newton on the geodesic cost,
-  // warm started from the previous estimate.
   std::vector<double> gnc_weight(m, 1.0);
   auto weighted_cost = [&](const std::vector<double>& a) {
     double cost = 0;
@@ -261,61 +302,128 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
     for (std::size_t k = 0; k < m; ++k) (*w)[k] = gnc_weight[k] * omega[k];
   };
   int iterations = 0;
-  LoopResult inner = irls(problem, q_ij, &solver, max_outer, tolerance, weighted_cost, fixed_weights, &R);
+  LoopResult inner = irls(problem, q_ij, &solver, kDefaultIrlsIterations, tolerance, weighted_cost, fixed_weights, &R);
   iterations += inner.iterations;
+
+  // The GNC-TLS surrogate of Yang et al. (Black-Rangarajan duality) in
+  // s = |r|^2, with the bounds l = mu / (mu + 1) c^2 and u = (mu + 1) / mu c^2:
+  //   rho_mu(s) = s                                        s <= l
+  //             = 2 c sqrt(s) sqrt(mu (mu + 1)) - mu (c^2 + s)   l < s < u
+  //             = c^2                                      s >= u,
+  // the scaled L1 cost 2 c sqrt(mu) |r| (convex) as mu -> 0 and TLS as
+  // mu -> inf. Its derivative rho_mu'(s) is Yang et al.'s closed-form weight
+  // update (1, c sqrt(mu (mu + 1)) / |r| - mu, 0); rho_mu is concave in s, so
+  // the weighted least squares with these weights majorizes it and each
+  // accepted step of irls() lowers sum omega rho_mu / 2.
+  //
+  // Root cause of the bug this replaces: one weight update per mu, followed
+  // by 5 Gauss-Newton steps with those weights frozen, while mu grew 1.4x per
+  // update. The convex (L1-like) early stages never converged from the
+  // least-squares start that 20-40% outliers wreck, so by the time mu made
+  // the surrogate TLS-like (mu ~ 1, weights 0 beyond sqrt(2) c) the views
+  // were still tens of degrees off and the truncation froze a wrong inlier
+  // set; the loop then reported converged because the weights had become
+  // binary. Each stage now minimizes its surrogate (weights updated every
+  // step) before mu grows, as GNC requires.
+  double mu = 0;
+  auto surrogate_rho = [&](double r2) {
+    const double lower = mu / (mu + 1) * c2, upper = (mu + 1) / mu * c2;
+    if (r2 <= lower) return r2;
+    if (r2 >= upper) return c2;
+    return 2 * c * std::sqrt(r2) * std::sqrt(mu * (mu + 1)) - mu * (c2 + r2);
+  };
+  auto surrogate_weight = [&](double r2) {
+    const double lower = mu / (mu + 1) * c2, upper = (mu + 1) / mu * c2;
+    if (r2 <= lower) return 1.0;
+    if (r2 >= upper) return 0.0;
+    return c / std::sqrt(r2) * std::sqrt(mu * (mu + 1)) - mu;
+  };
+  auto surrogate_cost = [&](const std::vector<double>& a) {
+    double cost = 0;
+    for (std::size_t k = 0; k < m; ++k) cost += omega[k] * surrogate_rho(a[k] * a[k]);
+    return 0.5 * cost;
+  };
+  auto surrogate_weights = [&](const std::vector<double>& a, std::vector<double>* w) {
+    w->resize(m);
+    for (std::size_t k = 0; k < m; ++k) (*w)[k] = omega[k] * surrogate_weight(a[k] * a[k]);
+  };
 
   Residuals res;
   compute_residuals(problem, q_ij, R, &res);
   double r2_max = 0;
   for (double a : res.angle) r2_max = std::max(r2_max, a * a);
-  // mu_0 = c^2 / (2 r_max^2 - c^2) (Yang et al.): the surrogate is convex
-  // over every residual; if every residual is already below c the
-  // problem is plain least squares (all weights 1).
-  bool converged = inner.converged;
+  // mu_0 = c^2 / (2 r_max^2 - c^2) (Yang et al.): every residual of the
+  // start in the surrogate's middle (L1-like) branch, none truncated. If
+  // every residual is already below c / sqrt(2), TLS is the plain least
+  // squares near this start (all weights 1) and GNC has nothing to do.
+  bool schedule_finished = !inner.solver_failed;
   if (2 * r2_max > c2 && !inner.solver_failed) {
-    double mu = c2 / (2 * r2_max - c2);
-    converged = false;
-    for (int outer = 0; outer < max_outer; ++outer) {
-      // Weight update (Yang et al.), the closed-form minimizer of the
-      // GNC-TLS surrogate with parameter mu for each residual.
-      bool binary = true;
-      for (std::size_t k = 0; k < m; ++k) {
-        const double r2 = res.angle[k] * res.angle[k];
-        const double lower = mu / (mu + 1) * c2, upper = (mu + 1) / mu * c2;
-        if (r2 <= lower) {
-          gnc_weight[k] = 1;
-        } else if (r2 >= upper) {
-          gnc_weight[k] = 0;
-        } else {
-          gnc_weight[k] = c / res.angle[k] * std::sqrt(mu * (mu + 1)) - mu;
-          binary = false;
-        }
-      }
-      inner = irls(problem, q_ij, &solver, kGncInnerIterations, tolerance, weighted_cost, fixed_weights, &R);
+    mu = c2 / (2 * r2_max - c2);
+    schedule_finished = false;
+    for (int stage = 0; stage < max_outer; ++stage) {
+      inner = irls(problem, q_ij, &solver, kGncStageIterations, kGncStageToleranceC * c, surrogate_cost,
+                   surrogate_weights, &R);
       iterations += inner.iterations;
       if (inner.solver_failed) break;
       compute_residuals(problem, q_ij, R, &res);
-      // Converged (Yang et al.): every weight is 0 or 1, i.e. the
-      // surrogate equals TLS at every residual.
+      // Yang et al.'s stopping rule: every weight 0 or 1 at the current
+      // estimate, i.e. the surrogate equals TLS at every residual.
+      bool binary = true;
+      for (std::size_t k = 0; k < m && binary; ++k) {
+        const double w = surrogate_weight(res.angle[k] * res.angle[k]);
+        binary = w == 0.0 || w == 1.0;
+      }
       if (binary) {
-        converged = true;
+        schedule_finished = true;
         break;
       }
       mu *= kGncMuFactor;
     }
   }
   // The final answer: the inliers' weighted least squares to tolerance, the
-  // weights 0 or 1 by the TLS rule |r| <= c at the last GNC estimate (the
-  // refit moves residuals by about the noise over the degree, so an edge
-  // within that of c may end on the other side of it; its weight is the one
-  // the refit used).
+  // weights 0 or 1 by the TLS rule |r| <= c at the last GNC estimate. The
+  // refit moves residuals (by about the noise over the degree), so it is
+  // repeated with the TLS rule at its own answer while that changes a
+  // weight: each round lowers the TLS cost sum w |r|^2 + (1 - w) c^2
+  // (alternating minimization over the weights and the rotations). At most
+  // kGncRefitRounds rounds; if a weight still changes then (an edge that
+  // the refit moves back and forth across c), the answer is not converged.
+  constexpr int kGncRefitRounds = 10;
+  bool refit_converged = false, weights_stable = false;
+  // The TLS rule's weights at the current residuals; true if one changed.
+  auto apply_tls_rule = [&]() {
+    bool changed = false;
+    for (std::size_t k = 0; k < m; ++k) {
+      const double w = res.angle[k] * res.angle[k] <= c2 ? 1.0 : 0.0;
+      changed = changed || w != gnc_weight[k];
+      gnc_weight[k] = w;
+    }
+    return changed;
+  };
   if (!inner.solver_failed) {
-    for (std::size_t k = 0; k < m; ++k) gnc_weight[k] = res.angle[k] * res.angle[k] <= c2 ? 1.0 : 0.0;
-    inner = irls(problem, q_ij, &solver, kDefaultIrlsIterations, tolerance, weighted_cost, fixed_weights, &R);
-    iterations += inner.iterations;
-    converged = converged && inner.converged;
-    compute_residuals(problem, q_ij, R, &res);
+    apply_tls_rule();
+    for (int round = 0; round < kGncRefitRounds; ++round) {
+      inner = irls(problem, q_ij, &solver, kDefaultIrlsIterations, tolerance, weighted_cost, fixed_weights, &R);
+      iterations += inner.iterations;
+      if (inner.solver_failed) break;
+      compute_residuals(problem, q_ij, R, &res);
+      // Compared, not applied, after the last round: the weights reported
+      // are the ones the answer was fitted with.
+      const std::vector<double> fitted = gnc_weight;
+      if (!apply_tls_rule()) {
+        weights_stable = true;
+        break;
+      }
+      if (round + 1 == kGncRefitRounds) gnc_weight = fitted;
+    }
+    refit_converged = weights_stable && inner.converged && !inner.solver_failed;
   }
+  // Converged only if neither limit stopped the answer: the mu schedule
+  // reached binary weights within max_iterations stages, and the refit
+  // reached the update tolerance within its iterations. (A converged GNC is
+  // a local TLS solution; TLS is not convex, so no certificate of global
+  // optimality comes with it.)
+  const bool converged = schedule_finished && refit_converged;
 
   // The TLS cost sum omega min(|r|^2, c^2) / 2 at the answer.
   double cost = 0;
@@ -323,14 +431,26 @@ ComponentSolution solve_gnc_tls(const ComponentProblem& problem, const GraphOpti
   s.rotations = to_matrices(R);
   s.cost = 0.5 * cost;
   s.iterations = iterations;
-  s.converged = converged && !inner.solver_failed;
+  s.converged = converged;
   s.edge_weight = gnc_weight;
   s.edge_outlier.resize(m);
   for (std::size_t k = 0; k < m; ++k) s.edge_outlier[k] = static_cast<std::uint8_t>(gnc_weight[k] == 0);
   if (inner.solver_failed) {
     s.warnings.push_back("gnc-tls: the sparse Cholesky factorization failed; the answer is the last accepted iterate");
-  } else if (!s.converged) {
-    s.warnings.push_back("gnc-tls: stopped at the iteration limit before every weight was 0 or 1");
+  } else {
+    if (!schedule_finished) {
+      s.warnings.push_back("gnc-tls: stopped at the limit of " + std::to_string(max_outer) +
+                           " mu stages before every weight was 0 or 1");
+    }
+    if (!weights_stable) {
+      s.warnings.push_back("gnc-tls: after " + std::to_string(kGncRefitRounds) +
+                           " refits of the inliers the TLS rule |r| <= c still changes a weight (an edge the refit "
+                           "moves across the threshold)");
+    } else if (!refit_converged) {
+      s.warnings.push_back("gnc-tls: the inliers' refit stopped at the iteration limit (" +
+                           std::to_string(kDefaultIrlsIterations) + ") before the update fell below " +
+                           format_number(tolerance) + " rad");
+    }
   }
   return s;
 }

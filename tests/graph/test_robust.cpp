@@ -6,10 +6,15 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <fstream>
+#include <random>
+#include <utility>
+#include <vector>
 #include <string>
 
 #include "graph/robust_test_util.h"
@@ -256,8 +261,13 @@ TEST(GraphRobust, AnotherAnchorGivesTheSameAnswerInItsGauge) {
     const GraphResult b = average_graph(s.graph, method, ob);
     ASSERT_EQ(b.components[0].anchor, 17);
     const Eigen::Quaterniond gauge = a.rotations[17].rotation.conjugate();
+    // Ceres holds the anchor constant, so the two runs take different paths
+    // to the same minimum from the same (gauge-equivariant, chordal) start:
+    // they agree to its stopping tolerance, not to rounding.
+    const double tolerance = std::string(method) == "ceres" ? 1e-6 : 1e-8;
     for (std::size_t v = 0; v < a.rotations.size(); ++v) {
-      EXPECT_LT(geodesic_distance(Eigen::Quaterniond(gauge * a.rotations[v].rotation), b.rotations[v].rotation), 1e-8)
+      EXPECT_LT(geodesic_distance(Eigen::Quaterniond(gauge * a.rotations[v].rotation), b.rotations[v].rotation),
+                tolerance)
           << method << " " << v;
     }
     EXPECT_EQ(a.edge_outlier, b.edge_outlier) << method;
@@ -367,6 +377,188 @@ TEST(GraphRobust, HardCasesTwoViewsParallelEdgesAndAnglesNearPi) {
       EXPECT_LT(geodesic_distance(r.rotations[2 + i].rotation, expected), 1e-9) << method << " " << i;
     }
   }
+}
+
+// The graph of python/tests/test_graph.py's planted-outlier test, generated
+// here with a C++ generator (numpy's streams are not reproducible in C++):
+// a random spanning tree (view k joined to a uniformly chosen earlier view),
+// `extra` further distinct pairs, 1 deg isotropic noise, information
+// 1 / (1 deg)^2 on every edge (as a file from the generator says), and exactly
+// floor(fraction * edges) edges, chosen uniformly, replaced by uniform (Haar)
+// random rotations.
+testing_util::SyntheticGraph planted_outlier_graph(int views, int extra, double fraction, double noise_rad,
+                                                   std::uint64_t seed) {
+  std::mt19937_64 rng(seed);
+  testing_util::SyntheticGraph s;
+  for (int v = 0; v < views; ++v) s.truth.push_back(uniform_rotation<double>(rng));
+  std::vector<std::pair<int, int>> pairs;
+  std::vector<std::vector<char>> used(views, std::vector<char>(views, 0));
+  for (int k = 1; k < views; ++k) {
+    const int parent = std::uniform_int_distribution<int>(0, k - 1)(rng);
+    pairs.emplace_back(parent, k);
+    used[parent][k] = used[k][parent] = 1;
+  }
+  std::uniform_int_distribution<int> any_view(0, views - 1);
+  while (static_cast<int>(pairs.size()) < views - 1 + extra) {
+    const int a = any_view(rng), b = any_view(rng);
+    if (a == b || used[a][b]) continue;
+    used[a][b] = used[b][a] = 1;
+    pairs.emplace_back(a, b);
+  }
+  std::normal_distribution<double> normal(0.0, noise_rad);
+  for (const auto& [a, b] : pairs) {
+    RelativeRotation e;
+    e.from = a;
+    e.to = b;
+    const Eigen::Vector3d noise(normal(rng), normal(rng), normal(rng));
+    e.rotation = (s.truth[a].conjugate() * s.truth[b] * so3::exp_quat(noise)).normalized();
+    e.information = Eigen::Matrix3d::Identity() / (noise_rad * noise_rad);
+    s.graph.edges.push_back(e);
+  }
+  const std::size_t m = s.graph.edges.size();
+  std::vector<std::size_t> order(m);
+  for (std::size_t k = 0; k < m; ++k) order[k] = k;
+  std::shuffle(order.begin(), order.end(), rng);
+  s.outlier.assign(m, 0);
+  for (std::size_t k = 0; k < static_cast<std::size_t>(fraction * m); ++k) {
+    s.outlier[order[k]] = 1;
+    s.graph.edges[order[k]].rotation = uniform_rotation<double>(rng);
+  }
+  s.graph.source = "planted-outliers";
+  return s;
+}
+
+// What a gnc-tls answer on a planted-outlier graph must satisfy, checked
+// against the planted truth (not against any solver's output):
+//  - converged, and its TLS cost sum omega min(|r|^2, c^2) / 2 (c = 5 deg)
+//    at most the cost at the true rotations: the answer is at least as good a
+//    TLS solution as the planted one, so every flag that differs from the
+//    planted set is one the TLS problem itself prefers;
+//  - exact flags on every edge between two "determined" views, those whose
+//    inlier edges outnumber their outlier edges by two or more, and an error
+//    below 4 noise levels (4 deg) at each determined view. The planted set is
+//    not recoverable elsewhere: a view whose outliers are as many as its
+//    inliers (a tree leaf whose only edge is an outlier, or 2 against 2) has a
+//    TLS optimum with the outliers kept at no higher cost, and random outliers
+//    there leave it anywhere. Also exempt: inliers whose residual at the
+//    truth is above c - 2 deg (two noise levels) and outliers below 10 deg
+//    (c + 2 deg for gnc-tls, l1-irls's rule |r| > 7.4 deg + 2 deg). The answer's residual differs
+//    from the truth's by the two views' errors (about 1 deg), so such an
+//    inlier may end above c (an inlier's residual at the truth, 1 deg per
+//    axis, exceeds 3 deg with probability ~3e-3: a few edges in 2000), and a
+//    Haar outlier below 10 deg (probability (t - sin t) / pi ~ 3e-4) may be
+//    as good as an inlier.
+// l1-irls is held to the same flags and errors but not to the TLS cost.
+void expect_planted_outliers_found(const testing_util::SyntheticGraph& s, const std::string& what,
+                                   const char* method = "gnc-tls") {
+  const GraphResult r = average_graph(s.graph, method);
+  EXPECT_TRUE(r.converged) << what;
+  if (std::string(method) == "gnc-tls") {
+    const double truth_cost = robust_cost(s.graph, s.truth, RobustLoss{LossKind::truncated_least_squares, 5 * kDeg});
+    EXPECT_LE(r.cost, truth_cost * (1 + 1e-9)) << what;
+  }
+  const std::size_t views = s.truth.size();
+  std::vector<int> inliers(views, 0), outliers(views, 0);
+  for (std::size_t k = 0; k < s.outlier.size(); ++k) {
+    std::vector<int>& degree = s.outlier[k] ? outliers : inliers;
+    ++degree[s.graph.edges[k].from];
+    ++degree[s.graph.edges[k].to];
+  }
+  auto determined = [&](ViewId v) { return inliers[v] >= outliers[v] + 2; };
+  const std::vector<double> error = errors_against_truth(r, s.truth, 0);
+  std::size_t determined_views = 0;
+  for (std::size_t v = 0; v < views; ++v) {
+    if (!determined(static_cast<ViewId>(v))) continue;
+    ++determined_views;
+    EXPECT_LT(error[v], 4 * kDeg) << what << " view " << v;
+  }
+  // Most views are determined (else the test would check little): 55 to 70%
+  // at 40% outliers and 10 edges per view, over 95% at 20%.
+  EXPECT_GE(determined_views, 0.5 * views) << what;
+  for (std::size_t k = 0; k < s.outlier.size(); ++k) {
+    const RelativeRotation& e = s.graph.edges[k];
+    const double at_truth = geodesic_distance(Eigen::Quaterniond(s.truth[e.from] * e.rotation), s.truth[e.to]);
+    const bool near_threshold = s.outlier[k] ? at_truth < 10 * kDeg : at_truth > 3 * kDeg;
+    if (determined(e.from) && determined(e.to) && !near_threshold) {
+      EXPECT_EQ(r.edge_outlier[k], s.outlier[k]) << what << " edge " << k << " residual at truth " << at_truth / kDeg
+                                                  << " deg, at the answer " << r.edge_residual_rad[k] / kDeg << " deg";
+    }
+  }
+}
+
+// python/tests/test_graph.py's case (60 views, 299 edges, 20% Haar outliers,
+// 1 deg noise), where gnc-tls flagged 133 edges instead of 59 (the Python
+// test, numpy's generator, now gets the exact planted set); here the same
+// construction from C++'s generator, three seeds.
+TEST(GraphRobust, GncTlsFlagsThePlantedOutliersOfThePythonCase) {
+  for (std::uint64_t seed : {10u, 11u, 12u}) {
+    expect_planted_outliers_found(planted_outlier_graph(60, 240, 0.2, 1 * kDeg, seed),
+                                  "n 60, 20%, seed " + std::to_string(seed));
+  }
+}
+
+// The regression: 20, 30 and 40% outliers, 60 to 195 views, about 10 edges
+// per view. Before each mu stage minimized its surrogate, gnc-tls failed
+// this on most graphs (up to 333 wrong flags of 2000, errors near 180 deg,
+// while reporting converged).
+TEST(GraphRobust, GncTlsFlagsPlantedOutliersUpToFortyPercent) {
+  for (int k = 0; k < 10; ++k) {
+    const int views = 60 + 15 * k;
+    const double fraction = 0.2 + 0.1 * (k % 3);
+    const std::uint64_t seed = 100 + k;
+    expect_planted_outliers_found(planted_outlier_graph(views, 4 * views, fraction, 1 * kDeg, seed),
+                                  "n " + std::to_string(views) + ", " + std::to_string(fraction) + " outliers, seed " +
+                                      std::to_string(seed));
+  }
+}
+
+// The 90 graphs the comments in robust.cpp refer to (60, 120 and 200
+// views; 20, 30 and 40% outliers; seeds 1 to 10): about 6 s, so disabled
+// in CI. gnc-tls passes all 90; l1-irls (METHOD=l1-irls) fails 4 at 40%.
+TEST(GraphRobust, DISABLED_PlantedOutliersOnNinetyGraphs) {
+  const char* method = std::getenv("METHOD") ? std::getenv("METHOD") : "gnc-tls";
+  for (int views : {60, 120, 200}) {
+    for (double fraction : {0.2, 0.3, 0.4}) {
+      for (std::uint64_t seed = 1; seed <= 10; ++seed) {
+        expect_planted_outliers_found(planted_outlier_graph(views, 4 * views, fraction, 1 * kDeg, seed),
+                                      "n " + std::to_string(views) + ", " + std::to_string(fraction) +
+                                          " outliers, seed " + std::to_string(seed),
+                                      method);
+      }
+    }
+  }
+}
+
+// l1-irls on the same 10 graphs. It failed most of them before its L1 stage
+// started from the least squares instead of the spanning tree (wrong flags
+// on hundreds of edges, errors near 180 deg, reported converged). It is
+// not as strong as gnc-tls: over 90 such graphs (60 to 200 views), 4 at 40%
+// outliers still leave a determined view tens of degrees off or hit the
+// iteration limit; these 10 are not among them.
+TEST(GraphRobust, L1IrlsFlagsPlantedOutliersUpToFortyPercent) {
+  for (int k = 0; k < 10; ++k) {
+    const int views = 60 + 15 * k;
+    const double fraction = 0.2 + 0.1 * (k % 3);
+    const std::uint64_t seed = 100 + k;
+    expect_planted_outliers_found(planted_outlier_graph(views, 4 * views, fraction, 1 * kDeg, seed),
+                                  "n " + std::to_string(views) + ", " + std::to_string(fraction) + " outliers, seed " +
+                                      std::to_string(seed),
+                                  "l1-irls");
+  }
+}
+
+// converged means no limit stopped the answer: two mu stages cannot reach
+// binary weights from mu_0 ~ c^2 / (2 pi^2) (it takes about 25 at the factor
+// 1.4), so the answer is not converged and says why.
+TEST(GraphRobust, GncTlsStoppedByTheStageLimitIsNotConverged) {
+  const auto s = planted_outlier_graph(60, 240, 0.3, 1 * kDeg, 3);
+  GraphOptions o;
+  o.max_iterations = 2;
+  const GraphResult r = average_graph(s.graph, "gnc-tls", o);
+  EXPECT_FALSE(r.converged);
+  bool said = false;
+  for (const std::string& w : r.warnings) said = said || w.find("limit of 2 mu stages") != std::string::npos;
+  EXPECT_TRUE(said);
 }
 
 TEST(GraphRobust, MadridMetropolis) {
