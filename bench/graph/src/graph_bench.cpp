@@ -148,11 +148,6 @@ namespace {
 
 // ---- the synthetic sweeps -----------------------------------------------------
 
-// The bound needs the pseudo-inverse of the 3n x 3n Fisher information
-// (Boumal et al. 2014, Thm. 4.1); where an implementation forms it densely,
-// 10,000 views would take 7 GB, so larger cells go without it.
-constexpr std::size_t kMaxBoundViews = 5000;
-
 struct SweepCell {
   std::string sweep;
   SyntheticGraphSpec spec;
@@ -286,15 +281,19 @@ void run_synthetic(const GraphBenchOptions& o, const std::vector<std::string>& m
       if (o.progress) o.progress(*done, total, what);
       if (spec.noise_deg == 0) {
         crb_failure = "noise-free: the bound is 0";
-      } else if (spec.views > kMaxBoundViews) {
-        crb_failure = "not computed above " + std::to_string(kMaxBoundViews) + " views";
       } else {
         try {
+          // The intrinsic (gauge-free) form: it bounds the errors after the
+          // global alignment, which compare_to_truth reports (cramer_rao.h).
           const graph::CramerRaoBound bound =
-              graph::cramer_rao_bound(inlier_subgraph(g), spec.noise_deg * kRadiansPerDegree);
-          const double rms_deg = bound.rms_error_rad * kDegreesPerRadian;
-          sum_crb2 += rms_deg * rms_deg;
-          ++crb_count;
+              graph::cramer_rao_bound(inlier_subgraph(g), spec.noise_deg * kRadiansPerDegree, g.truth);
+          if (!bound.computed) {
+            if (crb_failure.empty()) crb_failure = bound.reason;
+          } else {
+            const double rms_deg = bound.intrinsic_rms_error_rad * kDegreesPerRadian;
+            sum_crb2 += rms_deg * rms_deg;
+            ++crb_count;
+          }
         } catch (const std::exception& e) {
           if (crb_failure.empty()) crb_failure = e.what();
         }

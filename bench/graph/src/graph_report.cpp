@@ -472,8 +472,8 @@ std::string graph_markdown(const GraphBenchResults& results, const std::set<std:
          "rotations, *adversarial* ones all agree with one wrong set of rotations (with the same noise). Errors are the angles "
          "d(R_i_true, G R_i) after the gauge G is aligned (`graph::compare_to_truth`). The bound is the "
          "Cramer-Rao bound for synchronization of rotations (Boumal, Singer, Absil, Blondel 2014; "
-         "`graph::cramer_rao_bound`) of the same graph's inlier edges: what an unbiased estimator that knew the "
-         "outliers could reach.\n";
+         "`graph::cramer_rao_bound`, its intrinsic form: the bound on the error after the global alignment) of "
+         "the same graph's inlier edges: what an unbiased estimator that knew the outliers could reach.\n";
     o << "\n### Error against noise\n" << sweep_tables(results.synthetic, "noise", false, false);
     plot("graph_noise_erdos-renyi.png", "RMS error vs noise, Erdos-Renyi graphs");
     plot("graph_noise_cycle-chords.png", "RMS error vs noise, cycles with chords");

@@ -201,9 +201,10 @@ struct SyntheticRecord {
   /// sqrt(mean over trials of RMS^2), mean of the medians, mean of the max
   /// (degrees); absent when every trial failed.
   std::optional<double> rms_error_deg, median_error_deg, max_error_deg;
-  /// The Cramer-Rao bound on the RMS error over views for the same graphs
-  /// (inlier edges), sqrt(mean over trials of the bound^2), degrees; absent
-  /// when it could not be computed (crb_failure).
+  /// The Cramer-Rao bound on the RMS error over views after the global
+  /// alignment (the intrinsic form of graph::cramer_rao_bound) for the same
+  /// graphs' inlier edges, sqrt(mean over trials of the bound^2), degrees;
+  /// absent when it could not be computed (crb_failure).
   std::optional<double> crb_rms_deg;
   std::string crb_failure;
   std::optional<double> ratio_to_crb;
