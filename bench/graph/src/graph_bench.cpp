@@ -266,6 +266,7 @@ void run_synthetic(const GraphBenchOptions& o, const std::vector<std::string>& m
                    std::size_t* done, std::size_t total) {
   for (const SweepCell& cell : synthetic_cells(o)) {
     std::map<std::string, Accumulator> acc;
+    std::map<std::string, Accumulator> inlier_only;  // robust methods on the inlier subgraph
     double sum_crb2 = 0;
     int crb_count = 0;
     std::string crb_failure;
@@ -304,6 +305,13 @@ void run_synthetic(const GraphBenchOptions& o, const std::vector<std::string>& m
         check_stop(o.stop);
         GraphResult result;
         acc[m].add(run_graph_method(m.c_str(), g.graph, &g.truth, 1, &result));
+        // The robustness target's reference (SyntheticRecord): the robust
+        // methods again without the outlier edges. Ceres is plain L2 unless
+        // given a loss, so it is not among them.
+        const graph::GraphMethod* entry = graph::find_graph_method(m);
+        if (entry && entry->robust && !entry->uses_ceres && spec.outlier_fraction > 0) {
+          inlier_only[m].add(run_graph_method(m.c_str(), inlier_subgraph(g), &g.truth, 1));
+        }
         if (m == "spanning-tree" && !result.rotations.empty()) {
           tree = std::move(result);
           have_tree = true;
@@ -333,6 +341,10 @@ void run_synthetic(const GraphBenchOptions& o, const std::vector<std::string>& m
         r.rms_error_deg = std::sqrt(a.sum_rms2 / a.with_errors);
         r.median_error_deg = a.sum_median / a.with_errors;
         r.max_error_deg = a.sum_max / a.with_errors;
+      }
+      const auto reference = inlier_only.find(m);
+      if (reference != inlier_only.end() && reference->second.with_errors > 0) {
+        r.inlier_only_median_error_deg = reference->second.sum_median / reference->second.with_errors;
       }
       if (crb_count > 0) {
         r.crb_rms_deg = std::sqrt(sum_crb2 / crb_count);

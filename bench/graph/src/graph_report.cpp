@@ -94,6 +94,7 @@ std::string synthetic_json(const SyntheticRecord& r) {
     << ", \"failure\": " << (r.failure.empty() ? "null" : json_string(r.failure))
     << ", \"rms_error_deg\": " << json_number(r.rms_error_deg)
     << ", \"median_error_deg\": " << json_number(r.median_error_deg)
+    << ", \"inlier_only_median_error_deg\": " << json_number(r.inlier_only_median_error_deg)
     << ", \"max_error_deg\": " << json_number(r.max_error_deg) << ", \"crb_rms_deg\": " << json_number(r.crb_rms_deg)
     << ", \"crb_failure\": " << (r.crb_failure.empty() ? "null" : json_string(r.crb_failure))
     << ", \"ratio_to_crb\": " << json_number(r.ratio_to_crb) << ", \"seconds\": " << json_number(r.seconds)
@@ -368,16 +369,17 @@ std::string targets_markdown(const GraphBenchResults& results) {
     const graph::GraphMethod* m = traits(method);
     if (!m) continue;
     if (m->robust) {
+      // Outlier-free: the same graphs without their outlier edges
+      // (SyntheticRecord::inlier_only_median_error_deg says why not the 0% cell).
       const SyntheticRecord* with = find("outliers", method, GraphTopology::erdos_renyi, 0.4, 2);
-      const SyntheticRecord* without = find("outliers", method, GraphTopology::erdos_renyi, 0, 2);
-      if (with && without) {
+      if (with) {
         ++rows;
-        const bool have = with->median_error_deg && without->median_error_deg;
-        const double ratio = have ? *with->median_error_deg / *without->median_error_deg : std::nan("");
-        o << "| 40% random outliers: median error at most 1.2 x outlier-free | " << method << " | erdos-renyi, n = "
-          << with->spec.views << ", 2 deg | "
-          << (have ? general(*with->median_error_deg, 3) + " / " + general(*without->median_error_deg, 3) + " deg = " +
-                         general(ratio, 3)
+        const bool have = with->median_error_deg && with->inlier_only_median_error_deg;
+        const double ratio = have ? *with->median_error_deg / *with->inlier_only_median_error_deg : std::nan("");
+        o << "| 40% random outliers: median error at most 1.2 x outlier-free (same graph, outlier edges removed) | "
+          << method << " | erdos-renyi, n = " << with->spec.views << ", 2 deg | "
+          << (have ? general(*with->median_error_deg, 3) + " / " + general(*with->inlier_only_median_error_deg, 3) +
+                         " deg = " + general(ratio, 3)
                    : missing_value(*with, false))
           << " | " << yes(have && ratio <= 1.2) << " |\n";
       }

@@ -201,6 +201,13 @@ struct SyntheticRecord {
   /// sqrt(mean over trials of RMS^2), mean of the medians, mean of the max
   /// (degrees); absent when every trial failed.
   std::optional<double> rms_error_deg, median_error_deg, max_error_deg;
+  /// Robust methods on graphs with outliers: the mean median error of the same
+  /// method on the same graphs with the outlier edges removed
+  /// (inlier_subgraph): the outlier-free reference of the robustness target.
+  /// (A graph of as many edges all inliers is not the reference: it has more
+  /// information, and even an oracle that dropped the outliers would be
+  /// sqrt(1 / (1 - fraction)) worse than on it, 1.29 at 40%.)
+  std::optional<double> inlier_only_median_error_deg;
   /// The Cramer-Rao bound on the RMS error over views after the global
   /// alignment (the intrinsic form of graph::cramer_rao_bound) for the same
   /// graphs' inlier edges, sqrt(mean over trials of the bound^2), degrees;
