@@ -155,7 +155,6 @@ std::vector<Eigen::Matrix3d> blocks_of(const Eigen::MatrixXd& y3) {
 
 RotationSynchronization::RotationSynchronization(const ComponentProblem& problem)
     : n_(static_cast<int>(problem.size())),
-      anchor_(problem.anchor),
       q_(connection_laplacian(problem)),
       grounded_(ground_laplacian(problem, SparseMatrix(q_))) {
   degree_.resize(n_);

@@ -108,7 +108,6 @@ class RotationSynchronization {
   Eigen::MatrixXd precondition(const Eigen::MatrixXd& y, const Eigen::MatrixXd& r) const;
 
   int n_ = 0;
-  int anchor_ = 0;
   SparseMatrix q_;
   GroundedLaplacian grounded_;
   double max_degree_ = 0;
