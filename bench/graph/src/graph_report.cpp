@@ -368,7 +368,7 @@ std::string targets_markdown(const GraphBenchResults& results) {
   for (const std::string& method : results.methods) {
     const graph::GraphMethod* m = traits(method);
     if (!m) continue;
-    if (m->robust) {
+    if (m->robust && !m->uses_ceres) {  // ceres is plain L2 unless given a loss (the sweep's rule too)
       // Outlier-free: the same graphs without their outlier edges
       // (SyntheticRecord::inlier_only_median_error_deg says why not the 0% cell).
       const SyntheticRecord* with = find("outliers", method, GraphTopology::erdos_renyi, 0.4, 2);
