@@ -251,12 +251,18 @@ std::set<std::string> render_accuracy_plots(const std::string& python, const std
     if (message) message("plots skipped: " + std::string(kNoScripts));
     return {};
   }
-  const std::string cmd = shell_quote(python) + " " + shell_quote(scripts_dir + "/bench_plots.py") + " " +
-                          shell_quote(results_json) + " " + shell_quote(out_dir) + " > " + shell_quote(log_file) +
-                          " 2>&1";
+  return run_plot_script(python, scripts_dir + "/bench_plots.py", results_json, out_dir, log_file, stop, message);
+}
+
+std::set<std::string> run_plot_script(const std::string& python, const std::string& script,
+                                      const std::string& results_json, const std::string& out_dir,
+                                      const std::string& log_file, const std::atomic<bool>* stop,
+                                      const std::function<void(const std::string&)>& message) {
+  const std::string cmd = shell_quote(python) + " " + shell_quote(script) + " " + shell_quote(results_json) + " " +
+                          shell_quote(out_dir) + " > " + shell_quote(log_file) + " 2>&1";
   const int status = run_shell(cmd, stop);
   if ((stop && stop->load()) || child_interrupted(status)) throw Interrupted{};
-  const std::string log = read_text_file(log_file);
+  const std::string log = file_exists(log_file) ? read_text_file(log_file) : std::string();
   if (status != 0 && message) {
     std::string text = log;
     while (!text.empty() && text.back() == '\n') text.pop_back();

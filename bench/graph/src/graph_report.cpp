@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "rotkit/bench/accuracy.h"
 #include "rotkit/bench/graph_bench.h"
 #include "rotkit/bench/report.h"
 #include "rotkit/bench/scipy_peer.h"
@@ -53,12 +54,6 @@ std::string cell_text(std::string s) {
   return s;
 }
 std::string failed(const std::string& why) { return "failed: " + cell_text(why); }
-
-std::string shell_quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
-}
 
 std::string run_json(const MethodRun& r) {
   std::ostringstream o;
@@ -571,26 +566,7 @@ std::set<std::string> render_graph_plots(const std::string& python, const std::s
     if (message) message("plots skipped: no rotkit checkout found (set ROTKIT_SOURCE_DIR or --scripts-dir)");
     return {};
   }
-  const std::string cmd = shell_quote(python) + " " + shell_quote(scripts_dir + "/bench_graph_plots.py") + " " +
-                          shell_quote(results_json) + " " + shell_quote(out_dir) + " > " + shell_quote(log_file) +
-                          " 2>&1";
-  const int status = run_shell(cmd, stop);
-  if ((stop && stop->load()) || child_interrupted(status)) throw Interrupted{};
-  const std::string log = file_exists(log_file) ? read_text_file(log_file) : std::string();
-  if (status != 0 && message) {
-    std::string text = log;
-    while (!text.empty() && text.back() == '\n') text.pop_back();
-    message("plots skipped: " + text);
-  }
-  std::set<std::string> plots;
-  std::istringstream names(log);
-  std::string name;
-  while (std::getline(names, name)) {
-    if (name.size() > 4 && name.substr(name.size() - 4) == ".png" && file_exists(out_dir + "/" + name)) {
-      plots.insert(name);
-    }
-  }
-  return plots;
+  return run_plot_script(python, scripts_dir + "/bench_graph_plots.py", results_json, out_dir, log_file, stop, message);
 }
 
 }  // namespace bench

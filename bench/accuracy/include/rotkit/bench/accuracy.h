@@ -78,5 +78,16 @@ std::set<std::string> render_accuracy_plots(const std::string& python, const std
                                             const std::string& log_file, const std::atomic<bool>* stop,
                                             const std::function<void(const std::string&)>& message);
 
+/// What render_accuracy_plots and the graph bench's plots share: runs
+/// `python script results_json out_dir > log_file 2>&1` and returns the .png
+/// names the script printed that exist in out_dir; a failing script is
+/// reported through `message` ("plots skipped: " + its output) and gives the
+/// plots it did write; throws Interrupted when `stop` is set or the script
+/// dies of SIGINT.
+std::set<std::string> run_plot_script(const std::string& python, const std::string& script,
+                                      const std::string& results_json, const std::string& out_dir,
+                                      const std::string& log_file, const std::atomic<bool>* stop,
+                                      const std::function<void(const std::string&)>& message);
+
 }  // namespace bench
 }  // namespace rotkit
