@@ -30,6 +30,7 @@ pybind11_add_module(rotkit_python NO_EXTRAS  # no LTO: keeps the build quick and
   src/bind_data.cpp
   src/bind_evaluate.cpp
   src/bind_graph.cpp
+  src/bind_rotation.cpp
 )
 set_target_properties(rotkit_python PROPERTIES
   OUTPUT_NAME _rotkit
@@ -37,8 +38,14 @@ set_target_properties(rotkit_python PROPERTIES
 target_link_libraries(rotkit_python PRIVATE rotkit::core rotkit::data rotkit::average rotkit::estimate rotkit::graph)
 rotkit_target_warnings(rotkit_python)
 configure_file(rotkit/__init__.py ${ROTKIT_PYTHON_DIR}/__init__.py @ONLY)
-foreach(py_module evaluate.py plot.py)  # rotkit.evaluate and its matplotlib plots (rotkit evaluate --plot)
+# Every other module of the package as it is (rotkit.evaluate and its plots,
+# the Rotation class, Slerp, RotationSpline, ...).
+file(GLOB python_modules CONFIGURE_DEPENDS RELATIVE ${CMAKE_CURRENT_SOURCE_DIR}/rotkit ${CMAKE_CURRENT_SOURCE_DIR}/rotkit/*.py)
+list(REMOVE_ITEM python_modules __init__.py)
+set(python_module_outputs ${ROTKIT_PYTHON_DIR}/__init__.py)
+foreach(py_module ${python_modules})
   configure_file(rotkit/${py_module} ${ROTKIT_PYTHON_DIR}/${py_module} COPYONLY)
+  list(APPEND python_module_outputs ${ROTKIT_PYTHON_DIR}/${py_module})
 endforeach()
 
 # Installed beside Debian's own modules for the chosen prefix
@@ -46,7 +53,7 @@ endforeach()
 set(ROTKIT_PYTHON_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages CACHE PATH
     "Where `cmake --install` puts the rotkit Python package (relative to the prefix)")
 install(TARGETS rotkit_python LIBRARY DESTINATION ${ROTKIT_PYTHON_INSTALL_DIR}/rotkit)
-install(FILES ${ROTKIT_PYTHON_DIR}/__init__.py ${ROTKIT_PYTHON_DIR}/evaluate.py ${ROTKIT_PYTHON_DIR}/plot.py
+install(FILES ${python_module_outputs}
         DESTINATION ${ROTKIT_PYTHON_INSTALL_DIR}/rotkit)
 
 # A sanitizer build (scripts/sanitize.sh) names its runtime here: the

@@ -53,3 +53,5 @@ from ._rotkit import GraphResult, average_graph, graph_methods, read_view_graph 
 from .evaluate import evaluate, read_trajectory  # noqa: F401,E402  (trajectory evaluation, the evo workflow)
 
 __version__ = "@PROJECT_VERSION@"
+from ._rotation import Rotation  # noqa: E402  (scipy.spatial.transform.Rotation's interface)
+from ._interpolate import RotationSpline, Slerp  # noqa: E402

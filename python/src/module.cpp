@@ -26,4 +26,5 @@ PYBIND11_MODULE(_rotkit, m) {
   rotkit::python::bind_data(m);
   rotkit::python::bind_evaluate(m);
   rotkit::python::bind_graph(m);
+  rotkit::python::bind_rotation(m);
 }

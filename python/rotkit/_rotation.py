@@ -1,0 +1,81 @@
+"""rotkit.Rotation: scipy.spatial.transform.Rotation's interface over rotkit's core.
+
+SKELETON (lead): the storage contract every part of the class relies on.
+
+* ``self._quat``: a C-contiguous float64 ndarray of shape ``self.shape + (4,)``,
+  scalar LAST (x, y, z, w) as scipy stores it, unit norm, the sign exactly as
+  scipy keeps it (from_quat normalizes but never flips a sign).
+* ``self._single``: True for a single rotation (``self._quat.shape == (4,)``).
+* ``Rotation._from_raw(quat_xyzw, single)``: builds one from a trusted array
+  (already unit, already C-contiguous float64), with no check and no copy.
+
+The operations on batches run in C++ (``_rotkit._rot_*`` in
+python/src/bind_rotation.cpp), on the numpy buffers in place with the GIL released.
+"""
+
+import numpy as np
+
+from . import _rotkit  # noqa: F401
+
+
+class Rotation:
+    """Rotation in 3 dimensions (scipy.spatial.transform.Rotation's interface)."""
+
+    __slots__ = ("_quat", "_single")
+
+    def __init__(self, quat, normalize=True, copy=True, *, scalar_first=False):
+        q = np.array(quat, dtype=np.float64, copy=True, order="C")
+        if q.shape[-1:] != (4,):
+            raise ValueError(f"Expected `quat` to have shape (..., 4), got {q.shape}.")
+        if scalar_first:
+            q = np.roll(q, -1, axis=-1)
+        q /= np.linalg.norm(q, axis=-1, keepdims=True)
+        self._quat = np.ascontiguousarray(q)
+        self._single = q.ndim == 1
+
+    @classmethod
+    def _from_raw(cls, quat_xyzw, single):
+        r = cls.__new__(cls)
+        r._quat = quat_xyzw
+        r._single = bool(single)
+        return r
+
+    @classmethod
+    def from_quat(cls, quat, *, scalar_first=False):
+        return cls(quat, scalar_first=scalar_first)
+
+    def as_quat(self, canonical=False, *, scalar_first=False):
+        q = self._quat.copy()
+        if canonical:
+            flip = (q[..., 3] < 0) | ((q[..., 3] == 0) & (q[..., 0] < 0))  # TODO: scipy's full rule
+            q[flip] *= -1
+        if scalar_first:
+            q = np.roll(q, 1, axis=-1)
+        return q
+
+    @property
+    def single(self):
+        return self._single
+
+    @property
+    def shape(self):
+        return self._quat.shape[:-1]
+
+    # ---- delegated to python/rotkit/_rotation_ops.py (mean, reduce, groups, align_vectors) ----
+    def mean(self, weights=None, axis=None, **kwargs):
+        from . import _rotation_ops
+        return _rotation_ops.mean(self, weights=weights, axis=axis, **kwargs)
+
+    def reduce(self, left=None, right=None, return_indices=False):
+        from . import _rotation_ops
+        return _rotation_ops.reduce(self, left=left, right=right, return_indices=return_indices)
+
+    @classmethod
+    def create_group(cls, group, axis="Z"):
+        from . import _rotation_ops
+        return _rotation_ops.create_group(cls, group, axis=axis)
+
+    @classmethod
+    def align_vectors(cls, a, b, weights=None, return_sensitivity=False):
+        from . import _rotation_ops
+        return _rotation_ops.align_vectors(cls, a, b, weights=weights, return_sensitivity=return_sensitivity)
