@@ -41,11 +41,13 @@ fi
 for lib in ${asan_runtime//:/ }; do
   [[ -f $lib ]] || { echo "sanitize.sh: sanitizer runtime $lib not found (clang: apt-get install libclang-rt-14-dev)" >&2; exit 2; }
 done
-# Benchmarks on: every target of the project is compiled with this compiler.
+# The Google Benchmark programs off (the Release build compiles them; they run
+# no test), which keeps CI within its budget; the benchmark harness that tests
+# run (rotkit-bench, bench/accuracy, bench/graph) is built all the same.
 cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$cxx" \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_CXX_FLAGS="$sanitize" \
   -DCMAKE_EXE_LINKER_FLAGS="$link_flags" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
-  -DROTKIT_BUILD_TESTS=ON -DROTKIT_BUILD_BENCHMARKS=ON \
+  -DROTKIT_BUILD_TESTS=ON -DROTKIT_BUILD_BENCHMARKS=OFF \
   -DROTKIT_PYTHON_TEST_PRELOAD="$asan_runtime" >/dev/null
 cmake --build "$build_dir" -j "$jobs"
 
