@@ -1,32 +1,352 @@
 // Batched residual angles and rotation vectors (detail/residual_kernels.h).
-// First version: the scalar reference (so3::log_quat per sample); the
-// vectorized kernels replace the loop bodies.
+//
+// Per sample, with d = m^-1 q = (w, v) and the sign of w folded (q and -q are
+// one rotation, theta in [0, pi]):
+//
+//   s = |v|,  theta / 2 = atan2(s, |w|) =
+//     atan(s / w)                          if s <= 0.66 w         (direct)
+//     pi/4 + atan((s - w) / (s + w))       if 0.66 w < s, 0.66 s < w  (middle)
+//     pi/2 - atan(w / s)                   if w <= 0.66 s         (near pi)
+//
+// so atan is only ever needed on [-0.66, 0.66], where Cephes' rational
+// atan(t) = t + t z P(z) / Q(z), z = t^2 (S. Moshier, Cephes Math Library,
+// atan.c: degree 4 over a monic degree 5, relative error about 1e-16 there)
+// is accurate. s - w is exact in the middle range (Sterbenz: s / w in
+// (0.66, 1.52) lies in [1/2, 2]), so each reduced argument carries one
+// rounding. pi/4 and pi/2 are added as a double plus their rounding error
+// (Cephes' MOREBITS), which keeps theta near pi to an ulp and theta <= fl(pi).
+//
+// The rotation vector is e = sign(w) (theta / s) v, with theta / s written as
+// 2 (atan(t) / t) / w = 2 (1 + z P / Q) / w in the direct range: no 0 / 0 at
+// the identity and full relative precision for tiny s.
+//
+// Tiny |v| (every component below 2^-480, i.e. theta below about 1e-144):
+// v and w are both scaled by 2^600 first (exact), so |v|^2 neither
+// underflows nor goes subnormal; theta depends on the ratio s / w only and
+// e on theta / s times v, so nothing is scaled back.
+//
+// Every step is branch-free (the ranges are selected, not branched on), so
+// the AVX2 kernel runs it on 4 samples per register; the baseline runs the
+// same operations per sample. On the AVX2 path the tail of n % 4 samples
+// goes through the same 4-lane block padded with the identity, so on either
+// path a sample's result does not depend on n or on its position.
 #include "rotkit/core/detail/residual_kernels.h"
 
+#include <algorithm>
 #include <cmath>
 
-#include "rotkit/core/so3.h"
+#include "rotkit/core/detail/simd_dispatch.h"
+
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+#include <immintrin.h>
+#endif
 
 namespace rotkit {
 namespace detail {
+namespace {
+
+// Cephes atan.c, P (degree 4) and Q (monic, degree 5) in z = t^2.
+constexpr double kP0 = -8.750608600031904122785e-1;
+constexpr double kP1 = -1.615753718733365076637e1;
+constexpr double kP2 = -7.500855792314704667340e1;
+constexpr double kP3 = -1.228866684490136173410e2;
+constexpr double kP4 = -6.485021904942025371773e1;
+constexpr double kQ0 = 2.485846490142306297962e1;
+constexpr double kQ1 = 1.650270098316988542046e2;
+constexpr double kQ2 = 4.328810604912902668951e2;
+constexpr double kQ3 = 4.853903996359136964868e2;
+constexpr double kQ4 = 1.945506571482613964425e2;
+
+/// The reduction's switch points (Cephes' 0.66): the rational is used on
+/// |t| <= 0.66 (the middle range's |t| is at most (1 - 0.66) / 1.66 = 0.21).
+constexpr double kDirectLimit = 0.66;
+/// pi/2 and pi/4 as a double plus the rest (pi/2 - fl(pi/2) = Cephes' MOREBITS).
+constexpr double kHalfPiHi = 1.57079632679489655800e+00;
+constexpr double kHalfPiLo = 6.123233995736765886130e-17;
+constexpr double kQuarterPiHi = 7.85398163397448278999e-01;
+constexpr double kQuarterPiLo = 3.061616997868382943065e-17;
+/// Below this largest |v_i|, |v|^2 would lose bits to underflow: scale first.
+constexpr double kTinyComponent = 0x1p-480;
+constexpr double kTinyScale = 0x1p600;
+
+/// The baseline: one sample, the same operations as a lane of the AVX2
+/// block (no FMA). Writes theta and, when `e` is not null, e.
+ROTKIT_SIMD_INLINE void residual_one(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b, double* theta_out,
+                                     double* e) {
+  // Hamilton product d = a b (Eigen's component formulas).
+  double w = a.w() * b.w() - a.x() * b.x() - a.y() * b.y() - a.z() * b.z();
+  double x = a.w() * b.x() + a.x() * b.w() + a.y() * b.z() - a.z() * b.y();
+  double y = a.w() * b.y() + a.y() * b.w() + a.z() * b.x() - a.x() * b.z();
+  double z = a.w() * b.z() + a.z() * b.w() + a.x() * b.y() - a.y() * b.x();
+  const double sign = w < 0 ? -1.0 : 1.0;
+  w = std::abs(w);
+  const double largest = std::max(std::abs(x), std::max(std::abs(y), std::abs(z)));
+  if (largest < kTinyComponent) {
+    w *= kTinyScale;
+    x *= kTinyScale;
+    y *= kTinyScale;
+    z *= kTinyScale;
+  }
+  const double s = std::sqrt(x * x + y * y + z * z);
+  const bool direct = s <= kDirectLimit * w;
+  const bool near_pi = w <= kDirectLimit * s;
+  double num, den, base_hi, base_lo;
+  if (direct) {
+    num = s, den = w, base_hi = 0, base_lo = 0;
+  } else if (near_pi) {
+    num = w, den = s, base_hi = kHalfPiHi, base_lo = kHalfPiLo;
+  } else {  // also NaN, which then propagates
+    num = s - w, den = s + w, base_hi = kQuarterPiHi, base_lo = kQuarterPiLo;
+  }
+  const double t = num / den;
+  const double zz = t * t;
+  const double p = (((kP0 * zz + kP1) * zz + kP2) * zz + kP3) * zz + kP4;
+  const double q = ((((zz + kQ0) * zz + kQ1) * zz + kQ2) * zz + kQ3) * zz + kQ4;
+  const double zpq = zz * p / q;  // atan(t) / t - 1
+  const double atan_t = t + t * zpq;
+  const double half = base_hi + ((near_pi && !direct ? -atan_t : atan_t) + base_lo);
+  const double theta = 2.0 * half;
+  *theta_out = theta;
+  if (e) {
+    const double k = sign * (direct ? 2.0 * (1.0 + zpq) / w : theta / s);
+    e[0] = k * x;
+    e[1] = k * y;
+    e[2] = k * z;
+  }
+}
+
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+
+/// 4 samples' theta (and e, in 3 registers, when wanted) with AVX2 + FMA.
+/// `q` points at 4 consecutive quaternions (Eigen order x, y, z, w each).
+template <bool kWantRotvec>
+ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void block4(const double* m, const double* q, __m256d* theta_out,
+                                                           __m256d* ex, __m256d* ey, __m256d* ez) {
+  // Structure of arrays: X = (x0, x1, x2, x3), ... (a 4x4 transpose).
+  const __m256d r0 = _mm256_loadu_pd(q), r1 = _mm256_loadu_pd(q + 4);
+  const __m256d r2 = _mm256_loadu_pd(q + 8), r3 = _mm256_loadu_pd(q + 12);
+  const __m256d t0 = _mm256_unpacklo_pd(r0, r1), t1 = _mm256_unpackhi_pd(r0, r1);
+  const __m256d t2 = _mm256_unpacklo_pd(r2, r3), t3 = _mm256_unpackhi_pd(r2, r3);
+  const __m256d bx = _mm256_permute2f128_pd(t0, t2, 0x20), bz = _mm256_permute2f128_pd(t0, t2, 0x31);
+  const __m256d by = _mm256_permute2f128_pd(t1, t3, 0x20), bw = _mm256_permute2f128_pd(t1, t3, 0x31);
+  const __m256d ax = _mm256_set1_pd(m[0]), ay = _mm256_set1_pd(m[1]);
+  const __m256d az = _mm256_set1_pd(m[2]), aw = _mm256_set1_pd(m[3]);
+
+  // d = a b, each component one FMA chain.
+  __m256d w = _mm256_fnmadd_pd(az, bz, _mm256_fnmadd_pd(ay, by, _mm256_fnmadd_pd(ax, bx, _mm256_mul_pd(aw, bw))));
+  __m256d x = _mm256_fnmadd_pd(az, by, _mm256_fmadd_pd(ay, bz, _mm256_fmadd_pd(ax, bw, _mm256_mul_pd(aw, bx))));
+  __m256d y = _mm256_fnmadd_pd(ax, bz, _mm256_fmadd_pd(az, bx, _mm256_fmadd_pd(ay, bw, _mm256_mul_pd(aw, by))));
+  __m256d z = _mm256_fnmadd_pd(ay, bx, _mm256_fmadd_pd(ax, by, _mm256_fmadd_pd(az, bw, _mm256_mul_pd(aw, bz))));
+
+  const __m256d sign_bit = _mm256_set1_pd(-0.0);
+  // sign(w) as the sign bit alone (w = -0 counts as +, as w < 0 does).
+  const __m256d w_negative = _mm256_and_pd(_mm256_cmp_pd(w, _mm256_setzero_pd(), _CMP_LT_OQ), sign_bit);
+  w = _mm256_andnot_pd(sign_bit, w);
+  const __m256d largest = _mm256_max_pd(_mm256_andnot_pd(sign_bit, x),
+                                        _mm256_max_pd(_mm256_andnot_pd(sign_bit, y), _mm256_andnot_pd(sign_bit, z)));
+  const __m256d scale = _mm256_blendv_pd(_mm256_set1_pd(1.0), _mm256_set1_pd(kTinyScale),
+                                         _mm256_cmp_pd(largest, _mm256_set1_pd(kTinyComponent), _CMP_LT_OQ));
+  w = _mm256_mul_pd(w, scale);
+  x = _mm256_mul_pd(x, scale);
+  y = _mm256_mul_pd(y, scale);
+  z = _mm256_mul_pd(z, scale);
+  const __m256d s = _mm256_sqrt_pd(_mm256_fmadd_pd(z, z, _mm256_fmadd_pd(y, y, _mm256_mul_pd(x, x))));
+
+  const __m256d limit = _mm256_set1_pd(kDirectLimit);
+  const __m256d direct = _mm256_cmp_pd(s, _mm256_mul_pd(limit, w), _CMP_LE_OQ);
+  const __m256d near_pi = _mm256_andnot_pd(direct, _mm256_cmp_pd(w, _mm256_mul_pd(limit, s), _CMP_LE_OQ));
+  // The middle range first, then overwritten where another range holds.
+  __m256d num = _mm256_sub_pd(s, w), den = _mm256_add_pd(s, w);
+  __m256d base_hi = _mm256_set1_pd(kQuarterPiHi), base_lo = _mm256_set1_pd(kQuarterPiLo);
+  num = _mm256_blendv_pd(_mm256_blendv_pd(num, w, near_pi), s, direct);
+  den = _mm256_blendv_pd(_mm256_blendv_pd(den, s, near_pi), w, direct);
+  base_hi = _mm256_blendv_pd(_mm256_blendv_pd(base_hi, _mm256_set1_pd(kHalfPiHi), near_pi), _mm256_setzero_pd(), direct);
+  base_lo = _mm256_blendv_pd(_mm256_blendv_pd(base_lo, _mm256_set1_pd(kHalfPiLo), near_pi), _mm256_setzero_pd(), direct);
+
+  const __m256d t = _mm256_div_pd(num, den);
+  const __m256d zz = _mm256_mul_pd(t, t);
+  __m256d p = _mm256_fmadd_pd(_mm256_set1_pd(kP0), zz, _mm256_set1_pd(kP1));
+  p = _mm256_fmadd_pd(p, zz, _mm256_set1_pd(kP2));
+  p = _mm256_fmadd_pd(p, zz, _mm256_set1_pd(kP3));
+  p = _mm256_fmadd_pd(p, zz, _mm256_set1_pd(kP4));
+  __m256d qq = _mm256_add_pd(zz, _mm256_set1_pd(kQ0));
+  qq = _mm256_fmadd_pd(qq, zz, _mm256_set1_pd(kQ1));
+  qq = _mm256_fmadd_pd(qq, zz, _mm256_set1_pd(kQ2));
+  qq = _mm256_fmadd_pd(qq, zz, _mm256_set1_pd(kQ3));
+  qq = _mm256_fmadd_pd(qq, zz, _mm256_set1_pd(kQ4));
+  const __m256d zpq = _mm256_div_pd(_mm256_mul_pd(zz, p), qq);
+  __m256d atan_t = _mm256_fmadd_pd(t, zpq, t);
+  atan_t = _mm256_xor_pd(atan_t, _mm256_and_pd(near_pi, sign_bit));  // pi/2 - atan(w / s)
+  const __m256d half = _mm256_add_pd(base_hi, _mm256_add_pd(atan_t, base_lo));
+  const __m256d theta = _mm256_add_pd(half, half);
+  *theta_out = theta;
+  if (kWantRotvec) {
+    const __m256d two = _mm256_set1_pd(2.0);
+    const __m256d k_num = _mm256_blendv_pd(theta, _mm256_fmadd_pd(two, zpq, two), direct);
+    const __m256d k_den = _mm256_blendv_pd(s, w, direct);
+    const __m256d k = _mm256_xor_pd(_mm256_div_pd(k_num, k_den), w_negative);
+    *ex = _mm256_mul_pd(k, x);
+    *ey = _mm256_mul_pd(k, y);
+    *ez = _mm256_mul_pd(k, z);
+  }
+}
+
+/// The 4 quaternions from samples[i]: in place for a full block, else (the
+/// tail, `valid` < 4 of them) a copy padded with the identity in `padded`.
+inline const double* block_source(const Eigen::Quaterniond* samples, std::size_t i, std::size_t valid,
+                                  double padded[16]) {
+  if (valid == 4) return samples[i].coeffs().data();
+  for (std::size_t j = 0; j < 4; ++j) {
+    for (int c = 0; c < 4; ++c) padded[4 * j + c] = j < valid ? samples[i + j].coeffs()[c] : (c == 3 ? 1.0 : 0.0);
+  }
+  return padded;
+}
+
+// (The loops below are written out, not passed as lambdas: GCC compiles a
+// lambda's body for the default target, where AVX2 intrinsics do not inline.)
+
+ROTKIT_SIMD_TARGET_AVX2_FMA void residual_angles_avx2(const Eigen::Quaterniond& m_conj,
+                                                      const Eigen::Quaterniond* samples, std::size_t n,
+                                                      double* angles) {
+  const double* m = m_conj.coeffs().data();
+  __m256d theta, unused;
+  double padded[16];
+  for (std::size_t i = 0; i < n; i += 4) {
+    const std::size_t valid = std::min<std::size_t>(4, n - i);
+    block4<false>(m, block_source(samples, i, valid, padded), &theta, &unused, &unused, &unused);
+    if (valid == 4) {
+      _mm256_storeu_pd(angles + i, theta);
+    } else {
+      alignas(32) double out[4];
+      _mm256_store_pd(out, theta);
+      std::copy(out, out + valid, angles + i);
+    }
+  }
+}
+
+/// (ex, ey, ez) lanes to 4 rows (e_j, junk) of a 4x4 transpose.
+ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void rotvec_rows(__m256d ex, __m256d ey, __m256d ez, __m256d rows[4]) {
+  const __m256d t0 = _mm256_unpacklo_pd(ex, ey), t1 = _mm256_unpackhi_pd(ex, ey);
+  const __m256d t2 = _mm256_unpacklo_pd(ez, ez), t3 = _mm256_unpackhi_pd(ez, ez);
+  rows[0] = _mm256_permute2f128_pd(t0, t2, 0x20);
+  rows[1] = _mm256_permute2f128_pd(t1, t3, 0x20);
+  rows[2] = _mm256_permute2f128_pd(t0, t2, 0x31);
+  rows[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
+}
+
+ROTKIT_SIMD_TARGET_AVX2_FMA void residual_rotvecs_avx2(const Eigen::Quaterniond& m_conj,
+                                                       const Eigen::Quaterniond* samples, std::size_t n,
+                                                       double* rotvecs, double* angles) {
+  const double* m = m_conj.coeffs().data();
+  __m256d theta, ex, ey, ez, rows[4];
+  double padded[16];
+  for (std::size_t i = 0; i < n; i += 4) {
+    const std::size_t valid = std::min<std::size_t>(4, n - i);
+    block4<true>(m, block_source(samples, i, valid, padded), &theta, &ex, &ey, &ez);
+    rotvec_rows(ex, ey, ez, rows);
+    if (valid == 4) {
+      // Overlapping stores in order: each row's 4th lane is overwritten by
+      // the next row's first; the last row stores 3 lanes only.
+      double* out = rotvecs + 3 * i;
+      _mm256_storeu_pd(out, rows[0]);
+      _mm256_storeu_pd(out + 3, rows[1]);
+      _mm256_storeu_pd(out + 6, rows[2]);
+      _mm_storeu_pd(out + 9, _mm256_castpd256_pd128(rows[3]));
+      _mm_store_sd(out + 11, _mm256_extractf128_pd(rows[3], 1));
+      if (angles) _mm256_storeu_pd(angles + i, theta);
+    } else {
+      alignas(32) double out[4][4];
+      for (int j = 0; j < 4; ++j) _mm256_store_pd(out[j], rows[j]);
+      for (std::size_t j = 0; j < valid; ++j) std::copy(out[j], out[j] + 3, rotvecs + 3 * (i + j));
+      if (angles) {
+        alignas(32) double t[4];
+        _mm256_store_pd(t, theta);
+        std::copy(t, t + valid, angles + i);
+      }
+    }
+  }
+}
+
+ROTKIT_SIMD_TARGET_AVX2_FMA ResidualSums residual_sums_avx2(const Eigen::Quaterniond& m_conj,
+                                                            const Eigen::Quaterniond* samples, std::size_t n,
+                                                            const double* weights) {
+  const double* m = m_conj.coeffs().data();
+  __m256d sx = _mm256_setzero_pd(), sy = sx, sz = sx, sq = sx, mx = sx;
+  __m256d theta, ex, ey, ez;
+  double padded[16];
+  for (std::size_t i = 0; i < n; i += 4) {
+    const std::size_t valid = std::min<std::size_t>(4, n - i);
+    block4<true>(m, block_source(samples, i, valid, padded), &theta, &ex, &ey, &ez);
+    __m256d w;
+    if (valid == 4) {
+      w = weights ? _mm256_loadu_pd(weights + i) : _mm256_set1_pd(1.0);
+    } else {
+      // The padding's lanes get weight 0: they add 0 and leave the max alone.
+      alignas(32) double tail[4] = {0, 0, 0, 0};
+      for (std::size_t j = 0; j < valid; ++j) tail[j] = weights ? weights[i + j] : 1.0;
+      w = _mm256_load_pd(tail);
+    }
+    sx = _mm256_fmadd_pd(w, ex, sx);
+    sy = _mm256_fmadd_pd(w, ey, sy);
+    sz = _mm256_fmadd_pd(w, ez, sz);
+    sq = _mm256_fmadd_pd(_mm256_mul_pd(w, theta), theta, sq);
+    const __m256d positive = _mm256_cmp_pd(w, _mm256_setzero_pd(), _CMP_GT_OQ);
+    mx = _mm256_max_pd(mx, _mm256_and_pd(positive, theta));
+  }
+  alignas(32) double lanes[5][4];
+  _mm256_store_pd(lanes[0], sx);
+  _mm256_store_pd(lanes[1], sy);
+  _mm256_store_pd(lanes[2], sz);
+  _mm256_store_pd(lanes[3], sq);
+  _mm256_store_pd(lanes[4], mx);
+  ResidualSums out;
+  out.rotvec_sum = Eigen::Vector3d((lanes[0][0] + lanes[0][1]) + (lanes[0][2] + lanes[0][3]),
+                                   (lanes[1][0] + lanes[1][1]) + (lanes[1][2] + lanes[1][3]),
+                                   (lanes[2][0] + lanes[2][1]) + (lanes[2][2] + lanes[2][3]));
+  out.angle_sq_sum = (lanes[3][0] + lanes[3][1]) + (lanes[3][2] + lanes[3][3]);
+  out.max_angle = std::max(std::max(lanes[4][0], lanes[4][1]), std::max(lanes[4][2], lanes[4][3]));
+  return out;
+}
+
+#endif  // ROTKIT_SIMD_HAVE_AVX2_FMA
+
+}  // namespace
 
 void residual_angles(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond* samples, std::size_t n,
                      double* angles) {
-  for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Quaterniond d = m_conj * samples[i];
-    angles[i] = 2.0 * std::atan2(d.vec().norm(), std::abs(d.w()));
-  }
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+  if (simd::use_avx2_fma()) return residual_angles_avx2(m_conj, samples, n, angles);
+#endif
+  for (std::size_t i = 0; i < n; ++i) residual_one(m_conj, samples[i], angles + i, nullptr);
 }
 
 void residual_rotvecs(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond* samples, std::size_t n,
                       double* rotvecs, double* angles) {
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+  if (simd::use_avx2_fma()) return residual_rotvecs_avx2(m_conj, samples, n, rotvecs, angles);
+#endif
   for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d e = so3::log_quat(m_conj * samples[i]);
-    rotvecs[3 * i] = e.x();
-    rotvecs[3 * i + 1] = e.y();
-    rotvecs[3 * i + 2] = e.z();
-    if (angles) angles[i] = e.norm();
+    double theta;
+    residual_one(m_conj, samples[i], &theta, rotvecs + 3 * i);
+    if (angles) angles[i] = theta;
   }
+}
+
+ResidualSums residual_sums(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond* samples, std::size_t n,
+                           const double* weights) {
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+  if (simd::use_avx2_fma()) return residual_sums_avx2(m_conj, samples, n, weights);
+#endif
+  ResidualSums out;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = weights ? weights[i] : 1.0;
+    double theta, e[3];
+    residual_one(m_conj, samples[i], &theta, e);
+    out.rotvec_sum += w * Eigen::Vector3d(e[0], e[1], e[2]);
+    out.angle_sq_sum += w * theta * theta;
+    if (w > 0) out.max_angle = std::max(out.max_angle, theta);
+  }
+  return out;
 }
 
 }  // namespace detail

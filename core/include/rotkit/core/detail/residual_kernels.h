@@ -5,7 +5,31 @@
 // For d_i = m^-1 q_i = (w_i, v_i): theta_i = 2 atan2(|v_i|, |w_i|) in [0, pi]
 // (the sign of q_i is irrelevant) and e_i = log(d_i) = theta_i v_i / |v_i|
 // (right tangent space of m), as so3::log_quat, to the same accuracy (tested
-// against a 113-bit reference in tests/core).
+// against a 113-bit reference in tests/core/test_residual_kernels.cpp).
+//
+// Method (core/src/residual_kernels.cpp): atan2 without a libm call, by a
+// three-way range reduction of the ratio of |v| and |w| to [-0.66, 0.66] and
+// Cephes' degree 4/5 rational for atan there (S. Moshier, Cephes Math
+// Library, atan.c), branch-free so that 4 samples share one AVX2 register.
+// The paths (core's simd_dispatch.h: AVX2 + FMA where the CPU has it, the
+// baseline otherwise, ROTKIT_FORCE_SCALAR=1 forces the baseline) run the
+// same operations and differ only by FMA contraction.
+//
+// Accuracy (measured against __float128 in the tests, both paths): for the
+// d_i the double product m^-1 q_i gives, theta_i and e_i are within a few
+// ulps (relative) of the exact log of that d_i at every angle, from
+// subnormal |v_i| to theta = pi with w of either sign. The product itself
+// rounds each component of d_i by a few eps (absolute), as so3::log_quat's
+// caller does: for general m the residual is therefore within a few ulps
+// plus a few eps absolute of the exact residual of the given m and q_i.
+// theta_i <= fl(pi) always (never one ulp above, unlike |e_i|).
+//
+// Cost: O(n), no allocation, no libm call; 3 divisions and 1 square root
+// per sample (shared by 4 lanes on the AVX2 path).
+//
+// Preconditions (not checked): samples of norm 1 up to rounding (any norm
+// in [2^-400, 2^400] gives the residual of q / |q|, the formulas being scale
+// invariant); the zero quaternion gives NaN, a NaN component gives NaN.
 //
 // An implementation detail of rotkit's modules (detail/), not part of the API.
 #pragma once
@@ -27,6 +51,20 @@ void residual_angles(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond*
 /// angles[i] = theta_i = |e_i|.
 void residual_rotvecs(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond* samples, std::size_t n,
                       double* rotvecs, double* angles);
+
+/// Weighted sums of the residuals in one pass, nothing stored per sample.
+struct ResidualSums {
+  Eigen::Vector3d rotvec_sum = Eigen::Vector3d::Zero();  ///< sum_i w_i e_i
+  double angle_sq_sum = 0;                               ///< sum_i w_i theta_i^2
+  double max_angle = 0;                                  ///< max theta_i over w_i > 0 (0 for none)
+};
+
+/// The sums of residual_rotvecs' results with weights w_i = weights[i]
+/// (all 1 when `weights` is null; weights are finite and >= 0, not checked).
+/// The two paths sum in different orders (4 lanes, then across them, on the
+/// AVX2 path), so the sums agree to the rounding of a sum of n terms.
+ResidualSums residual_sums(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond* samples, std::size_t n,
+                           const double* weights);
 
 }  // namespace detail
 }  // namespace rotkit
