@@ -33,3 +33,9 @@ rotkit_target_warnings(rotkit_bench_average_speed)
 add_executable(rotkit_bench_trajectory_evaluation trajectory_evaluation_bench.cpp)
 target_link_libraries(rotkit_bench_trajectory_evaluation PRIVATE rotkit::estimate)
 rotkit_target_warnings(rotkit_bench_trajectory_evaluation)
+
+# core's batched residual kernels (AVX2 + FMA and baseline) beside so3::log_quat, libm atan2 and
+# Eigen's AngleAxisd loops, at n = 1e3, 1e5, 1e6; ns per sample and ratios.
+add_executable(rotkit_bench_residual residual_speed.cpp)
+target_link_libraries(rotkit_bench_residual PRIVATE rotkit::core benchmark::benchmark)
+rotkit_target_warnings(rotkit_bench_residual)

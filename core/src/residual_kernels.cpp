@@ -34,6 +34,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 
 #include "rotkit/core/detail/simd_dispatch.h"
 
@@ -69,6 +71,26 @@ constexpr double kQuarterPiLo = 3.061616997868382943065e-17;
 constexpr double kTinyComponent = 0x1p-480;
 constexpr double kTinyScale = 0x1p600;
 
+/// c ? a : b on the bits (branch-free).
+inline double select(bool c, double a, double b) {
+  std::uint64_t ua, ub;
+  std::memcpy(&ua, &a, sizeof ua);
+  std::memcpy(&ub, &b, sizeof ub);
+  const std::uint64_t mask = 0 - static_cast<std::uint64_t>(c);
+  const std::uint64_t r = (ua & mask) | (ub & ~mask);
+  double out;
+  std::memcpy(&out, &r, sizeof out);
+  return out;
+}
+/// c ? -a : a on the bits.
+inline double flip_sign(bool c, double a) {
+  std::uint64_t ua;
+  std::memcpy(&ua, &a, sizeof ua);
+  ua ^= static_cast<std::uint64_t>(c) << 63;
+  std::memcpy(&a, &ua, sizeof ua);
+  return a;
+}
+
 /// The baseline: one sample, the same operations as a lane of the AVX2
 /// block (no FMA). Writes theta and, when `e` is not null, e.
 ROTKIT_SIMD_INLINE void residual_one(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b, double* theta_out,
@@ -90,25 +112,24 @@ ROTKIT_SIMD_INLINE void residual_one(const Eigen::Quaterniond& a, const Eigen::Q
   const double s = std::sqrt(x * x + y * y + z * z);
   const bool direct = s <= kDirectLimit * w;
   const bool near_pi = w <= kDirectLimit * s;
-  double num, den, base_hi, base_lo;
-  if (direct) {
-    num = s, den = w, base_hi = 0, base_lo = 0;
-  } else if (near_pi) {
-    num = w, den = s, base_hi = kHalfPiHi, base_lo = kHalfPiLo;
-  } else {  // also NaN, which then propagates
-    num = s - w, den = s + w, base_hi = kQuarterPiHi, base_lo = kQuarterPiLo;
-  }
+  // Selects on the bits, not branches: the range changes at random from
+  // sample to sample, and a mispredicted branch costs more than the
+  // arithmetic (GCC turns ?: on doubles into jumps here).
+  const double num = select(direct, s, select(near_pi, w, s - w));  // middle range also for NaN, which propagates
+  const double den = select(direct, w, select(near_pi, s, s + w));
+  const double base_hi = select(direct, 0.0, select(near_pi, kHalfPiHi, kQuarterPiHi));
+  const double base_lo = select(direct, 0.0, select(near_pi, kHalfPiLo, kQuarterPiLo));
   const double t = num / den;
   const double zz = t * t;
   const double p = (((kP0 * zz + kP1) * zz + kP2) * zz + kP3) * zz + kP4;
   const double q = ((((zz + kQ0) * zz + kQ1) * zz + kQ2) * zz + kQ3) * zz + kQ4;
   const double zpq = zz * p / q;  // atan(t) / t - 1
   const double atan_t = t + t * zpq;
-  const double half = base_hi + ((near_pi && !direct ? -atan_t : atan_t) + base_lo);
+  const double half = base_hi + (flip_sign(near_pi && !direct, atan_t) + base_lo);
   const double theta = 2.0 * half;
   *theta_out = theta;
   if (e) {
-    const double k = sign * (direct ? 2.0 * (1.0 + zpq) / w : theta / s);
+    const double k = sign * (select(direct, 2.0 * (1.0 + zpq), theta) / select(direct, w, s));
     e[0] = k * x;
     e[1] = k * y;
     e[2] = k * z;

@@ -151,11 +151,24 @@ Errors measure(const Eigen::Quaterniond& m_conj, const Quats& samples) {
 
 TEST(ResidualKernels, WithinFewUlpsOfTheExactLogAtEveryAngle) {
   const Quats samples = regime_samples();
+  // The per-sample code the kernels replace, measured on the same samples
+  // for the record: so3::log_quat (its e and |e|) and 2 atan2(|v|, |w|) with
+  // Eigen's norm(), whose |v|^2 underflows below 1e-154.
+  double log_quat_rotvec = 0, log_quat_angle = 0, atan2_angle = 0;
+  for (const auto& q : samples) {
+    const Exact x = exact_residual(Eigen::Quaterniond::Identity(), q);
+    const Eigen::Vector3d e = so3::log_quat(q);
+    log_quat_rotvec = std::max(log_quat_rotvec, rotvec_ulps(e.data(), x));
+    log_quat_angle = std::max(log_quat_angle, angle_ulps(e.norm(), x));
+    atan2_angle = std::max(atan2_angle, angle_ulps(2.0 * std::atan2(q.vec().norm(), std::abs(q.w())), x));
+  }
+  std::cout << "[ per-sample code on the same samples ] so3::log_quat: rotation vector " << log_quat_rotvec
+            << " ulp, |e| " << log_quat_angle << " ulp; 2 atan2(|v|, |w|): " << atan2_angle << " ulp\n";
   for (const simd::Path path : paths()) {
     simd::ScopedPath scoped(path);
     const Errors err = measure(Eigen::Quaterniond::Identity(), samples);
-    EXPECT_LE(err.angle, 3.0) << simd::to_string(path);
-    EXPECT_LE(err.rotvec, 4.0) << simd::to_string(path);
+    EXPECT_LE(err.angle, 2.5) << simd::to_string(path);
+    EXPECT_LE(err.rotvec, 3.0) << simd::to_string(path);
     std::cout << "[ residual kernels, " << simd::to_string(path) << ", " << samples.size()
               << " samples over every regime ] max error: angle " << err.angle << " ulp, rotation vector "
               << err.rotvec << " ulp\n";
