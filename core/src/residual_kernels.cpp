@@ -92,7 +92,9 @@ inline double flip_sign(bool c, double a) {
 }
 
 /// The baseline: one sample, the same operations as a lane of the AVX2
-/// block (no FMA). Writes theta and, when `e` is not null, e.
+/// block, without explicit FMA (a compiler may still contract a * b + c
+/// where the baseline target has FMA, as GCC does on aarch64). Writes theta
+/// and, when `e` is not null, e.
 ROTKIT_SIMD_INLINE void residual_one(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b, double* theta_out,
                                      double* e) {
   // Hamilton product d = a b (Eigen's component formulas).
@@ -100,7 +102,7 @@ ROTKIT_SIMD_INLINE void residual_one(const Eigen::Quaterniond& a, const Eigen::Q
   double x = a.w() * b.x() + a.x() * b.w() + a.y() * b.z() - a.z() * b.y();
   double y = a.w() * b.y() + a.y() * b.w() + a.z() * b.x() - a.x() * b.z();
   double z = a.w() * b.z() + a.z() * b.w() + a.x() * b.y() - a.y() * b.x();
-  const double sign = w < 0 ? -1.0 : 1.0;
+  const bool w_negative = w < 0;  // -0 counts as +0, as in so3::log_quat
   w = std::abs(w);
   const double largest = std::max(std::abs(x), std::max(std::abs(y), std::abs(z)));
   if (largest < kTinyComponent) {
@@ -129,7 +131,7 @@ ROTKIT_SIMD_INLINE void residual_one(const Eigen::Quaterniond& a, const Eigen::Q
   const double theta = 2.0 * half;
   *theta_out = theta;
   if (e) {
-    const double k = sign * (select(direct, 2.0 * (1.0 + zpq), theta) / select(direct, w, s));
+    const double k = flip_sign(w_negative, select(direct, 2.0 * (1.0 + zpq), theta) / select(direct, w, s));
     e[0] = k * x;
     e[1] = k * y;
     e[2] = k * z;

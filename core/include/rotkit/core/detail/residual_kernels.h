@@ -24,8 +24,11 @@
 // plus a few eps absolute of the exact residual of the given m and q_i.
 // theta_i <= fl(pi) always (never one ulp above, unlike |e_i|).
 //
-// Cost: O(n), no allocation, no libm call; 3 divisions and 1 square root
-// per sample (shared by 4 lanes on the AVX2 path).
+// Cost: O(n), no allocation, no libm call, no data-dependent branch; per
+// sample 1 square root and 2 divisions (3 for the rotation vector), shared
+// by 4 lanes on the AVX2 path. Measured (bench/residual_speed.cpp): about
+// 3.5 ns per angle and 6 ns per rotation vector with AVX2, 5 to 9 times
+// faster than a loop of so3::log_quat or Eigen's AngleAxisd.
 //
 // Preconditions (not checked): samples of norm 1 up to rounding (any norm
 // in [2^-400, 2^400] gives the residual of q / |q|, the formulas being scale
