@@ -114,7 +114,9 @@ Quats regime_samples() {
     }
   }
   // Tiny and subnormal |v| with w = 1 (theta = 2 |v| to 1 part in 1e-300).
-  for (double v : {1e-150, 1e-160, 3e-200, 1e-300, 2.2250738585072014e-308, 4e-310, 5e-324}) {
+  // (2^-480 and the double below it: the two sides of the kernel's rescaling.)
+  for (double v : {0x1p-480, 0x1.fffffffffffffp-481, 1e-150, 1e-160, 3e-200, 1e-300, 2.2250738585072014e-308, 4e-310,
+                   5e-324}) {
     add(Eigen::Quaterniond(1, v, -0.5 * v, 0.25 * v));
     add(Eigen::Quaterniond(1, 0, v, 0));
   }
