@@ -22,13 +22,19 @@
 // rounds each component of d_i by a few eps (absolute), as so3::log_quat's
 // caller does: for general m the residual is therefore within a few ulps
 // plus a few eps absolute of the exact residual of the given m and q_i.
-// theta_i <= fl(pi) always (never one ulp above, unlike |e_i|).
+// theta_i <= fl(pi) always (never one ulp above, unlike |e_i|). Measured
+// on both paths: at most 1.5 ulp (theta) and 2.0 ulp (e, normwise) for exact
+// d_i over every regime; for random m, |theta_i - exact| at most 2.1 eps,
+// where a loop of so3::log_quat(m^-1 q_i) reaches 4.0 eps. Unlike
+// 2 atan2(d.vec().norm(), |w|) (whose |v|^2 underflows below 1e-154), tiny
+// and subnormal angles keep full relative precision.
 //
 // Cost: O(n), no allocation, no libm call, no data-dependent branch; per
 // sample 1 square root and 2 divisions (3 for the rotation vector), shared
 // by 4 lanes on the AVX2 path. Measured (bench/residual_speed.cpp): about
 // 3.5 ns per angle and 6 ns per rotation vector with AVX2, 5 to 9 times
-// faster than a loop of so3::log_quat or Eigen's AngleAxisd.
+// faster than a loop of so3::log_quat or Eigen's AngleAxisd; the baseline
+// about 14 and 20 ns (a loop of libm atan2: 18 ns).
 //
 // Preconditions (not checked): samples of norm 1 up to rounding (any norm
 // in [2^-400, 2^400] gives the residual of q / |q|, the formulas being scale
