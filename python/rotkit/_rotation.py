@@ -61,21 +61,41 @@ class Rotation:
     def shape(self):
         return self._quat.shape[:-1]
 
-    # ---- delegated to python/rotkit/_rotation_ops.py (mean, reduce, groups, align_vectors) ----
-    def mean(self, weights=None, axis=None, **kwargs):
+    # ---- delegated to python/rotkit/_rotation_ops.py (mean, reduce, groups, align_vectors; rotkit's extras) ----
+    def mean(self, weights=None, axis=None, *, method=None, return_statistics=False, **options):
+        """scipy's chordal L2 mean over `axis`; `method=` any rotkit mean, `return_statistics=True` its MeanResult."""
         from . import _rotation_ops
-        return _rotation_ops.mean(self, weights=weights, axis=axis, **kwargs)
+        return _rotation_ops.mean(self, weights=weights, axis=axis, method=method,
+                                  return_statistics=return_statistics, **options)
 
     def reduce(self, left=None, right=None, return_indices=False):
+        """q = l * p * r of the smallest magnitude, l in `left`, r in `right` (scipy's reduce)."""
         from . import _rotation_ops
         return _rotation_ops.reduce(self, left=left, right=right, return_indices=return_indices)
 
     @classmethod
     def create_group(cls, group, axis="Z"):
+        """The rotation group 'I', 'O', 'T', 'Dn' or 'Cn' (scipy's create_group)."""
         from . import _rotation_ops
         return _rotation_ops.create_group(cls, group, axis=axis)
 
     @classmethod
     def align_vectors(cls, a, b, weights=None, return_sensitivity=False):
+        """The rotation best mapping `b` to `a`, with rssd (and the sensitivity matrix), as scipy's."""
         from . import _rotation_ops
         return _rotation_ops.align_vectors(cls, a, b, weights=weights, return_sensitivity=return_sensitivity)
+
+    @classmethod
+    def align_vectors_robust(cls, a, b, weights=None, *, loss="huber:0.1", ransac_threshold=None,
+                             max_iterations=100, seed=12345):
+        """align_vectors under a robust loss (Ceres), optionally after RANSAC: (rotation, rotkit.FitResult)."""
+        from . import _rotation_ops
+        return _rotation_ops.align_vectors_robust(cls, a, b, weights=weights, loss=loss,
+                                                  ransac_threshold=ransac_threshold,
+                                                  max_iterations=max_iterations, seed=seed)
+
+    @classmethod
+    def from_file(cls, path, format="csv", *, order="wxyz", return_data=False, **options):
+        """The rotations of a file in any format rotkit reads (rotkit.read_rotations)."""
+        from . import _rotation_ops
+        return _rotation_ops.from_file(cls, path, format=format, order=order, return_data=return_data, **options)

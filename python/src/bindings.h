@@ -13,6 +13,7 @@ void bind_data(pybind11::module_& m);
 void bind_evaluate(pybind11::module_& m);
 void bind_graph(pybind11::module_& m);
 void bind_rotation(pybind11::module_& m);
+void bind_rotation_ops(pybind11::module_& m);
 
 }  // namespace python
 }  // namespace rotkit
