@@ -182,11 +182,9 @@ def _octahedral():
 
 
 def _even_permutations():
-    perms = []
-    for p in ((0, 1, 2, 3), (0, 2, 3, 1), (0, 3, 1, 2), (1, 0, 3, 2), (1, 2, 0, 3), (1, 3, 2, 0),
-              (2, 0, 1, 3), (2, 1, 3, 0), (2, 3, 0, 1), (3, 0, 2, 1), (3, 1, 0, 2), (3, 2, 1, 0)):
-        perms.append(p)
-    return perms
+    """The 12 even permutations of (0, 1, 2, 3) (A_4)."""
+    return ((0, 1, 2, 3), (0, 2, 3, 1), (0, 3, 1, 2), (1, 0, 3, 2), (1, 2, 0, 3), (1, 3, 2, 0),
+            (2, 0, 1, 3), (2, 1, 3, 0), (2, 3, 0, 1), (3, 0, 2, 1), (3, 1, 0, 2), (3, 2, 1, 0))
 
 
 def _icosahedral():
@@ -246,10 +244,17 @@ def create_group(cls, group, axis="Z"):
     if order < 1:
         raise ValueError("Group order must be positive")
     k = "xyz".index(axis.lower())
-    q = {"I": _icosahedral, "O": _octahedral, "T": _tetrahedral}[symbol]() if symbol in "IOT" else (
-        _dicyclic(order, k) if symbol == "D" else _cyclic(order, k))
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    if symbol in "IOT":
+        # constant tables, built once (a copy per call: Rotations are mutable)
+        if symbol not in _POLYHEDRAL:
+            table = {"I": _icosahedral, "O": _octahedral, "T": _tetrahedral}[symbol]()
+            _POLYHEDRAL[symbol] = np.ascontiguousarray(table / np.linalg.norm(table, axis=1, keepdims=True))
+        return cls._from_raw(_POLYHEDRAL[symbol].copy(), False)
+    q = _dicyclic(order, k) if symbol == "D" else _cyclic(order, k)
     return cls._from_raw(np.ascontiguousarray(q, dtype=np.float64), False)
+
+
+_POLYHEDRAL = {}
 
 
 # ------------------------------------------------------- align_vectors ----

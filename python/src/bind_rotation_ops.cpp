@@ -180,6 +180,13 @@ py::tuple reduce_kernel(const In& p_in, const In& l_in, const In& r_in) {
 // notes (Markley's covariance up to the noise variance):
 // mean(w) / zeta (kappa I + B B^T), zeta = (s0+s1)(s1+s2)(s2+s0), kappa = s0 s1 + s1 s2 + s2 s0.
 // Returns (quat xyzw, rssd, sensitivity (3, 3), poorly_defined).
+// GCC 12 reports m_singularValues[2] of a fixed-size JacobiSVD as maybe
+// uninitialized after compute() (a false positive of its inliner: compute()
+// writes all three); silenced for this function only.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 py::tuple align_svd(const In& a_in, const In& b_in, const In& w_in) {
   const py::ssize_t n = a_in.shape(0);
   const double *a = a_in.data(), *b = b_in.data(), *w = w_in.data();
@@ -197,7 +204,7 @@ py::tuple align_svd(const In& a_in, const In& b_in, const In& w_in) {
       norms += w[i] * (ai.squaredNorm() + bi.squaredNorm());
       weight_sum += w[i];
     }
-    Eigen::JacobiSVD<Mat> svd(big_b, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    const Eigen::JacobiSVD<Mat> svd(big_b, Eigen::ComputeFullU | Eigen::ComputeFullV);
     Mat u = svd.matrixU();
     const Mat v = svd.matrixV();
     Vec s = svd.singularValues();
@@ -220,6 +227,9 @@ py::tuple align_svd(const In& a_in, const In& b_in, const In& w_in) {
   std::copy(sens_rows.data(), sens_rows.data() + 9, sens.mutable_data());
   return py::make_tuple(quat, rssd, sens, poorly_defined);
 }
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 // The infinite-weight (align-constrain) case: pair `primary` aligned exactly by
 // the shortest rotation, then the rotation about a_primary best aligning the
