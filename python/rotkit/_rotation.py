@@ -63,7 +63,23 @@ class Rotation:
 
     # ---- delegated to python/rotkit/_rotation_ops.py (mean, reduce, groups, align_vectors; rotkit's extras) ----
     def mean(self, weights=None, axis=None, *, method=None, return_statistics=False, **options):
-        """scipy's chordal L2 mean over `axis`; `method=` any rotkit mean, `return_statistics=True` its MeanResult."""
+        """Mean of the rotations (scipy's Rotation.mean), or any of rotkit's means with its statistics.
+
+        weights: non-negative, broadcastable to the rotation shape. axis: None
+        (all), an int or a tuple of ints. Without `method`: scipy's chordal L2
+        mean (the rotation M minimizing sum w_i ||A_i - M||_F^2), a single
+        rotation when every axis is reduced; its quaternion is canonical.
+
+        method: a name of rotkit.mean_methods() ("chordal", "quat-eigen",
+        "karcher", "l1", "nlerp", "huber", "cauchy", "tls", "huber-ceres", ...);
+        `options` go to rotkit.mean (scale_rad, outlier_threshold_rad,
+        max_iterations, tolerance_rad, allow_degenerate). return_statistics:
+        also return rotkit.MeanResult (residuals, spread, covariance of the mean
+        in rad^2 in its right tangent space, convergence, uniqueness), one per
+        output rotation (an object array for an axis reduction). Raises
+        ValueError for an empty set, rotkit.DegenerateInput for a rotkit mean
+        that is not unique (unless allow_degenerate=True).
+        """
         from . import _rotation_ops
         return _rotation_ops.mean(self, weights=weights, axis=axis, method=method,
                                   return_statistics=return_statistics, **options)
@@ -88,7 +104,15 @@ class Rotation:
     @classmethod
     def align_vectors_robust(cls, a, b, weights=None, *, loss="huber:0.1", ransac_threshold=None,
                              max_iterations=100, seed=12345):
-        """align_vectors under a robust loss (Ceres), optionally after RANSAC: (rotation, rotkit.FitResult)."""
+        """The rotation C with a_i ~ C b_i (as align_vectors) under a robust loss: (rotation, rotkit.FitResult).
+
+        loss: one of rotkit's robust losses with its scale in radians ("none",
+        "huber:S", "cauchy:S", "tukey:S", ...), solved by Levenberg-Marquardt
+        (Ceres) from the closed form; the directions are normalized. With
+        ransac_threshold (radians): RANSAC on the directions first (seed), then
+        the robust refinement. The FitResult has inliers, rmse and the covariance
+        (3x3 rad^2, right tangent space).
+        """
         from . import _rotation_ops
         return _rotation_ops.align_vectors_robust(cls, a, b, weights=weights, loss=loss,
                                                   ransac_threshold=ransac_threshold,
@@ -96,6 +120,13 @@ class Rotation:
 
     @classmethod
     def from_file(cls, path, format="csv", *, order="wxyz", return_data=False, **options):
-        """The rotations of a file in any format rotkit reads (rotkit.read_rotations)."""
+        """The rotations of a file in any format rotkit reads (rotkit.file_formats(), rotkit.read_rotations).
+
+        order: the quaternion columns of formats that leave it to the caller
+        (csv: "wxyz" by default, or "xyzw"). options: representation, degrees,
+        weights, times, graph, lenient (read_rotations'). A bad row raises
+        rotkit.ParseError "FILE:LINE: what". return_data=True also returns
+        read_rotations' dict (times, weights, translations, lines, ids, ...).
+        """
         from . import _rotation_ops
         return _rotation_ops.from_file(cls, path, format=format, order=order, return_data=return_data, **options)

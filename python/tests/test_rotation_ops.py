@@ -130,6 +130,8 @@ class MeanTest(unittest.TestCase):
         self.assertLess(angle_between(one.as_quat(), q)[0], 1e-12)
         with self.assertRaisesRegex(ValueError, "Mean of an empty rotation set is undefined."):
             Rotation.from_quat(np.zeros((0, 4))).mean()
+        with self.assertRaisesRegex(ValueError, "Mean of an empty rotation set is undefined."):
+            Rotation.from_quat(np.zeros((3, 0, 4))).mean(axis=1)
         r = Rotation.from_quat(random_quats(5, np.random.default_rng(6)))
         with self.assertRaisesRegex(ValueError, "non-negative"):
             r.mean([1, 1, -1, 1, 1])

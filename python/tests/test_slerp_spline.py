@@ -65,6 +65,17 @@ class SlerpTest(unittest.TestCase):
         np.testing.assert_allclose(single.as_quat(), SciSlerp(times, SciRotation.from_quat(q))(times[3] + 0.01).as_quat(),
                                    atol=1e-13)
 
+    @needs_scipy
+    def test_attributes_as_scipy(self):
+        rng = np.random.default_rng(24)
+        q = random_quats(5, rng)
+        times = [0, 1, 3, 4, 7]
+        ours, ref = Slerp(times, Rotation.from_quat(q)), SciSlerp(times, SciRotation.from_quat(q))
+        np.testing.assert_array_equal(ours.times, ref.times)
+        np.testing.assert_array_equal(ours.timedelta, ref.timedelta)
+        np.testing.assert_allclose(ours.rotvecs, ref.rotvecs, atol=1e-14)
+        np.testing.assert_array_equal(ours.rotations.as_quat(), ref.rotations.as_quat())
+
     def test_constant_rate_and_keyframes(self):
         rng = np.random.default_rng(21)
         q = random_quats(2, rng)
@@ -185,6 +196,26 @@ class RotationSplineTest(unittest.TestCase):
         t = np.linspace(0, 3, 13)
         np.testing.assert_allclose(s(t, 1), np.broadcast_to(omega, (13, 3)), atol=1e-9)
         np.testing.assert_allclose(s(t, 2), 0, atol=1e-8)
+
+    @needs_scipy
+    def test_small_and_zero_steps(self):
+        # steps of 1e-6 rad (the small-angle series of every coefficient) and repeated keyframes
+        rng = np.random.default_rng(31)
+        base = random_quats(1, rng)[0]
+        times = np.array([0.0, 1.0, 2.0, 3.0])
+        rv = np.cumsum(rng.normal(size=(4, 3)) * 1e-6, axis=0)
+        half = np.linalg.norm(rv, axis=1, keepdims=True) / 2
+        steps = np.concatenate([np.sin(half) * rv / (2 * half), np.cos(half)], axis=1)
+        q = quat_multiply(np.broadcast_to(base, (4, 4)), steps)
+        t = np.linspace(-0.2, 3.2, 23)
+        ours, ref = RotationSpline(times, Rotation.from_quat(q)), SciRotationSpline(times, SciRotation.from_quat(q))
+        np.testing.assert_allclose(ours(t).as_quat(), ref(t).as_quat(), atol=1e-14)
+        np.testing.assert_allclose(ours(t, 1), ref(t, 1), atol=1e-14)
+        np.testing.assert_allclose(ours(t, 2), ref(t, 2), atol=1e-13)
+        still = RotationSpline(times, Rotation.from_quat(np.broadcast_to(base, (4, 4)).copy()))
+        self.assertLess(angle_between(still(t).as_quat(), base).max(), 1e-15)
+        np.testing.assert_array_equal(still(t, 1), 0)
+        np.testing.assert_array_equal(still(t, 2), 0)
 
     def test_errors(self):
         r = Rotation.from_quat(self.q[:3])
