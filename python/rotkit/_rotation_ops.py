@@ -56,8 +56,8 @@ def _groups(rotation, weights, axis):
         w = np.asarray(weights, dtype=float)
         if np.any(w < 0):
             raise ValueError("`weights` must be non-negative.")
-        if np.any(np.isnan(w)):
-            raise ValueError("`weights` must not contain NaN.")
+        if not np.all(np.isfinite(w)):
+            raise ValueError("`weights` must be finite (no NaN or infinity).")
         try:
             w = np.broadcast_to(w, shape)
         except ValueError:
@@ -73,6 +73,10 @@ def _groups(rotation, weights, axis):
     q = np.ascontiguousarray(np.transpose(quat, order + (len(shape),)).reshape(group_count, members, 4))
     if w is not None:
         w = np.ascontiguousarray(np.transpose(w, order).reshape(group_count, members), dtype=float)
+        empty = np.nonzero(~np.any(w > 0, axis=1))[0]
+        if empty.size:
+            where = "" if out_shape == () else f" (output {np.unravel_index(empty[0], out_shape)})"
+            raise ValueError(f"Mean of rotations whose weights are all zero is undefined{where}.")
     return q, w, out_shape
 
 

@@ -13,6 +13,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -47,6 +48,17 @@ void put_quat(double* p, const Quat& q) {
 }
 
 In vector_of(py::ssize_t n) { return In(std::vector<py::ssize_t>{n}); }
+
+// The kernels are private (the Python side shapes their arguments), but a
+// wrong call must raise, never read out of bounds: each argument's shape is
+// checked, -1 standing for any extent, `at_least` for the first one.
+void require_shape(const In& a, std::vector<py::ssize_t> shape, const char* name, py::ssize_t at_least = 0) {
+  bool ok = a.ndim() == static_cast<py::ssize_t>(shape.size()) && (a.ndim() == 0 || a.shape(0) >= at_least);
+  for (std::size_t d = 0; ok && d < shape.size(); ++d) {
+    ok = shape[d] < 0 || a.shape(static_cast<py::ssize_t>(d)) == shape[d];
+  }
+  if (!ok) throw InvalidInput(std::string("rotation kernel: `") + name + "` has the wrong shape");
+}
 
 // exp of a rotation vector as scipy's from_rotvec writes it: (sin(theta/2)/theta r,
 // cos(theta/2)), NOT made canonical (theta > pi gives w < 0, as scipy).
@@ -110,10 +122,14 @@ Quat quat_from_orthogonal_matrix(const Mat& m) {
 // through average's streaming accumulator (scale-free weights; InvalidInput
 // for a group without positive weight or a NaN/Inf/negative weight).
 In quat_mean_groups(const In& quat, const py::object& weights_in) {
+  require_shape(quat, {-1, -1, 4}, "quat");
   const py::ssize_t groups = quat.shape(0), members = quat.shape(1);
   In weights;
   const bool weighted = !weights_in.is_none();
-  if (weighted) weights = weights_in.cast<In>();
+  if (weighted) {
+    weights = weights_in.cast<In>();
+    require_shape(weights, {groups, members}, "weights");
+  }
   In out(std::vector<py::ssize_t>{groups, 4});
   const double* q = quat.data();
   const double* w = weighted ? weights.data() : nullptr;
@@ -138,6 +154,9 @@ In quat_mean_groups(const In& quat, const py::object& weights_in) {
 // |scalar(l p r)| (the smallest angle of l p r), first maximum in l-major
 // order (scipy's argmax over the flattened (l, r) table). Brute force: O(N L R).
 py::tuple reduce_kernel(const In& p_in, const In& l_in, const In& r_in) {
+  require_shape(p_in, {-1, 4}, "p");
+  require_shape(l_in, {-1, 4}, "left", 1);
+  require_shape(r_in, {-1, 4}, "right", 1);
   const py::ssize_t n = p_in.shape(0), nl = l_in.shape(0), nr = r_in.shape(0);
   In out(std::vector<py::ssize_t>{n, 4});
   py::array_t<std::int64_t> li(n), ri(n);
@@ -188,7 +207,10 @@ py::tuple reduce_kernel(const In& p_in, const In& l_in, const In& r_in) {
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
 py::tuple align_svd(const In& a_in, const In& b_in, const In& w_in) {
+  require_shape(a_in, {-1, 3}, "a", 1);
   const py::ssize_t n = a_in.shape(0);
+  require_shape(b_in, {n, 3}, "b");
+  require_shape(w_in, {n}, "weights");
   const double *a = a_in.data(), *b = b_in.data(), *w = w_in.data();
   Mat big_b = Mat::Zero();
   double norms = 0, weight_sum = 0;
@@ -237,7 +259,11 @@ py::tuple align_svd(const In& a_in, const In& b_in, const In& w_in) {
 // `zero_primary_in_rssd`: the primary's term is dropped from rssd (an infinite
 // weight; a lone finite-weight pair keeps its weight).
 py::tuple align_primary(const In& a_in, const In& b_in, const In& w_in, py::ssize_t primary, bool zero_primary_in_rssd) {
+  require_shape(a_in, {-1, 3}, "a", 1);
   const py::ssize_t n = a_in.shape(0);
+  require_shape(b_in, {n, 3}, "b");
+  require_shape(w_in, {n}, "weights");
+  if (primary < 0 || primary >= n) throw InvalidInput("rotation kernel: `primary` is out of range");
   const double *a = a_in.data(), *b = b_in.data(), *w = w_in.data();
   Vec a_pri(a + 3 * primary), b_pri(b + 3 * primary);
   const double a_norm = a_pri.norm(), b_norm = b_pri.norm();
@@ -302,6 +328,7 @@ py::tuple align_primary(const In& a_in, const In& b_in, const In& w_in, py::ssiz
 // ---- Slerp ----
 // rotvec of q_k^-1 q_{k+1} for consecutive rows (scipy's as_rotvec: |r| <= pi).
 In relative_rotvecs(const In& quat) {
+  require_shape(quat, {-1, 4}, "quat");
   const py::ssize_t n = quat.shape(0);
   const py::ssize_t m = n > 0 ? n - 1 : 0;
   In out(std::vector<py::ssize_t>{m, 3});
@@ -323,7 +350,12 @@ In relative_rotvecs(const In& quat) {
 // 0, as scipy's searchsorted), alpha = (t - t_k) / (t_{k+1} - t_k). The Python
 // side has checked every t to lie in [t_0, t_n].
 In slerp_eval(const In& times_in, const In& keys_in, const In& rotvecs_in, const In& t_in) {
-  const py::ssize_t n = times_in.shape(0), m = t_in.shape(0);
+  require_shape(times_in, {-1}, "times", 2);
+  const py::ssize_t n = times_in.shape(0);
+  require_shape(keys_in, {n, 4}, "keys");
+  require_shape(rotvecs_in, {n - 1, 3}, "rotvecs");
+  require_shape(t_in, {-1}, "t");
+  const py::ssize_t m = t_in.shape(0);
   In out(std::vector<py::ssize_t>{m, 4});
   const double *times = times_in.data(), *keys = keys_in.data(), *rv = rotvecs_in.data(), *t = t_in.data();
   double* o = out.mutable_data();
@@ -397,7 +429,9 @@ Vec nonlinear_term(const Vec& r, const Vec& r_dot) {
 // Thomas elimination with 3x3 LU blocks (the system is block diagonally
 // dominant: diagonal 4 (1/dt_k + 1/dt_{k+1}) against 2 |J| / dt with |J| <= pi/2).
 In spline_fit(const In& times_in, const In& keys_in) {
+  require_shape(times_in, {-1}, "times", 2);
   const py::ssize_t n = times_in.shape(0);
+  require_shape(keys_in, {n, 4}, "keys");
   const py::ssize_t segments = n - 1;
   const double *times = times_in.data(), *keys = keys_in.data();
   In out(std::vector<py::ssize_t>{segments, 3, 3});
@@ -484,7 +518,13 @@ In spline_fit(const In& times_in, const In& keys_in) {
 // rotation, as scipy). Segment k: t_k <= t < t_{k+1} (searchsorted side='right'),
 // clamped to the first / last segment outside [t_0, t_n] (the cubic extrapolates, as PPoly).
 In spline_eval(const In& times_in, const In& keys_in, const In& coeff_in, const In& t_in, int order) {
-  const py::ssize_t n = times_in.shape(0), m = t_in.shape(0);
+  require_shape(times_in, {-1}, "times", 2);
+  const py::ssize_t n = times_in.shape(0);
+  require_shape(keys_in, {n, 4}, "keys");
+  require_shape(coeff_in, {n - 1, 3, 3}, "coefficients");
+  require_shape(t_in, {-1}, "t");
+  if (order < 0 || order > 2) throw InvalidInput("rotation kernel: `order` must be 0, 1 or 2");
+  const py::ssize_t m = t_in.shape(0);
   In out(std::vector<py::ssize_t>{m, order == 0 ? 4 : 3});
   const double *times = times_in.data(), *keys = keys_in.data(), *coeff = coeff_in.data(), *t = t_in.data();
   double* o = out.mutable_data();

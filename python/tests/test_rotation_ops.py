@@ -135,6 +135,15 @@ class MeanTest(unittest.TestCase):
         r = Rotation.from_quat(random_quats(5, np.random.default_rng(6)))
         with self.assertRaisesRegex(ValueError, "non-negative"):
             r.mean([1, 1, -1, 1, 1])
+        with self.assertRaisesRegex(ValueError, "all zero"):
+            r.mean(np.zeros(5))
+        with self.assertRaisesRegex(ValueError, "finite"):
+            r.mean([1, np.inf, 1, 1, 1])
+        # the kernels themselves refuse wrong shapes rather than read out of bounds
+        with self.assertRaisesRegex(ValueError, "wrong shape"):
+            rotkit._rotkit._rotops_reduce(np.zeros((2, 4)), np.zeros((0, 4)), np.zeros((1, 4)))
+        with self.assertRaisesRegex(ValueError, "wrong shape"):
+            rotkit._rotkit._rotops_spline_eval(np.zeros(3), np.zeros((3, 4)), np.zeros((1, 3, 3)), np.zeros(2), 1)
         with self.assertRaisesRegex(ValueError, "out of bounds"):
             r.mean(axis=1)
         with self.assertRaisesRegex(ValueError, "out of bounds"):
