@@ -116,6 +116,11 @@ class RotationSpline:
         if not np.all(np.isfinite(t)):
             raise ValueError("`times` must be finite.")
         out = _rotkit._rotops_spline_eval(self.times, self._keys, self._coefficients, t, int(order))
+        if not np.all(np.isfinite(out)):
+            # only far extrapolation gets here: the end cubic overflows double precision
+            bad = float(t[np.nonzero(~np.all(np.isfinite(out), axis=1))[0][0]])
+            raise ValueError(f"RotationSpline: extrapolating to t = {bad} overflows double precision "
+                             f"(knots span [{self.times[0]}, {self.times[-1]}]).")
         if order == 0:
             cls = type(self.rotations)
             if single_time:

@@ -454,6 +454,17 @@ class RobustFitAndFilesTest(unittest.TestCase):
                 f.write("1,2,x,4\n")
             with self.assertRaisesRegex(rotkit.ParseError, "q.csv:7"):
                 Rotation.from_file(path)
+            # a format that fixes its order (TUM: qx qy qz qw), with its times
+            tum = os.path.join(d, "poses.txt")
+            with open(tum, "w") as f:
+                f.write("# timestamp tx ty tz qx qy qz qw\n")
+                for i, row in enumerate(q):
+                    f.write(f"{i * 0.5} 0 0 0 " + " ".join(f"{v:.17g}" for v in row) + "\n")
+            r, data = Rotation.from_file(tum, format="tum", return_data=True)
+            self.assertLess(angle_between(r.as_quat(), q).max(), 1e-14)
+            np.testing.assert_array_equal(data["times"], np.arange(5) * 0.5)
+            r = Rotation.from_file(tum, format="tum", order="xyzw")
+            self.assertLess(angle_between(r.as_quat(), q).max(), 1e-14)
 
 
 if __name__ == "__main__":

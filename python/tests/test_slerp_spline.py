@@ -230,6 +230,10 @@ class RotationSplineTest(unittest.TestCase):
         for times in ([0, 2, 1], [0, 1, 1]):
             with self.assertRaisesRegex(ValueError, "strictly increasing"):
                 RotationSpline(times, r)
+        with self.assertRaisesRegex(ValueError, "overflows double precision"):
+            self.spline(1e300, 1)
+        with self.assertRaisesRegex(ValueError, "finite"):
+            self.spline([1.0, np.nan])
         with self.assertRaisesRegex(ValueError, "`order` must be 0, 1 or 2"):
             self.spline(1.0, 3)
         with self.assertRaisesRegex(ValueError, "at most 1-dimensional"):
