@@ -84,10 +84,12 @@ class RotationSpline:
 
     def __init__(self, times, rotations):
         _check_rotations(rotations)
-        if rotations.single or rotations._quat.shape[0] <= 1:
-            raise ValueError("`rotations` must contain at least 2 rotations.")
+        if rotations.single:
+            raise ValueError("`rotations` must be a sequence of rotations.")
         if rotations._quat.ndim > 2:
             raise ValueError("Rotations with more than 1 leading dimension are not supported.")
+        if rotations._quat.shape[0] <= 1:
+            raise ValueError("`rotations` must contain at least 2 rotations.")
         times = np.asarray(times, dtype=float)
         if times.ndim != 1:
             raise ValueError("`times` must be 1-dimensional.")

@@ -223,6 +223,10 @@ class RotationSplineTest(unittest.TestCase):
             RotationSpline([0, 1], self.q[:2])
         with self.assertRaisesRegex(ValueError, "at least 2 rotations"):
             RotationSpline([0], Rotation.from_quat(self.q[:1]))
+        with self.assertRaisesRegex(ValueError, "must be a sequence of rotations"):
+            RotationSpline([0], Rotation.from_quat(self.q[0]))
+        with self.assertRaisesRegex(ValueError, "more than 1 leading"):
+            RotationSpline([0, 1], Rotation.from_quat(np.ones((2, 2, 4))))
         with self.assertRaisesRegex(ValueError, "1-dimensional"):
             RotationSpline([[0, 1, 2]], r)
         with self.assertRaisesRegex(ValueError, "3 rotations and 2 timestamps"):
