@@ -234,8 +234,24 @@ py::tuple align_svd(const In& a_in, const In& b_in, const In& w_in) {
       s[2] = -s[2];
       u.col(2) = -u.col(2);
     }
-    const Mat c = u * v.transpose();
+    Mat c = u * v.transpose();
     poorly_defined = s[1] + s[2] < 1e-16 * s[0];
+    // One Newton step on SO(3) polishes the SVD's rotation: at the optimum
+    // S = C^T B is symmetric; C exp(d) with ((tr S) I - sym S) d = vee(S - S^T)
+    // cancels skew(S) to first order (d/dd skew(exp(-d) S) = -[((tr S) I - S) d]_x / 2
+    // for symmetric S). The SVD's singular vectors carry an error ~ eps s0 / (s1 - s2)
+    // when the weights span many orders of magnitude (an almost infinite weight:
+    // 2e-9 rad from Eigen's Jacobi SVD at 1e10 : 1), while S's skew part is exact
+    // to rounding in those directions; (tr S) I - S has eigenvalues s_i + s_j >= s1 + s2,
+    // so the step is taken only when that is well away from 0 and the step is a
+    // correction (|d| < 1e-6 rad), never a jump.
+    if (!poorly_defined) {
+      const Mat sm = c.transpose() * big_b;
+      const Vec skew_part(sm(2, 1) - sm(1, 2), sm(0, 2) - sm(2, 0), sm(1, 0) - sm(0, 1));
+      const Mat hessian = sm.trace() * Mat::Identity() - 0.5 * (sm + sm.transpose());
+      const Vec d = hessian.partialPivLu().solve(skew_part);
+      if (d.allFinite() && d.norm() < 1e-6) c = c * so3::exp(d);
+    }
     rssd = std::sqrt(std::max(norms - 2 * s.sum(), 0.0));
     const double zeta = (s[0] + s[1]) * (s[1] + s[2]) * (s[2] + s[0]);
     const double kappa = s[0] * s[1] + s[1] * s[2] + s[2] * s[0];

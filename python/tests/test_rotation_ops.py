@@ -387,6 +387,35 @@ class AlignVectorsTest(unittest.TestCase):
         r_big, _ = Rotation.align_vectors(a, b, w_big)
         self.assertLess(angle_between(r.as_quat(), r_big.as_quat())[0], 1e-6)
 
+    def test_align_constrain_closed_form(self):
+        # primary x -> y exactly; the secondary's residual y -> z: R = [y z x] columns
+        b = np.array([[1.0, 0, 0], [1, 1, 0]])
+        a = np.array([[0.0, 1, 0], [0, 1, 1]])
+        expected = np.array([[0.0, 0, 1], [1, 0, 0], [0, 1, 0]])
+        r, rssd = Rotation.align_vectors(a, b, weights=[np.inf, 1])
+        np.testing.assert_allclose(matrices(r.as_quat()), expected, atol=1e-15)
+        self.assertLess(rssd, 1e-15)
+        # a longer secondary: the same rotation, rssd = its length mismatch (1)
+        r, rssd = Rotation.align_vectors(a, [[1.0, 0, 0], [1, 2, 0]], weights=[np.inf, 1])
+        np.testing.assert_allclose(matrices(r.as_quat()), expected, atol=1e-15)
+        self.assertAlmostEqual(rssd, 1.0, delta=1e-15)
+
+    def test_near_pi_primary_matches_a_huge_weight(self):
+        # primaries nearly antiparallel (1e-4 rad off): the infinite weight and a weight
+        # of 1e10 agree to 1e-12 (the SVD's rotation is polished by a Newton step)
+        rng = np.random.default_rng(16)
+        b = np.array([[-1.0, 0, 0], [0, 1, 0]])
+        for _ in range(20):
+            axis = rng.normal(size=3)
+            axis *= 1e-4 * rng.uniform(0.1, 1) / np.linalg.norm(axis)
+            small = np.concatenate([np.sin(np.linalg.norm(axis) / 2) * axis / np.linalg.norm(axis),
+                                    [np.cos(np.linalg.norm(axis) / 2)]])
+            a = np.array([matrices(small) @ [1.0, 0, 0], [0, 1, 0]])
+            r_inf, _ = Rotation.align_vectors(a, b, weights=[np.inf, 1])
+            r_big, _ = Rotation.align_vectors(a, b, weights=[1e10, 1])
+            np.testing.assert_allclose(matrices(r_inf.as_quat()), matrices(r_big.as_quat()), atol=1e-12)
+            np.testing.assert_allclose(matrices(r_inf.as_quat()) @ b[0], a[0], atol=1e-15)
+
     def test_errors_and_warning(self):
         a = np.eye(3)
         with self.assertRaisesRegex(ValueError, "Only one infinite weight is allowed"):
