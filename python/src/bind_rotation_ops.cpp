@@ -405,21 +405,32 @@ In slerp_eval(const In& times_in, const In& keys_in, const In& rotvecs_in, const
 struct NonlinearCoefficients {
   double k1, k2, k3;
 };
-NonlinearCoefficients nonlinear_coefficients(double theta) {
-  NonlinearCoefficients c{};
-  if (theta < 2) {
-    const double t2 = theta * theta;
+// The series' coefficients, built once (j-th: the coefficient of theta^(2j)).
+struct SeriesTables {
+  double k1[16], k2[16], k3[16];
+  SeriesTables() {
     double factorial[40];
     factorial[0] = 1;
     for (int i = 1; i < 40; ++i) factorial[i] = factorial[i - 1] * i;
-    double power = 1;  // t^(2j)
     for (int j = 0; j < 16; ++j) {
       const double sign = (j % 2 == 0) ? 1.0 : -1.0;
       const int m = j + 2;  // k1, k2: index from 2
-      c.k1 += sign * (1 / factorial[2 * m - 1] - 2 / factorial[2 * m]) * power;
-      c.k2 += sign * (3 / factorial[2 * m + 1] - 1 / factorial[2 * m]) * power;
-      c.k3 += sign * power / factorial[2 * j + 3];
-      power *= t2;
+      k1[j] = sign * (1 / factorial[2 * m - 1] - 2 / factorial[2 * m]);
+      k2[j] = sign * (3 / factorial[2 * m + 1] - 1 / factorial[2 * m]);
+      k3[j] = sign / factorial[2 * j + 3];
+    }
+  }
+};
+
+NonlinearCoefficients nonlinear_coefficients(double theta) {
+  NonlinearCoefficients c{};
+  if (theta < 2) {
+    static const SeriesTables tables;
+    const double t2 = theta * theta;
+    for (int j = 15; j >= 0; --j) {  // Horner in theta^2
+      c.k1 = c.k1 * t2 + tables.k1[j];
+      c.k2 = c.k2 * t2 + tables.k2[j];
+      c.k3 = c.k3 * t2 + tables.k3[j];
     }
   } else {
     const double s = std::sin(theta), co = std::cos(theta);
