@@ -52,6 +52,8 @@ class Slerp:
         # NaN compares False: a NaN time fails here too.
         if not np.all(self.timedelta > 0):
             raise ValueError("Times must be in strictly increasing order.")
+        if not np.all(np.isfinite(self.times)):
+            raise ValueError("Times must be finite.")
         keys = np.ascontiguousarray(rotations._quat)
         self._keys = keys
         self.rotations = type(rotations)._from_raw(np.ascontiguousarray(keys[:-1]), False)

@@ -125,8 +125,10 @@ class SlerpTest(unittest.TestCase):
         for times in ([0, 2, 1], [0, 1, 1], [0, np.nan, 2]):
             with self.assertRaisesRegex(ValueError, "strictly increasing"):
                 Slerp(times, r)
+        with self.assertRaisesRegex(ValueError, "finite"):
+            Slerp([0, 1, np.inf], r)
         s = Slerp([0, 1, 2], r)
-        for t in (-0.1, 2.1, np.nan, [0.5, 3]):
+        for t in (-0.1, 2.1, np.nan, np.inf, [0.5, 3]):
             with self.assertRaisesRegex(ValueError, "within the range"):
                 s(t)
         with self.assertRaisesRegex(ValueError, "at most 1-dimensional"):
