@@ -100,7 +100,9 @@ def mean(rotation, weights=None, axis=None, *, method=None, return_statistics=Fa
     mean covariance in rad^2 in the mean's right tangent space, iterations,
     converged, unique, eigengap, reason, robust weights and outliers) for a
     single mean, or an object ndarray of them with the mean's shape. Without
-    `method` the statistics are the quat-eigen mean's (the same rotation).
+    `method` the statistics are the quat-eigen mean's (the same rotation),
+    with allow_degenerate=True: like scipy's mean it is returned when not
+    unique (two readings pi apart), and ``statistics.unique`` says so.
     """
     q, w, out_shape = _groups(rotation, weights, axis)
     cls = type(rotation)
@@ -110,6 +112,9 @@ def mean(rotation, weights=None, axis=None, *, method=None, return_statistics=Fa
         result = _rotkit._rotops_quat_mean(q, w)
         return cls._from_raw(np.ascontiguousarray(result.reshape(out_shape + (4,))), out_shape == ())
     name = "quat-eigen" if method is None else method
+    if method is None:
+        # scipy's mean never refuses: a non-unique one is returned, and its statistics say so (.unique, .reason)
+        options.setdefault("allow_degenerate", True)
     quats = np.empty((q.shape[0], 4))
     stats = np.empty(q.shape[0], dtype=object)
     # One rotkit.mean call per output rotation (the reduction inside is C++).

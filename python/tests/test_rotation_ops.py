@@ -173,6 +173,15 @@ class MeanTest(unittest.TestCase):
         # the scipy mean's own statistics are the quat-eigen mean's
         plain, stats = r.mean(return_statistics=True)
         self.assertLess(angle_between(plain.as_quat(), reference)[0], 1e-10)
+        self.assertTrue(stats.unique)
+        # two rotations pi apart: no unique mean; scipy's returns one, the statistics say so
+        pi_apart = Rotation.from_quat([[0, 0, 0, 1.0], [1.0, 0, 0, 0]])
+        self.assertEqual(pi_apart.mean().as_quat().shape, (4,))
+        _, stats = pi_apart.mean(return_statistics=True)
+        self.assertFalse(stats.unique)
+        self.assertTrue(stats.reason)
+        with self.assertRaises(rotkit.DegenerateInput):
+            pi_apart.mean(method="quat-eigen")
 
     def test_robust_method_resists_outliers_and_axis(self):
         rng = np.random.default_rng(8)
