@@ -6,16 +6,38 @@
 //      threept_arun and scipy's align_vectors (timed through
 //      bench/estimate_scipy_align.py with /usr/bin/python3), ratios printed;
 //      Wahba solves with 10 observations.
-// Plain program (thread CPU time, best of 7 repeats of >= 0.2 s loops; scipy
-// by process time), so that the ratio table is computed from the same run.
+//
+// How the times are taken (every row says which state it is in):
+//   warm  the state of a program that calls the function over and over: the
+//         allocator settled (glibc's trim and mmap thresholds raised at start,
+//         so that a freed 2.4 MB block is kept for the next call instead of
+//         going back to the kernel), 3+ warm-up calls, then R repetitions of
+//         a loop of >= min_seconds each; the median repetition is the
+//         figure, min and max the spread. Without the settling glibc unmaps
+//         or trims the two 3xN copies Eigen::umeyama makes on every call, and
+//         every call pays ~1,100 page faults: that is the cold figure, not
+//         the algorithm (issue 13).
+//   cold  what a call pays when its buffers are new memory: malloc_trim(0)
+//         (untimed) before each call returns the free heap to the kernel, so
+//         the call's allocations fault in fresh zeroed pages; each call timed
+//         on its own, median of the calls. Only where a call allocates
+//         more than a few KB (the N = 10^5 fits); at N = 10 a call's
+//         allocations are a few hundred bytes served from the thread cache.
+//   faults/call (minor page faults, getrusage) shows what a time includes.
+// Times are this thread's CPU time (user + system, so page faults count),
+// which on a shared machine leaves out the other processes' slices.
+// bench/crosscheck/ times the surprising peer ratios again with plain
+// std::chrono in separate programs.
 //   rotkit_bench_estimate [--quick]
+#include <malloc.h>
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <functional>
 #include <random>
 #include <string>
 #include <vector>
@@ -35,34 +57,90 @@ volatile double g_sink = 0.0;
 
 // This thread's CPU time: on a shared machine wall time counts the other
 // processes' time slices too; CPU time does not (SMT siblings still slow it).
-struct ThreadCpuClock {
-  using duration = std::chrono::nanoseconds;
-  using time_point = std::chrono::time_point<ThreadCpuClock>;
-  static time_point now() {
-    timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return time_point(duration(static_cast<long long>(ts.tv_sec) * 1000000000LL + ts.tv_nsec));
-  }
+double thread_cpu_ns() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e9 + static_cast<double>(ts.tv_nsec);
+}
+
+long minor_faults() {
+  rusage usage{};
+  getrusage(RUSAGE_THREAD, &usage);
+  return usage.ru_minflt;
+}
+
+// Keeps freed blocks of any size in the heap for the next call (the state a
+// long-running program reaches once its heap has grown): glibc's mmap
+// threshold at its maximum (32 MiB on 64-bit; it also stops the dynamic
+// adjustment) and a trim threshold no call reaches.
+bool settle_allocator() {
+  return mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1 && mallopt(M_TRIM_THRESHOLD, 1 << 30) == 1;
+}
+
+double median_of(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// One row's time per call: the median and the spread (min, max) of its
+// samples, and the minor page faults per call.
+struct Timing {
+  double median = NAN, low = NAN, high = NAN, faults = NAN;
+  int samples = 0;
 };
 
-// Best CPU time per call, in ns, of `fn` over `repeats` loops of >= min_seconds.
-double ns_per_call(const std::function<double()>& fn, double min_seconds, int repeats = 7) {
-  using clock = ThreadCpuClock;
-  long long calls = 1;
-  for (;;) {  // calibrate the loop length
-    const auto t0 = clock::now();
-    for (long long i = 0; i < calls; ++i) g_sink = g_sink + fn();
-    const double s = std::chrono::duration<double>(clock::now() - t0).count();
+int g_repetitions = 9;
+
+// Warm: warm-up calls, a loop length calibrated to >= min_seconds, then
+// g_repetitions loops; per-call time of each loop, median and spread.
+template <typename Fn>
+Timing time_warm(Fn fn, double min_seconds) {
+  for (int i = 0; i < 3; ++i) g_sink = g_sink + fn();
+  long calls = 1;
+  for (;;) {  // calibrate (and keep warming up)
+    const double t0 = thread_cpu_ns();
+    for (long i = 0; i < calls; ++i) g_sink = g_sink + fn();
+    const double s = (thread_cpu_ns() - t0) * 1e-9;
     if (s >= min_seconds) break;
-    calls = s > 0 ? std::max(calls * 2, static_cast<long long>(calls * min_seconds / s * 1.1)) : calls * 10;
+    calls = s > 0 ? std::max(calls * 2, static_cast<long>(calls * min_seconds / s * 1.1)) : calls * 10;
   }
-  double best = 1e300;
-  for (int r = 0; r < repeats; ++r) {
-    const auto t0 = clock::now();
-    for (long long i = 0; i < calls; ++i) g_sink = g_sink + fn();
-    best = std::min(best, std::chrono::duration<double, std::nano>(clock::now() - t0).count() / calls);
+  std::vector<double> per_call;
+  const long f0 = minor_faults();
+  for (int r = 0; r < g_repetitions; ++r) {
+    const double t0 = thread_cpu_ns();
+    for (long i = 0; i < calls; ++i) g_sink = g_sink + fn();
+    per_call.push_back((thread_cpu_ns() - t0) / static_cast<double>(calls));
   }
-  return best;
+  Timing t;
+  t.faults = static_cast<double>(minor_faults() - f0) / (static_cast<double>(calls) * g_repetitions);
+  t.median = median_of(per_call);
+  t.low = *std::min_element(per_call.begin(), per_call.end());
+  t.high = *std::max_element(per_call.begin(), per_call.end());
+  t.samples = g_repetitions;
+  return t;
+}
+
+// Cold: malloc_trim(0) (untimed) before each call, each call timed alone.
+template <typename Fn>
+Timing time_cold(Fn fn, int calls) {
+  std::vector<double> per_call;
+  long faults = 0;
+  for (int i = 0; i < calls; ++i) {
+    malloc_trim(0);
+    const long f0 = minor_faults();
+    const double t0 = thread_cpu_ns();
+    g_sink = g_sink + fn();
+    per_call.push_back(thread_cpu_ns() - t0);
+    faults += minor_faults() - f0;
+  }
+  Timing t;
+  t.faults = static_cast<double>(faults) / calls;
+  t.median = median_of(per_call);
+  t.low = *std::min_element(per_call.begin(), per_call.end());
+  t.high = *std::max_element(per_call.begin(), per_call.end());
+  t.samples = calls;
+  return t;
 }
 
 Eigen::Matrix3Xd gaussian_points(int n, std::mt19937_64& rng) {
@@ -127,8 +205,15 @@ void accuracy_table(int trials) {
 
 // ---- 2. speed --------------------------------------------------------------
 
-double scipy_ns_per_point(int n) {
-  const std::string cmd = std::string("OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 /usr/bin/python3 '") + ROTKIT_SOURCE_DIR +
+// scipy's align_vectors per point (best of 5 timeit repeats, process CPU
+// time: bench/estimate_scipy_align.py). `settled`: the Python process gets
+// the same allocator settling as this one (glibc tunables), else glibc's
+// defaults.
+double scipy_ns_per_point(int n, bool settled) {
+  const std::string env = settled ? "GLIBC_TUNABLES=glibc.malloc.mmap_threshold=33554432:"
+                                    "glibc.malloc.trim_threshold=1073741824 "
+                                  : "";
+  const std::string cmd = env + "OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 /usr/bin/python3 '" + ROTKIT_SOURCE_DIR +
                           "/bench/estimate_scipy_align.py' " + std::to_string(n) + " 2>/dev/null";
   FILE* pipe = popen(cmd.c_str(), "r");
   if (!pipe) return NAN;
@@ -140,7 +225,38 @@ double scipy_ns_per_point(int n) {
   return per_point;
 }
 
-void speed_tables(double min_seconds, bool with_scipy) {
+struct Row {
+  std::string name;
+  const char* state;  // "warm", "cold", or "default" (a quoted peer under glibc's defaults)
+  Timing t;           // per call, ns
+};
+
+// One table: per-unit times (per point or per solve: `unit` divides the
+// per-call time), median [min .. max], faults per call, and the ratio of
+// each median to the first row's.
+// A time with about four significant digits, without exponents.
+std::string fixed4(double v) {
+  char buf[32];
+  const int decimals = v < 10 ? 3 : v < 100 ? 2 : v < 1000 ? 1 : 0;
+  std::snprintf(buf, sizeof buf, "%.*f", decimals, v);
+  return buf;
+}
+
+void print_rows(const std::vector<Row>& rows, double unit, const char* unit_name) {
+  std::printf("  %-36s %-7s %9s  %-20s %7s %7s\n", "method", "state", unit_name, "[min .. max]", "faults", "ratio");
+  const double reference = rows.front().t.median / unit;
+  for (const Row& r : rows) {
+    const double median = r.t.median / unit;
+    const std::string spread =
+        r.t.samples > 1 ? "[" + fixed4(r.t.low / unit) + " .. " + fixed4(r.t.high / unit) + "]" : "(one figure)";
+    char faults[32] = "-";
+    if (std::isfinite(r.t.faults)) std::snprintf(faults, sizeof faults, "%.1f", r.t.faults);
+    std::printf("  %-36s %-7s %9s  %-20s %7s %7.2f\n", r.name.c_str(), r.state, fixed4(median).c_str(),
+                spread.c_str(), faults, median / reference);
+  }
+}
+
+void speed_tables(double min_seconds, bool with_scipy, bool settled) {
   std::mt19937_64 rng(99);
   const int n = 100000;
   const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
@@ -154,29 +270,35 @@ void speed_tables(double min_seconds, bool with_scipy) {
   const opengv::point_cloud::PointCloudAdapter adapter(p1, p2);
   est::FitOptions about_origin;
   about_origin.estimate_translation = false;
+  const int cold_calls = min_seconds < 0.1 ? 7 : 21;
 
-  struct Row {
-    const char* name;
-    double ns;
+  std::vector<Row> rows;
+  // Each function warm, then cold (the cold row right below its warm one).
+  const auto both = [&](const std::string& name, auto fn) {
+    rows.push_back({name, "warm", time_warm(fn, min_seconds)});
+    rows.push_back({name, "cold", time_cold(fn, cold_calls)});
   };
-  std::vector<Row> rows = {
-      {"rotkit kabsch (R, t, stats)", ns_per_call([&] { return est::kabsch(source, target).rmse; }, min_seconds)},
-      {"rotkit kabsch, no translation",
-       ns_per_call([&] { return est::kabsch(source, target, about_origin).rmse; }, min_seconds)},
-      {"rotkit horn", ns_per_call([&] { return est::horn(source, target).rmse; }, min_seconds)},
-      {"rotkit umeyama (R, t, c)", ns_per_call([&] { return est::umeyama(source, target).scale; }, min_seconds)},
-      {"Eigen::umeyama (no scaling)",
-       ns_per_call([&] { return Eigen::umeyama(source, target, false)(0, 0); }, min_seconds)},
-      {"OpenGV threept_arun",
-       ns_per_call([&] { return opengv::point_cloud::threept_arun(adapter)(0, 0); }, min_seconds)},
-  };
-  const double scipy = with_scipy ? scipy_ns_per_point(n) : NAN;
-  const double kabsch = rows[0].ns / n;
-  std::printf("Point-set fit, N = %d (ns per point; ratio = peer / rotkit kabsch; target <= 2 ns/point)\n", n);
-  std::printf("  %-34s %10s %8s\n", "method", "ns/point", "ratio");
-  for (const Row& r : rows) std::printf("  %-34s %10.3f %8.2f\n", r.name, r.ns / n, r.ns / n / kabsch);
-  std::printf("  %-34s %10.3f %8.2f\n", "scipy Rotation.align_vectors", scipy, scipy / kabsch);
-  std::printf("  kabsch %s the 2 ns/point target\n\n", kabsch <= 2.0 ? "meets" : "MISSES");
+  both("rotkit kabsch (R, t, stats)", [&] { return est::kabsch(source, target).rmse; });
+  both("rotkit kabsch, no translation", [&] { return est::kabsch(source, target, about_origin).rmse; });
+  both("rotkit horn", [&] { return est::horn(source, target).rmse; });
+  both("rotkit umeyama (R, t, c)", [&] { return est::umeyama(source, target).scale; });
+  both("Eigen::umeyama (no scaling)", [&] { return Eigen::umeyama(source, target, false)(0, 0); });
+  both("OpenGV threept_arun", [&] { return opengv::point_cloud::threept_arun(adapter)(0, 0); });
+  if (with_scipy) {
+    Timing warm, defaults;
+    warm.median = scipy_ns_per_point(n, true) * n;
+    defaults.median = scipy_ns_per_point(n, false) * n;
+    rows.push_back({"scipy align_vectors (best of 5)", "warm", warm});
+    rows.push_back({"scipy align_vectors, glibc defaults", "default", defaults});
+  }
+  std::printf("Point-set fit, N = %d: ns per point, median of %d repetitions (warm) or of %d single calls (cold),\n"
+              "  [min .. max] of them, minor page faults per call; ratio = median / rotkit kabsch's warm median.\n"
+              "  Every call computes R and t (Eigen and OpenGV: the 3x4 [R t]; rotkit also rmse, covariance,\n"
+              "  conditioning). Allocator settled for the warm rows: %s.\n",
+              n, g_repetitions, cold_calls, settled ? "yes" : "NO (mallopt refused)");
+  print_rows(rows, n, "ns/point");
+  const double kabsch = rows[0].t.median / n;
+  std::printf("  kabsch %s the 2 ns/point target (warm median %.3f)\n\n", kabsch <= 2.0 ? "meets" : "MISSES", kabsch);
 
   // Wahba with 10 observations.
   const int m = 10;
@@ -189,36 +311,48 @@ void speed_tables(double min_seconds, bool with_scipy) {
   std::vector<Row> wahba;
   const est::SolverOptions defaults;
   const est::FitSolver& quest = est::find_solver("quest");
-  wahba.push_back({quest.name, ns_per_call([&] { return quest.fit(s, t, defaults).rmse; }, min_seconds)});
+  wahba.push_back({quest.name, "warm", time_warm([&] { return quest.fit(s, t, defaults).rmse; }, min_seconds)});
   for (const est::FitSolver& solver : est::fit_solvers()) {
     if (solver.kind != est::SolverKind::directions || solver.robust || &solver == &quest) continue;
-    wahba.push_back({solver.name, ns_per_call([&] { return solver.fit(s, t, defaults).rmse; }, min_seconds)});
+    wahba.push_back(
+        {solver.name, "warm", time_warm([&] { return solver.fit(s, t, defaults).rmse; }, min_seconds)});
   }
-  wahba.push_back(
-      {"kabsch about the origin", ns_per_call([&] { return est::kabsch(s, t, about_origin).rmse; }, min_seconds)});
+  wahba.push_back({"kabsch about the origin", "warm",
+                   time_warm([&] { return est::kabsch(s, t, about_origin).rmse; }, min_seconds)});
   opengv::points_t q1, q2;
   for (int i = 0; i < m; ++i) {
     q1.push_back(t.col(i));
     q2.push_back(s.col(i));
   }
   const opengv::point_cloud::PointCloudAdapter small(q1, q2);
-  wahba.push_back({"OpenGV threept_arun (peer)",
-                   ns_per_call([&] { return opengv::point_cloud::threept_arun(small)(0, 0); }, min_seconds)});
-  wahba.push_back({"Eigen::umeyama (peer)", ns_per_call([&] { return Eigen::umeyama(s, t, false)(0, 0); }, min_seconds)});
-  const double scipy_small = with_scipy ? scipy_ns_per_point(m) * m : NAN;
-  std::printf("Wahba solve, 10 observations (ns per solve, with conditioning, rmse, covariance; target < 300 ns)\n");
-  std::printf("  %-34s %10s %8s\n", "method", "ns", "ratio");
-  for (const Row& r : wahba) std::printf("  %-34s %10.1f %8.2f\n", r.name, r.ns, r.ns / wahba[0].ns);
-  std::printf("  %-34s %10.1f %8.2f\n", "scipy Rotation.align_vectors (peer)", scipy_small, scipy_small / wahba[0].ns);
-  std::printf("  quest %s the 300 ns target\n", wahba[0].ns < 300.0 ? "meets" : "MISSES");
+  wahba.push_back({"OpenGV threept_arun (peer)", "warm",
+                   time_warm([&] { return opengv::point_cloud::threept_arun(small)(0, 0); }, min_seconds)});
+  wahba.push_back({"Eigen::umeyama (peer)", "warm",
+                   time_warm([&] { return Eigen::umeyama(s, t, false)(0, 0); }, min_seconds)});
+  if (with_scipy) {
+    Timing scipy;
+    scipy.median = scipy_ns_per_point(m, true) * m;
+    wahba.push_back({"scipy align_vectors (best of 5)", "warm", scipy});
+  }
+  std::printf("Wahba solve, 10 observations: ns per solve, median of %d repetitions [min .. max]; ratio to quest.\n"
+              "  Warm only: a solve allocates a few hundred bytes at most (thread cache, no page faults).\n"
+              "  rotkit's solves include the checks, conditioning, rmse and covariance; the peers' R (and t).\n",
+              g_repetitions);
+  print_rows(wahba, 1.0, "ns");
+  const Timing& q = wahba[0].t;
+  std::printf("  quest %s the 300 ns target (median %.1f ns, repetitions %.1f .. %.1f)\n",
+              q.median < 300.0 ? "meets" : "MISSES", q.median, q.low, q.high);
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
+  // Before any allocation of the benchmarks: every warm row then runs in
+  // the settled state.
+  const bool settled = settle_allocator();
   accuracy_table(quick ? 200 : 4000);
-  speed_tables(quick ? 0.02 : 0.2, true);
+  speed_tables(quick ? 0.02 : 0.2, true, settled);
   std::printf("(sink %g)\n", static_cast<double>(g_sink) * 0.0);
   return 0;
 }
