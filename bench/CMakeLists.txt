@@ -33,3 +33,6 @@ rotkit_target_warnings(rotkit_bench_average_speed)
 add_executable(rotkit_bench_trajectory_evaluation trajectory_evaluation_bench.cpp)
 target_link_libraries(rotkit_bench_trajectory_evaluation PRIVATE rotkit::estimate)
 rotkit_target_warnings(rotkit_bench_trajectory_evaluation)
+
+# Cross-checks of the surprising peer ratios (Eigen::umeyama, OpenGV): separate plain-chrono programs.
+add_subdirectory(crosscheck)
