@@ -274,6 +274,16 @@ int main(int argc, char** argv) {
   benchmark::Initialize(&n, args.data());
   if (benchmark::ReportUnrecognizedArguments(n, args.data())) return 1;
   register_all();
+  // Read by `rotkit bench speed` (docs/benchmarks/speed.md): the state every
+  // figure of this program is in, and what one time includes.
+  benchmark::AddCustomContext(
+      "rotkit_timing",
+      "warm (no call allocates; " + std::to_string(kCount) +
+          " varied inputs (about 190 KB) reused by every iteration, so in cache; warm-up "
+          "by the iteration-count estimation). One time is one operation (batch_rotate: one batch of " +
+          std::to_string(kBatchPoints) +
+          " points), CPU time, over repetitions run in random interleaving with the peer so that machine load "
+          "hits both sides alike.");
   RatioReporter reporter;
   benchmark::RunSpecifiedBenchmarks(&reporter);
   reporter.print_ratios();

@@ -31,8 +31,13 @@ struct SpeedRun {
 std::vector<SpeedRun> run_speed_programs(const std::vector<std::string>& programs, const std::string& extra_args,
                                          const std::string& work_dir, const std::atomic<bool>* stop);
 
-/// The report section: one table per program (name, time per iteration, the
-/// counters it reports, e.g. its peer ratios).
+/// The report section. A Google Benchmark program's JSON becomes a markdown
+/// table: each "rotkit/<op>" beside every "<peer>/<op>" of the run (median
+/// and spread of the repetitions, peer / rotkit), with the program's own
+/// statement of its timing state (the "rotkit_timing" context string, set
+/// by benchmark::AddCustomContext; a missing one is said). A plain program's
+/// console is kept as it printed it (its own tables), flagged when it does
+/// not say whether its figures are warm or cold.
 std::string speed_markdown(const std::vector<SpeedRun>& runs, const std::string& machine_line,
                            const std::string& searched_dir);
 
