@@ -3,12 +3,18 @@
 // frame, every pair), timed step by step and as the whole evaluation.
 // Usage: rotkit_bench_trajectory_evaluation [POSES [RUNS]]   (default 1000000 poses, best of 3 runs;
 // target < 1 s)
+// Cold, as a one-shot evaluation of two trajectory files is: every step
+// allocates its outputs (vectors of 1e6 entries, 8 to 72 MB, above glibc's
+// mmap threshold), so each run faults in fresh pages and the times include
+// that; the page faults per run are printed. No peer is timed here.
 #include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
+
+#include <sys/resource.h>
 
 #include <Eigen/Geometry>
 
@@ -28,6 +34,12 @@ struct Span {
 Span since(const Stamp& t0) {
   return {std::chrono::duration<double>(std::chrono::steady_clock::now() - t0.wall).count(),
           static_cast<double>(std::clock() - t0.cpu) / CLOCKS_PER_SEC};
+}
+
+long minor_faults() {
+  rusage usage{};
+  getrusage(RUSAGE_SELF, &usage);
+  return usage.ru_minflt;
 }
 
 }  // namespace
@@ -61,8 +73,10 @@ int main(int argc, char** argv) {
             .normalized();
     p += q * Eigen::Vector3d(0.01, 0, 0);
   }
-  std::printf("trajectory evaluation, %zu poses per trajectory, best of %d runs (the machine may be shared)\n", n,
-              repeats);
+  std::printf("trajectory evaluation, %zu poses per trajectory, best of %d runs (the machine may be shared);\n"
+              "  cold (at 1e6 poses): every step allocates its outputs in fresh pages each run, page faults included\n",
+              n, repeats);
+  const long faults_before = minor_faults();
   auto best = [](Span& acc, const Span& s) {
     acc.wall = std::min(acc.wall, s.wall);
     acc.cpu = std::min(acc.cpu, s.cpu);
@@ -101,6 +115,8 @@ int main(int argc, char** argv) {
     best(t_rpe, since(t0));
     rpe_pairs = rpe.size();
   }
+  std::printf("  minor page faults per run (all steps): %.0f\n",
+              static_cast<double>(minor_faults() - faults_before) / repeats);
   std::printf("  step               cpu (s)  wall (s)\n");
   std::printf("  association        %7.3f  %7.3f  (%zu matched)\n", t_assoc.cpu, t_assoc.wall, a.size());
   std::printf("  SE(3) alignment    %7.3f  %7.3f  (Kabsch, rmse %.4f m)\n", t_align.cpu, t_align.wall, al.rmse_m);
