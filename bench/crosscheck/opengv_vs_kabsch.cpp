@@ -1,6 +1,6 @@
 // Cross-check of rotkit_bench_estimate's OpenGV threept_arun / rotkit kabsch
 // ratio, written apart from it (no shared code): wall time by
-// std::chrono::steady_clock, every call timed on its own, the median call.
+// std::chrono::steady_clock, the median call (see median_per_call).
 //
 // threept_arun reads each correspondence through the adapter's virtual
 // getters (a copy of each 3-vector per call) and then forms the centered
@@ -8,11 +8,12 @@
 // the timing, as a user of OpenGV holds them. States as in the umeyama
 // cross-check: glibc defaults first, then settled (mallopt: mmap threshold
 // 32 MiB, trim threshold 1 GiB), then cold (malloc_trim(0) before each call).
-//   rotkit_bench_crosscheck_opengv [calls]
+//   rotkit_bench_crosscheck_opengv [samples of the N = 1e5 calls, default 41]
 #include <malloc.h>
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -28,19 +29,32 @@ namespace {
 
 volatile double sink = 0.0;
 
+// Median over `samples` of the time per call of a batch of `batch` calls,
+// by wall time (steady_clock) and by process CPU time (std::clock, ~1 us
+// resolution: hence batches for the short calls). On a loaded machine the
+// wall time of a long call includes other processes' slices; CPU does not.
+struct PerCall {
+  double wall_ns, cpu_ns;
+};
+
 template <typename Call>
-double median_call_ns(Call call, int calls, bool trim_before_each) {
-  std::vector<double> ns;
-  ns.reserve(static_cast<std::size_t>(calls));
-  for (int i = 0; i < calls; ++i) {
+PerCall median_per_call(Call call, int samples, int batch, bool trim_before_each) {
+  std::vector<double> wall, cpu;
+  wall.reserve(static_cast<std::size_t>(samples));  // before any timed call
+  cpu.reserve(static_cast<std::size_t>(samples));
+  for (int i = 0; i < samples; ++i) {
     if (trim_before_each) malloc_trim(0);
+    const std::clock_t c0 = std::clock();
     const auto t0 = std::chrono::steady_clock::now();
-    sink = sink + call();
+    for (int k = 0; k < batch; ++k) sink = sink + call();
     const auto t1 = std::chrono::steady_clock::now();
-    ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+    const std::clock_t c1 = std::clock();
+    wall.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() / batch);
+    cpu.push_back(static_cast<double>(c1 - c0) * (1e9 / CLOCKS_PER_SEC) / batch);
   }
-  std::nth_element(ns.begin(), ns.begin() + calls / 2, ns.end());
-  return ns[static_cast<std::size_t>(calls / 2)];
+  std::nth_element(wall.begin(), wall.begin() + samples / 2, wall.end());
+  std::nth_element(cpu.begin(), cpu.begin() + samples / 2, cpu.end());
+  return {wall[static_cast<std::size_t>(samples / 2)], cpu[static_cast<std::size_t>(samples / 2)]};
 }
 
 }  // namespace
@@ -53,8 +67,9 @@ int main(int argc, char** argv) {
   std::normal_distribution<double> normal;
   std::uniform_real_distribution<double> radius(2.0, 6.0);
   const Eigen::Matrix3d rot = Eigen::AngleAxisd(-2.0, Eigen::Vector3d(0, 1, 2).normalized()).toRotationMatrix();
-  std::printf("crosscheck: OpenGV threept_arun(adapter) vs rotkit::estimate::kabsch, wall time, median call\n");
-  std::printf("  %-8s %8s %7s %14s %14s %8s\n", "state", "N", "calls", "arun ns/pt", "kabsch ns/pt", "ratio");
+  std::printf("crosscheck: OpenGV threept_arun(adapter) vs rotkit::estimate::kabsch, median call\n");
+  std::printf("  %-8s %8s %7s %6s %23s %23s %15s\n", "state", "N", "samples", "batch", "arun ns/pt wall, cpu",
+              "kabsch ns/pt wall, cpu", "ratio wall, cpu");
   struct Set {
     Eigen::Matrix3Xd src, dst;
     opengv::points_t world, body;
@@ -84,14 +99,17 @@ int main(int argc, char** argv) {
     for (const Set& s : sets) {
       const long n = s.src.cols();
       if (cold && n < 1000) continue;
-      const int calls = n >= 1000 ? large_calls : 20001;
+      const int samples = n >= 1000 ? large_calls : 201, batch = n >= 1000 ? 1 : 500;
       const opengv::point_cloud::PointCloudAdapter adapter(s.world, s.body);
       const auto arun = [&] { return opengv::point_cloud::threept_arun(adapter)(0, 3); };
       const auto kabsch = [&] { return rotkit::estimate::kabsch(s.src, s.dst).translation(0); };
       for (int warm = 0; warm < 3; ++warm) sink = sink + arun() + kabsch();
-      const double a = median_call_ns(arun, calls, cold) / static_cast<double>(n);
-      const double k = median_call_ns(kabsch, calls, cold) / static_cast<double>(n);
-      std::printf("  %-8s %8ld %7d %14.3f %14.3f %8.2f\n", state, n, calls, a, k, a / k);
+      const PerCall a = median_per_call(arun, samples, batch, cold);
+      const PerCall k = median_per_call(kabsch, samples, batch, cold);
+      const double per = static_cast<double>(n);
+      std::printf("  %-8s %8ld %7d %6d %11.3f %11.3f %11.3f %11.3f %7.2f %7.2f\n", state, n, samples, batch,
+                  a.wall_ns / per, a.cpu_ns / per, k.wall_ns / per, k.cpu_ns / per, a.wall_ns / k.wall_ns,
+                  a.cpu_ns / k.cpu_ns);
     }
   }
   std::printf("(sink %g)\n", sink * 0.0);

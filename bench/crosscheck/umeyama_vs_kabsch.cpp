@@ -1,6 +1,6 @@
 // Cross-check of rotkit_bench_estimate's Eigen::umeyama / rotkit kabsch
 // ratio, written apart from it (no shared code): wall time by
-// std::chrono::steady_clock, every call timed on its own, the median call.
+// std::chrono::steady_clock, the median call (see median_per_call).
 //
 // Eigen::umeyama copies both 3xN inputs, de-meaned, on every call (2 x 2.4 MB
 // at N = 1e5): whether those pages are new to the process decides its time.
@@ -14,11 +14,12 @@
 //   cold     settled, but malloc_trim(0) before every call (outside the
 //            timed call): the call's buffers are fresh pages.
 // rotkit::estimate::kabsch allocates nothing; it is timed in the same state.
-//   rotkit_bench_crosscheck_umeyama [calls]
+//   rotkit_bench_crosscheck_umeyama [samples of the N = 1e5 calls, default 41]
 #include <malloc.h>
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -32,19 +33,32 @@ namespace {
 
 volatile double sink = 0.0;
 
+// Median over `samples` of the time per call of a batch of `batch` calls,
+// by wall time (steady_clock) and by process CPU time (std::clock, ~1 us
+// resolution: hence batches for the short calls). On a loaded machine the
+// wall time of a long call includes other processes' slices; CPU does not.
+struct PerCall {
+  double wall_ns, cpu_ns;
+};
+
 template <typename Call>
-double median_call_ns(Call call, int calls, bool trim_before_each) {
-  std::vector<double> ns;
-  ns.reserve(static_cast<std::size_t>(calls));  // before any timed call
-  for (int i = 0; i < calls; ++i) {
+PerCall median_per_call(Call call, int samples, int batch, bool trim_before_each) {
+  std::vector<double> wall, cpu;
+  wall.reserve(static_cast<std::size_t>(samples));  // before any timed call
+  cpu.reserve(static_cast<std::size_t>(samples));
+  for (int i = 0; i < samples; ++i) {
     if (trim_before_each) malloc_trim(0);
+    const std::clock_t c0 = std::clock();
     const auto t0 = std::chrono::steady_clock::now();
-    sink = sink + call();
+    for (int k = 0; k < batch; ++k) sink = sink + call();
     const auto t1 = std::chrono::steady_clock::now();
-    ns.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count());
+    const std::clock_t c1 = std::clock();
+    wall.push_back(std::chrono::duration<double, std::nano>(t1 - t0).count() / batch);
+    cpu.push_back(static_cast<double>(c1 - c0) * (1e9 / CLOCKS_PER_SEC) / batch);
   }
-  std::nth_element(ns.begin(), ns.begin() + calls / 2, ns.end());
-  return ns[static_cast<std::size_t>(calls / 2)];
+  std::nth_element(wall.begin(), wall.begin() + samples / 2, wall.end());
+  std::nth_element(cpu.begin(), cpu.begin() + samples / 2, cpu.end());
+  return {wall[static_cast<std::size_t>(samples / 2)], cpu[static_cast<std::size_t>(samples / 2)]};
 }
 
 }  // namespace
@@ -57,8 +71,9 @@ int main(int argc, char** argv) {
   std::mt19937 gen(31337);
   std::uniform_real_distribution<double> coord(-5.0, 5.0), noise(-1e-3, 1e-3);
   const Eigen::Matrix3d rot = Eigen::AngleAxisd(1.1, Eigen::Vector3d(1, 1, 1).normalized()).toRotationMatrix();
-  std::printf("crosscheck: Eigen::umeyama(src, dst, false) vs rotkit::estimate::kabsch, wall time, median call\n");
-  std::printf("  %-8s %8s %7s %14s %14s %8s\n", "state", "N", "calls", "umeyama ns/pt", "kabsch ns/pt", "ratio");
+  std::printf("crosscheck: Eigen::umeyama(src, dst, false) vs rotkit::estimate::kabsch, median call\n");
+  std::printf("  %-8s %8s %7s %6s %23s %23s %15s\n", "state", "N", "samples", "batch", "umeyama ns/pt wall, cpu",
+              "kabsch ns/pt wall, cpu", "ratio wall, cpu");
   struct Set {
     Eigen::Matrix3Xd src, dst;
   };
@@ -79,15 +94,18 @@ int main(int argc, char** argv) {
     const bool cold = state[0] == 'c';
     for (const Set& s : sets) {
       const long n = s.src.cols();
-      // Small sets: many more calls (each is ~1 us); cold is the large set's state only.
+      // Small sets: batches of calls (each is ~1 us); cold is the large set's state only.
       if (cold && n < 1000) continue;
-      const int calls = n >= 1000 ? large_calls : 20001;
+      const int samples = n >= 1000 ? large_calls : 201, batch = n >= 1000 ? 1 : 500;
       const auto umeyama = [&] { return Eigen::umeyama(s.src, s.dst, false)(0, 3); };
       const auto kabsch = [&] { return rotkit::estimate::kabsch(s.src, s.dst).translation(0); };
       for (int warm = 0; warm < 3; ++warm) sink = sink + umeyama() + kabsch();
-      const double u = median_call_ns(umeyama, calls, cold) / static_cast<double>(n);
-      const double k = median_call_ns(kabsch, calls, cold) / static_cast<double>(n);
-      std::printf("  %-8s %8ld %7d %14.3f %14.3f %8.2f\n", state, n, calls, u, k, u / k);
+      const PerCall u = median_per_call(umeyama, samples, batch, cold);
+      const PerCall k = median_per_call(kabsch, samples, batch, cold);
+      const double per = static_cast<double>(n);
+      std::printf("  %-8s %8ld %7d %6d %11.3f %11.3f %11.3f %11.3f %7.2f %7.2f\n", state, n, samples, batch,
+                  u.wall_ns / per, u.cpu_ns / per, k.wall_ns / per, k.cpu_ns / per, u.wall_ns / k.wall_ns,
+                  u.cpu_ns / k.cpu_ns);
     }
   }
   std::printf("(sink %g)\n", sink * 0.0);
