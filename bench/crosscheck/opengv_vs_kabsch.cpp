@@ -1,6 +1,8 @@
 // Cross-check of rotkit_bench_estimate's OpenGV threept_arun / rotkit kabsch
 // ratio, written apart from it (no shared code): wall time by
-// std::chrono::steady_clock, the median call (see median_per_call).
+// std::chrono::steady_clock and process CPU time by std::clock (the
+// benchmark uses this thread's CPU clock and loops of calls), the median
+// call (see median_per_call).
 //
 // threept_arun reads each correspondence through the adapter's virtual
 // getters (a copy of each 3-vector per call) and then forms the centered

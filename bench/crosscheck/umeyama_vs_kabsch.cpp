@@ -1,6 +1,8 @@
 // Cross-check of rotkit_bench_estimate's Eigen::umeyama / rotkit kabsch
 // ratio, written apart from it (no shared code): wall time by
-// std::chrono::steady_clock, the median call (see median_per_call).
+// std::chrono::steady_clock and process CPU time by std::clock (the
+// benchmark uses this thread's CPU clock and loops of calls), the median
+// call (see median_per_call).
 //
 // Eigen::umeyama copies both 3xN inputs, de-meaned, on every call (2 x 2.4 MB
 // at N = 1e5): whether those pages are new to the process decides its time.
