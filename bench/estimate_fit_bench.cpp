@@ -23,11 +23,18 @@
 //         on its own, median of the calls. Only where a call allocates
 //         more than a few KB (the N = 10^5 fits); at N = 10 a call's
 //         allocations are a few hundred bytes served from the thread cache.
+//   default  (scipy only) the Python process under glibc's defaults, where
+//         align_vectors' 2.4 MB temporaries go back to the kernel after
+//         each call, beside its warm row (the same settling, by
+//         GLIBC_TUNABLES). scipy's rows are the script's best of 5 timeit
+//         repeats (process CPU time), one figure each.
 //   faults/call (minor page faults, getrusage) shows what a time includes.
 // Times are this thread's CPU time (user + system, so page faults count),
-// which on a shared machine leaves out the other processes' slices.
-// bench/crosscheck/ times the surprising peer ratios again with plain
-// std::chrono in separate programs.
+// which on a shared machine leaves out the other processes' slices; the
+// wall time of a page fault can be several times its CPU time on a virtual
+// machine (bench/crosscheck prints both).
+// bench/crosscheck/ times the surprising peer ratios again in separate
+// programs (std::chrono and std::clock; scipy_align_vectors.py for scipy).
 //   rotkit_bench_estimate [--quick]
 #include <malloc.h>
 #include <sys/resource.h>
@@ -206,7 +213,7 @@ void accuracy_table(int trials) {
 // ---- 2. speed --------------------------------------------------------------
 
 // scipy's align_vectors per point (best of 5 timeit repeats, process CPU
-// time: bench/estimate_scipy_align.py). `settled`: the Python process gets
+// time: bench/estimate_scipy_align.py, which the caller settles or not). `settled`: the Python process gets
 // the same allocator settling as this one (glibc tunables), else glibc's
 // defaults.
 double scipy_ns_per_point(int n, bool settled) {
