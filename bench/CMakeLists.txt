@@ -39,3 +39,6 @@ rotkit_target_warnings(rotkit_bench_trajectory_evaluation)
 add_executable(rotkit_bench_residual residual_speed.cpp)
 target_link_libraries(rotkit_bench_residual PRIVATE rotkit::core benchmark::benchmark)
 rotkit_target_warnings(rotkit_bench_residual)
+
+# Cross-checks of the surprising peer ratios (Eigen::umeyama, OpenGV): separate plain-chrono programs.
+add_subdirectory(crosscheck)
