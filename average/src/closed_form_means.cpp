@@ -21,6 +21,30 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
+// The chordal / quaternion-eigen rule: unique iff the relative eigengap of
+// sum w q q^T is above rounding level (mean.h).
+void decide_by_eigengap(double gap, UniquenessDiagnosis* u) {
+  if (gap > detail::kMinRelativeEigengap) return;
+  u->unique = false;
+  if (!u->reason.empty()) u->reason += "; ";
+  u->reason +=
+      "the two largest eigenvalues of sum w q q^T are equal (relative gap " + format_number(gap) +
+      "): a whole circle of rotations is an equally good mean (e.g. two samples 180 degrees apart, or samples "
+      "spread evenly over a great circle)";
+}
+
+// sum w R(q) from K = sum w q q^T (Eigen order x, y, z, w): R(q) is quadratic
+// in q, R = (w^2 - |v|^2) I + 2 v v^T + 2 w [v]_x.
+Eigen::Matrix3d matrix_sum_from_moments(const Eigen::Matrix4d& k) {
+  const double xx = k(0, 0), xy = k(0, 1), xz = k(0, 2), xw = k(0, 3), yy = k(1, 1), yz = k(1, 2), yw = k(1, 3),
+               zz = k(2, 2), zw = k(2, 3), ww = k(3, 3);
+  Eigen::Matrix3d m;
+  m << ww + xx - yy - zz, 2 * (xy - zw), 2 * (xz + yw),
+       2 * (xy + zw), ww - xx + yy - zz, 2 * (yz - xw),
+       2 * (xz - yw), 2 * (yz + xw), ww - xx - yy + zz;
+  return m;
+}
+
 // The result of a streaming mean from its sufficient statistics. `chordal`
 // is the scatter of the chordal tangent residuals 2 sin(theta_i/2) n_i (see
 // accumulator.h); the weight sums are in one power-of-two unit near the
@@ -42,13 +66,7 @@ MeanResult streaming_result(const Eigen::Quaterniond& rotation, const Eigen::Mat
   out.uniqueness.eigengap = gap;
   out.uniqueness.enclosing_radius_rad = kNaN;
   out.uniqueness.within_uniqueness_ball = false;
-  if (!(gap > detail::kMinRelativeEigengap)) {
-    out.uniqueness.unique = false;
-    out.uniqueness.reason =
-        "the two largest eigenvalues of sum w q q^T are equal (relative gap " + format_number(gap) +
-        "): a whole circle of rotations is an equally good mean (e.g. two samples 180 degrees apart, or samples "
-        "spread evenly over a great circle)";
-  }
+  decide_by_eigengap(gap, &out.uniqueness);
   return out;
 }
 
@@ -200,43 +218,50 @@ MeanResult ChordalAccumulator::result() const {
   return streaming_result(q, chordal_scatter_from_matrix_sum(r, m, w), total_weight(), w, w2, count(), gap);
 }
 
-namespace detail {
-double relative_eigengap(const Prepared& in) {
-  QuaternionEigenAccumulator acc;
-  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weight(i));
-  double gap = 0;
-  dominant_eigenvector(acc.moments().scaled_matrix(), acc.moments().scaled_total_weight(), &gap);
-  return gap;
-}
-}  // namespace detail
-
 namespace {
-// The batch closed-form means: stream the samples into the accumulator for
-// the rotation and the eigengap, then compute the exact per-sample
-// statistics and the uniqueness ball that a stream cannot keep.
-template <typename Accumulator>
-MeanResult batch_mean(const Samples& samples, const Weights& weights, const MeanOptions& options, const char* name) {
+// The batch closed-form means: the rotation and the eigengap from K, formed
+// in prepare()'s one pass over the samples (chordal: the SVD of M = sum w R,
+// a linear function of K); then ONE statistics pass (residuals, RMS, median,
+// max, scatter, standard error) and, only when the mean's farthest sample is
+// beyond 90 degrees, ONE ball pass.
+MeanResult batch_mean(const Samples& samples, const Weights& weights, const MeanOptions& options, const char* name,
+                      bool chordal) {
   const detail::Prepared in = detail::prepare(samples, weights, name, options);
-  Accumulator acc;
-  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weight(i));
-  const MeanResult streamed = acc.result();
+  double gap = 0;
+  Eigen::Quaterniond rotation;
+  if (chordal) {
+    const Eigen::Matrix3d r = project_with_gap(matrix_sum_from_moments(in.k), in.weight_sum, &gap);
+    rotation = quat_from_matrix(r);
+  } else {
+    rotation = detail::quaternion_mean(in, &gap);
+  }
   MeanResult out;
-  detail::fill_statistics(in, streamed.rotation, &out);
-  out.uniqueness = streamed.uniqueness;
-  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, false);
+  if (options.rotation_only) {
+    detail::fill_rotation_only(in, rotation, false, &out);
+    out.uniqueness.unique = true;
+    out.uniqueness.reason.clear();
+    out.uniqueness.eigengap = gap;
+    decide_by_eigengap(gap, &out.uniqueness);
+    return out;
+  }
+  detail::PassSummary summary;
+  detail::fill_statistics(in, rotation, &out, &summary);
+  out.uniqueness.eigengap = gap;
+  decide_by_eigengap(gap, &out.uniqueness);
+  detail::decide_ball(in, out, summary, &out.uniqueness, false);
   return out;
 }
 }  // namespace
 
 MeanResult chordal_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
-  return batch_mean<ChordalAccumulator>(samples, weights, options, "chordal_mean");
+  return batch_mean(samples, weights, options, "chordal_mean", true);
 }
 MeanResult chordal_mean(const Samples& samples, const Weights& weights) {
   return chordal_mean(samples, weights, MeanOptions{});
 }
 
 MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
-  return batch_mean<QuaternionEigenAccumulator>(samples, weights, options, "quaternion_eigen_mean");
+  return batch_mean(samples, weights, options, "quaternion_eigen_mean", false);
 }
 MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights) {
   return quaternion_eigen_mean(samples, weights, MeanOptions{});
@@ -264,9 +289,14 @@ MeanResult nlerp_mean(const Samples& samples, const Weights& weights, const Mean
   Eigen::Quaterniond mean = Eigen::Quaterniond::Identity();
   const bool degenerate = !(norm > 1e-12 * in.weight_sum);
   if (!degenerate) mean.coeffs() = sum / norm;
-  detail::fill_statistics(in, mean, &out);
-  out.uniqueness.eigengap = detail::relative_eigengap(in);
-  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
+  if (options.rotation_only) {
+    detail::fill_rotation_only(in, mean, false, &out);
+  } else {
+    detail::PassSummary summary;
+    detail::fill_statistics(in, mean, &out, &summary);
+    out.uniqueness.eigengap = detail::relative_eigengap(in);
+    detail::decide_ball(in, out, summary, &out.uniqueness, true);
+  }
   if (degenerate) {
     out.uniqueness.unique = false;
     out.uniqueness.reason = "the hemisphere-aligned quaternions sum to zero: there is no NLERP mean (identity returned)";

@@ -5,6 +5,8 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+
 #include "mean_internal.h"
 #include "rotkit/average/accumulator.h"
 #include "rotkit/core/error.h"
@@ -15,60 +17,66 @@ namespace average {
 
 namespace {
 
-// The chordal mean of prepared samples: the starting point of the iterations.
-// `gap`: the relative eigengap of sum w q q^T (reported by every mean).
-Eigen::Quaterniond chordal_start(const detail::Prepared& in, double* gap) {
-  QuaternionEigenAccumulator acc;
-  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weight(i));
-  return detail::dominant_eigenvector(acc.moments().scaled_matrix(), acc.moments().scaled_total_weight(), gap);
-}
+// The chordal mean of prepared samples (from K, no pass): the starting point
+// of the iterations. `gap`: the relative eigengap of sum w q q^T (reported by
+// every mean).
+Eigen::Quaterniond chordal_start(const detail::Prepared& in, double* gap) { return detail::quaternion_mean(in, gap); }
+
+constexpr double kHalfPi = 1.5707963267948966;
+constexpr double kBallMarginRad = 1e-9;
 
 // Samples on one geodesic through the median whose weighted 1-D median is a
 // whole interval: then every point of that arc minimizes the L1 cost.
-bool l1_median_is_an_arc(const detail::Prepared& in, const Eigen::Quaterniond& median) {
-  const Eigen::Quaterniond m_conj = median.conjugate();
-  std::vector<Eigen::Vector3d> e;
-  std::vector<double> w;
-  Eigen::Vector3d longest = Eigen::Vector3d::Zero();
+//
+// Bounded without a sort: along a geodesic through the median m with signed
+// positions t_i (t = 0 at m), the L1 cost f(t) = sum w_i |t - t_i| has the
+// one-sided derivatives f'(0+) = W_- + W_0 - W_+ and f'(0-) = W_- - W_0 - W_+
+// (W_-, W_0, W_+ the weight at t < 0, t = 0, t > 0). m minimizes f, and the
+// minimizers form an interval that extends beyond m to the right iff
+// f'(0+) = 0, i.e. W_+ = sum w / 2, and to the left iff W_- = sum w / 2.
+// Collinearity first, from the scatter S = sum w e e^T of the statistics pass
+// (no pass): if every e_i is within 1e-9 |e|_max of the line of a unit u,
+// then v^T S v <= 1e-18 |e|_max^2 sum w for every unit v orthogonal to u, so
+// the second eigenvalue of S is that small (Courant-Fischer). Only then does
+// one pass test the residuals against u, S's top eigenvector: in practice only
+// for sets on one geodesic (two samples, or a handful on one axis).
+bool l1_median_is_an_arc(const detail::Prepared& in, const MeanResult& stats) {
+  const double scale = stats.max_residual_rad;
+  if (!(scale > 0)) return false;  // every sample at the median
+  const Eigen::Matrix3d s = stats.scatter_covariance * in.weight_sum;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(s);
+  const Eigen::Vector3d lambda = solver.eigenvalues();  // ascending
+  if (lambda[1] > 1e-18 * scale * scale * in.weight_sum + 1e-14 * std::abs(lambda[2])) return false;
+  const Eigen::Vector3d u = solver.eigenvectors().col(2);
+  const Eigen::Quaterniond m_conj = stats.rotation.conjugate();
+  double below = 0, above = 0;
   for (std::size_t i = 0; i < in.samples().size(); ++i) {
     if (in.weight(i) == 0) continue;
-    e.push_back(detail::residual(m_conj, in.samples()[i]));
-    w.push_back(in.weight(i));
-    if (e.back().norm() > longest.norm()) longest = e.back();
+    const Eigen::Vector3d e = detail::residual(m_conj, in.samples()[i]);
+    // Collinear to 1e-9 of the spread: the tangent vectors of points of one
+    // geodesic through the median are exactly parallel.
+    if (e.cross(u).norm() > 1e-9 * scale) return false;
+    const double t = e.dot(u);
+    if (t < -1e-9 * scale) below += in.weight(i);
+    if (t > 1e-9 * scale) above += in.weight(i);
   }
-  const double scale = longest.norm();
-  if (scale == 0) return false;  // every sample at the median
-  const Eigen::Vector3d u = longest / scale;
-  // Collinear to 1e-9 of the spread: the tangent vectors of points of one
-  // geodesic through the median are exactly parallel.
-  std::vector<std::pair<double, double>> t;
-  for (std::size_t k = 0; k < e.size(); ++k) {
-    if (e[k].cross(u).norm() > 1e-9 * scale) return false;
-    t.emplace_back(e[k].dot(u), w[k]);
-  }
-  std::sort(t.begin(), t.end());
-  double cumulative = 0;
-  const double half = 0.5 * in.weight_sum;
-  for (std::size_t k = 0; k + 1 < t.size(); ++k) {
-    cumulative += t[k].second;
-    if (std::abs(cumulative - half) <= 1e-12 * in.weight_sum && t[k + 1].first - t[k].first > 1e-9 * scale) {
-      return true;
-    }
-  }
-  return false;
+  const double half = 0.5 * in.weight_sum, tie = 1e-12 * in.weight_sum;
+  return std::abs(below - half) <= tie || std::abs(above - half) <= tie;
 }
 
 // The weight at the sample of positive weight nearest to the estimate (that
-// sample and every copy of its rotation, to kCoincidentRad).
-double majority_sample_weight(const detail::Prepared& in, const std::vector<double>& residuals) {
-  std::size_t nearest = in.samples().size();
-  for (std::size_t i = 0; i < in.samples().size(); ++i) {
-    if (in.weight(i) > 0 && (nearest == in.samples().size() || residuals[i] < residuals[nearest])) nearest = i;
-  }
+// sample and every copy of its rotation, to kCoincidentRad). A copy R_i of
+// R_k has |theta_i - theta_k| <= theta(R_i, R_k) < kCoincidentRad (triangle
+// inequality), so only those residuals are looked at more closely: a pass
+// over residuals_rad, not the samples.
+double majority_sample_weight(const detail::Prepared& in, const std::vector<double>& residuals, std::size_t nearest) {
+  if (nearest == detail::PassSummary::npos) return 0;
   const Eigen::Quaterniond k_conj = in.samples()[nearest].conjugate();
+  const double theta_k = residuals[nearest];
   double weight = 0;
   for (std::size_t i = 0; i < in.samples().size(); ++i) {
-    if (in.weight(i) > 0 && detail::residual(k_conj, in.samples()[i]).norm() < detail::kCoincidentRad) {
+    if (in.weight(i) > 0 && std::abs(residuals[i] - theta_k) < 2 * detail::kCoincidentRad &&
+        detail::residual(k_conj, in.samples()[i]).norm() < detail::kCoincidentRad) {
       weight += in.weight(i);
     }
   }
@@ -82,20 +90,42 @@ MeanResult karcher_mean(const Samples& samples, const Weights& weights, const Me
   double eigengap = 0;
   const Eigen::Quaterniond start = chordal_start(in, &eigengap);
   const double inv_weight = 1.0 / in.weight_sum;
-  const detail::IterationOutcome it =
-      detail::iterate(start, detail::stop_rule(options), [&](const Eigen::Quaterniond& mean) {
-        // Gauss-Newton step: the weighted mean of the residuals (the negative
-        // Riemannian gradient of sum w theta^2 / (2 sum w) under right perturbation).
-        detail::StepAt s;
-        s.step = detail::weighted_residual_sum(mean.conjugate(), in) * inv_weight;
-        s.gradient = s.step.norm();
-        return s;
-      });
+  // Samples proven not to lie in a ball of radius pi/2 (the bound from K, no
+  // pass): the Karcher mean need not be unique and Gauss-Newton need not
+  // converge (on readings spread over the whole group it wanders with steps of
+  // ~1/sqrt(N)); stop once it stops contracting instead of running every
+  // allowed iteration for nothing.
+  const double ball_lower_bound = detail::ball_lower_bound_from_moments(in);
+  detail::StopRule rule = detail::stop_rule(options);
+  rule.stop_when_stalled = ball_lower_bound >= kHalfPi - kBallMarginRad;
+  const detail::IterationOutcome it = detail::iterate(start, rule, [&](const Eigen::Quaterniond& mean) {
+    // Gauss-Newton step: the weighted mean of the residuals (the negative
+    // Riemannian gradient of sum w theta^2 / (2 sum w) under right perturbation).
+    detail::StepAt s;
+    s.step = detail::weighted_residual_sum(mean.conjugate(), in) * inv_weight;
+    s.gradient = s.step.norm();
+    return s;
+  });
   MeanResult out;
-  detail::fill_statistics(in, it.mean, &out);
+  if (options.rotation_only) {
+    detail::fill_rotation_only(in, it.mean, false, &out);
+  } else {
+    detail::PassSummary summary;
+    detail::fill_statistics(in, it.mean, &out, &summary);
+    out.uniqueness.eigengap = eigengap;
+    detail::decide_ball(in, out, summary, &out.uniqueness, true);
+  }
   detail::report_iterations(it, &out);
-  out.uniqueness.eigengap = eigengap;
-  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
+  if (it.stalled) {
+    out.uniqueness.unique = false;
+    if (!out.uniqueness.reason.empty()) out.uniqueness.reason += "; ";
+    out.uniqueness.reason += "Gauss-Newton stopped after " + std::to_string(it.iterations) +
+                             " updates, not converged: three updates did not halve the step (last " +
+                             format_number(it.last_step) +
+                             " rad) and the samples lie in no ball of radius less than 90 degrees (every ball holding "
+                             "them has a radius of at least " + format_number(ball_lower_bound * kDegreesPerRadian) +
+                             " degrees), so the Karcher mean is not guaranteed unique";
+  }
   return out;
 }
 
@@ -131,9 +161,18 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
   const detail::IterationOutcome it = detail::l1_median_iteration(in, options, &eigengap);
   const Eigen::Quaterniond& median = it.mean;
   MeanResult out;
-  detail::fill_statistics(in, median, &out);
-  out.mean_covariance = detail::sandwich_covariance(
-      in, out.rotation, [](double r) { return 1.0 / r; }, [](double r) { return -1.0 / (r * r * r); }, true);
+  if (options.rotation_only) {
+    detail::fill_rotation_only(in, median, false, &out);
+    detail::report_iterations(it, &out);
+    return out;
+  }
+  // The statistics pass carries the sandwich sums.
+  auto omega = [](double r) { return 1.0 / r; };
+  auto omega_prime_over_r = [](double r) { return -1.0 / (r * r * r); };
+  detail::SandwichSums<decltype(omega), decltype(omega_prime_over_r)> sandwich(in, omega, omega_prime_over_r, true);
+  detail::PassSummary summary;
+  detail::fill_statistics(in, median, &out, &summary, &sandwich);
+  out.mean_covariance = sandwich.covariance();
   // Every sample at the median (identical readings): no spread, so no
   // uncertainty, although the sandwich (which skips coincident samples) is empty.
   if (out.max_residual_rad < detail::kCoincidentRad && in.effective_count() > 1) {
@@ -141,8 +180,8 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
   }
   detail::report_iterations(it, &out);
   out.uniqueness.eigengap = eigengap;
-  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
-  if (l1_median_is_an_arc(in, out.rotation)) {
+  detail::decide_ball(in, out, summary, &out.uniqueness, true);
+  if (l1_median_is_an_arc(in, out)) {
     out.uniqueness.unique = false;
     if (!out.uniqueness.reason.empty()) out.uniqueness.reason += "; ";
     out.uniqueness.reason +=
@@ -153,7 +192,8 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
   // unique L1 median wherever the others are: by the triangle inequality
   // theta(R, R_i) >= theta(R_k, R_i) - theta(R, R_k), so
   // cost(R) >= cost(R_k) + (2 w_k - sum w) theta(R, R_k) > cost(R_k) for R != R_k.
-  if (!out.uniqueness.unique && majority_sample_weight(in, out.residuals_rad) > 0.5 * in.weight_sum) {
+  if (!out.uniqueness.unique &&
+      majority_sample_weight(in, out.residuals_rad, summary.nearest) > 0.5 * in.weight_sum) {
     out.uniqueness.unique = true;
     out.uniqueness.reason =
         "unique although " + out.uniqueness.reason +

@@ -39,6 +39,13 @@ struct StopRule {
   /// contraction, q near 1, that distance exceeds the step). Without it the
   /// step alone decides (Gauss-Newton and Weiszfeld).
   bool use_contraction_estimate = false;
+  /// Stop, not converged, once three updates have not halved the step
+  /// (|step_k| > |step_k-3| / 2, k >= 3): the iteration wanders instead of
+  /// contracting. Only for an ill-posed cost (the Karcher mean of samples
+  /// proven not to lie in a ball of radius pi/2, e.g. readings spread over the
+  /// whole group), where nothing guarantees convergence and another hundred
+  /// passes would buy nothing; a well-posed iteration contracts far faster.
+  bool stop_when_stalled = false;
 };
 
 /// The outcome of iterate(), as MeanResult reports it.
@@ -49,6 +56,7 @@ struct IterationOutcome {
   double gradient = 0;      ///< StepAt::gradient at `mean`
   bool converged = false;   ///< stopped by the tolerance or at a fixed point
   bool no_support = false;  ///< stopped by StepAt::no_support
+  bool stalled = false;     ///< stopped by StopRule::stop_when_stalled
 };
 
 /// Iterates `step_at` (StepAt(const Eigen::Quaterniond& estimate)) from
@@ -60,6 +68,7 @@ template <typename StepFunction>
 IterationOutcome iterate(const Eigen::Quaterniond& start, const StopRule& rule, StepFunction&& step_at) {
   IterationOutcome out;
   out.mean = start;
+  double applied[3] = {0, 0, 0};  // norms of the last three updates, applied[k % 3] for update k
   for (;;) {
     const StepAt s = step_at(static_cast<const Eigen::Quaterniond&>(out.mean));
     out.gradient = s.gradient;
@@ -81,11 +90,16 @@ IterationOutcome iterate(const Eigen::Quaterniond& start, const StopRule& rule, 
       out.converged = true;
       break;
     }
+    if (rule.stop_when_stalled && out.iterations >= 3 && step_norm > 0.5 * applied[(out.iterations - 2) % 3]) {
+      out.stalled = true;  // applied[(k - 2) % 3] is update k - 2, three before this one
+      break;
+    }
     if (out.iterations >= rule.max_iterations) break;
     out.mean = out.mean * so3::exp_quat(s.step);
     out.mean.normalize();
     out.last_step = step_norm;
     ++out.iterations;
+    applied[out.iterations % 3] = step_norm;
   }
   return out;
 }

@@ -1,6 +1,8 @@
 // Input checks, residual statistics and the uniqueness ball shared by every mean.
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <cstring>
 #include <limits>
 #include <numeric>
 #include <string>
@@ -9,6 +11,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "mean_internal.h"
+#include "rotkit/core/detail/residual_kernels.h"
 #include "rotkit/core/distance.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/quaternion.h"
@@ -55,7 +58,6 @@ constexpr double kPiRad = 3.141592653589793;
 // Open-ball test with a margin for rounding: two samples exactly pi apart have
 // an enclosing radius of pi/2 up to rounding and must fail it.
 constexpr double kBallMarginRad = 1e-9;
-constexpr int kBadoiuClarksonSteps = 100;
 // Rule (4) of the robust means: delta <= this * shift counts as a tie.
 constexpr double kCutLocusTieFactor = 1.05;
 }  // namespace
@@ -71,6 +73,7 @@ Eigen::Quaterniond checked_unit_sample(const Eigen::Quaterniond& q, double toler
   return unit;
 }
 
+
 Prepared prepare(const Samples& samples, const Weights& weights, const char* method, const MeanOptions& options) {
   const std::string m(method);
   validate(options, method);
@@ -81,31 +84,9 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
   }
   Prepared out;
   out.input = &samples;
-  // | |q| - 1 | <= tol  <=>  (1 - tol)^2 <= |q|^2 <= (1 + tol)^2; the zero
-  // quaternion always fails the lower bound.
-  const double tol = options.unit_norm_tolerance + kNormRoundingSlack;
-  const double low_sq = tol < 1 ? (1 - tol) * (1 - tol) : std::numeric_limits<double>::min();
-  // Capped so that an overflowed |q|^2 (components beyond 1e154) is never "in range".
-  const double high_sq = std::min((1 + tol) * (1 + tol), std::numeric_limits<double>::max());
-  for (std::size_t i = 0; i < samples.size(); ++i) {
-    const double norm_sq = samples[i].coeffs().squaredNorm();
-    Eigen::Quaterniond unit;
-    bool exact_unit = false;
-    if (!(norm_sq >= low_sq && norm_sq <= high_sq)) {  // NaN fails too
-      unit = checked_unit_sample(samples[i], options.unit_norm_tolerance, m + ": samples[" + std::to_string(i) + "]");
-    } else if (std::abs(norm_sq - 1.0) > 4 * std::numeric_limits<double>::epsilon()) {
-      unit.coeffs() = samples[i].coeffs() / std::sqrt(norm_sq);
-    } else {
-      exact_unit = true;
-    }
-    if (exact_unit) continue;
-    if (!out.use_copy) {
-      out.normalized_copy.assign(samples.begin(), samples.end());
-      out.use_copy = true;
-    }
-    out.normalized_copy[i] = unit;
-  }
-  // Weights: checked, then divided by the largest (see Prepared).
+  // Weights first (a pass over the weights, not the samples): checked, then
+  // divided by the largest (see Prepared), so that the one pass over the
+  // samples below can form K with the scaled weights.
   double largest = 0;
   bool all_equal = true;
   for (std::size_t i = 0; i < weights.size(); ++i) {
@@ -123,76 +104,219 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
     out.weight_scale = weights.empty() ? 1.0 : largest;
     out.weight_sum = n;
     out.weight_sq_sum = n;
-    return out;
+  } else {
+    if (!(largest > 0)) throw InvalidInput(m + ": all weights are zero");
+    out.weight_scale = largest;
+    out.scaled_weights.resize(weights.size());
+    double sum = 0, sq_sum = 0;
+    for (std::size_t i = 0; i < weights.size(); ++i) {
+      // Division, not multiplication by 1 / largest: that reciprocal overflows
+      // for a subnormal largest weight.
+      const double w = weights[i] / largest;
+      out.scaled_weights[i] = w;
+      sum += w;
+      sq_sum += w * w;
+    }
+    out.weight_sum = sum;
+    out.weight_sq_sum = sq_sum;
   }
-  if (!(largest > 0)) throw InvalidInput(m + ": all weights are zero");
-  out.weight_scale = largest;
-  out.scaled_weights.resize(weights.size());
-  double sum = 0, sq_sum = 0;
-  for (std::size_t i = 0; i < weights.size(); ++i) {
-    // Division, not multiplication by 1 / largest: that reciprocal overflows
-    // for a subnormal largest weight.
-    const double w = weights[i] / largest;
-    out.scaled_weights[i] = w;
-    sum += w;
-    sq_sum += w * w;
-  }
-  out.weight_sum = sum;
-  out.weight_sq_sum = sq_sum;
+  // The one pass over the samples: the unit-norm rule and K = sum w q q^T.
+  // | |q| - 1 | <= tol  <=>  (1 - tol)^2 <= |q|^2 <= (1 + tol)^2; the zero
+  // quaternion always fails the lower bound.
+  const double tol = options.unit_norm_tolerance + kNormRoundingSlack;
+  const double low_sq = tol < 1 ? (1 - tol) * (1 - tol) : std::numeric_limits<double>::min();
+  // Capped so that an overflowed |q|^2 (components beyond 1e154) is never "in range".
+  const double high_sq = std::min((1 + tol) * (1 + tol), std::numeric_limits<double>::max());
+  double k[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  // upper triangle, x y z w
+  simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
+    double xx = 0, xy = 0, xz = 0, xw = 0, yy = 0, yz = 0, yw = 0, zz = 0, zw = 0, ww = 0;
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      const double norm_sq = samples[i].coeffs().squaredNorm();
+      Eigen::Vector4d q = samples[i].coeffs();
+      if (!(norm_sq >= low_sq && norm_sq <= high_sq) ||  // NaN fails too
+          std::abs(norm_sq - 1.0) > 4 * std::numeric_limits<double>::epsilon()) {
+        Eigen::Quaterniond unit;
+        if (!(norm_sq >= low_sq && norm_sq <= high_sq)) {
+          unit = checked_unit_sample(samples[i], options.unit_norm_tolerance, m + ": samples[" + std::to_string(i) + "]");
+        } else {
+          unit.coeffs() = samples[i].coeffs() / std::sqrt(norm_sq);
+        }
+        if (!out.use_copy) {
+          out.normalized_copy.assign(samples.begin(), samples.end());
+          out.use_copy = true;
+        }
+        out.normalized_copy[i] = unit;
+        q = unit.coeffs();
+      }
+      const double w = out.weight(i);
+      const double wx = w * q[0], wy = w * q[1], wz = w * q[2], wq = w * q[3];
+      xx += wx * q[0]; xy += wx * q[1]; xz += wx * q[2]; xw += wx * q[3];
+      yy += wy * q[1]; yz += wy * q[2]; yw += wy * q[3];
+      zz += wz * q[2]; zw += wz * q[3];
+      ww += wq * q[3];
+    }
+    k[0] = xx; k[1] = xy; k[2] = xz; k[3] = xw; k[4] = yy; k[5] = yz; k[6] = yw; k[7] = zz; k[8] = zw; k[9] = ww;
+  });
+  out.k << k[0], k[1], k[2], k[3],
+           k[1], k[4], k[5], k[6],
+           k[2], k[5], k[7], k[8],
+           k[3], k[6], k[8], k[9];
   return out;
 }
 
-double enclosing_radius(const Prepared& in, const Eigen::Quaterniond& start, const std::vector<bool>& include,
-                        const std::vector<double>* distances_from_start) {
-  auto farthest = [&](const Eigen::Quaterniond& c, std::size_t* index) {
-    double best = -1;
-    for (std::size_t i = 0; i < in.samples().size(); ++i) {
-      if (in.weight(i) == 0 || (!include.empty() && !include[i])) continue;
-      const double d = geodesic_distance(c, in.samples()[i]);
-      if (d > best) {
-        best = d;
-        *index = i;
-      }
-    }
-    return best;
-  };
-  std::size_t far = 0;
-  double radius = -1;
-  if (distances_from_start) {
-    for (std::size_t i = 0; i < in.samples().size(); ++i) {
-      if (in.weight(i) == 0 || (!include.empty() && !include[i])) continue;
-      if ((*distances_from_start)[i] > radius) {
-        radius = (*distances_from_start)[i];
-        far = i;
-      }
-    }
-  } else {
-    radius = farthest(start, &far);
-  }
-  if (radius < 0) return std::numeric_limits<double>::quiet_NaN();  // nothing included
-  Eigen::Quaterniond center = start;
-  // Badoiu-Clarkson: move 1/(k+1) of the way to the farthest point. In the
-  // plane it converges to the minimal enclosing ball; here it is a heuristic
-  // that only ever lowers the measured bound.
-  for (int k = 1; k <= kBadoiuClarksonSteps && radius >= kHalfPi - kBallMarginRad; ++k) {
-    const Eigen::Vector3d toward = so3::log_quat(Eigen::Quaterniond(center.conjugate() * in.samples()[far]));
-    center = center * so3::exp_quat(Eigen::Vector3d(toward / (k + 1.0)));
-    radius = std::min(radius, farthest(center, &far));
-  }
-  return radius;
+double relative_eigengap(const Prepared& in) {
+  double gap = 0;
+  dominant_eigenvector(in.k, in.weight_sum, &gap);
+  return gap;
 }
 
-void apply_ball(double radius, UniquenessDiagnosis* u, bool ball_decides_uniqueness) {
-  u->enclosing_radius_rad = radius;
-  u->within_uniqueness_ball = radius < kHalfPi - kBallMarginRad;
-  if (!u->within_uniqueness_ball) {
-    if (ball_decides_uniqueness) u->unique = false;
-    if (!u->reason.empty()) u->reason += "; ";
-    u->reason += "the samples do not lie in a geodesic ball of radius less than 90 degrees (smallest found: " +
-                 format_number(radius * kDegreesPerRadian) +
-                 " degrees), the condition for a unique geodesic mean (Hartley et al., IJCV 2013)";
-  }
+Eigen::Quaterniond quaternion_mean(const Prepared& in, double* relative_gap) {
+  return dominant_eigenvector(in.k, in.weight_sum, relative_gap);
 }
+
+double ball_lower_bound_from_moments(const Prepared& in) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> solver(in.k, Eigen::EigenvaluesOnly);
+  const double top = std::min(1.0, std::max(0.0, solver.eigenvalues()[3] / in.weight_sum));
+  return 2.0 * std::acos(std::sqrt(top));
+}
+
+namespace {
+
+// The smallest-ball search of one set of samples (all of positive weight, or
+// those of a mask) in the one ball pass. Every radius it reports is measured:
+// max_i theta(c, R_i) = 2 acos(min_i |c . q_i|) for a center c fixed before
+// the pass (a ball about c of that radius holds every sample: sound upper
+// bound), and for c = R_f, itself a sample, half of it is a sound lower bound
+// (theta(R_f, R_i) <= theta(R_f, c*) + theta(c*, R_i) <= 2 r* for the center c*
+// of any ball of radius r* holding them).
+//
+// The centers: the mean m (its radius D = theta(m, R_f) is known from the
+// statistics pass, R_f its farthest sample) and kBallCandidates points on the
+// geodesic from m toward R_f, at s = D j / (2 kBallCandidates), j = 1 ..
+// kBallCandidates (up to the midpoint of m and R_f). This is the first step
+// of Badoiu and Clarkson's core-set iteration ("Smaller core-sets for balls",
+// SODA 2003: move toward the farthest point) with the step length searched
+// over a grid in the same pass, instead of a hundred passes of one step each.
+// It shrinks the ball where one far sample (or a heavy weight pulling the
+// mean) spoils the mean's own ball; where it cannot, the bounds say how far
+// the answer is from decided.
+constexpr int kBallCandidates = 11;
+constexpr int kBallCenters = kBallCandidates + 1;  // plus the anchor R_f
+using CenterMatrix = Eigen::Matrix<double, kBallCenters, 4>;
+using CenterVector = Eigen::Matrix<double, kBallCenters, 1>;
+
+struct BallProbe {
+  const std::vector<bool>* include = nullptr;  // nullptr: every sample of positive weight
+  bool active = false;                         // needs the pass (its mean's ball is not enough)
+  double mean_radius = 0;                      // D
+  double lower = 0;                            // lower bound known before the pass
+  CenterMatrix centers;                        // rows: candidates, then the anchor R_f
+  CenterVector min_abs_dot = CenterVector::Ones();
+};
+
+// Sets up `probe` for the samples it includes, from the mean, their largest
+// residual D and the sample R_f at that distance.
+void setup_probe(const Prepared& in, const Eigen::Quaterniond& mean, std::size_t farthest, double mean_radius,
+                 double lower, BallProbe* probe) {
+  probe->mean_radius = mean_radius;
+  probe->lower = lower;
+  probe->active = !(mean_radius < kHalfPi - kBallMarginRad) && farthest != PassSummary::npos;
+  if (!probe->active) return;
+  const Eigen::Quaterniond& far = in.samples()[farthest];
+  const Eigen::Vector3d toward = residual(mean.conjugate(), far);
+  const double d = toward.norm();
+  const Eigen::Vector3d unit = d > 0 ? Eigen::Vector3d(toward / d) : Eigen::Vector3d::UnitX();
+  for (int j = 1; j <= kBallCandidates; ++j) {
+    const double s = mean_radius * j / (2.0 * kBallCandidates);
+    Eigen::Quaterniond c = mean * so3::exp_quat(Eigen::Vector3d(s * unit));
+    c.normalize();
+    probe->centers.row(j - 1) = c.coeffs().transpose();
+  }
+  probe->centers.row(kBallCandidates) = far.coeffs().transpose();
+}
+
+// Bounds from a probe after the pass (or without one).
+BallBounds probe_bounds(const BallProbe& probe) {
+  BallBounds b;
+  b.upper = probe.mean_radius;
+  b.lower = probe.lower;
+  if (!probe.active) return b;
+  for (int j = 0; j < kBallCenters; ++j) {
+    // min |c . q| in [0, 1] up to rounding; the radius of c's ball.
+    const double radius = 2.0 * std::acos(std::min(1.0, probe.min_abs_dot[j]));
+    if (j < kBallCandidates) {
+      b.upper = std::min(b.upper, radius);
+    } else {
+      b.upper = std::min(b.upper, radius);  // the anchor is a center too
+      b.lower = std::max(b.lower, 0.5 * radius);
+    }
+  }
+  return b;
+}
+
+// The ball pass: every active probe's minima in one pass over the samples,
+// and `per_sample(i)` for every sample of positive weight (the robust means'
+// cut-locus test rides on it). Dot products only: 4 multiply-adds per center.
+template <typename PerSample>
+void ball_pass(const Prepared& in, BallProbe* probes, int probe_count, PerSample&& per_sample) {
+  simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
+    const Samples& samples = in.samples();
+    for (int p = 0; p < probe_count; ++p) {
+      BallProbe& probe = probes[p];
+      if (!probe.active) continue;
+      CenterVector mins = CenterVector::Constant(std::numeric_limits<double>::infinity());
+      const CenterMatrix c = probe.centers;
+      for (std::size_t i = 0; i < samples.size(); ++i) {
+        if (in.weight(i) == 0 || (probe.include && !(*probe.include)[i])) continue;
+        const CenterVector dots = c * samples[i].coeffs();
+        mins = mins.cwiseMin(dots.cwiseAbs());
+      }
+      probe.min_abs_dot = mins;
+    }
+    for (std::size_t i = 0; i < samples.size(); ++i) {
+      if (in.weight(i) != 0) per_sample(i);
+    }
+  });
+}
+
+struct NoPerSample {
+  void operator()(std::size_t) const {}
+};
+
+// The reason of a ball that was not shown to be within pi/2.
+std::string ball_reason(const char* who, const BallBounds& b) {
+  const std::string upper = format_number(b.upper * kDegreesPerRadian);
+  const std::string lower = format_number(b.lower * kDegreesPerRadian);
+  if (b.lower >= kHalfPi - kBallMarginRad) {
+    return std::string(who) + " do not lie in any geodesic ball of radius less than 90 degrees (every ball holding them "
+           "has a radius of at least " + lower + " degrees; smallest found: " + upper + " degrees)";
+  }
+  return std::string(who) + " were not shown to lie in a geodesic ball of radius less than 90 degrees: the smallest "
+         "ball found in one pass has a radius of " + upper + " degrees, and no ball holding them is smaller than " +
+         lower + " degrees (undecided in between; the exact smallest ball was not searched)";
+}
+
+void set_ball(const BallBounds& b, UniquenessDiagnosis* u, bool ball_decides_uniqueness) {
+  u->enclosing_radius_rad = b.upper;
+  u->within_uniqueness_ball = b.upper < kHalfPi - kBallMarginRad;
+  if (u->within_uniqueness_ball) return;
+  if (ball_decides_uniqueness) u->unique = false;
+  if (!u->reason.empty()) u->reason += "; ";
+  u->reason += ball_reason("the samples", b) +
+               ", the condition for a unique geodesic mean (Hartley et al., IJCV 2013)";
+}
+
+}  // namespace
+
+void decide_ball(const Prepared& in, const MeanResult& stats, const PassSummary& summary, UniquenessDiagnosis* u,
+                 bool ball_decides_uniqueness) {
+  BallProbe probe;
+  const double lower = ball_lower_bound_from_moments(in);
+  setup_probe(in, stats.rotation, summary.farthest, stats.max_residual_rad, lower, &probe);
+  if (probe.active) ball_pass(in, &probe, 1, NoPerSample{});
+  set_ball(probe_bounds(probe), u, ball_decides_uniqueness);
+}
+
 
 Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Prepared& in) {
   return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
@@ -233,135 +357,209 @@ void weiszfeld_sums(const Eigen::Quaterniond& m_conj, const Prepared& in, Eigen:
   });
 }
 
+
 namespace {
-// residuals_rad, sum w e e^T, sum w theta^2 and the max over positive weights.
-void residual_moments(const Prepared& in, const Eigen::Quaterniond& m_conj, std::vector<double>* residuals,
-                      Eigen::Matrix3d* scatter_sum, double* sum_sq, double* max_r) {
-  return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
-    const Samples& samples = in.samples();
-    residuals->resize(samples.size());
-    double* out = residuals->data();
-    Eigen::Matrix3d s = Eigen::Matrix3d::Zero();
-    double sq = 0, mx = 0;
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-      const Eigen::Vector3d e = residual(m_conj, samples[i]);
-      const double r2 = e.squaredNorm();
-      // theta in [0, pi]: the rounding of log near pi may land one ulp above.
-      const double r = std::min(std::sqrt(r2), kPiRad);
-      out[i] = r;
-      const double w = in.weight(i);
-      if (w == 0) continue;
-      s.noalias() += (w * e) * e.transpose();
-      sq += w * r2;
-      mx = std::max(mx, r);
+
+// The median's histogram: bins by the leading bits of the double theta (11
+// exponent bits and the top 7 of the mantissa), which order positive doubles
+// exactly as their values, so bins hold consecutive ranks; each bin spans a
+// relative width of at most 1/128 of its values, whatever the spread (1e-7 rad
+// or pi), in one fixed table of ~5,400 bins. theta < 2^-40 shares bin 0.
+constexpr int kMedianMantissaBits = 7;
+constexpr int kMedianShift = 52 - kMedianMantissaBits;
+constexpr double kMedianFloor = 0x1p-40;
+std::uint64_t double_bits(double v) {
+  std::uint64_t b;
+  std::memcpy(&b, &v, sizeof b);
+  return b;
+}
+const std::uint64_t kMedianFloorKey = double_bits(kMedianFloor) >> kMedianShift;
+const std::size_t kMedianBins = static_cast<std::size_t>((double_bits(4.0) >> kMedianShift) - kMedianFloorKey + 1);
+inline std::size_t median_bin(double theta) {
+  if (!(theta >= kMedianFloor)) return 0;
+  return static_cast<std::size_t>((double_bits(theta) >> kMedianShift) - kMedianFloorKey) + 1;
+}
+// Below this many samples a copy and a selection (or sort) beat the histogram.
+constexpr std::size_t kMedianHistogramMin = 4096;
+
+// The weighted median rule on (theta, w) pairs sorted by theta, with the
+// cumulative weight before them: the smallest theta whose cumulative weight
+// reaches half; when it lands exactly on half, the midpoint with the next one.
+double weighted_median_of_sorted(const std::vector<std::pair<double, double>>& sorted, double before, double half) {
+  double cumulative = before;
+  for (std::size_t k = 0; k < sorted.size(); ++k) {
+    cumulative += sorted[k].second;
+    if (cumulative >= half) {
+      if (cumulative == half && k + 1 < sorted.size()) return 0.5 * (sorted[k].first + sorted[k + 1].first);
+      return sorted[k].first;
     }
-    *scatter_sum = s;
-    *sum_sq = sq;
-    *max_r = mx;
-  });
+  }
+  return sorted.back().first;  // rounding kept the sum just below half
 }
-}  // namespace
 
-namespace {
-// Median (the mean of the two middle values for an even count) of values[i]
-// over the samples of positive weight, without a copy of all N (at 10^6
-// samples a fresh 8 MB buffer costs more in page faults than the selection):
-// a histogram of 4096 equal bins over [min, max] finds the bins of the two
-// middle ranks, and only their values are copied and selected. Exact: the bin
-// index floor((v - min) * scale) is monotone in v, so bins hold consecutive
-// ranks. (Values clustered in one bin degrade to the full copy, never to a
-// wrong answer.)
-double unweighted_median(const std::vector<double>& values, const Prepared& in) {
+// Median of the residuals of positive weight (equal_weights: the mean of the
+// two middle values for an even count; otherwise the weighted rule above).
+// `counts` / `bin_weights`: the histogram of the statistics pass (empty below
+// kMedianHistogramMin samples).
+double residual_median(const Prepared& in, const std::vector<double>& values, bool equal_weights, std::size_t count,
+                       const std::vector<std::uint32_t>& counts, const std::vector<double>& bin_weights) {
   const std::size_t n = values.size();
-  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  std::size_t count = 0;
+  if (counts.empty()) {  // small: copy and select
+    if (equal_weights) {
+      std::vector<double> v;
+      v.reserve(count);
+      for (std::size_t i = 0; i < n; ++i) {
+        if (in.weight(i) != 0) v.push_back(values[i]);
+      }
+      const std::size_t lower_rank = (count - 1) / 2, upper_rank = count / 2;
+      std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(lower_rank), v.end());
+      const double lower = v[lower_rank];
+      const double upper =
+          upper_rank == lower_rank ? lower : *std::min_element(v.begin() + static_cast<std::ptrdiff_t>(upper_rank), v.end());
+      return 0.5 * (lower + upper);
+    }
+    std::vector<std::pair<double, double>> positive;
+    positive.reserve(count);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (in.weight(i) != 0) positive.emplace_back(values[i], in.weight(i));
+    }
+    std::sort(positive.begin(), positive.end());
+    return weighted_median_of_sorted(positive, 0.0, 0.5 * in.weight_sum);
+  }
+  if (equal_weights) {
+    const std::size_t lower_rank = (count - 1) / 2, upper_rank = count / 2;  // equal for odd counts
+    // The bins holding the two ranks, and how many values precede the first.
+    std::size_t lower_bin = 0, before = 0;
+    while (before + counts[lower_bin] <= lower_rank) before += counts[lower_bin++];
+    std::size_t upper_bin = lower_bin, upper_before = before;
+    while (upper_before + counts[upper_bin] <= upper_rank) upper_before += counts[upper_bin++];
+    std::vector<double> selected;
+    selected.reserve(counts[lower_bin] + (upper_bin != lower_bin ? counts[upper_bin] : 0));
+    for (std::size_t i = 0; i < n; ++i) {
+      if (in.weight(i) == 0) continue;
+      const std::size_t b = median_bin(values[i]);
+      if (b == lower_bin || b == upper_bin) selected.push_back(values[i]);
+    }
+    // Ranks within `selected`: it starts at global rank `before`, and the
+    // upper bin (if different) follows the lower one directly in rank.
+    const auto lower_at = selected.begin() + static_cast<std::ptrdiff_t>(lower_rank - before);
+    std::nth_element(selected.begin(), lower_at, selected.end());
+    const double lower = *lower_at;
+    const double upper = upper_rank == lower_rank ? lower : *std::min_element(lower_at + 1, selected.end());
+    return 0.5 * (lower + upper);
+  }
+  // Weighted: the bin where the cumulative weight (summed bin by bin) first
+  // reaches half, and the next non-empty bin (the "next value" of an exact
+  // tie); only their pairs are sorted. The cumulative sums differ from a full
+  // sort's only in the order of the additions (the same for integer weights).
+  const double half = 0.5 * in.weight_sum;
+  std::size_t b = 0;
+  double before = 0;
+  while (b + 1 < kMedianBins && !(before + bin_weights[b] >= half)) before += bin_weights[b++];
+  std::size_t next = b + 1;
+  while (next < kMedianBins && counts[next] == 0) ++next;
+  std::vector<std::pair<double, double>> selected;
+  selected.reserve(counts[b] + (next < kMedianBins ? counts[next] : 0));
   for (std::size_t i = 0; i < n; ++i) {
     if (in.weight(i) == 0) continue;
-    lo = std::min(lo, values[i]);
-    hi = std::max(hi, values[i]);
-    ++count;
+    const std::size_t k = median_bin(values[i]);
+    if (k == b || k == next) selected.emplace_back(values[i], in.weight(i));
   }
-  if (!(hi > lo)) return lo;  // one value (or all equal)
-  constexpr std::size_t kBins = 4096;
-  const double scale = static_cast<double>(kBins) / (hi - lo);
-  const auto bin = [&](double v) { return std::min(kBins - 1, static_cast<std::size_t>((v - lo) * scale)); };
-  std::vector<std::size_t> histogram(kBins, 0);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (in.weight(i) != 0) ++histogram[bin(values[i])];
-  }
-  const std::size_t lower_rank = (count - 1) / 2, upper_rank = count / 2;  // equal for odd counts
-  // The bins holding the two ranks, and how many values precede the first.
-  std::size_t lower_bin = 0, before = 0;
-  while (before + histogram[lower_bin] <= lower_rank) before += histogram[lower_bin++];
-  std::size_t upper_bin = lower_bin, upper_before = before;
-  while (upper_before + histogram[upper_bin] <= upper_rank) upper_before += histogram[upper_bin++];
-  std::vector<double> selected;
-  selected.reserve(histogram[lower_bin] + (upper_bin != lower_bin ? histogram[upper_bin] : 0));
-  for (std::size_t i = 0; i < n; ++i) {
-    if (in.weight(i) == 0) continue;
-    const std::size_t b = bin(values[i]);
-    if (b == lower_bin || b == upper_bin) selected.push_back(values[i]);
-  }
-  // Ranks within `selected`: it starts at global rank `before`, and the
-  // upper bin (if different) follows the lower one directly in rank.
-  const auto lower_at = selected.begin() + static_cast<std::ptrdiff_t>(lower_rank - before);
-  std::nth_element(selected.begin(), lower_at, selected.end());
-  const double lower = *lower_at;
-  const double upper = upper_rank == lower_rank ? lower : *std::min_element(lower_at + 1, selected.end());
-  return 0.5 * (lower + upper);
+  std::sort(selected.begin(), selected.end());
+  return weighted_median_of_sorted(selected, before, half);
 }
+
 }  // namespace
 
-void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanResult* out) {
+void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanResult* out, PassSummary* summary,
+                     ResidualChunkConsumer* consumer) {
   const std::size_t n = in.samples().size();
   out->rotation = canonical(mean);
   out->count = n;
   out->total_weight = in.total_weight();
   out->effective_count = in.effective_count();
+  out->residuals_rad.resize(n);
+  const Eigen::Quaterniond m_conj = out->rotation.conjugate();
+  const bool histogram = n >= kMedianHistogramMin;
+  std::vector<std::uint32_t> counts(histogram ? kMedianBins : 0, 0);
+  std::vector<double> bin_weights(histogram && !in.unit_weights ? kMedianBins : 0, 0.0);
+  // Every sum of the pass, in the chunk loop below.
+  double s_xx = 0, s_xy = 0, s_xz = 0, s_yy = 0, s_yz = 0, s_zz = 0, sum_sq = 0;
+  double max_r = -1, min_r = std::numeric_limits<double>::infinity();
+  std::size_t farthest = PassSummary::npos, nearest = PassSummary::npos, positive = 0;
+  bool equal_weights = true;  // every positive scaled weight is 1 (the largest)
+  const Samples& samples = in.samples();
+  double* theta = out->residuals_rad.data();
+  simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
+    alignas(64) double rotvecs[3 * kResidualChunk];
+    for (std::size_t first = 0; first < n; first += kResidualChunk) {
+      const std::size_t len = std::min(kResidualChunk, n - first);
+      // core's batched kernel: e_i and theta_i = |e_i| for the chunk.
+      rotkit::detail::residual_rotvecs(m_conj, samples.data() + first, len, rotvecs, theta + first);
+      for (std::size_t k = 0; k < len; ++k) {
+        const std::size_t i = first + k;
+        // theta in [0, pi]: the rounding of log near pi may land one ulp above.
+        const double r = std::min(theta[i], kPiRad);
+        theta[i] = r;
+        const double w = in.weight(i);
+        if (w == 0) continue;
+        const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
+        const double wx = w * ex, wy = w * ey, wz = w * ez;
+        s_xx += wx * ex; s_xy += wx * ey; s_xz += wx * ez;
+        s_yy += wy * ey; s_yz += wy * ez; s_zz += wz * ez;
+        sum_sq += w * (ex * ex + ey * ey + ez * ez);
+        if (r > max_r) { max_r = r; farthest = i; }
+        if (r < min_r) { min_r = r; nearest = i; }
+        equal_weights = equal_weights && w == 1.0;
+        ++positive;
+        if (histogram) {
+          const std::size_t b = median_bin(r);
+          ++counts[b];
+          if (!in.unit_weights) bin_weights[b] += w;
+        }
+      }
+      if (consumer) consumer->consume(first, len, rotvecs, theta + first);
+    }
+  });
   Eigen::Matrix3d scatter;
-  double sum_sq = 0, max_r = 0;
-  residual_moments(in, out->rotation.conjugate(), &out->residuals_rad, &scatter, &sum_sq, &max_r);
+  scatter << s_xx, s_xy, s_xz, s_xy, s_yy, s_yz, s_xz, s_yz, s_zz;
   out->scatter_covariance = scatter / in.weight_sum;
   out->rms_residual_rad = std::sqrt(sum_sq / in.weight_sum);
-  out->max_residual_rad = max_r;
-  // Weighted median: the smallest theta whose cumulative weight reaches half;
-  // when it lands exactly on half, the midpoint with the next one. Equal
-  // positive weights (the common case) use selection, O(N), not a sort.
-  double first_weight = 0;
-  bool equal_weights = true;
-  for (std::size_t i = 0; i < n; ++i) {
-    const double w = in.weight(i);
-    if (w == 0) continue;
-    if (first_weight == 0) first_weight = w;
-    equal_weights = equal_weights && w == first_weight;
-  }
-  if (equal_weights) {
-    out->median_residual_rad = unweighted_median(out->residuals_rad, in);
-  } else {
-    std::vector<std::pair<double, double>> positive;  // (theta, w)
-    positive.reserve(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (in.weight(i) != 0) positive.emplace_back(out->residuals_rad[i], in.weight(i));
-    }
-    std::sort(positive.begin(), positive.end());
-    const double half = 0.5 * in.weight_sum;
-    double cumulative = 0;
-    out->median_residual_rad = positive.back().first;
-    for (std::size_t k = 0; k < positive.size(); ++k) {
-      cumulative += positive[k].second;
-      if (cumulative >= half) {
-        out->median_residual_rad = positive[k].first;
-        if (cumulative == half && k + 1 < positive.size()) {
-          out->median_residual_rad = 0.5 * (positive[k].first + positive[k + 1].first);
-        }
-        break;
-      }
-    }
-  }
+  out->max_residual_rad = std::max(0.0, max_r);
+  out->median_residual_rad = residual_median(in, out->residuals_rad, equal_weights, positive, counts, bin_weights);
   const double n_eff = in.effective_count();
   out->mean_covariance = n_eff > 1 ? Eigen::Matrix3d(out->scatter_covariance / (n_eff - 1.0))
                                    : Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  if (summary) {
+    summary->farthest = farthest;
+    summary->nearest = nearest;
+  }
 }
+
+void fill_rotation_only(const Prepared& in, const Eigen::Quaterniond& mean, bool eigengap_decides, MeanResult* out) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  out->rotation = canonical(mean);
+  out->count = in.samples().size();
+  out->total_weight = in.total_weight();
+  out->effective_count = in.effective_count();
+  out->residuals_rad.clear();
+  out->rms_residual_rad = out->median_residual_rad = out->max_residual_rad = nan;
+  out->scatter_covariance = Eigen::Matrix3d::Constant(nan);
+  out->mean_covariance = Eigen::Matrix3d::Constant(nan);
+  UniquenessDiagnosis& u = out->uniqueness;
+  u.eigengap = relative_eigengap(in);
+  u.enclosing_radius_rad = nan;
+  u.within_uniqueness_ball = false;
+  if (eigengap_decides) {
+    u.unique = u.eigengap > kMinRelativeEigengap;
+    u.reason = u.unique ? "" : "the two largest eigenvalues of sum w q q^T are equal (relative gap " +
+                                   format_number(u.eigengap) + "): a whole circle of rotations is an equally good mean";
+  } else {
+    u.unique = false;
+    u.reason = "not diagnosed (rotation_only): no residual pass was made, so uniqueness was not tested";
+  }
+}
+
 
 Eigen::Quaterniond dominant_eigenvector(const Eigen::Matrix4d& k, double weight_sum, double* relative_gap) {
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> solver(k);
@@ -453,6 +651,7 @@ Eigen::Quaterniond newton_refine(const Prepared& in, const RobustLoss& loss, con
   return current;
 }
 
+
 namespace {
 
 void not_unique(UniquenessDiagnosis* u, const std::string& why) {
@@ -463,89 +662,67 @@ void not_unique(UniquenessDiagnosis* u, const std::string& why) {
 
 std::string percent(double fraction) { return format_number(std::round(1000.0 * fraction) / 10.0) + "%"; }
 
-// The robust means' uniqueness rule (mean.h): inlier majority, inlier ball,
-// positive definite Riemannian Hessian, nothing pulling from the cut locus.
-// `within_uniqueness_ball` (all samples) is already set; this sets `unique`.
-void robust_uniqueness(const Prepared& in, const RobustLoss& loss, double threshold, const std::vector<bool>& inlier,
-                       MeanResult* out) {
-  UniquenessDiagnosis* u = &out->uniqueness;
-  u->unique = true;
-  // The ball test's reason stays only as information: the rule below decides.
-  const bool ball_failed = !u->within_uniqueness_ball;
-  const std::string ball_reason = u->reason;
-  u->reason.clear();
-  const std::size_t n = in.samples().size();
-  const Eigen::Quaterniond m_conj = out->rotation.conjugate();
-
-  // (1) A majority of the weight within the outlier threshold: otherwise
-  // another set of samples of at least equal weight may support an equally
-  // good estimate (two opposite readings, symmetric or uniform sets).
-  double inlier_weight = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (inlier[i]) inlier_weight += in.weight(i);
-  }
-  if (!(inlier_weight > 0.5 * in.weight_sum)) {
-    not_unique(u, "the inliers (residual <= " + format_number(threshold * kDegreesPerRadian) +
-                      " degrees) carry " + percent(inlier_weight / in.weight_sum) +
-                      " of the weight, not a majority: other samples may support an equally good estimate");
-  }
-  // (2) The inliers in an open ball of radius pi/2 (Hartley et al., IJCV 2013).
-  if (inlier_weight > 0) {
-    const double r = enclosing_radius(in, out->rotation, inlier, &out->residuals_rad);
-    if (!(r < kHalfPi - kBallMarginRad)) {
-      not_unique(u, "the inliers do not lie in a geodesic ball of radius less than 90 degrees (smallest found: " +
-                        format_number(r * kDegreesPerRadian) + " degrees)");
-    }
-  }
-  // (3) The Riemannian Hessian of the robust cost at the estimate.
-  const Eigen::Matrix3d h = robust_hessian(in, loss, out->rotation);
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> hessian(h, Eigen::EigenvaluesOnly);
-  const double lambda_min = hessian.eigenvalues()[0];
-  if (!(lambda_min > 1e-9 * in.weight_sum)) {
-    not_unique(u, "the robust cost is flat (or curves down) in some direction at the estimate (smallest Hessian "
-                  "eigenvalue " + format_number(lambda_min / in.weight_sum) +
-                  " of the weight): a continuum of rotations may be equally good");
-  }
-  // (4) A sample at theta = pi - delta that still pulls (f'(theta) =
-  // rho'(theta^2) theta > 0) moved the estimate by about
-  // shift = w f'(theta) / (u^T H u) away from its cut locus (where
-  // theta(., R_i) = pi). Its pull could as well have pointed
-  // the other way: the mirror estimate on the far side of that cut locus is
-  // as good when delta ~ shift (a sample at exactly pi from the centre of the
-  // others gives two mirror minima).
-  if (lambda_min > 0) {
-    for (std::size_t i = 0; i < n; ++i) {
-      const double w = in.weight(i);
-      const double r = out->residuals_rad[i];
-      if (w == 0 || r <= kHalfPi) continue;
-      const double pull = w * irls_weight(loss, r * r) * r;
-      if (!(pull > 0)) continue;
-      const Eigen::Vector3d direction = residual(m_conj, in.samples()[i]).normalized();
-      const double shift = pull / direction.dot(h * direction);
-      const double delta = 3.141592653589793 - r;
-      if (delta <= kCutLocusTieFactor * shift + 1e-9) {
-        not_unique(u, "samples[" + std::to_string(i) + "] lies " + format_number(r * kDegreesPerRadian) +
-                          " degrees from the estimate, on the cut locus of the others' centre: its pull could point "
-                          "either way, and the mirror estimate is as good");
-        break;
+// The robust means' sums that ride on the statistics pass: the sandwich
+// covariance's A and B and the Riemannian Hessian of the robust cost,
+// H = sum w [f'' u u^T + f'(theta)/theta (theta/2) cot(theta/2) (I - u u^T)]
+// with f(r) = rho(r^2) / 2, omega = rho'(r^2), f' = omega r,
+// f'' = omega + r^2 (omega' / r) (robust_hessian, without its pass).
+class RobustSums : public ResidualChunkConsumer {
+ public:
+  RobustSums(const Prepared& in, const RobustLoss& loss) : in_(in), loss_(loss) {}
+  void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) override {
+    for (std::size_t k = 0; k < n; ++k) {
+      const double w = in_.weight(first + k);
+      if (w == 0) continue;
+      const Eigen::Map<const Eigen::Vector3d> e(rotvecs + 3 * k);
+      const double r = angles[k];
+      const LossDerivatives d = loss_derivatives(loss_, r * r);
+      const double omega = d.omega;
+      // Sandwich: A = sum w d(omega e)/de, B = sum w^2 (omega e)(omega e)^T.
+      a_ += w * (omega * Eigen::Matrix3d::Identity() + d.omega_prime_over_r * e * e.transpose());
+      const Eigen::Vector3d psi = omega * e;
+      b_ += (w * w) * psi * psi.transpose();
+      if (r < kCoincidentRad) {
+        h_ += (w * omega) * Eigen::Matrix3d::Identity();
+        continue;
       }
+      const Eigen::Vector3d unit = e / r;
+      const double rho2 = omega + r * r * d.omega_prime_over_r;
+      const double across = omega * half_angle_cot_factor(r);
+      h_ += w * (across * Eigen::Matrix3d::Identity() + (rho2 - across) * unit * unit.transpose());
     }
   }
-  if (ball_failed) {
-    if (!u->reason.empty()) u->reason += "; ";
-    u->reason += (u->unique ? "unique by the robust rule although " : "") + ball_reason;
+  Eigen::Matrix3d sandwich() const {
+    const double n_eff = in_.effective_count();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    if (!(n_eff > 1)) return Eigen::Matrix3d::Constant(nan);
+    Eigen::FullPivLU<Eigen::Matrix3d> lu(a_);
+    if (!lu.isInvertible()) return Eigen::Matrix3d::Constant(nan);
+    const Eigen::Matrix3d a_inv = lu.inverse();
+    return a_inv * b_ * a_inv.transpose() * (n_eff / (n_eff - 1.0));
   }
-}
+  const Eigen::Matrix3d& hessian() const { return h_; }
+
+ private:
+  const Prepared& in_;
+  const RobustLoss& loss_;
+  Eigen::Matrix3d a_ = Eigen::Matrix3d::Zero(), b_ = Eigen::Matrix3d::Zero(), h_ = Eigen::Matrix3d::Zero();
+};
 
 }  // namespace
 
 void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const RobustMeanOptions& options,
                    MeanResult* out) {
-  fill_statistics(in, mean, out);
   const RobustLoss& loss = options.loss;
-  out->mean_covariance = sandwich_covariance(
-      in, out->rotation, [&](double r) { return loss_derivatives(loss, r * r).omega; },
-      [&](double r) { return loss_derivatives(loss, r * r).omega_prime_over_r; }, false);
+  if (options.rotation_only) {
+    fill_rotation_only(in, mean, false, out);
+    return;
+  }
+  // Pass 1 of the diagnosis: the statistics, the sandwich and the Hessian.
+  RobustSums sums(in, loss);
+  PassSummary summary;
+  fill_statistics(in, mean, out, &summary, &sums);
+  out->mean_covariance = sums.sandwich();
   // Under tls and Tukey's biweight a sample beyond the scale has no influence:
   // the scale itself separates inliers from outliers.
   const bool redescends_to_zero =
@@ -558,21 +735,98 @@ void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Rob
   out->outlier_flags.assign(n, false);
   out->outlier_indices.clear();
   std::vector<bool> inlier(n, false);
-  for (std::size_t i = 0; i < n; ++i) {
+  double inlier_weight = 0, inlier_radius = -1;
+  std::size_t farthest_inlier = PassSummary::npos;
+  for (std::size_t i = 0; i < n; ++i) {  // over residuals_rad, not the samples
     const double r = out->residuals_rad[i];
     out->robust_weights[i] = irls_weight(loss, r * r);
     if (r > threshold) {
       out->outlier_flags[i] = true;
       out->outlier_indices.push_back(i);
-    } else {
-      inlier[i] = in.weight(i) > 0;
+    } else if (in.weight(i) > 0) {
+      inlier[i] = true;
+      inlier_weight += in.weight(i);
+      if (r > inlier_radius) {
+        inlier_radius = r;
+        farthest_inlier = i;
+      }
     }
   }
-  // The eigengap and the ball of every sample of positive weight, as for every other mean ...
-  out->uniqueness.eigengap = relative_eigengap(in);
-  apply_ball(enclosing_radius(in, out->rotation, {}, &out->residuals_rad), &out->uniqueness, false);
-  // ... and the robust rule for `unique`.
-  robust_uniqueness(in, loss, threshold, inlier, out);
+  UniquenessDiagnosis* u = &out->uniqueness;
+  u->eigengap = relative_eigengap(in);
+
+  // Pass 2 (only where needed): the ball of every sample of positive weight,
+  // as for every other mean, the ball of the inliers (rule (2)), and the
+  // cut-locus test (rule (4)), together.
+  const Eigen::Matrix3d& h = sums.hessian();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> hessian(h, Eigen::EigenvaluesOnly);
+  const double lambda_min = hessian.eigenvalues()[0];
+  BallProbe probes[2];
+  setup_probe(in, out->rotation, summary.farthest, out->max_residual_rad, ball_lower_bound_from_moments(in), &probes[0]);
+  probes[1].include = &inlier;
+  if (inlier_weight > 0) setup_probe(in, out->rotation, farthest_inlier, inlier_radius, 0.0, &probes[1]);
+  // (4) A sample at theta = pi - delta that still pulls (f'(theta) =
+  // rho'(theta^2) theta > 0) moved the estimate by about
+  // shift = w f'(theta) / (u^T H u) away from its cut locus (where
+  // theta(., R_i) = pi). Its pull could as well have pointed the other way:
+  // the mirror estimate on the far side of that cut locus is as good when
+  // delta ~ shift (a sample at exactly pi from the centre of the others gives
+  // two mirror minima). Only samples beyond pi/2 are candidates, so this needs
+  // the pass only when the mean's ball exceeds pi/2, as the ball does.
+  std::size_t cut_locus_sample = PassSummary::npos;
+  double cut_locus_angle = 0;
+  const Eigen::Quaterniond m_conj = out->rotation.conjugate();
+  auto cut_locus = [&](std::size_t i) {
+    if (cut_locus_sample != PassSummary::npos || !(lambda_min > 0)) return;
+    const double r = out->residuals_rad[i];
+    if (r <= kHalfPi) return;
+    const double pull = in.weight(i) * irls_weight(loss, r * r) * r;
+    if (!(pull > 0)) return;
+    const Eigen::Vector3d direction = residual(m_conj, in.samples()[i]).normalized();
+    const double shift = pull / direction.dot(h * direction);
+    if (kPiRad - r <= kCutLocusTieFactor * shift + 1e-9) {
+      cut_locus_sample = i;
+      cut_locus_angle = r;
+    }
+  };
+  if (probes[0].active || probes[1].active) ball_pass(in, probes, 2, cut_locus);
+  const BallBounds all = probe_bounds(probes[0]);
+  set_ball(all, u, false);
+
+  // The robust rule for `unique`: the ball test's reason stays only as information.
+  const bool ball_failed = !u->within_uniqueness_ball;
+  const std::string ball_text = u->reason;
+  u->unique = true;
+  u->reason.clear();
+  // (1) A majority of the weight within the outlier threshold: otherwise
+  // another set of samples of at least equal weight may support an equally
+  // good estimate (two opposite readings, symmetric or uniform sets).
+  if (!(inlier_weight > 0.5 * in.weight_sum)) {
+    not_unique(u, "the inliers (residual <= " + format_number(threshold * kDegreesPerRadian) +
+                      " degrees) carry " + percent(inlier_weight / in.weight_sum) +
+                      " of the weight, not a majority: other samples may support an equally good estimate");
+  }
+  // (2) The inliers in an open ball of radius pi/2 (Hartley et al., IJCV 2013).
+  if (inlier_weight > 0) {
+    const BallBounds inliers = probe_bounds(probes[1]);
+    if (!(inliers.upper < kHalfPi - kBallMarginRad)) not_unique(u, ball_reason("the inliers", inliers));
+  }
+  // (3) The Riemannian Hessian of the robust cost at the estimate.
+  if (!(lambda_min > 1e-9 * in.weight_sum)) {
+    not_unique(u, "the robust cost is flat (or curves down) in some direction at the estimate (smallest Hessian "
+                  "eigenvalue " + format_number(lambda_min / in.weight_sum) +
+                  " of the weight): a continuum of rotations may be equally good");
+  }
+  if (cut_locus_sample != PassSummary::npos) {
+    not_unique(u, "samples[" + std::to_string(cut_locus_sample) + "] lies " +
+                      format_number(cut_locus_angle * kDegreesPerRadian) +
+                      " degrees from the estimate, on the cut locus of the others' centre: its pull could point "
+                      "either way, and the mirror estimate is as good");
+  }
+  if (ball_failed) {
+    if (!u->reason.empty()) u->reason += "; ";
+    u->reason += (u->unique ? "unique by the robust rule although " : "") + ball_text;
+  }
 }
 
 }  // namespace detail

@@ -65,6 +65,11 @@ struct Prepared {
   double effective_count() const { return weight_sum * weight_sum / weight_sq_sum; }
   /// sum w_i in the caller's units (+inf only if that exceeds the largest double).
   double total_weight() const { return weight_sum * weight_scale; }
+  /// K = sum w_i q_i q_i^T over the scaled weights (Eigen's coefficient order
+  /// x, y, z, w), formed in the same pass as the input checks: the chordal
+  /// and quaternion-eigen means, the iterations' start, the eigengap and a
+  /// lower bound on the enclosing ball all come from it.
+  Eigen::Matrix4d k = Eigen::Matrix4d::Zero();
 };
 
 /// Validates `options` (validate(options, method)), then checks and
@@ -118,26 +123,68 @@ Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Pr
 void weiszfeld_sums(const Eigen::Quaterniond& m_conj, const Prepared& in, Eigen::Vector3d* pull,
                     double* inverse_distance_sum, double* coincident_weight);
 
-/// Fills rotation (canonical), count, weights, residuals_rad, rms/median/max
-/// (over positive weights), scatter_covariance and the L2 mean_covariance
-/// scatter / (n_eff - 1).
-void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanResult* out);
+/// What the statistics pass learnt beyond MeanResult's fields, for the
+/// diagnosis passes that follow (npos when no sample has positive weight).
+struct PassSummary {
+  static constexpr std::size_t npos = static_cast<std::size_t>(-1);
+  std::size_t farthest = npos;  ///< a sample of positive weight with the largest residual
+  std::size_t nearest = npos;   ///< one with the smallest
+};
 
-/// Upper bound on the radius of the smallest geodesic ball holding the samples
-/// with positive weight and include[i]: the farthest distance from `start`,
-/// improved when that is >= pi/2 by Badoiu-Clarkson steps toward the farthest
-/// sample (each candidate's true radius is measured, so the bound is sound).
-/// `distances_from_start`, when given, are the angles from `start` to every
-/// sample (residuals_rad), which saves the first pass.
-double enclosing_radius(const Prepared& in, const Eigen::Quaterniond& start, const std::vector<bool>& include,
-                        const std::vector<double>* distances_from_start = nullptr);
+/// Receives the residuals of the statistics pass chunk by chunk (at most
+/// kResidualChunk samples: rotvecs[3 k .. 3 k + 2] = e_{first + k},
+/// angles[k] = theta_{first + k}), so that a mean's own sums (sandwich,
+/// Hessian) ride on the same pass instead of a pass of their own.
+class ResidualChunkConsumer {
+ public:
+  virtual ~ResidualChunkConsumer() = default;
+  virtual void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) = 0;
+};
+inline constexpr std::size_t kResidualChunk = 256;
 
-/// Sets enclosing_radius_rad and within_uniqueness_ball; when outside the
-/// ball also clears `unique` and writes the reason.
-void apply_ball(double radius, UniquenessDiagnosis* u, bool ball_decides_uniqueness);
+/// ONE pass over the samples: fills rotation (canonical), count, weights,
+/// residuals_rad, rms/median/max (over positive weights), scatter_covariance
+/// and the L2 mean_covariance scatter / (n_eff - 1). The residuals come from
+/// core's batched kernels (detail/residual_kernels.h) in chunks of
+/// kResidualChunk; the median from a histogram filled in the same pass (then
+/// one pass over residuals_rad, not the samples, and a selection within one
+/// or two bins).
+void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanResult* out,
+                     PassSummary* summary = nullptr, ResidualChunkConsumer* consumer = nullptr);
 
-/// The relative eigengap (lambda_1 - lambda_2) / sum w of sum w q q^T.
+/// MeanResult of `options.rotation_only`: rotation, count, weights, eigengap;
+/// NaN statistics, no ball; unique by the eigengap when `eigengap_decides`,
+/// otherwise false with the reason "not diagnosed (rotation_only)".
+void fill_rotation_only(const Prepared& in, const Eigen::Quaterniond& mean, bool eigengap_decides, MeanResult* out);
+
+/// Bounds on the radius of the smallest geodesic ball holding a set of
+/// samples: `upper` is the measured radius of a ball that holds them all
+/// (sound), `lower` a radius below which no ball holds them (sound).
+struct BallBounds {
+  double upper = std::numeric_limits<double>::quiet_NaN();
+  double lower = 0;
+};
+
+/// The uniqueness ball of every sample of positive weight, decided in at
+/// most ONE pass over the samples (none when the mean's own farthest sample,
+/// out->max_residual_rad, is within pi/2): sets enclosing_radius_rad (the
+/// upper bound), within_uniqueness_ball, and when not within, the reason
+/// (provably outside, or undecided in one pass, with both bounds), clearing
+/// `unique` when `ball_decides_uniqueness`. See ball_bounds in mean_common.cpp.
+void decide_ball(const Prepared& in, const MeanResult& stats, const PassSummary& summary, UniquenessDiagnosis* u,
+                 bool ball_decides_uniqueness);
+
+/// The lower bound on the enclosing radius from K alone (no pass): for any
+/// ball of radius r about c holding the samples, |c . q_i| >= cos(r/2), so
+/// lambda_max(K) / sum w >= c^T K c / sum w >= cos^2(r/2):
+/// r >= 2 acos(sqrt(lambda_max / sum w)).
+double ball_lower_bound_from_moments(const Prepared& in);
+
+/// The relative eigengap (lambda_1 - lambda_2) / sum w of K (no pass).
 double relative_eigengap(const Prepared& in);
+
+/// The quaternion-eigen (= chordal) mean from K (no pass) and its eigengap.
+Eigen::Quaterniond quaternion_mean(const Prepared& in, double* relative_gap);
 
 /// Dominant eigenvector of K (Eigen order x, y, z, w) as a canonical quaternion
 /// and the relative eigengap (lambda_1 - lambda_2) / weight_sum.
@@ -174,30 +221,42 @@ inline LossDerivatives loss_derivatives(const RobustLoss& loss, double r_squared
 /// B = sum w_i^2 psi_i psi_i^T, normalized by sum w (Huber 1967). Samples with
 /// theta_i < kCoincidentRad are skipped for the L1 median (psi undefined there).
 /// `omega(r)` and `omega_prime_over_r(r)` give the loss; NaN when singular.
+/// A consumer of the statistics pass (no pass of its own).
 template <typename Omega, typename OmegaPrime>
-Eigen::Matrix3d sandwich_covariance(const Prepared& in, const Eigen::Quaterniond& mean, Omega omega,
-                                    OmegaPrime omega_prime_over_r, bool skip_coincident) {
-  const Eigen::Quaterniond m_conj = mean.conjugate();
-  Eigen::Matrix3d a = Eigen::Matrix3d::Zero(), b = Eigen::Matrix3d::Zero();
-  for (std::size_t i = 0; i < in.samples().size(); ++i) {
-    const double w = in.weight(i);
-    if (w == 0) continue;
-    const Eigen::Vector3d e = residual(m_conj, in.samples()[i]);
-    const double r = e.norm();
-    if (skip_coincident && r < kCoincidentRad) continue;
-    const double om = omega(r);
-    a += w * (om * Eigen::Matrix3d::Identity() + omega_prime_over_r(r) * e * e.transpose());
-    const Eigen::Vector3d psi = om * e;
-    b += (w * w) * psi * psi.transpose();
+class SandwichSums : public ResidualChunkConsumer {
+ public:
+  SandwichSums(const Prepared& in, Omega omega, OmegaPrime omega_prime_over_r, bool skip_coincident)
+      : in_(in), omega_(omega), omega_prime_over_r_(omega_prime_over_r), skip_coincident_(skip_coincident) {}
+  void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) override {
+    for (std::size_t k = 0; k < n; ++k) {
+      const double w = in_.weight(first + k);
+      if (w == 0) continue;
+      const Eigen::Map<const Eigen::Vector3d> e(rotvecs + 3 * k);
+      const double r = angles[k];
+      if (skip_coincident_ && r < kCoincidentRad) continue;
+      const double om = omega_(r);
+      a_ += w * (om * Eigen::Matrix3d::Identity() + omega_prime_over_r_(r) * e * e.transpose());
+      const Eigen::Vector3d psi = om * e;
+      b_ += (w * w) * psi * psi.transpose();
+    }
   }
-  const double n_eff = in.effective_count();
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  if (!(n_eff > 1)) return Eigen::Matrix3d::Constant(nan);
-  Eigen::FullPivLU<Eigen::Matrix3d> lu(a);
-  if (!lu.isInvertible()) return Eigen::Matrix3d::Constant(nan);
-  const Eigen::Matrix3d a_inv = lu.inverse();
-  return a_inv * b * a_inv.transpose() * (n_eff / (n_eff - 1.0));
-}
+  Eigen::Matrix3d covariance() const {
+    const double n_eff = in_.effective_count();
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    if (!(n_eff > 1)) return Eigen::Matrix3d::Constant(nan);
+    Eigen::FullPivLU<Eigen::Matrix3d> lu(a_);
+    if (!lu.isInvertible()) return Eigen::Matrix3d::Constant(nan);
+    const Eigen::Matrix3d a_inv = lu.inverse();
+    return a_inv * b_ * a_inv.transpose() * (n_eff / (n_eff - 1.0));
+  }
+
+ private:
+  const Prepared& in_;
+  Omega omega_;
+  OmegaPrime omega_prime_over_r_;
+  bool skip_coincident_;
+  Eigen::Matrix3d a_ = Eigen::Matrix3d::Zero(), b_ = Eigen::Matrix3d::Zero();
+};
 
 /// Riemannian Hessian (3x3, right tangent of `mean`) of sum w rho(theta_i^2) / 2,
 /// and through `descent` minus its gradient, sum w omega_i e_i.

@@ -109,6 +109,19 @@ struct MeanOptions {
   /// contraction of successive updates, |step| q / (1 - q), before a final
   /// Newton polish).
   double tolerance_rad = 1e-12;
+  /// Compute the rotation alone (every method, and every entry of the
+  /// registry in methods.h, honours it): no residual pass, no uniqueness ball.
+  /// Reported: rotation, count, total_weight, effective_count, the iteration
+  /// report and the eigengap (free: it comes from sum w q q^T, which every
+  /// mean forms to start). Not computed: residuals_rad (empty), rms, median
+  /// and max residual, scatter_covariance and mean_covariance (NaN),
+  /// robust_weights and outliers (empty); uniqueness.enclosing_radius_rad is
+  /// NaN and within_uniqueness_ball false, as for the streams. `unique` is
+  /// then decided by the eigengap for the chordal and quaternion-eigen means
+  /// (their own rule, nothing lost) and is false for the others, with the
+  /// reason "not diagnosed (rotation_only)": never a claim the data do not
+  /// support.
+  bool rotation_only = false;
 };
 
 /// Options of robust_mean and robust_mean_ceres (MeanOptions' iteration
