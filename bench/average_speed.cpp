@@ -1,15 +1,25 @@
-// rotkit::average speed per sample, with peers timed in the same run:
+// rotkit::average speed per sample, on clustered readings (10 degrees
+// Gaussian about a random centre) and on readings uniform over SO(3), with
+// peers timed in the same run:
 //   - quaternion-eigen and chordal accumulation (N = 10^6) beside a naive
 //     Eigen-only loop (Matrix4d K += q q^T / Matrix3d M += R(q)) and scipy's
-//     Rotation.mean (bench/scripts/average_scipy_mean.py, /usr/bin/python3);
+//     Rotation.mean (bench/scripts/average_scipy_mean.py, /usr/bin/python3,
+//     clustered input);
+//   - the batch closed-form means with every statistic (residuals, RMS,
+//     median, max, scatter, standard error, uniqueness ball) and with
+//     MeanOptions::rotation_only, as ratios to their accumulator (target:
+//     at most 3x on both inputs), and core's batched residual kernel alone
+//     (detail/residual_kernels.h: the share of the statistics pass that the
+//     vectorized kernel speeds up);
 //   - the Karcher and L1 iterations per sample per iteration, from the
 //     difference of two runs with different iteration caps (tolerance 0), so
-//     that the one-off passes (start, statistics, uniqueness) cancel.
-// Each figure is the fastest of kRepeats runs, in thread CPU time; scipy's
+//     that the one-off passes (start, statistics, uniqueness) cancel; the
+//     whole Karcher call (targets: 25 ns/sample clustered; on uniform input at
+//     most 10 iterations' worth).
+// Each figure is the fastest of several runs, in thread CPU time; scipy's
 // script times with wall-clock timeit (best of 5). Plain program:
 //   rotkit_bench_average_speed [N]
 #include <algorithm>
-#include <array>
 #include <ctime>
 #include <cstdio>
 #include <cstdlib>
@@ -23,6 +33,7 @@
 
 #include "rotkit/average/average.h"
 #include "rotkit/core/core.h"
+#include "rotkit/core/detail/residual_kernels.h"
 
 namespace {
 
@@ -61,103 +72,172 @@ double scipy_ns_per_sample(long n) {
   return ns;
 }
 
-}  // namespace
+const char* verdict(bool met) { return met ? "met" : "NOT met"; }
 
-int main(int argc, char** argv) {
-  const long n = argc > 1 ? std::atol(argv[1]) : 1000000;
-  std::mt19937_64 rng(2024);
-  const Eigen::Quaterniond center = rotkit::uniform_rotation(rng);
-  avg::Samples samples(n);
-  for (auto& q : samples) q = rotkit::perturb_gaussian(center, 10 * rotkit::kRadiansPerDegree, rng);
-  avg::Weights weights(n);
-  for (auto& w : weights) w = std::uniform_real_distribution<double>(0.5, 2.0)(rng);
+struct InputFigures {
+  double eigen_acc = 0, chordal_acc = 0;
+};
+
+// Everything for one input set; returns the accumulators' figures.
+InputFigures run_input(const char* label, const avg::Samples& samples, bool clustered) {
+  const long n = static_cast<long>(samples.size());
   const double per = 1e9 / static_cast<double>(n);
-
-  std::printf("rotkit::average speed, N = %ld samples (10 deg spread), fastest of %d runs (thread CPU time)\n\n", n, kRepeats);
-  std::printf("%-44s %12s\n", "accumulation (add every sample, read the mean)", "ns/sample");
-
-  const double eigen_acc = per * best_seconds([&] {
+  std::printf("\n=== %s input, N = %ld ===\n", label, n);
+  std::printf("%-52s %12s\n", "closed forms", "ns/sample");
+  InputFigures f;
+  f.eigen_acc = per * best_seconds([&] {
     avg::QuaternionEigenAccumulator acc;
     for (const auto& q : samples) acc.add(q);
     g_sink = g_sink + acc.result().rotation.w();
   });
-  const double eigen_acc_w = per * best_seconds([&] {
-    avg::QuaternionEigenAccumulator acc;
-    for (long i = 0; i < n; ++i) acc.add(samples[i], weights[i]);
-    g_sink = g_sink + acc.result().rotation.w();
-  });
-  const double chordal_acc = per * best_seconds([&] {
+  f.chordal_acc = per * best_seconds([&] {
     avg::ChordalAccumulator acc;
     for (const auto& q : samples) acc.add(q);
     g_sink = g_sink + acc.result().rotation.w();
   });
-  const double chordal_acc_w = per * best_seconds([&] {
-    avg::ChordalAccumulator acc;
-    for (long i = 0; i < n; ++i) acc.add(samples[i], weights[i]);
-    g_sink = g_sink + acc.result().rotation.w();
+  avg::MeanOptions rotation_only;
+  rotation_only.rotation_only = true;
+  avg::MeanResult eigen_result, chordal_result;
+  const double eigen_full =
+      per * best_seconds([&] { eigen_result = avg::quaternion_eigen_mean(samples, {}); }, 5);
+  const double eigen_rot =
+      per * best_seconds([&] { g_sink = g_sink + avg::quaternion_eigen_mean(samples, {}, rotation_only).rotation.w(); }, 5);
+  const double chordal_full = per * best_seconds([&] { chordal_result = avg::chordal_mean(samples, {}); }, 5);
+  const double chordal_rot =
+      per * best_seconds([&] { g_sink = g_sink + avg::chordal_mean(samples, {}, rotation_only).rotation.w(); }, 5);
+  // core's batched residual kernel over every sample (what the statistics pass calls, chunk by chunk).
+  const Eigen::Quaterniond m_conj = eigen_result.rotation.conjugate();
+  std::vector<double> rotvecs(3 * 256), angles(samples.size());
+  const double kernel = per * best_seconds([&] {
+    for (long first = 0; first < n; first += 256) {
+      const long len = std::min(256L, n - first);
+      rotkit::detail::residual_rotvecs(m_conj, samples.data() + first, static_cast<std::size_t>(len), rotvecs.data(),
+                                       angles.data() + first);
+    }
+    g_sink = g_sink + angles[0];
   });
-  // Peers: the loops one writes with Eigen alone.
-  const double naive_eigen = per * best_seconds([&] {
-    Eigen::Matrix4d k = Eigen::Matrix4d::Zero();
-    for (const auto& q : samples) k.noalias() += q.coeffs() * q.coeffs().transpose();
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> solver(k);
-    g_sink = g_sink + solver.eigenvectors()(3, 3);
-  });
-  const double naive_chordal = per * best_seconds([&] {
-    Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
-    for (const auto& q : samples) m.noalias() += q.toRotationMatrix();
-    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
-    g_sink = g_sink + (svd.matrixU() * svd.matrixV().transpose())(0, 0);
-  });
-  const double batch_eigen = per * best_seconds([&] { g_sink = g_sink + avg::quaternion_eigen_mean(samples).rotation.w(); }, 3);
-  const double scipy = scipy_ns_per_sample(n);
+  std::printf("%-52s %12.3f\n", "QuaternionEigenAccumulator", f.eigen_acc);
+  std::printf("%-52s %12.3f\n", "ChordalAccumulator (quaternions)", f.chordal_acc);
+  std::printf("%-52s %12.3f\n", "quaternion_eigen_mean, rotation_only", eigen_rot);
+  std::printf("%-52s %12.3f\n", "quaternion_eigen_mean, all statistics", eigen_full);
+  std::printf("%-52s %12.3f\n", "chordal_mean, rotation_only", chordal_rot);
+  std::printf("%-52s %12.3f\n", "chordal_mean, all statistics", chordal_full);
+  std::printf("%-52s %12.3f\n", "  of which core residual_rotvecs kernel alone", kernel);
+  std::printf("  (uniqueness: quat-eigen unique %d, within ball %d, enclosing radius %.1f deg; %s)\n",
+              eigen_result.uniqueness.unique, eigen_result.uniqueness.within_uniqueness_ball,
+              eigen_result.uniqueness.enclosing_radius_rad * rotkit::kDegreesPerRadian,
+              eigen_result.uniqueness.reason.empty() ? "no reason" : eigen_result.uniqueness.reason.substr(0, 90).c_str());
+  const double eigen_ratio = eigen_full / f.eigen_acc, chordal_ratio = chordal_full / f.chordal_acc;
+  std::printf("ratios to the accumulator (target <= 3 with all statistics)\n");
+  std::printf("  quaternion_eigen_mean all stats / accumulator : %6.2f  %s\n", eigen_ratio, verdict(eigen_ratio <= 3));
+  std::printf("  quaternion_eigen_mean rotation  / accumulator : %6.2f\n", eigen_rot / f.eigen_acc);
+  std::printf("  chordal_mean all stats          / accumulator : %6.2f  %s\n", chordal_ratio, verdict(chordal_ratio <= 3));
+  std::printf("  chordal_mean rotation           / accumulator : %6.2f\n", chordal_rot / f.chordal_acc);
+  std::printf("  residual kernel alone           / accumulator : %6.2f\n", kernel / f.eigen_acc);
 
-  std::printf("%-44s %12.3f\n", "rotkit QuaternionEigenAccumulator", eigen_acc);
-  std::printf("%-44s %12.3f\n", "rotkit QuaternionEigenAccumulator, weighted", eigen_acc_w);
-  std::printf("%-44s %12.3f\n", "rotkit ChordalAccumulator (quaternions)", chordal_acc);
-  std::printf("%-44s %12.3f\n", "rotkit ChordalAccumulator, weighted", chordal_acc_w);
-  std::printf("%-44s %12.3f\n", "peer: Eigen Matrix4d K += q q^T + eigensolver", naive_eigen);
-  std::printf("%-44s %12.3f\n", "peer: Eigen Matrix3d M += R(q) + SVD", naive_chordal);
-  if (scipy > 0) {
-    std::printf("%-44s %12.3f\n", "peer: scipy Rotation.mean (same N)", scipy);
-  } else {
-    std::printf("%-44s %12s\n", "peer: scipy Rotation.mean", "unavailable");
-  }
-  std::printf("%-44s %12.3f\n", "rotkit quaternion_eigen_mean (batch + stats)", batch_eigen);
-  std::printf("\nratios (lower is faster for rotkit)\n");
-  std::printf("  quat-eigen accumulator / Eigen naive loop : %.3f\n", eigen_acc / naive_eigen);
-  std::printf("  chordal accumulator    / Eigen naive loop : %.3f\n", chordal_acc / naive_chordal);
-  if (scipy > 0) {
-    std::printf("  quat-eigen accumulator / scipy mean       : %.4f  (scipy %.1fx slower)\n", eigen_acc / scipy,
-                scipy / eigen_acc);
-    std::printf("  chordal accumulator    / scipy mean       : %.4f\n", chordal_acc / scipy);
-  }
-  std::printf("  target: <= 2 ns/sample for both accumulators: %s\n",
-              eigen_acc <= 2 && chordal_acc <= 2 ? "met" : "NOT met");
-
-  // Iterations: tolerance 0 runs exactly max_iterations updates.
+  // Iterations: tolerance 0 runs max_iterations updates (clustered), or up
+  // to the stall rule (uniform input, which cannot stop before 3 updates).
+  const int cap_lo = clustered ? 2 : 1, cap_hi = clustered ? 12 : 3;
   auto per_iteration = [&](const std::function<avg::MeanResult(const avg::MeanOptions&)>& run, int* it_lo, int* it_hi) {
     avg::MeanOptions lo, hi;
     lo.tolerance_rad = hi.tolerance_rad = 0;
-    lo.max_iterations = 2;
-    hi.max_iterations = 12;
+    lo.max_iterations = cap_lo;
+    hi.max_iterations = cap_hi;
     *it_lo = run(lo).iterations;
     *it_hi = run(hi).iterations;
     const double t_lo = best_seconds([&] { g_sink = g_sink + run(lo).rotation.w(); }, 3);
     const double t_hi = best_seconds([&] { g_sink = g_sink + run(hi).rotation.w(); }, 3);
     return (t_hi - t_lo) * 1e9 / (static_cast<double>(n) * (*it_hi - *it_lo));
   };
-  int k_lo = 0, k_hi = 0, l_lo = 0, l_hi = 0;
-  const double karcher = per_iteration([&](const avg::MeanOptions& o) { return avg::karcher_mean(samples, {}, o); }, &k_lo, &k_hi);
-  const double l1 = per_iteration([&](const avg::MeanOptions& o) { return avg::l1_median(samples, {}, o); }, &l_lo, &l_hi);
-  avg::MeanResult converged_karcher;
-  const double karcher_total = best_seconds([&] { converged_karcher = avg::karcher_mean(samples); }, 3);
-  std::printf("\n%-44s %12s\n", "iterative means", "ns/sample/it");
-  std::printf("%-44s %12.3f  (iterations %d vs %d)\n", "rotkit karcher_mean, per update", karcher, k_hi, k_lo);
-  std::printf("%-44s %12.3f  (iterations %d vs %d)\n", "rotkit l1_median, per update", l1, l_hi, l_lo);
-  std::printf("%-44s %12.3f  ns/sample for the whole call (%d iterations, converged %s)\n",
-              "rotkit karcher_mean, default options", karcher_total * per, converged_karcher.iterations,
-              converged_karcher.converged ? "yes" : "no");
-  std::printf("  target: Karcher <= 10 ns/sample/iteration: %s\n", karcher <= 10 ? "met" : "NOT met");
+  int k_lo = 0, k_hi = 0;
+  const double karcher_it =
+      per_iteration([&](const avg::MeanOptions& o) { return avg::karcher_mean(samples, {}, o); }, &k_lo, &k_hi);
+  avg::MeanResult karcher;
+  const double karcher_total = per * best_seconds([&] { karcher = avg::karcher_mean(samples); }, 3);
+  const double karcher_rot =
+      per * best_seconds([&] { g_sink = g_sink + avg::karcher_mean(samples, {}, rotation_only).rotation.w(); }, 3);
+  std::printf("\n%-52s %12s\n", "iterative means", "ns/sample");
+  std::printf("%-52s %12.3f  (iterations %d vs %d)\n", "karcher_mean, per update", karcher_it, k_hi, k_lo);
+  std::printf("%-52s %12.3f  (%d iterations, converged %s)\n", "karcher_mean, whole call, default options",
+              karcher_total, karcher.iterations, karcher.converged ? "yes" : "no");
+  std::printf("%-52s %12.3f\n", "karcher_mean, whole call, rotation_only", karcher_rot);
+  if (clustered) {
+    int l_lo = 0, l_hi = 0;
+    const double l1_it =
+        per_iteration([&](const avg::MeanOptions& o) { return avg::l1_median(samples, {}, o); }, &l_lo, &l_hi);
+    avg::MeanResult l1, nlerp, huber;
+    const double l1_total = per * best_seconds([&] { l1 = avg::l1_median(samples); }, 1);
+    const double nlerp_total = per * best_seconds([&] { nlerp = avg::nlerp_mean(samples); }, 3);
+    const double huber_total = per * best_seconds([&] { huber = avg::robust_mean(samples); }, 1);
+    std::printf("%-52s %12.3f  (iterations %d vs %d)\n", "l1_median, per update", l1_it, l_hi, l_lo);
+    std::printf("%-52s %12.3f  (%d iterations)\n", "l1_median, whole call", l1_total, l1.iterations);
+    std::printf("%-52s %12.3f\n", "nlerp_mean, whole call", nlerp_total);
+    std::printf("%-52s %12.3f  (%d iterations)\n", "robust_mean (huber 5 deg), whole call", huber_total,
+                huber.iterations);
+    std::printf("  target: Karcher whole call <= 25 ns/sample: %s\n", verdict(karcher_total <= 25));
+  } else {
+    const double worth = karcher_total / karcher_it;
+    std::printf("  Karcher whole call = %.1f iterations' worth; target <= 10: %s\n", worth, verdict(worth <= 10));
+    if (!karcher.uniqueness.reason.empty()) std::printf("  (reason: %.160s...)\n", karcher.uniqueness.reason.c_str());
+  }
+  return f;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const long n = argc > 1 ? std::atol(argv[1]) : 1000000;
+  std::mt19937_64 rng(2024);
+  const Eigen::Quaterniond center = rotkit::uniform_rotation(rng);
+  avg::Samples clustered(n), uniform(n);
+  for (auto& q : clustered) q = rotkit::perturb_gaussian(center, 10 * rotkit::kRadiansPerDegree, rng);
+  for (auto& q : uniform) q = rotkit::uniform_rotation(rng);
+  avg::Weights weights(n);
+  for (auto& w : weights) w = std::uniform_real_distribution<double>(0.5, 2.0)(rng);
+  const double per = 1e9 / static_cast<double>(n);
+
+  std::printf("rotkit::average speed, N = %ld samples, fastest of several runs (thread CPU time)\n", n);
+  const InputFigures c = run_input("clustered (10 deg)", clustered, true);
+  run_input("uniform over SO(3)", uniform, false);
+
+  // Peers on the clustered input: the loops one writes with Eigen alone, and scipy.
+  const double eigen_acc_w = per * best_seconds([&] {
+    avg::QuaternionEigenAccumulator acc;
+    for (long i = 0; i < n; ++i) acc.add(clustered[i], weights[i]);
+    g_sink = g_sink + acc.result().rotation.w();
+  });
+  const double naive_eigen = per * best_seconds([&] {
+    Eigen::Matrix4d k = Eigen::Matrix4d::Zero();
+    for (const auto& q : clustered) k.noalias() += q.coeffs() * q.coeffs().transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix4d> solver(k);
+    g_sink = g_sink + solver.eigenvectors()(3, 3);
+  });
+  const double naive_chordal = per * best_seconds([&] {
+    Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+    for (const auto& q : clustered) m.noalias() += q.toRotationMatrix();
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    g_sink = g_sink + (svd.matrixU() * svd.matrixV().transpose())(0, 0);
+  });
+  const double weighted_full = per * best_seconds([&] { g_sink = g_sink + avg::quaternion_eigen_mean(clustered, weights).rotation.w(); }, 3);
+  const double scipy = scipy_ns_per_sample(n);
+  std::printf("\n=== peers (clustered input) ===\n");
+  std::printf("%-52s %12.3f\n", "QuaternionEigenAccumulator, weighted", eigen_acc_w);
+  std::printf("%-52s %12.3f\n", "quaternion_eigen_mean, weighted, all statistics", weighted_full);
+  std::printf("%-52s %12.3f\n", "peer: Eigen Matrix4d K += q q^T + eigensolver", naive_eigen);
+  std::printf("%-52s %12.3f\n", "peer: Eigen Matrix3d M += R(q) + SVD", naive_chordal);
+  if (scipy > 0) {
+    std::printf("%-52s %12.3f\n", "peer: scipy Rotation.mean (same N)", scipy);
+  } else {
+    std::printf("%-52s %12s\n", "peer: scipy Rotation.mean", "unavailable");
+  }
+  std::printf("ratios (lower is faster for rotkit)\n");
+  std::printf("  quat-eigen accumulator / Eigen naive loop : %.3f\n", c.eigen_acc / naive_eigen);
+  std::printf("  chordal accumulator    / Eigen naive loop : %.3f\n", c.chordal_acc / naive_chordal);
+  std::printf("  weighted mean all stats / weighted accumulator : %.2f\n", weighted_full / eigen_acc_w);
+  if (scipy > 0) {
+    std::printf("  quat-eigen accumulator / scipy mean       : %.4f  (scipy %.1fx slower)\n", c.eigen_acc / scipy,
+                scipy / c.eigen_acc);
+  }
+  std::printf("  target: <= 2 ns/sample for both accumulators: %s\n", verdict(c.eigen_acc <= 2 && c.chordal_acc <= 2));
   return g_sink == 12345.678 ? 1 : 0;
 }

@@ -22,8 +22,8 @@ namespace {
 // every mean).
 Eigen::Quaterniond chordal_start(const detail::Prepared& in, double* gap) { return detail::quaternion_mean(in, gap); }
 
-constexpr double kHalfPi = 1.5707963267948966;
-constexpr double kBallMarginRad = 1e-9;
+// 2 acos(sqrt(1/3)): the enclosing-ball lower bound of lambda_max / sum w = 1/3.
+const double kNearlyUniformBallRad = 2.0 * std::acos(std::sqrt(1.0 / 3.0));
 
 // Samples on one geodesic through the median whose weighted 1-D median is a
 // whole interval: then every point of that arc minimizes the L1 cost.
@@ -90,14 +90,17 @@ MeanResult karcher_mean(const Samples& samples, const Weights& weights, const Me
   double eigengap = 0;
   const Eigen::Quaterniond start = chordal_start(in, &eigengap);
   const double inv_weight = 1.0 / in.weight_sum;
-  // Samples proven not to lie in a ball of radius pi/2 (the bound from K, no
-  // pass): the Karcher mean need not be unique and Gauss-Newton need not
-  // converge (on readings spread over the whole group it wanders with steps of
-  // ~1/sqrt(N)); stop once it stops contracting instead of running every
-  // allowed iteration for nothing.
+  // Nearly uniform samples (lambda_max(K) / sum w <= 1/3, where a point mass
+  // has 1 and the uniform distribution 1/4; equivalently every ball holding
+  // them has a radius of at least 2 acos(sqrt(1/3)) = 109.5 degrees, the
+  // bound from K, no pass): the Karcher mean is far from unique and
+  // Gauss-Newton wanders with steps of ~1/sqrt(N) instead of converging. Stop
+  // once it stops contracting rather than run every allowed iteration for
+  // nothing. Wide but concentrated sets (60 degrees per axis: ~0.47) keep
+  // the full iteration, whose early steps may plateau before converging.
   const double ball_lower_bound = detail::ball_lower_bound_from_moments(in);
   detail::StopRule rule = detail::stop_rule(options);
-  rule.stop_when_stalled = ball_lower_bound >= kHalfPi - kBallMarginRad;
+  rule.stop_when_stalled = ball_lower_bound >= kNearlyUniformBallRad;
   const detail::IterationOutcome it = detail::iterate(start, rule, [&](const Eigen::Quaterniond& mean) {
     // Gauss-Newton step: the weighted mean of the residuals (the negative
     // Riemannian gradient of sum w theta^2 / (2 sum w) under right perturbation).
@@ -122,9 +125,9 @@ MeanResult karcher_mean(const Samples& samples, const Weights& weights, const Me
     out.uniqueness.reason += "Gauss-Newton stopped after " + std::to_string(it.iterations) +
                              " updates, not converged: three updates did not halve the step (last " +
                              format_number(it.last_step) +
-                             " rad) and the samples lie in no ball of radius less than 90 degrees (every ball holding "
-                             "them has a radius of at least " + format_number(ball_lower_bound * kDegreesPerRadian) +
-                             " degrees), so the Karcher mean is not guaranteed unique";
+                             " rad) on samples spread nearly uniformly (every ball holding them has a radius of at least " +
+                             format_number(ball_lower_bound * kDegreesPerRadian) +
+                             " degrees), where the Karcher mean is not unique and the iteration does not settle";
   }
   return out;
 }

@@ -42,9 +42,8 @@ struct StopRule {
   /// Stop, not converged, once three updates have not halved the step
   /// (|step_k| > |step_k-3| / 2, k >= 3): the iteration wanders instead of
   /// contracting. Only for an ill-posed cost (the Karcher mean of samples
-  /// proven not to lie in a ball of radius pi/2, e.g. readings spread over the
-  /// whole group), where nothing guarantees convergence and another hundred
-  /// passes would buy nothing; a well-posed iteration contracts far faster.
+  /// spread nearly uniformly over the group, see karcher_mean), where nothing
+  /// guarantees convergence and another hundred passes would buy nothing.
   bool stop_when_stalled = false;
 };
 

@@ -451,7 +451,9 @@ double residual_median(const Prepared& in, const std::vector<double>& values, bo
   // Weighted: the bin where the cumulative weight (summed bin by bin) first
   // reaches half, and the next non-empty bin (the "next value" of an exact
   // tie); only their pairs are sorted. The cumulative sums differ from a full
-  // sort's only in the order of the additions (the same for integer weights).
+  // sort's only in the order of the additions: an exact tie at half is decided
+  // the same whenever the scaled weights sum exactly (integer weights whose
+  // largest is a power of two, say), and otherwise to rounding either way.
   const double half = 0.5 * in.weight_sum;
   std::size_t b = 0;
   double before = 0;

@@ -1,0 +1,378 @@
+// Every mean's statistics against a naive multi-pass reference computed here
+// from the returned rotation (so3::log_quat per sample, a full sort for the
+// median, textbook sums), on clustered, spread, uniform, antipodal and
+// weighted inputs, below and above the size where the median switches to its
+// histogram; the one-pass uniqueness ball against a brute-force search for
+// the smallest enclosing ball on small sets; MeanOptions::rotation_only.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "average_test_util.h"
+
+using namespace rotkit_test;
+namespace avg = rotkit::average;
+
+namespace {
+
+constexpr double kPi = 3.141592653589793;
+constexpr double kHalfPi = kPi / 2;
+
+struct Reference {
+  std::vector<double> residuals;
+  double rms = 0, median = 0, max = 0;
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  double n_eff = 0;
+};
+
+// The statistics of mean.h, computed the slow and obvious way.
+Reference naive_statistics(const Samples& s, const Weights& given, const Eigen::Quaterniond& mean) {
+  Reference ref;
+  Weights w = given.empty() ? Weights(s.size(), 1.0) : given;
+  const double largest = *std::max_element(w.begin(), w.end());
+  for (double& x : w) x /= largest;
+  double sum_w = 0, sum_w2 = 0, sum_sq = 0;
+  std::vector<std::pair<double, double>> positive;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const Eigen::Vector3d e = rotkit::so3::log_quat(Eigen::Quaterniond(mean.conjugate() * s[i].normalized()));
+    const double theta = std::min(e.norm(), kPi);
+    ref.residuals.push_back(theta);
+    if (w[i] == 0) continue;
+    sum_w += w[i];
+    sum_w2 += w[i] * w[i];
+    sum_sq += w[i] * theta * theta;
+    ref.scatter += w[i] * e * e.transpose();
+    ref.max = std::max(ref.max, theta);
+    positive.emplace_back(theta, w[i]);
+  }
+  ref.scatter /= sum_w;
+  ref.rms = std::sqrt(sum_sq / sum_w);
+  ref.n_eff = sum_w * sum_w / sum_w2;
+  ref.median = 0;  // set by median_of below, from the method's own residuals
+  return ref;
+}
+
+// mean.h's weighted median of `residuals` (positive weights only): a full sort.
+double median_of(const std::vector<double>& residuals, const Weights& given) {
+  Weights w = given.empty() ? Weights(residuals.size(), 1.0) : given;
+  const double largest = *std::max_element(w.begin(), w.end());
+  std::vector<std::pair<double, double>> v;
+  bool equal = true;
+  double first = 0;
+  for (std::size_t i = 0; i < residuals.size(); ++i) {
+    if (w[i] == 0) continue;
+    const double x = w[i] / largest;
+    if (first == 0) first = x;
+    equal = equal && x == first;
+    v.emplace_back(residuals[i], x);
+  }
+  std::sort(v.begin(), v.end());
+  if (equal) return 0.5 * (v[(v.size() - 1) / 2].first + v[v.size() / 2].first);
+  double total = 0;
+  for (const auto& p : v) total += p.second;
+  double cumulative = 0;
+  for (std::size_t k = 0; k < v.size(); ++k) {
+    cumulative += v[k].second;
+    if (cumulative >= 0.5 * total) {
+      if (cumulative == 0.5 * total && k + 1 < v.size()) return 0.5 * (v[k].first + v[k + 1].first);
+      return v[k].first;
+    }
+  }
+  return v.back().first;
+}
+
+struct Input {
+  std::string name;
+  Samples samples;
+  Weights weights;
+};
+
+std::vector<Input> inputs(std::size_t n, std::mt19937_64& rng) {
+  const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
+  std::vector<Input> out;
+  out.push_back({"clustered 10 deg", noisy_samples(c, static_cast<int>(n), 10 * kRadiansPerDegree, rng), {}});
+  out.push_back({"spread 50 deg", noisy_samples(c, static_cast<int>(n), 50 * kRadiansPerDegree, rng), {}});
+  Samples uniform;
+  for (std::size_t i = 0; i < n; ++i) uniform.push_back(rotkit::uniform_rotation(rng));
+  out.push_back({"uniform", uniform, {}});
+  // Antipodal: random signs (q and -q), and a share of readings at exactly pi
+  // about random axes from the centre (residuals at the cut locus).
+  Samples antipodal = noisy_samples(c, static_cast<int>(n), 5 * kRadiansPerDegree, rng);
+  for (std::size_t i = 0; i < antipodal.size(); ++i) {
+    if (i % 2 == 0) antipodal[i].coeffs() *= -1;
+    if (i % 5 == 0) {
+      const Eigen::Vector3d axis = rotkit::gaussian_tangent(1.0, rng).normalized();
+      antipodal[i] = c * rotkit::quat_from_rotvec(Eigen::Vector3d(kPi * axis));
+    }
+  }
+  out.push_back({"antipodal", antipodal, {}});
+  // Weighted: real weights over 6 decades, some zero.
+  Input weighted{"weighted", noisy_samples(c, static_cast<int>(n), 20 * kRadiansPerDegree, rng), {}};
+  for (std::size_t i = 0; i < n; ++i) {
+    weighted.weights.push_back(i % 7 == 3 ? 0.0 : std::pow(10.0, std::uniform_real_distribution<double>(-3, 3)(rng)));
+  }
+  out.push_back(weighted);
+  // Integer weights with exact ties of the cumulative weight at half.
+  // (Largest 4, a power of two: the scaled weights and every sum of them are
+  // exact, so a tie is a tie in any order of summation.)
+  Input ties{"integer weights", noisy_samples(c, static_cast<int>(n), 15 * kRadiansPerDegree, rng), {}};
+  for (std::size_t i = 0; i < n; ++i) ties.weights.push_back(1.0 + static_cast<double>(i % 4));
+  out.push_back(ties);
+  return out;
+}
+
+// The L2 means report scatter / (n_eff - 1) as the standard error.
+bool l2_standard_error(const std::string& method) {
+  return method == "chordal" || method == "quat-eigen" || method == "karcher" || method == "nlerp";
+}
+
+void check_statistics(std::size_t n, std::uint64_t seed, bool with_iterative) {
+  std::mt19937_64 rng(seed);
+  for (const Input& input : inputs(n, rng)) {
+    for (const Method& m : all_methods()) {
+      const bool closed_form = m.name == "chordal" || m.name == "quat-eigen" || m.name == "nlerp";
+      if (!closed_form && !with_iterative) continue;
+      SCOPED_TRACE(m.name + " on " + input.name + ", n = " + std::to_string(n));
+      const MeanResult r = m.run(input.samples, input.weights);
+      const Reference ref = naive_statistics(input.samples, input.weights, r.rotation);
+      ASSERT_EQ(r.residuals_rad.size(), input.samples.size());
+      double worst = 0;
+      for (std::size_t i = 0; i < ref.residuals.size(); ++i) {
+        worst = std::max(worst, std::abs(r.residuals_rad[i] - ref.residuals[i]));
+      }
+      EXPECT_LT(worst, 1e-12);
+      EXPECT_NEAR(r.rms_residual_rad, ref.rms, 1e-12);
+      EXPECT_NEAR(r.max_residual_rad, ref.max, 1e-12);
+      // The median of the method's own residuals, exactly (the histogram
+      // selects the same element a full sort does), and of the reference's.
+      EXPECT_DOUBLE_EQ(r.median_residual_rad, median_of(r.residuals_rad, input.weights));
+      EXPECT_NEAR(r.median_residual_rad, median_of(ref.residuals, input.weights), 1e-12);
+      EXPECT_LT((r.scatter_covariance - ref.scatter).norm(), 1e-12);
+      EXPECT_NEAR(r.effective_count, ref.n_eff, 1e-9 * ref.n_eff);
+      if (l2_standard_error(m.name)) {
+        EXPECT_LT((r.mean_covariance - ref.scatter / (ref.n_eff - 1)).norm(), 1e-12 + 1e-12 * ref.scatter.norm());
+      }
+      // The ball is an upper bound: it is at least the mean's own farthest residual's
+      // half (the anchor argument), and never above the mean's own ball.
+      EXPECT_LE(r.uniqueness.enclosing_radius_rad, ref.max + 1e-12);
+      EXPECT_GE(r.uniqueness.enclosing_radius_rad, 0.5 * ref.max - 1e-12);
+      EXPECT_EQ(r.uniqueness.within_uniqueness_ball, r.uniqueness.enclosing_radius_rad < kHalfPi - 1e-9);
+    }
+  }
+}
+
+TEST(Statistics, EqualANaiveReferenceBelowTheHistogramSize) { check_statistics(301, 81, true); }
+
+TEST(Statistics, EqualANaiveReferenceWithTheHistogramMedian) {
+  // 5000 > 4096 samples: the median comes from the histogram. The closed
+  // forms only (the iterative means run the same statistics code).
+  check_statistics(5000, 82, false);
+  // One iterative mean at this size too.
+  std::mt19937_64 rng(83);
+  const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 5000, 30 * kRadiansPerDegree, rng);
+  const MeanResult r = avg::karcher_mean(s);
+  EXPECT_DOUBLE_EQ(r.median_residual_rad, median_of(r.residuals_rad, {}));
+  EXPECT_NEAR(r.rms_residual_rad, naive_statistics(s, {}, r.rotation).rms, 1e-12);
+}
+
+TEST(Statistics, MedianAtExtremeScalesOfTheResiduals) {
+  // Residuals of 1e-9 rad, some exactly 0 (copies of the mean), and a few at
+  // pi: bins of relative width 1/128 at every scale, 0 in the first bin.
+  std::mt19937_64 rng(84);
+  const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
+  Samples s = noisy_samples(c, 6000, 1e-9, rng);
+  for (std::size_t i = 0; i < 40; ++i) s[i] = c;
+  for (std::size_t i = 40; i < 60; ++i) s[i] = c * rotkit::quat_from_rotvec(Eigen::Vector3d(0, 0, kPi));
+  const MeanResult r = avg::quaternion_eigen_mean(s);
+  EXPECT_DOUBLE_EQ(r.median_residual_rad, median_of(r.residuals_rad, {}));
+  // Integer weights with a power-of-two largest: exact sums, exact ties at half.
+  Weights w(s.size());
+  for (std::size_t i = 0; i < w.size(); ++i) w[i] = 1.0 + static_cast<double>(i % 4);
+  const MeanResult rw = avg::quaternion_eigen_mean(s, w);
+  EXPECT_DOUBLE_EQ(rw.median_residual_rad, median_of(rw.residuals_rad, w));
+}
+
+// --- the uniqueness ball against brute force -------------------------------
+
+// max_i theta(c, R_i) over samples of positive weight.
+double radius_about(const Eigen::Quaterniond& c, const Samples& s, const Weights& w) {
+  double r = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    if (w.empty() || w[i] > 0) r = std::max(r, angle(c, s[i]));
+  }
+  return r;
+}
+
+// The smallest enclosing radius by brute force: every sample and every
+// geodesic midpoint of two samples as a start, then a shrinking random local
+// search (the radius function is a max of distances: no gradient needed).
+double brute_force_radius(const Samples& s, const Weights& w, std::mt19937_64& rng) {
+  std::vector<Eigen::Quaterniond> starts(s.begin(), s.end());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    for (std::size_t j = i + 1; j < s.size(); ++j) starts.push_back(rotkit::slerp(s[i], s[j], 0.5));
+  }
+  for (int k = 0; k < 50; ++k) starts.push_back(rotkit::uniform_rotation(rng));
+  double best = 10;
+  for (const Eigen::Quaterniond& start : starts) {
+    Eigen::Quaterniond c = start;
+    double r = radius_about(c, s, w);
+    for (double step = 0.3; step > 1e-7; step *= 0.7) {
+      for (int t = 0; t < 30; ++t) {
+        const Eigen::Quaterniond cand = c * rotkit::quat_from_rotvec(rotkit::gaussian_tangent(step, rng));
+        const double rc = radius_about(cand, s, w);
+        if (rc < r) {
+          r = rc;
+          c = cand;
+        }
+      }
+    }
+    best = std::min(best, r);
+  }
+  return best;
+}
+
+TEST(Statistics, UniquenessBallIsSoundAgainstBruteForce) {
+  std::mt19937_64 rng(85);
+  int decided_within = 0, decided_outside = 0, undecided = 0;
+  for (int trial = 0; trial < 60; ++trial) {
+    const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
+    const int n = 3 + trial % 6;
+    const double sigma = (20 + 10 * (trial % 9)) * kRadiansPerDegree;
+    Samples s = noisy_samples(c, n, sigma, rng);
+    Weights w;
+    if (trial % 3 == 1) {
+      // One heavy reading pulls the mean toward itself (the mean's own ball is then too big).
+      w.assign(s.size(), 1.0);
+      w[0] = 50;
+    }
+    const double truth = brute_force_radius(s, w, rng);
+    for (const Method& m : all_methods()) {
+      SCOPED_TRACE(m.name + ", trial " + std::to_string(trial));
+      const MeanResult r = m.run(s, w);
+      const avg::UniquenessDiagnosis& u = r.uniqueness;
+      // Sound upper bound: a ball of that radius exists (brute force finds one
+      // at least as small, to its search accuracy).
+      EXPECT_LE(truth, u.enclosing_radius_rad + 1e-6);
+      if (u.within_uniqueness_ball) {
+        EXPECT_LT(truth, kHalfPi);
+        ++decided_within;
+      } else if (u.reason.find("do not lie in any geodesic ball") != std::string::npos) {
+        // Claimed outside: brute force must not find a ball below 90 degrees.
+        EXPECT_GE(truth, kHalfPi - 1e-6) << u.reason;
+        ++decided_outside;
+      } else {
+        EXPECT_NE(u.reason.find("were not shown"), std::string::npos) << u.reason;
+        ++undecided;
+      }
+      // The geodesic means rest their uniqueness on the ball.
+      if (m.name == "karcher" && u.unique) {
+        EXPECT_TRUE(u.within_uniqueness_ball);
+      }
+    }
+  }
+  // The sets cover all three outcomes' neighbourhood: most are decided.
+  EXPECT_GT(decided_within, 0);
+  EXPECT_GT(decided_outside, 0);
+  RecordProperty("undecided", undecided);
+}
+
+TEST(Statistics, OnePassBallFindsTheBallAHeavyWeightHides) {
+  // Readings at +-85 degrees about one axis, weights 100 : 1: every mean sits
+  // near the heavy one, 168+ degrees from the light one, but both lie in the
+  // ball of radius 85 degrees about their midpoint, found in one pass by the
+  // candidates on the geodesic toward the farthest sample.
+  std::mt19937_64 rng(86);
+  const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
+  const Eigen::Vector3d axis = rotkit::gaussian_tangent(1.0, rng).normalized();
+  const Samples s = {c * rotkit::quat_from_rotvec(Eigen::Vector3d(85 * kRadiansPerDegree * axis)),
+                     c * rotkit::quat_from_rotvec(Eigen::Vector3d(-85 * kRadiansPerDegree * axis))};
+  for (const Method& m : all_methods()) {
+    const MeanResult r = m.run(s, {100.0, 1.0});
+    EXPECT_TRUE(r.uniqueness.within_uniqueness_ball) << m.name << " " << r.uniqueness.reason;
+    EXPECT_LT(r.uniqueness.enclosing_radius_rad, 87 * kRadiansPerDegree) << m.name;
+    EXPECT_GE(r.uniqueness.enclosing_radius_rad, 85 * kRadiansPerDegree - 1e-9) << m.name;
+  }
+}
+
+TEST(Statistics, ReadingsOverTheWholeGroupAreProvablyOutsideTheBall) {
+  // 2000 Haar-random readings: lambda_max(sum q q^T) / N is about 1/4, so every
+  // ball holding them has a radius of at least 2 acos(sqrt(1/4 + O(1/sqrt(N))))
+  // ~ 115+ degrees (mean_internal.h): decided without any search.
+  std::mt19937_64 rng(87);
+  Samples s;
+  for (int i = 0; i < 2000; ++i) s.push_back(rotkit::uniform_rotation(rng));
+  for (const Method& m : all_methods()) {
+    const MeanResult r = m.run(s, {});
+    EXPECT_FALSE(r.uniqueness.within_uniqueness_ball) << m.name;
+    EXPECT_NE(r.uniqueness.reason.find("do not lie in any geodesic ball"), std::string::npos)
+        << m.name << ": " << r.uniqueness.reason;
+  }
+}
+
+TEST(Statistics, KarcherStopsWhenItWandersOnIllPosedSetsOnly) {
+  std::mt19937_64 rng(88);
+  Samples uniform;
+  for (int i = 0; i < 3000; ++i) uniform.push_back(rotkit::uniform_rotation(rng));
+  const MeanResult r = avg::karcher_mean(uniform);
+  EXPECT_FALSE(r.converged);
+  EXPECT_LT(r.iterations, 10);
+  EXPECT_FALSE(r.uniqueness.unique);
+  EXPECT_NE(r.uniqueness.reason.find("Gauss-Newton stopped"), std::string::npos) << r.uniqueness.reason;
+  // Widely spread but concentrated (60 and 70 degrees per axis: no ball of
+  // 90 degrees holds them, and Gauss-Newton's first steps may plateau, yet it
+  // converges): the full iteration, as before.
+  for (double sigma_deg : {60.0, 70.0}) {
+    for (int trial = 0; trial < 3; ++trial) {
+      const Samples wide = noisy_samples(rotkit::uniform_rotation(rng), 3000, sigma_deg * kRadiansPerDegree, rng);
+      const MeanResult k = avg::karcher_mean(wide);
+      EXPECT_TRUE(k.converged) << sigma_deg << ": " << k.iterations << " " << k.uniqueness.reason;
+      EXPECT_LE(k.final_gradient_norm, 1e-12);
+    }
+  }
+}
+
+// --- MeanOptions::rotation_only ---------------------------------------------
+
+TEST(Statistics, RotationOnlyGivesTheSameRotationForEveryEntry) {
+  std::mt19937_64 rng(89);
+  const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
+  Samples s = noisy_samples(c, 40, 8 * kRadiansPerDegree, rng);
+  for (int k = 0; k < 5; ++k) s.push_back(rotkit::uniform_rotation(rng));  // outliers
+  Weights w;
+  for (std::size_t i = 0; i < s.size(); ++i) w.push_back(0.5 + 0.1 * static_cast<double>(i % 6));
+  for (const avg::MeanMethod& m : avg::mean_methods()) {
+    SCOPED_TRACE(m.name);
+    avg::MeanMethodOptions full = test_method_options(), lean = full;
+    lean.rotation_only = true;
+    const MeanResult a = m.run(s, w, full), b = m.run(s, w, lean);
+    // The same computation of the rotation: the same bits.
+    EXPECT_EQ(a.rotation.coeffs(), b.rotation.coeffs());
+    EXPECT_EQ(a.iterations, b.iterations);
+    EXPECT_EQ(a.count, b.count);
+    EXPECT_DOUBLE_EQ(a.total_weight, b.total_weight);
+    EXPECT_DOUBLE_EQ(a.effective_count, b.effective_count);
+    EXPECT_NEAR(a.uniqueness.eigengap, b.uniqueness.eigengap, 1e-15);
+    // Nothing that needs the residual pass is claimed.
+    EXPECT_TRUE(b.residuals_rad.empty());
+    EXPECT_TRUE(std::isnan(b.rms_residual_rad) && std::isnan(b.median_residual_rad) && std::isnan(b.max_residual_rad));
+    EXPECT_FALSE(b.scatter_covariance.allFinite());
+    EXPECT_FALSE(b.mean_covariance.allFinite());
+    EXPECT_TRUE(std::isnan(b.uniqueness.enclosing_radius_rad));
+    EXPECT_FALSE(b.uniqueness.within_uniqueness_ball);
+    EXPECT_TRUE(b.robust_weights.empty() && b.outlier_indices.empty());
+    const std::string name = m.name;
+    if (name == "chordal" || name == "quat-eigen") {
+      EXPECT_EQ(b.uniqueness.unique, a.uniqueness.eigengap > 1e-9);  // their own rule
+    } else {
+      EXPECT_FALSE(b.uniqueness.unique);
+      EXPECT_NE(b.uniqueness.reason.find("rotation_only"), std::string::npos) << b.uniqueness.reason;
+    }
+  }
+}
+
+}  // namespace
