@@ -69,7 +69,11 @@ bool l1_median_is_an_arc(const detail::Prepared& in, const MeanResult& stats) {
 // R_k has |theta_i - theta_k| <= theta(R_i, R_k) < kCoincidentRad (triangle
 // inequality), so only those residuals are looked at more closely: a pass
 // over residuals_rad, not the samples.
-double majority_sample_weight(const detail::Prepared& in, const std::vector<double>& residuals, std::size_t nearest) {
+double majority_sample_weight(const detail::Prepared& in, const std::vector<double>& residuals) {
+  std::size_t nearest = detail::PassSummary::npos;
+  for (std::size_t i = 0; i < residuals.size(); ++i) {
+    if (in.weight(i) > 0 && (nearest == detail::PassSummary::npos || residuals[i] < residuals[nearest])) nearest = i;
+  }
   if (nearest == detail::PassSummary::npos) return 0;
   const Eigen::Quaterniond k_conj = in.samples()[nearest].conjugate();
   const double theta_k = residuals[nearest];
@@ -196,7 +200,7 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
   // theta(R, R_i) >= theta(R_k, R_i) - theta(R, R_k), so
   // cost(R) >= cost(R_k) + (2 w_k - sum w) theta(R, R_k) > cost(R_k) for R != R_k.
   if (!out.uniqueness.unique &&
-      majority_sample_weight(in, out.residuals_rad, summary.nearest) > 0.5 * in.weight_sum) {
+      majority_sample_weight(in, out.residuals_rad) > 0.5 * in.weight_sum) {
     out.uniqueness.unique = true;
     out.uniqueness.reason =
         "unique although " + out.uniqueness.reason +

@@ -6,6 +6,7 @@
 #include <limits>
 #include <numeric>
 #include <string>
+#include <type_traits>
 #include <utility>
 
 #include <Eigen/Eigenvalues>
@@ -191,16 +192,22 @@ namespace {
 // of any ball of radius r* holding them).
 //
 // The centers: the mean m (its radius D = theta(m, R_f) is known from the
-// statistics pass, R_f its farthest sample) and kBallCandidates points on the
-// geodesic from m toward R_f, at s = D j / (2 kBallCandidates), j = 1 ..
-// kBallCandidates (up to the midpoint of m and R_f). This is the first step
-// of Badoiu and Clarkson's core-set iteration ("Smaller core-sets for balls",
-// SODA 2003: move toward the farthest point) with the step length searched
-// over a grid in the same pass, instead of a hundred passes of one step each.
-// It shrinks the ball where one far sample (or a heavy weight pulling the
-// mean) spoils the mean's own ball; where it cannot, the bounds say how far
+// statistics pass, R_f its farthest sample), then candidates fixed before the
+// pass, in the spirit of Badoiu and Clarkson's core sets ("Smaller core-sets
+// for balls", SODA 2003: the smallest ball of a few extreme points nearly
+// holds them all): the kCoreSet samples farthest from m (a scan of
+// residuals_rad, not of the samples) are the core set; Badoiu-Clarkson steps
+// on those few (move 1/(k+1) of the way to the farthest, no pass over the
+// samples) give a center c_S; the candidates are points of the geodesics from
+// m toward c_S (t = 1/4 .. 1) and toward R_f (s = D j / 14, j = 1 .. 7, up
+// to the midpoint of m and R_f). All are measured against every sample in the
+// one pass; where none brings the radius below pi/2, the bounds say how far
 // the answer is from decided.
-constexpr int kBallCandidates = 11;
+constexpr std::size_t kCoreSet = 16;
+constexpr int kCoreSetSteps = 200;
+constexpr int kTowardCoreSet = 4;
+constexpr int kTowardFarthest = 7;
+constexpr int kBallCandidates = kTowardCoreSet + kTowardFarthest;
 constexpr int kBallCenters = kBallCandidates + 1;  // plus the anchor R_f
 using CenterMatrix = Eigen::Matrix<double, kBallCenters, 4>;
 using CenterVector = Eigen::Matrix<double, kBallCenters, 1>;
@@ -214,25 +221,70 @@ struct BallProbe {
   CenterVector min_abs_dot = CenterVector::Ones();
 };
 
-// Sets up `probe` for the samples it includes, from the mean, their largest
-// residual D and the sample R_f at that distance.
+// Sets up `probe` for the samples it includes (`include`, nullptr: all of
+// positive weight), from the mean, their largest residual D, the sample R_f
+// at that distance and their residuals.
 void setup_probe(const Prepared& in, const Eigen::Quaterniond& mean, std::size_t farthest, double mean_radius,
-                 double lower, BallProbe* probe) {
+                 double lower, const std::vector<double>& residuals, const std::vector<bool>* include,
+                 BallProbe* probe) {
+  probe->include = include;
   probe->mean_radius = mean_radius;
   probe->lower = lower;
   probe->active = !(mean_radius < kHalfPi - kBallMarginRad) && farthest != PassSummary::npos;
   if (!probe->active) return;
-  const Eigen::Quaterniond& far = in.samples()[farthest];
-  const Eigen::Vector3d toward = residual(mean.conjugate(), far);
+  // The core set: the kCoreSet largest residuals (kept sorted, descending).
+  std::vector<std::pair<double, std::size_t>> core;
+  core.reserve(kCoreSet + 1);
+  for (std::size_t i = 0; i < residuals.size(); ++i) {
+    if (in.weight(i) == 0 || (include && !(*include)[i])) continue;
+    if (core.size() == kCoreSet && !(residuals[i] > core.back().first)) continue;
+    auto at = std::upper_bound(core.begin(), core.end(), std::make_pair(residuals[i], i),
+                               [](const auto& a, const auto& b) { return a.first > b.first; });
+    core.insert(at, {residuals[i], i});
+    if (core.size() > kCoreSet) core.pop_back();
+  }
+  auto radius_over_core = [&](const Eigen::Quaterniond& c, std::size_t* far) {
+    double best = -1;
+    for (const auto& p : core) {
+      const double d = 2.0 * std::acos(std::min(1.0, std::abs(c.coeffs().dot(in.samples()[p.second].coeffs()))));
+      if (d > best) {
+        best = d;
+        *far = p.second;
+      }
+    }
+    return best;
+  };
+  Eigen::Quaterniond c = mean, core_center = mean;
+  std::size_t far = farthest;
+  double core_radius = radius_over_core(c, &far);
+  for (int k = 1; k <= kCoreSetSteps; ++k) {
+    const Eigen::Vector3d toward = residual(c.conjugate(), in.samples()[far]);
+    c = c * so3::exp_quat(Eigen::Vector3d(toward / (k + 1.0)));
+    c.normalize();
+    const double r = radius_over_core(c, &far);
+    if (r < core_radius) {
+      core_radius = r;
+      core_center = c;
+    }
+  }
+  const Eigen::Vector3d to_core = residual(mean.conjugate(), core_center);
+  int row = 0;
+  for (int j = 1; j <= kTowardCoreSet; ++j) {
+    Eigen::Quaterniond candidate = mean * so3::exp_quat(Eigen::Vector3d(to_core * (j / double(kTowardCoreSet))));
+    candidate.normalize();
+    probe->centers.row(row++) = candidate.coeffs().transpose();
+  }
+  const Eigen::Quaterniond& far_sample = in.samples()[farthest];
+  const Eigen::Vector3d toward = residual(mean.conjugate(), far_sample);
   const double d = toward.norm();
   const Eigen::Vector3d unit = d > 0 ? Eigen::Vector3d(toward / d) : Eigen::Vector3d::UnitX();
-  for (int j = 1; j <= kBallCandidates; ++j) {
-    const double s = mean_radius * j / (2.0 * kBallCandidates);
-    Eigen::Quaterniond c = mean * so3::exp_quat(Eigen::Vector3d(s * unit));
-    c.normalize();
-    probe->centers.row(j - 1) = c.coeffs().transpose();
+  for (int j = 1; j <= kTowardFarthest; ++j) {
+    const double step = mean_radius * j / (2.0 * kTowardFarthest);
+    Eigen::Quaterniond candidate = mean * so3::exp_quat(Eigen::Vector3d(step * unit));
+    candidate.normalize();
+    probe->centers.row(row++) = candidate.coeffs().transpose();
   }
-  probe->centers.row(kBallCandidates) = far.coeffs().transpose();
+  probe->centers.row(kBallCandidates) = far_sample.coeffs().transpose();
 }
 
 // Bounds from a probe after the pass (or without one).
@@ -312,7 +364,8 @@ void decide_ball(const Prepared& in, const MeanResult& stats, const PassSummary&
                  bool ball_decides_uniqueness) {
   BallProbe probe;
   const double lower = ball_lower_bound_from_moments(in);
-  setup_probe(in, stats.rotation, summary.farthest, stats.max_residual_rad, lower, &probe);
+  setup_probe(in, stats.rotation, summary.farthest, stats.max_residual_rad, lower, stats.residuals_rad, nullptr,
+              &probe);
   if (probe.active) ball_pass(in, &probe, 1, NoPerSample{});
   set_ball(probe_bounds(probe), u, ball_decides_uniqueness);
 }
@@ -357,6 +410,15 @@ void weiszfeld_sums(const Eigen::Quaterniond& m_conj, const Prepared& in, Eigen:
   });
 }
 
+
+std::size_t farthest_sample(const Prepared& in, const std::vector<double>& residuals, const std::vector<bool>* include) {
+  std::size_t best = PassSummary::npos;
+  for (std::size_t i = 0; i < residuals.size(); ++i) {
+    if (in.weight(i) == 0 || (include && !(*include)[i])) continue;
+    if (best == PassSummary::npos || residuals[i] > residuals[best]) best = i;
+  }
+  return best;
+}
 
 namespace {
 
@@ -486,39 +548,53 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   std::vector<std::uint32_t> counts(histogram ? kMedianBins : 0, 0);
   std::vector<double> bin_weights(histogram && !in.unit_weights ? kMedianBins : 0, 0.0);
   // Every sum of the pass, in the chunk loop below.
-  double s_xx = 0, s_xy = 0, s_xz = 0, s_yy = 0, s_yz = 0, s_zz = 0, sum_sq = 0;
-  double max_r = -1, min_r = std::numeric_limits<double>::infinity();
-  std::size_t farthest = PassSummary::npos, nearest = PassSummary::npos, positive = 0;
+  double s_xx = 0, s_xy = 0, s_xz = 0, s_yy = 0, s_yz = 0, s_zz = 0, sum_sq = 0, max_r = 0;
+  std::size_t positive = 0;
   bool equal_weights = true;  // every positive scaled weight is 1 (the largest)
   const Samples& samples = in.samples();
   double* theta = out->residuals_rad.data();
+  // The loop over one chunk, compiled apart for unit weights (no weight
+  // loads, no zero-weight test): no index is tracked here (the farthest
+  // sample is looked up afterwards in residuals_rad, and only when the ball
+  // needs it), so the loop carries only sums and a max.
+  auto accumulate = [&](auto unit_weights, std::size_t first, std::size_t len, const double* rotvecs)
+                        ROTKIT_SIMD_LAMBDA_INLINE {
+    for (std::size_t k = 0; k < len; ++k) {
+      const std::size_t i = first + k;
+      // theta in [0, pi]: the rounding of log near pi may land one ulp above.
+      const double r = std::min(theta[i], kPiRad);
+      theta[i] = r;
+      double w = 1.0;
+      if (!decltype(unit_weights)::value) {
+        w = in.scaled_weights[i];
+        if (w == 0) continue;
+        equal_weights = equal_weights && w == 1.0;
+      }
+      const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
+      const double wx = w * ex, wy = w * ey, wz = w * ez;
+      s_xx += wx * ex; s_xy += wx * ey; s_xz += wx * ez;
+      s_yy += wy * ey; s_yz += wy * ez; s_zz += wz * ez;
+      sum_sq += w * (ex * ex + ey * ey + ez * ez);
+      max_r = std::max(max_r, r);
+      if (histogram) {
+        const std::size_t b = median_bin(r);
+        ++counts[b];
+        if (!decltype(unit_weights)::value) bin_weights[b] += w;
+      }
+    }
+    if (decltype(unit_weights)::value) positive += len;
+    else for (std::size_t k = 0; k < len; ++k) positive += in.scaled_weights[first + k] != 0;
+  };
   simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
     alignas(64) double rotvecs[3 * kResidualChunk];
     for (std::size_t first = 0; first < n; first += kResidualChunk) {
       const std::size_t len = std::min(kResidualChunk, n - first);
       // core's batched kernel: e_i and theta_i = |e_i| for the chunk.
       rotkit::detail::residual_rotvecs(m_conj, samples.data() + first, len, rotvecs, theta + first);
-      for (std::size_t k = 0; k < len; ++k) {
-        const std::size_t i = first + k;
-        // theta in [0, pi]: the rounding of log near pi may land one ulp above.
-        const double r = std::min(theta[i], kPiRad);
-        theta[i] = r;
-        const double w = in.weight(i);
-        if (w == 0) continue;
-        const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
-        const double wx = w * ex, wy = w * ey, wz = w * ez;
-        s_xx += wx * ex; s_xy += wx * ey; s_xz += wx * ez;
-        s_yy += wy * ey; s_yz += wy * ez; s_zz += wz * ez;
-        sum_sq += w * (ex * ex + ey * ey + ez * ez);
-        if (r > max_r) { max_r = r; farthest = i; }
-        if (r < min_r) { min_r = r; nearest = i; }
-        equal_weights = equal_weights && w == 1.0;
-        ++positive;
-        if (histogram) {
-          const std::size_t b = median_bin(r);
-          ++counts[b];
-          if (!in.unit_weights) bin_weights[b] += w;
-        }
+      if (in.unit_weights) {
+        accumulate(std::true_type{}, first, len, rotvecs);
+      } else {
+        accumulate(std::false_type{}, first, len, rotvecs);
       }
       if (consumer) consumer->consume(first, len, rotvecs, theta + first);
     }
@@ -527,14 +603,15 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   scatter << s_xx, s_xy, s_xz, s_xy, s_yy, s_yz, s_xz, s_yz, s_zz;
   out->scatter_covariance = scatter / in.weight_sum;
   out->rms_residual_rad = std::sqrt(sum_sq / in.weight_sum);
-  out->max_residual_rad = std::max(0.0, max_r);
+  out->max_residual_rad = max_r;
   out->median_residual_rad = residual_median(in, out->residuals_rad, equal_weights, positive, counts, bin_weights);
   const double n_eff = in.effective_count();
   out->mean_covariance = n_eff > 1 ? Eigen::Matrix3d(out->scatter_covariance / (n_eff - 1.0))
                                    : Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  // The farthest sample, for the ball pass: only when the mean's own ball is not enough.
   if (summary) {
-    summary->farthest = farthest;
-    summary->nearest = nearest;
+    summary->farthest = max_r >= kHalfPi - kBallMarginRad ? farthest_sample(in, out->residuals_rad, nullptr)
+                                                          : PassSummary::npos;
   }
 }
 
@@ -764,9 +841,11 @@ void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Rob
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> hessian(h, Eigen::EigenvaluesOnly);
   const double lambda_min = hessian.eigenvalues()[0];
   BallProbe probes[2];
-  setup_probe(in, out->rotation, summary.farthest, out->max_residual_rad, ball_lower_bound_from_moments(in), &probes[0]);
-  probes[1].include = &inlier;
-  if (inlier_weight > 0) setup_probe(in, out->rotation, farthest_inlier, inlier_radius, 0.0, &probes[1]);
+  setup_probe(in, out->rotation, summary.farthest, out->max_residual_rad, ball_lower_bound_from_moments(in),
+              out->residuals_rad, nullptr, &probes[0]);
+  if (inlier_weight > 0) {
+    setup_probe(in, out->rotation, farthest_inlier, inlier_radius, 0.0, out->residuals_rad, &inlier, &probes[1]);
+  }
   // (4) A sample at theta = pi - delta that still pulls (f'(theta) =
   // rho'(theta^2) theta > 0) moved the estimate by about
   // shift = w f'(theta) / (u^T H u) away from its cut locus (where

@@ -127,9 +127,14 @@ void weiszfeld_sums(const Eigen::Quaterniond& m_conj, const Prepared& in, Eigen:
 /// diagnosis passes that follow (npos when no sample has positive weight).
 struct PassSummary {
   static constexpr std::size_t npos = static_cast<std::size_t>(-1);
-  std::size_t farthest = npos;  ///< a sample of positive weight with the largest residual
-  std::size_t nearest = npos;   ///< one with the smallest
+  /// The first sample of positive weight with the largest residual, when that
+  /// residual is pi/2 or more (the ball pass needs it); npos otherwise.
+  std::size_t farthest = npos;
 };
+
+/// The first sample of positive weight (and include[i], when given) with the
+/// largest of `residuals` (a pass over residuals_rad, not the samples).
+std::size_t farthest_sample(const Prepared& in, const std::vector<double>& residuals, const std::vector<bool>* include);
 
 /// Receives the residuals of the statistics pass chunk by chunk (at most
 /// kResidualChunk samples: rotvecs[3 k .. 3 k + 2] = e_{first + k},

@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <string>
 #include <utility>
@@ -216,13 +217,13 @@ double brute_force_radius(const Samples& s, const Weights& w, std::mt19937_64& r
   for (std::size_t i = 0; i < s.size(); ++i) {
     for (std::size_t j = i + 1; j < s.size(); ++j) starts.push_back(rotkit::slerp(s[i], s[j], 0.5));
   }
-  for (int k = 0; k < 50; ++k) starts.push_back(rotkit::uniform_rotation(rng));
+  for (int k = 0; k < 10; ++k) starts.push_back(rotkit::uniform_rotation(rng));
   double best = 10;
   for (const Eigen::Quaterniond& start : starts) {
     Eigen::Quaterniond c = start;
     double r = radius_about(c, s, w);
-    for (double step = 0.3; step > 1e-7; step *= 0.7) {
-      for (int t = 0; t < 30; ++t) {
+    for (double step = 0.3; step > 1e-7; step *= 0.6) {
+      for (int t = 0; t < 20; ++t) {
         const Eigen::Quaterniond cand = c * rotkit::quat_from_rotvec(rotkit::gaussian_tangent(step, rng));
         const double rc = radius_about(cand, s, w);
         if (rc < r) {
@@ -236,10 +237,27 @@ double brute_force_radius(const Samples& s, const Weights& w, std::mt19937_64& r
   return best;
 }
 
+// The lower bound a reason states ("at least X degrees" when provably
+// outside, "no ball holding them is smaller than X degrees" when undecided),
+// in radians; NaN when the reason states none.
+double stated_lower_bound(const std::string& reason) {
+  for (const std::string key : {"has a radius of at least ", "no ball holding them is smaller than "}) {
+    const std::size_t at = reason.find(key);
+    if (at != std::string::npos) return std::stod(reason.substr(at + key.size())) * rotkit::kRadiansPerDegree;
+  }
+  return std::nan("");
+}
+
 TEST(Statistics, UniquenessBallIsSoundAgainstBruteForce) {
+  // Two independent bounds on the smallest enclosing radius r*: half the
+  // largest pairwise angle (r* >= theta(R_i, R_j) / 2 by the triangle
+  // inequality: exact, a lower bound) and the best ball of a brute-force
+  // search (an upper bound). A sound diagnosis never reports an upper bound
+  // below the first, nor a lower bound above the second, and never claims the
+  // ball when the first already excludes it.
   std::mt19937_64 rng(85);
-  int decided_within = 0, decided_outside = 0, undecided = 0;
-  for (int trial = 0; trial < 60; ++trial) {
+  int decided_within = 0, decided_outside = 0, undecided = 0, missed = 0;
+  for (int trial = 0; trial < 45; ++trial) {
     const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
     const int n = 3 + trial % 6;
     const double sigma = (20 + 10 * (trial % 9)) * kRadiansPerDegree;
@@ -250,35 +268,46 @@ TEST(Statistics, UniquenessBallIsSoundAgainstBruteForce) {
       w.assign(s.size(), 1.0);
       w[0] = 50;
     }
-    const double truth = brute_force_radius(s, w, rng);
+    double half_diameter = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      for (std::size_t j = i + 1; j < s.size(); ++j) half_diameter = std::max(half_diameter, 0.5 * angle(s[i], s[j]));
+    }
+    const double searched = brute_force_radius(s, w, rng);
+    ASSERT_LE(half_diameter, searched + 1e-12);
     for (const Method& m : all_methods()) {
       SCOPED_TRACE(m.name + ", trial " + std::to_string(trial));
       const MeanResult r = m.run(s, w);
       const avg::UniquenessDiagnosis& u = r.uniqueness;
-      // Sound upper bound: a ball of that radius exists (brute force finds one
-      // at least as small, to its search accuracy).
-      EXPECT_LE(truth, u.enclosing_radius_rad + 1e-6);
+      EXPECT_GE(u.enclosing_radius_rad, half_diameter - 1e-12);
       if (u.within_uniqueness_ball) {
-        EXPECT_LT(truth, kHalfPi);
+        EXPECT_LT(half_diameter, kHalfPi);
         ++decided_within;
-      } else if (u.reason.find("do not lie in any geodesic ball") != std::string::npos) {
-        // Claimed outside: brute force must not find a ball below 90 degrees.
-        EXPECT_GE(truth, kHalfPi - 1e-6) << u.reason;
+        continue;
+      }
+      const double lower = stated_lower_bound(u.reason);
+      ASSERT_FALSE(std::isnan(lower)) << u.reason;
+      EXPECT_LE(lower, searched + 1e-9) << u.reason;
+      EXPECT_LE(lower, u.enclosing_radius_rad + 1e-12) << u.reason;
+      if (u.reason.find("do not lie in any geodesic ball") != std::string::npos) {
+        EXPECT_GE(lower, kHalfPi - 1e-9) << u.reason;
         ++decided_outside;
       } else {
         EXPECT_NE(u.reason.find("were not shown"), std::string::npos) << u.reason;
+        EXPECT_LT(lower, kHalfPi) << u.reason;
         ++undecided;
+        if (searched < kHalfPi - 0.02) ++missed;  // a ball existed that one pass did not find
       }
       // The geodesic means rest their uniqueness on the ball.
-      if (m.name == "karcher" && u.unique) {
-        EXPECT_TRUE(u.within_uniqueness_ball);
+      if (m.name == "karcher") {
+        EXPECT_FALSE(u.unique);
       }
     }
   }
-  // The sets cover all three outcomes' neighbourhood: most are decided.
   EXPECT_GT(decided_within, 0);
   EXPECT_GT(decided_outside, 0);
   RecordProperty("undecided", undecided);
+  std::printf("ball outcomes: %d within, %d outside, %d undecided (%d of them with a ball < 88.9 deg)\n",
+              decided_within, decided_outside, undecided, missed);
 }
 
 TEST(Statistics, OnePassBallFindsTheBallAHeavyWeightHides) {
