@@ -87,6 +87,19 @@ double majority_sample_weight(const detail::Prepared& in, const std::vector<doub
   return weight;
 }
 
+// sum_i w_i e_i, summed from the statistics pass's chunks.
+class ResidualSum : public detail::ResidualChunkConsumer {
+ public:
+  explicit ResidualSum(const detail::Prepared& in) : in_(in) {}
+  void consume(std::size_t first, std::size_t n, const double* rotvecs, const double*) override {
+    for (std::size_t k = 0; k < n; ++k) sum += in_.weight(first + k) * Eigen::Map<const Eigen::Vector3d>(rotvecs + 3 * k);
+  }
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+
+ private:
+  const detail::Prepared& in_;
+};
+
 }  // namespace
 
 MeanResult karcher_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
@@ -105,12 +118,33 @@ MeanResult karcher_mean(const Samples& samples, const Weights& weights, const Me
   const double ball_lower_bound = detail::ball_lower_bound_from_moments(in);
   detail::StopRule rule = detail::stop_rule(options);
   rule.stop_when_stalled = ball_lower_bound >= kNearlyUniformBallRad;
+  // The last evaluation of the step (the one that finds it below the
+  // tolerance) is made at the returned rotation, as is the statistics pass:
+  // when Gauss-Newton's linear contraction q = |step_k| / |step_k-1| predicts
+  // that the next step is within tolerance (|step_k| q <= tolerance_rad), the
+  // next evaluation is the statistics pass itself, its residuals summed on the
+  // way. A wrong prediction costs that pass once more; a right one saves a pass.
+  MeanResult fused;
+  detail::PassSummary fused_summary;
+  Eigen::Quaterniond fused_at(0, 0, 0, 0);
+  double last_norm = 0, previous_norm = 0;
   const detail::IterationOutcome it = detail::iterate(start, rule, [&](const Eigen::Quaterniond& mean) {
     // Gauss-Newton step: the weighted mean of the residuals (the negative
     // Riemannian gradient of sum w theta^2 / (2 sum w) under right perturbation).
     detail::StepAt s;
-    s.step = detail::weighted_residual_sum(mean.conjugate(), in) * inv_weight;
+    const bool predicted_last = !options.rotation_only && previous_norm > 0 &&
+                                last_norm * (last_norm / previous_norm) <= options.tolerance_rad;
+    if (predicted_last) {
+      ResidualSum sum(in);
+      detail::fill_statistics(in, mean, &fused, &fused_summary, &sum);
+      fused_at = mean;
+      s.step = sum.sum * inv_weight;
+    } else {
+      s.step = detail::weighted_residual_sum(mean.conjugate(), in) * inv_weight;
+    }
     s.gradient = s.step.norm();
+    previous_norm = last_norm;
+    last_norm = s.gradient;
     return s;
   });
   MeanResult out;
@@ -118,7 +152,12 @@ MeanResult karcher_mean(const Samples& samples, const Weights& weights, const Me
     detail::fill_rotation_only(in, it.mean, false, &out);
   } else {
     detail::PassSummary summary;
-    detail::fill_statistics(in, it.mean, &out, &summary);
+    if (fused_at.coeffs() == it.mean.coeffs()) {
+      out = std::move(fused);
+      summary = fused_summary;
+    } else {
+      detail::fill_statistics(in, it.mean, &out, &summary);
+    }
     out.uniqueness.eigengap = eigengap;
     detail::decide_ball(in, out, summary, &out.uniqueness, true);
   }

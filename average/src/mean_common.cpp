@@ -128,19 +128,21 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
   const double low_sq = tol < 1 ? (1 - tol) * (1 - tol) : std::numeric_limits<double>::min();
   // Capped so that an overflowed |q|^2 (components beyond 1e154) is never "in range".
   const double high_sq = std::min((1 + tol) * (1 + tol), std::numeric_limits<double>::max());
-  double k[10] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0};  // upper triangle, x y z w
+  // K as a full 4x4 outer-product sum: Eigen vectorizes q q^T column by
+  // column, which beats the 10 scalar products of the upper triangle.
+  Eigen::Matrix4d k = Eigen::Matrix4d::Zero();
   simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
-    double xx = 0, xy = 0, xz = 0, xw = 0, yy = 0, yz = 0, yw = 0, zz = 0, zw = 0, ww = 0;
+    Eigen::Matrix4d sum = Eigen::Matrix4d::Zero();
     for (std::size_t i = 0; i < samples.size(); ++i) {
-      const double norm_sq = samples[i].coeffs().squaredNorm();
       Eigen::Vector4d q = samples[i].coeffs();
+      const double norm_sq = q.squaredNorm();
       if (!(norm_sq >= low_sq && norm_sq <= high_sq) ||  // NaN fails too
           std::abs(norm_sq - 1.0) > 4 * std::numeric_limits<double>::epsilon()) {
         Eigen::Quaterniond unit;
         if (!(norm_sq >= low_sq && norm_sq <= high_sq)) {
           unit = checked_unit_sample(samples[i], options.unit_norm_tolerance, m + ": samples[" + std::to_string(i) + "]");
         } else {
-          unit.coeffs() = samples[i].coeffs() / std::sqrt(norm_sq);
+          unit.coeffs() = q / std::sqrt(norm_sq);
         }
         if (!out.use_copy) {
           out.normalized_copy.assign(samples.begin(), samples.end());
@@ -149,19 +151,17 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
         out.normalized_copy[i] = unit;
         q = unit.coeffs();
       }
-      const double w = out.weight(i);
-      const double wx = w * q[0], wy = w * q[1], wz = w * q[2], wq = w * q[3];
-      xx += wx * q[0]; xy += wx * q[1]; xz += wx * q[2]; xw += wx * q[3];
-      yy += wy * q[1]; yz += wy * q[2]; yw += wy * q[3];
-      zz += wz * q[2]; zw += wz * q[3];
-      ww += wq * q[3];
+      if (out.unit_weights) {
+        sum.noalias() += q * q.transpose();
+      } else {
+        sum.noalias() += (out.scaled_weights[i] * q) * q.transpose();
+      }
     }
-    k[0] = xx; k[1] = xy; k[2] = xz; k[3] = xw; k[4] = yy; k[5] = yz; k[6] = yw; k[7] = zz; k[8] = zw; k[9] = ww;
+    k = sum;
   });
-  out.k << k[0], k[1], k[2], k[3],
-           k[1], k[4], k[5], k[6],
-           k[2], k[5], k[7], k[8],
-           k[3], k[6], k[8], k[9];
+  // Exactly symmetric (the two triangles are the same products, but keep
+  // the eigensolver's input free of any doubt).
+  out.k = 0.5 * (k + k.transpose());
   return out;
 }
 

@@ -71,6 +71,24 @@
 //     the shift that sample's pull causes (u_i its direction). For
 //     the non-convex losses this certifies a strict minimum supported by a
 //     majority, not a global optimum in every conceivable configuration.
+//   The ball is decided from bounds, in at most one pass over the samples
+//   (none when the mean's farthest sample is within pi/2 of it): an upper
+//   bound, the measured radius of the best of a few balls fixed before the
+//   pass (the mean, points toward its farthest sample and toward the center
+//   of a core set of the farthest samples), and lower bounds that need no
+//   search (2 acos sqrt(lambda_max / sum w) from sum w q q^T, half the angle
+//   from the farthest sample to every other). within_uniqueness_ball is true
+//   only when the upper bound is below pi/2 (sound); when the lower bound
+//   reaches pi/2 the reason says the samples lie in no such ball; in between
+//   the reason says the one pass could not decide, with both bounds.
+//   Statistics cost: one pass over the samples for the input checks and
+//   sum w q q^T (the closed forms' rotation and every start), one for the
+//   residual statistics (the median from a histogram filled on the way), at
+//   most one for the ball; iterations add one pass each.
+//   karcher_mean on samples spread nearly uniformly over the group (every
+//   ball holding them at least 109.5 degrees, i.e. lambda_max / sum w <= 1/3)
+//   stops, not converged, once three updates have not halved the step: its
+//   mean is not unique there and Gauss-Newton wanders (the reason says so).
 //   Every degenerate set (two opposite readings of equal weight, the identity
 //   with the three rotations by pi about x, y, z, readings spread evenly over
 //   a circle or the group) is reported not unique by every method. Readings
@@ -167,7 +185,8 @@ struct UniquenessDiagnosis {
   /// chordal and quaternion-eigen means only.
   double eigengap = std::numeric_limits<double>::quiet_NaN();
   /// An upper bound on the radius of the smallest geodesic ball holding every
-  /// sample of positive weight (all of them, robust means included), in radians.
+  /// sample of positive weight (all of them, robust means included), in
+  /// radians: the measured radius of the best ball found in one pass (above).
   double enclosing_radius_rad = std::numeric_limits<double>::quiet_NaN();
   /// enclosing_radius_rad < pi/2 (every batch mean alike; false for the
   /// accumulators, which cannot test it): the samples lie in an open ball of radius

@@ -28,8 +28,11 @@ namespace average {
 /// reads what applies to it: the closed forms unit_norm_tolerance only; karcher
 /// and l1 also max_iterations and tolerance_rad; a robust entry ("huber",
 /// "cauchy-ceres", ...) everything, with the loss KIND fixed by the entry:
-/// options.loss.kind is ignored and options.loss.scale is the scale c. The
-/// options an entry reads are validated by the mean it runs (validate()).
+/// options.loss.kind is ignored and options.loss.scale is the scale c. Every
+/// entry honours rotation_only (mean.h: the rotation, weights, eigengap and
+/// iteration report, no residual statistics, no ball); the streams ignore it
+/// (they never keep residuals). The options an entry reads are validated by
+/// the mean it runs (validate()).
 using MeanMethodOptions = RobustMeanOptions;
 
 /// A mean computed from a stream of samples in constant memory (the
