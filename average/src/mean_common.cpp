@@ -230,7 +230,11 @@ void setup_probe(const Prepared& in, const Eigen::Quaterniond& mean, std::size_t
   probe->include = include;
   probe->mean_radius = mean_radius;
   probe->lower = lower;
-  probe->active = !(mean_radius < kHalfPi - kBallMarginRad) && farthest != PassSummary::npos;
+  // No pass when the mean's own ball is within pi/2, nor when the lower bound
+  // known beforehand already excludes every ball below pi/2 (readings spread
+  // over the whole group: the bound from K decides, no search can change it).
+  probe->active = !(mean_radius < kHalfPi - kBallMarginRad) && !(lower >= kHalfPi - kBallMarginRad) &&
+                  farthest != PassSummary::npos;
   if (!probe->active) return;
   // The core set: the kCoreSet largest residuals (kept sorted, descending).
   std::vector<std::pair<double, std::size_t>> core;
