@@ -158,10 +158,19 @@ void check_statistics(std::size_t n, std::uint64_t seed, bool with_iterative) {
       if (l2_standard_error(m.name)) {
         EXPECT_LT((r.mean_covariance - ref.scatter / (ref.n_eff - 1)).norm(), 1e-12 + 1e-12 * ref.scatter.norm());
       }
-      // The ball is an upper bound: it is at least the mean's own farthest residual's
-      // half (the anchor argument), and never above the mean's own ball.
+      // The ball is an upper bound on the smallest one: never above the mean's
+      // own ball, never below half the angle between two samples of positive
+      // weight (triangle inequality; the first one against all, a sound bound).
       EXPECT_LE(r.uniqueness.enclosing_radius_rad, ref.max + 1e-12);
-      EXPECT_GE(r.uniqueness.enclosing_radius_rad, 0.5 * ref.max - 1e-12);
+      std::size_t anchor = 0;
+      while (!input.weights.empty() && input.weights[anchor] == 0) ++anchor;
+      double half_spread = 0;
+      for (std::size_t i = 0; i < input.samples.size(); ++i) {
+        if (input.weights.empty() || input.weights[i] > 0) {
+          half_spread = std::max(half_spread, 0.5 * angle(input.samples[anchor], input.samples[i]));
+        }
+      }
+      EXPECT_GE(r.uniqueness.enclosing_radius_rad, half_spread - 1e-12);
       EXPECT_EQ(r.uniqueness.within_uniqueness_ball, r.uniqueness.enclosing_radius_rad < kHalfPi - 1e-9);
     }
   }
