@@ -563,6 +563,13 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   // needs it), so the loop carries only sums and a max.
   auto accumulate = [&](auto unit_weights, std::size_t first, std::size_t len, const double* rotvecs)
                         ROTKIT_SIMD_LAMBDA_INLINE {
+    // Local copies of the sums: the captured ones could alias theta[] (the
+    // stores below), which would keep them in memory through the loop.
+    double a_xx = 0, a_xy = 0, a_xz = 0, a_yy = 0, a_yz = 0, a_zz = 0, a_sq = 0, a_max = max_r;
+    bool a_equal = equal_weights;
+    std::uint32_t* const bin_count = histogram ? counts.data() : nullptr;
+    double* const bin_weight = bin_weights.empty() ? nullptr : bin_weights.data();
+    const double* const scaled = in.scaled_weights.data();
     for (std::size_t k = 0; k < len; ++k) {
       const std::size_t i = first + k;
       // theta in [0, pi]: the rounding of log near pi may land one ulp above.
@@ -570,22 +577,25 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
       theta[i] = r;
       double w = 1.0;
       if (!decltype(unit_weights)::value) {
-        w = in.scaled_weights[i];
+        w = scaled[i];
         if (w == 0) continue;
-        equal_weights = equal_weights && w == 1.0;
+        a_equal = a_equal && w == 1.0;
       }
       const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
       const double wx = w * ex, wy = w * ey, wz = w * ez;
-      s_xx += wx * ex; s_xy += wx * ey; s_xz += wx * ez;
-      s_yy += wy * ey; s_yz += wy * ez; s_zz += wz * ez;
-      sum_sq += w * (ex * ex + ey * ey + ez * ez);
-      max_r = std::max(max_r, r);
-      if (histogram) {
+      a_xx += wx * ex; a_xy += wx * ey; a_xz += wx * ez;
+      a_yy += wy * ey; a_yz += wy * ez; a_zz += wz * ez;
+      a_sq += w * (ex * ex + ey * ey + ez * ez);
+      a_max = std::max(a_max, r);
+      if (bin_count) {
         const std::size_t b = median_bin(r);
-        ++counts[b];
-        if (!decltype(unit_weights)::value) bin_weights[b] += w;
+        ++bin_count[b];
+        if (!decltype(unit_weights)::value) bin_weight[b] += w;
       }
     }
+    s_xx += a_xx; s_xy += a_xy; s_xz += a_xz; s_yy += a_yy; s_yz += a_yz; s_zz += a_zz; sum_sq += a_sq;
+    max_r = a_max;
+    equal_weights = a_equal;
     if (decltype(unit_weights)::value) positive += len;
     else for (std::size_t k = 0; k < len; ++k) positive += in.scaled_weights[first + k] != 0;
   };
