@@ -5,6 +5,8 @@
 #include <utility>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+
 #include "mean_internal.h"
 #include "rotkit/average/accumulator.h"
 #include "rotkit/core/error.h"
@@ -15,65 +17,88 @@ namespace average {
 
 namespace {
 
-// The chordal mean of prepared samples: the starting point of the iterations.
-// `gap`: the relative eigengap of sum w q q^T (reported by every mean).
-Eigen::Quaterniond chordal_start(const detail::Prepared& in, double* gap) {
-  QuaternionEigenAccumulator acc;
-  for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weight(i));
-  return detail::dominant_eigenvector(acc.moments().scaled_matrix(), acc.moments().scaled_total_weight(), gap);
-}
+// The chordal mean of prepared samples (from K, no pass): the starting point
+// of the iterations. `gap`: the relative eigengap of sum w q q^T (reported by
+// every mean).
+Eigen::Quaterniond chordal_start(const detail::Prepared& in, double* gap) { return detail::quaternion_mean(in, gap); }
+
+// 2 acos(sqrt(1/3)): the enclosing-ball lower bound of lambda_max / sum w = 1/3.
+const double kNearlyUniformBallRad = 2.0 * std::acos(std::sqrt(1.0 / 3.0));
 
 // Samples on one geodesic through the median whose weighted 1-D median is a
 // whole interval: then every point of that arc minimizes the L1 cost.
-bool l1_median_is_an_arc(const detail::Prepared& in, const Eigen::Quaterniond& median) {
-  const Eigen::Quaterniond m_conj = median.conjugate();
-  std::vector<Eigen::Vector3d> e;
-  std::vector<double> w;
-  Eigen::Vector3d longest = Eigen::Vector3d::Zero();
+//
+// Bounded without a sort: along a geodesic through the median m with signed
+// positions t_i (t = 0 at m), the L1 cost f(t) = sum w_i |t - t_i| has the
+// one-sided derivatives f'(0+) = W_- + W_0 - W_+ and f'(0-) = W_- - W_0 - W_+
+// (W_-, W_0, W_+ the weight at t < 0, t = 0, t > 0). m minimizes f, and the
+// minimizers form an interval that extends beyond m to the right iff
+// f'(0+) = 0, i.e. W_+ = sum w / 2, and to the left iff W_- = sum w / 2.
+// Collinearity first, from the scatter S = sum w e e^T of the statistics pass
+// (no pass): if every e_i is within 1e-9 |e|_max of the line of a unit u,
+// then v^T S v <= 1e-18 |e|_max^2 sum w for every unit v orthogonal to u, so
+// the second eigenvalue of S is that small (Courant-Fischer). Only then does
+// one pass test the residuals against u, S's top eigenvector: in practice only
+// for sets on one geodesic (two samples, or a handful on one axis).
+bool l1_median_is_an_arc(const detail::Prepared& in, const MeanResult& stats) {
+  const double scale = stats.max_residual_rad;
+  if (!(scale > 0)) return false;  // every sample at the median
+  const Eigen::Matrix3d s = stats.scatter_covariance * in.weight_sum;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(s);
+  const Eigen::Vector3d lambda = solver.eigenvalues();  // ascending
+  if (lambda[1] > 1e-18 * scale * scale * in.weight_sum + 1e-14 * std::abs(lambda[2])) return false;
+  const Eigen::Vector3d u = solver.eigenvectors().col(2);
+  const Eigen::Quaterniond m_conj = stats.rotation.conjugate();
+  double below = 0, above = 0;
   for (std::size_t i = 0; i < in.samples().size(); ++i) {
     if (in.weight(i) == 0) continue;
-    e.push_back(detail::residual(m_conj, in.samples()[i]));
-    w.push_back(in.weight(i));
-    if (e.back().norm() > longest.norm()) longest = e.back();
+    const Eigen::Vector3d e = detail::residual(m_conj, in.samples()[i]);
+    // Collinear to 1e-9 of the spread: the tangent vectors of points of one
+    // geodesic through the median are exactly parallel.
+    if (e.cross(u).norm() > 1e-9 * scale) return false;
+    const double t = e.dot(u);
+    if (t < -1e-9 * scale) below += in.weight(i);
+    if (t > 1e-9 * scale) above += in.weight(i);
   }
-  const double scale = longest.norm();
-  if (scale == 0) return false;  // every sample at the median
-  const Eigen::Vector3d u = longest / scale;
-  // Collinear to 1e-9 of the spread: the tangent vectors of points of one
-  // geodesic through the median are exactly parallel.
-  std::vector<std::pair<double, double>> t;
-  for (std::size_t k = 0; k < e.size(); ++k) {
-    if (e[k].cross(u).norm() > 1e-9 * scale) return false;
-    t.emplace_back(e[k].dot(u), w[k]);
-  }
-  std::sort(t.begin(), t.end());
-  double cumulative = 0;
-  const double half = 0.5 * in.weight_sum;
-  for (std::size_t k = 0; k + 1 < t.size(); ++k) {
-    cumulative += t[k].second;
-    if (std::abs(cumulative - half) <= 1e-12 * in.weight_sum && t[k + 1].first - t[k].first > 1e-9 * scale) {
-      return true;
-    }
-  }
-  return false;
+  const double half = 0.5 * in.weight_sum, tie = 1e-12 * in.weight_sum;
+  return std::abs(below - half) <= tie || std::abs(above - half) <= tie;
 }
 
 // The weight at the sample of positive weight nearest to the estimate (that
-// sample and every copy of its rotation, to kCoincidentRad).
+// sample and every copy of its rotation, to kCoincidentRad). A copy R_i of
+// R_k has |theta_i - theta_k| <= theta(R_i, R_k) < kCoincidentRad (triangle
+// inequality), so only those residuals are looked at more closely: a pass
+// over residuals_rad, not the samples.
 double majority_sample_weight(const detail::Prepared& in, const std::vector<double>& residuals) {
-  std::size_t nearest = in.samples().size();
-  for (std::size_t i = 0; i < in.samples().size(); ++i) {
-    if (in.weight(i) > 0 && (nearest == in.samples().size() || residuals[i] < residuals[nearest])) nearest = i;
+  std::size_t nearest = detail::PassSummary::npos;
+  for (std::size_t i = 0; i < residuals.size(); ++i) {
+    if (in.weight(i) > 0 && (nearest == detail::PassSummary::npos || residuals[i] < residuals[nearest])) nearest = i;
   }
+  if (nearest == detail::PassSummary::npos) return 0;
   const Eigen::Quaterniond k_conj = in.samples()[nearest].conjugate();
+  const double theta_k = residuals[nearest];
   double weight = 0;
   for (std::size_t i = 0; i < in.samples().size(); ++i) {
-    if (in.weight(i) > 0 && detail::residual(k_conj, in.samples()[i]).norm() < detail::kCoincidentRad) {
+    if (in.weight(i) > 0 && std::abs(residuals[i] - theta_k) < 2 * detail::kCoincidentRad &&
+        detail::residual(k_conj, in.samples()[i]).norm() < detail::kCoincidentRad) {
       weight += in.weight(i);
     }
   }
   return weight;
 }
+
+// sum_i w_i e_i, summed from the statistics pass's chunks.
+class ResidualSum : public detail::ResidualChunkConsumer {
+ public:
+  explicit ResidualSum(const detail::Prepared& in) : in_(in) {}
+  void consume(std::size_t first, std::size_t n, const double* rotvecs, const double*) override {
+    for (std::size_t k = 0; k < n; ++k) sum += in_.weight(first + k) * Eigen::Map<const Eigen::Vector3d>(rotvecs + 3 * k);
+  }
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+
+ private:
+  const detail::Prepared& in_;
+};
 
 }  // namespace
 
@@ -82,20 +107,71 @@ MeanResult karcher_mean(const Samples& samples, const Weights& weights, const Me
   double eigengap = 0;
   const Eigen::Quaterniond start = chordal_start(in, &eigengap);
   const double inv_weight = 1.0 / in.weight_sum;
-  const detail::IterationOutcome it =
-      detail::iterate(start, detail::stop_rule(options), [&](const Eigen::Quaterniond& mean) {
-        // Gauss-Newton step: the weighted mean of the residuals (the negative
-        // Riemannian gradient of sum w theta^2 / (2 sum w) under right perturbation).
-        detail::StepAt s;
-        s.step = detail::weighted_residual_sum(mean.conjugate(), in) * inv_weight;
-        s.gradient = s.step.norm();
-        return s;
-      });
+  // Nearly uniform samples (lambda_max(K) / sum w <= 1/3, where a point mass
+  // has 1 and the uniform distribution 1/4; equivalently every ball holding
+  // them has a radius of at least 2 acos(sqrt(1/3)) = 109.5 degrees, the
+  // bound from K, no pass): the Karcher mean is far from unique and
+  // Gauss-Newton wanders with steps of ~1/sqrt(N) instead of converging. Stop
+  // once it stops contracting rather than run every allowed iteration for
+  // nothing. Wide but concentrated sets (60 degrees per axis: ~0.47) keep
+  // the full iteration, whose early steps may plateau before converging.
+  const double ball_lower_bound = detail::ball_lower_bound_from_moments(in);
+  detail::StopRule rule = detail::stop_rule(options);
+  rule.stop_when_stalled = ball_lower_bound >= kNearlyUniformBallRad;
+  // The last evaluation of the step (the one that finds it below the
+  // tolerance) is made at the returned rotation, as is the statistics pass:
+  // when Gauss-Newton's linear contraction q = |step_k| / |step_k-1| predicts
+  // that the next step is within tolerance (|step_k| q <= tolerance_rad), the
+  // next evaluation is the statistics pass itself, its residuals summed on the
+  // way. A wrong prediction costs that pass once more; a right one saves a pass.
+  MeanResult fused;
+  detail::PassSummary fused_summary;
+  Eigen::Quaterniond fused_at(0, 0, 0, 0);
+  double last_norm = 0, previous_norm = 0;
+  const detail::IterationOutcome it = detail::iterate(start, rule, [&](const Eigen::Quaterniond& mean) {
+    // Gauss-Newton step: the weighted mean of the residuals (the negative
+    // Riemannian gradient of sum w theta^2 / (2 sum w) under right perturbation).
+    detail::StepAt s;
+    const bool predicted_last = !options.rotation_only && previous_norm > 0 &&
+                                last_norm * (last_norm / previous_norm) <= options.tolerance_rad;
+    if (predicted_last) {
+      ResidualSum sum(in);
+      detail::fill_statistics(in, mean, &fused, &fused_summary, &sum);
+      fused_at = mean;
+      s.step = sum.sum * inv_weight;
+    } else {
+      s.step = detail::weighted_residual_sum(mean.conjugate(), in) * inv_weight;
+    }
+    s.gradient = s.step.norm();
+    previous_norm = last_norm;
+    last_norm = s.gradient;
+    return s;
+  });
   MeanResult out;
-  detail::fill_statistics(in, it.mean, &out);
+  if (options.rotation_only) {
+    detail::fill_rotation_only(in, it.mean, false, &out);
+  } else {
+    detail::PassSummary summary;
+    if (fused_at.coeffs() == it.mean.coeffs()) {
+      out = std::move(fused);
+      summary = fused_summary;
+    } else {
+      detail::fill_statistics(in, it.mean, &out, &summary);
+    }
+    out.uniqueness.eigengap = eigengap;
+    detail::decide_ball(in, out, summary, &out.uniqueness, true);
+  }
   detail::report_iterations(it, &out);
-  out.uniqueness.eigengap = eigengap;
-  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
+  if (it.stalled) {
+    out.uniqueness.unique = false;
+    if (!out.uniqueness.reason.empty()) out.uniqueness.reason += "; ";
+    out.uniqueness.reason += "Gauss-Newton stopped after " + std::to_string(it.iterations) +
+                             " updates, not converged: three updates did not halve the step (last " +
+                             format_number(it.last_step) +
+                             " rad) on samples spread nearly uniformly (every ball holding them has a radius of at least " +
+                             format_number(ball_lower_bound * kDegreesPerRadian) +
+                             " degrees), where the Karcher mean is not unique and the iteration does not settle";
+  }
   return out;
 }
 
@@ -131,9 +207,18 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
   const detail::IterationOutcome it = detail::l1_median_iteration(in, options, &eigengap);
   const Eigen::Quaterniond& median = it.mean;
   MeanResult out;
-  detail::fill_statistics(in, median, &out);
-  out.mean_covariance = detail::sandwich_covariance(
-      in, out.rotation, [](double r) { return 1.0 / r; }, [](double r) { return -1.0 / (r * r * r); }, true);
+  if (options.rotation_only) {
+    detail::fill_rotation_only(in, median, false, &out);
+    detail::report_iterations(it, &out);
+    return out;
+  }
+  // The statistics pass carries the sandwich sums.
+  auto omega = [](double r) { return 1.0 / r; };
+  auto omega_prime_over_r = [](double r) { return -1.0 / (r * r * r); };
+  detail::SandwichSums<decltype(omega), decltype(omega_prime_over_r)> sandwich(in, omega, omega_prime_over_r, true);
+  detail::PassSummary summary;
+  detail::fill_statistics(in, median, &out, &summary, &sandwich);
+  out.mean_covariance = sandwich.covariance();
   // Every sample at the median (identical readings): no spread, so no
   // uncertainty, although the sandwich (which skips coincident samples) is empty.
   if (out.max_residual_rad < detail::kCoincidentRad && in.effective_count() > 1) {
@@ -141,8 +226,8 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
   }
   detail::report_iterations(it, &out);
   out.uniqueness.eigengap = eigengap;
-  detail::apply_ball(detail::enclosing_radius(in, out.rotation, {}, &out.residuals_rad), &out.uniqueness, true);
-  if (l1_median_is_an_arc(in, out.rotation)) {
+  detail::decide_ball(in, out, summary, &out.uniqueness, true);
+  if (l1_median_is_an_arc(in, out)) {
     out.uniqueness.unique = false;
     if (!out.uniqueness.reason.empty()) out.uniqueness.reason += "; ";
     out.uniqueness.reason +=
@@ -153,7 +238,8 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
   // unique L1 median wherever the others are: by the triangle inequality
   // theta(R, R_i) >= theta(R_k, R_i) - theta(R, R_k), so
   // cost(R) >= cost(R_k) + (2 w_k - sum w) theta(R, R_k) > cost(R_k) for R != R_k.
-  if (!out.uniqueness.unique && majority_sample_weight(in, out.residuals_rad) > 0.5 * in.weight_sum) {
+  if (!out.uniqueness.unique &&
+      majority_sample_weight(in, out.residuals_rad) > 0.5 * in.weight_sum) {
     out.uniqueness.unique = true;
     out.uniqueness.reason =
         "unique although " + out.uniqueness.reason +
