@@ -376,6 +376,15 @@ void decide_ball(const Prepared& in, const MeanResult& stats, const PassSummary&
 
 
 Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Prepared& in) {
+  // With AVX2 + FMA, core's 4-lane kernel (no branch, no libm call) is faster
+  // than the fused loop below (measured by rotkit_bench_average_speed, Karcher
+  // per update); without it the fused loop's Cephes rational is the faster.
+  if (simd::use_avx2_fma()) {
+    const Samples& samples = in.samples();
+    return rotkit::detail::residual_sums(m_conj, samples.data(), samples.size(),
+                                         in.unit_weights ? nullptr : in.weights().data())
+        .rotvec_sum;
+  }
   return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
     const Samples& samples = in.samples();
     const double* w = in.weights().data();
