@@ -1,14 +1,569 @@
 // Batched kernels behind rotkit.Rotation (python/rotkit/_rotation.py):
-// `_rotkit._rot_*` functions on (..., 4) scalar-last quaternion buffers,
-// read in place (float64 C-contiguous) with the GIL released.
+// `_rotkit._rot_*` functions on (n, 4) scalar-last quaternion buffers (the
+// Python side flattens every N-D batch to (n, k) views first), read in place
+// when float64 C-contiguous (other dtypes and layouts are converted once by
+// pybind11's forcecast), with the GIL released for large n. Every formula is
+// core's (convert.h, so3.h, euler.h, projection.h, distance.h); what is here
+// is the loop, the memory layout (Eigen::Map of the numpy rows: Eigen's
+// quaternion coefficients are stored x, y, z, w, scipy's order) and the sign
+// conventions in which scipy differs from rotkit's canonical outputs.
+//
+// _time_core(op, n) times the same core calls in a plain C++ loop over n
+// elements (seconds per element): the reference that
+// bench/python_vs_scipy.py compares the bindings with.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <pybind11/stl.h>
+
 #include "arrays.h"
 #include "bindings.h"
+#include "rotkit/core/convert.h"
+#include "rotkit/core/distance.h"
+#include "rotkit/core/euler.h"
+#include "rotkit/core/projection.h"
+#include "rotkit/core/quaternion.h"
+#include "rotkit/core/random.h"
+#include "rotkit/core/so3.h"
 
 namespace rotkit {
 namespace python {
 
+namespace {
+
+using Vec = Eigen::Vector3d;
+using Mat = Eigen::Matrix3d;
+using Quat = Eigen::Quaterniond;
+using RowMat = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+using In = py::array_t<double, py::array::c_style | py::array::forcecast>;
+
+constexpr double kDegree = 3.14159265358979323846 / 180.0;
+
+// Below this many elements the GIL is kept: releasing and re-taking it costs
+// more than the loop.
+constexpr py::ssize_t kReleaseGilAbove = 2048;
+
+template <typename F>
+void run_loop(py::ssize_t n, F&& body) {
+  if (n > kReleaseGilAbove) {
+    py::gil_scoped_release released;
+    for (py::ssize_t i = 0; i < n; ++i) body(i);
+  } else {
+    for (py::ssize_t i = 0; i < n; ++i) body(i);
+  }
+}
+
+/// Rows of a (n, k) array (any leading shape is flattened: the Python side
+/// passes reshape(-1, k) views).
+py::ssize_t rows(const In& a, py::ssize_t k, const char* name) {
+  if (a.ndim() != 2 || a.shape(1) != k) {
+    throw py::value_error(std::string("internal: ") + name + " must be (n, " + std::to_string(k) + ")");
+  }
+  return a.shape(0);
+}
+
+Array out_array(py::ssize_t n, std::vector<py::ssize_t> item) {
+  std::vector<py::ssize_t> shape{n};
+  shape.insert(shape.end(), item.begin(), item.end());
+  return Array(shape);
+}
+
+inline Quat quat_at(const double* p) { return Quat(Eigen::Map<const Eigen::Vector4d>(p)); }
+inline void put_xyzw(double* out, const Quat& q) {
+  Eigen::Map<Eigen::Vector4d> row(out);
+  row = q.coeffs();
+}
+
+/// q / |q| with scipy's rule for what is refused: only the zero quaternion
+/// (scipy: "Found zero norm quaternions"); NaN or Inf propagate as NaN as in
+/// scipy (Inf / Inf). The norm is scale free (core's normalized_scale_free),
+/// so 1e-200 or 1e200 components normalize instead of under/overflowing.
+inline bool normalize_into(const double* in, double* out) {
+  const Eigen::Map<const Eigen::Vector4d> v(in);
+  const double m = v.cwiseAbs().maxCoeff();
+  if (m == 0) return false;
+  Eigen::Map<Eigen::Vector4d> o(out);
+  if (std::isfinite(m)) {
+    o = normalized_scale_free(v);
+  } else {
+    o = v / v.norm();  // NaN (or Inf / Inf): as scipy
+  }
+  return true;
+}
+
+// ---- quaternions ------------------------------------------------------------
+
+Array rot_from_quat(const In& q, bool scalar_first) {
+  const py::ssize_t n = rows(q, 4, "quat");
+  Array out = out_array(n, {4});
+  const double* src = q.data();
+  double* dst = out.mutable_data();
+  py::ssize_t bad = -1;
+  run_loop(n, [&](py::ssize_t i) {
+    double tmp[4];
+    const double* row = src + 4 * i;
+    if (scalar_first) {
+      tmp[0] = row[1];
+      tmp[1] = row[2];
+      tmp[2] = row[3];
+      tmp[3] = row[0];
+      row = tmp;
+    }
+    if (!normalize_into(row, dst + 4 * i) && bad < 0) bad = i;
+  });
+  if (bad >= 0) throw py::value_error("Found zero norm quaternions in `quat`.");
+  return out;
+}
+
+Array rot_as_quat(const In& q, bool canonical_sign, bool scalar_first) {
+  const py::ssize_t n = rows(q, 4, "quat");
+  Array out = out_array(n, {4});
+  const double* src = q.data();
+  double* dst = out.mutable_data();
+  run_loop(n, [&](py::ssize_t i) {
+    Quat r = quat_at(src + 4 * i);
+    // scipy's canonical cover (w > 0, else first non-zero of x, y, z > 0)
+    // is rotkit's canonical().
+    if (canonical_sign) r = canonical(r);
+    double* o = dst + 4 * i;
+    if (scalar_first) {
+      o[0] = r.w();
+      o[1] = r.x();
+      o[2] = r.y();
+      o[3] = r.z();
+    } else {
+      put_xyzw(o, r);
+    }
+  });
+  return out;
+}
+
+Array rot_inv(const In& q) {
+  const py::ssize_t n = rows(q, 4, "quat");
+  Array out = out_array(n, {4});
+  const double* src = q.data();
+  double* dst = out.mutable_data();
+  // The conjugate, sign kept (scipy preserves the double cover through inv).
+  run_loop(n, [&](py::ssize_t i) { put_xyzw(dst + 4 * i, inverse(quat_at(src + 4 * i))); });
+  return out;
+}
+
+// ---- matrices ---------------------------------------------------------------
+
+Array rot_as_matrix(const In& q) {
+  const py::ssize_t n = rows(q, 4, "quat");
+  Array out = out_array(n, {3, 3});
+  const double* src = q.data();
+  double* dst = out.mutable_data();
+  run_loop(n, [&](py::ssize_t i) { Eigen::Map<RowMat>(dst + 9 * i) = matrix_from_quat(quat_at(src + 4 * i)); });
+  return out;
+}
+
+/// scipy's from_matrix: (1) a determinant <= 0 is refused (the Python side
+/// formats scipy's message with the index returned here); (2) a matrix whose
+/// Gramian M M^T is not the identity within np.isclose(atol=1e-12) (default
+/// rtol 1e-5, which applies to the diagonal only) is replaced by its closest
+/// rotation, the orthogonal Procrustes solution U V^T (core's
+/// closest_rotation: for det > 0 it is U V^T); (3) quaternion by core's
+/// Shepperd/Markley largest-component extraction, renormalized. The sign is
+/// scipy's: scipy takes the branch argmax(R00, R11, R22, trace) (first
+/// maximum on ties) and makes that branch's component positive; core folds
+/// w >= 0 instead, so the result is flipped where the two disagree.
+py::tuple rot_from_matrix(const In& m, bool assume_valid) {
+  if (m.ndim() != 3 || m.shape(1) != 3 || m.shape(2) != 3) throw py::value_error("internal: matrix must be (n, 3, 3)");
+  const py::ssize_t n = m.shape(0);
+  Array out = out_array(n, {4});
+  const double* src = m.data();
+  double* dst = out.mutable_data();
+  if (!assume_valid) {
+    for (py::ssize_t i = 0; i < n; ++i) {
+      const Mat r = Eigen::Map<const RowMat>(src + 9 * i);
+      if (r.determinant() <= 0) return py::make_tuple(py::none(), i);
+    }
+  }
+  run_loop(n, [&](py::ssize_t i) {
+    Mat r = Eigen::Map<const RowMat>(src + 9 * i);
+    if (!assume_valid && r.allFinite()) {
+      const Mat gram = r * r.transpose();
+      bool orthogonal = true;
+      for (int a = 0; a < 3; ++a) {
+        for (int b = 0; b < 3; ++b) {
+          const double expected = a == b ? 1.0 : 0.0;
+          if (!(std::abs(gram(a, b) - expected) <= 1e-12 + 1e-5 * expected)) orthogonal = false;
+        }
+      }
+      if (!orthogonal) r = closest_rotation(r);
+    }
+    Quat q = so3::quat_from_matrix(r);
+    // scipy's branch (decision = R00, R11, R22, trace; first maximum).
+    const double decision[4] = {r(0, 0), r(1, 1), r(2, 2), r(0, 0) + r(1, 1) + r(2, 2)};
+    int choice = 0;
+    for (int k = 1; k < 4; ++k) {
+      if (decision[k] > decision[choice]) choice = k;
+    }
+    const double lead = choice == 3 ? q.w() : q.coeffs()[choice];
+    Eigen::Vector4d c = q.coeffs();
+    if (lead < 0) c = -c;
+    const double norm = c.norm();
+    Eigen::Map<Eigen::Vector4d>(dst + 4 * i) = c / norm;
+  });
+  return py::make_tuple(out, -1);
+}
+
+// ---- rotation vectors and MRPs ----------------------------------------------
+
+/// exp of the rotation vector, sign as scipy: w = cos(theta / 2) (not folded
+/// for theta > pi), core's exp_quat.
+Array rot_from_rotvec(const In& v, bool degrees) {
+  const py::ssize_t n = rows(v, 3, "rotvec");
+  Array out = out_array(n, {4});
+  const double* src = v.data();
+  double* dst = out.mutable_data();
+  const double scale = degrees ? kDegree : 1.0;
+  run_loop(n, [&](py::ssize_t i) {
+    const Vec w = Eigen::Map<const Vec>(src + 3 * i) * scale;
+    put_xyzw(dst + 4 * i, so3::exp_quat(w));
+  });
+  return out;
+}
+
+Array rot_as_rotvec(const In& q, bool degrees) {
+  const py::ssize_t n = rows(q, 4, "quat");
+  Array out = out_array(n, {3});
+  const double* src = q.data();
+  double* dst = out.mutable_data();
+  const double scale = degrees ? 1.0 / kDegree : 1.0;
+  run_loop(n, [&](py::ssize_t i) { Eigen::Map<Vec>(dst + 3 * i) = rotvec_from_quat(quat_at(src + 4 * i)) * scale; });
+  return out;
+}
+
+/// Core's quat_from_mrp with scipy's sign: scipy's vector part is
+/// 2 p / (1 + |p|^2), the direction of p, whereas core returns the canonical
+/// (w >= 0) quaternion, opposite for |p| > 1 (the shadow set).
+Array rot_from_mrp(const In& p) {
+  const py::ssize_t n = rows(p, 3, "mrp");
+  Array out = out_array(n, {4});
+  const double* src = p.data();
+  double* dst = out.mutable_data();
+  run_loop(n, [&](py::ssize_t i) {
+    const Vec mrp = Eigen::Map<const Vec>(src + 3 * i);
+    Quat q = quat_from_mrp(mrp);
+    if (q.vec().dot(mrp) < 0) q.coeffs() = -q.coeffs();
+    put_xyzw(dst + 4 * i, q);
+  });
+  return out;
+}
+
+/// MRPs of the rotation of angle <= pi (core's mrp_from_quat). At exactly
+/// pi (w == 0) both p and -p have |p| = 1; scipy keeps the stored sign
+/// (v / (1 + 0)), core the canonical one, so the stored vector is returned.
+Array rot_as_mrp(const In& q) {
+  const py::ssize_t n = rows(q, 4, "quat");
+  Array out = out_array(n, {3});
+  const double* src = q.data();
+  double* dst = out.mutable_data();
+  run_loop(n, [&](py::ssize_t i) {
+    const Quat r = quat_at(src + 4 * i);
+    Eigen::Map<Vec>(dst + 3 * i) = r.w() == 0 ? Vec(r.vec()) : mrp_from_quat(r);
+  });
+  return out;
+}
+
+// ---- Euler and Davenport angles ----------------------------------------------
+
+/// Product of elementary rotations (core's axis_quat), 1 to 3 axes; intrinsic
+/// R = R0 R1 R2, extrinsic R = R2 R1 R0. Angles in degrees are converted as
+/// scipy does (times pi / 180, no reduction), so the quaternion's sign is
+/// scipy's as well.
+Array rot_from_euler(const std::vector<int>& axes, bool intrinsic, const In& angles, bool degrees) {
+  const py::ssize_t k = static_cast<py::ssize_t>(axes.size());
+  const py::ssize_t n = rows(angles, k, "angles");
+  Array out = out_array(n, {4});
+  const double* src = angles.data();
+  double* dst = out.mutable_data();
+  const double scale = degrees ? kDegree : 1.0;
+  run_loop(n, [&](py::ssize_t i) {
+    Quat q = axis_quat(axes[0], src[k * i] * scale);
+    for (py::ssize_t j = 1; j < k; ++j) {
+      const Quat e = axis_quat(axes[static_cast<std::size_t>(j)], src[k * i + j] * scale);
+      q = intrinsic ? compose(q, e) : compose(e, q);
+    }
+    put_xyzw(dst + 4 * i, q);
+  });
+  return out;
+}
+
+/// Core's euler_from_quat (Bernardes and Viollet 2022, atan2 throughout) with
+/// scipy's gimbal band, 1e-7 rad on the second angle: inside it the third
+/// angle is 0 and the first carries the rotation about the locked axis.
+/// Returns (angles, number of rows at gimbal lock) so that Python can warn.
+py::tuple rot_as_euler(const In& q, const std::vector<int>& axes, bool intrinsic, bool degrees) {
+  const py::ssize_t n = rows(q, 4, "quat");
+  EulerSequence seq;
+  seq.axes = {{axes[0], axes[1], axes[2]}};
+  seq.intrinsic = intrinsic;
+  Array out = out_array(n, {3});
+  const double* src = q.data();
+  double* dst = out.mutable_data();
+  const AngleUnit unit = degrees ? AngleUnit::degrees : AngleUnit::radians;
+  py::ssize_t locked = 0;
+  run_loop(n, [&](py::ssize_t i) {
+    const EulerAngles<double> e = euler_from_quat(quat_at(src + 4 * i), seq, unit, 1e-7);
+    locked += e.gimbal_lock ? 1 : 0;
+    Eigen::Map<Vec>(dst + 3 * i) = e.angles;
+  });
+  return py::make_tuple(out, locked);
+}
+
+/// Axes rows: axes is (na, k, 3) with na == 1 (shared) or na == n.
+inline const double* axes_row(const In& axes, py::ssize_t i) {
+  const py::ssize_t na = axes.shape(0);
+  const py::ssize_t stride = axes.shape(1) * 3;
+  return axes.data() + (na == 1 ? 0 : i) * stride;
+}
+
+/// Davenport angles to the quaternion: the product of exp(angle_j n_j) over
+/// the (unit) axes, extrinsic q = q_k ... q_1, intrinsic q = q_1 ... q_k.
+Array rot_from_davenport(const In& axes, bool extrinsic, const In& angles, bool degrees) {
+  const py::ssize_t k = axes.shape(1);
+  const py::ssize_t n = rows(angles, k, "angles");
+  Array out = out_array(n, {4});
+  const double* src = angles.data();
+  double* dst = out.mutable_data();
+  const double scale = degrees ? kDegree : 1.0;
+  run_loop(n, [&](py::ssize_t i) {
+    const double* ax = axes_row(axes, i);
+    Quat q = Quat::Identity();
+    for (py::ssize_t j = 0; j < k; ++j) {
+      const Quat e = so3::exp_quat(Vec(Eigen::Map<const Vec>(ax + 3 * j) * (src[k * i + j] * scale)));
+      q = extrinsic ? compose(e, q) : compose(q, e);
+    }
+    put_xyzw(dst + 4 * i, q);
+  });
+  return out;
+}
+
+py::tuple rot_as_davenport(const In& q, const In& axes, bool extrinsic, bool degrees) {
+  const py::ssize_t n = rows(q, 4, "quat");
+  Array out = out_array(n, {3});
+  const double* src = q.data();
+  double* dst = out.mutable_data();
+  const double scale = degrees ? 1.0 / kDegree : 1.0;
+  py::ssize_t locked = 0;
+  run_loop(n, [&](py::ssize_t i) {
+    const double* ax = axes_row(axes, i);
+    const EulerAngles<double> e =
+        davenport_from_quat(quat_at(src + 4 * i), Vec(Eigen::Map<const Vec>(ax)), Vec(Eigen::Map<const Vec>(ax + 3)),
+                            Vec(Eigen::Map<const Vec>(ax + 6)), extrinsic, 1e-7);
+    locked += e.gimbal_lock ? 1 : 0;
+    Eigen::Map<Vec>(dst + 3 * i) = e.angles * scale;
+  });
+  return py::make_tuple(out, locked);
+}
+
+// ---- group operations ----------------------------------------------------------
+
+/// Elementwise p_i * q_i with a single element of either side broadcast
+/// (the Python side materializes every other broadcast first), renormalized
+/// as scipy does (Rotation(p * q, normalize=True)); the sign is kept.
+Array rot_compose(const In& p, const In& q) {
+  const py::ssize_t np_ = rows(p, 4, "p"), nq = rows(q, 4, "q");
+  const py::ssize_t n = np_ == 1 ? nq : np_;
+  Array out = out_array(n, {4});
+  const double* a = p.data();
+  const double* b = q.data();
+  double* dst = out.mutable_data();
+  const py::ssize_t sa = np_ == 1 ? 0 : 4, sb = nq == 1 ? 0 : 4;
+  run_loop(n, [&](py::ssize_t i) {
+    const Quat r = compose(quat_at(a + sa * i), quat_at(b + sb * i));
+    put_xyzw(dst + 4 * i, Quat(r.coeffs() / r.coeffs().norm()));
+  });
+  return out;
+}
+
+/// R v (or R^T v) for every pair; one rotation against many vectors builds
+/// its matrix once (core's rotate(matrix, v)), elementwise pairs use the
+/// quaternion sandwich (core's rotate(q, v)).
+Array rot_apply(const In& q, const In& v, bool inverse_rotation) {
+  const py::ssize_t nq = rows(q, 4, "quat"), nv = rows(v, 3, "vectors");
+  const py::ssize_t n = nq == 1 ? nv : nq;
+  Array out = out_array(n, {3});
+  const double* a = q.data();
+  const double* b = v.data();
+  double* dst = out.mutable_data();
+  if (nq == 1) {
+    Quat r = quat_at(a);
+    if (inverse_rotation) r = inverse(r);
+    const Mat m = matrix_from_quat(r);
+    run_loop(n, [&](py::ssize_t i) { Eigen::Map<Vec>(dst + 3 * i) = rotate(m, Vec(Eigen::Map<const Vec>(b + 3 * i))); });
+    return out;
+  }
+  const py::ssize_t sb = nv == 1 ? 0 : 3;
+  run_loop(n, [&](py::ssize_t i) {
+    Quat r = quat_at(a + 4 * i);
+    if (inverse_rotation) r = inverse(r);
+    Eigen::Map<Vec>(dst + 3 * i) = rotate(r, Vec(Eigen::Map<const Vec>(b + sb * i)));
+  });
+  return out;
+}
+
+/// Rotation angle in [0, pi] (core's geodesic_distance from the identity:
+/// 2 atan2(|v|, |w|), full precision at 0 and at pi).
+Array rot_magnitude(const In& q) {
+  const py::ssize_t n = rows(q, 4, "quat");
+  Array out = out_array(n, {});
+  const double* src = q.data();
+  double* dst = out.mutable_data();
+  const Quat identity = Quat::Identity();
+  run_loop(n, [&](py::ssize_t i) { dst[i] = geodesic_distance(identity, quat_at(src + 4 * i)); });
+  return out;
+}
+
+/// angle(p_i^-1 q_i) < atol (scipy: magnitude(other * inv(self)) < atol, the
+/// same angle), broadcasting a single element of either side.
+py::array_t<bool> rot_approx_equal(const In& p, const In& q, double atol) {
+  const py::ssize_t np_ = rows(p, 4, "p"), nq = rows(q, 4, "q");
+  const py::ssize_t n = np_ == 1 ? nq : np_;
+  py::array_t<bool> out(std::vector<py::ssize_t>{n});
+  bool* dst = out.mutable_data();
+  const double* a = p.data();
+  const double* b = q.data();
+  const py::ssize_t sa = np_ == 1 ? 0 : 4, sb = nq == 1 ? 0 : 4;
+  run_loop(n, [&](py::ssize_t i) { dst[i] = geodesic_distance(quat_at(a + sa * i), quat_at(b + sb * i)) < atol; });
+  return out;
+}
+
+/// q^t = exp(t log q) (scipy: from_rotvec(t * as_rotvec(q)); the principal
+/// root for fractional t; sign w = cos(t theta / 2) as scipy's from_rotvec).
+Array rot_pow(const In& q, double t) {
+  const py::ssize_t n = rows(q, 4, "quat");
+  Array out = out_array(n, {4});
+  const double* src = q.data();
+  double* dst = out.mutable_data();
+  run_loop(n, [&](py::ssize_t i) {
+    const Vec w = rotvec_from_quat(quat_at(src + 4 * i)) * t;
+    put_xyzw(dst + 4 * i, so3::exp_quat(w));
+  });
+  return out;
+}
+
+// ---- the C++ reference times --------------------------------------------------
+
+/// Best of 5 runs of f(i) over i < n, seconds per element (results summed
+/// into a sink so that nothing is optimized away).
+template <typename F>
+double time_loop(py::ssize_t n, F&& f) {
+  double sink = 0;
+  double best = 1e300;
+  for (int run = 0; run < 5; ++run) {
+    const auto start = std::chrono::steady_clock::now();
+    for (py::ssize_t i = 0; i < n; ++i) sink += f(i);
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  if (sink == 42.0) py::print("");  // keeps the sink alive
+  return best / static_cast<double>(n);
+}
+
+/// Seconds per element of the core calls behind operation `op` of
+/// rotkit.Rotation, in a plain C++ loop over n random inputs (the names are
+/// those of bench/python_vs_scipy.py).
+double time_core(const std::string& op, py::ssize_t n) {
+  if (n < 1) throw py::value_error("_time_core: n must be >= 1");
+  std::mt19937_64 rng(12345);
+  const std::size_t count = static_cast<std::size_t>(n);
+  std::vector<Quat> qs(count), ps(count);
+  std::vector<Vec> vs(count);
+  std::vector<Mat> ms(count), noisy(count);
+  std::normal_distribution<double> normal;
+  for (std::size_t i = 0; i < count; ++i) {
+    qs[i] = uniform_rotation(rng);
+    ps[i] = uniform_rotation(rng);
+    vs[i] = Vec(normal(rng), normal(rng), normal(rng));
+    ms[i] = matrix_from_quat(qs[i]);
+    noisy[i] = ms[i] * 1.01;
+  }
+  EulerSequence zyx;
+  zyx.axes = {{2, 1, 0}};
+  zyx.intrinsic = true;
+  const Vec n1(0, 0, 1), n2(0, 1, 0), n3(1, 0, 0);
+  const Mat m0 = ms[0];
+  if (op == "from_quat") return time_loop(n, [&](py::ssize_t i) { return normalized_scale_free(qs[i].coeffs())[0]; });
+  if (op == "as_quat") return time_loop(n, [&](py::ssize_t i) { return canonical(qs[i]).w(); });
+  if (op == "inv") return time_loop(n, [&](py::ssize_t i) { return inverse(qs[i]).x(); });
+  if (op == "as_matrix") return time_loop(n, [&](py::ssize_t i) { return matrix_from_quat(qs[i])(0, 1); });
+  if (op == "from_matrix") return time_loop(n, [&](py::ssize_t i) { return so3::quat_from_matrix(ms[i]).w(); });
+  if (op == "from_matrix_project") {
+    return time_loop(n, [&](py::ssize_t i) { return so3::quat_from_matrix(closest_rotation(noisy[i])).w(); });
+  }
+  if (op == "from_rotvec") return time_loop(n, [&](py::ssize_t i) { return so3::exp_quat(vs[i]).w(); });
+  if (op == "as_rotvec") return time_loop(n, [&](py::ssize_t i) { return rotvec_from_quat(qs[i])[0]; });
+  if (op == "from_mrp") return time_loop(n, [&](py::ssize_t i) { return quat_from_mrp(vs[i]).w(); });
+  if (op == "as_mrp") return time_loop(n, [&](py::ssize_t i) { return mrp_from_quat(qs[i])[0]; });
+  if (op == "from_euler") {
+    return time_loop(n, [&](py::ssize_t i) {
+      const Vec& a = vs[i];
+      return compose(compose(axis_quat(2, a[0]), axis_quat(1, a[1])), axis_quat(0, a[2])).w();
+    });
+  }
+  if (op == "as_euler") {
+    return time_loop(n, [&](py::ssize_t i) { return euler_from_quat(qs[i], zyx, AngleUnit::radians, 1e-7).angles[0]; });
+  }
+  if (op == "from_davenport") {
+    return time_loop(n, [&](py::ssize_t i) {
+      const Vec& a = vs[i];
+      return compose(compose(so3::exp_quat(Vec(n1 * a[0])), so3::exp_quat(Vec(n2 * a[1]))),
+                     so3::exp_quat(Vec(n3 * a[2])))
+          .w();
+    });
+  }
+  if (op == "as_davenport") {
+    return time_loop(n, [&](py::ssize_t i) { return davenport_from_quat(qs[i], n1, n2, n3, false, 1e-7).angles[0]; });
+  }
+  if (op == "apply") return time_loop(n, [&](py::ssize_t i) { return rotate(qs[i], vs[i])[0]; });
+  if (op == "apply_single") return time_loop(n, [&](py::ssize_t i) { return rotate(m0, vs[i])[0]; });
+  if (op == "mul") return time_loop(n, [&](py::ssize_t i) { return compose(qs[i], ps[i]).w(); });
+  if (op == "magnitude") return time_loop(n, [&](py::ssize_t i) { return geodesic_distance(Quat::Identity(), qs[i]); });
+  if (op == "approx_equal") return time_loop(n, [&](py::ssize_t i) { return geodesic_distance(qs[i], ps[i]); });
+  if (op == "pow") {
+    return time_loop(n, [&](py::ssize_t i) { return so3::exp_quat(Vec(rotvec_from_quat(qs[i]) * 0.5)).w(); });
+  }
+  if (op == "random") {
+    std::mt19937_64 gen(7);
+    return time_loop(n, [&](py::ssize_t) { return uniform_rotation(gen).w(); });
+  }
+  throw py::value_error("_time_core: unknown operation '" + op + "'");
+}
+
+}  // namespace
+
 void bind_rotation(py::module_& m) {
-  (void)m;  // SKELETON: the kernels are added here.
+  m.def("_rot_from_quat", &rot_from_quat, py::arg("quat"), py::arg("scalar_first"));
+  m.def("_rot_as_quat", &rot_as_quat, py::arg("quat"), py::arg("canonical"), py::arg("scalar_first"));
+  m.def("_rot_inv", &rot_inv, py::arg("quat"));
+  m.def("_rot_as_matrix", &rot_as_matrix, py::arg("quat"));
+  m.def("_rot_from_matrix", &rot_from_matrix, py::arg("matrix"), py::arg("assume_valid"));
+  m.def("_rot_from_rotvec", &rot_from_rotvec, py::arg("rotvec"), py::arg("degrees"));
+  m.def("_rot_as_rotvec", &rot_as_rotvec, py::arg("quat"), py::arg("degrees"));
+  m.def("_rot_from_mrp", &rot_from_mrp, py::arg("mrp"));
+  m.def("_rot_as_mrp", &rot_as_mrp, py::arg("quat"));
+  m.def("_rot_from_euler", &rot_from_euler, py::arg("axes"), py::arg("intrinsic"), py::arg("angles"),
+        py::arg("degrees"));
+  m.def("_rot_as_euler", &rot_as_euler, py::arg("quat"), py::arg("axes"), py::arg("intrinsic"), py::arg("degrees"));
+  m.def("_rot_from_davenport", &rot_from_davenport, py::arg("axes"), py::arg("extrinsic"), py::arg("angles"),
+        py::arg("degrees"));
+  m.def("_rot_as_davenport", &rot_as_davenport, py::arg("quat"), py::arg("axes"), py::arg("extrinsic"),
+        py::arg("degrees"));
+  m.def("_rot_compose", &rot_compose, py::arg("p"), py::arg("q"));
+  m.def("_rot_apply", &rot_apply, py::arg("quat"), py::arg("vectors"), py::arg("inverse"));
+  m.def("_rot_magnitude", &rot_magnitude, py::arg("quat"));
+  m.def("_rot_approx_equal", &rot_approx_equal, py::arg("p"), py::arg("q"), py::arg("atol"));
+  m.def("_rot_pow", &rot_pow, py::arg("quat"), py::arg("n"));
+  m.def("_time_core", &time_core, py::arg("op"), py::arg("n"));
 }
 
 }  // namespace python

@@ -192,6 +192,69 @@ EulerAngles<T> euler_from_quat(const Quaternion<T>& q_in, const EulerSequence& s
   return out;
 }
 
+/// Davenport angles (generalized Euler angles, Shuster and Markley 2003) of a
+/// unit quaternion about unit axes n1, n2, n3 with n1 _|_ n2 and n2 _|_ n3 (n1
+/// and n3 at any angle lambda): the generalization of Bernardes and Viollet
+/// 2022 that scipy's as_davenport uses. The sequence is rotated by the
+/// rotation lambda about n2 onto an Euler-like one, whose angles come from
+/// a = w, b = v.n1, c = v.n2, d = v.(n1 x n2) of q_lambda * q with the same
+/// atan2 formulas as euler_from_quat. Ranges (scipy's): first and third angle
+/// in [-pi, pi], second in [-|lambda|, pi - |lambda|]. Within
+/// gimbal_tolerance of a singular second angle the third angle is 0 and the
+/// first carries the rotation about the locked axis (gimbal_lock is true).
+/// Preconditions: unit axes as above (checked by the caller), unit q.
+template <typename T>
+EulerAngles<T> davenport_from_quat(const Quaternion<T>& q, Vector3<T> n1, Vector3<T> n2, Vector3<T> n3,
+                                   bool extrinsic, RealScalarT<T> gimbal_tolerance = default_gimbal_tolerance<T>()) {
+  using std::atan2;
+  using std::cos;
+  using std::hypot;
+  using std::sin;
+  // Written for extrinsic sequences; intrinsic ones reverse the axes.
+  if (!extrinsic) std::swap(n1, n3);
+  Vector3<T> n_cross = n1.cross(n2);
+  T lambda = atan2(n3.dot(n_cross), n3.dot(n1));
+  // The alternative set of angles (n2 reversed) keeps lambda >= 0, as for
+  // the Tait-Bryan sequences of euler_from_quat.
+  const bool reversed = lambda < T(0);
+  if (reversed) {
+    n2 = -n2;
+    n_cross = -n_cross;
+    lambda = -lambda;
+  }
+  const T half = T(0.5) * lambda;
+  const Quaternion<T> q_lambda(cos(half), sin(half) * n2.x(), sin(half) * n2.y(), sin(half) * n2.z());
+  const Quaternion<T> qt = q_lambda * q;
+  const T a = qt.w(), b = qt.vec().dot(n1), c = qt.vec().dot(n2), d = qt.vec().dot(n_cross);
+  const T theta2 = T(2) * atan2(hypot(c, d), hypot(a, b));
+  const T half_sum = atan2(b, a);
+  const T half_diff = atan2(d, c);
+  const T tol = T(gimbal_tolerance);
+  const bool lock_zero = scalar_value(theta2) <= scalar_value(tol);
+  const bool lock_pi = !lock_zero && scalar_value(theta2) >= scalar_value(T(pi<T>()) - tol);
+  Vector3<T> angles;
+  const int first = extrinsic ? 0 : 2, third = extrinsic ? 2 : 0;
+  if (lock_zero || lock_pi) {
+    // The user's third angle is 0; the user's first carries the rotation.
+    angles[2] = T(0);
+    angles[0] = lock_zero ? T(2) * half_sum : T(2) * half_diff * T(extrinsic ? -1 : 1);
+  } else {
+    angles[first] = half_sum - half_diff;
+    angles[third] = half_sum + half_diff;
+  }
+  angles[1] = theta2 - lambda;
+  const T p = T(pi<T>());
+  for (int k = 0; k < 3; ++k) {
+    if (angles[k] < -p) angles[k] += T(2) * p;
+    else if (angles[k] > p) angles[k] -= T(2) * p;
+  }
+  if (reversed) angles[1] = -angles[1];
+  EulerAngles<T> out;
+  out.angles = angles;
+  out.gimbal_lock = lock_zero || lock_pi;
+  return out;
+}
+
 template <typename T>
 EulerAngles<T> euler_from_matrix(const Matrix3<T>& r, const EulerSequence& seq,
                                  AngleUnit unit = AngleUnit::radians,
