@@ -1,71 +1,139 @@
 #!/usr/bin/env python3
-"""Speed of rotkit's Python bindings beside scipy.spatial.transform.Rotation,
-in the same run, on the same arrays (best of 7 repeats; ratio = scipy / rotkit).
+"""Speed of rotkit.Rotation beside scipy.spatial.transform.Rotation and beside
+rotkit's C++ core, in the same run, on the same arrays.
 
-  PYTHONPATH=build/python /usr/bin/python3 bench/python_vs_scipy.py [N]
+  PYTHONPATH=build/python /usr/bin/python3 bench/python_vs_scipy.py [N] [--quick]
+
+Per operation: rotkit's time per element (the Python class: argument checks,
+shape handling and the C++ kernel), scipy's (best of 7 repeats each), the
+ratio scipy / rotkit (> 1: rotkit faster), and the C++ core's time per
+element for the same core calls in a plain C++ loop (``_rotkit._time_core``,
+compiled into the module: the same compiler flags and the same core
+templates, without numpy or Python) with the ratio rotkit / core (the
+target is <= 1.5 at N = 1e5). Operations that scipy 1.10 lacks (``**``,
+Davenport angles, scalar_first) are compared with scipy's equivalent
+(from_rotvec(n * as_rotvec()), Euler angles of the same axes, a column roll).
+The methods of python/rotkit/_rotation_ops.py (mean, reduce, align_vectors)
+are timed when they are implemented on this branch; they have no core
+reference here ("-").
 """
 
 import sys
 import timeit
 
 import numpy as np
-from scipy.spatial.transform import Rotation, Slerp
+import scipy
+from scipy.spatial.transform import Rotation as S
 
 import rotkit
+from rotkit import Rotation as R
+from rotkit import _rotkit
 
 
-def best(fn, repeats=7):
+def best(fn, repeats=7, min_time=0.05):
     number = 1
-    while timeit.timeit(fn, number=number) < 0.05:
+    while timeit.timeit(fn, number=number) < min_time:
         number *= 2
     return min(timeit.repeat(fn, number=number, repeat=repeats)) / number
 
 
-def accumulate(q):
-    acc = rotkit.QuaternionEigenAccumulator()
-    acc.add(q)
-    return acc.result()
+def canonical_scipy(s):
+    """scipy 1.10's as_quat() made canonical (w >= 0; 1.10 has no `canonical`)."""
+    q = s.as_quat()
+    q[q[:, 3] < 0] *= -1
+    return q
+
+
+def works(fn):
+    try:
+        fn()
+        return True
+    except NotImplementedError:
+        return False
 
 
 def main():
-    n = int(sys.argv[1]) if len(sys.argv) > 1 else 100_000
+    args = [a for a in sys.argv[1:] if not a.startswith("--")]
+    quick = "--quick" in sys.argv
+    n = int(float(args[0])) if args else 100_000
     rng = np.random.default_rng(1)
-    ref = Rotation.random(n, random_state=2)
-    q_xyzw = ref.as_quat()
-    q = rotkit.canonical(q_xyzw, order="xyzw")[:, [3, 0, 1, 2]]
-    m = ref.as_matrix()
-    w = ref.as_rotvec()
-    noisy = Rotation.from_rotvec(0.05 * rng.normal(size=(n, 3))) * ref[0]
-    noisy_q = noisy.as_quat()[:, [3, 0, 1, 2]]
-    src = rng.normal(size=(n, 3))
-    tgt = ref[0].apply(src) + 0.01 * rng.normal(size=(n, 3))
-    t = np.linspace(0, 1, n)
-    slerp = Slerp([0, 1], ref[:2])
-    q0, q1 = q[0], q[1]
+    qx = rng.normal(size=(n, 4))
+    qx /= np.linalg.norm(qx, axis=1, keepdims=True)
+    r, s = R.from_quat(qx), S.from_quat(qx)
+    r2 = R.from_quat(np.roll(qx, 1, axis=0))
+    s2 = S.from_quat(np.roll(qx, 1, axis=0))
+    m = s.as_matrix()
+    m_noisy = m * 1.01  # not orthogonal: both project (SVD)
+    rotvec = s.as_rotvec()
+    mrp = s.as_mrp()
+    euler = s.as_euler("zyx")
+    v = rng.normal(size=(n, 3))
+    r0, s0 = r[0], s[0]
+    axes = np.array([[0.0, 0, 1], [0, 1, 0], [1, 0, 0]])
+    idx = rng.integers(0, n, size=n)
+    parts_r = [r[: n // 2], r[n // 2:]]
+    parts_s = [s[: n // 2], s[n // 2:]]
 
+    # (name, rotkit, scipy, core op name or None)
     rows = [
-        ("matrix -> quaternion", lambda: rotkit.quat_from_matrix(m), lambda: Rotation.from_matrix(m).as_quat()),
-        ("quaternion -> matrix", lambda: rotkit.matrix_from_quat(q), lambda: Rotation.from_quat(q_xyzw).as_matrix()),
-        ("rotvec -> quaternion", lambda: rotkit.quat_from_rotvec(w), lambda: Rotation.from_rotvec(w).as_quat()),
-        ("quaternion -> euler ZYX", lambda: rotkit.euler_from_quat(q, "ZYX"),
-         lambda: Rotation.from_quat(q_xyzw).as_euler("ZYX")),
-        ("slerp, N times", lambda: rotkit.slerp(q0, q1, t), lambda: slerp(t)),
-        ("compose N pairs", lambda: rotkit.compose(q, q), lambda: ref * ref),
-        # The batch mean also computes every sample's residual angle, their
-        # median, the covariance and the uniqueness ball; the accumulator is
-        # the mean alone, which is what scipy's mean computes.
-        ("quaternion-eigen mean + stats", lambda: rotkit.quaternion_eigen_mean(noisy_q),
-         lambda: Rotation.from_quat(noisy.as_quat()).mean()),
-        ("quaternion-eigen accumulator", lambda: accumulate(noisy_q),
-         lambda: Rotation.from_quat(noisy.as_quat()).mean()),
-        ("Kabsch / align_vectors", lambda: rotkit.kabsch(src, tgt, translation=False),
-         lambda: Rotation.align_vectors(tgt, src)),
+        ("from_quat", lambda: R.from_quat(qx), lambda: S.from_quat(qx), "from_quat"),
+        ("as_quat(canonical)*", lambda: r.as_quat(canonical=True), lambda: canonical_scipy(s), "as_quat"),
+        ("as_quat(scalar_first)*", lambda: r.as_quat(scalar_first=True),
+         lambda: np.roll(s.as_quat(), 1, axis=-1), "as_quat"),
+        ("inv", lambda: r.inv(), lambda: s.inv(), "inv"),
+        ("as_matrix", lambda: r.as_matrix(), lambda: s.as_matrix(), "as_matrix"),
+        ("from_matrix (orthogonal)", lambda: R.from_matrix(m), lambda: S.from_matrix(m), "from_matrix"),
+        ("from_matrix (projected)", lambda: R.from_matrix(m_noisy), lambda: S.from_matrix(m_noisy),
+         "from_matrix_project"),
+        ("from_rotvec", lambda: R.from_rotvec(rotvec), lambda: S.from_rotvec(rotvec), "from_rotvec"),
+        ("as_rotvec", lambda: r.as_rotvec(), lambda: s.as_rotvec(), "as_rotvec"),
+        ("from_mrp", lambda: R.from_mrp(mrp), lambda: S.from_mrp(mrp), "from_mrp"),
+        ("as_mrp", lambda: r.as_mrp(), lambda: s.as_mrp(), "as_mrp"),
+        ("from_euler zyx", lambda: R.from_euler("zyx", euler), lambda: S.from_euler("zyx", euler), "from_euler"),
+        ("as_euler zyx", lambda: r.as_euler("zyx"), lambda: s.as_euler("zyx"), "as_euler"),
+        ("from_davenport*", lambda: R.from_davenport(axes, "e", euler), lambda: S.from_euler("zyx", euler),
+         "from_davenport"),
+        ("as_davenport*", lambda: r.as_davenport(axes, "e"), lambda: s.as_euler("zyx"), "as_davenport"),
+        ("apply (N pairs)", lambda: r.apply(v), lambda: s.apply(v), "apply"),
+        ("apply (1 rotation, N vectors)", lambda: r0.apply(v), lambda: s0.apply(v), "apply_single"),
+        ("apply inverse (N pairs)", lambda: r.apply(v, inverse=True), lambda: s.apply(v, inverse=True), "apply"),
+        ("* (N pairs)", lambda: r * r2, lambda: s * s2, "mul"),
+        ("** 0.5*", lambda: r ** 0.5, lambda: S.from_rotvec(0.5 * s.as_rotvec()), "pow"),
+        ("magnitude", lambda: r.magnitude(), lambda: s.magnitude(), "magnitude"),
+        ("approx_equal*", lambda: r.approx_equal(r2), lambda: (s2 * s.inv()).magnitude() < 1e-8, "approx_equal"),
+        ("random", lambda: R.random(n, rng=3), lambda: S.random(n, random_state=3), "random"),
+        ("identity", lambda: R.identity(n), lambda: S.identity(n), None),
+        ("getitem (index array)", lambda: r[idx], lambda: s[idx], None),
+        ("concatenate (2 halves)", lambda: R.concatenate(parts_r), lambda: S.concatenate(parts_s), None),
     ]
-    print(f"rotkit (Python bindings) vs scipy {__import__('scipy').__version__}, N = {n}, ns per item")
-    print(f"  {'operation':28s} {'rotkit':>10s} {'scipy':>10s} {'scipy/rotkit':>13s}")
-    for name, ours, theirs in rows:
-        a, b = best(ours) / n * 1e9, best(theirs) / n * 1e9
-        print(f"  {name:28s} {a:10.1f} {b:10.1f} {b / a:13.2f}")
+    # Hook for the methods of _rotation_ops.py (another part of issue 11):
+    # timed only where they run on this branch.
+    small = min(n, 10_000)
+    a_vec, b_vec = v[:small], r0.apply(v[:small])
+    optional = [
+        ("mean", lambda: r.mean(), lambda: s.mean()),
+        ("reduce (group O)", lambda: r.reduce(R.create_group("O")), lambda: s.reduce(S.create_group("O"))),
+        (f"align_vectors (N = {small})", lambda: R.align_vectors(a_vec, b_vec), lambda: S.align_vectors(a_vec, b_vec)),
+    ]
+    for name, ours, theirs in optional:
+        if works(ours):
+            rows.append((name, ours, theirs, None))
+        else:
+            print(f"(skipped, not implemented on this branch: {name})")
+
+    print(f"rotkit.Rotation vs scipy {scipy.__version__} Rotation vs rotkit's C++ core, N = {n}, ns per element")
+    print("(* scipy 1.10 lacks the operation: its equivalent is timed)")
+    print(f"  {'operation':32s} {'rotkit':>9s} {'scipy':>9s} {'scipy/rotkit':>13s} {'C++ core':>9s} {'rotkit/core':>12s}")
+    repeats = 3 if quick else 7
+    for name, ours, theirs, op in rows:
+        a = best(ours, repeats) / n * 1e9
+        b = best(theirs, repeats) / n * 1e9
+        if op is None:
+            core, ratio = "-", "-"
+        else:
+            c = min(_rotkit._time_core(op, n) for _ in range(3 if quick else 5)) * 1e9
+            core, ratio = f"{c:9.1f}", f"{a / c:12.2f}"
+        print(f"  {name:32s} {a:9.1f} {b:9.1f} {b / a:13.2f} {core:>9s} {ratio:>12s}")
 
 
 if __name__ == "__main__":

@@ -17,6 +17,7 @@
 #include <cmath>
 #include <random>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include <pybind11/stl.h>
@@ -180,24 +181,22 @@ py::tuple rot_from_matrix(const In& m, bool assume_valid) {
   Array out = out_array(n, {4});
   const double* src = m.data();
   double* dst = out.mutable_data();
-  if (!assume_valid) {
-    for (py::ssize_t i = 0; i < n; ++i) {
-      const Mat r = Eigen::Map<const RowMat>(src + 9 * i);
-      if (r.determinant() <= 0) return py::make_tuple(py::none(), i);
-    }
-  }
+  py::ssize_t bad = -1;
   run_loop(n, [&](py::ssize_t i) {
     Mat r = Eigen::Map<const RowMat>(src + 9 * i);
-    if (!assume_valid && r.allFinite()) {
-      const Mat gram = r * r.transpose();
-      bool orthogonal = true;
-      for (int a = 0; a < 3; ++a) {
-        for (int b = 0; b < 3; ++b) {
-          const double expected = a == b ? 1.0 : 0.0;
-          if (!(std::abs(gram(a, b) - expected) <= 1e-12 + 1e-5 * expected)) orthogonal = false;
-        }
+    if (!assume_valid) {
+      if (r.determinant() <= 0) {
+        if (bad < 0 || i < bad) bad = i;
+        return;
       }
-      if (!orthogonal) r = closest_rotation(r);
+      if (r.allFinite()) {
+        // np.isclose(M M^T, I, atol=1e-12): |G_ab - I_ab| <= 1e-12 + 1e-5 |I_ab|.
+        const Mat gram = r * r.transpose();
+        const bool orthogonal = std::abs(gram(0, 0) - 1) <= 1e-12 + 1e-5 && std::abs(gram(1, 1) - 1) <= 1e-12 + 1e-5 &&
+                                std::abs(gram(2, 2) - 1) <= 1e-12 + 1e-5 && std::abs(gram(0, 1)) <= 1e-12 &&
+                                std::abs(gram(0, 2)) <= 1e-12 && std::abs(gram(1, 2)) <= 1e-12;
+        if (!orthogonal) r = closest_rotation(r);
+      }
     }
     Quat q = so3::quat_from_matrix(r);
     // scipy's branch (decision = R00, R11, R22, trace; first maximum).
@@ -212,6 +211,7 @@ py::tuple rot_from_matrix(const In& m, bool assume_valid) {
     const double norm = c.norm();
     Eigen::Map<Eigen::Vector4d>(dst + 4 * i) = c / norm;
   });
+  if (bad >= 0) return py::make_tuple(py::none(), bad);
   return py::make_tuple(out, -1);
 }
 
@@ -412,15 +412,14 @@ Array rot_apply(const In& q, const In& v, bool inverse_rotation) {
   return out;
 }
 
-/// Rotation angle in [0, pi] (core's geodesic_distance from the identity:
-/// 2 atan2(|v|, |w|), full precision at 0 and at pi).
+/// Rotation angle in [0, pi] (core's rotation_angle: 2 atan2(|v|, |w|), full
+/// precision at 0 and at pi).
 Array rot_magnitude(const In& q) {
   const py::ssize_t n = rows(q, 4, "quat");
   Array out = out_array(n, {});
   const double* src = q.data();
   double* dst = out.mutable_data();
-  const Quat identity = Quat::Identity();
-  run_loop(n, [&](py::ssize_t i) { dst[i] = geodesic_distance(identity, quat_at(src + 4 * i)); });
+  run_loop(n, [&](py::ssize_t i) { dst[i] = rotation_angle(quat_at(src + 4 * i)); });
   return out;
 }
 
@@ -454,18 +453,23 @@ Array rot_pow(const In& q, double t) {
 
 // ---- the C++ reference times --------------------------------------------------
 
-/// Best of 5 runs of f(i) over i < n, seconds per element (results summed
-/// into a sink so that nothing is optimized away).
+/// Keeps the compiler from dropping stores into `p` (the results are never read).
+inline void escape(const void* p) { asm volatile("" : : "g"(p) : "memory"); }
+
+/// Best of 5 runs of out[i] = f(i) over i < n, seconds per element: every
+/// result is stored whole into a preallocated (already touched) buffer, as
+/// the bindings store theirs into the output array.
 template <typename F>
 double time_loop(py::ssize_t n, F&& f) {
-  double sink = 0;
+  using Result = std::decay_t<decltype(f(py::ssize_t(0)))>;
+  std::vector<Result> out(static_cast<std::size_t>(n));
   double best = 1e300;
   for (int run = 0; run < 5; ++run) {
     const auto start = std::chrono::steady_clock::now();
-    for (py::ssize_t i = 0; i < n; ++i) sink += f(i);
+    for (py::ssize_t i = 0; i < n; ++i) out[static_cast<std::size_t>(i)] = f(i);
+    escape(out.data());
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   }
-  if (sink == 42.0) py::print("");  // keeps the sink alive
   return best / static_cast<double>(n);
 }
 
@@ -492,49 +496,48 @@ double time_core(const std::string& op, py::ssize_t n) {
   zyx.intrinsic = true;
   const Vec n1(0, 0, 1), n2(0, 1, 0), n3(1, 0, 0);
   const Mat m0 = ms[0];
-  if (op == "from_quat") return time_loop(n, [&](py::ssize_t i) { return normalized_scale_free(qs[i].coeffs())[0]; });
-  if (op == "as_quat") return time_loop(n, [&](py::ssize_t i) { return canonical(qs[i]).w(); });
-  if (op == "inv") return time_loop(n, [&](py::ssize_t i) { return inverse(qs[i]).x(); });
-  if (op == "as_matrix") return time_loop(n, [&](py::ssize_t i) { return matrix_from_quat(qs[i])(0, 1); });
-  if (op == "from_matrix") return time_loop(n, [&](py::ssize_t i) { return so3::quat_from_matrix(ms[i]).w(); });
+  if (op == "from_quat") return time_loop(n, [&](py::ssize_t i) { return Eigen::Vector4d(normalized_scale_free(qs[i].coeffs())); });
+  if (op == "as_quat") return time_loop(n, [&](py::ssize_t i) { return canonical(qs[i]); });
+  if (op == "inv") return time_loop(n, [&](py::ssize_t i) { return inverse(qs[i]); });
+  if (op == "as_matrix") return time_loop(n, [&](py::ssize_t i) { return matrix_from_quat(qs[i]); });
+  if (op == "from_matrix") return time_loop(n, [&](py::ssize_t i) { return so3::quat_from_matrix(ms[i]); });
   if (op == "from_matrix_project") {
-    return time_loop(n, [&](py::ssize_t i) { return so3::quat_from_matrix(closest_rotation(noisy[i])).w(); });
+    return time_loop(n, [&](py::ssize_t i) { return so3::quat_from_matrix(closest_rotation(noisy[i])); });
   }
-  if (op == "from_rotvec") return time_loop(n, [&](py::ssize_t i) { return so3::exp_quat(vs[i]).w(); });
-  if (op == "as_rotvec") return time_loop(n, [&](py::ssize_t i) { return rotvec_from_quat(qs[i])[0]; });
-  if (op == "from_mrp") return time_loop(n, [&](py::ssize_t i) { return quat_from_mrp(vs[i]).w(); });
-  if (op == "as_mrp") return time_loop(n, [&](py::ssize_t i) { return mrp_from_quat(qs[i])[0]; });
+  if (op == "from_rotvec") return time_loop(n, [&](py::ssize_t i) { return so3::exp_quat(vs[i]); });
+  if (op == "as_rotvec") return time_loop(n, [&](py::ssize_t i) { return rotvec_from_quat(qs[i]); });
+  if (op == "from_mrp") return time_loop(n, [&](py::ssize_t i) { return quat_from_mrp(vs[i]); });
+  if (op == "as_mrp") return time_loop(n, [&](py::ssize_t i) { return mrp_from_quat(qs[i]); });
   if (op == "from_euler") {
     return time_loop(n, [&](py::ssize_t i) {
       const Vec& a = vs[i];
-      return compose(compose(axis_quat(2, a[0]), axis_quat(1, a[1])), axis_quat(0, a[2])).w();
+      return Quat(compose(compose(axis_quat(2, a[0]), axis_quat(1, a[1])), axis_quat(0, a[2])));
     });
   }
   if (op == "as_euler") {
-    return time_loop(n, [&](py::ssize_t i) { return euler_from_quat(qs[i], zyx, AngleUnit::radians, 1e-7).angles[0]; });
+    return time_loop(n, [&](py::ssize_t i) { return euler_from_quat(qs[i], zyx, AngleUnit::radians, 1e-7); });
   }
   if (op == "from_davenport") {
     return time_loop(n, [&](py::ssize_t i) {
       const Vec& a = vs[i];
-      return compose(compose(so3::exp_quat(Vec(n1 * a[0])), so3::exp_quat(Vec(n2 * a[1]))),
-                     so3::exp_quat(Vec(n3 * a[2])))
-          .w();
+      return Quat(compose(compose(so3::exp_quat(Vec(n1 * a[0])), so3::exp_quat(Vec(n2 * a[1]))),
+                     so3::exp_quat(Vec(n3 * a[2]))));
     });
   }
   if (op == "as_davenport") {
-    return time_loop(n, [&](py::ssize_t i) { return davenport_from_quat(qs[i], n1, n2, n3, false, 1e-7).angles[0]; });
+    return time_loop(n, [&](py::ssize_t i) { return davenport_from_quat(qs[i], n1, n2, n3, false, 1e-7); });
   }
-  if (op == "apply") return time_loop(n, [&](py::ssize_t i) { return rotate(qs[i], vs[i])[0]; });
-  if (op == "apply_single") return time_loop(n, [&](py::ssize_t i) { return rotate(m0, vs[i])[0]; });
-  if (op == "mul") return time_loop(n, [&](py::ssize_t i) { return compose(qs[i], ps[i]).w(); });
-  if (op == "magnitude") return time_loop(n, [&](py::ssize_t i) { return geodesic_distance(Quat::Identity(), qs[i]); });
+  if (op == "apply") return time_loop(n, [&](py::ssize_t i) { return rotate(qs[i], vs[i]); });
+  if (op == "apply_single") return time_loop(n, [&](py::ssize_t i) { return rotate(m0, vs[i]); });
+  if (op == "mul") return time_loop(n, [&](py::ssize_t i) { return Quat(compose(qs[i], ps[i])); });
+  if (op == "magnitude") return time_loop(n, [&](py::ssize_t i) { return rotation_angle(qs[i]); });
   if (op == "approx_equal") return time_loop(n, [&](py::ssize_t i) { return geodesic_distance(qs[i], ps[i]); });
   if (op == "pow") {
-    return time_loop(n, [&](py::ssize_t i) { return so3::exp_quat(Vec(rotvec_from_quat(qs[i]) * 0.5)).w(); });
+    return time_loop(n, [&](py::ssize_t i) { return so3::exp_quat(Vec(rotvec_from_quat(qs[i]) * 0.5)); });
   }
   if (op == "random") {
     std::mt19937_64 gen(7);
-    return time_loop(n, [&](py::ssize_t) { return uniform_rotation(gen).w(); });
+    return time_loop(n, [&](py::ssize_t) { return uniform_rotation(gen); });
   }
   throw py::value_error("_time_core: unknown operation '" + op + "'");
 }

@@ -25,6 +25,18 @@ Quaternion<T> scale_safe_quaternion(const Quaternion<T>& q, const char* what) {
 }
 }  // namespace detail
 
+/// Rotation angle of a quaternion, in [0, pi]: 2 atan2(|v|, |w|) (full
+/// precision at 0 and at pi; the norm of v without underflow), i.e.
+/// geodesic_distance from the identity without the product. Any non-zero
+/// finite q gives the angle of q / |q| (atan2 is scale invariant; components
+/// beyond the square-safe range are handled by norm_scale_free).
+template <typename T>
+T rotation_angle(const Quaternion<T>& q) {
+  using std::abs;
+  using std::atan2;
+  return T(2) * atan2(norm_scale_free(q.vec()), abs(q.w()));
+}
+
 /// Geodesic angle between two unit quaternions, in [0, pi]:
 /// 2 atan2(|vec(q1^-1 q2)|, |w(q1^-1 q2)|), full precision at 0 and at pi.
 /// atan2 of the two parts is invariant to the norms, so non-unit inputs give
