@@ -485,7 +485,9 @@ double time_core(const std::string& op, py::ssize_t n) {
   std::vector<Mat> ms(count), noisy(count);
   std::normal_distribution<double> normal;
   for (std::size_t i = 0; i < count; ++i) {
+    // Stored signs are arbitrary (scipy keeps them): half the inputs are -q.
     qs[i] = uniform_rotation(rng);
+    if (rng() & 1) qs[i].coeffs() = -qs[i].coeffs();
     ps[i] = uniform_rotation(rng);
     vs[i] = Vec(normal(rng), normal(rng), normal(rng));
     ms[i] = matrix_from_quat(qs[i]);
