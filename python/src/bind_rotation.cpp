@@ -49,13 +49,27 @@ constexpr double kDegree = 3.14159265358979323846 / 180.0;
 // more than the loop.
 constexpr py::ssize_t kReleaseGilAbove = 2048;
 
+// `flatten` inlines every call of the body into the loop: without it GCC
+// kept Eigen's Quaternion * Vector3 out of line in some kernels (5x slower
+// than the same call in _time_core's loop).
+#if defined(__GNUC__)
+#define ROTKIT_FLATTEN __attribute__((flatten))
+#else
+#define ROTKIT_FLATTEN
+#endif
+
+template <typename F>
+ROTKIT_FLATTEN void plain_loop(py::ssize_t n, F& body) {
+  for (py::ssize_t i = 0; i < n; ++i) body(i);
+}
+
 template <typename F>
 void run_loop(py::ssize_t n, F&& body) {
   if (n > kReleaseGilAbove) {
     py::gil_scoped_release released;
-    for (py::ssize_t i = 0; i < n; ++i) body(i);
+    plain_loop(n, body);
   } else {
-    for (py::ssize_t i = 0; i < n; ++i) body(i);
+    plain_loop(n, body);
   }
 }
 
@@ -370,7 +384,8 @@ py::tuple rot_as_davenport(const In& q, const In& axes, bool extrinsic, bool deg
 
 /// Elementwise p_i * q_i with a single element of either side broadcast
 /// (the Python side materializes every other broadcast first), renormalized
-/// as scipy does (Rotation(p * q, normalize=True)); the sign is kept.
+/// as scipy does (Rotation(p * q, normalize=True)) for unit inputs; the sign
+/// is kept.
 Array rot_compose(const In& p, const In& q) {
   const py::ssize_t np_ = rows(p, 4, "p"), nq = rows(q, 4, "q");
   const py::ssize_t n = np_ == 1 ? nq : np_;
@@ -381,7 +396,10 @@ Array rot_compose(const In& p, const In& q) {
   const py::ssize_t sa = np_ == 1 ? 0 : 4, sb = nq == 1 ? 0 : 4;
   run_loop(n, [&](py::ssize_t i) {
     const Quat r = compose(quat_at(a + sa * i), quat_at(b + sb * i));
-    put_xyzw(dst + 4 * i, Quat(r.coeffs() / r.coeffs().norm()));
+    // |p q| = |p| |q| = 1 + d with |d| of a few eps: one Newton step of
+    // 1 / sqrt(1 + d), (3 - |r|^2) / 2, renormalizes to O(d^2) without the
+    // sqrt and the division (so repeated products do not drift).
+    put_xyzw(dst + 4 * i, Quat(r.coeffs() * (0.5 * (3.0 - r.coeffs().squaredNorm()))));
   });
   return out;
 }
@@ -403,12 +421,24 @@ Array rot_apply(const In& q, const In& v, bool inverse_rotation) {
     run_loop(n, [&](py::ssize_t i) { Eigen::Map<Vec>(dst + 3 * i) = rotate(m, Vec(Eigen::Map<const Vec>(b + 3 * i))); });
     return out;
   }
-  const py::ssize_t sb = nv == 1 ? 0 : 3;
-  run_loop(n, [&](py::ssize_t i) {
-    Quat r = quat_at(a + 4 * i);
-    if (inverse_rotation) r = inverse(r);
-    Eigen::Map<Vec>(dst + 3 * i) = rotate(r, Vec(Eigen::Map<const Vec>(b + sb * i)));
-  });
+  // Separate loops for each case so that the body has no per-element branch
+  // or runtime stride.
+  if (nv == 1) {
+    const Vec p = Eigen::Map<const Vec>(b);
+    if (inverse_rotation) {
+      run_loop(n, [&](py::ssize_t i) { Eigen::Map<Vec>(dst + 3 * i) = rotate(inverse(quat_at(a + 4 * i)), p); });
+    } else {
+      run_loop(n, [&](py::ssize_t i) { Eigen::Map<Vec>(dst + 3 * i) = rotate(quat_at(a + 4 * i), p); });
+    }
+  } else if (inverse_rotation) {
+    run_loop(n, [&](py::ssize_t i) {
+      Eigen::Map<Vec>(dst + 3 * i) = rotate(inverse(quat_at(a + 4 * i)), Vec(Eigen::Map<const Vec>(b + 3 * i)));
+    });
+  } else {
+    run_loop(n, [&](py::ssize_t i) {
+      Eigen::Map<Vec>(dst + 3 * i) = rotate(quat_at(a + 4 * i), Vec(Eigen::Map<const Vec>(b + 3 * i)));
+    });
+  }
   return out;
 }
 
