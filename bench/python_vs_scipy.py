@@ -5,7 +5,8 @@ rotkit's C++ core, in the same run, on the same arrays.
   PYTHONPATH=build/python /usr/bin/python3 bench/python_vs_scipy.py [N] [--quick]
 
 Per operation: rotkit's time per element (the Python class: argument checks,
-shape handling and the C++ kernel), scipy's (best of 7 repeats each), the
+shape handling and the C++ kernel), scipy's (each the minimum over 25 short
+batches, see best()), the
 ratio scipy / rotkit (> 1: rotkit faster), and the C++ core's time per
 element for the same core calls in a plain C++ loop (``_rotkit._time_core``,
 compiled into the module: the same compiler flags and the same core
@@ -30,9 +31,13 @@ from rotkit import Rotation as R
 from rotkit import _rotkit
 
 
-def best(fn, repeats=7, min_time=0.05):
+def best(fn, repeats=25, min_batch=2e-4):
+    """Seconds per call: the minimum over `repeats` short batches (each at
+    least min_batch seconds). Short batches and the minimum, like the C++
+    loop's best of 5, so that on a shared machine both sides report their
+    undisturbed time rather than the share of the CPU they got."""
     number = 1
-    while timeit.timeit(fn, number=number) < min_time:
+    while timeit.timeit(fn, number=number) < min_batch:
         number *= 2
     return min(timeit.repeat(fn, number=number, repeat=repeats)) / number
 
@@ -42,6 +47,20 @@ def canonical_scipy(s):
     q = s.as_quat()
     q[q[:, 3] < 0] *= -1
     return q
+
+
+def svd_project(m):
+    """The closest rotations U V^T, as current scipy's from_matrix computes them."""
+    u, _, vt = np.linalg.svd(m)
+    return u @ vt
+
+
+def checked_from_matrix(m):
+    """Current scipy's from_matrix on scipy 1.10: det > 0 and Gramian checks first."""
+    if np.any(np.linalg.det(m) <= 0):
+        raise ValueError("non-positive determinant")
+    np.all(np.isclose(m @ np.swapaxes(m, -1, -2), np.eye(3), atol=1e-12), axis=(-2, -1))
+    return S.from_matrix(m)
 
 
 def works(fn):
@@ -83,7 +102,12 @@ def main():
         ("inv", lambda: r.inv(), lambda: s.inv(), "inv"),
         ("as_matrix", lambda: r.as_matrix(), lambda: s.as_matrix(), "as_matrix"),
         ("from_matrix (orthogonal)", lambda: R.from_matrix(m), lambda: S.from_matrix(m), "from_matrix"),
-        ("from_matrix (projected)", lambda: R.from_matrix(m_noisy), lambda: S.from_matrix(m_noisy),
+        # scipy 1.10 skips the determinant and orthogonality checks that the
+        # current docs (and rotkit) make; with them (numpy, as current scipy):
+        ("from_matrix (with checks)*", lambda: R.from_matrix(m), lambda: checked_from_matrix(m), "from_matrix"),
+        # scipy 1.10 does not project a non-orthogonal matrix (current scipy
+        # does, by numpy's SVD: U V^T): that is the equivalent timed.
+        ("from_matrix (projected)*", lambda: R.from_matrix(m_noisy), lambda: S.from_matrix(svd_project(m_noisy)),
          "from_matrix_project"),
         ("from_rotvec", lambda: R.from_rotvec(rotvec), lambda: S.from_rotvec(rotvec), "from_rotvec"),
         ("as_rotvec", lambda: r.as_rotvec(), lambda: s.as_rotvec(), "as_rotvec"),
@@ -124,7 +148,7 @@ def main():
     print(f"rotkit.Rotation vs scipy {scipy.__version__} Rotation vs rotkit's C++ core, N = {n}, ns per element")
     print("(* scipy 1.10 lacks the operation: its equivalent is timed)")
     print(f"  {'operation':32s} {'rotkit':>9s} {'scipy':>9s} {'scipy/rotkit':>13s} {'C++ core':>9s} {'rotkit/core':>12s}")
-    repeats = 3 if quick else 7
+    repeats = 10 if quick else 25
     for name, ours, theirs, op in rows:
         a = best(ours, repeats) / n * 1e9
         b = best(theirs, repeats) / n * 1e9

@@ -212,18 +212,20 @@ py::tuple rot_from_matrix(const In& m, bool assume_valid) {
         if (!orthogonal) r = closest_rotation(r);
       }
     }
-    Quat q = so3::quat_from_matrix(r);
-    // scipy's branch (decision = R00, R11, R22, trace; first maximum).
-    const double decision[4] = {r(0, 0), r(1, 1), r(2, 2), r(0, 0) + r(1, 1) + r(2, 2)};
-    int choice = 0;
-    for (int k = 1; k < 4; ++k) {
-      if (decision[k] > decision[choice]) choice = k;
-    }
-    const double lead = choice == 3 ? q.w() : q.coeffs()[choice];
-    Eigen::Vector4d c = q.coeffs();
-    if (lead < 0) c = -c;
-    const double norm = c.norm();
-    Eigen::Map<Eigen::Vector4d>(dst + 4 * i) = c / norm;
+    const Quat q = so3::quat_from_matrix(r);
+    // scipy's branch: argmax(R00, R11, R22, trace), the first on ties
+    // (selects, not branches: the choice is a coin toss for random input).
+    const double trace = r(0, 0) + r(1, 1) + r(2, 2);
+    int choice = r(1, 1) > r(0, 0) ? 1 : 0;
+    choice = r(2, 2) > r(choice, choice) ? 2 : choice;
+    choice = trace > r(choice, choice) ? 3 : choice;
+    Eigen::Vector4d c = q.coeffs();  // x, y, z, w: index 3 is w
+    c *= c[choice] < 0 ? -1.0 : 1.0;
+    // Unit to a few eps for a rotation: one Newton step of 1 / sqrt(|c|^2);
+    // the exact quotient otherwise (assume_valid with a non-rotation).
+    const double norm_sq = c.squaredNorm();
+    c *= std::abs(norm_sq - 1) < 1e-8 ? 0.5 * (3.0 - norm_sq) : 1.0 / std::sqrt(norm_sq);
+    Eigen::Map<Eigen::Vector4d>(dst + 4 * i) = c;
   });
   if (bad >= 0) return py::make_tuple(py::none(), bad);
   return py::make_tuple(out, -1);

@@ -394,6 +394,31 @@ class OperationsTest(unittest.TestCase):
             small.approx_equal(p, degrees=True)
 
 
+class NdShapesTest(unittest.TestCase):
+    def test_every_representation_keeps_the_shape(self):
+        q = random_quats(24, 12).reshape(2, 3, 4, 4)
+        r = R.from_quat(q)
+        for out, item in [(r.as_matrix(), (3, 3)), (r.as_rotvec(), (3,)), (r.as_mrp(), (3,)),
+                          (r.as_euler("zyx"), (3,)), (r.as_quat(canonical=True), (4,))]:
+            self.assertEqual(out.shape, (2, 3, 4) + item)
+        flat = R.from_quat(q.reshape(-1, 4))
+        np.testing.assert_array_equal(r.as_euler("XYZ").reshape(-1, 3), flat.as_euler("XYZ"))
+        np.testing.assert_array_equal(r.magnitude().reshape(-1), flat.magnitude())
+        self.assertTrue(R.from_matrix(r.as_matrix()).approx_equal(r, atol=1e-14).all())
+        self.assertTrue(R.from_rotvec(r.as_rotvec()).approx_equal(r, atol=1e-14).all())
+        self.assertTrue(R.from_mrp(r.as_mrp()).approx_equal(r, atol=1e-14).all())
+        self.assertEqual(R.from_euler("zyx", r.as_euler("zyx")).shape, (2, 3, 4))
+        self.assertEqual((r * r[0]).shape, (2, 3, 4))
+        self.assertEqual((r ** 0.5).shape, (2, 3, 4))
+        self.assertEqual(r.approx_equal(r[:, :1]).shape, (2, 3, 4))
+        axes = np.broadcast_to(np.array([[0.0, 0, 1], [0, 1, 0], [1, 0, 0]]), (4, 3, 3))
+        np.testing.assert_allclose(r.as_davenport(axes, "e"), r.as_euler("zyx"), atol=1e-12)
+
+    def test_nan_propagates_as_scipy(self):
+        # scipy refuses only the zero quaternion; NaN input gives NaN rotations
+        self.assertTrue(np.isnan(R.from_quat([np.nan, 0, 0, 1]).as_quat()).all())
+
+
 class ContainerTest(unittest.TestCase):
     def setUp(self):
         self.q = random_quats(5, 11)
