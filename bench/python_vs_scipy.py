@@ -26,7 +26,6 @@ import numpy as np
 import scipy
 from scipy.spatial.transform import Rotation as S
 
-import rotkit
 from rotkit import Rotation as R
 from rotkit import _rotkit
 

@@ -161,7 +161,7 @@ def _transition_to_rng(function):
     return wrapper
 
 
-def _shape_of(num, shape, name):
+def _shape_of(num, shape):
     if num is not None and shape is not None:
         raise ValueError("Only one of `num` or `shape` can be specified.")
     if shape is not None:
@@ -294,7 +294,7 @@ class Rotation:
     @staticmethod
     def identity(num=None, *, shape=None):
         """The identity rotation: single, `num` of them, or an array of `shape`."""
-        shape = _shape_of(num, shape, "identity")
+        shape = _shape_of(num, shape)
         quat = np.zeros(shape + (4,))
         quat[..., 3] = 1
         return Rotation._from_raw(quat, len(shape) == 0)
@@ -304,7 +304,7 @@ class Rotation:
     def random(num=None, rng=None, *, shape=None):
         """Haar-uniform random rotations: normalized standard normal 4-vectors
         drawn from `rng` (the same stream as scipy for the same generator)."""
-        shape = _shape_of(num, shape, "random")
+        shape = _shape_of(num, shape)
         sample = rng.normal(size=shape + (4,))
         return Rotation(sample, normalize=True, copy=False)
 
@@ -387,10 +387,6 @@ class Rotation:
         if v.ndim == 0 or v.shape[-1] != 3:
             raise ValueError(f"Expected input of shape (..., 3), got {v.shape}.")
         if not _broadcastable(self.shape, v.shape[:-1]):
-            if self._quat.ndim <= 2 and v.ndim <= 2:
-                raise ValueError("Expected equal numbers of rotations and vectors , or a single "
-                                 "rotation, or a single vector, got "
-                                 f"{int(np.prod(self.shape))} rotations and {v.shape[0]} vectors.")
             raise ValueError(f"Cannot broadcast {self._quat.shape[:-1]} rotations to "
                              f"{v.shape[:-1]} vectors.")
         q, flat_v, shape = _broadcast_pair(self._quat, v, self.shape, v.shape[:-1], 4, 3)
@@ -446,10 +442,6 @@ class Rotation:
         elif degrees:
             atol = np.deg2rad(atol)
         if not _broadcastable(self.shape, other.shape):
-            if self._quat.ndim <= 2 and other._quat.ndim <= 2:
-                raise ValueError("Expected equal number of rotations in both or a single "
-                                 f"rotation in either object, got {len(self)} rotations in "
-                                 f"first and {len(other)} rotations in second object.")
             raise ValueError("Expected broadcastable shapes in both rotations, got "
                              f"{self._quat.shape[:-1]} rotations in first and "
                              f"{other._quat.shape[:-1]} rotations in second object.")

@@ -395,14 +395,23 @@ Array rot_compose(const In& p, const In& q) {
   const double* a = p.data();
   const double* b = q.data();
   double* dst = out.mutable_data();
-  const py::ssize_t sa = np_ == 1 ? 0 : 4, sb = nq == 1 ? 0 : 4;
-  run_loop(n, [&](py::ssize_t i) {
-    const Quat r = compose(quat_at(a + sa * i), quat_at(b + sb * i));
-    // |p q| = |p| |q| = 1 + d with |d| of a few eps: one Newton step of
-    // 1 / sqrt(1 + d), (3 - |r|^2) / 2, renormalizes to O(d^2) without the
-    // sqrt and the division (so repeated products do not drift).
-    put_xyzw(dst + 4 * i, Quat(r.coeffs() * (0.5 * (3.0 - r.coeffs().squaredNorm()))));
-  });
+  // |p q| = |p| |q| = 1 + d with |d| of a few eps: one Newton step of
+  // 1 / sqrt(1 + d), (3 - |r|^2) / 2, renormalizes to O(d^2) without the
+  // sqrt and the division (so repeated products do not drift).
+  auto put = [](double* o, const Quat& r) {
+    Eigen::Map<Eigen::Vector4d> row(o);
+    row = r.coeffs() * (0.5 * (3.0 - r.coeffs().squaredNorm()));
+  };
+  // One loop per broadcast case: constant strides in each body.
+  if (np_ == nq) {
+    run_loop(n, [&](py::ssize_t i) { put(dst + 4 * i, compose(quat_at(a + 4 * i), quat_at(b + 4 * i))); });
+  } else if (np_ == 1) {
+    const Quat left = quat_at(a);
+    run_loop(n, [&](py::ssize_t i) { put(dst + 4 * i, compose(left, quat_at(b + 4 * i))); });
+  } else {
+    const Quat right = quat_at(b);
+    run_loop(n, [&](py::ssize_t i) { put(dst + 4 * i, compose(quat_at(a + 4 * i), right)); });
+  }
   return out;
 }
 
