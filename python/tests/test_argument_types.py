@@ -203,6 +203,12 @@ def signature_parameters(function):
     return [n for n in re.findall(r"(?:^|, )(\w+): ", inside) if n != "self"]
 
 
+# Drop-ins for scipy.spatial.transform (issue 11): they follow scipy's
+# documented exceptions (TypeError/ValueError with scipy's messages), not
+# rotkit's InvalidInput rule for wrong argument types.
+SCIPY_INTERFACE = {"Rotation", "Slerp", "RotationSpline"}
+
+
 def public_callables():
     """Every public function and method of the rotkit module, by name."""
     out = {}
@@ -210,6 +216,8 @@ def public_callables():
         if name.startswith("_"):
             continue
         obj = getattr(rotkit, name)
+        if name in SCIPY_INTERFACE:
+            continue  # scipy's exceptions and messages, tested in test_rotation*.py
         if isinstance(obj, type):
             if issubclass(obj, BaseException):
                 continue
