@@ -43,7 +43,10 @@ using Quat = Eigen::Quaterniond;
 using RowMat = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
 using In = py::array_t<double, py::array::c_style | py::array::forcecast>;
 
+// numpy's deg2rad and rad2deg factors (np.pi / 180, 180 / np.pi), so that
+// degrees round exactly as scipy's do.
 constexpr double kDegree = 3.14159265358979323846 / 180.0;
+constexpr double kRadianInDegrees = 180.0 / 3.14159265358979323846;
 
 // Below this many elements the GIL is kept: releasing and re-taking it costs
 // more than the loop.
@@ -253,7 +256,7 @@ Array rot_as_rotvec(const In& q, bool degrees) {
   Array out = out_array(n, {3});
   const double* src = q.data();
   double* dst = out.mutable_data();
-  const double scale = degrees ? 1.0 / kDegree : 1.0;
+  const double scale = degrees ? kRadianInDegrees : 1.0;
   run_loop(n, [&](py::ssize_t i) { Eigen::Map<Vec>(dst + 3 * i) = rotvec_from_quat(quat_at(src + 4 * i)) * scale; });
   return out;
 }
@@ -369,7 +372,7 @@ py::tuple rot_as_davenport(const In& q, const In& axes, bool extrinsic, bool deg
   Array out = out_array(n, {3});
   const double* src = q.data();
   double* dst = out.mutable_data();
-  const double scale = degrees ? 1.0 / kDegree : 1.0;
+  const double scale = degrees ? kRadianInDegrees : 1.0;
   py::ssize_t locked = 0;
   run_loop(n, [&](py::ssize_t i) {
     const double* ax = axes_row(axes, i);

@@ -417,6 +417,10 @@ class NdShapesTest(unittest.TestCase):
     def test_nan_propagates_as_scipy(self):
         # scipy refuses only the zero quaternion; NaN input gives NaN rotations
         self.assertTrue(np.isnan(R.from_quat([np.nan, 0, 0, 1]).as_quat()).all())
+        # Inf / Inf: NaN where the infinite component was (numpy's division)
+        with np.errstate(invalid="ignore"):
+            expected = np.array([np.inf, 0, 0, 1]) / np.linalg.norm([np.inf, 0, 0, 1])
+        np.testing.assert_array_equal(R.from_quat([np.inf, 0, 0, 1]).as_quat(), expected)
 
 
 class ContainerTest(unittest.TestCase):
