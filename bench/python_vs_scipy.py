@@ -138,9 +138,11 @@ def main():
         ("reduce (group O)", lambda: r.reduce(R.create_group("O")), lambda: s.reduce(S.create_group("O"))),
         (f"align_vectors (N = {small})", lambda: R.align_vectors(a_vec, b_vec), lambda: S.align_vectors(a_vec, b_vec)),
     ]
+    counts = {}
     for name, ours, theirs in optional:
         if works(ours):
             rows.append((name, ours, theirs, None))
+            counts[name] = small if name.startswith("align_vectors") else n
         else:
             print(f"(skipped, not implemented on this branch: {name})")
 
@@ -149,8 +151,9 @@ def main():
     print(f"  {'operation':32s} {'rotkit':>9s} {'scipy':>9s} {'scipy/rotkit':>13s} {'C++ core':>9s} {'rotkit/core':>12s}")
     repeats = 10 if quick else 25
     for name, ours, theirs, op in rows:
-        a = best(ours, repeats) / n * 1e9
-        b = best(theirs, repeats) / n * 1e9
+        count = counts.get(name, n)
+        a = best(ours, repeats) / count * 1e9
+        b = best(theirs, repeats) / count * 1e9
         if op is None:
             core, ratio = "-", "-"
         else:

@@ -306,14 +306,22 @@ Array rot_from_euler(const std::vector<int>& axes, bool intrinsic, const In& ang
   const double* src = angles.data();
   double* dst = out.mutable_data();
   const double scale = degrees ? kDegree : 1.0;
-  run_loop(n, [&](py::ssize_t i) {
-    Quat q = axis_quat(axes[0], src[k * i] * scale);
-    for (py::ssize_t j = 1; j < k; ++j) {
-      const Quat e = axis_quat(axes[static_cast<std::size_t>(j)], src[k * i + j] * scale);
-      q = intrinsic ? compose(q, e) : compose(e, q);
+  // The order is hoisted out of the loop (one body each).
+  auto product = [&](py::ssize_t i, auto&& combine) {
+    const double* a = src + k * i;
+    Quat q = axis_quat(axes[0], a[0] * scale);
+    if (k == 3) {  // the common case, unrolled
+      q = combine(combine(q, axis_quat(axes[1], a[1] * scale)), axis_quat(axes[2], a[2] * scale));
+    } else {
+      for (py::ssize_t j = 1; j < k; ++j) q = combine(q, axis_quat(axes[static_cast<std::size_t>(j)], a[j] * scale));
     }
     put_xyzw(dst + 4 * i, q);
-  });
+  };
+  if (intrinsic) {
+    run_loop(n, [&](py::ssize_t i) { product(i, [](const Quat& q, const Quat& e) { return Quat(compose(q, e)); }); });
+  } else {
+    run_loop(n, [&](py::ssize_t i) { product(i, [](const Quat& q, const Quat& e) { return Quat(compose(e, q)); }); });
+  }
   return out;
 }
 
@@ -355,15 +363,20 @@ Array rot_from_davenport(const In& axes, bool extrinsic, const In& angles, bool 
   const double* src = angles.data();
   double* dst = out.mutable_data();
   const double scale = degrees ? kDegree : 1.0;
-  run_loop(n, [&](py::ssize_t i) {
+  auto product = [&](py::ssize_t i, auto&& combine) {
     const double* ax = axes_row(axes, i);
-    Quat q = Quat::Identity();
-    for (py::ssize_t j = 0; j < k; ++j) {
-      const Quat e = so3::exp_quat(Vec(Eigen::Map<const Vec>(ax + 3 * j) * (src[k * i + j] * scale)));
-      q = extrinsic ? compose(e, q) : compose(q, e);
-    }
+    auto elementary = [&](py::ssize_t j) {
+      return so3::exp_quat(Vec(Eigen::Map<const Vec>(ax + 3 * j) * (src[k * i + j] * scale)));
+    };
+    Quat q = elementary(0);
+    for (py::ssize_t j = 1; j < k; ++j) q = combine(q, elementary(j));
     put_xyzw(dst + 4 * i, q);
-  });
+  };
+  if (extrinsic) {
+    run_loop(n, [&](py::ssize_t i) { product(i, [](const Quat& q, const Quat& e) { return Quat(compose(e, q)); }); });
+  } else {
+    run_loop(n, [&](py::ssize_t i) { product(i, [](const Quat& q, const Quat& e) { return Quat(compose(q, e)); }); });
+  }
   return out;
 }
 
