@@ -218,12 +218,16 @@ py::tuple rot_from_matrix(const In& m, bool assume_valid) {
     const Quat q = so3::quat_from_matrix(r);
     // scipy's branch: argmax(R00, R11, R22, trace), the first on ties
     // (selects, not branches: the choice is a coin toss for random input).
-    const double trace = r(0, 0) + r(1, 1) + r(2, 2);
-    int choice = r(1, 1) > r(0, 0) ? 1 : 0;
-    choice = r(2, 2) > r(choice, choice) ? 2 : choice;
-    choice = trace > r(choice, choice) ? 3 : choice;
-    Eigen::Vector4d c = q.coeffs();  // x, y, z, w: index 3 is w
-    c *= c[choice] < 0 ? -1.0 : 1.0;
+    const double r00 = r(0, 0), r11 = r(1, 1), r22 = r(2, 2), trace = r00 + r11 + r22;
+    // The running maximum and the component of its branch, as selects.
+    double best = r00, lead = q.x();
+    lead = r11 > best ? q.y() : lead;
+    best = r11 > best ? r11 : best;
+    lead = r22 > best ? q.z() : lead;
+    best = r22 > best ? r22 : best;
+    lead = trace > best ? q.w() : lead;
+    Eigen::Vector4d c = q.coeffs();  // x, y, z, w
+    c *= lead < 0 ? -1.0 : 1.0;
     // Unit to a few eps for a rotation: one Newton step of 1 / sqrt(|c|^2);
     // the exact quotient otherwise (assume_valid with a non-rotation).
     const double norm_sq = c.squaredNorm();
