@@ -33,3 +33,11 @@ rotkit_target_warnings(rotkit_bench_average_speed)
 add_executable(rotkit_bench_trajectory_evaluation trajectory_evaluation_bench.cpp)
 target_link_libraries(rotkit_bench_trajectory_evaluation PRIVATE rotkit::estimate)
 rotkit_target_warnings(rotkit_bench_trajectory_evaluation)
+
+# rotkit::data's number-table and csv readers (file, stdin, pipe; 1 and 2 threads) in MB/s beside a
+# std::ifstream >> double loop, std::from_chars over memory, numpy.loadtxt and pandas.read_csv
+# (bench/parse_speed_peers.py, when installed), with ratios.
+add_executable(rotkit_bench_parse_speed parse_speed.cpp)
+target_link_libraries(rotkit_bench_parse_speed PRIVATE rotkit::data)
+target_compile_definitions(rotkit_bench_parse_speed PRIVATE ROTKIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+rotkit_target_warnings(rotkit_bench_parse_speed)

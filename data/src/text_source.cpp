@@ -218,6 +218,20 @@ bool TextLineReader::fill() {
   return n > 0;
 }
 
+long TextLineReader::read_raw(char* buffer, std::size_t size, std::string* error) {
+  if (pos_ < end_) {
+    const std::size_t n = std::min(size, end_ - pos_);
+    std::memcpy(buffer, buffer_.data() + pos_, n);
+    pos_ += n;
+    return static_cast<long>(n);
+  }
+  if (at_end_) return 0;
+  const long n = bytes_->read(buffer, size, error);
+  if (n <= 0) at_end_ = true;  // an error stops the reading for good, as in fill()
+  if (n < 0 && error->compare(0, 4, "gzip") != 0) *error = "read error: " + *error;
+  return n;
+}
+
 bool TextLineReader::next_line(std::string& line) {
   line.clear();
   bool any = false;

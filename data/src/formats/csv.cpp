@@ -3,7 +3,11 @@
 // axis-angle, mrp, euler:SEQ), as written.
 #include "format_support.h"
 
+#include <cmath>
+
 #include "rotkit/core/convert.h"
+#include "rotkit/core/quaternion.h"
+#include "rotkit/core/types.h"
 
 namespace rotkit {
 namespace data {
@@ -19,13 +23,17 @@ class CsvRotationReader final : public TableRotationReader {
     if (options_.times) what_needs_ = "time and " + what_needs_;
     if (options_.weights) what_needs_ += " and a weight";
     what_needs_ += options_.times || options_.weights ? " need" : " needs";
+    need_ = static_cast<std::size_t>(options_.representation.size()) + (options_.weights ? 1 : 0) +
+            (options_.times ? 1 : 0);
+    const double tolerance = options_.values.tolerance;
+    quat_fast_path_ = options_.representation.kind == Representation::Kind::quat && tolerance >= 0.0 &&
+                      tolerance < kMaxUnitTolerance;
   }
   bool next(RotationSample& sample) override {
-    const std::size_t need = static_cast<std::size_t>(options_.representation.size()) + (options_.weights ? 1 : 0) +
-                             (options_.times ? 1 : 0);
+    const std::size_t need = need_;
     while (next_row(sample, need, what_needs_)) {
       const double* v = row_.values.data() + (options_.times ? 1 : 0);
-      if (!checked([&] {
+      if (!(quat_fast_path_ && unit_quaternion(v, &sample.rotation)) && !checked([&] {
             // core's conversions are scale-free: any finite row is a rotation.
             sample.rotation = canonical(rotation_from_values(v, options_.representation, options_.values));
           }))
@@ -45,7 +53,28 @@ class CsvRotationReader final : public TableRotationReader {
   }
 
  private:
+  // A quaternion row the common way, without the message strings core's
+  // checked_unit_quaternion builds for every call (a heap allocation per row,
+  // a quarter of the time of reading a row): the same operations as
+  // rotation_from_values -> checked_unit_quaternion -> normalize_quaternion
+  // for a finite quaternion whose largest component is in the square-safe
+  // range (norm_scale_free is then the plain norm), so the same bits. False
+  // for anything else (off unit, tiny or huge components, not finite): the
+  // row then takes core's path, which scales or states what is wrong.
+  bool unit_quaternion(const double* v, Eigen::Quaterniond* out) const {
+    const Eigen::Quaterniond q = quat_from_buffer(v, options_.values.order);
+    if (!in_square_safe_range(max_abs_value(q.coeffs()))) return false;  // NaN and inf too
+    const double n = q.coeffs().norm();
+    if (!(std::abs(n - 1.0) <= options_.values.tolerance)) return false;
+    Eigen::Quaterniond unit = q;
+    unit.coeffs() /= n;
+    *out = canonical(unit);
+    return true;
+  }
+
   std::string what_needs_;
+  std::size_t need_ = 0;
+  bool quat_fast_path_ = false;
 };
 
 class CsvWriter final : public LineWriter {

@@ -49,6 +49,7 @@ namespace {
 std::unique_ptr<NumberTableReader> open_table(const std::string& path, const RotationReaderOptions& o) {
   NumberTableReader::Options t;
   t.lenient = o.lenient;
+  t.threads = o.parse_threads;
   return NumberTableReader::open(path, t);
 }
 }  // namespace

@@ -31,6 +31,18 @@ struct NumberRow {
   bool unterminated = false;
 };
 
+// Reading in blocks: the input is read in blocks of whole lines (about
+// 1 MiB; a block ends at a '\n', the partial line carried to the next), and
+// the numbers of a block are parsed in one pass (std::from_chars straight
+// from the block, no per-line copy). With two threads, a helper parses
+// blocks ahead of the caller while the caller reads, parses or consumes the
+// others; rows are always delivered in file order, and a block's line
+// numbers are counted from its own start and offset when it is consumed, so
+// FILE:LINE stays exact. A line the fast scan cannot take as it is (an empty
+// field, a non-number, a header, nan/inf, an underflowing value) is handed
+// whole, in order, to the line-by-line rules that the first version of this
+// reader used: the two paths give the same rows and the same messages.
+// Memory stays bounded: at most kWindowBlocks blocks are held.
 class NumberTableReader {
  public:
   struct Options {
@@ -42,7 +54,20 @@ class NumberTableReader {
     /// Skip and count rows with a field that is not a (finite) number
     /// instead of stopping at the first.
     bool lenient = false;
+    /// Threads parsing numbers: 0 = automatic (both cores of a two-core
+    /// machine, at most kMaxParseThreads), 1 = the calling thread only. The
+    /// rows, their line numbers, the header, the messages and the order of
+    /// errors are the same for every value (see "Reading in blocks" below).
+    unsigned threads = 0;
+    /// Bytes per block (0: kDefaultBlockBytes). Tests make it small so that
+    /// block boundaries fall between (and inside) every pair of lines; a
+    /// line longer than a block makes its block grow to hold it.
+    std::size_t block_bytes = 0;
   };
+  static constexpr std::size_t kDefaultBlockBytes = std::size_t(1) << 20;
+  /// Blocks read ahead at most (parsed or being parsed): bounds the memory.
+  static constexpr std::size_t kWindowBlocks = 6;
+  static constexpr unsigned kMaxParseThreads = 2;
 
   /// Reads from a stream the caller keeps alive; `source` names it in errors.
   NumberTableReader(std::istream& in, std::string source, Options options);
@@ -61,13 +86,14 @@ class NumberTableReader {
   std::size_t header_line() const { return header_line_; }
   /// The text of the last line read (for formats that need a field's exact
   /// digits, such as EuRoC's integer nanoseconds).
-  const std::string& current_line_text() const { return buffer_; }
+  const std::string& current_line_text() const;
   /// Field k (0-based) of the last row returned, as written; empty when the
   /// row has fewer fields.
   std::string_view field_text(std::size_t k) const;
   const std::string& source() const { return lines_->source(); }
-  /// Line number of the last line read.
-  std::size_t line() const { return lines_->line(); }
+  /// Line number of the last line read (the last line of the input once
+  /// next() has returned false).
+  std::size_t line() const { return line_; }
 
   /// Throws ParseError at `line` of this source.
   [[noreturn]] void fail(std::size_t line, const std::string& what) const;
@@ -77,16 +103,44 @@ class NumberTableReader {
   /// Strict: fail(line, what). Lenient: count the row as skipped.
   void reject(std::size_t line, const std::string& what) { bad_rows_.reject(line, what); }
 
+  ~NumberTableReader();
+  NumberTableReader(const NumberTableReader&) = delete;
+  NumberTableReader& operator=(const NumberTableReader&) = delete;
+
+  /// The block pipeline and its blocks (defined in number_table.cpp).
+  class Blocks;
+  struct Block;
+  struct BlockLine;
+
  private:
   explicit NumberTableReader(std::unique_ptr<TextLineReader> lines, Options options);
+  // The line-by-line rules for a line the fast scan did not take: true with
+  // `row` filled when it is a data row; false when it was a header or a
+  // rejected row (lenient: skipped).
+  bool slow_line(std::string_view text, std::size_t line, NumberRow& row);
+  // The text of the current line, copied on demand.
+  void materialize_line() const;
+
   std::unique_ptr<TextLineReader> lines_;
   Options options_;
   BadRowPolicy bad_rows_;
+  std::unique_ptr<Blocks> blocks_;
   std::vector<std::string> header_;
   std::size_t header_line_ = 0;
+  std::size_t line_ = 0;
   bool seen_data_ = false;
-  std::string buffer_;
-  std::vector<std::pair<std::size_t, std::size_t>> spans_;  // the fields of buffer_, [begin, end)
+  // The block being consumed, its next data line, the line before its first.
+  const Block* block_ = nullptr;
+  std::size_t next_data_line_ = 0;
+  std::size_t first_line_ = 0;
+  bool input_failed_ = false;
+  // The current line: a view into the block being consumed (valid until the
+  // next call of next()), copied into buffer_ and split into spans_ only
+  // when current_line_text() or field_text() asks.
+  std::string_view current_text_;
+  mutable bool buffer_ready_ = true, spans_ready_ = true;
+  mutable std::string buffer_;
+  mutable std::vector<std::pair<std::size_t, std::size_t>> spans_;  // the fields of buffer_, [begin, end)
 };
 
 /// Splits a line at commas and white space (empty fields between two commas

@@ -111,6 +111,10 @@ struct RotationReaderOptions {
   /// Skip and count bad rows (skipped_rows(), skipped_messages()) instead of
   /// stopping at the first with FILE:LINE: what.
   bool lenient = false;
+  /// Number-table formats (csv, tum, euroc, kitti): threads parsing the
+  /// numbers (NumberTableReader::Options::threads: 0 = automatic, 1 = the
+  /// caller's only). The samples are the same for every value.
+  unsigned parse_threads = 0;
 };
 
 class RotationReader {

@@ -59,6 +59,15 @@ class TextLineReader {
   /// Throws ParseError("SOURCE:LINE: what").
   [[noreturn]] void fail(std::size_t line, const std::string& what) const;
 
+  /// Raw bytes for bulk readers (NumberTableReader parses whole blocks of
+  /// lines): the bytes next_line has buffered but not returned first, then
+  /// the source's. Returns the count, 0 at the end of input, or -1 on a read
+  /// error with `error` set to the reason as next_line would state it
+  /// ("read error: <strerror text>", or zlib's "gzip data is corrupt ...");
+  /// the caller reports it at its own line count. Does not count lines, skip
+  /// a byte-order mark or strip '\r': the caller owns those rules then.
+  long read_raw(char* buffer, std::size_t size, std::string* error);
+
   /// Where the bytes come from (a file descriptor, zlib, a std::istream).
   class ByteSource;
 
