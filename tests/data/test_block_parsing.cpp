@@ -127,11 +127,88 @@ NumberTableReader::Options options(unsigned threads, std::size_t block, bool len
   return o;
 }
 
+// An independent reference: the line-by-line rules of number_table.h
+// written out again (lines at '\n', the BOM of line 1 and one trailing '\r'
+// removed, blank and '#' lines skipped, split_fields, parse_number, a first
+// line of non-numbers as the header, non-finite values refused), without
+// blocks or threads. Strict mode stops at the first bad row.
+Outcome line_by_line(const std::string& text, const NumberTableReader::Options& o) {
+  Outcome out;
+  bool seen_data = false;
+  std::size_t line = 0, begin = 0;
+  auto reject = [&](const std::string& what) {
+    if (!o.lenient) {
+      out.error = "mem:" + std::to_string(line) + ": " + what;
+      out.error_line = line;
+      return false;
+    }
+    ++out.skipped_count;
+    if (out.skipped.size() < BadRowPolicy::kKeptMessages) out.skipped.push_back("mem:" + std::to_string(line) + ": " + what);
+    return true;
+  };
+  while (begin < text.size()) {
+    const std::size_t nl = text.find('\n', begin);
+    const bool unterminated = nl == std::string::npos;
+    std::string l = text.substr(begin, unterminated ? std::string::npos : nl - begin);
+    begin = unterminated ? text.size() : nl + 1;
+    ++line;
+    if (line == 1 && l.compare(0, 3, "\xEF\xBB\xBF") == 0) l.erase(0, 3);
+    if (!l.empty() && l.back() == '\r') l.pop_back();
+    const std::string_view trimmed = trim_ascii_space(l);
+    if (trimmed.empty() || trimmed[0] == '#') continue;
+    const std::vector<std::string> fields = split_fields(l);
+    Outcome::Row r;
+    r.line = line;
+    r.unterminated = unterminated;
+    r.text = l;
+    r.fields = fields;
+    std::size_t bad = fields.size();
+    bool any_number = false, finite = true;
+    std::vector<double> values(fields.size());
+    for (std::size_t k = 0; k < fields.size(); ++k) {
+      const bool number = parse_number(fields[k], &values[k]);
+      any_number = any_number || number;
+      if (!number && bad == fields.size()) bad = k;
+    }
+    if (bad < fields.size()) {
+      if (!seen_data && out.header.empty() && o.allow_header && !any_number) {
+        out.header = fields;
+        out.header_line = line;
+        continue;
+      }
+      const std::string what = fields[bad].empty() ? "column " + std::to_string(bad + 1) + " is empty"
+                                                   : "column " + std::to_string(bad + 1) + " " +
+                                                         quote_for_message(fields[bad]) + " is not a number";
+      if (!reject(what)) break;
+      continue;
+    }
+    for (std::size_t k = 0; k < values.size() && finite; ++k) {
+      if (!o.allow_non_finite && !std::isfinite(values[k])) {
+        finite = false;
+        if (!reject("column " + std::to_string(k + 1) + " is " + quote_for_message(fields[k]) + ", not a finite number")) {
+          out.last_line = line;
+          return out;
+        }
+      }
+    }
+    if (!finite) continue;
+    for (double v : values) r.value_bits.push_back(bits(v));
+    out.rows.push_back(r);
+    seen_data = true;
+  }
+  out.last_line = line;
+  return out;
+}
+
 // The text read with every small block size (boundaries at every byte of
 // short texts) and a few large ones, 1 and 2 threads: all the same as one
 // thread with the default block, which is returned.
 Outcome same_for_every_block(const std::string& text, bool lenient = false, bool non_finite = false) {
   const Outcome reference = read_stream(text, options(1, 0, lenient, non_finite));
+  Outcome independent = line_by_line(text, options(1, 0, lenient, non_finite));
+  // A strict reader stops at the error: line() is then the line before it.
+  if (!independent.error.empty()) independent.last_line = reference.last_line;
+  expect_same(reference, independent, "the line-by-line rules");
   std::vector<std::size_t> blocks;
   for (std::size_t b = 1; b <= std::min<std::size_t>(text.size() + 1, 48); ++b) blocks.push_back(b);
   for (std::size_t b : {64, 97, 256, 4096}) blocks.push_back(b);
@@ -372,6 +449,7 @@ TEST(DataBlockBoundaries, TwoThreadsOnManyBlocksGiveTheSerialRowsAndErrorLines) 
     if (k % 997 == 0) text += "# a comment\n\n";
   }
   const Outcome serial = read_stream(text, options(1, 0));
+  expect_same(serial, line_by_line(text, options(1, 0)), "the line-by-line rules");
   ASSERT_TRUE(serial.error.empty());
   ASSERT_EQ(serial.rows.size(), 6000u);
   for (std::size_t block : {512, 4096, 65536}) {
