@@ -518,6 +518,9 @@ bool NumberTableReader::next(NumberRow& row) {
         }
       }
       if (input_failed_) return false;
+      // The block of the current line is about to be recycled: its text is
+      // kept for current_line_text() and field_text().
+      materialize_line();
       block_ = blocks_->next();
       next_data_line_ = 0;
       if (block_ == nullptr) return false;
