@@ -334,6 +334,34 @@ void number_table(const std::uint8_t* data, std::size_t size) {
     } catch (const Error&) {
     }
   }
+  // Blocks of a few bytes (boundaries inside every line) and the helper
+  // thread: the same rows, lines, messages and header as one default block.
+  auto outcome = [&](NumberTableReader::Options o) {
+    std::istringstream in(text);
+    NumberTableReader reader(in, "fuzz", o);
+    NumberRow row;
+    std::string out;
+    try {
+      while (reader.next(row)) {
+        out += std::to_string(row.line) + (row.unterminated ? "u:" : ":");
+        for (double v : row.values) out += format_exact(v) + ",";
+        out += reader.current_line_text() + "\n";
+      }
+    } catch (const Error& e) {
+      out += std::string("error ") + e.what();
+    }
+    for (const std::string& m : reader.skipped_messages()) out += "skipped " + m + "\n";
+    for (const std::string& h : reader.header()) out += "header " + h + "\n";
+    return out + std::to_string(reader.header_line()) + " " + std::to_string(reader.skipped());
+  };
+  for (int lenient = 0; lenient < 2; ++lenient) {
+    NumberTableReader::Options o;
+    o.lenient = lenient != 0;
+    const std::string one_block = outcome(o);
+    o.block_bytes = 1 + size % 7;
+    o.threads = 2;
+    if (outcome(o) != one_block) fail("number_table: small blocks and two threads read differently");
+  }
 }
 
 // An independent integer reference: the digits accumulated by hand, with
