@@ -32,7 +32,7 @@ struct NumberRow {
 };
 
 // Reading in blocks: the input is read in blocks of whole lines (about
-// 1 MiB; a block ends at a '\n', the partial line carried to the next), and
+// 512 KiB; a block ends at a '\n', the partial line carried to the next), and
 // the numbers of a block are parsed in one pass (std::from_chars straight
 // from the block, no per-line copy). With two threads, a helper parses
 // blocks ahead of the caller while the caller reads, parses or consumes the
@@ -64,9 +64,9 @@ class NumberTableReader {
     /// line longer than a block makes its block grow to hold it.
     std::size_t block_bytes = 0;
   };
-  static constexpr std::size_t kDefaultBlockBytes = std::size_t(1) << 20;
+  static constexpr std::size_t kDefaultBlockBytes = std::size_t(1) << 19;
   /// Blocks read ahead at most (parsed or being parsed): bounds the memory.
-  static constexpr std::size_t kWindowBlocks = 6;
+  static constexpr std::size_t kWindowBlocks = 4;
   static constexpr unsigned kMaxParseThreads = 2;
 
   /// Reads from a stream the caller keeps alive; `source` names it in errors.
