@@ -1,6 +1,9 @@
 #include "rotkit/data/number_table.h"
 
+#include <pthread.h>
+
 #include <algorithm>
+#include <csignal>
 #include <charconv>
 #include <cmath>
 #include <condition_variable>
@@ -297,12 +300,20 @@ class NumberTableReader::Blocks {
     if (threads_ < 2 || input_done_) return;
     if (!helper_.joinable()) {
       if (window_.empty()) return;  // the first block alone: maybe all of a small input
+      // Signals go to the caller's thread only (the helper starts with all
+      // of them blocked): a program that blocks them around a critical step
+      // (the CLI's atomic output) or handles them (temporary file clean-up)
+      // sees no difference from a one-thread reader.
+      sigset_t all, old;
+      sigfillset(&all);
+      ::pthread_sigmask(SIG_BLOCK, &all, &old);
       try {
         helper_ = std::thread([this] { helper_loop(); });
       } catch (const std::system_error&) {
         threads_ = 1;  // no thread to be had: parse alone
-        return;
       }
+      ::pthread_sigmask(SIG_SETMASK, &old, nullptr);
+      if (threads_ < 2) return;
     }
     while (window_.size() < kWindowBlocks && !input_done_) {
       {
