@@ -1,6 +1,8 @@
 // rotkit.average in Python: the single-rotation means with their spread,
 // uncertainty and uniqueness diagnosis, and the streaming accumulators.
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 
@@ -9,6 +11,7 @@
 
 #include "arrays.h"
 #include "bindings.h"
+#include "rotkit/average/accumulator.h"
 #include "rotkit/average/average.h"
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
@@ -106,10 +109,129 @@ avg::RobustMeanOptions robust_options(const py::object& loss, const py::object& 
   return o;
 }
 
+// ---- pickling: the accumulators' sufficient statistics, exactly ----
+// A dict of Python floats and ints (doubles and 64-bit counts: exact), with a
+// format tag so that a later layout can still read or refuse this one. Restoring goes
+// through from_state, which checks every field (InvalidInput for a corrupted state).
+constexpr int kStateFormat = 1;
+
+py::list float_list(const double* values, std::size_t n) {
+  py::list out;
+  for (std::size_t i = 0; i < n; ++i) out.append(py::float_(values[i]));
+  return out;
+}
+
+py::dict moments_dict(const avg::QuaternionMomentsState& s) {
+  py::dict d;
+  d["k"] = float_list(s.k.data(), s.k.size());
+  d["weight_sum"] = s.weight_sum;
+  d["weight_sq_sum"] = s.weight_sq_sum;
+  d["count"] = s.count;
+  d["weight_unit"] = s.weight_unit;
+  d["unit_norm_tolerance"] = s.unit_norm_tolerance;
+  return d;
+}
+
+// Entry `key` of a state dict, or InvalidInput naming what is missing.
+py::object state_entry(const py::dict& d, const char* key, const char* who) {
+  if (!d.contains(key)) throw InvalidInput(std::string(who) + " state: missing '" + key + "'");
+  return d[key];
+}
+
+template <std::size_t N>
+void fill_floats(const py::object& values, std::array<double, N>* out, const char* key, const char* who) {
+  const Array a = numeric_array(values, std::string(who) + " state '" + key + "'");
+  if (a.ndim() != 1 || a.shape(0) != static_cast<py::ssize_t>(N)) {
+    throw InvalidInput(std::string(who) + " state: '" + key + "' must hold " + std::to_string(N) + " numbers");
+  }
+  for (std::size_t i = 0; i < N; ++i) (*out)[i] = a.data()[i];
+}
+
+avg::QuaternionMomentsState moments_state(const py::dict& d, const char* who) {
+  avg::QuaternionMomentsState s;
+  fill_floats(state_entry(d, "k", who), &s.k, "k", who);
+  s.weight_sum = real_number(state_entry(d, "weight_sum", who), "weight_sum");
+  s.weight_sq_sum = real_number(state_entry(d, "weight_sq_sum", who), "weight_sq_sum");
+  s.count = unsigned_integer(state_entry(d, "count", who), "count", std::numeric_limits<std::uint64_t>::max());
+  s.weight_unit = real_number(state_entry(d, "weight_unit", who), "weight_unit");
+  s.unit_norm_tolerance = real_number(state_entry(d, "unit_norm_tolerance", who), "unit_norm_tolerance");
+  return s;
+}
+
+py::dict checked_state_dict(const py::object& state, const char* who) {
+  if (!py::isinstance<py::dict>(state)) {
+    throw InvalidInput(std::string(who) + " state must be a dict, got " + type_name(state));
+  }
+  const py::dict d = py::reinterpret_borrow<py::dict>(state);
+  const long long format = integer_in(state_entry(d, "format", who), "format", 0, 1000);
+  if (format != kStateFormat) {
+    throw InvalidInput(std::string(who) + " state: format " + std::to_string(format) + " is not known (this rotkit "
+                       "reads format " + std::to_string(kStateFormat) + ")");
+  }
+  return d;
+}
+
+py::dict state_of(const avg::QuaternionEigenAccumulator& a) {
+  py::dict d = moments_dict(a.state());
+  d["format"] = kStateFormat;
+  return d;
+}
+py::dict state_of(const avg::ChordalAccumulator& a) {
+  const avg::ChordalAccumulatorState s = a.state();
+  py::dict d;
+  d["format"] = kStateFormat;
+  d["quaternions"] = moments_dict(s.quaternions);
+  d["matrix_sum"] = float_list(s.matrix_sum.data(), s.matrix_sum.size());
+  d["matrix_weight_sum"] = s.matrix_weight_sum;
+  d["matrix_weight_sq_sum"] = s.matrix_weight_sq_sum;
+  d["matrix_count"] = s.matrix_count;
+  d["matrix_unit"] = s.matrix_unit;
+  return d;
+}
+
+template <typename Accumulator>
+Accumulator from_state_dict(const py::object& state, const char* who);
+template <>
+avg::QuaternionEigenAccumulator from_state_dict(const py::object& state, const char* who) {
+  return avg::QuaternionEigenAccumulator::from_state(moments_state(checked_state_dict(state, who), who));
+}
+template <>
+avg::ChordalAccumulator from_state_dict(const py::object& state, const char* who) {
+  const py::dict d = checked_state_dict(state, who);
+  avg::ChordalAccumulatorState s;
+  const py::object q = state_entry(d, "quaternions", who);
+  if (!py::isinstance<py::dict>(q)) throw InvalidInput(std::string(who) + " state: 'quaternions' must be a dict");
+  s.quaternions = moments_state(py::reinterpret_borrow<py::dict>(q), who);
+  fill_floats(state_entry(d, "matrix_sum", who), &s.matrix_sum, "matrix_sum", who);
+  s.matrix_weight_sum = real_number(state_entry(d, "matrix_weight_sum", who), "matrix_weight_sum");
+  s.matrix_weight_sq_sum = real_number(state_entry(d, "matrix_weight_sq_sum", who), "matrix_weight_sq_sum");
+  s.matrix_count =
+      unsigned_integer(state_entry(d, "matrix_count", who), "matrix_count", std::numeric_limits<std::uint64_t>::max());
+  s.matrix_unit = real_number(state_entry(d, "matrix_unit", who), "matrix_unit");
+  return avg::ChordalAccumulator::from_state(s);
+}
+
 template <typename Accumulator>
 void def_accumulator(py::module_& m, const char* name, const char* doc) {
   py::class_<Accumulator>(m, name, doc)
       .def(py::init<>())
+      // Pickled as (class, (state,)): unpickling calls the constructor from a
+      // state, under every pickle protocol (pybind11's py::pickle aborts the
+      // process under protocols 0 and 1, whose copyreg path allocates the
+      // instance without pybind11's constructor).
+      .def(py::init([name](const py::dict& state) { return from_state_dict<Accumulator>(state, name); }),
+           py::arg("state"), "The accumulator of a state() dict (what pickle stores); a corrupted or foreign state "
+                             "raises InvalidInput.")
+      .def("__reduce__", [](const py::object& self) {
+        return py::make_tuple(self.get_type(), py::make_tuple(state_of(self.cast<const Accumulator&>())));
+      })
+      .def("__copy__", [](const Accumulator& a) { return Accumulator(a); })
+      .def("__deepcopy__", [](const Accumulator& a, const py::object&) { return Accumulator(a); }, py::arg("memo"))
+      .def("state", [](const Accumulator& a) { return state_of(a); },
+           "The sufficient statistics as a dict of floats and ints, exactly (what pickle stores).")
+      .def_static("from_state", [name](const py::object& state) { return from_state_dict<Accumulator>(state, name); },
+                  py::arg("state"),
+                  "The accumulator of a state() dict; a corrupted or foreign state raises InvalidInput.")
       .def("add", [](Accumulator& a, const py::handle& q_in, const py::object& weights, const py::object& order,
                      const py::object& tolerance_in) {
         const QuatOrder o = parse_order(order);

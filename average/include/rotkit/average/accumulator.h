@@ -38,8 +38,10 @@
 //     (enclosing_radius_rad NaN, within_uniqueness_ball false).
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 
 #include <Eigen/Core>
@@ -71,6 +73,14 @@ class WeightUnit {
     return factor;
   }
   double unit() const { return unit_; }
+  /// The unit restored from unit() (0, or a power of two: checked by the
+  /// callers, the accumulators' from_state).
+  static WeightUnit of(double unit) {
+    WeightUnit u;
+    u.unit_ = unit;
+    u.limit_ = 2.0 * unit;
+    return u;
+  }
 
  private:
   double unit_ = 0;
@@ -91,6 +101,19 @@ Eigen::Quaterniond checked_sample(const char* who, std::size_t index, const Eige
 Eigen::Matrix3d checked_sample(const char* who, std::size_t index, const Eigen::Matrix3d& r, double tolerance);
 
 }  // namespace detail
+
+/// Everything a QuaternionMoments holds, for serialization (Python's pickle,
+/// partial sums sent between machines and merged there): from_state(state())
+/// behaves bit for bit as the original (the same add, merge and result).
+struct QuaternionMomentsState {
+  /// Upper triangle of K / weight_unit, row by row, components x, y, z, w.
+  std::array<double, 10> k{};
+  double weight_sum = 0;     ///< sum w_i / weight_unit
+  double weight_sq_sum = 0;  ///< sum (w_i / weight_unit)^2
+  std::uint64_t count = 0;   ///< samples added, zero weights included
+  double weight_unit = 0;    ///< 0 (no positive weight yet) or a power of two
+  double unit_norm_tolerance = kUnitNormTolerance;
+};
 
 /// The sufficient statistics shared by both accumulators: the upper triangle of
 /// K = sum w q q^T over the quaternion components in Eigen's storage order
@@ -140,6 +163,14 @@ class QuaternionMoments {
   double scaled_total_weight_squared() const { return weight_sq_sum_; }
   double unit_norm_tolerance() const { return bounds_.tolerance; }
 
+  QuaternionMomentsState state() const;
+  /// The moments of `state`, checked (InvalidInput "WHO state: ..." for a
+  /// non-finite value, a negative weight sum or diagonal of K, a unit that is
+  /// not 0 or a power of two, sums without a unit, a unit without a sample, a
+  /// tolerance that is not finite and >= 0):
+  /// a state from another version or a corrupted pickle is refused, not used.
+  static QuaternionMoments from_state(const QuaternionMomentsState& state, const char* who = "accumulator");
+
  private:
   void rescale(double factor) {
     if (factor == 1.0) return;
@@ -170,8 +201,23 @@ class QuaternionEigenAccumulator {
   MeanResult result() const;
   const QuaternionMoments& moments() const { return moments_; }
 
+  /// The sufficient statistics, exactly (see QuaternionMomentsState).
+  QuaternionMomentsState state() const { return moments_.state(); }
+  static QuaternionEigenAccumulator from_state(const QuaternionMomentsState& state);
+
  private:
   QuaternionMoments moments_;
+};
+
+/// Everything a ChordalAccumulator holds (its quaternion moments and its
+/// matrix sum), for serialization as QuaternionMomentsState.
+struct ChordalAccumulatorState {
+  QuaternionMomentsState quaternions;
+  std::array<double, 9> matrix_sum{};  ///< sum w_i R_i / matrix_unit, row-major
+  double matrix_weight_sum = 0;
+  double matrix_weight_sq_sum = 0;
+  std::uint64_t matrix_count = 0;
+  double matrix_unit = 0;  ///< 0 or a power of two
 };
 
 /// Streaming chordal mean: result() projects M = sum w_i R_i onto SO(3) by SVD.
@@ -214,6 +260,10 @@ class ChordalAccumulator {
   /// near the largest weight, returned through `unit` when not null).
   Eigen::Matrix3d scaled_matrix_sum(double* unit = nullptr) const;
   MeanResult result() const;
+
+  /// The sufficient statistics, exactly (see ChordalAccumulatorState).
+  ChordalAccumulatorState state() const;
+  static ChordalAccumulator from_state(const ChordalAccumulatorState& state);
 
  private:
   QuaternionMoments moments_;
