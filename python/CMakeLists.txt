@@ -48,10 +48,53 @@ foreach(py_module ${python_modules})
   list(APPEND python_module_outputs ${ROTKIT_PYTHON_DIR}/${py_module})
 endforeach()
 
-# Installed beside Debian's own modules for the chosen prefix
-# (/usr/local/lib/python3/dist-packages by default).
-set(ROTKIT_PYTHON_INSTALL_DIR ${CMAKE_INSTALL_LIBDIR}/python3/dist-packages CACHE PATH
-    "Where `cmake --install` puts the rotkit Python package (relative to the prefix)")
+# Installed where the interpreter looks for the prefix's packages, as the
+# interpreter itself says (site.getsitepackages()): Debian's /usr/bin/python3
+# searches /usr/local/lib/python3.X/dist-packages for the default prefix
+# /usr/local (not lib/python3/dist-packages, its own packages' folder under
+# /usr), a venv's python its lib/python3.X/site-packages. A prefix the
+# interpreter does not search gets sysconfig's posix_prefix layout
+# (lib/python3.X/site-packages), to be put on PYTHONPATH. ROTKIT_PYTHON_SITE_DIR
+# (relative to the prefix) overrides the choice.
+set(ROTKIT_PYTHON_SITE_DIR "" CACHE PATH
+    "Where `cmake --install` puts the rotkit Python package, relative to the prefix (empty: asked from the interpreter)")
+if(ROTKIT_PYTHON_SITE_DIR)
+  set(python_install_dir ${ROTKIT_PYTHON_SITE_DIR})
+else()
+  execute_process(
+    COMMAND ${Python_EXECUTABLE} -c [=[
+import os, site, sys, sysconfig
+prefix = os.path.realpath(sys.argv[1])
+for d in site.getsitepackages():
+    d = os.path.realpath(d)
+    if os.path.dirname(d).startswith(prefix + os.sep):
+        print(os.path.relpath(d, prefix), end="")
+        break
+else:
+    d = sysconfig.get_path("platlib", "posix_prefix", vars={"base": prefix, "platbase": prefix})
+    print(os.path.relpath(d, prefix), end="")
+]=] ${CMAKE_INSTALL_PREFIX}
+    OUTPUT_VARIABLE python_install_dir RESULT_VARIABLE python_dir_rc)
+  if(NOT python_dir_rc EQUAL 0 OR NOT python_install_dir)
+    message(FATAL_ERROR "cannot ask ${Python_EXECUTABLE} where its packages go (exit ${python_dir_rc}): "
+                        "set ROTKIT_PYTHON_SITE_DIR")
+  endif()
+endif()
+# Read by tests/install (another directory scope): in the cache.
+set(ROTKIT_PYTHON_INSTALL_DIR ${python_install_dir} CACHE INTERNAL "rotkit's Python package folder, relative to the prefix")
+message(STATUS "rotkit Python package installs into ${CMAKE_INSTALL_PREFIX}/${ROTKIT_PYTHON_INSTALL_DIR}")
+# The command line (cli/, configured before this folder, so it could not see
+# the folder above) finds the package beside itself for `evaluate --plot`:
+# it gets the same relative folder.
+if(TARGET rotkit AND NOT IS_ABSOLUTE "${ROTKIT_PYTHON_INSTALL_DIR}")
+  get_target_property(cli_definitions rotkit COMPILE_DEFINITIONS)
+  if(NOT cli_definitions)
+    set(cli_definitions)
+  endif()
+  list(FILTER cli_definitions EXCLUDE REGEX "^ROTKIT_PYTHON_INSTALL_RELDIR=")
+  list(APPEND cli_definitions "ROTKIT_PYTHON_INSTALL_RELDIR=\"${ROTKIT_PYTHON_INSTALL_DIR}\"")
+  set_property(TARGET rotkit PROPERTY COMPILE_DEFINITIONS ${cli_definitions})
+endif()
 install(TARGETS rotkit_python LIBRARY DESTINATION ${ROTKIT_PYTHON_INSTALL_DIR}/rotkit)
 install(FILES ${python_module_outputs}
         DESTINATION ${ROTKIT_PYTHON_INSTALL_DIR}/rotkit)

@@ -35,3 +35,23 @@ add_test(NAME install_binary_has_no_source_paths
 set_tests_properties(install_binary_has_no_source_paths PROPERTIES
                      FIXTURES_REQUIRED rotkit_installed LABELS "install"
                      SKIP_REGULAR_EXPRESSION ": skipped")
+
+# pip install from the source tree (pyproject.toml, setup.py), reusing this
+# build, and the default prefix's Python folder (pip_install_test.cmake).
+if(TARGET rotkit_python)
+  set(default_prefix_python_dir)
+  if(CMAKE_INSTALL_PREFIX STREQUAL "/usr/local")
+    set(default_prefix_python_dir ${ROTKIT_PYTHON_INSTALL_DIR})
+  endif()
+  add_test(NAME python_pip_install
+    COMMAND ${CMAKE_COMMAND}
+      -DROTKIT_BUILD_DIR=${PROJECT_BINARY_DIR}
+      -DROTKIT_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+      -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/pip_work
+      -DPYTHON=${Python_EXECUTABLE}
+      -DVERSION=${PROJECT_VERSION}
+      -DDEFAULT_PREFIX_PYTHON_DIR=${default_prefix_python_dir}
+      "-DPYTHON_PRELOAD=${ROTKIT_PYTHON_TEST_PRELOAD}"
+      -P ${CMAKE_CURRENT_SOURCE_DIR}/pip_install_test.cmake)
+  set_tests_properties(python_pip_install PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+endif()
