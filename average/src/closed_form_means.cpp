@@ -215,7 +215,7 @@ namespace {
 // the rotation and the eigengap, then compute the exact per-sample
 // statistics and the uniqueness ball that a stream cannot keep.
 template <typename Accumulator>
-MeanResult batch_mean(const Samples& samples, const Weights& weights, const MeanOptions& options, const char* name) {
+MeanResult batch_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options, const char* name) {
   const detail::Prepared in = detail::prepare(samples, weights, name, options);
   Accumulator acc;
   for (std::size_t i = 0; i < in.samples().size(); ++i) acc.add(in.samples()[i], in.weight(i));
@@ -228,15 +228,21 @@ MeanResult batch_mean(const Samples& samples, const Weights& weights, const Mean
 }
 }  // namespace
 
-MeanResult chordal_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+MeanResult chordal_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options) {
   return batch_mean<ChordalAccumulator>(samples, weights, options, "chordal_mean");
+}
+MeanResult chordal_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  return chordal_mean(SampleSpan(samples), weights, options);
 }
 MeanResult chordal_mean(const Samples& samples, const Weights& weights) {
   return chordal_mean(samples, weights, MeanOptions{});
 }
 
-MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+MeanResult quaternion_eigen_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options) {
   return batch_mean<QuaternionEigenAccumulator>(samples, weights, options, "quaternion_eigen_mean");
+}
+MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  return quaternion_eigen_mean(SampleSpan(samples), weights, options);
 }
 MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights) {
   return quaternion_eigen_mean(samples, weights, MeanOptions{});
@@ -245,6 +251,10 @@ MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights)
 MeanResult nlerp_mean(const Samples& samples, const Weights& weights) { return nlerp_mean(samples, weights, MeanOptions{}); }
 
 MeanResult nlerp_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  return nlerp_mean(SampleSpan(samples), weights, options);
+}
+
+MeanResult nlerp_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options) {
   const detail::Prepared in = detail::prepare(samples, weights, "nlerp_mean", options);
   // Two passes: align to the first positive-weight sample, then to that sum.
   std::size_t first = 0;

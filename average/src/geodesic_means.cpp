@@ -78,6 +78,10 @@ double majority_sample_weight(const detail::Prepared& in, const std::vector<doub
 }  // namespace
 
 MeanResult karcher_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  return karcher_mean(SampleSpan(samples), weights, options);
+}
+
+MeanResult karcher_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options) {
   const detail::Prepared in = detail::prepare(samples, weights, "karcher_mean", options);
   double eigengap = 0;
   const Eigen::Quaterniond start = chordal_start(in, &eigengap);
@@ -126,6 +130,10 @@ IterationOutcome l1_median_iteration(const Prepared& in, const MeanOptions& opti
 }  // namespace detail
 
 MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  return l1_median(SampleSpan(samples), weights, options);
+}
+
+MeanResult l1_median(SampleSpan samples, const Weights& weights, const MeanOptions& options) {
   const detail::Prepared in = detail::prepare(samples, weights, "l1_median", options);
   double eigengap = 0;
   const detail::IterationOutcome it = detail::l1_median_iteration(in, options, &eigengap);

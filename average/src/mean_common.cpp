@@ -71,7 +71,7 @@ Eigen::Quaterniond checked_unit_sample(const Eigen::Quaterniond& q, double toler
   return unit;
 }
 
-Prepared prepare(const Samples& samples, const Weights& weights, const char* method, const MeanOptions& options) {
+Prepared prepare(SampleSpan samples, const Weights& weights, const char* method, const MeanOptions& options) {
   const std::string m(method);
   validate(options, method);
   if (samples.empty()) throw InvalidInput(m + ": no samples");
@@ -80,7 +80,7 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
                        " samples");
   }
   Prepared out;
-  out.input = &samples;
+  out.input = samples;
   // | |q| - 1 | <= tol  <=>  (1 - tol)^2 <= |q|^2 <= (1 + tol)^2; the zero
   // quaternion always fails the lower bound.
   const double tol = options.unit_norm_tolerance + kNormRoundingSlack;
@@ -196,7 +196,7 @@ void apply_ball(double radius, UniquenessDiagnosis* u, bool ball_decides_uniquen
 
 Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Prepared& in) {
   return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
-    const Samples& samples = in.samples();
+    const SampleSpan samples = in.samples();
     const double* w = in.weights().data();
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     if (in.unit_weights) {
@@ -211,7 +211,7 @@ Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Pr
 void weiszfeld_sums(const Eigen::Quaterniond& m_conj, const Prepared& in, Eigen::Vector3d* pull,
                     double* inverse_distance_sum, double* coincident_weight) {
   return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
-    const Samples& samples = in.samples();
+    const SampleSpan samples = in.samples();
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
     double inv = 0, eta = 0;
     for (std::size_t i = 0; i < samples.size(); ++i) {
@@ -238,7 +238,7 @@ namespace {
 void residual_moments(const Prepared& in, const Eigen::Quaterniond& m_conj, std::vector<double>* residuals,
                       Eigen::Matrix3d* scatter_sum, double* sum_sq, double* max_r) {
   return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
-    const Samples& samples = in.samples();
+    const SampleSpan samples = in.samples();
     residuals->resize(samples.size());
     double* out = residuals->data();
     Eigen::Matrix3d s = Eigen::Matrix3d::Zero();

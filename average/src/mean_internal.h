@@ -47,8 +47,8 @@ inline constexpr double kMinRelativeEigengap = 1e-9;
 /// Scaling every weight by c gives the same scaled weights up to one rounding
 /// (exactly the same for equal weights or a power-of-two c).
 struct Prepared {
-  const Samples& samples() const { return use_copy ? normalized_copy : *input; }
-  const Samples* input = nullptr;
+  SampleSpan samples() const { return use_copy ? SampleSpan(normalized_copy) : input; }
+  SampleSpan input{nullptr, 0};
   Samples normalized_copy;
   bool use_copy = false;
   /// Scaled weight of sample i. Equal weights (or none given) keep no copy:
@@ -72,7 +72,7 @@ struct Prepared {
 /// a non-finite or zero quaternion or one whose norm is farther from 1 than
 /// options.unit_norm_tolerance, a weight count mismatch, a negative or
 /// non-finite weight, or all weights zero.
-Prepared prepare(const Samples& samples, const Weights& weights, const char* method, const MeanOptions& options);
+Prepared prepare(SampleSpan samples, const Weights& weights, const char* method, const MeanOptions& options);
 
 /// q / |q| for a sample claimed to be a unit quaternion; throws InvalidInput
 /// ("WHAT has a non-finite component / has zero norm / has norm N, not 1")

@@ -49,6 +49,10 @@ IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start
 }  // namespace detail
 
 MeanResult robust_mean(const Samples& samples, const Weights& weights, const RobustMeanOptions& options) {
+  return robust_mean(SampleSpan(samples), weights, options);
+}
+
+MeanResult robust_mean(SampleSpan samples, const Weights& weights, const RobustMeanOptions& options) {
   validate(options, "robust_mean");
   const detail::Prepared in = detail::prepare(samples, weights, "robust_mean", options);
   // The L1 median is the robust start (breakdown point 50%): the non-convex

@@ -55,6 +55,10 @@ class ShiftedLoss final : public ceres::LossFunction {
 }  // namespace
 
 MeanResult robust_mean_ceres(const Samples& samples, const Weights& weights, const RobustMeanOptions& options) {
+  return robust_mean_ceres(SampleSpan(samples), weights, options);
+}
+
+MeanResult robust_mean_ceres(SampleSpan samples, const Weights& weights, const RobustMeanOptions& options) {
   validate(options, "robust_mean_ceres");
   const detail::Prepared in = detail::prepare(samples, weights, "robust_mean_ceres", options);
   const Eigen::Quaterniond start = canonical(detail::l1_median_iteration(in, options).mean);

@@ -13,6 +13,7 @@
 #include "bindings.h"
 #include "rotkit/average/accumulator.h"
 #include "rotkit/average/average.h"
+#include "rotkit/average/rows.h"
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/quaternion.h"
@@ -29,13 +30,57 @@ namespace avg = rotkit::average;
 // The readings of a mean: unit quaternions as the command line takes them
 // (rotkit average: a norm off 1 by more than the tolerance is refused, not
 // silently normalized: a reading of norm 2 or 1e-300 is a broken reading).
-avg::Samples samples_of(const py::handle& q_in, QuatOrder order, double tolerance) {
-  const Batch q = as_batch(q_in, {4}, "quaternions");
+//
+// Read in place (issue 13: no copy of the caller's array): a float64
+// C-contiguous array is the buffer the means read (average/rows.h, in either
+// order); other dtypes and layouts are converted once (numeric_array). Every
+// row is checked here, without being stored, so that errors name
+// quaternions[i]. Rows whose norm is within the tolerance but not 1 to
+// rounding are normalized: in the converted array when it is rotkit's own,
+// otherwise into one normalized copy (the caller's array is never written).
+struct Readings {
+  Array array;  ///< keeps the buffer alive (the caller's, or the converted one)
+  avg::QuaternionRows rows;
+};
+
+// |q|^2 within this of 1: unit to rounding, read as it is (average's prepare
+// uses the same bound, so it makes no normalized copy of its own either).
+constexpr double kUnitToRounding = 4 * std::numeric_limits<double>::epsilon();
+
+Readings readings_of(const py::handle& q_in, QuatOrder order, double tolerance) {
+  Batch q = as_batch(q_in, {4}, "quaternions");
   if (q.single) throw InvalidInput("quaternions must have shape (N, 4): one row per reading");
-  avg::Samples s;
-  s.reserve(static_cast<std::size_t>(q.count));
-  for (py::ssize_t i = 0; i < q.count; ++i) s.push_back(unit_quaternion_at(q, i, order, tolerance, "quaternions"));
-  return s;
+  bool all_unit = true;
+  for (py::ssize_t i = 0; i < q.count; ++i) {
+    const double* r = q.item(i);
+    const double n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3];
+    if (std::abs(n2 - 1.0) <= kUnitToRounding) continue;  // NaN fails: checked below
+    unit_quaternion_at(q, i, order, tolerance, "quaternions");  // throws naming the row, or accepts it
+    all_unit = false;
+  }
+  Readings out;
+  if (!all_unit) {
+    // A fresh conversion (not the caller's object, owning its data, referenced
+    // by nobody else) is ours to normalize; otherwise one normalized copy.
+    const bool ours = q.array.ptr() != q_in.ptr() && q.array.owndata() && q.array.ref_count() == 1;
+    Array normalized = ours ? q.array : Array(std::vector<py::ssize_t>{q.count, 4});
+    double* dst = normalized.mutable_data();
+    for (py::ssize_t i = 0; i < q.count; ++i) {
+      const double* r = q.item(i);
+      const double norm = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
+      if (std::abs(norm * norm - 1.0) <= kUnitToRounding) {
+        if (!ours) std::copy(r, r + 4, dst + 4 * i);
+      } else {
+        // checked_unit_quaternion's q / |q| (stable for tiny and huge norms).
+        const Eigen::Quaterniond u = unit_quaternion_at(q, i, order, tolerance, "quaternions");
+        quat_to_buffer(u, dst + 4 * i, order);
+      }
+    }
+    q.array = normalized;
+  }
+  out.array = q.array;
+  out.rows = avg::QuaternionRows{out.array.data(), static_cast<std::size_t>(q.count), order};
+  return out;
 }
 
 // The mean result with its rotation in the caller's quaternion order.
@@ -70,15 +115,17 @@ constexpr const char* kMeanArgs =
     "naming the row (normalize rows of other norms yourself). weights: None or (N,) finite >= 0. A mean that is not unique raises DegenerateInput with "
     "the reason unless allow_degenerate=True (then .unique and .reason say so).";
 
-using Mean = avg::MeanResult (*)(const avg::Samples&, const avg::Weights&);
+using Mean = avg::MeanResult (*)(avg::SampleSpan, const avg::Weights&, const avg::MeanOptions&);
 
 void def_closed_form(py::module_& m, const char* name, Mean f, const char* doc) {
   m.def(name, [f, name](const py::handle& q, const py::object& weights, const py::object& order,
                         const py::object& tolerance, const py::object& allow_degenerate) {
     const QuatOrder o = parse_order(order);
-    const avg::Samples s = samples_of(q, o, norm_tolerance(tolerance, "tolerance"));
-    const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights");
-    return checked_mean(without_gil([&] { return f(s, w); }), o, allow_degenerate, name);
+    const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
+    const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
+    return checked_mean(without_gil([&] {
+      return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, avg::MeanOptions{}); });
+    }), o, allow_degenerate, name);
   }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("order") = "wxyz",
      py::arg("tolerance") = kUnitNormTolerance, py::arg("allow_degenerate") = false,
      (std::string(doc) + kMeanArgs).c_str());
@@ -219,19 +266,17 @@ void def_accumulator(py::module_& m, const char* name, const char* doc) {
       // state, under every pickle protocol (pybind11's py::pickle aborts the
       // process under protocols 0 and 1, whose copyreg path allocates the
       // instance without pybind11's constructor).
-      .def(py::init([name](const py::dict& state) { return from_state_dict<Accumulator>(state, name); }),
-           py::arg("state"), "The accumulator of a state() dict (what pickle stores); a corrupted or foreign state "
+      .def(py::init([name](const py::object& state) { return from_state_dict<Accumulator>(state, name); }),
+           py::arg("state"), "The accumulator of a `state` dict (what pickle stores); a corrupted or foreign state "
                              "raises InvalidInput.")
       .def("__reduce__", [](const py::object& self) {
         return py::make_tuple(self.get_type(), py::make_tuple(state_of(self.cast<const Accumulator&>())));
       })
       .def("__copy__", [](const Accumulator& a) { return Accumulator(a); })
       .def("__deepcopy__", [](const Accumulator& a, const py::object&) { return Accumulator(a); }, py::arg("memo"))
-      .def("state", [](const Accumulator& a) { return state_of(a); },
-           "The sufficient statistics as a dict of floats and ints, exactly (what pickle stores).")
-      .def_static("from_state", [name](const py::object& state) { return from_state_dict<Accumulator>(state, name); },
-                  py::arg("state"),
-                  "The accumulator of a state() dict; a corrupted or foreign state raises InvalidInput.")
+      .def_property_readonly("state", [](const Accumulator& a) { return state_of(a); },
+                             "The sufficient statistics as a dict of floats and ints, exactly (what pickle stores; "
+                             "type(acc)(acc.state) restores it).")
       .def("add", [](Accumulator& a, const py::handle& q_in, const py::object& weights, const py::object& order,
                      const py::object& tolerance_in) {
         const QuatOrder o = parse_order(order);
@@ -275,9 +320,15 @@ void bind_average(py::module_& m) {
       .def_property_readonly("total_weight", [](const PyMean& p) { return p.r.total_weight; })
       .def_property_readonly("effective_count", [](const PyMean& p) { return p.r.effective_count; },
                              "Kish's (sum w)^2 / sum w^2.")
-      .def_property_readonly("residuals_rad", [](const PyMean& p) {
-        return Array(std::vector<py::ssize_t>{static_cast<py::ssize_t>(p.r.residuals_rad.size())}, p.r.residuals_rad.data());
-      }, "Geodesic angle from the mean to each reading, input order.")
+      .def_property_readonly("residuals_rad", [](const py::object& self) {
+        // A view of the result's own vector (no copy of N doubles), which
+        // keeps the result alive; read-only, as the result is.
+        const PyMean& p = self.cast<const PyMean&>();
+        Array view(std::vector<py::ssize_t>{static_cast<py::ssize_t>(p.r.residuals_rad.size())},
+                   p.r.residuals_rad.data(), self);
+        py::detail::array_proxy(view.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
+        return view;
+      }, "Geodesic angle from the mean to each reading, input order (a read-only view of the result).")
       .def_property_readonly("rms_residual_rad", [](const PyMean& p) { return p.r.rms_residual_rad; })
       .def_property_readonly("median_residual_rad", [](const PyMean& p) { return known(p.r.median_residual_rad); },
                              "Weighted median residual angle; None for accumulators (no samples kept).")
@@ -329,7 +380,7 @@ void bind_average(py::module_& m) {
   def_closed_form(m, "quaternion_eigen_mean", &avg::quaternion_eigen_mean,
                   "Markley et al. 2007: eigenvector of sum w q q^T (scipy's Rotation.mean).");
   def_closed_form(m, "nlerp_mean", &avg::nlerp_mean, "Normalized sum of hemisphere-aligned quaternions.");
-  const auto iterative = [&m](const char* name, avg::MeanResult (*f)(const avg::Samples&, const avg::Weights&,
+  const auto iterative = [&m](const char* name, avg::MeanResult (*f)(avg::SampleSpan, const avg::Weights&,
                                                                      const avg::MeanOptions&),
                               const char* doc) {
     m.def(name, [f, name](const py::handle& q, const py::object& weights, const py::object& max_iterations,
@@ -337,16 +388,18 @@ void bind_average(py::module_& m) {
                           const py::object& allow_degenerate) {
       const avg::MeanOptions options = mean_options(max_iterations, tolerance_rad);
       const QuatOrder o = parse_order(order);
-      const avg::Samples s = samples_of(q, o, norm_tolerance(tolerance, "tolerance"));
-      const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights");
-      return checked_mean(without_gil([&] { return f(s, w, options); }), o, allow_degenerate, name);
+      const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
+      const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
+      return checked_mean(without_gil([&] {
+        return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, options); });
+      }), o, allow_degenerate, name);
     }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("max_iterations") = 200,
        py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz", py::arg("tolerance") = kUnitNormTolerance,
        py::arg("allow_degenerate") = false, (std::string(doc) + kMeanArgs).c_str());
   };
   iterative("karcher_mean", &avg::karcher_mean, "Geodesic L2 (Karcher) mean by Riemannian Gauss-Newton.");
   iterative("l1_median", &avg::l1_median, "Geodesic L1 median by Weiszfeld's algorithm (Hartley et al. 2011).");
-  const auto robust = [&m](const char* name, avg::MeanResult (*f)(const avg::Samples&, const avg::Weights&,
+  const auto robust = [&m](const char* name, avg::MeanResult (*f)(avg::SampleSpan, const avg::Weights&,
                                                                   const avg::RobustMeanOptions&),
                            const char* doc) {
     m.def(name, [f, name](const py::handle& q, const py::object& weights, const py::object& loss,
@@ -356,9 +409,11 @@ void bind_average(py::module_& m) {
       const QuatOrder o = parse_order(order);
       const avg::RobustMeanOptions options =
           robust_options(loss, scale_rad, outlier_threshold_rad, max_iterations, tolerance_rad);
-      const avg::Samples s = samples_of(q, o, norm_tolerance(tolerance, "tolerance"));
-      const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights");
-      return checked_mean(without_gil([&] { return f(s, w, options); }), o, allow_degenerate, name);
+      const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
+      const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
+      return checked_mean(without_gil([&] {
+        return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, options); });
+      }), o, allow_degenerate, name);
     }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("loss") = "huber",
        py::arg("scale_rad") = avg::RobustMeanOptions().loss.scale, py::arg("outlier_threshold_rad") = 0.0,
        py::arg("max_iterations") = 200, py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz",
@@ -398,9 +453,10 @@ void bind_average(py::module_& m) {
     // The robust entries fix the loss kind; the options' kind is not read.
     const avg::MeanMethodOptions options =
         robust_options(py::str("huber"), scale_rad, outlier_threshold_rad, max_iterations, tolerance_rad);
-    const avg::Samples s = samples_of(q, o, norm_tolerance(tolerance, "tolerance"));
-    const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(s.size()), "weights");
-    return checked_mean(without_gil([&] { return method.run(s, w, options); }), o, allow_degenerate, method.name);
+    const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
+    const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
+    return checked_mean(without_gil([&] { return avg::run_on_rows(method, r.rows, w, options); }), o,
+                        allow_degenerate, method.name);
   }, py::arg("quaternions"), py::arg("method") = "karcher", py::arg("weights") = py::none(),
      py::arg("scale_rad") = avg::RobustMeanOptions().loss.scale, py::arg("outlier_threshold_rad") = 0.0,
      py::arg("max_iterations") = 200, py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz",

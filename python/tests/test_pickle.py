@@ -48,7 +48,7 @@ class PickleRoundTrip(unittest.TestCase):
                 with self.subTest(cls=cls.__name__, protocol=protocol):
                     b = pickle.loads(pickle.dumps(a, protocol=protocol))
                     self.assertIsInstance(b, cls)
-                    self.assertEqual(b.state(), a.state())
+                    self.assertEqual(b.state, a.state)
                     self.assertEqual((b.count, b.total_weight), (a.count, a.total_weight))
                     same_result(self, a, b)
 
@@ -65,7 +65,7 @@ class PickleRoundTrip(unittest.TestCase):
                 for acc in (original, restored):
                     acc.add(more[:5], w_more[:5])
                     acc.merge(pickle.loads(pickle.dumps(other)))
-                self.assertEqual(restored.state(), original.state())
+                self.assertEqual(restored.state, original.state)
                 same_result(self, original, restored)
 
     def test_copy_and_deepcopy(self):
@@ -73,7 +73,7 @@ class PickleRoundTrip(unittest.TestCase):
         for cls in ACCUMULATORS:
             a = filled(cls, q)
             for b in (copy.copy(a), copy.deepcopy(a)):
-                self.assertEqual(b.state(), a.state())
+                self.assertEqual(b.state, a.state)
                 b.add(q[:3])  # the copy is independent
                 self.assertEqual(a.count, len(q))
 
@@ -132,13 +132,13 @@ class MergedPartials(unittest.TestCase):
 class CorruptedState(unittest.TestCase):
     def refused(self, cls, state, words):
         with self.assertRaises(rotkit.InvalidInput) as caught:
-            cls.from_state(state)
+            cls(state)
         for word in words:
             self.assertIn(word, str(caught.exception))
 
     def test_bad_fields_are_refused_naming_them(self):
         a = filled(rotkit.QuaternionEigenAccumulator, readings(10, 0.2, seed=10))
-        good = a.state()
+        good = a.state
 
         def changed(**fields):
             s = copy.deepcopy(good)
@@ -160,14 +160,15 @@ class CorruptedState(unittest.TestCase):
         del missing["weight_sq_sum"]
         self.refused(cls, missing, ["missing 'weight_sq_sum'"])
         self.refused(cls, [1, 2, 3], ["must be a dict"])
+        self.refused(cls, None, ["must be a dict"])
         # Sums without a unit: an empty accumulator claiming a weight.
-        empty = cls().state()
+        empty = cls().state
         empty["weight_sum"] = 1.0
         self.refused(cls, empty, ["without a weight unit"])
 
     def test_chordal_matrix_part_is_checked(self):
         cls = rotkit.ChordalAccumulator
-        good = filled(cls, readings(5, 0.2, seed=11)).state()
+        good = filled(cls, readings(5, 0.2, seed=11)).state
         bad = copy.deepcopy(good)
         bad["matrix_sum"] = [1.0] * 9  # a matrix sum without a matrix unit
         self.refused(cls, bad, ["matrix sum without a weight unit"])
@@ -175,7 +176,7 @@ class CorruptedState(unittest.TestCase):
         bad["matrix_unit"] = 0.75
         bad["matrix_count"] = 1
         self.refused(cls, bad, ["matrix weight unit", "power of two"])
-        self.assertEqual(cls.from_state(good).state(), good)
+        self.assertEqual(cls(good).state, good)
 
     def test_unpickling_a_foreign_state_raises(self):
         a = filled(rotkit.ChordalAccumulator, readings(5, 0.2, seed=12))

@@ -212,6 +212,26 @@ struct MeanResult {
 using Samples = std::vector<Eigen::Quaterniond>;
 using Weights = std::vector<double>;
 
+/// Samples held elsewhere, read in place: a Samples vector, or N quaternions
+/// laid out as Eigen stores them (x, y, z, w) in a caller's buffer (a numpy
+/// array: rows.h). Every mean below also takes one (the same rules; the
+/// buffer must outlive the call and stay unchanged during it).
+class SampleSpan {
+ public:
+  SampleSpan(const Samples& samples) : data_(samples.data()), size_(samples.size()) {}  // NOLINT: implicit by design
+  SampleSpan(const Eigen::Quaterniond* data, std::size_t size) : data_(data), size_(size) {}
+  const Eigen::Quaterniond& operator[](std::size_t i) const { return data_[i]; }
+  const Eigen::Quaterniond* data() const { return data_; }
+  std::size_t size() const { return size_; }
+  bool empty() const { return size_ == 0; }
+  const Eigen::Quaterniond* begin() const { return data_; }
+  const Eigen::Quaterniond* end() const { return data_ + size_; }
+
+ private:
+  const Eigen::Quaterniond* data_;
+  std::size_t size_;
+};
+
 /// Chordal L2 mean: the rotation nearest (Frobenius) to sum w_i R_i, by SVD with
 /// the determinant fix (Hartley et al. IJCV 2013, chordal L2 mean). Bi-invariant:
 /// mean(A R_i B) = A mean(R_i) B. Unique iff the eigengap is positive.
@@ -269,6 +289,15 @@ MeanResult robust_mean(const Samples& samples, const Weights& weights = {}, cons
 /// polish's. Agrees with robust_mean when both reach the same minimum.
 MeanResult robust_mean_ceres(const Samples& samples, const Weights& weights = {},
                              const RobustMeanOptions& options = {});
+
+/// The means over samples read in place (SampleSpan): the same as above.
+MeanResult chordal_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options);
+MeanResult quaternion_eigen_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options);
+MeanResult karcher_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options);
+MeanResult l1_median(SampleSpan samples, const Weights& weights, const MeanOptions& options);
+MeanResult nlerp_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options);
+MeanResult robust_mean(SampleSpan samples, const Weights& weights, const RobustMeanOptions& options);
+MeanResult robust_mean_ceres(SampleSpan samples, const Weights& weights, const RobustMeanOptions& options);
 
 }  // namespace average
 }  // namespace rotkit

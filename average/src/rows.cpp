@@ -1,0 +1,56 @@
+// rows.h: the means over a caller's buffer of quaternion rows.
+#include "rotkit/average/rows.h"
+
+#include <cmath>
+#include <cstring>
+#include <string>
+
+#include "rotkit/core/convert.h"
+#include "rotkit/core/error.h"
+
+namespace rotkit {
+namespace average {
+
+namespace detail {
+
+Samples samples_of_rows(const QuaternionRows& rows) {
+  Samples out(rows.count);
+  for (std::size_t i = 0; i < rows.count; ++i) out[i] = quat_from_buffer(rows.data + 4 * i, rows.order);
+  return out;
+}
+
+MeanResult from_permuted_rows(MeanResult r) {
+  // a = (1, 0, 1, 0) / sqrt 2 and b = (0, 1, 0, 1) / sqrt 2, Eigen's
+  // constructor order (w, x, y, z): p = a conj(q) b for every quaternion q
+  // whose w, x, y, z are read as x, y, z, w.
+  const double c = std::sqrt(0.5);
+  const Eigen::Quaterniond a(c, 0, c, 0), b(0, c, 0, c);
+  r.rotation = canonical(Eigen::Quaterniond(b * r.rotation.conjugate() * a));
+  const Eigen::Matrix3d m = matrix_from_quat(r.rotation).transpose() * matrix_from_quat(b);
+  r.scatter_covariance = m * r.scatter_covariance * m.transpose();
+  if (r.mean_covariance.allFinite()) r.mean_covariance = m * r.mean_covariance * m.transpose();
+  return r;
+}
+
+}  // namespace detail
+
+MeanResult run_on_rows(const MeanMethod& method, const QuaternionRows& rows, const Weights& weights,
+                       const MeanMethodOptions& options) {
+  return mean_of_rows(rows, [&](SampleSpan s) -> MeanResult {
+    if (method.robust()) {
+      RobustMeanOptions robust = options;
+      robust.loss.kind = method.loss;  // the entry's loss, as method.run
+      return method.uses_ceres ? robust_mean_ceres(s, weights, robust) : robust_mean(s, weights, robust);
+    }
+    const std::string name = method.name;
+    if (name == "chordal") return chordal_mean(s, weights, options);
+    if (name == "quat-eigen") return quaternion_eigen_mean(s, weights, options);
+    if (name == "karcher") return karcher_mean(s, weights, options);
+    if (name == "l1") return l1_median(s, weights, options);
+    if (name == "nlerp") return nlerp_mean(s, weights, options);
+    throw InvalidInput("run_on_rows: no in-place form of the mean '" + name + "'");
+  });
+}
+
+}  // namespace average
+}  // namespace rotkit
