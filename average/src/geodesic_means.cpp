@@ -26,25 +26,29 @@ Eigen::Quaterniond chordal_start(const detail::Prepared& in, double* gap) {
 // Samples on one geodesic through the median whose weighted 1-D median is a
 // whole interval: then every point of that arc minimizes the L1 cost.
 bool l1_median_is_an_arc(const detail::Prepared& in, const Eigen::Quaterniond& median) {
+  // Residuals recomputed in each pass rather than stored: no per-sample
+  // memory unless the samples are collinear (rare: the degenerate case).
   const Eigen::Quaterniond m_conj = median.conjugate();
-  std::vector<Eigen::Vector3d> e;
-  std::vector<double> w;
+  const std::size_t n = in.samples().size();
   Eigen::Vector3d longest = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < in.samples().size(); ++i) {
+  for (std::size_t i = 0; i < n; ++i) {
     if (in.weight(i) == 0) continue;
-    e.push_back(detail::residual(m_conj, in.samples()[i]));
-    w.push_back(in.weight(i));
-    if (e.back().norm() > longest.norm()) longest = e.back();
+    const Eigen::Vector3d e = detail::residual(m_conj, in.samples()[i]);
+    if (e.norm() > longest.norm()) longest = e;
   }
   const double scale = longest.norm();
   if (scale == 0) return false;  // every sample at the median
   const Eigen::Vector3d u = longest / scale;
   // Collinear to 1e-9 of the spread: the tangent vectors of points of one
   // geodesic through the median are exactly parallel.
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in.weight(i) == 0) continue;
+    if (detail::residual(m_conj, in.samples()[i]).cross(u).norm() > 1e-9 * scale) return false;
+  }
   std::vector<std::pair<double, double>> t;
-  for (std::size_t k = 0; k < e.size(); ++k) {
-    if (e[k].cross(u).norm() > 1e-9 * scale) return false;
-    t.emplace_back(e[k].dot(u), w[k]);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in.weight(i) == 0) continue;
+    t.emplace_back(detail::residual(m_conj, in.samples()[i]).dot(u), in.weight(i));
   }
   std::sort(t.begin(), t.end());
   double cumulative = 0;
