@@ -56,7 +56,7 @@ std::string type_name(const py::handle& object) {
   return module == "builtins" ? name : module + "." + name;
 }
 
-Array numeric_array(const py::handle& object, const std::string& name) {
+py::array checked_numeric_array(const py::handle& object, const std::string& name) {
   // np.asarray without a dtype first, so that the dtype numpy infers can be
   // judged: forcecast to float64 straight away would parse "1" strings, count
   // datetime ticks and drop imaginary parts without a word.
@@ -93,8 +93,14 @@ Array numeric_array(const py::handle& object, const std::string& name) {
     if (kind == 'b') why = ": pass .astype(float) if 0 and 1 are meant";
     throw InvalidInput(name + " must be real numbers (integer or floating dtype), got " + got + why);
   }
+  return array;
+}
+
+Array numeric_array(const py::handle& object, const std::string& name) {
+  const py::array array = checked_numeric_array(object, name);
   // Integer, float16/32/128: one checked cast to C-contiguous float64 (a copy
-  // for any other layout: strided, negative strides, Fortran order).
+  // for any other layout: strided, negative strides, Fortran order). A
+  // float64 C-contiguous array is returned as it is: read in place.
   Array a = Array::ensure(array);
   if (!a) throw InvalidInput(name + " must be an array of numbers");
   return a;

@@ -45,6 +45,10 @@ struct Batch {
 /// A numpy masked array with masked entries is refused too (its data would be
 /// read, masked values included).
 Array numeric_array(const py::handle& object, const std::string& name);
+/// The same checks as numeric_array, without the conversion: the numpy array
+/// as numpy reads the object (any real dtype, any layout), for callers that
+/// convert it piece by piece (the accumulators' add: bounded memory).
+py::array checked_numeric_array(const py::handle& object, const std::string& name);
 
 // ---- scalar arguments ----
 // pybind11's own casters raise a bare TypeError ("incompatible function

@@ -1,5 +1,6 @@
 // rotkit.average in Python: the single-rotation means with their spread,
 // uncertainty and uniqueness diagnosis, and the streaming accumulators.
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -16,6 +17,7 @@
 #include "rotkit/average/rows.h"
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
+#include "rotkit/core/projection.h"
 #include "rotkit/core/quaternion.h"
 #include "rotkit/core/registry.h"
 #include "rotkit/core/robust_loss.h"
@@ -281,14 +283,44 @@ void def_accumulator(py::module_& m, const char* name, const char* doc) {
                      const py::object& tolerance_in) {
         const QuatOrder o = parse_order(order);
         const double tolerance = norm_tolerance(tolerance_in, "tolerance");
-        const Batch q = as_batch(q_in, {4}, "quaternions");
-        const std::vector<double> w = weights_of(weights, q.count, "weights");
+        const py::array raw = checked_numeric_array(q_in, "quaternions");
+        const bool single = raw.ndim() == 1 && raw.shape(0) == 4;
+        if (!single && !(raw.ndim() == 2 && raw.shape(1) == 4)) {
+          as_batch(raw, {4}, "quaternions");  // raises the shape error
+        }
+        const py::ssize_t count = single ? 1 : raw.shape(0);
+        const std::vector<double> w = weights_of(weights, count, "weights");
         // Added to a copy, kept only when every row was accepted (the
         // accumulator checks the weights): a bad row leaves it as it was.
         Accumulator updated = a;
-        for (py::ssize_t i = 0; i < q.count; ++i) {
-          const std::size_t k = static_cast<std::size_t>(i);
-          updated.add(unit_quaternion_at(q, i, o, tolerance, "quaternions"), w.empty() ? 1.0 : w[k]);
+        const auto add_rows = [&](const Batch& q, py::ssize_t first) {
+          for (py::ssize_t i = 0; i < q.count; ++i) {
+            const double* r = q.item(i);
+            const double n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3];
+            const std::size_t k = static_cast<std::size_t>(first + i);
+            const double weight = w.empty() ? 1.0 : w[k];
+            if (std::abs(n2 - 1.0) <= kUnitToRounding) {  // the usual row: no message built
+              updated.add(quat_from_buffer(r, o), weight);
+            } else {
+              const std::string row = single ? std::string("quaternions")
+                                             : "quaternions[" + std::to_string(static_cast<long long>(k)) + "]";
+              updated.add(checked_unit_quaternion(quat_from_buffer(r, o), tolerance, row), weight);
+            }
+          }
+        };
+        const bool in_place = raw.dtype().is(py::dtype::of<double>()) &&
+                              (raw.flags() & py::array::c_style) == py::array::c_style;
+        if (in_place || single) {
+          add_rows(as_batch(raw, {4}, "quaternions"), 0);
+        } else {
+          // Another dtype or layout: converted a block of rows at a time, so
+          // that the memory added stays a fixed 512 KB whatever N is.
+          constexpr py::ssize_t kBlockRows = 16384;
+          for (py::ssize_t first = 0; first < count; first += kBlockRows) {
+            const py::ssize_t last = std::min(count, first + kBlockRows);
+            const py::object block = raw[py::slice(first, last, 1)];
+            add_rows(as_batch(block, {4}, "quaternions"), first);
+          }
         }
         a = updated;
       }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("order") = "wxyz",

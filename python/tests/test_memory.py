@@ -121,7 +121,8 @@ class PeakMemory(unittest.TestCase):
     def test_another_layout_is_converted_once(self):
         # Fortran order: one C-contiguous copy (1.0 times the input), no more.
         self.check("karcher_mean", layout="fortran", copies_allowed=1.0)
-        self.check("ChordalAccumulator.add", layout="fortran", copies_allowed=1.0)
+        # The accumulators convert a block of rows at a time: no copy at all.
+        self.check("ChordalAccumulator.add", layout="fortran")
 
 
 def clustered(n, seed, sigma=0.03):
@@ -244,6 +245,32 @@ class SameAnswerInEveryLayout(unittest.TestCase):
             f = getattr(rotkit, name)
             with self.subTest(mean=name):
                 same_result(self, f(shifted), f(q), 1e-14, name)  # a copy in Eigen order: rounding apart
+
+    def test_accumulator_add_in_blocks_equals_add_of_the_float64_array(self):
+        # Other dtypes and layouts are converted 16384 rows at a time: the same
+        # sums, bit for bit, and a bad row beyond the first block is named by
+        # its index in the whole array, and adds nothing.
+        q = clustered(40000, seed=11)
+        w = np.random.default_rng(12).uniform(0.5, 2.0, size=len(q))
+        for cls in (rotkit.ChordalAccumulator, rotkit.QuaternionEigenAccumulator):
+            reference = cls()
+            reference.add(q, w)
+            for label, variant in (("fortran", np.asfortranarray(q)), ("strided", np.repeat(q, 2, axis=0)[::2])):
+                with self.subTest(cls=cls.__name__, layout=label):
+                    a = cls()
+                    a.add(variant, w)
+                    self.assertEqual(a.state, reference.state)
+            q32 = q.astype(np.float32)
+            a, b = cls(), cls()
+            a.add(q32, w)
+            b.add(q32.astype(np.float64), w)
+            self.assertEqual(a.state, b.state)
+            bad = np.asfortranarray(q.copy())
+            bad[20000] = [2.0, 0, 0, 0]
+            a = cls()
+            with self.assertRaisesRegex(rotkit.InvalidInput, r"quaternions\[20000\]"):
+                a.add(bad)
+            self.assertEqual(a.count, 0)
 
     def test_residuals_are_a_read_only_view_that_keeps_the_result(self):
         q = clustered(20, seed=10)
