@@ -198,7 +198,9 @@ class SameAnswerInEveryLayout(unittest.TestCase):
             q = clustered(400, seed, sigma=spread)
             w = rng.uniform(0.5, 2.0, size=len(q))
             xyzw = np.ascontiguousarray(q[:, [1, 2, 3, 0]])
-            for name in MEANS:
+            # Ceres' solver is not itself invariant (Jacobi scaling), but its
+            # answer, polished to the same minimum, is.
+            for name in MEANS + ("robust_mean_ceres",):
                 f = getattr(rotkit, name)
                 with self.subTest(mean=name, spread=spread):
                     a = f(q, w, order="wxyz", allow_degenerate=True)

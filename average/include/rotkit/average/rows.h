@@ -18,7 +18,7 @@
 // M = R(mean(q))^T R(b): S_q = M S_p M^T. Residual angles, their statistics,
 // weights, the eigengap, the uniqueness ball and the robust weights and flags
 // are the same numbers. The answers agree with a reordered copy to rounding
-// (test_memory.py and tests/average check it on every method).
+// (python/tests/test_memory.py checks it on every mean, both orders).
 #pragma once
 
 #include <cstddef>
