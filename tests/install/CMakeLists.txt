@@ -53,5 +53,6 @@ if(TARGET rotkit_python)
       -DDEFAULT_PREFIX_PYTHON_DIR=${default_prefix_python_dir}
       "-DPYTHON_PRELOAD=${ROTKIT_PYTHON_TEST_PRELOAD}"
       -P ${CMAKE_CURRENT_SOURCE_DIR}/pip_install_test.cmake)
-  set_tests_properties(python_pip_install PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE)
+  set_tests_properties(python_pip_install PROPERTIES TIMEOUT 300 RUN_SERIAL TRUE
+                       SKIP_REGULAR_EXPRESSION "pip install: skipped")
 endif()
