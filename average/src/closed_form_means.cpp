@@ -224,7 +224,7 @@ namespace {
 // a linear function of K); then ONE statistics pass (residuals, RMS, median,
 // max, scatter, standard error) and, only when the mean's farthest sample is
 // beyond 90 degrees, ONE ball pass.
-MeanResult batch_mean(const Samples& samples, const Weights& weights, const MeanOptions& options, const char* name,
+MeanResult batch_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options, const char* name,
                       bool chordal) {
   const detail::Prepared in = detail::prepare(samples, weights, name, options);
   double gap = 0;
@@ -253,15 +253,21 @@ MeanResult batch_mean(const Samples& samples, const Weights& weights, const Mean
 }
 }  // namespace
 
-MeanResult chordal_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+MeanResult chordal_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options) {
   return batch_mean(samples, weights, options, "chordal_mean", true);
+}
+MeanResult chordal_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  return chordal_mean(SampleSpan(samples), weights, options);
 }
 MeanResult chordal_mean(const Samples& samples, const Weights& weights) {
   return chordal_mean(samples, weights, MeanOptions{});
 }
 
-MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+MeanResult quaternion_eigen_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options) {
   return batch_mean(samples, weights, options, "quaternion_eigen_mean", false);
+}
+MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  return quaternion_eigen_mean(SampleSpan(samples), weights, options);
 }
 MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights) {
   return quaternion_eigen_mean(samples, weights, MeanOptions{});
@@ -270,6 +276,10 @@ MeanResult quaternion_eigen_mean(const Samples& samples, const Weights& weights)
 MeanResult nlerp_mean(const Samples& samples, const Weights& weights) { return nlerp_mean(samples, weights, MeanOptions{}); }
 
 MeanResult nlerp_mean(const Samples& samples, const Weights& weights, const MeanOptions& options) {
+  return nlerp_mean(SampleSpan(samples), weights, options);
+}
+
+MeanResult nlerp_mean(SampleSpan samples, const Weights& weights, const MeanOptions& options) {
   const detail::Prepared in = detail::prepare(samples, weights, "nlerp_mean", options);
   // Two passes: align to the first positive-weight sample, then to that sum.
   std::size_t first = 0;

@@ -75,7 +75,7 @@ Eigen::Quaterniond checked_unit_sample(const Eigen::Quaterniond& q, double toler
 }
 
 
-Prepared prepare(const Samples& samples, const Weights& weights, const char* method, const MeanOptions& options) {
+Prepared prepare(SampleSpan samples, const Weights& weights, const char* method, const MeanOptions& options) {
   const std::string m(method);
   validate(options, method);
   if (samples.empty()) throw InvalidInput(m + ": no samples");
@@ -84,7 +84,7 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
                        " samples");
   }
   Prepared out;
-  out.input = &samples;
+  out.input = samples;
   // Weights first (a pass over the weights, not the samples): checked, then
   // divided by the largest (see Prepared), so that the one pass over the
   // samples below can form K with the scaled weights.
@@ -145,7 +145,7 @@ Prepared prepare(const Samples& samples, const Weights& weights, const char* met
           unit.coeffs() = q / std::sqrt(norm_sq);
         }
         if (!out.use_copy) {
-          out.normalized_copy.assign(samples.begin(), samples.end());
+          out.normalized_copy.assign(samples.data(), samples.data() + samples.size());
           out.use_copy = true;
         }
         out.normalized_copy[i] = unit;
@@ -316,7 +316,7 @@ BallBounds probe_bounds(const BallProbe& probe) {
 template <typename PerSample>
 void ball_pass(const Prepared& in, BallProbe* probes, int probe_count, PerSample&& per_sample) {
   simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
-    const Samples& samples = in.samples();
+    const SampleSpan samples = in.samples();
     for (int p = 0; p < probe_count; ++p) {
       BallProbe& probe = probes[p];
       if (!probe.active) continue;
@@ -380,13 +380,13 @@ Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Pr
   // than the fused loop below (measured by rotkit_bench_average_speed, Karcher
   // per update); without it the fused loop's Cephes rational is the faster.
   if (simd::use_avx2_fma()) {
-    const Samples& samples = in.samples();
+    const SampleSpan samples = in.samples();
     return rotkit::detail::residual_sums(m_conj, samples.data(), samples.size(),
                                          in.unit_weights ? nullptr : in.weights().data())
         .rotvec_sum;
   }
   return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
-    const Samples& samples = in.samples();
+    const SampleSpan samples = in.samples();
     const double* w = in.weights().data();
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     if (in.unit_weights) {
@@ -401,7 +401,7 @@ Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Pr
 void weiszfeld_sums(const Eigen::Quaterniond& m_conj, const Prepared& in, Eigen::Vector3d* pull,
                     double* inverse_distance_sum, double* coincident_weight) {
   return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
-    const Samples& samples = in.samples();
+    const SampleSpan samples = in.samples();
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
     double inv = 0, eta = 0;
     for (std::size_t i = 0; i < samples.size(); ++i) {
@@ -564,7 +564,7 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   double s_xx = 0, s_xy = 0, s_xz = 0, s_yy = 0, s_yz = 0, s_zz = 0, sum_sq = 0, max_r = 0;
   std::size_t positive = 0;
   bool equal_weights = true;  // every positive scaled weight is 1 (the largest)
-  const Samples& samples = in.samples();
+  const SampleSpan samples = in.samples();
   double* theta = out->residuals_rad.data();
   // The loop over one chunk, compiled apart for unit weights (no weight
   // loads, no zero-weight test): no index is tracked here (the farthest
