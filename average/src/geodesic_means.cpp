@@ -128,25 +128,55 @@ MeanResult karcher_mean(SampleSpan samples, const Weights& weights, const MeanOp
   // that the next step is within tolerance (|step_k| q <= tolerance_rad), the
   // next evaluation is the statistics pass itself, its residuals summed on the
   // way. A wrong prediction costs that pass once more; a right one saves a pass.
+  // Newton rather than Gauss-Newton, at no pass: the Riemannian Hessian of
+  // theta^2 / 2 at a residual e is (theta/2) cot(theta/2) I + (1 - (theta/2)
+  // cot(theta/2)) e e^T / theta^2 = I - (theta^2 I - e e^T) / 12 + O(theta^4)
+  // (e.g. Manton 2004; Hartley et al., IJCV 2013), so the mean Hessian is
+  // H = I - (tr(S) I - S) / 12 with S = sum w e e^T / sum w. S comes from K:
+  // in the start's frame d = start^-1 q = (w, v) with e = 2 v (1 + O(theta^2)),
+  // so S = 4 sum w v v^T / sum w + O(theta^4), the x, y, z block of K rotated
+  // into that frame. Gauss-Newton contracts by O(theta^2) per update, this by
+  // O(theta^4): one or two updates fewer on clustered readings. Only for
+  // spreads where the expansion holds (tr S < 0.25 rad^2, an RMS residual
+  // below ~29 degrees); the plain step otherwise.
+  Eigen::Matrix3d newton = Eigen::Matrix3d::Identity();
+  {
+    Eigen::Matrix4d left;  // coefficients of start^-1 * q as left * q.coeffs()
+    const Eigen::Quaterniond start_conj = start.conjugate();
+    for (int j = 0; j < 4; ++j) {
+      Eigen::Quaterniond basis;
+      basis.coeffs() = Eigen::Vector4d::Unit(j);
+      left.col(j) = (start_conj * basis).coeffs();
+    }
+    const Eigen::Matrix3d spread = 4.0 * inv_weight * (left * in.k * left.transpose()).topLeftCorner<3, 3>();
+    const double trace = spread.trace();
+    if (trace < 0.25) {
+      const Eigen::Matrix3d hessian = Eigen::Matrix3d::Identity() - (trace * Eigen::Matrix3d::Identity() - spread) / 12.0;
+      newton = hessian.inverse();
+    }
+  }
   MeanResult fused;
   detail::PassSummary fused_summary;
   Eigen::Quaterniond fused_at(0, 0, 0, 0);
   double last_norm = 0, previous_norm = 0;
   const detail::IterationOutcome it = detail::iterate(start, rule, [&](const Eigen::Quaterniond& mean) {
-    // Gauss-Newton step: the weighted mean of the residuals (the negative
-    // Riemannian gradient of sum w theta^2 / (2 sum w) under right perturbation).
+    // The gradient: the weighted mean of the residuals (the negative
+    // Riemannian gradient of sum w theta^2 / (2 sum w) under right
+    // perturbation); the step: the Newton step H^-1 g (above).
     detail::StepAt s;
     const bool predicted_last = !options.rotation_only && previous_norm > 0 &&
                                 last_norm * (last_norm / previous_norm) <= options.tolerance_rad;
+    Eigen::Vector3d gradient;
     if (predicted_last) {
       ResidualSum sum(in);
       detail::fill_statistics(in, mean, &fused, &fused_summary, &sum);
       fused_at = mean;
-      s.step = sum.sum * inv_weight;
+      gradient = sum.sum * inv_weight;
     } else {
-      s.step = detail::weighted_residual_sum(mean.conjugate(), in) * inv_weight;
+      gradient = detail::weighted_residual_sum(mean.conjugate(), in) * inv_weight;
     }
-    s.gradient = s.step.norm();
+    s.step = newton * gradient;
+    s.gradient = gradient.norm();
     previous_norm = last_norm;
     last_norm = s.gradient;
     return s;

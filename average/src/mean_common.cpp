@@ -131,30 +131,49 @@ Prepared prepare(SampleSpan samples, const Weights& weights, const char* method,
   // K as a full 4x4 outer-product sum: Eigen vectorizes q q^T column by
   // column, which beats the 10 scalar products of the upper triangle.
   Eigen::Matrix4d k = Eigen::Matrix4d::Zero();
+  // A sample off unit norm by more than rounding (rare) is handled out of the
+  // loop: a call inside it made GCC keep the 4x4 sum in memory, a load and a
+  // store per column and sample (4.4 against 1.6 ns per sample).
+  const auto normalize_slowly = [&](std::size_t i) -> Eigen::Vector4d {
+    const Eigen::Vector4d q = samples[i].coeffs();
+    const double norm_sq = q.squaredNorm();
+    Eigen::Quaterniond unit;
+    if (!(norm_sq >= low_sq && norm_sq <= high_sq)) {  // NaN fails too
+      unit = checked_unit_sample(samples[i], options.unit_norm_tolerance, m + ": samples[" + std::to_string(i) + "]");
+    } else {
+      unit.coeffs() = q / std::sqrt(norm_sq);
+    }
+    if (!out.use_copy) {
+      out.normalized_copy.assign(samples.data(), samples.data() + samples.size());
+      out.use_copy = true;
+    }
+    out.normalized_copy[i] = unit;
+    return unit.coeffs();
+  };
+  const Eigen::Quaterniond* data = samples.data();
+  const std::size_t count = samples.size();
+  const double* scaled = out.unit_weights ? nullptr : out.scaled_weights.data();
+  const double unit_slack = 4 * std::numeric_limits<double>::epsilon();
   simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
     Eigen::Matrix4d sum = Eigen::Matrix4d::Zero();
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-      Eigen::Vector4d q = samples[i].coeffs();
-      const double norm_sq = q.squaredNorm();
-      if (!(norm_sq >= low_sq && norm_sq <= high_sq) ||  // NaN fails too
-          std::abs(norm_sq - 1.0) > 4 * std::numeric_limits<double>::epsilon()) {
-        Eigen::Quaterniond unit;
-        if (!(norm_sq >= low_sq && norm_sq <= high_sq)) {
-          unit = checked_unit_sample(samples[i], options.unit_norm_tolerance, m + ": samples[" + std::to_string(i) + "]");
+    std::size_t i = 0;
+    while (i < count) {
+      // The run of samples of unit norm to rounding, summed in registers.
+      Eigen::Matrix4d run = Eigen::Matrix4d::Zero();
+      for (; i < count; ++i) {
+        const Eigen::Vector4d q = data[i].coeffs();
+        if (!(std::abs(q.squaredNorm() - 1.0) <= unit_slack)) break;  // NaN breaks too
+        if (scaled) {
+          run.noalias() += (scaled[i] * q) * q.transpose();
         } else {
-          unit.coeffs() = q / std::sqrt(norm_sq);
+          run.noalias() += q * q.transpose();
         }
-        if (!out.use_copy) {
-          out.normalized_copy.assign(samples.data(), samples.data() + samples.size());
-          out.use_copy = true;
-        }
-        out.normalized_copy[i] = unit;
-        q = unit.coeffs();
       }
-      if (out.unit_weights) {
-        sum.noalias() += q * q.transpose();
-      } else {
-        sum.noalias() += (out.scaled_weights[i] * q) * q.transpose();
+      sum += run;
+      if (i < count) {
+        const Eigen::Vector4d q = normalize_slowly(i);
+        sum.noalias() += ((scaled ? scaled[i] : 1.0) * q) * q.transpose();
+        ++i;
       }
     }
     k = sum;

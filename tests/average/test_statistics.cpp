@@ -374,6 +374,24 @@ TEST(Statistics, KarcherStopsWhenItWandersOnIllPosedSetsOnly) {
   }
 }
 
+// Karcher's Newton step (the Hessian from K): on clustered readings it reaches
+// the stationary point of sum theta^2 in at most 3 updates, where the mean
+// residual recomputed here with so3::log_quat vanishes.
+TEST(Statistics, KarcherNewtonStepReachesTheStationaryPointInFewUpdates) {
+  std::mt19937_64 rng(90);
+  // 20 degrees per axis (tr S = 0.37 rad^2) is beyond the expansion: plain
+  // Gauss-Newton steps there, to the same stationary point.
+  for (double sigma_deg : {0.5, 5.0, 10.0, 15.0, 20.0}) {
+    const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 4000, sigma_deg * kRadiansPerDegree, rng);
+    const MeanResult k = avg::karcher_mean(s);
+    EXPECT_TRUE(k.converged) << sigma_deg;
+    if (sigma_deg <= 15) EXPECT_LE(k.iterations, 3) << sigma_deg;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (const auto& q : s) sum += rotkit::so3::log_quat(Eigen::Quaterniond(k.rotation.conjugate() * q));
+    EXPECT_LT((sum / static_cast<double>(s.size())).norm(), 1e-11) << sigma_deg;
+  }
+}
+
 // --- MeanOptions::rotation_only ---------------------------------------------
 
 TEST(Statistics, RotationOnlyGivesTheSameRotationForEveryEntry) {
