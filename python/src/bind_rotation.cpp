@@ -415,22 +415,20 @@ Array rot_compose(const In& p, const In& q) {
   const double* a = p.data();
   const double* b = q.data();
   double* dst = out.mutable_data();
-  // |p q| = |p| |q| = 1 + d with |d| of a few eps: one Newton step of
-  // 1 / sqrt(1 + d), (3 - |r|^2) / 2, renormalizes to O(d^2) without the
-  // sqrt and the division (so repeated products do not drift).
+  // Renormalized products (core's compose_unit), so repeated products do not drift.
   auto put = [](double* o, const Quat& r) {
     Eigen::Map<Eigen::Vector4d> row(o);
-    row = r.coeffs() * (0.5 * (3.0 - r.coeffs().squaredNorm()));
+    row = r.coeffs();
   };
   // One loop per broadcast case: constant strides in each body.
   if (np_ == nq) {
-    run_loop(n, [&](py::ssize_t i) { put(dst + 4 * i, compose(quat_at(a + 4 * i), quat_at(b + 4 * i))); });
+    run_loop(n, [&](py::ssize_t i) { put(dst + 4 * i, compose_unit(quat_at(a + 4 * i), quat_at(b + 4 * i))); });
   } else if (np_ == 1) {
     const Quat left = quat_at(a);
-    run_loop(n, [&](py::ssize_t i) { put(dst + 4 * i, compose(left, quat_at(b + 4 * i))); });
+    run_loop(n, [&](py::ssize_t i) { put(dst + 4 * i, compose_unit(left, quat_at(b + 4 * i))); });
   } else {
     const Quat right = quat_at(b);
-    run_loop(n, [&](py::ssize_t i) { put(dst + 4 * i, compose(quat_at(a + 4 * i), right)); });
+    run_loop(n, [&](py::ssize_t i) { put(dst + 4 * i, compose_unit(quat_at(a + 4 * i), right)); });
   }
   return out;
 }
@@ -592,7 +590,7 @@ double time_core(const std::string& op, py::ssize_t n) {
   }
   if (op == "apply") return time_loop(n, [&](py::ssize_t i) { return rotate(qs[i], vs[i]); });
   if (op == "apply_single") return time_loop(n, [&](py::ssize_t i) { return rotate(m0, vs[i]); });
-  if (op == "mul") return time_loop(n, [&](py::ssize_t i) { return Quat(compose(qs[i], ps[i])); });
+  if (op == "mul") return time_loop(n, [&](py::ssize_t i) { return Quat(compose_unit(qs[i], ps[i])); });
   if (op == "magnitude") return time_loop(n, [&](py::ssize_t i) { return rotation_angle(qs[i]); });
   if (op == "approx_equal") return time_loop(n, [&](py::ssize_t i) { return geodesic_distance(qs[i], ps[i]); });
   if (op == "pow") {

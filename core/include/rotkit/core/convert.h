@@ -191,6 +191,16 @@ template <typename T>
 Quaternion<T> compose(const Quaternion<T>& q_ab, const Quaternion<T>& q_bc) {
   return q_ab * q_bc;
 }
+/// compose() of unit quaternions, renormalized: |q_ab q_bc| = 1 + d with |d|
+/// a few eps, and one Newton step of 1 / sqrt(1 + d), (3 - |r|^2) / 2, takes
+/// it to 1 within O(d^2) without a sqrt or a division, so that long chains of
+/// products (integration, scipy's Rotation.__mul__) do not drift off unit norm.
+/// The sign is kept (no canonicalization).
+template <typename T>
+Quaternion<T> compose_unit(const Quaternion<T>& q_ab, const Quaternion<T>& q_bc) {
+  const Quaternion<T> r = q_ab * q_bc;
+  return Quaternion<T>(r.coeffs() * (T(0.5) * (T(3) - r.coeffs().squaredNorm())));
+}
 template <typename T>
 Matrix3<T> inverse(const Matrix3<T>& r) {
   return r.transpose();
