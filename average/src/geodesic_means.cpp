@@ -215,7 +215,13 @@ IterationOutcome l1_median_iteration(const Prepared& in, const MeanOptions& opti
   double gap = 0;
   const Eigen::Quaterniond start = chordal_start(in, &gap);
   if (eigengap) *eigengap = gap;
-  return iterate(start, stop_rule(options), [&](const Eigen::Quaterniond& median) {
+  // On nearly uniform samples (as for Karcher, the bound from K, no pass) the
+  // L1 median is far from unique and Weiszfeld wanders instead of converging:
+  // stop once three updates have not halved the step rather than run every
+  // allowed iteration (200 passes of 30 ns per sample on uniform readings).
+  StopRule rule = stop_rule(options);
+  rule.stop_when_stalled = ball_lower_bound_from_moments(in) >= kNearlyUniformBallRad;
+  return iterate(start, rule, [&](const Eigen::Quaterniond& median) {
     Eigen::Vector3d pull;              // sum w e / theta over non-coincident samples
     double inverse_distance_sum = 0;   // sum w / theta over the same
     double coincident_weight = 0;      // eta: weight of samples at the estimate
@@ -265,6 +271,15 @@ MeanResult l1_median(SampleSpan samples, const Weights& weights, const MeanOptio
   detail::report_iterations(it, &out);
   out.uniqueness.eigengap = eigengap;
   detail::decide_ball(in, out, summary, &out.uniqueness, true);
+  if (it.stalled) {
+    out.uniqueness.unique = false;
+    if (!out.uniqueness.reason.empty()) out.uniqueness.reason += "; ";
+    out.uniqueness.reason += "Weiszfeld stopped after " + std::to_string(it.iterations) +
+                             " updates, not converged: three updates did not halve the step (last " +
+                             format_number(it.last_step) +
+                             " rad) on samples spread nearly uniformly, where the L1 median is not unique and the "
+                             "iteration does not settle";
+  }
   if (l1_median_is_an_arc(in, out)) {
     out.uniqueness.unique = false;
     if (!out.uniqueness.reason.empty()) out.uniqueness.reason += "; ";

@@ -19,8 +19,14 @@ IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start
   // for slow contraction (q near 1: Geman-McClure, tls near the scale)
   // exceeds the step. Stop when both are below the tolerance, so that the
   // answer, not only the last step, is resolved to tolerance_rad.
-  IterationOutcome out = iterate(start, stop_rule(options, /*use_contraction_estimate=*/true),
-                                 [&](const Eigen::Quaterniond& mean) {
+  StopRule rule = stop_rule(options, /*use_contraction_estimate=*/true);
+  // Nearly uniform samples (the bound from K, as for Karcher and the L1
+  // median): stop, not converged, once three updates have not halved the
+  // step, rather than wander for every allowed iteration (200 passes of ~40 ns
+  // per sample on uniform readings). An inlier cluster among the uniform
+  // readings still contracts, and converges as before.
+  rule.stop_when_stalled = ball_lower_bound_from_moments(in) >= 2.0 * std::acos(std::sqrt(1.0 / 3.0));
+  IterationOutcome out = iterate(start, rule, [&](const Eigen::Quaterniond& mean) {
     // Weighted Karcher step with omega_i = rho'(theta_i^2) frozen at the
     // current estimate; sum w omega e is minus the gradient of sum w rho / 2.
     const Eigen::Quaterniond m_conj = mean.conjugate();
@@ -63,6 +69,13 @@ MeanResult robust_mean(SampleSpan samples, const Weights& weights, const RobustM
   detail::finish_robust(in, irls.mean, options, &out);
   detail::report_iterations(irls, &out);
   if (irls.no_support) detail::mark_flat_robust_cost(options, &out);
+  if (irls.stalled) {
+    out.uniqueness.unique = false;
+    if (!out.uniqueness.reason.empty()) out.uniqueness.reason += "; ";
+    out.uniqueness.reason += "IRLS stopped after " + std::to_string(irls.iterations) +
+                             " updates, not converged: three updates did not halve the step on samples spread "
+                             "nearly uniformly, with no cluster the loss can settle on";
+  }
   return out;
 }
 

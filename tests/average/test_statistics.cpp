@@ -374,6 +374,37 @@ TEST(Statistics, KarcherStopsWhenItWandersOnIllPosedSetsOnly) {
   }
 }
 
+// The L1 median and the robust means on readings over the whole group stop
+// once Weiszfeld / IRLS wander (bounded cost), say so, and are not unique; a
+// tight 10% cluster among 90% uniform readings still converges onto the
+// cluster (the rule does not stop an iteration that contracts).
+TEST(Statistics, L1AndRobustMeansStopWhenTheyWanderOnIllPosedSetsOnly) {
+  std::mt19937_64 rng(91);
+  Samples uniform;
+  for (int i = 0; i < 3000; ++i) uniform.push_back(rotkit::uniform_rotation(rng));
+  const MeanResult l1 = avg::l1_median(uniform);
+  EXPECT_FALSE(l1.converged);
+  EXPECT_LT(l1.iterations, 10);
+  EXPECT_FALSE(l1.uniqueness.unique);
+  EXPECT_NE(l1.uniqueness.reason.find("Weiszfeld stopped"), std::string::npos) << l1.uniqueness.reason;
+  avg::RobustMeanOptions tukey;
+  tukey.loss = rotkit::parse_robust_loss("tukey:0.1");
+  const MeanResult robust = avg::robust_mean(uniform, {}, tukey);
+  EXPECT_LT(robust.iterations, 10);
+  EXPECT_FALSE(robust.uniqueness.unique);
+
+  const Eigen::Quaterniond center = rotkit::uniform_rotation(rng);
+  Samples mixed = noisy_samples(center, 400, 1.0 * kRadiansPerDegree, rng);
+  for (int i = 0; i < 3600; ++i) mixed.push_back(rotkit::uniform_rotation(rng));
+  for (const char* loss : {"tukey", "geman-mcclure", "tls"}) {
+    avg::RobustMeanOptions o;
+    o.loss = rotkit::parse_robust_loss(std::string(loss) + ":0.1");
+    const MeanResult r = avg::robust_mean(mixed, {}, o);
+    EXPECT_TRUE(r.converged) << loss << ": " << r.uniqueness.reason;
+    EXPECT_LT(rotkit::geodesic_distance(r.rotation, center), 0.5 * kRadiansPerDegree) << loss;
+  }
+}
+
 // Karcher's Newton step (the Hessian from K): on clustered readings it reaches
 // the stationary point of sum theta^2 in at most 3 updates, where the mean
 // residual recomputed here with so3::log_quat vanishes.

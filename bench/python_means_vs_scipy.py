@@ -1,0 +1,77 @@
+#!/usr/bin/env python3
+"""Every rotkit mean from Python beside scipy's Rotation.mean, same arrays, same run.
+
+  PYTHONPATH=build/python /usr/bin/python3 bench/python_means_vs_scipy.py [N]
+
+For each registry method (rotkit.mean_methods(), the Ceres variants skipped:
+they are the same estimates by another solver) on clustered (10 degrees) and
+on uniformly random readings: ns per sample of rotkit.mean(q, method, ...)
+with all statistics, of the same with rotation_only where offered, of the
+streaming accumulator's add + result, and of scipy's Rotation.mean (the
+chordal L2 mean, scipy 1.10) on the same (N, 4) float64 array (scipy's
+x, y, z, w order; rotkit is given order="xyzw", read in place). Best of 5
+calls each (warm: the arrays exist, the first call is not timed). The
+iterative robust means run 10-20 passes over the data by design; the ratio
+says how they compare with a one-pass closed form, not with the same estimator.
+"""
+
+import sys
+import time
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+import rotkit
+
+
+def best(fn, repeats=5):
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return min(times)
+
+
+def readings(n, clustered, rng):
+    if clustered:
+        center = Rotation.random(random_state=rng)
+        noise = Rotation.from_rotvec(rng.normal(scale=np.radians(10), size=(n, 3)))
+        q = (center * noise).as_quat()
+    else:
+        q = Rotation.random(n, random_state=rng).as_quat()
+    return np.ascontiguousarray(q)
+
+
+def main():
+    n = int(float(sys.argv[1])) if len(sys.argv) > 1 else 1_000_000
+    rng = np.random.default_rng(7)
+    methods = [m["name"] for m in rotkit.mean_methods() if not m["uses_ceres"]]
+    print(f"rotkit means (Python) vs scipy {Rotation.__module__.split('.')[0]} Rotation.mean, N = {n}, ns per sample")
+    for label, clustered in (("clustered 10 deg", True), ("uniform", False)):
+        q = readings(n, clustered, rng)
+        scipy_ns = best(lambda: Rotation.from_quat(q).mean()) / n * 1e9
+        print(f"\n=== {label} readings ===   scipy Rotation.from_quat(q).mean(): {scipy_ns:.1f} ns")
+        print(f"  {'method':<16}{'all stats':>12}{'rotation only':>15}{'scipy/rotkit':>14}")
+        for name in methods:
+            full = best(lambda: rotkit.mean(q, method=name, order="xyzw", allow_degenerate=True), repeats=3) / n * 1e9
+            try:
+                alone = best(lambda: rotkit.mean(q, method=name, order="xyzw", allow_degenerate=True,
+                                                 rotation_only=True), repeats=3) / n * 1e9
+                alone_text = f"{alone:15.1f}"
+            except TypeError:
+                alone, alone_text = None, f"{'-':>15}"
+            print(f"  {name:<16}{full:12.1f}{alone_text}{scipy_ns / full:14.2f}")
+        acc = best(lambda: _accumulate(q)) / n * 1e9
+        print(f"  {'accumulator':<16}{acc:12.1f}{'-':>15}{scipy_ns / acc:14.2f}   (QuaternionEigenAccumulator add + result)")
+
+
+def _accumulate(q):
+    a = rotkit.QuaternionEigenAccumulator()
+    a.add(q, order="xyzw")
+    return a.result(allow_degenerate=True)
+
+
+if __name__ == "__main__":
+    main()
