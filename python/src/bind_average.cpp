@@ -102,9 +102,12 @@ py::object known(double value) { return std::isnan(value) ? py::object(py::none(
 // is one of several equally good answers, so it is refused with the reason,
 // unless the caller asks for it anyway (allow_degenerate=True) to read the
 // diagnosis.
-PyMean checked_mean(avg::MeanResult r, QuatOrder order, const py::object& allow_degenerate, const char* method) {
+PyMean checked_mean(avg::MeanResult r, QuatOrder order, const py::object& allow_degenerate, const char* method,
+                    bool rotation_only = false) {
   const bool allow = flag(allow_degenerate, "allow_degenerate");  // checked whatever the outcome
-  if (!r.uniqueness.unique && !allow) {
+  // rotation_only asks for no diagnosis: the result says what was not
+  // diagnosed (.unique, .reason) rather than raising.
+  if (!r.uniqueness.unique && !allow && !rotation_only) {
     throw DegenerateInput(std::string(method) + ": the mean is not unique: " + r.uniqueness.reason +
                           " (allow_degenerate=True returns it with this diagnosis)");
   }
@@ -115,22 +118,28 @@ constexpr const char* kMeanArgs =
     "\n\nquaternions: (N, 4) unit quaternions in `order` (any sign); a row whose norm is off 1 by more than "
     "`tolerance` (default 1e-6, as `rotkit average`; in [0, 1) as everywhere in rotkit) raises InvalidInput "
     "naming the row (normalize rows of other norms yourself). weights: None or (N,) finite >= 0. A mean that is not unique raises DegenerateInput with "
-    "the reason unless allow_degenerate=True (then .unique and .reason say so).";
+    "the reason unless allow_degenerate=True (then .unique and .reason say so). rotation_only=True computes the "
+    "rotation alone (MeanOptions::rotation_only: no residual statistics, uniqueness not diagnosed beyond the "
+    "eigengap of the closed forms, never DegenerateInput: .unique and .reason say what was not diagnosed), "
+    "the fastest call.";
 
 using Mean = avg::MeanResult (*)(avg::SampleSpan, const avg::Weights&, const avg::MeanOptions&);
 
 void def_closed_form(py::module_& m, const char* name, Mean f, const char* doc) {
   m.def(name, [f, name](const py::handle& q, const py::object& weights, const py::object& order,
-                        const py::object& tolerance, const py::object& allow_degenerate) {
+                        const py::object& tolerance, const py::object& allow_degenerate,
+                        const py::object& rotation_only) {
     const QuatOrder o = parse_order(order);
+    avg::MeanOptions options;
+    options.rotation_only = flag(rotation_only, "rotation_only");
     const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
     const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
     return checked_mean(without_gil([&] {
-      return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, avg::MeanOptions{}); });
-    }), o, allow_degenerate, name);
+      return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, options); });
+    }), o, allow_degenerate, name, options.rotation_only);
   }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("order") = "wxyz",
      py::arg("tolerance") = kUnitNormTolerance, py::arg("allow_degenerate") = false,
-     (std::string(doc) + kMeanArgs).c_str());
+     py::arg("rotation_only") = false, (std::string(doc) + kMeanArgs).c_str());
 }
 
 constexpr long long kMaxIterations = std::numeric_limits<int>::max();
@@ -138,8 +147,10 @@ constexpr long long kMaxIterations = std::numeric_limits<int>::max();
 // The arguments as the library's options; the library validates them
 // (rotkit::average::validate: InvalidInput naming the method and the field),
 // so only their Python types are checked here.
-avg::MeanOptions mean_options(const py::object& max_iterations, const py::object& tolerance_rad) {
+avg::MeanOptions mean_options(const py::object& max_iterations, const py::object& tolerance_rad,
+                              const py::object& rotation_only) {
   avg::MeanOptions o;
+  o.rotation_only = flag(rotation_only, "rotation_only");
   o.max_iterations = static_cast<int>(integer_in(max_iterations, "max_iterations", 1, kMaxIterations));
   o.tolerance_rad = real_number(tolerance_rad, "tolerance_rad");
   return o;
@@ -149,9 +160,9 @@ avg::MeanOptions mean_options(const py::object& max_iterations, const py::object
 // rotkit::parse_loss_kind), its scale scale_rad.
 avg::RobustMeanOptions robust_options(const py::object& loss, const py::object& scale_rad,
                                       const py::object& outlier_threshold_rad, const py::object& max_iterations,
-                                      const py::object& tolerance_rad) {
+                                      const py::object& tolerance_rad, const py::object& rotation_only) {
   avg::RobustMeanOptions o;
-  static_cast<avg::MeanOptions&>(o) = mean_options(max_iterations, tolerance_rad);
+  static_cast<avg::MeanOptions&>(o) = mean_options(max_iterations, tolerance_rad, rotation_only);
   o.loss.kind = parse_loss_kind(text(loss, "loss"));
   o.loss.scale = real_number(scale_rad, "scale_rad");
   o.outlier_threshold_rad = real_number(outlier_threshold_rad, "outlier_threshold_rad");
@@ -417,17 +428,17 @@ void bind_average(py::module_& m) {
                               const char* doc) {
     m.def(name, [f, name](const py::handle& q, const py::object& weights, const py::object& max_iterations,
                           const py::object& tolerance_rad, const py::object& order, const py::object& tolerance,
-                          const py::object& allow_degenerate) {
-      const avg::MeanOptions options = mean_options(max_iterations, tolerance_rad);
+                          const py::object& allow_degenerate, const py::object& rotation_only) {
+      const avg::MeanOptions options = mean_options(max_iterations, tolerance_rad, rotation_only);
       const QuatOrder o = parse_order(order);
       const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
       const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
       return checked_mean(without_gil([&] {
         return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, options); });
-      }), o, allow_degenerate, name);
+      }), o, allow_degenerate, name, options.rotation_only);
     }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("max_iterations") = 200,
        py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz", py::arg("tolerance") = kUnitNormTolerance,
-       py::arg("allow_degenerate") = false, (std::string(doc) + kMeanArgs).c_str());
+       py::arg("allow_degenerate") = false, py::arg("rotation_only") = false, (std::string(doc) + kMeanArgs).c_str());
   };
   iterative("karcher_mean", &avg::karcher_mean, "Geodesic L2 (Karcher) mean by Riemannian Gauss-Newton.");
   iterative("l1_median", &avg::l1_median, "Geodesic L1 median by Weiszfeld's algorithm (Hartley et al. 2011).");
@@ -437,20 +448,21 @@ void bind_average(py::module_& m) {
     m.def(name, [f, name](const py::handle& q, const py::object& weights, const py::object& loss,
                           const py::object& scale_rad, const py::object& outlier_threshold_rad,
                           const py::object& max_iterations, const py::object& tolerance_rad, const py::object& order,
-                          const py::object& tolerance, const py::object& allow_degenerate) {
+                          const py::object& tolerance, const py::object& allow_degenerate,
+                          const py::object& rotation_only) {
       const QuatOrder o = parse_order(order);
       const avg::RobustMeanOptions options =
-          robust_options(loss, scale_rad, outlier_threshold_rad, max_iterations, tolerance_rad);
+          robust_options(loss, scale_rad, outlier_threshold_rad, max_iterations, tolerance_rad, rotation_only);
       const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
       const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
       return checked_mean(without_gil([&] {
         return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, options); });
-      }), o, allow_degenerate, name);
+      }), o, allow_degenerate, name, options.rotation_only);
     }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("loss") = "huber",
        py::arg("scale_rad") = avg::RobustMeanOptions().loss.scale, py::arg("outlier_threshold_rad") = 0.0,
        py::arg("max_iterations") = 200, py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz",
        py::arg("tolerance") = kUnitNormTolerance, py::arg("allow_degenerate") = false,
-       (std::string(doc) + kMeanArgs).c_str());
+       py::arg("rotation_only") = false, (std::string(doc) + kMeanArgs).c_str());
   };
   robust("robust_mean", &avg::robust_mean,
          "Robust M-estimate (loss: huber, soft_l1, cauchy, arctan, geman-mcclure, tukey or tls; scale_rad its scale in "
@@ -479,20 +491,21 @@ void bind_average(py::module_& m) {
   m.def("mean", [](const py::handle& q, const py::object& method_name, const py::object& weights,
                    const py::object& scale_rad, const py::object& outlier_threshold_rad,
                    const py::object& max_iterations, const py::object& tolerance_rad, const py::object& order,
-                   const py::object& tolerance, const py::object& allow_degenerate) {
+                   const py::object& tolerance, const py::object& allow_degenerate, const py::object& rotation_only) {
     const avg::MeanMethod& method = avg::lookup_mean_method(text(method_name, "method"));
     const QuatOrder o = parse_order(order);
     // The robust entries fix the loss kind; the options' kind is not read.
-    const avg::MeanMethodOptions options =
-        robust_options(py::str("huber"), scale_rad, outlier_threshold_rad, max_iterations, tolerance_rad);
+    const avg::MeanMethodOptions options = robust_options(py::str("huber"), scale_rad, outlier_threshold_rad,
+                                                          max_iterations, tolerance_rad, rotation_only);
     const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
     const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
     return checked_mean(without_gil([&] { return avg::run_on_rows(method, r.rows, w, options); }), o,
-                        allow_degenerate, method.name);
+                        allow_degenerate, method.name, options.rotation_only);
   }, py::arg("quaternions"), py::arg("method") = "karcher", py::arg("weights") = py::none(),
      py::arg("scale_rad") = avg::RobustMeanOptions().loss.scale, py::arg("outlier_threshold_rad") = 0.0,
      py::arg("max_iterations") = 200, py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz",
      py::arg("tolerance") = kUnitNormTolerance, py::arg("allow_degenerate") = false,
+     py::arg("rotation_only") = false,
      (std::string("The mean by `method`, a name of mean_methods() (as rotkit average --method): ") +
       registry_names(avg::mean_methods()) +
       ". scale_rad and outlier_threshold_rad apply to the robust methods, max_iterations and tolerance_rad to the "

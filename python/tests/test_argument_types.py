@@ -51,7 +51,8 @@ QN = (Q, ARRAY)
 V1 = (np.array([0.1, -0.2, 0.3]), ARRAY)
 M1 = (rotkit.matrix_from_quat(Q[0]), ARRAY)
 WEIGHTS = (np.ones(6), ARRAY)
-MEAN_OPTIONS = {"weights": WEIGHTS, "order": ORDER, "tolerance": (1e-6, NUMBER), "allow_degenerate": (False, FLAG)}
+MEAN_OPTIONS = {"weights": WEIGHTS, "order": ORDER, "tolerance": (1e-6, NUMBER), "allow_degenerate": (False, FLAG),
+                "rotation_only": (False, FLAG)}
 ITERATIVE = dict(MEAN_OPTIONS, max_iterations=(50, INTEGER), tolerance_rad=(1e-12, NUMBER))
 ROBUST = dict(ITERATIVE, loss=("huber", TEXT), scale_rad=(0.5, NUMBER), outlier_threshold_rad=(0.0, NUMBER))
 FIT_WEIGHTS = (np.ones(8), ARRAY)

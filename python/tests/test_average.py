@@ -29,6 +29,19 @@ class Means(unittest.TestCase):
                 with self.subTest(mean=mean.__name__, weighted=weights is not None):
                     self.assertLess(same_rotation_quat(mean(q, weights).rotation, expected), 1e-12)
 
+    def test_rotation_only_gives_the_same_rotation_without_statistics(self):
+        q, _ = noisy_readings(300, 0.05, seed=4)
+        for name in ("chordal", "quat-eigen", "karcher", "l1", "nlerp", "huber"):
+            with self.subTest(method=name):
+                full = rotkit.mean(q, method=name)
+                alone = rotkit.mean(q, method=name, rotation_only=True)
+                self.assertLess(same_rotation_quat(alone.rotation, full.rotation), 1e-15)
+                self.assertTrue(math.isnan(alone.rms_residual_rad))
+        # Two readings pi apart: no mean is unique; rotation_only reports it and does not raise.
+        pair = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
+        self.assertRaises(rotkit.DegenerateInput, rotkit.karcher_mean, pair)
+        self.assertFalse(rotkit.karcher_mean(pair, rotation_only=True).unique)
+
     def test_karcher_mean_zeroes_the_sum_of_residual_logs(self):
         q, _ = noisy_readings(200, 0.4, seed=3)
         m = rotkit.karcher_mean(q)
