@@ -194,7 +194,7 @@ py::tuple reduce_kernel(const In& p_in, const In& l_in, const In& r_in) {
 }
 
 // ---- Rotation.align_vectors (scipy's definition; C maps b to a) ----
-// Kabsch / SVD of B = sum w_i a_i b_i^T; rssd = sqrt(max(sum w (|a|^2 + |b|^2) - 2 sum s', 0))
+// Kabsch / SVD of B = sum w_i a_i b_i^T; rssd = sqrt(sum w |a_i - C b_i|^2)
 // with s' the determinant-corrected singular values; sensitivity as scipy's
 // notes (Markley's covariance up to the noise variance):
 // mean(w) / zeta (kappa I + B B^T), zeta = (s0+s1)(s1+s2)(s2+s0), kappa = s0 s1 + s1 s2 + s2 s0.
@@ -213,7 +213,7 @@ py::tuple align_svd(const In& a_in, const In& b_in, const In& w_in) {
   require_shape(w_in, {n}, "weights");
   const double *a = a_in.data(), *b = b_in.data(), *w = w_in.data();
   Mat big_b = Mat::Zero();
-  double norms = 0, weight_sum = 0;
+  double weight_sum = 0;
   Quat q;
   double rssd;
   Mat sensitivity;
@@ -223,7 +223,6 @@ py::tuple align_svd(const In& a_in, const In& b_in, const In& w_in) {
     for (py::ssize_t i = 0; i < n; ++i) {
       const Vec ai(a + 3 * i), bi(b + 3 * i);
       big_b.noalias() += (w[i] * ai) * bi.transpose();
-      norms += w[i] * (ai.squaredNorm() + bi.squaredNorm());
       weight_sum += w[i];
     }
     const Eigen::JacobiSVD<Mat> svd(big_b, Eigen::ComputeFullU | Eigen::ComputeFullV);
@@ -252,7 +251,14 @@ py::tuple align_svd(const In& a_in, const In& b_in, const In& w_in) {
       const Vec d = hessian.partialPivLu().solve(skew_part);
       if (d.allFinite() && d.norm() < 1e-6) c = c * so3::exp(d);
     }
-    rssd = std::sqrt(std::max(norms - 2 * s.sum(), 0.0));
+    // rssd from the residuals themselves, a second pass: scipy's
+    // sum w (|a|^2 + |b|^2) - 2 sum s cancels to ~sqrt(eps) |a| for data that
+    // fit exactly (3e-8 instead of 0), the formula's rounding, not the data's.
+    double ssd = 0;
+    for (py::ssize_t i = 0; i < n; ++i) {
+      ssd += w[i] * (Vec(a + 3 * i) - c * Vec(b + 3 * i)).squaredNorm();
+    }
+    rssd = std::sqrt(ssd);
     const double zeta = (s[0] + s[1]) * (s[1] + s[2]) * (s[2] + s[0]);
     const double kappa = s[0] * s[1] + s[1] * s[2] + s[2] * s[0];
     sensitivity = (weight_sum / static_cast<double>(n)) / zeta * (kappa * Mat::Identity() + big_b * big_b.transpose());

@@ -331,6 +331,18 @@ class AlignVectorsTest(unittest.TestCase):
         two = Rotation.align_vectors(a, b)
         self.assertEqual(len(two), 2)
 
+    def test_rssd_of_an_exact_fit_is_rounding_not_sqrt_eps(self):
+        # Vectors that fit exactly: rssd is the residuals' own size (~1e-16),
+        # not the ~1e-8 that sum |a|^2 + |b|^2 - 2 sum s leaves by cancellation.
+        rng = np.random.default_rng(12)
+        for n in (3, 10, 1000):
+            b = rng.normal(size=(n, 3))
+            a = b @ matrices(random_quats(1, rng)[0]).T
+            r, rssd = Rotation.align_vectors(a, b)
+            direct = np.sqrt(np.sum((a - b @ matrices(r.as_quat()).T) ** 2))
+            self.assertLess(rssd, 1e-13 * np.sqrt(n))
+            self.assertAlmostEqual(rssd, direct, delta=1e-14 * np.sqrt(n))
+
     def test_pi_rotation_and_lengths_as_weights(self):
         # a rotation by pi about z: exact, rssd 0 for unit vectors
         b = np.eye(3)
