@@ -54,4 +54,7 @@ cmake --build "$build_dir" -j "$jobs"
 export ASAN_OPTIONS=abort_on_error=1:detect_leaks=1:check_initialization_order=1:strict_init_order=1:detect_stack_use_after_return=1
 export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 cd "$build_dir"
-ctest --output-on-failure -j "$jobs"
+# The install tests are left to the Release suite: they check packaging
+# (install rules, the exported CMake package, pip), not memory safety, and
+# install_and_find_package runs alone for a minute under the sanitizers.
+ctest --output-on-failure -j "$jobs" -E '^(install_and_find_package|install_binary_has_no_source_paths|python_pip_install)$'
