@@ -813,15 +813,7 @@ class RobustSums : public ResidualChunkConsumer {
       h_ += w * (across * Eigen::Matrix3d::Identity() + (rho2 - across) * unit * unit.transpose());
     }
   }
-  Eigen::Matrix3d sandwich() const {
-    const double n_eff = in_.effective_count();
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    if (!(n_eff > 1)) return Eigen::Matrix3d::Constant(nan);
-    Eigen::FullPivLU<Eigen::Matrix3d> lu(a_);
-    if (!lu.isInvertible()) return Eigen::Matrix3d::Constant(nan);
-    const Eigen::Matrix3d a_inv = lu.inverse();
-    return a_inv * b_ * a_inv.transpose() * (n_eff / (n_eff - 1.0));
-  }
+  Eigen::Matrix3d sandwich() const { return sandwich_from_sums(a_, b_, in_.effective_count()); }
   const Eigen::Matrix3d& hessian() const { return h_; }
 
  private:

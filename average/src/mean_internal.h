@@ -195,6 +195,18 @@ Eigen::Quaterniond quaternion_mean(const Prepared& in, double* relative_gap);
 /// and the relative eigengap (lambda_1 - lambda_2) / weight_sum.
 Eigen::Quaterniond dominant_eigenvector(const Eigen::Matrix4d& k, double weight_sum, double* relative_gap);
 
+/// The sandwich covariance of an M-estimator, A^-1 B A^-T n_eff / (n_eff - 1),
+/// from its sums A = sum w d psi / d e and B = sum w^2 psi psi^T (Huber 1967);
+/// NaN when n_eff <= 1 or A is singular.
+inline Eigen::Matrix3d sandwich_from_sums(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b, double n_eff) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (!(n_eff > 1)) return Eigen::Matrix3d::Constant(nan);
+  Eigen::FullPivLU<Eigen::Matrix3d> lu(a);
+  if (!lu.isInvertible()) return Eigen::Matrix3d::Constant(nan);
+  const Eigen::Matrix3d a_inv = lu.inverse();
+  return a_inv * b * a_inv.transpose() * (n_eff / (n_eff - 1.0));
+}
+
 /// The IRLS weight omega(r) = rho'(r^2) of a residual angle r under `loss`
 /// (core's convention: the cost of r is (1/2) rho(r^2), whose derivative in r
 /// is rho'(r^2) r), and omega'(r) / r = 2 rho''(r^2), the two numbers the
@@ -245,15 +257,7 @@ class SandwichSums : public ResidualChunkConsumer {
       b_ += (w * w) * psi * psi.transpose();
     }
   }
-  Eigen::Matrix3d covariance() const {
-    const double n_eff = in_.effective_count();
-    const double nan = std::numeric_limits<double>::quiet_NaN();
-    if (!(n_eff > 1)) return Eigen::Matrix3d::Constant(nan);
-    Eigen::FullPivLU<Eigen::Matrix3d> lu(a_);
-    if (!lu.isInvertible()) return Eigen::Matrix3d::Constant(nan);
-    const Eigen::Matrix3d a_inv = lu.inverse();
-    return a_inv * b_ * a_inv.transpose() * (n_eff / (n_eff - 1.0));
-  }
+  Eigen::Matrix3d covariance() const { return sandwich_from_sums(a_, b_, in_.effective_count()); }
 
  private:
   const Prepared& in_;

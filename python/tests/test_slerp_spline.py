@@ -8,6 +8,7 @@ rotations for the angular rate and acceleration.
 import unittest
 
 from support import HAVE_SCIPY, needs_scipy, np
+from xyzw_support import angle_between, quat_multiply, random_quats
 
 from rotkit import Rotation, RotationSpline, Slerp
 
@@ -15,25 +16,6 @@ if HAVE_SCIPY:
     from scipy.spatial.transform import Rotation as SciRotation
     from scipy.spatial.transform import RotationSpline as SciRotationSpline
     from scipy.spatial.transform import Slerp as SciSlerp
-
-
-def random_quats(n, rng):
-    q = rng.normal(size=(n, 4))
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
-
-
-def angle_between(q1, q2):
-    """Geodesic angle between quaternion rows, up to sign: 4 asin(min(|a - b|, |a + b|) / 2)
-    (the chord on S^3; full precision near 0, unlike an arccos of the dot product)."""
-    a, b = np.atleast_2d(q1), np.atleast_2d(q2)
-    chord = np.minimum(np.linalg.norm(a - b, axis=-1), np.linalg.norm(a + b, axis=-1))
-    return 4 * np.arcsin(np.clip(chord / 2, 0, 1))
-
-
-def quat_multiply(p, q):
-    pv, pw = p[..., :3], p[..., 3:]
-    qv, qw = q[..., :3], q[..., 3:]
-    return np.concatenate([pw * qv + qw * pv + np.cross(pv, qv), pw * qw - np.sum(pv * qv, -1, keepdims=True)], -1)
 
 
 def conjugate(q):
