@@ -7,7 +7,9 @@
 #include <cstdio>
 #include <fstream>
 #include <sstream>
+#include <streambuf>
 #include <string>
+#include <utility>
 
 #include <Eigen/Geometry>
 
@@ -44,5 +46,18 @@ inline bool exists(const std::string& path) { return std::ifstream(path).good();
   do {                                                                                                 \
     if (!rotkit_data_test::exists(path)) GTEST_SKIP() << (path) << " is absent: shared data not here"; \
   } while (0)
+
+// A stream whose device fails after `good` bytes (an EIO in the middle of a
+// file): istream catches the exception and sets badbit.
+class FailingBuffer : public std::streambuf {
+ public:
+  explicit FailingBuffer(std::string good) : good_(std::move(good)) { setg(&good_[0], &good_[0], &good_[0] + good_.size()); }
+
+ protected:
+  int_type underflow() override { throw std::ios_base::failure("simulated EIO"); }
+
+ private:
+  std::string good_;
+};
 
 }  // namespace rotkit_data_test

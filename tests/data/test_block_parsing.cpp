@@ -36,6 +36,7 @@ namespace {
 
 using namespace rotkit;
 using namespace rotkit::data;
+using rotkit_data_test::FailingBuffer;
 using rotkit_data_test::write_text;
 
 std::uint64_t bits(double v) {
@@ -467,20 +468,6 @@ TEST(DataBlockBoundaries, TwoThreadsOnManyBlocksGiveTheSerialRowsAndErrorLines) 
     expect_same(read_stream(worse, options(2, block)), worse_serial, "bad row, block " + std::to_string(block));
   }
 }
-
-namespace {
-// A stream whose device fails after `good` bytes (EIO in the middle of a file).
-class FailingBuffer : public std::streambuf {
- public:
-  explicit FailingBuffer(std::string good) : good_(std::move(good)) { setg(&good_[0], &good_[0], &good_[0] + good_.size()); }
-
- protected:
-  int_type underflow() override { throw std::ios_base::failure("simulated EIO"); }
-
- private:
-  std::string good_;
-};
-}  // namespace
 
 TEST(DataBlockBoundaries, AReadErrorComesAfterTheGoodRowsAtItsLine) {
   for (std::size_t block : {1, 5, 16, 0}) {

@@ -38,6 +38,7 @@
 using namespace rotkit;
 using namespace rotkit::data;
 using rotkit_data_test::angle_between;
+using rotkit_data_test::FailingBuffer;
 using rotkit_data_test::read_text;
 using rotkit_data_test::scratch;
 using rotkit_data_test::write_text;
@@ -418,21 +419,6 @@ TEST(DataHardeningReadErrors, StandardInputThatFailsIsNotTheEndOfInput) {
   ::rmdir(dir.c_str());
   EXPECT_EQ(what, "<stdin>:1: read error: " + std::string(std::strerror(EISDIR)));
 }
-
-namespace {
-// A stream whose device fails after `good` bytes (an EIO in the middle of a
-// file): istream catches the exception and sets badbit.
-class FailingBuffer : public std::streambuf {
- public:
-  explicit FailingBuffer(std::string good) : good_(std::move(good)) { setg(&good_[0], &good_[0], &good_[0] + good_.size()); }
-
- protected:
-  int_type underflow() override { throw std::ios_base::failure("simulated EIO"); }
-
- private:
-  std::string good_;
-};
-}  // namespace
 
 TEST(DataHardeningReadErrors, AStreamFailingMidwayStopsWithTheLineAfterTheGoodOnes) {
   FailingBuffer buffer("1,0,0,0\n0,1,0,0\n");
