@@ -12,7 +12,17 @@ rotkit_add_module(estimate
     src/solvers.cpp
     src/vector_attitude.cpp
     src/trajectory_evaluation.cpp
+    src/registration/registry.cpp
+    src/registration/kdtree.cpp
+    src/registration/icp.cpp
+    src/registration/global.cpp
   PUBLIC_DEPS rotkit::core
   # Ceres and OpenGV are used only inside src/: no installed estimate header
   # includes them, so consumers need neither.
   PRIVATE_DEPS rotkit::core_ceres rotkit_opengv_wrapper)
+
+# nanoflann (Debian libnanoflann-dev) is header-only and used inside src/registration
+# only: an include path, not a link dependency, so consumers of rotkit::estimate need
+# neither the package nor its headers.
+find_path(ROTKIT_NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
+target_include_directories(rotkit_estimate PRIVATE ${ROTKIT_NANOFLANN_INCLUDE_DIR})

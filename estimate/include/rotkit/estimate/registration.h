@@ -1,0 +1,199 @@
+// Registration of two point clouds WITHOUT known correspondences: the rigid
+// transform (R, t) that maps the source scan onto the target scan,
+//     target ~ R * source + t,
+// as every rotkit fit (fit_result.h). Local methods (ICP) need an initial
+// guess near the answer; the global method needs none.
+//
+// Methods (the registry below; `rotkit register --method`):
+//   point-to-point  Besl & McKay 1992: nearest neighbours, then the Kabsch step.
+//   point-to-plane  Chen & Medioni 1992: minimise ((R s + t - q) . n_q)^2 with
+//                   target normals n_q (PCA over k neighbours), linearised
+//                   Gauss-Newton step per iteration (Low 2004).
+//   generalized     Segal, Haehnel & Thrun, "Generalized-ICP", RSS 2009: the
+//                   plane-to-plane Mahalanobis cost with per-point covariances
+//                   C = U diag(eps, 1, 1) U^T from k neighbours.
+//   global          FPFH features (Rusu, Blodow & Beetz, ICRA 2009) matched
+//                   between the clouds (mutual nearest neighbours in feature
+//                   space), a robust fit of the putative matches (RANSAC or
+//                   GNC-TLS, Yang et al. 2020), then ICP from that guess.
+//
+// Every iteration: correspondences from a KD-tree (nanoflann) within
+// max_correspondence_distance; with overlap < 1 only the best `overlap`
+// fraction of them is kept (trimmed ICP, Chetverikov et al. 2002); a robust
+// loss from core reweights them (IRLS). Coarse to fine: one ICP run per entry
+// of voxel_sizes, each starting from the previous answer.
+//
+// Frames and tangents: the result's covariance is 6x6 over the RIGHT
+// perturbation of the transform, xi = (e, d):
+//     R_true = R * exp(e),   t_true = t + R * d
+// (e, d in the source frame; the same right tangent as every rotkit
+// covariance, docs/conventions.md), in rad^2, rad*unit, unit^2.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "rotkit/core/point_cloud.h"
+#include "rotkit/core/robust_loss.h"
+
+namespace rotkit {
+namespace estimate {
+
+using Matrix6d = Eigen::Matrix<double, 6, 6>;
+using Vector6d = Eigen::Matrix<double, 6, 1>;
+
+/// The cloud type shared with data's readers (core/point_cloud.h).
+using rotkit::PointCloud;
+
+enum class RegistrationMethod { point_to_point, point_to_plane, generalized, global };
+
+/// "point-to-point", "point-to-plane", "generalized", "global".
+const char* to_string(RegistrationMethod method);
+
+/// The robust fit of the putative feature matches of the global method.
+enum class GlobalFit { ransac, gnc_tls };
+
+struct RegistrationOptions {
+  RegistrationMethod method = RegistrationMethod::point_to_point;
+
+  /// Initial guess of the local methods (ignored by the global method's
+  /// coarse stage; its ICP stage starts from the coarse answer).
+  Eigen::Matrix3d initial_rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d initial_translation = Eigen::Vector3d::Zero();
+
+  /// Coarse to fine: voxel sizes (descending, > 0) in the units of the data;
+  /// one ICP run per size on voxel-downsampled clouds (centroid per voxel).
+  /// Empty: one run on the clouds as given.
+  std::vector<double> voxel_sizes;
+  /// Pairs farther apart than this are not correspondences. 0 = automatic:
+  /// 3 x the current voxel size, or, without voxels, 5% of the target's
+  /// bounding-box diagonal (reported in RegistrationResult).
+  double max_correspondence_distance = 0.0;
+  /// IRLS weights of the correspondences (LossKind::none: least squares).
+  RobustLoss loss;
+  /// Trimmed ICP: the fraction in (0, 1] of the correspondences kept in each
+  /// iteration, the closest ones (the expected overlap of the scans).
+  double overlap = 1.0;
+  /// Per ICP run (per voxel level).
+  int max_iterations = 50;
+  /// false: rotation only about the origin (t stays at initial_translation).
+  bool estimate_translation = true;
+
+  /// Convergence of an ICP run: the update's rotation angle (rad) and
+  /// translation (units of the data) both below these, or the relative
+  /// change of the inlier RMSE below relative_rmse.
+  double rotation_tolerance = 1e-7;
+  double translation_tolerance = 1e-7;
+  double relative_rmse = 1e-7;
+
+  /// Neighbours of the PCA normals and of the generalized-ICP covariances.
+  int normal_neighbors = 20;
+
+  /// Global method: FPFH radius (0 = 5 x the coarsest voxel size, or 5% of
+  /// the diagonal), normal radius for the features (0 = 2 x voxel), the
+  /// robust fit of the matches, its inlier threshold (0 = 1.5 x voxel) and
+  /// RANSAC budget and seed (runs are repeatable).
+  double feature_radius = 0.0;
+  double feature_normal_radius = 0.0;
+  GlobalFit global_fit = GlobalFit::ransac;
+  double global_inlier_threshold = 0.0;
+  int global_max_iterations = 100000;
+  unsigned seed = 12345;
+
+  /// Worker threads (0 = every hardware thread). Results do not depend on it.
+  int threads = 0;
+};
+
+/// Directions the geometry does not constrain: eigen-decomposition of the
+/// final 6x6 Gauss-Newton Hessian (in the tangent of the header). An
+/// eigenvalue below `relative_threshold` x the largest (after scaling the
+/// translation block by the cloud's RMS radius, so that the test does not
+/// depend on units) marks an unconstrained direction: a plane leaves two
+/// translations and one rotation free, a cylinder its axis translation and
+/// rotation, a sphere all three rotations.
+struct DegeneracyReport {
+  Vector6d eigenvalues = Vector6d::Zero();   ///< ascending, scaled as above
+  Matrix6d eigenvectors = Matrix6d::Zero();  ///< columns, (e, d) order
+  double relative_threshold = 1e-3;
+  bool degenerate = false;
+  /// One line per free direction, e.g. "translation along (0, 0, 1)",
+  /// "rotation about (0, 0, 1)"; empty when the transform is constrained.
+  std::vector<std::string> free_directions;
+};
+
+struct RegistrationResult {
+  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
+  Eigen::Quaterniond quaternion = Eigen::Quaterniond::Identity();  ///< canonical, w >= 0
+  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
+
+  /// Share of the source points (of the finest level) with a correspondence
+  /// within max_correspondence_distance at the answer (Open3D's fitness).
+  double fitness = 0.0;
+  /// RMS distance over those correspondences (Open3D's inlier_rmse).
+  double inlier_rmse = 0.0;
+  std::size_t correspondences = 0;
+  /// The distance actually used at the finest level (automatic or given).
+  double max_correspondence_distance = 0.0;
+
+  int iterations = 0;      ///< summed over the levels
+  bool converged = false;  ///< the finest level met its tolerance
+  /// The Gauss-Newton Hessian's inverse times the residual variance, in the
+  /// header's right tangent; has_covariance false when it is singular.
+  bool has_covariance = false;
+  Matrix6d covariance = Matrix6d::Zero();
+  DegeneracyReport degeneracy;
+
+  /// Global method: the coarse alignment before ICP and its support.
+  bool has_coarse = false;
+  Eigen::Matrix3d coarse_rotation = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d coarse_translation = Eigen::Vector3d::Zero();
+  std::size_t feature_matches = 0;  ///< putative matches
+  std::size_t coarse_inliers = 0;   ///< matches the coarse fit kept
+
+  const char* method = "";
+  /// What to be wary of, in words (e.g. "did not converge in 50 iterations",
+  /// "fitness 0.12: little overlap"); empty when nothing.
+  std::vector<std::string> warnings;
+};
+
+/// Registers `source` onto `target` with options.method. Throws InvalidInput
+/// for empty clouds, NaN/Inf coordinates, bad options (naming the field);
+/// DegenerateInput when fewer than 3 correspondences are found.
+RegistrationResult register_point_clouds(const PointCloud& source, const PointCloud& target,
+                                         const RegistrationOptions& options = {});
+
+// ---- building blocks (also used by the benchmark and Python) ----
+
+/// Centroid of the points of every occupied voxel of edge `voxel_size`
+/// (normals averaged and renormalised when present). Order: by voxel key.
+PointCloud voxel_downsample(const PointCloud& cloud, double voxel_size);
+
+/// Unit normals by PCA over the k nearest neighbours (the eigenvector of
+/// the smallest eigenvalue of their covariance), oriented towards
+/// `viewpoint` (Rusu 2009, as PCL and Open3D do).
+Eigen::Matrix3Xd estimate_normals(const Eigen::Matrix3Xd& points, int neighbors,
+                                  const Eigen::Vector3d& viewpoint = Eigen::Vector3d::Zero(), int threads = 0);
+
+/// FPFH descriptors (33 bins, Rusu et al. 2009), one column per point,
+/// over neighbours within `radius`; needs normals.
+Eigen::Matrix<double, 33, Eigen::Dynamic> fpfh_features(const PointCloud& cloud, double radius, int threads = 0);
+
+/// One registration method: its name (the CLI's --method), a summary, and
+/// whether it needs normals on the target (estimated when absent).
+struct RegistrationMethodInfo {
+  const char* name;
+  const char* summary;
+  RegistrationMethod method;
+  bool needs_initial_guess;
+};
+
+/// The registry of methods, in the order of help texts.
+const std::vector<RegistrationMethodInfo>& registration_methods();
+/// The entry called `name`; InvalidInput naming the accepted ones otherwise.
+const RegistrationMethodInfo& registration_method(const std::string& name);
+
+}  // namespace estimate
+}  // namespace rotkit

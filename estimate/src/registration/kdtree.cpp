@@ -1,0 +1,72 @@
+#include "kdtree.h"
+
+#include <nanoflann.hpp>
+
+namespace rotkit {
+namespace estimate {
+namespace registration {
+
+namespace {
+// nanoflann's dataset interface over the columns of a 3xN matrix.
+struct ColumnCloud {
+  const Eigen::Matrix3Xd& points;
+  std::size_t kdtree_get_point_count() const { return static_cast<std::size_t>(points.cols()); }
+  double kdtree_get_pt(std::size_t i, std::size_t dim) const {
+    return points(static_cast<Eigen::Index>(dim), static_cast<Eigen::Index>(i));
+  }
+  template <class BBox>
+  bool kdtree_get_bbox(BBox&) const {
+    return false;
+  }
+};
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, ColumnCloud>, ColumnCloud, 3,
+                                                 std::uint32_t>;
+}  // namespace
+
+struct KdTree::Impl {
+  ColumnCloud cloud;
+  Tree tree;
+  Impl(const Eigen::Matrix3Xd& points, int leaf_size)
+      : cloud{points}, tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(static_cast<std::size_t>(leaf_size))) {}
+};
+
+KdTree::KdTree(const Eigen::Matrix3Xd& points, int leaf_size)
+    : points_(points), impl_(std::make_unique<Impl>(points, leaf_size)) {}
+KdTree::~KdTree() = default;
+
+std::size_t KdTree::size() const { return static_cast<std::size_t>(points_.cols()); }
+
+bool KdTree::nearest(const Eigen::Vector3d& query, std::uint32_t& index, double& squared_distance) const {
+  if (points_.cols() == 0) return false;
+  nanoflann::KNNResultSet<double, std::uint32_t> result(1);
+  result.init(&index, &squared_distance);
+  impl_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
+  return result.size() == 1;
+}
+
+std::size_t KdTree::knn(const Eigen::Vector3d& query, std::size_t k, std::vector<std::uint32_t>& indices,
+                        std::vector<double>& squared_distances) const {
+  indices.resize(k);
+  squared_distances.resize(k);
+  if (k == 0 || points_.cols() == 0) {
+    indices.clear();
+    squared_distances.clear();
+    return 0;
+  }
+  const std::size_t found = impl_->tree.knnSearch(query.data(), k, indices.data(), squared_distances.data());
+  indices.resize(found);
+  squared_distances.resize(found);
+  return found;
+}
+
+std::size_t KdTree::radius(const Eigen::Vector3d& query, double radius,
+                           std::vector<std::pair<std::uint32_t, double>>& matches) const {
+  matches.clear();
+  if (points_.cols() == 0) return 0;
+  // nanoflann's L2 adaptors compare squared distances: it takes radius^2.
+  return impl_->tree.radiusSearch(query.data(), radius * radius, matches, nanoflann::SearchParams(32, 0.0f, true));
+}
+
+}  // namespace registration
+}  // namespace estimate
+}  // namespace rotkit

@@ -1,0 +1,124 @@
+// registration.h: the method registry, input validation and the dispatcher.
+#include <cmath>
+#include <string>
+
+#include "detail.h"
+#include "rotkit/core/error.h"
+#include "rotkit/core/registry.h"
+#include "rotkit/core/projection.h"
+
+namespace rotkit {
+namespace estimate {
+
+const char* to_string(RegistrationMethod method) {
+  switch (method) {
+    case RegistrationMethod::point_to_point: return "point-to-point";
+    case RegistrationMethod::point_to_plane: return "point-to-plane";
+    case RegistrationMethod::generalized: return "generalized";
+    case RegistrationMethod::global: return "global";
+  }
+  return "?";
+}
+
+const std::vector<RegistrationMethodInfo>& registration_methods() {
+  static const std::vector<RegistrationMethodInfo> table = {
+      {"point-to-point", "ICP with the Kabsch step (Besl & McKay 1992); needs an initial guess",
+       RegistrationMethod::point_to_point, true},
+      {"point-to-plane", "ICP on the target's tangent planes (Chen & Medioni 1992); needs an initial guess",
+       RegistrationMethod::point_to_plane, true},
+      {"generalized", "generalized ICP, plane-to-plane (Segal et al. 2009); needs an initial guess",
+       RegistrationMethod::generalized, true},
+      {"global", "FPFH feature matches, robust fit, then ICP: no initial guess (Rusu et al. 2009)",
+       RegistrationMethod::global, false},
+  };
+  return table;
+}
+
+const RegistrationMethodInfo& registration_method(const std::string& name) {
+  return lookup_in_registry(registration_methods(), name, "registration method");
+}
+
+namespace {
+
+void check_cloud(const PointCloud& cloud, const char* which) {
+  if (cloud.points.cols() == 0) throw InvalidInput(std::string("register: the ") + which + " cloud is empty");
+  if (cloud.has_normals() && cloud.normals.cols() != cloud.points.cols())
+    throw InvalidInput(std::string("register: the ") + which + " cloud has " + std::to_string(cloud.normals.cols()) +
+                       " normals for " + std::to_string(cloud.points.cols()) + " points");
+  for (Eigen::Index i = 0; i < cloud.points.cols(); ++i) {
+    if (!cloud.points.col(i).allFinite())
+      throw InvalidInput(std::string("register: point ") + std::to_string(i) + " of the " + which +
+                         " cloud is not finite");
+    if (cloud.has_normals() && !cloud.normals.col(i).allFinite())
+      throw InvalidInput(std::string("register: normal ") + std::to_string(i) + " of the " + which +
+                         " cloud is not finite");
+  }
+}
+
+void check_options(const RegistrationOptions& o) {
+  auto bad = [](const char* field, const std::string& why) {
+    throw InvalidInput(std::string("register: ") + field + " " + why);
+  };
+  if (!o.initial_rotation.allFinite() || !is_rotation(o.initial_rotation))
+    bad("initial_rotation", "is not a rotation matrix");
+  if (!o.initial_translation.allFinite()) bad("initial_translation", "is not finite");
+  double previous = HUGE_VAL;
+  for (double v : o.voxel_sizes) {
+    if (!(v > 0.0) || !std::isfinite(v)) bad("voxel_sizes", "must be finite and > 0, got " + format_number(v));
+    if (!(v < previous)) bad("voxel_sizes", "must be in descending order (coarse to fine)");
+    previous = v;
+  }
+  if (!(o.max_correspondence_distance >= 0.0) || !std::isfinite(o.max_correspondence_distance))
+    bad("max_correspondence_distance", "must be finite and >= 0 (0 = automatic)");
+  check_robust_loss(o.loss, "register");
+  if (!(o.overlap > 0.0 && o.overlap <= 1.0)) bad("overlap", "must be in (0, 1], got " + format_number(o.overlap));
+  if (o.max_iterations < 1) bad("max_iterations", "must be >= 1");
+  if (!(o.rotation_tolerance >= 0.0) || !(o.translation_tolerance >= 0.0) || !(o.relative_rmse >= 0.0))
+    bad("tolerances", "must be >= 0");
+  if (o.normal_neighbors < 3) bad("normal_neighbors", "must be >= 3");
+  if (!(o.feature_radius >= 0.0) || !std::isfinite(o.feature_radius)) bad("feature_radius", "must be finite and >= 0");
+  if (!(o.feature_normal_radius >= 0.0) || !std::isfinite(o.feature_normal_radius))
+    bad("feature_normal_radius", "must be finite and >= 0");
+  if (!(o.global_inlier_threshold >= 0.0) || !std::isfinite(o.global_inlier_threshold))
+    bad("global_inlier_threshold", "must be finite and >= 0");
+  if (o.global_max_iterations < 1) bad("global_max_iterations", "must be >= 1");
+  if (o.threads < 0) bad("threads", "must be >= 0 (0 = every hardware thread)");
+}
+
+}  // namespace
+
+RegistrationResult register_point_clouds(const PointCloud& source, const PointCloud& target,
+                                         const RegistrationOptions& options) {
+  check_cloud(source, "source");
+  check_cloud(target, "target");
+  check_options(options);
+  if (options.method != RegistrationMethod::global) {
+    RegistrationResult result = registration::icp(source, target, options);
+    result.method = to_string(options.method);
+    return result;
+  }
+  // Global: coarse alignment from features, then point-to-plane ICP from it,
+  // coarse to fine from the features' voxel size down (as Open3D's pipeline).
+  const registration::CoarseAlignment coarse = registration::global_coarse_alignment(source, target, options);
+  if (!coarse.found)
+    throw DegenerateInput("register: global registration found no consistent feature matches (" +
+                          std::to_string(coarse.matches) + " putative, " + std::to_string(coarse.inliers) +
+                          " consistent); give an initial guess and a local method");
+  RegistrationOptions local = options;
+  local.method = RegistrationMethod::point_to_plane;
+  local.initial_rotation = coarse.rotation;
+  local.initial_translation = coarse.translation;
+  if (local.voxel_sizes.empty() && coarse.voxel_size > 0.0) local.voxel_sizes = {coarse.voxel_size};
+  RegistrationResult result = registration::icp(source, target, local);
+  result.method = to_string(RegistrationMethod::global);
+  result.has_coarse = true;
+  result.coarse_rotation = coarse.rotation;
+  result.coarse_translation = coarse.translation;
+  result.feature_matches = coarse.matches;
+  result.coarse_inliers = coarse.inliers;
+  result.warnings.insert(result.warnings.begin(), coarse.warnings.begin(), coarse.warnings.end());
+  return result;
+}
+
+}  // namespace estimate
+}  // namespace rotkit
