@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Cross-compiles every library source of core, data, average and estimate for
+# Cross-compiles the library sources of core, data, average and estimate that carry architecture-dependent code (all of them with CROSS_ALL=1) for
 # aarch64 to object files, with Debian's cross toolchain (g++-aarch64-linux-gnu,
 # scripts/debian-packages.txt), then syntax-checks them with clang for the
 # same target: the SIMD kernels (core's simd_dispatch.h) must compile where
@@ -33,6 +33,25 @@ for module in core data average estimate; do
 done
 
 mapfile -t sources < <(cd "$here" && find core/src data/src average/src estimate/src -name '*.cpp' | sort)
+# By default (CI) only the sources that carry architecture-dependent code: the
+# ones that name intrinsics, architecture macros, the SIMD dispatch or long
+# double/__float128, or include a header that does (found afresh each run, so
+# a new SIMD file is checked without editing this list). The rest is plain
+# C++17 that the Release and clang builds already compile.
+# CROSS_ALL=1 compiles every source.
+if [[ ${CROSS_ALL:-0} != 1 ]]; then
+  arch_pattern='immintrin|arm_neon|simd_dispatch|residual_kernels|__AVX|__SSE|__x86_64__|__aarch64__|__ARM_NEON|__float128|long double'
+  mapfile -t arch_headers < <(cd "$here" && grep -rlE "$arch_pattern" core data average estimate --include='*.h' |
+                               xargs -r -n1 basename | sort -u)
+  include_pattern=$arch_pattern
+  for h in "${arch_headers[@]}"; do include_pattern+="|[/\"]${h//./\\.}\""; done
+  selected=()
+  for src in "${sources[@]}"; do
+    if grep -qE "$include_pattern" "$here/$src"; then selected+=("$src"); fi
+  done
+  echo "== aarch64: ${#selected[@]} of ${#sources[@]} sources carry architecture-dependent code (CROSS_ALL=1: all)"
+  sources=("${selected[@]}")
+fi
 mkdir -p "$out"
 rm -f "$out"/*.log
 echo "== aarch64: ${#sources[@]} sources with $cross${clang:+, then clang --target=aarch64-linux-gnu -fsyntax-only}"

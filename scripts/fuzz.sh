@@ -36,7 +36,9 @@ if command -v ccache >/dev/null 2>&1; then launcher=(-DCMAKE_CXX_COMPILER_LAUNCH
 
 echo "== configure and build ($BUILD_DIR)"
 mkdir -p "$BUILD_DIR"
-cmake -S "$ROOT/tests/fuzz" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+source "$ROOT/scripts/generator.sh"
+# shellcheck disable=SC2046
+cmake $(rotkit_generator "$BUILD_DIR") -S "$ROOT/tests/fuzz" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
   -DCMAKE_CXX_COMPILER="$CXX_COMPILER" -DCMAKE_C_COMPILER="$C_COMPILER" "${launcher[@]}" >"$BUILD_DIR/configure.log" 2>&1 ||
   { cat "$BUILD_DIR/configure.log" >&2; exit 1; }
 cmake --build "$BUILD_DIR" -j"$JOBS" --target rotkit_fuzzers

@@ -26,12 +26,21 @@ sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit
 # interceptor must find the real one when it starts. clang's shared runtime
 # (libclang_rt.asan) carries the UBSan handlers too.
 link_flags="-fsanitize=address,undefined"
+shared_link_flags="-fsanitize=address,undefined"
+module_link_flags=""  # the Python extension: as CMake links it by default, plus lld below
 if "$cxx" --version | grep -q clang; then
   asan_runtime="$("$cxx" -print-file-name=libclang_rt.asan-x86_64.so):$("$cxx" -print-file-name=libstdc++.so)"
   # Executables on the shared runtime too (GCC's default), so that one
   # started from a Python test, which inherits the preload, does not carry a
   # second, static ASan runtime (ASan refuses to start then).
   link_flags="$link_flags -shared-libsan -Wl,-rpath,$(dirname "${asan_runtime%%:*}")"
+  # lld (Debian's lld) links the instrumented test programs several times
+  # faster than GNU ld.
+  if command -v ld.lld >/dev/null 2>&1; then
+    link_flags="$link_flags -fuse-ld=lld"
+    shared_link_flags="$shared_link_flags -fuse-ld=lld"
+    module_link_flags="-fuse-ld=lld"
+  fi
 else
   # GCC 12 warns -Wmaybe-uninitialized inside <regex>'s std::function under the
   # sanitizers' instrumentation (false positives; the Release build has none).
@@ -44,9 +53,11 @@ done
 # The Google Benchmark programs off (the Release build compiles them; they run
 # no test), which keeps CI within its budget; the benchmark harness that tests
 # run (rotkit-bench, bench/accuracy, bench/graph) is built all the same.
-cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$cxx" \
+source "$here/scripts/generator.sh"
+# shellcheck disable=SC2046
+cmake $(rotkit_generator "$build_dir") -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$cxx" \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_CXX_FLAGS="$sanitize" \
-  -DCMAKE_EXE_LINKER_FLAGS="$link_flags" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" \
+  -DCMAKE_EXE_LINKER_FLAGS="$link_flags" -DCMAKE_SHARED_LINKER_FLAGS="$shared_link_flags" -DCMAKE_MODULE_LINKER_FLAGS="$module_link_flags" \
   -DROTKIT_BUILD_TESTS=ON -DROTKIT_BUILD_BENCHMARKS=OFF \
   -DROTKIT_PYTHON_TEST_PRELOAD="$asan_runtime" >/dev/null
 cmake --build "$build_dir" -j "$jobs"

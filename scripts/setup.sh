@@ -23,5 +23,7 @@ if (( ${#missing[@]} )); then
 fi
 
 jobs=$(nproc 2>/dev/null || echo 2)
-cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DROTKIT_BUILD_TESTS=ON >/dev/null
+source "$here/scripts/generator.sh"
+# shellcheck disable=SC2046
+cmake $(rotkit_generator "$build_dir") -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DROTKIT_BUILD_TESTS=ON >/dev/null
 cmake --build "$build_dir" -j "$jobs"

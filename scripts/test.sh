@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Set up (missing Debian packages, Release build with tests, g++), then run
-# the whole test suite; compile the libraries for aarch64 (object files, the
+# the whole test suite; compile the architecture-dependent library sources for aarch64 (object files, the
 # cross toolchain); then the same suite built with clang++ and
 # AddressSanitizer + UndefinedBehaviorSanitizer, and every fuzz harness for a
 # fixed budget.
@@ -27,7 +27,7 @@ stage "Release build and test suite"
 run_ctest "$build_dir" release
 
 if [[ ${ROTKIT_TEST_PLAIN_ONLY:-0} != 1 ]]; then
-  stage "aarch64 cross-compile of core, data, average, estimate (object files)"
+  stage "aarch64 cross-compile of the architecture-dependent sources of core, data, average, estimate (object files)"
   "$here/scripts/cross_aarch64.sh" "${CROSS_BUILD_DIR:-$here/build-aarch64}"
   stage "clang++ AddressSanitizer + UndefinedBehaviorSanitizer build and test suite"
   "$here/scripts/sanitize.sh" "${ASAN_BUILD_DIR:-$here/build-asan}" | tee "$logs/asan"
