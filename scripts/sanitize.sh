@@ -50,7 +50,10 @@ fi
 for lib in ${asan_runtime//:/ }; do
   [[ -f $lib ]] || { echo "sanitize.sh: sanitizer runtime $lib not found (clang: apt-get install libclang-rt-14-dev)" >&2; exit 2; }
 done
-# The Google Benchmark programs off (the Release build compiles them; they run
+# The test programs at -O0 (ROTKIT_TEST_COMPILE_OPTIONS; the libraries, the
+# command line and the Python extension stay at -O1): it halves their compile
+# time, the larger part of this build, and what the sanitizers check is the
+# same code. The Google Benchmark programs off (the Release build compiles them; they run
 # no test), which keeps CI within its budget; the benchmark harness that tests
 # run (rotkit-bench, bench/accuracy, bench/graph) is built all the same.
 source "$here/scripts/generator.sh"
@@ -58,7 +61,7 @@ source "$here/scripts/generator.sh"
 cmake $(rotkit_generator "$build_dir") -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER="$cxx" \
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_CXX_FLAGS="$sanitize" \
   -DCMAKE_EXE_LINKER_FLAGS="$link_flags" -DCMAKE_SHARED_LINKER_FLAGS="$shared_link_flags" -DCMAKE_MODULE_LINKER_FLAGS="$module_link_flags" \
-  -DROTKIT_BUILD_TESTS=ON -DROTKIT_BUILD_BENCHMARKS=OFF \
+  -DROTKIT_BUILD_TESTS=ON -DROTKIT_BUILD_BENCHMARKS=OFF -DROTKIT_TEST_COMPILE_OPTIONS=-O0 \
   -DROTKIT_PYTHON_TEST_PRELOAD="$asan_runtime" >/dev/null
 cmake --build "$build_dir" -j "$jobs"
 

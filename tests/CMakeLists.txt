@@ -5,6 +5,7 @@ include(GoogleTest)
 # discovered by ctest. ROTKIT_SOURCE_DIR and ROTKIT_SHARED_DATA_DIR let tests
 # find committed vectors and ../shared/data (absent in some checkouts: the
 # tests that need it skip with a message).
+set(ROTKIT_TEST_COMPILE_OPTIONS "" CACHE STRING "compiler options added to the test programs only (scripts/sanitize.sh: -O0)")
 function(rotkit_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -14,6 +15,13 @@ function(rotkit_add_test name)
       ROTKIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
       ROTKIT_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   rotkit_target_warnings(${name})
+  # Extra flags for the test programs only (after the build type's, so that
+  # e.g. -O0 wins): the sanitizer build compiles them at -O0, which halves their
+  # compile time, while the libraries they test stay at that build's -O1.
+  if(ROTKIT_TEST_COMPILE_OPTIONS)
+    separate_arguments(test_options UNIX_COMMAND "${ROTKIT_TEST_COMPILE_OPTIONS}")
+    target_compile_options(${name} PRIVATE ${test_options})
+  endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
