@@ -17,7 +17,7 @@
 namespace rotkit {
 namespace estimate {
 
-FitResult bearing_rotation_only(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
+FitResult bearing_rotation_only(PointsView source_bearings, PointsView target_bearings,
                                 const FitOptions& options) {
   detail::check_inputs(source_bearings, target_bearings, options.weights, "rotation-only");
   detail::check_fit_options(options, "rotation-only");
@@ -48,7 +48,7 @@ FitResult bearing_rotation_only(const Eigen::Matrix3Xd& source_bearings, const E
   return result;
 }
 
-FitResult bearing_eigensolver(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
+FitResult bearing_eigensolver(PointsView source_bearings, PointsView target_bearings,
                               const EigensolverOptions& options) {
   detail::check_inputs(source_bearings, target_bearings, options.weights, "eigensolver");
   if (source_bearings.cols() < 5) {

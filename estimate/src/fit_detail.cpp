@@ -20,7 +20,7 @@ namespace {
 
 std::string index_text(Eigen::Index i) { return std::to_string(static_cast<long long>(i)); }
 
-[[noreturn]] void throw_first_non_finite(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target) {
+[[noreturn]] void throw_first_non_finite(PointsView source, PointsView target) {
   for (Eigen::Index i = 0; i < source.cols(); ++i) {
     if (!source.col(i).allFinite()) throw InvalidInput("source point " + index_text(i) + " is not finite");
     if (!target.col(i).allFinite()) throw InvalidInput("target point " + index_text(i) + " is not finite");
@@ -30,7 +30,7 @@ std::string index_text(Eigen::Index i) { return std::to_string(static_cast<long 
 
 }  // namespace
 
-void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitWeights& weights,
+void check_inputs(PointsView source, PointsView target, const FitWeights& weights,
                   const char* method) {
   if (source.cols() != target.cols()) {
     throw InvalidInput(std::string(method) + ": source has " + index_text(source.cols()) + " points, target " +
@@ -182,7 +182,7 @@ int half_exponent(double x) { return x > 0.0 ? std::ilogb(x) / 2 : 0; }
 
 // Largest |coordinate - origin| of a 3xN set, +inf (or NaN) when a
 // coordinate or a difference is not finite.
-double max_deviation(const Eigen::Matrix3Xd& m, const Eigen::Vector3d& origin) {
+double max_deviation(PointsView m, const Eigen::Vector3d& origin) {
   double largest = 0.0;
   for (Eigen::Index i = 0; i < m.cols(); ++i) {
     for (int k = 0; k < 3; ++k) {
@@ -215,7 +215,7 @@ double scale_free_norm(const double* v) {
   return m * std::sqrt(x * x + y * y + z * z);
 }
 
-Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitWeights& weights,
+Moments accumulate(PointsView source, PointsView target, const FitWeights& weights,
                    bool center) {
   const Eigen::Index n = source.cols();
   const LargestWeight heaviest = largest_weight(weights);
@@ -297,7 +297,7 @@ Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targe
   return m;
 }
 
-Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+Moments accumulate_directions(PointsView source, PointsView target,
                               const FitWeights& weights) {
   Moments m;
   const Eigen::Index n = source.cols();
@@ -484,7 +484,7 @@ void set_rotation(const Eigen::Matrix3d& r, FitResult* result) {
   result->rotation = result->quaternion.toRotationMatrix();
 }
 
-void point_statistics(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitWeights& weights,
+void point_statistics(PointsView source, PointsView target, const FitWeights& weights,
                       const Moments& m, int parameters, FitResult* result) {
   // Everything in the normalized units of m (data / scale, weights /
   // weight_scale): c_n = c source_scale / target_scale is the scale between

@@ -43,7 +43,7 @@ struct Moments {
 
 /// Throws InvalidInput unless source and target are 3xN of equal N >= 1 and
 /// every weight is finite and > 0 (with the index of the first bad one).
-void check_inputs(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitWeights& weights,
+void check_inputs(PointsView source, PointsView target, const FitWeights& weights,
                   const char* method);
 
 /// Throws InvalidInput ("<method>: degeneracy_tolerance must be ...") unless
@@ -62,12 +62,12 @@ inline void check_fit_options(const FitOptions& options, const char* method) {
 /// of squares about it is at most N + 1 times the centered one, whatever
 /// the weights) and centered at the end. Throws InvalidInput naming the
 /// first non-finite coordinate when a sum is not finite.
-Moments accumulate(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitWeights& weights,
+Moments accumulate(PointsView source, PointsView target, const FitWeights& weights,
                    bool center);
 
 /// As accumulate, for unit directions: each column normalized first (a zero
 /// or non-finite column throws InvalidInput), never centered.
-Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+Moments accumulate_directions(PointsView source, PointsView target,
                               const FitWeights& weights);
 
 /// Fills singular_values, determinant_sign, conditioning, coplanar and
@@ -85,8 +85,8 @@ Moments accumulate_directions(const Eigen::Matrix3Xd& source, const Eigen::Matri
 /// any solver forming B in double is ~eps / conditioning rad). `geometry`
 /// (may be null: then the weighted test alone decides) is the data.
 struct Geometry {
-  const Eigen::Matrix3Xd* source = nullptr;
-  const Eigen::Matrix3Xd* target = nullptr;
+  const PointsView* source = nullptr;
+  const PointsView* target = nullptr;
   bool directions = false;  ///< unit directions (else points)
   bool center = true;       ///< points: centered
   const FitWeights* weights = nullptr;
@@ -124,7 +124,7 @@ void set_rotation(const Eigen::Matrix3d& r, FitResult* result);
 /// digits, in which case it is recomputed exactly from the data).
 /// `parameters` counts the estimated parameters (3 rotation + 3 translation
 /// + 1 scale) for the residual variance.
-void point_statistics(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitWeights& weights,
+void point_statistics(PointsView source, PointsView target, const FitWeights& weights,
                       const Moments& m, int parameters, FitResult* result);
 
 /// rmse and covariance of a direction fit: sum w |t - R s|^2 = 2 (W - tr(R^T B))

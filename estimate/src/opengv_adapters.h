@@ -15,7 +15,7 @@ namespace detail {
 
 /// Columns as OpenGV bearing vectors, normalized; throws InvalidInput for a
 /// zero or non-finite column, naming `what` and the index.
-inline opengv::bearingVectors_t to_bearings(const Eigen::Matrix3Xd& m, const char* what) {
+inline opengv::bearingVectors_t to_bearings(PointsView m, const char* what) {
   opengv::bearingVectors_t out;
   out.reserve(static_cast<std::size_t>(m.cols()));
   for (Eigen::Index i = 0; i < m.cols(); ++i) {
@@ -30,7 +30,7 @@ inline opengv::bearingVectors_t to_bearings(const Eigen::Matrix3Xd& m, const cha
   return out;
 }
 
-inline opengv::points_t to_points(const Eigen::Matrix3Xd& m) {
+inline opengv::points_t to_points(PointsView m) {
   opengv::points_t out;
   out.reserve(static_cast<std::size_t>(m.cols()));
   for (Eigen::Index i = 0; i < m.cols(); ++i) out.push_back(m.col(i));

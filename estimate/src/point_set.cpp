@@ -37,7 +37,7 @@ SvdFactors cross_svd(const Eigen::Matrix3d& b) {
 // The common shape of the three point fits: moments, rotation, translation,
 // statistics.
 template <typename Solve>
-FitResult point_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options,
+FitResult point_fit(PointsView source, PointsView target, const FitOptions& options,
                     const char* method, bool with_scale, Solve solve) {
   detail::check_inputs(source, target, options.weights, method);
   detail::check_fit_options(options, method);
@@ -59,7 +59,7 @@ FitResult point_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targ
 
 }  // namespace
 
-FitResult kabsch(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
+FitResult kabsch(PointsView source, PointsView target, const FitOptions& options) {
   return point_fit(source, target, options, "kabsch", false, [&](const detail::Moments& m, const detail::Geometry& g, FitResult* r) {
     const SvdFactors f = cross_svd(m.cross);
     detail::set_conditioning(f.s, f.d, m, options, degenerate_reason(options.estimate_translation), r, &g);
@@ -69,7 +69,7 @@ FitResult kabsch(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
   });
 }
 
-FitResult horn(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
+FitResult horn(PointsView source, PointsView target, const FitOptions& options) {
   return point_fit(source, target, options, "horn", false, [&](const detail::Moments& m, const detail::Geometry& g, FitResult* r) {
     detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, options,
                              degenerate_reason(options.estimate_translation), r, &g);
@@ -83,7 +83,7 @@ FitResult horn(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, c
   });
 }
 
-FitResult umeyama(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
+FitResult umeyama(PointsView source, PointsView target, const FitOptions& options) {
   return point_fit(source, target, options, "umeyama", true, [&](const detail::Moments& m, const detail::Geometry& g, FitResult* r) {
     // Sigma_xy = B / W (Eq. 38) = U D V^T; S = diag(1, 1, d) (Eqs. 39, 43).
     const SvdFactors f = cross_svd(m.cross);

@@ -43,7 +43,7 @@ class Seeded : public Problem {
 class OriginRotationProblem : public opengv::sac::SampleConsensusProblem<opengv::rotation_t> {
  public:
   using model_t = opengv::rotation_t;
-  OriginRotationProblem(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, unsigned seed)
+  OriginRotationProblem(PointsView source, PointsView target, unsigned seed)
       : opengv::sac::SampleConsensusProblem<model_t>(false), source_(source), target_(target) {
     rng_alg_.seed(seed);
     rng_gen_.reset(new std::function<int()>(std::bind(*rng_dist_, rng_alg_)));
@@ -77,11 +77,11 @@ class OriginRotationProblem : public opengv::sac::SampleConsensusProblem<opengv:
     }
     return true;
   }
-  const Eigen::Matrix3Xd& source_;
-  const Eigen::Matrix3Xd& target_;
+  PointsView source_;
+  PointsView target_;
 };
 
-Eigen::Matrix3Xd select(const Eigen::Matrix3Xd& m, const std::vector<int>& indices) {
+Eigen::Matrix3Xd select(PointsView m, const std::vector<int>& indices) {
   Eigen::Matrix3Xd out(3, indices.size());
   for (std::size_t k = 0; k < indices.size(); ++k) out.col(static_cast<Eigen::Index>(k)) = m.col(indices[k]);
   return out;
@@ -110,7 +110,7 @@ std::vector<int> inliers_of(Eigen::Index n, double threshold, Residual residual)
 
 }  // namespace
 
-FitResult ransac_point_cloud(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+FitResult ransac_point_cloud(PointsView source, PointsView target,
                              const RansacOptions& options) {
   detail::check_inputs(source, target, FitWeights{}, "ransac");
   check_ransac_options(options, "ransac");
@@ -175,7 +175,7 @@ FitResult ransac_point_cloud(const Eigen::Matrix3Xd& source, const Eigen::Matrix
   return result;
 }
 
-FitResult ransac_rotation_only(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
+FitResult ransac_rotation_only(PointsView source_bearings, PointsView target_bearings,
                                const RansacOptions& options) {
   detail::check_inputs(source_bearings, target_bearings, FitWeights{}, "ransac");
   check_ransac_options(options, "ransac");

@@ -25,7 +25,7 @@ namespace estimate {
 
 namespace {
 
-Eigen::Matrix3Xd normalized_columns(const Eigen::Matrix3Xd& m, const char* what) {
+Eigen::Matrix3Xd normalized_columns(PointsView m, const char* what) {
   Eigen::Matrix3Xd out = m;
   for (Eigen::Index i = 0; i < m.cols(); ++i) {
     // Scale-free norm: |v|^2 of a 1e-200 vector underflows to 0.
@@ -79,7 +79,7 @@ struct NormalizedData {
   double unit() const { return k * std::sqrt(omega); }
 };
 
-NormalizedData normalize_data(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix3Xd& target_in,
+NormalizedData normalize_data(PointsView source_in, PointsView target_in,
                               const RefineOptions& options) {
   NormalizedData d;
   d.with_translation = options.estimate_translation && !options.directions;
@@ -223,19 +223,22 @@ InlierSet select_inliers(const NormalizedData& d, const Eigen::Matrix3d& rotatio
 // Conditioning (and the degeneracy test) of the inliers in data units (the
 // moments are scale-free), and their rmse. Returns the residual sum of
 // squares over the inliers, normalized units.
-double inlier_statistics(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix3Xd& target_in,
+double inlier_statistics(PointsView source_in, PointsView target_in,
                          const NormalizedData& d, const InlierSet& inliers, const RefineOptions& options,
                          FitResult* result) {
   const std::vector<int>& used = inliers.indices;
   Eigen::Matrix3Xd s_in(3, used.size()), t_in(3, used.size());
+  const PointsView source_used = options.directions ? PointsView(d.source) : source_in;
+  const PointsView target_used = options.directions ? PointsView(d.target) : target_in;
   for (std::size_t j = 0; j < used.size(); ++j) {
-    s_in.col(static_cast<Eigen::Index>(j)) = (options.directions ? d.source : source_in).col(used[j]);
-    t_in.col(static_cast<Eigen::Index>(j)) = (options.directions ? d.target : target_in).col(used[j]);
+    s_in.col(static_cast<Eigen::Index>(j)) = source_used.col(used[j]);
+    t_in.col(static_cast<Eigen::Index>(j)) = target_used.col(used[j]);
   }
   const detail::Moments m = detail::accumulate(s_in, t_in, inliers.weights, d.with_translation);
+  const PointsView s_view(s_in), t_view(t_in);
   FitOptions conditioning_options;
   conditioning_options.degeneracy_tolerance = options.degeneracy_tolerance;
-  const detail::Geometry geometry{&s_in, &t_in, options.directions, d.with_translation, &inliers.weights};
+  const detail::Geometry geometry{&s_view, &t_view, options.directions, d.with_translation, &inliers.weights};
   detail::set_conditioning(detail::fast_singular_values(m.cross), m.cross.determinant(), m, conditioning_options,
                            "ceres: the inliers do not fix a unique rotation", result, &geometry);
   double ss = 0.0, w_sum = 0.0;
@@ -284,7 +287,7 @@ void rotation_covariance(RefineProblem* problem, const NormalizedData& d, std::s
 
 }  // namespace
 
-FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix3Xd& target_in,
+FitResult refine_rotation(PointsView source_in, PointsView target_in,
                           const FitResult& initial, const RefineOptions& options) {
   detail::check_inputs(source_in, target_in, options.weights, "ceres");
   check_refine_options(options);
@@ -311,7 +314,7 @@ FitResult refine_rotation(const Eigen::Matrix3Xd& source_in, const Eigen::Matrix
   return result;
 }
 
-FitResult ceres_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const RefineOptions& options) {
+FitResult ceres_fit(PointsView source, PointsView target, const RefineOptions& options) {
   FitOptions closed = options;
   closed.estimate_translation = options.estimate_translation && !options.directions;
   const FitResult initial =

@@ -25,10 +25,10 @@ void refuse_weights(const SolverOptions& o, const char* method) {
   if (!o.weights.values.empty()) throw InvalidInput(std::string(method) + ": is unweighted: weights are not accepted");
 }
 
-using ClosedForm = FitResult (*)(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&, const FitOptions&);
+using ClosedForm = FitResult (*)(PointsView, PointsView, const FitOptions&);
 
 template <ClosedForm Solve, const char* Name>
-FitResult closed_form(const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t, const SolverOptions& o) {
+FitResult closed_form(PointsView s, PointsView t, const SolverOptions& o) {
   refuse_loss(o, Name);
   return Solve(s, t, o);
 }
@@ -36,14 +36,14 @@ FitResult closed_form(const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t, cons
 constexpr char kKabsch[] = "kabsch", kHorn[] = "horn", kUmeyama[] = "umeyama", kQMethod[] = "q-method",
                kSvd[] = "svd", kFlae[] = "flae";
 
-FitResult quest_entry(const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t, const SolverOptions& o) {
+FitResult quest_entry(PointsView s, PointsView t, const SolverOptions& o) {
   refuse_loss(o, "quest");
   QuestOptions q;
   static_cast<FitOptions&>(q) = o;
   return quest(s, t, q);
 }
 
-FitResult ceres_entry(const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t, const SolverOptions& o) {
+FitResult ceres_entry(PointsView s, PointsView t, const SolverOptions& o) {
   RefineOptions r;
   static_cast<FitOptions&>(r) = o;
   r.loss = o.loss;
@@ -60,22 +60,22 @@ RansacOptions ransac_options(const SolverOptions& o, const char* method) {
   return r;
 }
 
-FitResult ransac_entry(const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t, const SolverOptions& o) {
+FitResult ransac_entry(PointsView s, PointsView t, const SolverOptions& o) {
   return ransac_point_cloud(s, t, ransac_options(o, "ransac"));
 }
 
-FitResult ransac_rotation_only_entry(const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t, const SolverOptions& o) {
+FitResult ransac_rotation_only_entry(PointsView s, PointsView t, const SolverOptions& o) {
   RansacOptions r = ransac_options(o, "ransac-rotation-only");
   r.estimate_translation = false;
   return ransac_rotation_only(s, t, r);
 }
 
-FitResult rotation_only_entry(const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t, const SolverOptions& o) {
+FitResult rotation_only_entry(PointsView s, PointsView t, const SolverOptions& o) {
   refuse_loss(o, "rotation-only");
   return bearing_rotation_only(s, t, o);
 }
 
-FitResult eigensolver_entry(const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t, const SolverOptions& o) {
+FitResult eigensolver_entry(PointsView s, PointsView t, const SolverOptions& o) {
   refuse_loss(o, "eigensolver");
   EigensolverOptions e;
   static_cast<FitOptions&>(e) = o;
@@ -164,7 +164,7 @@ const std::vector<FitSolver>& fit_solvers() {
 
 const FitSolver& find_solver(const std::string& name) { return lookup_in_registry(fit_solvers(), name, "solver"); }
 
-FitResult fit_with(const std::string& name, const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+FitResult fit_with(const std::string& name, PointsView source, PointsView target,
                    const SolverOptions& options) {
   return find_solver(name).fit(source, target, options);
 }

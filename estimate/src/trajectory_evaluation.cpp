@@ -412,7 +412,7 @@ Alignment align(const Trajectory& reference, const Trajectory& estimate, const A
       }
       FitResult fit;
       try {
-        fit = options.kind == AlignmentKind::se3 ? kabsch(source, target) : umeyama(source, target);
+        fit = options.kind == AlignmentKind::se3 ? estimate::kabsch(source, target) : estimate::umeyama(source, target);
       } catch (const DegenerateInput& e) {
         throw DegenerateInput(kind_name + " alignment refused: the positions of the " + std::to_string(used) +
                               " poses used do not fix it (" + e.what() + ")");

@@ -49,7 +49,7 @@ Spectrum fast_spectrum(const Eigen::Matrix3d& b) { return {detail::fast_singular
 // the statistics (rmse, Shuster's covariance). Only `spectrum` (B's singular
 // values: closed form, or the solver's own SVD) and `solve` differ.
 template <typename SpectrumStep, typename SolveStep>
-FitResult wahba_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options,
+FitResult wahba_fit(PointsView source, PointsView target, const FitOptions& options,
                     const char* method, SpectrumStep spectrum, SolveStep solve) {
   detail::check_inputs(source, target, options.weights, method);
   detail::check_fit_options(options, method);
@@ -202,14 +202,14 @@ Eigen::Vector4d null_vector_from_adjugate(const Eigen::Matrix4d& k, double lambd
 
 }  // namespace
 
-FitResult davenport_q_method(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+FitResult davenport_q_method(PointsView source, PointsView target,
                              const FitOptions& options) {
   return wahba_fit(source, target, options, "q-method", fast_spectrum, [](const detail::Moments& m, FitResult* r) {
     set_quaternion_wxyz(davenport_eigenvector(m.cross), r);
   });
 }
 
-FitResult quest(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const QuestOptions& options) {
+FitResult quest(PointsView source, PointsView target, const QuestOptions& options) {
   if (options.max_newton_iterations < 1) throw InvalidInput("quest: max_newton_iterations must be >= 1");
   return wahba_fit(source, target, options, "quest", fast_spectrum, [&](const detail::Moments& m, FitResult* r) {
     if (r->conditioning < kEigenFallbackConditioning) {
@@ -236,7 +236,7 @@ FitResult quest(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, 
   });
 }
 
-FitResult wahba_svd(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
+FitResult wahba_svd(PointsView source, PointsView target, const FitOptions& options) {
   // The SVD gives both the spectrum and the rotation: computed once.
   Eigen::JacobiSVD<Eigen::Matrix3d> svd;
   double d = 1.0;
@@ -252,7 +252,7 @@ FitResult wahba_svd(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targ
   });
 }
 
-FitResult flae(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options) {
+FitResult flae(PointsView source, PointsView target, const FitOptions& options) {
   return wahba_fit(source, target, options, "flae", fast_spectrum, [](const detail::Moments& m, FitResult* r) {
     if (r->conditioning < kEigenFallbackConditioning) {
       // As QUEST: the analytic quartic root squares the conditioning.
@@ -280,7 +280,7 @@ FitResult flae(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, c
   });
 }
 
-Eigen::Matrix3d attitude_covariance(const Eigen::Matrix3Xd& source_directions, const std::vector<double>& sigmas_rad) {
+Eigen::Matrix3d attitude_covariance(PointsView source_directions, const std::vector<double>& sigmas_rad) {
   if (static_cast<Eigen::Index>(sigmas_rad.size()) != source_directions.cols()) {
     throw InvalidInput("attitude_covariance: " + std::to_string(sigmas_rad.size()) + " sigmas for " +
                        std::to_string(source_directions.cols()) + " directions");

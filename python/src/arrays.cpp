@@ -297,6 +297,13 @@ Eigen::Matrix3Xd points_3xn(const py::handle& object, const char* name) {
   return m;
 }
 
+PointsArray points_view(const py::handle& object, const char* name) {
+  Batch b = as_batch(object, {3}, name);
+  if (b.single) throw InvalidInput(std::string(name) + " must have shape (N, 3): one row per point");
+  const double* data = b.array.data();
+  return PointsArray{std::move(b.array), Eigen::Map<const Eigen::Matrix3Xd>(data, 3, b.count)};
+}
+
 std::vector<double> weights_of(const py::object& weights, py::ssize_t n, const char* name) {
   if (weights.is_none()) return {};
   const Array w = numeric_array(weights, name);

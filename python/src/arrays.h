@@ -123,6 +123,14 @@ inline py::ssize_t pick(const Batch& b, py::ssize_t i) { return b.single ? 0 : i
 
 /// (N, 3) points as rotkit's 3 x N columns.
 Eigen::Matrix3Xd points_3xn(const py::handle& object, const char* name);
+/// (N, 3) points as a 3 x N view of the array: a float64 C-contiguous array is
+/// read in place (row-major (N, 3) is column-major (3, N)), anything else is
+/// converted once (as_batch); `array` keeps the memory alive.
+struct PointsArray {
+  Array array;
+  Eigen::Map<const Eigen::Matrix3Xd> points;
+};
+PointsArray points_view(const py::handle& object, const char* name);
 /// Optional weights: None or a length-N sequence.
 std::vector<double> weights_of(const py::object& weights, py::ssize_t n, const char* name);
 

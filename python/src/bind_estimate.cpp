@@ -12,6 +12,8 @@
 #include "bindings.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/quaternion.h"
+#include <memory>
+
 #include "rotkit/estimate/estimate.h"
 
 namespace rotkit {
@@ -21,17 +23,28 @@ namespace {
 
 namespace est = rotkit::estimate;
 
+// The two (N, 3) arguments, named as the function's parameters are, as
+// views of the arrays (float64 C order read in place: the fits take
+// estimate::PointsView and copy nothing).
 struct Pair {
-  Eigen::Matrix3Xd source, target;
+  PointsArray source_array, target_array;
+  const Eigen::Map<const Eigen::Matrix3Xd>& source;
+  const Eigen::Map<const Eigen::Matrix3Xd>& target;
+  Pair(PointsArray s, PointsArray t)
+      : source_array(std::move(s)), target_array(std::move(t)), source(source_array.points),
+        target(target_array.points) {}
+  Pair(const Pair&) = delete;
+  Pair& operator=(const Pair&) = delete;
 };
 
-// The two (N, 3) arguments, named as the function's parameters are.
-Pair pair_of(const py::handle& source, const py::handle& target, const char* source_name = "source",
-             const char* target_name = "target") {
-  Pair p{points_3xn(source, source_name), points_3xn(target, target_name)};
-  if (p.source.cols() != p.target.cols()) {
-    throw InvalidInput(std::string(source_name) + " has " + std::to_string(p.source.cols()) + " rows and " +
-                       target_name + " " + std::to_string(p.target.cols()) + ": one row per correspondence in both");
+std::unique_ptr<Pair> pair_of(const py::handle& source, const py::handle& target, const char* source_name = "source",
+                              const char* target_name = "target") {
+  PointsArray s = points_view(source, source_name);  // in order: the source's error first
+  PointsArray t = points_view(target, target_name);
+  auto p = std::make_unique<Pair>(std::move(s), std::move(t));
+  if (p->source.cols() != p->target.cols()) {
+    throw InvalidInput(std::string(source_name) + " has " + std::to_string(p->source.cols()) + " rows and " +
+                       target_name + " " + std::to_string(p->target.cols()) + ": one row per correspondence in both");
   }
   return p;
 }
@@ -84,7 +97,8 @@ void def_point_fit(py::module_& m, const est::FitSolver& solver) {
   m.def(solver.identifier, [f](const py::handle& source, const py::handle& target, const py::object& weights,
                                const py::object& translation, const py::object& inverse_variances,
                                const py::object& degeneracy_tolerance) {
-    const Pair p = pair_of(source, target);
+    const auto pp = pair_of(source, target);
+    const Pair& p = *pp;
     const est::SolverOptions o = solver_options(fit_options(weights, p.source.cols(), flag(translation, "translation"),
                                                             inverse_variances, degeneracy_tolerance));
     return finite_fit(without_gil([&] { return f(p.source, p.target, o); }));
@@ -96,7 +110,8 @@ void def_wahba(py::module_& m, const est::FitSolver& solver) {
   const est::SolverEntry f = solver.fit;
   m.def(solver.identifier, [f](const py::handle& source, const py::handle& target, const py::object& weights,
                                const py::object& inverse_variances, const py::object& degeneracy_tolerance) {
-    const Pair p = pair_of(source, target);
+    const auto pp = pair_of(source, target);
+    const Pair& p = *pp;
     const est::SolverOptions o =
         solver_options(fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance));
     return finite_fit(without_gil([&] { return f(p.source, p.target, o); }));
@@ -107,7 +122,8 @@ void def_wahba(py::module_& m, const est::FitSolver& solver) {
 void def_bearing_fit(py::module_& m, const est::FitSolver& solver) {
   const est::SolverEntry f = solver.fit;
   m.def(solver.identifier, [f](const py::handle& source, const py::handle& target) {
-    const Pair p = pair_of(source, target, kSourceBearings, kTargetBearings);
+    const auto pp = pair_of(source, target, kSourceBearings, kTargetBearings);
+    const Pair& p = *pp;
     return finite_fit(f(p.source, p.target, est::SolverOptions{}));
   }, py::arg("source_bearings"), py::arg("target_bearings"), solver.summary);
 }
@@ -201,7 +217,8 @@ void bind_estimate(py::module_& m) {
   m.def("quest", [](const py::handle& source, const py::handle& target, const py::object& weights,
                     const py::object& inverse_variances, const py::object& degeneracy_tolerance,
                     const py::object& max_newton_iterations) {
-    const Pair p = pair_of(source, target);
+    const auto pp = pair_of(source, target);
+    const Pair& p = *pp;
     est::QuestOptions o;
     static_cast<est::FitOptions&>(o) = fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance);
     o.max_newton_iterations =
@@ -226,7 +243,8 @@ void bind_estimate(py::module_& m) {
   m.def("bearing_eigensolver", [](const py::handle& source, const py::handle& target, const py::object& weights,
                                   const py::object& initial_rotation_in, const py::object& restarts,
                                   const py::object& restart_radius_rad) {
-    const Pair p = pair_of(source, target, kSourceBearings, kTargetBearings);
+    const auto pp = pair_of(source, target, kSourceBearings, kTargetBearings);
+    const Pair& p = *pp;
     est::EigensolverOptions o;  // validated by bearing_eigensolver
     o.weights.values = weights_of(weights, p.source.cols(), "weights");
     const Batch initial = as_batch(initial_rotation_in, {3, 3}, "initial_rotation");
@@ -243,7 +261,8 @@ void bind_estimate(py::module_& m) {
   m.def("ransac_point_cloud", [](const py::handle& source, const py::handle& target, const py::object& threshold,
                                  const py::object& max_iterations, const py::object& probability,
                                  const py::object& seed, const py::object& translation, const py::object& refine) {
-    const Pair p = pair_of(source, target);
+    const auto pp = pair_of(source, target);
+    const Pair& p = *pp;
     const est::RansacOptions o = ransac_options(threshold, max_iterations, probability, seed,
                                                 flag(translation, "translation"), refine);
     return finite_fit(without_gil([&] { return est::ransac_point_cloud(p.source, p.target, o); }));
@@ -253,7 +272,8 @@ void bind_estimate(py::module_& m) {
   m.def("ransac_rotation_only", [](const py::handle& source, const py::handle& target, const py::object& threshold,
                                    const py::object& max_iterations, const py::object& probability,
                                    const py::object& seed, const py::object& refine) {
-    const Pair p = pair_of(source, target, kSourceBearings, kTargetBearings);
+    const auto pp = pair_of(source, target, kSourceBearings, kTargetBearings);
+    const Pair& p = *pp;
     const est::RansacOptions o = ransac_options(threshold, max_iterations, probability, seed, false, refine);
     return finite_fit(without_gil([&] { return est::ransac_rotation_only(p.source, p.target, o); }));
   }, py::arg("source_bearings"), py::arg("target_bearings"), py::arg("threshold") = 0.01,
@@ -265,7 +285,8 @@ void bind_estimate(py::module_& m) {
                         const py::object& manifold, const py::object& max_iterations,
                         const py::object& inlier_threshold, const py::object& compute_covariance,
                         const py::object& inverse_variances) {
-    const Pair p = pair_of(source, target);
+    const auto pp = pair_of(source, target);
+    const Pair& p = *pp;
     const est::RefineOptions o = refine_options(weights, p.source.cols(), translation, directions, loss, manifold,
                                                 max_iterations, inlier_threshold, compute_covariance, inverse_variances);
     return finite_fit(without_gil([&] { return est::ceres_fit(p.source, p.target, o); }));
@@ -279,7 +300,8 @@ void bind_estimate(py::module_& m) {
                               const py::object& loss, const py::object& manifold, const py::object& max_iterations,
                               const py::object& inlier_threshold, const py::object& compute_covariance,
                               const py::object& inverse_variances) {
-    const Pair p = pair_of(source, target);
+    const auto pp = pair_of(source, target);
+    const Pair& p = *pp;
     const est::FitResult& initial = instance_of<est::FitResult>(initial_in, "initial", "FitResult");
     const est::RefineOptions o = refine_options(weights, p.source.cols(), translation, directions, loss, manifold,
                                                 max_iterations, inlier_threshold, compute_covariance, inverse_variances);

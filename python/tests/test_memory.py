@@ -51,6 +51,19 @@ q[:, 0] += 1.0  # clustered readings (about a degree): every mean is unique
 q /= np.linalg.norm(q, axis=1, keepdims=True)
 if layout == "fortran":
     q = np.asfortranarray(q)
+inputs = q.nbytes
+if name.startswith("fit."):
+    # Point fits: two (N, 3) float64 C-order arrays, the quaternions dropped.
+    rows3 = rows * 4 // 3  # the same 8 MB per array as the quaternions
+    src = rng.normal(size=(rows3, 3))
+    angle = 0.3
+    rot = np.array([[np.cos(angle), -np.sin(angle), 0], [np.sin(angle), np.cos(angle), 0], [0, 0, 1]])
+    tgt = src @ rot.T + 0.01 * rng.normal(size=src.shape) + np.array([1.0, 2.0, 3.0])
+    if layout == "fortran":
+        src, tgt = np.asfortranarray(src), np.asfortranarray(tgt)
+    del q
+    q = None
+    inputs = src.nbytes + tgt.nbytes
 result_arrays = 0
 calls = {
     "chordal_mean": lambda: rotkit.chordal_mean(q, order=order),
@@ -62,18 +75,23 @@ calls = {
     "mean": lambda: rotkit.mean(q, method="huber", order=order),
     "ChordalAccumulator.add": lambda: rotkit.ChordalAccumulator().add(q, order=order),
     "QuaternionEigenAccumulator.add": lambda: rotkit.QuaternionEigenAccumulator().add(q, order=order),
+    "fit.kabsch": lambda: rotkit.kabsch(src, tgt),
+    "fit.horn": lambda: rotkit.horn(src, tgt),
+    "fit.umeyama": lambda: rotkit.umeyama(src, tgt),
+    "fit.q_method": lambda: rotkit.q_method(src, tgt),
+    "fit.quest": lambda: rotkit.quest(src, tgt),
 }
 call = calls[name]
-rotkit.chordal_mean(q[:100], order=order)
+rotkit.chordal_mean(np.array([[1.0, 0, 0, 0]] * 100), order="wxyz")
 before = vm("VmRSS")
 resettable = reset_peak()
 r = call()
 peak = vm("VmHWM")
 per_row = 0
-if r is not None:
+if r is not None and hasattr(r, "residuals_rad"):
     per_row += r.residuals_rad.nbytes
     per_row += 8 * len(r.robust_weights)
-print(json.dumps({"input": q.nbytes, "growth": peak - before, "result_arrays": per_row, "resettable": resettable}))
+print(json.dumps({"input": inputs, "growth": peak - before, "result_arrays": per_row, "resettable": resettable}))
 """
 
 
@@ -117,6 +135,15 @@ class PeakMemory(unittest.TestCase):
             with self.subTest(name=name):
                 m = self.check(name)
                 self.assertEqual(m["result_arrays"], 0)
+
+    def test_fits_read_float64_points_in_place(self):
+        # The fits take estimate::PointsView: (N, 3) float64 C order is read
+        # where it lies; neither point set is copied.
+        for name in ("fit.kabsch", "fit.horn", "fit.umeyama", "fit.q_method", "fit.quest"):
+            with self.subTest(name=name):
+                self.check(name)
+        # Fortran order: each array converted once.
+        self.check("fit.kabsch", layout="fortran", copies_allowed=1.0)
 
     def test_another_layout_is_converted_once(self):
         # Fortran order: one C-contiguous copy (1.0 times the input), no more.

@@ -22,7 +22,7 @@ namespace estimate {
 /// vectors); both are exact on noise-free data. Unweighted: weights throw
 /// InvalidInput. Needs >= 3 correspondences with a unique answer
 /// (DegenerateInput otherwise). rmse is over |target_i - R source_i|.
-FitResult bearing_rotation_only(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
+FitResult bearing_rotation_only(PointsView source_bearings, PointsView target_bearings,
                                 const FitOptions& options = {});
 
 /// FitOptions' fields by inheritance, as every Options struct of
@@ -53,7 +53,7 @@ struct EigensolverOptions : FitOptions {
 /// smallest is the residual), conditioning their ratio lambda2 / lambda1,
 /// FitResult::starts the local starts run (iterations is 0: OpenGV does not
 /// report it). Needs >= 5 correspondences.
-FitResult bearing_eigensolver(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
+FitResult bearing_eigensolver(PointsView source_bearings, PointsView target_bearings,
                               const EigensolverOptions& options = {});
 
 }  // namespace estimate

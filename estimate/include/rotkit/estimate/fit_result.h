@@ -17,6 +17,12 @@
 namespace rotkit {
 namespace estimate {
 
+/// The point sets and directions every fit takes: a read-only 3xN view with
+/// contiguous columns. A Matrix3Xd binds to it as before; so does a Map over
+/// memory the caller owns (a numpy (N, 3) float64 C-order array is exactly a
+/// column-major 3xN matrix), which the fit reads in place instead of copying.
+using PointsView = Eigen::Ref<const Eigen::Matrix3Xd>;
+
 /// Per-correspondence weights of a fit (named apart from average::Weights,
 /// the weights of a mean, which are plain values). Empty means every weight is 1. Each weight must
 /// be finite and > 0 (drop a correspondence rather than give it weight 0): a

@@ -32,18 +32,18 @@ namespace estimate {
 
 /// Kabsch (1976, 1978): R from the SVD of the weighted cross-covariance
 /// B = U S V^T as R = U diag(1, 1, det(U V^T)) V^T, the reflection-safe form.
-FitResult kabsch(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options = {});
+FitResult kabsch(PointsView source, PointsView target, const FitOptions& options = {});
 
 /// Horn, "Closed-form solution of absolute orientation using unit
 /// quaternions", JOSA A 4(4) 1987: q is the eigenvector of the largest
 /// eigenvalue of the symmetric 4x4 matrix N built from the cross-covariance
 /// (Horn Sec. 4.A). Never returns a reflection: unit quaternions are rotations.
-FitResult horn(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options = {});
+FitResult horn(PointsView source, PointsView target, const FitOptions& options = {});
 
 /// Umeyama, "Least-squares estimation of transformation parameters between
 /// two point patterns", PAMI 13(4) 1991: rotation, translation and scale
 /// c minimizing sum_i w_i |target_i - (c R source_i + t)|^2 (Eqs. 40-42).
-FitResult umeyama(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options = {});
+FitResult umeyama(PointsView source, PointsView target, const FitOptions& options = {});
 
 }  // namespace estimate
 }  // namespace rotkit

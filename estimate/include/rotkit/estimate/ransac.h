@@ -40,14 +40,14 @@ struct RansacOptions : FitOptions {
 /// DegenerateInput when no consensus of a unique rotation exists.
 /// Scale-free: the consensus runs on centered data over a power of two near
 /// its RMS spread (threshold converted), the final fits on the data.
-FitResult ransac_point_cloud(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+FitResult ransac_point_cloud(PointsView source, PointsView target,
                              const RansacOptions& options = {});
 
 /// RANSAC on bearing vectors of a purely rotating camera: OpenGV's
 /// RotationOnlySacProblem (2-vector samples; its score 1 - cos(angle) is fed
 /// the threshold 1 - cos(threshold)). Refined with the q-method on the
 /// inlier directions.
-FitResult ransac_rotation_only(const Eigen::Matrix3Xd& source_bearings, const Eigen::Matrix3Xd& target_bearings,
+FitResult ransac_rotation_only(PointsView source_bearings, PointsView target_bearings,
                                const RansacOptions& options = {});
 
 }  // namespace estimate

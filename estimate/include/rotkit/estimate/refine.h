@@ -61,12 +61,12 @@ struct RefineOptions : FitOptions {
 /// Scale-free: Ceres solves on centered data over a power of two near its
 /// RMS spread, with weights over the largest (loss scales and the inlier
 /// threshold are converted), so the squared residuals never under/overflow.
-FitResult refine_rotation(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitResult& initial,
+FitResult refine_rotation(PointsView source, PointsView target, const FitResult& initial,
                           const RefineOptions& options = {});
 
 /// Kabsch (or the q-method for directions) on all correspondences, then
 /// refine_rotation. method = "ceres".
-FitResult ceres_fit(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+FitResult ceres_fit(PointsView source, PointsView target,
                     const RefineOptions& options = {});
 
 }  // namespace estimate

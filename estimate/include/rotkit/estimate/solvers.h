@@ -53,7 +53,7 @@ struct SolverOptions : FitOptions {
   double threshold = 0.0;
 };
 
-using SolverEntry = FitResult (*)(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+using SolverEntry = FitResult (*)(PointsView source, PointsView target,
                                   const SolverOptions& options);
 
 struct FitSolver {
@@ -103,7 +103,7 @@ const std::vector<FitSolver>& fit_solvers();
 const FitSolver& find_solver(const std::string& name);
 
 /// Runs solver `name` (find_solver) on the data.
-FitResult fit_with(const std::string& name, const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+FitResult fit_with(const std::string& name, PointsView source, PointsView target,
                    const SolverOptions& options = {});
 
 }  // namespace estimate

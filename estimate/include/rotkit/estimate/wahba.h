@@ -38,7 +38,7 @@ namespace estimate {
 
 /// Davenport's q-method (1968): q = eigenvector of K's largest eigenvalue
 /// (SelfAdjointEigenSolver). The reference solution: robust at every angle.
-FitResult davenport_q_method(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+FitResult davenport_q_method(PointsView source, PointsView target,
                              const FitOptions& options = {});
 
 struct QuestOptions : FitOptions {
@@ -68,12 +68,12 @@ struct QuestOptions : FitOptions {
 /// extreme weight ratios or nearly parallel pairs) QUEST returns the
 /// q-method's eigenvector (SelfAdjointEigenSolver) with iterations = 0;
 /// ordinary data keeps the Newton iteration and its speed.
-FitResult quest(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const QuestOptions& options = {});
+FitResult quest(PointsView source, PointsView target, const QuestOptions& options = {});
 
 /// Markley, "Attitude determination using vector observations and the
 /// singular value decomposition", J. Astronaut. Sci. 36(3) 1988:
 /// B = U S V^T, R = U diag(1, 1, det U det V) V^T.
-FitResult wahba_svd(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target,
+FitResult wahba_svd(PointsView source, PointsView target,
                     const FitOptions& options = {});
 
 /// FLAE: Wu, Zhou, Fourati, Li, Liu, "Fast linear quaternion attitude
@@ -84,14 +84,14 @@ FitResult wahba_svd(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targ
 /// (Ferrari's resolvent cubic, solved in trigonometric form because all four
 /// roots are real), one Newton polish, then q as the null vector of K - lambda I.
 /// Below conditioning 1e-2 the q-method's eigenvector, as QUEST (same reason).
-FitResult flae(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target, const FitOptions& options = {});
+FitResult flae(PointsView source, PointsView target, const FitOptions& options = {});
 
 /// Shuster's attitude covariance for unit source directions s_i with
 /// measurement noise sigma_i (radians, one per observation):
 ///     P = (sum_i sigma_i^-2 (I - s_i s_i^T))^-1,   3x3, rad^2,
 /// in the right tangent space (R_true = R exp(e), P = E[e e^T]). Throws
 /// DegenerateInput when the directions are all parallel (P unbounded).
-Eigen::Matrix3d attitude_covariance(const Eigen::Matrix3Xd& source_directions, const std::vector<double>& sigmas_rad);
+Eigen::Matrix3d attitude_covariance(PointsView source_directions, const std::vector<double>& sigmas_rad);
 
 }  // namespace estimate
 }  // namespace rotkit
