@@ -1,10 +1,13 @@
 #!/usr/bin/env bash
 # Installs the Debian packages rotkit needs that are missing (run as root on
 # Debian 12), then configures and builds rotkit in Release with tests.
-# Usage: scripts/setup.sh [BUILD_DIR]   (default: build)
+# Usage: scripts/setup.sh [BUILD_DIR [TARGET...]]   (default: build, every target)
+# With TARGETs only those are built (scripts/demo.sh builds `rotkit` first);
+# without, everything (libraries, tool, tests, benchmarks, Python package).
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build_dir=${1:-$here/build}
+targets=("${@:2}")
 
 missing=()
 while read -r pkg; do
@@ -24,4 +27,8 @@ fi
 
 jobs=$(nproc 2>/dev/null || echo 2)
 cmake -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DROTKIT_BUILD_TESTS=ON >/dev/null
-cmake --build "$build_dir" -j "$jobs"
+if (( ${#targets[@]} )); then
+  cmake --build "$build_dir" -j "$jobs" --target "${targets[@]}"
+else
+  cmake --build "$build_dir" -j "$jobs"
+fi
