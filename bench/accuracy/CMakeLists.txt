@@ -13,7 +13,8 @@ add_library(rotkit_bench_accuracy STATIC
   src/scorecard.cpp
   src/accuracy.cpp
   src/paths.cpp
-  src/speed.cpp)
+  src/speed.cpp
+  src/summary.cpp)
 target_include_directories(rotkit_bench_accuracy PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(rotkit_bench_accuracy
   PUBLIC rotkit::core rotkit::average rotkit::estimate rotkit::data

@@ -6,6 +6,7 @@
 if(TARGET rotkit_bench_accuracy)
   rotkit_add_test(rotkit_bench_tests
     SOURCES test_statistics.cpp test_sweep.cpp test_scorecard.cpp test_paths.cpp test_cli_bench.cpp test_speed.cpp
+            test_summary.cpp
     LIBS rotkit_bench_accuracy rotkit::estimate)
   if(TARGET rotkit AND TARGET rotkit-bench)
     target_compile_definitions(rotkit_bench_tests PRIVATE ROTKIT_CLI_PATH="$<TARGET_FILE:rotkit>"

@@ -188,9 +188,13 @@ TEST(BenchCli, BenchmarkArgsReachTheProgramAsWordsNotShellCode) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_FALSE(exists(dir + "/PWNED"));
   EXPECT_FALSE(exists(dir + "/PWNED2"));
+  // It writes no JSON: its console is kept beside the report, not pasted into it.
+  const std::string console = rotkit_test::read_file(dir + "/out/speed_rotkit_bench_fake.txt");
+  EXPECT_NE(console.find("[--x=1]"), std::string::npos) << console;
+  EXPECT_NE(console.find("[;touch]"), std::string::npos) << console;
   const std::string md = rotkit_test::read_file(dir + "/out/speed.md");
-  EXPECT_NE(md.find("[--x=1]"), std::string::npos) << md;
-  EXPECT_NE(md.find("[;touch]"), std::string::npos) << md;
+  EXPECT_EQ(md.find("[--x=1]"), std::string::npos) << md;
+  EXPECT_NE(md.find("speed_rotkit_bench_fake.txt"), std::string::npos) << md;
 }
 
 TEST(BenchCli, UnwritableOutputIsExitTwoWithTheReason) {
@@ -265,6 +269,83 @@ TEST(BenchCli, RotkitBenchRunsTheHarnessWithTheSameArgumentsAndExitCode) {
   EXPECT_EQ(help.exit_code, 0) << help.err;
   EXPECT_EQ(help.out.rfind("usage: rotkit bench accuracy ", 0), 0u) << help.out;
   EXPECT_NE(help.out.find("ROTKIT_SOURCE_DIR"), std::string::npos) << help.out;  // where its paths come from
+}
+
+// The folders `rotkit bench` made in `dir` for its reports (rotkit-bench-*).
+std::vector<std::string> report_folders(const std::string& dir) {
+  std::vector<std::string> out;
+  for (const std::string& e : entries(dir)) {
+    if (e.rfind("rotkit-bench-", 0) == 0) out.push_back(e);
+  }
+  return out;
+}
+
+// Without --out a run writes into a new folder of its own, named on stderr,
+// and never over a report already there (a checkout's tracked
+// docs/benchmarks); stdout carries the recommendations.
+TEST(BenchCli, WithoutOutARunMakesAFreshFolderAndTouchesNothingElse) {
+  const std::string dir = scratch_dir("bench_fresh");
+  ASSERT_EQ(std::system(("mkdir -p '" + dir + "/docs/benchmarks'").c_str()), 0);
+  const std::string tracked = "# the project's report, tracked\n";
+  rotkit_test::write_file(dir + "/docs/benchmarks/report.md", tracked);
+  const std::string command = std::string("'") + ROTKIT_CLI_PATH + "' bench accuracy --tasks wahba " + kTiny;
+  const auto first = run_shell(dir, command);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  const auto second = run_shell(dir, command);  // usually within the same second: a -2 folder
+  ASSERT_EQ(second.exit_code, 0) << second.err;
+  EXPECT_EQ(rotkit_test::read_file(dir + "/docs/benchmarks/report.md"), tracked);
+  EXPECT_EQ(entries(dir + "/docs/benchmarks"), std::set<std::string>{"report.md"});
+  const std::vector<std::string> folders = report_folders(dir);
+  ASSERT_EQ(folders.size(), 2u) << left_behind(dir);
+  for (const std::string& f : folders) {
+    EXPECT_TRUE(std::regex_match(f, std::regex("rotkit-bench-[0-9]{8}-[0-9]{6}(-[0-9]+)?"))) << f;
+    for (const char* name : {"report.md", "summary.md", "accuracy.md", "results.json"}) {
+      EXPECT_TRUE(exists(dir + "/" + f + "/" + name)) << f << "/" << name;
+    }
+  }
+  // The folder is named; the answer is on stdout, as in the report's summary.
+  EXPECT_NE(first.err.find("rotkit-bench-"), std::string::npos) << first.err;
+  EXPECT_NE(first.out.find("Recommendations measured in this run (--quick"), std::string::npos) << first.out;
+  EXPECT_NE(first.out.find("wahba, gaussian noise, no outliers"), std::string::npos) << first.out;
+  const std::string report = rotkit_test::read_file(dir + "/" + folders[0] + "/report.md");
+  const std::size_t summary = report.find("## Summary"), accuracy = report.find("## Accuracy");
+  ASSERT_NE(summary, std::string::npos) << report;
+  EXPECT_LT(summary, accuracy);
+  EXPECT_NE(report.find("| wahba | gaussian noise, no outliers"), std::string::npos) << report;
+}
+
+// Without the shared data the run says what it measured instead and what it
+// skipped, on stdout and in the report, rather than passing the excerpt off
+// as the full trial.
+TEST(BenchCli, MissingSharedDataIsSaidNotHidden) {
+  const std::string dir = scratch_dir("bench_no_shared");
+  const auto r = run_shell(dir, std::string("ROTKIT_SOURCE_DIR='") + ROTKIT_SOURCE_DIR +
+                                    "' ROTKIT_SHARED_DATA_DIR='" + dir + "/absent' '" + ROTKIT_CLI_PATH +
+                                    "' bench accuracy --quick --trials 2 --max-n 10 --tasks wahba --no-scipy "
+                                    "--no-plots --no-progress --out rep");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const std::string& text :
+       {std::string("BROAD: the full trial 05 (") + dir + "/absent/broad/", std::string("bundled excerpt"),
+        std::string("trajectories (TUM freiburg1_xyz, EuRoC V1_02) skipped: ") + dir + "/absent/trajectories",
+        std::string("scipy peer not run (--no-scipy)"), std::string("plots not drawn (--no-plots)")}) {
+    EXPECT_NE(r.out.find(text), std::string::npos) << text << "\n" << r.out;
+  }
+  const std::string summary = rotkit_test::read_file(dir + "/rep/summary.md");
+  EXPECT_NE(summary.find("bundled excerpt"), std::string::npos) << summary;
+  const std::string real = rotkit_test::read_file(dir + "/rep/real_data.md");
+  EXPECT_NE(real.find("**BROAD: the full trial 05"), std::string::npos) << real;
+}
+
+TEST(BenchCli, ScorecardWithoutOutGoesToAFreshFolderWithItsReport) {
+  const std::string dir = scratch_dir("bench_scorecard_fresh");
+  const auto r = run_shell(dir, std::string("'") + ROTKIT_CLI_PATH + "' bench scorecard --quick");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<std::string> folders = report_folders(dir);
+  ASSERT_EQ(folders.size(), 1u) << left_behind(dir);
+  const std::string out = dir + "/" + folders[0];
+  EXPECT_EQ(entries(out), (std::set<std::string>{"report.md", "scorecard.json", "scorecard.md"}));
+  EXPECT_NE(rotkit_test::read_file(out + "/report.md").find("[representation scorecard](scorecard.md)"),
+            std::string::npos);
 }
 
 #ifdef ROTKIT_BENCH_PATH

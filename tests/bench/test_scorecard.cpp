@@ -237,19 +237,23 @@ TEST(BenchAccuracy, RenderingHandBuiltResults) {
       << md;
   EXPECT_TRUE(contains(md, "### Wahba's problem (vector observations)\n\n#### error vs noise, gaussian noise (N = 10)"))
       << md;
-  EXPECT_TRUE(contains(md, "| method \\ sigma (deg) | 1 |\n|---|---:|\n| *limit* | *0.25* |\n| q-method | 0.5 |\n"))
+  EXPECT_TRUE(contains(md, "| method \\ sigma (deg) | 1 |\n|---|---:|\n| *trials* | *4* |\n| *limit* | *0.25* |\n| q-method | 0.5 |\n"))
       << md;
   EXPECT_TRUE(contains(md, "Error / limit:\n\n| method \\ sigma (deg) | 1 |\n|---|---:|\n| q-method | 2.00 |\n")) << md;
   EXPECT_TRUE(contains(md, "| q-method | 1.5e-06 |\n")) << md;
   EXPECT_FALSE(contains(md, "Single rotation averaging"));  // no records of that task
-  EXPECT_TRUE(contains(md, "### scipy in the same run\n\nscipy peer not run (--no-scipy).\n\n"));
+  EXPECT_TRUE(contains(md, "### scipy in the same run\n\n"));
+  EXPECT_TRUE(contains(md, "\n\nscipy peer not run (--no-scipy).\n\n"));
+  // What a time includes is said under the table; no rotation-only table without such times.
+  EXPECT_TRUE(contains(md, "One timed solve includes:\n\n- q-method: not stated\n")) << md;
+  EXPECT_FALSE(contains(md, "the rotation only (`MeanOptions::rotation_only`")) << md;
   EXPECT_TRUE(contains(real_data_markdown(results), "Not run (--no-real-data).\n"));
   const std::string js = accuracy_results_json(results);
   EXPECT_EQ(js.rfind("{\"generator\": \"rotkit bench accuracy\", \"machine\": {\"date_utc\": ", 0), 0u) << js;
   EXPECT_TRUE(contains(js, "\"seconds\": 12.4,\n\"records\": [\n  {\"task\": \"wahba\", \"sweep\": \"noise\", "
                            "\"method\": \"q-method\""))
       << js;
-  EXPECT_TRUE(contains(js, "\"ratio\": 2, \"seconds_per_solve\": 1.5e-06}"));
+  EXPECT_TRUE(contains(js, "\"ratio\": 2, \"seconds_per_solve\": 1.5e-06, \"seconds_rotation_only\": null}"));
   EXPECT_TRUE(contains(js, "\"breakdown\": [],\n\"scipy\": [],\n\"real_data\": {\"broad\": null, \"trajectories\": null}}\n"))
       << js;
 }

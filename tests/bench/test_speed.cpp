@@ -77,6 +77,29 @@ TEST(BenchSpeed, MissingTimingStatementsAreSaid) {
   EXPECT_NE(md.find("rotkit warm 1.0"), std::string::npos) << md;
 }
 
+// A Google Benchmark program without peers has no empty pair table; one that
+// wrote no JSON gets no pasted console (Google Benchmark's own table), only a
+// note naming the file that keeps it.
+TEST(BenchSpeed, NoEmptyTablesAndNoRawGoogleBenchmarkConsole) {
+  SpeedRun alone;
+  alone.program = "rotkit_bench_alone";
+  alone.google_benchmark = true;
+  alone.json = "{\n  \"benchmarks\": [\n    {\n      \"name\": \"angles/kernel/1000\",\n      \"run_name\": "
+               "\"angles/kernel/1000\",\n      \"run_type\": \"iteration\",\n      \"cpu_time\": 3.5e+00,\n"
+               "      \"time_unit\": \"ns\"\n    }\n  ]\n}\n";
+  SpeedRun broken;
+  broken.program = "rotkit_bench_broken";
+  broken.google_benchmark = true;
+  broken.exit_code = 1;
+  broken.console = "Benchmark   Time   CPU   Iterations\n-----\nrotkit/x  1 ns  1 ns  100\n";
+  const std::string md = speed_markdown({alone, broken}, "machine", "/dir");
+  EXPECT_EQ(md.find("| operation | rotkit | peer |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| angles/kernel/1000 | 3.50 ns per iteration |"), std::string::npos) << md;
+  EXPECT_EQ(md.find("Iterations"), std::string::npos) << md;
+  EXPECT_NE(md.find("`speed_rotkit_bench_broken.txt`"), std::string::npos) << md;
+  EXPECT_NE(md.find("(exited with status 1)"), std::string::npos) << md;
+}
+
 }  // namespace
 }  // namespace bench
 }  // namespace rotkit

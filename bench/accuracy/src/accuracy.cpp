@@ -1,6 +1,8 @@
 #include "rotkit/bench/accuracy.h"
 
+#include <algorithm>
 #include <chrono>
+#include <limits>
 #include <cstdio>
 #include <sstream>
 
@@ -39,6 +41,30 @@ std::string sweep_title(const std::string& sweep) {
   return "error vs outlier fraction";
 }
 
+// "One solve includes": the methods of a sweep grouped by what their timed
+// call computes (Method::timed), in first-seen order.
+std::string timed_list(const std::vector<Record>& records, Task task, const std::string& sweep, NoiseKind noise) {
+  std::vector<std::pair<std::string, std::vector<std::string>>> groups;
+  for (const Record& r : records) {
+    if (r.task != task || r.sweep != sweep || r.noise != noise) continue;
+    const std::string what = r.timed.empty() ? "not stated" : r.timed;
+    auto it = std::find_if(groups.begin(), groups.end(), [&](const auto& g) { return g.first == what; });
+    if (it == groups.end()) {
+      groups.push_back({what, {}});
+      it = groups.end() - 1;
+    }
+    if (std::find(it->second.begin(), it->second.end(), r.method) == it->second.end()) it->second.push_back(r.method);
+  }
+  std::ostringstream o;
+  o << "One timed solve includes:\n\n";
+  for (const auto& [what, methods] : groups) {
+    o << "- ";
+    for (std::size_t i = 0; i < methods.size(); ++i) o << (i ? ", " : "") << methods[i];
+    o << ": " << what << "\n";
+  }
+  return o.str();
+}
+
 }  // namespace
 
 // ---- measuring -------------------------------------------------------------------
@@ -71,7 +97,9 @@ AccuracyResults measure_accuracy(const AccuracyOptions& options) {
   std::size_t total = 0;
   for (const auto& c : results.grid) total += work_units(c, methods);
 
-  ScipyPeer scipy(options.work_dir, options.quick ? 5 : 20, 10000);
+  // Every trial of a cell, as for rotkit's methods: a peer measured on fewer
+  // trials shows another error and breakdown point for the same estimator.
+  ScipyPeer scipy(options.work_dir, std::numeric_limits<int>::max(), 10000);
   RunOptions run = options.run;
   if (options.scipy) {
     run.on_problem = [&](const Cell& c, int trial, const Problem& p) { scipy.collect(c, trial, p); };
@@ -92,17 +120,32 @@ AccuracyResults measure_accuracy(const AccuracyOptions& options) {
   } else {
     results.scipy_message = "scipy peer not run (--no-scipy).";
   }
+  if (!results.scipy_message.empty()) results.skipped.push_back(results.scipy_message);
   check_stop();
   if (options.real_data) {
     results.real_data.push_back(broad_section(options.broad_file));
+    if (!options.broad_note.empty()) {
+      RealDataSection& broad = results.real_data.back();
+      broad.messages.insert(broad.messages.begin(), options.broad_note);
+      const std::string title = "### BROAD trial 05: still segments\n\n";
+      if (broad.markdown.rfind(title, 0) == 0) {
+        broad.markdown.insert(title.size(), "**" + options.broad_note + "**\n\n");
+      }
+    }
     check_stop();
     results.real_data.push_back(trajectory_section(options.trajectory_dir));
     for (const auto& s : results.real_data) {
-      for (const auto& m : s.messages) say(m);
+      for (const auto& m : s.messages) {
+        say(m);
+        results.skipped.push_back(m);
+      }
     }
+  } else {
+    results.skipped.push_back("real data (BROAD, TUM, EuRoC) not run (--no-real-data)");
   }
   check_stop();
   results.breakdowns = breakdown_points(results.records);
+  results.recommendations = recommend(results.records, results.breakdowns);
   results.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return results;
 }
@@ -153,11 +196,19 @@ std::string accuracy_markdown(const AccuracyResults& results, const std::set<std
         "benchmark). The outlier-robust fits use the same knowledge: RANSAC (OpenGV sample consensus, then Kabsch / "
         "q-method on the inliers) with the inlier threshold 3x an inlier's RMS residual (sqrt(3) s for points, "
         "sqrt(2) sigma for directions), Ceres with a Cauchy loss of scale 2x that, started from the least-squares fit. "
-        "Times are the median over the trials of one solve, on a shared machine. The breakdown point is the smallest outlier fraction swept at which the median error exceeds "
+        "Times are the median over the trials of one solve, on a shared machine; under each time table a list says "
+        "what one solve includes. The means are timed twice on the same problems: the whole call, as `rotkit "
+        "average` reports it (the rotation and its diagnostics: residuals, covariance, uniqueness ball, robust "
+        "weights), and the rotation alone (`MeanOptions::rotation_only`); the diagnostics can cost far more than "
+        "the rotation (the uniqueness ball's search when the samples spread widely or hold outliers). Every peer "
+        "sees every trial of the cells it runs in (scipy up to N = 10^4), so its errors compare with rotkit's "
+        "directly; a row measured on another number of trials would say so in its cells. Each plot shows the RMS "
+        "error (left) and, where the cell has a limit, error / limit (right), where lines that overlap on the "
+        "log scale come apart. The breakdown point is the smallest outlier fraction swept at which the median error exceeds "
         "10x the limit. Peers marked `peer` implement the same estimator: eigen-umeyama and opengv-threept_arun "
         "(Kabsch), opengv-rotationOnly (Arun's SVD on centered bearing vectors: not exactly Wahba's estimator), "
         "scipy-mean (quaternion-eigen), scipy-align_vectors (Kabsch / SVD). Ceres' rotation.h conversions are "
-        "timed and checked near pi in the [scorecard](../scorecard.md). Raw results: [results.json](results.json), "
+        "timed and checked near pi in the representation scorecard (`rotkit bench scorecard`). Raw results: [results.json](results.json), "
         "[results.csv](results.csv).\n\n";
   if (plots.count("headline.png")) md << "![headline](headline.png)\n\n";
   for (Task task : {Task::average, Task::fit, Task::wahba}) {
@@ -188,7 +239,17 @@ std::string accuracy_markdown(const AccuracyResults& results, const std::set<std
           any_limit = any_limit || (r.task == task && r.sweep == sweep && r.noise == noise && r.limit_deg);
         }
         if (any_limit) md << "Error / limit:\n\n" << ratio << "\n";
-        md << "Seconds per solve:\n\n" << sweep_table(records, task, sweep, noise, "seconds") << "\n";
+        const std::string whole = sweep_table(records, task, sweep, noise, "seconds");
+        const std::string rotation_only = sweep_table(records, task, sweep, noise, "seconds_rotation_only");
+        md << "Seconds per solve" << (rotation_only.empty() ? "" : ", the whole call")
+           << " (median over the trials; what one solve includes is listed below):\n\n"
+           << whole << "\n";
+        if (!rotation_only.empty()) {
+          md << "Seconds per solve, the rotation only (`MeanOptions::rotation_only`: no residuals, covariance, "
+                "uniqueness ball or outlier list; the same problems):\n\n"
+             << rotation_only << "\n";
+        }
+        md << timed_list(records, task, sweep, noise) << "\n";
       }
     }
     std::vector<Breakdown> own;
@@ -197,7 +258,11 @@ std::string accuracy_markdown(const AccuracyResults& results, const std::set<std
     }
     if (!own.empty()) md << "Breakdown points (median error > 10x limit):\n\n" << breakdown_table(own) << "\n";
   }
-  md << "### scipy in the same run\n\n";
+  md << "### scipy in the same run\n\n"
+        "The same problems (every trial of each Gaussian cell up to N = 10^4) solved by scipy and by the rotkit "
+        "method of the same estimator; both times are the best of 1 to 5 repetitions of one solve: for the mean "
+        "the rotation only on both sides (rotkit's quat-eigen with `rotation_only`, scipy's from_quat + mean), for "
+        "the fits rotkit's whole FitResult against scipy's rotation and rssd.\n\n";
   if (!results.scipy_message.empty()) md << results.scipy_message << "\n\n";
   md << scipy_table(results.scipy) << "\n";
   return md.str();

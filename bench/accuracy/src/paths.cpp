@@ -37,8 +37,12 @@ bool is_checkout(const std::string& dir) { return !dir.empty() && is_file(dir + 
 
 std::string HarnessPaths::scripts_dir() const { return checkout.empty() ? "" : checkout + "/scripts"; }
 
+std::string HarnessPaths::full_broad_file() const {
+  return shared_data + "/broad/05_undisturbed_slow_rotation_with_breaks_B.csv.gz";
+}
+
 std::string HarnessPaths::broad_file() const {
-  const std::string shared = shared_data + "/broad/05_undisturbed_slow_rotation_with_breaks_B.csv.gz";
+  const std::string shared = full_broad_file();
   if (is_file(shared)) return shared;
   if (!checkout.empty()) {
     const std::string sample = checkout + "/data/samples/broad_trial05_excerpt.csv";

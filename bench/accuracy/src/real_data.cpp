@@ -1,5 +1,7 @@
 #include "rotkit/bench/real_data.h"
 
+#include <sys/stat.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -319,6 +321,17 @@ RealDataSection trajectory_section(const std::string& dir) {
        "euroc", true},
   };
   std::vector<TrajectoryResult> results;
+  struct stat st {};
+  if (::stat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
+    // One message for the folder rather than one per trajectory.
+    const std::string msg = "trajectories (TUM freiburg1_xyz, EuRoC V1_02) skipped: " + dir +
+                            " is absent (set ROTKIT_SHARED_DATA_DIR or --trajectories)";
+    out.messages.push_back(msg);
+    md << msg << "\n\n";
+    out.markdown = md.str();
+    out.json = "null";
+    return out;
+  }
   for (const Job& job : jobs) {
     if (!file_exists(job.gt) || !file_exists(job.est)) {
       const std::string msg = job.name + " skipped: " + job.gt + " or " + job.est + " not found";

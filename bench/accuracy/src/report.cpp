@@ -104,7 +104,8 @@ std::string record_json(const Record& r) {
     << ", \"median_error_deg\": " << json_number(r.median_error_deg)
     << ", \"p95_error_deg\": " << json_number(r.p95_error_deg) << ", \"max_error_deg\": " << json_number(r.max_error_deg)
     << ", \"limit_deg\": " << json_number(r.limit_deg) << ", \"ratio\": " << json_number(r.ratio)
-    << ", \"seconds_per_solve\": " << json_number(r.seconds_per_solve) << "}";
+    << ", \"seconds_per_solve\": " << json_number(r.seconds_per_solve)
+    << ", \"seconds_rotation_only\": " << json_number(r.seconds_rotation_only) << "}";
   return o.str();
 }
 
@@ -119,7 +120,8 @@ std::string records_json(const std::vector<Record>& records) {
 std::string records_csv(const std::vector<Record>& records) {
   std::ostringstream o;
   o << "task,sweep,method,peer,peer_of,noise,sigma_deg,noise_sigma,n,outlier_fraction,trials,failures,"
-       "rms_error_deg,mean_error_deg,median_error_deg,p95_error_deg,max_error_deg,limit_deg,ratio,seconds_per_solve\n";
+       "rms_error_deg,mean_error_deg,median_error_deg,p95_error_deg,max_error_deg,limit_deg,ratio,seconds_per_solve,"
+       "seconds_rotation_only\n";
   auto num = [](double v) { return std::isfinite(v) ? fmt("%.10g", v) : std::string(); };
   auto opt = [&](const std::optional<double>& v) { return v ? num(*v) : std::string(); };
   for (const Record& r : records) {
@@ -128,7 +130,7 @@ std::string records_csv(const std::vector<Record>& records) {
       << num(r.outlier_fraction) << ',' << r.trials << ',' << r.failures << ',' << num(r.rms_error_deg) << ','
       << num(r.mean_error_deg) << ',' << num(r.median_error_deg) << ',' << num(r.p95_error_deg) << ','
       << num(r.max_error_deg) << ',' << opt(r.limit_deg) << ',' << opt(r.ratio) << ',' << num(r.seconds_per_solve)
-      << '\n';
+      << ',' << num(r.seconds_rotation_only) << '\n';
   }
   return o.str();
 }
@@ -198,36 +200,60 @@ std::string sweep_table(const std::vector<Record>& records, Task task, const std
   o << "\n|---|";
   for (std::size_t i = 0; i < axis.size(); ++i) o << "---:|";
   o << '\n';
+  const bool seconds = value == "seconds" || value == "seconds_rotation_only";
   auto value_of = [&](const Record& r) -> double {
     if (value == "ratio") return r.ratio ? *r.ratio : std::nan("");
     if (value == "median") return r.median_error_deg;
     if (value == "p95") return r.p95_error_deg;
     if (value == "seconds") return r.seconds_per_solve;
+    if (value == "seconds_rotation_only") return r.seconds_rotation_only;
     return r.rms_error_deg;
   };
+  // The trials of each column: those of rotkit's methods (every method of a
+  // cell sees the same problems); a row with another count says so in its cells.
+  std::map<double, int> trials;
+  for (const Record* r : rows) {
+    if (!r->peer) trials[axis_value(*r, sweep)] = std::max(trials[axis_value(*r, sweep)], r->trials + r->failures);
+  }
   bool any_limit = false;
   for (const auto& kv : limit) any_limit = any_limit || kv.second.has_value();
-  if (any_limit && value != "ratio" && value != "seconds") {
+  if (value == "rms") {
+    o << "| *trials* |";
+    for (double a : axis) o << ' ' << (trials.count(a) ? "*" + std::to_string(trials[a]) + "*" : "-") << " |";
+    o << '\n';
+  }
+  if (any_limit && value != "ratio" && !seconds) {
     o << "| *limit* |";
     for (double a : axis) o << ' ' << (limit[a] ? "*" + cell_number(*limit[a]) + "*" : "-") << " |";
     o << '\n';
   }
+  int method_rows = 0;
   for (const std::string& m : methods) {
-    o << "| " << m << " |";
+    std::ostringstream row;
+    bool any_value = false;
+    row << "| " << m << " |";
     for (double a : axis) {
       const auto it = at.find({m, a});
       if (it == at.end()) {
-        o << " |";
+        row << " |";
         continue;
       }
       const Record& r = *it->second;
-      std::string text = value == "seconds" ? fmt("%.3g", r.seconds_per_solve) : cell_number(value_of(r));
+      const double v = value_of(r);
+      any_value = any_value || std::isfinite(v);
+      std::string text = seconds ? (std::isfinite(v) ? fmt("%.3g", v) : "-") : cell_number(v);
       if (r.failures > 0) text += " (" + std::to_string(r.failures) + " failed)";
-      o << ' ' << text << " |";
+      const int all = r.trials + r.failures;
+      if (!seconds && trials.count(a) && all != trials[a]) text += " (" + std::to_string(all) + " trials)";
+      row << ' ' << text << " |";
     }
-    o << '\n';
+    // A time table leaves out the methods it has no figure for (e.g. the fits
+    // in a rotation-only table).
+    if (seconds && !any_value) continue;
+    o << row.str() << '\n';
+    ++method_rows;
   }
-  return o.str();
+  return method_rows > 0 ? o.str() : std::string();
 }
 
 std::string breakdown_table(const std::vector<Breakdown>& breakdowns) {
@@ -374,17 +400,27 @@ void StagingDir::commit() {
 }
 
 std::string assemble_report(const std::string& out_dir, const std::string& scorecard_path) {
+  // The scorecard link: the one given where it exists, else one written into
+  // this folder (`rotkit bench scorecard` with its default folder), else none.
+  std::string scorecard;
+  if (!scorecard_path.empty() && file_exists(out_dir + "/" + scorecard_path)) {
+    scorecard = scorecard_path;
+  } else if (file_exists(out_dir + "/scorecard.md")) {
+    scorecard = "scorecard.md";
+  }
   std::ostringstream o;
   o << "# rotkit benchmarks\n\n"
        "Generated by `rotkit bench accuracy`, `rotkit bench speed` and `rotkit bench scorecard` "
        "(each section states when and where it ran); do not edit by hand.\n\n"
-       "Sections: [accuracy](#accuracy) · [real data](#real-data) · [speed](#speed) · "
-       "[representation scorecard](" + scorecard_path + ")" +
+       "Sections: " +
+           std::string(file_exists(out_dir + "/summary.md") ? "[summary](#summary) · " : "") +
+           "[accuracy](#accuracy) · [real data](#real-data) · [speed](#speed)" +
+           (scorecard.empty() ? "" : " · [representation scorecard](" + scorecard + ")") +
            (file_exists(out_dir + "/graph.md") ? " · [multiple rotation averaging](graph.md) (`rotkit bench graph`)"
                                                : "") +
            "\n\n";
   bool any = false;
-  for (const char* section : {"accuracy.md", "real_data.md", "speed.md"}) {
+  for (const char* section : {"summary.md", "accuracy.md", "real_data.md", "speed.md"}) {
     const std::string path = out_dir + "/" + section;
     if (!file_exists(path)) continue;
     o << read_text_file(path) << "\n";

@@ -76,7 +76,10 @@ void ScipyPeer::collect(const Cell& cell, int trial, const Problem& p) {
   for (int rep = 0; rep < repetitions(p); ++rep) {
     const auto t0 = std::chrono::steady_clock::now();
     if (p.task == Task::average) {
-      e.rotkit_estimate = average::quaternion_eigen_mean(p.samples).rotation;
+      // The rotation alone, as scipy's mean computes it (no diagnostics).
+      average::MeanOptions rotation_only;
+      rotation_only.rotation_only = true;
+      e.rotkit_estimate = average::quaternion_eigen_mean(p.samples, {}, rotation_only).rotation;
     } else if (p.task == Task::fit) {
       e.rotkit_estimate = estimate::kabsch(p.source, p.target).quaternion;
     } else {
@@ -175,6 +178,10 @@ bool ScipyPeer::run(const std::string& python, const std::string& script, std::v
     m.peer = true;
     m.name = cell.task == Task::average ? "scipy-mean" : "scipy-align_vectors";
     m.peer_of = cell.task == Task::average ? "quat-eigen" : cell.task == Task::fit ? "kabsch" : "svd";
+    m.timed = cell.task == Task::average
+                  ? "Rotation.from_quat(q).mean() in Python, the rotation only (best of 1 to 5 repetitions)"
+                  : "Rotation.align_vectors in Python (R and rssd; points centred in numpy first; best of 1 to 5 "
+                    "repetitions)";
     const int trials = static_cast<int>(c.limits.size());
     const int failures = trials - static_cast<int>(c.peer_errors.size());
     Cell shown = cell;

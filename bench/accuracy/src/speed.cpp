@@ -92,9 +92,12 @@ std::vector<SpeedRun> run_speed_programs(const std::vector<std::string>& program
       throw Interrupted{};
     }
     run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    run.google_benchmark = google;
     run.console = read_text_file(console_path);
     run.json = read_text_file(json_path);
-    std::remove(console_path.c_str());
+    // A Google Benchmark program that left no JSON keeps its console beside
+    // the report (speed.md never pastes Google Benchmark's own table).
+    if (!google || !run.json.empty()) std::remove(console_path.c_str());
     runs.push_back(run);
   }
   return runs;
@@ -248,8 +251,8 @@ std::string google_benchmark_table(const SpeedRun& r) {
   md << (timing.empty() ? "Timing: not stated by the program (warm or cold unknown)." : "Timing: " + timing)
      << "\n\nMedian CPU time of the repetitions [fastest .. slowest]; ratio = peer / rotkit of the medians "
         "(above 1: rotkit is faster).\n\n"
-     << "| operation | rotkit | peer | peer time | peer / rotkit |\n|---|---|---|---|---|\n";
-  std::ostringstream alone;
+     ;
+  std::ostringstream paired_rows, alone;
   for (const std::string& op : operations) {
     const auto mine = by_name.find("rotkit/" + op);
     bool paired = false;
@@ -262,8 +265,8 @@ std::string google_benchmark_table(const SpeedRun& r) {
       paired = true;
       char ratio[32];
       std::snprintf(ratio, sizeof ratio, "%.2f", samples.median() / mine->second.median());
-      md << "| " << op << " | " << median_and_spread(mine->second) << " | " << name.substr(0, slash) << " | "
-         << median_and_spread(samples) << " | " << ratio << " |\n";
+      paired_rows << "| " << op << " | " << median_and_spread(mine->second) << " | " << name.substr(0, slash) << " | "
+                  << median_and_spread(samples) << " | " << ratio << " |\n";
     }
     if (!paired) {
       for (const auto& [name, samples] : by_name) {
@@ -273,8 +276,13 @@ std::string google_benchmark_table(const SpeedRun& r) {
       }
     }
   }
+  // Only the tables that have rows (a program without peers has no pair table).
+  if (!paired_rows.str().empty()) {
+    md << "| operation | rotkit | peer | peer time | peer / rotkit |\n|---|---|---|---|---|\n" << paired_rows.str();
+  }
   if (!alone.str().empty()) {
-    md << "\nWithout a peer in this run:\n\n| benchmark | time |\n|---|---|\n" << alone.str();
+    md << (paired_rows.str().empty() ? "" : "\n") << "Without a peer in this run:\n\n| benchmark | time |\n|---|---|\n"
+       << alone.str();
   }
   return md.str();
 }
@@ -316,8 +324,13 @@ std::string speed_markdown(const std::vector<SpeedRun>& runs, const std::string&
       md << table << "\n";
       continue;
     }
-    // A plain program (or a Google Benchmark one that left no JSON): its
-    // console as it printed it, colour codes removed.
+    if (r.google_benchmark) {
+      // No JSON: no figures; Google Benchmark's console table is not pasted.
+      md << "(no results: the program wrote no JSON; its output is kept in `speed_" << r.program << ".txt` beside "
+         << "this report)\n\n";
+      continue;
+    }
+    // A plain program: its own tables as it printed them, colour codes removed.
     const std::string console = strip_ansi(r.console);
     if (!states_warm_or_cold(console)) {
       md << "(This program does not say whether its figures are warm or cold.)\n\n";

@@ -92,35 +92,43 @@ Eigen::Quaterniond quat_of(const Eigen::Matrix3d& r) { return canonical(Eigen::Q
 // RMS residual sqrt(3) sigma of an inlier (sigma known to the benchmark).
 double robust_scale_rad(const Problem& p) { return std::min(2.0 * std::sqrt(3.0) * p.sigma_rad, 3.14159265358979); }
 
-Method average_method(const std::string& name, std::function<average::MeanResult(const Problem&)> f,
-                      std::size_t max_n = static_cast<std::size_t>(-1)) {
+constexpr const char* kMeanTimed =
+    "the whole call as `rotkit average` makes it: the rotation and its diagnostics (residuals, scatter and "
+    "covariance, uniqueness ball; robust means: weights and outlier list)";
+
+// A mean of the registry, with the benchmark's robust scale for the robust
+// ones; the Ceres entries only up to N = 10^4 (their cost per sample is ~50x
+// IRLS). Timed twice per trial: the whole call (what `rotkit average` reports)
+// and the rotation alone (MeanOptions::rotation_only), since the diagnostics
+// cost can dwarf the estimate (a residual pass, and the uniqueness ball when
+// the samples spread widely).
+Method registry_average(const average::MeanMethod& mean) {
+  const auto run = mean.run;
   Method m;
-  m.name = name;
+  m.name = mean.name;
   m.task = Task::average;
-  m.max_n = max_n;
-  m.solve = [f](const Problem& p) { return f(p).rotation; };
+  m.max_n = mean.uses_ceres ? 10000 : static_cast<std::size_t>(-1);
+  m.timed = kMeanTimed;
+  const auto solve = [run](const Problem& p, bool rotation_only) {
+    average::MeanMethodOptions o;
+    o.loss.scale = robust_scale_rad(p);
+    o.rotation_only = rotation_only;
+    return run(p.samples, {}, o).rotation;
+  };
+  m.solve = [solve](const Problem& p) { return solve(p, false); };
+  m.solve_rotation_only = [solve](const Problem& p) { return solve(p, true); };
   return m;
 }
 
-// A mean of the registry, with the benchmark's robust scale for the robust
-// ones; the Ceres entries only up to N = 10^4 (their cost per sample is ~50x IRLS).
-Method registry_average(const average::MeanMethod& mean) {
-  const auto run = mean.run;
-  return average_method(
-      mean.name,
-      [run](const Problem& p) {
-        average::MeanMethodOptions o;
-        o.loss.scale = robust_scale_rad(p);
-        return run(p.samples, {}, o);
-      },
-      mean.uses_ceres ? 10000 : static_cast<std::size_t>(-1));
-}
+constexpr const char* kFitTimed =
+    "the whole FitResult: rotation, translation (points), rmse, covariance, conditioning";
 
 Method fit_method(Task task, const std::string& name,
                   std::function<estimate::FitResult(const Eigen::Matrix3Xd&, const Eigen::Matrix3Xd&)> f) {
   Method m;
   m.name = name;
   m.task = task;
+  m.timed = kFitTimed;
   m.solve = [f](const Problem& p) { return f(p.source, p.target).quaternion; };
   return m;
 }
@@ -247,8 +255,11 @@ Problem make_problem(const Cell& cell, int trial) {
 }
 
 Record make_record(const Cell& cell, const Method& method, const std::vector<double>& errors_rad,
-                   const std::vector<double>& limits_rad, const std::vector<double>& seconds, int failures) {
+                   const std::vector<double>& limits_rad, const std::vector<double>& seconds, int failures,
+                   const std::vector<double>& seconds_rotation_only) {
   Record r;
+  r.timed = method.timed;
+  r.seconds_rotation_only = seconds_rotation_only.empty() ? std::nan("") : quantile(seconds_rotation_only, 0.5);
   r.task = cell.task;
   r.sweep = cell.sweep;
   r.method = method.name;
@@ -297,7 +308,7 @@ std::vector<Record> run_cell(const Cell& cell, const std::vector<Method>& method
     if (m.task == cell.task && cell.n <= m.max_n && m.solve) active.push_back(&m);
   }
   std::vector<std::vector<double>> errors(active.size());
-  std::vector<std::vector<double>> seconds(active.size());
+  std::vector<std::vector<double>> seconds(active.size()), seconds_rotation_only(active.size());
   std::vector<int> failures(active.size(), 0);
   std::vector<double> limits;
   for (int trial = 0; trial < cell.trials; ++trial) {
@@ -315,6 +326,13 @@ std::vector<Record> run_cell(const Cell& cell, const std::vector<Method>& method
         if (std::isfinite(e)) {
           errors[k].push_back(e);
           seconds[k].push_back(std::chrono::duration<double>(t1 - t0).count());
+          if (active[k]->solve_rotation_only) {
+            // The same estimate without the diagnostics, timed on the same problem.
+            const auto r0 = std::chrono::steady_clock::now();
+            static_cast<void>(active[k]->solve_rotation_only(problem));
+            const auto r1 = std::chrono::steady_clock::now();
+            seconds_rotation_only[k].push_back(std::chrono::duration<double>(r1 - r0).count());
+          }
         } else {
           ++failures[k];
         }
@@ -330,7 +348,8 @@ std::vector<Record> run_cell(const Cell& cell, const std::vector<Method>& method
   }
   std::vector<Record> records;
   for (std::size_t k = 0; k < active.size(); ++k) {
-    records.push_back(make_record(cell, *active[k], errors[k], limits, seconds[k], failures[k]));
+    records.push_back(make_record(cell, *active[k], errors[k], limits, seconds[k], failures[k],
+                                  seconds_rotation_only[k]));
   }
   return records;
 }
@@ -350,6 +369,7 @@ void add_robust_methods(Task task, std::vector<Method>* methods) {
   r.name = "ransac";
   r.task = task;
   r.max_n = 10000;
+  r.timed = "sample consensus, then the least-squares fit of the inliers and its FitResult (with the inlier list)";
   r.solve = [points, axes, noise](const Problem& p) {
     estimate::RansacOptions o;
     o.threshold = std::max(3.0 * axes * noise(p), 1e-9);
@@ -362,6 +382,7 @@ void add_robust_methods(Task task, std::vector<Method>* methods) {
   c.name = "ceres-cauchy";
   c.task = task;
   c.max_n = 10000;
+  c.timed = "the least-squares start and the Ceres refinement (no covariance)";
   c.solve = [points, axes, noise](const Problem& p) {
     estimate::RefineOptions o;
     o.directions = !points;
@@ -403,6 +424,7 @@ std::vector<Method> default_methods() {
     e.task = Task::fit;
     e.peer = true;
     e.peer_of = "kabsch";
+    e.timed = "R and t (Eigen's 4x4 transform)";
     e.solve = [](const Problem& p) {
       // Eigen::umeyama(src, dst, with_scaling = false): the Kabsch/Umeyama
       // rotation and translation, dst = R src + t (Umeyama 1991, Eq. 38-42).
@@ -417,6 +439,7 @@ std::vector<Method> default_methods() {
     o.task = Task::fit;
     o.peer = true;
     o.peer_of = "kabsch";
+    o.timed = "R and t, with the copy into OpenGV's point vectors";
     o.solve = [](const Problem& p) {
       // OpenGV: points1 = R points2 + t ("rotation from frame 2 to frame 1"):
       // frame 1 is the target. The time includes copying into OpenGV's vectors.
@@ -436,6 +459,7 @@ std::vector<Method> default_methods() {
     o.task = Task::wahba;
     o.peer = true;
     o.peer_of = "svd";
+    o.timed = "R, with the copy into OpenGV's bearing vectors";
     o.solve = [](const Problem& p) {
       // OpenGV's relative_pose::rotationOnly: f1 = R12 f2, viewpoint 1 is the
       // target. It centers the bearing vectors before Arun's SVD, so it is

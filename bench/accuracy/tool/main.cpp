@@ -5,12 +5,16 @@
 //
 // No path is compiled in: the checkout (Python scripts, bundled samples), the
 // shared data and the speed programs are found at run time (HarnessPaths,
-// rotkit/bench/paths.h) or given as options; the report folders default to
-// docs/benchmarks and docs/scorecard.md under the current directory.
+// rotkit/bench/paths.h) or given as options. Reports go to the folder named
+// by --out, else to a new folder ./rotkit-bench-YYYYMMDD-HHMMSS (UTC) made for
+// the run and named on stderr: never over existing (e.g. tracked) files unless
+// asked; the project's report is regenerated only by naming it (--out
+// docs/benchmarks).
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cerrno>
 #include <chrono>
@@ -19,6 +23,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 #include <iostream>
 #include <limits>
 #include <memory>
@@ -36,6 +41,7 @@
 #include "rotkit/bench/report.h"
 #include "rotkit/bench/scorecard.h"
 #include "rotkit/bench/speed.h"
+#include "rotkit/bench/summary.h"
 #include "rotkit/core/error.h"
 
 namespace rotkit {
@@ -149,6 +155,22 @@ void check_can_make_dir(const std::string& path) {
   }
 }
 
+// A folder for a run's report that does not exist yet:
+// rotkit-bench-YYYYMMDD-HHMMSS (UTC) in the current directory, with -2, -3, ...
+// when a run of the same second made one.
+std::string fresh_out_dir() {
+  const std::time_t now = std::time(nullptr);
+  char stamp[32];
+  std::strftime(stamp, sizeof stamp, "%Y%m%d-%H%M%S", std::gmtime(&now));
+  const std::string base = std::string("rotkit-bench-") + stamp;
+  std::string dir = base;
+  struct stat st {};
+  for (int k = 2; ::lstat(dir.c_str(), &st) == 0; ++k) dir = base + "-" + std::to_string(k);
+  return dir;
+}
+
+constexpr const char* kOutDefault = "a new folder ./rotkit-bench-YYYYMMDD-HHMMSS";
+
 bool file_exists_here(const std::string& path) {
   struct stat st {};
   return ::stat(path.c_str(), &st) == 0;
@@ -165,8 +187,10 @@ void readable_directory(const std::string& path) {
 const std::vector<OptionSpec> kAccuracyOptions = {
     {"--quick", "", "a small grid: finishes in under a minute", ""},
     {"--json", "", "print the records as a JSON array on stdout (files only with an explicit --out)", ""},
-    {"--out", "DIR", "write report.md, accuracy.md, real_data.md, results.json/csv and the plots here",
-     "docs/benchmarks"},
+    {"--out", "DIR",
+     "write report.md, summary.md, accuracy.md, real_data.md, results.json/csv and the plots here (docs/benchmarks: "
+     "the project's report, replaced only when named)",
+     kOutDefault},
     {"--tasks", "LIST", "comma-separated subset of average,fit,wahba", "average,fit,wahba"},
     {"--max-n", "N", "leave out cells with more samples than N", ""},
     {"--trials", "T", "override the number of trials of every cell", ""},
@@ -183,14 +207,17 @@ const std::vector<OptionSpec> kAccuracyOptions = {
 const std::vector<OptionSpec> kScorecardOptions = {
     {"--quick", "", "fewer repetitions and 10^5 compositions (seconds instead of a minute)", ""},
     {"--json", "", "print the measured numbers as JSON on stdout", ""},
-    {"--out", "FILE", "the generated scorecard (written atomically; '-' for stdout)", "docs/scorecard.md"},
-    {"--report-dir", "DIR", "rebuild DIR/report.md (it links the scorecard) and write DIR/scorecard.json",
-     "docs/benchmarks"},
+    {"--out", "FILE", "the generated scorecard (written atomically; '-' for stdout; the project's: docs/scorecard.md)",
+     "scorecard.md in a new folder ./rotkit-bench-YYYYMMDD-HHMMSS"},
+    {"--report-dir", "DIR",
+     "write DIR/scorecard.json and rebuild DIR/report.md, which links the scorecard (the project's: docs/benchmarks)",
+     "the new folder when --out is not given, else none"},
 };
 
 const std::vector<OptionSpec> kSpeedOptions = {
     {"--bench-dir", "DIR", "where the rotkit_bench_* programs are", "the folder of this rotkit-bench program"},
-    {"--out", "DIR", "write speed.md and speed_<program>.json here and rebuild report.md", "docs/benchmarks"},
+    {"--out", "DIR", "write speed.md and speed_<program>.json here and rebuild report.md (docs/benchmarks: the "
+                     "project's report, replaced only when named)", kOutDefault},
     {"--benchmark-args", "ARGS", "extra arguments for every program (e.g. --benchmark_min_time=0.05)", ""},
 };
 
@@ -203,6 +230,8 @@ const char* kAccuracyDescription =
     "breakdown point under outliers and the time per solve. Peers in the same run: Eigen umeyama, OpenGV\n"
     "threept_arun and rotationOnly, scipy Rotation.mean and align_vectors (scripts/bench_scipy_peer.py).\n"
     "Real data: BROAD still segments, TUM/EuRoC trajectories (skipped with a message when absent).\n"
+    "Standard output: the recommended method of every regime measured and why (the report's summary; on\n"
+    "stderr with --json). Writes into --out only (a new folder by default), through a staging folder:\n"
     "SIGINT stops the run without writing anything (exit 130).";
 
 // Where the defaults come from (nothing is compiled in), with what was found.
@@ -236,7 +265,7 @@ int run_accuracy(int argc, char** argv) {
   options.quick = args.has("--quick");
   const bool json = args.has("--json");
   const bool write_files = !json || args.has("--out");
-  const std::string out_dir = args.get("--out");
+  const std::string out_dir = args.has("--out") ? args.get("--out") : fresh_out_dir();
   options.python = args.get("--python");
   options.scripts_dir = args.has("--scripts-dir") ? args.get("--scripts-dir") : g_paths.scripts_dir();
   options.tasks.clear();
@@ -259,6 +288,15 @@ int run_accuracy(int argc, char** argv) {
   options.trajectory_dir = args.has("--trajectories") ? args.get("--trajectories") : g_paths.trajectory_dir();
   options.scipy = !args.has("--no-scipy");
   options.real_data = !args.has("--no-real-data");
+  if (options.real_data && !args.has("--broad") && options.broad_file != g_paths.full_broad_file() &&
+      bench::file_exists(options.broad_file)) {
+    options.broad_note = "BROAD: the full trial 05 (" + g_paths.full_broad_file() +
+                         ") is absent, so the bundled excerpt " + options.broad_file +
+                         " (5 still pieces of 900 samples) was measured instead: not the full trial's figures (set "
+                         "ROTKIT_SHARED_DATA_DIR or --broad)";
+  }
+  bench::RunNotes notes;
+  notes.quick = options.quick;
 
   InterruptGuard guard;
   // Everything is written into the staging directory first; only a complete
@@ -298,10 +336,18 @@ int run_accuracy(int argc, char** argv) {
       staging->write("results.csv", bench::records_csv(results.records));
       std::set<std::string> plots;
       if (!args.has("--no-plots")) {
+        const auto plot_message = [&](const std::string& text) {
+          options.message(text);
+          results.skipped.push_back(text);
+        };
         plots = bench::render_accuracy_plots(options.python, options.scripts_dir, staging->file("results.json"),
                                              staging->path(), options.work_dir + "/plots.txt", &g_stop,
-                                             options.message);
+                                             plot_message);
+      } else {
+        results.skipped.push_back("plots not drawn (--no-plots)");
       }
+      notes.skipped = results.skipped;
+      staging->write("summary.md", bench::summary_markdown(results.recommendations, notes));
       staging->write("accuracy.md", bench::accuracy_markdown(results, plots));
       staging->write("real_data.md", bench::real_data_markdown(results));
     }
@@ -310,13 +356,17 @@ int run_accuracy(int argc, char** argv) {
     std::cerr << prefix << "interrupted; no report written\n";
     return kInterruptedExit;
   }
+  notes.skipped = results.skipped;
+  std::string report;
   if (write_files) {
     bench::remove_tree(options.work_dir);
     staging->commit();
-    const std::string report = bench::assemble_report(out_dir, "../scorecard.md");
+    report = bench::assemble_report(out_dir, "../scorecard.md");
     std::fprintf(stderr, "%s%s (%zu records, %.0f s)\n", (prefix + "wrote ").c_str(), report.c_str(),
                  results.records.size(), results.seconds);
   }
+  // The answer on stdout; with --json stdout carries the records alone.
+  (json ? std::cerr : std::cout) << bench::summary_text(results.recommendations, notes, report);
   if (json) std::cout << bench::records_json(results.records);
   return 0;
 }
@@ -331,9 +381,12 @@ int run_scorecard(int argc, char** argv) {
                kScorecardOptions);
     return 0;
   }
-  const std::string out = args.get("--out");
+  // Defaults: both into one new folder; a named --out alone writes that file only.
+  const std::string default_dir = args.has("--out") ? std::string() : fresh_out_dir();
+  const std::string out = args.has("--out") ? args.get("--out") : default_dir + "/scorecard.md";
   const bool write_files = !args.has("--json") || args.has("--out");
-  const std::string report_dir = write_files && out != "-" ? args.get("--report-dir") : std::string();
+  const std::string report_dir =
+      !write_files || out == "-" ? std::string() : args.has("--report-dir") ? args.get("--report-dir") : default_dir;
   const bool write_report = !report_dir.empty() && report_dir != "-";
   // The scorecard file is opened before the minute of measuring and the
   // report folder checked, so that an output that cannot be written fails at
@@ -341,6 +394,17 @@ int run_scorecard(int argc, char** argv) {
   // interrupted run leaves none. The scorecard and its JSON appear together
   // (OutputSet); the report is rebuilt after them.
   if (write_report) check_can_make_dir(report_dir);
+  // The default folder is made now (the scorecard file is opened in it) and
+  // removed again by an interrupted or failed run.
+  std::vector<std::string> default_created;
+  struct RemoveDefaultUnlessCommitted {
+    std::vector<std::string>* dirs;
+    bool committed = false;
+    ~RemoveDefaultUnlessCommitted() {
+      if (!committed) bench::remove_created_dirs(*dirs);
+    }
+  } default_guard{&default_created};
+  if (write_files && !default_dir.empty()) default_created = bench::make_dirs(default_dir);
   OutputSet outputs;
   AtomicOutput* markdown = write_files ? &outputs.add(out) : nullptr;
   const bench::ScorecardData card = bench::measure_scorecard(args.has("--quick"));
@@ -358,6 +422,7 @@ int run_scorecard(int argc, char** argv) {
   if (json) json->stream() << bench::scorecard_json(card);
   outputs.commit();
   created_guard.committed = true;
+  default_guard.committed = true;
   if (write_report) bench::assemble_report(report_dir, "../scorecard.md");
   if (write_files && out != "-") std::fprintf(stderr, "%s scorecard: wrote %s\n", g_name.c_str(), out.c_str());
   if (args.has("--json")) std::cout << bench::scorecard_json(card);
@@ -374,7 +439,7 @@ int run_speed(int argc, char** argv) {
     return 0;
   }
   const std::string dir = args.has("--bench-dir") ? args.get("--bench-dir") : g_paths.executable_dir;
-  const std::string out_dir = args.get("--out");
+  const std::string out_dir = args.has("--out") ? args.get("--out") : fresh_out_dir();
   // Checked before anything is written: a report of no programs is no report.
   readable_directory(dir);
   const std::vector<std::string> programs = bench::find_speed_programs(dir);
@@ -513,25 +578,51 @@ int run_graph(int argc, char** argv) {
   return 0;
 }
 
+// The benchmarks of this harness: one entry each (name, one line of help, its
+// runner); the usage text and the dispatch read this table.
+struct BenchKind {
+  const char* name;
+  const char* summary;
+  int (*run)(int argc, char** argv);
+};
+
+const std::vector<BenchKind>& bench_kinds() {
+  static const std::vector<BenchKind> kinds = {
+      {"accuracy", "estimators against ground truth, statistical limits and peers (report, plots, JSON/CSV)",
+       run_accuracy},
+      {"scorecard", "the representation scorecard, measured (the project's: docs/scorecard.md)", run_scorecard},
+      {"speed", "run the Google Benchmark programs and put their tables in the report", run_speed},
+      {"graph", "multiple rotation averaging: every graph method, the Cramer-Rao bound, real graphs, Ceres peer",
+       run_graph},
+  };
+  return kinds;
+}
+
 int run_bench_kind(int argc, char** argv) {
-  const std::string usage =
-      "usage: " + g_name + " accuracy|scorecard|speed|graph [options]\n\n"
-      "  accuracy   estimators against ground truth, statistical limits and peers (report, plots, JSON/CSV)\n"
-      "  scorecard  the representation scorecard, measured (docs/scorecard.md)\n"
-      "  speed      run the Google Benchmark programs and put their tables in the report\n"
-      "  graph      multiple rotation averaging: every graph method, the Cramer-Rao bound, real graphs, Ceres peer\n\n"
-      "`" + g_name + " KIND --help` describes each." + paths_description() + "\n";
-  if (argc < 1) throw UsageError("say which benchmark: accuracy, scorecard, speed or graph");
+  std::string names, listed, lines;
+  const auto& kinds = bench_kinds();
+  for (std::size_t i = 0; i < kinds.size(); ++i) {
+    names += (i ? "|" : "") + std::string(kinds[i].name);
+    listed += (i == 0 ? "" : i + 1 == kinds.size() ? " or " : ", ") + std::string(kinds[i].name);
+    std::string name = kinds[i].name;
+    name.resize(std::max<std::size_t>(name.size() + 1, 11), ' ');
+    lines += "  " + name + kinds[i].summary + "\n";
+  }
+  const std::string usage = "usage: " + g_name + " " + names + " [options]\n\n" + lines + "\n`" + g_name +
+                            " KIND --help` describes each. Reports go to --out DIR, else to a new folder "
+                            "./rotkit-bench-YYYYMMDD-HHMMSS; the project's report is replaced only when named "
+                            "(--out docs/benchmarks)." +
+                            paths_description() + "\n";
+  if (argc < 1) throw UsageError("say which benchmark: " + listed);
   const std::string kind = argv[0];
   if (kind == "-h" || kind == "--help") {
     std::cout << usage;
     return 0;
   }
-  if (kind == "accuracy") return run_accuracy(argc - 1, argv + 1);
-  if (kind == "scorecard") return run_scorecard(argc - 1, argv + 1);
-  if (kind == "speed") return run_speed(argc - 1, argv + 1);
-  if (kind == "graph") return run_graph(argc - 1, argv + 1);
-  throw UsageError("unknown benchmark " + cli_quote(kind) + " (expected accuracy, scorecard, speed or graph)");
+  for (const BenchKind& k : kinds) {
+    if (kind == k.name) return k.run(argc - 1, argv + 1);
+  }
+  throw UsageError("unknown benchmark " + cli_quote(kind) + " (expected " + listed + ")");
 }
 
 // As rotkit's main (cli/main.cpp) does for a directly started rotkit-bench:

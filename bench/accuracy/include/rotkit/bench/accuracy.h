@@ -13,6 +13,7 @@
 #include "rotkit/bench/real_data.h"
 #include "rotkit/bench/report.h"
 #include "rotkit/bench/scipy_peer.h"
+#include "rotkit/bench/summary.h"
 #include "rotkit/bench/sweep.h"
 
 namespace rotkit {
@@ -31,6 +32,9 @@ struct AccuracyOptions {
   std::string scripts_dir;       ///< bench_scipy_peer.py is here
   bool real_data = true;
   std::string broad_file;        ///< BROAD CSV (skipped with a message when absent)
+  /// Said in the summary and atop the BROAD section when set (e.g. that the
+  /// bundled excerpt stands in for the absent full trial).
+  std::string broad_note;
   std::string trajectory_dir;    ///< TUM / EuRoC trajectories
   std::string work_dir;          ///< scratch folder for the scipy peer's files (exists)
   /// SIGINT flag and progress bar of the sweep (RunOptions::on_problem is set here).
@@ -52,9 +56,14 @@ struct AccuracyResults {
   std::vector<PeerComparison> scipy;
   std::string scipy_message;     ///< why the scipy peer did not run ("" when it did)
   std::vector<RealDataSection> real_data;  ///< BROAD, trajectories; empty when not run
+  /// What was skipped or replaced (scipy, real data), one line each, for the summary.
+  std::vector<std::string> skipped;
+  /// recommend(records, breakdowns).
+  std::vector<Recommendation> recommendations;
 };
 
-/// Runs everything the options select. Throws Interrupted when
+/// Runs everything the options select; every cell's peers see the same
+/// trials as rotkit's methods (the scipy peer included, up to N = 1e4). Throws Interrupted when
 /// options.run.stop is set.
 AccuracyResults measure_accuracy(const AccuracyOptions& options);
 

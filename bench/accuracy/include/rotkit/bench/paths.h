@@ -43,6 +43,9 @@ struct HarnessPaths {
   /// data/samples/broad_trial05_excerpt.csv if present, else the former (the
   /// skip message names it).
   std::string broad_file() const;
+  /// <shared>/broad/05_..._B.csv.gz, the full trial of the project's report
+  /// (broad_file() differs from it when the bundled excerpt stands in).
+  std::string full_broad_file() const;
   /// <shared>/trajectories.
   std::string trajectory_dir() const;
 };

@@ -20,6 +20,7 @@ bool is_google_benchmark(const std::string& program);
 struct SpeedRun {
   std::string program;       ///< file name
   int exit_code = 0;
+  bool google_benchmark = false;  ///< is_google_benchmark(program)
   std::string console;       ///< its console table (stdout)
   std::string json;          ///< --benchmark_out JSON (may be empty)
 };
@@ -35,9 +36,10 @@ std::vector<SpeedRun> run_speed_programs(const std::vector<std::string>& program
 /// table: each "rotkit/<op>" beside every "<peer>/<op>" of the run (median
 /// and spread of the repetitions, peer / rotkit), with the program's own
 /// statement of its timing state (the "rotkit_timing" context string, set
-/// by benchmark::AddCustomContext; a missing one is said). A plain program's
-/// console is kept as it printed it (its own tables), flagged when it does
-/// not say whether its figures are warm or cold.
+/// by benchmark::AddCustomContext; a missing one is said); one without JSON
+/// is reported as such (its console is kept in speed_<program>.txt, never
+/// pasted). A plain program's console is kept as it printed it (its own
+/// tables), flagged when it does not say whether its figures are warm or cold.
 std::string speed_markdown(const std::vector<SpeedRun>& runs, const std::string& machine_line,
                            const std::string& searched_dir);
 

@@ -13,6 +13,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -67,6 +68,13 @@ struct Method {
   /// Skipped in cells with more samples than this (slow methods).
   std::size_t max_n = static_cast<std::size_t>(-1);
   std::function<Eigen::Quaterniond(const Problem&)> solve;
+  /// The same estimate with nothing else computed (the means: MeanOptions::
+  /// rotation_only, no residuals, covariance, uniqueness ball or outlier
+  /// list), timed beside `solve` in every trial; empty where the method has
+  /// no such mode (the fits return their whole FitResult).
+  std::function<Eigen::Quaterniond(const Problem&)> solve_rotation_only;
+  /// What one timed `solve` includes, for the report's time tables.
+  std::string timed;
 };
 
 /// One cell of the grid. `sweep` names the axis the cell belongs to
@@ -110,6 +118,10 @@ struct Record {
   /// The median over the trials of the time of one solve (the median, not
   /// the mean, so that a trial preempted on a shared machine does not count).
   double seconds_per_solve = 0;
+  /// The median time of Method::solve_rotation_only, NaN where the method has none.
+  double seconds_rotation_only = std::numeric_limits<double>::quiet_NaN();
+  /// Method::timed.
+  std::string timed;
 };
 
 /// Draws trial `trial` of a cell: deterministic in (cell.seed, trial), the
@@ -144,7 +156,8 @@ std::size_t work_units(const Cell& cell, const std::vector<Method>& methods);
 /// out-of-process peers). `limits_rad` may be empty (no limit); `seconds`
 /// holds the time of each successful solve.
 Record make_record(const Cell& cell, const Method& method, const std::vector<double>& errors_rad,
-                   const std::vector<double>& limits_rad, const std::vector<double>& seconds, int failures);
+                   const std::vector<double>& limits_rad, const std::vector<double>& seconds, int failures,
+                   const std::vector<double>& seconds_rotation_only = {});
 
 /// rotkit's methods: every single-averaging method, the point-set fits
 /// (kabsch, horn, umeyama, ransac, ceres-cauchy) and the Wahba solvers
