@@ -98,6 +98,41 @@ TEST(BenchCli, QuickJsonRecordsHaveTheRequiredFields) {
   EXPECT_EQ(tasks, (std::set<std::string>{"average", "fit", "wahba"}));
 }
 
+// Every peer sees every trial of the cells it runs in (scipy's mean had 20
+// trials against rotkit's 300, so the same estimator showed another error);
+// the means carry a rotation-only time, the fits none.
+TEST(BenchCli, PeersSeeEveryTrialAndMeansHaveARotationOnlyTime) {
+  const auto r = run_cli("bench accuracy --json --quick --trials 3 --max-n 10 --tasks average,fit --no-real-data "
+                         "--no-plots --no-progress");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::istringstream lines(r.out);
+  std::string line;
+  int scipy = 0, means = 0, fits = 0;
+  const std::regex trials("\"trials\": ([0-9]+), \"failures\": ([0-9]+)");
+  while (std::getline(lines, line)) {
+    if (line.find("\"task\": ") == std::string::npos) continue;
+    std::smatch m;
+    ASSERT_TRUE(std::regex_search(line, m, trials)) << line;
+    EXPECT_EQ(std::stoi(m[1]) + std::stoi(m[2]), 3) << line;
+    if (line.find("\"method\": \"scipy-") != std::string::npos) ++scipy;
+    const bool rotation_only_time = line.find("\"seconds_rotation_only\": null") == std::string::npos;
+    if (line.find("\"task\": \"average\"") != std::string::npos && line.find("\"peer\": false") != std::string::npos) {
+      ++means;
+      EXPECT_TRUE(rotation_only_time) << line;
+    }
+    if (line.find("\"task\": \"fit\"") != std::string::npos) {
+      ++fits;
+      EXPECT_FALSE(rotation_only_time) << line;
+    }
+  }
+  EXPECT_GT(means, 0);
+  EXPECT_GT(fits, 0);
+  if (scipy == 0) {
+    EXPECT_NE(r.err.find("scipy peer"), std::string::npos) << "no scipy record and no reason: " << r.err;
+    GTEST_SKIP() << "scipy peer did not run: " << r.err;
+  }
+}
+
 TEST(BenchCli, CompleteRunWritesTheReportAndNoStagingDirectory) {
   const std::string dir = scratch_dir("bench_complete");
   const auto r = run_cli(std::string("bench accuracy --tasks wahba --out '") + dir + "' " + kTiny);
