@@ -17,7 +17,7 @@ function(rotkit_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
-foreach(sub core data average estimate graph cli bench install fuzz)
+foreach(sub core data average estimate graph cli bench readme install fuzz)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
     add_subdirectory(${sub})
   endif()

@@ -24,7 +24,8 @@ A block opts out with an HTML comment (invisible on the rendered page) on the li
 before its fence, saying why; a reason is required:
     <!-- readme-test: skip: installs Debian packages and builds everything -->
 A block that names ../shared is skipped, with a message, when the shared data is absent.
-Python blocks are skipped, with a message, when the package is not built.
+Python blocks (and shell commands that import rotkit) are skipped, with a message, when
+the package is not built.
 
 Exit status: 0 when every example that ran behaved as documented (skips are listed),
 1 otherwise, 2 for a README this script cannot read (a marker without a reason, an
@@ -209,6 +210,10 @@ def main():
             else:
                 jobs = e.commands()
             for line, command, expected_exit, expected_err in jobs:
+                if e.language == "sh" and "import rotkit" in command and not have_python:
+                    skipped.append("README.md:%d: skipped: the Python package is not built (%s)" %
+                                   (line, python_dir or "none given"))
+                    continue
                 ran += 1
                 job_env = dict(env)
                 is_python = e.language == "python" or command.startswith("python3 ")
@@ -241,7 +246,7 @@ def main():
         shutil.rmtree(root, ignore_errors=True)
     for s in skipped:
         print(s)
-    print("%d commands ran in %.1f s, %d failed; %d blocks skipped" %
+    print("%d commands ran in %.1f s, %d failed; %d skipped" %
           (ran, time.monotonic() - started, len(failures), len(skipped)))
     for f in failures:
         print(f, file=sys.stderr)
