@@ -187,6 +187,8 @@ bool ScipyPeer::run(const std::string& python, const std::string& script, std::v
     Cell shown = cell;
     shown.trials = trials;
     Record r = make_record(shown, m, c.peer_errors, c.limits, c.peer_times, failures);
+    // scipy's mean computes the rotation alone: its time belongs in the rotation-only table too.
+    if (cell.task == Task::average) r.seconds_rotation_only = r.seconds_per_solve;
     records->push_back(r);
     PeerComparison pc;
     pc.cell = shown;

@@ -44,7 +44,11 @@ std::string machine_json(const MachineInfo& m);
 
 /// A Markdown table of one sweep: one row per method (and one for the limit
 /// where the sweep has one), one column per swept value; `value` is "rms",
-/// "ratio", "median" or "seconds".
+/// "ratio", "median", "p95", "seconds" (the whole call) or
+/// "seconds_rotation_only" (methods without that time left out; "" when none
+/// has it). The RMS table's first row gives the trials of each column (those
+/// of rotkit's methods); a cell of a method measured on another number of
+/// trials says "(T trials)".
 std::string sweep_table(const std::vector<Record>& records, Task task, const std::string& sweep, NoiseKind noise,
                         const std::string& value);
 
@@ -85,9 +89,11 @@ class StagingDir {
   bool committed_ = false;
 };
 
-/// Rebuilds OUT/report.md from the section files present in OUT
-/// (accuracy.md, real_data.md, speed.md, scorecard link), atomically
-/// (temp file + rename). Returns the path written.
+/// Rebuilds OUT/report.md from the section files present in OUT (summary.md
+/// first, then accuracy.md, real_data.md, speed.md), atomically (temp file +
+/// rename), linking the scorecard at `scorecard_path` (relative to OUT) where
+/// that exists, else OUT/scorecard.md where that exists, else none. Returns
+/// the path written.
 std::string assemble_report(const std::string& out_dir, const std::string& scorecard_path);
 
 /// Runs `/bin/sh -c command` and returns its std::system-style status. Unlike
