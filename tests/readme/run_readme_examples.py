@@ -216,11 +216,14 @@ def main():
                     continue
                 ran += 1
                 job_env = dict(env)
-                is_python = e.language == "python" or command.startswith("python3 ")
-                if is_python and preload:
+                script = command
+                if preload and e.language == "python":
                     job_env["LD_PRELOAD"] = preload
                     job_env["ASAN_OPTIONS"] = "detect_leaks=0"
-                argv = ["/usr/bin/python3", "-"] if e.language == "python" else ["bash", "-c", command]
+                elif preload and "python3" in command:
+                    # For the interpreter only (as tests/cli/test_readme_input_rules.cpp does), not bash.
+                    script = "export LD_PRELOAD='%s' ASAN_OPTIONS=detect_leaks=0\n%s" % (preload, command)
+                argv = ["/usr/bin/python3", "-"] if e.language == "python" else ["bash", "-c", script]
                 t0 = time.monotonic()
                 try:
                     p = subprocess.run(argv, cwd=cwd, env=job_env, input=command if e.language == "python" else "",
