@@ -27,7 +27,11 @@ std::string seconds_text(double s) {
   return fmt("%.3g s", s);
 }
 
-std::string percent(double excess) { return fmt("%.0f%%", 100.0 * (excess - 1.0)); }
+// An excess over the best as a percentage: one decimal below 10 %.
+std::string percent(double excess) {
+  const double p = 100.0 * (excess - 1.0);
+  return fmt(p < 10 ? "%.1f%%" : "%.0f%%", p);
+}
 
 // A cell of a regime: the swept axis and its place on the grid.
 using CellKey = std::tuple<std::string, double, std::size_t, double>;
