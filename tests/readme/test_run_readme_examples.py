@@ -132,5 +132,21 @@ class RunnerTest(unittest.TestCase):
         self.assertIn("exit status 3, expected 0", r.stderr)
 
 
+class SamplesTest(unittest.TestCase):
+    """data/samples' synthetic files are what scripts/make_readme_samples.py makes."""
+
+    def test_shipped_samples_are_reproduced_by_their_script(self):
+        checkout = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+        names = ["tum_groundtruth.txt", "tum_estimate.txt", "kitti_groundtruth.txt", "kitti_estimate.txt",
+                 "kitti_times.txt", "keyframes.csv"]
+        with tempfile.TemporaryDirectory() as out:
+            subprocess.run([sys.executable, os.path.join(checkout, "scripts", "make_readme_samples.py"), out],
+                           check=True)
+            self.assertEqual(sorted(os.listdir(out)), sorted(names))
+            for name in names:
+                with open(os.path.join(out, name)) as made, open(os.path.join(checkout, "data", "samples", name)) as shipped:
+                    self.assertEqual(made.read(), shipped.read(), name)
+
+
 if __name__ == "__main__":
     unittest.main()
