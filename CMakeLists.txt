@@ -68,6 +68,7 @@ set(ROTKIT_PACKAGE_FOR_Ceres__ceres "Ceres|2.1")
 set(ROTKIT_PACKAGE_FOR_rotkit_opengv_wrapper "opengv")  # the config then defines the wrapper (RotkitOpenGV.cmake)
 set(ROTKIT_PACKAGE_FOR_opengv "opengv")
 set(ROTKIT_PACKAGE_FOR_ZLIB__ZLIB "ZLIB")
+set(ROTKIT_PACKAGE_FOR_rotkit_hdf5_c "HDF5|COMPONENTS|CXX")  # the config then defines the target (RotkitHDF5.cmake)
 
 # rotkit_component_needs(COMPONENT USES_VAR PACKAGES_VAR): the components and
 # packages a consumer of rotkit::COMPONENT links. A static library's private
@@ -140,4 +141,5 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/rotkitConfigVersion
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/rotkitConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/rotkitConfigVersion.cmake
               cmake/RotkitOpenGV.cmake
+              cmake/RotkitHDF5.cmake
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/rotkit)

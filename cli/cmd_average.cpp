@@ -4,10 +4,12 @@
 #include <memory>
 #include <iostream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "cli_common.h"
 #include "commands.h"
+#include "correlated_json.h"
 #include "rotkit/average/average.h"
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
@@ -15,6 +17,7 @@
 #include "rotkit/core/registry.h"
 #include "rotkit/core/types.h"
 #include "rotkit/data/rotation_reader.h"
+#include "rotkit/data/text_source.h"
 
 namespace rotkit {
 namespace cli {
@@ -48,6 +51,8 @@ const std::vector<OptionSpec>& options() {
       {"--order", "ORDER", "csv quaternion component order, wxyz or xyzw", "wxyz"},
       {"--format", "FMT", "input format: " + format_names(data::FormatUse::read_rotations), "csv"},
       {"--max-iterations", "N", "iterative methods: cap on the number of updates, in [0, 1e9]", "200"},
+      {"--rows", "A:B", "average data rows A..B-1 only (0-based, half-open; A: or :B leave a side open)", ""},
+      {"--time", "T0:T1", "average the records with T0 <= t < T1 only (half-open; either side may be empty)", ""},
       {"-o", "FILE", "write the JSON to FILE (atomically) instead of standard output", ""},
   };
   return specs;
@@ -76,6 +81,16 @@ std::string description() {
          "The streamed methods hold no samples: their residual statistics use the chordal residual\n"
          "2 sin(theta/2) (equal to theta to a relative theta^2/24), and median_deg, max_deg,\n"
          "within_uniqueness_ball and enclosing_radius_deg are null (the stream cannot know them).\n"
+         "Correlated readings: correlated_error has the standard error that accounts for the\n"
+         "autocorrelation of the residuals e_i = log(R_mean^T R_i) in input order (Geyer's initial\n"
+         "monotone sequence estimator, per tangent axis: effective_sample_size, autocorrelation_time,\n"
+         "standard_error_deg, and batch means beside it); standard_error_deg above assumes\n"
+         "independent readings. A warning goes to standard error when the two differ by more than\n"
+         "2x. The streamed methods keep the samples for it up to 1e6 rows (beyond: null and why).\n"
+         "Selection: --rows A:B counts the records the reader delivers (0-based, half-open [A, B)),\n"
+         "--time T0:T1 keeps T0 <= t < T1 (records without a time are an error); both together\n"
+         "keep what both select. selection reports what was averaged: first_row, end_row,\n"
+         "t_first, t_last (null without times).\n"
          "Bad rows (NaN, zero quaternion, norm off 1 by more than 1e-6, negative weight) stop the run\n"
          "with FILE:LINE: what is wrong and exit 2.";
 }
@@ -90,6 +105,33 @@ Eigen::MatrixXd as_matrix(const Eigen::Matrix3d& m) { return Eigen::MatrixXd(m);
 std::vector<double> as_vector(const Eigen::VectorXd& v) { return std::vector<double>(v.data(), v.data() + v.size()); }
 
 double degrees_or_nan(double rad) { return rad * kDegreesPerRadian; }
+
+// The streamed methods keep the samples for the correlated standard error up
+// to this many (32 bytes each, and the FFT's 2 x 16 bytes per sample per axis).
+constexpr std::size_t kMaxHeldForCorrelation = 1000000;
+
+// "A:B" with either side empty (open). Parsed as numbers by `parse`.
+template <typename T, typename Parse>
+std::pair<T, T> parse_range(const std::string& option, const std::string& text, T open_lo, T open_hi, Parse parse) {
+  const std::size_t colon = text.find(':');
+  if (colon == std::string::npos || text.find(':', colon + 1) != std::string::npos) {
+    throw UsageError(option + " must be FROM:TO (either side may be empty), not " + cli_quote(text));
+  }
+  const std::string a = text.substr(0, colon), b = text.substr(colon + 1);
+  std::pair<T, T> r{open_lo, open_hi};
+  if (!a.empty() && !parse(a, &r.first)) throw UsageError(option + ": " + cli_quote(a) + " is not a valid bound");
+  if (!b.empty() && !parse(b, &r.second)) throw UsageError(option + ": " + cli_quote(b) + " is not a valid bound");
+  if (!(r.first < r.second)) throw UsageError(option + " " + cli_quote(text) + " selects nothing (FROM must be < TO)");
+  return r;
+}
+
+bool parse_row(const std::string& s, long long* out) {
+  if (s.empty() || s.find_first_not_of("0123456789") != std::string::npos || s.size() > 18) return false;
+  *out = std::stoll(s);
+  return true;
+}
+
+bool parse_time(const std::string& s, double* out) { return data::parse_number(s, out) && std::isfinite(*out); }
 
 }  // namespace
 
@@ -128,36 +170,79 @@ int run_average(int argc, char** argv) {
   // end of the input.
   auto fail_at_end = [&](const std::string& what) -> void { throw ParseError(reader->source(), reader->line(), what); };
 
+  // --rows / --time: which records are averaged.
+  const bool by_rows = args.has("--rows"), by_time = args.has("--time");
+  const auto rows = by_rows ? parse_range<long long>("--rows", args.get("--rows"), 0, -1, parse_row)
+                            : std::pair<long long, long long>{0, -1};
+  const auto span = by_time ? parse_range<double>("--time", args.get("--time"), -HUGE_VAL, HUGE_VAL, parse_time)
+                            : std::pair<double, double>{-HUGE_VAL, HUGE_VAL};
+  long long row = -1;                             // data row of the current record
+  long long first_row = -1, end_row = -1;         // selected rows seen
+  double t_first = NAN, t_last = NAN;
+  // Reads the next selected record; false at the end (or past --rows' end).
+  auto next_selected = [&](data::RotationSample& s) -> bool {
+    while (true) {
+      if (by_rows && rows.second >= 0 && row + 1 >= rows.second) return false;
+      if (!reader->next(s)) return false;
+      ++row;
+      if (row < rows.first) continue;
+      if (by_time) {
+        if (std::isnan(s.time)) {
+          throw ParseError(reader->source(), s.line, "--time: this record has no time (" + std::string(format.name) +
+                                                         " records carry none; --times-file is convert's)");
+        }
+        if (!(s.time >= span.first && s.time < span.second)) continue;
+      }
+      if (first_row < 0) first_row = row, t_first = s.time;
+      end_row = row + 1;
+      t_last = s.time;
+      return true;
+    }
+  };
+
   average::MeanMethodOptions method_options;
   method_options.max_iterations = static_cast<int>(max_iterations);
   method_options.loss.scale = scale_deg / kDegreesPerRadian;
 
   average::MeanResult result;
   std::vector<std::size_t> lines;  // line of each held sample
+  average::Samples held;           // the samples, in input order (the correlated standard error)
+  average::Weights held_weights;
+  std::string correlation_unavailable;
   data::RotationSample sample;
   if (method.streamable()) {
     // Constant memory: only the sufficient statistics are kept.
     const std::unique_ptr<average::MeanStream> stream = method.make_stream(method_options);
     std::size_t count = 0;
     double weight_sum = 0;
-    while (reader->next(sample)) {
+    while (next_selected(sample)) {
       const double w = use_weights ? sample.weight : 1.0;
       stream->add(sample.rotation, w);
       ++count;
       weight_sum += w;
+      if (count <= kMaxHeldForCorrelation) {
+        held.push_back(sample.rotation);
+        held_weights.push_back(w);
+      }
     }
-    if (count == 0) fail_at_end("no rotations to average");
+    if (count > kMaxHeldForCorrelation) {
+      held.clear();
+      held.shrink_to_fit();
+      correlation_unavailable = "streamed over " + std::to_string(kMaxHeldForCorrelation) +
+                                " samples: not kept for the autocorrelation (use --method karcher)";
+    }
+    if (count == 0) fail_at_end(by_rows || by_time ? "no rotations in the selection (--rows, --time)" : "no rotations to average");
     if (!(weight_sum > 0)) fail_at_end("all weights are zero");
     result = stream->result();
   } else {
-    average::Samples samples;
-    average::Weights weights;
-    while (reader->next(sample)) {
+    average::Samples& samples = held;
+    average::Weights& weights = held_weights;
+    while (next_selected(sample)) {
       samples.push_back(sample.rotation);
       weights.push_back(use_weights ? sample.weight : 1.0);
       lines.push_back(sample.line);
     }
-    if (samples.empty()) fail_at_end("no rotations to average");
+    if (samples.empty()) fail_at_end(by_rows || by_time ? "no rotations in the selection (--rows, --time)" : "no rotations to average");
     try {
       result = method.run(samples, weights, method_options);
     } catch (const ParseError&) {
@@ -206,7 +291,24 @@ int run_average(int argc, char** argv) {
     }
     json.add("scale_deg", scale_deg).add("outliers", rows).add("outlier_lines", outlier_lines);
   }
+  if (correlation_unavailable.empty() && held.size() < 2) correlation_unavailable = "fewer than 2 samples";
+  average::CorrelatedError correlated;
+  if (correlation_unavailable.empty()) {
+    correlated = average::correlated_standard_error(held, result, use_weights ? held_weights : average::Weights{});
+    json.add_raw("correlated_error", correlated_error_json(correlated));
+  } else {
+    json.add_null("correlated_error").add("correlated_error_reason", correlation_unavailable);
+  }
+  if (by_rows || by_time) {
+    JsonObject selection;
+    if (by_rows) selection.add("rows", args.get("--rows"));
+    if (by_time) selection.add("time", args.get("--time"));
+    selection.add("first_row", first_row).add("end_row", end_row);
+    selection.add("t_first", t_first).add("t_last", t_last);
+    json.add_raw("selection", selection.str());
+  }
   if (reader->skipped_rows() > 0) json.add("skipped_rows", reader->skipped_rows());
+  if (correlated.correlated) std::cerr << "rotkit average: warning: " << correlated.warning << "\n";
   if (!result.converged) {
     std::cerr << "rotkit average: warning: " << method_name << " did not converge in " << result.iterations
               << " iterations (last step " << result.final_step_rad << " rad)\n";

@@ -1,5 +1,6 @@
 // rotkit convert: one rotation per input record, from one representation or
 // file format to another.
+#include <cmath>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -40,6 +41,10 @@ const std::vector<OptionSpec>& options() {
        "accepted | |q| - 1 | and ||R^T R - I||_F, in [0, 0.1] (the file formats accept at least 1e-3); inside "
        "it input is projected",
        "1e-6"},
+      {"--times-file", "FILE",
+       "input times, one per record in file order (KITTI's times.txt; any format, overrides its own times)", ""},
+      {"--to-times-file", "FILE",
+       "write each record's time to FILE, one per line (KITTI's times.txt), with the output", ""},
       {"--lenient", "", "skip bad rows (counted on standard error) instead of stopping at the first", ""},
       {"-o", "FILE", "write to FILE (atomically) instead of standard output", ""},
   };
@@ -70,6 +75,13 @@ std::string description() {
          "euroc); no position -> 0 0 0; no id -> the index (colmap: index + 1, CAMERA_ID 1, NAME\n"
          "image_<id>); edges without information -> weight * identity. A pose written as TUM and\n"
          "read back, or as COLMAP and read back, is the same pose.\n"
+         "\n"
+         "Times: kitti has no time column; its times are KITTI's times.txt, one number per pose:\n"
+         "read with --times-file FILE, written with --to-times-file FILE (both files appear\n"
+         "together or not at all). colmap carries a time in NAME: a name that is a number, whole\n"
+         "or without its extension (1305031098.6758.png), is the image's time, and an image\n"
+         "without a name is written named by its time, so tum -> colmap -> tum keeps t. When the\n"
+         "output cannot hold the input's times, a warning says so.\n"
          "\n"
          "A record that is not a rotation (quaternion of norm 0, NaN, norm off 1 by more than the\n"
          "tolerance; matrix not orthonormal or det < 0) or a malformed line stops the run with\n"
@@ -138,6 +150,8 @@ int run_convert(int argc, char** argv) {
     throw UsageError("--graph applies to " + format_list(FormatUse::read_rotations, graph, " and ") + " input");
   }
   read_options.lenient = args.has("--lenient");
+  read_options.times_path = args.get("--times-file");
+  if (args.has("--times-file")) read_options.times_path = readable_input(read_options.times_path);
 
   data::RotationWriterOptions write_options;
   write_options.values = read_options.values;
@@ -148,10 +162,23 @@ int run_convert(int argc, char** argv) {
   }
 
   auto reader = data::open_rotation_reader(readable_input(args.input()), in_format, read_options);
-  AtomicOutput output(args.get("-o"));
+  // The poses and their times file appear together or not at all.
+  OutputSet outputs;
+  AtomicOutput& output = outputs.add(args.get("-o"));
+  if (args.has("--to-times-file")) write_options.times_out = &outputs.add(args.get("--to-times-file")).stream();
   auto writer = data::make_rotation_writer(output.stream(), out_format, write_options);
+  // Times the output cannot hold: said once, on standard error.
+  const bool output_keeps_times = out_format.traits.times || (csv_out && write_options.times) ||
+                                  write_options.times_out != nullptr;
+  bool times_dropped = false;
   data::RotationSample sample;
   while (reader->next(sample)) {
+    if (!output_keeps_times && !times_dropped && std::isfinite(sample.time) &&
+        !(out_format.traits.times_in_names && sample.name.empty())) {
+      times_dropped = true;
+      std::cerr << "rotkit convert: warning: " << out_format.name
+                << " has no time column: the input's times are not written (--to-times-file FILE keeps them)\n";
+    }
     try {
       writer->write(sample);
     } catch (const ParseError&) {
@@ -167,7 +194,7 @@ int run_convert(int argc, char** argv) {
     if (!messages.empty()) std::cerr << ", the first: " << messages.front();
     std::cerr << "\n";
   }
-  output.commit();
+  outputs.commit();
   return 0;
 }
 

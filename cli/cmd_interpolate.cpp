@@ -1,4 +1,5 @@
 // rotkit interpolate: keyframe quaternions in, evenly spaced samples out.
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <stdexcept>
@@ -13,6 +14,7 @@
 #include "rotkit/core/spline.h"
 #include "rotkit/data/number_table.h"
 #include "rotkit/data/rotation_reader.h"
+#include "rotkit/data/text_source.h"
 
 namespace rotkit {
 namespace cli {
@@ -23,6 +25,8 @@ const std::vector<OptionSpec>& options() {
       {"--method", "NAME", "slerp, nlerp, squad or spline (cumulative cubic B-spline through the keyframes)",
        "slerp"},
       {"--steps", "N", "number of evenly spaced samples from the first to the last keyframe time, in [1, 1e9]", ""},
+      {"--at", "TIMES",
+       "sample at these times instead: T1,T2,... (numbers), or a FILE of times (one per line, first column)", ""},
       {"--order", "ORDER", "quaternion component order, wxyz or xyzw (input and output)", "wxyz"},
       {"--angular-velocity", "", "spline only: append the body angular velocity wx,wy,wz (rad per time unit)",
        ""},
@@ -43,7 +47,12 @@ const char* kDescription =
     "  nlerp   normalized linear blend (same path, non-constant rate)\n"
     "  squad   Shoemake's spherical quadrangle, C1 through the keyframes\n"
     "  spline  cumulative cubic B-spline (Kim et al. 1995) fitted to pass through the\n"
-    "          keyframes, C2 for uniform times";
+    "          keyframes, C2 for uniform times\n"
+    "--at samples at given times instead of --steps: a comma-separated list of numbers\n"
+    "(--at 0.5,1.25,3), or else a file of times, one per line (its first column: a TUM\n"
+    "trajectory or KITTI's times.txt works), in any order. Every time must lie within\n"
+    "[first, last] keyframe time (both included); one outside stops the run with exit 2\n"
+    "naming it (and its FILE:LINE) and the range. Rows come out in the order given.";
 
 enum class Method { slerp, nlerp, squad, spline };
 
@@ -59,13 +68,13 @@ Method parse_method(const std::string& s) {
 int run_interpolate(int argc, char** argv) {
   const Args args(argc, argv, options());
   if (args.help()) {
-    print_help(std::cout, "rotkit interpolate --method METHOD --steps N [options] [FILE|-]", kDescription,
+    print_help(std::cout, "rotkit interpolate --method METHOD (--steps N | --at T1,T2,...|FILE) [options] [FILE|-]", kDescription,
                options());
     return 0;
   }
   const Method method = parse_method(args.get("--method"));
-  if (!args.has("--steps")) throw UsageError("--steps is required");
-  const long long steps = args.get_int_in("--steps", 1, 1000000000);
+  if (args.has("--steps") == args.has("--at")) throw UsageError("needs one of --steps N and --at TIMES");
+  const long long steps = args.has("--steps") ? args.get_int_in("--steps", 1, 1000000000) : 0;
   QuatOrder order;
   try {
     order = parse_quat_order(args.get("--order"));
@@ -127,6 +136,47 @@ int run_interpolate(int argc, char** argv) {
     if (keys.empty()) reader->fail(reader->line(), "no keyframes");
   }
 
+  // --at: the requested times, each with where it came from for messages.
+  struct RequestedTime {
+    double t;
+    std::string where;  // "--at value 2" or "FILE:LINE"
+  };
+  std::vector<RequestedTime> requested;
+  if (args.has("--at")) {
+    const std::string at = args.get("--at");
+    std::vector<double> listed;
+    bool is_list = !at.empty();
+    std::size_t start = 0;
+    while (is_list && start <= at.size()) {
+      const std::size_t comma = std::min(at.find(',', start), at.size());
+      double v = 0;
+      if (!data::parse_number(std::string_view(at).substr(start, comma - start), &v)) is_list = false;
+      listed.push_back(v);
+      start = comma + 1;
+    }
+    if (is_list) {
+      for (std::size_t k = 0; k < listed.size(); ++k) {
+        if (!std::isfinite(listed[k])) throw UsageError("--at: time " + std::to_string(k + 1) + " is not finite");
+        requested.push_back({listed[k], "--at time " + std::to_string(k + 1)});
+      }
+    } else {
+      auto times_file = data::NumberTableReader::open(readable_input(at));
+      data::NumberRow row;
+      while (times_file->next(row)) {
+        if (row.values.empty()) continue;
+        requested.push_back({row.values[0], times_file->source() + ":" + std::to_string(row.line)});
+      }
+      if (requested.empty()) times_file->fail(times_file->line(), "no times to sample at");
+    }
+    for (const auto& r : requested) {
+      if (!(r.t >= times.front() && r.t <= times.back())) {
+        throw InvalidInput(r.where + ": t = " + format_double(r.t) + " is outside the keyframe range [" +
+                           format_double(times.front()) + ", " + format_double(times.back()) +
+                           "] (interpolate does not extrapolate)");
+      }
+    }
+  }
+
   std::vector<Eigen::Quaterniond> controls;
   CubicBSplineSO3<double> spline;
   if (method == Method::squad) {
@@ -147,9 +197,10 @@ int run_interpolate(int argc, char** argv) {
   std::ostream& out = output.stream();
   const double t0 = times.front(), t1 = times.back();
   double buf[4];
-  for (long long s = 0; s < steps; ++s) {
+  const long long rows = requested.empty() ? steps : static_cast<long long>(requested.size());
+  for (long long s = 0; s < rows; ++s) {
     // core's time helpers are overflow-free for any finite keyframe times.
-    const double t = evenly_spaced_time(t0, t1, s, steps);
+    const double t = requested.empty() ? evenly_spaced_time(t0, t1, s, steps) : requested[s].t;
     Eigen::Quaterniond q;
     if (keys.size() == 1) {
       q = keys[0];

@@ -19,6 +19,8 @@
 
 #include "cli_common.h"
 #include "commands.h"
+#include "correlated_json.h"
+#include "rotkit/average/effective_sample_size.h"
 #include "rotkit/average/mean.h"
 #include "rotkit/average/methods.h"
 #include "rotkit/core/convert.h"
@@ -34,7 +36,15 @@ namespace cli {
 namespace {
 
 const std::vector<OptionSpec> kOptions = {
-    {"--format", "F", "input format (broad: the BROAD IMU CSV, optionally .csv.gz)", "broad"},
+    {"--format", "F",
+     "broad (BROAD's CSV, optionally .csv.gz), hdf5 (BROAD's HDF5: the default for .hdf5/.h5 files) or csv "
+     "(any IMU CSV, with --columns)",
+     "broad"},
+    {"--columns", "MAP",
+     "csv: where the fields are, FIELD=COLUMN,... (0-based index or header name): t, gyr_x, gyr_y, gyr_z required; "
+     "acc_x.., mag_x.., qw, qx, qy, qz, px, py, pz, movement optional",
+     ""},
+    {"--time-unit", "U", "unit of the time column: s, ms, us or ns", "s"},
     {"--gyro-threshold", "RAD_S", "a sample is still when |gyr| is below this (rad/s)", "0.05"},
     {"--min-duration", "S", "shortest still segment (s)", "2"},
     {"--calibration-segment", "K", "segment (0-based) whose optical mean calibrates the magnetic field", "0"},
@@ -49,11 +59,30 @@ const char* kDescription =
     "nlerp, huber, cauchy, geman-mcclure, tls), and compares the accelerometer + magnetometer\n"
     "attitude (Wahba, Davenport's q-method with Shuster's covariance) with the optical mean.\n"
     "Gravity points up (+z) in the optical world frame; the world magnetic field is calibrated\n"
-    "on one segment (--calibration-segment) and the IMU attitude is evaluated on the others.";
+    "on one segment (--calibration-segment) and the IMU attitude is evaluated on the others.\n"
+    "\n"
+    "Standard errors: 'std error' assumes independent readings; 'corr SE' accounts for their\n"
+    "autocorrelation (Geyer's initial monotone sequence on the tangent residuals in time order,\n"
+    "per axis; n_eff the smallest effective sample size of the three axes). A warning is\n"
+    "printed when they differ by more than 2x (at 286 Hz they usually do).\n"
+    "\n"
+    "Input: BROAD's CSV (header t_s,gyr_x,...,movement), BROAD's HDF5 (datasets imu_gyr,\n"
+    "imu_acc, imu_mag, opt_quat, opt_pos, movement; t = i / sampling_rate), or any IMU CSV\n"
+    "with --format csv --columns t=0,gyr_x=1,gyr_y=2,gyr_z=3,qw=4,qx=5,qy=6,qz=7 (names of\n"
+    "the header line work too: t=timestamp,...). Without a quaternion the segments are found\n"
+    "and reported with no means; without acc or mag there is no IMU attitude.\n"
+    "\n"
+    "--json: {file, samples, count (the number of still segments), segments: [{begin, end,\n"
+    "t_begin_s, t_end_s, optical_count, means: [{method, quaternion, rms_deg, std_error_deg,\n"
+    "covariance (3x3 rad^2, the mean's right tangent space, independent readings),\n"
+    "correlated_error {effective_sample_size, standard_error_deg, covariance, ratio, ...},\n"
+    "iterations, converged, unique, outliers}], method_spread_deg, calibration, imu_...}],\n"
+    "calibration_segment, magnetic_field_world, imu_rms_error_deg}.";
 
 struct MethodRun {
   std::string name;
   average::MeanResult result;
+  average::CorrelatedError correlated;  // count 0: fewer than 2 readings
 };
 
 std::vector<MethodRun> average_every_way(const average::Samples& samples, double robust_scale_rad) {
@@ -65,7 +94,9 @@ std::vector<MethodRun> average_every_way(const average::Samples& samples, double
   std::vector<MethodRun> runs;
   for (const average::MeanMethod& method : average::mean_methods()) {
     if (method.uses_ceres) continue;
-    runs.push_back({method.name, method.run(samples, {}, options)});
+    MethodRun run{method.name, method.run(samples, {}, options), {}};
+    if (samples.size() >= 2) run.correlated = average::correlated_standard_error(samples, run.result);
+    runs.push_back(std::move(run));
   }
   return runs;
 }
@@ -95,11 +126,29 @@ int run_still_segments(int argc, char** argv) {
     print_help(std::cout, "rotkit still-segments [options] FILE", kDescription, kOptions);
     return 0;
   }
-  if (args.get("--format") != "broad") {
-    throw UsageError("--format must be broad (the only format with IMU and optical readings), not " +
-                     cli_quote(args.get("--format")));
-  }
   if (args.positionals().empty()) throw UsageError("needs the input FILE");
+  // hdf5 by the file's name unless --format says otherwise; csv with --columns.
+  std::string format = args.get("--format");
+  if (!args.has("--format") && data::is_hdf5_path(args.input())) format = "hdf5";
+  if (!args.has("--format") && args.has("--columns")) format = "csv";
+  if (format != "broad" && format != "hdf5" && format != "csv") {
+    throw UsageError("--format must be broad, hdf5 or csv, not " + cli_quote(format));
+  }
+  if ((format == "csv") != args.has("--columns")) {
+    throw UsageError(format == "csv" ? "--format csv needs --columns FIELD=COLUMN,..."
+                                     : "--columns applies to --format csv (" + format + " has its own layout)");
+  }
+  data::BroadReader::Options read_options;
+  read_options.columns = args.get("--columns");
+  const std::string unit = args.get("--time-unit");
+  if (unit == "s") read_options.time_scale = 1;
+  else if (unit == "ms") read_options.time_scale = 1e-3;
+  else if (unit == "us") read_options.time_scale = 1e-6;
+  else if (unit == "ns") read_options.time_scale = 1e-9;
+  else throw UsageError("--time-unit must be s, ms, us or ns, not " + cli_quote(unit));
+  if (format == "hdf5" && args.has("--time-unit")) {
+    throw UsageError("--time-unit: hdf5 times come from its sampling_rate");
+  }
   data::StillSegmentOptions seg_options;
   seg_options.gyro_threshold_rad_s =
       args.get_double_in("--gyro-threshold", 0, HUGE_VAL, /*lo_open=*/true, /*hi_open=*/true);
@@ -110,10 +159,17 @@ int run_still_segments(int argc, char** argv) {
   const bool json = args.has("--json");
 
   const std::string path = args.input();
-  const std::vector<data::BroadSample> samples = data::read_broad(readable_input(path));
+  std::vector<data::BroadSample> samples;
+  if (format == "hdf5") {
+    samples = data::read_broad_hdf5(readable_input(path), read_options);
+  } else {
+    samples = data::read_broad(readable_input(path), read_options);
+  }
   if (samples.empty()) throw InvalidInput(path + ": no data rows");
   const std::vector<data::StillSegment> segments = data::detect_still_segments(samples, seg_options);
   if (segments.empty()) throw InvalidInput(path + ": no still segment (|gyr| < threshold for longer than the minimum duration)");
+  const bool any_optical =
+      std::any_of(samples.begin(), samples.end(), [](const data::BroadSample& s) { return s.has_optical; });
   if (calibration < 0 || calibration >= static_cast<long long>(segments.size())) {
     throw UsageError("--calibration-segment " + std::to_string(calibration) + " is not one of the " +
                      std::to_string(segments.size()) + " segments");
@@ -137,8 +193,8 @@ int run_still_segments(int argc, char** argv) {
     std::vector<Eigen::Vector3d> acc, mag;
     for (std::size_t i = seg.begin; i < seg.end; ++i) {
       const auto& s = samples[i];
-      acc.push_back(s.acc);
-      mag.push_back(s.mag);
+      if (s.has_acc) acc.push_back(s.acc);
+      if (s.has_mag) mag.push_back(s.mag);
       if (s.has_optical) optical.push_back(s.optical);
     }
     rep.optical_count = optical.size();
@@ -155,13 +211,14 @@ int run_still_segments(int argc, char** argv) {
 
   // Magnetic field calibration: m_world = R_opt * m_body on the chosen segment.
   const SegmentReport& cal = reports[static_cast<std::size_t>(calibration)];
-  if (cal.runs.empty()) {
+  if (cal.runs.empty() && any_optical) {
     throw InvalidInput(path + ": calibration segment " + std::to_string(calibration) + " has no optical readings");
   }
-  const Eigen::Quaterniond r_cal = reference_mean(cal.runs).rotation;
   const Eigen::Vector3d up_world(0, 0, 1);
-  // Unit, or zero when the segment has no field direction.
-  const Eigen::Vector3d mag_world = estimate::world_direction(r_cal, cal.mag);
+  // Unit, or zero when the segment has no field direction (or the file no
+  // orientation readings to calibrate from).
+  const Eigen::Vector3d mag_world =
+      cal.runs.empty() ? Eigen::Vector3d::Zero() : estimate::world_direction(reference_mean(cal.runs).rotation, cal.mag);
   estimate::AttitudeErrorRms evaluation;  // over the segments other than the calibration one
   for (std::size_t k = 0; k < reports.size(); ++k) {
     auto& rep = reports[k];
@@ -189,6 +246,12 @@ int run_still_segments(int argc, char** argv) {
         o.add("quaternion", std::vector<double>{r.rotation.w(), r.rotation.x(), r.rotation.y(), r.rotation.z()});
         o.add("rms_deg", r.rms_residual_rad * kDegreesPerRadian);
         o.add("std_error_deg", std::sqrt(r.mean_covariance.trace()) * kDegreesPerRadian);
+        o.add("covariance", Eigen::MatrixXd(r.mean_covariance));
+        if (rep.runs[m].correlated.count >= 2) {
+          o.add_raw("correlated_error", correlated_error_json(rep.runs[m].correlated));
+        } else {
+          o.add_null("correlated_error");
+        }
         o.add("iterations", r.iterations).add("converged", r.converged).add("unique", r.uniqueness.unique);
         o.add("outliers", static_cast<long long>(r.outlier_indices.size()));
         means += (m ? ", " : "") + o.str();
@@ -207,10 +270,10 @@ int run_still_segments(int argc, char** argv) {
       arr += (k ? ", " : "") + seg.str();
     }
     JsonObject out;
-    out.add("file", path).add("samples", samples.size()).add("segments", reports.size());
+    out.add("file", path).add("format", format).add("samples", samples.size()).add("count", reports.size());
+    out.add_raw("segments", arr + "]");
     out.add("calibration_segment", calibration);
     out.add("magnetic_field_world", std::vector<double>{mag_world.x(), mag_world.y(), mag_world.z()});
-    out.add_raw("still_segments", arr + "]");
     if (evaluation.count) out.add("imu_rms_error_deg", evaluation.rms_error_rad() * kDegreesPerRadian);
     std::cout << out.str() << "\n";
     return 0;
@@ -228,15 +291,25 @@ int run_still_segments(int argc, char** argv) {
       std::cout << "  no optical readings\n\n";
       continue;
     }
-    std::cout << "  method          quaternion (w x y z)                      rms spread  std error   iters  unique\n";
+    std::cout << "  method          quaternion (w x y z)                      rms spread  std error     corr SE   n_eff   iters  unique\n";
     for (const auto& run : rep.runs) {
       const auto& r = run.result;
-      char line[256];
-      std::snprintf(line, sizeof line, "  %-14s %9.6f %9.6f %9.6f %9.6f   %8.4f deg %8.5f deg %5d   %s%s\n",
+      const bool has_corr = run.correlated.count >= 2;
+      char line[320];
+      std::snprintf(line, sizeof line, "  %-14s %9.6f %9.6f %9.6f %9.6f   %8.4f deg %8.5f deg %8.5f deg %7.0f %5d   %s%s\n",
                     run.name.c_str(), r.rotation.w(), r.rotation.x(), r.rotation.y(), r.rotation.z(),
-                    r.rms_residual_rad * kDegreesPerRadian, std::sqrt(r.mean_covariance.trace()) * kDegreesPerRadian, r.iterations,
+                    r.rms_residual_rad * kDegreesPerRadian, std::sqrt(r.mean_covariance.trace()) * kDegreesPerRadian,
+                    has_corr ? std::sqrt(run.correlated.correlated_covariance.trace()) * kDegreesPerRadian : NAN,
+                    has_corr ? run.correlated.effective_count : NAN, r.iterations,
                     r.uniqueness.unique ? "yes" : "NO", r.converged ? "" : " (not converged)");
       std::cout << line;
+    }
+    const MethodRun* ref = nullptr;
+    for (const auto& run : rep.runs) {
+      if (run.name == kReferenceMean) ref = &run;
+    }
+    if (ref != nullptr && ref->correlated.correlated) {
+      std::cout << "  warning: " << ref->correlated.warning << "\n";
     }
     std::cout << "  largest angle between two methods' means: " << fmt(rep.method_spread_rad * kDegreesPerRadian, "%.2e")
               << " deg\n";

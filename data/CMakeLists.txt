@@ -26,6 +26,7 @@ rotkit_add_module(data
     src/point_cloud.cpp
     src/correspondences.cpp
     src/broad.cpp
+    src/broad_hdf5.cpp
     src/synthetic.cpp
   PUBLIC_DEPS rotkit::core)
 
@@ -37,4 +38,17 @@ if(ZLIB_FOUND)
 else()
   message(STATUS "rotkit::data: zlib not found, .gz files must be decompressed before reading")
   set(ROTKIT_HAVE_ZLIB OFF CACHE INTERNAL "rotkit::data reads .gz files")
+endif()
+
+# HDF5 (optional, like zlib): BROAD's HDF5 files (read_broad_hdf5). Debian:
+# libhdf5-dev (scripts/debian-packages.txt); without it the reader says so.
+# The target is cmake/RotkitHDF5.cmake's (FindHDF5 without a C compiler).
+include(RotkitHDF5)
+if(TARGET rotkit_hdf5_c)
+  target_link_libraries(rotkit_data PRIVATE rotkit_hdf5_c)
+  target_compile_definitions(rotkit_data PRIVATE ROTKIT_DATA_HAVE_HDF5=1)
+  set(ROTKIT_HAVE_HDF5 ON CACHE INTERNAL "rotkit::data reads BROAD HDF5 files")
+else()
+  message(STATUS "rotkit::data: HDF5 not found (install libhdf5-dev), BROAD .hdf5 files cannot be read")
+  set(ROTKIT_HAVE_HDF5 OFF CACHE INTERNAL "rotkit::data reads BROAD HDF5 files")
 endif()

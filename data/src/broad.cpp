@@ -1,6 +1,9 @@
 #include "rotkit/data/broad.h"
 
+#include <algorithm>
 #include <cmath>
+#include <map>
+#include <utility>
 
 #include "rotkit/core/error.h"
 #include "rotkit/core/quaternion.h"
@@ -15,6 +18,83 @@ const std::vector<std::string>& BroadReader::column_names() {
   return names;
 }
 
+int ImuColumns::width() const {
+  int w = std::max(t, movement);
+  for (int k = 0; k < 3; ++k) w = std::max({w, gyr[k], acc[k], mag[k], pos[k]});
+  for (int k = 0; k < 4; ++k) w = std::max(w, q[k]);
+  return w + 1;
+}
+
+ImuColumns parse_imu_columns(const std::string& spec, const std::vector<std::string>& header) {
+  ImuColumns c;
+  // field name -> slot; BROAD's names beside the short ones.
+  const std::vector<std::pair<std::vector<const char*>, int*>> fields = {
+      {{"t", "t_s"}, &c.t},
+      {{"gyr_x"}, &c.gyr[0]}, {{"gyr_y"}, &c.gyr[1]}, {{"gyr_z"}, &c.gyr[2]},
+      {{"acc_x"}, &c.acc[0]}, {{"acc_y"}, &c.acc[1]}, {{"acc_z"}, &c.acc[2]},
+      {{"mag_x"}, &c.mag[0]}, {{"mag_y"}, &c.mag[1]}, {{"mag_z"}, &c.mag[2]},
+      {{"qw", "opt_qw"}, &c.q[0]}, {{"qx", "opt_qx"}, &c.q[1]}, {{"qy", "opt_qy"}, &c.q[2]}, {{"qz", "opt_qz"}, &c.q[3]},
+      {{"px", "opt_px"}, &c.pos[0]}, {{"py", "opt_py"}, &c.pos[1]}, {{"pz", "opt_pz"}, &c.pos[2]},
+      {{"movement"}, &c.movement},
+  };
+  std::map<int, std::string> used;  // column -> field
+  std::size_t start = 0;
+  if (spec.empty()) throw InvalidInput("column mapping: empty (expected t=COL,gyr_x=COL,...)");
+  while (start <= spec.size()) {
+    const std::size_t comma = std::min(spec.find(',', start), spec.size());
+    const std::string item = spec.substr(start, comma - start);
+    start = comma + 1;
+    const std::size_t eq = item.find('=');
+    if (eq == std::string::npos || eq == 0 || eq + 1 == item.size()) {
+      throw InvalidInput("column mapping: " + quote_for_message(item) + " is not FIELD=COLUMN");
+    }
+    const std::string key = item.substr(0, eq), value = item.substr(eq + 1);
+    int* slot = nullptr;
+    std::string field;
+    for (const auto& f : fields) {
+      for (const char* name : f.first) {
+        if (key == name) slot = f.second, field = f.first.front();
+      }
+    }
+    if (slot == nullptr) {
+      throw InvalidInput("column mapping: unknown field " + quote_for_message(key) +
+                         " (expected t, gyr_x, gyr_y, gyr_z, acc_x.., mag_x.., qw, qx, qy, qz, px, py, pz, movement)");
+    }
+    if (*slot >= 0) throw InvalidInput("column mapping: field " + field + " is given twice");
+    int column = -1;
+    if (value.find_first_not_of("0123456789") == std::string::npos && value.size() <= 6) {
+      column = std::stoi(value);
+    } else {
+      const auto it = std::find(header.begin(), header.end(), value);
+      if (it == header.end()) {
+        throw InvalidInput("column mapping: " + field + "=" + quote_for_message(value) +
+                           (header.empty() ? ": the file has no header line, give a 0-based column index"
+                                           : ": no column of that name in the header"));
+      }
+      column = static_cast<int>(it - header.begin());
+    }
+    if (used.count(column)) {
+      throw InvalidInput("column mapping: fields " + used[column] + " and " + field + " both name column " +
+                         std::to_string(column));
+    }
+    used[column] = field;
+    *slot = column;
+  }
+  auto group = [](const int* cols, int n, const char* name, bool required) {
+    int given = 0;
+    for (int k = 0; k < n; ++k) given += cols[k] >= 0 ? 1 : 0;
+    if (given == 0 && required) throw InvalidInput(std::string("column mapping: needs ") + name);
+    if (given != 0 && given != n) throw InvalidInput(std::string("column mapping: ") + name + " needs all its columns");
+  };
+  if (c.t < 0) throw InvalidInput("column mapping: needs t (the time column)");
+  group(c.gyr, 3, "gyr_x, gyr_y, gyr_z", true);
+  group(c.acc, 3, "acc_x, acc_y, acc_z", false);
+  group(c.mag, 3, "mag_x, mag_y, mag_z", false);
+  group(c.q, 4, "qw, qx, qy, qz", false);
+  group(c.pos, 3, "px, py, pz", false);
+  return c;
+}
+
 BroadReader::BroadReader(std::unique_ptr<NumberTableReader> table, Options options)
     : table_(std::move(table)), options_(options) {}
 
@@ -23,10 +103,96 @@ std::unique_ptr<BroadReader> BroadReader::open(const std::string& path, Options 
   table_options.allow_header = true;
   table_options.allow_non_finite = true;  // NaN marks missing optical data; checked per column below
   table_options.lenient = options.lenient;
-  return std::unique_ptr<BroadReader>(new BroadReader(NumberTableReader::open(path, table_options), options));
+  if (!(options.time_scale > 0) || !std::isfinite(options.time_scale)) {
+    throw InvalidInput("BROAD reader: the time scale must be finite and > 0");
+  }
+  std::unique_ptr<BroadReader> reader(new BroadReader(NumberTableReader::open(path, table_options), options));
+  reader->mapped_ = !options.columns.empty();
+  return reader;
+}
+
+bool BroadReader::next_mapped(BroadSample& s) {
+  while (table_->next(row_)) {
+    const std::size_t line = row_.line;
+    const std::size_t index = index_++;
+    if (!header_checked_) {
+      header_checked_ = true;
+      try {
+        columns_ = parse_imu_columns(options_.columns, table_->header());
+      } catch (const InvalidInput& e) {
+        table_->fail(table_->header_line() ? table_->header_line() : line, e.what());
+      }
+    }
+    const auto& v = row_.values;
+    const int width = columns_.width();
+    if (static_cast<int>(v.size()) < width) {
+      table_->reject(line, (row_.unterminated ? "truncated last line: " : "") + std::string("the column mapping needs ") +
+                               std::to_string(width) + " columns, found " + std::to_string(v.size()));
+      continue;
+    }
+    auto finite = [&](int col, const char* what) {
+      if (std::isfinite(v[col])) return true;
+      table_->reject(line, "column " + std::to_string(col) + " (" + what + ") is not finite");
+      return false;
+    };
+    if (!finite(columns_.t, "t") || !finite(columns_.gyr[0], "gyr_x") || !finite(columns_.gyr[1], "gyr_y") ||
+        !finite(columns_.gyr[2], "gyr_z")) {
+      continue;
+    }
+    // An optional 3-vector group: all finite, or (NaN somewhere) missing.
+    auto vec3 = [&](const int* cols, Eigen::Vector3d* out) {
+      if (cols[0] < 0) return false;
+      const Eigen::Vector3d x(v[cols[0]], v[cols[1]], v[cols[2]]);
+      if (!x.allFinite()) return false;
+      *out = x;
+      return true;
+    };
+    s = BroadSample();
+    s.line = line;
+    s.index = index;
+    s.time_s = v[columns_.t] * options_.time_scale;
+    s.gyr = Eigen::Vector3d(v[columns_.gyr[0]], v[columns_.gyr[1]], v[columns_.gyr[2]]);
+    s.has_acc = vec3(columns_.acc, &s.acc);
+    s.has_mag = vec3(columns_.mag, &s.mag);
+    s.has_optical_position = vec3(columns_.pos, &s.optical_position);
+    if (columns_.movement >= 0) {
+      const double m = v[columns_.movement];
+      if (m != 0.0 && m != 1.0) {
+        table_->reject(line, "column " + std::to_string(columns_.movement) + " (movement) is " +
+                                 quote_for_message(table_->field_text(columns_.movement)) +
+                                 ", expected 0 (still) or 1 (moving)");
+        continue;
+      }
+      s.movement = static_cast<int>(m);
+    }
+    if (columns_.q[0] >= 0) {
+      int nan_q = 0;
+      for (int k = 0; k < 4; ++k) nan_q += std::isnan(v[columns_.q[k]]) ? 1 : 0;
+      if (nan_q != 0 && nan_q != 4) {
+        table_->reject(line, "the quaternion is partly NaN (all four or none)");
+        continue;
+      }
+      s.has_optical = nan_q == 0;
+      if (s.has_optical) {
+        try {
+          s.optical = canonical(checked_unit_quaternion(
+              Eigen::Quaterniond(v[columns_.q[0]], v[columns_.q[1]], v[columns_.q[2]], v[columns_.q[3]]),
+              options_.quaternion_tolerance, "quaternion"));
+        } catch (const ParseError&) {
+          throw;
+        } catch (const InvalidInput& e) {
+          table_->reject(line, e.what());
+          continue;
+        }
+      }
+    }
+    return true;
+  }
+  return false;
 }
 
 bool BroadReader::next(BroadSample& s) {
+  if (mapped_) return next_mapped(s);
   while (table_->next(row_)) {
     const std::size_t line = row_.line;
     const std::size_t index = index_++;  // the data row, counted also when the row is rejected
@@ -89,11 +255,12 @@ bool BroadReader::next(BroadSample& s) {
     s.optical_position = s.has_optical_position ? Eigen::Vector3d(v[14], v[15], v[16]) : Eigen::Vector3d::Zero();
     s.line = line;
     s.index = index;
-    s.time_s = v[0];
+    s.time_s = v[0] * options_.time_scale;
     s.gyr = Eigen::Vector3d(v[1], v[2], v[3]);
     s.acc = Eigen::Vector3d(v[4], v[5], v[6]);
     s.mag = Eigen::Vector3d(v[7], v[8], v[9]);
     s.movement = static_cast<int>(v[17]);
+    s.has_acc = s.has_mag = true;
     return true;
   }
   return false;

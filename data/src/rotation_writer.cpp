@@ -24,17 +24,48 @@ std::string format_exact(double v) {
   return buf;
 }
 
+namespace {
+
+// The format's writer, and each sample's time on a side stream
+// (RotationWriterOptions::times_out): shortest round-trip text, one per line.
+class SideTimesWriter final : public RotationWriter {
+ public:
+  SideTimesWriter(std::unique_ptr<RotationWriter> inner, std::ostream& times) : inner_(std::move(inner)), times_(times) {}
+  void write(const RotationSample& sample) override {
+    const double t = std::isnan(sample.time) ? static_cast<double>(count_) : sample.time;
+    if (!std::isfinite(t)) throw InvalidInput("line " + std::to_string(sample.line) + ": the time is not finite");
+    inner_->write(sample);  // first: a sample the format refuses takes no time
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, t);
+    times_.write(buf, r.ptr - buf);
+    times_.put('\n');
+    ++count_;
+  }
+
+ private:
+  std::unique_ptr<RotationWriter> inner_;
+  std::ostream& times_;
+};
+
+std::unique_ptr<RotationWriter> with_side_times(std::unique_ptr<RotationWriter> writer,
+                                                const RotationWriterOptions& options) {
+  if (options.times_out == nullptr) return writer;
+  return std::make_unique<SideTimesWriter>(std::move(writer), *options.times_out);
+}
+
+}  // namespace
+
 std::unique_ptr<RotationWriter> make_rotation_writer(std::ostream& out, const FileFormat& format,
                                                      const RotationWriterOptions& options) {
   if (format.rotation_writer == nullptr) {
     return make_rotation_writer(out, std::string_view(format.name), options);  // throws: names the writers
   }
-  return format.rotation_writer(out, options);
+  return with_side_times(format.rotation_writer(out, options), options);
 }
 
 std::unique_ptr<RotationWriter> make_rotation_writer(std::ostream& out, std::string_view format,
                                                      const RotationWriterOptions& options) {
-  return file_format(format, FormatUse::write_rotations).rotation_writer(out, options);
+  return with_side_times(file_format(format, FormatUse::write_rotations).rotation_writer(out, options), options);
 }
 
 }  // namespace data

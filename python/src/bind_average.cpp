@@ -14,6 +14,7 @@
 #include "bindings.h"
 #include "rotkit/average/accumulator.h"
 #include "rotkit/average/average.h"
+#include "rotkit/average/effective_sample_size.h"
 #include "rotkit/average/rows.h"
 #include "rotkit/core/convert.h"
 #include "rotkit/core/error.h"
@@ -510,6 +511,60 @@ void bind_average(py::module_& m) {
       registry_names(avg::mean_methods()) +
       ". scale_rad and outlier_threshold_rad apply to the robust methods, max_iterations and tolerance_rad to the "
       "iterative ones." + kMeanArgs).c_str());
+
+  // Correlated readings (average/effective_sample_size.h): the standard error
+  // of a mean with the residuals' autocorrelation, beside the independent one.
+  m.def("correlated_standard_error", [](const py::handle& q, const py::object& mean, const py::object& weights,
+                                        const py::object& order, const py::object& tolerance,
+                                        const py::object& warn_ratio) {
+    const QuatOrder o = parse_order(order);
+    const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
+    const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
+    avg::CorrelatedErrorOptions options;
+    options.warn_ratio = real_number(warn_ratio, "warn_ratio");
+    const avg::Samples samples = avg::detail::samples_of_rows(r.rows);
+    avg::CorrelatedError e;
+    if (mean.is_none()) {
+      e = without_gil([&] { return avg::correlated_standard_error(samples, avg::karcher_mean(samples, w), w, options); });
+    } else if (py::isinstance<PyMean>(mean)) {
+      const avg::MeanResult& result = mean.cast<const PyMean&>().r;
+      e = without_gil([&] { return avg::correlated_standard_error(samples, result, w, options); });
+    } else {
+      const Batch b = as_batch(mean, {4}, "mean");
+      if (!b.single) throw InvalidInput("mean must be a MeanResult, one quaternion (4,) or None");
+      const Eigen::Quaterniond m_q = quaternion_at(b, 0, o, "mean");
+      const Eigen::Matrix3d none = Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
+      e = without_gil([&] { return avg::correlated_standard_error(samples, m_q, none, w, options); });
+    }
+    py::dict out;
+    out["count"] = e.count;
+    out["effective_sample_size"] = Eigen::Vector3d(e.effective_sample_size);
+    out["effective_count"] = e.effective_count;
+    out["autocorrelation_time"] = Eigen::Vector3d(e.autocorrelation_time);
+    out["lags_used"] = Eigen::Vector3i(e.lags_used);
+    out["standard_error_rad"] = Eigen::Vector3d(e.correlated_standard_error_rad);
+    out["independent_standard_error_rad"] = Eigen::Vector3d(e.independent_standard_error_rad);
+    out["batch_means_standard_error_rad"] = Eigen::Vector3d(e.batch_means_standard_error_rad);
+    out["batches"] = e.batches;
+    out["batch_size"] = e.batch_size;
+    out["covariance"] = Eigen::Matrix3d(e.correlated_covariance);
+    out["independent_covariance"] = Eigen::Matrix3d(e.independent_covariance);
+    out["ratio"] = e.max_ratio;
+    out["correlated"] = e.correlated;
+    out["warning"] = e.correlated ? py::object(py::str(e.warning)) : py::object(py::none());
+    return out;
+  }, py::arg("quaternions"), py::arg("mean") = py::none(), py::arg("weights") = py::none(),
+     py::arg("order") = "wxyz", py::arg("tolerance") = kUnitNormTolerance, py::arg("warn_ratio") = 2.0,
+     "The standard error of a mean that accounts for correlated readings (rotkit::average::"
+     "correlated_standard_error): the residuals e_i = log(R_mean^T R_i) in input order, per tangent axis, "
+     "Geyer's initial monotone sequence estimate of the integrated autocorrelation time tau (FFT, O(n log n)); "
+     "the covariance of the mean with each axis scaled by sqrt(tau) on both sides. mean: a MeanResult of these "
+     "quaternions (its covariance is the independent one), one quaternion in `order` (the independent one is "
+     "then scatter / n), or None (the Karcher mean). Returns a dict: effective_sample_size (3,), effective_count "
+     "(the smallest), autocorrelation_time (3,), lags_used, standard_error_rad (3,, correlated), "
+     "independent_standard_error_rad, batch_means_standard_error_rad (sqrt(n) batches), batches, batch_size, "
+     "covariance (3x3 rad^2, right tangent space of the mean), independent_covariance, ratio (largest correlated "
+     "/ independent), correlated (ratio > warn_ratio) and warning (str, or None).");
 
   def_accumulator<avg::ChordalAccumulator>(m, "ChordalAccumulator",
                                            "Streaming chordal L2 mean: O(1) memory, merge for chunks.");

@@ -9,6 +9,7 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include "rotkit/average/effective_sample_size.h"
 #include "rotkit/average/mean.h"
 #include "rotkit/average/methods.h"
 #include "rotkit/bench/report.h"
@@ -103,6 +104,7 @@ RealDataSection broad_section(const std::string& path) {
     std::vector<double> seconds;
     double spread_deg = 0;
     double standard_error_deg = 0;
+    average::CorrelatedError correlated;  // of the quaternion-eigen mean, readings in time order
     Eigen::Vector3d acc = Eigen::Vector3d::Zero(), mag = Eigen::Vector3d::Zero();
     std::vector<Eigen::Vector3d> acc_samples, mag_samples;
   };
@@ -142,6 +144,7 @@ RealDataSection broad_section(const std::string& path) {
       }
     }
     r.standard_error_deg = std::sqrt(r.means[1].second.mean_covariance.trace()) / kDeg;
+    r.correlated = average::correlated_standard_error(optical, r.means[1].second);
     results.push_back(std::move(r));
   }
   if (results.empty()) {
@@ -153,15 +156,30 @@ RealDataSection broad_section(const std::string& path) {
   }
 
   md << "**Optical readings averaged by every method.** Spread = the largest angle between any two methods' means; "
-        "SE = the standard error sqrt(trace(Cov)) of the quaternion-eigen mean from its scatter. Robust scale: 3x the "
-        "chordal RMS residual.\n\n";
-  md << "| segment | samples | optical | RMS residual (deg) | SE (deg) | spread between methods (deg) |";
-  md << "\n|---|---:|---:|---:|---:|---:|\n";
+        "SE = the standard error sqrt(trace(Cov)) of the quaternion-eigen mean from its scatter, assuming independent "
+        "readings; correlated SE = the same with each tangent axis' variance scaled by its integrated "
+        "autocorrelation time (Geyer's initial monotone sequence on the residuals in time order), n_eff = the "
+        "smallest per-axis effective sample size, batch SE = batch means (sqrt(n) batches) as a cross-check. "
+        "Robust scale: 3x the chordal RMS residual.\n\n";
+  md << "| segment | samples | optical | RMS residual (deg) | SE (deg) | correlated SE (deg) | n_eff | batch SE (deg) "
+        "| spread between methods (deg) |";
+  md << "\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n";
+  std::size_t correlated_segments = 0;
   for (std::size_t k = 0; k < results.size(); ++k) {
     const auto& r = results[k];
+    const double batch_deg = r.correlated.batch_means_standard_error_rad.norm() / kDeg;
     md << "| " << k << " [" << r.segment.begin << ", " << r.segment.end << ") | " << r.segment.size() << " | "
        << r.optical << " | " << f("%.4f", r.means[0].second.rms_residual_rad / kDeg) << " | "
-       << f("%.2e", r.standard_error_deg) << " | " << f("%.2e", r.spread_deg) << " |\n";
+       << f("%.2e", r.standard_error_deg) << " | "
+       << f("%.2e", std::sqrt(r.correlated.correlated_covariance.trace()) / kDeg) << " | "
+       << f("%.0f", r.correlated.effective_count) << " | " << f("%.2e", batch_deg) << " | " << f("%.2e", r.spread_deg)
+       << " |\n";
+    if (r.correlated.correlated) ++correlated_segments;
+  }
+  if (correlated_segments > 0) {
+    md << "\n**Warning:** on " << correlated_segments << " of " << results.size()
+       << " segments the correlated standard error exceeds the independent one by more than 2x: the optical readings "
+          "are strongly autocorrelated, and an SE that assumes independence is too small.\n";
   }
   md << "\nPer method (segment 0): angle to the quaternion-eigen mean, and time.\n\n| method | angle to quat-eigen (deg) | "
         "iterations | converged | seconds |\n|---|---:|---:|---|---:|\n";
@@ -208,7 +226,11 @@ RealDataSection broad_section(const std::string& path) {
     md << "| " << k << " | " << (k == 0 ? "calibration" : "evaluation") << " |";
     js << (k ? ", " : "") << "{\"begin\": " << r.segment.begin << ", \"end\": " << r.segment.end
        << ", \"optical_samples\": " << r.optical << ", \"spread_between_methods_deg\": " << json_number(r.spread_deg)
-       << ", \"standard_error_deg\": " << json_number(r.standard_error_deg) << ", \"means\": {";
+       << ", \"standard_error_deg\": " << json_number(r.standard_error_deg)
+       << ", \"correlated_standard_error_deg\": " << json_number(std::sqrt(r.correlated.correlated_covariance.trace()) / kDeg)
+       << ", \"effective_sample_size\": " << json_number(r.correlated.effective_count)
+       << ", \"batch_means_standard_error_deg\": " << json_number(r.correlated.batch_means_standard_error_rad.norm() / kDeg)
+       << ", \"correlated\": " << (r.correlated.correlated ? "true" : "false") << ", \"means\": {";
     for (std::size_t m = 0; m < r.means.size(); ++m) {
       const auto& q = r.means[m].second.rotation;
       js << (m ? ", " : "") << json_string(r.means[m].first) << ": [" << json_number(q.w()) << ", " << json_number(q.x())

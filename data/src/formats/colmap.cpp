@@ -4,7 +4,18 @@
 // with (q, t) mapping world to camera, x_cam = R(q) x_world + t. rotkit's
 // sample is the camera's orientation camera -> world, q_wc = conj(q), and
 // its centre c = -R(q)^T t; the writer turns them back.
+//
+// Times: images.txt has no time column. A NAME whose file name is a number,
+// whole ("1305031098.6758") or without its last extension
+// ("1305031098.6758.png", "frames/000042.jpg" -> 42), gives the sample its
+// time (TUM RGB-D and EuRoC name images by their timestamps); any other NAME
+// gives none (NaN), and a times side file (RotationReaderOptions::times_path)
+// overrides either. The writer names an image without NAME that has a time
+// by the time's shortest round-trip text, so TUM -> COLMAP -> TUM keeps t.
 #include "format_support.h"
+
+#include <charconv>
+#include <cmath>
 
 #include "rotkit/core/convert.h"
 #include "rotkit/core/types.h"
@@ -21,6 +32,17 @@ namespace {
 Eigen::Vector3d rotate_scale_free(const Eigen::Quaterniond& q, const Eigen::Vector3d& v) {
   const int e = binary_exponent(v.cwiseAbs().maxCoeff());
   return scaled_by_power_of_two(Eigen::Vector3d(q * scaled_by_power_of_two(v, -e)), e);
+}
+
+// The time a NAME carries (see the top of this file), NaN when none.
+double time_from_name(std::string_view name) {
+  const std::size_t slash = name.find_last_of('/');
+  if (slash != std::string_view::npos) name.remove_prefix(slash + 1);
+  double t = 0;
+  if (!name.empty() && parse_number(name, &t) && std::isfinite(t)) return t;
+  const std::size_t dot = name.find_last_of('.');
+  if (dot != std::string_view::npos && dot > 0 && parse_number(name.substr(0, dot), &t) && std::isfinite(t)) return t;
+  return std::numeric_limits<double>::quiet_NaN();
 }
 
 class ColmapRotationReader final : public TokenRotationReader {
@@ -82,9 +104,21 @@ class ColmapRotationReader final : public TokenRotationReader {
     }
     while (pos < record.size() && is_ascii_space(record[pos])) ++pos;
     sample.name = std::string(record.substr(pos));
+    sample.time = time_from_name(sample.name);
     return true;
   }
 };
+
+// NAME for a sample without one: its time when it has one (read back by
+// time_from_name), else image_<IMAGE_ID>.
+std::string default_name(const RotationSample& s, long long id) {
+  if (std::isfinite(s.time)) {
+    char buf[32];
+    const auto r = std::to_chars(buf, buf + sizeof buf, s.time);
+    return std::string(buf, r.ptr);
+  }
+  return "image_" + std::to_string(id);
+}
 
 // World -> camera: q_cw = conj(q_wc), t = -R_cw c.
 class ColmapWriter final : public LineWriter {
@@ -116,7 +150,7 @@ class ColmapWriter final : public LineWriter {
     for (double c : {q_cw.w(), q_cw.x(), q_cw.y(), q_cw.z()}) put(line_, c, ' ');
     for (int k = 0; k < 3; ++k) put(line_, t[k], ' ');
     line_ += ' ' + std::to_string(s.camera_id >= 0 ? s.camera_id : 1);
-    line_ += ' ' + (s.name.empty() ? "image_" + std::to_string(id) : s.name);
+    line_ += ' ' + (s.name.empty() ? default_name(s, id) : s.name);
     line_ += '\n';  // the POINTS2D line: none
     emit(line_);
   }
@@ -133,6 +167,7 @@ FileFormat colmap_format() {
   f.traits.orientations = true;
   f.traits.positions = true;
   f.traits.ids = true;
+  f.traits.times_in_names = true;
   f.traits.rotation = RotationLayout::quaternion_wxyz;
   f.rotation_reader = open_reader<ColmapRotationReader>;
   f.rotation_writer = make_writer<ColmapWriter>;

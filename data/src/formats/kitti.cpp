@@ -1,6 +1,9 @@
 // kitti: KITTI odometry poses, 12 numbers per row, the 3x4 matrix [R | t]
 // row-major, the pose of camera i in the frame of camera 0 (camera -> world),
-// as written. No time: samples carry their row index as id.
+// as written. No time column: samples carry their row index as id, and their
+// times come from KITTI's times.txt beside the poses (one time per pose) when
+// given (RotationReaderOptions::times_path; written through
+// RotationWriterOptions::times_out).
 #include "format_support.h"
 
 #include "rotkit/core/convert.h"
@@ -55,7 +58,8 @@ FileFormat kitti_format() {
   FileFormat f;
   f.name = "kitti";
   f.extensions = ".txt";
-  f.summary = "12 numbers, `[R|t]` 3x4 row-major; camera i -> camera 0 (world), as written";
+  f.summary = "12 numbers, `[R|t]` 3x4 row-major; camera i -> camera 0 (world), as written; times in a side "
+              "file (times.txt)";
   f.traits.orientations = true;
   f.traits.positions = true;
   f.traits.rotation = RotationLayout::matrix_row_major;

@@ -15,6 +15,12 @@
 // 843): those rows carry NaN in all four opt_q columns (and usually opt_p).
 // They are valid rows with has_optical = false; a NaN anywhere else (or in
 // only some of the four quaternion columns) is an error.
+//
+// Other IMU recordings: a column mapping (BroadReader::Options::columns,
+// `rotkit still-segments --columns`) reads any CSV of numbers whose rows hold
+// a time and the gyroscope, optionally the accelerometer, magnetometer, an
+// orientation quaternion (the reference the still segments are averaged
+// from) and a position; and read_broad_hdf5() reads BROAD's HDF5 files.
 #pragma once
 
 #include <cstddef>
@@ -37,12 +43,38 @@ struct BroadSample {
   Eigen::Vector3d gyr = Eigen::Vector3d::Zero();  ///< rad/s, sensor frame
   Eigen::Vector3d acc = Eigen::Vector3d::Zero();  ///< m/s^2, sensor frame (specific force: +g up at rest)
   Eigen::Vector3d mag = Eigen::Vector3d::Zero();  ///< uT, sensor frame
+  bool has_acc = true;  ///< false when a column mapping has no accelerometer
+  bool has_mag = true;  ///< false when a column mapping has no magnetometer
   bool has_optical = false;
   Eigen::Quaterniond optical = Eigen::Quaterniond::Identity();  ///< sensor -> world, canonical
   bool has_optical_position = false;
   Eigen::Vector3d optical_position = Eigen::Vector3d::Zero();
   int movement = 0;
 };
+
+/// Where each field of an IMU table is: 0-based columns, -1 when absent.
+/// Required: t and gyr (3); all-or-none: acc (3), mag (3), q (4, w x y z),
+/// pos (3); optional: movement (0 still / 1 moving).
+struct ImuColumns {
+  int t = -1;
+  int gyr[3] = {-1, -1, -1};
+  int acc[3] = {-1, -1, -1};
+  int mag[3] = {-1, -1, -1};
+  int q[4] = {-1, -1, -1, -1};  ///< qw, qx, qy, qz
+  int pos[3] = {-1, -1, -1};
+  int movement = -1;
+  /// Columns a row must have at least (the largest index + 1).
+  int width() const;
+};
+
+/// Parses a mapping "t=0,gyr_x=1,gyr_y=2,gyr_z=3,qw=t_qw,..." into columns:
+/// each value is a 0-based column index or a name of `header` (the file's
+/// header line; exact match). Field names: t, gyr_x gyr_y gyr_z, acc_x ..,
+/// mag_x .., qw qx qy qz, px py pz, movement; BROAD's own names (t_s,
+/// opt_qw, opt_px, ...) are accepted too. Throws InvalidInput naming the
+/// field: unknown field or column name, a field given twice, two fields on one
+/// column, a required field missing, a group given in part.
+ImuColumns parse_imu_columns(const std::string& spec, const std::vector<std::string>& header);
 
 /// Streams a BROAD CSV (or .csv.gz). Throws ParseError("FILE:LINE: what"), or
 /// with `lenient` skips and counts bad rows.
@@ -52,6 +84,14 @@ class BroadReader {
     bool lenient = false;
     /// Accepted | |opt_q| - 1 |; the file has 9 significant digits.
     double quaternion_tolerance = 1e-3;
+    /// A column mapping (parse_imu_columns' spec) for any IMU CSV instead of
+    /// BROAD's header; "" for BROAD. With a mapping the header line is
+    /// optional (needed only for names in the spec); NaN is accepted in the
+    /// optional groups (a group with a NaN is missing on that row: all four
+    /// quaternion entries NaN, or the row is refused) and refused in t, gyr.
+    std::string columns;
+    /// Seconds per unit of the time column (1e-9 for nanoseconds).
+    double time_scale = 1;
   };
   static std::unique_ptr<BroadReader> open(const std::string& path, Options options);
   static std::unique_ptr<BroadReader> open(const std::string& path) { return open(path, Options{}); }
@@ -72,10 +112,29 @@ class BroadReader {
   NumberRow row_;
   std::size_t index_ = 0;
   bool header_checked_ = false;
+  bool mapped_ = false;
+  ImuColumns columns_;
+  bool next_mapped(BroadSample& sample);
 };
 
 /// Reads a whole BROAD file.
 std::vector<BroadSample> read_broad(const std::string& path, BroadReader::Options options = {});
+
+/// Whether this build reads HDF5 (libhdf5, found when rotkit was configured).
+bool have_hdf5();
+
+/// Reads a BROAD HDF5 file (the dataset's data_hdf5/*.hdf5): datasets
+/// imu_gyr, imu_acc, imu_mag (N x 3), opt_quat (N x 4, w x y z, NaN rows
+/// where the markers were lost), opt_pos (N x 3, optional), movement (N,
+/// optional) and the root attribute sampling_rate (Hz): sample i is at
+/// t = i / sampling_rate (the CSV's t_s). The same samples as the CSV, the
+/// same checks (`lenient` skips bad rows). Errors: InvalidInput
+/// "FILE: dataset NAME: what" (row k for a bad value: 0-based); built
+/// without HDF5: InvalidInput saying so.
+std::vector<BroadSample> read_broad_hdf5(const std::string& path, BroadReader::Options options = {});
+
+/// Whether `path` looks like HDF5 by its name (.hdf5, .h5).
+bool is_hdf5_path(const std::string& path);
 
 /// A still segment: samples [begin, end) (0-based data-row indices).
 struct StillSegment {

@@ -62,6 +62,9 @@ struct FormatTraits {
   /// optional time and weight columns (csv); every other format fixes its
   /// own layout (`rotation`).
   bool caller_columns = false;
+  /// No time column, but a record's name can carry its time (colmap's NAME
+  /// "1305031098.6758.png"; written so when the record has no name).
+  bool times_in_names = false;
   RotationLayout rotation = RotationLayout::none;
 };
 

@@ -111,6 +111,16 @@ struct RotationReaderOptions {
   /// Skip and count bad rows (skipped_rows(), skipped_messages()) instead of
   /// stopping at the first with FILE:LINE: what.
   bool lenient = false;
+  /// A side file of times, one number per record in file order (KITTI's
+  /// times.txt; any format): the n-th time replaces the n-th delivered
+  /// sample's `time` (also a time the file itself carries: COLMAP names).
+  /// "" for none. Comment lines ('#') and a header line are allowed; a
+  /// second column is an error. Fewer or more times than records: a
+  /// ParseError naming the times file and its line (or the records' file
+  /// and line when the times run out). Skipped rows (lenient, BROAD's
+  /// missing optical data) are not delivered and take no time: the times
+  /// file must list the delivered records only.
+  std::string times_path;
   /// Number-table formats (csv, tum, euroc, kitti): threads parsing the
   /// numbers (NumberTableReader::Options::threads: 0 = automatic, 1 = the
   /// caller's only). The samples are the same for every value.

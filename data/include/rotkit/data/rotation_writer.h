@@ -9,6 +9,10 @@
 // - no translation (csv, broad without position): 0 0 0;
 // - no id: colmap IMAGE_ID = index + 1 (COLMAP ids start at 1), g2o and toro
 //   vertex ids = index; colmap CAMERA_ID 1 and NAME "image_<IMAGE_ID>";
+// - times into formats without a time column: colmap writes a sample that
+//   has a time and no NAME as NAME = the time (shortest round-trip text, e.g.
+//   "1305031098.6758"), which its reader takes back as the time; kitti (and
+//   any format) writes them to RotationWriterOptions::times_out when given;
 // - edges without information: weight * identity (rotkit's convention).
 // Edges (relative rotations) go to g2o, toro, egs and csv only; absolute
 // orientations go to every format but egs. Anything else throws InvalidInput.
@@ -41,6 +45,11 @@ struct RotationWriterOptions {
   /// csv: a '#' comment line naming the columns (off, so that the output
   /// feeds other tools unchanged).
   bool csv_header = false;
+  /// A side stream of times (KITTI's times.txt): one line per sample written,
+  /// its time (NaN: the sample's index, as tum does), shortest round-trip
+  /// text. nullptr for none. Any format; kitti and colmap have no time
+  /// column of their own (colmap can also carry it in NAME, see below).
+  std::ostream* times_out = nullptr;
 };
 
 class RotationWriter {
