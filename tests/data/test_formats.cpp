@@ -170,6 +170,7 @@ TEST(DataFormats, ColmapRoundTripIdsAndNames) {
   auto poses = random_poses(15, 7);
   poses[3].name = "dir/with space/img 03.jpg";
   poses[3].camera_id = 4;
+  poses[5].time = NAN;  // no name and no time: image_<IMAGE_ID>
   const auto back = round_trip(poses, "colmap");
   ASSERT_EQ(back.size(), poses.size());
   for (std::size_t k = 0; k < poses.size(); ++k) {
@@ -180,7 +181,11 @@ TEST(DataFormats, ColmapRoundTripIdsAndNames) {
   EXPECT_EQ(back[3].name, "dir/with space/img 03.jpg");
   EXPECT_EQ(back[3].camera_id, 4);
   EXPECT_EQ(back[4].camera_id, 1);
-  EXPECT_EQ(back[4].name, "image_14");
+  // No name: named by the time (read back as the time, colmap.cpp), or
+  // image_<IMAGE_ID> without one.
+  EXPECT_EQ(back[4].time, poses[4].time);
+  EXPECT_EQ(back[5].name, "image_" + std::to_string(back[5].id));
+  EXPECT_TRUE(std::isnan(back[5].time));
 }
 
 // The COLMAP convention pinned independently: a TUM pose (camera -> world,

@@ -74,7 +74,9 @@ TEST(ImuColumns, MappingOfBroadsColumnsReadsTheSameSamples) {
     ASSERT_EQ(mapped[i].gyr, broad[i].gyr) << i;
     ASSERT_EQ(mapped[i].acc, broad[i].acc) << i;
     ASSERT_EQ(mapped[i].has_optical, broad[i].has_optical) << i;
-    if (broad[i].has_optical) ASSERT_EQ(mapped[i].optical.coeffs(), broad[i].optical.coeffs()) << i;
+    if (broad[i].has_optical) {
+      ASSERT_EQ(mapped[i].optical.coeffs(), broad[i].optical.coeffs()) << i;
+    }
     ASSERT_EQ(mapped[i].movement, broad[i].movement) << i;
   }
   const auto a = rotkit::data::detect_still_segments(broad);
@@ -146,7 +148,9 @@ TEST(BroadHdf5, MatchesTheCsvOfTheSameTrial) {
     ASSERT_LT((a[i].acc - b[i].acc).norm(), 1e-7 * (1 + b[i].acc.norm())) << i;
     ASSERT_LT((a[i].mag - b[i].mag).norm(), 1e-6 * (1 + b[i].mag.norm())) << i;
     ASSERT_EQ(a[i].has_optical, b[i].has_optical) << i;
-    if (a[i].has_optical) ASSERT_LT(rotkit_data_test::angle_between(a[i].optical, b[i].optical), 1e-7) << i;
+    if (a[i].has_optical) {
+      ASSERT_LT(rotkit_data_test::angle_between(a[i].optical, b[i].optical), 1e-7) << i;
+    }
     ASSERT_EQ(a[i].movement, b[i].movement) << i;
   }
   const auto sa = rotkit::data::detect_still_segments(a);
