@@ -3,6 +3,7 @@
 #include <cmath>
 #include <memory>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
@@ -172,8 +173,9 @@ int run_average(int argc, char** argv) {
 
   // --rows / --time: which records are averaged.
   const bool by_rows = args.has("--rows"), by_time = args.has("--time");
-  const auto rows = by_rows ? parse_range<long long>("--rows", args.get("--rows"), 0, -1, parse_row)
-                            : std::pair<long long, long long>{0, -1};
+  constexpr long long kNoEnd = std::numeric_limits<long long>::max();
+  const auto rows = by_rows ? parse_range<long long>("--rows", args.get("--rows"), 0, kNoEnd, parse_row)
+                            : std::pair<long long, long long>{0, kNoEnd};
   const auto span = by_time ? parse_range<double>("--time", args.get("--time"), -HUGE_VAL, HUGE_VAL, parse_time)
                             : std::pair<double, double>{-HUGE_VAL, HUGE_VAL};
   long long row = -1;                             // data row of the current record
@@ -182,7 +184,7 @@ int run_average(int argc, char** argv) {
   // Reads the next selected record; false at the end (or past --rows' end).
   auto next_selected = [&](data::RotationSample& s) -> bool {
     while (true) {
-      if (by_rows && rows.second >= 0 && row + 1 >= rows.second) return false;
+      if (row + 1 >= rows.second) return false;
       if (!reader->next(s)) return false;
       ++row;
       if (row < rows.first) continue;

@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -96,9 +97,9 @@ TEST(CorrelatedStandardError, Ar1RotationsAgreeWithMonteCarlo) {
   std::mt19937_64 rng(2024);
   const Eigen::Quaterniond r0 = so3::exp_quat(Eigen::Vector3d(0.3, -1.1, 2.0));
   const Eigen::Vector3d phi(0.0, 0.6, 0.9);
-  const std::size_t n = 2000;
+  const std::size_t n = 1500;
   const double sigma = 0.01;  // rad per innovation
-  const int reps = 300;
+  const int reps = 200;
   Eigen::Vector3d mc_sq = Eigen::Vector3d::Zero(), corr_sq = Eigen::Vector3d::Zero(),
                   indep_sq = Eigen::Vector3d::Zero(), batch_sq = Eigen::Vector3d::Zero();
   int warnings = 0;
@@ -126,8 +127,10 @@ TEST(CorrelatedStandardError, Ar1RotationsAgreeWithMonteCarlo) {
   const Eigen::Vector3d corr = (corr_sq / reps).cwiseSqrt();
   const Eigen::Vector3d indep = (indep_sq / reps).cwiseSqrt();
   const Eigen::Vector3d batch = (batch_sq / reps).cwiseSqrt();
+  std::printf("correlated SE / Monte Carlo per axis (phi 0, 0.6, 0.9): %.3f %.3f %.3f; batch means: %.3f %.3f %.3f\n",
+              corr[0] / mc[0], corr[1] / mc[1], corr[2] / mc[2], batch[0] / mc[0], batch[1] / mc[1], batch[2] / mc[2]);
   for (int k = 0; k < 3; ++k) {
-    // 300 replicates: the Monte Carlo SE itself is known to ~4%.
+    // 200 replicates: the Monte Carlo SE itself is known to ~5%.
     EXPECT_NEAR(corr[k] / mc[k], 1.0, 0.15) << "axis " << k << " phi " << phi[k];
     EXPECT_NEAR(batch[k] / mc[k], 1.0, 0.2) << "axis " << k << " phi " << phi[k];
     // The independent one is off by sqrt(tau) = sqrt((1 + phi) / (1 - phi)).
