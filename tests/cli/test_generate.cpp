@@ -280,8 +280,8 @@ TEST(CliConvertFormats, TumToColmapAndBackIsTheSamePose) {
   ASSERT_EQ(back.exit_code, 0) << back.err;
   const auto direct = run_cli("convert --format tum --to-format tum " + tum);
   ASSERT_EQ(direct.exit_code, 0);
-  // Rows "t tx ty tz qx qy qz qw": times become the index (COLMAP has none),
-  // poses must agree.
+  // Rows "t tx ty tz qx qy qz qw": the times come back (COLMAP names the
+  // images by them, issue 17), the poses must agree.
   auto split = [](const std::string& text) {
     std::vector<std::vector<double>> rows;
     std::istringstream in(text);
@@ -303,7 +303,7 @@ TEST(CliConvertFormats, TumToColmapAndBackIsTheSamePose) {
     const Eigen::Quaterniond qa(a[k][7], a[k][4], a[k][5], a[k][6]), qb(b[k][7], b[k][4], b[k][5], b[k][6]);
     EXPECT_LT(angle(qa, qb), 1e-14);
     EXPECT_LT((Eigen::Vector3d(a[k][1], a[k][2], a[k][3]) - Eigen::Vector3d(b[k][1], b[k][2], b[k][3])).norm(), 1e-13);
-    EXPECT_EQ(b[k][0], static_cast<double>(k));
+    EXPECT_EQ(b[k][0], a[k][0]);
   }
 }
 
