@@ -42,7 +42,10 @@ void fft(std::vector<Complex>& a, int sign) {
     for (std::size_t start = 0; start < n; start += len) {
       for (std::size_t k = 0; k < len / 2; ++k) {
         const Complex u = a[start + k];
-        const Complex v = a[start + k + len / 2] * roots[k * stride];
+        // The product written out: std::complex's operator* checks for
+        // inf/NaN (__muldc3), several times slower, and every value is finite.
+        const Complex b = a[start + k + len / 2], w = roots[k * stride];
+        const Complex v(b.real() * w.real() - b.imag() * w.imag(), b.real() * w.imag() + b.imag() * w.real());
         a[start + k] = u + v;
         a[start + k + len / 2] = u - v;
       }
@@ -68,6 +71,31 @@ std::vector<double> autocovariance(const std::vector<double>& x, double mean) {
   return gamma;
 }
 
+// gamma(0 .. lags-1) by the sum itself (divisor n, as above).
+std::vector<double> direct_autocovariance(const std::vector<double>& x, double mean, std::size_t lags) {
+  const std::size_t n = x.size();
+  std::vector<double> centred(n);
+  for (std::size_t i = 0; i < n; ++i) centred[i] = x[i] - mean;
+  std::vector<double> gamma(lags, 0.0);
+  for (std::size_t k = 0; k < lags; ++k) {
+    double sum = 0;
+    for (std::size_t i = 0; i + k < n; ++i) sum += centred[i] * centred[i + k];
+    gamma[k] = sum / static_cast<double>(n);
+  }
+  return gamma;
+}
+
+// Whether Geyer's initial positive sequence ends inside these lags (a pair
+// gamma(2m) + gamma(2m+1) <= 0 with 2m+1 < lags), or the lags are all of
+// the series: then they are all the estimator reads.
+bool stops_within(const std::vector<double>& gamma) {
+  if (!(gamma[0] > 0)) return true;
+  for (std::size_t m = 0; 2 * m + 1 < gamma.size(); ++m) {
+    if (!(gamma[2 * m] + gamma[2 * m + 1] > 0)) return true;
+  }
+  return false;
+}
+
 }  // namespace
 
 SeriesAutocorrelation geyer_autocorrelation(const std::vector<double>& series) {
@@ -83,7 +111,12 @@ SeriesAutocorrelation geyer_autocorrelation(const std::vector<double>& series) {
   const double mean = sum / static_cast<double>(n);
   SeriesAutocorrelation out;
   out.count = n;
-  const std::vector<double> gamma = autocovariance(series, mean);
+  // Most series stop within a few lags (white or mildly correlated noise):
+  // the first kDirectLags lags directly, O(n kDirectLags); the FFT's
+  // O(n log n) for all lags only when the pairs are still positive there.
+  constexpr std::size_t kDirectLags = 32;
+  std::vector<double> gamma = direct_autocovariance(series, mean, std::min(kDirectLags, n));
+  if (!stops_within(gamma)) gamma = autocovariance(series, mean);
   out.variance = gamma[0];
   if (gamma[0] > 0) {
     // Geyer (1992), sec. 3.3: the initial positive sequence of the pair sums
@@ -91,7 +124,7 @@ SeriesAutocorrelation geyer_autocorrelation(const std::vector<double>& series) {
     double sigma2 = -gamma[0];
     double previous = std::numeric_limits<double>::infinity();
     std::size_t last_lag = 0;
-    for (std::size_t m = 0; 2 * m + 1 < n; ++m) {
+    for (std::size_t m = 0; 2 * m + 1 < gamma.size(); ++m) {
       double pair = gamma[2 * m] + gamma[2 * m + 1];
       if (!(pair > 0)) break;
       pair = std::min(pair, previous);

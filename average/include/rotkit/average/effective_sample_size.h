@@ -12,8 +12,9 @@
 // tangent axis (x, y, z of that space), by Geyer's initial monotone sequence
 // estimator (C. J. Geyer, "Practical Markov chain Monte Carlo", Statistical
 // Science 7(4), 1992, section 3.3):
-//   gamma(k) = 1/n sum_{i<n-k} (x_i - xbar)(x_{i+k} - xbar)  (all lags by FFT:
-//              O(n log n), no O(n^2) sum)
+//   gamma(k) = 1/n sum_{i<n-k} (x_i - xbar)(x_{i+k} - xbar)  (the first 32
+//              lags directly, O(32 n); when the sequence has not stopped by
+//              then, all lags by FFT, O(n log n); never the O(n^2) sum)
 //   Gamma_m  = gamma(2m) + gamma(2m+1), summed while positive (the initial
 //              positive sequence) and forced non-increasing (monotone);
 //   sigma^2  = -gamma(0) + 2 sum_m Gamma_m = gamma(0) tau.
