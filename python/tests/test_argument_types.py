@@ -130,6 +130,9 @@ SIGNATURES = {
     "mean": (rotkit.mean, dict(ITERATIVE, quaternions=(Q[:1].repeat(6, 0), ARRAY), method=("karcher", TEXT),
                                scale_rad=(0.5, NUMBER), outlier_threshold_rad=(0.0, NUMBER))),
     "mean_methods": (rotkit.mean_methods, {}),
+    "correlated_standard_error": (rotkit.correlated_standard_error,
+                                  {"quaternions": (Q, ARRAY), "mean": (Q[0], ARRAY), "weights": WEIGHTS,
+                                   "order": ORDER, "tolerance": (1e-6, NUMBER), "warn_ratio": (2.0, NUMBER)}),
     "ChordalAccumulator.add": (lambda **kw: rotkit.ChordalAccumulator().add(**kw),
                                {"quaternions": QN, "weights": WEIGHTS, "order": ORDER, "tolerance": (1e-6, NUMBER)}),
     "QuaternionEigenAccumulator.add": (lambda **kw: rotkit.QuaternionEigenAccumulator().add(**kw),
@@ -185,7 +188,8 @@ SIGNATURES = {
     "graph_methods": (rotkit.graph_methods, {}),
 }
 # Parameters whose None means "not given" (besides every function's weights).
-NONE_MEANS_ABSENT = {"average_graph": {"information", "loss", "anchor", "views"}, "read_view_graph": {"format"}}
+NONE_MEANS_ABSENT = {"average_graph": {"information", "loss", "anchor", "views"}, "read_view_graph": {"format"},
+                     "correlated_standard_error": {"mean"}}
 
 
 def _filled(accumulator):
