@@ -84,7 +84,7 @@ struct Table {
 
 // A rows x `cols` double dataset (cols 1: rank 1 or N x 1). Absent and not
 // required: present = false.
-Table read_doubles(hid_t file, const std::string& path, const char* name, int cols, bool required) {
+Table read_doubles(hid_t file, const std::string& path, const char* name, int cols, bool required, hsize_t file_bytes) {
   Table t;
   if (H5Lexists(file, name, H5P_DEFAULT) <= 0) {
     if (required) throw InvalidInput(path + ": dataset " + name + " is missing (a BROAD HDF5 file has it)");
@@ -107,10 +107,13 @@ Table read_doubles(hid_t file, const std::string& path, const char* name, int co
   if (cls != H5T_FLOAT && cls != H5T_INTEGER && cls != H5T_ENUM) {
     throw InvalidInput(path + ": dataset " + name + " does not hold numbers");
   }
-  // Bounded: a header claiming more rows than the file could hold is refused
-  // by HDF5's read below; the allocation is capped at 2^31 values first.
-  if (dims[0] > (hsize_t(1) << 31) / static_cast<hsize_t>(cols)) {
-    throw InvalidInput(path + ": dataset " + name + " has " + std::to_string(dims[0]) + " rows, more than rotkit reads");
+  // Bounded memory: a dataset may be compressed (BROAD's are, about 2:1), so
+  // its size is not the file's; more than 100x the file's bytes, or 2^28
+  // values (2 GiB), is a header that lies, refused before allocating.
+  const hsize_t bytes = dims[0] * static_cast<hsize_t>(cols) * sizeof(double);
+  if (dims[0] > (hsize_t(1) << 28) / static_cast<hsize_t>(cols) || bytes > 100 * file_bytes + (hsize_t(1) << 20)) {
+    throw InvalidInput(path + ": dataset " + name + " claims " + std::to_string(dims[0]) +
+                       " rows, far more than the file can hold");
   }
   t.rows = dims[0];
   t.values.resize(static_cast<std::size_t>(dims[0]) * cols);
@@ -154,14 +157,16 @@ std::vector<BroadSample> read_broad_hdf5(const std::string& path, BroadReader::O
   const QuietErrors quiet;
   if (H5Fis_hdf5(path.c_str()) <= 0) throw InvalidInput(path + ": not an HDF5 file (or it cannot be read)");
   Handle file(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!file.ok()) throw InvalidInput(path + ": cannot open as HDF5");
+  if (!file.ok()) throw InvalidInput(path + ": cannot open as HDF5 (truncated or damaged?)");
   const double rate = sampling_rate(file.get(), path);
-  const Table gyr = read_doubles(file.get(), path, "imu_gyr", 3, true);
-  const Table acc = read_doubles(file.get(), path, "imu_acc", 3, true);
-  const Table mag = read_doubles(file.get(), path, "imu_mag", 3, true);
-  const Table quat = read_doubles(file.get(), path, "opt_quat", 4, true);
-  const Table pos = read_doubles(file.get(), path, "opt_pos", 3, false);
-  const Table movement = read_doubles(file.get(), path, "movement", 1, false);
+  hsize_t file_bytes = 0;
+  if (H5Fget_filesize(file.get(), &file_bytes) < 0) throw InvalidInput(path + ": cannot tell the file's size");
+  const Table gyr = read_doubles(file.get(), path, "imu_gyr", 3, true, file_bytes);
+  const Table acc = read_doubles(file.get(), path, "imu_acc", 3, true, file_bytes);
+  const Table mag = read_doubles(file.get(), path, "imu_mag", 3, true, file_bytes);
+  const Table quat = read_doubles(file.get(), path, "opt_quat", 4, true, file_bytes);
+  const Table pos = read_doubles(file.get(), path, "opt_pos", 3, false, file_bytes);
+  const Table movement = read_doubles(file.get(), path, "movement", 1, false, file_bytes);
   const hsize_t n = gyr.rows;
   for (const auto* t : {&acc, &mag, &quat, &pos, &movement}) {
     if (t->present && t->rows != n) {

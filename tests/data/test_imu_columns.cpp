@@ -162,6 +162,21 @@ TEST(BroadHdf5, MatchesTheCsvOfTheSameTrial) {
   }
 }
 
+// A truncated copy (a download cut short): a clear error, never a crash.
+TEST(BroadHdf5, TruncatedFileIsAClearError) {
+  if (!rotkit::data::have_hdf5()) GTEST_SKIP() << "built without HDF5 (install libhdf5-dev)";
+  const std::string h5 = kBroad + "02_undisturbed_slow_rotation_B.hdf5";
+  if (!file_exists(h5)) GTEST_SKIP() << "BROAD trial 02 not found under " << kBroad;
+  std::ifstream in(h5, std::ios::binary);
+  for (std::size_t size : {std::size_t(3000), std::size_t(2000000)}) {
+    std::string bytes(size, '\0');
+    in.seekg(0);
+    in.read(&bytes[0], static_cast<std::streamsize>(size));
+    const std::string cut = write_text("truncated_" + std::to_string(size) + ".hdf5", bytes);
+    EXPECT_THROW(rotkit::data::read_broad_hdf5(cut), InvalidInput) << size;
+  }
+}
+
 TEST(BroadHdf5, NotHdf5IsAClearError) {
   if (!rotkit::data::have_hdf5()) {
     EXPECT_THROW(rotkit::data::read_broad_hdf5(kSample), InvalidInput);
