@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -15,6 +16,7 @@
 #include <iostream>
 
 #include "rotkit/core/error.h"
+#include "rotkit/core/quaternion.h"
 
 namespace rotkit {
 namespace cli {
@@ -29,6 +31,64 @@ std::string cli_quote(const std::string& value) { return quote_for_message(value
 std::string cli_printable(const std::string& value) { return printable_for_message(value, kMessageBytes); }
 
 // ---- options ------------------------------------------------------------------
+
+std::size_t edit_distance(const std::string& a, const std::string& b) {
+  // Levenshtein's distance by the two-row dynamic programme: O(|a| |b|) time,
+  // O(|b|) memory (option names are a few dozen bytes).
+  std::vector<std::size_t> previous(b.size() + 1), current(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) previous[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    current[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t substitution = previous[j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1);
+      current[j] = std::min({previous[j] + 1, current[j - 1] + 1, substitution});
+    }
+    std::swap(previous, current);
+  }
+  return previous[b.size()];
+}
+
+std::string closest_name(const std::string& typed, const std::vector<std::string>& names) {
+  // Close enough to be a typo: at most a third of the longer name (and at
+  // least 1, at most 3) edits away, e.g. --metod -> --method, --tolerence ->
+  // --tolerance; anything farther is a different word and gets no guess. A
+  // prefix of exactly one name (--meth) is suggested too.
+  std::string best;
+  std::size_t best_distance = static_cast<std::size_t>(-1);
+  bool tie = false;
+  for (const std::string& name : names) {
+    const std::size_t d = edit_distance(typed, name);
+    if (d < best_distance) {
+      best = name;
+      best_distance = d;
+      tie = false;
+    } else if (d == best_distance) {
+      tie = true;
+    }
+  }
+  const std::size_t longer = std::max(typed.size(), best.size());
+  const std::size_t limit = std::min<std::size_t>(3, std::max<std::size_t>(1, longer / 3));
+  if (!best.empty() && !tie && best_distance <= limit) return best;
+  std::string prefixed;
+  for (const std::string& name : names) {
+    if (typed.size() >= 3 && name.compare(0, typed.size(), typed) == 0) {
+      if (!prefixed.empty()) return "";
+      prefixed = name;
+    }
+  }
+  return prefixed;
+}
+
+namespace {
+// "unknown option '--metod' (did you mean --method?)"
+std::string unknown_option(const std::string& typed, const std::vector<OptionSpec>& specs, const char* note) {
+  std::vector<std::string> names = {"--help"};
+  for (const auto& spec : specs) names.push_back(spec.name);
+  const std::string guess = closest_name(typed, names);
+  return "unknown option " + cli_quote(typed) + (guess.empty() ? std::string() : " (did you mean " + guess + "?)") +
+         note;
+}
+}  // namespace
 
 Args::Args(int argc, char** argv, const std::vector<OptionSpec>& specs, int max_positionals) {
   std::map<std::string, const OptionSpec*> by_name;
@@ -61,7 +121,7 @@ Args::Args(int argc, char** argv, const std::vector<OptionSpec>& specs, int max_
         inline_value = true;
       }
       const auto it = by_name.find(a);
-      if (it == by_name.end()) throw UsageError("unknown option " + cli_quote(a));
+      if (it == by_name.end()) throw UsageError(unknown_option(a, specs, ""));
       if (it->second->value_name.empty()) {
         if (inline_value) throw UsageError(a + " takes no value");
         values_[a] = "1";
@@ -78,7 +138,7 @@ Args::Args(int argc, char** argv, const std::vector<OptionSpec>& specs, int max_
       // Short options are the declared ones with a one-letter alias, e.g. -o.
       const auto it = by_name.find(a);
       if (it == by_name.end()) {
-        throw UsageError("unknown option " + cli_quote(a) + " (a file of that name: put -- before it)");
+        throw UsageError(unknown_option(a, specs, " (a file of that name: put -- before it)"));
       }
       if (it->second->value_name.empty()) {
         values_[a] = "1";
@@ -139,6 +199,34 @@ long long Args::get_int_in(const std::string& name, long long lo, long long hi) 
                      "], not " + cli_quote(s));
   }
   return v;
+}
+
+OptionSpec tolerance_option() {
+  return {"--tolerance", "TOL",
+          "accepted | |q| - 1 | of a quaternion and ||R^T R - I||_F of a matrix, in [0, 0.1]; inside it the input "
+          "is normalized or projected, outside it the row is refused (file formats written with few digits: at "
+          "least 1e-3)",
+          format_double(kUnitNormTolerance)};
+}
+
+double input_tolerance(const Args& args) {
+  // Beyond 0.1 "projecting" would turn a matrix that is no rotation into one.
+  return args.get_double_in("--tolerance", 0.0, kMaxInputTolerance);
+}
+
+OptionSpec lenient_option() {
+  return {"--lenient", "", "skip bad rows (counted on standard error and in the JSON) instead of stopping at the first",
+          ""};
+}
+
+void report_skipped_rows(const std::string& command, const data::RotationReader& reader) {
+  const std::size_t skipped = reader.skipped_rows();
+  if (skipped == 0) return;
+  std::cerr << "rotkit " << command << ": " << skipped << (skipped == 1 ? " row" : " rows") << " of "
+            << cli_printable(reader.source()) << " skipped";
+  const auto& messages = reader.skipped_messages();
+  if (!messages.empty()) std::cerr << ", the first: " << messages.front();
+  std::cerr << "\n";
 }
 
 void print_help(std::ostream& out, const std::string& usage, const std::string& description,
@@ -376,7 +464,25 @@ mode_t current_umask() {
 }  // namespace
 
 void AtomicOutput::fail(int error) const {
-  throw OutputError(cli_printable(path_) + ": cannot write: " + std::strerror(error));
+  std::string reason = std::strerror(error);
+  if (error == ENOENT || error == ENOTDIR) {
+    // Name the folder that is missing (or is no folder), the first one up
+    // the path that does not exist: "out/run1/mean.json: cannot write: No
+    // such file or directory (the folder out does not exist)".
+    const std::string& file = target_.empty() ? path_ : target_;
+    std::string folder = parent_dir(file), missing;
+    struct stat st {};
+    while (folder != "." && folder != "/" && ::stat(folder.c_str(), &st) != 0 && errno == ENOENT) {
+      missing = folder;
+      folder = parent_dir(folder);
+    }
+    if (!missing.empty()) {
+      reason += " (the folder " + cli_printable(missing) + " does not exist)";
+    } else if (::stat(parent_dir(file).c_str(), &st) == 0 && !S_ISDIR(st.st_mode)) {
+      reason += " (" + cli_printable(parent_dir(file)) + " is not a folder)";
+    }
+  }
+  throw OutputError(cli_printable(path_) + ": cannot write: " + reason);
 }
 
 AtomicOutput::AtomicOutput(const std::string& path) : path_(path) {
@@ -585,9 +691,14 @@ void OutputSet::commit() {
 }
 
 std::string format_double(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v == 0.0 ? 0.0 : v);  // no "-0"
-  return buf;
+  if (std::isfinite(v)) {
+    char buf[32];
+    // Shortest round trip (std::to_chars, no precision): 0.1 prints 0.1 and
+    // reads back as the same double; -0 prints 0.
+    const auto r = std::to_chars(buf, buf + sizeof buf, v == 0.0 ? 0.0 : v);
+    return std::string(buf, r.ptr);
+  }
+  return std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf");
 }
 
 std::string json_escape(const std::string& s) { return json_string_literal(s); }

@@ -26,6 +26,7 @@
 #include <Eigen/Core>
 
 #include "rotkit/data/formats.h"
+#include "rotkit/data/rotation_reader.h"
 
 namespace rotkit {
 namespace cli {
@@ -96,6 +97,35 @@ class Args {
   std::vector<std::string> positionals_;
   bool help_ = false;
 };
+
+/// Levenshtein's edit distance (insertions, deletions, substitutions).
+std::size_t edit_distance(const std::string& a, const std::string& b);
+/// The one name of `names` that `typed` is a likely typo of (a few edits
+/// away, or a prefix of it alone), "" when none or two are as close: the
+/// "did you mean --method?" of unknown options and subcommands.
+std::string closest_name(const std::string& typed, const std::vector<std::string>& names);
+
+// ---- the input rule of every command that reads rotations -----------------------
+
+/// The largest --tolerance: beyond it "projecting" would turn a matrix that is
+/// no rotation into one.
+constexpr double kMaxInputTolerance = 0.1;
+/// `--tolerance TOL`, one definition for every command that reads rotations
+/// (the same default as the library's and Python's, core's kUnitNormTolerance):
+/// a quaternion within TOL of unit norm, or a matrix within TOL of
+/// orthonormal, is normalized or projected; farther, the row is refused
+/// (FILE:LINE). The file formats (all but csv) accept at least 1e-3 whatever
+/// TOL (rotation_reader.h: they are written with 4 to 9 digits).
+OptionSpec tolerance_option();
+/// The value of --tolerance, a UsageError outside [0, kMaxInputTolerance].
+double input_tolerance(const Args& args);
+/// `--lenient`: skip bad rows instead of stopping at the first.
+OptionSpec lenient_option();
+/// "rotkit COMMAND: N rows of FILE skipped, the first: FILE:LINE: why" on
+/// standard error when the reader skipped any (lenient mode, BROAD rows
+/// without optical data); nothing otherwise. The JSON outputs carry
+/// skipped_rows as well, 0 included.
+void report_skipped_rows(const std::string& command, const data::RotationReader& reader);
 
 /// Prints "usage" and the option table.
 void print_help(std::ostream& out, const std::string& usage, const std::string& description,
@@ -236,7 +266,8 @@ class SignalHold {
   sigset_t old_;
 };
 
-/// %.17g: enough digits to read every double back exactly.
+/// The shortest text that reads back as exactly `v` (std::to_chars' shortest
+/// round trip), "0" for -0, nan / inf / -inf: every number the CLI prints.
 std::string format_double(double v);
 
 /// A minimal JSON object writer for the subcommands' one-object outputs.

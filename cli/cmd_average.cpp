@@ -48,6 +48,8 @@ const std::vector<OptionSpec>& options() {
       {"--order", "ORDER", "csv quaternion component order, wxyz or xyzw", "wxyz"},
       {"--format", "FMT", "input format: " + format_names(data::FormatUse::read_rotations), "csv"},
       {"--max-iterations", "N", "iterative methods: cap on the number of updates, in [0, 1e9]", "200"},
+      tolerance_option(),
+      lenient_option(),
       {"-o", "FILE", "write the JSON to FILE (atomically) instead of standard output", ""},
   };
   return specs;
@@ -69,15 +71,18 @@ std::string description() {
          "  3x3, rad^2, in the right tangent space of the mean: R_true = R_mean exp(e)),\n"
          "  scatter_covariance (rad^2, same space), standard_error_deg (per axis), unique,\n"
          "  eigengap, within_uniqueness_ball, enclosing_radius_deg, uniqueness_reason when not\n"
-         "  unique; robust methods add scale_deg, outliers (0-based data-row indices) and\n"
-         "  outlier_lines (line numbers).\n"
+         "  unique; robust methods add scale_deg, outliers (0-based data-row indices),\n"
+         "  outlier_lines (line numbers) and, beside the all-sample rms_deg, max_deg and\n"
+         "  scatter_covariance, the same over the inliers alone: inlier_count, inlier_rms_deg,\n"
+         "  inlier_max_deg, inlier_scatter_covariance (rad^2). skipped_rows: rows skipped.\n"
          "Methods:\n" +
          methods +
          "The streamed methods hold no samples: their residual statistics use the chordal residual\n"
          "2 sin(theta/2) (equal to theta to a relative theta^2/24), and median_deg, max_deg,\n"
          "within_uniqueness_ball and enclosing_radius_deg are null (the stream cannot know them).\n"
-         "Bad rows (NaN, zero quaternion, norm off 1 by more than 1e-6, negative weight) stop the run\n"
-         "with FILE:LINE: what is wrong and exit 2.";
+         "Bad rows (NaN, zero quaternion, norm off 1 by more than --tolerance, negative weight) stop\n"
+         "the run with FILE:LINE: what is wrong and exit 2 (with --lenient they are skipped); rows\n"
+         "skipped are counted on standard error and in skipped_rows.";
 }
 
 const average::MeanMethod& parse_method(const std::string& s) {
@@ -119,6 +124,8 @@ int run_average(int argc, char** argv) {
   const data::FileFormat& format = format_option(args, "--format", data::FormatUse::read_rotations);
   const bool use_weights = args.has("--weights");
   read_options.weights = use_weights && format.traits.caller_columns;  // csv: a weight column
+  read_options.values.tolerance = input_tolerance(args);
+  read_options.lenient = args.has("--lenient");
   // Opened before the input is read: a missing folder fails at once, not
   // after a long read.
   AtomicOutput output(args.get("-o"));
@@ -205,8 +212,15 @@ int run_average(int argc, char** argv) {
       outlier_lines.push_back(static_cast<long long>(lines[i]));
     }
     json.add("scale_deg", scale_deg).add("outliers", rows).add("outlier_lines", outlier_lines);
+    // rms_deg, max_deg and scatter_covariance above are over every sample,
+    // the rejected ones included; these are over the inliers alone.
+    json.add("inlier_count", result.inlier_count)
+        .add("inlier_rms_deg", degrees_or_nan(result.inlier_rms_residual_rad))
+        .add("inlier_max_deg", degrees_or_nan(result.inlier_max_residual_rad))
+        .add("inlier_scatter_covariance", as_matrix(result.inlier_scatter_covariance));
   }
-  if (reader->skipped_rows() > 0) json.add("skipped_rows", reader->skipped_rows());
+  json.add("skipped_rows", reader->skipped_rows());
+  report_skipped_rows("average", *reader);
   if (!result.converged) {
     std::cerr << "rotkit average: warning: " << method_name << " did not converge in " << result.iterations
               << " iterations (last step " << result.final_step_rad << " rad)\n";

@@ -99,10 +99,12 @@ const std::vector<OptionSpec>& options() {
            " (default: truth for a FILE ending in .truth, else --format)",
        ""},
       {"--covariance", "", "add each view's 3x3 covariance (rad^2, right tangent, anchor fixed) to the JSON", ""},
-      {"-o", "FILE", "write the absolute rotations to FILE (atomically)", ""},
+      {"-o", "FILE", "write the absolute rotations to FILE (atomically); - for standard output, the JSON summary then "
+                     "goes to standard error", ""},
       {"--to-format", "FMT",
        "format of -o: " + data::file_format_list(FormatUse::write_rotations, carries_view_ids, " or "), "csv"},
       {"--order", "ORDER", "csv (-o and --truth): quaternion order of the `id,q` rows, wxyz or xyzw", "wxyz"},
+      tolerance_option(),
   };
   return specs;
 }
@@ -199,7 +201,7 @@ ViewId id_from_time(const data::RotationSample& s, const std::string& source) {
   return static_cast<ViewId>(t);
 }
 
-Truth read_generated_truth(const std::string& path) {
+Truth read_generated_truth(const std::string& path, double tolerance) {
   const data::GroundTruth file = data::read_ground_truth(readable_input(path));
   Truth truth;
   truth.kind = "generated";
@@ -216,7 +218,7 @@ Truth read_generated_truth(const std::string& path) {
     if (!id) throw InvalidInput(where + ": view id " + cli_quote(e.words[0]) + " is not a 64-bit integer");
     const Eigen::Quaterniond q(e.values[1], e.values[2], e.values[3], e.values[4]);
     truth.rotations.push_back(
-        ViewRotation{*id, checked_unit_quaternion(q, kUnitNormTolerance, where + " (view " + e.words[0] + ")")});
+        ViewRotation{*id, checked_unit_quaternion(q, tolerance, where + " (view " + e.words[0] + ")")});
   }
   if (truth.rotations.empty()) {
     throw InvalidInput(path + ": no `vertex id w x y z` lines (the FILE.truth of rotkit generate graph has them)");
@@ -224,10 +226,12 @@ Truth read_generated_truth(const std::string& path) {
   return truth;
 }
 
-Truth read_truth(const std::string& path, const FileFormat& format, QuatOrder order) {
+Truth read_truth(const std::string& path, const FileFormat& format, QuatOrder order, double tolerance) {
   Truth truth;
   if (format.traits.relative_rotations) {
-    const data::PoseGraph file = data::read_pose_graph(readable_input(path), format.name, false);
+    data::GraphReadOptions graph_read;
+    graph_read.tolerance = tolerance;
+    const data::PoseGraph file = data::read_pose_graph(readable_input(path), format, graph_read);
     if (!file.vertices.empty()) {
       truth.kind = "vertices";
       for (const data::RotationSample& v : file.vertices) truth.rotations.push_back(ViewRotation{v.id, v.rotation});
@@ -237,7 +241,7 @@ Truth read_truth(const std::string& path, const FileFormat& format, QuatOrder or
     // edges): chaining the edges along a spanning tree gives the rotations.
     // Any other method would give the same for consistent edges; the residual
     // of every edge says whether they are.
-    const ViewGraph edges = data::read_view_graph(path, format.name);
+    const ViewGraph edges = data::read_view_graph(path, format, graph_read);
     const graph::GraphResult chained = graph::average_graph(edges, "spanning-tree");
     truth.kind = "chained edges";
     truth.rotations = chained.rotations;
@@ -258,6 +262,7 @@ Truth read_truth(const std::string& path, const FileFormat& format, QuatOrder or
     return truth;
   }
   data::RotationReaderOptions o;
+  o.values.tolerance = tolerance;
   if (format.traits.caller_columns) {
     o.representation = Representation{};
     o.values.order = order;
@@ -403,6 +408,7 @@ int run_average_graph(int argc, char** argv) {
                                      std::numeric_limits<long long>::max());
   }
   options.covariance = args.has("--covariance");
+  const double tolerance = input_tolerance(args);
   QuatOrder order = QuatOrder::wxyz;
   try {
     order = parse_quat_order(args.get("--order"));
@@ -432,9 +438,9 @@ int run_average_graph(int argc, char** argv) {
   }
 
   const std::string output_path = args.get("-o");
-  if (args.has("-o") && (output_path.empty() || output_path == "-")) {
-    throw UsageError("-o needs a file name (standard output holds the JSON summary)");
-  }
+  if (args.has("-o") && output_path.empty()) throw UsageError("-o needs a file name (or - for standard output)");
+  // -o -: the rotations take standard output, the JSON summary moves to standard error.
+  const bool rotations_to_stdout = args.has("-o") && output_path == "-";
   if (args.has("--to-format") && !args.has("-o")) throw UsageError("--to-format applies to -o");
   const FileFormat& output_format = chosen_format("--to-format", args.get("--to-format"), FormatUse::write_rotations,
                                                   carries_view_ids, "cannot say which view a row is");
@@ -443,7 +449,9 @@ int run_average_graph(int argc, char** argv) {
   if (args.has("-o")) output.emplace(output_path);
 
   const auto read_start = std::chrono::steady_clock::now();
-  const ViewGraph graph = data::read_view_graph(readable_input(args.input()), format.name);
+  data::GraphReadOptions graph_read;
+  graph_read.tolerance = tolerance;
+  const ViewGraph graph = data::read_view_graph(readable_input(args.input()), format, graph_read);
   const double read_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - read_start).count();
   const bool large = graph.edges.size() > kProgressEdges;
   if (large) {
@@ -454,7 +462,8 @@ int run_average_graph(int argc, char** argv) {
   // The truth is read before the solve: a bad file fails before the work.
   std::optional<Truth> truth;
   if (args.has("--truth")) {
-    truth = truth_format ? read_truth(truth_path, *truth_format, order) : read_generated_truth(truth_path);
+    truth = truth_format ? read_truth(truth_path, *truth_format, order, tolerance)
+                         : read_generated_truth(truth_path, tolerance);
   }
 
   const graph::GraphResult result = graph::average_graph(graph, method.name, options);
@@ -520,7 +529,7 @@ int run_average_graph(int argc, char** argv) {
     json.add_raw("covariance", covariance_json(result));
   }
   for (const std::string& w : warnings) warn(w);
-  std::cout << json.str() << "\n";
+  (rotations_to_stdout ? std::cerr : std::cout) << json.str() << "\n";
   return 0;
 }
 

@@ -36,11 +36,8 @@ const std::vector<OptionSpec>& options() {
       {"--weights", "", "csv: a weight column after the rotation (input and output)", ""},
       {"--order", "ORDER", "csv quaternion component order, wxyz or xyzw (input and output)", "wxyz"},
       {"--degrees", "", "angles of euler, rotvec and axis-angle in degrees (input and output)", ""},
-      {"--tolerance", "TOL",
-       "accepted | |q| - 1 | and ||R^T R - I||_F, in [0, 0.1] (the file formats accept at least 1e-3); inside "
-       "it input is projected",
-       "1e-6"},
-      {"--lenient", "", "skip bad rows (counted on standard error) instead of stopping at the first", ""},
+      tolerance_option(),
+      lenient_option(),
       {"-o", "FILE", "write to FILE (atomically) instead of standard output", ""},
   };
   return specs;
@@ -51,7 +48,8 @@ std::string description() {
   for (const data::FileFormat& f : data::file_formats(FormatUse::read_rotations)) {
     if (only_read(f)) read_only += (read_only.empty() ? "" : ", ") + std::string(f.name);
   }
-  return "Reads one rotation per record and writes one per record, 17 significant digits.\n"
+  return "Reads one rotation per record and writes one per record, each number in the shortest\n"
+         "text that reads back exactly (0.1, not 0.10000000000000001; never -0).\n"
          "\n"
          "csv (the default on both sides): numbers separated by commas or white space, '#' starts\n"
          "a comment line, a header line is allowed; [time,] rotation [,weight] with --times and\n"
@@ -84,8 +82,7 @@ RepresentationOptions representation_options(const Args& args) {
     throw UsageError(e.what());
   }
   options.unit = args.has("--degrees") ? AngleUnit::degrees : AngleUnit::radians;
-  // Beyond 0.1 "projecting" would turn a matrix that is no rotation into one.
-  options.tolerance = args.get_double_in("--tolerance", 0.0, 0.1);
+  options.tolerance = input_tolerance(args);
   return options;
 }
 
@@ -161,12 +158,7 @@ int run_convert(int argc, char** argv) {
       throw InvalidInput(reader->source() + ": " + e.what());
     }
   }
-  if (reader->skipped_rows() > 0) {
-    std::cerr << "rotkit convert: " << reader->skipped_rows() << " rows skipped";
-    const auto& messages = reader->skipped_messages();
-    if (!messages.empty()) std::cerr << ", the first: " << messages.front();
-    std::cerr << "\n";
-  }
+  report_skipped_rows("convert", *reader);
   output.commit();
   return 0;
 }

@@ -55,7 +55,11 @@ const std::vector<OptionSpec> kOptions = {
     {"--pairs", "P", "RPE: all (every pose starts a pair) or disjoint (each pair starts where the last ended)",
      "all"},
     {"--order", "ORDER", "csv: quaternion order, wxyz or xyzw", "wxyz"},
-    {"--per-pose", "FILE", "write the per-pose (per-pair) errors with their times to FILE as CSV (atomically)", ""},
+    tolerance_option(),
+    {"--per-pose", "FILE",
+     "write the per-pose (per-pair) errors with their times to FILE as CSV (atomically); - for standard output, the "
+     "report then goes to standard error",
+     ""},
     {"--plot", "FILE.png",
      "trajectory overlay (top and side views) coloured by the error, and the error over time (matplotlib, "
      "through the rotkit Python package)",
@@ -91,6 +95,7 @@ struct LoadedTrajectory {
   std::string path;
   const data::FileFormat* format = nullptr;
   std::size_t poses = 0;
+  std::size_t skipped_rows = 0;
 };
 
 // A number in a COLMAP image name such as "1305031102.175304.png" (TUM RGB-D names), else NaN.
@@ -159,6 +164,8 @@ LoadedTrajectory load(const std::string& path, const data::FileFormat& format, c
     t.positions.push_back(s.translation);
   }
   out.poses = t.size();
+  out.skipped_rows = reader->skipped_rows();
+  report_skipped_rows("evaluate", *reader);
   if (t.rotations.empty()) throw InvalidInput(reader->source() + ": no poses");
   if (with_position != t.size()) {
     if (with_position != 0) {
@@ -384,12 +391,15 @@ int run_evaluate(int argc, char** argv) {
     throw UsageError("--order must be wxyz or xyzw, not " + cli_quote(order));
   }
   reader_options.representation = Representation{};
+  reader_options.values.tolerance = input_tolerance(args);
   const std::string plot_path = args.get("--plot");
   if (args.has("--plot") && (plot_path.empty() || plot_path == "-")) {
     throw UsageError("--plot needs a file name (FILE.png)");
   }
   const std::string per_pose_path = args.get("--per-pose");
-  if (args.has("--per-pose") && per_pose_path.empty()) throw UsageError("--per-pose needs a file name");
+  if (args.has("--per-pose") && per_pose_path.empty()) throw UsageError("--per-pose needs a file name (or -)");
+  // --per-pose -: the CSV takes standard output, the report moves to standard error.
+  std::ostream& report = args.has("--per-pose") && per_pose_path == "-" ? std::cerr : std::cout;
 
   // Outputs first: a missing folder fails before the work.
   OutputSet outputs;
@@ -495,9 +505,11 @@ int run_evaluate(int argc, char** argv) {
     j.add("reference", reference.path);
     j.add("reference_format", reference.format->name);
     j.add("reference_poses", reference.poses);
+    j.add("reference_skipped_rows", reference.skipped_rows);
     j.add("estimate", estimate.path);
     j.add("estimate_format", estimate.format->name);
     j.add("estimate_poses", estimate.poses);
+    j.add("estimate_skipped_rows", estimate.skipped_rows);
     j.add("matched", r.association.size());
     j.add("unmatched_reference", r.association.unmatched_reference);
     j.add("unmatched_estimate", r.association.unmatched_estimate);
@@ -553,9 +565,9 @@ int run_evaluate(int argc, char** argv) {
     std::string warnings = "[";
     for (std::size_t k = 0; k < r.warnings.size(); ++k) warnings += (k ? ", \"" : "\"") + json_escape(r.warnings[k]) + "\"";
     j.add_raw("warnings", warnings + "]");
-    std::cout << j.str() << "\n";
+    report << j.str() << "\n";
   } else {
-    std::ostream& o = std::cout;
+    std::ostream& o = report;
     o << "rotkit evaluate: " << metric_name << ", alignment " << estimate::to_string(al.kind)
       << (r.offset.removed ? " + body-to-sensor rotation removed" : "") << "\n";
     o << "  reference  " << reference.path << " (" << reference.format->name << ", " << reference.poses

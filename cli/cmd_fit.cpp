@@ -2,6 +2,7 @@
 // target rows: target = R * source (+ t). The methods, their help and what
 // each accepts come from estimate's solver registry (solvers.h); the rows
 // from data's correspondence reader (correspondences.h).
+#include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <string>
@@ -94,8 +95,9 @@ std::string description() {
       "Reads one correspondence per row, 'x y z x' y' z' [weight]' (commas or white space; '#'\n"
       "comment lines; a header line is allowed), meaning target = R * source (+ t), and writes\n"
       "one JSON object: method, quaternion [w, x, y, z] (canonical, w >= 0), matrix (row-major),\n"
-      "translation and scale where estimated, rmse, inliers (0-based data-row indices; ransac and\n"
-      "robust losses), covariance (3x3, rad^2, right tangent space: R_true = R exp(e)),\n"
+      "translation and scale where estimated, rmse, inlier_count and outlier_count (ransac and robust\n"
+      "losses; with the lists inliers and outliers, 0-based data-row indices, when some are rejected),\n"
+      "covariance (3x3, rad^2, right tangent space: R_true = R exp(e)),\n"
       "singular_values of the cross-covariance, conditioning ((s2 + d s3) / (s1 + s2), 0 to 1), coplanar,\n"
       "reflection_fits_better, iterations, converged.\n"
       "Wahba methods (" +
@@ -192,8 +194,26 @@ int run_fit(int argc, char** argv) {
   if (r.has_scale) json.add("scale", r.scale);
   json.add("rmse", r.rmse);
   if (method.needs_threshold || loss.robust()) {
-    json.add("inliers", std::vector<long long>(r.inliers.begin(), r.inliers.end()));
+    // The list only when it says something: which rows were rejected is
+    // what matters, and 200 indices 0..199 say "none". outliers is its
+    // complement, short when few are rejected.
     json.add("inlier_count", r.inliers.size());
+    json.add("outlier_count", static_cast<std::size_t>(rows.source.cols()) - r.inliers.size());
+    if (r.inliers.size() < static_cast<std::size_t>(rows.source.cols())) {
+      json.add("inliers", std::vector<long long>(r.inliers.begin(), r.inliers.end()));
+      std::vector<long long> outliers;
+      std::size_t next = 0;
+      std::vector<std::size_t> sorted(r.inliers.begin(), r.inliers.end());
+      std::sort(sorted.begin(), sorted.end());
+      for (long long i = 0; i < static_cast<long long>(rows.source.cols()); ++i) {
+        if (next < sorted.size() && sorted[next] == static_cast<std::size_t>(i)) {
+          ++next;
+        } else {
+          outliers.push_back(i);
+        }
+      }
+      json.add("outliers", outliers);
+    }
   }
   if (r.has_covariance) {
     json.add("covariance", Eigen::MatrixXd(r.covariance));

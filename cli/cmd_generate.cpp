@@ -50,14 +50,16 @@ const std::vector<OptionSpec> kOptions = {
     {"--chords", "K", "graph cycle: K random chords besides the N cycle edges", "0"},
     {"--id-offset", "A", "graph: view k has id A + B k (any 64-bit ids, negative too)", "0"},
     {"--id-stride", "B", "graph: see --id-offset; B != 0", "1"},
-    {"-o", "FILE", "write the data to FILE and the ground truth to FILE.truth (both atomically; required)", ""},
+    {"-o", "FILE", "write the data to FILE and the ground truth to FILE.truth (both atomically; required; - for "
+                   "standard output, the truth then only with --truth)", ""},
+    {"--truth", "FILE", "write the ground truth to FILE instead of FILE.truth", ""},
 };
 
 const char* kDescription =
     "KIND is orientations, points, vectors or graph. The same options and --seed give the\n"
     "same files. Rotations are body -> world (p_world = R p_body); noise is R exp(e).\n"
     "\n"
-    "FILE layouts (a first '#' line names the generator; 17 significant digits):\n"
+    "FILE layouts (a first '#' line names the generator; shortest exact numbers):\n"
     "  orientations  w,x,y,z[,weight]: noisy readings of one orientation (rotkit average input)\n"
     "  points        x,y,z,x',y',z': target = R * source + t + noise (rotkit fit input)\n"
     "  vectors       x,y,z,x',y',z',weight: body direction, reference direction, reference =\n"
@@ -117,7 +119,7 @@ void reject(const Args& args, const std::vector<std::string>& names, const std::
 int run_generate(int argc, char** argv) {
   const Args args(argc, argv, kOptions);
   if (args.help()) {
-    print_help(std::cout, "rotkit generate orientations|points|vectors|graph [options] -o FILE", kDescription,
+    print_help(std::cout, "rotkit generate orientations|points|vectors|graph [options] -o FILE|- [--truth FILE]", kDescription,
                kOptions);
     return 0;
   }
@@ -126,7 +128,12 @@ int run_generate(int argc, char** argv) {
   if (kind != "orientations" && kind != "points" && kind != "vectors" && kind != "graph") {
     throw UsageError("unknown kind " + cli_quote(kind) + " (expected orientations, points, vectors or graph)");
   }
-  if (!args.has("-o") || args.get("-o").empty() || args.get("-o") == "-") throw UsageError("-o FILE is required (FILE.truth is written beside it)");
+  if (!args.has("-o") || args.get("-o").empty()) {
+    throw UsageError("-o FILE is required (FILE.truth is written beside it; -o - writes the data to standard output)");
+  }
+  if (args.has("--truth") && (args.get("--truth").empty() || args.get("--truth") == "-")) {
+    throw UsageError("--truth needs a file name (standard output is for the data)");
+  }
   // Orientations are streamed (constant memory); the other kinds are held in
   // memory (48 bytes and more a row), a graph's edge set too.
   const long long max_n = kind == "orientations" ? 1000000000LL : kind == "graph" ? 1000000LL : 10000000LL;
@@ -275,11 +282,17 @@ int run_generate(int argc, char** argv) {
   }
 
   const std::string path = args.get("-o");
-  // Both files appear together or neither does (OutputSet::commit).
+  const bool to_stdout = path == "-";
+  // Both files appear together or neither does (OutputSet::commit). With
+  // -o - and no --truth the truth is not kept: it would mix into the data.
   OutputSet outputs;
   AtomicOutput& data_out = outputs.add(path);
-  AtomicOutput& truth_out = outputs.add(path + ".truth");
-  write(data_out.stream(), truth_out.stream());
+  std::ostringstream dropped_truth;
+  std::ostream* truth_stream = &dropped_truth;
+  if (args.has("--truth") || !to_stdout) {
+    truth_stream = &outputs.add(args.has("--truth") ? args.get("--truth") : path + ".truth").stream();
+  }
+  write(data_out.stream(), *truth_stream);
   outputs.commit();
   return 0;
 }

@@ -26,7 +26,7 @@ const std::vector<OptionSpec>& options() {
       {"--order", "ORDER", "quaternion component order, wxyz or xyzw (input and output)", "wxyz"},
       {"--angular-velocity", "", "spline only: append the body angular velocity wx,wy,wz (rad per time unit)",
        ""},
-      {"--tolerance", "TOL", "accepted | |q| - 1 |, in [0, 0.1]; inside it input is normalized", "1e-6"},
+      tolerance_option(),
       {"--format", "FMT", "keyframe file format: " + format_names(data::FormatUse::read_rotations) +
                           " (not csv: each record's rotation and time, or its index where the format has no time)",
        "csv"},
@@ -37,8 +37,8 @@ const std::vector<OptionSpec>& options() {
 const char* kDescription =
     "Reads keyframes, one per row: 4 numbers (a quaternion; keyframe k is at time k) or 5\n"
     "numbers (time, then the quaternion; times strictly increasing). Writes N rows\n"
-    "'t,q...' at evenly spaced times from the first to the last keyframe, 17 significant\n"
-    "digits, quaternions canonical (w >= 0).\n"
+    "'t,q...' at evenly spaced times from the first to the last keyframe, shortest exact\n"
+    "numbers (they read back exactly), quaternions canonical (w >= 0).\n"
     "  slerp   constant angular rate between keyframes, shortest path\n"
     "  nlerp   normalized linear blend (same path, non-constant rate)\n"
     "  squad   Shoemake's spherical quadrangle, C1 through the keyframes\n"
@@ -74,7 +74,7 @@ int run_interpolate(int argc, char** argv) {
   }
   const bool with_velocity = args.has("--angular-velocity");
   if (with_velocity && method != Method::spline) throw UsageError("--angular-velocity needs --method spline");
-  const double tolerance = args.get_double_in("--tolerance", 0.0, 0.1);
+  const double tolerance = input_tolerance(args);
 
   const data::FileFormat& format = format_option(args, "--format", data::FormatUse::read_rotations);
   AtomicOutput output(args.get("-o"));  // before the input: a missing folder fails at once
@@ -100,6 +100,7 @@ int run_interpolate(int argc, char** argv) {
       keys.push_back(q);
     }
     if (keys.empty()) throw ParseError(rotations->source(), rotations->line(), "no keyframes");
+    report_skipped_rows("interpolate", *rotations);
   } else {
     auto reader = data::NumberTableReader::open(input);
     data::NumberRow row;

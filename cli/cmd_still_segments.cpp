@@ -40,6 +40,7 @@ const std::vector<OptionSpec> kOptions = {
     {"--calibration-segment", "K", "segment (0-based) whose optical mean calibrates the magnetic field", "0"},
     {"--robust-scale", "DEG", "loss scale of the robust means (degrees), in (0, 180]", "1"},
     {"--json", "", "print one JSON object instead of the tables", ""},
+    tolerance_option(),
 };
 
 const char* kDescription =
@@ -110,7 +111,10 @@ int run_still_segments(int argc, char** argv) {
   const bool json = args.has("--json");
 
   const std::string path = args.input();
-  const std::vector<data::BroadSample> samples = data::read_broad(readable_input(path));
+  data::BroadReader::Options read_options;
+  // The file format's floor (rotation_reader.h): BROAD writes 9 digits.
+  read_options.quaternion_tolerance = std::max(input_tolerance(args), read_options.quaternion_tolerance);
+  const std::vector<data::BroadSample> samples = data::read_broad(readable_input(path), read_options);
   if (samples.empty()) throw InvalidInput(path + ": no data rows");
   const std::vector<data::StillSegment> segments = data::detect_still_segments(samples, seg_options);
   if (segments.empty()) throw InvalidInput(path + ": no still segment (|gyr| < threshold for longer than the minimum duration)");

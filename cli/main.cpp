@@ -1,4 +1,5 @@
-// rotkit: the command-line tool. `rotkit SUBCOMMAND --help` for each.
+// rotkit: the command-line tool. `rotkit help SUBCOMMAND` (= `rotkit SUBCOMMAND --help`)
+// for each, `rotkit --version` for the version.
 #include <fcntl.h>
 #include <unistd.h>
 
@@ -9,6 +10,7 @@
 #include <new>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "cli_common.h"
 #include "commands.h"
@@ -41,12 +43,45 @@ const Subcommand kSubcommands[] = {
 };
 
 void print_usage(std::ostream& out) {
-  out << "usage: rotkit SUBCOMMAND [OPTIONS] [FILE|-]\n\nsubcommands:\n";
+  out << "usage: rotkit SUBCOMMAND [OPTIONS] [--] [FILE|-]\n       rotkit help SUBCOMMAND\n       rotkit --version\n\n"
+         "subcommands:\n";
   for (const auto& s : kSubcommands) {
     out << "  " << s.name << std::string(static_cast<std::size_t>(std::max(2, 17 - static_cast<int>(std::strlen(s.name)))), ' ') << s.summary << "\n";
   }
-  out << "\n`rotkit SUBCOMMAND --help` describes each. Exit codes: 0 success, 2 bad input or usage,"
-         " 1 internal failure.\n";
+  out << "\n`rotkit help SUBCOMMAND` (or `rotkit SUBCOMMAND --help`) describes each. `--` ends the options\n"
+         "(a file named -x), `-o -` writes to standard output. Exit codes: 0 success, 2 bad input or\n"
+         "usage, 1 internal failure.\n";
+}
+
+// Prints to standard output and checks the write (a closed pipe is exit 2).
+template <typename Print>
+int print_to_stdout(Print print) {
+  print(std::cout);
+  try {
+    rotkit::cli::check_stdout();
+  } catch (const rotkit::cli::OutputError& e) {
+    std::cerr << "rotkit: " << e.what() << "\n";
+    return 2;
+  }
+  return 0;
+}
+
+const Subcommand* find_subcommand(const std::string& name) {
+  for (const auto& s : kSubcommands) {
+    if (name == s.name) return &s;
+  }
+  return nullptr;
+}
+
+// "rotkit: unknown subcommand 'averge' (did you mean average?)" and the usage.
+int unknown_subcommand(const std::string& name) {
+  std::vector<std::string> names;
+  for (const auto& s : kSubcommands) names.emplace_back(s.name);
+  const std::string guess = rotkit::cli::closest_name(name, names);
+  std::cerr << "rotkit: unknown subcommand " << rotkit::cli::cli_quote(name)
+            << (guess.empty() ? std::string() : " (did you mean " + guess + "?)") << "\n";
+  print_usage(std::cerr);
+  return 2;
 }
 
 // A closed standard stream (`rotkit ... >&-`) would make the next open(2),
@@ -65,6 +100,17 @@ void hold_closed_standard_streams() {
   }
 }
 
+// A row refused for its norm ("... not 1 (tolerance 1e-06)") when the user
+// gave no --tolerance: say which option accepts it (the rule of every command
+// that reads rotations, cli_common.h tolerance_option()).
+std::string tolerance_hint(const std::string& message, int argc, char** argv) {
+  if (message.find("(tolerance ") == std::string::npos) return "";
+  for (int i = 0; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--tolerance", 11) == 0) return "";
+  }
+  return " [--tolerance TOL accepts rows up to TOL off; see --help]";
+}
+
 int run_subcommand(const Subcommand& s, int argc, char** argv) {
   const std::string name = s.name;
   try {
@@ -80,7 +126,7 @@ int run_subcommand(const Subcommand& s, int argc, char** argv) {
     std::cerr << "rotkit " << name << ": " << e.what() << "\n";
     return 2;
   } catch (const rotkit::InvalidInput& e) {
-    std::cerr << e.what() << "\n";
+    std::cerr << e.what() << tolerance_hint(e.what(), argc, argv) << "\n";
     return 2;
   } catch (const std::bad_alloc&) {
     std::cerr << "rotkit " << name << ": out of memory\n";
@@ -104,22 +150,27 @@ int main(int argc, char** argv) {
       return 2;
     }
     const std::string name = argv[1];
-    if (name == "-h" || name == "--help" || name == "help") {
-      print_usage(std::cout);
-      try {
-        rotkit::cli::check_stdout();
-      } catch (const rotkit::cli::OutputError& e) {
-        std::cerr << "rotkit: " << e.what() << "\n";
+    if (name == "-h" || name == "--help") return print_to_stdout(print_usage);
+    if (name == "--version" || name == "-V") {
+      // The project's version, from CMakeLists.txt's project(... VERSION ...).
+      return print_to_stdout([](std::ostream& out) { out << "rotkit " << ROTKIT_VERSION << "\n"; });
+    }
+    if (name == "help") {
+      // `rotkit help COMMAND` is `rotkit COMMAND --help`; `rotkit help` the usage.
+      if (argc < 3) return print_to_stdout(print_usage);
+      if (argc > 3) {
+        std::cerr << "rotkit help: one SUBCOMMAND, not " << argc - 2 << " (rotkit help SUBCOMMAND)\n";
         return 2;
       }
-      return 0;
+      const std::string topic = argv[2];
+      const Subcommand* s = find_subcommand(topic);
+      if (!s) return unknown_subcommand(topic);
+      char help_flag[] = "--help";
+      char* help_argv[] = {help_flag, nullptr};
+      return run_subcommand(*s, 1, help_argv);
     }
-    for (const auto& s : kSubcommands) {
-      if (name == s.name) return run_subcommand(s, argc - 2, argv + 2);
-    }
-    std::cerr << "rotkit: unknown subcommand " << rotkit::cli::cli_quote(name) << "\n";
-    print_usage(std::cerr);
-    return 2;
+    if (const Subcommand* s = find_subcommand(name)) return run_subcommand(*s, argc - 2, argv + 2);
+    return unknown_subcommand(name);
   }();
   // What is left was already reported (or is lost with a failed stdout).
   std::cout.flush();

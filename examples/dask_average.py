@@ -157,9 +157,9 @@ def main(argv=None):
             parser.error(f"no file matches {paths!r}")
         distributed = dask_average(paths, args.method, args.order, args.scheduler, args.blocksize)
         local = single_machine_average(paths, args.method, args.order)
-    print(f"mean ({args.order}): {np.array2string(distributed.rotation, precision=17)}")
+    print(f"mean ({args.order}): {np.array2string(distributed.quaternion, precision=17)}")
     print(f"readings: {distributed.count}, total weight {distributed.total_weight:.17g}")
-    print(f"angle to the single-machine {args.method} mean: {angle_between_quaternions(distributed.rotation, local.rotation):.3g} rad")
+    print(f"angle to the single-machine {args.method} mean: {angle_between_quaternions(distributed.quaternion, local.quaternion):.3g} rad")
     return 0
 
 

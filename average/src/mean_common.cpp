@@ -865,6 +865,30 @@ void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Rob
       }
     }
   }
+  // The statistics over the inliers alone: sum w e e^T / sum w, the weighted
+  // RMS and max of theta over the samples the threshold keeps.
+  {
+    const Eigen::Quaterniond mean_conj = out->rotation.conjugate();
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    double sum_sq = 0, max_r = 0;
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!inlier[i]) continue;
+      const double w = in.weight(i);
+      const Eigen::Vector3d e = residual(mean_conj, in.samples()[i]);
+      scatter += w * e * e.transpose();
+      const double r = out->residuals_rad[i];
+      sum_sq += w * r * r;
+      max_r = std::max(max_r, r);
+      ++count;
+    }
+    out->inlier_count = count;
+    if (inlier_weight > 0) {
+      out->inlier_scatter_covariance = scatter / inlier_weight;
+      out->inlier_rms_residual_rad = std::sqrt(sum_sq / inlier_weight);
+      out->inlier_max_residual_rad = max_r;
+    }
+  }
   UniquenessDiagnosis* u = &out->uniqueness;
   u->eigengap = relative_eigengap(in);
 

@@ -14,13 +14,15 @@ namespace data {
 std::string format_exact(double v) {
   char buf[32];
   if (std::isfinite(v)) {
-    // The same text as %.17g (the standard defines to_chars with a precision
-    // as printf's in the "C" locale), without printf's multi-precision digit
-    // generation, which dominated writing 250k-edge graphs.
-    const auto r = std::to_chars(buf, buf + sizeof buf, v, std::chars_format::general, 17);
+    // The shortest text that reads back as the same double (std::to_chars
+    // without a precision: Ryu-style shortest round trip, C++17 [charconv]):
+    // 1.3563 stays 1.3563 and the timestamp 1305031098.6758 stays itself,
+    // where %.17g wrote 1.3563000000000001 and 1305031098.6758001. -0 is
+    // written 0: the same rotation, angle or coordinate, and no diff noise.
+    const auto r = std::to_chars(buf, buf + sizeof buf, v == 0.0 ? 0.0 : v);
     return std::string(buf, r.ptr);
   }
-  std::snprintf(buf, sizeof buf, "%.17g", v);
+  std::snprintf(buf, sizeof buf, "%g", v);  // nan, inf, -inf (the writers refuse them)
   return buf;
 }
 

@@ -120,7 +120,7 @@ def mean(rotation, weights=None, axis=None, *, method=None, return_statistics=Fa
     # One rotkit.mean call per output rotation (the reduction inside is C++).
     for g in range(q.shape[0]):
         r = _rotkit.mean(q[g], method=name, weights=None if w is None else w[g], order="xyzw", **options)
-        quats[g] = r.rotation
+        quats[g] = r.quaternion
         stats[g] = r
     result = cls._from_raw(np.ascontiguousarray(quats.reshape(out_shape + (4,))), out_shape == ())
     if not return_statistics:

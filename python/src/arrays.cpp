@@ -269,6 +269,29 @@ Eigen::Vector3d vector_at(const Batch& b, py::ssize_t i, const char* name) {
   return v;
 }
 
+namespace {
+py::module_ results_module() { return py::module_::import("rotkit._results"); }
+const char* order_name(QuatOrder order) { return order == QuatOrder::xyzw ? "xyzw" : "wxyz"; }
+}  // namespace
+
+py::object result_rotation(const Eigen::Quaterniond& q) {
+  Array wxyz = new_batch(1, true, {4});
+  put_quaternion(wxyz, 0, q, QuatOrder::wxyz);
+  return results_module().attr("rotation_from_quaternion")(wxyz, "wxyz");
+}
+
+py::object result_quaternion(const Eigen::Quaterniond& q, QuatOrder order) {
+  Array values = new_batch(1, true, {4});
+  put_quaternion(values, 0, q, order);
+  return results_module().attr("quaternion_array")(values, order_name(order));
+}
+
+std::string result_quaternion_text(const Eigen::Quaterniond& q, QuatOrder order) {
+  Array values = new_batch(1, true, {4});
+  put_quaternion(values, 0, q, order);
+  return py::str(results_module().attr("format_quaternion")(values, order_name(order)));
+}
+
 void put_quaternion(Array& out, py::ssize_t i, const Eigen::Quaterniond& q, QuatOrder order) {
   quat_to_buffer(canonical(q), out.mutable_data() + 4 * i, order);
 }

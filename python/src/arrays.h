@@ -114,6 +114,14 @@ Eigen::Vector3d vector_at(const Batch& b, py::ssize_t i, const char* name);
 
 /// Writes a quaternion (canonical) into row i of an output batch.
 void put_quaternion(Array& out, py::ssize_t i, const Eigen::Quaterniond& q, QuatOrder order);
+
+/// The one meaning of a result's rotation (python/rotkit/_results.py):
+/// `.rotation` a rotkit.Rotation, `.quaternion` a QuaternionArray in `order`
+/// (an ndarray, callable for another order), `.matrix` the 3x3 matrix.
+py::object result_rotation(const Eigen::Quaterniond& q);
+py::object result_quaternion(const Eigen::Quaterniond& q, QuatOrder order);
+/// "[w, x, y, z] wxyz" (or xyzw): shortest round-trip numbers, the order named.
+std::string result_quaternion_text(const Eigen::Quaterniond& q, QuatOrder order);
 void put_matrix(Array& out, py::ssize_t i, const Eigen::Matrix3d& m);
 void put_vector(Array& out, py::ssize_t i, const Eigen::Vector3d& v);
 

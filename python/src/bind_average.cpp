@@ -353,12 +353,16 @@ void def_accumulator(py::module_& m, const char* name, const char* doc) {
 
 void bind_average(py::module_& m) {
   py::class_<PyMean>(m, "MeanResult", "A mean with its spread, uncertainty and uniqueness (rotkit::average::MeanResult).")
-      .def_property_readonly("rotation", [](const PyMean& p) {
-        Array out = new_batch(1, true, {4});
-        put_quaternion(out, 0, p.r.rotation, p.order);
-        return out;
-      }, "The mean as a canonical quaternion, in the order the function was called with.")
-      .def_property_readonly("matrix", [](const PyMean& p) { return Eigen::Matrix3d(matrix_from_quat(p.r.rotation)); })
+      .def_property_readonly("rotation", [](const PyMean& p) { return result_rotation(p.r.rotation); },
+                             "The mean as a rotkit.Rotation (as FitResult.rotation; .quaternion and .matrix are the "
+                             "arrays).")
+      .def_property_readonly("quaternion", [](const PyMean& p) { return result_quaternion(p.r.rotation, p.order); },
+                             "The mean as a canonical quaternion (w >= 0) in the order the function was called with; "
+                             "call it for another: m.quaternion(order='xyzw').")
+      .def_property_readonly("order", [](const PyMean& p) { return p.order == QuatOrder::xyzw ? "xyzw" : "wxyz"; },
+                             "The quaternion order of .quaternion and of the printed summary.")
+      .def_property_readonly("matrix", [](const PyMean& p) { return Eigen::Matrix3d(matrix_from_quat(p.r.rotation)); },
+                             "The mean as a 3x3 rotation matrix.")
       .def_property_readonly("count", [](const PyMean& p) { return p.r.count; })
       .def_property_readonly("total_weight", [](const PyMean& p) { return p.r.total_weight; })
       .def_property_readonly("effective_count", [](const PyMean& p) { return p.r.effective_count; },
@@ -411,11 +415,29 @@ void bind_average(py::module_& m) {
                              "One flag per reading: is it an outlier (robust means; empty otherwise).")
       .def_property_readonly("outliers", [](const PyMean& p) { return p.r.outlier_indices; },
                              "The same as outlier_indices (the name of rotkit average's JSON).")
+      .def_property_readonly("inlier_count", [](const PyMean& p) -> py::object {
+        if (p.r.outlier_flags.empty()) return py::none();
+        return py::int_(p.r.inlier_count);
+      }, "Robust means: readings of positive weight not flagged as outliers (None for the other means).")
+      .def_property_readonly("inlier_rms_residual_rad", [](const PyMean& p) { return known(p.r.inlier_rms_residual_rad); },
+                             "Robust means: weighted RMS residual angle over the inliers alone (rms_residual_rad is over "
+                             "every reading); None otherwise.")
+      .def_property_readonly("inlier_max_residual_rad", [](const PyMean& p) { return known(p.r.inlier_max_residual_rad); },
+                             "Robust means: the largest residual angle of an inlier; None otherwise.")
+      .def_property_readonly("inlier_scatter_covariance", [](const PyMean& p) -> py::object {
+        if (!p.r.inlier_scatter_covariance.allFinite()) return py::none();
+        return py::cast(Eigen::Matrix3d(p.r.inlier_scatter_covariance));
+      }, "Robust means: the weighted scatter of the inliers' residuals, 3x3 rad^2, right tangent space; None otherwise.")
       .def("__repr__", [](const PyMean& p) {
-        const Eigen::Quaterniond& q = p.r.rotation;
-        return "MeanResult(rotation=[" + std::to_string(q.w()) + ", " + std::to_string(q.x()) + ", " +
-               std::to_string(q.y()) + ", " + std::to_string(q.z()) + "] wxyz, count=" + std::to_string(p.r.count) +
-               ", rms_residual_rad=" + std::to_string(p.r.rms_residual_rad) + ")";
+        // In the order the mean was asked in, with every digit that reads back.
+        std::string text = "MeanResult(quaternion=" + result_quaternion_text(p.r.rotation, p.order) +
+                           ", count=" + std::to_string(p.r.count) +
+                           ", rms_residual_rad=" + py::str(py::float_(p.r.rms_residual_rad)).cast<std::string>();
+        if (!p.r.outlier_flags.empty()) {
+          text += ", outliers=" + std::to_string(p.r.outlier_indices.size()) +
+                  ", inlier_rms_residual_rad=" + py::str(known(p.r.inlier_rms_residual_rad)).cast<std::string>();
+        }
+        return text + ", unique=" + (p.r.uniqueness.unique ? "True" : "False") + ")";
       });
 
   def_closed_form(m, "chordal_mean", &avg::chordal_mean,

@@ -18,10 +18,13 @@ void bind_data(py::module_& m) {
       "Reads a rotation file (format " + data::file_format_names(data::FormatUse::read_rotations) +
       "; '-' is stdin) into a dict of arrays: quaternions (N, 4) in `order`, times and weights (N,), translations "
       "(N, 3) or None, lines, ids, from_ids, to_ids (edges), skipped and skipped_messages (lenient). A bad row "
-      "raises rotkit.ParseError 'FILE:LINE: what' unless lenient.";
+      "raises rotkit.ParseError 'FILE:LINE: what' unless lenient (then `skipped` counts it). `tolerance` (default 1e-6, "
+      "as `rotkit ... --tolerance` and the means' tolerance=): a quaternion off unit norm (a matrix off orthonormal) by "
+      "at most this is normalized (projected), farther it is a bad row; the file formats accept at least 1e-3.";
   m.def("read_rotations", [](const py::object& path, const py::object& format, const py::object& representation,
                              const py::object& order, const py::object& degrees, const py::object& weights,
-                             const py::object& times, const py::object& graph, const py::object& lenient) {
+                             const py::object& times, const py::object& graph, const py::object& lenient,
+                             const py::object& tolerance) {
     data::RotationReaderOptions o;
     o.representation = Representation::parse(text(representation, "representation"));
     o.values.order = parse_order(order);
@@ -30,6 +33,10 @@ void bind_data(py::module_& m) {
     o.times = flag(times, "times");
     o.graph = data::parse_graph_elements(text(graph, "graph"));
     o.lenient = flag(lenient, "lenient");
+    // The input rule of `rotkit ... --tolerance` (and of the means'
+    // `tolerance=`): within it a row is normalized, farther it is refused
+    // (or skipped when lenient); the file formats accept at least 1e-3.
+    o.values.tolerance = norm_tolerance(tolerance, "tolerance");
     const data::FileFormat& file_format = data::file_format(text(format, "format"), data::FormatUse::read_rotations);
     const auto reader = data::open_rotation_reader(path_text(path, "path"), file_format, o);
     std::vector<data::RotationSample> rows;
@@ -70,7 +77,7 @@ void bind_data(py::module_& m) {
     return out;
   }, py::arg("path"), py::arg("format") = "csv", py::arg("representation") = "quat", py::arg("order") = "wxyz",
      py::arg("degrees") = false, py::arg("weights") = false, py::arg("times") = false, py::arg("graph") = "auto",
-     py::arg("lenient") = false,
+     py::arg("lenient") = false, py::arg("tolerance") = kUnitNormTolerance,
      read_doc.c_str());
 
   // The registry itself, so that Python code can list and check formats

@@ -169,10 +169,13 @@ py::object optional_vector(bool has, const Eigen::Vector3d& v) { return has ? py
 
 void bind_estimate(py::module_& m) {
   py::class_<est::FitResult>(m, "FitResult", "What every rotkit fit returns (rotkit::estimate::FitResult).")
-      .def_property_readonly("quaternion", [](const est::FitResult& r) { return to_wxyz(r.quaternion); },
-                             "R as a canonical quaternion [w, x, y, z].")
-      .def_property_readonly("rotation", [](const est::FitResult& r) { return r.rotation; },
-                             "R, 3x3, det +1: target = R source (+ t).")
+      .def_property_readonly("quaternion", [](const est::FitResult& r) {
+        return result_quaternion(r.quaternion, QuatOrder::wxyz);
+      }, "R as a canonical quaternion [w, x, y, z]; call it for another order: fit.quaternion(order='xyzw').")
+      .def_property_readonly("rotation", [](const est::FitResult& r) { return result_rotation(r.quaternion); },
+                             "R as a rotkit.Rotation (as MeanResult.rotation): target = R source (+ t).")
+      .def_property_readonly("matrix", [](const est::FitResult& r) { return r.rotation; },
+                             "R, 3x3, det +1: target = R @ source (+ t).")
       .def_property_readonly("translation", [](const est::FitResult& r) { return optional_vector(r.has_translation, r.translation); })
       .def_property_readonly("scale", [](const est::FitResult& r) { return r.has_scale ? py::cast(r.scale) : py::none(); })
       .def_readonly("rmse", &est::FitResult::rmse)
@@ -192,9 +195,9 @@ void bind_estimate(py::module_& m) {
       .def_readonly("starts", &est::FitResult::starts, "bearing_eigensolver: local starts run (1 + restarts).")
       .def_property_readonly("method", [](const est::FitResult& r) { return std::string(r.method); })
       .def("__repr__", [](const est::FitResult& r) {
-        return std::string("FitResult(method=") + r.method + ", quaternion=[" + std::to_string(r.quaternion.w()) +
-               ", " + std::to_string(r.quaternion.x()) + ", " + std::to_string(r.quaternion.y()) + ", " +
-               std::to_string(r.quaternion.z()) + "], rmse=" + std::to_string(r.rmse) + ")";
+        return std::string("FitResult(method=") + r.method +
+               ", quaternion=" + result_quaternion_text(r.quaternion, QuatOrder::wxyz) +
+               ", rmse=" + py::str(py::float_(r.rmse)).cast<std::string>() + ")";
       });
 
   def_registry_solvers(m);

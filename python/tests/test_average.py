@@ -27,7 +27,7 @@ class Means(unittest.TestCase):
             expected = wxyz_from_xyzw(Rotation.from_quat(q[:, [1, 2, 3, 0]]).mean(weights=weights).as_quat())
             for mean in (rotkit.chordal_mean, rotkit.quaternion_eigen_mean):
                 with self.subTest(mean=mean.__name__, weighted=weights is not None):
-                    self.assertLess(same_rotation_quat(mean(q, weights).rotation, expected), 1e-12)
+                    self.assertLess(same_rotation_quat(mean(q, weights).quaternion, expected), 1e-12)
 
     def test_rotation_only_gives_the_same_rotation_without_statistics(self):
         q, _ = noisy_readings(300, 0.05, seed=4)
@@ -35,7 +35,7 @@ class Means(unittest.TestCase):
             with self.subTest(method=name):
                 full = rotkit.mean(q, method=name)
                 alone = rotkit.mean(q, method=name, rotation_only=True)
-                self.assertLess(same_rotation_quat(alone.rotation, full.rotation), 1e-15)
+                self.assertLess(same_rotation_quat(alone.quaternion, full.quaternion), 1e-15)
                 self.assertTrue(math.isnan(alone.rms_residual_rad))
         # Two readings pi apart: no mean is unique; rotation_only reports it and does not raise.
         pair = np.array([[1.0, 0, 0, 0], [0, 1.0, 0, 0]])
@@ -46,7 +46,7 @@ class Means(unittest.TestCase):
         q, _ = noisy_readings(200, 0.4, seed=3)
         m = rotkit.karcher_mean(q)
         self.assertTrue(m.converged)
-        e = rotkit.log_quat(rotkit.between(np.tile(m.rotation, (len(q), 1)), q))
+        e = rotkit.log_quat(rotkit.between(np.tile(m.quaternion, (len(q), 1)), q))
         self.assertLess(np.linalg.norm(e.mean(axis=0)), 1e-10)
         self.assertAlmostEqual(m.rms_residual_rad, math.sqrt(np.mean(np.sum(e * e, axis=1))), delta=1e-12)
         self.assertLess(np.abs(m.residuals_rad - np.linalg.norm(e, axis=1)).max(), 1e-12)
@@ -54,7 +54,7 @@ class Means(unittest.TestCase):
     def test_l1_median_zeroes_the_sum_of_unit_residuals(self):
         q, _ = noisy_readings(150, 0.2, seed=4)
         m = rotkit.l1_median(q)
-        e = rotkit.log_quat(rotkit.between(np.tile(m.rotation, (len(q), 1)), q))
+        e = rotkit.log_quat(rotkit.between(np.tile(m.quaternion, (len(q), 1)), q))
         unit = e / np.linalg.norm(e, axis=1, keepdims=True)
         self.assertLess(np.linalg.norm(unit.sum(axis=0)) / len(q), 1e-8)
 
@@ -63,13 +63,13 @@ class Means(unittest.TestCase):
         outliers = rotkit.random_rotations(30, seed=6)
         q = np.vstack([inliers, outliers])
         plain = rotkit.chordal_mean(q)
-        self.assertGreater(rotkit.geodesic_distance(plain.rotation, center), math.radians(2))
+        self.assertGreater(rotkit.geodesic_distance(plain.quaternion, center), math.radians(2))
         for loss in ("huber", "cauchy", "geman-mcclure", "tls"):
             for mean in (rotkit.robust_mean, rotkit.robust_mean_ceres):
                 with self.subTest(loss=loss, mean=mean.__name__):
                     # Flag beyond 6 sigma: an inlier's angle (chi with 3 dof) is never that far.
                     m = mean(q, loss=loss, scale_rad=math.radians(3), outlier_threshold_rad=math.radians(6))
-                    self.assertLess(rotkit.geodesic_distance(m.rotation, center), math.radians(0.5))
+                    self.assertLess(rotkit.geodesic_distance(m.quaternion, center), math.radians(0.5))
                     flagged = set(m.outliers)
                     self.assertTrue(set(range(70, 100)) <= flagged, loss)
                     self.assertFalse(flagged & set(range(70)), loss)
@@ -80,7 +80,7 @@ class Means(unittest.TestCase):
         for seed in range(40):
             q, center = noisy_readings(n, sigma, seed=100 + seed)
             m = rotkit.karcher_mean(q)
-            errors.append(rotkit.log_quat(rotkit.between(m.rotation, center)))
+            errors.append(rotkit.log_quat(rotkit.between(m.quaternion, center)))
             # Per-axis standard error sigma / sqrt(n).
             self.assertLess(np.abs(np.diag(m.mean_covariance) / (sigma ** 2 / n) - 1).max(), 0.3)
         rms = math.sqrt(np.mean(np.sum(np.array(errors) ** 2, axis=1)))
@@ -90,11 +90,11 @@ class Means(unittest.TestCase):
         q, _ = noisy_readings(50, 0.1, seed=7)
         a = rotkit.quaternion_eigen_mean(q)
         b = rotkit.quaternion_eigen_mean(q[:, [1, 2, 3, 0]], order="xyzw")
-        self.assertLess(np.abs(b.rotation[[3, 0, 1, 2]] - a.rotation).max(), 1e-15)
+        self.assertLess(np.abs(b.quaternion[[3, 0, 1, 2]] - a.quaternion).max(), 1e-15)
         self.assertEqual(a.count, 50)
         self.assertTrue(a.unique)
         self.assertGreater(a.eigengap, 0.5)
-        self.assertLess(np.abs(a.matrix - rotkit.matrix_from_quat(a.rotation)).max(), 1e-15)
+        self.assertLess(np.abs(a.matrix - rotkit.matrix_from_quat(a.quaternion)).max(), 1e-15)
         self.assertEqual(a.scatter_covariance.shape, (3, 3))
 
     def test_a_circle_of_optima_is_not_unique(self):
@@ -115,13 +115,13 @@ class Threads(unittest.TestCase):
         q, _ = noisy_readings(20000, 0.2, seed=30)
         src = np.random.default_rng(31).normal(size=(5000, 3))
         tgt = src @ rotkit.matrix_from_quat(q[0]).T
-        expected_mean = rotkit.karcher_mean(q).rotation
-        expected_fit = rotkit.ceres_fit(src, tgt, loss="cauchy:0.1").rotation
+        expected_mean = rotkit.karcher_mean(q).quaternion
+        expected_fit = rotkit.ceres_fit(src, tgt, loss="cauchy:0.1").matrix
         results, errors = [], []
 
         def work():
             try:
-                results.append((rotkit.karcher_mean(q).rotation, rotkit.ceres_fit(src, tgt, loss="cauchy:0.1").rotation))
+                results.append((rotkit.karcher_mean(q).quaternion, rotkit.ceres_fit(src, tgt, loss="cauchy:0.1").matrix))
             except Exception as e:  # pragma: no cover - reported below
                 errors.append(e)
 
@@ -152,7 +152,7 @@ class Accumulators(unittest.TestCase):
             a.merge(b)
             self.assertEqual(a.count, 1000)
             self.assertAlmostEqual(a.total_weight, w.sum(), delta=1e-9)
-            self.assertLess(same_rotation_quat(a.result().rotation, whole.rotation), 1e-12)
+            self.assertLess(same_rotation_quat(a.result().quaternion, whole.quaternion), 1e-12)
             self.assertIsNone(a.result().within_uniqueness_ball)  # a stream cannot know it
             self.assertTrue(whole.within_uniqueness_ball)
 
@@ -206,10 +206,10 @@ class Registry(unittest.TestCase):
                     expected = function(q, w, loss=m["loss"], scale_rad=scale, **a)
                 else:
                     expected = direct[name]()
-                np.testing.assert_array_equal(got.rotation, expected.rotation)
+                np.testing.assert_array_equal(got.quaternion, expected.quaternion)
                 self.assertEqual(got.outlier_indices, expected.outlier_indices)
                 if m["robust"]:
-                    self.assertLess(rotkit.geodesic_distance(got.rotation, center), math.radians(2))
+                    self.assertLess(rotkit.geodesic_distance(got.quaternion, center), math.radians(2))
                     self.assertEqual(got.outlier_indices, list(range(40, 45)))
                     self.assertEqual(got.outliers, got.outlier_indices)  # the older name
                     self.assertEqual([i for i, f in enumerate(got.outlier_flags) if f], got.outlier_indices)
@@ -227,7 +227,7 @@ class Registry(unittest.TestCase):
         for name in streamable:
             acc = accumulators[name]()
             acc.add(q)
-            self.assertLess(same_rotation_quat(acc.result().rotation, rotkit.mean(q, method=name).rotation), 1e-13)
+            self.assertLess(same_rotation_quat(acc.result().quaternion, rotkit.mean(q, method=name).quaternion), 1e-13)
 
     def test_every_robust_loss_of_core_is_accepted(self):
         inliers, center = noisy_readings(50, math.radians(1.0), seed=45)
@@ -235,7 +235,7 @@ class Registry(unittest.TestCase):
         for loss in ("huber", "soft_l1", "cauchy", "arctan", "geman-mcclure", "geman_mcclure", "tukey", "tls"):
             with self.subTest(loss=loss):
                 m = rotkit.robust_mean(q, loss=loss, scale_rad=math.radians(5))
-                self.assertLess(rotkit.geodesic_distance(m.rotation, center), math.radians(1.0))
+                self.assertLess(rotkit.geodesic_distance(m.quaternion, center), math.radians(1.0))
 
 
 class BadInput(unittest.TestCase):

@@ -60,23 +60,23 @@ class DaskAverage(unittest.TestCase):
                 local = dask_average.single_machine_average(paths, method)
                 self.assertEqual(got.count, len(q))
                 self.assertAlmostEqual(got.total_weight, w.sum(), delta=1e-12 * w.sum())
-                self.assertLess(dask_average.angle_between_quaternions(got.rotation, local.rotation), 1e-12)
-                self.assertLess(same_rotation_quat(got.rotation, rotkit.quaternion_eigen_mean(q, w).rotation), 1e-12)
+                self.assertLess(dask_average.angle_between_quaternions(got.quaternion, local.quaternion), 1e-12)
+                self.assertLess(same_rotation_quat(got.quaternion, rotkit.quaternion_eigen_mean(q, w).quaternion), 1e-12)
 
     @needs_scipy
     def test_agrees_with_scipy_and_reads_xyzw(self):
         paths, q, w = write_partitions(self.folder.name, [80, 200, 33], seed=2, order="xyzw")
         expected_xyzw = Rotation.from_quat(q[:, [1, 2, 3, 0]]).mean(weights=w).as_quat()
         got = dask_average.dask_average(paths, order="xyzw", scheduler="threads")
-        self.assertLess(same_rotation_quat(got.rotation, expected_xyzw), 1e-12)
-        got_wxyz = dask_average.dask_average(paths, order="xyzw", scheduler="sync").rotation
+        self.assertLess(same_rotation_quat(got.quaternion, expected_xyzw), 1e-12)
+        got_wxyz = dask_average.dask_average(paths, order="xyzw", scheduler="sync").quaternion
         self.assertLess(same_rotation_quat(wxyz_from_xyzw(got_wxyz), wxyz_from_xyzw(expected_xyzw)), 1e-12)
 
     def test_unweighted_lines(self):
         paths, q, _ = write_partitions(self.folder.name, [40, 41], seed=3, weighted=False)
         got = dask_average.dask_average(paths, scheduler="sync")
         self.assertEqual(got.total_weight, 81.0)
-        self.assertLess(same_rotation_quat(got.rotation, rotkit.quaternion_eigen_mean(q).rotation), 1e-12)
+        self.assertLess(same_rotation_quat(got.quaternion, rotkit.quaternion_eigen_mean(q).quaternion), 1e-12)
 
     def test_a_bad_line_names_itself(self):
         path = os.path.join(self.folder.name, "bad.csv")

@@ -99,7 +99,7 @@ class NonRealDtypesAreRefused(unittest.TestCase):
 
     def test_masked_entries_are_not_values(self):
         masked = np.ma.array(Q, mask=np.zeros_like(Q, dtype=bool))
-        np.testing.assert_array_equal(rotkit.chordal_mean(masked).rotation, rotkit.chordal_mean(Q).rotation)
+        np.testing.assert_array_equal(rotkit.chordal_mean(masked).quaternion, rotkit.chordal_mean(Q).quaternion)
         masked[1, 2] = np.ma.masked
         with self.assertRaisesRegex(rotkit.InvalidInput, "^quaternions is a masked array with masked entries"):
             rotkit.chordal_mean(masked)
@@ -142,13 +142,13 @@ class RealDtypesAreNumbers(unittest.TestCase):
 
     def test_python_numbers_and_numpy_scalars_as_options(self):
         q = rotkit.perturb_gaussian(np.tile([1.0, 0, 0, 0], (50, 1)), 0.05, seed=1)
-        reference = rotkit.robust_mean(q, scale_rad=0.1, max_iterations=50).rotation
+        reference = rotkit.robust_mean(q, scale_rad=0.1, max_iterations=50).quaternion
         for scale in (np.float32(0.1), np.float64(0.1), np.array(0.1)):
             np.testing.assert_array_equal(
-                rotkit.robust_mean(q, scale_rad=scale, max_iterations=50).rotation,
-                rotkit.robust_mean(q, scale_rad=float(scale), max_iterations=50).rotation)
+                rotkit.robust_mean(q, scale_rad=scale, max_iterations=50).quaternion,
+                rotkit.robust_mean(q, scale_rad=float(scale), max_iterations=50).quaternion)
         for iterations in (50, np.int64(50), np.int32(50), np.uint8(50)):
-            np.testing.assert_array_equal(rotkit.robust_mean(q, scale_rad=0.1, max_iterations=iterations).rotation,
+            np.testing.assert_array_equal(rotkit.robust_mean(q, scale_rad=0.1, max_iterations=iterations).quaternion,
                                           reference)
         self.assertEqual(rotkit.random_rotations(np.int16(3)).shape, (3, 4))
         self.assertTrue(rotkit.is_rotation(np.eye(3), tolerance=0))  # an int tolerance is a number

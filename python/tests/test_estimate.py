@@ -33,8 +33,8 @@ class PointSets(unittest.TestCase):
             for fit in (rotkit.kabsch, rotkit.horn, rotkit.umeyama):
                 with self.subTest(fit=fit.__name__):
                     f = fit(src, 2.0 * (src @ r.T) + t if fit is rotkit.umeyama else src @ r.T + t)
-                    self.assertLess(angle_between(f.rotation, r), 1e-12)
-                    self.assertAlmostEqual(np.linalg.det(f.rotation), 1.0, delta=1e-14)
+                    self.assertLess(angle_between(f.matrix, r), 1e-12)
+                    self.assertAlmostEqual(np.linalg.det(f.matrix), 1.0, delta=1e-14)
                     self.assertLess(np.abs(f.translation - t).max(), 1e-11)
                     if fit is rotkit.umeyama:
                         self.assertAlmostEqual(f.scale, 2.0, delta=1e-12)
@@ -49,12 +49,12 @@ class PointSets(unittest.TestCase):
         w = RNG.uniform(0.2, 2.0, size=100)
         f = rotkit.kabsch(src, tgt, weights=w, translation=False)
         expected, _ = Rotation.align_vectors(tgt, src, weights=w)
-        self.assertLess(angle_between(f.rotation, expected.as_matrix()), 1e-12)
+        self.assertLess(angle_between(f.matrix, expected.as_matrix()), 1e-12)
         # With translation: scipy on the centered sets.
         f = rotkit.kabsch(src, tgt + [3.0, 0.0, -1.0])
         expected, _ = Rotation.align_vectors(tgt - tgt.mean(axis=0), src - src.mean(axis=0))
-        self.assertLess(angle_between(f.rotation, expected.as_matrix()), 1e-12)
-        self.assertLess(np.abs(f.translation - ((tgt.mean(axis=0) + [3.0, 0.0, -1.0]) - f.rotation @ src.mean(axis=0))).max(),
+        self.assertLess(angle_between(f.matrix, expected.as_matrix()), 1e-12)
+        self.assertLess(np.abs(f.translation - ((tgt.mean(axis=0) + [3.0, 0.0, -1.0]) - f.matrix @ src.mean(axis=0))).max(),
                         1e-12)
 
     def test_reflection_and_coplanar_cases_are_reported(self):
@@ -62,7 +62,7 @@ class PointSets(unittest.TestCase):
         mirrored = src * [1.0, 1.0, -1.0]
         f = rotkit.kabsch(src, mirrored, translation=False)
         self.assertTrue(f.reflection_fits_better)
-        self.assertAlmostEqual(np.linalg.det(f.rotation), 1.0, delta=1e-14)
+        self.assertAlmostEqual(np.linalg.det(f.matrix), 1.0, delta=1e-14)
         planar = src.copy()
         planar[:, 2] = 0.0
         f = rotkit.kabsch(planar, planar @ random_rotation_matrix(3).T)
@@ -77,7 +77,7 @@ class PointSets(unittest.TestCase):
         for _ in range(2000):
             tgt = src @ r.T + sigma * RNG.normal(size=src.shape)
             f = rotkit.kabsch(src, tgt, weights=np.full(30, sigma ** -2), inverse_variances=True)
-            errors.append(rotkit.log(r.T @ f.rotation))  # e with R_hat = R exp(e); sign irrelevant for the covariance
+            errors.append(rotkit.log(r.T @ f.matrix))  # e with R_hat = R exp(e); sign irrelevant for the covariance
             predicted = f.covariance
         empirical = np.cov(np.array(errors).T)
         self.assertLess(np.abs(np.diag(empirical) / np.diag(predicted) - 1).max(), 0.1)
@@ -99,7 +99,7 @@ class Wahba(unittest.TestCase):
             for name in WAHBA:
                 with self.subTest(solver=name, trial=trial):
                     f = getattr(rotkit, name)(src, tgt, weights=w)
-                    self.assertLess(angle_between(f.rotation, expected.as_matrix()), 1e-10)
+                    self.assertLess(angle_between(f.matrix, expected.as_matrix()), 1e-10)
                     self.assertIsNone(f.translation)
                     self.assertEqual(f.method, {"q_method": "q-method", "wahba_svd": "svd"}.get(name, name))
 
@@ -108,7 +108,7 @@ class Wahba(unittest.TestCase):
         for name in WAHBA:
             f = getattr(rotkit, name)(src, -src)
             with self.subTest(solver=name):
-                self.assertLess(angle_between(f.rotation, np.diag([-1.0, -1.0, 1.0])), 1e-12)
+                self.assertLess(angle_between(f.matrix, np.diag([-1.0, -1.0, 1.0])), 1e-12)
 
     def test_covariance_is_shusters_with_inverse_variance_weights(self):
         src = unit_rows(6)
@@ -137,22 +137,22 @@ class Outliers(unittest.TestCase):
 
     def test_ransac_finds_the_inliers(self):
         f = rotkit.ransac_point_cloud(self.src, self.tgt, threshold=0.01)
-        self.assertLess(angle_between(f.rotation, self.r), 1e-2)
+        self.assertLess(angle_between(f.matrix, self.r), 1e-2)
         self.assertFalse(set(f.inliers) & set(self.bad.tolist()))
         self.assertGreaterEqual(len(f.inliers), 60)
 
     def test_ceres_with_a_cauchy_loss_survives_outliers(self):
         plain = rotkit.kabsch(self.src, self.tgt)
         robust = rotkit.ceres_fit(self.src, self.tgt, loss="cauchy:0.01")
-        self.assertGreater(angle_between(plain.rotation, self.r), 0.05)
-        self.assertLess(angle_between(robust.rotation, self.r), 2e-3)
+        self.assertGreater(angle_between(plain.matrix, self.r), 0.05)
+        self.assertLess(angle_between(robust.matrix, self.r), 2e-3)
         self.assertEqual(robust.method, "ceres")
         self.assertEqual(robust.covariance.shape, (3, 3))
         # Both manifolds reach the same optimum.
         other = rotkit.ceres_fit(self.src, self.tgt, loss="cauchy:0.01", manifold="eigen-quaternion")
-        self.assertLess(angle_between(other.rotation, robust.rotation), 1e-8)
+        self.assertLess(angle_between(other.matrix, robust.matrix), 1e-8)
         refined = rotkit.refine_rotation(self.src, self.tgt, plain, loss="huber:0.01")
-        self.assertLess(angle_between(refined.rotation, self.r), 5e-3)
+        self.assertLess(angle_between(refined.matrix, self.r), 5e-3)
 
     def test_ceres_takes_every_core_loss(self):
         # Started from RANSAC's answer (the redescending losses are local),
@@ -162,8 +162,8 @@ class Outliers(unittest.TestCase):
         for loss in ("huber", "soft_l1", "cauchy", "arctan", "geman-mcclure", "tukey", "tls"):
             with self.subTest(loss=loss):
                 f = rotkit.refine_rotation(self.src, self.tgt, start, loss=loss + ":0.01")
-                self.assertLess(angle_between(f.rotation, self.r),
-                                0.1 * angle_between(plain.rotation, self.r))
+                self.assertLess(angle_between(f.matrix, self.r),
+                                0.1 * angle_between(plain.matrix, self.r))
                 self.assertFalse(set(f.inliers) & set(self.bad.tolist()))
 
 
@@ -174,7 +174,7 @@ class Bearings(unittest.TestCase):
         src = points / np.linalg.norm(points, axis=1, keepdims=True)
         tgt = src @ r.T
         f = rotkit.bearing_rotation_only(src, tgt)
-        self.assertLess(angle_between(f.rotation, r), 1e-10)
+        self.assertLess(angle_between(f.matrix, r), 1e-10)
         # A translating camera: target bearings of the moved points, seen all
         # around (a narrow field of view leaves the eigensolver its
         # rotation-translation ambiguity), started near the answer (it is local).
@@ -184,7 +184,7 @@ class Bearings(unittest.TestCase):
         f = rotkit.bearing_eigensolver(around / np.linalg.norm(around, axis=1, keepdims=True),
                                        moved / np.linalg.norm(moved, axis=1, keepdims=True),
                                        initial_rotation=r @ rotkit.exp(np.array([0.05, -0.03, 0.02])))
-        self.assertLess(angle_between(f.rotation, r), 1e-6)
+        self.assertLess(angle_between(f.matrix, r), 1e-6)
         self.assertGreater(abs(f.translation @ t) / np.linalg.norm(t), 1 - 1e-6)
         # The eigensolver's own fields: M's eigenvalues (descending, the
         # smallest ~0 on noise-free data) and the starts run.
@@ -194,7 +194,7 @@ class Bearings(unittest.TestCase):
         self.assertEqual(f.starts, 7)
         self.assertEqual(f.iterations, 0)
         f = rotkit.ransac_rotation_only(src, tgt, threshold=1e-4)
-        self.assertLess(angle_between(f.rotation, r), 1e-10)
+        self.assertLess(angle_between(f.matrix, r), 1e-10)
 
 
 class BadInput(unittest.TestCase):

@@ -187,7 +187,7 @@ def expect_array(test, out, shape, context):
 
 
 def expect_rotation_result(test, r, context):
-    for name in ("rotation", "quaternion"):
+    for name in ("quaternion", "matrix"):
         if hasattr(r, name):
             v = np.asarray(getattr(r, name))
             test.assertTrue(np.isfinite(v).all(), f"{name} {v!r} not finite for {context}")
@@ -195,8 +195,8 @@ def expect_rotation_result(test, r, context):
 
 def expect_mean(test, r, count, context):
     test.assertIsInstance(r, rotkit.MeanResult, context)
-    expect_array(test, r.rotation, (4,), context)
-    test.assertAlmostEqual(float(np.linalg.norm(r.rotation)), 1.0, delta=1e-12, msg=context)
+    expect_array(test, r.quaternion, (4,), context)
+    test.assertAlmostEqual(float(np.linalg.norm(r.quaternion)), 1.0, delta=1e-12, msg=context)
     if r.residuals_rad.size:
         expect_array(test, r.residuals_rad, (count,), context)
     for field in ("rms_residual_rad", "median_residual_rad", "max_residual_rad", "mean_covariance",
@@ -415,7 +415,7 @@ def fit_cases(rng):
 
     def check(test, out, args, context):
         test.assertIsInstance(out, rotkit.FitResult, context)
-        expect_array(test, out.rotation, (3, 3), context)
+        expect_array(test, out.matrix, (3, 3), context)
         expect_array(test, np.asarray(out.quaternion), (4,), context)
         if out.translation is not None:
             expect_array(test, np.asarray(out.translation), (3,), context)

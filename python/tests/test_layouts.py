@@ -46,9 +46,9 @@ def layouts(a):
 def as_arrays(result):
     """The arrays a function returns (mean and fit results by their fields)."""
     if isinstance(result, rotkit.MeanResult):
-        return [result.rotation, result.residuals_rad, result.scatter_covariance]
+        return [result.quaternion, result.residuals_rad, result.scatter_covariance]
     if isinstance(result, rotkit.FitResult):
-        return [result.rotation, np.asarray(result.quaternion)]
+        return [result.matrix, np.asarray(result.quaternion)]
     if isinstance(result, tuple):
         return [np.asarray(r) for r in result]
     return [np.asarray(result)]

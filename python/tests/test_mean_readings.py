@@ -82,14 +82,14 @@ class UnitNormReadings(unittest.TestCase):
         noisy = q * (1.0 + 9e-7 * np.sign(np.random.default_rng(3).normal(size=(7, 1))))
         for name, mean in EVERY_MEAN.items():
             with self.subTest(mean=name):
-                self.assertLess(same_rotation_quat(mean(noisy).rotation, mean(q).rotation), agreement(name))
+                self.assertLess(same_rotation_quat(mean(noisy).quaternion, mean(q).quaternion), agreement(name))
 
     def test_a_tolerance_argument_widens_or_narrows_the_rule(self):
         q = near_identity(4, seed=4)
         for name, mean in EVERY_MEAN.items():
             with self.subTest(mean=name):
-                widened = mean(1.5 * q, tolerance=0.75).rotation
-                self.assertLess(same_rotation_quat(widened, mean(q).rotation), agreement(name))
+                widened = mean(1.5 * q, tolerance=0.75).quaternion
+                self.assertLess(same_rotation_quat(widened, mean(q).quaternion), agreement(name))
                 # Tolerances are in [0, 1) everywhere in rotkit: at 1 a zero row would pass.
                 for too_wide in (1.0, 1.5, np.inf):
                     with self.assertRaisesRegex(rotkit.InvalidInput, r"outside \[0, 1\)"):
@@ -114,7 +114,7 @@ class UnitNormReadings(unittest.TestCase):
         # silently, so it is given unit rows.
         q = near_identity(30, seed=6)
         expected = Rotation.from_quat(q[:, [1, 2, 3, 0]]).mean().as_quat()[[3, 0, 1, 2]]
-        self.assertLess(same_rotation_quat(rotkit.quaternion_eigen_mean(q * (1 + 5e-7)).rotation, expected), 1e-12)
+        self.assertLess(same_rotation_quat(rotkit.quaternion_eigen_mean(q * (1 + 5e-7)).quaternion, expected), 1e-12)
 
 
 def opposite_readings():
@@ -158,7 +158,7 @@ class NonUniqueMeans(unittest.TestCase):
         for name in ("karcher_mean", "l1_median", "nlerp_mean"):
             with self.subTest(mean=name):
                 r = EVERY_MEAN[name](opposite_readings(), allow_degenerate=True)
-                angles = 2 * np.arccos(np.clip(np.abs(opposite_readings() @ r.rotation), 0, 1))
+                angles = 2 * np.arccos(np.clip(np.abs(opposite_readings() @ r.quaternion), 0, 1))
                 if name == "l1_median":
                     self.assertAlmostEqual(angles.sum(), math.pi, delta=1e-9)
                 else:
@@ -253,7 +253,7 @@ class SameRefusalsAsTheCommandLine(unittest.TestCase):
                     self.assertEqual(done.returncode == 2, refused is not None, (done.stderr, refused))
                     if refused is None:
                         cli_q = json.loads(done.stdout)["quaternion"]
-                        self.assertLess(same_rotation_quat(got.rotation, cli_q), 1e-12)
+                        self.assertLess(same_rotation_quat(got.quaternion, cli_q), 1e-12)
                     else:
                         # "FILE:LINE: quaternion has norm 2, ..." and "quaternions[K] has norm 2, ...":
                         # the row is the line, and what follows is the same words.

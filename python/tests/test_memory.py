@@ -139,7 +139,7 @@ FIELDS = ("count", "total_weight", "effective_count", "rms_residual_rad", "media
 
 
 def same_result(test, a, b, tol, what):
-    test.assertLessEqual(same_rotation_quat(a.rotation, b.rotation), tol, what)
+    test.assertLessEqual(same_rotation_quat(a.quaternion, b.quaternion), tol, what)
     for field in FIELDS:
         x, y = getattr(a, field), getattr(b, field)
         if isinstance(x, float) and isinstance(y, float):
@@ -205,7 +205,7 @@ class SameAnswerInEveryLayout(unittest.TestCase):
                 with self.subTest(mean=name, spread=spread):
                     a = f(q, w, order="wxyz", allow_degenerate=True)
                     b = f(xyzw, w, order="xyzw", allow_degenerate=True)
-                    self.assertLess(same_rotation_quat(a.rotation, b.rotation[[3, 0, 1, 2]]), 1e-12)
+                    self.assertLess(same_rotation_quat(a.quaternion, b.quaternion[[3, 0, 1, 2]]), 1e-12)
                     b_as_wxyz = f(xyzw, w, order="xyzw", allow_degenerate=True)
                     for field in ("scatter_covariance", "mean_covariance"):
                         x, y = getattr(a, field), getattr(b_as_wxyz, field)
@@ -232,7 +232,7 @@ class SameAnswerInEveryLayout(unittest.TestCase):
         before = q.copy()
         m = rotkit.karcher_mean(q)
         self.assertTrue(np.array_equal(q, before))
-        self.assertLess(same_rotation_quat(m.rotation, rotkit.karcher_mean(q / np.linalg.norm(q, axis=1)[:, None]).rotation),
+        self.assertLess(same_rotation_quat(m.quaternion, rotkit.karcher_mean(q / np.linalg.norm(q, axis=1)[:, None]).quaternion),
                         1e-15)
         q.flags.writeable = False  # a read-only array is read in place too
         rotkit.chordal_mean(q)

@@ -32,7 +32,7 @@ def filled(cls, q, w=None):
 def same_result(test, a, b):
     """Bit-for-bit the same mean and statistics."""
     ra, rb = a.result(allow_degenerate=True), b.result(allow_degenerate=True)
-    test.assertTrue(np.array_equal(ra.rotation, rb.rotation))
+    test.assertTrue(np.array_equal(ra.quaternion, rb.quaternion))
     test.assertTrue(np.array_equal(ra.scatter_covariance, rb.scatter_covariance))
     test.assertEqual(ra.eigengap, rb.eigengap)
     test.assertEqual((ra.count, ra.total_weight, ra.effective_count), (rb.count, rb.total_weight, rb.effective_count))
@@ -121,8 +121,8 @@ class MergedPartials(unittest.TestCase):
                 m, one = merged.result(), whole.result()
                 self.assertEqual(merged.count, len(q))
                 self.assertAlmostEqual(merged.total_weight, w.sum(), delta=1e-12 * w.sum())
-                self.assertLess(same_rotation_quat(m.rotation, one.rotation), 1e-13)
-                self.assertLess(same_rotation_quat(m.rotation, expected), 1e-12)
+                self.assertLess(same_rotation_quat(m.quaternion, one.quaternion), 1e-13)
+                self.assertLess(same_rotation_quat(m.quaternion, expected), 1e-12)
                 self.assertLess(np.abs(m.scatter_covariance - one.scatter_covariance).max(), 1e-14)
                 self.assertAlmostEqual(m.effective_count, one.effective_count, delta=1e-9)
                 batch = rotkit.quaternion_eigen_mean(q, w)

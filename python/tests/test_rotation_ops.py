@@ -150,7 +150,7 @@ class MeanTest(unittest.TestCase):
             self.assertEqual(stats.count, 25, name)
             self.assertEqual(len(stats.residuals_rad), 25, name)
             # the statistics describe the rotation returned
-            self.assertLess(angle_between(stats.rotation, got.as_quat())[0], 1e-12, name)  # order='xyzw'
+            self.assertLess(angle_between(stats.quaternion, got.as_quat())[0], 1e-12, name)  # order='xyzw'
         # the scipy mean's own statistics are the quat-eigen mean's
         plain, stats = r.mean(return_statistics=True)
         self.assertLess(angle_between(plain.as_quat(), reference)[0], 1e-10)
@@ -181,7 +181,7 @@ class MeanTest(unittest.TestCase):
         self.assertEqual(got.as_quat().shape, (3, 4))
         self.assertEqual(stats.shape, (3,))
         for g in range(3):
-            self.assertLess(angle_between(got.as_quat()[g], stats[g].rotation)[0], 1e-12)
+            self.assertLess(angle_between(got.as_quat()[g], stats[g].quaternion)[0], 1e-12)
         # the outliers make the geodesic mean non-unique: rotkit says so unless asked
         with self.assertRaises(rotkit.DegenerateInput):
             Rotation.from_quat(q[:10]).mean(method="karcher")

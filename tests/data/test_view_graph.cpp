@@ -8,7 +8,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -239,26 +241,57 @@ TEST(DataViewGraph, WriteThenReadGivesTheSameGraph) {
   EXPECT_THROW(write_view_graph(bad, g, "csv"), InvalidInput);  // not a graph format
 }
 
-// format_exact (every writer's numbers) is %.17g to the byte, by to_chars.
-TEST(DataViewGraph, FormatExactIsPrintfsSeventeenDigits) {
+// format_exact (every writer's numbers) is the shortest text that reads back
+// exactly: strtod gives the same bits (-0 gives 0), and its significant digits
+// are as few as printf's smallest %.Pg that reads back (the reference: P from
+// 1 to 17, each checked by strtod).
+TEST(DataViewGraph, FormatExactIsTheShortestRoundTrip) {
   std::mt19937_64 rng(99);
-  std::vector<double> values = {0.0, -0.0, 1.0, -1.0, 0.1, 1e-300, 5e-324, 2.2250738585072014e-308,
-                                std::numeric_limits<double>::max(), 123456789012345678.0, 1e16, 1e17, 0.5,
-                                std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(),
-                                std::numeric_limits<double>::quiet_NaN()};
+  std::vector<double> values = {0.0, -0.0, 1.0, -1.0, 0.1, 1.3563, 1305031098.6758, 1e-300, 5e-324,
+                                2.2250738585072014e-308, std::numeric_limits<double>::max(), 123456789012345678.0,
+                                1e16, 1e17, 0.5, 100.0, 1e23};
   std::uniform_real_distribution<double> u(-1, 1);
   for (int k = 0; k < 20000; ++k) {
     std::uint64_t bits = rng();
     double v;
     std::memcpy(&v, &bits, sizeof v);
-    values.push_back(v);
+    if (std::isfinite(v)) values.push_back(v);
     values.push_back(u(rng));
+    values.push_back(std::round(u(rng) * 1e4) / 1e4);  // four decimals, as real files have
   }
+  // Significant digits of a decimal text: the mantissa without sign, point,
+  // leading and trailing zeros.
+  auto significant_digits = [](const std::string& text) {
+    std::string m = text.substr(0, text.find_first_of("eE"));
+    std::string digits;
+    for (char c : m) {
+      if (c >= '0' && c <= '9') digits += c;
+    }
+    digits.erase(0, std::min(digits.find_first_not_of('0'), digits.size()));
+    while (!digits.empty() && digits.back() == '0') digits.pop_back();
+    return std::max<std::size_t>(digits.size(), 1);
+  };
   for (double v : values) {
-    char buf[40];
-    std::snprintf(buf, sizeof buf, "%.17g", v);
-    ASSERT_EQ(format_exact(v), std::string(buf)) << buf;
+    const std::string text = format_exact(v);
+    const double back = std::strtod(text.c_str(), nullptr);
+    const double expected = v == 0.0 ? 0.0 : v;
+    ASSERT_EQ(std::memcmp(&back, &expected, sizeof back), 0) << text;
+    ASSERT_FALSE(v == 0.0 && text[0] == '-') << text;  // never -0
+    std::size_t shortest = 17;
+    for (int p = 1; p <= 17; ++p) {
+      char buf[40];
+      std::snprintf(buf, sizeof buf, "%.*g", p, v);
+      if (std::strtod(buf, nullptr) == v) {
+        shortest = static_cast<std::size_t>(p);
+        break;
+      }
+    }
+    ASSERT_EQ(significant_digits(text), shortest) << text;
   }
+  EXPECT_EQ(format_exact(-0.0), "0");
+  EXPECT_EQ(format_exact(1305031098.6758), "1305031098.6758");
+  EXPECT_EQ(format_exact(1.3563), "1.3563");
+  EXPECT_EQ(format_exact(0.1), "0.1");
 }
 
 // ---- bad graphs: FILE:LINE ----------------------------------------------------

@@ -222,7 +222,7 @@ constexpr long long kMaxValuesPerRow = 1 << 20;
 // The position of `name` in `fields`, or -1.
 int index_of(const std::vector<std::string>& fields, const std::string& name);
 
-// " x y z\n" rows of `points`, 17 significant digits.
+// " x y z\n" rows of `points`, shortest exact numbers (format_exact).
 void write_point_rows(std::ostream& out, const Eigen::Matrix3Xd& points);
 
 // ---- the registry's entries (one definition file each) ------------------------

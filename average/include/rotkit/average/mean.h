@@ -239,6 +239,18 @@ struct MeanResult {
   std::vector<double> robust_weights;
   std::vector<bool> outlier_flags;
   std::vector<std::size_t> outlier_indices;
+  /// Robust means only (count 0 and NaN otherwise, and with rotation_only):
+  /// the residual statistics above over the inliers alone (samples of
+  /// positive weight not flagged as outliers), so that the spread of the
+  /// data the mean rests on is not inflated by the samples it rejected:
+  /// their number, weighted RMS and max of theta_i, and the weighted scatter
+  /// sum w_i e_i e_i^T / sum w_i over them (3x3, rad^2, right tangent space
+  /// of the mean). mean_covariance (the sandwich) already discounts the
+  /// outliers through their IRLS weights.
+  std::size_t inlier_count = 0;
+  double inlier_rms_residual_rad = std::numeric_limits<double>::quiet_NaN();
+  double inlier_max_residual_rad = std::numeric_limits<double>::quiet_NaN();
+  Eigen::Matrix3d inlier_scatter_covariance = Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
 };
 
 using Samples = std::vector<Eigen::Quaterniond>;

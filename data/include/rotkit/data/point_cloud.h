@@ -84,7 +84,7 @@ Eigen::Matrix3Xd read_point_cloud(const std::string& path, const FileFormat& for
 Eigen::Matrix3Xd read_point_cloud(const std::string& path, std::string_view format);
 Eigen::Matrix3Xd read_point_cloud(const std::string& path);  ///< format from the extension
 
-/// Writes an ASCII cloud with 17 significant digits.
+/// Writes an ASCII cloud, each number in the shortest text that reads back exactly.
 void write_point_cloud(std::ostream& out, const Eigen::Matrix3Xd& points, const FileFormat& format);
 void write_point_cloud(std::ostream& out, const Eigen::Matrix3Xd& points, std::string_view format);
 

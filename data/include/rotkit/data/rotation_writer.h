@@ -1,6 +1,7 @@
 // Writers of the rotation-bearing formats (the entries of formats.h with a
 // rotation_writer: every rotation format but broad, a sensor recording). Each writes what its reader reads back,
-// with 17 significant digits so that a round trip is exact to rounding.
+// with the shortest digits that read back exactly (format_exact), so that a
+// round trip is exact.
 //
 // What a writer does with fields the input does not have (documented in
 // `rotkit convert --help`):
@@ -62,7 +63,9 @@ std::unique_ptr<RotationWriter> make_rotation_writer(std::ostream& out, const Fi
 std::unique_ptr<RotationWriter> make_rotation_writer(std::ostream& out, std::string_view format,
                                                      const RotationWriterOptions& options = {});
 
-/// %.17g (shortest exact text for every double, written by every writer).
+/// The shortest text that reads back as exactly `v` (std::to_chars' shortest
+/// round trip; -0 as 0), written by every writer: 0.1 is "0.1", not
+/// "0.10000000000000001".
 std::string format_exact(double v);
 
 }  // namespace data
