@@ -385,7 +385,7 @@ TEST(CliAverageGraph, UsageErrorsAreExitTwoAndNameTheChoices) {
       {"--method spanning-tree --anchor 1.5", "--anchor"},
       {"--method spanning-tree --order zyxw", "--order"},
       {"--method spanning-tree --no-such-option", "--no-such-option"},
-      {"--method spanning-tree -o -", "-o needs a file name"},
+      {"--method spanning-tree -o ''", "-o needs a file name"},
   };
   for (const Case& c : cases) {
     const auto r = run_cli("average-graph " + c.args + " " + quoted(graph));

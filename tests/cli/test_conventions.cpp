@@ -118,8 +118,10 @@ std::vector<double> json_array(const std::string& json, const std::string& key) 
   std::vector<double> out;
   const auto at = json.find("\"" + key + "\": [");
   if (at == std::string::npos) return out;
-  const auto end = json.find(']', at);
-  for (const std::string& t : number_tokens(json.substr(at + key.size() + 4, end - at - key.size() - 4))) {
+  const std::size_t open = at + key.size() + 4;  // the '['
+  const bool nested = json.compare(open + 1, 1, "[") == 0;  // a matrix: [[...], [...]]
+  const auto end = json.find(nested ? "]]" : "]", open);
+  for (const std::string& t : number_tokens(json.substr(open, end - open))) {
     out.push_back(std::strtod(t.c_str(), nullptr));
   }
   return out;

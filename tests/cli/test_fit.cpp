@@ -86,7 +86,9 @@ TEST(CliFit, EveryMethodRecoversTheRotation) {
     EXPECT_EQ(json_numbers(r.out, "singular_values").size(), 3u);
     EXPECT_NE(r.out.find("\"method\": \"" + m + "\""), std::string::npos) << r.out;
     EXPECT_EQ(r.out.find("\"scale\"") != std::string::npos, m == "umeyama") << m;
-    EXPECT_EQ(r.out.find("\"inliers\"") != std::string::npos, m == "ransac") << m;
+    // Every row is an inlier: ransac says how many, and lists none (the list is for rejections).
+    EXPECT_EQ(r.out.find("\"inlier_count\"") != std::string::npos, m == "ransac") << m;
+    EXPECT_EQ(r.out.find("\"inliers\""), std::string::npos) << m;
   }
   for (const std::string m : {"q-method", "quest", "svd", "flae"}) {
     const auto r = run_cli("fit --method " + m, rows(source, turned));

@@ -317,7 +317,7 @@ TEST(CliConvertFormats, BadFilesAndBadCombinations) {
   EXPECT_FALSE(file_exists(out));
   const auto lenient = run_cli("convert --format tum --to-format kitti --lenient -", "1 0 0 0 0 0 0 1\n2 0 0 0 0 0 1\n");
   EXPECT_EQ(lenient.exit_code, 0);
-  EXPECT_NE(lenient.err.find("1 rows skipped"), std::string::npos);
+  EXPECT_NE(lenient.err.find("1 row of <stdin> skipped"), std::string::npos) << lenient.err;
   EXPECT_EQ(parse_csv(lenient.out).size(), 1u);
   // Edges cannot become TUM poses; egs cannot hold poses.
   const auto edge = run_cli("convert --format egs --to-format tum -", "0 1 1 0 0 0 1 0 0 0 1 0 0 0\n");
