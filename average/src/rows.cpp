@@ -29,6 +29,9 @@ MeanResult from_permuted_rows(MeanResult r) {
   const Eigen::Matrix3d m = matrix_from_quat(r.rotation).transpose() * matrix_from_quat(b);
   r.scatter_covariance = m * r.scatter_covariance * m.transpose();
   if (r.mean_covariance.allFinite()) r.mean_covariance = m * r.mean_covariance * m.transpose();
+  if (r.inlier_scatter_covariance.allFinite()) {
+    r.inlier_scatter_covariance = m * r.inlier_scatter_covariance * m.transpose();
+  }
   return r;
 }
 

@@ -29,7 +29,20 @@ Conventions (rotkit's CONVENTIONS.md):
   [0, 1), the rule of every rotkit tolerance) is refused. A mean that is not unique
   (e.g. two readings pi apart) raises DegenerateInput with the reason unless
   ``allow_degenerate=True`` (then ``.unique`` and ``.reason`` say so). The
-  other functions normalize quaternions.
+  conversion functions normalize quaternions of any norm, as scipy does.
+* Results that hold one rotation (``MeanResult``, ``FitResult``) give it
+  one way: ``.rotation`` is a ``rotkit.Rotation``; beside it ``.matrix``
+  (3x3) and ``.quaternion``, canonical, in the order the function was called
+  with (fits: wxyz), an array that can be called for another order:
+  ``m.quaternion(order="xyzw")``. Their printed summary uses that order.
+  (Before: ``MeanResult.rotation`` was the quaternion array and
+  ``FitResult.rotation`` the matrix; read ``.quaternion`` and ``.matrix``.)
+  Robust means add ``inlier_count``, ``inlier_rms_residual_rad``,
+  ``inlier_max_residual_rad`` and ``inlier_scatter_covariance`` beside the
+  all-reading statistics.
+* The readers (``read_rotations``) take the same ``tolerance=`` as the means
+  and as ``rotkit ... --tolerance``: within it a row is normalized, farther it
+  is refused (or skipped with ``lenient=True``, and counted in ``skipped``).
 * Finite input never gives NaN or Inf output: a result that overflows double
   precision raises InvalidInput naming the row.
 

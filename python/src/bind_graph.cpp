@@ -149,7 +149,8 @@ PyGraphResult wrap(graph::GraphResult r, QuatOrder order) {
 // Edges as arrays -> a ViewGraph (source "average_graph": its errors say
 // "average_graph: edge K: what", K the 0-based row).
 ViewGraph graph_of(const py::handle& from_ids, const py::handle& to_ids, const py::handle& quaternions,
-                   const py::object& information, const py::object& weights, const py::object& views, QuatOrder order) {
+                   const py::object& information, const py::object& weights, const py::object& views, QuatOrder order,
+                   double tolerance) {
   const IdArray from = id_array(from_ids, "from_ids");
   const IdArray to = id_array(to_ids, "to_ids");
   const py::ssize_t m = from.size();
@@ -180,7 +181,9 @@ ViewGraph graph_of(const py::handle& from_ids, const py::handle& to_ids, const p
     RelativeRotation& e = g.edges[static_cast<std::size_t>(k)];
     e.from = from.data()[k];
     e.to = to.data()[k];
-    e.rotation = quaternion_at(q, k, order, "quaternions");
+    // The means' input rule (rotkit average-graph --tolerance): normalized
+    // within the tolerance, refused farther, never silently rescaled.
+    e.rotation = unit_quaternion_at(q, k, order, tolerance, "quaternions");
     if (info) {
       e.information = Eigen::Map<const Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(info->item(k));
     } else if (!w.empty()) {
@@ -257,11 +260,13 @@ void bind_graph(py::module_& m) {
       registry_names(graph::graph_methods()) +
       "). loss: 'NAME[:SCALE]' for the robust methods, SCALE in radians of residual angle (NAME alone: 5 degrees). "
       "anchor: the view fixed to the identity in its component (default: each component's lowest id). "
+      "tolerance: a quaternion off unit norm by at most this is normalized, farther it raises InvalidInput (default "
+      "1e-6, as the means and rotkit average-graph --tolerance). "
       "Bad input raises InvalidInput naming the edge ('average_graph: edge K: ...').";
   m.def("average_graph", [](const py::handle& from_ids, const py::handle& to_ids, const py::handle& quaternions,
                             const py::object& information, const py::object& weights, const py::object& method,
                             const py::object& order, const py::object& loss, const py::object& anchor,
-                            const py::object& covariance, const py::object& views) {
+                            const py::object& covariance, const py::object& views, const py::object& tolerance) {
     const graph::GraphMethod& entry = graph::lookup_graph_method(text(method, "method"));
     const QuatOrder o = parse_order(order);
     graph::GraphOptions options;
@@ -271,13 +276,14 @@ void bind_graph(py::module_& m) {
                                   std::numeric_limits<long long>::max());
     }
     options.covariance = flag(covariance, "covariance");
-    const ViewGraph g = graph_of(from_ids, to_ids, quaternions, information, weights, views, o);
+    const ViewGraph g =
+        graph_of(from_ids, to_ids, quaternions, information, weights, views, o, norm_tolerance(tolerance, "tolerance"));
     graph::GraphResult r = without_gil([&] { return entry.run(g, options); });
     return wrap(std::move(r), o);
   }, py::arg("from_ids"), py::arg("to_ids"), py::arg("quaternions"), py::arg("information") = py::none(),
      py::arg("weights") = py::none(), py::arg("method") = "certified", py::arg("order") = "wxyz",
      py::arg("loss") = py::none(), py::arg("anchor") = py::none(), py::arg("covariance") = false,
-     py::arg("views") = py::none(), average_doc.c_str());
+     py::arg("views") = py::none(), py::arg("tolerance") = kUnitNormTolerance, average_doc.c_str());
 
   static const std::string read_doc =
       "Reads a view graph file (format " +

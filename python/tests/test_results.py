@@ -122,6 +122,16 @@ class ReaderTolerance(unittest.TestCase):
             rotkit.karcher_mean(q)
         self.assertEqual(rotkit.karcher_mean(q, tolerance=1e-3).count, 2)
 
+    def test_average_graph_follows_the_same_rule(self):
+        edges = np.array([[1.0, 0, 0, 0], [0.8, 0.6001, 0, 0]])  # the second 8e-5 off unit norm
+        with self.assertRaises(rotkit.InvalidInput) as refused:
+            rotkit.average_graph([0, 1], [1, 2], edges, method="spanning-tree")
+        self.assertIn("quaternions[1]", str(refused.exception))
+        g = rotkit.average_graph([0, 1], [1, 2], edges, method="spanning-tree", tolerance=1e-3)
+        np.testing.assert_allclose(np.linalg.norm(g.quaternions, axis=1), 1.0, atol=1e-15)
+        expected = np.array([0.8, 0.6001, 0, 0]) / math.hypot(0.8, 0.6001)
+        self.assertLess(angle(g.quaternions[2], expected), 1e-12)  # view 2 = view 1 * edge 1, view 1 = identity
+
 
 if __name__ == "__main__":
     unittest.main()
