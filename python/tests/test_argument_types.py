@@ -168,7 +168,7 @@ SIGNATURES = {
     "read_rotations": (rotkit.read_rotations, {
         "path": (CSV, TEXT), "format": ("csv", TEXT), "representation": ("quat", TEXT), "order": ORDER,
         "degrees": (False, FLAG), "weights": (False, FLAG), "times": (False, FLAG), "graph": ("auto", TEXT),
-        "lenient": (False, FLAG)}),
+        "lenient": (False, FLAG), "tolerance": (1e-6, NUMBER)}),
     "read_trajectory": (rotkit.read_trajectory, {"path": (TUM, TEXT), "format": ("tum", TEXT), "times": ("", TEXT),
                                                  "order": ORDER}),
     "evaluate": (rotkit.evaluate, {
@@ -180,7 +180,7 @@ SIGNATURES = {
         "from_ids": (np.array([0, 1, 2]), ARRAY), "to_ids": (np.array([1, 2, 0]), ARRAY), "quaternions": (Q[:3], ARRAY),
         "information": (None, ARRAY), "weights": (np.ones(3), ARRAY), "method": ("spanning-tree", TEXT),
         "order": ORDER, "loss": (None, TEXT), "anchor": (0, INTEGER), "covariance": (False, FLAG),
-        "views": (np.array([0, 1, 2]), ARRAY)}),
+        "views": (np.array([0, 1, 2]), ARRAY), "tolerance": (1e-6, NUMBER)}),
     "read_view_graph": (rotkit.read_view_graph, {"path": (G2O, TEXT), "format": ("g2o", TEXT), "order": ORDER}),
     "graph_methods": (rotkit.graph_methods, {}),
 }

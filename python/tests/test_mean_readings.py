@@ -196,6 +196,8 @@ class NoNaNInResults(unittest.TestCase):
                     value = getattr(r, field)
                     if value is None or isinstance(value, (bool, str, list)):
                         continue
+                    if isinstance(value, rotkit.Rotation):  # .rotation; its numbers are .quaternion and .matrix
+                        value = value.as_quat()
                     with self.subTest(mean=name, n=len(q), field=field):
                         self.assertTrue(np.isfinite(np.asarray(value, dtype=float)).all(), value)
 
