@@ -67,14 +67,14 @@ std::size_t significant_digits(const std::string& text) {
   return std::max<std::size_t>(digits.size(), 1);
 }
 
-// The fewest significant digits printf needs to give `v` back (the reference).
-std::size_t shortest_digits(double v) {
+// printf's text of `v` with the fewest significant digits that read back (the reference).
+std::string shortest_printf(double v) {
+  char buf[40];
   for (int p = 1; p <= 17; ++p) {
-    char buf[40];
     std::snprintf(buf, sizeof buf, "%.*g", p, v);
-    if (std::strtod(buf, nullptr) == v) return static_cast<std::size_t>(p);
+    if (std::strtod(buf, nullptr) == v) break;
   }
-  return 17;
+  return buf;
 }
 
 // Every number of `text` is the shortest text of its value, and none is -0.
@@ -84,7 +84,13 @@ void expect_shortest_numbers(const std::string& text, const std::string& what) {
   for (const std::string& t : tokens) {
     const double v = std::strtod(t.c_str(), nullptr);
     EXPECT_FALSE(v == 0.0 && t[0] == '-') << what << ": -0 in " << text;
-    EXPECT_EQ(significant_digits(t), shortest_digits(v)) << what << ": " << t << " is not the shortest text of its value";
+    // Never longer than printf's shortest, never more digits than it (to_chars
+    // may write 100 for 1e+02).
+    const std::string reference = shortest_printf(v);
+    EXPECT_LE(t.size(), reference.size()) << what << ": " << t << " is longer than " << reference;
+    if (t.find_first_of(".eE") != std::string::npos) {  // a whole number in fixed notation shows every digit
+      EXPECT_LE(significant_digits(t), significant_digits(reference)) << what << ": " << t << " vs " << reference;
+    }
   }
 }
 

@@ -10,6 +10,8 @@
 #include <gtest/gtest.h>
 
 #include <cerrno>
+#include <cmath>
+#include <limits>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -141,6 +143,45 @@ TEST(CliAtomicOutput, TemporaryFileIsInTheTargetsFolderAndGoneAfterwards) {
     EXPECT_EQ(::stat(out.temp_path().c_str(), &st), 0);
   }
   EXPECT_TRUE(entries(dir).empty());
+}
+
+}  // namespace
+
+// ---- option suggestions and number text (issue 17) ------------------------------
+
+namespace {
+
+TEST(CliSuggestion, EditDistanceIsLevenshteins) {
+  using rotkit::cli::edit_distance;
+  EXPECT_EQ(edit_distance("kitten", "sitting"), 3u);  // the textbook case: k->s, e->i, +g
+  EXPECT_EQ(edit_distance("", "abc"), 3u);
+  EXPECT_EQ(edit_distance("abc", ""), 3u);
+  EXPECT_EQ(edit_distance("--method", "--method"), 0u);
+  EXPECT_EQ(edit_distance("--metod", "--method"), 1u);
+  EXPECT_EQ(edit_distance("--mehtod", "--method"), 2u);  // a swap is two edits
+}
+
+TEST(CliSuggestion, OnlyAnUnambiguousNearNameIsSuggested) {
+  using rotkit::cli::closest_name;
+  const std::vector<std::string> names = {"--method", "--scale", "--format", "--order", "--tolerance", "-o"};
+  EXPECT_EQ(closest_name("--metod", names), "--method");
+  EXPECT_EQ(closest_name("--tolerence", names), "--tolerance");
+  EXPECT_EQ(closest_name("--tol", names), "--tolerance");  // a prefix of one name
+  EXPECT_EQ(closest_name("--xyzzy", names), "");          // nothing near
+  EXPECT_EQ(closest_name("--o", {"--on", "--of"}), "");   // two as near: no guess
+}
+
+TEST(CliNumbers, FormatDoubleIsTheShortestRoundTrip) {
+  using rotkit::cli::format_double;
+  EXPECT_EQ(format_double(0.1), "0.1");
+  EXPECT_EQ(format_double(-0.0), "0");
+  EXPECT_EQ(format_double(1305031098.6758), "1305031098.6758");
+  EXPECT_EQ(format_double(1e-6), "1e-06");
+  EXPECT_EQ(format_double(std::nan("")), "nan");
+  EXPECT_EQ(rotkit::cli::json_number(-std::numeric_limits<double>::infinity()), "null");
+  for (double v : {1.0 / 3.0, 2.0 / 3.0, 1e300, 5e-324, -123.456}) {
+    EXPECT_EQ(std::strtod(format_double(v).c_str(), nullptr), v) << format_double(v);
+  }
 }
 
 }  // namespace

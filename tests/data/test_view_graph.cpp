@@ -277,16 +277,26 @@ TEST(DataViewGraph, FormatExactIsTheShortestRoundTrip) {
     const double expected = v == 0.0 ? 0.0 : v;
     ASSERT_EQ(std::memcmp(&back, &expected, sizeof back), 0) << text;
     ASSERT_FALSE(v == 0.0 && text[0] == '-') << text;  // never -0
+    // printf's fewest digits that read back, and that text: to_chars' is no
+    // longer (it may be shorter: "100" for 1e+02) and, unless it is a whole
+    // number in fixed notation (62953732710943162368, shorter than
+    // 6.295373271094316e+19: the standard picks the fewer characters), has no
+    // more significant digits.
+    std::string reference;
     std::size_t shortest = 17;
     for (int p = 1; p <= 17; ++p) {
       char buf[40];
-      std::snprintf(buf, sizeof buf, "%.*g", p, v);
-      if (std::strtod(buf, nullptr) == v) {
+      std::snprintf(buf, sizeof buf, "%.*g", p, v == 0.0 ? 0.0 : v);
+      if (std::strtod(buf, nullptr) == expected) {
         shortest = static_cast<std::size_t>(p);
+        reference = buf;
         break;
       }
     }
-    ASSERT_EQ(significant_digits(text), shortest) << text;
+    ASSERT_LE(text.size(), reference.size()) << text << " vs " << reference;
+    if (text.find_first_of(".eE") != std::string::npos) {
+      ASSERT_LE(significant_digits(text), shortest) << text;
+    }
   }
   EXPECT_EQ(format_exact(-0.0), "0");
   EXPECT_EQ(format_exact(1305031098.6758), "1305031098.6758");
