@@ -37,15 +37,12 @@ const std::vector<OptionSpec>& options() {
       {"--weights", "", "csv: a weight column after the rotation (input and output)", ""},
       {"--order", "ORDER", "csv quaternion component order, wxyz or xyzw (input and output)", "wxyz"},
       {"--degrees", "", "angles of euler, rotvec and axis-angle in degrees (input and output)", ""},
-      {"--tolerance", "TOL",
-       "accepted | |q| - 1 | and ||R^T R - I||_F, in [0, 0.1] (the file formats accept at least 1e-3); inside "
-       "it input is projected",
-       "1e-6"},
+      tolerance_option(),
       {"--times-file", "FILE",
        "input times, one per record in file order (KITTI's times.txt; any format, overrides its own times)", ""},
       {"--to-times-file", "FILE",
        "write each record's time to FILE, one per line (KITTI's times.txt), with the output", ""},
-      {"--lenient", "", "skip bad rows (counted on standard error) instead of stopping at the first", ""},
+      lenient_option(),
       {"-o", "FILE", "write to FILE (atomically) instead of standard output", ""},
   };
   return specs;
@@ -56,7 +53,8 @@ std::string description() {
   for (const data::FileFormat& f : data::file_formats(FormatUse::read_rotations)) {
     if (only_read(f)) read_only += (read_only.empty() ? "" : ", ") + std::string(f.name);
   }
-  return "Reads one rotation per record and writes one per record, 17 significant digits.\n"
+  return "Reads one rotation per record and writes one per record, each number in the shortest\n"
+         "text that reads back exactly (0.1, not 0.10000000000000001; never -0).\n"
          "\n"
          "csv (the default on both sides): numbers separated by commas or white space, '#' starts\n"
          "a comment line, a header line is allowed; [time,] rotation [,weight] with --times and\n"
@@ -96,8 +94,7 @@ RepresentationOptions representation_options(const Args& args) {
     throw UsageError(e.what());
   }
   options.unit = args.has("--degrees") ? AngleUnit::degrees : AngleUnit::radians;
-  // Beyond 0.1 "projecting" would turn a matrix that is no rotation into one.
-  options.tolerance = args.get_double_in("--tolerance", 0.0, 0.1);
+  options.tolerance = input_tolerance(args);
   return options;
 }
 
@@ -188,12 +185,7 @@ int run_convert(int argc, char** argv) {
       throw InvalidInput(reader->source() + ": " + e.what());
     }
   }
-  if (reader->skipped_rows() > 0) {
-    std::cerr << "rotkit convert: " << reader->skipped_rows() << " rows skipped";
-    const auto& messages = reader->skipped_messages();
-    if (!messages.empty()) std::cerr << ", the first: " << messages.front();
-    std::cerr << "\n";
-  }
+  report_skipped_rows("convert", *reader);
   outputs.commit();
   return 0;
 }

@@ -50,6 +50,7 @@ const std::vector<OptionSpec> kOptions = {
     {"--calibration-segment", "K", "segment (0-based) whose optical mean calibrates the magnetic field", "0"},
     {"--robust-scale", "DEG", "loss scale of the robust means (degrees), in (0, 180]", "1"},
     {"--json", "", "print one JSON object instead of the tables", ""},
+    tolerance_option(),
 };
 
 const char* kDescription =
@@ -159,6 +160,8 @@ int run_still_segments(int argc, char** argv) {
   const bool json = args.has("--json");
 
   const std::string path = args.input();
+  // The file format's floor (rotation_reader.h): BROAD writes 9 digits.
+  read_options.quaternion_tolerance = std::max(input_tolerance(args), read_options.quaternion_tolerance);
   std::vector<data::BroadSample> samples;
   if (format == "hdf5") {
     samples = data::read_broad_hdf5(readable_input(path), read_options);
