@@ -24,6 +24,7 @@ rotkit_add_module(data
     src/formats/ply.cpp
     src/pose_graph.cpp
     src/point_cloud.cpp
+    src/point_cloud_binary.cpp
     src/correspondences.cpp
     src/broad.cpp
     src/synthetic.cpp

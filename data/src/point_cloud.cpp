@@ -1,11 +1,15 @@
-// The row reader shared by the point-cloud formats; their headers are read
-// by the format definitions (data/src/formats/pcd.cpp, ply.cpp, xyz.cpp).
+// The text row reader shared by the point-cloud formats (the binary one is
+// point_cloud_binary.cpp), the whole-file readers and the writers' dispatch;
+// the headers are read by the format definitions (data/src/formats/pcd.cpp,
+// ply.cpp, xyz.cpp).
 #include "rotkit/data/point_cloud.h"
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "rotkit/core/error.h"
+#include "formats/point_cloud_support.h"
 #include "rotkit/data/number_table.h"
 
 namespace rotkit {
@@ -33,16 +37,61 @@ std::unique_ptr<PointCloudReader> PointCloudReader::open(const std::string& path
   return file_format(format, FormatUse::read_point_clouds).point_cloud_reader(path, lenient);
 }
 
-PointCloudReader::PointCloudReader(std::unique_ptr<TextLineReader> lines, PointCloudLayout layout, bool lenient)
-    : lines_(std::move(lines)), layout_(std::move(layout)), bad_(lenient, lines_->source()) {}
+bool PointCloudReader::next(Eigen::Vector3d& point) {
+  CloudPoint p;
+  if (!next(p)) return false;
+  point = p.point;
+  return true;
+}
 
-PointCloudReader::~PointCloudReader() = default;
+namespace {
+// Is `token` a number in the one syntax of every reader?
+bool is_number(const std::string& token) {
+  double v = 0;
+  return parse_number(token, &v);
+}
+}  // namespace
 
-bool PointCloudReader::next(Eigen::Vector3d& p) {
-  if (finished_) return false;
+// A text header row (xyz / csv): the columns of x, y, z (the first three when
+// it does not name them) and of the normals when it names all three.
+static void read_header_row(const std::vector<std::string>& names, PointCloudLayout& layout, const TextLineReader& lines) {
+  using formats::index_of_name;
+  if (names.size() < 3) {
+    lines.fail(lines.line(), "a header row needs at least 3 columns (x y z), found " + std::to_string(names.size()));
+  }
+  layout.fields = names;
+  layout.columns = names.size();
+  const int x = index_of_name(names, "x"), y = index_of_name(names, "y"), z = index_of_name(names, "z");
+  if (x >= 0 && y >= 0 && z >= 0) {
+    layout.ix = static_cast<std::size_t>(x);
+    layout.iy = static_cast<std::size_t>(y);
+    layout.iz = static_cast<std::size_t>(z);
+  }
+  static const char* const kNormalNames[2][3] = {{"nx", "ny", "nz"}, {"normal_x", "normal_y", "normal_z"}};
+  for (const auto& set : kNormalNames) {
+    const int a = index_of_name(names, set[0]), b = index_of_name(names, set[1]), c = index_of_name(names, set[2]);
+    if (a >= 0 && b >= 0 && c >= 0) {
+      layout.has_normals = true;
+      layout.inx = static_cast<std::size_t>(a);
+      layout.iny = static_cast<std::size_t>(b);
+      layout.inz = static_cast<std::size_t>(c);
+      break;
+    }
+  }
+}
+
+bool PointCloudReader::next_text(CloudPoint& out) {
   static thread_local std::vector<double> values;
   while (true) {
     if (layout_.counted && rows_ >= layout_.declared) {
+      if (layout_.exact_count) {
+        // PCD: POINTS is the whole file; a further row means the header lies.
+        while (lines_->next_line(text_)) {
+          if (is_blank_line(text_)) continue;
+          lines_->fail(lines_->line(), "a row after the " + std::to_string(layout_.declared) +
+                                           " points the header declares (POINTS, WIDTH x HEIGHT)");
+        }
+      }
       finished_ = true;
       return false;  // PLY: later elements (faces) are not read
     }
@@ -60,6 +109,13 @@ bool PointCloudReader::next(Eigen::Vector3d& p) {
     if (layout_.rows_before > 0) {
       --layout_.rows_before;
       continue;
+    }
+    if (layout_.header_row) {
+      layout_.header_row = false;  // only the first row may be one
+      if (std::none_of(t.begin(), t.end(), is_number)) {
+        read_header_row(t, layout_, *lines_);
+        continue;
+      }
     }
     if (layout_.counted) ++rows_;
     if (layout_.columns == 0) {
@@ -84,9 +140,11 @@ bool PointCloudReader::next(Eigen::Vector3d& p) {
       }
     }
     if (!ok) continue;
-    p = Eigen::Vector3d(values[layout_.ix], values[layout_.iy], values[layout_.iz]);
-    if (!p.allFinite()) {
-      if (layout_.nan_is_invalid_point && p.hasNaN()) {
+    out.point = Eigen::Vector3d(values[layout_.ix], values[layout_.iy], values[layout_.iz]);
+    out.normal = layout_.has_normals ? Eigen::Vector3d(values[layout_.inx], values[layout_.iny], values[layout_.inz])
+                                     : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+    if (!out.point.allFinite()) {
+      if (layout_.nan_is_invalid_point && out.point.hasNaN()) {
         ++skipped_nan_;  // PCL marks invalid points with NaN
         continue;
       }
@@ -97,17 +155,26 @@ bool PointCloudReader::next(Eigen::Vector3d& p) {
   }
 }
 
+namespace {
+// The header's count is only a hint (a hostile POINTS 9e18 must not be
+// allocated up front): reserve at most 2^16 points, the vectors grow past
+// with the points actually read.
+constexpr std::size_t kReserveAtMost = std::size_t(1) << 16;
+
+Eigen::Matrix3Xd to_matrix(const std::vector<Eigen::Vector3d>& v) {
+  Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(v.size()));
+  for (std::size_t k = 0; k < v.size(); ++k) out.col(static_cast<Eigen::Index>(k)) = v[k];
+  return out;
+}
+}  // namespace
+
 Eigen::Matrix3Xd read_point_cloud(const std::string& path, const FileFormat& format) {
   auto reader = PointCloudReader::open(path, format);
   std::vector<Eigen::Vector3d> points;
-  // The header's count is only a hint (a hostile POINTS 9e18 must not be
-  // allocated up front): reserve at most 2^20 points, the vector grows past.
-  points.reserve(std::min<std::size_t>(reader->declared_points(), std::size_t(1) << 20));
+  points.reserve(std::min(reader->declared_points(), kReserveAtMost));
   Eigen::Vector3d p;
   while (reader->next(p)) points.push_back(p);
-  Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(points.size()));
-  for (std::size_t k = 0; k < points.size(); ++k) out.col(static_cast<Eigen::Index>(k)) = points[k];
-  return out;
+  return to_matrix(points);
 }
 
 Eigen::Matrix3Xd read_point_cloud(const std::string& path, std::string_view format) {
@@ -116,16 +183,80 @@ Eigen::Matrix3Xd read_point_cloud(const std::string& path, std::string_view form
 
 Eigen::Matrix3Xd read_point_cloud(const std::string& path) { return read_point_cloud(path, point_cloud_format_of(path)); }
 
-void write_point_cloud(std::ostream& out, const Eigen::Matrix3Xd& points, const FileFormat& format) {
-  if (format.point_cloud_writer == nullptr) {
-    write_point_cloud(out, points, std::string_view(format.name));  // throws: names the point-cloud formats
-    return;
+PointCloud read_point_cloud_with_normals(const std::string& path, const FileFormat& format, PointCloudReadReport* report) {
+  auto reader = PointCloudReader::open(path, format);
+  std::vector<Eigen::Vector3d> points, normals;
+  const bool with_normals = reader->has_normals();
+  points.reserve(std::min(reader->declared_points(), kReserveAtMost));
+  if (with_normals) normals.reserve(points.capacity());
+  std::size_t bad_normals = 0;
+  std::size_t first_bad = 0;
+  std::size_t first_bad_line = 0;
+  CloudPoint p;
+  while (reader->next(p)) {
+    if (with_normals) {
+      // A unit normal, or none: NaN (PCL: too few neighbours), inf, zero.
+      const double n = p.normal.norm();
+      if (std::isfinite(n) && n > 0.0) {
+        normals.push_back(p.normal / n);
+      } else {
+        if (bad_normals == 0) {
+          first_bad = points.size();
+          first_bad_line = reader->line();
+        }
+        ++bad_normals;
+        normals.push_back(Eigen::Vector3d::Zero());
+      }
+    }
+    points.push_back(p.point);
   }
-  format.point_cloud_writer(out, points);
+  PointCloud cloud;
+  cloud.points = to_matrix(points);
+  if (with_normals && bad_normals == 0) cloud.normals = to_matrix(normals);
+  if (report != nullptr) {
+    *report = PointCloudReadReport{};
+    report->source = reader->source();
+    report->encoding = reader->encoding();
+    report->declared_points = reader->declared_points();
+    report->invalid_points = reader->invalid_points();
+    report->file_has_normals = with_normals;
+    report->dropped_normals = bad_normals;
+    if (bad_normals > 0) {
+      report->note = reader->source() + ": " + std::to_string(bad_normals) + " of " + std::to_string(points.size()) +
+                     " points have a NaN, infinite or zero normal (the first: point " + std::to_string(first_bad) +
+                     (reader->encoding() == PointCloudEncoding::ascii ? ", line " + std::to_string(first_bad_line) : "") +
+                     "); the cloud's normals were dropped";
+    }
+  }
+  return cloud;
 }
 
-void write_point_cloud(std::ostream& out, const Eigen::Matrix3Xd& points, std::string_view format) {
-  file_format(format, FormatUse::write_point_clouds).point_cloud_writer(out, points);
+PointCloud read_point_cloud_with_normals(const std::string& path, std::string_view format, PointCloudReadReport* report) {
+  return read_point_cloud_with_normals(path, parse_point_cloud_format(format), report);
+}
+
+PointCloud read_point_cloud_with_normals(const std::string& path) {
+  return read_point_cloud_with_normals(path, point_cloud_format_of(path));
+}
+
+void write_point_cloud(std::ostream& out, const PointCloud& cloud, const FileFormat& format,
+                       const PointCloudWriteOptions& options) {
+  const FileFormat& f = format.point_cloud_writer != nullptr
+                            ? format
+                            : file_format(format.name, FormatUse::write_point_clouds);  // throws: names the writers
+  f.point_cloud_writer(out, cloud, options);
+}
+
+void write_point_cloud(std::ostream& out, const Eigen::Matrix3Xd& points, const FileFormat& format,
+                       const PointCloudWriteOptions& options) {
+  PointCloud cloud;
+  cloud.points = points;
+  write_point_cloud(out, cloud, format, options);
+}
+
+void write_point_cloud(std::ostream& out, const Eigen::Matrix3Xd& points, std::string_view format,
+                       const PointCloudWriteOptions& options) {
+  write_point_cloud(out, points, file_format(format, FormatUse::write_point_clouds), options);
 }
 
 }  // namespace data

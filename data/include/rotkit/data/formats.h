@@ -25,6 +25,7 @@
 #include <Eigen/Core>
 
 namespace rotkit {
+struct PointCloud;
 namespace data {
 
 class RotationReader;
@@ -32,6 +33,7 @@ struct RotationReaderOptions;
 class RotationWriter;
 struct RotationWriterOptions;
 class PointCloudReader;
+struct PointCloudWriteOptions;
 
 /// How a record stores its rotation, when the format fixes it.
 enum class RotationLayout {
@@ -70,7 +72,10 @@ using RotationReaderFactory = std::unique_ptr<RotationReader> (*)(const std::str
 using RotationWriterFactory = std::unique_ptr<RotationWriter> (*)(std::ostream& out,
                                                                   const RotationWriterOptions& options);
 using PointCloudReaderFactory = std::unique_ptr<PointCloudReader> (*)(const std::string& path, bool lenient);
-using PointCloudWriterFunction = void (*)(std::ostream& out, const Eigen::Matrix3Xd& points);
+/// Writes the points (and normals, when the cloud has them) in the encoding
+/// the options name (point_cloud.h); refuses an encoding the format lacks.
+using PointCloudWriterFunction = void (*)(std::ostream& out, const PointCloud& cloud,
+                                          const PointCloudWriteOptions& options);
 
 /// One entry of the format registry. A null factory: the format is not read
 /// (or not written) as that kind of data.
