@@ -328,11 +328,12 @@ class PointCloudReader::Binary {
       }
       return true;
     }
+    const std::size_t at = offset_;
     const std::size_t got = read(record_.data(), record_bytes_);
     if (got < record_bytes_) {
       fail("truncated: the header declares " + std::to_string(layout_.declared) + " points of " +
            std::to_string(record_bytes_) + " bytes, the data ends in point " + std::to_string(k) + " (byte offset " +
-           std::to_string(offset_) + ")");
+           std::to_string(at) + ": " + std::to_string(got) + " of its " + std::to_string(record_bytes_) + " bytes)");
     }
     for (int v = 0; v < wanted_; ++v) values[v] = formats::decode_scalar(record_.data() + value_offset_[v], value_type_[v], big_endian_);
     return true;

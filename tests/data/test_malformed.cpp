@@ -59,9 +59,10 @@ const Case kCases[] = {
     {"broad_nan_gyroscope.csv", "broad", 2, "column 2 (gyr_x) is not finite; only the optical columns may be NaN"},
     {"broad_wrong_header.csv", "broad", 1, "unexpected BROAD header (expected t_s,gyr_x,", false, false},
     {"broad_gzip_cut_short.csv.gz", "broad", 0, "gzip data is corrupt or cut short", false, false},
-    {"pcd_binary_data.pcd", "pcd", 11, "DATA 'binary' is not supported: rotkit reads ASCII PCD", false, false},
+    {"pcd_binary_truncated.pcd", "pcd", 11, "truncated: the header declares 2 points of 12 bytes, the data ends in point 1 (byte offset 12: 4 of its 12 bytes)", false, false},
+    {"pcd_compressed_bad_lzf.pcd", "pcd", 11, "corrupt LZF data at byte offset 5 of the compressed data: a back-reference reaches 10 bytes back", false, false},
     {"pcd_fewer_points_than_declared.pcd", "pcd", 13, "truncated: the header declares 3 points, the file has 2", false, false},
-    {"ply_binary_format.ply", "ply", 2, "PLY format 'binary_little_endian' is not supported", false, false},
+    {"ply_binary_truncated.ply", "ply", 7, "truncated: the header declares 1 points of 12 bytes, the data ends in point 0 (byte offset 0: 8 of its 12 bytes)", false, false},
     {"xyz_wrong_column_count.xyz", "xyz", 3, "a point row has 3 values, found 2"},
     {"xyz_not_finite.xyz", "xyz", 2, "the point has a non-finite coordinate"},
 };
