@@ -186,14 +186,16 @@ Eigen::Matrix3Xd read_point_cloud(const std::string& path) { return read_point_c
 PointCloud read_point_cloud_with_normals(const std::string& path, const FileFormat& format, PointCloudReadReport* report) {
   auto reader = PointCloudReader::open(path, format);
   std::vector<Eigen::Vector3d> points, normals;
+  CloudPoint p;
+  bool more = reader->next(p);
+  // Known after the first row: a text header row names the normal columns.
   const bool with_normals = reader->has_normals();
   points.reserve(std::min(reader->declared_points(), kReserveAtMost));
   if (with_normals) normals.reserve(points.capacity());
   std::size_t bad_normals = 0;
   std::size_t first_bad = 0;
   std::size_t first_bad_line = 0;
-  CloudPoint p;
-  while (reader->next(p)) {
+  for (; more; more = reader->next(p)) {
     if (with_normals) {
       // A unit normal, or none: NaN (PCL: too few neighbours), inf, zero.
       const double n = p.normal.norm();

@@ -470,7 +470,7 @@ class PointCloudReader::Binary {
     if (layout_.declared == 0) return;  // PCL writes 8 filler bytes for an empty cloud
     // LZF makes at most 264 bytes of 3: a larger declared size is corrupt,
     // refused before its buffer is allocated.
-    if (uncompressed / 88 > compressed) {
+    if (static_cast<std::uint64_t>(uncompressed) > 88 * static_cast<std::uint64_t>(compressed)) {
       fail("binary_compressed: " + std::to_string(compressed) + " compressed bytes cannot hold " +
            std::to_string(uncompressed) + " (LZF expands at most 88 times)");
     }
