@@ -42,7 +42,7 @@ cmake -S "$ROOT/tests/fuzz" -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 cmake --build "$BUILD_DIR" -j"$JOBS" --target rotkit_fuzzers
 
 TARGETS=(rotation_csv rotation_tum rotation_euroc rotation_kitti rotation_colmap rotation_g2o rotation_toro
-         rotation_egs broad cloud_xyz cloud_pcd cloud_ply number_table number_parser cli_args)
+         rotation_egs broad cloud_xyz cloud_pcd cloud_ply lzf number_table number_parser cli_args)
 
 # ---- seeds -------------------------------------------------------------------
 SEEDS="$BUILD_DIR/seeds"
@@ -170,6 +170,34 @@ end_header
 0 1 0
 3 0 1 2
 EOF
+# Binary point clouds: PCD binary and binary_compressed (a literal run and
+# a back-reference), PLY in both byte orders with an element before the
+# vertices; and LZF streams (two size bytes, then the stream).
+pcd_head() {  # pcd_head FIELDS SIZE TYPE COUNT N DATA
+  printf 'VERSION 0.7\nFIELDS %s\nSIZE %s\nTYPE %s\nCOUNT %s\nWIDTH %s\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS %s\nDATA %s\n' \
+    "$1" "$2" "$3" "$4" "$5" "$5" "$6"
+}
+{ pcd_head "x y z _ normal_x normal_y normal_z" "4 4 4 1 4 4 4" "F F F U F F F" "1 1 1 2 1 1 1" 2 binary
+  printf '\x00\x00\x80\x3f\x00\x00\x00\x40\x00\x00\x40\x40\xaa\xbb\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x80\x3f'
+  printf '\x00\x00\xc0\x7f\x00\x00\xc0\x7f\x00\x00\xc0\x7f\xaa\xbb\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x80\x3f'
+} | seed cloud_pcd binary.pcd
+{ pcd_head "x y z" "8 2 1" "F I U" "1 1 1" 1 binary; printf '\x00\x00\x00\x00\x00\x00\xf0\x3f\xff\xff\x07'; } |
+  seed cloud_pcd binary_types.pcd
+{ pcd_head "x y z" "4 4 4" "F F F" "1 1 1" 2 binary_compressed
+  printf '\x0f\x00\x00\x00\x18\x00\x00\x00\x03\x00\x00\x80\x3f\xe0\x03\x03\x03\x00\x00\x00\x40\x40\x03'
+} | seed cloud_pcd compressed.pcd
+{ printf 'ply\nformat binary_big_endian 1.0\nelement material 1\nproperty list uchar int ids\n'
+  printf 'element vertex 1\nproperty float x\nproperty float y\nproperty float z\nproperty short nx\n'
+  printf 'property short ny\nproperty short nz\nend_header\n'
+  printf '\x01\x00\x00\x00\x07\x3f\x80\x00\x00\x40\x00\x00\x00\x40\x40\x00\x00\x00\x00\x00\x00\x00\x01'
+} | seed cloud_ply big_endian.ply
+{ printf 'ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty double x\nproperty double y\n'
+  printf 'property double z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n'
+  printf '\x00\x00\x00\x00\x00\x00\xf0\x3f\x00\x00\x00\x00\x00\x00\x00\x40\x00\x00\x00\x00\x00\x00\x08\x40'
+  printf '\x03\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00'
+} | seed cloud_ply little_endian.ply
+printf '\x00\x18\x03\x00\x00\x80\x3f\xe0\x03\x03\x03\x00\x00\x00\x40\x40\x03' | seed lzf runs_and_references
+printf '\x01\x08\x00a\xe0\xff\x00' | seed lzf long_reference
 seed number_table good.txt <<'EOF'
 a,b,c
 1,2,3

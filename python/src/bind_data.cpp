@@ -7,6 +7,7 @@
 #include "bindings.h"
 #include "rotkit/core/error.h"
 #include "rotkit/data/formats.h"
+#include "rotkit/data/point_cloud.h"
 #include "rotkit/data/rotation_reader.h"
 #include "rotkit/data/text_source.h"
 
@@ -72,6 +73,37 @@ void bind_data(py::module_& m) {
      py::arg("degrees") = false, py::arg("weights") = false, py::arg("times") = false, py::arg("graph") = "auto",
      py::arg("lenient") = false,
      read_doc.c_str());
+
+  static const std::string cloud_doc =
+      "Reads a point cloud (format " + data::file_format_names(data::FormatUse::read_point_clouds) +
+      "; None: from the extension) into (points (N, 3), normals (N, 3) or None). PCD ascii / binary / "
+      "binary_compressed, PLY ascii / binary either endian, XYZ / CSV text; PCD NaN points are skipped. Normals are "
+      "unit; when a point has a NaN or zero normal the cloud's normals are dropped (None) with a RuntimeWarning. "
+      "A bad file raises rotkit.ParseError 'FILE:LINE: what'.";
+  m.def("read_point_cloud", [](const py::object& path, const py::object& format) {
+    const std::string file = path_text(path, "path");
+    const data::FileFormat& f = format.is_none() ? data::point_cloud_format_of(file)
+                                                 : data::parse_point_cloud_format(text(format, "format"));
+    PointCloud cloud;
+    data::PointCloudReadReport report;
+    {
+      py::gil_scoped_release unlocked;  // file reading does not touch Python objects
+      cloud = data::read_point_cloud_with_normals(file, f, &report);
+    }
+    const auto n = static_cast<py::ssize_t>(cloud.size());
+    Array points = new_batch(n, false, {3});
+    for (py::ssize_t i = 0; i < n; ++i) put_vector(points, i, cloud.points.col(i));
+    py::object normals = py::none();
+    if (cloud.has_normals()) {
+      Array nrm = new_batch(n, false, {3});
+      for (py::ssize_t i = 0; i < n; ++i) put_vector(nrm, i, cloud.normals.col(i));
+      normals = nrm;
+    }
+    if (!report.note.empty()) {
+      py::module_::import("warnings").attr("warn")(report.note, py::handle(PyExc_RuntimeWarning));
+    }
+    return py::make_tuple(points, normals);
+  }, py::arg("path"), py::arg("format") = py::none(), cloud_doc.c_str());
 
   // The registry itself, so that Python code can list and check formats
   // without a list of its own.

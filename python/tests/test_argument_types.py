@@ -28,6 +28,9 @@ with open(CSV, "w") as _f:
 TUM = os.path.join(os.path.dirname(CSV), "poses.tum")
 with open(TUM, "w") as _f:
     _f.write("".join(f"{t} {t} {t * t} {np.sin(t)} 0 0 0 1\n" for t in range(6)))
+XYZ = os.path.join(os.path.dirname(CSV), "cloud.xyz")
+with open(XYZ, "w") as _f:
+    _f.write("1 2 3\n4 5 6\n")
 TRAJECTORY = {"times": np.arange(6.0), "positions": POINTS[:6], "quaternions": Q}
 G2O = os.path.join(os.path.dirname(CSV), "graph.g2o")
 with open(G2O, "w") as _f:
@@ -169,6 +172,7 @@ SIGNATURES = {
         "path": (CSV, TEXT), "format": ("csv", TEXT), "representation": ("quat", TEXT), "order": ORDER,
         "degrees": (False, FLAG), "weights": (False, FLAG), "times": (False, FLAG), "graph": ("auto", TEXT),
         "lenient": (False, FLAG)}),
+    "read_point_cloud": (rotkit.read_point_cloud, {"path": (XYZ, TEXT), "format": ("xyz", TEXT)}),
     "read_trajectory": (rotkit.read_trajectory, {"path": (TUM, TEXT), "format": ("tum", TEXT), "times": ("", TEXT),
                                                  "order": ORDER}),
     "evaluate": (rotkit.evaluate, {
@@ -185,7 +189,8 @@ SIGNATURES = {
     "graph_methods": (rotkit.graph_methods, {}),
 }
 # Parameters whose None means "not given" (besides every function's weights).
-NONE_MEANS_ABSENT = {"average_graph": {"information", "loss", "anchor", "views"}, "read_view_graph": {"format"}}
+NONE_MEANS_ABSENT = {"average_graph": {"information", "loss", "anchor", "views"}, "read_view_graph": {"format"},
+                     "read_point_cloud": {"format"}}
 
 
 def _filled(accumulator):

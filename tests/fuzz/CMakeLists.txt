@@ -66,7 +66,7 @@ endif()
 set(ROTKIT_FUZZ_TARGETS
     rotation_csv rotation_tum rotation_euroc rotation_kitti rotation_colmap
     rotation_g2o rotation_toro rotation_egs broad
-    cloud_xyz cloud_pcd cloud_ply number_table number_parser)
+    cloud_xyz cloud_pcd cloud_ply lzf number_table number_parser)
 
 add_custom_target(rotkit_fuzzers)
 foreach(name ${ROTKIT_FUZZ_TARGETS})

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <algorithm>
 #include <fstream>
 #include <memory>
 #include <set>
@@ -268,13 +269,40 @@ void rotation_target(const FileFormat& format, const std::uint8_t* data, std::si
 
 // ---- point clouds -------------------------------------------------------------
 
+// The encodings each point-cloud writer takes (write_point_cloud refuses the others).
+std::vector<PointCloudEncoding> encodings_of(const FileFormat& w) {
+  const std::string name = w.name;
+  if (name == "pcd") {
+    return {PointCloudEncoding::ascii, PointCloudEncoding::binary, PointCloudEncoding::binary_compressed};
+  }
+  if (name == "ply") return {PointCloudEncoding::ascii, PointCloudEncoding::binary, PointCloudEncoding::binary_big_endian};
+  return {PointCloudEncoding::ascii};
+}
+
 void cloud_target(const FileFormat& format, const std::uint8_t* data, std::size_t size) {
   const char* ext = format.name;
   const std::string path = scratch().write(std::string("input.") + ext, data, size);
-  // The whole-file reader (it reserves from the header's count).
+  // The whole-file readers (they reserve from the header's count).
   try {
     const Eigen::Matrix3Xd all = read_point_cloud(path, format);
     if (!all.allFinite()) fail(std::string(ext) + ": read_point_cloud gave a non-finite point");
+  } catch (const Error&) {
+  }
+  PointCloud with_normals;
+  bool read_normals = false;
+  try {
+    PointCloudReadReport report;
+    with_normals = read_point_cloud_with_normals(path, format, &report);
+    read_normals = true;
+    if (!with_normals.points.allFinite()) fail(std::string(ext) + ": a non-finite point with normals");
+    if (with_normals.has_normals()) {
+      if (with_normals.normals.cols() != with_normals.points.cols()) fail(std::string(ext) + ": normals not one per point");
+      if (!with_normals.normals.allFinite() ||
+          ((with_normals.normals.colwise().norm().array() - 1.0).abs() > 1e-12).any()) {
+        fail(std::string(ext) + ": a normal that is not a finite unit vector");
+      }
+      if (report.dropped_normals != 0) fail(std::string(ext) + ": normals kept although some were dropped");
+    }
   } catch (const Error&) {
   }
   for (bool lenient : {false, true}) {
@@ -290,23 +318,57 @@ void cloud_target(const FileFormat& format, const std::uint8_t* data, std::size_
       continue;
     }
     if (lenient) continue;
-    // Written in each format and read back: the same points, exactly (17 digits).
+    // Written in each format and encoding and read back: the same points,
+    // exactly (17 digits, or float64 records), and the same normals.
     Eigen::Matrix3Xd m(3, static_cast<Eigen::Index>(points.size()));
     for (std::size_t k = 0; k < points.size(); ++k) m.col(static_cast<Eigen::Index>(k)) = points[k];
+    if (read_normals && with_normals.points != m) fail(std::string(ext) + ": the two readers disagree");
+    PointCloud cloud;
+    cloud.points = m;
+    if (read_normals) cloud.normals = with_normals.normals;
     for (const FileFormat& w : file_formats(FormatUse::write_point_clouds)) {
-      std::ostringstream text;
-      write_point_cloud(text, m, w);
-      const char* wext = w.name;
-      const std::string back_path = scratch().write(std::string("round_trip.") + wext, text.str());
-      Eigen::Matrix3Xd back;
-      try {
-        back = read_point_cloud(back_path, w);
-      } catch (const Error& e) {
-        fail(std::string(ext) + " -> " + wext + ": the reader refuses what the writer wrote: " + e.what());
+      for (PointCloudEncoding e : encodings_of(w)) {
+        std::ostringstream text;
+        PointCloudWriteOptions o;
+        o.encoding = e;
+        write_point_cloud(text, cloud, w, o);
+        const std::string wext = std::string(w.name) + " " + to_string(e);
+        const std::string back_path = scratch().write(std::string("round_trip.") + w.name, text.str());
+        PointCloud back;
+        try {
+          back = read_point_cloud_with_normals(back_path, w);
+        } catch (const Error& err) {
+          fail(std::string(ext) + " -> " + wext + ": the reader refuses what the writer wrote: " + err.what());
+        }
+        if (back.points.cols() != m.cols() || back.points != m) fail(std::string(ext) + " -> " + wext + ": points changed");
+        if (back.has_normals() != cloud.has_normals() ||
+            (cloud.has_normals() && ((back.normals - cloud.normals).cwiseAbs().array() > 1e-15).any())) {
+          fail(std::string(ext) + " -> " + wext + ": normals changed");
+        }
       }
-      if (back.cols() != m.cols() || back != m) fail(std::string(ext) + " -> " + wext + ": points changed");
     }
   }
+}
+
+// LZF (PCD binary_compressed): the first two bytes give the declared size;
+// the rest is decompressed (an error or exactly that size), and compressed
+// and decompressed again (the same bytes).
+void lzf(const std::uint8_t* data, std::size_t size) {
+  if (size < 2) return;
+  const std::size_t expected = static_cast<std::size_t>(data[0]) << 8 | data[1];
+  try {
+    const auto out = lzf_decompress(data + 2, size - 2, expected);
+    if (out.size() != expected) fail("lzf: the output is not the declared size");
+  } catch (const InvalidInput&) {
+  }
+  const auto packed = lzf_compress(data, size);
+  std::vector<std::uint8_t> back;
+  try {
+    back = lzf_decompress(packed.data(), packed.size(), size);
+  } catch (const InvalidInput& e) {
+    fail(std::string("lzf: the decompressor refuses what the compressor wrote: ") + e.what());
+  }
+  if (!std::equal(back.begin(), back.end(), data)) fail("lzf: the round trip changed the bytes");
 }
 
 
@@ -472,6 +534,7 @@ const std::vector<Target>& targets() {
       t.push_back({std::string("cloud_") + f.name,
                    [format](const std::uint8_t* d, std::size_t n) { cloud_target(*format, d, n); }});
     }
+    t.push_back({"lzf", lzf});
     t.push_back({"number_table", number_table});
     t.push_back({"number_parser", number_parser});
     return t;
