@@ -570,3 +570,38 @@ TEST(DataPointCloudFormats, EveryRealScanReadsAndSurvivesEveryEncoding) {
   EXPECT_EQ(bun0.size(), 397);
   EXPECT_TRUE(bun0.has_normals());  // FIELDS x y z normal_x normal_y normal_z curvature
 }
+
+// ---- another writer: PCL -------------------------------------------------------------
+
+TEST(DataPointCloudFormats, FilesWrittenByPcl) {
+  // tests/data/point_clouds/README.md: the program and its formulas.
+  const std::string dir = std::string(ROTKIT_SOURCE_DIR) + "/tests/data/point_clouds/";
+  PointCloudReadReport report;
+  const PointCloud organized = read_point_cloud_with_normals(dir + "pcl_organized_normals_compressed.pcd", "pcd", &report);
+  EXPECT_EQ(report.encoding, PointCloudEncoding::binary_compressed);
+  EXPECT_EQ(report.declared_points, 200u);
+  EXPECT_EQ(report.invalid_points, 12u);  // k % 17 == 3 for k < 200
+  ASSERT_EQ(organized.size(), 188);
+  ASSERT_TRUE(organized.has_normals());
+  Eigen::Index i = 0;
+  for (int k = 0; k < 200; ++k) {
+    if (k % 17 == 3) continue;
+    const Eigen::Vector3d expected(0.01f * static_cast<float>(k), std::sin(0.1f * static_cast<float>(k)),
+                                   -0.5f + 0.003f * static_cast<float>(k));
+    EXPECT_LT((organized.points.col(i) - expected).norm(), 1e-7) << k;  // sinf may differ by an ulp
+    EXPECT_EQ(organized.points(0, i), static_cast<double>(0.01f * static_cast<float>(k))) << k;
+    ++i;
+  }
+  const Eigen::Vector3d unit = Eigen::Vector3d(0.0f, 0.6f, 0.8f).normalized();
+  EXPECT_LT((organized.normals.colwise() - unit).cwiseAbs().maxCoeff(), 1e-15);
+  for (const char* file : {"pcl_rgb_normals_compressed.pcd", "pcl_rgb_normals_binary.ply"}) {
+    SCOPED_TRACE(file);
+    const PointCloud c = read_point_cloud_with_normals(dir + file);
+    ASSERT_EQ(c.size(), 50);
+    ASSERT_TRUE(c.has_normals());
+    for (int k = 0; k < 50; ++k) {
+      EXPECT_EQ(c.points.col(k), Eigen::Vector3d(k, 2 * k, 0.25 * k)) << k;
+      EXPECT_EQ(c.normals.col(k), Eigen::Vector3d(1, 0, 0)) << k;
+    }
+  }
+}
