@@ -305,7 +305,8 @@ class PointCloudReader::Binary {
       value_offset_[v] = field_offset[fields[v]];
     }
     wanted_ = wanted;
-    record_.resize(record_bytes_);
+    for (int v = 0; v < wanted; ++v) by_offset_[v] = v;
+    std::sort(by_offset_, by_offset_ + wanted, [&](int a, int b) { return value_offset_[a] < value_offset_[b]; });
   }
 
   // The values of the next point (x y z [nx ny nz]) and its index; false
@@ -328,20 +329,36 @@ class PointCloudReader::Binary {
       }
       return true;
     }
+    // Only the wanted values are copied, the bytes between them passed over:
+    // no buffer the size of a record a hostile COUNT can make megabytes long.
     const std::size_t at = offset_;
-    const std::size_t got = read(record_.data(), record_bytes_);
-    if (got < record_bytes_) {
-      fail("truncated: the header declares " + std::to_string(layout_.declared) + " points of " +
-           std::to_string(record_bytes_) + " bytes, the data ends in point " + std::to_string(k) + " (byte offset " +
-           std::to_string(at) + ": " + std::to_string(got) + " of its " + std::to_string(record_bytes_) + " bytes)");
+    std::size_t pos = 0, got = 0;
+    std::uint8_t bytes[8];
+    for (int j = 0; j < wanted_; ++j) {
+      const int v = by_offset_[j];
+      const std::size_t n = scalar_bytes(value_type_[v]);
+      const std::size_t gap = value_offset_[v] - pos;  // >= 0: x y z and the normals are distinct fields
+      got += skip(gap);
+      const std::size_t r = got == pos + gap ? read(bytes, n) : 0;
+      got += r;
+      if (r < n) truncated_point(k, at, got);
+      values[v] = formats::decode_scalar(bytes, value_type_[v], big_endian_);
+      pos = value_offset_[v] + n;
     }
-    for (int v = 0; v < wanted_; ++v) values[v] = formats::decode_scalar(record_.data() + value_offset_[v], value_type_[v], big_endian_);
+    got += skip(record_bytes_ - pos);
+    if (got < record_bytes_) truncated_point(k, at, got);
     return true;
   }
 
   const std::string& field_name(int v) const { return layout_.record[value_field_[v]].name; }
 
  private:
+  [[noreturn]] void truncated_point(std::size_t k, std::size_t at, std::size_t got) const {
+    fail("truncated: the header declares " + std::to_string(layout_.declared) + " points of " +
+         std::to_string(record_bytes_) + " bytes, the data ends in point " + std::to_string(k) + " (byte offset " +
+         std::to_string(at) + ": " + std::to_string(got) + " of its " + std::to_string(record_bytes_) + " bytes)");
+  }
+
   [[noreturn]] void fail(const std::string& what) const { lines_.fail(layout_.header_line, what); }
 
   // Up to n bytes into dst; fewer only at the end of the input.
@@ -501,7 +518,8 @@ class PointCloudReader::Binary {
   std::size_t pos_ = 0, end_ = 0, offset_ = 0;
   bool eof_ = false, started_ = false, end_checked_ = false;
   std::size_t record_bytes_ = 0, point_ = 0;
-  std::vector<std::uint8_t> record_, unpacked_;
+  std::vector<std::uint8_t> unpacked_;
+  int by_offset_[6] = {};
   int wanted_ = 3;
   std::size_t value_field_[6] = {}, value_offset_[6] = {}, column_start_[6] = {}, column_stride_[6] = {};
   PointScalar value_type_[6] = {};
