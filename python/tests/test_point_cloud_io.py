@@ -60,6 +60,18 @@ class ReadPointCloud(unittest.TestCase):
         expected = stored / np.linalg.norm(stored, axis=1, keepdims=True)
         self.assertLess(np.abs(normals - expected).max(), 1e-15)
 
+    def test_gzip_compressed_binary_pcd(self):
+        import gzip
+        header = pcd_header("x y z", "8 8 8", "F F F", "1 1 1", len(self.points), "binary")
+        path = self.write("c.pcd.gz", gzip.compress(header + self.points.astype("<f8").tobytes()))
+        try:
+            points, _ = rotkit.read_point_cloud(path)
+        except rotkit.InvalidInput as e:
+            if "without zlib" in str(e):
+                self.skipTest("rotkit was built without zlib")
+            raise
+        np.testing.assert_array_equal(points, self.points)
+
     def test_big_endian_ply_built_with_numpy(self):
         header = (b"ply\nformat binary_big_endian 1.0\nelement vertex 50\nproperty float x\nproperty float y\n"
                   b"property float z\nproperty uchar red\nelement face 1\nproperty list uchar int vertex_indices\n"
