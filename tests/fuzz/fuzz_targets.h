@@ -30,7 +30,7 @@ struct Target {
 
 /// Every target but cli_args (which needs the command line's sources, see
 /// fuzz_cli_args.cpp): one per reading format of the registry (formats.h),
-/// then number_table and number_parser. tests/fuzz/CMakeLists.txt and
+/// then lzf (PCD binary_compressed's LZF), number_table and number_parser. tests/fuzz/CMakeLists.txt and
 /// scripts/fuzz.sh name them too (a data test checks they agree).
 const std::vector<Target>& targets();
 /// The target of that name; nullptr if none.
