@@ -54,11 +54,8 @@ bool is_number(const std::string& token) {
 
 // A text header row (xyz / csv): the columns of x, y, z (the first three when
 // it does not name them) and of the normals when it names all three.
-static void read_header_row(const std::vector<std::string>& names, PointCloudLayout& layout, const TextLineReader& lines) {
+static void read_header_row(const std::vector<std::string>& names, PointCloudLayout& layout) {
   using formats::index_of_name;
-  if (names.size() < 3) {
-    lines.fail(lines.line(), "a header row needs at least 3 columns (x y z), found " + std::to_string(names.size()));
-  }
   layout.fields = names;
   layout.columns = names.size();
   const int x = index_of_name(names, "x"), y = index_of_name(names, "y"), z = index_of_name(names, "z");
@@ -113,7 +110,11 @@ bool PointCloudReader::next_text(CloudPoint& out) {
     if (layout_.header_row) {
       layout_.header_row = false;  // only the first row may be one
       if (std::none_of(t.begin(), t.end(), is_number)) {
-        read_header_row(t, layout_, *lines_);
+        if (t.size() < 3) {
+          bad_.reject(lines_->line(), "a header row needs at least 3 columns (x y z), found " + std::to_string(t.size()));
+        } else {
+          read_header_row(t, layout_);
+        }
         continue;
       }
     }
