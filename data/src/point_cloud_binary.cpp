@@ -95,8 +95,14 @@ std::vector<std::uint8_t> lzf_decompress(const std::uint8_t* in, std::size_t siz
       if (length > expected_size - op) {
         fail(chunk, "a back-reference passes the declared uncompressed size " + std::to_string(expected_size));
       }
-      // Byte by byte: the source and the destination overlap when D < L.
-      for (std::size_t k = 0; k < length; ++k, ++op) out[op] = out[op - distance];
+      if (distance >= length) {
+        std::memcpy(out.data() + op, out.data() + op - distance, length);
+        op += length;
+      } else {
+        // Byte by byte: the source and the destination overlap when D < L
+        // (a run repeating the last D bytes).
+        for (std::size_t k = 0; k < length; ++k, ++op) out[op] = out[op - distance];
+      }
     }
   }
   if (op != expected_size) {
@@ -172,6 +178,19 @@ void store_bits(std::string& out, std::uint64_t v, std::size_t n, bool big_endia
 }  // namespace
 
 double decode_scalar(const std::uint8_t* p, PointScalar type, bool big_endian) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  // The common case on the common hosts: the file's byte order is ours.
+  if (!big_endian && type == PointScalar::float32) {
+    float f;
+    std::memcpy(&f, p, 4);
+    return f;
+  }
+  if (!big_endian && type == PointScalar::float64) {
+    double d;
+    std::memcpy(&d, p, 8);
+    return d;
+  }
+#endif
   const std::uint64_t bits = load_bits(p, scalar_bytes(type), big_endian);
   switch (type) {
     case PointScalar::int8: return static_cast<std::int8_t>(bits);
@@ -327,6 +346,15 @@ class PointCloudReader::Binary {
         const std::size_t at = column_start_[v] + k * column_stride_[v];
         values[v] = formats::decode_scalar(unpacked_.data() + at, value_type_[v], false);
       }
+      return true;
+    }
+    if (end_ - pos_ >= record_bytes_) {  // the whole record is buffered: decode in place
+      const std::uint8_t* record = buffer_.data() + pos_;
+      for (int v = 0; v < wanted_; ++v) {
+        values[v] = formats::decode_scalar(record + value_offset_[v], value_type_[v], big_endian_);
+      }
+      pos_ += record_bytes_;
+      offset_ += record_bytes_;
       return true;
     }
     // Only the wanted values are copied, the bytes between them passed over:
