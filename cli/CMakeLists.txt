@@ -11,6 +11,7 @@ add_executable(rotkit
   cmd_generate.cpp
   cmd_bench.cpp
   cmd_evaluate.cpp
+  cmd_register.cpp
 )
 target_link_libraries(rotkit PRIVATE rotkit::core rotkit::data)
 target_link_libraries(rotkit PRIVATE rotkit::average rotkit::estimate rotkit::graph)

@@ -14,6 +14,7 @@ int run_interpolate(int argc, char** argv);
 int run_generate(int argc, char** argv);
 int run_bench(int argc, char** argv);
 int run_evaluate(int argc, char** argv);
+int run_register(int argc, char** argv);
 
 }  // namespace cli
 }  // namespace rotkit

@@ -31,6 +31,8 @@ const Subcommand kSubcommands[] = {
     {"average-graph", "multiple rotation averaging: every view's rotation from a graph of relative rotations",
      rotkit::cli::run_average_graph},
     {"fit", "fit the rotation (+ t, scale) mapping source points/directions to targets", rotkit::cli::run_fit},
+    {"register", "register two point clouds without correspondences (ICP, generalized ICP, global)",
+     rotkit::cli::run_register},
     {"convert", "convert rotations between representations and file formats", rotkit::cli::run_convert},
     {"interpolate", "interpolate keyframe rotations (slerp, nlerp, squad, spline)", rotkit::cli::run_interpolate},
     {"generate", "synthetic data with ground truth (orientations, points, vectors, graph)", rotkit::cli::run_generate},
