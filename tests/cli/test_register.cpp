@@ -1,0 +1,612 @@
+// rotkit register on good and bad input.
+//
+// Usage errors, bad files and the help text need only the command and the
+// readers. The end-to-end tests (RegisterEndToEnd.*: recovery of a known
+// transform through every point-cloud format, the JSON fields, -o and --init
+// round trips, the real bunny scans) need estimate's registration library
+// (branches reg-icp, reg-global, reg-formats): while it is a stub its entry
+// points throw "... is not implemented yet" (exit 1) and those tests skip,
+// saying so; once it is merged they run in full.
+#include <gtest/gtest.h>
+
+#include <sys/stat.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "cli_runner.h"
+#include "rotkit/core/core.h"
+#include "rotkit/data/formats.h"
+#include "rotkit/data/point_cloud.h"
+#include "rotkit/estimate/registration.h"
+
+using rotkit_test::read_file;
+using rotkit_test::run_cli;
+using rotkit_test::scratch_dir;
+using rotkit_test::write_file;
+
+namespace {
+
+// ---- JSON of one object, as the command writes it (no nesting of equal keys before the top-level one) ----
+
+// The numbers of the first field called `key`, flattened (a number, an array or a nested matrix).
+std::vector<double> json_numbers(const std::string& json, const std::string& key) {
+  const std::size_t at = json.find("\"" + key + "\":");
+  if (at == std::string::npos) return {};
+  std::size_t pos = json.find(':', at) + 1;
+  while (json[pos] == ' ') ++pos;
+  std::vector<double> out;
+  if (json[pos] != '[') {
+    if (json.compare(pos, 4, "null") != 0) out.push_back(std::strtod(json.c_str() + pos, nullptr));
+    return out;
+  }
+  int depth = 0;
+  std::string token;
+  for (; pos < json.size(); ++pos) {
+    const char c = json[pos];
+    if (c == '[') ++depth;
+    if (c == ']' || c == ',' || c == '[') {
+      if (!token.empty()) out.push_back(std::strtod(token.c_str(), nullptr));
+      token.clear();
+      if (c == ']' && --depth == 0) break;
+      continue;
+    }
+    if (c != ' ') token += c;
+  }
+  return out;
+}
+
+double json_number(const std::string& json, const std::string& key) {
+  const auto v = json_numbers(json, key);
+  EXPECT_EQ(v.size(), 1u) << key << " in " << json;
+  return v.empty() ? std::nan("") : v[0];
+}
+
+// The raw text after "key": up to the next ", \"" at depth 0 (a literal, or a nested value).
+std::string json_raw(const std::string& json, const std::string& key) {
+  const std::size_t at = json.find("\"" + key + "\":");
+  if (at == std::string::npos) return "";
+  std::size_t pos = json.find(':', at) + 2;
+  int depth = 0;
+  bool in_string = false;
+  const std::size_t begin = pos;
+  for (; pos < json.size(); ++pos) {
+    const char c = json[pos];
+    if (in_string) {
+      if (c == '\\') ++pos;
+      else if (c == '"') in_string = false;
+      continue;
+    }
+    if (c == '"') in_string = true;
+    if (c == '[' || c == '{') ++depth;
+    if (c == ']' || c == '}') {
+      if (depth == 0) break;
+      --depth;
+    }
+    if (c == ',' && depth == 0) break;
+  }
+  return json.substr(begin, pos - begin);
+}
+
+Eigen::Matrix3d matrix3(const std::vector<double>& v) {
+  EXPECT_EQ(v.size(), 9u);
+  Eigen::Matrix3d m = Eigen::Matrix3d::Zero();
+  if (v.size() == 9) {
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) m(r, c) = v[static_cast<std::size_t>(3 * r + c)];
+  }
+  return m;
+}
+
+Eigen::Vector3d vector3(const std::vector<double>& v) {
+  EXPECT_EQ(v.size(), 3u);
+  return v.size() == 3 ? Eigen::Vector3d(v[0], v[1], v[2]) : Eigen::Vector3d::Zero();
+}
+
+double angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  return rotkit::rotvec_from_matrix(Eigen::Matrix3d(a.transpose() * b)).norm() * rotkit::kDegreesPerRadian;
+}
+
+// ---- clouds ----
+
+// A smooth, asymmetric height field over [-1, 1]^2 (jittered grid): its
+// curvature varies everywhere, so all six directions of a rigid motion are
+// constrained and nearest neighbours are unambiguous after a small motion.
+Eigen::Matrix3Xd surface(int side, unsigned seed) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> jitter(-0.3, 0.3);
+  Eigen::Matrix3Xd p(3, side * side);
+  const double step = 2.0 / (side - 1);
+  for (int i = 0; i < side; ++i) {
+    for (int j = 0; j < side; ++j) {
+      const double x = -1.0 + step * (i + jitter(rng)), y = -1.0 + step * (j + jitter(rng));
+      const double z = 0.25 * std::sin(2.1 * x + 0.3) * std::cos(1.7 * y) + 0.15 * x * y + 0.1 * x * x -
+                       0.05 * y * y * y;
+      p.col(i * side + j) = Eigen::Vector3d(x, y, z);
+    }
+  }
+  return p;
+}
+
+struct Motion {
+  Eigen::Matrix3d rotation;
+  Eigen::Vector3d translation;
+};
+
+Motion motion(double deg, const Eigen::Vector3d& axis, const Eigen::Vector3d& t) {
+  return {Eigen::AngleAxisd(deg / rotkit::kDegreesPerRadian, axis.normalized()).toRotationMatrix(), t};
+}
+
+Eigen::Matrix3Xd moved(const Eigen::Matrix3Xd& p, const Motion& m) {
+  return (m.rotation * p).colwise() + m.translation;
+}
+
+void write_cloud(const std::string& path, const Eigen::Matrix3Xd& p, const std::string& format) {
+  std::ofstream out(path, std::ios::binary | std::ios::trunc);
+  rotkit::data::write_point_cloud(out, p, format);
+}
+
+// The formats that rotkit both writes and reads as point clouds (the round
+// trip of the test clouds); the registry's order.
+std::vector<std::string> cloud_formats() {
+  std::vector<std::string> out;
+  for (const auto& f : rotkit::data::file_formats(rotkit::data::FormatUse::read_point_clouds)) {
+    if (f.point_cloud_writer != nullptr) out.push_back(f.name);
+  }
+  return out;
+}
+
+std::string extension_of(const std::string& format) {
+  const std::string ext = rotkit::data::file_format(format).extensions;
+  return ext.substr(0, ext.find(' '));
+}
+
+// Nearest-neighbour RMS distance from every source point to the target, by
+// brute force (an independent check of the command's inlier_rmse).
+double nearest_rms(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target) {
+  double sum = 0.0;
+  for (Eigen::Index i = 0; i < source.cols(); ++i) {
+    sum += (target.colwise() - source.col(i)).colwise().squaredNorm().minCoeff();
+  }
+  return std::sqrt(sum / static_cast<double>(source.cols()));
+}
+
+bool exists(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+// The registration library is a stub until its branches are merged (see the top of this file).
+#define SKIP_WITHOUT_REGISTRATION(result)                                                          \
+  do {                                                                                             \
+    if ((result).exit_code == 1 && (result).err.find("not implemented yet") != std::string::npos) \
+      GTEST_SKIP() << "needs the registration library (reg-icp, reg-global): " << (result).err;    \
+  } while (0)
+
+// A pair of clouds on disk: target = truth(source).
+struct Pair {
+  std::string dir, source, target;
+  Motion truth;
+  Eigen::Matrix3Xd source_points;
+};
+
+Pair make_pair(const std::string& name, const Motion& truth, const std::string& format = "xyz", int side = 30) {
+  Pair p;
+  p.dir = scratch_dir(name);
+  p.truth = truth;
+  p.source_points = surface(side, 7);
+  p.source = p.dir + "/source" + extension_of(format);
+  p.target = p.dir + "/target" + extension_of(format);
+  write_cloud(p.source, p.source_points, format);
+  write_cloud(p.target, moved(p.source_points, truth), format);
+  return p;
+}
+
+const Motion kSmallMotion = motion(6.0, Eigen::Vector3d(0.3, -0.5, 0.8), Eigen::Vector3d(0.04, -0.03, 0.02));
+
+// ---- usage ----
+
+TEST(CliRegister, HelpListsEveryMethodOfTheRegistry) {
+  const auto r = run_cli("register --help");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty());
+  for (const auto& m : rotkit::estimate::registration_methods()) {
+    EXPECT_NE(r.out.find(std::string("  ") + m.name + " "), std::string::npos) << m.name << "\n" << r.out;
+    EXPECT_NE(r.out.find(m.summary), std::string::npos) << m.summary;
+  }
+  for (const auto& f : rotkit::data::file_formats(rotkit::data::FormatUse::read_point_clouds)) {
+    EXPECT_NE(r.out.find(f.name), std::string::npos) << f.name;
+  }
+  for (const char* option : {"--method", "--init", "--init-rotvec", "--init-translation", "--voxel", "--max-distance",
+                             "--loss", "--overlap", "--max-iterations", "--no-translation", "--threads", "--json",
+                             "-o", "--source-format", "--target-format"}) {
+    EXPECT_NE(r.out.find(std::string("  ") + option + " "), std::string::npos) << option;
+  }
+  // The top-level list names the subcommand.
+  const auto top = run_cli("--help");
+  EXPECT_NE(top.out.find("  register "), std::string::npos) << top.out;
+}
+
+struct UsageCase {
+  const char* args;
+  const char* message;  // a part of the error
+};
+
+TEST(CliRegister, UsageErrorsExitTwoWithTheReason) {
+  const std::string dir = scratch_dir("register_usage");
+  const std::string a = dir + "/a.xyz", b = dir + "/b.xyz", init = dir + "/init.txt";
+  write_file(a, "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
+  write_file(b, "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
+  write_file(init, "1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n");
+  const std::string ab = " '" + a + "' '" + b + "'";
+  const UsageCase cases[] = {
+      {"", "needs two point clouds"},
+      {"'A'", "needs two point clouds"},
+      {"a b c", "too many arguments"},
+      {"--method icp", "--method must be point-to-point, point-to-plane, generalized or global, not 'icp'"},
+      {"--bogus 1", "unknown option '--bogus'"},
+      {"--init I --init-rotvec 1,2,3", "--init FILE and --init-rotvec/--init-translation"},
+      {"--init I --init-translation 1,2,3", "--init FILE and --init-rotvec/--init-translation"},
+      {"--method global --init I", "--method global takes no initial guess"},
+      {"--method global --init-rotvec 0,0,10", "--method global takes no initial guess"},
+      {"--method global --no-translation", "--no-translation applies to"},
+      {"--init-rotvec 1,2", "--init-rotvec needs 3 numbers"},
+      {"--init-rotvec 1,2,3,4", "--init-rotvec needs 3 numbers"},
+      {"--init-rotvec 1,x,3", "--init-rotvec: 'x' is not a finite number"},
+      {"--init-translation 1,nan,3", "--init-translation: 'nan' is not a finite number"},
+      {"--init-translation 1,,3", "--init-translation: '' is not a finite number"},
+      {"--voxel 0.1,-0.05", "--voxel sizes must be > 0"},
+      {"--voxel 0.05,0.1", "coarse to fine"},
+      {"--voxel 0.1,0.1", "coarse to fine"},
+      {"--voxel inf", "--voxel: 'inf' is not a finite number"},
+      {"--max-distance 0", "--max-distance must be a number in (0, "},
+      {"--max-distance -1", "--max-distance must be a number in (0, "},
+      {"--max-distance nan", "--max-distance must be a number in (0, "},
+      {"--loss huber", "--loss: "},
+      {"--loss bogus:1", "--loss: "},
+      {"--loss huber:-1", "--loss: "},
+      {"--overlap 0", "--overlap must be a number in (0, 1]"},
+      {"--overlap 1.5", "--overlap must be a number in (0, 1]"},
+      {"--max-iterations 0", "--max-iterations must be a whole number in [1, "},
+      {"--max-iterations 2.5", "--max-iterations must be a whole number in [1, "},
+      {"--threads -1", "--threads must be a whole number in [0, "},
+      {"--source-format bogus", "--source-format: unknown format 'bogus'"},
+      {"--target-format tum", "--target-format: "},
+      {"--json=1", "--json takes no value"},
+  };
+  for (const UsageCase& c : cases) {
+    std::string args = c.args;
+    const bool own_files = args.empty() || args == "'A'" || args == "a b c";
+    if (args == "'A'") args = "'" + a + "'";
+    std::string::size_type at;
+    while ((at = args.find(" I")) != std::string::npos && (at + 2 == args.size() || args[at + 2] == ' ')) {
+      args.replace(at + 1, 1, "'" + init + "'");
+    }
+    const auto r = run_cli("register " + args + (own_files ? "" : ab));
+    EXPECT_EQ(r.exit_code, 2) << c.args << "\n" << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << c.args << ": " << r.err;
+    EXPECT_NE(r.err.find("see rotkit register --help"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << c.args << ": " << r.out;
+  }
+  // Two clouds from standard input cannot both be read.
+  const auto both = run_cli("register - -", "0 0 0\n");
+  EXPECT_EQ(both.exit_code, 2);
+  EXPECT_NE(both.err.find("only one of SOURCE, TARGET and --init can be standard input"), std::string::npos)
+      << both.err;
+}
+
+// ---- bad files ----
+
+TEST(CliRegister, BadCloudFilesExitTwoWithFileAndLine) {
+  const std::string dir = scratch_dir("register_bad_files");
+  const std::string good = dir + "/good.xyz";
+  write_file(good, "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
+  struct FileCase {
+    const char* name;
+    const char* text;
+    const char* message;  // after "PATH:"
+  };
+  const FileCase cases[] = {
+      {"row.xyz", "0 0 0\n1 0 x\n", ":2: "},
+      {"columns.xyz", "0 0 0\n1 0\n", ":2: "},
+      {"nan.xyz", "0 0 0\nnan 0 0\n", ":2: "},
+      {"header.pcd", "VERSION 0.7\nFIELDS a b c\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1\nHEIGHT 1\n"
+                     "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1\nDATA ascii\n1 2 3\n", ":"},
+      {"short.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 3\nHEIGHT 1\n"
+                    "VIEWPOINT 0 0 0 1 0 0 0\nPOINTS 3\nDATA ascii\n1 2 3\n4 5 6\n", ":"},
+      {"format.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\nend_header\n"
+                     "1 2\n3 4\n", ":"},
+  };
+  for (const FileCase& c : cases) {
+    const std::string path = dir + "/" + c.name;
+    write_file(path, c.text);
+    for (const bool as_source : {true, false}) {
+      const auto r = run_cli("register '" + (as_source ? path : good) + "' '" + (as_source ? good : path) + "'");
+      EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
+      EXPECT_EQ(r.err.rfind(path + c.message, 0), 0u) << c.name << ": " << r.err;
+      EXPECT_TRUE(r.out.empty());
+    }
+  }
+  // A missing file: the system's reason; an empty one: no points.
+  const auto missing = run_cli("register '" + dir + "/none.xyz' '" + good + "'");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find(dir + "/none.xyz: cannot read: No such file or directory"), std::string::npos)
+      << missing.err;
+  write_file(dir + "/empty.xyz", "# nothing here\n");
+  const auto empty = run_cli("register '" + good + "' '" + dir + "/empty.xyz'");
+  EXPECT_EQ(empty.exit_code, 2);
+  EXPECT_NE(empty.err.find(dir + "/empty.xyz: no points"), std::string::npos) << empty.err;
+  // --source-format overrides the extension: an xyz file read as PCD fails in the PCD header.
+  const auto forced = run_cli("register --source-format pcd '" + good + "' '" + good + "'");
+  EXPECT_EQ(forced.exit_code, 2);
+  EXPECT_EQ(forced.err.rfind(good + ":1: ", 0), 0u) << forced.err;
+}
+
+TEST(CliRegister, BadInitFilesExitTwoWithFileAndLineAndWriteNothing) {
+  const std::string dir = scratch_dir("register_bad_init");
+  const std::string a = dir + "/a.xyz", b = dir + "/b.xyz";
+  write_file(a, "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
+  write_file(b, "0 0 0\n1 0 0\n0 1 0\n0 0 1\n");
+  struct InitCase {
+    const char* text;
+    const char* where_and_what;  // after "PATH:"
+  };
+  const InitCase cases[] = {
+      {"1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0\n", "4: 15 numbers: expected a 4x4 transform"},
+      {"1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 1\n5\n", "5: more than 16 numbers"},
+      {"# a comment\n1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 1 1\n", "5: the last row of a 4x4 transform must be 0 0 0 1"},
+      {"1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 2\n", "4: the last row of a 4x4 transform must be 0 0 0 1"},
+      {"2 0 0 0\n0 1 0 0\n0 0 1 0\n", "1: the rotation block is not orthonormal"},
+      {"1 0 0 0\n0 1 0 0\n0 0 -1 0\n", "1: the rotation block has det -1 < 0 (a reflection)"},
+      {"1 0 0 0\n0 1 0 x\n0 0 1 0\n", "2: "},
+      {"1 0 0 0\n0 1 0 inf\n0 0 1 0\n", "2: "},
+      {"", "1: 0 numbers"},
+  };
+  for (const InitCase& c : cases) {
+    const std::string init = dir + "/init.txt", out = dir + "/out.txt";
+    write_file(init, c.text);
+    const auto r = run_cli("register --init '" + init + "' -o '" + out + "' '" + a + "' '" + b + "'");
+    EXPECT_EQ(r.exit_code, 2) << c.text << r.err;
+    EXPECT_EQ(r.err.rfind(init + ":" + c.where_and_what, 0), 0u) << c.text << "\n" << r.err;
+    EXPECT_FALSE(exists(out)) << c.text;
+    EXPECT_EQ(rotkit_test::directory_entries(dir), (std::set<std::string>{"a.xyz", "b.xyz", "init.txt"}));
+  }
+  const auto missing = run_cli("register --init '" + dir + "/none.txt' '" + a + "' '" + b + "'");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.err.find("none.txt: cannot read: No such file or directory"), std::string::npos) << missing.err;
+}
+
+TEST(CliRegister, OutputIntoAMissingFolderFailsBeforeReading) {
+  const std::string dir = scratch_dir("register_missing_folder");
+  const auto r = run_cli("register -o '" + dir + "/no/such/t.txt' '" + dir + "/a.xyz' '" + dir + "/b.xyz'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("/no/such/t.txt: cannot write: No such file or directory"), std::string::npos) << r.err;
+}
+
+// ---- end to end (the registration library) ----
+
+TEST(RegisterEndToEnd, RecoversAKnownTransformThroughEveryFormatAndLocalMethod) {
+  for (const std::string& format : cloud_formats()) {
+    const Pair p = make_pair("register_known_" + format, kSmallMotion, format);
+    for (const auto& m : rotkit::estimate::registration_methods()) {
+      if (!m.needs_initial_guess) continue;
+      const auto r = run_cli(std::string("register --json --max-distance 0.3 --method ") + m.name + " '" + p.source +
+                             "' '" + p.target + "'");
+      SKIP_WITHOUT_REGISTRATION(r);
+      ASSERT_EQ(r.exit_code, 0) << format << " " << m.name << ": " << r.err;
+      EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 0.1) << format << " " << m.name;
+      EXPECT_LT((vector3(json_numbers(r.out, "translation")) - p.truth.translation).norm(), 1e-3)
+          << format << " " << m.name;
+      EXPECT_GT(json_number(r.out, "fitness"), 0.99) << m.name;
+      EXPECT_LT(json_number(r.out, "inlier_rmse"), 1e-3) << m.name;
+      EXPECT_EQ(json_raw(r.out, "method"), std::string("\"") + m.name + "\"");
+      EXPECT_EQ(json_raw(r.out, "source_format"), "\"" + format + "\"");
+    }
+  }
+}
+
+TEST(RegisterEndToEnd, GlobalNeedsNoInitialGuessAtLargeRotations) {
+  for (const double deg : {90.0, 179.0}) {
+    const Pair p = make_pair("register_global",
+                             motion(deg, Eigen::Vector3d(-0.2, 0.9, 0.4), Eigen::Vector3d(0.5, -0.2, 0.3)));
+    const auto r = run_cli("register --json --method global '" + p.source + "' '" + p.target + "'");
+    SKIP_WITHOUT_REGISTRATION(r);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 1.0) << deg << "\n" << r.out;
+    // The coarse stage is reported, and ICP refined it.
+    const std::string coarse = json_raw(r.out, "coarse");
+    ASSERT_NE(coarse, "null");
+    EXPECT_GT(json_number(coarse, "feature_matches"), 0.0);
+    EXPECT_LE(json_number(coarse, "inliers"), json_number(coarse, "feature_matches"));
+  }
+}
+
+TEST(RegisterEndToEnd, JsonFieldsAreConsistentWithEachOther) {
+  const Pair p = make_pair("register_json", kSmallMotion);
+  const auto r = run_cli("register --json --method point-to-plane --max-distance 0.3 '" + p.source + "' '" + p.target + "'");
+  SKIP_WITHOUT_REGISTRATION(r);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  for (const char* key : {"method", "source", "source_format", "source_points", "target", "target_format",
+                          "target_points", "quaternion", "matrix", "rotation_vector_deg", "angle_deg", "translation",
+                          "transformation", "fitness", "inlier_rmse", "correspondences", "iterations", "converged",
+                          "max_distance", "covariance", "sigma_rotation_deg", "sigma_translation", "degeneracy",
+                          "coarse", "options", "warnings"}) {
+    EXPECT_NE(r.out.find(std::string("\"") + key + "\": "), std::string::npos) << key;
+  }
+  const Eigen::Matrix3d rotation = matrix3(json_numbers(r.out, "matrix"));
+  const Eigen::Vector3d translation = vector3(json_numbers(r.out, "translation"));
+  // quaternion (w, x, y, z), canonical, is the matrix's.
+  const auto q = json_numbers(r.out, "quaternion");
+  ASSERT_EQ(q.size(), 4u);
+  EXPECT_GE(q[0], 0.0);
+  EXPECT_LT((Eigen::Quaterniond(q[0], q[1], q[2], q[3]).toRotationMatrix() - rotation).norm(), 1e-12);
+  // The rotation vector is in degrees and its norm is angle_deg.
+  const Eigen::Vector3d w_deg = vector3(json_numbers(r.out, "rotation_vector_deg"));
+  EXPECT_LT((rotkit::matrix_from_rotvec(Eigen::Vector3d(w_deg / rotkit::kDegreesPerRadian)) - rotation).norm(), 1e-12);
+  EXPECT_NEAR(w_deg.norm(), json_number(r.out, "angle_deg"), 1e-12);
+  EXPECT_NEAR(w_deg.norm(), 6.0, 0.1);
+  // The 4x4 is [R t; 0 0 0 1].
+  const auto t4 = json_numbers(r.out, "transformation");
+  ASSERT_EQ(t4.size(), 16u);
+  for (int i = 0; i < 3; ++i) {
+    for (int j = 0; j < 3; ++j) EXPECT_EQ(t4[static_cast<std::size_t>(4 * i + j)], rotation(i, j));
+    EXPECT_EQ(t4[static_cast<std::size_t>(4 * i + 3)], translation(i));
+  }
+  EXPECT_EQ(std::vector<double>(t4.begin() + 12, t4.end()), (std::vector<double>{0, 0, 0, 1}));
+  // Counts and shares.
+  const double points = json_number(r.out, "source_points");
+  EXPECT_EQ(points, static_cast<double>(p.source_points.cols()));
+  EXPECT_LE(json_number(r.out, "correspondences"), points);
+  EXPECT_NEAR(json_number(r.out, "fitness"), json_number(r.out, "correspondences") / points, 1e-12);
+  EXPECT_EQ(json_number(r.out, "max_distance"), 0.3);
+  EXPECT_GE(json_number(r.out, "iterations"), 1.0);
+  EXPECT_EQ(json_raw(r.out, "converged"), "true");
+  // The covariance is 6x6 and symmetric; the 1-sigma values are the roots of its diagonal.
+  const auto c = json_numbers(r.out, "covariance");
+  ASSERT_EQ(c.size(), 36u) << json_raw(r.out, "covariance");
+  const auto sr = json_numbers(r.out, "sigma_rotation_deg"), st = json_numbers(r.out, "sigma_translation");
+  ASSERT_EQ(sr.size(), 3u);
+  ASSERT_EQ(st.size(), 3u);
+  for (int i = 0; i < 6; ++i) {
+    for (int j = 0; j < 6; ++j) {
+      EXPECT_NEAR(c[static_cast<std::size_t>(6 * i + j)], c[static_cast<std::size_t>(6 * j + i)],
+                  1e-12 * (std::abs(c[static_cast<std::size_t>(6 * i + j)]) + 1e-300));
+    }
+    EXPECT_GE(c[static_cast<std::size_t>(7 * i)], 0.0);
+  }
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(sr[static_cast<std::size_t>(k)], std::sqrt(c[static_cast<std::size_t>(7 * k)]) * rotkit::kDegreesPerRadian,
+                1e-12 * sr[static_cast<std::size_t>(k)]);
+    EXPECT_NEAR(st[static_cast<std::size_t>(k)], std::sqrt(c[static_cast<std::size_t>(7 * (k + 3))]),
+                1e-12 * st[static_cast<std::size_t>(k)]);
+  }
+  // A curved surface constrains every direction.
+  const std::string degeneracy = json_raw(r.out, "degeneracy");
+  EXPECT_NE(degeneracy.find("\"degenerate\": false"), std::string::npos) << degeneracy;
+  EXPECT_NE(degeneracy.find("\"free_directions\": []"), std::string::npos) << degeneracy;
+  EXPECT_EQ(json_numbers(degeneracy, "eigenvalues").size(), 6u);
+  EXPECT_EQ(json_raw(r.out, "coarse"), "null");
+  // Independent check of the fit: the brute-force nearest-neighbour RMS at the answer.
+  const Eigen::Matrix3Xd target = moved(p.source_points, p.truth);
+  EXPECT_LT(nearest_rms(moved(p.source_points, {rotation, translation}), target), 1e-3);
+}
+
+TEST(RegisterEndToEnd, HumanReportSaysHowFarToTrustIt) {
+  const Pair p = make_pair("register_text", kSmallMotion);
+  const auto r = run_cli("register --max-distance 0.3 '" + p.source + "' '" + p.target + "'");
+  SKIP_WITHOUT_REGISTRATION(r);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* label : {"rotkit register: point-to-point", "  rotation      ", "  quaternion    ",
+                            "  rotvec (deg)  ", "  translation   ", "  transform     ", "  fitness       ",
+                            "  inlier rmse   ", "  iterations    ", "  1-sigma       ", "  covariance    ",
+                            "  degeneracy    "}) {
+    EXPECT_NE(r.out.find(label), std::string::npos) << label << "\n" << r.out;
+  }
+  EXPECT_NE(r.out.find("converged"), std::string::npos);
+  // A plane leaves directions free, and the report says which in words.
+  const std::string dir = scratch_dir("register_plane");
+  Eigen::Matrix3Xd plane = surface(20, 3);
+  plane.row(2).setZero();
+  write_cloud(dir + "/a.xyz", plane, "xyz");
+  write_cloud(dir + "/b.xyz", moved(plane, motion(2.0, Eigen::Vector3d::UnitZ(), Eigen::Vector3d(0.01, 0, 0))), "xyz");
+  const auto flat = run_cli("register --method point-to-plane --max-distance 0.3 '" + dir + "/a.xyz' '" + dir + "/b.xyz'");
+  ASSERT_EQ(flat.exit_code, 0) << flat.err;
+  EXPECT_NE(flat.out.find("degeneracy    free: "), std::string::npos) << flat.out;
+  EXPECT_NE(flat.out.find("translation along"), std::string::npos) << flat.out;
+  EXPECT_NE(flat.out.find("rotation about"), std::string::npos) << flat.out;
+}
+
+TEST(RegisterEndToEnd, OutputTransformReadsBackAsInitAndInitRotvecIsInDegrees) {
+  const Pair p = make_pair("register_roundtrip", kSmallMotion);
+  const std::string out = p.dir + "/T.txt";
+  const auto r = run_cli("register --json --max-distance 0.3 -o '" + p.dir + "/r.json' '" + p.source + "' '" +
+                         p.target + "'");
+  SKIP_WITHOUT_REGISTRATION(r);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty()) << "with --json -o FILE the JSON goes to FILE only";
+  const std::string json = read_file(p.dir + "/r.json");
+  const auto t4 = json_numbers(json, "transformation");
+  ASSERT_EQ(t4.size(), 16u);
+
+  // -o without --json: the 4x4 at full precision, the report on standard output.
+  const auto w = run_cli("register --max-distance 0.3 -o '" + out + "' '" + p.source + "' '" + p.target + "'");
+  ASSERT_EQ(w.exit_code, 0) << w.err;
+  EXPECT_NE(w.out.find("fitness"), std::string::npos);
+  std::istringstream file(read_file(out));
+  std::string line;
+  std::vector<double> numbers;
+  while (std::getline(file, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream row(line);
+    double v;
+    while (row >> v) numbers.push_back(v);
+  }
+  EXPECT_EQ(numbers, t4) << read_file(out);
+
+  // --init FILE from that transform: ICP starts at its own answer and stays.
+  const auto again = run_cli("register --json --max-distance 0.3 --init '" + out + "' '" + p.source + "' '" +
+                             p.target + "'");
+  ASSERT_EQ(again.exit_code, 0) << again.err;
+  const auto t4_again = json_numbers(again.out, "transformation");
+  ASSERT_EQ(t4_again.size(), 16u);
+  for (std::size_t k = 0; k < 16; ++k) EXPECT_NEAR(t4_again[k], t4[k], 1e-9) << k;
+  EXPECT_EQ(json_numbers(json_raw(again.out, "options"), "initial_transformation"), t4);
+
+  // --init-rotvec in degrees (and --init-translation) at the truth, one iteration: the truth.
+  const Eigen::Vector3d w_deg = rotkit::rotvec_from_matrix(p.truth.rotation) * rotkit::kDegreesPerRadian;
+  char init[256];
+  std::snprintf(init, sizeof init, "--init-rotvec %.17g,%.17g,%.17g --init-translation %.17g,%.17g,%.17g", w_deg(0),
+                w_deg(1), w_deg(2), p.truth.translation(0), p.truth.translation(1), p.truth.translation(2));
+  const auto parts = run_cli(std::string("register --json --max-iterations 1 --max-distance 0.3 ") + init + " '" +
+                             p.source + "' '" + p.target + "'");
+  ASSERT_EQ(parts.exit_code, 0) << parts.err;
+  EXPECT_LT(angle_deg(matrix3(json_numbers(parts.out, "matrix")), p.truth.rotation), 1e-6);
+
+  // A 3x4 [R|t] on one line (a KITTI pose) is a guess too.
+  char kitti[512];
+  const Eigen::Matrix3d& R = p.truth.rotation;
+  const Eigen::Vector3d& t = p.truth.translation;
+  std::snprintf(kitti, sizeof kitti, "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
+                R(0, 0), R(0, 1), R(0, 2), t(0), R(1, 0), R(1, 1), R(1, 2), t(1), R(2, 0), R(2, 1), R(2, 2), t(2));
+  write_file(p.dir + "/pose.txt", kitti);
+  const auto pose = run_cli("register --json --max-iterations 1 --max-distance 0.3 --init '" + p.dir + "/pose.txt' '" +
+                            p.source + "' '" + p.target + "'");
+  ASSERT_EQ(pose.exit_code, 0) << pose.err;
+  EXPECT_LT(angle_deg(matrix3(json_numbers(pose.out, "matrix")), p.truth.rotation), 1e-6);
+}
+
+TEST(RegisterEndToEnd, NoTranslationKeepsTheInitialTranslation) {
+  const Pair p = make_pair("register_no_translation", motion(5.0, Eigen::Vector3d(1, 2, 3), Eigen::Vector3d::Zero()));
+  const auto r = run_cli("register --json --no-translation --max-distance 0.3 --init-translation 0,0,0 '" + p.source +
+                         "' '" + p.target + "'");
+  SKIP_WITHOUT_REGISTRATION(r);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(vector3(json_numbers(r.out, "translation")), Eigen::Vector3d::Zero());
+  EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 0.1);
+}
+
+// bun0 and bun4: two real scans of the Stanford bunny (PCL's test data), ~0.15 m across.
+TEST(RegisterEndToEnd, BunnyScansFromIdentity) {
+  const std::string dir = std::string(ROTKIT_SHARED_DATA_DIR) + "/point-clouds";
+  const std::string bun0 = dir + "/bun0.pcd", bun4 = dir + "/bun4.pcd";
+  if (!exists(bun0) || !exists(bun4)) GTEST_SKIP() << "bun0.pcd / bun4.pcd not found under " << dir;
+  const Eigen::Matrix3Xd source = rotkit::data::read_point_cloud(bun0);
+  const Eigen::Matrix3Xd target = rotkit::data::read_point_cloud(bun4);
+  const double identity_rms = nearest_rms(source, target);
+  for (const char* method : {"point-to-point", "point-to-plane", "generalized"}) {
+    const auto r = run_cli(std::string("register --json --method ") + method + " '" + bun0 + "' '" + bun4 + "'");
+    SKIP_WITHOUT_REGISTRATION(r);
+    ASSERT_EQ(r.exit_code, 0) << method << ": " << r.err;
+    EXPECT_GT(json_number(r.out, "fitness"), 0.9) << method << "\n" << r.out;
+    EXPECT_LT(json_number(r.out, "inlier_rmse"), 0.25 * identity_rms) << method;
+    const Motion found{matrix3(json_numbers(r.out, "matrix")), vector3(json_numbers(r.out, "translation"))};
+    EXPECT_LT(nearest_rms(moved(source, found), target), 0.5 * identity_rms) << method;
+  }
+}
+
+}  // namespace
