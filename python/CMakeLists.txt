@@ -32,6 +32,7 @@ pybind11_add_module(rotkit_python NO_EXTRAS  # no LTO: keeps the build quick and
   src/bind_graph.cpp
   src/bind_rotation.cpp
   src/bind_rotation_ops.cpp
+  src/bind_register.cpp
 )
 set_target_properties(rotkit_python PROPERTIES
   OUTPUT_NAME _rotkit

@@ -42,6 +42,18 @@ Conventions (rotkit's CONVENTIONS.md):
   TORO or EGs.txt file; ``graph_methods()`` lists the methods (the registry
   of ``rotkit average-graph --method``).
 
+* Point-cloud registration: ``register(source, target, method="point-to-point",
+  init=None, voxel=None, max_distance=None, loss="none", overlap=1.0,
+  max_iterations=50, translation=True, threads=0)`` registers two (N, 3)
+  arrays or point-cloud files (xyz, pcd, ply) without known correspondences,
+  as ``rotkit register`` does (the same library call: the same answers), and
+  returns a ``RegistrationResult``: ``rotation`` (3x3, as ``FitResult``),
+  ``quaternion`` (w, x, y, z), ``translation``, ``transformation`` (4x4),
+  ``fitness``, ``inlier_rmse``, ``correspondences``, ``max_distance``,
+  ``iterations``, ``converged``, ``covariance`` (6x6 over R exp(e), t + R d),
+  ``degeneracy`` (free directions in words), ``coarse`` (global method) and
+  ``warnings``; ``registration_methods()`` lists the methods.
+
 Differences from scipy.spatial.transform.Rotation: scalar-first quaternions
 by default, canonical signs, Euler angles at gimbal lock reported rather
 than warned about.
@@ -50,6 +62,7 @@ than warned about.
 from ._rotkit import *  # noqa: F401,F403
 from ._rotkit import DegenerateInput, InvalidInput, ParseError  # noqa: F401
 from ._rotkit import GraphResult, average_graph, graph_methods, read_view_graph  # noqa: F401  (rotkit::graph)
+from ._rotkit import DegeneracyReport, RegistrationResult, register, registration_methods  # noqa: F401  (registration)
 from .evaluate import evaluate, read_trajectory  # noqa: F401,E402  (trajectory evaluation, the evo workflow)
 
 __version__ = "@PROJECT_VERSION@"

@@ -14,6 +14,7 @@ void bind_evaluate(pybind11::module_& m);
 void bind_graph(pybind11::module_& m);
 void bind_rotation(pybind11::module_& m);
 void bind_rotation_ops(pybind11::module_& m);
+void bind_register(pybind11::module_& m);
 
 }  // namespace python
 }  // namespace rotkit

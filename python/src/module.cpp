@@ -28,4 +28,5 @@ PYBIND11_MODULE(_rotkit, m) {
   rotkit::python::bind_graph(m);
   rotkit::python::bind_rotation(m);
   rotkit::python::bind_rotation_ops(m);
+  rotkit::python::bind_register(m);
 }
