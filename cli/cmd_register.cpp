@@ -212,18 +212,35 @@ struct Cloud {
   std::string path;
   const data::FileFormat* format = nullptr;
   PointCloud cloud;
+  data::PointCloudReadReport read;
 };
 
+// Points and, where the file has them, normals (the target's are used by
+// point-to-plane instead of estimated ones).
 Cloud read_cloud(const Args& args, const std::string& path, const char* format_switch) {
   Cloud c;
   c.path = path;
   c.format = args.has(format_switch) ? &format_option(args, format_switch, data::FormatUse::read_point_clouds)
                                      : &data::point_cloud_format_of(path);
-  c.cloud.points = data::read_point_cloud(readable_input(path), *c.format);
+  c.cloud = data::read_point_cloud_with_normals(readable_input(path), *c.format, &c.read);
   if (c.cloud.points.cols() == 0) {
-    throw InvalidInput(cli_printable(path) + ": no points (an empty " + c.format->name + " cloud)");
+    throw InvalidInput(cli_printable(path) + ": no points (an empty " + c.format->name + " cloud" +
+                       (c.read.invalid_points > 0 ? ", " + std::to_string(c.read.invalid_points) + " invalid (NaN)"
+                                                  : std::string()) +
+                       ")");
   }
   return c;
+}
+
+// What the readers passed over, as warnings of the run (before the library's).
+std::vector<std::string> read_warnings(const Cloud& c) {
+  std::vector<std::string> out;
+  if (c.read.invalid_points > 0) {
+    out.push_back(cli_printable(c.path) + ": " + std::to_string(c.read.invalid_points) +
+                  " invalid (NaN) points skipped");
+  }
+  if (!c.read.note.empty()) out.push_back(cli_printable(c.path) + ": " + c.read.note);
+  return out;
 }
 
 std::vector<double> vec(const Eigen::Vector3d& v) { return {v(0), v(1), v(2)}; }
@@ -290,9 +307,11 @@ std::string json_report(const Report& rep) {
   j.add("source", rep.source->path);
   j.add("source_format", rep.source->format->name);
   j.add("source_points", static_cast<std::size_t>(rep.source->cloud.size()));
+  j.add("source_normals", rep.source->cloud.has_normals());
   j.add("target", rep.target->path);
   j.add("target_format", rep.target->format->name);
   j.add("target_points", static_cast<std::size_t>(rep.target->cloud.size()));
+  j.add("target_normals", rep.target->cloud.has_normals());
   j.add("quaternion", std::vector<double>{r.quaternion.w(), r.quaternion.x(), r.quaternion.y(), r.quaternion.z()});
   j.add("matrix", Eigen::MatrixXd(r.rotation));
   const Eigen::Vector3d w = rotvec_from_matrix(r.rotation);
@@ -357,8 +376,10 @@ std::string text_report(const Report& rep) {
     o += l + value + "\n";
   };
   o += std::string("rotkit register: ") + rep.method->name + ", " + rep.source->path + " (" +
-       std::to_string(rep.source->cloud.size()) + " points, " + rep.source->format->name + ") onto " +
-       rep.target->path + " (" + std::to_string(rep.target->cloud.size()) + " points, " + rep.target->format->name +
+       std::to_string(rep.source->cloud.size()) + " points" + (rep.source->cloud.has_normals() ? " with normals" : "") +
+       ", " + rep.source->format->name + ") onto " + rep.target->path + " (" +
+       std::to_string(rep.target->cloud.size()) + " points" + (rep.target->cloud.has_normals() ? " with normals" : "") +
+       ", " + rep.target->format->name +
        "): target = R * source + t\n";
   line("rotation", rotation_text(r.rotation));
   line("quaternion", numbers_text({r.quaternion.w(), r.quaternion.x(), r.quaternion.y(), r.quaternion.z()}) +
@@ -504,7 +525,10 @@ int run_register(int argc, char** argv) {
   }
 
   // ---- register ----
-  const estimate::RegistrationResult r = estimate::register_point_clouds(source.cloud, target.cloud, o);
+  estimate::RegistrationResult r = estimate::register_point_clouds(source.cloud, target.cloud, o);
+  std::vector<std::string> warnings = read_warnings(source);
+  for (const std::string& w : read_warnings(target)) warnings.push_back(w);
+  r.warnings.insert(r.warnings.begin(), warnings.begin(), warnings.end());
 
   // ---- report ----
   const Report report{&method, &source, &target, &o, &r};

@@ -35,13 +35,25 @@ constexpr long long kMaxIterations = std::numeric_limits<int>::max();
 // (N, 3) array of points. numeric_array reads a float64 C-contiguous array in
 // place; the one copy is into the PointCloud the library takes (its 3 x N
 // column-major storage is the (N, 3) row-major layout, so it is a memcpy).
-PointCloud cloud_of(const py::handle& object, const char* name, const py::object& format) {
+// What the reader passed over, as the command line words it (a warning of the run).
+void read_warnings(const std::string& path, const data::PointCloudReadReport& read, std::vector<std::string>* out) {
+  if (read.invalid_points > 0) {
+    out->push_back(printable_for_message(path, 200) + ": " + std::to_string(read.invalid_points) +
+                   " invalid (NaN) points skipped");
+  }
+  if (!read.note.empty()) out->push_back(printable_for_message(path, 200) + ": " + read.note);
+}
+
+PointCloud cloud_of(const py::handle& object, const char* name, const py::object& format,
+                    std::vector<std::string>* warnings) {
   PointCloud cloud;
   if (PyUnicode_Check(object.ptr()) || py::hasattr(object, "__fspath__")) {
     const std::string path = path_text(object, name);
     const data::FileFormat& f = format.is_none() ? data::point_cloud_format_of(path)
                                                  : data::parse_point_cloud_format(text(format, "format"));
-    cloud.points = data::read_point_cloud(path, f);
+    data::PointCloudReadReport read;
+    cloud = data::read_point_cloud_with_normals(path, f, &read);
+    read_warnings(path, read, warnings);
     if (cloud.points.cols() == 0) {
       throw InvalidInput(printable_for_message(path, 200) + ": no points (an empty " + f.name + " cloud)");
     }
@@ -267,9 +279,12 @@ void bind_register(py::module_& m) {
                                                    kMaxIterations));
     o.estimate_translation = translation;
     o.threads = static_cast<int>(integer_in(threads, "threads", std::numeric_limits<int>::min(), kMaxIterations));
-    const PointCloud source = cloud_of(source_in, "source", source_format);
-    const PointCloud target = cloud_of(target_in, "target", target_format);
-    return without_gil([&] { return est::register_point_clouds(source, target, o); });
+    std::vector<std::string> warnings;
+    const PointCloud source = cloud_of(source_in, "source", source_format, &warnings);
+    const PointCloud target = cloud_of(target_in, "target", target_format, &warnings);
+    est::RegistrationResult r = without_gil([&] { return est::register_point_clouds(source, target, o); });
+    r.warnings.insert(r.warnings.begin(), warnings.begin(), warnings.end());
+    return r;
   }, py::arg("source"), py::arg("target"), py::arg("method") = "point-to-point", py::arg("init") = py::none(),
      py::arg("voxel") = py::none(), py::arg("max_distance") = py::none(), py::arg("loss") = "none",
      py::arg("overlap") = est::RegistrationOptions().overlap,

@@ -145,17 +145,39 @@ Eigen::Matrix3Xd moved(const Eigen::Matrix3Xd& p, const Motion& m) {
   return (m.rotation * p).colwise() + m.translation;
 }
 
-void write_cloud(const std::string& path, const Eigen::Matrix3Xd& p, const std::string& format) {
+using rotkit::data::PointCloudEncoding;
+
+void write_cloud(const std::string& path, const Eigen::Matrix3Xd& p, const std::string& format,
+                 PointCloudEncoding encoding = PointCloudEncoding::ascii) {
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
-  rotkit::data::write_point_cloud(out, p, format);
+  rotkit::data::PointCloudWriteOptions options;
+  options.encoding = encoding;
+  rotkit::data::write_point_cloud(out, p, format, options);
 }
 
-// The formats that rotkit both writes and reads as point clouds (the round
-// trip of the test clouds); the registry's order.
-std::vector<std::string> cloud_formats() {
-  std::vector<std::string> out;
+// Every format and encoding that rotkit both writes and reads as point
+// clouds (xyz ascii; pcd ascii, binary, binary_compressed; ply ascii, binary,
+// binary_big_endian): the data module's writer refuses the other pairs.
+struct Encoded {
+  std::string format;
+  PointCloudEncoding encoding;
+};
+std::vector<Encoded> cloud_encodings() {
+  std::vector<Encoded> out;
   for (const auto& f : rotkit::data::file_formats(rotkit::data::FormatUse::read_point_clouds)) {
-    if (f.point_cloud_writer != nullptr) out.push_back(f.name);
+    if (f.point_cloud_writer == nullptr) continue;
+    for (const PointCloudEncoding e : {PointCloudEncoding::ascii, PointCloudEncoding::binary,
+                                       PointCloudEncoding::binary_big_endian, PointCloudEncoding::binary_compressed}) {
+      std::ostringstream probe;
+      rotkit::data::PointCloudWriteOptions options;
+      options.encoding = e;
+      try {
+        rotkit::data::write_point_cloud(probe, Eigen::Matrix3Xd::Zero(3, 1), f.name, options);
+      } catch (const rotkit::InvalidInput&) {
+        continue;  // not an encoding of this format
+      }
+      out.push_back({f.name, e});
+    }
   }
   return out;
 }
@@ -194,15 +216,16 @@ struct Pair {
   Eigen::Matrix3Xd source_points;
 };
 
-Pair make_pair(const std::string& name, const Motion& truth, const std::string& format = "xyz", int side = 30) {
+Pair make_pair(const std::string& name, const Motion& truth, const std::string& format = "xyz",
+               PointCloudEncoding encoding = PointCloudEncoding::ascii, int side = 30) {
   Pair p;
   p.dir = scratch_dir(name);
   p.truth = truth;
   p.source_points = surface(side, 7);
   p.source = p.dir + "/source" + extension_of(format);
   p.target = p.dir + "/target" + extension_of(format);
-  write_cloud(p.source, p.source_points, format);
-  write_cloud(p.target, moved(p.source_points, truth), format);
+  write_cloud(p.source, p.source_points, format, encoding);
+  write_cloud(p.target, moved(p.source_points, truth), format, encoding);
   return p;
 }
 
@@ -390,17 +413,20 @@ TEST(CliRegister, OutputIntoAMissingFolderFailsBeforeReading) {
 // ---- end to end (the registration library) ----
 
 TEST(RegisterEndToEnd, RecoversAKnownTransformThroughEveryFormatAndLocalMethod) {
-  for (const std::string& format : cloud_formats()) {
-    const Pair p = make_pair("register_known_" + format, kSmallMotion, format);
+  const std::vector<Encoded> encodings = cloud_encodings();
+  EXPECT_GE(encodings.size(), 6u);  // xyz; pcd ascii, binary, compressed; ply ascii, binary (two byte orders)
+  for (const Encoded& e : encodings) {
+    const std::string format = e.format;
+    const Pair p = make_pair("register_known_" + format, kSmallMotion, format, e.encoding);
     for (const auto& m : rotkit::estimate::registration_methods()) {
       if (!m.needs_initial_guess) continue;
       const auto r = run_cli(std::string("register --json --max-distance 0.3 --method ") + m.name + " '" + p.source +
                              "' '" + p.target + "'");
       SKIP_WITHOUT_REGISTRATION(r);
-      ASSERT_EQ(r.exit_code, 0) << format << " " << m.name << ": " << r.err;
-      EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 0.1) << format << " " << m.name;
-      EXPECT_LT((vector3(json_numbers(r.out, "translation")) - p.truth.translation).norm(), 1e-3)
-          << format << " " << m.name;
+      const std::string what = format + " " + rotkit::data::to_string(e.encoding) + " " + m.name;
+      ASSERT_EQ(r.exit_code, 0) << what << ": " << r.err;
+      EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 0.1) << what;
+      EXPECT_LT((vector3(json_numbers(r.out, "translation")) - p.truth.translation).norm(), 1e-3) << what;
       EXPECT_GT(json_number(r.out, "fitness"), 0.99) << m.name;
       EXPECT_LT(json_number(r.out, "inlier_rmse"), 1e-3) << m.name;
       EXPECT_EQ(json_raw(r.out, "method"), std::string("\"") + m.name + "\"");
