@@ -27,7 +27,7 @@ import sys
 
 import numpy as np
 
-POINTS_PER_SCAN = 600
+POINTS_PER_SCAN = 2000
 NOISE = 0.005
 
 
@@ -76,7 +76,7 @@ def main():
         path = os.path.join(out_dir, name)
         with open(path, "w") as f:
             f.write("# %s: synthetic scan made by scripts/make_registration_sample.py (x y z)\n" % name)
-            np.savetxt(f, p, fmt="%.6f")
+            np.savetxt(f, p, fmt="%.4f")
         T = np.eye(4)
         T[:3, :3], T[:3, 3] = R, t
         print("%s: %d points; target = T * scan_a with T =\n%s" % (path, len(p), np.array2string(T, precision=6)))
