@@ -616,6 +616,33 @@ TEST(RegisterEndToEnd, NoTranslationKeepsTheInitialTranslation) {
   EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 0.1);
 }
 
+// The README's sample scans (data/samples/README.md): their true transforms
+// are the generator's parameters (scripts/make_registration_sample.py).
+TEST(RegisterEndToEnd, TheReadmeSampleScansGiveTheirTrueTransforms) {
+  const std::string dir = std::string(ROTKIT_SOURCE_DIR) + "/data/samples";
+  const std::string a = dir + "/scan_a.xyz", b = dir + "/scan_b.xyz", c = dir + "/scan_c.xyz";
+  const Motion to_b = motion(15.0, Eigen::Vector3d(0.3, 1, 0.2), Eigen::Vector3d(0.10, -0.05, 0.08));
+  const Motion to_c = motion(120.0, Eigen::Vector3d(1, -0.4, 0.6), Eigen::Vector3d(0.3, 0.2, -0.1));
+  struct Run {
+    std::string args;
+    const Motion* truth;
+  };
+  const Run runs[] = {
+      {"--method point-to-plane '" + a + "' '" + b + "'", &to_b},
+      {"--method generalized --voxel 0.2,0.1 '" + a + "' '" + b + "'", &to_b},
+      {"--method global '" + a + "' '" + c + "'", &to_c},
+  };
+  for (const Run& run : runs) {
+    const auto r = run_cli("register --json " + run.args);
+    SKIP_WITHOUT_REGISTRATION(r);
+    ASSERT_EQ(r.exit_code, 0) << run.args << ": " << r.err;
+    // 2000 independently sampled points with 0.005 noise on a radius-1 object.
+    EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), run.truth->rotation), 1.0) << run.args;
+    EXPECT_LT((vector3(json_numbers(r.out, "translation")) - run.truth->translation).norm(), 0.02) << run.args;
+    EXPECT_GT(json_number(r.out, "fitness"), 0.8) << run.args;
+  }
+}
+
 // bun0 and bun4: two real scans of the Stanford bunny (PCL's test data), ~0.15 m across.
 TEST(RegisterEndToEnd, BunnyScansFromIdentity) {
   const std::string dir = std::string(ROTKIT_SHARED_DATA_DIR) + "/point-clouds";
