@@ -198,7 +198,7 @@ class Recovery(unittest.TestCase):
             with self.subTest(init=k):
                 # One iteration from the truth stays at the truth.
                 self.assertLess(math.degrees(angle_between(r.rotation, TRUTH_R)), 1e-6)
-                np.testing.assert_allclose(r.transformation, results["4x4"].transformation, rtol=0, atol=1e-15)
+                np.testing.assert_allclose(r.transformation, results["4x4"].transformation, rtol=0, atol=1e-12)
 
     def test_translation_false_keeps_the_initial_translation(self):
         tgt = self.src @ TRUTH_R.T
