@@ -16,6 +16,8 @@ rotkit_add_module(estimate
     src/registration/kdtree.cpp
     src/registration/icp.cpp
     src/registration/global.cpp
+    src/registration/features.cpp
+    src/registration/global_interim.cpp
   PUBLIC_DEPS rotkit::core
   # Ceres and OpenGV are used only inside src/: no installed estimate header
   # includes them, so consumers need neither.

@@ -102,6 +102,9 @@ struct RegistrationOptions {
   double global_inlier_threshold = 0.0;
   int global_max_iterations = 100000;
   unsigned seed = 12345;
+  /// RANSAC stops early once the chance of having drawn at least one
+  /// all-inlier sample reaches this (Fischler & Bolles 1981), in (0, 1).
+  double global_confidence = 0.999;
 
   /// Worker threads (0 = every hardware thread). Results do not depend on it.
   int threads = 0;
@@ -152,6 +155,7 @@ struct RegistrationResult {
   Eigen::Vector3d coarse_translation = Eigen::Vector3d::Zero();
   std::size_t feature_matches = 0;  ///< putative matches
   std::size_t coarse_inliers = 0;   ///< matches the coarse fit kept
+  double coarse_voxel_size = 0.0;   ///< the voxel size of the features (automatic or the coarsest given)
 
   const char* method = "";
   /// What to be wary of, in words (e.g. "did not converge in 50 iterations",
