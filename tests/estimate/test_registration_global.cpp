@@ -211,6 +211,18 @@ TEST_P(CoarseAlignment, RecoversLargeRotationsWithNoiseAndOutliers) {
   }
 }
 
+TEST(CoarseAlignmentVoxel, FarOutliersDoNotSetTheAutomaticVoxel) {
+  Pair p = make_pair(rotation_about(Eigen::Vector3d(0, 1, 0), 2.0), Eigen::Vector3d(0.1, 0.2, 0.3), 0.1, 77);
+  // Three points a kilometre away: the bounding box would be ~1000 times the
+  // object, the voxel too coarse for any feature.
+  p.target.points.conservativeResize(3, p.target.points.cols() + 3);
+  p.target.points.rightCols(3) << 1000, -1000, 0, 1000, 0, -1000, 1000, 1000, 1000;
+  const auto coarse = est::registration::global_coarse_alignment(p.source, p.target, est::RegistrationOptions{});
+  EXPECT_LT(coarse.voxel_size, 0.15);  // ~2.6 / 40 for the object alone
+  ASSERT_TRUE(coarse.found);
+  EXPECT_LT(angle_between(coarse.rotation, p.rotation), 5.0 * kDeg);
+}
+
 TEST_P(CoarseAlignment, RepeatableWithASeedWhateverTheThreads) {
   const Pair p = make_pair(rotation_about(Eigen::Vector3d(1, -2, 0.5), 2.0), Eigen::Vector3d(1, 2, 3), 0.2, 42);
   est::RegistrationOptions o;
@@ -249,6 +261,57 @@ TEST_P(CoarseAlignment, PureNoiseIsNotFound) {
   // Through the dispatcher: a clear DegenerateInput, not a wrong transform.
   o.method = est::RegistrationMethod::global;
   EXPECT_THROW(est::register_point_clouds(a, b, o), rotkit::DegenerateInput);
+}
+
+
+// ---- the real bunny scans ----
+
+/// x y z of an ASCII PCD file (the first three FIELDS of both bunny scans).
+est::PointCloud read_ascii_pcd(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  while (std::getline(in, line) && line.rfind("DATA", 0) != 0) {
+  }
+  std::vector<Eigen::Vector3d> points;
+  while (std::getline(in, line)) {
+    std::istringstream ls(line);
+    Eigen::Vector3d p;
+    if (ls >> p.x() >> p.y() >> p.z()) points.push_back(p);
+  }
+  est::PointCloud c;
+  c.points.resize(3, static_cast<Eigen::Index>(points.size()));
+  for (std::size_t i = 0; i < points.size(); ++i) c.points.col(static_cast<Eigen::Index>(i)) = points[i];
+  return c;
+}
+
+std::string bunny_path(const char* name) {
+  return std::string(ROTKIT_SHARED_DATA_DIR) + "/point-clouds/" + name;
+}
+
+TEST_P(CoarseAlignment, RealBunnyScanTurnedHalfWayRoundIsFoundAgain) {
+  // bun0 and bun4 are two real views ~45 degrees apart in the sensor's
+  // frame; bun4 is also turned by a known 170 degrees and moved. The coarse
+  // answer for the moved copy must equal the known motion composed with the
+  // answer for the original (whatever the latter's own error), and both
+  // must be found.
+  if (!std::ifstream(bunny_path("bun0.pcd")) || !std::ifstream(bunny_path("bun4.pcd")))
+    GTEST_SKIP() << bunny_path("bun0.pcd") << " or bun4.pcd is absent (shared data not checked out)";
+  const est::PointCloud bun0 = read_ascii_pcd(bunny_path("bun0.pcd"));
+  const est::PointCloud bun4 = read_ascii_pcd(bunny_path("bun4.pcd"));
+  ASSERT_EQ(bun0.size(), 397);
+  ASSERT_EQ(bun4.size(), 361);
+  est::RegistrationOptions o;
+  o.global_fit = GetParam();
+  const auto plain = est::registration::global_coarse_alignment(bun0, bun4, o);
+  ASSERT_TRUE(plain.found) << (plain.warnings.empty() ? "" : plain.warnings.front());
+  const Eigen::Matrix3d turn = rotation_about(Eigen::Vector3d(0.3, 1.0, -0.2), 170.0 * kDeg);
+  const Eigen::Vector3d shift(0.2, -0.1, 0.05);
+  const auto turned = est::registration::global_coarse_alignment(bun0, moved(bun4, turn, shift), o);
+  ASSERT_TRUE(turned.found) << (turned.warnings.empty() ? "" : turned.warnings.front());
+  std::printf("DBG bunny %zu %zu plain angle %g, turned-vs-composed %g deg\n", plain.matches, plain.inliers,
+              Eigen::AngleAxisd(plain.rotation).angle() / kDeg,
+              angle_between(turned.rotation, turn * plain.rotation) / kDeg);
+  EXPECT_LT(angle_between(turned.rotation, turn * plain.rotation), 8.0 * kDeg);  // two coarse answers, a few degrees each
 }
 
 INSTANTIATE_TEST_SUITE_P(Fits, CoarseAlignment, ::testing::Values(est::GlobalFit::ransac, est::GlobalFit::gnc_tls),

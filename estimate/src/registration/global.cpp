@@ -2,11 +2,14 @@
 // clouds and their robust rigid fit, with no initial guess.
 //
 //  1. Both clouds voxel-downsampled at the coarsest of options.voxel_sizes,
-//     or at diagonal / 40 of the larger bounding box (reported).
-//  2. Normals (the cloud's own, averaged per voxel, else PCA over
-//     options.normal_neighbors neighbours oriented towards the cloud's
-//     centroid: a choice that moves with the cloud, so that the source and a
-//     rigidly moved copy get the same orientation; the sensor origin would not).
+//     or at diagonal / 40 of the larger of the clouds' boxes (each box from
+//     the 1st to the 99th percentile per axis, so that far outliers do not
+//     set it); the size used is reported.
+//  2. Normals (the clouds' own, averaged per voxel, when both have them;
+//     else PCA over options.normal_neighbors neighbours on both, oriented
+//     towards each cloud's centroid: a choice that moves with the cloud, so
+//     that the source and a rigidly moved copy get the same orientation;
+//     the sensor origin would not).
 //  3. FPFH on both (features.cpp), radius options.feature_radius or 5 x voxel.
 //  4. Putative matches: MUTUAL nearest neighbours in the 33-D feature space
 //     (a nanoflann KD-tree of dynamic dimension per cloud; O(N log N) to
@@ -441,14 +444,18 @@ FitOutcome gnc_tls(const MatchedPoints& all, double threshold, const Registratio
   return out;
 }
 
-/// The support of wrong hypotheses: mean and variance of the count of
-/// matches a hypothesis formed as RANSAC forms them (edge-screened random
-/// triple, Kabsch) gathers besides its own 3, over kChanceSamples of them,
-/// leaving out those that agree with the answer (rotation within 10 degrees
-/// and the matches' centroid mapped within 3 thresholds of where it maps).
+/// The chance level lambda: the count of matches a WRONG hypothesis gathers
+/// besides its own 3, over kChanceSamples hypotheses formed as RANSAC forms
+/// them (edge-screened random triples, Kabsch), leaving out those that agree
+/// with the answer (rotation within 10 degrees and the matches' centroid
+/// mapped within 3 thresholds of where the answer maps it). Estimated as
+/// -ln(share of hypotheses with no extra match), the Poisson zero-count
+/// estimate: the mean would be dominated by the near-right hypotheses (a
+/// few degrees beyond the exclusion still share many inliers), the share of
+/// empty ones moves only by their proportion.
 struct ChanceLevel {
-  double mean = 0.0, variance = 0.0;
-  int hypotheses = 0;
+  double lambda = 0.0;
+  int hypotheses = 0, empty = 0;
 };
 ChanceLevel chance_support(const MatchedPoints& m, double threshold, unsigned seed, const Rigid& answer) {
   const int n = static_cast<int>(m.size());
@@ -457,7 +464,6 @@ ChanceLevel chance_support(const MatchedPoints& m, double threshold, unsigned se
   const Eigen::Vector3d mapped = answer.rotation * centroid + answer.translation;
   std::mt19937 rng(seed ^ 0x9e3779b9u);
   ChanceLevel level;
-  double sum = 0.0, sum2 = 0.0;
   for (int attempt = 0; attempt < 64 * kChanceSamples && level.hypotheses < kChanceSamples; ++attempt) {
     const auto s = draw_triple(rng, n);
     const double tolerance = 2.0 * threshold;
@@ -470,27 +476,21 @@ ChanceLevel chance_support(const MatchedPoints& m, double threshold, unsigned se
     if (angle < 10.0 * 3.14159265358979323846 / 180.0 &&
         (x.rotation * centroid + x.translation - mapped).norm() < 3.0 * threshold)
       continue;  // agrees with the answer: not a wrong hypothesis
-    double extra = 0.0;
-    for (Eigen::Index i = 0; i < m.size(); ++i)
-      if (i != s[0] && i != s[1] && i != s[2] && squared_residual(m, x, i) <= threshold2) extra += 1.0;
+    bool any = false;
+    for (Eigen::Index i = 0; i < m.size() && !any; ++i)
+      any = i != s[0] && i != s[1] && i != s[2] && squared_residual(m, x, i) <= threshold2;
     ++level.hypotheses;
-    sum += extra;
-    sum2 += extra * extra;
+    if (!any) ++level.empty;
   }
-  if (level.hypotheses > 0) {
-    level.mean = sum / level.hypotheses;
-    level.variance = std::max(0.0, sum2 / level.hypotheses - level.mean * level.mean);
-  }
+  // No empty hypothesis among them: at most half a one (lambda <= ln(2 K)).
+  if (level.hypotheses > 0)
+    level.lambda = -std::log(std::max(0.5, static_cast<double>(level.empty)) / level.hypotheses);
   return level;
 }
 
 /// The smallest k >= 3 with trials x P(Poisson(mean) >= k) <= kFalseAlarm.
-/// (The counts are overdispersed: near-right hypotheses inflate the mean of
-/// a true alignment, clusters of similar matches the tail of noise; a
-/// negative binomial from the measured variance turned out far too
-/// conservative on real matches, the Poisson of the mean separates them.)
 int significant_support(const ChanceLevel& level, double trials) {
-  const double mu = level.mean;
+  const double mu = level.lambda;
   double pmf = std::exp(-mu), tail = 1.0;  // P(X = k), P(X >= k)
   for (int k = 0; k < 1000000; ++k) {
     if (k >= 3 && trials * tail <= kFalseAlarm) return k;
@@ -500,9 +500,23 @@ int significant_support(const ChanceLevel& level, double trials) {
   return 1000000;
 }
 
-double bounding_diagonal(const Eigen::Matrix3Xd& p) {
-  if (p.cols() == 0) return 0.0;
-  return (p.rowwise().maxCoeff() - p.rowwise().minCoeff()).norm();
+/// The diagonal of the box holding the central 98% of the points along each
+/// axis (1st to 99th percentile): a few far outliers do not inflate it.
+double robust_diagonal(const Eigen::Matrix3Xd& p) {
+  const std::size_t n = static_cast<std::size_t>(p.cols());
+  if (n == 0) return 0.0;
+  const std::size_t lo = n / 100, hi = n - 1 - n / 100;
+  std::vector<double> axis(n);
+  double squared = 0.0;
+  for (int a = 0; a < 3; ++a) {
+    for (std::size_t i = 0; i < n; ++i) axis[i] = p(a, static_cast<Eigen::Index>(i));
+    std::nth_element(axis.begin(), axis.begin() + static_cast<std::ptrdiff_t>(lo), axis.end());
+    const double low = axis[lo];
+    std::nth_element(axis.begin(), axis.begin() + static_cast<std::ptrdiff_t>(hi), axis.end());
+    const double high = axis[hi];
+    squared += (high - low) * (high - low);
+  }
+  return std::sqrt(squared);
 }
 
 std::string fixed(double v, int digits = 3) {
@@ -521,18 +535,22 @@ CoarseAlignment global_coarse_alignment(const PointCloud& source, const PointClo
   // 1. The voxel of the features.
   double voxel = options.voxel_sizes.empty() ? 0.0 : options.voxel_sizes.front();
   if (voxel == 0.0) {
-    voxel = std::max(bounding_diagonal(source.points), bounding_diagonal(target.points)) / 40.0;
+    voxel = std::max(robust_diagonal(source.points), robust_diagonal(target.points)) / 40.0;
     if (!(voxel > 0.0)) {
-      out.warnings.push_back("global registration: every point of both clouds coincides; nothing to match");
+      out.warnings.push_back("global registration: the clouds have no extent (their points coincide); nothing to match");
       return out;
     }
   }
   out.voxel_size = voxel;
   PointCloud src = interim_voxel_downsample(source, voxel);
   PointCloud tgt = interim_voxel_downsample(target, voxel);
-  // 2. Normals, oriented towards each cloud's own centroid (moves with the cloud).
+  // 2. Normals: the clouds' own only when both have them (FPFH compares the
+  // two clouds' normals, so both must follow one orientation rule); else
+  // PCA normals on both, oriented towards each cloud's own centroid (a rule
+  // that moves with the cloud).
+  const bool own_normals = src.has_normals() && tgt.has_normals();
   for (PointCloud* c : {&src, &tgt})
-    if (!c->has_normals())
+    if (!own_normals)
       c->normals = interim_normals(c->points, options.normal_neighbors, c->points.rowwise().mean());
   // 3. Features.
   const double radius = options.feature_radius > 0.0 ? options.feature_radius : 5.0 * voxel;
@@ -577,7 +595,7 @@ CoarseAlignment global_coarse_alignment(const PointCloud& source, const PointClo
   if (!out.found) {
     out.warnings.push_back(where + ": " + fit_name + "'s best fit has " + std::to_string(outcome.inliers.size()) +
                            " inliers of " + std::to_string(matches.size()) + " matches; a chance alignment gets " +
-                           fixed(chance.mean) + " besides its 3 on average (variance " + fixed(chance.variance) + "), so " + std::to_string(needed + 3) +
+                           fixed(chance.lambda) + " besides its 3 (Poisson mean, from " + std::to_string(chance.empty) + " of " + std::to_string(chance.hypotheses) + " wrong hypotheses with none), so " + std::to_string(needed + 3) +
                            " are needed: no significant alignment");
     return out;
   }

@@ -116,6 +116,7 @@ RegistrationResult register_point_clouds(const PointCloud& source, const PointCl
   result.coarse_translation = coarse.translation;
   result.feature_matches = coarse.matches;
   result.coarse_inliers = coarse.inliers;
+  result.coarse_voxel_size = coarse.voxel_size;
   result.warnings.insert(result.warnings.begin(), coarse.warnings.begin(), coarse.warnings.end());
   return result;
 }
