@@ -175,8 +175,7 @@ Pair make_pair(const Eigen::Matrix3d& r, const Eigen::Vector3d& t, double outlie
   std::normal_distribution<double> noise(0.0, 0.005);
   p.source.points = potato(2000, rng);
   Eigen::Matrix3Xd target = potato(2000, rng);
-  for (Eigen::Index i = 0; i < target.cols(); ++i)
-    target.col(i) += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+  for (Eigen::Index i = 0; i < target.cols(); ++i) target.col(i) += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
   add_outliers(p.source.points, outliers, rng);
   add_outliers(target, outliers, rng);
   p.target.points = (r * target).colwise() + t;
@@ -263,7 +262,6 @@ TEST_P(CoarseAlignment, PureNoiseIsNotFound) {
   EXPECT_THROW(est::register_point_clouds(a, b, o), rotkit::DegenerateInput);
 }
 
-
 // ---- the real bunny scans ----
 
 /// x y z of an ASCII PCD file (the first three FIELDS of both bunny scans).
@@ -284,9 +282,7 @@ est::PointCloud read_ascii_pcd(const std::string& path) {
   return c;
 }
 
-std::string bunny_path(const char* name) {
-  return std::string(ROTKIT_SHARED_DATA_DIR) + "/point-clouds/" + name;
-}
+std::string bunny_path(const char* name) { return std::string(ROTKIT_SHARED_DATA_DIR) + "/point-clouds/" + name; }
 
 TEST_P(CoarseAlignment, RealBunnyScanTurnedHalfWayRoundIsFoundAgain) {
   // bun0 and bun4 are two real views ~45 degrees apart in the sensor's
@@ -311,7 +307,8 @@ TEST_P(CoarseAlignment, RealBunnyScanTurnedHalfWayRoundIsFoundAgain) {
   std::printf("DBG bunny %zu %zu plain angle %g, turned-vs-composed %g deg\n", plain.matches, plain.inliers,
               Eigen::AngleAxisd(plain.rotation).angle() / kDeg,
               angle_between(turned.rotation, turn * plain.rotation) / kDeg);
-  EXPECT_LT(angle_between(turned.rotation, turn * plain.rotation), 8.0 * kDeg);  // two coarse answers, a few degrees each
+  EXPECT_LT(angle_between(turned.rotation, turn * plain.rotation),
+            8.0 * kDeg);  // two coarse answers, a few degrees each
 }
 
 INSTANTIATE_TEST_SUITE_P(Fits, CoarseAlignment, ::testing::Values(est::GlobalFit::ransac, est::GlobalFit::gnc_tls),

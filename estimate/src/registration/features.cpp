@@ -49,10 +49,12 @@ int bin_of(double value, double lower, double upper) {
 }
 
 /// Adds the pair (p, q) to `histogram` (33 bins); false when the Darboux
-/// frame is undefined (coincident points, or the source normal along the
-/// joining line: u x d = 0), in which case nothing is added.
-bool add_pair(const Eigen::Vector3d& p, const Eigen::Vector3d& np, const Eigen::Vector3d& q,
-              const Eigen::Vector3d& nq, double* histogram) {
+/// frame is undefined (a zero normal, coincident points, or the source
+/// normal along the joining line: u x d = 0), in which case nothing is added.
+bool add_pair(const Eigen::Vector3d& p, const Eigen::Vector3d& np, const Eigen::Vector3d& q, const Eigen::Vector3d& nq,
+              double* histogram) {
+  // A zero normal (PCA on a degenerate neighbourhood gives none) has no frame.
+  if (np.squaredNorm() == 0.0 || nq.squaredNorm() == 0.0) return false;
   Eigen::Vector3d d = q - p;
   const double length = d.norm();
   if (!(length > 0.0)) return false;
@@ -140,9 +142,8 @@ Eigen::Matrix<double, 33, Eigen::Dynamic> fpfh_features(const PointCloud& cloud,
       double* h = spfh.col(i).data();
       int count = 0;
       for (const auto& nb : near)
-        count += add_pair(cloud.points.col(i), normals.col(i), cloud.points.col(nb.first), normals.col(nb.first), h)
-                     ? 1
-                     : 0;
+        count +=
+            add_pair(cloud.points.col(i), normals.col(i), cloud.points.col(nb.first), normals.col(nb.first), h) ? 1 : 0;
       usable[s] = count;
       if (count > 0) spfh.col(i) *= 100.0 / count;
     }

@@ -52,14 +52,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstdio>
 #include <cstdint>
+#include <cstdio>
+#include <nanoflann.hpp>
 #include <numeric>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <nanoflann.hpp>
 
 #include "detail.h"
 #include "global_interim.h"
@@ -530,14 +529,16 @@ std::string fixed(double v, int digits = 3) {
 CoarseAlignment global_coarse_alignment(const PointCloud& source, const PointCloud& target,
                                         const RegistrationOptions& options) {
   if (!(options.global_confidence > 0.0 && options.global_confidence < 1.0))
-    throw InvalidInput("register: global_confidence must be in (0, 1), got " + format_number(options.global_confidence));
+    throw InvalidInput("register: global_confidence must be in (0, 1), got " +
+                       format_number(options.global_confidence));
   CoarseAlignment out;
   // 1. The voxel of the features.
   double voxel = options.voxel_sizes.empty() ? 0.0 : options.voxel_sizes.front();
   if (voxel == 0.0) {
     voxel = std::max(robust_diagonal(source.points), robust_diagonal(target.points)) / 40.0;
     if (!(voxel > 0.0)) {
-      out.warnings.push_back("global registration: the clouds have no extent (their points coincide); nothing to match");
+      out.warnings.push_back(
+          "global registration: the clouds have no extent (their points coincide); nothing to match");
       return out;
     }
   }
@@ -550,8 +551,7 @@ CoarseAlignment global_coarse_alignment(const PointCloud& source, const PointClo
   // that moves with the cloud).
   const bool own_normals = src.has_normals() && tgt.has_normals();
   for (PointCloud* c : {&src, &tgt})
-    if (!own_normals)
-      c->normals = interim_normals(c->points, options.normal_neighbors, c->points.rowwise().mean());
+    if (!own_normals) c->normals = interim_normals(c->points, options.normal_neighbors, c->points.rowwise().mean());
   // 3. Features.
   const double radius = options.feature_radius > 0.0 ? options.feature_radius : 5.0 * voxel;
   const Features fs = fpfh_features(src, radius, options.threads);
@@ -561,8 +561,8 @@ CoarseAlignment global_coarse_alignment(const PointCloud& source, const PointClo
   std::stable_sort(matches.begin(), matches.end(),
                    [](const Match& a, const Match& b) { return a.feature_distance < b.feature_distance; });
   out.matches = matches.size();
-  const std::string where = "global registration (voxel " + fixed(voxel) + ", " + std::to_string(src.size()) +
-                            " and " + std::to_string(tgt.size()) + " points after downsampling)";
+  const std::string where = "global registration (voxel " + fixed(voxel) + ", " + std::to_string(src.size()) + " and " +
+                            std::to_string(tgt.size()) + " points after downsampling)";
   if (matches.size() < kFewMatches)
     out.warnings.push_back(where + ": only " + std::to_string(matches.size()) + " putative feature matches");
   if (matches.size() < 3) return out;
@@ -575,8 +575,8 @@ CoarseAlignment global_coarse_alignment(const PointCloud& source, const PointClo
   }
   // 5. The robust fit.
   const double threshold = options.global_inlier_threshold > 0.0 ? options.global_inlier_threshold : 1.5 * voxel;
-  const FitOutcome outcome = options.global_fit == GlobalFit::ransac ? ransac(m, threshold, options)
-                                                                     : gnc_tls(m, threshold, options);
+  const FitOutcome outcome =
+      options.global_fit == GlobalFit::ransac ? ransac(m, threshold, options) : gnc_tls(m, threshold, options);
   const char* fit_name = options.global_fit == GlobalFit::ransac ? "RANSAC" : "GNC-TLS";
   out.inliers = outcome.inliers.size();
   out.rotation = outcome.transform.rotation;
@@ -595,13 +595,18 @@ CoarseAlignment global_coarse_alignment(const PointCloud& source, const PointClo
   if (!out.found) {
     out.warnings.push_back(where + ": " + fit_name + "'s best fit has " + std::to_string(outcome.inliers.size()) +
                            " inliers of " + std::to_string(matches.size()) + " matches; a chance alignment gets " +
-                           fixed(chance.lambda) + " besides its 3 (Poisson mean, from " + std::to_string(chance.empty) + " of " + std::to_string(chance.hypotheses) + " wrong hypotheses with none), so " + std::to_string(needed + 3) +
-                           " are needed: no significant alignment");
+                           fixed(chance.lambda) + " besides its 3 (Poisson mean, from " + std::to_string(chance.empty) +
+                           " of " + std::to_string(chance.hypotheses) + " wrong hypotheses with none), so " +
+                           std::to_string(needed + 3) + " are needed: no significant alignment");
     return out;
   }
+  if (extra < 2 * needed)
+    out.warnings.push_back(where + ": weak support: " + std::to_string(outcome.inliers.size()) + " inliers where " +
+                           std::to_string(needed + 3) + " are needed to rule out chance");
   if (ratio < kLowInlierRatio)
-    out.warnings.push_back(where + ": low inlier ratio " + fixed(ratio) + " (" + std::to_string(outcome.inliers.size()) +
-                           " of " + std::to_string(matches.size()) + " feature matches)");
+    out.warnings.push_back(where + ": low inlier ratio " + fixed(ratio) + " (" +
+                           std::to_string(outcome.inliers.size()) + " of " + std::to_string(matches.size()) +
+                           " feature matches)");
   if (!outcome.converged) {
     if (options.global_fit == GlobalFit::ransac)
       out.warnings.push_back(where + ": RANSAC used its whole budget of " +
