@@ -316,6 +316,21 @@ INSTANTIATE_TEST_SUITE_P(Fits, CoarseAlignment, ::testing::Values(est::GlobalFit
                            return std::string(info.param == est::GlobalFit::ransac ? "Ransac" : "GncTls");
                          });
 
+TEST(CoarseAlignmentOptions, TinyOrFlatInputIsNotFoundWithAReason) {
+  est::PointCloud two, same;
+  two.points = Eigen::Matrix3Xd(3, 2);
+  two.points << 0, 1, 0, 0, 0, 0;
+  same.points = Eigen::Matrix3Xd::Ones(3, 50);  // every point the same
+  for (const auto* c : {&two, &same}) {
+    const auto coarse = est::registration::global_coarse_alignment(*c, *c, est::RegistrationOptions{});
+    EXPECT_FALSE(coarse.found);
+    ASSERT_FALSE(coarse.warnings.empty());
+    est::RegistrationOptions o;
+    o.method = est::RegistrationMethod::global;
+    EXPECT_THROW(est::register_point_clouds(*c, *c, o), rotkit::DegenerateInput);
+  }
+}
+
 TEST(CoarseAlignmentOptions, BadConfidenceIsRefused) {
   std::mt19937_64 rng(1);
   est::PointCloud a;

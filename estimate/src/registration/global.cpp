@@ -549,6 +549,12 @@ CoarseAlignment global_coarse_alignment(const PointCloud& source, const PointClo
   // two clouds' normals, so both must follow one orientation rule); else
   // PCA normals on both, oriented towards each cloud's own centroid (a rule
   // that moves with the cloud).
+  if (src.size() < 3 || tgt.size() < 3) {
+    out.warnings.push_back("global registration: " + std::to_string(src.size()) + " and " +
+                           std::to_string(tgt.size()) + " points after downsampling at voxel " + fixed(voxel) +
+                           ": too few for features");
+    return out;
+  }
   const bool own_normals = src.has_normals() && tgt.has_normals();
   for (PointCloud* c : {&src, &tgt})
     if (!own_normals) c->normals = interim_normals(c->points, options.normal_neighbors, c->points.rowwise().mean());
