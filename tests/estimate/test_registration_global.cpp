@@ -304,9 +304,6 @@ TEST_P(CoarseAlignment, RealBunnyScanTurnedHalfWayRoundIsFoundAgain) {
   const Eigen::Vector3d shift(0.2, -0.1, 0.05);
   const auto turned = est::registration::global_coarse_alignment(bun0, moved(bun4, turn, shift), o);
   ASSERT_TRUE(turned.found) << (turned.warnings.empty() ? "" : turned.warnings.front());
-  std::printf("DBG bunny %zu %zu plain angle %g, turned-vs-composed %g deg\n", plain.matches, plain.inliers,
-              Eigen::AngleAxisd(plain.rotation).angle() / kDeg,
-              angle_between(turned.rotation, turn * plain.rotation) / kDeg);
   EXPECT_LT(angle_between(turned.rotation, turn * plain.rotation),
             8.0 * kDeg);  // two coarse answers, a few degrees each
 }
@@ -339,5 +336,59 @@ TEST(CoarseAlignmentOptions, BadConfidenceIsRefused) {
   o.global_confidence = 1.0;
   EXPECT_THROW(est::registration::global_coarse_alignment(a, a, o), rotkit::InvalidInput);
 }
+
+
+// ---- the whole method: coarse alignment, then point-to-plane ICP ----
+
+namespace end_to_end {
+
+TEST(RegisterGlobal, UnderOneDegreeAtLargeAnglesWherePointToPlaneFromIdentityFails) {
+  const struct {
+    Eigen::Vector3d axis;
+    double degrees;
+    est::GlobalFit fit;
+  } cases[] = {{{0, 1, 0}, 180.0, est::GlobalFit::ransac},
+               {{1, -1, 0.3}, 120.0, est::GlobalFit::gnc_tls},
+               {{0.5, 0.2, 1}, 90.0, est::GlobalFit::ransac},
+               {{1, 0, 0}, 180.0, est::GlobalFit::gnc_tls}};
+  int seed = 300;
+  for (const auto& c : cases) {
+    const Pair p = make_pair(rotation_about(c.axis, c.degrees * kDeg), Eigen::Vector3d(0.3, 0.1, -0.2), 0.2, seed++);
+    est::RegistrationOptions o;
+    o.method = est::RegistrationMethod::global;
+    o.global_fit = c.fit;
+    const est::RegistrationResult r = est::register_point_clouds(p.source, p.target, o);
+    const std::string label = std::to_string(c.degrees) + " deg";
+    EXPECT_STREQ(r.method, "global");
+    EXPECT_TRUE(r.has_coarse);
+    EXPECT_GT(r.coarse_voxel_size, 0.0);
+    EXPECT_GE(r.feature_matches, r.coarse_inliers);
+    EXPECT_LT(angle_between(r.rotation, p.rotation), 1.0 * kDeg) << label;
+    EXPECT_LT((r.translation - p.translation).norm(), 0.02) << label;
+    // The same ICP from the identity instead of the coarse answer.
+    o.method = est::RegistrationMethod::point_to_plane;
+    const est::RegistrationResult local = est::register_point_clouds(p.source, p.target, o);
+    EXPECT_GT(angle_between(local.rotation, p.rotation), 10.0 * kDeg) << label;
+  }
+}
+
+TEST(RegisterGlobal, RealBunnyScansAgreeWithPointToPlaneFromIdentity) {
+  if (!std::ifstream(bunny_path("bun0.pcd")) || !std::ifstream(bunny_path("bun4.pcd")))
+    GTEST_SKIP() << bunny_path("bun0.pcd") << " or bun4.pcd is absent (shared data not checked out)";
+  const est::PointCloud bun0 = read_ascii_pcd(bunny_path("bun0.pcd"));
+  const est::PointCloud bun4 = read_ascii_pcd(bunny_path("bun4.pcd"));
+  est::RegistrationOptions o;
+  o.method = est::RegistrationMethod::point_to_plane;
+  const est::RegistrationResult local = est::register_point_clouds(bun0, bun4, o);
+  for (const est::GlobalFit fit : {est::GlobalFit::ransac, est::GlobalFit::gnc_tls}) {
+    o.method = est::RegistrationMethod::global;
+    o.global_fit = fit;
+    const est::RegistrationResult global = est::register_point_clouds(bun0, bun4, o);
+    EXPECT_LT(angle_between(global.rotation, local.rotation), 1.0 * kDeg);
+    EXPECT_LT((global.translation - local.translation).norm(), 2e-3);  // 2 mm on a 15 cm bunny
+  }
+}
+
+}  // namespace end_to_end
 
 }  // namespace
