@@ -22,7 +22,8 @@
 // radius, found by a k-nearest search (O(log N + k) per point, as Open3D's
 // hybrid search), so the whole is O(N (log N + k)) whatever the radius.
 // Every column is computed on its own from the same inputs: the result does
-// not depend on the thread count.
+// not depend on the thread count. Memory: the neighbourhoods, at most
+// kMaxNeighbors pairs per point, are kept between the two passes.
 #include <cmath>
 #include <cstdint>
 #include <string>
@@ -129,40 +130,45 @@ Eigen::Matrix<double, 33, Eigen::Dynamic> fpfh_features(const PointCloud& cloud,
   const registration::KdTree tree(cloud.points);
   const int workers = registration::worker_count(threads, static_cast<std::size_t>(n));
 
-  // Pass 1: SPFH of every point, each sub-histogram in percent.
+  // Pass 1: SPFH of every point, each sub-histogram in percent. Each
+  // worker keeps the neighbourhoods of its own contiguous chunk for pass 2
+  // (the same split: parallel_for's chunks depend only on n and workers).
   Eigen::Matrix<double, 33, Eigen::Dynamic> spfh = Eigen::Matrix<double, 33, Eigen::Dynamic>::Zero(33, n);
   std::vector<int> usable(static_cast<std::size_t>(n), 0);
-  registration::parallel_for(static_cast<std::size_t>(n), workers, [&](std::size_t begin, std::size_t end, int) {
+  std::vector<std::vector<std::pair<std::uint32_t, double>>> kept(static_cast<std::size_t>(workers));
+  std::vector<std::size_t> first(static_cast<std::size_t>(n) + 1, 0), count(static_cast<std::size_t>(n), 0);
+  registration::parallel_for(static_cast<std::size_t>(n), workers, [&](std::size_t begin, std::size_t end, int w) {
     std::vector<std::uint32_t> indices;
     std::vector<double> squared;
     std::vector<std::pair<std::uint32_t, double>> near;
+    auto& mine = kept[static_cast<std::size_t>(w)];
     for (std::size_t s = begin; s < end; ++s) {
       const Eigen::Index i = static_cast<Eigen::Index>(s);
       neighbours(tree, cloud.points, i, radius, indices, squared, near);
       double* h = spfh.col(i).data();
-      int count = 0;
+      int pairs = 0;
       for (const auto& nb : near)
-        count +=
+        pairs +=
             add_pair(cloud.points.col(i), normals.col(i), cloud.points.col(nb.first), normals.col(nb.first), h) ? 1 : 0;
-      usable[s] = count;
-      if (count > 0) spfh.col(i) *= 100.0 / count;
+      usable[s] = pairs;
+      if (pairs > 0) spfh.col(i) *= 100.0 / pairs;
+      first[s] = mine.size();
+      count[s] = near.size();
+      mine.insert(mine.end(), near.begin(), near.end());
     }
   });
 
   // Pass 2: FPFH = own SPFH + the 1/omega-weighted neighbours' SPFH, the
-  // latter scaled to 100 per sub-histogram. The neighbourhoods are searched
-  // again rather than stored (memory O(33 N), not O(k N)).
-  registration::parallel_for(static_cast<std::size_t>(n), workers, [&](std::size_t begin, std::size_t end, int) {
-    std::vector<std::uint32_t> indices;
-    std::vector<double> squared;
-    std::vector<std::pair<std::uint32_t, double>> near;
+  // latter scaled to 100 per sub-histogram.
+  registration::parallel_for(static_cast<std::size_t>(n), workers, [&](std::size_t begin, std::size_t end, int w) {
+    const auto& mine = kept[static_cast<std::size_t>(w)];
     Eigen::Matrix<double, 33, 1> weighted;
     for (std::size_t s = begin; s < end; ++s) {
       if (usable[s] == 0) continue;  // no frame at this point: zero descriptor
       const Eigen::Index i = static_cast<Eigen::Index>(s);
-      neighbours(tree, cloud.points, i, radius, indices, squared, near);
       weighted.setZero();
-      for (const auto& nb : near) {
+      for (std::size_t k = first[s]; k < first[s] + count[s]; ++k) {
+        const auto& nb = mine[k];
         if (!(nb.second > 0.0) || usable[nb.first] == 0) continue;
         weighted += spfh.col(static_cast<Eigen::Index>(nb.first)) / nb.second;
       }
