@@ -13,9 +13,9 @@
 //  3. FPFH on both (features.cpp), radius options.feature_radius or 5 x voxel.
 //  4. Putative matches: MUTUAL nearest neighbours in the 33-D feature space
 //     (a nanoflann KD-tree of dynamic dimension per cloud; O(N log N) to
-//     build and, in practice, to query). No ratio test: FPFH on smooth
-//     surfaces has many near-equal descriptors, and the ratio test throws
-//     away most true matches there; mutuality keeps the precision.
+//     build and, in practice, to query), as Open3D's mutual filter and
+//     TEASER++'s examples; no ratio test. Points with an empty descriptor
+//     (no usable neighbour) are not matched.
 //  5. The robust fit, options.global_fit:
 //     - RANSAC (Fischler & Bolles 1981) over 3-match samples. A sample whose
 //       three pairwise source distances differ from the target ones by more
@@ -33,8 +33,8 @@
 //     - GNC-TLS (Yang, Antonante, Tzoumas & Carlone, "Graduated
 //       non-convexity for robust spatial perception", RA-L 2020): the
 //       truncated-least-squares fit reached by weighted Kabsch fits while the
-//       surrogate's parameter mu grows by 1.4 per step (the paper's Eq. 13
-//       weights). As TEASER++ does, the matches are first pruned to a large
+//       surrogate's parameter mu grows by 1.4 per step (the paper's
+//       closed-form TLS weights, TEASER++'s factor). As TEASER++ does, the matches are first pruned to a large
 //       set of mutually consistent ones (greedy maximal clique of the
 //       pairwise edge-length graph, at most kMaxCliqueMatches matches), since
 //       GNC alone breaks down at the outlier rates of feature matches.
@@ -43,7 +43,8 @@
 //     chance. Their mean count lambda (besides the hypothesis' own 3) is
 //     measured on kChanceSamples hypotheses formed as RANSAC forms them
 //     (edge-screened random triples of matches, Kabsch), leaving out those
-//     that agree with the answer. The answer is kept (found) when its
+//     that agree with the answer, by the Poisson zero-count estimate
+//     lambda = -ln(share with no extra inlier). The answer is kept (found) when its
 //     inliers beyond its 3 defining matches, k >= 3, satisfy
 //     budget x P(Poisson(lambda) >= k) <= kFalseAlarm: an a-contrario test
 //     (Moisan & Stival 2004) against every sample the budget allows. Pure
@@ -368,7 +369,7 @@ std::vector<int> consistent_clique(const MatchedPoints& m, double threshold, int
 
 /// GNC-TLS (Yang et al. 2020, Sec. V-B): min sum_i w_i r_i^2 + Phi_mu(w_i),
 /// starting from least squares with mu = cbar^2 / (2 r_max^2 - cbar^2),
-/// closed-form weights (their Eq. 13), mu *= 1.4 until every weight is 0 or 1.
+/// closed-form weights, mu *= 1.4 until every weight is 0 or 1.
 FitOutcome gnc_tls(const MatchedPoints& all, double threshold, const RegistrationOptions& options) {
   FitOutcome out;
   const double threshold2 = threshold * threshold;
