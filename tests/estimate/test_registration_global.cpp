@@ -210,6 +210,48 @@ TEST_P(CoarseAlignment, RecoversLargeRotationsWithNoiseAndOutliers) {
   }
 }
 
+TEST_P(CoarseAlignment, PartialOverlapOfTwoViews) {
+  // Two "views" of the surface: the source keeps x > -0.35, the target
+  // x < 0.35 (before its motion): about half of each is seen by the other.
+  std::mt19937_64 rng(900);
+  const Eigen::Matrix3Xd a = potato(3000, rng), b = potato(3000, rng);
+  auto keep = [](const Eigen::Matrix3Xd& p, bool positive) {
+    std::vector<Eigen::Index> kept;
+    for (Eigen::Index i = 0; i < p.cols(); ++i)
+      if (positive ? p(0, i) > -0.35 : p(0, i) < 0.35) kept.push_back(i);
+    Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(kept.size()));
+    for (std::size_t k = 0; k < kept.size(); ++k) out.col(static_cast<Eigen::Index>(k)) = p.col(kept[k]);
+    return out;
+  };
+  const Eigen::Matrix3d r = rotation_about(Eigen::Vector3d(-0.4, 0.6, 1.0), 150.0 * kDeg);
+  const Eigen::Vector3d t(0.5, 0.0, -0.25);
+  est::PointCloud source, target;
+  source.points = keep(a, true);
+  target.points = (r * keep(b, false)).colwise() + t;
+  est::RegistrationOptions o;
+  o.global_fit = GetParam();
+  const auto coarse = est::registration::global_coarse_alignment(source, target, o);
+  ASSERT_TRUE(coarse.found) << (coarse.warnings.empty() ? "" : coarse.warnings.front());
+  EXPECT_LT(angle_between(coarse.rotation, r), 5.0 * kDeg);
+  EXPECT_LT((coarse.translation - t).norm(), 0.1);
+}
+
+TEST(CoarseAlignmentBudget, OneSampleIsAllRansacDraws) {
+  const Pair p = make_pair(rotation_about(Eigen::Vector3d(1, 0, 1), 1.0), Eigen::Vector3d::Zero(), 0.25, 55);
+  est::RegistrationOptions o;
+  o.global_max_iterations = 1;
+  const auto coarse = est::registration::global_coarse_alignment(p.source, p.target, o);
+  // One draw of 3 matches at ~15% inliers is almost surely wrong or
+  // rejected by the edge check: not found, or a budget warning.
+  if (coarse.found) {
+    bool budget = false;
+    for (const auto& w : coarse.warnings) budget = budget || w.find("budget") != std::string::npos;
+    EXPECT_TRUE(budget);
+  } else {
+    EXPECT_FALSE(coarse.warnings.empty());
+  }
+}
+
 TEST(CoarseAlignmentVoxel, FarOutliersDoNotSetTheAutomaticVoxel) {
   Pair p = make_pair(rotation_about(Eigen::Vector3d(0, 1, 0), 2.0), Eigen::Vector3d(0.1, 0.2, 0.3), 0.1, 77);
   // Three points a kilometre away: the bounding box would be ~1000 times the
