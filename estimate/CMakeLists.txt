@@ -15,6 +15,10 @@ rotkit_add_module(estimate
     src/registration/registry.cpp
     src/registration/kdtree.cpp
     src/registration/icp.cpp
+    src/registration/icp_covariance.cpp
+    src/registration/normals.cpp
+    src/registration/voxel.cpp
+    src/registration/worker_pool.cpp
     src/registration/global.cpp
   PUBLIC_DEPS rotkit::core
   # Ceres and OpenGV are used only inside src/: no installed estimate header

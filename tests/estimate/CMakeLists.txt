@@ -3,4 +3,5 @@
 rotkit_add_test(rotkit_estimate_tests
   SOURCES test_point_set.cpp test_wahba.cpp test_robust.cpp test_scale_free.cpp
     test_solvers.cpp test_vector_attitude.cpp test_public_headers.cpp test_trajectory_evaluation.cpp
+    test_registration_icp.cpp
   LIBS rotkit::estimate rotkit_opengv_wrapper)

@@ -21,6 +21,24 @@ struct ColumnCloud {
 };
 using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, ColumnCloud>, ColumnCloud, 3,
                                                  std::uint32_t>;
+// nanoflann result set keeping the single nearest point within a bound: the
+// bound is the initial worst distance, so cells beyond it are never visited.
+struct NearestWithinResult {
+  double worst;
+  std::uint32_t index = 0;
+  bool found = false;
+  double worstDist() const { return worst; }
+  bool addPoint(double squared_distance, std::uint32_t i) {
+    if (squared_distance < worst) {
+      worst = squared_distance;
+      index = i;
+      found = true;
+    }
+    return true;
+  }
+  bool full() const { return found; }
+  std::size_t size() const { return found ? 1 : 0; }
+};
 }  // namespace
 
 struct KdTree::Impl {
@@ -42,6 +60,17 @@ bool KdTree::nearest(const Eigen::Vector3d& query, std::uint32_t& index, double&
   result.init(&index, &squared_distance);
   impl_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
   return result.size() == 1;
+}
+
+bool KdTree::nearest_within(const Eigen::Vector3d& query, double max_squared_distance, std::uint32_t& index,
+                            double& squared_distance) const {
+  if (points_.cols() == 0) return false;
+  NearestWithinResult result{max_squared_distance};
+  impl_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
+  if (!result.found) return false;
+  index = result.index;
+  squared_distance = result.worst;
+  return true;
 }
 
 std::size_t KdTree::knn(const Eigen::Vector3d& query, std::size_t k, std::vector<std::uint32_t>& indices,

@@ -27,6 +27,11 @@ class KdTree {
 
   /// The nearest point: its index and squared distance; false when empty.
   bool nearest(const Eigen::Vector3d& query, std::uint32_t& index, double& squared_distance) const;
+  /// The nearest point at squared distance strictly below
+  /// `max_squared_distance`: false when there is none. Faster than nearest() for far
+  /// queries (the search prunes every cell beyond the bound; ICP's gate).
+  bool nearest_within(const Eigen::Vector3d& query, double max_squared_distance, std::uint32_t& index,
+                      double& squared_distance) const;
   /// The k nearest (fewer when the tree is smaller), ascending distance.
   /// indices/squared_distances are resized to the count found.
   std::size_t knn(const Eigen::Vector3d& query, std::size_t k, std::vector<std::uint32_t>& indices,

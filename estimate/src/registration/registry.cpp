@@ -76,6 +76,8 @@ void check_options(const RegistrationOptions& o) {
   if (!(o.rotation_tolerance >= 0.0) || !(o.translation_tolerance >= 0.0) || !(o.relative_rmse >= 0.0))
     bad("tolerances", "must be >= 0");
   if (o.normal_neighbors < 3) bad("normal_neighbors", "must be >= 3");
+  if (!(o.degeneracy_threshold > 0.0 && o.degeneracy_threshold < 1.0))
+    bad("degeneracy_threshold", "must be in (0, 1), got " + format_number(o.degeneracy_threshold));
   if (!(o.feature_radius >= 0.0) || !std::isfinite(o.feature_radius)) bad("feature_radius", "must be finite and >= 0");
   if (!(o.feature_normal_radius >= 0.0) || !std::isfinite(o.feature_normal_radius))
     bad("feature_normal_radius", "must be finite and >= 0");

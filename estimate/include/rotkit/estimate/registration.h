@@ -75,7 +75,9 @@ struct RegistrationOptions {
   /// IRLS weights of the correspondences (LossKind::none: least squares).
   RobustLoss loss;
   /// Trimmed ICP: the fraction in (0, 1] of the correspondences kept in each
-  /// iteration, the closest ones (the expected overlap of the scans).
+  /// iteration, the closest ones (the expected overlap of the scans):
+  /// ceil(overlap x N) of the level's N source points, Chetverikov's xi,
+  /// among those within max_correspondence_distance.
   double overlap = 1.0;
   /// Per ICP run (per voxel level).
   int max_iterations = 50;
@@ -89,7 +91,9 @@ struct RegistrationOptions {
   double translation_tolerance = 1e-7;
   double relative_rmse = 1e-7;
 
-  /// Neighbours of the PCA normals and of the generalized-ICP covariances.
+  /// Neighbours of the PCA normals and of the generalized-ICP covariances
+  /// (C = I - (1 - 1e-3) n n^T from the normal; a cloud's own normals are
+  /// used when it has them, else they are estimated per level).
   int normal_neighbors = 20;
 
   /// Global method: FPFH radius (0 = 5 x the coarsest voxel size, or 5% of
@@ -102,6 +106,14 @@ struct RegistrationOptions {
   double global_inlier_threshold = 0.0;
   int global_max_iterations = 100000;
   unsigned seed = 12345;
+
+  /// The degeneracy report's relative eigenvalue threshold (DegeneracyReport).
+  /// 1e-2: PCA normals on a curved surface are tilted by their neighbourhood's
+  /// skew (~ (radius of the neighbourhood / radius of curvature)^2 in the
+  /// eigenvalue ratio: measured 3e-4..6e-4 on a sphere and a cylinder of
+  /// 3000 points), while constrained shapes (a box, a bumpy surface, a
+  /// blob) give >= 4e-2: 1e-2 separates them with margin on both sides.
+  double degeneracy_threshold = 1e-2;
 
   /// Worker threads (0 = every hardware thread). Results do not depend on it.
   int threads = 0;
@@ -117,11 +129,36 @@ struct RegistrationOptions {
 struct DegeneracyReport {
   Vector6d eigenvalues = Vector6d::Zero();   ///< ascending, scaled as above
   Matrix6d eigenvectors = Matrix6d::Zero();  ///< columns, (e, d) order
-  double relative_threshold = 1e-3;
+  double relative_threshold = 1e-2;  ///< RegistrationOptions::degeneracy_threshold
   bool degenerate = false;
   /// One line per free direction, e.g. "translation along (0, 0, 1)",
-  /// "rotation about (0, 0, 1)"; empty when the transform is constrained.
+  /// "rotation about (0, 0, 1) through (0, 0.5, 0)"; empty when the transform
+  /// is constrained.
   std::vector<std::string> free_directions;
+
+  // How the report is computed (additions to the skeleton):
+  // - the Hessian is the point-to-plane one at the answer for EVERY method,
+  //   sum w J^T J with J = n^T R [-[s]x, I] over the kept correspondences and
+  //   the target's normals (the constraints of the geometry itself; a
+  //   point-to-point Hessian with frozen correspondences is never singular);
+  // - it is expressed about `center` (the kept source points' centroid, so
+  //   that a rotation about the object is not mixed with a translation) with
+  //   the translation in units of `radius` (their RMS distance to it): the
+  //   eigenvectors are in (e, d' / radius) with d' = d - center x e;
+  // - estimate_translation = false: only the 3x3 rotation block about the
+  //   origin is analysed (the translation block is set to its largest
+  //   eigenvalue: a fixed translation is never free);
+  // - the free eigenspace is split into rotations and translations (an SVD
+  //   of its rotation rows) and each part given the basis nearest the
+  //   coordinate axes, so that a plane z = 0 reads "translation along
+  //   (1, 0, 0)", "translation along (0, 1, 0)", "rotation about (0, 0, 1)".
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  double radius = 1.0;
+  /// The free directions as vectors, in the source frame: unit translations,
+  /// unit rotation axes and one point on each axis (parallel to the axes).
+  std::vector<Eigen::Vector3d> free_translations;
+  std::vector<Eigen::Vector3d> free_rotation_axes;
+  std::vector<Eigen::Vector3d> free_rotation_points;
 };
 
 struct RegistrationResult {
@@ -142,6 +179,13 @@ struct RegistrationResult {
   bool converged = false;  ///< the finest level met its tolerance
   /// The Gauss-Newton Hessian's inverse times the residual variance, in the
   /// header's right tangent; has_covariance false when it is singular.
+  /// sigma^2 = sum w r^2 / (sum w - 6) over the kept correspondences (w the
+  /// IRLS weights; 3 parameters when estimate_translation is false, and then
+  /// only the rotation block is non-zero). Point-to-point and point-to-plane
+  /// use the point-to-plane Hessian and residuals (see DegeneracyReport),
+  /// generalized its own Mahalanobis Hessian J^T M J, r^T M r (M scaled so
+  /// that r^T M r is the squared distance along a shared normal). Trimming
+  /// makes sigma^2 somewhat optimistic (the largest residuals are dropped).
   bool has_covariance = false;
   Matrix6d covariance = Matrix6d::Zero();
   DegeneracyReport degeneracy;

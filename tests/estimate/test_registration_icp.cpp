@@ -1,0 +1,721 @@
+// The local ICP engine of registration.h: recovery of known transforms by
+// point-to-point, point-to-plane and generalized ICP (noise, outliers with a
+// robust loss, partial overlap with trimming, rotation only, coarse to fine),
+// the degeneracy report on a plane, a cylinder and a sphere, the covariance
+// against Monte Carlo, independence of the thread count, bad options, the
+// building blocks (voxel grid against brute force, normals against the
+// analytic ones) and the real bunny scans.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <random>
+#include <sstream>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include "rotkit/core/core.h"
+#include "rotkit/estimate/registration.h"
+
+namespace est = rotkit::estimate;
+
+namespace {
+
+constexpr double kDegree = 3.14159265358979323846 / 180.0;
+
+double angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) { return rotkit::geodesic_distance(a, b); }
+
+Eigen::Vector3d uniform_direction(std::mt19937_64& rng) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Eigen::Vector3d v(normal(rng), normal(rng), normal(rng));
+  return v.normalized();
+}
+
+// ---- synthetic surfaces: n random samples each (independent draws give
+// different samplings of one surface, as two scans do) ----
+
+/// A closed, irregular "bunny-like" blob of radius ~1: r(u) = 1 + bumps(u).
+Eigen::Matrix3Xd blob(int n, std::mt19937_64& rng) {
+  Eigen::Matrix3Xd p(3, n);
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3d u = uniform_direction(rng);
+    const double r = 1.0 + 0.25 * std::sin(3.0 * u.x() + 0.4) * std::cos(2.0 * u.y()) + 0.15 * std::sin(4.0 * u.z() + 1.0) +
+                     0.1 * u.x() * u.y();
+    p.col(i) = Eigen::Vector3d(1.3 * r * u.x(), r * u.y(), 0.8 * r * u.z());
+  }
+  return p;
+}
+
+/// An open bumpy height field over [-1, 1]^2.
+Eigen::Matrix3Xd bumpy_surface(int n, std::mt19937_64& rng, double x_min = -1.0, double x_max = 1.0) {
+  std::uniform_real_distribution<double> ux(x_min, x_max), uy(-1.0, 1.0);
+  Eigen::Matrix3Xd p(3, n);
+  for (int i = 0; i < n; ++i) {
+    const double x = ux(rng), y = uy(rng);
+    p.col(i) = Eigen::Vector3d(x, y, 0.25 * std::sin(3.0 * x + 0.5) * std::cos(2.5 * y) + 0.1 * x * y);
+  }
+  return p;
+}
+
+/// The surface of the box [-a, a] x [-b, b] x [-c, c], area-uniform.
+Eigen::Matrix3Xd box(int n, std::mt19937_64& rng, double a = 1.0, double b = 0.7, double c = 0.4) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0), pick(0.0, 1.0);
+  const double areas[3] = {b * c, a * c, a * b};  // faces normal to x, y, z
+  const double total = areas[0] + areas[1] + areas[2];
+  const Eigen::Vector3d half(a, b, c);
+  Eigen::Matrix3Xd p(3, n);
+  for (int i = 0; i < n; ++i) {
+    const double r = pick(rng) * total;
+    const int axis = r < areas[0] ? 0 : (r < areas[0] + areas[1] ? 1 : 2);
+    Eigen::Vector3d q(u(rng) * a, u(rng) * b, u(rng) * c);
+    q(axis) = (pick(rng) < 0.5 ? -1.0 : 1.0) * half(axis);
+    p.col(i) = q;
+  }
+  return p;
+}
+
+Eigen::Matrix3Xd plane(int n, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Eigen::Matrix3Xd p(3, n);
+  for (int i = 0; i < n; ++i) p.col(i) = Eigen::Vector3d(u(rng), u(rng), 0.0);
+  return p;
+}
+
+/// Cylinder of radius 0.5 about the z axis through (0.3, -0.2, 0), z in [-1, 1].
+Eigen::Matrix3Xd cylinder(int n, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> angle(0.0, 2.0 * 3.14159265358979323846), z(-1.0, 1.0);
+  Eigen::Matrix3Xd p(3, n);
+  for (int i = 0; i < n; ++i) {
+    const double a = angle(rng);
+    p.col(i) = Eigen::Vector3d(0.3 + 0.5 * std::cos(a), -0.2 + 0.5 * std::sin(a), z(rng));
+  }
+  return p;
+}
+
+const Eigen::Vector3d kSphereCenter(0.2, 0.1, -0.3);
+Eigen::Matrix3Xd sphere(int n, std::mt19937_64& rng) {
+  Eigen::Matrix3Xd p(3, n);
+  for (int i = 0; i < n; ++i) p.col(i) = kSphereCenter + 0.8 * uniform_direction(rng);
+  return p;
+}
+
+Eigen::Matrix3Xd add_noise(Eigen::Matrix3Xd p, double sigma, std::mt19937_64& rng) {
+  std::normal_distribution<double> normal(0.0, sigma);
+  if (sigma > 0.0)
+    for (Eigen::Index i = 0; i < p.cols(); ++i) p.col(i) += Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+  return p;
+}
+
+rotkit::PointCloud cloud(const Eigen::Matrix3Xd& points) {
+  rotkit::PointCloud c;
+  c.points = points;
+  return c;
+}
+
+/// A registration problem with a known answer: target ~ R source + t.
+struct Pair {
+  rotkit::PointCloud source, target;
+  Eigen::Matrix3d rotation;
+  Eigen::Vector3d translation;
+};
+
+/// target = samples a + noise; source = T^-1 (samples b) + noise.
+Pair make_pair(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b, const Eigen::Matrix3d& r, const Eigen::Vector3d& t,
+               double noise, std::mt19937_64& rng) {
+  Pair p;
+  p.rotation = r;
+  p.translation = t;
+  p.target = cloud(add_noise(a, noise, rng));
+  p.source = cloud(add_noise(r.transpose() * (b.colwise() - t), noise, rng));
+  return p;
+}
+
+Eigen::Matrix3d rotation_of(double degrees, const Eigen::Vector3d& axis) {
+  return rotkit::so3::exp(Eigen::Vector3d(axis.normalized() * degrees * kDegree));
+}
+
+/// Point-to-point ICP has no notion of the surface between the samples: on
+/// two independent samplings it converges slowly and to within ~ the spacing
+/// (a known limit of Besl & McKay's method). It is tested on one sampling
+/// seen twice with independent noise (the benchmark's "shared cloud moved by
+/// a known transform"), the surface methods on two independent samplings.
+template <class Generator>
+std::pair<Eigen::Matrix3Xd, Eigen::Matrix3Xd> samplings(est::RegistrationMethod method, Generator&& generate) {
+  Eigen::Matrix3Xd a = generate();
+  if (method == est::RegistrationMethod::point_to_point) return {a, a};
+  return {a, generate()};
+}
+
+const std::vector<est::RegistrationMethod> kLocalMethods = {est::RegistrationMethod::point_to_point,
+                                                            est::RegistrationMethod::point_to_plane,
+                                                            est::RegistrationMethod::generalized};
+
+void expect_proper_result(const est::RegistrationResult& r) {
+  EXPECT_NEAR(r.rotation.determinant(), 1.0, 1e-12);
+  EXPECT_LT((r.rotation.transpose() * r.rotation - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  EXPECT_GE(r.quaternion.w(), 0.0);
+  EXPECT_LT((r.quaternion.toRotationMatrix() - r.rotation).norm(), 1e-12);
+}
+
+// ---- building blocks ----
+
+TEST(VoxelDownsample, CentroidsMatchBruteForceInKeyOrder) {
+  std::mt19937_64 rng(1);
+  rotkit::PointCloud c = cloud(add_noise(blob(3000, rng), 0.0, rng));
+  c.points.colwise() += Eigen::Vector3d(1e4, -2e4, 5.0);  // far from the origin
+  c.normals = c.points;
+  c.normals.colwise() -= Eigen::Vector3d(1e4, -2e4, 5.0);
+  c.normals.colwise().normalize();
+  const double voxel = 0.2;
+  const rotkit::PointCloud d = est::voxel_downsample(c, voxel);
+  // Brute force: std::map over the same cell keys (counted from the lower corner).
+  const Eigen::Vector3d lower = c.points.rowwise().minCoeff();
+  std::map<std::tuple<long, long, long>, std::pair<Eigen::Vector3d, int>> cells;
+  std::map<std::tuple<long, long, long>, Eigen::Vector3d> normals;
+  for (Eigen::Index i = 0; i < c.points.cols(); ++i) {
+    const Eigen::Vector3d o = (c.points.col(i) - lower) / voxel;
+    const auto key = std::make_tuple(static_cast<long>(std::floor(o.x())), static_cast<long>(std::floor(o.y())),
+                                     static_cast<long>(std::floor(o.z())));
+    auto& cell = cells[key];
+    if (cell.second == 0) cell.first.setZero();
+    cell.first += c.points.col(i);
+    ++cell.second;
+    auto it = normals.find(key);
+    if (it == normals.end()) normals[key] = c.normals.col(i);
+    else it->second += c.normals.col(i);
+  }
+  ASSERT_EQ(d.points.cols(), static_cast<Eigen::Index>(cells.size()));
+  ASSERT_TRUE(d.has_normals());
+  Eigen::Index k = 0;
+  for (const auto& [key, cell] : cells) {  // std::map: lexicographic key order
+    EXPECT_LT((d.points.col(k) - cell.first / cell.second).norm(), 1e-9) << k;
+    EXPECT_LT((d.normals.col(k) - normals[key].normalized()).norm(), 1e-12) << k;
+    ++k;
+  }
+  // The output does not depend on the input's order.
+  std::vector<Eigen::Index> order(static_cast<std::size_t>(c.points.cols()));
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<Eigen::Index>(i);
+  std::shuffle(order.begin(), order.end(), rng);
+  rotkit::PointCloud shuffled;
+  shuffled.points.resize(3, c.points.cols());
+  shuffled.normals.resize(3, c.points.cols());
+  for (std::size_t i = 0; i < order.size(); ++i) {
+    shuffled.points.col(static_cast<Eigen::Index>(i)) = c.points.col(order[i]);
+    shuffled.normals.col(static_cast<Eigen::Index>(i)) = c.normals.col(order[i]);
+  }
+  const rotkit::PointCloud e = est::voxel_downsample(shuffled, voxel);
+  ASSERT_EQ(e.points.cols(), d.points.cols());
+  EXPECT_LT((e.points - d.points).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+TEST(VoxelDownsample, BadInputAndEdgeCases) {
+  rotkit::PointCloud c = cloud(Eigen::Matrix3Xd::Zero(3, 4));
+  for (double bad : {0.0, -1.0, std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()})
+    EXPECT_THROW(est::voxel_downsample(c, bad), rotkit::InvalidInput) << bad;
+  EXPECT_EQ(est::voxel_downsample(c, 1.0).points.cols(), 1);  // one voxel
+  EXPECT_EQ(est::voxel_downsample(rotkit::PointCloud{}, 1.0).points.cols(), 0);
+  c.points(1, 2) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(est::voxel_downsample(c, 1.0), rotkit::InvalidInput);
+  // A voxel far smaller than the extent's precision is refused, not a wrap-around.
+  rotkit::PointCloud wide = cloud(Eigen::Matrix3Xd::Zero(3, 2));
+  wide.points(0, 1) = 1e300;
+  EXPECT_THROW(est::voxel_downsample(wide, 1e-300), rotkit::InvalidInput);
+}
+
+TEST(EstimateNormals, SphereNormalsAreRadialAndFaceTheViewpoint) {
+  std::mt19937_64 rng(2);
+  const Eigen::Matrix3Xd p = sphere(3000, rng);
+  // Viewpoint at the centre: every normal points inwards.
+  const Eigen::Matrix3Xd n = est::estimate_normals(p, 15, kSphereCenter, 2);
+  double worst = 0.0;
+  for (Eigen::Index i = 0; i < p.cols(); ++i) {
+    const Eigen::Vector3d inward = (kSphereCenter - p.col(i)).normalized();
+    EXPECT_NEAR(n.col(i).norm(), 1.0, 1e-12);
+    worst = std::max(worst, std::acos(std::min(1.0, n.col(i).dot(inward))));
+  }
+  EXPECT_LT(worst, 5.0 * kDegree);
+  // A plane: exact normals, oriented to a viewpoint below it.
+  const Eigen::Matrix3Xd q = plane(500, rng);
+  const Eigen::Matrix3Xd m = est::estimate_normals(q, 10, Eigen::Vector3d(0, 0, -5), 1);
+  for (Eigen::Index i = 0; i < q.cols(); ++i) EXPECT_NEAR(m(2, i), -1.0, 1e-12);
+  // Independent of the thread count.
+  EXPECT_EQ(est::estimate_normals(p, 15, kSphereCenter, 1), est::estimate_normals(p, 15, kSphereCenter, 3));
+  EXPECT_THROW(est::estimate_normals(p, 2), rotkit::InvalidInput);
+  EXPECT_THROW(est::estimate_normals(Eigen::Matrix3Xd::Zero(3, 2), 5), rotkit::InvalidInput);
+}
+
+// ---- recovery of known transforms ----
+
+TEST(Icp, EveryMethodRecoversKnownTransformsWithNoise) {
+  std::mt19937_64 rng(3);
+  for (double degrees : {5.0, 15.0, 30.0}) {
+    const Eigen::Matrix3d r = rotation_of(degrees, uniform_direction(rng));
+    const Eigen::Vector3d t = 0.1 * uniform_direction(rng);
+    for (est::RegistrationMethod method : kLocalMethods) {
+      const auto [a, b] = samplings(method, [&] { return blob(3000, rng); });
+      const Pair pair = make_pair(a, b, r, t, 0.003, rng);
+      est::RegistrationOptions o;
+      o.method = method;
+      o.voxel_sizes = {0.1, 0.03};  // automatic gate: 3 voxels
+      o.max_iterations = 60;
+      const est::RegistrationResult res = est::register_point_clouds(pair.source, pair.target, o);
+      const std::string what = std::string(est::to_string(method)) + " at " + std::to_string(degrees) + " deg";
+      expect_proper_result(res);
+      EXPECT_LT(angle_between(res.rotation, r), 0.25 * kDegree) << what;
+      EXPECT_LT((res.translation - t).norm(), 0.005) << what;
+      EXPECT_GT(res.fitness, 0.95) << what;
+      EXPECT_TRUE(res.converged) << what;
+      EXPECT_FALSE(res.degeneracy.degenerate) << what;
+      EXPECT_TRUE(res.has_covariance) << what;
+      EXPECT_STREQ(res.method, est::to_string(method));
+      EXPECT_DOUBLE_EQ(res.max_correspondence_distance, 0.09);
+      // Open3D's inlier RMSE, recomputed by brute force at the answer on the
+      // finest level's clouds.
+      const rotkit::PointCloud source_level = est::voxel_downsample(pair.source, 0.03);
+      const rotkit::PointCloud target_level = est::voxel_downsample(pair.target, 0.03);
+      const Eigen::Matrix3Xd moved = (res.rotation * source_level.points).colwise() + res.translation;
+      double squares = 0.0;
+      std::size_t inliers = 0;
+      for (Eigen::Index i = 0; i < moved.cols(); ++i) {
+        const double d2 = (target_level.points.colwise() - moved.col(i)).colwise().squaredNorm().minCoeff();
+        if (d2 < 0.09 * 0.09) {
+          squares += d2;
+          ++inliers;
+        }
+      }
+      EXPECT_NEAR(res.inlier_rmse, std::sqrt(squares / static_cast<double>(inliers)), 1e-12) << what;
+      EXPECT_EQ(res.correspondences, inliers) << what;
+      EXPECT_DOUBLE_EQ(res.fitness, static_cast<double>(inliers) / static_cast<double>(moved.cols())) << what;
+    }
+  }
+}
+
+TEST(Icp, OpenSurfaceAndBoxWithoutVoxelsGivenGate) {
+  std::mt19937_64 rng(4);
+  const Eigen::Matrix3d r = rotation_of(12.0, Eigen::Vector3d(1, -2, 0.5));
+  const Eigen::Vector3d t(0.05, -0.08, 0.03);
+  for (int shape = 0; shape < 2; ++shape) {
+    for (est::RegistrationMethod method : kLocalMethods) {
+      const auto [a, b] =
+          samplings(method, [&] { return shape == 0 ? bumpy_surface(3000, rng) : box(3000, rng); });
+      const Pair pair = make_pair(a, b, r, t, 0.002, rng);
+      est::RegistrationOptions o;
+      o.method = method;
+      o.max_correspondence_distance = 0.4;
+      o.max_iterations = 100;
+      const est::RegistrationResult res = est::register_point_clouds(pair.source, pair.target, o);
+      const std::string what = std::string(est::to_string(method)) + (shape == 0 ? " bumpy" : " box");
+      EXPECT_LT(angle_between(res.rotation, r), 0.25 * kDegree) << what;
+      EXPECT_LT((res.translation - t).norm(), 0.005) << what;
+      EXPECT_FALSE(res.degeneracy.degenerate) << what;
+    }
+  }
+}
+
+TEST(Icp, NoiseFreeIdenticalSamplesAreExact) {
+  std::mt19937_64 rng(5);
+  const Eigen::Matrix3Xd a = blob(2000, rng);
+  const Eigen::Matrix3d r = rotation_of(8.0, Eigen::Vector3d(0.3, 1, 0.2));
+  const Eigen::Vector3d t(0.02, 0.01, -0.03);
+  const Pair pair = make_pair(a, a, r, t, 0.0, rng);
+  for (est::RegistrationMethod method : kLocalMethods) {
+    est::RegistrationOptions o;
+    o.method = method;
+    o.max_correspondence_distance = 0.3;
+    o.max_iterations = 100;
+    const est::RegistrationResult res = est::register_point_clouds(pair.source, pair.target, o);
+    EXPECT_LT(angle_between(res.rotation, r), 1e-7) << est::to_string(method);
+    EXPECT_LT((res.translation - t).norm(), 1e-7) << est::to_string(method);
+    EXPECT_NEAR(res.fitness, 1.0, 1e-12);
+    EXPECT_LT(res.inlier_rmse, 1e-7);
+  }
+}
+
+TEST(Icp, OutliersWithARobustLoss) {
+  std::mt19937_64 rng(6);
+  const Eigen::Matrix3d r = rotation_of(10.0, Eigen::Vector3d(-1, 0.5, 1));
+  const Eigen::Vector3d t(0.04, 0.02, -0.05);
+  for (est::RegistrationMethod method : kLocalMethods) {
+    const auto [a, b] = samplings(method, [&] { return blob(3000, rng); });
+    Pair pair = make_pair(a, b, r, t, 0.003, rng);
+    // A third of the source replaced by points off one side of the blob
+    // (x in [0.8, 1.8]: many land within the gate of some target point,
+    // gross false matches that all pull the same way).
+    std::uniform_real_distribution<double> ux(0.8, 1.8), u(-1.0, 1.0);
+    for (Eigen::Index i = 0; i < pair.source.points.cols(); i += 3)
+      pair.source.points.col(i) = Eigen::Vector3d(ux(rng), u(rng), u(rng));
+    est::RegistrationOptions o;
+    o.method = method;
+    o.max_correspondence_distance = 0.25;
+    o.max_iterations = 80;
+    const est::RegistrationResult plain = est::register_point_clouds(pair.source, pair.target, o);
+    o.loss = rotkit::parse_robust_loss("cauchy:0.01");
+    const est::RegistrationResult robust = est::register_point_clouds(pair.source, pair.target, o);
+    const double plain_error = angle_between(plain.rotation, r), robust_error = angle_between(robust.rotation, r);
+    EXPECT_LT(robust_error, 0.3 * kDegree) << est::to_string(method);
+    EXPECT_LT((robust.translation - t).norm(), 0.005) << est::to_string(method);
+    EXPECT_GT(plain_error, 2.0 * robust_error) << est::to_string(method);
+  }
+}
+
+TEST(Icp, PartialOverlapWithTrimming) {
+  std::mt19937_64 rng(7);
+  const Eigen::Matrix3d r = rotation_of(10.0, Eigen::Vector3d(0.2, 1, -0.4));
+  const Eigen::Vector3d t(0.06, -0.03, 0.02);
+  // Two scans of the bumpy surface: the target sees x > -0.4, the source
+  // x < 0.4; 57% of each lies in the common strip.
+  auto keep = [](const Eigen::Matrix3Xd& p, bool target) {
+    Eigen::Matrix3Xd out(3, p.cols());
+    Eigen::Index m = 0;
+    for (Eigen::Index i = 0; i < p.cols(); ++i)
+      if (target ? p(0, i) > -0.4 : p(0, i) < 0.4) out.col(m++) = p.col(i);
+    out.conservativeResize(3, m);
+    return out;
+  };
+  for (est::RegistrationMethod method : kLocalMethods) {
+    const auto [a, b] = samplings(method, [&] { return bumpy_surface(4000, rng); });
+    const Pair pair = make_pair(keep(a, true), keep(b, false), r, t, 0.002, rng);
+    est::RegistrationOptions o;
+    o.method = method;
+    o.max_correspondence_distance = 0.5;  // a generous gate lets the far parts pull
+    o.max_iterations = 100;
+    const est::RegistrationResult untrimmed = est::register_point_clouds(pair.source, pair.target, o);
+    o.overlap = 0.5;
+    const est::RegistrationResult trimmed = est::register_point_clouds(pair.source, pair.target, o);
+    const double trimmed_error = angle_between(trimmed.rotation, r);
+    EXPECT_LT(trimmed_error, 0.25 * kDegree) << est::to_string(method);
+    EXPECT_LT((trimmed.translation - t).norm(), 0.005) << est::to_string(method);
+    EXPECT_LT(trimmed_error, angle_between(untrimmed.rotation, r)) << est::to_string(method);
+  }
+}
+
+TEST(Icp, RotationOnlyKeepsTheTranslation) {
+  std::mt19937_64 rng(8);
+  const Eigen::Matrix3d r = rotation_of(20.0, Eigen::Vector3d(1, 1, 0));
+  const Eigen::Vector3d t(0.3, -0.2, 0.1);  // known, given as the initial translation
+  for (est::RegistrationMethod method : kLocalMethods) {
+    const auto [a, b] = samplings(method, [&] { return blob(3000, rng); });
+    const Pair pair = make_pair(a, b, r, t, 0.003, rng);
+    est::RegistrationOptions o;
+    o.method = method;
+    o.estimate_translation = false;
+    o.initial_translation = t;
+    o.voxel_sizes = {0.1, 0.03};
+    const est::RegistrationResult res = est::register_point_clouds(pair.source, pair.target, o);
+    EXPECT_LT(angle_between(res.rotation, r), 0.25 * kDegree) << est::to_string(method);
+    EXPECT_EQ(res.translation, t) << est::to_string(method);
+    ASSERT_TRUE(res.has_covariance);
+    EXPECT_EQ(res.covariance.bottomRows<3>(), (Eigen::Matrix<double, 3, 6>::Zero()));
+    EXPECT_GT((res.covariance.topLeftCorner<3, 3>().trace()), 0.0);
+  }
+}
+
+// ---- trust: degeneracy and covariance ----
+
+/// Registers a noisy copy of a shape onto another sampling of it (identity truth).
+est::RegistrationResult register_shape(const Eigen::Matrix3Xd& a, const Eigen::Matrix3Xd& b,
+                                       est::RegistrationMethod method, std::mt19937_64& rng) {
+  est::RegistrationOptions o;
+  o.method = method;
+  o.max_correspondence_distance = 0.2;
+  o.max_iterations = 30;
+  return est::register_point_clouds(cloud(add_noise(b, 0.001, rng)), cloud(add_noise(a, 0.001, rng)), o);
+}
+
+bool parallel(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double tolerance = 0.02) {
+  return std::abs(std::abs(a.normalized().dot(b.normalized())) - 1.0) < tolerance;
+}
+
+TEST(Degeneracy, PlaneLeavesTwoTranslationsAndTheNormalRotation) {
+  std::mt19937_64 rng(9);
+  for (est::RegistrationMethod method : kLocalMethods) {
+    const est::RegistrationResult res = register_shape(plane(2000, rng), plane(2000, rng), method, rng);
+    const est::DegeneracyReport& d = res.degeneracy;
+    ASSERT_TRUE(d.degenerate) << est::to_string(method);
+    ASSERT_EQ(d.free_translations.size(), 2u) << est::to_string(method);
+    ASSERT_EQ(d.free_rotation_axes.size(), 1u) << est::to_string(method);
+    EXPECT_TRUE(parallel(d.free_rotation_axes[0], Eigen::Vector3d::UnitZ()));
+    for (const Eigen::Vector3d& v : d.free_translations) EXPECT_LT(std::abs(v.z()), 0.02);
+    ASSERT_EQ(d.free_directions.size(), 3u);
+    EXPECT_EQ(d.free_directions[0], "translation along (1, 0, 0)") << est::to_string(method);
+    EXPECT_EQ(d.free_directions[1], "translation along (0, 1, 0)") << est::to_string(method);
+    EXPECT_EQ(d.free_directions[2].rfind("rotation about (0, 0, 1)", 0), 0u) << d.free_directions[2];
+    // Three eigenvalues far below the others.
+    EXPECT_LT(d.eigenvalues(2), 1e-3 * d.eigenvalues(5));
+    EXPECT_GT(d.eigenvalues(3), 1e-2 * d.eigenvalues(5));
+    bool warned = false;
+    for (const std::string& w : res.warnings) warned |= w.find("degenerate") != std::string::npos;
+    EXPECT_TRUE(warned);
+  }
+}
+
+TEST(Degeneracy, CylinderLeavesItsAxisTranslationAndRotation) {
+  std::mt19937_64 rng(10);
+  for (est::RegistrationMethod method : kLocalMethods) {
+    const est::RegistrationResult res = register_shape(cylinder(3000, rng), cylinder(3000, rng), method, rng);
+    const est::DegeneracyReport& d = res.degeneracy;
+    ASSERT_TRUE(d.degenerate) << est::to_string(method);
+    ASSERT_EQ(d.free_translations.size(), 1u) << est::to_string(method);
+    ASSERT_EQ(d.free_rotation_axes.size(), 1u) << est::to_string(method);
+    EXPECT_TRUE(parallel(d.free_translations[0], Eigen::Vector3d::UnitZ()));
+    EXPECT_TRUE(parallel(d.free_rotation_axes[0], Eigen::Vector3d::UnitZ()));
+    // The rotation's axis is the cylinder's: through (0.3, -0.2, z).
+    EXPECT_NEAR(d.free_rotation_points[0].x(), 0.3, 0.02);
+    EXPECT_NEAR(d.free_rotation_points[0].y(), -0.2, 0.02);
+    EXPECT_EQ(d.free_directions[0], "translation along (0, 0, 1)");
+  }
+}
+
+TEST(Degeneracy, SphereLeavesEveryRotationAboutItsCentre) {
+  std::mt19937_64 rng(11);
+  for (est::RegistrationMethod method : kLocalMethods) {
+    const est::RegistrationResult res = register_shape(sphere(3000, rng), sphere(3000, rng), method, rng);
+    const est::DegeneracyReport& d = res.degeneracy;
+    ASSERT_TRUE(d.degenerate) << est::to_string(method);
+    EXPECT_EQ(d.free_translations.size(), 0u) << est::to_string(method);
+    ASSERT_EQ(d.free_rotation_axes.size(), 3u) << est::to_string(method);
+    for (const Eigen::Vector3d& p : d.free_rotation_points) EXPECT_LT((p - kSphereCenter).norm(), 0.03);
+    // Only a half sphere: the axes still pass through the centre, not the centroid.
+    Eigen::Matrix3Xd half = sphere(4000, rng);
+    Eigen::Matrix3Xd upper(3, 0);
+    for (Eigen::Index i = 0; i < half.cols(); ++i)
+      if (half(2, i) > kSphereCenter.z()) {
+        upper.conservativeResize(3, upper.cols() + 1);
+        upper.col(upper.cols() - 1) = half.col(i);
+      }
+    const est::RegistrationResult cap = register_shape(upper, upper, method, rng);
+    ASSERT_EQ(cap.degeneracy.free_rotation_axes.size(), 3u) << est::to_string(method);
+    for (std::size_t k = 0; k < 3; ++k) {
+      // Each axis passes through the centre: the point's offset is along the axis.
+      const Eigen::Vector3d offset = cap.degeneracy.free_rotation_points[k] - kSphereCenter;
+      EXPECT_LT(offset.cross(cap.degeneracy.free_rotation_axes[k]).norm(), 0.03) << est::to_string(method);
+    }
+  }
+}
+
+TEST(Covariance, MatchesMonteCarloOverNoiseDraws) {
+  std::mt19937_64 rng(12);
+  const Eigen::Matrix3d r = rotation_of(6.0, Eigen::Vector3d(1, 2, 3));
+  const Eigen::Vector3d t(0.03, -0.02, 0.01);
+  const Eigen::Matrix3Xd dense = bumpy_surface(6000, rng);  // fixed, noise-free target
+  for (est::RegistrationMethod method : {est::RegistrationMethod::point_to_plane, est::RegistrationMethod::generalized}) {
+    est::Matrix6d sample = est::Matrix6d::Zero(), reported = est::Matrix6d::Zero();
+    const int trials = 30;
+    for (int k = 0; k < trials; ++k) {
+      // A new sampling and a new noise draw of the source every trial.
+      const Pair pair = make_pair(dense, bumpy_surface(1500, rng), r, t, 0.0, rng);
+      rotkit::PointCloud source = cloud(add_noise(pair.source.points, 0.01, rng));
+      est::RegistrationOptions o;
+      o.method = method;
+      o.max_correspondence_distance = 0.1;
+      o.initial_rotation = r;
+      o.initial_translation = t;
+      const est::RegistrationResult res = est::register_point_clouds(source, pair.target, o);
+      ASSERT_TRUE(res.has_covariance);
+      // The error in the header's right tangent: R = R_hat exp(e), t = t_hat + R_hat d.
+      est::Vector6d e;
+      e.head<3>() = rotkit::so3::minus(r, res.rotation);
+      e.tail<3>() = res.rotation.transpose() * (t - res.translation);
+      sample += e * e.transpose();
+      reported += res.covariance;
+    }
+    sample /= trials;
+    reported /= trials;
+    const double ratio = reported.trace() / sample.trace();
+    EXPECT_GT(ratio, 0.6) << est::to_string(method);
+    EXPECT_LT(ratio, 1.6) << est::to_string(method);
+    // Rotation and translation blocks separately (different units).
+    const double rotation_ratio = reported.topLeftCorner<3, 3>().trace() / sample.topLeftCorner<3, 3>().trace();
+    const double translation_ratio =
+        reported.bottomRightCorner<3, 3>().trace() / sample.bottomRightCorner<3, 3>().trace();
+    EXPECT_GT(rotation_ratio, 0.6) << est::to_string(method);
+    EXPECT_LT(rotation_ratio, 1.6) << est::to_string(method);
+    EXPECT_GT(translation_ratio, 0.6) << est::to_string(method);
+    EXPECT_LT(translation_ratio, 1.6) << est::to_string(method);
+  }
+}
+
+// ---- determinism, errors ----
+
+TEST(Icp, ResultsDoNotDependOnTheThreadCount) {
+  std::mt19937_64 rng(13);
+  const Pair pair = make_pair(blob(6000, rng), blob(5000, rng), rotation_of(15.0, Eigen::Vector3d(1, 0, 1)),
+                              Eigen::Vector3d(0.05, 0, 0.02), 0.003, rng);
+  for (est::RegistrationMethod method : kLocalMethods) {
+    est::RegistrationOptions o;
+    o.method = method;
+    o.max_correspondence_distance = 0.3;
+    o.overlap = 0.9;
+    o.loss = rotkit::parse_robust_loss("huber:0.01");
+    o.threads = 1;
+    const est::RegistrationResult one = est::register_point_clouds(pair.source, pair.target, o);
+    for (int threads : {2, 3, 7}) {
+      o.threads = threads;
+      const est::RegistrationResult many = est::register_point_clouds(pair.source, pair.target, o);
+      EXPECT_EQ(many.rotation, one.rotation) << threads;
+      EXPECT_EQ(many.translation, one.translation) << threads;
+      EXPECT_EQ(many.iterations, one.iterations) << threads;
+      EXPECT_EQ(many.inlier_rmse, one.inlier_rmse) << threads;
+      EXPECT_EQ(many.covariance, one.covariance) << threads;
+    }
+  }
+}
+
+TEST(Icp, BadOptionsAndInputRaiseInvalidInput) {
+  std::mt19937_64 rng(14);
+  const rotkit::PointCloud a = cloud(blob(200, rng));
+  auto expect_invalid = [&](const est::RegistrationOptions& o, const char* field) {
+    try {
+      est::register_point_clouds(a, a, o);
+      ADD_FAILURE() << field << " accepted";
+    } catch (const rotkit::InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find(field), std::string::npos) << e.what();
+    }
+  };
+  est::RegistrationOptions o;
+  o.overlap = 0.0;
+  expect_invalid(o, "overlap");
+  o = {};
+  o.overlap = 1.5;
+  expect_invalid(o, "overlap");
+  o = {};
+  o.max_iterations = 0;
+  expect_invalid(o, "max_iterations");
+  o = {};
+  o.voxel_sizes = {0.01, 0.1};
+  expect_invalid(o, "voxel_sizes");
+  o = {};
+  o.max_correspondence_distance = -1.0;
+  expect_invalid(o, "max_correspondence_distance");
+  o = {};
+  o.normal_neighbors = 2;
+  expect_invalid(o, "normal_neighbors");
+  o = {};
+  o.initial_rotation(0, 0) = 2.0;
+  expect_invalid(o, "initial_rotation");
+  o = {};
+  o.loss = {rotkit::LossKind::huber, -1.0};
+  expect_invalid(o, "loss");
+  o = {};
+  o.threads = -1;
+  expect_invalid(o, "threads");
+  rotkit::PointCloud nan = a;
+  nan.points(2, 7) = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_THROW(est::register_point_clouds(nan, a), rotkit::InvalidInput);
+  EXPECT_THROW(est::register_point_clouds(rotkit::PointCloud{}, a), rotkit::InvalidInput);
+  // No correspondence within the gate: DegenerateInput, not a silent answer.
+  rotkit::PointCloud far = a;
+  far.points.colwise() += Eigen::Vector3d(100, 0, 0);
+  EXPECT_THROW(est::register_point_clouds(far, a), rotkit::DegenerateInput);
+}
+
+TEST(Icp, NotConvergedAndLowFitnessAreWarned) {
+  std::mt19937_64 rng(15);
+  const Pair pair = make_pair(blob(1000, rng), blob(1000, rng), rotation_of(20.0, Eigen::Vector3d(0, 1, 0)),
+                              Eigen::Vector3d::Zero(), 0.003, rng);
+  est::RegistrationOptions o;
+  o.max_iterations = 2;
+  o.max_correspondence_distance = 0.05;
+  const est::RegistrationResult res = est::register_point_clouds(pair.source, pair.target, o);
+  EXPECT_FALSE(res.converged);
+  EXPECT_EQ(res.iterations, 2);
+  bool iterations = false, fitness = false;
+  for (const std::string& w : res.warnings) {
+    iterations |= w.find("did not converge in 2 iterations") != std::string::npos;
+    fitness |= w.find("fitness") != std::string::npos;
+  }
+  EXPECT_TRUE(iterations);
+  EXPECT_EQ(fitness, res.fitness < 0.3);
+}
+
+// ---- real data: two scans of the Stanford bunny (../shared/data) ----
+
+/// The x y z columns of an ASCII PCD (the first three FIELDS here).
+Eigen::Matrix3Xd read_ascii_pcd(const std::string& path) {
+  std::ifstream in(path);
+  std::string line;
+  std::vector<Eigen::Vector3d> points;
+  bool data = false;
+  while (std::getline(in, line)) {
+    if (!data) {
+      if (line.rfind("DATA", 0) == 0) {
+        if (line.find("ascii") == std::string::npos) return Eigen::Matrix3Xd(3, 0);
+        data = true;
+      }
+      continue;
+    }
+    std::istringstream ls(line);
+    Eigen::Vector3d p;
+    if (ls >> p.x() >> p.y() >> p.z()) points.push_back(p);
+  }
+  Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(points.size()));
+  for (std::size_t i = 0; i < points.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = points[i];
+  return out;
+}
+
+TEST(RealData, BunnyScansRegisterFromIdentity) {
+  const std::string dir = std::string(ROTKIT_SHARED_DATA_DIR) + "/point-clouds/";
+  if (!std::ifstream(dir + "bun0.pcd") || !std::ifstream(dir + "bun4.pcd"))
+    GTEST_SKIP() << dir << "bun0.pcd / bun4.pcd are absent (shared data not checked out)";
+  const rotkit::PointCloud source = cloud(read_ascii_pcd(dir + "bun4.pcd"));
+  const rotkit::PointCloud target = cloud(read_ascii_pcd(dir + "bun0.pcd"));
+  ASSERT_EQ(source.points.cols(), 361);
+  ASSERT_EQ(target.points.cols(), 397);
+  // Coarse to fine: 8 mm then 3 mm voxels on a 15 cm bunny (automatic gates
+  // of 2.4 cm and 9 mm), from the identity; the scans are ~34 degrees apart.
+  est::RegistrationOptions o;
+  o.voxel_sizes = {0.008, 0.003};
+  o.max_iterations = 100;
+  std::vector<est::RegistrationResult> results;
+  for (est::RegistrationMethod method : kLocalMethods) {
+    o.method = method;
+    results.push_back(est::register_point_clouds(source, target, o));
+  }
+  // Fitness and RMSE within 1 cm and the RMS of every nearest-neighbour
+  // distance, by brute force, at the identity and at each answer.
+  struct Fit {
+    double fitness = 0.0, rmse = 0.0, all_rmse = 0.0;
+  };
+  auto fit_at = [&](const Eigen::Matrix3d& r, const Eigen::Vector3d& t) {
+    Fit f;
+    std::size_t matched = 0;
+    double squares = 0.0, all = 0.0;
+    for (Eigen::Index i = 0; i < source.points.cols(); ++i) {
+      const Eigen::Vector3d p = r * source.points.col(i) + t;
+      const double d2 = (target.points.colwise() - p).colwise().squaredNorm().minCoeff();
+      all += d2;
+      if (d2 < 0.01 * 0.01) {
+        ++matched;
+        squares += d2;
+      }
+    }
+    f.fitness = static_cast<double>(matched) / static_cast<double>(source.points.cols());
+    f.rmse = std::sqrt(squares / static_cast<double>(std::max<std::size_t>(matched, 1)));
+    f.all_rmse = std::sqrt(all / static_cast<double>(source.points.cols()));
+    return f;
+  };
+  const Fit identity = fit_at(Eigen::Matrix3d::Identity(), Eigen::Vector3d::Zero());
+  const est::RegistrationResult& plane = results[1];
+  const est::RegistrationResult& generalized = results[2];
+  EXPECT_LT(angle_between(plane.rotation, generalized.rotation), 1.0 * kDegree);
+  EXPECT_LT((plane.translation - generalized.translation).norm(), 0.003);
+  for (const est::RegistrationResult& r : results) {
+    const Fit answer = fit_at(r.rotation, r.translation);
+    EXPECT_TRUE(r.converged) << r.method;
+    EXPECT_GT(answer.fitness, 0.9) << r.method;
+    EXPECT_GT(answer.fitness, identity.fitness + 0.3) << r.method;
+    EXPECT_LT(answer.all_rmse, 0.3 * identity.all_rmse) << r.method;
+    EXPECT_LT(answer.rmse, 0.005) << r.method;
+    EXPECT_FALSE(r.degeneracy.degenerate) << r.method;
+    // The scans are ~34 degrees apart about the bunny's vertical (y) axis.
+    const Eigen::Vector3d w = rotkit::so3::log(r.rotation);
+    EXPECT_NEAR(w.norm(), 34.0 * kDegree, 3.0 * kDegree) << r.method;
+    EXPECT_GT(std::abs(w.normalized().y()), 0.99) << r.method;
+  }
+}
+
+}  // namespace
