@@ -95,8 +95,14 @@ std::vector<std::uint8_t> lzf_decompress(const std::uint8_t* in, std::size_t siz
       if (length > expected_size - op) {
         fail(chunk, "a back-reference passes the declared uncompressed size " + std::to_string(expected_size));
       }
-      // Byte by byte: the source and the destination overlap when D < L.
-      for (std::size_t k = 0; k < length; ++k, ++op) out[op] = out[op - distance];
+      if (distance >= length) {
+        std::memcpy(out.data() + op, out.data() + op - distance, length);
+        op += length;
+      } else {
+        // Byte by byte: the source and the destination overlap when D < L
+        // (a run repeating the last D bytes).
+        for (std::size_t k = 0; k < length; ++k, ++op) out[op] = out[op - distance];
+      }
     }
   }
   if (op != expected_size) {
@@ -172,6 +178,19 @@ void store_bits(std::string& out, std::uint64_t v, std::size_t n, bool big_endia
 }  // namespace
 
 double decode_scalar(const std::uint8_t* p, PointScalar type, bool big_endian) {
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+  // The common case on the common hosts: the file's byte order is ours.
+  if (!big_endian && type == PointScalar::float32) {
+    float f;
+    std::memcpy(&f, p, 4);
+    return f;
+  }
+  if (!big_endian && type == PointScalar::float64) {
+    double d;
+    std::memcpy(&d, p, 8);
+    return d;
+  }
+#endif
   const std::uint64_t bits = load_bits(p, scalar_bytes(type), big_endian);
   switch (type) {
     case PointScalar::int8: return static_cast<std::int8_t>(bits);
@@ -305,7 +324,8 @@ class PointCloudReader::Binary {
       value_offset_[v] = field_offset[fields[v]];
     }
     wanted_ = wanted;
-    record_.resize(record_bytes_);
+    for (int v = 0; v < wanted; ++v) by_offset_[v] = v;
+    std::sort(by_offset_, by_offset_ + wanted, [&](int a, int b) { return value_offset_[a] < value_offset_[b]; });
   }
 
   // The values of the next point (x y z [nx ny nz]) and its index; false
@@ -328,20 +348,45 @@ class PointCloudReader::Binary {
       }
       return true;
     }
-    const std::size_t at = offset_;
-    const std::size_t got = read(record_.data(), record_bytes_);
-    if (got < record_bytes_) {
-      fail("truncated: the header declares " + std::to_string(layout_.declared) + " points of " +
-           std::to_string(record_bytes_) + " bytes, the data ends in point " + std::to_string(k) + " (byte offset " +
-           std::to_string(at) + ": " + std::to_string(got) + " of its " + std::to_string(record_bytes_) + " bytes)");
+    if (end_ - pos_ >= record_bytes_) {  // the whole record is buffered: decode in place
+      const std::uint8_t* record = buffer_.data() + pos_;
+      for (int v = 0; v < wanted_; ++v) {
+        values[v] = formats::decode_scalar(record + value_offset_[v], value_type_[v], big_endian_);
+      }
+      pos_ += record_bytes_;
+      offset_ += record_bytes_;
+      return true;
     }
-    for (int v = 0; v < wanted_; ++v) values[v] = formats::decode_scalar(record_.data() + value_offset_[v], value_type_[v], big_endian_);
+    // Only the wanted values are copied, the bytes between them passed over:
+    // no buffer the size of a record a hostile COUNT can make megabytes long.
+    const std::size_t at = offset_;
+    std::size_t pos = 0, got = 0;
+    std::uint8_t bytes[8];
+    for (int j = 0; j < wanted_; ++j) {
+      const int v = by_offset_[j];
+      const std::size_t n = scalar_bytes(value_type_[v]);
+      const std::size_t gap = value_offset_[v] - pos;  // >= 0: x y z and the normals are distinct fields
+      got += skip(gap);
+      const std::size_t r = got == pos + gap ? read(bytes, n) : 0;
+      got += r;
+      if (r < n) truncated_point(k, at, got);
+      values[v] = formats::decode_scalar(bytes, value_type_[v], big_endian_);
+      pos = value_offset_[v] + n;
+    }
+    got += skip(record_bytes_ - pos);
+    if (got < record_bytes_) truncated_point(k, at, got);
     return true;
   }
 
   const std::string& field_name(int v) const { return layout_.record[value_field_[v]].name; }
 
  private:
+  [[noreturn]] void truncated_point(std::size_t k, std::size_t at, std::size_t got) const {
+    fail("truncated: the header declares " + std::to_string(layout_.declared) + " points of " +
+         std::to_string(record_bytes_) + " bytes, the data ends in point " + std::to_string(k) + " (byte offset " +
+         std::to_string(at) + ": " + std::to_string(got) + " of its " + std::to_string(record_bytes_) + " bytes)");
+  }
+
   [[noreturn]] void fail(const std::string& what) const { lines_.fail(layout_.header_line, what); }
 
   // Up to n bytes into dst; fewer only at the end of the input.
@@ -501,7 +546,8 @@ class PointCloudReader::Binary {
   std::size_t pos_ = 0, end_ = 0, offset_ = 0;
   bool eof_ = false, started_ = false, end_checked_ = false;
   std::size_t record_bytes_ = 0, point_ = 0;
-  std::vector<std::uint8_t> record_, unpacked_;
+  std::vector<std::uint8_t> unpacked_;
+  int by_offset_[6] = {};
   int wanted_ = 3;
   std::size_t value_field_[6] = {}, value_offset_[6] = {}, column_start_[6] = {}, column_stride_[6] = {};
   PointScalar value_type_[6] = {};
