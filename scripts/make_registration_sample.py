@@ -2,10 +2,13 @@
 """Make data/samples/scan_a.xyz, scan_b.xyz and scan_c.xyz: three synthetic
 scans of one object for the README's "Registering two scans".
 
-The object is a "potato": the star-shaped surface r(u) = 1 + 0.25 Y(u) over
-unit directions u, Y a fixed smooth mix of low-order harmonics, so that no
-rotation maps it onto itself. Each scan is what a sensor looking at it from
-one side sees: points sampled independently (its own random directions, so
+The object is a "potato": the star-shaped surface r(u) = 1 + 0.25 Y(u)
++ 0.12 B(u) over unit directions u, Y a fixed smooth mix of low-order
+harmonics and B bumps a few tenths across, stretched by (1.4, 1, 0.7) along
+x, y, z, so that no rotation maps it onto itself and every direction of a
+rigid motion is well constrained (a round, smooth object leaves its
+rotations weakly constrained: the degeneracy report flags them). Each scan
+is what a sensor looking at it from one side sees: points sampled independently (its own random directions, so
 no point is shared between scans), only those whose direction faces the
 sensor (u . v > 0.2, v the sensor's direction: 15 degrees from a's for
 b, 25 degrees for c), with Gaussian noise of 0.005 per coordinate, expressed
@@ -29,12 +32,16 @@ import numpy as np
 
 POINTS_PER_SCAN = 2000
 NOISE = 0.005
+AXES = np.array([1.4, 1.0, 0.7])
+BUMPS = 0.12
 
 
 def shape_radius(u):
     x, y, z = u[:, 0], u[:, 1], u[:, 2]
     mix = 0.8 * x * y + 0.6 * (z * z - 0.3) + 0.5 * x * (x * x - 3 * y * y) + 0.4 * y * z + 0.3 * x
-    return 1.0 + 0.25 * mix
+    # Bumps a few tenths across: features for FPFH and for every rotation.
+    bumps = np.sin(5.0 * x + 1.0) * np.sin(4.0 * y) * np.cos(3.0 * z + 0.5)
+    return 1.0 + 0.25 * mix + BUMPS * bumps
 
 
 def rotation(deg, axis):
@@ -53,7 +60,7 @@ def scan(seed, view, R, t):
         u = rng.normal(size=(4 * POINTS_PER_SCAN, 3))
         u /= np.linalg.norm(u, axis=1, keepdims=True)
         u = u[u @ view > 0.2]
-        out.append(u * shape_radius(u)[:, None])
+        out.append(u * shape_radius(u)[:, None] * AXES)
     p = np.concatenate(out)[:POINTS_PER_SCAN]
     p = p + rng.normal(scale=NOISE, size=p.shape)
     return p @ R.T + t

@@ -216,7 +216,7 @@ struct Pair {
   Eigen::Matrix3Xd source_points;
 };
 
-Pair make_pair(const std::string& name, const Motion& truth, const std::string& format = "xyz",
+Pair make_scan_pair(const std::string& name, const Motion& truth, const std::string& format = "xyz",
                PointCloudEncoding encoding = PointCloudEncoding::ascii, int side = 30) {
   Pair p;
   p.dir = scratch_dir(name);
@@ -417,7 +417,7 @@ TEST(RegisterEndToEnd, RecoversAKnownTransformThroughEveryFormatAndLocalMethod) 
   EXPECT_GE(encodings.size(), 6u);  // xyz; pcd ascii, binary, compressed; ply ascii, binary (two byte orders)
   for (const Encoded& e : encodings) {
     const std::string format = e.format;
-    const Pair p = make_pair("register_known_" + format, kSmallMotion, format, e.encoding);
+    const Pair p = make_scan_pair("register_known_" + format, kSmallMotion, format, e.encoding);
     for (const auto& m : rotkit::estimate::registration_methods()) {
       if (!m.needs_initial_guess) continue;
       const auto r = run_cli(std::string("register --json --max-distance 0.3 --method ") + m.name + " '" + p.source +
@@ -437,7 +437,7 @@ TEST(RegisterEndToEnd, RecoversAKnownTransformThroughEveryFormatAndLocalMethod) 
 
 TEST(RegisterEndToEnd, GlobalNeedsNoInitialGuessAtLargeRotations) {
   for (const double deg : {90.0, 179.0}) {
-    const Pair p = make_pair("register_global",
+    const Pair p = make_scan_pair("register_global",
                              motion(deg, Eigen::Vector3d(-0.2, 0.9, 0.4), Eigen::Vector3d(0.5, -0.2, 0.3)));
     const auto r = run_cli("register --json --method global '" + p.source + "' '" + p.target + "'");
     SKIP_WITHOUT_REGISTRATION(r);
@@ -452,7 +452,7 @@ TEST(RegisterEndToEnd, GlobalNeedsNoInitialGuessAtLargeRotations) {
 }
 
 TEST(RegisterEndToEnd, JsonFieldsAreConsistentWithEachOther) {
-  const Pair p = make_pair("register_json", kSmallMotion);
+  const Pair p = make_scan_pair("register_json", kSmallMotion);
   const auto r = run_cli("register --json --method point-to-plane --max-distance 0.3 '" + p.source + "' '" + p.target + "'");
   SKIP_WITHOUT_REGISTRATION(r);
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -523,7 +523,7 @@ TEST(RegisterEndToEnd, JsonFieldsAreConsistentWithEachOther) {
 }
 
 TEST(RegisterEndToEnd, HumanReportSaysHowFarToTrustIt) {
-  const Pair p = make_pair("register_text", kSmallMotion);
+  const Pair p = make_scan_pair("register_text", kSmallMotion);
   const auto r = run_cli("register --max-distance 0.3 '" + p.source + "' '" + p.target + "'");
   SKIP_WITHOUT_REGISTRATION(r);
   ASSERT_EQ(r.exit_code, 0) << r.err;
@@ -548,7 +548,7 @@ TEST(RegisterEndToEnd, HumanReportSaysHowFarToTrustIt) {
 }
 
 TEST(RegisterEndToEnd, OutputTransformReadsBackAsInitAndInitRotvecIsInDegrees) {
-  const Pair p = make_pair("register_roundtrip", kSmallMotion);
+  const Pair p = make_scan_pair("register_roundtrip", kSmallMotion);
   const std::string out = p.dir + "/T.txt";
   const auto r = run_cli("register --json --max-distance 0.3 -o '" + p.dir + "/r.json' '" + p.source + "' '" +
                          p.target + "'");
@@ -581,7 +581,10 @@ TEST(RegisterEndToEnd, OutputTransformReadsBackAsInitAndInitRotvecIsInDegrees) {
   const auto t4_again = json_numbers(again.out, "transformation");
   ASSERT_EQ(t4_again.size(), 16u);
   for (std::size_t k = 0; k < 16; ++k) EXPECT_NEAR(t4_again[k], t4[k], 1e-9) << k;
-  EXPECT_EQ(json_numbers(json_raw(again.out, "options"), "initial_transformation"), t4);
+  // The guess as read (its rotation projected onto SO(3): rounding only).
+  const auto initial = json_numbers(json_raw(again.out, "options"), "initial_transformation");
+  ASSERT_EQ(initial.size(), 16u);
+  for (std::size_t k = 0; k < 16; ++k) EXPECT_NEAR(initial[k], t4[k], 1e-15) << k;
 
   // --init-rotvec in degrees (and --init-translation) at the truth, one iteration: the truth.
   const Eigen::Vector3d w_deg = rotkit::rotvec_from_matrix(p.truth.rotation) * rotkit::kDegreesPerRadian;
@@ -606,14 +609,25 @@ TEST(RegisterEndToEnd, OutputTransformReadsBackAsInitAndInitRotvecIsInDegrees) {
   EXPECT_LT(angle_deg(matrix3(json_numbers(pose.out, "matrix")), p.truth.rotation), 1e-6);
 }
 
-TEST(RegisterEndToEnd, NoTranslationKeepsTheInitialTranslation) {
-  const Pair p = make_pair("register_no_translation", motion(5.0, Eigen::Vector3d(1, 2, 3), Eigen::Vector3d::Zero()));
-  const auto r = run_cli("register --json --no-translation --max-distance 0.3 --init-translation 0,0,0 '" + p.source +
-                         "' '" + p.target + "'");
+// Rotation only about the origin: the cross-covariance of the points as
+// they are, not centred (a centred Kabsch step would give the rotation about
+// the centroids, wrong for a cloud away from the origin).
+void expect_rotation_only_recovery(const std::string& method) {
+  const Pair p = make_scan_pair("register_no_translation_" + method,
+                           motion(5.0, Eigen::Vector3d(1, 2, 3), Eigen::Vector3d::Zero()));
+  const auto r = run_cli("register --json --no-translation --max-distance 0.3 --init-translation 0,0,0 --method " +
+                         method + " '" + p.source + "' '" + p.target + "'");
   SKIP_WITHOUT_REGISTRATION(r);
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(vector3(json_numbers(r.out, "translation")), Eigen::Vector3d::Zero());
-  EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 0.1);
+  EXPECT_EQ(vector3(json_numbers(r.out, "translation")), Eigen::Vector3d::Zero()) << method;
+  EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 0.1) << method;
+  EXPECT_EQ(json_raw(json_raw(r.out, "options"), "translation"), "false");
+}
+
+TEST(RegisterEndToEnd, NoTranslationKeepsTheInitialTranslation) {
+  for (const auto& m : rotkit::estimate::registration_methods()) {
+    if (m.needs_initial_guess) expect_rotation_only_recovery(m.name);
+  }
 }
 
 // The README's sample scans (data/samples/README.md): their true transforms
@@ -651,8 +665,10 @@ TEST(RegisterEndToEnd, BunnyScansFromIdentity) {
   const Eigen::Matrix3Xd source = rotkit::data::read_point_cloud(bun0);
   const Eigen::Matrix3Xd target = rotkit::data::read_point_cloud(bun4);
   const double identity_rms = nearest_rms(source, target);
-  for (const char* method : {"point-to-point", "point-to-plane", "generalized"}) {
-    const auto r = run_cli(std::string("register --json --method ") + method + " '" + bun0 + "' '" + bun4 + "'");
+  for (const auto& m : rotkit::estimate::registration_methods()) {
+    if (!m.needs_initial_guess) continue;
+    const std::string method = m.name;
+    const auto r = run_cli("register --json --method " + method + " '" + bun0 + "' '" + bun4 + "'");
     SKIP_WITHOUT_REGISTRATION(r);
     ASSERT_EQ(r.exit_code, 0) << method << ": " << r.err;
     EXPECT_GT(json_number(r.out, "fitness"), 0.9) << method << "\n" << r.out;
