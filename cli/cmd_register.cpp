@@ -350,6 +350,7 @@ std::string json_report(const Report& rep) {
     cj.add("translation", vec(r.coarse_translation));
     cj.add("feature_matches", r.feature_matches);
     cj.add("inliers", r.coarse_inliers);
+    cj.add("voxel_size", r.coarse_voxel_size);
     j.add_raw("coarse", cj.str());
   } else {
     j.add_null("coarse");
@@ -417,7 +418,7 @@ std::string text_report(const Report& rep) {
   if (r.has_coarse) {
     line("coarse", rotation_text(r.coarse_rotation) + ", translation " + vector_text(r.coarse_translation) + "; " +
                        std::to_string(r.coarse_inliers) + " of " + std::to_string(r.feature_matches) +
-                       " feature matches consistent");
+                       " feature matches consistent (features at voxel " + format_number(r.coarse_voxel_size) + ")");
   }
   for (const std::string& w : r.warnings) o += "  warning: " + w + "\n";
   return o;

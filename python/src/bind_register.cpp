@@ -204,9 +204,10 @@ void bind_register(py::module_& m) {
         d["translation"] = r.coarse_translation;
         d["feature_matches"] = r.feature_matches;
         d["inliers"] = r.coarse_inliers;
+        d["voxel_size"] = r.coarse_voxel_size;
         return std::move(d);
       }, "The global method's coarse alignment before ICP (rotation, quaternion, translation, feature_matches, "
-         "inliers); None for the local methods.")
+         "inliers, voxel_size of the features); None for the local methods.")
       .def_property_readonly("method", [](const est::RegistrationResult& r) { return std::string(r.method); })
       .def_readonly("warnings", &est::RegistrationResult::warnings)
       .def("__repr__", [](const est::RegistrationResult& r) {

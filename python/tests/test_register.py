@@ -213,6 +213,7 @@ class Recovery(unittest.TestCase):
         self.assertIsNotNone(r.coarse)
         self.assertEqual(r.coarse["rotation"].shape, (3, 3))
         self.assertLessEqual(r.coarse["inliers"], r.coarse["feature_matches"])
+        self.assertGreater(r.coarse["voxel_size"], 0.0)
 
     def test_the_gil_is_released_during_the_call(self):
         # Another Python thread keeps running while register() is in C++.

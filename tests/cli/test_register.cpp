@@ -412,26 +412,34 @@ TEST(CliRegister, OutputIntoAMissingFolderFailsBeforeReading) {
 
 // ---- end to end (the registration library) ----
 
+// Every encoding with one method, every local method with one encoding (the
+// readers' own tests cover the encodings in depth; here the command's wiring).
 TEST(RegisterEndToEnd, RecoversAKnownTransformThroughEveryFormatAndLocalMethod) {
   const std::vector<Encoded> encodings = cloud_encodings();
   EXPECT_GE(encodings.size(), 6u);  // xyz; pcd ascii, binary, compressed; ply ascii, binary (two byte orders)
-  for (const Encoded& e : encodings) {
-    const std::string format = e.format;
-    const Pair p = make_scan_pair("register_known_" + format, kSmallMotion, format, e.encoding);
-    for (const auto& m : rotkit::estimate::registration_methods()) {
-      if (!m.needs_initial_guess) continue;
-      const auto r = run_cli(std::string("register --json --max-distance 0.3 --method ") + m.name + " '" + p.source +
-                             "' '" + p.target + "'");
-      SKIP_WITHOUT_REGISTRATION(r);
-      const std::string what = format + " " + rotkit::data::to_string(e.encoding) + " " + m.name;
-      ASSERT_EQ(r.exit_code, 0) << what << ": " << r.err;
-      EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 0.1) << what;
-      EXPECT_LT((vector3(json_numbers(r.out, "translation")) - p.truth.translation).norm(), 1e-3) << what;
-      EXPECT_GT(json_number(r.out, "fitness"), 0.99) << m.name;
-      EXPECT_LT(json_number(r.out, "inlier_rmse"), 1e-3) << m.name;
-      EXPECT_EQ(json_raw(r.out, "method"), std::string("\"") + m.name + "\"");
-      EXPECT_EQ(json_raw(r.out, "source_format"), "\"" + format + "\"");
+  std::vector<std::pair<Encoded, std::string>> runs;
+  for (const Encoded& e : encodings) runs.push_back({e, "point-to-plane"});
+  for (const auto& m : rotkit::estimate::registration_methods()) {
+    if (m.needs_initial_guess && std::string(m.name) != "point-to-plane") {
+      runs.push_back({Encoded{"xyz", PointCloudEncoding::ascii}, m.name});
     }
+  }
+  for (const auto& run : runs) {
+    const std::string& format = run.first.format;
+    const std::string& method = run.second;
+    const std::string what = format + " " + rotkit::data::to_string(run.first.encoding) + " " + method;
+    const Pair p = make_scan_pair("register_known_" + format, kSmallMotion, format, run.first.encoding);
+    const auto r = run_cli("register --json --max-distance 0.3 --method " + method + " '" + p.source + "' '" +
+                           p.target + "'");
+    SKIP_WITHOUT_REGISTRATION(r);
+    ASSERT_EQ(r.exit_code, 0) << what << ": " << r.err;
+    EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 0.1) << what;
+    EXPECT_LT((vector3(json_numbers(r.out, "translation")) - p.truth.translation).norm(), 1e-3) << what;
+    EXPECT_GT(json_number(r.out, "fitness"), 0.99) << what;
+    EXPECT_LT(json_number(r.out, "inlier_rmse"), 1e-3) << what;
+    EXPECT_EQ(json_raw(r.out, "method"), "\"" + method + "\"");
+    EXPECT_EQ(json_raw(r.out, "source_format"), "\"" + format + "\"");
+    EXPECT_EQ(json_number(r.out, "source_points"), static_cast<double>(p.source_points.cols())) << what;
   }
 }
 
@@ -448,6 +456,8 @@ TEST(RegisterEndToEnd, GlobalNeedsNoInitialGuessAtLargeRotations) {
     ASSERT_NE(coarse, "null");
     EXPECT_GT(json_number(coarse, "feature_matches"), 0.0);
     EXPECT_LE(json_number(coarse, "inliers"), json_number(coarse, "feature_matches"));
+    EXPECT_GT(json_number(coarse, "voxel_size"), 0.0);
+    EXPECT_LT(angle_deg(matrix3(json_numbers(coarse, "matrix")), p.truth.rotation), 10.0) << coarse;
   }
 }
 
@@ -573,6 +583,11 @@ TEST(RegisterEndToEnd, OutputTransformReadsBackAsInitAndInitRotvecIsInDegrees) {
     while (row >> v) numbers.push_back(v);
   }
   EXPECT_EQ(numbers, t4) << read_file(out);
+
+  // -o - : the transform alone on standard output (the report would mix with it).
+  const auto piped = run_cli("register --max-distance 0.3 -o - '" + p.source + "' '" + p.target + "'");
+  ASSERT_EQ(piped.exit_code, 0) << piped.err;
+  EXPECT_EQ(piped.out, read_file(out));
 
   // --init FILE from that transform: ICP starts at its own answer and stays.
   const auto again = run_cli("register --json --max-distance 0.3 --init '" + out + "' '" + p.source + "' '" +
