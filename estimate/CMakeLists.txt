@@ -21,7 +21,6 @@ rotkit_add_module(estimate
     src/registration/worker_pool.cpp
     src/registration/global.cpp
     src/registration/features.cpp
-    src/registration/global_interim.cpp
   PUBLIC_DEPS rotkit::core
   # Ceres and OpenGV are used only inside src/: no installed estimate header
   # includes them, so consumers need neither.

@@ -62,7 +62,6 @@
 #include <vector>
 
 #include "detail.h"
-#include "global_interim.h"
 #include "rotkit/core/error.h"
 #include "rotkit/estimate/point_set.h"
 
@@ -544,21 +543,21 @@ CoarseAlignment global_coarse_alignment(const PointCloud& source, const PointClo
     }
   }
   out.voxel_size = voxel;
-  PointCloud src = interim_voxel_downsample(source, voxel);
-  PointCloud tgt = interim_voxel_downsample(target, voxel);
+  PointCloud src = voxel_downsample(source, voxel);
+  PointCloud tgt = voxel_downsample(target, voxel);
   // 2. Normals: the clouds' own only when both have them (FPFH compares the
   // two clouds' normals, so both must follow one orientation rule); else
   // PCA normals on both, oriented towards each cloud's own centroid (a rule
   // that moves with the cloud).
   if (src.size() < 3 || tgt.size() < 3) {
-    out.warnings.push_back("global registration: " + std::to_string(src.size()) + " and " +
-                           std::to_string(tgt.size()) + " points after downsampling at voxel " + fixed(voxel) +
-                           ": too few for features");
+    out.warnings.push_back("global registration: " + std::to_string(src.size()) + " and " + std::to_string(tgt.size()) +
+                           " points after downsampling at voxel " + fixed(voxel) + ": too few for features");
     return out;
   }
   const bool own_normals = src.has_normals() && tgt.has_normals();
   for (PointCloud* c : {&src, &tgt})
-    if (!own_normals) c->normals = interim_normals(c->points, options.normal_neighbors, c->points.rowwise().mean());
+    if (!own_normals)
+      c->normals = estimate_normals(c->points, options.normal_neighbors, c->points.rowwise().mean(), options.threads);
   // 3. Features.
   const double radius = options.feature_radius > 0.0 ? options.feature_radius : 5.0 * voxel;
   const Features fs = fpfh_features(src, radius, options.threads);
