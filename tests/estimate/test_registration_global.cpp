@@ -380,7 +380,6 @@ TEST(CoarseAlignmentOptions, BadConfidenceIsRefused) {
   EXPECT_THROW(est::registration::global_coarse_alignment(a, a, o), rotkit::InvalidInput);
 }
 
-
 // ---- the whole method: coarse alignment, then point-to-plane ICP ----
 
 namespace end_to_end {
