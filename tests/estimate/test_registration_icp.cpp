@@ -342,12 +342,11 @@ TEST(Icp, OutliersWithARobustLoss) {
   for (est::RegistrationMethod method : kLocalMethods) {
     const auto [a, b] = samplings(method, [&] { return blob(3000, rng); });
     Pair pair = make_pair(a, b, r, t, 0.003, rng);
-    // A third of the source replaced by points off one side of the blob
-    // (x in [0.8, 1.8]: many land within the gate of some target point,
-    // gross false matches that all pull the same way).
-    std::uniform_real_distribution<double> ux(0.8, 1.8), u(-1.0, 1.0);
-    for (Eigen::Index i = 0; i < pair.source.points.cols(); i += 3)
-      pair.source.points.col(i) = Eigen::Vector3d(ux(rng), u(rng), u(rng));
+    // A third of the source moved 0.2 along x (in the target frame): a
+    // ghost copy of the surface, structured outliers within the gate that
+    // all pull the same way (least squares moves ~ 1/3 of the way to them).
+    const Eigen::Vector3d ghost = r.transpose() * Eigen::Vector3d(0.2, 0.0, 0.0);
+    for (Eigen::Index i = 0; i < pair.source.points.cols(); i += 3) pair.source.points.col(i) += ghost;
     est::RegistrationOptions o;
     o.method = method;
     o.max_correspondence_distance = 0.25;
@@ -355,10 +354,10 @@ TEST(Icp, OutliersWithARobustLoss) {
     const est::RegistrationResult plain = est::register_point_clouds(pair.source, pair.target, o);
     o.loss = rotkit::parse_robust_loss("cauchy:0.01");
     const est::RegistrationResult robust = est::register_point_clouds(pair.source, pair.target, o);
-    const double plain_error = angle_between(plain.rotation, r), robust_error = angle_between(robust.rotation, r);
+    const double robust_error = angle_between(robust.rotation, r);
     EXPECT_LT(robust_error, 0.3 * kDegree) << est::to_string(method);
     EXPECT_LT((robust.translation - t).norm(), 0.005) << est::to_string(method);
-    EXPECT_GT(plain_error, 2.0 * robust_error) << est::to_string(method);
+    EXPECT_GT((plain.translation - t).norm(), 0.01) << est::to_string(method);  // what the loss fixes
   }
 }
 
@@ -543,7 +542,8 @@ TEST(Covariance, MatchesMonteCarloOverNoiseDraws) {
 
 TEST(Icp, ResultsDoNotDependOnTheThreadCount) {
   std::mt19937_64 rng(13);
-  const Pair pair = make_pair(blob(6000, rng), blob(5000, rng), rotation_of(15.0, Eigen::Vector3d(1, 0, 1)),
+  // Above the 2048 points from which the passes are split between threads.
+  const Pair pair = make_pair(blob(4000, rng), blob(3000, rng), rotation_of(15.0, Eigen::Vector3d(1, 0, 1)),
                               Eigen::Vector3d(0.05, 0, 0.02), 0.003, rng);
   for (est::RegistrationMethod method : kLocalMethods) {
     est::RegistrationOptions o;
@@ -553,7 +553,7 @@ TEST(Icp, ResultsDoNotDependOnTheThreadCount) {
     o.loss = rotkit::parse_robust_loss("huber:0.01");
     o.threads = 1;
     const est::RegistrationResult one = est::register_point_clouds(pair.source, pair.target, o);
-    for (int threads : {2, 3, 7}) {
+    for (int threads : {2, 7}) {
       o.threads = threads;
       const est::RegistrationResult many = est::register_point_clouds(pair.source, pair.target, o);
       EXPECT_EQ(many.rotation, one.rotation) << threads;

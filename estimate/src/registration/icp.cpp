@@ -18,6 +18,7 @@
 //   generalized     r' = R^T (q - R s - t):          J' = [[s]x, -I]
 // and the step solves H xi = -g, H = sum w J^T M J, g = sum w J^T M r.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -67,12 +68,15 @@ struct BlockSums {
   // the final pass: the point-to-plane Hessian, the source spread
   Matrix6d plane_hessian;
   double plane_cost = 0.0;
+  double plane_weight = 0.0;     ///< sum w over the report's pairs (x stride)
+  std::size_t plane_count = 0;  ///< the report's pairs (x stride)
   Eigen::Vector3d spread_sum;   ///< sum (s - s0)
   double source_squares = 0.0;  ///< sum |s - s0|^2
 
   void clear_accumulation() {
     kept = 0;
-    kept_d2 = weight = weighted_cost = robust_cost = plane_cost = source_squares = 0.0;
+    kept_d2 = weight = weighted_cost = robust_cost = plane_cost = plane_weight = source_squares = 0.0;
+    plane_count = 0;
     hessian.setZero();
     gradient.setZero();
     cross.setZero();
@@ -93,6 +97,12 @@ Eigen::Matrix3Xd unit_normals(const Eigen::Matrix3Xd& normals) {
   return out;
 }
 
+Eigen::Matrix3Xd permuted(const Eigen::Matrix3Xd& points, const std::vector<std::uint32_t>& order) {
+  Eigen::Matrix3Xd out(3, points.cols());
+  for (std::size_t k = 0; k < order.size(); ++k) out.col(static_cast<Eigen::Index>(k)) = points.col(order[k]);
+  return out;
+}
+
 Eigen::Matrix3d orthonormalized(const Eigen::Matrix3d& r) {
   return so3::quat_from_matrix(r).normalized().toRotationMatrix();
 }
@@ -102,13 +112,15 @@ class LevelSolver {
  public:
   LevelSolver(const PointCloud& source, const PointCloud& target, const RegistrationOptions& options,
               double max_distance, WorkerPool& pool)
-      : source_(source.points),
-        target_(target.points),
+      : source_order_(morton_order(source.points)),
+        target_order_(morton_order(target.points)),
+        source_(permuted(source.points, source_order_)),
+        target_(permuted(target.points, target_order_)),
         options_(options),
         method_(options.method == RegistrationMethod::global ? RegistrationMethod::point_to_plane : options.method),
         max_squared_distance_(max_distance * max_distance),
         pool_(pool),
-        tree_(target.points) {
+        tree_(target_) {
     const std::size_t n = static_cast<std::size_t>(source_.cols());
     blocks_ = (n + kBlock - 1) / kBlock;
     sums_.resize(blocks_);
@@ -123,7 +135,7 @@ class LevelSolver {
     const int workers = pool.workers();
     target_centroids_ = target_;
     if (target.has_normals()) {
-      target_normals_ = unit_normals(target.normals);
+      target_normals_ = unit_normals(permuted(target.normals, target_order_));
       target_normals_ready_ = true;
     } else if (method_ != RegistrationMethod::point_to_point) {
       pca_normals(target_, tree_, options.normal_neighbors, workers, &target_normals_, nullptr, &target_centroids_);
@@ -131,7 +143,7 @@ class LevelSolver {
     }
     if (method_ == RegistrationMethod::generalized) {
       if (source.has_normals()) {
-        source_normals_ = unit_normals(source.normals);
+        source_normals_ = unit_normals(permuted(source.normals, source_order_));
       } else {
         const KdTree source_tree(source_);
         pca_normals(source_, source_tree, options.normal_neighbors, workers, &source_normals_);
@@ -160,11 +172,9 @@ class LevelSolver {
     double objective = this->objective();
     double rmse = kept_rmse();
     const bool gauss_newton = method_ != RegistrationMethod::point_to_point;
-    constexpr int kStall = 6;
-    int stalled = 0;
-    double best_objective = objective;
-    Eigen::Matrix3d best_rotation = rotation;
-    Eigen::Vector3d best_translation = translation;
+    constexpr int kCycle = 8;
+    std::array<double, kCycle> recent_rmse;
+    recent_rmse.fill(-1.0);
     for (int iteration = 0; iteration < options_.max_iterations; ++iteration) {
       const Eigen::Matrix3d old_rotation = rotation;
       const Eigen::Vector3d old_translation = translation;
@@ -198,22 +208,19 @@ class LevelSolver {
       }
       // A cycle between correspondence sets (the pose alternating between
       // two or more nearby answers, the RMSE with it) meets neither test:
-      // stop when the best objective has not improved for kStall
-      // iterations, and answer the best pose seen.
-      if (objective < best_objective * (1.0 - options_.relative_rmse)) {
-        best_objective = objective;
-        best_rotation = rotation;
-        best_translation = translation;
-        stalled = 0;
-      } else if (++stalled >= kStall) {
+      // it is met when the RMSE repeats one of the last kCycle values.
+      // (Not "the best objective seen": point-to-plane's re-matched plane
+      // cost may rise a little while the pose still converges.)
+      bool cycle = false;
+      for (int k = 1; k < kCycle && !cycle; ++k) {
+        const double earlier = recent_rmse[static_cast<std::size_t>((iterations - 1 - k + 4 * kCycle) % kCycle)];
+        cycle = earlier >= 0.0 && std::abs(earlier - new_rmse) <= options_.relative_rmse * new_rmse;
+      }
+      recent_rmse[static_cast<std::size_t>((iterations - 1) % kCycle)] = new_rmse;
+      if (cycle) {
         converged = true;
         break;
       }
-    }
-    if (objective > best_objective) {
-      rotation = best_rotation;
-      translation = best_translation;
-      if (!evaluate(rotation, translation, false)) throw_too_few();
     }
     return iterations;
   }
@@ -221,15 +228,24 @@ class LevelSolver {
   /// The statistics and Hessians at (R, t), after run().
   void finish(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation, RegistrationResult* result,
               FinalHessian* plane, FinalHessian* own) {
+    report_stride_ = 1;
     if (!target_normals_ready_) {
-      // Point-to-point: normals only where the answer's correspondences are.
+      // Point-to-point: normals only where the answer's correspondences are,
+      // and for at most ~kReportPairs of them (every report_stride_-th source
+      // point, its terms weighted by the stride): the report's Hessian is a
+      // sum over the surface, which a regular subsample estimates well, and
+      // k-NN normals of every matched point would cost several iterations.
+      constexpr std::size_t kReportPairs = 4096;
+      report_stride_ = std::max<std::size_t>(1, (totals_.gated + kReportPairs - 1) / kReportPairs);
       std::vector<std::uint32_t> used;
       std::vector<char> seen(static_cast<std::size_t>(target_.cols()), 0);
-      for (std::uint32_t j : match_)
+      for (std::size_t i = 0; i < match_.size(); i += report_stride_) {
+        const std::uint32_t j = match_[i];
         if (j != kNoMatch && !seen[j]) {
           seen[j] = 1;
           used.push_back(j);
         }
+      }
       std::sort(used.begin(), used.end());
       pca_normals(target_, tree_, options_.normal_neighbors, pool_.workers(), &target_normals_, &used,
                   &target_centroids_);
@@ -241,9 +257,11 @@ class LevelSolver {
     result->fitness = n ? static_cast<double>(totals_.gated) / static_cast<double>(n) : 0.0;
     result->inlier_rmse = totals_.gated ? std::sqrt(totals_.gated_d2 / static_cast<double>(totals_.gated)) : 0.0;
 
-    plane->count = own->count = totals_.kept;
-    plane->weight_sum = own->weight_sum = totals_.weight;
-    const double count = static_cast<double>(std::max<std::size_t>(totals_.kept, 1));
+    own->count = totals_.kept;
+    own->weight_sum = totals_.weight;
+    plane->count = totals_.plane_count;
+    plane->weight_sum = totals_.plane_weight;
+    const double count = static_cast<double>(std::max<std::size_t>(totals_.plane_count, 1));
     const Eigen::Vector3d offset = totals_.spread_sum / count;
     plane->centroid = own->centroid = source_reference_ + offset;
     plane->rms_radius = own->rms_radius = std::sqrt(std::max(0.0, totals_.source_squares / count - offset.squaredNorm()));
@@ -257,8 +275,7 @@ class LevelSolver {
       // points may slide along the surface (the nearest neighbour moves with
       // them); the point-to-plane Hessian is the curvature of the cost with
       // re-matched correspondences (Censi 2007; Bonnabel et al. 2016).
-      own->hessian = plane->hessian;
-      own->weighted_squared_residuals = plane->weighted_squared_residuals;
+      *own = *plane;
     }
   }
 
@@ -306,9 +323,18 @@ class LevelSolver {
         const std::size_t end = std::min(n, (b + 1) * kBlock);
         for (std::size_t i = b * kBlock; i < end; ++i) {
           const Eigen::Vector3d moved = rotation * source_.col(static_cast<Eigen::Index>(i)) + translation;
+          // Warm start: the previous match's distance bounds the nearest
+          // one (the pose moves little between iterations), so the search
+          // prunes almost every cell at once. The answer is the same exact
+          // nearest neighbour (the bound is widened by a relative 1e-9).
+          double bound = max_squared_distance_;
+          if (match_[i] != kNoMatch) {
+            const double previous = (target_.col(match_[i]) - moved).squaredNorm();
+            bound = std::min(bound, previous * (1.0 + 1e-9) + std::numeric_limits<double>::min());
+          }
           std::uint32_t j;
           double d2;
-          if (tree_.nearest_within(moved, max_squared_distance_, j, d2)) {
+          if (tree_.nearest_within(moved, bound, j, d2)) {
             match_[i] = j;
             squared_distance_[i] = d2;
             ++sums.gated;
@@ -416,7 +442,7 @@ class LevelSolver {
             }
           }
           sums.weight += w;
-          if (final_pass) {
+          if (final_pass && i % report_stride_ == 0) {
             // The point-to-plane system at the answer, whatever the method:
             // the geometry's constraints (degeneracy) and, for point-to-point
             // and point-to-plane, the covariance.
@@ -432,10 +458,14 @@ class LevelSolver {
             const Eigen::Vector3d lever = rotation_t * (target_centroids_.col(j) - translation);
             Vector6d jacobian;
             jacobian << lever.cross(a), a;
-            sums.plane_hessian.noalias() += (w * jacobian) * jacobian.transpose();
-            sums.plane_cost += w * r * r;
-            sums.spread_sum += lever - source_reference_;
-            sums.source_squares += (lever - source_reference_).squaredNorm();
+            const double stride = static_cast<double>(report_stride_);
+            const double ws = w * stride;
+            sums.plane_hessian.noalias() += (ws * jacobian) * jacobian.transpose();
+            sums.plane_cost += ws * r * r;
+            sums.plane_weight += ws;
+            sums.plane_count += report_stride_;
+            sums.spread_sum += stride * (lever - source_reference_);
+            sums.source_squares += stride * (lever - source_reference_).squaredNorm();
           }
         }
       }
@@ -456,6 +486,8 @@ class LevelSolver {
       totals_.sum_target += s.sum_target;
       totals_.plane_hessian += s.plane_hessian;
       totals_.plane_cost += s.plane_cost;
+      totals_.plane_weight += s.plane_weight;
+      totals_.plane_count += s.plane_count;
       totals_.spread_sum += s.spread_sum;
       totals_.source_squares += s.source_squares;
     }
@@ -517,8 +549,14 @@ class LevelSolver {
     rotation = orthonormalized(rotation * so3::exp(Eigen::Vector3d(xi.head<3>())));
   }
 
-  const Eigen::Matrix3Xd& source_;
-  const Eigen::Matrix3Xd& target_;
+  /// The level's clouds in Morton order (see morton_order): consecutive
+  /// queries then visit neighbouring cells of the tree, built over points
+  /// that are themselves neighbours in memory (~35% faster searches on
+  /// clouds in scan or random order). The answer does not depend on it
+  /// beyond the rounding of the sums' order, which is fixed by the data.
+  std::vector<std::uint32_t> source_order_, target_order_;
+  Eigen::Matrix3Xd source_;
+  Eigen::Matrix3Xd target_;
   const RegistrationOptions& options_;
   RegistrationMethod method_;
   double max_squared_distance_;
@@ -532,6 +570,7 @@ class LevelSolver {
   std::vector<double> scratch_;
   double keep_below_ = 0.0;
   std::size_t expected_kept_ = 0;
+  std::size_t report_stride_ = 1;  ///< the final pass's subsample (finish())
   Eigen::Vector3d source_reference_, target_reference_;
   double source_radius_ = 1.0;
   Eigen::Matrix3Xd target_normals_, source_normals_;

@@ -67,6 +67,12 @@ class WorkerPool {
   std::size_t n_ = 0;
 };
 
+/// A spatially coherent order of the points: ascending Morton (Z-order)
+/// code of their cell in a 2^21 grid over the bounding cube, ties by index
+/// (deterministic). Nearest-neighbour queries issued in this order reuse
+/// the tree's cells in cache.
+std::vector<std::uint32_t> morton_order(const Eigen::Matrix3Xd& points);
+
 /// Unit normals by PCA of the k nearest neighbours in `tree` (built over
 /// `points`) of the points `indices` (every point when null), written to
 /// normals->col(i) (normals is resized to points' size when it has another).
