@@ -60,7 +60,7 @@ Conventions (rotkit's CONVENTIONS.md):
   max_iterations=50, translation=True, threads=0)`` registers two (N, 3)
   arrays or point-cloud files (xyz, pcd, ply) without known correspondences,
   as ``rotkit register`` does (the same library call: the same answers), and
-  returns a ``RegistrationResult``: ``rotation`` (3x3, as ``FitResult``),
+  returns a ``RegistrationResult``: ``rotation`` (a ``Rotation``, as ``FitResult``), ``matrix`` (3x3),
   ``quaternion`` (w, x, y, z), ``translation``, ``transformation`` (4x4),
   ``fitness``, ``inlier_rmse``, ``correspondences``, ``max_distance``,
   ``iterations``, ``converged``, ``covariance`` (6x6 over R exp(e), t + R d),

@@ -172,12 +172,14 @@ void bind_register(py::module_& m) {
   py::class_<est::RegistrationResult>(
       m, "RegistrationResult",
       "What rotkit.register returns (rotkit::estimate::RegistrationResult): target ~ R source + t.")
-      .def_property_readonly("rotation", [](const est::RegistrationResult& r) { return r.rotation; },
-                             "R, 3x3, det +1 (as FitResult.rotation): target ~ R source + t.")
+      .def_property_readonly("rotation", [](const est::RegistrationResult& r) { return result_rotation(r.quaternion); },
+                             "R as a rotkit.Rotation (as FitResult.rotation and MeanResult.rotation): "
+                             "target ~ R source + t.")
       .def_property_readonly("matrix", [](const est::RegistrationResult& r) { return r.rotation; },
-                             "R, 3x3 (the same as .rotation).")
-      .def_property_readonly("quaternion", [](const est::RegistrationResult& r) { return to_wxyz(r.quaternion); },
-                             "R as a canonical quaternion [w, x, y, z].")
+                             "R, 3x3, det +1: target ~ R @ source + t.")
+      .def_property_readonly("quaternion", [](const est::RegistrationResult& r) {
+        return result_quaternion(r.quaternion, QuatOrder::wxyz);
+      }, "R as a canonical quaternion [w, x, y, z]; call it for another order: r.quaternion(order='xyzw').")
       .def_property_readonly("translation", [](const est::RegistrationResult& r) { return r.translation; })
       .def_property_readonly("transformation",
                              [](const est::RegistrationResult& r) { return transform_of(r.rotation, r.translation); },

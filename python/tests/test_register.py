@@ -157,18 +157,18 @@ class Recovery(unittest.TestCase):
                 continue
             with self.subTest(method=m["name"]):
                 r = call(self.src, self.tgt, method=m["name"], max_distance=0.3)
-                self.assertLess(math.degrees(angle_between(r.rotation, TRUTH_R)), 0.1)
+                self.assertLess(math.degrees(angle_between(r.matrix, TRUTH_R)), 0.1)
                 self.assertLess(np.abs(r.translation - TRUTH_T).max(), 1e-3)
                 self.assertGreater(r.fitness, 0.99)
                 self.assertTrue(r.converged)
                 self.assertEqual(r.method, m["name"])
                 # The result's views agree with each other.
-                np.testing.assert_array_equal(r.matrix, r.rotation)
+                np.testing.assert_allclose(r.matrix, r.rotation.as_matrix(), rtol=0, atol=1e-12)
                 self.assertGreaterEqual(r.quaternion[0], 0.0)
-                self.assertLess(np.abs(rotkit.matrix_from_quat(r.quaternion) - r.rotation).max(), 1e-12)
+                self.assertLess(np.abs(rotkit.matrix_from_quat(r.quaternion) - r.matrix).max(), 1e-12)
                 T = r.transformation
                 self.assertEqual(T.shape, (4, 4))
-                np.testing.assert_array_equal(T[:3, :3], r.rotation)
+                np.testing.assert_array_equal(T[:3, :3], r.matrix)
                 np.testing.assert_array_equal(T[:3, 3], r.translation)
                 np.testing.assert_array_equal(T[3], [0, 0, 0, 1])
                 self.assertEqual(r.covariance.shape, (6, 6))
@@ -186,7 +186,7 @@ class Recovery(unittest.TestCase):
                 r = call(src, self.tgt, max_distance=0.3)
                 np.testing.assert_array_equal(r.transformation, expected.transformation)
         r32 = call(self.src.astype(np.float32), self.tgt.astype(np.float32), max_distance=0.3)
-        self.assertLess(math.degrees(angle_between(r32.rotation, TRUTH_R)), 0.1)
+        self.assertLess(math.degrees(angle_between(r32.matrix, TRUTH_R)), 0.1)
 
     def test_every_form_of_init_is_the_same_guess(self):
         T = np.eye(4)
@@ -197,7 +197,7 @@ class Recovery(unittest.TestCase):
         for k, r in results.items():
             with self.subTest(init=k):
                 # One iteration from the truth stays at the truth.
-                self.assertLess(math.degrees(angle_between(r.rotation, TRUTH_R)), 1e-6)
+                self.assertLess(math.degrees(angle_between(r.matrix, TRUTH_R)), 1e-6)
                 np.testing.assert_allclose(r.transformation, results["4x4"].transformation, rtol=0, atol=1e-12)
 
     def test_translation_false_keeps_the_initial_translation(self):
@@ -208,19 +208,19 @@ class Recovery(unittest.TestCase):
             with self.subTest(method=m["name"]):
                 r = call(self.src, tgt, method=m["name"], translation=False, max_distance=0.3)
                 np.testing.assert_array_equal(r.translation, [0, 0, 0])
-                self.assertLess(math.degrees(angle_between(r.rotation, TRUTH_R)), 0.1)
+                self.assertLess(math.degrees(angle_between(r.matrix, TRUTH_R)), 0.1)
 
     @unittest.skip("known library bug (reg-icp at 4319afd): rotation-only point-to-point without voxels stops short "
                    "(tests/cli/test_register.cpp DISABLED_NoTranslationPointToPointWithoutVoxels)")
     def test_translation_false_point_to_point(self):
         r = call(self.src, self.src @ TRUTH_R.T, translation=False, max_distance=0.3)
         np.testing.assert_array_equal(r.translation, [0, 0, 0])
-        self.assertLess(math.degrees(angle_between(r.rotation, TRUTH_R)), 0.1)
+        self.assertLess(math.degrees(angle_between(r.matrix, TRUTH_R)), 0.1)
 
     def test_global_at_a_large_rotation(self):
         big = rotation_about(150.0, [-0.2, 0.9, 0.4])
         r = call(self.src, self.src @ big.T + [0.5, -0.2, 0.3], method="global")
-        self.assertLess(math.degrees(angle_between(r.rotation, big)), 1.0)
+        self.assertLess(math.degrees(angle_between(r.matrix, big)), 1.0)
         self.assertIsNotNone(r.coarse)
         self.assertEqual(r.coarse["rotation"].shape, (3, 3))
         self.assertLessEqual(r.coarse["inliers"], r.coarse["feature_matches"])
@@ -287,7 +287,7 @@ class SameAsTheCommandLine(unittest.TestCase):
         return json.loads(p.stdout)
 
     def assert_same(self, j, r):
-        np.testing.assert_allclose(r.rotation, j["matrix"], rtol=0, atol=1e-12)
+        np.testing.assert_allclose(r.matrix, j["matrix"], rtol=0, atol=1e-12)
         np.testing.assert_allclose(r.quaternion, j["quaternion"], rtol=0, atol=1e-12)
         np.testing.assert_allclose(r.translation, j["translation"], rtol=0, atol=1e-12)
         np.testing.assert_allclose(r.transformation, j["transformation"], rtol=0, atol=1e-12)
