@@ -50,3 +50,7 @@ add_executable(rotkit_bench_parse_speed parse_speed.cpp)
 target_link_libraries(rotkit_bench_parse_speed PRIVATE rotkit::data)
 target_compile_definitions(rotkit_bench_parse_speed PRIVATE ROTKIT_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 rotkit_target_warnings(rotkit_bench_parse_speed)
+
+# Point-cloud registration (rotkit::estimate) beside PCL and Open3D when installed (optional peers), in one
+# process on the same clouds; `rotkit bench registration` runs it (docs/benchmarks/registration.md).
+add_subdirectory(registration)

@@ -36,9 +36,35 @@ std::vector<std::string> harness_candidates() {
   return {dir + "/rotkit-bench", dir + "/../bench/rotkit-bench"};
 }
 
+// `rotkit bench registration`: the point-cloud registration benchmark is a
+// program of its own (bench/registration: rotkit beside PCL and Open3D when
+// installed), so that rotkit-bench links neither peer. Found as the harness.
+int run_registration_bench(int argc, char** argv) {
+  std::vector<std::string> candidates;
+  if (const char* env = std::getenv("ROTKIT_BENCH_REGISTRATION"); env && *env) {
+    candidates = {env};
+  } else if (const std::string dir = executable_directory(); !dir.empty()) {
+    candidates = {dir + "/rotkit_bench_registration", dir + "/../bench/rotkit_bench_registration"};
+  }
+  for (const std::string& program : candidates) {
+    if (!is_executable_file(program)) continue;
+    std::cout.flush();
+    std::vector<char*> args{const_cast<char*>("rotkit bench registration")};
+    for (int i = 0; i < argc; ++i) args.push_back(argv[i]);
+    args.push_back(nullptr);
+    ::execv(program.c_str(), args.data());
+    throw InvalidInput("rotkit bench registration: cannot run " + cli_printable(program) + ": " + std::strerror(errno));
+  }
+  throw InvalidInput(
+      "rotkit bench registration: the program rotkit_bench_registration is not here; it is built in a rotkit build "
+      "tree (`cmake --build build --target rotkit_bench_registration`, then run build/cli/rotkit bench "
+      "registration), or set ROTKIT_BENCH_REGISTRATION to its path.");
+}
+
 }  // namespace
 
 int run_bench(int argc, char** argv) {
+  if (argc >= 1 && std::string(argv[0]) == "registration") return run_registration_bench(argc - 1, argv + 1);
   const std::vector<std::string> candidates = harness_candidates();
   std::string harness;
   for (const std::string& c : candidates) {
