@@ -189,14 +189,17 @@ Fit evaluate(const Eigen::Matrix3Xd& source, const Tree& target, const Eigen::Ma
   return f;
 }
 
+// The geodesic angle from the chordal distance, ||A - B||_F = 2 sqrt(2) sin(theta / 2)
+// (docs/conventions.md): full precision near 0, where acos of the trace has none.
 double rotation_angle_deg(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
-  const double c = std::clamp(0.5 * ((a.transpose() * b).trace() - 1.0), -1.0, 1.0);
-  return std::acos(c) / kDeg;
+  const double chord = (a - b).norm() / (2.0 * std::sqrt(2.0));
+  return 2.0 * std::asin(std::min(1.0, chord)) / kDeg;
 }
 
 // ---- runs --------------------------------------------------------------------
 struct Cell {
   bool ran = false;
+  bool not_applicable = false;  // the tool has no such option (trimmed ICP)
   std::string error;
   double ms = 0.0;      // median wall time of the timed runs
   double cpu_ms = 0.0;  // median process CPU time of the same runs (all threads)
@@ -246,15 +249,23 @@ Cell run_tool(Tool& tool, Method method, const Eigen::Matrix3Xd& source, const E
   Cell cell;
   cell.ran = true;
   tool.set_clouds(source, target);
-  const auto warm_start = std::chrono::steady_clock::now();
+  const double warm_cpu = cpu_ms_now();
+  const auto warm_wall = std::chrono::steady_clock::now();
   Outcome out = tool.align(method, initial, s);  // warm-up run (caches, lazy allocations)
   if (!out.error.empty()) {
     cell.error = out.error;
     return cell;
   }
-  // Runs of over a second (PCL's global pipeline) are timed once more only.
-  if (std::chrono::duration<double>(std::chrono::steady_clock::now() - warm_start).count() > 1.0) repeats = 1;
+  // A first run of over a quarter second (in CPU time: the machine may be
+  // loaded) is its own timing: caches matter little at that length, and the
+  // full run stays near two minutes.
   std::vector<double> times, cpu_times;
+  const double first_cpu = cpu_ms_now() - warm_cpu;
+  if (first_cpu > 250.0) {
+    times.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - warm_wall).count());
+    cpu_times.push_back(first_cpu);
+    repeats = 0;
+  }
   for (int r = 0; r < repeats; ++r) {
     const auto t0 = std::chrono::steady_clock::now();
     const double c0 = cpu_ms_now();
@@ -335,6 +346,7 @@ std::string settings_lines(const Settings& s) {
 }
 
 std::string cell_time(const Cell& c) {
+  if (c.not_applicable) return "n/a";
   if (!c.ran) return "skipped";
   if (!c.error.empty()) return "error";
   return fmt("%.1f", c.ms) + " (" + fmt("%.1f", c.cpu_ms) + ")";
@@ -359,8 +371,8 @@ std::string markdown(const Report& rep, const Options& opt) {
         "setting, only its normal and FPFH estimators take it).\n"
      << "- Timed: everything from the tool's own cloud type to the answer (KD-trees, normals for point-to-plane, "
         "covariances for generalized ICP, downsampling, features and RANSAC for global); the conversion into the "
-        "tool's types is not timed. Median of " << opt.repeats << " runs after one warm-up run (runs of over a second: "
-        "one run after the warm-up), as wall time and as the process's CPU time (all threads; with one thread the "
+        "tool's types is not timed. Median of " << opt.repeats << " runs after one warm-up run (when the first run takes over "
+        "0.25 s of CPU, that run alone), as wall time and as the process's CPU time (all threads; with one thread the "
         "CPU time is what an idle machine's wall time would be).\n"
      << "- Fitness and inlier RMSE are computed by the benchmark for every tool with one evaluator (Open3D's "
         "definitions: share of source points within the max correspondence distance of the target after the "
@@ -456,23 +468,37 @@ std::string markdown(const Report& rep, const Options& opt) {
   for (std::size_t k = 1; k < nt; ++k) {
     std::vector<double> ratios, cpu_ratios;
     int ours_ok = 0, peer_ok = 0, with_truth = 0;
+    std::vector<std::string> slower, less_accurate;
     for (const Row& r : rep.rows) {
       const Cell &a = r.cells[0], &b = r.cells[k];
+      if (b.not_applicable) continue;
+      const std::string name = r.label + " " + method_name(r.method);
       if (a.ran && a.error.empty() && b.ran && b.error.empty()) {
         ratios.push_back(a.ms / b.ms);
         cpu_ratios.push_back(a.cpu_ms / b.cpu_ms);
+        if (a.cpu_ms > b.cpu_ms) slower.push_back(name + " (" + fmt("%.2f", a.cpu_ms / b.cpu_ms) + ")");
       }
       if (r.has_truth) {
         ++with_truth;
         ours_ok += recovered(a);
         peer_ok += recovered(b);
+        if (recovered(b) && !recovered(a)) less_accurate.push_back(name);
       }
     }
     md << "- " << rep.tool_names[0] << " / " << rep.tool_names[k] << ": median time ratio "
        << (ratios.empty() ? std::string("-") : fmt("%.2f", median(ratios))) << " wall, "
        << (cpu_ratios.empty() ? std::string("-") : fmt("%.2f", median(cpu_ratios))) << " CPU, over " << ratios.size()
        << " cases (below 1: rotkit faster); recovered " << ours_ok << " vs " << peer_ok << " of " << with_truth
-       << " synthetic cases.\n";
+       << " synthetic cases.";
+    auto list = [&](const char* what, const std::vector<std::string>& v) {
+      md << " " << what << " (" << v.size() << "): ";
+      for (std::size_t i = 0; i < v.size(); ++i) md << (i ? "; " : "") << v[i];
+      if (v.empty()) md << "none";
+      md << ".";
+    };
+    list("rotkit slower (CPU ratio)", slower);
+    list(("recovered by " + rep.tool_names[k] + " but not by rotkit").c_str(), less_accurate);
+    md << "\n";
   }
   return md.str();
 }
@@ -569,7 +595,8 @@ int run(int argc, char** argv) {
   rep.synthetic = synthetic;
 
   auto add_row = [&](const std::string& group, const std::string& label, Method m, const Eigen::Matrix3Xd& src,
-                     const Eigen::Matrix3Xd& tgt, const Eigen::Matrix4d* truth, double degrees, const Settings& s) {
+                     const Eigen::Matrix3Xd& tgt, const Eigen::Matrix4d* truth, double degrees, const Settings& s,
+                     bool rotkit_only = false) {
     Row row;
     row.group = group;
     row.label = label;
@@ -582,10 +609,16 @@ int run(int argc, char** argv) {
     Tree tree(3, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(10));
     tree.buildIndex();
     for (auto& t : tools) {
+      if (rotkit_only && row.cells.size() > 0) {
+        Cell na;
+        na.not_applicable = true;
+        row.cells.push_back(na);
+        continue;
+      }
       row.cells.push_back(run_tool(*t, m, src, tgt, tree, Eigen::Matrix4d::Identity(), s, opt.repeats, truth));
       const Cell& c = row.cells.back();
       std::cerr << "  " << group << " | " << label << " | " << method_name(m) << " | " << t->name() << ": "
-                << (c.error.empty() ? fmt("%.1f ms", c.ms) + ", rotation error " + fmt("%.3f deg", c.rot_err) +
+                << (c.error.empty() ? fmt("%.1f ms", c.ms) + fmt(" (CPU %.1f ms)", c.cpu_ms) + ", rotation error " + fmt("%.3f deg", c.rot_err) +
                                           ", translation error " + fmt("%.4f", c.trans_err) + ", fitness " +
                                           fmt("%.3f", c.fit.fitness)
                                     : "error: " + c.error)
@@ -621,9 +654,16 @@ int run(int argc, char** argv) {
   for (const Condition& c : conditions) {
     for (double deg : angles) {
       const Pair p = make_pair(c, deg, opt.points, seed++);
-      for (Method m : local)
-        add_row(std::string("Synthetic, ") + c.name + ": local methods", fmt("%.0f deg", deg), m, p.source, p.target,
-                &p.truth, deg, synthetic);
+      const std::string group = std::string("Synthetic, ") + c.name + ": local methods";
+      for (Method m : local) add_row(group, fmt("%.0f deg", deg), m, p.source, p.target, &p.truth, deg, synthetic);
+      if (c.keep < 1.0) {
+        // rotkit's trimmed ICP (the peers have none): keep the closest 60% of
+        // the correspondences, about the clouds' true overlap (57%).
+        Settings trimmed = synthetic;
+        trimmed.overlap = 0.6;
+        add_row(group, fmt("%.0f deg, rotkit trimmed 0.6", deg), Method::point_to_plane, p.source, p.target, &p.truth,
+                deg, trimmed, true);
+      }
     }
   }
   // Global registration, and ICP alone on the same large rotations.

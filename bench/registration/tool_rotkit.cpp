@@ -26,6 +26,7 @@ est::RegistrationOptions options_of(const Settings& s, const Eigen::Matrix4d& in
   o.translation_tolerance = s.translation_tolerance;
   o.normal_neighbors = s.normal_neighbors;
   o.threads = s.threads;
+  o.overlap = s.overlap;
   o.seed = s.seed;
   return o;
 }

@@ -25,13 +25,16 @@ struct Settings {
   double translation_tolerance = 1e-6;  ///< ... and moves by less (units of the data)
   int normal_neighbors = 20;         ///< k of the PCA normals / GICP covariances
   int threads = 1;
+  /// rotkit only (trimmed ICP, registration.h): the share of correspondences
+  /// kept per iteration. The peers have no such option: rows using it run rotkit alone.
+  double overlap = 1.0;
   // Global registration: downsampling, FPFH, RANSAC over the feature matches,
   // then point-to-plane ICP on the full clouds with max_distance.
-  double voxel = 0.04;
-  double normal_radius = 0.08;     ///< normals for the features (2 x voxel)
-  double feature_radius = 0.2;     ///< FPFH support (5 x voxel)
-  double inlier_threshold = 0.06;  ///< RANSAC inlier distance (1.5 x voxel)
-  int ransac_iterations = 10000;  ///< PCL runs them all; Open3D and rotkit may stop early
+  double voxel = 0.05;
+  double normal_radius = 0.1;       ///< normals for the features (2 x voxel)
+  double feature_radius = 0.25;     ///< FPFH support (5 x voxel)
+  double inlier_threshold = 0.075;  ///< RANSAC inlier distance (1.5 x voxel)
+  int ransac_iterations = 5000;  ///< PCL runs them all; Open3D and rotkit may stop early
   unsigned seed = 12345;
 };
 
