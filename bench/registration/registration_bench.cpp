@@ -367,7 +367,7 @@ std::string markdown(const Report& rep, const Options& opt) {
      << "- Synthetic pairs: " << settings_lines(rep.synthetic) << ".\n"
      << "- Bunny scans: " << settings_lines(rep.bunny) << ".\n"
      << "- Same clouds, same initial guess (identity: the truth is the whole rotation of the case), same thread "
-        "count (Open3D through OpenMP's omp_set_num_threads; PCL's ICP and GICP are single-threaded whatever the "
+        "count (Open3D's OpenMP loops capped by OMP_THREAD_LIMIT, which the program sets and runs itself again with; PCL's ICP and GICP are single-threaded whatever the "
         "setting, only its normal and FPFH estimators take it).\n"
      << "- Timed: everything from the tool's own cloud type to the answer (KD-trees, normals for point-to-plane, "
         "covariances for generalized ICP, downsampling, features and RANSAC for global); the conversion into the "
@@ -564,6 +564,17 @@ int run(int argc, char** argv) {
   if (!opt.out_dir.empty() && ::access(opt.out_dir.c_str(), W_OK) != 0)
     throw std::invalid_argument("--out " + opt.out_dir + ": not a writable directory");
 #ifdef ROTKIT_BENCH_HAVE_OPENMP
+  // Open3D's loops ask for every processor (num_threads(EstimateMaxThreads())),
+  // which omp_set_num_threads does not cap; OMP_THREAD_LIMIT does, but libgomp
+  // reads it when it loads: the program runs itself again with it set.
+  if (const char* limit = std::getenv("OMP_THREAD_LIMIT"); !limit || std::to_string(opt.threads) != limit) {
+    ::setenv("OMP_THREAD_LIMIT", std::to_string(opt.threads).c_str(), 1);
+    ::setenv("OMP_NUM_THREADS", std::to_string(opt.threads).c_str(), 1);
+    char self[4096] = {};
+    if (::readlink("/proc/self/exe", self, sizeof self - 1) > 0) ::execv(self, argv);
+    std::cerr << "warning: cannot run again with OMP_THREAD_LIMIT=" << opt.threads
+              << ": Open3D may use more threads than the others\n";
+  }
   omp_set_num_threads(opt.threads);
 #endif
 
