@@ -399,15 +399,16 @@ std::string markdown(const Report& rep, const Options& opt) {
         md << " time " << rep.tool_names[0] << "/" << rep.tool_names[k] << ", wall (CPU) |";
       md << (r.has_truth ? " rotation error deg |" : " rotation vs rotkit deg |")
          << (r.has_truth ? " translation error |" : " translation vs rotkit |")
-         << " fitness | inlier RMSE | iterations |" << (r.has_truth ? " ok |" : "") << "\n|---|---|---|";
-      for (std::size_t k = 0; k < nt + nt - 1 + 5 + (r.has_truth ? 1 : 0); ++k) md << "---|";
+         << " fitness | inlier RMSE | iterations |" << (r.has_truth ? " ok |" : " rotation of the answer deg |")
+         << "\n|---|---|---|";
+      for (std::size_t k = 0; k < nt + nt - 1 + 6; ++k) md << "---|";
       md << "\n";
       if (nt > 1) {
         md << "| | | |";
         for (std::size_t k = 0; k < nt + nt - 1; ++k) md << " |";
         std::string who;
         for (std::size_t k = 0; k < nt; ++k) who += (k ? " / " : "") + rep.tool_names[k];
-        for (int k = 0; k < 5 + (r.has_truth ? 1 : 0); ++k) md << " " << who << " |";
+        for (int k = 0; k < 6; ++k) md << " " << who << " |";
         md << "\n";
       }
     }
@@ -448,7 +449,12 @@ std::string markdown(const Report& rep, const Options& opt) {
     md << " " << joined([](const Cell& c) { return fmt("%.3f", c.fit.fitness); }) << " |";
     md << " " << joined([](const Cell& c) { return fmt("%.4f", c.fit.rmse); }) << " |";
     md << " " << joined([](const Cell& c) { return c.iterations >= 0 ? std::to_string(c.iterations) : "-"; }) << " |";
-    if (r.has_truth) md << " " << joined([](const Cell& c) { return std::string(recovered(c) ? "ok" : "no"); }) << " |";
+    if (r.has_truth)
+      md << " " << joined([](const Cell& c) { return std::string(recovered(c) ? "ok" : "no"); }) << " |";
+    else
+      md << " " << joined([](const Cell& c) {
+        return fmt("%.2f", rotation_angle_deg(c.transform.topLeftCorner<3, 3>(), Eigen::Matrix3d::Identity()));
+      }) << " |";
     md << "\n";
   }
   // The errors, once each, below the tables.
@@ -714,7 +720,7 @@ int run(int argc, char** argv) {
   } else {
     const Eigen::Matrix3Xd bun0 = read_cloud(dir + "bun0.pcd"), bun4 = read_cloud(dir + "bun4.pcd");
     rep.notes.push_back("Real scans: bun4.pcd registered onto bun0.pcd (two real views of the Stanford bunny, in the "
-                        "shared data's point-clouds/; the scans' frames roughly agree, initial guess the identity). "
+                        "shared data's point-clouds/; initial guess the identity). "
                         "No ground truth: fitness, RMSE and each tool's answer against rotkit's.");
     for (Method m : {Method::point_to_point, Method::point_to_plane, Method::generalized, Method::global})
       add_row("Real scans: bunny bun4 onto bun0", "bun4 -> bun0", m, bun4, bun0, nullptr, 0, bunny);
