@@ -5,3 +5,6 @@ rotkit_add_test(rotkit_estimate_tests
     test_solvers.cpp test_vector_attitude.cpp test_public_headers.cpp test_trajectory_evaluation.cpp
     test_registration_icp.cpp
   LIBS rotkit::estimate rotkit_opengv_wrapper)
+# Global registration (FPFH, coarse alignment): also reaches the coarse stage in estimate/src.
+rotkit_add_test(rotkit_registration_global_tests SOURCES test_registration_global.cpp LIBS rotkit::estimate)
+target_include_directories(rotkit_registration_global_tests PRIVATE ${PROJECT_SOURCE_DIR}/estimate/src)
