@@ -478,7 +478,14 @@ std::string markdown(const Report& rep, const Options& opt) {
     for (const Row& r : rep.rows) {
       const Cell &a = r.cells[0], &b = r.cells[k];
       if (b.not_applicable) continue;
-      const std::string name = r.label + " " + method_name(r.method);
+      // "noise 5 deg point-to-plane": the condition from the group's title
+      // ("Synthetic, noise: local methods"), so that the list is unambiguous.
+      std::string condition = r.group;
+      if (condition.rfind("Synthetic, ", 0) == 0) condition = condition.substr(11, condition.find(':') - 11);
+      if (!r.has_truth) condition = "bunny";
+      if (r.has_truth && (r.method == Method::global || r.degrees >= 120))
+        condition = r.label.find(',') == std::string::npos ? "noise" : "";  // "90 deg, outliers" names its own
+      const std::string name = (condition.empty() ? "" : condition + " ") + r.label + " " + method_name(r.method);
       if (a.ran && a.error.empty() && b.ran && b.error.empty()) {
         ratios.push_back(a.ms / b.ms);
         cpu_ratios.push_back(a.cpu_ms / b.cpu_ms);
