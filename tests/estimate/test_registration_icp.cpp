@@ -501,6 +501,8 @@ TEST(Covariance, MatchesMonteCarloOverNoiseDraws) {
   const Eigen::Matrix3d r = rotation_of(6.0, Eigen::Vector3d(1, 2, 3));
   const Eigen::Vector3d t(0.03, -0.02, 0.01);
   const Eigen::Matrix3Xd dense = bumpy_surface(6000, rng);  // fixed, noise-free target
+  rotkit::PointCloud target = cloud(dense);
+  target.normals = est::estimate_normals(dense, 20);  // once, not per trial
   for (est::RegistrationMethod method : {est::RegistrationMethod::point_to_plane, est::RegistrationMethod::generalized}) {
     est::Matrix6d sample = est::Matrix6d::Zero(), reported = est::Matrix6d::Zero();
     const int trials = 30;
@@ -513,7 +515,7 @@ TEST(Covariance, MatchesMonteCarloOverNoiseDraws) {
       o.max_correspondence_distance = 0.1;
       o.initial_rotation = r;
       o.initial_translation = t;
-      const est::RegistrationResult res = est::register_point_clouds(source, pair.target, o);
+      const est::RegistrationResult res = est::register_point_clouds(source, target, o);
       ASSERT_TRUE(res.has_covariance);
       // The error in the header's right tangent: R = R_hat exp(e), t = t_hat + R_hat d.
       est::Vector6d e;
@@ -525,16 +527,16 @@ TEST(Covariance, MatchesMonteCarloOverNoiseDraws) {
     sample /= trials;
     reported /= trials;
     const double ratio = reported.trace() / sample.trace();
-    EXPECT_GT(ratio, 0.6) << est::to_string(method);
-    EXPECT_LT(ratio, 1.6) << est::to_string(method);
+    EXPECT_GT(ratio, 0.7) << est::to_string(method);
+    EXPECT_LT(ratio, 1.4) << est::to_string(method);
     // Rotation and translation blocks separately (different units).
     const double rotation_ratio = reported.topLeftCorner<3, 3>().trace() / sample.topLeftCorner<3, 3>().trace();
     const double translation_ratio =
         reported.bottomRightCorner<3, 3>().trace() / sample.bottomRightCorner<3, 3>().trace();
-    EXPECT_GT(rotation_ratio, 0.6) << est::to_string(method);
-    EXPECT_LT(rotation_ratio, 1.6) << est::to_string(method);
-    EXPECT_GT(translation_ratio, 0.6) << est::to_string(method);
-    EXPECT_LT(translation_ratio, 1.6) << est::to_string(method);
+    EXPECT_GT(rotation_ratio, 0.7) << est::to_string(method);
+    EXPECT_LT(rotation_ratio, 1.4) << est::to_string(method);
+    EXPECT_GT(translation_ratio, 0.7) << est::to_string(method);
+    EXPECT_LT(translation_ratio, 1.4) << est::to_string(method);
   }
 }
 

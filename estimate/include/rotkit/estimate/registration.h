@@ -212,12 +212,20 @@ RegistrationResult register_point_clouds(const PointCloud& source, const PointCl
 // ---- building blocks (also used by the benchmark and Python) ----
 
 /// Centroid of the points of every occupied voxel of edge `voxel_size`
-/// (normals averaged and renormalised when present). Order: by voxel key.
+/// (normals averaged and renormalised when present). Order: by voxel key
+/// (cells counted from the bounding box's lower corner, lexicographic x, y,
+/// z), so the output does not depend on the input's order. Throws
+/// InvalidInput for a voxel_size that is not finite and > 0 (or so small
+/// that the cell indices would not be exact), a non-finite point, or a
+/// normals count that differs from the points'.
 PointCloud voxel_downsample(const PointCloud& cloud, double voxel_size);
 
 /// Unit normals by PCA over the k nearest neighbours (the eigenvector of
 /// the smallest eigenvalue of their covariance), oriented towards
-/// `viewpoint` (Rusu 2009, as PCL and Open3D do).
+/// `viewpoint` (Rusu 2009, as PCL and Open3D do). A point whose neighbours
+/// are collinear or coincident gets the zero vector. Throws InvalidInput for
+/// neighbors < 3, fewer than 3 points, a non-finite point or viewpoint, or
+/// threads < 0. The answer does not depend on `threads`.
 Eigen::Matrix3Xd estimate_normals(const Eigen::Matrix3Xd& points, int neighbors,
                                   const Eigen::Vector3d& viewpoint = Eigen::Vector3d::Zero(), int threads = 0);
 
