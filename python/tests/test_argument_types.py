@@ -175,6 +175,7 @@ SIGNATURES = {
         "path": (CSV, TEXT), "format": ("csv", TEXT), "representation": ("quat", TEXT), "order": ORDER,
         "degrees": (False, FLAG), "weights": (False, FLAG), "times": (False, FLAG), "graph": ("auto", TEXT),
         "lenient": (False, FLAG), "tolerance": (1e-6, NUMBER)}),
+    "registration_methods": (rotkit.registration_methods, {}),
     "read_point_cloud": (rotkit.read_point_cloud, {"path": (XYZ, TEXT), "format": ("xyz", TEXT)}),
     "read_trajectory": (rotkit.read_trajectory, {"path": (TUM, TEXT), "format": ("tum", TEXT), "times": ("", TEXT),
                                                  "order": ORDER}),
@@ -216,6 +217,11 @@ def signature_parameters(function):
 # documented exceptions (TypeError/ValueError with scipy's messages), not
 # rotkit's InvalidInput rule for wrong argument types.
 SCIPY_INTERFACE = {"Rotation", "Slerp", "RotationSpline"}
+# Arguments of several types by design (source/target: an (N, 3) array or a
+# path; voxel: a size or a list of sizes), which this table's one-kind-per-
+# argument rule cannot state: their wrong types are tested in test_register.py
+# (BadInput).
+OWN_ARGUMENT_TESTS = {"register"}
 
 
 def public_callables():
@@ -227,6 +233,8 @@ def public_callables():
         obj = getattr(rotkit, name)
         if name in SCIPY_INTERFACE:
             continue  # scipy's exceptions and messages, tested in test_rotation*.py
+        if name in OWN_ARGUMENT_TESTS:
+            continue
         if isinstance(obj, type):
             if issubclass(obj, BaseException):
                 continue

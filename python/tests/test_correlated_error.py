@@ -57,7 +57,7 @@ class CorrelatedStandardError(unittest.TestCase):
             q, _ = readings(n, phis, 0.01, rng)
             mean = rotkit.chordal_mean(q)
             r = rotkit.correlated_standard_error(q, mean)
-            w, x, y, z = mean.rotation  # the mean's error (the truth is the identity)
+            w, x, y, z = mean.quaternion  # the mean's error (the truth is the identity)
             errors.append(2 * np.array([x, y, z]) * np.sign(w))
             se.append(r["standard_error_rad"])
             se_indep.append(r["independent_standard_error_rad"])
@@ -81,7 +81,7 @@ class CorrelatedStandardError(unittest.TestCase):
         # A MeanResult, its quaternion, and None (the Karcher mean) give one tau.
         m = rotkit.karcher_mean(q)
         a = rotkit.correlated_standard_error(q, m)
-        b = rotkit.correlated_standard_error(q, m.rotation)
+        b = rotkit.correlated_standard_error(q, m.quaternion)
         np.testing.assert_allclose(a["autocorrelation_time"], r["autocorrelation_time"], rtol=1e-9)
         np.testing.assert_allclose(b["autocorrelation_time"], r["autocorrelation_time"], rtol=1e-9)
         # xyzw order is the same readings.

@@ -260,7 +260,7 @@ class SameRefusalsAsTheCommandLine(unittest.TestCase):
                         # "FILE:LINE: quaternion has norm 2, ..." and "quaternions[K] has norm 2, ...":
                         # the row is the line, and what follows is the same words.
                         line = int(done.stderr.split(":")[1])
-                        cli_what = done.stderr.strip().split(": ", 1)[1]
+                        cli_what = done.stderr.strip().split(": ", 1)[1].split(" [--tolerance", 1)[0]  # without the hint
                         self.assertTrue(refused.startswith(f"quaternions[{line - 1}] "), refused)
                         self.assertEqual(refused.split("] ", 1)[1], cli_what.split("quaternion ", 1)[1])
 

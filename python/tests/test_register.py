@@ -2,8 +2,7 @@
 argument type is checked; with the registration library merged (branches
 reg-icp, reg-global, reg-formats) the known transform is recovered from arrays
 and files, the answers equal the command line's (same options) to 1e-12, and
-the call releases the GIL. Tests that need the library skip while its entry
-points are stubs ("... is not implemented yet")."""
+the call releases the GIL."""
 
 import json
 import math
@@ -48,13 +47,8 @@ def write_xyz(path, points):
 
 
 def call(*args, **kwargs):
-    """rotkit.register, skipping the test while the library is a stub."""
-    try:
-        return rotkit.register(*args, **kwargs)
-    except RuntimeError as e:
-        if "not implemented yet" in str(e):
-            raise unittest.SkipTest("needs the registration library (reg-icp, reg-global): %s" % e)
-        raise
+    """rotkit.register."""
+    return rotkit.register(*args, **kwargs)
 
 
 class BadInput(unittest.TestCase):
@@ -281,8 +275,6 @@ class SameAsTheCommandLine(unittest.TestCase):
     def cli(self, args):
         p = subprocess.run([CLI, "register", "--json", *args, self.src_path, self.tgt_path],
                            capture_output=True, text=True)
-        if p.returncode == 1 and "not implemented yet" in p.stderr:
-            self.skipTest("needs the registration library: " + p.stderr.strip())
         self.assertEqual(p.returncode, 0, p.stderr)
         return json.loads(p.stdout)
 
@@ -330,8 +322,6 @@ class SameAsTheCommandLine(unittest.TestCase):
         out = os.path.join(self.dir.name, "T.txt")
         p = subprocess.run([CLI, "register", "--max-distance", "0.3", "-o", out, self.src_path, self.tgt_path],
                            capture_output=True, text=True)
-        if p.returncode == 1 and "not implemented yet" in p.stderr:
-            self.skipTest("needs the registration library: " + p.stderr.strip())
         self.assertEqual(p.returncode, 0, p.stderr)
         r = call(self.src_path, self.tgt_path, max_distance=0.3)
         np.testing.assert_array_equal(np.loadtxt(out), r.transformation)

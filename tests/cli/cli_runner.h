@@ -12,6 +12,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <vector>
 
 namespace rotkit_test {
 
@@ -74,6 +75,33 @@ inline CliResult run_cli(const std::string& args, const std::string& input = "")
 }
 
 /// Splits CSV output into rows of numbers.
+// The numbers of the first field called `key`, flattened (a number, an array or a nested matrix).
+inline std::vector<double> json_numbers(const std::string& json, const std::string& key) {
+  const std::size_t at = json.find("\"" + key + "\":");
+  if (at == std::string::npos) return {};
+  std::size_t pos = json.find(':', at) + 1;
+  while (json[pos] == ' ') ++pos;
+  std::vector<double> out;
+  if (json[pos] != '[') {
+    if (json.compare(pos, 4, "null") != 0) out.push_back(std::strtod(json.c_str() + pos, nullptr));
+    return out;
+  }
+  int depth = 0;
+  std::string token;
+  for (; pos < json.size(); ++pos) {
+    const char c = json[pos];
+    if (c == '[') ++depth;
+    if (c == ']' || c == ',' || c == '[') {
+      if (!token.empty()) out.push_back(std::strtod(token.c_str(), nullptr));
+      token.clear();
+      if (c == ']' && --depth == 0) break;
+      continue;
+    }
+    if (c != ' ') token += c;
+  }
+  return out;
+}
+
 inline std::vector<std::vector<double>> parse_csv(const std::string& text) {
   std::vector<std::vector<double>> rows;
   std::stringstream ss(text);

@@ -9,36 +9,10 @@
 #include "cli_runner.h"
 #include "rotkit/core/core.h"
 
+using rotkit_test::json_numbers;
 using rotkit_test::run_cli;
 
 namespace {
-
-// The numbers of a JSON array field, flattened ("quaternion": [..] or a nested matrix).
-std::vector<double> json_numbers(const std::string& json, const std::string& key) {
-  const std::size_t at = json.find("\"" + key + "\"");
-  if (at == std::string::npos) return {};
-  std::size_t pos = json.find(':', at) + 1;
-  while (json[pos] == ' ') ++pos;
-  std::vector<double> out;
-  if (json[pos] != '[') {
-    out.push_back(std::strtod(json.c_str() + pos, nullptr));
-    return out;
-  }
-  int depth = 0;
-  std::string token;
-  for (; pos < json.size(); ++pos) {
-    const char c = json[pos];
-    if (c == '[') ++depth;
-    if (c == ']' || c == ',' || c == '[') {
-      if (!token.empty()) out.push_back(std::strtod(token.c_str(), nullptr));
-      token.clear();
-      if (c == ']' && --depth == 0) break;
-      continue;
-    }
-    if (c != ' ') token += c;
-  }
-  return out;
-}
 
 std::string rows(const Eigen::Matrix3Xd& s, const Eigen::Matrix3Xd& t, const std::vector<double>& w = {}) {
   std::string out;

@@ -1,12 +1,9 @@
 // rotkit register on good and bad input.
 //
 // Usage errors, bad files and the help text need only the command and the
-// readers. The end-to-end tests (RegisterEndToEnd.*: recovery of a known
-// transform through every point-cloud format, the JSON fields, -o and --init
-// round trips, the real bunny scans) need estimate's registration library
-// (branches reg-icp, reg-global, reg-formats): while it is a stub its entry
-// points throw "... is not implemented yet" (exit 1) and those tests skip,
-// saying so; once it is merged they run in full.
+// readers. The end-to-end tests (RegisterEndToEnd.*) check the recovery of a
+// known transform through every point-cloud format, the JSON fields, -o and
+// --init round trips and the real bunny scans.
 #include <gtest/gtest.h>
 
 #include <sys/stat.h>
@@ -24,6 +21,7 @@
 #include "rotkit/data/point_cloud.h"
 #include "rotkit/estimate/registration.h"
 
+using rotkit_test::json_numbers;
 using rotkit_test::read_file;
 using rotkit_test::run_cli;
 using rotkit_test::scratch_dir;
@@ -33,32 +31,6 @@ namespace {
 
 // ---- JSON of one object, as the command writes it (no nesting of equal keys before the top-level one) ----
 
-// The numbers of the first field called `key`, flattened (a number, an array or a nested matrix).
-std::vector<double> json_numbers(const std::string& json, const std::string& key) {
-  const std::size_t at = json.find("\"" + key + "\":");
-  if (at == std::string::npos) return {};
-  std::size_t pos = json.find(':', at) + 1;
-  while (json[pos] == ' ') ++pos;
-  std::vector<double> out;
-  if (json[pos] != '[') {
-    if (json.compare(pos, 4, "null") != 0) out.push_back(std::strtod(json.c_str() + pos, nullptr));
-    return out;
-  }
-  int depth = 0;
-  std::string token;
-  for (; pos < json.size(); ++pos) {
-    const char c = json[pos];
-    if (c == '[') ++depth;
-    if (c == ']' || c == ',' || c == '[') {
-      if (!token.empty()) out.push_back(std::strtod(token.c_str(), nullptr));
-      token.clear();
-      if (c == ']' && --depth == 0) break;
-      continue;
-    }
-    if (c != ' ') token += c;
-  }
-  return out;
-}
 
 double json_number(const std::string& json, const std::string& key) {
   const auto v = json_numbers(json, key);
@@ -203,12 +175,6 @@ bool exists(const std::string& path) {
 }
 
 // The registration library is a stub until its branches are merged (see the top of this file).
-#define SKIP_WITHOUT_REGISTRATION(result)                                                          \
-  do {                                                                                             \
-    if ((result).exit_code == 1 && (result).err.find("not implemented yet") != std::string::npos) \
-      GTEST_SKIP() << "needs the registration library (reg-icp, reg-global): " << (result).err;    \
-  } while (0)
-
 // A pair of clouds on disk: target = truth(source).
 struct Pair {
   std::string dir, source, target;
@@ -431,7 +397,6 @@ TEST(RegisterEndToEnd, RecoversAKnownTransformThroughEveryFormatAndLocalMethod) 
     const Pair p = make_scan_pair("register_known_" + format, kSmallMotion, format, run.first.encoding);
     const auto r = run_cli("register --json --max-distance 0.3 --method " + method + " '" + p.source + "' '" +
                            p.target + "'");
-    SKIP_WITHOUT_REGISTRATION(r);
     ASSERT_EQ(r.exit_code, 0) << what << ": " << r.err;
     EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 0.1) << what;
     EXPECT_LT((vector3(json_numbers(r.out, "translation")) - p.truth.translation).norm(), 1e-3) << what;
@@ -448,7 +413,6 @@ TEST(RegisterEndToEnd, GlobalNeedsNoInitialGuessAtLargeRotations) {
     const Pair p = make_scan_pair("register_global",
                              motion(deg, Eigen::Vector3d(-0.2, 0.9, 0.4), Eigen::Vector3d(0.5, -0.2, 0.3)));
     const auto r = run_cli("register --json --method global '" + p.source + "' '" + p.target + "'");
-    SKIP_WITHOUT_REGISTRATION(r);
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 1.0) << deg << "\n" << r.out;
     // The coarse stage is reported, and ICP refined it.
@@ -464,7 +428,6 @@ TEST(RegisterEndToEnd, GlobalNeedsNoInitialGuessAtLargeRotations) {
 TEST(RegisterEndToEnd, JsonFieldsAreConsistentWithEachOther) {
   const Pair p = make_scan_pair("register_json", kSmallMotion);
   const auto r = run_cli("register --json --method point-to-plane --max-distance 0.3 '" + p.source + "' '" + p.target + "'");
-  SKIP_WITHOUT_REGISTRATION(r);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.err.empty()) << r.err;
   for (const char* key : {"method", "source", "source_format", "source_points", "target", "target_format",
@@ -535,7 +498,6 @@ TEST(RegisterEndToEnd, JsonFieldsAreConsistentWithEachOther) {
 TEST(RegisterEndToEnd, HumanReportSaysHowFarToTrustIt) {
   const Pair p = make_scan_pair("register_text", kSmallMotion);
   const auto r = run_cli("register --max-distance 0.3 '" + p.source + "' '" + p.target + "'");
-  SKIP_WITHOUT_REGISTRATION(r);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* label : {"rotkit register: point-to-point", "  rotation      ", "  quaternion    ",
                             "  rotvec (deg)  ", "  translation   ", "  transform     ", "  fitness       ",
@@ -562,7 +524,6 @@ TEST(RegisterEndToEnd, OutputTransformReadsBackAsInitAndInitRotvecIsInDegrees) {
   const std::string out = p.dir + "/T.txt";
   const auto r = run_cli("register --json --max-distance 0.3 -o '" + p.dir + "/r.json' '" + p.source + "' '" +
                          p.target + "'");
-  SKIP_WITHOUT_REGISTRATION(r);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.out.empty()) << "with --json -o FILE the JSON goes to FILE only";
   const std::string json = read_file(p.dir + "/r.json");
@@ -632,7 +593,6 @@ void expect_rotation_only_recovery(const std::string& method) {
                            motion(5.0, Eigen::Vector3d(1, 2, 3), Eigen::Vector3d::Zero()));
   const auto r = run_cli("register --json --no-translation --max-distance 0.3 --init-translation 0,0,0 --method " +
                          method + " '" + p.source + "' '" + p.target + "'");
-  SKIP_WITHOUT_REGISTRATION(r);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(vector3(json_numbers(r.out, "translation")), Eigen::Vector3d::Zero()) << method;
   EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 0.1) << method;
@@ -645,10 +605,13 @@ TEST(RegisterEndToEnd, NoTranslationKeepsTheInitialTranslation) {
   }
 }
 
-// Known library bug (reg-icp at 4319afd): rotation-only point-to-point on
-// the full-resolution cloud (no --voxel) stops at 3.4 deg of a 5 deg
-// rotation with exact correspondences, claiming convergence (with --voxel
-// 0.2,0.05 it is right). Enable when fixed:
+// Open question, not yet diagnosed: rotation-only point-to-point on this
+// full-resolution grid-sampled surface (no --voxel) stops at a fixed point
+// of its correspondences 4.1 deg from the 5 deg truth and reports converged
+// (with --voxel 0.2,0.05 it is right, and so are the other methods). A set of
+// correspondences that no longer changes is a true fixed point of
+// point-to-point ICP, so this may be the method's local minimum on a regular
+// grid rather than a bug; it is kept visible here until that is shown.
 //   rotkit_cli_tests --gtest_also_run_disabled_tests --gtest_filter='*NoTranslationPointToPoint*'
 TEST(RegisterEndToEnd, DISABLED_NoTranslationPointToPointWithoutVoxels) {
   expect_rotation_only_recovery("point-to-point");
@@ -672,7 +635,6 @@ TEST(RegisterEndToEnd, TheReadmeSampleScansGiveTheirTrueTransforms) {
   };
   for (const Run& run : runs) {
     const auto r = run_cli("register --json " + run.args);
-    SKIP_WITHOUT_REGISTRATION(r);
     ASSERT_EQ(r.exit_code, 0) << run.args << ": " << r.err;
     // 2000 independently sampled points with 0.005 noise on a radius-1 object.
     EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), run.truth->rotation), 1.0) << run.args;
@@ -693,7 +655,6 @@ TEST(RegisterEndToEnd, BunnyScansFromIdentity) {
     if (!m.needs_initial_guess) continue;
     const std::string method = m.name;
     const auto r = run_cli("register --json --method " + method + " '" + bun0 + "' '" + bun4 + "'");
-    SKIP_WITHOUT_REGISTRATION(r);
     ASSERT_EQ(r.exit_code, 0) << method << ": " << r.err;
     EXPECT_GT(json_number(r.out, "fitness"), 0.9) << method << "\n" << r.out;
     EXPECT_LT(json_number(r.out, "inlier_rmse"), 0.25 * identity_rms) << method;

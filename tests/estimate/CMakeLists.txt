@@ -4,7 +4,7 @@ rotkit_add_test(rotkit_estimate_tests
   SOURCES test_point_set.cpp test_wahba.cpp test_robust.cpp test_scale_free.cpp
     test_solvers.cpp test_vector_attitude.cpp test_public_headers.cpp test_trajectory_evaluation.cpp
     test_registration_icp.cpp
-  LIBS rotkit::estimate rotkit_opengv_wrapper)
+  LIBS rotkit::estimate rotkit::data rotkit_opengv_wrapper)
 # Global registration (FPFH, coarse alignment): also reaches the coarse stage in estimate/src.
-rotkit_add_test(rotkit_registration_global_tests SOURCES test_registration_global.cpp LIBS rotkit::estimate)
+rotkit_add_test(rotkit_registration_global_tests SOURCES test_registration_global.cpp LIBS rotkit::estimate rotkit::data)
 target_include_directories(rotkit_registration_global_tests PRIVATE ${PROJECT_SOURCE_DIR}/estimate/src)

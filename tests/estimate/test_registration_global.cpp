@@ -14,6 +14,7 @@
 #include "rotkit/core/core.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/robust_loss.h"
+#include "rotkit/data/point_cloud.h"
 #include "rotkit/estimate/registration.h"
 
 namespace {
@@ -307,21 +308,11 @@ TEST_P(CoarseAlignment, PureNoiseIsNotFound) {
 
 // ---- the real bunny scans ----
 
-/// x y z of an ASCII PCD file (the first three FIELDS of both bunny scans).
+/// x y z of a bunny scan (its normals left out, as before: the test
+/// estimates its own).
 est::PointCloud read_ascii_pcd(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  while (std::getline(in, line) && line.rfind("DATA", 0) != 0) {
-  }
-  std::vector<Eigen::Vector3d> points;
-  while (std::getline(in, line)) {
-    std::istringstream ls(line);
-    Eigen::Vector3d p;
-    if (ls >> p.x() >> p.y() >> p.z()) points.push_back(p);
-  }
   est::PointCloud c;
-  c.points.resize(3, static_cast<Eigen::Index>(points.size()));
-  for (std::size_t i = 0; i < points.size(); ++i) c.points.col(static_cast<Eigen::Index>(i)) = points[i];
+  c.points = rotkit::data::read_point_cloud(path);
   return c;
 }
 

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "rotkit/core/core.h"
+#include "rotkit/data/point_cloud.h"
 #include "rotkit/estimate/registration.h"
 
 namespace est = rotkit::estimate;
@@ -636,35 +637,12 @@ TEST(Icp, NotConvergedAndLowFitnessAreWarned) {
 
 // ---- real data: two scans of the Stanford bunny (../shared/data) ----
 
-/// The x y z columns of an ASCII PCD (the first three FIELDS here).
-Eigen::Matrix3Xd read_ascii_pcd(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::vector<Eigen::Vector3d> points;
-  bool data = false;
-  while (std::getline(in, line)) {
-    if (!data) {
-      if (line.rfind("DATA", 0) == 0) {
-        if (line.find("ascii") == std::string::npos) return Eigen::Matrix3Xd(3, 0);
-        data = true;
-      }
-      continue;
-    }
-    std::istringstream ls(line);
-    Eigen::Vector3d p;
-    if (ls >> p.x() >> p.y() >> p.z()) points.push_back(p);
-  }
-  Eigen::Matrix3Xd out(3, static_cast<Eigen::Index>(points.size()));
-  for (std::size_t i = 0; i < points.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = points[i];
-  return out;
-}
-
 TEST(RealData, BunnyScansRegisterFromIdentity) {
   const std::string dir = std::string(ROTKIT_SHARED_DATA_DIR) + "/point-clouds/";
   if (!std::ifstream(dir + "bun0.pcd") || !std::ifstream(dir + "bun4.pcd"))
     GTEST_SKIP() << dir << "bun0.pcd / bun4.pcd are absent (shared data not checked out)";
-  const rotkit::PointCloud source = cloud(read_ascii_pcd(dir + "bun4.pcd"));
-  const rotkit::PointCloud target = cloud(read_ascii_pcd(dir + "bun0.pcd"));
+  const rotkit::PointCloud source = cloud(rotkit::data::read_point_cloud(dir + "bun4.pcd"));
+  const rotkit::PointCloud target = cloud(rotkit::data::read_point_cloud(dir + "bun0.pcd"));
   ASSERT_EQ(source.points.cols(), 361);
   ASSERT_EQ(target.points.cols(), 397);
   // Coarse to fine: 8 mm then 3 mm voxels on a 15 cm bunny (automatic gates

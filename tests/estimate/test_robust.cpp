@@ -8,6 +8,7 @@
 #include <string>
 
 #include "rotkit/core/core.h"
+#include "rotkit/data/point_cloud.h"
 #include "rotkit/estimate/estimate.h"
 #include "test_util.h"
 
@@ -243,32 +244,10 @@ TEST(CeresRefine, LossParsingAndBadInput) {
 
 // ---- real data: the Stanford bunny (ASCII PCD, ../shared/data) ----
 
-Eigen::Matrix3Xd read_ascii_pcd(const std::string& path) {
-  std::ifstream in(path);
-  std::string line;
-  std::vector<Eigen::Vector3d> points;
-  bool data = false;
-  while (std::getline(in, line)) {
-    if (!data) {
-      if (line.rfind("DATA", 0) == 0) {
-        if (line.find("ascii") == std::string::npos) return Eigen::Matrix3Xd(3, 0);
-        data = true;
-      }
-      continue;
-    }
-    std::istringstream ls(line);
-    Eigen::Vector3d p;
-    if (ls >> p.x() >> p.y() >> p.z()) points.push_back(p);  // x y z are the first FIELDS
-  }
-  Eigen::Matrix3Xd out(3, points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) out.col(static_cast<Eigen::Index>(i)) = points[i];
-  return out;
-}
-
 TEST(RealData, StanfordBunnyRotatedWithNoiseAndOutliersIsFitBack) {
   const std::string path = std::string(ROTKIT_SHARED_DATA_DIR) + "/point-clouds/bun0.pcd";
   if (!std::ifstream(path)) GTEST_SKIP() << path << " is absent (shared data not checked out)";
-  const Eigen::Matrix3Xd bunny = read_ascii_pcd(path);
+  const Eigen::Matrix3Xd bunny = rotkit::data::read_point_cloud(path);
   ASSERT_EQ(bunny.cols(), 397) << "bun0.pcd declares 397 points";
   std::mt19937_64 rng(39);
   const Eigen::Matrix3d truth = rotkit::so3::exp(Eigen::Vector3d(0.4, -1.1, 2.0));

@@ -1,4 +1,5 @@
 #include "rotkit/bench/accuracy.h"
+#include "rotkit/bench/report.h"
 
 #include <algorithm>
 #include <chrono>
@@ -10,12 +11,6 @@ namespace rotkit {
 namespace bench {
 
 namespace {
-
-std::string fmt(const char* format, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, v);
-  return buf;
-}
 
 constexpr const char* kNoScripts =
     "no rotkit checkout found for scripts/ (run from the checkout, or set ROTKIT_SOURCE_DIR or --scripts-dir)";

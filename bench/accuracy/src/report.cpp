@@ -26,13 +26,13 @@
 namespace rotkit {
 namespace bench {
 
-namespace {
-
 std::string fmt(const char* format, double v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, format, v);
   return buf;
 }
+
+namespace {
 
 // Significant-digit formatting for tables: 3 digits, no exponent for
 // ordinary magnitudes.

@@ -1,4 +1,5 @@
 #include "rotkit/bench/summary.h"
+#include "rotkit/bench/report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -12,12 +13,6 @@ namespace rotkit {
 namespace bench {
 
 namespace {
-
-std::string fmt(const char* format, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, v);
-  return buf;
-}
 
 std::string seconds_text(double s) {
   if (!std::isfinite(s)) return "-";

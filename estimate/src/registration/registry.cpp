@@ -110,25 +110,12 @@ RegistrationResult register_point_clouds(const PointCloud& source, const PointCl
   local.method = RegistrationMethod::point_to_plane;
   local.initial_rotation = coarse.rotation;
   local.initial_translation = coarse.translation;
-  RegistrationResult result;
-  if (local.voxel_sizes.empty() && coarse.voxel_size > 0.0) {
-    // No levels given: ICP at the features' voxel size, then on the clouds as
-    // given (as Open3D's pipeline refines), so that the answer is not capped
-    // at the voxel's resolution. The final pairs are gated at one voxel unless
-    // the caller set a distance: the coarse level already brought the scans
-    // within it, and a wider gate would pull in the non-overlapping parts.
-    local.voxel_sizes = {coarse.voxel_size};
-    const RegistrationResult first = registration::icp(source, target, local);
-    RegistrationOptions fine = local;
-    fine.voxel_sizes.clear();
-    fine.initial_rotation = first.rotation;
-    fine.initial_translation = first.translation;
-    if (options.max_correspondence_distance == 0.0) fine.max_correspondence_distance = coarse.voxel_size;
-    result = registration::icp(source, target, fine);
-    result.iterations += first.iterations;
-  } else {
-    result = registration::icp(source, target, local);
-  }
+  // No levels given: ICP at the features' voxel size. (Refining on the
+  // clouds as given afterwards, gated at one voxel, was tried: on the bunny
+  // scans it moved the answer 1.7 degrees from point-to-plane's and did not
+  // always converge in 50 iterations, so the caller chooses finer levels.)
+  if (local.voxel_sizes.empty() && coarse.voxel_size > 0.0) local.voxel_sizes = {coarse.voxel_size};
+  RegistrationResult result = registration::icp(source, target, local);
   result.method = to_string(RegistrationMethod::global);
   result.has_coarse = true;
   result.coarse_rotation = coarse.rotation;

@@ -13,6 +13,9 @@
 namespace rotkit {
 namespace bench {
 
+/// printf of one number (`format` has one double conversion), for the report's tables.
+std::string fmt(const char* format, double v);
+
 /// JSON number (%.10g), `null` for NaN/Inf.
 std::string json_number(double v);
 std::string json_number(const std::optional<double>& v);
