@@ -5,7 +5,15 @@ include(GoogleTest)
 # discovered by ctest. ROTKIT_SOURCE_DIR and ROTKIT_SHARED_DATA_DIR let tests
 # find committed vectors and ../shared/data (absent in some checkouts: the
 # tests that need it skip with a message).
-set(ROTKIT_TEST_COMPILE_OPTIONS "" CACHE STRING "compiler options added to the test programs only (scripts/sanitize.sh: -O0)")
+# The test programs are compiled at -O0 by default, in every build type: they
+# check the libraries, the command line and the Python extension, which keep
+# the build type's flags (Release: -O3), and -O0 halves the test programs'
+# compile time, half of the whole build (measured on a clean clone: 825 of
+# 1734 s of compile time in the Release build). IEEE double arithmetic on
+# x86-64 (SSE2, no contraction without -mfma) and aarch64 gives the same
+# results at every -O level without -ffast-math, so the tests check the same
+# numbers. -DROTKIT_TEST_COMPILE_OPTIONS= (empty) builds them as the rest.
+set(ROTKIT_TEST_COMPILE_OPTIONS "-O0" CACHE STRING "compiler options added to the test programs only (default -O0)")
 function(rotkit_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -16,8 +24,7 @@ function(rotkit_add_test name)
       ROTKIT_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   rotkit_target_warnings(${name})
   # Extra flags for the test programs only (after the build type's, so that
-  # e.g. -O0 wins): the sanitizer build compiles them at -O0, which halves their
-  # compile time, while the libraries they test stay at that build's -O1.
+  # -O0 wins over the build type's -O3 or -O1).
   if(ROTKIT_TEST_COMPILE_OPTIONS)
     separate_arguments(test_options UNIX_COMMAND "${ROTKIT_TEST_COMPILE_OPTIONS}")
     target_compile_options(${name} PRIVATE ${test_options})
