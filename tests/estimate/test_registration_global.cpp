@@ -19,6 +19,25 @@
 
 namespace {
 
+// GCC evaluates a constructor's arguments right to left and clang left to
+// right, so Vector3d(d(rng), d(rng), d(rng)) gave each compiler other clouds.
+// Drawn in sequence here, z then y then x (the order the tests were written
+// and tuned with under GCC), every compiler sees the same data.
+template <class Distribution, class Generator>
+Eigen::Vector3d draw_xyz(Distribution& d, Generator& g) {
+  const double z = d(g);
+  const double y = d(g);
+  const double x = d(g);
+  return Eigen::Vector3d(x, y, z);
+}
+template <class Distribution, class Generator>
+Eigen::Vector3d draw_xy0(Distribution& d, Generator& g) {
+  const double y = d(g);
+  const double x = d(g);
+  return Eigen::Vector3d(x, y, 0.0);
+}
+
+
 namespace est = rotkit::estimate;
 using Features = Eigen::Matrix<double, 33, Eigen::Dynamic>;
 
@@ -102,7 +121,7 @@ TEST(Fpfh, PlaneGivesTheCentreBinOfEveryAngle) {
   plane.points.resize(3, 600);
   plane.normals.resize(3, 600);
   for (int i = 0; i < 600; ++i) {
-    plane.points.col(i) = tilt * Eigen::Vector3d(u(rng), u(rng), 0.0) + Eigen::Vector3d(1, 2, 3);
+    plane.points.col(i) = tilt * draw_xy0(u, rng) + Eigen::Vector3d(1, 2, 3);
     plane.normals.col(i) = tilt.col(2);
   }
   const Features f = est::fpfh_features(plane, 0.25, 0);
@@ -139,7 +158,7 @@ Eigen::Matrix3Xd potato(int n, std::mt19937_64& rng) {
   std::normal_distribution<double> g(0.0, 1.0);
   Eigen::Matrix3Xd p(3, n);
   for (int i = 0; i < n; ++i) {
-    Eigen::Vector3d d(g(rng), g(rng), g(rng));
+    Eigen::Vector3d d = draw_xyz(g, rng);
     d.normalize();
     // Every half-turn about an axis changes some term (0.3 x, 0.1 sin(2.5 y + 0.7), ...).
     const double r = 1.0 + 0.25 * std::sin(3.0 * d.x() + 1.0) * std::cos(2.0 * d.y() - 0.3) +
@@ -157,7 +176,7 @@ void add_outliers(Eigen::Matrix3Xd& p, double share, std::mt19937_64& rng) {
   const int count = static_cast<int>(share * p.cols());
   for (int k = 0; k < count; ++k) {
     const Eigen::Index i = static_cast<Eigen::Index>(u(rng) * p.cols()) % p.cols();
-    p.col(i) = lo + (hi - lo).cwiseProduct(Eigen::Vector3d(u(rng), u(rng), u(rng)));
+    p.col(i) = lo + (hi - lo).cwiseProduct(draw_xyz(u, rng));
   }
 }
 
@@ -177,7 +196,7 @@ Pair make_pair(const Eigen::Matrix3d& r, const Eigen::Vector3d& t, double outlie
   std::normal_distribution<double> noise(0.0, 0.005);
   p.source.points = potato(2000, rng);
   Eigen::Matrix3Xd target = potato(2000, rng);
-  for (Eigen::Index i = 0; i < target.cols(); ++i) target.col(i) += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+  for (Eigen::Index i = 0; i < target.cols(); ++i) target.col(i) += draw_xyz(noise, rng);
   add_outliers(p.source.points, outliers, rng);
   add_outliers(target, outliers, rng);
   p.target.points = (r * target).colwise() + t;
@@ -290,8 +309,8 @@ TEST_P(CoarseAlignment, PureNoiseIsNotFound) {
   a.points.resize(3, 1500);
   b.points.resize(3, 1500);
   for (Eigen::Index i = 0; i < 1500; ++i) {
-    a.points.col(i) = Eigen::Vector3d(u(rng), u(rng), u(rng));
-    b.points.col(i) = Eigen::Vector3d(u(rng), u(rng), u(rng));
+    a.points.col(i) = draw_xyz(u, rng);
+    b.points.col(i) = draw_xyz(u, rng);
   }
   shape.points = potato(1500, rng);
   est::RegistrationOptions o;

@@ -26,13 +26,32 @@ namespace est = rotkit::estimate;
 
 namespace {
 
+// GCC evaluates a constructor's arguments right to left and clang left to
+// right, so Vector3d(d(rng), d(rng), d(rng)) gave each compiler other clouds.
+// Drawn in sequence here, z then y then x (the order the tests were written
+// and tuned with under GCC), every compiler sees the same data.
+template <class Distribution, class Generator>
+Eigen::Vector3d draw_xyz(Distribution& d, Generator& g) {
+  const double z = d(g);
+  const double y = d(g);
+  const double x = d(g);
+  return Eigen::Vector3d(x, y, z);
+}
+template <class Distribution, class Generator>
+Eigen::Vector3d draw_xy0(Distribution& d, Generator& g) {
+  const double y = d(g);
+  const double x = d(g);
+  return Eigen::Vector3d(x, y, 0.0);
+}
+
+
 constexpr double kDegree = 3.14159265358979323846 / 180.0;
 
 double angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) { return rotkit::geodesic_distance(a, b); }
 
 Eigen::Vector3d uniform_direction(std::mt19937_64& rng) {
   std::normal_distribution<double> normal(0.0, 1.0);
-  Eigen::Vector3d v(normal(rng), normal(rng), normal(rng));
+  Eigen::Vector3d v = draw_xyz(normal, rng);
   return v.normalized();
 }
 
@@ -82,7 +101,7 @@ Eigen::Matrix3Xd box(int n, std::mt19937_64& rng, double a = 1.0, double b = 0.7
 Eigen::Matrix3Xd plane(int n, std::mt19937_64& rng) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   Eigen::Matrix3Xd p(3, n);
-  for (int i = 0; i < n; ++i) p.col(i) = Eigen::Vector3d(u(rng), u(rng), 0.0);
+  for (int i = 0; i < n; ++i) p.col(i) = draw_xy0(u, rng);
   return p;
 }
 
@@ -107,7 +126,7 @@ Eigen::Matrix3Xd sphere(int n, std::mt19937_64& rng) {
 Eigen::Matrix3Xd add_noise(Eigen::Matrix3Xd p, double sigma, std::mt19937_64& rng) {
   std::normal_distribution<double> normal(0.0, sigma);
   if (sigma > 0.0)
-    for (Eigen::Index i = 0; i < p.cols(); ++i) p.col(i) += Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+    for (Eigen::Index i = 0; i < p.cols(); ++i) p.col(i) += draw_xyz(normal, rng);
   return p;
 }
 
