@@ -312,14 +312,6 @@ py::ssize_t broadcast_count(const Batch& a, const Batch& b, const char* name_a, 
                      ": give the same number, or one of them alone");
 }
 
-Eigen::Matrix3Xd points_3xn(const py::handle& object, const char* name) {
-  const Batch b = as_batch(object, {3}, name);
-  if (b.single) throw InvalidInput(std::string(name) + " must have shape (N, 3): one row per point");
-  // Row-major (N, 3) is column-major (3, N): one copy, no transpose pass.
-  Eigen::Matrix3Xd m = Eigen::Map<const Eigen::Matrix3Xd>(b.array.data(), 3, b.count);
-  return m;
-}
-
 PointsArray points_view(const py::handle& object, const char* name) {
   Batch b = as_batch(object, {3}, name);
   if (b.single) throw InvalidInput(std::string(name) + " must have shape (N, 3): one row per point");

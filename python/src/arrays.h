@@ -129,8 +129,6 @@ void put_vector(Array& out, py::ssize_t i, const Eigen::Vector3d& v);
 py::ssize_t broadcast_count(const Batch& a, const Batch& b, const char* name_a, const char* name_b);
 inline py::ssize_t pick(const Batch& b, py::ssize_t i) { return b.single ? 0 : i; }
 
-/// (N, 3) points as rotkit's 3 x N columns.
-Eigen::Matrix3Xd points_3xn(const py::handle& object, const char* name);
 /// (N, 3) points as a 3 x N view of the array: a float64 C-contiguous array is
 /// read in place (row-major (N, 3) is column-major (3, N)), anything else is
 /// converted once (as_batch); `array` keeps the memory alive.

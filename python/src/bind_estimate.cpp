@@ -12,8 +12,6 @@
 #include "bindings.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/quaternion.h"
-#include <memory>
-
 #include "rotkit/estimate/estimate.h"
 
 namespace rotkit {
@@ -27,26 +25,19 @@ namespace est = rotkit::estimate;
 // views of the arrays (float64 C order read in place: the fits take
 // estimate::PointsView and copy nothing).
 struct Pair {
-  PointsArray source_array, target_array;
-  const Eigen::Map<const Eigen::Matrix3Xd>& source;
-  const Eigen::Map<const Eigen::Matrix3Xd>& target;
-  Pair(PointsArray s, PointsArray t)
-      : source_array(std::move(s)), target_array(std::move(t)), source(source_array.points),
-        target(target_array.points) {}
-  Pair(const Pair&) = delete;
-  Pair& operator=(const Pair&) = delete;
+  PointsArray source, target;
 };
 
-std::unique_ptr<Pair> pair_of(const py::handle& source, const py::handle& target, const char* source_name = "source",
-                              const char* target_name = "target") {
-  PointsArray s = points_view(source, source_name);  // in order: the source's error first
+Pair pair_of(const py::handle& source, const py::handle& target, const char* source_name = "source",
+             const char* target_name = "target") {
+  // In order, so that a bad source is reported before a bad target.
+  PointsArray s = points_view(source, source_name);
   PointsArray t = points_view(target, target_name);
-  auto p = std::make_unique<Pair>(std::move(s), std::move(t));
-  if (p->source.cols() != p->target.cols()) {
-    throw InvalidInput(std::string(source_name) + " has " + std::to_string(p->source.cols()) + " rows and " +
-                       target_name + " " + std::to_string(p->target.cols()) + ": one row per correspondence in both");
+  if (s.points.cols() != t.points.cols()) {
+    throw InvalidInput(std::string(source_name) + " has " + std::to_string(s.points.cols()) + " rows and " +
+                       target_name + " " + std::to_string(t.points.cols()) + ": one row per correspondence in both");
   }
-  return p;
+  return Pair{std::move(s), std::move(t)};
 }
 
 constexpr const char* kSourceBearings = "source_bearings";
@@ -97,11 +88,10 @@ void def_point_fit(py::module_& m, const est::FitSolver& solver) {
   m.def(solver.identifier, [f](const py::handle& source, const py::handle& target, const py::object& weights,
                                const py::object& translation, const py::object& inverse_variances,
                                const py::object& degeneracy_tolerance) {
-    const auto pp = pair_of(source, target);
-    const Pair& p = *pp;
-    const est::SolverOptions o = solver_options(fit_options(weights, p.source.cols(), flag(translation, "translation"),
+    const Pair p = pair_of(source, target);
+    const est::SolverOptions o = solver_options(fit_options(weights, p.source.points.cols(), flag(translation, "translation"),
                                                             inverse_variances, degeneracy_tolerance));
-    return finite_fit(without_gil([&] { return f(p.source, p.target, o); }));
+    return finite_fit(without_gil([&] { return f(p.source.points, p.target.points, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("translation") = true,
      py::arg("inverse_variances") = false, py::arg("degeneracy_tolerance") = 1e-7, solver.summary);
 }
@@ -110,11 +100,10 @@ void def_wahba(py::module_& m, const est::FitSolver& solver) {
   const est::SolverEntry f = solver.fit;
   m.def(solver.identifier, [f](const py::handle& source, const py::handle& target, const py::object& weights,
                                const py::object& inverse_variances, const py::object& degeneracy_tolerance) {
-    const auto pp = pair_of(source, target);
-    const Pair& p = *pp;
+    const Pair p = pair_of(source, target);
     const est::SolverOptions o =
-        solver_options(fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance));
-    return finite_fit(without_gil([&] { return f(p.source, p.target, o); }));
+        solver_options(fit_options(weights, p.source.points.cols(), false, inverse_variances, degeneracy_tolerance));
+    return finite_fit(without_gil([&] { return f(p.source.points, p.target.points, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("inverse_variances") = false,
      py::arg("degeneracy_tolerance") = 1e-7, solver.summary);
 }
@@ -122,9 +111,8 @@ void def_wahba(py::module_& m, const est::FitSolver& solver) {
 void def_bearing_fit(py::module_& m, const est::FitSolver& solver) {
   const est::SolverEntry f = solver.fit;
   m.def(solver.identifier, [f](const py::handle& source, const py::handle& target) {
-    const auto pp = pair_of(source, target, kSourceBearings, kTargetBearings);
-    const Pair& p = *pp;
-    return finite_fit(f(p.source, p.target, est::SolverOptions{}));
+    const Pair p = pair_of(source, target, kSourceBearings, kTargetBearings);
+    return finite_fit(f(p.source.points, p.target.points, est::SolverOptions{}));
   }, py::arg("source_bearings"), py::arg("target_bearings"), solver.summary);
 }
 
@@ -220,22 +208,21 @@ void bind_estimate(py::module_& m) {
   m.def("quest", [](const py::handle& source, const py::handle& target, const py::object& weights,
                     const py::object& inverse_variances, const py::object& degeneracy_tolerance,
                     const py::object& max_newton_iterations) {
-    const auto pp = pair_of(source, target);
-    const Pair& p = *pp;
+    const Pair p = pair_of(source, target);
     est::QuestOptions o;
-    static_cast<est::FitOptions&>(o) = fit_options(weights, p.source.cols(), false, inverse_variances, degeneracy_tolerance);
+    static_cast<est::FitOptions&>(o) = fit_options(weights, p.source.points.cols(), false, inverse_variances, degeneracy_tolerance);
     o.max_newton_iterations =
         static_cast<int>(integer_in(max_newton_iterations, "max_newton_iterations", kMinInt, kMaxIterations));
-    return finite_fit(without_gil([&] { return est::quest(p.source, p.target, o); }));
+    return finite_fit(without_gil([&] { return est::quest(p.source.points, p.target.points, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("inverse_variances") = false,
      py::arg("degeneracy_tolerance") = 1e-7, py::arg("max_newton_iterations") = 20,
      "QUEST (Shuster and Oh 1981) with sequential rotations near pi.");
   m.def("attitude_covariance", [](const py::handle& source, const py::handle& sigmas_in) {
-    const Eigen::Matrix3Xd directions = points_3xn(source, "source_directions");
+    const PointsArray directions = points_view(source, "source_directions");
     bool scalar = false;
     const std::vector<double> sigmas_rad = finite_values(sigmas_in, "sigmas_rad", &scalar);
     if (scalar) throw InvalidInput("sigmas_rad must be a 1-D array: one sigma per direction");
-    const Eigen::Matrix3d covariance = est::attitude_covariance(directions, sigmas_rad);
+    const Eigen::Matrix3d covariance = est::attitude_covariance(directions.points, sigmas_rad);
     if (!covariance.allFinite()) {
       throw InvalidInput("attitude_covariance: the covariance is not finite in double precision (sigmas too large or too small)");
     }
@@ -246,16 +233,15 @@ void bind_estimate(py::module_& m) {
   m.def("bearing_eigensolver", [](const py::handle& source, const py::handle& target, const py::object& weights,
                                   const py::object& initial_rotation_in, const py::object& restarts,
                                   const py::object& restart_radius_rad) {
-    const auto pp = pair_of(source, target, kSourceBearings, kTargetBearings);
-    const Pair& p = *pp;
+    const Pair p = pair_of(source, target, kSourceBearings, kTargetBearings);
     est::EigensolverOptions o;  // validated by bearing_eigensolver
-    o.weights.values = weights_of(weights, p.source.cols(), "weights");
+    o.weights.values = weights_of(weights, p.source.points.cols(), "weights");
     const Batch initial = as_batch(initial_rotation_in, {3, 3}, "initial_rotation");
     if (!initial.single) throw InvalidInput("initial_rotation must be one (3, 3) rotation matrix");
     o.initial_rotation = rotation_at(initial, 0, "initial_rotation");
     o.restarts = static_cast<int>(integer_in(restarts, "restarts", std::numeric_limits<int>::min(), kMaxIterations));
     o.restart_radius_rad = real_number(restart_radius_rad, "restart_radius_rad");
-    return finite_fit(without_gil([&] { return est::bearing_eigensolver(p.source, p.target, o); }));
+    return finite_fit(without_gil([&] { return est::bearing_eigensolver(p.source.points, p.target.points, o); }));
   }, py::arg("source_bearings"), py::arg("target_bearings"), py::arg("weights") = py::none(),
      py::arg("initial_rotation") = Eigen::Matrix3d::Identity(), py::arg("restarts") = est::EigensolverOptions().restarts,
      py::arg("restart_radius_rad") = est::EigensolverOptions().restart_radius_rad,
@@ -264,21 +250,19 @@ void bind_estimate(py::module_& m) {
   m.def("ransac_point_cloud", [](const py::handle& source, const py::handle& target, const py::object& threshold,
                                  const py::object& max_iterations, const py::object& probability,
                                  const py::object& seed, const py::object& translation, const py::object& refine) {
-    const auto pp = pair_of(source, target);
-    const Pair& p = *pp;
+    const Pair p = pair_of(source, target);
     const est::RansacOptions o = ransac_options(threshold, max_iterations, probability, seed,
                                                 flag(translation, "translation"), refine);
-    return finite_fit(without_gil([&] { return est::ransac_point_cloud(p.source, p.target, o); }));
+    return finite_fit(without_gil([&] { return est::ransac_point_cloud(p.source.points, p.target.points, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("threshold") = 0.01, py::arg("max_iterations") = 1000,
      py::arg("probability") = 0.99, py::arg("seed") = 12345u, py::arg("translation") = true, py::arg("refine") = true,
      "RANSAC through OpenGV's sample consensus, refined by Kabsch on the inliers.");
   m.def("ransac_rotation_only", [](const py::handle& source, const py::handle& target, const py::object& threshold,
                                    const py::object& max_iterations, const py::object& probability,
                                    const py::object& seed, const py::object& refine) {
-    const auto pp = pair_of(source, target, kSourceBearings, kTargetBearings);
-    const Pair& p = *pp;
+    const Pair p = pair_of(source, target, kSourceBearings, kTargetBearings);
     const est::RansacOptions o = ransac_options(threshold, max_iterations, probability, seed, false, refine);
-    return finite_fit(without_gil([&] { return est::ransac_rotation_only(p.source, p.target, o); }));
+    return finite_fit(without_gil([&] { return est::ransac_rotation_only(p.source.points, p.target.points, o); }));
   }, py::arg("source_bearings"), py::arg("target_bearings"), py::arg("threshold") = 0.01,
      py::arg("max_iterations") = 1000, py::arg("probability") = 0.99, py::arg("seed") = 12345u,
      py::arg("refine") = true, "RANSAC on bearing vectors (threshold in radians).");
@@ -288,11 +272,10 @@ void bind_estimate(py::module_& m) {
                         const py::object& manifold, const py::object& max_iterations,
                         const py::object& inlier_threshold, const py::object& compute_covariance,
                         const py::object& inverse_variances) {
-    const auto pp = pair_of(source, target);
-    const Pair& p = *pp;
-    const est::RefineOptions o = refine_options(weights, p.source.cols(), translation, directions, loss, manifold,
+    const Pair p = pair_of(source, target);
+    const est::RefineOptions o = refine_options(weights, p.source.points.cols(), translation, directions, loss, manifold,
                                                 max_iterations, inlier_threshold, compute_covariance, inverse_variances);
-    return finite_fit(without_gil([&] { return est::ceres_fit(p.source, p.target, o); }));
+    return finite_fit(without_gil([&] { return est::ceres_fit(p.source.points, p.target.points, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("weights") = py::none(), py::arg("translation") = true,
      py::arg("directions") = false, py::arg("loss") = "none", py::arg("manifold") = "so3",
      py::arg("max_iterations") = 100, py::arg("inlier_threshold") = 0.0, py::arg("compute_covariance") = true,
@@ -303,12 +286,11 @@ void bind_estimate(py::module_& m) {
                               const py::object& loss, const py::object& manifold, const py::object& max_iterations,
                               const py::object& inlier_threshold, const py::object& compute_covariance,
                               const py::object& inverse_variances) {
-    const auto pp = pair_of(source, target);
-    const Pair& p = *pp;
+    const Pair p = pair_of(source, target);
     const est::FitResult& initial = instance_of<est::FitResult>(initial_in, "initial", "FitResult");
-    const est::RefineOptions o = refine_options(weights, p.source.cols(), translation, directions, loss, manifold,
+    const est::RefineOptions o = refine_options(weights, p.source.points.cols(), translation, directions, loss, manifold,
                                                 max_iterations, inlier_threshold, compute_covariance, inverse_variances);
-    return finite_fit(without_gil([&] { return est::refine_rotation(p.source, p.target, initial, o); }));
+    return finite_fit(without_gil([&] { return est::refine_rotation(p.source.points, p.target.points, initial, o); }));
   }, py::arg("source"), py::arg("target"), py::arg("initial"), py::arg("weights") = py::none(),
      py::arg("translation") = true, py::arg("directions") = false, py::arg("loss") = "none",
      py::arg("manifold") = "so3", py::arg("max_iterations") = 100, py::arg("inlier_threshold") = 0.0,

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "rotkit/core/core.h"
+#include "test_util.h"
 #include "rotkit/data/point_cloud.h"
 #include "rotkit/estimate/registration.h"
 
@@ -26,23 +27,8 @@ namespace est = rotkit::estimate;
 
 namespace {
 
-// GCC evaluates a constructor's arguments right to left and clang left to
-// right, so Vector3d(d(rng), d(rng), d(rng)) gave each compiler other clouds.
-// Drawn in sequence here, z then y then x (the order the tests were written
-// and tuned with under GCC), every compiler sees the same data.
-template <class Distribution, class Generator>
-Eigen::Vector3d draw_xyz(Distribution& d, Generator& g) {
-  const double z = d(g);
-  const double y = d(g);
-  const double x = d(g);
-  return Eigen::Vector3d(x, y, z);
-}
-template <class Distribution, class Generator>
-Eigen::Vector3d draw_xy0(Distribution& d, Generator& g) {
-  const double y = d(g);
-  const double x = d(g);
-  return Eigen::Vector3d(x, y, 0.0);
-}
+using rotkit_test::draw_xy0;
+using rotkit_test::draw_xyz;
 
 
 constexpr double kDegree = 3.14159265358979323846 / 180.0;

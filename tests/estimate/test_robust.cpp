@@ -30,7 +30,7 @@ std::vector<int> corrupt(Eigen::Matrix3Xd* target, double fraction, double exten
   std::shuffle(order.begin(), order.end(), rng);
   for (int k = 0; k < n; ++k) {
     if (k < bad) {
-      target->col(order[k]) = Eigen::Vector3d(u(rng), u(rng), u(rng));
+      target->col(order[k]) = rotkit_test::draw_xyz(u, rng);
     } else {
       clean.push_back(order[k]);
     }

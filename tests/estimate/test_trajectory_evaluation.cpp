@@ -12,6 +12,7 @@
 
 #include "rotkit/core/error.h"
 #include "rotkit/estimate/trajectory_evaluation.h"
+#include "test_util.h"
 
 namespace {
 
@@ -66,7 +67,7 @@ Trajectory random_trajectory(std::size_t n, double dt, double speed, std::mt1993
     omega += 0.05 * gaussian3(normal, rng);
     omega = omega.cwiseMin(1.0).cwiseMax(-1.0);
     q = (q * Eigen::Quaterniond(Eigen::AngleAxisd(omega.norm() * dt, omega.normalized()))).normalized();
-    velocity += 0.02 * Eigen::Vector3d(normal(rng), normal(rng), 0.3 * normal(rng));
+    velocity += 0.02 * rotkit_test::draw_xyz(normal, rng).cwiseProduct(Eigen::Vector3d(1.0, 1.0, 0.3));
     p += q * velocity * dt;
   }
   return t;

@@ -14,6 +14,24 @@
 
 namespace rotkit_test {
 
+// GCC evaluates a constructor's arguments right to left and clang left to
+// right, so Vector3d(d(rng), d(rng), d(rng)) gives each compiler other data.
+// Drawn in sequence here, z then y then x (GCC's order, the data the tests
+// were written and tuned with), every compiler sees the same numbers.
+template <class Distribution, class Generator>
+Eigen::Vector3d draw_xyz(Distribution& d, Generator& g) {
+  const double z = d(g);
+  const double y = d(g);
+  const double x = d(g);
+  return Eigen::Vector3d(x, y, z);
+}
+template <class Distribution, class Generator>
+Eigen::Vector3d draw_xy0(Distribution& d, Generator& g) {
+  const double y = d(g);
+  const double x = d(g);
+  return Eigen::Vector3d(x, y, 0.0);
+}
+
 /// Geodesic angle between two rotation matrices, radians.
 inline double angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return rotkit::geodesic_distance(a, b);
@@ -22,7 +40,7 @@ inline double angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) 
 inline Eigen::Matrix3Xd random_points(int n, double spread, std::mt19937_64& rng) {
   std::normal_distribution<double> normal(0.0, spread);
   Eigen::Matrix3Xd p(3, n);
-  for (int i = 0; i < n; ++i) p.col(i) = Eigen::Vector3d(normal(rng), normal(rng), normal(rng));
+  for (int i = 0; i < n; ++i) p.col(i) = draw_xyz(normal, rng);
   return p;
 }
 
