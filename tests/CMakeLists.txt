@@ -14,6 +14,7 @@ include(GoogleTest)
 # results at every -O level without -ffast-math, so the tests check the same
 # numbers. -DROTKIT_TEST_COMPILE_OPTIONS= (empty) builds them as the rest.
 set(ROTKIT_TEST_COMPILE_OPTIONS "-O0" CACHE STRING "compiler options added to the test programs only (default -O0)")
+set(ROTKIT_TEST_UNITY_BATCH "4" CACHE STRING "test sources compiled together in one translation unit (1: each alone)")
 function(rotkit_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -28,6 +29,12 @@ function(rotkit_add_test name)
   if(ROTKIT_TEST_COMPILE_OPTIONS)
     separate_arguments(test_options UNIX_COMMAND "${ROTKIT_TEST_COMPILE_OPTIONS}")
     target_compile_options(${name} PRIVATE ${test_options})
+  endif()
+  # Unity build: the test sources of one program compiled in batches, so that
+  # GoogleTest's, Eigen's and rotkit's headers are parsed once per batch
+  # rather than once per file (each test file spends ~2.5 s on them alone).
+  if(ROTKIT_TEST_UNITY_BATCH GREATER 1)
+    set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${ROTKIT_TEST_UNITY_BATCH})
   endif()
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()

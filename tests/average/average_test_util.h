@@ -2,6 +2,7 @@
 // seeded sample sets, and sign-agnostic angle measurement.
 #pragma once
 
+#include <limits>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,6 +15,10 @@
 #include "rotkit/core/core.h"
 
 namespace rotkit_test {
+
+inline constexpr double kPi = 3.141592653589793;
+inline const double kNaN = std::numeric_limits<double>::quiet_NaN();
+inline const double kInf = std::numeric_limits<double>::infinity();
 
 using rotkit::average::MeanResult;
 using rotkit::average::Samples;

@@ -13,15 +13,15 @@ namespace avg = rotkit::average;
 
 namespace {
 
-struct Reference {
+struct InlierReference {
   std::size_t count = 0;
   double rms = 0, max = 0;
   Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
 };
 
 // Weighted statistics over the samples kept (positive weight, not flagged).
-Reference inlier_reference(const avg::MeanResult& r, const Samples& samples, const std::vector<double>& weights) {
-  Reference ref;
+InlierReference inlier_reference(const avg::MeanResult& r, const Samples& samples, const std::vector<double>& weights) {
+  InlierReference ref;
   double weight_sum = 0, sum_sq = 0;
   for (std::size_t i = 0; i < samples.size(); ++i) {
     const double w = weights.empty() ? 1.0 : weights[i];
@@ -56,7 +56,7 @@ TEST(InlierStatistics, RobustMeansMatchTheStatisticsOfTheUnflaggedSamples) {
     options.loss = rotkit::RobustLoss{kind, 4.0 * rotkit::kRadiansPerDegree};
     const avg::MeanResult r = avg::robust_mean(samples, weights, options);
     ASSERT_FALSE(r.outlier_indices.empty());
-    const Reference ref = inlier_reference(r, samples, weights);
+    const InlierReference ref = inlier_reference(r, samples, weights);
     EXPECT_EQ(r.inlier_count, ref.count);
     EXPECT_EQ(r.inlier_count + r.outlier_indices.size(), samples.size() - 1);  // sample 7 weighs 0
     EXPECT_NEAR(r.inlier_rms_residual_rad, ref.rms, 1e-14);

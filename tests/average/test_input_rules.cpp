@@ -19,8 +19,6 @@ namespace avg = rotkit::average;
 
 namespace {
 
-const double kNaN = std::numeric_limits<double>::quiet_NaN();
-const double kInf = std::numeric_limits<double>::infinity();
 
 Eigen::Quaterniond scaled(const Eigen::Quaterniond& q, double norm) { return Eigen::Quaterniond(q.coeffs() * norm); }
 

@@ -19,8 +19,6 @@ using rotkit::LossKind;
 
 namespace {
 
-const double kNaN = std::numeric_limits<double>::quiet_NaN();
-const double kInf = std::numeric_limits<double>::infinity();
 
 // 30 readings 3 degrees around `truth` and 6 gross outliers, with weights.
 struct Data {

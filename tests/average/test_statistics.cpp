@@ -21,7 +21,6 @@ namespace avg = rotkit::average;
 
 namespace {
 
-constexpr double kPi = 3.141592653589793;
 constexpr double kHalfPi = kPi / 2;
 
 struct Reference {

@@ -30,7 +30,6 @@ namespace avg = rotkit::average;
 
 namespace {
 
-constexpr double kPi = 3.141592653589793;
 
 Eigen::Quaterniond about(const Eigen::Vector3d& axis, double angle_rad) {
   return rotkit::quat_from_rotvec(Eigen::Vector3d(angle_rad * axis.normalized()));

@@ -3,9 +3,11 @@
 #pragma once
 
 #include <dirent.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -74,7 +76,6 @@ inline CliResult run_cli(const std::string& args, const std::string& input = "")
   return r;
 }
 
-/// Splits CSV output into rows of numbers.
 // The numbers of the first field called `key`, flattened (a number, an array or a nested matrix).
 inline std::vector<double> json_numbers(const std::string& json, const std::string& key) {
   const std::size_t at = json.find("\"" + key + "\":");
@@ -102,6 +103,35 @@ inline std::vector<double> json_numbers(const std::string& json, const std::stri
   return out;
 }
 
+/// The first number after `"key": ` (NaN when the key is absent or null).
+inline double json_number(const std::string& json, const std::string& key) {
+  const std::vector<double> v = json_numbers(json, key);
+  return v.empty() ? std::nan("") : v[0];
+}
+
+/// Every scalar number after `"key": `, in order of appearance (the key repeated in
+/// the objects of a list: one number per object).
+inline std::vector<double> json_numbers_of_every(const std::string& json, const std::string& key) {
+  std::vector<double> out;
+  const std::string needle = "\"" + key + "\": ";
+  for (std::size_t at = json.find(needle); at != std::string::npos; at = json.find(needle, at + 1)) {
+    const char* start = json.c_str() + at + needle.size();
+    char* end = nullptr;
+    const double v = std::strtod(start, &end);
+    if (end != start) out.push_back(v);
+  }
+  return out;
+}
+
+/// A path in single quotes for the shell.
+inline std::string quoted(const std::string& path) { return "'" + path + "'"; }
+
+inline bool file_exists(const std::string& path) {
+  struct stat st {};
+  return ::stat(path.c_str(), &st) == 0;
+}
+
+/// Splits CSV output into rows of numbers.
 inline std::vector<std::vector<double>> parse_csv(const std::string& text) {
   std::vector<std::vector<double>> rows;
   std::stringstream ss(text);

@@ -12,6 +12,7 @@
 #include "rotkit/core/core.h"
 
 using rotkit_test::run_cli;
+using rotkit_test::json_numbers;
 
 namespace {
 
@@ -34,31 +35,6 @@ std::string rows(const std::vector<Eigen::Quaterniond>& qs, bool xyzw = false, c
   return s;
 }
 
-// The numbers of a flat JSON array value: "key": [a, b, ...] (nested arrays flattened).
-std::vector<double> json_numbers(const std::string& json, const std::string& key) {
-  const auto at = json.find("\"" + key + "\": ");
-  if (at == std::string::npos) return {};
-  std::size_t p = at + key.size() + 4;
-  std::vector<double> out;
-  if (json[p] != '[') {
-    out.push_back(std::strtod(json.c_str() + p, nullptr));
-    return out;
-  }
-  int depth = 0;
-  for (; p < json.size(); ++p) {
-    const char c = json[p];
-    if (c == '[') {
-      ++depth;
-    } else if (c == ']') {
-      if (--depth == 0) break;
-    } else if (c == '-' || (c >= '0' && c <= '9')) {
-      char* end = nullptr;
-      out.push_back(std::strtod(json.c_str() + p, &end));
-      p = static_cast<std::size_t>(end - json.c_str()) - 1;
-    }
-  }
-  return out;
-}
 
 bool json_has(const std::string& json, const std::string& text) { return json.find(text) != std::string::npos; }
 

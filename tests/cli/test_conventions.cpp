@@ -24,6 +24,8 @@ using rotkit_test::run_cli;
 using rotkit_test::scratch_dir;
 using rotkit_test::write_file;
 
+using rotkit_test::json_number;
+
 namespace {
 
 // The commands that read rotations, each with an input it accepts.
@@ -113,12 +115,6 @@ std::string quat_rows(const std::vector<Eigen::Quaterniond>& qs, int decimals) {
   return s;
 }
 
-// "key": NUMBER of a flat JSON object.
-double json_number(const std::string& json, const std::string& key) {
-  const auto at = json.find("\"" + key + "\": ");
-  if (at == std::string::npos) return std::nan("");
-  return std::strtod(json.c_str() + at + key.size() + 4, nullptr);
-}
 
 std::vector<double> json_array(const std::string& json, const std::string& key) {
   std::vector<double> out;

@@ -22,6 +22,7 @@
 
 using rotkit_test::run_cli;
 using rotkit_test::write_file;
+using rotkit_test::file_exists;
 
 namespace {
 
@@ -51,10 +52,6 @@ double json_value(const std::string& json, const std::vector<std::string>& path)
   return std::strtod(json.c_str() + at, nullptr);
 }
 
-bool exists(const std::string& path) {
-  struct stat st;
-  return ::stat(path.c_str(), &st) == 0;
-}
 
 struct Pose {
   double t = 0;
@@ -343,7 +340,7 @@ TEST_F(EvaluateTest, BadInputSaysWhatAndWhere) {
   EXPECT_NE(r.err.find("no pose matched"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("[1000, 1000.95] s"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("[1500, 1500.95] s"), std::string::npos) << r.err;
-  EXPECT_FALSE(exists(dir_ + "/pp.csv"));  // nothing half written
+  EXPECT_FALSE(file_exists(dir_ + "/pp.csv"));  // nothing half written
   // A degenerate alignment (positions on a line) is refused, saying so.
   std::vector<Pose> line = ref;
   for (std::size_t i = 0; i < line.size(); ++i) line[i].p = Eigen::Vector3d(static_cast<double>(i), 0, 0);
@@ -383,15 +380,15 @@ TEST_F(EvaluateTest, PlotWritesAPngOrSaysWhatIsMissing) {
                             "/pg.csv' 2>/dev/null";
     const int status = std::system(cmd.c_str());
     EXPECT_EQ(WEXITSTATUS(status), 2);
-    EXPECT_FALSE(exists(dir_ + "/g.png"));
-    EXPECT_FALSE(exists(dir_ + "/pg.csv"));
+    EXPECT_FALSE(file_exists(dir_ + "/g.png"));
+    EXPECT_FALSE(file_exists(dir_ + "/pg.csv"));
   }
   if (!have_matplotlib) GTEST_SKIP() << "matplotlib is not installed for /usr/bin/python3: the PNG is not checked";
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string png = rotkit_test::read_file(dir_ + "/e.png");
   ASSERT_GT(png.size(), 1000u);
   EXPECT_EQ(png.substr(1, 3), "PNG");
-  EXPECT_TRUE(exists(dir_ + "/pp.csv"));
+  EXPECT_TRUE(file_exists(dir_ + "/pp.csv"));
   EXPECT_TRUE(rotkit_test::directory_entries(dir_).count("e.png"));
   for (const std::string& name : rotkit_test::directory_entries(dir_)) {
     EXPECT_EQ(name.find(".tmp-"), std::string::npos) << name;  // no temporary file left
@@ -407,7 +404,7 @@ std::string shared(const std::string& name) {
 TEST(EvaluateSharedData, TumAndEurocApeAgreeWithAnIndependentComputation) {
   const std::string gt = shared("freiburg1_xyz-groundtruth.txt"), est = shared("freiburg1_xyz-rgbdslam.txt");
   const std::string euroc = shared("V102_groundtruth.csv"), euroc_est = shared("V102.txt");
-  if (!exists(gt) || !exists(est) || !exists(euroc) || !exists(euroc_est)) {
+  if (!file_exists(gt) || !file_exists(est) || !file_exists(euroc) || !file_exists(euroc_est)) {
     GTEST_SKIP() << "shared trajectories not found under " << ROTKIT_SHARED_DATA_DIR << "/trajectories";
   }
   const Ape tum = reference_ape(read_tum(gt), read_tum(est), 0.01, 0.0, false);
@@ -428,7 +425,7 @@ TEST(EvaluateSharedData, TumAndEurocApeAgreeWithAnIndependentComputation) {
 
 TEST(EvaluateSharedData, KittiDriftFollowsTheDevkit) {
   const std::string gt = shared("KITTI_00_gt.txt"), est = shared("KITTI_00_ORB.txt"), times = shared("KITTI_00_gt_times.txt");
-  if (!exists(gt) || !exists(est) || !exists(times)) {
+  if (!file_exists(gt) || !file_exists(est) || !file_exists(times)) {
     GTEST_SKIP() << "shared KITTI files not found under " << ROTKIT_SHARED_DATA_DIR << "/trajectories";
   }
   const auto g = read_kitti(gt), e = read_kitti(est);

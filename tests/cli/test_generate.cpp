@@ -14,10 +14,10 @@ using rotkit_test::read_file;
 using rotkit_test::run_cli;
 using rotkit_test::scratch_dir;
 using rotkit_test::write_file;
+using rotkit_test::file_exists;
 
 namespace {
 
-bool file_exists(const std::string& p) { return std::ifstream(p).good(); }
 
 // `key values...` lines of a truth file.
 std::map<std::string, std::vector<double>> truth_of(const std::string& path) {
@@ -46,7 +46,7 @@ std::vector<std::vector<double>> data_rows(const std::string& path) {
   return parse_csv(kept);
 }
 
-double angle(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
+double angle_rad(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   const Eigen::Quaterniond d = a.conjugate() * b;
   return 2 * std::atan2(d.vec().norm(), std::abs(d.w()));
 }
@@ -79,7 +79,7 @@ TEST(CliGenerate, OrientationsAreReproducibleAndMatchTheirTruth) {
     ASSERT_EQ(rows[k].size(), 5u);
     const Eigen::Quaterniond q(rows[k][0], rows[k][1], rows[k][2], rows[k][3]);
     if (!outlier[k]) {
-      EXPECT_LT(angle(q, q_true), 2 * 5 * std::sqrt(3.0) * 2 * M_PI / 180) << k;
+      EXPECT_LT(angle_rad(q, q_true), 2 * 5 * std::sqrt(3.0) * 2 * M_PI / 180) << k;
     }
   }
   // The file is rotkit's csv input (what rotkit average reads).
@@ -301,7 +301,7 @@ TEST(CliConvertFormats, TumToColmapAndBackIsTheSamePose) {
   ASSERT_EQ(b.size(), a.size());
   for (std::size_t k = 0; k < a.size(); ++k) {
     const Eigen::Quaterniond qa(a[k][7], a[k][4], a[k][5], a[k][6]), qb(b[k][7], b[k][4], b[k][5], b[k][6]);
-    EXPECT_LT(angle(qa, qb), 1e-14);
+    EXPECT_LT(angle_rad(qa, qb), 1e-14);
     EXPECT_LT((Eigen::Vector3d(a[k][1], a[k][2], a[k][3]) - Eigen::Vector3d(b[k][1], b[k][2], b[k][3])).norm(), 1e-13);
     EXPECT_EQ(b[k][0], a[k][0]);
   }

@@ -15,13 +15,13 @@ using rotkit_test::read_file;
 using rotkit_test::run_cli;
 using rotkit_test::scratch_dir;
 using rotkit_test::write_file;
+using rotkit_test::quoted;
 
 namespace {
 
 const char* kQuats = "1,0,0,0\n0.8,0.6,0,0\n0.8,0,0.6,0\n";
 const char* kPoints = "1 0 0 1 0 0\n0 1 0 0 1 0\n0 0 1 0 0 1\n1 1 0 1 1 0\n";
 
-std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
 TEST(CliOptions, DoubleDashEndsTheOptions) {
   const std::string dir = scratch_dir("opt_dashdash");

@@ -27,6 +27,7 @@ using rotkit_test::read_file;
 using rotkit_test::run_cli;
 using rotkit_test::scratch_dir;
 using rotkit_test::write_file;
+using rotkit_test::quoted;
 
 namespace {
 
@@ -47,7 +48,6 @@ int run_with_stdout(const std::string& args, const std::string& redirect) {
   return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
 }
 
-std::string quoted(const std::string& s) { return "'" + s + "'"; }
 
 // A private character device in `dir`: the same driver as /dev/null (1, 3)
 // or /dev/full (1, 7). A build that replaces devices then replaces this one,

@@ -26,13 +26,14 @@ using rotkit_test::read_file;
 using rotkit_test::run_cli;
 using rotkit_test::scratch_dir;
 using rotkit_test::write_file;
+using rotkit_test::file_exists;
 
 namespace {
 
 // ---- JSON of one object, as the command writes it (no nesting of equal keys before the top-level one) ----
 
 
-double json_number(const std::string& json, const std::string& key) {
+double json_scalar(const std::string& json, const std::string& key) {
   const auto v = json_numbers(json, key);
   EXPECT_EQ(v.size(), 1u) << key << " in " << json;
   return v.empty() ? std::nan("") : v[0];
@@ -169,10 +170,6 @@ double nearest_rms(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& targe
   return std::sqrt(sum / static_cast<double>(source.cols()));
 }
 
-bool exists(const std::string& path) {
-  struct stat st {};
-  return ::stat(path.c_str(), &st) == 0;
-}
 
 // The registration library is a stub until its branches are merged (see the top of this file).
 // A pair of clouds on disk: target = truth(source).
@@ -361,7 +358,7 @@ TEST(CliRegister, BadInitFilesExitTwoWithFileAndLineAndWriteNothing) {
     const auto r = run_cli("register --init '" + init + "' -o '" + out + "' '" + a + "' '" + b + "'");
     EXPECT_EQ(r.exit_code, 2) << c.text << r.err;
     EXPECT_EQ(r.err.rfind(init + ":" + c.where_and_what, 0), 0u) << c.text << "\n" << r.err;
-    EXPECT_FALSE(exists(out)) << c.text;
+    EXPECT_FALSE(file_exists(out)) << c.text;
     EXPECT_EQ(rotkit_test::directory_entries(dir), (std::set<std::string>{"a.xyz", "b.xyz", "init.txt"}));
   }
   const auto missing = run_cli("register --init '" + dir + "/none.txt' '" + a + "' '" + b + "'");
@@ -400,11 +397,11 @@ TEST(RegisterEndToEnd, RecoversAKnownTransformThroughEveryFormatAndLocalMethod) 
     ASSERT_EQ(r.exit_code, 0) << what << ": " << r.err;
     EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), p.truth.rotation), 0.1) << what;
     EXPECT_LT((vector3(json_numbers(r.out, "translation")) - p.truth.translation).norm(), 1e-3) << what;
-    EXPECT_GT(json_number(r.out, "fitness"), 0.99) << what;
-    EXPECT_LT(json_number(r.out, "inlier_rmse"), 1e-3) << what;
+    EXPECT_GT(json_scalar(r.out, "fitness"), 0.99) << what;
+    EXPECT_LT(json_scalar(r.out, "inlier_rmse"), 1e-3) << what;
     EXPECT_EQ(json_raw(r.out, "method"), "\"" + method + "\"");
     EXPECT_EQ(json_raw(r.out, "source_format"), "\"" + format + "\"");
-    EXPECT_EQ(json_number(r.out, "source_points"), static_cast<double>(p.source_points.cols())) << what;
+    EXPECT_EQ(json_scalar(r.out, "source_points"), static_cast<double>(p.source_points.cols())) << what;
   }
 }
 
@@ -418,9 +415,9 @@ TEST(RegisterEndToEnd, GlobalNeedsNoInitialGuessAtLargeRotations) {
     // The coarse stage is reported, and ICP refined it.
     const std::string coarse = json_raw(r.out, "coarse");
     ASSERT_NE(coarse, "null");
-    EXPECT_GT(json_number(coarse, "feature_matches"), 0.0);
-    EXPECT_LE(json_number(coarse, "inliers"), json_number(coarse, "feature_matches"));
-    EXPECT_GT(json_number(coarse, "voxel_size"), 0.0);
+    EXPECT_GT(json_scalar(coarse, "feature_matches"), 0.0);
+    EXPECT_LE(json_scalar(coarse, "inliers"), json_scalar(coarse, "feature_matches"));
+    EXPECT_GT(json_scalar(coarse, "voxel_size"), 0.0);
     EXPECT_LT(angle_deg(matrix3(json_numbers(coarse, "matrix")), p.truth.rotation), 10.0) << coarse;
   }
 }
@@ -447,7 +444,7 @@ TEST(RegisterEndToEnd, JsonFieldsAreConsistentWithEachOther) {
   // The rotation vector is in degrees and its norm is angle_deg.
   const Eigen::Vector3d w_deg = vector3(json_numbers(r.out, "rotation_vector_deg"));
   EXPECT_LT((rotkit::matrix_from_rotvec(Eigen::Vector3d(w_deg / rotkit::kDegreesPerRadian)) - rotation).norm(), 1e-12);
-  EXPECT_NEAR(w_deg.norm(), json_number(r.out, "angle_deg"), 1e-12);
+  EXPECT_NEAR(w_deg.norm(), json_scalar(r.out, "angle_deg"), 1e-12);
   EXPECT_NEAR(w_deg.norm(), 6.0, 0.1);
   // The 4x4 is [R t; 0 0 0 1].
   const auto t4 = json_numbers(r.out, "transformation");
@@ -458,12 +455,12 @@ TEST(RegisterEndToEnd, JsonFieldsAreConsistentWithEachOther) {
   }
   EXPECT_EQ(std::vector<double>(t4.begin() + 12, t4.end()), (std::vector<double>{0, 0, 0, 1}));
   // Counts and shares.
-  const double points = json_number(r.out, "source_points");
+  const double points = json_scalar(r.out, "source_points");
   EXPECT_EQ(points, static_cast<double>(p.source_points.cols()));
-  EXPECT_LE(json_number(r.out, "correspondences"), points);
-  EXPECT_NEAR(json_number(r.out, "fitness"), json_number(r.out, "correspondences") / points, 1e-12);
-  EXPECT_EQ(json_number(r.out, "max_distance"), 0.3);
-  EXPECT_GE(json_number(r.out, "iterations"), 1.0);
+  EXPECT_LE(json_scalar(r.out, "correspondences"), points);
+  EXPECT_NEAR(json_scalar(r.out, "fitness"), json_scalar(r.out, "correspondences") / points, 1e-12);
+  EXPECT_EQ(json_scalar(r.out, "max_distance"), 0.3);
+  EXPECT_GE(json_scalar(r.out, "iterations"), 1.0);
   EXPECT_EQ(json_raw(r.out, "converged"), "true");
   // The covariance is 6x6 and symmetric; the 1-sigma values are the roots of its diagonal.
   const auto c = json_numbers(r.out, "covariance");
@@ -639,7 +636,7 @@ TEST(RegisterEndToEnd, TheReadmeSampleScansGiveTheirTrueTransforms) {
     // 2000 independently sampled points with 0.005 noise on a radius-1 object.
     EXPECT_LT(angle_deg(matrix3(json_numbers(r.out, "matrix")), run.truth->rotation), 1.0) << run.args;
     EXPECT_LT((vector3(json_numbers(r.out, "translation")) - run.truth->translation).norm(), 0.02) << run.args;
-    EXPECT_GT(json_number(r.out, "fitness"), 0.8) << run.args;
+    EXPECT_GT(json_scalar(r.out, "fitness"), 0.8) << run.args;
   }
 }
 
@@ -647,7 +644,7 @@ TEST(RegisterEndToEnd, TheReadmeSampleScansGiveTheirTrueTransforms) {
 TEST(RegisterEndToEnd, BunnyScansFromIdentity) {
   const std::string dir = std::string(ROTKIT_SHARED_DATA_DIR) + "/point-clouds";
   const std::string bun0 = dir + "/bun0.pcd", bun4 = dir + "/bun4.pcd";
-  if (!exists(bun0) || !exists(bun4)) GTEST_SKIP() << "bun0.pcd / bun4.pcd not found under " << dir;
+  if (!file_exists(bun0) || !file_exists(bun4)) GTEST_SKIP() << "bun0.pcd / bun4.pcd not found under " << dir;
   const Eigen::Matrix3Xd source = rotkit::data::read_point_cloud(bun0);
   const Eigen::Matrix3Xd target = rotkit::data::read_point_cloud(bun4);
   const double identity_rms = nearest_rms(source, target);
@@ -656,8 +653,8 @@ TEST(RegisterEndToEnd, BunnyScansFromIdentity) {
     const std::string method = m.name;
     const auto r = run_cli("register --json --method " + method + " '" + bun0 + "' '" + bun4 + "'");
     ASSERT_EQ(r.exit_code, 0) << method << ": " << r.err;
-    EXPECT_GT(json_number(r.out, "fitness"), 0.9) << method << "\n" << r.out;
-    EXPECT_LT(json_number(r.out, "inlier_rmse"), 0.25 * identity_rms) << method;
+    EXPECT_GT(json_scalar(r.out, "fitness"), 0.9) << method << "\n" << r.out;
+    EXPECT_LT(json_scalar(r.out, "inlier_rmse"), 0.25 * identity_rms) << method;
     const Motion found{matrix3(json_numbers(r.out, "matrix")), vector3(json_numbers(r.out, "translation"))};
     EXPECT_LT(nearest_rms(moved(source, found), target), 0.5 * identity_rms) << method;
   }

@@ -9,6 +9,7 @@
 #include "cli_runner.h"
 
 using rotkit_test::run_cli;
+using rotkit_test::json_numbers_of_every;
 
 namespace {
 
@@ -16,23 +17,14 @@ const std::string kSample = std::string(ROTKIT_SOURCE_DIR) + "/data/samples/broa
 const std::string kFullTrial =
     std::string(ROTKIT_SHARED_DATA_DIR) + "/broad/05_undisturbed_slow_rotation_with_breaks_B.csv.gz";
 
-// The numbers after `"key": ` in a JSON text, in order.
-std::vector<double> json_numbers(const std::string& json, const std::string& key) {
-  std::vector<double> out;
-  const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)");
-  for (std::sregex_iterator it(json.begin(), json.end(), re), end; it != end; ++it) {
-    out.push_back(std::stod((*it)[1]));
-  }
-  return out;
-}
 
 TEST(CliStillSegments, BundledExcerptFindsTheFiveSegments) {
   const auto r = run_cli("still-segments --json '" + kSample + "'");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // data/samples/README.md: five 900-sample still pieces (the leading 100
   // rows are too short to count), each followed by 200 rows of motion.
-  const auto begins = json_numbers(r.out, "begin");
-  const auto ends = json_numbers(r.out, "end");
+  const auto begins = json_numbers_of_every(r.out, "begin");
+  const auto ends = json_numbers_of_every(r.out, "end");
   ASSERT_EQ(begins.size(), 5u) << r.out;
   const double expected_begin[5] = {100, 1200, 2300, 3400, 4500};
   for (int k = 0; k < 5; ++k) {
@@ -43,8 +35,8 @@ TEST(CliStillSegments, BundledExcerptFindsTheFiveSegments) {
   // least the nine of before: chordal ... tls). The L2 means, the median and
   // the robust means differ on skewed real data, but by much less than the
   // spread of the readings.
-  const auto rms = json_numbers(r.out, "rms_deg");
-  const auto spread = json_numbers(r.out, "method_spread_deg");
+  const auto rms = json_numbers_of_every(r.out, "rms_deg");
+  const auto spread = json_numbers_of_every(r.out, "method_spread_deg");
   ASSERT_EQ(rms.size() % 5, 0u);
   const std::size_t means = rms.size() / 5;
   ASSERT_GE(means, 9u);
@@ -56,10 +48,10 @@ TEST(CliStillSegments, BundledExcerptFindsTheFiveSegments) {
   }
   // The accelerometer + magnetometer attitude: within a degree of the optical
   // mean (the IMU and the marker frame are aligned to a fraction of a degree).
-  const auto imu = json_numbers(r.out, "imu_error_deg");
+  const auto imu = json_numbers_of_every(r.out, "imu_error_deg");
   ASSERT_EQ(imu.size(), 5u);
   for (double e : imu) EXPECT_LT(e, 1.0);
-  for (double p : json_numbers(r.out, "imu_predicted_deg")) EXPECT_GT(p, 0.0);
+  for (double p : json_numbers_of_every(r.out, "imu_predicted_deg")) EXPECT_GT(p, 0.0);
 }
 
 TEST(CliStillSegments, TableSaysHowTheFieldWasCalibrated) {
@@ -78,14 +70,14 @@ TEST(CliStillSegments, WholeTrialMatchesTheDatasetSegments) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // ../shared/data/SOURCES.md lists the still segments of trial 05.
   const double expected[5][2] = {{0, 10068}, {19461, 21655}, {28884, 35613}, {42016, 44908}, {51053, 59212}};
-  const auto begins = json_numbers(r.out, "begin");
-  const auto ends = json_numbers(r.out, "end");
+  const auto begins = json_numbers_of_every(r.out, "begin");
+  const auto ends = json_numbers_of_every(r.out, "end");
   ASSERT_EQ(begins.size(), 5u);
   for (int k = 0; k < 5; ++k) {
     EXPECT_EQ(begins[k], expected[k][0]);
     EXPECT_EQ(ends[k], expected[k][1]);
   }
-  for (double e : json_numbers(r.out, "imu_error_deg")) EXPECT_LT(e, 1.0);
+  for (double e : json_numbers_of_every(r.out, "imu_error_deg")) EXPECT_LT(e, 1.0);
 }
 
 TEST(CliStillSegments, BadInput) {

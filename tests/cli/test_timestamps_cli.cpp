@@ -17,17 +17,12 @@ using rotkit_test::read_file;
 using rotkit_test::run_cli;
 using rotkit_test::scratch_dir;
 using rotkit_test::write_file;
+using rotkit_test::quoted;
+using rotkit_test::json_number;
 
 namespace {
 
-std::string quoted(const std::string& p) { return "'" + p + "'"; }
 
-// "key": number (first match), NaN when absent.
-double json_number_after(const std::string& json, const std::string& key) {
-  const std::regex re("\"" + key + "\": (-?[0-9.eE+-]+)");
-  std::smatch m;
-  return std::regex_search(json, m, re) ? std::stod(m[1]) : NAN;
-}
 
 const char* kTum =
     "# timestamp tx ty tz qx qy qz qw\n"
@@ -167,20 +162,20 @@ double yaw_deg_of(const std::string& json) {
 TEST(CliTimestamps, AverageRowsAndTimeSelect) {
   auto r = run_cli("average --method chordal --rows 10:", two_clusters_csv(false));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(json_number_after(r.out, "count"), 10);
+  EXPECT_EQ(json_number(r.out, "count"), 10);
   EXPECT_NEAR(yaw_deg_of(r.out), 90.0, 0.2) << r.out;
-  EXPECT_EQ(json_number_after(r.out, "first_row"), 10);
-  EXPECT_EQ(json_number_after(r.out, "end_row"), 20);
+  EXPECT_EQ(json_number(r.out, "first_row"), 10);
+  EXPECT_EQ(json_number(r.out, "end_row"), 20);
   r = run_cli("average --method karcher --rows 2:5", two_clusters_csv(false));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(json_number_after(r.out, "count"), 3);
+  EXPECT_EQ(json_number(r.out, "count"), 3);
   EXPECT_NEAR(yaw_deg_of(r.out), 0.0, 0.2);
   // Time: half-open [T0, T1): t = 100 + 0.5 i, so [105, 107) is rows 10..13.
   r = run_cli("average --format tum --method karcher --time 105:107", two_clusters_csv(true));
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(json_number_after(r.out, "count"), 4);
-  EXPECT_EQ(json_number_after(r.out, "t_first"), 105);
-  EXPECT_EQ(json_number_after(r.out, "t_last"), 106.5);
+  EXPECT_EQ(json_number(r.out, "count"), 4);
+  EXPECT_EQ(json_number(r.out, "t_first"), 105);
+  EXPECT_EQ(json_number(r.out, "t_last"), 106.5);
   EXPECT_NEAR(yaw_deg_of(r.out), 90.0, 0.2);
   // Errors: nothing selected, a bad range, times the format does not have.
   EXPECT_EQ(run_cli("average --rows 30:40", two_clusters_csv(false)).exit_code, 2);
@@ -213,11 +208,11 @@ TEST(CliTimestamps, AverageReportsTheCorrelatedStandardError) {
     auto r = run_cli(std::string("average --method ") + method, ar1_csv(0.95, 4));
     ASSERT_EQ(r.exit_code, 0) << r.err;
     EXPECT_NE(r.out.find("\"correlated_error\": {"), std::string::npos) << r.out;
-    EXPECT_GT(json_number_after(r.out, "ratio"), 3.0) << r.out;
+    EXPECT_GT(json_number(r.out, "ratio"), 3.0) << r.out;
     EXPECT_NE(r.err.find("correlated"), std::string::npos) << r.err;
     r = run_cli(std::string("average --method ") + method, ar1_csv(0.0, 5));
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    EXPECT_LT(json_number_after(r.out, "ratio"), 1.5) << r.out;
+    EXPECT_LT(json_number(r.out, "ratio"), 1.5) << r.out;
     EXPECT_EQ(r.err.find("correlated"), std::string::npos) << r.err;
   }
 }

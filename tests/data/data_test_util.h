@@ -13,7 +13,25 @@
 
 #include <Eigen/Geometry>
 
+#include "rotkit/core/error.h"
+
 namespace rotkit_data_test {
+
+inline constexpr double kPi = 3.14159265358979323846;
+
+/// The shipped excerpt of BROAD trial 05 (data/samples).
+inline const std::string kBroadSample = std::string(ROTKIT_SOURCE_DIR) + "/data/samples/broad_trial05_excerpt.csv";
+
+/// The message of the rotkit::Error that `f` throws, "(no error)" when it throws none.
+template <typename F>
+std::string error_of(F&& f) {
+  try {
+    f();
+  } catch (const rotkit::Error& e) {
+    return e.what();
+  }
+  return "(no error)";
+}
 
 inline std::string scratch(const std::string& name) {
   return std::string(::testing::TempDir()) + "rotkit_data_" + std::to_string(::getpid()) + "_" + name;

@@ -17,15 +17,15 @@ using namespace rotkit::data;
 
 namespace {
 
-Correspondences read_text(const std::string& text, const CorrespondenceOptions& options = CorrespondenceOptions()) {
+Correspondences correspondences_from_text(const std::string& text, const CorrespondenceOptions& options = CorrespondenceOptions()) {
   std::istringstream in(text);
-  return read_correspondences(in, "pairs.txt", options);
+  return rotkit::data::read_correspondences(in, "pairs.txt", options);
 }
 
 // The message of the ParseError that reading `text` throws ("" if none).
 std::string parse_error(const std::string& text, const CorrespondenceOptions& options = CorrespondenceOptions()) {
   try {
-    read_text(text, options);
+    correspondences_from_text(text, options);
   } catch (const ParseError& e) {
     return e.what();
   }
@@ -66,7 +66,7 @@ TEST(Correspondences, RoundTripOfPrintedRowsIsExact) {
     text += buf;
     if (i == 10) text += "\n# between rows\n";
   }
-  const Correspondences c = read_text(text, weighted());
+  const Correspondences c = correspondences_from_text(text, weighted());
   EXPECT_EQ(c.source, s);
   EXPECT_EQ(c.target, t);
   EXPECT_EQ(c.weights, w);
@@ -77,7 +77,7 @@ TEST(Correspondences, RoundTripOfPrintedRowsIsExact) {
 }
 
 TEST(Correspondences, UnweightedRowsLeaveTheWeightsEmpty) {
-  const Correspondences c = read_text("1 2 3 4 5 6\n-1 -2 -3 -4 -5 -6\n");
+  const Correspondences c = correspondences_from_text("1 2 3 4 5 6\n-1 -2 -3 -4 -5 -6\n");
   ASSERT_EQ(c.source.cols(), 2);
   EXPECT_EQ(c.source.col(1), Eigen::Vector3d(-1, -2, -3));
   EXPECT_EQ(c.target.col(0), Eigen::Vector3d(4, 5, 6));
@@ -87,7 +87,7 @@ TEST(Correspondences, UnweightedRowsLeaveTheWeightsEmpty) {
 TEST(Correspondences, EmptyInputIsRefused) {
   for (const char* text : {"", "\n\n", "# only a comment\n", "a,b,c,d,e,f\n"}) {
     try {
-      read_text(text);
+      correspondences_from_text(text);
       ADD_FAILURE() << "no error for '" << text << "'";
     } catch (const InvalidInput& e) {
       EXPECT_EQ(std::string(e.what()), "pairs.txt: no correspondences") << e.what();
@@ -120,7 +120,7 @@ TEST(Correspondences, BadRowsNameFileAndLine) {
     EXPECT_EQ(what.rfind(c.expect, 0), 0u) << "input '" << c.text << "': " << what;
   }
   // A zero vector is a valid point.
-  EXPECT_EQ(read_text("0 0 0 0 0 0\n").source.cols(), 1);
+  EXPECT_EQ(correspondences_from_text("0 0 0 0 0 0\n").source.cols(), 1);
   // The caller names its switch in the hint.
   CorrespondenceOptions cli;
   cli.weights_switch = "--weights";
@@ -129,15 +129,15 @@ TEST(Correspondences, BadRowsNameFileAndLine) {
 
 TEST(Correspondences, FilesAreReadAndMissingFilesRefused) {
   const std::string path = rotkit_data_test::write_text("pairs.csv", "1,2,3,4,5,6\n7,8,9,10,11,12\n");
-  const Correspondences c = read_correspondences(path);
+  const Correspondences c = correspondences_from_text(path);
   EXPECT_EQ(c.source.cols(), 2);
   EXPECT_EQ(c.source_name, path);
   const std::string bad = rotkit_data_test::write_text("bad_pairs.csv", "1,2,3,4,5,6\n7,8,9\n");
   try {
-    read_correspondences(bad);
+    correspondences_from_text(bad);
     ADD_FAILURE() << "no error";
   } catch (const ParseError& e) {
     EXPECT_EQ(std::string(e.what()).rfind(bad + ":2: expected 6 numbers", 0), 0u) << e.what();
   }
-  EXPECT_THROW(read_correspondences(rotkit_data_test::scratch("does_not_exist.csv")), InvalidInput);
+  EXPECT_THROW(correspondences_from_text(rotkit_data_test::scratch("does_not_exist.csv")), InvalidInput);
 }

@@ -27,19 +27,13 @@ using namespace rotkit::data;
 using rotkit_data_test::angle_between;
 using rotkit_data_test::write_text;
 
+using rotkit_data_test::error_of;
+
 namespace {
 
 const FormatUse kUses[] = {FormatUse::read_rotations, FormatUse::write_rotations, FormatUse::read_point_clouds,
                            FormatUse::write_point_clouds};
 
-std::string error_of(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const InvalidInput& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 // Poses (id, time, position) or edges (ends, information) to write.
 std::vector<RotationSample> samples(bool edges, std::uint64_t seed) {

@@ -26,7 +26,7 @@ using rotkit_data_test::angle_between;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using rotkit_data_test::kPi;
 
 // Components by union-find over view ids, written here independently of the generator's.
 std::size_t components_of(const ViewGraph& g, std::size_t edge_count) {

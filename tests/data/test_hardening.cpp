@@ -45,7 +45,8 @@ using rotkit_data_test::write_text;
 
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
+using rotkit_data_test::kPi;
+using rotkit_data_test::error_of;
 
 // One well-formed file per rotation format; records are separated by "\n"
 // and `{blank}` marks where a white-space-only line may go (COLMAP: not
@@ -106,15 +107,6 @@ bool printable(const std::string& s) {
   return true;
 }
 
-template <typename F>
-std::string error_of(F&& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
 
 }  // namespace
 

@@ -21,7 +21,6 @@ using rotkit::data::BroadReader;
 using rotkit::data::BroadSample;
 using rotkit_data_test::write_text;
 
-const std::string kSample = std::string(ROTKIT_SOURCE_DIR) + "/data/samples/broad_trial05_excerpt.csv";
 const std::string kBroad = std::string(ROTKIT_SHARED_DATA_DIR) + "/broad/";
 
 TEST(ImuColumns, ParsesIndicesAndHeaderNames) {
@@ -61,12 +60,12 @@ TEST(ImuColumns, BadMappingsNameTheProblem) {
 
 // The BROAD excerpt through a mapping of BROAD's names equals BROAD's reader.
 TEST(ImuColumns, MappingOfBroadsColumnsReadsTheSameSamples) {
-  const auto broad = rotkit::data::read_broad(kSample);
+  const auto broad = rotkit::data::read_broad(rotkit_data_test::kBroadSample);
   BroadReader::Options o;
   o.columns =
       "t=t_s,gyr_x=gyr_x,gyr_y=gyr_y,gyr_z=gyr_z,acc_x=acc_x,acc_y=acc_y,acc_z=acc_z,mag_x=7,mag_y=8,mag_z=9,"
       "qw=opt_qw,qx=opt_qx,qy=opt_qy,qz=opt_qz,px=14,py=15,pz=16,movement=17";
-  const auto mapped = rotkit::data::read_broad(kSample, o);
+  const auto mapped = rotkit::data::read_broad(rotkit_data_test::kBroadSample, o);
   ASSERT_EQ(mapped.size(), broad.size());
   ASSERT_GT(broad.size(), 1000u);
   for (std::size_t i = 0; i < broad.size(); ++i) {
@@ -179,11 +178,11 @@ TEST(BroadHdf5, TruncatedFileIsAClearError) {
 
 TEST(BroadHdf5, NotHdf5IsAClearError) {
   if (!rotkit::data::have_hdf5()) {
-    EXPECT_THROW(rotkit::data::read_broad_hdf5(kSample), InvalidInput);
+    EXPECT_THROW(rotkit::data::read_broad_hdf5(rotkit_data_test::kBroadSample), InvalidInput);
     return;
   }
   try {
-    rotkit::data::read_broad_hdf5(kSample);
+    rotkit::data::read_broad_hdf5(rotkit_data_test::kBroadSample);
     FAIL();
   } catch (const InvalidInput& e) {
     EXPECT_NE(std::string(e.what()).find("not an HDF5 file"), std::string::npos) << e.what();

@@ -69,7 +69,6 @@ TEST(DataPointClouds, StanfordBunnyScansReadWithTheirCounts) {
 }
 
 namespace {
-const std::string kSample = std::string(ROTKIT_SOURCE_DIR) + "/data/samples/broad_trial05_excerpt.csv";
 const std::string kTrial05 = shared_data("broad/05_undisturbed_slow_rotation_with_breaks_B.csv.gz");
 }  // namespace
 
@@ -108,8 +107,8 @@ TEST(DataBroad, FullTrial05RowsNanOpticalAndStillSegments) {
 // accelerometer's specific force (+g up, in the sensor frame) maps to +z,
 // and the magnetic field maps to one world vector in every still segment.
 TEST(DataBroad, BundledExcerptConventionsAndSegments) {
-  ROTKIT_REQUIRE_FILE(kSample);
-  const auto samples = read_broad(kSample);
+  ROTKIT_REQUIRE_FILE(rotkit_data_test::kBroadSample);
+  const auto samples = read_broad(rotkit_data_test::kBroadSample);
   ASSERT_EQ(samples.size(), 5500u);
   const auto segments = detect_still_segments(samples);
   ASSERT_EQ(segments.size(), 5u);

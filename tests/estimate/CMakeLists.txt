@@ -8,3 +8,5 @@ rotkit_add_test(rotkit_estimate_tests
 # Global registration (FPFH, coarse alignment): also reaches the coarse stage in estimate/src.
 rotkit_add_test(rotkit_registration_global_tests SOURCES test_registration_global.cpp LIBS rotkit::estimate rotkit::data)
 target_include_directories(rotkit_registration_global_tests PRIVATE ${PROJECT_SOURCE_DIR}/estimate/src)
+# It checks what the installed headers include on their own: compiled alone, never in a unity batch.
+set_source_files_properties(test_public_headers.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

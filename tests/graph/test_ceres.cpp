@@ -30,7 +30,7 @@ using testing_util::errors_against_truth;
 using testing_util::GraphSpec;
 using testing_util::max_of;
 
-constexpr double kDeg = 3.141592653589793238462643383279502884 / 180.0;
+constexpr double kRadPerDeg = 3.141592653589793238462643383279502884 / 180.0;
 
 // The same residual by automatic differentiation (Jets through so3::log_quat).
 struct AutodiffEdge {
@@ -100,7 +100,7 @@ TEST(GraphCeres, AnswerIsAStationaryPointOfTheWhitenedCost) {
   GraphSpec spec;
   spec.views = 25;
   spec.edge_probability = 0.3;
-  spec.noise_rad = 3 * kDeg;
+  spec.noise_rad = 3 * kRadPerDeg;
   spec.anisotropic = true;
   spec.seed = 22;
   const auto s = erdos_renyi(spec);
@@ -125,7 +125,7 @@ TEST(GraphCeres, AnswerIsAStationaryPointOfTheWhitenedCost) {
       minus[v] = R[v] * so3::exp_quat(Eigen::Vector3d(-h * Eigen::Vector3d::Unit(axis)));
       largest = std::max(largest, std::abs(cost(plus) - cost(minus)) / (2 * h));
     }
-  const double omega = 1.0 / (3 * kDeg * 3 * kDeg);
+  const double omega = 1.0 / (3 * kRadPerDeg * 3 * kRadPerDeg);
   EXPECT_LT(largest, 1e-6 * omega);
   EXPECT_NEAR(r.cost, cost(R), 1e-9 * r.cost);  // Ceres' cost is (1/2) sum |e|^2
 }
@@ -191,7 +191,7 @@ TEST(GraphCeres, CovarianceMatchesADenseInverseOfTheHessian) {
   GraphSpec spec;
   spec.views = 80;
   spec.edge_probability = 0.06;
-  spec.noise_rad = 4 * kDeg;
+  spec.noise_rad = 4 * kRadPerDeg;
   spec.anisotropic = true;
   spec.seed = 23;
   const auto s = erdos_renyi(spec);
@@ -222,7 +222,7 @@ TEST(GraphCeres, CovarianceMatchesMonteCarlo) {
   GraphSpec spec;
   spec.views = 20;
   spec.edge_probability = 0.3;
-  spec.noise_rad = 2 * kDeg;
+  spec.noise_rad = 2 * kRadPerDeg;
   spec.anisotropic = true;
   spec.seed = 24;
   const auto base = erdos_renyi(spec);
@@ -271,12 +271,12 @@ TEST(GraphCeres, RobustLossFlagsOutliersByTheWeightRule) {
   GraphSpec spec;
   spec.views = 40;
   spec.edge_probability = 0.3;
-  spec.noise_rad = 1 * kDeg;
+  spec.noise_rad = 1 * kRadPerDeg;
   spec.outlier_fraction = 0.1;
   spec.seed = 25;
   const auto s = erdos_renyi(spec);
   GraphOptions o;
-  o.loss = RobustLoss{LossKind::cauchy, 3 * kDeg};
+  o.loss = RobustLoss{LossKind::cauchy, 3 * kRadPerDeg};
   const GraphResult r = average_graph(s.graph, "ceres", o);
   for (std::size_t k = 0; k < r.edge_weight.size(); ++k) {
     const double a = r.edge_residual_rad[k];
@@ -293,7 +293,7 @@ TEST(GraphCeres, CovarianceIsUnboundedOrAbsentNotWrong) {
   GraphSpec spec;
   spec.views = 10;
   spec.edge_probability = 0.5;
-  spec.noise_rad = 1 * kDeg;
+  spec.noise_rad = 1 * kRadPerDeg;
   spec.seed = 26;
   const auto s = erdos_renyi(spec);
   const detail::ComponentProblem p = component_of(s.graph, spec.views, 0);
@@ -358,7 +358,7 @@ TEST(GraphCeres, DISABLED_MeasureAnalyticAgainstAutodiffAndCovarianceCost) {
   GraphSpec spec;
   spec.views = 1000;
   spec.edge_probability = 0.02;
-  spec.noise_rad = 2 * kDeg;
+  spec.noise_rad = 2 * kRadPerDeg;
   spec.seed = 31;
   const auto s = erdos_renyi(spec);
   const detail::ComponentProblem p = component_of(s.graph, spec.views, 0);
