@@ -1,4 +1,4 @@
-// rotkit bench accuracy|scorecard|speed|graph: runs the benchmark harness, the
+// rotkit bench accuracy|scorecard|speed|graph|registration: runs the benchmark harness, the
 // separate program rotkit-bench (bench/accuracy/tool/main.cpp), with the same
 // arguments. rotkit links none of the harness and carries no source-tree
 // path: the harness is found at $ROTKIT_BENCH, else next to this executable

@@ -39,8 +39,11 @@ const std::vector<OptionSpec> kOptions = {
          " (csv: time column + quaternion)",
      "tum"},
     {"--estimate-format", "FMT", "estimate format (default: the reference's --format)", ""},
-    {"--times", "FILE",
-     "times (s), one number per line, for every file whose format has none (KITTI poses: its times.txt)", ""},
+    {"--times-file", "FILE",
+     "times (s), one number per line, for every file whose format has none (KITTI poses: its times.txt); the "
+     "name convert uses",
+     ""},
+    {"--times", "FILE", "the old spelling of --times-file", ""},
     {"--max-diff", "S", "largest |t_ref - (t_est + offset)| of a matched pair, seconds", "0.01"},
     {"--offset", "S", "added to every estimate time before matching, seconds", "0"},
     {"--align", "KIND",
@@ -72,7 +75,7 @@ const char* kDescription =
     "evo_rpe do. Poses are body -> world (p_world = R p_body + p).\n"
     "\n"
     "1. Association: nearest timestamps, one to one, |t_ref - (t_est + --offset)| <= --max-diff.\n"
-    "   Files without times (KITTI, COLMAP) take --times, or pair by index when neither has\n"
+    "   Files without times (KITTI, COLMAP) take --times-file, or pair by index when neither has\n"
     "   times (equal lengths). COLMAP images whose name is a number (TUM-style 1305031102.175.png)\n"
     "   take it as their time.\n"
     "2. Alignment of the estimate onto the reference (--align, on the first --align-first poses),\n"
@@ -406,10 +409,14 @@ int run_evaluate(int argc, char** argv) {
   AtomicOutput* per_pose = args.has("--per-pose") ? &outputs.add(per_pose_path) : nullptr;
   AtomicOutput* plot = args.has("--plot") ? &outputs.add(plot_path) : nullptr;
 
+  if (args.has("--times") && args.has("--times-file")) {
+    throw UsageError("--times is the old spelling of --times-file: give one of them");
+  }
+  const char* times_option = args.has("--times") ? "--times" : "--times-file";
   std::vector<double> times;
-  const std::string times_path = args.get("--times");
-  if (args.has("--times")) times = read_times_file(times_path);
-  const std::vector<double>* times_ptr = args.has("--times") ? &times : nullptr;
+  const std::string times_path = args.get(times_option);
+  if (args.has(times_option)) times = read_times_file(times_path);
+  const std::vector<double>* times_ptr = args.has(times_option) ? &times : nullptr;
   const LoadedTrajectory reference = load(reference_path, *reference_format, reader_options, times_ptr, times_path);
   const LoadedTrajectory estimate = load(estimate_path, *estimate_format, reader_options, times_ptr, times_path);
 

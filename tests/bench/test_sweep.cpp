@@ -13,6 +13,7 @@
 #include "rotkit/average/mean.h"
 #include "rotkit/bench/sweep.h"
 #include "rotkit/core/so3.h"
+#include "monte_carlo.h"
 
 namespace rotkit {
 namespace bench {
@@ -60,16 +61,19 @@ TEST(BenchSweep, EveryMethodRecoversNoiseFreeData) {
 
 TEST(BenchSweep, EfficientEstimatorsMeetTheLimitMonteCarlo) {
   // Small noise, many trials: the ML estimators reach the CRB to first order.
-  // 400 trials give the RMS to about 2-3% (|e|^2 of a 3-D Gaussian has relative SD sqrt(2/3)).
+  // 400 trials give the RMS to about 2-3% (|e|^2 of a 3-D Gaussian has relative SD sqrt(2/3));
+  // under the sanitizers 100 trials and twice the tolerance (tests/monte_carlo.h).
   const std::vector<Method> methods = default_methods();
-  const auto avg = run_cell(cell(Task::average, 1.0, 20, 400), methods);
-  EXPECT_NEAR(*find(avg, "karcher").ratio, 1.0, 0.1);
-  EXPECT_NEAR(*find(avg, "chordal").ratio, 1.0, 0.1);
+  const int full = 400, trials = rotkit_test::monte_carlo_draws(full, 4);
+  const double tolerance = rotkit_test::monte_carlo_tolerance(0.1, full, trials);
+  const auto avg = run_cell(cell(Task::average, 1.0, 20, trials), methods);
+  EXPECT_NEAR(*find(avg, "karcher").ratio, 1.0, tolerance);
+  EXPECT_NEAR(*find(avg, "chordal").ratio, 1.0, tolerance);
   EXPECT_NEAR(*find(avg, "karcher").limit_deg, std::sqrt(3.0) * 1.0 / std::sqrt(20.0), 1e-12);
-  const auto fit = run_cell(cell(Task::fit, 0.5, 20, 400), methods);
-  EXPECT_NEAR(*find(fit, "kabsch").ratio, 1.0, 0.1);
-  const auto wahba = run_cell(cell(Task::wahba, 0.5, 10, 400), methods);
-  EXPECT_NEAR(*find(wahba, "q-method").ratio, 1.0, 0.1);
+  const auto fit = run_cell(cell(Task::fit, 0.5, 20, trials), methods);
+  EXPECT_NEAR(*find(fit, "kabsch").ratio, 1.0, tolerance);
+  const auto wahba = run_cell(cell(Task::wahba, 0.5, 10, trials), methods);
+  EXPECT_NEAR(*find(wahba, "q-method").ratio, 1.0, tolerance);
 }
 
 TEST(BenchSweep, BiasedEstimatorIsReportedAboveTheLimit) {

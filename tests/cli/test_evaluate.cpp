@@ -363,6 +363,19 @@ TEST_F(EvaluateTest, BadInputSaysWhatAndWhere) {
   r = run_cli("evaluate '" + dir_ + "/a.kitti' '" + dir_ + "/a.kitti' --format kitti --times '" + dir_ + "/times.txt'");
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("3 times for the 2 poses"), std::string::npos) << r.err;
+  // --times-file (convert's name) and the old --times read the same file; both at once is a usage error.
+  write_file(dir_ + "/times2.txt", "0\n0.1\n");
+  const auto old_name = run_cli("evaluate '" + dir_ + "/a.kitti' '" + dir_ + "/a.kitti' --format kitti --json --times '" +
+                                dir_ + "/times2.txt'");
+  const auto new_name = run_cli("evaluate '" + dir_ + "/a.kitti' '" + dir_ + "/a.kitti' --format kitti --json --times-file '" +
+                                dir_ + "/times2.txt'");
+  EXPECT_EQ(old_name.exit_code, 0) << old_name.err;
+  EXPECT_EQ(new_name.exit_code, 0) << new_name.err;
+  EXPECT_EQ(old_name.out, new_name.out);
+  r = run_cli("evaluate '" + dir_ + "/a.kitti' '" + dir_ + "/a.kitti' --format kitti --times '" + dir_ +
+              "/times2.txt' --times-file '" + dir_ + "/times2.txt'");
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("old spelling of --times-file"), std::string::npos) << r.err;
 }
 
 TEST_F(EvaluateTest, PlotWritesAPngOrSaysWhatIsMissing) {
@@ -456,7 +469,7 @@ TEST(EvaluateSharedData, KittiDriftFollowsTheDevkit) {
       ++n;
     }
   }
-  const auto r = run_cli("evaluate '" + gt + "' '" + est + "' --format kitti --times '" + times + "' --metric kitti --json");
+  const auto r = run_cli("evaluate '" + gt + "' '" + est + "' --format kitti --times-file '" + times + "' --metric kitti --json");
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(json_value(r.out, {"kitti_segments"}), static_cast<double>(n));
   EXPECT_NEAR(json_value(r.out, {"kitti_translation_percent"}), 100 * t_err / static_cast<double>(n), 1e-9);

@@ -129,15 +129,15 @@ TEST(Correspondences, BadRowsNameFileAndLine) {
 
 TEST(Correspondences, FilesAreReadAndMissingFilesRefused) {
   const std::string path = rotkit_data_test::write_text("pairs.csv", "1,2,3,4,5,6\n7,8,9,10,11,12\n");
-  const Correspondences c = correspondences_from_text(path);
+  const Correspondences c = rotkit::data::read_correspondences(path);
   EXPECT_EQ(c.source.cols(), 2);
   EXPECT_EQ(c.source_name, path);
   const std::string bad = rotkit_data_test::write_text("bad_pairs.csv", "1,2,3,4,5,6\n7,8,9\n");
   try {
-    correspondences_from_text(bad);
+    rotkit::data::read_correspondences(bad);
     ADD_FAILURE() << "no error";
   } catch (const ParseError& e) {
     EXPECT_EQ(std::string(e.what()).rfind(bad + ":2: expected 6 numbers", 0), 0u) << e.what();
   }
-  EXPECT_THROW(correspondences_from_text(rotkit_data_test::scratch("does_not_exist.csv")), InvalidInput);
+  EXPECT_THROW(rotkit::data::read_correspondences(rotkit_data_test::scratch("does_not_exist.csv")), InvalidInput);
 }

@@ -29,6 +29,7 @@
 #include "rotkit/data/pose_graph.h"
 #include "rotkit/data/rotation_writer.h"
 #include "rotkit/data/text_source.h"
+#include "monte_carlo.h"
 
 using namespace rotkit;
 using namespace rotkit::data;
@@ -558,7 +559,10 @@ TEST(DataViewGraph, EgsTrianglesCloseInRotkitsOrder) {
   auto angle = [](const Eigen::Matrix3d& m) { return std::acos(std::clamp((m.trace() - 1) / 2, -1.0, 1.0)); };
   const double big = 30 * kRadiansPerDegree, one = 1 * kRadiansPerDegree, five = 5 * kRadiansPerDegree;
   std::size_t triangles = 0, ours_1 = 0, other_1 = 0, ours_5 = 0, other_5 = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  // Under the sanitizers (tests/monte_carlo.h) the triangles at the first
+  // quarter of the views: the test's own loops, not the reader, were 40 s there.
+  const std::size_t first_vertices = rotkit_test::kSanitized ? n / 4 : n;
+  for (std::size_t i = 0; i < first_vertices; ++i) {
     for (std::size_t j : adjacent[i]) {
       const Eigen::Matrix3d& rij = r[i * n + j];
       if (angle(rij) < big) continue;
@@ -579,7 +583,7 @@ TEST(DataViewGraph, EgsTrianglesCloseInRotkitsOrder) {
   }
   std::printf("[ measured ] %zu triangles: within 1 deg %zu (rotkit's order) vs %zu (transposed); within 5 deg %zu vs %zu\n",
               triangles, ours_1, other_1, ours_5, other_5);
-  ASSERT_GT(triangles, 10000u);
+  ASSERT_GT(triangles, rotkit_test::kSanitized ? 1000u : 10000u);
   EXPECT_GT(ours_1, 5 * other_1) << triangles << " triangles";
   EXPECT_GT(ours_5, 2 * other_5) << triangles << " triangles";
   EXPECT_GT(static_cast<double>(ours_1) / static_cast<double>(triangles), 0.005);

@@ -20,6 +20,7 @@
 #include "rotkit/core/ceres_manifold.h"
 #include "rotkit/core/error.h"
 #include "rotkit/graph/methods.h"
+#include "monte_carlo.h"
 
 namespace rotkit {
 namespace graph {
@@ -218,7 +219,8 @@ TEST(GraphCeres, CovarianceMatchesMonteCarlo) {
   // the sample covariance of the anchored errors of the Ceres answer over
   // 1000 seeded draws against per_view_covariance at the truth. The relative
   // standard error of a sample trace from 1000 draws is about 2.6%, so 10%
-  // is about 4 standard errors per view.
+  // is about 4 standard errors per view (100 draws and 32% under the
+  // sanitizers, tests/monte_carlo.h).
   GraphSpec spec;
   spec.views = 20;
   spec.edge_probability = 0.3;
@@ -234,7 +236,10 @@ TEST(GraphCeres, CovarianceMatchesMonteCarlo) {
   std::vector<Eigen::Matrix3d> sum(n, Eigen::Matrix3d::Zero());
   std::mt19937_64 rng(99);
   std::normal_distribution<double> normal(0.0, 1.0);
-  const int draws = 1000;
+  const int full_draws = 1000;
+  const int draws = rotkit_test::monte_carlo_draws(full_draws);
+  const double tolerance = rotkit_test::monte_carlo_tolerance(0.1, full_draws, draws);
+  const double reported_tolerance = rotkit_test::monte_carlo_tolerance(0.02, full_draws, draws);
   GraphOptions options;
   options.covariance = true;
   std::vector<Eigen::Matrix3d> reported_sum(n, Eigen::Matrix3d::Zero());
@@ -259,9 +264,9 @@ TEST(GraphCeres, CovarianceMatchesMonteCarlo) {
   for (int v = 1; v < n; ++v) {
     const double ratio = (sum[v] / draws).trace() / predicted[v].trace();
     worst = std::max(worst, std::abs(ratio - 1));
-    EXPECT_NEAR(ratio, 1.0, 0.1) << "view " << v;
+    EXPECT_NEAR(ratio, 1.0, tolerance) << "view " << v;
     // The driver's covariance (at each noisy answer) agrees with the one at the truth.
-    EXPECT_NEAR((reported_sum[v] / draws).trace() / predicted[v].trace(), 1.0, 0.02) << "view " << v;
+    EXPECT_NEAR((reported_sum[v] / draws).trace() / predicted[v].trace(), 1.0, reported_tolerance) << "view " << v;
   }
   EXPECT_EQ(reported_sum[0], Eigen::Matrix3d::Zero());
   std::printf("Monte Carlo (%d draws): largest |trace ratio - 1| over views %.4f\n", draws, worst);

@@ -21,6 +21,7 @@
 #include "rotkit/core/error.h"
 #include "rotkit/data/pose_graph.h"
 #include "rotkit/graph/methods.h"
+#include "monte_carlo.h"
 
 namespace rotkit {
 namespace graph {
@@ -573,6 +574,11 @@ TEST(GraphRobust, GncTlsStoppedByTheStageLimitIsNotConverged) {
 TEST(GraphRobust, MadridMetropolis) {
   const std::string path = std::string(ROTKIT_SHARED_DATA_DIR) + "/rotation-graphs/1dsfm-madrid-metropolis/EGs.txt";
   if (!std::ifstream(path)) GTEST_SKIP() << "no " << path << " (the shared data is absent in this checkout)";
+  if (rotkit_test::kSanitized) {
+    // 23,784 edges, two robust methods of ~200 iterations: 3 minutes under the
+    // sanitizers, for the code the synthetic GraphRobust tests run there too.
+    GTEST_SKIP() << "the real graph's scale test runs in the plain build (tests/monte_carlo.h)";
+  }
   const ViewGraph g = data::read_view_graph(path, "egs");
   const GraphResult tree = average_graph(g, "spanning-tree");
   auto share_under = [](const GraphResult& r, double limit) {

@@ -594,6 +594,14 @@ const std::vector<BenchKind>& bench_kinds() {
       {"speed", "run the Google Benchmark programs and put their tables in the report", run_speed},
       {"graph", "multiple rotation averaging: every graph method, the Cramer-Rao bound, real graphs, Ceres peer",
        run_graph},
+      // A program of its own (bench/registration, linked with PCL and Open3D
+      // when found), which `rotkit bench registration` starts (cli/cmd_bench.cpp);
+      // listed here so that the usage names every benchmark.
+      {"registration", "point-cloud registration (ICP, global) beside PCL and Open3D on the same clouds",
+       [](int, char**) -> int {
+         throw UsageError("the registration benchmark is the program rotkit_bench_registration: run `rotkit bench "
+                          "registration`");
+       }},
   };
   return kinds;
 }
