@@ -70,5 +70,5 @@ export UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 cd "$build_dir"
 # The install tests are left to the Release suite: they check packaging
 # (install rules, the exported CMake package, pip), not memory safety, and
-# install_and_find_package runs alone for a minute under the sanitizers.
-ctest --output-on-failure -j "$jobs" -E '^(install_and_find_package|install_binary_has_no_source_paths|python_pip_install)$'
+# the consumers' builds take minutes under the sanitizers.
+ctest --output-on-failure -j "$jobs" -E '^(install_.*|python_pip_install)$'

@@ -14,7 +14,7 @@ include(GoogleTest)
 # results at every -O level without -ffast-math, so the tests check the same
 # numbers. -DROTKIT_TEST_COMPILE_OPTIONS= (empty) builds them as the rest.
 set(ROTKIT_TEST_COMPILE_OPTIONS "-O0" CACHE STRING "compiler options added to the test programs only (default -O0)")
-set(ROTKIT_TEST_UNITY_BATCH "4" CACHE STRING "test sources compiled together in one translation unit (1: each alone)")
+set(ROTKIT_TEST_UNITY_BATCH "8" CACHE STRING "test sources compiled together in one translation unit (1: each alone)")
 function(rotkit_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})

@@ -415,7 +415,9 @@ TEST(Statistics, KarcherNewtonStepReachesTheStationaryPointInFewUpdates) {
     const Samples s = noisy_samples(rotkit::uniform_rotation(rng), 4000, sigma_deg * kRadiansPerDegree, rng);
     const MeanResult k = avg::karcher_mean(s);
     EXPECT_TRUE(k.converged) << sigma_deg;
-    if (sigma_deg <= 15) EXPECT_LE(k.iterations, 3) << sigma_deg;
+    if (sigma_deg <= 15) {
+      EXPECT_LE(k.iterations, 3) << sigma_deg;
+    }
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     for (const auto& q : s) sum += rotkit::so3::log_quat(Eigen::Quaterniond(k.rotation.conjugate() * q));
     EXPECT_LT((sum / static_cast<double>(s.size())).norm(), 1e-11) << sigma_deg;

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "cli_runner.h"
+#include "estimate/test_util.h"
 #include "rotkit/core/core.h"
 #include "rotkit/data/formats.h"
 #include "rotkit/data/point_cloud.h"
@@ -165,7 +166,7 @@ std::string extension_of(const std::string& format) {
 double nearest_rms(const Eigen::Matrix3Xd& source, const Eigen::Matrix3Xd& target) {
   double sum = 0.0;
   for (Eigen::Index i = 0; i < source.cols(); ++i) {
-    sum += (target.colwise() - source.col(i)).colwise().squaredNorm().minCoeff();
+    sum += rotkit_test::nearest_squared_distance(target, source.col(i));
   }
   return std::sqrt(sum / static_cast<double>(source.cols()));
 }

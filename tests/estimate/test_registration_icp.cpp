@@ -287,7 +287,7 @@ TEST(Icp, EveryMethodRecoversKnownTransformsWithNoise) {
       double squares = 0.0;
       std::size_t inliers = 0;
       for (Eigen::Index i = 0; i < moved.cols(); ++i) {
-        const double d2 = (target_level.points.colwise() - moved.col(i)).colwise().squaredNorm().minCoeff();
+        const double d2 = rotkit_test::nearest_squared_distance(target_level.points, moved.col(i));
         if (d2 < 0.09 * 0.09) {
           squares += d2;
           ++inliers;
@@ -671,7 +671,7 @@ TEST(RealData, BunnyScansRegisterFromIdentity) {
     double squares = 0.0, all = 0.0;
     for (Eigen::Index i = 0; i < source.points.cols(); ++i) {
       const Eigen::Vector3d p = r * source.points.col(i) + t;
-      const double d2 = (target.points.colwise() - p).colwise().squaredNorm().minCoeff();
+      const double d2 = rotkit_test::nearest_squared_distance(target.points, p);
       all += d2;
       if (d2 < 0.01 * 0.01) {
         ++matched;

@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -35,6 +37,20 @@ Eigen::Vector3d draw_xy0(Distribution& d, Generator& g) {
 /// Geodesic angle between two rotation matrices, radians.
 inline double angle_between(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return rotkit::geodesic_distance(a, b);
+}
+
+/// The squared distance from `p` to the nearest column of `cloud`, by brute
+/// force: the independent check of a KD-tree's answer. Plain loops, because
+/// the test programs are built at -O0, where an Eigen expression per query
+/// would dominate the suite's time.
+inline double nearest_squared_distance(const Eigen::Matrix3Xd& cloud, const Eigen::Vector3d& p) {
+  const double* xyz = cloud.data();
+  double best = std::numeric_limits<double>::infinity();
+  for (Eigen::Index j = 0; j < cloud.cols(); ++j) {
+    const double dx = xyz[3 * j] - p.x(), dy = xyz[3 * j + 1] - p.y(), dz = xyz[3 * j + 2] - p.z();
+    best = std::min(best, dx * dx + dy * dy + dz * dz);
+  }
+  return best;
 }
 
 inline Eigen::Matrix3Xd random_points(int n, double spread, std::mt19937_64& rng) {

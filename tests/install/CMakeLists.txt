@@ -2,8 +2,7 @@
 # build a consumer of each package component alone (with the packages it
 # must not need made unfindable) and examples/ against find_package(rotkit),
 # and run them (install_test.cmake).
-add_test(NAME install_and_find_package
-  COMMAND ${CMAKE_COMMAND}
+set(install_args
     -DROTKIT_BUILD_DIR=${PROJECT_BINARY_DIR}
     -DROTKIT_SOURCE_DIR=${PROJECT_SOURCE_DIR}
     -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/work
@@ -13,10 +12,22 @@ add_test(NAME install_and_find_package
     -DCONSUMER_CXX_COMPILER=${CMAKE_CXX_COMPILER}
     "-DCONSUMER_CXX_FLAGS=${CMAKE_CXX_FLAGS}"
     "-DCONSUMER_LINKER_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
-    "-DPYTHON_PRELOAD=${ROTKIT_PYTHON_TEST_PRELOAD}"
-    -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
-set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 900 RUN_SERIAL TRUE
-                     FIXTURES_SETUP rotkit_installed)
+    "-DPYTHON_PRELOAD=${ROTKIT_PYTHON_TEST_PRELOAD}")
+# The install itself, once (a fixture); then each consumer is a test of its
+# own, so they build in parallel with the rest of the suite.
+add_test(NAME install_and_find_package
+  COMMAND ${CMAKE_COMMAND} ${install_args} -DSTEP=install -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 300 FIXTURES_SETUP rotkit_installed)
+foreach(component core core_ceres data average estimate graph estimate_without_opengv)
+  add_test(NAME install_consumer_${component}
+    COMMAND ${CMAKE_COMMAND} ${install_args} -DSTEP=consumer -DCOMPONENT=${component}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+  set_tests_properties(install_consumer_${component} PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED rotkit_installed
+                       LABELS "install")
+endforeach()
+add_test(NAME install_examples
+  COMMAND ${CMAKE_COMMAND} ${install_args} -DSTEP=examples -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
+set_tests_properties(install_examples PROPERTIES TIMEOUT 300 FIXTURES_REQUIRED rotkit_installed LABELS "install")
 
 # The installed binary carries no source-tree path. Labelled: it depends on
 # the bench part of issue 14 (harness and its source paths out of `rotkit`).

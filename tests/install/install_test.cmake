@@ -1,11 +1,14 @@
-# Run by ctest: cmake --install into a scratch prefix, then
-#  - a consumer of each package component alone (tests/install/consumer),
-#    configured with the packages that component must not need made
-#    unfindable (rotkit::core with neither Ceres nor OpenGV nor zlib), built
-#    and run; and the clear failure when a component's dependency is missing;
-#  - examples/ against find_package(rotkit) without components (all of them);
-#  - the installed tool and, when built, the Python package from the prefix.
-file(REMOVE_RECURSE ${WORK_DIR})
+# Run by ctest, one STEP per test (tests/install/CMakeLists.txt), so that the
+# consumers build side by side with the rest of the suite:
+#  - STEP=install: cmake --install into a scratch prefix, and what must be there;
+#  - STEP=consumer, COMPONENT=c: a consumer of that package component alone
+#    (tests/install/consumer), configured with the packages it must not need
+#    made unfindable (rotkit::core with neither Ceres nor OpenGV nor zlib),
+#    built and run; COMPONENT=estimate_without_opengv: the clear failure when a
+#    component's dependency is missing;
+#  - STEP=examples: examples/ against find_package(rotkit) without components
+#    (all of them), the installed tool and, when built, the Python package
+#    from the prefix.
 set(prefix ${WORK_DIR}/prefix)
 
 function(run)
@@ -15,6 +18,8 @@ function(run)
   endif()
 endfunction()
 
+if(STEP STREQUAL "install")
+file(REMOVE_RECURSE ${WORK_DIR})
 run(${CMAKE_COMMAND} --install ${ROTKIT_BUILD_DIR} --prefix ${prefix})
 set(package_dir ${prefix}/lib/cmake/rotkit)
 set(components core core_ceres data average estimate graph)
@@ -43,6 +48,10 @@ foreach(header IN LISTS installed_headers)
   endif()
 endforeach()
 
+message(STATUS "installed into ${prefix}")
+return()
+endif()
+
 # The consumers are built with the compiler and flags of this build (a
 # sanitizer build's libraries need the sanitizer runtime linked into the
 # consumer too). No build type: -O0, the quickest compile.
@@ -65,13 +74,20 @@ function(consumer component)
   message(STATUS "component ${component} alone: configured without ${ARG_DISABLED}, built and run")
 endfunction()
 
-consumer(core NOT_LOADED core_ceres data average estimate graph DISABLED Ceres opengv ZLIB)
-consumer(core_ceres NOT_LOADED data average estimate graph DISABLED opengv ZLIB)
-consumer(data NOT_LOADED core_ceres average estimate graph DISABLED Ceres opengv)
-consumer(average NOT_LOADED data estimate graph DISABLED opengv ZLIB)
-consumer(estimate NOT_LOADED data average graph DISABLED ZLIB)
-consumer(graph NOT_LOADED data estimate DISABLED opengv ZLIB)
-
+if(STEP STREQUAL "consumer")
+  if(COMPONENT STREQUAL "core")
+    consumer(core NOT_LOADED core_ceres data average estimate graph DISABLED Ceres opengv ZLIB)
+  elseif(COMPONENT STREQUAL "core_ceres")
+    consumer(core_ceres NOT_LOADED data average estimate graph DISABLED opengv ZLIB)
+  elseif(COMPONENT STREQUAL "data")
+    consumer(data NOT_LOADED core_ceres average estimate graph DISABLED Ceres opengv)
+  elseif(COMPONENT STREQUAL "average")
+    consumer(average NOT_LOADED data estimate graph DISABLED opengv ZLIB)
+  elseif(COMPONENT STREQUAL "estimate")
+    consumer(estimate NOT_LOADED data average graph DISABLED ZLIB)
+  elseif(COMPONENT STREQUAL "graph")
+    consumer(graph NOT_LOADED data estimate DISABLED opengv ZLIB)
+  elseif(COMPONENT STREQUAL "estimate_without_opengv")
 # A component whose dependency is missing fails at configure time, naming it.
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${ROTKIT_SOURCE_DIR}/tests/install/consumer
                   -B ${WORK_DIR}/consumer_estimate_without_opengv ${consumer_flags}
@@ -81,13 +97,21 @@ if(rc EQUAL 0 OR NOT "${out}${err}" MATCHES "estimate: it needs the package open
   message(FATAL_ERROR "find_package(rotkit COMPONENTS estimate) without OpenGV should fail naming opengv "
                       "(exit ${rc}):\n${out}\n${err}")
 endif()
+  else()
+    message(FATAL_ERROR "install_test.cmake: unknown COMPONENT '${COMPONENT}'")
+  endif()
+  return()
+endif()
+if(NOT STEP STREQUAL "examples")
+  message(FATAL_ERROR "install_test.cmake: STEP is install, consumer or examples, not '${STEP}'")
+endif()
 
 # examples/: find_package(rotkit) with no components loads every one.
-run(${CMAKE_COMMAND} -S ${ROTKIT_SOURCE_DIR}/examples -B ${WORK_DIR}/consumer ${consumer_flags}
+run(${CMAKE_COMMAND} -S ${ROTKIT_SOURCE_DIR}/examples -B ${WORK_DIR}/examples ${consumer_flags}
     -DCMAKE_BUILD_TYPE=Release)
-run(${CMAKE_COMMAND} --build ${WORK_DIR}/consumer -j 2)
+run(${CMAKE_COMMAND} --build ${WORK_DIR}/examples)
 foreach(example quickstart average_readings fit_points)
-  run(${WORK_DIR}/consumer/example_${example})
+  run(${WORK_DIR}/examples/example_${example})
 endforeach()
 if(WITH_CLI)
   run(${prefix}/bin/rotkit --help)
