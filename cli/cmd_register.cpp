@@ -18,8 +18,8 @@
 #include "rotkit/core/registry.h"
 #include "rotkit/core/robust_loss.h"
 #include "rotkit/core/types.h"
-#include "rotkit/data/number_table.h"
 #include "rotkit/data/point_cloud.h"
+#include "rotkit/data/rigid_transform.h"
 #include "rotkit/estimate/registration.h"
 
 namespace rotkit {
@@ -151,61 +151,6 @@ std::vector<double> number_list(const Args& args, const std::string& option, std
                      std::to_string(out.size()) + " in " + cli_quote(text));
   }
   return out;
-}
-
-// The rigid transform of an --init file: a 4x4 (16 numbers, the last row
-// 0 0 0 1) or a 3x4 [R|t] (12 numbers), row-major, in any arrangement of
-// lines (4 lines of 4, or a KITTI pose line of 12); '#' comment lines. The
-// rotation block is checked as every rotation read from a user
-// (core's checked_rotation: within kRotationTolerance, then projected).
-struct InitialGuess {
-  Eigen::Matrix3d rotation = Eigen::Matrix3d::Identity();
-  Eigen::Vector3d translation = Eigen::Vector3d::Zero();
-};
-
-InitialGuess read_init_file(const std::string& path) {
-  data::NumberTableReader::Options read_options;
-  read_options.allow_header = false;
-  const auto reader = data::NumberTableReader::open(readable_input(path), read_options);
-  std::vector<double> numbers;
-  std::vector<std::size_t> lines;  // the line of each number
-  const char* expected = "expected a 4x4 transform (16 numbers, row-major) or a 3x4 [R|t] (12)";
-  data::NumberRow row;
-  while (reader->next(row)) {
-    for (const double v : row.values) {
-      if (numbers.size() == 16) reader->fail(row.line, std::string("more than 16 numbers: ") + expected);
-      numbers.push_back(v);
-      lines.push_back(row.line);
-    }
-  }
-  if (numbers.size() != 12 && numbers.size() != 16) {
-    reader->fail(std::max<std::size_t>(reader->line(), 1),
-                 std::to_string(numbers.size()) + " numbers: " + expected);
-  }
-  Eigen::Matrix<double, 3, 4> top;
-  for (int r = 0; r < 3; ++r) {
-    for (int c = 0; c < 4; ++c) top(r, c) = numbers[static_cast<std::size_t>(4 * r + c)];
-  }
-  if (numbers.size() == 16) {
-    // A rigid transform's last row is exactly (0, 0, 0, 1); a projective or
-    // scaled matrix is not silently taken apart.
-    const double* last = &numbers[12];
-    const double eps = 1e-12;
-    if (!(std::abs(last[0]) <= eps && std::abs(last[1]) <= eps && std::abs(last[2]) <= eps &&
-          std::abs(last[3] - 1.0) <= eps)) {
-      reader->fail(lines[12], "the last row of a 4x4 transform must be 0 0 0 1, got " + format_number(last[0]) +
-                                  " " + format_number(last[1]) + " " + format_number(last[2]) + " " +
-                                  format_number(last[3]));
-    }
-  }
-  InitialGuess guess;
-  try {
-    guess.rotation = checked_rotation(Eigen::Matrix3d(top.leftCols<3>()), kRotationTolerance, "the rotation block");
-  } catch (const InvalidInput& e) {
-    reader->fail(lines[0], e.what());
-  }
-  guess.translation = top.col(3);
-  return guess;
 }
 
 struct Cloud {
@@ -520,7 +465,7 @@ int run_register(int argc, char** argv) {
   const Cloud source = read_cloud(args, source_path, "--source-format");
   const Cloud target = read_cloud(args, target_path, "--target-format");
   if (init_file) {
-    const InitialGuess guess = read_init_file(init_path);
+    const data::RigidTransform guess = data::read_rigid_transform(readable_input(init_path));
     o.initial_rotation = guess.rotation;
     o.initial_translation = guess.translation;
   }

@@ -26,6 +26,7 @@ rotkit_add_module(data
     src/point_cloud.cpp
     src/point_cloud_binary.cpp
     src/correspondences.cpp
+    src/rigid_transform.cpp
     src/broad.cpp
     src/broad_hdf5.cpp
     src/synthetic.cpp

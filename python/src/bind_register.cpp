@@ -19,6 +19,7 @@
 #include "rotkit/core/registry.h"
 #include "rotkit/core/robust_loss.h"
 #include "rotkit/data/point_cloud.h"
+#include "rotkit/data/rigid_transform.h"
 #include "rotkit/estimate/registration.h"
 
 namespace rotkit {
@@ -62,25 +63,27 @@ PointCloud cloud_of(const py::handle& object, const char* name, const py::object
   if (!format.is_none()) {
     throw InvalidInput(std::string(name) + "_format applies to a file path, not to an array");
   }
-  const Array a = numeric_array(object, name);
-  if (a.ndim() != 2 || a.shape(1) != 3) {
-    std::string shape = "(";
-    for (py::ssize_t k = 0; k < a.ndim(); ++k) shape += (k ? ", " : "") + std::to_string(a.shape(k));
-    shape += a.ndim() == 1 ? ",)" : ")";
-    throw InvalidInput(std::string(name) + " must have shape (N, 3), one row per point, got " + shape);
-  }
-  cloud.points = Eigen::Map<const Eigen::Matrix3Xd>(a.data(), 3, a.shape(0));
+  // (N, 3) as arrays.h reads points everywhere (float64 C-contiguous in place);
+  // the cloud owns its copy, since registration keeps clouds by value.
+  cloud.points = points_view(object, name).points;
   return cloud;
 }
 
-// init: None (identity), a (4, 4) rigid transform (last row 0 0 0 1), a
-// (3, 4) [R | t], or a pair (R, t) with R a (3, 3) rotation matrix (or any
+// init: None (identity), a path (a file as the command line's --init reads
+// it: data::read_rigid_transform), a (4, 4) rigid transform (last row
+// 0 0 0 1), a (3, 4) [R | t], or a pair (R, t) with R a (3, 3) rotation matrix (or any
 // object with as_matrix(), such as rotkit.Rotation) and t a (3,) vector. The
 // rotation is checked and projected as the command line's --init
 // (checked_rotation within kRotationTolerance), so that both start from the
 // same doubles.
 void set_initial_guess(const py::object& init, est::RegistrationOptions& o) {
   if (init.is_none()) return;
+  if (PyUnicode_Check(init.ptr()) || py::hasattr(init, "__fspath__")) {  // a file, as the command line's --init
+    const data::RigidTransform x = data::read_rigid_transform(path_text(init, "init"));
+    o.initial_rotation = x.rotation;
+    o.initial_translation = x.translation;
+    return;
+  }
   Eigen::Matrix3d r;
   Eigen::Vector3d t;
   const bool pair = (py::isinstance<py::tuple>(init) || py::isinstance<py::list>(init)) && py::len(init) == 2;
@@ -99,17 +102,15 @@ void set_initial_guess(const py::object& init, est::RegistrationOptions& o) {
   } else {
     const Array a = numeric_array(init, "init");
     if (a.ndim() != 2 || a.shape(1) != 4 || (a.shape(0) != 4 && a.shape(0) != 3)) {
-      throw InvalidInput("init must be a (4, 4) transform, a (3, 4) [R | t] or a pair (R, t)");
+      throw InvalidInput("init must be a (4, 4) transform, a (3, 4) [R | t], a pair (R, t) or a file path");
     }
     const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor>> m(a.data(), a.shape(0), 4);
     if (a.shape(0) == 4) {
       const Eigen::RowVector4d last = m.row(3);
-      const double eps = 1e-12;
-      if (!(std::abs(last(0)) <= eps && std::abs(last(1)) <= eps && std::abs(last(2)) <= eps &&
-            std::abs(last(3) - 1.0) <= eps)) {
-        throw InvalidInput("init: the last row of a 4x4 transform must be 0 0 0 1, got " + format_number(last(0)) +
-                           " " + format_number(last(1)) + " " + format_number(last(2)) + " " +
-                           format_number(last(3)));
+      try {
+        data::check_rigid_last_row(last.data());
+      } catch (const InvalidInput& e) {
+        throw InvalidInput(std::string("init: ") + e.what());
       }
     }
     r = m.topLeftCorner<3, 3>();
@@ -238,7 +239,7 @@ void bind_register(py::module_& m) {
       data::file_format_names(data::FormatUse::read_point_clouds, ", ") +
       "; format from the extension unless source_format / target_format). method: " + registry_list(" or ") +
       " (registration_methods()). init (local methods only): None (identity), a (4, 4) transform, a (3, 4) "
-      "[R | t] or a pair (R, t). voxel: None, a size or sizes from coarse to fine (one ICP run each). "
+      "[R | t], a pair (R, t) or the path of a file as `rotkit register --init` reads it. voxel: None, a size or sizes from coarse to fine (one ICP run each). "
       "max_distance: None (automatic) or the correspondence distance. loss: 'none' or 'NAME:SCALE', SCALE in "
       "data units. overlap: trimmed ICP's kept fraction in (0, 1]. translation=False: rotation only about the "
       "origin (local methods). threads: 0 = every hardware thread. Returns a RegistrationResult; bad input "

@@ -70,7 +70,7 @@ class BadInput(unittest.TestCase):
                      method="icp")
         self.refuses("method global takes no initial guess", s, t, method="global", init=np.eye(4))
         self.refuses("translation=False applies to point-to-point", s, t, method="global", translation=False)
-        self.refuses(r"source must have shape \(N, 3\)", s[:, :2], t)
+        self.refuses(r"source must have shape .*\(N, 3\)", s[:, :2], t)
         self.refuses(r"target must have shape \(N, 3\)", s, t[0])
         self.refuses("the source cloud is empty", np.zeros((0, 3)), t)
         bad = s.copy()
@@ -112,6 +112,24 @@ class BadInput(unittest.TestCase):
         self.refuses(r"needs t of shape \(3,\)", s, t, init=(np.eye(3), np.zeros(4)))
         self.refuses(r"needs R of shape \(3, 3\)", s, t, init=(np.eye(4), np.zeros(3)))
         self.refuses("the translation is not finite", s, t, init=(np.eye(3), np.array([0, np.nan, 0])))
+
+    def test_initial_guess_from_a_file_is_the_array_guess(self):
+        s, t = self.src, self.tgt
+        guess = np.eye(4)
+        guess[:3, :3] = rotkit.Rotation.from_rotvec([0.0, 0.0, 0.05]).as_matrix()
+        guess[:3, 3] = [0.01, -0.02, 0.0]
+        with tempfile.TemporaryDirectory() as d:
+            path = os.path.join(d, "init.txt")
+            np.savetxt(path, guess, fmt="%.17g")
+            from_file = rotkit.register(s, t, method="point-to-plane", init=path)
+            from_array = rotkit.register(s, t, method="point-to-plane", init=guess)
+            self.assertTrue(np.array_equal(from_file.transformation, from_array.transformation))
+            self.assertEqual(from_file.iterations, from_array.iterations)
+            bad = os.path.join(d, "bad_init.txt")
+            with open(bad, "w") as f:
+                f.write("1 0 0 0\n0 1 0 0\n0 0 1 0\n0 0 0 2\n")
+            self.refuses(r"^%s:4: the last row of a 4x4 transform must be 0 0 0 1" % bad, s, t, init=bad,
+                         error=rotkit.ParseError)
 
     def test_bad_files_raise_parse_errors_with_file_and_line(self):
         with tempfile.TemporaryDirectory() as d:

@@ -22,6 +22,7 @@
 #include "test_util.h"
 #include "rotkit/data/point_cloud.h"
 #include "rotkit/estimate/registration.h"
+#include "monte_carlo.h"
 
 namespace est = rotkit::estimate;
 
@@ -254,11 +255,44 @@ TEST(EstimateNormals, SphereNormalsAreRadialAndFaceTheViewpoint) {
   EXPECT_THROW(est::estimate_normals(Eigen::Matrix3Xd::Zero(3, 2), 5), rotkit::InvalidInput);
 }
 
+TEST(EstimateNormals, AMaxRadiusKeepsNeighbourhoodsOffTheOtherFaceOfAnEdge) {
+  // An L of two unit-spaced grids: the floor z = 0 (x < 0) and the wall
+  // x = 0 (z > 0). Thirty nearest neighbours of a floor point two cells from
+  // the edge reach up the wall and tilt its normal; within 1.5 cells only
+  // the floor counts (the hybrid search of Open3D's KDTreeSearchParamHybrid).
+  std::vector<Eigen::Vector3d> columns;
+  for (int y = -10; y <= 10; ++y) {
+    for (int x = -10; x <= -1; ++x) columns.emplace_back(x, y, 0.0);
+    for (int z = 1; z <= 10; ++z) columns.emplace_back(0.0, y, z);
+  }
+  Eigen::Matrix3Xd l(3, static_cast<Eigen::Index>(columns.size()));
+  for (std::size_t i = 0; i < columns.size(); ++i) l.col(static_cast<Eigen::Index>(i)) = columns[i];
+  const Eigen::Vector3d viewpoint(5, 0, 5);  // inside the L: floor normals +z
+  const Eigen::Index probe = 8;              // (-2, -10, 0)... a floor point two cells from the edge
+  ASSERT_EQ(l.col(probe), Eigen::Vector3d(-2, -10, 0));
+  const Eigen::Matrix3Xd nearest = est::estimate_normals(l, 30, viewpoint, 1);
+  const Eigen::Matrix3Xd within = est::estimate_normals(l, 30, viewpoint, 1, 1.5);
+  EXPECT_LT(nearest(2, probe), 0.99) << nearest.col(probe).transpose();  // tilted by the wall
+  EXPECT_NEAR(within(2, probe), 1.0, 1e-12) << within.col(probe).transpose();
+  for (Eigen::Index i = 0; i < l.cols(); ++i) {
+    // Within 1.5 cells every neighbourhood lies on one face, but the edge's own (x = -1, or z = 1 beside x = 0).
+    if (l(0, i) <= -2.0) EXPECT_NEAR(within(2, i), 1.0, 1e-12) << i;
+    if (l(2, i) >= 2.0) EXPECT_NEAR(within(0, i), 1.0, 1e-12) << i;
+  }
+  // A radius past every distance is the k nearest alone; one below the spacing leaves no neighbourhood.
+  EXPECT_EQ(est::estimate_normals(l, 30, viewpoint, 1, 1e9), nearest);
+  EXPECT_EQ(est::estimate_normals(l, 30, viewpoint, 1, 0.5), Eigen::Matrix3Xd::Zero(3, l.cols()));
+  EXPECT_THROW(est::estimate_normals(l, 30, viewpoint, 1, -1.0), rotkit::InvalidInput);
+  EXPECT_THROW(est::estimate_normals(l, 30, viewpoint, 1, std::nan("")), rotkit::InvalidInput);
+}
+
 // ---- recovery of known transforms ----
 
 TEST(Icp, EveryMethodRecoversKnownTransformsWithNoise) {
   std::mt19937_64 rng(3);
-  for (double degrees : {5.0, 15.0, 30.0}) {
+  // Under the sanitizers (tests/monte_carlo.h) the first angle only: the same code, a third of the time.
+  const std::vector<double> angles = rotkit_test::kSanitized ? std::vector<double>{5.0} : std::vector<double>{5.0, 15.0, 30.0};
+  for (double degrees : angles) {
     const Eigen::Matrix3d r = rotation_of(degrees, uniform_direction(rng));
     const Eigen::Vector3d t = 0.1 * uniform_direction(rng);
     for (est::RegistrationMethod method : kLocalMethods) {
@@ -511,7 +545,10 @@ TEST(Covariance, MatchesMonteCarloOverNoiseDraws) {
   target.normals = est::estimate_normals(dense, 20);  // once, not per trial
   for (est::RegistrationMethod method : {est::RegistrationMethod::point_to_plane, est::RegistrationMethod::generalized}) {
     est::Matrix6d sample = est::Matrix6d::Zero(), reported = est::Matrix6d::Zero();
-    const int trials = 30;
+    // 30 trials; 10 under the sanitizers, with the bounds widened as a standard error (tests/monte_carlo.h).
+    const int trials = rotkit_test::monte_carlo_draws(30, 3, 10);
+    const double widen = rotkit_test::monte_carlo_tolerance(1.0, 30, trials);
+    const double low = 0.7 / widen, high = 1.4 * widen;
     for (int k = 0; k < trials; ++k) {
       // A new sampling and a new noise draw of the source every trial.
       const Pair pair = make_pair(dense, bumpy_surface(1500, rng), r, t, 0.0, rng);
@@ -533,16 +570,16 @@ TEST(Covariance, MatchesMonteCarloOverNoiseDraws) {
     sample /= trials;
     reported /= trials;
     const double ratio = reported.trace() / sample.trace();
-    EXPECT_GT(ratio, 0.7) << est::to_string(method);
-    EXPECT_LT(ratio, 1.4) << est::to_string(method);
+    EXPECT_GT(ratio, low) << est::to_string(method);
+    EXPECT_LT(ratio, high) << est::to_string(method);
     // Rotation and translation blocks separately (different units).
     const double rotation_ratio = reported.topLeftCorner<3, 3>().trace() / sample.topLeftCorner<3, 3>().trace();
     const double translation_ratio =
         reported.bottomRightCorner<3, 3>().trace() / sample.bottomRightCorner<3, 3>().trace();
-    EXPECT_GT(rotation_ratio, 0.7) << est::to_string(method);
-    EXPECT_LT(rotation_ratio, 1.4) << est::to_string(method);
-    EXPECT_GT(translation_ratio, 0.7) << est::to_string(method);
-    EXPECT_LT(translation_ratio, 1.4) << est::to_string(method);
+    EXPECT_GT(rotation_ratio, low) << est::to_string(method);
+    EXPECT_LT(rotation_ratio, high) << est::to_string(method);
+    EXPECT_GT(translation_ratio, low) << est::to_string(method);
+    EXPECT_LT(translation_ratio, high) << est::to_string(method);
   }
 }
 

@@ -113,7 +113,12 @@ bool read_all(const std::string& path, const FileFormat& format, const RotationR
               std::vector<RotationSample>* out) {
   out->clear();
   try {
-    auto reader = open_rotation_reader(path, format, options);
+    // One parsing thread: a helper thread per open (every variant, every
+    // round trip) made the csv target ~50 times slower per input. The
+    // number_table target fuzzes the two-thread path against this one.
+    RotationReaderOptions one_thread = options;
+    one_thread.parse_threads = 1;
+    auto reader = open_rotation_reader(path, format, one_thread);
     RotationSample s;
     while (reader->next(s)) {
       check_sample(s, format.name);
@@ -153,6 +158,7 @@ void round_trip(const std::vector<RotationSample>& samples, const char* from) {
     }
     const std::string path = scratch().write(std::string("round_trip.") + w.name, text.str());
     RotationReaderOptions options;
+    options.parse_threads = 1;
     if (is_graph(w)) options.graph = edges ? GraphElements::edges : GraphElements::vertices;
     std::vector<RotationSample> back;
     const std::string what = std::string(from) + " -> " + w.name;

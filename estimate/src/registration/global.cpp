@@ -555,12 +555,10 @@ CoarseAlignment global_coarse_alignment(const PointCloud& source, const PointClo
     return out;
   }
   const bool own_normals = src.has_normals() && tgt.has_normals();
-  if (!own_normals && options.feature_normal_radius > 0.0)
-    out.warnings.push_back("global registration: feature_normal_radius is not used; the normals come from the " +
-                           std::to_string(options.normal_neighbors) + " nearest neighbours (normal_neighbors)");
   for (PointCloud* c : {&src, &tgt})
     if (!own_normals)
-      c->normals = estimate_normals(c->points, options.normal_neighbors, c->points.rowwise().mean(), options.threads);
+      c->normals = estimate_normals(c->points, options.normal_neighbors, c->points.rowwise().mean(), options.threads,
+                                    options.feature_normal_radius);
   // 3. Features.
   const double radius = options.feature_radius > 0.0 ? options.feature_radius : 5.0 * voxel;
   const Features fs = fpfh_features(src, radius, options.threads);

@@ -82,9 +82,10 @@ std::vector<std::uint32_t> morton_order(const Eigen::Matrix3Xd& points);
 /// the neighbourhoods' centroids, the point the fitted plane passes through
 /// (and where its normal is the surface's: on a curved surface the PCA
 /// normal is the one at the centroid, not at the query point).
+/// `max_radius` > 0: only those of the k nearest within it (a hybrid search).
 void pca_normals(const Eigen::Matrix3Xd& points, const KdTree& tree, int neighbors, int workers,
                  Eigen::Matrix3Xd* normals, const std::vector<std::uint32_t>* indices = nullptr,
-                 Eigen::Matrix3Xd* centroids = nullptr);
+                 Eigen::Matrix3Xd* centroids = nullptr, double max_radius = 0.0);
 
 /// The 6x6 Gauss-Newton system of the ICP cost in the right tangent
 /// xi = (e, d) of the header (R exp(e), t + R d), over the final correspondences.

@@ -1,8 +1,9 @@
-// Normals by PCA over the k nearest neighbours (registration.h,
+// Normals by PCA over the k nearest neighbours, optionally within a radius (registration.h,
 // icp_detail.h): the eigenvector of the smallest eigenvalue of the
 // neighbourhood's covariance (Hoppe et al. 1992; Rusu 2009, as PCL and Open3D).
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 #include <string>
 
@@ -79,7 +80,9 @@ std::vector<std::uint32_t> morton_order(const Eigen::Matrix3Xd& points) {
 }
 
 void pca_normals(const Eigen::Matrix3Xd& points, const KdTree& tree, int neighbors, int workers,
-                 Eigen::Matrix3Xd* normals, const std::vector<std::uint32_t>* indices, Eigen::Matrix3Xd* centroids) {
+                 Eigen::Matrix3Xd* normals, const std::vector<std::uint32_t>* indices, Eigen::Matrix3Xd* centroids,
+                 double max_radius) {
+  const double max_squared = max_radius > 0.0 ? max_radius * max_radius : std::numeric_limits<double>::infinity();
   if (normals->cols() != points.cols()) normals->setZero(3, points.cols());
   if (centroids && centroids->cols() != points.cols()) *centroids = points;
   const std::size_t n = indices ? indices->size() : static_cast<std::size_t>(points.cols());
@@ -92,6 +95,10 @@ void pca_normals(const Eigen::Matrix3Xd& points, const KdTree& tree, int neighbo
     for (std::size_t m = begin; m < end; ++m) {
       const Eigen::Index i = static_cast<Eigen::Index>(indices ? (*indices)[m] : m);
       tree.knn(points.col(i), k, found, distances);
+      // Ascending distances: the hybrid search keeps a prefix.
+      std::size_t within = found.size();
+      while (within > 0 && distances[within - 1] > max_squared) --within;
+      found.resize(within);
       Eigen::Vector3d mean;
       normals->col(i) = neighbourhood_normal(points, found, mean);
       if (centroids) centroids->col(i) = mean;
@@ -102,10 +109,13 @@ void pca_normals(const Eigen::Matrix3Xd& points, const KdTree& tree, int neighbo
 }  // namespace registration
 
 Eigen::Matrix3Xd estimate_normals(const Eigen::Matrix3Xd& points, int neighbors, const Eigen::Vector3d& viewpoint,
-                                  int threads) {
+                                  int threads, double max_radius) {
   if (neighbors < 3) throw InvalidInput("estimate_normals: neighbors must be >= 3, got " + std::to_string(neighbors));
   if (threads < 0) throw InvalidInput("estimate_normals: threads must be >= 0 (0 = every hardware thread)");
   if (!viewpoint.allFinite()) throw InvalidInput("estimate_normals: the viewpoint is not finite");
+  if (!(max_radius >= 0.0) || !std::isfinite(max_radius))
+    throw InvalidInput("estimate_normals: max_radius must be finite and >= 0 (0: the k nearest alone), got " +
+                       format_number(max_radius));
   if (points.cols() < 3)
     throw InvalidInput("estimate_normals: needs at least 3 points, got " + std::to_string(points.cols()));
   for (Eigen::Index i = 0; i < points.cols(); ++i)
@@ -115,7 +125,8 @@ Eigen::Matrix3Xd estimate_normals(const Eigen::Matrix3Xd& points, int neighbors,
   const std::size_t n = static_cast<std::size_t>(points.cols());
   // Queries in Morton order: the same normals, ~30% faster on unordered clouds.
   const std::vector<std::uint32_t> order = registration::morton_order(points);
-  registration::pca_normals(points, tree, neighbors, registration::worker_count(threads, n), &normals, &order);
+  registration::pca_normals(points, tree, neighbors, registration::worker_count(threads, n), &normals, &order, nullptr,
+                            max_radius);
   // Orientation: towards the viewpoint (the sensor sees the outer side).
   for (Eigen::Index i = 0; i < points.cols(); ++i)
     if (normals.col(i).dot(viewpoint - points.col(i)) < 0.0) normals.col(i) = -normals.col(i);

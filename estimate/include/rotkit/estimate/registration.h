@@ -97,9 +97,11 @@ struct RegistrationOptions {
   int normal_neighbors = 20;
 
   /// Global method: FPFH radius (0 = 5 x the coarsest voxel size, or 5% of
-  /// the diagonal), normal radius for the features (0 = 2 x voxel), the
-  /// robust fit of the matches, its inlier threshold (0 = 1.5 x voxel) and
-  /// RANSAC budget and seed (runs are repeatable).
+  /// the diagonal); the radius of the features' normals (estimate_normals'
+  /// max_radius over the normal_neighbors nearest; 0 = those neighbours
+  /// alone; unused when both clouds bring normals); the robust fit of the
+  /// matches, its inlier threshold (0 = 1.5 x voxel) and RANSAC budget and
+  /// seed (runs are repeatable).
   double feature_radius = 0.0;
   double feature_normal_radius = 0.0;
   GlobalFit global_fit = GlobalFit::ransac;
@@ -226,12 +228,17 @@ PointCloud voxel_downsample(const PointCloud& cloud, double voxel_size);
 
 /// Unit normals by PCA over the k nearest neighbours (the eigenvector of
 /// the smallest eigenvalue of their covariance), oriented towards
-/// `viewpoint` (Rusu 2009, as PCL and Open3D do). A point whose neighbours
-/// are collinear or coincident gets the zero vector. Throws InvalidInput for
-/// neighbors < 3, fewer than 3 points, a non-finite point or viewpoint, or
-/// threads < 0. The answer does not depend on `threads`.
+/// `viewpoint` (Rusu 2009, as PCL and Open3D do). With max_radius > 0 only
+/// the neighbours among those k within max_radius count (Open3D's hybrid
+/// search, KDTreeSearchParamHybrid): a neighbourhood cannot reach across a
+/// gap or round an edge. A point whose neighbours are fewer than 3,
+/// collinear or coincident gets the zero vector. Throws InvalidInput for
+/// neighbors < 3, fewer than 3 points, a non-finite point or viewpoint,
+/// threads < 0 or a negative or non-finite max_radius. The answer does not
+/// depend on `threads`.
 Eigen::Matrix3Xd estimate_normals(const Eigen::Matrix3Xd& points, int neighbors,
-                                  const Eigen::Vector3d& viewpoint = Eigen::Vector3d::Zero(), int threads = 0);
+                                  const Eigen::Vector3d& viewpoint = Eigen::Vector3d::Zero(), int threads = 0,
+                                  double max_radius = 0.0);
 
 /// FPFH descriptors (33 bins, Rusu et al. 2009), one column per point,
 /// over neighbours within `radius`; needs normals.
