@@ -39,6 +39,7 @@ set_target_properties(rotkit_python PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${ROTKIT_PYTHON_DIR})
 target_link_libraries(rotkit_python PRIVATE rotkit::core rotkit::data rotkit::average rotkit::estimate rotkit::graph)
 rotkit_target_warnings(rotkit_python)
+rotkit_front_end_options(rotkit_python)
 configure_file(rotkit/__init__.py ${ROTKIT_PYTHON_DIR}/__init__.py @ONLY)
 # Every other module of the package as it is (rotkit.evaluate and its plots,
 # the Rotation class, Slerp, RotationSpline, ...).

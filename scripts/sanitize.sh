@@ -50,10 +50,13 @@ fi
 for lib in ${asan_runtime//:/ }; do
   [[ -f $lib ]] || { echo "sanitize.sh: sanitizer runtime $lib not found (clang: apt-get install libclang-rt-14-dev)" >&2; exit 2; }
 done
-# The test programs at -O0 (ROTKIT_TEST_COMPILE_OPTIONS; the libraries, the
-# command line and the Python extension stay at -O1): it halves their compile
-# time, the larger part of this build, and what the sanitizers check is the
-# same code. The Google Benchmark programs off (the Release build compiles them; they run
+# The test programs at -O0 (ROTKIT_TEST_COMPILE_OPTIONS), and the front ends
+# too (ROTKIT_FRONT_END_COMPILE_OPTIONS: the command line, the Python
+# extension, the benchmark harness; the libraries stay at -O1): it halves
+# their compile time, the larger part of this build, and what the sanitizers
+# check is the same code. Each test program runs as 3 shards
+# (ROTKIT_TEST_SHARDS), not one process per test: an instrumented process
+# takes ~0.2 s of CPU to start. The Google Benchmark programs off (the Release build compiles them; they run
 # no test), which keeps CI within its budget; the benchmark harness that tests
 # run (rotkit-bench, bench/accuracy, bench/graph) is built all the same.
 source "$here/scripts/generator.sh"
@@ -62,6 +65,7 @@ cmake $(rotkit_generator "$build_dir") -S "$here" -B "$build_dir" -DCMAKE_BUILD_
   -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" -DCMAKE_CXX_FLAGS="$sanitize" \
   -DCMAKE_EXE_LINKER_FLAGS="$link_flags" -DCMAKE_SHARED_LINKER_FLAGS="$shared_link_flags" -DCMAKE_MODULE_LINKER_FLAGS="$module_link_flags" \
   -DROTKIT_BUILD_TESTS=ON -DROTKIT_BUILD_BENCHMARKS=OFF -DROTKIT_TEST_COMPILE_OPTIONS=-O0 \
+  -DROTKIT_FRONT_END_COMPILE_OPTIONS=-O0 -DROTKIT_TEST_SHARDS=3 \
   -DROTKIT_PYTHON_TEST_PRELOAD="$asan_runtime" >/dev/null
 cmake --build "$build_dir" -j "$jobs"
 

@@ -14,6 +14,7 @@ include(GoogleTest)
 # results at every -O level without -ffast-math, so the tests check the same
 # numbers. -DROTKIT_TEST_COMPILE_OPTIONS= (empty) builds them as the rest.
 set(ROTKIT_TEST_COMPILE_OPTIONS "-O0" CACHE STRING "compiler options added to the test programs only (default -O0)")
+set(ROTKIT_TEST_SHARDS "0" CACHE STRING "0: one ctest test per GoogleTest test; N: each test program run as N shards (sanitizer builds)")
 set(ROTKIT_TEST_UNITY_BATCH "8" CACHE STRING "test sources compiled together in one translation unit (1: each alone)")
 function(rotkit_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
@@ -36,7 +37,20 @@ function(rotkit_add_test name)
   if(ROTKIT_TEST_UNITY_BATCH GREATER 1)
     set_target_properties(${name} PROPERTIES UNITY_BUILD ON UNITY_BUILD_BATCH_SIZE ${ROTKIT_TEST_UNITY_BATCH})
   endif()
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  if(ROTKIT_TEST_SHARDS GREATER 0)
+    # One process per shard of the program (GoogleTest's own sharding), not
+    # per test: a sanitizer build starts a process in ~0.2 s of CPU (shadow
+    # memory, the instrumented program's relocations), about 130 s over the
+    # suite's ~780 tests. The Release build keeps one ctest test per test.
+    math(EXPR last_shard "${ROTKIT_TEST_SHARDS} - 1")
+    foreach(shard RANGE ${last_shard})
+      add_test(NAME ${name}.shard${shard} COMMAND ${name})
+      set_tests_properties(${name}.shard${shard} PROPERTIES TIMEOUT 900
+          ENVIRONMENT "GTEST_TOTAL_SHARDS=${ROTKIT_TEST_SHARDS};GTEST_SHARD_INDEX=${shard}")
+    endforeach()
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  endif()
 endfunction()
 
 foreach(sub core data average estimate graph cli bench readme install fuzz)

@@ -20,6 +20,7 @@ target_link_libraries(rotkit_bench_accuracy
   PUBLIC rotkit::core rotkit::average rotkit::estimate rotkit::data
   PRIVATE rotkit_opengv_wrapper Ceres::ceres)
 rotkit_target_warnings(rotkit_bench_accuracy)
+rotkit_front_end_options(rotkit_bench_accuracy)
 
 # rotkit-bench — the harness as a program of its own (`rotkit bench ARGS` runs
 # it, so the rotkit tool links none of the above). It shares the CLI's option
@@ -31,6 +32,7 @@ target_include_directories(rotkit-bench PRIVATE ${PROJECT_SOURCE_DIR}/cli)
 target_link_libraries(rotkit-bench PRIVATE rotkit_bench_accuracy rotkit::core)
 set_target_properties(rotkit-bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 rotkit_target_warnings(rotkit-bench)
+rotkit_front_end_options(rotkit-bench)
 # Not in the default install. `cmake --install BUILD --component bench` puts it
 # beside the installed rotkit (bin/), where `rotkit bench` finds it; it then
 # needs ROTKIT_SOURCE_DIR (or a checkout as the current directory) only for

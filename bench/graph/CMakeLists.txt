@@ -14,3 +14,4 @@ target_link_libraries(rotkit_bench_graph
   PUBLIC rotkit::core rotkit::graph rotkit_bench_accuracy
   PRIVATE rotkit::data Ceres::ceres)
 rotkit_target_warnings(rotkit_bench_graph)
+rotkit_front_end_options(rotkit_bench_graph)

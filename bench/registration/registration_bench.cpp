@@ -100,12 +100,8 @@ struct Pair {
   Eigen::Matrix4d truth = Eigen::Matrix4d::Identity();  // target ~ truth * source
 };
 
-Eigen::Matrix3d rotation_of(double degrees) {
-  // One fixed, oblique axis for every case (rotation errors comparable across angles).
-  return Eigen::AngleAxisd(degrees * kDeg, Eigen::Vector3d(1.0, -2.0, 1.5).normalized()).toRotationMatrix();
-}
-
-Pair make_pair(const Condition& c, double degrees, int n, unsigned seed) {
+Pair make_pair(const Condition& c, double degrees, int n, unsigned seed,
+               const Eigen::Vector3d& axis = Eigen::Vector3d(1.0, -2.0, 1.5)) {
   Eigen::Matrix3Xd a = sample_surface(n, seed), b = sample_surface(n, seed + 7919);
   std::mt19937_64 rng(seed + 104729);
   std::normal_distribution<double> g(0.0, 1.0);
@@ -146,7 +142,7 @@ Pair make_pair(const Condition& c, double degrees, int n, unsigned seed) {
   perturb(a);
   perturb(b);
   Pair p;
-  p.truth.topLeftCorner<3, 3>() = rotation_of(degrees);
+  p.truth.topLeftCorner<3, 3>() = Eigen::AngleAxisd(degrees * kDeg, axis.normalized()).toRotationMatrix();
   p.truth.topRightCorner<3, 1>() = Eigen::Vector3d(0.05, -0.03, 0.02);
   p.source = a;
   p.target = (p.truth.topLeftCorner<3, 3>() * b).colwise() + p.truth.topRightCorner<3, 1>();
@@ -323,14 +319,33 @@ Eigen::Matrix3Xd read_cloud(const std::string& path) {
 bool file_exists(const std::string& path) { return ::access(path.c_str(), R_OK) == 0; }
 
 // ---- the report --------------------------------------------------------------
+// The basin of convergence: how often each tool recovers the truth from the
+// identity at one angle over rotations about many random axes (one ICP run
+// each, untimed). One fixed axis per angle says little there: a case near
+// the basin's edge goes one way or the other on details such as the
+// update's parametrization (Open3D and PCL compose the small-angle step as
+// Z-Y-X Euler angles, rotkit as exp of the tangent vector), and with the
+// bench's fixed axis those details favoured the peers at 90 degrees (over
+// 30 random axes, 3000 points, rotkit and Open3D point-to-plane each
+// recovered 18 at 90 degrees and 29 at 60, measured when this was added).
+struct Basin {
+  double degrees = 0.0;
+  Method method = Method::point_to_plane;
+  int axes = 0;
+  std::vector<int> recovered;  // per tool
+  std::vector<int> errors;     // per tool: runs that threw
+};
+
 struct Report {
   std::vector<std::string> tool_names;
+  std::vector<Basin> basins;
   std::vector<std::string> skipped;  // "PCL: ..." lines
   std::vector<Row> rows;
   std::vector<std::string> notes;
   Settings synthetic, bunny;
   double seconds = 0.0;
   std::string load_before, load_after;
+  int basin_points = 0;
 };
 
 std::string settings_lines(const Settings& s) {
@@ -468,6 +483,29 @@ std::string markdown(const Report& rep, const Options& opt) {
   if (!errors.empty()) {
     md << "\n## Errors\n\n";
     for (const auto& e : errors) md << "- " << e << "\n";
+  }
+  if (!rep.basins.empty()) {
+    md << "\n## Basin of convergence: random rotation axes\n\n"
+       << "Noise condition, " << rep.basin_points << " points per cloud; each angle about " << rep.basins.front().axes
+       << " random axes (seeded; the same clouds and axes for every tool), one untimed run from the identity each. "
+          "Recovered: rotation error < 1 degree and translation error < 0.01. The tables above use one fixed axis "
+          "per angle, where a case near the basin's edge goes one way or the other on details of a tool's update "
+          "(Open3D and PCL compose the small-angle step as Z-Y-X Euler angles, rotkit as exp of the tangent "
+          "vector); these counts are the fairer comparison of how far from the truth each tool still converges.\n\n";
+    md << "| angle | method |";
+    for (const auto& n : rep.tool_names) md << " " << n << " recovered |";
+    md << "\n|---|---|";
+    for (std::size_t k = 0; k < nt; ++k) md << "---|";
+    md << "\n";
+    for (const Basin& b : rep.basins) {
+      md << "| " << fmt("%.0f deg", b.degrees) << " | " << method_name(b.method) << " |";
+      for (std::size_t k = 0; k < nt; ++k) {
+        md << " " << b.recovered[k] << " of " << b.axes;
+        if (b.errors[k]) md << " (" << b.errors[k] << " errors)";
+        md << " |";
+      }
+      md << "\n";
+    }
   }
   // Summary of the ratios.
   md << "\n## Summary\n\n";
@@ -704,6 +742,46 @@ int run(int argc, char** argv) {
       const Pair p = make_pair(*c, 90, opt.points, seed++);
       add_row("Synthetic, noise: global registration (no initial guess) beside ICP alone",
               std::string("90 deg, ") + c->name, Method::global, p.source, p.target, &p.truth, 90, synthetic);
+    }
+  }
+
+  // The basin of convergence over random axes (Basin above).
+  if (!opt.quick && !opt.smoke) {
+    const int axes = 10, points = 3000;
+    rep.basin_points = points;
+    std::mt19937_64 axis_rng(4242);
+    std::normal_distribution<double> gauss(0.0, 1.0);
+    for (double deg : {30.0, 60.0, 90.0, 120.0}) {
+      std::vector<Pair> at_angle;
+      for (int a = 0; a < axes; ++a) {
+        const Eigen::Vector3d axis(gauss(axis_rng), gauss(axis_rng), gauss(axis_rng));
+        at_angle.push_back(make_pair(noise, deg, points, 5000 + static_cast<unsigned>(a), axis));
+      }
+      for (Method m : {Method::point_to_plane, Method::generalized}) {
+        Basin b;
+        b.degrees = deg;
+        b.method = m;
+        b.axes = axes;
+        b.recovered.assign(tools.size(), 0);
+        b.errors.assign(tools.size(), 0);
+        for (const Pair& p : at_angle) {
+          for (std::size_t k = 0; k < tools.size(); ++k) {
+            tools[k]->set_clouds(p.source, p.target);
+            const Outcome out = tools[k]->align(m, Eigen::Matrix4d::Identity(), synthetic);
+            if (!out.error.empty()) {
+              ++b.errors[k];
+              continue;
+            }
+            const double rot = rotation_angle_deg(out.transform.topLeftCorner<3, 3>(), p.truth.topLeftCorner<3, 3>());
+            const double trans = (out.transform.topRightCorner<3, 1>() - p.truth.topRightCorner<3, 1>()).norm();
+            b.recovered[k] += rot < 1.0 && trans < 0.01;
+          }
+        }
+        std::cerr << "  basin " << deg << " deg " << method_name(m) << ":";
+        for (std::size_t k = 0; k < tools.size(); ++k) std::cerr << " " << rep.tool_names[k] << " " << b.recovered[k] << "/" << axes;
+        std::cerr << "\n";
+        rep.basins.push_back(b);
+      }
     }
   }
 

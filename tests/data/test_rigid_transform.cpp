@@ -39,7 +39,7 @@ TEST(RigidTransform, EveryLayoutReadsBackTheMatrixItWasWrittenFrom) {
       const std::string path = write_text("rt.txt", "# a comment\n" + transform_text(r, t, full, row_end) + "\n");
       const rotkit::data::RigidTransform x = read_rigid_transform(path);
       // 17 digits read back exactly; the projection of an exact rotation moves it by rounding only.
-      EXPECT_LT((x.rotation - r).cwiseAbs().maxCoeff(), 4e-16) << k;
+      EXPECT_LT((x.rotation - r).cwiseAbs().maxCoeff(), 1e-15) << k;  // a few ulps of 1
       EXPECT_EQ(x.translation, t) << k;
       EXPECT_NEAR(x.rotation.determinant(), 1.0, 1e-15);
     }

@@ -276,8 +276,12 @@ TEST(EstimateNormals, AMaxRadiusKeepsNeighbourhoodsOffTheOtherFaceOfAnEdge) {
   EXPECT_NEAR(within(2, probe), 1.0, 1e-12) << within.col(probe).transpose();
   for (Eigen::Index i = 0; i < l.cols(); ++i) {
     // Within 1.5 cells every neighbourhood lies on one face, but the edge's own (x = -1, or z = 1 beside x = 0).
-    if (l(0, i) <= -2.0) EXPECT_NEAR(within(2, i), 1.0, 1e-12) << i;
-    if (l(2, i) >= 2.0) EXPECT_NEAR(within(0, i), 1.0, 1e-12) << i;
+    if (l(0, i) <= -2.0) {
+      EXPECT_NEAR(within(2, i), 1.0, 1e-12) << i;
+    }
+    if (l(2, i) >= 2.0) {
+      EXPECT_NEAR(within(0, i), 1.0, 1e-12) << i;
+    }
   }
   // A radius past every distance is the k nearest alone; one below the spacing leaves no neighbourhood.
   EXPECT_EQ(est::estimate_normals(l, 30, viewpoint, 1, 1e9), nearest);
