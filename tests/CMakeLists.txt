@@ -1,7 +1,7 @@
 # GoogleTest suites, one folder per module, run by ctest.
 include(GoogleTest)
 
-# rotkit_add_test(NAME SOURCES... LIBS...): one test binary, its tests
+# rotkit_add_test(NAME [HEAVY] SOURCES... LIBS...): one test binary, its tests
 # discovered by ctest. ROTKIT_SOURCE_DIR and ROTKIT_SHARED_DATA_DIR let tests
 # find committed vectors and ../shared/data (absent in some checkouts: the
 # tests that need it skip with a message).
@@ -17,7 +17,7 @@ set(ROTKIT_TEST_COMPILE_OPTIONS "-O0" CACHE STRING "compiler options added to th
 set(ROTKIT_TEST_SHARDS "0" CACHE STRING "0: one ctest test per GoogleTest test; N: each test program run as N shards (sanitizer builds)")
 set(ROTKIT_TEST_UNITY_BATCH "8" CACHE STRING "test sources compiled together in one translation unit (1: each alone)")
 function(rotkit_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "HEAVY" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main GTest::gmock)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
@@ -42,11 +42,20 @@ function(rotkit_add_test name)
     # per test: a sanitizer build starts a process in ~0.2 s of CPU (shadow
     # memory, the instrumented program's relocations), about 130 s over the
     # suite's ~780 tests. The Release build keeps one ctest test per test.
-    math(EXPR last_shard "${ROTKIT_TEST_SHARDS} - 1")
+    # HEAVY programs (minutes under the sanitizers: registration, the CLI)
+    # get twice the shards and start first (COST), so that no long shard is
+    # left running alone at the end.
+    set(shards ${ROTKIT_TEST_SHARDS})
+    set(cost 10)
+    if(ARG_HEAVY)
+      math(EXPR shards "2 * ${ROTKIT_TEST_SHARDS}")
+      set(cost 100)
+    endif()
+    math(EXPR last_shard "${shards} - 1")
     foreach(shard RANGE ${last_shard})
       add_test(NAME ${name}.shard${shard} COMMAND ${name})
-      set_tests_properties(${name}.shard${shard} PROPERTIES TIMEOUT 900
-          ENVIRONMENT "GTEST_TOTAL_SHARDS=${ROTKIT_TEST_SHARDS};GTEST_SHARD_INDEX=${shard}")
+      set_tests_properties(${name}.shard${shard} PROPERTIES TIMEOUT 900 COST ${cost}
+          ENVIRONMENT "GTEST_TOTAL_SHARDS=${shards};GTEST_SHARD_INDEX=${shard}")
     endforeach()
   else()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

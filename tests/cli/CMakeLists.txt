@@ -3,7 +3,7 @@ if(TARGET rotkit)
   file(GLOB ROTKIT_CLI_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.cpp)
   # test_average_graph.cpp reads the registries (graph methods, data formats) and reads -o files back;
   # test_register.cpp the registration methods (estimate).
-  rotkit_add_test(rotkit_cli_tests SOURCES ${ROTKIT_CLI_TEST_SOURCES} LIBS rotkit::core rotkit::data rotkit::graph rotkit::estimate)
+  rotkit_add_test(rotkit_cli_tests HEAVY SOURCES ${ROTKIT_CLI_TEST_SOURCES} LIBS rotkit::core rotkit::data rotkit::graph rotkit::estimate)
   target_compile_definitions(rotkit_cli_tests PRIVATE ROTKIT_CLI_PATH="$<TARGET_FILE:rotkit>")
   # The Python lines of the README's input rules, in a sanitizer build (python/CMakeLists.txt).
   target_compile_definitions(rotkit_cli_tests PRIVATE ROTKIT_PYTHON_TEST_PRELOAD="${ROTKIT_PYTHON_TEST_PRELOAD}")

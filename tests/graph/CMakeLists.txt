@@ -9,7 +9,7 @@ rotkit_add_test(rotkit_graph_tests
 # The robust methods and Ceres refinement with per-view covariance
 # (graph/src/robust.cpp, ceres_refine.cpp); reads the private headers of
 # graph/src (the edge cost whose analytic Jacobian is checked).
-rotkit_add_test(rotkit_graph_robust_tests
+rotkit_add_test(rotkit_graph_robust_tests HEAVY
   SOURCES test_robust.cpp test_ceres.cpp
   LIBS rotkit::graph rotkit::data rotkit::core_ceres)
 target_include_directories(rotkit_graph_robust_tests PRIVATE ${PROJECT_SOURCE_DIR}/graph/src)
