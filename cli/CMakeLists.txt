@@ -16,7 +16,6 @@ add_executable(rotkit
 target_link_libraries(rotkit PRIVATE rotkit::core rotkit::data)
 target_link_libraries(rotkit PRIVATE rotkit::average rotkit::estimate rotkit::graph)
 rotkit_target_warnings(rotkit)
-rotkit_front_end_options(rotkit)
 # `rotkit --version`: the project() version of the top-level CMakeLists.txt.
 target_compile_definitions(rotkit PRIVATE ROTKIT_VERSION="${PROJECT_VERSION}")
 # evaluate --plot finds the Python package beside the executable; the install

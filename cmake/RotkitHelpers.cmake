@@ -43,12 +43,13 @@ function(rotkit_add_module name)
   install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 endfunction()
 
-# Extra compiler options for the front ends only (the command line, the
-# Python extension, the benchmark harness), e.g. -O0 in the sanitizer build
-# (scripts/sanitize.sh): they hold no domain logic, and compiling them
-# unoptimized takes a third less time there while the libraries they call
-# keep the build type's flags. Empty by default.
-set(ROTKIT_FRONT_END_COMPILE_OPTIONS "" CACHE STRING "compiler options added to the CLI, Python and benchmark-harness targets")
+# Extra compiler options for the Python extension and the benchmark harness
+# only, e.g. -O0 in the sanitizer build (scripts/sanitize.sh): they hold no
+# domain logic, and compiling them unoptimized takes a third less time there
+# while the libraries they call keep the build type's flags. (Not the
+# command line: the CLI tests run it ~800 times, and at -O0 its own parsing
+# and formatting cost more test time than the compile saved.) Empty by default.
+set(ROTKIT_FRONT_END_COMPILE_OPTIONS "" CACHE STRING "compiler options added to the Python and benchmark-harness targets")
 function(rotkit_front_end_options target)
   if(ROTKIT_FRONT_END_COMPILE_OPTIONS)
     separate_arguments(options UNIX_COMMAND "${ROTKIT_FRONT_END_COMPILE_OPTIONS}")

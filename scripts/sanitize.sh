@@ -51,8 +51,8 @@ for lib in ${asan_runtime//:/ }; do
   [[ -f $lib ]] || { echo "sanitize.sh: sanitizer runtime $lib not found (clang: apt-get install libclang-rt-14-dev)" >&2; exit 2; }
 done
 # The test programs at -O0 (ROTKIT_TEST_COMPILE_OPTIONS), and the front ends
-# too (ROTKIT_FRONT_END_COMPILE_OPTIONS: the command line, the Python
-# extension, the benchmark harness; the libraries stay at -O1): it halves
+# too (ROTKIT_FRONT_END_COMPILE_OPTIONS: the Python extension and the
+# benchmark harness; the libraries and the command line stay at -O1): it halves
 # their compile time, the larger part of this build, and what the sanitizers
 # check is the same code. Each test program runs as 3 shards
 # (ROTKIT_TEST_SHARDS), not one process per test: an instrumented process

@@ -418,6 +418,9 @@ std::string assemble_report(const std::string& out_dir, const std::string& score
            (scorecard.empty() ? "" : " · [representation scorecard](" + scorecard + ")") +
            (file_exists(out_dir + "/graph.md") ? " · [multiple rotation averaging](graph.md) (`rotkit bench graph`)"
                                                : "") +
+           (file_exists(out_dir + "/registration.md")
+                ? " · [point-cloud registration](registration.md) (`rotkit bench registration`)"
+                : "") +
            "\n\n";
   bool any = false;
   for (const char* section : {"summary.md", "accuracy.md", "real_data.md", "speed.md"}) {
