@@ -2,6 +2,11 @@
 // Benchmark JSON turned into rotkit-beside-peer tables (medians and spreads
 // recomputed from the repetitions, peer / rotkit), the timing statement of
 // each program carried over or its absence said.
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -103,3 +108,21 @@ TEST(BenchSpeed, NoEmptyTablesAndNoRawGoogleBenchmarkConsole) {
 }  // namespace
 }  // namespace bench
 }  // namespace rotkit
+
+TEST(BenchSpeed, FindsTheSpeedProgramsOnly) {
+  // Executables named rotkit_bench_*, but not the accuracy library nor the
+  // registration benchmark (`rotkit bench registration`, its own report), nor
+  // files that are not executable or have an extension.
+  const std::string dir = std::string(::testing::TempDir()) + "rotkit_speed_find_" + std::to_string(::getpid());
+  ASSERT_EQ(std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "'").c_str()), 0);
+  for (const char* name : {"rotkit_bench_core", "rotkit_bench_registration", "rotkit_bench_accuracy",
+                           "rotkit_bench_core.json", "other_program"}) {
+    std::ofstream(dir + "/" + name) << "#!/bin/sh\n";
+    ::chmod((dir + "/" + name).c_str(), 0755);
+  }
+  std::ofstream(dir + "/rotkit_bench_not_executable") << "x";
+  const std::vector<std::string> found = rotkit::bench::find_speed_programs(dir);
+  ASSERT_EQ(found.size(), 1u);
+  EXPECT_EQ(found[0], dir + "/rotkit_bench_core");
+  std::system(("rm -rf '" + dir + "'").c_str());
+}

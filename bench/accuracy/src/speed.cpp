@@ -54,7 +54,11 @@ std::vector<std::string> find_speed_programs(const std::string& dir) {
   if (DIR* d = ::opendir(dir.c_str())) {
     while (const dirent* e = ::readdir(d)) {
       const std::string name = e->d_name;
-      if (name.rfind("rotkit_bench_", 0) != 0 || name == "rotkit_bench_accuracy") continue;
+      // Not the accuracy library nor the registration benchmark: that one is
+      // `rotkit bench registration`, with a report of its own (registration.md).
+      if (name.rfind("rotkit_bench_", 0) != 0 || name == "rotkit_bench_accuracy" ||
+          name == "rotkit_bench_registration")
+        continue;
       if (name.find('.') != std::string::npos) continue;  // .a, .json, ...
       const std::string path = dir + "/" + name;
       struct stat st {};
