@@ -754,7 +754,11 @@ int run(int argc, char** argv) {
     for (double deg : {30.0, 60.0, 90.0, 120.0}) {
       std::vector<Pair> at_angle;
       for (int a = 0; a < axes; ++a) {
-        const Eigen::Vector3d axis(gauss(axis_rng), gauss(axis_rng), gauss(axis_rng));
+        // Drawn in sequence, not as constructor arguments (whose order of
+        // evaluation differs between compilers): the same axes from every
+        // build, in the order GCC took (z first), that of the committed report.
+        Eigen::Vector3d axis;
+        for (int k = 2; k >= 0; --k) axis[k] = gauss(axis_rng);
         at_angle.push_back(make_pair(noise, deg, points, 5000 + static_cast<unsigned>(a), axis));
       }
       for (Method m : {Method::point_to_plane, Method::generalized}) {
