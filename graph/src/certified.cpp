@@ -41,8 +41,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <string>
+#include <utility>
 
 #include <Eigen/Eigenvalues>
 #include <Spectra/SymEigsSolver.h>
@@ -102,12 +104,15 @@ Eigen::MatrixXd retract(const Eigen::MatrixXd& y, const Eigen::MatrixXd& step) {
   return moved;
 }
 
-// y = op(x) for Spectra.
-template <typename Apply>
+// y = op(x) for Spectra. The operator is type-erased (std::function) so that
+// Spectra's solver is instantiated once for every operator of this file: its
+// templates are most of this file's compile time, and one call per Lanczos
+// step costs nothing next to the sparse product or solve it wraps.
+using ApplyOperator = std::function<void(const Eigen::Map<const Eigen::VectorXd>&, Eigen::Map<Eigen::VectorXd>&)>;
 struct LinearOperator {
   using Scalar = double;
   Eigen::Index size;
-  Apply apply;
+  ApplyOperator apply;
   Eigen::Index rows() const { return size; }
   Eigen::Index cols() const { return size; }
   void perform_op(const double* x_in, double* y_out) const {
@@ -125,11 +130,10 @@ struct Eigenpair {
 
 // The algebraically largest eigenpair of a symmetric operator, by Spectra's
 // implicitly restarted Lanczos.
-template <typename Apply>
-Eigenpair largest_eigenpair(Eigen::Index size, Apply apply, double tolerance, int max_restarts) {
-  LinearOperator<Apply> op{size, apply};
+Eigenpair largest_eigenpair(Eigen::Index size, ApplyOperator apply, double tolerance, int max_restarts) {
+  LinearOperator op{size, std::move(apply)};
   const Eigen::Index ncv = std::min<Eigen::Index>(size, 24);
-  Spectra::SymEigsSolver<LinearOperator<Apply>> eigs(op, 1, ncv);
+  Spectra::SymEigsSolver<LinearOperator> eigs(op, 1, ncv);
   eigs.init();
   eigs.compute(Spectra::SortRule::LargestAlge, max_restarts, tolerance);
   Eigenpair pair;

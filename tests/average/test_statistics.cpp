@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "average_test_util.h"
+#include "monte_carlo.h"
 
 using namespace rotkit_test;
 namespace avg = rotkit::average;
@@ -265,7 +266,11 @@ TEST(Statistics, UniquenessBallIsSoundAgainstBruteForce) {
   // ball when the first already excludes it.
   std::mt19937_64 rng(85);
   int decided_within = 0, decided_outside = 0, undecided = 0, missed = 0;
-  for (int trial = 0; trial < 45; ++trial) {
+  // The brute-force search is most of the cost (~45 s under the sanitizers
+  // at 45 trials): a third of the trials there still cover every set size
+  // and spread of the cycle below.
+  const int trials = rotkit_test::monte_carlo_draws(45, 3, 18);
+  for (int trial = 0; trial < trials; ++trial) {
     const Eigen::Quaterniond c = rotkit::uniform_rotation(rng);
     const int n = 3 + trial % 6;
     const double sigma = (20 + 10 * (trial % 9)) * kRadiansPerDegree;

@@ -348,6 +348,10 @@ int interrupt_while_reading(const std::vector<std::string>& args, const std::str
   if (::pipe(in) != 0) return -1;
   const pid_t pid = ::fork();
   if (pid == 0) {
+    // A test started as a background job inherits SIGINT ignored, and rotkit
+    // keeps a signal its parent ignored (as a shell's job control expects):
+    // start it with the default dispositions that the test is about.
+    for (const int s : {SIGTERM, SIGINT, SIGHUP}) ::signal(s, SIG_DFL);
     ::dup2(in[0], 0);
     ::close(in[0]);
     ::close(in[1]);
