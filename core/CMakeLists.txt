@@ -3,7 +3,7 @@
 # registry lookup and the SIMD dispatch of the modules' kernels. Depends on
 # Eigen only (package component `core`).
 rotkit_add_module(core
-  SOURCES src/error.cpp src/euler.cpp src/quaternion.cpp src/representation.cpp src/robust_loss.cpp
+  SOURCES src/error.cpp src/euler.cpp src/matrix_kernels.cpp src/quaternion.cpp src/representation.cpp src/robust_loss.cpp
           src/view_graph.cpp src/residual_kernels.cpp
   PUBLIC_DEPS Eigen3::Eigen)
 
