@@ -12,6 +12,7 @@
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
+#include <cstdint>
 #include <cstdio>
 #include <map>
 #include <random>
@@ -22,6 +23,7 @@
 #include <Eigen/Geometry>
 
 #include "rotkit/core/convert.h"
+#include "rotkit/core/detail/matrix_kernels.h"
 #include "rotkit/core/interpolation.h"
 #include "rotkit/core/so3.h"
 
@@ -131,6 +133,46 @@ void eigen_matrix_to_quat(benchmark::State& s) {
   const auto& in = inputs();
   over_inputs(s, [&](int k) { return Eigen::Quaterniond(in.ra[k]); });
 }
+// ---- matrix -> quat over a batch (core's kernel, AVX2 where the CPU has
+// it; Eigen's Quaterniond(Matrix3d) in a loop), kCount matrices per
+// iteration into a preallocated array; "checked" adds the determinant and
+// Gram tests of the same pass (what rotkit.Rotation.from_matrix runs) ----
+std::vector<Eigen::Quaterniond>& batch_out() {
+  static std::vector<Eigen::Quaterniond> out(kCount);
+  return out;
+}
+void rotkit_batch_matrix_to_quat(benchmark::State& s) {
+  const auto& in = inputs();
+  auto& out = batch_out();
+  for (auto _ : s) {
+    rotkit::detail::quats_from_matrices(in.ra.data(), kCount, out.data());
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+}
+void eigen_batch_matrix_to_quat(benchmark::State& s) {
+  const auto& in = inputs();
+  auto& out = batch_out();
+  for (auto _ : s) {
+    for (int k = 0; k < kCount; ++k) out[k] = Eigen::Quaterniond(in.ra[k]);
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+}
+void rotkit_batch_matrix_to_quat_checked(benchmark::State& s) {
+  const auto& in = inputs();
+  auto& out = batch_out();
+  static std::vector<std::uint8_t> status(kCount);
+  const rotkit::detail::GramTolerance tolerance{1e-12 + 1e-5, 1e-12};
+  for (auto _ : s) {
+    const std::size_t first = rotkit::detail::quats_from_matrices(
+        in.ra[0].data(), kCount, rotkit::detail::MatrixLayout::column_major, rotkit::detail::QuatSign::pivot_positive,
+        out[0].coeffs().data(), &tolerance, status.data());
+    benchmark::DoNotOptimize(first);
+    benchmark::DoNotOptimize(out.data());
+    benchmark::ClobberMemory();
+  }
+}
 // ---- exp: rotation vector -> quaternion ----
 void rotkit_exp_quat(benchmark::State& s) {
   const auto& in = inputs();
@@ -193,7 +235,7 @@ void eigen_slerp(benchmark::State& s) {
 
 const char* const kOps[] = {"compose",      "rotate_point", "batch_rotate", "quat_to_matrix",
                             "matrix_to_quat", "exp_quat",   "exp_matrix",   "log_quat",
-                            "log_matrix",   "slerp"};
+                            "log_matrix",   "slerp",        "batch_matrix_to_quat", "batch_matrix_to_quat_checked"};
 
 // Registration order: rotkit and Eigen alternate, op by op.
 void register_all() {
@@ -203,9 +245,12 @@ void register_all() {
       {rotkit_batch_rotate, eigen_batch_rotate}, {rotkit_quat_to_matrix, eigen_quat_to_matrix},
       {rotkit_matrix_to_quat, eigen_matrix_to_quat}, {rotkit_exp_quat, eigen_exp_quat},
       {rotkit_exp_matrix, eigen_exp_matrix},     {rotkit_log_quat, eigen_log_quat},
-      {rotkit_log_matrix, eigen_log_matrix},     {rotkit_slerp, eigen_slerp}};
+      {rotkit_log_matrix, eigen_log_matrix},     {rotkit_slerp, eigen_slerp},
+      {rotkit_batch_matrix_to_quat, eigen_batch_matrix_to_quat},
+      {rotkit_batch_matrix_to_quat_checked, eigen_batch_matrix_to_quat}};
   for (std::size_t n = 0; n < std::size(kOps); ++n) {
     benchmark::RegisterBenchmark((std::string("rotkit/") + kOps[n]).c_str(), pairs[n].first);
+    // (the checked kernel's peer is the same Eigen loop, registered twice)
     benchmark::RegisterBenchmark((std::string("eigen/") + kOps[n]).c_str(), pairs[n].second);
   }
 }
@@ -226,17 +271,18 @@ class RatioReporter : public benchmark::ConsoleReporter {
   }
 
   void print_ratios() const {
-    std::printf("\n%-15s %12s %12s %9s %12s %12s %9s\n", "operation", "rotkit min", "Eigen min", "ratio",
+    std::printf("\n%-28s %12s %12s %9s %12s %12s %9s\n", "operation", "rotkit min", "Eigen min", "ratio",
                 "rotkit med", "Eigen med", "ratio");
     for (const char* op : kOps) {
       const auto r = times_.find(std::string("rotkit/") + op);
       const auto e = times_.find(std::string("eigen/") + op);
       if (r == times_.end() || e == times_.end()) continue;
-      // over_inputs runs kCount operations per iteration; batch_rotate one batch.
+      // over_inputs and the batch conversions run kCount operations per
+      // iteration; batch_rotate one batch.
       const double per = std::string(op) == "batch_rotate" ? 1.0 : kCount;
       const double r_min = min(r->second) / per, e_min = min(e->second) / per;
       const double r_med = median(r->second) / per, e_med = median(e->second) / per;
-      std::printf("%-15s %9.2f ns %9.2f ns %9.3f %9.2f ns %9.2f ns %9.3f\n", op, r_min, e_min, r_min / e_min, r_med,
+      std::printf("%-28s %9.2f ns %9.2f ns %9.3f %9.2f ns %9.2f ns %9.3f\n", op, r_min, e_min, r_min / e_min, r_med,
                   e_med, r_med / e_med);
     }
     std::printf("(CPU time; batch_rotate per batch of %d points, the others per operation; ratio = rotkit/Eigen)\n",

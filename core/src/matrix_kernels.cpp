@@ -14,7 +14,7 @@
 //
 // The four candidates of d sum to 4 for every matrix, so the largest is >= 1:
 // |c| >= d >= 1, no division by a small number and no underflow, whatever
-// the input. Entries up to 2^340 keep every intermediate finite (|c|^2 <=
+// the input. |R|_F <= 2^340 keeps every intermediate finite (|c|^2 <=
 // 16 * 2^680, the determinant's triple products <= 6 * 2^1020); above that
 // a matrix goes through convert_one's rescaled path.
 //
@@ -25,7 +25,7 @@
 // is not the hot path where the AVX2 one exists).
 //
 // The checks: G = R R^T by rows (G_ab = row_a . row_b), det by cofactors of
-// the first row. With FMA on the AVX2 path their rounding differs from the
+// the first row; the range test on |R|_F^2 = G00 + G11 + G22. With FMA on the AVX2 path their rounding differs from the
 // baseline's by an ulp, which moves a result only for a matrix within an
 // ulp of a tolerance.
 #include "rotkit/core/detail/matrix_kernels.h"
@@ -45,8 +45,9 @@ namespace rotkit {
 namespace detail {
 namespace {
 
-/// Above this |R_ij| a matrix is converted after rescaling (see above).
-constexpr double kHugeEntry = 0x1p340;
+/// Above this |R|_F^2 a matrix is converted after rescaling (see above):
+/// below it every |R_ij| <= 2^340.
+constexpr double kHugeFrobeniusSq = 0x1p680;
 
 /// Index of R(i, j) among a matrix's 9 doubles.
 template <MatrixLayout L>
@@ -111,22 +112,32 @@ ROTKIT_SIMD_INLINE std::uint8_t check_plain(const double* r, const GramTolerance
   return status;
 }
 
+/// |R|_F^2 by rows (the Gram diagonal's order).
+template <MatrixLayout L>
+ROTKIT_SIMD_INLINE double frobenius_sq(const double* r) {
+  double rows[3];
+  for (int a = 0; a < 3; ++a) {
+    rows[a] = (r[at<L>(a, 0)] * r[at<L>(a, 0)] + r[at<L>(a, 1)] * r[at<L>(a, 1)]) + r[at<L>(a, 2)] * r[at<L>(a, 2)];
+  }
+  return (rows[0] + rows[1]) + rows[2];
+}
+
 /// One matrix, every input: the baseline's loop body, and the AVX2 block's
 /// path for a lane with a huge or non-finite entry.
 template <MatrixLayout L, bool kCheck>
 ROTKIT_SIMD_INLINE void convert_one(const double* r, bool fold_w, double* q, const GramTolerance& tol,
                                     std::uint8_t* status) {
+  if (frobenius_sq<L>(r) <= kHugeFrobeniusSq) {  // false for NaN, inf and overflow
+    convert_plain<L>(r, fold_w, q);
+    if (kCheck) *status = check_plain<L>(r, tol);
+    return;
+  }
   double largest = 0;
   bool finite = true;
   for (int k = 0; k < 9; ++k) {
     const double v = std::abs(r[k]);
     finite = finite && v <= std::numeric_limits<double>::max();  // false for NaN and inf
     largest = v > largest ? v : largest;
-  }
-  if (finite && largest <= kHugeEntry) {
-    convert_plain<L>(r, fold_w, q);
-    if (kCheck) *status = check_plain<L>(r, tol);
-    return;
   }
   if (!finite) {
     const double nan = std::numeric_limits<double>::quiet_NaN();
@@ -135,7 +146,7 @@ ROTKIT_SIMD_INLINE void convert_one(const double* r, bool fold_w, double* q, con
     return;
   }
   // R * 2^-e, 2^e <= largest < 2^(e+1): exact, largest scaled entry in [1, 2)
-  // (as so3::quat_from_matrix). Such a matrix is never orthogonal (G_aa >= 2^680).
+  // (as so3::quat_from_matrix). Such a matrix is never orthogonal (G_aa >= 2^680 / 3).
   const double factor = std::ldexp(1.0, -std::ilogb(largest));
   double scaled[9];
   for (int k = 0; k < 9; ++k) scaled[k] = r[k] * factor;
@@ -177,11 +188,6 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void load_transposed(const double
   e[8] = _mm256_set_pd(p[35], p[26], p[17], p[8]);
 }
 
-/// |v| <= t per lane (false for NaN).
-ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE __m256d within(__m256d v, __m256d t) {
-  return _mm256_cmp_pd(_mm256_andnot_pd(_mm256_set1_pd(-0.0), v), t, _CMP_LE_OQ);
-}
-
 /// Converts the 4 matrices at p into out[16] (x, y, z, w each); with kCheck,
 /// returns the lanes' flags as (det bits) | (not-orthogonal bits) << 4, and
 /// always the lanes needing convert_one in bits 8..11.
@@ -196,10 +202,14 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE int block4(const double* p, __m25
   const __m256d sign_bit = _mm256_set1_pd(-0.0);
   const __m256d one = _mm256_set1_pd(1.0);
 
-  // Lanes with an entry above kHugeEntry (or NaN/inf, when the max keeps it).
-  __m256d largest = _mm256_andnot_pd(sign_bit, e[0]);
-  for (int k = 1; k < 9; ++k) largest = _mm256_max_pd(largest, _mm256_andnot_pd(sign_bit, e[k]));
-  const int huge = _mm256_movemask_pd(_mm256_cmp_pd(largest, _mm256_set1_pd(kHugeEntry), _CMP_NLE_UQ));
+  // The Gram diagonal (rows' squared norms): the range test of every lane,
+  // and the checks' first three entries.
+  const __m256d g00 = _mm256_fmadd_pd(r02, r02, _mm256_fmadd_pd(r01, r01, _mm256_mul_pd(r00, r00)));
+  const __m256d g11 = _mm256_fmadd_pd(r12, r12, _mm256_fmadd_pd(r11, r11, _mm256_mul_pd(r10, r10)));
+  const __m256d g22 = _mm256_fmadd_pd(r22, r22, _mm256_fmadd_pd(r21, r21, _mm256_mul_pd(r20, r20)));
+  // Lanes above kHugeFrobeniusSq, NaN, inf or overflowed: convert_one.
+  const int huge = _mm256_movemask_pd(_mm256_cmp_pd(_mm256_add_pd(_mm256_add_pd(g00, g11), g22),
+                                                    _mm256_set1_pd(kHugeFrobeniusSq), _CMP_NLE_UQ));
 
   const __m256d trace = _mm256_add_pd(_mm256_add_pd(r00, r11), r22);
   const __m256d m1 = _mm256_cmp_pd(r11, r00, _CMP_GT_OQ);
@@ -235,17 +245,19 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE int block4(const double* p, __m25
 
   int flags = huge << 8;
   if (kCheck) {
-    const __m256d g00 = _mm256_fmadd_pd(r02, r02, _mm256_fmadd_pd(r01, r01, _mm256_mul_pd(r00, r00)));
-    const __m256d g11 = _mm256_fmadd_pd(r12, r12, _mm256_fmadd_pd(r11, r11, _mm256_mul_pd(r10, r10)));
-    const __m256d g22 = _mm256_fmadd_pd(r22, r22, _mm256_fmadd_pd(r21, r21, _mm256_mul_pd(r20, r20)));
     const __m256d g01 = _mm256_fmadd_pd(r02, r12, _mm256_fmadd_pd(r01, r11, _mm256_mul_pd(r00, r10)));
     const __m256d g02 = _mm256_fmadd_pd(r02, r22, _mm256_fmadd_pd(r01, r21, _mm256_mul_pd(r00, r20)));
     const __m256d g12 = _mm256_fmadd_pd(r12, r22, _mm256_fmadd_pd(r11, r21, _mm256_mul_pd(r10, r20)));
     const __m256d td = _mm256_set1_pd(tol.diagonal), to = _mm256_set1_pd(tol.off_diagonal);
-    const __m256d ok = _mm256_and_pd(
-        _mm256_and_pd(_mm256_and_pd(within(_mm256_sub_pd(g00, one), td), within(_mm256_sub_pd(g11, one), td)),
-                      _mm256_and_pd(within(_mm256_sub_pd(g22, one), td), within(g01, to))),
-        _mm256_and_pd(within(g02, to), within(g12, to)));
+    // The largest deviation of each kind against its tolerance (exact: a
+    // max of absolute values; G is finite in every lane that keeps this result).
+    const __m256d abs = sign_bit;
+    const __m256d diag = _mm256_max_pd(_mm256_max_pd(_mm256_andnot_pd(abs, _mm256_sub_pd(g00, one)),
+                                                     _mm256_andnot_pd(abs, _mm256_sub_pd(g11, one))),
+                                       _mm256_andnot_pd(abs, _mm256_sub_pd(g22, one)));
+    const __m256d off = _mm256_max_pd(_mm256_max_pd(_mm256_andnot_pd(abs, g01), _mm256_andnot_pd(abs, g02)),
+                                      _mm256_andnot_pd(abs, g12));
+    const __m256d ok = _mm256_and_pd(_mm256_cmp_pd(diag, td, _CMP_LE_OQ), _mm256_cmp_pd(off, to, _CMP_LE_OQ));
     const __m256d c0 = _mm256_fmsub_pd(r11, r22, _mm256_mul_pd(r12, r21));
     const __m256d c1 = _mm256_fmsub_pd(r10, r22, _mm256_mul_pd(r12, r20));
     const __m256d c2 = _mm256_fmsub_pd(r10, r21, _mm256_mul_pd(r11, r20));

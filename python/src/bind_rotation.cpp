@@ -15,6 +15,8 @@
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
+#include <memory>
 #include <random>
 #include <string>
 #include <type_traits>
@@ -25,6 +27,7 @@
 #include "arrays.h"
 #include "bindings.h"
 #include "rotkit/core/convert.h"
+#include "rotkit/core/detail/matrix_kernels.h"
 #include "rotkit/core/distance.h"
 #include "rotkit/core/euler.h"
 #include "rotkit/core/projection.h"
@@ -182,58 +185,59 @@ Array rot_as_matrix(const In& q) {
   return out;
 }
 
-/// scipy's from_matrix: (1) a determinant <= 0 is refused (the Python side
-/// formats scipy's message with the index returned here); (2) a matrix whose
+/// scipy's from_matrix in one pass over the (n, 3, 3) buffer, GIL released
+/// (core's detail::quats_from_matrices, AVX2 where the CPU has it): per
+/// matrix the determinant, the Gram test and the quaternion of scipy's
+/// Shepperd branch with scipy's sign (argmax(R00, R11, R22, trace), the
+/// first maximum on ties, that component positive), unit (q / |q|, as
+/// scipy normalizes). Then, only for the matrices the pass flagged:
+/// (1) a determinant <= 0 is refused (the Python side formats scipy's
+/// message with the first such index returned here); (2) a matrix whose
 /// Gramian M M^T is not the identity within np.isclose(atol=1e-12) (default
 /// rtol 1e-5, which applies to the diagonal only) is replaced by its closest
 /// rotation, the orthogonal Procrustes solution U V^T (core's
-/// closest_rotation: for det > 0 it is U V^T); (3) quaternion by core's
-/// Shepperd/Markley largest-component extraction, renormalized. The sign is
-/// scipy's: scipy takes the branch argmax(R00, R11, R22, trace) (first
-/// maximum on ties) and makes that branch's component positive; core folds
-/// w >= 0 instead, so the result is flipped where the two disagree.
+/// closest_rotation: for det > 0 it is U V^T), converted the same way; a
+/// matrix with NaN/Inf entries is left as the pass made it (four NaNs).
+/// assume_valid skips both tests, as scipy.
 py::tuple rot_from_matrix(const In& m, bool assume_valid) {
   if (m.ndim() != 3 || m.shape(1) != 3 || m.shape(2) != 3) throw py::value_error("internal: matrix must be (n, 3, 3)");
   const py::ssize_t n = m.shape(0);
   Array out = out_array(n, {4});
   const double* src = m.data();
   double* dst = out.mutable_data();
+  const std::size_t count = static_cast<std::size_t>(n);
   py::ssize_t bad = -1;
-  run_loop(n, [&](py::ssize_t i) {
-    Mat r = Eigen::Map<const RowMat>(src + 9 * i);
-    if (!assume_valid) {
-      if (r.determinant() <= 0) {
-        if (bad < 0 || i < bad) bad = i;
+  const auto convert = [&] {
+    using detail::MatrixLayout;
+    using detail::QuatSign;
+    if (assume_valid) {
+      detail::quats_from_matrices(src, count, MatrixLayout::row_major, QuatSign::pivot_positive, dst);
+      return;
+    }
+    // np.isclose(M M^T, I, atol=1e-12): |G_ab - I_ab| <= 1e-12 + 1e-5 |I_ab|.
+    const detail::GramTolerance tolerance{1e-12 + 1e-5, 1e-12};
+    std::unique_ptr<std::uint8_t[]> status(new std::uint8_t[count]);
+    const std::size_t first = detail::quats_from_matrices(src, count, MatrixLayout::row_major, QuatSign::pivot_positive,
+                                                          dst, &tolerance, status.get());
+    for (std::size_t i = first; i < count; ++i) {
+      if (status[i] == detail::kMatrixOk) continue;
+      if (status[i] & detail::kNonPositiveDeterminant) {
+        bad = static_cast<py::ssize_t>(i);
         return;
       }
-      if (r.allFinite()) {
-        // np.isclose(M M^T, I, atol=1e-12): |G_ab - I_ab| <= 1e-12 + 1e-5 |I_ab|.
-        const Mat gram = r * r.transpose();
-        const bool orthogonal = std::abs(gram(0, 0) - 1) <= 1e-12 + 1e-5 && std::abs(gram(1, 1) - 1) <= 1e-12 + 1e-5 &&
-                                std::abs(gram(2, 2) - 1) <= 1e-12 + 1e-5 && std::abs(gram(0, 1)) <= 1e-12 &&
-                                std::abs(gram(0, 2)) <= 1e-12 && std::abs(gram(1, 2)) <= 1e-12;
-        if (!orthogonal) r = closest_rotation(r);
-      }
+      const Mat r = Eigen::Map<const RowMat>(src + 9 * i);
+      if (!r.allFinite()) continue;
+      const Mat projected = closest_rotation(r);
+      detail::quats_from_matrices(projected.data(), 1, MatrixLayout::column_major, QuatSign::pivot_positive,
+                                  dst + 4 * i);
     }
-    const Quat q = so3::quat_from_matrix(r);
-    // scipy's branch: argmax(R00, R11, R22, trace), the first on ties
-    // (selects, not branches: the choice is a coin toss for random input).
-    const double r00 = r(0, 0), r11 = r(1, 1), r22 = r(2, 2), trace = r00 + r11 + r22;
-    // The running maximum and the component of its branch, as selects.
-    double best = r00, lead = q.x();
-    lead = r11 > best ? q.y() : lead;
-    best = r11 > best ? r11 : best;
-    lead = r22 > best ? q.z() : lead;
-    best = r22 > best ? r22 : best;
-    lead = trace > best ? q.w() : lead;
-    Eigen::Vector4d c = q.coeffs();  // x, y, z, w
-    c *= lead < 0 ? -1.0 : 1.0;
-    // Unit to a few eps for a rotation: one Newton step of 1 / sqrt(|c|^2);
-    // the exact quotient otherwise (assume_valid with a non-rotation).
-    const double norm_sq = c.squaredNorm();
-    c *= std::abs(norm_sq - 1) < 1e-8 ? 0.5 * (3.0 - norm_sq) : 1.0 / std::sqrt(norm_sq);
-    Eigen::Map<Eigen::Vector4d>(dst + 4 * i) = c;
-  });
+  };
+  if (n > kReleaseGilAbove) {
+    py::gil_scoped_release released;
+    convert();
+  } else {
+    convert();
+  }
   if (bad >= 0) return py::make_tuple(py::none(), bad);
   return py::make_tuple(out, -1);
 }
@@ -532,6 +536,21 @@ double time_loop(py::ssize_t n, F&& f) {
   return best / static_cast<double>(n);
 }
 
+/// Best of 5 runs of the batch call f() over n elements, seconds per element
+/// (its output buffer preallocated and touched by the caller).
+template <typename F>
+double time_batch(py::ssize_t n, F&& f, const void* out) {
+  double best = 1e300;
+  f();  // touch the output
+  for (int run = 0; run < 5; ++run) {
+    const auto start = std::chrono::steady_clock::now();
+    f();
+    escape(out);
+    best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  }
+  return best / static_cast<double>(n);
+}
+
 /// Seconds per element of the core calls behind operation `op` of
 /// rotkit.Rotation, in a plain C++ loop over n random inputs (the names are
 /// those of bench/python_vs_scipy.py).
@@ -561,7 +580,12 @@ double time_core(const std::string& op, py::ssize_t n) {
   if (op == "as_quat") return time_loop(n, [&](py::ssize_t i) { return canonical(qs[i]); });
   if (op == "inv") return time_loop(n, [&](py::ssize_t i) { return inverse(qs[i]); });
   if (op == "as_matrix") return time_loop(n, [&](py::ssize_t i) { return matrix_from_quat(qs[i]); });
-  if (op == "from_matrix") return time_loop(n, [&](py::ssize_t i) { return so3::quat_from_matrix(ms[i]); });
+  if (op == "from_matrix") {
+    // core's batch conversion (no checks, w >= 0), the reference of the fused binding.
+    std::vector<Quat> out(count);
+    return time_batch(n, [&] { detail::quats_from_matrices(ms.data(), count, out.data()); }, out.data());
+  }
+  if (op == "from_matrix_scalar") return time_loop(n, [&](py::ssize_t i) { return so3::quat_from_matrix(ms[i]); });
   if (op == "from_matrix_project") {
     return time_loop(n, [&](py::ssize_t i) { return so3::quat_from_matrix(closest_rotation(noisy[i])); });
   }

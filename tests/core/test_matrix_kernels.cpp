@@ -109,6 +109,13 @@ std::vector<Sample> rotation_samples() {
   return out;
 }
 
+/// |R|_F in 113 bits (no overflow).
+double frobenius(const Eigen::Matrix3d& r) {
+  Q sum = 0;
+  for (int k = 0; k < 9; ++k) sum += Q(r.data()[k]) * r.data()[k];
+  return static_cast<double>(sqrtq(sum));
+}
+
 /// The pivot of the first maximum of (R00, R11, R22, trace) in double, as
 /// scipy takes it: 0, 1, 2 for x, y, z, 3 for w.
 int scipy_pivot(const Eigen::Matrix3d& r) {
@@ -246,7 +253,12 @@ TEST(MatrixKernels, HugeSubnormalAndNonFiniteEntries) {
   std::vector<Eigen::Matrix3d> ms;
   for (int i = 0; i < 6; ++i) {
     const Eigen::Matrix3d r(uniform_rotation<double>(rng));
-    for (double s : {0x1p340, std::nextafter(0x1p340, 1e308), 0x1p341, 1e300, big / 2, big}) ms.push_back(r * s);
+    // |R|_F = 2^340 is the rescaling threshold: sqrt(3) |R_ij|_max-scaled rotations on both sides of it.
+    const double at_threshold = 0x1p340 / std::sqrt(3.0);
+    for (double s : {at_threshold * (1 - 1e-15), at_threshold, at_threshold * (1 + 1e-15), 0x1p340, 0x1p341, 1e300,
+                     big / 2, big}) {
+      ms.push_back(r * s);
+    }
     Eigen::Matrix3d m = r;
     m(0, 0) = big;  // one huge entry, the others of order 1
     ms.push_back(m);
@@ -261,8 +273,8 @@ TEST(MatrixKernels, HugeSubnormalAndNonFiniteEntries) {
     double worst = 0;
     for (std::size_t i = 0; i < ms.size(); ++i) {
       const double largest = ms[i].cwiseAbs().maxCoeff();
-      // Documented: above 2^340 the quaternion of R * 2^-e, 2^e <= largest.
-      const Eigen::Matrix3d used = largest > 0x1p340 ? Eigen::Matrix3d(ms[i] * std::ldexp(1.0, -std::ilogb(largest))) : ms[i];
+      // Documented: for |R|_F above 2^340 the quaternion of R * 2^-e, 2^e <= largest.
+      const Eigen::Matrix3d used = frobenius(ms[i]) > 0x1p340 ? Eigen::Matrix3d(ms[i] * std::ldexp(1.0, -std::ilogb(largest))) : ms[i];
       for (int k = 0; k < 4; ++k) ASSERT_TRUE(std::isfinite(q[4 * i + k])) << i;
       worst = std::max(worst, component_error(&q[4 * i], exact_branch(used, scipy_pivot(used))));
       EXPECT_GT(q[4 * i + scipy_pivot(used)], 0) << i;
@@ -341,7 +353,7 @@ TEST(MatrixKernels, StatusBitsAndFirstFlaggedIndex) {
       std::size_t want_first = n;
       for (std::size_t i = 0; i < n; ++i) {
         const Eigen::Matrix3d& m = ms[start + i];
-        const bool huge = m.cwiseAbs().maxCoeff() > 0x1p340;
+        const bool huge = frobenius(m) > 0x1p340;
         const std::uint8_t want = huge ? static_cast<std::uint8_t>(detail::kNotOrthogonal |
                                                                    (m(0, 0) < 0 ? detail::kNonPositiveDeterminant : 0))
                                        : exact_status(m, tol);

@@ -21,8 +21,8 @@
 // tests/core/test_matrix_kernels.cpp (a few eps per component at every
 // angle, each branch and the ties between them).
 //
-// Huge entries: a matrix with an entry above 2^340 in magnitude (no
-// rotation, but finite) is converted, as so3::quat_from_matrix does, as
+// Huge entries: a matrix with |R|_F above 2^340 (no rotation, but finite)
+// is converted, as so3::quat_from_matrix does, as
 // R * 2^-e with 2^e <= max |R_ij| (exact), so nothing overflows and the
 // result is finite; its determinant sign is that of the scaled matrix (the
 // sign is scale invariant, the unscaled product would overflow). A NaN or
@@ -67,7 +67,7 @@ enum MatrixStatus : std::uint8_t {
   kNonPositiveDeterminant = 1,
   /// G = R R^T is not within the tolerances of I: some |G_aa - 1| >
   /// diagonal or |G_ab| > off_diagonal (a < b), or G is not finite; always
-  /// set for a matrix with an entry above 2^340 or not finite.
+  /// set for a matrix with |R|_F above 2^340 or a NaN/inf entry.
   kNotOrthogonal = 2,
 };
 
