@@ -3,8 +3,8 @@
 // Per matrix R (Shepperd 1978; the same four branches as so3::quat_from_matrix):
 //
 //   pivot = the first maximum of (R00, R11, R22, trace)   (scipy's argmax order)
-//   d     = 1 + s0 R00 + s1 R11 + s2 R22 = 4 q_p^2, with (s0, s1, s2) =
-//           (+,+,+) for w, (+,-,-) for x, (-,+,-) for y, (-,-,+) for z
+//   d     = 4 q_p^2 = 1 + trace for w, else 1 - trace + 2 R_ii for i = x, y, z
+//           (= 1 + R_ii - R_jj - R_kk; scipy's form, one FMA)
 //   c     = 4 q_p q:
 //     w pivot: (w, x, y, z) = (d, R21 - R12, R02 - R20, R10 - R01)
 //     x pivot: (R21 - R12, d, R01 + R10, R02 + R20)
@@ -69,8 +69,8 @@ ROTKIT_SIMD_INLINE void convert_plain(const double* r, bool fold_w, double* q) {
   const bool m2 = r22 > best;
   best = m2 ? r22 : best;
   const bool m3 = trace > best;
-  const bool neg0 = !m3 && (m1 || m2), neg1 = !m3 && (m2 || !m1), neg2 = !m3 && !m2;
-  const double d = (((neg0 ? -r00 : r00) + (neg1 ? -r11 : r11)) + (neg2 ? -r22 : r22)) + 1.0;
+  const double rest = 1.0 - trace;
+  const double d = m3 ? trace + 1.0 : m2 ? rest + 2.0 * r22 : m1 ? rest + 2.0 * r11 : rest + 2.0 * r00;
   const double a = r21 - r12, b = r02 - r20, c = r10 - r01;
   const double s01 = r01 + r10, s02 = r02 + r20, s12 = r12 + r21;
   const double w = m3 ? d : m2 ? c : m1 ? b : a;
@@ -217,12 +217,12 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE int block4(const double* p, __m25
   const __m256d m2 = _mm256_cmp_pd(r22, best, _CMP_GT_OQ);
   best = _mm256_blendv_pd(best, r22, m2);
   const __m256d m3 = _mm256_cmp_pd(trace, best, _CMP_GT_OQ);
-  // Sign bits of s0, s1, s2: R00 negated for a y or z pivot, R11 for x or z, R22 for x or y.
-  const __m256d neg0 = _mm256_andnot_pd(m3, _mm256_and_pd(_mm256_or_pd(m1, m2), sign_bit));
-  const __m256d neg1 = _mm256_andnot_pd(m3, _mm256_and_pd(_mm256_or_pd(m2, _mm256_andnot_pd(m1, sign_bit)), sign_bit));
-  const __m256d neg2 = _mm256_andnot_pd(m3, _mm256_andnot_pd(m2, sign_bit));
-  const __m256d d = _mm256_add_pd(
-      _mm256_add_pd(_mm256_add_pd(_mm256_xor_pd(r00, neg0), _mm256_xor_pd(r11, neg1)), _mm256_xor_pd(r22, neg2)), one);
+  // d = 1 + trace (w), else 1 - trace + 2 R_ii (scipy's form of 1 + R_ii - R_jj - R_kk).
+  const __m256d rest = _mm256_sub_pd(one, trace), two = _mm256_set1_pd(2.0);
+  const __m256d d = _mm256_blendv_pd(
+      _mm256_blendv_pd(_mm256_blendv_pd(_mm256_fmadd_pd(two, r00, rest), _mm256_fmadd_pd(two, r11, rest), m1),
+                       _mm256_fmadd_pd(two, r22, rest), m2),
+      _mm256_add_pd(trace, one), m3);
   const __m256d a = _mm256_sub_pd(r21, r12), b = _mm256_sub_pd(r02, r20), c = _mm256_sub_pd(r10, r01);
   const __m256d s01 = _mm256_add_pd(r01, r10), s02 = _mm256_add_pd(r02, r20), s12 = _mm256_add_pd(r12, r21);
   // x pivot value, replaced by y's where m1, z's where m2, w's where m3.

@@ -164,6 +164,84 @@ class ConversionsAgainstScipyTest(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, "Non-positive determinant"):
             R.from_matrix(np.zeros((3, 3)))
 
+    def test_from_matrix_batch_kernel_hard_cases(self):
+        # The batched kernel (4 matrices per register, a tail of n % 4) against
+        # scipy 1.10's from_matrix, value and sign: exact pivot ties (signed
+        # permutations, 2 pi / 3 about (+-1, +-1, +-1): all four decisions tie,
+        # scipy makes x positive whatever the sign of w; half turns about
+        # diagonals), angles near 0 and near pi, random rotations, every tail
+        # length and batches across the size where the GIL is released.
+        perms = []
+        for p in ([1, 2, 0], [2, 0, 1]):
+            for signs in range(8):
+                m = np.zeros((3, 3))
+                m[np.arange(3), p] = [-1.0 if signs >> i & 1 else 1.0 for i in range(3)]
+                if np.linalg.det(m) > 0:
+                    perms.append(m)
+        axes = np.array([[1, 1, 0], [1, 0, -1], [0, -1, 1], [1, 1, 1], [-1, 1, 1]], float)
+        axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+        angles = np.array([0, 1e-300, 1e-12, 1e-6, 0.5, np.pi - 1e-6, np.pi - 1e-12, np.pi])
+        rotvecs = (axes[:, None, :] * angles[None, :, None]).reshape(-1, 3)
+        mats = np.concatenate([np.array(perms), SciPyRotation.from_rotvec(rotvecs).as_matrix(),
+                               SciPyRotation.from_quat(random_quats(5000, seed=4)).as_matrix()])
+        for n in list(range(1, 10)) + [2047, 2049, len(mats)]:
+            np.testing.assert_allclose(R.from_matrix(mats[:n]).as_quat(), SciPyRotation.from_matrix(mats[:n]).as_quat(),
+                                       rtol=0, atol=2e-15, err_msg=f"n = {n}")
+        # The expected signs written out (scipy 1.10's output for these two):
+        np.testing.assert_array_equal(R.from_matrix([[0, 0, 1], [1, 0, 0], [0, 1, 0]]).as_quat(), [0.5, 0.5, 0.5, 0.5])
+        np.testing.assert_array_equal(R.from_matrix([[0, -1, 0], [0, 0, 1], [-1, 0, 0]]).as_quat(),
+                                      [0.5, -0.5, -0.5, -0.5])
+
+    def test_from_matrix_flagged_members_of_a_large_batch(self):
+        # Non-orthogonal members anywhere in a batch the kernel runs in one
+        # pass (GIL released) are projected; the others are untouched; the
+        # first non-positive determinant is the one reported.
+        rng = np.random.default_rng(8)
+        m = SciPyRotation.from_quat(random_quats(5001, seed=5)).as_matrix()
+        noisy = [3, 2048, 4999, 5000]
+        m[noisy] += 0.05 * rng.normal(size=(len(noisy), 3, 3))
+        u, _, vt = np.linalg.svd(m[noisy])
+        got = R.from_matrix(m).as_matrix()
+        np.testing.assert_allclose(got[noisy], u @ vt, atol=1e-14)
+        clean = np.setdiff1d(np.arange(len(m)), noisy)
+        np.testing.assert_allclose(R.from_matrix(m).as_quat()[clean], SciPyRotation.from_matrix(m[clean]).as_quat(),
+                                   atol=2e-15)
+        # A Gramian off by 2e-12 (off-diagonal) is beyond atol=1e-12: projected; 5e-13 is within: kept as given.
+        for eps, projected in [(2e-12, True), (5e-13, False)]:
+            b = m[:8].copy()
+            b[5, 1] += eps * b[5, 0]  # G_01 = eps
+            ours = R.from_matrix(b).as_quat()[5]
+            kept = SciPyRotation.from_matrix(b[5]).as_quat()
+            if projected:
+                u, _, vt = np.linalg.svd(b[5])
+                kept = SciPyRotation.from_matrix(u @ vt).as_quat()
+            np.testing.assert_allclose(ours, kept, atol=2e-15)
+        bad = m.copy()
+        bad[4000] = np.diag([1.0, 1, -1])
+        bad[4500] = 0
+        with self.assertRaisesRegex(ValueError, r"in rotation matrix 4000"):
+            R.from_matrix(bad)
+        # assume_valid: no tests, scipy's q / |q| of the branch even for a reflection.
+        np.testing.assert_allclose(R.from_matrix(bad[:4001], assume_valid=True).as_quat(),
+                                   SciPyRotation.from_matrix(bad[:4001]).as_quat(), atol=2e-15)
+
+    def test_from_matrix_non_finite_and_huge(self):
+        # NaN/Inf entries give NaN quaternions (as scipy 1.10), never a number;
+        # entries beyond the square-safe range are no rotation: projected
+        # (scale free) unless assume_valid, which converts R * 2^-e (finite).
+        for v in (np.nan, np.inf, -np.inf):
+            m = np.repeat(np.eye(3)[None], 9, axis=0)
+            m[6, 0, 1] = v
+            q = R.from_matrix(m).as_quat()
+            self.assertTrue(np.all(np.isnan(q[6])))
+            np.testing.assert_array_equal(q[[0, 5, 7, 8]], np.tile([0.0, 0, 0, 1], (4, 1)))
+        r = SciPyRotation.from_quat(random_quats(6, seed=6)).as_matrix()
+        for scale in (1e200, 1e300, np.finfo(float).max / 2):
+            np.testing.assert_allclose(R.from_matrix(r * scale).as_matrix(), r, atol=1e-15)
+            q = R.from_matrix(r * scale, assume_valid=True).as_quat()
+            self.assertTrue(np.all(np.isfinite(q)))
+            np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1, atol=1e-15)
+
     def test_rotvec_and_mrp(self):
         np.testing.assert_allclose(self.r.as_rotvec(), self.s.as_rotvec(), atol=1e-14)
         np.testing.assert_allclose(self.r.as_rotvec(degrees=True), self.s.as_rotvec(degrees=True), atol=1e-12)

@@ -12,8 +12,7 @@
 // R02 - R20, R10 - R01), and divides it by its own norm |c| (one sqrt, one
 // division per matrix): the output has norm 1 to an ulp whether or not R is
 // exactly orthogonal, and for a non-rotation it is scipy's q / |q| of the
-// same branch. d = 1 +- R00 +- R11 +- R22 with the branch's signs, so the
-// four branches differ only by selects (no data-dependent branch: the
+// same branch. The four branches differ only by selects (no data-dependent branch: the
 // pivot is a coin toss for random rotations).
 //
 // Accuracy: as so3::quat_from_matrix (which scales by 0.5 / sqrt(d) instead
