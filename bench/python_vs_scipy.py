@@ -100,10 +100,15 @@ def main():
          lambda: np.roll(s.as_quat(), 1, axis=-1), "as_quat"),
         ("inv", lambda: r.inv(), lambda: s.inv(), "inv"),
         ("as_matrix", lambda: r.as_matrix(), lambda: s.as_matrix(), "as_matrix"),
+        # The core reference of from_matrix is core's batch conversion alone
+        # (no tests), although rotkit's from_matrix also makes scipy's
+        # determinant and Gram tests in the same pass:
         ("from_matrix (orthogonal)", lambda: R.from_matrix(m), lambda: S.from_matrix(m), "from_matrix"),
         # scipy 1.10 skips the determinant and orthogonality checks that the
-        # current docs (and rotkit) make; with them (numpy, as current scipy):
-        ("from_matrix (with checks)*", lambda: R.from_matrix(m), lambda: checked_from_matrix(m), "from_matrix"),
+        # current docs (and rotkit) make; with them (numpy, as current scipy),
+        # and beside the core kernel with the same tests:
+        ("from_matrix (with checks)*", lambda: R.from_matrix(m), lambda: checked_from_matrix(m),
+         "from_matrix_checked"),
         # scipy 1.10 does not project a non-orthogonal matrix (current scipy
         # does, by numpy's SVD: U V^T): that is the equivalent timed.
         ("from_matrix (projected)*", lambda: R.from_matrix(m_noisy), lambda: S.from_matrix(svd_project(m_noisy)),

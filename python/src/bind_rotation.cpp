@@ -585,6 +585,21 @@ double time_core(const std::string& op, py::ssize_t n) {
     std::vector<Quat> out(count);
     return time_batch(n, [&] { detail::quats_from_matrices(ms.data(), count, out.data()); }, out.data());
   }
+  if (op == "from_matrix_checked") {
+    // The same kernel with the binding's tests (determinant, Gram matrix) and scipy's sign: the core calls
+    // rotkit.Rotation.from_matrix makes for orthogonal input.
+    std::vector<Quat> out(count);
+    std::vector<std::uint8_t> status(count);
+    const detail::GramTolerance tolerance{1e-12 + 1e-5, 1e-12};
+    return time_batch(
+        n,
+        [&] {
+          detail::quats_from_matrices(ms[0].data(), count, detail::MatrixLayout::column_major,
+                                      detail::QuatSign::pivot_positive, out[0].coeffs().data(), &tolerance,
+                                      status.data());
+        },
+        out.data());
+  }
   if (op == "from_matrix_scalar") return time_loop(n, [&](py::ssize_t i) { return so3::quat_from_matrix(ms[i]); });
   if (op == "from_matrix_project") {
     return time_loop(n, [&](py::ssize_t i) { return so3::quat_from_matrix(closest_rotation(noisy[i])); });
