@@ -25,9 +25,11 @@
 // is not the hot path where the AVX2 one exists).
 //
 // The checks: G = R R^T by rows (G_ab = row_a . row_b), det by cofactors of
-// the first row; the range test on |R|_F^2 = G00 + G11 + G22. With FMA on the AVX2 path their rounding differs from the
-// baseline's by an ulp, which moves a result only for a matrix within an
-// ulp of a tolerance.
+// the first row; the range test on |R|_F^2 = G00 + G11 + G22 (the Gram
+// diagonal the checks need anyway). With FMA on the AVX2 path their rounding
+// differs from the baseline's by an ulp, which moves a result only for a
+// matrix within an ulp of a tolerance (or of the range threshold, where the
+// rescaled and the direct conversion agree to rounding).
 #include "rotkit/core/detail/matrix_kernels.h"
 
 #include <algorithm>

@@ -16,9 +16,12 @@
 // pivot is a coin toss for random rotations).
 //
 // Accuracy: as so3::quat_from_matrix (which scales by 0.5 / sqrt(d) instead
-// of 1 / |c|); measured against a 113-bit reference in
-// tests/core/test_matrix_kernels.cpp (a few eps per component at every
-// angle, each branch and the ties between them).
+// of 1 / |c|), measured against 113-bit references in
+// tests/core/test_matrix_kernels.cpp on both paths, over random rotations,
+// angles near 0 and pi, each branch and the exact ties between them: at most
+// 1.2 eps per component from the exact q / |q| of the given entries, 1.2 eps
+// from the quaternion the matrix was rounded from (so3::quat_from_matrix:
+// 1.0 eps), ||q| - 1| at most 1.2 eps.
 //
 // Huge entries: a matrix with |R|_F above 2^340 (no rotation, but finite)
 // is converted, as so3::quat_from_matrix does, as
@@ -33,9 +36,12 @@
 // infinite entry takes the baseline's code for that matrix on either path.
 //
 // Cost: O(n), no allocation, no libm call; per matrix 1 sqrt, 1 division,
-// ~40 flops (~30 more with the checks), 4 matrices per AVX2 register.
-// Measured in bench/core_speed.cpp (BM_BatchQuatFromMatrix) beside Eigen's
-// Quaterniond(Matrix3d).
+// about 40 flops (about 30 more with the checks), 4 matrices per AVX2
+// register. Measured in bench/core_speed.cpp (batch_matrix_to_quat and
+// batch_matrix_to_quat_checked beside a loop of Eigen's Quaterniond(Matrix3d),
+// 1024 matrices in cache): about 2.6 ns per matrix, 3.6 ns with the checks,
+// Eigen's loop 6.6 ns (so3::quat_from_matrix alone: about 20 ns in
+// rotkit.Rotation's reference loop at N = 1e5).
 //
 // An implementation detail of rotkit's modules and front ends (detail/),
 // not part of the API.
