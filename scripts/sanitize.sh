@@ -18,7 +18,11 @@ if [[ -z $cxx ]]; then
   exit 2
 fi
 
-sanitize="-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
+# UBSan's object-size check is left out: it compares each access with
+# __builtin_object_size, which ASan's shadow memory already checks exactly for
+# every heap, stack and global object, and at -O1 it cost a sixth of the
+# libraries' compile time (clang 14, estimate's icp_covariance.cpp: 35 -> 29 s).
+sanitize="-fsanitize=address,undefined -fno-sanitize=object-size -fno-sanitize-recover=undefined -fno-omit-frame-pointer"
 # The Python suite runs the instrumented extension inside the uninstrumented
 # /usr/bin/python3, which needs the ASan runtime preloaded (and no leak check:
 # the interpreter itself keeps its allocations at exit), with libstdc++ beside

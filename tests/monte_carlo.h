@@ -13,7 +13,9 @@
 
 namespace rotkit_test {
 
-#if defined(__SANITIZE_ADDRESS__)
+// -DROTKIT_TEST_AS_SANITIZED: a plain build makes the sanitizer build's
+// draws, to check quickly that every reduced test still passes.
+#if defined(__SANITIZE_ADDRESS__) || defined(ROTKIT_TEST_AS_SANITIZED)
 inline constexpr bool kSanitized = true;
 #elif defined(__has_feature)
 #if __has_feature(address_sanitizer)

@@ -14,6 +14,7 @@
 #include "rotkit/core/core.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/robust_loss.h"
+#include "monte_carlo.h"
 #include "test_util.h"
 #include "rotkit/data/point_cloud.h"
 #include "rotkit/estimate/registration.h"
@@ -394,7 +395,10 @@ TEST(RegisterGlobal, UnderOneDegreeAtLargeAnglesWherePointToPlaneFromIdentityFai
                {{0.5, 0.2, 1}, 90.0, est::GlobalFit::ransac, 0.2},
                {{1, 0, 0}, 180.0, est::GlobalFit::gnc_tls, 0.2}};
   int seed = 300;
-  for (const auto& c : cases) {
+  // Under the sanitizers (tests/monte_carlo.h) the first two cases: each fit, with and without outliers.
+  const int count = rotkit_test::kSanitized ? 2 : 4;
+  for (int k = 0; k < count; ++k) {
+    const auto& c = cases[k];
     const Pair p =
         make_pair(rotation_about(c.axis, c.degrees * kDeg), Eigen::Vector3d(0.3, 0.1, -0.2), c.outliers, seed++);
     est::RegistrationOptions o;

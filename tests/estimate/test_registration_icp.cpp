@@ -524,12 +524,11 @@ TEST(Degeneracy, SphereLeavesEveryRotationAboutItsCentre) {
     for (const Eigen::Vector3d& p : d.free_rotation_points) EXPECT_LT((p - kSphereCenter).norm(), 0.03);
     // Only a half sphere: the axes still pass through the centre, not the centroid.
     Eigen::Matrix3Xd half = sphere(4000, rng);
-    Eigen::Matrix3Xd upper(3, 0);
+    Eigen::Matrix3Xd upper(3, half.cols());
+    Eigen::Index kept = 0;
     for (Eigen::Index i = 0; i < half.cols(); ++i)
-      if (half(2, i) > kSphereCenter.z()) {
-        upper.conservativeResize(3, upper.cols() + 1);
-        upper.col(upper.cols() - 1) = half.col(i);
-      }
+      if (half(2, i) > kSphereCenter.z()) upper.col(kept++) = half.col(i);
+    upper.conservativeResize(3, kept);
     const est::RegistrationResult cap = register_shape(upper, upper, method, rng);
     ASSERT_EQ(cap.degeneracy.free_rotation_axes.size(), 3u) << est::to_string(method);
     for (std::size_t k = 0; k < 3; ++k) {
@@ -602,7 +601,8 @@ TEST(Icp, ResultsDoNotDependOnTheThreadCount) {
     o.loss = rotkit::parse_robust_loss("huber:0.01");
     o.threads = 1;
     const est::RegistrationResult one = est::register_point_clouds(pair.source, pair.target, o);
-    for (int threads : {2, 7}) {
+    // Under the sanitizers 7 threads only (tests/monte_carlo.h): more threads than blocks of some passes.
+    for (int threads : rotkit_test::kSanitized ? std::vector<int>{7} : std::vector<int>{2, 7}) {
       o.threads = threads;
       const est::RegistrationResult many = est::register_point_clouds(pair.source, pair.target, o);
       EXPECT_EQ(many.rotation, one.rotation) << threads;

@@ -41,12 +41,17 @@ find_package(ZLIB)
 
 # UBSan stops at the first finding (a finding that only prints would not be a
 # crash for libFuzzer).
-set(ROTKIT_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+# Without UBSan's object-size check, as scripts/sanitize.sh explains (ASan
+# checks those accesses exactly).
+set(ROTKIT_FUZZ_SANITIZERS -fsanitize=address,undefined -fno-sanitize=object-size -fno-sanitize-recover=undefined)
 
 file(GLOB ROTKIT_FUZZ_LIB_SOURCES
      ${ROTKIT_FUZZ_ROOT}/core/src/*.cpp
      ${ROTKIT_FUZZ_ROOT}/data/src/*.cpp
      ${ROTKIT_FUZZ_ROOT}/data/src/formats/*.cpp)
+# data's synthetic-data generators read no input (and nothing here links
+# them): not compiled, a tenth of this build.
+list(FILTER ROTKIT_FUZZ_LIB_SOURCES EXCLUDE REGEX "/data/src/synthetic\\.cpp$")
 add_library(rotkit_fuzz_libs STATIC ${ROTKIT_FUZZ_LIB_SOURCES} fuzz_targets.cpp)
 target_include_directories(rotkit_fuzz_libs PUBLIC
     ${ROTKIT_FUZZ_ROOT}/core/include

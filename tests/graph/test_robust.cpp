@@ -108,7 +108,12 @@ void check_forty_percent_outliers(int views, double p, std::uint64_t seed) {
 TEST(GraphRobust, FortyPercentOutliersBarelyMoveTheMedianError) {
   // The target graph (n = 1000, p = 0.05) scaled down for the CI budget;
   // DISABLED_FortyPercentOutliersOnTheIssuesGraph runs the full size.
-  check_forty_percent_outliers(300, 0.12, 11);
+  // Under the sanitizers (tests/monte_carlo.h) half the views at the same degree.
+  if (rotkit_test::kSanitized) {
+    check_forty_percent_outliers(150, 0.24, 11);
+  } else {
+    check_forty_percent_outliers(300, 0.12, 11);
+  }
 }
 
 TEST(GraphRobust, DISABLED_FortyPercentOutliersOnTheIssuesGraph) { check_forty_percent_outliers(1000, 0.05, 12); }
@@ -511,7 +516,9 @@ TEST(GraphRobust, GncTlsFlagsThePlantedOutliersOfThePythonCase) {
 // this on most graphs (up to 333 wrong flags of 2000, errors near 180 deg,
 // while reporting converged).
 TEST(GraphRobust, GncTlsFlagsPlantedOutliersUpToFortyPercent) {
-  for (int k = 0; k < 10; ++k) {
+  // Under the sanitizers (tests/monte_carlo.h) graphs 0, 4 and 8: 60, 120 and
+  // 180 views at 20, 30 and 40% outliers.
+  for (int k = 0; k < 10; k += rotkit_test::kSanitized ? 4 : 1) {
     const int views = 60 + 15 * k;
     const double fraction = 0.2 + 0.1 * (k % 3);
     const std::uint64_t seed = 100 + k;
@@ -546,7 +553,9 @@ TEST(GraphRobust, DISABLED_PlantedOutliersOnNinetyGraphs) {
 // outliers still leave a determined view tens of degrees off or hit the
 // iteration limit; these 10 are not among them.
 TEST(GraphRobust, L1IrlsFlagsPlantedOutliersUpToFortyPercent) {
-  for (int k = 0; k < 10; ++k) {
+  // Under the sanitizers (tests/monte_carlo.h) graphs 0, 4 and 8: 60, 120 and
+  // 180 views at 20, 30 and 40% outliers.
+  for (int k = 0; k < 10; k += rotkit_test::kSanitized ? 4 : 1) {
     const int views = 60 + 15 * k;
     const double fraction = 0.2 + 0.1 * (k % 3);
     const std::uint64_t seed = 100 + k;

@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "monte_carlo.h"
 #include "graph_test_util.h"
 #include "rotkit/core/projection.h"
 #include "rotkit/graph/methods.h"
@@ -97,7 +98,9 @@ TEST(GraphSpectral, NoisyAnswerMatchesADenseGeneralizedEigensolver) {
 // dense reference.
 TEST(GraphSpectral, LongCycleThroughShiftInvertMatchesTheDenseReference) {
   std::mt19937_64 rng(7);
-  const int n = 200;
+  // 120 views under the sanitizers (tests/monte_carlo.h): the dense reference
+  // (a 3n x 3n eigensolver in -O0 test code) was most of this test's cost.
+  const int n = rotkit_test::kSanitized ? 120 : 200;
   const PlantedGraph g = planted_graph(cycle_pairs(n), contiguous_ids(n), 0.05, rng);
   const GraphResult r = average_graph(g.graph, "spectral");
   ASSERT_TRUE(r.converged);
