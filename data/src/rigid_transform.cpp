@@ -9,6 +9,7 @@
 #include "rotkit/core/error.h"
 #include "rotkit/core/projection.h"
 #include "rotkit/data/number_table.h"
+#include "rotkit/data/rotation_writer.h"
 
 namespace rotkit {
 namespace data {
@@ -22,6 +23,33 @@ void check_rigid_last_row(const double last_row[4]) {
                        format_number(last_row[1]) + " " + format_number(last_row[2]) + " " +
                        format_number(last_row[3]));
   }
+}
+
+Eigen::Matrix4d to_matrix(const RigidTransform& transform) {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m.topLeftCorner<3, 3>() = transform.rotation;
+  m.topRightCorner<3, 1>() = transform.translation;
+  return m;
+}
+
+void write_rigid_transform(std::ostream& out, const RigidTransform& transform, const std::string& comment) {
+  if (!transform.rotation.allFinite() || !transform.translation.allFinite())
+    throw InvalidInput("write_rigid_transform: the transform is not finite");
+  if (!is_rotation(transform.rotation, kRotationTolerance))
+    throw InvalidInput("write_rigid_transform: the rotation block is not a rotation matrix (within kRotationTolerance, as the reader checks)");
+  std::string text;
+  if (!comment.empty()) {
+    std::string line = comment;
+    std::replace(line.begin(), line.end(), '\n', ' ');
+    std::replace(line.begin(), line.end(), '\r', ' ');
+    text += "# " + line + "\n";
+  }
+  const Eigen::Matrix4d m = to_matrix(transform);
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) text += (c ? " " : "") + format_exact(m(r, c));
+    text += "\n";
+  }
+  out << text;
 }
 
 RigidTransform read_rigid_transform(const std::string& path) {

@@ -1,8 +1,9 @@
 // read_rigid_transform (rotkit register --init): the 4x4, 3x4 and KITTI-line
 // layouts against the matrix they were written from, and every refusal with
-// its FILE:LINE.
+// its FILE:LINE; write_rigid_transform (rotkit register -o) read back by it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
@@ -14,6 +15,7 @@
 #include "rotkit/data/rigid_transform.h"
 
 using rotkit::data::read_rigid_transform;
+using rotkit::data::write_rigid_transform;
 using rotkit_data_test::error_of;
 using rotkit_data_test::write_text;
 
@@ -82,6 +84,42 @@ TEST(RigidTransform, WrongCountsRowsAndBlocksSayFileAndLine) {
     EXPECT_EQ(e.rfind(path + ":" + c.expected, 0), 0u) << c.text << "\n-> " << e;
   }
   EXPECT_THROW(read_rigid_transform(rotkit_data_test::scratch("no_such_transform.txt")), rotkit::InvalidInput);
+}
+
+TEST(RigidTransform, WrittenTransformsReadBack) {
+  std::mt19937_64 rng(43);
+  for (int k = 0; k < 40; ++k) {
+    rotkit::data::RigidTransform x;
+    // Random rotations, and the hard ones: identity, near identity, near and at pi.
+    const double angle = k == 0 ? 0.0 : k == 1 ? 1e-9 : k == 2 ? rotkit_data_test::kPi : k == 3 ? rotkit_data_test::kPi - 1e-9 : 0.0;
+    x.rotation = k < 4 ? Eigen::AngleAxisd(angle, Eigen::Vector3d(1, -2, 3).normalized()).toRotationMatrix()
+                       : rotkit::uniform_rotation(rng).toRotationMatrix();
+    // Translations with digits a fixed precision would lose, and -0.
+    x.translation = Eigen::Vector3d(std::ldexp(1.0, k - 20) / 3.0, -0.1 * k, k == 5 ? -0.0 : 1e12 + 0.5);
+    std::ostringstream out;
+    write_rigid_transform(out, x, k % 2 ? "rotkit register: a comment\nover two lines" : "");
+    const std::string text = out.str();
+    // Four lines of four numbers after the optional comment, the last 0 0 0 1.
+    EXPECT_NE(text.find("\n0 0 0 1\n"), std::string::npos) << text;
+    EXPECT_EQ(std::count(text.begin(), text.end(), '\n'), k % 2 ? 5 : 4) << text;
+    const rotkit::data::RigidTransform y = read_rigid_transform(write_text("written_rt.txt", text));
+    EXPECT_EQ(y.translation, x.translation) << k;  // shortest round-trip digits: exact
+    EXPECT_LT((y.rotation - x.rotation).cwiseAbs().maxCoeff(), 1e-15) << k;  // the reader's projection: a few ulps
+    EXPECT_EQ(rotkit::data::to_matrix(y).row(3), Eigen::RowVector4d(0, 0, 0, 1));
+  }
+}
+
+TEST(RigidTransform, WriterRefusesWhatTheReaderWouldAndWritesNothing) {
+  rotkit::data::RigidTransform bad;
+  bad.translation.x() = std::nan("");
+  std::ostringstream out;
+  EXPECT_NE(error_of([&] { write_rigid_transform(out, bad); }).find("not finite"), std::string::npos);
+  bad = {};
+  bad.rotation(2, 2) = -1.0;  // a reflection
+  EXPECT_NE(error_of([&] { write_rigid_transform(out, bad); }).find("not a rotation"), std::string::npos);
+  bad.rotation = 2.0 * Eigen::Matrix3d::Identity();
+  EXPECT_THROW(write_rigid_transform(out, bad), rotkit::InvalidInput);
+  EXPECT_TRUE(out.str().empty());
 }
 
 }  // namespace
