@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iostream>
 #include <limits>
 #include <map>
 #include <random>
@@ -741,6 +742,176 @@ TEST(RealData, BunnyScansRegisterFromIdentity) {
     const Eigen::Vector3d w = rotkit::so3::log(r.rotation);
     EXPECT_NEAR(w.norm(), 34.0 * kDegree, 3.0 * kDegree) << r.method;
     EXPECT_GT(std::abs(w.normalized().y()), 0.99) << r.method;
+  }
+}
+
+
+// ---- generalized ICP's covariance models ----
+
+/// The blob with `share` x n uniform outliers in its (10% grown) bounding box,
+/// drawn independently for each cloud (as the benchmark's outlier condition).
+Eigen::Matrix3Xd with_outliers(const Eigen::Matrix3Xd& p, double share, std::mt19937_64& rng) {
+  const Eigen::Vector3d lo = 1.1 * p.rowwise().minCoeff(), hi = 1.1 * p.rowwise().maxCoeff();
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const Eigen::Index extra = static_cast<Eigen::Index>(share * static_cast<double>(p.cols()));
+  Eigen::Matrix3Xd out(3, p.cols() + extra);
+  out.leftCols(p.cols()) = p;
+  for (Eigen::Index i = 0; i < extra; ++i) out.col(p.cols() + i) = lo + draw_xyz(u, rng).cwiseProduct(hi - lo);
+  return out;
+}
+
+TEST(GicpCovariance, RegistryNamesEveryModelAndTheDefaultFirst) {
+  const auto& models = est::gicp_covariance_models();
+  ASSERT_GE(models.size(), 3u);
+  EXPECT_EQ(models.front().model, est::RegistrationOptions().gicp_covariance);
+  for (const est::GicpCovarianceInfo& m : models) {
+    EXPECT_EQ(&est::gicp_covariance_model(m.name), &m);
+    EXPECT_STREQ(est::to_string(m.model), m.name);
+  }
+  try {
+    est::gicp_covariance_model("Plane");
+    ADD_FAILURE() << "a wrong name accepted";
+  } catch (const rotkit::InvalidInput& e) {
+    for (const est::GicpCovarianceInfo& m : models) EXPECT_NE(std::string(e.what()).find(m.name), std::string::npos);
+  }
+  est::RegistrationOptions o;
+  o.method = est::RegistrationMethod::generalized;
+  o.gicp_covariance = static_cast<est::GicpCovariance>(99);
+  std::mt19937_64 rng(30);
+  const rotkit::PointCloud a = cloud(blob(200, rng));
+  EXPECT_THROW(est::register_point_clouds(a, a, o), rotkit::InvalidInput);
+}
+
+// 15% outliers at 60 degrees: Segal's plane model (every neighbourhood made a
+// plane, an outlier's too) pulls as hard towards an outlier as towards the
+// surface; the default model recovers the transform about every axis.
+TEST(GicpCovariance, DefaultRecoversSixtyDegreesWithFifteenPercentOutliers) {
+  std::mt19937_64 rng(31);
+  const int axes = rotkit_test::kSanitized ? 1 : 4;
+  int plane_recovered = 0;
+  for (int k = 0; k < axes; ++k) {
+    const Eigen::Matrix3d r = rotation_of(60.0, uniform_direction(rng));
+    const Eigen::Vector3d t(0.1, -0.06, 0.04);
+    Pair pair = make_pair(blob(1500, rng), blob(1500, rng), r, t, 0.01, rng);
+    pair.source.points = with_outliers(pair.source.points, 0.15, rng);
+    pair.target.points = with_outliers(pair.target.points, 0.15, rng);
+    est::RegistrationOptions o;
+    o.method = est::RegistrationMethod::generalized;
+    o.max_correspondence_distance = 0.2;
+    const est::RegistrationResult res = est::register_point_clouds(pair.source, pair.target, o);
+    expect_proper_result(res);
+    EXPECT_LT(angle_between(res.rotation, r), 1.0 * kDegree) << "axis " << k;
+    EXPECT_LT((res.translation - t).norm(), 0.02) << "axis " << k;
+    o.gicp_covariance = est::GicpCovariance::plane;
+    const est::RegistrationResult plane = est::register_point_clouds(pair.source, pair.target, o);
+    plane_recovered += angle_between(plane.rotation, r) < 1.0 * kDegree;
+  }
+  std::cout << "plane model: " << plane_recovered << " of " << axes << " recovered\n";
+}
+
+// The plane model is Segal et al.'s (2009) cost, eq. (2) with C = U diag(eps, 1, 1) U^T
+// from each point's normal: with normals given on both clouds, its answer is a
+// minimum of sum_i d_i^T (C_q + R C_s R^T)^-1 d_i, d_i = q_j - (R s_i + t), over
+// the nearest neighbours at the answer (the matrices at the answer), evaluated
+// here by brute force and perturbed along each of the six tangent directions.
+TEST(GicpCovariance, PlaneModelMinimisesSegalsCost) {
+  std::mt19937_64 rng(33);
+  const Eigen::Matrix3d r = rotation_of(8.0, Eigen::Vector3d(1, 0.5, -1));
+  const Eigen::Vector3d t(0.03, -0.02, 0.05);
+  Pair pair = make_pair(blob(600, rng), blob(600, rng), r, t, 0.002, rng);
+  pair.source.normals = est::estimate_normals(pair.source.points, 12);
+  pair.target.normals = est::estimate_normals(pair.target.points, 12);
+  est::RegistrationOptions o;
+  o.method = est::RegistrationMethod::generalized;
+  o.gicp_covariance = est::GicpCovariance::plane;
+  o.max_correspondence_distance = 0.3;
+  o.max_iterations = 200;
+  o.relative_rmse = 0.0;  // stop on the step alone: at a stationary point
+  o.rotation_tolerance = o.translation_tolerance = 1e-10;
+  const est::RegistrationResult res = est::register_point_clouds(pair.source, pair.target, o);
+  ASSERT_TRUE(res.converged);
+  constexpr double eps = 1e-3;
+  auto segal = [](const Eigen::Vector3d& n) { return Eigen::Matrix3d(Eigen::Matrix3d::Identity() - (1.0 - eps) * n * n.transpose()); };
+  // The correspondences at the answer, by brute force.
+  std::vector<std::pair<Eigen::Index, Eigen::Index>> pairs;
+  for (Eigen::Index i = 0; i < pair.source.points.cols(); ++i) {
+    const Eigen::Vector3d moved = res.rotation * pair.source.points.col(i) + res.translation;
+    Eigen::Index best = 0;
+    (pair.target.points.colwise() - moved).colwise().squaredNorm().minCoeff(&best);
+    if ((pair.target.points.col(best) - moved).norm() < o.max_correspondence_distance) pairs.emplace_back(i, best);
+  }
+  // The information matrices at the answer, held fixed as Segal's iteration
+  // holds them over a step (its fixed point is where that cost is stationary).
+  std::vector<Eigen::Matrix3d> information;
+  for (const auto& [i, j] : pairs) {
+    const Eigen::Matrix3d c = segal(pair.target.normals.col(j).normalized()) +
+                              res.rotation * segal(pair.source.normals.col(i).normalized()) * res.rotation.transpose();
+    information.push_back(c.inverse());
+  }
+  auto cost = [&](const Eigen::Matrix3d& rr, const Eigen::Vector3d& tt) {
+    double e = 0.0;
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      const auto [i, j] = pairs[k];
+      const Eigen::Vector3d d = pair.target.points.col(j) - (rr * pair.source.points.col(i) + tt);
+      e += d.dot(information[k] * d);
+    }
+    return e;
+  };
+  const double at_answer = cost(res.rotation, res.translation);
+  for (int k = 0; k < 6; ++k) {
+    for (double h : {-1e-4, 1e-4}) {
+      Eigen::Matrix<double, 6, 1> xi = Eigen::Matrix<double, 6, 1>::Zero();
+      xi(k) = h;
+      const Eigen::Matrix3d rr = res.rotation * rotkit::so3::exp(Eigen::Vector3d(xi.head<3>()));
+      const Eigen::Vector3d tt = res.translation + res.rotation * xi.tail<3>();
+      EXPECT_GE(cost(rr, tt), at_answer * (1.0 - 1e-9)) << "direction " << k << " step " << h;
+    }
+  }
+  EXPECT_LT(angle_between(res.rotation, r), 0.5 * kDegree);
+}
+
+// Neighbourhoods with no spread (coincident points), on a line, or exactly
+// flat: every model gives a finite answer or a DegenerateInput, never a NaN.
+TEST(GicpCovariance, DegenerateNeighbourhoodsNeverMakeANaN) {
+  std::mt19937_64 rng(32);
+  std::vector<Eigen::Matrix3Xd> shapes;
+  {
+    const Eigen::Matrix3Xd few = blob(40, rng);  // each point 25 times: a neighbourhood of k = 20 is one point
+    Eigen::Matrix3Xd stacked(3, 40 * 25);
+    for (int i = 0; i < 40 * 25; ++i) stacked.col(i) = few.col(i / 25);
+    shapes.push_back(stacked);
+  }
+  {
+    Eigen::Matrix3Xd line(3, 300);
+    for (int i = 0; i < 300; ++i) line.col(i) = Eigen::Vector3d(0.01 * i, 0.02 * i, -0.005 * i);
+    shapes.push_back(line);
+  }
+  {
+    Eigen::Matrix3Xd grid(3, 400);
+    for (int i = 0; i < 400; ++i) grid.col(i) = Eigen::Vector3d(0.05 * (i % 20), 0.05 * (i / 20), 0.0);
+    shapes.push_back(grid);
+  }
+  shapes.push_back(Eigen::Matrix3Xd::Constant(3, 50, 0.5));  // one point, 50 times
+  for (std::size_t s = 0; s < shapes.size(); ++s) {
+    for (const est::GicpCovarianceInfo& m : est::gicp_covariance_models()) {
+      est::RegistrationOptions o;
+      o.method = est::RegistrationMethod::generalized;
+      o.gicp_covariance = m.model;
+      o.initial_rotation = rotation_of(2.0, Eigen::Vector3d(1, 2, 3));
+      o.max_correspondence_distance = 1.0;
+      try {
+        const est::RegistrationResult res =
+            est::register_point_clouds(cloud(shapes[s]), cloud(shapes[s]), o);
+        EXPECT_TRUE(res.rotation.allFinite() && res.translation.allFinite()) << m.name << " shape " << s;
+        expect_proper_result(res);
+        EXPECT_TRUE(std::isfinite(res.inlier_rmse)) << m.name << " shape " << s;
+        if (res.has_covariance) {
+          EXPECT_TRUE(res.covariance.allFinite()) << m.name << " shape " << s;
+        }
+      } catch (const rotkit::DegenerateInput&) {
+        // a clear refusal is fine
+      }
+    }
   }
 }
 

@@ -107,6 +107,119 @@ Eigen::Matrix3d orthonormalized(const Eigen::Matrix3d& r) {
   return so3::quat_from_matrix(r).normalized().toRotationMatrix();
 }
 
+/// The raw model's covariances (Open3D's EstimateCovariances): each
+/// neighbourhood's own C = U diag(l1, l2, l3) U^T, so that a surface point
+/// pulls along its normal while a scattered neighbourhood (an outlier's,
+/// spread in every direction over a large volume) pulls weakly in all of
+/// them: its information C^-1 is small. Floors keep it invertible without
+/// changing that: l1, l2 >= kGicpEpsilon x l3 (Segal's ratio: a flat
+/// neighbourhood is a plane of thickness eps, not a singular one), and l3 >=
+/// kGicpEpsilon x the cloud's median l3 (a cluster of near-coincident points
+/// does not get an information thousands of times the typical one); a
+/// neighbourhood with no spread at all (fewer than 3 points, or coincident)
+/// gets the isotropic median l3 I. With `kappa` given: 2 x the median floored
+/// l1, the information's scale that makes r^T M r the squared distance along a
+/// shared normal for a typical pair (data units, as the plane model's: the
+/// loss scale and the gate's cost keep their meaning; a constant scale does
+/// not move the minimum).
+std::vector<Eigen::Matrix3d> floored_covariances(const std::vector<Eigen::Matrix3d>& raw, double* kappa) {
+  const std::size_t n = raw.size();
+  std::vector<Eigen::Vector3d> values(n);
+  std::vector<Eigen::Matrix3d> vectors(n);
+  std::vector<double> largest;
+  largest.reserve(n);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+  for (std::size_t i = 0; i < n; ++i) {
+    eigen.computeDirect(raw[i]);
+    values[i] = eigen.eigenvalues().cwiseMax(0.0);
+    vectors[i] = eigen.eigenvectors();
+    if (!values[i].allFinite() || !vectors[i].allFinite()) values[i].setZero();
+    if (values[i](2) > 0.0) largest.push_back(values[i](2));
+  }
+  auto median_of = [](std::vector<double>& v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+  };
+  double typical = median_of(largest);
+  if (!(typical > 0.0)) typical = 1.0;  // no neighbourhood has any spread: isotropic unit covariances
+  std::vector<Eigen::Matrix3d> out(n);
+  std::vector<double> smallest(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(values[i](2) > 0.0)) {
+      out[i] = typical * Eigen::Matrix3d::Identity();
+      smallest[i] = typical;
+      continue;
+    }
+    Eigen::Vector3d l = values[i];
+    l(2) = std::max(l(2), kGicpEpsilon * typical);
+    l(0) = std::max(l(0), kGicpEpsilon * l(2));
+    l(1) = std::max(l(1), kGicpEpsilon * l(2));
+    out[i] = vectors[i] * l.asDiagonal() * vectors[i].transpose();
+    smallest[i] = l(0);
+  }
+  if (kappa) {
+    const double m = median_of(smallest);
+    *kappa = m > 0.0 ? 2.0 * m : 1.0;
+  }
+  return out;
+}
+
+/// The planarity model's test of a planar neighbourhood: l1 < kPlanarRatio l2.
+/// Measured over the benchmark's basin of convergence (30 random axes, 30 to
+/// 120 degrees, 3000 points; bench/registration): 0.1 left creases and crop
+/// edges volumetric and lost partial-overlap cases (22 of 30 at 30 degrees
+/// against the plane model's 30), 0.5 left outliers planar (21 of 30 at 60
+/// degrees against 29); 0.2 with the size test below matched or beat the
+/// plane model in every cell.
+constexpr double kPlanarRatio = 0.2;
+
+/// The planarity-aware model: Segal's plane C = U diag(eps, 1, 1) U^T for a
+/// neighbourhood that is planar (l1 < kPlanarRatio l2) or no larger than the
+/// cloud's typical one (l3 <= the median l3: a surface's crease or edge is
+/// not an outlier); otherwise, a volumetric neighbourhood larger than a
+/// surface patch (an outlier's, reaching across the gaps between scattered
+/// points), its own covariance in units of the typical l3 (the plane model's
+/// in-plane scale 1), eigenvalues floored at eps. An outlier then pulls with
+/// an information ~ median l3 / its spread in every direction, against a
+/// surface point's 1 / eps along its normal, instead of as hard as a surface
+/// point (the plane model's weakness with outliers); surface points keep
+/// Segal's model exactly. Fewer than 3 neighbours or coincident ones: the
+/// isotropic I (no direction known), as the plane model's zero normal.
+std::vector<Eigen::Matrix3d> planarity_covariances(const std::vector<Eigen::Matrix3d>& raw) {
+  const std::size_t n = raw.size();
+  std::vector<Eigen::Vector3d> values(n);
+  std::vector<Eigen::Matrix3d> vectors(n);
+  std::vector<double> largest;
+  largest.reserve(n);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+  for (std::size_t i = 0; i < n; ++i) {
+    eigen.computeDirect(raw[i]);
+    values[i] = eigen.eigenvalues().cwiseMax(0.0);
+    vectors[i] = eigen.eigenvectors();
+    if (!values[i].allFinite() || !vectors[i].allFinite()) values[i].setZero();
+    if (values[i](2) > 0.0) largest.push_back(values[i](2));
+  }
+  double typical = 0.0;
+  if (!largest.empty()) {
+    std::nth_element(largest.begin(), largest.begin() + static_cast<std::ptrdiff_t>(largest.size() / 2), largest.end());
+    typical = largest[largest.size() / 2];
+  }
+  std::vector<Eigen::Matrix3d> out(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d& l = values[i];
+    if (!(l(2) > 0.0) || !(l(1) > 1e-12 * l(2))) {  // coincident, or on a line (no normal, as pca_normals)
+      out[i].setIdentity();
+      continue;
+    }
+    const bool planar = l(0) < kPlanarRatio * l(1) || !(l(2) > typical);
+    const Eigen::Vector3d shape =
+        planar ? Eigen::Vector3d(kGicpEpsilon, 1.0, 1.0) : Eigen::Vector3d((l / typical).cwiseMax(kGicpEpsilon));
+    out[i] = vectors[i] * shape.asDiagonal() * vectors[i].transpose();
+  }
+  return out;
+}
+
 /// One ICP run on one voxel level.
 class LevelSolver {
  public:
@@ -141,7 +254,18 @@ class LevelSolver {
       pca_normals(target_, tree_, options.normal_neighbors, workers, &target_normals_, nullptr, &target_centroids_);
       target_normals_ready_ = true;
     }
-    if (method_ == RegistrationMethod::generalized) {
+    if (method_ == RegistrationMethod::generalized && options.gicp_covariance != GicpCovariance::plane) {
+      // The neighbourhoods' own covariances, whatever normals the clouds bring.
+      std::vector<Eigen::Matrix3d> raw;
+      Eigen::Matrix3Xd unused;
+      const bool planarity = options.gicp_covariance == GicpCovariance::planarity;
+      pca_normals(target_, tree_, options.normal_neighbors, workers, &unused, nullptr, nullptr, 0.0, &raw);
+      target_covariances_ = planarity ? planarity_covariances(raw) : floored_covariances(raw, &kappa_);
+      const KdTree source_tree(source_);
+      pca_normals(source_, source_tree, options.normal_neighbors, workers, &unused, nullptr, nullptr, 0.0, &raw);
+      source_covariances_ = planarity ? planarity_covariances(raw) : floored_covariances(raw, nullptr);
+      if (planarity) kappa_ = 2.0 * kGicpEpsilon;  // the plane model's scale (see accumulate)
+    } else if (method_ == RegistrationMethod::generalized) {
       if (source.has_normals()) {
         source_normals_ = unit_normals(permuted(source.normals, source_order_));
       } else {
@@ -418,6 +542,14 @@ class LevelSolver {
               break;
             }
             case RegistrationMethod::generalized: {
+              Eigen::Matrix3d information;
+              if (!target_covariances_.empty()) {
+                // The raw model: cov(r') = R^T C_q R + C_s (both floored,
+                // so the sum is positive definite), M scaled by kappa_.
+                const Eigen::Matrix3d combined = rotation_t * target_covariances_[j] * rotation +
+                                                 source_covariances_[i];
+                information = kappa_ * combined.inverse();
+              } else {
               // Segal's C = I - (1 - eps) n n^T on both sides, the target's
               // rotated into the source frame; M scaled by 2 eps so that
               // r^T M r is the squared distance along a shared normal (data
@@ -427,7 +559,8 @@ class LevelSolver {
               const Eigen::Vector3d c = source_normals_.col(static_cast<Eigen::Index>(i));
               const Eigen::Matrix3d combined = 2.0 * Eigen::Matrix3d::Identity() -
                                                (1.0 - kGicpEpsilon) * (a * a.transpose() + c * c.transpose());
-              const Eigen::Matrix3d information = (2.0 * kGicpEpsilon) * combined.inverse();
+              information = (2.0 * kGicpEpsilon) * combined.inverse();
+              }
               const Eigen::Vector3d r = rotation_t * (q - moved);
               const double r2 = r.dot(information * r);
               if (robust) w = loss.weight(r2);
@@ -574,6 +707,10 @@ class LevelSolver {
   Eigen::Vector3d source_reference_, target_reference_;
   double source_radius_ = 1.0;
   Eigen::Matrix3Xd target_normals_, source_normals_;
+  /// The raw model's floored covariances (empty for the plane model) and
+  /// the scale of its information matrices.
+  std::vector<Eigen::Matrix3d> target_covariances_, source_covariances_;
+  double kappa_ = 1.0;
   /// Where each estimated target normal was fitted (the target points
   /// themselves when the normals were given).
   Eigen::Matrix3Xd target_centroids_;

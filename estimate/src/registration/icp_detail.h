@@ -83,9 +83,13 @@ std::vector<std::uint32_t> morton_order(const Eigen::Matrix3Xd& points);
 /// (and where its normal is the surface's: on a curved surface the PCA
 /// normal is the one at the centroid, not at the query point).
 /// `max_radius` > 0: only those of the k nearest within it (a hybrid search).
+/// `covariances` (optional, resized to the points' count, zero where not
+/// computed): each neighbourhood's covariance sum (p - mean)(p - mean)^T / k,
+/// zero for fewer than 3 neighbours.
 void pca_normals(const Eigen::Matrix3Xd& points, const KdTree& tree, int neighbors, int workers,
                  Eigen::Matrix3Xd* normals, const std::vector<std::uint32_t>* indices = nullptr,
-                 Eigen::Matrix3Xd* centroids = nullptr, double max_radius = 0.0);
+                 Eigen::Matrix3Xd* centroids = nullptr, double max_radius = 0.0,
+                 std::vector<Eigen::Matrix3d>* covariances = nullptr);
 
 /// The 6x6 Gauss-Newton system of the ICP cost in the right tangent
 /// xi = (e, d) of the header (R exp(e), t + R d), over the final correspondences.

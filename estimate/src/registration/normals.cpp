@@ -23,10 +23,13 @@ namespace {
 // 3x3 eigen-solver (exact up to rounding for a symmetric 3x3; its smallest
 // eigenvector is accurate when the smallest eigenvalue is separated, which
 // is when the normal is defined at all).
+// `covariance_out` (optional): the neighbourhood's covariance, sum d d^T / k
+// (zero for fewer than 3 neighbours).
 Eigen::Vector3d neighbourhood_normal(const Eigen::Matrix3Xd& points, const std::vector<std::uint32_t>& neighbours,
-                                     Eigen::Vector3d& mean) {
+                                     Eigen::Vector3d& mean, Eigen::Matrix3d* covariance_out) {
   const std::size_t k = neighbours.size();
   mean = k ? Eigen::Vector3d(points.col(neighbours[0])) : Eigen::Vector3d::Zero();
+  if (covariance_out) covariance_out->setZero();
   if (k < 3) return Eigen::Vector3d::Zero();
   mean.setZero();
   for (std::uint32_t j : neighbours) mean += points.col(j);
@@ -36,6 +39,7 @@ Eigen::Vector3d neighbourhood_normal(const Eigen::Matrix3Xd& points, const std::
     const Eigen::Vector3d d = points.col(j) - mean;
     covariance.noalias() += d * d.transpose();
   }
+  if (covariance_out) *covariance_out = covariance / static_cast<double>(k);
   if (!(covariance.trace() > 0.0)) return Eigen::Vector3d::Zero();  // coincident points
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
   eigen.computeDirect(covariance);
@@ -81,10 +85,11 @@ std::vector<std::uint32_t> morton_order(const Eigen::Matrix3Xd& points) {
 
 void pca_normals(const Eigen::Matrix3Xd& points, const KdTree& tree, int neighbors, int workers,
                  Eigen::Matrix3Xd* normals, const std::vector<std::uint32_t>* indices, Eigen::Matrix3Xd* centroids,
-                 double max_radius) {
+                 double max_radius, std::vector<Eigen::Matrix3d>* covariances) {
   const double max_squared = max_radius > 0.0 ? max_radius * max_radius : std::numeric_limits<double>::infinity();
   if (normals->cols() != points.cols()) normals->setZero(3, points.cols());
   if (centroids && centroids->cols() != points.cols()) *centroids = points;
+  if (covariances) covariances->assign(static_cast<std::size_t>(points.cols()), Eigen::Matrix3d::Zero());
   const std::size_t n = indices ? indices->size() : static_cast<std::size_t>(points.cols());
   const std::size_t k = static_cast<std::size_t>(neighbors);
   parallel_for(n, workers, [&](std::size_t begin, std::size_t end, int) {
@@ -100,7 +105,8 @@ void pca_normals(const Eigen::Matrix3Xd& points, const KdTree& tree, int neighbo
       while (within > 0 && distances[within - 1] > max_squared) --within;
       found.resize(within);
       Eigen::Vector3d mean;
-      normals->col(i) = neighbourhood_normal(points, found, mean);
+      normals->col(i) = neighbourhood_normal(points, found, mean,
+                                             covariances ? &(*covariances)[static_cast<std::size_t>(i)] : nullptr);
       if (centroids) centroids->col(i) = mean;
     }
   });

@@ -38,6 +38,35 @@ const RegistrationMethodInfo& registration_method(const std::string& name) {
   return lookup_in_registry(registration_methods(), name, "registration method");
 }
 
+const char* to_string(GicpCovariance model) {
+  switch (model) {
+    case GicpCovariance::plane: return "plane";
+    case GicpCovariance::planarity: return "planarity";
+    case GicpCovariance::raw: return "raw";
+  }
+  return "?";
+}
+
+const std::vector<GicpCovarianceInfo>& gicp_covariance_models() {
+  static const std::vector<GicpCovarianceInfo> table = {
+      {"planarity",
+       "planar neighbourhoods regularised to a plane (Segal et al. 2009), larger volumetric ones (outliers') "
+       "kept volumetric: they pull weakly",
+       GicpCovariance::planarity},
+      {"plane", "every neighbourhood regularised to a plane, C = U diag(eps, 1, 1) U^T (Segal et al. 2009, as PCL)",
+       GicpCovariance::plane},
+      {"raw",
+       "the neighbourhood's own covariance, eigenvalues floored (as Open3D's EstimateCovariances); loses partial "
+       "overlap",
+       GicpCovariance::raw},
+  };
+  return table;
+}
+
+const GicpCovarianceInfo& gicp_covariance_model(const std::string& name) {
+  return lookup_in_registry(gicp_covariance_models(), name, "generalized-ICP covariance model");
+}
+
 namespace {
 
 void check_cloud(const PointCloud& cloud, const char* which) {
@@ -76,6 +105,9 @@ void check_options(const RegistrationOptions& o) {
   if (!(o.rotation_tolerance >= 0.0) || !(o.translation_tolerance >= 0.0) || !(o.relative_rmse >= 0.0))
     bad("tolerances", "must be >= 0");
   if (o.normal_neighbors < 3) bad("normal_neighbors", "must be >= 3");
+  if (o.gicp_covariance != GicpCovariance::plane && o.gicp_covariance != GicpCovariance::raw &&
+      o.gicp_covariance != GicpCovariance::planarity)
+    bad("gicp_covariance", "is not a model of gicp_covariance_models()");
   if (!(o.degeneracy_threshold > 0.0 && o.degeneracy_threshold < 1.0))
     bad("degeneracy_threshold", "must be in (0, 1), got " + format_number(o.degeneracy_threshold));
   if (!(o.feature_radius >= 0.0) || !std::isfinite(o.feature_radius)) bad("feature_radius", "must be finite and >= 0");

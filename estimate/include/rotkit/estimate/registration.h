@@ -11,7 +11,12 @@
 //                   Gauss-Newton step per iteration (Low 2004).
 //   generalized     Segal, Haehnel & Thrun, "Generalized-ICP", RSS 2009: the
 //                   plane-to-plane Mahalanobis cost with per-point covariances
-//                   C = U diag(eps, 1, 1) U^T from k neighbours.
+//                   from k neighbours, by a model of gicp_covariance_models():
+//                   Segal's plane C = U diag(eps, 1, 1) U^T where the
+//                   neighbourhood is planar and volumetric ones kept
+//                   volumetric (the default), Segal's plane everywhere (as
+//                   PCL), or the raw neighbourhood covariance (as Open3D's
+//                   EstimateCovariances).
 //   global          FPFH features (Rusu, Blodow & Beetz, ICRA 2009) matched
 //                   between the clouds (mutual nearest neighbours in feature
 //                   space), a robust fit of the putative matches (RANSAC or
@@ -53,6 +58,24 @@ enum class RegistrationMethod { point_to_point, point_to_plane, generalized, glo
 /// "point-to-point", "point-to-plane", "generalized", "global".
 const char* to_string(RegistrationMethod method);
 
+/// The per-point covariances of generalized ICP (gicp_covariance_models()).
+///   planarity  Segal's plane for a planar neighbourhood (l1 < 0.2 l2 of its
+///              covariance's eigenvalues) or one no larger than the cloud's
+///              median (l3 <= median l3); a larger volumetric one (an
+///              outlier's) keeps its own covariance in units of that median,
+///              so it pulls weakly in every direction.
+///   plane      Segal et al. 2009 everywhere: C = U diag(eps, 1, 1) U^T from
+///              the normal (a cloud's own normals when it has them), eps = 1e-3.
+///   raw        the neighbourhood's covariance, eigenvalues floored at
+///              eps x the largest (and the largest at eps x the median).
+/// Measured over the benchmark's basin of convergence (bench/registration,
+/// 30 random axes, 3000 points): with 15% outliers at 60 degrees planarity
+/// recovered 29 of 30, plane 10, raw 28 (Open3D, raw covariances, 28); with
+/// partial overlap at 30 degrees planarity and plane 30, raw 0 (as Open3D);
+/// without outliers planarity matched plane at every angle. planarity and raw
+/// use the neighbourhoods of the points (not given normals).
+enum class GicpCovariance { planarity, plane, raw };
+
 /// The robust fit of the putative feature matches of the global method.
 enum class GlobalFit { ransac, gnc_tls };
 
@@ -92,9 +115,11 @@ struct RegistrationOptions {
   double relative_rmse = 1e-7;
 
   /// Neighbours of the PCA normals and of the generalized-ICP covariances
-  /// (C = I - (1 - 1e-3) n n^T from the normal; a cloud's own normals are
-  /// used when it has them, else they are estimated per level).
+  /// (the target's own normals are used for point-to-plane when it has them,
+  /// else they are estimated per level).
   int normal_neighbors = 20;
+  /// Generalized ICP's per-point covariance model (GicpCovariance).
+  GicpCovariance gicp_covariance = GicpCovariance::planarity;
 
   /// Global method: FPFH radius (0 = 5 x the coarsest voxel size, or 5% of
   /// the diagonal); the radius of the features' normals (estimate_normals'
@@ -252,6 +277,21 @@ struct RegistrationMethodInfo {
   RegistrationMethod method;
   bool needs_initial_guess;
 };
+
+/// One covariance model of generalized ICP: its name (the CLI's
+/// --gicp-covariance) and a summary for help texts.
+struct GicpCovarianceInfo {
+  const char* name;
+  const char* summary;
+  GicpCovariance model;
+};
+
+/// The covariance models, the default (RegistrationOptions) first.
+const std::vector<GicpCovarianceInfo>& gicp_covariance_models();
+/// The entry called `name`; InvalidInput naming the accepted ones otherwise.
+const GicpCovarianceInfo& gicp_covariance_model(const std::string& name);
+/// "planarity", "plane", "raw".
+const char* to_string(GicpCovariance model);
 
 /// The registry of methods, in the order of help texts.
 const std::vector<RegistrationMethodInfo>& registration_methods();
