@@ -52,6 +52,14 @@ std::string local_methods() {
   return method_names([](const RegistrationMethodInfo& m) { return m.needs_initial_guess; }, ", ");
 }
 
+// "plane (...), raw (...)": generalized ICP's covariance models from estimate's registry.
+std::string gicp_covariance_help() {
+  std::string out = "generalized ICP's per-point covariances: ";
+  const auto& table = estimate::gicp_covariance_models();
+  for (std::size_t i = 0; i < table.size(); ++i) out += std::string(i ? "; " : "") + table[i].name + ": " + table[i].summary;
+  return out;
+}
+
 std::vector<OptionSpec> options() {
   const estimate::RegistrationOptions defaults;
   return {
@@ -74,6 +82,7 @@ std::vector<OptionSpec> options() {
        "none"},
       {"--overlap", "F", "trimmed ICP: the fraction in (0, 1] of the correspondences kept, the closest",
        format_number(defaults.overlap)},
+      {"--gicp-covariance", "NAME", gicp_covariance_help(), to_string(defaults.gicp_covariance)},
       {"--max-iterations", "N", "ICP iterations per voxel level, >= 1", std::to_string(defaults.max_iterations)},
       {"--no-translation", "", "local methods: rotation only about the origin (t stays at the initial translation)",
        ""},
@@ -191,10 +200,7 @@ std::vector<std::string> read_warnings(const Cloud& c) {
 std::vector<double> vec(const Eigen::Vector3d& v) { return {v(0), v(1), v(2)}; }
 
 Matrix4d transform_of(const Eigen::Matrix3d& r, const Eigen::Vector3d& t) {
-  Matrix4d m = Matrix4d::Identity();
-  m.topLeftCorner<3, 3>() = r;
-  m.topRightCorner<3, 1>() = t;
-  return m;
+  return data::to_matrix(data::RigidTransform{r, t});
 }
 
 // 1-sigma of the covariance's diagonal: the rotation part (e) in degrees, the
@@ -307,6 +313,7 @@ std::string json_report(const Report& rep) {
   oj.add("loss", to_string(o.loss));
   oj.add("overlap", o.overlap);
   oj.add("max_iterations", o.max_iterations);
+  if (o.method == estimate::RegistrationMethod::generalized) oj.add("gicp_covariance", to_string(o.gicp_covariance));
   oj.add("translation", o.estimate_translation);
   j.add_raw("options", oj.str());
   j.add_raw("warnings", json_strings(r.warnings));
@@ -369,15 +376,10 @@ std::string text_report(const Report& rep) {
   return o;
 }
 
-std::string transform_file(const estimate::RegistrationResult& r) {
-  const Matrix4d t = transform_of(r.rotation, r.translation);
-  std::string out = std::string("# rotkit register ") + r.method +
-                    ": target = T * source, 4x4 row-major (reads back with --init)\n";
-  for (int row = 0; row < 4; ++row) {
-    for (int c = 0; c < 4; ++c) out += (c ? " " : "") + format_double(t(row, c));
-    out += "\n";
-  }
-  return out;
+void write_transform_file(std::ostream& out, const estimate::RegistrationResult& r) {
+  data::write_rigid_transform(out, data::RigidTransform{r.rotation, r.translation},
+                              std::string("rotkit register ") + r.method +
+                                  ": target = T * source, 4x4 row-major (reads back with --init)");
 }
 
 }  // namespace
@@ -450,6 +452,19 @@ int run_register(int argc, char** argv) {
   }
   o.overlap = args.get_double_in("--overlap", 0.0, 1.0, /*lo_open=*/true);
   o.max_iterations = static_cast<int>(args.get_int_in("--max-iterations", 1, 1000000));
+  if (args.has("--gicp-covariance")) {
+    const std::string model = args.get("--gicp-covariance");
+    const estimate::GicpCovarianceInfo* info = find_in_registry(estimate::gicp_covariance_models(), model);
+    if (info == nullptr) {
+      throw UsageError("--gicp-covariance must be " + registry_names(estimate::gicp_covariance_models(), " or ") +
+                       ", not " + cli_quote(model));
+    }
+    if (method.method != estimate::RegistrationMethod::generalized) {
+      throw UsageError("--gicp-covariance applies to --method generalized, not to --method " +
+                       std::string(method.name));
+    }
+    o.gicp_covariance = info->model;
+  }
   o.estimate_translation = !args.has("--no-translation");
   o.threads = static_cast<int>(args.get_int_in("--threads", 0, 4096));
   const bool json = args.has("--json");
@@ -482,7 +497,11 @@ int run_register(int argc, char** argv) {
   if (output) {
     // -o FILE takes the transform (or the JSON); the human report stays on
     // standard output unless -o is standard output itself.
-    output->stream() << (json ? text : transform_file(r));
+    if (json) {
+      output->stream() << text;
+    } else {
+      write_transform_file(output->stream(), r);
+    }
     if (!json && !output_to_stdout) std::cout << text;
     output->commit();
   } else {

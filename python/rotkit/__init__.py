@@ -65,7 +65,8 @@ Conventions (rotkit's CONVENTIONS.md):
   ``fitness``, ``inlier_rmse``, ``correspondences``, ``max_distance``,
   ``iterations``, ``converged``, ``covariance`` (6x6 over R exp(e), t + R d),
   ``degeneracy`` (free directions in words), ``coarse`` (global method) and
-  ``warnings``; ``registration_methods()`` lists the methods.
+  ``warnings``; ``registration_methods()`` lists the methods,
+  ``gicp_covariance_models()`` generalized ICP's covariance models (``gicp_covariance=``).
 
 Differences from scipy.spatial.transform.Rotation: scalar-first quaternions
 by default, canonical signs, Euler angles at gimbal lock reported rather
@@ -76,6 +77,7 @@ from ._rotkit import *  # noqa: F401,F403
 from ._rotkit import DegenerateInput, InvalidInput, ParseError  # noqa: F401
 from ._rotkit import GraphResult, average_graph, graph_methods, read_view_graph  # noqa: F401  (rotkit::graph)
 from ._rotkit import DegeneracyReport, RegistrationResult, register, registration_methods  # noqa: F401  (registration)
+from ._rotkit import gicp_covariance_models  # noqa: F401  (registration)
 from .evaluate import evaluate, read_trajectory  # noqa: F401,E402  (trajectory evaluation, the evo workflow)
 
 __version__ = "@PROJECT_VERSION@"

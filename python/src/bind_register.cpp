@@ -122,10 +122,7 @@ void set_initial_guess(const py::object& init, est::RegistrationOptions& o) {
 }
 
 Eigen::Matrix4d transform_of(const Eigen::Matrix3d& r, const Eigen::Vector3d& t) {
-  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
-  m.topLeftCorner<3, 3>() = r;
-  m.topRightCorner<3, 1>() = t;
-  return m;
+  return data::to_matrix(data::RigidTransform{r, t});
 }
 
 std::string registry_list(const char* last_separator) {
@@ -232,6 +229,18 @@ void bind_register(py::module_& m) {
     return out;
   }, "The registry of `rotkit register --method` (name, summary, needs_initial_guess), in the order of help texts.");
 
+  m.def("gicp_covariance_models", [] {
+    py::list out;
+    for (const est::GicpCovarianceInfo& model : est::gicp_covariance_models()) {
+      py::dict d;
+      d["name"] = model.name;
+      d["summary"] = model.summary;
+      out.append(d);
+    }
+    return out;
+  }, "The covariance models of generalized ICP (`rotkit register --gicp-covariance`, register(gicp_covariance=...)): "
+     "name and summary, the default first.");
+
   static const std::string doc =
       "Registers `source` onto `target` without known correspondences: the rigid transform with "
       "target ~ R source + t (the library call of `rotkit register`, same options, same answers). "
@@ -242,13 +251,14 @@ void bind_register(py::module_& m) {
       "[R | t], a pair (R, t) or the path of a file as `rotkit register --init` reads it. voxel: None, a size or sizes from coarse to fine (one ICP run each). "
       "max_distance: None (automatic) or the correspondence distance. loss: 'none' or 'NAME:SCALE', SCALE in "
       "data units. overlap: trimmed ICP's kept fraction in (0, 1]. translation=False: rotation only about the "
-      "origin (local methods). threads: 0 = every hardware thread. Returns a RegistrationResult; bad input "
+      "origin (local methods). gicp_covariance: None (the default model) or a name of gicp_covariance_models(), "
+      "method 'generalized' only. threads: 0 = every hardware thread. Returns a RegistrationResult; bad input "
       "raises InvalidInput (a ValueError) with the library's message, a bad file ParseError (FILE:LINE).";
   m.def("register", [](const py::handle& source_in, const py::handle& target_in, const py::object& method_in,
                        const py::object& init, const py::object& voxel, const py::object& max_distance,
                        const py::object& loss, const py::object& overlap, const py::object& max_iterations,
                        const py::object& translation_in, const py::object& threads, const py::object& source_format,
-                       const py::object& target_format) {
+                       const py::object& target_format, const py::object& gicp_covariance) {
     const std::string method_name = text(method_in, "method");
     const est::RegistrationMethodInfo* method = find_in_registry(est::registration_methods(), method_name);
     if (method == nullptr) {
@@ -266,6 +276,18 @@ void bind_register(py::module_& m) {
                          method->name);
     }
     set_initial_guess(init, o);
+    if (!gicp_covariance.is_none()) {
+      const std::string model = text(gicp_covariance, "gicp_covariance");
+      const est::GicpCovarianceInfo* info = find_in_registry(est::gicp_covariance_models(), model);
+      if (info == nullptr) {
+        throw InvalidInput("gicp_covariance must be " + registry_names(est::gicp_covariance_models(), " or ") +
+                           ", got " + quote_for_message(model));
+      }
+      if (method->method != est::RegistrationMethod::generalized) {
+        throw InvalidInput(std::string("gicp_covariance applies to method generalized, not to method ") + method->name);
+      }
+      o.gicp_covariance = info->model;
+    }
     if (!voxel.is_none()) {
       bool scalar = false;
       o.voxel_sizes = finite_values(voxel, "voxel", &scalar);
@@ -294,7 +316,7 @@ void bind_register(py::module_& m) {
      py::arg("overlap") = est::RegistrationOptions().overlap,
      py::arg("max_iterations") = est::RegistrationOptions().max_iterations, py::arg("translation") = true,
      py::arg("threads") = 0, py::arg("source_format") = py::none(), py::arg("target_format") = py::none(),
-     doc.c_str());
+     py::arg("gicp_covariance") = py::none(), doc.c_str());
 }
 
 }  // namespace python

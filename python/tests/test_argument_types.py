@@ -176,6 +176,7 @@ SIGNATURES = {
         "degrees": (False, FLAG), "weights": (False, FLAG), "times": (False, FLAG), "graph": ("auto", TEXT),
         "lenient": (False, FLAG), "tolerance": (1e-6, NUMBER)}),
     "registration_methods": (rotkit.registration_methods, {}),
+    "gicp_covariance_models": (rotkit.gicp_covariance_models, {}),
     "read_point_cloud": (rotkit.read_point_cloud, {"path": (XYZ, TEXT), "format": ("xyz", TEXT)}),
     "read_trajectory": (rotkit.read_trajectory, {"path": (TUM, TEXT), "format": ("tum", TEXT), "times": ("", TEXT),
                                                  "order": ORDER}),

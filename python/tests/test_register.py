@@ -157,6 +157,22 @@ class BadInput(unittest.TestCase):
             self.assertIsInstance(m["needs_initial_guess"], bool)
 
 
+    @needs_cli
+    def test_gicp_covariance_models_are_the_registry_of_the_command_line(self):
+        models = rotkit.gicp_covariance_models()
+        self.assertGreaterEqual(len(models), 3)
+        text = subprocess.run([CLI, "register", "--help"], capture_output=True, text=True, check=True).stdout
+        for m in models:
+            self.assertIn("%s: %s" % (m["name"], m["summary"]), text)
+        names = [m["name"] for m in models]
+        self.assertIn("plane", names)
+        self.refuses("gicp_covariance must be .*plane.*, got 'bogus'", self.src, self.tgt, method="generalized",
+                     gicp_covariance="bogus")
+        self.refuses("gicp_covariance applies to method generalized", self.src, self.tgt, method="point-to-plane",
+                     gicp_covariance="plane")
+        self.refuses("gicp_covariance", self.src, self.tgt, method="generalized", gicp_covariance=3)
+
+
 class Recovery(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -174,6 +190,11 @@ class Recovery(unittest.TestCase):
                 self.assertGreater(r.fitness, 0.99)
                 self.assertTrue(r.converged)
                 self.assertEqual(r.method, m["name"])
+                if m["name"] == "generalized":
+                    for model in rotkit.gicp_covariance_models():
+                        g = call(self.src, self.tgt, method="generalized", max_distance=0.3,
+                                 gicp_covariance=model["name"])
+                        self.assertLess(math.degrees(angle_between(g.matrix, TRUTH_R)), 0.1, model["name"])
                 # The result's views agree with each other.
                 np.testing.assert_allclose(r.matrix, r.rotation.as_matrix(), rtol=0, atol=1e-12)
                 self.assertGreaterEqual(r.quaternion[0], 0.0)
@@ -276,6 +297,10 @@ class SameAsTheCommandLine(unittest.TestCase):
         ({"method": "generalized", "voxel": [0.2, 0.1], "max_iterations": 30},
          ["--method", "generalized", "--voxel", "0.2,0.1", "--max-iterations", "30"]),
         ({"method": "point-to-point", "translation": False}, ["--no-translation"]),
+        ({"method": "generalized", "gicp_covariance": "plane", "max_distance": 0.3},
+         ["--method", "generalized", "--gicp-covariance", "plane", "--max-distance", "0.3"]),
+        ({"method": "generalized", "gicp_covariance": "raw", "max_distance": 0.3},
+         ["--method", "generalized", "--gicp-covariance", "raw", "--max-distance", "0.3"]),
     ]
 
     @classmethod

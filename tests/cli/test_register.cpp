@@ -213,6 +213,15 @@ TEST(CliRegister, HelpListsEveryMethodOfTheRegistry) {
                              "-o", "--source-format", "--target-format"}) {
     EXPECT_NE(r.out.find(std::string("  ") + option + " "), std::string::npos) << option;
   }
+  // --gicp-covariance: every model of the registry with its summary, the default named.
+  EXPECT_NE(r.out.find("  --gicp-covariance NAME"), std::string::npos) << r.out;
+  for (const auto& m : rotkit::estimate::gicp_covariance_models()) {
+    EXPECT_NE(r.out.find(std::string(m.name) + ": " + m.summary), std::string::npos) << m.name << "\n" << r.out;
+  }
+  EXPECT_NE(r.out.find(std::string("(default ") +
+                       rotkit::estimate::to_string(rotkit::estimate::RegistrationOptions().gicp_covariance) + ")"),
+            std::string::npos)
+      << r.out;
   // The top-level list names the subcommand.
   const auto top = run_cli("--help");
   EXPECT_NE(top.out.find("  register "), std::string::npos) << top.out;
@@ -264,6 +273,8 @@ TEST(CliRegister, UsageErrorsExitTwoWithTheReason) {
       {"--source-format bogus", "--source-format: unknown format 'bogus'"},
       {"--target-format tum", "--target-format: "},
       {"--json=1", "--json takes no value"},
+      {"--method generalized --gicp-covariance bogus", "--gicp-covariance must be planarity or plane or raw, not 'bogus'"},
+      {"--method point-to-plane --gicp-covariance raw", "--gicp-covariance applies to --method generalized"},
   };
   for (const UsageCase& c : cases) {
     std::string args = c.args;
