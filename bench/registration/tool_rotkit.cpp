@@ -2,7 +2,7 @@
 // benchmark (tools.h). The shared settings map one to one onto
 // RegistrationOptions (registration.h): max_correspondence_distance,
 // max_iterations, relative_rmse, rotation_tolerance, translation_tolerance,
-// normal_neighbors, threads.
+// normal_neighbors, threads; rotkit's own: overlap, gicp_covariance.
 #include <exception>
 
 #include "rotkit/estimate/registration.h"
@@ -28,6 +28,7 @@ est::RegistrationOptions options_of(const Settings& s, const Eigen::Matrix4d& in
   o.threads = s.threads;
   o.overlap = s.overlap;
   o.seed = s.seed;
+  if (!s.gicp_covariance.empty()) o.gicp_covariance = est::gicp_covariance_model(s.gicp_covariance).model;
   return o;
 }
 

@@ -28,6 +28,9 @@ struct Settings {
   /// rotkit only (trimmed ICP, registration.h): the share of correspondences
   /// kept per iteration. The peers have no such option: rows using it run rotkit alone.
   double overlap = 1.0;
+  /// rotkit only: generalized ICP's covariance model (a name of
+  /// estimate::gicp_covariance_models(); empty: the library's default).
+  std::string gicp_covariance;
   // Global registration: downsampling, FPFH, RANSAC over the feature matches,
   // then point-to-plane ICP on the full clouds with max_distance.
   double voxel = 0.05;
