@@ -7,6 +7,7 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "m_estimator.h"
 #include "mean_internal.h"
 #include "rotkit/average/accumulator.h"
 #include "rotkit/core/error.h"
@@ -158,8 +159,33 @@ MeanResult karcher_mean(SampleSpan samples, const Weights& weights, const MeanOp
   MeanResult fused;
   detail::PassSummary fused_summary;
   Eigen::Quaterniond fused_at(0, 0, 0, 0);
+  // Nearly uniform samples on a large input: Gauss-Newton on the subsample
+  // first (m_estimator.h), where it stalls as it would on every sample, at a
+  // fraction of the passes; the full iteration continues only from a
+  // subsample estimate that converged (an inlier cluster among uniform readings).
+  Eigen::Quaterniond full_start = start;
+  detail::IterationOutcome sub_outcome;
+  bool sub_stalled = false;
+  if (rule.stop_when_stalled && detail::use_subsample(in, options)) {
+    const detail::Prepared sub = detail::subsample(in);
+    if (sub.weight_sum > 0) {
+      detail::StopRule sub_rule = rule;
+      sub_rule.tolerance_rad = std::max(rule.tolerance_rad, detail::kSubsampleToleranceRad);
+      sub_outcome = detail::iterate(start, sub_rule, [&](const Eigen::Quaterniond& mean) {
+        detail::StepAt s;
+        const Eigen::Vector3d gradient = detail::weighted_residual_sum(mean.conjugate(), sub) / sub.weight_sum;
+        s.step = newton * gradient;
+        s.gradient = gradient.norm();
+        return s;
+      });
+      sub_stalled = sub_outcome.stalled;
+      full_start = sub_outcome.mean;
+      rule.max_iterations = std::max(0, rule.max_iterations - sub_outcome.iterations);
+    }
+  }
   double last_norm = 0, previous_norm = 0;
-  const detail::IterationOutcome it = detail::iterate(start, rule, [&](const Eigen::Quaterniond& mean) {
+  auto full_iteration = [&]() {
+    return detail::iterate(full_start, rule, [&](const Eigen::Quaterniond& mean) {
     // The gradient: the weighted mean of the residuals (the negative
     // Riemannian gradient of sum w theta^2 / (2 sum w) under right
     // perturbation); the step: the Newton step H^-1 g (above).
@@ -180,17 +206,30 @@ MeanResult karcher_mean(SampleSpan samples, const Weights& weights, const MeanOp
     previous_norm = last_norm;
     last_norm = s.gradient;
     return s;
-  });
+    });
+  };
+  detail::IterationOutcome it;
+  if (sub_stalled) {
+    it = sub_outcome;
+  } else {
+    it = full_iteration();
+    it.iterations += sub_outcome.iterations;
+    if (it.iterations == sub_outcome.iterations) it.last_step = sub_outcome.last_step;
+  }
   MeanResult out;
   if (options.rotation_only) {
     detail::fill_rotation_only(in, it.mean, false, &out);
   } else {
     detail::PassSummary summary;
-    if (fused_at.coeffs() == it.mean.coeffs()) {
+    if (!sub_stalled && fused_at.coeffs() == it.mean.coeffs()) {
       out = std::move(fused);
       summary = fused_summary;
     } else {
-      detail::fill_statistics(in, it.mean, &out, &summary);
+      ResidualSum sum(in);
+      detail::fill_statistics(in, it.mean, &out, &summary, &sum);
+      // The gradient at the returned rotation over every sample (the
+      // subsample's own is not the data's).
+      if (sub_stalled) it.gradient = (sum.sum * inv_weight).norm();
     }
     out.uniqueness.eigengap = eigengap;
     detail::decide_ball(in, out, summary, &out.uniqueness, true);
@@ -199,8 +238,11 @@ MeanResult karcher_mean(SampleSpan samples, const Weights& weights, const MeanOp
   if (it.stalled) {
     out.uniqueness.unique = false;
     if (!out.uniqueness.reason.empty()) out.uniqueness.reason += "; ";
-    out.uniqueness.reason += "Gauss-Newton stopped after " + std::to_string(it.iterations) +
-                             " updates, not converged: three updates did not halve the step (last " +
+    out.uniqueness.reason += "Gauss-Newton stopped after " + std::to_string(it.iterations) + " updates" +
+                             (sub_stalled ? " on an evenly spaced subsample of " +
+                                                std::to_string(detail::kSubsampleCount) + " readings"
+                                          : std::string()) +
+                             ", not converged: three updates did not halve the step (last " +
                              format_number(it.last_step) +
                              " rad) on samples spread nearly uniformly (every ball holding them has a radius of at least " +
                              format_number(ball_lower_bound * kDegreesPerRadian) +
@@ -220,23 +262,8 @@ IterationOutcome l1_median_iteration(const Prepared& in, const MeanOptions& opti
   // stop once three updates have not halved the step rather than run every
   // allowed iteration (200 passes of 30 ns per sample on uniform readings).
   StopRule rule = stop_rule(options);
-  rule.stop_when_stalled = ball_lower_bound_from_moments(in) >= kNearlyUniformBallRad;
-  return iterate(start, rule, [&](const Eigen::Quaterniond& median) {
-    Eigen::Vector3d pull;              // sum w e / theta over non-coincident samples
-    double inverse_distance_sum = 0;   // sum w / theta over the same
-    double coincident_weight = 0;      // eta: weight of samples at the estimate
-    weiszfeld_sums(median.conjugate(), in, &pull, &inverse_distance_sum, &coincident_weight);
-    const double pull_norm = pull.norm();
-    StepAt s;
-    // Norm of the smallest subgradient of sum w theta / sum w at the estimate.
-    s.gradient = std::max(0.0, pull_norm - coincident_weight) / in.weight_sum;
-    // The estimate is a sample and the others cannot pull it away.
-    s.fixed_point = inverse_distance_sum == 0 || pull_norm <= coincident_weight;
-    if (s.fixed_point) return s;
-    s.step = pull / inverse_distance_sum;
-    if (coincident_weight > 0) s.step *= 1.0 - coincident_weight / pull_norm;  // Vardi and Zhang (2000)
-    return s;
-  });
+  rule.stop_when_stalled = nearly_uniform(in);
+  return weiszfeld_iterate(in, start, rule);
 }
 
 }  // namespace detail
@@ -248,25 +275,66 @@ MeanResult l1_median(const Samples& samples, const Weights& weights, const MeanO
 MeanResult l1_median(SampleSpan samples, const Weights& weights, const MeanOptions& options) {
   const detail::Prepared in = detail::prepare(samples, weights, "l1_median", options);
   double eigengap = 0;
-  const detail::IterationOutcome it = detail::l1_median_iteration(in, options, &eigengap);
-  const Eigen::Quaterniond& median = it.mean;
   MeanResult out;
+  detail::PassSummary summary;
+  // The statistics pass at `median` carries the M-estimator sums: the
+  // sandwich (and, as Newton's last evaluation, the gradient and Hessian).
+  const detail::Influence l1{true, RobustLoss{}};
+  auto statistics = [&](const Eigen::Quaterniond& median) {
+    detail::MSumsConsumer consumer(in, canonical(median), l1);
+    out = MeanResult{};
+    summary = detail::PassSummary{};
+    detail::fill_statistics(in, median, &out, &summary, &consumer);
+    const detail::MSums sums = consumer.sums();
+    out.mean_covariance = detail::sandwich_from_sums(sums.a, sums.b, in.effective_count());
+    // Every sample at the median (identical readings): no spread, so no
+    // uncertainty, although the sandwich (which skips coincident samples) is empty.
+    if (out.max_residual_rad < detail::kCoincidentRad && in.effective_count() > 1) out.mean_covariance.setZero();
+    return sums;
+  };
+  // Large inputs: Weiszfeld on the subsample, Newton on every sample
+  // (m_estimator.h); the full Weiszfeld iteration where Newton does not apply.
+  detail::IterationOutcome it;
+  bool done = false, have_statistics = false, on_subsample = false;
+  if (detail::use_subsample(in, options)) {
+    const detail::Prepared sub = detail::subsample(in);
+    if (sub.weight_sum > 0) {
+      const Eigen::Quaterniond start = chordal_start(in, &eigengap);
+      detail::StopRule rule = detail::stop_rule(options);
+      rule.tolerance_rad = std::max(options.tolerance_rad, detail::kSubsampleToleranceRad);
+      rule.stop_when_stalled = detail::nearly_uniform(in);
+      const detail::IterationOutcome s = detail::weiszfeld_iterate(sub, start, rule);
+      if (s.stalled) {
+        it = s;
+        done = on_subsample = true;
+      } else {
+        const int left = std::max(0, options.max_iterations - s.iterations);
+        const detail::NewtonOutcome nt = detail::newton_iterate(
+            in, s.mean, l1, options.tolerance_rad, std::min(left, detail::kMaxNewtonUpdates), !options.rotation_only,
+            statistics);
+        if (!nt.failed) {
+          it.mean = nt.mean;
+          it.iterations = s.iterations + nt.updates;
+          it.last_step = nt.updates > 0 ? nt.last_step : s.last_step;
+          it.gradient = nt.gradient;
+          it.converged = nt.converged;
+          have_statistics = nt.fused;
+          done = true;
+        }
+      }
+    }
+  }
+  if (!done) it = detail::l1_median_iteration(in, options, &eigengap);
+  const Eigen::Quaterniond& median = it.mean;
   if (options.rotation_only) {
     detail::fill_rotation_only(in, median, false, &out);
     detail::report_iterations(it, &out);
     return out;
   }
-  // The statistics pass carries the sandwich sums.
-  auto omega = [](double r) { return 1.0 / r; };
-  auto omega_prime_over_r = [](double r) { return -1.0 / (r * r * r); };
-  detail::SandwichSums<decltype(omega), decltype(omega_prime_over_r)> sandwich(in, omega, omega_prime_over_r, true);
-  detail::PassSummary summary;
-  detail::fill_statistics(in, median, &out, &summary, &sandwich);
-  out.mean_covariance = sandwich.covariance();
-  // Every sample at the median (identical readings): no spread, so no
-  // uncertainty, although the sandwich (which skips coincident samples) is empty.
-  if (out.max_residual_rad < detail::kCoincidentRad && in.effective_count() > 1) {
-    out.mean_covariance.setZero();
+  if (!have_statistics) {
+    const detail::MSums sums = statistics(median);
+    // The smallest subgradient over every sample (the subsample's is not the data's).
+    if (on_subsample) it.gradient = std::max(0.0, sums.pull.norm() - sums.coincident_weight) / in.weight_sum;
   }
   detail::report_iterations(it, &out);
   out.uniqueness.eigengap = eigengap;
@@ -274,8 +342,11 @@ MeanResult l1_median(SampleSpan samples, const Weights& weights, const MeanOptio
   if (it.stalled) {
     out.uniqueness.unique = false;
     if (!out.uniqueness.reason.empty()) out.uniqueness.reason += "; ";
-    out.uniqueness.reason += "Weiszfeld stopped after " + std::to_string(it.iterations) +
-                             " updates, not converged: three updates did not halve the step (last " +
+    out.uniqueness.reason += "Weiszfeld stopped after " + std::to_string(it.iterations) + " updates" +
+                             (on_subsample ? " on an evenly spaced subsample of " +
+                                                 std::to_string(detail::kSubsampleCount) + " readings"
+                                           : std::string()) +
+                             ", not converged: three updates did not halve the step (last " +
                              format_number(it.last_step) +
                              " rad) on samples spread nearly uniformly, where the L1 median is not unique and the "
                              "iteration does not settle";

@@ -11,7 +11,9 @@
 
 #include <Eigen/Eigenvalues>
 
+#include "m_estimator.h"
 #include "mean_internal.h"
+#include "rotkit/core/detail/loss_slope.h"
 #include "rotkit/core/detail/residual_kernels.h"
 #include "rotkit/core/distance.h"
 #include "rotkit/core/error.h"
@@ -417,32 +419,6 @@ Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Pr
   });
 }
 
-void weiszfeld_sums(const Eigen::Quaterniond& m_conj, const Prepared& in, Eigen::Vector3d* pull,
-                    double* inverse_distance_sum, double* coincident_weight) {
-  return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
-    const SampleSpan samples = in.samples();
-    Eigen::Vector3d p = Eigen::Vector3d::Zero();
-    double inv = 0, eta = 0;
-    for (std::size_t i = 0; i < samples.size(); ++i) {
-      const double w = in.weight(i);
-      if (w == 0) continue;
-      const Eigen::Vector3d e = residual(m_conj, samples[i]);
-      const double r = e.norm();
-      if (r < kCoincidentRad) {
-        eta += w;
-      } else {
-        const double wr = w / r;
-        p += wr * e;
-        inv += wr;
-      }
-    }
-    *pull = p;
-    *inverse_distance_sum = inv;
-    *coincident_weight = eta;
-  });
-}
-
-
 std::size_t farthest_sample(const Prepared& in, const std::vector<double>& residuals, const std::vector<bool>* include) {
   std::size_t best = PassSummary::npos;
   for (std::size_t i = 0; i < residuals.size(); ++i) {
@@ -702,44 +678,17 @@ void mark_flat_robust_cost(const RobustMeanOptions& options, MeanResult* out) {
   out->uniqueness.reason = out->uniqueness.reason.empty() ? why : why + "; " + out->uniqueness.reason;
 }
 
-namespace {
-// (theta/2) cot(theta/2): the curvature factor of the distance function on
-// SO(3) (constant curvature 1/4 in the angle metric): Hess(theta^2/2) =
-// u u^T + (theta/2) cot(theta/2) (I - u u^T). Taylor 1 - theta^2/12 near 0.
-double half_angle_cot_factor(double theta) {
-  if (theta < 1e-4) return 1.0 - theta * theta / 12.0;
-  return 0.5 * theta * std::cos(0.5 * theta) / std::sin(0.5 * theta);
-}
-}  // namespace
 
 Eigen::Matrix3d robust_hessian(const Prepared& in, const RobustLoss& loss, const Eigen::Quaterniond& mean,
                                Eigen::Vector3d* descent) {
-  // With f(r) = rho(r^2) / 2 the cost of one sample at angle r and
-  // omega = rho'(r^2) (so f' = omega r, f'' = omega + r^2 (omega' / r)):
+  // One vectorized pass (m_estimator.h): with f(r) = rho(r^2) / 2 the cost of
+  // one sample at angle r and omega = rho'(r^2) (so f' = omega r,
+  // f'' = omega + r^2 (omega' / r)),
   // H = sum w [f'' u u^T + f'(theta)/theta (theta/2) cot(theta/2) (I - u u^T)];
   // the minus gradient is sum w omega e.
-  const Eigen::Quaterniond m_conj = mean.conjugate();
-  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d g = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < in.samples().size(); ++i) {
-    const double w = in.weight(i);
-    if (w == 0) continue;
-    const Eigen::Vector3d e = residual(m_conj, in.samples()[i]);
-    const double r = e.norm();
-    const LossDerivatives d = loss_derivatives(loss, e.squaredNorm());
-    const double omega = d.omega;
-    g += (w * omega) * e;
-    if (r < kCoincidentRad) {
-      h += (w * omega) * Eigen::Matrix3d::Identity();
-      continue;
-    }
-    const Eigen::Vector3d unit = e / r;
-    const double rho2 = omega + r * r * d.omega_prime_over_r;
-    const double across = omega * half_angle_cot_factor(r);
-    h += w * (across * Eigen::Matrix3d::Identity() + (rho2 - across) * unit * unit.transpose());
-  }
-  if (descent) *descent = g;
-  return h;
+  const MSums sums = m_estimator_sums(in, mean, Influence{false, loss}, true);
+  if (descent) *descent = sums.pull;
+  return sums.hessian;
 }
 
 Eigen::Quaterniond newton_refine(const Prepared& in, const RobustLoss& loss, const Eigen::Quaterniond& mean,
@@ -783,59 +732,55 @@ void not_unique(UniquenessDiagnosis* u, const std::string& why) {
 
 std::string percent(double fraction) { return format_number(std::round(1000.0 * fraction) / 10.0) + "%"; }
 
-// The robust means' sums that ride on the statistics pass: the sandwich
-// covariance's A and B and the Riemannian Hessian of the robust cost,
-// H = sum w [f'' u u^T + f'(theta)/theta (theta/2) cot(theta/2) (I - u u^T)]
-// with f(r) = rho(r^2) / 2, omega = rho'(r^2), f' = omega r,
-// f'' = omega + r^2 (omega' / r) (robust_hessian, without its pass).
-class RobustSums : public ResidualChunkConsumer {
+// What finish_robust needs from the statistics pass besides the M-estimator
+// sums: the statistics over the inliers (residual <= threshold, positive
+// weight), so that no pass of its own is made for them.
+class RobustFinishSums : public ResidualChunkConsumer {
  public:
-  RobustSums(const Prepared& in, const RobustLoss& loss) : in_(in), loss_(loss) {}
+  RobustFinishSums(const Prepared& in, const Eigen::Quaterniond& mean, const RobustLoss& loss, double threshold)
+      : in_(in), m_(in, mean, Influence{false, loss}), threshold_(threshold) {}
   void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) override {
+    m_.consume(first, n, rotvecs, angles);
     for (std::size_t k = 0; k < n; ++k) {
-      const double w = in_.weight(first + k);
-      if (w == 0) continue;
-      const Eigen::Map<const Eigen::Vector3d> e(rotvecs + 3 * k);
       const double r = angles[k];
-      const LossDerivatives d = loss_derivatives(loss_, r * r);
-      const double omega = d.omega;
-      // Sandwich: A = sum w d(omega e)/de, B = sum w^2 (omega e)(omega e)^T.
-      a_ += w * (omega * Eigen::Matrix3d::Identity() + d.omega_prime_over_r * e * e.transpose());
-      const Eigen::Vector3d psi = omega * e;
-      b_ += (w * w) * psi * psi.transpose();
-      if (r < kCoincidentRad) {
-        h_ += (w * omega) * Eigen::Matrix3d::Identity();
-        continue;
+      const double w = in_.weight(first + k);
+      if (r > threshold_ || w == 0) continue;
+      const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
+      const double wx = w * ex, wy = w * ey, wz = w * ez;
+      xx += wx * ex; xy += wx * ey; xz += wx * ez; yy += wy * ey; yz += wy * ez; zz += wz * ez;
+      sum_sq += w * r * r;
+      weight += w;
+      ++count;
+      if (r > radius) {
+        radius = r;
+        farthest = first + k;
       }
-      const Eigen::Vector3d unit = e / r;
-      const double rho2 = omega + r * r * d.omega_prime_over_r;
-      const double across = omega * half_angle_cot_factor(r);
-      h_ += w * (across * Eigen::Matrix3d::Identity() + (rho2 - across) * unit * unit.transpose());
     }
   }
-  Eigen::Matrix3d sandwich() const { return sandwich_from_sums(a_, b_, in_.effective_count()); }
-  const Eigen::Matrix3d& hessian() const { return h_; }
+  MSums sums() const { return m_.sums(); }
+  Eigen::Matrix3d scatter() const {
+    Eigen::Matrix3d s;
+    s << xx, xy, xz, xy, yy, yz, xz, yz, zz;
+    return s;
+  }
+  double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0, sum_sq = 0, weight = 0, radius = -1;
+  std::size_t count = 0, farthest = PassSummary::npos;
 
  private:
   const Prepared& in_;
-  const RobustLoss& loss_;
-  Eigen::Matrix3d a_ = Eigen::Matrix3d::Zero(), b_ = Eigen::Matrix3d::Zero(), h_ = Eigen::Matrix3d::Zero();
+  MSumsConsumer m_;
+  double threshold_;
 };
 
 }  // namespace
 
-void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const RobustMeanOptions& options,
-                   MeanResult* out) {
+MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const RobustMeanOptions& options,
+                    MeanResult* out) {
   const RobustLoss& loss = options.loss;
   if (options.rotation_only) {
     fill_rotation_only(in, mean, false, out);
-    return;
+    return MSums{};
   }
-  // Pass 1 of the diagnosis: the statistics, the sandwich and the Hessian.
-  RobustSums sums(in, loss);
-  PassSummary summary;
-  fill_statistics(in, mean, out, &summary, &sums);
-  out->mean_covariance = sums.sandwich();
   // Under tls and Tukey's biweight a sample beyond the scale has no influence:
   // the scale itself separates inliers from outliers.
   const bool redescends_to_zero =
@@ -843,51 +788,49 @@ void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Rob
   const double threshold = options.outlier_threshold_rad > 0 ? options.outlier_threshold_rad
                            : redescends_to_zero              ? loss.scale
                                                              : 3.0 * loss.scale;
+  // Pass 1 of the diagnosis: the statistics, the sandwich, the Hessian, the
+  // gradient and the inliers' statistics.
+  RobustFinishSums sums(in, canonical(mean), loss, threshold);
+  PassSummary summary;
+  fill_statistics(in, mean, out, &summary, &sums);
+  const MSums m = sums.sums();
+  out->mean_covariance = sandwich_from_sums(m.a, m.b, in.effective_count());
   const std::size_t n = in.samples().size();
+  // The IRLS weights and the outlier flags, over residuals_rad (not the
+  // samples), the loss compiled into the loop.
   out->robust_weights.resize(n);
   out->outlier_flags.assign(n, false);
   out->outlier_indices.clear();
-  std::vector<bool> inlier(n, false);
-  double inlier_weight = 0, inlier_radius = -1;
-  std::size_t farthest_inlier = PassSummary::npos;
-  for (std::size_t i = 0; i < n; ++i) {  // over residuals_rad, not the samples
-    const double r = out->residuals_rad[i];
-    out->robust_weights[i] = irls_weight(loss, r * r);
-    if (r > threshold) {
-      out->outlier_flags[i] = true;
-      out->outlier_indices.push_back(i);
-    } else if (in.weight(i) > 0) {
-      inlier[i] = true;
-      inlier_weight += in.weight(i);
-      if (r > inlier_radius) {
-        inlier_radius = r;
-        farthest_inlier = i;
+  {
+    const double* r = out->residuals_rad.data();
+    double* weight = out->robust_weights.data();
+    const double scale = loss.scale, c2 = scale * scale;
+    rotkit::detail::with_loss_kind(loss.kind, [&](auto tag) {
+      for (std::size_t i = 0; i < n; ++i) {
+        weight[i] = irls_weight(rotkit::detail::loss_slope<decltype(tag)::kind>(r[i] * r[i], scale, c2).d1);
+      }
+      return 0;
+    });
+    for (std::size_t i = 0; i < n; ++i) {
+      if (r[i] > threshold) {
+        out->outlier_flags[i] = true;
+        out->outlier_indices.push_back(i);
       }
     }
   }
-  // The statistics over the inliers alone: sum w e e^T / sum w, the weighted
-  // RMS and max of theta over the samples the threshold keeps.
-  {
-    const Eigen::Quaterniond mean_conj = out->rotation.conjugate();
-    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-    double sum_sq = 0, max_r = 0;
-    std::size_t count = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (!inlier[i]) continue;
-      const double w = in.weight(i);
-      const Eigen::Vector3d e = residual(mean_conj, in.samples()[i]);
-      scatter += w * e * e.transpose();
-      const double r = out->residuals_rad[i];
-      sum_sq += w * r * r;
-      max_r = std::max(max_r, r);
-      ++count;
-    }
-    out->inlier_count = count;
-    if (inlier_weight > 0) {
-      out->inlier_scatter_covariance = scatter / inlier_weight;
-      out->inlier_rms_residual_rad = std::sqrt(sum_sq / inlier_weight);
-      out->inlier_max_residual_rad = max_r;
-    }
+  const double inlier_weight = sums.weight, inlier_radius = sums.radius;
+  const std::size_t farthest_inlier = sums.farthest;
+  out->inlier_count = sums.count;
+  if (inlier_weight > 0) {
+    out->inlier_scatter_covariance = sums.scatter() / inlier_weight;
+    out->inlier_rms_residual_rad = std::sqrt(sums.sum_sq / inlier_weight);
+    out->inlier_max_residual_rad = inlier_radius;
+  }
+  // The inlier mask, only when the inliers' ball needs the pass.
+  std::vector<bool> inlier;
+  if (inlier_weight > 0 && !(inlier_radius < kHalfPi - kBallMarginRad)) {
+    inlier.assign(n, false);
+    for (std::size_t i = 0; i < n; ++i) inlier[i] = in.weight(i) > 0 && !out->outlier_flags[i];
   }
   UniquenessDiagnosis* u = &out->uniqueness;
   u->eigengap = relative_eigengap(in);
@@ -895,7 +838,7 @@ void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Rob
   // Pass 2 (only where needed): the ball of every sample of positive weight,
   // as for every other mean, the ball of the inliers (rule (2)), and the
   // cut-locus test (rule (4)), together.
-  const Eigen::Matrix3d& h = sums.hessian();
+  const Eigen::Matrix3d& h = m.hessian;
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> hessian(h, Eigen::EigenvaluesOnly);
   const double lambda_min = hessian.eigenvalues()[0];
   BallProbe probes[2];
@@ -966,6 +909,7 @@ void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Rob
     if (!u->reason.empty()) u->reason += "; ";
     u->reason += (u->unique ? "unique by the robust rule although " : "") + ball_text;
   }
+  return m;
 }
 
 }  // namespace detail

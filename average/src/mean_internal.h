@@ -117,12 +117,6 @@ inline Eigen::Vector3d residual(const Eigen::Quaterniond& m_conj, const Eigen::Q
 /// compiler and target support it (core's simd_dispatch.h).
 /// sum_i w_i e_i over all samples (e_i = residual(m_conj, q_i)).
 Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Prepared& in);
-/// Weiszfeld sums over samples of positive weight: pull = sum w e / theta and
-/// inverse_distance_sum = sum w / theta over theta >= kCoincidentRad, and the
-/// weight of the others.
-void weiszfeld_sums(const Eigen::Quaterniond& m_conj, const Prepared& in, Eigen::Vector3d* pull,
-                    double* inverse_distance_sum, double* coincident_weight);
-
 /// What the statistics pass learnt beyond MeanResult's fields, for the
 /// diagnosis passes that follow (npos when no sample has positive weight).
 struct PassSummary {
@@ -278,11 +272,6 @@ Eigen::Matrix3d robust_hessian(const Prepared& in, const RobustLoss& loss, const
 /// stopping point of the iteration before. `gradient_norm`: |gradient| / sum w.
 Eigen::Quaterniond newton_refine(const Prepared& in, const RobustLoss& loss, const Eigen::Quaterniond& mean,
                                  double* gradient_norm);
-
-/// robust_mean / robust_mean_ceres: statistics, sandwich covariance, outlier
-/// flags and the ball of the inliers at the final rotation.
-void finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const RobustMeanOptions& options,
-                   MeanResult* out);
 
 /// The Weiszfeld iteration of l1_median from the chordal mean, rotation only:
 /// the robust means' start, without the statistics of the public l1_median.

@@ -1,7 +1,9 @@
 // Robust M-estimate of a rotation by IRLS on the manifold.
+#include <algorithm>
 #include <cmath>
 #include <string>
 
+#include "m_estimator.h"
 #include "mean_internal.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/quaternion.h"
@@ -12,8 +14,12 @@ namespace average {
 namespace detail {
 
 IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start, const RobustMeanOptions& options) {
-  const RobustLoss& loss = options.loss;
-  const std::size_t n = in.samples().size();
+  return robust_irls(in, start, options, nearly_uniform(in), true);
+}
+
+IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start, const RobustMeanOptions& options,
+                             bool stop_when_stalled, bool refine) {
+  const Influence f{false, options.loss};
   // IRLS converges linearly: with contraction q = |step_k| / |step_k-1| the
   // estimate is still about |step_k| q / (1 - q) from the fixed point, which
   // for slow contraction (q near 1: Geman-McClure, tls near the scale)
@@ -22,33 +28,24 @@ IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start
   StopRule rule = stop_rule(options, /*use_contraction_estimate=*/true);
   // Nearly uniform samples (the bound from K, as for Karcher and the L1
   // median): stop, not converged, once three updates have not halved the
-  // step, rather than wander for every allowed iteration (200 passes of ~40 ns
-  // per sample on uniform readings). An inlier cluster among the uniform
-  // readings still contracts, and converges as before.
-  rule.stop_when_stalled = ball_lower_bound_from_moments(in) >= 2.0 * std::acos(std::sqrt(1.0 / 3.0));
+  // step, rather than wander for every allowed iteration (200 passes on
+  // uniform readings). An inlier cluster among the uniform readings still
+  // contracts, and converges as before.
+  rule.stop_when_stalled = stop_when_stalled;
   IterationOutcome out = iterate(start, rule, [&](const Eigen::Quaterniond& mean) {
     // Weighted Karcher step with omega_i = rho'(theta_i^2) frozen at the
     // current estimate; sum w omega e is minus the gradient of sum w rho / 2.
-    const Eigen::Quaterniond m_conj = mean.conjugate();
-    Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
-    double omega_sum = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      if (in.weight(i) == 0) continue;
-      const Eigen::Vector3d e = residual(m_conj, in.samples()[i]);
-      const double wo = in.weight(i) * irls_weight(loss, e.squaredNorm());
-      weighted += wo * e;
-      omega_sum += wo;
-    }
+    const MSums sums = m_estimator_sums(in, mean, f, false);
     StepAt s;
-    s.gradient = weighted.norm() / in.weight_sum;
-    s.no_support = omega_sum == 0;  // tls: every sample beyond the scale
-    if (!s.no_support) s.step = weighted / omega_sum;
+    s.gradient = sums.pull.norm() / in.weight_sum;
+    s.no_support = sums.omega_sum == 0;  // tls: every sample beyond the scale
+    if (!s.no_support) s.step = sums.pull / sums.omega_sum;
     return s;
   });
   // The stopping point of a linearly convergent iteration depends on where
   // it started and on rounding (weights w versus c w); Newton steps from there
   // land on the minimizer itself.
-  if (out.converged) out.mean = newton_refine(in, loss, out.mean, &out.gradient);
+  if (refine && out.converged) out.mean = newton_refine(in, options.loss, out.mean, &out.gradient);
   return out;
 }
 
@@ -58,14 +55,76 @@ MeanResult robust_mean(const Samples& samples, const Weights& weights, const Rob
   return robust_mean(SampleSpan(samples), weights, options);
 }
 
+namespace {
+
+// Large inputs (m_estimator.h): the L1 median and IRLS on the subsample, then
+// Newton on every sample, its last evaluation the statistics pass. False
+// (nothing reported) where the plain iteration must decide: no subsampled
+// sample with weight or with IRLS support, or Newton does not apply.
+bool robust_mean_from_subsample(const detail::Prepared& in, const RobustMeanOptions& options, MeanResult* out) {
+  const detail::Prepared sub = detail::subsample(in);
+  if (!(sub.weight_sum > 0)) return false;
+  double gap = 0;
+  const Eigen::Quaterniond start = detail::quaternion_mean(in, &gap);
+  const bool uniform = detail::nearly_uniform(in);
+  RobustMeanOptions sub_options = options;
+  sub_options.tolerance_rad = std::max(options.tolerance_rad, detail::kSubsampleToleranceRad);
+  detail::StopRule rule = detail::stop_rule(sub_options);
+  rule.stop_when_stalled = uniform;
+  const detail::IterationOutcome median = detail::weiszfeld_iterate(sub, start, rule);
+  sub_options.max_iterations = std::max(0, options.max_iterations - median.iterations);
+  const detail::IterationOutcome irls =
+      detail::robust_irls(sub, canonical(median.mean), sub_options, uniform, /*refine=*/false);
+  if (irls.no_support) return false;
+  const int sub_updates = median.iterations + irls.iterations;
+  detail::MSums sums;
+  if (irls.stalled) {
+    sums = detail::finish_robust(in, irls.mean, options, out);
+    detail::report_iterations(irls, out);
+    out->iterations = sub_updates;
+    out->converged = false;
+    // The gradient over every sample (the subsample's is not the data's).
+    if (!options.rotation_only) out->final_gradient_norm = sums.pull.norm() / in.weight_sum;
+    out->uniqueness.unique = false;
+    if (!out->uniqueness.reason.empty()) out->uniqueness.reason += "; ";
+    out->uniqueness.reason += "IRLS stopped after " + std::to_string(sub_updates) +
+                              " updates on an evenly spaced subsample of " + std::to_string(detail::kSubsampleCount) +
+                              " readings, not converged: three updates did not halve the step on samples spread "
+                              "nearly uniformly, with no cluster the loss can settle on";
+    return true;
+  }
+  const detail::Influence f{false, options.loss};
+  const int left = std::max(0, options.max_iterations - sub_updates);
+  const detail::NewtonOutcome nt = detail::newton_iterate(
+      in, irls.mean, f, options.tolerance_rad, std::min(left, detail::kMaxNewtonUpdates), !options.rotation_only,
+      [&](const Eigen::Quaterniond& mean) {
+        *out = MeanResult{};
+        return detail::finish_robust(in, mean, options, out);
+      });
+  if (nt.failed) return false;
+  if (!nt.fused) {
+    *out = MeanResult{};
+    detail::finish_robust(in, nt.mean, options, out);
+  }
+  out->iterations = sub_updates + nt.updates;
+  out->final_step_rad = nt.updates > 0 ? nt.last_step : irls.last_step;
+  out->final_gradient_norm = nt.gradient;
+  out->converged = nt.converged;
+  return true;
+}
+
+}  // namespace
+
 MeanResult robust_mean(SampleSpan samples, const Weights& weights, const RobustMeanOptions& options) {
   validate(options, "robust_mean");
   const detail::Prepared in = detail::prepare(samples, weights, "robust_mean", options);
+  MeanResult out;
+  if (detail::use_subsample(in, options) && robust_mean_from_subsample(in, options, &out)) return out;
   // The L1 median is the robust start (breakdown point 50%): the non-convex
   // losses then settle in the basin of the majority.
   const Eigen::Quaterniond start = canonical(detail::l1_median_iteration(in, options).mean);
   const detail::IterationOutcome irls = detail::robust_irls(in, start, options);
-  MeanResult out;
+  out = MeanResult{};
   detail::finish_robust(in, irls.mean, options, &out);
   detail::report_iterations(irls, &out);
   if (irls.no_support) detail::mark_flat_robust_cost(options, &out);

@@ -6,6 +6,7 @@
 
 #include <ceres/ceres.h>
 
+#include "m_estimator.h"
 #include "mean_internal.h"
 #include "rotkit/core/ceres_loss.h"
 #include "rotkit/core/ceres_manifold.h"

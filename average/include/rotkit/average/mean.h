@@ -140,6 +140,19 @@ struct MeanOptions {
   /// reason "not diagnosed (rotation_only)": never a claim the data do not
   /// support.
   bool rotation_only = false;
+  /// Inputs of at least this many samples (and of at least 16384) start the
+  /// iterative means on an evenly spaced subsample of 8192 of them: l1_median
+  /// and the robust means iterate there (Weiszfeld, IRLS) to ~1e-9 rad, then
+  /// finish with Newton steps on every sample (gradient and Riemannian
+  /// Hessian in one pass each; quadratic convergence), the last of which is
+  /// the statistics pass itself; karcher_mean on samples spread nearly
+  /// uniformly tries the subsample first. The answer is the same minimizer
+  /// to tolerance_rad (Newton stops when its step is at most tolerance_rad);
+  /// where Newton does not apply (a flat or indefinite Hessian, steps that do
+  /// not shrink, an L1 median at a sample) the full iteration takes over.
+  /// `iterations` then counts the subsample's updates plus the full ones.
+  /// The largest std::size_t disables it.
+  std::size_t subsample_min_count = 16384;
 };
 
 /// Options of robust_mean and robust_mean_ceres (MeanOptions' iteration

@@ -1,0 +1,184 @@
+// The geodesic M-estimators' sums in one vectorized pass, Newton's method on
+// them, and the subsample that starts the iterations on large inputs (not
+// installed). Used by l1_median (f = theta) and the robust means
+// (f = rho(theta^2) / 2); karcher_mean uses the subsample only.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "mean_internal.h"
+#include "rotkit/core/robust_loss.h"
+
+namespace rotkit {
+namespace average {
+namespace detail {
+
+/// The per-sample cost f(theta_i) of a geodesic M-estimator: f = theta (the
+/// L1 median, `l1`) or f = rho(theta^2) / 2 under `loss` (LossKind::none:
+/// theta^2 / 2, the Karcher mean). omega = f'(theta) / theta is the IRLS
+/// weight (1 / theta for L1, rho'(theta^2) otherwise).
+struct Influence {
+  bool l1 = false;
+  RobustLoss loss{LossKind::none, 1.0};
+};
+
+/// Sums over the samples of positive weight at an estimate m, e_i = log(m^-1 R_i),
+/// theta_i = |e_i|, u_i = e_i / theta_i:
+///   pull      = sum w omega e            (minus the Riemannian gradient of sum w f)
+///   omega_sum = sum w omega              (the IRLS / Weiszfeld denominator)
+///   hessian   = sum w [f'' u u^T + omega (theta/2) cot(theta/2) (I - u u^T)]
+///             (the Riemannian Hessian of sum w f under right perturbation; the
+///             factor (theta/2) cot(theta/2) is the curvature of SO(3) with the
+///             angle metric, e.g. Manton 2004; f'' = omega + theta^2 omega'/theta)
+///   a, b      = sum w d(omega e)/de, sum w^2 omega^2 e e^T (sandwich, Huber 1967)
+/// L1: samples with theta < kCoincidentRad are left out of every sum, their
+/// weight is coincident_weight (Weiszfeld's eta, Vardi and Zhang 2000).
+struct MSums {
+  Eigen::Vector3d pull = Eigen::Vector3d::Zero();
+  double omega_sum = 0;
+  double coincident_weight = 0;
+  Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d b = Eigen::Matrix3d::Zero();
+};
+
+/// ONE pass over the samples (core's batched residual kernel, 4 samples at a
+/// time with AVX2, then the loss for its kind compiled into the loop): pull,
+/// omega_sum, coincident_weight and, when `hessian`, the Hessian (not a, b).
+MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const Influence& f, bool hessian);
+
+/// The same sums, a and b included, from the statistics pass's chunks (no pass
+/// of its own). `mean` is the estimate the statistics pass is made at.
+/// The running sums of MSums, as scalars (kept in registers by the loops).
+struct MAccumulator {
+  double px = 0, py = 0, pz = 0, omega_sum = 0, eta = 0;
+  double h_iso = 0, hxx = 0, hxy = 0, hxz = 0, hyy = 0, hyz = 0, hzz = 0;
+  double a_iso = 0, axx = 0, axy = 0, axz = 0, ayy = 0, ayz = 0, azz = 0;
+  double bxx = 0, bxy = 0, bxz = 0, byy = 0, byz = 0, bzz = 0;
+  MSums sums() const;
+};
+
+class MSumsConsumer : public ResidualChunkConsumer {
+ public:
+  MSumsConsumer(const Prepared& in, const Eigen::Quaterniond& mean, const Influence& f)
+      : in_(in), mean_coeffs_(mean.coeffs()), f_(f) {}
+  void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) override;
+  MSums sums() const { return acc_.sums(); }
+
+ private:
+  const Prepared& in_;
+  Eigen::Vector4d mean_coeffs_;
+  Influence f_;
+  MAccumulator acc_;
+};
+
+/// Large inputs start the iterations on a subsample (MeanOptions::subsample_min_count):
+/// kSubsampleCount samples of the input at evenly spaced indices, with their
+/// weights (unit weights stay unit), K formed over them. The start of the
+/// full Newton steps needs only be in the basin of quadratic convergence; its
+/// error is the subsample's statistical error, ~ spread / sqrt(kSubsampleCount).
+inline constexpr std::size_t kSubsampleCount = 8192;
+/// The subsample's iterations stop at this (or the caller's looser) tolerance:
+/// their answer is only a start, already ~1e-3 rad from the full data's.
+inline constexpr double kSubsampleToleranceRad = 1e-9;
+bool use_subsample(const Prepared& in, const MeanOptions& options);
+/// The subsample of `in`; weight_sum 0 when no subsampled sample has weight.
+Prepared subsample(const Prepared& in);
+
+/// Samples spread nearly uniformly: lambda_max(K) / sum w <= 1/3, i.e. every
+/// ball holding them has a radius of at least 2 acos(sqrt(1/3)) = 109.5
+/// degrees (the bound from K, no pass). There the geodesic and robust means
+/// are not unique and their iterations wander instead of converging.
+bool nearly_uniform(const Prepared& in);
+
+/// Newton's method on sum w f over the full samples from `start`: at each
+/// estimate the sums (m_estimator_sums, or `final_pass` when the quadratic
+/// convergence predicts that this evaluation finds a step within tolerance:
+/// then the statistics pass is that evaluation, and a right prediction saves a
+/// pass), the step H^-1 pull, and the update R exp(step). Stops converged when
+/// the step is at most tolerance_rad (the estimate is then within about that
+/// of the minimizer: Newton converges quadratically), not converged after
+/// max_updates, and `failed` when Newton is not the right tool there (H not
+/// positive definite, a step beyond kNewtonTrustRad or not halving the one
+/// before, L1 at a sample): the caller then falls back to the plain iteration.
+inline constexpr double kNewtonTrustRad = 0.05;
+/// Cap on the full Newton updates (a start in the basin needs 2 to 4).
+inline constexpr int kMaxNewtonUpdates = 20;
+struct NewtonOutcome {
+  Eigen::Quaterniond mean = Eigen::Quaterniond::Identity();
+  int updates = 0;
+  double last_step = 0;   ///< norm of the last update applied (0 when none)
+  double gradient = 0;    ///< |gradient| / sum w at `mean` (L1: the smallest subgradient)
+  bool converged = false;
+  bool failed = false;
+  bool fused = false;     ///< the last evaluation, at `mean`, was final_pass
+};
+template <typename FinalPass>
+NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start, const Influence& f,
+                             double tolerance_rad, int max_updates, bool can_fuse, FinalPass&& final_pass) {
+  NewtonOutcome out;
+  out.mean = start;
+  bool predicted_last = false;
+  for (;;) {
+    const MSums s = predicted_last ? final_pass(static_cast<const Eigen::Quaterniond&>(out.mean))
+                                   : m_estimator_sums(in, out.mean, f, true);
+    out.fused = predicted_last;
+    if (f.l1 && s.coincident_weight > 0) {
+      out.failed = true;  // a subgradient, not a gradient: Weiszfeld with Vardi and Zhang's step
+      break;
+    }
+    out.gradient = s.pull.norm() / in.weight_sum;
+    const Eigen::LLT<Eigen::Matrix3d> llt(s.hessian);
+    if (llt.info() != Eigen::Success) {
+      out.failed = true;
+      break;
+    }
+    const Eigen::Vector3d step = llt.solve(s.pull);
+    const double n = step.norm();
+    if (!std::isfinite(n)) {
+      out.failed = true;
+      break;
+    }
+    if (n <= tolerance_rad) {
+      out.converged = true;
+      break;
+    }
+    if (n > kNewtonTrustRad || (out.updates > 0 && n > 0.5 * out.last_step)) {
+      out.failed = true;
+      break;
+    }
+    if (out.updates >= max_updates) break;
+    // Quadratic convergence: |step_k+1| ~ C |step_k|^2 with C ~ |step_k| / |step_k-1|^2.
+    predicted_last = can_fuse && out.updates > 0 && n * n * n <= tolerance_rad * out.last_step * out.last_step;
+    out.mean = out.mean * so3::exp_quat(step);
+    out.mean.normalize();
+    out.last_step = n;
+    ++out.updates;
+  }
+  return out;
+}
+
+/// robust_mean / robust_mean_ceres: statistics, sandwich covariance, outlier
+/// flags and the ball of the inliers at the final rotation, in one pass (two
+/// when the ball needs one). Returns the M-estimator sums of the statistics
+/// pass (pull, Hessian at `mean`; empty with rotation_only).
+MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const RobustMeanOptions& options,
+                    MeanResult* out);
+
+/// robust_irls with its stall rule given (`stop_when_stalled`: the caller's
+/// nearly_uniform of the full data, for a subsample) and Newton's polish
+/// (newton_refine) only when `refine`.
+IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start, const RobustMeanOptions& options,
+                             bool stop_when_stalled, bool refine);
+
+/// The Weiszfeld iteration of the L1 median from `start` (l1_median_iteration's
+/// step), stopping as `rule` says.
+IterationOutcome weiszfeld_iterate(const Prepared& in, const Eigen::Quaterniond& start, const StopRule& rule);
+
+}  // namespace detail
+}  // namespace average
+}  // namespace rotkit
