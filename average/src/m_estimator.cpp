@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <type_traits>
 
 #include "rotkit/core/detail/loss_slope.h"
@@ -32,6 +33,12 @@ struct RobustOmega {
   static constexpr bool kSkipsCoincident = false;
   double scale, c2;
   Derivatives operator()(double r) const {
+    if constexpr (K == LossKind::huber) {
+      // loss_slope's huber with the residual's norm at hand (no square root).
+      if (!(r > scale)) return {1.0, 0.0};
+      const double d1 = scale / r;
+      return {d1 > std::numeric_limits<double>::min() ? d1 : 0.0, -d1 / (r * r)};
+    }
     const rotkit::detail::LossSlope d = rotkit::detail::loss_slope<K>(r * r, scale, c2);
     // irls_weight's rule: a weight below the smallest normal double is none.
     return {d.d1 > std::numeric_limits<double>::min() ? d.d1 : 0.0, 2.0 * d.d2};

@@ -49,6 +49,33 @@ IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start
   return out;
 }
 
+// The subsample's iteration: IRLS steps, replaced by the Newton step
+// H^-1 (sum w omega e) where H is positive definite and that step is within
+// kNewtonTrustRad and half the loss scale (near a strict minimum, where Newton
+// converges quadratically and IRLS only linearly: Tukey's biweight with a
+// scale well below the spread contracts by ~0.99 per IRLS update). Elsewhere
+// the IRLS step (a majorize-minimize step: it never increases the cost).
+IterationOutcome robust_subsample_iterate(const Prepared& sub, const Eigen::Quaterniond& start,
+                                          const RobustMeanOptions& options, bool stop_when_stalled) {
+  const Influence f{false, options.loss};
+  StopRule rule = stop_rule(options, /*use_contraction_estimate=*/true);
+  rule.stop_when_stalled = stop_when_stalled;
+  return iterate(start, rule, [&](const Eigen::Quaterniond& mean) {
+    const MSums sums = m_estimator_sums(sub, mean, f, true);
+    StepAt s;
+    s.gradient = sums.pull.norm() / sub.weight_sum;
+    s.no_support = sums.omega_sum == 0;
+    if (s.no_support) return s;
+    s.step = sums.pull / sums.omega_sum;
+    const Eigen::LLT<Eigen::Matrix3d> llt(sums.hessian);
+    if (llt.info() == Eigen::Success) {
+      const Eigen::Vector3d newton = llt.solve(sums.pull);
+      if (newton.allFinite() && newton.norm() <= std::min(kNewtonTrustRad, 0.5 * options.loss.scale)) s.step = newton;
+    }
+    return s;
+  });
+}
+
 }  // namespace detail
 
 MeanResult robust_mean(const Samples& samples, const Weights& weights, const RobustMeanOptions& options) {
@@ -74,7 +101,7 @@ bool robust_mean_from_subsample(const detail::Prepared& in, const RobustMeanOpti
   const detail::IterationOutcome median = detail::weiszfeld_iterate(sub, start, rule);
   sub_options.max_iterations = std::max(0, options.max_iterations - median.iterations);
   const detail::IterationOutcome irls =
-      detail::robust_irls(sub, canonical(median.mean), sub_options, uniform, /*refine=*/false);
+      detail::robust_subsample_iterate(sub, canonical(median.mean), sub_options, uniform);
   if (irls.no_support) return false;
   const int sub_updates = median.iterations + irls.iterations;
   detail::MSums sums;
@@ -101,7 +128,28 @@ bool robust_mean_from_subsample(const detail::Prepared& in, const RobustMeanOpti
         *out = MeanResult{};
         return detail::finish_robust(in, mean, options, out);
       });
-  if (nt.failed) return false;
+  if (nt.failed) {
+    // Newton does not apply here (tls: its cost's gradient jumps where a
+    // sample crosses the scale, so Newton is no faster than IRLS): IRLS on
+    // every sample from Newton's estimate, as the plain path would finish.
+    RobustMeanOptions rest = options;
+    rest.max_iterations = std::max(0, left - nt.updates);
+    const detail::IterationOutcome full = detail::robust_irls(in, nt.mean, rest, uniform, /*refine=*/true);
+    *out = MeanResult{};
+    detail::finish_robust(in, full.mean, options, out);
+    detail::report_iterations(full, out);
+    out->iterations += sub_updates + nt.updates;
+    if (full.iterations == 0 && nt.updates > 0) out->final_step_rad = nt.last_step;
+    if (full.no_support) detail::mark_flat_robust_cost(options, out);
+    if (full.stalled) {
+      out->uniqueness.unique = false;
+      if (!out->uniqueness.reason.empty()) out->uniqueness.reason += "; ";
+      out->uniqueness.reason += "IRLS stopped after " + std::to_string(out->iterations) +
+                                " updates, not converged: three updates did not halve the step on samples spread "
+                                "nearly uniformly, with no cluster the loss can settle on";
+    }
+    return true;
+  }
   if (!nt.fused) {
     *out = MeanResult{};
     detail::finish_robust(in, nt.mean, options, out);
