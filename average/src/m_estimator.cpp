@@ -97,7 +97,8 @@ ROTKIT_SIMD_INLINE void accumulate(const Omega& omega, const double* rotvecs, co
         const double c = std::abs(m.dot(q[k].coeffs()));
         const double across = d.omega * half_angle_cot(r, c);
         const double rho2 = d.omega + r * r * d.omega_prime_over_r;  // f''(theta)
-        const double coef = wk * (rho2 - across) / (r * r);
+        const double inv_r = 1.0 / r;  // the same division as L1's omega: computed once
+        const double coef = wk * (rho2 - across) * (inv_r * inv_r);
         a.h_iso += wk * across;
         a.hxx += coef * ex * ex; a.hxy += coef * ex * ey; a.hxz += coef * ex * ez;
         a.hyy += coef * ey * ey; a.hyz += coef * ey * ez; a.hzz += coef * ez * ez;
@@ -165,8 +166,10 @@ void MSumsConsumer::consume(std::size_t first, std::size_t n, const double* rotv
   const double* w = in_.unit_weights ? nullptr : in_.scaled_weights.data() + first;
   const Eigen::Quaterniond* q = in_.samples().data() + first;
   with_omega(f_, [&](const auto& omega) {
-    accumulate<true, true>(omega, rotvecs, angles, q, w, n, mean_coeffs_, &acc_);
-    return 0;
+    return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
+      accumulate<true, true>(omega, rotvecs, angles, q, w, n, mean_coeffs_, &acc_);
+      return 0;
+    });
   });
 }
 

@@ -798,19 +798,15 @@ MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Ro
   const std::size_t n = in.samples().size();
   // The IRLS weights and the outlier flags, over residuals_rad (not the
   // samples), the loss compiled into the loop.
-  out->robust_weights.resize(n);
+  if (options.keep_robust_weights) {
+    out->robust_weights = robust_weights_of(out->residuals_rad, loss);
+  } else {
+    out->robust_weights.clear();
+  }
   out->outlier_flags.assign(n, false);
   out->outlier_indices.clear();
   {
     const double* r = out->residuals_rad.data();
-    double* weight = out->robust_weights.data();
-    const double scale = loss.scale, c2 = scale * scale;
-    rotkit::detail::with_loss_kind(loss.kind, [&](auto tag) {
-      for (std::size_t i = 0; i < n; ++i) {
-        weight[i] = irls_weight(rotkit::detail::loss_slope<decltype(tag)::kind>(r[i] * r[i], scale, c2).d1);
-      }
-      return 0;
-    });
     for (std::size_t i = 0; i < n; ++i) {
       if (r[i] > threshold) {
         out->outlier_flags[i] = true;
@@ -913,5 +909,22 @@ MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Ro
 }
 
 }  // namespace detail
+
+std::vector<double> robust_weights_of(const std::vector<double>& residuals_rad, const RobustLoss& loss) {
+  // Over residuals_rad (not the samples), the loss compiled into the loop.
+  std::vector<double> out(residuals_rad.size());
+  const double* r = residuals_rad.data();
+  double* weight = out.data();
+  const double scale = loss.scale, c2 = scale * scale;
+  const std::size_t n = out.size();
+  rotkit::detail::with_loss_kind(loss.kind, [&](auto tag) {
+    for (std::size_t i = 0; i < n; ++i) {
+      weight[i] = detail::irls_weight(rotkit::detail::loss_slope<decltype(tag)::kind>(r[i] * r[i], scale, c2).d1);
+    }
+    return 0;
+  });
+  return out;
+}
+
 }  // namespace average
 }  // namespace rotkit

@@ -90,7 +90,18 @@ Readings readings_of(const py::handle& q_in, QuatOrder order, double tolerance) 
 struct PyMean {
   avg::MeanResult r;
   QuatOrder order;
+  /// The robust means' loss: robust_weights are computed from residuals_rad
+  /// when asked for (RobustMeanOptions::keep_robust_weights false: the call's
+  /// peak memory stays one array above the input).
+  RobustLoss weights_loss{LossKind::none, 1.0};
 };
+
+// robust_weights: the library's own when it kept them, otherwise from the
+// residuals and the loss (average::robust_weights_of).
+std::vector<double> robust_weights_of(const PyMean& p) {
+  if (!p.r.robust_weights.empty() || !p.weights_loss.robust()) return p.r.robust_weights;
+  return avg::robust_weights_of(p.r.residuals_rad, p.weights_loss);
+}
 
 // A diagnosis a method does not compute is NaN in MeanResult (mean.h): None in
 // Python, as within_uniqueness_ball is, so that no NaN reaches the caller.
@@ -408,7 +419,7 @@ void bind_average(py::module_& m) {
       })
       .def_property_readonly("reason", [](const PyMean& p) { return p.r.uniqueness.reason; },
                              "Why the mean is not (or may not be) unique; empty when it is.")
-      .def_property_readonly("robust_weights", [](const PyMean& p) { return p.r.robust_weights; },
+      .def_property_readonly("robust_weights", [](const PyMean& p) { return robust_weights_of(p); },
                              "The final IRLS weight rho'(theta_i^2) of each reading (robust means; empty otherwise).")
       .def_property_readonly("outlier_indices", [](const PyMean& p) { return p.r.outlier_indices; },
                              "Indices of the readings flagged as outliers (robust means; empty otherwise).")
@@ -474,13 +485,16 @@ void bind_average(py::module_& m) {
                           const py::object& tolerance, const py::object& allow_degenerate,
                           const py::object& rotation_only) {
       const QuatOrder o = parse_order(order);
-      const avg::RobustMeanOptions options =
+      avg::RobustMeanOptions options =
           robust_options(loss, scale_rad, outlier_threshold_rad, max_iterations, tolerance_rad, rotation_only);
+      options.keep_robust_weights = false;
       const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
       const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
-      return checked_mean(without_gil([&] {
+      PyMean out = checked_mean(without_gil([&] {
         return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, options); });
       }), o, allow_degenerate, name, options.rotation_only);
+      out.weights_loss = options.loss;
+      return out;
     }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("loss") = "huber",
        py::arg("scale_rad") = avg::RobustMeanOptions().loss.scale, py::arg("outlier_threshold_rad") = 0.0,
        py::arg("max_iterations") = 200, py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz",
@@ -518,12 +532,15 @@ void bind_average(py::module_& m) {
     const avg::MeanMethod& method = avg::lookup_mean_method(text(method_name, "method"));
     const QuatOrder o = parse_order(order);
     // The robust entries fix the loss kind; the options' kind is not read.
-    const avg::MeanMethodOptions options = robust_options(py::str("huber"), scale_rad, outlier_threshold_rad,
-                                                          max_iterations, tolerance_rad, rotation_only);
+    avg::MeanMethodOptions options = robust_options(py::str("huber"), scale_rad, outlier_threshold_rad,
+                                                    max_iterations, tolerance_rad, rotation_only);
+    options.keep_robust_weights = false;
     const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
     const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
-    return checked_mean(without_gil([&] { return avg::run_on_rows(method, r.rows, w, options); }), o,
-                        allow_degenerate, method.name, options.rotation_only);
+    PyMean out = checked_mean(without_gil([&] { return avg::run_on_rows(method, r.rows, w, options); }), o,
+                              allow_degenerate, method.name, options.rotation_only);
+    if (method.robust()) out.weights_loss = RobustLoss{method.loss, options.loss.scale};
+    return out;
   }, py::arg("quaternions"), py::arg("method") = "karcher", py::arg("weights") = py::none(),
      py::arg("scale_rad") = avg::RobustMeanOptions().loss.scale, py::arg("outlier_threshold_rad") = 0.0,
      py::arg("max_iterations") = 200, py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz",

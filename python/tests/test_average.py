@@ -267,3 +267,23 @@ class BadInput(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class RobustWeightsOnDemand(unittest.TestCase):
+    # robust_weights are computed from residuals_rad and the loss when asked
+    # for (the call keeps no second array): rho'(theta^2) of each reading,
+    # checked against the losses' closed forms.
+    def test_weights_are_the_loss_derivative_of_the_residuals(self):
+        rng = np.random.default_rng(3)
+        q = np.hstack([np.ones((500, 1)), 0.2 * rng.normal(size=(500, 3))])
+        q /= np.linalg.norm(q, axis=1, keepdims=True)
+        c = 0.1
+        for loss, weight in (("huber", lambda r: np.where(r <= c, 1.0, c / r)),
+                             ("cauchy", lambda r: 1.0 / (1.0 + r * r / (c * c))),
+                             ("tukey", lambda r: np.where(r <= c, (1 - r * r / (c * c)) ** 2, 0.0))):
+            for r in (rotkit.robust_mean(q, loss=loss, scale_rad=c, allow_degenerate=True),
+                      rotkit.mean(q, method=loss, scale_rad=c, allow_degenerate=True)):
+                w = np.asarray(r.robust_weights)
+                self.assertEqual(w.shape, (500,))
+                np.testing.assert_allclose(w, weight(np.asarray(r.residuals_rad)), rtol=1e-12, atol=0)
+        self.assertEqual(len(rotkit.mean(q, method="karcher").robust_weights), 0)

@@ -6,10 +6,10 @@ whatever the layout.
 Peak memory is measured in a fresh interpreter per function (VmHWM of
 /proc/self/status, the resident high-water mark: it sees C++ allocations,
 which tracemalloc does not), as the growth over the resident size just before
-the call, with the input already made. The bound: the result's own arrays
-(8 bytes per reading for residuals_rad; also robust_weights for the robust
-means) plus 0.2 times the input plus a fixed 3 MB (allocator slack); a copy
-of the input (1.0 times) cannot fit.
+the call, with the input already made. The bound: the result's own array
+(8 bytes per reading for residuals_rad; the robust means' robust_weights are
+computed from it when asked for, after the call) plus 0.2 times the input
+plus a fixed 3 MB (allocator slack); a copy of the input (1.0 times) cannot fit.
 """
 
 import json
@@ -89,8 +89,7 @@ r = call()
 peak = vm("VmHWM")
 per_row = 0
 if r is not None and hasattr(r, "residuals_rad"):
-    per_row += r.residuals_rad.nbytes
-    per_row += 8 * len(r.robust_weights)
+    per_row += r.residuals_rad.nbytes  # robust_weights: computed when asked for, after the call
 print(json.dumps({"input": inputs, "growth": peak - before, "result_arrays": per_row, "resettable": resettable}))
 """
 

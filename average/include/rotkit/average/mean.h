@@ -178,7 +178,16 @@ struct RobustMeanOptions : MeanOptions {
   /// 0 (default) means loss.scale for the losses under which a sample beyond
   /// the scale has no influence (tls, tukey) and 3 * loss.scale for the others.
   double outlier_threshold_rad = 0;
+  /// Fill MeanResult::robust_weights (N doubles). They are a function of
+  /// residuals_rad and the loss alone (robust_weights_of): a front end that
+  /// gives them on demand sets this false and keeps the call's peak memory
+  /// one array (residuals_rad) above the input, as for every other mean.
+  bool keep_robust_weights = true;
 };
+
+/// The IRLS weights rho'(theta_i^2) of residual angles under `loss`, as
+/// MeanResult::robust_weights (a weight below the smallest normal double is 0).
+std::vector<double> robust_weights_of(const std::vector<double>& residuals_rad, const RobustLoss& loss);
 
 /// Throw InvalidInput ("WHERE: FIELD must be ..., not VALUE") unless every
 /// field is valid: MeanOptions: unit_norm_tolerance finite and >= 0,
