@@ -128,6 +128,27 @@ bool robust_mean_from_subsample(const detail::Prepared& in, const RobustMeanOpti
         *out = MeanResult{};
         return detail::finish_robust(in, mean, options, out);
       });
+  if (nt.failed && uniform) {
+    // Samples spread nearly uniformly: the subsample's minimum is one of many
+    // shallow ones made by sampling noise, and the full cost has no strict
+    // minimum near it (Newton does not apply). Stop there, not converged and
+    // not unique, rather than run IRLS on every sample for an estimate that
+    // is no more meaningful.
+    *out = MeanResult{};
+    const detail::MSums sums = detail::finish_robust(in, nt.mean, options, out);
+    out->iterations = sub_updates + nt.updates;
+    out->final_step_rad = nt.updates > 0 ? nt.last_step : irls.last_step;
+    out->final_gradient_norm = options.rotation_only ? nt.gradient : sums.pull.norm() / in.weight_sum;
+    out->converged = false;
+    out->uniqueness.unique = false;
+    if (!out->uniqueness.reason.empty()) out->uniqueness.reason += "; ";
+    out->uniqueness.reason += "stopped after " + std::to_string(out->iterations) +
+                              " updates, not converged: IRLS settled on an evenly spaced subsample of " +
+                              std::to_string(detail::kSubsampleCount) +
+                              " readings, but the cost over every sample has no strict minimum there (Newton's step "
+                              "does not apply) on samples spread nearly uniformly";
+    return true;
+  }
   if (nt.failed) {
     // Newton does not apply here (tls: its cost's gradient jumps where a
     // sample crosses the scale, so Newton is no faster than IRLS): IRLS on

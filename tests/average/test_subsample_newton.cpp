@@ -166,6 +166,19 @@ TEST(SubsampleNewton, NearlyUniformReadingsAreReportedNotConvergedAndNotUnique) 
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   for (const auto& q : s) sum += rotkit::so3::log_quat(Eigen::Quaterniond(k.rotation.conjugate() * q));
   EXPECT_NEAR(k.final_gradient_norm, sum.norm() / kN, 1e-12);
+  // Every loss: never unique there, and "converged" only at a stationary
+  // point of the cost over every sample.
+  for (const rotkit::LossKind kind : {rotkit::LossKind::geman_mcclure, rotkit::LossKind::tukey,
+                                      rotkit::LossKind::truncated_least_squares, rotkit::LossKind::cauchy}) {
+    avg::RobustMeanOptions o;
+    o.subsample_min_count = 0;
+    o.loss.kind = kind;
+    const MeanResult r = avg::robust_mean(s, {}, o);
+    EXPECT_FALSE(r.uniqueness.unique) << rotkit::to_string(kind);
+    if (r.converged) {
+      EXPECT_LE(r.final_gradient_norm, 1e-10) << rotkit::to_string(kind);
+    }
+  }
   // The full iterations say the same.
   EXPECT_FALSE(avg::karcher_mean(s, {}, full_iteration({})).converged);
   EXPECT_FALSE(avg::l1_median(s, {}, full_iteration({})).uniqueness.unique);
