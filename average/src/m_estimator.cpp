@@ -21,23 +21,24 @@ struct Derivatives {
   double omega;
   double omega_prime_over_r;
 };
+// Called with theta and its reciprocal (computed once per sample: the
+// Hessian needs it too; +inf at theta = 0, where only L1 would read it, and
+// L1 leaves coincident samples out).
 struct L1Omega {
   static constexpr bool kSkipsCoincident = true;
-  Derivatives operator()(double r) const {
-    const double inv = 1.0 / r;
-    return {inv, -inv * inv * inv};
-  }
+  Derivatives operator()(double, double inv) const { return {inv, -inv * inv * inv}; }
 };
 template <LossKind K>
 struct RobustOmega {
   static constexpr bool kSkipsCoincident = false;
   double scale, c2;
-  Derivatives operator()(double r) const {
+  Derivatives operator()(double r, double inv) const {
     if constexpr (K == LossKind::huber) {
-      // loss_slope's huber with the residual's norm at hand (no square root).
+      // loss_slope's huber with the residual's norm at hand (no square root,
+      // no division).
       if (!(r > scale)) return {1.0, 0.0};
-      const double d1 = scale / r;
-      return {d1 > std::numeric_limits<double>::min() ? d1 : 0.0, -d1 / (r * r)};
+      const double d1 = scale * inv;
+      return {d1 > std::numeric_limits<double>::min() ? d1 : 0.0, -d1 * inv * inv};
     }
     const rotkit::detail::LossSlope d = rotkit::detail::loss_slope<K>(r * r, scale, c2);
     // irls_weight's rule: a weight below the smallest normal double is none.
@@ -84,7 +85,8 @@ ROTKIT_SIMD_INLINE void accumulate(const Omega& omega, const double* rotvecs, co
       continue;
     }
     const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
-    const Derivatives d = omega(r);
+    const double inv_r = 1.0 / r;
+    const Derivatives d = omega(r, inv_r);
     const double wo = wk * d.omega;
     a.px += wo * ex;
     a.py += wo * ey;
@@ -97,7 +99,6 @@ ROTKIT_SIMD_INLINE void accumulate(const Omega& omega, const double* rotvecs, co
         const double c = std::abs(m.dot(q[k].coeffs()));
         const double across = d.omega * half_angle_cot(r, c);
         const double rho2 = d.omega + r * r * d.omega_prime_over_r;  // f''(theta)
-        const double inv_r = 1.0 / r;  // the same division as L1's omega: computed once
         const double coef = wk * (rho2 - across) * (inv_r * inv_r);
         a.h_iso += wk * across;
         a.hxx += coef * ex * ex; a.hxy += coef * ex * ey; a.hxz += coef * ex * ez;

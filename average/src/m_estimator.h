@@ -83,8 +83,12 @@ class MSumsConsumer : public ResidualChunkConsumer {
 /// error is the subsample's statistical error, ~ spread / sqrt(kSubsampleCount).
 inline constexpr std::size_t kSubsampleCount = 8192;
 /// The subsample's iterations stop at this (or the caller's looser) tolerance:
-/// their answer is only a start, already ~1e-3 rad from the full data's.
-inline constexpr double kSubsampleToleranceRad = 1e-9;
+/// their answer is only a start, ~1e-3 rad from the full data's minimizer
+/// (its statistical error), whatever the tolerance below that.
+inline constexpr double kSubsampleToleranceRad = 1e-7;
+/// The robust means' L1 start on the subsample needs only reach the basin of
+/// the majority.
+inline constexpr double kSubsampleStartToleranceRad = 1e-4;
 bool use_subsample(const Prepared& in, const MeanOptions& options);
 /// The subsample of `in`; weight_sum 0 when no subsampled sample has weight.
 Prepared subsample(const Prepared& in);

@@ -97,6 +97,7 @@ bool robust_mean_from_subsample(const detail::Prepared& in, const RobustMeanOpti
   RobustMeanOptions sub_options = options;
   sub_options.tolerance_rad = std::max(options.tolerance_rad, detail::kSubsampleToleranceRad);
   detail::StopRule rule = detail::stop_rule(sub_options);
+  rule.tolerance_rad = std::max(options.tolerance_rad, detail::kSubsampleStartToleranceRad);
   rule.stop_when_stalled = uniform;
   const detail::IterationOutcome median = detail::weiszfeld_iterate(sub, start, rule);
   sub_options.max_iterations = std::max(0, options.max_iterations - median.iterations);
