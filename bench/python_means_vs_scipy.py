@@ -10,9 +10,12 @@ with all statistics, of the same with rotation_only where offered, of the
 streaming accumulator's add + result, and of scipy's Rotation.mean (the
 chordal L2 mean, scipy 1.10) on the same (N, 4) float64 array (scipy's
 x, y, z, w order; rotkit is given order="xyzw", read in place). Best of 5
-calls each (warm: the arrays exist, the first call is not timed). The
-iterative robust means run 10-20 passes over the data by design; the ratio
-says how they compare with a one-pass closed form, not with the same estimator.
+calls each (warm: the arrays exist, the first call is not timed). On
+N >= 16384 the L1 median and the robust means iterate on an 8192-sample
+subsample and finish with Newton steps over every sample (about 4 full
+passes when Newton applies; IRLS over every sample where it does not, e.g.
+tls or tukey with a scale far below the spread); the ratio says how they
+compare with a one-pass closed form, not with the same estimator.
 """
 
 import sys

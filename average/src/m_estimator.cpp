@@ -168,7 +168,11 @@ void MSumsConsumer::consume(std::size_t first, std::size_t n, const double* rotv
   const Eigen::Quaterniond* q = in_.samples().data() + first;
   with_omega(f_, [&](const auto& omega) {
     return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
-      accumulate<true, true>(omega, rotvecs, angles, q, w, n, mean_coeffs_, &acc_);
+      if (hessian_) {
+        accumulate<true, true>(omega, rotvecs, angles, q, w, n, mean_coeffs_, &acc_);
+      } else {
+        accumulate<false, true>(omega, rotvecs, angles, q, w, n, mean_coeffs_, &acc_);
+      }
       return 0;
     });
   });

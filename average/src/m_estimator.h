@@ -44,6 +44,7 @@ struct MSums {
   Eigen::Matrix3d hessian = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d b = Eigen::Matrix3d::Zero();
+  bool has_hessian = true;  ///< false: `hessian` was not summed (MSumsConsumer without it)
 };
 
 /// ONE pass over the samples (core's batched residual kernel, 4 samples at a
@@ -64,15 +65,22 @@ struct MAccumulator {
 
 class MSumsConsumer : public ResidualChunkConsumer {
  public:
-  MSumsConsumer(const Prepared& in, const Eigen::Quaterniond& mean, const Influence& f)
-      : in_(in), mean_coeffs_(mean.coeffs()), f_(f) {}
+  /// `hessian` false: everything but the Hessian (l1_median's statistics:
+  /// Newton's last check reuses the Hessian of the evaluation before).
+  MSumsConsumer(const Prepared& in, const Eigen::Quaterniond& mean, const Influence& f, bool hessian = true)
+      : in_(in), mean_coeffs_(mean.coeffs()), f_(f), hessian_(hessian) {}
   void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) override;
-  MSums sums() const { return acc_.sums(); }
+  MSums sums() const {
+    MSums s = acc_.sums();
+    s.has_hessian = hessian_;
+    return s;
+  }
 
  private:
   const Prepared& in_;
   Eigen::Vector4d mean_coeffs_;
   Influence f_;
+  bool hessian_;
   MAccumulator acc_;
 };
 
@@ -127,10 +135,16 @@ NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start
   NewtonOutcome out;
   out.mean = start;
   bool predicted_last = false;
+  Eigen::Matrix3d previous_hessian = Eigen::Matrix3d::Zero();
   for (;;) {
-    const MSums s = predicted_last ? final_pass(static_cast<const Eigen::Quaterniond&>(out.mean))
-                                   : m_estimator_sums(in, out.mean, f, true);
+    MSums s = predicted_last ? final_pass(static_cast<const Eigen::Quaterniond&>(out.mean))
+                             : m_estimator_sums(in, out.mean, f, true);
     out.fused = predicted_last;
+    // A final pass without the Hessian: the one of the evaluation before, a
+    // step of |step| ~ 1e-7 rad away, changes the check of a step ~1e-15 by
+    // a relative 1e-7 at most.
+    if (!s.has_hessian) s.hessian = previous_hessian;
+    previous_hessian = s.hessian;
     if (f.l1 && s.coincident_weight > 0) {
       out.failed = true;  // a subgradient, not a gradient: Weiszfeld with Vardi and Zhang's step
       break;

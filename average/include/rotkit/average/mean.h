@@ -84,7 +84,9 @@
 //   Statistics cost: one pass over the samples for the input checks and
 //   sum w q q^T (the closed forms' rotation and every start), one for the
 //   residual statistics (the median from a histogram filled on the way), at
-//   most one for the ball; iterations add one pass each.
+//   most one for the ball; iterations add one pass each (on large inputs the
+//   iterative means start on a subsample and finish with a few full Newton
+//   passes, the last one the statistics pass: MeanOptions::subsample_min_count).
 //   karcher_mean on samples spread nearly uniformly over the group (every
 //   ball holding them at least 109.5 degrees, i.e. lambda_max / sum w <= 1/3)
 //   stops, not converged, once three updates have not halved the step: its
