@@ -84,7 +84,9 @@
 //   Statistics cost: one pass over the samples for the input checks and
 //   sum w q q^T (the closed forms' rotation and every start), one for the
 //   residual statistics (the median from a histogram filled on the way), at
-//   most one for the ball; iterations add one pass each.
+//   most one for the ball; iterations add one pass each (on large inputs the
+//   iterative means start on a subsample and finish with a few full Newton
+//   passes, the last one the statistics pass: MeanOptions::subsample_min_count).
 //   karcher_mean on samples spread nearly uniformly over the group (every
 //   ball holding them at least 109.5 degrees, i.e. lambda_max / sum w <= 1/3)
 //   stops, not converged, once three updates have not halved the step: its
@@ -140,6 +142,19 @@ struct MeanOptions {
   /// reason "not diagnosed (rotation_only)": never a claim the data do not
   /// support.
   bool rotation_only = false;
+  /// Inputs of at least this many samples (and of at least 16384) start the
+  /// iterative means on an evenly spaced subsample of 8192 of them: l1_median
+  /// and the robust means iterate there (Weiszfeld, IRLS) to ~1e-9 rad, then
+  /// finish with Newton steps on every sample (gradient and Riemannian
+  /// Hessian in one pass each; quadratic convergence), the last of which is
+  /// the statistics pass itself; karcher_mean on samples spread nearly
+  /// uniformly tries the subsample first. The answer is the same minimizer
+  /// to tolerance_rad (Newton stops when its step is at most tolerance_rad);
+  /// where Newton does not apply (a flat or indefinite Hessian, steps that do
+  /// not shrink, an L1 median at a sample) the full iteration takes over.
+  /// `iterations` then counts the subsample's updates plus the full ones.
+  /// The largest std::size_t disables it.
+  std::size_t subsample_min_count = 16384;
 };
 
 /// Options of robust_mean and robust_mean_ceres (MeanOptions' iteration
@@ -165,7 +180,16 @@ struct RobustMeanOptions : MeanOptions {
   /// 0 (default) means loss.scale for the losses under which a sample beyond
   /// the scale has no influence (tls, tukey) and 3 * loss.scale for the others.
   double outlier_threshold_rad = 0;
+  /// Fill MeanResult::robust_weights (N doubles). They are a function of
+  /// residuals_rad and the loss alone (robust_weights_of): a front end that
+  /// gives them on demand sets this false and keeps the call's peak memory
+  /// one array (residuals_rad) above the input, as for every other mean.
+  bool keep_robust_weights = true;
 };
+
+/// The IRLS weights rho'(theta_i^2) of residual angles under `loss`, as
+/// MeanResult::robust_weights (a weight below the smallest normal double is 0).
+std::vector<double> robust_weights_of(const std::vector<double>& residuals_rad, const RobustLoss& loss);
 
 /// Throw InvalidInput ("WHERE: FIELD must be ..., not VALUE") unless every
 /// field is valid: MeanOptions: unit_norm_tolerance finite and >= 0,
