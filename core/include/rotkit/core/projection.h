@@ -207,7 +207,8 @@ bool is_rotation(const Matrix3<T>& m, double tolerance = default_rotation_tolera
 template <typename T>
 Matrix3<T> checked_rotation(const Matrix3<T>& m, double tolerance = default_rotation_tolerance<T>(),
                             const std::string& what = "matrix") {
-  check_unit_tolerance(tolerance, what + " rotation check");
+  // The message is built only on failure (see checked_unit_quaternion).
+  if (!(tolerance >= 0.0 && tolerance < kMaxUnitTolerance)) check_unit_tolerance(tolerance, what + " rotation check");
   using Failure = detail::RotationTest::Failure;
   const detail::RotationTest test = detail::test_rotation(m, tolerance);
   switch (test.failure) {

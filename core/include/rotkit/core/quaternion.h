@@ -133,7 +133,9 @@ Quaternion<T> normalize_quaternion(const Quaternion<T>& q, const std::string& wh
 template <typename T>
 Quaternion<T> checked_unit_quaternion(const Quaternion<T>& q, double tolerance = kUnitNormTolerance,
                                       const std::string& what = "quaternion") {
-  check_unit_tolerance(tolerance, what + " unit-norm check");
+  // The messages are built only on failure: this runs once per row of a
+  // file or array, and a string concatenation costs a heap allocation.
+  if (!(tolerance >= 0.0 && tolerance < kMaxUnitTolerance)) check_unit_tolerance(tolerance, what + " unit-norm check");
   const Quaternion<T> unit = normalize_quaternion(q, what);
   const double n = static_cast<double>(scalar_value(norm_scale_free(q.coeffs())));
   if (!(std::abs(n - 1.0) <= tolerance)) {
