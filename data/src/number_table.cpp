@@ -174,13 +174,18 @@ bool scan_line(const char* p, const char* e, bool allow_non_finite, std::vector<
   return false;
 }
 
-void parse_block(Block& b, bool allow_non_finite) {
+// Which lines of a block are data lines and whether their numbers are scanned.
+struct LineRules {
+  bool allow_non_finite, comment_lines, blank_lines, scan_numbers;
+};
+
+void parse_block(Block& b, const LineRules& rules) {
   const char* const base = b.bytes.data();
   const char* p = base + b.begin;
   const char* const end = base + b.size;
   std::size_t line = 0;
   // Rows of four numbers in about 80 bytes: reserve once, grow rarely.
-  b.values.reserve((b.size - b.begin) / 16 + 8);
+  if (rules.scan_numbers) b.values.reserve((b.size - b.begin) / 16 + 8);
   b.data_lines.reserve((b.size - b.begin) / 64 + 4);
   while (p < end) {
     const char* nl = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
@@ -191,13 +196,14 @@ void parse_block(Block& b, bool allow_non_finite) {
     if (text_end > p && text_end[-1] == '\r') --text_end;
     const char* q = p;
     while (q < text_end && is_ascii_space(*q)) ++q;
-    if (q < text_end && *q != '#') {
+    const bool blank = q == text_end;
+    if ((!blank || rules.blank_lines) && (blank || *q != '#' || !rules.comment_lines)) {
       BlockLine d;
       d.line = line;
       d.text_begin = static_cast<std::size_t>(p - base);
       d.text_end = static_cast<std::size_t>(text_end - base);
       d.first_value = b.values.size();
-      d.slow = !scan_line(q, text_end, allow_non_finite, b.values);
+      d.slow = blank || !rules.scan_numbers || !scan_line(q, text_end, rules.allow_non_finite, b.values);
       d.values = b.values.size() - d.first_value;
       b.data_lines.push_back(d);
     }
@@ -219,7 +225,10 @@ class NumberTableReader::Blocks {
  public:
   Blocks(TextLineReader& lines, const Options& options)
       : lines_(lines),
-        allow_non_finite_(options.allow_non_finite),
+        rules_{options.allow_non_finite, options.comment_lines, options.blank_lines, options.scan_numbers},
+        // After a header the caller read line by line, the bytes go on
+        // mid-file: a byte-order mark belongs only to the very start.
+        first_block_(lines.line() == 0),
         block_bytes_(options.block_bytes > 0 ? options.block_bytes : kDefaultBlockBytes),
         threads_(options.threads == 0
                      ? std::min(kMaxParseThreads, std::max(1u, std::thread::hardware_concurrency()))
@@ -289,7 +298,7 @@ class NumberTableReader::Blocks {
  private:
   void parse(Block& b) {
     try {
-      parse_block(b, allow_non_finite_);
+      parse_block(b, rules_);
     } catch (...) {
       b.failure = std::current_exception();
     }
@@ -411,12 +420,12 @@ class NumberTableReader::Blocks {
   }
 
   TextLineReader& lines_;
-  const bool allow_non_finite_;
+  const LineRules rules_;
+  bool first_block_;
   const std::size_t block_bytes_;
   unsigned threads_;
   std::string carry_;
   bool input_done_ = false;
-  bool first_block_ = true;
   std::deque<std::unique_ptr<Block>> window_;  // read, not yet handed out, in file order
   std::unique_ptr<Block> current_;             // handed out by next()
   std::vector<std::unique_ptr<Block>> spare_;
@@ -431,10 +440,19 @@ class NumberTableReader::Blocks {
 // ---- the reader -----------------------------------------------------------------
 
 NumberTableReader::NumberTableReader(std::unique_ptr<TextLineReader> lines, Options options)
-    : lines_(std::move(lines)),
+    : owned_(std::move(lines)),
+      lines_(owned_.get()),
       options_(options),
       bad_rows_(options.lenient, lines_->source()),
       blocks_(std::make_unique<Blocks>(*lines_, options_)) {}
+
+NumberTableReader::NumberTableReader(TextLineReader& lines, Options options)
+    : lines_(&lines),
+      options_(options),
+      bad_rows_(options.lenient, lines_->source()),
+      blocks_(std::make_unique<Blocks>(*lines_, options_)),
+      line_(lines.line()),
+      first_line_(lines.line()) {}
 
 NumberTableReader::NumberTableReader(std::istream& in, std::string source, Options options)
     : NumberTableReader(std::make_unique<TextLineReader>(in, std::move(source)), options) {}
@@ -513,54 +531,69 @@ bool NumberTableReader::slow_line(std::string_view text, std::size_t line, Numbe
   return true;
 }
 
-bool NumberTableReader::next(NumberRow& row) {
-  while (true) {
-    if (block_ == nullptr || next_data_line_ == block_->data_lines.size()) {
-      if (block_ != nullptr) {
-        const Block* done = block_;
-        block_ = nullptr;
-        first_line_ += done->lines;
-        line_ = first_line_;
-        if (done->read_failed) {
-          // After the block's lines, as the line reader reports it: at the
-          // line being read when the input failed.
-          input_failed_ = true;
-          fail(first_line_ + 1, done->read_error);
-        }
-      }
-      if (input_failed_) return false;
-      // The block of the current line is about to be recycled: its text is
-      // kept for current_line_text() and field_text().
-      materialize_line();
-      block_ = blocks_->next();
-      next_data_line_ = 0;
-      if (block_ == nullptr) return false;
-      if (block_->failure) {
-        const std::exception_ptr failure = block_->failure;
-        block_ = nullptr;
+const NumberTableReader::BlockLine* NumberTableReader::advance() {
+  while (block_ == nullptr || next_data_line_ == block_->data_lines.size()) {
+    if (block_ != nullptr) {
+      const Block* done = block_;
+      block_ = nullptr;
+      first_line_ += done->lines;
+      line_ = first_line_;
+      if (done->read_failed) {
+        // After the block's lines, as the line reader reports it: at the
+        // line being read when the input failed.
         input_failed_ = true;
-        std::rethrow_exception(failure);
+        fail(first_line_ + 1, done->read_error);
       }
-      continue;
     }
-    const BlockLine& d = block_->data_lines[next_data_line_++];
-    const std::size_t line = first_line_ + d.line;
-    line_ = line;
-    current_text_ = std::string_view(block_->bytes.data() + d.text_begin, d.text_end - d.text_begin);
-    buffer_ready_ = spans_ready_ = false;
-    row.unterminated = block_->last_unterminated && d.line == block_->lines;
-    if (!d.slow) {
-      row.line = line;
-      const double* v = block_->values.data() + d.first_value;
-      row.values.assign(v, v + d.values);
+    if (input_failed_) return nullptr;
+    // The block of the current line is about to be recycled: its text is
+    // kept for current_line_text() and field_text().
+    materialize_line();
+    block_ = blocks_->next();
+    next_data_line_ = 0;
+    if (block_ == nullptr) return nullptr;
+    if (block_->failure) {
+      const std::exception_ptr failure = block_->failure;
+      block_ = nullptr;
+      input_failed_ = true;
+      std::rethrow_exception(failure);
+    }
+  }
+  const BlockLine& d = block_->data_lines[next_data_line_++];
+  line_ = first_line_ + d.line;
+  current_text_ = std::string_view(block_->bytes.data() + d.text_begin, d.text_end - d.text_begin);
+  buffer_ready_ = spans_ready_ = false;
+  return &d;
+}
+
+bool NumberTableReader::next_line(ScannedLine& out) {
+  const BlockLine* d = advance();
+  if (d == nullptr) return false;
+  out.line = line_;
+  out.text = current_text_;
+  out.fast = !d->slow;
+  out.values = block_->values.data() + d->first_value;
+  out.count = d->slow ? 0 : d->values;
+  out.unterminated = block_->last_unterminated && d->line == block_->lines;
+  return true;
+}
+
+bool NumberTableReader::next(NumberRow& row) {
+  while (const BlockLine* d = advance()) {
+    row.unterminated = block_->last_unterminated && d->line == block_->lines;
+    if (!d->slow) {
+      row.line = line_;
+      const double* v = block_->values.data() + d->first_value;
+      row.values.assign(v, v + d->values);
       seen_data_ = true;
       return true;
     }
-    if (slow_line(current_text_, line, row)) {
+    if (slow_line(current_text_, line_, row)) {
       seen_data_ = true;
       return true;
     }
   }
+  return false;
 }
 
 }  // namespace data

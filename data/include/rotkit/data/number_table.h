@@ -31,6 +31,23 @@ struct NumberRow {
   bool unterminated = false;
 };
 
+/// One data line as the block scan saw it, before any table rule (header,
+/// empty field, non-finite value) is applied: for readers with rules of
+/// their own (the point clouds' rows, point_cloud.cpp).
+struct ScannedLine {
+  std::size_t line = 0;
+  /// The line without its '\n' and one trailing '\r'; valid until the next call.
+  std::string_view text;
+  /// Every field is a number the fast scan took (split_fields would give
+  /// exactly these fields and parse_number these values): `values[0, count)`.
+  /// Otherwise only `text` is set and the caller applies its own rules.
+  bool fast = false;
+  const double* values = nullptr;
+  std::size_t count = 0;
+  /// The line is the last of the input and has no '\n' (possibly cut short).
+  bool unterminated = false;
+};
+
 // Reading in blocks: the input is read in blocks of whole lines (about
 // 512 KiB; a block ends at a '\n', the partial line carried to the next), and
 // the numbers of a block are parsed in one pass (std::from_chars straight
@@ -63,6 +80,15 @@ class NumberTableReader {
     /// block boundaries fall between (and inside) every pair of lines; a
     /// line longer than a block makes its block grow to hold it.
     std::size_t block_bytes = 0;
+    /// Lines whose first non-blank character is '#' are comments (skipped).
+    /// Off for formats in which such a line is data, or an error (PCD, PLY).
+    bool comment_lines = true;
+    /// Deliver blank lines too (next_line only): COLMAP's POINTS2D line may be empty.
+    bool blank_lines = false;
+    /// Scan the numbers of each line. Off for the token formats (g2o, TORO,
+    /// COLMAP, EGs), whose fields are split at white space only (a ',' is
+    /// part of a token there): every line then comes as text (fast = false).
+    bool scan_numbers = true;
   };
   static constexpr std::size_t kDefaultBlockBytes = std::size_t(1) << 19;
   /// Blocks read ahead at most (parsed or being parsed): bounds the memory.
@@ -76,9 +102,18 @@ class NumberTableReader {
   /// when the file cannot be opened.
   static std::unique_ptr<NumberTableReader> open(const std::string& path, Options options);
   static std::unique_ptr<NumberTableReader> open(const std::string& path) { return open(path, Options{}); }
+  /// Reads the rest of `lines`, which the caller keeps alive, after the lines
+  /// already taken from it (a PCD or PLY header): line numbers go on from
+  /// lines.line(), and a byte-order mark is skipped only at the very start.
+  NumberTableReader(TextLineReader& lines, Options options);
 
   /// Reads the next data row into `row`; false at the end of input.
   bool next(NumberRow& row);
+  /// The layer under next(): the next line that is not blank (nor, with
+  /// Options::comment_lines, a comment), scanned but with no table rule
+  /// applied; false at the end of input. Read errors are thrown as by
+  /// next(). A reader uses next() or next_line(), not both.
+  bool next_line(ScannedLine& out);
 
   /// Column names when a header line was found (empty otherwise).
   const std::vector<std::string>& header() const { return header_; }
@@ -114,6 +149,9 @@ class NumberTableReader {
 
  private:
   explicit NumberTableReader(std::unique_ptr<TextLineReader> lines, Options options);
+  // The next data line of the blocks (nullptr at the end of input), with
+  // line_, current_text_ and the lazily copied text set for it.
+  const BlockLine* advance();
   // The line-by-line rules for a line the fast scan did not take: true with
   // `row` filled when it is a data row; false when it was a header or a
   // rejected row (lenient: skipped).
@@ -121,7 +159,8 @@ class NumberTableReader {
   // The text of the current line, copied on demand.
   void materialize_line() const;
 
-  std::unique_ptr<TextLineReader> lines_;
+  std::unique_ptr<TextLineReader> owned_;  // null when the caller owns the lines
+  TextLineReader* lines_;
   Options options_;
   BadRowPolicy bad_rows_;
   std::unique_ptr<Blocks> blocks_;
