@@ -77,41 +77,58 @@ static void read_header_row(const std::vector<std::string>& names, PointCloudLay
   }
 }
 
+std::size_t PointCloudReader::line() const { return table_ ? table_->line() : lines_->line(); }
+
+// The rows are read in blocks by number_table.h's scanner (parsed ahead on
+// a second core for large inputs); a line the fast scan took is a row of
+// numbers whose fields are exactly split_fields' tokens, so only the lines it
+// did not take are split and parsed here, with the same rules and messages
+// as every row had when this reader went line by line.
 bool PointCloudReader::next_text(CloudPoint& out) {
-  static thread_local std::vector<double> values;
+  if (!table_) {
+    NumberTableReader::Options o;
+    o.allow_header = false;      // the header row is this reader's rule (layout_.header_row)
+    o.allow_non_finite = true;   // NaN is PCL's invalid point; the coordinates are checked below
+    o.comment_lines = layout_.comment_lines;
+    o.threads = text_threads_;
+    o.block_bytes = text_block_bytes_;
+    table_ = std::make_unique<NumberTableReader>(*lines_, o);
+  }
+  ScannedLine s;
+  std::vector<std::string> t;
   while (true) {
     if (layout_.counted && rows_ >= layout_.declared) {
-      if (layout_.exact_count) {
-        // PCD: POINTS is the whole file; a further row means the header lies.
-        while (lines_->next_line(text_)) {
-          if (is_blank_line(text_)) continue;
-          lines_->fail(lines_->line(), "a row after the " + std::to_string(layout_.declared) +
-                                           " points the header declares (POINTS, WIDTH x HEIGHT)");
-        }
+      // PCD: POINTS is the whole file; a further row means the header lies.
+      if (layout_.exact_count && table_->next_line(s)) {
+        table_->fail(s.line, "a row after the " + std::to_string(layout_.declared) +
+                                 " points the header declares (POINTS, WIDTH x HEIGHT)");
       }
       finished_ = true;
       return false;  // PLY: later elements (faces) are not read
     }
-    if (!lines_->next_line(text_)) {
+    if (!table_->next_line(s)) {
       finished_ = true;
       if (layout_.counted && rows_ < layout_.declared) {
-        lines_->fail(lines_->line(), "truncated: the header declares " + std::to_string(layout_.declared) +
+        table_->fail(table_->line(), "truncated: the header declares " + std::to_string(layout_.declared) +
                                          " points, the file has " + std::to_string(rows_));
       }
       return false;
     }
-    if (layout_.comment_lines && trim_ascii_space(text_).substr(0, 1) == "#") continue;
-    const auto t = split_fields(text_);
-    if (t.empty()) continue;
+    // Blank lines (and '#' lines when they are comments) never come here.
+    std::size_t n = s.count;
+    if (!s.fast) {
+      t = split_fields(std::string(s.text));
+      n = t.size();
+    }
     if (layout_.rows_before > 0) {
       --layout_.rows_before;
       continue;
     }
     if (layout_.header_row) {
       layout_.header_row = false;  // only the first row may be one
-      if (std::none_of(t.begin(), t.end(), is_number)) {
-        if (t.size() < 3) {
-          bad_.reject(lines_->line(), "a header row needs at least 3 columns (x y z), found " + std::to_string(t.size()));
+      if (!s.fast && std::none_of(t.begin(), t.end(), is_number)) {
+        if (n < 3) {
+          bad_.reject(s.line, "a header row needs at least 3 columns (x y z), found " + std::to_string(n));
         } else {
           read_header_row(t, layout_);
         }
@@ -120,27 +137,30 @@ bool PointCloudReader::next_text(CloudPoint& out) {
     }
     if (layout_.counted) ++rows_;
     if (layout_.columns == 0) {
-      if (t.size() < 3) {
-        bad_.reject(lines_->line(), "a point needs at least 3 numbers (x y z), found " + std::to_string(t.size()));
+      if (n < 3) {
+        bad_.reject(s.line, "a point needs at least 3 numbers (x y z), found " + std::to_string(n));
         continue;
       }
-      layout_.columns = t.size();
+      layout_.columns = n;
     }
-    if (t.size() != layout_.columns) {
-      bad_.reject(lines_->line(), std::string(lines_->unterminated() ? "truncated last line: " : "") +
-                                      "a point row has " + std::to_string(layout_.columns) + " values, found " +
-                                      std::to_string(t.size()));
+    if (n != layout_.columns) {
+      bad_.reject(s.line, std::string(s.unterminated ? "truncated last line: " : "") + "a point row has " +
+                              std::to_string(layout_.columns) + " values, found " + std::to_string(n));
       continue;
     }
-    values.resize(t.size());
-    bool ok = true;
-    for (std::size_t k = 0; k < t.size() && ok; ++k) {
-      if (!parse_number(t[k], &values[k])) {
-        bad_.reject(lines_->line(), "column " + std::to_string(k + 1) + " " + quote_for_message(t[k]) + " is not a number");
-        ok = false;
+    const double* values = s.values;
+    if (!s.fast) {
+      values_.resize(n);
+      bool ok = true;
+      for (std::size_t k = 0; k < n && ok; ++k) {
+        if (!parse_number(t[k], &values_[k])) {
+          bad_.reject(s.line, "column " + std::to_string(k + 1) + " " + quote_for_message(t[k]) + " is not a number");
+          ok = false;
+        }
       }
+      if (!ok) continue;
+      values = values_.data();
     }
-    if (!ok) continue;
     out.point = Eigen::Vector3d(values[layout_.ix], values[layout_.iy], values[layout_.iz]);
     out.normal = layout_.has_normals ? Eigen::Vector3d(values[layout_.inx], values[layout_.iny], values[layout_.inz])
                                      : Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
@@ -149,7 +169,7 @@ bool PointCloudReader::next_text(CloudPoint& out) {
         ++skipped_nan_;  // PCL marks invalid points with NaN
         continue;
       }
-      bad_.reject(lines_->line(), "the point has a non-finite coordinate");
+      bad_.reject(s.line, "the point has a non-finite coordinate");
       continue;
     }
     return true;

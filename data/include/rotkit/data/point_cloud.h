@@ -55,6 +55,8 @@
 namespace rotkit {
 namespace data {
 
+class NumberTableReader;
+
 /// The point-cloud format called `name` (xyz, pcd, ply: the formats of
 /// formats.h with a point-cloud reader); throws InvalidInput naming them.
 const FileFormat& parse_point_cloud_format(std::string_view name);
@@ -152,25 +154,40 @@ class PointCloudReader {
   /// Lenient mode: the first messages of the bad rows skipped.
   const std::vector<std::string>& skipped_messages() const { return bad_.messages(); }
   const std::string& source() const { return lines_->source(); }
-  std::size_t line() const { return lines_->line(); }
+  /// Line of the last row read (text) or of the header's end (binary).
+  std::size_t line() const;
   /// The FIELDS (PCD) or vertex properties (PLY) in file order.
   const std::vector<std::string>& fields() const { return layout_.fields; }
   /// The file has normals (PCD normal_x..., PLY nx ny nz, a header's names).
   bool has_normals() const { return layout_.has_normals; }
   PointCloudEncoding encoding() const { return layout_.encoding; }
+  /// How text rows are read (number_table.h's blocks): parsing threads (0:
+  /// automatic, as NumberTableReader::Options::threads) and bytes per block
+  /// (0: the default; tests make it small so that block boundaries fall
+  /// between and inside every pair of rows). Rows, lines and messages are the
+  /// same for every choice. Takes effect only before the first next().
+  void set_text_reading(unsigned threads, std::size_t block_bytes) {
+    text_threads_ = threads;
+    text_block_bytes_ = block_bytes;
+  }
 
   class Binary;  // the binary decoding (point_cloud_binary.cpp)
 
  private:
   bool next_text(CloudPoint& point);
   std::unique_ptr<TextLineReader> lines_;
+  // Text rows: the blocks of number_table.h after the header (created at
+  // the first row, when lines_ holds only the header's lines).
+  std::unique_ptr<NumberTableReader> table_;
+  std::vector<double> values_;
+  unsigned text_threads_ = 0;
+  std::size_t text_block_bytes_ = 0;
   PointCloudLayout layout_;
   BadRowPolicy bad_;
   std::unique_ptr<Binary> binary_;
   std::size_t rows_ = 0;  // data rows read (valid or not)
   std::size_t skipped_nan_ = 0;
   bool finished_ = false;
-  std::string text_;
 };
 
 /// Reads every point as the columns of a 3xN matrix.
