@@ -52,20 +52,29 @@ class ColmapRotationReader final : public TokenRotationReader {
     while (true) {
       // The image line: blank and comment lines before it are passed over.
       if (!next_record()) return false;
-      const std::size_t image_line = lines_->line();
+      const std::size_t image_line = line();
       const bool image_ok = parse_image(sample);
       // The POINTS2D line always follows, even when empty. A file that ends
       // right after an image line has an empty last POINTS2D line.
-      std::string points;
-      if (lines_->next_line(points)) {
-        const auto t = split_whitespace(points);
-        bool ok = t.size() % 3 == 0;
+      std::string_view points;
+      if (next_raw_line(&points)) {
+        // The fields in place (a POINTS2D line can hold thousands).
+        std::size_t fields = 0, i = 0;
+        bool numbers_only = true;
         double d;
-        for (std::size_t k = 0; ok && k < t.size(); ++k) ok = parse_number(t[k], &d);
-        if (!ok) {
-          bad_.reject(lines_->line(), "the POINTS2D line of image line " + std::to_string(image_line) +
-                                          " needs (X Y POINT3D_ID) triples of numbers, found " +
-                                          std::to_string(t.size()) + " fields");
+        while (i < points.size()) {
+          while (i < points.size() && is_ascii_space(points[i])) ++i;
+          if (i == points.size()) break;
+          std::size_t j = i;
+          while (j < points.size() && !is_ascii_space(points[j])) ++j;
+          ++fields;
+          if (numbers_only) numbers_only = parse_number(points.substr(i, j - i), &d);
+          i = j;
+        }
+        if (!numbers_only || fields % 3 != 0) {
+          bad_.reject(line(), "the POINTS2D line of image line " + std::to_string(image_line) +
+                                  " needs (X Y POINT3D_ID) triples of numbers, found " + std::to_string(fields) +
+                                  " fields");
           continue;
         }
       }
@@ -84,11 +93,11 @@ class ColmapRotationReader final : public TokenRotationReader {
     const Eigen::Vector3d centre = -rotate_scale_free(q_cw.conjugate(), Eigen::Vector3d(v[4], v[5], v[6]));
     if (!centre.allFinite()) {
       // |T| near DBL_MAX: rotating it can overflow.
-      bad_.reject(lines_->line(), "the camera centre -R^T T overflows (|T| too large)");
+      bad_.reject(line(), "the camera centre -R^T T overflows (|T| too large)");
       return false;
     }
     reset(sample);
-    sample.line = lines_->line();
+    sample.line = line();
     sample.rotation = canonical(q_cw.conjugate());
     sample.has_translation = true;
     sample.translation = centre;

@@ -31,7 +31,7 @@ class EgsRotationReader final : public TokenRotationReader {
       Eigen::Matrix3d r;
       r << v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8];
       RotationSample s;
-      s.line = lines_->line();
+      s.line = line();
       if (!checked([&] { s.rotation = quat_from_matrix(checked_rotation(r, file_tolerance(options_), "R_ij")); }))
         continue;
       s.has_translation = true;

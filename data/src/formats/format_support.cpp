@@ -73,15 +73,45 @@ bool TableRotationReader::next_row(RotationSample& sample, std::size_t need, con
 
 // ---- TokenRotationReader ----------------------------------------------------------
 
+namespace {
+std::unique_ptr<NumberTableReader> open_lines(const std::string& path, const RotationReaderOptions& o) {
+  NumberTableReader::Options t;
+  t.threads = o.parse_threads;
+  t.comment_lines = false;  // next_record() skips them; the raw line reader must see them
+  t.blank_lines = true;
+  t.scan_numbers = false;
+  return NumberTableReader::open(path, t);
+}
+}  // namespace
+
 TokenRotationReader::TokenRotationReader(const std::string& path, const RotationReaderOptions& options)
-    : lines_(TextLineReader::open(path)), options_(options), bad_(options.lenient, lines_->source()) {}
+    : table_(open_lines(path, options)), options_(options), bad_(options.lenient, table_->source()) {}
+
+bool TokenRotationReader::next_raw_line(std::string_view* text) {
+  tokens_.clear();
+  ScannedLine s;
+  if (!table_->next_line(s)) return false;
+  text_ = *text = s.text;
+  unterminated_ = s.unterminated;
+  return true;
+}
 
 bool TokenRotationReader::next_record() {
-  while (lines_->next_line(text_)) {
-    const std::string_view record = trim_ascii_space(text_);
+  std::string_view text;
+  while (next_raw_line(&text)) {
+    const std::string_view record = trim_ascii_space(text);
     if (record.empty() || record[0] == '#') continue;
-    tokens_ = split_whitespace(record);
-    if (tokens_.empty()) continue;  // not reached: a non-blank line has a token
+    // split_whitespace, as views.
+    std::size_t i = 0;
+    const std::size_t n = record.size();
+    while (i < n) {
+      while (i < n && is_ascii_space(record[i])) ++i;
+      if (i >= n) break;
+      std::size_t j = i;
+      while (j < n && !is_ascii_space(record[j])) ++j;
+      tokens_.push_back(record.substr(i, j - i));
+      i = j;
+    }
     return true;
   }
   return false;
@@ -91,11 +121,11 @@ bool TokenRotationReader::numbers(std::size_t first, std::size_t n, double* out)
   for (std::size_t k = 0; k < n; ++k) {
     const std::string_view t = token(first + k);
     if (!parse_number(t, &out[k])) {
-      bad_.reject(lines_->line(), "field " + std::to_string(first + k + 1) + " " + quote_for_message(t) + " is not a number");
+      bad_.reject(line(), "field " + std::to_string(first + k + 1) + " " + quote_for_message(t) + " is not a number");
       return false;
     }
     if (!std::isfinite(out[k])) {
-      bad_.reject(lines_->line(), "field " + std::to_string(first + k + 1) + " is " + quote_for_message(t) +
+      bad_.reject(line(), "field " + std::to_string(first + k + 1) + " is " + quote_for_message(t) +
                                       ", a finite number is required");
       return false;
     }
@@ -107,7 +137,7 @@ bool TokenRotationReader::integer(std::size_t k, long long* out, const char* wha
   const std::string_view t = token(k);
   if (!parse_integer(t, out) || *out < 0) {
     const bool digits = !t.empty() && t.find_first_not_of("+0123456789") == std::string_view::npos;
-    bad_.reject(lines_->line(), std::string(what) + " " + quote_for_message(t) +
+    bad_.reject(line(), std::string(what) + " " + quote_for_message(t) +
                                     (digits ? " is out of range (ids are at most 9223372036854775807)"
                                             : " is not a non-negative integer"));
     return false;
@@ -119,7 +149,7 @@ bool TokenRotationReader::signed_integer(std::size_t k, long long* out, const ch
   const std::string_view t = token(k);
   if (!parse_integer(t, out)) {
     const bool digits = !t.empty() && t.find_first_not_of("+-0123456789") == std::string_view::npos;
-    bad_.reject(lines_->line(), std::string(what) + " " + quote_for_message(t) +
+    bad_.reject(line(), std::string(what) + " " + quote_for_message(t) +
                                     (digits ? " is out of range (ids are 64-bit: -9223372036854775808 to "
                                               "9223372036854775807)"
                                             : " is not an integer"));
@@ -130,8 +160,8 @@ bool TokenRotationReader::signed_integer(std::size_t k, long long* out, const ch
 
 bool TokenRotationReader::field_count(std::size_t need, const std::string& what, bool at_least) {
   if (tokens_.size() == need || (at_least && tokens_.size() > need)) return true;
-  std::string m = lines_->unterminated() ? "truncated last line: " : "";
-  bad_.reject(lines_->line(), m + what + " has " + (at_least ? "at least " : "") + std::to_string(need) +
+  std::string m = unterminated_ ? "truncated last line: " : "";
+  bad_.reject(line(), m + what + " has " + (at_least ? "at least " : "") + std::to_string(need) +
                                   " fields, found " + std::to_string(tokens_.size()));
   return false;
 }
@@ -156,7 +186,7 @@ bool GraphRotationReader::set_information(RotationSample& s, const double* upper
     for (int c = 0; c < 6; ++c) info(r, c) *= (r >= 3 ? rotation_scale : 1.0) * (c >= 3 ? rotation_scale : 1.0);
   double weight = 0;
   if (!rotation_weight_from_information(info, &weight)) {
-    bad_.reject(lines_->line(), "information matrix: its rotation part is not positive definite");
+    bad_.reject(line(), "information matrix: its rotation part is not positive definite");
     return false;
   }
   s.has_information = true;
@@ -180,7 +210,7 @@ bool GraphRotationReader::set_planar_information(RotationSample& s, const Eigen:
 
 RotationSample GraphRotationReader::planar_pose(const double* v) const {
   RotationSample s;
-  s.line = lines_->line();
+  s.line = line();
   s.rotation = canonical(Eigen::Quaterniond(std::cos(v[2] / 2), 0, 0, std::sin(v[2] / 2)));
   s.has_translation = true;
   s.translation = Eigen::Vector3d(v[0], v[1], 0);

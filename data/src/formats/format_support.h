@@ -89,12 +89,14 @@ class TableRotationReader : public RotationReader {
 };
 
 // Token formats (colmap, g2o, toro, egs): records of white-space separated
-// fields, '#' comment lines.
+// fields, '#' comment lines. The lines come from number_table.h's blocks
+// (read ahead on a second core for large inputs) without the number scan;
+// the tokens are views into the current line, no copies.
 class TokenRotationReader : public RotationReader {
  public:
   TokenRotationReader(const std::string& path, const RotationReaderOptions& options);
-  const std::string& source() const override { return lines_->source(); }
-  std::size_t line() const override { return lines_->line(); }
+  const std::string& source() const override { return table_->source(); }
+  std::size_t line() const override { return table_->line(); }
   std::size_t skipped_rows() const override { return bad_.skipped(); }
   const std::vector<std::string>& skipped_messages() const override { return bad_.messages(); }
 
@@ -103,11 +105,12 @@ class TokenRotationReader : public RotationReader {
   // Blank means white space only in the one sense of is_ascii_space, the
   // same as the splitter's, so a record always has a first token.
   bool next_record();
+  // The next line whatever it holds (COLMAP's POINTS2D line, possibly blank
+  // or starting with '#'); false at the end of input. Invalidates tokens_.
+  bool next_raw_line(std::string_view* text);
   // Token k, or "" past the end (callers check field_count() first; this
   // keeps a missing field a rejected row, never an out-of-bounds read).
-  std::string_view token(std::size_t k) const {
-    return k < tokens_.size() ? std::string_view(tokens_[k]) : std::string_view();
-  }
+  std::string_view token(std::size_t k) const { return k < tokens_.size() ? tokens_[k] : std::string_view(); }
   // tokens_[first, first + n) as finite numbers; false (row rejected) otherwise.
   bool numbers(std::size_t first, std::size_t n, double* out);
   // A non-negative int64 id; digits beyond int64 are refused (never wrapped).
@@ -117,14 +120,17 @@ class TokenRotationReader : public RotationReader {
   bool field_count(std::size_t need, const std::string& what, bool at_least = false);
   template <typename F>
   bool checked(F&& make) {
-    return run_checked(make, [&](const char* what) { bad_.reject(lines_->line(), what); });
+    return run_checked(make, [&](const char* what) { bad_.reject(line(), what); });
   }
 
-  std::unique_ptr<TextLineReader> lines_;
+  std::unique_ptr<NumberTableReader> table_;
   RotationReaderOptions options_;
   BadRowPolicy bad_;
-  std::string text_;
-  std::vector<std::string> tokens_;
+  // The current record's line (a view into the block, valid until the next
+  // read) and its tokens.
+  std::string_view text_;
+  std::vector<std::string_view> tokens_;
+  bool unterminated_ = false;
 };
 
 // Pose-graph formats (g2o, toro): which part to deliver, decided by the first

@@ -29,7 +29,7 @@ class G2oRotationReader final : public GraphRotationReader {
   using GraphRotationReader::GraphRotationReader;
   bool next(RotationSample& sample) override {
     while (next_record()) {
-      const std::string& tag = tokens_[0];
+      const std::string_view tag = tokens_[0];
       if (tag == "VERTEX_SE3:QUAT") {
         if (!field_count(9, "VERTEX_SE3:QUAT (id x y z qx qy qz qw)")) continue;
         long long id;
@@ -74,7 +74,7 @@ class G2oRotationReader final : public GraphRotationReader {
         return true;
       }
       if (tag == "FIX") continue;  // gauge fixing, no rotation
-      bad_.reject(lines_->line(), "unknown record type " + quote_for_message(tag) +
+      bad_.reject(line(), "unknown record type " + quote_for_message(tag) +
                                       " (expected VERTEX_SE3:QUAT, EDGE_SE3:QUAT, VERTEX_SE2, EDGE_SE2 or FIX)");
     }
     return false;
@@ -82,7 +82,7 @@ class G2oRotationReader final : public GraphRotationReader {
 
  private:
   bool pose(const double* v, RotationSample& s) {
-    s.line = lines_->line();
+    s.line = line();
     if (!checked([&] { s.rotation = file_quaternion(v[6], v[3], v[4], v[5], options_); })) return false;
     s.has_translation = true;
     s.translation = Eigen::Vector3d(v[0], v[1], v[2]);

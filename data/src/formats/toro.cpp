@@ -32,7 +32,7 @@ class ToroRotationReader final : public GraphRotationReader {
   using GraphRotationReader::GraphRotationReader;
   bool next(RotationSample& sample) override {
     while (next_record()) {
-      const std::string& tag = tokens_[0];
+      const std::string_view tag = tokens_[0];
       if (tag == "VERTEX3") {
         if (!field_count(8, "VERTEX3 (id x y z roll pitch yaw)")) continue;
         long long id;
@@ -74,7 +74,7 @@ class ToroRotationReader final : public GraphRotationReader {
         if (!deliver_edge(s, i, j, sample)) continue;
         return true;
       }
-      bad_.reject(lines_->line(), "unknown record type " + quote_for_message(tag) +
+      bad_.reject(line(), "unknown record type " + quote_for_message(tag) +
                                       " (expected VERTEX3, EDGE3, VERTEX2 or EDGE2)");
     }
     return false;
@@ -83,7 +83,7 @@ class ToroRotationReader final : public GraphRotationReader {
  private:
   RotationSample pose(const double* v) {
     RotationSample s;
-    s.line = lines_->line();
+    s.line = line();
     s.rotation = canonical(quat_from_euler(Eigen::Vector3d(v[3], v[4], v[5]), roll_pitch_yaw(), AngleUnit::radians));
     s.has_translation = true;
     s.translation = Eigen::Vector3d(v[0], v[1], v[2]);
