@@ -1,46 +1,53 @@
 #!/usr/bin/env python3
-"""Peers of bench/parse_speed.cpp: numpy.loadtxt and pandas.read_csv on the same CSV.
+"""Peers of bench/parse_speed.cpp: numpy.loadtxt and pandas.read_csv on the same file.
 
-Usage: parse_speed_peers.py FILE ROWS REPEATS
+Usage: parse_speed_peers.py FILE ROWS REPEATS [comma|space]
 
-Prints one line per peer, "NAME SECONDS CHECKSUM" (the best of REPEATS runs;
+Prints one line per peer, "NAME SECONDS CHECKSUM" (the median of REPEATS runs;
 the checksum is the sum of all values, so the C++ side can see that every peer
 read the same numbers), or "NAME unavailable REASON" when the module is
-missing. Run by rotkit_bench_parse_speed in the same run as rotkit's reader.
+missing. The delimiter is a comma (csv) or white space (xyz, TUM, KITTI). Run
+by rotkit_bench_parse_speed in the same run as rotkit's readers.
 """
+import statistics
 import sys
 import time
 
 
-def best_of(repeats, read):
-    best = float("inf")
+def median_of(repeats, read):
+    times = []
     total = 0.0
     for _ in range(repeats):
         start = time.perf_counter()
         values = read()
-        best = min(best, time.perf_counter() - start)
+        times.append(time.perf_counter() - start)
         total = float(values.sum())
-    return best, total
+    return statistics.median(times), total
 
 
 def main():
     path, rows, repeats = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+    comma = len(sys.argv) < 5 or sys.argv[4] == "comma"
     try:
         import numpy as np
     except ImportError as e:
         print("numpy.loadtxt unavailable", e)
         return
-    seconds, total = best_of(repeats, lambda: np.loadtxt(path, delimiter=",", dtype=np.float64))
+    delimiter = "," if comma else None  # None: any white space
+    seconds, total = median_of(repeats, lambda: np.loadtxt(path, delimiter=delimiter, dtype=np.float64))
     print("numpy.loadtxt", seconds, repr(total))
     try:
         import pandas as pd
     except ImportError as e:
         print("pandas.read_csv unavailable", str(e).replace(" ", "_"))
         return
-    seconds, total = best_of(
-        repeats, lambda: pd.read_csv(path, header=None, dtype="float64", float_precision="round_trip").to_numpy())
+    # r"\s+" is pandas' C-engine spelling of "any white space".
+    sep = "," if comma else r"\s+"
+    seconds, total = median_of(
+        repeats,
+        lambda: pd.read_csv(path, sep=sep, header=None, dtype="float64", float_precision="round_trip").to_numpy())
     print("pandas.read_csv(round_trip)", seconds, repr(total))
-    seconds, total = best_of(repeats, lambda: pd.read_csv(path, header=None, dtype="float64").to_numpy())
+    seconds, total = median_of(repeats, lambda: pd.read_csv(path, sep=sep, header=None, dtype="float64").to_numpy())
     print("pandas.read_csv(default)", seconds, repr(total))
 
 
