@@ -242,7 +242,8 @@ Eigen::Quaterniond quaternion_at(const Batch& b, py::ssize_t i, QuatOrder order,
 
 Eigen::Quaterniond unit_quaternion_at(const Batch& b, py::ssize_t i, QuatOrder order, double tolerance,
                                       const char* name) {
-  return checked_unit_quaternion(quat_from_buffer(b.item(i), order), tolerance, row_name(name, b, i));
+  // The row's name ("quaternions[17]") is made only for a message.
+  return checked_unit_quaternion(quat_from_buffer(b.item(i), order), tolerance, [&] { return row_name(name, b, i); });
 }
 
 double norm_tolerance(const py::handle& object, const char* name) {

@@ -11,6 +11,7 @@
 
 #include <cfloat>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <string>
 #include <vector>
@@ -124,6 +125,44 @@ TEST(HardeningTolerance, QuaternionsOfNormZeroOrTinyAreNeverUnitQuaternions) {
     const double off = 1 + 0.5 * tol;
     const Eigen::Quaterniond near(0.6 * off, 0, 0.8 * off, 0);
     EXPECT_LE((checked_unit_quaternion(near, tol).coeffs() - Eigen::Vector4d(0, 0.8, 0, 0.6)).norm(), 4e-16);
+  }
+}
+
+// The overload that makes the name only on failure: the same bits and the
+// same message as the string one on every kind of input, and its name is
+// never made for an accepted quaternion.
+TEST(HardeningTolerance, LazyNameGivesTheSameResultAndMessageAndNamesOnlyOnFailure) {
+  const double inf = std::numeric_limits<double>::infinity(), nan = std::numeric_limits<double>::quiet_NaN();
+  const std::vector<Eigen::Quaterniond> inputs = {
+      Eigen::Quaterniond(1, 0, 0, 0),         Eigen::Quaterniond(0.6, 0, 0.8, 0),
+      Eigen::Quaterniond(0.6 * (1 + 5e-7), 0, 0.8, 0), Eigen::Quaterniond(2, 0, 0, 0),
+      Eigen::Quaterniond(0, 0, 0, 0),         Eigen::Quaterniond(1e-300, 0, 0, 0),
+      Eigen::Quaterniond(DBL_MAX, 0, 0, 0),   Eigen::Quaterniond(nan, 0, 0, 1),
+      Eigen::Quaterniond(0, inf, 0, 0),       Eigen::Quaterniond(0.5, 0.5, 0.5, 0.5),
+      Eigen::Quaterniond(0.5 * (1 - 3e-7), 0.5, -0.5, 0.5)};
+  for (double tol : {0.0, 1e-6, 0.5, 1.0, -1.0, nan}) {
+    for (const Eigen::Quaterniond& q : inputs) {
+      std::string eager_message = "(accepted)", lazy_message = "(accepted)";
+      Eigen::Quaterniond eager(0, 0, 0, 0), lazy(0, 0, 0, 0);
+      int named = 0;
+      try {
+        eager = checked_unit_quaternion(q, tol, std::string("row 7"));
+      } catch (const InvalidInput& e) {
+        eager_message = e.what();
+      }
+      try {
+        lazy = checked_unit_quaternion(q, tol, [&] {
+          ++named;
+          return std::string("row 7");
+        });
+      } catch (const InvalidInput& e) {
+        lazy_message = e.what();
+      }
+      SCOPED_TRACE(eager_message);
+      EXPECT_EQ(lazy_message, eager_message);
+      EXPECT_EQ(named, eager_message == "(accepted)" ? 0 : 1);
+      for (int c = 0; c < 4; ++c) EXPECT_EQ(std::memcmp(&lazy.coeffs()[c], &eager.coeffs()[c], sizeof(double)), 0);
+    }
   }
 }
 

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 #include "rotkit/core/error.h"
 #include "rotkit/core/types.h"
@@ -105,6 +106,34 @@ inline void check_unit_tolerance(double tolerance, const std::string& what) {
   }
 }
 
+namespace detail {
+/// q / |q| for a finite q of largest component `largest` > 0: scaled by a
+/// power of two first (exact) when its squares would under- or overflow.
+template <typename T, typename Largest>
+Quaternion<T> unit_of_finite(const Quaternion<T>& q, const Largest& largest) {
+  Quaternion<T> out = q;
+  if (!in_square_safe_range(largest)) out.coeffs() = scaled_by_power_of_two(q.coeffs(), -binary_exponent(largest));
+  out.coeffs() /= out.coeffs().norm();
+  return out;
+}
+
+/// The accepting path of checked_unit_quaternion, without any message: true
+/// with *unit = q / |q| when q is finite, non-zero and | |q| - 1 | <= tolerance.
+template <typename T>
+bool unit_within_tolerance(const Quaternion<T>& q, double tolerance, Quaternion<T>* unit) {
+  using std::isfinite;
+  for (int i = 0; i < 4; ++i) {
+    if (!isfinite(scalar_value(q.coeffs()[i]))) return false;
+  }
+  const auto largest = max_abs_value(q.coeffs());
+  if (!(largest > 0)) return false;
+  const double n = static_cast<double>(scalar_value(norm_scale_free(q.coeffs())));
+  if (!(std::abs(n - 1.0) <= tolerance)) return false;
+  *unit = unit_of_finite(q, largest);
+  return true;
+}
+}  // namespace detail
+
 /// Returns q / |q|. Throws InvalidInput if q has a NaN/Inf component or zero
 /// norm. `what` names the input in the message. Scale free: components of
 /// any finite magnitude (1e-300, subnormal, 1e300) are first scaled by a
@@ -119,30 +148,37 @@ Quaternion<T> normalize_quaternion(const Quaternion<T>& q, const std::string& wh
   }
   const auto largest = max_abs_value(q.coeffs());
   if (!(largest > 0)) throw InvalidInput(what + " has zero norm");
-  Quaternion<T> out = q;
-  if (!in_square_safe_range(largest)) out.coeffs() = scaled_by_power_of_two(q.coeffs(), -binary_exponent(largest));
-  out.coeffs() /= out.coeffs().norm();
-  return out;
+  return detail::unit_of_finite(q, largest);
 }
 
 /// As normalize_quaternion, and also throws when | |q| - 1 | > tolerance:
 /// for input that claims to be a unit quaternion. The norm is measured scale
 /// free (1e-300 is reported as 1e-300, not 0). The tolerance must be in
 /// [0, 1) (check_unit_tolerance): with it, a quaternion of norm 0 or 1e-300
-/// is never accepted.
+/// is never accepted. No message is built unless the check fails (this runs
+/// once per row of a file or an array).
 template <typename T>
 Quaternion<T> checked_unit_quaternion(const Quaternion<T>& q, double tolerance = kUnitNormTolerance,
                                       const std::string& what = "quaternion") {
-  // The messages are built only on failure: this runs once per row of a
-  // file or array, and a string concatenation costs a heap allocation.
   if (!(tolerance >= 0.0 && tolerance < kMaxUnitTolerance)) check_unit_tolerance(tolerance, what + " unit-norm check");
-  const Quaternion<T> unit = normalize_quaternion(q, what);
+  Quaternion<T> unit;
+  if (detail::unit_within_tolerance(q, tolerance, &unit)) return unit;
+  normalize_quaternion(q, what);  // throws for a non-finite or zero q
   const double n = static_cast<double>(scalar_value(norm_scale_free(q.coeffs())));
-  if (!(std::abs(n - 1.0) <= tolerance)) {
-    throw InvalidInput(what + " has norm " + format_number(n) + ", not 1 (tolerance " +
-                       format_number(tolerance) + ")");
+  throw InvalidInput(what + " has norm " + format_number(n) + ", not 1 (tolerance " + format_number(tolerance) + ")");
+}
+
+/// The same with the name made by `what()` (a callable returning a
+/// std::string) only when the check fails: for callers whose name costs a
+/// string per call ("quaternions[17]"). Same result, same messages.
+template <typename T, typename MakeName,
+          typename = std::enable_if_t<std::is_invocable_r_v<std::string, MakeName&>>>
+Quaternion<T> checked_unit_quaternion(const Quaternion<T>& q, double tolerance, MakeName&& what) {
+  Quaternion<T> unit;
+  if (tolerance >= 0.0 && tolerance < kMaxUnitTolerance && detail::unit_within_tolerance(q, tolerance, &unit)) {
+    return unit;
   }
-  return unit;
+  return checked_unit_quaternion(q, tolerance, std::string(what()));
 }
 
 }  // namespace rotkit
