@@ -50,6 +50,7 @@ std::unique_ptr<NumberTableReader> open_table(const std::string& path, const Rot
   NumberTableReader::Options t;
   t.lenient = o.lenient;
   t.threads = o.parse_threads;
+  t.block_bytes = o.parse_block_bytes;
   return NumberTableReader::open(path, t);
 }
 }  // namespace
@@ -77,6 +78,7 @@ namespace {
 std::unique_ptr<NumberTableReader> open_lines(const std::string& path, const RotationReaderOptions& o) {
   NumberTableReader::Options t;
   t.threads = o.parse_threads;
+  t.block_bytes = o.parse_block_bytes;
   t.comment_lines = false;  // next_record() skips them; the raw line reader must see them
   t.blank_lines = true;
   t.scan_numbers = false;

@@ -121,10 +121,15 @@ struct RotationReaderOptions {
   /// missing optical data) are not delivered and take no time: the times
   /// file must list the delivered records only.
   std::string times_path;
-  /// Number-table formats (csv, tum, euroc, kitti): threads parsing the
-  /// numbers (NumberTableReader::Options::threads: 0 = automatic, 1 = the
-  /// caller's only). The samples are the same for every value.
+  /// Text formats (csv, tum, euroc, kitti; the token formats colmap, g2o,
+  /// toro, egs find their lines the same way): threads reading ahead
+  /// (NumberTableReader::Options::threads: 0 = automatic, 1 = the caller's
+  /// only). The samples are the same for every value.
   unsigned parse_threads = 0;
+  /// Bytes per block of the text readers (0: the default). Tests make it
+  /// small so that block boundaries fall inside and between every pair of
+  /// lines; the samples and messages are the same for every value.
+  std::size_t parse_block_bytes = 0;
 };
 
 class RotationReader {
