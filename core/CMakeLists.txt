@@ -4,7 +4,7 @@
 # Eigen only (package component `core`).
 rotkit_add_module(core
   SOURCES src/error.cpp src/euler.cpp src/matrix_kernels.cpp src/quaternion.cpp src/representation.cpp src/robust_loss.cpp
-          src/view_graph.cpp src/residual_kernels.cpp
+          src/view_graph.cpp src/residual_kernels.cpp src/scipy_convention.cpp src/rotvec_spline.cpp src/rotation_group.cpp
   PUBLIC_DEPS Eigen3::Eigen)
 
 # rotkit::core_ceres — header-only Ceres support: the SO(3) manifold with

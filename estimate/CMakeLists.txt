@@ -11,6 +11,7 @@ rotkit_add_module(estimate
     src/refine.cpp
     src/solvers.cpp
     src/vector_attitude.cpp
+    src/vector_alignment.cpp
     src/trajectory_evaluation.cpp
     src/registration/registry.cpp
     src/registration/kdtree.cpp

@@ -554,6 +554,13 @@ Eigen::Matrix4d davenport_matrix(const Eigen::Matrix3d& b) {
   return k;
 }
 
+SvdFactors cross_svd(const Eigen::Matrix3d& b) {
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  SvdFactors f{svd.matrixU(), svd.matrixV(), svd.singularValues(), 1.0};
+  f.d = (f.u * f.v.transpose()).determinant() < 0.0 ? -1.0 : 1.0;
+  return f;
+}
+
 }  // namespace detail
 }  // namespace estimate
 }  // namespace rotkit

@@ -114,6 +114,17 @@ LargestWeight largest_weight(const FitWeights& weights);
 /// is enough for conditioning reports and the degeneracy test.
 Eigen::Vector3d fast_singular_values(const Eigen::Matrix3d& b);
 
+/// B = U diag(s) V^T (Eigen's JacobiSVD) with d = det(U V^T) = sign(det B):
+/// the Kabsch / Markley (1988) rotation is U diag(1, 1, d) V^T. The one SVD
+/// solve of the point fits (point_set.cpp) and of align_vectors
+/// (vector_alignment.cpp).
+struct SvdFactors {
+  Eigen::Matrix3d u, v;
+  Eigen::Vector3d s;
+  double d;
+};
+SvdFactors cross_svd(const Eigen::Matrix3d& b);
+
 /// Sets rotation and quaternion (canonical) from a unit quaternion.
 void set_rotation(const Eigen::Quaterniond& q, FitResult* result);
 void set_rotation(const Eigen::Matrix3d& r, FitResult* result);

@@ -21,19 +21,6 @@ const char* degenerate_reason(bool translation) {
                      : "fewer than 2 non-parallel vectors: the rotation is not unique";
 }
 
-struct SvdFactors {
-  Eigen::Matrix3d u, v;
-  Eigen::Vector3d s;
-  double d;  // det(U V^T) = sign(det B)
-};
-
-SvdFactors cross_svd(const Eigen::Matrix3d& b) {
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(b, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  SvdFactors f{svd.matrixU(), svd.matrixV(), svd.singularValues(), 1.0};
-  f.d = (f.u * f.v.transpose()).determinant() < 0.0 ? -1.0 : 1.0;
-  return f;
-}
-
 // The common shape of the three point fits: moments, rotation, translation,
 // statistics.
 template <typename Solve>
@@ -61,7 +48,7 @@ FitResult point_fit(PointsView source, PointsView target, const FitOptions& opti
 
 FitResult kabsch(PointsView source, PointsView target, const FitOptions& options) {
   return point_fit(source, target, options, "kabsch", false, [&](const detail::Moments& m, const detail::Geometry& g, FitResult* r) {
-    const SvdFactors f = cross_svd(m.cross);
+    const detail::SvdFactors f = detail::cross_svd(m.cross);
     detail::set_conditioning(f.s, f.d, m, options, degenerate_reason(options.estimate_translation), r, &g);
     // R = U diag(1, 1, d) V^T maximizes tr(R^T B) over rotations (Kabsch 1978).
     const Eigen::Matrix3d r_mat = f.u * Eigen::Vector3d(1.0, 1.0, f.d).asDiagonal() * f.v.transpose();
@@ -86,7 +73,7 @@ FitResult horn(PointsView source, PointsView target, const FitOptions& options) 
 FitResult umeyama(PointsView source, PointsView target, const FitOptions& options) {
   return point_fit(source, target, options, "umeyama", true, [&](const detail::Moments& m, const detail::Geometry& g, FitResult* r) {
     // Sigma_xy = B / W (Eq. 38) = U D V^T; S = diag(1, 1, d) (Eqs. 39, 43).
-    const SvdFactors f = cross_svd(m.cross);
+    const detail::SvdFactors f = detail::cross_svd(m.cross);
     detail::set_conditioning(f.s, f.d, m, options, degenerate_reason(options.estimate_translation), r, &g);
     const Eigen::Vector3d s_diag(1.0, 1.0, f.d);
     detail::set_rotation(Eigen::Matrix3d(f.u * s_diag.asDiagonal() * f.v.transpose()), r);  // Eq. (40)

@@ -3,10 +3,11 @@
 // Python side flattens every N-D batch to (n, k) views first), read in place
 // when float64 C-contiguous (other dtypes and layouts are converted once by
 // pybind11's forcecast), with the GIL released for large n. Every formula is
-// core's (convert.h, so3.h, euler.h, projection.h, distance.h); what is here
-// is the loop, the memory layout (Eigen::Map of the numpy rows: Eigen's
-// quaternion coefficients are stored x, y, z, w, scipy's order) and the sign
-// conventions in which scipy differs from rotkit's canonical outputs.
+// core's (convert.h, so3.h, euler.h, distance.h, and scipy_convention.h for
+// the signs in which scipy differs from rotkit's canonical outputs and for
+// from_matrix's checks); what is here is the loop, the memory layout
+// (Eigen::Map of the numpy rows: Eigen's quaternion coefficients are stored
+// x, y, z, w, scipy's order) and the GIL release.
 //
 // _time_core(op, n) times the same core calls in a plain C++ loop over n
 // elements (seconds per element): the reference that
@@ -33,6 +34,7 @@
 #include "rotkit/core/projection.h"
 #include "rotkit/core/quaternion.h"
 #include "rotkit/core/random.h"
+#include "rotkit/core/scipy_convention.h"
 #include "rotkit/core/so3.h"
 
 namespace rotkit {
@@ -185,67 +187,30 @@ Array rot_as_matrix(const In& q) {
   return out;
 }
 
-/// scipy's from_matrix in one pass over the (n, 3, 3) buffer, GIL released
-/// (core's detail::quats_from_matrices, AVX2 where the CPU has it): per
-/// matrix the determinant, the Gram test and the quaternion of scipy's
-/// Shepperd branch with scipy's sign (argmax(R00, R11, R22, trace), the
-/// first maximum on ties, that component positive), unit (q / |q|, as
-/// scipy normalizes). Then, only for the matrices the pass flagged:
-/// (1) a determinant <= 0 is refused (the Python side formats scipy's
-/// message with the first such index returned here); (2) a matrix whose
-/// Gramian M M^T is not the identity within np.isclose(atol=1e-12) (default
-/// rtol 1e-5, which applies to the diagonal only) is replaced by its closest
-/// rotation, the orthogonal Procrustes solution U V^T (core's
-/// closest_rotation: for det > 0 it is U V^T), converted the same way; a
-/// matrix with NaN/Inf entries is left as the pass made it (four NaNs).
-/// assume_valid skips both tests, as scipy.
+/// scipy's from_matrix (core's scipy_convention::quats_from_matrices: the
+/// determinant and Gram tests, the closest-rotation fallback, scipy's sign),
+/// GIL released. Returns (quat, -1), or (None, index of the first matrix with
+/// a determinant <= 0) for the Python side to format scipy's message.
 py::tuple rot_from_matrix(const In& m, bool assume_valid) {
   if (m.ndim() != 3 || m.shape(1) != 3 || m.shape(2) != 3) throw py::value_error("internal: matrix must be (n, 3, 3)");
   const py::ssize_t n = m.shape(0);
   Array out = out_array(n, {4});
   const double* src = m.data();
   double* dst = out.mutable_data();
-  const std::size_t count = static_cast<std::size_t>(n);
-  py::ssize_t bad = -1;
-  const auto convert = [&] {
-    using detail::MatrixLayout;
-    using detail::QuatSign;
-    if (assume_valid) {
-      detail::quats_from_matrices(src, count, MatrixLayout::row_major, QuatSign::pivot_positive, dst);
-      return;
-    }
-    // np.isclose(M M^T, I, atol=1e-12): |G_ab - I_ab| <= 1e-12 + 1e-5 |I_ab|.
-    const detail::GramTolerance tolerance{1e-12 + 1e-5, 1e-12};
-    std::unique_ptr<std::uint8_t[]> status(new std::uint8_t[count]);
-    const std::size_t first = detail::quats_from_matrices(src, count, MatrixLayout::row_major, QuatSign::pivot_positive,
-                                                          dst, &tolerance, status.get());
-    for (std::size_t i = first; i < count; ++i) {
-      if (status[i] == detail::kMatrixOk) continue;
-      if (status[i] & detail::kNonPositiveDeterminant) {
-        bad = static_cast<py::ssize_t>(i);
-        return;
-      }
-      const Mat r = Eigen::Map<const RowMat>(src + 9 * i);
-      if (!r.allFinite()) continue;
-      const Mat projected = closest_rotation(r);
-      detail::quats_from_matrices(projected.data(), 1, MatrixLayout::column_major, QuatSign::pivot_positive,
-                                  dst + 4 * i);
-    }
-  };
+  std::ptrdiff_t bad = -1;
   if (n > kReleaseGilAbove) {
     py::gil_scoped_release released;
-    convert();
+    bad = scipy_convention::quats_from_matrices(src, static_cast<std::size_t>(n), dst, assume_valid);
   } else {
-    convert();
+    bad = scipy_convention::quats_from_matrices(src, static_cast<std::size_t>(n), dst, assume_valid);
   }
-  if (bad >= 0) return py::make_tuple(py::none(), bad);
+  if (bad >= 0) return py::make_tuple(py::none(), static_cast<py::ssize_t>(bad));
   return py::make_tuple(out, -1);
 }
 
 // ---- rotation vectors and MRPs ----------------------------------------------
 
-/// exp of the rotation vector, sign as scipy: w = cos(theta / 2) (not folded
-/// for theta > pi), core's exp_quat.
+/// exp of the rotation vector, sign as scipy (core's scipy_convention).
 Array rot_from_rotvec(const In& v, bool degrees) {
   const py::ssize_t n = rows(v, 3, "rotvec");
   Array out = out_array(n, {4});
@@ -254,7 +219,7 @@ Array rot_from_rotvec(const In& v, bool degrees) {
   const double scale = degrees ? kDegree : 1.0;
   run_loop(n, [&](py::ssize_t i) {
     const Vec w = Eigen::Map<const Vec>(src + 3 * i) * scale;
-    put_xyzw(dst + 4 * i, so3::exp_quat(w));
+    put_xyzw(dst + 4 * i, scipy_convention::quat_from_rotvec(w));
   });
   return out;
 }
@@ -269,34 +234,26 @@ Array rot_as_rotvec(const In& q, bool degrees) {
   return out;
 }
 
-/// Core's quat_from_mrp with scipy's sign: scipy's vector part is
-/// 2 p / (1 + |p|^2), the direction of p, whereas core returns the canonical
-/// (w >= 0) quaternion, opposite for |p| > 1 (the shadow set).
+/// from_mrp with scipy's sign (core's scipy_convention: along p).
 Array rot_from_mrp(const In& p) {
   const py::ssize_t n = rows(p, 3, "mrp");
   Array out = out_array(n, {4});
   const double* src = p.data();
   double* dst = out.mutable_data();
   run_loop(n, [&](py::ssize_t i) {
-    const Vec mrp = Eigen::Map<const Vec>(src + 3 * i);
-    Quat q = quat_from_mrp(mrp);
-    if (q.vec().dot(mrp) < 0) q.coeffs() = -q.coeffs();
-    put_xyzw(dst + 4 * i, q);
+    put_xyzw(dst + 4 * i, scipy_convention::quat_from_mrp(Vec(Eigen::Map<const Vec>(src + 3 * i))));
   });
   return out;
 }
 
-/// MRPs of the rotation of angle <= pi (core's mrp_from_quat). At exactly
-/// pi (w == 0) both p and -p have |p| = 1; scipy keeps the stored sign
-/// (v / (1 + 0)), core the canonical one, so the stored vector is returned.
+/// MRPs with scipy's sign at pi (core's scipy_convention).
 Array rot_as_mrp(const In& q) {
   const py::ssize_t n = rows(q, 4, "quat");
   Array out = out_array(n, {3});
   const double* src = q.data();
   double* dst = out.mutable_data();
   run_loop(n, [&](py::ssize_t i) {
-    const Quat r = quat_at(src + 4 * i);
-    Eigen::Map<Vec>(dst + 3 * i) = r.w() == 0 ? Vec(r.vec()) : mrp_from_quat(r);
+    Eigen::Map<Vec>(dst + 3 * i) = scipy_convention::mrp_from_quat(quat_at(src + 4 * i));
   });
   return out;
 }
@@ -501,7 +458,7 @@ py::array_t<bool> rot_approx_equal(const In& p, const In& q, double atol) {
 }
 
 /// q^t = exp(t log q) (scipy: from_rotvec(t * as_rotvec(q)); the principal
-/// root for fractional t; sign w = cos(t theta / 2) as scipy's from_rotvec).
+/// root for fractional t; the sign of scipy's from_rotvec).
 Array rot_pow(const In& q, double t) {
   const py::ssize_t n = rows(q, 4, "quat");
   Array out = out_array(n, {4});
@@ -509,7 +466,7 @@ Array rot_pow(const In& q, double t) {
   double* dst = out.mutable_data();
   run_loop(n, [&](py::ssize_t i) {
     const Vec w = rotvec_from_quat(quat_at(src + 4 * i)) * t;
-    put_xyzw(dst + 4 * i, so3::exp_quat(w));
+    put_xyzw(dst + 4 * i, scipy_convention::quat_from_rotvec(w));
   });
   return out;
 }
