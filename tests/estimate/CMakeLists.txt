@@ -3,7 +3,7 @@
 rotkit_add_test(rotkit_estimate_tests HEAVY
   SOURCES test_point_set.cpp test_wahba.cpp test_robust.cpp test_scale_free.cpp
     test_solvers.cpp test_vector_attitude.cpp test_public_headers.cpp test_trajectory_evaluation.cpp
-    test_registration_icp.cpp
+    test_registration_icp.cpp test_vector_alignment.cpp
   LIBS rotkit::estimate rotkit::data rotkit_opengv_wrapper)
 # Global registration (FPFH, coarse alignment): also reaches the coarse stage in estimate/src.
 rotkit_add_test(rotkit_registration_global_tests HEAVY SOURCES test_registration_global.cpp LIBS rotkit::estimate rotkit::data)
