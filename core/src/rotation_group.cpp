@@ -1,6 +1,8 @@
 #include "rotkit/core/rotation_group.h"
 
+#include <array>
 #include <cmath>
+#include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
@@ -12,7 +14,96 @@ namespace rotkit {
 namespace {
 using Quat = Eigen::Quaterniond;
 Quat quat_at(const double* p) { return Quat(p[3], p[0], p[1], p[2]); }
+constexpr double kPi = 3.14159265358979323846;
+
+void append(std::vector<double>* rows, double x, double y, double z, double w) {
+  rows->insert(rows->end(), {x, y, z, w});
+}
+
+void tetrahedral(std::vector<double>* rows) {
+  for (int k = 0; k < 4; ++k) append(rows, k == 0, k == 1, k == 2, k == 3);
+  for (double sw : {1.0, -1.0}) {
+    for (double sy : {-1.0, 1.0}) {
+      for (double sz : {-1.0, 1.0}) append(rows, 0.5, sy * 0.5, sz * 0.5, sw * 0.5);
+    }
+  }
+}
+
+void octahedral(std::vector<double>* rows) {
+  tetrahedral(rows);
+  const double c = std::sqrt(0.5);
+  const double quarter[6][4] = {{c, 0, 0, c}, {0, c, 0, c}, {0, 0, c, c}, {0, 0, -c, c}, {0, -c, 0, c}, {-c, 0, 0, c}};
+  const double diagonal[6][4] = {{0, c, c, 0}, {0, -c, c, 0}, {c, 0, c, 0}, {-c, 0, c, 0}, {c, c, 0, 0}, {-c, c, 0, 0}};
+  for (const auto& q : quarter) append(rows, q[0], q[1], q[2], q[3]);
+  for (const auto& q : diagonal) append(rows, q[0], q[1], q[2], q[3]);
+}
+
+void icosahedral(std::vector<double>* rows) {
+  tetrahedral(rows);
+  // A_4: the 12 even permutations of (0, 1, 2, 3), in lexicographic order.
+  static const int even[12][4] = {{0, 1, 2, 3}, {0, 2, 3, 1}, {0, 3, 1, 2}, {1, 0, 3, 2}, {1, 2, 0, 3}, {1, 3, 2, 0},
+                                  {2, 0, 1, 3}, {2, 1, 3, 0}, {2, 3, 0, 1}, {3, 0, 2, 1}, {3, 1, 0, 2}, {3, 2, 1, 0}};
+  const double phi = (1 + std::sqrt(5.0)) / 2;
+  const double values[3] = {0.5 * phi, 0.5, 0.5 / phi};
+  for (const auto& perm : even) {
+    for (int signs = 0; signs < 8; ++signs) {  // (+, +, +), (+, +, -), ..., (-, -, -)
+      const double v[4] = {values[0] * ((signs & 4) ? -1 : 1), values[1] * ((signs & 2) ? -1 : 1),
+                           values[2] * ((signs & 1) ? -1 : 1), 0.0};
+      double q[4];
+      for (int k = 0; k < 4; ++k) q[k] = v[perm[k]];
+      const double first = q[0] != 0 ? q[0] : q[1] != 0 ? q[1] : q[2] != 0 ? q[2] : q[3];
+      if (first < 0) continue;
+      append(rows, q[0], q[1], q[2], q[3]);
+    }
+  }
+}
+
+void normalize_rows(std::vector<double>* rows) {
+  for (std::size_t i = 0; i < rows->size(); i += 4) {
+    Eigen::Map<Eigen::Vector4d> q(rows->data() + i);
+    q /= q.norm();
+  }
+}
+
 }  // namespace
+
+std::vector<double> rotation_group_quats(char symbol, int order, int axis) {
+  if (axis < 0 || axis > 2) throw InvalidInput("rotation_group_quats: axis must be 0, 1 or 2 (x, y, z)");
+  std::vector<double> rows;
+  if (symbol == 'T' || symbol == 'O' || symbol == 'I') {
+    if (symbol == 'T') tetrahedral(&rows);
+    if (symbol == 'O') octahedral(&rows);
+    if (symbol == 'I') icosahedral(&rows);
+    normalize_rows(&rows);
+    return rows;
+  }
+  if (symbol != 'C' && symbol != 'D') {
+    throw InvalidInput(std::string("rotation_group_quats: unknown group '") + symbol + "' (I, O, T, C or D)");
+  }
+  if (order < 1) throw InvalidInput("rotation_group_quats: the group order must be positive");
+  // numpy's linspace(0, 2 pi, n, endpoint=False): theta_k = k (2 pi / n).
+  const double step = 2 * kPi / order;
+  for (int k = 0; k < order; ++k) {
+    const double theta = k * step;
+    double q[4] = {0, 0, 0, std::cos(theta / 2)};
+    q[axis] = std::sin(theta / 2);
+    if (symbol == 'D' && q[3] < 0) {
+      for (double& x : q) x = -x;
+    }
+    append(&rows, q[0], q[1], q[2], q[3]);
+  }
+  if (symbol == 'D') {
+    const double half_step = kPi / order;
+    for (int k = 0; k < order; ++k) {
+      const double theta = k * half_step;
+      double q[4] = {0, 0, 0, std::cos(kPi / 2)};
+      q[(axis + 1) % 3] = std::cos(theta);
+      q[(axis + 2) % 3] = std::sin(theta);
+      append(&rows, q[0], q[1], q[2], q[3]);
+    }
+  }
+  return rows;
+}
 
 void reduce_by_groups(const double* p, std::size_t n, const double* l, std::size_t nl, const double* r,
                       std::size_t nr, double* o, std::int64_t* lo, std::int64_t* ro) {

@@ -1,7 +1,8 @@
 """Rotation.mean / reduce / create_group / align_vectors, and rotkit's extras on the class.
 
 scipy's semantics (the current documentation, main branch), computed by the C++
-kernels ``_rotkit._rotops_*`` (python/src/bind_rotation_ops.cpp) on the
+kernels ``_rotkit._rotops_*`` (python/src/bind_rotation_ops.cpp: core's rotation_group.h for
+reduce and create_group, estimate's vector_alignment.h for align_vectors) on the
 Rotation's scalar-last quaternion buffer; argument checks here, with scipy's
 messages. Beyond scipy:
 
@@ -169,74 +170,6 @@ def reduce(rotation, left=None, right=None, return_indices=False):
 
 # -------------------------------------------------------- create_group ----
 
-_PHI = (1 + math.sqrt(5)) / 2
-
-
-def _tetrahedral():
-    # The 4 quaternions of the Klein group {1, i, j, k} (pi about x, y, z, then
-    # the identity: scipy's order) and the 8 of (1/2)(1, +-1, +-1, +-1) in xyzw
-    # (x = 1/2 fixed, w sign outer), the 12 rotations of the tetrahedron.
-    klein = np.eye(4)
-    half = [(0.5, sy * 0.5, sz * 0.5, sw * 0.5) for sw in (1, -1) for sy in (-1, 1) for sz in (-1, 1)]
-    return np.vstack([klein, np.array(half)])
-
-
-def _octahedral():
-    # T and the 12 rotations by pi/2 (about +-x, +-y, +-z) and by pi about the
-    # face diagonals of the cube: (1/sqrt 2)(e_i +- e_j) with w = 0.
-    c = math.sqrt(0.5)
-    quarter = [(c, 0, 0, c), (0, c, 0, c), (0, 0, c, c), (0, 0, -c, c), (0, -c, 0, c), (-c, 0, 0, c)]
-    diagonal = [(0, c, c, 0), (0, -c, c, 0), (c, 0, c, 0), (-c, 0, c, 0), (c, c, 0, 0), (-c, c, 0, 0)]
-    return np.vstack([_tetrahedral(), np.array(quarter + diagonal)])
-
-
-def _even_permutations():
-    """The 12 even permutations of (0, 1, 2, 3) (A_4)."""
-    return ((0, 1, 2, 3), (0, 2, 3, 1), (0, 3, 1, 2), (1, 0, 3, 2), (1, 2, 0, 3), (1, 3, 2, 0),
-            (2, 0, 1, 3), (2, 1, 3, 0), (2, 3, 0, 1), (3, 0, 2, 1), (3, 1, 0, 2), (3, 2, 1, 0))
-
-
-def _icosahedral():
-    # T and the 48 unit quaternions (1/2)(+-phi, +-1, +-1/phi, 0) under even
-    # permutations of the four components (Conway and Smith, "On Quaternions and
-    # Octonions", 2003, ch. 3: the binary icosahedral group), one of each +-q pair:
-    # with the sign fixed so that the first non-zero component is positive.
-    values = (0.5 * _PHI, 0.5, 0.5 / _PHI, 0.0)
-    rows = []
-    for perm in _even_permutations():
-        for signs in ((1, 1, 1), (1, 1, -1), (1, -1, 1), (1, -1, -1), (-1, 1, 1), (-1, 1, -1), (-1, -1, 1),
-                      (-1, -1, -1)):
-            v = [values[0] * signs[0], values[1] * signs[1], values[2] * signs[2], 0.0]
-            q = [v[perm[k]] for k in range(4)]
-            first = next(x for x in q if x != 0)
-            if first < 0:
-                continue
-            rows.append(q)
-    return np.vstack([_tetrahedral(), np.array(rows)])
-
-
-def _cyclic(n, axis):
-    # rotations by 2 pi k / n about the axis, as scipy's from_rotvec gives them (w < 0 past pi)
-    theta = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    q = np.zeros((n, 4))
-    q[:, axis] = np.sin(theta / 2)
-    q[:, 3] = np.cos(theta / 2)
-    return q
-
-
-def _dicyclic(n, axis):
-    # C_n (canonical signs) and n rotations by pi about axes perpendicular to `axis`
-    # at angles pi k / n, starting from the next coordinate axis.
-    cyc = _cyclic(n, axis)
-    cyc[cyc[:, 3] < 0] *= -1
-    theta = np.linspace(0, np.pi, n, endpoint=False)
-    flips = np.zeros((n, 4))
-    flips[:, (axis + 1) % 3] = np.cos(theta)
-    flips[:, (axis + 2) % 3] = np.sin(theta)
-    flips[:, 3] = np.cos(np.pi / 2)
-    return np.vstack([cyc, flips])
-
-
 def create_group(cls, group, axis="Z"):
     """scipy's Rotation.create_group: 'I' (60), 'O' (24), 'T' (12), 'Dn' (2n), 'Cn' (n) rotations."""
     if not isinstance(group, str):
@@ -256,11 +189,9 @@ def create_group(cls, group, axis="Z"):
     if symbol in "IOT":
         # constant tables, built once (a copy per call: Rotations are mutable)
         if symbol not in _POLYHEDRAL:
-            table = {"I": _icosahedral, "O": _octahedral, "T": _tetrahedral}[symbol]()
-            _POLYHEDRAL[symbol] = np.ascontiguousarray(table / np.linalg.norm(table, axis=1, keepdims=True))
+            _POLYHEDRAL[symbol] = _rotkit._rotops_create_group(symbol, 1, k)
         return cls._from_raw(_POLYHEDRAL[symbol].copy(), False)
-    q = _dicyclic(order, k) if symbol == "D" else _cyclic(order, k)
-    return cls._from_raw(np.ascontiguousarray(q, dtype=np.float64), False)
+    return cls._from_raw(_rotkit._rotops_create_group(symbol, order, k), False)
 
 
 _POLYHEDRAL = {}

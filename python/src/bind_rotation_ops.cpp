@@ -113,6 +113,15 @@ py::tuple reduce_kernel(const In& p_in, const In& l_in, const In& r_in) {
   return py::make_tuple(out, li, ri);
 }
 
+// ---- Rotation.create_group (core's rotation_group_quats) ----
+In create_group(const std::string& symbol, int order, int axis) {
+  if (symbol.size() != 1) throw InvalidInput("rotation kernel: the group symbol must be one character");
+  const std::vector<double> rows = rotation_group_quats(symbol[0], order, axis);
+  In out(std::vector<py::ssize_t>{static_cast<py::ssize_t>(rows.size() / 4), 4});
+  std::copy(rows.begin(), rows.end(), out.mutable_data());
+  return out;
+}
+
 // ---- Rotation.align_vectors (estimate's vector_alignment.h) ----
 py::tuple align_result(const estimate::VectorAlignment& r, bool with_sensitivity) {
   In quat = vector_of(4);
@@ -218,6 +227,8 @@ void bind_rotation_ops(py::module_& m) {
         "(G, M, 4) xyzw, (G, M) weights or None -> (G, 4): Markley's mean of each group (canonical).");
   m.def("_rotops_reduce", &reduce_kernel, py::arg("p"), py::arg("left"), py::arg("right"),
         "(N, 4), (L, 4), (R, 4) xyzw -> (l p r (N, 4), l index (N,), r index (N,)) of the smallest angle.");
+  m.def("_rotops_create_group", &create_group, py::arg("symbol"), py::arg("order"), py::arg("axis"),
+        "scipy's create_group: 'T', 'O', 'I', 'C' (order n) or 'D' (2n) about axis 0..2 -> (n, 4) xyzw.");
   m.def("_rotops_align_svd", &align_svd, py::arg("a"), py::arg("b"), py::arg("weights"),
         "scipy's align_vectors by SVD: (quat xyzw, rssd, sensitivity, poorly_defined).");
   m.def("_rotops_align_primary", &align_primary, py::arg("a"), py::arg("b"), py::arg("weights"), py::arg("primary"),

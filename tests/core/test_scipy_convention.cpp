@@ -153,6 +153,60 @@ TEST(ReduceByGroups, FindsTheSmallestAngleInTheCoset) {
   EXPECT_THROW(reduce_by_groups(p.data(), 2, l.data(), 0, r.data(), 1, out.data(), li.data(), ri.data()), InvalidInput);
 }
 
+// ---- groups -------------------------------------------------------------------
+
+// Index of q among the rows up to sign (-1 if absent).
+int find_rotation(const std::vector<double>& rows, const Quat& q) {
+  for (std::size_t i = 0; i < rows.size() / 4; ++i) {
+    if (angle_between(row_quat(rows.data() + 4 * i), q) < 1e-12) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+TEST(RotationGroup, GroupsAreClosedUnitAndDistinct) {
+  struct Case {
+    char symbol;
+    int order, axis;
+    std::size_t size;
+  };
+  for (const Case& c : {Case{'T', 1, 2, 12}, Case{'O', 1, 2, 24}, Case{'I', 1, 2, 60}, Case{'C', 5, 0, 5},
+                        Case{'C', 1, 1, 1}, Case{'D', 3, 1, 6}, Case{'D', 8, 2, 16}, Case{'D', 1, 0, 2}}) {
+    const std::vector<double> g = rotation_group_quats(c.symbol, c.order, c.axis);
+    ASSERT_EQ(g.size(), 4 * c.size) << c.symbol << c.order;
+    for (std::size_t i = 0; i < c.size; ++i) {
+      EXPECT_NEAR(Eigen::Map<const Eigen::Vector4d>(g.data() + 4 * i).norm(), 1, 1e-15);
+      EXPECT_EQ(find_rotation(g, row_quat(g.data() + 4 * i)), static_cast<int>(i)) << "duplicate " << c.symbol;
+      for (std::size_t j = 0; j < c.size; ++j) {
+        EXPECT_GE(find_rotation(g, row_quat(g.data() + 4 * i) * row_quat(g.data() + 4 * j)), 0)
+            << c.symbol << c.order << " not closed";
+      }
+    }
+  }
+}
+
+TEST(RotationGroup, CyclicAndDihedralFollowScipysDefinition) {
+  // C_n: 2 pi k / n about the axis, w = cos(pi k / n) (negative past pi).
+  const std::vector<double> c = rotation_group_quats('C', 3, 1);
+  EXPECT_NEAR(c[4 * 2 + 1], std::sin(2 * kPi / 3), 1e-15);
+  EXPECT_NEAR(c[4 * 2 + 3], std::cos(2 * kPi / 3), 1e-15);
+  EXPECT_LT(c[4 * 2 + 3], 0);
+  // D_n: C_n with w >= 0, then half turns about axes perpendicular to the axis, pi k / n from the next one.
+  const std::vector<double> d = rotation_group_quats('D', 4, 2);
+  for (int k = 0; k < 4; ++k) EXPECT_GE(d[static_cast<std::size_t>(4 * k + 3)], 0);
+  for (int k = 0; k < 4; ++k) {
+    const Quat flip = row_quat(d.data() + 4 * (4 + k));
+    EXPECT_NEAR(angle_between(flip, Quat::Identity()), kPi, 1e-15);
+    EXPECT_NEAR(flip.z(), 0, 1e-16);
+    EXPECT_NEAR(std::atan2(flip.y(), flip.x()), k * kPi / 4, 1e-15);
+  }
+  // T starts with the Klein group in scipy's order: pi about x, y, z, then the identity.
+  const std::vector<double> t = rotation_group_quats('T');
+  for (int k = 0; k < 4; ++k) EXPECT_EQ(t[static_cast<std::size_t>(5 * k)], 1.0);
+  EXPECT_THROW(rotation_group_quats('C', 0), InvalidInput);
+  EXPECT_THROW(rotation_group_quats('X'), InvalidInput);
+  EXPECT_THROW(rotation_group_quats('D', 2, 3), InvalidInput);
+}
+
 // ---- Slerp and RotationSpline ----------------------------------------------------
 
 TEST(RotvecSpline, AccelerationCoefficientsMatchTheirClosedForms) {
