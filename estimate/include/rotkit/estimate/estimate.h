@@ -8,5 +8,6 @@
 #include "rotkit/estimate/refine.h"
 #include "rotkit/estimate/residuals.h"
 #include "rotkit/estimate/solvers.h"
+#include "rotkit/estimate/vector_alignment.h"
 #include "rotkit/estimate/vector_attitude.h"
 #include "rotkit/estimate/wahba.h"
