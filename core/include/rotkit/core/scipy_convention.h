@@ -1,7 +1,7 @@
 // scipy.spatial.transform's sign rules, for the scipy drop-in
 // (rotkit.Rotation, Slerp, RotationSpline) and anyone who must reproduce
 // scipy's quaternions bit for bit in sign. rotkit's own conversions return
-// canonical quaternions (w >= 0, CONVENTIONS.md); scipy keeps the sign a
+// canonical quaternions (w >= 0, docs/conventions.md); scipy keeps the sign a
 // formula gives and canonicalizes only in as_rotvec / as_quat(canonical=True).
 // Every formula here is core's (so3.h, convert.h, matrix_kernels.h): what
 // differs is only which of q and -q is returned.
