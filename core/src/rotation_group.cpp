@@ -8,12 +8,12 @@
 #include <Eigen/Geometry>
 
 #include "rotkit/core/error.h"
+#include "rotkit/core/scipy_convention.h"
 
 namespace rotkit {
 
 namespace {
 using Quat = Eigen::Quaterniond;
-Quat quat_at(const double* p) { return Quat(p[3], p[0], p[1], p[2]); }
 constexpr double kPi = 3.14159265358979323846;
 
 void append(std::vector<double>* rows, double x, double y, double z, double w) {
@@ -109,10 +109,10 @@ void reduce_by_groups(const double* p, std::size_t n, const double* l, std::size
                       std::size_t nr, double* o, std::int64_t* lo, std::int64_t* ro) {
   if (nl == 0 || nr == 0) throw InvalidInput("reduce_by_groups: the left and right groups must not be empty");
   std::vector<Quat> lefts(nl), rights(nr);
-  for (std::size_t j = 0; j < nl; ++j) lefts[j] = quat_at(l + 4 * j);
-  for (std::size_t k = 0; k < nr; ++k) rights[k] = quat_at(r + 4 * k);
+  for (std::size_t j = 0; j < nl; ++j) lefts[j] = scipy_convention::quat_from_xyzw(l + 4 * j);
+  for (std::size_t k = 0; k < nr; ++k) rights[k] = scipy_convention::quat_from_xyzw(r + 4 * k);
   for (std::size_t i = 0; i < n; ++i) {
-    const Quat pi = quat_at(p + 4 * i);
+    const Quat pi = scipy_convention::quat_from_xyzw(p + 4 * i);
     double best = -1;
     std::size_t best_l = 0, best_r = 0;
     for (std::size_t j = 0; j < nl; ++j) {

@@ -19,15 +19,9 @@ namespace {
 using Vec = Eigen::Vector3d;
 using Mat = Eigen::Matrix3d;
 using Quat = Eigen::Quaterniond;
+using scipy_convention::quat_from_xyzw;
+using scipy_convention::write_xyzw;
 
-// Eigen's Quaterniond stores (x, y, z, w): a scalar-last row maps directly.
-Quat quat_at(const double* p) { return Quat(p[3], p[0], p[1], p[2]); }
-void put_quat(double* p, const Quat& q) {
-  p[0] = q.x();
-  p[1] = q.y();
-  p[2] = q.z();
-  p[3] = q.w();
-}
 
 // The series' coefficients, built once (j-th: the coefficient of theta^(2j)),
 // from those of sin and cos:
@@ -85,8 +79,8 @@ Eigen::Vector3d rotvec_acceleration_term(const Eigen::Vector3d& r, const Eigen::
 
 void keyframe_rotvecs(const double* keys, std::size_t n, double* out) {
   for (std::size_t k = 0; k + 1 < n; ++k) {
-    const Vec r = scipy_convention::rotvec_from_quat_canonical(Quat(quat_at(keys + 4 * k).conjugate() *
-                                                                    quat_at(keys + 4 * (k + 1))));
+    const Vec r = scipy_convention::rotvec_from_quat_canonical(Quat(quat_from_xyzw(keys + 4 * k).conjugate() *
+                                                                    quat_from_xyzw(keys + 4 * (k + 1))));
     Eigen::Map<Vec>(out + 3 * k) = r;
   }
 }
@@ -101,7 +95,7 @@ void slerp_evaluate(const double* times, const double* keys, const double* rv, s
     k = std::min(std::max<std::ptrdiff_t>(k, 0), last);
     const double alpha = (t[i] - times[k]) / (times[k + 1] - times[k]);
     const Vec r(rv + 3 * k);
-    put_quat(out + 4 * i, quat_at(keys + 4 * k) * scipy_convention::quat_from_rotvec(Vec(alpha * r)));
+    write_xyzw(out + 4 * i, quat_from_xyzw(keys + 4 * k) * scipy_convention::quat_from_rotvec(Vec(alpha * r)));
   }
 }
 
@@ -189,7 +183,7 @@ void rotvec_spline_evaluate(const double* times, const double* keys, const doubl
     const Vec c3(coeff + 9 * k), c2(coeff + 9 * k + 3), c1(coeff + 9 * k + 6);
     const Vec r = ((c3 * tau + c2) * tau + c1) * tau;
     if (order == 0) {
-      put_quat(o + 4 * i, quat_at(keys + 4 * k) * scipy_convention::quat_from_rotvec(r));
+      write_xyzw(o + 4 * i, quat_from_xyzw(keys + 4 * k) * scipy_convention::quat_from_rotvec(r));
       continue;
     }
     const Vec r_dot = (3 * c3 * tau + 2 * c2) * tau + c1;

@@ -27,6 +27,7 @@
 #include "rotkit/core/error.h"
 #include "rotkit/core/rotation_group.h"
 #include "rotkit/core/rotvec_spline.h"
+#include "rotkit/core/scipy_convention.h"
 #include "rotkit/estimate/vector_alignment.h"
 
 namespace rotkit {
@@ -40,14 +41,6 @@ using Vec = Eigen::Vector3d;
 using Mat = Eigen::Matrix3d;
 using Quat = Eigen::Quaterniond;
 
-// Eigen's Quaterniond stores (x, y, z, w): a scalar-last row maps directly.
-Quat quat_at(const double* p) { return Quat(p[3], p[0], p[1], p[2]); }
-void put_quat(double* p, const Quat& q) {
-  p[0] = q.x();
-  p[1] = q.y();
-  p[2] = q.z();
-  p[3] = q.w();
-}
 
 In vector_of(py::ssize_t n) { return In(std::vector<py::ssize_t>{n}); }
 
@@ -88,9 +81,9 @@ In quat_mean_groups(const In& quat, const py::object& weights_in) {
       average::QuaternionEigenAccumulator accumulator(0.5);
       for (py::ssize_t i = 0; i < members; ++i) {
         const py::ssize_t k = g * members + i;
-        accumulator.add(quat_at(q + 4 * k), w ? w[k] : 1.0);
+        accumulator.add(scipy_convention::quat_from_xyzw(q + 4 * k), w ? w[k] : 1.0);
       }
-      put_quat(o + 4 * g, accumulator.result().rotation);
+      scipy_convention::write_xyzw(o + 4 * g, accumulator.result().rotation);
     }
   }
   return out;
@@ -125,7 +118,7 @@ In create_group(const std::string& symbol, int order, int axis) {
 // ---- Rotation.align_vectors (estimate's vector_alignment.h) ----
 py::tuple align_result(const estimate::VectorAlignment& r, bool with_sensitivity) {
   In quat = vector_of(4);
-  put_quat(quat.mutable_data(), r.rotation);
+  scipy_convention::write_xyzw(quat.mutable_data(), r.rotation);
   if (!with_sensitivity) return py::make_tuple(quat, r.rssd);
   In sens(std::vector<py::ssize_t>{3, 3});
   Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(sens.mutable_data()) = r.sensitivity;

@@ -118,6 +118,11 @@ bool read_all(const std::string& path, const FileFormat& format, const RotationR
     // number_table target fuzzes the two-thread path against this one.
     RotationReaderOptions one_thread = options;
     one_thread.parse_threads = 1;
+    // 4 KiB blocks, not the default 512 KiB: an instrumented 512 KiB
+    // allocation per open (every variant, every round trip) was most of the
+    // text targets' time; inputs longer than a block cross block boundaries,
+    // which read the same (tests/data's block-boundary tests).
+    one_thread.parse_block_bytes = 4096;
     auto reader = open_rotation_reader(path, format, one_thread);
     RotationSample s;
     while (reader->next(s)) {
@@ -159,6 +164,7 @@ void round_trip(const std::vector<RotationSample>& samples, const char* from) {
     const std::string path = scratch().write(std::string("round_trip.") + w.name, text.str());
     RotationReaderOptions options;
     options.parse_threads = 1;
+    options.parse_block_bytes = 4096;
     if (is_graph(w)) options.graph = edges ? GraphElements::edges : GraphElements::vertices;
     std::vector<RotationSample> back;
     const std::string what = std::string(from) + " -> " + w.name;

@@ -107,6 +107,32 @@ Eigen::Matrix3d orthonormalized(const Eigen::Matrix3d& r) {
   return so3::quat_from_matrix(r).normalized().toRotationMatrix();
 }
 
+/// Each neighbourhood covariance's eigenvalues l1 <= l2 <= l3 (clamped at 0;
+/// all 0 where the decomposition is not finite) and eigenvectors, and the
+/// positive l3 of the cloud (for its median).
+struct NeighbourhoodShapes {
+  std::vector<Eigen::Vector3d> values;
+  std::vector<Eigen::Matrix3d> vectors;
+  std::vector<double> largest;
+};
+
+NeighbourhoodShapes neighbourhood_shapes(const std::vector<Eigen::Matrix3d>& raw) {
+  const std::size_t n = raw.size();
+  NeighbourhoodShapes shapes;
+  shapes.values.resize(n);
+  shapes.vectors.resize(n);
+  shapes.largest.reserve(n);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
+  for (std::size_t i = 0; i < n; ++i) {
+    eigen.computeDirect(raw[i]);
+    shapes.values[i] = eigen.eigenvalues().cwiseMax(0.0);
+    shapes.vectors[i] = eigen.eigenvectors();
+    if (!shapes.values[i].allFinite() || !shapes.vectors[i].allFinite()) shapes.values[i].setZero();
+    if (shapes.values[i](2) > 0.0) shapes.largest.push_back(shapes.values[i](2));
+  }
+  return shapes;
+}
+
 /// The raw model's covariances (Open3D's EstimateCovariances): each
 /// neighbourhood's own C = U diag(l1, l2, l3) U^T, so that a surface point
 /// pulls along its normal while a scattered neighbourhood (an outlier's,
@@ -124,18 +150,10 @@ Eigen::Matrix3d orthonormalized(const Eigen::Matrix3d& r) {
 /// not move the minimum).
 std::vector<Eigen::Matrix3d> floored_covariances(const std::vector<Eigen::Matrix3d>& raw, double* kappa) {
   const std::size_t n = raw.size();
-  std::vector<Eigen::Vector3d> values(n);
-  std::vector<Eigen::Matrix3d> vectors(n);
-  std::vector<double> largest;
-  largest.reserve(n);
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
-  for (std::size_t i = 0; i < n; ++i) {
-    eigen.computeDirect(raw[i]);
-    values[i] = eigen.eigenvalues().cwiseMax(0.0);
-    vectors[i] = eigen.eigenvectors();
-    if (!values[i].allFinite() || !vectors[i].allFinite()) values[i].setZero();
-    if (values[i](2) > 0.0) largest.push_back(values[i](2));
-  }
+  NeighbourhoodShapes shapes = neighbourhood_shapes(raw);
+  const std::vector<Eigen::Vector3d>& values = shapes.values;
+  const std::vector<Eigen::Matrix3d>& vectors = shapes.vectors;
+  std::vector<double>& largest = shapes.largest;
   auto median_of = [](std::vector<double>& v) {
     if (v.empty()) return 0.0;
     std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
@@ -188,18 +206,10 @@ constexpr double kPlanarRatio = 0.2;
 /// isotropic I (no direction known), as the plane model's zero normal.
 std::vector<Eigen::Matrix3d> planarity_covariances(const std::vector<Eigen::Matrix3d>& raw) {
   const std::size_t n = raw.size();
-  std::vector<Eigen::Vector3d> values(n);
-  std::vector<Eigen::Matrix3d> vectors(n);
-  std::vector<double> largest;
-  largest.reserve(n);
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen;
-  for (std::size_t i = 0; i < n; ++i) {
-    eigen.computeDirect(raw[i]);
-    values[i] = eigen.eigenvalues().cwiseMax(0.0);
-    vectors[i] = eigen.eigenvectors();
-    if (!values[i].allFinite() || !vectors[i].allFinite()) values[i].setZero();
-    if (values[i](2) > 0.0) largest.push_back(values[i](2));
-  }
+  NeighbourhoodShapes shapes = neighbourhood_shapes(raw);
+  const std::vector<Eigen::Vector3d>& values = shapes.values;
+  const std::vector<Eigen::Matrix3d>& vectors = shapes.vectors;
+  std::vector<double>& largest = shapes.largest;
   double typical = 0.0;
   if (!largest.empty()) {
     std::nth_element(largest.begin(), largest.begin() + static_cast<std::ptrdiff_t>(largest.size() / 2), largest.end());

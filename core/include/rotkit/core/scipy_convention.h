@@ -20,6 +20,18 @@
 namespace rotkit {
 namespace scipy_convention {
 
+/// scipy's storage: a quaternion row (x, y, z, w), scalar last. (Eigen's
+/// constructor takes (w, x, y, z): the named conversion, never a raw buffer.)
+inline Eigen::Quaterniond quat_from_xyzw(const double* row) {
+  return Eigen::Quaterniond(row[3], row[0], row[1], row[2]);
+}
+inline void write_xyzw(double* row, const Eigen::Quaterniond& q) {
+  row[0] = q.x();
+  row[1] = q.y();
+  row[2] = q.z();
+  row[3] = q.w();
+}
+
 /// from_rotvec: q = (cos(theta/2), sin(theta/2) n) NOT folded, so theta > pi
 /// gives w < 0 (scipy; core's quat_from_rotvec returns the canonical cover).
 template <typename T>
