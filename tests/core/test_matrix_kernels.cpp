@@ -43,11 +43,7 @@ using detail::quats_from_matrices;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kPi = 3.14159265358979323846;
 
-std::vector<simd::Path> paths() {
-  std::vector<simd::Path> out{simd::Path::scalar};
-  if (simd::avx2_fma_available()) out.push_back(simd::Path::avx2_fma);
-  return out;
-}
+std::vector<simd::Path> paths() { return simd::available_paths(); }
 
 struct Sample {
   Eigen::Matrix3d r;

@@ -35,12 +35,7 @@ using Quats = std::vector<Eigen::Quaterniond>;
 constexpr double kEps = std::numeric_limits<double>::epsilon();
 constexpr double kPi = 3.14159265358979323846;
 
-/// The paths to run on: the baseline always, AVX2 + FMA where it exists.
-std::vector<simd::Path> paths() {
-  std::vector<simd::Path> out{simd::Path::scalar};
-  if (simd::avx2_fma_available()) out.push_back(simd::Path::avx2_fma);
-  return out;
-}
+std::vector<simd::Path> paths() { return simd::available_paths(); }
 
 /// The spacing of doubles at |x| (at least the smallest subnormal).
 double ulp_of(Q x) {

@@ -33,6 +33,7 @@
 #include <atomic>
 #include <cstdlib>
 #include <cstring>
+#include <vector>
 
 #if !defined(ROTKIT_SIMD_DISABLE) && defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
 /// 1 where the AVX2 + FMA variant is compiled (x86-64, GCC or Clang).
@@ -83,6 +84,14 @@ inline bool cpu_has_avx2_fma() {
 
 /// True when this build has the AVX2 + FMA variant and this CPU can run it.
 inline bool avx2_fma_available() { return detail::cpu_has_avx2_fma(); }
+
+/// Every path this build and CPU can run: the scalar baseline, then AVX2 +
+/// FMA where it exists (what a test of a dispatched kernel loops over).
+inline std::vector<Path> available_paths() {
+  std::vector<Path> paths{Path::scalar};
+  if (avx2_fma_available()) paths.push_back(Path::avx2_fma);
+  return paths;
+}
 
 /// Forces (true) or releases (false) the scalar path for every later
 /// dispatch in the process, whatever ROTKIT_FORCE_SCALAR says.
