@@ -9,6 +9,7 @@ later without an entry here fails the coverage check."""
 import inspect
 import os
 import re
+import shutil
 import tempfile
 import unittest
 
@@ -22,7 +23,8 @@ BEARINGS = POINTS / np.linalg.norm(POINTS, axis=1, keepdims=True)
 TARGET = rotkit.rotate(Q[0], POINTS)
 BEARING_TARGET = rotkit.rotate(Q[0], BEARINGS)
 FIT = rotkit.kabsch(POINTS, TARGET)
-CSV = os.path.join(tempfile.mkdtemp(prefix="rotkit_args_"), "rows.csv")
+_SCRATCH = tempfile.mkdtemp(prefix="rotkit_args_")
+CSV = os.path.join(_SCRATCH, "rows.csv")
 with open(CSV, "w") as _f:
     _f.write("1,0,0,0\n0,1,0,0\n")
 TUM = os.path.join(os.path.dirname(CSV), "poses.tum")
@@ -334,6 +336,10 @@ class EveryArgumentOfEveryFunction(unittest.TestCase):
     def test_ragged_lists_are_refused(self):
         with self.assertRaisesRegex(rotkit.InvalidInput, r"^q must be an array of numbers, got list \(numpy: "):
             rotkit.canonical([[1, 0, 0, 0], [1, 0, 0]])
+
+
+def tearDownModule():
+    shutil.rmtree(_SCRATCH, ignore_errors=True)
 
 
 if __name__ == "__main__":

@@ -20,6 +20,7 @@
 #include "rotkit/core/random.h"
 #include "rotkit/core/types.h"
 #include "rotkit/graph/methods.h"
+#include "scratch.h"
 
 #ifdef ROTKIT_BENCH_PATH
 #include <dirent.h>
@@ -346,7 +347,7 @@ struct BenchRun {
 // Runs rotkit-bench ARGS (ARGS as the shell reads them).
 BenchRun run_bench(const std::string& args) {
   const std::string cmd = std::string("'") + ROTKIT_BENCH_PATH + "' " + args;
-  const std::string base = std::string(::testing::TempDir()) + "rotkit_graph_bench_" + std::to_string(::getpid());
+  const std::string base = rotkit_test::scratch_path("graph_bench");
   const int status = std::system((cmd + " > '" + base + ".out' 2> '" + base + ".err'").c_str());
   BenchRun r;
   r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
@@ -358,7 +359,7 @@ BenchRun run_bench(const std::string& args) {
 }
 
 TEST(GraphBenchCli, WritesTheReportIntoTheNamedFolderOnly) {
-  const std::string dir = std::string(::testing::TempDir()) + "rotkit_graph_bench_out_" + std::to_string(::getpid());
+  const std::string dir = rotkit_test::scratch_path("graph_bench_out");
   std::system(("rm -rf '" + dir + "'").c_str());
   const auto r = run_bench("graph --quick --max-views 100 --methods spanning-tree --no-real-data --no-plots "
                            "--no-progress --out '" + dir + "'");

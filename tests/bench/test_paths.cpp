@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "rotkit/bench/paths.h"
+#include "scratch.h"
 
 namespace rotkit {
 namespace bench {
@@ -20,7 +21,7 @@ namespace {
 struct FakeTree {
   std::string root, checkout, exe, elsewhere;
   FakeTree() {
-    root = std::string(::testing::TempDir()) + "rotkit_bench_paths_" + std::to_string(::getpid());
+    root = rotkit_test::scratch_path("bench_paths");
     std::system(("rm -rf '" + root + "'").c_str());
     checkout = root + "/src/rotkit";
     for (const std::string& d : {root, root + "/src", checkout, checkout + "/scripts", checkout + "/build",

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include "rotkit/bench/speed.h"
+#include "scratch.h"
 
 namespace rotkit {
 namespace bench {
@@ -113,7 +114,7 @@ TEST(BenchSpeed, FindsTheSpeedProgramsOnly) {
   // Executables named rotkit_bench_*, but not the accuracy library nor the
   // registration benchmark (`rotkit bench registration`, its own report), nor
   // files that are not executable or have an extension.
-  const std::string dir = std::string(::testing::TempDir()) + "rotkit_speed_find_" + std::to_string(::getpid());
+  const std::string dir = rotkit_test::scratch_path("speed_find");
   ASSERT_EQ(std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "'").c_str()), 0);
   for (const char* name : {"rotkit_bench_core", "rotkit_bench_registration", "rotkit_bench_accuracy",
                            "rotkit_bench_core.json", "other_program"}) {

@@ -16,6 +16,8 @@
 #include <string>
 #include <vector>
 
+#include "scratch.h"
+
 namespace rotkit_test {
 
 struct CliResult {
@@ -51,7 +53,7 @@ inline std::set<std::string> directory_entries(const std::string& dir) {
 
 /// A fresh scratch directory for one test.
 inline std::string scratch_dir(const std::string& name) {
-  std::string dir = std::string(::testing::TempDir()) + "rotkit_cli_" + name + "_" + std::to_string(::getpid());
+  std::string dir = rotkit_test::scratch_path("cli_" + name);
   std::system(("rm -rf '" + dir + "' && mkdir -p '" + dir + "'").c_str());
   return dir;
 }
@@ -60,8 +62,7 @@ inline std::string scratch_dir(const std::string& name) {
 /// on standard input.
 inline CliResult run_cli(const std::string& args, const std::string& input = "") {
   static int counter = 0;
-  const std::string base = std::string(::testing::TempDir()) + "rotkit_cli_run_" + std::to_string(::getpid()) +
-                           "_" + std::to_string(counter++);
+  const std::string base = rotkit_test::scratch_path("run_" + std::to_string(counter++));
   write_file(base + ".in", input);
   const std::string cmd = std::string("'") + ROTKIT_CLI_PATH + "' " + args + " < '" + base + ".in' > '" + base +
                           ".out' 2> '" + base + ".err'";

@@ -14,6 +14,7 @@
 #include <Eigen/Geometry>
 
 #include "rotkit/core/error.h"
+#include "scratch.h"
 
 namespace rotkit_data_test {
 
@@ -34,7 +35,7 @@ std::string error_of(F&& f) {
 }
 
 inline std::string scratch(const std::string& name) {
-  return std::string(::testing::TempDir()) + "rotkit_data_" + std::to_string(::getpid()) + "_" + name;
+  return rotkit_test::scratch_path("data_" + name);
 }
 
 inline std::string write_text(const std::string& name, const std::string& text) {
