@@ -6,7 +6,7 @@
 # fixed budget.
 # This is what CI runs (.ci/run).
 #   ROTKIT_TEST_PLAIN_ONLY=1   only the Release suite (a few minutes)
-#   ROTKIT_FUZZ_SECONDS=N      seconds per fuzz harness (default 10; CI's budget)
+#   ROTKIT_FUZZ_SECONDS=N      seconds per fuzz harness (default 6; CI's budget: 16 harnesses, 2 at a time, 48 s)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build_dir=${BUILD_DIR:-$here/build}
@@ -31,8 +31,8 @@ if [[ ${ROTKIT_TEST_PLAIN_ONLY:-0} != 1 ]]; then
   "$here/scripts/cross_aarch64.sh" "${CROSS_BUILD_DIR:-$here/build-aarch64}"
   stage "clang++ AddressSanitizer + UndefinedBehaviorSanitizer build and test suite"
   "$here/scripts/sanitize.sh" "${ASAN_BUILD_DIR:-$here/build-asan}" | tee "$logs/asan"
-  stage "fuzzing (${ROTKIT_FUZZ_SECONDS:-10} s per harness)"
-  "$here/scripts/fuzz.sh" "${ROTKIT_FUZZ_SECONDS:-10}" "${FUZZ_BUILD_DIR:-$here/build-fuzz}"
+  stage "fuzzing (${ROTKIT_FUZZ_SECONDS:-6} s per harness)"
+  "$here/scripts/fuzz.sh" "${ROTKIT_FUZZ_SECONDS:-6}" "${FUZZ_BUILD_DIR:-$here/build-fuzz}"
 fi
 
 # One closing line over every ctest run above (each has printed its own).
