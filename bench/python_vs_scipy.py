@@ -97,7 +97,7 @@ def main():
         ("from_quat", lambda: R.from_quat(qx), lambda: S.from_quat(qx), "from_quat"),
         ("as_quat(canonical)*", lambda: r.as_quat(canonical=True), lambda: canonical_scipy(s), "as_quat"),
         ("as_quat(scalar_first)*", lambda: r.as_quat(scalar_first=True),
-         lambda: np.roll(s.as_quat(), 1, axis=-1), "as_quat"),
+         lambda: np.roll(s.as_quat(), 1, axis=-1), "as_quat_scalar_first"),
         ("inv", lambda: r.inv(), lambda: s.inv(), "inv"),
         ("as_matrix", lambda: r.as_matrix(), lambda: s.as_matrix(), "as_matrix"),
         # The core reference of from_matrix is core's batch conversion alone

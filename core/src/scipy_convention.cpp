@@ -8,6 +8,38 @@
 namespace rotkit {
 namespace scipy_convention {
 
+namespace {
+
+// One loop per flag pair, the flags as template arguments: with them tested
+// per row (the Python binding's first version) GCC 12 kept canonical()'s
+// selects out of the vectorized body, 7.4 ns against 2.7 per quaternion.
+template <bool Canonical, bool ScalarFirst>
+void quats_to_rows_loop(const double* in, std::size_t n, double* out) {
+  for (std::size_t i = 0; i < n; ++i) {
+    Eigen::Quaterniond q = quat_from_xyzw(in + 4 * i);
+    if (Canonical) q = canonical(q);
+    double* o = out + 4 * i;
+    if (ScalarFirst) {
+      o[0] = q.w();
+      o[1] = q.x();
+      o[2] = q.y();
+      o[3] = q.z();
+    } else {
+      write_xyzw(o, q);
+    }
+  }
+}
+
+}  // namespace
+
+void quats_to_rows(const double* xyzw, std::size_t n, double* out, bool canonical, bool scalar_first) {
+  if (canonical) {
+    scalar_first ? quats_to_rows_loop<true, true>(xyzw, n, out) : quats_to_rows_loop<true, false>(xyzw, n, out);
+  } else {
+    scalar_first ? quats_to_rows_loop<false, true>(xyzw, n, out) : quats_to_rows_loop<false, false>(xyzw, n, out);
+  }
+}
+
 std::ptrdiff_t quats_from_matrices(const double* row_major, std::size_t n, double* xyzw, bool assume_valid) {
   using detail::MatrixLayout;
   using detail::QuatSign;

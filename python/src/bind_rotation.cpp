@@ -143,26 +143,20 @@ Array rot_from_quat(const In& q, bool scalar_first) {
   return out;
 }
 
+/// scipy's as_quat: core's scipy_convention::quats_to_rows (the canonical
+/// cover when asked, scalar first when asked; one loop per flag pair).
 Array rot_as_quat(const In& q, bool canonical_sign, bool scalar_first) {
   const py::ssize_t n = rows(q, 4, "quat");
   Array out = out_array(n, {4});
   const double* src = q.data();
   double* dst = out.mutable_data();
-  run_loop(n, [&](py::ssize_t i) {
-    Quat r = quat_at(src + 4 * i);
-    // scipy's canonical cover (w > 0, else first non-zero of x, y, z > 0)
-    // is rotkit's canonical().
-    if (canonical_sign) r = canonical(r);
-    double* o = dst + 4 * i;
-    if (scalar_first) {
-      o[0] = r.w();
-      o[1] = r.x();
-      o[2] = r.y();
-      o[3] = r.z();
-    } else {
-      put_xyzw(o, r);
-    }
-  });
+  const std::size_t count = static_cast<std::size_t>(n);
+  if (n > kReleaseGilAbove) {
+    py::gil_scoped_release released;
+    scipy_convention::quats_to_rows(src, count, dst, canonical_sign, scalar_first);
+  } else {
+    scipy_convention::quats_to_rows(src, count, dst, canonical_sign, scalar_first);
+  }
   return out;
 }
 
@@ -534,7 +528,16 @@ double time_core(const std::string& op, py::ssize_t n) {
   const Vec n1(0, 0, 1), n2(0, 1, 0), n3(1, 0, 0);
   const Mat m0 = ms[0];
   if (op == "from_quat") return time_loop(n, [&](py::ssize_t i) { return Eigen::Vector4d(normalized_scale_free(qs[i].coeffs())); });
-  if (op == "as_quat") return time_loop(n, [&](py::ssize_t i) { return canonical(qs[i]); });
+  if (op == "as_quat" || op == "as_quat_scalar_first") {
+    // The batch call the binding makes (as_quat(canonical=True) or as_quat(scalar_first=True)).
+    std::vector<double> in(4 * count), out(4 * count);
+    for (std::size_t i = 0; i < count; ++i) scipy_convention::write_xyzw(in.data() + 4 * i, qs[i]);
+    const bool canonical_sign = op == "as_quat";
+    return time_batch(
+        n, [&] { scipy_convention::quats_to_rows(in.data(), count, out.data(), canonical_sign, !canonical_sign); },
+        out.data());
+  }
+  if (op == "canonical") return time_loop(n, [&](py::ssize_t i) { return canonical(qs[i]); });
   if (op == "inv") return time_loop(n, [&](py::ssize_t i) { return inverse(qs[i]); });
   if (op == "as_matrix") return time_loop(n, [&](py::ssize_t i) { return matrix_from_quat(qs[i]); });
   if (op == "from_matrix") {

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 #include <limits>
 #include <random>
 #include <vector>
@@ -101,6 +102,60 @@ TEST(ScipyConvention, MatrixQuaternionHasThePivotPositive) {
   EXPECT_NEAR(t.x(), std::sqrt(0.5), 1e-15);
   EXPECT_NEAR(t.y(), std::sqrt(0.5), 1e-15);
   EXPECT_NEAR(t.w(), 0, 1e-16);
+}
+
+TEST(ScipyConvention, QuatsToRowsCanonicalizesAndReordersAsScipysAsQuat) {
+  // scipy's canonical rule on the edge rows (w == 0, then x == 0, -0.0, NaN),
+  // written out by hand, and random rows of both signs against q or -q.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> in = {0.6, -0.8, 0, -0.0,  // w = -0.0: x decides (> 0, kept)
+                            0, -0.6, 0.8, 0,     // w = 0, x = 0: y < 0 flips
+                            -0.0, 0, -1, 0,      // only z: z < 0 flips
+                            0.5, 0.5, 0.5, -0.5,  // w < 0 flips
+                            nan, 0, 0, 1};        // w > 0 decides, NaN kept
+  const std::vector<double> canonical_xyzw = {0.6, -0.8, 0, -0.0, -0.0, 0.6, -0.8, -0.0, 0.0, -0.0, 1, -0.0,
+                                              -0.5, -0.5, -0.5, 0.5, nan, 0, 0, 1};
+  std::mt19937_64 rng(3);
+  for (int i = 0; i < 64; ++i) {
+    Quat q = uniform_rotation(rng);
+    if (i % 2) q.coeffs() = -q.coeffs();
+    in.insert(in.end(), {q.x(), q.y(), q.z(), q.w()});
+  }
+  const std::size_t n = in.size() / 4;
+  for (const bool canonical_sign : {false, true}) {
+    for (const bool scalar_first : {false, true}) {
+      std::vector<double> out(in.size());
+      scipy_convention::quats_to_rows(in.data(), n, out.data(), canonical_sign, scalar_first);
+      std::vector<double> in_place = in;
+      scipy_convention::quats_to_rows(in_place.data(), n, in_place.data(), canonical_sign, scalar_first);
+      for (std::size_t i = 0; i < n; ++i) {
+        const double* src = in.data() + 4 * i;
+        const double* o = out.data() + 4 * i;
+        const double xyzw[4] = {scalar_first ? o[1] : o[0], scalar_first ? o[2] : o[1], scalar_first ? o[3] : o[2],
+                                scalar_first ? o[0] : o[3]};
+        for (int k = 0; k < 4; ++k) {
+          ASSERT_EQ(std::memcmp(o + k, in_place.data() + 4 * i + k, sizeof(double)), 0) << "row " << i;
+          if (i < 5 && canonical_sign) {
+            const double expected = canonical_xyzw[4 * i + static_cast<std::size_t>(k)];
+            if (std::isnan(expected)) {
+              EXPECT_TRUE(std::isnan(xyzw[k])) << "row " << i;
+            } else {
+              EXPECT_EQ(xyzw[k], expected) << "row " << i << " component " << k;
+              EXPECT_EQ(std::signbit(xyzw[k]), std::signbit(expected)) << "row " << i << " component " << k;
+            }
+          } else if (!canonical_sign) {
+            EXPECT_EQ(std::memcmp(xyzw + k, src + k, sizeof(double)), 0) << "row " << i;
+          }
+        }
+        if (i >= 5 && canonical_sign) {
+          // the stored row or its negation, with w > 0
+          EXPECT_GT(xyzw[3], 0) << "row " << i;
+          const double sign = src[3] < 0 ? -1 : 1;
+          for (int k = 0; k < 4; ++k) EXPECT_EQ(xyzw[k], sign * src[k]) << "row " << i;
+        }
+      }
+    }
+  }
 }
 
 TEST(ScipyConvention, BatchFromMatrixChecksProjectsAndReports) {

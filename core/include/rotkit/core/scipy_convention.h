@@ -32,6 +32,14 @@ inline void write_xyzw(double* row, const Eigen::Quaterniond& q) {
   row[3] = q.w();
 }
 
+/// scipy's as_quat on n stored rows `xyzw` (scalar last, any sign) into n
+/// rows of `out`: the canonical cover (core's canonical(): w > 0, or w == 0
+/// and the first non-zero of x, y, z positive) when `canonical`, the stored
+/// sign otherwise; (w, x, y, z) when `scalar_first`, (x, y, z, w) otherwise.
+/// The flags pick one of four loops (none tests them per row); `out` may
+/// equal `xyzw` (in place), no other overlap.
+void quats_to_rows(const double* xyzw, std::size_t n, double* out, bool canonical, bool scalar_first);
+
 /// from_rotvec: q = (cos(theta/2), sin(theta/2) n) NOT folded, so theta > pi
 /// gives w < 0 (scipy; core's quat_from_rotvec returns the canonical cover).
 template <typename T>
