@@ -161,6 +161,29 @@ def _transition_to_rng(function):
     return wrapper
 
 
+def _leading_index(indexer, ndim):
+    """`indexer` (an index, slice, Ellipsis, None, array or a tuple of them)
+    as an index of the (..., 4) quaternion buffer that never reaches its last
+    axis: scipy's ``r[...]`` and numpy's rules on the rotation shape, with
+    numpy's IndexError when it names more axes than the rotation has."""
+    items = indexer if isinstance(indexer, tuple) else (indexer,)
+    used = 0
+    for item in items:
+        if item is None or item is Ellipsis:
+            continue
+        if isinstance(item, np.ndarray) and item.dtype == bool:
+            used += max(item.ndim, 1)
+        else:
+            used += 1
+    if used > ndim:
+        raise IndexError(f"too many indices for rotation array: the rotations are {ndim}-dimensional, "
+                         f"but {used} were indexed")
+    # With an Ellipsis in the index the quaternion axis is kept by an explicit
+    # trailing slice (a second Ellipsis is not allowed); otherwise by one.
+    tail = slice(None) if any(item is Ellipsis for item in items) else Ellipsis
+    return items + (tail,)
+
+
 def _shape_of(num, shape):
     if num is not None and shape is not None:
         raise ValueError("Only one of `num` or `shape` can be specified.")
@@ -462,10 +485,8 @@ class Rotation:
             if self._quat.shape[0] == 0:
                 raise IndexError("cannot do a non-empty take from an empty axes.")
             quat = np.take(self._quat, indexer, axis=0)
-        elif isinstance(indexer, tuple):
-            quat = self._quat[indexer + (Ellipsis,)]
         else:
-            quat = self._quat[indexer, ...]
+            quat = self._quat[_leading_index(indexer, len(self.shape))]
         quat = np.array(quat, dtype=np.float64, order="C", copy=True)
         return Rotation._from_raw(quat, quat.ndim == 1)
 
@@ -475,10 +496,7 @@ class Rotation:
             raise TypeError("Single rotation is not subscriptable.")
         if not isinstance(value, Rotation):
             raise TypeError("value must be a Rotation object")
-        if isinstance(indexer, tuple):
-            self._quat[indexer + (Ellipsis,)] = value._quat
-        else:
-            self._quat[indexer] = value._quat
+        self._quat[_leading_index(indexer, len(self.shape))] = value._quat
 
     def __len__(self):
         """Number of rotations along the first axis (TypeError for a single one)."""

@@ -526,6 +526,33 @@ class ContainerTest(unittest.TestCase):
         with self.assertRaisesRegex(TypeError, "Single rotation is not subscriptable."):
             self.r[0][0]
 
+    def test_indexing_ellipsis_none_and_too_many_indices(self):
+        # scipy's __getitem__ takes an Ellipsis (its documented index types:
+        # int, slice, Ellipsis, None); on the rotation shape numpy's rules
+        # apply, checked here against the same index of the quaternion array.
+        q = random_quats(24, 3).reshape(2, 3, 4, 4)
+        nd = R.from_quat(q)
+        q = nd.as_quat()
+        for index in [Ellipsis, (Ellipsis, 0), (0, Ellipsis), (Ellipsis, 1, 2), (None, Ellipsis, None),
+                      (slice(None), 0), (0, 1, 2), (None, 1), (np.array([1, 0]), Ellipsis, 3)]:
+            # numpy on each component's array of the rotation shape
+            expected = np.stack([q[..., k][index] for k in range(4)], axis=-1)
+            got = nd[index]
+            np.testing.assert_array_equal(got.as_quat(), expected)
+            self.assertEqual(got.single, expected.ndim == 1)
+        np.testing.assert_array_equal(self.r[...].as_quat(), self.q)
+        for index in [(0, 1, 2, 3), (0, 0, 0, slice(None))]:
+            with self.assertRaisesRegex(IndexError, "too many indices"):
+                nd[index]
+        with self.assertRaisesRegex(IndexError, "too many indices"):
+            self.r[1, :]  # a (4,) slice of the quaternion itself is not a rotation index
+        r = R.identity(3)
+        r[...] = R.from_euler("z", [0.1, 0.2, 0.3])
+        np.testing.assert_allclose(r.magnitude(), [0.1, 0.2, 0.3], rtol=1e-15)
+        grid = R.identity(shape=(2, 3))
+        grid[..., 1] = R.from_euler("z", 0.5)
+        np.testing.assert_allclose(grid.magnitude(), [[0, 0.5, 0], [0, 0.5, 0]], rtol=1e-15)
+
     def test_setitem(self):
         r = R.from_quat(self.q)
         r[1] = R.identity()
