@@ -1,5 +1,6 @@
 #include "rotkit/core/rotation_group.h"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <string>
@@ -40,22 +41,38 @@ void octahedral(std::vector<double>* rows) {
 
 void icosahedral(std::vector<double>* rows) {
   tetrahedral(rows);
-  // A_4: the 12 even permutations of (0, 1, 2, 3), in lexicographic order.
+  // A_4: the 12 even permutations of (0, 1, 2, 3).
   static const int even[12][4] = {{0, 1, 2, 3}, {0, 2, 3, 1}, {0, 3, 1, 2}, {1, 0, 3, 2}, {1, 2, 0, 3}, {1, 3, 2, 0},
                                   {2, 0, 1, 3}, {2, 1, 3, 0}, {2, 3, 0, 1}, {3, 0, 2, 1}, {3, 1, 0, 2}, {3, 2, 1, 0}};
   const double phi = (1 + std::sqrt(5.0)) / 2;
   const double values[3] = {0.5 * phi, 0.5, 0.5 / phi};
+  // scipy lists the 48 rows in lexicographic order of their components, each
+  // ranked +a < +b < +c < -a < -b < -c < 0 (a = 1/2, b = 1/(2 phi),
+  // c = phi/2): the same order here, so that reduce's indices into this group
+  // are scipy's. letter[j]: the rank of values[j] among a, b, c.
+  const int letter[3] = {2, 0, 1};
+  struct Row {
+    std::array<int, 4> rank;
+    std::array<double, 4> q;
+  };
+  std::vector<Row> found;
   for (const auto& perm : even) {
-    for (int signs = 0; signs < 8; ++signs) {  // (+, +, +), (+, +, -), ..., (-, -, -)
-      const double v[4] = {values[0] * ((signs & 4) ? -1 : 1), values[1] * ((signs & 2) ? -1 : 1),
-                           values[2] * ((signs & 1) ? -1 : 1), 0.0};
-      double q[4];
-      for (int k = 0; k < 4; ++k) q[k] = v[perm[k]];
+    for (int signs = 0; signs < 8; ++signs) {
+      const int sign[3] = {(signs & 4) ? -1 : 1, (signs & 2) ? -1 : 1, (signs & 1) ? -1 : 1};
+      Row row;
+      for (int k = 0; k < 4; ++k) {
+        const int j = perm[k];
+        row.q[static_cast<std::size_t>(k)] = j == 3 ? 0.0 : values[j] * sign[j];
+        row.rank[static_cast<std::size_t>(k)] = j == 3 ? 6 : letter[j] + (sign[j] < 0 ? 3 : 0);
+      }
+      const std::array<double, 4>& q = row.q;
       const double first = q[0] != 0 ? q[0] : q[1] != 0 ? q[1] : q[2] != 0 ? q[2] : q[3];
-      if (first < 0) continue;
-      append(rows, q[0], q[1], q[2], q[3]);
+      if (first < 0) continue;  // one of each +-q pair
+      found.push_back(row);
     }
   }
+  std::sort(found.begin(), found.end(), [](const Row& x, const Row& y) { return x.rank < y.rank; });
+  for (const Row& row : found) append(rows, row.q[0], row.q[1], row.q[2], row.q[3]);
 }
 
 void normalize_rows(std::vector<double>* rows) {

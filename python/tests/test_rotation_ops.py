@@ -276,8 +276,8 @@ class CreateGroupTest(unittest.TestCase):
                     s = SciRotation.create_group(group, axis).as_quat()
                     # the same set of rotations
                     self.assertLess(np.min(1 - np.abs(q @ s.T), axis=1).max(), 1e-12, group)
-                    if group[0] in "CD" or group == "T" or group == "O":
-                        np.testing.assert_allclose(q, s, atol=1e-15, err_msg=group)
+                    # the same elements in the same order (reduce's indices are scipy's)
+                    np.testing.assert_allclose(q, s, atol=1e-15, err_msg=group)
 
     def test_errors(self):
         with self.assertRaisesRegex(ValueError, "must be a string"):

@@ -17,7 +17,9 @@ namespace rotkit {
 ///  - 'I' (60): T and the 48 quaternions (1/2)(+-phi, +-1, +-1/phi, 0) under
 ///    the even permutations of the four components, one of each +-q pair (first
 ///    non-zero component positive) (Conway and Smith, "On Quaternions and
-///    Octonions", 2003, ch. 3: the binary icosahedral group);
+///    Octonions", 2003, ch. 3: the binary icosahedral group), in scipy's
+///    order (lexicographic, components ranked +a < +b < +c < -a < -b < -c < 0
+///    for a = 1/2, b = 1/(2 phi), c = phi/2; x, y, z, w);
 ///  - 'C' (order n): rotations by 2 pi k / n about `axis` (0, 1, 2 = x, y, z),
 ///    w = cos(pi k / n) (negative past pi, as scipy's from_rotvec);
 ///  - 'D' (2 n): C_n with w >= 0, then the n half turns about the axes
