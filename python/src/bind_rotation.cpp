@@ -240,15 +240,18 @@ Array rot_from_mrp(const In& p) {
   return out;
 }
 
-/// MRPs with scipy's sign at pi (core's scipy_convention).
+/// MRPs with scipy's sign at pi (core's scipy_convention::mrps_from_quats).
 Array rot_as_mrp(const In& q) {
   const py::ssize_t n = rows(q, 4, "quat");
   Array out = out_array(n, {3});
   const double* src = q.data();
   double* dst = out.mutable_data();
-  run_loop(n, [&](py::ssize_t i) {
-    Eigen::Map<Vec>(dst + 3 * i) = scipy_convention::mrp_from_quat(quat_at(src + 4 * i));
-  });
+  if (n > kReleaseGilAbove) {
+    py::gil_scoped_release released;
+    scipy_convention::mrps_from_quats(src, static_cast<std::size_t>(n), dst);
+  } else {
+    scipy_convention::mrps_from_quats(src, static_cast<std::size_t>(n), dst);
+  }
   return out;
 }
 
@@ -567,7 +570,12 @@ double time_core(const std::string& op, py::ssize_t n) {
   if (op == "from_rotvec") return time_loop(n, [&](py::ssize_t i) { return so3::exp_quat(vs[i]); });
   if (op == "as_rotvec") return time_loop(n, [&](py::ssize_t i) { return rotvec_from_quat(qs[i]); });
   if (op == "from_mrp") return time_loop(n, [&](py::ssize_t i) { return quat_from_mrp(vs[i]); });
-  if (op == "as_mrp") return time_loop(n, [&](py::ssize_t i) { return mrp_from_quat(qs[i]); });
+  if (op == "as_mrp") {
+    // The batch call the binding makes.
+    std::vector<double> in(4 * count), out(3 * count);
+    for (std::size_t i = 0; i < count; ++i) scipy_convention::write_xyzw(in.data() + 4 * i, qs[i]);
+    return time_batch(n, [&] { scipy_convention::mrps_from_quats(in.data(), count, out.data()); }, out.data());
+  }
   if (op == "from_euler") {
     return time_loop(n, [&](py::ssize_t i) {
       const Vec& a = vs[i];

@@ -83,6 +83,14 @@ TEST(ScipyConvention, MrpSignsFollowScipysFormulas) {
   // At pi both signs have |p| = 1; scipy keeps the stored one.
   EXPECT_EQ(scipy_convention::mrp_from_quat(Quat(0, 0, 0, -1)), Vec(0, 0, -1));
   EXPECT_EQ(scipy_convention::mrp_from_quat(Quat(0, 0, 0, 1)), Vec(0, 0, 1));
+  EXPECT_EQ(scipy_convention::mrp_from_quat(Quat(-0.0, 0, -1, 0)), Vec(0, -1, 0));  // w = -0.0 is w == 0
+  // Off pi: core's canonical v / (1 + w) exactly, whichever sign is stored.
+  std::mt19937_64 rng(8);
+  for (int i = 0; i < 200; ++i) {
+    Quat q = uniform_rotation(rng);
+    if (i % 2) q.coeffs() = -q.coeffs();
+    EXPECT_EQ(scipy_convention::mrp_from_quat(q), mrp_from_quat(q)) << i;
+  }
 }
 
 TEST(ScipyConvention, MatrixQuaternionHasThePivotPositive) {

@@ -40,6 +40,11 @@ inline void write_xyzw(double* row, const Eigen::Quaterniond& q) {
 /// equal `xyzw` (in place), no other overlap.
 void quats_to_rows(const double* xyzw, std::size_t n, double* out, bool canonical, bool scalar_first);
 
+/// as_mrp on n stored rows `xyzw` into n rows (x, y, z) of `mrp`
+/// (mrp_from_quat on each; the buffers must not overlap: the loop is written
+/// for the compiler to vectorize, which it cannot when they may alias).
+void mrps_from_quats(const double* xyzw, std::size_t n, double* mrp);
+
 /// from_rotvec: q = (cos(theta/2), sin(theta/2) n) NOT folded, so theta > pi
 /// gives w < 0 (scipy; core's quat_from_rotvec returns the canonical cover).
 template <typename T>
@@ -67,10 +72,13 @@ Quaternion<T> quat_from_mrp(const Vector3<T>& p) {
 
 /// as_mrp: the MRP of the angle <= pi (core's mrp_from_quat); at exactly pi
 /// (w == 0) p and -p both have |p| = 1 and scipy keeps the stored sign
-/// v / (1 + 0).
+/// v / (1 + 0). Only the sign of w is tested (scipy's rule), by a select and
+/// an exact multiplication by +-1: for w != 0 this is core's canonical
+/// v / (1 + w) bit for bit, and the batch loop has no branch to mispredict.
 template <typename T>
 Vector3<T> mrp_from_quat(const Quaternion<T>& q) {
-  return q.w() == T(0) ? Vector3<T>(q.vec()) : rotkit::mrp_from_quat(q);
+  const T sign = q.w() < T(0) ? T(-1) : T(1);
+  return Vector3<T>(sign * q.vec()) / (T(1) + sign * q.w());
 }
 
 /// Shepperd's method with scipy's sign: the largest of (R00, R11, R22, tr R)
