@@ -95,6 +95,12 @@ def _euler_angles(angles, num_axes):
     scalar only for one axis (single); 1-D: N rotations about one axis, or one
     rotation of num_axes angles; 2-D and more: (..., num_axes)."""
     angles = _float_array(angles)
+    if angles.ndim > 2:
+        # scipy's N-D path (its array-API backend) and its message
+        if angles.shape[-1] != num_axes:
+            raise ValueError("Expected last dimension of `angles` to match number of sequence axes "
+                             f"specified, got {angles.shape[-1]}.")
+        return _flat(angles, num_axes), angles.shape[:-1]
     if num_axes == 1:
         if angles.ndim == 0:
             return angles.reshape(1, 1), ()
@@ -300,6 +306,9 @@ class Rotation:
         if any(np.any(d >= 1e-7) for d in dots):
             raise ValueError("Consecutive axes must be orthogonal.")
         angles = _float_array(angles)
+        if angles.ndim >= 2 and angles.shape[-1] != num_axes:
+            raise ValueError(f"Expected `angles` to match number of axes, got {angles.shape} angles "
+                             f"and {axes.shape} axes.")
         if axes.ndim == 2:
             flat, shape = _euler_angles(angles, num_axes)
             axes_flat = axes.reshape(1, num_axes, 3)

@@ -324,6 +324,15 @@ class EulerTest(unittest.TestCase):
             R.from_euler("xYz", [1, 2, 3])
         with self.assertRaisesRegex(ValueError, "Expected 3 axes"):
             R.identity().as_euler("xy")
+        # N-D angles (scipy's array-API path): the last dimension is the axes, even for one axis
+        self.assertEqual(R.from_euler("x", np.zeros((2, 3, 1))).shape, (2, 3))
+        for seq, shape in (("xyz", (2, 2, 2)), ("x", (2, 2, 2))):
+            with self.assertRaisesRegex(ValueError, "Expected last dimension of `angles` to match number of sequence"):
+                R.from_euler(seq, np.zeros(shape))
+        with self.assertRaisesRegex(ValueError, r"Expected `angles` parameter to have shape \(N, 1\)"):
+            R.from_euler("x", np.zeros((2, 3)))
+        with self.assertRaisesRegex(ValueError, "Expected `angles` to match number of axes"):
+            R.from_davenport(np.eye(3), "e", np.zeros((4, 2)))
 
     def test_round_trip_and_ranges(self):
         r = R.from_quat(random_quats(300, seed=6))
