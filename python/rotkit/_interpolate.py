@@ -110,7 +110,8 @@ class RotationSpline:
 
     def __call__(self, times, order=0):
         """Rotations (order 0), angular rates in rad/s (1) or accelerations in rad/s^2 (2) at `times`."""
-        if order not in (0, 1, 2) or isinstance(order, bool):
+        # scipy's test, `order not in [0, 1, 2]`: 1.0 and True are order 1 there too
+        if order not in (0, 1, 2):
             raise ValueError("`order` must be 0, 1 or 2.")
         t = np.asarray(times, dtype=float)
         if t.ndim > 1:

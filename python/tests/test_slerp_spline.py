@@ -224,6 +224,12 @@ class RotationSplineTest(unittest.TestCase):
             self.spline([1.0, np.nan])
         with self.assertRaisesRegex(ValueError, "`order` must be 0, 1 or 2"):
             self.spline(1.0, 3)
+        with self.assertRaisesRegex(ValueError, "`order` must be 0, 1 or 2"):
+            self.spline(1.0, 1.5)
+        # scipy tests `order in [0, 1, 2]`, so 1.0 and True (== 1) are the angular rate
+        rate = self.spline([0.5, 1.5], 1)
+        np.testing.assert_array_equal(self.spline([0.5, 1.5], 1.0), rate)
+        np.testing.assert_array_equal(self.spline([0.5, 1.5], True), rate)
         with self.assertRaisesRegex(ValueError, "at most 1-dimensional"):
             self.spline([[1.0]])
 
