@@ -2,7 +2,10 @@
 
 #include <cstdint>
 #include <memory>
+#include <string>
 
+#include "rotkit/core/error.h"
+#include "rotkit/core/euler.h"
 #include "rotkit/core/projection.h"
 
 namespace rotkit {
@@ -37,6 +40,39 @@ void quats_to_rows(const double* xyzw, std::size_t n, double* out, bool canonica
     scalar_first ? quats_to_rows_loop<true, true>(xyzw, n, out) : quats_to_rows_loop<true, false>(xyzw, n, out);
   } else {
     scalar_first ? quats_to_rows_loop<false, true>(xyzw, n, out) : quats_to_rows_loop<false, false>(xyzw, n, out);
+  }
+}
+
+namespace {
+
+template <int K, bool Intrinsic>
+void quats_from_euler_loop(const double* __restrict angles, std::size_t n, const int* axes, double scale,
+                           double* __restrict xyzw) {
+  int ax[3] = {0, 0, 0};
+  for (int j = 0; j < K; ++j) ax[j] = axes[j];
+  for (std::size_t i = 0; i < n; ++i) {
+    const double* a = angles + K * i;
+    Eigen::Quaterniond q = axis_quat(ax[0], a[0] * scale);
+    for (int j = 1; j < K; ++j) {
+      const Eigen::Quaterniond e = axis_quat(ax[j], a[j] * scale);
+      q = Intrinsic ? Eigen::Quaterniond(compose(q, e)) : Eigen::Quaterniond(compose(e, q));
+    }
+    write_xyzw(xyzw + 4 * i, q);
+  }
+}
+
+}  // namespace
+
+void quats_from_euler(const double* angles, std::size_t n, const int* axes, int k, bool intrinsic, double scale,
+                      double* xyzw) {
+  switch (k * 2 + (intrinsic ? 1 : 0)) {
+    case 2: return quats_from_euler_loop<1, false>(angles, n, axes, scale, xyzw);
+    case 3: return quats_from_euler_loop<1, true>(angles, n, axes, scale, xyzw);
+    case 4: return quats_from_euler_loop<2, false>(angles, n, axes, scale, xyzw);
+    case 5: return quats_from_euler_loop<2, true>(angles, n, axes, scale, xyzw);
+    case 6: return quats_from_euler_loop<3, false>(angles, n, axes, scale, xyzw);
+    case 7: return quats_from_euler_loop<3, true>(angles, n, axes, scale, xyzw);
+    default: throw InvalidInput("quats_from_euler: 1 to 3 axes, got " + std::to_string(k));
   }
 }
 

@@ -257,10 +257,10 @@ Array rot_as_mrp(const In& q) {
 
 // ---- Euler and Davenport angles ----------------------------------------------
 
-/// Product of elementary rotations (core's axis_quat), 1 to 3 axes; intrinsic
-/// R = R0 R1 R2, extrinsic R = R2 R1 R0. Angles in degrees are converted as
-/// scipy does (times pi / 180, no reduction), so the quaternion's sign is
-/// scipy's as well.
+/// Product of elementary rotations, 1 to 3 axes (core's
+/// scipy_convention::quats_from_euler: intrinsic R = R0 R1 R2, extrinsic
+/// R = R2 R1 R0). Angles in degrees are converted as scipy does (times
+/// pi / 180, no reduction), so the quaternion's sign is scipy's as well.
 Array rot_from_euler(const std::vector<int>& axes, bool intrinsic, const In& angles, bool degrees) {
   const py::ssize_t k = static_cast<py::ssize_t>(axes.size());
   const py::ssize_t n = rows(angles, k, "angles");
@@ -268,21 +268,12 @@ Array rot_from_euler(const std::vector<int>& axes, bool intrinsic, const In& ang
   const double* src = angles.data();
   double* dst = out.mutable_data();
   const double scale = degrees ? kDegree : 1.0;
-  // The order is hoisted out of the loop (one body each).
-  auto product = [&](py::ssize_t i, auto&& combine) {
-    const double* a = src + k * i;
-    Quat q = axis_quat(axes[0], a[0] * scale);
-    if (k == 3) {  // the common case, unrolled
-      q = combine(combine(q, axis_quat(axes[1], a[1] * scale)), axis_quat(axes[2], a[2] * scale));
-    } else {
-      for (py::ssize_t j = 1; j < k; ++j) q = combine(q, axis_quat(axes[static_cast<std::size_t>(j)], a[j] * scale));
-    }
-    put_xyzw(dst + 4 * i, q);
-  };
-  if (intrinsic) {
-    run_loop(n, [&](py::ssize_t i) { product(i, [](const Quat& q, const Quat& e) { return Quat(compose(q, e)); }); });
+  const std::size_t count = static_cast<std::size_t>(n);
+  if (n > kReleaseGilAbove) {
+    py::gil_scoped_release released;
+    scipy_convention::quats_from_euler(src, count, axes.data(), static_cast<int>(k), intrinsic, scale, dst);
   } else {
-    run_loop(n, [&](py::ssize_t i) { product(i, [](const Quat& q, const Quat& e) { return Quat(compose(e, q)); }); });
+    scipy_convention::quats_from_euler(src, count, axes.data(), static_cast<int>(k), intrinsic, scale, dst);
   }
   return out;
 }
@@ -577,6 +568,17 @@ double time_core(const std::string& op, py::ssize_t n) {
     return time_batch(n, [&] { scipy_convention::mrps_from_quats(in.data(), count, out.data()); }, out.data());
   }
   if (op == "from_euler") {
+    // The batch call the binding makes, for "zyx" (extrinsic, radians), as the benchmark times.
+    std::vector<double> angles(3 * count), out(4 * count);
+    for (std::size_t i = 0; i < count; ++i) Eigen::Map<Vec>(angles.data() + 3 * i) = vs[i];
+    const int axes[3] = {2, 1, 0};
+    return time_batch(
+        n, [&] { scipy_convention::quats_from_euler(angles.data(), count, axes, 3, false, 1.0, out.data()); },
+        out.data());
+  }
+  if (op == "from_euler_fixed_axes") {
+    // The same product with the axes known to the compiler (no batch call): what a hand-written loop for one
+    // sequence costs.
     return time_loop(n, [&](py::ssize_t i) {
       const Vec& a = vs[i];
       return Quat(compose(compose(axis_quat(2, a[0]), axis_quat(1, a[1])), axis_quat(0, a[2])));

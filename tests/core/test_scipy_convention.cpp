@@ -166,6 +166,48 @@ TEST(ScipyConvention, QuatsToRowsCanonicalizesAndReordersAsScipysAsQuat) {
   }
 }
 
+TEST(ScipyConvention, QuatsFromEulerIsTheProductOfElementaryRotations) {
+  // Against the matrices: intrinsic R0 R1 R2, extrinsic R2 R1 R0, with the
+  // elementary rotation about axis j by its closed form; degrees by `scale`.
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> angle(-4, 4);
+  auto elementary = [](int axis, double t) {
+    Mat m = Mat::Identity();
+    const int j = (axis + 1) % 3, k = (axis + 2) % 3;
+    m(j, j) = std::cos(t);
+    m(j, k) = -std::sin(t);
+    m(k, j) = std::sin(t);
+    m(k, k) = std::cos(t);
+    return m;
+  };
+  const std::vector<std::vector<int>> sequences = {{0}, {2}, {1, 0}, {2, 1, 0}, {0, 1, 0}, {1, 2, 0}};
+  for (const auto& axes : sequences) {
+    const int k = static_cast<int>(axes.size());
+    for (const bool intrinsic : {false, true}) {
+      for (const double scale : {1.0, kPi / 180}) {
+        const std::size_t n = 20;
+        std::vector<double> angles(n * axes.size()), xyzw(4 * n);
+        for (double& a : angles) a = angle(rng) / scale;  // radians or degrees
+        scipy_convention::quats_from_euler(angles.data(), n, axes.data(), k, intrinsic, scale, xyzw.data());
+        for (std::size_t i = 0; i < n; ++i) {
+          Mat expected = Mat::Identity();
+          for (int j = 0; j < k; ++j) {
+            const Mat e = elementary(axes[static_cast<std::size_t>(j)], angles[i * axes.size() + j] * scale);
+            expected = intrinsic ? Mat(expected * e) : Mat(e * expected);
+          }
+          const Quat q = row_quat(xyzw.data() + 4 * i);
+          EXPECT_NEAR(q.norm(), 1, 1e-15);
+          EXPECT_LT((q.toRotationMatrix() - expected).norm(), 1e-14) << k << intrinsic << i;
+        }
+      }
+    }
+  }
+  double out[4];
+  const double a[4] = {0, 0, 0, 0};
+  const int four[4] = {0, 1, 2, 0};
+  EXPECT_THROW(scipy_convention::quats_from_euler(a, 1, four, 4, true, 1.0, out), InvalidInput);
+}
+
 TEST(ScipyConvention, BatchFromMatrixChecksProjectsAndReports) {
   const Mat r0 = Eigen::AngleAxisd(0.7, Vec(1, 2, 3).normalized()).toRotationMatrix();
   const Mat r1 = Eigen::AngleAxisd(3.0, Vec(-1, 0, 2).normalized()).toRotationMatrix();

@@ -45,6 +45,15 @@ void quats_to_rows(const double* xyzw, std::size_t n, double* out, bool canonica
 /// for the compiler to vectorize, which it cannot when they may alias).
 void mrps_from_quats(const double* xyzw, std::size_t n, double* mrp);
 
+/// from_euler on n rows of k angles (1 <= k <= 3; angle j about axis
+/// axes[j], 0, 1, 2 = x, y, z) into n scalar-last rows `xyzw`: the product of
+/// core's axis_quat, R0 R1 R2 when intrinsic, R2 R1 R0 when extrinsic, each
+/// angle multiplied by `scale` first (numpy's deg2rad factor for degrees, no
+/// reduction, so the sign is scipy's). One loop per (k, intrinsic); the
+/// buffers must not overlap.
+void quats_from_euler(const double* angles, std::size_t n, const int* axes, int k, bool intrinsic, double scale,
+                      double* xyzw);
+
 /// from_rotvec: q = (cos(theta/2), sin(theta/2) n) NOT folded, so theta > pi
 /// gives w < 0 (scipy; core's quat_from_rotvec returns the canonical cover).
 template <typename T>
