@@ -11,7 +11,12 @@ ratio scipy / rotkit (> 1: rotkit faster), and the C++ core's time per
 element for the same core calls in a plain C++ loop (``_rotkit._time_core``,
 compiled into the module: the same compiler flags and the same core
 templates, without numpy or Python) with the ratio rotkit / core (the
-target is <= 1.5 at N = 1e5). Operations that scipy 1.10 lacks (``**``,
+target is <= 1.5 at N = 1e5). Where the binding makes one core batch call
+(as_quat, as_mrp, from_euler: core's scipy_convention.h; from_matrix: core's
+matrix kernel) the reference is that same call on preallocated buffers, so
+the ratio is the cost of the Python layer alone; the core's inputs are its
+own random rotations and N(0, 1) angles, not the benchmark's arrays (libm's
+sin/cos/atan2 cost depends on the values). Operations that scipy 1.10 lacks (``**``,
 Davenport angles, scalar_first) are compared with scipy's equivalent
 (from_rotvec(n * as_rotvec()), Euler angles of the same axes, a column roll).
 The methods of python/rotkit/_rotation_ops.py (mean, reduce, align_vectors)
