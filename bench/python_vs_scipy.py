@@ -11,7 +11,12 @@ ratio scipy / rotkit (> 1: rotkit faster), and the C++ core's time per
 element for the same core calls in a plain C++ loop (``_rotkit._time_core``,
 compiled into the module: the same compiler flags and the same core
 templates, without numpy or Python) with the ratio rotkit / core (the
-target is <= 1.5 at N = 1e5). Operations that scipy 1.10 lacks (``**``,
+target is <= 1.5 at N = 1e5). Where the binding makes one core batch call
+(as_quat, as_mrp, from_euler: core's scipy_convention.h; from_matrix: core's
+matrix kernel) the reference is that same call on preallocated buffers, so
+the ratio is the cost of the Python layer alone; the core's inputs are its
+own random rotations and N(0, 1) angles, not the benchmark's arrays (libm's
+sin/cos/atan2 cost depends on the values). Operations that scipy 1.10 lacks (``**``,
 Davenport angles, scalar_first) are compared with scipy's equivalent
 (from_rotvec(n * as_rotvec()), Euler angles of the same axes, a column roll).
 The methods of python/rotkit/_rotation_ops.py (mean, reduce, align_vectors)
@@ -97,7 +102,7 @@ def main():
         ("from_quat", lambda: R.from_quat(qx), lambda: S.from_quat(qx), "from_quat"),
         ("as_quat(canonical)*", lambda: r.as_quat(canonical=True), lambda: canonical_scipy(s), "as_quat"),
         ("as_quat(scalar_first)*", lambda: r.as_quat(scalar_first=True),
-         lambda: np.roll(s.as_quat(), 1, axis=-1), "as_quat"),
+         lambda: np.roll(s.as_quat(), 1, axis=-1), "as_quat_scalar_first"),
         ("inv", lambda: r.inv(), lambda: s.inv(), "inv"),
         ("as_matrix", lambda: r.as_matrix(), lambda: s.as_matrix(), "as_matrix"),
         # The core reference of from_matrix is core's batch conversion alone

@@ -95,6 +95,12 @@ def _euler_angles(angles, num_axes):
     scalar only for one axis (single); 1-D: N rotations about one axis, or one
     rotation of num_axes angles; 2-D and more: (..., num_axes)."""
     angles = _float_array(angles)
+    if angles.ndim > 2:
+        # scipy's N-D path (its array-API backend) and its message
+        if angles.shape[-1] != num_axes:
+            raise ValueError("Expected last dimension of `angles` to match number of sequence axes "
+                             f"specified, got {angles.shape[-1]}.")
+        return _flat(angles, num_axes), angles.shape[:-1]
     if num_axes == 1:
         if angles.ndim == 0:
             return angles.reshape(1, 1), ()
@@ -159,6 +165,29 @@ def _transition_to_rng(function):
             kwargs["rng"] = _check_random_state(None)
         return function(*args, **kwargs)
     return wrapper
+
+
+def _leading_index(indexer, ndim):
+    """`indexer` (an index, slice, Ellipsis, None, array or a tuple of them)
+    as an index of the (..., 4) quaternion buffer that never reaches its last
+    axis: scipy's ``r[...]`` and numpy's rules on the rotation shape, with
+    numpy's IndexError when it names more axes than the rotation has."""
+    items = indexer if isinstance(indexer, tuple) else (indexer,)
+    used = 0
+    for item in items:
+        if item is None or item is Ellipsis:
+            continue
+        if isinstance(item, np.ndarray) and item.dtype == bool:
+            used += max(item.ndim, 1)
+        else:
+            used += 1
+    if used > ndim:
+        raise IndexError(f"too many indices for rotation array: the rotations are {ndim}-dimensional, "
+                         f"but {used} were indexed")
+    # With an Ellipsis in the index the quaternion axis is kept by an explicit
+    # trailing slice (a second Ellipsis is not allowed); otherwise by one.
+    tail = slice(None) if any(item is Ellipsis for item in items) else Ellipsis
+    return items + (tail,)
 
 
 def _shape_of(num, shape):
@@ -277,6 +306,9 @@ class Rotation:
         if any(np.any(d >= 1e-7) for d in dots):
             raise ValueError("Consecutive axes must be orthogonal.")
         angles = _float_array(angles)
+        if angles.ndim >= 2 and angles.shape[-1] != num_axes:
+            raise ValueError(f"Expected `angles` to match number of axes, got {angles.shape} angles "
+                             f"and {axes.shape} axes.")
         if axes.ndim == 2:
             flat, shape = _euler_angles(angles, num_axes)
             axes_flat = axes.reshape(1, num_axes, 3)
@@ -462,10 +494,8 @@ class Rotation:
             if self._quat.shape[0] == 0:
                 raise IndexError("cannot do a non-empty take from an empty axes.")
             quat = np.take(self._quat, indexer, axis=0)
-        elif isinstance(indexer, tuple):
-            quat = self._quat[indexer + (Ellipsis,)]
         else:
-            quat = self._quat[indexer, ...]
+            quat = self._quat[_leading_index(indexer, len(self.shape))]
         quat = np.array(quat, dtype=np.float64, order="C", copy=True)
         return Rotation._from_raw(quat, quat.ndim == 1)
 
@@ -475,10 +505,7 @@ class Rotation:
             raise TypeError("Single rotation is not subscriptable.")
         if not isinstance(value, Rotation):
             raise TypeError("value must be a Rotation object")
-        if isinstance(indexer, tuple):
-            self._quat[indexer + (Ellipsis,)] = value._quat
-        else:
-            self._quat[indexer] = value._quat
+        self._quat[_leading_index(indexer, len(self.shape))] = value._quat
 
     def __len__(self):
         """Number of rotations along the first axis (TypeError for a single one)."""

@@ -143,26 +143,20 @@ Array rot_from_quat(const In& q, bool scalar_first) {
   return out;
 }
 
+/// scipy's as_quat: core's scipy_convention::quats_to_rows (the canonical
+/// cover when asked, scalar first when asked; one loop per flag pair).
 Array rot_as_quat(const In& q, bool canonical_sign, bool scalar_first) {
   const py::ssize_t n = rows(q, 4, "quat");
   Array out = out_array(n, {4});
   const double* src = q.data();
   double* dst = out.mutable_data();
-  run_loop(n, [&](py::ssize_t i) {
-    Quat r = quat_at(src + 4 * i);
-    // scipy's canonical cover (w > 0, else first non-zero of x, y, z > 0)
-    // is rotkit's canonical().
-    if (canonical_sign) r = canonical(r);
-    double* o = dst + 4 * i;
-    if (scalar_first) {
-      o[0] = r.w();
-      o[1] = r.x();
-      o[2] = r.y();
-      o[3] = r.z();
-    } else {
-      put_xyzw(o, r);
-    }
-  });
+  const std::size_t count = static_cast<std::size_t>(n);
+  if (n > kReleaseGilAbove) {
+    py::gil_scoped_release released;
+    scipy_convention::quats_to_rows(src, count, dst, canonical_sign, scalar_first);
+  } else {
+    scipy_convention::quats_to_rows(src, count, dst, canonical_sign, scalar_first);
+  }
   return out;
 }
 
@@ -246,24 +240,27 @@ Array rot_from_mrp(const In& p) {
   return out;
 }
 
-/// MRPs with scipy's sign at pi (core's scipy_convention).
+/// MRPs with scipy's sign at pi (core's scipy_convention::mrps_from_quats).
 Array rot_as_mrp(const In& q) {
   const py::ssize_t n = rows(q, 4, "quat");
   Array out = out_array(n, {3});
   const double* src = q.data();
   double* dst = out.mutable_data();
-  run_loop(n, [&](py::ssize_t i) {
-    Eigen::Map<Vec>(dst + 3 * i) = scipy_convention::mrp_from_quat(quat_at(src + 4 * i));
-  });
+  if (n > kReleaseGilAbove) {
+    py::gil_scoped_release released;
+    scipy_convention::mrps_from_quats(src, static_cast<std::size_t>(n), dst);
+  } else {
+    scipy_convention::mrps_from_quats(src, static_cast<std::size_t>(n), dst);
+  }
   return out;
 }
 
 // ---- Euler and Davenport angles ----------------------------------------------
 
-/// Product of elementary rotations (core's axis_quat), 1 to 3 axes; intrinsic
-/// R = R0 R1 R2, extrinsic R = R2 R1 R0. Angles in degrees are converted as
-/// scipy does (times pi / 180, no reduction), so the quaternion's sign is
-/// scipy's as well.
+/// Product of elementary rotations, 1 to 3 axes (core's
+/// scipy_convention::quats_from_euler: intrinsic R = R0 R1 R2, extrinsic
+/// R = R2 R1 R0). Angles in degrees are converted as scipy does (times
+/// pi / 180, no reduction), so the quaternion's sign is scipy's as well.
 Array rot_from_euler(const std::vector<int>& axes, bool intrinsic, const In& angles, bool degrees) {
   const py::ssize_t k = static_cast<py::ssize_t>(axes.size());
   const py::ssize_t n = rows(angles, k, "angles");
@@ -271,21 +268,12 @@ Array rot_from_euler(const std::vector<int>& axes, bool intrinsic, const In& ang
   const double* src = angles.data();
   double* dst = out.mutable_data();
   const double scale = degrees ? kDegree : 1.0;
-  // The order is hoisted out of the loop (one body each).
-  auto product = [&](py::ssize_t i, auto&& combine) {
-    const double* a = src + k * i;
-    Quat q = axis_quat(axes[0], a[0] * scale);
-    if (k == 3) {  // the common case, unrolled
-      q = combine(combine(q, axis_quat(axes[1], a[1] * scale)), axis_quat(axes[2], a[2] * scale));
-    } else {
-      for (py::ssize_t j = 1; j < k; ++j) q = combine(q, axis_quat(axes[static_cast<std::size_t>(j)], a[j] * scale));
-    }
-    put_xyzw(dst + 4 * i, q);
-  };
-  if (intrinsic) {
-    run_loop(n, [&](py::ssize_t i) { product(i, [](const Quat& q, const Quat& e) { return Quat(compose(q, e)); }); });
+  const std::size_t count = static_cast<std::size_t>(n);
+  if (n > kReleaseGilAbove) {
+    py::gil_scoped_release released;
+    scipy_convention::quats_from_euler(src, count, axes.data(), static_cast<int>(k), intrinsic, scale, dst);
   } else {
-    run_loop(n, [&](py::ssize_t i) { product(i, [](const Quat& q, const Quat& e) { return Quat(compose(e, q)); }); });
+    scipy_convention::quats_from_euler(src, count, axes.data(), static_cast<int>(k), intrinsic, scale, dst);
   }
   return out;
 }
@@ -534,7 +522,16 @@ double time_core(const std::string& op, py::ssize_t n) {
   const Vec n1(0, 0, 1), n2(0, 1, 0), n3(1, 0, 0);
   const Mat m0 = ms[0];
   if (op == "from_quat") return time_loop(n, [&](py::ssize_t i) { return Eigen::Vector4d(normalized_scale_free(qs[i].coeffs())); });
-  if (op == "as_quat") return time_loop(n, [&](py::ssize_t i) { return canonical(qs[i]); });
+  if (op == "as_quat" || op == "as_quat_scalar_first") {
+    // The batch call the binding makes (as_quat(canonical=True) or as_quat(scalar_first=True)).
+    std::vector<double> in(4 * count), out(4 * count);
+    for (std::size_t i = 0; i < count; ++i) scipy_convention::write_xyzw(in.data() + 4 * i, qs[i]);
+    const bool canonical_sign = op == "as_quat";
+    return time_batch(
+        n, [&] { scipy_convention::quats_to_rows(in.data(), count, out.data(), canonical_sign, !canonical_sign); },
+        out.data());
+  }
+  if (op == "canonical") return time_loop(n, [&](py::ssize_t i) { return canonical(qs[i]); });
   if (op == "inv") return time_loop(n, [&](py::ssize_t i) { return inverse(qs[i]); });
   if (op == "as_matrix") return time_loop(n, [&](py::ssize_t i) { return matrix_from_quat(qs[i]); });
   if (op == "from_matrix") {
@@ -564,8 +561,24 @@ double time_core(const std::string& op, py::ssize_t n) {
   if (op == "from_rotvec") return time_loop(n, [&](py::ssize_t i) { return so3::exp_quat(vs[i]); });
   if (op == "as_rotvec") return time_loop(n, [&](py::ssize_t i) { return rotvec_from_quat(qs[i]); });
   if (op == "from_mrp") return time_loop(n, [&](py::ssize_t i) { return quat_from_mrp(vs[i]); });
-  if (op == "as_mrp") return time_loop(n, [&](py::ssize_t i) { return mrp_from_quat(qs[i]); });
+  if (op == "as_mrp") {
+    // The batch call the binding makes.
+    std::vector<double> in(4 * count), out(3 * count);
+    for (std::size_t i = 0; i < count; ++i) scipy_convention::write_xyzw(in.data() + 4 * i, qs[i]);
+    return time_batch(n, [&] { scipy_convention::mrps_from_quats(in.data(), count, out.data()); }, out.data());
+  }
   if (op == "from_euler") {
+    // The batch call the binding makes, for "zyx" (extrinsic, radians), as the benchmark times.
+    std::vector<double> angles(3 * count), out(4 * count);
+    for (std::size_t i = 0; i < count; ++i) Eigen::Map<Vec>(angles.data() + 3 * i) = vs[i];
+    const int axes[3] = {2, 1, 0};
+    return time_batch(
+        n, [&] { scipy_convention::quats_from_euler(angles.data(), count, axes, 3, false, 1.0, out.data()); },
+        out.data());
+  }
+  if (op == "from_euler_fixed_axes") {
+    // The same product with the axes known to the compiler (no batch call): what a hand-written loop for one
+    // sequence costs.
     return time_loop(n, [&](py::ssize_t i) {
       const Vec& a = vs[i];
       return Quat(compose(compose(axis_quat(2, a[0]), axis_quat(1, a[1])), axis_quat(0, a[2])));

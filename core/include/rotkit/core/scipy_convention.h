@@ -32,6 +32,28 @@ inline void write_xyzw(double* row, const Eigen::Quaterniond& q) {
   row[3] = q.w();
 }
 
+/// scipy's as_quat on n stored rows `xyzw` (scalar last, any sign) into n
+/// rows of `out`: the canonical cover (core's canonical(): w > 0, or w == 0
+/// and the first non-zero of x, y, z positive) when `canonical`, the stored
+/// sign otherwise; (w, x, y, z) when `scalar_first`, (x, y, z, w) otherwise.
+/// The flags pick one of four loops (none tests them per row); `out` may
+/// equal `xyzw` (in place), no other overlap.
+void quats_to_rows(const double* xyzw, std::size_t n, double* out, bool canonical, bool scalar_first);
+
+/// as_mrp on n stored rows `xyzw` into n rows (x, y, z) of `mrp`
+/// (mrp_from_quat on each; the buffers must not overlap: the loop is written
+/// for the compiler to vectorize, which it cannot when they may alias).
+void mrps_from_quats(const double* xyzw, std::size_t n, double* mrp);
+
+/// from_euler on n rows of k angles (1 <= k <= 3; angle j about axis
+/// axes[j], 0, 1, 2 = x, y, z) into n scalar-last rows `xyzw`: the product of
+/// core's axis_quat, R0 R1 R2 when intrinsic, R2 R1 R0 when extrinsic, each
+/// angle multiplied by `scale` first (numpy's deg2rad factor for degrees, no
+/// reduction, so the sign is scipy's). One loop per (k, intrinsic); the
+/// buffers must not overlap.
+void quats_from_euler(const double* angles, std::size_t n, const int* axes, int k, bool intrinsic, double scale,
+                      double* xyzw);
+
 /// from_rotvec: q = (cos(theta/2), sin(theta/2) n) NOT folded, so theta > pi
 /// gives w < 0 (scipy; core's quat_from_rotvec returns the canonical cover).
 template <typename T>
@@ -59,10 +81,13 @@ Quaternion<T> quat_from_mrp(const Vector3<T>& p) {
 
 /// as_mrp: the MRP of the angle <= pi (core's mrp_from_quat); at exactly pi
 /// (w == 0) p and -p both have |p| = 1 and scipy keeps the stored sign
-/// v / (1 + 0).
+/// v / (1 + 0). Only the sign of w is tested (scipy's rule), by a select and
+/// an exact multiplication by +-1: for w != 0 this is core's canonical
+/// v / (1 + w) bit for bit, and the batch loop has no branch to mispredict.
 template <typename T>
 Vector3<T> mrp_from_quat(const Quaternion<T>& q) {
-  return q.w() == T(0) ? Vector3<T>(q.vec()) : rotkit::mrp_from_quat(q);
+  const T sign = q.w() < T(0) ? T(-1) : T(1);
+  return Vector3<T>(sign * q.vec()) / (T(1) + sign * q.w());
 }
 
 /// Shepperd's method with scipy's sign: the largest of (R00, R11, R22, tr R)
