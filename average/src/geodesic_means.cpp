@@ -70,17 +70,25 @@ bool l1_median_is_an_arc(const detail::Prepared& in, const MeanResult& stats) {
 // R_k has |theta_i - theta_k| <= theta(R_i, R_k) < kCoincidentRad (triangle
 // inequality), so only those residuals are looked at more closely: a pass
 // over residuals_rad, not the samples.
-double majority_sample_weight(const detail::Prepared& in, const std::vector<double>& residuals) {
+// Without residuals_rad (keep_residuals false) they are recomputed here, one
+// sample at a time: this runs only for samples on one geodesic (above), rare.
+double majority_sample_weight(const detail::Prepared& in, const detail::PassResiduals& residuals) {
   std::size_t nearest = detail::PassSummary::npos;
-  for (std::size_t i = 0; i < residuals.size(); ++i) {
-    if (in.weight(i) > 0 && (nearest == detail::PassSummary::npos || residuals[i] < residuals[nearest])) nearest = i;
+  double theta_k = 0;
+  const std::size_t n = in.samples().size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in.weight(i) == 0) continue;
+    const double r = residuals.at(i);
+    if (nearest == detail::PassSummary::npos || r < theta_k) {
+      nearest = i;
+      theta_k = r;
+    }
   }
   if (nearest == detail::PassSummary::npos) return 0;
   const Eigen::Quaterniond k_conj = in.samples()[nearest].conjugate();
-  const double theta_k = residuals[nearest];
   double weight = 0;
-  for (std::size_t i = 0; i < in.samples().size(); ++i) {
-    if (in.weight(i) > 0 && std::abs(residuals[i] - theta_k) < 2 * detail::kCoincidentRad &&
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in.weight(i) > 0 && std::abs(residuals.at(i) - theta_k) < 2 * detail::kCoincidentRad &&
         detail::residual(k_conj, in.samples()[i]).norm() < detail::kCoincidentRad) {
       weight += in.weight(i);
     }
@@ -363,7 +371,7 @@ MeanResult l1_median(SampleSpan samples, const Weights& weights, const MeanOptio
   // theta(R, R_i) >= theta(R_k, R_i) - theta(R, R_k), so
   // cost(R) >= cost(R_k) + (2 w_k - sum w) theta(R, R_k) > cost(R_k) for R != R_k.
   if (!out.uniqueness.unique &&
-      majority_sample_weight(in, out.residuals_rad) > 0.5 * in.weight_sum) {
+      majority_sample_weight(in, detail::PassResiduals(in, out, summary)) > 0.5 * in.weight_sum) {
     out.uniqueness.unique = true;
     out.uniqueness.reason =
         "unique although " + out.uniqueness.reason +

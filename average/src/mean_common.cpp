@@ -87,6 +87,7 @@ Prepared prepare(SampleSpan samples, const Weights& weights, const char* method,
   }
   Prepared out;
   out.input = samples;
+  out.keep_residuals = options.keep_residuals;
   // Weights first (a pass over the weights, not the samples): checked, then
   // divided by the largest (see Prepared), so that the one pass over the
   // samples below can form K with the scaled weights.
@@ -246,7 +247,7 @@ struct BallProbe {
 // positive weight), from the mean, their largest residual D, the sample R_f
 // at that distance and their residuals.
 void setup_probe(const Prepared& in, const Eigen::Quaterniond& mean, std::size_t farthest, double mean_radius,
-                 double lower, const std::vector<double>& residuals, const std::vector<bool>* include,
+                 double lower, const PassResiduals& residuals, const std::vector<bool>* include,
                  BallProbe* probe) {
   probe->include = include;
   probe->mean_radius = mean_radius;
@@ -260,14 +261,15 @@ void setup_probe(const Prepared& in, const Eigen::Quaterniond& mean, std::size_t
   // The core set: the kCoreSet largest residuals (kept sorted, descending).
   std::vector<std::pair<double, std::size_t>> core;
   core.reserve(kCoreSet + 1);
-  for (std::size_t i = 0; i < residuals.size(); ++i) {
-    if (in.weight(i) == 0 || (include && !(*include)[i])) continue;
-    if (core.size() == kCoreSet && !(residuals[i] > core.back().first)) continue;
-    auto at = std::upper_bound(core.begin(), core.end(), std::make_pair(residuals[i], i),
+  // Over a superset of the kCoreSet largest, in index order: the same core
+  // set as a scan of every sample (a sample left out is below all of them).
+  residuals.for_each_top(kCoreSet, include, [&](std::size_t i, double r) {
+    if (core.size() == kCoreSet && !(r > core.back().first)) return;
+    auto at = std::upper_bound(core.begin(), core.end(), std::make_pair(r, i),
                                [](const auto& a, const auto& b) { return a.first > b.first; });
-    core.insert(at, {residuals[i], i});
+    core.insert(at, {r, i});
     if (core.size() > kCoreSet) core.pop_back();
-  }
+  });
   auto radius_over_core = [&](const Eigen::Quaterniond& c, std::size_t* far) {
     double best = -1;
     for (const auto& p : core) {
@@ -389,8 +391,8 @@ void decide_ball(const Prepared& in, const MeanResult& stats, const PassSummary&
                  bool ball_decides_uniqueness) {
   BallProbe probe;
   const double lower = ball_lower_bound_from_moments(in);
-  setup_probe(in, stats.rotation, summary.farthest, stats.max_residual_rad, lower, stats.residuals_rad, nullptr,
-              &probe);
+  setup_probe(in, stats.rotation, summary.farthest, stats.max_residual_rad, lower,
+              PassResiduals(in, stats, summary), nullptr, &probe);
   if (probe.active) ball_pass(in, &probe, 1, NoPerSample{});
   set_ball(probe_bounds(probe), u, ball_decides_uniqueness);
 }
@@ -419,12 +421,16 @@ Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Pr
   });
 }
 
-std::size_t farthest_sample(const Prepared& in, const std::vector<double>& residuals, const std::vector<bool>* include) {
+std::size_t farthest_sample(const Prepared& in, const PassResiduals& residuals, const std::vector<bool>* include) {
   std::size_t best = PassSummary::npos;
-  for (std::size_t i = 0; i < residuals.size(); ++i) {
-    if (in.weight(i) == 0 || (include && !(*include)[i])) continue;
-    if (best == PassSummary::npos || residuals[i] > residuals[best]) best = i;
-  }
+  double largest = 0;
+  residuals.for_each_top(1, include, [&](std::size_t i, double r) {
+    if (best == PassSummary::npos || r > largest) {
+      best = i;
+      largest = r;
+    }
+  });
+  (void)in;
   return best;
 }
 
@@ -471,9 +477,15 @@ double weighted_median_of_sorted(const std::vector<std::pair<double, double>>& s
 // two middle values for an even count; otherwise the weighted rule above).
 // `counts` / `bin_weights`: the histogram of the statistics pass (empty below
 // kMedianHistogramMin samples).
-double residual_median(const Prepared& in, const std::vector<double>& values, bool equal_weights, std::size_t count,
+// `values`: the residuals, or null with `bins` (the pass kept each sample's
+// bin instead): then the samples of the one or two bins selected are
+// recomputed (pass_residual, bitwise the pass's values), the rest never read.
+double residual_median(const Prepared& in, const double* values, const std::uint16_t* bins,
+                       const Eigen::Quaterniond& m_conj, bool equal_weights, std::size_t count,
                        const std::vector<std::uint32_t>& counts, const std::vector<double>& bin_weights) {
-  const std::size_t n = values.size();
+  const std::size_t n = in.samples().size();
+  const auto bin_of = [&](std::size_t i) -> std::size_t { return values ? median_bin(values[i]) : bins[i]; };
+  const auto value_of = [&](std::size_t i) { return values ? values[i] : pass_residual(m_conj, in.samples()[i]); };
   if (counts.empty()) {  // small: copy and select
     if (equal_weights) {
       std::vector<double> v;
@@ -507,8 +519,8 @@ double residual_median(const Prepared& in, const std::vector<double>& values, bo
     selected.reserve(counts[lower_bin] + (upper_bin != lower_bin ? counts[upper_bin] : 0));
     for (std::size_t i = 0; i < n; ++i) {
       if (in.weight(i) == 0) continue;
-      const std::size_t b = median_bin(values[i]);
-      if (b == lower_bin || b == upper_bin) selected.push_back(values[i]);
+      const std::size_t b = bin_of(i);
+      if (b == lower_bin || b == upper_bin) selected.push_back(value_of(i));
     }
     // Ranks within `selected`: it starts at global rank `before`, and the
     // upper bin (if different) follows the lower one directly in rank.
@@ -534,14 +546,59 @@ double residual_median(const Prepared& in, const std::vector<double>& values, bo
   selected.reserve(counts[b] + (next < kMedianBins ? counts[next] : 0));
   for (std::size_t i = 0; i < n; ++i) {
     if (in.weight(i) == 0) continue;
-    const std::size_t k = median_bin(values[i]);
-    if (k == b || k == next) selected.emplace_back(values[i], in.weight(i));
+    const std::size_t k = bin_of(i);
+    if (k == b || k == next) selected.emplace_back(value_of(i), in.weight(i));
   }
   std::sort(selected.begin(), selected.end());
   return weighted_median_of_sorted(selected, before, half);
 }
 
 }  // namespace
+
+double pass_residual(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond& q) {
+  double rotvec[3], theta;
+  rotkit::detail::residual_rotvecs(m_conj, &q, 1, rotvec, &theta);
+  return std::min(theta, kPiRad);
+}
+
+PassResiduals::PassResiduals(const Prepared& in, const MeanResult& stats, const PassSummary& summary)
+    : in_(in), m_conj_(summary.m_conj) {
+  if (!stats.residuals_rad.empty()) {
+    values_ = stats.residuals_rad.data();
+  } else if (!summary.small_residuals.empty()) {
+    values_ = summary.small_residuals.data();
+  } else if (!summary.bins.empty()) {
+    bins_ = summary.bins.data();
+  }
+}
+
+bool PassResiduals::may_reach(std::size_t i, double x) const {
+  return !bins_ || bins_[i] >= median_bin(x);
+}
+
+void PassResiduals::for_each_top(std::size_t k, const std::vector<bool>* include,
+                                 const std::function<void(std::size_t, double)>& f) const {
+  const std::size_t n = in_.samples().size();
+  auto wanted = [&](std::size_t i) { return in_.weight(i) != 0 && (!include || (*include)[i]); };
+  if (!bins_) {
+    if (!values_) return;  // no samples
+    for (std::size_t i = 0; i < n; ++i) {
+      if (wanted(i)) f(i, values_[i]);
+    }
+    return;
+  }
+  // The wanted samples' bins from the top until they hold k: every sample
+  // of a lower bin is below all of those (bins order the residuals).
+  std::vector<std::uint32_t> counts(kMedianBins, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (wanted(i)) ++counts[bins_[i]];
+  }
+  std::size_t lowest = kMedianBins, held = 0;
+  while (lowest > 0 && held < k) held += counts[--lowest];
+  for (std::size_t i = 0; i < n; ++i) {
+    if (bins_[i] >= lowest && wanted(i)) f(i, pass_residual(m_conj_, in_.samples()[i]));
+  }
+}
 
 void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanResult* out, PassSummary* summary,
                      ResidualChunkConsumer* consumer) {
@@ -550,9 +607,21 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   out->count = n;
   out->total_weight = in.total_weight();
   out->effective_count = in.effective_count();
-  out->residuals_rad.resize(n);
   const Eigen::Quaterniond m_conj = out->rotation.conjugate();
   const bool histogram = n >= kMedianHistogramMin;
+  // Without residuals_rad: each sample's bin (2 bytes), or below the
+  // histogram's size the residuals in the summary (small).
+  const bool keep_bins = !in.keep_residuals && histogram;
+  std::vector<std::uint16_t> bins;
+  std::vector<double> small;
+  if (keep_bins) {
+    bins.resize(n);
+  } else if (in.keep_residuals) {
+    out->residuals_rad.resize(n);
+  } else {
+    small.resize(n);
+  }
+  out->residuals_rad.resize(in.keep_residuals ? n : 0);
   std::vector<std::uint32_t> counts(histogram ? kMedianBins : 0, 0);
   std::vector<double> bin_weights(histogram && !in.unit_weights ? kMedianBins : 0, 0.0);
   // Every sum of the pass, in the chunk loop below.
@@ -560,13 +629,16 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   std::size_t positive = 0;
   bool equal_weights = true;  // every positive scaled weight is 1 (the largest)
   const SampleSpan samples = in.samples();
-  double* theta = out->residuals_rad.data();
+  // The residual angles: stored per sample, or (keep_bins) per chunk only.
+  double* const stored = in.keep_residuals ? out->residuals_rad.data() : keep_bins ? nullptr : small.data();
+  std::uint16_t* const bin_of_sample = keep_bins ? bins.data() : nullptr;
+  alignas(64) double chunk_theta[kResidualChunk];
   // The loop over one chunk, compiled apart for unit weights (no weight
   // loads, no zero-weight test): no index is tracked here (the farthest
   // sample is looked up afterwards in residuals_rad, and only when the ball
   // needs it), so the loop carries only sums and a max.
-  auto accumulate = [&](auto unit_weights, std::size_t first, std::size_t len, const double* rotvecs)
-                        ROTKIT_SIMD_LAMBDA_INLINE {
+  auto accumulate = [&](auto unit_weights, std::size_t first, std::size_t len, const double* rotvecs,
+                        double* theta) ROTKIT_SIMD_LAMBDA_INLINE {
     // Local copies of the sums: the captured ones could alias theta[] (the
     // stores below), which would keep them in memory through the loop.
     double a_xx = 0, a_xy = 0, a_xz = 0, a_yy = 0, a_yz = 0, a_zz = 0, a_sq = 0, a_max = max_r;
@@ -577,8 +649,8 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
     for (std::size_t k = 0; k < len; ++k) {
       const std::size_t i = first + k;
       // theta in [0, pi]: the rounding of log near pi may land one ulp above.
-      const double r = std::min(theta[i], kPiRad);
-      theta[i] = r;
+      const double r = std::min(theta[k], kPiRad);
+      theta[k] = r;
       double w = 1.0;
       if (!decltype(unit_weights)::value) {
         w = scaled[i];
@@ -595,6 +667,7 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
         const std::size_t b = median_bin(r);
         ++bin_count[b];
         if (!decltype(unit_weights)::value) bin_weight[b] += w;
+        if (bin_of_sample) bin_of_sample[i] = static_cast<std::uint16_t>(b);
       }
     }
     s_xx += a_xx; s_xy += a_xy; s_xz += a_xz; s_yy += a_yy; s_yz += a_yz; s_zz += a_zz; sum_sq += a_sq;
@@ -608,13 +681,14 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
     for (std::size_t first = 0; first < n; first += kResidualChunk) {
       const std::size_t len = std::min(kResidualChunk, n - first);
       // core's batched kernel: e_i and theta_i = |e_i| for the chunk.
-      rotkit::detail::residual_rotvecs(m_conj, samples.data() + first, len, rotvecs, theta + first);
+      double* const theta = stored ? stored + first : chunk_theta;
+      rotkit::detail::residual_rotvecs(m_conj, samples.data() + first, len, rotvecs, theta);
       if (in.unit_weights) {
-        accumulate(std::true_type{}, first, len, rotvecs);
+        accumulate(std::true_type{}, first, len, rotvecs, theta);
       } else {
-        accumulate(std::false_type{}, first, len, rotvecs);
+        accumulate(std::false_type{}, first, len, rotvecs, theta);
       }
-      if (consumer) consumer->consume(first, len, rotvecs, theta + first);
+      if (consumer) consumer->consume(first, len, rotvecs, theta);
     }
   });
   Eigen::Matrix3d scatter;
@@ -622,14 +696,19 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   out->scatter_covariance = scatter / in.weight_sum;
   out->rms_residual_rad = std::sqrt(sum_sq / in.weight_sum);
   out->max_residual_rad = max_r;
-  out->median_residual_rad = residual_median(in, out->residuals_rad, equal_weights, positive, counts, bin_weights);
+  out->median_residual_rad = residual_median(in, stored ? stored : nullptr, bin_of_sample, m_conj, equal_weights,
+                                             positive, counts, bin_weights);
   const double n_eff = in.effective_count();
   out->mean_covariance = n_eff > 1 ? Eigen::Matrix3d(out->scatter_covariance / (n_eff - 1.0))
                                    : Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
   // The farthest sample, for the ball pass: only when the mean's own ball is not enough.
   if (summary) {
-    summary->farthest = max_r >= kHalfPi - kBallMarginRad ? farthest_sample(in, out->residuals_rad, nullptr)
-                                                          : PassSummary::npos;
+    summary->m_conj = m_conj;
+    summary->bins = std::move(bins);
+    summary->small_residuals = std::move(small);
+    summary->farthest = max_r >= kHalfPi - kBallMarginRad
+                            ? farthest_sample(in, PassResiduals(in, *out, *summary), nullptr)
+                            : PassSummary::npos;
   }
 }
 
@@ -737,10 +816,30 @@ std::string percent(double fraction) { return format_number(std::round(1000.0 * 
 // weight), so that no pass of its own is made for them.
 class RobustFinishSums : public ResidualChunkConsumer {
  public:
-  RobustFinishSums(const Prepared& in, const Eigen::Quaterniond& mean, const RobustLoss& loss, double threshold)
-      : in_(in), m_(in, mean, Influence{false, loss}), threshold_(threshold) {}
+  // The outlier flags (and, when given, the indices and the IRLS weights)
+  // are filled here too, from the pass's angles: no array of residuals needed.
+  RobustFinishSums(const Prepared& in, const Eigen::Quaterniond& mean, const RobustLoss& loss, double threshold,
+                   MeanResult* out, bool keep_indices, bool keep_weights)
+      : in_(in), m_(in, mean, Influence{false, loss}), loss_(loss), threshold_(threshold), out_(out),
+        keep_indices_(keep_indices), keep_weights_(keep_weights) {
+    const std::size_t n = in.samples().size();
+    out->outlier_flags.assign(n, false);
+    out->outlier_indices.clear();
+    if (keep_weights) {
+      out->robust_weights.resize(n);
+    } else {
+      out->robust_weights.clear();
+    }
+  }
   void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) override {
     m_.consume(first, n, rotvecs, angles);
+    if (keep_weights_) robust_weights_into(angles, n, loss_, out_->robust_weights.data() + first);
+    for (std::size_t k = 0; k < n; ++k) {
+      if (angles[k] > threshold_) {
+        out_->outlier_flags[first + k] = true;
+        if (keep_indices_) out_->outlier_indices.push_back(first + k);
+      }
+    }
     for (std::size_t k = 0; k < n; ++k) {
       const double r = angles[k];
       const double w = in_.weight(first + k);
@@ -769,7 +868,10 @@ class RobustFinishSums : public ResidualChunkConsumer {
  private:
   const Prepared& in_;
   MSumsConsumer m_;
+  RobustLoss loss_;
   double threshold_;
+  MeanResult* out_;
+  bool keep_indices_, keep_weights_;
 };
 
 }  // namespace
@@ -790,30 +892,14 @@ MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Ro
                                                              : 3.0 * loss.scale;
   // Pass 1 of the diagnosis: the statistics, the sandwich, the Hessian, the
   // gradient and the inliers' statistics.
-  RobustFinishSums sums(in, canonical(mean), loss, threshold);
+  RobustFinishSums sums(in, canonical(mean), loss, threshold, out, options.keep_outlier_indices,
+                        options.keep_robust_weights);
   PassSummary summary;
   fill_statistics(in, mean, out, &summary, &sums);
+  const PassResiduals residuals(in, *out, summary);
   const MSums m = sums.sums();
   out->mean_covariance = sandwich_from_sums(m.a, m.b, in.effective_count());
   const std::size_t n = in.samples().size();
-  // The IRLS weights and the outlier flags, over residuals_rad (not the
-  // samples), the loss compiled into the loop.
-  if (options.keep_robust_weights) {
-    out->robust_weights = robust_weights_of(out->residuals_rad, loss);
-  } else {
-    out->robust_weights.clear();
-  }
-  out->outlier_flags.assign(n, false);
-  out->outlier_indices.clear();
-  {
-    const double* r = out->residuals_rad.data();
-    for (std::size_t i = 0; i < n; ++i) {
-      if (r[i] > threshold) {
-        out->outlier_flags[i] = true;
-        out->outlier_indices.push_back(i);
-      }
-    }
-  }
   const double inlier_weight = sums.weight, inlier_radius = sums.radius;
   const std::size_t farthest_inlier = sums.farthest;
   out->inlier_count = sums.count;
@@ -839,9 +925,9 @@ MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Ro
   const double lambda_min = hessian.eigenvalues()[0];
   BallProbe probes[2];
   setup_probe(in, out->rotation, summary.farthest, out->max_residual_rad, ball_lower_bound_from_moments(in),
-              out->residuals_rad, nullptr, &probes[0]);
+              residuals, nullptr, &probes[0]);
   if (inlier_weight > 0) {
-    setup_probe(in, out->rotation, farthest_inlier, inlier_radius, 0.0, out->residuals_rad, &inlier, &probes[1]);
+    setup_probe(in, out->rotation, farthest_inlier, inlier_radius, 0.0, residuals, &inlier, &probes[1]);
   }
   // (4) A sample at theta = pi - delta that still pulls (f'(theta) =
   // rho'(theta^2) theta > 0) moved the estimate by about
@@ -855,8 +941,8 @@ MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Ro
   double cut_locus_angle = 0;
   const Eigen::Quaterniond m_conj = out->rotation.conjugate();
   auto cut_locus = [&](std::size_t i) {
-    if (cut_locus_sample != PassSummary::npos || !(lambda_min > 0)) return;
-    const double r = out->residuals_rad[i];
+    if (cut_locus_sample != PassSummary::npos || !(lambda_min > 0) || !residuals.may_reach(i, kHalfPi)) return;
+    const double r = residuals.at(i);
     if (r <= kHalfPi) return;
     const double pull = in.weight(i) * irls_weight(loss, r * r) * r;
     if (!(pull > 0)) return;
@@ -910,19 +996,24 @@ MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Ro
 
 }  // namespace detail
 
-std::vector<double> robust_weights_of(const std::vector<double>& residuals_rad, const RobustLoss& loss) {
-  // Over residuals_rad (not the samples), the loss compiled into the loop.
-  std::vector<double> out(residuals_rad.size());
-  const double* r = residuals_rad.data();
-  double* weight = out.data();
+namespace detail {
+
+void robust_weights_into(const double* r, std::size_t n, const RobustLoss& loss, double* weight) {
+  // The loss compiled into the loop.
   const double scale = loss.scale, c2 = scale * scale;
-  const std::size_t n = out.size();
   rotkit::detail::with_loss_kind(loss.kind, [&](auto tag) {
     for (std::size_t i = 0; i < n; ++i) {
-      weight[i] = detail::irls_weight(rotkit::detail::loss_slope<decltype(tag)::kind>(r[i] * r[i], scale, c2).d1);
+      weight[i] = irls_weight(rotkit::detail::loss_slope<decltype(tag)::kind>(r[i] * r[i], scale, c2).d1);
     }
     return 0;
   });
+}
+
+}  // namespace detail
+
+std::vector<double> robust_weights_of(const std::vector<double>& residuals_rad, const RobustLoss& loss) {
+  std::vector<double> out(residuals_rad.size());
+  detail::robust_weights_into(residuals_rad.data(), out.size(), loss, out.data());
   return out;
 }
 

@@ -2,6 +2,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -70,6 +72,8 @@ struct Prepared {
   /// and quaternion-eigen means, the iterations' start, the eigengap and a
   /// lower bound on the enclosing ball all come from it.
   Eigen::Matrix4d k = Eigen::Matrix4d::Zero();
+  /// MeanOptions::keep_residuals: fill_statistics stores residuals_rad.
+  bool keep_residuals = true;
 };
 
 /// Validates `options` (validate(options, method)), then checks and
@@ -124,11 +128,47 @@ struct PassSummary {
   /// The first sample of positive weight with the largest residual, when that
   /// residual is pi/2 or more (the ball pass needs it); npos otherwise.
   std::size_t farthest = npos;
+  /// Without residuals_rad (Prepared::keep_residuals false): the pass's
+  /// rotation (conjugated) and, per sample, the median histogram's bin of its
+  /// residual (2 bytes; the bins order the residuals: bin(a) < bin(b) implies
+  /// a < b), or below kMedianHistogramMin samples the residuals themselves.
+  Eigen::Quaterniond m_conj = Eigen::Quaterniond::Identity();
+  std::vector<std::uint16_t> bins;
+  std::vector<double> small_residuals;
+};
+
+/// theta_i as the statistics pass computed it, for sample i alone: core's
+/// kernel on that one sample (its lanes are independent, so the value is
+/// bitwise the pass's), clamped to pi as the pass does.
+double pass_residual(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond& q);
+
+/// The statistics pass's residual angles after it: residuals_rad when it was
+/// kept, otherwise recomputed sample by sample (pass_residual), the bins
+/// telling which samples can qualify for a selection, so that every
+/// diagnosis that reads residuals (the ball's core set, the farthest sample,
+/// the cut-locus test) gets the same numbers either way.
+class PassResiduals {
+ public:
+  PassResiduals(const Prepared& in, const MeanResult& stats, const PassSummary& summary);
+  double at(std::size_t i) const { return values_ ? values_[i] : pass_residual(m_conj_, in_.samples()[i]); }
+  /// False only when theta_i < x for certain (its bin is below x's).
+  bool may_reach(std::size_t i, double x) const;
+  /// Calls f(i, theta_i), in index order, for a superset of the `k` samples
+  /// of positive weight (and include[i]) with the largest residuals, that
+  /// holds every sample tied in residual with the k-th.
+  void for_each_top(std::size_t k, const std::vector<bool>* include,
+                    const std::function<void(std::size_t, double)>& f) const;
+
+ private:
+  const Prepared& in_;
+  const double* values_ = nullptr;   // residuals_rad or small_residuals
+  const std::uint16_t* bins_ = nullptr;
+  Eigen::Quaterniond m_conj_;
 };
 
 /// The first sample of positive weight (and include[i], when given) with the
-/// largest of `residuals` (a pass over residuals_rad, not the samples).
-std::size_t farthest_sample(const Prepared& in, const std::vector<double>& residuals, const std::vector<bool>* include);
+/// largest residual (the top-1 of PassResiduals).
+std::size_t farthest_sample(const Prepared& in, const PassResiduals& residuals, const std::vector<bool>* include);
 
 /// Receives the residuals of the statistics pass chunk by chunk (at most
 /// kResidualChunk samples: rotvecs[3 k .. 3 k + 2] = e_{first + k},
@@ -218,6 +258,9 @@ struct LossDerivatives {
 inline double irls_weight(double rho_prime) {
   return rho_prime > std::numeric_limits<double>::min() ? rho_prime : 0.0;
 }
+/// weight[i] = the IRLS weight of residual angle r[i] under `loss`
+/// (robust_weights_of's values, from a buffer).
+void robust_weights_into(const double* r, std::size_t n, const RobustLoss& loss, double* weight);
 inline double irls_weight(const RobustLoss& loss, double r_squared) {
   return irls_weight(loss.weight(r_squared));
 }

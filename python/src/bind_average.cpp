@@ -44,6 +44,9 @@ namespace avg = rotkit::average;
 struct Readings {
   Array array;  ///< keeps the buffer alive (the caller's, or the converted one)
   avg::QuaternionRows rows;
+  /// The rows are the caller's own buffer (float64, C order, unit to
+  /// rounding): the result then gives residuals_rad on demand from it.
+  bool in_place = false;
 };
 
 // |q|^2 within this of 1: unit to rounding, read as it is (average's prepare
@@ -83,24 +86,77 @@ Readings readings_of(const py::handle& q_in, QuatOrder order, double tolerance) 
   }
   out.array = q.array;
   out.rows = avg::QuaternionRows{out.array.data(), static_cast<std::size_t>(q.count), order};
+  out.in_place = py::isinstance<py::array>(q_in) &&
+                 py::reinterpret_borrow<py::array>(q_in).data() == static_cast<const void*>(out.array.data());
   return out;
 }
 
 // The mean result with its rotation in the caller's quaternion order.
+//
+// Peak memory (issue 13: at most 1.2 times the input): a mean of readings
+// read in place stores no per-sample doubles during the call
+// (MeanOptions::keep_residuals, RobustMeanOptions::keep_robust_weights and
+// keep_outlier_indices false: 2 bytes per reading for the exact median and
+// 1 bit for the outlier flags); the result keeps a reference to the caller's
+// array and computes residuals_rad from it and the rotation when first asked
+// for (then kept), robust_weights from those, outlier_indices from the flags.
 struct PyMean {
   avg::MeanResult r;
   QuatOrder order;
   /// The robust means' loss: robust_weights are computed from residuals_rad
-  /// when asked for (RobustMeanOptions::keep_robust_weights false: the call's
-  /// peak memory stays one array above the input).
+  /// when asked for.
   RobustLoss weights_loss{LossKind::none, 1.0};
+  /// The readings (the caller's array) when residuals_rad is given on demand;
+  /// None when the result holds them (or has none: rotation_only, accumulators).
+  py::object readings = py::none();
+  avg::QuaternionRows rows;
+  Eigen::Quaterniond span_rotation = Eigen::Quaterniond::Identity();  ///< mean_of_rows' (bitwise residuals)
 };
+
+// residuals_rad, computed from the readings on first use when the call kept none.
+const std::vector<double>& residuals_of(PyMean& p) {
+  if (!p.readings.is_none()) {
+    p.r.residuals_rad = without_gil([&] { return avg::residual_angles_of_rows(p.rows, p.r.rotation, &p.span_rotation); });
+    p.readings = py::none();
+  }
+  return p.r.residuals_rad;
+}
 
 // robust_weights: the library's own when it kept them, otherwise from the
 // residuals and the loss (average::robust_weights_of).
-std::vector<double> robust_weights_of(const PyMean& p) {
+std::vector<double> robust_weights_of(PyMean& p) {
   if (!p.r.robust_weights.empty() || !p.weights_loss.robust()) return p.r.robust_weights;
-  return avg::robust_weights_of(p.r.residuals_rad, p.weights_loss);
+  return avg::robust_weights_of(residuals_of(p), p.weights_loss);
+}
+
+// outlier_indices: the library's own when it kept them, otherwise the set flags.
+std::vector<std::size_t> outlier_indices_of(const PyMean& p) {
+  if (!p.r.outlier_indices.empty()) return p.r.outlier_indices;
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < p.r.outlier_flags.size(); ++i) {
+    if (p.r.outlier_flags[i]) out.push_back(i);
+  }
+  return out;
+}
+
+// The options' per-sample outputs for readings `r`: stored by the call only
+// when the readings are not the caller's own (a converted array, freed after
+// the call); otherwise given on demand (above).
+void set_keep(const Readings& r, avg::MeanOptions* options) { options->keep_residuals = !r.in_place; }
+void set_keep(const Readings& r, avg::RobustMeanOptions* options) {
+  options->keep_residuals = !r.in_place;
+  options->keep_robust_weights = false;
+  options->keep_outlier_indices = false;
+}
+
+// The result of a mean of readings `r`: residuals on demand when the call kept none.
+PyMean with_readings(PyMean p, const Readings& r, const Eigen::Quaterniond& span_rotation) {
+  if (p.r.residuals_rad.empty() && !std::isnan(p.r.rms_residual_rad) && r.rows.count > 0) {
+    p.readings = r.array;
+    p.rows = r.rows;
+    p.span_rotation = span_rotation;
+  }
+  return p;
 }
 
 // A diagnosis a method does not compute is NaN in MeanResult (mean.h): None in
@@ -123,7 +179,10 @@ PyMean checked_mean(avg::MeanResult r, QuatOrder order, const py::object& allow_
     throw DegenerateInput(std::string(method) + ": the mean is not unique: " + r.uniqueness.reason +
                           " (allow_degenerate=True returns it with this diagnosis)");
   }
-  return PyMean{std::move(r), order};
+  PyMean out;
+  out.r = std::move(r);
+  out.order = order;
+  return out;
 }
 
 constexpr const char* kMeanArgs =
@@ -145,10 +204,12 @@ void def_closed_form(py::module_& m, const char* name, Mean f, const char* doc) 
     avg::MeanOptions options;
     options.rotation_only = flag(rotation_only, "rotation_only");
     const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
+    set_keep(r, &options);
     const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
-    return checked_mean(without_gil([&] {
-      return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, options); });
-    }), o, allow_degenerate, name, options.rotation_only);
+    Eigen::Quaterniond span_rotation;
+    return with_readings(checked_mean(without_gil([&] {
+      return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, options); }, &span_rotation);
+    }), o, allow_degenerate, name, options.rotation_only), r, span_rotation);
   }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("order") = "wxyz",
      py::arg("tolerance") = kUnitNormTolerance, py::arg("allow_degenerate") = false,
      py::arg("rotation_only") = false, (std::string(doc) + kMeanArgs).c_str());
@@ -382,12 +443,15 @@ void bind_average(py::module_& m) {
       .def_property_readonly("residuals_rad", [](const py::object& self) {
         // A view of the result's own vector (no copy of N doubles), which
         // keeps the result alive; read-only, as the result is.
-        const PyMean& p = self.cast<const PyMean&>();
-        Array view(std::vector<py::ssize_t>{static_cast<py::ssize_t>(p.r.residuals_rad.size())},
-                   p.r.residuals_rad.data(), self);
+        PyMean& p = self.cast<PyMean&>();
+        const std::vector<double>& residuals = residuals_of(p);
+        Array view(std::vector<py::ssize_t>{static_cast<py::ssize_t>(residuals.size())}, residuals.data(), self);
         py::detail::array_proxy(view.ptr())->flags &= ~py::detail::npy_api::NPY_ARRAY_WRITEABLE_;
         return view;
-      }, "Geodesic angle from the mean to each reading, input order (a read-only view of the result).")
+      }, "Geodesic angle from the mean to each reading, input order (a read-only view of the result). For "
+         "readings read in place (float64, C order) it is computed from them and the rotation when first asked "
+         "for (the result keeps a reference to the input array until then: do not modify it before), so that the "
+         "call itself stores no N doubles; the statistics (median included) are the call's own, exact.")
       .def_property_readonly("rms_residual_rad", [](const PyMean& p) { return p.r.rms_residual_rad; })
       .def_property_readonly("median_residual_rad", [](const PyMean& p) { return known(p.r.median_residual_rad); },
                              "Weighted median residual angle; None for accumulators (no samples kept).")
@@ -419,13 +483,13 @@ void bind_average(py::module_& m) {
       })
       .def_property_readonly("reason", [](const PyMean& p) { return p.r.uniqueness.reason; },
                              "Why the mean is not (or may not be) unique; empty when it is.")
-      .def_property_readonly("robust_weights", [](const PyMean& p) { return robust_weights_of(p); },
+      .def_property_readonly("robust_weights", [](PyMean& p) { return robust_weights_of(p); },
                              "The final IRLS weight rho'(theta_i^2) of each reading (robust means; empty otherwise).")
-      .def_property_readonly("outlier_indices", [](const PyMean& p) { return p.r.outlier_indices; },
+      .def_property_readonly("outlier_indices", [](const PyMean& p) { return outlier_indices_of(p); },
                              "Indices of the readings flagged as outliers (robust means; empty otherwise).")
       .def_property_readonly("outlier_flags", [](const PyMean& p) { return p.r.outlier_flags; },
                              "One flag per reading: is it an outlier (robust means; empty otherwise).")
-      .def_property_readonly("outliers", [](const PyMean& p) { return p.r.outlier_indices; },
+      .def_property_readonly("outliers", [](const PyMean& p) { return outlier_indices_of(p); },
                              "The same as outlier_indices (the name of rotkit average's JSON).")
       .def_property_readonly("inlier_count", [](const PyMean& p) -> py::object {
         if (p.r.outlier_flags.empty()) return py::none();
@@ -446,7 +510,7 @@ void bind_average(py::module_& m) {
                            ", count=" + std::to_string(p.r.count) +
                            ", rms_residual_rad=" + py::str(py::float_(p.r.rms_residual_rad)).cast<std::string>();
         if (!p.r.outlier_flags.empty()) {
-          text += ", outliers=" + std::to_string(p.r.outlier_indices.size()) +
+          text += ", outliers=" + std::to_string(std::count(p.r.outlier_flags.begin(), p.r.outlier_flags.end(), true)) +
                   ", inlier_rms_residual_rad=" + py::str(known(p.r.inlier_rms_residual_rad)).cast<std::string>();
         }
         return text + ", unique=" + (p.r.uniqueness.unique ? "True" : "False") + ")";
@@ -463,13 +527,15 @@ void bind_average(py::module_& m) {
     m.def(name, [f, name](const py::handle& q, const py::object& weights, const py::object& max_iterations,
                           const py::object& tolerance_rad, const py::object& order, const py::object& tolerance,
                           const py::object& allow_degenerate, const py::object& rotation_only) {
-      const avg::MeanOptions options = mean_options(max_iterations, tolerance_rad, rotation_only);
+      avg::MeanOptions options = mean_options(max_iterations, tolerance_rad, rotation_only);
       const QuatOrder o = parse_order(order);
       const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
+      set_keep(r, &options);
       const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
-      return checked_mean(without_gil([&] {
-        return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, options); });
-      }), o, allow_degenerate, name, options.rotation_only);
+      Eigen::Quaterniond span_rotation;
+      return with_readings(checked_mean(without_gil([&] {
+        return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, options); }, &span_rotation);
+      }), o, allow_degenerate, name, options.rotation_only), r, span_rotation);
     }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("max_iterations") = 200,
        py::arg("tolerance_rad") = 1e-12, py::arg("order") = "wxyz", py::arg("tolerance") = kUnitNormTolerance,
        py::arg("allow_degenerate") = false, py::arg("rotation_only") = false, (std::string(doc) + kMeanArgs).c_str());
@@ -487,12 +553,13 @@ void bind_average(py::module_& m) {
       const QuatOrder o = parse_order(order);
       avg::RobustMeanOptions options =
           robust_options(loss, scale_rad, outlier_threshold_rad, max_iterations, tolerance_rad, rotation_only);
-      options.keep_robust_weights = false;
       const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
+      set_keep(r, &options);
       const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
-      PyMean out = checked_mean(without_gil([&] {
-        return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, options); });
-      }), o, allow_degenerate, name, options.rotation_only);
+      Eigen::Quaterniond span_rotation;
+      PyMean out = with_readings(checked_mean(without_gil([&] {
+        return avg::mean_of_rows(r.rows, [&](avg::SampleSpan s) { return f(s, w, options); }, &span_rotation);
+      }), o, allow_degenerate, name, options.rotation_only), r, span_rotation);
       out.weights_loss = options.loss;
       return out;
     }, py::arg("quaternions"), py::arg("weights") = py::none(), py::arg("loss") = "huber",
@@ -534,11 +601,14 @@ void bind_average(py::module_& m) {
     // The robust entries fix the loss kind; the options' kind is not read.
     avg::MeanMethodOptions options = robust_options(py::str("huber"), scale_rad, outlier_threshold_rad,
                                                     max_iterations, tolerance_rad, rotation_only);
-    options.keep_robust_weights = false;
     const Readings r = readings_of(q, o, norm_tolerance(tolerance, "tolerance"));
+    set_keep(r, &options);
     const avg::Weights w = weights_of(weights, static_cast<py::ssize_t>(r.rows.count), "weights");
-    PyMean out = checked_mean(without_gil([&] { return avg::run_on_rows(method, r.rows, w, options); }), o,
-                              allow_degenerate, method.name, options.rotation_only);
+    Eigen::Quaterniond span_rotation;
+    PyMean out = with_readings(
+        checked_mean(without_gil([&] { return avg::run_on_rows(method, r.rows, w, options, &span_rotation); }), o,
+                     allow_degenerate, method.name, options.rotation_only),
+        r, span_rotation);
     if (method.robust()) out.weights_loss = RobustLoss{method.loss, options.loss.scale};
     return out;
   }, py::arg("quaternions"), py::arg("method") = "karcher", py::arg("weights") = py::none(),

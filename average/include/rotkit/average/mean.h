@@ -142,6 +142,15 @@ struct MeanOptions {
   /// reason "not diagnosed (rotation_only)": never a claim the data do not
   /// support.
   bool rotation_only = false;
+  /// Store MeanResult::residuals_rad (N doubles). false: residuals_rad is
+  /// left empty and every statistic is the same number (the median exactly:
+  /// the pass keeps each sample's 2-byte histogram bin instead, and the few
+  /// samples of the median's bin are recomputed by the same kernel, bitwise
+  /// the pass's values), for a front end that keeps the samples and the
+  /// rotation and gives the residuals on demand (rotkit's Python results):
+  /// the call's memory then stays within ~0.07 times the input (32 bytes per
+  /// sample) beyond it.
+  bool keep_residuals = true;
   /// Inputs of at least this many samples (and of at least 16384) start the
   /// iterative means on an evenly spaced subsample of 8192 of them: l1_median
   /// and the robust means iterate there (Weiszfeld, IRLS) to ~1e-9 rad, then
@@ -185,6 +194,10 @@ struct RobustMeanOptions : MeanOptions {
   /// gives them on demand sets this false and keeps the call's peak memory
   /// one array (residuals_rad) above the input, as for every other mean.
   bool keep_robust_weights = true;
+  /// Fill MeanResult::outlier_indices (8 bytes per outlier: up to N of them
+  /// when the scale is far below the spread). false: left empty; they are
+  /// the set entries of outlier_flags (1 bit per sample), always filled.
+  bool keep_outlier_indices = true;
 };
 
 /// The IRLS weights rho'(theta_i^2) of residual angles under `loss`, as

@@ -23,6 +23,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -57,20 +58,40 @@ MeanResult from_permuted_rows(MeanResult permuted);
 /// means of mean.h bound to its weights and options, e.g.
 ///   mean_of_rows(rows, [&](SampleSpan s) { return karcher_mean(s, weights, options); }).
 /// Errors name samples[i] by row, as for a vector.
+/// `span_rotation` (optional): the rotation of mean_of's own result (see
+/// residual_angles_of_rows).
 template <typename MeanOfSpan>
-MeanResult mean_of_rows(const QuaternionRows& rows, MeanOfSpan&& mean_of) {
+MeanResult mean_of_rows(const QuaternionRows& rows, MeanOfSpan&& mean_of,
+                        Eigen::Quaterniond* span_rotation = nullptr) {
+  auto run = [&](SampleSpan s) {
+    MeanResult r = mean_of(s);
+    if (span_rotation) *span_rotation = r.rotation;
+    return r;
+  };
   if (!detail::readable_in_place(rows.data)) {
     const Samples copy = detail::samples_of_rows(rows);
-    return mean_of(SampleSpan(copy));
+    return run(SampleSpan(copy));
   }
   const SampleSpan span(reinterpret_cast<const Eigen::Quaterniond*>(rows.data), rows.count);
-  if (rows.order == QuatOrder::xyzw) return mean_of(span);
-  return detail::from_permuted_rows(mean_of(span));
+  if (rows.order == QuatOrder::xyzw) return run(span);
+  return detail::from_permuted_rows(run(span));
 }
+
+/// theta_i = |log(R^T R_i)| of every row against `rotation`, in input order:
+/// MeanResult::residuals_rad of a mean of these rows computed after the call
+/// (a mean run with MeanOptions::keep_residuals false stores none), read in
+/// place with the statistics pass's kernel. w, x, y, z rows are read through
+/// the permutation above, the rotation mapped to it: equal to the pass's
+/// values to rounding (a few 1e-16 rad); bitwise the pass's when
+/// `span_rotation` is given: the rotation of the SampleSpan the mean read
+/// (mean_of's own result, before the mapping back; mean_of_rows and
+/// run_on_rows report it).
+std::vector<double> residual_angles_of_rows(const QuaternionRows& rows, const Eigen::Quaterniond& rotation,
+                                            const Eigen::Quaterniond* span_rotation = nullptr);
 
 /// The registry's method over rows read in place (method.run for a buffer).
 MeanResult run_on_rows(const MeanMethod& method, const QuaternionRows& rows, const Weights& weights,
-                       const MeanMethodOptions& options);
+                       const MeanMethodOptions& options, Eigen::Quaterniond* span_rotation = nullptr);
 
 }  // namespace average
 }  // namespace rotkit

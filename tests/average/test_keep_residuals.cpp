@@ -1,0 +1,132 @@
+// MeanOptions::keep_residuals false (and RobustMeanOptions::keep_outlier_indices
+// false): no per-sample doubles are stored, yet every statistic must be the
+// same number as with them (the median exactly: it is selected from the
+// samples of its histogram bin, recomputed), and residual_angles_of_rows must
+// give back the residuals the call did not store.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "average_test_util.h"
+#include "rotkit/average/rows.h"
+
+namespace keep_residuals_test {
+
+using namespace rotkit_test;
+namespace avg = rotkit::average;
+
+struct DataSet {
+  std::string name;
+  Samples samples;
+  Weights weights;
+};
+
+std::vector<DataSet> data_sets() {
+  std::mt19937_64 rng(77);
+  const Eigen::Quaterniond center = rotkit::uniform_rotation<double>(rng);
+  constexpr std::size_t kN = 6000;  // above the median histogram's 4096 samples
+  std::vector<DataSet> out;
+  DataSet clustered{"clustered", {}, {}};
+  for (std::size_t i = 0; i < kN; ++i) clustered.samples.push_back(rotkit::perturb_gaussian(center, 0.2, rng));
+  out.push_back(clustered);
+  DataSet weighted = clustered;
+  weighted.name = "weighted, some zero";
+  std::uniform_real_distribution<double> w(0.0, 2.0);
+  for (std::size_t i = 0; i < kN; ++i) weighted.weights.push_back(i % 5 == 0 ? 0.0 : w(rng));
+  out.push_back(weighted);
+  // Two clusters 100 degrees apart: the ball pass runs, with its core set of
+  // the farthest samples (selected from the bins when nothing is stored).
+  DataSet two{"two clusters, 100 deg", {}, {}};
+  const Eigen::Quaterniond other = center * rotkit::so3::exp_quat(Eigen::Vector3d(100 * kRadiansPerDegree, 0, 0));
+  for (std::size_t i = 0; i < kN; ++i) {
+    two.samples.push_back(rotkit::perturb_gaussian(i % 3 == 0 ? other : center, 0.05, rng));
+  }
+  out.push_back(two);
+  return out;
+}
+
+void expect_same_statistics(const MeanResult& kept, const MeanResult& none, const std::string& what) {
+  EXPECT_EQ(kept.rotation.coeffs(), none.rotation.coeffs()) << what;
+  EXPECT_EQ(kept.median_residual_rad, none.median_residual_rad) << what;
+  EXPECT_EQ(kept.rms_residual_rad, none.rms_residual_rad) << what;
+  EXPECT_EQ(kept.max_residual_rad, none.max_residual_rad) << what;
+  EXPECT_EQ(kept.scatter_covariance, none.scatter_covariance) << what;
+  EXPECT_EQ(kept.uniqueness.unique, none.uniqueness.unique) << what;
+  EXPECT_EQ(kept.uniqueness.reason, none.uniqueness.reason) << what;
+  EXPECT_EQ(kept.uniqueness.enclosing_radius_rad, none.uniqueness.enclosing_radius_rad) << what;
+  EXPECT_EQ(kept.outlier_flags, none.outlier_flags) << what;
+  EXPECT_EQ(kept.inlier_count, none.inlier_count) << what;
+}
+
+TEST(KeepResiduals, WithoutThemEveryStatisticIsTheSameNumber) {
+  for (const DataSet& d : data_sets()) {
+    for (const avg::MeanMethod& method : avg::mean_methods()) {
+      if (method.uses_ceres) continue;
+      const std::string what = d.name + ", " + method.name;
+      avg::MeanMethodOptions kept;
+      if (method.robust()) kept.loss.kind = method.loss;
+      avg::MeanMethodOptions none = kept;
+      none.keep_residuals = false;
+      none.keep_outlier_indices = false;
+      const MeanResult a = method.run(d.samples, d.weights, kept);
+      const MeanResult b = method.run(d.samples, d.weights, none);
+      ASSERT_EQ(a.residuals_rad.size(), d.samples.size()) << what;
+      EXPECT_TRUE(b.residuals_rad.empty()) << what;
+      EXPECT_TRUE(b.outlier_indices.empty()) << what;
+      expect_same_statistics(a, b, what);
+      // The median against an independent selection over the stored residuals.
+      if (d.weights.empty()) {
+        std::vector<double> r = a.residuals_rad;
+        std::sort(r.begin(), r.end());
+        const std::size_t n = r.size();
+        EXPECT_EQ(b.median_residual_rad, 0.5 * (r[(n - 1) / 2] + r[n / 2])) << what;
+      }
+      // The indices the call did not store are the set flags.
+      std::vector<std::size_t> flagged;
+      for (std::size_t i = 0; i < b.outlier_flags.size(); ++i) {
+        if (b.outlier_flags[i]) flagged.push_back(i);
+      }
+      EXPECT_EQ(flagged, a.outlier_indices) << what;
+    }
+  }
+}
+
+TEST(KeepResiduals, ResidualAnglesOfRowsGiveBackTheResiduals) {
+  const DataSet d = data_sets()[0];
+  std::vector<double> xyzw, wxyz;
+  for (const Eigen::Quaterniond& q : d.samples) {
+    xyzw.insert(xyzw.end(), {q.x(), q.y(), q.z(), q.w()});
+    wxyz.insert(wxyz.end(), {q.w(), q.x(), q.y(), q.z()});
+  }
+  const MeanResult reference = avg::karcher_mean(d.samples);  // residuals kept, from a vector
+  avg::MeanOptions none;
+  none.keep_residuals = false;
+  for (const auto& [rows_data, order] : {std::make_pair(&xyzw, rotkit::QuatOrder::xyzw),
+                                         std::make_pair(&wxyz, rotkit::QuatOrder::wxyz)}) {
+    const avg::QuaternionRows rows{rows_data->data(), d.samples.size(), order};
+    Eigen::Quaterniond span_rotation;
+    const MeanResult r = avg::mean_of_rows(
+        rows, [&](avg::SampleSpan s) { return avg::karcher_mean(s, {}, none); }, &span_rotation);
+    EXPECT_TRUE(r.residuals_rad.empty());
+    // Given the span's rotation: bitwise the values the call's statistics
+    // came from (its median is the mean of the two middle ones).
+    std::vector<double> exact = avg::residual_angles_of_rows(rows, r.rotation, &span_rotation);
+    std::vector<double> sorted = exact;
+    std::sort(sorted.begin(), sorted.end());
+    const std::size_t n = sorted.size();
+    EXPECT_EQ(r.median_residual_rad, 0.5 * (sorted[(n - 1) / 2] + sorted[n / 2]));
+    EXPECT_EQ(*std::max_element(exact.begin(), exact.end()), r.max_residual_rad);
+    // From the returned rotation alone: the residuals of a vector to rounding.
+    const std::vector<double> approx = avg::residual_angles_of_rows(rows, r.rotation);
+    ASSERT_EQ(approx.size(), reference.residuals_rad.size());
+    for (std::size_t i = 0; i < n; ++i) {
+      EXPECT_NEAR(approx[i], reference.residuals_rad[i], 1e-14) << i;
+      EXPECT_NEAR(exact[i], reference.residuals_rad[i], 1e-14) << i;
+    }
+  }
+}
+
+}  // namespace keep_residuals_test
