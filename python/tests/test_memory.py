@@ -6,10 +6,12 @@ whatever the layout.
 Peak memory is measured in a fresh interpreter per function (VmHWM of
 /proc/self/status, the resident high-water mark: it sees C++ allocations,
 which tracemalloc does not), as the growth over the resident size just before
-the call, with the input already made. The bound: the result's own array
-(8 bytes per reading for residuals_rad; the robust means' robust_weights are
-computed from it when asked for, after the call) plus 0.2 times the input
-plus a fixed 3 MB (allocator slack); a copy of the input (1.0 times) cannot fit.
+the call, with the input already made. The bound: 0.2 times the input (issue
+13: a peak of at most 1.2 times the input) plus a fixed 3 MB (allocator
+slack); a copy of the input (1.0 times) cannot fit. A mean of readings read in
+place stores no per-reading doubles during the call: residuals_rad (and the
+robust means' robust_weights and outlier_indices) are computed when first
+asked for, after the call; the accumulators and point fits have no such arrays.
 """
 
 import json
@@ -64,7 +66,6 @@ if name.startswith("fit."):
     del q
     q = None
     inputs = src.nbytes + tgt.nbytes
-result_arrays = 0
 calls = {
     "chordal_mean": lambda: rotkit.chordal_mean(q, order=order),
     "quaternion_eigen_mean": lambda: rotkit.quaternion_eigen_mean(q, order=order),
@@ -87,10 +88,7 @@ before = vm("VmRSS")
 resettable = reset_peak()
 r = call()
 peak = vm("VmHWM")
-per_row = 0
-if r is not None and hasattr(r, "residuals_rad"):
-    per_row += r.residuals_rad.nbytes  # robust_weights: computed when asked for, after the call
-print(json.dumps({"input": inputs, "growth": peak - before, "result_arrays": per_row, "resettable": resettable}))
+print(json.dumps({"input": inputs, "growth": peak - before, "resettable": resettable}))
 """
 
 
@@ -113,12 +111,11 @@ class PeakMemory(unittest.TestCase):
         m = peak_of(name, order, layout)
         if not m["resettable"]:
             self.skipTest("cannot reset VmHWM (/proc/self/clear_refs)")
-        budget = m["result_arrays"] + (0.2 + copies_allowed) * m["input"] + FIXED_MB * 2**20
+        budget = (0.2 + copies_allowed) * m["input"] + FIXED_MB * 2**20
         self.assertLessEqual(
             m["growth"], budget,
             f"{name} ({order}, {layout}): peak grew by {m['growth'] / 2**20:.1f} MB for a "
-            f"{m['input'] / 2**20:.1f} MB input (budget {budget / 2**20:.1f} MB, result arrays "
-            f"{m['result_arrays'] / 2**20:.1f} MB)")
+            f"{m['input'] / 2**20:.1f} MB input (budget {budget / 2**20:.1f} MB)")
         return m
 
     def test_means_read_float64_rows_in_place_in_either_order(self):
@@ -132,8 +129,7 @@ class PeakMemory(unittest.TestCase):
     def test_accumulators_add_in_place(self):
         for name in ("ChordalAccumulator.add", "QuaternionEigenAccumulator.add"):
             with self.subTest(name=name):
-                m = self.check(name)
-                self.assertEqual(m["result_arrays"], 0)
+                self.check(name)
 
     def test_fits_read_float64_points_in_place(self):
         # The fits take estimate::PointsView: (N, 3) float64 C order is read
@@ -145,8 +141,9 @@ class PeakMemory(unittest.TestCase):
         self.check("fit.kabsch", layout="fortran", copies_allowed=1.0)
 
     def test_another_layout_is_converted_once(self):
-        # Fortran order: one C-contiguous copy (1.0 times the input), no more.
-        self.check("karcher_mean", layout="fortran", copies_allowed=1.0)
+        # Fortran order: one C-contiguous copy (1.0 times the input), freed
+        # after the call, which therefore stores residuals_rad itself (0.25).
+        self.check("karcher_mean", layout="fortran", copies_allowed=1.25)
         # The accumulators convert a block of rows at a time: no copy at all.
         self.check("ChordalAccumulator.add", layout="fortran")
 
@@ -307,6 +304,40 @@ class SameAnswerInEveryLayout(unittest.TestCase):
         self.assertFalse(residuals.flags.writeable)
         expected = rotkit.karcher_mean(q).residuals_rad
         self.assertTrue(np.array_equal(residuals, expected))
+
+
+class ResidualsOnDemand(unittest.TestCase):
+    # Arrays read in place: the call stores no residuals; residuals_rad is
+    # computed from the readings and the rotation when asked for. Above 4096
+    # readings the median comes from histogram bins (the samples of its bin
+    # recomputed): it must still be the median of these residuals, exactly.
+    def test_residuals_rad_are_the_angles_to_each_reading(self):
+        from scipy.spatial.transform import Rotation
+        q = clustered(5000, seed=21, sigma=0.2)
+        q[::50] = rotkit.random_rotations(100, seed=5)  # 2% far readings: outliers of the robust means
+        xyzw = np.ascontiguousarray(q[:, [1, 2, 3, 0]])
+        for method in ("karcher", "l1", "nlerp", "huber", "tukey"):
+            for order, rows in (("wxyz", q), ("xyzw", xyzw)):
+                with self.subTest(method=method, order=order):
+                    r = rotkit.mean(rows, method=method, order=order, allow_degenerate=True)
+                    m = r.quaternion(order="xyzw")
+                    expected = (Rotation.from_quat(m).inv() * Rotation.from_quat(xyzw)).magnitude()
+                    got = r.residuals_rad
+                    self.assertEqual(got.shape, (5000,))
+                    self.assertLess(np.abs(got - expected).max(), 1e-12)
+                    self.assertEqual(r.median_residual_rad, np.median(got))  # exact
+                    self.assertEqual(r.max_residual_rad, got.max())
+                    self.assertTrue(np.shares_memory(r.residuals_rad, got))  # computed once, then kept
+                    # A Fortran copy (the same doubles, converted once) has them
+                    # stored by the call: the same numbers, bitwise.
+                    stored = rotkit.mean(np.asfortranarray(rows), method=method, order=order, allow_degenerate=True)
+                    np.testing.assert_array_equal(stored.residuals_rad, got)
+                    self.assertEqual(stored.median_residual_rad, r.median_residual_rad)
+                    if method in ("huber", "tukey"):
+                        self.assertEqual(r.outlier_indices, stored.outlier_indices)
+                        self.assertEqual(r.outlier_indices, [i for i, f in enumerate(r.outlier_flags) if f])
+                        self.assertGreater(len(r.outlier_indices), 0)
+                        np.testing.assert_array_equal(r.robust_weights, stored.robust_weights)
 
 
 if __name__ == "__main__":
