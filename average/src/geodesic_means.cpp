@@ -70,29 +70,21 @@ bool l1_median_is_an_arc(const detail::Prepared& in, const MeanResult& stats) {
 // R_k has |theta_i - theta_k| <= theta(R_i, R_k) < kCoincidentRad (triangle
 // inequality), so only those residuals are looked at more closely: a pass
 // over residuals_rad, not the samples.
-// Without residuals_rad (keep_residuals false) they are recomputed here, one
-// sample at a time: this runs only for samples on one geodesic (above), rare.
+// Without residuals_rad (keep_residuals false) only the samples of the lowest
+// bins are recomputed (PassResiduals): the nearest is in the lowest non-empty
+// bin, its copies within 2 kCoincidentRad of it.
 double majority_sample_weight(const detail::Prepared& in, const detail::PassResiduals& residuals) {
-  std::size_t nearest = detail::PassSummary::npos;
   double theta_k = 0;
-  const std::size_t n = in.samples().size();
-  for (std::size_t i = 0; i < n; ++i) {
-    if (in.weight(i) == 0) continue;
-    const double r = residuals.at(i);
-    if (nearest == detail::PassSummary::npos || r < theta_k) {
-      nearest = i;
-      theta_k = r;
-    }
-  }
+  const std::size_t nearest = residuals.smallest(&theta_k);
   if (nearest == detail::PassSummary::npos) return 0;
   const Eigen::Quaterniond k_conj = in.samples()[nearest].conjugate();
   double weight = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (in.weight(i) > 0 && std::abs(residuals.at(i) - theta_k) < 2 * detail::kCoincidentRad &&
+  residuals.for_each_upto(theta_k + 2 * detail::kCoincidentRad, [&](std::size_t i, double r) {
+    if (std::abs(r - theta_k) < 2 * detail::kCoincidentRad &&
         detail::residual(k_conj, in.samples()[i]).norm() < detail::kCoincidentRad) {
       weight += in.weight(i);
     }
-  }
+  });
   return weight;
 }
 

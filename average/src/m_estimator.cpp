@@ -10,6 +10,10 @@
 #include "rotkit/core/detail/loss_slope.h"
 #include "rotkit/core/detail/residual_kernels.h"
 
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+#include <immintrin.h>
+#endif
+
 namespace rotkit {
 namespace average {
 namespace detail {
@@ -118,6 +122,211 @@ ROTKIT_SIMD_INLINE void accumulate(const Omega& omega, const double* rotvecs, co
   *acc = a;
 }
 
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+// The same sums 4 samples at a time (AVX2 + FMA), without a branch: every
+// case of the scalar loop above (a loss's regions, theta below 0.02 or below
+// kCoincidentRad, zero weights) is a lane mask and a blend, so that the
+// readings' spread (half of them beyond a Huber scale, say) costs no
+// mispredicted branch. The loss's omega and omega' / theta are the scalar
+// expressions (loss_slope) on 4 lanes; the results differ from the scalar
+// loop's only by rounding (FMA contraction and the order of the sums).
+struct Lanes {
+  __m256d omega, omega_prime_over_r;
+};
+
+template <LossKind K>
+ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE Lanes robust_lanes(__m256d r, __m256d inv, double scale, double c2) {
+  const __m256d one = _mm256_set1_pd(1.0), zero = _mm256_setzero_pd();
+  const __m256d tiny = _mm256_set1_pd(std::numeric_limits<double>::min());
+  const __m256d c = _mm256_set1_pd(scale), cc = _mm256_set1_pd(c2), inv_cc = _mm256_set1_pd(1.0 / c2);
+  const __m256d s = _mm256_mul_pd(r, r);
+  __m256d d1, d2;
+  if constexpr (K == LossKind::none) {
+    return {one, zero};
+  } else if constexpr (K == LossKind::huber) {
+    // As RobustOmega<huber>: 1 within the scale, c / theta beyond.
+    const __m256d beyond = _mm256_cmp_pd(r, c, _CMP_GT_OQ);
+    __m256d w = _mm256_mul_pd(c, inv);
+    w = _mm256_and_pd(w, _mm256_cmp_pd(w, tiny, _CMP_GT_OQ));
+    const __m256d slope = _mm256_mul_pd(_mm256_sub_pd(zero, w), _mm256_mul_pd(inv, inv));
+    return {_mm256_blendv_pd(one, w, beyond), _mm256_and_pd(slope, beyond)};
+  } else if constexpr (K == LossKind::soft_l1) {
+    const __m256d sum = _mm256_fmadd_pd(s, inv_cc, one);
+    d1 = _mm256_div_pd(one, _mm256_sqrt_pd(sum));
+    d2 = _mm256_div_pd(_mm256_mul_pd(_mm256_set1_pd(-0.5), _mm256_mul_pd(d1, inv_cc)), sum);
+  } else if constexpr (K == LossKind::cauchy) {
+    const __m256d v = _mm256_div_pd(one, _mm256_fmadd_pd(s, inv_cc, one));
+    d1 = v;
+    d2 = _mm256_mul_pd(_mm256_sub_pd(zero, _mm256_mul_pd(v, inv_cc)), v);
+  } else if constexpr (K == LossKind::arctan) {
+    const __m256d x = _mm256_mul_pd(s, inv_cc);
+    const __m256d v = _mm256_div_pd(one, _mm256_fmadd_pd(x, x, one));
+    d1 = v;
+    d2 = _mm256_mul_pd(_mm256_mul_pd(_mm256_set1_pd(-2.0), x), _mm256_mul_pd(_mm256_mul_pd(v, v), inv_cc));
+  } else if constexpr (K == LossKind::geman_mcclure) {
+    const __m256d d = _mm256_add_pd(cc, s);
+    const __m256d ratio = _mm256_div_pd(cc, d);
+    d1 = _mm256_mul_pd(ratio, ratio);
+    d2 = _mm256_div_pd(_mm256_mul_pd(_mm256_set1_pd(-2.0), d1), d);
+  } else if constexpr (K == LossKind::tukey) {
+    const __m256d in = _mm256_cmp_pd(s, cc, _CMP_LE_OQ);
+    const __m256d v = _mm256_fnmadd_pd(s, inv_cc, one);
+    d1 = _mm256_and_pd(_mm256_mul_pd(v, v), in);
+    d2 = _mm256_and_pd(_mm256_mul_pd(_mm256_set1_pd(-2.0 / c2), v), in);
+  } else {
+    static_assert(K == LossKind::truncated_least_squares, "every LossKind is handled");
+    d1 = _mm256_and_pd(one, _mm256_cmp_pd(s, cc, _CMP_LE_OQ));
+    d2 = zero;
+  }
+  // irls_weight's rule: a weight at or below the smallest normal double is none.
+  return {_mm256_and_pd(d1, _mm256_cmp_pd(d1, tiny, _CMP_GT_OQ)), _mm256_mul_pd(_mm256_set1_pd(2.0), d2)};
+}
+
+struct LaneSums {
+  __m256d px, py, pz, omega_sum, eta;
+  __m256d h_iso, hxx, hxy, hxz, hyy, hyz, hzz;
+  __m256d a_iso, axx, axy, axz, ayy, ayz, azz;
+  __m256d bxx, bxy, bxz, byy, byz, bzz;
+};
+
+ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE double lane_sum(__m256d v) {
+  alignas(32) double l[4];
+  _mm256_store_pd(l, v);
+  return (l[0] + l[1]) + (l[2] + l[3]);
+}
+
+// The sums of accumulate<kHessian, kSandwich> over samples [0, len4) of the
+// chunk (len4 a multiple of 4), added to *acc. `l1`: f = theta (Weiszfeld's
+// omega = 1 / theta, coincident samples left out); otherwise the loss K.
+template <bool kHessian, bool kSandwich, bool kL1, LossKind K>
+ROTKIT_SIMD_TARGET_AVX2_FMA void accumulate_avx2(double scale, const double* rotvecs,
+                                                                    const double* angles, const Eigen::Quaterniond* q,
+                                                                    const double* w, std::size_t len4,
+                                                                    const Eigen::Vector4d& m, MAccumulator* acc) {
+  const double c2 = scale * scale;
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5);
+  const __m256d coincident = _mm256_set1_pd(kCoincidentRad), small = _mm256_set1_pd(0.02);
+  const __m256i e_index = _mm256_set_epi64x(9, 6, 3, 0), q_index = _mm256_set_epi64x(12, 8, 4, 0);
+  const __m256d mx = _mm256_set1_pd(m[0]), my = _mm256_set1_pd(m[1]), mz = _mm256_set1_pd(m[2]),
+                mw = _mm256_set1_pd(m[3]);
+  const __m256d abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+  LaneSums a{};
+  for (std::size_t k = 0; k < len4; k += 4) {
+    const __m256d r = _mm256_loadu_pd(angles + k);
+    const __m256d ex = _mm256_i64gather_pd(rotvecs + 3 * k, e_index, 8);
+    const __m256d ey = _mm256_i64gather_pd(rotvecs + 3 * k + 1, e_index, 8);
+    const __m256d ez = _mm256_i64gather_pd(rotvecs + 3 * k + 2, e_index, 8);
+    __m256d wk = w ? _mm256_loadu_pd(w + k) : one;
+    const __m256d apart = _mm256_cmp_pd(r, coincident, _CMP_GE_OQ);  // theta >= kCoincidentRad
+    // 1 / theta where theta >= kCoincidentRad, 0 below (no inf, no NaN).
+    const __m256d inv = _mm256_and_pd(_mm256_div_pd(one, _mm256_max_pd(r, coincident)), apart);
+    Lanes d;
+    if constexpr (kL1) {
+      a.eta = _mm256_add_pd(a.eta, _mm256_andnot_pd(apart, wk));
+      wk = _mm256_and_pd(wk, apart);
+      d = {inv, _mm256_sub_pd(zero, _mm256_mul_pd(inv, _mm256_mul_pd(inv, inv)))};
+    } else {
+      d = robust_lanes<K>(r, inv, scale, c2);
+    }
+    const __m256d wo = _mm256_mul_pd(wk, d.omega);
+    a.px = _mm256_fmadd_pd(wo, ex, a.px);
+    a.py = _mm256_fmadd_pd(wo, ey, a.py);
+    a.pz = _mm256_fmadd_pd(wo, ez, a.pz);
+    a.omega_sum = _mm256_add_pd(a.omega_sum, wo);
+    const __m256d xx = _mm256_mul_pd(ex, ex), xy = _mm256_mul_pd(ex, ey), xz = _mm256_mul_pd(ex, ez);
+    const __m256d yy = _mm256_mul_pd(ey, ey), yz = _mm256_mul_pd(ey, ez), zz = _mm256_mul_pd(ez, ez);
+    if constexpr (kHessian) {
+      // c = |m . q| = cos(theta / 2); (theta/2) cot(theta/2) as half_angle_cot.
+      const double* qc = q->coeffs().data() + 4 * k;
+      __m256d c = _mm256_mul_pd(mx, _mm256_i64gather_pd(qc, q_index, 8));
+      c = _mm256_fmadd_pd(my, _mm256_i64gather_pd(qc + 1, q_index, 8), c);
+      c = _mm256_fmadd_pd(mz, _mm256_i64gather_pd(qc + 2, q_index, 8), c);
+      c = _mm256_fmadd_pd(mw, _mm256_i64gather_pd(qc + 3, q_index, 8), c);
+      c = _mm256_and_pd(c, abs_mask);
+      const __m256d t2 = _mm256_mul_pd(r, r);
+      __m256d series = _mm256_fmadd_pd(t2, _mm256_set1_pd(1.0 / 30240.0), _mm256_set1_pd(1.0 / 720.0));
+      series = _mm256_fmadd_pd(t2, series, _mm256_set1_pd(1.0 / 12.0));
+      series = _mm256_fnmadd_pd(t2, series, one);
+      const __m256d sine = _mm256_sqrt_pd(_mm256_max_pd(_mm256_fnmadd_pd(c, c, one), _mm256_set1_pd(1e-300)));
+      const __m256d ratio = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(half, r), c), sine);
+      const __m256d cot = _mm256_blendv_pd(ratio, series, _mm256_cmp_pd(r, small, _CMP_LT_OQ));
+      const __m256d across = _mm256_mul_pd(d.omega, cot);
+      const __m256d rho2 = _mm256_fmadd_pd(t2, d.omega_prime_over_r, d.omega);  // f''(theta)
+      // Below kCoincidentRad the bracket's limit omega I (inv = 0 drops e e^T).
+      const __m256d coef = _mm256_mul_pd(_mm256_mul_pd(wk, _mm256_sub_pd(rho2, across)), _mm256_mul_pd(inv, inv));
+      a.h_iso = _mm256_fmadd_pd(wk, across, a.h_iso);
+      a.hxx = _mm256_fmadd_pd(coef, xx, a.hxx);
+      a.hxy = _mm256_fmadd_pd(coef, xy, a.hxy);
+      a.hxz = _mm256_fmadd_pd(coef, xz, a.hxz);
+      a.hyy = _mm256_fmadd_pd(coef, yy, a.hyy);
+      a.hyz = _mm256_fmadd_pd(coef, yz, a.hyz);
+      a.hzz = _mm256_fmadd_pd(coef, zz, a.hzz);
+    }
+    if constexpr (kSandwich) {
+      const __m256d wa = _mm256_mul_pd(wk, d.omega_prime_over_r);
+      a.a_iso = _mm256_add_pd(a.a_iso, wo);
+      a.axx = _mm256_fmadd_pd(wa, xx, a.axx);
+      a.axy = _mm256_fmadd_pd(wa, xy, a.axy);
+      a.axz = _mm256_fmadd_pd(wa, xz, a.axz);
+      a.ayy = _mm256_fmadd_pd(wa, yy, a.ayy);
+      a.ayz = _mm256_fmadd_pd(wa, yz, a.ayz);
+      a.azz = _mm256_fmadd_pd(wa, zz, a.azz);
+      const __m256d wb = _mm256_mul_pd(wo, wo);
+      a.bxx = _mm256_fmadd_pd(wb, xx, a.bxx);
+      a.bxy = _mm256_fmadd_pd(wb, xy, a.bxy);
+      a.bxz = _mm256_fmadd_pd(wb, xz, a.bxz);
+      a.byy = _mm256_fmadd_pd(wb, yy, a.byy);
+      a.byz = _mm256_fmadd_pd(wb, yz, a.byz);
+      a.bzz = _mm256_fmadd_pd(wb, zz, a.bzz);
+    }
+  }
+  acc->px += lane_sum(a.px); acc->py += lane_sum(a.py); acc->pz += lane_sum(a.pz);
+  acc->omega_sum += lane_sum(a.omega_sum);
+  acc->eta += lane_sum(a.eta);
+  if constexpr (kHessian) {
+    acc->h_iso += lane_sum(a.h_iso);
+    acc->hxx += lane_sum(a.hxx); acc->hxy += lane_sum(a.hxy); acc->hxz += lane_sum(a.hxz);
+    acc->hyy += lane_sum(a.hyy); acc->hyz += lane_sum(a.hyz); acc->hzz += lane_sum(a.hzz);
+  }
+  if constexpr (kSandwich) {
+    acc->a_iso += lane_sum(a.a_iso);
+    acc->axx += lane_sum(a.axx); acc->axy += lane_sum(a.axy); acc->axz += lane_sum(a.axz);
+    acc->ayy += lane_sum(a.ayy); acc->ayz += lane_sum(a.ayz); acc->azz += lane_sum(a.azz);
+    acc->bxx += lane_sum(a.bxx); acc->bxy += lane_sum(a.bxy); acc->bxz += lane_sum(a.bxz);
+    acc->byy += lane_sum(a.byy); acc->byz += lane_sum(a.byz); acc->bzz += lane_sum(a.bzz);
+  }
+}
+#endif  // ROTKIT_SIMD_HAVE_AVX2_FMA
+
+// One chunk with the fastest path: the 4-lane sums where AVX2 + FMA runs,
+// the scalar loop for the rest (the tail of fewer than 4, or every sample).
+template <bool kHessian, bool kSandwich, typename Omega>
+void accumulate_chunk(const Influence& f, const Omega& omega, const double* rotvecs, const double* angles,
+                      const Eigen::Quaterniond* q, const double* w, std::size_t len, const Eigen::Vector4d& m,
+                      MAccumulator* acc) {
+  std::size_t done = 0;
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+  if (simd::use_avx2_fma()) {
+    done = len - len % 4;
+    if (done > 0) {
+      if (f.l1) {
+        accumulate_avx2<kHessian, kSandwich, true, LossKind::none>(1.0, rotvecs, angles, q, w, done, m, acc);
+      } else {
+        rotkit::detail::with_loss_kind(f.loss.kind, [&](auto tag) {
+          accumulate_avx2<kHessian, kSandwich, false, decltype(tag)::kind>(f.loss.scale, rotvecs, angles, q, w, done,
+                                                                           m, acc);
+          return 0;
+        });
+      }
+    }
+  }
+#endif
+  if (done < len) {
+    accumulate<kHessian, kSandwich>(omega, rotvecs + 3 * done, angles + done, q + done, w ? w + done : nullptr,
+                                    len - done, m, acc);
+  }
+}
+
 Eigen::Matrix3d symmetric(double iso, double xx, double xy, double xz, double yy, double yz, double zz) {
   Eigen::Matrix3d m;
   m << xx + iso, xy, xz, xy, yy + iso, yz, xz, yz, zz + iso;
@@ -153,9 +362,9 @@ MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const
         rotkit::detail::residual_rotvecs(m_conj, samples.data() + first, len, rotvecs, angles);
         const double* w = weights ? weights + first : nullptr;
         if (hessian) {
-          accumulate<true, false>(omega, rotvecs, angles, samples.data() + first, w, len, m, &acc);
+          accumulate_chunk<true, false>(f, omega, rotvecs, angles, samples.data() + first, w, len, m, &acc);
         } else {
-          accumulate<false, false>(omega, rotvecs, angles, samples.data() + first, w, len, m, &acc);
+          accumulate_chunk<false, false>(f, omega, rotvecs, angles, samples.data() + first, w, len, m, &acc);
         }
       }
       return acc.sums();
@@ -167,14 +376,12 @@ void MSumsConsumer::consume(std::size_t first, std::size_t n, const double* rotv
   const double* w = in_.unit_weights ? nullptr : in_.scaled_weights.data() + first;
   const Eigen::Quaterniond* q = in_.samples().data() + first;
   with_omega(f_, [&](const auto& omega) {
-    return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
-      if (hessian_) {
-        accumulate<true, true>(omega, rotvecs, angles, q, w, n, mean_coeffs_, &acc_);
-      } else {
-        accumulate<false, true>(omega, rotvecs, angles, q, w, n, mean_coeffs_, &acc_);
-      }
-      return 0;
-    });
+    if (hessian_) {
+      accumulate_chunk<true, true>(f_, omega, rotvecs, angles, q, w, n, mean_coeffs_, &acc_);
+    } else {
+      accumulate_chunk<false, true>(f_, omega, rotvecs, angles, q, w, n, mean_coeffs_, &acc_);
+    }
+    return 0;
   });
 }
 

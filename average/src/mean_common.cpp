@@ -600,6 +600,41 @@ void PassResiduals::for_each_top(std::size_t k, const std::vector<bool>* include
   }
 }
 
+void PassResiduals::for_each_upto(double hi, const std::function<void(std::size_t, double)>& f) const {
+  const std::size_t n = in_.samples().size();
+  if (!bins_) {
+    if (!values_) return;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (in_.weight(i) != 0 && values_[i] <= hi) f(i, values_[i]);
+    }
+    return;
+  }
+  const std::size_t top = median_bin(hi);  // theta <= hi implies bin(theta) <= bin(hi)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (bins_[i] <= top && in_.weight(i) != 0) f(i, pass_residual(m_conj_, in_.samples()[i]));
+  }
+}
+
+std::size_t PassResiduals::smallest(double* theta) const {
+  const std::size_t n = in_.samples().size();
+  std::size_t lowest = kMedianBins;
+  if (bins_) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (in_.weight(i) != 0) lowest = std::min<std::size_t>(lowest, bins_[i]);
+    }
+  }
+  std::size_t best = PassSummary::npos;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in_.weight(i) == 0 || (bins_ && bins_[i] != lowest) || (!bins_ && !values_)) continue;
+    const double r = at(i);
+    if (best == PassSummary::npos || r < *theta) {
+      best = i;
+      *theta = r;
+    }
+  }
+  return best;
+}
+
 void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanResult* out, PassSummary* summary,
                      ResidualChunkConsumer* consumer) {
   const std::size_t n = in.samples().size();

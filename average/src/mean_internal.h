@@ -158,6 +158,12 @@ class PassResiduals {
   /// holds every sample tied in residual with the k-th.
   void for_each_top(std::size_t k, const std::vector<bool>* include,
                     const std::function<void(std::size_t, double)>& f) const;
+  /// Calls f(i, theta_i), in index order, for a superset of the samples of
+  /// positive weight with theta_i <= hi (none is left out).
+  void for_each_upto(double hi, const std::function<void(std::size_t, double)>& f) const;
+  /// The first sample of positive weight with the smallest residual (npos
+  /// when none) and that residual.
+  std::size_t smallest(double* theta) const;
 
  private:
   const Prepared& in_;

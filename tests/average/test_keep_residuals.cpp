@@ -45,6 +45,10 @@ std::vector<DataSet> data_sets() {
     two.samples.push_back(rotkit::perturb_gaussian(i % 3 == 0 ? other : center, 0.05, rng));
   }
   out.push_back(two);
+  // Uniform: no mean is unique (the L1 median's majority-sample check runs).
+  DataSet uniform{"uniform", {}, {}};
+  for (std::size_t i = 0; i < kN; ++i) uniform.samples.push_back(rotkit::uniform_rotation<double>(rng));
+  out.push_back(uniform);
   return out;
 }
 
