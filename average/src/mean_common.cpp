@@ -869,25 +869,51 @@ class RobustFinishSums : public ResidualChunkConsumer {
   void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) override {
     m_.consume(first, n, rotvecs, angles);
     if (keep_weights_) robust_weights_into(angles, n, loss_, out_->robust_weights.data() + first);
-    for (std::size_t k = 0; k < n; ++k) {
-      if (angles[k] > threshold_) {
-        out_->outlier_flags[first + k] = true;
-        if (keep_indices_) out_->outlier_indices.push_back(first + k);
+    // Flags in 64-bit words first (no branch on the sample's side of the
+    // threshold: half the readings may be on either), then written out a
+    // word at a time, where the word is not all inliers.
+    std::vector<bool>& flags = out_->outlier_flags;
+    for (std::size_t base = 0; base < n; base += 64) {
+      const std::size_t len = std::min<std::size_t>(64, n - base);
+      std::uint64_t word = 0;
+      for (std::size_t j = 0; j < len; ++j) word |= std::uint64_t(angles[base + j] > threshold_) << j;
+      for (std::size_t j = 0; word != 0 && j < len; ++j, word >>= 1) {
+        if (word & 1) {
+          flags[first + base + j] = true;
+          if (keep_indices_) out_->outlier_indices.push_back(first + base + j);
+        }
       }
     }
+    // The inliers' sums with a 0/1 factor per sample, no branch; the farthest
+    // inlier looked up only in a chunk whose largest inlier residual is new.
+    const double* const scaled = in_.unit_weights ? nullptr : in_.scaled_weights.data() + first;
+    double a_xx = 0, a_xy = 0, a_xz = 0, a_yy = 0, a_yz = 0, a_zz = 0, a_sq = 0, a_w = 0, a_max = -1;
+    std::size_t a_count = 0;
     for (std::size_t k = 0; k < n; ++k) {
       const double r = angles[k];
-      const double w = in_.weight(first + k);
-      if (r > threshold_ || w == 0) continue;
+      const double w0 = scaled ? scaled[k] : 1.0;
+      const bool inlier = (r <= threshold_) & (w0 != 0);
+      const double w = inlier ? w0 : 0.0;
       const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
       const double wx = w * ex, wy = w * ey, wz = w * ez;
-      xx += wx * ex; xy += wx * ey; xz += wx * ez; yy += wy * ey; yz += wy * ez; zz += wz * ez;
-      sum_sq += w * r * r;
-      weight += w;
-      ++count;
-      if (r > radius) {
-        radius = r;
-        farthest = first + k;
+      a_xx += wx * ex; a_xy += wx * ey; a_xz += wx * ez; a_yy += wy * ey; a_yz += wy * ez; a_zz += wz * ez;
+      a_sq += w * r * r;
+      a_w += w;
+      a_count += inlier;
+      a_max = std::max(a_max, inlier ? r : -1.0);
+    }
+    xx += a_xx; xy += a_xy; xz += a_xz; yy += a_yy; yz += a_yz; zz += a_zz;
+    sum_sq += a_sq;
+    weight += a_w;
+    count += a_count;
+    if (a_max > radius) {
+      for (std::size_t k = 0; k < n; ++k) {
+        const double w0 = scaled ? scaled[k] : 1.0;
+        if (angles[k] == a_max && w0 != 0) {
+          radius = a_max;
+          farthest = first + k;
+          break;
+        }
       }
     }
   }
