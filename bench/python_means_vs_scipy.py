@@ -9,8 +9,10 @@ on uniformly random readings: ns per sample of rotkit.mean(q, method, ...)
 with all statistics, of the same with rotation_only where offered, of the
 streaming accumulator's add + result, and of scipy's Rotation.mean (the
 chordal L2 mean, scipy 1.10) on the same (N, 4) float64 array (scipy's
-x, y, z, w order; rotkit is given order="xyzw", read in place). Best of 5
-calls each (warm: the arrays exist, the first call is not timed). On
+x, y, z, w order; rotkit is given order="xyzw", read in place). Warm (the
+arrays exist, the first call is not timed); for each method its calls and
+scipy's alternate (7 rounds), and the ratio is of the two fastest, so that
+the other processes of a loaded machine slow both alike. On
 N >= 16384 the L1 median and the robust means iterate on an 8192-sample
 subsample and finish with Newton steps over every sample (about 4 full
 passes when Newton applies; IRLS over every sample where it does not, e.g.
@@ -27,14 +29,17 @@ from scipy.spatial.transform import Rotation
 import rotkit
 
 
-def best(fn, repeats=5):
-    fn()
-    times = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
+def best_alternating(fns, rounds=7):
+    """The fastest of `rounds` calls of each of fns, called in turn."""
+    for fn in fns:
         fn()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+    times = [[] for _ in fns]
+    for _ in range(rounds):
+        for fn, t in zip(fns, times):
+            t0 = time.perf_counter()
+            fn()
+            t.append(time.perf_counter() - t0)
+    return [min(t) for t in times]
 
 
 def readings(n, clustered, rng):
@@ -54,20 +59,19 @@ def main():
     print(f"rotkit means (Python) vs scipy {Rotation.__module__.split('.')[0]} Rotation.mean, N = {n}, ns per sample")
     for label, clustered in (("clustered 10 deg", True), ("uniform", False)):
         q = readings(n, clustered, rng)
-        scipy_ns = best(lambda: Rotation.from_quat(q).mean()) / n * 1e9
-        print(f"\n=== {label} readings ===   scipy Rotation.from_quat(q).mean(): {scipy_ns:.1f} ns")
-        print(f"  {'method':<16}{'all stats':>12}{'rotation only':>15}{'scipy/rotkit':>14}")
+        scipy_call = lambda: Rotation.from_quat(q).mean()  # noqa: E731
+        print(f"\n=== {label} readings ===   ns per sample; scipy Rotation.from_quat(q).mean() timed beside each")
+        print(f"  {'method':<16}{'all stats':>12}{'rotation only':>15}{'scipy':>9}{'scipy/rotkit':>14}")
         for name in methods:
-            full = best(lambda: rotkit.mean(q, method=name, order="xyzw", allow_degenerate=True), repeats=3) / n * 1e9
-            try:
-                alone = best(lambda: rotkit.mean(q, method=name, order="xyzw", allow_degenerate=True,
-                                                 rotation_only=True), repeats=3) / n * 1e9
-                alone_text = f"{alone:15.1f}"
-            except TypeError:
-                alone, alone_text = None, f"{'-':>15}"
-            print(f"  {name:<16}{full:12.1f}{alone_text}{scipy_ns / full:14.2f}")
-        acc = best(lambda: _accumulate(q)) / n * 1e9
-        print(f"  {'accumulator':<16}{acc:12.1f}{'-':>15}{scipy_ns / acc:14.2f}   (QuaternionEigenAccumulator add + result)")
+            full, alone, scipy_s = best_alternating([
+                lambda: rotkit.mean(q, method=name, order="xyzw", allow_degenerate=True),
+                lambda: rotkit.mean(q, method=name, order="xyzw", allow_degenerate=True, rotation_only=True),
+                scipy_call])
+            full, alone, scipy_ns = full / n * 1e9, alone / n * 1e9, scipy_s / n * 1e9
+            print(f"  {name:<16}{full:12.1f}{alone:15.1f}{scipy_ns:9.1f}{scipy_ns / full:14.2f}")
+        acc, scipy_s = best_alternating([lambda: _accumulate(q), scipy_call])
+        print(f"  {'accumulator':<16}{acc / n * 1e9:12.1f}{'-':>15}{scipy_s / n * 1e9:9.1f}{scipy_s / acc:14.2f}"
+              "   (QuaternionEigenAccumulator add + result)")
 
 
 def _accumulate(q):

@@ -189,6 +189,25 @@ struct LaneSums {
   __m256d bxx, bxy, bxz, byy, byz, bzz;
 };
 
+// e_0 .. e_3 from 12 consecutive doubles (x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3):
+// loads, blends and lane permutations (a gather costs several times more).
+ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void rotvec_lanes(const double* e, __m256d* ex, __m256d* ey,
+                                                                 __m256d* ez) {
+  const __m256d a = _mm256_loadu_pd(e), b = _mm256_loadu_pd(e + 4), c = _mm256_loadu_pd(e + 8);
+  *ex = _mm256_permute4x64_pd(_mm256_blend_pd(_mm256_blend_pd(a, b, 0x4), c, 0x2), 0x6C);  // a0 a3 b2 c1
+  *ey = _mm256_permute4x64_pd(_mm256_blend_pd(_mm256_blend_pd(a, b, 0x9), c, 0x4), 0xB1);  // a1 b0 b3 c2
+  *ez = _mm256_permute4x64_pd(_mm256_blend_pd(_mm256_blend_pd(a, b, 0x2), c, 0x9), 0xC6);  // a2 b1 c0 c3
+}
+
+// (m . q_0, .., m . q_3) for 4 consecutive quaternions (products, then
+// horizontal sums of pairs).
+ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE __m256d dot_lanes(const double* q, __m256d m) {
+  const __m256d p0 = _mm256_mul_pd(_mm256_loadu_pd(q), m), p1 = _mm256_mul_pd(_mm256_loadu_pd(q + 4), m);
+  const __m256d p2 = _mm256_mul_pd(_mm256_loadu_pd(q + 8), m), p3 = _mm256_mul_pd(_mm256_loadu_pd(q + 12), m);
+  const __m256d h01 = _mm256_hadd_pd(p0, p1), h23 = _mm256_hadd_pd(p2, p3);
+  return _mm256_add_pd(_mm256_permute2f128_pd(h01, h23, 0x20), _mm256_permute2f128_pd(h01, h23, 0x31));
+}
+
 ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE double lane_sum(__m256d v) {
   alignas(32) double l[4];
   _mm256_store_pd(l, v);
@@ -206,16 +225,13 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void accumulate_avx2(double scale, const double* rot
   const double c2 = scale * scale;
   const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5);
   const __m256d coincident = _mm256_set1_pd(kCoincidentRad), small = _mm256_set1_pd(0.02);
-  const __m256i e_index = _mm256_set_epi64x(9, 6, 3, 0), q_index = _mm256_set_epi64x(12, 8, 4, 0);
-  const __m256d mx = _mm256_set1_pd(m[0]), my = _mm256_set1_pd(m[1]), mz = _mm256_set1_pd(m[2]),
-                mw = _mm256_set1_pd(m[3]);
+  const __m256d mq = _mm256_setr_pd(m[0], m[1], m[2], m[3]);
   const __m256d abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
   LaneSums a{};
   for (std::size_t k = 0; k < len4; k += 4) {
     const __m256d r = _mm256_loadu_pd(angles + k);
-    const __m256d ex = _mm256_i64gather_pd(rotvecs + 3 * k, e_index, 8);
-    const __m256d ey = _mm256_i64gather_pd(rotvecs + 3 * k + 1, e_index, 8);
-    const __m256d ez = _mm256_i64gather_pd(rotvecs + 3 * k + 2, e_index, 8);
+    __m256d ex, ey, ez;
+    rotvec_lanes(rotvecs + 3 * k, &ex, &ey, &ez);
     __m256d wk = w ? _mm256_loadu_pd(w + k) : one;
     const __m256d apart = _mm256_cmp_pd(r, coincident, _CMP_GE_OQ);  // theta >= kCoincidentRad
     // 1 / theta where theta >= kCoincidentRad, 0 below (no inf, no NaN).
@@ -237,12 +253,7 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void accumulate_avx2(double scale, const double* rot
     const __m256d yy = _mm256_mul_pd(ey, ey), yz = _mm256_mul_pd(ey, ez), zz = _mm256_mul_pd(ez, ez);
     if constexpr (kHessian) {
       // c = |m . q| = cos(theta / 2); (theta/2) cot(theta/2) as half_angle_cot.
-      const double* qc = q->coeffs().data() + 4 * k;
-      __m256d c = _mm256_mul_pd(mx, _mm256_i64gather_pd(qc, q_index, 8));
-      c = _mm256_fmadd_pd(my, _mm256_i64gather_pd(qc + 1, q_index, 8), c);
-      c = _mm256_fmadd_pd(mz, _mm256_i64gather_pd(qc + 2, q_index, 8), c);
-      c = _mm256_fmadd_pd(mw, _mm256_i64gather_pd(qc + 3, q_index, 8), c);
-      c = _mm256_and_pd(c, abs_mask);
+      const __m256d c = _mm256_and_pd(dot_lanes(q->coeffs().data() + 4 * k, mq), abs_mask);
       const __m256d t2 = _mm256_mul_pd(r, r);
       __m256d series = _mm256_fmadd_pd(t2, _mm256_set1_pd(1.0 / 30240.0), _mm256_set1_pd(1.0 / 720.0));
       series = _mm256_fmadd_pd(t2, series, _mm256_set1_pd(1.0 / 12.0));

@@ -877,6 +877,14 @@ class RobustFinishSums : public ResidualChunkConsumer {
       const std::size_t len = std::min<std::size_t>(64, n - base);
       std::uint64_t word = 0;
       for (std::size_t j = 0; j < len; ++j) word |= std::uint64_t(angles[base + j] > threshold_) << j;
+      if (len == 64 && word == ~std::uint64_t(0)) {  // all outliers (readings far beyond the scale)
+        std::fill(flags.begin() + static_cast<std::ptrdiff_t>(first + base),
+                  flags.begin() + static_cast<std::ptrdiff_t>(first + base + 64), true);
+        if (keep_indices_) {
+          for (std::size_t j = 0; j < 64; ++j) out_->outlier_indices.push_back(first + base + j);
+        }
+        continue;
+      }
       for (std::size_t j = 0; word != 0 && j < len; ++j, word >>= 1) {
         if (word & 1) {
           flags[first + base + j] = true;

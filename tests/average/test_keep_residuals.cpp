@@ -12,6 +12,7 @@
 
 #include "average_test_util.h"
 #include "rotkit/average/rows.h"
+#include "rotkit/core/detail/simd_dispatch.h"
 
 namespace keep_residuals_test {
 
@@ -129,6 +130,35 @@ TEST(KeepResiduals, ResidualAnglesOfRowsGiveBackTheResiduals) {
     for (std::size_t i = 0; i < n; ++i) {
       EXPECT_NEAR(approx[i], reference.residuals_rad[i], 1e-14) << i;
       EXPECT_NEAR(exact[i], reference.residuals_rad[i], 1e-14) << i;
+    }
+  }
+}
+
+// The M-estimator sums run 4 lanes at a time (AVX2 + FMA) where the CPU has
+// it, the scalar loop otherwise: the L1 median and every robust loss, with
+// and without weights, must give the same estimate and sandwich covariance
+// on both paths, to rounding.
+TEST(MEstimatorLanes, EveryPathGivesTheSameEstimateAndCovariance) {
+  const std::vector<rotkit::simd::Path> paths = rotkit::simd::available_paths();
+  if (paths.size() < 2) GTEST_SKIP() << "only the scalar path runs here";
+  std::vector<DataSet> sets = data_sets();
+  sets.resize(2);  // clustered, weighted with zeros
+  for (const DataSet& d : sets) {
+    for (const avg::MeanMethod& method : avg::mean_methods()) {
+      if (method.uses_ceres || !(method.robust() || std::string(method.name) == "l1")) continue;
+      avg::MeanMethodOptions options;
+      if (method.robust()) options.loss.kind = method.loss;
+      options.loss.scale = 0.15;  // about the spread: a mix of every region of the loss
+      std::vector<MeanResult> results;
+      for (const rotkit::simd::Path path : paths) {
+        rotkit::simd::ScopedPath scoped(path);
+        results.push_back(method.run(d.samples, d.weights, options));
+      }
+      const std::string what = d.name + ", " + method.name;
+      EXPECT_LT(rotkit::geodesic_distance(results[0].rotation, results[1].rotation), 1e-12) << what;
+      const double scale = results[0].mean_covariance.cwiseAbs().maxCoeff();
+      EXPECT_LT((results[0].mean_covariance - results[1].mean_covariance).cwiseAbs().maxCoeff(), 1e-9 * scale) << what;
+      EXPECT_EQ(results[0].converged, results[1].converged) << what;
     }
   }
 }
