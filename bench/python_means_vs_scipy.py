@@ -11,8 +11,10 @@ streaming accumulator's add + result, and of scipy's Rotation.mean (the
 chordal L2 mean, scipy 1.10) on the same (N, 4) float64 array (scipy's
 x, y, z, w order; rotkit is given order="xyzw", read in place). Warm (the
 arrays exist, the first call is not timed); for each method its calls and
-scipy's alternate (7 rounds), and the ratio is of the two fastest, so that
-the other processes of a loaded machine slow both alike. On
+scipy's alternate (7 rounds), and the ratio is of the two fastest. Times
+are the process's CPU time (time.process_time: both are single-threaded
+calls), so that other processes on a loaded machine do not count, and
+interleaving lets cache and memory contention slow both alike. On
 N >= 16384 the L1 median and the robust means iterate on an 8192-sample
 subsample and finish with Newton steps over every sample (about 4 full
 passes when Newton applies; IRLS over every sample where it does not, e.g.
@@ -36,9 +38,9 @@ def best_alternating(fns, rounds=7):
     times = [[] for _ in fns]
     for _ in range(rounds):
         for fn, t in zip(fns, times):
-            t0 = time.perf_counter()
+            t0 = time.process_time()
             fn()
-            t.append(time.perf_counter() - t0)
+            t.append(time.process_time() - t0)
     return [min(t) for t in times]
 
 

@@ -10,9 +10,7 @@
 #include "rotkit/core/detail/loss_slope.h"
 #include "rotkit/core/detail/residual_kernels.h"
 
-#if ROTKIT_SIMD_HAVE_AVX2_FMA
-#include <immintrin.h>
-#endif
+#include "simd_lanes.h"
 
 namespace rotkit {
 namespace average {
@@ -189,30 +187,6 @@ struct LaneSums {
   __m256d bxx, bxy, bxz, byy, byz, bzz;
 };
 
-// e_0 .. e_3 from 12 consecutive doubles (x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3):
-// loads, blends and lane permutations (a gather costs several times more).
-ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void rotvec_lanes(const double* e, __m256d* ex, __m256d* ey,
-                                                                 __m256d* ez) {
-  const __m256d a = _mm256_loadu_pd(e), b = _mm256_loadu_pd(e + 4), c = _mm256_loadu_pd(e + 8);
-  *ex = _mm256_permute4x64_pd(_mm256_blend_pd(_mm256_blend_pd(a, b, 0x4), c, 0x2), 0x6C);  // a0 a3 b2 c1
-  *ey = _mm256_permute4x64_pd(_mm256_blend_pd(_mm256_blend_pd(a, b, 0x9), c, 0x4), 0xB1);  // a1 b0 b3 c2
-  *ez = _mm256_permute4x64_pd(_mm256_blend_pd(_mm256_blend_pd(a, b, 0x2), c, 0x9), 0xC6);  // a2 b1 c0 c3
-}
-
-// (m . q_0, .., m . q_3) for 4 consecutive quaternions (products, then
-// horizontal sums of pairs).
-ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE __m256d dot_lanes(const double* q, __m256d m) {
-  const __m256d p0 = _mm256_mul_pd(_mm256_loadu_pd(q), m), p1 = _mm256_mul_pd(_mm256_loadu_pd(q + 4), m);
-  const __m256d p2 = _mm256_mul_pd(_mm256_loadu_pd(q + 8), m), p3 = _mm256_mul_pd(_mm256_loadu_pd(q + 12), m);
-  const __m256d h01 = _mm256_hadd_pd(p0, p1), h23 = _mm256_hadd_pd(p2, p3);
-  return _mm256_add_pd(_mm256_permute2f128_pd(h01, h23, 0x20), _mm256_permute2f128_pd(h01, h23, 0x31));
-}
-
-ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE double lane_sum(__m256d v) {
-  alignas(32) double l[4];
-  _mm256_store_pd(l, v);
-  return (l[0] + l[1]) + (l[2] + l[3]);
-}
 
 // The sums of accumulate<kHessian, kSandwich> over samples [0, len4) of the
 // chunk (len4 a multiple of 4), added to *acc. `l1`: f = theta (Weiszfeld's

@@ -12,6 +12,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "m_estimator.h"
+#include "simd_lanes.h"
 #include "mean_internal.h"
 #include "rotkit/core/detail/loss_slope.h"
 #include "rotkit/core/detail/residual_kernels.h"
@@ -635,6 +636,50 @@ std::size_t PassResiduals::smallest(double* theta) const {
   return best;
 }
 
+namespace {
+
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+// fill_statistics' sums over samples [0, len4) of a chunk (len4 a multiple
+// of 4), 4 at a time: sum w e e^T (6), sum w |e|^2 and the max of theta over
+// w > 0 (theta already clamped). w null: all 1.
+struct ScatterSums {
+  double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0, sq = 0, max = 0;
+};
+ROTKIT_SIMD_TARGET_AVX2_FMA void scatter_lanes_avx2(const double* rotvecs, const double* theta, const double* w,
+                                                    std::size_t len4, ScatterSums* out) {
+  __m256d xx = _mm256_setzero_pd(), xy = xx, xz = xx, yy = xx, yz = xx, zz = xx, sq = xx, mx = xx;
+  for (std::size_t k = 0; k < len4; k += 4) {
+    __m256d ex, ey, ez;
+    rotvec_lanes(rotvecs + 3 * k, &ex, &ey, &ez);
+    const __m256d r = _mm256_loadu_pd(theta + k);
+    __m256d wx = ex, wy = ey, wz = ez, rm = r;
+    if (w) {
+      const __m256d wk = _mm256_loadu_pd(w + k);
+      wx = _mm256_mul_pd(wk, ex);
+      wy = _mm256_mul_pd(wk, ey);
+      wz = _mm256_mul_pd(wk, ez);
+      rm = _mm256_and_pd(r, _mm256_cmp_pd(wk, _mm256_setzero_pd(), _CMP_GT_OQ));
+    }
+    xx = _mm256_fmadd_pd(wx, ex, xx);
+    xy = _mm256_fmadd_pd(wx, ey, xy);
+    xz = _mm256_fmadd_pd(wx, ez, xz);
+    yy = _mm256_fmadd_pd(wy, ey, yy);
+    yz = _mm256_fmadd_pd(wy, ez, yz);
+    zz = _mm256_fmadd_pd(wz, ez, zz);
+    sq = _mm256_add_pd(sq, _mm256_fmadd_pd(wx, ex, _mm256_fmadd_pd(wy, ey, _mm256_mul_pd(wz, ez))));
+    mx = _mm256_max_pd(mx, rm);
+  }
+  out->xx = lane_sum(xx); out->xy = lane_sum(xy); out->xz = lane_sum(xz);
+  out->yy = lane_sum(yy); out->yz = lane_sum(yz); out->zz = lane_sum(zz);
+  out->sq = lane_sum(sq);
+  alignas(32) double m[4];
+  _mm256_store_pd(m, mx);
+  out->max = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+}
+#endif
+
+}  // namespace
+
 void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanResult* out, PassSummary* summary,
                      ResidualChunkConsumer* consumer) {
   const std::size_t n = in.samples().size();
@@ -672,8 +717,10 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   // loads, no zero-weight test): no index is tracked here (the farthest
   // sample is looked up afterwards in residuals_rad, and only when the ball
   // needs it), so the loop carries only sums and a max.
+  // `lanes`: samples [0, lanes) of the chunk have their sums from the
+  // 4-lane loop (AVX2 + FMA); this loop then clamps, bins and counts them only.
   auto accumulate = [&](auto unit_weights, std::size_t first, std::size_t len, const double* rotvecs,
-                        double* theta) ROTKIT_SIMD_LAMBDA_INLINE {
+                        double* theta, std::size_t lanes) ROTKIT_SIMD_LAMBDA_INLINE {
     // Local copies of the sums: the captured ones could alias theta[] (the
     // stores below), which would keep them in memory through the loop.
     double a_xx = 0, a_xy = 0, a_xz = 0, a_yy = 0, a_yz = 0, a_zz = 0, a_sq = 0, a_max = max_r;
@@ -692,12 +739,14 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
         if (w == 0) continue;
         a_equal = a_equal && w == 1.0;
       }
-      const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
-      const double wx = w * ex, wy = w * ey, wz = w * ez;
-      a_xx += wx * ex; a_xy += wx * ey; a_xz += wx * ez;
-      a_yy += wy * ey; a_yz += wy * ez; a_zz += wz * ez;
-      a_sq += w * (ex * ex + ey * ey + ez * ez);
-      a_max = std::max(a_max, r);
+      if (k >= lanes) {
+        const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
+        const double wx = w * ex, wy = w * ey, wz = w * ez;
+        a_xx += wx * ex; a_xy += wx * ey; a_xz += wx * ez;
+        a_yy += wy * ey; a_yz += wy * ez; a_zz += wz * ez;
+        a_sq += w * (ex * ex + ey * ey + ez * ez);
+        a_max = std::max(a_max, r);
+      }
       if (bin_count) {
         const std::size_t b = median_bin(r);
         ++bin_count[b];
@@ -718,11 +767,25 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
       // core's batched kernel: e_i and theta_i = |e_i| for the chunk.
       double* const theta = stored ? stored + first : chunk_theta;
       rotkit::detail::residual_rotvecs(m_conj, samples.data() + first, len, rotvecs, theta);
+      std::size_t lanes = 0;
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+      if (simd::use_avx2_fma()) lanes = len - len % 4;
+#endif
       if (in.unit_weights) {
-        accumulate(std::true_type{}, first, len, rotvecs, theta);
+        accumulate(std::true_type{}, first, len, rotvecs, theta, lanes);
       } else {
-        accumulate(std::false_type{}, first, len, rotvecs, theta);
+        accumulate(std::false_type{}, first, len, rotvecs, theta, lanes);
       }
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+      if (lanes > 0) {
+        ScatterSums sums;
+        scatter_lanes_avx2(rotvecs, theta, in.unit_weights ? nullptr : in.scaled_weights.data() + first, lanes,
+                           &sums);
+        s_xx += sums.xx; s_xy += sums.xy; s_xz += sums.xz; s_yy += sums.yy; s_yz += sums.yz; s_zz += sums.zz;
+        sum_sq += sums.sq;
+        max_r = std::max(max_r, sums.max);
+      }
+#endif
       if (consumer) consumer->consume(first, len, rotvecs, theta);
     }
   });

@@ -134,10 +134,10 @@ TEST(KeepResiduals, ResidualAnglesOfRowsGiveBackTheResiduals) {
   }
 }
 
-// The M-estimator sums run 4 lanes at a time (AVX2 + FMA) where the CPU has
-// it, the scalar loop otherwise: the L1 median and every robust loss, with
-// and without weights, must give the same estimate and sandwich covariance
-// on both paths, to rounding.
+// The M-estimator sums and the statistics pass's sums run 4 lanes at a time
+// (AVX2 + FMA) where the CPU has it, the scalar loops otherwise: every mean,
+// with and without weights, must give the same estimate, statistics and
+// covariance on both paths, to rounding.
 TEST(MEstimatorLanes, EveryPathGivesTheSameEstimateAndCovariance) {
   const std::vector<rotkit::simd::Path> paths = rotkit::simd::available_paths();
   if (paths.size() < 2) GTEST_SKIP() << "only the scalar path runs here";
@@ -145,7 +145,7 @@ TEST(MEstimatorLanes, EveryPathGivesTheSameEstimateAndCovariance) {
   sets.resize(2);  // clustered, weighted with zeros
   for (const DataSet& d : sets) {
     for (const avg::MeanMethod& method : avg::mean_methods()) {
-      if (method.uses_ceres || !(method.robust() || std::string(method.name) == "l1")) continue;
+      if (method.uses_ceres) continue;
       avg::MeanMethodOptions options;
       if (method.robust()) options.loss.kind = method.loss;
       options.loss.scale = 0.15;  // about the spread: a mix of every region of the loss
@@ -159,6 +159,11 @@ TEST(MEstimatorLanes, EveryPathGivesTheSameEstimateAndCovariance) {
       const double scale = results[0].mean_covariance.cwiseAbs().maxCoeff();
       EXPECT_LT((results[0].mean_covariance - results[1].mean_covariance).cwiseAbs().maxCoeff(), 1e-9 * scale) << what;
       EXPECT_EQ(results[0].converged, results[1].converged) << what;
+      // The statistics pass's sums (4 lanes with AVX2) and the exact median.
+      EXPECT_NEAR(results[0].rms_residual_rad, results[1].rms_residual_rad, 1e-13) << what;
+      EXPECT_NEAR(results[0].median_residual_rad, results[1].median_residual_rad, 1e-13) << what;
+      EXPECT_NEAR(results[0].max_residual_rad, results[1].max_residual_rad, 1e-13) << what;
+      EXPECT_LT((results[0].scatter_covariance - results[1].scatter_covariance).cwiseAbs().maxCoeff(), 1e-14) << what;
     }
   }
 }
