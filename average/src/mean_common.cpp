@@ -676,6 +676,47 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void scatter_lanes_avx2(const double* rotvecs, const
   _mm256_store_pd(m, mx);
   out->max = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
 }
+
+// RobustFinishSums' inlier sums over samples [0, len4) of a chunk, 4 at a
+// time: the samples of positive weight with theta <= threshold, their
+// sum w e e^T (6), sum w theta^2, sum w, count and largest theta.
+struct InlierSums {
+  double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0, sq = 0, weight = 0, max = -1;
+  std::size_t count = 0;
+};
+ROTKIT_SIMD_TARGET_AVX2_FMA void inlier_lanes_avx2(const double* rotvecs, const double* theta, const double* w,
+                                                   std::size_t len4, double threshold, InlierSums* out) {
+  const __m256d zero = _mm256_setzero_pd(), thr = _mm256_set1_pd(threshold), one = _mm256_set1_pd(1.0);
+  __m256d xx = zero, xy = zero, xz = zero, yy = zero, yz = zero, zz = zero, sq = zero, ws = zero, cnt = zero;
+  __m256d mx = _mm256_set1_pd(-1.0);
+  for (std::size_t k = 0; k < len4; k += 4) {
+    __m256d ex, ey, ez;
+    rotvec_lanes(rotvecs + 3 * k, &ex, &ey, &ez);
+    const __m256d r = _mm256_loadu_pd(theta + k);
+    const __m256d w0 = w ? _mm256_loadu_pd(w + k) : one;
+    const __m256d inlier = _mm256_and_pd(_mm256_cmp_pd(r, thr, _CMP_LE_OQ), _mm256_cmp_pd(w0, zero, _CMP_NEQ_OQ));
+    const __m256d wk = _mm256_and_pd(w0, inlier);
+    const __m256d wx = _mm256_mul_pd(wk, ex), wy = _mm256_mul_pd(wk, ey), wz = _mm256_mul_pd(wk, ez);
+    xx = _mm256_fmadd_pd(wx, ex, xx);
+    xy = _mm256_fmadd_pd(wx, ey, xy);
+    xz = _mm256_fmadd_pd(wx, ez, xz);
+    yy = _mm256_fmadd_pd(wy, ey, yy);
+    yz = _mm256_fmadd_pd(wy, ez, yz);
+    zz = _mm256_fmadd_pd(wz, ez, zz);
+    sq = _mm256_fmadd_pd(_mm256_mul_pd(wk, r), r, sq);
+    ws = _mm256_add_pd(ws, wk);
+    cnt = _mm256_add_pd(cnt, _mm256_and_pd(one, inlier));
+    mx = _mm256_max_pd(mx, _mm256_blendv_pd(_mm256_set1_pd(-1.0), r, inlier));
+  }
+  out->xx = lane_sum(xx); out->xy = lane_sum(xy); out->xz = lane_sum(xz);
+  out->yy = lane_sum(yy); out->yz = lane_sum(yz); out->zz = lane_sum(zz);
+  out->sq = lane_sum(sq);
+  out->weight = lane_sum(ws);
+  out->count = static_cast<std::size_t>(lane_sum(cnt));  // exact: at most 256 per chunk
+  alignas(32) double m[4];
+  _mm256_store_pd(m, mx);
+  out->max = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+}
 #endif
 
 }  // namespace
@@ -909,6 +950,20 @@ void not_unique(UniquenessDiagnosis* u, const std::string& why) {
 
 std::string percent(double fraction) { return format_number(std::round(1000.0 * fraction) / 10.0) + "%"; }
 
+// Index of the lowest set bit of a non-zero word.
+inline int lowest_set_bit(std::uint64_t word) {
+#if defined(__GNUC__) || defined(__clang__)
+  return __builtin_ctzll(word);
+#else
+  int j = 0;
+  while (!(word & 1)) {
+    word >>= 1;
+    ++j;
+  }
+  return j;
+#endif
+}
+
 // What finish_robust needs from the statistics pass besides the M-estimator
 // sums: the statistics over the inliers (residual <= threshold, positive
 // weight), so that no pass of its own is made for them.
@@ -948,11 +1003,11 @@ class RobustFinishSums : public ResidualChunkConsumer {
         }
         continue;
       }
-      for (std::size_t j = 0; word != 0 && j < len; ++j, word >>= 1) {
-        if (word & 1) {
-          flags[first + base + j] = true;
-          if (keep_indices_) out_->outlier_indices.push_back(first + base + j);
-        }
+      // One iteration per set bit, lowest first (no branch on each bit).
+      for (; word != 0; word &= word - 1) {
+        const std::size_t j = first + base + static_cast<std::size_t>(lowest_set_bit(word));
+        flags[j] = true;
+        if (keep_indices_) out_->outlier_indices.push_back(j);
       }
     }
     // The inliers' sums with a 0/1 factor per sample, no branch; the farthest
@@ -960,7 +1015,22 @@ class RobustFinishSums : public ResidualChunkConsumer {
     const double* const scaled = in_.unit_weights ? nullptr : in_.scaled_weights.data() + first;
     double a_xx = 0, a_xy = 0, a_xz = 0, a_yy = 0, a_yz = 0, a_zz = 0, a_sq = 0, a_w = 0, a_max = -1;
     std::size_t a_count = 0;
-    for (std::size_t k = 0; k < n; ++k) {
+    std::size_t lanes = 0;
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+    if (simd::use_avx2_fma()) {
+      lanes = n - n % 4;
+      if (lanes > 0) {
+        InlierSums l;
+        inlier_lanes_avx2(rotvecs, angles, scaled, lanes, threshold_, &l);
+        a_xx = l.xx; a_xy = l.xy; a_xz = l.xz; a_yy = l.yy; a_yz = l.yz; a_zz = l.zz;
+        a_sq = l.sq;
+        a_w = l.weight;
+        a_count = l.count;
+        a_max = l.max;
+      }
+    }
+#endif
+    for (std::size_t k = lanes; k < n; ++k) {
       const double r = angles[k];
       const double w0 = scaled ? scaled[k] : 1.0;
       const bool inlier = (r <= threshold_) & (w0 != 0);

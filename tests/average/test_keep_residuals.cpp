@@ -164,6 +164,17 @@ TEST(MEstimatorLanes, EveryPathGivesTheSameEstimateAndCovariance) {
       EXPECT_NEAR(results[0].median_residual_rad, results[1].median_residual_rad, 1e-13) << what;
       EXPECT_NEAR(results[0].max_residual_rad, results[1].max_residual_rad, 1e-13) << what;
       EXPECT_LT((results[0].scatter_covariance - results[1].scatter_covariance).cwiseAbs().maxCoeff(), 1e-14) << what;
+      EXPECT_EQ(results[0].inlier_count, results[1].inlier_count) << what;
+      EXPECT_EQ(results[0].outlier_flags, results[1].outlier_flags) << what;
+      if (method.robust()) {
+        EXPECT_NEAR(results[0].inlier_rms_residual_rad, results[1].inlier_rms_residual_rad, 1e-13) << what;
+        EXPECT_NEAR(results[0].inlier_max_residual_rad, results[1].inlier_max_residual_rad, 1e-13) << what;
+        EXPECT_LT((results[0].inlier_scatter_covariance - results[1].inlier_scatter_covariance).cwiseAbs().maxCoeff(),
+                  1e-14)
+            << what;
+        EXPECT_GT(results[0].inlier_count, 0u) << what;
+        EXPECT_LT(results[0].inlier_count, d.samples.size()) << what;  // both sides of the threshold
+      }
     }
   }
 }
