@@ -290,6 +290,7 @@ void accumulate_chunk(const Influence& f, const Omega& omega, const double* rotv
                       const Eigen::Quaterniond* q, const double* w, std::size_t len, const Eigen::Vector4d& m,
                       MAccumulator* acc) {
   std::size_t done = 0;
+  (void)f;  // only the 4-lane path reads the loss as a run-time value
 #if ROTKIT_SIMD_HAVE_AVX2_FMA
   if (simd::use_avx2_fma()) {
     done = len - len % 4;
