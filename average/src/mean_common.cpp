@@ -12,6 +12,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "m_estimator.h"
+#include "simd_lanes.h"
 #include "mean_internal.h"
 #include "rotkit/core/detail/loss_slope.h"
 #include "rotkit/core/detail/residual_kernels.h"
@@ -87,6 +88,7 @@ Prepared prepare(SampleSpan samples, const Weights& weights, const char* method,
   }
   Prepared out;
   out.input = samples;
+  out.keep_residuals = options.keep_residuals;
   // Weights first (a pass over the weights, not the samples): checked, then
   // divided by the largest (see Prepared), so that the one pass over the
   // samples below can form K with the scaled weights.
@@ -246,7 +248,7 @@ struct BallProbe {
 // positive weight), from the mean, their largest residual D, the sample R_f
 // at that distance and their residuals.
 void setup_probe(const Prepared& in, const Eigen::Quaterniond& mean, std::size_t farthest, double mean_radius,
-                 double lower, const std::vector<double>& residuals, const std::vector<bool>* include,
+                 double lower, const PassResiduals& residuals, const std::vector<bool>* include,
                  BallProbe* probe) {
   probe->include = include;
   probe->mean_radius = mean_radius;
@@ -260,14 +262,15 @@ void setup_probe(const Prepared& in, const Eigen::Quaterniond& mean, std::size_t
   // The core set: the kCoreSet largest residuals (kept sorted, descending).
   std::vector<std::pair<double, std::size_t>> core;
   core.reserve(kCoreSet + 1);
-  for (std::size_t i = 0; i < residuals.size(); ++i) {
-    if (in.weight(i) == 0 || (include && !(*include)[i])) continue;
-    if (core.size() == kCoreSet && !(residuals[i] > core.back().first)) continue;
-    auto at = std::upper_bound(core.begin(), core.end(), std::make_pair(residuals[i], i),
+  // Over a superset of the kCoreSet largest, in index order: the same core
+  // set as a scan of every sample (a sample left out is below all of them).
+  residuals.for_each_top(kCoreSet, include, [&](std::size_t i, double r) {
+    if (core.size() == kCoreSet && !(r > core.back().first)) return;
+    auto at = std::upper_bound(core.begin(), core.end(), std::make_pair(r, i),
                                [](const auto& a, const auto& b) { return a.first > b.first; });
-    core.insert(at, {residuals[i], i});
+    core.insert(at, {r, i});
     if (core.size() > kCoreSet) core.pop_back();
-  }
+  });
   auto radius_over_core = [&](const Eigen::Quaterniond& c, std::size_t* far) {
     double best = -1;
     for (const auto& p : core) {
@@ -389,8 +392,8 @@ void decide_ball(const Prepared& in, const MeanResult& stats, const PassSummary&
                  bool ball_decides_uniqueness) {
   BallProbe probe;
   const double lower = ball_lower_bound_from_moments(in);
-  setup_probe(in, stats.rotation, summary.farthest, stats.max_residual_rad, lower, stats.residuals_rad, nullptr,
-              &probe);
+  setup_probe(in, stats.rotation, summary.farthest, stats.max_residual_rad, lower,
+              PassResiduals(in, stats, summary), nullptr, &probe);
   if (probe.active) ball_pass(in, &probe, 1, NoPerSample{});
   set_ball(probe_bounds(probe), u, ball_decides_uniqueness);
 }
@@ -419,12 +422,16 @@ Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Pr
   });
 }
 
-std::size_t farthest_sample(const Prepared& in, const std::vector<double>& residuals, const std::vector<bool>* include) {
+std::size_t farthest_sample(const Prepared& in, const PassResiduals& residuals, const std::vector<bool>* include) {
   std::size_t best = PassSummary::npos;
-  for (std::size_t i = 0; i < residuals.size(); ++i) {
-    if (in.weight(i) == 0 || (include && !(*include)[i])) continue;
-    if (best == PassSummary::npos || residuals[i] > residuals[best]) best = i;
-  }
+  double largest = 0;
+  residuals.for_each_top(1, include, [&](std::size_t i, double r) {
+    if (best == PassSummary::npos || r > largest) {
+      best = i;
+      largest = r;
+    }
+  });
+  (void)in;
   return best;
 }
 
@@ -471,9 +478,15 @@ double weighted_median_of_sorted(const std::vector<std::pair<double, double>>& s
 // two middle values for an even count; otherwise the weighted rule above).
 // `counts` / `bin_weights`: the histogram of the statistics pass (empty below
 // kMedianHistogramMin samples).
-double residual_median(const Prepared& in, const std::vector<double>& values, bool equal_weights, std::size_t count,
+// `values`: the residuals, or null with `bins` (the pass kept each sample's
+// bin instead): then the samples of the one or two bins selected are
+// recomputed (pass_residual, bitwise the pass's values), the rest never read.
+double residual_median(const Prepared& in, const double* values, const std::uint16_t* bins,
+                       const Eigen::Quaterniond& m_conj, bool equal_weights, std::size_t count,
                        const std::vector<std::uint32_t>& counts, const std::vector<double>& bin_weights) {
-  const std::size_t n = values.size();
+  const std::size_t n = in.samples().size();
+  const auto bin_of = [&](std::size_t i) -> std::size_t { return values ? median_bin(values[i]) : bins[i]; };
+  const auto value_of = [&](std::size_t i) { return values ? values[i] : pass_residual(m_conj, in.samples()[i]); };
   if (counts.empty()) {  // small: copy and select
     if (equal_weights) {
       std::vector<double> v;
@@ -507,8 +520,8 @@ double residual_median(const Prepared& in, const std::vector<double>& values, bo
     selected.reserve(counts[lower_bin] + (upper_bin != lower_bin ? counts[upper_bin] : 0));
     for (std::size_t i = 0; i < n; ++i) {
       if (in.weight(i) == 0) continue;
-      const std::size_t b = median_bin(values[i]);
-      if (b == lower_bin || b == upper_bin) selected.push_back(values[i]);
+      const std::size_t b = bin_of(i);
+      if (b == lower_bin || b == upper_bin) selected.push_back(value_of(i));
     }
     // Ranks within `selected`: it starts at global rank `before`, and the
     // upper bin (if different) follows the lower one directly in rank.
@@ -534,12 +547,177 @@ double residual_median(const Prepared& in, const std::vector<double>& values, bo
   selected.reserve(counts[b] + (next < kMedianBins ? counts[next] : 0));
   for (std::size_t i = 0; i < n; ++i) {
     if (in.weight(i) == 0) continue;
-    const std::size_t k = median_bin(values[i]);
-    if (k == b || k == next) selected.emplace_back(values[i], in.weight(i));
+    const std::size_t k = bin_of(i);
+    if (k == b || k == next) selected.emplace_back(value_of(i), in.weight(i));
   }
   std::sort(selected.begin(), selected.end());
   return weighted_median_of_sorted(selected, before, half);
 }
+
+}  // namespace
+
+double pass_residual(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond& q) {
+  double rotvec[3], theta;
+  rotkit::detail::residual_rotvecs(m_conj, &q, 1, rotvec, &theta);
+  return std::min(theta, kPiRad);
+}
+
+PassResiduals::PassResiduals(const Prepared& in, const MeanResult& stats, const PassSummary& summary)
+    : in_(in), m_conj_(summary.m_conj) {
+  if (!stats.residuals_rad.empty()) {
+    values_ = stats.residuals_rad.data();
+  } else if (!summary.small_residuals.empty()) {
+    values_ = summary.small_residuals.data();
+  } else if (!summary.bins.empty()) {
+    bins_ = summary.bins.data();
+  }
+}
+
+bool PassResiduals::may_reach(std::size_t i, double x) const {
+  return !bins_ || bins_[i] >= median_bin(x);
+}
+
+void PassResiduals::for_each_top(std::size_t k, const std::vector<bool>* include,
+                                 const std::function<void(std::size_t, double)>& f) const {
+  const std::size_t n = in_.samples().size();
+  auto wanted = [&](std::size_t i) { return in_.weight(i) != 0 && (!include || (*include)[i]); };
+  if (!bins_) {
+    if (!values_) return;  // no samples
+    for (std::size_t i = 0; i < n; ++i) {
+      if (wanted(i)) f(i, values_[i]);
+    }
+    return;
+  }
+  // The wanted samples' bins from the top until they hold k: every sample
+  // of a lower bin is below all of those (bins order the residuals).
+  std::vector<std::uint32_t> counts(kMedianBins, 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (wanted(i)) ++counts[bins_[i]];
+  }
+  std::size_t lowest = kMedianBins, held = 0;
+  while (lowest > 0 && held < k) held += counts[--lowest];
+  for (std::size_t i = 0; i < n; ++i) {
+    if (bins_[i] >= lowest && wanted(i)) f(i, pass_residual(m_conj_, in_.samples()[i]));
+  }
+}
+
+void PassResiduals::for_each_upto(double hi, const std::function<void(std::size_t, double)>& f) const {
+  const std::size_t n = in_.samples().size();
+  if (!bins_) {
+    if (!values_) return;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (in_.weight(i) != 0 && values_[i] <= hi) f(i, values_[i]);
+    }
+    return;
+  }
+  const std::size_t top = median_bin(hi);  // theta <= hi implies bin(theta) <= bin(hi)
+  for (std::size_t i = 0; i < n; ++i) {
+    if (bins_[i] <= top && in_.weight(i) != 0) f(i, pass_residual(m_conj_, in_.samples()[i]));
+  }
+}
+
+std::size_t PassResiduals::smallest(double* theta) const {
+  const std::size_t n = in_.samples().size();
+  std::size_t lowest = kMedianBins;
+  if (bins_) {
+    for (std::size_t i = 0; i < n; ++i) {
+      if (in_.weight(i) != 0) lowest = std::min<std::size_t>(lowest, bins_[i]);
+    }
+  }
+  std::size_t best = PassSummary::npos;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (in_.weight(i) == 0 || (bins_ && bins_[i] != lowest) || (!bins_ && !values_)) continue;
+    const double r = at(i);
+    if (best == PassSummary::npos || r < *theta) {
+      best = i;
+      *theta = r;
+    }
+  }
+  return best;
+}
+
+namespace {
+
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+// fill_statistics' sums over samples [0, len4) of a chunk (len4 a multiple
+// of 4), 4 at a time: sum w e e^T (6), sum w |e|^2 and the max of theta over
+// w > 0 (theta already clamped). w null: all 1.
+struct ScatterSums {
+  double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0, sq = 0, max = 0;
+};
+ROTKIT_SIMD_TARGET_AVX2_FMA void scatter_lanes_avx2(const double* rotvecs, const double* theta, const double* w,
+                                                    std::size_t len4, ScatterSums* out) {
+  __m256d xx = _mm256_setzero_pd(), xy = xx, xz = xx, yy = xx, yz = xx, zz = xx, sq = xx, mx = xx;
+  for (std::size_t k = 0; k < len4; k += 4) {
+    __m256d ex, ey, ez;
+    rotvec_lanes(rotvecs + 3 * k, &ex, &ey, &ez);
+    const __m256d r = _mm256_loadu_pd(theta + k);
+    __m256d wx = ex, wy = ey, wz = ez, rm = r;
+    if (w) {
+      const __m256d wk = _mm256_loadu_pd(w + k);
+      wx = _mm256_mul_pd(wk, ex);
+      wy = _mm256_mul_pd(wk, ey);
+      wz = _mm256_mul_pd(wk, ez);
+      rm = _mm256_and_pd(r, _mm256_cmp_pd(wk, _mm256_setzero_pd(), _CMP_GT_OQ));
+    }
+    xx = _mm256_fmadd_pd(wx, ex, xx);
+    xy = _mm256_fmadd_pd(wx, ey, xy);
+    xz = _mm256_fmadd_pd(wx, ez, xz);
+    yy = _mm256_fmadd_pd(wy, ey, yy);
+    yz = _mm256_fmadd_pd(wy, ez, yz);
+    zz = _mm256_fmadd_pd(wz, ez, zz);
+    sq = _mm256_add_pd(sq, _mm256_fmadd_pd(wx, ex, _mm256_fmadd_pd(wy, ey, _mm256_mul_pd(wz, ez))));
+    mx = _mm256_max_pd(mx, rm);
+  }
+  out->xx = lane_sum(xx); out->xy = lane_sum(xy); out->xz = lane_sum(xz);
+  out->yy = lane_sum(yy); out->yz = lane_sum(yz); out->zz = lane_sum(zz);
+  out->sq = lane_sum(sq);
+  alignas(32) double m[4];
+  _mm256_store_pd(m, mx);
+  out->max = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+}
+
+// RobustFinishSums' inlier sums over samples [0, len4) of a chunk, 4 at a
+// time: the samples of positive weight with theta <= threshold, their
+// sum w e e^T (6), sum w theta^2, sum w, count and largest theta.
+struct InlierSums {
+  double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0, sq = 0, weight = 0, max = -1;
+  std::size_t count = 0;
+};
+ROTKIT_SIMD_TARGET_AVX2_FMA void inlier_lanes_avx2(const double* rotvecs, const double* theta, const double* w,
+                                                   std::size_t len4, double threshold, InlierSums* out) {
+  const __m256d zero = _mm256_setzero_pd(), thr = _mm256_set1_pd(threshold), one = _mm256_set1_pd(1.0);
+  __m256d xx = zero, xy = zero, xz = zero, yy = zero, yz = zero, zz = zero, sq = zero, ws = zero, cnt = zero;
+  __m256d mx = _mm256_set1_pd(-1.0);
+  for (std::size_t k = 0; k < len4; k += 4) {
+    __m256d ex, ey, ez;
+    rotvec_lanes(rotvecs + 3 * k, &ex, &ey, &ez);
+    const __m256d r = _mm256_loadu_pd(theta + k);
+    const __m256d w0 = w ? _mm256_loadu_pd(w + k) : one;
+    const __m256d inlier = _mm256_and_pd(_mm256_cmp_pd(r, thr, _CMP_LE_OQ), _mm256_cmp_pd(w0, zero, _CMP_NEQ_OQ));
+    const __m256d wk = _mm256_and_pd(w0, inlier);
+    const __m256d wx = _mm256_mul_pd(wk, ex), wy = _mm256_mul_pd(wk, ey), wz = _mm256_mul_pd(wk, ez);
+    xx = _mm256_fmadd_pd(wx, ex, xx);
+    xy = _mm256_fmadd_pd(wx, ey, xy);
+    xz = _mm256_fmadd_pd(wx, ez, xz);
+    yy = _mm256_fmadd_pd(wy, ey, yy);
+    yz = _mm256_fmadd_pd(wy, ez, yz);
+    zz = _mm256_fmadd_pd(wz, ez, zz);
+    sq = _mm256_fmadd_pd(_mm256_mul_pd(wk, r), r, sq);
+    ws = _mm256_add_pd(ws, wk);
+    cnt = _mm256_add_pd(cnt, _mm256_and_pd(one, inlier));
+    mx = _mm256_max_pd(mx, _mm256_blendv_pd(_mm256_set1_pd(-1.0), r, inlier));
+  }
+  out->xx = lane_sum(xx); out->xy = lane_sum(xy); out->xz = lane_sum(xz);
+  out->yy = lane_sum(yy); out->yz = lane_sum(yz); out->zz = lane_sum(zz);
+  out->sq = lane_sum(sq);
+  out->weight = lane_sum(ws);
+  out->count = static_cast<std::size_t>(lane_sum(cnt));  // exact: at most 256 per chunk
+  alignas(32) double m[4];
+  _mm256_store_pd(m, mx);
+  out->max = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+}
+#endif
 
 }  // namespace
 
@@ -550,9 +728,21 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   out->count = n;
   out->total_weight = in.total_weight();
   out->effective_count = in.effective_count();
-  out->residuals_rad.resize(n);
   const Eigen::Quaterniond m_conj = out->rotation.conjugate();
   const bool histogram = n >= kMedianHistogramMin;
+  // Without residuals_rad: each sample's bin (2 bytes), or below the
+  // histogram's size the residuals in the summary (small).
+  const bool keep_bins = !in.keep_residuals && histogram;
+  std::vector<std::uint16_t> bins;
+  std::vector<double> small;
+  if (keep_bins) {
+    bins.resize(n);
+  } else if (in.keep_residuals) {
+    out->residuals_rad.resize(n);
+  } else {
+    small.resize(n);
+  }
+  out->residuals_rad.resize(in.keep_residuals ? n : 0);
   std::vector<std::uint32_t> counts(histogram ? kMedianBins : 0, 0);
   std::vector<double> bin_weights(histogram && !in.unit_weights ? kMedianBins : 0, 0.0);
   // Every sum of the pass, in the chunk loop below.
@@ -560,13 +750,18 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   std::size_t positive = 0;
   bool equal_weights = true;  // every positive scaled weight is 1 (the largest)
   const SampleSpan samples = in.samples();
-  double* theta = out->residuals_rad.data();
+  // The residual angles: stored per sample, or (keep_bins) per chunk only.
+  double* const stored = in.keep_residuals ? out->residuals_rad.data() : keep_bins ? nullptr : small.data();
+  std::uint16_t* const bin_of_sample = keep_bins ? bins.data() : nullptr;
+  alignas(64) double chunk_theta[kResidualChunk];
   // The loop over one chunk, compiled apart for unit weights (no weight
   // loads, no zero-weight test): no index is tracked here (the farthest
   // sample is looked up afterwards in residuals_rad, and only when the ball
   // needs it), so the loop carries only sums and a max.
-  auto accumulate = [&](auto unit_weights, std::size_t first, std::size_t len, const double* rotvecs)
-                        ROTKIT_SIMD_LAMBDA_INLINE {
+  // `lanes`: samples [0, lanes) of the chunk have their sums from the
+  // 4-lane loop (AVX2 + FMA); this loop then clamps, bins and counts them only.
+  auto accumulate = [&](auto unit_weights, std::size_t first, std::size_t len, const double* rotvecs,
+                        double* theta, std::size_t lanes) ROTKIT_SIMD_LAMBDA_INLINE {
     // Local copies of the sums: the captured ones could alias theta[] (the
     // stores below), which would keep them in memory through the loop.
     double a_xx = 0, a_xy = 0, a_xz = 0, a_yy = 0, a_yz = 0, a_zz = 0, a_sq = 0, a_max = max_r;
@@ -577,24 +772,27 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
     for (std::size_t k = 0; k < len; ++k) {
       const std::size_t i = first + k;
       // theta in [0, pi]: the rounding of log near pi may land one ulp above.
-      const double r = std::min(theta[i], kPiRad);
-      theta[i] = r;
+      const double r = std::min(theta[k], kPiRad);
+      theta[k] = r;
       double w = 1.0;
       if (!decltype(unit_weights)::value) {
         w = scaled[i];
         if (w == 0) continue;
         a_equal = a_equal && w == 1.0;
       }
-      const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
-      const double wx = w * ex, wy = w * ey, wz = w * ez;
-      a_xx += wx * ex; a_xy += wx * ey; a_xz += wx * ez;
-      a_yy += wy * ey; a_yz += wy * ez; a_zz += wz * ez;
-      a_sq += w * (ex * ex + ey * ey + ez * ez);
-      a_max = std::max(a_max, r);
+      if (k >= lanes) {
+        const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
+        const double wx = w * ex, wy = w * ey, wz = w * ez;
+        a_xx += wx * ex; a_xy += wx * ey; a_xz += wx * ez;
+        a_yy += wy * ey; a_yz += wy * ez; a_zz += wz * ez;
+        a_sq += w * (ex * ex + ey * ey + ez * ez);
+        a_max = std::max(a_max, r);
+      }
       if (bin_count) {
         const std::size_t b = median_bin(r);
         ++bin_count[b];
         if (!decltype(unit_weights)::value) bin_weight[b] += w;
+        if (bin_of_sample) bin_of_sample[i] = static_cast<std::uint16_t>(b);
       }
     }
     s_xx += a_xx; s_xy += a_xy; s_xz += a_xz; s_yy += a_yy; s_yz += a_yz; s_zz += a_zz; sum_sq += a_sq;
@@ -608,13 +806,28 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
     for (std::size_t first = 0; first < n; first += kResidualChunk) {
       const std::size_t len = std::min(kResidualChunk, n - first);
       // core's batched kernel: e_i and theta_i = |e_i| for the chunk.
-      rotkit::detail::residual_rotvecs(m_conj, samples.data() + first, len, rotvecs, theta + first);
+      double* const theta = stored ? stored + first : chunk_theta;
+      rotkit::detail::residual_rotvecs(m_conj, samples.data() + first, len, rotvecs, theta);
+      std::size_t lanes = 0;
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+      if (simd::use_avx2_fma()) lanes = len - len % 4;
+#endif
       if (in.unit_weights) {
-        accumulate(std::true_type{}, first, len, rotvecs);
+        accumulate(std::true_type{}, first, len, rotvecs, theta, lanes);
       } else {
-        accumulate(std::false_type{}, first, len, rotvecs);
+        accumulate(std::false_type{}, first, len, rotvecs, theta, lanes);
       }
-      if (consumer) consumer->consume(first, len, rotvecs, theta + first);
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+      if (lanes > 0) {
+        ScatterSums sums;
+        scatter_lanes_avx2(rotvecs, theta, in.unit_weights ? nullptr : in.scaled_weights.data() + first, lanes,
+                           &sums);
+        s_xx += sums.xx; s_xy += sums.xy; s_xz += sums.xz; s_yy += sums.yy; s_yz += sums.yz; s_zz += sums.zz;
+        sum_sq += sums.sq;
+        max_r = std::max(max_r, sums.max);
+      }
+#endif
+      if (consumer) consumer->consume(first, len, rotvecs, theta);
     }
   });
   Eigen::Matrix3d scatter;
@@ -622,14 +835,19 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   out->scatter_covariance = scatter / in.weight_sum;
   out->rms_residual_rad = std::sqrt(sum_sq / in.weight_sum);
   out->max_residual_rad = max_r;
-  out->median_residual_rad = residual_median(in, out->residuals_rad, equal_weights, positive, counts, bin_weights);
+  out->median_residual_rad = residual_median(in, stored ? stored : nullptr, bin_of_sample, m_conj, equal_weights,
+                                             positive, counts, bin_weights);
   const double n_eff = in.effective_count();
   out->mean_covariance = n_eff > 1 ? Eigen::Matrix3d(out->scatter_covariance / (n_eff - 1.0))
                                    : Eigen::Matrix3d::Constant(std::numeric_limits<double>::quiet_NaN());
   // The farthest sample, for the ball pass: only when the mean's own ball is not enough.
   if (summary) {
-    summary->farthest = max_r >= kHalfPi - kBallMarginRad ? farthest_sample(in, out->residuals_rad, nullptr)
-                                                          : PassSummary::npos;
+    summary->m_conj = m_conj;
+    summary->bins = std::move(bins);
+    summary->small_residuals = std::move(small);
+    summary->farthest = max_r >= kHalfPi - kBallMarginRad
+                            ? farthest_sample(in, PassResiduals(in, *out, *summary), nullptr)
+                            : PassSummary::npos;
   }
 }
 
@@ -732,28 +950,111 @@ void not_unique(UniquenessDiagnosis* u, const std::string& why) {
 
 std::string percent(double fraction) { return format_number(std::round(1000.0 * fraction) / 10.0) + "%"; }
 
+// Index of the lowest set bit of a non-zero word.
+inline int lowest_set_bit(std::uint64_t word) {
+#if defined(__GNUC__) || defined(__clang__)
+  return __builtin_ctzll(word);
+#else
+  int j = 0;
+  while (!(word & 1)) {
+    word >>= 1;
+    ++j;
+  }
+  return j;
+#endif
+}
+
 // What finish_robust needs from the statistics pass besides the M-estimator
 // sums: the statistics over the inliers (residual <= threshold, positive
 // weight), so that no pass of its own is made for them.
 class RobustFinishSums : public ResidualChunkConsumer {
  public:
-  RobustFinishSums(const Prepared& in, const Eigen::Quaterniond& mean, const RobustLoss& loss, double threshold)
-      : in_(in), m_(in, mean, Influence{false, loss}), threshold_(threshold) {}
+  // The outlier flags (and, when given, the indices and the IRLS weights)
+  // are filled here too, from the pass's angles: no array of residuals needed.
+  RobustFinishSums(const Prepared& in, const Eigen::Quaterniond& mean, const RobustLoss& loss, double threshold,
+                   MeanResult* out, bool keep_indices, bool keep_weights)
+      : in_(in), m_(in, mean, Influence{false, loss}), loss_(loss), threshold_(threshold), out_(out),
+        keep_indices_(keep_indices), keep_weights_(keep_weights) {
+    const std::size_t n = in.samples().size();
+    out->outlier_flags.assign(n, false);
+    out->outlier_indices.clear();
+    if (keep_weights) {
+      out->robust_weights.resize(n);
+    } else {
+      out->robust_weights.clear();
+    }
+  }
   void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) override {
     m_.consume(first, n, rotvecs, angles);
-    for (std::size_t k = 0; k < n; ++k) {
+    if (keep_weights_) robust_weights_into(angles, n, loss_, out_->robust_weights.data() + first);
+    // Flags in 64-bit words first (no branch on the sample's side of the
+    // threshold: half the readings may be on either), then written out a
+    // word at a time, where the word is not all inliers.
+    std::vector<bool>& flags = out_->outlier_flags;
+    for (std::size_t base = 0; base < n; base += 64) {
+      const std::size_t len = std::min<std::size_t>(64, n - base);
+      std::uint64_t word = 0;
+      for (std::size_t j = 0; j < len; ++j) word |= std::uint64_t(angles[base + j] > threshold_) << j;
+      if (len == 64 && word == ~std::uint64_t(0)) {  // all outliers (readings far beyond the scale)
+        std::fill(flags.begin() + static_cast<std::ptrdiff_t>(first + base),
+                  flags.begin() + static_cast<std::ptrdiff_t>(first + base + 64), true);
+        if (keep_indices_) {
+          for (std::size_t j = 0; j < 64; ++j) out_->outlier_indices.push_back(first + base + j);
+        }
+        continue;
+      }
+      // One iteration per set bit, lowest first (no branch on each bit).
+      for (; word != 0; word &= word - 1) {
+        const std::size_t j = first + base + static_cast<std::size_t>(lowest_set_bit(word));
+        flags[j] = true;
+        if (keep_indices_) out_->outlier_indices.push_back(j);
+      }
+    }
+    // The inliers' sums with a 0/1 factor per sample, no branch; the farthest
+    // inlier looked up only in a chunk whose largest inlier residual is new.
+    const double* const scaled = in_.unit_weights ? nullptr : in_.scaled_weights.data() + first;
+    double a_xx = 0, a_xy = 0, a_xz = 0, a_yy = 0, a_yz = 0, a_zz = 0, a_sq = 0, a_w = 0, a_max = -1;
+    std::size_t a_count = 0;
+    std::size_t lanes = 0;
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+    if (simd::use_avx2_fma()) {
+      lanes = n - n % 4;
+      if (lanes > 0) {
+        InlierSums l;
+        inlier_lanes_avx2(rotvecs, angles, scaled, lanes, threshold_, &l);
+        a_xx = l.xx; a_xy = l.xy; a_xz = l.xz; a_yy = l.yy; a_yz = l.yz; a_zz = l.zz;
+        a_sq = l.sq;
+        a_w = l.weight;
+        a_count = l.count;
+        a_max = l.max;
+      }
+    }
+#endif
+    for (std::size_t k = lanes; k < n; ++k) {
       const double r = angles[k];
-      const double w = in_.weight(first + k);
-      if (r > threshold_ || w == 0) continue;
+      const double w0 = scaled ? scaled[k] : 1.0;
+      const bool inlier = (r <= threshold_) & (w0 != 0);
+      const double w = inlier ? w0 : 0.0;
       const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
       const double wx = w * ex, wy = w * ey, wz = w * ez;
-      xx += wx * ex; xy += wx * ey; xz += wx * ez; yy += wy * ey; yz += wy * ez; zz += wz * ez;
-      sum_sq += w * r * r;
-      weight += w;
-      ++count;
-      if (r > radius) {
-        radius = r;
-        farthest = first + k;
+      a_xx += wx * ex; a_xy += wx * ey; a_xz += wx * ez; a_yy += wy * ey; a_yz += wy * ez; a_zz += wz * ez;
+      a_sq += w * r * r;
+      a_w += w;
+      a_count += inlier;
+      a_max = std::max(a_max, inlier ? r : -1.0);
+    }
+    xx += a_xx; xy += a_xy; xz += a_xz; yy += a_yy; yz += a_yz; zz += a_zz;
+    sum_sq += a_sq;
+    weight += a_w;
+    count += a_count;
+    if (a_max > radius) {
+      for (std::size_t k = 0; k < n; ++k) {
+        const double w0 = scaled ? scaled[k] : 1.0;
+        if (angles[k] == a_max && w0 != 0) {
+          radius = a_max;
+          farthest = first + k;
+          break;
+        }
       }
     }
   }
@@ -769,7 +1070,10 @@ class RobustFinishSums : public ResidualChunkConsumer {
  private:
   const Prepared& in_;
   MSumsConsumer m_;
+  RobustLoss loss_;
   double threshold_;
+  MeanResult* out_;
+  bool keep_indices_, keep_weights_;
 };
 
 }  // namespace
@@ -790,30 +1094,14 @@ MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Ro
                                                              : 3.0 * loss.scale;
   // Pass 1 of the diagnosis: the statistics, the sandwich, the Hessian, the
   // gradient and the inliers' statistics.
-  RobustFinishSums sums(in, canonical(mean), loss, threshold);
+  RobustFinishSums sums(in, canonical(mean), loss, threshold, out, options.keep_outlier_indices,
+                        options.keep_robust_weights);
   PassSummary summary;
   fill_statistics(in, mean, out, &summary, &sums);
+  const PassResiduals residuals(in, *out, summary);
   const MSums m = sums.sums();
   out->mean_covariance = sandwich_from_sums(m.a, m.b, in.effective_count());
   const std::size_t n = in.samples().size();
-  // The IRLS weights and the outlier flags, over residuals_rad (not the
-  // samples), the loss compiled into the loop.
-  if (options.keep_robust_weights) {
-    out->robust_weights = robust_weights_of(out->residuals_rad, loss);
-  } else {
-    out->robust_weights.clear();
-  }
-  out->outlier_flags.assign(n, false);
-  out->outlier_indices.clear();
-  {
-    const double* r = out->residuals_rad.data();
-    for (std::size_t i = 0; i < n; ++i) {
-      if (r[i] > threshold) {
-        out->outlier_flags[i] = true;
-        out->outlier_indices.push_back(i);
-      }
-    }
-  }
   const double inlier_weight = sums.weight, inlier_radius = sums.radius;
   const std::size_t farthest_inlier = sums.farthest;
   out->inlier_count = sums.count;
@@ -839,9 +1127,9 @@ MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Ro
   const double lambda_min = hessian.eigenvalues()[0];
   BallProbe probes[2];
   setup_probe(in, out->rotation, summary.farthest, out->max_residual_rad, ball_lower_bound_from_moments(in),
-              out->residuals_rad, nullptr, &probes[0]);
+              residuals, nullptr, &probes[0]);
   if (inlier_weight > 0) {
-    setup_probe(in, out->rotation, farthest_inlier, inlier_radius, 0.0, out->residuals_rad, &inlier, &probes[1]);
+    setup_probe(in, out->rotation, farthest_inlier, inlier_radius, 0.0, residuals, &inlier, &probes[1]);
   }
   // (4) A sample at theta = pi - delta that still pulls (f'(theta) =
   // rho'(theta^2) theta > 0) moved the estimate by about
@@ -855,8 +1143,8 @@ MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Ro
   double cut_locus_angle = 0;
   const Eigen::Quaterniond m_conj = out->rotation.conjugate();
   auto cut_locus = [&](std::size_t i) {
-    if (cut_locus_sample != PassSummary::npos || !(lambda_min > 0)) return;
-    const double r = out->residuals_rad[i];
+    if (cut_locus_sample != PassSummary::npos || !(lambda_min > 0) || !residuals.may_reach(i, kHalfPi)) return;
+    const double r = residuals.at(i);
     if (r <= kHalfPi) return;
     const double pull = in.weight(i) * irls_weight(loss, r * r) * r;
     if (!(pull > 0)) return;
@@ -910,19 +1198,24 @@ MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Ro
 
 }  // namespace detail
 
-std::vector<double> robust_weights_of(const std::vector<double>& residuals_rad, const RobustLoss& loss) {
-  // Over residuals_rad (not the samples), the loss compiled into the loop.
-  std::vector<double> out(residuals_rad.size());
-  const double* r = residuals_rad.data();
-  double* weight = out.data();
+namespace detail {
+
+void robust_weights_into(const double* r, std::size_t n, const RobustLoss& loss, double* weight) {
+  // The loss compiled into the loop.
   const double scale = loss.scale, c2 = scale * scale;
-  const std::size_t n = out.size();
   rotkit::detail::with_loss_kind(loss.kind, [&](auto tag) {
     for (std::size_t i = 0; i < n; ++i) {
-      weight[i] = detail::irls_weight(rotkit::detail::loss_slope<decltype(tag)::kind>(r[i] * r[i], scale, c2).d1);
+      weight[i] = irls_weight(rotkit::detail::loss_slope<decltype(tag)::kind>(r[i] * r[i], scale, c2).d1);
     }
     return 0;
   });
+}
+
+}  // namespace detail
+
+std::vector<double> robust_weights_of(const std::vector<double>& residuals_rad, const RobustLoss& loss) {
+  std::vector<double> out(residuals_rad.size());
+  detail::robust_weights_into(residuals_rad.data(), out.size(), loss, out.data());
   return out;
 }
 
