@@ -230,6 +230,8 @@ struct Options {
   int points = 5000;
   int basin_axes = 10;
   bool basin_only = false;
+  std::string basin_condition;  // only this condition of the basin table (empty: all)
+  double basin_angle = 0.0;     // only this angle of the basin table (0: all)
   bool no_peers = false;
   std::string gicp_covariance;  // rotkit's model (empty: the library's default)
   double max_distance = 0.1;
@@ -610,6 +612,8 @@ int usage(std::ostream& out, int code) {
          "  --max-distance D   max correspondence distance of the synthetic cases (default 0.1)\n"
          "  --basin-axes N     random axes per angle of the basin-of-convergence table (default 10)\n"
          "  --basin-only       only the basin-of-convergence table (no timed cases, no bunny)\n"
+         "  --basin-condition NAME  only this condition of the basin table (noise, partial overlap, outliers)\n"
+         "  --basin-angle DEG  only this angle of the basin table (30, 60, 90, 120)\n"
          "  --no-peers         rotkit alone\n"
          "  --gicp-covariance NAME  rotkit's generalized-ICP covariance model (default: the library's)\n"
          "  --shared-data DIR  the shared data (point-clouds/bun0.pcd, bun4.pcd); default $ROTKIT_SHARED_DATA_DIR\n";
@@ -646,6 +650,8 @@ int run(int argc, char** argv) {
     else if (a == "--max-distance") opt.max_distance = number(value());
     else if (a == "--basin-axes") opt.basin_axes = static_cast<int>(number(value()));
     else if (a == "--basin-only") opt.basin_only = true;
+    else if (a == "--basin-condition") opt.basin_condition = value();
+    else if (a == "--basin-angle") opt.basin_angle = number(value());
     else if (a == "--no-peers") opt.no_peers = true;
     else if (a == "--gicp-covariance") opt.gicp_covariance = value();
     else if (a == "--shared-data") opt.shared_data = value();
@@ -657,6 +663,12 @@ int run(int argc, char** argv) {
   if (opt.repeats < 1) throw std::invalid_argument("--repeats must be >= 1");
   if (opt.points < 100) throw std::invalid_argument("--points must be >= 100");
   if (opt.basin_axes < 1) throw std::invalid_argument("--basin-axes must be >= 1");
+  if (!opt.basin_condition.empty() && opt.basin_condition != "noise" && opt.basin_condition != "partial overlap" &&
+      opt.basin_condition != "outliers")
+    throw std::invalid_argument("--basin-condition must be noise, partial overlap or outliers");
+  if (opt.basin_angle != 0.0 && opt.basin_angle != 30.0 && opt.basin_angle != 60.0 && opt.basin_angle != 90.0 &&
+      opt.basin_angle != 120.0)
+    throw std::invalid_argument("--basin-angle must be 30, 60, 90 or 120");
   if (!opt.gicp_covariance.empty() &&
       !find_in_registry(estimate::gicp_covariance_models(), opt.gicp_covariance))
     throw std::invalid_argument("--gicp-covariance must be " + registry_names(estimate::gicp_covariance_models(), ", ") +
@@ -811,6 +823,7 @@ int run(int argc, char** argv) {
     const int axes = opt.basin_axes, points = 3000;
     rep.basin_points = points;
     for (const Condition* c : {&noise, &partial, &outliers}) {
+      if (!opt.basin_condition.empty() && opt.basin_condition != c->name) continue;
       // The same axes for every condition (the noise condition's: those of the committed report).
       std::mt19937_64 axis_rng(4242);
       std::normal_distribution<double> gauss(0.0, 1.0);
@@ -824,6 +837,7 @@ int run(int argc, char** argv) {
           for (int k = 2; k >= 0; --k) axis[k] = gauss(axis_rng);
           at_angle.push_back(make_pair(*c, deg, points, 5000 + static_cast<unsigned>(a), axis));
         }
+        if (opt.basin_angle > 0.0 && opt.basin_angle != deg) continue;
         for (Method m : {Method::point_to_plane, Method::generalized}) {
           Basin b;
           b.condition = c->name;
