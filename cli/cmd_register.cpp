@@ -183,6 +183,15 @@ Cloud read_cloud(const Args& args, const std::string& path, const char* format_s
                                                   : std::string()) +
                        ")");
   }
+  // Every method needs 3 points at least (3 correspondences fix a rigid
+  // transform); said here with the file, not later as "2 correspondences".
+  if (c.cloud.points.cols() < 3) {
+    throw InvalidInput(cli_printable(path) + ": " + std::to_string(c.cloud.points.cols()) + " point" +
+                       (c.cloud.points.cols() == 1 ? "" : "s") + " read" +
+                       (c.read.invalid_points > 0 ? " (" + std::to_string(c.read.invalid_points) + " invalid (NaN) skipped)"
+                                                  : std::string()) +
+                       ": registration needs at least 3");
+  }
   return c;
 }
 
@@ -486,7 +495,18 @@ int run_register(int argc, char** argv) {
   }
 
   // ---- register ----
-  estimate::RegistrationResult r = estimate::register_point_clouds(source.cloud, target.cloud, o);
+  // The library's errors name no file: a failed registration (too few
+  // correspondences, no consistent feature matches) says which clouds.
+  estimate::RegistrationResult r;
+  try {
+    r = estimate::register_point_clouds(source.cloud, target.cloud, o);
+  } catch (const DegenerateInput& e) {
+    std::string what = e.what();
+    if (what.rfind("register: ", 0) == 0) what.erase(0, 10);
+    throw DegenerateInput("register " + cli_printable(source_path) + " (" + std::to_string(source.cloud.size()) +
+                          " points) onto " + cli_printable(target_path) + " (" + std::to_string(target.cloud.size()) +
+                          " points): " + what);
+  }
   std::vector<std::string> warnings = read_warnings(source);
   for (const std::string& w : read_warnings(target)) warnings.push_back(w);
   r.warnings.insert(r.warnings.begin(), warnings.begin(), warnings.end());

@@ -54,12 +54,20 @@ bool is_number(const std::string& token) {
 
 // A text header row (xyz / csv): the columns of x, y, z (the first three when
 // it does not name them) and of the normals when it names all three.
-static void read_header_row(const std::vector<std::string>& names, PointCloudLayout& layout) {
+static void read_header_row(std::vector<std::string> names, PointCloudLayout& layout) {
   using formats::index_of_name;
+  // CloudCompare writes its header as a comment: "//X,Y,Z,Nx,Ny,Nz".
+  if (names[0].rfind("//", 0) == 0) names[0].erase(0, 2);
+  if (names[0].empty()) names.erase(names.begin());  // "// X Y Z"
+  if (names.size() < 3) return;
   layout.fields = names;
-  layout.columns = names.size();
   const int x = index_of_name(names, "x"), y = index_of_name(names, "y"), z = index_of_name(names, "z");
-  if (x >= 0 && y >= 0 && z >= 0) {
+  // A row of words that names no x, y, z is a title (CloudCompare's
+  // "// exported ...", a scanner's banner): it fixes no column count, the
+  // first data row does, and x y z are the first three columns.
+  if (x < 0 || y < 0 || z < 0) return;
+  layout.columns = names.size();
+  {
     layout.ix = static_cast<std::size_t>(x);
     layout.iy = static_cast<std::size_t>(y);
     layout.iz = static_cast<std::size_t>(z);
@@ -100,8 +108,9 @@ bool PointCloudReader::next_text(CloudPoint& out) {
     if (layout_.counted && rows_ >= layout_.declared) {
       // PCD: POINTS is the whole file; a further row means the header lies.
       if (layout_.exact_count && table_->next_line(s)) {
-        table_->fail(s.line, "a row after the " + std::to_string(layout_.declared) +
-                                 " points the header declares (POINTS, WIDTH x HEIGHT)");
+        table_->fail(s.line, "a row after the " + std::to_string(layout_.declared) + " points " +
+                                 (layout_.declared_by.empty() ? "the header declares (POINTS, WIDTH x HEIGHT)"
+                                                              : layout_.declared_by));
       }
       finished_ = true;
       return false;  // PLY: later elements (faces) are not read
@@ -109,7 +118,9 @@ bool PointCloudReader::next_text(CloudPoint& out) {
     if (!table_->next_line(s)) {
       finished_ = true;
       if (layout_.counted && rows_ < layout_.declared) {
-        table_->fail(table_->line(), "truncated: the header declares " + std::to_string(layout_.declared) +
+        table_->fail(table_->line(), "truncated: " + (layout_.declared_by.empty() ? std::string("the header declares")
+                                                                                   : layout_.declared_by) +
+                                         " " + std::to_string(layout_.declared) +
                                          " points, the file has " + std::to_string(rows_));
       }
       return false;
@@ -128,10 +139,24 @@ bool PointCloudReader::next_text(CloudPoint& out) {
       layout_.header_row = false;  // only the first row may be one
       if (!s.fast && std::none_of(t.begin(), t.end(), is_number)) {
         if (n < 3) {
-          bad_.reject(s.line, "a header row needs at least 3 columns (x y z), found " + std::to_string(n));
+          // "1.5;2;3" is one field: rotkit reads commas and white space.
+          const bool semicolons = s.text.find(';') != std::string_view::npos;
+          bad_.reject(s.line, "a header row needs at least 3 columns (x y z), found " + std::to_string(n) +
+                                  (semicolons ? " (fields are separated by commas or white space, not ';')" : ""));
         } else {
           read_header_row(t, layout_);
         }
+        continue;
+      }
+      // PTS (Leica, Open3D): a first row of one whole number >= 0 is the
+      // count of the points that follow (checked at the end); a point needs 3.
+      double count = -1.0;
+      if (n == 1 && !layout_.counted && (s.fast ? (count = s.values[0], true) : parse_number(t[0], &count)) &&
+          count >= 0.0 && count == std::floor(count) && count < 9.0e18) {
+        layout_.counted = true;
+        layout_.exact_count = true;
+        layout_.declared = static_cast<std::size_t>(count);
+        layout_.declared_by = "line " + std::to_string(s.line) + " declares";
         continue;
       }
     }

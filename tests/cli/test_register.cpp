@@ -338,6 +338,18 @@ TEST(CliRegister, BadCloudFilesExitTwoWithFileAndLine) {
   const auto empty = run_cli("register '" + good + "' '" + dir + "/empty.xyz'");
   EXPECT_EQ(empty.exit_code, 2);
   EXPECT_NE(empty.err.find(dir + "/empty.xyz: no points"), std::string::npos) << empty.err;
+  // Fewer points than any method needs (3), after an organized PCD's NaN points are dropped.
+  write_file(dir + "/two.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 2\nHEIGHT 2\n"
+                               "POINTS 4\nDATA ascii\n0 0 0\nnan nan nan\n1 0 0\nnan nan nan\n");
+  const auto two = run_cli("register '" + good + "' '" + dir + "/two.pcd'");
+  EXPECT_EQ(two.exit_code, 2);
+  EXPECT_EQ(two.err.rfind(dir + "/two.pcd: 2 points read (2 invalid (NaN) skipped): registration needs at least 3", 0),
+            0u)
+      << two.err;
+  // A registration that fails names both clouds: no consistent features between 4 points.
+  const auto few = run_cli("register --method global '" + good + "' '" + good + "'");
+  EXPECT_EQ(few.exit_code, 2);
+  EXPECT_EQ(few.err.rfind("register " + good + " (4 points) onto " + good + " (4 points): ", 0), 0u) << few.err;
   // --source-format overrides the extension: an xyz file read as PCD fails in the PCD header.
   const auto forced = run_cli("register --source-format pcd '" + good + "' '" + good + "'");
   EXPECT_EQ(forced.exit_code, 2);

@@ -511,6 +511,47 @@ TEST(DataPointCloudFormats, CsvAndXyzHeadersNameTheColumns) {
   }
 }
 
+// Text clouds as other tools write them: CloudCompare's "//X Y Z ..." header
+// and title lines, PTS's count line (Leica, Open3D), colour columns, CRLF.
+TEST(DataPointCloudFormats, TextCloudsOfOtherTools) {
+  // A title that names no x y z fixes no column count: rows of 6 read (x y z first).
+  const Eigen::Matrix3Xd titled = read_point_cloud(write_text("titled.xyz", "exported by a scanner\n1 2 3 9 9 9\n4 5 6 9 9 9\n"));
+  ASSERT_EQ(titled.cols(), 2);
+  EXPECT_EQ(titled.col(1), Eigen::Vector3d(4, 5, 6));
+  // A header that names x y z still fixes it: a shorter row is an error at its line.
+  EXPECT_NE(error_of([&] { read_point_cloud(write_text("named.xyz", "x y z r g b\n1 2 3 4 5 6\n1 2 3\n")); })
+                .find("named.xyz:3: a point row has 6 values, found 3"),
+            std::string::npos);
+  // CloudCompare: "//X Y Z Nx Ny Nz" with CRLF line ends.
+  const PointCloud cc =
+      read_point_cloud_with_normals(write_text("cc.txt", "//X,Y,Z,Nx,Ny,Nz\r\n1,2,3,0,0,2\r\n4,5,6,0,3,0\r\n"));
+  ASSERT_EQ(cc.size(), 2);
+  EXPECT_EQ(cc.points.col(0), Eigen::Vector3d(1, 2, 3));
+  ASSERT_TRUE(cc.has_normals());
+  EXPECT_EQ(cc.normals.col(1), Eigen::Vector3d(0, 1, 0));
+  EXPECT_EQ(read_point_cloud(write_text("cc.asc", "// X Y Z\n1 2 3\n")).col(0), Eigen::Vector3d(1, 2, 3));
+  // PTS: the count line, then "x y z intensity r g b"; the count is checked both ways.
+  const Eigen::Matrix3Xd pts = read_point_cloud(write_text("scan.pts", "2\n1 2 3 -120 10 20 30\n4 5 6 -80 10 20 30\n"));
+  ASSERT_EQ(pts.cols(), 2);
+  EXPECT_EQ(pts.col(0), Eigen::Vector3d(1, 2, 3));
+  EXPECT_NE(error_of([&] { read_point_cloud(write_text("short.pts", "3\n1 2 3\n4 5 6\n")); })
+                .find("short.pts:3: truncated: line 1 declares 3 points, the file has 2"),
+            std::string::npos);
+  EXPECT_NE(error_of([&] { read_point_cloud(write_text("long.pts", "1\n1 2 3\n4 5 6\n")); })
+                .find("long.pts:3: a row after the 1 points line 1 declares"),
+            std::string::npos);
+  EXPECT_EQ(read_point_cloud(write_text("none.pts", "0\n")).cols(), 0);
+  // One number that is no count (not whole) is a short point row.
+  EXPECT_NE(error_of([&] { read_point_cloud(write_text("half.xyz", "2.5\n1 2 3\n")); })
+                .find("half.xyz:1: a point needs at least 3 numbers"),
+            std::string::npos);
+  // ';' is not a separator, and the message says so.
+  EXPECT_NE(error_of([&] { read_point_cloud(write_text("semi.csv", "1;2;3\n4;5;6\n")); })
+                .find("semi.csv:1: a header row needs at least 3 columns (x y z), found 1 (fields are separated by "
+                      "commas or white space, not ';')"),
+            std::string::npos);
+}
+
 // ---- the real scans ------------------------------------------------------------------
 
 // The first data row of a text PCD, parsed here with the C library.

@@ -1,8 +1,9 @@
 // xyz: one point per row, at least 3 numbers (x y z first), commas and/or
 // white space (the CSV point tables of `rotkit fit` read the same way), the
 // same count on every row; '#' lines are comments. A first row without any
-// number is a header naming the columns: x, y, z (else the first three) and
-// nx ny nz or normal_x normal_y normal_z for normals.
+// number is a header naming the columns: x, y, z (else a title line: the
+// first three) and nx ny nz or normal_x normal_y normal_z for normals. A
+// first row of one whole number is a PTS file's point count.
 #include "point_cloud_support.h"
 
 namespace rotkit {

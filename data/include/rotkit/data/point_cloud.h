@@ -17,10 +17,12 @@
 // int8 ... float64); the vertex element with scalar properties x, y, z;
 // elements before the vertices (with list properties too) are passed over,
 // those after (faces) not read. A vertex with a NaN coordinate is an error.
-// XYZ / CSV (.xyz .txt .csv): at least 3 numbers per row (x y z first),
+// XYZ / CSV (.xyz .txt .csv, .pts): at least 3 numbers per row (x y z first),
 // commas and/or white space, the same count on every row; '#' lines are
 // comments; a first row without any number is a header: when it names x, y,
-// z (and nx, ny, nz or normal_x, normal_y, normal_z) those columns are read.
+// z (and nx, ny, nz or normal_x, normal_y, normal_z) those columns are read,
+// otherwise it is a title and the first data row sets the count. A first row
+// of one whole number is a PTS file's point count (checked at the end).
 //
 // Normals: PCD normal_x normal_y normal_z, PLY nx ny nz, a text header's
 // names. Each is normalized to unit length. When a valid point has a
@@ -109,6 +111,7 @@ struct PointCloudLayout {
   bool counted = false;              ///< the header declares the number of rows (checked at the end)
   std::size_t declared = 0;          ///< that number (PCD POINTS, PLY vertex count)
   bool exact_count = false;          ///< PCD: nothing may follow the declared points (PLY: faces may)
+  std::string declared_by;           ///< who declares the count in messages ("" = "the header declares"; PTS: "line 1 declares")
   std::size_t rows_before = 0;       ///< text PLY: rows of elements before the vertices, passed over
   bool comment_lines = false;        ///< '#' lines are comments (xyz)
   bool header_row = false;           ///< xyz: a first row without numbers names the columns
