@@ -530,6 +530,12 @@ TEST(DataPointCloudFormats, TextCloudsOfOtherTools) {
   ASSERT_TRUE(cc.has_normals());
   EXPECT_EQ(cc.normals.col(1), Eigen::Vector3d(0, 1, 0));
   EXPECT_EQ(read_point_cloud(write_text("cc.asc", "// X Y Z\n1 2 3\n")).col(0), Eigen::Vector3d(1, 2, 3));
+  // Open3D's .xyzn: normals in columns 4-6 without a header.
+  const PointCloud xyzn = read_point_cloud_with_normals(write_text("o3d.xyzn", "1 2 3 0 0 2\n4 5 6 0 3 0\n"));
+  ASSERT_TRUE(xyzn.has_normals());
+  EXPECT_EQ(xyzn.normals.col(0), Eigen::Vector3d(0, 0, 1));
+  EXPECT_NE(error_of([&] { read_point_cloud(write_text("bad.xyzn", "1 2 3\n")); }).find("bad.xyzn:1: a point row has 6 values, found 3"),
+            std::string::npos);
   // PTS: the count line, then "x y z intensity r g b"; the count is checked both ways.
   const Eigen::Matrix3Xd pts = read_point_cloud(write_text("scan.pts", "2\n1 2 3 -120 10 20 30\n4 5 6 -80 10 20 30\n"));
   ASSERT_EQ(pts.cols(), 2);

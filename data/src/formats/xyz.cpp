@@ -3,7 +3,8 @@
 // same count on every row; '#' lines are comments. A first row without any
 // number is a header naming the columns: x, y, z (else a title line: the
 // first three) and nx ny nz or normal_x normal_y normal_z for normals. A
-// first row of one whole number is a PTS file's point count.
+// first row of one whole number is a PTS file's point count. A .xyzn file
+// (Open3D) has the normals in columns 4 to 6.
 #include "point_cloud_support.h"
 
 namespace rotkit {
@@ -16,6 +17,14 @@ std::unique_ptr<PointCloudReader> open_xyz(const std::string& path, bool lenient
   PointCloudLayout layout;
   layout.comment_lines = true;  // columns 0: the first row's count
   layout.header_row = true;
+  // Open3D's .xyzn: "x y z nx ny nz" rows without a header.
+  if (path.size() >= 5 && path.compare(path.size() - 5, 5, ".xyzn") == 0) {
+    layout.columns = 6;
+    layout.has_normals = true;
+    layout.inx = 3;
+    layout.iny = 4;
+    layout.inz = 5;
+  }
   return std::make_unique<PointCloudReader>(TextLineReader::open(path), std::move(layout), lenient);
 }
 
