@@ -204,6 +204,15 @@ constexpr double kPlanarRatio = 0.2;
 /// point (the plane model's weakness with outliers); surface points keep
 /// Segal's model exactly. Fewer than 3 neighbours or coincident ones: the
 /// isotropic I (no direction known), as the plane model's zero normal.
+/// eps stays Segal's 1e-3, measured against the alternatives on the
+/// benchmark's basin (30 random axes, 3000 points; noise / outliers at 90
+/// degrees, partial overlap at 30 / 60 / 90): eps from the data (the planar
+/// neighbourhoods' median l1 / l2, ~0.03 with noise 0.005) 10 / 8 and 0 / 0 / 0,
+/// fixed 1e-2 9 / 8, 1e-1 9 / 7; eps = that thickness until converged, then
+/// 1e-3, 10 / 8 and 28 / 24 / 3; the default 6 / 7 and 30 / 30 / 18 (Open3D's
+/// raw covariances 11 / 9 and 0 / 0 / 0). A thicker plane widens the full-
+/// overlap basin at 90 degrees by as much as it loses partial overlap (the
+/// cropped points then drag instead of sliding along their planes).
 std::vector<Eigen::Matrix3d> planarity_covariances(const std::vector<Eigen::Matrix3d>& raw) {
   const std::size_t n = raw.size();
   NeighbourhoodShapes shapes = neighbourhood_shapes(raw);
