@@ -210,7 +210,9 @@ constexpr double kPlanarRatio = 0.2;
 /// neighbourhoods' median l1 / l2, ~0.03 with noise 0.005) 10 / 8 and 0 / 0 / 0,
 /// fixed 1e-2 9 / 8, 1e-1 9 / 7; eps = that thickness until converged, then
 /// 1e-3, 10 / 8 and 28 / 24 / 3; the default 6 / 7 and 30 / 30 / 18 (Open3D's
-/// raw covariances 11 / 9 and 0 / 0 / 0). A thicker plane widens the full-
+/// raw covariances 11 / 9 and 0 / 0 / 0); two starts (thin, and thick then
+/// thin) keeping the lower objective 10 / 9 and 28 / 24 / 3: under partial
+/// overlap the biased answer has the lower cost. A thicker plane widens the full-
 /// overlap basin at 90 degrees by as much as it loses partial overlap (the
 /// cropped points then drag instead of sliding along their planes).
 std::vector<Eigen::Matrix3d> planarity_covariances(const std::vector<Eigen::Matrix3d>& raw) {
