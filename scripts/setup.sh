@@ -4,6 +4,8 @@
 # Usage: scripts/setup.sh [BUILD_DIR [TARGET...]]   (default: build, every target)
 # With TARGETs only those are built (scripts/demo.sh builds `rotkit` first);
 # without, everything (libraries, tool, tests, benchmarks, Python package).
+#   ROTKIT_BUILD_BENCHMARKS=OFF   leave out the Google Benchmark programs
+#                                 (the test command: no test runs them)
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 build_dir=${1:-$here/build}
@@ -28,7 +30,8 @@ fi
 jobs=$(nproc 2>/dev/null || echo 2)
 source "$here/scripts/generator.sh"
 # shellcheck disable=SC2046
-cmake $(rotkit_generator "$build_dir") -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DROTKIT_BUILD_TESTS=ON >/dev/null
+cmake $(rotkit_generator "$build_dir") -S "$here" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DROTKIT_BUILD_TESTS=ON \
+  -DROTKIT_BUILD_BENCHMARKS="${ROTKIT_BUILD_BENCHMARKS:-ON}" >/dev/null
 if (( ${#targets[@]} )); then
   cmake --build "$build_dir" -j "$jobs" --target "${targets[@]}"
 else

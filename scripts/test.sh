@@ -23,7 +23,11 @@ run_ctest() {
 }
 
 stage "Release build and test suite"
-"$here/scripts/setup.sh" "$build_dir"
+# Without the Google Benchmark programs (rotkit_bench_core, _estimate, ...):
+# no test runs them, and they are ~60 s of the build's compile time. The
+# main command (scripts/demo.sh) and `rotkit bench speed` build them; the
+# bench harness rotkit-bench and its tests are built either way.
+ROTKIT_BUILD_BENCHMARKS=OFF "$here/scripts/setup.sh" "$build_dir"
 run_ctest "$build_dir" release
 
 if [[ ${ROTKIT_TEST_PLAIN_ONLY:-0} != 1 ]]; then
