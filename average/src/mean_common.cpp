@@ -647,7 +647,8 @@ struct ScatterSums {
 };
 ROTKIT_SIMD_TARGET_AVX2_FMA void scatter_lanes_avx2(const double* rotvecs, const double* theta, const double* w,
                                                     std::size_t len4, ScatterSums* out) {
-  __m256d xx = _mm256_setzero_pd(), xy = xx, xz = xx, yy = xx, yz = xx, zz = xx, sq = xx, mx = xx;
+  SymmetricLanes scatter = zero_symmetric_lanes();
+  __m256d sq = _mm256_setzero_pd(), mx = sq;
   for (std::size_t k = 0; k < len4; k += 4) {
     __m256d ex, ey, ez;
     rotvec_lanes(rotvecs + 3 * k, &ex, &ey, &ez);
@@ -660,17 +661,11 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void scatter_lanes_avx2(const double* rotvecs, const
       wz = _mm256_mul_pd(wk, ez);
       rm = _mm256_and_pd(r, _mm256_cmp_pd(wk, _mm256_setzero_pd(), _CMP_GT_OQ));
     }
-    xx = _mm256_fmadd_pd(wx, ex, xx);
-    xy = _mm256_fmadd_pd(wx, ey, xy);
-    xz = _mm256_fmadd_pd(wx, ez, xz);
-    yy = _mm256_fmadd_pd(wy, ey, yy);
-    yz = _mm256_fmadd_pd(wy, ez, yz);
-    zz = _mm256_fmadd_pd(wz, ez, zz);
+    add_outer(&scatter, wx, wy, wz, ex, ey, ez);
     sq = _mm256_add_pd(sq, _mm256_fmadd_pd(wx, ex, _mm256_fmadd_pd(wy, ey, _mm256_mul_pd(wz, ez))));
     mx = _mm256_max_pd(mx, rm);
   }
-  out->xx = lane_sum(xx); out->xy = lane_sum(xy); out->xz = lane_sum(xz);
-  out->yy = lane_sum(yy); out->yz = lane_sum(yz); out->zz = lane_sum(zz);
+  store_lane_sums(scatter, out);
   out->sq = lane_sum(sq);
   alignas(32) double m[4];
   _mm256_store_pd(m, mx);
@@ -687,7 +682,8 @@ struct InlierSums {
 ROTKIT_SIMD_TARGET_AVX2_FMA void inlier_lanes_avx2(const double* rotvecs, const double* theta, const double* w,
                                                    std::size_t len4, double threshold, InlierSums* out) {
   const __m256d zero = _mm256_setzero_pd(), thr = _mm256_set1_pd(threshold), one = _mm256_set1_pd(1.0);
-  __m256d xx = zero, xy = zero, xz = zero, yy = zero, yz = zero, zz = zero, sq = zero, ws = zero, cnt = zero;
+  SymmetricLanes scatter = zero_symmetric_lanes();
+  __m256d sq = zero, ws = zero, cnt = zero;
   __m256d mx = _mm256_set1_pd(-1.0);
   for (std::size_t k = 0; k < len4; k += 4) {
     __m256d ex, ey, ez;
@@ -697,19 +693,13 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void inlier_lanes_avx2(const double* rotvecs, const 
     const __m256d inlier = _mm256_and_pd(_mm256_cmp_pd(r, thr, _CMP_LE_OQ), _mm256_cmp_pd(w0, zero, _CMP_NEQ_OQ));
     const __m256d wk = _mm256_and_pd(w0, inlier);
     const __m256d wx = _mm256_mul_pd(wk, ex), wy = _mm256_mul_pd(wk, ey), wz = _mm256_mul_pd(wk, ez);
-    xx = _mm256_fmadd_pd(wx, ex, xx);
-    xy = _mm256_fmadd_pd(wx, ey, xy);
-    xz = _mm256_fmadd_pd(wx, ez, xz);
-    yy = _mm256_fmadd_pd(wy, ey, yy);
-    yz = _mm256_fmadd_pd(wy, ez, yz);
-    zz = _mm256_fmadd_pd(wz, ez, zz);
+    add_outer(&scatter, wx, wy, wz, ex, ey, ez);
     sq = _mm256_fmadd_pd(_mm256_mul_pd(wk, r), r, sq);
     ws = _mm256_add_pd(ws, wk);
     cnt = _mm256_add_pd(cnt, _mm256_and_pd(one, inlier));
     mx = _mm256_max_pd(mx, _mm256_blendv_pd(_mm256_set1_pd(-1.0), r, inlier));
   }
-  out->xx = lane_sum(xx); out->xy = lane_sum(xy); out->xz = lane_sum(xz);
-  out->yy = lane_sum(yy); out->yz = lane_sum(yz); out->zz = lane_sum(zz);
+  store_lane_sums(scatter, out);
   out->sq = lane_sum(sq);
   out->weight = lane_sum(ws);
   out->count = static_cast<std::size_t>(lane_sum(cnt));  // exact: at most 256 per chunk
