@@ -540,6 +540,82 @@ TEST(Degeneracy, SphereLeavesEveryRotationAboutItsCentre) {
   }
 }
 
+// Georeferenced scans: UTM coordinates put a scan of a few metres ~5e6 m
+// from the origin. Every method (global included) must find the same small
+// motion there as at the origin; before the centring in
+// register_point_clouds, point-to-plane, generalized and global found no
+// correspondences at all (the Hessian about the origin had lost the scan).
+TEST(Icp, GeoreferencedCoordinatesFarFromTheOriginRegisterAsAtTheOrigin) {
+  std::mt19937_64 rng(21);
+  const Eigen::Vector3d offset(512345.0, 5123456.0, 250.0);
+  const Eigen::Matrix3d r = rotation_of(4.0, Eigen::Vector3d(1.0, -2.0, 0.5));
+  const Eigen::Vector3d t(0.03, -0.02, 0.01);
+  std::vector<est::RegistrationMethod> methods = kLocalMethods;
+  methods.push_back(est::RegistrationMethod::global);
+  for (est::RegistrationMethod method : methods) {
+    const std::string what = est::to_string(method);
+    const auto [a, b] = samplings(method, [&] { return blob(1500, rng); });
+    const Pair near = make_pair(a, b, r, t, 0.002, rng);
+    Pair far = near;
+    far.source.points.colwise() += offset;
+    far.target.points.colwise() += offset;
+    est::RegistrationOptions o;
+    o.method = method;
+    o.max_correspondence_distance = 0.15;
+    const est::RegistrationResult at_origin = est::register_point_clouds(near.source, near.target, o);
+    const est::RegistrationResult res = est::register_point_clouds(far.source, far.target, o);
+    expect_proper_result(res);
+    EXPECT_TRUE(res.converged) << what;
+    EXPECT_GT(res.fitness, 0.95) << what;
+    // The true motion in the far frame: target = R (source - offset) + t + offset.
+    EXPECT_LT(angle_between(res.rotation, r), 0.25 * kDegree) << what;
+    double worst = 0.0;
+    for (Eigen::Index i = 0; i < far.source.points.cols(); ++i) {
+      const Eigen::Vector3d s = far.source.points.col(i);
+      const Eigen::Vector3d truth = r * (s - offset) + t + offset;
+      worst = std::max(worst, (res.rotation * s + res.translation - truth).norm());
+    }
+    EXPECT_LT(worst, 0.01) << what;
+    // The same answer as at the origin, moved: R equal, t' = t + (I - R) offset,
+    // and the right-tangent covariance J C J^T with d' = d + offset x e.
+    EXPECT_LT(angle_between(res.rotation, at_origin.rotation), 1e-6) << what;
+    const Eigen::Vector3d moved = at_origin.translation + offset - at_origin.rotation * offset;
+    EXPECT_LT((res.translation - moved).norm(), 1e-3) << what;
+    ASSERT_TRUE(res.has_covariance && at_origin.has_covariance) << what;
+    Eigen::Matrix<double, 6, 6> j = Eigen::Matrix<double, 6, 6>::Identity();
+    j.block<3, 3>(3, 0) = rotkit::so3::hat(offset);
+    const Eigen::Matrix<double, 6, 6> expected = j * at_origin.covariance * j.transpose();
+    const Eigen::Matrix3d rotation_block = res.covariance.topLeftCorner<3, 3>();
+    const Eigen::Matrix3d expected_rotation_block = expected.topLeftCorner<3, 3>();
+    EXPECT_LT((rotation_block - expected_rotation_block).norm(), 1e-3 * expected_rotation_block.norm()) << what;
+    EXPECT_LT((res.covariance - expected).norm(), 1e-3 * expected.norm()) << what;
+    EXPECT_FALSE(res.degeneracy.degenerate) << what;
+    EXPECT_LT((res.degeneracy.center - offset - at_origin.degeneracy.center).norm(), 1e-6) << what;
+  }
+}
+
+TEST(Degeneracy, ACylinderFarFromTheOriginNamesItsAxisThere) {
+  std::mt19937_64 rng(22);
+  const Eigen::Vector3d offset(512345.0, 5123456.0, 250.0);
+  const Eigen::Matrix3Xd a = cylinder(3000, rng).colwise() + offset;
+  const Eigen::Matrix3Xd b = cylinder(3000, rng).colwise() + offset;
+  const est::RegistrationResult res = register_shape(a, b, est::RegistrationMethod::point_to_plane, rng);
+  const est::DegeneracyReport& d = res.degeneracy;
+  ASSERT_TRUE(d.degenerate);
+  ASSERT_EQ(d.free_rotation_axes.size(), 1u);
+  EXPECT_TRUE(parallel(d.free_rotation_axes[0], Eigen::Vector3d::UnitZ()));
+  // The cylinder's axis, through (0.3, -0.2, z) before the offset.
+  EXPECT_NEAR(d.free_rotation_points[0].x() - offset.x(), 0.3, 0.02);
+  EXPECT_NEAR(d.free_rotation_points[0].y() - offset.y(), -0.2, 0.02);
+  ASSERT_EQ(d.free_directions.size(), 2u);
+  EXPECT_EQ(d.free_directions[0], "translation along (0, 0, 1)");
+  // The words name the far point too (3 significant digits), and the warning repeats them.
+  EXPECT_NE(d.free_directions[1].find("through (5.12e+05, 5.12e+06, "), std::string::npos) << d.free_directions[1];
+  bool warned = false;
+  for (const std::string& w : res.warnings) warned = warned || w.find(d.free_directions[1]) != std::string::npos;
+  EXPECT_TRUE(warned);
+}
+
 TEST(Covariance, MatchesMonteCarloOverNoiseDraws) {
   std::mt19937_64 rng(12);
   const Eigen::Matrix3d r = rotation_of(6.0, Eigen::Vector3d(1, 2, 3));

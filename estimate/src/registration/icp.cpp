@@ -793,12 +793,7 @@ RegistrationResult icp(const PointCloud& source, const PointCloud& target, const
   if (result.fitness < 0.3)
     result.warnings.push_back("fitness " + format_number(result.fitness) +
                               ": little overlap at the answer (or a poor initial guess)");
-  if (result.degeneracy.degenerate) {
-    std::string text = "degenerate geometry, not constrained: ";
-    for (std::size_t k = 0; k < result.degeneracy.free_directions.size(); ++k)
-      text += (k ? "; " : "") + result.degeneracy.free_directions[k];
-    result.warnings.push_back(text);
-  }
+  if (result.degeneracy.degenerate) result.warnings.push_back(degeneracy_warning(result.degeneracy));
   if (!result.has_covariance)
     result.warnings.push_back("no covariance: the Gauss-Newton Hessian is singular at the answer");
   return result;

@@ -124,6 +124,32 @@ bool icp_covariance(const FinalHessian& h, bool rotation_only, Matrix6d* covaria
   return true;
 }
 
+void describe_free_directions(DegeneracyReport* report) {
+  const double radius = report->radius;
+  const double zero_axis = kPrintZero;
+  // A point prints as 0 below a millionth of the cloud's size, or below the
+  // rounding of coordinates as large as the centre's (georeferenced data).
+  const double zero_point = 1e-6 * radius + 1e-12 * report->center.cwiseAbs().maxCoeff();
+  report->free_directions.clear();
+  for (const Eigen::Vector3d& direction : report->free_translations)
+    report->free_directions.push_back("translation along " + vector_text(direction, zero_axis));
+  for (std::size_t k = 0; k < report->free_rotation_axes.size(); ++k) {
+    const double pitch = report->free_rotation_pitches[k];
+    const bool screw = std::abs(pitch) > 0.05 * radius;
+    std::string text = (screw ? "screw motion about " : "rotation about ") +
+                       vector_text(report->free_rotation_axes[k], zero_axis) + " through " +
+                       vector_text(report->free_rotation_points[k], zero_point);
+    if (screw) text += ", pitch " + format_number(pitch) + " per radian";
+    report->free_directions.push_back(text);
+  }
+}
+
+std::string degeneracy_warning(const DegeneracyReport& report) {
+  std::string text = "degenerate geometry, not constrained: ";
+  for (std::size_t k = 0; k < report.free_directions.size(); ++k) text += (k ? "; " : "") + report.free_directions[k];
+  return text;
+}
+
 DegeneracyReport degeneracy_report(const FinalHessian& h, bool rotation_only, double relative_threshold) {
   DegeneracyReport report;
   report.relative_threshold = relative_threshold;
@@ -168,16 +194,11 @@ DegeneracyReport degeneracy_report(const FinalHessian& h, bool rotation_only, do
     (s * s > 0.5 ? rotations : translations).push_back(j);
   }
   const double radius = report.radius;
-  const double zero_axis = kPrintZero;
-  const double zero_point = 1e-6 * radius + 1e-12 * report.center.cwiseAbs().maxCoeff();
 
   Eigen::MatrixXd translation_parts(3, static_cast<Eigen::Index>(translations.size()));
   for (std::size_t k = 0; k < translations.size(); ++k)
     translation_parts.col(static_cast<Eigen::Index>(k)) = combos.col(translations[k]).tail<3>();
-  for (const Eigen::Vector3d& direction : readable_basis(column_span(translation_parts, 0.1))) {
-    report.free_translations.push_back(direction);
-    report.free_directions.push_back("translation along " + vector_text(direction, zero_axis));
-  }
+  report.free_translations = readable_basis(column_span(translation_parts, 0.1));
 
   Eigen::MatrixXd rotation_axes(3, static_cast<Eigen::Index>(rotations.size()));
   for (std::size_t k = 0; k < rotations.size(); ++k)
@@ -192,15 +213,11 @@ DegeneracyReport degeneracy_report(const FinalHessian& h, bool rotation_only, do
     const Eigen::Vector3d e = x.head<3>();
     const Eigen::Vector3d d = radius * x.tail<3>();
     const double e2 = std::max(e.squaredNorm(), 1e-300);
-    const Eigen::Vector3d point = report.center + e.cross(d) / e2;
-    const double pitch = e.dot(d) / e2;  // units per radian
     report.free_rotation_axes.push_back(axis);
-    report.free_rotation_points.push_back(point);
-    std::string text = (std::abs(pitch) > 0.05 * radius ? "screw motion about " : "rotation about ") +
-                       vector_text(axis, zero_axis) + " through " + vector_text(point, zero_point);
-    if (std::abs(pitch) > 0.05 * radius) text += ", pitch " + format_number(pitch) + " per radian";
-    report.free_directions.push_back(text);
+    report.free_rotation_points.push_back(report.center + e.cross(d) / e2);
+    report.free_rotation_pitches.push_back(e.dot(d) / e2);  // units per radian
   }
+  describe_free_directions(&report);
   return report;
 }
 

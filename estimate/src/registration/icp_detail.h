@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <exception>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -112,6 +113,15 @@ bool icp_covariance(const FinalHessian& h, bool rotation_only, Matrix6d* covaria
 /// The degeneracy report of registration.h from the point-to-plane Hessian
 /// (the geometry's own constraints, whatever the method).
 DegeneracyReport degeneracy_report(const FinalHessian& h, bool rotation_only, double relative_threshold);
+
+/// The report's free_directions, in words, from its vectors (free_translations,
+/// free_rotation_axes / _points / _pitches, centre and radius): called again
+/// when the report's frame moves (register_point_clouds' centring).
+void describe_free_directions(DegeneracyReport* report);
+
+/// The result's warning for a degenerate report: "degenerate geometry, not
+/// constrained: " and the free directions.
+std::string degeneracy_warning(const DegeneracyReport& report);
 
 }  // namespace registration
 }  // namespace estimate

@@ -3,9 +3,11 @@
 #include <string>
 
 #include "detail.h"
+#include "icp_detail.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/registry.h"
 #include "rotkit/core/projection.h"
+#include "rotkit/core/so3.h"
 
 namespace rotkit {
 namespace estimate {
@@ -121,11 +123,10 @@ void check_options(const RegistrationOptions& o) {
 
 }  // namespace
 
-RegistrationResult register_point_clouds(const PointCloud& source, const PointCloud& target,
-                                         const RegistrationOptions& options) {
-  check_cloud(source, "source");
-  check_cloud(target, "target");
-  check_options(options);
+namespace {
+
+RegistrationResult register_clouds(const PointCloud& source, const PointCloud& target,
+                                   const RegistrationOptions& options) {
   if (options.method != RegistrationMethod::global) {
     RegistrationResult result = registration::icp(source, target, options);
     result.method = to_string(options.method);
@@ -156,6 +157,64 @@ RegistrationResult register_point_clouds(const PointCloud& source, const PointCl
   result.coarse_inliers = coarse.inliers;
   result.coarse_voxel_size = coarse.voxel_size;
   result.warnings.insert(result.warnings.begin(), coarse.warnings.begin(), coarse.warnings.end());
+  return result;
+}
+
+/// The centre of the cloud's bounding box: the origin of its centred copy.
+Eigen::Vector3d box_center(const PointCloud& cloud) {
+  return 0.5 * (cloud.points.rowwise().minCoeff() + cloud.points.rowwise().maxCoeff());
+}
+
+/// Moves a result of the centred clouds (source - c_s onto target - c_t)
+/// back to the clouds as given. With t' the centred translation,
+///   target = R source + t,  t = t' + c_t - R c_s  (R unchanged),
+/// and the right perturbation (R exp(e), t + R d) of the given frame is
+/// d = d' + c_s x e of the centred one's: covariance J C' J^T with
+/// J = [[I, 0], [hat(c_s), I]]. The degeneracy report is about the kept
+/// source points' centroid (invariant), so its centre and axis points move
+/// by c_s and its words are written again.
+void uncenter(const Eigen::Vector3d& c_s, const Eigen::Vector3d& c_t, RegistrationResult* r) {
+  r->translation += c_t - r->rotation * c_s;
+  if (r->has_coarse) r->coarse_translation += c_t - r->coarse_rotation * c_s;
+  Matrix6d j = Matrix6d::Identity();
+  j.block<3, 3>(3, 0) = so3::hat(c_s);
+  r->covariance = (j * r->covariance * j.transpose()).eval();
+  r->covariance = 0.5 * (r->covariance + r->covariance.transpose()).eval();
+  DegeneracyReport& d = r->degeneracy;
+  const std::string before = registration::degeneracy_warning(d);
+  d.center += c_s;
+  for (Eigen::Vector3d& p : d.free_rotation_points) p += c_s;
+  registration::describe_free_directions(&d);
+  for (std::string& w : r->warnings)
+    if (w == before) w = registration::degeneracy_warning(d);
+}
+
+}  // namespace
+
+RegistrationResult register_point_clouds(const PointCloud& source, const PointCloud& target,
+                                         const RegistrationOptions& options) {
+  check_cloud(source, "source");
+  check_cloud(target, "target");
+  check_options(options);
+  // Every method runs on copies of the clouds centred on their bounding
+  // boxes. Far from the origin (georeferenced scans: x ~ 5e5, y ~ 5e6 m in
+  // UTM) the Gauss-Newton Hessian about the origin has rotation entries
+  // ~|p|^2 that swamp a local scan's structure (a 0.1 m scan at 5e6 m
+  // keeps none of it in double precision), and point-to-plane, generalized
+  // and global registration found no correspondences at all. Centred, the
+  // answer is the same transform moved back exactly (uncenter); rotation
+  // only (a fixed translation, rotation about the origin) keeps the frame.
+  if (!options.estimate_translation) return register_clouds(source, target, options);
+  const Eigen::Vector3d c_s = box_center(source), c_t = box_center(target);
+  if (c_s.isZero(0.0) && c_t.isZero(0.0)) return register_clouds(source, target, options);
+  PointCloud s = source, t = target;
+  s.points.colwise() -= c_s;
+  t.points.colwise() -= c_t;
+  RegistrationOptions centred = options;
+  // target - c_t = R (source - c_s) + t'  with  t' = t + R c_s - c_t.
+  centred.initial_translation = options.initial_translation + options.initial_rotation * c_s - c_t;
+  RegistrationResult result = register_clouds(s, t, centred);
+  uncenter(c_s, c_t, &result);
   return result;
 }
 

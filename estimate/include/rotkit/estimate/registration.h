@@ -189,6 +189,9 @@ struct DegeneracyReport {
   std::vector<Eigen::Vector3d> free_translations;
   std::vector<Eigen::Vector3d> free_rotation_axes;
   std::vector<Eigen::Vector3d> free_rotation_points;
+  /// The slide along each free rotation axis per radian of turn (data units;
+  /// 0 for a pure rotation, non-zero for a screw motion such as a thread's).
+  std::vector<double> free_rotation_pitches;
 };
 
 struct RegistrationResult {
