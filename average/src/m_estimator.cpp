@@ -332,7 +332,28 @@ MSums MAccumulator::sums() const {
   return s;
 }
 
-MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const Influence& f, bool hessian) {
+namespace {
+
+// sum w f(theta) over one chunk's angles (w null: all 1).
+double chunk_cost(const Influence& f, const double* angles, const double* w, std::size_t len) {
+  if (f.l1) {
+    double sum = 0;
+    for (std::size_t k = 0; k < len; ++k) sum += (w ? w[k] : 1.0) * angles[k];
+    return sum;
+  }
+  const double scale = f.loss.scale, c2 = scale * scale;
+  return rotkit::detail::with_loss_kind(f.loss.kind, [&](auto tag) {
+    constexpr LossKind K = decltype(tag)::kind;
+    double sum = 0;
+    for (std::size_t k = 0; k < len; ++k) sum += (w ? w[k] : 1.0) * half_rho<K>(angles[k] * angles[k], scale, c2);
+    return sum;
+  });
+}
+
+}  // namespace
+
+MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const Influence& f, bool hessian,
+                       bool cost) {
   const Eigen::Quaterniond m_conj = mean.conjugate();
   const Eigen::Vector4d m = mean.coeffs();
   const SampleSpan samples = in.samples();
@@ -341,6 +362,7 @@ MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const
   return with_omega(f, [&](const auto& omega) {
     return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
       MAccumulator acc;
+      double cost_sum = 0;
       alignas(64) double rotvecs[3 * kResidualChunk];
       alignas(64) double angles[kResidualChunk];
       for (std::size_t first = 0; first < n; first += kResidualChunk) {
@@ -352,8 +374,11 @@ MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const
         } else {
           accumulate_chunk<false, false>(f, omega, rotvecs, angles, samples.data() + first, w, len, m, &acc);
         }
+        if (cost) cost_sum += chunk_cost(f, angles, w, len);
       }
-      return acc.sums();
+      MSums s = acc.sums();
+      if (cost) s.cost = cost_sum + in.excluded_cost;
+      return s;
     });
   });
 }
@@ -401,6 +426,58 @@ Prepared subsample(const Prepared& in) {
   out.weight_sq_sum = sq_sum;
   out.k = 0.5 * (k + k.transpose());
   return out;
+}
+
+bool active_subset(const Prepared& in, const Eigen::Quaterniond& center, const RobustLoss& loss, Prepared* active,
+                   double* margin) {
+  double beyond = 0;  // f(theta) for theta >= scale
+  if (loss.kind == LossKind::tukey) {
+    beyond = loss.scale * loss.scale / 6.0;
+  } else if (loss.kind == LossKind::truncated_least_squares) {
+    beyond = loss.scale * loss.scale / 2.0;
+  } else {
+    return false;
+  }
+  constexpr double kMargins[4] = {0.2, 0.1, 0.05, 0.025};
+  double threshold[4];
+  for (int j = 0; j < 4; ++j) threshold[j] = std::cos(0.5 * std::min(loss.scale + kMargins[j], 3.141592653589793));
+  const SampleSpan samples = in.samples();
+  const std::size_t n = samples.size();
+  const Eigen::Vector4d c = center.coeffs();
+  // One counting pass (a dot product and four compares per sample, no branch).
+  std::size_t count[4] = {0, 0, 0, 0};
+  for (std::size_t i = 0; i < n; ++i) {
+    const double d = std::abs(c.dot(samples[i].coeffs()));
+    for (int j = 0; j < 4; ++j) count[j] += d > threshold[j];
+  }
+  int pick = -1;
+  for (int j = 0; j < 4 && pick < 0; ++j) {
+    if (count[j] <= n / 8) pick = j;
+  }
+  if (pick < 0) return false;
+  const double t = threshold[pick];
+  Prepared& a = *active;
+  a = Prepared{};
+  a.use_copy = true;
+  a.unit_weights = in.unit_weights;
+  a.weight_scale = in.weight_scale;
+  a.weight_sum = in.weight_sum;
+  a.weight_sq_sum = in.weight_sq_sum;
+  a.k = in.k;
+  a.keep_residuals = false;
+  a.normalized_copy.reserve(count[pick]);
+  if (!in.unit_weights) a.scaled_weights.reserve(count[pick]);
+  double kept = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!(std::abs(c.dot(samples[i].coeffs())) > t)) continue;
+    a.normalized_copy.push_back(samples[i]);
+    const double w = in.weight(i);
+    if (!in.unit_weights) a.scaled_weights.push_back(w);
+    kept += w;
+  }
+  a.excluded_cost = std::max(0.0, in.weight_sum - kept) * beyond;
+  *margin = kMargins[pick];
+  return true;
 }
 
 bool nearly_uniform(const Prepared& in) {

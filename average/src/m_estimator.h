@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <cstddef>
+#include <limits>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
@@ -45,12 +46,45 @@ struct MSums {
   Eigen::Matrix3d a = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d b = Eigen::Matrix3d::Zero();
   bool has_hessian = true;  ///< false: `hessian` was not summed (MSumsConsumer without it)
+  /// sum w f(theta) when asked for (m_estimator_sums with `cost`), NaN otherwise.
+  double cost = std::numeric_limits<double>::quiet_NaN();
 };
+
+/// f(theta) = rho(theta^2) / 2 for a loss kind known at compile time, from
+/// s = theta^2 (RobustLoss::rho's expressions: tests/average checks that they
+/// agree): the cost the safeguards of the Newton and accelerated iterations
+/// compare. LossKind::none: theta^2 / 2.
+template <LossKind K>
+inline double half_rho(double s, double scale, double c2) {
+  if constexpr (K == LossKind::none) {
+    return 0.5 * s;
+  } else if constexpr (K == LossKind::huber) {
+    return s <= c2 ? 0.5 * s : scale * std::sqrt(s) - 0.5 * c2;
+  } else if constexpr (K == LossKind::soft_l1) {
+    return s / (std::sqrt(1.0 + s / c2) + 1.0);
+  } else if constexpr (K == LossKind::cauchy) {
+    return 0.5 * c2 * std::log1p(s / c2);
+  } else if constexpr (K == LossKind::arctan) {
+    return 0.5 * c2 * std::atan(s / c2);
+  } else if constexpr (K == LossKind::geman_mcclure) {
+    return 0.5 * s * (c2 / (c2 + s));
+  } else if constexpr (K == LossKind::tukey) {
+    if (!(s <= c2)) return c2 / 6.0;
+    const double v = 1.0 - s / c2;
+    return s / 6.0 * (1.0 + v + v * v);
+  } else {
+    static_assert(K == LossKind::truncated_least_squares, "every LossKind is handled");
+    return 0.5 * (s <= c2 ? s : c2);
+  }
+}
 
 /// ONE pass over the samples (core's batched residual kernel, 4 samples at a
 /// time with AVX2, then the loss for its kind compiled into the loop): pull,
-/// omega_sum, coincident_weight and, when `hessian`, the Hessian (not a, b).
-MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const Influence& f, bool hessian);
+/// omega_sum, coincident_weight and, when `hessian`, the Hessian (not a, b);
+/// when `cost`, also sum w f(theta) (a scalar loop over the chunk's angles,
+/// the same on every instruction set).
+MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const Influence& f, bool hessian,
+                       bool cost = false);
 
 /// The same sums, a and b included, from the statistics pass's chunks (no pass
 /// of its own). `mean` is the estimate the statistics pass is made at.
@@ -108,18 +142,41 @@ Prepared subsample(const Prepared& in);
 bool nearly_uniform(const Prepared& in);
 
 /// Newton's method on sum w f over the full samples from `start`: at each
-/// estimate the sums (m_estimator_sums, or `final_pass` when the quadratic
-/// convergence predicts that this evaluation finds a step within tolerance:
-/// then the statistics pass is that evaluation, and a right prediction saves a
-/// pass), the step H^-1 pull, and the update R exp(step). Stops converged when
-/// the step is at most tolerance_rad (the estimate is then within about that
-/// of the minimizer: Newton converges quadratically), not converged after
-/// max_updates, and `failed` when Newton is not the right tool there (H not
-/// positive definite, a step beyond kNewtonTrustRad or not halving the one
-/// before, L1 at a sample): the caller then falls back to the plain iteration.
+/// estimate the sums (m_estimator_sums with the cost, or `final_pass` when the
+/// quadratic convergence predicts that this evaluation finds a step within
+/// tolerance: then the statistics pass is that evaluation, and a right
+/// prediction saves a pass), the step H^-1 pull, and the update R exp(step).
+/// Stops converged when the step is at most tolerance_rad (the estimate is
+/// then within about that of the minimizer: Newton converges quadratically),
+/// not converged after max_updates, and `failed` when Newton is not the right
+/// tool there (H not positive definite, a step beyond kNewtonTrustRad or not
+/// halving the one before, L1 at a sample, or the cost risen beyond rounding:
+/// then `mean` is the estimate before that update): the caller then falls
+/// back to the plain iteration. Under tukey and tls (may_cut_first_step) the
+/// first step alone may exceed kNewtonTrustRad: it is then cut to that length (Tukey's biweight with its
+/// scale below the spread: its minimum is the mode of the readings, which a
+/// subsample of 8192 places ~0.05 rad off, with a Hessian 50 times flatter
+/// than IRLS's weights assume, where Newton's steps from there shrink
+/// 0.05, 0.017, 0.003, 2e-4, 1e-6, 2e-11), and the cost check keeps it a
+/// descent (a risen cost reverts it).
 inline constexpr double kNewtonTrustRad = 0.05;
-/// Cap on the full Newton updates (a start in the basin needs 2 to 4).
+/// Cap on the full Newton updates (a start in the basin needs 2 to 4; a cut
+/// first step 6 or 7).
 inline constexpr int kMaxNewtonUpdates = 20;
+/// Relative rounding allowance of a cost sum (N terms summed in chunks of
+/// four lanes: ~sqrt(N) eps relative for N ~ 1e6, with a margin): a cost
+/// within it of the one before has not risen.
+inline constexpr double kCostRounding = 1e-12;
+/// Newton steps cut to kNewtonTrustRad at most (tukey, tls), each kept only
+/// when the cost fell.
+inline constexpr int kMaxCutSteps = 4;
+/// The losses whose first Newton step may be cut (and whose Newton passes sum
+/// the cost for the check): tukey and tls, with compact support and a
+/// polynomial cost (summing log1p or atan per sample would cost the others
+/// more than the cut saves; they start within the trust radius).
+inline bool may_cut_first_step(const Influence& f) {
+  return !f.l1 && (f.loss.kind == LossKind::tukey || f.loss.kind == LossKind::truncated_least_squares);
+}
 struct NewtonOutcome {
   Eigen::Quaterniond mean = Eigen::Quaterniond::Identity();
   int updates = 0;
@@ -131,15 +188,33 @@ struct NewtonOutcome {
 };
 template <typename FinalPass>
 NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start, const Influence& f,
-                             double tolerance_rad, int max_updates, bool can_fuse, FinalPass&& final_pass) {
+                             double tolerance_rad, int max_updates, bool can_fuse, FinalPass&& final_pass,
+                             bool fuse_first = false) {
   NewtonOutcome out;
   out.mean = start;
-  bool predicted_last = false;
+  bool predicted_last = can_fuse && fuse_first;
   Eigen::Matrix3d previous_hessian = Eigen::Matrix3d::Zero();
+  Eigen::Quaterniond previous_mean = start;
+  double previous_cost = std::numeric_limits<double>::quiet_NaN(), previous_gradient = 0;
+  const bool cut_first = may_cut_first_step(f);
+  int cuts = 0;
+  bool last_cut = false;
   for (;;) {
     MSums s = predicted_last ? final_pass(static_cast<const Eigen::Quaterniond&>(out.mean))
-                             : m_estimator_sums(in, out.mean, f, true);
+                             : m_estimator_sums(in, out.mean, f, true, cut_first);
     out.fused = predicted_last;
+    // The safeguard of a descent method: an update that raised the cost beyond
+    // rounding is undone (the fused pass has no cost: it comes after a
+    // predicted step of ~1e-7 rad, too small for the cost to resolve).
+    if (out.updates > 0 && std::isfinite(s.cost) && std::isfinite(previous_cost) &&
+        s.cost > previous_cost + kCostRounding * std::abs(previous_cost)) {
+      out.mean = previous_mean;
+      out.gradient = previous_gradient;
+      out.fused = false;
+      out.failed = true;
+      break;
+    }
+    previous_cost = s.cost;
     // A final pass without the Hessian: the one of the evaluation before, a
     // step of |step| ~ 1e-7 rad away, changes the check of a step ~1e-15 by
     // a relative 1e-7 at most.
@@ -155,8 +230,8 @@ NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start
       out.failed = true;
       break;
     }
-    const Eigen::Vector3d step = llt.solve(s.pull);
-    const double n = step.norm();
+    Eigen::Vector3d step = llt.solve(s.pull);
+    double n = step.norm();
     if (!std::isfinite(n)) {
       out.failed = true;
       break;
@@ -165,13 +240,24 @@ NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start
       out.converged = true;
       break;
     }
-    if (n > kNewtonTrustRad || (out.updates > 0 && n > 0.5 * out.last_step)) {
+    // A step beyond the trust radius is cut to it (see above), at most
+    // kMaxCutSteps times; the halving test applies to steps after an uncut one.
+    const bool cut = cut_first && cuts < kMaxCutSteps && n > kNewtonTrustRad;
+    if (cut) {
+      step *= kNewtonTrustRad / n;
+      n = kNewtonTrustRad;
+      ++cuts;
+    }
+    if (n > kNewtonTrustRad || (out.updates > 0 && !last_cut && n > 0.5 * out.last_step)) {
       out.failed = true;
       break;
     }
     if (out.updates >= max_updates) break;
     // Quadratic convergence: |step_k+1| ~ C |step_k|^2 with C ~ |step_k| / |step_k-1|^2.
     predicted_last = can_fuse && out.updates > 0 && n * n * n <= tolerance_rad * out.last_step * out.last_step;
+    previous_mean = out.mean;
+    previous_gradient = out.gradient;
+    last_cut = cut;
     out.mean = out.mean * so3::exp_quat(step);
     out.mean.normalize();
     out.last_step = n;
@@ -179,6 +265,21 @@ NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start
   }
   return out;
 }
+
+/// Screening for the losses with compact support (tukey, tls: a sample at
+/// theta >= loss.scale has no gradient, Hessian or weight, and a constant
+/// cost): the samples within loss.scale + margin of `center`, found from
+/// |center . q| > cos((scale + margin) / 2) (a dot product, no logarithm),
+/// copied into `active` with their weights, weight_sum and K of `in` kept
+/// and excluded_cost the constant cost of the rest. While an estimate stays
+/// closer than `margin` to `center`, every sum of m_estimator_sums over
+/// `active` equals the one over `in` (to summation order): the iterations run
+/// over the active samples only (e.g. 11% of 10-degree readings under a
+/// 5-degree scale). The margin is the largest of 0.2, 0.1, 0.05, 0.025 rad
+/// whose active set holds at most 1/8 of the samples (the copy's memory);
+/// false when none does (or the loss has no compact support).
+bool active_subset(const Prepared& in, const Eigen::Quaterniond& center, const RobustLoss& loss, Prepared* active,
+                   double* margin);
 
 /// robust_mean / robust_mean_ceres: statistics, sandwich covariance, outlier
 /// flags and the ball of the inliers at the final rotation, in one pass (two

@@ -74,6 +74,11 @@ struct Prepared {
   Eigen::Matrix4d k = Eigen::Matrix4d::Zero();
   /// MeanOptions::keep_residuals: fill_statistics stores residuals_rad.
   bool keep_residuals = true;
+  /// An active subset of another Prepared (robust_mean's screening for tukey
+  /// and tls): sum w f(theta) of the samples left out, every one beyond the
+  /// loss's scale (f constant there), so that m_estimator_sums' cost is the
+  /// whole input's. 0 otherwise.
+  double excluded_cost = 0;
 };
 
 /// Validates `options` (validate(options, method)), then checks and

@@ -5,6 +5,7 @@
 
 #include "m_estimator.h"
 #include "mean_internal.h"
+#include "rotkit/core/distance.h"
 #include "rotkit/core/error.h"
 #include "rotkit/core/quaternion.h"
 
@@ -84,6 +85,56 @@ MeanResult robust_mean(const Samples& samples, const Weights& weights, const Rob
 
 namespace {
 
+// tukey and tls on large inputs: Newton (IRLS where Newton fails) over the
+// active samples alone (active_subset), screened again around the estimate
+// when it moved farther than the margin (at most three screenings).
+// `valid`: the estimate is closer than the margin to the last screening's
+// centre, so that it is the full data's stationary point (to rounding) and
+// `converged` says so for the full data.
+struct ActiveOutcome {
+  Eigen::Quaterniond mean = Eigen::Quaterniond::Identity();
+  int updates = 0;
+  double last_step = 0;
+  bool converged = false;
+  bool valid = false;
+};
+
+ActiveOutcome iterate_on_active_set(const detail::Prepared& in, const Eigen::Quaterniond& start,
+                                    const RobustMeanOptions& options, int max_updates, bool stop_when_stalled) {
+  const detail::Influence f{false, options.loss};
+  ActiveOutcome out;
+  Eigen::Quaterniond center = start;
+  for (int round = 0; round < 3; ++round) {
+    detail::Prepared active;
+    double margin = 0;
+    if (!detail::active_subset(in, center, options.loss, &active, &margin)) return out;
+    const int left = std::max(0, max_updates - out.updates);
+    const detail::NewtonOutcome nt = detail::newton_iterate(
+        active, center, f, options.tolerance_rad, std::min(left, detail::kMaxNewtonUpdates), false,
+        [](const Eigen::Quaterniond&) { return detail::MSums{}; });
+    out.mean = nt.mean;
+    out.updates += nt.updates;
+    if (nt.updates > 0) out.last_step = nt.last_step;
+    out.converged = nt.converged;
+    if (nt.failed) {
+      RobustMeanOptions rest = options;
+      rest.max_iterations = std::max(0, max_updates - out.updates);
+      const detail::IterationOutcome it = detail::robust_irls(active, nt.mean, rest, stop_when_stalled, /*refine=*/true);
+      if (it.no_support) return out;
+      out.mean = it.mean;
+      out.updates += it.iterations;
+      if (it.iterations > 0) out.last_step = it.last_step;
+      out.converged = it.converged;
+    }
+    if (rotkit::geodesic_distance(out.mean, center) < margin) {
+      out.valid = true;
+      return out;
+    }
+    center = out.mean;
+  }
+  return out;
+}
+
 // Large inputs (m_estimator.h): the L1 median and IRLS on the subsample, then
 // Newton on every sample, its last evaluation the statistics pass. False
 // (nothing reported) where the plain iteration must decide: no subsampled
@@ -104,7 +155,7 @@ bool robust_mean_from_subsample(const detail::Prepared& in, const RobustMeanOpti
   const detail::IterationOutcome irls =
       detail::robust_subsample_iterate(sub, canonical(median.mean), sub_options, uniform);
   if (irls.no_support) return false;
-  const int sub_updates = median.iterations + irls.iterations;
+  int sub_updates = median.iterations + irls.iterations;
   detail::MSums sums;
   if (irls.stalled) {
     sums = detail::finish_robust(in, irls.mean, options, out);
@@ -122,23 +173,51 @@ bool robust_mean_from_subsample(const detail::Prepared& in, const RobustMeanOpti
     return true;
   }
   const detail::Influence f{false, options.loss};
-  const int left = std::max(0, options.max_iterations - sub_updates);
+  int left = std::max(0, options.max_iterations - sub_updates);
+  // tukey and tls: the iterations over the active samples first; a valid
+  // converged answer needs one full pass, the statistics pass (Newton's first
+  // evaluation, fused), to confirm it.
+  Eigen::Quaterniond newton_start = irls.mean;
+  detail::MSums fused_sums;
+  // Samples spread nearly uniformly: Newton rarely applies there (below), so
+  // its first evaluation is the statistics pass, which saves a pass where it
+  // fails at once. Not under tls: its Hessian within the scale is sum w I,
+  // positive definite wherever a sample is within it, so its first step is
+  // always taken.
+  bool fuse_first = uniform && options.loss.kind != LossKind::truncated_least_squares;
+  double active_last_step = 0;
+  if (detail::may_cut_first_step(f) && !uniform) {
+    const ActiveOutcome a = iterate_on_active_set(in, irls.mean, options, left, false);
+    if (a.valid && a.converged) {
+      newton_start = a.mean;
+      fuse_first = true;
+      sub_updates += a.updates;
+      left = std::max(0, left - a.updates);
+      active_last_step = a.last_step;
+    }
+  }
   const detail::NewtonOutcome nt = detail::newton_iterate(
-      in, irls.mean, f, options.tolerance_rad, std::min(left, detail::kMaxNewtonUpdates), !options.rotation_only,
+      in, newton_start, f, options.tolerance_rad, std::min(left, detail::kMaxNewtonUpdates), !options.rotation_only,
       [&](const Eigen::Quaterniond& mean) {
         *out = MeanResult{};
-        return detail::finish_robust(in, mean, options, out);
-      });
+        fused_sums = detail::finish_robust(in, mean, options, out);
+        return fused_sums;
+      },
+      fuse_first);
+  const double before_last_step = active_last_step > 0 ? active_last_step : irls.last_step;
   if (nt.failed && uniform) {
     // Samples spread nearly uniformly: the subsample's minimum is one of many
     // shallow ones made by sampling noise, and the full cost has no strict
     // minimum near it (Newton does not apply). Stop there, not converged and
     // not unique, rather than run IRLS on every sample for an estimate that
     // is no more meaningful.
-    *out = MeanResult{};
-    const detail::MSums sums = detail::finish_robust(in, nt.mean, options, out);
+    if (!nt.fused) {
+      *out = MeanResult{};
+      fused_sums = detail::finish_robust(in, nt.mean, options, out);
+    }
+    const detail::MSums& sums = fused_sums;
     out->iterations = sub_updates + nt.updates;
-    out->final_step_rad = nt.updates > 0 ? nt.last_step : irls.last_step;
+    out->final_step_rad = nt.updates > 0 ? nt.last_step : before_last_step;
     out->final_gradient_norm = options.rotation_only ? nt.gradient : sums.pull.norm() / in.weight_sum;
     out->converged = false;
     out->uniqueness.unique = false;
@@ -161,7 +240,7 @@ bool robust_mean_from_subsample(const detail::Prepared& in, const RobustMeanOpti
     detail::finish_robust(in, full.mean, options, out);
     detail::report_iterations(full, out);
     out->iterations += sub_updates + nt.updates;
-    if (full.iterations == 0 && nt.updates > 0) out->final_step_rad = nt.last_step;
+    if (full.iterations == 0) out->final_step_rad = nt.updates > 0 ? nt.last_step : before_last_step;
     if (full.no_support) detail::mark_flat_robust_cost(options, out);
     if (full.stalled) {
       out->uniqueness.unique = false;
@@ -177,7 +256,7 @@ bool robust_mean_from_subsample(const detail::Prepared& in, const RobustMeanOpti
     detail::finish_robust(in, nt.mean, options, out);
   }
   out->iterations = sub_updates + nt.updates;
-  out->final_step_rad = nt.updates > 0 ? nt.last_step : irls.last_step;
+  out->final_step_rad = nt.updates > 0 ? nt.last_step : before_last_step;
   out->final_gradient_norm = nt.gradient;
   out->converged = nt.converged;
   return true;
@@ -210,3 +289,4 @@ MeanResult robust_mean(SampleSpan samples, const Weights& weights, const RobustM
 
 }  // namespace average
 }  // namespace rotkit
+
