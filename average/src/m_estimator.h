@@ -294,6 +294,21 @@ MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Ro
 IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start, const RobustMeanOptions& options,
                              bool stop_when_stalled, bool refine);
 
+/// IRLS with Anderson acceleration (Walker and Ni, SIAM J. Numer. Anal. 2011,
+/// type II, memory kAndersonMemory) of its fixed-point map in the chart
+/// x -> start exp(x), safeguarded by the cost: an accelerated point is kept
+/// only if sum w f did not rise beyond rounding (kCostRounding) over the last
+/// kept point; otherwise the plain IRLS step from that point follows (a
+/// majorize-minimize step for these losses, rho concave in r^2: it never
+/// raises the cost), and the history restarts. Stops as robust_irls (step
+/// and distance still to go, here the accelerated point's distance, within
+/// tolerance_rad; max_iterations evaluations after the first; the stall
+/// rule), then Newton's polish (newton_refine) when converged. For tls,
+/// whose IRLS contracts by ~0.95 per update at a scale below the spread.
+inline constexpr int kAndersonMemory = 3;
+IterationOutcome accelerated_irls(const Prepared& in, const Eigen::Quaterniond& start, const RobustMeanOptions& options,
+                                  bool stop_when_stalled);
+
 /// The Weiszfeld iteration of the L1 median from `start` (l1_median_iteration's
 /// step), stopping as `rule` says.
 IterationOutcome weiszfeld_iterate(const Prepared& in, const Eigen::Quaterniond& start, const StopRule& rule);

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "m_estimator.h"
 #include "mean_internal.h"
@@ -47,6 +48,96 @@ IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start
   // it started and on rounding (weights w versus c w); Newton steps from there
   // land on the minimizer itself.
   if (refine && out.converged) out.mean = newton_refine(in, options.loss, out.mean, &out.gradient);
+  return out;
+}
+
+IterationOutcome accelerated_irls(const Prepared& in, const Eigen::Quaterniond& start, const RobustMeanOptions& options,
+                                  bool stop_when_stalled) {
+  const Influence f{false, options.loss};
+  struct Eval {
+    Eigen::Vector3d x = Eigen::Vector3d::Zero(), g = Eigen::Vector3d::Zero();  // chart point and its IRLS image
+    Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+    double cost = 0, step_norm = 0, gradient = 0;
+    bool no_support = false;
+  };
+  auto evaluate = [&](const Eigen::Vector3d& x) {
+    Eval e;
+    e.x = x;
+    e.q = start * so3::exp_quat(x);
+    e.q.normalize();
+    const MSums sums = m_estimator_sums(in, e.q, f, false, true);
+    e.cost = sums.cost;
+    e.gradient = sums.pull.norm() / in.weight_sum;
+    e.no_support = !(sums.omega_sum > 0);
+    if (e.no_support) return e;
+    const Eigen::Vector3d step = sums.pull / sums.omega_sum;
+    e.step_norm = step.norm();
+    e.g = so3::log_quat(Eigen::Quaterniond(start.conjugate() * (e.q * so3::exp_quat(step))));
+    return e;
+  };
+  IterationOutcome out;
+  out.mean = start;
+  std::vector<Eval> history{evaluate(Eigen::Vector3d::Zero())};  // kept points since the last restart, oldest first
+  double applied[3] = {0, 0, 0};  // norms of the last three IRLS steps kept, as iterate's stall rule
+  int kept = 0;
+  for (;;) {
+    const Eval& a = history.back();
+    out.mean = a.q;
+    out.gradient = a.gradient;
+    if (a.no_support) {
+      out.no_support = true;
+      break;
+    }
+    // The proposal: the extrapolation of the last kept points' images with
+    // the combination whose residuals f = g - x cancel best (least squares).
+    Eigen::Vector3d trial = a.g;
+    bool accelerated = false;
+    const int h = std::min<int>(kAndersonMemory, static_cast<int>(history.size()) - 1);
+    if (h > 0) {
+      Eigen::MatrixXd df(3, h), dg(3, h);
+      const std::size_t first = history.size() - 1 - static_cast<std::size_t>(h);
+      for (int j = 0; j < h; ++j) {
+        const Eval& u = history[first + static_cast<std::size_t>(j)];
+        const Eval& v = history[first + static_cast<std::size_t>(j) + 1];
+        df.col(j) = (v.g - v.x) - (u.g - u.x);
+        dg.col(j) = v.g - u.g;
+      }
+      const Eigen::VectorXd gamma = df.colPivHouseholderQr().solve(a.g - a.x);
+      const Eigen::Vector3d t = a.g - dg * gamma;
+      if (t.allFinite()) {
+        trial = t;
+        accelerated = true;
+      }
+    }
+    // Distance still to go: to the extrapolated point (a secant estimate of
+    // the fixed point); without history, the step (as iterate's first check).
+    const double remaining = accelerated ? (trial - a.x).norm() : a.step_norm;
+    if (a.step_norm <= options.tolerance_rad && remaining <= options.tolerance_rad) {
+      out.converged = true;
+      break;
+    }
+    if (stop_when_stalled && kept >= 3 && a.step_norm > 0.5 * applied[(kept - 2) % 3]) {
+      out.stalled = true;
+      break;
+    }
+    if (out.iterations >= options.max_iterations) break;
+    Eval e = evaluate(trial);
+    ++out.iterations;
+    if (accelerated && (e.no_support || !(e.cost <= a.cost + kCostRounding * std::abs(a.cost)))) {
+      // Rejected: restart from the last kept point with its plain IRLS step.
+      const Eval last = a;
+      history.assign(1, last);
+      if (out.iterations >= options.max_iterations) break;
+      e = evaluate(last.g);
+      ++out.iterations;
+    }
+    out.last_step = (e.x - history.back().x).norm();
+    history.push_back(e);
+    if (history.size() > static_cast<std::size_t>(kAndersonMemory) + 1) history.erase(history.begin());
+    ++kept;
+    applied[kept % 3] = e.step_norm;
+  }
+  if (out.converged) out.mean = newton_refine(in, options.loss, out.mean, &out.gradient);
   return out;
 }
 
@@ -119,7 +210,7 @@ ActiveOutcome iterate_on_active_set(const detail::Prepared& in, const Eigen::Qua
     if (nt.failed) {
       RobustMeanOptions rest = options;
       rest.max_iterations = std::max(0, max_updates - out.updates);
-      const detail::IterationOutcome it = detail::robust_irls(active, nt.mean, rest, stop_when_stalled, /*refine=*/true);
+      const detail::IterationOutcome it = detail::accelerated_irls(active, nt.mean, rest, stop_when_stalled);
       if (it.no_support) return out;
       out.mean = it.mean;
       out.updates += it.iterations;

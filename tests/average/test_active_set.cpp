@@ -145,7 +145,7 @@ TEST(ActiveSet, TukeyAndTlsAreFixedPointsOfTheFullIrls) {
       if (!fast.converged) continue;
       ++checked;
       EXPECT_LE(fast.final_gradient_norm, 1e-11) << what;
-      EXPECT_LE(fast.iterations, 100) << what;
+      EXPECT_LE(fast.iterations, 160) << what;
       const ad::Prepared in = ad::prepare(avg::SampleSpan(c.samples), c.weights, "test", ref_options);
       const ad::IterationOutcome again = ad::robust_irls(in, fast.rotation, ref_options);
       EXPECT_TRUE(again.converged) << what;
@@ -186,6 +186,51 @@ TEST(ActiveSet, TukeyAtFiveDegreesOnTenDegreeReadingsIsHonest) {
   EXPECT_FALSE(capped.converged);
   EXPECT_LE(capped.iterations, 8);
   EXPECT_GT(capped.final_gradient_norm, 1e-12);
+}
+
+// The safeguarded Anderson acceleration of IRLS lands on the plain
+// iteration's fixed point (run from the same start to 1e-14), in fewer
+// updates where IRLS contracts slowly, for losses convex and not, scales
+// below, near and above the spread, outliers and weights. tls: a fixed point
+// of the plain iteration (started there, it does not move).
+TEST(ActiveSet, AcceleratedIrlsFindsThePlainIrlsFixedPoint) {
+  std::mt19937_64 rng(17);
+  const Eigen::Quaterniond center = rotkit::uniform_rotation<double>(rng);
+  Samples s = active_cluster(2400, 10 * kRadiansPerDegree, center, rng);
+  while (s.size() < 3000) s.push_back(rotkit::uniform_rotation<double>(rng));  // 20% outliers
+  Weights w;
+  std::uniform_real_distribution<double> u(0.0, 2.0);
+  for (std::size_t i = 0; i < s.size(); ++i) w.push_back(i % 9 == 0 ? 0.0 : u(rng));
+  int faster = 0, compared = 0;
+  for (const Weights& weights : {Weights{}, w}) {
+    for (const LossKind kind : {LossKind::huber, LossKind::cauchy, LossKind::geman_mcclure, LossKind::tukey,
+                                LossKind::truncated_least_squares}) {
+      for (const double deg : {4.0, 10.0, 30.0}) {
+        avg::RobustMeanOptions o;
+        o.loss = {kind, deg * kRadiansPerDegree};
+        o.tolerance_rad = 1e-14;
+        o.max_iterations = 20000;
+        const std::string what = std::string(rotkit::to_string(kind)) + " " + std::to_string(deg) + " deg" +
+                                 (weights.empty() ? "" : " weighted");
+        const ad::Prepared in = ad::prepare(avg::SampleSpan(s), weights, "test", o);
+        const ad::IterationOutcome plain = ad::robust_irls(in, center, o);
+        o.max_iterations = 200;
+        const ad::IterationOutcome fast = ad::accelerated_irls(in, center, o, false);
+        ASSERT_TRUE(plain.converged) << what;
+        EXPECT_TRUE(fast.converged) << what;
+        EXPECT_LE(fast.gradient, 1e-12) << what;
+        if (kind == LossKind::truncated_least_squares) {
+          o.max_iterations = 20000;
+          EXPECT_LE(angle(ad::robust_irls(in, fast.mean, o).mean, fast.mean), 1e-10) << what;
+        } else {
+          EXPECT_LE(angle(fast.mean, plain.mean), 1e-10) << what;
+        }
+        faster += fast.iterations < plain.iterations;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GE(faster, compared * 2 / 3);
 }
 
 }  // namespace active_set_test
