@@ -428,6 +428,66 @@ Prepared subsample(const Prepared& in) {
   return out;
 }
 
+namespace {
+
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+// active_subset's counts, 4 samples at a time: count[j] += |c . q_i| > t[j]
+// over q_0 .. q_{n4-1} (n4 a multiple of 4).
+ROTKIT_SIMD_TARGET_AVX2_FMA void count_within_avx2(const double* q, std::size_t n4, const Eigen::Vector4d& c,
+                                                   const double* t, std::size_t* count) {
+  const __m256d mq = _mm256_setr_pd(c[0], c[1], c[2], c[3]);
+  const __m256d abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+  const __m256d t0 = _mm256_set1_pd(t[0]), t1 = _mm256_set1_pd(t[1]), t2 = _mm256_set1_pd(t[2]),
+                t3 = _mm256_set1_pd(t[3]);
+  __m256i c0 = _mm256_setzero_si256(), c1 = c0, c2 = c0, c3 = c0;
+  for (std::size_t i = 0; i < n4; i += 4) {
+    const __m256d d = _mm256_and_pd(dot_lanes(q + 4 * i, mq), abs_mask);
+    // A true compare is all ones, -1 as an integer: subtracting it counts.
+    c0 = _mm256_sub_epi64(c0, _mm256_castpd_si256(_mm256_cmp_pd(d, t0, _CMP_GT_OQ)));
+    c1 = _mm256_sub_epi64(c1, _mm256_castpd_si256(_mm256_cmp_pd(d, t1, _CMP_GT_OQ)));
+    c2 = _mm256_sub_epi64(c2, _mm256_castpd_si256(_mm256_cmp_pd(d, t2, _CMP_GT_OQ)));
+    c3 = _mm256_sub_epi64(c3, _mm256_castpd_si256(_mm256_cmp_pd(d, t3, _CMP_GT_OQ)));
+  }
+  alignas(32) long long l[4];
+  const __m256i* lanes[4] = {&c0, &c1, &c2, &c3};
+  for (int j = 0; j < 4; ++j) {
+    _mm256_store_si256(reinterpret_cast<__m256i*>(l), *lanes[j]);
+    count[j] += static_cast<std::size_t>(l[0] + l[1] + l[2] + l[3]);
+  }
+}
+
+// The copy of active_subset, 4 samples at a time: the samples among
+// q_0 .. q_{n4-1} with |c . q_i| > t (the same lanes as the count) appended to
+// out[*k ..] (at most m of them), their weights to weights (when given);
+// returns the weight kept.
+ROTKIT_SIMD_TARGET_AVX2_FMA double gather_within_avx2(const Eigen::Quaterniond* samples, std::size_t n4,
+                                                      const Eigen::Vector4d& c, double t, const double* w,
+                                                      std::size_t m, Eigen::Quaterniond* out, double* out_w,
+                                                      std::size_t* k) {
+  const __m256d mq = _mm256_setr_pd(c[0], c[1], c[2], c[3]);
+  const __m256d abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+  const __m256d tt = _mm256_set1_pd(t);
+  const double* q = samples->coeffs().data();
+  double kept = 0;
+  std::size_t at = *k;
+  for (std::size_t i = 0; i < n4; i += 4) {
+    const __m256d d = _mm256_and_pd(dot_lanes(q + 4 * i, mq), abs_mask);
+    for (int bits = _mm256_movemask_pd(_mm256_cmp_pd(d, tt, _CMP_GT_OQ)); bits != 0 && at < m; bits &= bits - 1) {
+      const std::size_t j = i + static_cast<std::size_t>(__builtin_ctz(static_cast<unsigned>(bits)));
+      out[at] = samples[j];
+      const double wj = w ? w[j] : 1.0;
+      if (out_w) out_w[at] = wj;
+      kept += wj;
+      ++at;
+    }
+  }
+  *k = at;
+  return kept;
+}
+#endif
+
+}  // namespace
+
 bool active_subset(const Prepared& in, const Eigen::Quaterniond& center, const RobustLoss& loss, Prepared* active,
                    double* margin) {
   double beyond = 0;  // f(theta) for theta >= scale
@@ -444,9 +504,17 @@ bool active_subset(const Prepared& in, const Eigen::Quaterniond& center, const R
   const SampleSpan samples = in.samples();
   const std::size_t n = samples.size();
   const Eigen::Vector4d c = center.coeffs();
+  const double* q = samples.data()->coeffs().data();  // x, y, z, w of each sample, consecutive
   // One counting pass (a dot product and four compares per sample, no branch).
   std::size_t count[4] = {0, 0, 0, 0};
-  for (std::size_t i = 0; i < n; ++i) {
+  std::size_t done = 0;
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+  if (simd::use_avx2_fma()) {
+    done = n - n % 4;
+    count_within_avx2(q, done, c, threshold, count);
+  }
+#endif
+  for (std::size_t i = done; i < n; ++i) {
     const double d = std::abs(c.dot(samples[i].coeffs()));
     for (int j = 0; j < 4; ++j) count[j] += d > threshold[j];
   }
@@ -465,16 +533,29 @@ bool active_subset(const Prepared& in, const Eigen::Quaterniond& center, const R
   a.weight_sq_sum = in.weight_sq_sum;
   a.k = in.k;
   a.keep_residuals = false;
-  a.normalized_copy.reserve(count[pick]);
-  if (!in.unit_weights) a.scaled_weights.reserve(count[pick]);
+  // The copy (4 lanes where AVX2 runs, as the count; then the rest).
+  const std::size_t m = count[pick];
+  a.normalized_copy.resize(m);
+  if (!in.unit_weights) a.scaled_weights.resize(m);
+  const double* w = in.unit_weights ? nullptr : in.scaled_weights.data();
+  std::size_t k = 0;
   double kept = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    if (!(std::abs(c.dot(samples[i].coeffs())) > t)) continue;
-    a.normalized_copy.push_back(samples[i]);
-    const double w = in.weight(i);
-    if (!in.unit_weights) a.scaled_weights.push_back(w);
-    kept += w;
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+  if (done > 0) {
+    kept = gather_within_avx2(samples.data(), done, c, t, w, m, a.normalized_copy.data(),
+                              w ? a.scaled_weights.data() : nullptr, &k);
   }
+#endif
+  for (std::size_t i = done; i < n && k < m; ++i) {
+    if (!(std::abs(c.dot(samples[i].coeffs())) > t)) continue;
+    a.normalized_copy[k] = samples[i];
+    const double wi = in.weight(i);
+    if (w) a.scaled_weights[k] = wi;
+    kept += wi;
+    ++k;
+  }
+  a.normalized_copy.resize(k);  // k == m (the same tests as the count)
+  if (w) a.scaled_weights.resize(k);
   a.excluded_cost = std::max(0.0, in.weight_sum - kept) * beyond;
   *margin = kMargins[pick];
   return true;
