@@ -186,12 +186,15 @@ struct ActiveOutcome {
   Eigen::Quaterniond mean = Eigen::Quaterniond::Identity();
   int updates = 0;
   double last_step = 0;
+  double gradient = 0;
   bool converged = false;
+  bool newton_failed = false;  ///< Newton did not apply (newton_only: nothing else was tried)
   bool valid = false;
 };
 
 ActiveOutcome iterate_on_active_set(const detail::Prepared& in, const Eigen::Quaterniond& start,
-                                    const RobustMeanOptions& options, int max_updates, bool stop_when_stalled) {
+                                    const RobustMeanOptions& options, int max_updates, bool stop_when_stalled,
+                                    bool newton_only) {
   const detail::Influence f{false, options.loss};
   ActiveOutcome out;
   Eigen::Quaterniond center = start;
@@ -207,7 +210,9 @@ ActiveOutcome iterate_on_active_set(const detail::Prepared& in, const Eigen::Qua
     out.updates += nt.updates;
     if (nt.updates > 0) out.last_step = nt.last_step;
     out.converged = nt.converged;
-    if (nt.failed) {
+    out.gradient = nt.gradient;
+    out.newton_failed = nt.failed;
+    if (nt.failed && !newton_only) {
       RobustMeanOptions rest = options;
       rest.max_iterations = std::max(0, max_updates - out.updates);
       const detail::IterationOutcome it = detail::accelerated_irls(active, nt.mean, rest, stop_when_stalled);
@@ -216,6 +221,7 @@ ActiveOutcome iterate_on_active_set(const detail::Prepared& in, const Eigen::Qua
       out.updates += it.iterations;
       if (it.iterations > 0) out.last_step = it.last_step;
       out.converged = it.converged;
+      out.gradient = it.gradient;
     }
     if (rotkit::geodesic_distance(out.mean, center) < margin) {
       out.valid = true;
@@ -276,25 +282,39 @@ bool robust_mean_from_subsample(const detail::Prepared& in, const RobustMeanOpti
   // positive definite wherever a sample is within it, so its first step is
   // always taken.
   bool fuse_first = uniform && options.loss.kind != LossKind::truncated_least_squares;
-  double active_last_step = 0;
-  if (detail::may_cut_first_step(f) && !uniform) {
-    const ActiveOutcome a = iterate_on_active_set(in, irls.mean, options, left, false);
-    if (a.valid && a.converged) {
+  double active_last_step = 0, active_gradient = 0;
+  // tls on samples spread nearly uniformly: Newton alone over the active
+  // samples (tukey's fused first evaluation is cheaper there); where it
+  // fails within the margin, it fails on every sample (the same sums).
+  const bool tls = options.loss.kind == LossKind::truncated_least_squares;
+  bool newton_failed_on_active = false;
+  if (detail::may_cut_first_step(f) && (!uniform || tls)) {
+    const ActiveOutcome a = iterate_on_active_set(in, irls.mean, options, left, uniform, /*newton_only=*/uniform);
+    if (a.valid && (a.converged || (uniform && a.newton_failed))) {
       newton_start = a.mean;
-      fuse_first = true;
+      fuse_first = a.converged;
+      newton_failed_on_active = !a.converged;
       sub_updates += a.updates;
       left = std::max(0, left - a.updates);
       active_last_step = a.last_step;
+      active_gradient = a.gradient;
     }
   }
-  const detail::NewtonOutcome nt = detail::newton_iterate(
-      in, newton_start, f, options.tolerance_rad, std::min(left, detail::kMaxNewtonUpdates), !options.rotation_only,
-      [&](const Eigen::Quaterniond& mean) {
-        *out = MeanResult{};
-        fused_sums = detail::finish_robust(in, mean, options, out);
-        return fused_sums;
-      },
-      fuse_first);
+  detail::NewtonOutcome nt;
+  if (newton_failed_on_active) {
+    nt.mean = newton_start;
+    nt.failed = true;
+    nt.gradient = active_gradient;
+  } else {
+    nt = detail::newton_iterate(
+        in, newton_start, f, options.tolerance_rad, std::min(left, detail::kMaxNewtonUpdates), !options.rotation_only,
+        [&](const Eigen::Quaterniond& mean) {
+          *out = MeanResult{};
+          fused_sums = detail::finish_robust(in, mean, options, out);
+          return fused_sums;
+        },
+        fuse_first);
+  }
   const double before_last_step = active_last_step > 0 ? active_last_step : irls.last_step;
   if (nt.failed && uniform) {
     // Samples spread nearly uniformly: the subsample's minimum is one of many
