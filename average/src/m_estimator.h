@@ -185,11 +185,13 @@ struct NewtonOutcome {
   bool converged = false;
   bool failed = false;
   bool fused = false;     ///< the last evaluation, at `mean`, was final_pass
+  bool left_region = false;  ///< stopped at `mean`, max_travel or more from `start`
 };
 template <typename FinalPass>
 NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start, const Influence& f,
                              double tolerance_rad, int max_updates, bool can_fuse, FinalPass&& final_pass,
-                             bool fuse_first = false) {
+                             bool fuse_first = false,
+                             double max_travel = std::numeric_limits<double>::infinity()) {
   NewtonOutcome out;
   out.mean = start;
   bool predicted_last = can_fuse && fuse_first;
@@ -262,6 +264,11 @@ NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start
     out.mean.normalize();
     out.last_step = n;
     ++out.updates;
+    if (max_travel < std::numeric_limits<double>::infinity() &&
+        so3::log_quat(Eigen::Quaterniond(start.conjugate() * out.mean)).norm() >= max_travel) {
+      out.left_region = true;
+      break;
+    }
   }
   return out;
 }

@@ -198,14 +198,22 @@ ActiveOutcome iterate_on_active_set(const detail::Prepared& in, const Eigen::Qua
   const detail::Influence f{false, options.loss};
   ActiveOutcome out;
   Eigen::Quaterniond center = start;
-  for (int round = 0; round < 3; ++round) {
+  for (int round = 0; round < 4; ++round) {
     detail::Prepared active;
     double margin = 0;
     if (!detail::active_subset(in, center, options.loss, &active, &margin)) return out;
     const int left = std::max(0, max_updates - out.updates);
     const detail::NewtonOutcome nt = detail::newton_iterate(
         active, center, f, options.tolerance_rad, std::min(left, detail::kMaxNewtonUpdates), false,
-        [](const Eigen::Quaterniond&) { return detail::MSums{}; });
+        [](const Eigen::Quaterniond&) { return detail::MSums{}; }, false, margin);
+    if (nt.left_region) {
+      // Out of the active set's validity: screen again around the estimate.
+      out.mean = nt.mean;
+      out.updates += nt.updates;
+      out.last_step = nt.last_step;
+      center = nt.mean;
+      continue;
+    }
     out.mean = nt.mean;
     out.updates += nt.updates;
     if (nt.updates > 0) out.last_step = nt.last_step;
