@@ -17,9 +17,11 @@ calls), so that other processes on a loaded machine do not count, and
 interleaving lets cache and memory contention slow both alike. On
 N >= 16384 the L1 median and the robust means iterate on an 8192-sample
 subsample and finish with Newton steps over every sample (about 4 full
-passes when Newton applies; IRLS over every sample where it does not, e.g.
-tls or tukey with a scale far below the spread); the ratio says how they
-compare with a one-pass closed form, not with the same estimator.
+passes when Newton applies); tukey and tls finish over the active samples
+alone (those within the scale plus a margin, at most 1/8 of them: cut
+Newton steps, else Anderson-accelerated IRLS) and confirm the answer with
+the statistics pass; the ratio says how they compare with a one-pass closed
+form, not with the same estimator.
 """
 
 import sys
