@@ -504,14 +504,14 @@ bool active_subset(const Prepared& in, const Eigen::Quaterniond& center, const R
   const SampleSpan samples = in.samples();
   const std::size_t n = samples.size();
   const Eigen::Vector4d c = center.coeffs();
-  const double* q = samples.data()->coeffs().data();  // x, y, z, w of each sample, consecutive
   // One counting pass (a dot product and four compares per sample, no branch).
   std::size_t count[4] = {0, 0, 0, 0};
   std::size_t done = 0;
 #if ROTKIT_SIMD_HAVE_AVX2_FMA
   if (simd::use_avx2_fma()) {
     done = n - n % 4;
-    count_within_avx2(q, done, c, threshold, count);
+    // x, y, z, w of each sample, consecutive (Eigen's layout).
+    if (done > 0) count_within_avx2(samples.data()->coeffs().data(), done, c, threshold, count);
   }
 #endif
   for (std::size_t i = done; i < n; ++i) {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "../../average/src/m_estimator.h"
+#include "rotkit/core/detail/loss_slope.h"
 #include "../../average/src/mean_internal.h"
 #include "average_test_util.h"
 
