@@ -241,6 +241,42 @@ std::vector<Eigen::Matrix3d> planarity_covariances(const std::vector<Eigen::Matr
   return out;
 }
 
+/// The second start of point-to-plane and generalized ICP (second_start):
+/// the basin of a large rotation. Where the first run's answer looks wrong,
+/// ICP restarts from the same initial guess with point-to-point steps
+/// (Kabsch), whose local minima differ from the plane costs' (a plane lets
+/// a wrongly matched face slide and stay; points do not), then refines with
+/// the method; the answer kept is the one with more TIGHT pairs: source
+/// points within kTightSpacings x the target's point spacing of their nearest
+/// target point. Not the method's own cost, which under partial overlap is
+/// lower at a biased answer that pulls the cropped points in (measured: two
+/// starts keeping the lower objective lost 18 -> 3 of 30 partial-overlap
+/// cases at 90 degrees, see planarity_covariances); a tight pair counts the
+/// same wherever it is, and a wrong basin leaves most points far from the
+/// surface. Measured on the benchmark's basin (bench/registration, 30 random
+/// axes, 3000 points, 30 to 120 degrees), the tight share of the gated pairs:
+/// recovered answers 0.94-0.97 (noise), 0.86-0.88 (15% outliers), 0.75-0.81
+/// (partial overlap, 70% each); wrong basins at most 0.63 (0.40 with outliers).
+/// - kAcceptShare: a first answer with at least 0.7 of its gated pairs tight is
+///   taken without the second start (every recovered case above: their time
+///   is unchanged; the second start runs where the first answer failed).
+/// - kTightSpacings: 1, 1.5, 2 and 3 spacings chose the same answers in every
+///   cell (the gap between right and wrong basins is wide).
+/// - kSecondStartStride: the point-to-point run (slow to converge: most of its
+///   50 iterations) and the first refinement visit every 4th source point in
+///   Morton order (spatially even); the full refinement runs only when that
+///   answer already holds more tight pairs than the first. Recovered of 30
+///   (noise 90 point-to-plane / generalized, outliers 90 point-to-plane /
+///   generalized): stride 1, always refining, 14 / 12 / 8 / 9; stride 2
+///   14 / 12 / 9 / 9; 4: 13 / 11 / 9 / 10; 8: 13 / 11 / 9 / 9, and 8 misses
+///   the fixed-axis 90-degree point-to-plane case that 4 recovers; without the
+///   second start 11 / 6 / 8 / 7 (PCL 12 / 3 / 8 / 0, Open3D 12 / 11 / 8 / 9).
+///   Partial overlap at 30 / 60 / 90 / 120 degrees (generalized): 30 / 30 / 19
+///   / 1 (18 at 90 without it); 15% outliers at 60 degrees: 30 (29).
+constexpr std::size_t kSecondStartStride = 4;
+constexpr double kTightSpacings = 2.0;
+constexpr double kAcceptShare = 0.7;
+
 /// One ICP run on one voxel level.
 class LevelSolver {
  public:
@@ -370,6 +406,45 @@ class LevelSolver {
     return iterations;
   }
 
+  /// The second start's settings (see second_start in icp()): the step's
+  /// method, and the subsample of the source points (every `stride`-th in
+  /// Morton order: spatially even) that the searches and sums visit.
+  void set_method(RegistrationMethod method) { method_ = method; }
+  std::size_t source_size() const { return static_cast<std::size_t>(source_.cols()); }
+  std::size_t gated() const { return totals_.gated; }
+  void set_source_stride(std::size_t stride) { source_stride_ = std::max<std::size_t>(1, stride); }
+
+  /// The searches' correspondences at (R, t) (and the sums over them).
+  void evaluate_at(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation) {
+    if (!evaluate(rotation, translation, false)) throw_too_few();
+  }
+
+  /// Source points whose nearest target point is closer than `distance`, at
+  /// the last evaluated pose.
+  std::size_t count_within(double distance) const {
+    const double bound = distance * distance;
+    std::size_t count = 0;
+    for (std::size_t i = 0; i < match_.size(); ++i) count += match_[i] != kNoMatch && squared_distance_[i] < bound;
+    return count;
+  }
+
+  /// The target's point spacing: the median distance from a point to its
+  /// nearest other point, over every 4th point (in Morton order); 0 for
+  /// fewer than 2 points.
+  double target_spacing() const {
+    std::vector<double> nearest;
+    std::vector<std::uint32_t> indices;
+    std::vector<double> squared;
+    nearest.reserve(static_cast<std::size_t>(target_.cols() / 4 + 1));
+    for (Eigen::Index i = 0; i < target_.cols(); i += 4) {
+      tree_.knn(target_.col(i), 2, indices, squared);
+      if (squared.size() == 2) nearest.push_back(squared[1]);
+    }
+    if (nearest.empty()) return 0.0;
+    std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(nearest.size() / 2), nearest.end());
+    return std::sqrt(nearest[nearest.size() / 2]);
+  }
+
   /// The statistics and Hessians at (R, t), after run().
   void finish(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation, RegistrationResult* result,
               FinalHessian* plane, FinalHessian* own) {
@@ -467,6 +542,11 @@ class LevelSolver {
         sums.gated_d2 = 0.0;
         const std::size_t end = std::min(n, (b + 1) * kBlock);
         for (std::size_t i = b * kBlock; i < end; ++i) {
+          if (i % source_stride_ != 0) {  // not in the subsample of the second start
+            match_[i] = kNoMatch;
+            squared_distance_[i] = kInfinity;
+            continue;
+          }
           const Eigen::Vector3d moved = rotation * source_.col(static_cast<Eigen::Index>(i)) + translation;
           // Warm start: the previous match's distance bounds the nearest
           // one (the pose moves little between iterations), so the search
@@ -504,14 +584,14 @@ class LevelSolver {
   /// N source points; ties at the threshold are all kept). nth_element: O(N).
   void trim() {
     keep_below_ = max_squared_distance_;  // every gated pair
-    const std::size_t n = static_cast<std::size_t>(source_.cols());
+    const std::size_t n = (static_cast<std::size_t>(source_.cols()) + source_stride_ - 1) / source_stride_;
     expected_kept_ = n;
     if (!(options_.overlap < 1.0)) return;
     const std::size_t keep = static_cast<std::size_t>(std::ceil(options_.overlap * static_cast<double>(n)));
     expected_kept_ = keep;
     if (keep == 0 || totals_.gated <= keep) return;
     scratch_.clear();
-    for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t i = 0; i < match_.size(); ++i)
       if (match_[i] != kNoMatch) scratch_.push_back(squared_distance_[i]);
     std::nth_element(scratch_.begin(), scratch_.begin() + static_cast<std::ptrdiff_t>(keep - 1), scratch_.end());
     // Kept: d2 <= threshold; stored as the strict bound nextafter(threshold).
@@ -725,6 +805,7 @@ class LevelSolver {
   double keep_below_ = 0.0;
   std::size_t expected_kept_ = 0;
   std::size_t report_stride_ = 1;  ///< the final pass's subsample (finish())
+  std::size_t source_stride_ = 1;  ///< the source points searched and summed: every source_stride_-th
   Eigen::Vector3d source_reference_, target_reference_;
   double source_radius_ = 1.0;
   Eigen::Matrix3Xd target_normals_, source_normals_;
@@ -740,6 +821,55 @@ class LevelSolver {
 
 double bounding_box_diagonal(const Eigen::Matrix3Xd& points) {
   return (points.rowwise().maxCoeff() - points.rowwise().minCoeff()).norm();
+}
+
+bool second_start_applies(const RegistrationOptions& options) {
+  return options.method == RegistrationMethod::point_to_plane || options.method == RegistrationMethod::generalized;
+}
+
+/// The second start (see kSecondStartStride), on the first level: from the same initial guess,
+/// point-to-point then the method on every stride-th source point, then the
+/// method on every point when that answer already holds more tight pairs
+/// than the first; the answer with more tight pairs is kept (ties: the first).
+/// Returns the iterations it ran (0 when the first answer is accepted).
+int second_start(LevelSolver& solver, RegistrationMethod method, const Eigen::Matrix3d& start_rotation,
+                 const Eigen::Vector3d& start_translation, Eigen::Matrix3d& rotation, Eigen::Vector3d& translation,
+                 bool& converged) {
+  const double tight = kTightSpacings * solver.target_spacing();
+  const std::size_t first_tight = solver.count_within(tight);
+  if (static_cast<double>(first_tight) >= kAcceptShare * static_cast<double>(solver.gated())) return 0;
+
+  // The solver goes back to the method on every point however this ends.
+  struct Restore {
+    LevelSolver& solver;
+    RegistrationMethod method;
+    ~Restore() {
+      solver.set_method(method);
+      solver.set_source_stride(1);
+    }
+  } restore{solver, method};
+  Eigen::Matrix3d r = start_rotation;
+  Eigen::Vector3d t = start_translation;
+  bool c = false;
+  int ran = 0;
+  try {
+    solver.set_method(RegistrationMethod::point_to_point);
+    solver.set_source_stride(kSecondStartStride);
+    ran += solver.run(r, t, c);
+    solver.set_method(method);
+    ran += solver.run(r, t, c);
+    solver.set_source_stride(1);
+    solver.evaluate_at(r, t);
+    if (solver.count_within(tight) <= first_tight) return ran;
+    ran += solver.run(r, t, c);
+    if (solver.count_within(tight) <= first_tight) return ran;
+  } catch (const DegenerateInput&) {
+    return ran;  // the second start lost its correspondences (a small cloud's subsample): the first answer stands
+  }
+  rotation = r;
+  translation = t;
+  converged = c;
+  return ran;
 }
 
 }  // namespace
@@ -772,7 +902,13 @@ RegistrationResult icp(const PointCloud& source, const PointCloud& target, const
     if (!(max_distance > 0.0)) max_distance = kInfinity;
 
     LevelSolver solver(s, t, options, max_distance, pool);
+    const Eigen::Matrix3d start_rotation = rotation;
+    const Eigen::Vector3d start_translation = translation;
     result.iterations += solver.run(rotation, translation, converged);
+    // The basin is decided at the first (coarsest) level; finer levels refine.
+    if (level == 0 && second_start_applies(options))
+      result.iterations += second_start(solver, options.method, start_rotation, start_translation, rotation,
+                                        translation, converged);
     if (level + 1 == levels) {
       result.max_correspondence_distance = max_distance;
       solver.finish(rotation, translation, &result, &plane, &own);

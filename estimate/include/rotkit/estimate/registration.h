@@ -28,6 +28,13 @@
 // loss from core reweights them (IRLS). Coarse to fine: one ICP run per entry
 // of voxel_sizes, each starting from the previous answer.
 //
+// A second start (point-to-plane and generalized, on the first level): when
+// fewer than 70% of the first answer's correspondences lie within two target
+// point spacings, ICP starts again from the initial guess with point-to-point
+// steps, refines with the method, and keeps whichever answer has more source
+// points within those two spacings (icp.cpp, kSecondStartStride: the rule and
+// its measurements). It widens the basin of large rotations (90 degrees).
+//
 // Frames and tangents: the result's covariance is 6x6 over the RIGHT
 // perturbation of the transform, xi = (e, d):
 //     R_true = R * exp(e),   t_true = t + R * d
@@ -205,7 +212,7 @@ struct RegistrationResult {
   /// The distance actually used at the finest level (automatic or given).
   double max_correspondence_distance = 0.0;
 
-  int iterations = 0;      ///< summed over the levels
+  int iterations = 0;      ///< summed over the levels (and both starts where the second ran)
   bool converged = false;  ///< the finest level met its tolerance
   /// The Gauss-Newton Hessian's inverse times the residual variance, in the
   /// header's right tangent; has_covariance false when it is singular.
