@@ -339,6 +339,42 @@ TEST(Icp, EveryMethodRecoversKnownTransformsWithNoise) {
   }
 }
 
+// The second start (icp.cpp, kSecondStartStride) at 90 degrees on the blob,
+// from the identity. Of 16 seeded axes, point-to-plane's first run alone
+// recovers 6; axes 4 and 12 are two it does not (it ends 132 and 84 degrees
+// off), and the second start recovers them. Axis 1 (point-to-plane) and
+// axis 3 (generalized) are recovered by the first run: the criterion keeps
+// those answers.
+TEST(Icp, SecondStartRecoversNinetyDegreeRotationsTheFirstMisses) {
+  std::mt19937_64 rng(90);
+  struct Case {
+    int axis;
+    est::RegistrationMethod method;
+  };
+  const std::vector<Case> cases = {{1, est::RegistrationMethod::point_to_plane},
+                                   {3, est::RegistrationMethod::generalized},
+                                   {4, est::RegistrationMethod::point_to_plane},
+                                   {12, est::RegistrationMethod::point_to_plane}};
+  std::size_t next = 0;
+  for (int k = 0; k <= 12; ++k) {
+    const Eigen::Matrix3d r = rotation_of(90.0, uniform_direction(rng));
+    const Eigen::Vector3d t(0.1, -0.06, 0.04);
+    const Pair pair = make_pair(blob(1500, rng), blob(1500, rng), r, t, 0.005, rng);
+    for (; next < cases.size() && cases[next].axis == k; ++next) {
+      est::RegistrationOptions o;
+      o.method = cases[next].method;
+      o.max_correspondence_distance = 0.2;
+      const est::RegistrationResult res = est::register_point_clouds(pair.source, pair.target, o);
+      const std::string what = std::string(est::to_string(o.method)) + ", axis " + std::to_string(k);
+      expect_proper_result(res);
+      EXPECT_LT(angle_between(res.rotation, r), 1.0 * kDegree) << what;
+      EXPECT_LT((res.translation - t).norm(), 0.01) << what;
+      EXPECT_GT(res.fitness, 0.95) << what;
+    }
+  }
+  EXPECT_EQ(next, cases.size());
+}
+
 TEST(Icp, OpenSurfaceAndBoxWithoutVoxelsGivenGate) {
   std::mt19937_64 rng(4);
   const Eigen::Matrix3d r = rotation_of(12.0, Eigen::Vector3d(1, -2, 0.5));
