@@ -263,9 +263,17 @@ std::vector<Eigen::Matrix3d> planarity_covariances(const std::vector<Eigen::Matr
 /// - kTightSpacings: 1, 1.5, 2 and 3 spacings chose the same answers in every
 ///   cell (the gap between right and wrong basins is wide).
 /// - kSecondStartStride: the point-to-point run (slow to converge: most of its
-///   50 iterations) and the first refinement visit every 4th source point in
-///   Morton order (spatially even); the full refinement runs only when that
-///   answer already holds more tight pairs than the first. Recovered of 30
+///   50 iterations) and the method's refinement from there visit every 4th
+///   source point in Morton order (spatially even); the refinement on
+///   every point runs only when that answer already holds more tight pairs
+///   than the first, for at most kSecondStartRefinement iterations, and its
+///   answer is kept only when it converged (from the right basin it takes 5
+///   to 10; the wrong ones that got there ran to the cap: the cap keeps the
+///   second start's cost at about one more run where the first failed).
+///   The cap keeps the counts below and the fixed-axis case, and cuts the
+///   point-to-plane 90-degree fixed-axis time (5000 points, CPU) with 15%
+///   outliers from 194 to 128 ms (noise: 112 -> 98 ms); a refinement on every 8th
+///   point was faster still but lost a blob of 1500 points (tests). Recovered of 30
 ///   (noise 90 point-to-plane / generalized, outliers 90 point-to-plane /
 ///   generalized): stride 1, always refining, 14 / 12 / 8 / 9; stride 2
 ///   14 / 12 / 9 / 9; 4: 13 / 11 / 9 / 10; 8: 13 / 11 / 9 / 9, and 8 misses
@@ -274,6 +282,7 @@ std::vector<Eigen::Matrix3d> planarity_covariances(const std::vector<Eigen::Matr
 ///   Partial overlap at 30 / 60 / 90 / 120 degrees (generalized): 30 / 30 / 19
 ///   / 1 (18 at 90 without it); 15% outliers at 60 degrees: 30 (29).
 constexpr std::size_t kSecondStartStride = 4;
+constexpr int kSecondStartRefinement = 15;
 constexpr double kTightSpacings = 2.0;
 constexpr double kAcceptShare = 0.7;
 
@@ -356,7 +365,8 @@ class LevelSolver {
     constexpr int kCycle = 8;
     std::array<double, kCycle> recent_rmse;
     recent_rmse.fill(-1.0);
-    for (int iteration = 0; iteration < options_.max_iterations; ++iteration) {
+    const int max_iterations = iteration_cap_ > 0 ? std::min(iteration_cap_, options_.max_iterations) : options_.max_iterations;
+    for (int iteration = 0; iteration < max_iterations; ++iteration) {
       const Eigen::Matrix3d old_rotation = rotation;
       const Eigen::Vector3d old_translation = translation;
       Vector6d xi = Vector6d::Zero();
@@ -413,6 +423,8 @@ class LevelSolver {
   std::size_t source_size() const { return static_cast<std::size_t>(source_.cols()); }
   std::size_t gated() const { return totals_.gated; }
   void set_source_stride(std::size_t stride) { source_stride_ = std::max<std::size_t>(1, stride); }
+  /// At most this many iterations per run (0: options.max_iterations).
+  void set_iteration_cap(int cap) { iteration_cap_ = cap; }
 
   /// The searches' correspondences at (R, t) (and the sums over them).
   void evaluate_at(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation) {
@@ -805,6 +817,7 @@ class LevelSolver {
   double keep_below_ = 0.0;
   std::size_t expected_kept_ = 0;
   std::size_t report_stride_ = 1;  ///< the final pass's subsample (finish())
+  int iteration_cap_ = 0;
   std::size_t source_stride_ = 1;  ///< the source points searched and summed: every source_stride_-th
   Eigen::Vector3d source_reference_, target_reference_;
   double source_radius_ = 1.0;
@@ -827,10 +840,11 @@ bool second_start_applies(const RegistrationOptions& options) {
   return options.method == RegistrationMethod::point_to_plane || options.method == RegistrationMethod::generalized;
 }
 
-/// The second start (see kSecondStartStride), on the first level: from the same initial guess,
-/// point-to-point then the method on every stride-th source point, then the
-/// method on every point when that answer already holds more tight pairs
-/// than the first; the answer with more tight pairs is kept (ties: the first).
+/// The second start (see kSecondStartStride), on the first level: from the
+/// same initial guess, point-to-point then the method on subsamples of the
+/// source, then the method on every point when that answer already holds
+/// more tight pairs than the first; kept when it converged with more tight
+/// pairs than the first (ties: the first).
 /// Returns the iterations it ran (0 when the first answer is accepted).
 int second_start(LevelSolver& solver, RegistrationMethod method, const Eigen::Matrix3d& start_rotation,
                  const Eigen::Vector3d& start_translation, Eigen::Matrix3d& rotation, Eigen::Vector3d& translation,
@@ -846,6 +860,7 @@ int second_start(LevelSolver& solver, RegistrationMethod method, const Eigen::Ma
     ~Restore() {
       solver.set_method(method);
       solver.set_source_stride(1);
+      solver.set_iteration_cap(0);
     }
   } restore{solver, method};
   Eigen::Matrix3d r = start_rotation;
@@ -857,12 +872,14 @@ int second_start(LevelSolver& solver, RegistrationMethod method, const Eigen::Ma
     solver.set_source_stride(kSecondStartStride);
     ran += solver.run(r, t, c);
     solver.set_method(method);
+    solver.set_source_stride(kSecondStartStride);
     ran += solver.run(r, t, c);
     solver.set_source_stride(1);
     solver.evaluate_at(r, t);
     if (solver.count_within(tight) <= first_tight) return ran;
+    solver.set_iteration_cap(kSecondStartRefinement);
     ran += solver.run(r, t, c);
-    if (solver.count_within(tight) <= first_tight) return ran;
+    if (!c || solver.count_within(tight) <= first_tight) return ran;
   } catch (const DegenerateInput&) {
     return ran;  // the second start lost its correspondences (a small cloud's subsample): the first answer stands
   }
