@@ -281,6 +281,10 @@ std::vector<Eigen::Matrix3d> planarity_covariances(const std::vector<Eigen::Matr
 ///   second start 11 / 6 / 8 / 7 (PCL 12 / 3 / 8 / 0, Open3D 12 / 11 / 8 / 9).
 ///   Partial overlap at 30 / 60 / 90 / 120 degrees (generalized): 30 / 30 / 19
 ///   / 1 (18 at 90 without it); 15% outliers at 60 degrees: 30 (29).
+/// - kFirstLook: the first run's answer is judged after this many
+///   iterations when it has not converged by then (see icp()), and resumed
+///   when the second start loses.
+constexpr int kFirstLook = 25;
 constexpr std::size_t kSecondStartStride = 4;
 constexpr int kSecondStartRefinement = 15;
 constexpr double kTightSpacings = 2.0;
@@ -848,7 +852,8 @@ bool second_start_applies(const RegistrationOptions& options) {
 /// Returns the iterations it ran (0 when the first answer is accepted).
 int second_start(LevelSolver& solver, RegistrationMethod method, const Eigen::Matrix3d& start_rotation,
                  const Eigen::Vector3d& start_translation, Eigen::Matrix3d& rotation, Eigen::Vector3d& translation,
-                 bool& converged) {
+                 bool& converged, bool& replaced) {
+  replaced = false;
   const double tight = kTightSpacings * solver.target_spacing();
   const std::size_t first_tight = solver.count_within(tight);
   if (static_cast<double>(first_tight) >= kAcceptShare * static_cast<double>(solver.gated())) return 0;
@@ -886,6 +891,7 @@ int second_start(LevelSolver& solver, RegistrationMethod method, const Eigen::Ma
   rotation = r;
   translation = t;
   converged = c;
+  replaced = true;
   return ran;
 }
 
@@ -921,11 +927,26 @@ RegistrationResult icp(const PointCloud& source, const PointCloud& target, const
     LevelSolver solver(s, t, options, max_distance, pool);
     const Eigen::Matrix3d start_rotation = rotation;
     const Eigen::Vector3d start_translation = translation;
-    result.iterations += solver.run(rotation, translation, converged);
     // The basin is decided at the first (coarsest) level; finer levels refine.
-    if (level == 0 && second_start_applies(options))
+    const bool two_starts = level == 0 && second_start_applies(options);
+    // The first run looks at its answer after kFirstLook iterations: one still
+    // moving then is where the second start wins, and the rest of a run that
+    // would not converge is saved; when the second start loses, the first run
+    // goes on to max_iterations from where it stood.
+    if (two_starts) solver.set_iteration_cap(kFirstLook);
+    const int first = solver.run(rotation, translation, converged);
+    solver.set_iteration_cap(0);
+    result.iterations += first;
+    if (two_starts) {
+      bool replaced = false;
       result.iterations += second_start(solver, options.method, start_rotation, start_translation, rotation,
-                                        translation, converged);
+                                        translation, converged, replaced);
+      if (!replaced && !converged && first < options.max_iterations) {
+        solver.set_iteration_cap(options.max_iterations - first);
+        result.iterations += solver.run(rotation, translation, converged);
+        solver.set_iteration_cap(0);
+      }
+    }
     if (level + 1 == levels) {
       result.max_correspondence_distance = max_distance;
       solver.finish(rotation, translation, &result, &plane, &own);
