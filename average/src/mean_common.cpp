@@ -459,6 +459,44 @@ inline std::size_t median_bin(double theta) {
 // Below this many samples a copy and a selection (or sort) beat the histogram.
 constexpr std::size_t kMedianHistogramMin = 4096;
 
+// The samples of positive weight whose bin is `a` or `b`, in index order
+// (a scan of the 2-byte bins, not of the samples).
+std::vector<std::size_t> samples_in_bins(const Prepared& in, const std::uint16_t* bins, std::size_t a,
+                                         std::size_t b) {
+  std::vector<std::size_t> at;
+  const std::size_t n = in.samples().size();
+  for (std::size_t i = 0; i < n; ++i) {
+    if ((bins[i] == a || bins[i] == b) && in.weight(i) != 0) at.push_back(i);
+  }
+  return at;
+}
+
+// theta[j] = pass_residual(m_conj, samples[at[j]]), bitwise (core's kernel
+// gives each sample the same result whatever its position in the batch). The
+// samples are scattered over the whole input (one cache line each, ~1% of
+// them for the median's bins), so one at a time each is a DRAM miss the core
+// waits for (~300 ns each measured at 1e6 samples, 2 ns per sample of the
+// whole call); copied into a chunk with prefetches kPrefetchAhead samples
+// ahead, the misses overlap, and the kernel runs 4 lanes at a time.
+void pass_residuals_at(const Eigen::Quaterniond& m_conj, SampleSpan samples, const std::vector<std::size_t>& at,
+                       double* theta) {
+  constexpr std::size_t kPrefetchAhead = 16;
+  alignas(64) Eigen::Quaterniond gathered[kResidualChunk];
+  alignas(64) double rotvecs[3 * kResidualChunk];
+  const Eigen::Quaterniond* data = samples.data();
+  for (std::size_t first = 0; first < at.size(); first += kResidualChunk) {
+    const std::size_t len = std::min(kResidualChunk, at.size() - first);
+    for (std::size_t k = 0; k < len; ++k) {
+#if defined(__GNUC__) || defined(__clang__)
+      if (first + k + kPrefetchAhead < at.size()) __builtin_prefetch(data + at[first + k + kPrefetchAhead]);
+#endif
+      gathered[k] = data[at[first + k]];
+    }
+    rotkit::detail::residual_rotvecs(m_conj, gathered, len, rotvecs, theta + first);
+    for (std::size_t k = 0; k < len; ++k) theta[first + k] = std::min(theta[first + k], kPiRad);
+  }
+}
+
 // The weighted median rule on (theta, w) pairs sorted by theta, with the
 // cumulative weight before them: the smallest theta whose cumulative weight
 // reaches half; when it lands exactly on half, the midpoint with the next one.
@@ -485,8 +523,7 @@ double residual_median(const Prepared& in, const double* values, const std::uint
                        const Eigen::Quaterniond& m_conj, bool equal_weights, std::size_t count,
                        const std::vector<std::uint32_t>& counts, const std::vector<double>& bin_weights) {
   const std::size_t n = in.samples().size();
-  const auto bin_of = [&](std::size_t i) -> std::size_t { return values ? median_bin(values[i]) : bins[i]; };
-  const auto value_of = [&](std::size_t i) { return values ? values[i] : pass_residual(m_conj, in.samples()[i]); };
+  const auto bin_of = [&](std::size_t i) -> std::size_t { return median_bin(values[i]); };
   if (counts.empty()) {  // small: copy and select
     if (equal_weights) {
       std::vector<double> v;
@@ -517,11 +554,17 @@ double residual_median(const Prepared& in, const double* values, const std::uint
     std::size_t upper_bin = lower_bin, upper_before = before;
     while (upper_before + counts[upper_bin] <= upper_rank) upper_before += counts[upper_bin++];
     std::vector<double> selected;
-    selected.reserve(counts[lower_bin] + (upper_bin != lower_bin ? counts[upper_bin] : 0));
-    for (std::size_t i = 0; i < n; ++i) {
-      if (in.weight(i) == 0) continue;
-      const std::size_t b = bin_of(i);
-      if (b == lower_bin || b == upper_bin) selected.push_back(value_of(i));
+    if (values) {
+      selected.reserve(counts[lower_bin] + (upper_bin != lower_bin ? counts[upper_bin] : 0));
+      for (std::size_t i = 0; i < n; ++i) {
+        if (in.weight(i) == 0) continue;
+        const std::size_t b = bin_of(i);
+        if (b == lower_bin || b == upper_bin) selected.push_back(values[i]);
+      }
+    } else {
+      const std::vector<std::size_t> at = samples_in_bins(in, bins, lower_bin, upper_bin);
+      selected.resize(at.size());
+      pass_residuals_at(m_conj, in.samples(), at, selected.data());
     }
     // Ranks within `selected`: it starts at global rank `before`, and the
     // upper bin (if different) follows the lower one directly in rank.
@@ -544,11 +587,19 @@ double residual_median(const Prepared& in, const double* values, const std::uint
   std::size_t next = b + 1;
   while (next < kMedianBins && counts[next] == 0) ++next;
   std::vector<std::pair<double, double>> selected;
-  selected.reserve(counts[b] + (next < kMedianBins ? counts[next] : 0));
-  for (std::size_t i = 0; i < n; ++i) {
-    if (in.weight(i) == 0) continue;
-    const std::size_t k = bin_of(i);
-    if (k == b || k == next) selected.emplace_back(value_of(i), in.weight(i));
+  if (values) {
+    selected.reserve(counts[b] + (next < kMedianBins ? counts[next] : 0));
+    for (std::size_t i = 0; i < n; ++i) {
+      if (in.weight(i) == 0) continue;
+      const std::size_t k = bin_of(i);
+      if (k == b || k == next) selected.emplace_back(values[i], in.weight(i));
+    }
+  } else {
+    const std::vector<std::size_t> at = samples_in_bins(in, bins, b, next);
+    std::vector<double> theta(at.size());
+    pass_residuals_at(m_conj, in.samples(), at, theta.data());
+    selected.reserve(at.size());
+    for (std::size_t j = 0; j < at.size(); ++j) selected.emplace_back(theta[j], in.weight(at[j]));
   }
   std::sort(selected.begin(), selected.end());
   return weighted_median_of_sorted(selected, before, half);
