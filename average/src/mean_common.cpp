@@ -690,37 +690,78 @@ std::size_t PassResiduals::smallest(double* theta) const {
 namespace {
 
 #if ROTKIT_SIMD_HAVE_AVX2_FMA
-// fill_statistics' sums over samples [0, len4) of a chunk (len4 a multiple
-// of 4), 4 at a time: sum w e e^T (6), sum w |e|^2 and the max of theta over
-// w > 0 (theta already clamped). w null: all 1.
+// fill_statistics' work on samples [0, len4) of a chunk (len4 a multiple of
+// 4), 4 at a time, in ONE loop over the kernel's output (a separate scalar
+// loop for the clamp and the histogram, then this one for the sums, read the
+// chunk twice and cost ~1 ns per sample more): theta clamped to pi in place,
+// sum w e e^T (6), sum w |e|^2, the max of theta over w > 0, and the median's
+// histogram: each sample's bin (median_bin, from the double's bits: exponent
+// and top mantissa bits, 0 below kMedianFloor), its count and weight over
+// w > 0, the bin stored per sample when `bin_of_sample` (0 for w = 0).
+// w null: all 1. The sums are added lane by lane in the order of the scalar
+// loop's chunks, so results do not depend on the histogram being kept.
 struct ScatterSums {
   double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0, sq = 0, max = 0;
+  bool equal_weights = true;  // every positive w is 1
 };
-ROTKIT_SIMD_TARGET_AVX2_FMA void scatter_lanes_avx2(const double* rotvecs, const double* theta, const double* w,
-                                                    std::size_t len4, ScatterSums* out) {
+ROTKIT_SIMD_TARGET_AVX2_FMA void chunk_lanes_avx2(const double* rotvecs, double* theta, const double* w,
+                                                  std::size_t len4, std::uint32_t* counts, double* bin_weights,
+                                                  std::uint16_t* bin_of_sample, ScatterSums* out) {
   SymmetricLanes scatter = zero_symmetric_lanes();
-  __m256d sq = _mm256_setzero_pd(), mx = sq;
+  const __m256d pi = _mm256_set1_pd(kPiRad), zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+  const __m256d floor = _mm256_set1_pd(kMedianFloor);
+  // bin = (bits >> shift) - floor_key + 1 for theta >= kMedianFloor.
+  const __m256i bin_offset = _mm256_set1_epi64x(static_cast<long long>(kMedianFloorKey) - 1);
+  __m256d sq = zero, mx = zero, unequal = zero;
+  alignas(32) std::uint64_t bin[4];
   for (std::size_t k = 0; k < len4; k += 4) {
     __m256d ex, ey, ez;
     rotvec_lanes(rotvecs + 3 * k, &ex, &ey, &ez);
-    const __m256d r = _mm256_loadu_pd(theta + k);
-    __m256d wx = ex, wy = ey, wz = ez, rm = r;
+    // theta in [0, pi] (core's kernel keeps theta <= fl(pi); kept as the rule).
+    const __m256d r = _mm256_min_pd(_mm256_loadu_pd(theta + k), pi);
+    _mm256_storeu_pd(theta + k, r);
+    __m256d wx = ex, wy = ey, wz = ez, rm = r, wk = one;
     if (w) {
-      const __m256d wk = _mm256_loadu_pd(w + k);
+      wk = _mm256_loadu_pd(w + k);
       wx = _mm256_mul_pd(wk, ex);
       wy = _mm256_mul_pd(wk, ey);
       wz = _mm256_mul_pd(wk, ez);
-      rm = _mm256_and_pd(r, _mm256_cmp_pd(wk, _mm256_setzero_pd(), _CMP_GT_OQ));
+      const __m256d positive = _mm256_cmp_pd(wk, zero, _CMP_GT_OQ);
+      rm = _mm256_and_pd(r, positive);
+      unequal = _mm256_or_pd(unequal, _mm256_and_pd(positive, _mm256_cmp_pd(wk, one, _CMP_NEQ_UQ)));
     }
     add_outer(&scatter, wx, wy, wz, ex, ey, ez);
     sq = _mm256_add_pd(sq, _mm256_fmadd_pd(wx, ex, _mm256_fmadd_pd(wy, ey, _mm256_mul_pd(wz, ez))));
     mx = _mm256_max_pd(mx, rm);
+    if (counts) {
+      const __m256i key = _mm256_sub_epi64(_mm256_srli_epi64(_mm256_castpd_si256(r), kMedianShift), bin_offset);
+      const __m256i in_range = _mm256_castpd_si256(_mm256_cmp_pd(r, floor, _CMP_GE_OQ));
+      _mm256_store_si256(reinterpret_cast<__m256i*>(bin), _mm256_and_si256(key, in_range));
+      if (!w) {
+        ++counts[bin[0]];
+        ++counts[bin[1]];
+        ++counts[bin[2]];
+        ++counts[bin[3]];
+        if (bin_of_sample) {
+          for (int j = 0; j < 4; ++j) bin_of_sample[k + static_cast<std::size_t>(j)] = static_cast<std::uint16_t>(bin[j]);
+        }
+      } else {
+        for (int j = 0; j < 4; ++j) {
+          const std::size_t i = k + static_cast<std::size_t>(j);
+          const bool positive = w[i] != 0;
+          counts[bin[j]] += positive;
+          bin_weights[bin[j]] += w[i];  // + 0 for w = 0
+          if (bin_of_sample) bin_of_sample[i] = positive ? static_cast<std::uint16_t>(bin[j]) : 0;
+        }
+      }
+    }
   }
   store_lane_sums(scatter, out);
   out->sq = lane_sum(sq);
   alignas(32) double m[4];
   _mm256_store_pd(m, mx);
   out->max = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
+  out->equal_weights = _mm256_movemask_pd(unequal) == 0;
 }
 
 // RobustFinishSums' inlier sums over samples [0, len4) of a chunk, 4 at a
@@ -774,7 +815,7 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   // Without residuals_rad: each sample's bin (2 bytes), or below the
   // histogram's size the residuals in the summary (small).
   const bool keep_bins = !in.keep_residuals && histogram;
-  std::vector<std::uint16_t> bins;
+  BinVector bins;
   std::vector<double> small;
   if (keep_bins) {
     bins.resize(n);
@@ -799,8 +840,8 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   // loads, no zero-weight test): no index is tracked here (the farthest
   // sample is looked up afterwards in residuals_rad, and only when the ball
   // needs it), so the loop carries only sums and a max.
-  // `lanes`: samples [0, lanes) of the chunk have their sums from the
-  // 4-lane loop (AVX2 + FMA); this loop then clamps, bins and counts them only.
+  // `lanes`: samples [0, lanes) of the chunk are done by the 4-lane loop
+  // (AVX2 + FMA: chunk_lanes_avx2); this loop takes the rest of the chunk.
   auto accumulate = [&](auto unit_weights, std::size_t first, std::size_t len, const double* rotvecs,
                         double* theta, std::size_t lanes) ROTKIT_SIMD_LAMBDA_INLINE {
     // Local copies of the sums: the captured ones could alias theta[] (the
@@ -810,18 +851,21 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
     std::uint32_t* const bin_count = histogram ? counts.data() : nullptr;
     double* const bin_weight = bin_weights.empty() ? nullptr : bin_weights.data();
     const double* const scaled = in.scaled_weights.data();
-    for (std::size_t k = 0; k < len; ++k) {
+    for (std::size_t k = lanes; k < len; ++k) {
       const std::size_t i = first + k;
-      // theta in [0, pi]: the rounding of log near pi may land one ulp above.
+      // theta in [0, pi] (core's kernel keeps theta <= fl(pi); kept as the rule).
       const double r = std::min(theta[k], kPiRad);
       theta[k] = r;
       double w = 1.0;
       if (!decltype(unit_weights)::value) {
         w = scaled[i];
-        if (w == 0) continue;
+        if (w == 0) {
+          if (bin_of_sample) bin_of_sample[i] = 0;
+          continue;
+        }
         a_equal = a_equal && w == 1.0;
       }
-      if (k >= lanes) {
+      {
         const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
         const double wx = w * ex, wy = w * ey, wz = w * ez;
         a_xx += wx * ex; a_xy += wx * ey; a_xz += wx * ez;
@@ -861,11 +905,13 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
 #if ROTKIT_SIMD_HAVE_AVX2_FMA
       if (lanes > 0) {
         ScatterSums sums;
-        scatter_lanes_avx2(rotvecs, theta, in.unit_weights ? nullptr : in.scaled_weights.data() + first, lanes,
-                           &sums);
+        chunk_lanes_avx2(rotvecs, theta, in.unit_weights ? nullptr : in.scaled_weights.data() + first, lanes,
+                         histogram ? counts.data() : nullptr, bin_weights.empty() ? nullptr : bin_weights.data(),
+                         bin_of_sample ? bin_of_sample + first : nullptr, &sums);
         s_xx += sums.xx; s_xy += sums.xy; s_xz += sums.xz; s_yy += sums.yy; s_yz += sums.yz; s_zz += sums.zz;
         sum_sq += sums.sq;
         max_r = std::max(max_r, sums.max);
+        equal_weights = equal_weights && sums.equal_weights;
       }
 #endif
       if (consumer) consumer->consume(first, len, rotvecs, theta);

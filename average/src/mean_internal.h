@@ -5,7 +5,10 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
+#include <new>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -126,6 +129,29 @@ inline Eigen::Vector3d residual(const Eigen::Quaterniond& m_conj, const Eigen::Q
 /// compiler and target support it (core's simd_dispatch.h).
 /// sum_i w_i e_i over all samples (e_i = residual(m_conj, q_i)).
 Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Prepared& in);
+/// An allocator whose value-initialization leaves trivial values unset: the
+/// statistics pass writes every sample's bin, so a zero fill first (2 MB at
+/// 10^6 samples, ~0.5 ns per sample) would only be paid twice.
+template <typename T>
+struct UninitializedAllocator : std::allocator<T> {
+  template <typename U>
+  struct rebind {
+    using other = UninitializedAllocator<U>;
+  };
+  UninitializedAllocator() = default;
+  template <typename U>
+  UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}  // NOLINT: converting, as std::allocator's
+  template <typename U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+using BinVector = std::vector<std::uint16_t, UninitializedAllocator<std::uint16_t>>;
+
 /// What the statistics pass learnt beyond MeanResult's fields, for the
 /// diagnosis passes that follow (npos when no sample has positive weight).
 struct PassSummary {
@@ -138,7 +164,7 @@ struct PassSummary {
   /// residual (2 bytes; the bins order the residuals: bin(a) < bin(b) implies
   /// a < b), or below kMedianHistogramMin samples the residuals themselves.
   Eigen::Quaterniond m_conj = Eigen::Quaterniond::Identity();
-  std::vector<std::uint16_t> bins;
+  BinVector bins;
   std::vector<double> small_residuals;
 };
 
