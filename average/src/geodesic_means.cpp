@@ -223,7 +223,7 @@ MeanResult karcher_mean(SampleSpan samples, const Weights& weights, const MeanOp
     detail::PassSummary summary;
     if (!sub_stalled && fused_at.coeffs() == it.mean.coeffs()) {
       out = std::move(fused);
-      summary = fused_summary;
+      summary = std::move(fused_summary);
     } else {
       ResidualSum sum(in);
       detail::fill_statistics(in, it.mean, &out, &summary, &sum);

@@ -607,6 +607,37 @@ double residual_median(const Prepared& in, const double* values, const std::uint
 
 }  // namespace
 
+namespace {
+// The block a thread keeps between passes (PassBins).
+struct KeptBins {
+  std::unique_ptr<std::uint16_t[]> storage;
+  std::size_t capacity = 0;
+};
+thread_local KeptBins kept_bins;
+}  // namespace
+
+void PassBins::allocate(std::size_t n) {
+  release();
+  if (n == 0) return;
+  if (kept_bins.capacity >= n) {
+    storage_ = std::move(kept_bins.storage);
+    capacity_ = std::exchange(kept_bins.capacity, 0);
+  } else {
+    storage_.reset(new std::uint16_t[n]);  // default-initialized: not zero-filled
+    capacity_ = n;
+  }
+  size_ = n;
+}
+
+void PassBins::release() noexcept {
+  if (storage_ && capacity_ <= kMaxKeptSamples && capacity_ > kept_bins.capacity) {
+    kept_bins.storage = std::move(storage_);
+    kept_bins.capacity = capacity_;
+  }
+  storage_.reset();
+  capacity_ = size_ = 0;
+}
+
 double pass_residual(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond& q) {
   double rotvec[3], theta;
   rotkit::detail::residual_rotvecs(m_conj, &q, 1, rotvec, &theta);
@@ -815,10 +846,10 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   // Without residuals_rad: each sample's bin (2 bytes), or below the
   // histogram's size the residuals in the summary (small).
   const bool keep_bins = !in.keep_residuals && histogram;
-  BinVector bins;
+  PassBins bins;
   std::vector<double> small;
   if (keep_bins) {
-    bins.resize(n);
+    bins.allocate(n);
   } else if (in.keep_residuals) {
     out->residuals_rad.resize(n);
   } else {

@@ -129,28 +129,41 @@ inline Eigen::Vector3d residual(const Eigen::Quaterniond& m_conj, const Eigen::Q
 /// compiler and target support it (core's simd_dispatch.h).
 /// sum_i w_i e_i over all samples (e_i = residual(m_conj, q_i)).
 Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Prepared& in);
-/// An allocator whose value-initialization leaves trivial values unset: the
-/// statistics pass writes every sample's bin, so a zero fill first (2 MB at
-/// 10^6 samples, ~0.5 ns per sample) would only be paid twice.
-template <typename T>
-struct UninitializedAllocator : std::allocator<T> {
-  template <typename U>
-  struct rebind {
-    using other = UninitializedAllocator<U>;
-  };
-  UninitializedAllocator() = default;
-  template <typename U>
-  UninitializedAllocator(const UninitializedAllocator<U>&) noexcept {}  // NOLINT: converting, as std::allocator's
-  template <typename U>
-  void construct(U* p) noexcept {
-    ::new (static_cast<void*>(p)) U;
+/// The statistics pass's per-sample median bins (2 bytes each, written by
+/// the pass before any is read, so never zero-filled), in storage that is
+/// reused by the next pass on the same thread instead of freed. Why: a fresh
+/// 2 MB block (10^6 samples) is new pages to the kernel whenever the heap was
+/// trimmed in between (e.g. after scipy's Rotation.mean in the same process:
+/// ~490 page faults per call measured, +5 to 6 ns per sample on this VM,
+/// where a fault costs ~12 us). Each thread keeps at most one block, of at
+/// most kMaxKeptSamples bins (16 MB); a second PassBins alive at the same
+/// time, or a larger one, allocates its own.
+class PassBins {
+ public:
+  static constexpr std::size_t kMaxKeptSamples = std::size_t(1) << 23;
+  PassBins() = default;
+  PassBins(PassBins&& other) noexcept { *this = std::move(other); }
+  PassBins& operator=(PassBins&& other) noexcept {
+    release();
+    storage_ = std::move(other.storage_);
+    capacity_ = std::exchange(other.capacity_, 0);
+    size_ = std::exchange(other.size_, 0);
+    return *this;
   }
-  template <typename U, typename... Args>
-  void construct(U* p, Args&&... args) {
-    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
-  }
+  PassBins(const PassBins&) = delete;
+  PassBins& operator=(const PassBins&) = delete;
+  ~PassBins() { release(); }
+  /// Room for n bins (contents unspecified until written).
+  void allocate(std::size_t n);
+  std::uint16_t* data() { return storage_.get(); }
+  const std::uint16_t* data() const { return storage_.get(); }
+  bool empty() const { return size_ == 0; }
+
+ private:
+  void release() noexcept;
+  std::unique_ptr<std::uint16_t[]> storage_;
+  std::size_t capacity_ = 0, size_ = 0;
 };
-using BinVector = std::vector<std::uint16_t, UninitializedAllocator<std::uint16_t>>;
 
 /// What the statistics pass learnt beyond MeanResult's fields, for the
 /// diagnosis passes that follow (npos when no sample has positive weight).
@@ -164,7 +177,7 @@ struct PassSummary {
   /// residual (2 bytes; the bins order the residuals: bin(a) < bin(b) implies
   /// a < b), or below kMedianHistogramMin samples the residuals themselves.
   Eigen::Quaterniond m_conj = Eigen::Quaterniond::Identity();
-  BinVector bins;
+  PassBins bins;
   std::vector<double> small_residuals;
 };
 
