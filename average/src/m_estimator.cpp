@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <type_traits>
+#include <utility>
 
 #include "rotkit/core/detail/loss_slope.h"
 #include "rotkit/core/detail/residual_kernels.h"
@@ -488,6 +489,19 @@ ROTKIT_SIMD_TARGET_AVX2_FMA double gather_within_avx2(const Eigen::Quaterniond* 
 
 }  // namespace
 
+namespace {
+thread_local Samples kept_active_copy;  // recycle_active_copy's storage
+}  // namespace
+
+void recycle_active_copy(Prepared* active) {
+  Samples& copy = active->normalized_copy;
+  if (copy.capacity() <= kMaxKeptActiveSamples && copy.capacity() > kept_active_copy.capacity()) {
+    kept_active_copy = std::move(copy);
+  }
+  copy = Samples{};
+  active->use_copy = false;
+}
+
 bool active_subset(const Prepared& in, const Eigen::Quaterniond& center, const RobustLoss& loss, Prepared* active,
                    double* margin) {
   double beyond = 0;  // f(theta) for theta >= scale
@@ -533,8 +547,11 @@ bool active_subset(const Prepared& in, const Eigen::Quaterniond& center, const R
   a.weight_sq_sum = in.weight_sq_sum;
   a.k = in.k;
   a.keep_residuals = false;
-  // The copy (4 lanes where AVX2 runs, as the count; then the rest).
+  // The copy (4 lanes where AVX2 runs, as the count; then the rest), in the
+  // thread's kept storage when there is some (recycle_active_copy).
   const std::size_t m = count[pick];
+  a.normalized_copy = std::move(kept_active_copy);
+  kept_active_copy = Samples{};
   a.normalized_copy.resize(m);
   if (!in.unit_weights) a.scaled_weights.resize(m);
   const double* w = in.unit_weights ? nullptr : in.scaled_weights.data();

@@ -288,6 +288,15 @@ NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start
 bool active_subset(const Prepared& in, const Eigen::Quaterniond& center, const RobustLoss& loss, Prepared* active,
                    double* margin);
 
+/// active_subset's copy of the samples is taken from storage the thread kept
+/// from the last screening (recycle_active_copy), so that a screening does
+/// not write to fresh pages: after the heap was trimmed (e.g. by scipy's
+/// Rotation.mean in the same process) a fresh 3.5 MB copy (tls at 1e6
+/// 10-degree readings) faulted ~800 pages per call, +10 ns per sample. At
+/// most kMaxKeptActiveSamples quaternions (16 MB) are kept per thread.
+inline constexpr std::size_t kMaxKeptActiveSamples = std::size_t(1) << 19;
+void recycle_active_copy(Prepared* active);
+
 /// robust_mean / robust_mean_ceres: statistics, sandwich covariance, outlier
 /// flags and the ball of the inliers at the final rotation, in one pass (two
 /// when the ball needs one). Returns the M-estimator sums of the statistics

@@ -200,6 +200,11 @@ ActiveOutcome iterate_on_active_set(const detail::Prepared& in, const Eigen::Qua
   Eigen::Quaterniond center = start;
   for (int round = 0; round < 4; ++round) {
     detail::Prepared active;
+    // The copy's storage goes back to the thread for the next screening.
+    struct Recycle {
+      detail::Prepared* p;
+      ~Recycle() { detail::recycle_active_copy(p); }
+    } recycle{&active};
     double margin = 0;
     if (!detail::active_subset(in, center, options.loss, &active, &margin)) return out;
     const int left = std::max(0, max_updates - out.updates);
