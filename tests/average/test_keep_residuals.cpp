@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "average_test_util.h"
@@ -176,6 +177,47 @@ TEST(MEstimatorLanes, EveryPathGivesTheSameEstimateAndCovariance) {
         EXPECT_LT(results[0].inlier_count, d.samples.size()) << what;  // both sides of the threshold
       }
     }
+  }
+}
+
+// The median's per-sample bins live in storage a thread reuses between calls
+// (PassBins): a larger call before, whose bins (uniform readings: large
+// residuals) are still in that storage, must not change a smaller call's
+// exact median. Checked against the weighted-median rule applied to a full
+// sort of the kept residuals (an independent selection), on both paths.
+TEST(KeepResiduals, ReusedBinStorageKeepsTheMedianExact) {
+  std::mt19937_64 rng(91);
+  Samples wide;
+  for (int i = 0; i < 20000; ++i) wide.push_back(rotkit::uniform_rotation<double>(rng));
+  const std::vector<DataSet> sets = data_sets();
+  const DataSet& weighted = sets[1];  // zero weights at every 5th sample
+  for (bool scalar : {false, true}) {
+    const rotkit::simd::ScopedPath path(scalar ? rotkit::simd::Path::scalar : rotkit::simd::Path::avx2_fma);
+    avg::MeanOptions none;
+    none.keep_residuals = false;
+    avg::chordal_mean(wide, {}, none);  // leaves its bins in the thread's storage
+    const MeanResult b = avg::chordal_mean(weighted.samples, weighted.weights, none);
+    const MeanResult a = avg::chordal_mean(weighted.samples, weighted.weights);
+    std::vector<std::pair<double, double>> pairs;
+    double total = 0;
+    for (std::size_t i = 0; i < a.residuals_rad.size(); ++i) {
+      if (weighted.weights[i] == 0) continue;
+      pairs.emplace_back(a.residuals_rad[i], weighted.weights[i]);
+      total += weighted.weights[i];
+    }
+    std::sort(pairs.begin(), pairs.end());
+    // The smallest residual whose cumulative weight reaches half of the total
+    // (no exact tie at half with these random weights).
+    double cumulative = 0, median = pairs.back().first;
+    for (const auto& [r, w] : pairs) {
+      cumulative += w;
+      if (cumulative >= 0.5 * total) {
+        median = r;
+        break;
+      }
+    }
+    EXPECT_EQ(b.median_residual_rad, a.median_residual_rad) << "scalar " << scalar;
+    EXPECT_NEAR(b.median_residual_rad, median, 1e-15) << "scalar " << scalar;
   }
 }
 
