@@ -370,6 +370,12 @@ struct Basin {
   int axes = 0;
   std::vector<int> recovered;  // per tool
   std::vector<int> errors;     // per tool: runs that threw
+  // Accuracy where every tool converged: the median rotation (deg) and
+  // translation errors per tool over the axes that EVERY tool recovered (the
+  // same cases for all: a fair comparison of how close each gets, not of
+  // which cases each gets), and how many such axes there were.
+  int common = 0;
+  std::vector<double> median_rotation_error, median_translation_error;
 };
 
 struct Report {
@@ -535,16 +541,31 @@ std::string markdown(const Report& rep, const Options& opt) {
           "Generalized ICP's per-point covariances: rotkit's default model (planarity: Segal's plane where the "
           "neighbourhood is planar, larger volumetric ones such as an outlier's kept volumetric), PCL's Segal plane "
           "everywhere, Open3D's raw neighbourhood covariances (EstimateCovariances).\n\n";
+    std::string tool_list;
+    for (std::size_t k = 0; k < nt; ++k) tool_list += (k ? " / " : "") + rep.tool_names[k];
+    md << "Accuracy, in the last two columns: the median rotation error (degrees) and translation error of each "
+          "tool over the axes that every tool recovered (the same cases for all; their count first), "
+       << tool_list << ".\n\n";
     md << "| condition | angle | method |";
     for (const auto& n : rep.tool_names) md << " " << n << " recovered |";
+    md << " recovered by all | median rotation error deg | median translation error |";
     md << "\n|---|---|---|";
     for (std::size_t k = 0; k < nt; ++k) md << "---|";
-    md << "\n";
+    md << "---|---|---|\n";
     for (const Basin& b : rep.basins) {
       md << "| " << b.condition << " | " << fmt("%.0f deg", b.degrees) << " | " << method_name(b.method) << " |";
       for (std::size_t k = 0; k < nt; ++k) {
         md << " " << b.recovered[k] << " of " << b.axes;
         if (b.errors[k]) md << " (" << b.errors[k] << " errors)";
+        md << " |";
+      }
+      md << " " << b.common << " |";
+      for (int which = 0; which < 2; ++which) {
+        const std::vector<double>& v = which == 0 ? b.median_rotation_error : b.median_translation_error;
+        for (std::size_t k = 0; k < nt; ++k) {
+          md << (k ? " / " : " ");
+          md << (b.common ? fmt(which == 0 ? "%.3f" : "%.4f", v[k]) : std::string("-"));
+        }
         md << " |";
       }
       md << "\n";
@@ -592,6 +613,22 @@ std::string markdown(const Report& rep, const Options& opt) {
     };
     list("rotkit slower (CPU ratio)", slower);
     list(("recovered by " + rep.tool_names[k] + " but not by rotkit").c_str(), less_accurate);
+    // The basin cells where rotkit's median error over the commonly recovered
+    // axes is above this peer's (rotation, or translation).
+    std::vector<std::string> less_precise;
+    for (const Basin& b : rep.basins) {
+      if (b.common == 0) continue;
+      const bool rotation = b.median_rotation_error[0] > b.median_rotation_error[k];
+      const bool translation = b.median_translation_error[0] > b.median_translation_error[k];
+      if (rotation || translation)
+        less_precise.push_back(b.condition + " " + fmt("%.0f deg ", b.degrees) + method_name(b.method) + " (" +
+                               fmt("%.3f", b.median_rotation_error[0]) + " vs " + fmt("%.3f", b.median_rotation_error[k]) +
+                               " deg, " + fmt("%.4f", b.median_translation_error[0]) + " vs " +
+                               fmt("%.4f", b.median_translation_error[k]) + ")");
+    }
+    if (!rep.basins.empty())
+      list(("basin cells where rotkit's median error over the axes all recovered is above " + rep.tool_names[k] + "'s").c_str(),
+           less_precise);
     md << "\n";
   }
   return md.str();
@@ -846,18 +883,36 @@ int run(int argc, char** argv) {
           b.axes = axes;
           b.recovered.assign(tools.size(), 0);
           b.errors.assign(tools.size(), 0);
+          std::vector<std::vector<double>> rotation_errors(tools.size()), translation_errors(tools.size());
           for (const Pair& p : at_angle) {
+            bool everyone = true;
+            std::vector<double> rot_k(tools.size()), trans_k(tools.size());
             for (std::size_t k = 0; k < tools.size(); ++k) {
               tools[k]->set_clouds(p.source, p.target);
               const Outcome out = tools[k]->align(m, Eigen::Matrix4d::Identity(), synthetic);
               if (!out.error.empty()) {
                 ++b.errors[k];
+                everyone = false;
                 continue;
               }
               const double rot = rotation_angle_deg(out.transform.topLeftCorner<3, 3>(), p.truth.topLeftCorner<3, 3>());
               const double trans = (out.transform.topRightCorner<3, 1>() - p.truth.topRightCorner<3, 1>()).norm();
-              b.recovered[k] += rot < 1.0 && trans < 0.01;
+              const bool ok = rot < 1.0 && trans < 0.01;
+              b.recovered[k] += ok;
+              everyone = everyone && ok;
+              rot_k[k] = rot;
+              trans_k[k] = trans;
             }
+            if (!everyone) continue;
+            ++b.common;
+            for (std::size_t k = 0; k < tools.size(); ++k) {
+              rotation_errors[k].push_back(rot_k[k]);
+              translation_errors[k].push_back(trans_k[k]);
+            }
+          }
+          for (std::size_t k = 0; k < tools.size(); ++k) {
+            b.median_rotation_error.push_back(b.common ? median(rotation_errors[k]) : 0.0);
+            b.median_translation_error.push_back(b.common ? median(translation_errors[k]) : 0.0);
           }
           std::cerr << "  basin " << c->name << " " << deg << " deg " << method_name(m) << ":";
           for (std::size_t k = 0; k < tools.size(); ++k) std::cerr << " " << rep.tool_names[k] << " " << b.recovered[k] << "/" << axes;

@@ -359,7 +359,12 @@ TEST(Icp, SecondStartRecoversNinetyDegreeRotationsTheFirstMisses) {
   for (int k = 0; k <= 12; ++k) {
     const Eigen::Matrix3d r = rotation_of(90.0, uniform_direction(rng));
     const Eigen::Vector3d t(0.1, -0.06, 0.04);
-    const Pair pair = make_pair(blob(1500, rng), blob(1500, rng), r, t, 0.005, rng);
+    // Drawn in sequence, not as two arguments of one call (whose order of
+    // evaluation differs between compilers: clang's clouds were other ones,
+    // not the hard cases named above): GCC's order, the second argument first.
+    const Eigen::Matrix3Xd b = blob(1500, rng);
+    const Eigen::Matrix3Xd a = blob(1500, rng);
+    const Pair pair = make_pair(a, b, r, t, 0.005, rng);
     for (; next < cases.size() && cases[next].axis == k; ++next) {
       est::RegistrationOptions o;
       o.method = cases[next].method;
