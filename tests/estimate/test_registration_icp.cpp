@@ -591,8 +591,10 @@ TEST(Icp, GeoreferencedCoordinatesFarFromTheOriginRegisterAsAtTheOrigin) {
   const Eigen::Vector3d offset(512345.0, 5123456.0, 250.0);
   const Eigen::Matrix3d r = rotation_of(4.0, Eigen::Vector3d(1.0, -2.0, 0.5));
   const Eigen::Vector3d t(0.03, -0.02, 0.01);
+  // Under the sanitizers (tests/monte_carlo.h) point-to-plane alone: the same centring code, a quarter of the time.
   std::vector<est::RegistrationMethod> methods = kLocalMethods;
   methods.push_back(est::RegistrationMethod::global);
+  if (rotkit_test::kSanitized) methods = {est::RegistrationMethod::point_to_plane};
   for (est::RegistrationMethod method : methods) {
     const std::string what = est::to_string(method);
     const auto [a, b] = samplings(method, [&] { return blob(1500, rng); });
