@@ -160,9 +160,10 @@ RegistrationResult register_clouds(const PointCloud& source, const PointCloud& t
   return result;
 }
 
-/// The centre of the cloud's bounding box: the origin of its centred copy.
+/// The centre of the cloud's bounding box: the origin of its centred copy
+/// (halves added, so that coordinates near the largest double do not overflow).
 Eigen::Vector3d box_center(const PointCloud& cloud) {
-  return 0.5 * (cloud.points.rowwise().minCoeff() + cloud.points.rowwise().maxCoeff());
+  return 0.5 * cloud.points.rowwise().minCoeff() + 0.5 * cloud.points.rowwise().maxCoeff();
 }
 
 /// Moves a result of the centred clouds (source - c_s onto target - c_t)
