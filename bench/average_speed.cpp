@@ -5,10 +5,16 @@
 //     Eigen-only loop (Matrix4d K += q q^T / Matrix3d M += R(q)) and scipy's
 //     Rotation.mean (bench/scripts/average_scipy_mean.py, /usr/bin/python3,
 //     clustered input);
+//     both ways a stream is fed: add() sample by sample, where the sums live
+//     in the object (a load and a store per sum and sample), and add(span) a
+//     block at a time, in registers;
 //   - the batch closed-form means with every statistic (residuals, RMS,
 //     median, max, scatter, standard error, uniqueness ball) and with
-//     MeanOptions::rotation_only, as ratios to their accumulator (target:
-//     at most 3x on both inputs), and core's batched residual kernel alone
+//     MeanOptions::rotation_only, as ratios to their accumulation (target:
+//     at most 3x on both inputs; the accumulation is the faster of the
+//     block add and the rotation_only mean, the same sums: judged against
+//     the per-sample add, which is slower, the target would be easier than
+//     the issue meant), and core's batched residual kernel alone
 //     (detail/residual_kernels.h: the share of the statistics pass that the
 //     vectorized kernel speeds up);
 //   - the Karcher and L1 iterations per sample per iteration, from the
@@ -75,7 +81,8 @@ double scipy_ns_per_sample(long n) {
 const char* verdict(bool met) { return met ? "met" : "NOT met"; }
 
 struct InputFigures {
-  double eigen_acc = 0, chordal_acc = 0;
+  double eigen_acc = 0, chordal_acc = 0;              // add() sample by sample
+  double eigen_block = 0, chordal_block = 0;          // add(span)
 };
 
 // Everything for one input set; returns the accumulators' figures.
@@ -93,6 +100,16 @@ InputFigures run_input(const char* label, const avg::Samples& samples, bool clus
   f.chordal_acc = per * best_seconds([&] {
     avg::ChordalAccumulator acc;
     for (const auto& q : samples) acc.add(q);
+    g_sink = g_sink + acc.result().rotation.w();
+  });
+  f.eigen_block = per * best_seconds([&] {
+    avg::QuaternionEigenAccumulator acc;
+    acc.add(avg::SampleSpan(samples));
+    g_sink = g_sink + acc.result().rotation.w();
+  });
+  f.chordal_block = per * best_seconds([&] {
+    avg::ChordalAccumulator acc;
+    acc.add(avg::SampleSpan(samples));
     g_sink = g_sink + acc.result().rotation.w();
   });
   avg::MeanOptions rotation_only;
@@ -116,8 +133,10 @@ InputFigures run_input(const char* label, const avg::Samples& samples, bool clus
     }
     g_sink = g_sink + angles[0];
   });
-  std::printf("%-52s %12.3f\n", "QuaternionEigenAccumulator", f.eigen_acc);
-  std::printf("%-52s %12.3f\n", "ChordalAccumulator (quaternions)", f.chordal_acc);
+  std::printf("%-52s %12.3f\n", "QuaternionEigenAccumulator, add() per sample", f.eigen_acc);
+  std::printf("%-52s %12.3f\n", "QuaternionEigenAccumulator, add(span)", f.eigen_block);
+  std::printf("%-52s %12.3f\n", "ChordalAccumulator (quaternions), add() per sample", f.chordal_acc);
+  std::printf("%-52s %12.3f\n", "ChordalAccumulator (quaternions), add(span)", f.chordal_block);
   std::printf("%-52s %12.3f\n", "quaternion_eigen_mean, rotation_only", eigen_rot);
   std::printf("%-52s %12.3f\n", "quaternion_eigen_mean, all statistics", eigen_full);
   std::printf("%-52s %12.3f\n", "chordal_mean, rotation_only", chordal_rot);
@@ -127,13 +146,15 @@ InputFigures run_input(const char* label, const avg::Samples& samples, bool clus
               eigen_result.uniqueness.unique, eigen_result.uniqueness.within_uniqueness_ball,
               eigen_result.uniqueness.enclosing_radius_rad * rotkit::kDegreesPerRadian,
               eigen_result.uniqueness.reason.empty() ? "no reason" : eigen_result.uniqueness.reason.substr(0, 90).c_str());
-  const double eigen_ratio = eigen_full / f.eigen_acc, chordal_ratio = chordal_full / f.chordal_acc;
-  std::printf("ratios to the accumulator (target <= 3 with all statistics)\n");
-  std::printf("  quaternion_eigen_mean all stats / accumulator : %6.2f  %s\n", eigen_ratio, verdict(eigen_ratio <= 3));
-  std::printf("  quaternion_eigen_mean rotation  / accumulator : %6.2f\n", eigen_rot / f.eigen_acc);
-  std::printf("  chordal_mean all stats          / accumulator : %6.2f  %s\n", chordal_ratio, verdict(chordal_ratio <= 3));
-  std::printf("  chordal_mean rotation           / accumulator : %6.2f\n", chordal_rot / f.chordal_acc);
-  std::printf("  residual kernel alone           / accumulator : %6.2f\n", kernel / f.eigen_acc);
+  const double eigen_accumulation = std::min(f.eigen_block, eigen_rot);
+  const double chordal_accumulation = std::min(f.chordal_block, chordal_rot);
+  const double eigen_ratio = eigen_full / eigen_accumulation, chordal_ratio = chordal_full / chordal_accumulation;
+  std::printf("ratios to the accumulation (the faster of add(span) and rotation_only; target <= 3 with all statistics)\n");
+  std::printf("  quaternion_eigen_mean all stats / accumulation : %6.2f  %s  (%.2f of add() per sample)\n", eigen_ratio,
+              verdict(eigen_ratio <= 3), eigen_full / f.eigen_acc);
+  std::printf("  chordal_mean all stats          / accumulation : %6.2f  %s  (%.2f of add() per sample)\n",
+              chordal_ratio, verdict(chordal_ratio <= 3), chordal_full / f.chordal_acc);
+  std::printf("  residual kernel alone           / accumulation : %6.2f\n", kernel / eigen_accumulation);
 
   // Iterations: tolerance 0 runs max_iterations updates (clustered), or up
   // to the stall rule (uniform input, which cannot stop before 3 updates).
@@ -150,14 +171,29 @@ InputFigures run_input(const char* label, const avg::Samples& samples, bool clus
     return (t_hi - t_lo) * 1e9 / (static_cast<double>(n) * (*it_hi - *it_lo));
   };
   int k_lo = 0, k_hi = 0;
-  const double karcher_it =
+  double karcher_it =
       per_iteration([&](const avg::MeanOptions& o) { return avg::karcher_mean(samples, {}, o); }, &k_lo, &k_hi);
+  // One update is a pass of core's weighted residual sums plus an exp: on
+  // uniform input (which stalls after 3 updates whatever the cap) the
+  // difference of two runs is within the noise of the one-off passes, so
+  // the update is timed as that pass directly.
+  const double update_pass = per * best_seconds([&] {
+    g_sink = g_sink + rotkit::detail::residual_sums(m_conj, samples.data(), samples.size(), nullptr).angle_sq_sum;
+  });
+  const bool difference_measured = karcher_it > 0.5 * update_pass;
+  if (!difference_measured) karcher_it = update_pass;
   avg::MeanResult karcher;
   const double karcher_total = per * best_seconds([&] { karcher = avg::karcher_mean(samples); }, 3);
   const double karcher_rot =
       per * best_seconds([&] { g_sink = g_sink + avg::karcher_mean(samples, {}, rotation_only).rotation.w(); }, 3);
   std::printf("\n%-52s %12s\n", "iterative means", "ns/sample");
-  std::printf("%-52s %12.3f  (iterations %d vs %d)\n", "karcher_mean, per update", karcher_it, k_hi, k_lo);
+  if (difference_measured) {
+    std::printf("%-52s %12.3f  (iterations %d vs %d; one residual-sums pass: %.3f)\n", "karcher_mean, per update",
+                karcher_it, k_hi, k_lo, update_pass);
+  } else {
+    std::printf("%-52s %12.3f  (one residual-sums pass; the difference of %d and %d iterations was noise)\n",
+                "karcher_mean, per update", karcher_it, k_hi, k_lo);
+  }
   std::printf("%-52s %12.3f  (%d iterations, converged %s)\n", "karcher_mean, whole call, default options",
               karcher_total, karcher.iterations, karcher.converged ? "yes" : "no");
   std::printf("%-52s %12.3f\n", "karcher_mean, whole call, rotation_only", karcher_rot);
@@ -231,13 +267,16 @@ int main(int argc, char** argv) {
     std::printf("%-52s %12s\n", "peer: scipy Rotation.mean", "unavailable");
   }
   std::printf("ratios (lower is faster for rotkit)\n");
-  std::printf("  quat-eigen accumulator / Eigen naive loop : %.3f\n", c.eigen_acc / naive_eigen);
-  std::printf("  chordal accumulator    / Eigen naive loop : %.3f\n", c.chordal_acc / naive_chordal);
+  std::printf("  quat-eigen accumulator / Eigen naive loop : %.3f add(span), %.3f add() per sample\n",
+              c.eigen_block / naive_eigen, c.eigen_acc / naive_eigen);
+  std::printf("  chordal accumulator    / Eigen naive loop : %.3f add(span), %.3f add() per sample\n",
+              c.chordal_block / naive_chordal, c.chordal_acc / naive_chordal);
   std::printf("  weighted mean all stats / weighted accumulator : %.2f\n", weighted_full / eigen_acc_w);
   if (scipy > 0) {
-    std::printf("  quat-eigen accumulator / scipy mean       : %.4f  (scipy %.1fx slower)\n", c.eigen_acc / scipy,
-                scipy / c.eigen_acc);
+    std::printf("  quat-eigen accumulator / scipy mean       : %.4f  (scipy %.1fx slower; add() per sample: %.1fx)\n",
+                c.eigen_block / scipy, scipy / c.eigen_block, scipy / c.eigen_acc);
   }
-  std::printf("  target: <= 2 ns/sample for both accumulators: %s\n", verdict(c.eigen_acc <= 2 && c.chordal_acc <= 2));
+  std::printf("  target: <= 2 ns/sample for both accumulators: add(span) %s, add() per sample %s\n",
+              verdict(c.eigen_block <= 2 && c.chordal_block <= 2), verdict(c.eigen_acc <= 2 && c.chordal_acc <= 2));
   return g_sink == 12345.678 ? 1 : 0;
 }

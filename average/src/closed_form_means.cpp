@@ -13,6 +13,7 @@
 #include "rotkit/core/convert.h"
 #include "rotkit/core/projection.h"
 #include "rotkit/core/quaternion.h"
+#include "rotkit/core/detail/simd_dispatch.h"
 
 namespace rotkit {
 namespace average {
@@ -131,6 +132,80 @@ Eigen::Matrix3d checked_sample(const char* who, std::size_t index, const Eigen::
 }
 
 }  // namespace detail
+
+void QuaternionMoments::add(SampleSpan samples, const Weights& weights) {
+  if (!weights.empty() && weights.size() != samples.size()) {
+    throw InvalidInput(std::string(who_) + ": " + std::to_string(weights.size()) + " weights for " +
+                       std::to_string(samples.size()) + " samples");
+  }
+  // Added to a copy (about 200 bytes), kept only when every sample passed.
+  QuaternionMoments updated = *this;
+  // The weights first: checked, and the unit made for the largest, so that
+  // the loop below only multiplies by the unit's exact inverse (a unit
+  // raised once for the block gives the same sums as one raised sample by
+  // sample: both rescale by powers of two).
+  double largest = 0;
+  for (std::size_t i = 0; i < weights.size(); ++i) {
+    const double w = weights[i];
+    if (!(w >= 0 && w <= std::numeric_limits<double>::max())) detail::throw_bad_weight(who_, count_ + i, w);
+    largest = std::max(largest, w);
+  }
+  if (weights.empty() && !samples.empty()) largest = 1.0;
+  if (largest > 0) updated.rescale(updated.unit_.admit(largest));
+  const double inverse = updated.unit_.unit() > 0 ? updated.unit_.scaled(1.0) : 0.0;
+  const Eigen::Quaterniond* data = samples.data();
+  const double* w = weights.empty() ? nullptr : weights.data();
+  const std::size_t n = samples.size();
+  // A subnormal unit (all weights below 2^-1022) has no exact inverse: the general path, sample by sample.
+  const bool exact_inverse = inverse > 0 && inverse * updated.unit_.unit() == 1.0 && std::isfinite(inverse);
+  Eigen::Matrix4d k = Eigen::Matrix4d::Zero();
+  double weight_sum = 0, weight_sq_sum = 0;
+  std::size_t i = 0;
+  while (i < n) {
+    if (exact_inverse) {
+      // The run of samples of unit norm to rounding: K as 4x4 outer products,
+      // which Eigen vectorizes column by column, in registers (no call in the
+      // loop; a sample that needs one ends the run).
+      simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
+        Eigen::Matrix4d run = Eigen::Matrix4d::Zero();
+        double run_sum = 0, run_sq_sum = 0;
+        if (w || inverse != 1.0) {
+          for (; i < n; ++i) {
+            const Eigen::Vector4d q = data[i].coeffs();
+            if (!(std::abs(q.squaredNorm() - 1.0) <= detail::kUnitToRounding)) break;  // NaN breaks too
+            const double s = (w ? w[i] : 1.0) * inverse;
+            run.noalias() += (s * q) * q.transpose();
+            run_sum += s;
+            run_sq_sum += s * s;
+          }
+        } else {  // unit weights in unit 1: the products alone (s = 1 is exact)
+          const std::size_t first = i;
+          for (; i < n; ++i) {
+            const Eigen::Vector4d q = data[i].coeffs();
+            if (!(std::abs(q.squaredNorm() - 1.0) <= detail::kUnitToRounding)) break;  // NaN breaks too
+            run.noalias() += q * q.transpose();
+          }
+          run_sum = run_sq_sum = static_cast<double>(i - first);
+        }
+        k += run;
+        weight_sum += run_sum;
+        weight_sq_sum += run_sq_sum;
+      });
+    }
+    if (i < n) {
+      // Checked, named and normalized by the general path, on the copy.
+      updated.count_ = count_ + i;
+      updated.add_generally(data[i], w ? w[i] : 1.0);
+      ++i;
+    }
+  }
+  updated.count_ = count_ + n;
+  const int upper[10][2] = {{0, 0}, {0, 1}, {0, 2}, {0, 3}, {1, 1}, {1, 2}, {1, 3}, {2, 2}, {2, 3}, {3, 3}};
+  for (int j = 0; j < 10; ++j) updated.k_[j] += k(upper[j][0], upper[j][1]);
+  updated.weight_sum_ += weight_sum;
+  updated.weight_sq_sum_ += weight_sq_sum;
+  *this = updated;
+}
 
 void QuaternionMoments::merge(const QuaternionMoments& other) {
   count_ += other.count_;

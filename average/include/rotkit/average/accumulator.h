@@ -68,24 +68,42 @@ class WeightUnit {
     // Ratio of two powers of two: exact (it underflows to 0 only when the old
     // sums are below 2^-1074 of the new largest weight, i.e. negligible).
     const double factor = unit_ > 0 ? unit_ / unit : 0.0;
-    unit_ = unit;
-    limit_ = 2.0 * unit;  // +inf above the largest power of two: never exceeded
+    set(unit);
     return factor;
   }
+  /// weight / unit(), exactly: a multiplication by 1 / 2^e, itself exact
+  /// while 2^-e is a double (e >= -1022), rounds the same real number as the
+  /// division. A subnormal unit keeps the division.
+  double scaled(double weight) const { return inverse_ > 0 ? weight * inverse_ : weight / unit_; }
+  /// Weights in (0, fast_limit()) need no admit() and scale by multiplication
+  /// (0 before the first weight and for a subnormal unit; below +inf).
+  double fast_limit() const { return fast_limit_; }
   double unit() const { return unit_; }
   /// The unit restored from unit() (0, or a power of two: checked by the
   /// callers, the accumulators' from_state).
   static WeightUnit of(double unit) {
     WeightUnit u;
-    u.unit_ = unit;
-    u.limit_ = 2.0 * unit;
+    u.set(unit);
     return u;
   }
 
  private:
+  void set(double unit) {
+    unit_ = unit;
+    limit_ = 2.0 * unit;  // +inf above the largest power of two: never exceeded
+    inverse_ = unit >= std::numeric_limits<double>::min() ? 1.0 / unit : 0.0;
+    fast_limit_ = inverse_ > 0 ? std::min(limit_, std::numeric_limits<double>::max()) : 0.0;
+  }
   double unit_ = 0;
   double limit_ = 0;
+  double inverse_ = 0;     ///< 1 / unit_ when that is exact, else 0
+  double fast_limit_ = 0;  ///< see fast_limit()
 };
+
+/// |q|^2 within this of 1 counts as unit norm to rounding: a unit quaternion's
+/// components, rounded to doubles, give |q|^2 = 1 to a few ulp, and the
+/// sample is summed as it is (as the batch means do), no division by |q|^2.
+inline constexpr double kUnitToRounding = 4 * std::numeric_limits<double>::epsilon();
 
 /// Squared-norm bounds of a unit quaternion: (1 - tol)^2 <= |q|^2 <= (1 + tol)^2.
 struct UnitNormBounds {
@@ -124,30 +142,26 @@ class QuaternionMoments {
       : bounds_(unit_norm_tolerance), who_(who) {}
 
   void add(const Eigen::Quaterniond& sample, double weight = 1.0) {
-    if (!(weight >= 0 && weight <= std::numeric_limits<double>::max())) {
-      detail::throw_bad_weight(who_, count_, weight);
+    // The usual sample first, with one test: a positive weight that needs no
+    // new unit, and a quaternion of unit norm to rounding (NaN fails it). It
+    // is half the instructions of the general path below, which checks and
+    // names whatever this test lets through.
+    const double x = sample.x(), y = sample.y(), z = sample.z(), w = sample.w();
+    const double norm_sq = x * x + y * y + z * z + w * w;
+    if (weight > 0 && weight < unit_.fast_limit() && std::abs(norm_sq - 1.0) <= detail::kUnitToRounding) {
+      ++count_;
+      accumulate(x, y, z, w, unit_.scaled(weight));
+      return;
     }
-    Eigen::Quaterniond q = sample;
-    double norm_sq = q.coeffs().squaredNorm();
-    if (!(norm_sq >= bounds_.low_sq && norm_sq <= bounds_.high_sq)) {  // NaN fails too
-      q = detail::checked_sample(who_, count_, sample, bounds_.tolerance);
-      norm_sq = 1.0;
-    }
-    ++count_;
-    if (weight == 0) return;
-    rescale(unit_.admit(weight));
-    const double scaled = weight / unit_.unit();  // exact: division by a power of two
-    // w q q^T / |q|^2 = w (q/|q|)(q/|q|)^T: the sample counts as normalized.
-    const double wn = scaled / norm_sq;
-    const double x = q.x(), y = q.y(), z = q.z(), w = q.w();
-    const double wx = wn * x, wy = wn * y, wz = wn * z, ww = wn * w;
-    k_[0] += wx * x; k_[1] += wx * y; k_[2] += wx * z; k_[3] += wx * w;
-    k_[4] += wy * y; k_[5] += wy * z; k_[6] += wy * w;
-    k_[7] += wz * z; k_[8] += wz * w;
-    k_[9] += ww * w;
-    weight_sum_ += scaled;
-    weight_sq_sum_ += scaled * scaled;
+    add_generally(sample, weight);
   }
+  /// samples[i] with weights[i] (every weight 1 when `weights` is empty), as
+  /// add() one by one would, in one loop that keeps the sums in registers
+  /// (several times faster per sample than add() in a loop, whose sums live in
+  /// the object). The same checks and messages (sample indices counted on
+  /// from count()); InvalidInput also when the sizes differ. A bad sample or
+  /// weight anywhere throws and adds nothing.
+  void add(SampleSpan samples, const Weights& weights = {});
   void merge(const QuaternionMoments& other);
 
   /// K / weight_unit(), in Eigen's coefficient order (x, y, z, w).
@@ -172,6 +186,42 @@ class QuaternionMoments {
   static QuaternionMoments from_state(const QuaternionMomentsState& state, const char* who = "accumulator");
 
  private:
+  /// add() for any sample and weight: checks both (InvalidInput naming the
+  /// sample), counts a zero weight, makes a new unit for a larger weight and
+  /// divides by |q|^2 a sample off unit norm within the tolerance.
+  void add_generally(const Eigen::Quaterniond& sample, double weight) {
+    if (!(weight >= 0 && weight <= std::numeric_limits<double>::max())) {
+      detail::throw_bad_weight(who_, count_, weight);
+    }
+    Eigen::Quaterniond q = sample;
+    double norm_sq = q.coeffs().squaredNorm();
+    if (!(norm_sq >= bounds_.low_sq && norm_sq <= bounds_.high_sq)) {  // NaN fails too
+      q = detail::checked_sample(who_, count_, sample, bounds_.tolerance);
+      norm_sq = 1.0;
+    }
+    ++count_;
+    if (weight == 0) return;
+    rescale(unit_.admit(weight));
+    // w q q^T / |q|^2 = w (q/|q|)(q/|q|)^T: the sample counts as normalized.
+    const double scaled = unit_.scaled(weight);
+    const double wn = scaled / norm_sq;
+    k_[0] += wn * q.x() * q.x(); k_[1] += wn * q.x() * q.y(); k_[2] += wn * q.x() * q.z(); k_[3] += wn * q.x() * q.w();
+    k_[4] += wn * q.y() * q.y(); k_[5] += wn * q.y() * q.z(); k_[6] += wn * q.y() * q.w();
+    k_[7] += wn * q.z() * q.z(); k_[8] += wn * q.z() * q.w();
+    k_[9] += wn * q.w() * q.w();
+    weight_sum_ += scaled;
+    weight_sq_sum_ += scaled * scaled;
+  }
+  /// K += s q q^T (upper triangle), the weight sums += s, s^2.
+  void accumulate(double x, double y, double z, double w, double s) {
+    const double sx = s * x, sy = s * y, sz = s * z, sw = s * w;
+    k_[0] += sx * x; k_[1] += sx * y; k_[2] += sx * z; k_[3] += sx * w;
+    k_[4] += sy * y; k_[5] += sy * z; k_[6] += sy * w;
+    k_[7] += sz * z; k_[8] += sz * w;
+    k_[9] += sw * w;
+    weight_sum_ += s;
+    weight_sq_sum_ += s * s;
+  }
   void rescale(double factor) {
     if (factor == 1.0) return;
     for (double& k : k_) k *= factor;
@@ -195,6 +245,8 @@ class QuaternionEigenAccumulator {
   explicit QuaternionEigenAccumulator(double unit_norm_tolerance = kUnitNormTolerance)
       : moments_(unit_norm_tolerance, "QuaternionEigenAccumulator") {}
   void add(const Eigen::Quaterniond& q, double weight = 1.0) { moments_.add(q, weight); }
+  /// Many samples at once (see QuaternionMoments::add): the fast way to feed a block of a stream.
+  void add(SampleSpan samples, const Weights& weights = {}) { moments_.add(samples, weights); }
   void merge(const QuaternionEigenAccumulator& other) { moments_.merge(other.moments_); }
   std::size_t count() const { return moments_.count(); }
   double total_weight() const { return moments_.total_weight(); }
@@ -228,6 +280,8 @@ class ChordalAccumulator {
   explicit ChordalAccumulator(double unit_norm_tolerance = kUnitNormTolerance)
       : moments_(unit_norm_tolerance, "ChordalAccumulator") {}
   void add(const Eigen::Quaterniond& q, double weight = 1.0) { moments_.add(q, weight); }
+  /// Many quaternion samples at once (see QuaternionMoments::add).
+  void add(SampleSpan samples, const Weights& weights = {}) { moments_.add(samples, weights); }
   void add(const Eigen::Matrix3d& r, double weight = 1.0) {
     if (!(weight >= 0 && weight <= std::numeric_limits<double>::max())) {
       detail::throw_bad_weight("ChordalAccumulator", count(), weight);
