@@ -140,11 +140,30 @@ ROTKIT_SIMD_INLINE void residual_one(const Eigen::Quaterniond& a, const Eigen::Q
 
 #if ROTKIT_SIMD_HAVE_AVX2_FMA
 
-/// 4 samples' theta (and e, in 3 registers, when wanted) with AVX2 + FMA.
-/// `q` points at 4 consecutive quaternions (Eigen order x, y, z, w each).
-template <bool kWantRotvec>
-ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void block4(const double* m, const double* q, __m256d* theta_out,
-                                                           __m256d* ex, __m256d* ey, __m256d* ez) {
+// A block of 4 samples in two stages, so that the loops below can run them
+// software-pipelined: stage A of block i + 1 (product, |v|, range
+// reduction, t = num / den) is issued beside stage B of block i (the atan
+// rational, theta, e). Each block's dependency chain is ~150 cycles long
+// (a square root, 3 divisions and two Horner chains in sequence) against
+// ~90 instructions; run one block after the other, the out-of-order window
+// (on AMD Zen 4 the FP scheduler) fills with the waiting instructions of
+// about 1.3 blocks, so the loop ran at the chain's latency, not at the
+// units' throughput (measured: 5.9 ns per sample in cache; pipelined, 4.7).
+// The stages are the same operations in the same order as one block, so
+// each sample's result is bitwise the same either way.
+
+/// Stage A's results: what stage B needs of a block of 4 samples.
+struct Block4State {
+  __m256d t;                 ///< the reduced atan argument num / den
+  __m256d s, w, x, y, z;     ///< |v|, |w| and v (all scaled by 2^600 when tiny)
+  __m256d base_hi, base_lo;  ///< 0, pi/4 or pi/2 as double + rest
+  __m256d w_negative;        ///< sign(w) as the sign bit alone
+  __m256d direct, near_pi;   ///< the range masks
+};
+
+/// Stage A of 4 samples. `q` points at 4 consecutive quaternions (Eigen
+/// order x, y, z, w each).
+ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void block4_stage_a(const double* m, const double* q, Block4State* out) {
   // Structure of arrays: X = (x0, x1, x2, x3), ... (a 4x4 transpose).
   const __m256d r0 = _mm256_loadu_pd(q), r1 = _mm256_loadu_pd(q + 4);
   const __m256d r2 = _mm256_loadu_pd(q + 8), r3 = _mm256_loadu_pd(q + 12);
@@ -186,7 +205,25 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void block4(const double* m, cons
   base_hi = _mm256_blendv_pd(_mm256_blendv_pd(base_hi, _mm256_set1_pd(kHalfPiHi), near_pi), _mm256_setzero_pd(), direct);
   base_lo = _mm256_blendv_pd(_mm256_blendv_pd(base_lo, _mm256_set1_pd(kHalfPiLo), near_pi), _mm256_setzero_pd(), direct);
 
-  const __m256d t = _mm256_div_pd(num, den);
+  out->t = _mm256_div_pd(num, den);
+  out->s = s;
+  out->w = w;
+  out->x = x;
+  out->y = y;
+  out->z = z;
+  out->base_hi = base_hi;
+  out->base_lo = base_lo;
+  out->w_negative = w_negative;
+  out->direct = direct;
+  out->near_pi = near_pi;
+}
+
+/// Stage B: theta (and e, in 3 registers, when wanted) of the block stage A prepared.
+template <bool kWantRotvec>
+ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void block4_stage_b(const Block4State& a, __m256d* theta_out,
+                                                                   __m256d* ex, __m256d* ey, __m256d* ez) {
+  const __m256d sign_bit = _mm256_set1_pd(-0.0);
+  const __m256d t = a.t, s = a.s, w = a.w, direct = a.direct, near_pi = a.near_pi;
   const __m256d zz = _mm256_mul_pd(t, t);
   __m256d p = _mm256_fmadd_pd(_mm256_set1_pd(kP0), zz, _mm256_set1_pd(kP1));
   p = _mm256_fmadd_pd(p, zz, _mm256_set1_pd(kP2));
@@ -200,17 +237,17 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void block4(const double* m, cons
   const __m256d zpq = _mm256_div_pd(_mm256_mul_pd(zz, p), qq);
   __m256d atan_t = _mm256_fmadd_pd(t, zpq, t);
   atan_t = _mm256_xor_pd(atan_t, _mm256_and_pd(near_pi, sign_bit));  // pi/2 - atan(w / s)
-  const __m256d half = _mm256_add_pd(base_hi, _mm256_add_pd(atan_t, base_lo));
+  const __m256d half = _mm256_add_pd(a.base_hi, _mm256_add_pd(atan_t, a.base_lo));
   const __m256d theta = _mm256_add_pd(half, half);
   *theta_out = theta;
   if (kWantRotvec) {
     const __m256d two = _mm256_set1_pd(2.0);
     const __m256d k_num = _mm256_blendv_pd(theta, _mm256_fmadd_pd(two, zpq, two), direct);
     const __m256d k_den = _mm256_blendv_pd(s, w, direct);
-    const __m256d k = _mm256_xor_pd(_mm256_div_pd(k_num, k_den), w_negative);
-    *ex = _mm256_mul_pd(k, x);
-    *ey = _mm256_mul_pd(k, y);
-    *ez = _mm256_mul_pd(k, z);
+    const __m256d k = _mm256_xor_pd(_mm256_div_pd(k_num, k_den), a.w_negative);
+    *ex = _mm256_mul_pd(k, a.x);
+    *ey = _mm256_mul_pd(k, a.y);
+    *ez = _mm256_mul_pd(k, a.z);
   }
 }
 
@@ -234,9 +271,13 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void residual_angles_avx2(const Eigen::Quaterniond& 
   const double* m = m_conj.coeffs().data();
   __m256d theta, unused;
   double padded[16];
+  Block4State current{}, next{};
+  if (n > 0) block4_stage_a(m, block_source(samples, 0, std::min<std::size_t>(4, n), padded), &current);
   for (std::size_t i = 0; i < n; i += 4) {
     const std::size_t valid = std::min<std::size_t>(4, n - i);
-    block4<false>(m, block_source(samples, i, valid, padded), &theta, &unused, &unused, &unused);
+    if (i + 4 < n) block4_stage_a(m, block_source(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
+    block4_stage_b<false>(current, &theta, &unused, &unused, &unused);
+    current = next;
     if (valid == 4) {
       _mm256_storeu_pd(angles + i, theta);
     } else {
@@ -263,9 +304,13 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void residual_rotvecs_avx2(const Eigen::Quaterniond&
   const double* m = m_conj.coeffs().data();
   __m256d theta, ex, ey, ez, rows[4];
   double padded[16];
+  Block4State current{}, next{};
+  if (n > 0) block4_stage_a(m, block_source(samples, 0, std::min<std::size_t>(4, n), padded), &current);
   for (std::size_t i = 0; i < n; i += 4) {
     const std::size_t valid = std::min<std::size_t>(4, n - i);
-    block4<true>(m, block_source(samples, i, valid, padded), &theta, &ex, &ey, &ez);
+    if (i + 4 < n) block4_stage_a(m, block_source(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
+    block4_stage_b<true>(current, &theta, &ex, &ey, &ez);
+    current = next;
     rotvec_rows(ex, ey, ez, rows);
     if (valid == 4) {
       // Overlapping stores in order: each row's 4th lane is overwritten by
@@ -297,9 +342,13 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ResidualSums residual_sums_avx2(const Eigen::Quatern
   __m256d sx = _mm256_setzero_pd(), sy = sx, sz = sx, sq = sx, mx = sx;
   __m256d theta, ex, ey, ez;
   double padded[16];
+  Block4State current{}, next{};
+  if (n > 0) block4_stage_a(m, block_source(samples, 0, std::min<std::size_t>(4, n), padded), &current);
   for (std::size_t i = 0; i < n; i += 4) {
     const std::size_t valid = std::min<std::size_t>(4, n - i);
-    block4<true>(m, block_source(samples, i, valid, padded), &theta, &ex, &ey, &ez);
+    if (i + 4 < n) block4_stage_a(m, block_source(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
+    block4_stage_b<true>(current, &theta, &ex, &ey, &ez);
+    current = next;
     __m256d w;
     if (valid == 4) {
       w = weights ? _mm256_loadu_pd(weights + i) : _mm256_set1_pd(1.0);
