@@ -424,6 +424,22 @@ Eigen::Vector3d weighted_residual_sum(const Eigen::Quaterniond& m_conj, const Pr
 
 std::size_t farthest_sample(const Prepared& in, const PassResiduals& residuals, const std::vector<bool>* include) {
   std::size_t best = PassSummary::npos;
+  if (const double* values = residuals.values()) {
+    // The stored residuals scanned directly: the same first largest as the
+    // top-1 below, without a std::function call per sample (on uniform
+    // input, where the ball needs the farthest sample, that call cost
+    // ~1.5 ns per sample of the statistics pass). Residuals are >= 0, so
+    // -1 makes the first wanted sample the start.
+    double largest = -1;
+    const std::size_t n = in.samples().size();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (values[i] > largest && in.weight(i) != 0 && (!include || (*include)[i])) {
+        best = i;
+        largest = values[i];
+      }
+    }
+    return best;
+  }
   double largest = 0;
   residuals.for_each_top(1, include, [&](std::size_t i, double r) {
     if (best == PassSummary::npos || r > largest) {
@@ -455,6 +471,22 @@ const std::size_t kMedianBins = static_cast<std::size_t>((double_bits(4.0) >> kM
 inline std::size_t median_bin(double theta) {
   if (!(theta >= kMedianFloor)) return 0;
   return static_cast<std::size_t>((double_bits(theta) >> kMedianShift) - kMedianFloorKey) + 1;
+}
+// The values of bins [a, b] (a <= b): lo <= theta < hi exactly when
+// a <= median_bin(theta) <= b (bins are the leading bits of the double).
+struct BinRange {
+  double lo, hi;
+  bool holds(double theta) const { return theta >= lo && theta < hi; }
+};
+inline double double_of_bits(std::uint64_t b) {
+  double v;
+  std::memcpy(&v, &b, sizeof v);
+  return v;
+}
+inline BinRange bin_range(std::size_t a, std::size_t b) {
+  const double lo = a == 0 ? -std::numeric_limits<double>::infinity()
+                           : double_of_bits(static_cast<std::uint64_t>(a - 1 + kMedianFloorKey) << kMedianShift);
+  return {lo, double_of_bits(static_cast<std::uint64_t>(b + kMedianFloorKey) << kMedianShift)};
 }
 // Below this many samples a copy and a selection (or sort) beat the histogram.
 constexpr std::size_t kMedianHistogramMin = 4096;
@@ -523,7 +555,6 @@ double residual_median(const Prepared& in, const double* values, const std::uint
                        const Eigen::Quaterniond& m_conj, bool equal_weights, std::size_t count,
                        const std::vector<std::uint32_t>& counts, const std::vector<double>& bin_weights) {
   const std::size_t n = in.samples().size();
-  const auto bin_of = [&](std::size_t i) -> std::size_t { return median_bin(values[i]); };
   if (counts.empty()) {  // small: copy and select
     if (equal_weights) {
       std::vector<double> v;
@@ -555,11 +586,14 @@ double residual_median(const Prepared& in, const double* values, const std::uint
     while (upper_before + counts[upper_bin] <= upper_rank) upper_before += counts[upper_bin++];
     std::vector<double> selected;
     if (values) {
+      // The bins between the two hold no sample of positive weight (the
+      // ranks are consecutive), so the value range of [lower_bin, upper_bin]
+      // selects the same samples as the two bins: one compare per sample
+      // first, the weight only for the ~1% in range.
       selected.reserve(counts[lower_bin] + (upper_bin != lower_bin ? counts[upper_bin] : 0));
+      const BinRange range = bin_range(lower_bin, upper_bin);
       for (std::size_t i = 0; i < n; ++i) {
-        if (in.weight(i) == 0) continue;
-        const std::size_t b = bin_of(i);
-        if (b == lower_bin || b == upper_bin) selected.push_back(values[i]);
+        if (range.holds(values[i]) && in.weight(i) != 0) selected.push_back(values[i]);
       }
     } else {
       const std::vector<std::size_t> at = samples_in_bins(in, bins, lower_bin, upper_bin);
@@ -588,11 +622,11 @@ double residual_median(const Prepared& in, const double* values, const std::uint
   while (next < kMedianBins && counts[next] == 0) ++next;
   std::vector<std::pair<double, double>> selected;
   if (values) {
+    // As above: the bins between b and next hold no sample of positive weight.
     selected.reserve(counts[b] + (next < kMedianBins ? counts[next] : 0));
+    const BinRange range = bin_range(b, std::min(next, kMedianBins - 1));
     for (std::size_t i = 0; i < n; ++i) {
-      if (in.weight(i) == 0) continue;
-      const std::size_t k = bin_of(i);
-      if (k == b || k == next) selected.emplace_back(values[i], in.weight(i));
+      if (range.holds(values[i]) && in.weight(i) != 0) selected.emplace_back(values[i], in.weight(i));
     }
   } else {
     const std::vector<std::size_t> at = samples_in_bins(in, bins, b, next);

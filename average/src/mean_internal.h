@@ -208,6 +208,9 @@ class PassResiduals {
   /// The first sample of positive weight with the smallest residual (npos
   /// when none) and that residual.
   std::size_t smallest(double* theta) const;
+  /// Every sample's residual (residuals_rad or small_residuals), or null
+  /// when the pass kept only their bins.
+  const double* values() const { return values_; }
 
  private:
   const Prepared& in_;
