@@ -472,21 +472,21 @@ inline std::size_t median_bin(double theta) {
   if (!(theta >= kMedianFloor)) return 0;
   return static_cast<std::size_t>((double_bits(theta) >> kMedianShift) - kMedianFloorKey) + 1;
 }
-// The values of bins [a, b] (a <= b): lo <= theta < hi exactly when
-// a <= median_bin(theta) <= b (bins are the leading bits of the double).
+// The samples of bins [a, b] (a <= b) as one unsigned compare of the
+// double's bits (bins are its leading bits): a <= median_bin(theta) <= b
+// exactly when bits(theta) - lo < width, for a >= 1 (bin 0 also holds -0,
+// NaN and everything below kMedianFloor, so it keeps median_bin). One
+// compare, not theta >= lo && theta < hi: at the median the first of those
+// is a coin toss per sample, and its mispredicted branch cost ~4 ns per
+// sample at 10^6.
 struct BinRange {
-  double lo, hi;
-  bool holds(double theta) const { return theta >= lo && theta < hi; }
+  std::uint64_t lo, width;
+  bool holds(double theta) const { return double_bits(theta) - lo < width; }
 };
-inline double double_of_bits(std::uint64_t b) {
-  double v;
-  std::memcpy(&v, &b, sizeof v);
-  return v;
-}
 inline BinRange bin_range(std::size_t a, std::size_t b) {
-  const double lo = a == 0 ? -std::numeric_limits<double>::infinity()
-                           : double_of_bits(static_cast<std::uint64_t>(a - 1 + kMedianFloorKey) << kMedianShift);
-  return {lo, double_of_bits(static_cast<std::uint64_t>(b + kMedianFloorKey) << kMedianShift)};
+  const std::uint64_t lo = static_cast<std::uint64_t>(a - 1 + kMedianFloorKey) << kMedianShift;
+  const std::uint64_t hi = static_cast<std::uint64_t>(b + kMedianFloorKey) << kMedianShift;
+  return {lo, hi - lo};
 }
 // Below this many samples a copy and a selection (or sort) beat the histogram.
 constexpr std::size_t kMedianHistogramMin = 4096;
@@ -591,9 +591,16 @@ double residual_median(const Prepared& in, const double* values, const std::uint
       // selects the same samples as the two bins: one compare per sample
       // first, the weight only for the ~1% in range.
       selected.reserve(counts[lower_bin] + (upper_bin != lower_bin ? counts[upper_bin] : 0));
-      const BinRange range = bin_range(lower_bin, upper_bin);
-      for (std::size_t i = 0; i < n; ++i) {
-        if (range.holds(values[i]) && in.weight(i) != 0) selected.push_back(values[i]);
+      if (lower_bin == 0) {
+        for (std::size_t i = 0; i < n; ++i) {
+          const std::size_t b = median_bin(values[i]);
+          if ((b == lower_bin || b == upper_bin) && in.weight(i) != 0) selected.push_back(values[i]);
+        }
+      } else {
+        const BinRange range = bin_range(lower_bin, upper_bin);
+        for (std::size_t i = 0; i < n; ++i) {
+          if (range.holds(values[i]) && in.weight(i) != 0) selected.push_back(values[i]);
+        }
       }
     } else {
       const std::vector<std::size_t> at = samples_in_bins(in, bins, lower_bin, upper_bin);
@@ -624,9 +631,16 @@ double residual_median(const Prepared& in, const double* values, const std::uint
   if (values) {
     // As above: the bins between b and next hold no sample of positive weight.
     selected.reserve(counts[b] + (next < kMedianBins ? counts[next] : 0));
-    const BinRange range = bin_range(b, std::min(next, kMedianBins - 1));
-    for (std::size_t i = 0; i < n; ++i) {
-      if (range.holds(values[i]) && in.weight(i) != 0) selected.emplace_back(values[i], in.weight(i));
+    if (b == 0) {
+      for (std::size_t i = 0; i < n; ++i) {
+        const std::size_t k = median_bin(values[i]);
+        if ((k == b || k == next) && in.weight(i) != 0) selected.emplace_back(values[i], in.weight(i));
+      }
+    } else {
+      const BinRange range = bin_range(b, std::min(next, kMedianBins - 1));
+      for (std::size_t i = 0; i < n; ++i) {
+        if (range.holds(values[i]) && in.weight(i) != 0) selected.emplace_back(values[i], in.weight(i));
+      }
     }
   } else {
     const std::vector<std::size_t> at = samples_in_bins(in, bins, b, next);
