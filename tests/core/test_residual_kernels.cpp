@@ -264,6 +264,68 @@ TEST(ResidualKernels, SignOfSampleAndOfReferenceIsIrrelevant) {
   }
 }
 
+/// The AVX-512 refinement of the AVX2 path (8 lanes, simd::use_avx512())
+/// runs the AVX2 block's operations: every sample's theta and e are bitwise
+/// the 4-lane kernel's, at every n (full blocks of 8 and every padded tail)
+/// and over every regime and a general reference; nothing outside [0, n) is
+/// written; and both are within the 113-bit bounds on their own.
+TEST(ResidualKernels, Avx512RefinementGivesTheAvx2ResultsBitwise) {
+  if (!simd::avx512_available()) GTEST_SKIP() << "no AVX-512 F + DQ on this build/CPU";
+  simd::ScopedPath avx2(simd::Path::avx2_fma);
+  std::mt19937_64 rng(512);
+  std::uniform_real_distribution<double> uniform(0.0, kPi);
+  const Eigen::Quaterniond m = axis_angle(2.7, random_axis(rng));
+  Quats all = regime_samples();
+  for (int i = 0; i < 300; ++i) all.push_back(m * axis_angle(uniform(rng), random_axis(rng)));
+  constexpr double kSentinel = -12345.0;
+  for (const Eigen::Quaterniond& m_conj : {Eigen::Quaterniond::Identity(), m.conjugate()}) {
+    for (std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{3}, std::size_t{7}, std::size_t{8}, std::size_t{9},
+                          std::size_t{15}, std::size_t{16}, std::size_t{17}, all.size()}) {
+      std::vector<double> angles[2], angles2[2], rotvecs[2];
+      for (int wide = 0; wide < 2; ++wide) {
+        simd::ScopedAvx512 avx512(wide == 1);
+        ASSERT_EQ(simd::use_avx512(), wide == 1);
+        angles[wide].assign(n + 8, kSentinel);
+        angles2[wide].assign(n + 8, kSentinel);
+        rotvecs[wide].assign(3 * n + 8, kSentinel);
+        residual_angles(m_conj, all.data(), n, angles[wide].data() + 4);
+        residual_rotvecs(m_conj, all.data(), n, rotvecs[wide].data() + 4, angles2[wide].data() + 4);
+      }
+      for (int k = 0; k < 4; ++k) {
+        EXPECT_EQ(angles[1][k], kSentinel);
+        EXPECT_EQ(angles[1][n + 4 + k], kSentinel) << "n = " << n;
+        EXPECT_EQ(angles2[1][n + 4 + k], kSentinel) << "n = " << n;
+        EXPECT_EQ(rotvecs[1][3 * n + 4 + k], kSentinel) << "n = " << n;
+      }
+      for (std::size_t i = 0; i < n + 8; ++i) {
+        ASSERT_EQ(angles[1][i], angles[0][i]) << "n = " << n << " i = " << i;
+        ASSERT_EQ(angles2[1][i], angles2[0][i]) << "n = " << n << " i = " << i;
+        ASSERT_EQ(std::signbit(angles2[1][i]), std::signbit(angles2[0][i])) << i;
+      }
+      for (std::size_t i = 0; i < 3 * n + 8; ++i) {
+        ASSERT_EQ(rotvecs[1][i], rotvecs[0][i]) << "n = " << n << " i = " << i;
+        ASSERT_EQ(std::signbit(rotvecs[1][i]), std::signbit(rotvecs[0][i])) << "n = " << n << " i = " << i;
+      }
+    }
+  }
+  const Quats regimes = regime_samples();
+  for (int wide = 0; wide < 2; ++wide) {
+    simd::ScopedAvx512 avx512(wide == 1);
+    const Errors err = measure(Eigen::Quaterniond::Identity(), regimes);
+    EXPECT_LE(err.angle, 2.5) << (wide ? "avx512" : "avx2");
+    EXPECT_LE(err.rotvec, 3.0) << (wide ? "avx512" : "avx2");
+  }
+  // A NaN lane stays in its lane on 8 lanes too.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  Quats with_nan(all.begin(), all.begin() + 16);
+  with_nan[5] = Eigen::Quaterniond(nan, 0, 0, 0);
+  with_nan[11] = Eigen::Quaterniond(0, 0, 0, 0);
+  simd::ScopedAvx512 avx512(true);
+  double theta[16], e[48];
+  residual_rotvecs(Eigen::Quaterniond::Identity(), with_nan.data(), 16, e, theta);
+  for (int i = 0; i < 16; ++i) EXPECT_EQ(std::isnan(theta[i]), i == 5 || i == 11) << i;
+}
+
 /// Every n (the full blocks of 4 and the padded tail): sample i gets the
 /// same result as alone, and nothing outside [0, n) is written.
 TEST(ResidualKernels, EveryLengthAndTailGivesThePerSampleResult) {

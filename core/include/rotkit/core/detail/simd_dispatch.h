@@ -39,9 +39,14 @@
 /// 1 where the AVX2 + FMA variant is compiled (x86-64, GCC or Clang).
 #define ROTKIT_SIMD_HAVE_AVX2_FMA 1
 #define ROTKIT_SIMD_TARGET_AVX2_FMA __attribute__((target("avx2,fma")))
+/// A refinement of the AVX2 + FMA path for the few kernels that have one:
+/// the same operations on 8 lanes with AVX-512 F + DQ, bitwise the same
+/// results (use_avx512(); compiled wherever the AVX2 + FMA path is).
+#define ROTKIT_SIMD_TARGET_AVX512 __attribute__((target("avx512f,avx512dq,avx2,fma")))
 #else
 #define ROTKIT_SIMD_HAVE_AVX2_FMA 0
 #define ROTKIT_SIMD_TARGET_AVX2_FMA
+#define ROTKIT_SIMD_TARGET_AVX512
 #endif
 
 #if defined(__GNUC__) || defined(__clang__)
@@ -70,6 +75,26 @@ inline std::atomic<int>& forced_scalar_state() {
 inline bool environment_forces_scalar() {
   const char* value = std::getenv("ROTKIT_FORCE_SCALAR");
   return value != nullptr && *value != '\0' && std::strcmp(value, "0") != 0;
+}
+
+/// -1: not decided yet; otherwise 1 when the AVX-512 refinement is disabled.
+inline std::atomic<int>& avx512_disabled_state() {
+  static std::atomic<int> state{-1};
+  return state;
+}
+
+inline bool environment_disables_avx512() {
+  const char* value = std::getenv("ROTKIT_DISABLE_AVX512");
+  return value != nullptr && *value != '\0' && std::strcmp(value, "0") != 0;
+}
+
+inline bool cpu_has_avx512() {
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+  static const bool supported = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
+  return supported;
+#else
+  return false;
+#endif
 }
 
 inline bool cpu_has_avx2_fma() {
@@ -112,6 +137,37 @@ inline bool scalar_forced() {
 /// The path the next dispatched kernel takes.
 inline Path active_path() { return avx2_fma_available() && !scalar_forced() ? Path::avx2_fma : Path::scalar; }
 inline bool use_avx2_fma() { return active_path() == Path::avx2_fma; }
+
+/// True when the AVX2 + FMA path may use its AVX-512 refinement: this CPU
+/// has AVX-512 F + DQ (and AVX2 + FMA) and the refinement is not disabled
+/// (ROTKIT_DISABLE_AVX512=1, read once, or disable_avx512(true); tests use
+/// this to run the 4-lane AVX2 kernels on a CPU that has AVX-512).
+inline bool avx512_available() { return avx2_fma_available() && detail::cpu_has_avx512(); }
+inline void disable_avx512(bool disabled) { detail::avx512_disabled_state().store(disabled ? 1 : 0); }
+inline bool avx512_disabled() {
+  int state = detail::avx512_disabled_state().load(std::memory_order_relaxed);
+  if (state < 0) {
+    int expected = -1;
+    const int from_environment = detail::environment_disables_avx512() ? 1 : 0;
+    detail::avx512_disabled_state().compare_exchange_strong(expected, from_environment);
+    state = detail::avx512_disabled_state().load();
+  }
+  return state == 1;
+}
+/// The next dispatched kernel with an AVX-512 refinement runs it.
+inline bool use_avx512() { return use_avx2_fma() && detail::cpu_has_avx512() && !avx512_disabled(); }
+
+/// Restores the AVX-512 state it found (for tests that switch it).
+class ScopedAvx512 {
+ public:
+  explicit ScopedAvx512(bool enabled) : previous_(avx512_disabled()) { disable_avx512(!enabled); }
+  ~ScopedAvx512() { disable_avx512(previous_); }
+  ScopedAvx512(const ScopedAvx512&) = delete;
+  ScopedAvx512& operator=(const ScopedAvx512&) = delete;
+
+ private:
+  bool previous_;
+};
 
 inline const char* to_string(Path path) { return path == Path::avx2_fma ? "avx2+fma" : "scalar"; }
 
