@@ -108,5 +108,29 @@ TEST(SimdDispatch, DispatchedKernelAgreesOnBothPathsToRounding) {
   EXPECT_NEAR(scalar, vector, 1e-15 * magnitude * static_cast<double>(a.size()));
 }
 
+/// The AVX-512 refinement runs only on the AVX2 path of a CPU that has it,
+/// and its scope restores the state it found.
+TEST(SimdDispatch, Avx512RefinementOnlyOnTheAvx2PathAndScopesRestore) {
+  const bool before = simd::avx512_disabled();
+  {
+    simd::ScopedPath scalar(simd::Path::scalar);
+    simd::ScopedAvx512 on(true);
+    EXPECT_FALSE(simd::use_avx512());  // forced scalar wins
+  }
+  {
+    simd::ScopedAvx512 off(false);
+    EXPECT_FALSE(simd::use_avx512());
+    {
+      simd::ScopedAvx512 on(true);
+      EXPECT_EQ(simd::use_avx512(), simd::avx512_available() && simd::use_avx2_fma());
+    }
+    EXPECT_TRUE(simd::avx512_disabled());
+  }
+  EXPECT_EQ(simd::avx512_disabled(), before);
+  if (!simd::avx2_fma_available()) {
+    EXPECT_FALSE(simd::avx512_available());
+  }
+}
+
 }  // namespace
 }  // namespace rotkit::test

@@ -13,7 +13,10 @@
 // Library, atan.c), branch-free so that 4 samples share one AVX2 register.
 // The paths (core's simd_dispatch.h: AVX2 + FMA where the CPU has it, the
 // baseline otherwise, ROTKIT_FORCE_SCALAR=1 forces the baseline) run the
-// same operations and differ only by FMA contraction.
+// same operations and differ only by FMA contraction. On the AVX2 path,
+// residual_angles and residual_rotvecs run 8 lanes with AVX-512 F + DQ
+// where the CPU has them (simd::use_avx512(); ROTKIT_DISABLE_AVX512=1 turns
+// it off): the same operations, bitwise the 4-lane results.
 //
 // Accuracy (measured against __float128 in the tests, both paths): for the
 // d_i the double product m^-1 q_i gives, theta_i and e_i are within a few
@@ -31,10 +34,14 @@
 //
 // Cost: O(n), no allocation, no libm call, no data-dependent branch; per
 // sample 1 square root and 2 divisions (3 for the rotation vector), shared
-// by 4 lanes on the AVX2 path. Measured (bench/residual_speed.cpp): about
-// 3.5 ns per angle and 6 ns per rotation vector with AVX2, 5 to 9 times
-// faster than a loop of so3::log_quat or Eigen's AngleAxisd; the baseline
-// about 14 and 20 ns (a loop of libm atan2: 18 ns).
+// by 4 lanes on the AVX2 path. The blocks are software-pipelined (a block's
+// dependency chain, not the units, limited the plain loop). Measured
+// (bench/residual_speed.cpp, before the pipelining): about 3.5 ns per angle
+// and 6 ns per rotation vector with AVX2, 5 to 9 times faster than a loop of
+// so3::log_quat or Eigen's AngleAxisd; the baseline about 14 and 20 ns (a
+// loop of libm atan2: 18 ns). Pipelined (bench/average_speed.cpp, AMD EPYC
+// Zen 4, 10^6 samples): 4.9 ns per rotation vector with AVX2, 2.7 with
+// AVX-512; residual_sums (AVX2 only) 4.1.
 //
 // Preconditions (not checked): samples of norm 1 up to rounding (any norm
 // in [2^-400, 2^400] gives the residual of q / |q|, the formulas being scale

@@ -10,7 +10,10 @@
 // the scalar path is not forced. ROTKIT_FORCE_SCALAR=1 in the environment
 // (read once, at the first dispatch) or force_scalar(true) force it; tests
 // use this to compare the two paths, which differ only by rounding (FMA
-// contraction of a * b + c).
+// contraction of a * b + c). A kernel may refine the AVX2 + FMA path with
+// AVX-512 (use_avx512(): the CPU has AVX-512 F + DQ and neither
+// ROTKIT_DISABLE_AVX512=1 nor disable_avx512(true) turned it off); such a
+// refinement must give bitwise the AVX2 results, so the paths stay two.
 //
 // Usage: a kernel is written once as an always-inline body, and one wrapper
 // per variant compiles it for that variant's target:
