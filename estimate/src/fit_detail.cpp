@@ -376,7 +376,7 @@ Moments accumulate_directions(PointsView source, PointsView target,
   return m;
 }
 
-Eigen::Vector3d fast_singular_values(const Eigen::Matrix3d& b) {
+Eigen::Vector3d fast_singular_values(const Eigen::Matrix3d& b, double* det_b) {
   // s1 from the largest eigenvalue of B^T B (accurate relative to itself);
   // s2 and s3 from the invariants ||adj B||_F^2 = s1^2 s2^2 + s1^2 s3^2 + s2^2 s3^2
   // and |det B| = s1 s2 s3, whose rounding is ~eps s1^2 in absolute terms, so
@@ -384,30 +384,43 @@ Eigen::Vector3d fast_singular_values(const Eigen::Matrix3d& b) {
   // leave s2 ~ sqrt(eps) s1 and hide parallel directions).
   // Largest eigenvalue of C = B^T B in the trigonometric form of the
   // symmetric 3x3 eigenproblem (Smith 1961): C = q I + p M, det M / 2 = cos 3 phi.
+  //
+  // Written for a short dependency chain (the chain of divisions, square
+  // roots, acos and cos is most of the time of a Wahba solve at N = 10):
+  // thirds and sixths are products with the rounded reciprocals (1 ulp), and
+  // each division runs beside a square root instead of after it:
+  // det / (2 p^3) = det p (1 / p^2)^2 / 2, |det B| / s1 = |det B| s1 / s1^2.
+  constexpr double kThird = 1.0 / 3.0, kSixth = 1.0 / 6.0;
   const Eigen::Matrix3d c = b.transpose() * b;
-  const double q = c.trace() / 3.0;
-  const double off = c(0, 1) * c(0, 1) + c(0, 2) * c(0, 2) + c(1, 2) * c(1, 2);
-  const double p2 = ((c(0, 0) - q) * (c(0, 0) - q) + (c(1, 1) - q) * (c(1, 1) - q) + (c(2, 2) - q) * (c(2, 2) - q) +
-                     2.0 * off) / 6.0;
+  const double q = (c(0, 0) + c(1, 1) + c(2, 2)) * kThird;
+  const double d0 = c(0, 0) - q, d1 = c(1, 1) - q, d2 = c(2, 2) - q;
+  const double c01 = c(0, 1), c02 = c(0, 2), c12 = c(1, 2);
+  const double p2 = (d0 * d0 + d1 * d1 + d2 * d2 + 2.0 * (c01 * c01 + c02 * c02 + c12 * c12)) * kSixth;
+  // The cofactors of B (adj B = transpose of the cofactor matrix); det B from
+  // its first row.
+  const double a00 = b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1), a01 = b(1, 2) * b(2, 0) - b(1, 0) * b(2, 2),
+               a02 = b(1, 0) * b(2, 1) - b(1, 1) * b(2, 0), a10 = b(0, 2) * b(2, 1) - b(0, 1) * b(2, 2),
+               a11 = b(0, 0) * b(2, 2) - b(0, 2) * b(2, 0), a12 = b(0, 1) * b(2, 0) - b(0, 0) * b(2, 1),
+               a20 = b(0, 1) * b(1, 2) - b(0, 2) * b(1, 1), a21 = b(0, 2) * b(1, 0) - b(0, 0) * b(1, 2),
+               a22 = b(0, 0) * b(1, 1) - b(0, 1) * b(1, 0);
+  const double det = b(0, 0) * a00 + b(0, 1) * a01 + b(0, 2) * a02;
+  if (det_b) *det_b = det;
+  const double adj_sq = a00 * a00 + a01 * a01 + a02 * a02 + a10 * a10 + a11 * a11 + a12 * a12 + a20 * a20 +
+                        a21 * a21 + a22 * a22;
   double largest = q;
   if (p2 > 0.0) {
-    const double p = std::sqrt(p2);
-    const double r = (c - q * Eigen::Matrix3d::Identity()).determinant() / (2.0 * p2 * p);
-    const double phi = std::acos(std::max(-1.0, std::min(1.0, r))) / 3.0;
+    const double p = std::sqrt(p2), inv_p2 = 1.0 / p2;
+    const double det_m = d0 * (d1 * d2 - c12 * c12) - c01 * (c01 * d2 - c12 * c02) + c02 * (c01 * c12 - d1 * c02);
+    const double r = 0.5 * det_m * p * inv_p2 * inv_p2;
+    const double phi = std::acos(std::max(-1.0, std::min(1.0, r))) * kThird;
     largest = q + 2.0 * p * std::cos(phi);
   }
-  const double s1 = std::sqrt(std::max(largest, 0.0));
-  if (!(s1 > 0.0)) return Eigen::Vector3d::Zero();
-  Eigen::Matrix3d adj;
-  adj << b(1, 1) * b(2, 2) - b(1, 2) * b(2, 1), b(1, 2) * b(2, 0) - b(1, 0) * b(2, 2),
-      b(1, 0) * b(2, 1) - b(1, 1) * b(2, 0), b(0, 2) * b(2, 1) - b(0, 1) * b(2, 2),
-      b(0, 0) * b(2, 2) - b(0, 2) * b(2, 0), b(0, 1) * b(2, 0) - b(0, 0) * b(2, 1),
-      b(0, 1) * b(1, 2) - b(0, 2) * b(1, 1), b(0, 2) * b(1, 0) - b(0, 0) * b(1, 2),
-      b(0, 0) * b(1, 1) - b(0, 1) * b(1, 0);
-  const double product = std::abs(b.determinant()) / s1;                             // s2 s3
-  const double sum_sq = std::max((adj.squaredNorm() - product * product) / (s1 * s1), 0.0);  // s2^2 + s3^2
-  const double plus = std::sqrt(sum_sq + 2.0 * product);                              // s2 + s3
-  const double minus = std::sqrt(std::max(sum_sq - 2.0 * product, 0.0));              // s2 - s3
+  if (!(largest > 0.0)) return Eigen::Vector3d::Zero();
+  const double s1 = std::sqrt(largest), inv_largest = 1.0 / largest;
+  const double product = std::abs(det) * s1 * inv_largest;                                     // s2 s3
+  const double sum_sq = std::max((adj_sq - det * det * inv_largest) * inv_largest, 0.0);       // s2^2 + s3^2
+  const double plus = std::sqrt(sum_sq + 2.0 * product);                                       // s2 + s3
+  const double minus = std::sqrt(std::max(sum_sq - 2.0 * product, 0.0));                       // s2 - s3
   return Eigen::Vector3d(s1, std::min(0.5 * (plus + minus), s1), std::max(0.5 * (plus - minus), 0.0));
 }
 
@@ -479,6 +492,28 @@ void set_rotation(const Eigen::Quaterniond& q, FitResult* result) {
   result->rotation = result->quaternion.toRotationMatrix();
 }
 
+void set_rotation_from_vector(const Eigen::Vector4d& v, FitResult* result) {
+  // R(v) = I + (2 / |v|^2) (w [x]_x + [x]_x^2) for v = (w, x) of any length:
+  // its one division runs beside the square root of the normalization.
+  const double n2 = v.squaredNorm();
+  const double inv_norm = 1.0 / std::sqrt(n2), s = 2.0 / n2;
+  result->quaternion = canonical(Eigen::Quaterniond(v(0) * inv_norm, v(1) * inv_norm, v(2) * inv_norm, v(3) * inv_norm));
+  const double w = v(0), x = v(1), y = v(2), z = v(3);
+  const double sx = s * x, sy = s * y, sz = s * z;
+  const double xx = sx * x, yy = sy * y, zz = sz * z, xy = sx * y, xz = sx * z, yz = sy * z;
+  const double wx = sx * w, wy = sy * w, wz = sz * w;
+  Eigen::Matrix3d& r = result->rotation;
+  r(0, 0) = 1.0 - (yy + zz);
+  r(0, 1) = xy - wz;
+  r(0, 2) = xz + wy;
+  r(1, 0) = xy + wz;
+  r(1, 1) = 1.0 - (xx + zz);
+  r(1, 2) = yz - wx;
+  r(2, 0) = xz - wy;
+  r(2, 1) = yz + wx;
+  r(2, 2) = 1.0 - (xx + yy);
+}
+
 void set_rotation(const Eigen::Matrix3d& r, FitResult* result) {
   result->quaternion = quat_from_matrix(r);
   result->rotation = result->quaternion.toRotationMatrix();
@@ -529,18 +564,36 @@ void point_statistics(PointsView source, PointsView target, const FitWeights& we
 }
 
 void direction_statistics(const Moments& m, const FitOptions& options, FitResult* result) {
+  // H = W I - S (S = sum w s s^T) is symmetric: its inverse is adj(H) / det H
+  // with the six distinct cofactors, and only moments go into it, so that its
+  // one division runs beside the solve. sigma^2 / det H is one product after
+  // the residual sum (1 / dof is a constant).
+  const double w = m.weight_sum;
+  const Eigen::Matrix3d& s = m.source_scatter;
+  const double h00 = w - s(0, 0), h11 = w - s(1, 1), h22 = w - s(2, 2);
+  const double h01 = -s(0, 1), h02 = -s(0, 2), h12 = -s(1, 2);
+  const double a00 = h11 * h22 - h12 * h12, a11 = h00 * h22 - h02 * h02, a22 = h00 * h11 - h01 * h01;
+  const double a01 = h02 * h12 - h01 * h22, a02 = h01 * h12 - h02 * h11, a12 = h01 * h02 - h00 * h12;
+  const double inv_det = 1.0 / (h00 * a00 + h01 * a01 + h02 * a02);
+  const double inv_w = 1.0 / w;
   // tr(R^T B) as the sum of the elementwise product: 9 products, not 27.
-  double ss = 2.0 * (m.weight_sum - result->rotation.cwiseProduct(m.cross).sum());
+  double ss = 2.0 * (w - result->rotation.cwiseProduct(m.cross).sum());
   ss = std::max(ss, 0.0);
-  result->rmse = std::sqrt(ss / m.weight_sum);
-  const Eigen::Matrix3d h = m.weight_sum * Eigen::Matrix3d::Identity() - m.source_scatter;
+  result->rmse = std::sqrt(ss * inv_w);
   const int dof = 2 * m.count - 3;
   double sigma_sq = 1.0 / m.weight_scale;  // inverse variances: H = weight_scale H_n
   if (!options.weights.inverse_variances) {
-    sigma_sq = dof > 0 ? ss / dof : std::numeric_limits<double>::quiet_NaN();
+    sigma_sq = dof > 0 ? ss * (1.0 / dof) : std::numeric_limits<double>::quiet_NaN();
   }
-  result->covariance = sigma_sq * h.inverse();
-  result->has_covariance = result->covariance.allFinite();
+  const double f = sigma_sq * inv_det;
+  Eigen::Matrix3d& p = result->covariance;
+  p(0, 0) = f * a00;
+  p(1, 1) = f * a11;
+  p(2, 2) = f * a22;
+  p(0, 1) = p(1, 0) = f * a01;
+  p(0, 2) = p(2, 0) = f * a02;
+  p(1, 2) = p(2, 1) = f * a12;
+  result->has_covariance = p.allFinite();
 }
 
 Eigen::Matrix4d davenport_matrix(const Eigen::Matrix3d& b) {

@@ -111,8 +111,9 @@ LargestWeight largest_weight(const FitWeights& weights);
 
 /// Singular values of a 3x3 matrix from the eigenvalues of B^T B (closed
 /// form, no iteration); accurate to ~sqrt(eps) s1 in the smallest ones, which
-/// is enough for conditioning reports and the degeneracy test.
-Eigen::Vector3d fast_singular_values(const Eigen::Matrix3d& b);
+/// is enough for conditioning reports and the degeneracy test. `det_b`
+/// (optional) receives det B, computed on the way.
+Eigen::Vector3d fast_singular_values(const Eigen::Matrix3d& b, double* det_b = nullptr);
 
 /// B = U diag(s) V^T (Eigen's JacobiSVD) with d = det(U V^T) = sign(det B):
 /// the Kabsch / Markley (1988) rotation is U diag(1, 1, d) V^T. The one SVD
@@ -128,6 +129,9 @@ SvdFactors cross_svd(const Eigen::Matrix3d& b);
 /// Sets rotation and quaternion (canonical) from a unit quaternion.
 void set_rotation(const Eigen::Quaterniond& q, FitResult* result);
 void set_rotation(const Eigen::Matrix3d& r, FitResult* result);
+/// Sets rotation and quaternion (canonical) from a non-zero quaternion
+/// v = (w, x, y, z) of any length (a null vector of K - lambda I).
+void set_rotation_from_vector(const Eigen::Vector4d& v, FitResult* result);
 
 /// rmse and covariance of a point fit from the moments (no extra pass unless
 /// the residual is too small against the spread for the identity

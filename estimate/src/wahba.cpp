@@ -40,14 +40,19 @@ struct Spectrum {
   double determinant;
 };
 
-Spectrum fast_spectrum(const Eigen::Matrix3d& b) { return {detail::fast_singular_values(b), b.determinant()}; }
+Spectrum fast_spectrum(const Eigen::Matrix3d& b) {
+  Spectrum s;
+  s.singular_values = detail::fast_singular_values(b, &s.determinant);
+  return s;
+}
 
 // The one step sequence of the four Wahba solvers (as point_fit is for the
 // point fits): check the inputs and weights, form B of the normalized
 // directions, test B's spectrum for degeneracy (DegenerateInput) and record
-// the conditioning, let the solver set the rotation (and iterations), then
-// the statistics (rmse, Shuster's covariance). Only `spectrum` (B's singular
-// values: closed form, or the solver's own SVD) and `solve` differ.
+// the conditioning, let the solver set the rotation (and iterations; it
+// also gets B's spectrum), then the statistics (rmse, Shuster's covariance).
+// Only `spectrum` (B's singular values: closed form, or the solver's own
+// SVD) and `solve` differ.
 template <typename SpectrumStep, typename SolveStep>
 FitResult wahba_fit(PointsView source, PointsView target, const FitOptions& options,
                     const char* method, SpectrumStep spectrum, SolveStep solve) {
@@ -60,21 +65,19 @@ FitResult wahba_fit(PointsView source, PointsView target, const FitOptions& opti
   const detail::Geometry geometry{&source, &target, true, false, &options.weights};
   detail::set_conditioning(b_spectrum.singular_values, b_spectrum.determinant, m, options, kParallel, &result,
                            &geometry);
-  solve(m, &result);
+  solve(m, b_spectrum, &result);
   detail::direction_statistics(m, options, &result);
   return result;
 }
 
-void set_quaternion_wxyz(const Eigen::Vector4d& q, FitResult* result) {
-  detail::set_rotation(Eigen::Quaterniond(q(0), q(1), q(2), q(3)), result);
-}
+void set_quaternion_wxyz(const Eigen::Vector4d& q, FitResult* result) { detail::set_rotation_from_vector(q, result); }
 
 // The characteristic polynomial of Davenport's K (Shuster and Oh 1981,
 // Eqs. 70-72, in Hamilton form): f(l) = l^4 - (a + b) l^2 - c l + (a b + c sigma - d),
 // a = sigma^2 - kappa, b = sigma^2 + z^T z, c = Delta + z^T S z, d = z^T S^2 z,
 // S = B + B^T, sigma = tr B, kappa = tr adj S, Delta = det S.
 struct QuestPolynomial {
-  double sigma, a, b, c, d;
+  double sigma, a, b, c, d, e;  // e = a b + c sigma - d, the constant term
   explicit QuestPolynomial(const Eigen::Matrix3d& bm) {
     const Eigen::Matrix3d s = bm + bm.transpose();
     sigma = bm.trace();
@@ -86,37 +89,58 @@ struct QuestPolynomial {
     b = sigma * sigma + z.squaredNorm();
     c = s.determinant() + z.dot(sz);
     d = sz.squaredNorm();
+    e = a * b + c * sigma - d;
   }
-  double value(double l) const {
-    const double l2 = l * l;
-    return (l2 - (a + b)) * l2 - c * l + (a * b + c * sigma - d);
-  }
-  double derivative(double l) const { return 4.0 * l * l * l - 2.0 * (a + b) * l - c; }
 };
 
-// Largest root of the characteristic polynomial by Newton from an upper
-// bound (f is convex and increasing right of its largest root, so the
-// iterates fall monotonically onto it), bisection whenever a step leaves
-// [lower, upper] or fails to decrease.
-double newton_largest_root(const QuestPolynomial& p, double upper, int max_iterations, int* iterations,
-                           bool* converged) {
+// Largest root lambda_1 of the characteristic polynomial f by Halley's
+// method from an upper bound, falling back to bisection whenever a step
+// leaves [lower, upper] or fails to decrease.
+//
+// Why Halley and when to stop: write f(l) = prod_j (l - lambda_j), e = l - lambda_1
+// > 0, g = lambda_1 - lambda_2 (the eigen-gap of K, 2 (s2 + d s3): Markley 1988),
+// a = sum_{j>1} 1 / (l - lambda_j) <= 3 / g, b = sum_{j>1} 1 / (l - lambda_j)^2 <= 3 / g^2.
+// With f'/f = 1/e + a and f''/f = (1/e + a)^2 - (1/e^2 + b), Halley's iterate
+// l - 2 f f' / (2 f'^2 - f f'') has the error
+//     e' = e^3 (a^2 + b) / (2 + 2 a e + (a^2 + b) e^2),   0 <= e' <= 6 e^3 / g^2
+// (so it falls monotonically onto lambda_1, cubically), and Newton's step
+// delta = f / f' satisfies 1/delta = 1/e + a, so e <= 2 delta once 6 delta <= g.
+// Hence 6 f <= g f' and 48 f^3 <= tol g^2 f'^3 prove e' <= tol before the next
+// evaluation: on ordinary data (W - lambda_1 ~ W sigma^2) one step suffices
+// where Newton needs three (two, and one more to see the step vanish).
+// `gap_lower` (a lower bound on g, 0 if none) only decides when to stop.
+double halley_largest_root(const QuestPolynomial& p, double upper, double gap_lower, int max_iterations,
+                           int* iterations, bool* converged) {
+  constexpr double kEps = std::numeric_limits<double>::epsilon();
+  const double tol = 2.0 * kEps * upper;
+  const double g2_tol = gap_lower * gap_lower * tol;
   double lower = 0.0;  // tr K = 0, so lambda_max >= 0
   double l = upper;
   *converged = false;
   for (int it = 1; it <= max_iterations; ++it) {
     *iterations = it;
-    const double f = p.value(l), df = p.derivative(l);
-    double next = df > 0.0 ? l - f / df : 0.5 * (lower + l);
+    const double l2 = l * l;
+    const double f = (l2 - (p.a + p.b)) * l2 - p.c * l + p.e;
+    const double df = (4.0 * l2 - 2.0 * (p.a + p.b)) * l - p.c;
+    const double ddf = 12.0 * l2 - 2.0 * (p.a + p.b);
+    const double den = 2.0 * df * df - f * ddf;
+    const bool halley = df > 0.0 && den > 0.0;
+    double next = halley ? l - 2.0 * f * df / den : 0.5 * (lower + l);
     if (!(next < l)) {
       // No decrease: f(l) <= 0 to rounding, l is the root (noise-free data
       // has lambda_max == upper exactly).
       *converged = true;
       break;
     }
-    if (next < lower) next = 0.5 * (lower + l);  // safeguard: stay in the bracket
+    const bool bracketed = next >= lower;
+    if (!bracketed) next = 0.5 * (lower + l);  // safeguard: stay in the bracket
     const double step = l - next;
     l = next;
-    if (step <= 4.0 * 2.2e-16 * upper) {
+    if (halley && bracketed && 6.0 * f <= gap_lower * df && 48.0 * f * f * f <= g2_tol * df * df * df) {
+      *converged = true;
+      break;
+    }
+    if (step <= 2.0 * tol) {
       *converged = true;
       break;
     }
@@ -204,14 +228,14 @@ Eigen::Vector4d null_vector_from_adjugate(const Eigen::Matrix4d& k, double lambd
 
 FitResult davenport_q_method(PointsView source, PointsView target,
                              const FitOptions& options) {
-  return wahba_fit(source, target, options, "q-method", fast_spectrum, [](const detail::Moments& m, FitResult* r) {
+  return wahba_fit(source, target, options, "q-method", fast_spectrum, [](const detail::Moments& m, const Spectrum&, FitResult* r) {
     set_quaternion_wxyz(davenport_eigenvector(m.cross), r);
   });
 }
 
 FitResult quest(PointsView source, PointsView target, const QuestOptions& options) {
   if (options.max_newton_iterations < 1) throw InvalidInput("quest: max_newton_iterations must be >= 1");
-  return wahba_fit(source, target, options, "quest", fast_spectrum, [&](const detail::Moments& m, FitResult* r) {
+  return wahba_fit(source, target, options, "quest", fast_spectrum, [&](const detail::Moments& m, const Spectrum& sp, FitResult* r) {
     if (r->conditioning < kEigenFallbackConditioning) {
       // Ill-conditioned (small eigen-gap against lambda_max): the q-method.
       set_quaternion_wxyz(davenport_eigenvector(m.cross), r);
@@ -219,9 +243,13 @@ FitResult quest(PointsView source, PointsView target, const QuestOptions& option
       return;
     }
     const QuestPolynomial poly(m.cross);
-    // lambda_max <= sum of weights (unit vectors): the Newton start.
-    const double lambda =
-        newton_largest_root(poly, m.weight_sum, options.max_newton_iterations, &r->iterations, &r->converged);
+    // lambda_max <= sum of weights (unit vectors): the start. K's gap is
+    // 2 (s2 + d s3) in the units of m; half of it bounds it from below
+    // whatever the rounding of the closed-form singular values.
+    const Eigen::Vector3d& sv = sp.singular_values;
+    const double gap_lower = std::max(sv(1) + (sp.determinant < 0.0 ? -sv(2) : sv(2)), 0.0);
+    const double lambda = halley_largest_root(poly, m.weight_sum, gap_lower, options.max_newton_iterations,
+                                              &r->iterations, &r->converged);
     // Sequential rotations (Shuster and Oh Sec. V; Cheng and Shuster): the
     // adjugate form q ~ (gamma, x), gamma = det(rho I - S), x = adj(rho I - S) z,
     // rho = lambda + tr B, loses q to rounding as gamma -> 0 (the scalar part of
@@ -245,7 +273,7 @@ FitResult wahba_svd(PointsView source, PointsView target, const FitOptions& opti
     d = svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0 ? -1.0 : 1.0;
     return Spectrum{svd.singularValues(), d};
   };
-  return wahba_fit(source, target, options, "svd", spectrum, [&](const detail::Moments&, FitResult* r) {
+  return wahba_fit(source, target, options, "svd", spectrum, [&](const detail::Moments&, const Spectrum&, FitResult* r) {
     // Markley 1988, Eq. (13): A = U diag(1, 1, det U det V) V^T.
     detail::set_rotation(
         Eigen::Matrix3d(svd.matrixU() * Eigen::Vector3d(1.0, 1.0, d).asDiagonal() * svd.matrixV().transpose()), r);
@@ -253,7 +281,7 @@ FitResult wahba_svd(PointsView source, PointsView target, const FitOptions& opti
 }
 
 FitResult flae(PointsView source, PointsView target, const FitOptions& options) {
-  return wahba_fit(source, target, options, "flae", fast_spectrum, [](const detail::Moments& m, FitResult* r) {
+  return wahba_fit(source, target, options, "flae", fast_spectrum, [](const detail::Moments& m, const Spectrum&, FitResult* r) {
     if (r->conditioning < kEigenFallbackConditioning) {
       // As QUEST: the analytic quartic root squares the conditioning.
       set_quaternion_wxyz(davenport_eigenvector(m.cross), r);
