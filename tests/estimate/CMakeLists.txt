@@ -1,7 +1,7 @@
 # rotkit::estimate tests: exact recovery, agreement among solvers and with
 # scipy / OpenGV / Eigen, degenerate input, robust fits, covariance.
 rotkit_add_test(rotkit_estimate_tests HEAVY
-  SOURCES test_point_set.cpp test_wahba.cpp test_robust.cpp test_scale_free.cpp
+  SOURCES test_point_set.cpp test_wahba.cpp test_quest.cpp test_robust.cpp test_scale_free.cpp
     test_solvers.cpp test_vector_attitude.cpp test_public_headers.cpp test_trajectory_evaluation.cpp
     test_registration_icp.cpp test_vector_alignment.cpp
   LIBS rotkit::estimate rotkit::data rotkit_opengv_wrapper)
