@@ -144,7 +144,7 @@ const std::vector<FitSolver>& fit_solvers() {
              K::points, kRobust | kTranslation | kIterative | kOwnOptions | kNeedsThreshold | kUsesOpenGV),
       solver("q-method", "q_method", "Davenport's q-method: the eigenvector of K's largest eigenvalue",
              &closed_form<davenport_q_method, kQMethod>, K::directions, kWeighted),
-      solver("quest", "quest", "QUEST (Shuster and Oh 1981): Newton on K's characteristic equation", &quest_entry,
+      solver("quest", "quest", "QUEST (Shuster and Oh 1981): Halley on K's characteristic equation", &quest_entry,
              K::directions, kWeighted | kIterative | kOwnOptions),
       solver("svd", "wahba_svd", "Markley 1988: Wahba's problem by SVD", &closed_form<wahba_svd, kSvd>, K::directions,
              kWeighted),

@@ -117,7 +117,7 @@ struct FitResult {
   /// one (the Kabsch correction), and the data probably has a handedness error.
   bool reflection_fits_better = false;
 
-  /// Iterative methods (QUEST's Newton, Ceres, RANSAC): iterations used and
+  /// Iterative methods (QUEST's Halley, Ceres, RANSAC): iterations used and
   /// whether they met their tolerance; closed forms report 0 and true.
   int iterations = 0;
   bool converged = true;

@@ -77,7 +77,7 @@ struct FitSolver {
   bool translation;
   /// Estimates a scale c: target = c R source + t.
   bool scale;
-  /// Iterates (reports iterations and converged: QUEST's Newton, FLAE's
+  /// Iterates (reports iterations and converged: QUEST's Halley, FLAE's
   /// polish, Ceres, RANSAC, OpenGV's eigensolver); else a closed form
   /// (iterations 0).
   bool iterative;

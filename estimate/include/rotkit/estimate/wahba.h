@@ -42,15 +42,20 @@ FitResult davenport_q_method(PointsView source, PointsView target,
                              const FitOptions& options = {});
 
 struct QuestOptions : FitOptions {
-  /// Newton iterations on the characteristic equation (from lambda = sum w,
-  /// an upper bound, where Newton converges monotonically).
+  /// Iterations on the characteristic equation (Halley's, from lambda = sum w,
+  /// an upper bound, where it converges monotonically; the name is QUEST's
+  /// classic Newton iteration, kept for the API).
   int max_newton_iterations = 20;
 };
 
 /// QUEST (Shuster and Oh, "Three-axis attitude determination from vector
 /// observations", J. Guidance 1981): lambda_max as the largest root of the
-/// characteristic equation of K by Newton's method, safeguarded by bisection
-/// on [0, sum w]; then q = (gamma, x) with gamma = det(rho I - S),
+/// characteristic equation of K, from Shuster's start sum w, by Halley's
+/// method (cubic where Shuster's Newton is quadratic: one step on ordinary
+/// data, stopped when the error bound 6 e^3 / gap^2 of the step proves
+/// convergence, gap = K's eigen-gap 2 (s2 + d s3) from B's closed-form
+/// singular values), safeguarded by bisection on [0, sum w]; then
+/// q = (gamma, x) with gamma = det(rho I - S),
 /// x = adj(rho I - S) z, rho = lambda + tr B (the adjugate form, no division).
 /// Cheng and Shuster ("Robustness and accuracy of the QUEST algorithm",
 /// AAS 2007) show the classic Gibbs-vector form loses precision as gamma -> 0
