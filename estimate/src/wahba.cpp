@@ -49,10 +49,10 @@ Spectrum fast_spectrum(const Eigen::Matrix3d& b) {
 // The one step sequence of the four Wahba solvers (as point_fit is for the
 // point fits): check the inputs and weights, form B of the normalized
 // directions, test B's spectrum for degeneracy (DegenerateInput) and record
-// the conditioning, let the solver set the rotation (and iterations; it
-// also gets B's spectrum), then the statistics (rmse, Shuster's covariance).
-// Only `spectrum` (B's singular values: closed form, or the solver's own
-// SVD) and `solve` differ.
+// the conditioning, let the solver set the rotation (and iterations), then
+// the statistics (rmse, Shuster's covariance). Only `spectrum` (B's singular
+// values: closed form, or the solver's own SVD) and `solve` differ. (QUEST
+// takes the same steps in another order: see quest().)
 template <typename SpectrumStep, typename SolveStep>
 FitResult wahba_fit(PointsView source, PointsView target, const FitOptions& options,
                     const char* method, SpectrumStep spectrum, SolveStep solve) {
@@ -65,7 +65,7 @@ FitResult wahba_fit(PointsView source, PointsView target, const FitOptions& opti
   const detail::Geometry geometry{&source, &target, true, false, &options.weights};
   detail::set_conditioning(b_spectrum.singular_values, b_spectrum.determinant, m, options, kParallel, &result,
                            &geometry);
-  solve(m, b_spectrum, &result);
+  solve(m, &result);
   detail::direction_statistics(m, options, &result);
   return result;
 }
@@ -93,7 +93,7 @@ struct QuestPolynomial {
   }
 };
 
-// Largest root lambda_1 of the characteristic polynomial f by Halley's
+// The largest root lambda_1 of the characteristic polynomial f by Halley's
 // method from an upper bound, falling back to bisection whenever a step
 // leaves [lower, upper] or fails to decrease.
 //
@@ -108,45 +108,47 @@ struct QuestPolynomial {
 // Hence 6 f <= g f' and 48 f^3 <= tol g^2 f'^3 prove e' <= tol before the next
 // evaluation: on ordinary data (W - lambda_1 ~ W sigma^2) one step suffices
 // where Newton needs three (two, and one more to see the step vanish).
-// `gap_lower` (a lower bound on g, 0 if none) only decides when to stop.
-double halley_largest_root(const QuestPolynomial& p, double upper, double gap_lower, int max_iterations,
-                           int* iterations, bool* converged) {
-  constexpr double kEps = std::numeric_limits<double>::epsilon();
-  const double tol = 2.0 * kEps * upper;
-  const double g2_tol = gap_lower * gap_lower * tol;
-  double lower = 0.0;  // tr K = 0, so lambda_max >= 0
-  double l = upper;
-  *converged = false;
-  for (int it = 1; it <= max_iterations; ++it) {
-    *iterations = it;
+// The stop test needs g (B's spectrum), the step does not: HalleyRoot keeps
+// a step's facts so that the test can be decided after the step (QUEST takes
+// its first step before the spectrum is known; see quest()).
+struct HalleyRoot {
+  double l = 0.0, lower = 0.0;  // the iterate; tr K = 0, so lambda_max >= 0
+  double tol = 0.0;             // on lambda: 2 eps upper
+  int iterations = 0;
+  // The last step: f and f' where it started, a Halley step inside the
+  // bracket (the error bound holds), its length, or no decrease at all.
+  double f = 0.0, df = 0.0, step = 0.0;
+  bool clean = false, stalled = false;
+
+  explicit HalleyRoot(double upper)
+      : l(upper), tol(2.0 * std::numeric_limits<double>::epsilon() * upper) {}
+
+  void take_step(const QuestPolynomial& p) {
+    ++iterations;
     const double l2 = l * l;
-    const double f = (l2 - (p.a + p.b)) * l2 - p.c * l + p.e;
-    const double df = (4.0 * l2 - 2.0 * (p.a + p.b)) * l - p.c;
+    f = (l2 - (p.a + p.b)) * l2 - p.c * l + p.e;
+    df = (4.0 * l2 - 2.0 * (p.a + p.b)) * l - p.c;
     const double ddf = 12.0 * l2 - 2.0 * (p.a + p.b);
     const double den = 2.0 * df * df - f * ddf;
     const bool halley = df > 0.0 && den > 0.0;
     double next = halley ? l - 2.0 * f * df / den : 0.5 * (lower + l);
-    if (!(next < l)) {
-      // No decrease: f(l) <= 0 to rounding, l is the root (noise-free data
-      // has lambda_max == upper exactly).
-      *converged = true;
-      break;
-    }
+    // No decrease: f(l) <= 0 to rounding, l is the root (noise-free data has
+    // lambda_max == upper exactly).
+    stalled = !(next < l);
+    if (stalled) return;
     const bool bracketed = next >= lower;
     if (!bracketed) next = 0.5 * (lower + l);  // safeguard: stay in the bracket
-    const double step = l - next;
+    clean = halley && bracketed;
+    step = l - next;
     l = next;
-    if (halley && bracketed && 6.0 * f <= gap_lower * df && 48.0 * f * f * f <= g2_tol * df * df * df) {
-      *converged = true;
-      break;
-    }
-    if (step <= 2.0 * tol) {
-      *converged = true;
-      break;
-    }
   }
-  return l;
-}
+
+  // `gap_lower`: a lower bound on g (0 if none).
+  bool done(double gap_lower) const {
+    return stalled || step <= 2.0 * tol ||
+           (clean && 6.0 * f <= gap_lower * df && 48.0 * f * f * f <= gap_lower * gap_lower * tol * df * df * df);
+  }
+};
 
 // Largest real root of the depressed cubic y^3 + P y + Q = 0 (Cardano, or
 // the trigonometric form when all three roots are real).
@@ -228,40 +230,71 @@ Eigen::Vector4d null_vector_from_adjugate(const Eigen::Matrix4d& k, double lambd
 
 FitResult davenport_q_method(PointsView source, PointsView target,
                              const FitOptions& options) {
-  return wahba_fit(source, target, options, "q-method", fast_spectrum, [](const detail::Moments& m, const Spectrum&, FitResult* r) {
+  return wahba_fit(source, target, options, "q-method", fast_spectrum, [](const detail::Moments& m, FitResult* r) {
     set_quaternion_wxyz(davenport_eigenvector(m.cross), r);
   });
 }
 
 FitResult quest(PointsView source, PointsView target, const QuestOptions& options) {
   if (options.max_newton_iterations < 1) throw InvalidInput("quest: max_newton_iterations must be >= 1");
-  return wahba_fit(source, target, options, "quest", fast_spectrum, [&](const detail::Moments& m, const Spectrum& sp, FitResult* r) {
-    if (r->conditioning < kEigenFallbackConditioning) {
-      // Ill-conditioned (small eigen-gap against lambda_max): the q-method.
-      set_quaternion_wxyz(davenport_eigenvector(m.cross), r);
-      r->iterations = 0;
-      return;
-    }
-    const QuestPolynomial poly(m.cross);
-    // lambda_max <= sum of weights (unit vectors): the start. K's gap is
-    // 2 (s2 + d s3) in the units of m; half of it bounds it from below
-    // whatever the rounding of the closed-form singular values.
+  // wahba_fit's steps in another order: the degeneracy test and the choice
+  // of the fallback (set_conditioning, which waits for the spectrum's chain
+  // of acos, cos and five square roots and divisions) after QUEST's own
+  // chain (polynomial, first Halley step, adjugate), which depends on B
+  // alone; the first step's stop test waits for the spectrum too. On
+  // ordinary data every test passes and nothing is redone; the two chains
+  // then overlap in the out-of-order window instead of running one after the
+  // other (measured at N = 10: 207 -> 194 ns with the spectrum anywhere
+  // before the adjugate and set_conditioning after it; 224 ns with the
+  // spectrum after the statistics).
+  detail::check_inputs(source, target, options.weights, "quest");
+  detail::check_fit_options(options, "quest");
+  const detail::Moments m = detail::accumulate_directions(source, target, options.weights);
+  FitResult result;
+  result.method = "quest";
+  const QuestPolynomial poly(m.cross);
+  const Eigen::Matrix4d k = detail::davenport_matrix(m.cross);
+  // lambda_max <= sum of weights (unit vectors): the start.
+  HalleyRoot root(m.weight_sum);
+  const Spectrum sp = fast_spectrum(m.cross);
+  root.take_step(poly);
+  // Sequential rotations (Shuster and Oh Sec. V; Cheng and Shuster): the
+  // adjugate form q ~ (gamma, x), gamma = det(rho I - S), x = adj(rho I - S) z,
+  // rho = lambda + tr B, loses q to rounding as gamma -> 0 (the scalar part of
+  // q vanishes at rotation angle pi). Shuster's remedy solves again with the
+  // sources turned by pi about axis k, which makes q_k the scalar part. Those
+  // four (gamma_k, x_k) are, up to sign and order, the four columns of
+  // adj(lambda I - K) = c q q^T (the cofactors of lambda I - K, Eqs. 66-69),
+  // and gamma_k = c q_k^2 is its diagonal: taking the frame with the largest
+  // |gamma_k| is taking the column of the largest diagonal cofactor, and that
+  // column is q itself, with no rotation back.
+  Eigen::Vector4d q = null_vector_from_adjugate(k, root.l);
+  const detail::Geometry geometry{&source, &target, true, false, &options.weights};
+  detail::set_conditioning(sp.singular_values, sp.determinant, m, options, kParallel, &result, &geometry);
+  if (result.conditioning < kEigenFallbackConditioning) {
+    // Ill-conditioned (small eigen-gap against lambda_max): the q-method.
+    q = davenport_eigenvector(m.cross);
+    result.iterations = 0;
+    result.converged = true;
+  } else {
+    // K's gap is 2 (s2 + d s3) in the units of m; half of it bounds it from
+    // below whatever the rounding of the closed-form singular values.
     const Eigen::Vector3d& sv = sp.singular_values;
     const double gap_lower = std::max(sv(1) + (sp.determinant < 0.0 ? -sv(2) : sv(2)), 0.0);
-    const double lambda = halley_largest_root(poly, m.weight_sum, gap_lower, options.max_newton_iterations,
-                                              &r->iterations, &r->converged);
-    // Sequential rotations (Shuster and Oh Sec. V; Cheng and Shuster): the
-    // adjugate form q ~ (gamma, x), gamma = det(rho I - S), x = adj(rho I - S) z,
-    // rho = lambda + tr B, loses q to rounding as gamma -> 0 (the scalar part of
-    // q vanishes at rotation angle pi). Shuster's remedy solves again with the
-    // sources turned by pi about axis k, which makes q_k the scalar part. Those
-    // four (gamma_k, x_k) are, up to sign and order, the four columns of
-    // adj(lambda I - K) = c q q^T (the cofactors of lambda I - K, Eqs. 66-69),
-    // and gamma_k = c q_k^2 is its diagonal: taking the frame with the largest
-    // |gamma_k| is taking the column of the largest diagonal cofactor, and that
-    // column is q itself, with no rotation back.
-    set_quaternion_wxyz(null_vector_from_adjugate(detail::davenport_matrix(m.cross), lambda), r);
-  });
+    bool converged = root.done(gap_lower);
+    if (!converged) {
+      while (root.iterations < options.max_newton_iterations) {
+        root.take_step(poly);
+        if ((converged = root.done(gap_lower))) break;
+      }
+      q = null_vector_from_adjugate(k, root.l);
+    }
+    result.iterations = root.iterations;
+    result.converged = converged;
+  }
+  set_quaternion_wxyz(q, &result);
+  detail::direction_statistics(m, options, &result);
+  return result;
 }
 
 FitResult wahba_svd(PointsView source, PointsView target, const FitOptions& options) {
@@ -273,7 +306,7 @@ FitResult wahba_svd(PointsView source, PointsView target, const FitOptions& opti
     d = svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0 ? -1.0 : 1.0;
     return Spectrum{svd.singularValues(), d};
   };
-  return wahba_fit(source, target, options, "svd", spectrum, [&](const detail::Moments&, const Spectrum&, FitResult* r) {
+  return wahba_fit(source, target, options, "svd", spectrum, [&](const detail::Moments&, FitResult* r) {
     // Markley 1988, Eq. (13): A = U diag(1, 1, det U det V) V^T.
     detail::set_rotation(
         Eigen::Matrix3d(svd.matrixU() * Eigen::Vector3d(1.0, 1.0, d).asDiagonal() * svd.matrixV().transpose()), r);
@@ -281,7 +314,7 @@ FitResult wahba_svd(PointsView source, PointsView target, const FitOptions& opti
 }
 
 FitResult flae(PointsView source, PointsView target, const FitOptions& options) {
-  return wahba_fit(source, target, options, "flae", fast_spectrum, [](const detail::Moments& m, const Spectrum&, FitResult* r) {
+  return wahba_fit(source, target, options, "flae", fast_spectrum, [](const detail::Moments& m, FitResult* r) {
     if (r->conditioning < kEigenFallbackConditioning) {
       // As QUEST: the analytic quartic root squares the conditioning.
       set_quaternion_wxyz(davenport_eigenvector(m.cross), r);
