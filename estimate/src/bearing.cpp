@@ -44,7 +44,7 @@ FitResult bearing_rotation_only(PointsView source_bearings, PointsView target_be
   const opengv::relative_pose::CentralRelativeAdapter adapter(f1, f2);
   detail::set_rotation(Eigen::Matrix3d(opengv::relative_pose::rotationOnly(adapter)), &result);
   const detail::Moments about_origin = detail::accumulate_directions(s, t, options.weights);
-  detail::direction_statistics(about_origin, options, &result);
+  detail::direction_statistics(s, t, about_origin, options, &result);
   return result;
 }
 

@@ -563,7 +563,8 @@ void point_statistics(PointsView source, PointsView target, const FitWeights& we
   result->has_covariance = result->covariance.allFinite();
 }
 
-void direction_statistics(const Moments& m, const FitOptions& options, FitResult* result) {
+void direction_statistics(PointsView source, PointsView target, const Moments& m, const FitOptions& options,
+                          FitResult* result) {
   // H = W I - S (S = sum w s s^T) is symmetric: its inverse is adj(H) / det H
   // with the six distinct cofactors, and only moments go into it, so that its
   // one division runs beside the solve. sigma^2 / det H is one product after
@@ -578,6 +579,21 @@ void direction_statistics(const Moments& m, const FitOptions& options, FitResult
   const double inv_w = 1.0 / w;
   // tr(R^T B) as the sum of the elementwise product: 9 products, not 27.
   double ss = 2.0 * (w - result->rotation.cwiseProduct(m.cross).sum());
+  // The identity loses ~eps * 2W to cancellation, which would report an
+  // exact fit's rmse as ~1e-8 instead of ~1e-16: below a safe multiple of
+  // that, the residuals of the unit directions are summed from the data (N
+  // is small wherever a fit is exact enough to get here, and noisy data never do).
+  if (ss < 1e4 * 2.2e-16 * 2.0 * w) {
+    ss = 0.0;
+    const double inv_scale = 1.0 / m.weight_scale;
+    const FitWeights& weights = options.weights;
+    for (Eigen::Index i = 0; i < source.cols(); ++i) {
+      const double wi = weights.values.empty() ? 1.0 : weights.values[static_cast<std::size_t>(i)] * inv_scale;
+      if (wi == 0) continue;
+      const Eigen::Vector3d r = target.col(i).normalized() - result->rotation * source.col(i).normalized();
+      ss += wi * r.squaredNorm();
+    }
+  }
   ss = std::max(ss, 0.0);
   result->rmse = std::sqrt(ss * inv_w);
   const int dof = 2 * m.count - 3;

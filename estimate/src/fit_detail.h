@@ -146,7 +146,10 @@ void point_statistics(PointsView source, PointsView target, const FitWeights& we
 /// (normalized weights: rmse is a ratio; inverse-variance covariances are
 /// divided by weight_scale),
 /// residual variance over 2N - 3 degrees of freedom.
-void direction_statistics(const Moments& m, const FitOptions& options, FitResult* result);
+/// An exact fit's residual sum, below the identity's rounding, is summed from
+/// `source` and `target` (the fit's directions, unnormalized as given).
+void direction_statistics(PointsView source, PointsView target, const Moments& m, const FitOptions& options,
+                          FitResult* result);
 
 /// Davenport's / Horn's 4x4 matrix K of B (q = (w, x, y, z), Hamilton).
 Eigen::Matrix4d davenport_matrix(const Eigen::Matrix3d& b);

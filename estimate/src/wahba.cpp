@@ -66,7 +66,7 @@ FitResult wahba_fit(PointsView source, PointsView target, const FitOptions& opti
   detail::set_conditioning(b_spectrum.singular_values, b_spectrum.determinant, m, options, kParallel, &result,
                            &geometry);
   solve(m, &result);
-  detail::direction_statistics(m, options, &result);
+  detail::direction_statistics(source, target, m, options, &result);
   return result;
 }
 
@@ -293,7 +293,7 @@ FitResult quest(PointsView source, PointsView target, const QuestOptions& option
     result.converged = converged;
   }
   set_quaternion_wxyz(q, &result);
-  detail::direction_statistics(m, options, &result);
+  detail::direction_statistics(source, target, m, options, &result);
   return result;
 }
 

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "rotkit/core/core.h"
+#include "rotkit/estimate/solvers.h"
 #include "rotkit/estimate/wahba.h"
 #include "test_util.h"
 
@@ -327,6 +328,36 @@ TEST(Quest, CovarianceIsTheInverseOfTheNumericalFisherInformation) {
     const Eigen::Matrix3d expected = fisher.inverse();
     EXPECT_LT((r.covariance - expected).norm(), 1e-6 * expected.norm()) << "trial " << trial;
     EXPECT_LT((r.covariance - r.covariance.transpose()).norm(), 1e-15 * expected.norm());
+  }
+}
+
+// On exact data every direction solver's rmse is at rounding (~1e-16), not
+// the ~1e-8 that the identity 2 (W - tr(R^T B)) leaves after cancellation:
+// the residuals are then summed from the data. Unit and non-unit input
+// directions, unit and unequal weights.
+TEST(Quest, ExactDataGiveRmseAtRoundingForEveryDirectionSolver) {
+  std::mt19937_64 rng(140);
+  std::normal_distribution<double> g;
+  for (int trial = 0; trial < 6; ++trial) {
+    const int n = 4 + 3 * trial;
+    const Eigen::Quaterniond q = rotkit::uniform_rotation(rng);
+    Eigen::Matrix3Xd s(3, n), t(3, n);
+    for (int i = 0; i < n; ++i) {
+      Eigen::Vector3d v(g(rng), g(rng), g(rng));
+      if (trial % 2 == 0) v.normalize();
+      s.col(i) = v;
+      t.col(i) = (q * v.normalized()) * (trial % 2 == 0 ? 1.0 : 2.5);
+    }
+    for (const est::FitSolver& solver : est::fit_solvers()) {
+      if (solver.kind != est::SolverKind::directions || solver.robust) continue;
+      est::SolverOptions options;
+      if (trial >= 3 && solver.weighted) {
+        for (int i = 0; i < n; ++i) options.weights.values.push_back(0.5 + i);
+      }
+      const est::FitResult r = solver.fit(s, t, options);
+      EXPECT_LT(angle_between(r.rotation, q.toRotationMatrix()), 1e-13) << solver.name << " trial " << trial;
+      EXPECT_LT(r.rmse, 1e-14) << solver.name << " trial " << trial;
+    }
   }
 }
 
