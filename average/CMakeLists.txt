@@ -6,6 +6,6 @@ rotkit_add_module(average
   SOURCES src/mean_common.cpp src/closed_form_means.cpp src/geodesic_means.cpp
           src/robust_mean.cpp src/robust_mean_ceres.cpp src/methods.cpp
           src/accumulator_state.cpp src/rows.cpp src/effective_sample_size.cpp
-          src/m_estimator.cpp
+          src/m_estimator.cpp src/m_estimator_single.cpp
   PUBLIC_DEPS rotkit::core
   PRIVATE_DEPS rotkit::core_ceres)

@@ -187,11 +187,38 @@ struct NewtonOutcome {
   bool fused = false;     ///< the last evaluation, at `mean`, was final_pass
   bool left_region = false;  ///< stopped at `mean`, max_travel or more from `start`
 };
+/// The early Newton passes in single precision (m_estimator_sums_single):
+/// huber, soft_l1, cauchy, arctan and Geman-McClure at a scale in
+/// [kSingleMinScaleRad, kSingleMaxScaleRad] (where c^2 and the weights'
+/// powers stay normal floats).
+inline constexpr double kSingleMinScaleRad = 1e-3;
+inline constexpr double kSingleMaxScaleRad = 1e3;
+bool single_precision_applies(const Influence& f);
+/// m_estimator_sums' pull, omega_sum and Hessian (no cost, no a, b) with
+/// every per-sample term in float (8 lanes with AVX2 + FMA, a portable float
+/// loop otherwise) and partial sums of at most 32 terms per lane added in
+/// double. They are the sums at `*base`, the estimate rounded to float and
+/// normalized (not at `mean`: ~6e-8 rad apart), so a Newton step from them
+/// is taken from `*base`. Accuracy: the terms' float rounding, random from
+/// sample to sample (tests/average/test_single_newton.cpp measures the step
+/// against the double one); only where single_precision_applies(f).
+MSums m_estimator_sums_single(const Prepared& in, const Eigen::Quaterniond& mean, Eigen::Quaterniond* base,
+                              const Influence& f);
+/// A pass in single precision is taken only where the step it finds is
+/// expected to be at least this long: the first one, and a later one where
+/// quadratic convergence predicts it (|step_k| ~ C |step_k-1|^2, C from the
+/// two steps before, or 1 after the first). Its error, ~1e-10 rad on 10^6
+/// readings (the float rounding of the terms, random), then leaves the next
+/// (double) step where it would be: a shorter step would be the one before
+/// the last, where that error would cost a pass.
+inline constexpr double kSingleMinPredictedStepRad = 1e-5;
+
 template <typename FinalPass>
 NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start, const Influence& f,
                              double tolerance_rad, int max_updates, bool can_fuse, FinalPass&& final_pass,
                              bool fuse_first = false,
-                             double max_travel = std::numeric_limits<double>::infinity()) {
+                             double max_travel = std::numeric_limits<double>::infinity(),
+                             bool single_precision = false) {
   NewtonOutcome out;
   out.mean = start;
   bool predicted_last = can_fuse && fuse_first;
@@ -201,8 +228,27 @@ NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start
   const bool cut_first = may_cut_first_step(f);
   int cuts = 0;
   bool last_cut = false;
+  // Single precision for the early passes (kSingleMinPredictedStepRad); an
+  // outcome that ends the iteration (converged, failed, the cap) is never
+  // decided by such a pass: the same estimate is then evaluated again in
+  // double, and every later pass is double.
+  bool single_allowed = single_precision && single_precision_applies(f);
+  double step_before_last = 0;
   for (;;) {
+    bool single = false;
+    if (single_allowed && !predicted_last) {
+      if (out.updates == 0) {
+        single = true;
+      } else {
+        const double c = out.updates >= 2 && step_before_last > 0 ? out.last_step / (step_before_last * step_before_last)
+                                                                   : 1.0;
+        single = c * out.last_step * out.last_step >= kSingleMinPredictedStepRad;
+      }
+      if (!single) single_allowed = false;
+    }
+    Eigen::Quaterniond base = out.mean;
     MSums s = predicted_last ? final_pass(static_cast<const Eigen::Quaterniond&>(out.mean))
+              : single       ? m_estimator_sums_single(in, out.mean, &base, f)
                              : m_estimator_sums(in, out.mean, f, true, cut_first);
     out.fused = predicted_last;
     // The safeguard of a descent method: an update that raised the cost beyond
@@ -228,12 +274,19 @@ NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start
     }
     out.gradient = s.pull.norm() / in.weight_sum;
     const Eigen::LLT<Eigen::Matrix3d> llt(s.hessian);
+    Eigen::Vector3d step = llt.solve(s.pull);
+    double n = step.norm();
+    // A single-precision pass that would end the iteration: again in double.
+    if (single && (llt.info() != Eigen::Success || !std::isfinite(n) || n <= tolerance_rad ||
+                   n > kNewtonTrustRad || (out.updates > 0 && n > 0.5 * out.last_step) ||
+                   out.updates >= max_updates)) {
+      single_allowed = false;
+      continue;
+    }
     if (llt.info() != Eigen::Success) {
       out.failed = true;
       break;
     }
-    Eigen::Vector3d step = llt.solve(s.pull);
-    double n = step.norm();
     if (!std::isfinite(n)) {
       out.failed = true;
       break;
@@ -260,8 +313,9 @@ NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start
     previous_mean = out.mean;
     previous_gradient = out.gradient;
     last_cut = cut;
-    out.mean = out.mean * so3::exp_quat(step);
+    out.mean = base * so3::exp_quat(step);  // base: the point the sums are at
     out.mean.normalize();
+    step_before_last = out.last_step;
     out.last_step = n;
     ++out.updates;
     if (max_travel < std::numeric_limits<double>::infinity() &&

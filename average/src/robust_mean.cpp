@@ -1,6 +1,7 @@
 // Robust M-estimate of a rotation by IRLS on the manifold.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -326,7 +327,7 @@ bool robust_mean_from_subsample(const detail::Prepared& in, const RobustMeanOpti
           fused_sums = detail::finish_robust(in, mean, options, out);
           return fused_sums;
         },
-        fuse_first);
+        fuse_first, std::numeric_limits<double>::infinity(), /*single_precision=*/true);
   }
   const double before_last_step = active_last_step > 0 ? active_last_step : irls.last_step;
   if (nt.failed && uniform) {
