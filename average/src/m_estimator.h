@@ -4,6 +4,7 @@
 // (f = rho(theta^2) / 2); karcher_mean uses the subsample only.
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <limits>
@@ -207,7 +208,10 @@ MSums m_estimator_sums_single(const Prepared& in, const Eigen::Quaterniond& mean
 /// A pass in single precision is taken only where the step it finds is
 /// expected to be at least this long: the first one, and a later one where
 /// quadratic convergence predicts it (|step_k| ~ C |step_k-1|^2, C from the
-/// two steps before, or 1 after the first). Its error, ~1e-10 rad on 10^6
+/// two steps before, at most 1 / rad: Huber's and soft_l1's first steps
+/// shrink irregularly, their C from them up to 50 where the next step came
+/// out 100 times below that prediction; a C too small only costs a double
+/// pass where a float one would have done). Its error, ~1e-10 rad on 10^6
 /// readings (the float rounding of the terms, random), then leaves the next
 /// (double) step where it would be: a shorter step would be the one before
 /// the last, where that error would cost a pass.
@@ -240,8 +244,9 @@ NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start
       if (out.updates == 0) {
         single = true;
       } else {
-        const double c = out.updates >= 2 && step_before_last > 0 ? out.last_step / (step_before_last * step_before_last)
-                                                                   : 1.0;
+        const double c = out.updates >= 2 && step_before_last > 0
+                             ? std::min(1.0, out.last_step / (step_before_last * step_before_last))
+                             : 1.0;
         single = c * out.last_step * out.last_step >= kSingleMinPredictedStepRad;
       }
       if (!single) single_allowed = false;
