@@ -327,7 +327,10 @@ bool robust_mean_from_subsample(const detail::Prepared& in, const RobustMeanOpti
           fused_sums = detail::finish_robust(in, mean, options, out);
           return fused_sums;
         },
-        fuse_first, std::numeric_limits<double>::infinity(), /*single_precision=*/true);
+        fuse_first, std::numeric_limits<double>::infinity(),
+        // Not on samples spread nearly uniformly: Newton fails there at its
+        // first evaluation, which a single-precision pass would only repeat.
+        /*single_precision=*/!uniform);
   }
   const double before_last_step = active_last_step > 0 ? active_last_step : irls.last_step;
   if (nt.failed && uniform) {
