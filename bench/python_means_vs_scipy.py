@@ -17,7 +17,8 @@ calls), so that other processes on a loaded machine do not count, and
 interleaving lets cache and memory contention slow both alike. On
 N >= 16384 the L1 median and the robust means iterate on an 8192-sample
 subsample and finish with Newton steps over every sample (about 4 full
-passes when Newton applies); tukey and tls finish over the active samples
+passes when Newton applies, the early ones in single precision for huber,
+soft_l1, cauchy, arctan and Geman-McClure); tukey and tls finish over the active samples
 alone (those within the scale plus a margin, at most 1/8 of them: cut
 Newton steps, else Anderson-accelerated IRLS) and confirm the answer with
 the statistics pass; the ratio says how they compare with a one-pass closed

@@ -156,8 +156,11 @@ struct MeanOptions {
   /// and the robust means iterate there (Weiszfeld, IRLS) to ~1e-9 rad, then
   /// finish with Newton steps on every sample (gradient and Riemannian
   /// Hessian in one pass each; quadratic convergence), the last of which is
-  /// the statistics pass itself; karcher_mean on samples spread nearly
-  /// uniformly tries the subsample first. The answer is the same minimizer
+  /// the statistics pass itself (huber, soft_l1, cauchy, arctan and
+  /// Geman-McClure take their early passes, while the step is predicted to
+  /// be at least 1e-5 rad, in single precision, 8 float lanes with AVX2: the
+  /// passes that decide convergence are always double); karcher_mean on
+  /// samples spread nearly uniformly tries the subsample first. The answer is the same minimizer
   /// to tolerance_rad (Newton stops when its step is at most tolerance_rad);
   /// where Newton does not apply (a flat or indefinite Hessian, steps that do
   /// not shrink, an L1 median at a sample) the full iteration takes over.
