@@ -160,10 +160,11 @@ struct MeanOptions {
   /// Geman-McClure take their early passes, while the step is predicted to
   /// be at least 1e-5 rad, in single precision, 8 float lanes with AVX2: the
   /// passes that decide convergence are always double); karcher_mean on
-  /// samples spread nearly uniformly tries the subsample first. The answer is the same minimizer
-  /// to tolerance_rad (Newton stops when its step is at most tolerance_rad);
-  /// where Newton does not apply (a flat or indefinite Hessian, steps that do
-  /// not shrink, an L1 median at a sample) the full iteration takes over.
+  /// samples spread nearly uniformly tries the subsample first. The answer
+  /// is the same minimizer to tolerance_rad (Newton stops when its step is
+  /// at most tolerance_rad); where Newton does not apply (a flat or
+  /// indefinite Hessian, steps that do not shrink, an L1 median at a sample)
+  /// the full iteration takes over.
   /// tukey and tls (no influence beyond the scale) iterate over the active
   /// samples alone: those within the scale plus a margin of 0.2 to 0.025 rad
   /// (at most 1/8 of the input, copied), screened by a quaternion dot product
