@@ -511,7 +511,7 @@ TEST(WeightRatio, QuestAndFlaeNearTheFallbackThreshold) {
 
 // The fallback is for ill-conditioned problems only: ordinary data keeps
 // QUEST's Newton iteration (no eigen-solve on the common path).
-TEST(WeightRatio, QuestUsesNewtonOnOrdinaryData) {
+TEST(WeightRatio, QuestIteratesHalleyOnOrdinaryData) {
   std::mt19937_64 rng(109);
   for (int trial = 0; trial < 20; ++trial) {
     const Eigen::Matrix3d truth = rotkit::uniform_rotation(rng).toRotationMatrix();
