@@ -590,7 +590,8 @@ void direction_statistics(PointsView source, PointsView target, const Moments& m
     for (Eigen::Index i = 0; i < source.cols(); ++i) {
       const double wi = weights.values.empty() ? 1.0 : weights.values[static_cast<std::size_t>(i)] * inv_scale;
       if (wi == 0) continue;
-      const Eigen::Vector3d r = target.col(i).normalized() - result->rotation * source.col(i).normalized();
+      const Eigen::Vector3d r =  // stableNormalized: directions of length 1e-300 are valid input
+          target.col(i).stableNormalized() - result->rotation * source.col(i).stableNormalized();
       ss += wi * r.squaredNorm();
     }
   }
