@@ -232,6 +232,8 @@ struct Options {
   bool basin_only = false;
   std::string basin_condition;  // only this condition of the basin table (empty: all)
   double basin_angle = 0.0;     // only this angle of the basin table (0: all)
+  std::string basin_method;     // only this method of the basin table (empty: both)
+  bool basin_cases = false;     // each case's rotation errors on stderr
   bool no_peers = false;
   std::string gicp_covariance;  // rotkit's model (empty: the library's default)
   double max_distance = 0.1;
@@ -651,6 +653,8 @@ int usage(std::ostream& out, int code) {
          "  --basin-only       only the basin-of-convergence table (no timed cases, no bunny)\n"
          "  --basin-condition NAME  only this condition of the basin table (noise, partial overlap, outliers)\n"
          "  --basin-angle DEG  only this angle of the basin table (30, 60, 90, 120)\n"
+         "  --basin-method NAME  only this method of the basin table (point-to-plane, generalized)\n"
+         "  --basin-cases      each basin case's rotation error (deg) and iterations per tool on stderr\n"
          "  --no-peers         rotkit alone\n"
          "  --gicp-covariance NAME  rotkit's generalized-ICP covariance model (default: the library's)\n"
          "  --shared-data DIR  the shared data (point-clouds/bun0.pcd, bun4.pcd); default $ROTKIT_SHARED_DATA_DIR\n";
@@ -689,12 +693,14 @@ int run(int argc, char** argv) {
     else if (a == "--basin-only") opt.basin_only = true;
     else if (a == "--basin-condition") opt.basin_condition = value();
     else if (a == "--basin-angle") opt.basin_angle = number(value());
+    else if (a == "--basin-method") opt.basin_method = value();
+    else if (a == "--basin-cases") opt.basin_cases = true;
     else if (a == "--no-peers") opt.no_peers = true;
     else if (a == "--gicp-covariance") opt.gicp_covariance = value();
     else if (a == "--shared-data") opt.shared_data = value();
     else throw std::invalid_argument("unknown option '" + a + "'");
     opt.command += " " + a;
-    if (a != "--quick" && a != "--smoke" && a != "--basin-only" && a != "--no-peers") opt.command += std::string(" ") + argv[i];
+    if (a != "--quick" && a != "--smoke" && a != "--basin-only" && a != "--no-peers" && a != "--basin-cases") opt.command += std::string(" ") + argv[i];
   }
   if (opt.threads < 1) throw std::invalid_argument("--threads must be >= 1");
   if (opt.repeats < 1) throw std::invalid_argument("--repeats must be >= 1");
@@ -706,6 +712,8 @@ int run(int argc, char** argv) {
   if (opt.basin_angle != 0.0 && opt.basin_angle != 30.0 && opt.basin_angle != 60.0 && opt.basin_angle != 90.0 &&
       opt.basin_angle != 120.0)
     throw std::invalid_argument("--basin-angle must be 30, 60, 90 or 120");
+  if (!opt.basin_method.empty() && opt.basin_method != "point-to-plane" && opt.basin_method != "generalized")
+    throw std::invalid_argument("--basin-method must be point-to-plane or generalized");
   if (!opt.gicp_covariance.empty() &&
       !find_in_registry(estimate::gicp_covariance_models(), opt.gicp_covariance))
     throw std::invalid_argument("--gicp-covariance must be " + registry_names(estimate::gicp_covariance_models(), ", ") +
@@ -876,6 +884,7 @@ int run(int argc, char** argv) {
         }
         if (opt.basin_angle > 0.0 && opt.basin_angle != deg) continue;
         for (Method m : {Method::point_to_plane, Method::generalized}) {
+          if (!opt.basin_method.empty() && opt.basin_method != method_name(m)) continue;
           Basin b;
           b.condition = c->name;
           b.degrees = deg;
@@ -887,6 +896,7 @@ int run(int argc, char** argv) {
           for (const Pair& p : at_angle) {
             bool everyone = true;
             std::vector<double> rot_k(tools.size()), trans_k(tools.size());
+            std::vector<int> iterations_k(tools.size(), -1);
             for (std::size_t k = 0; k < tools.size(); ++k) {
               tools[k]->set_clouds(p.source, p.target);
               const Outcome out = tools[k]->align(m, Eigen::Matrix4d::Identity(), synthetic);
@@ -895,6 +905,7 @@ int run(int argc, char** argv) {
                 everyone = false;
                 continue;
               }
+              iterations_k[k] = out.iterations;
               const double rot = rotation_angle_deg(out.transform.topLeftCorner<3, 3>(), p.truth.topLeftCorner<3, 3>());
               const double trans = (out.transform.topRightCorner<3, 1>() - p.truth.topRightCorner<3, 1>()).norm();
               const bool ok = rot < 1.0 && trans < 0.01;
@@ -902,6 +913,13 @@ int run(int argc, char** argv) {
               everyone = everyone && ok;
               rot_k[k] = rot;
               trans_k[k] = trans;
+            }
+            if (opt.basin_cases) {
+              std::cerr << "  case " << c->name << " " << deg << " " << method_name(m) << " axis " << (&p - at_angle.data());
+              for (std::size_t k = 0; k < tools.size(); ++k) std::cerr << " " << rep.tool_names[k] << " " << rot_k[k];
+              std::cerr << "\n    iterations";
+              for (std::size_t k = 0; k < tools.size(); ++k) std::cerr << " " << iterations_k[k];
+              std::cerr << "\n";
             }
             if (!everyone) continue;
             ++b.common;

@@ -447,6 +447,40 @@ TEST(Icp, OutliersWithARobustLoss) {
   }
 }
 
+// Point-to-plane without a loss on a surface with 15% uniform outliers in
+// its bounding box (both clouds): the robust refinement (icp.cpp,
+// kRefineScale) lands where registering the clouds without their outliers
+// does (the oracle that knows them): measured 0.02 deg and 0.0008 apart;
+// least squares alone (the refinement disabled) 0.72 deg and 0.0056 (the
+// outliers within the gate pull by their sum).
+TEST(Icp, PointToPlaneWithUniformOutliersLandsWhereTheCleanCloudsDo) {
+  std::mt19937_64 rng(17);
+  const Eigen::Matrix3d r = rotation_of(20.0, Eigen::Vector3d(1, -2, 1.5));
+  const Eigen::Vector3d t(0.05, -0.03, 0.02);
+  const Pair clean = make_pair(bumpy_surface(3000, rng), bumpy_surface(3000, rng), r, t, 0.01, rng);
+  auto with_outliers = [&](const Eigen::Matrix3Xd& points) {
+    const Eigen::Vector3d lo = points.rowwise().minCoeff(), hi = points.rowwise().maxCoeff();
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    Eigen::Matrix3Xd out(3, points.cols() + 450);
+    out.leftCols(points.cols()) = points;
+    for (Eigen::Index i = points.cols(); i < out.cols(); ++i)
+      out.col(i) = lo + draw_xyz(u, rng).cwiseProduct(hi - lo);
+    return out;
+  };
+  Pair noisy = clean;
+  noisy.source.points = with_outliers(clean.source.points);
+  noisy.target.points = with_outliers(clean.target.points);
+  est::RegistrationOptions o;
+  o.method = est::RegistrationMethod::point_to_plane;
+  o.max_correspondence_distance = 0.2;
+  const est::RegistrationResult oracle = est::register_point_clouds(clean.source, clean.target, o);
+  const est::RegistrationResult answer = est::register_point_clouds(noisy.source, noisy.target, o);
+  ASSERT_LT(angle_between(oracle.rotation, r), 0.5 * kDegree);
+  EXPECT_LT(angle_between(answer.rotation, oracle.rotation), 0.05 * kDegree);
+  EXPECT_LT((answer.translation - oracle.translation).norm(), 0.002);
+  EXPECT_TRUE(answer.converged);
+}
+
 TEST(Icp, PartialOverlapWithTrimming) {
   std::mt19937_64 rng(7);
   const Eigen::Matrix3d r = rotation_of(10.0, Eigen::Vector3d(0.2, 1, -0.4));

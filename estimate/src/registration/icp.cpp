@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -290,6 +291,40 @@ constexpr int kSecondStartRefinement = 15;
 constexpr double kTightSpacings = 2.0;
 constexpr double kAcceptShare = 0.7;
 
+/// The robust refinement of point-to-plane without a caller's loss
+/// (LevelSolver::switch_to_refinement). Least squares decides the basin (a
+/// robust loss from the start narrows it: Huber at 0.01 lost 5 of 9 outlier
+/// cases at 90 degrees, Cauchy at 0.01 13 of 28 at 60); at its answer the
+/// pairs beyond the surface's noise (outliers within the gate, the cropped
+/// part of a partial overlap) still pull it off by their sum, the same for
+/// every least-squares ICP (measured: PCL and Open3D agree with rotkit's
+/// least-squares answer to ~0.01 deg; exact normals and tighter stopping
+/// rules did not move it). Once the least-squares run settles (relative RMSE
+/// change below kRefineSettled) at an answer that looks right (the second
+/// start's tight-pair test) whose residuals have a tail (more than
+/// kRefineTail of the pairs beyond kRefineScale sigma, sigma = kMadToSigma x
+/// the median |r|: Gaussian residuals leave ~3e-6 there), the iterations go on
+/// with Tukey's biweight at kRefineScale sigma (95% efficiency at Gaussian
+/// residuals; Holland & Welsch 1977), which gives the far pairs zero weight.
+/// Measured over the benchmark's basin (bench/registration --basin-only,
+/// 30 random axes, 3000 points, median rotation error of the recovered
+/// cases, 15% outliers at 30 / 60 / 90 degrees): least squares 0.272 / 0.282 /
+/// 0.279, refined 0.119 / 0.142 / 0.115 deg, the same cases recovered, 1.5
+/// more iterations at 30 degrees; partial overlap recovered 29 / 28 / 16 of 30
+/// (least squares 0: a translation error above 0.01); noise alone: no case
+/// passes the tail test (at most 3e-4 of the pairs beyond), so nothing
+/// changes. Switching earlier (relative change 1e-2, 3e-3) cut fewer
+/// iterations and measured sigma on a pose still moving: 0.220 / 0.184 deg at
+/// 60 degrees. kRefineIterations bounds the refinement where it starts after
+/// the runs (a second start's answer): 2, 3, 5 and 10 iterations measured
+/// 0.114, 0.104, 0.111 and 0.112 deg at 60 degrees.
+constexpr double kRefineScale = 4.685;
+constexpr double kRefineTail = 0.005;
+constexpr double kRefineSettled = 1e-3;
+constexpr int kRefineIterations = 5;
+/// sigma = 1.4826 x the median absolute residual for Gaussian residuals.
+constexpr double kMadToSigma = 1.4826;
+
 /// One ICP run on one voxel level.
 class LevelSolver {
  public:
@@ -300,6 +335,7 @@ class LevelSolver {
         source_(permuted(source.points, source_order_)),
         target_(permuted(target.points, target_order_)),
         options_(options),
+        loss_(options.loss),
         method_(options.method == RegistrationMethod::global ? RegistrationMethod::point_to_plane : options.method),
         max_squared_distance_(max_distance * max_distance),
         pool_(pool),
@@ -308,6 +344,7 @@ class LevelSolver {
     blocks_ = (n + kBlock - 1) / kBlock;
     sums_.resize(blocks_);
     match_.assign(n, kNoMatch);
+    pair_cost_.assign(n, -1.0);
     squared_distance_.assign(n, kInfinity);
     scratch_.reserve(n);
     source_reference_ = source_.rowwise().mean();
@@ -396,7 +433,17 @@ class LevelSolver {
       const bool small_step = angle <= options_.rotation_tolerance && shift <= options_.translation_tolerance;
       const bool flat = std::abs(rmse - new_rmse) <= options_.relative_rmse * rmse;
       objective = this->objective();
+      const bool settled = small_step || flat || std::abs(rmse - new_rmse) <= kRefineSettled * rmse;
       rmse = new_rmse;
+      if (refine_armed_ && !refined_ && source_stride_ == 1 && settled && switch_to_refinement()) {
+        // The least-squares answer has settled in its basin: from here the
+        // iterations weight the pairs by Tukey's loss (objective re-summed).
+        if (!evaluate(rotation, translation, false)) throw_too_few();
+        objective = this->objective();
+        rmse = kept_rmse();
+        recent_rmse.fill(-1.0);
+        continue;
+      }
       if (small_step || flat) {
         converged = true;
         break;
@@ -418,6 +465,33 @@ class LevelSolver {
       }
     }
     return iterations;
+  }
+
+  /// The robust refinement (kRefineScale): armed on the final level of
+  /// point-to-plane when the caller gave no loss; run() then switches to it
+  /// once the least-squares iterations settle, where its test passes.
+  void arm_refinement(bool armed) { refine_armed_ = armed; }
+  bool refinement_armed() const { return refine_armed_; }
+  const RobustLoss& caller_loss() const { return options_.loss; }
+  /// The loss and whether the refinement's test ran (second_start keeps
+  /// them for the first answer and runs its own starts with the caller's loss).
+  std::pair<RobustLoss, bool> refinement_state() const { return {loss_, refined_}; }
+  void set_refinement_state(const std::pair<RobustLoss, bool>& state) {
+    loss_ = state.first;
+    refined_ = state.second;
+  }
+
+  /// The refinement after the runs (a second start's answer, or a run that
+  /// stopped before it settled): at most kRefineIterations from (R, t).
+  int refine(Eigen::Matrix3d& rotation, Eigen::Vector3d& translation) {
+    if (!refine_armed_ || refined_) return 0;
+    evaluate_at(rotation, translation);
+    if (!switch_to_refinement()) return 0;
+    set_iteration_cap(kRefineIterations);
+    bool converged = false;
+    const int ran = run(rotation, translation, converged);
+    set_iteration_cap(0);
+    return ran;
   }
 
   /// The second start's settings (see second_start in icp()): the step's
@@ -525,10 +599,37 @@ class LevelSolver {
     return totals_.kept >= 3 && totals_.weight > 0.0;
   }
 
+  /// The refinement's test at the last evaluation (all source points,
+  /// least squares): the answer looks right (kAcceptShare of the gated pairs
+  /// tight, as second_start judges) and the residuals have a tail (more than
+  /// kRefineTail of the kept pairs beyond kRefineScale robust sigmas). Then
+  /// the loss becomes Tukey's at kRefineScale sigma; returns whether it did.
+  bool switch_to_refinement() {
+    refined_ = true;  // one test per solver: the scale is measured once
+    scratch_.clear();
+    for (double c : pair_cost_)
+      if (c >= 0.0) scratch_.push_back(c);
+    if (scratch_.size() < 6) return false;
+    const std::size_t mid = scratch_.size() / 2;
+    std::nth_element(scratch_.begin(), scratch_.begin() + static_cast<std::ptrdiff_t>(mid), scratch_.end());
+    const double sigma = kMadToSigma * std::sqrt(scratch_[mid]);
+    if (!(sigma > 0.0)) return false;
+    const double bound = (kRefineScale * sigma) * (kRefineScale * sigma);
+    std::size_t tail = 0;
+    for (double c : pair_cost_) tail += c > bound;
+    if (spacing_ < 0.0) spacing_ = target_spacing();
+    const double tight = static_cast<double>(count_within(kTightSpacings * spacing_));
+    const bool right = tight >= kAcceptShare * static_cast<double>(totals_.gated);
+    if (!right || !(static_cast<double>(tail) > kRefineTail * static_cast<double>(scratch_.size()))) return false;
+    loss_.kind = LossKind::tukey;
+    loss_.scale = kRefineScale * sigma;
+    return true;
+  }
+
   [[noreturn]] void throw_too_few() const {
     if (totals_.kept >= 3)
       throw DegenerateInput("register: every correspondence has zero weight under the loss " +
-                            to_string(options_.loss) + ": its scale is too small for the residuals");
+                            to_string(loss_) + ": its scale is too small for the residuals");
     throw DegenerateInput("register: " + std::to_string(totals_.kept) +
                           " correspondences within max_correspondence_distance " +
                           format_number(std::sqrt(max_squared_distance_)) +
@@ -545,7 +646,7 @@ class LevelSolver {
   double objective() const {
     const std::size_t missing = expected_kept_ > totals_.kept ? expected_kept_ - totals_.kept : 0;
     if (!missing) return totals_.robust_cost;
-    const double at_gate = options_.loss.robust() ? options_.loss.rho(max_squared_distance_) : max_squared_distance_;
+    const double at_gate = loss_.robust() ? loss_.rho(max_squared_distance_) : max_squared_distance_;
     return totals_.robust_cost + static_cast<double>(missing) * at_gate;
   }
 
@@ -617,8 +718,8 @@ class LevelSolver {
   void accumulate(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation, bool final_pass) {
     const std::size_t n = static_cast<std::size_t>(source_.cols());
     const Eigen::Matrix3d rotation_t = rotation.transpose();
-    const bool robust = options_.loss.robust();
-    const RobustLoss& loss = options_.loss;
+    const bool robust = loss_.robust();
+    const RobustLoss& loss = loss_;
     auto body = [&](std::size_t block_begin, std::size_t block_end, int) {
       for (std::size_t b = block_begin; b < block_end; ++b) {
         BlockSums& sums = sums_[b];
@@ -626,6 +727,7 @@ class LevelSolver {
         const std::size_t end = std::min(n, (b + 1) * kBlock);
         for (std::size_t i = b * kBlock; i < end; ++i) {
           const std::uint32_t j = match_[i];
+          pair_cost_[i] = -1.0;
           if (j == kNoMatch || !(squared_distance_[i] < keep_below_)) continue;
           const Eigen::Vector3d s = source_.col(static_cast<Eigen::Index>(i));
           const Eigen::Vector3d q = target_.col(static_cast<Eigen::Index>(j));
@@ -637,6 +739,7 @@ class LevelSolver {
             case RegistrationMethod::point_to_point: {
               const double r2 = (moved - q).squaredNorm();
               if (robust) w = loss.weight(r2);
+              pair_cost_[i] = r2;
               sums.weighted_cost += w * r2;
               sums.robust_cost += robust ? loss.rho(r2) : r2;
               sums.cross.noalias() += (w * (q - target_reference_)) * (s - source_reference_).transpose();
@@ -649,6 +752,7 @@ class LevelSolver {
               const Eigen::Vector3d normal = target_normals_.col(j);
               const double r = normal.dot(moved - q);
               if (robust) w = loss.weight(r * r);
+              pair_cost_[i] = r * r;
               const Eigen::Vector3d a = rotation_t * normal;
               Vector6d jacobian;
               jacobian << s.cross(a), a;
@@ -681,6 +785,7 @@ class LevelSolver {
               const Eigen::Vector3d r = rotation_t * (q - moved);
               const double r2 = r.dot(information * r);
               if (robust) w = loss.weight(r2);
+              pair_cost_[i] = r2;
               Eigen::Matrix<double, 3, 6> jacobian;
               jacobian << so3::hat(s), -Eigen::Matrix3d::Identity();
               const Eigen::Matrix<double, 3, 6> weighted = (w * information) * jacobian;
@@ -808,6 +913,9 @@ class LevelSolver {
   Eigen::Matrix3Xd source_;
   Eigen::Matrix3Xd target_;
   const RegistrationOptions& options_;
+  RobustLoss loss_;  ///< options.loss, or the refinement's (switch_to_refinement())
+  bool refine_armed_ = false, refined_ = false;
+  double spacing_ = -1.0;  ///< target_spacing(), once measured
   RegistrationMethod method_;
   double max_squared_distance_;
   WorkerPool& pool_;
@@ -817,6 +925,7 @@ class LevelSolver {
   BlockSums totals_;
   std::vector<std::uint32_t> match_;
   std::vector<double> squared_distance_;
+  std::vector<double> pair_cost_;  ///< each kept pair's r^T M r at the last evaluation (-1: not kept)
   std::vector<double> scratch_;
   double keep_below_ = 0.0;
   std::size_t expected_kept_ = 0;
@@ -840,6 +949,11 @@ double bounding_box_diagonal(const Eigen::Matrix3Xd& points) {
   return (points.rowwise().maxCoeff() - points.rowwise().minCoeff()).norm();
 }
 
+bool refinement_applies(const RegistrationOptions& options) {
+  return (options.method == RegistrationMethod::point_to_plane || options.method == RegistrationMethod::global) &&
+         !options.loss.robust();
+}
+
 bool second_start_applies(const RegistrationOptions& options) {
   return options.method == RegistrationMethod::point_to_plane || options.method == RegistrationMethod::generalized;
 }
@@ -859,15 +973,26 @@ int second_start(LevelSolver& solver, RegistrationMethod method, const Eigen::Ma
   if (static_cast<double>(first_tight) >= kAcceptShare * static_cast<double>(solver.gated())) return 0;
 
   // The solver goes back to the method on every point however this ends.
+  // Its runs are least squares (the caller's loss) and never switch to the
+  // refinement; the first answer's state comes back unless it is replaced
+  // (then the refinement is tested afresh at the new answer).
   struct Restore {
     LevelSolver& solver;
     RegistrationMethod method;
+    bool armed;
+    std::pair<RobustLoss, bool> first;
+    const bool& replaced;
+    RobustLoss caller;
     ~Restore() {
       solver.set_method(method);
       solver.set_source_stride(1);
       solver.set_iteration_cap(0);
+      solver.arm_refinement(armed);
+      solver.set_refinement_state(replaced ? std::make_pair(caller, false) : first);
     }
-  } restore{solver, method};
+  } restore{solver, method, solver.refinement_armed(), solver.refinement_state(), replaced, solver.caller_loss()};
+  solver.arm_refinement(false);
+  solver.set_refinement_state({solver.caller_loss(), true});
   Eigen::Matrix3d r = start_rotation;
   Eigen::Vector3d t = start_translation;
   bool c = false;
@@ -925,6 +1050,7 @@ RegistrationResult icp(const PointCloud& source, const PointCloud& target, const
     if (!(max_distance > 0.0)) max_distance = kInfinity;
 
     LevelSolver solver(s, t, options, max_distance, pool);
+    solver.arm_refinement(level + 1 == levels && refinement_applies(options));
     const Eigen::Matrix3d start_rotation = rotation;
     const Eigen::Vector3d start_translation = translation;
     // The basin is decided at the first (coarsest) level; finer levels refine.
@@ -948,6 +1074,7 @@ RegistrationResult icp(const PointCloud& source, const PointCloud& target, const
       }
     }
     if (level + 1 == levels) {
+      result.iterations += solver.refine(rotation, translation);
       result.max_correspondence_distance = max_distance;
       solver.finish(rotation, translation, &result, &plane, &own);
     }

@@ -35,6 +35,15 @@
 // points within those two spacings (icp.cpp, kSecondStartStride: the rule and
 // its measurements). It widens the basin of large rotations (90 degrees).
 //
+// A robust refinement (point-to-plane and global, when `loss` is none, on the
+// last level): once the least-squares iterations settle at an answer that
+// passes the same tight-pair test, and more than 0.5% of the pairs lie beyond
+// 4.685 robust sigmas of the plane residuals (1.4826 x their median: outliers
+// or a partial overlap, not Gaussian noise), the iterations go on with
+// Tukey's biweight at 4.685 sigma (icp.cpp, kRefineScale: the rule and its
+// measurements). Least squares still decides the basin; the far pairs no
+// longer bias the answer. A caller's own loss turns it off.
+//
 // Frames and tangents: the result's covariance is 6x6 over the RIGHT
 // perturbation of the transform, xi = (e, d):
 //     R_true = R * exp(e),   t_true = t + R * d
