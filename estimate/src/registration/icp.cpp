@@ -324,6 +324,21 @@ constexpr double kRefineSettled = 1e-3;
 constexpr int kRefineIterations = 5;
 /// sigma = 1.4826 x the median absolute residual for Gaussian residuals.
 constexpr double kMadToSigma = 1.4826;
+/// Generalized ICP's refinement (LevelSolver::refine_generalized), with the
+/// default planarity model: Segal's plane of thickness eps = 1e-3 decides the
+/// basin (partial overlap: the cropped points slide along their planes), but
+/// it weights a noisy surface as if it were flat; where the answer looks
+/// right and its plane residuals have no tail (Gaussian noise alone: kRefineTail,
+/// the point-to-plane test), the last kGicpRawIterations iterations use the
+/// neighbourhoods' measured covariances (the raw model, Open3D's), whose
+/// thickness is the measured noise. Measured over the benchmark's basin
+/// (30 random axes, 3000 points, noise 0.005, median rotation error at 30 /
+/// 60 / 90 degrees): planarity alone 0.120 / 0.120 / 0.142 (11 of 30 at 90),
+/// refined 3 iterations 0.096 / 0.096 / 0.091, 5 iterations 0.093 (the same
+/// cases recovered; Open3D 0.112 / 0.108 / 0.136); without the tail test the
+/// refinement lost 10 of 30 partial-overlap cases at 30 degrees (the raw
+/// model drags the cropped points).
+constexpr int kGicpRawIterations = 3;
 
 /// One ICP run on one voxel level.
 class LevelSolver {
@@ -368,9 +383,11 @@ class LevelSolver {
       const bool planarity = options.gicp_covariance == GicpCovariance::planarity;
       pca_normals(target_, tree_, options.normal_neighbors, workers, &unused, nullptr, nullptr, 0.0, &raw);
       target_covariances_ = planarity ? planarity_covariances(raw) : floored_covariances(raw, &kappa_);
+      if (planarity) raw_target_ = std::move(raw);  // for the measured-covariance refinement
       const KdTree source_tree(source_);
       pca_normals(source_, source_tree, options.normal_neighbors, workers, &unused, nullptr, nullptr, 0.0, &raw);
       source_covariances_ = planarity ? planarity_covariances(raw) : floored_covariances(raw, nullptr);
+      if (planarity) raw_source_ = std::move(raw);
       if (planarity) kappa_ = 2.0 * kGicpEpsilon;  // the plane model's scale (see accumulate)
     } else if (method_ == RegistrationMethod::generalized) {
       if (source.has_normals()) {
@@ -488,6 +505,44 @@ class LevelSolver {
     evaluate_at(rotation, translation);
     if (!switch_to_refinement()) return 0;
     set_iteration_cap(kRefineIterations);
+    bool converged = false;
+    const int ran = run(rotation, translation, converged);
+    set_iteration_cap(0);
+    return ran;
+  }
+
+  /// Generalized ICP's refinement (kGicpRawIterations): at an answer that
+  /// looks right whose plane residuals have no tail, at most
+  /// kGicpRawIterations more iterations with the neighbourhoods' measured
+  /// covariances (the raw model). Returns the iterations run.
+  int refine_generalized(Eigen::Matrix3d& rotation, Eigen::Vector3d& translation) {
+    if (raw_target_.empty() || loss_.robust()) return 0;
+    evaluate_at(rotation, translation);
+    scratch_.clear();
+    const std::size_t n = static_cast<std::size_t>(source_.cols());
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t j = match_[i];
+      if (j == kNoMatch || !(squared_distance_[i] < keep_below_)) continue;
+      const Eigen::Vector3d moved = rotation * source_.col(static_cast<Eigen::Index>(i)) + translation;
+      const double r = target_normals_.col(j).dot(moved - target_.col(j));
+      scratch_.push_back(r * r);
+    }
+    if (scratch_.size() < 6) return 0;
+    std::vector<double> plane = scratch_;
+    const std::size_t mid = plane.size() / 2;
+    std::nth_element(plane.begin(), plane.begin() + static_cast<std::ptrdiff_t>(mid), plane.end());
+    const double sigma = kMadToSigma * std::sqrt(plane[mid]);
+    const double bound = (kRefineScale * sigma) * (kRefineScale * sigma);
+    std::size_t tail = 0;
+    for (double c : scratch_) tail += c > bound;
+    if (spacing_ < 0.0) spacing_ = target_spacing();
+    const double tight = static_cast<double>(count_within(kTightSpacings * spacing_));
+    if (!(sigma > 0.0) || tight < kAcceptShare * static_cast<double>(totals_.gated) ||
+        static_cast<double>(tail) > kRefineTail * static_cast<double>(scratch_.size()))
+      return 0;
+    target_covariances_ = floored_covariances(raw_target_, &kappa_);
+    source_covariances_ = floored_covariances(raw_source_, nullptr);
+    set_iteration_cap(kGicpRawIterations);
     bool converged = false;
     const int ran = run(rotation, translation, converged);
     set_iteration_cap(0);
@@ -939,6 +994,8 @@ class LevelSolver {
   /// the scale of its information matrices.
   std::vector<Eigen::Matrix3d> target_covariances_, source_covariances_;
   double kappa_ = 1.0;
+  /// The planarity model's raw neighbourhood covariances (refine_generalized()).
+  std::vector<Eigen::Matrix3d> raw_target_, raw_source_;
   /// Where each estimated target normal was fitted (the target points
   /// themselves when the normals were given).
   Eigen::Matrix3Xd target_centroids_;
@@ -1075,6 +1132,8 @@ RegistrationResult icp(const PointCloud& source, const PointCloud& target, const
     }
     if (level + 1 == levels) {
       result.iterations += solver.refine(rotation, translation);
+      if (options.method == RegistrationMethod::generalized)
+        result.iterations += solver.refine_generalized(rotation, translation);
       result.max_correspondence_distance = max_distance;
       solver.finish(rotation, translation, &result, &plane, &own);
     }

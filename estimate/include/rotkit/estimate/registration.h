@@ -42,7 +42,11 @@
 // or a partial overlap, not Gaussian noise), the iterations go on with
 // Tukey's biweight at 4.685 sigma (icp.cpp, kRefineScale: the rule and its
 // measurements). Least squares still decides the basin; the far pairs no
-// longer bias the answer. A caller's own loss turns it off.
+// longer bias the answer. A caller's own loss turns it off. Generalized ICP
+// with the planarity model, at such an answer whose plane residuals have no
+// such tail (noise alone), runs at most 3 last iterations with the
+// neighbourhoods' measured covariances (the raw model: the surface as thick
+// as its noise; icp.cpp, kGicpRawIterations).
 //
 // Frames and tangents: the result's covariance is 6x6 over the RIGHT
 // perturbation of the transform, xi = (e, d):
