@@ -309,15 +309,19 @@ constexpr double kAcceptShare = 0.7;
 /// Measured over the benchmark's basin (bench/registration --basin-only,
 /// 30 random axes, 3000 points, median rotation error of the recovered
 /// cases, 15% outliers at 30 / 60 / 90 degrees): least squares 0.272 / 0.282 /
-/// 0.279, refined 0.119 / 0.142 / 0.115 deg, the same cases recovered, 1.5
-/// more iterations at 30 degrees; partial overlap recovered 29 / 28 / 16 of 30
+/// 0.279, refined 0.112 / 0.143 / 0.134 deg, the same cases recovered; partial overlap recovered 29 / 28 / 16 of 30
 /// (least squares 0: a translation error above 0.01); noise alone: no case
 /// passes the tail test (at most 3e-4 of the pairs beyond), so nothing
 /// changes. Switching earlier (relative change 1e-2, 3e-3) cut fewer
 /// iterations and measured sigma on a pose still moving: 0.220 / 0.184 deg at
-/// 60 degrees. kRefineIterations bounds the refinement where it starts after
-/// the runs (a second start's answer): 2, 3, 5 and 10 iterations measured
-/// 0.114, 0.104, 0.111 and 0.112 deg at 60 degrees.
+/// 60 degrees. kRefineIterations bounds the refinement (after the switch, or
+/// after the runs for a second start's answer; the run then counts as
+/// converged: its least-squares answer settled, and the refinement's steps
+/// shrink by ~1/2 each, 2e-3 rad to 8e-5 in 5): from the least-squares
+/// answer 2, 3, 5 and 10 iterations measured 0.114, 0.104, 0.111 and 0.112 deg
+/// at 60 degrees; after the switch, 5 against converging to the tolerances:
+/// 0.112 / 0.143 / 0.134 against 0.119 / 0.142 / 0.115 deg at 30 / 60 / 90, with
+/// 15.6 iterations at 30 degrees against 20.5 (least squares alone 19.0).
 constexpr double kRefineScale = 4.685;
 constexpr double kRefineTail = 0.005;
 constexpr double kRefineSettled = 1e-3;
@@ -423,6 +427,7 @@ class LevelSolver {
     constexpr int kCycle = 8;
     std::array<double, kCycle> recent_rmse;
     recent_rmse.fill(-1.0);
+    int switched_at = -1;  // the iteration after which the refinement began (-1: not in this run)
     const int max_iterations = iteration_cap_ > 0 ? std::min(iteration_cap_, options_.max_iterations) : options_.max_iterations;
     for (int iteration = 0; iteration < max_iterations; ++iteration) {
       const Eigen::Matrix3d old_rotation = rotation;
@@ -459,7 +464,15 @@ class LevelSolver {
         objective = this->objective();
         rmse = kept_rmse();
         recent_rmse.fill(-1.0);
+        switched_at = iterations;
         continue;
+      }
+      // The refinement is a bounded polish (kRefineIterations): the basin
+      // and its least-squares answer have settled, and its first steps
+      // carry the gain (the rest converge linearly by ~1/2 per step).
+      if (switched_at >= 0 && iterations - switched_at >= kRefineIterations) {
+        converged = true;
+        break;
       }
       if (small_step || flat) {
         converged = true;
