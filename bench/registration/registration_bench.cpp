@@ -542,7 +542,11 @@ std::string markdown(const Report& rep, const Options& opt) {
           "vector); these counts are the fairer comparison of how far from the truth each tool still converges. "
           "Generalized ICP's per-point covariances: rotkit's default model (planarity: Segal's plane where the "
           "neighbourhood is planar, larger volumetric ones such as an outlier's kept volumetric), PCL's Segal plane "
-          "everywhere, Open3D's raw neighbourhood covariances (EstimateCovariances).\n\n";
+          "everywhere, Open3D's raw neighbourhood covariances (EstimateCovariances), rotkit's last 3 iterations on "
+          "them where the answer looks right and its residuals have no tail (noise alone). rotkit's point-to-plane "
+          "(no loss given) goes on with Tukey's biweight at 4.685 robust sigmas for at most 5 iterations once its "
+          "least-squares answer settles, where more than 0.5% of the plane residuals lie beyond them (outliers, "
+          "partial overlap); PCL and Open3D stay least squares.\n\n";
     std::string tool_list;
     for (std::size_t k = 0; k < nt; ++k) tool_list += (k ? " / " : "") + rep.tool_names[k];
     md << "Accuracy, in the last two columns: the median rotation error (degrees) and translation error of each "
