@@ -548,8 +548,7 @@ class LevelSolver {
     const double bound = (kRefineScale * sigma) * (kRefineScale * sigma);
     std::size_t tail = 0;
     for (double c : scratch_) tail += c > bound;
-    if (spacing_ < 0.0) spacing_ = target_spacing();
-    const double tight = static_cast<double>(count_within(kTightSpacings * spacing_));
+    const double tight = static_cast<double>(count_within(kTightSpacings * target_spacing()));
     if (!(sigma > 0.0) || tight < kAcceptShare * static_cast<double>(totals_.gated) ||
         static_cast<double>(tail) > kRefineTail * static_cast<double>(scratch_.size()))
       return 0;
@@ -590,6 +589,7 @@ class LevelSolver {
   /// nearest other point, over every 4th point (in Morton order); 0 for
   /// fewer than 2 points.
   double target_spacing() const {
+    if (spacing_ >= 0.0) return spacing_;  // measured once per level
     std::vector<double> nearest;
     std::vector<std::uint32_t> indices;
     std::vector<double> squared;
@@ -598,9 +598,9 @@ class LevelSolver {
       tree_.knn(target_.col(i), 2, indices, squared);
       if (squared.size() == 2) nearest.push_back(squared[1]);
     }
-    if (nearest.empty()) return 0.0;
+    if (nearest.empty()) return spacing_ = 0.0;
     std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(nearest.size() / 2), nearest.end());
-    return std::sqrt(nearest[nearest.size() / 2]);
+    return spacing_ = std::sqrt(nearest[nearest.size() / 2]);
   }
 
   /// The statistics and Hessians at (R, t), after run().
@@ -685,10 +685,10 @@ class LevelSolver {
     const double bound = (kRefineScale * sigma) * (kRefineScale * sigma);
     std::size_t tail = 0;
     for (double c : pair_cost_) tail += c > bound;
-    if (spacing_ < 0.0) spacing_ = target_spacing();
-    const double tight = static_cast<double>(count_within(kTightSpacings * spacing_));
-    const bool right = tight >= kAcceptShare * static_cast<double>(totals_.gated);
-    if (!right || !(static_cast<double>(tail) > kRefineTail * static_cast<double>(scratch_.size()))) return false;
+    // The tail first: noise alone stops here, before the spacing's searches.
+    if (!(static_cast<double>(tail) > kRefineTail * static_cast<double>(scratch_.size()))) return false;
+    const double tight = static_cast<double>(count_within(kTightSpacings * target_spacing()));
+    if (tight < kAcceptShare * static_cast<double>(totals_.gated)) return false;
     loss_.kind = LossKind::tukey;
     loss_.scale = kRefineScale * sigma;
     return true;
@@ -983,7 +983,7 @@ class LevelSolver {
   const RegistrationOptions& options_;
   RobustLoss loss_;  ///< options.loss, or the refinement's (switch_to_refinement())
   bool refine_armed_ = false, refined_ = false;
-  double spacing_ = -1.0;  ///< target_spacing(), once measured
+  mutable double spacing_ = -1.0;  ///< target_spacing(), once measured (-1: not yet)
   RegistrationMethod method_;
   double max_squared_distance_;
   WorkerPool& pool_;
