@@ -515,7 +515,9 @@ class LevelSolver {
   /// stopped before it settled): at most kRefineIterations from (R, t).
   int refine(Eigen::Matrix3d& rotation, Eigen::Vector3d& translation) {
     if (!refine_armed_ || refined_) return 0;
-    evaluate_at(rotation, translation);
+    // A second start's answer was evaluated last by its own run: no search again.
+    if (!(evaluated_stride_ == 1 && evaluated_rotation_ == rotation && evaluated_translation_ == translation))
+      evaluate_at(rotation, translation);
     if (!switch_to_refinement()) return 0;
     set_iteration_cap(kRefineIterations);
     bool converged = false;
@@ -664,6 +666,9 @@ class LevelSolver {
     search(rotation, translation);
     trim();
     accumulate(rotation, translation, final_pass);
+    evaluated_rotation_ = rotation;
+    evaluated_translation_ = translation;
+    evaluated_stride_ = source_stride_;
     return totals_.kept >= 3 && totals_.weight > 0.0;
   }
 
@@ -983,6 +988,10 @@ class LevelSolver {
   const RegistrationOptions& options_;
   RobustLoss loss_;  ///< options.loss, or the refinement's (switch_to_refinement())
   bool refine_armed_ = false, refined_ = false;
+  /// The pose and stride of the last evaluation (refine()).
+  Eigen::Matrix3d evaluated_rotation_ = Eigen::Matrix3d::Constant(kInfinity);
+  Eigen::Vector3d evaluated_translation_ = Eigen::Vector3d::Constant(kInfinity);
+  std::size_t evaluated_stride_ = 0;
   mutable double spacing_ = -1.0;  ///< target_spacing(), once measured (-1: not yet)
   RegistrationMethod method_;
   double max_squared_distance_;
