@@ -23,6 +23,7 @@
 #include <cstdint>
 #include <limits>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Cholesky>
@@ -290,6 +291,59 @@ constexpr int kSecondStartRefinement = 15;
 constexpr double kTightSpacings = 2.0;
 constexpr double kAcceptShare = 0.7;
 
+/// The robust refinement of point-to-plane without a caller's loss
+/// (LevelSolver::switch_to_refinement). Least squares decides the basin (a
+/// robust loss from the start narrows it: Huber at 0.01 lost 5 of 9 outlier
+/// cases at 90 degrees, Cauchy at 0.01 13 of 28 at 60); at its answer the
+/// pairs beyond the surface's noise (outliers within the gate, the cropped
+/// part of a partial overlap) still pull it off by their sum, the same for
+/// every least-squares ICP (measured: PCL and Open3D agree with rotkit's
+/// least-squares answer to ~0.01 deg; exact normals and tighter stopping
+/// rules did not move it). Once the least-squares run settles (relative RMSE
+/// change below kRefineSettled) at an answer that looks right (the second
+/// start's tight-pair test) whose residuals have a tail (more than
+/// kRefineTail of the pairs beyond kRefineScale sigma, sigma = kMadToSigma x
+/// the median |r|: Gaussian residuals leave ~3e-6 there), the iterations go on
+/// with Tukey's biweight at kRefineScale sigma (95% efficiency at Gaussian
+/// residuals; Holland & Welsch 1977), which gives the far pairs zero weight.
+/// Measured over the benchmark's basin (bench/registration --basin-only,
+/// 30 random axes, 3000 points, median rotation error of the recovered
+/// cases, 15% outliers at 30 / 60 / 90 degrees): least squares 0.272 / 0.282 /
+/// 0.279, refined 0.112 / 0.143 / 0.134 deg, the same cases recovered; partial overlap recovered 29 / 28 / 16 of 30
+/// (least squares 0: a translation error above 0.01); noise alone: no case
+/// passes the tail test (at most 3e-4 of the pairs beyond), so nothing
+/// changes. Switching earlier (relative change 1e-2, 3e-3) cut fewer
+/// iterations and measured sigma on a pose still moving: 0.220 / 0.184 deg at
+/// 60 degrees. kRefineIterations bounds the refinement (after the switch, or
+/// after the runs for a second start's answer; the run then counts as
+/// converged: its least-squares answer settled, and the refinement's steps
+/// shrink by ~1/2 each, 2e-3 rad to 8e-5 in 5): from the least-squares
+/// answer 2, 3, 5 and 10 iterations measured 0.114, 0.104, 0.111 and 0.112 deg
+/// at 60 degrees; after the switch, 5 against converging to the tolerances:
+/// 0.112 / 0.143 / 0.134 against 0.119 / 0.142 / 0.115 deg at 30 / 60 / 90, with
+/// 15.6 iterations at 30 degrees against 20.5 (least squares alone 19.0).
+constexpr double kRefineScale = 4.685;
+constexpr double kRefineTail = 0.005;
+constexpr double kRefineSettled = 1e-3;
+constexpr int kRefineIterations = 5;
+/// sigma = 1.4826 x the median absolute residual for Gaussian residuals.
+constexpr double kMadToSigma = 1.4826;
+/// Generalized ICP's refinement (LevelSolver::refine_generalized), with the
+/// default planarity model: Segal's plane of thickness eps = 1e-3 decides the
+/// basin (partial overlap: the cropped points slide along their planes), but
+/// it weights a noisy surface as if it were flat; where the answer looks
+/// right and its plane residuals have no tail (Gaussian noise alone: kRefineTail,
+/// the point-to-plane test), the last kGicpRawIterations iterations use the
+/// neighbourhoods' measured covariances (the raw model, Open3D's), whose
+/// thickness is the measured noise. Measured over the benchmark's basin
+/// (30 random axes, 3000 points, noise 0.005, median rotation error at 30 /
+/// 60 / 90 degrees): planarity alone 0.120 / 0.120 / 0.142 (11 of 30 at 90),
+/// refined 3 iterations 0.096 / 0.096 / 0.091, 5 iterations 0.093 (the same
+/// cases recovered; Open3D 0.112 / 0.108 / 0.136); without the tail test the
+/// refinement lost 10 of 30 partial-overlap cases at 30 degrees (the raw
+/// model drags the cropped points).
+constexpr int kGicpRawIterations = 3;
+
 /// One ICP run on one voxel level.
 class LevelSolver {
  public:
@@ -300,6 +354,7 @@ class LevelSolver {
         source_(permuted(source.points, source_order_)),
         target_(permuted(target.points, target_order_)),
         options_(options),
+        loss_(options.loss),
         method_(options.method == RegistrationMethod::global ? RegistrationMethod::point_to_plane : options.method),
         max_squared_distance_(max_distance * max_distance),
         pool_(pool),
@@ -308,6 +363,7 @@ class LevelSolver {
     blocks_ = (n + kBlock - 1) / kBlock;
     sums_.resize(blocks_);
     match_.assign(n, kNoMatch);
+    pair_cost_.assign(n, -1.0);
     squared_distance_.assign(n, kInfinity);
     scratch_.reserve(n);
     source_reference_ = source_.rowwise().mean();
@@ -331,9 +387,11 @@ class LevelSolver {
       const bool planarity = options.gicp_covariance == GicpCovariance::planarity;
       pca_normals(target_, tree_, options.normal_neighbors, workers, &unused, nullptr, nullptr, 0.0, &raw);
       target_covariances_ = planarity ? planarity_covariances(raw) : floored_covariances(raw, &kappa_);
+      if (planarity) raw_target_ = std::move(raw);  // for the measured-covariance refinement
       const KdTree source_tree(source_);
       pca_normals(source_, source_tree, options.normal_neighbors, workers, &unused, nullptr, nullptr, 0.0, &raw);
       source_covariances_ = planarity ? planarity_covariances(raw) : floored_covariances(raw, nullptr);
+      if (planarity) raw_source_ = std::move(raw);
       if (planarity) kappa_ = 2.0 * kGicpEpsilon;  // the plane model's scale (see accumulate)
     } else if (method_ == RegistrationMethod::generalized) {
       if (source.has_normals()) {
@@ -369,6 +427,7 @@ class LevelSolver {
     constexpr int kCycle = 8;
     std::array<double, kCycle> recent_rmse;
     recent_rmse.fill(-1.0);
+    int switched_at = -1;  // the iteration after which the refinement began (-1: not in this run)
     const int max_iterations = iteration_cap_ > 0 ? std::min(iteration_cap_, options_.max_iterations) : options_.max_iterations;
     for (int iteration = 0; iteration < max_iterations; ++iteration) {
       const Eigen::Matrix3d old_rotation = rotation;
@@ -396,7 +455,25 @@ class LevelSolver {
       const bool small_step = angle <= options_.rotation_tolerance && shift <= options_.translation_tolerance;
       const bool flat = std::abs(rmse - new_rmse) <= options_.relative_rmse * rmse;
       objective = this->objective();
+      const bool settled = small_step || flat || std::abs(rmse - new_rmse) <= kRefineSettled * rmse;
       rmse = new_rmse;
+      if (refine_armed_ && !refined_ && source_stride_ == 1 && settled && switch_to_refinement()) {
+        // The least-squares answer has settled in its basin: from here the
+        // iterations weight the pairs by Tukey's loss (objective re-summed).
+        if (!evaluate(rotation, translation, false)) throw_too_few();
+        objective = this->objective();
+        rmse = kept_rmse();
+        recent_rmse.fill(-1.0);
+        switched_at = iterations;
+        continue;
+      }
+      // The refinement is a bounded polish (kRefineIterations): the basin
+      // and its least-squares answer have settled, and its first steps
+      // carry the gain (the rest converge linearly by ~1/2 per step).
+      if (switched_at >= 0 && iterations - switched_at >= kRefineIterations) {
+        converged = true;
+        break;
+      }
       if (small_step || flat) {
         converged = true;
         break;
@@ -418,6 +495,72 @@ class LevelSolver {
       }
     }
     return iterations;
+  }
+
+  /// The robust refinement (kRefineScale): armed on the final level of
+  /// point-to-plane when the caller gave no loss; run() then switches to it
+  /// once the least-squares iterations settle, where its test passes.
+  void arm_refinement(bool armed) { refine_armed_ = armed; }
+  bool refinement_armed() const { return refine_armed_; }
+  const RobustLoss& caller_loss() const { return options_.loss; }
+  /// The loss and whether the refinement's test ran (second_start keeps
+  /// them for the first answer and runs its own starts with the caller's loss).
+  std::pair<RobustLoss, bool> refinement_state() const { return {loss_, refined_}; }
+  void set_refinement_state(const std::pair<RobustLoss, bool>& state) {
+    loss_ = state.first;
+    refined_ = state.second;
+  }
+
+  /// The refinement after the runs (a second start's answer, or a run that
+  /// stopped before it settled): at most kRefineIterations from (R, t).
+  int refine(Eigen::Matrix3d& rotation, Eigen::Vector3d& translation) {
+    if (!refine_armed_ || refined_) return 0;
+    // A second start's answer was evaluated last by its own run: no search again.
+    if (!(evaluated_stride_ == 1 && evaluated_rotation_ == rotation && evaluated_translation_ == translation))
+      evaluate_at(rotation, translation);
+    if (!switch_to_refinement()) return 0;
+    set_iteration_cap(kRefineIterations);
+    bool converged = false;
+    const int ran = run(rotation, translation, converged);
+    set_iteration_cap(0);
+    return ran;
+  }
+
+  /// Generalized ICP's refinement (kGicpRawIterations): at an answer that
+  /// looks right whose plane residuals have no tail, at most
+  /// kGicpRawIterations more iterations with the neighbourhoods' measured
+  /// covariances (the raw model). Returns the iterations run.
+  int refine_generalized(Eigen::Matrix3d& rotation, Eigen::Vector3d& translation) {
+    if (raw_target_.empty() || loss_.robust()) return 0;
+    evaluate_at(rotation, translation);
+    scratch_.clear();
+    const std::size_t n = static_cast<std::size_t>(source_.cols());
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t j = match_[i];
+      if (j == kNoMatch || !(squared_distance_[i] < keep_below_)) continue;
+      const Eigen::Vector3d moved = rotation * source_.col(static_cast<Eigen::Index>(i)) + translation;
+      const double r = target_normals_.col(j).dot(moved - target_.col(j));
+      scratch_.push_back(r * r);
+    }
+    if (scratch_.size() < 6) return 0;
+    std::vector<double> plane = scratch_;
+    const std::size_t mid = plane.size() / 2;
+    std::nth_element(plane.begin(), plane.begin() + static_cast<std::ptrdiff_t>(mid), plane.end());
+    const double sigma = kMadToSigma * std::sqrt(plane[mid]);
+    const double bound = (kRefineScale * sigma) * (kRefineScale * sigma);
+    std::size_t tail = 0;
+    for (double c : scratch_) tail += c > bound;
+    const double tight = static_cast<double>(count_within(kTightSpacings * target_spacing()));
+    if (!(sigma > 0.0) || tight < kAcceptShare * static_cast<double>(totals_.gated) ||
+        static_cast<double>(tail) > kRefineTail * static_cast<double>(scratch_.size()))
+      return 0;
+    target_covariances_ = floored_covariances(raw_target_, &kappa_);
+    source_covariances_ = floored_covariances(raw_source_, nullptr);
+    set_iteration_cap(kGicpRawIterations);
+    bool converged = false;
+    const int ran = run(rotation, translation, converged);
+    set_iteration_cap(0);
+    return ran;
   }
 
   /// The second start's settings (see second_start in icp()): the step's
@@ -448,6 +591,7 @@ class LevelSolver {
   /// nearest other point, over every 4th point (in Morton order); 0 for
   /// fewer than 2 points.
   double target_spacing() const {
+    if (spacing_ >= 0.0) return spacing_;  // measured once per level
     std::vector<double> nearest;
     std::vector<std::uint32_t> indices;
     std::vector<double> squared;
@@ -456,9 +600,9 @@ class LevelSolver {
       tree_.knn(target_.col(i), 2, indices, squared);
       if (squared.size() == 2) nearest.push_back(squared[1]);
     }
-    if (nearest.empty()) return 0.0;
+    if (nearest.empty()) return spacing_ = 0.0;
     std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(nearest.size() / 2), nearest.end());
-    return std::sqrt(nearest[nearest.size() / 2]);
+    return spacing_ = std::sqrt(nearest[nearest.size() / 2]);
   }
 
   /// The statistics and Hessians at (R, t), after run().
@@ -522,13 +666,43 @@ class LevelSolver {
     search(rotation, translation);
     trim();
     accumulate(rotation, translation, final_pass);
+    evaluated_rotation_ = rotation;
+    evaluated_translation_ = translation;
+    evaluated_stride_ = source_stride_;
     return totals_.kept >= 3 && totals_.weight > 0.0;
+  }
+
+  /// The refinement's test at the last evaluation (all source points,
+  /// least squares): the answer looks right (kAcceptShare of the gated pairs
+  /// tight, as second_start judges) and the residuals have a tail (more than
+  /// kRefineTail of the kept pairs beyond kRefineScale robust sigmas). Then
+  /// the loss becomes Tukey's at kRefineScale sigma; returns whether it did.
+  bool switch_to_refinement() {
+    refined_ = true;  // one test per solver: the scale is measured once
+    scratch_.clear();
+    for (double c : pair_cost_)
+      if (c >= 0.0) scratch_.push_back(c);
+    if (scratch_.size() < 6) return false;
+    const std::size_t mid = scratch_.size() / 2;
+    std::nth_element(scratch_.begin(), scratch_.begin() + static_cast<std::ptrdiff_t>(mid), scratch_.end());
+    const double sigma = kMadToSigma * std::sqrt(scratch_[mid]);
+    if (!(sigma > 0.0)) return false;
+    const double bound = (kRefineScale * sigma) * (kRefineScale * sigma);
+    std::size_t tail = 0;
+    for (double c : pair_cost_) tail += c > bound;
+    // The tail first: noise alone stops here, before the spacing's searches.
+    if (!(static_cast<double>(tail) > kRefineTail * static_cast<double>(scratch_.size()))) return false;
+    const double tight = static_cast<double>(count_within(kTightSpacings * target_spacing()));
+    if (tight < kAcceptShare * static_cast<double>(totals_.gated)) return false;
+    loss_.kind = LossKind::tukey;
+    loss_.scale = kRefineScale * sigma;
+    return true;
   }
 
   [[noreturn]] void throw_too_few() const {
     if (totals_.kept >= 3)
       throw DegenerateInput("register: every correspondence has zero weight under the loss " +
-                            to_string(options_.loss) + ": its scale is too small for the residuals");
+                            to_string(loss_) + ": its scale is too small for the residuals");
     throw DegenerateInput("register: " + std::to_string(totals_.kept) +
                           " correspondences within max_correspondence_distance " +
                           format_number(std::sqrt(max_squared_distance_)) +
@@ -545,7 +719,7 @@ class LevelSolver {
   double objective() const {
     const std::size_t missing = expected_kept_ > totals_.kept ? expected_kept_ - totals_.kept : 0;
     if (!missing) return totals_.robust_cost;
-    const double at_gate = options_.loss.robust() ? options_.loss.rho(max_squared_distance_) : max_squared_distance_;
+    const double at_gate = loss_.robust() ? loss_.rho(max_squared_distance_) : max_squared_distance_;
     return totals_.robust_cost + static_cast<double>(missing) * at_gate;
   }
 
@@ -617,8 +791,8 @@ class LevelSolver {
   void accumulate(const Eigen::Matrix3d& rotation, const Eigen::Vector3d& translation, bool final_pass) {
     const std::size_t n = static_cast<std::size_t>(source_.cols());
     const Eigen::Matrix3d rotation_t = rotation.transpose();
-    const bool robust = options_.loss.robust();
-    const RobustLoss& loss = options_.loss;
+    const bool robust = loss_.robust();
+    const RobustLoss& loss = loss_;
     auto body = [&](std::size_t block_begin, std::size_t block_end, int) {
       for (std::size_t b = block_begin; b < block_end; ++b) {
         BlockSums& sums = sums_[b];
@@ -626,6 +800,7 @@ class LevelSolver {
         const std::size_t end = std::min(n, (b + 1) * kBlock);
         for (std::size_t i = b * kBlock; i < end; ++i) {
           const std::uint32_t j = match_[i];
+          pair_cost_[i] = -1.0;
           if (j == kNoMatch || !(squared_distance_[i] < keep_below_)) continue;
           const Eigen::Vector3d s = source_.col(static_cast<Eigen::Index>(i));
           const Eigen::Vector3d q = target_.col(static_cast<Eigen::Index>(j));
@@ -637,6 +812,7 @@ class LevelSolver {
             case RegistrationMethod::point_to_point: {
               const double r2 = (moved - q).squaredNorm();
               if (robust) w = loss.weight(r2);
+              pair_cost_[i] = r2;
               sums.weighted_cost += w * r2;
               sums.robust_cost += robust ? loss.rho(r2) : r2;
               sums.cross.noalias() += (w * (q - target_reference_)) * (s - source_reference_).transpose();
@@ -649,6 +825,7 @@ class LevelSolver {
               const Eigen::Vector3d normal = target_normals_.col(j);
               const double r = normal.dot(moved - q);
               if (robust) w = loss.weight(r * r);
+              pair_cost_[i] = r * r;
               const Eigen::Vector3d a = rotation_t * normal;
               Vector6d jacobian;
               jacobian << s.cross(a), a;
@@ -681,6 +858,7 @@ class LevelSolver {
               const Eigen::Vector3d r = rotation_t * (q - moved);
               const double r2 = r.dot(information * r);
               if (robust) w = loss.weight(r2);
+              pair_cost_[i] = r2;
               Eigen::Matrix<double, 3, 6> jacobian;
               jacobian << so3::hat(s), -Eigen::Matrix3d::Identity();
               const Eigen::Matrix<double, 3, 6> weighted = (w * information) * jacobian;
@@ -808,6 +986,13 @@ class LevelSolver {
   Eigen::Matrix3Xd source_;
   Eigen::Matrix3Xd target_;
   const RegistrationOptions& options_;
+  RobustLoss loss_;  ///< options.loss, or the refinement's (switch_to_refinement())
+  bool refine_armed_ = false, refined_ = false;
+  /// The pose and stride of the last evaluation (refine()).
+  Eigen::Matrix3d evaluated_rotation_ = Eigen::Matrix3d::Constant(kInfinity);
+  Eigen::Vector3d evaluated_translation_ = Eigen::Vector3d::Constant(kInfinity);
+  std::size_t evaluated_stride_ = 0;
+  mutable double spacing_ = -1.0;  ///< target_spacing(), once measured (-1: not yet)
   RegistrationMethod method_;
   double max_squared_distance_;
   WorkerPool& pool_;
@@ -817,6 +1002,7 @@ class LevelSolver {
   BlockSums totals_;
   std::vector<std::uint32_t> match_;
   std::vector<double> squared_distance_;
+  std::vector<double> pair_cost_;  ///< each kept pair's r^T M r at the last evaluation (-1: not kept)
   std::vector<double> scratch_;
   double keep_below_ = 0.0;
   std::size_t expected_kept_ = 0;
@@ -830,6 +1016,8 @@ class LevelSolver {
   /// the scale of its information matrices.
   std::vector<Eigen::Matrix3d> target_covariances_, source_covariances_;
   double kappa_ = 1.0;
+  /// The planarity model's raw neighbourhood covariances (refine_generalized()).
+  std::vector<Eigen::Matrix3d> raw_target_, raw_source_;
   /// Where each estimated target normal was fitted (the target points
   /// themselves when the normals were given).
   Eigen::Matrix3Xd target_centroids_;
@@ -838,6 +1026,11 @@ class LevelSolver {
 
 double bounding_box_diagonal(const Eigen::Matrix3Xd& points) {
   return (points.rowwise().maxCoeff() - points.rowwise().minCoeff()).norm();
+}
+
+bool refinement_applies(const RegistrationOptions& options) {
+  return (options.method == RegistrationMethod::point_to_plane || options.method == RegistrationMethod::global) &&
+         !options.loss.robust();
 }
 
 bool second_start_applies(const RegistrationOptions& options) {
@@ -859,15 +1052,26 @@ int second_start(LevelSolver& solver, RegistrationMethod method, const Eigen::Ma
   if (static_cast<double>(first_tight) >= kAcceptShare * static_cast<double>(solver.gated())) return 0;
 
   // The solver goes back to the method on every point however this ends.
+  // Its runs are least squares (the caller's loss) and never switch to the
+  // refinement; the first answer's state comes back unless it is replaced
+  // (then the refinement is tested afresh at the new answer).
   struct Restore {
     LevelSolver& solver;
     RegistrationMethod method;
+    bool armed;
+    std::pair<RobustLoss, bool> first;
+    const bool& replaced;
+    RobustLoss caller;
     ~Restore() {
       solver.set_method(method);
       solver.set_source_stride(1);
       solver.set_iteration_cap(0);
+      solver.arm_refinement(armed);
+      solver.set_refinement_state(replaced ? std::make_pair(caller, false) : first);
     }
-  } restore{solver, method};
+  } restore{solver, method, solver.refinement_armed(), solver.refinement_state(), replaced, solver.caller_loss()};
+  solver.arm_refinement(false);
+  solver.set_refinement_state({solver.caller_loss(), true});
   Eigen::Matrix3d r = start_rotation;
   Eigen::Vector3d t = start_translation;
   bool c = false;
@@ -925,6 +1129,7 @@ RegistrationResult icp(const PointCloud& source, const PointCloud& target, const
     if (!(max_distance > 0.0)) max_distance = kInfinity;
 
     LevelSolver solver(s, t, options, max_distance, pool);
+    solver.arm_refinement(level + 1 == levels && refinement_applies(options));
     const Eigen::Matrix3d start_rotation = rotation;
     const Eigen::Vector3d start_translation = translation;
     // The basin is decided at the first (coarsest) level; finer levels refine.
@@ -948,6 +1153,9 @@ RegistrationResult icp(const PointCloud& source, const PointCloud& target, const
       }
     }
     if (level + 1 == levels) {
+      result.iterations += solver.refine(rotation, translation);
+      if (options.method == RegistrationMethod::generalized)
+        result.iterations += solver.refine_generalized(rotation, translation);
       result.max_correspondence_distance = max_distance;
       solver.finish(rotation, translation, &result, &plane, &own);
     }
