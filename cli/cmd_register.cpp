@@ -325,6 +325,7 @@ std::string json_report(const Report& rep) {
   if (o.method == estimate::RegistrationMethod::generalized) oj.add("gicp_covariance", to_string(o.gicp_covariance));
   oj.add("translation", o.estimate_translation);
   j.add_raw("options", oj.str());
+  j.add("refinement", r.refinement);
   j.add_raw("warnings", json_strings(r.warnings));
   return j.str() + "\n";
 }
@@ -381,6 +382,7 @@ std::string text_report(const Report& rep) {
                        std::to_string(r.coarse_inliers) + " of " + std::to_string(r.feature_matches) +
                        " feature matches consistent (features at voxel " + format_number(r.coarse_voxel_size) + ")");
   }
+  if (!r.refinement.empty()) o += "  refinement: " + r.refinement + "\n";
   for (const std::string& w : r.warnings) o += "  warning: " + w + "\n";
   return o;
 }

@@ -209,6 +209,8 @@ void bind_register(py::module_& m) {
       }, "The global method's coarse alignment before ICP (rotation, quaternion, translation, feature_matches, "
          "inliers, voxel_size of the features); None for the local methods.")
       .def_property_readonly("method", [](const est::RegistrationResult& r) { return std::string(r.method); })
+      .def_readonly("refinement", &est::RegistrationResult::refinement,
+                    "The robust refinement after least squares, in words ('' when none).")
       .def_readonly("warnings", &est::RegistrationResult::warnings)
       .def("__repr__", [](const est::RegistrationResult& r) {
         return std::string("RegistrationResult(method=") + r.method + ", angle_deg=" +

@@ -479,6 +479,10 @@ TEST(Icp, PointToPlaneWithUniformOutliersLandsWhereTheCleanCloudsDo) {
   EXPECT_LT(angle_between(answer.rotation, oracle.rotation), 0.05 * kDegree);
   EXPECT_LT((answer.translation - oracle.translation).norm(), 0.002);
   EXPECT_TRUE(answer.converged);
+  // The result says which answer it is: the refinement's, on the outliers;
+  // least squares' on the clean clouds (no tail).
+  EXPECT_NE(answer.refinement.find("tukey biweight"), std::string::npos) << answer.refinement;
+  EXPECT_EQ(oracle.refinement, "");
 }
 
 TEST(Icp, PartialOverlapWithTrimming) {

@@ -530,6 +530,13 @@ class LevelSolver {
   /// looks right whose plane residuals have no tail, at most
   /// kGicpRawIterations more iterations with the neighbourhoods' measured
   /// covariances (the raw model). Returns the iterations run.
+  /// The refinement that ran, in words (RegistrationResult::refinement).
+  std::string refinement_description() const {
+    if (!refine_armed_ || loss_.kind != LossKind::tukey) return "";
+    return "tukey biweight at " + format_number(loss_.scale) + " (" + format_number(kRefineScale) +
+           " robust sigmas of the plane residuals): the residuals have a tail (outliers or partial overlap)";
+  }
+
   int refine_generalized(Eigen::Matrix3d& rotation, Eigen::Vector3d& translation) {
     if (raw_target_.empty() || loss_.robust()) return 0;
     evaluate_at(rotation, translation);
@@ -1154,8 +1161,13 @@ RegistrationResult icp(const PointCloud& source, const PointCloud& target, const
     }
     if (level + 1 == levels) {
       result.iterations += solver.refine(rotation, translation);
-      if (options.method == RegistrationMethod::generalized)
-        result.iterations += solver.refine_generalized(rotation, translation);
+      result.refinement = solver.refinement_description();
+      if (options.method == RegistrationMethod::generalized) {
+        const int raw = solver.refine_generalized(rotation, translation);
+        result.iterations += raw;
+        if (raw > 0)
+          result.refinement = std::to_string(raw) + " last iterations on the neighbourhoods' measured covariances";
+      }
       result.max_correspondence_distance = max_distance;
       solver.finish(rotation, translation, &result, &plane, &own);
     }

@@ -252,6 +252,12 @@ struct RegistrationResult {
   double coarse_voxel_size = 0.0;   ///< the voxel size of the features (automatic or the coarsest given)
 
   const char* method = "";
+  /// The robust refinement that ran after least squares, in words (empty
+  /// when none): "tukey biweight at SCALE (4.685 robust sigmas of the plane
+  /// residuals): outliers or partial overlap" (point-to-plane, global), or
+  /// "N iterations on the neighbourhoods' measured covariances" (generalized).
+  /// The answer is then that refinement's, not least squares'.
+  std::string refinement;
   /// What to be wary of, in words (e.g. "did not converge in 50 iterations",
   /// "fitness 0.12: little overlap"); empty when nothing.
   std::vector<std::string> warnings;
