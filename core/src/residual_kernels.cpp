@@ -262,12 +262,13 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void block4_stage_b(const Block4S
   }
 }
 
-/// The 4 quaternions from samples[i]: in place for a full block, else (the
-/// tail, `valid` < 4 of them) a copy padded with the identity in `padded`.
-inline const double* block_source(const Eigen::Quaterniond* samples, std::size_t i, std::size_t valid,
-                                  double padded[16]) {
-  if (valid == 4) return samples[i].coeffs().data();
-  for (std::size_t j = 0; j < 4; ++j) {
+/// The kLanes quaternions from samples[i]: in place for a full block, else
+/// (the tail, `valid` < kLanes of them) a copy padded with the identity in
+/// `padded` (4 kLanes doubles).
+template <std::size_t kLanes>
+inline const double* lane_source(const Eigen::Quaterniond* samples, std::size_t i, std::size_t valid, double* padded) {
+  if (valid == kLanes) return samples[i].coeffs().data();
+  for (std::size_t j = 0; j < kLanes; ++j) {
     for (int c = 0; c < 4; ++c) padded[4 * j + c] = j < valid ? samples[i + j].coeffs()[c] : (c == 3 ? 1.0 : 0.0);
   }
   return padded;
@@ -283,10 +284,10 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void residual_angles_avx2(const Eigen::Quaterniond& 
   __m256d theta, unused;
   double padded[16];
   Block4State current{}, next{};
-  if (n > 0) block4_stage_a(m, block_source(samples, 0, std::min<std::size_t>(4, n), padded), &current);
+  if (n > 0) block4_stage_a(m, lane_source<4>(samples, 0, std::min<std::size_t>(4, n), padded), &current);
   for (std::size_t i = 0; i < n; i += 4) {
     const std::size_t valid = std::min<std::size_t>(4, n - i);
-    if (i + 4 < n) block4_stage_a(m, block_source(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
+    if (i + 4 < n) block4_stage_a(m, lane_source<4>(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
     block4_stage_b<false>(current, &theta, &unused, &unused, &unused);
     current = next;
     if (valid == 4) {
@@ -316,10 +317,10 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void residual_rotvecs_avx2(const Eigen::Quaterniond&
   __m256d theta, ex, ey, ez, rows[4];
   double padded[16];
   Block4State current{}, next{};
-  if (n > 0) block4_stage_a(m, block_source(samples, 0, std::min<std::size_t>(4, n), padded), &current);
+  if (n > 0) block4_stage_a(m, lane_source<4>(samples, 0, std::min<std::size_t>(4, n), padded), &current);
   for (std::size_t i = 0; i < n; i += 4) {
     const std::size_t valid = std::min<std::size_t>(4, n - i);
-    if (i + 4 < n) block4_stage_a(m, block_source(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
+    if (i + 4 < n) block4_stage_a(m, lane_source<4>(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
     block4_stage_b<true>(current, &theta, &ex, &ey, &ez);
     current = next;
     rotvec_rows(ex, ey, ez, rows);
@@ -442,17 +443,6 @@ ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void block8_stage_b(const Block8Sta
   }
 }
 
-/// The 8 quaternions from samples[i]: in place for a full block, else a
-/// copy padded with the identity in `padded`.
-inline const double* block8_source(const Eigen::Quaterniond* samples, std::size_t i, std::size_t valid,
-                                   double padded[32]) {
-  if (valid == 8) return samples[i].coeffs().data();
-  for (std::size_t j = 0; j < 8; ++j) {
-    for (int c = 0; c < 4; ++c) padded[4 * j + c] = j < valid ? samples[i + j].coeffs()[c] : (c == 3 ? 1.0 : 0.0);
-  }
-  return padded;
-}
-
 ROTKIT_SIMD_TARGET_AVX512 void residual_angles_avx512(const Eigen::Quaterniond& m_conj,
                                                       const Eigen::Quaterniond* samples, std::size_t n,
                                                       double* angles) {
@@ -460,10 +450,10 @@ ROTKIT_SIMD_TARGET_AVX512 void residual_angles_avx512(const Eigen::Quaterniond& 
   __m512d theta, unused;
   double padded[32];
   Block8State current{}, next{};
-  if (n > 0) block8_stage_a(m, block8_source(samples, 0, std::min<std::size_t>(8, n), padded), &current);
+  if (n > 0) block8_stage_a(m, lane_source<8>(samples, 0, std::min<std::size_t>(8, n), padded), &current);
   for (std::size_t i = 0; i < n; i += 8) {
     const std::size_t valid = std::min<std::size_t>(8, n - i);
-    if (i + 8 < n) block8_stage_a(m, block8_source(samples, i + 8, std::min<std::size_t>(8, n - i - 8), padded), &next);
+    if (i + 8 < n) block8_stage_a(m, lane_source<8>(samples, i + 8, std::min<std::size_t>(8, n - i - 8), padded), &next);
     block8_stage_b<false>(current, &theta, &unused, &unused, &unused);
     current = next;
     if (valid == 8) {
@@ -488,10 +478,10 @@ ROTKIT_SIMD_TARGET_AVX512 void residual_rotvecs_avx512(const Eigen::Quaterniond&
   __m512d theta, ex, ey, ez;
   double padded[32];
   Block8State current{}, next{};
-  if (n > 0) block8_stage_a(m, block8_source(samples, 0, std::min<std::size_t>(8, n), padded), &current);
+  if (n > 0) block8_stage_a(m, lane_source<8>(samples, 0, std::min<std::size_t>(8, n), padded), &current);
   for (std::size_t i = 0; i < n; i += 8) {
     const std::size_t valid = std::min<std::size_t>(8, n - i);
-    if (i + 8 < n) block8_stage_a(m, block8_source(samples, i + 8, std::min<std::size_t>(8, n - i - 8), padded), &next);
+    if (i + 8 < n) block8_stage_a(m, lane_source<8>(samples, i + 8, std::min<std::size_t>(8, n - i - 8), padded), &next);
     block8_stage_b<true>(current, &theta, &ex, &ey, &ez);
     current = next;
     const __m512d o0 = _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(ex, ixy0, ey), 0x24, iz0, ez);
@@ -526,10 +516,10 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ResidualSums residual_sums_avx2(const Eigen::Quatern
   __m256d theta, ex, ey, ez;
   double padded[16];
   Block4State current{}, next{};
-  if (n > 0) block4_stage_a(m, block_source(samples, 0, std::min<std::size_t>(4, n), padded), &current);
+  if (n > 0) block4_stage_a(m, lane_source<4>(samples, 0, std::min<std::size_t>(4, n), padded), &current);
   for (std::size_t i = 0; i < n; i += 4) {
     const std::size_t valid = std::min<std::size_t>(4, n - i);
-    if (i + 4 < n) block4_stage_a(m, block_source(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
+    if (i + 4 < n) block4_stage_a(m, lane_source<4>(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
     block4_stage_b<true>(current, &theta, &ex, &ey, &ez);
     current = next;
     __m256d w;
