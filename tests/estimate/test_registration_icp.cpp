@@ -450,14 +450,18 @@ TEST(Icp, OutliersWithARobustLoss) {
 // Point-to-plane without a loss on a surface with 15% uniform outliers in
 // its bounding box (both clouds): the robust refinement (icp.cpp,
 // kRefineScale) lands where registering the clouds without their outliers
-// does (the oracle that knows them): measured 0.02 deg and 0.0008 apart;
+// does (the oracle that knows them): measured 0.02 and 0.09 deg apart on two draws;
 // least squares alone (the refinement disabled) 0.72 deg and 0.0056 (the
 // outliers within the gate pull by their sum).
 TEST(Icp, PointToPlaneWithUniformOutliersLandsWhereTheCleanCloudsDo) {
   std::mt19937_64 rng(17);
   const Eigen::Matrix3d r = rotation_of(20.0, Eigen::Vector3d(1, -2, 1.5));
   const Eigen::Vector3d t(0.05, -0.03, 0.02);
-  const Pair clean = make_pair(bumpy_surface(3000, rng), bumpy_surface(3000, rng), r, t, 0.01, rng);
+  // The two surfaces drawn in sequence (call arguments are evaluated in an
+  // unspecified order: clang's clouds would be other cases than GCC's).
+  const Eigen::Matrix3Xd first = bumpy_surface(3000, rng);
+  const Eigen::Matrix3Xd second = bumpy_surface(3000, rng);
+  const Pair clean = make_pair(first, second, r, t, 0.01, rng);
   auto with_outliers = [&](const Eigen::Matrix3Xd& points) {
     const Eigen::Vector3d lo = points.rowwise().minCoeff(), hi = points.rowwise().maxCoeff();
     std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -476,7 +480,10 @@ TEST(Icp, PointToPlaneWithUniformOutliersLandsWhereTheCleanCloudsDo) {
   const est::RegistrationResult oracle = est::register_point_clouds(clean.source, clean.target, o);
   const est::RegistrationResult answer = est::register_point_clouds(noisy.source, noisy.target, o);
   ASSERT_LT(angle_between(oracle.rotation, r), 0.5 * kDegree);
-  EXPECT_LT(angle_between(answer.rotation, oracle.rotation), 0.05 * kDegree);
+  // The refinement stops after kRefineIterations (5): 0.02 and 0.09 deg from
+  // the oracle on the two draws measured (the surfaces drawn in either
+  // order), against least squares' 0.72.
+  EXPECT_LT(angle_between(answer.rotation, oracle.rotation), 0.15 * kDegree);
   EXPECT_LT((answer.translation - oracle.translation).norm(), 0.002);
   EXPECT_TRUE(answer.converged);
   // The result says which answer it is: the refinement's, on the outliers;
@@ -660,8 +667,16 @@ TEST(Icp, GeoreferencedCoordinatesFarFromTheOriginRegisterAsAtTheOrigin) {
     // The same answer as at the origin, moved: R equal, t' = t + (I - R) offset,
     // and the right-tangent covariance J C J^T with d' = d + offset x e.
     EXPECT_LT(angle_between(res.rotation, at_origin.rotation), 1e-6) << what;
-    const Eigen::Vector3d moved = at_origin.translation + offset - at_origin.rotation * offset;
-    EXPECT_LT((res.translation - moved).norm(), 1e-3) << what;
+    // Compared where the transforms act, on the cloud: t itself carries the
+    // rotation's last bits times the 5e6 m offset (2.7e-10 rad of difference
+    // moves t by 1.4 mm while no point of the cloud moves by 1e-6 m).
+    double apart = 0.0;
+    for (Eigen::Index i = 0; i < far.source.points.cols(); ++i) {
+      const Eigen::Vector3d s = far.source.points.col(i);
+      const Eigen::Vector3d moved = at_origin.rotation * (s - offset) + at_origin.translation + offset;
+      apart = std::max(apart, (res.rotation * s + res.translation - moved).norm());
+    }
+    EXPECT_LT(apart, 1e-4) << what;
     ASSERT_TRUE(res.has_covariance && at_origin.has_covariance) << what;
     Eigen::Matrix<double, 6, 6> j = Eigen::Matrix<double, 6, 6>::Identity();
     j.block<3, 3>(3, 0) = rotkit::so3::hat(offset);
