@@ -172,7 +172,7 @@ void QuaternionMoments::add(SampleSpan samples, const Weights& weights) {
         if (w || inverse != 1.0) {
           for (; i < n; ++i) {
             const Eigen::Vector4d q = data[i].coeffs();
-            if (!(std::abs(q.squaredNorm() - 1.0) <= detail::kUnitToRounding)) break;  // NaN breaks too
+            if (!(std::abs(q.squaredNorm() - 1.0) <= kUnitNormToRounding)) break;  // NaN breaks too
             const double s = (w ? w[i] : 1.0) * inverse;
             run.noalias() += (s * q) * q.transpose();
             run_sum += s;
@@ -182,7 +182,7 @@ void QuaternionMoments::add(SampleSpan samples, const Weights& weights) {
           const std::size_t first = i;
           for (; i < n; ++i) {
             const Eigen::Vector4d q = data[i].coeffs();
-            if (!(std::abs(q.squaredNorm() - 1.0) <= detail::kUnitToRounding)) break;  // NaN breaks too
+            if (!(std::abs(q.squaredNorm() - 1.0) <= kUnitNormToRounding)) break;  // NaN breaks too
             run.noalias() += q * q.transpose();
           }
           run_sum = run_sq_sum = static_cast<double>(i - first);

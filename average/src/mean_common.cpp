@@ -157,7 +157,6 @@ Prepared prepare(SampleSpan samples, const Weights& weights, const char* method,
   const Eigen::Quaterniond* data = samples.data();
   const std::size_t count = samples.size();
   const double* scaled = out.unit_weights ? nullptr : out.scaled_weights.data();
-  const double unit_slack = 4 * std::numeric_limits<double>::epsilon();
   simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
     Eigen::Matrix4d sum = Eigen::Matrix4d::Zero();
     std::size_t i = 0;
@@ -166,7 +165,7 @@ Prepared prepare(SampleSpan samples, const Weights& weights, const char* method,
       Eigen::Matrix4d run = Eigen::Matrix4d::Zero();
       for (; i < count; ++i) {
         const Eigen::Vector4d q = data[i].coeffs();
-        if (!(std::abs(q.squaredNorm() - 1.0) <= unit_slack)) break;  // NaN breaks too
+        if (!(std::abs(q.squaredNorm() - 1.0) <= kUnitNormToRounding)) break;  // NaN breaks too
         if (scaled) {
           run.noalias() += (scaled[i] * q) * q.transpose();
         } else {
@@ -488,6 +487,43 @@ inline BinRange bin_range(std::size_t a, std::size_t b) {
   const std::uint64_t hi = static_cast<std::uint64_t>(b + kMedianFloorKey) << kMedianShift;
   return {lo, hi - lo};
 }
+// The first i in [start, n) whose values[i] lies in `range` (n if none).
+// A median's bins hold ~1% of the samples, so the scan is nearly all misses:
+// 8 values per test with AVX2 (the unsigned compare bits - lo < width as a
+// signed one of both sides with the sign bit flipped), where the scalar loop
+// with its branch per value cost ~0.7 ns per sample at 10^6 (perf: a third
+// of the statistics pass beyond the kernel); at memory speed it is ~0.2.
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+ROTKIT_SIMD_TARGET_AVX2_FMA std::size_t next_in_range_avx2(const double* values, std::size_t start, std::size_t n,
+                                                           BinRange range) {
+  const __m256i flip = _mm256_set1_epi64x(static_cast<long long>(std::uint64_t{1} << 63));
+  const __m256i lo = _mm256_set1_epi64x(static_cast<long long>(range.lo));
+  const __m256i width = _mm256_xor_si256(_mm256_set1_epi64x(static_cast<long long>(range.width)), flip);
+  std::size_t i = start;
+  for (; i + 8 <= n; i += 8) {
+    const __m256i a = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(values + i));
+    const __m256i b = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(values + i + 4));
+    const __m256i in_a = _mm256_cmpgt_epi64(width, _mm256_xor_si256(_mm256_sub_epi64(a, lo), flip));
+    const __m256i in_b = _mm256_cmpgt_epi64(width, _mm256_xor_si256(_mm256_sub_epi64(b, lo), flip));
+    const int mask = _mm256_movemask_pd(_mm256_castsi256_pd(in_a)) | (_mm256_movemask_pd(_mm256_castsi256_pd(in_b)) << 4);
+    if (mask != 0) return i + static_cast<std::size_t>(__builtin_ctz(static_cast<unsigned>(mask)));
+  }
+  for (; i < n; ++i) {
+    if (range.holds(values[i])) return i;
+  }
+  return n;
+}
+#endif
+std::size_t next_in_range(const double* values, std::size_t start, std::size_t n, BinRange range) {
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+  if (simd::use_avx2_fma()) return next_in_range_avx2(values, start, n, range);
+#endif
+  for (std::size_t i = start; i < n; ++i) {
+    if (range.holds(values[i])) return i;
+  }
+  return n;
+}
+
 // Below this many samples a copy and a selection (or sort) beat the histogram.
 constexpr std::size_t kMedianHistogramMin = 4096;
 
@@ -598,8 +634,8 @@ double residual_median(const Prepared& in, const double* values, const std::uint
         }
       } else {
         const BinRange range = bin_range(lower_bin, upper_bin);
-        for (std::size_t i = 0; i < n; ++i) {
-          if (range.holds(values[i]) && in.weight(i) != 0) selected.push_back(values[i]);
+        for (std::size_t i = next_in_range(values, 0, n, range); i < n; i = next_in_range(values, i + 1, n, range)) {
+          if (in.weight(i) != 0) selected.push_back(values[i]);
         }
       }
     } else {
@@ -638,8 +674,8 @@ double residual_median(const Prepared& in, const double* values, const std::uint
       }
     } else {
       const BinRange range = bin_range(b, std::min(next, kMedianBins - 1));
-      for (std::size_t i = 0; i < n; ++i) {
-        if (range.holds(values[i]) && in.weight(i) != 0) selected.emplace_back(values[i], in.weight(i));
+      for (std::size_t i = next_in_range(values, 0, n, range); i < n; i = next_in_range(values, i + 1, n, range)) {
+        if (in.weight(i) != 0) selected.emplace_back(values[i], in.weight(i));
       }
     }
   } else {
@@ -783,8 +819,9 @@ struct ScatterSums {
   double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0, sq = 0, max = 0;
   bool equal_weights = true;  // every positive w is 1
 };
-ROTKIT_SIMD_TARGET_AVX2_FMA void chunk_lanes_avx2(const double* rotvecs, double* theta, const double* w,
-                                                  std::size_t len4, std::uint32_t* counts, double* bin_weights,
+ROTKIT_SIMD_TARGET_AVX2_FMA void chunk_lanes_avx2(const double* ex_in, const double* ey_in, const double* ez_in,
+                                                  double* theta, const double* w, std::size_t len4,
+                                                  std::uint32_t* counts, double* bin_weights,
                                                   std::uint16_t* bin_of_sample, ScatterSums* out) {
   SymmetricLanes scatter = zero_symmetric_lanes();
   const __m256d pi = _mm256_set1_pd(kPiRad), zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
@@ -794,8 +831,8 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void chunk_lanes_avx2(const double* rotvecs, double*
   __m256d sq = zero, mx = zero, unequal = zero;
   alignas(32) std::uint64_t bin[4];
   for (std::size_t k = 0; k < len4; k += 4) {
-    __m256d ex, ey, ez;
-    rotvec_lanes(rotvecs + 3 * k, &ex, &ey, &ez);
+    // The rotation vectors as arrays (core's residual_rotvecs_soa): plain loads, no transpose.
+    const __m256d ex = _mm256_load_pd(ex_in + k), ey = _mm256_load_pd(ey_in + k), ez = _mm256_load_pd(ez_in + k);
     // theta in [0, pi] (core's kernel keeps theta <= fl(pi); kept as the rule).
     const __m256d r = _mm256_min_pd(_mm256_loadu_pd(theta + k), pi);
     _mm256_storeu_pd(theta + k, r);
@@ -925,8 +962,9 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   // needs it), so the loop carries only sums and a max.
   // `lanes`: samples [0, lanes) of the chunk are done by the 4-lane loop
   // (AVX2 + FMA: chunk_lanes_avx2); this loop takes the rest of the chunk.
-  auto accumulate = [&](auto unit_weights, std::size_t first, std::size_t len, const double* rotvecs,
-                        double* theta, std::size_t lanes) ROTKIT_SIMD_LAMBDA_INLINE {
+  auto accumulate = [&](auto unit_weights, std::size_t first, std::size_t len, const double* ex_in,
+                        const double* ey_in, const double* ez_in, double* theta,
+                        std::size_t lanes) ROTKIT_SIMD_LAMBDA_INLINE {
     // Local copies of the sums: the captured ones could alias theta[] (the
     // stores below), which would keep them in memory through the loop.
     double a_xx = 0, a_xy = 0, a_xz = 0, a_yy = 0, a_yz = 0, a_zz = 0, a_sq = 0, a_max = max_r;
@@ -949,7 +987,7 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
         a_equal = a_equal && w == 1.0;
       }
       {
-        const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
+        const double ex = ex_in[k], ey = ey_in[k], ez = ez_in[k];
         const double wx = w * ex, wy = w * ey, wz = w * ez;
         a_xx += wx * ex; a_xy += wx * ey; a_xz += wx * ez;
         a_yy += wy * ey; a_yz += wy * ez; a_zz += wz * ez;
@@ -970,25 +1008,28 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
     else for (std::size_t k = 0; k < len; ++k) positive += in.scaled_weights[first + k] != 0;
   };
   simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
+    // The chunk's rotation vectors as arrays (the kernel's lanes, no
+    // transposes either way), interleaved only for a consumer.
+    alignas(64) double ex[kResidualChunk], ey[kResidualChunk], ez[kResidualChunk];
     alignas(64) double rotvecs[3 * kResidualChunk];
     for (std::size_t first = 0; first < n; first += kResidualChunk) {
       const std::size_t len = std::min(kResidualChunk, n - first);
       // core's batched kernel: e_i and theta_i = |e_i| for the chunk.
       double* const theta = stored ? stored + first : chunk_theta;
-      rotkit::detail::residual_rotvecs(m_conj, samples.data() + first, len, rotvecs, theta);
+      rotkit::detail::residual_rotvecs_soa(m_conj, samples.data() + first, len, ex, ey, ez, theta);
       std::size_t lanes = 0;
 #if ROTKIT_SIMD_HAVE_AVX2_FMA
       if (simd::use_avx2_fma()) lanes = len - len % 4;
 #endif
       if (in.unit_weights) {
-        accumulate(std::true_type{}, first, len, rotvecs, theta, lanes);
+        accumulate(std::true_type{}, first, len, ex, ey, ez, theta, lanes);
       } else {
-        accumulate(std::false_type{}, first, len, rotvecs, theta, lanes);
+        accumulate(std::false_type{}, first, len, ex, ey, ez, theta, lanes);
       }
 #if ROTKIT_SIMD_HAVE_AVX2_FMA
       if (lanes > 0) {
         ScatterSums sums;
-        chunk_lanes_avx2(rotvecs, theta, in.unit_weights ? nullptr : in.scaled_weights.data() + first, lanes,
+        chunk_lanes_avx2(ex, ey, ez, theta, in.unit_weights ? nullptr : in.scaled_weights.data() + first, lanes,
                          histogram ? counts.data() : nullptr, bin_weights.empty() ? nullptr : bin_weights.data(),
                          bin_of_sample ? bin_of_sample + first : nullptr, &sums);
         s_xx += sums.xx; s_xy += sums.xy; s_xz += sums.xz; s_yy += sums.yy; s_yz += sums.yz; s_zz += sums.zz;
@@ -997,7 +1038,14 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
         equal_weights = equal_weights && sums.equal_weights;
       }
 #endif
-      if (consumer) consumer->consume(first, len, rotvecs, theta);
+      if (consumer) {
+        for (std::size_t k = 0; k < len; ++k) {
+          rotvecs[3 * k] = ex[k];
+          rotvecs[3 * k + 1] = ey[k];
+          rotvecs[3 * k + 2] = ez[k];
+        }
+        consumer->consume(first, len, rotvecs, theta);
+      }
       if (in.keep_residuals) out->residuals_rad.insert(out->residuals_rad.end(), theta, theta + len);
     }
   });
@@ -1017,9 +1065,20 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
     summary->m_conj = m_conj;
     summary->bins = std::move(bins);
     summary->small_residuals = std::move(small);
-    summary->farthest = max_r >= kHalfPi - kBallMarginRad
-                            ? farthest_sample(in, PassResiduals(in, *out, *summary), nullptr)
-                            : PassSummary::npos;
+    summary->farthest = PassSummary::npos;
+    if (max_r >= kHalfPi - kBallMarginRad) {
+      if (values) {
+        // farthest_sample's answer (the first sample of positive weight with
+        // the largest residual) from the pass's max: the first stored value
+        // equal to it, by the vector scan (max_r > 0, so equal bits are equal values).
+        const BinRange at_max{double_bits(max_r), 1};
+        std::size_t i = next_in_range(values, 0, n, at_max);
+        while (i < n && in.weight(i) == 0) i = next_in_range(values, i + 1, n, at_max);
+        summary->farthest = i < n ? i : PassSummary::npos;
+      } else {
+        summary->farthest = farthest_sample(in, PassResiduals(in, *out, *summary), nullptr);
+      }
+    }
   }
 }
 

@@ -347,6 +347,41 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void residual_rotvecs_avx2(const Eigen::Quaterniond&
   }
 }
 
+/// The rotation vectors as three arrays (structure of arrays): the lanes
+/// stored as they come out of stage B, without residual_rotvecs' 4x4
+/// transpose, for callers that read them back into lanes (the statistics pass).
+ROTKIT_SIMD_TARGET_AVX2_FMA void residual_rotvecs_soa_avx2(const Eigen::Quaterniond& m_conj,
+                                                           const Eigen::Quaterniond* samples, std::size_t n, double* ex_out,
+                                                           double* ey_out, double* ez_out, double* angles) {
+  const double* m = m_conj.coeffs().data();
+  __m256d theta, ex, ey, ez;
+  double padded[16];
+  Block4State current{}, next{};
+  if (n > 0) block4_stage_a(m, lane_source<4>(samples, 0, std::min<std::size_t>(4, n), padded), &current);
+  for (std::size_t i = 0; i < n; i += 4) {
+    const std::size_t valid = std::min<std::size_t>(4, n - i);
+    if (i + 4 < n) block4_stage_a(m, lane_source<4>(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
+    block4_stage_b<true>(current, &theta, &ex, &ey, &ez);
+    current = next;
+    if (valid == 4) {
+      _mm256_storeu_pd(ex_out + i, ex);
+      _mm256_storeu_pd(ey_out + i, ey);
+      _mm256_storeu_pd(ez_out + i, ez);
+      _mm256_storeu_pd(angles + i, theta);
+    } else {
+      alignas(32) double out[4][4];
+      _mm256_store_pd(out[0], ex);
+      _mm256_store_pd(out[1], ey);
+      _mm256_store_pd(out[2], ez);
+      _mm256_store_pd(out[3], theta);
+      std::copy(out[0], out[0] + valid, ex_out + i);
+      std::copy(out[1], out[1] + valid, ey_out + i);
+      std::copy(out[2], out[2] + valid, ez_out + i);
+      std::copy(out[3], out[3] + valid, angles + i);
+    }
+  }
+}
+
 // The AVX-512 refinement (simd::use_avx512()): block4's stages on 8 lanes,
 // the same operations in the same order (a mask blend or a masked multiply
 // where block4 blends or multiplies by 1), so each sample's theta and e are
@@ -508,6 +543,30 @@ ROTKIT_SIMD_TARGET_AVX512 void residual_rotvecs_avx512(const Eigen::Quaterniond&
   }
 }
 
+/// residual_rotvecs_soa_avx2 on 8 lanes.
+ROTKIT_SIMD_TARGET_AVX512 void residual_rotvecs_soa_avx512(const Eigen::Quaterniond& m_conj,
+                                                           const Eigen::Quaterniond* samples, std::size_t n,
+                                                           double* ex_out, double* ey_out, double* ez_out,
+                                                           double* angles) {
+  const double* m = m_conj.coeffs().data();
+  __m512d theta, ex, ey, ez;
+  double padded[32];
+  Block8State current{}, next{};
+  if (n > 0) block8_stage_a(m, lane_source<8>(samples, 0, std::min<std::size_t>(8, n), padded), &current);
+  for (std::size_t i = 0; i < n; i += 8) {
+    const std::size_t valid = std::min<std::size_t>(8, n - i);
+    if (i + 8 < n) block8_stage_a(m, lane_source<8>(samples, i + 8, std::min<std::size_t>(8, n - i - 8), padded), &next);
+    block8_stage_b<true>(current, &theta, &ex, &ey, &ez);
+    current = next;
+    // Masked stores: the tail writes its `valid` lanes only.
+    const __mmask8 lanes = static_cast<__mmask8>((1u << valid) - 1u);
+    _mm512_mask_storeu_pd(ex_out + i, lanes, ex);
+    _mm512_mask_storeu_pd(ey_out + i, lanes, ey);
+    _mm512_mask_storeu_pd(ez_out + i, lanes, ez);
+    _mm512_mask_storeu_pd(angles + i, lanes, theta);
+  }
+}
+
 ROTKIT_SIMD_TARGET_AVX2_FMA ResidualSums residual_sums_avx2(const Eigen::Quaterniond& m_conj,
                                                             const Eigen::Quaterniond* samples, std::size_t n,
                                                             const double* weights) {
@@ -576,6 +635,21 @@ void residual_rotvecs(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond
     double theta;
     residual_one(m_conj, samples[i], &theta, rotvecs + 3 * i);
     if (angles) angles[i] = theta;
+  }
+}
+
+void residual_rotvecs_soa(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond* samples, std::size_t n,
+                          double* ex, double* ey, double* ez, double* angles) {
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+  if (simd::use_avx512()) return residual_rotvecs_soa_avx512(m_conj, samples, n, ex, ey, ez, angles);
+  if (simd::use_avx2_fma()) return residual_rotvecs_soa_avx2(m_conj, samples, n, ex, ey, ez, angles);
+#endif
+  for (std::size_t i = 0; i < n; ++i) {
+    double e[3];
+    residual_one(m_conj, samples[i], angles + i, e);
+    ex[i] = e[0];
+    ey[i] = e[1];
+    ez[i] = e[2];
   }
 }
 

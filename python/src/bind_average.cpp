@@ -49,9 +49,9 @@ struct Readings {
   bool in_place = false;
 };
 
-// |q|^2 within this of 1: unit to rounding, read as it is (average's prepare
-// uses the same bound, so it makes no normalized copy of its own either).
-constexpr double kUnitToRounding = 4 * std::numeric_limits<double>::epsilon();
+// |q|^2 within rotkit::kUnitNormToRounding of 1: unit to rounding, read as
+// it is (average's prepare uses the same bound, so it makes no normalized copy
+// of its own either).
 
 Readings readings_of(const py::handle& q_in, QuatOrder order, double tolerance) {
   Batch q = as_batch(q_in, {4}, "quaternions");
@@ -60,7 +60,7 @@ Readings readings_of(const py::handle& q_in, QuatOrder order, double tolerance) 
   for (py::ssize_t i = 0; i < q.count; ++i) {
     const double* r = q.item(i);
     const double n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3];
-    if (std::abs(n2 - 1.0) <= kUnitToRounding) continue;  // NaN fails: checked below
+    if (std::abs(n2 - 1.0) <= kUnitNormToRounding) continue;  // NaN fails: checked below
     unit_quaternion_at(q, i, order, tolerance, "quaternions");  // throws naming the row, or accepts it
     all_unit = false;
   }
@@ -74,7 +74,7 @@ Readings readings_of(const py::handle& q_in, QuatOrder order, double tolerance) 
     for (py::ssize_t i = 0; i < q.count; ++i) {
       const double* r = q.item(i);
       const double norm = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
-      if (std::abs(norm * norm - 1.0) <= kUnitToRounding) {
+      if (std::abs(norm * norm - 1.0) <= kUnitNormToRounding) {
         if (!ours) std::copy(r, r + 4, dst + 4 * i);
       } else {
         // checked_unit_quaternion's q / |q| (stable for tiny and huge norms).
@@ -383,7 +383,7 @@ void def_accumulator(py::module_& m, const char* name, const char* doc) {
             const double n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2] + r[3] * r[3];
             const std::size_t k = static_cast<std::size_t>(first + i);
             const double weight = w.empty() ? 1.0 : w[k];
-            if (std::abs(n2 - 1.0) <= kUnitToRounding) {  // the usual row: no message built
+            if (std::abs(n2 - 1.0) <= kUnitNormToRounding) {  // the usual row: no message built
               updated.add(quat_from_buffer(r, o), weight);
             } else {
               const std::string row = single ? std::string("quaternions")

@@ -11,6 +11,7 @@
 #include <string>
 
 #include "average_test_util.h"
+#include "rotkit/core/detail/simd_dispatch.h"
 
 using namespace rotkit_test;
 namespace avg = rotkit::average;
@@ -408,6 +409,55 @@ TEST(Means, MedianResidualIsTheMedianOfTheResiduals) {
   const MeanResult r = avg::quaternion_eigen_mean(tight);
   EXPECT_DOUBLE_EQ(r.median_residual_rad, sorted_median(r, {}));
   EXPECT_LT(r.median_residual_rad, 1e-3);  // the L2 mean moves ~1e-4 rad toward the outlier
+}
+
+// Large sets on every dispatch path (the histogram's bins are selected by a
+// vector scan where AVX2 is available): the equal-weight median and the
+// weighted rule (the smallest residual whose cumulative weight reaches half)
+// against a full sort, with zero weights inside the median's bins, and the
+// farthest sample's ball on uniform input alike on every path.
+TEST(Means, MedianOfLargeSetsIsTheSortedMedianOnEveryPath) {
+  std::mt19937_64 rng(1301);
+  const Eigen::Quaterniond center = rotkit::uniform_rotation(rng);
+  const std::size_t n = 60001;
+  Samples clustered = noisy_samples(center, static_cast<int>(n), 8 * kRadiansPerDegree, rng);
+  Samples uniform(n);
+  for (auto& q : uniform) q = rotkit::uniform_rotation(rng);
+  Weights weights(n);
+  std::uniform_real_distribution<double> w_dist(0.25, 4.0);
+  for (auto& w : weights) w = w_dist(rng);
+  for (std::size_t i = 0; i < n; i += 97) weights[i] = 0.0;
+  std::vector<double> enclosing;
+  for (const rotkit::simd::Path path : rotkit::simd::available_paths()) {
+    rotkit::simd::ScopedPath scoped(path);
+    const std::string where = rotkit::simd::to_string(path);
+    for (const Samples* s : {&clustered, &uniform}) {
+      const MeanResult plain = avg::quaternion_eigen_mean(*s);
+      EXPECT_DOUBLE_EQ(plain.median_residual_rad, sorted_median(plain, {})) << where;
+      const MeanResult weighted = avg::chordal_mean(*s, weights);
+      std::vector<std::pair<double, double>> pairs;
+      double total = 0;
+      for (std::size_t i = 0; i < n; ++i) {
+        if (weights[i] == 0) continue;
+        pairs.emplace_back(weighted.residuals_rad[i], weights[i]);
+        total += weights[i];
+      }
+      std::sort(pairs.begin(), pairs.end());
+      double cumulative = 0, expected = pairs.back().first;
+      for (const auto& [theta, w] : pairs) {
+        cumulative += w;
+        if (cumulative >= 0.5 * total) {
+          expected = theta;
+          break;
+        }
+      }
+      EXPECT_EQ(weighted.median_residual_rad, expected) << where;
+    }
+    const MeanResult spread = avg::quaternion_eigen_mean(uniform);
+    EXPECT_FALSE(spread.uniqueness.within_uniqueness_ball) << where;
+    enclosing.push_back(spread.uniqueness.enclosing_radius_rad);
+  }
+  for (double r : enclosing) EXPECT_NEAR(r, enclosing.front(), 1e-9);
 }
 
 // The reported standard error matches the actual scatter of the estimator

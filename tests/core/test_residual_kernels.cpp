@@ -367,6 +367,43 @@ TEST(ResidualKernels, EveryLengthAndTailGivesThePerSampleResult) {
   }
 }
 
+/// The array layout gives residual_rotvecs' values bitwise, on every path
+/// (AVX-512 on and off) and every length, and writes nothing past n.
+TEST(ResidualKernels, ArrayLayoutGivesTheInterleavedValuesBitwise) {
+  std::mt19937_64 rng(33);
+  std::uniform_real_distribution<double> uniform(0.0, kPi);
+  const Eigen::Quaterniond m_conj = axis_angle(1.1, random_axis(rng)).conjugate();
+  Quats all = regime_samples();
+  while (all.size() < 300) {
+    const double angle = uniform(rng);
+    all.push_back(axis_angle(angle, random_axis(rng)));
+  }
+  constexpr double kSentinel = -4321.0;
+  for (const simd::Path path : paths()) {
+    for (int wide = 0; wide < (path == simd::Path::avx2_fma && simd::avx512_available() ? 2 : 1); ++wide) {
+      simd::ScopedPath scoped(path);
+      simd::ScopedAvx512 avx512(wide == 1);
+      for (std::size_t n : {0, 1, 3, 4, 5, 7, 8, 9, 15, 16, 17, 300}) {
+        std::vector<double> rotvecs(3 * n), angles(n);
+        residual_rotvecs(m_conj, all.data(), n, rotvecs.data(), angles.data());
+        std::vector<double> soa[4];
+        for (auto& v : soa) v.assign(n + 8, kSentinel);
+        detail::residual_rotvecs_soa(m_conj, all.data(), n, soa[0].data(), soa[1].data(), soa[2].data(), soa[3].data());
+        for (std::size_t i = 0; i < n; ++i) {
+          for (int c = 0; c < 3; ++c) {
+            ASSERT_EQ(soa[c][i], rotvecs[3 * i + c]) << simd::to_string(path) << wide << " n = " << n << " i = " << i;
+            ASSERT_EQ(std::signbit(soa[c][i]), std::signbit(rotvecs[3 * i + c]));
+          }
+          ASSERT_EQ(soa[3][i], angles[i]) << simd::to_string(path) << wide << " n = " << n << " i = " << i;
+        }
+        for (const auto& v : soa) {
+          for (std::size_t k = n; k < n + 8; ++k) ASSERT_EQ(v[k], kSentinel) << "n = " << n;
+        }
+      }
+    }
+  }
+}
+
 /// A NaN lane gives NaN in its own lane only; the zero quaternion gives NaN.
 TEST(ResidualKernels, NanAndZeroSamplesGiveNanInTheirLaneOnly) {
   const double nan = std::numeric_limits<double>::quiet_NaN();

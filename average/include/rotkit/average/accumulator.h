@@ -100,11 +100,6 @@ class WeightUnit {
   double fast_limit_ = 0;  ///< see fast_limit()
 };
 
-/// |q|^2 within this of 1 counts as unit norm to rounding: a unit quaternion's
-/// components, rounded to doubles, give |q|^2 = 1 to a few ulp, and the
-/// sample is summed as it is (as the batch means do), no division by |q|^2.
-inline constexpr double kUnitToRounding = 4 * std::numeric_limits<double>::epsilon();
-
 /// Squared-norm bounds of a unit quaternion: (1 - tol)^2 <= |q|^2 <= (1 + tol)^2.
 struct UnitNormBounds {
   explicit UnitNormBounds(double tolerance);
@@ -148,7 +143,7 @@ class QuaternionMoments {
     // names whatever this test lets through.
     const double x = sample.x(), y = sample.y(), z = sample.z(), w = sample.w();
     const double norm_sq = x * x + y * y + z * z + w * w;
-    if (weight > 0 && weight < unit_.fast_limit() && std::abs(norm_sq - 1.0) <= detail::kUnitToRounding) {
+    if (weight > 0 && weight < unit_.fast_limit() && std::abs(norm_sq - 1.0) <= kUnitNormToRounding) {
       ++count_;
       accumulate(x, y, z, w, unit_.scaled(weight));
       return;

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <cmath>
+#include <limits>
 #include <string>
 #include <string_view>
 #include <type_traits>
@@ -79,6 +80,14 @@ Quaternion<T> canonical(const Quaternion<T>& q) {
 /// noise from text files with 6+ significant digits passes and is projected;
 /// anything farther from unit norm is not taken as a rotation.
 inline constexpr double kUnitNormTolerance = 1e-6;
+
+/// |q|^2 within this of 1 counts as unit norm to rounding: a unit
+/// quaternion's components, rounded to doubles, give |q|^2 = 1 to a few ulp,
+/// so such a sample is used as it is (no division by |q|^2, no normalized
+/// copy). One bound for every reader of samples (the accumulators, the batch
+/// means' preparation, the Python bindings), so they agree on which samples
+/// are already unit.
+inline constexpr double kUnitNormToRounding = 4 * std::numeric_limits<double>::epsilon();
 
 /// Largest accepted tolerance of every "is this a unit quaternion / rotation
 /// matrix" test (checked_unit_quaternion, is_rotation, checked_rotation, the

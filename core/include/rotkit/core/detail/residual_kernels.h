@@ -68,6 +68,13 @@ void residual_angles(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond*
 void residual_rotvecs(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond* samples, std::size_t n,
                       double* rotvecs, double* angles);
 
+/// residual_rotvecs' results as arrays: e_i = (ex[i], ey[i], ez[i]) and
+/// angles[i] = theta_i (no pointer null), bitwise the same values; the
+/// layout the vector paths compute them in, so nothing is transposed on the
+/// way out or (for a caller summing them in lanes) back in.
+void residual_rotvecs_soa(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond* samples, std::size_t n,
+                          double* ex, double* ey, double* ez, double* angles);
+
 /// Weighted sums of the residuals in one pass, nothing stored per sample.
 struct ResidualSums {
   Eigen::Vector3d rotvec_sum = Eigen::Vector3d::Zero();  ///< sum_i w_i e_i
