@@ -816,19 +816,22 @@ namespace {
 // w null: all 1. The sums are added lane by lane in the order of the scalar
 // loop's chunks, so results do not depend on the histogram being kept.
 struct ScatterSums {
-  double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0, sq = 0, max = 0;
+  double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0, max = 0;
   bool equal_weights = true;  // every positive w is 1
 };
-ROTKIT_SIMD_TARGET_AVX2_FMA void chunk_lanes_avx2(const double* ex_in, const double* ey_in, const double* ez_in,
-                                                  double* theta, const double* w, std::size_t len4,
-                                                  std::uint32_t* counts, double* bin_weights,
-                                                  std::uint16_t* bin_of_sample, ScatterSums* out) {
+// Compiled apart for weights or none and with the histogram or without, so
+// each loop holds only its own accumulators in the 16 AVX2 registers (one
+// loop with runtime tests spilled three of them and ran at the latency of a
+// store and reload per block); sum w |e|^2 is the trace of sum w e e^T, not
+// a sum of its own.
+template <bool kWeighted, bool kHistogram>
+ROTKIT_SIMD_TARGET_AVX2_FMA void chunk_lanes_avx2_impl(const double* ex_in, const double* ey_in, const double* ez_in,
+                                                       double* theta, const double* w, std::size_t len4,
+                                                       std::uint32_t* counts, double* bin_weights,
+                                                       std::uint16_t* bin_of_sample, ScatterSums* out) {
   SymmetricLanes scatter = zero_symmetric_lanes();
-  const __m256d pi = _mm256_set1_pd(kPiRad), zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
-  const __m256d floor = _mm256_set1_pd(kMedianFloor);
-  // bin = (bits >> shift) - floor_key + 1 for theta >= kMedianFloor.
-  const __m256i bin_offset = _mm256_set1_epi64x(static_cast<long long>(kMedianFloorKey) - 1);
-  __m256d sq = zero, mx = zero, unequal = zero;
+  const __m256d pi = _mm256_set1_pd(kPiRad), zero = _mm256_setzero_pd();
+  __m256d mx = zero, unequal = zero;
   alignas(32) std::uint64_t bin[4];
   for (std::size_t k = 0; k < len4; k += 4) {
     // The rotation vectors as arrays (core's residual_rotvecs_soa): plain loads, no transpose.
@@ -836,24 +839,23 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void chunk_lanes_avx2(const double* ex_in, const dou
     // theta in [0, pi] (core's kernel keeps theta <= fl(pi); kept as the rule).
     const __m256d r = _mm256_min_pd(_mm256_loadu_pd(theta + k), pi);
     _mm256_storeu_pd(theta + k, r);
-    __m256d wx = ex, wy = ey, wz = ez, rm = r, wk = one;
-    if (w) {
-      wk = _mm256_loadu_pd(w + k);
-      wx = _mm256_mul_pd(wk, ex);
-      wy = _mm256_mul_pd(wk, ey);
-      wz = _mm256_mul_pd(wk, ez);
+    if (kWeighted) {
+      const __m256d wk = _mm256_loadu_pd(w + k);
+      add_outer(&scatter, _mm256_mul_pd(wk, ex), _mm256_mul_pd(wk, ey), _mm256_mul_pd(wk, ez), ex, ey, ez);
       const __m256d positive = _mm256_cmp_pd(wk, zero, _CMP_GT_OQ);
-      rm = _mm256_and_pd(r, positive);
-      unequal = _mm256_or_pd(unequal, _mm256_and_pd(positive, _mm256_cmp_pd(wk, one, _CMP_NEQ_UQ)));
+      mx = _mm256_max_pd(mx, _mm256_and_pd(r, positive));
+      unequal = _mm256_or_pd(unequal, _mm256_and_pd(positive, _mm256_cmp_pd(wk, _mm256_set1_pd(1.0), _CMP_NEQ_UQ)));
+    } else {
+      add_outer(&scatter, ex, ey, ez, ex, ey, ez);
+      mx = _mm256_max_pd(mx, r);
     }
-    add_outer(&scatter, wx, wy, wz, ex, ey, ez);
-    sq = _mm256_add_pd(sq, _mm256_fmadd_pd(wx, ex, _mm256_fmadd_pd(wy, ey, _mm256_mul_pd(wz, ez))));
-    mx = _mm256_max_pd(mx, rm);
-    if (counts) {
-      const __m256i key = _mm256_sub_epi64(_mm256_srli_epi64(_mm256_castpd_si256(r), kMedianShift), bin_offset);
-      const __m256i in_range = _mm256_castpd_si256(_mm256_cmp_pd(r, floor, _CMP_GE_OQ));
+    if (kHistogram) {
+      // bin = (bits >> shift) - floor_key + 1 for theta >= kMedianFloor, else 0.
+      const __m256i key = _mm256_sub_epi64(_mm256_srli_epi64(_mm256_castpd_si256(r), kMedianShift),
+                                           _mm256_set1_epi64x(static_cast<long long>(kMedianFloorKey) - 1));
+      const __m256i in_range = _mm256_castpd_si256(_mm256_cmp_pd(r, _mm256_set1_pd(kMedianFloor), _CMP_GE_OQ));
       _mm256_store_si256(reinterpret_cast<__m256i*>(bin), _mm256_and_si256(key, in_range));
-      if (!w) {
+      if (!kWeighted) {
         ++counts[bin[0]];
         ++counts[bin[1]];
         ++counts[bin[2]];
@@ -873,11 +875,20 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void chunk_lanes_avx2(const double* ex_in, const dou
     }
   }
   store_lane_sums(scatter, out);
-  out->sq = lane_sum(sq);
   alignas(32) double m[4];
   _mm256_store_pd(m, mx);
   out->max = std::max(std::max(m[0], m[1]), std::max(m[2], m[3]));
   out->equal_weights = _mm256_movemask_pd(unequal) == 0;
+}
+void chunk_lanes_avx2(const double* ex_in, const double* ey_in, const double* ez_in, double* theta, const double* w,
+                      std::size_t len4, std::uint32_t* counts, double* bin_weights, std::uint16_t* bin_of_sample,
+                      ScatterSums* out) {
+  if (w) {
+    if (counts) return chunk_lanes_avx2_impl<true, true>(ex_in, ey_in, ez_in, theta, w, len4, counts, bin_weights, bin_of_sample, out);
+    return chunk_lanes_avx2_impl<true, false>(ex_in, ey_in, ez_in, theta, w, len4, counts, bin_weights, bin_of_sample, out);
+  }
+  if (counts) return chunk_lanes_avx2_impl<false, true>(ex_in, ey_in, ez_in, theta, w, len4, counts, bin_weights, bin_of_sample, out);
+  chunk_lanes_avx2_impl<false, false>(ex_in, ey_in, ez_in, theta, w, len4, counts, bin_weights, bin_of_sample, out);
 }
 
 // RobustFinishSums' inlier sums over samples [0, len4) of a chunk, 4 at a
@@ -947,7 +958,8 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   std::vector<std::uint32_t> counts(histogram ? kMedianBins : 0, 0);
   std::vector<double> bin_weights(histogram && !in.unit_weights ? kMedianBins : 0, 0.0);
   // Every sum of the pass, in the chunk loop below.
-  double s_xx = 0, s_xy = 0, s_xz = 0, s_yy = 0, s_yz = 0, s_zz = 0, sum_sq = 0, max_r = 0;
+  // (sum w |e|^2 is the trace of sum w e e^T: no sum of its own.)
+  double s_xx = 0, s_xy = 0, s_xz = 0, s_yy = 0, s_yz = 0, s_zz = 0, max_r = 0;
   std::size_t positive = 0;
   bool equal_weights = true;  // every positive scaled weight is 1 (the largest)
   const SampleSpan samples = in.samples();
@@ -967,7 +979,7 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
                         std::size_t lanes) ROTKIT_SIMD_LAMBDA_INLINE {
     // Local copies of the sums: the captured ones could alias theta[] (the
     // stores below), which would keep them in memory through the loop.
-    double a_xx = 0, a_xy = 0, a_xz = 0, a_yy = 0, a_yz = 0, a_zz = 0, a_sq = 0, a_max = max_r;
+    double a_xx = 0, a_xy = 0, a_xz = 0, a_yy = 0, a_yz = 0, a_zz = 0, a_max = max_r;
     bool a_equal = equal_weights;
     std::uint32_t* const bin_count = histogram ? counts.data() : nullptr;
     double* const bin_weight = bin_weights.empty() ? nullptr : bin_weights.data();
@@ -991,7 +1003,6 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
         const double wx = w * ex, wy = w * ey, wz = w * ez;
         a_xx += wx * ex; a_xy += wx * ey; a_xz += wx * ez;
         a_yy += wy * ey; a_yz += wy * ez; a_zz += wz * ez;
-        a_sq += w * (ex * ex + ey * ey + ez * ez);
         a_max = std::max(a_max, r);
       }
       if (bin_count) {
@@ -1001,7 +1012,7 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
         if (bin_of_sample) bin_of_sample[i] = static_cast<std::uint16_t>(b);
       }
     }
-    s_xx += a_xx; s_xy += a_xy; s_xz += a_xz; s_yy += a_yy; s_yz += a_yz; s_zz += a_zz; sum_sq += a_sq;
+    s_xx += a_xx; s_xy += a_xy; s_xz += a_xz; s_yy += a_yy; s_yz += a_yz; s_zz += a_zz;
     max_r = a_max;
     equal_weights = a_equal;
     if (decltype(unit_weights)::value) positive += len;
@@ -1033,7 +1044,6 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
                          histogram ? counts.data() : nullptr, bin_weights.empty() ? nullptr : bin_weights.data(),
                          bin_of_sample ? bin_of_sample + first : nullptr, &sums);
         s_xx += sums.xx; s_xy += sums.xy; s_xz += sums.xz; s_yy += sums.yy; s_yz += sums.yz; s_zz += sums.zz;
-        sum_sq += sums.sq;
         max_r = std::max(max_r, sums.max);
         equal_weights = equal_weights && sums.equal_weights;
       }
@@ -1053,7 +1063,7 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   Eigen::Matrix3d scatter;
   scatter << s_xx, s_xy, s_xz, s_xy, s_yy, s_yz, s_xz, s_yz, s_zz;
   out->scatter_covariance = scatter / in.weight_sum;
-  out->rms_residual_rad = std::sqrt(sum_sq / in.weight_sum);
+  out->rms_residual_rad = std::sqrt((s_xx + s_yy + s_zz) / in.weight_sum);
   out->max_residual_rad = max_r;
   out->median_residual_rad = residual_median(in, values, bin_of_sample, m_conj, equal_weights,
                                              positive, counts, bin_weights);
