@@ -274,31 +274,49 @@ inline const double* lane_source(const Eigen::Quaterniond* samples, std::size_t 
   return padded;
 }
 
-// (The loops below are written out, not passed as lambdas: GCC compiles a
-// lambda's body for the default target, where AVX2 intrinsics do not inline.)
+/// `valid` lanes of v to dst (all 4 in one store for a full block).
+ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void store_lanes4(double* dst, __m256d v, std::size_t valid) {
+  if (valid == 4) {
+    _mm256_storeu_pd(dst, v);
+  } else {
+    alignas(32) double out[4];
+    _mm256_store_pd(out, v);
+    std::copy(out, out + valid, dst);
+  }
+}
 
-ROTKIT_SIMD_TARGET_AVX2_FMA void residual_angles_avx2(const Eigen::Quaterniond& m_conj,
-                                                      const Eigen::Quaterniond* samples, std::size_t n,
-                                                      double* angles) {
+// The pipelined loop, written once: stage A of block i + 1 beside stage B
+// of block i over [0, n), each block's lanes handed to a sink (theta and,
+// with kWantRotvec, e; `valid` of the 4 lanes are samples i, i + 1, ...).
+// Sinks are structs whose operator() carries the target attribute: a
+// lambda's body would be compiled for the default target, where the AVX2
+// intrinsics do not inline.
+template <bool kWantRotvec, class Sink>
+ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void for_each_block4(const Eigen::Quaterniond& m_conj,
+                                                                    const Eigen::Quaterniond* samples, std::size_t n,
+                                                                    Sink& sink) {
   const double* m = m_conj.coeffs().data();
-  __m256d theta, unused;
+  __m256d theta, ex = _mm256_setzero_pd(), ey = ex, ez = ex;
   double padded[16];
   Block4State current{}, next{};
   if (n > 0) block4_stage_a(m, lane_source<4>(samples, 0, std::min<std::size_t>(4, n), padded), &current);
   for (std::size_t i = 0; i < n; i += 4) {
     const std::size_t valid = std::min<std::size_t>(4, n - i);
     if (i + 4 < n) block4_stage_a(m, lane_source<4>(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
-    block4_stage_b<false>(current, &theta, &unused, &unused, &unused);
+    block4_stage_b<kWantRotvec>(current, &theta, &ex, &ey, &ez);
     current = next;
-    if (valid == 4) {
-      _mm256_storeu_pd(angles + i, theta);
-    } else {
-      alignas(32) double out[4];
-      _mm256_store_pd(out, theta);
-      std::copy(out, out + valid, angles + i);
-    }
+    sink(i, valid, theta, ex, ey, ez);
   }
 }
+
+/// theta to angles[i].
+struct AnglesSink4 {
+  double* angles;
+  ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void operator()(std::size_t i, std::size_t valid, __m256d theta,
+                                                                 __m256d, __m256d, __m256d) {
+    store_lanes4(angles + i, theta, valid);
+  }
+};
 
 /// (ex, ey, ez) lanes to 4 rows (e_j, junk) of a 4x4 transpose.
 ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void rotvec_rows(__m256d ex, __m256d ey, __m256d ez, __m256d rows[4]) {
@@ -310,76 +328,110 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void rotvec_rows(__m256d ex, __m2
   rows[3] = _mm256_permute2f128_pd(t1, t3, 0x31);
 }
 
-ROTKIT_SIMD_TARGET_AVX2_FMA void residual_rotvecs_avx2(const Eigen::Quaterniond& m_conj,
-                                                       const Eigen::Quaterniond* samples, std::size_t n,
-                                                       double* rotvecs, double* angles) {
-  const double* m = m_conj.coeffs().data();
-  __m256d theta, ex, ey, ez, rows[4];
-  double padded[16];
-  Block4State current{}, next{};
-  if (n > 0) block4_stage_a(m, lane_source<4>(samples, 0, std::min<std::size_t>(4, n), padded), &current);
-  for (std::size_t i = 0; i < n; i += 4) {
-    const std::size_t valid = std::min<std::size_t>(4, n - i);
-    if (i + 4 < n) block4_stage_a(m, lane_source<4>(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
-    block4_stage_b<true>(current, &theta, &ex, &ey, &ez);
-    current = next;
+/// e interleaved to rotvecs[3 i ..] and, when not null, theta to angles[i].
+struct RotvecsSink4 {
+  double* rotvecs;
+  double* angles;
+  ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void operator()(std::size_t i, std::size_t valid, __m256d theta,
+                                                                 __m256d ex, __m256d ey, __m256d ez) {
+    __m256d rows[4];
     rotvec_rows(ex, ey, ez, rows);
+    double* out = rotvecs + 3 * i;
     if (valid == 4) {
       // Overlapping stores in order: each row's 4th lane is overwritten by
       // the next row's first; the last row stores 3 lanes only.
-      double* out = rotvecs + 3 * i;
       _mm256_storeu_pd(out, rows[0]);
       _mm256_storeu_pd(out + 3, rows[1]);
       _mm256_storeu_pd(out + 6, rows[2]);
       _mm_storeu_pd(out + 9, _mm256_castpd256_pd128(rows[3]));
       _mm_store_sd(out + 11, _mm256_extractf128_pd(rows[3], 1));
-      if (angles) _mm256_storeu_pd(angles + i, theta);
     } else {
-      alignas(32) double out[4][4];
-      for (int j = 0; j < 4; ++j) _mm256_store_pd(out[j], rows[j]);
-      for (std::size_t j = 0; j < valid; ++j) std::copy(out[j], out[j] + 3, rotvecs + 3 * (i + j));
-      if (angles) {
-        alignas(32) double t[4];
-        _mm256_store_pd(t, theta);
-        std::copy(t, t + valid, angles + i);
-      }
+      alignas(32) double tail[4][4];
+      for (int j = 0; j < 4; ++j) _mm256_store_pd(tail[j], rows[j]);
+      for (std::size_t j = 0; j < valid; ++j) std::copy(tail[j], tail[j] + 3, out + 3 * j);
     }
+    if (angles) store_lanes4(angles + i, theta, valid);
   }
+};
+
+/// The rotation vectors as three arrays (structure of arrays): the lanes as
+/// they come out of stage B, without RotvecsSink4's transpose, for callers
+/// that read them back into lanes (the statistics pass).
+struct SoaSink4 {
+  double *ex_out, *ey_out, *ez_out, *angles;
+  ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void operator()(std::size_t i, std::size_t valid, __m256d theta,
+                                                                 __m256d ex, __m256d ey, __m256d ez) {
+    store_lanes4(ex_out + i, ex, valid);
+    store_lanes4(ey_out + i, ey, valid);
+    store_lanes4(ez_out + i, ez, valid);
+    store_lanes4(angles + i, theta, valid);
+  }
+};
+
+/// residual_sums' lanes: sum w e, sum w theta^2, max theta over w > 0.
+struct SumsSink4 {
+  const double* weights;
+  __m256d sx, sy, sz, sq, mx;
+  ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void operator()(std::size_t i, std::size_t valid, __m256d theta,
+                                                                 __m256d ex, __m256d ey, __m256d ez) {
+    __m256d w;
+    if (valid == 4) {
+      w = weights ? _mm256_loadu_pd(weights + i) : _mm256_set1_pd(1.0);
+    } else {
+      // The padding's lanes get weight 0: they add 0 and leave the max alone.
+      alignas(32) double tail[4] = {0, 0, 0, 0};
+      for (std::size_t j = 0; j < valid; ++j) tail[j] = weights ? weights[i + j] : 1.0;
+      w = _mm256_load_pd(tail);
+    }
+    sx = _mm256_fmadd_pd(w, ex, sx);
+    sy = _mm256_fmadd_pd(w, ey, sy);
+    sz = _mm256_fmadd_pd(w, ez, sz);
+    sq = _mm256_fmadd_pd(_mm256_mul_pd(w, theta), theta, sq);
+    const __m256d positive = _mm256_cmp_pd(w, _mm256_setzero_pd(), _CMP_GT_OQ);
+    mx = _mm256_max_pd(mx, _mm256_and_pd(positive, theta));
+  }
+};
+
+ROTKIT_SIMD_TARGET_AVX2_FMA void residual_angles_avx2(const Eigen::Quaterniond& m_conj,
+                                                      const Eigen::Quaterniond* samples, std::size_t n,
+                                                      double* angles) {
+  AnglesSink4 sink{angles};
+  for_each_block4<false>(m_conj, samples, n, sink);
 }
 
-/// The rotation vectors as three arrays (structure of arrays): the lanes
-/// stored as they come out of stage B, without residual_rotvecs' 4x4
-/// transpose, for callers that read them back into lanes (the statistics pass).
+ROTKIT_SIMD_TARGET_AVX2_FMA void residual_rotvecs_avx2(const Eigen::Quaterniond& m_conj,
+                                                       const Eigen::Quaterniond* samples, std::size_t n,
+                                                       double* rotvecs, double* angles) {
+  RotvecsSink4 sink{rotvecs, angles};
+  for_each_block4<true>(m_conj, samples, n, sink);
+}
+
 ROTKIT_SIMD_TARGET_AVX2_FMA void residual_rotvecs_soa_avx2(const Eigen::Quaterniond& m_conj,
-                                                           const Eigen::Quaterniond* samples, std::size_t n, double* ex_out,
-                                                           double* ey_out, double* ez_out, double* angles) {
-  const double* m = m_conj.coeffs().data();
-  __m256d theta, ex, ey, ez;
-  double padded[16];
-  Block4State current{}, next{};
-  if (n > 0) block4_stage_a(m, lane_source<4>(samples, 0, std::min<std::size_t>(4, n), padded), &current);
-  for (std::size_t i = 0; i < n; i += 4) {
-    const std::size_t valid = std::min<std::size_t>(4, n - i);
-    if (i + 4 < n) block4_stage_a(m, lane_source<4>(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
-    block4_stage_b<true>(current, &theta, &ex, &ey, &ez);
-    current = next;
-    if (valid == 4) {
-      _mm256_storeu_pd(ex_out + i, ex);
-      _mm256_storeu_pd(ey_out + i, ey);
-      _mm256_storeu_pd(ez_out + i, ez);
-      _mm256_storeu_pd(angles + i, theta);
-    } else {
-      alignas(32) double out[4][4];
-      _mm256_store_pd(out[0], ex);
-      _mm256_store_pd(out[1], ey);
-      _mm256_store_pd(out[2], ez);
-      _mm256_store_pd(out[3], theta);
-      std::copy(out[0], out[0] + valid, ex_out + i);
-      std::copy(out[1], out[1] + valid, ey_out + i);
-      std::copy(out[2], out[2] + valid, ez_out + i);
-      std::copy(out[3], out[3] + valid, angles + i);
-    }
-  }
+                                                           const Eigen::Quaterniond* samples, std::size_t n, double* ex,
+                                                           double* ey, double* ez, double* angles) {
+  SoaSink4 sink{ex, ey, ez, angles};
+  for_each_block4<true>(m_conj, samples, n, sink);
+}
+
+ROTKIT_SIMD_TARGET_AVX2_FMA ResidualSums residual_sums_avx2(const Eigen::Quaterniond& m_conj,
+                                                            const Eigen::Quaterniond* samples, std::size_t n,
+                                                            const double* weights) {
+  const __m256d zero = _mm256_setzero_pd();
+  SumsSink4 sink{weights, zero, zero, zero, zero, zero};
+  for_each_block4<true>(m_conj, samples, n, sink);
+  alignas(32) double lanes[5][4];
+  _mm256_store_pd(lanes[0], sink.sx);
+  _mm256_store_pd(lanes[1], sink.sy);
+  _mm256_store_pd(lanes[2], sink.sz);
+  _mm256_store_pd(lanes[3], sink.sq);
+  _mm256_store_pd(lanes[4], sink.mx);
+  ResidualSums out;
+  out.rotvec_sum = Eigen::Vector3d((lanes[0][0] + lanes[0][1]) + (lanes[0][2] + lanes[0][3]),
+                                   (lanes[1][0] + lanes[1][1]) + (lanes[1][2] + lanes[1][3]),
+                                   (lanes[2][0] + lanes[2][1]) + (lanes[2][2] + lanes[2][3]));
+  out.angle_sq_sum = (lanes[3][0] + lanes[3][1]) + (lanes[3][2] + lanes[3][3]);
+  out.max_angle = std::max(std::max(lanes[4][0], lanes[4][1]), std::max(lanes[4][2], lanes[4][3]));
+  return out;
 }
 
 // The AVX-512 refinement (simd::use_avx512()): block4's stages on 8 lanes,
@@ -478,138 +530,93 @@ ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void block8_stage_b(const Block8Sta
   }
 }
 
-ROTKIT_SIMD_TARGET_AVX512 void residual_angles_avx512(const Eigen::Quaterniond& m_conj,
-                                                      const Eigen::Quaterniond* samples, std::size_t n,
-                                                      double* angles) {
+/// for_each_block4 on 8 lanes; the sinks below store with masks (a tail
+/// writes its `valid` lanes only).
+template <bool kWantRotvec, class Sink>
+ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void for_each_block8(const Eigen::Quaterniond& m_conj,
+                                                                  const Eigen::Quaterniond* samples, std::size_t n,
+                                                                  Sink& sink) {
   const double* m = m_conj.coeffs().data();
-  __m512d theta, unused;
+  __m512d theta, ex = _mm512_setzero_pd(), ey = ex, ez = ex;
   double padded[32];
   Block8State current{}, next{};
   if (n > 0) block8_stage_a(m, lane_source<8>(samples, 0, std::min<std::size_t>(8, n), padded), &current);
   for (std::size_t i = 0; i < n; i += 8) {
     const std::size_t valid = std::min<std::size_t>(8, n - i);
     if (i + 8 < n) block8_stage_a(m, lane_source<8>(samples, i + 8, std::min<std::size_t>(8, n - i - 8), padded), &next);
-    block8_stage_b<false>(current, &theta, &unused, &unused, &unused);
+    block8_stage_b<kWantRotvec>(current, &theta, &ex, &ey, &ez);
     current = next;
-    if (valid == 8) {
-      _mm512_storeu_pd(angles + i, theta);
-    } else {
-      alignas(64) double out[8];
-      _mm512_store_pd(out, theta);
-      std::copy(out, out + valid, angles + i);
-    }
+    sink(i, static_cast<__mmask8>((1u << valid) - 1u), theta, ex, ey, ez);
   }
 }
 
-ROTKIT_SIMD_TARGET_AVX512 void residual_rotvecs_avx512(const Eigen::Quaterniond& m_conj,
-                                                       const Eigen::Quaterniond* samples, std::size_t n,
-                                                       double* rotvecs, double* angles) {
-  const double* m = m_conj.coeffs().data();
-  // (ex, ey, ez) lanes to 24 interleaved doubles: each output register
-  // takes its x and y from one two-source permute and its z lanes by mask.
-  const __m512i ixy0 = _mm512_setr_epi64(0, 8, 0, 1, 9, 0, 2, 10), iz0 = _mm512_setr_epi64(0, 0, 0, 0, 0, 1, 0, 0);
-  const __m512i ixy1 = _mm512_setr_epi64(0, 3, 11, 0, 4, 12, 0, 5), iz1 = _mm512_setr_epi64(2, 0, 0, 3, 0, 0, 4, 0);
-  const __m512i ixy2 = _mm512_setr_epi64(13, 0, 6, 14, 0, 7, 15, 0), iz2 = _mm512_setr_epi64(0, 5, 0, 0, 6, 0, 0, 7);
-  __m512d theta, ex, ey, ez;
-  double padded[32];
-  Block8State current{}, next{};
-  if (n > 0) block8_stage_a(m, lane_source<8>(samples, 0, std::min<std::size_t>(8, n), padded), &current);
-  for (std::size_t i = 0; i < n; i += 8) {
-    const std::size_t valid = std::min<std::size_t>(8, n - i);
-    if (i + 8 < n) block8_stage_a(m, lane_source<8>(samples, i + 8, std::min<std::size_t>(8, n - i - 8), padded), &next);
-    block8_stage_b<true>(current, &theta, &ex, &ey, &ez);
-    current = next;
+struct AnglesSink8 {
+  double* angles;
+  ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void operator()(std::size_t i, __mmask8 lanes, __m512d theta, __m512d,
+                                                               __m512d, __m512d) {
+    _mm512_mask_storeu_pd(angles + i, lanes, theta);
+  }
+};
+
+/// (ex, ey, ez) lanes to 24 interleaved doubles: each output register takes
+/// its x and y from one two-source permute and its z lanes by mask.
+struct RotvecsSink8 {
+  double* rotvecs;
+  double* angles;
+  ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void operator()(std::size_t i, __mmask8 lanes, __m512d theta,
+                                                               __m512d ex, __m512d ey, __m512d ez) {
+    const __m512i ixy0 = _mm512_setr_epi64(0, 8, 0, 1, 9, 0, 2, 10), iz0 = _mm512_setr_epi64(0, 0, 0, 0, 0, 1, 0, 0);
+    const __m512i ixy1 = _mm512_setr_epi64(0, 3, 11, 0, 4, 12, 0, 5), iz1 = _mm512_setr_epi64(2, 0, 0, 3, 0, 0, 4, 0);
+    const __m512i ixy2 = _mm512_setr_epi64(13, 0, 6, 14, 0, 7, 15, 0), iz2 = _mm512_setr_epi64(0, 5, 0, 0, 6, 0, 0, 7);
     const __m512d o0 = _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(ex, ixy0, ey), 0x24, iz0, ez);
     const __m512d o1 = _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(ex, ixy1, ey), 0x49, iz1, ez);
     const __m512d o2 = _mm512_mask_permutexvar_pd(_mm512_permutex2var_pd(ex, ixy2, ey), 0x92, iz2, ez);
-    if (valid == 8) {
-      double* out = rotvecs + 3 * i;
+    double* out = rotvecs + 3 * i;
+    if (lanes == 0xFF) {
       _mm512_storeu_pd(out, o0);
       _mm512_storeu_pd(out + 8, o1);
       _mm512_storeu_pd(out + 16, o2);
-      if (angles) _mm512_storeu_pd(angles + i, theta);
     } else {
-      alignas(64) double out[24];
-      _mm512_store_pd(out, o0);
-      _mm512_store_pd(out + 8, o1);
-      _mm512_store_pd(out + 16, o2);
-      std::copy(out, out + 3 * valid, rotvecs + 3 * i);
-      if (angles) {
-        alignas(64) double t[8];
-        _mm512_store_pd(t, theta);
-        std::copy(t, t + valid, angles + i);
-      }
+      alignas(64) double tail[24];
+      _mm512_store_pd(tail, o0);
+      _mm512_store_pd(tail + 8, o1);
+      _mm512_store_pd(tail + 16, o2);
+      std::copy(tail, tail + 3 * static_cast<std::size_t>(__builtin_popcount(lanes)), out);
     }
+    if (angles) _mm512_mask_storeu_pd(angles + i, lanes, theta);
   }
-}
+};
 
-/// residual_rotvecs_soa_avx2 on 8 lanes.
-ROTKIT_SIMD_TARGET_AVX512 void residual_rotvecs_soa_avx512(const Eigen::Quaterniond& m_conj,
-                                                           const Eigen::Quaterniond* samples, std::size_t n,
-                                                           double* ex_out, double* ey_out, double* ez_out,
-                                                           double* angles) {
-  const double* m = m_conj.coeffs().data();
-  __m512d theta, ex, ey, ez;
-  double padded[32];
-  Block8State current{}, next{};
-  if (n > 0) block8_stage_a(m, lane_source<8>(samples, 0, std::min<std::size_t>(8, n), padded), &current);
-  for (std::size_t i = 0; i < n; i += 8) {
-    const std::size_t valid = std::min<std::size_t>(8, n - i);
-    if (i + 8 < n) block8_stage_a(m, lane_source<8>(samples, i + 8, std::min<std::size_t>(8, n - i - 8), padded), &next);
-    block8_stage_b<true>(current, &theta, &ex, &ey, &ez);
-    current = next;
-    // Masked stores: the tail writes its `valid` lanes only.
-    const __mmask8 lanes = static_cast<__mmask8>((1u << valid) - 1u);
+struct SoaSink8 {
+  double *ex_out, *ey_out, *ez_out, *angles;
+  ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void operator()(std::size_t i, __mmask8 lanes, __m512d theta,
+                                                               __m512d ex, __m512d ey, __m512d ez) {
     _mm512_mask_storeu_pd(ex_out + i, lanes, ex);
     _mm512_mask_storeu_pd(ey_out + i, lanes, ey);
     _mm512_mask_storeu_pd(ez_out + i, lanes, ez);
     _mm512_mask_storeu_pd(angles + i, lanes, theta);
   }
+};
+
+ROTKIT_SIMD_TARGET_AVX512 void residual_angles_avx512(const Eigen::Quaterniond& m_conj,
+                                                      const Eigen::Quaterniond* samples, std::size_t n,
+                                                      double* angles) {
+  AnglesSink8 sink{angles};
+  for_each_block8<false>(m_conj, samples, n, sink);
 }
 
-ROTKIT_SIMD_TARGET_AVX2_FMA ResidualSums residual_sums_avx2(const Eigen::Quaterniond& m_conj,
-                                                            const Eigen::Quaterniond* samples, std::size_t n,
-                                                            const double* weights) {
-  const double* m = m_conj.coeffs().data();
-  __m256d sx = _mm256_setzero_pd(), sy = sx, sz = sx, sq = sx, mx = sx;
-  __m256d theta, ex, ey, ez;
-  double padded[16];
-  Block4State current{}, next{};
-  if (n > 0) block4_stage_a(m, lane_source<4>(samples, 0, std::min<std::size_t>(4, n), padded), &current);
-  for (std::size_t i = 0; i < n; i += 4) {
-    const std::size_t valid = std::min<std::size_t>(4, n - i);
-    if (i + 4 < n) block4_stage_a(m, lane_source<4>(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
-    block4_stage_b<true>(current, &theta, &ex, &ey, &ez);
-    current = next;
-    __m256d w;
-    if (valid == 4) {
-      w = weights ? _mm256_loadu_pd(weights + i) : _mm256_set1_pd(1.0);
-    } else {
-      // The padding's lanes get weight 0: they add 0 and leave the max alone.
-      alignas(32) double tail[4] = {0, 0, 0, 0};
-      for (std::size_t j = 0; j < valid; ++j) tail[j] = weights ? weights[i + j] : 1.0;
-      w = _mm256_load_pd(tail);
-    }
-    sx = _mm256_fmadd_pd(w, ex, sx);
-    sy = _mm256_fmadd_pd(w, ey, sy);
-    sz = _mm256_fmadd_pd(w, ez, sz);
-    sq = _mm256_fmadd_pd(_mm256_mul_pd(w, theta), theta, sq);
-    const __m256d positive = _mm256_cmp_pd(w, _mm256_setzero_pd(), _CMP_GT_OQ);
-    mx = _mm256_max_pd(mx, _mm256_and_pd(positive, theta));
-  }
-  alignas(32) double lanes[5][4];
-  _mm256_store_pd(lanes[0], sx);
-  _mm256_store_pd(lanes[1], sy);
-  _mm256_store_pd(lanes[2], sz);
-  _mm256_store_pd(lanes[3], sq);
-  _mm256_store_pd(lanes[4], mx);
-  ResidualSums out;
-  out.rotvec_sum = Eigen::Vector3d((lanes[0][0] + lanes[0][1]) + (lanes[0][2] + lanes[0][3]),
-                                   (lanes[1][0] + lanes[1][1]) + (lanes[1][2] + lanes[1][3]),
-                                   (lanes[2][0] + lanes[2][1]) + (lanes[2][2] + lanes[2][3]));
-  out.angle_sq_sum = (lanes[3][0] + lanes[3][1]) + (lanes[3][2] + lanes[3][3]);
-  out.max_angle = std::max(std::max(lanes[4][0], lanes[4][1]), std::max(lanes[4][2], lanes[4][3]));
-  return out;
+ROTKIT_SIMD_TARGET_AVX512 void residual_rotvecs_avx512(const Eigen::Quaterniond& m_conj,
+                                                       const Eigen::Quaterniond* samples, std::size_t n,
+                                                       double* rotvecs, double* angles) {
+  RotvecsSink8 sink{rotvecs, angles};
+  for_each_block8<true>(m_conj, samples, n, sink);
+}
+
+ROTKIT_SIMD_TARGET_AVX512 void residual_rotvecs_soa_avx512(const Eigen::Quaterniond& m_conj,
+                                                           const Eigen::Quaterniond* samples, std::size_t n, double* ex,
+                                                           double* ey, double* ez, double* angles) {
+  SoaSink8 sink{ex, ey, ez, angles};
+  for_each_block8<true>(m_conj, samples, n, sink);
 }
 
 #endif  // ROTKIT_SIMD_HAVE_AVX2_FMA
