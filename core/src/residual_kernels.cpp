@@ -81,6 +81,12 @@ constexpr double kQuarterPiLo = 3.061616997868382943065e-17;
 /// Below this largest |v_i|, |v|^2 would lose bits to underflow: scale first.
 constexpr double kTinyComponent = 0x1p-480;
 constexpr double kTinyScale = 0x1p600;
+/// |v|^2 (unscaled) below this for every lane where some component is below
+/// kTinyComponent: largest < 2^-480 gives |v|^2 <= 3 largest^2 (1 + 3 eps)
+/// < 2^-958. The vector paths test this first and run the exact test and
+/// the scaling only for a block with such a lane (almost never), which
+/// gives the values of scaling every lane (by 1 where not tiny).
+constexpr double kMaybeTinySquare = 0x1p-958;
 
 /// c ? a : b on the bits (branch-free).
 inline double select(bool c, double a, double b) {
@@ -195,15 +201,22 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void block4_stage_a(const double*
   // sign(w) as the sign bit alone (w = -0 counts as +, as w < 0 does).
   const __m256d w_negative = _mm256_and_pd(_mm256_cmp_pd(w, _mm256_setzero_pd(), _CMP_LT_OQ), sign_bit);
   w = _mm256_andnot_pd(sign_bit, w);
-  const __m256d largest = _mm256_max_pd(_mm256_andnot_pd(sign_bit, x),
-                                        _mm256_max_pd(_mm256_andnot_pd(sign_bit, y), _mm256_andnot_pd(sign_bit, z)));
-  const __m256d scale = _mm256_blendv_pd(_mm256_set1_pd(1.0), _mm256_set1_pd(kTinyScale),
-                                         _mm256_cmp_pd(largest, _mm256_set1_pd(kTinyComponent), _CMP_LT_OQ));
-  w = _mm256_mul_pd(w, scale);
-  x = _mm256_mul_pd(x, scale);
-  y = _mm256_mul_pd(y, scale);
-  z = _mm256_mul_pd(z, scale);
-  const __m256d s = _mm256_sqrt_pd(_mm256_fmadd_pd(z, z, _mm256_fmadd_pd(y, y, _mm256_mul_pd(x, x))));
+  // The tiny test in a branch (kMaybeTinySquare): the values are those of
+  // the unconditional scaling (a multiplication by 1 elsewhere), with its
+  // 9 operations off the usual path.
+  __m256d v2 = _mm256_fmadd_pd(z, z, _mm256_fmadd_pd(y, y, _mm256_mul_pd(x, x)));
+  if (_mm256_movemask_pd(_mm256_cmp_pd(v2, _mm256_set1_pd(kMaybeTinySquare), _CMP_LT_OQ)) != 0) {
+    const __m256d largest = _mm256_max_pd(_mm256_andnot_pd(sign_bit, x),
+                                          _mm256_max_pd(_mm256_andnot_pd(sign_bit, y), _mm256_andnot_pd(sign_bit, z)));
+    const __m256d scale = _mm256_blendv_pd(_mm256_set1_pd(1.0), _mm256_set1_pd(kTinyScale),
+                                           _mm256_cmp_pd(largest, _mm256_set1_pd(kTinyComponent), _CMP_LT_OQ));
+    w = _mm256_mul_pd(w, scale);
+    x = _mm256_mul_pd(x, scale);
+    y = _mm256_mul_pd(y, scale);
+    z = _mm256_mul_pd(z, scale);
+    v2 = _mm256_fmadd_pd(z, z, _mm256_fmadd_pd(y, y, _mm256_mul_pd(x, x)));
+  }
+  const __m256d s = _mm256_sqrt_pd(v2);
 
   const __m256d limit = _mm256_set1_pd(kDirectLimit);
   const __m256d direct = _mm256_cmp_pd(s, _mm256_mul_pd(limit, w), _CMP_LE_OQ);
@@ -468,14 +481,20 @@ ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void block8_stage_a(const double* m
   __m512d z = _mm512_fnmadd_pd(ay, bx, _mm512_fmadd_pd(ax, by, _mm512_fmadd_pd(az, bw, _mm512_mul_pd(aw, bz))));
   out->w_negative = _mm512_cmp_pd_mask(w, _mm512_setzero_pd(), _CMP_LT_OQ);
   w = _mm512_abs_pd(w);
-  const __m512d largest = _mm512_max_pd(_mm512_abs_pd(x), _mm512_max_pd(_mm512_abs_pd(y), _mm512_abs_pd(z)));
-  const __mmask8 tiny = _mm512_cmp_pd_mask(largest, _mm512_set1_pd(kTinyComponent), _CMP_LT_OQ);
-  const __m512d scale = _mm512_set1_pd(kTinyScale);
-  w = _mm512_mask_mul_pd(w, tiny, w, scale);
-  x = _mm512_mask_mul_pd(x, tiny, x, scale);
-  y = _mm512_mask_mul_pd(y, tiny, y, scale);
-  z = _mm512_mask_mul_pd(z, tiny, z, scale);
-  const __m512d s = _mm512_sqrt_pd(_mm512_fmadd_pd(z, z, _mm512_fmadd_pd(y, y, _mm512_mul_pd(x, x))));
+  // The tiny test in a branch (kMaybeTinySquare): the values are those of
+  // the unconditional scaling, with its 9 operations off the usual path.
+  __m512d v2 = _mm512_fmadd_pd(z, z, _mm512_fmadd_pd(y, y, _mm512_mul_pd(x, x)));
+  if (_mm512_cmp_pd_mask(v2, _mm512_set1_pd(kMaybeTinySquare), _CMP_LT_OQ) != 0) {
+    const __m512d largest = _mm512_max_pd(_mm512_abs_pd(x), _mm512_max_pd(_mm512_abs_pd(y), _mm512_abs_pd(z)));
+    const __mmask8 tiny = _mm512_cmp_pd_mask(largest, _mm512_set1_pd(kTinyComponent), _CMP_LT_OQ);
+    const __m512d scale = _mm512_set1_pd(kTinyScale);
+    w = _mm512_mask_mul_pd(w, tiny, w, scale);
+    x = _mm512_mask_mul_pd(x, tiny, x, scale);
+    y = _mm512_mask_mul_pd(y, tiny, y, scale);
+    z = _mm512_mask_mul_pd(z, tiny, z, scale);
+    v2 = _mm512_fmadd_pd(z, z, _mm512_fmadd_pd(y, y, _mm512_mul_pd(x, x)));
+  }
+  const __m512d s = _mm512_sqrt_pd(v2);
   const __m512d limit = _mm512_set1_pd(kDirectLimit);
   const __mmask8 direct = _mm512_cmp_pd_mask(s, _mm512_mul_pd(limit, w), _CMP_LE_OQ);
   const __mmask8 near_pi = _mm512_kandn(direct, _mm512_cmp_pd_mask(w, _mm512_mul_pd(limit, s), _CMP_LE_OQ));
