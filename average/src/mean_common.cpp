@@ -949,10 +949,12 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   } else if (!in.keep_residuals) {
     small.resize(n);
   }
-  // residuals_rad is reserved, not resized, and each chunk's residuals are
-  // appended after the chunk (from chunk_theta, in L1): a resize would first
-  // zero-fill 8 bytes per sample, a pass over memory of its own (~0.5 ns per
-  // sample at 10^6, against ~5 for the whole statistics pass).
+  // residuals_rad is reserved, not resized, and grows a chunk at a time
+  // just before the kernel writes that chunk's residuals into it (the
+  // chunk's zero-fill is in L1, then overwritten there): a resize to n first
+  // would zero-fill 8 bytes per sample, a pass over memory of its own (~0.5
+  // ns per sample at 10^6, against ~5 for the whole statistics pass), and a
+  // chunk buffer copied in after (as before) cost ~0.25 ns per sample more.
   out->residuals_rad.clear();
   if (in.keep_residuals) out->residuals_rad.reserve(n);
   std::vector<std::uint32_t> counts(histogram ? kMedianBins : 0, 0);
@@ -1026,7 +1028,11 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
     for (std::size_t first = 0; first < n; first += kResidualChunk) {
       const std::size_t len = std::min(kResidualChunk, n - first);
       // core's batched kernel: e_i and theta_i = |e_i| for the chunk.
-      double* const theta = stored ? stored + first : chunk_theta;
+      double* theta = stored ? stored + first : chunk_theta;
+      if (in.keep_residuals) {
+        out->residuals_rad.resize(first + len);  // within the reserve: no reallocation
+        theta = out->residuals_rad.data() + first;
+      }
       rotkit::detail::residual_rotvecs_soa(m_conj, samples.data() + first, len, ex, ey, ez, theta);
       std::size_t lanes = 0;
 #if ROTKIT_SIMD_HAVE_AVX2_FMA
@@ -1056,7 +1062,6 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
         }
         consumer->consume(first, len, rotvecs, theta);
       }
-      if (in.keep_residuals) out->residuals_rad.insert(out->residuals_rad.end(), theta, theta + len);
     }
   });
   const double* const values = in.keep_residuals ? out->residuals_rad.data() : stored;
