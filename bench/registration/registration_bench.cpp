@@ -234,6 +234,7 @@ struct Options {
   double basin_angle = 0.0;     // only this angle of the basin table (0: all)
   std::string basin_method;     // only this method of the basin table (empty: both)
   bool basin_cases = false;     // each case's rotation errors on stderr
+  std::string only_case;        // only this timed case, by its summary name (empty: all)
   bool no_peers = false;
   std::string gicp_covariance;  // rotkit's model (empty: the library's default)
   double max_distance = 0.1;
@@ -351,6 +352,18 @@ Eigen::Matrix3Xd read_cloud(const std::string& path) {
 }
 
 bool file_exists(const std::string& path) { return ::access(path.c_str(), R_OK) == 0; }
+
+// A timed row's name in the summary and for --case: "noise 5 deg
+// point-to-plane", the condition from the group's title ("Synthetic, noise:
+// local methods"), so that the list is unambiguous.
+std::string case_name(const Row& r) {
+  std::string condition = r.group;
+  if (condition.rfind("Synthetic, ", 0) == 0) condition = condition.substr(11, condition.find(':') - 11);
+  if (!r.has_truth) condition = "bunny";
+  if (r.has_truth && (r.method == Method::global || r.degrees >= 120))
+    condition = r.label.find(',') == std::string::npos ? "noise" : "";  // "90 deg, outliers" names its own
+  return (condition.empty() ? "" : condition + " ") + r.label + " " + method_name(r.method);
+}
 
 // ---- the report --------------------------------------------------------------
 // The basin of convergence: how often each tool recovers the truth from the
@@ -586,14 +599,7 @@ std::string markdown(const Report& rep, const Options& opt) {
     for (const Row& r : rep.rows) {
       const Cell &a = r.cells[0], &b = r.cells[k];
       if (b.not_applicable) continue;
-      // "noise 5 deg point-to-plane": the condition from the group's title
-      // ("Synthetic, noise: local methods"), so that the list is unambiguous.
-      std::string condition = r.group;
-      if (condition.rfind("Synthetic, ", 0) == 0) condition = condition.substr(11, condition.find(':') - 11);
-      if (!r.has_truth) condition = "bunny";
-      if (r.has_truth && (r.method == Method::global || r.degrees >= 120))
-        condition = r.label.find(',') == std::string::npos ? "noise" : "";  // "90 deg, outliers" names its own
-      const std::string name = (condition.empty() ? "" : condition + " ") + r.label + " " + method_name(r.method);
+      const std::string name = case_name(r);
       if (a.ran && a.error.empty() && b.ran && b.error.empty()) {
         ratios.push_back(a.ms / b.ms);
         cpu_ratios.push_back(a.cpu_ms / b.cpu_ms);
@@ -659,6 +665,8 @@ int usage(std::ostream& out, int code) {
          "  --basin-angle DEG  only this angle of the basin table (30, 60, 90, 120)\n"
          "  --basin-method NAME  only this method of the basin table (point-to-plane, generalized)\n"
          "  --basin-cases      each basin case's rotation error (deg) and iterations per tool on stderr\n"
+         "  --case NAME        only this timed case, by its name in the summary (\"noise 5 deg point-to-plane\");\n"
+         "                     no basin table, no bunny\n"
          "  --no-peers         rotkit alone\n"
          "  --gicp-covariance NAME  rotkit's generalized-ICP covariance model (default: the library's)\n"
          "  --shared-data DIR  the shared data (point-clouds/bun0.pcd, bun4.pcd); default $ROTKIT_SHARED_DATA_DIR\n";
@@ -699,6 +707,7 @@ int run(int argc, char** argv) {
     else if (a == "--basin-angle") opt.basin_angle = number(value());
     else if (a == "--basin-method") opt.basin_method = value();
     else if (a == "--basin-cases") opt.basin_cases = true;
+    else if (a == "--case") opt.only_case = value();
     else if (a == "--no-peers") opt.no_peers = true;
     else if (a == "--gicp-covariance") opt.gicp_covariance = value();
     else if (a == "--shared-data") opt.shared_data = value();
@@ -781,6 +790,7 @@ int run(int argc, char** argv) {
     row.method = m;
     row.has_truth = truth != nullptr;
     row.degrees = degrees;
+    if (!opt.only_case.empty() && case_name(row) != opt.only_case) return;
     row.source_points = static_cast<std::size_t>(src.cols());
     row.target_points = static_cast<std::size_t>(tgt.cols());
     CloudAdaptor adaptor{tgt};
@@ -868,7 +878,7 @@ int run(int argc, char** argv) {
   // The basin of convergence over random axes (Basin above), without and
   // with outliers (where the covariance models of generalized ICP differ
   // most: an outlier's scattered neighbourhood).
-  if (!opt.quick && !opt.smoke) {
+  if (!opt.quick && !opt.smoke && opt.only_case.empty()) {
     const int axes = opt.basin_axes, points = 3000;
     rep.basin_points = points;
     for (const Condition* c : {&noise, &partial, &outliers}) {
@@ -954,7 +964,7 @@ int run(int argc, char** argv) {
   bunny.inlier_threshold = 0.0075;
   rep.bunny = bunny;
   const std::string dir = opt.shared_data + "/point-clouds/";
-  if (opt.smoke || opt.basin_only) {
+  if (opt.smoke || opt.basin_only || !opt.only_case.empty()) {
     // no real data in the smoke test
   } else if (opt.shared_data.empty() || !file_exists(dir + "bun0.pcd") || !file_exists(dir + "bun4.pcd")) {
     const std::string msg = "bunny scans skipped: " + (opt.shared_data.empty() ? std::string("no shared data dir")

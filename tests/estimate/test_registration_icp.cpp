@@ -339,6 +339,56 @@ TEST(Icp, EveryMethodRecoversKnownTransformsWithNoise) {
   }
 }
 
+// The search keeps a point's previous match without a tree search when it
+// moved less than its margin to the second-nearest target point allows
+// (icp.cpp, search()): the answer's pairs must still be the exact nearest
+// neighbours. Hard case: a gridded height field whose source copy sits half
+// a cell off (every source point nearly equidistant to two target points)
+// and rotated 3 degrees, so that the late iterations' small steps test the
+// margin on almost every point; every correspondence distance at the answer
+// is checked against a brute-force scan (fitness and inlier RMSE are their
+// count and RMS), for every method.
+TEST(Icp, ReusedMatchesAreTheExactNearestNeighbours) {
+  const int side = 45;
+  const double h = 0.04;
+  Eigen::Matrix3Xd grid(3, side * side), shifted(3, side * side);
+  auto height = [](double x, double y) { return 0.15 * std::sin(2.5 * x) * std::cos(1.8 * y) + 0.05 * x * y; };
+  for (int i = 0; i < side; ++i)
+    for (int j = 0; j < side; ++j) {
+      const double x = -0.9 + h * i, y = -0.9 + h * j;
+      grid.col(side * i + j) = Eigen::Vector3d(x, y, height(x, y));
+      const double xs = x + 0.5 * h + 1e-7, ys = y + 1e-9;
+      shifted.col(side * i + j) = Eigen::Vector3d(xs, ys, height(xs, ys));
+    }
+  const Eigen::Matrix3d r = rotation_of(3.0, Eigen::Vector3d(0.3, -0.5, 1.0));
+  const Eigen::Vector3d t(0.02, -0.01, 0.015);
+  const rotkit::PointCloud target = cloud(grid);
+  const rotkit::PointCloud source = cloud(r.transpose() * (shifted.colwise() - t));
+  for (est::RegistrationMethod method : kLocalMethods) {
+    est::RegistrationOptions o;
+    o.method = method;
+    o.max_correspondence_distance = 0.1;
+    o.max_iterations = 60;
+    const est::RegistrationResult res = est::register_point_clouds(source, target, o);
+    const std::string what = est::to_string(method);
+    expect_proper_result(res);
+    EXPECT_GT(res.iterations, 3) << what;  // small late steps: the reuse is exercised
+    const Eigen::Matrix3Xd moved = (res.rotation * source.points).colwise() + res.translation;
+    double squares = 0.0;
+    std::size_t inliers = 0;
+    for (Eigen::Index i = 0; i < moved.cols(); ++i) {
+      const double d2 = rotkit_test::nearest_squared_distance(target.points, moved.col(i));
+      if (d2 < 0.1 * 0.1) {
+        squares += d2;
+        ++inliers;
+      }
+    }
+    ASSERT_GT(inliers, 0u) << what;
+    EXPECT_EQ(res.correspondences, inliers) << what;
+    EXPECT_NEAR(res.inlier_rmse, std::sqrt(squares / static_cast<double>(inliers)), 1e-12) << what;
+  }
+}
+
 // The second start (icp.cpp, kSecondStartStride) at 90 degrees on the blob,
 // from the identity. Of 16 seeded axes, point-to-plane's first run alone
 // recovers 6; axes 4 and 12 are two it does not (it ends 132 and 84 degrees

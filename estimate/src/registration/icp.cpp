@@ -363,6 +363,9 @@ class LevelSolver {
     blocks_ = (n + kBlock - 1) / kBlock;
     sums_.resize(blocks_);
     match_.assign(n, kNoMatch);
+    runner_up_.assign(n, kNoMatch);
+    runner_up_distance_.assign(n, -1.0);
+    search_anchor_.resize(3, static_cast<Eigen::Index>(n));
     pair_cost_.assign(n, -1.0);
     squared_distance_.assign(n, kInfinity);
     scratch_.reserve(n);
@@ -742,28 +745,61 @@ class LevelSolver {
           if (i % source_stride_ != 0) {  // not in the subsample of the second start
             match_[i] = kNoMatch;
             squared_distance_[i] = kInfinity;
+            runner_up_[i] = kNoMatch;
+            runner_up_distance_[i] = -1.0;
             continue;
           }
           const Eigen::Vector3d moved = rotation * source_.col(static_cast<Eigen::Index>(i)) + translation;
-          // Warm start: the previous match's distance bounds the nearest
-          // one (the pose moves little between iterations), so the search
-          // prunes almost every cell at once. The answer is the same exact
-          // nearest neighbour (the bound is widened by a relative 1e-9).
-          double bound = max_squared_distance_;
-          if (match_[i] != kNoMatch) {
-            const double previous = (target_.col(match_[i]) - moved).squaredNorm();
-            bound = std::min(bound, previous * (1.0 + 1e-9) + std::numeric_limits<double>::min());
+          const std::uint32_t previous = match_[i];
+          if (previous != kNoMatch && runner_up_distance_[i] > 0.0) {
+            // The previous match is still the nearest, without a search,
+            // when the point moved less than its margin allows: at the last
+            // search from `anchor` every other target point q was at least
+            // m = runner_up_distance_ away, so now |moved - q| >= m - drift
+            // (triangle inequality, drift = |moved - anchor|); a match closer
+            // than that is the exact nearest neighbour. Near convergence the
+            // drift is far below the point spacing and most points pass.
+            const double drift = (moved - search_anchor_.col(static_cast<Eigen::Index>(i))).norm();
+            const double safe = runner_up_distance_[i] * (1.0 - 1e-12) - drift * (1.0 + 1e-12);
+            const Eigen::Vector3d q = target_.col(previous);
+            // Summed in the order of the tree's metric (x, y, z), so that a
+            // kept match has the same squared distance a search would give.
+            const double dx = moved.x() - q.x(), dy = moved.y() - q.y(), dz = moved.z() - q.z();
+            const double d2 = dx * dx + dy * dy + dz * dz;
+            if (safe > 0.0 && d2 < safe * safe && d2 < max_squared_distance_) {
+              squared_distance_[i] = d2;
+              ++sums.gated;
+              sums.gated_d2 += d2;
+              continue;
+            }
           }
-          std::uint32_t j;
-          double d2;
-          if (tree_.nearest_within(moved, bound, j, d2)) {
-            match_[i] = j;
-            squared_distance_[i] = d2;
+          // Warm start: the previous two matches' distances bound the two
+          // nearest ones (the pose moves little between iterations), so the
+          // search prunes almost every cell at once. The answer is the same
+          // exact nearest neighbour (the bound is widened by a relative 1e-9).
+          double bound = max_squared_distance_;
+          if (previous != kNoMatch && runner_up_[i] != kNoMatch) {
+            const double first = (target_.col(previous) - moved).squaredNorm();
+            const double second = (target_.col(runner_up_[i]) - moved).squaredNorm();
+            bound = std::min(bound, std::max(first, second) * (1.0 + 1e-9) + std::numeric_limits<double>::min());
+          }
+          std::uint32_t indices[2];
+          double d2[2];
+          const int found = tree_.nearest_two_within(moved, bound, indices, d2);
+          if (found > 0) {
+            match_[i] = indices[0];
+            squared_distance_[i] = d2[0];
+            runner_up_[i] = found == 2 ? indices[1] : kNoMatch;
+            // With one found, every other point lies at or beyond the bound.
+            runner_up_distance_[i] = std::sqrt(found == 2 ? d2[1] : bound);
+            search_anchor_.col(static_cast<Eigen::Index>(i)) = moved;
             ++sums.gated;
-            sums.gated_d2 += d2;
+            sums.gated_d2 += d2[0];
           } else {
             match_[i] = kNoMatch;
             squared_distance_[i] = kInfinity;
+            runner_up_[i] = kNoMatch;
+            runner_up_distance_[i] = -1.0;
           }
         }
       }
@@ -1008,6 +1044,12 @@ class LevelSolver {
   std::vector<BlockSums> sums_;
   BlockSums totals_;
   std::vector<std::uint32_t> match_;
+  /// search(): each source point's second-nearest target point at its last
+  /// tree search, that distance (not squared; -1: no certificate) and where
+  /// the point was then (the certified reuse of match_).
+  std::vector<std::uint32_t> runner_up_;
+  std::vector<double> runner_up_distance_;
+  Eigen::Matrix3Xd search_anchor_;
   std::vector<double> squared_distance_;
   std::vector<double> pair_cost_;  ///< each kept pair's r^T M r at the last evaluation (-1: not kept)
   std::vector<double> scratch_;

@@ -39,6 +39,31 @@ struct NearestWithinResult {
   bool full() const { return found; }
   std::size_t size() const { return found ? 1 : 0; }
 };
+// nanoflann result set keeping the two nearest points within a bound: the
+// pruning distance is the second's (the bound until two are found).
+struct NearestTwoWithinResult {
+  double bound;
+  double best[2] = {0.0, 0.0};
+  std::uint32_t index[2] = {0, 0};
+  int found = 0;
+  double worstDist() const { return found == 2 ? best[1] : bound; }
+  bool addPoint(double squared_distance, std::uint32_t i) {
+    if (!(squared_distance < worstDist())) return true;
+    if (found == 0 || squared_distance < best[0]) {
+      best[1] = best[0];
+      index[1] = index[0];
+      best[0] = squared_distance;
+      index[0] = i;
+    } else {
+      best[1] = squared_distance;
+      index[1] = i;
+    }
+    if (found < 2) ++found;
+    return true;
+  }
+  bool full() const { return found == 2; }
+  std::size_t size() const { return static_cast<std::size_t>(found); }
+};
 }  // namespace
 
 struct KdTree::Impl {
@@ -71,6 +96,18 @@ bool KdTree::nearest_within(const Eigen::Vector3d& query, double max_squared_dis
   index = result.index;
   squared_distance = result.worst;
   return true;
+}
+
+int KdTree::nearest_two_within(const Eigen::Vector3d& query, double max_squared_distance,
+                               std::uint32_t (&indices)[2], double (&squared_distances)[2]) const {
+  if (points_.cols() == 0) return 0;
+  NearestTwoWithinResult result{max_squared_distance};
+  impl_->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
+  for (int k = 0; k < result.found; ++k) {
+    indices[k] = result.index[k];
+    squared_distances[k] = result.best[k];
+  }
+  return result.found;
 }
 
 std::size_t KdTree::knn(const Eigen::Vector3d& query, std::size_t k, std::vector<std::uint32_t>& indices,

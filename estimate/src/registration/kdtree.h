@@ -32,6 +32,13 @@ class KdTree {
   /// queries (the search prunes every cell beyond the bound; ICP's gate).
   bool nearest_within(const Eigen::Vector3d& query, double max_squared_distance, std::uint32_t& index,
                       double& squared_distance) const;
+  /// The two nearest points at squared distance strictly below
+  /// `max_squared_distance`, nearest first; returns how many were found (0, 1
+  /// or 2: unfound entries are left unchanged). ICP's certified reuse of a
+  /// match: with one found, every other point is at least
+  /// sqrt(max_squared_distance) away.
+  int nearest_two_within(const Eigen::Vector3d& query, double max_squared_distance, std::uint32_t (&indices)[2],
+                         double (&squared_distances)[2]) const;
   /// The k nearest (fewer when the tree is smaller), ascending distance.
   /// indices/squared_distances are resized to the count found.
   std::size_t knn(const Eigen::Vector3d& query, std::size_t k, std::vector<std::uint32_t>& indices,
