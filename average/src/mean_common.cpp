@@ -830,15 +830,14 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void chunk_lanes_avx2_impl(const double* ex_in, cons
                                                        std::uint32_t* counts, double* bin_weights,
                                                        std::uint16_t* bin_of_sample, ScatterSums* out) {
   SymmetricLanes scatter = zero_symmetric_lanes();
-  const __m256d pi = _mm256_set1_pd(kPiRad), zero = _mm256_setzero_pd();
+  const __m256d zero = _mm256_setzero_pd();
   __m256d mx = zero, unequal = zero;
   alignas(32) std::uint64_t bin[4];
   for (std::size_t k = 0; k < len4; k += 4) {
     // The rotation vectors as arrays (core's residual_rotvecs_soa): plain loads, no transpose.
     const __m256d ex = _mm256_load_pd(ex_in + k), ey = _mm256_load_pd(ey_in + k), ez = _mm256_load_pd(ez_in + k);
-    // theta in [0, pi] (core's kernel keeps theta <= fl(pi); kept as the rule).
-    const __m256d r = _mm256_min_pd(_mm256_loadu_pd(theta + k), pi);
-    _mm256_storeu_pd(theta + k, r);
+    // theta in [0, fl(pi)] as core's kernel gives it (tested there): no clamp.
+    const __m256d r = _mm256_loadu_pd(theta + k);
     if (kWeighted) {
       const __m256d wk = _mm256_loadu_pd(w + k);
       add_outer(&scatter, _mm256_mul_pd(wk, ex), _mm256_mul_pd(wk, ey), _mm256_mul_pd(wk, ez), ex, ey, ez);
@@ -988,9 +987,8 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
     const double* const scaled = in.scaled_weights.data();
     for (std::size_t k = lanes; k < len; ++k) {
       const std::size_t i = first + k;
-      // theta in [0, pi] (core's kernel keeps theta <= fl(pi); kept as the rule).
-      const double r = std::min(theta[k], kPiRad);
-      theta[k] = r;
+      // theta in [0, fl(pi)] as core's kernel gives it (tested there): no clamp.
+      const double r = theta[k];
       double w = 1.0;
       if (!decltype(unit_weights)::value) {
         w = scaled[i];
