@@ -335,19 +335,36 @@ MSums MAccumulator::sums() const {
 
 namespace {
 
+// sum_k term(k) over [0, len) in four interleaved partial sums, added as
+// (s0 + s1) + (s2 + s3): one sum's chain of dependent additions (4 cycles
+// each) bounded the cost loop at ~1 ns per sample, against ~0.3 with four
+// (the same order on every instruction set, so the cost does not depend on
+// the path).
+template <typename Term>
+ROTKIT_SIMD_INLINE double four_way_sum(std::size_t len, const Term& term) {
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  std::size_t k = 0;
+  for (; k + 4 <= len; k += 4) {
+    s0 += term(k);
+    s1 += term(k + 1);
+    s2 += term(k + 2);
+    s3 += term(k + 3);
+  }
+  for (; k < len; ++k) s0 += term(k);
+  return (s0 + s1) + (s2 + s3);
+}
+
 // sum w f(theta) over one chunk's angles (w null: all 1).
 double chunk_cost(const Influence& f, const double* angles, const double* w, std::size_t len) {
   if (f.l1) {
-    double sum = 0;
-    for (std::size_t k = 0; k < len; ++k) sum += (w ? w[k] : 1.0) * angles[k];
-    return sum;
+    if (!w) return four_way_sum(len, [&](std::size_t k) { return angles[k]; });
+    return four_way_sum(len, [&](std::size_t k) { return w[k] * angles[k]; });
   }
   const double scale = f.loss.scale, c2 = scale * scale;
   return rotkit::detail::with_loss_kind(f.loss.kind, [&](auto tag) {
     constexpr LossKind K = decltype(tag)::kind;
-    double sum = 0;
-    for (std::size_t k = 0; k < len; ++k) sum += (w ? w[k] : 1.0) * half_rho<K>(angles[k] * angles[k], scale, c2);
-    return sum;
+    if (!w) return four_way_sum(len, [&](std::size_t k) { return half_rho<K>(angles[k] * angles[k], scale, c2); });
+    return four_way_sum(len, [&](std::size_t k) { return w[k] * half_rho<K>(angles[k] * angles[k], scale, c2); });
   });
 }
 
