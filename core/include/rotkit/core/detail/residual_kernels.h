@@ -32,7 +32,8 @@
 // 2 atan2(d.vec().norm(), |w|) (whose |v|^2 underflows below 1e-154), tiny
 // and subnormal angles keep full relative precision.
 //
-// Cost: O(n), no allocation, no libm call, no data-dependent branch; per
+// Cost: O(n), no allocation, no libm call, no data-dependent branch (but
+// one, almost never taken, for a block holding a |v| below 2^-479); per
 // sample 1 square root and 2 divisions (3 for the rotation vector), shared
 // by 4 lanes on the AVX2 path. The blocks are software-pipelined (a block's
 // dependency chain, not the units, limited the plain loop). Measured
@@ -41,7 +42,10 @@
 // so3::log_quat or Eigen's AngleAxisd; the baseline about 14 and 20 ns (a
 // loop of libm atan2: 18 ns). Pipelined (bench/average_speed.cpp, AMD EPYC
 // Zen 4, 10^6 samples): 4.9 ns per rotation vector with AVX2, 2.7 with
-// AVX-512; residual_sums (AVX2 only) 4.1.
+// AVX-512; residual_sums (AVX2 only) 4.1. The divider bounds it in part:
+// in cache on another Zen 4 host (3.06 ns per rotation vector, AVX-512), a
+// copy without the square root ran at 2.59, without one of the divisions at
+// 2.78-2.93 (a measurement only, the results then wrong).
 //
 // Preconditions (not checked): samples of norm 1 up to rounding (any norm
 // in [2^-400, 2^400] gives the residual of q / |q|, the formulas being scale
