@@ -807,9 +807,9 @@ namespace {
 #if ROTKIT_SIMD_HAVE_AVX2_FMA
 // fill_statistics' work on samples [0, len4) of a chunk (len4 a multiple of
 // 4), 4 at a time, in ONE loop over the kernel's output (a separate scalar
-// loop for the clamp and the histogram, then this one for the sums, read the
-// chunk twice and cost ~1 ns per sample more): theta clamped to pi in place,
-// sum w e e^T (6), sum w |e|^2, the max of theta over w > 0, and the median's
+// loop for the histogram, then this one for the sums, read the chunk twice
+// and cost ~1 ns per sample more), theta as core's kernel gives it: sum w e
+// e^T (6; sum w |e|^2 is its trace), the max of theta over w > 0, and the median's
 // histogram: each sample's bin (median_bin, from the double's bits: exponent
 // and top mantissa bits, 0 below kMedianFloor), its count and weight over
 // w > 0, the bin stored per sample when `bin_of_sample` (0 for w = 0).
