@@ -162,6 +162,25 @@ const std::vector<est::RegistrationMethod> kLocalMethods = {est::RegistrationMet
                                                             est::RegistrationMethod::point_to_plane,
                                                             est::RegistrationMethod::generalized};
 
+/// By brute force: the points of `moved` whose nearest point of `target` is
+/// closer than `gate`, their count and the sum of their squared distances
+/// (the inlier set and RMSE Open3D reports).
+struct BruteInliers {
+  double squares = 0.0;
+  std::size_t count = 0;
+};
+BruteInliers brute_force_inliers(const Eigen::Matrix3Xd& target, const Eigen::Matrix3Xd& moved, double gate) {
+  BruteInliers b;
+  for (Eigen::Index i = 0; i < moved.cols(); ++i) {
+    const double d2 = rotkit_test::nearest_squared_distance(target, moved.col(i));
+    if (d2 < gate * gate) {
+      b.squares += d2;
+      ++b.count;
+    }
+  }
+  return b;
+}
+
 void expect_proper_result(const est::RegistrationResult& r) {
   EXPECT_NEAR(r.rotation.determinant(), 1.0, 1e-12);
   EXPECT_LT((r.rotation.transpose() * r.rotation - Eigen::Matrix3d::Identity()).norm(), 1e-12);
@@ -323,18 +342,10 @@ TEST(Icp, EveryMethodRecoversKnownTransformsWithNoise) {
       const rotkit::PointCloud source_level = est::voxel_downsample(pair.source, 0.03);
       const rotkit::PointCloud target_level = est::voxel_downsample(pair.target, 0.03);
       const Eigen::Matrix3Xd moved = (res.rotation * source_level.points).colwise() + res.translation;
-      double squares = 0.0;
-      std::size_t inliers = 0;
-      for (Eigen::Index i = 0; i < moved.cols(); ++i) {
-        const double d2 = rotkit_test::nearest_squared_distance(target_level.points, moved.col(i));
-        if (d2 < 0.09 * 0.09) {
-          squares += d2;
-          ++inliers;
-        }
-      }
-      EXPECT_NEAR(res.inlier_rmse, std::sqrt(squares / static_cast<double>(inliers)), 1e-12) << what;
-      EXPECT_EQ(res.correspondences, inliers) << what;
-      EXPECT_DOUBLE_EQ(res.fitness, static_cast<double>(inliers) / static_cast<double>(moved.cols())) << what;
+      const BruteInliers in = brute_force_inliers(target_level.points, moved, 0.09);
+      EXPECT_NEAR(res.inlier_rmse, std::sqrt(in.squares / static_cast<double>(in.count)), 1e-12) << what;
+      EXPECT_EQ(res.correspondences, in.count) << what;
+      EXPECT_DOUBLE_EQ(res.fitness, static_cast<double>(in.count) / static_cast<double>(moved.cols())) << what;
     }
   }
 }
@@ -374,18 +385,10 @@ TEST(Icp, ReusedMatchesAreTheExactNearestNeighbours) {
     expect_proper_result(res);
     EXPECT_GT(res.iterations, 3) << what;  // small late steps: the reuse is exercised
     const Eigen::Matrix3Xd moved = (res.rotation * source.points).colwise() + res.translation;
-    double squares = 0.0;
-    std::size_t inliers = 0;
-    for (Eigen::Index i = 0; i < moved.cols(); ++i) {
-      const double d2 = rotkit_test::nearest_squared_distance(target.points, moved.col(i));
-      if (d2 < 0.1 * 0.1) {
-        squares += d2;
-        ++inliers;
-      }
-    }
-    ASSERT_GT(inliers, 0u) << what;
-    EXPECT_EQ(res.correspondences, inliers) << what;
-    EXPECT_NEAR(res.inlier_rmse, std::sqrt(squares / static_cast<double>(inliers)), 1e-12) << what;
+    const BruteInliers in = brute_force_inliers(target.points, moved, 0.1);
+    ASSERT_GT(in.count, 0u) << what;
+    EXPECT_EQ(res.correspondences, in.count) << what;
+    EXPECT_NEAR(res.inlier_rmse, std::sqrt(in.squares / static_cast<double>(in.count)), 1e-12) << what;
   }
 }
 
