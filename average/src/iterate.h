@@ -56,6 +56,7 @@ struct IterationOutcome {
   bool converged = false;   ///< stopped by the tolerance or at a fixed point
   bool no_support = false;  ///< stopped by StepAt::no_support
   bool stalled = false;     ///< stopped by StopRule::stop_when_stalled
+  bool settled = false;     ///< stopped by accelerated_irls' settle_rad (not converged)
 };
 
 /// Iterates `step_at` (StepAt(const Eigen::Quaterniond& estimate)) from

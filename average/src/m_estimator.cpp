@@ -75,7 +75,7 @@ ROTKIT_SIMD_INLINE double half_angle_cot(double r, double c) {
 // One chunk into the accumulator: rotvecs / angles of samples q[0 .. len)
 // with weights w (null: all 1) against the estimate of coefficients m.
 template <bool kHessian, bool kSandwich, typename Omega>
-ROTKIT_SIMD_INLINE void accumulate(const Omega& omega, const double* rotvecs, const double* angles,
+ROTKIT_SIMD_INLINE void accumulate(const Omega& omega, RotvecArrays rotvecs, const double* angles,
                                    const Eigen::Quaterniond* q, const double* w, std::size_t len,
                                    const Eigen::Vector4d& m, MAccumulator* acc) {
   MAccumulator a = *acc;  // locals: the stores of the caller cannot alias them
@@ -87,7 +87,7 @@ ROTKIT_SIMD_INLINE void accumulate(const Omega& omega, const double* rotvecs, co
       a.eta += wk;
       continue;
     }
-    const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
+    const double ex = rotvecs.x[k], ey = rotvecs.y[k], ez = rotvecs.z[k];
     const double inv_r = 1.0 / r;
     const Derivatives d = omega(r, inv_r);
     const double wo = wk * d.omega;
@@ -193,7 +193,7 @@ struct LaneSums {
 // chunk (len4 a multiple of 4), added to *acc. `l1`: f = theta (Weiszfeld's
 // omega = 1 / theta, coincident samples left out); otherwise the loss K.
 template <bool kHessian, bool kSandwich, bool kL1, LossKind K>
-ROTKIT_SIMD_TARGET_AVX2_FMA void accumulate_avx2(double scale, const double* rotvecs,
+ROTKIT_SIMD_TARGET_AVX2_FMA void accumulate_avx2(double scale, RotvecArrays rotvecs,
                                                                     const double* angles, const Eigen::Quaterniond* q,
                                                                     const double* w, std::size_t len4,
                                                                     const Eigen::Vector4d& m, MAccumulator* acc) {
@@ -205,8 +205,8 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void accumulate_avx2(double scale, const double* rot
   LaneSums a{};
   for (std::size_t k = 0; k < len4; k += 4) {
     const __m256d r = _mm256_loadu_pd(angles + k);
-    __m256d ex, ey, ez;
-    rotvec_lanes(rotvecs + 3 * k, &ex, &ey, &ez);
+    const __m256d ex = _mm256_loadu_pd(rotvecs.x + k), ey = _mm256_loadu_pd(rotvecs.y + k),
+                  ez = _mm256_loadu_pd(rotvecs.z + k);
     __m256d wk = w ? _mm256_loadu_pd(w + k) : one;
     const __m256d apart = _mm256_cmp_pd(r, coincident, _CMP_GE_OQ);  // theta >= kCoincidentRad
     // 1 / theta where theta >= kCoincidentRad, 0 below (no inf, no NaN).
@@ -287,7 +287,7 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void accumulate_avx2(double scale, const double* rot
 // One chunk with the fastest path: the 4-lane sums where AVX2 + FMA runs,
 // the scalar loop for the rest (the tail of fewer than 4, or every sample).
 template <bool kHessian, bool kSandwich, typename Omega>
-void accumulate_chunk(const Influence& f, const Omega& omega, const double* rotvecs, const double* angles,
+void accumulate_chunk(const Influence& f, const Omega& omega, RotvecArrays rotvecs, const double* angles,
                       const Eigen::Quaterniond* q, const double* w, std::size_t len, const Eigen::Vector4d& m,
                       MAccumulator* acc) {
   std::size_t done = 0;
@@ -309,7 +309,8 @@ void accumulate_chunk(const Influence& f, const Omega& omega, const double* rotv
   }
 #endif
   if (done < len) {
-    accumulate<kHessian, kSandwich>(omega, rotvecs + 3 * done, angles + done, q + done, w ? w + done : nullptr,
+    accumulate<kHessian, kSandwich>(omega, RotvecArrays{rotvecs.x + done, rotvecs.y + done, rotvecs.z + done},
+                                    angles + done, q + done, w ? w + done : nullptr,
                                     len - done, m, acc);
   }
 }
@@ -381,11 +382,14 @@ MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const
     return simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
       MAccumulator acc;
       double cost_sum = 0;
-      alignas(64) double rotvecs[3 * kResidualChunk];
+      // The rotation vectors as arrays (core's residual_rotvecs_soa): the
+      // kernel's lanes, read back into lanes with plain loads.
+      alignas(64) double ex[kResidualChunk], ey[kResidualChunk], ez[kResidualChunk];
       alignas(64) double angles[kResidualChunk];
+      const RotvecArrays rotvecs{ex, ey, ez};
       for (std::size_t first = 0; first < n; first += kResidualChunk) {
         const std::size_t len = std::min(kResidualChunk, n - first);
-        rotkit::detail::residual_rotvecs(m_conj, samples.data() + first, len, rotvecs, angles);
+        rotkit::detail::residual_rotvecs_soa(m_conj, samples.data() + first, len, ex, ey, ez, angles);
         const double* w = weights ? weights + first : nullptr;
         if (hessian) {
           accumulate_chunk<true, false>(f, omega, rotvecs, angles, samples.data() + first, w, len, m, &acc);
@@ -401,7 +405,7 @@ MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const
   });
 }
 
-void MSumsConsumer::consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) {
+void MSumsConsumer::consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles) {
   const double* w = in_.unit_weights ? nullptr : in_.scaled_weights.data() + first;
   const Eigen::Quaterniond* q = in_.samples().data() + first;
   with_omega(f_, [&](const auto& omega) {
@@ -519,19 +523,27 @@ void recycle_active_copy(Prepared* active) {
   active->use_copy = false;
 }
 
+namespace {
+// f(theta) for theta >= scale of the losses with compact support (tukey:
+// c^2 / 6, tls: c^2 / 2); 0 for the others (no active subset).
+double cost_beyond_scale(const RobustLoss& loss) {
+  if (loss.kind == LossKind::tukey) return loss.scale * loss.scale / 6.0;
+  if (loss.kind == LossKind::truncated_least_squares) return loss.scale * loss.scale / 2.0;
+  return 0;
+}
+// |c . q| above this: q within scale + margin of c (theta = 2 acos |c . q|).
+double within_threshold(const RobustLoss& loss, double margin) {
+  return std::cos(0.5 * std::min(loss.scale + margin, 3.141592653589793));
+}
+}  // namespace
+
 bool active_subset(const Prepared& in, const Eigen::Quaterniond& center, const RobustLoss& loss, Prepared* active,
                    double* margin) {
-  double beyond = 0;  // f(theta) for theta >= scale
-  if (loss.kind == LossKind::tukey) {
-    beyond = loss.scale * loss.scale / 6.0;
-  } else if (loss.kind == LossKind::truncated_least_squares) {
-    beyond = loss.scale * loss.scale / 2.0;
-  } else {
-    return false;
-  }
+  const double beyond = cost_beyond_scale(loss);
+  if (!(beyond > 0)) return false;
   constexpr double kMargins[4] = {0.2, 0.1, 0.05, 0.025};
   double threshold[4];
-  for (int j = 0; j < 4; ++j) threshold[j] = std::cos(0.5 * std::min(loss.scale + kMargins[j], 3.141592653589793));
+  for (int j = 0; j < 4; ++j) threshold[j] = within_threshold(loss, kMargins[j]);
   const SampleSpan samples = in.samples();
   const std::size_t n = samples.size();
   const Eigen::Vector4d c = center.coeffs();
@@ -593,6 +605,31 @@ bool active_subset(const Prepared& in, const Eigen::Quaterniond& center, const R
   a.excluded_cost = std::max(0.0, in.weight_sum - kept) * beyond;
   *margin = kMargins[pick];
   return true;
+}
+
+void narrow_active_subset(Prepared* active, const Eigen::Quaterniond& center, const RobustLoss& loss, double margin) {
+  Prepared& a = *active;
+  const double beyond = cost_beyond_scale(loss);
+  const double t = within_threshold(loss, margin);
+  const Eigen::Vector4d c = center.coeffs();
+  Samples& q = a.normalized_copy;
+  const bool weighted = !a.unit_weights;
+  std::size_t k = 0;
+  double kept = 0;
+  // In place and in order (a stable compaction): the kept samples keep the
+  // order they had, so the sums' rounding does not depend on how the set was
+  // reached, and no second copy is allocated.
+  for (std::size_t i = 0; i < q.size(); ++i) {
+    if (!(std::abs(c.dot(q[i].coeffs())) > t)) continue;
+    const double wi = weighted ? a.scaled_weights[i] : 1.0;
+    q[k] = q[i];
+    if (weighted) a.scaled_weights[k] = wi;
+    kept += wi;
+    ++k;
+  }
+  q.resize(k);
+  if (weighted) a.scaled_weights.resize(k);
+  a.excluded_cost = std::max(0.0, a.weight_sum - kept) * beyond;
 }
 
 bool nearly_uniform(const Prepared& in) {

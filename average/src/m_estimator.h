@@ -104,7 +104,7 @@ class MSumsConsumer : public ResidualChunkConsumer {
   /// Newton's last check reuses the Hessian of the evaluation before).
   MSumsConsumer(const Prepared& in, const Eigen::Quaterniond& mean, const Influence& f, bool hessian = true)
       : in_(in), mean_coeffs_(mean.coeffs()), f_(f), hessian_(hessian) {}
-  void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) override;
+  void consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles) override;
   MSums sums() const {
     MSums s = acc_.sums();
     s.has_hessian = hessian_;
@@ -347,6 +347,17 @@ NewtonOutcome newton_iterate(const Prepared& in, const Eigen::Quaterniond& start
 bool active_subset(const Prepared& in, const Eigen::Quaterniond& center, const RobustLoss& loss, Prepared* active,
                    double* margin);
 
+/// Narrows `active`, an active subset screened around some centre c with
+/// margin m (active_subset), in place to its samples within scale + `margin`
+/// of `center`, and updates excluded_cost. Requires d(c, center) + margin <=
+/// m: every sample of the full input within scale + margin of `center` is
+/// then within scale + m of c (triangle inequality), so the result is the
+/// active subset around `center` with that margin, found without a pass over
+/// the full input. For the iterations once they settle (tls moves ~1e-3 rad
+/// in its last 25 IRLS updates at 10^6 10-degree readings under a 5-degree
+/// scale, while a margin of 0.05 keeps 3.5 times the inliers).
+void narrow_active_subset(Prepared* active, const Eigen::Quaterniond& center, const RobustLoss& loss, double margin);
+
 /// active_subset's copy of the samples is taken from storage the thread kept
 /// from the last screening (recycle_active_copy), so that a screening does
 /// not write to fresh pages: after the heap was trimmed (e.g. by scipy's
@@ -380,9 +391,12 @@ IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start
 /// tolerance_rad; max_iterations evaluations after the first; the stall
 /// rule), then Newton's polish (newton_refine) when converged. For tls,
 /// whose IRLS contracts by ~0.95 per update at a scale below the spread.
+/// With settle_rad > 0 it also stops (`settled`, not converged) once the
+/// last two kept points each moved at most settle_rad and the IRLS step is
+/// that short too: where the caller narrows the active set and goes on.
 inline constexpr int kAndersonMemory = 3;
 IterationOutcome accelerated_irls(const Prepared& in, const Eigen::Quaterniond& start, const RobustMeanOptions& options,
-                                  bool stop_when_stalled);
+                                  bool stop_when_stalled, double settle_rad = 0);
 
 /// The Weiszfeld iteration of the L1 median from `start` (l1_median_iteration's
 /// step), stopping as `rule` says.

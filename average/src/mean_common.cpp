@@ -897,15 +897,15 @@ struct InlierSums {
   double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0, sq = 0, weight = 0, max = -1;
   std::size_t count = 0;
 };
-ROTKIT_SIMD_TARGET_AVX2_FMA void inlier_lanes_avx2(const double* rotvecs, const double* theta, const double* w,
+ROTKIT_SIMD_TARGET_AVX2_FMA void inlier_lanes_avx2(RotvecArrays rotvecs, const double* theta, const double* w,
                                                    std::size_t len4, double threshold, InlierSums* out) {
   const __m256d zero = _mm256_setzero_pd(), thr = _mm256_set1_pd(threshold), one = _mm256_set1_pd(1.0);
   SymmetricLanes scatter = zero_symmetric_lanes();
   __m256d sq = zero, ws = zero, cnt = zero;
   __m256d mx = _mm256_set1_pd(-1.0);
   for (std::size_t k = 0; k < len4; k += 4) {
-    __m256d ex, ey, ez;
-    rotvec_lanes(rotvecs + 3 * k, &ex, &ey, &ez);
+    const __m256d ex = _mm256_loadu_pd(rotvecs.x + k), ey = _mm256_loadu_pd(rotvecs.y + k),
+                  ez = _mm256_loadu_pd(rotvecs.z + k);
     const __m256d r = _mm256_loadu_pd(theta + k);
     const __m256d w0 = w ? _mm256_loadu_pd(w + k) : one;
     const __m256d inlier = _mm256_and_pd(_mm256_cmp_pd(r, thr, _CMP_LE_OQ), _mm256_cmp_pd(w0, zero, _CMP_NEQ_OQ));
@@ -1022,7 +1022,6 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
     // The chunk's rotation vectors as arrays (the kernel's lanes, no
     // transposes either way), interleaved only for a consumer.
     alignas(64) double ex[kResidualChunk], ey[kResidualChunk], ez[kResidualChunk];
-    alignas(64) double rotvecs[3 * kResidualChunk];
     for (std::size_t first = 0; first < n; first += kResidualChunk) {
       const std::size_t len = std::min(kResidualChunk, n - first);
       // core's batched kernel: e_i and theta_i = |e_i| for the chunk.
@@ -1052,14 +1051,7 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
         equal_weights = equal_weights && sums.equal_weights;
       }
 #endif
-      if (consumer) {
-        for (std::size_t k = 0; k < len; ++k) {
-          rotvecs[3 * k] = ex[k];
-          rotvecs[3 * k + 1] = ey[k];
-          rotvecs[3 * k + 2] = ez[k];
-        }
-        consumer->consume(first, len, rotvecs, theta);
-      }
+      if (consumer) consumer->consume(first, len, RotvecArrays{ex, ey, ez}, theta);
     }
   });
   const double* const values = in.keep_residuals ? out->residuals_rad.data() : stored;
@@ -1228,7 +1220,7 @@ class RobustFinishSums : public ResidualChunkConsumer {
       out->robust_weights.clear();
     }
   }
-  void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) override {
+  void consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles) override {
     m_.consume(first, n, rotvecs, angles);
     if (keep_weights_) robust_weights_into(angles, n, loss_, out_->robust_weights.data() + first);
     // Flags in 64-bit words first (no branch on the sample's side of the
@@ -1279,7 +1271,7 @@ class RobustFinishSums : public ResidualChunkConsumer {
       const double w0 = scaled ? scaled[k] : 1.0;
       const bool inlier = (r <= threshold_) & (w0 != 0);
       const double w = inlier ? w0 : 0.0;
-      const double ex = rotvecs[3 * k], ey = rotvecs[3 * k + 1], ez = rotvecs[3 * k + 2];
+      const double ex = rotvecs.x[k], ey = rotvecs.y[k], ez = rotvecs.z[k];
       const double wx = w * ex, wy = w * ey, wz = w * ez;
       a_xx += wx * ex; a_xy += wx * ey; a_xz += wx * ez; a_yy += wy * ey; a_yz += wy * ez; a_zz += wz * ez;
       a_sq += w * r * r;

@@ -223,14 +223,24 @@ class PassResiduals {
 /// largest residual (the top-1 of PassResiduals).
 std::size_t farthest_sample(const Prepared& in, const PassResiduals& residuals, const std::vector<bool>* include);
 
+/// One chunk's residual rotation vectors as three arrays, e_k = (x[k], y[k],
+/// z[k]): the layout core's kernel computes them in (residual_rotvecs_soa),
+/// read back into 4 lanes with plain loads (no transposes either way).
+struct RotvecArrays {
+  const double* x;
+  const double* y;
+  const double* z;
+  Eigen::Vector3d operator[](std::size_t k) const { return {x[k], y[k], z[k]}; }
+};
+
 /// Receives the residuals of the statistics pass chunk by chunk (at most
-/// kResidualChunk samples: rotvecs[3 k .. 3 k + 2] = e_{first + k},
-/// angles[k] = theta_{first + k}), so that a mean's own sums (sandwich,
-/// Hessian) ride on the same pass instead of a pass of their own.
+/// kResidualChunk samples: e[k] = e_{first + k}, angles[k] = theta_{first +
+/// k}), so that a mean's own sums (sandwich, Hessian) ride on the same pass
+/// instead of a pass of their own.
 class ResidualChunkConsumer {
  public:
   virtual ~ResidualChunkConsumer() = default;
-  virtual void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) = 0;
+  virtual void consume(std::size_t first, std::size_t n, RotvecArrays e, const double* angles) = 0;
 };
 inline constexpr std::size_t kResidualChunk = 256;
 
@@ -334,11 +344,11 @@ class SandwichSums : public ResidualChunkConsumer {
  public:
   SandwichSums(const Prepared& in, Omega omega, OmegaPrime omega_prime_over_r, bool skip_coincident)
       : in_(in), omega_(omega), omega_prime_over_r_(omega_prime_over_r), skip_coincident_(skip_coincident) {}
-  void consume(std::size_t first, std::size_t n, const double* rotvecs, const double* angles) override {
+  void consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles) override {
     for (std::size_t k = 0; k < n; ++k) {
       const double w = in_.weight(first + k);
       if (w == 0) continue;
-      const Eigen::Map<const Eigen::Vector3d> e(rotvecs + 3 * k);
+      const Eigen::Vector3d e = rotvecs[k];
       const double r = angles[k];
       if (skip_coincident_ && r < kCoincidentRad) continue;
       const double om = omega_(r);

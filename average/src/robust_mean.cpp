@@ -53,7 +53,7 @@ IterationOutcome robust_irls(const Prepared& in, const Eigen::Quaterniond& start
 }
 
 IterationOutcome accelerated_irls(const Prepared& in, const Eigen::Quaterniond& start, const RobustMeanOptions& options,
-                                  bool stop_when_stalled) {
+                                  bool stop_when_stalled, double settle_rad) {
   const Influence f{false, options.loss};
   struct Eval {
     Eigen::Vector3d x = Eigen::Vector3d::Zero(), g = Eigen::Vector3d::Zero();  // chart point and its IRLS image
@@ -81,6 +81,7 @@ IterationOutcome accelerated_irls(const Prepared& in, const Eigen::Quaterniond& 
   std::vector<Eval> history{evaluate(Eigen::Vector3d::Zero())};  // kept points since the last restart, oldest first
   double applied[3] = {0, 0, 0};  // norms of the last three IRLS steps kept, as iterate's stall rule
   int kept = 0;
+  double moved[2] = {0, 0};  // how far the last two kept points moved (moved[kept % 2] for the last)
   for (;;) {
     const Eval& a = history.back();
     out.mean = a.q;
@@ -121,6 +122,10 @@ IterationOutcome accelerated_irls(const Prepared& in, const Eigen::Quaterniond& 
       out.stalled = true;
       break;
     }
+    if (settle_rad > 0 && kept >= 2 && std::max(moved[0], moved[1]) <= settle_rad && a.step_norm <= settle_rad) {
+      out.settled = true;
+      break;
+    }
     if (out.iterations >= options.max_iterations) break;
     Eval e = evaluate(trial);
     ++out.iterations;
@@ -137,6 +142,7 @@ IterationOutcome accelerated_irls(const Prepared& in, const Eigen::Quaterniond& 
     if (history.size() > static_cast<std::size_t>(kAndersonMemory) + 1) history.erase(history.begin());
     ++kept;
     applied[kept % 3] = e.step_norm;
+    moved[kept % 2] = out.last_step;
   }
   if (out.converged) out.mean = newton_refine(in, options.loss, out.mean, &out.gradient);
   return out;
@@ -193,6 +199,16 @@ struct ActiveOutcome {
   bool valid = false;
 };
 
+// The narrowing of iterate_on_active_set's IRLS (tls): settled when its
+// last moves are below margin / kSettleFraction, then on the samples within
+// scale + margin / kNarrowing of its estimate. Measured at 10^6 10-degree
+// readings, tls at 5 degrees (bench/python_means_vs_scipy.py's clustered
+// case): 32 updates on 107,541 active samples (margin 0.05; 30,700 within
+// the scale), the last 26 of them moving 1e-3 rad in all; narrowed after 6
+// to margin 0.00625, ~38,000 samples.
+constexpr double kSettleFraction = 16;
+constexpr double kNarrowing = 8;
+
 ActiveOutcome iterate_on_active_set(const detail::Prepared& in, const Eigen::Quaterniond& start,
                                     const RobustMeanOptions& options, int max_updates, bool stop_when_stalled,
                                     bool newton_only) {
@@ -227,15 +243,31 @@ ActiveOutcome iterate_on_active_set(const detail::Prepared& in, const Eigen::Qua
     out.gradient = nt.gradient;
     out.newton_failed = nt.failed;
     if (nt.failed && !newton_only) {
-      RobustMeanOptions rest = options;
-      rest.max_iterations = std::max(0, max_updates - out.updates);
-      const detail::IterationOutcome it = detail::accelerated_irls(active, nt.mean, rest, stop_when_stalled);
-      if (it.no_support) return out;
-      out.mean = it.mean;
-      out.updates += it.iterations;
-      if (it.iterations > 0) out.last_step = it.last_step;
-      out.converged = it.converged;
-      out.gradient = it.gradient;
+      // IRLS; once it settles (moves below margin / kSettleFraction), on the
+      // set narrowed around its estimate to margin / kNarrowing, where the
+      // rest of its updates cost a fraction (the same fixed point: the
+      // validity test below then uses the narrow set's centre and margin).
+      bool narrowed = false;
+      for (;;) {
+        RobustMeanOptions rest = options;
+        rest.max_iterations = std::max(0, max_updates - out.updates);
+        const detail::IterationOutcome it = detail::accelerated_irls(active, out.mean, rest, stop_when_stalled,
+                                                                     narrowed ? 0.0 : margin / kSettleFraction);
+        if (it.no_support) return out;
+        out.mean = it.mean;
+        out.updates += it.iterations;
+        if (it.iterations > 0) out.last_step = it.last_step;
+        out.converged = it.converged;
+        out.gradient = it.gradient;
+        if (!it.settled) break;
+        narrowed = true;
+        const double narrow = margin / kNarrowing;
+        if (rotkit::geodesic_distance(out.mean, center) + narrow <= margin) {
+          detail::narrow_active_subset(&active, out.mean, options.loss, narrow);
+          center = out.mean;
+          margin = narrow;
+        }
+      }
     }
     if (rotkit::geodesic_distance(out.mean, center) < margin) {
       out.valid = true;

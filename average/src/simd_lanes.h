@@ -1,6 +1,5 @@
-// 4-lane helpers of average's AVX2 + FMA loops (not installed): residual
-// chunks (core's residual_rotvecs: e_i as 3 consecutive doubles) and samples
-// read into lanes without gathers.
+// 4-lane helpers of average's AVX2 + FMA loops (not installed): samples
+// read into lanes without gathers, lane sums.
 #pragma once
 
 #include "rotkit/core/detail/simd_dispatch.h"
@@ -11,16 +10,6 @@
 namespace rotkit {
 namespace average {
 namespace detail {
-
-// e_0 .. e_3 from 12 consecutive doubles (x0 y0 z0 x1 | y1 z1 x2 y2 | z2 x3 y3 z3):
-// loads, blends and lane permutations (a gather costs several times more).
-ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void rotvec_lanes(const double* e, __m256d* ex, __m256d* ey,
-                                                                 __m256d* ez) {
-  const __m256d a = _mm256_loadu_pd(e), b = _mm256_loadu_pd(e + 4), c = _mm256_loadu_pd(e + 8);
-  *ex = _mm256_permute4x64_pd(_mm256_blend_pd(_mm256_blend_pd(a, b, 0x4), c, 0x2), 0x6C);  // a0 a3 b2 c1
-  *ey = _mm256_permute4x64_pd(_mm256_blend_pd(_mm256_blend_pd(a, b, 0x9), c, 0x4), 0xB1);  // a1 b0 b3 c2
-  *ez = _mm256_permute4x64_pd(_mm256_blend_pd(_mm256_blend_pd(a, b, 0x2), c, 0x9), 0xC6);  // a2 b1 c0 c3
-}
 
 // (m . q_0, .., m . q_3) for 4 consecutive quaternions (products, then
 // horizontal sums of pairs).

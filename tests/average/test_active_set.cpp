@@ -88,6 +88,59 @@ TEST(ActiveSet, SumsEqualTheFullDataWithinTheMargin) {
   EXPECT_FALSE(ad::active_subset(in, center, rotkit::RobustLoss{LossKind::tukey, 0.5}, &active, &margin));
 }
 
+// Narrowed in place around a moved centre (narrow_active_subset): exactly
+// the samples of the full input within scale + the narrow margin of the new
+// centre, in their order, and the full data's sums within that margin.
+TEST(ActiveSet, NarrowedSetIsTheFullDataScreenedAroundTheNewCentre) {
+  std::mt19937_64 rng(11);
+  const Eigen::Quaterniond center = rotkit::uniform_rotation<double>(rng);
+  Samples s = active_cluster(kActiveN, 10 * kRadiansPerDegree, center, rng);
+  Weights w;
+  std::uniform_real_distribution<double> u(0.0, 2.0);
+  for (std::size_t i = 0; i < kActiveN; ++i) w.push_back(i % 7 == 0 ? 0.0 : u(rng));
+  for (const bool weighted : {false, true}) {
+    for (const LossKind kind : {LossKind::tukey, LossKind::truncated_least_squares}) {
+      avg::RobustMeanOptions o;
+      o.loss = {kind, 5 * kRadiansPerDegree};
+      const ad::Prepared in = ad::prepare(avg::SampleSpan(s), weighted ? w : Weights{}, "test", o);
+      ad::Prepared active;
+      double margin = 0;
+      ASSERT_TRUE(ad::active_subset(in, center, o.loss, &active, &margin));
+      const std::size_t before = active.samples().size();
+      // Moved by 3/4 of the margin, narrowed to 1/8 of it (7/8 in all: within).
+      const double narrow = margin / 8;
+      const Eigen::Quaterniond moved =
+          center * rotkit::so3::exp_quat(Eigen::Vector3d(Eigen::Vector3d(-0.36, 0.8, 0.48) * (0.75 * margin)));
+      ad::narrow_active_subset(&active, moved, o.loss, narrow);
+      const std::string what = std::string(rotkit::to_string(kind)) + (weighted ? " weighted" : " unweighted");
+      // Brute force: the samples within scale + narrow of `moved`, in order.
+      std::vector<std::size_t> expected;
+      for (std::size_t i = 0; i < kActiveN; ++i) {
+        if (std::abs(moved.coeffs().dot(in.samples()[i].coeffs())) > std::cos(0.5 * (o.loss.scale + narrow))) {
+          expected.push_back(i);
+        }
+      }
+      ASSERT_EQ(active.samples().size(), expected.size()) << what;
+      EXPECT_LT(active.samples().size(), before) << what;
+      for (std::size_t k = 0; k < expected.size(); ++k) {
+        ASSERT_EQ(active.samples()[k].coeffs(), in.samples()[expected[k]].coeffs()) << what << " sample " << k;
+        ASSERT_EQ(active.weight(k), in.weight(expected[k])) << what << " sample " << k;
+      }
+      const ad::Influence f{false, o.loss};
+      for (const double along : {0.0, 0.5, 0.95}) {
+        const Eigen::Quaterniond at =
+            moved * rotkit::so3::exp_quat(Eigen::Vector3d(Eigen::Vector3d(0.6, -0.48, 0.64) * (along * narrow)));
+        const ad::MSums full = ad::m_estimator_sums(in, at, f, true, true);
+        const ad::MSums part = ad::m_estimator_sums(active, at, f, true, true);
+        EXPECT_LE((full.pull - part.pull).norm(), 1e-12 * full.pull.norm() + 1e-12) << what << " " << along;
+        EXPECT_NEAR(full.omega_sum, part.omega_sum, 1e-12 * full.omega_sum) << what << " " << along;
+        EXPECT_LE((full.hessian - part.hessian).norm(), 1e-12 * full.hessian.norm()) << what << " " << along;
+        EXPECT_NEAR(full.cost, part.cost, 1e-12 * full.cost) << what << " " << along;
+      }
+    }
+  }
+}
+
 struct Case {
   std::string name;
   Samples samples;
@@ -232,6 +285,38 @@ TEST(ActiveSet, AcceleratedIrlsFindsThePlainIrlsFixedPoint) {
     }
   }
   EXPECT_GE(faster, compared * 2 / 3);
+}
+
+// settle_rad: the iteration stops settled (not converged) once its moves
+// are that short, no later than the run without it; resumed from there it
+// converges to a fixed point of the plain iteration, as the run without it.
+TEST(ActiveSet, AcceleratedIrlsSettlesBeforeConvergingAndResumes) {
+  std::mt19937_64 rng(23);
+  const Eigen::Quaterniond center = rotkit::uniform_rotation<double>(rng);
+  const Samples s = active_cluster(kActiveN, 10 * kRadiansPerDegree, center, rng);
+  for (const LossKind kind : {LossKind::tukey, LossKind::truncated_least_squares}) {
+    avg::RobustMeanOptions o;
+    o.loss = {kind, 5 * kRadiansPerDegree};
+    o.tolerance_rad = 1e-14;
+    o.max_iterations = 400;
+    const std::string what = rotkit::to_string(kind);
+    const ad::Prepared in = ad::prepare(avg::SampleSpan(s), {}, "test", o);
+    const ad::IterationOutcome whole = ad::accelerated_irls(in, center, o, false);
+    ASSERT_TRUE(whole.converged) << what;
+    const ad::IterationOutcome settled = ad::accelerated_irls(in, center, o, false, 1e-3);
+    EXPECT_TRUE(settled.settled) << what;
+    EXPECT_FALSE(settled.converged) << what;
+    EXPECT_LT(settled.iterations, whole.iterations) << what;
+    EXPECT_LE(settled.last_step, 1e-3) << what;
+    const ad::IterationOutcome resumed = ad::accelerated_irls(in, settled.mean, o, false);
+    ASSERT_TRUE(resumed.converged) << what;
+    EXPECT_FALSE(resumed.settled) << what;
+    o.max_iterations = 20000;
+    EXPECT_LE(angle(ad::robust_irls(in, resumed.mean, o).mean, resumed.mean), 1e-10) << what;
+    if (kind == LossKind::tukey) {
+      EXPECT_LE(angle(resumed.mean, whole.mean), 1e-10) << what;
+    }
+  }
 }
 
 }  // namespace active_set_test
