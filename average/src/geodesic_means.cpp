@@ -92,7 +92,8 @@ double majority_sample_weight(const detail::Prepared& in, const detail::PassResi
 class ResidualSum : public detail::ResidualChunkConsumer {
  public:
   explicit ResidualSum(const detail::Prepared& in) : in_(in) {}
-  void consume(std::size_t first, std::size_t n, detail::RotvecArrays rotvecs, const double*) override {
+  void consume(std::size_t first, std::size_t n, detail::RotvecArrays rotvecs, const double*,
+               const double*) override {
     for (std::size_t k = 0; k < n; ++k) sum += in_.weight(first + k) * rotvecs[k];
   }
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();

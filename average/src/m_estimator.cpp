@@ -58,26 +58,12 @@ decltype(auto) with_omega(const Influence& f, F&& fn) {
   });
 }
 
-// (theta/2) cot(theta/2) from theta and c = |m . q| = cos(theta/2) (the scalar
-// part of m^-1 q, a 4-term dot product: no cos or sin call). Below 0.02 rad
-// the series 1 - t^2/12 - t^4/720 - t^6/30240 (next term ~t^8 / 1.2e6, below
-// rounding); above, sin(theta/2) = sqrt(1 - c^2) has a relative error below
-// 1e-11, which costs the Newton step nothing (an approximate Hessian only
-// slows quadratic convergence to linear at that rate).
-ROTKIT_SIMD_INLINE double half_angle_cot(double r, double c) {
-  if (r < 0.02) {
-    const double t2 = r * r;
-    return 1.0 - t2 * (1.0 / 12.0 + t2 * (1.0 / 720.0 + t2 * (1.0 / 30240.0)));
-  }
-  return 0.5 * r * c / std::sqrt(std::max(1.0 - c * c, 1e-300));
-}
-
 // One chunk into the accumulator: rotvecs / angles of samples q[0 .. len)
-// with weights w (null: all 1) against the estimate of coefficients m.
+// with weights w (null: all 1); half_cot[k] = (theta_k/2) cot(theta_k/2)
+// (core's kernel, residual_rotvecs_soa; read with kHessian only).
 template <bool kHessian, bool kSandwich, typename Omega>
 ROTKIT_SIMD_INLINE void accumulate(const Omega& omega, RotvecArrays rotvecs, const double* angles,
-                                   const Eigen::Quaterniond* q, const double* w, std::size_t len,
-                                   const Eigen::Vector4d& m, MAccumulator* acc) {
+                                   const double* half_cot, const double* w, std::size_t len, MAccumulator* acc) {
   MAccumulator a = *acc;  // locals: the stores of the caller cannot alias them
   for (std::size_t k = 0; k < len; ++k) {
     const double wk = w ? w[k] : 1.0;
@@ -99,8 +85,7 @@ ROTKIT_SIMD_INLINE void accumulate(const Omega& omega, RotvecArrays rotvecs, con
       if (r < kCoincidentRad) {
         a.h_iso += wo;  // the limit of the bracket at theta = 0: omega I
       } else {
-        const double c = std::abs(m.dot(q[k].coeffs()));
-        const double across = d.omega * half_angle_cot(r, c);
+        const double across = d.omega * half_cot[k];
         const double rho2 = d.omega + r * r * d.omega_prime_over_r;  // f''(theta)
         const double coef = wk * (rho2 - across) * (inv_r * inv_r);
         a.h_iso += wk * across;
@@ -193,15 +178,12 @@ struct LaneSums {
 // chunk (len4 a multiple of 4), added to *acc. `l1`: f = theta (Weiszfeld's
 // omega = 1 / theta, coincident samples left out); otherwise the loss K.
 template <bool kHessian, bool kSandwich, bool kL1, LossKind K>
-ROTKIT_SIMD_TARGET_AVX2_FMA void accumulate_avx2(double scale, RotvecArrays rotvecs,
-                                                                    const double* angles, const Eigen::Quaterniond* q,
-                                                                    const double* w, std::size_t len4,
-                                                                    const Eigen::Vector4d& m, MAccumulator* acc) {
+ROTKIT_SIMD_TARGET_AVX2_FMA void accumulate_avx2(double scale, RotvecArrays rotvecs, const double* angles,
+                                                 const double* half_cot, const double* w, std::size_t len4,
+                                                 MAccumulator* acc) {
   const double c2 = scale * scale;
-  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0), half = _mm256_set1_pd(0.5);
-  const __m256d coincident = _mm256_set1_pd(kCoincidentRad), small = _mm256_set1_pd(0.02);
-  const __m256d mq = _mm256_setr_pd(m[0], m[1], m[2], m[3]);
-  const __m256d abs_mask = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fffffffffffffffLL));
+  const __m256d zero = _mm256_setzero_pd(), one = _mm256_set1_pd(1.0);
+  const __m256d coincident = _mm256_set1_pd(kCoincidentRad);
   LaneSums a{};
   for (std::size_t k = 0; k < len4; k += 4) {
     const __m256d r = _mm256_loadu_pd(angles + k);
@@ -227,16 +209,9 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void accumulate_avx2(double scale, RotvecArrays rotv
     const __m256d xx = _mm256_mul_pd(ex, ex), xy = _mm256_mul_pd(ex, ey), xz = _mm256_mul_pd(ex, ez);
     const __m256d yy = _mm256_mul_pd(ey, ey), yz = _mm256_mul_pd(ey, ez), zz = _mm256_mul_pd(ez, ez);
     if constexpr (kHessian) {
-      // c = |m . q| = cos(theta / 2); (theta/2) cot(theta/2) as half_angle_cot.
-      const __m256d c = _mm256_and_pd(dot_lanes(q->coeffs().data() + 4 * k, mq), abs_mask);
+      // (theta/2) cot(theta/2) from core's kernel (residual_rotvecs_soa).
       const __m256d t2 = _mm256_mul_pd(r, r);
-      __m256d series = _mm256_fmadd_pd(t2, _mm256_set1_pd(1.0 / 30240.0), _mm256_set1_pd(1.0 / 720.0));
-      series = _mm256_fmadd_pd(t2, series, _mm256_set1_pd(1.0 / 12.0));
-      series = _mm256_fnmadd_pd(t2, series, one);
-      const __m256d sine = _mm256_sqrt_pd(_mm256_max_pd(_mm256_fnmadd_pd(c, c, one), _mm256_set1_pd(1e-300)));
-      const __m256d ratio = _mm256_div_pd(_mm256_mul_pd(_mm256_mul_pd(half, r), c), sine);
-      const __m256d cot = _mm256_blendv_pd(ratio, series, _mm256_cmp_pd(r, small, _CMP_LT_OQ));
-      const __m256d across = _mm256_mul_pd(d.omega, cot);
+      const __m256d across = _mm256_mul_pd(d.omega, _mm256_loadu_pd(half_cot + k));
       const __m256d rho2 = _mm256_fmadd_pd(t2, d.omega_prime_over_r, d.omega);  // f''(theta)
       // Below kCoincidentRad the bracket's limit omega I (inv = 0 drops e e^T).
       const __m256d coef = _mm256_mul_pd(_mm256_mul_pd(wk, _mm256_sub_pd(rho2, across)), _mm256_mul_pd(inv, inv));
@@ -288,8 +263,7 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void accumulate_avx2(double scale, RotvecArrays rotv
 // the scalar loop for the rest (the tail of fewer than 4, or every sample).
 template <bool kHessian, bool kSandwich, typename Omega>
 void accumulate_chunk(const Influence& f, const Omega& omega, RotvecArrays rotvecs, const double* angles,
-                      const Eigen::Quaterniond* q, const double* w, std::size_t len, const Eigen::Vector4d& m,
-                      MAccumulator* acc) {
+                      const double* half_cot, const double* w, std::size_t len, MAccumulator* acc) {
   std::size_t done = 0;
   (void)f;  // only the 4-lane path reads the loss as a run-time value
 #if ROTKIT_SIMD_HAVE_AVX2_FMA
@@ -297,11 +271,11 @@ void accumulate_chunk(const Influence& f, const Omega& omega, RotvecArrays rotve
     done = len - len % 4;
     if (done > 0) {
       if (f.l1) {
-        accumulate_avx2<kHessian, kSandwich, true, LossKind::none>(1.0, rotvecs, angles, q, w, done, m, acc);
+        accumulate_avx2<kHessian, kSandwich, true, LossKind::none>(1.0, rotvecs, angles, half_cot, w, done, acc);
       } else {
         rotkit::detail::with_loss_kind(f.loss.kind, [&](auto tag) {
-          accumulate_avx2<kHessian, kSandwich, false, decltype(tag)::kind>(f.loss.scale, rotvecs, angles, q, w, done,
-                                                                           m, acc);
+          accumulate_avx2<kHessian, kSandwich, false, decltype(tag)::kind>(f.loss.scale, rotvecs, angles, half_cot,
+                                                                           w, done, acc);
           return 0;
         });
       }
@@ -310,8 +284,8 @@ void accumulate_chunk(const Influence& f, const Omega& omega, RotvecArrays rotve
 #endif
   if (done < len) {
     accumulate<kHessian, kSandwich>(omega, RotvecArrays{rotvecs.x + done, rotvecs.y + done, rotvecs.z + done},
-                                    angles + done, q + done, w ? w + done : nullptr,
-                                    len - done, m, acc);
+                                    angles + done, half_cot ? half_cot + done : nullptr, w ? w + done : nullptr,
+                                    len - done, acc);
   }
 }
 
@@ -374,7 +348,6 @@ double chunk_cost(const Influence& f, const double* angles, const double* w, std
 MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const Influence& f, bool hessian,
                        bool cost) {
   const Eigen::Quaterniond m_conj = mean.conjugate();
-  const Eigen::Vector4d m = mean.coeffs();
   const SampleSpan samples = in.samples();
   const std::size_t n = samples.size();
   const double* weights = in.unit_weights ? nullptr : in.scaled_weights.data();
@@ -385,16 +358,17 @@ MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const
       // The rotation vectors as arrays (core's residual_rotvecs_soa): the
       // kernel's lanes, read back into lanes with plain loads.
       alignas(64) double ex[kResidualChunk], ey[kResidualChunk], ez[kResidualChunk];
-      alignas(64) double angles[kResidualChunk];
+      alignas(64) double angles[kResidualChunk], half_cot[kResidualChunk];
       const RotvecArrays rotvecs{ex, ey, ez};
       for (std::size_t first = 0; first < n; first += kResidualChunk) {
         const std::size_t len = std::min(kResidualChunk, n - first);
-        rotkit::detail::residual_rotvecs_soa(m_conj, samples.data() + first, len, ex, ey, ez, angles);
+        rotkit::detail::residual_rotvecs_soa(m_conj, samples.data() + first, len, ex, ey, ez, angles,
+                                             hessian ? half_cot : nullptr);
         const double* w = weights ? weights + first : nullptr;
         if (hessian) {
-          accumulate_chunk<true, false>(f, omega, rotvecs, angles, samples.data() + first, w, len, m, &acc);
+          accumulate_chunk<true, false>(f, omega, rotvecs, angles, half_cot, w, len, &acc);
         } else {
-          accumulate_chunk<false, false>(f, omega, rotvecs, angles, samples.data() + first, w, len, m, &acc);
+          accumulate_chunk<false, false>(f, omega, rotvecs, angles, nullptr, w, len, &acc);
         }
         if (cost) cost_sum += chunk_cost(f, angles, w, len);
       }
@@ -405,14 +379,14 @@ MSums m_estimator_sums(const Prepared& in, const Eigen::Quaterniond& mean, const
   });
 }
 
-void MSumsConsumer::consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles) {
+void MSumsConsumer::consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles,
+                            const double* half_cot) {
   const double* w = in_.unit_weights ? nullptr : in_.scaled_weights.data() + first;
-  const Eigen::Quaterniond* q = in_.samples().data() + first;
   with_omega(f_, [&](const auto& omega) {
     if (hessian_) {
-      accumulate_chunk<true, true>(f_, omega, rotvecs, angles, q, w, n, mean_coeffs_, &acc_);
+      accumulate_chunk<true, true>(f_, omega, rotvecs, angles, half_cot, w, n, &acc_);
     } else {
-      accumulate_chunk<false, true>(f_, omega, rotvecs, angles, q, w, n, mean_coeffs_, &acc_);
+      accumulate_chunk<false, true>(f_, omega, rotvecs, angles, nullptr, w, n, &acc_);
     }
     return 0;
   });

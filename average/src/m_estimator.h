@@ -103,8 +103,12 @@ class MSumsConsumer : public ResidualChunkConsumer {
   /// `hessian` false: everything but the Hessian (l1_median's statistics:
   /// Newton's last check reuses the Hessian of the evaluation before).
   MSumsConsumer(const Prepared& in, const Eigen::Quaterniond& mean, const Influence& f, bool hessian = true)
-      : in_(in), mean_coeffs_(mean.coeffs()), f_(f), hessian_(hessian) {}
-  void consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles) override;
+      : in_(in), f_(f), hessian_(hessian) {
+    (void)mean;  // the residuals it is given are at `mean`
+  }
+  void consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles,
+               const double* half_cot) override;
+  bool wants_half_cot() const override { return hessian_; }
   MSums sums() const {
     MSums s = acc_.sums();
     s.has_hessian = hessian_;
@@ -113,7 +117,6 @@ class MSumsConsumer : public ResidualChunkConsumer {
 
  private:
   const Prepared& in_;
-  Eigen::Vector4d mean_coeffs_;
   Influence f_;
   bool hessian_;
   MAccumulator acc_;

@@ -1021,7 +1021,8 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
   simd::dispatch([&]() ROTKIT_SIMD_LAMBDA_INLINE {
     // The chunk's rotation vectors as arrays (the kernel's lanes, no
     // transposes either way), interleaved only for a consumer.
-    alignas(64) double ex[kResidualChunk], ey[kResidualChunk], ez[kResidualChunk];
+    alignas(64) double ex[kResidualChunk], ey[kResidualChunk], ez[kResidualChunk], half_cot[kResidualChunk];
+    double* const cot_out = consumer && consumer->wants_half_cot() ? half_cot : nullptr;
     for (std::size_t first = 0; first < n; first += kResidualChunk) {
       const std::size_t len = std::min(kResidualChunk, n - first);
       // core's batched kernel: e_i and theta_i = |e_i| for the chunk.
@@ -1030,7 +1031,7 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
         out->residuals_rad.resize(first + len);  // within the reserve: no reallocation
         theta = out->residuals_rad.data() + first;
       }
-      rotkit::detail::residual_rotvecs_soa(m_conj, samples.data() + first, len, ex, ey, ez, theta);
+      rotkit::detail::residual_rotvecs_soa(m_conj, samples.data() + first, len, ex, ey, ez, theta, cot_out);
       std::size_t lanes = 0;
 #if ROTKIT_SIMD_HAVE_AVX2_FMA
       if (simd::use_avx2_fma()) lanes = len - len % 4;
@@ -1051,7 +1052,7 @@ void fill_statistics(const Prepared& in, const Eigen::Quaterniond& mean, MeanRes
         equal_weights = equal_weights && sums.equal_weights;
       }
 #endif
-      if (consumer) consumer->consume(first, len, RotvecArrays{ex, ey, ez}, theta);
+      if (consumer) consumer->consume(first, len, RotvecArrays{ex, ey, ez}, theta, cot_out);
     }
   });
   const double* const values = in.keep_residuals ? out->residuals_rad.data() : stored;
@@ -1220,8 +1221,10 @@ class RobustFinishSums : public ResidualChunkConsumer {
       out->robust_weights.clear();
     }
   }
-  void consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles) override {
-    m_.consume(first, n, rotvecs, angles);
+  bool wants_half_cot() const override { return m_.wants_half_cot(); }
+  void consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles,
+               const double* half_cot) override {
+    m_.consume(first, n, rotvecs, angles, half_cot);
     if (keep_weights_) robust_weights_into(angles, n, loss_, out_->robust_weights.data() + first);
     // Flags in 64-bit words first (no branch on the sample's side of the
     // threshold: half the readings may be on either), then written out a

@@ -235,12 +235,16 @@ struct RotvecArrays {
 
 /// Receives the residuals of the statistics pass chunk by chunk (at most
 /// kResidualChunk samples: e[k] = e_{first + k}, angles[k] = theta_{first +
-/// k}), so that a mean's own sums (sandwich, Hessian) ride on the same pass
-/// instead of a pass of their own.
+/// k}, and, for a consumer that wants_half_cot(), half_cot[k] = (theta/2)
+/// cot(theta/2) of that sample from core's kernel; null otherwise), so that
+/// a mean's own sums (sandwich, Hessian) ride on the same pass instead of a
+/// pass of their own.
 class ResidualChunkConsumer {
  public:
   virtual ~ResidualChunkConsumer() = default;
-  virtual void consume(std::size_t first, std::size_t n, RotvecArrays e, const double* angles) = 0;
+  virtual void consume(std::size_t first, std::size_t n, RotvecArrays e, const double* angles,
+                       const double* half_cot) = 0;
+  virtual bool wants_half_cot() const { return false; }
 };
 inline constexpr std::size_t kResidualChunk = 256;
 
@@ -344,7 +348,8 @@ class SandwichSums : public ResidualChunkConsumer {
  public:
   SandwichSums(const Prepared& in, Omega omega, OmegaPrime omega_prime_over_r, bool skip_coincident)
       : in_(in), omega_(omega), omega_prime_over_r_(omega_prime_over_r), skip_coincident_(skip_coincident) {}
-  void consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles) override {
+  void consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles,
+               const double*) override {
     for (std::size_t k = 0; k < n; ++k) {
       const double w = in_.weight(first + k);
       if (w == 0) continue;

@@ -111,9 +111,10 @@ inline double flip_sign(bool c, double a) {
 /// The baseline: one sample, the same operations as a lane of the AVX2
 /// block, without explicit FMA (a compiler may still contract a * b + c
 /// where the baseline target has FMA, as GCC does on aarch64). Writes theta
-/// and, when `e` is not null, e.
+/// and, when `e` is not null, e and, when `half_cot` is not null too,
+/// (theta/2) cot(theta/2).
 ROTKIT_SIMD_INLINE void residual_one(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b, double* theta_out,
-                                     double* e) {
+                                     double* e, double* half_cot = nullptr) {
   // Hamilton product d = a b (Eigen's component formulas).
   double w = a.w() * b.w() - a.x() * b.x() - a.y() * b.y() - a.z() * b.z();
   double x = a.w() * b.x() + a.x() * b.w() + a.y() * b.z() - a.z() * b.y();
@@ -148,10 +149,14 @@ ROTKIT_SIMD_INLINE void residual_one(const Eigen::Quaterniond& a, const Eigen::Q
   const double theta = 2.0 * half;
   *theta_out = theta;
   if (e) {
-    const double k = flip_sign(w_negative, select(direct, 2.0 * (1.0 + zpq), theta) / select(direct, w, s));
+    const double k_abs = select(direct, 2.0 * (1.0 + zpq), theta) / select(direct, w, s);
+    const double k = flip_sign(w_negative, k_abs);
     e[0] = k * x;
     e[1] = k * y;
     e[2] = k * z;
+    // (theta/2) cot(theta/2) = (theta/2) |w| / s = |k| |w| / 2 (scale-free:
+    // |k| = theta / s scales as 1 / s where w scales as s).
+    if (half_cot) *half_cot = (k_abs * w) * 0.5;
   }
 }
 
@@ -242,10 +247,12 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void block4_stage_a(const double*
   out->near_pi = near_pi;
 }
 
-/// Stage B: theta (and e, in 3 registers, when wanted) of the block stage A prepared.
-template <bool kWantRotvec>
+/// Stage B: theta (and e, in 3 registers, when wanted; and (theta/2)
+/// cot(theta/2) with kWantHalfCot) of the block stage A prepared.
+template <bool kWantRotvec, bool kWantHalfCot = false>
 ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void block4_stage_b(const Block4State& a, __m256d* theta_out,
-                                                                   __m256d* ex, __m256d* ey, __m256d* ez) {
+                                                                   __m256d* ex, __m256d* ey, __m256d* ez,
+                                                                   __m256d* half_cot) {
   const __m256d sign_bit = _mm256_set1_pd(-0.0);
   const __m256d t = a.t, s = a.s, w = a.w, direct = a.direct, near_pi = a.near_pi;
   const __m256d zz = _mm256_mul_pd(t, t);
@@ -268,10 +275,12 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void block4_stage_b(const Block4S
     const __m256d two = _mm256_set1_pd(2.0);
     const __m256d k_num = _mm256_blendv_pd(theta, _mm256_fmadd_pd(two, zpq, two), direct);
     const __m256d k_den = _mm256_blendv_pd(s, w, direct);
-    const __m256d k = _mm256_xor_pd(_mm256_div_pd(k_num, k_den), a.w_negative);
+    const __m256d k_abs = _mm256_div_pd(k_num, k_den);
+    const __m256d k = _mm256_xor_pd(k_abs, a.w_negative);
     *ex = _mm256_mul_pd(k, a.x);
     *ey = _mm256_mul_pd(k, a.y);
     *ez = _mm256_mul_pd(k, a.z);
+    if (kWantHalfCot) *half_cot = _mm256_mul_pd(_mm256_mul_pd(k_abs, w), _mm256_set1_pd(0.5));
   }
 }
 
@@ -304,21 +313,21 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void store_lanes4(double* dst, __
 // Sinks are structs whose operator() carries the target attribute: a
 // lambda's body would be compiled for the default target, where the AVX2
 // intrinsics do not inline.
-template <bool kWantRotvec, class Sink>
+template <bool kWantRotvec, class Sink, bool kWantHalfCot = false>
 ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void for_each_block4(const Eigen::Quaterniond& m_conj,
                                                                     const Eigen::Quaterniond* samples, std::size_t n,
                                                                     Sink& sink) {
   const double* m = m_conj.coeffs().data();
-  __m256d theta, ex = _mm256_setzero_pd(), ey = ex, ez = ex;
+  __m256d theta, ex = _mm256_setzero_pd(), ey = ex, ez = ex, half_cot = ex;
   double padded[16];
   Block4State current{}, next{};
   if (n > 0) block4_stage_a(m, lane_source<4>(samples, 0, std::min<std::size_t>(4, n), padded), &current);
   for (std::size_t i = 0; i < n; i += 4) {
     const std::size_t valid = std::min<std::size_t>(4, n - i);
     if (i + 4 < n) block4_stage_a(m, lane_source<4>(samples, i + 4, std::min<std::size_t>(4, n - i - 4), padded), &next);
-    block4_stage_b<kWantRotvec>(current, &theta, &ex, &ey, &ez);
+    block4_stage_b<kWantRotvec, kWantHalfCot>(current, &theta, &ex, &ey, &ez, &half_cot);
     current = next;
-    sink(i, valid, theta, ex, ey, ez);
+    sink(i, valid, theta, ex, ey, ez, half_cot);
   }
 }
 
@@ -326,7 +335,7 @@ ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void for_each_block4(const Eigen:
 struct AnglesSink4 {
   double* angles;
   ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void operator()(std::size_t i, std::size_t valid, __m256d theta,
-                                                                 __m256d, __m256d, __m256d) {
+                                                                 __m256d, __m256d, __m256d, __m256d) {
     store_lanes4(angles + i, theta, valid);
   }
 };
@@ -346,7 +355,7 @@ struct RotvecsSink4 {
   double* rotvecs;
   double* angles;
   ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void operator()(std::size_t i, std::size_t valid, __m256d theta,
-                                                                 __m256d ex, __m256d ey, __m256d ez) {
+                                                                 __m256d ex, __m256d ey, __m256d ez, __m256d) {
     __m256d rows[4];
     rotvec_rows(ex, ey, ez, rows);
     double* out = rotvecs + 3 * i;
@@ -370,14 +379,18 @@ struct RotvecsSink4 {
 /// The rotation vectors as three arrays (structure of arrays): the lanes as
 /// they come out of stage B, without RotvecsSink4's transpose, for callers
 /// that read them back into lanes (the statistics pass).
+/// With kHalfCot, (theta/2) cot(theta/2) to half_cot too.
+template <bool kHalfCot>
 struct SoaSink4 {
-  double *ex_out, *ey_out, *ez_out, *angles;
+  double *ex_out, *ey_out, *ez_out, *angles, *half_cot_out;
   ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void operator()(std::size_t i, std::size_t valid, __m256d theta,
-                                                                 __m256d ex, __m256d ey, __m256d ez) {
+                                                                 __m256d ex, __m256d ey, __m256d ez,
+                                                                 __m256d half_cot) {
     store_lanes4(ex_out + i, ex, valid);
     store_lanes4(ey_out + i, ey, valid);
     store_lanes4(ez_out + i, ez, valid);
     store_lanes4(angles + i, theta, valid);
+    if (kHalfCot) store_lanes4(half_cot_out + i, half_cot, valid);
   }
 };
 
@@ -386,7 +399,7 @@ struct SumsSink4 {
   const double* weights;
   __m256d sx, sy, sz, sq, mx;
   ROTKIT_SIMD_TARGET_AVX2_FMA ROTKIT_SIMD_INLINE void operator()(std::size_t i, std::size_t valid, __m256d theta,
-                                                                 __m256d ex, __m256d ey, __m256d ez) {
+                                                                 __m256d ex, __m256d ey, __m256d ez, __m256d) {
     __m256d w;
     if (valid == 4) {
       w = weights ? _mm256_loadu_pd(weights + i) : _mm256_set1_pd(1.0);
@@ -421,9 +434,14 @@ ROTKIT_SIMD_TARGET_AVX2_FMA void residual_rotvecs_avx2(const Eigen::Quaterniond&
 
 ROTKIT_SIMD_TARGET_AVX2_FMA void residual_rotvecs_soa_avx2(const Eigen::Quaterniond& m_conj,
                                                            const Eigen::Quaterniond* samples, std::size_t n, double* ex,
-                                                           double* ey, double* ez, double* angles) {
-  SoaSink4 sink{ex, ey, ez, angles};
-  for_each_block4<true>(m_conj, samples, n, sink);
+                                                           double* ey, double* ez, double* angles, double* half_cot) {
+  if (half_cot) {
+    SoaSink4<true> sink{ex, ey, ez, angles, half_cot};
+    for_each_block4<true, SoaSink4<true>, true>(m_conj, samples, n, sink);
+  } else {
+    SoaSink4<false> sink{ex, ey, ez, angles, nullptr};
+    for_each_block4<true>(m_conj, samples, n, sink);
+  }
 }
 
 ROTKIT_SIMD_TARGET_AVX2_FMA ResidualSums residual_sums_avx2(const Eigen::Quaterniond& m_conj,
@@ -516,9 +534,9 @@ ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void block8_stage_a(const double* m
 }
 
 /// Stage B of 8 samples (block4_stage_b's operations).
-template <bool kWantRotvec>
+template <bool kWantRotvec, bool kWantHalfCot = false>
 ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void block8_stage_b(const Block8State& a, __m512d* theta_out, __m512d* ex,
-                                                                 __m512d* ey, __m512d* ez) {
+                                                                 __m512d* ey, __m512d* ez, __m512d* half_cot) {
   const __m512d sign_bit = _mm512_set1_pd(-0.0);
   const __m512d t = a.t;
   const __m512d zz = _mm512_mul_pd(t, t);
@@ -541,38 +559,39 @@ ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void block8_stage_b(const Block8Sta
     const __m512d two = _mm512_set1_pd(2.0);
     const __m512d k_num = _mm512_mask_blend_pd(a.direct, theta, _mm512_fmadd_pd(two, zpq, two));
     const __m512d k_den = _mm512_mask_blend_pd(a.direct, a.s, a.w);
-    __m512d k = _mm512_div_pd(k_num, k_den);
-    k = _mm512_mask_xor_pd(k, a.w_negative, k, sign_bit);
+    const __m512d k_abs = _mm512_div_pd(k_num, k_den);
+    const __m512d k = _mm512_mask_xor_pd(k_abs, a.w_negative, k_abs, sign_bit);
     *ex = _mm512_mul_pd(k, a.x);
     *ey = _mm512_mul_pd(k, a.y);
     *ez = _mm512_mul_pd(k, a.z);
+    if (kWantHalfCot) *half_cot = _mm512_mul_pd(_mm512_mul_pd(k_abs, a.w), _mm512_set1_pd(0.5));
   }
 }
 
 /// for_each_block4 on 8 lanes; the sinks below store with masks (a tail
 /// writes its `valid` lanes only).
-template <bool kWantRotvec, class Sink>
+template <bool kWantRotvec, class Sink, bool kWantHalfCot = false>
 ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void for_each_block8(const Eigen::Quaterniond& m_conj,
                                                                   const Eigen::Quaterniond* samples, std::size_t n,
                                                                   Sink& sink) {
   const double* m = m_conj.coeffs().data();
-  __m512d theta, ex = _mm512_setzero_pd(), ey = ex, ez = ex;
+  __m512d theta, ex = _mm512_setzero_pd(), ey = ex, ez = ex, half_cot = ex;
   double padded[32];
   Block8State current{}, next{};
   if (n > 0) block8_stage_a(m, lane_source<8>(samples, 0, std::min<std::size_t>(8, n), padded), &current);
   for (std::size_t i = 0; i < n; i += 8) {
     const std::size_t valid = std::min<std::size_t>(8, n - i);
     if (i + 8 < n) block8_stage_a(m, lane_source<8>(samples, i + 8, std::min<std::size_t>(8, n - i - 8), padded), &next);
-    block8_stage_b<kWantRotvec>(current, &theta, &ex, &ey, &ez);
+    block8_stage_b<kWantRotvec, kWantHalfCot>(current, &theta, &ex, &ey, &ez, &half_cot);
     current = next;
-    sink(i, static_cast<__mmask8>((1u << valid) - 1u), theta, ex, ey, ez);
+    sink(i, static_cast<__mmask8>((1u << valid) - 1u), theta, ex, ey, ez, half_cot);
   }
 }
 
 struct AnglesSink8 {
   double* angles;
   ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void operator()(std::size_t i, __mmask8 lanes, __m512d theta, __m512d,
-                                                               __m512d, __m512d) {
+                                                               __m512d, __m512d, __m512d) {
     _mm512_mask_storeu_pd(angles + i, lanes, theta);
   }
 };
@@ -583,7 +602,7 @@ struct RotvecsSink8 {
   double* rotvecs;
   double* angles;
   ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void operator()(std::size_t i, __mmask8 lanes, __m512d theta,
-                                                               __m512d ex, __m512d ey, __m512d ez) {
+                                                               __m512d ex, __m512d ey, __m512d ez, __m512d) {
     const __m512i ixy0 = _mm512_setr_epi64(0, 8, 0, 1, 9, 0, 2, 10), iz0 = _mm512_setr_epi64(0, 0, 0, 0, 0, 1, 0, 0);
     const __m512i ixy1 = _mm512_setr_epi64(0, 3, 11, 0, 4, 12, 0, 5), iz1 = _mm512_setr_epi64(2, 0, 0, 3, 0, 0, 4, 0);
     const __m512i ixy2 = _mm512_setr_epi64(13, 0, 6, 14, 0, 7, 15, 0), iz2 = _mm512_setr_epi64(0, 5, 0, 0, 6, 0, 0, 7);
@@ -606,14 +625,16 @@ struct RotvecsSink8 {
   }
 };
 
+template <bool kHalfCot>
 struct SoaSink8 {
-  double *ex_out, *ey_out, *ez_out, *angles;
+  double *ex_out, *ey_out, *ez_out, *angles, *half_cot_out;
   ROTKIT_SIMD_TARGET_AVX512 ROTKIT_SIMD_INLINE void operator()(std::size_t i, __mmask8 lanes, __m512d theta,
-                                                               __m512d ex, __m512d ey, __m512d ez) {
+                                                               __m512d ex, __m512d ey, __m512d ez, __m512d half_cot) {
     _mm512_mask_storeu_pd(ex_out + i, lanes, ex);
     _mm512_mask_storeu_pd(ey_out + i, lanes, ey);
     _mm512_mask_storeu_pd(ez_out + i, lanes, ez);
     _mm512_mask_storeu_pd(angles + i, lanes, theta);
+    if (kHalfCot) _mm512_mask_storeu_pd(half_cot_out + i, lanes, half_cot);
   }
 };
 
@@ -633,9 +654,14 @@ ROTKIT_SIMD_TARGET_AVX512 void residual_rotvecs_avx512(const Eigen::Quaterniond&
 
 ROTKIT_SIMD_TARGET_AVX512 void residual_rotvecs_soa_avx512(const Eigen::Quaterniond& m_conj,
                                                            const Eigen::Quaterniond* samples, std::size_t n, double* ex,
-                                                           double* ey, double* ez, double* angles) {
-  SoaSink8 sink{ex, ey, ez, angles};
-  for_each_block8<true>(m_conj, samples, n, sink);
+                                                           double* ey, double* ez, double* angles, double* half_cot) {
+  if (half_cot) {
+    SoaSink8<true> sink{ex, ey, ez, angles, half_cot};
+    for_each_block8<true, SoaSink8<true>, true>(m_conj, samples, n, sink);
+  } else {
+    SoaSink8<false> sink{ex, ey, ez, angles, nullptr};
+    for_each_block8<true>(m_conj, samples, n, sink);
+  }
 }
 
 #endif  // ROTKIT_SIMD_HAVE_AVX2_FMA
@@ -665,14 +691,14 @@ void residual_rotvecs(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond
 }
 
 void residual_rotvecs_soa(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond* samples, std::size_t n,
-                          double* ex, double* ey, double* ez, double* angles) {
+                          double* ex, double* ey, double* ez, double* angles, double* half_cot) {
 #if ROTKIT_SIMD_HAVE_AVX2_FMA
-  if (simd::use_avx512()) return residual_rotvecs_soa_avx512(m_conj, samples, n, ex, ey, ez, angles);
-  if (simd::use_avx2_fma()) return residual_rotvecs_soa_avx2(m_conj, samples, n, ex, ey, ez, angles);
+  if (simd::use_avx512()) return residual_rotvecs_soa_avx512(m_conj, samples, n, ex, ey, ez, angles, half_cot);
+  if (simd::use_avx2_fma()) return residual_rotvecs_soa_avx2(m_conj, samples, n, ex, ey, ez, angles, half_cot);
 #endif
   for (std::size_t i = 0; i < n; ++i) {
     double e[3];
-    residual_one(m_conj, samples[i], angles + i, e);
+    residual_one(m_conj, samples[i], angles + i, e, half_cot ? half_cot + i : nullptr);
     ex[i] = e[0];
     ey[i] = e[1];
     ez[i] = e[2];

@@ -404,6 +404,91 @@ TEST(ResidualKernels, ArrayLayoutGivesTheInterleavedValuesBitwise) {
   }
 }
 
+/// (theta/2) cot(theta/2) of the exact d (113 bits; 1 at |v| = 0).
+Q exact_half_cot(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond& q) {
+  const QQuat d = qmul(QQuat{m_conj.w(), m_conj.x(), m_conj.y(), m_conj.z()}, QQuat{q.w(), q.x(), q.y(), q.z()});
+  const Q s = sqrtq(d.x * d.x + d.y * d.y + d.z * d.z);
+  if (s == 0) return 1;
+  return atan2q(s, fabsq(d.w)) * fabsq(d.w) / s;
+}
+
+/// The array layout's (theta/2) cot(theta/2): within a few ulps of the
+/// exact value of the kernel's own d at every angle (1 at the identity, 0 at
+/// pi), on every path and with AVX-512 on and off, bitwise the same on the
+/// two vector widths; asking for it changes no other output, and nothing
+/// past n is written.
+TEST(ResidualKernels, HalfCotangentWithinFewUlpsOfTheExactValue) {
+  std::mt19937_64 rng(77);
+  std::uniform_real_distribution<double> uniform(0.0, kPi);
+  const Eigen::Quaterniond m = axis_angle(2.2, random_axis(rng));
+  Quats all = regime_samples();
+  const std::size_t regimes = all.size();
+  for (int i = 0; i < 400; ++i) {
+    const double angle = uniform(rng);
+    all.push_back(m * axis_angle(angle, random_axis(rng)));
+  }
+  constexpr double kSentinel = -777.0;
+  std::vector<double> vector_widths[2];
+  for (const simd::Path path : paths()) {
+    for (int wide = 0; wide < (path == simd::Path::avx2_fma && simd::avx512_available() ? 2 : 1); ++wide) {
+      simd::ScopedPath scoped(path);
+      simd::ScopedAvx512 avx512(wide == 1);
+      const std::string what = std::string(simd::to_string(path)) + (wide ? " avx512" : "");
+      for (const Eigen::Quaterniond& m_conj : {Eigen::Quaterniond::Identity(), m.conjugate()}) {
+        const bool identity = m_conj.w() == 1;
+        for (std::size_t n : {std::size_t{0}, std::size_t{1}, std::size_t{5}, std::size_t{9}, all.size()}) {
+          std::vector<double> plain[4], with[5];
+          for (auto& v : plain) v.assign(n + 8, kSentinel);
+          for (auto& v : with) v.assign(n + 8, kSentinel);
+          detail::residual_rotvecs_soa(m_conj, all.data(), n, plain[0].data(), plain[1].data(), plain[2].data(),
+                                       plain[3].data());
+          detail::residual_rotvecs_soa(m_conj, all.data(), n, with[0].data(), with[1].data(), with[2].data(),
+                                       with[3].data(), with[4].data());
+          for (int c = 0; c < 4; ++c) {
+            for (std::size_t i = 0; i < n; ++i) ASSERT_EQ(with[c][i], plain[c][i]) << what << " i = " << i;
+          }
+          for (const auto& v : with) {
+            for (std::size_t k = n; k < n + 8; ++k) ASSERT_EQ(v[k], kSentinel) << what << " n = " << n;
+          }
+          double worst = 0;
+          for (std::size_t i = 0; i < n; ++i) {
+            const Q exact = exact_half_cot(m_conj, all[i]);
+            const double err = static_cast<double>(fabsq(Q(with[4][i]) - exact));
+            if (identity || i >= regimes) {
+              // Exact products (the identity) or well-scaled samples: a few ulps.
+              const double bound = identity ? 4 * ulp_of(exact) : 4 * ulp_of(exact) + 8 * kEps;
+              ASSERT_LE(err, bound) << what << " sample " << i << " exact " << static_cast<double>(exact);
+              if (identity) worst = std::max(worst, err / ulp_of(exact));
+            }
+            ASSERT_GE(with[4][i], 0.0) << what << " sample " << i;
+            ASSERT_LE(with[4][i], 1.0) << what << " sample " << i;
+          }
+          if (identity && n == all.size()) {
+            std::cout << "[ half cotangent, " << what << " ] max error " << worst << " ulp over " << regimes
+                      << " samples of every regime\n";
+          }
+          if (path == simd::Path::avx2_fma && !identity && n == all.size()) vector_widths[wide] = with[4];
+        }
+      }
+    }
+  }
+  if (!vector_widths[1].empty()) {
+    for (std::size_t i = 0; i < all.size(); ++i) ASSERT_EQ(vector_widths[1][i], vector_widths[0][i]) << i;
+  }
+  // The exact values: 1 at the identity, 0 at pi (w = +-0).
+  const Quats ends = {Eigen::Quaterniond(1, 0, 0, 0), Eigen::Quaterniond(-1, 0, 0, 0), Eigen::Quaterniond(0, 1, 0, 0),
+                      Eigen::Quaterniond(-0.0, 0, 0.6, 0.8)};
+  for (const simd::Path path : paths()) {
+    simd::ScopedPath scoped(path);
+    double ex[4], ey[4], ez[4], angles[4], half_cot[4];
+    detail::residual_rotvecs_soa(Eigen::Quaterniond::Identity(), ends.data(), 4, ex, ey, ez, angles, half_cot);
+    EXPECT_EQ(half_cot[0], 1.0) << simd::to_string(path);
+    EXPECT_EQ(half_cot[1], 1.0) << simd::to_string(path);
+    EXPECT_EQ(half_cot[2], 0.0) << simd::to_string(path);
+    EXPECT_EQ(half_cot[3], 0.0) << simd::to_string(path);
+  }
+}
+
 /// A NaN lane gives NaN in its own lane only; the zero quaternion gives NaN.
 TEST(ResidualKernels, NanAndZeroSamplesGiveNanInTheirLaneOnly) {
   const double nan = std::numeric_limits<double>::quiet_NaN();

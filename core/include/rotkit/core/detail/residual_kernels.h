@@ -76,8 +76,15 @@ void residual_rotvecs(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond
 /// angles[i] = theta_i (no pointer null), bitwise the same values; the
 /// layout the vector paths compute them in, so nothing is transposed on the
 /// way out or (for a caller summing them in lanes) back in.
+/// When `half_cot` is not null, also half_cot[i] = (theta_i / 2) cot(theta_i
+/// / 2), the factor of the Riemannian Hessian of a function of theta (1 at
+/// theta = 0, 0 at pi): (theta / 2) |w| / |v| = |k| |w| / 2 with the kernel's
+/// own k = theta / |v| (e = k v), two multiplications per sample where a
+/// caller computing it from cos(theta/2) = |m . q| needs a dot product, a
+/// square root and a division. Accuracy (tested against __float128): a few
+/// ulps relative for the exact d_i, at every angle.
 void residual_rotvecs_soa(const Eigen::Quaterniond& m_conj, const Eigen::Quaterniond* samples, std::size_t n,
-                          double* ex, double* ey, double* ez, double* angles);
+                          double* ex, double* ey, double* ez, double* angles, double* half_cot = nullptr);
 
 /// Weighted sums of the residuals in one pass, nothing stored per sample.
 struct ResidualSums {
