@@ -22,7 +22,8 @@
 //     that the one-off passes (start, statistics, uniqueness) cancel; the
 //     whole Karcher call (targets: 25 ns/sample clustered; on uniform input at
 //     most 10 iterations' worth).
-// Each figure is the fastest of several runs, in thread CPU time; scipy's
+// Each figure is the fastest of several runs, in thread CPU time (the
+// closed forms' ratios from runs alternating round by round); scipy's
 // script times with wall-clock timeit (best of 5). Plain program:
 //   rotkit_bench_average_speed [N]
 #include <algorithm>
@@ -65,6 +66,24 @@ double best_seconds(const std::function<void()>& run, int repeats = kRepeats) {
   return best;
 }
 
+// The fastest of `rounds` runs of each of `runs`, called in turn (one run of
+// each per round): the ratios of these figures are of runs made at the same
+// times, so that a slow stretch of a shared machine (this host's steal time
+// comes in bursts of seconds) slows both sides of a ratio alike, where
+// timing one block of runs after another put it on one side only (the same
+// build gave 2.85 and 3.80 for one ratio on two runs a minute apart).
+std::vector<double> best_seconds_alternating(const std::vector<std::function<void()>>& runs, int rounds) {
+  std::vector<double> best(runs.size(), 1e300);
+  for (int r = 0; r < rounds; ++r) {
+    for (std::size_t j = 0; j < runs.size(); ++j) {
+      const double t0 = cpu_seconds();
+      runs[j]();
+      best[j] = std::min(best[j], cpu_seconds() - t0);
+    }
+  }
+  return best;
+}
+
 double scipy_ns_per_sample(long n) {
   const std::string cmd = std::string("/usr/bin/python3 '") + ROTKIT_SOURCE_DIR +
                           "/bench/scripts/average_scipy_mean.py' " + std::to_string(n) + " 2>/dev/null";
@@ -102,26 +121,31 @@ InputFigures run_input(const char* label, const avg::Samples& samples, bool clus
     for (const auto& q : samples) acc.add(q);
     g_sink = g_sink + acc.result().rotation.w();
   });
-  f.eigen_block = per * best_seconds([&] {
-    avg::QuaternionEigenAccumulator acc;
-    acc.add(avg::SampleSpan(samples));
-    g_sink = g_sink + acc.result().rotation.w();
-  });
-  f.chordal_block = per * best_seconds([&] {
-    avg::ChordalAccumulator acc;
-    acc.add(avg::SampleSpan(samples));
-    g_sink = g_sink + acc.result().rotation.w();
-  });
   avg::MeanOptions rotation_only;
   rotation_only.rotation_only = true;
   avg::MeanResult eigen_result, chordal_result;
-  const double eigen_full =
-      per * best_seconds([&] { eigen_result = avg::quaternion_eigen_mean(samples, {}); }, 5);
-  const double eigen_rot =
-      per * best_seconds([&] { g_sink = g_sink + avg::quaternion_eigen_mean(samples, {}, rotation_only).rotation.w(); }, 5);
-  const double chordal_full = per * best_seconds([&] { chordal_result = avg::chordal_mean(samples, {}); }, 5);
-  const double chordal_rot =
-      per * best_seconds([&] { g_sink = g_sink + avg::chordal_mean(samples, {}, rotation_only).rotation.w(); }, 5);
+  // The ratios' figures alternating (best_seconds_alternating): the block
+  // add, rotation_only and all statistics of each mean, round by round.
+  const std::vector<double> closed = best_seconds_alternating(
+      {[&] {
+         avg::QuaternionEigenAccumulator acc;
+         acc.add(avg::SampleSpan(samples));
+         g_sink = g_sink + acc.result().rotation.w();
+       },
+       [&] { g_sink = g_sink + avg::quaternion_eigen_mean(samples, {}, rotation_only).rotation.w(); },
+       [&] { eigen_result = avg::quaternion_eigen_mean(samples, {}); },
+       [&] {
+         avg::ChordalAccumulator acc;
+         acc.add(avg::SampleSpan(samples));
+         g_sink = g_sink + acc.result().rotation.w();
+       },
+       [&] { g_sink = g_sink + avg::chordal_mean(samples, {}, rotation_only).rotation.w(); },
+       [&] { chordal_result = avg::chordal_mean(samples, {}); }},
+      3 * kRepeats);  // ~1 s in all; the fastest of more rounds is steadier where the machine is shared
+  f.eigen_block = per * closed[0];
+  const double eigen_rot = per * closed[1], eigen_full = per * closed[2];
+  f.chordal_block = per * closed[3];
+  const double chordal_rot = per * closed[4], chordal_full = per * closed[5];
   // core's batched residual kernel over every sample (what the statistics pass calls, chunk by chunk).
   const Eigen::Quaterniond m_conj = eigen_result.rotation.conjugate();
   std::vector<double> rotvecs(3 * 256), angles(samples.size());
