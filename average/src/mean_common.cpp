@@ -527,13 +527,45 @@ std::size_t next_in_range(const double* values, std::size_t start, std::size_t n
 // Below this many samples a copy and a selection (or sort) beat the histogram.
 constexpr std::size_t kMedianHistogramMin = 4096;
 
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+// samples_in_bins' scan, 16 bins at a time (one compare per bin value and a
+// mask; the loop of one test per sample took ~1.4 ns per sample, 6% of a
+// chordal mean's whole call at 10^6 readings); returns where it stopped (a
+// multiple of 16).
+ROTKIT_SIMD_TARGET_AVX2_FMA std::size_t samples_in_bins_avx2(const Prepared& in, const std::uint16_t* bins,
+                                                             std::size_t n, std::uint16_t a, std::uint16_t b,
+                                                             std::vector<std::size_t>* at) {
+  const __m256i va = _mm256_set1_epi16(static_cast<short>(a)), vb = _mm256_set1_epi16(static_cast<short>(b));
+  std::size_t i = 0;
+  for (; i + 16 <= n; i += 16) {
+    const __m256i x = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bins + i));
+    // Two mask bits per 2-byte bin: the lower one marks it.
+    unsigned mask = static_cast<unsigned>(
+                        _mm256_movemask_epi8(_mm256_or_si256(_mm256_cmpeq_epi16(x, va), _mm256_cmpeq_epi16(x, vb)))) &
+                    0x55555555u;
+    for (; mask != 0; mask &= mask - 1) {
+      const std::size_t j = i + static_cast<std::size_t>(__builtin_ctz(mask)) / 2;
+      if (in.weight(j) != 0) at->push_back(j);
+    }
+  }
+  return i;
+}
+#endif
+
 // The samples of positive weight whose bin is `a` or `b`, in index order
 // (a scan of the 2-byte bins, not of the samples).
 std::vector<std::size_t> samples_in_bins(const Prepared& in, const std::uint16_t* bins, std::size_t a,
                                          std::size_t b) {
   std::vector<std::size_t> at;
   const std::size_t n = in.samples().size();
-  for (std::size_t i = 0; i < n; ++i) {
+  std::size_t i = 0;
+#if ROTKIT_SIMD_HAVE_AVX2_FMA
+  // Bins are stored in 2 bytes (a bin number beyond them matches none).
+  if (simd::use_avx2_fma() && a <= 0xFFFF && b <= 0xFFFF) {
+    i = samples_in_bins_avx2(in, bins, n, static_cast<std::uint16_t>(a), static_cast<std::uint16_t>(b), &at);
+  }
+#endif
+  for (; i < n; ++i) {
     if ((bins[i] == a || bins[i] == b) && in.weight(i) != 0) at.push_back(i);
   }
   return at;

@@ -452,6 +452,12 @@ TEST(Means, MedianOfLargeSetsIsTheSortedMedianOnEveryPath) {
         }
       }
       EXPECT_EQ(weighted.median_residual_rad, expected) << where;
+      // Without stored residuals (each sample's bin instead, scanned 16 at a
+      // time on the vector path): the same medians.
+      avg::MeanOptions none;
+      none.keep_residuals = false;
+      EXPECT_EQ(avg::quaternion_eigen_mean(*s, {}, none).median_residual_rad, plain.median_residual_rad) << where;
+      EXPECT_EQ(avg::chordal_mean(*s, weights, none).median_residual_rad, expected) << where;
     }
     const MeanResult spread = avg::quaternion_eigen_mean(uniform);
     EXPECT_FALSE(spread.uniqueness.within_uniqueness_ball) << where;
