@@ -496,7 +496,18 @@ TEST(Icp, OutliersWithARobustLoss) {
     const double robust_error = angle_between(robust.rotation, r);
     EXPECT_LT(robust_error, 0.3 * kDegree) << est::to_string(method);
     EXPECT_LT((robust.translation - t).norm(), 0.005) << est::to_string(method);
-    EXPECT_GT((plain.translation - t).norm(), 0.01) << est::to_string(method);  // what the loss fixes
+    if (method != est::RegistrationMethod::generalized) {
+      EXPECT_GT((plain.translation - t).norm(), 0.01) << est::to_string(method);  // what the loss fixes
+    } else {
+      // Without a loss, generalized ICP's last iterations run on the inlier
+      // pairs (the ghost makes a tail; icp.cpp, kGicpRawIterations):
+      // measured 0.32 deg and 0.0036 (the translation error was above 0.01
+      // when they were skipped with a tail, as the other methods' still is),
+      // the loss's answer still the closer in rotation (0.12 deg).
+      EXPECT_NE(plain.refinement.find("over the inlier pairs"), std::string::npos) << plain.refinement;
+      EXPECT_LT((plain.translation - t).norm(), 0.005);
+      EXPECT_GT(angle_between(plain.rotation, r), robust_error);
+    }
   }
 }
 
@@ -1032,6 +1043,41 @@ TEST(GicpCovariance, DefaultRecoversSixtyDegreesWithFifteenPercentOutliers) {
     plane_recovered += angle_between(plane.rotation, r) < 1.0 * kDegree;
   }
   std::cout << "plane model: " << plane_recovered << " of " << axes << " recovered\n";
+}
+
+// Generalized ICP (the default planarity model) on a surface with 15% uniform
+// outliers in its bounding box (both clouds): its last iterations on the
+// measured covariances run over the inlier pairs (icp.cpp,
+// kGicpRawIterations: tight, weighted by Tukey's biweight of the plane
+// residual), and land near where registering the clouds without their
+// outliers does (the oracle, whose residuals have no tail: the raw
+// iterations over every pair). Measured: 0.048 deg and 0.0003 from the
+// oracle; skipping the raw iterations where there is a tail (the rule before)
+// 0.071 deg and 0.0019.
+TEST(GicpCovariance, DefaultWithUniformOutliersLandsWhereTheCleanCloudsDo) {
+  std::mt19937_64 rng(41);
+  const Eigen::Matrix3d r = rotation_of(20.0, Eigen::Vector3d(1, -2, 1.5));
+  const Eigen::Vector3d t(0.05, -0.03, 0.02);
+  const Eigen::Matrix3Xd first = bumpy_surface(3000, rng);
+  const Eigen::Matrix3Xd second = bumpy_surface(3000, rng);
+  const Pair clean = make_pair(first, second, r, t, 0.01, rng);
+  Pair noisy = clean;
+  noisy.source.points = with_outliers(clean.source.points, 0.15, rng);
+  noisy.target.points = with_outliers(clean.target.points, 0.15, rng);
+  est::RegistrationOptions o;
+  o.method = est::RegistrationMethod::generalized;
+  o.max_correspondence_distance = 0.2;
+  const est::RegistrationResult oracle = est::register_point_clouds(clean.source, clean.target, o);
+  const est::RegistrationResult answer = est::register_point_clouds(noisy.source, noisy.target, o);
+  expect_proper_result(answer);
+  ASSERT_LT(angle_between(oracle.rotation, r), 0.5 * kDegree);
+  const double apart = angle_between(answer.rotation, oracle.rotation) / kDegree;
+  const double shift = (answer.translation - oracle.translation).norm();
+  EXPECT_LT(apart, 0.065);
+  EXPECT_LT(shift, 0.001);
+  EXPECT_NE(answer.refinement.find("over the inlier pairs"), std::string::npos) << answer.refinement;
+  EXPECT_NE(oracle.refinement.find("measured covariances"), std::string::npos) << oracle.refinement;
+  EXPECT_EQ(oracle.refinement.find("inlier pairs"), std::string::npos) << oracle.refinement;
 }
 
 // The plane model is Segal et al.'s (2009) cost, eq. (2) with C = U diag(eps, 1, 1) U^T

@@ -339,9 +339,35 @@ constexpr double kMadToSigma = 1.4826;
 /// (30 random axes, 3000 points, noise 0.005, median rotation error at 30 /
 /// 60 / 90 degrees): planarity alone 0.120 / 0.120 / 0.142 (11 of 30 at 90),
 /// refined 3 iterations 0.096 / 0.096 / 0.091, 5 iterations 0.093 (the same
-/// cases recovered; Open3D 0.112 / 0.108 / 0.136); without the tail test the
-/// refinement lost 10 of 30 partial-overlap cases at 30 degrees (the raw
-/// model drags the cropped points).
+/// cases recovered; Open3D 0.112 / 0.108 / 0.136).
+/// Where the plane residuals have a tail (outliers, a partial overlap), the
+/// raw iterations run on the inlier pairs only: a pair weighs Tukey's
+/// biweight of its plane residual at kRefineScale sigma (the tail test's
+/// sigma; an outlier off the surface gets no say) and counts only when it is
+/// tight (within kTightSpacings target spacings, the second start's test:
+/// for points spread uniformly over a surface, the nearest one lies beyond k
+/// median spacings with chance 2^-(k^2), 1/16 at 2). The tight test keeps a partial
+/// overlap: a cropped source point slides along the plane to the target's
+/// edge point, its plane residual small but its in-plane offset large, and
+/// the raw covariance (thickness l1 ~ 0.03 l2 at noise 0.005, against eps =
+/// 1e-3) gives that offset the say the planarity model does not. Measured
+/// over the benchmark's basin (30 random axes, 3000 points, noise 0.005;
+/// median rotation / translation error of the recovered cases, the same
+/// cases recovered in every cell): 15% outliers at 30 / 60 degrees, skipping
+/// (the former rule) 0.130 / 0.132 deg (at 60 over the 6 axes every tool
+/// recovered; Open3D 0.139 / 0.128) and 0.0010 at 60 (Open3D 0.0006); inlier
+/// pairs 0.118 / 0.106 deg, 0.0005 (at 60 over the 28 axes rotkit and Open3D
+/// recovered: 0.134 -> 0.125, Open3D 0.124); partial overlap at 30 / 60 / 90,
+/// skipping 0.378 / 0.378 / 0.350 deg and 0.0033, inlier pairs 0.206 / 0.207
+/// / 0.201 deg and 0.0022 / 0.0022 / 0.0018 (PCL at 30: 0.329 deg, 0.0026).
+/// Without the tight test (the plane weights alone) the partial overlap kept
+/// 8 / 9 / 6 of 30 / 30 / 19 (translation errors ~0.008); the tight test
+/// alone 0.121 / 0.102 deg with outliers; 3 spacings instead of 2 0.111 /
+/// 0.113 deg with outliers but 0.219 deg and 0.0028 for the partial overlap;
+/// Tukey's biweight of the raw Mahalanobis residual (4.685 x its median /
+/// 2.366, the chi-square median of 3 degrees of freedom) instead of the plane
+/// residual's, with the tight test, 0.126 / 0.082 deg but 0.0007 (translation) with outliers; 6
+/// iterations instead of 3 no better (0.123 / 0.105 deg).
 constexpr int kGicpRawIterations = 3;
 
 /// One ICP run on one voxel level.
@@ -530,9 +556,10 @@ class LevelSolver {
   }
 
   /// Generalized ICP's refinement (kGicpRawIterations): at an answer that
-  /// looks right whose plane residuals have no tail, at most
-  /// kGicpRawIterations more iterations with the neighbourhoods' measured
-  /// covariances (the raw model). Returns the iterations run.
+  /// looks right, at most kGicpRawIterations more iterations with the
+  /// neighbourhoods' measured covariances (the raw model); where its plane
+  /// residuals have a tail, over the inlier pairs only (tight, weighted by
+  /// Tukey's biweight of the plane residual). Returns the iterations run.
   /// The refinement that ran, in words (RegistrationResult::refinement).
   std::string refinement_description() const {
     if (!refine_armed_ || loss_.kind != LossKind::tukey) return "";
@@ -560,10 +587,16 @@ class LevelSolver {
     const double bound = (kRefineScale * sigma) * (kRefineScale * sigma);
     std::size_t tail = 0;
     for (double c : scratch_) tail += c > bound;
-    const double tight = static_cast<double>(count_within(kTightSpacings * target_spacing()));
-    if (!(sigma > 0.0) || tight < kAcceptShare * static_cast<double>(totals_.gated) ||
-        static_cast<double>(tail) > kRefineTail * static_cast<double>(scratch_.size()))
-      return 0;
+    const double spacing = target_spacing();
+    const double tight = static_cast<double>(count_within(kTightSpacings * spacing));
+    if (!(sigma > 0.0) || tight < kAcceptShare * static_cast<double>(totals_.gated)) return 0;
+    if (static_cast<double>(tail) > kRefineTail * static_cast<double>(scratch_.size())) {
+      // A tail (outliers, a partial overlap): the raw iterations run on the
+      // inlier pairs only (see kGicpRawIterations).
+      raw_plane_loss_.kind = LossKind::tukey;
+      raw_plane_loss_.scale = kRefineScale * sigma;
+      raw_tight_bound_ = (kTightSpacings * spacing) * (kTightSpacings * spacing);
+    }
     target_covariances_ = floored_covariances(raw_target_, &kappa_);
     source_covariances_ = floored_covariances(raw_source_, nullptr);
     set_iteration_cap(kGicpRawIterations);
@@ -572,6 +605,9 @@ class LevelSolver {
     set_iteration_cap(0);
     return ran;
   }
+
+  /// Did refine_generalized() run on the inlier pairs only (a tail)?
+  bool raw_inliers_only() const { return raw_plane_loss_.robust(); }
 
   /// The second start's settings (see second_start in icp()): the step's
   /// method, and the subsample of the source points (every `stride`-th in
@@ -901,6 +937,13 @@ class LevelSolver {
               const Eigen::Vector3d r = rotation_t * (q - moved);
               const double r2 = r.dot(information * r);
               if (robust) w = loss.weight(r2);
+              const bool inliers_only = raw_plane_loss_.robust();
+              if (inliers_only) {
+                // The raw iterations with a tail (refine_generalized): a tight
+                // pair, weighted by Tukey's biweight of its plane residual.
+                const double plane = target_normals_.col(j).dot(moved - q);
+                w = squared_distance_[i] < raw_tight_bound_ ? w * raw_plane_loss_.weight(plane * plane) : 0.0;
+              }
               pair_cost_[i] = r2;
               Eigen::Matrix<double, 3, 6> jacobian;
               jacobian << so3::hat(s), -Eigen::Matrix3d::Identity();
@@ -908,7 +951,9 @@ class LevelSolver {
               sums.hessian.noalias() += jacobian.transpose() * weighted;
               sums.gradient.noalias() += weighted.transpose() * r;
               sums.weighted_cost += w * r2;
-              sums.robust_cost += robust ? loss.rho(r2) : r2;
+              // With the inlier weights, the objective of the step guard is
+              // the weighted cost: the pairs they drop have no say in it.
+              sums.robust_cost += robust ? loss.rho(r2) : inliers_only ? w * r2 : r2;
               break;
             }
           }
@@ -1067,6 +1112,11 @@ class LevelSolver {
   double kappa_ = 1.0;
   /// The planarity model's raw neighbourhood covariances (refine_generalized()).
   std::vector<Eigen::Matrix3d> raw_target_, raw_source_;
+  /// refine_generalized()'s inlier weights where the plane residuals have a
+  /// tail: Tukey's biweight of the plane residual (none: every pair weighs 1)
+  /// and the squared distance below which a pair is tight (others weigh 0).
+  RobustLoss raw_plane_loss_;
+  double raw_tight_bound_ = kInfinity;
   /// Where each estimated target normal was fitted (the target points
   /// themselves when the normals were given).
   Eigen::Matrix3Xd target_centroids_;
@@ -1208,7 +1258,11 @@ RegistrationResult icp(const PointCloud& source, const PointCloud& target, const
         const int raw = solver.refine_generalized(rotation, translation);
         result.iterations += raw;
         if (raw > 0)
-          result.refinement = std::to_string(raw) + " last iterations on the neighbourhoods' measured covariances";
+          result.refinement = std::to_string(raw) + " last iterations on the neighbourhoods' measured covariances" +
+                              (solver.raw_inliers_only()
+                                   ? std::string(", over the inlier pairs (the plane residuals have a tail: outliers "
+                                                 "or partial overlap)")
+                                   : std::string());
       }
       result.max_correspondence_distance = max_distance;
       solver.finish(rotation, translation, &result, &plane, &own);

@@ -43,10 +43,12 @@
 // Tukey's biweight at 4.685 sigma (icp.cpp, kRefineScale: the rule and its
 // measurements). Least squares still decides the basin; the far pairs no
 // longer bias the answer. A caller's own loss turns it off. Generalized ICP
-// with the planarity model, at such an answer whose plane residuals have no
-// such tail (noise alone), runs at most 3 last iterations with the
-// neighbourhoods' measured covariances (the raw model: the surface as thick
-// as its noise; icp.cpp, kGicpRawIterations).
+// with the planarity model, at an answer that passes the tight-pair test,
+// runs at most 3 last iterations with the neighbourhoods' measured
+// covariances (the raw model: the surface as thick as its noise; icp.cpp,
+// kGicpRawIterations); where its plane residuals have that tail, over the
+// inlier pairs only: within two target point spacings, weighted by Tukey's
+// biweight of the plane residual at 4.685 robust sigmas.
 //
 // Frames and tangents: the result's covariance is 6x6 over the RIGHT
 // perturbation of the transform, xi = (e, d):
@@ -255,7 +257,8 @@ struct RegistrationResult {
   /// The robust refinement that ran after least squares, in words (empty
   /// when none): "tukey biweight at SCALE (4.685 robust sigmas of the plane
   /// residuals): outliers or partial overlap" (point-to-plane, global), or
-  /// "N iterations on the neighbourhoods' measured covariances" (generalized).
+  /// "N last iterations on the neighbourhoods' measured covariances" (generalized;
+  /// followed by ", over the inlier pairs (...)" where the residuals have a tail).
   /// The answer is then that refinement's, not least squares'.
   std::string refinement;
   /// What to be wary of, in words (e.g. "did not converge in 50 iterations",
