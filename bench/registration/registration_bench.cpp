@@ -233,7 +233,7 @@ struct Options {
   std::string basin_condition;  // only this condition of the basin table (empty: all)
   double basin_angle = 0.0;     // only this angle of the basin table (0: all)
   std::string basin_method;     // only this method of the basin table (empty: both)
-  bool basin_cases = false;     // each case's rotation errors on stderr
+  bool basin_cases = false;     // each case's rotation and translation errors on stderr
   std::string only_case;        // only this timed case, by its summary name (empty: all)
   bool no_peers = false;
   std::string gicp_covariance;  // rotkit's model (empty: the library's default)
@@ -664,7 +664,7 @@ int usage(std::ostream& out, int code) {
          "  --basin-condition NAME  only this condition of the basin table (noise, partial overlap, outliers)\n"
          "  --basin-angle DEG  only this angle of the basin table (30, 60, 90, 120)\n"
          "  --basin-method NAME  only this method of the basin table (point-to-plane, generalized)\n"
-         "  --basin-cases      each basin case's rotation error (deg) and iterations per tool on stderr\n"
+         "  --basin-cases      each basin case's rotation (deg) and translation errors and iterations per tool on stderr\n"
          "  --case NAME        only this timed case, by its name in the summary (\"noise 5 deg point-to-plane\");\n"
          "                     no basin table, no bunny\n"
          "  --no-peers         rotkit alone\n"
@@ -931,6 +931,8 @@ int run(int argc, char** argv) {
             if (opt.basin_cases) {
               std::cerr << "  case " << c->name << " " << deg << " " << method_name(m) << " axis " << (&p - at_angle.data());
               for (std::size_t k = 0; k < tools.size(); ++k) std::cerr << " " << rep.tool_names[k] << " " << rot_k[k];
+              std::cerr << "\n    translation";
+              for (std::size_t k = 0; k < tools.size(); ++k) std::cerr << " " << trans_k[k];
               std::cerr << "\n    iterations";
               for (std::size_t k = 0; k < tools.size(); ++k) std::cerr << " " << iterations_k[k];
               std::cerr << "\n";
