@@ -556,7 +556,9 @@ std::string markdown(const Report& rep, const Options& opt) {
           "Generalized ICP's per-point covariances: rotkit's default model (planarity: Segal's plane where the "
           "neighbourhood is planar, larger volumetric ones such as an outlier's kept volumetric), PCL's Segal plane "
           "everywhere, Open3D's raw neighbourhood covariances (EstimateCovariances), rotkit's last 3 iterations on "
-          "them where the answer looks right and its residuals have no tail (noise alone). rotkit's point-to-plane "
+          "them where the answer looks right (where its plane residuals have a tail, as below: over the pairs "
+          "within two target point spacings, weighted by Tukey's biweight of the plane residual). rotkit's "
+          "point-to-plane "
           "(no loss given) goes on with Tukey's biweight at 4.685 robust sigmas for at most 5 iterations once its "
           "least-squares answer settles, where more than 0.5% of the plane residuals lie beyond them (outliers, "
           "partial overlap); PCL and Open3D stay least squares.\n\n";
