@@ -346,8 +346,8 @@ constexpr double kMadToSigma = 1.4826;
 /// sigma; an outlier off the surface gets no say) and counts only when it is
 /// tight (within kTightSpacings target spacings, the second start's test:
 /// for points spread uniformly over a surface, the nearest one lies beyond k
-/// median spacings with chance 2^-(k^2), 1/16 at 2). The tight test keeps a partial
-/// overlap: a cropped source point slides along the plane to the target's
+/// median spacings with chance 2^-(k^2), 1/16 at 2). The tight test keeps a
+/// partial overlap: a cropped source point slides along the plane to the target's
 /// edge point, its plane residual small but its in-plane offset large, and
 /// the raw covariance (thickness l1 ~ 0.03 l2 at noise 0.005, against eps =
 /// 1e-3) gives that offset the say the planarity model does not. Measured
@@ -360,14 +360,17 @@ constexpr double kMadToSigma = 1.4826;
 /// recovered: 0.134 -> 0.125, Open3D 0.124); partial overlap at 30 / 60 / 90,
 /// skipping 0.378 / 0.378 / 0.350 deg and 0.0033, inlier pairs 0.206 / 0.207
 /// / 0.201 deg and 0.0022 / 0.0022 / 0.0018 (PCL at 30: 0.329 deg, 0.0026).
-/// Without the tight test (the plane weights alone) the partial overlap kept
-/// 8 / 9 / 6 of 30 / 30 / 19 (translation errors ~0.008); the tight test
-/// alone 0.121 / 0.102 deg with outliers; 3 spacings instead of 2 0.111 /
-/// 0.113 deg with outliers but 0.219 deg and 0.0028 for the partial overlap;
-/// Tukey's biweight of the raw Mahalanobis residual (4.685 x its median /
-/// 2.366, the chi-square median of 3 degrees of freedom) instead of the plane
-/// residual's, with the tight test, 0.126 / 0.082 deg but 0.0007 (translation) with outliers; 6
-/// iterations instead of 3 no better (0.123 / 0.105 deg).
+/// The raw iterations over every pair lost 10 of 30 partial-overlap cases at
+/// 30 degrees (the raw model drags the cropped points); with the plane
+/// weights alone (no tight test) the partial overlap kept 8 / 9 / 6 of
+/// 30 / 30 / 19 (translation errors ~0.008); the tight test alone 0.121 /
+/// 0.102 deg with outliers; 3 spacings instead of 2 0.111 / 0.113 deg with
+/// outliers but 0.219 deg and 0.0028 for the partial overlap; Tukey's
+/// biweight of the raw Mahalanobis residual (scale 4.685 x sqrt(its median /
+/// 2.366), the chi-square median of 3 degrees of freedom) instead of the
+/// plane residual's, with the tight test, 0.126 / 0.082 deg but 0.0007
+/// (translation) with outliers; 6 iterations instead of 3 no better
+/// (0.123 / 0.105 deg).
 constexpr int kGicpRawIterations = 3;
 
 /// One ICP run on one voxel level.
