@@ -39,7 +39,9 @@ void expect_two_nearest(const KdTree& tree, const Eigen::Matrix3Xd& points, cons
     EXPECT_DOUBLE_EQ(d2[k], all[static_cast<std::size_t>(k)].first);
     EXPECT_DOUBLE_EQ((points.col(indices[k]) - q).squaredNorm(), d2[k]);
   }
-  if (found == 2) EXPECT_NE(indices[0], indices[1]);
+  if (found == 2) {
+    EXPECT_NE(indices[0], indices[1]);
+  }
 }
 
 TEST(KdTree, NearestTwoWithinMatchesBruteForce) {
