@@ -25,6 +25,13 @@
 // underflows nor goes subnormal; theta depends on the ratio s / w only and
 // e on theta / s times v, so nothing is scaled back.
 //
+// Variants measured and dropped (in cache, 2048 samples, AVX-512, the fastest
+// of 4000 alternating runs against this code; 2026-12-22): one division for
+// both t and k (1 / (den s) in the middle range, each quotient corrected by an
+// FMA residual, bitwise the same results) 10-17% slower: the FMA pipes, not
+// the divider, were then the limit; Estrin's scheme for P and Q (a shorter
+// chain) and unmasked stores for full blocks: no change (within 2%).
+//
 // Every step is branch-free (the ranges are selected, not branched on), so
 // the AVX2 kernel runs it on 4 samples per register; the baseline runs the
 // same operations per sample. On the AVX2 path the tail of n % 4 samples
