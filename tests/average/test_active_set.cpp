@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <random>
 #include <string>
@@ -42,15 +43,30 @@ TEST(ActiveSet, HalfRhoIsHalfOfCoreRho) {
   }
 }
 
+/// kActiveN 10-degree readings about a random centre, and weights in [0, 2)
+/// with every `zero_every`-th one 0 (drawn after the readings).
+struct WeightedCluster {
+  Eigen::Quaterniond center;
+  Samples samples;
+  Weights weights;
+};
+WeightedCluster weighted_cluster(std::uint64_t seed, std::size_t zero_every) {
+  std::mt19937_64 rng(seed);
+  WeightedCluster c;
+  c.center = rotkit::uniform_rotation<double>(rng);
+  c.samples = active_cluster(kActiveN, 10 * kRadiansPerDegree, c.center, rng);
+  std::uniform_real_distribution<double> u(0.0, 2.0);
+  for (std::size_t i = 0; i < kActiveN; ++i) c.weights.push_back(i % zero_every == 0 ? 0.0 : u(rng));
+  return c;
+}
+
 // The active set's sums equal the full data's (cost included) at estimates
 // closer than the margin to its centre; the cost is the direct sum.
 TEST(ActiveSet, SumsEqualTheFullDataWithinTheMargin) {
-  std::mt19937_64 rng(3);
-  const Eigen::Quaterniond center = rotkit::uniform_rotation<double>(rng);
-  Samples s = active_cluster(kActiveN, 10 * kRadiansPerDegree, center, rng);
-  Weights w;
-  std::uniform_real_distribution<double> u(0.0, 2.0);
-  for (std::size_t i = 0; i < kActiveN; ++i) w.push_back(i % 5 == 0 ? 0.0 : u(rng));
+  const WeightedCluster c = weighted_cluster(3, 5);
+  const Eigen::Quaterniond& center = c.center;
+  const Samples& s = c.samples;
+  const Weights& w = c.weights;
   for (const LossKind kind : {LossKind::tukey, LossKind::truncated_least_squares}) {
     avg::RobustMeanOptions o;
     o.loss = {kind, 5 * kRadiansPerDegree};
@@ -92,12 +108,10 @@ TEST(ActiveSet, SumsEqualTheFullDataWithinTheMargin) {
 // the samples of the full input within scale + the narrow margin of the new
 // centre, in their order, and the full data's sums within that margin.
 TEST(ActiveSet, NarrowedSetIsTheFullDataScreenedAroundTheNewCentre) {
-  std::mt19937_64 rng(11);
-  const Eigen::Quaterniond center = rotkit::uniform_rotation<double>(rng);
-  Samples s = active_cluster(kActiveN, 10 * kRadiansPerDegree, center, rng);
-  Weights w;
-  std::uniform_real_distribution<double> u(0.0, 2.0);
-  for (std::size_t i = 0; i < kActiveN; ++i) w.push_back(i % 7 == 0 ? 0.0 : u(rng));
+  const WeightedCluster c = weighted_cluster(11, 7);
+  const Eigen::Quaterniond& center = c.center;
+  const Samples& s = c.samples;
+  const Weights& w = c.weights;
   for (const bool weighted : {false, true}) {
     for (const LossKind kind : {LossKind::tukey, LossKind::truncated_least_squares}) {
       avg::RobustMeanOptions o;

@@ -517,15 +517,23 @@ TEST(Icp, OutliersWithARobustLoss) {
 // does (the oracle that knows them): measured 0.02 and 0.09 deg apart on two draws;
 // least squares alone (the refinement disabled) 0.72 deg and 0.0056 (the
 // outliers within the gate pull by their sum).
-TEST(Icp, PointToPlaneWithUniformOutliersLandsWhereTheCleanCloudsDo) {
-  std::mt19937_64 rng(17);
+/// Two samplings of bumpy_surface(3000) registered 20 degrees about
+/// (1, -2, 1.5) and (0.05, -0.03, 0.02) apart, noise 0.01: the clean clouds
+/// of the outlier tests. The surfaces are drawn in sequence (call arguments
+/// are evaluated in an unspecified order: clang's clouds would be other cases
+/// than GCC's).
+Pair bumpy_pair_twenty_degrees_apart(std::mt19937_64& rng) {
   const Eigen::Matrix3d r = rotation_of(20.0, Eigen::Vector3d(1, -2, 1.5));
   const Eigen::Vector3d t(0.05, -0.03, 0.02);
-  // The two surfaces drawn in sequence (call arguments are evaluated in an
-  // unspecified order: clang's clouds would be other cases than GCC's).
   const Eigen::Matrix3Xd first = bumpy_surface(3000, rng);
   const Eigen::Matrix3Xd second = bumpy_surface(3000, rng);
-  const Pair clean = make_pair(first, second, r, t, 0.01, rng);
+  return make_pair(first, second, r, t, 0.01, rng);
+}
+
+TEST(Icp, PointToPlaneWithUniformOutliersLandsWhereTheCleanCloudsDo) {
+  std::mt19937_64 rng(17);
+  const Pair clean = bumpy_pair_twenty_degrees_apart(rng);
+  const Eigen::Matrix3d r = clean.rotation;
   auto with_outliers = [&](const Eigen::Matrix3Xd& points) {
     const Eigen::Vector3d lo = points.rowwise().minCoeff(), hi = points.rowwise().maxCoeff();
     std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -1056,11 +1064,8 @@ TEST(GicpCovariance, DefaultRecoversSixtyDegreesWithFifteenPercentOutliers) {
 // 0.071 deg and 0.0019.
 TEST(GicpCovariance, DefaultWithUniformOutliersLandsWhereTheCleanCloudsDo) {
   std::mt19937_64 rng(41);
-  const Eigen::Matrix3d r = rotation_of(20.0, Eigen::Vector3d(1, -2, 1.5));
-  const Eigen::Vector3d t(0.05, -0.03, 0.02);
-  const Eigen::Matrix3Xd first = bumpy_surface(3000, rng);
-  const Eigen::Matrix3Xd second = bumpy_surface(3000, rng);
-  const Pair clean = make_pair(first, second, r, t, 0.01, rng);
+  const Pair clean = bumpy_pair_twenty_degrees_apart(rng);
+  const Eigen::Matrix3d r = clean.rotation;
   Pair noisy = clean;
   noisy.source.points = with_outliers(clean.source.points, 0.15, rng);
   noisy.target.points = with_outliers(clean.target.points, 0.15, rng);
