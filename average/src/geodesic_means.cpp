@@ -282,7 +282,7 @@ MeanResult l1_median(SampleSpan samples, const Weights& weights, const MeanOptio
   // sandwich (and, as Newton's last evaluation, the gradient and Hessian).
   const detail::Influence l1{true, RobustLoss{}};
   auto statistics = [&](const Eigen::Quaterniond& median) {
-    detail::MSumsConsumer consumer(in, canonical(median), l1, /*hessian=*/false);
+    detail::MSumsConsumer consumer(in, l1, /*hessian=*/false);
     out = MeanResult{};
     summary = detail::PassSummary{};
     detail::fill_statistics(in, median, &out, &summary, &consumer);

@@ -100,12 +100,11 @@ struct MAccumulator {
 
 class MSumsConsumer : public ResidualChunkConsumer {
  public:
+  /// The sums at the estimate whose residuals the pass hands it (the
+  /// Hessian's (theta/2) cot(theta/2) comes with them: wants_half_cot()).
   /// `hessian` false: everything but the Hessian (l1_median's statistics:
   /// Newton's last check reuses the Hessian of the evaluation before).
-  MSumsConsumer(const Prepared& in, const Eigen::Quaterniond& mean, const Influence& f, bool hessian = true)
-      : in_(in), f_(f), hessian_(hessian) {
-    (void)mean;  // the residuals it is given are at `mean`
-  }
+  MSumsConsumer(const Prepared& in, const Influence& f, bool hessian = true) : in_(in), f_(f), hessian_(hessian) {}
   void consume(std::size_t first, std::size_t n, RotvecArrays rotvecs, const double* angles,
                const double* half_cot) override;
   bool wants_half_cot() const override { return hessian_; }

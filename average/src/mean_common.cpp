@@ -1240,9 +1240,9 @@ class RobustFinishSums : public ResidualChunkConsumer {
  public:
   // The outlier flags (and, when given, the indices and the IRLS weights)
   // are filled here too, from the pass's angles: no array of residuals needed.
-  RobustFinishSums(const Prepared& in, const Eigen::Quaterniond& mean, const RobustLoss& loss, double threshold,
-                   MeanResult* out, bool keep_indices, bool keep_weights)
-      : in_(in), m_(in, mean, Influence{false, loss}), loss_(loss), threshold_(threshold), out_(out),
+  RobustFinishSums(const Prepared& in, const RobustLoss& loss, double threshold, MeanResult* out, bool keep_indices,
+                   bool keep_weights)
+      : in_(in), m_(in, Influence{false, loss}), loss_(loss), threshold_(threshold), out_(out),
         keep_indices_(keep_indices), keep_weights_(keep_weights) {
     const std::size_t n = in.samples().size();
     out->outlier_flags.assign(n, false);
@@ -1365,7 +1365,7 @@ MSums finish_robust(const Prepared& in, const Eigen::Quaterniond& mean, const Ro
                                                              : 3.0 * loss.scale;
   // Pass 1 of the diagnosis: the statistics, the sandwich, the Hessian, the
   // gradient and the inliers' statistics.
-  RobustFinishSums sums(in, canonical(mean), loss, threshold, out, options.keep_outlier_indices,
+  RobustFinishSums sums(in, loss, threshold, out, options.keep_outlier_indices,
                         options.keep_robust_weights);
   PassSummary summary;
   fill_statistics(in, mean, out, &summary, &sums);
